@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_backstepping.py
 
-Prints (each through the master, `orchestrate.master.simulate`):
+Prints (each through the master, `orchestrate.cosim.master.simulate`):
 
 1. the default scenario (start (-1, -1, pi/2), default DixonGains, sampled h = 10 ms, ME3 + RK4,
    60 s) for K_a = k M (the default) and K_a = kappa M: peak |tau_R|, |tau_L| [N.m] and when,
@@ -28,10 +28,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from orchestrate.controllers.backstepping import make_backstepping  # noqa: E402
-from orchestrate.master import simulate  # noqa: E402
-from orchestrate.plant import open_plant  # noqa: E402
-from orchestrate.result import fitted_rate  # noqa: E402
+from orchestrate.controllers.dynamic.backstepping import make_backstepping  # noqa: E402
+from orchestrate.cosim.master import simulate  # noqa: E402
+from orchestrate.plant.adapter import open_plant  # noqa: E402
+from orchestrate.results.result import fitted_rate  # noqa: E402
 
 FMU = Path(__file__).resolve().parents[1] / "fmus"
 START = (-1.0, -1.0, math.pi / 2)

@@ -1,6 +1,6 @@
 """Build time per plant model: Modelica front end, ME3 FMU, ME2, CS3 and CS2 wrappers.
 
-Builds every model of ``orchestrate.build.pipeline.DEFAULT_MODELS`` from ``modelica/`` into
+Builds every model of ``orchestrate.compiler.pipeline.DEFAULT_MODELS`` from ``modelica/`` into
 a temporary directory (nothing in ``fmus/`` is touched) and prints the wall-clock seconds of
 each stage, then the time of an incremental ``build_all`` that finds everything up to date.
 
@@ -18,11 +18,11 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from orchestrate.build.cosim_wrap import wrap_cosim  # noqa: E402
-from orchestrate.build.fmu_writer import write_me_fmu  # noqa: E402
-from orchestrate.build.me2_wrap import wrap_me2  # noqa: E402
-from orchestrate.build.frontend import load_explicit_ode  # noqa: E402
-from orchestrate.build.pipeline import COSIM_STEP, DEFAULT_MODELS, build_all  # noqa: E402
+from orchestrate.compiler.cosim_wrap import wrap_cosim  # noqa: E402
+from orchestrate.compiler.fmu_writer import write_me_fmu  # noqa: E402
+from orchestrate.compiler.me2_wrap import wrap_me2  # noqa: E402
+from orchestrate.compiler.frontend import load_explicit_ode  # noqa: E402
+from orchestrate.compiler.pipeline import COSIM_STEP, DEFAULT_MODELS, build_all  # noqa: E402
 
 
 def _timed(fn, *args, **kwargs):

@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_cascade.py [out_dir]
 
-Prints (each through the master, `orchestrate.master.simulate`, default scenario (-1, -1, pi/2) -> origin,
+Prints (each through the master, `orchestrate.cosim.master.simulate`, default scenario (-1, -1, pi/2) -> origin,
 k = 1, alpha0 = 3, alpha1 = 0.4, phase0 aligned, delta_min = 1e-3):
 
 1. `compare_cascades` sampled at h = 1 ms, 30 s (ME3 + master RK4): the PI cascade (with and without EMF
@@ -26,13 +26,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from orchestrate.cascade_compare import compare_cascades  # noqa: E402
-from orchestrate.controllers.cascade import make_backstepping_current  # noqa: E402
-from orchestrate.controllers.dixon import aligned_phase  # noqa: E402
-from orchestrate.controllers.voltage_backstepping import make_voltage_backstepping  # noqa: E402
-from orchestrate.master import SimulationError, simulate  # noqa: E402
-from orchestrate.plant import open_plant  # noqa: E402
-from orchestrate.result import settling_time  # noqa: E402
+from orchestrate.studies.cascade_compare import compare_cascades  # noqa: E402
+from orchestrate.controllers.dynamic.cascade import make_backstepping_current  # noqa: E402
+from orchestrate.controllers.dixon.regulator import aligned_phase  # noqa: E402
+from orchestrate.controllers.dynamic.voltage_backstepping import make_voltage_backstepping  # noqa: E402
+from orchestrate.cosim.master import SimulationError, simulate  # noqa: E402
+from orchestrate.plant.adapter import open_plant  # noqa: E402
+from orchestrate.results.result import settling_time  # noqa: E402
 
 FMU = Path(__file__).resolve().parents[1] / "fmus"
 START = (-1.0, -1.0, math.pi / 2)

@@ -4,7 +4,7 @@
 
 Prints, for the Kinematic CS3, CS2 and ME3 FMUs (10 s at h = 1 ms, best of 7 interleaved
 repetitions): bare stepping (fixed inputs, no controller, no recording) as a Python loop of Plant
-calls and as the C loop of ``orchestrate.native_loop.run_fixed_inputs`` (bench_cosim.bare_c:
+calls and as the C loop of ``orchestrate.cosim.native_loop.run_fixed_inputs`` (bench_cosim.bare_c:
 fixed inputs, time + outputs recorded); the master with a no-op controller (its bookkeeping);
 the master with DixonRegulator / CompiledDixonRegulator on the Python loop (``loop="python"``)
 and with CompiledDixonRegulator on the native loop (``loop="native"``). The overhead
@@ -19,11 +19,11 @@ import sys
 import numpy as np
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
 import bench_cosim as B
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.dixon_compiled import CompiledDixonRegulator
-from orchestrate.controllers.gains import DixonGains
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
 g = DixonGains(); stop = 10.0; n = int(stop / B.H); reps = 7
 
 # controller pair alone

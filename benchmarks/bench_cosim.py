@@ -20,12 +20,12 @@ where the line records them, the other 7 controller signals) from that reference
 themselves differ by the zero-order hold (printed). Lines (see ``benchmarks/README.md``):
 
 (e)  C: the sampled closed loop in plain C (benchmarks/c/closed_loop.c), -O2.
-(a)  Python master ``orchestrate.master.simulate(mode="sampled")`` on Kinematic_{ME3,CS3,CS2},
-     and the *bare* FMU stepping of the same plant through ``orchestrate.plant.Plant`` (the
+(a)  Python master ``orchestrate.cosim.master.simulate(mode="sampled")`` on Kinematic_{ME3,CS3,CS2},
+     and the *bare* FMU stepping of the same plant through ``orchestrate.plant.adapter.Plant`` (the
      master's RK4 with fixed inputs, no controller, no recording); overhead = total - bare.
      Below them the same ``simulate`` with CompiledDixonRegulator and ``loop="native"`` (the
      master's loop in C, orchestrate/native_loop.py), its overhead against the bare Python loop
-     and against the bare C loop ``orchestrate.native_loop.run_fixed_inputs`` (fixed inputs).
+     and against the bare C loop ``orchestrate.cosim.native_loop.run_fixed_inputs`` (fixed inputs).
 (b)  ``fmpy.simulate_fmu`` on the closed-loop FMUs (fmpy has no controller hook); ME: fmpy's
      only fixed-step solver, forward Euler at 1 ms (and CVode); CS: one doStep per 1 ms.
 (c)  python-control ``nlsys`` + ``interconnect`` + ``input_output_response``: continuous loop.
@@ -67,15 +67,15 @@ sys.path.insert(0, str(REPO))
 
 from fmpy import extract, read_model_description  # noqa: E402
 
-from orchestrate.build.fmu_writer import PLATFORM_FMI3, fmi_headers_dir  # noqa: E402
-from orchestrate.controllers.dixon import DixonRegulator  # noqa: E402
-from orchestrate.controllers.dixon_compiled import C_SOURCE as DIXON_C_SOURCE  # noqa: E402
-from orchestrate.controllers.dixon_compiled import CompiledDixonRegulator  # noqa: E402
-from orchestrate.controllers.gains import DixonGains  # noqa: E402
-from orchestrate.interface import PlantInterface, RoleMap  # noqa: E402
-from orchestrate.master import _pose_start_values, simulate  # noqa: E402
-from orchestrate.native_loop import run_fixed_inputs  # noqa: E402
-from orchestrate.plant import Plant, open_plant  # noqa: E402
+from orchestrate.compiler.fmu_writer import PLATFORM_FMI3, fmi_headers_dir  # noqa: E402
+from orchestrate.controllers.dixon.regulator import DixonRegulator  # noqa: E402
+from orchestrate.controllers.dixon.compiled import C_SOURCE as DIXON_C_SOURCE  # noqa: E402
+from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator  # noqa: E402
+from orchestrate.controllers.dixon.gains import DixonGains  # noqa: E402
+from orchestrate.plant.interface import PlantInterface, RoleMap  # noqa: E402
+from orchestrate.cosim.master import _pose_start_values, simulate  # noqa: E402
+from orchestrate.cosim.native_loop import run_fixed_inputs  # noqa: E402
+from orchestrate.plant.adapter import Plant, open_plant  # noqa: E402
 
 FMUS = REPO / "fmus"
 C_DIR = Path(__file__).resolve().parent / "c"
@@ -121,7 +121,7 @@ def gains_vector(g: DixonGains) -> np.ndarray:
 
 
 def closed_loop_start_values(g: DixonGains) -> dict[str, float]:
-    """Start values of KinematicClosedLoop for the scenario (as orchestrate.toolchain derives them)."""
+    """Start values of KinematicClosedLoop for the scenario (as orchestrate.studies.toolchain derives them)."""
     return dict(zip(("x0", "y0", "theta0"), POSE0)) | dict(zip(("x_d", "y_d", "theta_d"), SETPOINT)) \
         | {k: float(v) for k, v in asdict(g).items()}
 
@@ -671,10 +671,10 @@ def profile_master(fmu: Path, kind: str, gains: DixonGains, stop: float, top: in
 _MEMORY_CHILD = r"""
 import json, math, sys, tracemalloc
 sys.path.insert(0, sys.argv[1])
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.dixon_compiled import CompiledDixonRegulator
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
 
 def status_kib(field):
     for line in open("/proc/self/status"):

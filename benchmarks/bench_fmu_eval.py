@@ -37,7 +37,7 @@ sys.path.insert(0, str(REPO))
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi3 import FMU3Model  # noqa: E402
 
-from orchestrate.build.fmu_writer import PLATFORM_FMI3, fmi_headers_dir, write_me_fmu  # noqa: E402
+from orchestrate.compiler.fmu_writer import PLATFORM_FMI3, fmi_headers_dir, write_me_fmu  # noqa: E402
 
 _DRIVER_C = r"""
 #include <dlfcn.h>
@@ -136,7 +136,7 @@ def _synthetic_models():
     """A kinematic unicycle and a 7-state dynamic WMR (rigid body + DC motor currents)."""
     import casadi as ca
 
-    from orchestrate.build.ode import ExplicitODE, Variable
+    from orchestrate.compiler.ode import ExplicitODE, Variable
 
     t, x, u = ca.SX.sym("t"), ca.SX.sym("x", 3), ca.SX.sym("u", 2)
     unicycle = ExplicitODE(

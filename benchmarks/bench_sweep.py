@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_sweep.py [--n N] [--seed S] [--step H] [--dask] [--inline]
 
 Each configuration runs the same ``N`` Dixon runs (default 100 poses, h = 0.05 s, the
-stop time :func:`~orchestrate.benchmark_controllers.default_stop_time` of the default
+stop time :func:`~orchestrate.studies.benchmark_controllers.default_stop_time` of the default
 gains) into its own temporary folder, plots off. Printed per configuration: wall time,
 runs/s (wall clock, including the start-up of the spawned processes or of the Dask
 cluster), the mean time one run took inside its worker (grows when workers compete for
@@ -30,7 +30,7 @@ sys.path.insert(0, str(REPO))
 
 import numpy as np  # noqa: E402
 
-from orchestrate.sweep import DEFAULT_STEP, sweep  # noqa: E402
+from orchestrate.studies.sweep import DEFAULT_STEP, sweep  # noqa: E402
 
 
 def main(argv=None) -> int:

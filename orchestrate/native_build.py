@@ -29,7 +29,7 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
-from .errors import first_line
+from orchestrate.errors import first_line
 
 __all__ = ["NativeBuildError", "CFLAGS", "python_include", "python_extension_flags", "library_path",
            "load_extension"]

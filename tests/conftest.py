@@ -17,6 +17,6 @@ def built_fmus() -> dict[str, dict[str, Path]]:
 
     Runs the incremental build, so an unchanged model is not rebuilt.
     """
-    from orchestrate.build.pipeline import build_all
+    from orchestrate.compiler.pipeline import build_all
 
     return build_all(MODELICA_DIR, FMU_DIR)

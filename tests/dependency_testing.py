@@ -1,9 +1,9 @@
-"""Checks of an FMU's ``<ModelStructure>`` dependencies by perturbation (through orchestrate.plant).
+"""Checks of an FMU's ``<ModelStructure>`` dependencies by perturbation (through orchestrate.plant.adapter).
 
 A known that is not listed in an unknown's ``dependencies`` must leave the unknown
 bit-identical when it is perturbed. Every check returns, per unknown, the knowns seen to
 change it (so a test can also show that it has teeth). The knowns perturbed follow the
-FMI rules of the FMU (see orchestrate.build.dependencies):
+FMI rules of the FMU (see orchestrate.compiler.dependencies):
 
 * Model Exchange, Outputs and derivatives: time, states, inputs at random points, and
   (FMI 3) parameters -- set as start values before a re-initialization, the point
@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestrate.interface import PlantInterface, RoleMap
-from orchestrate.plant import Plant, open_plant
+from orchestrate.plant.interface import PlantInterface, RoleMap
+from orchestrate.plant.adapter import Plant, open_plant
 
 __all__ = ["test_plant", "check_me_runtime", "check_cs_runtime", "check_initial", "listed_dependencies"]
 

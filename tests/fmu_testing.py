@@ -214,7 +214,7 @@ def unicycle_ode():
     """Kinematic unicycle: xdot = v cos(theta), ydot = v sin(theta), thetadot = omega; outputs = states."""
     import casadi as ca
 
-    from orchestrate.build.ode import ExplicitODE, Variable
+    from orchestrate.compiler.ode import ExplicitODE, Variable
 
     t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("p", 0)
     xdot = ca.vertcat(u[0] * ca.cos(x[2]), u[0] * ca.sin(x[2]), u[1])
@@ -232,7 +232,7 @@ def time_dependent_ode():
     """q' = sin(t) + u, r' = cos(t) r; outputs q (a state) and s = t q (computed)."""
     import casadi as ca
 
-    from orchestrate.build.ode import ExplicitODE, Variable
+    from orchestrate.compiler.ode import ExplicitODE, Variable
 
     t, x, u, p = ca.SX.sym("t"), ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 0)
     xdot = ca.vertcat(ca.sin(t) + u[0], ca.cos(t) * x[1])
@@ -249,7 +249,7 @@ def oscillator_ode():
     """Mass-spring-damper m a = F - k pos - c vel (MX function); outputs pos (state) and energy."""
     import casadi as ca
 
-    from orchestrate.build.ode import ExplicitODE, Variable
+    from orchestrate.compiler.ode import ExplicitODE, Variable
 
     t, x, u, p = ca.MX.sym("t"), ca.MX.sym("x", 2), ca.MX.sym("u", 1), ca.MX.sym("p", 3)
     pos, vel, force = x[0], x[1], u[0]

@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.backstepping import make_backstepping
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
-from orchestrate.result import fitted_rate
+from orchestrate.controllers.dynamic.backstepping import make_backstepping
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.result import fitted_rate
 
 START = (-1.0, -1.0, math.pi / 2)  # the default scenario's start: 1.41 m and 90 degrees off
 PURE = {"k": 2.0, "alpha0": 1.0, "alpha1": 0.5, "delta_min": 0.0}

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from fmpy import read_model_description  # noqa: E402
 
-from orchestrate.controllers.backstepping import (  # noqa: E402
+from orchestrate.controllers.dynamic.backstepping import (  # noqa: E402
     BacksteppingController,
     BacksteppingError,
     KinematicCommandAD,
@@ -23,11 +23,11 @@ from orchestrate.controllers.backstepping import (  # noqa: E402
     make_backstepping,
     velocity_error_rate,
 )
-from orchestrate.controllers.dixon import MeasurementError  # noqa: E402
-from orchestrate.controllers.dynamics import MODEL_PARAMETERS, DynamicModel, ModelError  # noqa: E402
-from orchestrate.controllers.gains import DixonGains, GainWarning  # noqa: E402
-from orchestrate.plant import open_plant  # noqa: E402
-from orchestrate.result import SimulationResult  # noqa: E402
+from orchestrate.controllers.dixon.regulator import MeasurementError  # noqa: E402
+from orchestrate.controllers.dynamic.dynamics import MODEL_PARAMETERS, DynamicModel, ModelError  # noqa: E402
+from orchestrate.controllers.dixon.gains import DixonGains, GainWarning  # noqa: E402
+from orchestrate.plant.adapter import open_plant  # noqa: E402
+from orchestrate.results.result import SimulationResult  # noqa: E402
 
 SETPOINT = (0.4, -0.3, 0.5)
 GAINS = {

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.aicardi import AicardiGains, AicardiRegulator, aicardi_polar
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
+from orchestrate.controllers.baselines.aicardi import AicardiGains, AicardiRegulator, aicardi_polar
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
 
 SP = (0.4, -0.3, 0.6)
 # Start poses as (X, Y, phi) in the goal frame -- the paper covers every e > 0; e = 0 is the singular start.

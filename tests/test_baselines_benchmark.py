@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from orchestrate.benchmark_controllers import (
+from orchestrate.studies.benchmark_controllers import (
     CONTROLLER_TYPES,
     BenchmarkError,
     BenchmarkScenario,

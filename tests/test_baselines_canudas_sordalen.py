@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.canudas_sordalen import CanudasSordalenGains, CanudasSordalenRegulator, circle_coordinates
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
+from orchestrate.controllers.baselines.canudas_sordalen import CanudasSordalenGains, CanudasSordalenRegulator, circle_coordinates
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
 
 SP = (-0.5, 0.7, -1.1)
 # Goal-frame starts (X, Y, phi) off the goal's y axis X = 0 (where the law switches between semicircles):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from orchestrate.controllers import to_zw, pose_error
-from orchestrate.controllers.baselines import (
+from orchestrate.controllers.baselines.common import (
     BASELINES,
     GainError,
     SetpointError,

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.baselines import chained_coordinates, pose_from_chained
-from orchestrate.controllers.mcloskey_murray import ChainedGains, McCloskeyMurrayRegulator, homogeneous_norm
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
+from orchestrate.controllers.baselines.common import chained_coordinates, pose_from_chained
+from orchestrate.controllers.baselines.mcloskey_murray import ChainedGains, McCloskeyMurrayRegulator, homogeneous_norm
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
 
 SP = (0.3, -0.2, 0.4)
 PERIOD = 2 * math.pi  # frequency 1 rad/s

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.baselines import chained_coordinates, pose_from_chained
-from orchestrate.controllers.mcloskey_murray import McCloskeyMurrayRegulator
-from orchestrate.controllers.teel import ChainedGains, TeelRegulator, averaged_x3
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
+from orchestrate.controllers.baselines.common import chained_coordinates, pose_from_chained
+from orchestrate.controllers.baselines.mcloskey_murray import McCloskeyMurrayRegulator
+from orchestrate.controllers.baselines.teel import ChainedGains, TeelRegulator, averaged_x3
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
 
 SP = (-0.4, 0.25, -0.3)
 PERIOD = 2 * math.pi

@@ -1,4 +1,4 @@
-"""The Modelica front end (orchestrate.build.frontend): plants vs independent numpy models,
+"""The Modelica front end (orchestrate.compiler.frontend): plants vs independent numpy models,
 component model vs flat model, workarounds for pymoca 0.12 / CasADi 3.8, and the errors."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from orchestrate.build.frontend import ModelicaBuildError, load_explicit_ode
+from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
 from reference_plants import PLANTS
 
 REPO = Path(__file__).resolve().parents[1]

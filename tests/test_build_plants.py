@@ -1,4 +1,4 @@
-"""The plant FMUs built by orchestrate.build.pipeline: validation, ME FMU vs the independent
+"""The plant FMUs built by orchestrate.compiler.pipeline: validation, ME FMU vs the independent
 numpy plants of reference_plants.py, parameters, directional derivatives, CS variants and the
 incremental build."""
 
@@ -15,8 +15,8 @@ from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from fmu_testing import cs_run, me_instance, me_jacobian, me_rk4, open_fmu
-from orchestrate.build.frontend import ModelicaBuildError
-from orchestrate.build.pipeline import VARIANTS, build_all
+from orchestrate.compiler.frontend import ModelicaBuildError
+from orchestrate.compiler.pipeline import VARIANTS, build_all
 from reference_plants import PLANTS
 
 REPO = Path(__file__).resolve().parents[1]
@@ -221,8 +221,8 @@ def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_
 
     # ... also when the failure comes after the ME FMU was written (staged, then discarded)
     kin.write_text(kin.read_text().replace("der(theta) = omega +;", "der(theta) = omega;"))
-    from orchestrate.build import cosim_wrap
-    from orchestrate.build.fmu_writer import FMUBuildError
+    from orchestrate.compiler import cosim_wrap
+    from orchestrate.compiler.fmu_writer import FMUBuildError
 
     def failing_wrap(*args, **kwargs):
         raise FMUBuildError("simulated failure")

@@ -14,16 +14,16 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.cascade import make_backstepping_current
-from orchestrate.controllers.dixon import aligned_phase
-from orchestrate.controllers.voltage_backstepping import make_voltage_backstepping
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
-from orchestrate.result import fitted_rate
+from orchestrate.controllers.dynamic.cascade import make_backstepping_current
+from orchestrate.controllers.dixon.regulator import aligned_phase
+from orchestrate.controllers.dynamic.voltage_backstepping import make_voltage_backstepping
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.result import fitted_rate
 
 START = (-1.0, -1.0, math.pi / 2)  # the default scenario: 1.41 m and 90 degrees off
 SETPOINT = (0.0, 0.0, 0.0)
-# the default scenario's gains (orchestrate/data/default_scenario.toml), delta_min = 1e-3 (DixonGains default)
+# the default scenario's gains (orchestrate/scenario/data/default_scenario.toml), delta_min = 1e-3 (DixonGains default)
 DEFAULT = {"k": 1.0, "alpha0": 3.0, "alpha1": 0.4, "phase0": aligned_phase(START, SETPOINT)}
 H = 1e-3
 V3_FLOOR = 1e-9  # below this V3 is dominated by the solver's atol = 1e-10 on the currents and velocities

@@ -7,10 +7,10 @@ import csv
 import numpy as np
 import pytest
 
-from orchestrate.cascade_compare import COLUMNS, CascadeCompareError, compare_cascades
-from orchestrate.motor_analysis import MotorParams
-from orchestrate.plant import open_plant
-from orchestrate.result import SimulationResult
+from orchestrate.studies.cascade_compare import COLUMNS, CascadeCompareError, compare_cascades
+from orchestrate.studies.motor_analysis import MotorParams
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.result import SimulationResult
 
 
 @pytest.fixture(scope="module")

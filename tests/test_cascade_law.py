@@ -11,17 +11,17 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.cascade import (CascadeError, CascadeWarning, effective_dynamic_model,
+from orchestrate.controllers.dynamic.cascade import (CascadeError, CascadeWarning, effective_dynamic_model,
                                              make_backstepping_current)
-from orchestrate.controllers.backstepping import BacksteppingController
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.dynamics import DynamicModel
-from orchestrate.controllers.gains import DixonGains
-from orchestrate.controllers.voltage_backstepping import (VOLTAGE_SIGNALS, VoltageLawAD, command_jet,
+from orchestrate.controllers.dynamic.backstepping import BacksteppingController
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dynamic.dynamics import DynamicModel
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.dynamic.voltage_backstepping import (VOLTAGE_SIGNALS, VoltageLawAD, command_jet,
                                                           make_voltage_backstepping)
-from orchestrate.interface import PLANT_KINDS
-from orchestrate.motor_analysis import MotorParams
-from orchestrate.plant import open_plant
+from orchestrate.plant.interface import PLANT_KINDS
+from orchestrate.studies.motor_analysis import MotorParams
+from orchestrate.plant.adapter import open_plant
 
 # A plant that exercises every term: centre of mass ahead of the axle (Coriolis), more friction.
 OFF_AXLE = {"d": 0.05, "f_v": 0.5, "f_omega": 0.05}

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from orchestrate.cli import main
-from orchestrate.result import SimulationResult
+from orchestrate.results.result import SimulationResult
 
 REPO = Path(__file__).resolve().parents[1]
 COLUMNS = "time,x,y,theta,v,omega,w,z1,z2,zd1,zd2,delta_d,V".split(",")
@@ -161,7 +161,7 @@ def test_compare_cascades_command(built_fmus, tmp_path, capsys):
 def test_animation_gif_has_the_robot_moving(built_fmus, tmp_path):
     from PIL import Image
 
-    from orchestrate.plots import animate
+    from orchestrate.results.plots import animate
 
     out = tmp_path / "anim"
     assert main(["run", "--stop-time", "10", "--out", str(out), "--quiet", "--no-plots"]) == 0

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from orchestrate import native_build
-from orchestrate.controllers import dixon_compiled as dc
-from orchestrate.controllers.dixon import DixonRegulator, MeasurementError, SetpointError
-from orchestrate.controllers.dixon_compiled import CompiledDixonRegulator, KernelBuildError
-from orchestrate.controllers.gains import DixonGains, GainError
+from orchestrate.controllers.dixon import compiled as dc
+from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError, SetpointError
+from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator, KernelBuildError
+from orchestrate.controllers.dixon.gains import DixonGains, GainError
 
 BACKENDS = ["extension", "ctypes"] if native_build.python_include() is not None else ["ctypes"]
 GAINS = [DixonGains(), DixonGains(delta_min=0.0), DixonGains(k=1.3, alpha0=0.4, alpha1=0.3, delta_min=0.05, phase0=2.0),
@@ -202,8 +202,8 @@ def test_missing_gcc_is_a_one_line_error(tmp_path, monkeypatch):
 # closed loop through the master
 # ------------------------------------------------------------------------------------------
 def _run(path, ctrl, kind, mode="sampled", step=1e-2, stop=6.0):
-    from orchestrate.master import simulate
-    from orchestrate.plant import open_plant
+    from orchestrate.cosim.master import simulate
+    from orchestrate.plant.adapter import open_plant
 
     plant = open_plant(path, interface_type=kind)
     return simulate(plant, ctrl, stop_time=stop, step=step, mode=mode, initial_pose=(-1.0, -1.0, 1.5), plots=False)

@@ -1,7 +1,7 @@
 """``<ModelStructure>`` dependencies of every FMU variant (ME3, ME2, CS3, CS2), by the FMI rules.
 
 CasADi's export listed only states and inputs (the closed loop's ``delta_d(t)`` depended on
-"nothing", InitialUnknowns on no parameter). orchestrate.build.dependencies computes the
+"nothing", InitialUnknowns on no parameter). orchestrate.compiler.dependencies computes the
 lists from the Jacobian sparsity of CasADi's serialized model; here they are checked
 
 * by perturbation (tests/dependency_testing.py): a known left out never changes the unknown
@@ -24,12 +24,12 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from orchestrate.build.cosim_wrap import wrap_cosim
-from orchestrate.build.fmu_writer import write_me_fmu
-from orchestrate.build.frontend import load_explicit_ode
-from orchestrate.build.me2_wrap import wrap_me2
-from orchestrate.build.ode import ExplicitODE, Variable
-from orchestrate.build.pipeline import DEFAULT_MODELS
+from orchestrate.compiler.cosim_wrap import wrap_cosim
+from orchestrate.compiler.fmu_writer import write_me_fmu
+from orchestrate.compiler.frontend import load_explicit_ode
+from orchestrate.compiler.me2_wrap import wrap_me2
+from orchestrate.compiler.ode import ExplicitODE, Variable
+from orchestrate.compiler.pipeline import DEFAULT_MODELS
 
 from dependency_testing import check_cs_runtime, check_initial, check_me_runtime, listed_dependencies, test_plant
 

@@ -1,4 +1,4 @@
-"""FMI 3.0 / 2.0 Co-Simulation FMUs made by orchestrate.build.cosim_wrap from the ME FMUs."""
+"""FMI 3.0 / 2.0 Co-Simulation FMUs made by orchestrate.compiler.cosim_wrap from the ME FMUs."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from orchestrate.build.cosim_wrap import rk4_substeps, wrap_cosim
-from orchestrate.build.fmu_writer import FMUBuildError, write_me_fmu
+from orchestrate.compiler.cosim_wrap import rk4_substeps, wrap_cosim
+from orchestrate.compiler.fmu_writer import FMUBuildError, write_me_fmu
 
 from fmu_testing import SYNTHETIC_MODELS, cs_run, me_rk4, open_fmu, python_rk4_substeps
 

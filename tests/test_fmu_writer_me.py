@@ -1,4 +1,4 @@
-"""FMI 3.0 Model Exchange FMUs written by orchestrate.build.fmu_writer, on synthetic ExplicitODEs."""
+"""FMI 3.0 Model Exchange FMUs written by orchestrate.compiler.fmu_writer, on synthetic ExplicitODEs."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 from fmpy.fmi3 import FMU3Model, fmi3Boolean, fmi3Float64, fmi3OK
 from fmpy.validation import validate_fmu
 
-from orchestrate.build.fmu_writer import FMUBuildError, unit_definition, write_me_fmu
-from orchestrate.build.ode import ExplicitODE, Variable
+from orchestrate.compiler.fmu_writer import FMUBuildError, unit_definition, write_me_fmu
+from orchestrate.compiler.ode import ExplicitODE, Variable
 
 from fmu_testing import SYNTHETIC_MODELS, me_eval, me_instance, me_jacobian, open_fmu
 

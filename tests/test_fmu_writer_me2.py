@@ -1,8 +1,8 @@
-"""FMI 2.0 Model Exchange FMUs made by orchestrate.build.me2_wrap from the ME3 FMUs (fmus/<Model>_ME2.fmu).
+"""FMI 2.0 Model Exchange FMUs made by orchestrate.compiler.me2_wrap from the ME3 FMUs (fmus/<Model>_ME2.fmu).
 
 The ME2 FMU recompiles the ME3 FMU's C code behind FMI 2 calls, so everything it computes
 (derivatives, outputs, directional derivatives, whole trajectories) must equal ME3's bit for
-bit; these tests also drive orchestrate.plant's FMI 2 ME path, which no other FMU exercises.
+bit; these tests also drive orchestrate.plant.adapter's FMI 2 ME path, which no other FMU exercises.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from orchestrate.build.me2_wrap import wrap_me2
-from orchestrate.build.fmu_writer import FMUBuildError
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.gains import DixonGains
-from orchestrate.interface import PlantInterface, RoleMap
-from orchestrate.linearize import linearize
-from orchestrate.master import simulate
-from orchestrate.plant import Plant, open_plant
+from orchestrate.compiler.me2_wrap import wrap_me2
+from orchestrate.compiler.fmu_writer import FMUBuildError
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.plant.interface import PlantInterface, RoleMap
+from orchestrate.plant.linearize import linearize
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import Plant, open_plant
 
 from dependency_testing import check_initial, check_me_runtime, listed_dependencies, test_plant
 
@@ -126,7 +126,7 @@ def test_me2_dependencies_list_every_known_that_changes_an_unknown(built_fmus, m
 
 @pytest.mark.parametrize("model", MODELS)
 def test_me2_derivatives_and_outputs_equal_me3_at_random_points(built_fmus, model):
-    """Through orchestrate.plant (its FMI 2 ME path): the same C code, so bit-identical values,
+    """Through orchestrate.plant.adapter (its FMI 2 ME path): the same C code, so bit-identical values,
     including after non-default parameters and a non-zero start time."""
     rng = np.random.default_rng(2000)
     plants = {v: _plant(built_fmus[model][v]) for v in ("ME3", "ME2")}
@@ -207,7 +207,7 @@ def test_master_dop853_on_me2_equals_me3(built_fmus):
 @pytest.mark.parametrize("mode", ["sampled", "continuous"])
 def test_backstepping_on_rigid_body_me2_equals_me3(built_fmus, mode):
     """A dynamic plant with parameters the controller reads from the FMU (FMI 2 start values)."""
-    from orchestrate.controllers.backstepping import make_backstepping
+    from orchestrate.controllers.dynamic.backstepping import make_backstepping
 
     res = {}
     for v in ("ME3", "ME2"):
@@ -303,8 +303,8 @@ def test_wrap_me2_refuses_what_it_cannot_wrap(tmp_path, built_fmus):
 
 
 def test_missing_project_me2_fmu_is_recognised_for_auto_build():
-    from orchestrate.build.pipeline import VARIANTS
-    from orchestrate.run import _PROJECT_FMU
+    from orchestrate.compiler.pipeline import VARIANTS
+    from orchestrate.scenario.run import _PROJECT_FMU
 
     assert "ME2" in VARIANTS
     for variant in VARIANTS:
@@ -318,7 +318,7 @@ def test_plant_runs_the_initial_event_iteration_to_its_end(built_fmus, monkeypat
     with a PlantError on an iteration that never ends."""
     from fmpy.fmi2 import FMU2Model
 
-    from orchestrate.plant import PlantError
+    from orchestrate.plant.adapter import PlantError
 
     calls = []
     original = FMU2Model.newDiscreteStates

@@ -11,11 +11,11 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.gains import DixonGains
-from orchestrate.master import SimulationError, simulate
-from orchestrate.plant import open_plant
-from orchestrate.result import SimulationResult, fitted_rate
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.master import SimulationError, simulate
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.result import SimulationResult, fitted_rate
 
 PURE = DixonGains(k=1.0, alpha0=1.0, alpha1=0.25, delta_min=0.0)
 
@@ -144,7 +144,7 @@ class _InterruptAfter(_NaNAfter):
 
 
 def test_ctrl_c_keeps_every_earlier_row(built_fmus, tmp_path):
-    from orchestrate.master import SimulationInterrupted
+    from orchestrate.cosim.master import SimulationInterrupted
 
     ctrl = _InterruptAfter(DixonRegulator(DixonGains(), SETPOINT), t_nan=0.5)
     with pytest.raises(SimulationInterrupted, match="interrupted at t = 0.49 s; 50 rows kept"):

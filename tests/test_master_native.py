@@ -1,4 +1,4 @@
-"""The native master loop (orchestrate.native_loop) against the Python loop it transcribes.
+"""The native master loop (orchestrate.cosim.native_loop) against the Python loop it transcribes.
 
 The claim is bit-identity: the same FMI calls in the same order and the same arithmetic, so every
 record entry must be equal (tolerance 0), on FMI 2 and FMI 3, Co-Simulation and Model Exchange,
@@ -14,13 +14,13 @@ from ctypes import POINTER, c_bool, c_double, c_int, c_void_p
 import numpy as np
 import pytest
 
-from orchestrate import native_loop
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.dixon_compiled import CompiledDixonRegulator
-from orchestrate.controllers.gains import DixonGains
+from orchestrate.cosim import native_loop
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.native_build import python_include
-from orchestrate.master import SimulationError, SimulationInterrupted, simulate
-from orchestrate.plant import Plant, open_plant
+from orchestrate.cosim.master import SimulationError, SimulationInterrupted, simulate
+from orchestrate.plant.adapter import Plant, open_plant
 
 from test_swap_renamed import foreign_fmu  # noqa: F401  (fixture: the kinematic plant in degrees, other names)
 
@@ -110,8 +110,8 @@ def test_fixed_inputs_loop_on_a_plant_with_algebraic_outputs(built_fmus, variant
 
 
 def test_compiled_engine_uses_the_native_loop_and_matches_stepping_from_python(built_fmus, monkeypatch):
-    from orchestrate.scenario import Scenario
-    from orchestrate.toolchain import run_closed_loop_fmu
+    from orchestrate.scenario.scenario import Scenario
+    from orchestrate.studies.toolchain import run_closed_loop_fmu
 
     sc = Scenario(initial=START, stop_time=3.0, step=1e-3, controller={"type": "dixon", "k": 1.0, "alpha0": 3.0,
                                                                        "alpha1": 0.4})

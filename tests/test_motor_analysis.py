@@ -1,4 +1,4 @@
-"""Analytic motor-stage transfer functions (orchestrate.motor_analysis) against the MotorDriven FMU,
+"""Analytic motor-stage transfer functions (orchestrate.studies.motor_analysis) against the MotorDriven FMU,
 against the state-space model they come from, and the report / CLI.
 """
 
@@ -10,11 +10,11 @@ import control
 import numpy as np
 import pytest
 
-from orchestrate.master import simulate
-from orchestrate.motor_analysis import (MODES, MotorAnalysisError, MotorParams, cli_motor_analysis, mode_state_space,
+from orchestrate.cosim.master import simulate
+from orchestrate.studies.motor_analysis import (MODES, MotorAnalysisError, MotorParams, cli_motor_analysis, mode_state_space,
                                         mode_transfer_functions, motor_interface, run_motor_analysis, wheel_plant,
                                         wheel_transfer_functions)
-from orchestrate.plant import open_plant
+from orchestrate.plant.adapter import open_plant
 
 
 class ConstantVoltage:

@@ -1,4 +1,4 @@
-"""PI current loop (orchestrate.controllers.current_loop): the design meets what it states, the PI
+"""PI current loop (orchestrate.controllers.dynamic.current_loop): the design meets what it states, the PI
 block integrates its law exactly, anti-windup works, and the loop closed on the MotorDriven FMU
 behaves as designed.
 """
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from orchestrate.controllers.current_loop import (RATED_VOLTAGE, CurrentLoopBlock, CurrentLoopDesignError, CurrentPI,
+from orchestrate.controllers.dynamic.current_loop import (RATED_VOLTAGE, CurrentLoopBlock, CurrentLoopDesignError, CurrentPI,
                                                   design_current_pi, loop_margins, rise_time, torque_to_current)
-from orchestrate.master import simulate
-from orchestrate.motor_analysis import MotorParams, mode_transfer_functions, motor_interface
-from orchestrate.plant import open_plant
+from orchestrate.cosim.master import simulate
+from orchestrate.studies.motor_analysis import MotorParams, mode_transfer_functions, motor_interface
+from orchestrate.plant.adapter import open_plant
 
 BANDWIDTH, PHASE_MARGIN, OUTER = 300.0, 60.0, 1.0
 

@@ -1,4 +1,4 @@
-"""orchestrate.linearize on the MotorDriven FMU against the analytic Jacobians of its equations.
+"""orchestrate.plant.linearize on the MotorDriven FMU against the analytic Jacobians of its equations.
 
 The FMU's directional derivatives are CasADi forward-mode AD of the same equations, so the two
 agree to rounding: 1e-6 relative is the brief's bound, the observed error is ~1e-16.
@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from orchestrate.interface import interface_from_dict
-from orchestrate.linearize import LinearizationError, linearize
-from orchestrate.motor_analysis import (MOVING_POINT, PLANT_OUTPUTS, MotorParams, analytic_linearization,
+from orchestrate.plant.interface import interface_from_dict
+from orchestrate.plant.linearize import LinearizationError, linearize
+from orchestrate.studies.motor_analysis import (MOVING_POINT, PLANT_OUTPUTS, MotorParams, analytic_linearization,
                                         motor_interface)
-from orchestrate.plant import open_plant
+from orchestrate.plant.adapter import open_plant
 
 RTOL = 1e-6
 

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from orchestrate.compare import cli_compare
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.gains import DixonGains
-from orchestrate.fmu_safety import check_fmu_archive
-from orchestrate.inspect_fmu import inspect_fmu
-from orchestrate.master import simulate
-from orchestrate.plant import open_plant
-from orchestrate.reference_io import write_dymola_mat
+from orchestrate.results.compare import cli_compare
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.plant.safety import check_fmu_archive
+from orchestrate.plant.inspect_fmu import inspect_fmu
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.reference_io import write_dymola_mat
 
 KIND = {"Kinematic": "kinematic", "RigidBody": "rigid_body", "MotorDriven": "motor_driven",
         "MotorDrivenFlat": "motor_driven"}

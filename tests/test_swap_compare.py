@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from fmpy.util import validate_signal
 
-from orchestrate.compare import CompareError, cli_compare, compare_signals, reference_tube, write_report
-from orchestrate.reference_io import write_cross_check_csv, write_dymola_mat
-from orchestrate.result import SimulationResult
+from orchestrate.results.compare import CompareError, cli_compare, compare_signals, reference_tube, write_report
+from orchestrate.results.reference_io import write_cross_check_csv, write_dymola_mat
+from orchestrate.results.result import SimulationResult
 
 T_REF = np.linspace(0.0, 10.0, 1001)
 Y_REF = np.sin(T_REF)  # range 2: with rel_tol = 0.01 the tube is +-0.02 high

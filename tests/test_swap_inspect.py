@@ -10,8 +10,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from orchestrate.inspect_fmu import cli_inspect, format_report, inspect_fmu
-from orchestrate.interface import interface_from_dict
+from orchestrate.plant.inspect_fmu import cli_inspect, format_report, inspect_fmu
+from orchestrate.plant.interface import interface_from_dict
 
 
 def _var2(name: str, vr: int, causality: str = "local", unit: str = "", variability: str = "", start: str = "") -> str:

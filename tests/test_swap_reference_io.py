@@ -14,9 +14,9 @@ import pytest
 import scipy.io
 from fmpy.util import read_csv
 
-from orchestrate.reference_io import (ReferenceFormatError, read_cross_check_csv, read_dymola_mat, read_mat4,
+from orchestrate.results.reference_io import (ReferenceFormatError, read_cross_check_csv, read_dymola_mat, read_mat4,
                                       read_reference, write_cross_check_csv, write_dymola_mat)
-from orchestrate.result import SimulationResult
+from orchestrate.results.result import SimulationResult
 
 T = np.linspace(0.0, 2.0, 21)
 SIGNALS = {"chassis.x": np.cos(T), "body.phi": np.sin(3 * T) * 1e-7 + 1e3, "u[1]": T ** 2, "a,b": -T}
@@ -203,7 +203,7 @@ def test_out_of_range_row_is_reported(tmp_path):
     mats = read_mat4(p)
     info = mats["dataInfo"].copy()
     info[1, 1] = 7  # x now points to row 7 of data_2, which has 2 rows
-    from orchestrate.reference_io import write_mat4
+    from orchestrate.results.reference_io import write_mat4
 
     write_mat4(p, mats | {"dataInfo": info})
     with pytest.raises(ReferenceFormatError, match="'x' refers to row 7 of data_2, which has 2"):

@@ -14,13 +14,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from orchestrate.build.fmu_writer import write_me_fmu
-from orchestrate.build.frontend import load_explicit_ode
-from orchestrate.build.ode import ExplicitODE, Variable
-from orchestrate.controllers.dixon import DixonRegulator
-from orchestrate.controllers.gains import DixonGains
-from orchestrate.master import simulate
-from orchestrate.plant import PlantError, open_plant
+from orchestrate.compiler.fmu_writer import write_me_fmu
+from orchestrate.compiler.frontend import load_explicit_ode
+from orchestrate.compiler.ode import ExplicitODE, Variable
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import PlantError, open_plant
 
 from conftest import MODELICA_DIR
 

@@ -15,8 +15,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from orchestrate.fmu_safety import FMUSafetyError, check_fmu_archive
-from orchestrate.plant import PlantError
+from orchestrate.plant.safety import FMUSafetyError, check_fmu_archive
+from orchestrate.plant.adapter import PlantError
 
 SO = fmpy.sharedLibraryExtension
 

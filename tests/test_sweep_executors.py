@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrate.benchmark_controllers import dixon_settling_estimate
-from orchestrate.sweep import VOLATILE_FIELDS, SweepError, cli_sweep, make_tasks, run_task, sweep
+from orchestrate.studies.benchmark_controllers import dixon_settling_estimate
+from orchestrate.studies.sweep import VOLATILE_FIELDS, SweepError, cli_sweep, make_tasks, run_task, sweep
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Python co-simulation vs the Modelica closed-loop FMU (orchestrate.toolchain): same scenario,
+"""Python co-simulation vs the Modelica closed-loop FMU (orchestrate.studies.toolchain): same scenario,
 every recorded signal inside the tube; the tube catches a modelling slip; report files; CLI."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from orchestrate.compare import compare_signals
-from orchestrate.scenario import Scenario
-from orchestrate.toolchain import (
+from orchestrate.results.compare import compare_signals
+from orchestrate.scenario.scenario import Scenario
+from orchestrate.studies.toolchain import (
     DEFAULT_ABS_TOL,
     DEFAULT_REL_TOL,
     SIGNALS,

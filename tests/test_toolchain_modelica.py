@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from orchestrate.build.frontend import load_explicit_ode
-from orchestrate.build.pipeline import DEFAULT_MODELS
+from orchestrate.compiler.frontend import load_explicit_ode
+from orchestrate.compiler.pipeline import DEFAULT_MODELS
 from orchestrate.controllers import DixonGains, DixonRegulator
-from orchestrate.scenario import Scenario
-from orchestrate.toolchain import SIGNALS, run_closed_loop_fmu
+from orchestrate.scenario.scenario import Scenario
+from orchestrate.studies.toolchain import SIGNALS, run_closed_loop_fmu
 
 MODELICA = Path(__file__).resolve().parents[1] / "modelica"
 GAINS = [f.name for f in fields(DixonGains)]  # k, alpha0, alpha1, delta_min, phase0

@@ -7,7 +7,7 @@ No I/O and no FMU calls here.
 - :mod:`.dixon`     -- :class:`DixonRegulator`, the oscillator-based kinematic regulator (13)-(17)
 """
 
-from .dixon import (
+from orchestrate.controllers.dixon.regulator import (
     DixonRegulator,
     MeasurementError,
     SetpointError,
@@ -20,8 +20,8 @@ from .dixon import (
     oscillator_rate,
     phase_increment,
 )
-from .gains import DixonGains, GainError, GainWarning
-from .transform import from_zw, input_map, inverse_input_map, pose_error, to_zw
+from orchestrate.controllers.dixon.gains import DixonGains, GainError, GainWarning
+from orchestrate.controllers.dixon.transform import from_zw, input_map, inverse_input_map, pose_error, to_zw
 
 __all__ = [
     "DixonGains",

@@ -1,0 +1,575 @@
+"""FMI 3.0 Model Exchange FMU -> FMI 3.0 or 2.0 Co-Simulation FMU with a fixed-step RK4.
+
+:func:`wrap_cosim` builds a Co-Simulation FMU from an ME FMU written by
+:func:`orchestrate.compiler.fmu_writer.write_me_fmu`: it recompiles the ME FMU's
+(patched) CasADi C sources together with a small hand-written Co-Simulation
+layer, so the CS FMU is self-contained and exposes exactly the ME FMU's
+variables (same names, value references, units, descriptions, start values).
+
+Why not fmu-manipulation-toolbox 2.0's ``FMUContainer`` (tried, FMI 2 and 3): it
+does run an ME FMU inside a CS container, but its integrator is chosen by an
+extra Int32 *input* ``container.solver`` (0 = forward Euler, the default; 1 = RK4),
+read once in ``ExitInitializationMode``, so an importer that does not know to set
+it silently gets Euler; the internal step is fixed in ``resources/container.txt``
+(its ``container.ts_multiplier`` input does not change the ME integration). It
+also drops every unit, replaces the model's description, renames auto-exposed
+parameters ``<fmu>.<name>``, lists exact outputs as InitialUnknowns (fmpy
+validation fails), prints ``[ERROR] Solver configure....`` at each
+instantiation, and for a communication step that is not a multiple of its
+internal step integrates only whole internal steps (outputs lag behind the
+reported ``lastSuccessfulTime``).
+
+Semantics of ``doStep(t, H)``: the inputs (and tunable parameters) set before
+the call are held constant over the step; the states are advanced with the
+classical RK4 in ``n`` equal sub-steps of ``H/n``, where ``n = H/step`` when
+``H`` is a multiple of ``step`` (relative tolerance 1e-9) and
+``n = ceil(H/step)`` otherwise, so the FMU always lands exactly on ``t + H``.
+Sub-step ``i`` starts at ``t + i*H/n`` (no accumulated time round-off).
+The internal step is fixed when the FMU is built (``fixedInternalStepSize``);
+a smaller communication step gives a proportionally smaller RK4 step.
+
+``<ModelStructure>``: ``dependencies`` are computed from the ME FMU's serialized CasADi
+model (:mod:`.dependencies`) by the Co-Simulation reading of the knowns at a communication
+point: time, inputs and (FMI 3) parameters -- not the states, which are not exposed as
+such (no derivatives, no directional derivatives), so an output's list is its direct
+feedthrough; InitialUnknowns depend on the time, inputs and ``initial="exact"`` start values.
+
+The FMI 2 functions that are not Co-Simulation specific (:data:`FMI2_COMMON_C`), the FMI 2
+``modelDescription.xml`` skeleton (:func:`fmi2_description`) and the unpacking of the ME
+FMU (:func:`unpack_me_fmu`) are shared with :mod:`.me2_wrap` (FMI 2.0 Model Exchange).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from orchestrate.compiler.dependencies import (
+    ORACLE,
+    DependencyError,
+    add_fmi2_unknown,
+    fmi2_runtime_knowns,
+    initial_knowns,
+    me_fmu_dependencies,
+    set_fmi3_dependencies,
+)
+from orchestrate.compiler.fmu_writer import (
+    PATCH_MARKER,
+    PLATFORM_FMI2,
+    PLATFORM_FMI3,
+    FMUBuildError,
+    atomic_write_fmu,
+    compile_shared_library,
+    fmi_headers_dir,
+)
+
+__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError",
+           # shared with me2_wrap (FMI 2.0 Model Exchange)
+           "FMI2_COMMON_C", "fmi2_source_head", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml"]
+
+_GENERATION_TOOL = "wmr-cosim cosim_wrap (fixed-step RK4 around the CasADi model)"
+
+
+def rk4_substeps(communication_step: float, step: float) -> int:
+    """Number of RK4 sub-steps the CS FMU takes for one ``doStep`` (mirrors the C code)."""
+    ratio = communication_step / step
+    nearest = float(int(ratio + 0.5))
+    if nearest >= 1.0 and abs(ratio - nearest) <= 1e-9 * ratio:
+        return int(nearest)
+    return max(1, int(-(-ratio // 1)))
+
+
+# --------------------------------------------------------------------------------------
+# C code
+# --------------------------------------------------------------------------------------
+
+_CORE_C = r"""
+/* ---- wmr-cosim cosim_wrap: fixed-step RK4 over the FMI 3 ME functions above ---- */
+#include <math.h>
+#define WMR_NX_ALLOC (N_X > 0 ? N_X : 1)
+
+/* Number of RK4 sub-steps for a communication step H (see rk4_substeps in cosim_wrap.py). */
+static long wmr_cs_substeps(double H, double h) {
+  double ratio = H / h;
+  double nearest = (double)(long)(ratio + 0.5);
+  if (nearest >= 1.0 && fabs(ratio - nearest) <= 1e-9 * ratio) return (long)nearest;
+  nearest = ceil(ratio);
+  return nearest < 1.0 ? 1 : (long)nearest;
+}
+
+#define WMR_EVAL(TT, XX, KK) \
+  if (fmi3SetTime(inst, (TT)) > fmi3Warning || \
+      fmi3SetContinuousStates(inst, (XX), N_X) > fmi3Warning || \
+      fmi3GetContinuousStateDerivatives(inst, (KK), N_X) > fmi3Warning) return fmi3Error
+
+/* Advance the states from t0 to t0 + H, inputs held; leaves the model at (t0 + H, x). */
+static fmi3Status wmr_cs_advance(fmi3Instance inst, double t0, double H) {
+  double x[WMR_NX_ALLOC], xt[WMR_NX_ALLOC], k1[WMR_NX_ALLOC], k2[WMR_NX_ALLOC], k3[WMR_NX_ALLOC],
+         k4[WMR_NX_ALLOC];
+  double hs, t;
+  long n, i;
+  size_t j;
+  if (!(H >= 0.0) || !isfinite(H) || !isfinite(t0)) return fmi3Error;
+  if (H == 0.0) return fmi3SetTime(inst, t0);
+  n = wmr_cs_substeps(H, WMR_CS_STEP);
+  hs = H / (double)n;
+  if (fmi3GetContinuousStates(inst, x, N_X) > fmi3Warning) return fmi3Error;
+  for (i = 0; i < n; ++i) {
+    t = t0 + (double)i * hs;
+    WMR_EVAL(t, x, k1);
+    for (j = 0; j < N_X; ++j) xt[j] = x[j] + 0.5 * hs * k1[j];
+    WMR_EVAL(t + 0.5 * hs, xt, k2);
+    for (j = 0; j < N_X; ++j) xt[j] = x[j] + 0.5 * hs * k2[j];
+    WMR_EVAL(t + 0.5 * hs, xt, k3);
+    for (j = 0; j < N_X; ++j) xt[j] = x[j] + hs * k3[j];
+    WMR_EVAL(t + hs, xt, k4);
+    for (j = 0; j < N_X; ++j) x[j] = x[j] + hs / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    for (j = 0; j < N_X; ++j) if (!isfinite(x[j])) return fmi3Error;
+  }
+  if (fmi3SetTime(inst, t0 + H) > fmi3Warning) return fmi3Error;
+  if (fmi3SetContinuousStates(inst, x, N_X) > fmi3Warning) return fmi3Error;
+  return fmi3OK;
+}
+"""
+
+_FMI3_CS_C = r"""
+/* ---- wmr-cosim cosim_wrap: FMI 3.0 Co-Simulation interface ---- */
+FMI3_Export fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName,
+    fmi3String instantiationToken,
+    fmi3String resourcePath,
+    fmi3Boolean visible,
+    fmi3Boolean loggingOn,
+    fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables,
+    fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage,
+    fmi3IntermediateUpdateCallback intermediateUpdate) {
+  (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
+  (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
+  if (eventModeUsed) return 0;  /* hasEventMode="false" */
+  if (!instantiationToken || strcmp(instantiationToken, WMR_TOKEN) != 0) return 0;
+  return fmi3InstantiateModelExchange(instanceName, instantiationToken, resourcePath, visible,
+                                      loggingOn, instanceEnvironment, logMessage);
+}
+FMI3_Export fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+  (void)instance;
+  return fmi3OK;
+}
+FMI3_Export fmi3Status fmi3DoStep(fmi3Instance instance,
+    fmi3Float64 currentCommunicationPoint,
+    fmi3Float64 communicationStepSize,
+    fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+    fmi3Boolean* eventHandlingNeeded,
+    fmi3Boolean* terminateSimulation,
+    fmi3Boolean* earlyReturn,
+    fmi3Float64* lastSuccessfulTime) {
+  fmi3Status status;
+  (void)noSetFMUStatePriorToCurrentPoint;
+  status = wmr_cs_advance(instance, currentCommunicationPoint, communicationStepSize);
+  if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
+  if (terminateSimulation) *terminateSimulation = fmi3False;
+  if (earlyReturn) *earlyReturn = fmi3False;
+  if (lastSuccessfulTime)
+    *lastSuccessfulTime = status == fmi3OK ? currentCommunicationPoint + communicationStepSize
+                                           : currentCommunicationPoint;
+  return status;
+}
+"""
+
+#: FMI 2.0 functions common to Co-Simulation and Model Exchange, over the (prefixed) FMI 3 ME
+#: functions; needs ``WMR_TOKEN`` and ``WMR_FMI2_TYPE`` (``fmi2CoSimulation`` / ``fmi2ModelExchange``).
+FMI2_COMMON_C = r"""
+/* ---- wmr-cosim cosim_wrap: FMI 2.0 common interface over the (prefixed) FMI 3 ME ---- */
+#include <string.h>
+#include "fmi2Functions.h"
+
+static fmi2Status wmr_status2(fmi3Status s) {
+  switch (s) {
+    case fmi3OK: return fmi2OK;
+    case fmi3Warning: return fmi2Warning;
+    case fmi3Discard: return fmi2Discard;
+    case fmi3Error: return fmi2Error;
+    default: return fmi2Fatal;
+  }
+}
+FMI2_Export const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+FMI2_Export const char* fmi2GetVersion(void) { return fmi2Version; }
+FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                                           const fmi2String categories[]) {
+  (void)c; (void)loggingOn; (void)nCategories; (void)categories;
+  return fmi2OK;
+}
+FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                          fmi2String fmuResourceLocation,
+                                          const fmi2CallbackFunctions* functions, fmi2Boolean visible,
+                                          fmi2Boolean loggingOn) {
+  (void)functions;
+  if (fmuType != WMR_FMI2_TYPE) return NULL;
+  if (!fmuGUID || strcmp(fmuGUID, WMR_TOKEN) != 0) return NULL;
+  return (fmi2Component)fmi3InstantiateModelExchange(instanceName, fmuGUID, fmuResourceLocation,
+                                                     visible, loggingOn, NULL, NULL);
+}
+FMI2_Export void fmi2FreeInstance(fmi2Component c) { fmi3FreeInstance((fmi3Instance)c); }
+FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                                           fmi2Real startTime, fmi2Boolean stopTimeDefined,
+                                           fmi2Real stopTime) {
+  return wmr_status2(fmi3EnterInitializationMode((fmi3Instance)c, toleranceDefined, tolerance, startTime,
+                                                 stopTimeDefined, stopTime));
+}
+FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+  return wmr_status2(fmi3ExitInitializationMode((fmi3Instance)c));
+}
+FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) { return wmr_status2(fmi3Terminate((fmi3Instance)c)); }
+FMI2_Export fmi2Status fmi2Reset(fmi2Component c) { return wmr_status2(fmi3Reset((fmi3Instance)c)); }
+FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   fmi2Real value[]) {
+  return wmr_status2(fmi3GetFloat64((fmi3Instance)c, (const fmi3ValueReference*)vr, nvr, value, nvr));
+}
+FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                   const fmi2Real value[]) {
+  return wmr_status2(fmi3SetFloat64((fmi3Instance)c, (const fmi3ValueReference*)vr, nvr, value, nvr));
+}
+/* The model has Real variables only. */
+FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Integer value[]) {
+  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      fmi2Boolean value[]) {
+  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     fmi2String value[]) {
+  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Integer value[]) {
+  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                      const fmi2Boolean value[]) {
+  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                     const fmi2String value[]) {
+  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
+}
+FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)c; (void)s; return fmi2Error; }
+FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)c; (void)s; return fmi2Error; }
+FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)c; (void)s; return fmi2Error; }
+FMI2_Export fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t* n) {
+  (void)c; (void)s; (void)n; return fmi2Error;
+}
+FMI2_Export fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
+  (void)c; (void)s; (void)b; (void)n; return fmi2Error;
+}
+FMI2_Export fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate* s) {
+  (void)c; (void)b; (void)n; (void)s; return fmi2Error;
+}
+"""
+
+_FMI2_CS_C = r"""
+/* ---- wmr-cosim cosim_wrap: FMI 2.0 Co-Simulation interface ---- */
+FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                                    size_t nUnknown, const fmi2ValueReference vKnown_ref[],
+                                                    size_t nKnown, const fmi2Real dvKnown[],
+                                                    fmi2Real dvUnknown[]) {
+  (void)c; (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+  return fmi2Error;  /* providesDirectionalDerivative="false" */
+}
+FMI2_Export fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                                   const fmi2Integer order[], const fmi2Real value[]) {
+  (void)c; (void)vr; (void)nvr; (void)order; (void)value; return fmi2Error;
+}
+FMI2_Export fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                                    const fmi2Integer order[], fmi2Real value[]) {
+  (void)c; (void)vr; (void)nvr; (void)order; (void)value; return fmi2Error;
+}
+FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                                  fmi2Real communicationStepSize,
+                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+  (void)noSetFMUStatePriorToCurrentPoint;
+  return wmr_status2(wmr_cs_advance((fmi3Instance)c, currentCommunicationPoint, communicationStepSize));
+}
+FMI2_Export fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
+FMI2_Export fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status* value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+FMI2_Export fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer* value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+FMI2_Export fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean* value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+FMI2_Export fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String* value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+"""
+
+# The CasADi wrapper's Co-Simulation stubs ("Not implemented") are renamed out of the way.
+_FMI3_STUBS = (
+    ("FMI3_Export fmi3Instance fmi3InstantiateCoSimulation(", "static fmi3Instance wmr_unused_InstantiateCoSimulation("),
+    ("FMI3_Export fmi3Status fmi3EnterStepMode(", "static fmi3Status wmr_unused_EnterStepMode("),
+    ("FMI3_Export fmi3Status fmi3DoStep(", "static fmi3Status wmr_unused_DoStep("),
+)
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def fmi2_source_head(*, what: str, token: str, fmi2_type: str) -> list[str]:
+    """First lines of an FMI 2 layer's C file: the FMI 3 ME functions get a prefix (and, with
+    ``-fvisibility=hidden``, are not exported); :data:`FMI2_COMMON_C` calls them."""
+    return [f"/* wmr-cosim: {what} */", f"#define WMR_TOKEN {_c_string(token)}",
+            f"#define WMR_FMI2_TYPE {fmi2_type}", "#define FMI3_FUNCTION_PREFIX wmr_me_"]
+
+
+def _cs_source(wrap_text: str, *, fmi_version: int, step: float, token: str, model: str) -> str:
+    head = [f"/* wmr-cosim cosim_wrap: FMI {fmi_version}.0 Co-Simulation, fixed-step RK4, step {step!r} s */",
+            f"#define WMR_CS_STEP {step!r}", f"#define WMR_TOKEN {_c_string(token)}"]
+    if fmi_version == 3:
+        for anchor, replacement in _FMI3_STUBS:
+            if wrap_text.count(anchor) != 1:
+                raise FMUBuildError(f"{model}: cannot find CasADi's CS stub {anchor.split('(')[0].split()[-1]}")
+            wrap_text = wrap_text.replace(anchor, "__attribute__((unused)) " + replacement)
+        return "\n".join(head) + "\n#include <string.h>\n" + wrap_text + _CORE_C + _FMI3_CS_C
+    # FMI 2: the FMI 3 ME functions get a prefix (and hidden visibility), the FMI 2 layer calls them.
+    head = fmi2_source_head(what=f"FMI 2.0 Co-Simulation, fixed-step RK4, step {step!r} s", token=token,
+                            fmi2_type="fmi2CoSimulation") + [f"#define WMR_CS_STEP {step!r}"]
+    return "\n".join(head) + "\n" + wrap_text + _CORE_C + FMI2_COMMON_C + _FMI2_CS_C
+
+
+# --------------------------------------------------------------------------------------
+# modelDescription.xml
+# --------------------------------------------------------------------------------------
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _strip_derivatives(root: ET.Element) -> None:
+    """Drop ``der(x)`` variables and ME-only structure, and the ``dependencies`` (ME semantics)."""
+    variables, structure = root.find("ModelVariables"), root.find("ModelStructure")
+    der_vrs = {e.get("valueReference") for e in structure.findall("ContinuousStateDerivative")}
+    for var in list(variables):
+        if var.get("derivative") is not None:
+            variables.remove(var)
+    for element in list(structure):
+        if element.tag in ("ContinuousStateDerivative", "EventIndicator") or element.get("valueReference") in der_vrs:
+            structure.remove(element)
+        else:
+            element.attrib.pop("dependencies", None)
+            element.attrib.pop("dependenciesKind", None)
+
+
+def _cs3_description(me_root: ET.Element, *, step: float, deps: dict[int, set[int]] | None) -> ET.Element:
+    root = ET.fromstring(ET.tostring(me_root))
+    me = root.find("ModelExchange")
+    ident = me.get("modelIdentifier")
+    cs = ET.Element("CoSimulation", {
+        "modelIdentifier": ident,
+        "canHandleVariableCommunicationStepSize": "true",
+        "fixedInternalStepSize": repr(step),
+        "canGetAndSetFMUState": "false",
+        "canSerializeFMUState": "false",
+        "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false",
+        "hasEventMode": "false",
+        "providesIntermediateUpdate": "false",
+        "mightReturnEarlyFromDoStep": "false",
+    })
+    position = list(root).index(me)
+    root.remove(me)
+    root.insert(position, cs)
+    root.set("generationTool", _GENERATION_TOOL)
+    root.set("generationDateAndTime", _now())
+    experiment = root.find("DefaultExperiment")
+    if experiment is None:
+        experiment = ET.Element("DefaultExperiment")
+        root.insert(list(root).index(root.find("ModelVariables")), experiment)
+    experiment.set("stepSize", repr(step))
+    _strip_derivatives(root)
+    set_fmi3_dependencies(root, deps, states=False)
+    return root
+
+
+def fmi2_description(src: ET.Element, interface: ET.Element, *, tool: str,
+                     experiment: dict[str, str] | None = None) -> tuple[ET.Element, dict[str, int]]:
+    """The FMI 2.0 ``<fmiModelDescription>`` of the FMI 3.0 description ``src`` up to its ``<ModelVariables>``.
+
+    ``interface`` is the ``<CoSimulation>`` or ``<ModelExchange>`` element. Every variable of
+    ``src`` (Float64 only) becomes a ``<ScalarVariable>`` with the same name, value reference,
+    description, causality, variability, initial, unit and start; a ``derivative`` (the
+    state's value reference in FMI 3) becomes the state's 1-based index. Returns the root
+    (``<ModelStructure>`` is the caller's) and ``{value reference: index}``.
+    """
+    attrs = {"fmiVersion": "2.0", "modelName": src.get("modelName"), "guid": src.get("instantiationToken")}
+    if src.get("description"):
+        attrs["description"] = src.get("description")
+    attrs.update({"generationTool": tool, "generationDateAndTime": _now(),
+                  "variableNamingConvention": src.get("variableNamingConvention", "structured")})
+    root = ET.Element("fmiModelDescription", attrs)
+    root.append(interface)
+    units = src.find("UnitDefinitions")
+    if units is not None:
+        root.append(units)  # same <Unit>/<BaseUnit> form in FMI 2.0
+    if experiment:
+        ET.SubElement(root, "DefaultExperiment", experiment)
+    variables = ET.SubElement(root, "ModelVariables")
+    src_vars = list(src.find("ModelVariables"))
+    index = {var.get("valueReference"): position for position, var in enumerate(src_vars, start=1)}
+    for var in src_vars:
+        if var.tag != "Float64":
+            raise FMUBuildError(f"{src.get('modelName')}: FMI 2 wrapper supports Float64 variables only, "
+                                f"not {var.tag} {var.get('name')!r}")
+        sv = ET.SubElement(variables, "ScalarVariable", {
+            k: var.get(k) for k in ("name", "valueReference", "description", "causality", "variability", "initial")
+            if var.get(k) is not None})
+        if var.get("causality") == "independent":
+            sv.set("variability", "continuous")
+        real = ET.SubElement(sv, "Real", {k: var.get(k) for k in ("unit", "start") if var.get(k) is not None})
+        if var.get("derivative") is not None:
+            real.set("derivative", str(index[var.get("derivative")]))
+    return root, {int(vr): i for vr, i in index.items()}
+
+
+def _cs2_description(me_root: ET.Element, *, step: float, deps: dict[int, set[int]] | None) -> ET.Element:
+    src = ET.fromstring(ET.tostring(me_root))
+    _strip_derivatives(src)
+    knowns = {"Output": fmi2_runtime_knowns(src, states=False), "InitialUnknown": initial_knowns(src)}
+    cs = ET.Element("CoSimulation", {
+        "modelIdentifier": src.find("ModelExchange").get("modelIdentifier"),
+        "canHandleVariableCommunicationStepSize": "true",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "false",
+        "canSerializeFMUstate": "false",
+        "providesDirectionalDerivative": "false",
+    })
+    root, index = fmi2_description(src, cs, tool=_GENERATION_TOOL, experiment={"stepSize": repr(step)})
+    structure = ET.SubElement(root, "ModelStructure")
+    for fmi3_tag, fmi2_tag in (("Output", "Outputs"), ("InitialUnknown", "InitialUnknowns")):
+        unknowns = src.find("ModelStructure").findall(fmi3_tag)
+        if unknowns:
+            section = ET.SubElement(structure, fmi2_tag)
+            for unknown in unknowns:
+                add_fmi2_unknown(section, int(unknown.get("valueReference")), index, deps, knowns[fmi3_tag])
+    return root
+
+
+def write_xml(root: ET.Element, path: Path) -> None:
+    tree = ET.ElementTree(root)
+    ET.indent(tree, space="    ")
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+
+
+# --------------------------------------------------------------------------------------
+# Public function
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class UnpackedME:
+    """An ME FMU of :func:`~orchestrate.compiler.fmu_writer.write_me_fmu`, extracted and checked."""
+
+    root: ET.Element  # its FMI 3.0 modelDescription.xml
+    ident: str  # modelIdentifier
+    model: str  # modelName
+    wrap_text: str  # the patched CasADi FMI 3 wrapper (C)
+    model_c: Path  # the CasADi model (C) and its header
+    model_h: Path
+
+
+def unpack_me_fmu(me_fmu: Path, where: Path) -> UnpackedME:
+    """Extract ``me_fmu`` into ``where`` and check it has fmu_writer's patched CasADi sources."""
+    me_fmu = Path(me_fmu)
+    try:
+        with zipfile.ZipFile(me_fmu) as archive:
+            archive.extractall(where)
+    except zipfile.BadZipFile as exc:
+        raise FMUBuildError(f"{me_fmu.name}: not an FMU archive ({exc})") from exc
+    try:
+        me_root = ET.parse(where / "modelDescription.xml").getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise FMUBuildError(f"{me_fmu.name}: unreadable modelDescription.xml ({exc})") from exc
+    me = me_root.find("ModelExchange")
+    if me_root.get("fmiVersion") != "3.0" or me is None:
+        raise FMUBuildError(f"{me_fmu.name}: not an FMI 3.0 Model Exchange FMU")
+    ident, model = me.get("modelIdentifier"), me_root.get("modelName", me_fmu.stem)
+    sources = where / "sources"
+    wrap_c, model_c, model_h = (sources / f"{ident}_wrap.c", sources / f"{ident}.c", sources / f"{ident}.h")
+    if not (wrap_c.is_file() and model_c.is_file() and model_h.is_file()):
+        raise FMUBuildError(f"{model}: {me_fmu.name} has no CasADi sources (not written by write_me_fmu)")
+    wrap_text = wrap_c.read_text()
+    if not wrap_text.startswith(PATCH_MARKER):
+        raise FMUBuildError(f"{model}: {me_fmu.name}'s C wrapper lacks the fmu_writer patches")
+    return UnpackedME(me_root, ident, model, wrap_text, model_c, model_h)
+
+
+def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 1e-3) -> Path:
+    """Write a Co-Simulation FMU (FMI ``fmi_version`` 3 or 2) of ``me_fmu`` at ``out_path``; return ``out_path``.
+
+    ``me_fmu`` must come from :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` (its
+    patched C sources are recompiled). ``step`` is the internal RK4 step in seconds.
+    The CS FMU has the ME FMU's inputs, outputs, parameters (settable before
+    initialisation), units and descriptions; ``der(x)`` variables are not exposed.
+    Built in a temporary directory, validated with fmpy, moved to ``out_path``
+    atomically. Raises :class:`FMUBuildError` on failure.
+    """
+    me_fmu, out_path = Path(me_fmu), Path(out_path)
+    if fmi_version not in (2, 3):
+        raise FMUBuildError(f"{me_fmu.name}: fmi_version must be 2 or 3, not {fmi_version!r}")
+    if not (isinstance(step, (int, float)) and step > 0 and step < float("inf")):
+        raise FMUBuildError(f"{me_fmu.name}: internal step must be a positive number, not {step!r}")
+    step = float(step)
+    if not me_fmu.is_file():
+        raise FMUBuildError(f"{me_fmu.name}: ME FMU not found at {me_fmu}")
+    with tempfile.TemporaryDirectory(prefix=f"wmr-cs{fmi_version}-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        me = unpack_me_fmu(me_fmu, tmp / "me")
+        me_root, ident, model, wrap_text = me.root, me.ident, me.model, me.wrap_text
+        model_c, model_h = me.model_c, me.model_h
+        try:
+            deps = me_fmu_dependencies(tmp / "me" / ORACLE, wrap_text, me_root)
+        except DependencyError as exc:
+            raise FMUBuildError(f"{model}: {exc}") from None
+
+        build = tmp / "build"
+        build.mkdir()
+        cs_c = build / f"{ident}_cs{fmi_version}.c"
+        cs_c.write_text(_cs_source(wrap_text, fmi_version=fmi_version, step=step,
+                                   token=me_root.get("instantiationToken", ""), model=model))
+        for src in (model_c, model_h):
+            (build / src.name).write_bytes(src.read_bytes())
+        library = build / f"{ident}.so"
+        flags = "-O2" if fmi_version == 3 else "-O2 -fvisibility=hidden"
+        compile_shared_library([build / model_c.name, cs_c], library, optimise=flags,
+                               include_dirs=[fmi_headers_dir(), build], model=model)
+
+        description = build / "modelDescription.xml"
+        if fmi_version == 3:
+            write_xml(_cs3_description(me_root, step=step, deps=deps), description)
+            platform = PLATFORM_FMI3
+        else:
+            write_xml(_cs2_description(me_root, step=step, deps=deps), description)
+            platform = PLATFORM_FMI2
+        files = {
+            "modelDescription.xml": description,
+            f"binaries/{platform}/{ident}.so": library,
+            f"sources/{model_c.name}": build / model_c.name,
+            f"sources/{model_h.name}": build / model_h.name,
+            f"sources/{cs_c.name}": cs_c,
+        }
+        return atomic_write_fmu(files, out_path, model=model)

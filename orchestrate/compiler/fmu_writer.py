@@ -1,0 +1,604 @@
+"""Explicit ODE -> FMI 3.0 Model Exchange FMU, through CasADi's ``DaeBuilder`` export.
+
+:func:`write_me_fmu` turns an :class:`~orchestrate.compiler.ode.ExplicitODE`
+``xdot = f(t, x, u, p), y = g(t, x, u, p)`` into an FMI 3.0 Model Exchange FMU:
+CasADi 3.8.2 ``DaeBuilder.export_fmu`` generates the C code of the model, its
+forward/adjoint derivatives and an FMI 3 wrapper; this module then works around
+the defects of that export (each one checked by ``tests/test_fmu_writer_me.py``):
+
+* ``eq()`` (the only way to give DaeBuilder an equation) adds helper variables
+  ``__assign__der(x)__`` whose names break the ``structured`` naming convention:
+  they are local, never computed and never referenced, so they are dropped from
+  ``modelDescription.xml`` (their memory slots stay in the C code, unused).
+* Variables carry ``unit`` but there is no ``<UnitDefinitions>``: added, with the
+  SI base-unit exponents where the unit string can be parsed.
+* Outputs with ``initial="exact"`` (states exposed as outputs) are listed as
+  ``<InitialUnknown>``: the list is rebuilt by the FMI 3.0 rules.
+* The ``dependencies`` lists name only states and inputs: the time (the closed loop's
+  ``delta_d(t)`` depended on "nothing") and the parameters (InitialUnknowns, and by the
+  FMI 3.0.2 rules Outputs and derivatives too) are missing. They are rewritten from the
+  Jacobian sparsity of CasADi's serialized model (:mod:`.dependencies`), after checking
+  that CasADi's lists are ours restricted to the states and inputs.
+* ``fmi3SetTime`` and ``fmi3EnterInitializationMode`` change the time without
+  invalidating the cached evaluation: a time-dependent right-hand side was read
+  stale; ``fmi3Reset`` left the time uninitialised.  Patched in the generated C.
+* The forward/adjoint derivative evaluations pass a null time (read as 0):
+  directional derivatives of a time-dependent model were those at ``t = 0``.
+  Patched to pass the current time. The forward derivative also dropped a seed on the
+  time (vr 0, checked): d(delta_d)/d(time) read 0; patched to pass it. The adjoint
+  (``fmi3GetAdjointDerivative``) still returns no sensitivity for the time.
+* ``fmi3CompletedIntegratorStep`` left ``enterEventMode``/``terminateSimulation``
+  unwritten (garbage for the caller); ``fmi3GetEventIndicators`` returned
+  ``fmi3Fatal`` for a model without event indicators.  Patched.
+* ``compile_fmu`` compiles without optimisation: the shared library is compiled
+  here with gcc and ``optimise`` (default ``-O2``).
+
+Only explicit ODEs are accepted: no algebraic variable is ever created (CasADi
+would expose one as an FMU *input*).  The time is always an explicit independent
+variable named ``time`` (value reference 0).  CasADi's wrapper never computes
+local intermediate variables: whatever must be observable has to be an output.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
+from orchestrate.compiler.ode import ExplicitODE, Variable
+
+__all__ = [
+    "FMUBuildError",
+    "write_me_fmu",
+    "fmi_headers_dir",
+    "compile_shared_library",
+    "atomic_write_fmu",
+    "unit_definition",
+    "PLATFORM_FMI3",
+    "PLATFORM_FMI2",
+    "PATCH_MARKER",
+]
+
+#: Binary directory of the shared library inside an FMI 3 / FMI 2 FMU (Linux x86-64 only).
+PLATFORM_FMI3 = "x86_64-linux"
+PLATFORM_FMI2 = "linux64"
+
+#: Comment written at the top of the patched CasADi wrapper; :mod:`cosim_wrap` checks it.
+PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
+
+_GENERATION_TOOL = f"wmr-cosim fmu_writer (CasADi {ca.__version__} DaeBuilder)"
+
+
+class FMUBuildError(RuntimeError):
+    """An FMU could not be built; the one-line message names the model and the cause."""
+
+
+def fmi_headers_dir() -> Path:
+    """Directory with the FMI 2.0 and 3.0 C headers (the copies shipped with fmpy)."""
+    import fmpy
+
+    path = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (path / "fmi3Functions.h").is_file() or not (path / "fmi2Functions.h").is_file():
+        raise FMUBuildError(f"FMI C headers not found in {path}")
+    return path
+
+
+# --------------------------------------------------------------------------------------
+# Units
+# --------------------------------------------------------------------------------------
+
+_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def _exps(**e: int) -> dict[str, int]:
+    return {k: v for k, v in e.items() if v}
+
+
+# symbol -> (exponents of the SI base units, factor, offset)
+_UNITS: dict[str, tuple[dict[str, int], float, float]] = {
+    "1": ({}, 1.0, 0.0),
+    "kg": (_exps(kg=1), 1.0, 0.0),
+    "g": (_exps(kg=1), 1e-3, 0.0),
+    "m": (_exps(m=1), 1.0, 0.0),
+    "s": (_exps(s=1), 1.0, 0.0),
+    "min": (_exps(s=1), 60.0, 0.0),
+    "h": (_exps(s=1), 3600.0, 0.0),
+    "A": (_exps(A=1), 1.0, 0.0),
+    "K": (_exps(K=1), 1.0, 0.0),
+    "degC": (_exps(K=1), 1.0, 273.15),
+    "mol": (_exps(mol=1), 1.0, 0.0),
+    "cd": (_exps(cd=1), 1.0, 0.0),
+    "rad": (_exps(rad=1), 1.0, 0.0),
+    "deg": (_exps(rad=1), math.pi / 180.0, 0.0),
+    "rev": (_exps(rad=1), 2.0 * math.pi, 0.0),
+    "Hz": (_exps(s=-1), 1.0, 0.0),
+    "N": (_exps(kg=1, m=1, s=-2), 1.0, 0.0),
+    "J": (_exps(kg=1, m=2, s=-2), 1.0, 0.0),
+    "W": (_exps(kg=1, m=2, s=-3), 1.0, 0.0),
+    "Pa": (_exps(kg=1, m=-1, s=-2), 1.0, 0.0),
+    "C": (_exps(A=1, s=1), 1.0, 0.0),
+    "V": (_exps(kg=1, m=2, s=-3, A=-1), 1.0, 0.0),
+    "Ohm": (_exps(kg=1, m=2, s=-3, A=-2), 1.0, 0.0),
+    "S": (_exps(kg=-1, m=-2, s=3, A=2), 1.0, 0.0),
+    "F": (_exps(kg=-1, m=-2, s=4, A=2), 1.0, 0.0),
+    "H": (_exps(kg=1, m=2, s=-2, A=-2), 1.0, 0.0),
+    "Wb": (_exps(kg=1, m=2, s=-2, A=-1), 1.0, 0.0),
+    "T": (_exps(kg=1, s=-2, A=-1), 1.0, 0.0),
+}
+_PREFIXES = {"G": 1e9, "M": 1e6, "k": 1e3, "c": 1e-2, "m": 1e-3, "u": 1e-6, "n": 1e-9}
+_OPERAND = re.compile(r"^([A-Za-z]+)([+-]?\d+)?$")
+
+
+def _parse_operand(text: str) -> tuple[dict[str, int], float, float] | None:
+    if text == "1":
+        return _UNITS["1"]
+    match = _OPERAND.match(text)
+    if not match:
+        return None
+    symbol, exponent = match.group(1), int(match.group(2) or 1)
+    if symbol in _UNITS:
+        exps, factor, offset = _UNITS[symbol]
+    elif symbol[0] in _PREFIXES and symbol[1:] in _UNITS:
+        exps, factor, offset = _UNITS[symbol[1:]]
+        factor *= _PREFIXES[symbol[0]]
+    else:
+        return None
+    if offset and exponent != 1:
+        return None
+    return {k: v * exponent for k, v in exps.items()}, factor**exponent, offset
+
+
+def _parse_unit(unit: str) -> tuple[dict[str, int], float, float] | None:
+    """Modelica unit string (``"m/s2"``, ``"kg.m2"``, ``"N.m/rad"``) -> base-unit exponents, factor, offset."""
+    numerator, _, denominator = unit.replace(" ", "").partition("/")
+    denominator = denominator.strip("()")
+    total: dict[str, int] = {}
+    factor, offset, n_operands = 1.0, 0.0, 0
+    for sign, part in ((1, numerator), (-1, denominator)):
+        if not part:
+            continue
+        for operand in part.split("."):
+            parsed = _parse_operand(operand)
+            if parsed is None:
+                return None
+            exps, f, off = parsed
+            n_operands += 1
+            offset = off
+            for k, v in exps.items():
+                total[k] = total.get(k, 0) + sign * v
+            factor = factor * f if sign > 0 else factor / f
+    if offset and n_operands != 1:
+        return None
+    return {k: v for k, v in total.items() if v}, factor, offset
+
+
+def unit_definition(unit: str, tag: str = "Unit") -> ET.Element:
+    """``<Unit name=...>`` with a ``<BaseUnit>`` when the unit string is understood (FMI 2 and 3 alike)."""
+    element = ET.Element(tag, {"name": unit})
+    parsed = _parse_unit(unit)
+    if parsed is not None:
+        exps, factor, offset = parsed
+        attrs = {k: str(exps[k]) for k in _BASE if k in exps}
+        if factor != 1.0:
+            attrs["factor"] = repr(factor)
+        if offset:
+            attrs["offset"] = repr(offset)
+        ET.SubElement(element, "BaseUnit", attrs)
+    return element
+
+
+# --------------------------------------------------------------------------------------
+# Checks of the ExplicitODE
+# --------------------------------------------------------------------------------------
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
+_C_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def _fail(ode_name: str, cause: str) -> FMUBuildError:
+    return FMUBuildError(f"{ode_name}: {' '.join(cause.split())}")
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Which outputs are states and which are computed."""
+
+    state_outputs: tuple[int, ...]  # indices into ode.outputs that are states
+    computed_outputs: tuple[int, ...]  # indices into ode.outputs computed by g
+
+
+def _check_ode(ode: ExplicitODE) -> _Layout:
+    name = ode.name
+    if not isinstance(ode.rhs, ca.Function):
+        raise _fail(name, "rhs is not a casadi.Function")
+    if not _C_IDENTIFIER.match(ode.model_identifier):
+        raise _fail(name, f"model name {name!r} does not give a C identifier")
+    f = ode.rhs
+    if f.n_in() != 4 or f.n_out() != 2:
+        raise _fail(name, f"rhs must map (t, x, u, p) -> (xdot, y), has {f.n_in()} inputs and {f.n_out()} outputs")
+    expected_in = (1, len(ode.states), len(ode.inputs), len(ode.parameters))
+    for i, n in enumerate(expected_in):
+        if f.numel_in(i) != n or (n and f.size2_in(i) != 1):
+            raise _fail(name, f"rhs input {f.name_in(i)!r} has shape {f.size_in(i)}, expected ({n}, 1)")
+    expected_out = (len(ode.states), len(ode.outputs))
+    for i, n in enumerate(expected_out):
+        if f.numel_out(i) != n or (n and f.size2_out(i) != 1):
+            raise _fail(name, f"rhs output {f.name_out(i)!r} has shape {f.size_out(i)}, expected ({n}, 1)")
+    if not ode.states:
+        raise _fail(name, "the model has no state")
+
+    declared = [*ode.states, *ode.inputs, *ode.parameters]
+    names = [v.name for v in declared]
+    for var in [*declared, *ode.outputs]:
+        if not _NAME.match(var.name):
+            raise _fail(name, f"variable name {var.name!r} is not a structured FMI name")
+        if var.name == "time" or var.name.startswith("der(") or var.name.startswith("__"):
+            raise _fail(name, f"variable name {var.name!r} is reserved")
+        if not math.isfinite(var.start):
+            raise _fail(name, f"start value of {var.name!r} is not finite")
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise _fail(name, f"duplicate variable names {duplicates}")
+    state_names = [v.name for v in ode.states]
+    out_names = [v.name for v in ode.outputs]
+    if len(set(out_names)) != len(out_names):
+        raise _fail(name, "duplicate output names")
+    state_outputs, computed = [], []
+    for i, out in enumerate(ode.outputs):
+        if out.name in state_names:
+            state_outputs.append(i)
+        elif out.name in names:
+            raise _fail(name, f"output {out.name!r} has the name of an input or parameter")
+        else:
+            computed.append(i)
+    _check_state_outputs(ode, state_outputs)
+    return _Layout(tuple(state_outputs), tuple(computed))
+
+
+def _check_state_outputs(ode: ExplicitODE, state_outputs: list[int]) -> None:
+    """An output named like a state must *be* that state: checked at two points."""
+    if not state_outputs:
+        return
+    rng = np.random.default_rng(0)
+    index = {v.name: i for i, v in enumerate(ode.states)}
+    starts = [np.array([v.start for v in vs], dtype=float) for vs in (ode.states, ode.inputs, ode.parameters)]
+    for k in range(2):
+        x, u, p = (s + k * rng.uniform(-1.0, 1.0, s.shape) for s in starts)
+        try:
+            _, y = ode.rhs(0.5 * k, x, u, p)
+        except RuntimeError as exc:
+            raise _fail(ode.name, f"rhs cannot be evaluated: {str(exc).splitlines()[0]}") from exc
+        y = np.asarray(y, dtype=float).ravel()
+        for i in state_outputs:
+            j = index[ode.outputs[i].name]
+            if not abs(y[i] - x[j]) <= 1e-12 * (1.0 + abs(x[j])):
+                raise _fail(ode.name, f"output {ode.outputs[i].name!r} has a state's name but is not that state")
+
+
+# --------------------------------------------------------------------------------------
+# DaeBuilder model
+# --------------------------------------------------------------------------------------
+
+
+def _opts(var: Variable, **extra) -> dict:
+    opts = dict(extra)
+    if var.unit:
+        opts["unit"] = var.unit
+    if var.description:
+        opts["description"] = var.description
+    return opts
+
+
+def _build_dae(ode: ExplicitODE, layout: _Layout) -> ca.DaeBuilder:
+    dae = ca.DaeBuilder(ode.model_identifier)
+    t = dae.add("time", "independent")
+    output_states = {ode.outputs[i].name for i in layout.state_outputs}
+    x = [
+        dae.add(v.name, "output" if v.name in output_states else "local",
+                _opts(v, start=float(v.start), initial="exact"))
+        for v in ode.states
+    ]
+    u = [dae.add(v.name, "input", _opts(v, start=float(v.start))) for v in ode.inputs]
+    # "tunable": DaeBuilder substitutes the values of "fixed" parameters into the generated
+    # code, which would make start values set before initialisation ineffective.
+    p = [dae.add(v.name, "parameter", "tunable", _opts(v, start=float(v.start))) for v in ode.parameters]
+    y = {i: dae.add(ode.outputs[i].name, "output", _opts(ode.outputs[i])) for i in layout.computed_outputs}
+
+    args = [t, ca.vertcat(*x), ca.vertcat(*u), ca.vertcat(*p)]
+    if ode.rhs.is_a("MXFunction"):
+        xdot, yexpr = ode.rhs.call(args, True, False)  # inline the MX graph
+    else:
+        xdot, yexpr = ode.rhs(*args)  # SX function: embedded call
+    for i, xi in enumerate(x):
+        dae.eq(dae.der(xi), xdot[i])
+    for i, yi in y.items():
+        dae.eq(yi, yexpr[i])
+    if dae.nz() or dae.nq():
+        raise _fail(ode.name, f"DaeBuilder made algebraic/quadrature variables {dae.z() + dae.q()}")
+    return dae
+
+
+# --------------------------------------------------------------------------------------
+# modelDescription.xml
+# --------------------------------------------------------------------------------------
+
+_BEFORE_UNITS = ("TypeDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables")
+
+
+def _default_initial(causality: str, variability: str) -> str | None:
+    if causality in ("parameter",) or variability == "constant":
+        return "exact"
+    if causality == "calculatedParameter":
+        return "calculated"
+    if causality in ("output", "local"):
+        return "calculated"
+    return None
+
+
+def _per_second(unit: str) -> str:
+    """The unit of a time derivative: ``m`` -> ``m/s``, ``m/s`` -> ``m/s2``, ``rad/s`` -> ``rad/s2``."""
+    if unit.endswith("/s"):
+        return unit + "2"
+    if unit.endswith("/s2"):
+        return unit[:-1] + "3"
+    return unit + "/s"
+
+
+def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | None, wrap_text: str) -> None:
+    tree = ET.parse(path)
+    root = tree.getroot()
+    root.set("modelName", ode.name)
+    root.set("generationTool", _GENERATION_TOOL)
+    if ode.description:
+        root.set("description", ode.description)
+
+    variables = root.find("ModelVariables")
+    time_vrs = [v.get("valueReference") for v in variables if v.get("causality") == "independent"]
+    if time_vrs != ["0"]:   # the wrapper patch passes the time's seed as d[var_offset[0]]
+        raise _fail(ode.name, f"expected the independent variable at value reference 0, found {time_vrs}")
+    structure = root.find("ModelStructure")
+    if variables is None or structure is None:
+        raise _fail(ode.name, "CasADi's modelDescription.xml has no ModelVariables/ModelStructure")
+
+    # 1. drop eq()'s never-computed helper variables (illegal structured names)
+    referenced = {int(e.get("valueReference")) for e in structure}
+    for var in list(variables):
+        if var.get("name", "").startswith("__assign__"):
+            if int(var.get("valueReference")) in referenced:
+                raise _fail(ode.name, f"helper variable {var.get('name')} is referenced by ModelStructure")
+            variables.remove(var)
+
+    # 2. derivatives carry their state's unit per second and say what they are
+    for der in structure.findall("ContinuousStateDerivative"):
+        dvar = next(v for v in variables if v.get("valueReference") == der.get("valueReference"))
+        state = next(v for v in variables if v.get("valueReference") == dvar.get("derivative"))
+        if state.get("unit") and not dvar.get("unit"):
+            dvar.set("unit", _per_second(state.get("unit")))
+        if not dvar.get("description"):
+            dvar.set("description", f"time derivative of {state.get('name')}")
+
+    # 3. unit definitions
+    units = sorted({v.get("unit") for v in variables if v.get("unit")})
+    if units:
+        unit_defs = ET.Element("UnitDefinitions")
+        unit_defs.extend(unit_definition(u) for u in units)
+        position = next(i for i, child in enumerate(root) if child.tag in _BEFORE_UNITS)
+        root.insert(position, unit_defs)
+
+    # 4. InitialUnknowns by the FMI 3.0 rules (section 2.4.8)
+    by_vr = {int(v.get("valueReference")): v for v in variables}
+
+    def initial_of(v: ET.Element) -> str | None:
+        return v.get("initial") or _default_initial(v.get("causality", "local"), v.get("variability", "continuous"))
+
+    expected: list[int] = []
+    for v in variables:
+        if v.get("causality") == "output" and initial_of(v) in ("approx", "calculated"):
+            expected.append(int(v.get("valueReference")))
+        elif v.get("causality") == "calculatedParameter":
+            expected.append(int(v.get("valueReference")))
+    for der in structure.findall("ContinuousStateDerivative"):
+        der_vr = int(der.get("valueReference"))
+        state = by_vr[int(by_vr[der_vr].get("derivative"))]
+        for v in (state, by_vr[der_vr]):
+            vr = int(v.get("valueReference"))
+            if initial_of(v) in ("approx", "calculated") and vr not in expected:
+                expected.append(vr)
+    existing = {int(e.get("valueReference")): e for e in structure.findall("InitialUnknown")}
+    for element in existing.values():
+        structure.remove(element)
+    for vr in expected:  # keep CasADi's dependencies where it listed the unknown (checked in 5.)
+        structure.append(existing.get(vr, ET.Element("InitialUnknown", {"valueReference": str(vr)})))
+
+    # 5. complete dependencies (time, parameters) from CasADi's serialized model; without it,
+    #    none ("depends on every known"): CasADi's own lists are incomplete
+    deps = model_dependencies(oracle, wrap_text, root) if oracle is not None else None
+    if deps is not None:
+        states_and_inputs = {int(v.get("derivative")) for v in variables if v.get("derivative") is not None}
+        states_and_inputs |= {int(v.get("valueReference")) for v in variables if v.get("causality") == "input"}
+        try:  # CasADi's lists name the states and inputs only: they must be ours restricted to those
+            check_listed(root, deps, dict.fromkeys(("Output", "ContinuousStateDerivative", "InitialUnknown"),
+                                                   states_and_inputs), what="CasADi's modelDescription")
+        except DependencyError as exc:
+            raise _fail(ode.name, str(exc)) from None
+    set_fmi3_dependencies(root, deps)
+
+    ET.indent(tree, space="    ")
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+
+
+# --------------------------------------------------------------------------------------
+# Patches of the generated C wrapper
+# --------------------------------------------------------------------------------------
+
+# (what it fixes, anchor in CasADi's <model>_wrap.c, replacement, expected number of anchors)
+_WRAP_PATCHES: tuple[tuple[str, str, str, int], ...] = (
+    (
+        "fmi3SetTime/EnterInitializationMode keep a stale cached evaluation",
+        "  // Initialize time\n  m->t = time;\n",
+        "  // Initialize time\n  m->t = time;\n  m->up_to_date = 0;  /* wmr-cosim: time changed */\n",
+        1,
+    ),
+    (
+        "fmi3EnterInitializationMode keeps a stale cached evaluation",
+        "  // Initialize time\n  m->t = startTime;\n",
+        "  // Initialize time\n  m->t = startTime;\n  m->up_to_date = 0;  /* wmr-cosim: time changed */\n",
+        1,
+    ),
+    (
+        "derivative evaluations read a null (zero) time",
+        "  m->arg[i++] = 0;  // t\n",
+        "  m->arg[i++] = &m->t;  // t (wmr-cosim: current time, not 0)\n",
+        2,
+    ),
+    (
+        "fmi3GetDirectionalDerivative ignores a seed on the time",
+        "  // Map forward seeds\n  m->arg[i++] = 0;\n",
+        "  // Map forward seeds\n  m->arg[i++] = m->d + var_offset[0];  /* wmr-cosim: the time's seed (vr 0) */\n",
+        1,
+    ),
+    (
+        "fmi3Reset leaves the time uninitialised",
+        "  // Initialize variables\n  for (i = 0; i < SZ_MEM; ++i) m->v[i] = start[i];\n",
+        "  // Initialize variables\n  for (i = 0; i < SZ_MEM; ++i) m->v[i] = start[i];\n"
+        "  m->t = 0;  /* wmr-cosim: was left uninitialised */\n",
+        1,
+    ),
+    (
+        "fmi3CompletedIntegratorStep leaves its output flags unwritten",
+        "  // We should not need this as there are no internal iterations\n  return fmi3OK;\n",
+        "  // We should not need this as there are no internal iterations\n"
+        "  (void)instance;\n  (void)noSetFMUStatePriorToCurrentPoint;\n"
+        "  if (enterEventMode) *enterEventMode = fmi3False;  /* wmr-cosim */\n"
+        "  if (terminateSimulation) *terminateSimulation = fmi3False;  /* wmr-cosim */\n"
+        "  return fmi3OK;\n",
+        1,
+    ),
+    (
+        "fmi3GetEventIndicators fails for a model without event indicators",
+        "#else\n  // No zero crossings\n  return fmi3Fatal;\n#endif\n",
+        "#else\n  // No zero crossings\n  (void)instance;\n  (void)eventIndicators;\n"
+        "  return nEventIndicators == 0 ? fmi3OK : fmi3Error;  /* wmr-cosim */\n#endif\n",
+        1,
+    ),
+    (
+        "fmi3GetDirectionalDerivative is not declared exported",
+        "\nfmi3Status fmi3GetDirectionalDerivative(\n",
+        "\nFMI3_Export fmi3Status fmi3GetDirectionalDerivative(\n",
+        1,
+    ),
+    (
+        "fmi3GetAdjointDerivative is not declared exported",
+        "\nfmi3Status fmi3GetAdjointDerivative(\n",
+        "\nFMI3_Export fmi3Status fmi3GetAdjointDerivative(\n",
+        1,
+    ),
+)
+
+
+def _patch_wrapper(path: Path, ode_name: str) -> None:
+    text = path.read_text()
+    for what, anchor, replacement, count in _WRAP_PATCHES:
+        found = text.count(anchor)
+        if found != count:
+            raise _fail(ode_name, f"cannot patch CasADi's wrapper ({what}): anchor found {found} times, expected {count}")
+        text = text.replace(anchor, replacement)
+    path.write_text(PATCH_MARKER + "\n" + text)
+
+
+# --------------------------------------------------------------------------------------
+# Compilation and packaging
+# --------------------------------------------------------------------------------------
+
+
+def compile_shared_library(sources: list[Path], output: Path, *, optimise: str, include_dirs: list[Path],
+                           defines: dict[str, str] | None = None, model: str = "model") -> Path:
+    """Compile C ``sources`` into the shared library ``output`` with gcc; :class:`FMUBuildError` on failure."""
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise _fail(model, "no C compiler (gcc) on PATH")
+    command = [compiler, *shlex.split(optimise), "-std=gnu99", "-fPIC", "-shared", "-o", str(output)]
+    command += [f"-I{d}" for d in include_dirs]
+    command += [f"-D{k}={v}" for k, v in (defines or {}).items()]
+    command += [str(s) for s in sources] + ["-lm"]
+    try:
+        run = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    except subprocess.TimeoutExpired as exc:
+        raise _fail(model, "gcc timed out after 600 s") from exc
+    if run.returncode != 0 or not output.is_file():
+        lines = [line for line in run.stderr.splitlines() if line.strip()]
+        first = next((line for line in lines if "error" in line.lower()), lines[0] if lines else "no output")
+        raise _fail(model, f"gcc failed: {first}")
+    return output
+
+
+def atomic_write_fmu(files: dict[str, Path], out_path: Path, *, validate: bool = True, model: str = "model") -> Path:
+    """Zip ``{archive name: local file}`` into ``out_path`` atomically (validated with fmpy first)."""
+    from fmpy.validation import validate_fmu
+
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{out_path.stem}.", suffix=".fmu.part", dir=out_path.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+            for arcname in sorted(files, key=lambda n: (n != "modelDescription.xml", n)):
+                archive.write(files[arcname], arcname)
+        if validate:
+            problems = validate_fmu(str(tmp))
+            if problems:
+                raise _fail(model, f"the FMU does not validate ({len(problems)} problems): {problems[0]}")
+        os.chmod(tmp, 0o644)  # mkstemp made it private
+        os.replace(tmp, out_path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out_path
+
+
+def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2") -> Path:
+    """Write ``ode`` as an FMI 3.0 Model Exchange FMU at ``out_path`` and return ``out_path``.
+
+    The FMU carries every variable's unit and description, the model's description,
+    directional (and adjoint) derivatives, and its sources (``sources/``, patched C
+    as compiled; :func:`orchestrate.compiler.cosim_wrap.wrap_cosim` builds on them).
+    ``optimise`` holds the gcc optimisation flags (e.g. ``"-O0"``, ``"-O2"``).
+    The FMU is built in a temporary directory, validated with fmpy, and moved to
+    ``out_path`` atomically. Raises :class:`FMUBuildError` on failure.
+    """
+    if not isinstance(ode, ExplicitODE):
+        raise FMUBuildError(f"write_me_fmu expects an ExplicitODE, got {type(ode).__name__}")
+    layout = _check_ode(ode)
+    ident = ode.model_identifier
+    with tempfile.TemporaryDirectory(prefix=f"wmr-me-{ident}-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        dae = _build_dae(ode, layout)
+        try:
+            with contextlib.chdir(tmp):
+                exported = dae.export_fmu({"no_warning": True})
+        except RuntimeError as exc:
+            raise _fail(ode.name, f"CasADi export_fmu failed: {str(exc).splitlines()[0]}") from exc
+        files = {archive: tmp / local for local, archive in exported.items()}
+        wrap_c, model_c = tmp / f"{ident}_wrap.c", tmp / f"{ident}.c"
+        if not wrap_c.is_file() or not model_c.is_file():
+            raise _fail(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
+        _patch_wrapper(wrap_c, ode.name)
+        oracle = files.get(ORACLE)
+        _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text())
+        library = compile_shared_library([model_c, wrap_c], tmp / f"{ident}.so", optimise=optimise,
+                                         include_dirs=[fmi_headers_dir(), tmp], model=ode.name)
+        files[f"binaries/{PLATFORM_FMI3}/{ident}.so"] = library
+        return atomic_write_fmu(files, out_path, model=ode.name)

@@ -1,0 +1,941 @@
+"""Modelica front end: a Modelica model -> :class:`~orchestrate.compiler.ode.ExplicitODE`.
+
+The model is parsed and flattened by pymoca 0.12, translated to CasADi by pymoca's CasADi
+backend, and the flat DAE ``0 = g(der(x), z, x, u, p, t)`` is solved for
+``[der(x); z]`` by block-lower-triangular (BLT) sorting: a maximum matching of equations to
+unknowns, Tarjan's strongly connected components for the block order, and a symbolic solve
+of every block that is linear in its own unknowns.
+
+Rejected with :class:`ModelicaBuildError` (a one-line message naming the file, the model and
+the equations or construct):
+
+* files that do not parse, unknown names, anything pymoca cannot flatten;
+* structurally singular systems (high-index DAEs such as rigidly coupled inertias, or
+  missing/redundant equations) -- there is no index reduction;
+* nonlinear algebraic loops (a block whose Jacobian depends on its own unknowns);
+* constructs pymoca's CasADi backend mistranslates or rejects: ``noEvent``, ``smooth``,
+  ``pre``/``edge``/``change``/``sample``/``reinit``/``initial``/``terminal``, ``delay``,
+  ``when``, algorithm and initial-equation sections, Modelica functions, arrays and array
+  literals, discrete (Integer/Boolean) variables.
+
+Only the top-level package of the model is loaded (``modelica_dir/WMR/**.mo`` for
+``WMR.Plants.Kinematic``); the Modelica Standard Library is not available.
+
+Parameters: the model's own (top-level) Real parameters whose binding is a literal become
+the ODE's parameters (settable FMU start values). Every other parameter -- one whose binding
+depends on other parameters, a ``final``, Integer or Boolean one, or one inside a component
+-- is substituted symbolically, so it follows the top-level parameters it is bound to but is
+not itself settable. To make a component parameter settable, propagate it
+(``motR(R_a=R_a)``). A start value given by a parameter expression is evaluated at the
+default parameter values.
+
+States, inputs, outputs: the inputs and outputs are the model's top-level ``input`` and
+``output`` variables; the states are the differentiated variables. A component's state that
+a top-level output is an alias of takes the output's name (``x = body.x`` makes the state
+``x``), and states are ordered as the top-level declarations.
+
+Workarounds for pymoca 0.12 with CasADi 3.8 (applied here, nothing is patched globally):
+
+* pymoca maps ``'/'`` to ``MX.__div__``, removed in CasADi 3.8: pymoca's operator table is
+  switched to ``__truediv__`` only while a model is translated (:func:`_pymoca_division`).
+* modifiers on a top-level model's components are mis-scoped by pymoca
+  (``motR(R=R)`` becomes ``motR.R = motR.R``): the model is flattened as the component
+  ``_top`` of a generated wrapper model and the prefix is stripped from the names.
+* pymoca drops the description of variables declared with a derived type
+  (``Units.Voltage v "..."``) and the causality of top-level inputs and outputs of derived
+  types: both are read from the declarations instead (:func:`_declarations`).
+* ``Model.simplify()`` is never called (its variable elimination corrupts models).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import casadi as ca
+
+from orchestrate.compiler.ode import ExplicitODE, Variable
+
+__all__ = ["ModelicaBuildError", "load_explicit_ode", "model_source_files"]
+
+_WRAPPER = "WMRBuildWrapper_"
+_TOP = "_top"
+
+# Operators and functions that pymoca's CasADi backend translates correctly for scalars.
+_OPERATORS = {"+", "-", "*", "/", "^", "<", "<=", ">", ">=", "==", "<>", "!=", "and", "or",
+              "not", "der"}
+_ELEMENTARY = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
+               "exp", "log", "log10", "sqrt", "abs", "sign", "min", "max", "floor", "ceil"}
+# Modelica names that pymoca passes to CasADi verbatim but CasADi spells differently.
+_CASADI_NAMES = {"asin": "arcsin", "acos": "arccos", "atan": "arctan", "atan2": "__arctan2__"}
+_MODELICA_NAMES = {v: k for k, v in _CASADI_NAMES.items()}
+_UNSUPPORTED_CALLS = {
+    "noEvent": "noEvent() (not translated by pymoca's CasADi backend; an if-expression is "
+               "evaluated without events anyway)",
+    "smooth": "smooth() (not translated by pymoca's CasADi backend)",
+    "delay": "delay() (pymoca turns it into an extra input)",
+    "homotopy": "homotopy() (not translated by pymoca's CasADi backend)",
+    "semiLinear": "semiLinear() (not translated by pymoca's CasADi backend)",
+    **{op: f"{op}() (discrete-event operator; the explicit ODE has no events)"
+       for op in ("pre", "edge", "change", "sample", "reinit", "initial", "terminal")},
+}
+
+
+class ModelicaBuildError(ValueError):
+    """A Modelica model cannot be turned into an explicit ODE (one-line message)."""
+
+
+# --------------------------------------------------------------------------------------
+# Loading and parsing
+# --------------------------------------------------------------------------------------
+
+
+def model_source_files(modelica_dir: Path, model_name: str) -> list[Path]:
+    """The ``.mo`` files of the top-level package (or class) of ``model_name``.
+
+    ``WMR.Plants.Kinematic`` -> every ``.mo`` file under ``modelica_dir/WMR/`` (or the
+    single file ``modelica_dir/WMR.mo``), package files first.
+    """
+    modelica_dir = Path(modelica_dir)
+    top = model_name.split(".")[0]
+    directory, single = modelica_dir / top, modelica_dir / f"{top}.mo"
+    if directory.is_dir():
+        files = sorted(directory.rglob("*.mo"),
+                       key=lambda p: (len(p.parts), p.name != "package.mo", p.name))
+    elif single.is_file():
+        files = [single]
+    else:
+        raise ModelicaBuildError(
+            f"{modelica_dir}: model {model_name}: no package directory {top}/ or file {top}.mo")
+    return files
+
+
+def _parse_library(files: list[Path], model_name: str):
+    """Parse every file; return the merged pymoca tree and ``{class full name: file}``."""
+    from pymoca import parser
+
+    tree, class_files = None, {}
+    for path in files:
+        try:
+            modelica_file = parser.parse_text(path.read_text(encoding="utf-8"),
+                                              bypass_cache=True)
+        except parser.ModelicaSyntaxError as exc:
+            line, col = exc.args[1][1:3]
+            raise ModelicaBuildError(f"{path}:{line}:{col}: syntax error (loading model "
+                                     f"{model_name}): {_one_line(exc.args[0])}") from None
+        except Exception as exc:  # pymoca raises NotImplementedError and others
+            raise ModelicaBuildError(f"{path}: cannot parse (loading model {model_name}): "
+                                     f"{type(exc).__name__}: {_one_line(exc)}") from None
+        within = str(modelica_file.within[0]) + "." if modelica_file.within else ""
+        for name, cls in modelica_file.classes.items():
+            for full in _class_names(cls, within + name):
+                class_files.setdefault(full, path)
+        part = parser.file_to_tree(modelica_file)
+        if tree is None:
+            tree = part
+        else:
+            tree.extend(part)
+    return tree, class_files
+
+
+def _class_names(cls, full: str) -> Iterator[str]:
+    yield full
+    for name, sub in cls.classes.items():
+        yield from _class_names(sub, f"{full}.{name}")
+
+
+def _dependency_files(used: set[str], class_files: dict[str, Path],
+                      files: list[Path]) -> list[Path]:
+    """The files defining the used classes and the packages enclosing them, in load order."""
+    deps = set()
+    for name in used:
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):
+            path = class_files.get(".".join(parts[:k]))
+            if path is not None:
+                deps.add(path)
+    return [f for f in files if f in deps]
+
+
+def _find_class(tree, model_name: str):
+    cls = tree
+    for part in model_name.split("."):
+        cls = cls.classes.get(part)
+        if cls is None:
+            return None
+    return cls
+
+
+# --------------------------------------------------------------------------------------
+# Declarations: descriptions and causality, which pymoca's flattening loses
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Decl:
+    comment: str
+    prefixes: list[str]
+    top_level: bool
+    order: int
+
+
+def _declarations(cls, prefix: str = "", out: dict | None = None, used: set | None = None,
+                  depth: int = 0) -> dict:
+    """``{flat name: _Decl}`` for every variable declared in ``cls`` and its components.
+
+    ``used`` collects the full names of the classes visited (the model's dependencies).
+    """
+    from pymoca import ast
+    from pymoca.tree import find_name
+
+    out = {} if out is None else out
+    used = set() if used is None else used
+    used.add(cls.full_name)
+    if depth > 50:
+        return out
+    for ext in cls.extends:
+        base = _lookup(find_name, cls, ext.component)
+        if isinstance(base, ast.Class):
+            _declarations(base, prefix, out, used, depth + 1)
+    for name, sym in cls.symbols.items():
+        full = prefix + name
+        out.setdefault(full, _Decl(sym.comment or "", list(sym.prefixes), not prefix, len(out)))
+        if sym.type.name in ast.Class.BUILTIN:
+            continue
+        typ = _lookup(find_name, cls, sym.type)
+        if not isinstance(typ, ast.Class):
+            continue
+        if typ.type == "type":
+            _declarations(typ, full + ".", {}, used, depth + 1)  # record the type chain
+        else:
+            _declarations(typ, full + ".", out, used, depth + 1)
+    return out
+
+
+def _lookup(find_name, scope, ref):
+    try:
+        return find_name(scope, ref)
+    except Exception:  # unresolved names are reported by flattening
+        return None
+
+
+# --------------------------------------------------------------------------------------
+# Unsupported constructs
+# --------------------------------------------------------------------------------------
+
+
+def _walk_expr(node) -> Iterator:
+    """Yield every expression node below ``node`` (an AST expression or equation)."""
+    from pymoca import ast
+
+    if isinstance(node, (list, tuple)):
+        for n in node:
+            yield from _walk_expr(n)
+        return
+    if not isinstance(node, ast.Node):
+        return
+    yield node
+    if isinstance(node, ast.Expression):
+        if isinstance(node.operator, ast.ComponentRef):
+            yield from _walk_expr(node.operator.indices)
+        yield from _walk_expr(node.operands)
+    elif isinstance(node, ast.IfExpression):
+        yield from _walk_expr(node.conditions)
+        yield from _walk_expr(node.expressions)
+    elif isinstance(node, ast.Array):
+        yield from _walk_expr(node.values)
+    elif isinstance(node, ast.ComponentRef):
+        yield from _walk_expr(node.indices)
+        yield from _walk_expr(node.child)
+    elif isinstance(node, ast.Equation):
+        yield from _walk_expr(node.left)
+        yield from _walk_expr(node.right)
+    elif isinstance(node, (ast.IfEquation, ast.WhenEquation)):
+        yield from _walk_expr(node.conditions)
+        yield from _walk_expr(node.blocks)
+    elif isinstance(node, ast.ForEquation):
+        yield from _walk_expr(node.equations)
+
+
+def _check_supported(flat_class, fail) -> None:
+    """Call ``fail(message)`` for the first construct the front end cannot translate."""
+    from pymoca import ast
+
+    if flat_class.statements or flat_class.initial_statements:
+        fail("unsupported construct: algorithm section")
+    if flat_class.initial_equations:
+        fail("unsupported construct: initial equation section")
+    for name, sym in flat_class.symbols.items():
+        if getattr(sym, "_connector_type", None) is not None:
+            continue
+        if any(d is not None and getattr(d, "value", d) is not None
+               for dims in sym.dimensions for d in dims):
+            fail(f"unsupported construct: array variable '{_strip(name)}'")
+        if sym.type.name in ("Integer", "Boolean") and not (
+                {"parameter", "constant"} & set(sym.prefixes)):
+            fail(f"unsupported construct: discrete {sym.type.name} variable '{_strip(name)}'")
+        if "discrete" in sym.prefixes:
+            fail(f"unsupported construct: discrete variable '{_strip(name)}'")
+        for attr in ("value", "start"):
+            for node in _walk_expr(getattr(sym, attr, None)):
+                if isinstance(node, ast.Array):
+                    fail(f"unsupported construct: array literal in the {attr} of "
+                         f"'{_strip(name)}'")
+                _check_call(node, f"the {attr} of '{_strip(name)}'", fail)
+    for eq in flat_class.equations:
+        where = f"equation '{_equation_text(eq)}'"
+        if isinstance(eq, ast.WhenEquation):
+            fail(f"unsupported construct: when-equation '{_equation_text(eq)}'")
+        for node in _walk_expr(eq):
+            if isinstance(node, ast.WhenEquation):
+                fail(f"unsupported construct: when-equation in {where}")
+            if isinstance(node, ast.Array):
+                fail(f"unsupported construct: array literal in {where}")
+            _check_call(node, where, fail)
+
+
+def _rename_builtins(flat_class) -> None:
+    """Rename ``asin``/``acos``/``atan``/``atan2`` calls to CasADi's ``arcsin``... in place.
+
+    pymoca looks a call up as a method of ``MX``, which has no ``asin``. The flat class is
+    built from a freshly parsed tree, so renaming its nodes affects nothing else.
+    """
+    from pymoca import ast
+
+    nodes = [*_walk_expr(flat_class.equations)]
+    for sym in flat_class.symbols.values():
+        nodes.extend(_walk_expr([getattr(sym, "value", None), getattr(sym, "start", None)]))
+    for node in nodes:
+        if isinstance(node, ast.Expression) and isinstance(node.operator, ast.ComponentRef) \
+                and node.operator.name in _CASADI_NAMES and not node.operator.child:
+            node.operator.name = _CASADI_NAMES[node.operator.name]
+        elif isinstance(node, ast.Expression) and node.operator in _CASADI_NAMES:
+            node.operator = _CASADI_NAMES[node.operator]
+
+
+def _check_call(node, where: str, fail) -> None:
+    from pymoca import ast
+
+    if not isinstance(node, ast.Expression):
+        return
+    op = node.operator.name if isinstance(node.operator, ast.ComponentRef) else node.operator
+    op = op[1:] if isinstance(op, str) and op.startswith(".") else op
+    if op in _OPERATORS or op in _ELEMENTARY:
+        return
+    if op in _UNSUPPORTED_CALLS:
+        fail(f"unsupported construct: {_UNSUPPORTED_CALLS[op]} in {where}")
+    fail(f"unsupported construct: call of function '{op}' (Modelica functions and "
+         f"non-elementary built-ins are not supported) in {where}")
+
+
+# --------------------------------------------------------------------------------------
+# Readable equations for error messages
+# --------------------------------------------------------------------------------------
+
+_PRECEDENCE = {"or": 1, "and": 2, "not": 3, "<": 4, "<=": 4, ">": 4, ">=": 4, "==": 4,
+               "<>": 4, "+": 5, "-": 5, "*": 6, "/": 6, "^": 7}
+
+
+def _strip(name: str) -> str:
+    return name[len(_TOP) + 1:] if name.startswith(_TOP + ".") else name
+
+
+def _expr_text(node, parent_prec: int = 0) -> str:
+    from pymoca import ast
+
+    if isinstance(node, ast.Primary):
+        v = node.value
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return f'"{v}"'
+        return "" if v is None else (f"{v:g}" if isinstance(v, float) else str(v))
+    if isinstance(node, ast.ComponentRef):
+        name = _strip(node.name)
+        idx = [i for ilist in node.indices for i in ilist if i is not None]
+        if idx:
+            name += "[" + ", ".join(_expr_text(i) for i in idx) + "]"
+        for c in node.child:
+            name += "." + _expr_text(c)
+        return name
+    if isinstance(node, ast.Array):
+        return "{" + ", ".join(_expr_text(v) for v in node.values) + "}"
+    if isinstance(node, ast.IfExpression):
+        parts = []
+        for i, (c, e) in enumerate(zip(node.conditions, node.expressions)):
+            parts.append(("if " if i == 0 else "elseif ") + f"{_expr_text(c)} then {_expr_text(e)}")
+        text = " ".join(parts) + f" else {_expr_text(node.expressions[-1])}"
+        return f"({text})" if parent_prec else text
+    if isinstance(node, ast.Function):
+        return f"{node.name}(" + ", ".join(_expr_text(a) for a in node.arguments) + ")"
+    if isinstance(node, ast.Expression):
+        op = node.operator.name if isinstance(node.operator, ast.ComponentRef) else node.operator
+        args = node.operands
+        prec = _PRECEDENCE.get(op.lstrip(".") if isinstance(op, str) else op)
+        if prec is not None and len(args) == 2:
+            sep = " " if prec < 6 else ""
+            text = f"{_expr_text(args[0], prec)}{sep}{op}{sep}{_expr_text(args[1], prec + 1)}"
+        elif prec is not None and len(args) == 1:
+            text = f"{op}{' ' if op == 'not' else ''}{_expr_text(args[0], 8)}"
+            prec = 8
+        else:
+            op = _MODELICA_NAMES.get(str(op), str(op))
+            return f"{_strip(op)}(" + ", ".join(_expr_text(a) for a in args) + ")"
+        return f"({text})" if prec < parent_prec else text
+    return str(node)
+
+
+def _equation_text(eq) -> str:
+    from pymoca import ast
+
+    if isinstance(eq, ast.Equation):
+        return f"{_expr_text(eq.left)} = {_expr_text(eq.right)}"
+    if isinstance(eq, (ast.IfEquation, ast.WhenEquation)):
+        kind = "if" if isinstance(eq, ast.IfEquation) else "when"
+        first = eq.blocks[0][0] if eq.blocks and eq.blocks[0] else None
+        return (f"{kind} {_expr_text(eq.conditions[0])} then "
+                f"{_equation_text(first) if first is not None else ''} ...")
+    if isinstance(eq, ast.ForEquation):
+        return "for ... loop " + "; ".join(_equation_text(e) for e in eq.equations)
+    return _expr_text(eq)
+
+
+def _one_line(msg) -> str:
+    return " ".join(str(msg).split())
+
+
+# --------------------------------------------------------------------------------------
+# Flattening and translation with pymoca
+# --------------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def _pymoca_division():
+    """Map Modelica ``'/'`` to ``MX.__truediv__`` while pymoca translates a model.
+
+    pymoca 0.12 maps it to ``MX.__div__``, which CasADi 3.8 no longer has. The operator
+    table is restored on exit, so nothing leaks out of the translation.
+    """
+    from pymoca.backends.casadi import generator
+
+    old = generator.OP_MAP.get("/")
+    generator.OP_MAP["/"] = "__truediv__"
+    try:
+        yield
+    finally:
+        generator.OP_MAP["/"] = old
+
+
+@dataclass
+class _Dae:
+    """The flat DAE in CasADi SX, names without the wrapper prefix."""
+
+    states: list[str]
+    state_syms: list[ca.SX]
+    der_syms: list[ca.SX]
+    algebraics: list[str]
+    alg_syms: list[ca.SX]
+    params: dict[str, ca.SX]
+    param_bindings: dict[str, ca.SX | float]
+    param_final: dict[str, bool]
+    residuals: list[ca.SX]
+    residual_text: list[str]
+    time: ca.SX
+    starts: dict[str, object] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+    comments: dict[str, str] = field(default_factory=dict)
+
+
+def _translate(tree, model_name: str, fail) -> tuple[object, object]:
+    """Flatten ``model_name`` inside the wrapper; return (flat class, pymoca Generator)."""
+    from pymoca import ast, parser
+    from pymoca.backends.casadi.generator import Generator, GeneratorWalker
+    from pymoca.backends.casadi._options import _merge_default_options
+    from pymoca.tree import flatten
+
+    tree.extend(parser.file_to_tree(parser.parse_text(
+        f"model {_WRAPPER} {model_name} {_TOP}; end {_WRAPPER};", bypass_cache=True)))
+    try:
+        flat_tree = flatten(tree, ast.ComponentRef.from_string(_WRAPPER))
+    except Exception as exc:
+        fail(f"pymoca cannot flatten the model: {type(exc).__name__}: {_one_line(exc)}")
+    flat_class = flat_tree.classes[_WRAPPER]
+    _check_supported(flat_class, fail)
+    _rename_builtins(flat_class)
+    for name, cls in flat_tree.classes.items():
+        if name != _WRAPPER and getattr(cls, "type", "") == "function":
+            fail(f"unsupported construct: Modelica function '{name}'")
+    generator = Generator(flat_tree, _WRAPPER, _merge_default_options(None))
+    try:
+        with _pymoca_division():
+            GeneratorWalker().walk(generator, flat_tree)
+    except Exception as exc:
+        fail(f"pymoca's CasADi backend cannot translate the model: {type(exc).__name__}: "
+             f"{_one_line(exc)}")
+    return flat_class, generator
+
+
+def _to_sx(generator, flat_class, fail) -> _Dae:
+    """Convert pymoca's MX model to SX symbols named without the wrapper prefix."""
+    model = generator.model
+    if model.inputs:
+        fail("unsupported construct: delay() or delayed input " + str(model.inputs[0]))
+    for v in [*model.states, *model.alg_states, *model.parameters]:
+        if v.symbol.size1() * v.symbol.size2() != 1:
+            fail(f"unsupported construct: array variable '{_strip(v.symbol.name())}'")
+        if v.python_type is not float and v not in model.parameters:
+            fail(f"unsupported construct: discrete variable '{_strip(v.symbol.name())}'")
+
+    mx_syms, sx_syms = [model.time], [ca.SX.sym("time")]
+
+    def new(var) -> ca.SX:
+        s = ca.SX.sym(_strip(var.symbol.name()))
+        mx_syms.append(var.symbol)
+        sx_syms.append(s)
+        return s
+
+    states = [_strip(v.symbol.name()) for v in model.states]
+    state_syms = [new(v) for v in model.states]
+    der_syms = [new(v) for v in model.der_states]
+    algebraics = [_strip(v.symbol.name()) for v in model.alg_states]
+    alg_syms = [new(v) for v in model.alg_states]
+    params = {_strip(v.symbol.name()): new(v) for v in model.parameters}
+    consts = {_strip(v.symbol.name()): new(v) for v in model.constants}
+
+    def is_default(val) -> bool:  # pymoca marks an absent start value by its type
+        return type(val).__name__ == "_DefaultValue"
+
+    def is_value(val) -> bool:
+        return val is not None and not (isinstance(val, float) and math.isnan(val))
+
+    # collect every MX expression, convert them all with one expanded Function
+    pending: list[ca.MX] = []
+
+    def later(expr) -> int:
+        pending.append(ca.MX(expr))
+        return len(pending) - 1
+
+    eq_rows = []
+    for eq in flat_class.equations:
+        mx = ca.MX(generator.src[eq])
+        if not mx.is_empty():
+            eq_rows.append((later(ca.vec(mx)), _equation_text(eq)))
+    binding_of = {}
+    for v in [*model.parameters, *model.constants]:
+        name = _strip(v.symbol.name())
+        if isinstance(v.value, ca.MX):
+            binding_of[name] = ("mx", later(v.value))
+        elif is_value(v.value):
+            binding_of[name] = ("num", float(v.value))
+        elif isinstance(v.start, ca.MX):
+            binding_of[name] = ("mx", later(v.start))
+        elif is_value(v.start) and not is_default(v.start):
+            binding_of[name] = ("num", float(v.start))
+        else:
+            fail(f"parameter '{name}' has no value")
+    start_of = {}
+    for v in [*model.states, *model.alg_states]:
+        if is_default(v.start) or not (isinstance(v.start, ca.MX) or is_value(v.start)):
+            continue
+        name = _strip(v.symbol.name())
+        start_of[name] = (("mx", later(v.start)) if isinstance(v.start, ca.MX)
+                          else ("num", float(v.start)))
+
+    f = ca.Function("pymoca_model", mx_syms, pending, {"allow_free": True})
+    if f.has_free():
+        fail("equations reference unknown symbols "
+             + ", ".join(str(s) for s in f.free_mx()))
+    converted = f.expand().call(sx_syms) if pending else []
+
+    def value(entry):
+        kind, val = entry
+        return ca.SX(converted[val]) if kind == "mx" else val
+
+    residuals, texts = [], []
+    for index, text in eq_rows:
+        rows = converted[index]
+        for k in range(rows.numel()):
+            residuals.append(rows[k])
+            texts.append(text)
+    bindings = {name: value(entry) for name, entry in binding_of.items()}
+    starts = {name: value(entry) for name, entry in start_of.items()}
+    # constants are parameters that are never settable
+    params.update(consts)
+    # final, constant and Integer/Boolean parameters are substituted, never settable
+    discrete = {_strip(v.symbol.name()) for v in model.parameters if v.python_type is not float}
+    final = {name: bool(getattr(flat_class.symbols.get(f"{_TOP}.{name}"), "final", False))
+             or name in consts or name in discrete for name in params}
+
+    units, comments = {}, {}
+    for name, sym in flat_class.symbols.items():
+        unit = getattr(sym.unit, "value", None)
+        units[_strip(name)] = "" if unit in (None, "1") else str(unit)
+        comments[_strip(name)] = sym.comment or ""
+    return _Dae(states, state_syms, der_syms, algebraics, alg_syms, params, bindings, final,
+                residuals, texts, sx_syms[0], starts, units, comments)
+
+
+# --------------------------------------------------------------------------------------
+# Structural analysis: matching, over-determined sets, BLT blocks
+# --------------------------------------------------------------------------------------
+
+
+def _max_matching(adj: list[list[int]], n_vars: int) -> list[int]:
+    """Maximum bipartite matching equations -> unknowns; ``match_of_var[v] = eq or -1``."""
+    match_of_var = [-1] * n_vars
+    for e in range(len(adj)):
+        seen = [False] * n_vars
+        # iterative augmenting-path search (depth-first)
+        stack = [(e, iter(adj[e]))]
+        path = []
+        found = False
+        while stack and not found:
+            eq, it = stack[-1]
+            for v in it:
+                if seen[v]:
+                    continue
+                seen[v] = True
+                if match_of_var[v] == -1:
+                    path.append((eq, v))
+                    found = True
+                    break
+                path.append((eq, v))
+                stack.append((match_of_var[v], iter(adj[match_of_var[v]])))
+                break
+            else:
+                stack.pop()
+                if path:
+                    path.pop()
+        if found:
+            for eq, v in path:
+                match_of_var[v] = eq
+    return match_of_var
+
+
+def _overdetermined(adj, match_of_var, n_eqs) -> tuple[list[int], list[int]]:
+    """Equations and unknowns reachable by alternating paths from unmatched equations."""
+    matched_eqs = set(m for m in match_of_var if m >= 0)
+    eq_seen = [e for e in range(n_eqs) if e not in matched_eqs]
+    todo, eqs, vars_ = list(eq_seen), set(eq_seen), set()
+    while todo:
+        e = todo.pop()
+        for v in adj[e]:
+            if v not in vars_:
+                vars_.add(v)
+                m = match_of_var[v]
+                if m >= 0 and m not in eqs:
+                    eqs.add(m)
+                    todo.append(m)
+    return sorted(eqs), sorted(vars_)
+
+
+def _tarjan_blocks(adj, eq_of_var, var_of_eq) -> list[list[int]]:
+    """Strongly connected components of the equation graph, dependencies first.
+
+    Equation ``e`` depends on equation ``eq_of_var[v]`` for every unknown ``v`` it
+    contains other than its own matched unknown.
+    """
+    n = len(adj)
+    index, low, on_stack = [-1] * n, [0] * n, [False] * n
+    stack, blocks, counter = [], [], 0
+    for root in range(n):
+        if index[root] != -1:
+            continue
+        work = [(root, iter(adj[root]))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        while work:
+            e, it = work[-1]
+            advanced = False
+            for v in it:
+                w = eq_of_var[v]
+                if w == e:
+                    continue
+                if index[w] == -1:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack[w] = True
+                    work.append((w, iter(adj[w])))
+                    advanced = True
+                    break
+                if on_stack[w]:
+                    low[e] = min(low[e], index[w])
+            if advanced:
+                continue
+            work.pop()
+            if work:
+                parent = work[-1][0]
+                low[parent] = min(low[parent], low[e])
+            if low[e] == index[e]:
+                block = []
+                while True:
+                    w = stack.pop()
+                    on_stack[w] = False
+                    block.append(w)
+                    if w == e:
+                        break
+                blocks.append(sorted(block))
+    return blocks
+
+
+def _solve(dae: _Dae, known: list[ca.SX], fail) -> dict[str, ca.SX]:
+    """Solve the residuals for ``[der(x); z]``; ``{unknown name: expression in known}``."""
+    unknown_syms = dae.der_syms + dae.alg_syms
+    unknown_names = [f"der({s})" for s in dae.states] + dae.algebraics
+    g = ca.vertcat(*dae.residuals) if dae.residuals else ca.SX(0, 1)
+    w = ca.vertcat(*unknown_syms) if unknown_syms else ca.SX(0, 1)
+    n_eqs, n_vars = g.numel(), w.numel()
+    sp = ca.jacobian(g, w).sparsity() if n_eqs and n_vars else ca.Sparsity(n_eqs, n_vars)
+    # adj: the unknowns an equation can be solved for (structural Jacobian); deps: every
+    # unknown it references, including those inside if-conditions (for the block order)
+    adj = [[] for _ in range(n_eqs)]
+    for r, c in zip(*sp.get_triplet()):
+        adj[r].append(c)
+    index_of = {s.name(): i for i, s in enumerate(unknown_syms)}
+    deps = [sorted({index_of[s.name()] for s in ca.symvar(res) if s.name() in index_of}
+                   | set(adj[e])) for e, res in enumerate(dae.residuals)]
+
+    def eqs_text(eqs, limit=4):
+        shown = "; ".join(f"'{dae.residual_text[e]}'" for e in eqs[:limit])
+        return shown + (f"; ... ({len(eqs)} equations)" if len(eqs) > limit else "")
+
+    match_of_var = _max_matching(adj, n_vars)
+    unmatched_vars = [v for v in range(n_vars) if match_of_var[v] == -1]
+    if n_eqs != n_vars or unmatched_vars:
+        over_eqs, over_vars = _overdetermined(adj, match_of_var, n_eqs)
+        if n_eqs < n_vars and not over_eqs:
+            missing = ", ".join(unknown_names[v] for v in unmatched_vars[:6])
+            fail(f"underdetermined: {n_eqs} equations for {n_vars} unknowns; no equation "
+                 f"determines {missing}")
+        empty = [e for e in over_eqs if not adj[e]]
+        if empty:
+            fail(f"structurally singular DAE: {eqs_text(empty)} "
+                 f"{'involves' if len(empty) == 1 else 'involve'} no unknown, only states, "
+                 f"inputs and parameters (a constraint between states: index > 1, and there "
+                 f"is no index reduction; or a redundant equation)")
+        names = ", ".join(unknown_names[v] for v in over_vars[:6])
+        fail(f"structurally singular DAE: {eqs_text(over_eqs)} over-determine "
+             f"{names or 'nothing'} (index > 1, and there is no index reduction; or "
+             f"missing/redundant equations)")
+
+    var_of_eq = [-1] * n_eqs
+    for v, e in enumerate(match_of_var):
+        var_of_eq[e] = v
+    blocks = _tarjan_blocks(deps, match_of_var, var_of_eq)
+
+    solved_syms, solved_exprs = [], []
+    for block in blocks:
+        vars_ = [var_of_eq[e] for e in block]
+        gb = ca.vertcat(*[dae.residuals[e] for e in block])
+        wb = ca.vertcat(*[unknown_syms[v] for v in vars_])
+        if solved_syms:
+            gb = ca.substitute(gb, ca.vertcat(*solved_syms), ca.vertcat(*solved_exprs))
+        jac = ca.jacobian(gb, wb)
+        if ca.depends_on(jac, wb):
+            names = ", ".join(unknown_names[v] for v in vars_[:6])
+            fail(f"nonlinear algebraic {'loop' if len(block) > 1 else 'equation'} in "
+                 f"{names}: {eqs_text(block)}; only blocks linear in their unknowns are "
+                 f"solved")
+        g0 = ca.substitute(gb, wb, ca.SX.zeros(wb.shape))
+        if len(block) == 1:
+            sol = -g0 / jac
+        else:
+            sol = ca.solve(jac, -g0)
+        solved_syms.extend(unknown_syms[v] for v in vars_)
+        solved_exprs.extend(sol[i] for i in range(len(vars_)))
+    by_sym = {}
+    for s, e in zip(solved_syms, solved_exprs):
+        by_sym[s.name()] = e
+    leftover = set()
+    for e in solved_exprs:
+        leftover |= {s.name() for s in ca.symvar(e)} - {k.name() for k in known}
+    if leftover:  # cannot happen for a correct BLT order; guard the invariant
+        fail("internal error: unsolved symbols " + ", ".join(sorted(leftover)))
+    return {name: by_sym[sym.name()] for name, sym in zip(unknown_names, unknown_syms)}
+
+
+# --------------------------------------------------------------------------------------
+# Public entry point
+# --------------------------------------------------------------------------------------
+
+
+def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
+    """Load ``model_name`` (e.g. ``"WMR.Plants.Kinematic"``) from ``modelica_dir``.
+
+    Returns the model as :class:`ExplicitODE` ``xdot = f(t, x, u, p)``,
+    ``y = g(t, x, u, p)`` with the Modelica inputs, outputs, states and settable
+    parameters. Raises :class:`ModelicaBuildError` with a one-line message otherwise.
+    """
+    modelica_dir = Path(modelica_dir)
+    files = model_source_files(modelica_dir, model_name)
+    tree, class_files = _parse_library(files, model_name)
+    model_file = class_files.get(model_name)
+    cls = _find_class(tree, model_name)
+    if cls is None or model_file is None:
+        raise ModelicaBuildError(f"{files[0]}: model {model_name} not found")
+    if cls.type not in ("model", "block", "class"):
+        raise ModelicaBuildError(f"{model_file}: {model_name} is a {cls.type}, not a model")
+
+    def fail(msg: str):
+        raise ModelicaBuildError(f"{model_file}: model {model_name}: {_one_line(msg)}")
+
+    used: set[str] = set()
+    decls = _declarations(cls, used=used)
+    flat_class, generator = _translate(tree, model_name, fail)
+    dae = _to_sx(generator, flat_class, fail)
+    top = sorted((n for n, d in decls.items() if d.top_level), key=lambda n: decls[n].order)
+    inputs = [n for n in top if "input" in decls[n].prefixes]
+    outputs = [n for n in top if "output" in decls[n].prefixes]
+
+    input_syms = _take_inputs(dae, inputs, fail)
+    settable = [n for n in top if n in dae.params and isinstance(dae.param_bindings[n], float)
+                and not dae.param_final[n]]
+    params = _ParameterSubstitution(dae, settable, fail)
+    dae.residuals = params.substitute(dae.residuals)
+    solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols], fail)
+
+    # outputs: states, inputs or solved algebraics
+    exprs = dict(zip(dae.states, dae.state_syms))
+    exprs.update(zip(inputs, input_syms))
+    exprs.update({n: solution[n] for n in dae.algebraics})
+    for n in outputs:
+        if n not in exprs:
+            fail(f"output '{n}' is not a Real variable of the model")
+    names, order = _name_and_order_states(dae, outputs, exprs, decls)
+
+    def var(name: str, flat: str, start=None) -> Variable:
+        d = decls.get(flat)
+        desc = d.comment if d is not None and d.comment else dae.comments.get(flat, "")
+        if start is None:
+            start = dae.starts.get(flat, 0.0)
+        return Variable(name=name, unit=dae.units.get(flat, ""), description=desc,
+                        start=params.evaluate(start, f"the start value of '{flat}'"))
+
+    states = []
+    for i in order:
+        own, name = dae.states[i], names[i]
+        if name == own:
+            states.append(var(name, own))
+        else:  # an output alias: its declaration, the state's start unless it has its own
+            v = var(name, name, dae.starts.get(name, dae.starts.get(own, 0.0)))
+            states.append(v if v.description else var(name, own, v.start))
+    state_start = {v.name: v.start for v in states}
+
+    x_vec = _column([dae.state_syms[i] for i in order])
+    u_vec, p_vec = _column(input_syms), _column(params.symbols)
+    xdot_vec = _column([solution[f"der({dae.states[i]})"] for i in order])
+    y_vec = _column([exprs[n] for n in outputs])
+    rhs = ca.Function("rhs", [dae.time, x_vec, u_vec, p_vec], [xdot_vec, y_vec],
+                      ["t", "x", "u", "p"], ["xdot", "y"])
+    return ExplicitODE(
+        name=model_name,
+        description=cls.comment or "",
+        states=states,
+        inputs=[var(n, n) for n in inputs],
+        outputs=[var(n, n, state_start.get(n)) for n in outputs],
+        parameters=[var(n, n, dae.param_bindings[n]) for n in settable],
+        rhs=rhs,
+        time_dependent=bool(ca.depends_on(ca.vertcat(xdot_vec, y_vec), dae.time)),
+        source_files=[str(f) for f in _dependency_files(used, class_files, files)],
+    )
+
+
+def _column(items: list[ca.SX]) -> ca.SX:
+    return ca.vertcat(*items) if items else ca.SX(0, 1)
+
+
+def _take_inputs(dae: _Dae, inputs: list[str], fail) -> list[ca.SX]:
+    """Remove the top-level inputs from the algebraic unknowns; return their symbols."""
+    for n in inputs:
+        if n not in dae.algebraics:
+            fail(f"input '{n}' is differentiated or not a scalar Real variable")
+    syms = [dae.alg_syms[dae.algebraics.index(n)] for n in inputs]
+    keep = [i for i, n in enumerate(dae.algebraics) if n not in inputs]
+    dae.algebraics = [dae.algebraics[i] for i in keep]
+    dae.alg_syms = [dae.alg_syms[i] for i in keep]
+    return syms
+
+
+def _name_and_order_states(dae: _Dae, outputs: list[str], exprs: dict[str, ca.SX],
+                           decls: dict) -> tuple[list[str], list[int]]:
+    """Name each component state after the top-level output that is an alias of it
+    (``x = body.x`` -> state ``x``); order the states as the top-level declarations."""
+    names = list(dae.states)
+    for n in outputs:
+        e = exprs[n]
+        if not e.is_symbolic():
+            continue
+        for i, s in enumerate(dae.state_syms):
+            if ca.is_equal(e, s) and "." in names[i] and n not in names:
+                names[i] = n
+    top_order = {n: d.order for n, d in decls.items() if d.top_level}
+    order = sorted(range(len(names)), key=lambda i: top_order.get(names[i], len(decls) + i))
+    return names, order
+
+
+class _ParameterSubstitution:
+    """Settable parameters as symbols; every other parameter substituted by its binding."""
+
+    def __init__(self, dae: _Dae, settable: list[str], fail):
+        self.symbols = [dae.params[n] for n in settable]
+        self.defaults = [float(dae.param_bindings[n]) for n in settable]
+        values = _parameter_expressions(dae, settable, fail)
+        others = [n for n in dae.params if n not in settable]
+        self._syms = [dae.params[n] for n in others]
+        self._exprs = [values[n] for n in others]
+        self._fail = fail
+
+    def substitute(self, exprs: list[ca.SX]) -> list[ca.SX]:
+        if not self._syms or not exprs:
+            return list(exprs)
+        return list(ca.substitute([ca.SX(e) for e in exprs], self._syms, self._exprs))
+
+    def evaluate(self, value, what: str) -> float:
+        """A start value (number or parameter expression) at the default parameter values."""
+        if not isinstance(value, ca.SX):
+            return float(value)
+        e = self.substitute([value])[0]
+        free = {s.name() for s in ca.symvar(e)} - {s.name() for s in self.symbols}
+        if free:
+            self._fail(f"{what} depends on the variable(s) {', '.join(sorted(free))}")
+        f = ca.Function("start", [_column(self.symbols)], [e])
+        return float(f(ca.DM(self.defaults) if self.defaults else ca.DM(0, 1)))
+
+
+def _parameter_expressions(dae: _Dae, settable: list[str], fail) -> dict[str, ca.SX]:
+    """Every parameter as an expression of the settable ones (bindings substituted)."""
+    settable_syms = {dae.params[n].name() for n in settable}
+    name_of = {s.name(): n for n, s in dae.params.items()}
+    values: dict[str, ca.SX] = {n: dae.params[n] for n in settable}
+    visiting: set[str] = set()
+
+    def value(n: str) -> ca.SX:
+        if n in values:
+            return values[n]
+        if n in visiting:
+            fail(f"parameter '{n}' is bound to itself through other parameters")
+        visiting.add(n)
+        b = dae.param_bindings[n]
+        if isinstance(b, float):
+            result = ca.SX(b)
+        else:
+            deps = [s for s in ca.symvar(b) if s.name() not in settable_syms]
+            for s in deps:
+                if s.name() not in name_of:
+                    fail(f"the binding of parameter '{n}' depends on the variable "
+                         f"'{s.name()}'")
+            result = ca.substitute(b, ca.vertcat(*deps), ca.vertcat(
+                *[value(name_of[s.name()]) for s in deps])) if deps else b
+        visiting.discard(n)
+        values[n] = result
+        return result
+
+    for n in dae.params:
+        value(n)
+    return values

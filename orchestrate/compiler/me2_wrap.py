@@ -1,0 +1,232 @@
+"""FMI 3.0 Model Exchange FMU -> FMI 2.0 Model Exchange FMU (the same model, FMI 2 calls).
+
+:func:`wrap_me2` builds an FMI 2.0 ME FMU from an ME FMU written by
+:func:`orchestrate.compiler.fmu_writer.write_me_fmu`, the way
+:func:`~orchestrate.compiler.cosim_wrap.wrap_cosim` builds the FMI 2.0 CS one: the ME FMU's
+patched CasADi C sources are recompiled with their FMI 3 functions prefixed (``wmr_me_``,
+hidden) under a hand-written FMI 2.0 layer that calls them -- the functions common to CS
+and ME (:data:`~orchestrate.compiler.cosim_wrap.FMI2_COMMON_C`) and the ME ones below. So the
+equations and their compiled code are those of the ME3 FMU: derivatives and outputs are
+bit-identical.
+
+The layer is a thin translation; what it relies on from the patched FMI 3 wrapper:
+
+* ``fmi2SetTime`` is ``fmi3SetTime``, which (patched in fmu_writer) drops the cached
+  evaluation, and ``fmi2SetupExperiment(startTime)`` is ``fmi3EnterInitializationMode``
+  (sets the time, same patch): a time-dependent right-hand side sees the FMI 2 time.
+  Start values may be set between ``fmi2SetupExperiment`` and
+  ``fmi2EnterInitializationMode`` (CasADi's ``fmi3EnterInitializationMode`` only sets
+  the time).
+* No events: ``fmi2NewDiscreteStates`` (``fmi3UpdateDiscreteStates``) reports
+  ``newDiscreteStatesNeeded = false``, ``nextEventTimeDefined = false``;
+  ``fmi2CompletedIntegratorStep`` reports ``enterEventMode = terminateSimulation = false``;
+  there are 0 event indicators (a model with event indicators is refused).
+* ``fmi2GetDirectionalDerivative`` is ``fmi3GetDirectionalDerivative`` (patched to the
+  current time); ``providesDirectionalDerivative`` follows the ME3 FMU's flag.
+* The state-vector functions check that the caller's length is the number of states
+  (CasADi's ``fmi3GetContinuousStateDerivatives`` ignores it).
+* FMU state get/set/serialize: ``fmi2Error`` (``canGetAndSetFMUstate="false"``).
+
+``modelDescription.xml``: every variable of the ME3 FMU (name, value reference, unit,
+description, start, ``der(x)`` with ``derivative`` = the state's 1-based index), and a
+``<ModelStructure>`` whose ``dependencies`` follow the FMI 2.0 definition of the knowns:
+inputs, continuous states and time for ``<Outputs>`` and ``<Derivatives>``; inputs,
+``initial="exact"`` variables (states' and parameters' start values) and time for
+``<InitialUnknowns>``. They are computed, as the ME3 FMU's, from the structural Jacobians
+of the ME FMU's serialized CasADi model (``extra/org.casadi.fmi-ls-serialization/oracle.casadi``,
+:mod:`.dependencies`), checked against the ME3 FMU's FMI 3 lists; without that file,
+``dependencies`` are left out (the FMI 2 reading is then "depends on every known").
+"""
+
+from __future__ import annotations
+
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from orchestrate.compiler.cosim_wrap import FMI2_COMMON_C, fmi2_description, fmi2_source_head, unpack_me_fmu, write_xml
+from orchestrate.compiler.dependencies import (ORACLE, DependencyError, add_fmi2_unknown, fmi2_runtime_knowns, initial_knowns,
+                           me_fmu_dependencies)
+from orchestrate.compiler.fmu_writer import PLATFORM_FMI2, FMUBuildError, atomic_write_fmu, compile_shared_library, fmi_headers_dir
+
+__all__ = ["wrap_me2", "FMUBuildError"]
+
+_GENERATION_TOOL = "wmr-cosim me2_wrap (FMI 2.0 Model Exchange around the CasADi model)"
+
+# --------------------------------------------------------------------------------------
+# C code
+# --------------------------------------------------------------------------------------
+
+_FMI2_ME_C = r"""
+/* ---- wmr-cosim me2_wrap: FMI 2.0 Model Exchange interface ---- */
+FMI2_Export fmi2Status fmi2EnterEventMode(fmi2Component c) {
+  return wmr_status2(fmi3EnterEventMode((fmi3Instance)c));
+}
+FMI2_Export fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* eventInfo) {
+  fmi3Boolean needed = fmi3False, terminate = fmi3False, nominals = fmi3False, values = fmi3False,
+              timeDefined = fmi3False;
+  fmi3Float64 nextTime = 0.0;
+  fmi3Status status = fmi3UpdateDiscreteStates((fmi3Instance)c, &needed, &terminate, &nominals, &values,
+                                               &timeDefined, &nextTime);
+  if (!eventInfo) return fmi2Error;
+  eventInfo->newDiscreteStatesNeeded = needed ? fmi2True : fmi2False;
+  eventInfo->terminateSimulation = terminate ? fmi2True : fmi2False;
+  eventInfo->nominalsOfContinuousStatesChanged = nominals ? fmi2True : fmi2False;
+  eventInfo->valuesOfContinuousStatesChanged = values ? fmi2True : fmi2False;
+  eventInfo->nextEventTimeDefined = timeDefined ? fmi2True : fmi2False;
+  eventInfo->nextEventTime = timeDefined ? nextTime : 0.0;
+  return wmr_status2(status);
+}
+FMI2_Export fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+  return wmr_status2(fmi3EnterContinuousTimeMode((fmi3Instance)c));
+}
+FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                                   fmi2Boolean* enterEventMode, fmi2Boolean* terminateSimulation) {
+  fmi3Boolean event = fmi3False, terminate = fmi3False;
+  fmi3Status status = fmi3CompletedIntegratorStep((fmi3Instance)c, noSetFMUStatePriorToCurrentPoint ? fmi3True : fmi3False,
+                                                  &event, &terminate);
+  if (enterEventMode) *enterEventMode = event ? fmi2True : fmi2False;
+  if (terminateSimulation) *terminateSimulation = terminate ? fmi2True : fmi2False;
+  return wmr_status2(status);
+}
+FMI2_Export fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+  return wmr_status2(fmi3SetTime((fmi3Instance)c, time));
+}
+FMI2_Export fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+  if (nx != N_X) return fmi2Error;
+  return wmr_status2(fmi3SetContinuousStates((fmi3Instance)c, x, nx));
+}
+FMI2_Export fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+  if (nx != N_X) return fmi2Error;
+  return wmr_status2(fmi3GetContinuousStates((fmi3Instance)c, x, nx));
+}
+FMI2_Export fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
+  if (nx != N_X) return fmi2Error;
+  return wmr_status2(fmi3GetContinuousStateDerivatives((fmi3Instance)c, derivatives, nx));
+}
+FMI2_Export fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
+  if (nx != N_X) return fmi2Error;
+  return wmr_status2(fmi3GetNominalsOfContinuousStates((fmi3Instance)c, x_nominal, nx));
+}
+FMI2_Export fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
+  return wmr_status2(fmi3GetEventIndicators((fmi3Instance)c, eventIndicators, ni));
+}
+FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                                    size_t nUnknown, const fmi2ValueReference vKnown_ref[],
+                                                    size_t nKnown, const fmi2Real dvKnown[],
+                                                    fmi2Real dvUnknown[]) {
+#if WMR_DIRECTIONAL
+  return wmr_status2(fmi3GetDirectionalDerivative((fmi3Instance)c, (const fmi3ValueReference*)vUnknown_ref, nUnknown,
+                                                  (const fmi3ValueReference*)vKnown_ref, nKnown, dvKnown, nKnown,
+                                                  dvUnknown, nUnknown));
+#else
+  (void)c; (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+  return fmi2Error;  /* providesDirectionalDerivative="false" */
+#endif
+}
+"""
+
+
+def _me2_source(wrap_text: str, *, token: str, directional: bool) -> str:
+    head = fmi2_source_head(what="FMI 2.0 Model Exchange", token=token, fmi2_type="fmi2ModelExchange")
+    head.append(f"#define WMR_DIRECTIONAL {int(directional)}")
+    return "\n".join(head) + "\n" + wrap_text + FMI2_COMMON_C + _FMI2_ME_C
+
+
+# --------------------------------------------------------------------------------------
+# modelDescription.xml
+# --------------------------------------------------------------------------------------
+
+
+def _me2_description(me_root: ET.Element, deps: dict[int, set[int]] | None) -> ET.Element:
+    src = ET.fromstring(ET.tostring(me_root))
+    me = src.find("ModelExchange")
+    model = src.get("modelName")
+    fmi3_structure = src.find("ModelStructure")
+    if fmi3_structure.findall("EventIndicator"):
+        raise FMUBuildError(f"{model}: the FMI 2 ME wrapper supports models without event indicators only")
+    directional = me.get("providesDirectionalDerivatives", "false")
+    interface = ET.Element("ModelExchange", {
+        "modelIdentifier": me.get("modelIdentifier"),
+        "completedIntegratorStepNotNeeded": "true",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "false",
+        "canSerializeFMUstate": "false",
+        "providesDirectionalDerivative": directional,
+    })
+    experiment = src.find("DefaultExperiment")
+    root, index = fmi2_description(src, interface, tool=_GENERATION_TOOL,
+                                   experiment=None if experiment is None else dict(experiment.attrib))
+    root.set("numberOfEventIndicators", "0")
+
+    variables = {int(v.get("valueReference")): v for v in src.find("ModelVariables")}
+    runtime = fmi2_runtime_knowns(src)      # Outputs, Derivatives (FMI 2.0, 2.2.8)
+    initial = initial_knowns(src)           # InitialUnknowns
+
+    def unknown(section: ET.Element, vr: int, knowns: set[int]) -> None:
+        add_fmi2_unknown(section, vr, index, deps, knowns)
+
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = [vr for vr, v in variables.items() if v.get("causality") == "output"]
+    if outputs:
+        section = ET.SubElement(structure, "Outputs")
+        for vr in sorted(outputs, key=index.get):
+            unknown(section, vr, runtime)
+    section = ET.SubElement(structure, "Derivatives")  # in the state order of the C code
+    for element in fmi3_structure.findall("ContinuousStateDerivative"):
+        unknown(section, int(element.get("valueReference")), runtime)
+    initial_unknowns = [int(e.get("valueReference")) for e in fmi3_structure.findall("InitialUnknown")]
+    if initial_unknowns:
+        section = ET.SubElement(structure, "InitialUnknowns")
+        for vr in sorted(initial_unknowns, key=index.get):
+            unknown(section, vr, initial)
+    return root
+
+
+# --------------------------------------------------------------------------------------
+# Public function
+# --------------------------------------------------------------------------------------
+
+
+def wrap_me2(me_fmu: Path, out_path: Path) -> Path:
+    """Write an FMI 2.0 Model Exchange FMU of ``me_fmu`` at ``out_path``; return ``out_path``.
+
+    ``me_fmu`` must come from :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` (its
+    patched C sources are recompiled). The FMU has all the ME FMU's variables (with
+    ``der(x)``), units, descriptions and directional derivatives. Built in a temporary
+    directory, validated with fmpy, moved to ``out_path`` atomically. Raises
+    :class:`FMUBuildError` on failure.
+    """
+    me_fmu, out_path = Path(me_fmu), Path(out_path)
+    if not me_fmu.is_file():
+        raise FMUBuildError(f"{me_fmu.name}: ME FMU not found at {me_fmu}")
+    with tempfile.TemporaryDirectory(prefix="wmr-me2-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        me = unpack_me_fmu(me_fmu, tmp / "me")
+        try:
+            deps = me_fmu_dependencies(tmp / "me" / ORACLE, me.wrap_text, me.root)
+        except DependencyError as exc:
+            raise FMUBuildError(f"{me.model}: {exc}") from None
+        description = _me2_description(me.root, deps)
+        directional = description.find("ModelExchange").get("providesDirectionalDerivative") == "true"
+
+        build = tmp / "build"
+        build.mkdir()
+        me2_c = build / f"{me.ident}_me2.c"
+        me2_c.write_text(_me2_source(me.wrap_text, token=me.root.get("instantiationToken", ""),
+                                     directional=directional))
+        for src in (me.model_c, me.model_h):
+            (build / src.name).write_bytes(src.read_bytes())
+        library = build / f"{me.ident}.so"
+        compile_shared_library([build / me.model_c.name, me2_c], library, optimise="-O2 -fvisibility=hidden",
+                               include_dirs=[fmi_headers_dir(), build], model=me.model)
+        write_xml(description, build / "modelDescription.xml")
+        files = {
+            "modelDescription.xml": build / "modelDescription.xml",
+            f"binaries/{PLATFORM_FMI2}/{me.ident}.so": library,
+            f"sources/{me.model_c.name}": build / me.model_c.name,
+            f"sources/{me.model_h.name}": build / me.model_h.name,
+            f"sources/{me2_c.name}": me2_c,
+        }
+        return atomic_write_fmu(files, out_path, model=me.model)

@@ -1,0 +1,198 @@
+"""Incremental build of the plant FMUs: Modelica -> ExplicitODE -> ME3, ME2, CS3 and CS2 FMUs.
+
+For every model ``<Short>`` (see :data:`DEFAULT_MODELS`) :func:`build_all` writes
+``out_dir/<Short>_ME3.fmu`` (FMI 3.0 Model Exchange, :func:`~.fmu_writer.write_me_fmu`),
+``<Short>_ME2.fmu`` (FMI 2.0 Model Exchange, the same compiled model, :func:`~.me2_wrap.wrap_me2`),
+``<Short>_CS3.fmu`` and ``<Short>_CS2.fmu`` (FMI 3.0 / 2.0 Co-Simulation with a fixed-step
+RK4 of :data:`COSIM_STEP` seconds, :func:`~.cosim_wrap.wrap_cosim`).
+
+Incremental: ``out_dir/.build/<Short>.json`` records what a model was built from -- the
+content hashes of the Modelica files it depends on (``ExplicitODE.source_files``), the
+list of ``.mo`` files of its package (a new or removed file may change name lookup), the
+build code (this package's modules and the versions of CasADi, pymoca and fmpy) and the
+options. A model is rebuilt when any of them changed or one of its FMUs is missing.
+
+The FMUs of a model are written into a staging directory inside ``out_dir`` and moved
+into place only when all of them are built; on an error nothing half-written is left in
+``out_dir`` (the previous FMUs, if any, stay, and the record is removed so the next call
+rebuilds).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Callable
+
+from orchestrate.compiler.frontend import load_explicit_ode, model_source_files
+
+__all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model"]
+
+#: Short name -> Modelica class of the plants built by default.
+DEFAULT_MODELS: dict[str, str] = {
+    "Kinematic": "WMR.Plants.Kinematic",
+    "RigidBody": "WMR.Plants.RigidBody",
+    "MotorDriven": "WMR.Plants.MotorDriven",
+    "MotorDrivenFlat": "WMR.Plants.MotorDrivenFlat",
+    "KinematicClosedLoop": "WMR.Examples.KinematicClosedLoop",
+}
+
+#: FMU variants built for every model.
+VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")
+
+#: Internal fixed RK4 step of the Co-Simulation FMUs, s.
+COSIM_STEP: float = 1e-3
+
+_RECORD_FORMAT = 1
+_BUILD_MODULES = ("ode.py", "frontend.py", "pipeline.py", "fmu_writer.py", "dependencies.py", "cosim_wrap.py",
+                  "me2_wrap.py")
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _code_version() -> str:
+    """Hash of the build code and the versions of the tools it drives."""
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in _BUILD_MODULES:
+        path = here / name
+        h.update(name.encode() + b"\0" + (path.read_bytes() if path.is_file() else b""))
+    for dist in ("casadi", "pymoca", "fmpy"):
+        try:
+            h.update(f"{dist}={metadata.version(dist)}".encode())
+        except metadata.PackageNotFoundError:
+            h.update(f"{dist}=?".encode())
+    h.update(sys.version.encode())
+    return h.hexdigest()
+
+
+def _listing(modelica_dir: Path, model_name: str) -> str:
+    files = model_source_files(modelica_dir, model_name)
+    return _sha256("\n".join(str(f.relative_to(modelica_dir)) for f in files).encode())
+
+
+def _fmu_paths(out_dir: Path, short: str) -> dict[str, Path]:
+    return {v: out_dir / f"{short}_{v}.fmu" for v in VARIANTS}
+
+
+def _record_path(out_dir: Path, short: str) -> Path:
+    return out_dir / ".build" / f"{short}.json"
+
+
+def _is_up_to_date(record_path: Path, expected: dict, modelica_dir: Path,
+                   fmus: dict[str, Path]) -> bool:
+    try:
+        record = json.loads(record_path.read_text())
+    except (OSError, ValueError):
+        return False
+    if any(record.get(k) != v for k, v in expected.items()):
+        return False
+    if not all(p.is_file() for p in fmus.values()):
+        return False
+    for rel, digest in record.get("sources", {}).items():
+        path = modelica_dir / rel
+        if not path.is_file() or _sha256(path.read_bytes()) != digest:
+            return False
+    return bool(record.get("sources"))
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".json.part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=2, sort_keys=True)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
+def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
+                *, step: float = COSIM_STEP) -> list[Path]:
+    """Build the FMUs ``{variant: path}`` of ``model_name``; return its Modelica sources.
+
+    All FMUs are built in a staging directory next to the targets and moved into place
+    only when every one succeeded. Raises :class:`~.frontend.ModelicaBuildError` or
+    :class:`~.fmu_writer.FMUBuildError`.
+    """
+    from orchestrate.compiler.cosim_wrap import wrap_cosim
+    from orchestrate.compiler.fmu_writer import write_me_fmu
+    from orchestrate.compiler.me2_wrap import wrap_me2
+
+    ode = load_explicit_ode(modelica_dir, model_name)
+    out_dir = next(iter(fmus.values())).parent
+    out_dir.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
+    try:
+        staged = {v: staging / p.name for v, p in fmus.items()}
+        write_me_fmu(ode, staged["ME3"])
+        if "ME2" in staged:
+            wrap_me2(staged["ME3"], staged["ME2"])
+        for variant, version in (("CS3", 3), ("CS2", 2)):
+            if variant in staged:
+                wrap_cosim(staged["ME3"], staged[variant], fmi_version=version, step=step)
+        for variant, path in staged.items():
+            os.chmod(path, 0o644)  # the writers' temporary files are private (0600)
+            os.replace(path, fmus[variant])
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return [Path(f) for f in ode.source_files]
+
+
+def build_all(
+    modelica_dir: Path,
+    out_dir: Path,
+    models: dict[str, str] | None = None,
+    force: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, dict[str, Path]]:
+    """Build (if needed) the FMUs of ``models`` (default :data:`DEFAULT_MODELS`).
+
+    Returns ``{short name: {"ME3": path, "ME2": path, "CS3": path, "CS2": path}}``. A model is skipped
+    when its sources, the build code and the options are unchanged and its FMUs exist;
+    ``force`` rebuilds regardless. ``progress`` receives one line per model
+    (``"building Kinematic ... 1.6 s"`` or ``"Kinematic up to date"``).
+    """
+    modelica_dir, out_dir = Path(modelica_dir), Path(out_dir)
+    models = DEFAULT_MODELS if models is None else models
+    say = progress or (lambda _msg: None)
+    code = _code_version()
+    result: dict[str, dict[str, Path]] = {}
+    for short, model_name in models.items():
+        fmus = _fmu_paths(out_dir, short)
+        record_path = _record_path(out_dir, short)
+        expected = {
+            "format": _RECORD_FORMAT,
+            "model": model_name,
+            "code": code,
+            "options": {"variants": list(VARIANTS), "cosim_step": COSIM_STEP},
+            "listing": _listing(modelica_dir, model_name),
+        }
+        if not force and _is_up_to_date(record_path, expected, modelica_dir, fmus):
+            say(f"{short} up to date")
+            result[short] = fmus
+            continue
+        record_path.unlink(missing_ok=True)
+        t0 = time.perf_counter()
+        sources = build_model(modelica_dir, model_name, fmus)
+        seconds = time.perf_counter() - t0
+        record = dict(expected)
+        record["sources"] = {
+            str(Path(s).resolve().relative_to(modelica_dir.resolve())):
+                _sha256(Path(s).read_bytes()) for s in sources}
+        record["fmus"] = {v: p.name for v, p in fmus.items()}
+        record["seconds"] = round(seconds, 3)
+        _write_json_atomic(record_path, record)
+        say(f"building {short} ... {seconds:.1f} s")
+        result[short] = fmus
+    return result

@@ -1,0 +1,167 @@
+"""Comparison controllers for the kinematic setpoint problem, and what they share.
+
+Four published regulators of the unicycle ``x' = v cos(theta), y' = v sin(theta), theta' = omega``,
+each a controller block with the same protocol as :class:`~orchestrate.controllers.dixon.regulator.DixonRegulator`
+(reads the pose ``x, y, theta`` [m, m, rad], commands ``v, omega`` [m/s, rad/s]):
+
+=====================  ===========================================  ==========================================
+name                   law                                          claimed convergence
+=====================  ===========================================  ==========================================
+``aicardi``            :class:`.aicardi.AicardiRegulator`           asymptotic, Lyapunov V non-increasing
+                       (Aicardi, Casalino, Bicchi, Balestrino 1995) (discontinuous at the goal)
+``mcloskey_murray``    :class:`.mcloskey_murray.McCloskeyMurrayRegulator`  rho-exponential (homogeneous,
+                       (M'Closkey & Murray 1997)                    time-periodic, continuous)
+``canudas_sordalen``   :class:`.canudas_sordalen.CanudasSordalenRegulator` exponential (piecewise smooth)
+                       (Canudas de Wit & Sordalen 1992)
+``teel``               :class:`.teel.TeelRegulator`                 asymptotic, polynomial rate (smooth,
+                       (Teel, Murray & Walsh 1995)                  time-periodic)
+=====================  ===========================================  ==========================================
+
+This module holds what they share: the goal frame, angle wrapping, the chained form
+of the unicycle (the same coordinates as Dixon's (5)-(9)), the stateless block base
+class and :func:`make_baseline`. The law modules import from here, never the reverse
+(the registry imports them lazily).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import numbers
+from typing import Any, Sequence
+
+import numpy as np
+
+from orchestrate.controllers.dixon.regulator import SetpointError
+from orchestrate.controllers.dixon.gains import GainError
+
+__all__ = [
+    "BASELINES",
+    "SetpointError",
+    "GainError",
+    "wrap_angle",
+    "check_setpoint",
+    "check_gain",
+    "goal_frame",
+    "chained_coordinates",
+    "pose_from_chained",
+    "chained_inputs_to_velocities",
+    "StatelessBlock",
+    "make_baseline",
+]
+
+#: Baseline name -> ``"module:Class"`` (relative to this package), for :func:`make_baseline`.
+BASELINES: dict[str, str] = {
+    "aicardi": "aicardi:AicardiRegulator",
+    "mcloskey_murray": "mcloskey_murray:McCloskeyMurrayRegulator",
+    "canudas_sordalen": "canudas_sordalen:CanudasSordalenRegulator",
+    "teel": "teel:TeelRegulator",
+}
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` wrapped into ``(-pi, pi]`` [rad]."""
+    w = math.remainder(a, 2.0 * math.pi)  # [-pi, pi]
+    return math.pi if w == -math.pi else w
+
+
+def check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
+    """``(x_d, y_d, theta_d)`` as three finite floats, else :class:`SetpointError` (one line)."""
+    try:
+        values = tuple(float(v) for v in setpoint)
+    except (TypeError, ValueError):
+        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {setpoint!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise SetpointError(f"setpoint must be three finite numbers (x_d, y_d, theta_d), got {setpoint!r}")
+    return values  # type: ignore[return-value]
+
+
+def check_gain(name: str, value: Any, *, positive: bool = True) -> float:
+    """A gain as a finite float (``> 0`` when ``positive``), else :class:`GainError` naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise GainError(f"gain {name} must be a finite real number, got {value!r}")
+    if positive and value <= 0:
+        raise GainError(f"gain {name} must be > 0, got {value!r}")
+    return float(value)
+
+
+def goal_frame(measured: Sequence[float], setpoint: Sequence[float]) -> tuple[float, float, float]:
+    """Pose in the goal frame: ``(X, Y) = R(-theta_d) (p - p_d)`` [m] and ``phi = theta - theta_d`` [rad], unwrapped."""
+    xd, yd, thd = setpoint
+    dx, dy = float(measured[0]) - xd, float(measured[1]) - yd
+    c, s = math.cos(thd), math.sin(thd)
+    return c * dx + s * dy, -s * dx + c * dy, float(measured[2]) - thd
+
+
+def chained_coordinates(measured: Sequence[float], setpoint: Sequence[float]) -> tuple[float, float, float]:
+    """Chained form ``(x1, x2, x3)`` of the unicycle about the setpoint.
+
+    ``x1 = theta~`` [rad], ``x2 = x~ cos(theta) + y~ sin(theta)``, ``x3 = x~ sin(theta) - y~ cos(theta)`` [m]
+    with ``x~ = x - x_d`` etc. and ``theta`` the actual heading (no wrapping), so that
+    ``x1' = u1``, ``x2' = u2``, ``x3' = x2 u1`` with ``u1 = omega``, ``u2 = v - omega x3``.
+    These are Dixon's ``z1, z2`` (5)-(6) and the term of (9); ``w = 2 x3 - x1 x2``.
+    """
+    th = float(measured[2])
+    dx, dy = float(measured[0]) - setpoint[0], float(measured[1]) - setpoint[1]
+    c, s = math.cos(th), math.sin(th)
+    return th - setpoint[2], dx * c + dy * s, dx * s - dy * c
+
+
+def pose_from_chained(x1: float, x2: float, x3: float, setpoint: Sequence[float]) -> tuple[float, float, float]:
+    """Inverse of :func:`chained_coordinates`: the pose ``(x, y, theta)`` with chained coordinates ``(x1, x2, x3)``."""
+    th = x1 + setpoint[2]
+    c, s = math.cos(th), math.sin(th)
+    return setpoint[0] + x2 * c + x3 * s, setpoint[1] + x2 * s - x3 * c, th
+
+
+def chained_inputs_to_velocities(u1: float, u2: float, x3: float) -> tuple[float, float]:
+    """``(v, omega) = (u2 + u1 x3, u1)``: the inverse input map, Dixon's (38)."""
+    return u2 + u1 * x3, u1
+
+
+class StatelessBlock:
+    """Controller-block plumbing for a static or explicitly time-varying law (no own state).
+
+    Subclasses set :attr:`signal_names` (commands first) and implement :meth:`signals`.
+    """
+
+    measured_roles: tuple[str, ...] = ("x", "y", "theta")
+    command_names: tuple[str, ...] = ("v", "omega")
+    signal_names: tuple[str, ...] = ("v", "omega")
+    n_states: int = 0
+
+    def initial_state(self) -> np.ndarray:
+        return np.empty(0)
+
+    def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        return np.empty(0)
+
+    def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        if not h >= 0.0:
+            raise ValueError(f"advance needs a step h >= 0, got {h!r}")
+        return xc
+
+    def commands(self, t: float, measured: Sequence[float]) -> tuple[float, float]:
+        """``(v, omega)`` at ``t`` for the pose ``measured`` (convenience for analysis and tests)."""
+        row = self.signals(t, np.asarray(measured, dtype=float), self.initial_state())
+        return float(row[0]), float(row[1])
+
+    def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        raise NotImplementedError
+
+
+def make_baseline(name: str, setpoint: Sequence[float] = (0.0, 0.0, 0.0), **gains: float):
+    """The baseline called ``name`` (a key of :data:`BASELINES`) with gains given by keyword.
+
+    Unknown names or gain names raise :class:`GainError` with one line.
+    """
+    if name not in BASELINES:
+        raise GainError(f"unknown baseline controller {name!r}; known: {', '.join(BASELINES)}")
+    module, cls_name = BASELINES[name].split(":")
+    cls = getattr(importlib.import_module(f"{__package__}.{module}"), cls_name)
+    gains_cls = cls.gains_type
+    unknown = set(gains) - set(gains_cls.__dataclass_fields__)
+    if unknown:
+        raise GainError(f"{name}: unknown gain(s) {', '.join(sorted(unknown))}; "
+                        f"known: {', '.join(gains_cls.__dataclass_fields__)}")
+    return cls(gains_cls(**gains), setpoint)

@@ -1,0 +1,403 @@
+r"""The Dixon-Jiang-Dawson (2000) oscillator-based kinematic regulator, as a controller block.
+
+Control law (13)-(16) on the transformed kinematics (8)/(10), with the commands mapped
+back to the robot by (38)::
+
+    u    = u_a - k z                                              (13)
+    u_a  = (k w / delta_d^2) J z_d + Omega_1 z_d                  (14)
+    z_d' = (delta_d'/delta_d) z_d + (k w / delta_d^2 + w Omega_1) J z_d    (15)
+    Omega_1 = k + delta_d'/delta_d + k w^2 / delta_d^2            (16)
+    omega = u1,  v = u2 + u1 (x~ sin(theta) - y~ cos(theta))      (38)
+
+Oscillator in polar form. (15) is a rotation plus a radial scaling, so with
+``z_d = delta_d [cos(phi), sin(phi)]`` it is exactly ``phi' = k w / delta_d^2 + w Omega_1``
+and ``|z_d| = delta_d`` (21) holds to rounding, not merely to integrator tolerance.
+The controller state is ``xc = [phi]`` with ``phi(0) = phase0``.
+
+Practical floor (Remark 4). ``delta_d`` of (17) is replaced by
+
+    delta_d(t) = sqrt(alpha0^2 exp(-2 alpha1 t) + delta_min^2),   delta_min >= 0,
+
+``delta_min = 0`` being exactly (17). The Lyapunov result survives unchanged: the proof
+(22)-(32) uses only |z_d| = delta_d (21) and the same ratio ``rho = delta_d'/delta_d`` in
+(15) and (16), never the form (17)::
+
+    w'   = u^T J^T z = -u_a^T J z_d + u_a^T J z~                  (skew J, z = z_d - z~)
+    u_a^T J z_d = (k w/delta_d^2) z_d^T J^T J z_d + Omega_1 z_d^T J z_d = k w |z_d|^2/delta_d^2 = k w
+    z~'  = rho z_d + (k w/delta_d^2 + w Omega_1) J z_d - u_a + k z
+         = -k z~ + w J u_a                                          (Omega_1 - rho = k + k w^2/delta_d^2)
+    V    = w^2/2 + |z~|^2/2  =>  V' = -k w^2 - k|z~|^2 + w (u_a^T J z~ + z~^T J u_a) = -2 k V
+
+so (33) ``V(t) = V(0) exp(-2 k t)`` holds exactly for any positive, differentiable
+``delta_d`` for which ``rho = delta_d'/delta_d``. With the floor, ``w, z~ -> 0`` at rate
+``k`` and ``z -> z_d`` with ``|z_d| -> delta_min``; ``phi' ~ w`` dies out, so the pose
+converges to a fixed point within a ``delta_min``-neighbourhood of the setpoint, see (37):
+``|theta~| = |z1| <= |z|`` and ``|(x~, y~)| = sqrt(z2^2 + (w + z1 z2)^2 / 4)``.
+In exchange every ``1/delta_d^2`` factor is at most ``1/delta_min^2``: rounding noise in
+``w`` (about 1e-16 |setpoint|) is amplified at most by ``k/delta_min^2`` instead of by
+``exp(2 alpha1 t)/alpha0^2`` (2e31 at t = 120 s for alpha1 = 0.3, alpha0 = 1). Measured with
+the default gains, setpoint (1, 2, 0.5) and delta_min = 0, an rtol 1e-11 integrator of the
+closed loop needs 12e3 right-hand-side calls for 70-80 s and 1.7e6 for 90-100 s (the noisy
+commands defeat its error control); with the floor it needs ~200 per 10 s throughout.
+
+All ``delta_d`` quantities are evaluated in log space (``ln delta_d^2`` by logaddexp), so
+nothing overflows for large ``t`` when ``delta_min > 0``. With ``delta_min = 0`` the law
+itself is singular in floating point once ``exp(2 alpha1 t)/alpha0^2`` overflows
+(``t > ~354/alpha1`` s; the block then raises OverflowError or ZeroDivisionError), and
+ill-conditioned long before that.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.dixon.transform import pose_error, to_zw
+
+__all__ = [
+    "SetpointError",
+    "MeasurementError",
+    "DixonRegulator",
+    "log_delta_d_sq",
+    "delta_d",
+    "delta_d_rate_ratio",
+    "delta_d_rate_ratio_derivative",
+    "inv_delta_d_sq_integral",
+    "oscillator_rate",
+    "phase_increment",
+    "aligned_phase",
+]
+
+_NEG_INF = -math.inf
+
+
+class SetpointError(ValueError):
+    """The setpoint is not three finite numbers ``(x_d, y_d, theta_d)``."""
+
+
+class MeasurementError(ValueError):
+    """The measured pose handed to the regulator is not finite (the plant has diverged)."""
+
+
+# --------------------------------------------------------------------------------------
+# delta_d(t) and friends -- scalar kernels (math module; used by the controller's hot path)
+# --------------------------------------------------------------------------------------
+def _ln_floor_sq(gains: DixonGains) -> float:
+    return 2.0 * math.log(gains.delta_min) if gains.delta_min > 0 else _NEG_INF
+
+
+def _logaddexp(a: float, b: float) -> float:
+    if a < b:
+        a, b = b, a
+    if b == _NEG_INF:
+        return a
+    return a + math.log1p(math.exp(b - a))
+
+
+def _ln_expm1(x: float) -> float:
+    """``ln(exp(x) - 1)`` for ``x >= 0`` without overflow (``-inf`` at 0)."""
+    if x > 20.0:
+        return x + math.log1p(-math.exp(-x))
+    if x > 0.0:
+        return math.log(math.expm1(x))
+    return _NEG_INF
+
+
+def _ln_log1p_ratio(lq: float) -> float:
+    """``ln(ln(1 + q) / q)`` given ``lq = ln q`` (0 at ``q = 0``)."""
+    if lq < -20.0:  # q < 2e-9: ln(1 - q/2 + q^2/3 - ...) = -q/2 + 5 q^2/24 + O(q^3)
+        q = math.exp(lq)
+        return q * (-0.5 + q * (5.0 / 24.0))
+    l1p = lq + math.log1p(math.exp(-lq)) if lq > 0.0 else math.log1p(math.exp(lq))
+    return math.log(l1p) - lq
+
+
+def _step_terms(ln_dd2_t: float, h: float, two_a1: float, ln_m: float) -> tuple[float, float]:
+    r"""``(ln(delta_d(t+h)^2 / delta_d(t)^2), ln \int_t^{t+h} ds / delta_d(s)^2)`` for ``h >= 0``.
+
+    With ``a(s) = alpha0^2 e^{-2 alpha1 s}``, ``m = delta_min^2``, ``x = 2 alpha1 h`` and
+    ``q = m expm1(x) / delta_d(t)^2``::
+
+        ln(delta_d(t+h)^2 / delta_d(t)^2) = ln(1 + q) - x
+        \int ds / delta_d^2 = ln(1 + q) / (2 alpha1 m) = expm1(x) / (2 alpha1 delta_d(t)^2) * ln(1 + q)/q
+
+    The first form of the integral is used for ``q > 1`` (no cancellation of large ``x``
+    terms), the second for ``q <= 1`` (no ``1/m`` cancellation for tiny ``delta_min``;
+    exact for ``m = 0``). No difference of two ``ln delta_d^2`` values is ever formed, so
+    short steps keep full relative precision; sums are taken in logs, so long steps and
+    large ``t`` cannot overflow.
+    """
+    x = two_a1 * h
+    lx = _ln_expm1(x)
+    if lx == _NEG_INF:
+        return 0.0, _NEG_INF
+    lq = ln_m - ln_dd2_t + lx
+    if lq == _NEG_INF:  # delta_min = 0
+        return -x, lx - math.log(two_a1) - ln_dd2_t
+    l1p = lq + math.log1p(math.exp(-lq)) if lq > 0.0 else math.log1p(math.exp(lq))  # ln(1 + q)
+    if lq > 0.0:
+        ln_int = math.log(l1p) - math.log(two_a1) - ln_m
+    else:
+        ln_int = lx - math.log(two_a1) - ln_dd2_t + _ln_log1p_ratio(lq)
+    return l1p - x, ln_int
+
+
+# --------------------------------------------------------------------------------------
+# Public numpy-friendly helpers (for analysis and for the torque-level backstepping code)
+# --------------------------------------------------------------------------------------
+def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
+    """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free."""
+    t = np.asarray(t, dtype=float)
+    return np.logaddexp(2.0 * math.log(gains.alpha0) - 2.0 * gains.alpha1 * t, _ln_floor_sq(gains))
+
+
+def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
+    """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``."""
+    return np.exp(0.5 * log_delta_d_sq(t, gains))
+
+
+def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
+    """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``."""
+    t = np.asarray(t, dtype=float)
+    ln_a = 2.0 * math.log(gains.alpha0) - 2.0 * gains.alpha1 * t
+    return -gains.alpha1 * np.exp(ln_a - log_delta_d_sq(t, gains))
+
+
+def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
+    """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``)."""
+    t = np.asarray(t, dtype=float)
+    ln_dd2 = log_delta_d_sq(t, gains)
+    ln_a = 2.0 * math.log(gains.alpha0) - 2.0 * gains.alpha1 * t
+    return 2.0 * gains.alpha1**2 * np.exp(ln_a - ln_dd2) * np.exp(_ln_floor_sq(gains) - ln_dd2)
+
+
+def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
+    r"""``\int_t^{t+h} ds / delta_d(s)^2`` [s per unit z^2] in closed form (``h >= 0``)."""
+    return _step_arrays(t, h, gains)[1]
+
+
+def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray, NDArray]:
+    two_a1, ln_m = 2.0 * gains.alpha1, _ln_floor_sq(gains)
+    t, h = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(h, dtype=float))
+    if np.any(h < 0):
+        raise ValueError("a step h >= 0 is needed")
+    ln_dd2 = log_delta_d_sq(t, gains)
+    d_ln, integral = np.empty(t.shape), np.empty(t.shape)
+    for i in np.ndindex(t.shape):
+        d_ln[i], ln_int = _step_terms(float(ln_dd2[i]), float(h[i]), two_a1, ln_m)
+        integral[i] = math.exp(ln_int)
+    if t.ndim == 0:
+        return d_ln[()], integral[()]
+    return d_ln, integral
+
+
+def oscillator_rate(t: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
+    """``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] in polar form, ``z_d = delta_d [cos phi, sin phi]``."""
+    w = np.asarray(w, dtype=float)
+    inv_dd2 = np.exp(-log_delta_d_sq(t, gains))
+    k = gains.k
+    return w * (k + delta_d_rate_ratio(t, gains)) + k * w * (1.0 + w * w) * inv_dd2
+
+
+def phase_increment(t: ArrayLike, h: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
+    r"""``\int_t^{t+h} phi' ds`` with ``w`` held (``h >= 0``) [rad]:
+    ``w (k h + ln(delta_d(t+h)/delta_d(t))) + k w (1 + w^2) \int ds/delta_d^2``."""
+    w = np.asarray(w, dtype=float)
+    d_ln, integral = _step_arrays(t, h, gains)
+    return w * (gains.k * np.asarray(h, dtype=float) + 0.5 * d_ln) + gains.k * w * (1.0 + w * w) * integral
+
+
+def aligned_phase(pose: ArrayLike, setpoint: ArrayLike) -> float:
+    """``atan2(z2, z1)`` at ``pose``: a ``phase0`` that points ``z_d(0)`` along ``z(0)`` (0 if ``z(0) = 0``).
+
+    This minimises ``|z~(0)|`` for a given ``alpha0`` and usually the start-up commands;
+    use it as ``DixonGains(..., phase0=aligned_phase(pose0, setpoint))``.
+    """
+    pose = np.asarray(pose, dtype=float)
+    z1, z2, _ = to_zw(pose_error(pose, setpoint), pose[..., 2])
+    return float(np.arctan2(z2, z1))
+
+
+# --------------------------------------------------------------------------------------
+# The controller block
+# --------------------------------------------------------------------------------------
+def _check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in setpoint)
+    except (TypeError, ValueError):
+        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {setpoint!r}") from None
+    if len(values) != 3:
+        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {len(values)}")
+    if not all(math.isfinite(v) for v in values):
+        raise SetpointError(f"setpoint must be finite, got {values!r}")
+    return values  # type: ignore[return-value]
+
+
+class DixonRegulator:
+    """Kinematic setpoint regulator (13)-(17), (38) as a co-simulation controller block.
+
+    Reads the pose ``(x, y, theta)`` [m, m, rad], commands ``(v, omega)`` [m/s, rad/s].
+    Its one state is the oscillator phase ``phi`` [rad] (``z_d = delta_d [cos phi, sin phi]``).
+    Two ways to run it: *continuous* (the master integrates ``derivative`` together with
+    the plant) or *sampled* (``advance`` propagates ``phi`` exactly over a step with the
+    sampled pose held). ``setpoint = (x_d, y_d, theta_d)``; ``theta_d`` is used as given
+    (no wrapping, see :mod:`.transform`).
+
+    Signals recorded each step (:attr:`signal_names`): the commands ``v, omega``, then
+    ``w, z1, z2`` (5), ``zd1, zd2`` (15), ``delta_d`` (17) and ``V`` (30).
+
+    (33) is a property of the continuous loop. Sampled with held commands, the loop is a
+    perturbation of it: on the ideal unicycle with the default gains, |V/(V(0)e^{-2kt}) - 1|
+    reaches 4e-2 to 7e-2 at h = 1 ms and 0.6 to 1.8 at h = 10 ms (still converging to the
+    delta_min ball); a 7 m start diverges at h = 0.1 s, since ``phi'(0)`` is -105 rad/s there.
+    A non-finite measured pose raises :class:`MeasurementError`.
+    """
+
+    measured_roles: tuple[str, ...] = ("x", "y", "theta")
+    command_names: tuple[str, ...] = ("v", "omega")
+    signal_names: tuple[str, ...] = ("v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
+    n_states: int = 1
+
+    def __init__(self, gains: DixonGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
+        self.gains = DixonGains() if gains is None else gains
+        if not isinstance(self.gains, DixonGains):
+            raise TypeError(f"gains must be a DixonGains, got {type(self.gains).__name__}")
+        self.setpoint = _check_setpoint(setpoint)
+        g = self.gains
+        self._k, self._a1 = float(g.k), float(g.alpha1)
+        self._ln_a0sq = 2.0 * math.log(g.alpha0)
+        self._ln_m = _ln_floor_sq(g)
+        self._xd, self._yd, self._thd = self.setpoint
+        self._last: tuple[float, ...] | None = None   # (t, x, y, theta, w, ln dd^2, rho) of the last signals()
+
+    def __repr__(self) -> str:
+        return f"DixonRegulator({self.gains!r}, setpoint={self.setpoint!r})"
+
+    def _error(self, t: float, measured) -> tuple[float, float, float]:
+        """``(x~, y~, theta)`` from the measured pose; :class:`MeasurementError` if not finite."""
+        x, y, th = float(measured[0]), float(measured[1]), float(measured[2])
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th)):
+            raise MeasurementError(f"measured pose is not finite at t={t!r}: (x, y, theta) = ({x!r}, {y!r}, {th!r})")
+        return x - self._xd, y - self._yd, th
+
+    # -- block interface ----------------------------------------------------------------
+    def initial_state(self) -> np.ndarray:
+        """``[phase0]``: the direction of ``z_d(0)`` (15)."""
+        return np.array([float(self.gains.phase0)])
+
+    def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Fill ``out`` (``len(signal_names)``) with the signal row at ``t``; ``out[:2]`` are ``(v, omega)``."""
+        if out is None:
+            out = np.empty(9)
+        ex, ey, th = self._error(t, measured)
+        et = th - self._thd
+        c, s = math.cos(th), math.sin(th)
+        z2 = ex * c + ey * s
+        lat = ex * s - ey * c  # x~ sin(theta) - y~ cos(theta), (9)/(38)
+        w = 2.0 * lat - et * z2  # (5)-(6)
+        ln_dd2 = _logaddexp(self._ln_a0sq - 2.0 * self._a1 * t, self._ln_m)
+        dd = math.exp(0.5 * ln_dd2)
+        rho = -self._a1 * math.exp(self._ln_a0sq - 2.0 * self._a1 * t - ln_dd2)
+        phi = float(xc[0])
+        cp, sp = math.cos(phi), math.sin(phi)
+        k = self._k
+        kw_dd = k * w / dd  # (k w / delta_d^2) * |z_d|
+        om_dd = (k + rho) * dd + kw_dd * w  # Omega_1 * |z_d|
+        u1 = -kw_dd * sp + om_dd * cp - k * et  # (13)-(14), J z_d = delta_d [-sin, cos]
+        u2 = kw_dd * cp + om_dd * sp - k * z2
+        zd1, zd2 = dd * cp, dd * sp
+        out[0] = u2 + u1 * lat  # v     (38)
+        out[1] = u1  # omega (38)
+        out[2] = w
+        out[3] = et
+        out[4] = z2
+        out[5] = zd1
+        out[6] = zd2
+        out[7] = dd
+        zt1, zt2 = zd1 - et, zd2 - z2  # z~ = z_d - z (12)
+        out[8] = 0.5 * (w * w + zt1 * zt1 + zt2 * zt2)  # (30)
+        # the sampled master calls advance() next at the same (t, pose): keep what it needs
+        self._last = (t, float(measured[0]), float(measured[1]), th, w, ln_dd2, rho)
+        return out
+
+    def _w_and_delta(self, t: float, measured: np.ndarray) -> tuple[float, float, float]:
+        last = self._last
+        if last is not None and last[0] == t and last[1] == measured[0] and last[2] == measured[1] \
+                and last[3] == measured[2]:
+            return last[4], last[5], last[6]
+        ex, ey, th = self._error(t, measured)
+        c, s = math.cos(th), math.sin(th)
+        w = 2.0 * (ex * s - ey * c) - (th - self._thd) * (ex * c + ey * s)
+        ln_dd2 = _logaddexp(self._ln_a0sq - 2.0 * self._a1 * t, self._ln_m)
+        rho = -self._a1 * math.exp(self._ln_a0sq - 2.0 * self._a1 * t - ln_dd2)
+        return w, ln_dd2, rho
+
+    def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s]."""
+        w, ln_dd2, rho = self._w_and_delta(t, measured)
+        k = self._k
+        return np.array([w * (k + rho) + k * w * (1.0 + w * w) * math.exp(-ln_dd2)])
+
+    def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        """``[phi(t + h)]``, integrating ``phi'`` exactly over ``[t, t + h]`` with the pose (so ``w``) held.
+
+        ``Delta phi = w (k h + ln delta_d(t+h) - ln delta_d(t)) + k w (1 + w^2) int dt/delta_d^2``,
+        the integral in closed form (see :func:`inv_delta_d_sq_integral`).
+        """
+        if not h >= 0.0:
+            raise ValueError(f"advance needs a step h >= 0, got {h!r}")
+        w, ln_dd2, _ = self._w_and_delta(t, measured)
+        if w == 0.0:
+            return np.array([float(xc[0])])
+        d_ln_dd2, ln_int = _step_terms(ln_dd2, h, 2.0 * self._a1, self._ln_m)
+        k = self._k
+        dphi = w * (k * h + 0.5 * d_ln_dd2) + k * w * (1.0 + w * w) * math.exp(ln_int)
+        return np.array([float(xc[0]) + dphi])
+
+    # -- for backstepping (torque-level control needs d/dt of the kinematic commands) ----
+    def command_derivative(self, t: float, measured: np.ndarray, xc: np.ndarray,
+                           measured_rate: np.ndarray) -> np.ndarray:
+        """``[v_c', omega_c']`` [m/s^2, rad/s^2]: time derivative of the commands (38).
+
+        ``measured_rate = (x', y', theta')`` is the pose rate (it need not satisfy the
+        rolling constraint); ``phi`` is taken to evolve by :meth:`derivative` (continuous mode).
+        """
+        ex, ey, th = self._error(t, measured)
+        xr, yr, thr = float(measured_rate[0]), float(measured_rate[1]), float(measured_rate[2])
+        et = th - self._thd
+        c, s = math.cos(th), math.sin(th)
+        k, a1 = self._k, self._a1
+        # transformed state (5)-(6) and its rate
+        z2 = ex * c + ey * s
+        lat = ex * s - ey * c
+        w = 2.0 * lat - et * z2
+        z2r = xr * c + yr * s - thr * lat  # d/dt(x~ c + y~ s)
+        latr = xr * s - yr * c + thr * z2  # d/dt(x~ s - y~ c)
+        wr = 2.0 * latr - thr * z2 - et * z2r
+        # delta_d, rho = delta_d'/delta_d and rho'
+        ln_a = self._ln_a0sq - 2.0 * a1 * t
+        ln_dd2 = _logaddexp(ln_a, self._ln_m)
+        sig = math.exp(ln_a - ln_dd2)
+        rho = -a1 * sig
+        rhor = 2.0 * a1 * a1 * sig * math.exp(self._ln_m - ln_dd2)
+        inv_dd2 = math.exp(-ln_dd2)
+        # oscillator
+        dd = math.exp(0.5 * ln_dd2)
+        phi = float(xc[0])
+        zd1, zd2 = dd * math.cos(phi), dd * math.sin(phi)
+        g = k * w * inv_dd2
+        om1 = k + rho + g * w
+        phir = g + w * om1
+        zd1r, zd2r = rho * zd1 - phir * zd2, rho * zd2 + phir * zd1  # (15)
+        gr = k * wr * inv_dd2 - 2.0 * rho * g
+        om1r = rhor + gr * w + g * wr
+        # u = g J z_d + Omega_1 z_d - k z, J z_d = [-zd2, zd1]
+        u1 = -g * zd2 + om1 * zd1 - k * et
+        u1r = -gr * zd2 - g * zd2r + om1r * zd1 + om1 * zd1r - k * thr
+        u2r = gr * zd1 + g * zd1r + om1r * zd2 + om1 * zd2r - k * z2r
+        # (38): omega = u1, v = u2 + u1 lat
+        return np.array([u2r + u1r * lat + u1 * latr, u1r])

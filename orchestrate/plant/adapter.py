@@ -1,0 +1,431 @@
+"""Plant adapter: one small object over any FMU (FMI 2.0 / 3.0, Model Exchange / Co-Simulation).
+
+    plant = open_plant("fmus/Kinematic_ME3.fmu")
+    plant.initialize({"x": -1.0, "y": -1.0})          # start values by FMU variable name
+    xdot = plant.derivatives(0.0, plant.states(), u)   # Model Exchange
+    plant.do_step(0.0, 1e-3, u); y = plant.outputs()   # Co-Simulation
+
+Inputs ``u`` and outputs ``y`` are SI values ordered as the interface's roles
+(:attr:`Plant.input_roles`, :attr:`Plant.output_roles`); the adapter converts units
+and names through a :class:`~orchestrate.plant.interface.PlantInterface`. Knows nothing of
+controllers. Buffers are allocated once, so a step allocates nothing on the Python
+side beyond what ctypes needs.
+
+fmpy's ``freeInstance()`` also unloads the shared library, so every
+:meth:`Plant.initialize` creates a fresh fmpy object.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import weakref
+import zipfile
+from ctypes import POINTER, byref, c_double, c_uint32
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Boolean
+from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean
+
+from orchestrate.errors import first_line
+from orchestrate.plant.interface import InterfaceError, PlantInterface, default_interface, load_interface
+
+__all__ = ["PlantError", "Plant", "open_plant"]
+
+
+class PlantError(RuntimeError):
+    """The plant FMU is missing, broken, lacks a variable, or an FMI call failed."""
+
+
+#: Bound on the discrete-state updates of the initial event iteration (Model Exchange).
+_MAX_EVENT_ITERATIONS = 100
+
+
+def _as_ptr(a: np.ndarray):
+    return a.ctypes.data_as(POINTER(c_double))
+
+
+class Plant:
+    """An initialized-on-demand FMU plant with role-ordered SI inputs and outputs.
+
+    Parameters
+    ----------
+    path : FMU file.
+    interface : role mapping; ``None`` reads ``<fmu stem>.toml`` beside the FMU if it
+        exists, else guesses from the project's own variable names.
+    interface_type : ``"ME"``, ``"CS"`` or ``"auto"`` (ME when the FMU has it).
+    """
+
+    def __init__(self, path: str | Path, interface: PlantInterface | str | Path | None = None,
+                 interface_type: str = "auto"):
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise PlantError(f"plant FMU not found: {self.path}")
+        if not zipfile.is_zipfile(self.path):
+            raise PlantError(f"not an FMU (not a zip archive): {self.path}")
+        from orchestrate.plant.safety import check_fmu_archive  # imports PlantError from here
+
+        check_fmu_archive(self.path, interface_type=interface_type)
+        try:
+            md = read_model_description(str(self.path), validate=False)
+        except Exception as exc:  # fmpy raises bare Exceptions for broken archives
+            msg = first_line(exc)
+            raise PlantError(f"not a readable FMU: {self.path}: {msg}") from None
+        self.model_description = md
+        self.fmi_version = md.fmiVersion
+        self.kind = self._choose_kind(md, interface_type)
+        self.interface = self._resolve_interface(interface)
+        self._vars = {v.name: v for v in md.modelVariables}
+        self.input_roles = self.interface.input_roles
+        self.output_roles = self.interface.output_roles
+        self._in_vr = self._vrs(self.interface.inputs, "input")
+        self._out_vr = self._vrs(self.interface.outputs, "output")
+        self._in_scale = np.array([r.scale for r in self.interface.inputs])
+        self._out_scale = np.array([r.scale for r in self.interface.outputs])
+        self._has_inputs = len(self.interface.inputs) > 0
+        self._in_si, self._out_si = bool(np.all(self._in_scale == 1)), bool(np.all(self._out_scale == 1))
+        self._in_buf = np.zeros(len(self._in_vr))
+        self._out_buf = np.zeros(len(self._out_vr))
+        self.state_names: tuple[str, ...] = tuple(d.variable.derivative.name for d in md.derivatives) \
+            if self.kind == "ME" else ()
+        self.nx = len(self.state_names)
+        # Outputs that are states are read from the state vector, not through the FMU.
+        state_vr = [d.variable.derivative.valueReference for d in md.derivatives] if self.kind == "ME" else []
+        out_vr = list(self._out_vr)
+        self._out_state_idx = np.array([state_vr.index(v) for v in out_vr]) \
+            if out_vr and all(v in state_vr for v in out_vr) else None
+        self.needs_completed_step = bool(self.kind == "ME" and md.modelExchange.needsCompletedIntegratorStep)
+        self._x_buf = np.zeros(self.nx)
+        self._dx_buf = np.zeros(self.nx)
+        self._fmu = None
+        self._unzip_dir = tempfile.mkdtemp(prefix="wmr-plant-")
+        self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
+        with zipfile.ZipFile(self.path) as zf:
+            zf.extractall(self._unzip_dir)
+
+    # -- construction helpers -------------------------------------------------------
+    def _choose_kind(self, md, interface_type: str) -> str:
+        has = {"ME": md.modelExchange is not None, "CS": md.coSimulation is not None}
+        if interface_type == "auto":
+            return "ME" if has["ME"] else "CS"
+        if interface_type not in has:
+            raise PlantError(f"interface type must be ME, CS or auto, got {interface_type!r}")
+        if not has[interface_type]:
+            raise PlantError(f"{self.path.name} has no {interface_type} interface")
+        return interface_type
+
+    def _resolve_interface(self, interface) -> PlantInterface:
+        if isinstance(interface, PlantInterface):
+            return interface
+        if interface is None:
+            beside = self.path.with_suffix(".toml")
+            if beside.is_file():
+                interface = beside
+        try:
+            if interface is not None:
+                return load_interface(interface)
+            mv = self.model_description.modelVariables
+            return default_interface({v.name for v in mv}, {v.name for v in mv if v.causality == "input"})
+        except InterfaceError as exc:
+            raise PlantError(f"{self.path.name}: {exc}") from None
+
+    def _vrs(self, maps, direction: str):
+        vrs = []
+        for m in maps:
+            var = self._vars.get(m.name)
+            if var is None:
+                raise PlantError(f"{self.path.name} lacks variable '{m.name}' needed for {direction} role '{m.role}'")
+            if var.type not in ("Real", "Float64"):
+                raise PlantError(f"{self.path.name}: variable '{m.name}' for role '{m.role}' is {var.type}, not a real")
+            vrs.append(var.valueReference)
+        return (c_uint32 * len(vrs))(*vrs)
+
+    # -- life cycle ---------------------------------------------------------------
+    def variable(self, name: str):
+        """The fmpy ``ModelVariable`` called ``name`` (PlantError if absent)."""
+        try:
+            return self._vars[name]
+        except KeyError:
+            raise PlantError(f"{self.path.name} lacks variable '{name}'") from None
+
+    @property
+    def initialized(self) -> bool:
+        """Whether an FMU instance is live (between :meth:`initialize` and :meth:`close`)."""
+        return self._fmu is not None
+
+    def start_value(self, name: str) -> float:
+        """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value)."""
+        var = self.variable(name)
+        if var.start is None:
+            raise PlantError(f"{self.path.name}: variable '{name}' has no start value")
+        return float(var.start)
+
+    def initialize(self, start_values: Mapping[str, float] | None = None, start_time: float = 0.0) -> None:
+        """(Re)instantiate the FMU, apply start values (by FMU variable name) and initialize."""
+        self.close()
+        md = self.model_description
+        v3 = self.fmi_version.startswith("3")
+        cls = {("ME", True): FMU3Model, ("CS", True): FMU3Slave,
+               ("ME", False): FMU2Model, ("CS", False): FMU2Slave}[(self.kind, v3)]
+        ident = (md.modelExchange if self.kind == "ME" else md.coSimulation).modelIdentifier
+        token = md.instantiationToken if v3 else md.guid
+        try:
+            fmu = cls(guid=token, unzipDirectory=self._unzip_dir, modelIdentifier=ident, instanceName="plant")
+            fmu.instantiate()
+        except Exception as exc:
+            raise PlantError(f"{self.path.name}: cannot load or instantiate: {first_line(exc)}") from None
+        self._fmu = fmu
+        self._set_float = fmu.fmi3SetFloat64 if v3 else fmu.fmi2SetReal
+        self._get_float = fmu.fmi3GetFloat64 if v3 else fmu.fmi2GetReal
+        self._v3 = v3
+        try:
+            if not v3:
+                fmu.setupExperiment(startTime=start_time)
+            for name, value in (start_values or {}).items():
+                self._set_values([self.variable(name).valueReference], [float(value)])
+            if v3:
+                fmu.enterInitializationMode(startTime=start_time)
+            else:
+                fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            if self.kind == "ME":
+                # the event iteration ends when no discrete-state update is needed (FMI 2 and 3)
+                update = fmu.updateDiscreteStates if v3 else fmu.newDiscreteStates
+                for _ in range(_MAX_EVENT_ITERATIONS):
+                    if not update()[0]:
+                        break
+                else:
+                    raise PlantError(f"{self.path.name}: initialization failed: the event iteration did not "
+                                     f"end after {_MAX_EVENT_ITERATIONS} discrete-state updates")
+                fmu.enterContinuousTimeMode()
+                self._x_ptr, self._dx_ptr = _as_ptr(self._x_buf), _as_ptr(self._dx_buf)
+                self._get_states = fmu.fmi3GetContinuousStates if v3 else fmu.fmi2GetContinuousStates
+                self._completed = fmu.completedIntegratorStep
+        except FMICallException as exc:
+            raise PlantError(f"{self.path.name}: initialization failed: {exc}") from None
+        self._in_ptr, self._out_ptr = _as_ptr(self._in_buf), _as_ptr(self._out_buf)
+        self._bind_hot_calls(fmu, v3)
+        self.time = start_time
+
+    def _bind_hot_calls(self, fmu, v3: bool) -> None:
+        """The per-step FMI calls as raw ctypes functions with their argument tuples built once.
+
+        fmpy's wrappers cost ~0.2 µs per call (logging hook, dict look-up) and ~0.9 µs per
+        ``doStep`` (out-parameters allocated per call); the status is checked here instead.
+        """
+        fn, comp = fmu._functions, fmu.component
+        nin, nout = len(self._in_vr), len(self._out_vr)
+        pre = "fmi3" if v3 else "fmi2"
+        self._raw_set_in = (fn[f"{pre}SetFloat64" if v3 else "fmi2SetReal"],
+                            (comp, self._in_vr, nin, self._in_ptr) + ((nin,) if v3 else ()))
+        self._raw_get_out = (fn[f"{pre}GetFloat64" if v3 else "fmi2GetReal"],
+                             (comp, self._out_vr, nout, self._out_ptr) + ((nout,) if v3 else ()))
+        self._t_loaded = None
+        if self.kind == "ME":
+            self._raw_time = fn[f"{pre}SetTime"]
+            self._raw_set_x = (fn[f"{pre}SetContinuousStates"], (comp, self._x_ptr, self.nx))
+            self._raw_get_dx = (fn["fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives"],
+                                (comp, self._dx_ptr, self.nx))
+        elif v3:
+            flags = [fmi3Boolean() for _ in range(3)]
+            self._cs_last_time = c_double()
+            self._raw_step = fn["fmi3DoStep"]
+            self._cs_flags = flags
+            self._raw_step_tail = (fmi3Boolean(True), *(byref(f) for f in flags), byref(self._cs_last_time))
+        else:
+            self._raw_step = fn["fmi2DoStep"]
+            self._raw_step_tail = (fmi2Boolean(1),)
+        self._comp = comp
+
+    def native_handles(self) -> dict:
+        """What a C loop needs to make the per-step FMI calls itself (:mod:`orchestrate.cosim.native_loop`):
+        the instance address, the loaded FMI functions, value references, unit scales (FMU value
+        times scale = SI) and, for Model Exchange, the state index of each output (None if some
+        output is not a state). A function the FMU does not export is None."""
+        self._require()
+        fn, v3 = self._fmu._functions, self._v3
+        pre = "fmi3" if v3 else "fmi2"
+        names = {"set_inputs": "fmi3SetFloat64" if v3 else "fmi2SetReal",
+                 "get_outputs": "fmi3GetFloat64" if v3 else "fmi2GetReal"}
+        if self.kind == "ME":
+            names |= {"set_time": f"{pre}SetTime", "set_states": f"{pre}SetContinuousStates",
+                      "get_derivatives": "fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives",
+                      "completed": f"{pre}CompletedIntegratorStep"}
+        else:
+            names["do_step"] = f"{pre}DoStep"
+        return {"fmi3": v3, "instance": int(getattr(self._comp, "value", self._comp) or 0),
+                "functions": {k: fn.get(n) for k, n in names.items()},
+                "in_vr": list(self._in_vr), "out_vr": list(self._out_vr),
+                "in_scale": self._in_scale.tolist(), "out_scale": self._out_scale.tolist(),
+                "out_state_idx": None if self._out_state_idx is None else self._out_state_idx.tolist()}
+
+    def native_loop_done(self, t: float) -> None:
+        """A C loop drove the FMU up to time ``t``: forget the cached loaded time, set :attr:`time`."""
+        self._t_loaded = None
+        self.time = t
+
+    def _fail(self, function: str, status: int):
+        raise FMICallException(function=function, status=status)
+
+    def close(self) -> None:
+        """Terminate and free the FMU instance (safe to call twice)."""
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            try:
+                fmu.terminate()
+            except Exception:
+                pass
+            fmu.freeInstance()
+
+    def _set_values(self, vrs, values) -> None:
+        n = len(vrs)
+        self._set_float(self._fmu.component, (c_uint32 * n)(*vrs), n, *(((c_double * n)(*values), n) if self._v3 else ((c_double * n)(*values),)))
+
+    def get_values(self, names: list[str]) -> np.ndarray:
+        """Raw values of FMU variables by name (FMU units), e.g. parameters after initialization."""
+        vrs = [self.variable(n).valueReference for n in names]
+        n = len(vrs)
+        out = (c_double * n)()
+        args = (out, n) if self._v3 else (out,)
+        self._get_float(self._fmu.component, (c_uint32 * n)(*vrs), n, *args)
+        return np.array(out[:])
+
+    @property
+    def provides_directional_derivatives(self) -> bool:
+        """The interface's ``providesDirectionalDerivatives`` (FMI 3) / ``providesDirectionalDerivative``
+        (FMI 2) flag, read from the XML.
+
+        fmpy 0.3.32 parses only FMI 2's spelling ``providesDirectionalDerivative``.
+        """
+        import xml.etree.ElementTree as ET
+
+        root = ET.fromstring(zipfile.ZipFile(self.path).read("modelDescription.xml"))
+        elem = root.find("ModelExchange" if self.kind == "ME" else "CoSimulation")
+        flag = elem.get("providesDirectionalDerivatives", elem.get("providesDirectionalDerivative", "false"))
+        return flag == "true"
+
+    def directional_derivative(self, unknowns: list[str], knowns: list[str], seed: np.ndarray) -> np.ndarray:
+        """``fmi3GetDirectionalDerivative`` / ``fmi2GetDirectionalDerivative`` at the FMU's current
+        point: d(unknowns)/d(knowns) · seed.
+
+        Names are FMU variable names (for states' derivatives use the derivative
+        variable's name, e.g. ``der(x)``). Raw FMU units.
+        """
+        self._require()
+        if not self.provides_directional_derivatives:
+            raise PlantError(f"{self.path.name} does not provide directional derivatives")
+        vr_u = [self.variable(n).valueReference for n in unknowns]
+        vr_k = [self.variable(n).valueReference for n in knowns]
+        return np.array(self._fmu.getDirectionalDerivative(vr_u, vr_k, list(map(float, seed))))
+
+    # -- signal exchange ------------------------------------------------------------
+    def _require(self) -> None:
+        if self._fmu is None:
+            raise PlantError(f"{self.path.name}: plant used before initialize()")
+
+    def set_inputs(self, u: np.ndarray) -> None:
+        """Write role-ordered SI inputs (nothing to do for a plant without inputs, e.g. a closed loop)."""
+        if not self._has_inputs:
+            return
+        if self._in_si:
+            self._in_buf[:] = u
+        else:
+            np.divide(u, self._in_scale, out=self._in_buf)
+        f, args = self._raw_set_in
+        if status := f(*args):
+            if status > 1:
+                self._fail("SetFloat64/SetReal (inputs)", status)
+
+    def outputs(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Read role-ordered SI outputs at the FMU's current point."""
+        f, args = self._raw_get_out
+        if status := f(*args):
+            if status > 1:
+                self._fail("GetFloat64/GetReal (outputs)", status)
+        if out is None:
+            out = np.empty(len(self._out_vr))
+        if self._out_si:
+            out[:] = self._out_buf
+        else:
+            np.multiply(self._out_buf, self._out_scale, out=out)
+        return out
+
+    # -- Model Exchange ---------------------------------------------------------------
+    def states(self) -> np.ndarray:
+        """The FMU's continuous state vector (ME only; FMU units, order of :attr:`state_names`)."""
+        self._get_states(self._fmu.component, self._x_ptr, self.nx)
+        return self._x_buf.copy()
+
+    def _load_time_and_states(self, t: float, x: np.ndarray) -> None:
+        if t != self._t_loaded:         # RK4's k2 and k3 share a time: one SetTime fewer per step
+            if status := self._raw_time(self._comp, t):
+                if status > 1:
+                    self._fail("SetTime", status)
+            self._t_loaded = t
+        self._x_buf[:] = x
+        f, args = self._raw_set_x
+        if status := f(*args):
+            if status > 1:
+                self._fail("SetContinuousStates", status)
+
+    def _load(self, t: float, x: np.ndarray, u: np.ndarray) -> None:
+        self._load_time_and_states(t, x)
+        self.set_inputs(u)
+
+    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``xdot = f(t, x, u)`` of a Model Exchange FMU."""
+        self.set_inputs(u)
+        return self.state_derivatives(t, x, out)
+
+    def state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls)."""
+        self._load_time_and_states(t, x)
+        f, args = self._raw_get_dx
+        if status := f(*args):
+            if status > 1:
+                self._fail("GetContinuousStateDerivatives", status)
+        if out is None:
+            return self._dx_buf.copy()
+        out[:] = self._dx_buf
+        return out
+
+    def outputs_at(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Role-ordered SI outputs ``y = g(t, x, u)`` of a Model Exchange FMU.
+
+        When every output role is a state, the outputs are taken from ``x`` (no FMU call).
+        """
+        if self._out_state_idx is not None:
+            if out is None:
+                out = np.empty(len(self._out_state_idx))
+            np.take(x, self._out_state_idx, out=out)
+            if not self._out_si:
+                out *= self._out_scale
+            return out
+        self._load(t, x, u)
+        return self.outputs(out)
+
+    def completed_step(self, t: float, x: np.ndarray) -> None:
+        """Tell a Model Exchange FMU an integrator step to ``(t, x)`` is complete."""
+        self._load_time_and_states(t, x)
+        self._completed()
+
+    # -- Co-Simulation ----------------------------------------------------------------
+    def do_step(self, t: float, h: float, u: np.ndarray) -> None:
+        """Hold ``u`` and advance a Co-Simulation FMU from ``t`` to ``t + h``."""
+        self.set_inputs(u)
+        if status := self._raw_step(self._comp, t, h, *self._raw_step_tail):
+            if status > 1:
+                self._fail("DoStep", status)
+        if self._v3 and self._cs_flags[1].value:
+            raise PlantError(f"{self.path.name}: the FMU asked to terminate the simulation at t = {t + h:.6g} s")
+        self.time = t + h
+
+
+def open_plant(path: str | Path, interface: PlantInterface | str | Path | None = None,
+               interface_type: str = "auto") -> Plant:
+    """Open a plant FMU (see :class:`Plant`); raises :class:`PlantError` with a one-line cause."""
+    return Plant(path, interface, interface_type)

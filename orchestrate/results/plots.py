@@ -1,0 +1,245 @@
+"""Plots of a :class:`~orchestrate.results.result.SimulationResult` (matplotlib, PNG files).
+
+``plot_result(res, out_dir)`` writes ``path.png`` (x-y path with heading arrows and
+the setpoint), ``errors.png`` (|x̃|, |ỹ|, |θ̃| on a log axis with the e^(−α1 t)
+envelope), ``lyapunov.png`` (V(t) with V(0)e^(−2kt), eq. (33)), ``commands.png``
+(v and ω), ``oscillator.png`` (‖zd‖ against δd, eq. (21)) and ``overview.png`` with all
+of them. ``animate(res, path)`` writes a GIF (or MP4 when ffmpeg exists) of the robot.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_result", "animate", "PANELS"]
+
+_TINY = 1e-300
+
+
+def _gains(res) -> dict:
+    return res.meta.get("gains", {}) or {}
+
+
+def draw_path(ax, res) -> None:
+    """x-y path, heading arrows along it, start and setpoint poses."""
+    x, y, th = res["x"], res["y"], res["theta"]
+    sp = res.setpoint
+    ax.plot(x, y, color="C0", lw=1.5, label="path")
+    span = max(np.ptp(x), np.ptp(y), 0.1)
+    # heading arrows at equal path-length intervals (time samples bunch up near the goal)
+    s = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
+    idx = np.unique(np.searchsorted(s, np.linspace(0, s[-1], 12)[:-1]))
+    ax.quiver(x[idx], y[idx], np.cos(th[idx]), np.sin(th[idx]), color="C0", angles="xy",
+              scale_units="xy", scale=10 / span, width=0.005, alpha=0.9)
+    ax.quiver([x[0]], [y[0]], [np.cos(th[0])], [np.sin(th[0])], color="C2", angles="xy",
+              scale_units="xy", scale=6 / span, width=0.007, label="start")
+    ax.quiver([sp[0]], [sp[1]], [np.cos(sp[2])], [np.sin(sp[2])], color="C3", angles="xy",
+              scale_units="xy", scale=6 / span, width=0.007, label="setpoint")
+    ax.plot([sp[0]], [sp[1]], "o", color="C3", ms=6)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("Path")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def draw_errors(ax, res) -> None:
+    """|x̃|, |ỹ|, |θ̃| (7) with the envelope c·e^(−α1 t) of Theorem 1 (28)."""
+    t = res.time
+    e = res.errors()
+    mags = [np.abs(e["x_err"]), np.abs(e["y_err"]), np.abs(e["theta_err"])]
+    for m, lab in zip(mags, ["|x̃| [m]", "|ỹ| [m]", "|θ̃| [rad]"]):
+        ax.semilogy(t, np.maximum(m, _TINY), lw=1.2, label=lab)
+    g = _gains(res)
+    worst = np.maximum.reduce(mags)
+    if "alpha1" in g and np.any(worst > 0):
+        dmin = float(g.get("delta_min", 0.0))
+        above = worst > max(10 * dmin, 1e-14)
+        if np.any(above):
+            c = np.max(worst[above] * np.exp(g["alpha1"] * t[above]))
+            ax.semilogy(t, c * np.exp(-g["alpha1"] * t), "k--", lw=1, label=f"{c:.3g}·e^(−α1 t), α1={g['alpha1']:g}")
+        if dmin > 0:
+            ax.axhline(dmin, color="gray", ls=":", lw=1, label=f"δ_min = {dmin:g}")
+    lo = max(np.min(worst[worst > 0]) if np.any(worst > 0) else 1e-16, 1e-16)
+    ax.set_ylim(lo / 3, None)
+    ax.set_xlabel("time [s]")
+    ax.set_title("Pose errors")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def draw_lyapunov(ax, res) -> None:
+    """V(t) of (30) against V(0)·e^(−2kt) of (33); with backstepping also V₂ = V + ½ηᵀMη."""
+    if "V" not in res:
+        ax.set_visible(False)
+        return
+    t, V = res.time, res["V"]
+    ax.semilogy(t, np.maximum(V, _TINY), lw=1.5, label="V(t)")
+    g = _gains(res)
+    if "k" in g:
+        ax.semilogy(t, V[0] * np.exp(-2 * g["k"] * t), "k--", lw=1, label=f"V(0)·e^(−2kt), k={g['k']:g}")
+    if "V2" in res:
+        ax.semilogy(t, np.maximum(res["V2"], _TINY), lw=1.2, label="V₂(t) (backstepping)")
+    ax.set_ylim(max(np.min(V[V > 0]) if np.any(V > 0) else 1e-30, 1e-30) / 3, None)
+    ax.set_xlabel("time [s]")
+    ax.set_title("Lyapunov function")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def draw_commands(ax, res) -> None:
+    """Linear and angular velocity commands v [m/s], ω [rad/s]."""
+    t = res.time
+    for name, lab, c in (("v", "v [m/s]", "C0"), ("omega", "ω [rad/s]", "C1")):
+        if name in res:
+            ax.plot(t, res[name], color=c, lw=1.2, label=lab)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("time [s]")
+    ax.set_title("Velocities")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def draw_oscillator(ax, res) -> None:
+    """‖zd‖ of the oscillator (15) against δd of (17): equal by (21)."""
+    if "zd1" not in res:
+        ax.set_visible(False)
+        return
+    t = res.time
+    ax.semilogy(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
+    ax.semilogy(t, res["delta_d"], "k--", lw=1, label="δd")
+    ax.set_xlabel("time [s]")
+    ax.set_title("Oscillator radius")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def draw_torques(ax, res) -> None:
+    """Wheel torques τ_R, τ_L [N·m] and the velocity errors η (backstepping runs only)."""
+    from orchestrate.controllers.dynamic.backstepping import draw_torques as _draw
+
+    _draw(ax, res)
+
+
+def draw_motors(ax, res) -> None:
+    """Armature voltages V_R, V_L [V] and (right axis) currents i_R, i_L with their references [A]."""
+    if "V_R" not in res:
+        ax.set_visible(False)
+        return
+    t = res.time
+    for n, c in (("V_R", "C0"), ("V_L", "C1")):
+        ax.plot(t, res[n], color=c, lw=1.2, label=f"{n} [V]")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("voltage [V]")
+    ax.grid(True, alpha=0.3)
+    ax2 = ax.twinx()
+    for n, c in (("i_R", "C2"), ("i_L", "C3")):
+        if n in res:
+            ax2.plot(t, res[n], color=c, lw=1.0, label=f"{n} [A]")
+        if f"{n}_ref" in res:
+            ax2.plot(t, res[f"{n}_ref"], color=c, lw=1.0, ls="--", label=f"{n} ref")
+    ax2.set_ylabel("current [A]")
+    lines = ax.get_legend_handles_labels(), ax2.get_legend_handles_labels()
+    ax.legend(lines[0][0] + lines[1][0], lines[0][1] + lines[1][1], loc="best", fontsize=8)
+    ax.set_title("Motor voltages and currents")
+
+
+PANELS = {"path": draw_path, "errors": draw_errors, "lyapunov": draw_lyapunov,
+          "commands": draw_commands, "oscillator": draw_oscillator, "torques": draw_torques,
+          "motors": draw_motors}
+
+
+def plot_result(res, out_dir: Path) -> dict[str, Path]:
+    """Write each panel as its own PNG and all of them in ``overview.png``; return the paths."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Path] = {}
+    needs = {"torques": "tau_R", "motors": "V_R"}
+    panels = {n: d for n, d in PANELS.items() if n not in needs or needs[n] in res}
+    for name, draw in panels.items():
+        fig, ax = plt.subplots(figsize=(6.4, 4.8) if name == "path" else (7, 4))
+        draw(ax, res)
+        fig.tight_layout()
+        files[name] = out_dir / f"{name}.png"
+        fig.savefig(files[name], dpi=110)
+        plt.close(fig)
+    ncol = 3 if len(panels) < 6 else 4   # one cell is left for the summary
+    fig, axes = plt.subplots(2, ncol, figsize=(5.4 * ncol, 9))
+    for ax, draw in zip(axes.flat, panels.values()):
+        draw(ax, res)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.axis("off")
+    _summary_panel(axes.flat[-1], res)
+    title = res.meta.get("title") or f"{res.meta.get('controller', 'controller')} on {Path(str(res.meta.get('plant', 'plant'))).name}"
+    fig.suptitle(f"{title} — {res.status}", fontsize=12)
+    fig.tight_layout()
+    files["overview"] = out_dir / "overview.png"
+    fig.savefig(files["overview"], dpi=90)
+    plt.close(fig)
+    return files
+
+
+def _summary_panel(ax, res) -> None:
+    s = res.summary()
+    fe = s.get("final_error", {})
+    g = _gains(res)
+    lines = [
+        f"mode: {res.meta.get('mode')}   step: {res.meta.get('step')} s",
+        "gains: " + ", ".join(f"{k}={v:.4g}" for k, v in g.items() if isinstance(v, (int, float))),
+        f"final |x̃|, |ỹ|: {abs(fe.get('x_err', np.nan)):.3g}, {abs(fe.get('y_err', np.nan)):.3g} m",
+        f"final |θ̃|: {abs(fe.get('theta_err', np.nan)):.3g} rad",
+        f"settling (1 cm, 1°): {s.get('settling_time_1cm_1deg')} s",
+        f"peak |v|: {s.get('peak_abs_v', float('nan')):.3g} m/s",
+        f"peak |ω|: {s.get('peak_abs_omega', float('nan')):.3g} rad/s",
+        f"fitted decay rate: {s.get('fitted_decay_rate', float('nan')):.3g} 1/s",
+    ]
+    ax.axis("off")
+    ax.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=10, transform=ax.transAxes)
+
+
+def animate(res, path: str | Path, frames: int = 150, fps: int = 25) -> Path:
+    """Animate the robot (body, wheels, heading) driving to its setpoint; GIF, or MP4 if ``path`` ends in .mp4."""
+    from matplotlib import animation
+    from matplotlib.patches import Polygon
+
+    path = Path(path)
+    x, y, th, t = res["x"], res["y"], res["theta"], res.time
+    sp = res.setpoint
+    idx = np.unique(np.linspace(0, len(t) - 1, frames).astype(int))
+    span = max(np.ptp(np.r_[x, sp[0]]), np.ptp(np.r_[y, sp[1]]), 0.5)
+    size = 0.06 * span
+    fig, ax = plt.subplots(figsize=(6, 6))
+    ax.set_aspect("equal")
+    pad = 0.15 * span + size
+    ax.set_xlim(min(x.min(), sp[0]) - pad, max(x.max(), sp[0]) + pad)
+    ax.set_ylim(min(y.min(), sp[1]) - pad, max(y.max(), sp[1]) + pad)
+    ax.grid(True, alpha=0.3)
+    ax.plot([sp[0]], [sp[1]], "o", color="C3")
+    ax.quiver([sp[0]], [sp[1]], [np.cos(sp[2])], [np.sin(sp[2])], color="C3", angles="xy", scale_units="xy", scale=1 / (2 * size))
+    trail, = ax.plot([], [], color="C0", lw=1)
+    body = Polygon(np.zeros((3, 2)), closed=True, color="C0", alpha=0.8)
+    ax.add_patch(body)
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", family="monospace")
+    shape = np.array([[1.6, 0.0], [-0.8, 0.9], [-0.8, -0.9]]) * size
+
+    def frame(j):
+        i = idx[j]
+        c, s = np.cos(th[i]), np.sin(th[i])
+        body.set_xy(shape @ np.array([[c, s], [-s, c]]) + [x[i], y[i]])
+        trail.set_data(x[:i + 1], y[:i + 1])
+        label.set_text(f"t = {t[i]:6.2f} s")
+        return body, trail, label
+
+    anim = animation.FuncAnimation(fig, frame, frames=len(idx), blit=True)
+    if path.suffix == ".mp4":
+        anim.save(path, writer=animation.FFMpegWriter(fps=fps))
+    else:
+        anim.save(path, writer=animation.PillowWriter(fps=fps))
+    plt.close(fig)
+    return path

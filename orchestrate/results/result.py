@@ -1,0 +1,175 @@
+"""The result of one co-simulation run: time plus named signals, SI units.
+
+    res = simulate(plant, controller, ...)
+    res["theta"], res.time                   # numpy arrays by column name
+    res.save("results/default")              # result.csv, summary.json (+ plots)
+
+In the spirit of python-control's ``TimeResponseData``: one object, arrays by name,
+methods that write and plot it. One row per communication point.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SimulationResult", "SETTLING_POSITION", "SETTLING_HEADING", "settling_time", "fitted_rate"]
+
+#: Settling band of the summary: position error 1 cm, heading error 1 degree.
+SETTLING_POSITION = 0.01
+SETTLING_HEADING = math.radians(1.0)
+
+UNITS: dict[str, str] = {
+    "time": "s", "x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s",
+    "w": "m", "z1": "rad", "z2": "m", "zd1": "rad", "zd2": "m", "delta_d": "1", "V": "1",
+    "tau_R": "N.m", "tau_L": "N.m", "V_R": "V", "V_L": "V", "i_R": "A", "i_L": "A",
+    "w_R": "rad/s", "w_L": "rad/s",
+}
+
+
+def settling_time(time: np.ndarray, position_error: np.ndarray, heading_error: np.ndarray,
+                  position_band: float = SETTLING_POSITION, heading_band: float = SETTLING_HEADING) -> float | None:
+    """First time after which ``|position error| <= position_band`` and ``|heading error| <= heading_band``
+    hold to the end of the run (s); ``None`` if the run ends outside the band."""
+    inside = (np.abs(position_error) <= position_band) & (np.abs(heading_error) <= heading_band)
+    if len(inside) == 0 or not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(time[0] if len(outside) == 0 else time[outside[-1] + 1])
+
+
+def fitted_rate(time: np.ndarray, magnitude: np.ndarray, floor: float = 1e-300) -> float:
+    """Least-squares decay rate β1 (1/s) of ``magnitude ≈ β0·exp(-β1 t)`` over the samples above ``floor``."""
+    keep = np.isfinite(magnitude) & (magnitude > floor)
+    if keep.sum() < 2:
+        return float("nan")
+    slope = np.polyfit(time[keep], np.log(magnitude[keep]), 1)[0]
+    return float(-slope)
+
+
+@dataclass
+class SimulationResult:
+    """Time and named signals of one run.
+
+    ``data`` has one row per communication point and one column per name in
+    ``names`` (``names[0] == "time"``). ``meta`` holds what produced it (plant,
+    controller, gains, setpoint, mode, step) and ``status`` is ``"completed"`` or the
+    one-line reason the run stopped early.
+    """
+
+    names: tuple[str, ...]
+    data: np.ndarray
+    meta: dict[str, Any] = field(default_factory=dict)
+    status: str = "completed"
+
+    def __post_init__(self) -> None:
+        self._index = {n: i for i, n in enumerate(self.names)}
+
+    # -- access ---------------------------------------------------------------------
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.data[:, self._index[name]]
+        except KeyError:
+            raise KeyError(f"no column {name!r}; columns: {', '.join(self.names)}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    @property
+    def time(self) -> np.ndarray:
+        return self["time"]
+
+    @property
+    def setpoint(self) -> np.ndarray:
+        return np.asarray(self.meta.get("setpoint", (0.0, 0.0, 0.0)), dtype=float)
+
+    def errors(self) -> dict[str, np.ndarray]:
+        """Pose errors (7) ``x_err, y_err, theta_err`` and the position error norm (m, rad)."""
+        sp = self.setpoint
+        ex, ey, et = self["x"] - sp[0], self["y"] - sp[1], self["theta"] - sp[2]
+        return {"x_err": ex, "y_err": ey, "theta_err": et, "position_err": np.hypot(ex, ey)}
+
+    # -- summary ----------------------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        """Final errors, settling time to 1 cm and 1°, peak |v| and |ω|, decay rate."""
+        out: dict[str, Any] = {"status": self.status, "rows": len(self)}
+        if len(self) == 0:
+            return out | {"meta": self.meta}
+        e = self.errors()
+        t = self.time
+        peak = lambda n: float(np.max(np.abs(self[n]))) if n in self else None  # noqa: E731
+        worst = np.maximum(np.maximum(np.abs(e["x_err"]), np.abs(e["y_err"])), np.abs(e["theta_err"]))
+        out |= {
+            "final_time": float(t[-1]),
+            "final_error": {k: float(v[-1]) for k, v in e.items()},
+            "settling_time_1cm_1deg": settling_time(t, e["position_err"], e["theta_err"]),
+            "peak_abs_v": peak("v"),
+            "peak_abs_omega": peak("omega"),
+            **{f"peak_abs_{n}": peak(n) for n in ("tau_R", "tau_L", "V_R", "V_L", "i_R", "i_L") if n in self},
+            "fitted_decay_rate": fitted_rate(t, worst, floor=10 * float(self.meta.get("delta_min", 0.0)) or 1e-12),
+            "units": {n: UNITS.get(n, "") for n in self.names},
+            "meta": self.meta,
+        }
+        return out
+
+    # -- files ------------------------------------------------------------------------
+    def to_csv(self, path: str | Path) -> Path:
+        """Write one row per communication point, header = column names (SI units)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.names)
+            for row in self.data:
+                w.writerow([repr(float(v)) for v in row])
+        return path
+
+    @classmethod
+    def from_csv(cls, path: str | Path, meta: dict[str, Any] | None = None) -> "SimulationResult":
+        """Read a file written by :meth:`to_csv`."""
+        with open(path, newline="") as f:
+            names = tuple(next(csv.reader(f)))
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2) if Path(path).stat().st_size else np.zeros((0, len(names)))
+        return cls(names, data.reshape(-1, len(names)), meta or {})
+
+    def save(self, out_dir: str | Path, plots: bool = True) -> dict[str, Path]:
+        """Write ``result.csv``, ``summary.json`` and (unless ``plots=False``) the plots into ``out_dir``."""
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        files = {"csv": self.to_csv(out_dir / "result.csv")}
+        files["summary"] = out_dir / "summary.json"
+        files["summary"].write_text(json.dumps(_jsonable(self.summary()), indent=2) + "\n")
+        if plots and len(self) > 1:
+            files |= self.plot(out_dir)
+        return files
+
+    def plot(self, out_dir: str | Path) -> dict[str, Path]:
+        """Save the standard plots as PNG files into ``out_dir`` (see :mod:`orchestrate.results.plots`)."""
+        from orchestrate.results.plots import plot_result
+
+        return plot_result(self, Path(out_dir))
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj

@@ -1,0 +1,451 @@
+"""Run every controller (Dixon + the baselines) on the same scenarios; write a comparison table and plots.
+
+    table = benchmark_controllers("fmus/Kinematic_ME3.fmu", out_dir="results/benchmark-controllers")
+    print(table.to_markdown())
+
+    wmr-cosim benchmark-controllers [--plant FMU] [--scenarios FILE] [--out DIR] [--controllers LIST]
+
+Per run (one scenario, one controller) the table holds: the settling time to 1 cm and 1°
+(:func:`~orchestrate.results.result.settling_time`), peak ``|v|`` and ``|omega|``, the control energy
+``int (v^2 + omega^2) dt`` (exact for the zero-order hold: ``sum (v_i^2 + omega_i^2) h``),
+the path length (sum of the chord lengths between samples), the final position and
+heading errors, and the fitted convergence rate (:func:`~orchestrate.results.result.fitted_rate` of
+``max(|x~|, |y~|, |theta~|)`` over the samples above ``1e-9``, or ``10 delta_min`` for Dixon's
+floored law). Heading errors are wrapped into ``(-pi, pi]`` here: the polar and circle
+laws steer ``theta`` to ``theta_d`` modulo ``2 pi``, which is the same pose.
+
+Outputs in ``out_dir``: ``benchmark.csv``, ``benchmark.md``, ``paths.png`` (x-y paths,
+one panel per scenario), ``errors.png`` (position and heading errors against time) and
+``runs/<scenario>/<controller>.csv`` (every run's samples).
+
+A scenarios file is TOML with a list of ``[[scenario]]`` tables::
+
+    [[scenario]]
+    name = "lateral"               # optional
+    initial = [0.0, 1.0, 0.0]      # x [m], y [m], theta [rad]
+    setpoint = [0.0, 0.0, 0.0]     # optional, default the origin
+    stop_time = 60.0               # optional [s], default default_stop_time()
+    step = 0.01                    # optional [s], communication step
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from orchestrate.errors import parse_args, report_error
+from orchestrate.results.result import SETTLING_HEADING, SETTLING_POSITION, SimulationResult, fitted_rate, settling_time
+
+__all__ = [
+    "BenchmarkError",
+    "BenchmarkScenario",
+    "BenchmarkTable",
+    "CONTROLLER_TYPES",
+    "TABLE_COLUMNS",
+    "DEFAULT_STEP",
+    "benchmark_controllers",
+    "cli_benchmark_controllers",
+    "default_scenarios",
+    "default_stop_time",
+    "dixon_settling_estimate",
+    "load_benchmark_scenarios",
+    "make_controller_block",
+    "run_metrics",
+    "wrapped_heading_error",
+]
+
+#: Controllers benchmarked by default, in table order.
+CONTROLLER_TYPES: tuple[str, ...] = ("dixon", "aicardi", "canudas_sordalen", "mcloskey_murray", "teel")
+
+#: Default communication step of a benchmark run [s].
+DEFAULT_STEP = 0.01
+
+#: Columns of the table, in order (units in the names).
+TABLE_COLUMNS: tuple[str, ...] = (
+    "scenario", "controller", "status", "settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s",
+    "control_energy", "path_length_m", "final_position_error_m", "final_heading_error_rad", "fitted_rate_1_s",
+)
+
+
+class BenchmarkError(ValueError):
+    """A benchmark scenario file or option is malformed."""
+
+
+# --------------------------------------------------------------------------------------------
+# Controllers and timing
+# --------------------------------------------------------------------------------------------
+def make_controller_block(name: str, params: dict[str, Any] | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
+    """The controller block ``name`` (one of :data:`CONTROLLER_TYPES`) with gains ``params``.
+
+    Built by :func:`orchestrate.scenario.run.make_controller`, the same path a scenario takes.
+    """
+    from orchestrate.scenario.run import make_controller
+
+    if name not in CONTROLLER_TYPES:
+        raise BenchmarkError(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_TYPES)}")
+    return make_controller({"type": name, **(params or {})}, setpoint)
+
+
+def dixon_settling_estimate(gains=None, band: float = min(SETTLING_POSITION, SETTLING_HEADING)) -> float:
+    """Time [s] at which Dixon's oscillator radius ``delta_d`` (17, with the floor) falls to ``band``.
+
+    Near the end of a run the pose error is set by ``|z_d| = delta_d`` (21), (37): ``|theta~| <= delta_d``
+    and ``|(x~, y~)| ~ delta_d``, so this is when the 1 cm / 1° band is reached once the transient
+    ``exp(-k t)`` of (33) has died out. ``inf`` when ``delta_min >= band``. Reads the gains (default:
+    :class:`~orchestrate.controllers.dixon.gains.DixonGains`) at call time.
+    """
+    from orchestrate.controllers.dixon.gains import DixonGains
+
+    g = DixonGains() if gains is None else gains
+    if g.delta_min >= band:
+        return math.inf
+    return math.log(g.alpha0 ** 2 / (band ** 2 - g.delta_min ** 2)) / (2.0 * g.alpha1) if g.alpha0 > band else 0.0
+
+
+def default_stop_time(gains=None, margin: float = 1.5, quantum: float = 5.0) -> float:
+    """``margin`` times :func:`dixon_settling_estimate`, rounded up to a multiple of ``quantum`` [s]."""
+    est = dixon_settling_estimate(gains)
+    if not math.isfinite(est):
+        raise BenchmarkError("Dixon's delta_min is not below the 1 cm settling band: give an explicit stop time")
+    return max(quantum, math.ceil(margin * est / quantum) * quantum)
+
+
+# --------------------------------------------------------------------------------------------
+# Scenarios
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BenchmarkScenario:
+    """One start pose for every controller: ``initial``, ``setpoint`` (m, m, rad), ``stop_time``, ``step`` (s)."""
+
+    name: str
+    initial: tuple[float, float, float]
+    setpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stop_time: float = field(default_factory=default_stop_time)
+    step: float = DEFAULT_STEP
+
+    def __post_init__(self) -> None:
+        where = f"scenario {self.name!r}"
+        for key in ("initial", "setpoint"):
+            pose = getattr(self, key)
+            if (not isinstance(pose, (list, tuple)) or len(pose) != 3
+                    or not all(isinstance(p, (int, float)) and not isinstance(p, bool) and math.isfinite(p) for p in pose)):
+                raise BenchmarkError(f"{where}: '{key}' must be three finite numbers [x, y, theta], got {pose!r}")
+            object.__setattr__(self, key, tuple(float(p) for p in pose))
+        for key in ("stop_time", "step"):
+            val = getattr(self, key)
+            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+                raise BenchmarkError(f"{where}: '{key}' must be a positive number of seconds, got {val!r}")
+        n = round(self.stop_time / self.step)
+        if n < 1 or abs(n * self.step - self.stop_time) > 1e-9 * self.stop_time:
+            raise BenchmarkError(f"{where}: stop_time {self.stop_time} s is not a whole number of steps {self.step} s")
+
+
+def default_scenarios() -> list[BenchmarkScenario]:
+    """Lateral offset, heading error pi, a far pose and a generic pose, all to the origin.
+
+    Stop time from :func:`default_stop_time` (long enough for Dixon's law with its current
+    default gains to reach the 1 cm / 1° band).
+    """
+    return [
+        BenchmarkScenario("lateral", (0.0, 1.0, 0.0)),
+        BenchmarkScenario("heading_pi", (1.0, 0.0, math.pi)),
+        BenchmarkScenario("far", (-3.0, 2.0, 0.5)),
+        BenchmarkScenario("generic", (-1.0, -1.0, 0.5 * math.pi)),
+    ]
+
+
+_SCENARIO_KEYS = {"name", "initial", "setpoint", "stop_time", "step"}
+
+
+def load_benchmark_scenarios(path: str | Path) -> list[BenchmarkScenario]:
+    """Read a TOML file with ``[[scenario]]`` tables (see the module docstring); :class:`BenchmarkError` on bad input."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise BenchmarkError(f"scenarios file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BenchmarkError(f"cannot read scenarios file {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise BenchmarkError(f"malformed scenarios file {path}: {exc}") from None
+    tables = data.get("scenario")
+    extra = set(data) - {"scenario"}
+    if extra:
+        raise BenchmarkError(f"{path}: unknown top-level key(s) {', '.join(sorted(extra))}; expected [[scenario]] tables")
+    if not isinstance(tables, list) or not tables or not all(isinstance(t, dict) for t in tables):
+        raise BenchmarkError(f"{path}: expected a non-empty list of [[scenario]] tables")
+    out = []
+    for i, table in enumerate(tables, 1):
+        unknown = set(table) - _SCENARIO_KEYS
+        if unknown:
+            raise BenchmarkError(f"{path}: scenario {i}: unknown key(s) {', '.join(sorted(unknown))}; "
+                                 f"known: {', '.join(sorted(_SCENARIO_KEYS))}")
+        if "initial" not in table:
+            raise BenchmarkError(f"{path}: scenario {i} has no 'initial' pose")
+        kw = dict(table)
+        name = kw.pop("name", f"scenario{i}")
+        if not isinstance(name, str) or not name or any(c in name for c in "/\\"):
+            raise BenchmarkError(f"{path}: scenario {i}: 'name' must be a non-empty string without slashes, got {name!r}")
+        try:
+            out.append(BenchmarkScenario(name, **kw))
+        except BenchmarkError as exc:
+            raise BenchmarkError(f"{path}: {exc}") from None
+    names = [s.name for s in out]
+    if len(set(names)) != len(names):
+        raise BenchmarkError(f"{path}: scenario names must be unique, got {names}")
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Metrics of one run
+# --------------------------------------------------------------------------------------------
+def wrapped_heading_error(theta: np.ndarray, theta_d: float) -> np.ndarray:
+    """``theta - theta_d`` wrapped into ``[-pi, pi]`` [rad]."""
+    return np.remainder(np.asarray(theta, dtype=float) - theta_d + np.pi, 2.0 * np.pi) - np.pi
+
+
+def run_metrics(res: SimulationResult, setpoint: Sequence[float] | None = None) -> dict[str, Any]:
+    """The table's figures for one run (see the module docstring); ``None`` where undefined."""
+    sp = np.asarray(res.setpoint if setpoint is None else setpoint, dtype=float)
+    out: dict[str, Any] = {"status": res.status}
+    if len(res) == 0:
+        return out | {k: None for k in ("settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s", "control_energy",
+                                        "path_length_m", "final_position_error_m", "final_heading_error_rad",
+                                        "fitted_rate_1_s")}
+    t = res.time
+    ex, ey = res["x"] - sp[0], res["y"] - sp[1]
+    eth = wrapped_heading_error(res["theta"], sp[2])
+    pos = np.hypot(ex, ey)
+    v, om = res["v"], res["omega"]
+    if res.meta.get("mode", "sampled") == "continuous":
+        energy = float(np.trapezoid(v * v + om * om, t)) if len(t) > 1 else 0.0
+    else:  # zero-order hold: the command of row i acts over [t_i, t_{i+1})
+        energy = float(np.sum((v[:-1] ** 2 + om[:-1] ** 2) * np.diff(t)))
+    worst = np.maximum(np.maximum(np.abs(ex), np.abs(ey)), np.abs(eth))
+    floor = max(1e-9, 10.0 * float(res.meta.get("delta_min", 0.0) or 0.0))
+    return out | {
+        "settling_time_s": settling_time(t, pos, eth),
+        "peak_abs_v_m_s": float(np.max(np.abs(v))),
+        "peak_abs_omega_rad_s": float(np.max(np.abs(om))),
+        "control_energy": energy,
+        "path_length_m": float(np.sum(np.hypot(np.diff(res["x"]), np.diff(res["y"])))),
+        "final_position_error_m": float(pos[-1]),
+        "final_heading_error_rad": float(abs(eth[-1])),
+        "fitted_rate_1_s": fitted_rate(t, worst, floor=floor),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# The table
+# --------------------------------------------------------------------------------------------
+@dataclass
+class BenchmarkTable:
+    """Rows (dicts keyed by :data:`TABLE_COLUMNS`), the runs' results and the files written."""
+
+    rows: list[dict[str, Any]]
+    results: dict[tuple[str, str], SimulationResult] = field(default_factory=dict, repr=False)
+    files: dict[str, Path] = field(default_factory=dict)
+
+    def row(self, scenario: str, controller: str) -> dict[str, Any]:
+        for r in self.rows:
+            if r["scenario"] == scenario and r["controller"] == controller:
+                return r
+        raise KeyError(f"no row for scenario {scenario!r}, controller {controller!r}")
+
+    def to_csv(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(TABLE_COLUMNS)
+            for r in self.rows:
+                w.writerow(["" if r.get(c) is None else (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in TABLE_COLUMNS])
+        return path
+
+    def to_markdown(self) -> str:
+        head = ["scenario", "controller", "settling [s]", "peak abs v [m/s]", "peak abs omega [rad/s]",
+                "int(v^2+omega^2)dt", "path [m]", "final pos err [m]", "final heading err [rad]", "rate [1/s]", "status"]
+        keys = ["scenario", "controller", "settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s", "control_energy",
+                "path_length_m", "final_position_error_m", "final_heading_error_rad", "fitted_rate_1_s", "status"]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in self.rows:
+            cells = []
+            for k in keys:
+                v = r.get(k)
+                if k == "settling_time_s" and v is None:
+                    cells.append("not settled")
+                elif isinstance(v, float):
+                    cells.append("nan" if not math.isfinite(v) else f"{v:.3g}")
+                else:
+                    cells.append("" if v is None else str(v))
+            lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
+
+def benchmark_controllers(
+    plant_path: str | Path | None = None,
+    scenarios: Sequence[BenchmarkScenario] | None = None,
+    out_dir: str | Path | None = "results/benchmark-controllers",
+    *,
+    controllers: Sequence[str] = CONTROLLER_TYPES,
+    gains: dict[str, dict[str, Any]] | None = None,
+    mode: str = "sampled",
+    plots: bool = True,
+    progress=None,
+) -> BenchmarkTable:
+    """Run each controller of ``controllers`` on each scenario with the plant FMU ``plant_path``.
+
+    ``scenarios`` default to :func:`default_scenarios`; ``gains`` maps a controller name to
+    gain overrides. A fresh plant instance is opened per run. Writes the files listed in
+    the module docstring when ``out_dir`` is given. A run that fails keeps its partial
+    rows (its ``status`` says why). Returns the :class:`BenchmarkTable`.
+    """
+    from orchestrate.cosim.master import SimulationError, simulate
+    from orchestrate.plant.adapter import PlantError, open_plant
+    from orchestrate.scenario.run import ensure_project_fmu
+    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+
+    path = Path(plant_path) if plant_path is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
+    path = ensure_project_fmu(path)
+    if not path.is_file():
+        raise PlantError(f"plant FMU not found: {path}")
+    scenarios = list(default_scenarios() if scenarios is None else scenarios)
+    controllers = list(controllers)
+    unknown = [c for c in controllers if c not in CONTROLLER_TYPES]
+    if unknown:
+        raise BenchmarkError(f"unknown controller(s) {', '.join(unknown)}; known: {', '.join(CONTROLLER_TYPES)}")
+    gains = gains or {}
+    table = BenchmarkTable(rows=[])
+    out = Path(out_dir) if out_dir is not None else None
+    for sc in scenarios:
+        for name in controllers:
+            ctrl = make_controller_block(name, gains.get(name), sc.setpoint)
+            try:
+                res = simulate(open_plant(path), ctrl, stop_time=sc.stop_time, step=sc.step, mode=mode,
+                               initial_pose=sc.initial, meta={"initial": list(sc.initial), "scenario": sc.name})
+            except SimulationError as exc:
+                res = exc.result
+            table.results[(sc.name, name)] = res
+            table.rows.append({"scenario": sc.name, "controller": name} | run_metrics(res, sc.setpoint))
+            if out is not None:
+                res.to_csv(out / "runs" / sc.name / f"{name}.csv")
+            if progress is not None:
+                progress(f"{sc.name} / {name}: {res.status}")
+    if out is not None:
+        table.files["csv"] = table.to_csv(out / "benchmark.csv")
+        md = out / "benchmark.md"
+        md.write_text(_markdown_report(table, scenarios, path))
+        table.files["markdown"] = md
+        if plots:
+            table.files |= _plot_overlays(table, scenarios, controllers, out)
+    return table
+
+
+def _markdown_report(table: BenchmarkTable, scenarios: Sequence[BenchmarkScenario], plant: Path) -> str:
+    lines = [f"# Controller benchmark on {plant.name}", ""]
+    for sc in scenarios:
+        lines.append(f"- **{sc.name}**: initial {list(sc.initial)} -> setpoint {list(sc.setpoint)}, "
+                     f"stop time {sc.stop_time:g} s, step {sc.step:g} s")
+    lines += ["", "Settling: position error <= 1 cm and heading error <= 1 deg to the end of the run "
+              "(heading errors wrapped into (-pi, pi]). Energy: int (v^2 + omega^2) dt under the zero-order hold. "
+              "Rate: least-squares decay rate of max(|x~|, |y~|, |theta~|) above 1e-9 (10 delta_min for Dixon).", "",
+              table.to_markdown()]
+    return "\n".join(lines)
+
+
+def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(scenarios)
+    cols = min(n, 2)
+    rows = math.ceil(n / cols)
+    files = {}
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.5 * rows), squeeze=False)
+    for ax, sc in zip(axes.flat, scenarios):
+        for i, name in enumerate(controllers):
+            res = table.results[(sc.name, name)]
+            if len(res):
+                ax.plot(res["x"], res["y"], color=f"C{i}", lw=1.3, label=name)
+        ax.plot(*sc.initial[:2], "o", color="k", ms=5)
+        ax.quiver([sc.initial[0]], [sc.initial[1]], [math.cos(sc.initial[2])], [math.sin(sc.initial[2])],
+                  color="k", angles="xy", width=0.006)
+        ax.plot(*sc.setpoint[:2], "*", color="C3", ms=12)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{sc.name}: start {tuple(round(v, 2) for v in sc.initial)}")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    files["paths"] = out / "paths.png"
+    fig.savefig(files["paths"], dpi=100)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, n, figsize=(4.8 * n, 7), squeeze=False)
+    for j, sc in enumerate(scenarios):
+        for i, name in enumerate(controllers):
+            res = table.results[(sc.name, name)]
+            if not len(res):
+                continue
+            t = res.time
+            pos = np.hypot(res["x"] - sc.setpoint[0], res["y"] - sc.setpoint[1])
+            head = np.abs(wrapped_heading_error(res["theta"], sc.setpoint[2]))
+            axes[0, j].semilogy(t, np.maximum(pos, 1e-16), color=f"C{i}", lw=1.2, label=name)
+            axes[1, j].semilogy(t, np.maximum(head, 1e-16), color=f"C{i}", lw=1.2, label=name)
+        axes[0, j].axhline(SETTLING_POSITION, color="gray", ls=":", lw=1)
+        axes[1, j].axhline(SETTLING_HEADING, color="gray", ls=":", lw=1)
+        axes[0, j].set_title(f"{sc.name}: position error [m]")
+        axes[1, j].set_title(f"{sc.name}: |heading error| [rad]")
+        for ax in axes[:, j]:
+            ax.set_xlabel("time [s]")
+            ax.set_ylim(1e-10, None)
+            ax.grid(True, which="both", alpha=0.3)
+        axes[0, j].legend(fontsize=7)
+    fig.tight_layout()
+    files["errors"] = out / "errors.png"
+    fig.savefig(files["errors"], dpi=100)
+    plt.close(fig)
+    return files
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim benchmark-controllers``: 0 done, 2 bad input (one line on stderr)."""
+    from orchestrate.controllers.dixon.gains import GainError
+    from orchestrate.cosim.master import SimulationError
+    from orchestrate.plant.adapter import PlantError
+
+    p = argparse.ArgumentParser(prog="wmr-cosim benchmark-controllers",
+                                description="Run Dixon's regulator and the baselines on the same scenarios; "
+                                            "write benchmark.csv, benchmark.md and overlay plots.")
+    p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
+    p.add_argument("--scenarios", type=Path, help="TOML file with [[scenario]] tables (initial, setpoint, stop_time, step)")
+    p.add_argument("--out", type=Path, default=Path("results/benchmark-controllers"), help="output folder")
+    p.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLER_TYPES)}")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    try:
+        scenarios = load_benchmark_scenarios(args.scenarios) if args.scenarios else None
+        controllers = CONTROLLER_TYPES if not args.controllers else tuple(c.strip() for c in args.controllers.split(",") if c.strip())
+        table = benchmark_controllers(args.plant, scenarios, args.out, controllers=controllers, plots=not args.no_plots)
+    except (BenchmarkError, GainError, PlantError, SimulationError, ValueError, OSError) as exc:
+        return report_error(exc)
+    print(table.to_markdown(), end="")
+    print(f"table: {table.files['csv']}, {table.files['markdown']}")
+    return 0

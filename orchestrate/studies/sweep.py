@@ -1,0 +1,625 @@
+"""Monte-Carlo sweeps of initial poses: many closed-loop runs in parallel, each result kept as it finishes.
+
+    res = sweep(200, seed=1, out_dir="results/sweep")                # local processes
+    res = sweep(200, seed=1, out_dir="results/sweep", dask_address="tcp://host:8786")
+    res.converged_fraction, res.summary()["settling_time_s"]
+
+    wmr-cosim sweep [--n N] [--seed S] [--out DIR] [--dask ADDRESS|local] [--workers W]
+
+Poses. Run ``i`` draws its initial pose ``setpoint + U(-1, 1) * pose_box`` (and, with
+``random_gains``, its gains) from its own generator ``default_rng(SeedSequence(seed).spawn(n)[i])``:
+the same ``seed`` gives the same runs on any executor, and the first ``m`` runs of a sweep
+of ``n > m`` are the runs of the sweep of ``m``.
+
+Executors. By default a :class:`concurrent.futures.ProcessPoolExecutor` (spawned
+processes; ``workers`` of them, default the CPU count; ``workers=0`` runs in this
+process); with ``dask_address`` a Dask cluster (``"local"`` starts an embedded
+``LocalCluster`` of ``workers`` single-threaded processes). Every run opens its own
+plant (FMUs are not picklable, and fmpy's ``freeInstance`` unloads the library), so
+workers share nothing; on a remote Dask cluster the workers must see the plant file
+at the same path. Results travel back to this process, which writes
+``out_dir/runs/run_NNNNNN.json`` the moment a run finishes, so a worker that dies
+loses only the run it was doing.
+
+A dead worker. Runs that were in flight when a worker process died are *suspects*.
+Each is re-run on its own (one process, one run at a time, so a second death is
+attributable) up to ``retries`` times (default once); a run that kills its worker
+every time is reported with status ``failed: worker died ...`` and the others are kept.
+On Dask the scheduler first re-schedules on its own (``allowed-failures``, set to 0 for
+the embedded cluster; an external scheduler keeps its own setting, default 3) and
+reports ``KilledWorker``, which makes the run a suspect as above.
+
+The default step suits the default gains (every one of 2 x 200 runs settles). With
+``random_gains`` some draws command ``|omega|`` ~ 20 rad/s (``k w^2 / delta_d``, (14)-(16)) and
+the zero-order-hold loop at h = 0.05 s can diverge (1 of 200 runs, seed 1: ``|omega| h`` ~ 1
+rad, NaN after 4 s; the same run settles at h = 0.02 s): give a smaller ``step`` there.
+
+Aggregates (``sweep.json``, ``runs.csv``): the fraction of runs that converged (settled
+to 1 cm and 1° and stayed there, :func:`~orchestrate.results.result.settling_time`; heading
+wrapped), the settling-time distribution, the worst cases; plots
+``settling_hist.png`` and ``initial_poses.png`` (start poses coloured by settling time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import multiprocessing
+import os
+import socket
+import sys
+import time
+import uuid
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from orchestrate.errors import first_line, parse_args, report_error
+from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, default_stop_time, make_controller_block, run_metrics
+
+__all__ = [
+    "SweepError",
+    "SweepResult",
+    "DEFAULT_STEP",
+    "DEFAULT_POSE_BOX",
+    "make_tasks",
+    "run_task",
+    "sweep",
+    "cli_sweep",
+]
+
+#: Communication step of a sweep run [s]: coarse, and every run of Dixon's law still settles in the
+#: 1 cm / 1° band. Its settling times differ from those at h = 0.01 s by a median 0.3 s, at most 3.5 s
+#: over 30 poses: the last entry into the band is sensitive, the error creeps along the band's edge.
+DEFAULT_STEP = 0.05
+
+#: Half-widths of the box of initial poses about the setpoint: x, y [m], theta [rad].
+DEFAULT_POSE_BOX = (2.0, 2.0, math.pi)
+
+#: Fields of a run record that depend on where and how fast it ran, not on what it computed.
+VOLATILE_FIELDS = ("wall_time_s", "worker", "attempts")
+
+
+class SweepError(ValueError):
+    """A sweep option is malformed."""
+
+
+# --------------------------------------------------------------------------------------------
+# Tasks: what one run is (plain data, picklable)
+# --------------------------------------------------------------------------------------------
+def _random_gains(rng: np.random.Generator, controller: str, base: dict[str, Any]) -> dict[str, float]:
+    """Gains drawn for one run. Dixon: ``alpha1 ~ U(0.1, 0.3)``, ``k ~ U(2.2, 4) alpha1`` (so (29) and
+    ``k > 2 alpha1`` hold), ``alpha0 ~ U(1, 3)``, ``phase0 ~ U(-pi, pi)``; baselines: each default gain
+    times ``2^U(-1, 1)``."""
+    if controller == "dixon":
+        a1 = rng.uniform(0.1, 0.3)
+        return base | {"alpha1": a1, "k": rng.uniform(2.2, 4.0) * a1, "alpha0": rng.uniform(1.0, 3.0),
+                       "phase0": rng.uniform(-math.pi, math.pi)}
+    from orchestrate.controllers.baselines.common import BASELINES, make_baseline
+
+    defaults = make_baseline(controller).gains if controller in BASELINES else None
+    names = list(defaults.__dataclass_fields__) if defaults is not None else []
+    return base | {n: float(getattr(defaults, n)) * 2.0 ** rng.uniform(-1.0, 1.0) for n in names}
+
+
+def _stop_time_for(controller: str, gains: dict[str, Any]) -> float:
+    from orchestrate.controllers.dixon.gains import DixonGains
+
+    return default_stop_time(DixonGains(**gains) if controller == "dixon" else None)
+
+
+def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str, Any] | None = None,
+               random_gains: bool = False, plant: str | Path | None = None,
+               setpoint: Sequence[float] = (0.0, 0.0, 0.0), pose_box: Sequence[float] = DEFAULT_POSE_BOX,
+               step: float = DEFAULT_STEP, stop_time: float | None = None,
+               integrator: str = "rk4", compiled: bool = False) -> list[dict[str, Any]]:
+    """The ``n`` run descriptions of a sweep (see the module docstring for the random draws).
+
+    ``stop_time=None`` uses :func:`~orchestrate.studies.benchmark_controllers.default_stop_time` of each
+    run's Dixon gains (the defaults of :class:`~orchestrate.controllers.dixon.gains.DixonGains`, read now),
+    rounded to a whole number of steps. ``compiled``: the Dixon regulator as its C kernel, which
+    the master then runs on its native loop (same numbers; the task carries ``compiled: true``).
+    """
+    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise SweepError(f"number of runs must be a positive integer, got {n!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise SweepError(f"seed must be a non-negative integer, got {seed!r}")
+    if controller not in CONTROLLER_TYPES:
+        raise SweepError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLER_TYPES)}")
+    if compiled and controller != "dixon":
+        raise SweepError(f"compiled applies to the dixon controller only, not {controller!r}")
+    if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
+        raise SweepError(f"step must be a positive number of seconds, got {step!r}")
+    if stop_time is not None and not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time) and stop_time >= step):
+        raise SweepError(f"stop time must be a number of seconds >= the step, got {stop_time!r}")
+    box = np.asarray(pose_box, dtype=float)
+    sp = np.asarray(setpoint, dtype=float)
+    if box.shape != (3,) or not np.all(np.isfinite(box)) or np.any(box < 0):
+        raise SweepError(f"pose_box must be three non-negative half-widths (x, y, theta), got {list(pose_box)}")
+    if sp.shape != (3,) or not np.all(np.isfinite(sp)):
+        raise SweepError(f"setpoint must be three finite numbers, got {list(setpoint)}")
+    plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
+    base = dict(gains or {})
+    make_controller_block(controller, base, tuple(sp))  # bad gain names/values fail here, once, with one line
+    tasks = []
+    for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
+        rng = np.random.default_rng(child)
+        pose = sp + rng.uniform(-1.0, 1.0, 3) * box
+        g = _random_gains(rng, controller, base) if random_gains else dict(base)
+        t_end = float(stop_time) if stop_time is not None else _stop_time_for(controller, g)
+        t_end = max(1, math.ceil(t_end / step - 1e-9)) * step
+        tasks.append({"index": i, "seed": seed, "controller": controller, "gains": g,
+                      "initial": [float(p) for p in pose], "setpoint": [float(p) for p in sp],
+                      "plant": str(plant_path.resolve()), "step": float(step), "stop_time": float(t_end),
+                      "integrator": integrator} | ({"compiled": True} if compiled else {}))
+    return tasks
+
+
+def run_task(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one task in this process with a fresh plant; return its record (task, metrics, ``converged``).
+
+    A run that stops early (:class:`~orchestrate.cosim.master.SimulationError`) is a record with its
+    ``status``; any other exception propagates (and is recorded by the caller).
+    """
+    from orchestrate.cosim.master import SimulationError, simulate
+    from orchestrate.plant.adapter import open_plant
+
+    t0 = time.perf_counter()
+    params = task["gains"] | ({"compiled": True} if task.get("compiled") else {})
+    ctrl = make_controller_block(task["controller"], params, task["setpoint"])
+    plant = open_plant(task["plant"])
+    try:
+        res = simulate(plant, ctrl, stop_time=task["stop_time"], step=task["step"], initial_pose=task["initial"],
+                       integrator=task.get("integrator", "rk4"), meta={"initial": task["initial"]})
+    except SimulationError as exc:
+        res = exc.result
+    metrics = run_metrics(res, task["setpoint"])
+    return {"index": task["index"], "task": task} | metrics | {
+        "converged": metrics.get("settling_time_s") is not None and res.status == "completed",
+        "wall_time_s": time.perf_counter() - t0,
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+    }
+
+
+def _failed_record(task: dict[str, Any], reason: str, attempts: int) -> dict[str, Any]:
+    return {"index": task["index"], "task": task, "status": f"failed: {reason}", "converged": False,
+            "settling_time_s": None, "attempts": attempts}
+
+
+# --------------------------------------------------------------------------------------------
+# Result
+# --------------------------------------------------------------------------------------------
+@dataclass
+class SweepResult:
+    """All run records (sorted by index), what ran them, and the files written."""
+
+    config: dict[str, Any]
+    runs: list[dict[str, Any]]
+    wall_time_s: float
+    files: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return len(self.runs)
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        """Runs that did not complete (worker died, exception, or the simulation stopped early)."""
+        return [r for r in self.runs if r.get("status") != "completed"]
+
+    @property
+    def converged(self) -> list[dict[str, Any]]:
+        return [r for r in self.runs if r.get("converged")]
+
+    @property
+    def converged_fraction(self) -> float:
+        """Converged runs / all runs (failed runs count as not converged)."""
+        return len(self.converged) / self.n if self.n else float("nan")
+
+    @property
+    def settling_times(self) -> np.ndarray:
+        """Settling times [s] of the converged runs, in index order."""
+        return np.array([r["settling_time_s"] for r in self.converged], dtype=float)
+
+    @property
+    def throughput(self) -> float:
+        """Completed runs per second of wall time."""
+        done = sum(1 for r in self.runs if r.get("status") == "completed")
+        return done / self.wall_time_s if self.wall_time_s > 0 else float("nan")
+
+    def worst(self, k: int = 5) -> list[dict[str, Any]]:
+        """The ``k`` worst runs: not converged first, then by settling time, longest first."""
+        key = lambda r: (bool(r.get("converged")), -(r.get("settling_time_s") or 0.0))  # noqa: E731
+        return sorted(self.runs, key=key)[:k]
+
+    def summary(self) -> dict[str, Any]:
+        st = self.settling_times
+        pct = (lambda q: float(np.percentile(st, q))) if len(st) else (lambda q: None)  # noqa: E731
+        brief = lambda r: {"index": r["index"], "initial": r["task"]["initial"], "status": r.get("status"),  # noqa: E731
+                           "converged": r.get("converged"), "settling_time_s": r.get("settling_time_s"),
+                           "final_position_error_m": r.get("final_position_error_m"),
+                           "final_heading_error_rad": r.get("final_heading_error_rad")}
+        return {
+            "n": self.n,
+            "completed": sum(1 for r in self.runs if r.get("status") == "completed"),
+            "converged": len(self.converged),
+            "converged_fraction": self.converged_fraction,
+            "failed": [{"index": r["index"], "status": r.get("status")} for r in self.failed],
+            "settling_time_s": {"min": pct(0), "median": pct(50), "mean": float(st.mean()) if len(st) else None,
+                                "p90": pct(90), "p99": pct(99), "max": pct(100)},
+            "worst": [brief(r) for r in self.worst()],
+            "wall_time_s": self.wall_time_s,
+            "throughput_runs_per_s": self.throughput,
+            "config": self.config,
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# Executors: each calls on_done(record) as runs finish
+# --------------------------------------------------------------------------------------------
+def _record_exception(task, exc: BaseException, attempts: int) -> dict[str, Any]:
+    msg = first_line(exc)
+    return _failed_record(task, f"{type(exc).__name__}: {msg}", attempts)
+
+
+def _execute_inline(tasks, fn, on_done) -> str:
+    for task in tasks:
+        try:
+            on_done(fn(task) | {"attempts": 1})
+        except Exception as exc:  # noqa: BLE001 -- recorded, the sweep goes on
+            on_done(_record_exception(task, exc, 1))
+    return "in-process"
+
+
+def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
+    ctx = multiprocessing.get_context("spawn")
+    pending = deque(tasks)
+    suspects: list[dict[str, Any]] = []
+    while pending:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            inflight: dict[Any, dict[str, Any]] = {}
+            broken = False
+            while (pending and not broken) or inflight:
+                while pending and not broken and len(inflight) < workers + 1:
+                    task = pending.popleft()
+                    try:
+                        inflight[pool.submit(fn, task)] = task
+                    except BrokenProcessPool:   # a worker died since the last wait(): the task never ran
+                        pending.appendleft(task)
+                        broken = True
+                if not inflight:
+                    break
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
+                    broken = True
+                    done, _ = wait(inflight)  # every other in-flight run fails with the pool
+                for f in done:
+                    task = inflight.pop(f)
+                    exc = f.exception()
+                    if isinstance(exc, BrokenProcessPool):
+                        suspects.append(task)
+                    elif exc is not None:
+                        on_done(_record_exception(task, exc, 1))
+                    else:
+                        on_done(f.result() | {"attempts": 1})
+    # suspects: one at a time in a one-process pool, so a death is theirs
+    pool = None
+    try:
+        for task in sorted(suspects, key=lambda t: t["index"]):
+            for attempt in range(2, retries + 2):
+                if pool is None:
+                    pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+                fut = pool.submit(fn, task)
+                exc = fut.exception()
+                if isinstance(exc, BrokenProcessPool):
+                    pool.shutdown(wait=True)
+                    pool = None
+                    if attempt == retries + 1:
+                        on_done(_failed_record(task, f"worker process died in each of {attempt} attempts", attempt))
+                    continue
+                on_done(_record_exception(task, exc, attempt) if exc is not None else fut.result() | {"attempts": attempt})
+                break
+            else:
+                if retries == 0:
+                    on_done(_failed_record(task, "worker process died", 1))
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
+    return f"processes x{workers}"
+
+
+def _execute_dask(tasks, fn, on_done, address: str, workers: int, retries: int) -> str:
+    import dask
+    from dask.distributed import Client, LocalCluster, as_completed
+    from distributed.scheduler import KilledWorker
+
+    cluster = None
+    if address == "local":
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout=30)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SweepError(f"cannot connect to the Dask scheduler at {address}: {first_line(exc)}") from None
+    token = uuid.uuid4().hex[:8]
+    suspects = []
+    try:
+        futures = {client.submit(fn, t, key=f"wmr-sweep-{token}-{t['index']}-1", pure=False): t for t in tasks}
+        for fut in as_completed(futures):
+            task = futures[fut]
+            try:
+                on_done(fut.result() | {"attempts": 1})
+            except KilledWorker:
+                suspects.append(task)
+            except Exception as exc:  # noqa: BLE001
+                on_done(_record_exception(task, exc, 1))
+            fut.release()
+        for task in sorted(suspects, key=lambda t: t["index"]):
+            for attempt in range(2, retries + 2):
+                fut = client.submit(fn, task, key=f"wmr-sweep-{token}-{task['index']}-{attempt}", pure=False)
+                try:
+                    on_done(fut.result() | {"attempts": attempt})
+                    break
+                except KilledWorker:
+                    if attempt == retries + 1:
+                        on_done(_failed_record(task, f"worker process died in each of {attempt} attempts (KilledWorker)", attempt))
+                except Exception as exc:  # noqa: BLE001
+                    on_done(_record_exception(task, exc, attempt))
+                    break
+            else:
+                if retries == 0:
+                    on_done(_failed_record(task, "worker process died (KilledWorker)", 1))
+        desc = f"dask {client.scheduler.address} x{len(client.scheduler_info().get('workers', {}))}"
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return desc
+
+
+# --------------------------------------------------------------------------------------------
+# The sweep
+# --------------------------------------------------------------------------------------------
+def _plain(obj: Any) -> Any:
+    """JSON-ready copy: numpy scalars to Python, non-finite floats to ``None``, paths to strings."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(_plain(obj), indent=1) + "\n")
+    os.replace(tmp, path)  # atomic: a reader never sees half a file
+
+
+def sweep(
+    n: int,
+    seed: int,
+    out_dir: str | Path,
+    workers: int | None = None,
+    dask_address: str | None = None,
+    random_gains: bool = False,
+    *,
+    controller: str = "dixon",
+    gains: dict[str, Any] | None = None,
+    plant: str | Path | None = None,
+    setpoint: Sequence[float] = (0.0, 0.0, 0.0),
+    pose_box: Sequence[float] = DEFAULT_POSE_BOX,
+    step: float = DEFAULT_STEP,
+    stop_time: float | None = None,
+    retries: int = 1,
+    resume: bool = False,
+    plots: bool = True,
+    compiled: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    run_function: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+) -> SweepResult:
+    """Run ``n`` closed-loop runs from random initial poses (``seed``) and aggregate them in ``out_dir``.
+
+    ``workers``: processes (default ``os.cpu_count()``; 0 = in this process). ``dask_address``:
+    a Dask scheduler address, or ``"local"`` for an embedded ``LocalCluster`` of ``workers``
+    processes. ``random_gains``: draw each run's gains too. ``retries``: how many times a run
+    whose worker died is re-run alone before it is reported failed. ``resume``: reuse the
+    records in ``out_dir/runs`` whose task is unchanged. ``compiled``: the Dixon regulator as its
+    C kernel on the master's native loop (identical records, see :mod:`orchestrate.cosim.native_loop`). ``run_function``: replaces
+    :func:`run_task` (a picklable, module-level callable; a hook for tests).
+    Returns the :class:`SweepResult`; the files are listed in the module docstring.
+    """
+    from orchestrate.scenario.run import ensure_project_fmu
+    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise SweepError(f"workers must be a non-negative integer, got {workers!r}")
+    if dask_address is not None and workers == 0:
+        raise SweepError("workers=0 (in-process) cannot be combined with a Dask cluster")
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise SweepError(f"retries must be a non-negative integer, got {retries!r}")
+    plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
+    plant_path = ensure_project_fmu(plant_path)
+    if not plant_path.is_file():
+        from orchestrate.plant.adapter import PlantError
+
+        raise PlantError(f"plant FMU not found: {plant_path}")
+    tasks = make_tasks(n, seed, controller=controller, gains=gains, random_gains=random_gains, plant=plant_path,
+                       setpoint=setpoint, pose_box=pose_box, step=step, stop_time=stop_time, compiled=compiled)
+    out = Path(out_dir)
+    runs_dir = out / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    records: dict[int, dict[str, Any]] = {}
+    if resume:
+        for task in tasks:
+            f = runs_dir / f"run_{task['index']:06d}.json"
+            if f.is_file():
+                try:
+                    rec = json.loads(f.read_text())
+                except (OSError, json.JSONDecodeError):
+                    continue
+                if rec.get("task") == _plain(task) and rec.get("status") == "completed":
+                    records[task["index"]] = rec
+    todo = [t for t in tasks if t["index"] not in records]
+    fn = run_function or run_task
+
+    def on_done(rec: dict[str, Any]) -> None:
+        rec = _plain(rec)  # the record in memory is the record on disk
+        records[rec["index"]] = rec
+        _write_json(runs_dir / f"run_{rec['index']:06d}.json", rec)
+        if progress is not None:
+            progress(len(records), n)
+
+    executor = "none (all resumed)"
+    t0 = time.perf_counter()
+    try:
+        if todo:
+            if dask_address is not None:
+                executor = _execute_dask(todo, fn, on_done, dask_address, workers or 1, retries)
+            elif workers == 0:
+                executor = _execute_inline(todo, fn, on_done)
+            else:
+                executor = _execute_processes(todo, fn, on_done, min(workers, len(todo)), retries)
+    finally:
+        wall = time.perf_counter() - t0
+        config = {"n": n, "seed": seed, "controller": controller, "compiled": compiled, "gains": dict(gains or {}),
+                  "random_gains": random_gains, "plant": str(plant_path), "setpoint": list(map(float, setpoint)),
+                  "pose_box": list(map(float, pose_box)), "step": step,
+                  "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)",
+                  "executor": executor, "workers": workers, "resumed": n - len(todo)}
+        result = SweepResult(config, [records[i] for i in sorted(records)], wall)
+        _write_outputs(result, out, plots=plots and len(records) == n)
+    return result
+
+
+def _write_outputs(res: SweepResult, out: Path, plots: bool) -> None:
+    res.files["summary"] = out / "sweep.json"
+    _write_json(res.files["summary"], res.summary())
+    cols = ["index", "x0", "y0", "theta0", "status", "converged", "settling_time_s", "final_position_error_m",
+            "final_heading_error_rad", "peak_abs_v_m_s", "peak_abs_omega_rad_s", "control_energy", "path_length_m",
+            "fitted_rate_1_s", "attempts"]
+    res.files["runs"] = out / "runs.csv"
+    with open(res.files["runs"], "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r in res.runs:
+            x0, y0, th0 = r["task"]["initial"]
+            row = {"x0": x0, "y0": y0, "theta0": th0} | r
+            w.writerow(["" if row.get(c) is None else row.get(c) for c in cols])
+    if plots and res.n:
+        res.files |= _plot_sweep(res, out)
+
+
+def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = {}
+    st = res.settling_times
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if len(st):
+        ax.hist(st, bins=min(40, max(5, len(st) // 5)), color="C0", alpha=0.8)
+        ax.axvline(np.median(st), color="k", ls="--", lw=1, label=f"median {np.median(st):.3g} s")
+        ax.legend()
+    ax.set_xlabel("settling time to 1 cm and 1° [s]")
+    ax.set_ylabel("runs")
+    ax.set_title(f"{res.config['controller']}: {len(st)}/{res.n} converged ({100 * res.converged_fraction:.1f} %)")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    files["settling_hist"] = out / "settling_hist.png"
+    fig.savefig(files["settling_hist"], dpi=100)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    init = np.array([r["task"]["initial"] for r in res.runs])
+    conv = np.array([bool(r.get("converged")) for r in res.runs])
+    ts = np.array([r.get("settling_time_s") or np.nan for r in res.runs], dtype=float)
+    if conv.any():
+        q = ax.quiver(init[conv, 0], init[conv, 1], np.cos(init[conv, 2]), np.sin(init[conv, 2]), ts[conv],
+                      cmap="viridis", angles="xy", width=0.004, scale=30)
+        ax.scatter(init[conv, 0], init[conv, 1], c=ts[conv], cmap="viridis", s=12)
+        fig.colorbar(q, ax=ax, label="settling time [s]")
+    if (~conv).any():
+        ax.scatter(init[~conv, 0], init[~conv, 1], marker="x", color="red", s=40, label="not converged / failed")
+        ax.legend(loc="upper right", fontsize=8)
+    sp = res.config["setpoint"]
+    ax.plot(sp[0], sp[1], "*", color="C3", ms=14)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x0 [m]")
+    ax.set_ylabel("y0 [m]")
+    ax.set_title("initial poses (arrows: heading), coloured by settling time")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    files["initial_poses"] = out / "initial_poses.png"
+    fig.savefig(files["initial_poses"], dpi=100)
+    plt.close(fig)
+    return files
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+def cli_sweep(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 interrupted."""
+    from orchestrate.controllers.dixon.gains import GainError
+    from orchestrate.plant.adapter import PlantError
+
+    p = argparse.ArgumentParser(prog="wmr-cosim sweep",
+                                description="Monte-Carlo sweep of random initial poses, run in parallel; "
+                                            "writes runs/, runs.csv, sweep.json and plots.")
+    p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the pose generator (default 0)")
+    p.add_argument("--out", type=Path, default=Path("results/sweep"), help="output folder (default results/sweep)")
+    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
+    p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
+    p.add_argument("--controller", default="dixon", help=f"one of {', '.join(CONTROLLER_TYPES)} (default dixon)")
+    p.add_argument("--random-gains", action="store_true", help="draw each run's gains too")
+    p.add_argument("--compiled", action="store_true",
+                   help="dixon as its C kernel on the master's native loop (same records, faster)")
+    p.add_argument("--step", type=float, default=DEFAULT_STEP, help=f"communication step [s] (default {DEFAULT_STEP})")
+    p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default: from the gains)")
+    p.add_argument("--plant", type=Path, help="plant FMU (default the project's Kinematic_ME3.fmu)")
+    p.add_argument("--resume", action="store_true", help="keep the finished runs already in OUT/runs")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    try:
+        res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
+                    random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
+                    stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled)
+    except KeyboardInterrupt:
+        print(f"wmr-cosim: interrupted; finished runs are in {args.out}/runs", file=sys.stderr)
+        return 130
+    except (SweepError, GainError, PlantError, ValueError, OSError) as exc:
+        return report_error(exc)
+    s = res.summary()
+    st = s["settling_time_s"]
+    fmt = lambda v: "n/a" if v is None else f"{v:.3g}"  # noqa: E731
+    print(f"{args.out}: {s['n']} runs, {s['converged']} converged ({100 * s['converged_fraction']:.1f} %), "
+          f"{len(s['failed'])} failed; settling time min/median/max = {fmt(st['min'])}/{fmt(st['median'])}/"
+          f"{fmt(st['max'])} s; {s['throughput_runs_per_s']:.3g} runs/s on {res.config['executor']}")
+    return 1 if s["failed"] else 0
