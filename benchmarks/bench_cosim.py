@@ -69,7 +69,6 @@ from fmpy import extract, read_model_description  # noqa: E402
 
 from orchestrate.compiler.fmu_writer import PLATFORM_FMI3, fmi_headers_dir  # noqa: E402
 from orchestrate.controllers.dixon.regulator import DixonRegulator  # noqa: E402
-from orchestrate.controllers.dixon.compiled import C_SOURCE as DIXON_C_SOURCE  # noqa: E402
 from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator  # noqa: E402
 from orchestrate.controllers.dixon.gains import DixonGains  # noqa: E402
 from orchestrate.plant.interface import PlantInterface, RoleMap  # noqa: E402
@@ -79,6 +78,7 @@ from orchestrate.plant.adapter import Plant, open_plant  # noqa: E402
 
 FMUS = REPO / "fmus"
 C_DIR = Path(__file__).resolve().parent / "c"
+DIXON_C_DIR = REPO / "orchestrate" / "controllers" / "dixon" / "c"   # the project's kernel: dixon_kernel.c/.h
 POSE0 = (-1.0, -1.0, math.pi / 2)
 SETPOINT = (0.0, 0.0, 0.0)
 H = 1e-3
@@ -139,10 +139,10 @@ class Line:
 # ------------------------------------------------------------------------------------------
 def build_c(work: Path) -> ctypes.CDLL:
     lib = work / "libbench_cosim.so"
-    kernel = work / "dixon_kernel.c"      # the project's regulator kernel (c/dixon.h adapts it to the loops)
-    kernel.write_text(DIXON_C_SOURCE)
-    cmd = ["gcc", "-O2", "-ffp-contract=off", "-shared", "-fPIC", f"-I{fmi_headers_dir()}", f"-I{C_DIR}",
-           "-o", str(lib), str(C_DIR / "closed_loop.c"), str(C_DIR / "fmi3_loops.c"), str(kernel), "-ldl", "-lm"]
+    kernel = DIXON_C_DIR / "dixon_kernel.c"   # the project's regulator kernel (c/dixon.h adapts it to the loops)
+    cmd = ["gcc", "-O2", "-ffp-contract=off", "-Wall", "-shared", "-fPIC", f"-I{fmi_headers_dir()}", f"-I{C_DIR}",
+           f"-I{DIXON_C_DIR}", "-o", str(lib), str(C_DIR / "closed_loop.c"), str(C_DIR / "fmi3_loops.c"), str(kernel),
+           "-ldl", "-lm"]
     subprocess.run(cmd, check=True)
     c = ctypes.CDLL(str(lib))
     pd, pu = POINTER(c_double), POINTER(c_uint32)
@@ -197,13 +197,13 @@ def run_master(plant: Plant, gains: DixonGains | None, stop: float):
     ``gains=None`` runs it with :class:`HeldCommands` instead of the Dixon regulator."""
     ctrl = HeldCommands() if gains is None else DixonRegulator(gains, SETPOINT)
     return simulate(plant, ctrl, stop_time=stop, step=H, mode="sampled",
-                    initial_pose=POSE0, plots=False)
+                    initial_pose=POSE0)
 
 
 def run_master_native(plant: Plant, gains: DixonGains, stop: float):
     """``simulate`` with :class:`CompiledDixonRegulator` on the native loop (the master's loop in C)."""
     return simulate(plant, CompiledDixonRegulator(gains, SETPOINT, sample_time=H), stop_time=stop, step=H,
-                    mode="sampled", initial_pose=POSE0, plots=False, loop="native")
+                    mode="sampled", initial_pose=POSE0, loop="native")
 
 
 class HeldCommands:
@@ -649,7 +649,7 @@ def profile_master(fmu: Path, kind: str, gains: DixonGains, stop: float, top: in
     reg = DixonRegulator(gains, SETPOINT)
     prof = cProfile.Profile()
     prof.enable()
-    simulate(plant, reg, stop_time=stop, step=H, mode="sampled", initial_pose=POSE0, plots=False)
+    simulate(plant, reg, stop_time=stop, step=H, mode="sampled", initial_pose=POSE0)
     prof.disable()
     st = pstats.Stats(prof)
     total = st.total_tt
@@ -684,7 +684,7 @@ def status_kib(field):
 fmu, stop, use_trace, loop = sys.argv[2], float(sys.argv[3]), sys.argv[4] == "1", sys.argv[5]
 plant = open_plant(fmu)
 reg = DixonRegulator() if loop == "python" else CompiledDixonRegulator(sample_time=1e-3)
-simulate(plant, reg, stop_time=0.01, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), plots=False, loop=loop)  # warm
+simulate(plant, reg, stop_time=0.01, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), loop=loop)  # warm
 rss0, hwm0 = status_kib("VmRSS"), status_kib("VmHWM")
 try:  # "5" resets the peak RSS (VmHWM) to the current RSS (Linux >= 4.0)
     open("/proc/self/clear_refs", "w").write("5")
@@ -693,7 +693,7 @@ except OSError:
     reset = False
 if use_trace:
     tracemalloc.start()
-res = simulate(plant, reg, stop_time=stop, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), plots=False, loop=loop)
+res = simulate(plant, reg, stop_time=stop, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), loop=loop)
 peak = tracemalloc.get_traced_memory()[1] if use_trace else 0
 print(json.dumps({"rss0": rss0, "hwm0": hwm0, "rss1": status_kib("VmRSS"), "hwm1": status_kib("VmHWM"),
                   "reset": reset, "trace_peak": peak, "rows": len(res), "result_bytes": res.data.nbytes}))

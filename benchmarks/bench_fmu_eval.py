@@ -8,8 +8,8 @@ Without FMU paths, every ``fmus/*_ME3.fmu`` is measured. One evaluation is
 ``fmi3SetContinuousStates`` + ``fmi3GetContinuousStateDerivatives`` (the wrapper
 re-evaluates the model after every set). Two figures per FMU:
 
-* ``C loop``: a small C driver (compiled here with gcc) dlopens the FMU's shared
-  library and times N evaluations (best of 7): the cost of the model and its FMI wrapper.
+* ``C loop``: a small C driver (``c/fmu_eval_driver.c``, compiled here with gcc) dlopens the
+  FMU's shared library and times N evaluations (best of 7): the cost of the model and its FMI wrapper.
 * ``fmpy/ctypes``: the same two calls from Python through raw ctypes (best of 5),
   as a Python co-simulation master pays them at least (fmpy's wrappers add more);
   mostly call overhead for small models.
@@ -39,61 +39,12 @@ from fmpy.fmi3 import FMU3Model  # noqa: E402
 
 from orchestrate.compiler.fmu_writer import PLATFORM_FMI3, fmi_headers_dir, write_me_fmu  # noqa: E402
 
-_DRIVER_C = r"""
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-#include "fmi3FunctionTypes.h"
-#define LOAD(T, name) T* name = (T*)dlsym(lib, #name); if (!name) { fprintf(stderr, "no %s\n", #name); return 2; }
-int main(int argc, char** argv) {
-  void* lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-  long n = atol(argv[2]), i;
-  size_t nx = (size_t)atol(argv[3]), j;
-  struct timespec t0, t1;
-  double *x, *dx, acc = 0, best = 1e300, us;
-  int rep;
-  fmi3Instance inst;
-  if (!lib) { fprintf(stderr, "%s\n", dlerror()); return 2; }
-  LOAD(fmi3InstantiateModelExchangeTYPE, fmi3InstantiateModelExchange)
-  LOAD(fmi3EnterInitializationModeTYPE, fmi3EnterInitializationMode)
-  LOAD(fmi3ExitInitializationModeTYPE, fmi3ExitInitializationMode)
-  LOAD(fmi3EnterContinuousTimeModeTYPE, fmi3EnterContinuousTimeMode)
-  LOAD(fmi3GetContinuousStatesTYPE, fmi3GetContinuousStates)
-  LOAD(fmi3SetContinuousStatesTYPE, fmi3SetContinuousStates)
-  LOAD(fmi3GetContinuousStateDerivativesTYPE, fmi3GetContinuousStateDerivatives)
-  LOAD(fmi3FreeInstanceTYPE, fmi3FreeInstance)
-  inst = fmi3InstantiateModelExchange("bench", argv[4], "", fmi3False, fmi3False, NULL, NULL);
-  if (!inst) return 3;
-  fmi3EnterInitializationMode(inst, fmi3False, 0.0, 0.0, fmi3False, 0.0);
-  fmi3ExitInitializationMode(inst);
-  fmi3EnterContinuousTimeMode(inst);
-  x = calloc(nx, sizeof(double)); dx = calloc(nx, sizeof(double));
-  fmi3GetContinuousStates(inst, x, nx);
-  for (rep = 0; rep < 7; ++rep) {  /* best of 7: the least disturbed run */
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    for (i = 0; i < n; ++i) {
-      x[0] += 1e-12;
-      if (fmi3SetContinuousStates(inst, x, nx) != fmi3OK) return 4;
-      if (fmi3GetContinuousStateDerivatives(inst, dx, nx) != fmi3OK) return 4;
-      for (j = 0; j < nx; ++j) acc += dx[j];
-    }
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    us = ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / 1e3 / n;
-    if (us < best) best = us;
-  }
-  printf("%.6f %g\n", best, acc);
-  fmi3FreeInstance(inst);
-  return 0;
-}
-"""
+DRIVER_C = Path(__file__).resolve().parent / "c" / "fmu_eval_driver.c"  # the C loop
 
 
 def _driver(build_dir: Path) -> Path:
     exe = build_dir / "fmu_eval_driver"
-    source = build_dir / "fmu_eval_driver.c"
-    source.write_text(_DRIVER_C)
-    subprocess.run(["gcc", "-O2", f"-I{fmi_headers_dir()}", "-o", str(exe), str(source), "-ldl"], check=True)
+    subprocess.run(["gcc", "-O2", "-Wall", f"-I{fmi_headers_dir()}", "-o", str(exe), str(DRIVER_C), "-ldl"], check=True)
     return exe
 
 

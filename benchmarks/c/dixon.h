@@ -1,11 +1,12 @@
 /* The Dixon-Jiang-Dawson (2000) kinematic regulator and the unicycle, for the benchmark's C loops.
  *
  * The regulator is the project's own C kernel, dixon_eval() of
- * orchestrate/controllers/dixon_compiled.py (C_SOURCE, a line-by-line transcription of
- * orchestrate/controllers/dixon.py that the tests hold to DixonRegulator bit for bit);
- * bench_cosim.py writes it next to these sources as dixon_kernel.c and links it in. This
- * header only adapts it to the loops: (5)-(7) transform, (13)-(16) law, (17) delta_d with the
- * delta_min floor, (38) back to (v, omega), (30) V, and the exact phase advance over a step.
+ * orchestrate/controllers/dixon/c/dixon_kernel.c (a line-by-line transcription of
+ * orchestrate/controllers/dixon/regulator.py that the tests hold to DixonRegulator bit for bit);
+ * bench_cosim.py compiles and links that file, with -I orchestrate/controllers/dixon/c for its
+ * header dixon_kernel.h. This header only adapts it to the loops: (5)-(7) transform, (13)-(16)
+ * law, (17) delta_d with the delta_min floor, (38) back to (v, omega), (30) V, and the exact phase
+ * advance over a step.
  * Units: x, y [m], theta, phi [rad], t, h [s], v [m/s], omega [rad/s].
  */
 #ifndef WMR_BENCH_DIXON_H
@@ -13,12 +14,10 @@
 
 #include <math.h>
 
-/* dixon_eval's parameter vector, output slots and status bits (see dixon_compiled.C_SOURCE) */
-enum { DX_P_N = 9, DX_O_PHIDOT = 9, DX_O_DPHI = 10, DX_O_N = 16, DX_S_MEAS = 1, DX_S_W_ZERO = 32 };
-int dixon_eval(const double* p, double t, double xm, double ym, double th, double phi, double h, double* o);
+#include "dixon_kernel.h" /* dixon_eval, its parameter vector (P_*), output slots (O_*), status bits (S_*) */
 
 typedef struct {
-  double p[DX_P_N]; /* k, alpha1, ln alpha0^2, ln delta_min^2, x_d, y_d, theta_d, 2 alpha1, ln 2 alpha1 */
+  double p[P_N]; /* k, alpha1, ln alpha0^2, ln delta_min^2, x_d, y_d, theta_d, 2 alpha1, ln 2 alpha1 */
   double phase0;
 } dixon_t;
 
@@ -40,26 +39,26 @@ static inline void dixon_init(dixon_t* c, const double* gains /* k, alpha0, alph
 
 static inline int dx_eval(const dixon_t* c, double t, const double* pose, double phi, double h, double* o) {
   int st = dixon_eval(c->p, t, pose[0], pose[1], pose[2], phi, h, o);
-  if (st & DX_S_MEAS)
-    for (int j = 0; j < DX_O_N; ++j) o[j] = NAN; /* a non-finite pose: the row check stops the loop */
+  if (st & S_MEAS)
+    for (int j = 0; j < O_N; ++j) o[j] = NAN; /* a non-finite pose: the row check stops the loop */
   return st;
 }
 
 /* DixonRegulator.signals and .advance in one kernel call: out[0..8] = v, omega, w, z1, z2, zd1,
    zd2, delta_d, V at t; returns phi(t + h) with the pose held over [t, t + h]. */
 static inline double dixon_step(const dixon_t* c, double t, const double* pose, double phi, double h, double* out) {
-  double o[DX_O_N];
+  double o[O_N];
   int st = dx_eval(c, t, pose, phi, h, o);
   for (int j = 0; j < DIXON_NSIG; ++j) out[j] = o[j];
-  return (st & DX_S_W_ZERO) ? phi : phi + o[DX_O_DPHI];
+  return (st & S_W_ZERO) ? phi : phi + o[O_DPHI];
 }
 
 /* DixonRegulator.signals (out[0..8]) and .derivative (returned: phi' (15)-(16) [rad/s]). */
 static inline double dixon_signals_rate(const dixon_t* c, double t, const double* pose, double phi, double* out) {
-  double o[DX_O_N];
+  double o[O_N];
   dx_eval(c, t, pose, phi, -1.0, o); /* h < 0: no step increment */
   for (int j = 0; j < DIXON_NSIG; ++j) out[j] = o[j];
-  return o[DX_O_PHIDOT];
+  return o[O_PHIDOT];
 }
 
 /* Unicycle (1)-(4): [x', y', theta'] = [v cos theta, v sin theta, omega]. */

@@ -34,8 +34,12 @@ point: time, inputs and (FMI 3) parameters -- not the states, which are not expo
 such (no derivatives, no directional derivatives), so an output's list is its direct
 feedthrough; InitialUnknowns depend on the time, inputs and ``initial="exact"`` start values.
 
-The FMI 2 functions that are not Co-Simulation specific (:data:`FMI2_COMMON_C`), the FMI 2
-``modelDescription.xml`` skeleton (:func:`fmi2_description`) and the unpacking of the ME
+The C layer is package data in ``orchestrate/compiler/c/`` (:data:`LAYERS`): ``cs3_layer.c`` /
+``cs2_layer.c`` with the RK4 of ``wmr_rk4.h``; the FMU's C file is a generated head of
+``#define`` lines (``WMR_FMU_BUILD``, the token, the step), the patched CasADi wrapper and the
+layer (:func:`write_layer_source`), compiled with ``-Wall`` and shipped in ``sources/`` with the
+layer's headers. The FMI 2 functions that are not Co-Simulation specific (``wmr_fmi2_common.h``),
+the FMI 2 ``modelDescription.xml`` skeleton (:func:`fmi2_description`) and the unpacking of the ME
 FMU (:func:`unpack_me_fmu`) are shared with :mod:`.me2_wrap` (FMI 2.0 Model Exchange).
 """
 
@@ -66,16 +70,20 @@ from orchestrate.compiler.fmu_writer import (
     compile_shared_library,
     fmi_headers_dir,
 )
+from orchestrate.native_build import read_c_source
 
-__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError",
+__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS",
            # shared with me2_wrap (FMI 2.0 Model Exchange)
-           "FMI2_COMMON_C", "fmi2_source_head", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml"]
+           "fmi2_source_head", "write_layer_source", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml"]
+
+_C_PACKAGE = "orchestrate.compiler"  # its c/ folder holds the layers
 
 _GENERATION_TOOL = "wmr-cosim cosim_wrap (fixed-step RK4 around the CasADi model)"
 
 
 def rk4_substeps(communication_step: float, step: float) -> int:
-    """Number of RK4 sub-steps the CS FMU takes for one ``doStep`` (mirrors the C code)."""
+    """Number of RK4 sub-steps the CS FMU takes for one ``doStep`` (mirrors ``wmr_cs_substeps`` in
+    ``c/wmr_rk4.h``)."""
     ratio = communication_step / step
     nearest = float(int(ratio + 0.5))
     if nearest >= 1.0 and abs(ratio - nearest) <= 1e-9 * ratio:
@@ -87,234 +95,16 @@ def rk4_substeps(communication_step: float, step: float) -> int:
 # C code
 # --------------------------------------------------------------------------------------
 
-_CORE_C = r"""
-/* ---- wmr-cosim cosim_wrap: fixed-step RK4 over the FMI 3 ME functions above ---- */
-#include <math.h>
-#define WMR_NX_ALLOC (N_X > 0 ? N_X : 1)
-
-/* Number of RK4 sub-steps for a communication step H (see rk4_substeps in cosim_wrap.py). */
-static long wmr_cs_substeps(double H, double h) {
-  double ratio = H / h;
-  double nearest = (double)(long)(ratio + 0.5);
-  if (nearest >= 1.0 && fabs(ratio - nearest) <= 1e-9 * ratio) return (long)nearest;
-  nearest = ceil(ratio);
-  return nearest < 1.0 ? 1 : (long)nearest;
+#: The hand-written C layers (package data, ``orchestrate/compiler/c/``) and the headers each one
+#: includes: ``wmr_rk4.h`` (the fixed-step RK4 over the FMI 3 ME functions) and
+#: ``wmr_fmi2_common.h`` (the FMI 2.0 functions common to CS and ME, shared with :mod:`.me2_wrap`).
+#: Without ``WMR_FMU_BUILD`` they include ``wmr_standalone.h`` (placeholders), so each file is
+#: valid C on its own.
+LAYERS: dict[str, tuple[str, ...]] = {
+    "cs3_layer.c": ("wmr_rk4.h",),
+    "cs2_layer.c": ("wmr_rk4.h", "wmr_fmi2_common.h"),
+    "me2_layer.c": ("wmr_fmi2_common.h",),
 }
-
-#define WMR_EVAL(TT, XX, KK) \
-  if (fmi3SetTime(inst, (TT)) > fmi3Warning || \
-      fmi3SetContinuousStates(inst, (XX), N_X) > fmi3Warning || \
-      fmi3GetContinuousStateDerivatives(inst, (KK), N_X) > fmi3Warning) return fmi3Error
-
-/* Advance the states from t0 to t0 + H, inputs held; leaves the model at (t0 + H, x). */
-static fmi3Status wmr_cs_advance(fmi3Instance inst, double t0, double H) {
-  double x[WMR_NX_ALLOC], xt[WMR_NX_ALLOC], k1[WMR_NX_ALLOC], k2[WMR_NX_ALLOC], k3[WMR_NX_ALLOC],
-         k4[WMR_NX_ALLOC];
-  double hs, t;
-  long n, i;
-  size_t j;
-  if (!(H >= 0.0) || !isfinite(H) || !isfinite(t0)) return fmi3Error;
-  if (H == 0.0) return fmi3SetTime(inst, t0);
-  n = wmr_cs_substeps(H, WMR_CS_STEP);
-  hs = H / (double)n;
-  if (fmi3GetContinuousStates(inst, x, N_X) > fmi3Warning) return fmi3Error;
-  for (i = 0; i < n; ++i) {
-    t = t0 + (double)i * hs;
-    WMR_EVAL(t, x, k1);
-    for (j = 0; j < N_X; ++j) xt[j] = x[j] + 0.5 * hs * k1[j];
-    WMR_EVAL(t + 0.5 * hs, xt, k2);
-    for (j = 0; j < N_X; ++j) xt[j] = x[j] + 0.5 * hs * k2[j];
-    WMR_EVAL(t + 0.5 * hs, xt, k3);
-    for (j = 0; j < N_X; ++j) xt[j] = x[j] + hs * k3[j];
-    WMR_EVAL(t + hs, xt, k4);
-    for (j = 0; j < N_X; ++j) x[j] = x[j] + hs / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-    for (j = 0; j < N_X; ++j) if (!isfinite(x[j])) return fmi3Error;
-  }
-  if (fmi3SetTime(inst, t0 + H) > fmi3Warning) return fmi3Error;
-  if (fmi3SetContinuousStates(inst, x, N_X) > fmi3Warning) return fmi3Error;
-  return fmi3OK;
-}
-"""
-
-_FMI3_CS_C = r"""
-/* ---- wmr-cosim cosim_wrap: FMI 3.0 Co-Simulation interface ---- */
-FMI3_Export fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName,
-    fmi3String instantiationToken,
-    fmi3String resourcePath,
-    fmi3Boolean visible,
-    fmi3Boolean loggingOn,
-    fmi3Boolean eventModeUsed,
-    fmi3Boolean earlyReturnAllowed,
-    const fmi3ValueReference requiredIntermediateVariables[],
-    size_t nRequiredIntermediateVariables,
-    fmi3InstanceEnvironment instanceEnvironment,
-    fmi3LogMessageCallback logMessage,
-    fmi3IntermediateUpdateCallback intermediateUpdate) {
-  (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
-  (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
-  if (eventModeUsed) return 0;  /* hasEventMode="false" */
-  if (!instantiationToken || strcmp(instantiationToken, WMR_TOKEN) != 0) return 0;
-  return fmi3InstantiateModelExchange(instanceName, instantiationToken, resourcePath, visible,
-                                      loggingOn, instanceEnvironment, logMessage);
-}
-FMI3_Export fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-  (void)instance;
-  return fmi3OK;
-}
-FMI3_Export fmi3Status fmi3DoStep(fmi3Instance instance,
-    fmi3Float64 currentCommunicationPoint,
-    fmi3Float64 communicationStepSize,
-    fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-    fmi3Boolean* eventHandlingNeeded,
-    fmi3Boolean* terminateSimulation,
-    fmi3Boolean* earlyReturn,
-    fmi3Float64* lastSuccessfulTime) {
-  fmi3Status status;
-  (void)noSetFMUStatePriorToCurrentPoint;
-  status = wmr_cs_advance(instance, currentCommunicationPoint, communicationStepSize);
-  if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
-  if (terminateSimulation) *terminateSimulation = fmi3False;
-  if (earlyReturn) *earlyReturn = fmi3False;
-  if (lastSuccessfulTime)
-    *lastSuccessfulTime = status == fmi3OK ? currentCommunicationPoint + communicationStepSize
-                                           : currentCommunicationPoint;
-  return status;
-}
-"""
-
-#: FMI 2.0 functions common to Co-Simulation and Model Exchange, over the (prefixed) FMI 3 ME
-#: functions; needs ``WMR_TOKEN`` and ``WMR_FMI2_TYPE`` (``fmi2CoSimulation`` / ``fmi2ModelExchange``).
-FMI2_COMMON_C = r"""
-/* ---- wmr-cosim cosim_wrap: FMI 2.0 common interface over the (prefixed) FMI 3 ME ---- */
-#include <string.h>
-#include "fmi2Functions.h"
-
-static fmi2Status wmr_status2(fmi3Status s) {
-  switch (s) {
-    case fmi3OK: return fmi2OK;
-    case fmi3Warning: return fmi2Warning;
-    case fmi3Discard: return fmi2Discard;
-    case fmi3Error: return fmi2Error;
-    default: return fmi2Fatal;
-  }
-}
-FMI2_Export const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-FMI2_Export const char* fmi2GetVersion(void) { return fmi2Version; }
-FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                                           const fmi2String categories[]) {
-  (void)c; (void)loggingOn; (void)nCategories; (void)categories;
-  return fmi2OK;
-}
-FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                                          fmi2String fmuResourceLocation,
-                                          const fmi2CallbackFunctions* functions, fmi2Boolean visible,
-                                          fmi2Boolean loggingOn) {
-  (void)functions;
-  if (fmuType != WMR_FMI2_TYPE) return NULL;
-  if (!fmuGUID || strcmp(fmuGUID, WMR_TOKEN) != 0) return NULL;
-  return (fmi2Component)fmi3InstantiateModelExchange(instanceName, fmuGUID, fmuResourceLocation,
-                                                     visible, loggingOn, NULL, NULL);
-}
-FMI2_Export void fmi2FreeInstance(fmi2Component c) { fmi3FreeInstance((fmi3Instance)c); }
-FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
-                                           fmi2Real startTime, fmi2Boolean stopTimeDefined,
-                                           fmi2Real stopTime) {
-  return wmr_status2(fmi3EnterInitializationMode((fmi3Instance)c, toleranceDefined, tolerance, startTime,
-                                                 stopTimeDefined, stopTime));
-}
-FMI2_Export fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-FMI2_Export fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-  return wmr_status2(fmi3ExitInitializationMode((fmi3Instance)c));
-}
-FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) { return wmr_status2(fmi3Terminate((fmi3Instance)c)); }
-FMI2_Export fmi2Status fmi2Reset(fmi2Component c) { return wmr_status2(fmi3Reset((fmi3Instance)c)); }
-FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   fmi2Real value[]) {
-  return wmr_status2(fmi3GetFloat64((fmi3Instance)c, (const fmi3ValueReference*)vr, nvr, value, nvr));
-}
-FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                   const fmi2Real value[]) {
-  return wmr_status2(fmi3SetFloat64((fmi3Instance)c, (const fmi3ValueReference*)vr, nvr, value, nvr));
-}
-/* The model has Real variables only. */
-FMI2_Export fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Integer value[]) {
-  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      fmi2Boolean value[]) {
-  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     fmi2String value[]) {
-  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Integer value[]) {
-  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                      const fmi2Boolean value[]) {
-  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                     const fmi2String value[]) {
-  (void)c; (void)vr; (void)value; return nvr ? fmi2Error : fmi2OK;
-}
-FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)c; (void)s; return fmi2Error; }
-FMI2_Export fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)c; (void)s; return fmi2Error; }
-FMI2_Export fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s) { (void)c; (void)s; return fmi2Error; }
-FMI2_Export fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t* n) {
-  (void)c; (void)s; (void)n; return fmi2Error;
-}
-FMI2_Export fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
-  (void)c; (void)s; (void)b; (void)n; return fmi2Error;
-}
-FMI2_Export fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate* s) {
-  (void)c; (void)b; (void)n; (void)s; return fmi2Error;
-}
-"""
-
-_FMI2_CS_C = r"""
-/* ---- wmr-cosim cosim_wrap: FMI 2.0 Co-Simulation interface ---- */
-FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
-                                                    size_t nUnknown, const fmi2ValueReference vKnown_ref[],
-                                                    size_t nKnown, const fmi2Real dvKnown[],
-                                                    fmi2Real dvUnknown[]) {
-  (void)c; (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-  return fmi2Error;  /* providesDirectionalDerivative="false" */
-}
-FMI2_Export fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                                   const fmi2Integer order[], const fmi2Real value[]) {
-  (void)c; (void)vr; (void)nvr; (void)order; (void)value; return fmi2Error;
-}
-FMI2_Export fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                                                    const fmi2Integer order[], fmi2Real value[]) {
-  (void)c; (void)vr; (void)nvr; (void)order; (void)value; return fmi2Error;
-}
-FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
-                                  fmi2Real communicationStepSize,
-                                  fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-  (void)noSetFMUStatePriorToCurrentPoint;
-  return wmr_status2(wmr_cs_advance((fmi3Instance)c, currentCommunicationPoint, communicationStepSize));
-}
-FMI2_Export fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
-FMI2_Export fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status* value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-FMI2_Export fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-FMI2_Export fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer* value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-FMI2_Export fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean* value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-FMI2_Export fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String* value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-"""
 
 # The CasADi wrapper's Co-Simulation stubs ("Not implemented") are renamed out of the way.
 _FMI3_STUBS = (
@@ -330,24 +120,51 @@ def _c_string(text: str) -> str:
 
 def fmi2_source_head(*, what: str, token: str, fmi2_type: str) -> list[str]:
     """First lines of an FMI 2 layer's C file: the FMI 3 ME functions get a prefix (and, with
-    ``-fvisibility=hidden``, are not exported); :data:`FMI2_COMMON_C` calls them."""
-    return [f"/* wmr-cosim: {what} */", f"#define WMR_TOKEN {_c_string(token)}",
+    ``-fvisibility=hidden``, are not exported); ``wmr_fmi2_common.h`` calls them."""
+    return [f"/* wmr-cosim: {what} */", "#define WMR_FMU_BUILD 1", f"#define WMR_TOKEN {_c_string(token)}",
             f"#define WMR_FMI2_TYPE {fmi2_type}", "#define FMI3_FUNCTION_PREFIX wmr_me_"]
 
 
-def _cs_source(wrap_text: str, *, fmi_version: int, step: float, token: str, model: str) -> str:
+def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) -> list[Path]:
+    """Write an FMU's C file: the generated ``head``, CasADi's patched wrapper and a C layer.
+
+    Parameters
+    ----------
+    path : Path
+        The C file to write; the headers the layer includes are written beside it.
+    head : list[str]
+        The generated head: ``#define WMR_FMU_BUILD 1`` and the model's values (``WMR_TOKEN``,
+        ``WMR_CS_STEP``, ...), the lines the layers read in place of ``wmr_standalone.h``.
+    wrap_text : str
+        The patched CasADi FMI 3 wrapper (it defines ``N_X``).
+    layer : str
+        A key of :data:`LAYERS`, e.g. ``"cs3_layer.c"``.
+
+    Returns
+    -------
+    list[Path]
+        ``path`` and the headers beside it: the C sources the FMU compiles and ships.
+    """
+    path.write_text("\n".join(head) + "\n" + wrap_text + read_c_source(_C_PACKAGE, layer))
+    headers = [path.parent / name for name in LAYERS[layer]]
+    for header in headers:
+        header.write_text(read_c_source(_C_PACKAGE, header.name))
+    return [path, *headers]
+
+
+def _cs_sources(path: Path, wrap_text: str, *, fmi_version: int, step: float, token: str, model: str) -> list[Path]:
     head = [f"/* wmr-cosim cosim_wrap: FMI {fmi_version}.0 Co-Simulation, fixed-step RK4, step {step!r} s */",
-            f"#define WMR_CS_STEP {step!r}", f"#define WMR_TOKEN {_c_string(token)}"]
+            "#define WMR_FMU_BUILD 1", f"#define WMR_CS_STEP {step!r}", f"#define WMR_TOKEN {_c_string(token)}"]
     if fmi_version == 3:
         for anchor, replacement in _FMI3_STUBS:
             if wrap_text.count(anchor) != 1:
                 raise FMUBuildError(f"{model}: cannot find CasADi's CS stub {anchor.split('(')[0].split()[-1]}")
             wrap_text = wrap_text.replace(anchor, "__attribute__((unused)) " + replacement)
-        return "\n".join(head) + "\n#include <string.h>\n" + wrap_text + _CORE_C + _FMI3_CS_C
+        return write_layer_source(path, head + ["#include <string.h>"], wrap_text, "cs3_layer.c")
     # FMI 2: the FMI 3 ME functions get a prefix (and hidden visibility), the FMI 2 layer calls them.
     head = fmi2_source_head(what=f"FMI 2.0 Co-Simulation, fixed-step RK4, step {step!r} s", token=token,
                             fmi2_type="fmi2CoSimulation") + [f"#define WMR_CS_STEP {step!r}"]
-    return "\n".join(head) + "\n" + wrap_text + _CORE_C + FMI2_COMMON_C + _FMI2_CS_C
+    return write_layer_source(path, head, wrap_text, "cs2_layer.c")
 
 
 # --------------------------------------------------------------------------------------
@@ -549,8 +366,8 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
         build = tmp / "build"
         build.mkdir()
         cs_c = build / f"{ident}_cs{fmi_version}.c"
-        cs_c.write_text(_cs_source(wrap_text, fmi_version=fmi_version, step=step,
-                                   token=me_root.get("instantiationToken", ""), model=model))
+        layer_files = _cs_sources(cs_c, wrap_text, fmi_version=fmi_version, step=step,
+                                  token=me_root.get("instantiationToken", ""), model=model)
         for src in (model_c, model_h):
             (build / src.name).write_bytes(src.read_bytes())
         library = build / f"{ident}.so"
@@ -570,6 +387,6 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
             f"binaries/{platform}/{ident}.so": library,
             f"sources/{model_c.name}": build / model_c.name,
             f"sources/{model_h.name}": build / model_h.name,
-            f"sources/{cs_c.name}": cs_c,
+            **{f"sources/{f.name}": f for f in layer_files},
         }
         return atomic_write_fmu(files, out_path, model=model)

@@ -4,7 +4,7 @@
 ``xdot = f(t, x, u, p), y = g(t, x, u, p)`` into an FMI 3.0 Model Exchange FMU:
 CasADi 3.8.2 ``DaeBuilder.export_fmu`` generates the C code of the model, its
 forward/adjoint derivatives and an FMI 3 wrapper; this module then works around
-the defects of that export (each one checked by ``tests/test_fmu_writer_me.py``):
+the defects of that export (each one checked by ``tests/compiler/test_fmu_writer_me.py``):
 
 * ``eq()`` (the only way to give DaeBuilder an equation) adds helper variables
   ``__assign__der(x)__`` whose names break the ``structured`` naming convention:
@@ -57,6 +57,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from orchestrate.errors import WmrCosimError
 from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
 from orchestrate.compiler.ode import ExplicitODE, Variable
 
@@ -82,7 +83,7 @@ PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
 _GENERATION_TOOL = f"wmr-cosim fmu_writer (CasADi {ca.__version__} DaeBuilder)"
 
 
-class FMUBuildError(RuntimeError):
+class FMUBuildError(WmrCosimError, RuntimeError):
     """An FMU could not be built; the one-line message names the model and the cause."""
 
 
@@ -526,11 +527,12 @@ def _patch_wrapper(path: Path, ode_name: str) -> None:
 
 def compile_shared_library(sources: list[Path], output: Path, *, optimise: str, include_dirs: list[Path],
                            defines: dict[str, str] | None = None, model: str = "model") -> Path:
-    """Compile C ``sources`` into the shared library ``output`` with gcc; :class:`FMUBuildError` on failure."""
+    """Compile C ``sources`` into the shared library ``output`` with gcc (``-Wall``: the project's C
+    layers are warning-free, ``tests/architecture/test_c_sources.py``); :class:`FMUBuildError` on failure."""
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         raise _fail(model, "no C compiler (gcc) on PATH")
-    command = [compiler, *shlex.split(optimise), "-std=gnu99", "-fPIC", "-shared", "-o", str(output)]
+    command = [compiler, *shlex.split(optimise), "-std=gnu99", "-Wall", "-fPIC", "-shared", "-o", str(output)]
     command += [f"-I{d}" for d in include_dirs]
     command += [f"-D{k}={v}" for k, v in (defines or {}).items()]
     command += [str(s) for s in sources] + ["-lm"]

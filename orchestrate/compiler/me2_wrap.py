@@ -4,10 +4,11 @@
 :func:`orchestrate.compiler.fmu_writer.write_me_fmu`, the way
 :func:`~orchestrate.compiler.cosim_wrap.wrap_cosim` builds the FMI 2.0 CS one: the ME FMU's
 patched CasADi C sources are recompiled with their FMI 3 functions prefixed (``wmr_me_``,
-hidden) under a hand-written FMI 2.0 layer that calls them -- the functions common to CS
-and ME (:data:`~orchestrate.compiler.cosim_wrap.FMI2_COMMON_C`) and the ME ones below. So the
-equations and their compiled code are those of the ME3 FMU: derivatives and outputs are
-bit-identical.
+hidden) under a hand-written FMI 2.0 layer that calls them, package data in
+``orchestrate/compiler/c/``: the functions common to CS and ME (``wmr_fmi2_common.h``) and the ME
+ones (``me2_layer.c``; :func:`~orchestrate.compiler.cosim_wrap.write_layer_source` appends it to the
+wrapper after a generated head of ``#define`` lines). So the equations and their compiled code are
+those of the ME3 FMU: derivatives and outputs are bit-identical.
 
 The layer is a thin translation; what it relies on from the patched FMI 3 wrapper:
 
@@ -44,7 +45,8 @@ import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from orchestrate.compiler.cosim_wrap import FMI2_COMMON_C, fmi2_description, fmi2_source_head, unpack_me_fmu, write_xml
+from orchestrate.compiler.cosim_wrap import (fmi2_description, fmi2_source_head, unpack_me_fmu, write_layer_source,
+                                             write_xml)
 from orchestrate.compiler.dependencies import (ORACLE, DependencyError, add_fmi2_unknown, fmi2_runtime_knowns, initial_knowns,
                            me_fmu_dependencies)
 from orchestrate.compiler.fmu_writer import PLATFORM_FMI2, FMUBuildError, atomic_write_fmu, compile_shared_library, fmi_headers_dir
@@ -57,80 +59,11 @@ _GENERATION_TOOL = "wmr-cosim me2_wrap (FMI 2.0 Model Exchange around the CasADi
 # C code
 # --------------------------------------------------------------------------------------
 
-_FMI2_ME_C = r"""
-/* ---- wmr-cosim me2_wrap: FMI 2.0 Model Exchange interface ---- */
-FMI2_Export fmi2Status fmi2EnterEventMode(fmi2Component c) {
-  return wmr_status2(fmi3EnterEventMode((fmi3Instance)c));
-}
-FMI2_Export fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* eventInfo) {
-  fmi3Boolean needed = fmi3False, terminate = fmi3False, nominals = fmi3False, values = fmi3False,
-              timeDefined = fmi3False;
-  fmi3Float64 nextTime = 0.0;
-  fmi3Status status = fmi3UpdateDiscreteStates((fmi3Instance)c, &needed, &terminate, &nominals, &values,
-                                               &timeDefined, &nextTime);
-  if (!eventInfo) return fmi2Error;
-  eventInfo->newDiscreteStatesNeeded = needed ? fmi2True : fmi2False;
-  eventInfo->terminateSimulation = terminate ? fmi2True : fmi2False;
-  eventInfo->nominalsOfContinuousStatesChanged = nominals ? fmi2True : fmi2False;
-  eventInfo->valuesOfContinuousStatesChanged = values ? fmi2True : fmi2False;
-  eventInfo->nextEventTimeDefined = timeDefined ? fmi2True : fmi2False;
-  eventInfo->nextEventTime = timeDefined ? nextTime : 0.0;
-  return wmr_status2(status);
-}
-FMI2_Export fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-  return wmr_status2(fmi3EnterContinuousTimeMode((fmi3Instance)c));
-}
-FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
-                                                   fmi2Boolean* enterEventMode, fmi2Boolean* terminateSimulation) {
-  fmi3Boolean event = fmi3False, terminate = fmi3False;
-  fmi3Status status = fmi3CompletedIntegratorStep((fmi3Instance)c, noSetFMUStatePriorToCurrentPoint ? fmi3True : fmi3False,
-                                                  &event, &terminate);
-  if (enterEventMode) *enterEventMode = event ? fmi2True : fmi2False;
-  if (terminateSimulation) *terminateSimulation = terminate ? fmi2True : fmi2False;
-  return wmr_status2(status);
-}
-FMI2_Export fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
-  return wmr_status2(fmi3SetTime((fmi3Instance)c, time));
-}
-FMI2_Export fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3SetContinuousStates((fmi3Instance)c, x, nx));
-}
-FMI2_Export fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3GetContinuousStates((fmi3Instance)c, x, nx));
-}
-FMI2_Export fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3GetContinuousStateDerivatives((fmi3Instance)c, derivatives, nx));
-}
-FMI2_Export fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3GetNominalsOfContinuousStates((fmi3Instance)c, x_nominal, nx));
-}
-FMI2_Export fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-  return wmr_status2(fmi3GetEventIndicators((fmi3Instance)c, eventIndicators, ni));
-}
-FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
-                                                    size_t nUnknown, const fmi2ValueReference vKnown_ref[],
-                                                    size_t nKnown, const fmi2Real dvKnown[],
-                                                    fmi2Real dvUnknown[]) {
-#if WMR_DIRECTIONAL
-  return wmr_status2(fmi3GetDirectionalDerivative((fmi3Instance)c, (const fmi3ValueReference*)vUnknown_ref, nUnknown,
-                                                  (const fmi3ValueReference*)vKnown_ref, nKnown, dvKnown, nKnown,
-                                                  dvUnknown, nUnknown));
-#else
-  (void)c; (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-  return fmi2Error;  /* providesDirectionalDerivative="false" */
-#endif
-}
-"""
 
-
-def _me2_source(wrap_text: str, *, token: str, directional: bool) -> str:
+def _me2_sources(path: Path, wrap_text: str, *, token: str, directional: bool) -> list[Path]:
     head = fmi2_source_head(what="FMI 2.0 Model Exchange", token=token, fmi2_type="fmi2ModelExchange")
     head.append(f"#define WMR_DIRECTIONAL {int(directional)}")
-    return "\n".join(head) + "\n" + wrap_text + FMI2_COMMON_C + _FMI2_ME_C
+    return write_layer_source(path, head, wrap_text, "me2_layer.c")
 
 
 # --------------------------------------------------------------------------------------
@@ -214,8 +147,8 @@ def wrap_me2(me_fmu: Path, out_path: Path) -> Path:
         build = tmp / "build"
         build.mkdir()
         me2_c = build / f"{me.ident}_me2.c"
-        me2_c.write_text(_me2_source(me.wrap_text, token=me.root.get("instantiationToken", ""),
-                                     directional=directional))
+        layer_files = _me2_sources(me2_c, me.wrap_text, token=me.root.get("instantiationToken", ""),
+                                   directional=directional)
         for src in (me.model_c, me.model_h):
             (build / src.name).write_bytes(src.read_bytes())
         library = build / f"{me.ident}.so"
@@ -227,6 +160,6 @@ def wrap_me2(me_fmu: Path, out_path: Path) -> Path:
             f"binaries/{PLATFORM_FMI2}/{me.ident}.so": library,
             f"sources/{me.model_c.name}": build / me.model_c.name,
             f"sources/{me.model_h.name}": build / me.model_h.name,
-            f"sources/{me2_c.name}": me2_c,
+            **{f"sources/{f.name}": f for f in layer_files},
         }
         return atomic_write_fmu(files, out_path, model=me.model)

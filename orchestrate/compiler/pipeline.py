@@ -31,7 +31,10 @@ from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
+from orchestrate.compiler.cosim_wrap import wrap_cosim
+from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import load_explicit_ode, model_source_files
+from orchestrate.compiler.me2_wrap import wrap_me2
 
 __all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model"]
 
@@ -63,7 +66,8 @@ def _code_version() -> str:
     """Hash of the build code and the versions of the tools it drives."""
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in _BUILD_MODULES:
+    layer_files = sorted(f"c/{p.name}" for p in (here / "c").iterdir() if p.suffix in (".c", ".h"))
+    for name in (*_BUILD_MODULES, *layer_files):   # the C layers (c/*.c, c/*.h) compiled into the FMUs
         path = here / name
         h.update(name.encode() + b"\0" + (path.read_bytes() if path.is_file() else b""))
     for dist in ("casadi", "pymoca", "fmpy"):
@@ -125,9 +129,6 @@ def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
     only when every one succeeded. Raises :class:`~.frontend.ModelicaBuildError` or
     :class:`~.fmu_writer.FMUBuildError`.
     """
-    from orchestrate.compiler.cosim_wrap import wrap_cosim
-    from orchestrate.compiler.fmu_writer import write_me_fmu
-    from orchestrate.compiler.me2_wrap import wrap_me2
 
     ode = load_explicit_ode(modelica_dir, model_name)
     out_dir = next(iter(fmus.values())).parent

@@ -1,0 +1,28 @@
+/* Stand-ins for reading a wmr-cosim FMU layer on its own (an editor, tests/architecture/test_c_sources.py).
+ *
+ * In an FMU build (orchestrate/compiler/cosim_wrap.py, me2_wrap.py) a layer -- cs3_layer.c,
+ * cs2_layer.c or me2_layer.c with the headers it includes -- is appended to CasADi's patched FMI 3
+ * wrapper in one C file, after a generated head of #defines: WMR_FMU_BUILD, WMR_TOKEN (the FMU's
+ * instantiation token), WMR_CS_STEP (the internal RK4 step), WMR_FMI2_TYPE, WMR_DIRECTIONAL and, for
+ * FMI 2, FMI3_FUNCTION_PREFIX. The wrapper includes fmi3Functions.h and defines N_X (the number of
+ * continuous states). Without WMR_FMU_BUILD the layers include this header instead: the values below
+ * are PLACEHOLDERS, never compiled into an FMU.
+ */
+#ifndef WMR_STANDALONE_H
+#define WMR_STANDALONE_H
+
+#ifdef WMR_FMU_BUILD
+#error "wmr_standalone.h holds placeholders for reading a layer on its own, not for an FMU build"
+#endif
+
+#define WMR_TOKEN "{00000000-0000-0000-0000-000000000000}" /* placeholder: the instantiation token */
+#define WMR_CS_STEP 1e-3                                    /* placeholder: the RK4 step [s] */
+#define WMR_FMI2_TYPE fmi2CoSimulation                      /* placeholder: or fmi2ModelExchange */
+#ifndef WMR_DIRECTIONAL
+#define WMR_DIRECTIONAL 1 /* placeholder: 1 if the ME3 FMU provides directional derivatives */
+#endif
+
+#include "fmi3Functions.h" /* CasADi's wrapper includes it (FMI 2 layers: with FMI3_FUNCTION_PREFIX) */
+#define N_X 3              /* placeholder: CasADi's wrapper defines the number of continuous states */
+
+#endif
