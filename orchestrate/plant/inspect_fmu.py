@@ -20,18 +20,18 @@ the right dimension. It then proposes an interface TOML snippet (format: see
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
-import sys
 import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import first_line, parse_args, report_error
-from orchestrate.plant.interface import (OPTIONAL_OUTPUTS, PLANT_KINDS, ROLE_UNIT, UNIT_SCALE, InterfaceError,
-                        PlantInterface, load_interface)
+from orchestrate.errors import WmrCosimError, first_line
+from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
+                                         ROLE_UNIT, UNIT_SCALE)
+from orchestrate.plant.safety import check_fmu_archive, FMUSafetyError
+from orchestrate.units import UNITS
 
 __all__ = [
     "VariableInfo",
@@ -42,13 +42,12 @@ __all__ = [
     "inspect_fmu",
     "suggest_roles",
     "format_report",
-    "cli_inspect",
     "ROLE_SYNONYMS",
     "MIN_SCORE",
 ]
 
 
-class InspectError(ValueError):
+class InspectError(WmrCosimError, ValueError):
     """The file cannot be inspected (missing, not an FMU, unreadable modelDescription.xml)."""
 
 
@@ -85,12 +84,8 @@ MIN_SCORE = 40
 #: Command/reference affixes stripped before a second, weaker synonym match.
 _AFFIXES = re.compile(r"^(cmd_|ref_|set_|des_|in_|out_)|(_cmd|cmd|_ref|_set|_sp|_des|_in|_out|_meas|_act)$")
 
-#: SI unit each unit of :data:`UNIT_SCALE` converts to (for the dimension check).
-_SI_OF: dict[str, str] = {
-    "m": "m", "mm": "m", "cm": "m", "rad": "rad", "deg": "rad", "m/s": "m/s", "mm/s": "m/s", "cm/s": "m/s",
-    "rad/s": "rad/s", "deg/s": "rad/s", "rpm": "rad/s", "N.m": "N.m", "Nm": "N.m", "N·m": "N.m",
-    "mN.m": "N.m", "V": "V", "mV": "V", "A": "A", "mA": "A",
-}
+#: SI unit each unit of :data:`UNIT_SCALE` converts to (the dimension check), from :data:`orchestrate.units.UNITS`.
+_SI_OF: dict[str, str] = {unit: si for unit, (si, _) in UNITS.items() if unit}
 
 
 @dataclass(frozen=True)
@@ -183,7 +178,6 @@ def _variables(md) -> tuple[VariableInfo, ...]:
 def _read(path: Path):
     from fmpy import read_model_description
 
-    from orchestrate.plant.safety import FMUSafetyError, check_fmu_archive
 
     warnings: list[str] = []
     if not path.is_file():
@@ -497,26 +491,3 @@ def format_report(report: InspectReport) -> str:
         out.append(f"suggested interface (save as {Path(report.path).with_suffix('.toml').name} beside the FMU or pass --interface):")
     out.append(report.toml.rstrip())
     return "\n".join(out) + "\n"
-
-
-def cli_inspect(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim inspect FMU [--interface TOML] [--json]``: 0 usable as some plant kind, 1 not, 2 bad input."""
-    from orchestrate.plant.adapter import PlantError
-
-    p = argparse.ArgumentParser(prog="wmr-cosim inspect", description="Show an FMU's variables and how to map it to a plant kind.")
-    p.add_argument("fmu", type=Path, help="plant FMU (or a modelDescription.xml)")
-    p.add_argument("--interface", help="interface TOML to check (default: <fmu stem>.toml beside the FMU, else the project's names)")
-    p.add_argument("--json", action="store_true", help="print the report as JSON")
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    try:
-        report = inspect_fmu(args.fmu, args.interface)
-    except (InspectError, InterfaceError, PlantError, OSError) as exc:
-        return report_error(exc)
-    print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report), end="" if not args.json else "\n")
-    return 0 if report.satisfied_kinds else 1
-
-
-if __name__ == "__main__":
-    sys.exit(cli_inspect())

@@ -16,7 +16,8 @@ and units, can be used unchanged::
     theta = { name = "chassis.phi", unit = "deg" }
 
 All values exchanged with controllers are SI (m, rad, s, N·m, V, A); a role whose
-FMU variable is in another unit is converted by the factor in :data:`UNIT_SCALE`.
+FMU variable is in another unit is converted by the factor in :data:`UNIT_SCALE` (the units
+table of :mod:`orchestrate.units`).
 Without an interface file the roles are the project's own variable names.
 """
 
@@ -27,18 +28,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 
+from orchestrate.errors import WmrCosimError
+from orchestrate.units import ROLE_UNIT, UNIT_SCALE
+
 __all__ = [
     "InterfaceError",
     "RoleMap",
     "PlantInterface",
     "PLANT_KINDS",
+    "ROLE_UNIT",
     "UNIT_SCALE",
     "load_interface",
     "default_interface",
 ]
 
 
-class InterfaceError(ValueError):
+class InterfaceError(WmrCosimError, ValueError):
     """A plant interface description is malformed or does not match the FMU."""
 
 
@@ -55,20 +60,8 @@ PLANT_KINDS: dict[str, dict[str, tuple[str, ...]]] = {
 #: Optional outputs recorded when the FMU has them.
 OPTIONAL_OUTPUTS: tuple[str, ...] = ("v", "omega", "w_R", "w_L", "i_R", "i_L")
 
-#: SI unit of each role.
-ROLE_UNIT: dict[str, str] = {
-    "x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s",
-    "tau_R": "N.m", "tau_L": "N.m", "V_R": "V", "V_L": "V", "i_R": "A", "i_L": "A",
-    "w_R": "rad/s", "w_L": "rad/s",
-}
-
-#: value_SI = UNIT_SCALE[unit] * value_in_unit, for the units other tools commonly use.
-UNIT_SCALE: dict[str, float] = {
-    "m": 1.0, "mm": 1e-3, "cm": 1e-2, "rad": 1.0, "deg": 0.017453292519943295,
-    "m/s": 1.0, "mm/s": 1e-3, "cm/s": 1e-2, "rad/s": 1.0, "deg/s": 0.017453292519943295,
-    "rpm": 0.10471975511965977, "N.m": 1.0, "Nm": 1.0, "N·m": 1.0, "mN.m": 1e-3,
-    "V": 1.0, "mV": 1e-3, "A": 1.0, "mA": 1e-3, "": 1.0,
-}
+# ROLE_UNIT (SI unit of each role) and UNIT_SCALE (value_SI = UNIT_SCALE[unit] * value_in_unit)
+# are the one units table of orchestrate.units, re-exported here.
 
 
 @dataclass(frozen=True)

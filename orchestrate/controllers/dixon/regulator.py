@@ -55,12 +55,15 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orchestrate.errors import ParameterTypeError, WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.controllers.dixon.transform import pose_error, to_zw
+from orchestrate.controllers.dixon.transform import (Real, error_to_zw, error_to_zw_rate, pose_error, to_zw,
+                                                     u_to_velocities, u_to_velocities_rate)
 
 __all__ = [
     "SetpointError",
     "MeasurementError",
+    "StepError",
     "DixonRegulator",
     "log_delta_d_sq",
     "delta_d",
@@ -70,17 +73,30 @@ __all__ = [
     "oscillator_rate",
     "phase_increment",
     "aligned_phase",
+    "radius_terms",
+    "radius_rate_terms",
+    "law_gains",
+    "law_gains_polar",
+    "law_inputs",
+    "law_inputs_rate",
+    "oscillator_vector_rate",
+    "phase_rate",
+    "phase_step",
 ]
 
 _NEG_INF = -math.inf
 
 
-class SetpointError(ValueError):
+class SetpointError(WmrCosimError, ValueError):
     """The setpoint is not three finite numbers ``(x_d, y_d, theta_d)``."""
 
 
-class MeasurementError(ValueError):
+class MeasurementError(WmrCosimError, ValueError):
     """The measured pose handed to the regulator is not finite (the plant has diverged)."""
+
+
+class StepError(WmrCosimError, ValueError):
+    """A controller block was asked to advance by a step ``h`` that is not ``>= 0`` (or a step is not positive)."""
 
 
 # --------------------------------------------------------------------------------------
@@ -90,12 +106,53 @@ def _ln_floor_sq(gains: DixonGains) -> float:
     return 2.0 * math.log(gains.delta_min) if gains.delta_min > 0 else _NEG_INF
 
 
-def _logaddexp(a: float, b: float) -> float:
-    if a < b:
-        a, b = b, a
-    if b == _NEG_INF:
-        return a
-    return a + math.log1p(math.exp(b - a))
+def radius_terms(t: float, ln_a0sq: float, alpha1: float, ln_floor_sq: float) -> tuple[float, float, float]:
+    """Oscillator radius (17) with the floor, in log space, and the ratio ``rho = delta_d'/delta_d``.
+
+    ``delta_d^2 = a + m``, ``a = alpha0^2 exp(-2 alpha1 t)``, ``m = delta_min^2``; the sum is
+    taken as ``ln(a + m) = logaddexp(ln a, ln m)``, so nothing overflows for large ``t``.
+    Scalar kernel (``math``): the array functions below apply it element by element.
+
+    Parameters
+    ----------
+    t : time [s].
+    ln_a0sq : ``ln alpha0^2`` (``2 ln alpha0``).
+    alpha1 : decay rate of (17) [1/s].
+    ln_floor_sq : ``ln delta_min^2`` (``-inf`` for ``delta_min = 0``, exactly (17)), see :func:`_ln_floor_sq`.
+
+    Returns
+    -------
+    ln_dd2 : ``ln delta_d(t)^2``.
+    sig : ``a / (a + m)`` (1 without the floor).
+    rho : ``delta_d'/delta_d = -alpha1 sig`` [1/s], shared by (15) and (16).
+    """
+    ln_a = ln_a0sq - 2.0 * alpha1 * t
+    if ln_a < ln_floor_sq:  # ln(a + m) = max + log1p(exp(min - max))
+        ln_dd2 = ln_floor_sq + math.log1p(math.exp(ln_a - ln_floor_sq))
+    elif ln_floor_sq == _NEG_INF:
+        ln_dd2 = ln_a
+    else:
+        ln_dd2 = ln_a + math.log1p(math.exp(ln_floor_sq - ln_a))
+    sig = math.exp(ln_a - ln_dd2)
+    return ln_dd2, sig, -alpha1 * sig
+
+
+def radius_rate_terms(alpha1: float, ln_floor_sq: float, ln_dd2: float, sig: float) -> tuple[float, float]:
+    """Time derivative of ``rho = delta_d'/delta_d`` (17) with the floor.
+
+    Parameters
+    ----------
+    alpha1, ln_floor_sq : as for :func:`radius_terms`.
+    ln_dd2, sig : from :func:`radius_terms` at the same ``t``.
+
+    Returns
+    -------
+    rho_rate : ``rho' = 2 alpha1^2 sig (1 - sig)`` [1/s^2] (0 for ``delta_min = 0``).
+    oms : ``1 - sig = m/(a + m)``, evaluated as ``exp(ln m - ln delta_d^2)`` without cancellation
+        (``rho'' = -4 alpha1^3 sig oms (oms - sig)``).
+    """
+    oms = math.exp(ln_floor_sq - ln_dd2)
+    return 2.0 * alpha1 * alpha1 * sig * oms, oms
 
 
 def _ln_expm1(x: float) -> float:
@@ -147,12 +204,133 @@ def _step_terms(ln_dd2_t: float, h: float, two_a1: float, ln_m: float) -> tuple[
 
 
 # --------------------------------------------------------------------------------------
+# Kernels of the law (13)-(16): + - * / only, floats or arrays
+# --------------------------------------------------------------------------------------
+# u = u_a - k z with u_a = g J z_d + Omega_1 z_d is evaluated at two scalings. The block's
+# signals (and the C kernel, and the polar phase) use e = z_d/delta_d = [cos phi, sin phi]
+# with a = g delta_d, b = Omega_1 delta_d (law_gains_polar); the derivatives of the command
+# (command_derivative, the voltage law's command_jet) use e = z_d with a = g, b = Omega_1
+# (law_gains). Both feed the one evaluation of (13)-(14), law_inputs. Merging the two
+# scalings would change the records' last bits, so both stay; a test holds them together.
+def law_gains_polar(k: Real, w: Real, rho: Real, dd: Real) -> tuple[Real, Real]:
+    """Coefficients of (14) scaled by ``delta_d``, for ``e = [cos phi, sin phi]``.
+
+    Parameters
+    ----------
+    k : gain [1/s]; w : transformed state (5) [m]; rho : ``delta_d'/delta_d`` [1/s];
+    dd : ``delta_d`` (17).
+
+    Returns
+    -------
+    a : ``(k w / delta_d^2) delta_d = k w / delta_d``.
+    b : ``Omega_1 delta_d = (k + rho) delta_d + a w`` (16).
+    """
+    kw_dd = k * w / dd
+    return kw_dd, (k + rho) * dd + kw_dd * w
+
+
+def law_gains(k: Real, w: Real, rho: Real, inv_dd2: Real, w_rate: Real,
+              rho_rate: Real) -> tuple[Real, Real, Real, Real, Real]:
+    """Coefficients of (14)-(16) for ``e = z_d``, the rotation rate of (15), and their time derivatives.
+
+    Parameters
+    ----------
+    k : gain [1/s]; w : transformed state (5) [m]; rho : ``delta_d'/delta_d`` [1/s];
+    inv_dd2 : ``1/delta_d^2``; w_rate : ``w'``; rho_rate : ``rho'`` (:func:`radius_rate_terms`).
+
+    Returns
+    -------
+    g : ``k w / delta_d^2`` (14).
+    om1 : ``Omega_1 = k + rho + g w`` (16).
+    phi_rate : ``g + w Omega_1``, the rate of ``J z_d`` in (15) (the phase rate ``phi'``).
+    g_rate : ``g' = k w' / delta_d^2 - 2 rho g`` (``(1/delta_d^2)' = -2 rho / delta_d^2``).
+    om1_rate : ``Omega_1' = rho' + g' w + g w'``.
+    """
+    g = k * w * inv_dd2
+    om1 = k + rho + g * w
+    g_rate = k * w_rate * inv_dd2 - 2.0 * rho * g
+    return g, om1, g + w * om1, g_rate, rho_rate + g_rate * w + g * w_rate
+
+
+def law_inputs(a: Real, b: Real, e1: Real, e2: Real, k: Real, z1: Real, z2: Real) -> tuple[Real, Real]:
+    """The law (13)-(14): ``u = a J e + b e - k z`` with ``J e = [-e2, e1]`` (11).
+
+    Parameters
+    ----------
+    a, b : from :func:`law_gains_polar` (``e = [cos phi, sin phi]``) or :func:`law_gains`
+        (``e = z_d``), so that ``a J e + b e = u_a`` (14).
+    e1, e2 : the vector ``e``.
+    k : gain [1/s]; z1, z2 : transformed state (5) [rad, m].
+
+    Returns
+    -------
+    u1, u2 : transformed input [rad/s, m/s]; the velocity commands are (38)
+        (:func:`~.transform.u_to_velocities`).
+    """
+    return -a * e2 + b * e1 - k * z1, a * e1 + b * e2 - k * z2
+
+
+def law_inputs_rate(g: Real, g_rate: Real, om1: Real, om1_rate: Real, zd1: Real, zd2: Real,
+                    zd1_rate: Real, zd2_rate: Real, k: Real, z1_rate: Real, z2_rate: Real) -> tuple[Real, Real]:
+    """Time derivative of (13)-(14) in the ``e = z_d`` scaling of :func:`law_inputs`.
+
+    Returns
+    -------
+    u1_rate, u2_rate : ``u' = g' J z_d + g J z_d' + Omega_1' z_d + Omega_1 z_d' - k z'``.
+    """
+    u1r = -g_rate * zd2 - g * zd2_rate + om1_rate * zd1 + om1 * zd1_rate - k * z1_rate
+    u2r = g_rate * zd1 + g * zd1_rate + om1_rate * zd2 + om1 * zd2_rate - k * z2_rate
+    return u1r, u2r
+
+
+def oscillator_vector_rate(rho: Real, phi_rate: Real, zd1: Real, zd2: Real) -> tuple[Real, Real]:
+    """The oscillator (15): ``z_d' = rho z_d + phi' J z_d`` (``phi_rate`` from :func:`law_gains`).
+
+    Returns
+    -------
+    zd1_rate, zd2_rate : components of ``z_d'``.
+    """
+    return rho * zd1 - phi_rate * zd2, rho * zd2 + phi_rate * zd1
+
+
+def phase_rate(k: Real, w: Real, rho: Real, inv_dd2: Real) -> Real:
+    """Phase rate of (15)-(16) in polar form, ``phi' = w (k + rho) + k w (1 + w^2) / delta_d^2`` [rad/s].
+
+    The same quantity as ``phi_rate`` of :func:`law_gains`, grouped as the block's ``derivative``
+    (and the C kernel) evaluate it.
+    """
+    return w * (k + rho) + k * w * (1.0 + w * w) * inv_dd2
+
+
+def phase_step(k: Real, w: Real, h: Real, d_ln_dd2: Real, integral: Real) -> Real:
+    r"""``\int_t^{t+h} phi' ds`` with ``w`` held: ``w (k h + d_ln_dd2 / 2) + k w (1 + w^2) integral`` [rad].
+
+    Parameters
+    ----------
+    k : gain [1/s]; w : held transformed state [m]; h : step [s].
+    d_ln_dd2 : ``ln(delta_d(t+h)^2 / delta_d(t)^2)``; integral : ``\int_t^{t+h} ds / delta_d^2``
+        (both from :func:`_step_terms`).
+    """
+    return w * (k * h + 0.5 * d_ln_dd2) + k * w * (1.0 + w * w) * integral
+
+
+# --------------------------------------------------------------------------------------
 # Public numpy-friendly helpers (for analysis and for the torque-level backstepping code)
 # --------------------------------------------------------------------------------------
+def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
+    """``[ln delta_d^2, rho, rho']`` at each ``t`` (stacked on a new first axis) from :func:`radius_terms`."""
+    t = np.asarray(t, dtype=float)
+    ln_a0sq, a1, ln_m = 2.0 * math.log(gains.alpha0), float(gains.alpha1), _ln_floor_sq(gains)
+    out = np.empty((3,) + t.shape)
+    for i in np.ndindex(t.shape):
+        ln_dd2, sig, rho = radius_terms(float(t[i]), ln_a0sq, a1, ln_m)
+        out[(slice(None),) + i] = ln_dd2, rho, radius_rate_terms(a1, ln_m, ln_dd2, sig)[0]
+    return out
+
+
 def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
     """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free."""
-    t = np.asarray(t, dtype=float)
-    return np.logaddexp(2.0 * math.log(gains.alpha0) - 2.0 * gains.alpha1 * t, _ln_floor_sq(gains))
+    return _radius_arrays(t, gains)[0]
 
 
 def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
@@ -162,17 +340,12 @@ def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
 
 def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
     """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``."""
-    t = np.asarray(t, dtype=float)
-    ln_a = 2.0 * math.log(gains.alpha0) - 2.0 * gains.alpha1 * t
-    return -gains.alpha1 * np.exp(ln_a - log_delta_d_sq(t, gains))
+    return _radius_arrays(t, gains)[1]
 
 
 def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
     """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``)."""
-    t = np.asarray(t, dtype=float)
-    ln_dd2 = log_delta_d_sq(t, gains)
-    ln_a = 2.0 * math.log(gains.alpha0) - 2.0 * gains.alpha1 * t
-    return 2.0 * gains.alpha1**2 * np.exp(ln_a - ln_dd2) * np.exp(_ln_floor_sq(gains) - ln_dd2)
+    return _radius_arrays(t, gains)[2]
 
 
 def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
@@ -184,7 +357,7 @@ def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray
     two_a1, ln_m = 2.0 * gains.alpha1, _ln_floor_sq(gains)
     t, h = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(h, dtype=float))
     if np.any(h < 0):
-        raise ValueError("a step h >= 0 is needed")
+        raise StepError("a step h >= 0 is needed")
     ln_dd2 = log_delta_d_sq(t, gains)
     d_ln, integral = np.empty(t.shape), np.empty(t.shape)
     for i in np.ndindex(t.shape):
@@ -197,18 +370,15 @@ def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray
 
 def oscillator_rate(t: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
     """``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] in polar form, ``z_d = delta_d [cos phi, sin phi]``."""
-    w = np.asarray(w, dtype=float)
-    inv_dd2 = np.exp(-log_delta_d_sq(t, gains))
-    k = gains.k
-    return w * (k + delta_d_rate_ratio(t, gains)) + k * w * (1.0 + w * w) * inv_dd2
+    ln_dd2, rho, _ = _radius_arrays(t, gains)
+    return phase_rate(gains.k, np.asarray(w, dtype=float), rho, np.exp(-ln_dd2))
 
 
 def phase_increment(t: ArrayLike, h: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
     r"""``\int_t^{t+h} phi' ds`` with ``w`` held (``h >= 0``) [rad]:
     ``w (k h + ln(delta_d(t+h)/delta_d(t))) + k w (1 + w^2) \int ds/delta_d^2``."""
-    w = np.asarray(w, dtype=float)
     d_ln, integral = _step_arrays(t, h, gains)
-    return w * (gains.k * np.asarray(h, dtype=float) + 0.5 * d_ln) + gains.k * w * (1.0 + w * w) * integral
+    return phase_step(gains.k, np.asarray(w, dtype=float), np.asarray(h, dtype=float), d_ln, integral)
 
 
 def aligned_phase(pose: ArrayLike, setpoint: ArrayLike) -> float:
@@ -265,7 +435,7 @@ class DixonRegulator:
     def __init__(self, gains: DixonGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
         self.gains = DixonGains() if gains is None else gains
         if not isinstance(self.gains, DixonGains):
-            raise TypeError(f"gains must be a DixonGains, got {type(self.gains).__name__}")
+            raise ParameterTypeError(f"gains must be a DixonGains, got {type(self.gains).__name__}")
         self.setpoint = _check_setpoint(setpoint)
         g = self.gains
         self._k, self._a1 = float(g.k), float(g.alpha1)
@@ -295,23 +465,16 @@ class DixonRegulator:
             out = np.empty(9)
         ex, ey, th = self._error(t, measured)
         et = th - self._thd
-        c, s = math.cos(th), math.sin(th)
-        z2 = ex * c + ey * s
-        lat = ex * s - ey * c  # x~ sin(theta) - y~ cos(theta), (9)/(38)
-        w = 2.0 * lat - et * z2  # (5)-(6)
-        ln_dd2 = _logaddexp(self._ln_a0sq - 2.0 * self._a1 * t, self._ln_m)
+        z2, w, lat = error_to_zw(ex, ey, et, math.cos(th), math.sin(th))  # (5)-(6)
+        ln_dd2, _, rho = radius_terms(t, self._ln_a0sq, self._a1, self._ln_m)  # (17)
         dd = math.exp(0.5 * ln_dd2)
-        rho = -self._a1 * math.exp(self._ln_a0sq - 2.0 * self._a1 * t - ln_dd2)
         phi = float(xc[0])
         cp, sp = math.cos(phi), math.sin(phi)
         k = self._k
-        kw_dd = k * w / dd  # (k w / delta_d^2) * |z_d|
-        om_dd = (k + rho) * dd + kw_dd * w  # Omega_1 * |z_d|
-        u1 = -kw_dd * sp + om_dd * cp - k * et  # (13)-(14), J z_d = delta_d [-sin, cos]
-        u2 = kw_dd * cp + om_dd * sp - k * z2
+        a, b = law_gains_polar(k, w, rho, dd)  # (14), (16) times |z_d|
+        u1, u2 = law_inputs(a, b, cp, sp, k, et, z2)  # (13)-(14)
         zd1, zd2 = dd * cp, dd * sp
-        out[0] = u2 + u1 * lat  # v     (38)
-        out[1] = u1  # omega (38)
+        out[0], out[1] = u_to_velocities(u1, u2, lat)  # (v, omega) (38)
         out[2] = w
         out[3] = et
         out[4] = z2
@@ -330,17 +493,14 @@ class DixonRegulator:
                 and last[3] == measured[2]:
             return last[4], last[5], last[6]
         ex, ey, th = self._error(t, measured)
-        c, s = math.cos(th), math.sin(th)
-        w = 2.0 * (ex * s - ey * c) - (th - self._thd) * (ex * c + ey * s)
-        ln_dd2 = _logaddexp(self._ln_a0sq - 2.0 * self._a1 * t, self._ln_m)
-        rho = -self._a1 * math.exp(self._ln_a0sq - 2.0 * self._a1 * t - ln_dd2)
+        w = error_to_zw(ex, ey, th - self._thd, math.cos(th), math.sin(th))[1]
+        ln_dd2, _, rho = radius_terms(t, self._ln_a0sq, self._a1, self._ln_m)
         return w, ln_dd2, rho
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s]."""
         w, ln_dd2, rho = self._w_and_delta(t, measured)
-        k = self._k
-        return np.array([w * (k + rho) + k * w * (1.0 + w * w) * math.exp(-ln_dd2)])
+        return np.array([phase_rate(self._k, w, rho, math.exp(-ln_dd2))])
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi(t + h)]``, integrating ``phi'`` exactly over ``[t, t + h]`` with the pose (so ``w``) held.
@@ -349,14 +509,12 @@ class DixonRegulator:
         the integral in closed form (see :func:`inv_delta_d_sq_integral`).
         """
         if not h >= 0.0:
-            raise ValueError(f"advance needs a step h >= 0, got {h!r}")
+            raise StepError(f"advance needs a step h >= 0, got {h!r}")
         w, ln_dd2, _ = self._w_and_delta(t, measured)
         if w == 0.0:
             return np.array([float(xc[0])])
         d_ln_dd2, ln_int = _step_terms(ln_dd2, h, 2.0 * self._a1, self._ln_m)
-        k = self._k
-        dphi = w * (k * h + 0.5 * d_ln_dd2) + k * w * (1.0 + w * w) * math.exp(ln_int)
-        return np.array([float(xc[0]) + dphi])
+        return np.array([float(xc[0]) + phase_step(self._k, w, h, d_ln_dd2, math.exp(ln_int))])
 
     # -- for backstepping (torque-level control needs d/dt of the kinematic commands) ----
     def command_derivative(self, t: float, measured: np.ndarray, xc: np.ndarray,
@@ -370,34 +528,20 @@ class DixonRegulator:
         xr, yr, thr = float(measured_rate[0]), float(measured_rate[1]), float(measured_rate[2])
         et = th - self._thd
         c, s = math.cos(th), math.sin(th)
-        k, a1 = self._k, self._a1
+        k = self._k
         # transformed state (5)-(6) and its rate
-        z2 = ex * c + ey * s
-        lat = ex * s - ey * c
-        w = 2.0 * lat - et * z2
-        z2r = xr * c + yr * s - thr * lat  # d/dt(x~ c + y~ s)
-        latr = xr * s - yr * c + thr * z2  # d/dt(x~ s - y~ c)
-        wr = 2.0 * latr - thr * z2 - et * z2r
-        # delta_d, rho = delta_d'/delta_d and rho'
-        ln_a = self._ln_a0sq - 2.0 * a1 * t
-        ln_dd2 = _logaddexp(ln_a, self._ln_m)
-        sig = math.exp(ln_a - ln_dd2)
-        rho = -a1 * sig
-        rhor = 2.0 * a1 * a1 * sig * math.exp(self._ln_m - ln_dd2)
+        z2, w, lat = error_to_zw(ex, ey, et, c, s)
+        z2r, wr, latr = error_to_zw_rate(xr, yr, thr, et, z2, lat, c, s)
+        # delta_d (17), rho = delta_d'/delta_d and rho'
+        ln_dd2, sig, rho = radius_terms(t, self._ln_a0sq, self._a1, self._ln_m)
+        rhor = radius_rate_terms(self._a1, self._ln_m, ln_dd2, sig)[0]
         inv_dd2 = math.exp(-ln_dd2)
-        # oscillator
+        # oscillator (15) and the law (13)-(16) with their rates
         dd = math.exp(0.5 * ln_dd2)
         phi = float(xc[0])
         zd1, zd2 = dd * math.cos(phi), dd * math.sin(phi)
-        g = k * w * inv_dd2
-        om1 = k + rho + g * w
-        phir = g + w * om1
-        zd1r, zd2r = rho * zd1 - phir * zd2, rho * zd2 + phir * zd1  # (15)
-        gr = k * wr * inv_dd2 - 2.0 * rho * g
-        om1r = rhor + gr * w + g * wr
-        # u = g J z_d + Omega_1 z_d - k z, J z_d = [-zd2, zd1]
-        u1 = -g * zd2 + om1 * zd1 - k * et
-        u1r = -gr * zd2 - g * zd2r + om1r * zd1 + om1 * zd1r - k * thr
-        u2r = gr * zd1 + g * zd1r + om1r * zd2 + om1 * zd2r - k * z2r
-        # (38): omega = u1, v = u2 + u1 lat
-        return np.array([u2r + u1r * lat + u1 * latr, u1r])
+        g, om1, phir, gr, om1r = law_gains(k, w, rho, inv_dd2, wr, rhor)
+        zd1r, zd2r = oscillator_vector_rate(rho, phir, zd1, zd2)
+        u1 = law_inputs(g, om1, zd1, zd2, k, et, z2)[0]
+        u1r, u2r = law_inputs_rate(g, gr, om1, om1r, zd1, zd2, zd1r, zd2r, k, thr, z2r)
+        return np.array(u_to_velocities_rate(u1, u1r, u2r, lat, latr))  # d/dt of (38)

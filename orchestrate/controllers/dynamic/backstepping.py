@@ -96,7 +96,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.errors import ParameterTypeError
 from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError
+from orchestrate.controllers.dixon.transform import error_to_zw
 from orchestrate.controllers.dynamic.dynamics import MODEL_PARAMETERS, DynamicModel
 from orchestrate.controllers.dixon.gains import DixonGains, GainError, GainWarning
 
@@ -105,7 +107,6 @@ __all__ = [
     "BacksteppingController",
     "KinematicCommandAD",
     "make_backstepping",
-    "draw_torques",
     "velocity_error_rate",
 ]
 
@@ -161,9 +162,9 @@ class BacksteppingController:
                  ka: Sequence[float] | float | None = None, tau_max: float | None = None):
         self.gains = DixonGains() if gains is None else gains
         if not isinstance(self.gains, DixonGains):
-            raise TypeError(f"gains must be a DixonGains, got {type(self.gains).__name__}")
+            raise ParameterTypeError(f"gains must be a DixonGains, got {type(self.gains).__name__}")
         if not isinstance(model, DynamicModel):
-            raise TypeError(f"model must be a DynamicModel, got {type(model).__name__}")
+            raise ParameterTypeError(f"model must be a DynamicModel, got {type(model).__name__}")
         self.model = model
         self.kinematic = DixonRegulator(self.gains, setpoint)
         self.setpoint = self.kinematic.setpoint
@@ -214,7 +215,8 @@ class BacksteppingController:
         th, v, om = float(measured[2]), float(measured[3]), float(measured[4])
         if not (math.isfinite(v) and math.isfinite(om)):
             raise MeasurementError(f"measured velocity is not finite at t={t!r}: (v, omega) = ({v!r}, {om!r})")
-        rho = (float(measured[0]) - xd) * math.sin(th) - (float(measured[1]) - yd) * math.cos(th)
+        # rho = x~ sin(theta) - y~ cos(theta), the lat of (38)
+        rho = error_to_zw(float(measured[0]) - xd, float(measured[1]) - yd, 0.0, math.cos(th), math.sin(th))[2]
         e1, e2 = vc - v, omc - om  # eta = v_c - v
         q1, q2 = (zd1 - z1) - w * z2, (zd2 - z2) + w * z1  # z~ - w J^T z, J^T z = [z2, -z1]
         mv, mi = self._M
@@ -331,34 +333,3 @@ def make_backstepping(params: Mapping[str, Any], setpoint, plant,
                                 f"known: {', '.join(known)}")
     model = DynamicModel.from_plant(plant, start_values).with_overrides(**overrides)
     return BacksteppingController(DixonGains(**gains), model, setpoint, ka=ka, tau_max=tau_max)
-
-
-def draw_torques(ax, result) -> None:
-    """Wheel torques ``tau_R, tau_L`` [N.m] and (right axis) the velocity errors ``eta`` vs time."""
-    if "tau_R" not in result:
-        ax.set_visible(False)
-        return
-    t = result.time
-    ax.plot(t, result["tau_R"], color="C0", lw=1.2, label="τ_R [N·m]")
-    ax.plot(t, result["tau_L"], color="C1", lw=1.2, label="τ_L [N·m]")
-    ax.axhline(0, color="k", lw=0.5)
-    tau_max = (result.meta.get("backstepping") or {}).get("tau_max") if hasattr(result, "meta") else None
-    if tau_max:
-        for s in (1, -1):
-            ax.axhline(s * tau_max, color="gray", ls=":", lw=1)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("torque [N·m]")
-    ax.set_title("Wheel torques and velocity errors")
-    ax.grid(True, alpha=0.3)
-    handles, labels = ax.get_legend_handles_labels()
-    if "eta1" in result:
-        ax2 = ax.twinx()
-        ax2.plot(t, result["eta1"], color="C2", lw=1, ls="--", label="η1 = v_c − v [m/s]")
-        ax2.plot(t, result["eta2"], color="C3", lw=1, ls="--", label="η2 = ω_c − ω [rad/s]")
-        ax2.set_ylabel("velocity error")
-        for a in (ax, ax2):  # symmetric limits put both zeros on one line
-            lim = max(abs(v) for v in a.get_ylim())
-            a.set_ylim(-lim, lim)
-        h2, l2 = ax2.get_legend_handles_labels()
-        handles, labels = handles + h2, labels + l2
-    ax.legend(handles, labels, loc="best", fontsize=8)

@@ -108,11 +108,15 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.studies.motor_analysis import MotorParams
+from orchestrate.errors import ParameterTypeError
+from orchestrate.controllers.dynamic.motor_model import MotorParams
 from orchestrate.controllers.dynamic.backstepping import _positive_vector, velocity_error_rate
 from orchestrate.controllers.dynamic.cascade import CascadeError, CascadeWarning, effective_dynamic_model, motor_params_of
 from orchestrate.controllers.dynamic.current_loop import RATED_VOLTAGE
-from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError
+from orchestrate.controllers.dixon.regulator import (DixonRegulator, MeasurementError, _ln_floor_sq, law_gains,
+                                                     law_inputs, law_inputs_rate,
+                                                     oscillator_vector_rate, radius_rate_terms, radius_terms)
+from orchestrate.controllers.dixon.transform import error_to_zw, error_to_zw_rate, u_to_velocities, u_to_velocities_rate
 from orchestrate.controllers.dixon.gains import DixonGains, GainWarning
 
 __all__ = [
@@ -131,13 +135,6 @@ VOLTAGE_SIGNALS: tuple[str, ...] = (
 
 _GAIN_NAMES = tuple(f.name for f in fields(DixonGains))
 _OPTIONS = ("ka", "ki", "bandwidth", "weight", "v_max", "sample_time")
-_NEG_INF = -math.inf
-
-
-def _logaddexp(a: float, b: float) -> float:
-    if a < b:
-        a, b = b, a
-    return a if b == _NEG_INF else a + math.log1p(math.exp(b - a))
 
 
 def command_jet(gains: DixonGains, t: float, error: Sequence[float], theta_d: float,
@@ -158,49 +155,37 @@ def command_jet(gains: DixonGains, t: float, error: Sequence[float], theta_d: fl
     et = th - theta_d
     c, s = math.cos(th), math.sin(th)
     # (5)-(6) and their first two derivatives along the pose trajectory
-    z2 = ex * c + ey * s
-    lat = ex * s - ey * c
-    w = 2.0 * lat - et * z2
-    z2r = xr * c + yr * s - thr * lat
-    latr = xr * s - yr * c + thr * z2
-    wr = 2.0 * latr - thr * z2 - et * z2r
+    z2, w, lat = error_to_zw(ex, ey, et, c, s)
+    z2r, wr, latr = error_to_zw_rate(xr, yr, thr, et, z2, lat, c, s)
     z2a = xa * c + ya * s + thr * (yr * c - xr * s) - tha * lat - thr * latr
     lata = xa * s - ya * c + thr * (xr * c + yr * s) + tha * z2 + thr * z2r
     wa = 2.0 * lata - tha * z2 - 2.0 * thr * z2r - et * z2a
     # delta_d (17) with the floor: rho = delta_d'/delta_d = -alpha1 sig and its derivatives
-    ln_a = 2.0 * math.log(gains.alpha0) - 2.0 * a1 * t
-    ln_m = 2.0 * math.log(gains.delta_min) if gains.delta_min > 0 else _NEG_INF
-    ln_dd2 = _logaddexp(ln_a, ln_m)
-    sig = math.exp(ln_a - ln_dd2)
-    oms = math.exp(ln_m - ln_dd2) if ln_m > _NEG_INF else 0.0  # 1 - sig without cancellation
-    rho = -a1 * sig
-    rhor = 2.0 * a1 * a1 * sig * oms
+    ln_m = _ln_floor_sq(gains)
+    ln_dd2, sig, rho = radius_terms(t, 2.0 * math.log(gains.alpha0), a1, ln_m)
+    rhor, oms = radius_rate_terms(a1, ln_m, ln_dd2, sig)
     rhoa = -4.0 * a1 ** 3 * sig * oms * (oms - sig)
     inv = math.exp(-ln_dd2)
     dd = math.exp(0.5 * ln_dd2)
     # (14)-(16): g = k w / delta_d^2, Omega_1 = k + rho + g w, phi' = g + w Omega_1
-    g = k * w * inv
-    gr = k * wr * inv - 2.0 * rho * g
+    g, om1, phir, gr, om1r = law_gains(k, w, rho, inv, wr, rhor)
     ga = k * wa * inv - 2.0 * rho * k * wr * inv - 2.0 * rhor * g - 2.0 * rho * gr
-    om1 = k + rho + g * w
-    om1r = rhor + gr * w + g * wr
     om1a = rhoa + ga * w + 2.0 * gr * wr + g * wa
-    phir = g + w * om1
     phia = gr + wr * om1 + w * om1r
     zd1, zd2 = dd * math.cos(phi), dd * math.sin(phi)
-    zd1r, zd2r = rho * zd1 - phir * zd2, rho * zd2 + phir * zd1  # (15)
+    zd1r, zd2r = oscillator_vector_rate(rho, phir, zd1, zd2)  # (15)
     zd1a = rhor * zd1 + rho * zd1r - phia * zd2 - phir * zd2r
     zd2a = rhor * zd2 + rho * zd2r + phia * zd1 + phir * zd1r
     # (13): u = g J z_d + Omega_1 z_d - k z,  J z_d = [-zd2, zd1],  z = (et, z2)
-    u1 = -g * zd2 + om1 * zd1 - k * et
-    u2 = g * zd1 + om1 * zd2 - k * z2
-    u1r = -gr * zd2 - g * zd2r + om1r * zd1 + om1 * zd1r - k * thr
-    u2r = gr * zd1 + g * zd1r + om1r * zd2 + om1 * zd2r - k * z2r
+    u1, u2 = law_inputs(g, om1, zd1, zd2, k, et, z2)
+    u1r, u2r = law_inputs_rate(g, gr, om1, om1r, zd1, zd2, zd1r, zd2r, k, thr, z2r)
     u1a = -ga * zd2 - 2.0 * gr * zd2r - g * zd2a + om1a * zd1 + 2.0 * om1r * zd1r + om1 * zd1a - k * tha
     u2a = ga * zd1 + 2.0 * gr * zd1r + g * zd1a + om1a * zd2 + 2.0 * om1r * zd2r + om1 * zd2a - k * z2a
-    # (38): omega_c = u1, v_c = u2 + u1 lat
-    return {"vc": u2 + u1 * lat, "omc": u1,
-            "vc_r": u2r + u1r * lat + u1 * latr, "omc_r": u1r,
+    # (38): omega_c = u1, v_c = u2 + u1 lat, and its first two derivatives
+    vc, omc = u_to_velocities(u1, u2, lat)
+    vc_r, omc_r = u_to_velocities_rate(u1, u1r, u2r, lat, latr)
+    return {"vc": vc, "omc": omc,
+            "vc_r": vc_r, "omc_r": omc_r,
             "vc_a": u2a + u1a * lat + 2.0 * u1r * latr + u1 * lata, "omc_a": u1a,
             "w": w, "z1": et, "z2": z2, "zd1": zd1, "zd2": zd2, "dd": dd,
             "w_r": wr, "z2_r": z2r, "zd1_r": zd1r, "zd2_r": zd2r, "lat": lat, "lat_r": latr, "phi_r": phir}
@@ -247,7 +232,7 @@ class VoltageBacksteppingController:
                  bandwidth: float = 300.0, weight: float = 1.0, v_max: float = RATED_VOLTAGE,
                  sample_time: float | None = None):
         if not isinstance(motor, MotorParams):
-            raise TypeError(f"motor must be a MotorParams, got {type(motor).__name__}")
+            raise ParameterTypeError(f"motor must be a MotorParams, got {type(motor).__name__}")
         self.kinematic = DixonRegulator(gains, setpoint)
         self.gains, self.setpoint = self.kinematic.gains, self.kinematic.setpoint
         self.motor = motor
