@@ -1,21 +1,92 @@
-"""How every ``wmr-cosim`` command reports bad input: one line, ``wmr-cosim: error: <cause>``, exit code 2.
+"""The project's error family, and how every ``wmr-cosim`` command reports an exception.
 
-    args = parse_args(parser, argv)
-    if isinstance(args, int):
-        return args                      # --help (0) or an argparse usage error (2), already printed
-    try:
-        ...
-    except (PlantError, OSError) as exc:
-        return report_error(exc)
+:class:`WmrCosimError` is the base of every error wmr-cosim raises on purpose (bad input, a
+broken FMU, a failed run, a missing compiler). Subclasses keep a builtin base where one fits, so
+``except ValueError`` in a user's script still catches e.g. ``GainError(WmrCosimError, ValueError)``.
+
+Commands report through one function, :func:`run_command` (or the :func:`reports_errors`
+decorator for an entry point that takes ``argv``)::
+
+    @reports_errors
+    def cli_x(argv=None) -> int:
+        args = parse_args(parser, argv)
+        if isinstance(args, int):
+            return args                  # --help (0) or an argparse usage error (2), already printed
+        ...                              # raise a WmrCosimError on bad input
+
+- a :class:`WmrCosimError`: one line ``wmr-cosim: error: <first line>``, exit code 2;
+- an :class:`Interrupted` (Ctrl-C with the work done so far kept): ``wmr-cosim: <message>``, 130;
+  a bare ``KeyboardInterrupt``: ``wmr-cosim: interrupted``, 130;
+- anything else is a bug in wmr-cosim: the traceback, then :data:`BUG_HINT`, exit code 1.
+
+An ``OSError`` that reaches a command (a file or folder the user named cannot be read or written,
+e.g. ``--out`` on a read-only disk) is converted there, at the command's boundary, into a
+:class:`FileAccessError` with the same message.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
-from typing import Sequence
+import traceback
+from typing import Callable, Sequence, TypeVar
 
-__all__ = ["first_line", "parse_args", "report_error"]
+__all__ = [
+    "WmrCosimError",
+    "Interrupted",
+    "UsageError",
+    "ParameterTypeError",
+    "FileAccessError",
+    "BUG_HINT",
+    "first_line",
+    "parse_args",
+    "report_error",
+    "report_exception",
+    "run_command",
+    "reports_errors",
+]
+
+#: The line printed under the traceback of an exception that is not a :class:`WmrCosimError`.
+BUG_HINT = "wmr-cosim: internal error: this is a bug in wmr-cosim; please report it with the traceback above"
+
+
+class WmrCosimError(Exception):
+    """Base of every error wmr-cosim raises on purpose; the CLI prints its first line and exits with 2."""
+
+
+class Interrupted(WmrCosimError):
+    """Work stopped by Ctrl-C with what was done so far kept; the CLI prints ``wmr-cosim: <message>``, exit 130."""
+
+
+class UsageError(WmrCosimError, ValueError):
+    """A command-line value argparse cannot check by itself (e.g. an unknown model name)."""
+
+
+class ParameterTypeError(WmrCosimError, TypeError):
+    """An object of the wrong type where parameters are expected (e.g. gains of another controller)."""
+
+
+class FileAccessError(WmrCosimError, OSError):
+    """A file or folder the user named cannot be read or written (an ``OSError``, same message)."""
+
+    @classmethod
+    def from_os_error(cls, exc: OSError) -> FileAccessError:
+        """The :class:`FileAccessError` with ``exc``'s arguments, errno, strerror and file names.
+
+        Parameters
+        ----------
+        exc : OSError
+            The error raised by the operating system (or a library) on a user's path.
+
+        Returns
+        -------
+        FileAccessError
+            ``str()`` of it is ``str(exc)``.
+        """
+        if exc.filename is None:
+            return cls(*exc.args)
+        return cls(exc.errno, exc.strerror, exc.filename, None, exc.filename2)
 
 
 def first_line(exc: BaseException, default: str | None = None) -> str:
@@ -36,3 +107,83 @@ def report_error(exc: BaseException) -> int:
     """Print ``wmr-cosim: error: <first line>`` on stderr; return the exit code 2."""
     print(f"wmr-cosim: error: {first_line(exc)}", file=sys.stderr)
     return 2
+
+
+def report_exception(exc: BaseException) -> int:
+    """Print on stderr what ``wmr-cosim`` says about ``exc``; return the command's exit code.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception that ended a command.
+
+    Returns
+    -------
+    int
+        130 for :class:`Interrupted` (``wmr-cosim: <message>``) and ``KeyboardInterrupt``
+        (``wmr-cosim: interrupted``); 2 for any other :class:`WmrCosimError` (one line, see
+        :func:`report_error`); 1 for anything else, a bug: the traceback, then :data:`BUG_HINT`.
+    """
+    if isinstance(exc, Interrupted):
+        print(f"wmr-cosim: {exc}", file=sys.stderr)
+        return 130
+    if isinstance(exc, KeyboardInterrupt):
+        print("wmr-cosim: interrupted", file=sys.stderr)
+        return 130
+    if isinstance(exc, WmrCosimError):
+        return report_error(exc)
+    traceback.print_exception(exc)
+    print(BUG_HINT, file=sys.stderr)
+    return 1
+
+
+def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
+    """``command()``, or the exit code :func:`report_exception` gives for what it raised.
+
+    The one place where a ``wmr-cosim`` command's exception becomes an exit code. An ``OSError``
+    that is not a :class:`WmrCosimError` is a path the user named (read or written by the OS or a
+    library): it is reported as the :class:`FileAccessError` with the same message.
+
+    Parameters
+    ----------
+    command : callable
+        The command's body, returning its exit code.
+    debug : bool
+        Re-raise every ``Exception`` (``--debug``: show the traceback); Ctrl-C still exits with 130.
+
+    Returns
+    -------
+    int
+        The exit code.
+    """
+    try:
+        return command()
+    except (Exception, KeyboardInterrupt) as exc:
+        if debug and isinstance(exc, Exception):
+            raise
+        if isinstance(exc, OSError) and not isinstance(exc, WmrCosimError):
+            exc = FileAccessError.from_os_error(exc)
+        return report_exception(exc)
+
+
+_Entry = TypeVar("_Entry", bound=Callable[..., int])
+
+
+def reports_errors(entry: _Entry) -> _Entry:
+    """Decorate a command entry point (``cli_x(argv) -> int``) so that it reports by :func:`run_command`.
+
+    Parameters
+    ----------
+    entry : callable
+        The entry point; it raises on bad input instead of printing.
+
+    Returns
+    -------
+    callable
+        The entry point returning the exit code of :func:`run_command` instead of raising.
+    """
+    @functools.wraps(entry)
+    def wrapper(*args, **kwargs) -> int:
+        return run_command(functools.partial(entry, *args, **kwargs))
+
+    return wrapper  # type: ignore[return-value]
