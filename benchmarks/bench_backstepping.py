@@ -42,7 +42,7 @@ def run(params, *, mode="sampled", stop_time=60.0, step=1e-2, variant="ME3", sta
     ctrl = make_backstepping(params, (0.0, 0.0, 0.0), plant, start_values=start_values if matched else None)
     t0 = time.perf_counter()
     res = simulate(plant, ctrl, stop_time=stop_time, step=step, mode=mode, initial_pose=START,
-                   start_values=start_values, plots=False)
+                   start_values=start_values)
     return res, ctrl, time.perf_counter() - t0
 
 

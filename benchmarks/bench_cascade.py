@@ -57,7 +57,7 @@ def run(make, params, variant="ME3", h=1e-3, stop_time=25.0):
     plant = open_plant(FMU / f"MotorDriven_{variant}.fmu")
     ctrl = make(GAINS | {"sample_time": h} | params, (0.0, 0.0, 0.0), plant)
     try:
-        res = simulate(plant, ctrl, stop_time=stop_time, step=h, initial_pose=START, plots=False)
+        res = simulate(plant, ctrl, stop_time=stop_time, step=h, initial_pose=START)
     except SimulationError as exc:
         return f"failed: {exc}"
     e = res.errors()

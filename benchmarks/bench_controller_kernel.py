@@ -65,7 +65,7 @@ for var in ("CS3", "CS2", "ME3"):
     bare = B.bare_me if kind == "ME" else B.bare_cs
     data_c = np.empty((n + 1, 1 + len(plant.output_roles)))
     def run(ctrl, loop="python"):
-        return simulate(plant, ctrl, stop_time=stop, step=B.H, mode="sampled", initial_pose=B.POSE0, plots=False,
+        return simulate(plant, ctrl, stop_time=stop, step=B.H, mode="sampled", initial_pose=B.POSE0,
                         loop=loop)
     run(mk["compiled"](), "python"); run(mk["compiled"](), "native"); B.bare_c(plant, n, data_c)   # warm-up, builds
     fns = {"bare": lambda: bare(plant, n), "bare C": lambda: B.bare_c(plant, n, data_c), "held": lambda: run(B.HeldCommands())}

@@ -5,11 +5,9 @@
 
 import sys
 
-from orchestrate.controllers.dixon.regulator import DixonRegulator, aligned_phase
-from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.cosim.master import simulate
-from orchestrate.plant.adapter import open_plant
-from orchestrate.scenario.run import ensure_project_fmu
+from orchestrate import DixonGains, DixonRegulator, open_plant, simulate
+from orchestrate.controllers.dixon.regulator import aligned_phase
+from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
 out_dir = sys.argv[1] if len(sys.argv) > 1 else "results/example"

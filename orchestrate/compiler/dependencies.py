@@ -43,6 +43,8 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from orchestrate.errors import WmrCosimError
+
 __all__ = [
     "ORACLE",
     "model_dependencies",
@@ -67,7 +69,7 @@ _VR_ARRAY = re.compile(r"fmi3ValueReference (\w+)_vr\[\w+\] = \{([^}]*)\};")
 _RUNTIME_TAGS = ("Output", "ContinuousStateDerivative")
 
 
-class DependencyError(ValueError):
+class DependencyError(WmrCosimError, ValueError):
     """A ``dependencies`` list in a modelDescription disagrees with CasADi's model."""
 
 

@@ -57,6 +57,7 @@ from typing import Iterator
 
 import casadi as ca
 
+from orchestrate.errors import WmrCosimError
 from orchestrate.compiler.ode import ExplicitODE, Variable
 
 __all__ = ["ModelicaBuildError", "load_explicit_ode", "model_source_files"]
@@ -84,7 +85,7 @@ _UNSUPPORTED_CALLS = {
 }
 
 
-class ModelicaBuildError(ValueError):
+class ModelicaBuildError(WmrCosimError, ValueError):
     """A Modelica model cannot be turned into an explicit ODE (one-line message)."""
 
 

@@ -2,9 +2,11 @@
 
 No I/O and no FMU calls here.
 
-- :mod:`.transform` -- the change of variables (5)-(9), (37)-(38) of Dixon, Jiang, Dawson (2000)
-- :mod:`.gains`     -- :class:`DixonGains` and the gain condition (29)
-- :mod:`.dixon`     -- :class:`DixonRegulator`, the oscillator-based kinematic regulator (13)-(17)
+- :mod:`.dixon` -- the paper's law: ``transform`` (5)-(9), (37)-(38); ``gains`` (29);
+  ``regulator`` (:class:`DixonRegulator`, (13)-(17)); ``compiled`` (the same law as a C kernel)
+- :mod:`.dynamic` -- torque-level backstepping (Remark 5), the motor model, the PI current loop,
+  the cascade and voltage-level backstepping
+- :mod:`.baselines` -- Aicardi, Canudas de Wit–Sørdalen, M'Closkey–Murray, Teel et al.
 """
 
 from orchestrate.controllers.dixon.regulator import (

@@ -20,24 +20,27 @@ Modes
 
 Every signal is recorded at every communication point into a buffer allocated once.
 On any failure (FMI error status, NaN/Inf, solver failure, Ctrl-C) the rows computed
-so far are kept: they are written to ``out_dir`` (when given) before
-:class:`SimulationError` is raised, and ``err.result`` holds them.
+so far are kept: :class:`SimulationError` is raised with ``err.result`` holding them.
+``simulate`` returns a result and does nothing else: writing it to disk (also on failure)
+is :func:`orchestrate.scenario.run.run_scenario`'s job.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 from scipy.integrate import DOP853
 
-from orchestrate.errors import first_line
+from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
+from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
+from orchestrate.errors import Interrupted, WmrCosimError, first_line
 from orchestrate.results.result import SimulationResult
 
-__all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "simulate", "MODES", "LOOPS"]
+__all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
+           "MODES", "LOOPS"]
 
 MODES = ("sampled", "continuous")
 LOOPS = ("auto", "python", "native")
@@ -58,7 +61,7 @@ class ControllerBlock(Protocol):
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray: ...
 
 
-class SimulationError(RuntimeError):
+class SimulationError(WmrCosimError, RuntimeError):
     """A run stopped early; ``result`` holds every row computed before the failure."""
 
     def __init__(self, message: str, result: SimulationResult):
@@ -66,12 +69,16 @@ class SimulationError(RuntimeError):
         self.result = result
 
 
-class SimulationInterrupted(SimulationError):
+class SimulationInterrupted(SimulationError, Interrupted):
     """The run was interrupted (Ctrl-C); ``result`` holds the rows computed so far."""
 
 
-class NonFiniteError(ArithmeticError):
-    pass
+class SimulationConfigError(WmrCosimError, ValueError):
+    """The arguments of :func:`simulate` do not describe a run (mode, times, loop, roles, initial pose)."""
+
+
+class SolverError(WmrCosimError, ArithmeticError):
+    """The ODE solver of a Model Exchange plant failed (inside a run: reported as :class:`SimulationError`)."""
 
 
 @dataclass
@@ -96,12 +103,12 @@ def _layout(plant, controller) -> _Layout:
     out_roles = tuple(plant.output_roles)
     missing = [r for r in controller.measured_roles if r not in out_roles]
     if missing:
-        raise ValueError(f"plant {plant.path.name} has no output for role(s) {', '.join(missing)} "
-                         f"that the controller measures")
+        raise SimulationConfigError(f"plant {plant.path.name} has no output for role(s) {', '.join(missing)} "
+                                    f"that the controller measures")
     cmds = tuple(controller.command_names)
     if set(cmds) != set(plant.input_roles):
-        raise ValueError(f"controller commands ({', '.join(cmds)}) do not match the plant's inputs "
-                         f"({', '.join(plant.input_roles)}): wrong controller for a {plant.interface.kind} plant?")
+        raise SimulationConfigError(f"controller commands ({', '.join(cmds)}) do not match the plant's inputs "
+                                    f"({', '.join(plant.input_roles)}): wrong controller for a {plant.interface.kind} plant?")
     sig = tuple(s if s not in out_roles else f"{s}_cmd" for s in controller.signal_names)
     return _Layout(
         names=("time",) + out_roles + sig,
@@ -113,11 +120,9 @@ def _layout(plant, controller) -> _Layout:
 
 
 def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> str:
-    """``"native"`` or ``"python"`` for the requested ``loop``; ValueError if native cannot run the pair."""
+    """``"native"`` or ``"python"`` for the requested ``loop``; SimulationConfigError if native cannot run the pair."""
     if loop == "python":
         return loop
-    from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support
-
     reason = native_support(plant, controller, integrator, mode)
     if reason is None:
         try:
@@ -126,7 +131,7 @@ def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> st
         except NativeBuildError as exc:
             reason = str(exc)
     if loop == "native":
-        raise ValueError(f"loop 'native' is not available: {reason}")
+        raise SimulationConfigError(f"loop 'native' is not available: {reason}")
     return "python"
 
 
@@ -134,7 +139,7 @@ def _pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
     if pose is None:
         return {}
     if len(pose) != 3 or not all(math.isfinite(float(p)) for p in pose):
-        raise ValueError(f"initial pose must be three finite numbers x y theta, got {list(pose)}")
+        raise SimulationConfigError(f"initial pose must be three finite numbers x y theta, got {list(pose)}")
     maps = {m.role: m for m in plant.interface.outputs}
     return {maps[r].name: float(p) / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
 
@@ -151,8 +156,6 @@ def simulate(
     integrator: str = "rk4",
     rtol: float = 1e-10,
     atol: float = 1e-12,
-    out_dir: str | Path | None = None,
-    plots: bool = True,
     progress: bool | Callable[[float], None] = False,
     meta: dict[str, Any] | None = None,
     loop: str = "auto",
@@ -169,29 +172,28 @@ def simulate(
     start_values : further start values by FMU variable name (parameters, states).
     integrator : ``"rk4"`` or ``"dop853"`` for a Model Exchange plant in sampled mode.
     rtol, atol : tolerances of the continuous mode (and of ``dop853``).
-    out_dir : if given, ``result.csv``/``summary.json``/plots are written there, also on failure.
     progress : ``True`` for a tqdm bar shown after 2 s, or a callable receiving the simulated time.
     loop : ``"python"``, ``"native"`` (the same loop in C, :mod:`orchestrate.cosim.native_loop`: a
         ``CompiledDixonRegulator`` in sampled mode with ``rk4`` or a Co-Simulation plant; the record
         is bit-identical) or ``"auto"`` (native when it can run the pair, else Python).
     """
     if mode not in MODES:
-        raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     if not (math.isfinite(stop_time) and stop_time > 0):
-        raise ValueError(f"stop time must be a positive number of seconds, got {stop_time}")
+        raise SimulationConfigError(f"stop time must be a positive number of seconds, got {stop_time}")
     if not (math.isfinite(step) and 0 < step <= stop_time):
-        raise ValueError(f"step must be in (0, stop time], got {step}")
+        raise SimulationConfigError(f"step must be in (0, stop time], got {step}")
     if mode == "continuous" and plant.kind != "ME":
-        raise ValueError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
+        raise SimulationConfigError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
     if integrator not in ("rk4", "dop853"):
-        raise ValueError(f"integrator must be rk4 or dop853, got {integrator!r}")
+        raise SimulationConfigError(f"integrator must be rk4 or dop853, got {integrator!r}")
     if loop not in LOOPS:
-        raise ValueError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
+        raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     lay = _layout(plant, controller)
     loop = _choose_loop(loop, plant, controller, integrator, mode)
     n_steps = int(round(stop_time / step))
     if abs(n_steps * step - stop_time) > 1e-9 * stop_time:
-        raise ValueError(f"stop time {stop_time} is not a whole number of steps {step}")
+        raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step}")
     data = np.full((n_steps + 1, len(lay.names)), np.nan)
     meta = dict(meta or {}) | {"mode": mode, "step": step, "stop_time": stop_time,
                                "plant": str(plant.path), "plant_interface": plant.kind,
@@ -208,16 +210,11 @@ def simulate(
     done = _Rows(_progress(progress, stop_time))
 
     def finish(status: str) -> SimulationResult:
-        res = SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
-        if out_dir is not None:
-            res.save(out_dir, plots=plots)
-        return res
+        return SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
 
     try:
         plant.initialize(sv)
         if loop == "native":
-            from orchestrate.cosim.native_loop import run_native
-
             run_native(plant, controller, lay, data, step, n_steps, done.rows_done)
         else:
             runner = _run_continuous if mode == "continuous" else (_run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
@@ -279,14 +276,6 @@ def _progress(progress, stop_time: float):
     return tick
 
 
-def _check_row(row: np.ndarray, names: tuple[str, ...], t: float) -> None:
-    """Raise NonFiniteError naming the non-finite columns (called when the row's sum is not
-    finite: a NaN/Inf entry, or -- harmlessly -- finite entries whose sum overflows)."""
-    if not np.all(np.isfinite(row)):
-        bad = [names[i] for i in np.flatnonzero(~np.isfinite(row))]
-        raise NonFiniteError(f"non-finite value in {', '.join(bad)} at t = {t:.6g} s")
-
-
 def _record(plant_out: np.ndarray, controller, lay: _Layout, data: np.ndarray, i: int, t: float,
             xc: np.ndarray) -> np.ndarray:
     """Fill row ``i``: time, plant outputs, controller signals; return the controller's commands."""
@@ -338,7 +327,7 @@ def _dop853_step(fun, t, x, h, rtol, atol):
     while solver.status == "running":
         solver.step()
     if solver.status != "finished":
-        raise ArithmeticError(f"ODE solver failed at t = {solver.t:.6g} s: {solver.status}")
+        raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {solver.status}")
     return solver.y
 
 
@@ -400,7 +389,7 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     while i <= n_steps:
         msg = solver.step()
         if solver.status == "failed":
-            raise ArithmeticError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
+            raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
         if not np.all(np.isfinite(solver.y)):
             raise NonFiniteError(f"non-finite state at t = {solver.t:.6g} s")
         dense = solver.dense_output()

@@ -32,13 +32,11 @@ from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Boolean
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean
 
 from orchestrate.errors import first_line
+from orchestrate.plant.errors import FMICallError, PlantError
 from orchestrate.plant.interface import InterfaceError, PlantInterface, default_interface, load_interface
+from orchestrate.plant.safety import check_fmu_archive
 
 __all__ = ["PlantError", "Plant", "open_plant"]
-
-
-class PlantError(RuntimeError):
-    """The plant FMU is missing, broken, lacks a variable, or an FMI call failed."""
 
 
 #: Bound on the discrete-state updates of the initial event iteration (Model Exchange).
@@ -67,8 +65,6 @@ class Plant:
             raise PlantError(f"plant FMU not found: {self.path}")
         if not zipfile.is_zipfile(self.path):
             raise PlantError(f"not an FMU (not a zip archive): {self.path}")
-        from orchestrate.plant.safety import check_fmu_archive  # imports PlantError from here
-
         check_fmu_archive(self.path, interface_type=interface_type)
         try:
             md = read_model_description(str(self.path), validate=False)
@@ -269,7 +265,7 @@ class Plant:
         self.time = t
 
     def _fail(self, function: str, status: int):
-        raise FMICallException(function=function, status=status)
+        raise FMICallError(function=function, status=status)
 
     def close(self) -> None:
         """Terminate and free the FMU instance (safe to call twice)."""

@@ -25,13 +25,13 @@ from typing import Sequence
 import control
 import numpy as np
 
-from orchestrate.errors import first_line
+from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.adapter import Plant, PlantError
 
 __all__ = ["LinearizationError", "linearize"]
 
 
-class LinearizationError(ValueError):
+class LinearizationError(WmrCosimError, ValueError):
     """The plant cannot be linearized (not Model Exchange, bad operating point or name)."""
 
 

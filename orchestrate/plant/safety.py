@@ -33,7 +33,7 @@ from pathlib import Path, PurePosixPath
 
 import fmpy
 
-from orchestrate.plant.adapter import PlantError
+from orchestrate.plant.errors import PlantError
 
 __all__ = [
     "FMUSafetyError",

@@ -26,17 +26,18 @@ A signal passes when no checked point is outside.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from orchestrate.errors import first_line, parse_args, report_error
+from orchestrate.errors import WmrCosimError, first_line
+from orchestrate.plant.interface import load_interface
+from orchestrate.results.reference_io import read_reference
+from orchestrate.results.result import SimulationResult
 
 __all__ = [
     "CompareError",
@@ -47,7 +48,6 @@ __all__ = [
     "compare_signals",
     "write_report",
     "plot_comparison",
-    "cli_compare",
     "DEFAULT_REL_TOL",
     "DEFAULT_ABS_TOL",
     "DEFAULT_TIME_TOL",
@@ -61,7 +61,7 @@ DEFAULT_ABS_TOL = 1e-9
 DEFAULT_TIME_TOL = 2e-3
 
 
-class CompareError(ValueError):
+class CompareError(WmrCosimError, ValueError):
     """Bad input to a comparison (missing signal, empty or malformed data): one-line cause."""
 
 
@@ -396,8 +396,6 @@ def _parse_signals(text: str | None) -> list[str] | dict[str, str] | None:
 
 def _load_result(path: Path):
     """(time, signals) of a RESULT file: the project's result.csv, a cross-check CSV or a .mat file."""
-    from orchestrate.results.reference_io import read_reference
-    from orchestrate.results.result import SimulationResult
 
     if not path.is_file():
         raise CompareError(f"result file not found: {path}")
@@ -416,7 +414,6 @@ def _load_result(path: Path):
 
 def _interface_mapping(toml_path: str, ref_names) -> tuple[dict[str, str], dict[str, float]]:
     """``{role: reference name}`` and ``{reference name: SI factor}`` from an interface TOML."""
-    from orchestrate.plant.interface import load_interface
 
     iface = load_interface(toml_path)
     mapping, scale = {}, {}
@@ -427,52 +424,3 @@ def _interface_mapping(toml_path: str, ref_names) -> tuple[dict[str, str], dict[
     if not mapping:
         raise CompareError(f"{toml_path}: none of the interface's variables is in the reference")
     return mapping, scale
-
-
-def cli_compare(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim compare RESULT REFERENCE ...``: 0 all signals pass, 1 some fail, 2 bad input."""
-    from orchestrate.plant.interface import InterfaceError
-    from orchestrate.results.reference_io import ReferenceFormatError, read_reference
-
-    p = argparse.ArgumentParser(prog="wmr-cosim compare",
-                                description="Check a result against a reference (cross-check CSV or MAT v4) inside a tube.")
-    p.add_argument("result", type=Path, help="result.csv written by wmr-cosim run (or a .csv/.mat reference-format file)")
-    p.add_argument("reference", type=Path, help="reference: FMI cross-check CSV or Dymola/OpenModelica .mat")
-    p.add_argument("--signals", help="comma-separated names, or result=reference pairs (default: all shared names)")
-    p.add_argument("--interface", help="interface TOML: compare each role against its FMU variable, converting units")
-    p.add_argument("--tol", type=float, default=DEFAULT_REL_TOL, help=f"rel_tol, tube half-width / reference range (default {DEFAULT_REL_TOL:g})")
-    p.add_argument("--abs-tol", type=float, default=DEFAULT_ABS_TOL, dest="abs_tol", help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
-    p.add_argument("--time-tol", type=float, default=DEFAULT_TIME_TOL, dest="time_tol",
-                   help=f"horizontal half-width / time span (default {DEFAULT_TIME_TOL:g})")
-    p.add_argument("--out", type=Path, help="write compare.md, compare.json and plots here")
-    p.add_argument("--no-plots", action="store_true", help="with --out: skip the PNG plots")
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    try:
-        t, values = _load_result(args.result)
-        ref = read_reference(args.reference)
-        signals = _parse_signals(args.signals)
-        scale = None
-        if args.interface:
-            mapping, scale = _interface_mapping(args.interface, ref.signals)
-            if signals is None:
-                signals = {r: n for r, n in mapping.items() if r in values}
-            elif isinstance(signals, list):
-                signals = {r: mapping.get(r, r) for r in signals}
-        report = compare_signals(t, values, ref.time, ref.signals, signals, args.tol, args.abs_tol, args.time_tol,
-                                 ref_scale=scale, result_source=str(args.result), reference_source=str(args.reference))
-        for s in report.signals:
-            print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<16} vs {s.reference_name:<20} max|dev| = "
-                  f"{s.max_abs_deviation:.3g} (tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")
-        print(report.summary_line())
-        if args.out:
-            files = write_report(report, args.out, plots=not args.no_plots)
-            print(f"report: {files['markdown']}")
-    except (CompareError, ReferenceFormatError, InterfaceError, OSError) as exc:
-        return report_error(exc)
-    return 0 if report.passed else 1
-
-
-if __name__ == "__main__":
-    sys.exit(cli_compare())

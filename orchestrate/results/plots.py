@@ -121,11 +121,35 @@ def draw_oscillator(ax, res) -> None:
     ax.legend(loc="best", fontsize=8)
 
 
-def draw_torques(ax, res) -> None:
-    """Wheel torques τ_R, τ_L [N·m] and the velocity errors η (backstepping runs only)."""
-    from orchestrate.controllers.dynamic.backstepping import draw_torques as _draw
-
-    _draw(ax, res)
+def draw_torques(ax, result) -> None:
+    """Wheel torques ``tau_R, tau_L`` [N.m] and (right axis) the velocity errors ``eta`` vs time."""
+    if "tau_R" not in result:
+        ax.set_visible(False)
+        return
+    t = result.time
+    ax.plot(t, result["tau_R"], color="C0", lw=1.2, label="τ_R [N·m]")
+    ax.plot(t, result["tau_L"], color="C1", lw=1.2, label="τ_L [N·m]")
+    ax.axhline(0, color="k", lw=0.5)
+    tau_max = (result.meta.get("backstepping") or {}).get("tau_max") if hasattr(result, "meta") else None
+    if tau_max:
+        for s in (1, -1):
+            ax.axhline(s * tau_max, color="gray", ls=":", lw=1)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("torque [N·m]")
+    ax.set_title("Wheel torques and velocity errors")
+    ax.grid(True, alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    if "eta1" in result:
+        ax2 = ax.twinx()
+        ax2.plot(t, result["eta1"], color="C2", lw=1, ls="--", label="η1 = v_c − v [m/s]")
+        ax2.plot(t, result["eta2"], color="C3", lw=1, ls="--", label="η2 = ω_c − ω [rad/s]")
+        ax2.set_ylabel("velocity error")
+        for a in (ax, ax2):  # symmetric limits put both zeros on one line
+            lim = max(abs(v) for v in a.get_ylim())
+            a.set_ylim(-lim, lim)
+        h2, l2 = ax2.get_legend_handles_labels()
+        handles, labels = handles + h2, labels + l2
+    ax.legend(handles, labels, loc="best", fontsize=8)
 
 
 def draw_motors(ax, res) -> None:

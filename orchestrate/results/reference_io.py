@@ -30,6 +30,8 @@ from typing import Mapping
 
 import numpy as np
 
+from orchestrate.errors import WmrCosimError
+
 __all__ = [
     "ReferenceFormatError",
     "ReferenceData",
@@ -43,7 +45,7 @@ __all__ = [
 ]
 
 
-class ReferenceFormatError(ValueError):
+class ReferenceFormatError(WmrCosimError, ValueError):
     """A reference file is missing or does not follow its format (one-line cause)."""
 
 
@@ -246,7 +248,7 @@ def write_mat4(path: str | Path, matrices: Mapping[str, object]) -> Path:
                 matrix, mopt = np.asarray(value, dtype="<f8"), 0
             matrix = np.atleast_2d(matrix)
             if matrix.ndim != 2:
-                raise ValueError(f"matrix '{name}' must be 2-D, got shape {matrix.shape}")
+                raise ReferenceFormatError(f"matrix '{name}' must be 2-D, got shape {matrix.shape}")
             encoded = name.encode("latin-1") + b"\x00"
             f.write(struct.pack("<5i", mopt, matrix.shape[0], matrix.shape[1], 0, len(encoded)))
             f.write(encoded)
@@ -353,10 +355,10 @@ def write_dymola_mat(path: str | Path, time: np.ndarray, signals: Mapping[str, n
     share that variable's row with the given sign in ``dataInfo``.
     """
     if layout not in ("binTrans", "binNormal"):
-        raise ValueError(f"layout must be binTrans or binNormal, got {layout!r}")
+        raise ReferenceFormatError(f"layout must be binTrans or binNormal, got {layout!r}")
     time = np.asarray(time, dtype=float).ravel()
     if time.size == 0:
-        raise ValueError("time must have at least one point")
+        raise ReferenceFormatError("time must have at least one point")
     constants = dict(constants or {})
     aliases = dict(aliases or {})
     descriptions = dict(descriptions or {})
@@ -371,7 +373,7 @@ def write_dymola_mat(path: str | Path, time: np.ndarray, signals: Mapping[str, n
     for name, values in signals.items():
         values = np.asarray(values, dtype=float).ravel()
         if values.shape != time.shape:
-            raise ValueError(f"signal '{name}' has {values.size} values for {time.size} time points")
+            raise ReferenceFormatError(f"signal '{name}' has {values.size} values for {time.size} time points")
         data_2.append(values)
         where[name] = (2, len(data_2))
     for name, (block, row) in where.items():
@@ -379,9 +381,9 @@ def write_dymola_mat(path: str | Path, time: np.ndarray, signals: Mapping[str, n
         info.append([block, row, 0, -1 if block == 2 else 0])
     for name, (target, sign) in aliases.items():
         if target not in where:
-            raise ValueError(f"alias '{name}' refers to unknown variable '{target}'")
+            raise ReferenceFormatError(f"alias '{name}' refers to unknown variable '{target}'")
         if sign not in (1, -1):
-            raise ValueError(f"alias '{name}' sign must be +1 or -1, got {sign!r}")
+            raise ReferenceFormatError(f"alias '{name}' sign must be +1 or -1, got {sign!r}")
         block, row = where[target]
         names.append(name)
         info.append([block, sign * row, 0, -1 if block == 2 else 0])

@@ -19,7 +19,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SimulationResult", "SETTLING_POSITION", "SETTLING_HEADING", "settling_time", "fitted_rate"]
+from orchestrate.errors import WmrCosimError
+
+__all__ = ["ColumnError", "SimulationResult", "SETTLING_POSITION", "SETTLING_HEADING", "settling_time", "fitted_rate"]
 
 #: Settling band of the summary: position error 1 cm, heading error 1 degree.
 SETTLING_POSITION = 0.01
@@ -53,6 +55,10 @@ def fitted_rate(time: np.ndarray, magnitude: np.ndarray, floor: float = 1e-300) 
     return float(-slope)
 
 
+class ColumnError(WmrCosimError, KeyError):
+    """A result has no column of that name (a ``KeyError``, as for a mapping)."""
+
+
 @dataclass
 class SimulationResult:
     """Time and named signals of one run.
@@ -76,7 +82,7 @@ class SimulationResult:
         try:
             return self.data[:, self._index[name]]
         except KeyError:
-            raise KeyError(f"no column {name!r}; columns: {', '.join(self.names)}") from None
+            raise ColumnError(f"no column {name!r}; columns: {', '.join(self.names)}") from None
 
     def __contains__(self, name: str) -> bool:
         return name in self._index

@@ -29,14 +29,20 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ScenarioError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
+from orchestrate.errors import WmrCosimError
+
+__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
 
 #: The project's FMU folder (``fmus/`` at the repository root).
 PROJECT_FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
 
 
-class ScenarioError(ValueError):
+class ScenarioError(WmrCosimError, ValueError):
     """A scenario file or option is malformed."""
+
+
+class ScenarioTypeError(ScenarioError, TypeError):
+    """A scenario value of a type TOML cannot hold (when writing the scenario)."""
 
 
 @dataclass(frozen=True)
@@ -124,7 +130,7 @@ def _toml_value(v: Any) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+    raise ScenarioTypeError(f"cannot write {type(v).__name__} to TOML")
 
 
 def _from_dict(data: dict[str, Any], where: str, base_dir: str) -> Scenario:

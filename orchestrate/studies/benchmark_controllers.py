@@ -30,7 +30,6 @@ A scenarios file is TOML with a list of ``[[scenario]]`` tables::
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import tomllib
@@ -40,18 +39,24 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrate.errors import parse_args, report_error
-from orchestrate.results.result import SETTLING_HEADING, SETTLING_POSITION, SimulationResult, fitted_rate, settling_time
+from orchestrate.errors import WmrCosimError
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.master import simulate, SimulationError
+from orchestrate.plant.adapter import open_plant, PlantError
+from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_POSITION, settling_time,
+                                        SimulationResult)
+from orchestrate.scenario.run import ensure_project_fmu, make_controller
+from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
 __all__ = [
     "BenchmarkError",
+    "RowNotFoundError",
     "BenchmarkScenario",
     "BenchmarkTable",
     "CONTROLLER_TYPES",
     "TABLE_COLUMNS",
     "DEFAULT_STEP",
     "benchmark_controllers",
-    "cli_benchmark_controllers",
     "default_scenarios",
     "default_stop_time",
     "dixon_settling_estimate",
@@ -74,8 +79,12 @@ TABLE_COLUMNS: tuple[str, ...] = (
 )
 
 
-class BenchmarkError(ValueError):
+class BenchmarkError(WmrCosimError, ValueError):
     """A benchmark scenario file or option is malformed."""
+
+
+class RowNotFoundError(WmrCosimError, KeyError):
+    """The benchmark table has no row for that scenario and controller (a ``KeyError``, as for a mapping)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -86,7 +95,6 @@ def make_controller_block(name: str, params: dict[str, Any] | None = None, setpo
 
     Built by :func:`orchestrate.scenario.run.make_controller`, the same path a scenario takes.
     """
-    from orchestrate.scenario.run import make_controller
 
     if name not in CONTROLLER_TYPES:
         raise BenchmarkError(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_TYPES)}")
@@ -101,7 +109,6 @@ def dixon_settling_estimate(gains=None, band: float = min(SETTLING_POSITION, SET
     ``exp(-k t)`` of (33) has died out. ``inf`` when ``delta_min >= band``. Reads the gains (default:
     :class:`~orchestrate.controllers.dixon.gains.DixonGains`) at call time.
     """
-    from orchestrate.controllers.dixon.gains import DixonGains
 
     g = DixonGains() if gains is None else gains
     if g.delta_min >= band:
@@ -257,7 +264,7 @@ class BenchmarkTable:
         for r in self.rows:
             if r["scenario"] == scenario and r["controller"] == controller:
                 return r
-        raise KeyError(f"no row for scenario {scenario!r}, controller {controller!r}")
+        raise RowNotFoundError(f"no row for scenario {scenario!r}, controller {controller!r}")
 
     def to_csv(self, path: str | Path) -> Path:
         path = Path(path)
@@ -307,10 +314,6 @@ def benchmark_controllers(
     the module docstring when ``out_dir`` is given. A run that fails keeps its partial
     rows (its ``status`` says why). Returns the :class:`BenchmarkTable`.
     """
-    from orchestrate.cosim.master import SimulationError, simulate
-    from orchestrate.plant.adapter import PlantError, open_plant
-    from orchestrate.scenario.run import ensure_project_fmu
-    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
     path = Path(plant_path) if plant_path is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
     path = ensure_project_fmu(path)
@@ -423,29 +426,3 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
 # --------------------------------------------------------------------------------------------
 # Command line
 # --------------------------------------------------------------------------------------------
-def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim benchmark-controllers``: 0 done, 2 bad input (one line on stderr)."""
-    from orchestrate.controllers.dixon.gains import GainError
-    from orchestrate.cosim.master import SimulationError
-    from orchestrate.plant.adapter import PlantError
-
-    p = argparse.ArgumentParser(prog="wmr-cosim benchmark-controllers",
-                                description="Run Dixon's regulator and the baselines on the same scenarios; "
-                                            "write benchmark.csv, benchmark.md and overlay plots.")
-    p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
-    p.add_argument("--scenarios", type=Path, help="TOML file with [[scenario]] tables (initial, setpoint, stop_time, step)")
-    p.add_argument("--out", type=Path, default=Path("results/benchmark-controllers"), help="output folder")
-    p.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLER_TYPES)}")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    try:
-        scenarios = load_benchmark_scenarios(args.scenarios) if args.scenarios else None
-        controllers = CONTROLLER_TYPES if not args.controllers else tuple(c.strip() for c in args.controllers.split(",") if c.strip())
-        table = benchmark_controllers(args.plant, scenarios, args.out, controllers=controllers, plots=not args.no_plots)
-    except (BenchmarkError, GainError, PlantError, SimulationError, ValueError, OSError) as exc:
-        return report_error(exc)
-    print(table.to_markdown(), end="")
-    print(f"table: {table.files['csv']}, {table.files['markdown']}")
-    return 0

@@ -38,14 +38,19 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from orchestrate.errors import parse_args, report_error
+from orchestrate.errors import WmrCosimError
+from orchestrate.controllers.dynamic.cascade import CascadeWarning, make_backstepping_current
+from orchestrate.controllers.dynamic.voltage_backstepping import make_voltage_backstepping
 from orchestrate.cosim.master import simulate
-from orchestrate.results.result import SimulationResult, settling_time
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.result import settling_time, SimulationResult
+from orchestrate.scenario.run import controller_params, ensure_project_fmu
+from orchestrate.scenario.scenario import default_scenario, ScenarioError
 
 __all__ = ["CascadeCompareError", "DEFAULT_LAWS", "compare_cascades", "energy_metrics", "cascade_metrics"]
 
 
-class CascadeCompareError(ValueError):
+class CascadeCompareError(WmrCosimError, ValueError):
     """A comparison option (law, scenario keyword, plant) is unusable."""
 
 
@@ -65,8 +70,6 @@ COLUMNS: tuple[str, ...] = (
 
 
 def _factories() -> dict[str, Callable]:
-    from orchestrate.controllers.dynamic.cascade import make_backstepping_current
-    from orchestrate.controllers.dynamic.voltage_backstepping import make_voltage_backstepping
 
     return {"backstepping-current": make_backstepping_current, "backstepping-voltage": make_voltage_backstepping}
 
@@ -128,9 +131,6 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
     """
     import time
 
-    from orchestrate.plant.adapter import open_plant
-    from orchestrate.scenario.run import controller_params, ensure_project_fmu
-    from orchestrate.scenario.scenario import ScenarioError, default_scenario
 
     factories = _factories()
     laws = dict(DEFAULT_LAWS if laws is None else laws)
@@ -159,7 +159,7 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
         with warnings.catch_warnings():
             warnings.simplefilter("error", category=_cascade_warning())  # a mismatched sample time is a bug here
             res = simulate(plant, ctrl, stop_time=sc.stop_time, step=sc.step, mode=sc.mode, initial_pose=sc.initial,
-                           start_values=sc.start_values, integrator=sc.integrator, plots=False,
+                           start_values=sc.start_values, integrator=sc.integrator,
                            meta={"initial": list(sc.initial), "law": label, "cascade": ctrl.info})
         wall = time.perf_counter() - t0
         res.save(out / _slug(label), plots=False)
@@ -176,7 +176,6 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
 
 
 def _cascade_warning():
-    from orchestrate.controllers.dynamic.cascade import CascadeWarning
 
     return CascadeWarning
 
@@ -219,28 +218,3 @@ def _markdown(rows: list[dict[str, Any]], sc: dict[str, Any]) -> str:
               "motoring power (no credit for regeneration). Sampled runs hold V over each step and average the "
               "current over its end samples."]
     return "\n".join(lines) + "\n"
-
-
-def cli_compare_cascades(argv: list[str] | None = None) -> int:
-    """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR]``:
-    the PI current cascade against the voltage-level backstepping law on the motor-driven plant
-    (default scenario's poses and gains). 0 done, 2 bad input (one line on stderr)."""
-    import argparse
-
-    p = argparse.ArgumentParser(prog="wmr-cosim compare-cascades",
-                                description="PI current cascade vs voltage-level backstepping on MotorDriven: "
-                                            "settling time, peak voltage and current, energy drawn")
-    p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default 30)")
-    p.add_argument("--step", type=float, help="communication step [s] (default 1e-3)")
-    p.add_argument("--mode", choices=("sampled", "continuous"))
-    p.add_argument("--out", default="results/cascade-compare", help="output folder")
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    kw = {k: v for k, v in vars(args).items() if k != "out" and v is not None}
-    try:
-        report = compare_cascades(kw, args.out)
-    except (ValueError, RuntimeError) as exc:
-        return report_error(exc)
-    print((Path(args.out) / "comparison.md").read_text())
-    return 0 if report["rows"] else 2

@@ -42,14 +42,12 @@ wrapped), the settling-time distribution, the worst cases; plots
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
 import multiprocessing
 import os
 import socket
-import sys
 import time
 import uuid
 from collections import deque
@@ -61,8 +59,15 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from orchestrate.errors import first_line, parse_args, report_error
-from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, default_stop_time, make_controller_block, run_metrics
+from orchestrate.controllers.baselines.common import BASELINES, make_baseline
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.master import simulate, SimulationError
+from orchestrate.errors import WmrCosimError, first_line
+from orchestrate.plant.adapter import open_plant, PlantError
+from orchestrate.scenario.run import ensure_project_fmu
+from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
+                                                       run_metrics)
 
 __all__ = [
     "SweepError",
@@ -72,7 +77,6 @@ __all__ = [
     "make_tasks",
     "run_task",
     "sweep",
-    "cli_sweep",
 ]
 
 #: Communication step of a sweep run [s]: coarse, and every run of Dixon's law still settles in the
@@ -87,7 +91,7 @@ DEFAULT_POSE_BOX = (2.0, 2.0, math.pi)
 VOLATILE_FIELDS = ("wall_time_s", "worker", "attempts")
 
 
-class SweepError(ValueError):
+class SweepError(WmrCosimError, ValueError):
     """A sweep option is malformed."""
 
 
@@ -102,7 +106,6 @@ def _random_gains(rng: np.random.Generator, controller: str, base: dict[str, Any
         a1 = rng.uniform(0.1, 0.3)
         return base | {"alpha1": a1, "k": rng.uniform(2.2, 4.0) * a1, "alpha0": rng.uniform(1.0, 3.0),
                        "phase0": rng.uniform(-math.pi, math.pi)}
-    from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 
     defaults = make_baseline(controller).gains if controller in BASELINES else None
     names = list(defaults.__dataclass_fields__) if defaults is not None else []
@@ -110,7 +113,6 @@ def _random_gains(rng: np.random.Generator, controller: str, base: dict[str, Any
 
 
 def _stop_time_for(controller: str, gains: dict[str, Any]) -> float:
-    from orchestrate.controllers.dixon.gains import DixonGains
 
     return default_stop_time(DixonGains(**gains) if controller == "dixon" else None)
 
@@ -127,7 +129,6 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     rounded to a whole number of steps. ``compiled``: the Dixon regulator as its C kernel, which
     the master then runs on its native loop (same numbers; the task carries ``compiled: true``).
     """
-    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise SweepError(f"number of runs must be a positive integer, got {n!r}")
@@ -170,8 +171,6 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     A run that stops early (:class:`~orchestrate.cosim.master.SimulationError`) is a record with its
     ``status``; any other exception propagates (and is recorded by the caller).
     """
-    from orchestrate.cosim.master import SimulationError, simulate
-    from orchestrate.plant.adapter import open_plant
 
     t0 = time.perf_counter()
     params = task["gains"] | ({"compiled": True} if task.get("compiled") else {})
@@ -448,8 +447,6 @@ def sweep(
     :func:`run_task` (a picklable, module-level callable; a hook for tests).
     Returns the :class:`SweepResult`; the files are listed in the module docstring.
     """
-    from orchestrate.scenario.run import ensure_project_fmu
-    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
     if workers is None:
         workers = os.cpu_count() or 1
@@ -462,7 +459,6 @@ def sweep(
     plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
     plant_path = ensure_project_fmu(plant_path)
     if not plant_path.is_file():
-        from orchestrate.plant.adapter import PlantError
 
         raise PlantError(f"plant FMU not found: {plant_path}")
     tasks = make_tasks(n, seed, controller=controller, gains=gains, random_gains=random_gains, plant=plant_path,
@@ -582,44 +578,3 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
 # --------------------------------------------------------------------------------------------
 # Command line
 # --------------------------------------------------------------------------------------------
-def cli_sweep(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 interrupted."""
-    from orchestrate.controllers.dixon.gains import GainError
-    from orchestrate.plant.adapter import PlantError
-
-    p = argparse.ArgumentParser(prog="wmr-cosim sweep",
-                                description="Monte-Carlo sweep of random initial poses, run in parallel; "
-                                            "writes runs/, runs.csv, sweep.json and plots.")
-    p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the pose generator (default 0)")
-    p.add_argument("--out", type=Path, default=Path("results/sweep"), help="output folder (default results/sweep)")
-    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
-    p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
-    p.add_argument("--controller", default="dixon", help=f"one of {', '.join(CONTROLLER_TYPES)} (default dixon)")
-    p.add_argument("--random-gains", action="store_true", help="draw each run's gains too")
-    p.add_argument("--compiled", action="store_true",
-                   help="dixon as its C kernel on the master's native loop (same records, faster)")
-    p.add_argument("--step", type=float, default=DEFAULT_STEP, help=f"communication step [s] (default {DEFAULT_STEP})")
-    p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default: from the gains)")
-    p.add_argument("--plant", type=Path, help="plant FMU (default the project's Kinematic_ME3.fmu)")
-    p.add_argument("--resume", action="store_true", help="keep the finished runs already in OUT/runs")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    try:
-        res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
-                    random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
-                    stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled)
-    except KeyboardInterrupt:
-        print(f"wmr-cosim: interrupted; finished runs are in {args.out}/runs", file=sys.stderr)
-        return 130
-    except (SweepError, GainError, PlantError, ValueError, OSError) as exc:
-        return report_error(exc)
-    s = res.summary()
-    st = s["settling_time_s"]
-    fmt = lambda v: "n/a" if v is None else f"{v:.3g}"  # noqa: E731
-    print(f"{args.out}: {s['n']} runs, {s['converged']} converged ({100 * s['converged_fraction']:.1f} %), "
-          f"{len(s['failed'])} failed; settling time min/median/max = {fmt(st['min'])}/{fmt(st['median'])}/"
-          f"{fmt(st['max'])} s; {s['throughput_runs_per_s']:.3g} runs/s on {res.config['executor']}")
-    return 1 if s["failed"] else 0

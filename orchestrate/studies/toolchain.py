@@ -5,7 +5,6 @@
 
     wmr-cosim compare --toolchain [SCENARIO.toml] [--out DIR] [--tol REL] [--abs-tol A]
                       [--variant ME3|ME2|CS3|CS2] [--no-plots]
-    python -m orchestrate.studies.toolchain [SCENARIO.toml] ...      (the same, without the CLI)
 
 The same scenario (initial pose, setpoint, gains, stop time, step) is run twice. The
 controller is implemented twice (Python and Modelica) and the loop is closed differently
@@ -36,27 +35,30 @@ ordinary scenarios (1-2 m, any heading, default or paper gains, up to 120 s; ME3
 RK4 CS variants alike) and ``4e-8`` on a far start (10 m off, commands of ~100 m/s).
 The tube ``1e-6`` is thus 25-1000 times wider than the integration noise and still
 100 times narrower than the effect of a modelling slip: a gain off by 1e-4 moves the
-signals by ~1e-4 of their range (``tests/test_toolchain_compare.py`` checks that it
+signals by ~1e-4 of their range (``tests/studies/test_toolchain.py`` checks that it
 fails). ``abs_tol`` only matters for a reference that stays constant (a run started at the
 setpoint); it is far above rounding (1e-16) and far below any physical deviation.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.errors import first_line, parse_args, report_error
-from orchestrate.results.compare import ComparisonReport, CompareError, compare_signals, write_report
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.cosim.master import simulate, SimulationError
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.compare import compare_signals, ComparisonReport, write_report
 from orchestrate.results.result import SimulationResult
-from orchestrate.scenario.scenario import PROJECT_FMU_DIR, Scenario, ScenarioError, default_scenario, load_scenario
+from orchestrate.scenario.closed_loop import (ATOL, closed_loop_fmu_path, CLOSED_LOOP_MODEL,
+                                              closed_loop_start_values, RTOL, run_closed_loop_fmu, scenario_gains,
+                                              SIGNALS, step_grid, ToolchainError, VARIANTS)
+from orchestrate.scenario.run import ensure_project_fmu
+from orchestrate.scenario.scenario import default_scenario, load_scenario, Scenario
 
 __all__ = [
     "ToolchainError",
@@ -73,31 +75,12 @@ __all__ = [
     "run_python_cosim",
     "run_closed_loop_fmu",
     "compare_toolchain",
-    "cli_compare_toolchain",
 ]
-
-#: Signals compared: every signal the Python co-simulation of the kinematic plant records.
-SIGNALS: tuple[str, ...] = ("x", "y", "theta", "v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
-
-#: Short name (``fmus/<short>_<variant>.fmu``, ``DEFAULT_MODELS``) of the Modelica closed loop.
-CLOSED_LOOP_MODEL = "KinematicClosedLoop"
 
 #: Tube half-width as a fraction of the reference signal's range (see the module docstring).
 DEFAULT_REL_TOL = 1e-6
 #: Smallest tube half-width (signal units).
 DEFAULT_ABS_TOL = 1e-9
-
-#: Integration tolerances of both continuous-time runs (DOP853).
-RTOL = 1e-10
-ATOL = 1e-12
-
-_VARIANTS = ("ME3", "ME2", "CS3", "CS2")
-_POSE = ("x0", "y0", "theta0")
-_SETPOINT = ("x_d", "y_d", "theta_d")
-
-
-class ToolchainError(ValueError):
-    """The scenario cannot be run by both toolchains (wrong plant or controller, bad option): one-line cause."""
 
 
 @dataclass
@@ -132,61 +115,9 @@ def _as_scenario(scenario: Scenario | str | Path | None) -> Scenario:
     return load_scenario(scenario)
 
 
-def scenario_gains(sc: Scenario):
-    """The :class:`~.controllers.gains.DixonGains` of the scenario's ``[controller]`` table."""
-    from orchestrate.controllers.dixon.gains import DixonGains
-
-    from orchestrate.scenario.run import controller_params
-
-    params = controller_params(sc)
-    params.pop("compiled", None)       # the C kernel of the same law: same gains
-    kind = params.pop("type", "dixon")
-    if kind != "dixon":
-        raise ToolchainError(f"the Modelica closed loop implements the 'dixon' controller only, "
-                             f"the scenario asks for {kind!r}")
-    try:
-        return DixonGains(**params)
-    except TypeError as exc:  # unknown gain name
-        raise ToolchainError(f"controller 'dixon': {exc}") from None
-
-
-def closed_loop_start_values(sc: Scenario) -> dict[str, float]:
-    """FMU start values of ``KinematicClosedLoop`` for the scenario: pose, setpoint, gains."""
-    from dataclasses import asdict
-
-    values = dict(zip(_POSE, map(float, sc.initial)))
-    values |= dict(zip(_SETPOINT, map(float, sc.setpoint)))
-    values |= {k: float(v) for k, v in asdict(scenario_gains(sc)).items()}
-    return values
-
-
-def closed_loop_fmu_path(variant: str = "ME3", fmu_dir: str | Path | None = None) -> Path:
-    """``<fmu_dir>/KinematicClosedLoop_<variant>.fmu``; in the project's ``fmus/`` a missing one is built."""
-    from orchestrate.scenario.run import ensure_project_fmu
-
-    if variant not in _VARIANTS:
-        raise ToolchainError(f"variant must be one of {', '.join(_VARIANTS)}, got {variant!r}")
-    path = Path(fmu_dir if fmu_dir is not None else PROJECT_FMU_DIR) / f"{CLOSED_LOOP_MODEL}_{variant}.fmu"
-    path = ensure_project_fmu(path)
-    if not path.is_file():
-        raise ToolchainError(f"closed-loop FMU not found: {path} (run `wmr-cosim build`)")
-    return path
-
-
-def _grid(sc: Scenario) -> tuple[int, float]:
-    n = int(round(sc.stop_time / sc.step))
-    if abs(n * sc.step - sc.stop_time) > 1e-9 * sc.stop_time:
-        raise ToolchainError(f"stop time {sc.stop_time} is not a whole number of steps {sc.step}")
-    return n, float(sc.step)
-
-
 def run_python_cosim(sc: Scenario, *, out_dir: str | Path | None = None, rtol: float = RTOL,
                      atol: float = ATOL) -> SimulationResult:
     """The reference: the scenario in ``continuous`` mode on its kinematic ME plant FMU (DOP853)."""
-    from orchestrate.controllers.dixon.regulator import DixonRegulator
-    from orchestrate.cosim.master import simulate
-    from orchestrate.plant.adapter import open_plant
-    from orchestrate.scenario.run import ensure_project_fmu
 
     gains = scenario_gains(sc)
     path = ensure_project_fmu(sc.plant_path())
@@ -203,74 +134,19 @@ def run_python_cosim(sc: Scenario, *, out_dir: str | Path | None = None, rtol: f
         raise ToolchainError(f"the toolchain comparison needs a kinematic Model Exchange plant FMU "
                              f"(continuous mode, like WMR.Plants.Kinematic in the closed loop); "
                              f"{path.name} is {what}")
-    _grid(sc)
+    step_grid(sc)
     meta = {"initial": list(sc.initial), "toolchain": "python co-simulation (reference)"}
-    return simulate(plant, DixonRegulator(gains, sc.setpoint), stop_time=sc.stop_time, step=sc.step,
-                    mode="continuous", initial_pose=sc.initial, start_values=sc.start_values,
-                    rtol=rtol, atol=atol, out_dir=out_dir, plots=False, meta=meta)
-
-
-def _closed_loop_interface():
-    from orchestrate.plant.interface import PlantInterface, RoleMap
-
-    return PlantInterface("closed_loop", (), tuple(RoleMap(n, n) for n in SIGNALS), "orchestrate.studies.toolchain")
-
-
-def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path | None = None,
-                        start_values: Mapping[str, float] | None = None, rtol: float = RTOL,
-                        atol: float = ATOL) -> SimulationResult:
-    """Simulate ``KinematicClosedLoop`` for the scenario; columns ``time`` + :data:`SIGNALS`.
-
-    ``variant="ME3"`` or ``"ME2"``: scipy DOP853 on :meth:`Plant.derivatives` (``rtol``, ``atol``),
-    read off its dense output at ``t_i = i * step``. ``"CS3"``/``"CS2"``: ``doStep`` of
-    ``step`` seconds (the FMU's internal RK4 takes 1 ms steps), from the C loop of
-    :func:`~orchestrate.cosim.native_loop.run_fixed_inputs` when it can be built. ``start_values`` override
-    the ones :func:`closed_loop_start_values` derives from the scenario.
-    """
-    from scipy.integrate import solve_ivp
-
-    from orchestrate.cosim.master import NonFiniteError
-    from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
-    from orchestrate.plant.adapter import Plant
-
-    n, h = _grid(sc)
-    path = Path(fmu) if fmu is not None else closed_loop_fmu_path(variant)
-    kind = variant[:2]
-    plant = Plant(path, _closed_loop_interface(), interface_type=kind)
-    sv = closed_loop_start_values(sc) | dict(start_values or {})
-    grid = np.arange(n + 1) * h
-    data = np.full((n + 1, 1 + len(SIGNALS)), np.nan)
-    data[:, 0] = grid
-    status = "completed"
-    no_u = np.zeros(0)
     try:
-        plant.initialize(sv)
-        if kind == "ME":
-            x0 = plant.states()
-            sol = solve_ivp(lambda t, x: plant.derivatives(t, x, no_u), (0.0, grid[-1]), x0,
-                            method="DOP853", t_eval=grid, rtol=rtol, atol=atol)
-            rows = sol.y.shape[1]
-            for i in range(rows):
-                plant.outputs_at(grid[i], sol.y[:, i], no_u, out=data[i, 1:])
-            if not sol.success:
-                status = f"failed: {sol.message}"
-        elif native_support(plant, None) is None:   # the same doStep/GetFloat64 loop in C, bit-identical
-            try:
-                run_fixed_inputs(plant, data, h, n)
-            except NonFiniteError:
-                pass   # it stops at the first non-finite row, like the rows the caller checks for
-        else:
-            plant.outputs(out=data[0, 1:])
-            for i in range(n):
-                plant.do_step(grid[i], h, no_u)
-                plant.outputs(out=data[i + 1, 1:])
-    finally:
-        plant.close()
-    meta = {"plant": str(path), "toolchain": f"Modelica closed loop {variant}", "start_values": sv,
-            "setpoint": [float(v) for v in sc.setpoint], "initial": list(sc.initial),
-            "delta_min": sv["delta_min"], "step": h, "stop_time": float(sc.stop_time),
-            "integrator": f"DOP853 rtol={rtol:g} atol={atol:g}" if kind == "ME" else "doStep (RK4 1 ms)"}
-    return SimulationResult(("time",) + SIGNALS, data, meta, status)
+        res = simulate(plant, DixonRegulator(gains, sc.setpoint), stop_time=sc.stop_time, step=sc.step,
+                       mode="continuous", initial_pose=sc.initial, start_values=sc.start_values,
+                       rtol=rtol, atol=atol, meta=meta)
+    except SimulationError as exc:
+        if out_dir is not None:
+            exc.result.save(out_dir, plots=False)
+        raise
+    if out_dir is not None:
+        res.save(out_dir, plots=False)
+    return res
 
 
 # -- the comparison --------------------------------------------------------------------------
@@ -301,8 +177,8 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
     for name, tol in (("rel_tol", rel_tol), ("abs_tol", abs_tol)):
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
             raise ToolchainError(f"{name} must be a finite number >= 0, got {tol!r}")
-    if variant not in _VARIANTS:
-        raise ToolchainError(f"variant must be one of {', '.join(_VARIANTS)}, got {variant!r}")
+    if variant not in VARIANTS:
+        raise ToolchainError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
     sc = _as_scenario(scenario)
     if sc.start_values:
         raise ToolchainError(f"scenario start_values ({', '.join(sc.start_values)}) name plant FMU variables "
@@ -345,52 +221,3 @@ def _finite(v: float) -> float | None:
 
 
 # -- command line --------------------------------------------------------------------------
-
-class _OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line on stderr (exit code 2)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim compare --toolchain [SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
-    from orchestrate.controllers.dixon.gains import GainError
-    from orchestrate.plant.interface import InterfaceError
-    from orchestrate.cosim.master import SimulationError
-    from orchestrate.plant.adapter import PlantError
-
-    p = _OneLineParser(
-        prog="wmr-cosim compare --toolchain",
-        description="Run a scenario in the Python co-simulation and as the Modelica closed-loop FMU "
-                    "(WMR.Examples.KinematicClosedLoop) and check every signal inside a tube.")
-    p.add_argument("--toolchain", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
-    p.add_argument("--out", type=Path, default=Path("results/toolchain"), help="report folder (default results/toolchain)")
-    p.add_argument("--tol", type=float, default=DEFAULT_REL_TOL,
-                   help=f"rel_tol: tube half-width / range of the reference signal (default {DEFAULT_REL_TOL:g})")
-    p.add_argument("--abs-tol", type=float, default=DEFAULT_ABS_TOL, dest="abs_tol",
-                   help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
-    p.add_argument("--variant", choices=_VARIANTS, default="ME3", help="closed-loop FMU to simulate (default ME3)")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    try:
-        report = compare_toolchain(args.scenario, args.out, rel_tol=args.tol, abs_tol=args.abs_tol,
-                                   variant=args.variant, plots=not args.no_plots)
-    except SimulationError as exc:  # the Python run itself failed: the check cannot pass
-        print(f"wmr-cosim: toolchain comparison failed: {first_line(exc)}", file=sys.stderr)
-        return 1
-    except (ToolchainError, ScenarioError, GainError, PlantError, InterfaceError, CompareError, OSError) as exc:
-        return report_error(exc)
-    for s in report.comparison.signals:
-        print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<8} max|dev| = {s.max_abs_deviation:.3g} "
-              f"(tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")
-    print(report.summary_line())
-    print(f"report: {report.files['markdown']}")
-    return 0 if report.passed else 1
-
-
-if __name__ == "__main__":
-    sys.exit(cli_compare_toolchain())

@@ -29,7 +29,7 @@ to ``theta_d`` modulo ``2 pi``.
 What was verified, and how. The paper itself could not be retrieved here. The
 kinematics above were derived independently (``theta_e' = (X Y' - Y X')/e^2``) and the
 law and ``V`` agree with the brief and with two independent public implementations;
-``V'`` above follows by substitution. ``tests/test_baselines_aicardi.py`` checks on the
+``V'`` above follows by substitution. ``tests/controllers/test_aicardi.py`` checks on the
 plant FMU that ``V`` never increases and that ``e, alpha, theta_e -> 0``. The equation
 numbers of the paper and the gains of its simulations are *not* verified; the default
 gains here are a design choice (see :class:`AicardiGains`).
@@ -54,6 +54,7 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.errors import ParameterTypeError
 from orchestrate.controllers.baselines.common import StatelessBlock, check_gain, check_setpoint, goal_frame, wrap_angle
 
 __all__ = ["AicardiGains", "AicardiRegulator", "aicardi_polar"]
@@ -109,7 +110,7 @@ class AicardiRegulator(StatelessBlock):
                  goal_radius: float = 1e-9):
         self.gains = AicardiGains() if gains is None else gains
         if not isinstance(self.gains, AicardiGains):
-            raise TypeError(f"gains must be an AicardiGains, got {type(self.gains).__name__}")
+            raise ParameterTypeError(f"gains must be an AicardiGains, got {type(self.gains).__name__}")
         self.setpoint = check_setpoint(setpoint)
         self.goal_radius = check_gain("goal_radius", goal_radius, positive=False)
 

@@ -36,7 +36,7 @@ here; Dixon, Jiang & Dawson (2000) confirm only "piecewise smooth", "exponential
 goal tangent to its x axis, arc length and heading error to the tangent) is as recalled;
 the formulas for ``a``, ``theta_c``, their gradients and the closed-loop equations above
 are derived here, and
-``tests/test_baselines_canudas_sordalen.py`` checks them (gradients against finite
+``tests/controllers/test_canudas_sordalen.py`` checks them (gradients against finite
 differences; ``alpha = alpha(0) exp(-kt)``, ``|a|`` non-increasing, exponential decay on
 the plant FMU). The paper's own symbols, equation numbers, sign conventions and gains are
 *not* verified.
@@ -55,6 +55,7 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.errors import ParameterTypeError
 from orchestrate.controllers.baselines.common import StatelessBlock, check_gain, check_setpoint, goal_frame, wrap_angle
 
 __all__ = ["CanudasSordalenGains", "CanudasSordalenRegulator", "circle_coordinates"]
@@ -135,7 +136,7 @@ class CanudasSordalenRegulator(StatelessBlock):
                  goal_radius: float = 1e-9):
         self.gains = CanudasSordalenGains() if gains is None else gains
         if not isinstance(self.gains, CanudasSordalenGains):
-            raise TypeError(f"gains must be a CanudasSordalenGains, got {type(self.gains).__name__}")
+            raise ParameterTypeError(f"gains must be a CanudasSordalenGains, got {type(self.gains).__name__}")
         self.setpoint = check_setpoint(setpoint)
         self.goal_radius = check_gain("goal_radius", goal_radius, positive=False)
 

@@ -32,7 +32,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrate.controllers.dixon.regulator import SetpointError
+from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
 
 __all__ = [
@@ -138,7 +138,7 @@ class StatelessBlock:
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         if not h >= 0.0:
-            raise ValueError(f"advance needs a step h >= 0, got {h!r}")
+            raise StepError(f"advance needs a step h >= 0, got {h!r}")
         return xc
 
     def commands(self, t: float, measured: Sequence[float]) -> tuple[float, float]:

@@ -36,7 +36,7 @@ non-Lipschitz there), tried on a mobile robot. The dilation ``(1, 1, 2)``, the n
 ``rho`` and the law above are the standard ones for the three-state chained form as
 recalled; that they (signs, norm, gains ``k = w = 1``) are the paper's own example is
 *not* verified. The sign of the ``x3`` terms was fixed here by averaging for this
-chained form (the opposite sign destabilises ``x3``). ``tests/test_baselines_mcloskey_murray.py`` checks the claimed
+chained form (the opposite sign destabilises ``x3``). ``tests/controllers/test_mcloskey_murray.py`` checks the claimed
 property directly: trajectories from dilated initial states are the dilated
 trajectory, and ``rho`` contracts by the same factor every period from any scale.
 """
@@ -49,6 +49,7 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.errors import ParameterTypeError
 from orchestrate.controllers.baselines.common import StatelessBlock, chained_coordinates, check_gain, check_setpoint
 
 __all__ = ["ChainedGains", "McCloskeyMurrayRegulator", "homogeneous_norm"]
@@ -84,7 +85,7 @@ class ChainedLaw(StatelessBlock):
     def __init__(self, gains: ChainedGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
         self.gains = ChainedGains() if gains is None else gains
         if not isinstance(self.gains, ChainedGains):
-            raise TypeError(f"gains must be a ChainedGains, got {type(self.gains).__name__}")
+            raise ParameterTypeError(f"gains must be a ChainedGains, got {type(self.gains).__name__}")
         self.setpoint = check_setpoint(setpoint)
 
     def __repr__(self) -> str:

@@ -20,7 +20,7 @@ What was verified, and how. The paper itself could not be retrieved here. This l
 the smooth stabilizer that M'Closkey & Murray's homogeneous law extends (as recalled,
 not verified against either paper); whether it is Teel, Murray & Walsh's own example,
 with these signs and gains, is *not* verified. The signs were fixed by averaging for
-this chained form. ``tests/test_baselines_teel.py`` checks the claimed behaviour on the
+this chained form. ``tests/controllers/test_teel.py`` checks the claimed behaviour on the
 plant FMU: convergence, and the ``t^(-1/2)`` law of ``x3`` predicted by averaging.
 The heading error ``x1`` is not wrapped.
 """

@@ -12,10 +12,12 @@ import numbers
 import warnings
 from dataclasses import dataclass, fields
 
+from orchestrate.errors import WmrCosimError
+
 __all__ = ["GainError", "GainWarning", "DixonGains"]
 
 
-class GainError(ValueError):
+class GainError(WmrCosimError, ValueError):
     """The regulator gains violate (29) or are not finite real numbers."""
 
 

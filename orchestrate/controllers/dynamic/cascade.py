@@ -15,7 +15,7 @@ The cascade (Remark 5 of the paper, then a current loop):
 1. Outer loop: the torque-level backstepping law of :mod:`.backstepping` on the plant's
    *effective* model, ``B tau_d = M v_c' + V_m(v) v + F v + K_a eta + Pi^T (z~ - w J^T z)``,
    ``eta = v_c - v``. The model is :func:`effective_dynamic_model` of
-   :class:`~orchestrate.studies.motor_analysis.MotorParams` (the plant's own start values, one source
+   :class:`~orchestrate.controllers.dynamic.motor_model.MotorParams` (the plant's own start values, one source
    of truth): ``DynamicModel(m = M_11, I = M_22, d = m d / M_11, ...)``, so ``M`` is the
    effective mass matrix and ``m d`` (the Coriolis product) is the body's, exactly as in the plant.
 2. Current reference ``i_d = tau_d / K_t`` (:func:`~.current_loop.torque_to_current`).
@@ -65,7 +65,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.studies.motor_analysis import MotorAnalysisError, MotorParams
+from orchestrate.errors import ParameterTypeError
+from orchestrate.controllers.dynamic.motor_model import MotorAnalysisError, MotorParams
 from orchestrate.controllers.dynamic.backstepping import BacksteppingController, BacksteppingError
 from orchestrate.controllers.dynamic.current_loop import ANTI_WINDUP, RATED_VOLTAGE, CurrentLoopDesignError, PIDesign, design_current_pi
 from orchestrate.controllers.dynamic.dynamics import DynamicModel
@@ -164,7 +165,7 @@ class BacksteppingCurrentController:
                  sample_time: float | None = None, v_max: float = RATED_VOLTAGE, emf_feedforward: bool = False,
                  anti_windup: str = "back-calculation"):
         if not isinstance(motor, MotorParams):
-            raise TypeError(f"motor must be a MotorParams, got {type(motor).__name__}")
+            raise ParameterTypeError(f"motor must be a MotorParams, got {type(motor).__name__}")
         if not isinstance(emf_feedforward, bool):
             raise CascadeError(f"emf_feedforward must be true or false, got {emf_feedforward!r}")
         if anti_windup not in ANTI_WINDUP:

@@ -6,7 +6,7 @@ r"""PI current (torque) loop of each drive motor: design with python-control, an
     V = pi.update(i_ref, i_meas, h)          # sampled use (the object keeps its integrators)
 
 Plant of one loop. With identical PIs on both wheels the two loops split exactly into the
-common and differential modes of :mod:`orchestrate.studies.motor_analysis` (``d = 0``): the closed
+common and differential modes of :mod:`orchestrate.controllers.dynamic.motor_model` (``d = 0``): the closed
 loop is ``T_c`` for equal references, ``T_D`` for opposite ones, ``(T_c + T_D)/2`` from
 ``i_R_ref`` to ``i_R`` with ``i_L_ref = 0``. The design uses the common-mode plant
 ``G(s) = (J_e s + b_e)/Delta(s)`` (``mode="common"``); the margins of both modes are reported.
@@ -63,6 +63,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from orchestrate.errors import WmrCosimError
+from orchestrate.controllers.dynamic.motor_model import MODES, mode_state_space
+
 __all__ = [
     "RATED_VOLTAGE",
     "ANTI_WINDUP",
@@ -82,7 +85,7 @@ RATED_VOLTAGE = 12.0
 ANTI_WINDUP = ("back-calculation", "clamping", "none")
 
 
-class CurrentLoopDesignError(ValueError):
+class CurrentLoopDesignError(WmrCosimError, ValueError):
     """The requested current loop cannot be met (bandwidth, margin, sampling) or an option is invalid."""
 
 
@@ -224,8 +227,6 @@ def _design_plant(params, mode: str, emf_feedforward: bool, h: float | None) -> 
         G = control.ss(control.tf([1.0], [params.L_a, params.R_a]))
         pole = params.R_a / params.L_a
     else:
-        from orchestrate.studies.motor_analysis import mode_state_space
-
         G = mode_state_space(params, mode)[0, 0]
         pole = float(-np.real(G.poles()).min())
     G = control.ss(G.A, G.B, G.C, G.D, inputs="V", outputs="i", name=f"{'RL' if emf_feedforward else mode} V->i")
@@ -305,7 +306,7 @@ def design_current_pi(params, bandwidth: float = 300.0, phase_margin: float = 60
 
     Parameters
     ----------
-    params : :class:`~orchestrate.studies.motor_analysis.MotorParams` (e.g. ``MotorParams.from_plant(plant)``).
+    params : :class:`~orchestrate.controllers.dynamic.motor_model.MotorParams` (e.g. ``MotorParams.from_plant(plant)``).
     bandwidth : -3 dB bandwidth of the closed current loop [rad/s], met to 1e-9 relative.
     phase_margin : smallest acceptable phase margin [deg] of the loop.
     sample_time : ``None`` for the continuous PI, else the sampling period ``h`` [s] (ZOH design).
@@ -314,8 +315,6 @@ def design_current_pi(params, bandwidth: float = 300.0, phase_margin: float = 60
     outer_bandwidth, min_separation : the outer (kinematic/backstepping) loop's bandwidth [rad/s]
         (about its gain k) and the required ratio ``bandwidth / outer_bandwidth``.
     """
-    from orchestrate.studies.motor_analysis import MODES
-
     if mode not in MODES:
         raise CurrentLoopDesignError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     for name, value in (("bandwidth", bandwidth), ("phase_margin", phase_margin),

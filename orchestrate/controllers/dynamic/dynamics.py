@@ -30,6 +30,8 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orchestrate.errors import WmrCosimError
+
 __all__ = ["ModelError", "DynamicModel", "MODEL_PARAMETERS", "validate_parameters", "plant_parameters"]
 
 
@@ -74,7 +76,7 @@ def validate_parameters(params, *, positive: tuple[str, ...], nonnegative: tuple
 MODEL_PARAMETERS: tuple[str, ...] = ("m", "I", "d", "r", "L", "f_v", "f_omega")
 
 
-class ModelError(ValueError):
+class ModelError(WmrCosimError, ValueError):
     """A dynamic-model parameter is missing, not a finite number, or out of range."""
 
 

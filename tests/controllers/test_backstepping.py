@@ -19,7 +19,6 @@ from orchestrate.controllers.dynamic.backstepping import (  # noqa: E402
     BacksteppingController,
     BacksteppingError,
     KinematicCommandAD,
-    draw_torques,
     make_backstepping,
     velocity_error_rate,
 )
@@ -27,6 +26,7 @@ from orchestrate.controllers.dixon.regulator import MeasurementError  # noqa: E4
 from orchestrate.controllers.dynamic.dynamics import MODEL_PARAMETERS, DynamicModel, ModelError  # noqa: E402
 from orchestrate.controllers.dixon.gains import DixonGains, GainWarning  # noqa: E402
 from orchestrate.plant.adapter import open_plant  # noqa: E402
+from orchestrate.results.plots import draw_torques  # noqa: E402
 from orchestrate.results.result import SimulationResult  # noqa: E402
 
 SETPOINT = (0.4, -0.3, 0.5)

@@ -29,7 +29,7 @@ def _run(path, params, *, mode, stop_time, step, start_values=None, matched=True
     plant = open_plant(path)
     ctrl = make_backstepping(params, (0.0, 0.0, 0.0), plant, start_values=start_values if matched else None)
     res = simulate(plant, ctrl, stop_time=stop_time, step=step, mode=mode, initial_pose=START,
-                   start_values=start_values, rtol=1e-10, atol=1e-12, plots=False)
+                   start_values=start_values, rtol=1e-10, atol=1e-12)
     assert res.status == "completed"
     return res, ctrl
 

@@ -23,7 +23,7 @@ from orchestrate.controllers import DixonGains, DixonRegulator
 from orchestrate.scenario.scenario import Scenario
 from orchestrate.studies.toolchain import SIGNALS, run_closed_loop_fmu
 
-MODELICA = Path(__file__).resolve().parents[1] / "modelica"
+MODELICA = Path(__file__).resolve().parents[2] / "modelica"
 GAINS = [f.name for f in fields(DixonGains)]  # k, alpha0, alpha1, delta_min, phase0
 SETPOINT = ["x_d", "y_d", "theta_d"]
 

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from orchestrate.cli.compare_toolchain import cli_compare_toolchain
 from orchestrate.results.compare import compare_signals
 from orchestrate.scenario.scenario import Scenario
 from orchestrate.studies.toolchain import (
@@ -16,7 +17,6 @@ from orchestrate.studies.toolchain import (
     DEFAULT_REL_TOL,
     SIGNALS,
     ToolchainError,
-    cli_compare_toolchain,
     compare_toolchain,
     run_closed_loop_fmu,
     run_python_cosim,

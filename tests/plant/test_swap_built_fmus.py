@@ -1,14 +1,14 @@
 """Swap-and-compare on the project's own FMUs (needs the `built_fmus` fixture, i.e. a working build).
 
 Kept to a minimum; the core tests of fmu_safety, inspect_fmu, reference_io and compare use
-small synthetic files (test_swap_safety.py, test_swap_inspect.py, ...).
+small synthetic files (test_safety.py, test_inspect_fmu.py, ...).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from orchestrate.results.compare import cli_compare
+from orchestrate.cli.compare import cli_compare
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.plant.safety import check_fmu_archive

@@ -9,12 +9,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from orchestrate.cli.benchmark_controllers import cli_benchmark_controllers
 from orchestrate.studies.benchmark_controllers import (
     CONTROLLER_TYPES,
     BenchmarkError,
     BenchmarkScenario,
     benchmark_controllers,
-    cli_benchmark_controllers,
     default_scenarios,
     default_stop_time,
     dixon_settling_estimate,

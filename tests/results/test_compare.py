@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from fmpy.util import validate_signal
 
-from orchestrate.results.compare import CompareError, cli_compare, compare_signals, reference_tube, write_report
+from orchestrate.cli.compare import cli_compare
+from orchestrate.results.compare import CompareError, compare_signals, reference_tube, write_report
 from orchestrate.results.reference_io import write_cross_check_csv, write_dymola_mat
 from orchestrate.results.result import SimulationResult
 

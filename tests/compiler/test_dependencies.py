@@ -5,7 +5,7 @@ CasADi's export listed only states and inputs (the closed loop's ``delta_d(t)`` 
 lists from the Jacobian sparsity of CasADi's serialized model; here they are checked
 
 * by perturbation (tests/dependency_testing.py): a known left out never changes the unknown
-  (ME2 in test_fmu_writer_me2.py);
+  (ME2 in test_me2_wrap.py);
 * against an independent structural reference, the Jacobian sparsity of the front end's
   ``ExplicitODE.rhs`` (not the FMU's oracle), restricted to each variant's knowns;
 * on a synthetic model with direct feedthrough (none of the project's plants has any),
@@ -33,7 +33,7 @@ from orchestrate.compiler.pipeline import DEFAULT_MODELS
 
 from dependency_testing import check_cs_runtime, check_initial, check_me_runtime, listed_dependencies, test_plant
 
-MODELICA_DIR = Path(__file__).resolve().parents[1] / "modelica"
+MODELICA_DIR = Path(__file__).resolve().parents[2] / "modelica"
 MODELS = list(DEFAULT_MODELS)
 VARIANTS = ("ME3", "ME2", "CS3", "CS2")
 

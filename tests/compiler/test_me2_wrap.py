@@ -113,7 +113,7 @@ def test_me2_dependencies_list_every_known_that_changes_an_unknown(built_fmus, m
     """Perturbing a known not listed in an unknown's ``dependencies`` leaves it bit-identical:
     at random points for Outputs/Derivatives (time, states, inputs), and at initialization for
     InitialUnknowns (inputs, start values of states and parameters, start time).
-    (ME3, CS3 and CS2: tests/test_fmu_dependencies.py, with the same checks.)"""
+    (ME3, CS3 and CS2: tests/compiler/test_dependencies.py, with the same checks.)"""
     rng = np.random.default_rng(7)
     plant = test_plant(built_fmus[model]["ME2"])
     seen = check_me_runtime(plant, rng, parameters=False)  # FMI 2: parameters are no run-time knowns
@@ -304,7 +304,7 @@ def test_wrap_me2_refuses_what_it_cannot_wrap(tmp_path, built_fmus):
 
 def test_missing_project_me2_fmu_is_recognised_for_auto_build():
     from orchestrate.compiler.pipeline import VARIANTS
-    from orchestrate.scenario.run import _PROJECT_FMU
+    from orchestrate.scenario.project import _PROJECT_FMU
 
     assert "ME2" in VARIANTS
     for variant in VARIANTS:

@@ -34,7 +34,7 @@ def _run(path, make, params, *, mode="sampled", stop_time, step=H):
     plant = open_plant(path)
     ctrl = make(params | ({"sample_time": step} if mode == "sampled" else {}), SETPOINT, plant)
     res = simulate(plant, ctrl, stop_time=stop_time, step=step, mode=mode, initial_pose=START,
-                   rtol=1e-9, atol=1e-10, plots=False)
+                   rtol=1e-9, atol=1e-10)
     assert res.status == "completed"
     return res, ctrl
 

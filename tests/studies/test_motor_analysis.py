@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from orchestrate.cosim.master import simulate
-from orchestrate.studies.motor_analysis import (MODES, MotorAnalysisError, MotorParams, cli_motor_analysis, mode_state_space,
+from orchestrate.cli.motor_analysis import cli_motor_analysis
+from orchestrate.studies.motor_analysis import (MODES, MotorAnalysisError, MotorParams, mode_state_space,
                                         mode_transfer_functions, motor_interface, run_motor_analysis, wheel_plant,
                                         wheel_transfer_functions)
 from orchestrate.plant.adapter import open_plant

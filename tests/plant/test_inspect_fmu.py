@@ -10,7 +10,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from orchestrate.plant.inspect_fmu import cli_inspect, format_report, inspect_fmu
+from orchestrate.cli.inspect import cli_inspect
+from orchestrate.plant.inspect_fmu import format_report, inspect_fmu
 from orchestrate.plant.interface import interface_from_dict
 
 

@@ -22,7 +22,7 @@ from orchestrate.native_build import python_include
 from orchestrate.cosim.master import SimulationError, SimulationInterrupted, simulate
 from orchestrate.plant.adapter import Plant, open_plant
 
-from test_swap_renamed import foreign_fmu  # noqa: F401  (fixture: the kinematic plant in degrees, other names)
+from foreign_fmus import foreign_fmu  # noqa: F401  (fixture: the kinematic plant in degrees, other names)
 
 pytestmark = pytest.mark.skipif(python_include() is None, reason="no Python.h: the native loop cannot be built")
 
@@ -116,8 +116,12 @@ def test_compiled_engine_uses_the_native_loop_and_matches_stepping_from_python(b
     sc = Scenario(initial=START, stop_time=3.0, step=1e-3, controller={"type": "dixon", "k": 1.0, "alpha0": 3.0,
                                                                        "alpha1": 0.4})
     nat = run_closed_loop_fmu(sc, variant="CS3")
-    monkeypatch.setattr(native_loop, "native_support", lambda plant, ctrl, *a: "forced off by the test")
+    from orchestrate.scenario import closed_loop
+
+    calls = []
+    monkeypatch.setattr(closed_loop, "native_support", lambda plant, ctrl, *a: calls.append(1) or "forced off by the test")
     py = run_closed_loop_fmu(sc, variant="CS3")
+    assert calls, "the Python stepping path did not run"
     assert np.array_equal(nat.data, py.data) and nat.status == py.status == "completed"
 
 
@@ -183,12 +187,11 @@ def test_ctrl_c_keeps_the_rows_of_the_completed_chunks(built_fmus, tmp_path):
 
     with pytest.raises(SimulationInterrupted) as err:
         simulate(open_plant(path), _ctrl(), stop_time=5.0, step=1e-3, initial_pose=START, loop="native",
-                 progress=progress, out_dir=tmp_path)
+                 progress=progress)
     kept = err.value.result
     assert len(kept.data) == 2 * native_loop.CHUNK_ROWS               # two chunks done when Ctrl-C arrived
     full = simulate(open_plant(path), _ctrl(), stop_time=5.0, step=1e-3, initial_pose=START, loop="python")
     assert np.array_equal(kept.data, full.data[:len(kept.data)])
-    assert (tmp_path / "result.csv").is_file()                       # written before the error
 
 
 @pytest.fixture

@@ -19,7 +19,7 @@ from orchestrate.compiler.frontend import ModelicaBuildError
 from orchestrate.compiler.pipeline import VARIANTS, build_all
 from reference_plants import PLANTS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 def _velocities(t):
     return {"v": 0.5 + 0.3 * np.sin(2.0 * t), "omega": 0.1 + 0.4 * np.cos(1.3 * t)}
@@ -221,13 +221,13 @@ def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_
 
     # ... also when the failure comes after the ME FMU was written (staged, then discarded)
     kin.write_text(kin.read_text().replace("der(theta) = omega +;", "der(theta) = omega;"))
-    from orchestrate.compiler import cosim_wrap
+    from orchestrate.compiler import pipeline
     from orchestrate.compiler.fmu_writer import FMUBuildError
 
     def failing_wrap(*args, **kwargs):
         raise FMUBuildError("simulated failure")
 
-    monkeypatch.setattr(cosim_wrap, "wrap_cosim", failing_wrap)
+    monkeypatch.setattr(pipeline, "wrap_cosim", failing_wrap)
     with pytest.raises(FMUBuildError, match="simulated failure"):
         build_all(src, out, models=models)
     assert _stamps(out) == before

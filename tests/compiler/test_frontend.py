@@ -13,7 +13,7 @@ import pytest
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
 from reference_plants import PLANTS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 MODELICA = REPO / "modelica"
 OK = Path(__file__).resolve().parent / "data" / "modelica_ok"
 BAD = Path(__file__).resolve().parent / "data" / "modelica_bad"

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from orchestrate.studies.benchmark_controllers import dixon_settling_estimate
-from orchestrate.studies.sweep import VOLATILE_FIELDS, SweepError, cli_sweep, make_tasks, run_task, sweep
+from orchestrate.cli.sweep import cli_sweep
+from orchestrate.studies.sweep import VOLATILE_FIELDS, SweepError, make_tasks, run_task, sweep
 
 
 @pytest.fixture(scope="module")

@@ -116,7 +116,8 @@ def test_nan_mid_run_keeps_every_earlier_row(built_fmus, tmp_path):
     clean = _run(fmu, DixonGains(), POSES["far"], mode="sampled", step=0.01, stop_time=2.0)
     ctrl = _NaNAfter(DixonRegulator(DixonGains(), SETPOINT), t_nan=1.0)
     with pytest.raises(SimulationError, match="non-finite value in v at t = 1 s") as err:
-        simulate(open_plant(fmu), ctrl, stop_time=2.0, step=0.01, initial_pose=POSES["far"], out_dir=tmp_path)
+        simulate(open_plant(fmu), ctrl, stop_time=2.0, step=0.01, initial_pose=POSES["far"])
+    err.value.result.save(tmp_path, plots=False)       # what run_scenario does with the kept rows
     saved = SimulationResult.from_csv(tmp_path / "result.csv")
     assert len(saved) == 100 == len(err.value.result)          # rows t = 0 .. 0.99 s
     np.testing.assert_array_equal(saved.data, clean.data[:100])
@@ -147,10 +148,12 @@ def test_ctrl_c_keeps_every_earlier_row(built_fmus, tmp_path):
     from orchestrate.cosim.master import SimulationInterrupted
 
     ctrl = _InterruptAfter(DixonRegulator(DixonGains(), SETPOINT), t_nan=0.5)
-    with pytest.raises(SimulationInterrupted, match="interrupted at t = 0.49 s; 50 rows kept"):
+    with pytest.raises(SimulationInterrupted, match="interrupted at t = 0.49 s; 50 rows kept") as err:
         simulate(open_plant(built_fmus["Kinematic"]["CS3"]), ctrl, stop_time=2.0, step=0.01,
-                 initial_pose=POSES["far"], out_dir=tmp_path)
+                 initial_pose=POSES["far"])
+    err.value.result.save(tmp_path, plots=False)
     assert len(SimulationResult.from_csv(tmp_path / "result.csv")) == 50
+    assert "interrupted" in (tmp_path / "summary.json").read_text()
 
 
 def test_fmu_error_status_keeps_every_earlier_row(built_fmus, tmp_path):
@@ -165,9 +168,10 @@ def test_fmu_error_status_keeps_every_earlier_row(built_fmus, tmp_path):
         do_step(t, h, u)
 
     plant.do_step = failing_do_step
-    with pytest.raises(SimulationError, match="fmi2DoStep"):
+    with pytest.raises(SimulationError, match="fmi2DoStep") as err:
         simulate(plant, DixonRegulator(DixonGains(), SETPOINT), stop_time=2.0, step=0.01,
-                 initial_pose=POSES["far"], out_dir=tmp_path)
+                 initial_pose=POSES["far"])
+    err.value.result.save(tmp_path, plots=False)
     saved = SimulationResult.from_csv(tmp_path / "result.csv")
     assert len(saved) == 101 and saved.time[-1] == pytest.approx(1.0)
     assert "failed" in (tmp_path / "summary.json").read_text()

@@ -15,7 +15,7 @@ import pytest
 from orchestrate.cli import main
 from orchestrate.results.result import SimulationResult
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 COLUMNS = "time,x,y,theta,v,omega,w,z1,z2,zd1,zd2,delta_d,V".split(",")
 
 

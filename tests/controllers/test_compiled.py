@@ -206,7 +206,7 @@ def _run(path, ctrl, kind, mode="sampled", step=1e-2, stop=6.0):
     from orchestrate.plant.adapter import open_plant
 
     plant = open_plant(path, interface_type=kind)
-    return simulate(plant, ctrl, stop_time=stop, step=step, mode=mode, initial_pose=(-1.0, -1.0, 1.5), plots=False)
+    return simulate(plant, ctrl, stop_time=stop, step=step, mode=mode, initial_pose=(-1.0, -1.0, 1.5))
 
 
 @pytest.mark.parametrize("variant", ["CS3", "ME3", "CS2"])

@@ -1,0 +1,52 @@
+"""``wmr-cosim compare``: a result against a cross-check CSV or MAT v4 reference."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Sequence
+
+from orchestrate.errors import parse_args, reports_errors
+from orchestrate.results.compare import _interface_mapping, _load_result, _parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
+from orchestrate.results.reference_io import read_reference
+
+
+@reports_errors
+def cli_compare(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim compare RESULT REFERENCE ...``: 0 all signals pass, 1 some fail, 2 bad input."""
+
+    p = argparse.ArgumentParser(prog="wmr-cosim compare",
+                                description="Check a result against a reference (cross-check CSV or MAT v4) inside a tube.")
+    p.add_argument("result", type=Path, help="result.csv written by wmr-cosim run (or a .csv/.mat reference-format file)")
+    p.add_argument("reference", type=Path, help="reference: FMI cross-check CSV or Dymola/OpenModelica .mat")
+    p.add_argument("--signals", help="comma-separated names, or result=reference pairs (default: all shared names)")
+    p.add_argument("--interface", help="interface TOML: compare each role against its FMU variable, converting units")
+    p.add_argument("--tol", type=float, default=DEFAULT_REL_TOL, help=f"rel_tol, tube half-width / reference range (default {DEFAULT_REL_TOL:g})")
+    p.add_argument("--abs-tol", type=float, default=DEFAULT_ABS_TOL, dest="abs_tol", help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
+    p.add_argument("--time-tol", type=float, default=DEFAULT_TIME_TOL, dest="time_tol",
+                   help=f"horizontal half-width / time span (default {DEFAULT_TIME_TOL:g})")
+    p.add_argument("--out", type=Path, help="write compare.md, compare.json and plots here")
+    p.add_argument("--no-plots", action="store_true", help="with --out: skip the PNG plots")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    t, values = _load_result(args.result)
+    ref = read_reference(args.reference)
+    signals = _parse_signals(args.signals)
+    scale = None
+    if args.interface:
+        mapping, scale = _interface_mapping(args.interface, ref.signals)
+        if signals is None:
+            signals = {r: n for r, n in mapping.items() if r in values}
+        elif isinstance(signals, list):
+            signals = {r: mapping.get(r, r) for r in signals}
+    report = compare_signals(t, values, ref.time, ref.signals, signals, args.tol, args.abs_tol, args.time_tol,
+                             ref_scale=scale, result_source=str(args.result), reference_source=str(args.reference))
+    for s in report.signals:
+        print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<16} vs {s.reference_name:<20} max|dev| = "
+              f"{s.max_abs_deviation:.3g} (tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")
+    print(report.summary_line())
+    if args.out:
+        files = write_report(report, args.out, plots=not args.no_plots)
+        print(f"report: {files['markdown']}")
+    return 0 if report.passed else 1

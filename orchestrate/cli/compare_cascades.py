@@ -1,0 +1,31 @@
+"""``wmr-cosim compare-cascades``: the PI current cascade against voltage-level backstepping."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from orchestrate.errors import parse_args, reports_errors
+from orchestrate.studies.cascade_compare import compare_cascades
+
+
+@reports_errors
+def cli_compare_cascades(argv: list[str] | None = None) -> int:
+    """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR]``:
+    the PI current cascade against the voltage-level backstepping law on the motor-driven plant
+    (default scenario's poses and gains). 0 done, 2 bad input (one line on stderr)."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="wmr-cosim compare-cascades",
+                                description="PI current cascade vs voltage-level backstepping on MotorDriven: "
+                                            "settling time, peak voltage and current, energy drawn")
+    p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default 30)")
+    p.add_argument("--step", type=float, help="communication step [s] (default 1e-3)")
+    p.add_argument("--mode", choices=("sampled", "continuous"))
+    p.add_argument("--out", default="results/cascade-compare", help="output folder")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    kw = {k: v for k, v in vars(args).items() if k != "out" and v is not None}
+    report = compare_cascades(kw, args.out)
+    print((Path(args.out) / "comparison.md").read_text())
+    return 0 if report["rows"] else 2

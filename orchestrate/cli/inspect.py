@@ -1,0 +1,27 @@
+"""``wmr-cosim inspect``: an FMU's variables and the plant kinds it satisfies."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Sequence
+
+from orchestrate.errors import parse_args, reports_errors
+from orchestrate.plant.inspect_fmu import format_report, inspect_fmu
+
+
+@reports_errors
+def cli_inspect(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim inspect FMU [--interface TOML] [--json]``: 0 usable as some plant kind, 1 not, 2 bad input."""
+
+    p = argparse.ArgumentParser(prog="wmr-cosim inspect", description="Show an FMU's variables and how to map it to a plant kind.")
+    p.add_argument("fmu", type=Path, help="plant FMU (or a modelDescription.xml)")
+    p.add_argument("--interface", help="interface TOML to check (default: <fmu stem>.toml beside the FMU, else the project's names)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    report = inspect_fmu(args.fmu, args.interface)
+    print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report), end="" if not args.json else "\n")
+    return 0 if report.satisfied_kinds else 1

@@ -1,0 +1,82 @@
+"""``wmr-cosim run``: a closed-loop scenario from a TOML file and flags; writes results and plots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from orchestrate.cosim.master import SimulationError
+from orchestrate.scenario.run import run_scenario
+from orchestrate.scenario.scenario import default_scenario, load_scenario
+
+HELP = "run a closed-loop scenario and write result.csv, summary.json and plots"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``run`` options (every scenario key that has a flag)."""
+    p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
+    p.add_argument("--plant", help="plant FMU (FMI 2/3, ME or CS)")
+    p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
+    p.add_argument("--controller", dest="controller_type", help="controller type (default dixon)")
+    p.add_argument("--k", type=float, help="gain k of (13) [1/s], must exceed alpha1 (29)")
+    p.add_argument("--alpha0", type=float, help="delta_d(0) of (17)")
+    p.add_argument("--alpha1", type=float, help="decay rate of delta_d (17) [1/s]")
+    p.add_argument("--delta-min", type=float, dest="delta_min", help="floor of delta_d (0 = the paper's pure law)")
+    p.add_argument("--phase0", type=float, help="direction of z_d(0) [rad]")
+    p.add_argument("--compiled", action="store_true", default=None,
+                   help="dixon controller as a C kernel compiled at first use (same results, faster)")
+    p.add_argument("--ka", type=float, nargs=2, metavar=("KA1", "KA2"), help="backstepping gain K_a = diag(KA1, KA2)")
+    p.add_argument("--tau-max", type=float, dest="tau_max", help="backstepping torque limit [N.m] (voids the guarantee while active)")
+    p.add_argument("--initial", type=float, nargs=3, metavar=("X", "Y", "THETA"), help="initial pose [m m rad]")
+    p.add_argument("--setpoint", type=float, nargs=3, metavar=("X", "Y", "THETA"), help="setpoint pose [m m rad]")
+    p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s]")
+    p.add_argument("--step", type=float, help="communication step h [s]")
+    p.add_argument("--mode", choices=("sampled", "continuous"))
+    p.add_argument("--engine", choices=("python", "compiled"),
+                   help="python: the co-simulation master (default); compiled: the Modelica closed-loop FMU, one doStep per step")
+    p.add_argument("--loop", choices=("auto", "python", "native"),
+                   help="master loop: native runs the sampled loop in C (needs --compiled; bit-identical record); "
+                        "auto (default) picks native when it can")
+    p.add_argument("--integrator", choices=("rk4", "dop853"), help="master's integrator for an ME plant in sampled mode")
+    p.add_argument("--out", help="output folder (default results/default)")
+    p.add_argument("--animate", action="store_true", default=None, help="also write animation.gif")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
+    sc = load_scenario(args.scenario) if args.scenario else default_scenario()
+    over = {k: getattr(args, k) for k in ("plant", "interface", "stop_time", "step", "mode", "integrator", "engine",
+                                          "loop", "out", "animate")}
+    over |= {k: getattr(args, k) for k in ("k", "alpha0", "alpha1", "delta_min", "phase0")}
+    over["ka"] = list(args.ka) if args.ka else None
+    over["compiled"] = args.compiled
+    over["tau_max"] = args.tau_max
+    if args.controller_type and args.controller_type != sc.controller.get("type", "dixon"):
+        # another law: the scenario's gains belong to the old one (the kinematic gains carry
+        # over to backstepping, which extends the same kinematic law)
+        keep = ("k", "alpha0", "alpha1", "delta_min", "phase0") if args.controller_type.startswith("backstepping") else ()
+        sc = replace(sc, controller={"type": args.controller_type} | {k: v for k, v in sc.controller.items() if k in keep})
+    over["initial"] = tuple(args.initial) if args.initial else None
+    over["setpoint"] = tuple(args.setpoint) if args.setpoint else None
+    if args.plant and not args.interface:
+        over["interface"] = None
+        sc = sc.with_overrides(interface=None)
+    sc = sc.with_overrides(**over)
+    log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    try:
+        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log)
+    except SimulationError as exc:
+        # the same class: an interrupted run (SimulationInterrupted) still exits with 130
+        raise type(exc)(f"{exc} (the {len(exc.result)} rows before it are in {sc.out}/result.csv)", exc.result) from exc
+    if not args.quiet:
+        s = res.summary()
+        fe = s["final_error"]
+        print(f"{sc.out}: {len(res)} rows, final |pos err| = {fe['position_err']:.3g} m, "
+              f"|theta err| = {abs(fe['theta_err']):.3g} rad, settling (1 cm, 1 deg) = "
+              f"{s['settling_time_1cm_1deg']} s, peak |v| = {s['peak_abs_v']:.3g} m/s, "
+              f"peak |omega| = {s['peak_abs_omega']:.3g} rad/s")
+    return 0

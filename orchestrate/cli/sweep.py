@@ -1,0 +1,50 @@
+"""``wmr-cosim sweep``: Monte-Carlo sweep of initial poses on processes or a Dask cluster."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Sequence
+
+from orchestrate.errors import Interrupted, parse_args, reports_errors
+from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
+from orchestrate.studies.sweep import DEFAULT_STEP, sweep
+
+
+@reports_errors
+def cli_sweep(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 interrupted."""
+
+    p = argparse.ArgumentParser(prog="wmr-cosim sweep",
+                                description="Monte-Carlo sweep of random initial poses, run in parallel; "
+                                            "writes runs/, runs.csv, sweep.json and plots.")
+    p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the pose generator (default 0)")
+    p.add_argument("--out", type=Path, default=Path("results/sweep"), help="output folder (default results/sweep)")
+    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
+    p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
+    p.add_argument("--controller", default="dixon", help=f"one of {', '.join(CONTROLLER_TYPES)} (default dixon)")
+    p.add_argument("--random-gains", action="store_true", help="draw each run's gains too")
+    p.add_argument("--compiled", action="store_true",
+                   help="dixon as its C kernel on the master's native loop (same records, faster)")
+    p.add_argument("--step", type=float, default=DEFAULT_STEP, help=f"communication step [s] (default {DEFAULT_STEP})")
+    p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default: from the gains)")
+    p.add_argument("--plant", type=Path, help="plant FMU (default the project's Kinematic_ME3.fmu)")
+    p.add_argument("--resume", action="store_true", help="keep the finished runs already in OUT/runs")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    try:
+        res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
+                    random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
+                    stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled)
+    except KeyboardInterrupt:
+        raise Interrupted(f"interrupted; finished runs are in {args.out}/runs") from None
+    s = res.summary()
+    st = s["settling_time_s"]
+    fmt = lambda v: "n/a" if v is None else f"{v:.3g}"  # noqa: E731
+    print(f"{args.out}: {s['n']} runs, {s['converged']} converged ({100 * s['converged_fraction']:.1f} %), "
+          f"{len(s['failed'])} failed; settling time min/median/max = {fmt(st['min'])}/{fmt(st['median'])}/"
+          f"{fmt(st['max'])} s; {s['throughput_runs_per_s']:.3g} runs/s on {res.config['executor']}")
+    return 1 if s["failed"] else 0

@@ -1,0 +1,149 @@
+"""The compiled engine: the Modelica closed loop ``WMR.Examples.KinematicClosedLoop`` run for a scenario.
+
+    res = run_closed_loop_fmu(default_scenario(), variant="CS3")   # columns time + SIGNALS
+
+Plant and regulator are one FMU (``WMR.Plants.Kinematic`` + ``WMR.Control.DixonRegulator``,
+exported by the project's build). Its Model Exchange variants are integrated by scipy's DOP853
+through :meth:`orchestrate.plant.adapter.Plant.derivatives` (the closed loop has no inputs),
+its Co-Simulation variants stepped with ``doStep`` (internal RK4, 1 ms), from the C loop of
+:func:`orchestrate.cosim.native_loop.run_fixed_inputs` when it can be built. ``run --engine
+compiled`` and the toolchain comparison (:mod:`orchestrate.studies.toolchain`) both run it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from orchestrate.errors import WmrCosimError
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
+from orchestrate.cosim.record import NonFiniteError
+from orchestrate.plant.adapter import Plant
+from orchestrate.plant.interface import PlantInterface, RoleMap
+from orchestrate.results.result import SimulationResult
+from orchestrate.scenario.project import ensure_project_fmu
+from orchestrate.scenario.registry import controller_params
+from orchestrate.scenario.scenario import PROJECT_FMU_DIR, Scenario
+
+__all__ = ["ToolchainError", "SIGNALS", "CLOSED_LOOP_MODEL", "VARIANTS", "RTOL", "ATOL", "scenario_gains",
+           "closed_loop_start_values", "closed_loop_fmu_path", "step_grid", "run_closed_loop_fmu"]
+
+#: Signals compared: every signal the Python co-simulation of the kinematic plant records.
+SIGNALS: tuple[str, ...] = ("x", "y", "theta", "v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
+
+#: Short name (``fmus/<short>_<variant>.fmu``, ``DEFAULT_MODELS``) of the Modelica closed loop.
+CLOSED_LOOP_MODEL = "KinematicClosedLoop"
+
+#: Integration tolerances of both continuous-time runs (DOP853).
+RTOL = 1e-10
+ATOL = 1e-12
+
+#: The closed loop's exported variants (``fmus/KinematicClosedLoop_<variant>.fmu``).
+VARIANTS = ("ME3", "ME2", "CS3", "CS2")
+_POSE = ("x0", "y0", "theta0")
+_SETPOINT = ("x_d", "y_d", "theta_d")
+
+
+
+class ToolchainError(WmrCosimError, ValueError):
+    """The scenario cannot be run by both toolchains (wrong plant or controller, bad option): one-line cause."""
+
+
+def scenario_gains(sc: Scenario):
+    """The :class:`~.controllers.gains.DixonGains` of the scenario's ``[controller]`` table."""
+    params = controller_params(sc)
+    params.pop("compiled", None)       # the C kernel of the same law: same gains
+    kind = params.pop("type", "dixon")
+    if kind != "dixon":
+        raise ToolchainError(f"the Modelica closed loop implements the 'dixon' controller only, "
+                             f"the scenario asks for {kind!r}")
+    try:
+        return DixonGains(**params)
+    except TypeError as exc:  # unknown gain name
+        raise ToolchainError(f"controller 'dixon': {exc}") from None
+
+
+def closed_loop_start_values(sc: Scenario) -> dict[str, float]:
+    """FMU start values of ``KinematicClosedLoop`` for the scenario: pose, setpoint, gains."""
+    values = dict(zip(_POSE, map(float, sc.initial)))
+    values |= dict(zip(_SETPOINT, map(float, sc.setpoint)))
+    values |= {k: float(v) for k, v in asdict(scenario_gains(sc)).items()}
+    return values
+
+
+def closed_loop_fmu_path(variant: str = "ME3", fmu_dir: str | Path | None = None) -> Path:
+    """``<fmu_dir>/KinematicClosedLoop_<variant>.fmu``; in the project's ``fmus/`` a missing one is built."""
+    if variant not in VARIANTS:
+        raise ToolchainError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    path = Path(fmu_dir if fmu_dir is not None else PROJECT_FMU_DIR) / f"{CLOSED_LOOP_MODEL}_{variant}.fmu"
+    path = ensure_project_fmu(path)
+    if not path.is_file():
+        raise ToolchainError(f"closed-loop FMU not found: {path} (run `wmr-cosim build`)")
+    return path
+
+
+def step_grid(sc: Scenario) -> tuple[int, float]:
+    n = int(round(sc.stop_time / sc.step))
+    if abs(n * sc.step - sc.stop_time) > 1e-9 * sc.stop_time:
+        raise ToolchainError(f"stop time {sc.stop_time} is not a whole number of steps {sc.step}")
+    return n, float(sc.step)
+
+
+def _closed_loop_interface():
+    return PlantInterface("closed_loop", (), tuple(RoleMap(n, n) for n in SIGNALS), "orchestrate.scenario.closed_loop")
+
+
+def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path | None = None,
+                        start_values: Mapping[str, float] | None = None, rtol: float = RTOL,
+                        atol: float = ATOL) -> SimulationResult:
+    """Simulate ``KinematicClosedLoop`` for the scenario; columns ``time`` + :data:`SIGNALS`.
+
+    ``variant="ME3"`` or ``"ME2"``: scipy DOP853 on :meth:`Plant.derivatives` (``rtol``, ``atol``),
+    read off its dense output at ``t_i = i * step``. ``"CS3"``/``"CS2"``: ``doStep`` of
+    ``step`` seconds (the FMU's internal RK4 takes 1 ms steps), from the C loop of
+    :func:`~orchestrate.cosim.native_loop.run_fixed_inputs` when it can be built. ``start_values`` override
+    the ones :func:`closed_loop_start_values` derives from the scenario.
+    """
+    n, h = step_grid(sc)
+    path = Path(fmu) if fmu is not None else closed_loop_fmu_path(variant)
+    kind = variant[:2]
+    plant = Plant(path, _closed_loop_interface(), interface_type=kind)
+    sv = closed_loop_start_values(sc) | dict(start_values or {})
+    grid = np.arange(n + 1) * h
+    data = np.full((n + 1, 1 + len(SIGNALS)), np.nan)
+    data[:, 0] = grid
+    status = "completed"
+    no_u = np.zeros(0)
+    try:
+        plant.initialize(sv)
+        if kind == "ME":
+            x0 = plant.states()
+            sol = solve_ivp(lambda t, x: plant.derivatives(t, x, no_u), (0.0, grid[-1]), x0,
+                            method="DOP853", t_eval=grid, rtol=rtol, atol=atol)
+            rows = sol.y.shape[1]
+            for i in range(rows):
+                plant.outputs_at(grid[i], sol.y[:, i], no_u, out=data[i, 1:])
+            if not sol.success:
+                status = f"failed: {sol.message}"
+        elif native_support(plant, None) is None:   # the same doStep/GetFloat64 loop in C, bit-identical
+            try:
+                run_fixed_inputs(plant, data, h, n)
+            except NonFiniteError:
+                pass   # it stops at the first non-finite row, like the rows the caller checks for
+        else:
+            plant.outputs(out=data[0, 1:])
+            for i in range(n):
+                plant.do_step(grid[i], h, no_u)
+                plant.outputs(out=data[i + 1, 1:])
+    finally:
+        plant.close()
+    meta = {"plant": str(path), "toolchain": f"Modelica closed loop {variant}", "start_values": sv,
+            "setpoint": [float(v) for v in sc.setpoint], "initial": list(sc.initial),
+            "delta_min": sv["delta_min"], "step": h, "stop_time": float(sc.stop_time),
+            "integrator": f"DOP853 rtol={rtol:g} atol={atol:g}" if kind == "ME" else "doStep (RK4 1 ms)"}
+    return SimulationResult(("time",) + SIGNALS, data, meta, status)

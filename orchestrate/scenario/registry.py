@@ -1,0 +1,84 @@
+"""The controller registry: which controller block a scenario's ``[controller]`` table names.
+
+    block = make_controller({"type": "dixon", "k": 1.0}, setpoint=(0, 0, 0))
+
+Model-based laws are imported when first made (``_lazy``), so ``wmr-cosim run`` with the
+kinematic law does not pay for python-control; ``tests/scenario`` checks every entry resolves.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, Callable
+
+from orchestrate.controllers.baselines.common import BASELINES, make_baseline
+from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.dixon.regulator import DixonRegulator, aligned_phase
+from orchestrate.scenario.scenario import Scenario, ScenarioError
+
+__all__ = ["CONTROLLERS", "SAMPLED_DESIGNS", "make_controller", "controller_params"]
+
+
+def _dixon(params: dict[str, Any], setpoint, plant=None, start_values=None):
+    """``compiled = true``: the same law as a C kernel (bit-identical, ~5x cheaper per step)."""
+    params = dict(params)
+    if params.pop("compiled", False):
+        return CompiledDixonRegulator(DixonGains(**params), setpoint)
+    return DixonRegulator(DixonGains(**params), setpoint)
+
+
+def _lazy(module: str, factory: str) -> Callable:
+    """``module.factory(params, setpoint, plant, start_values)``, imported on first use."""
+    def make(params: dict[str, Any], setpoint, plant=None, start_values=None):
+        return getattr(importlib.import_module(module), factory)(params, setpoint, plant, start_values)
+    make.__name__ = factory
+    return make
+
+
+#: Controllers whose inner loop is designed for the sampling period: they get ``sample_time = step``
+#: in sampled mode (a zero-order-hold design), none in continuous mode.
+SAMPLED_DESIGNS = ("backstepping-current", "backstepping-voltage")
+
+
+def _baseline(name: str) -> Callable:
+    def factory(params: dict[str, Any], setpoint, plant=None, start_values=None):
+        return make_baseline(name, setpoint, **params)
+    return factory
+
+
+#: Controller types a scenario's ``[controller] type`` can name -> factory(params, setpoint, plant, start_values).
+CONTROLLERS: dict[str, Callable] = {
+    "dixon": _dixon,
+    "backstepping": _lazy("orchestrate.controllers.dynamic.backstepping", "make_backstepping"),
+    "backstepping-current": _lazy("orchestrate.controllers.dynamic.cascade", "make_backstepping_current"),
+    "backstepping-voltage": _lazy("orchestrate.controllers.dynamic.voltage_backstepping", "make_voltage_backstepping"),
+    **{name: _baseline(name) for name in BASELINES},
+}
+
+
+def make_controller(spec: dict[str, Any], setpoint, plant=None, start_values: dict[str, float] | None = None) -> Any:
+    """Build the controller block a scenario's ``[controller]`` table describes.
+
+    ``plant`` lets a model-based controller read the plant's own parameters (one source of truth),
+    with the scenario's ``start_values`` applied, so the controller's model matches the plant as run.
+    """
+    params = dict(spec)
+    kind = params.pop("type", "dixon")
+    if kind not in CONTROLLERS:
+        raise ScenarioError(f"unknown controller type {kind!r}; known: {', '.join(CONTROLLERS)}")
+    try:
+        return CONTROLLERS[kind](params, setpoint, plant, start_values)
+    except TypeError as exc:  # unknown gain name
+        raise ScenarioError(f"controller {kind!r}: {exc}") from None
+
+
+def controller_params(sc: Scenario) -> dict[str, Any]:
+    """The scenario's ``[controller]`` table with ``phase0 = "aligned"`` resolved to the angle
+    that points z_d(0) along z(0) (:func:`~orchestrate.controllers.dixon.regulator.aligned_phase`)."""
+    spec = dict(sc.controller)
+    if spec.get("type") in SAMPLED_DESIGNS and sc.mode == "sampled" and sc.engine == "python":
+        spec.setdefault("sample_time", sc.step)
+    if spec.get("phase0") != "aligned":
+        return spec
+    return spec | {"phase0": aligned_phase(sc.initial, sc.setpoint)}
