@@ -34,6 +34,7 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 from scipy.integrate import DOP853
 
+from orchestrate.controllers.block import describe
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
@@ -199,13 +200,8 @@ def simulate(
                                "plant": str(plant.path), "plant_interface": plant.kind,
                                "fmi_version": plant.fmi_version, "integrator": integrator if plant.kind == "ME" else "doStep",
                                "loop": loop}
-    meta.setdefault("controller", type(controller).__name__)
-    if getattr(controller, "setpoint", None) is not None:
-        meta.setdefault("setpoint", [float(v) for v in controller.setpoint])
-    gains = getattr(controller, "gains", None)
-    if gains is not None and hasattr(gains, "__dataclass_fields__"):
-        meta.setdefault("gains", {k: float(getattr(gains, k)) for k in gains.__dataclass_fields__})
-        meta.setdefault("delta_min", float(getattr(gains, "delta_min", 0.0)))
+    for key, value in describe(controller).items():     # name, setpoint, gains: the block's own account
+        meta.setdefault(key, value)
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
     done = _Rows(_progress(progress, stop_time))
 

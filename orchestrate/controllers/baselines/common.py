@@ -34,6 +34,7 @@ import numpy as np
 
 from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
+from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "BASELINES",
@@ -119,7 +120,7 @@ def chained_inputs_to_velocities(u1: float, u2: float, x3: float) -> tuple[float
     return u2 + u1 * x3, u1
 
 
-class StatelessBlock:
+class StatelessBlock(BlockInfo):
     """Controller-block plumbing for a static or explicitly time-varying law (no own state).
 
     Subclasses set :attr:`signal_names` (commands first) and implement :meth:`signals`.

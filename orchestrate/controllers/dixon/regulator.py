@@ -59,6 +59,7 @@ from orchestrate.errors import ParameterTypeError, WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.transform import (Real, error_to_zw, error_to_zw_rate, pose_error, to_zw,
                                                      u_to_velocities, u_to_velocities_rate)
+from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "SetpointError",
@@ -407,7 +408,7 @@ def _check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
     return values  # type: ignore[return-value]
 
 
-class DixonRegulator:
+class DixonRegulator(BlockInfo):
     """Kinematic setpoint regulator (13)-(17), (38) as a co-simulation controller block.
 
     Reads the pose ``(x, y, theta)`` [m, m, rad], commands ``(v, omega)`` [m/s, rad/s].

@@ -101,6 +101,7 @@ from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementE
 from orchestrate.controllers.dixon.transform import error_to_zw
 from orchestrate.controllers.dynamic.dynamics import MODEL_PARAMETERS, DynamicModel
 from orchestrate.controllers.dixon.gains import DixonGains, GainError, GainWarning
+from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "BacksteppingError",
@@ -132,7 +133,7 @@ def velocity_error_rate(model: DynamicModel, ka: Sequence[float]) -> float:
     return float(min(ka[0] / model.m, ka[1] / model.I))
 
 
-class BacksteppingController:
+class BacksteppingController(BlockInfo):
     """Wheel-torque regulator of the module docstring as a co-simulation controller block.
 
     Parameters

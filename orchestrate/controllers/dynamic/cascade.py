@@ -71,6 +71,7 @@ from orchestrate.controllers.dynamic.backstepping import BacksteppingController,
 from orchestrate.controllers.dynamic.current_loop import ANTI_WINDUP, RATED_VOLTAGE, CurrentLoopDesignError, PIDesign, design_current_pi
 from orchestrate.controllers.dynamic.dynamics import DynamicModel
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "CascadeError",
@@ -131,7 +132,7 @@ def _positive(value: Any, name: str) -> float:
     return float(value)
 
 
-class BacksteppingCurrentController:
+class BacksteppingCurrentController(BlockInfo):
     """The PI cascade of the module docstring as a co-simulation controller block.
 
     Parameters

@@ -65,6 +65,7 @@ from scipy.optimize import brentq
 
 from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dynamic.motor_model import MODES, mode_state_space
+from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "RATED_VOLTAGE",
@@ -497,7 +498,7 @@ class CurrentPI:
         return v
 
 
-class CurrentLoopBlock:
+class CurrentLoopBlock(BlockInfo):
     """The two wheels' current loops as a controller block (``docs/architecture.md``).
 
     ``reference(t) -> (i_R_ref, i_L_ref)`` [A] (or a constant pair). Measures ``i_R, i_L``

@@ -118,6 +118,7 @@ from orchestrate.controllers.dixon.regulator import (DixonRegulator, Measurement
                                                      oscillator_vector_rate, radius_rate_terms, radius_terms)
 from orchestrate.controllers.dixon.transform import error_to_zw, error_to_zw_rate, u_to_velocities, u_to_velocities_rate
 from orchestrate.controllers.dixon.gains import DixonGains, GainWarning
+from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "VoltageBacksteppingController",
@@ -200,7 +201,7 @@ def _gain_vector(value: Any, name: str, default: np.ndarray) -> np.ndarray:
         raise CascadeError(str(exc).replace("[KA1, KA2]", "[right, left]" if name == "ki" else "[KA1, KA2]")) from None
 
 
-class VoltageBacksteppingController:
+class VoltageBacksteppingController(BlockInfo):
     """The voltage-level backstepping law (*) of the module docstring as a controller block.
 
     Parameters
