@@ -24,7 +24,7 @@ themselves differ by the zero-order hold (printed). Lines (see ``benchmarks/READ
      and the *bare* FMU stepping of the same plant through ``orchestrate.plant.adapter.Plant`` (the
      master's RK4 with fixed inputs, no controller, no recording); overhead = total - bare.
      Below them the same ``simulate`` with CompiledDixonRegulator and ``loop="native"`` (the
-     master's loop in C, orchestrate/native_loop.py), its overhead against the bare Python loop
+     master's loop in C, orchestrate/cosim/native_loop.py), its overhead against the bare Python loop
      and against the bare C loop ``orchestrate.cosim.native_loop.run_fixed_inputs`` (fixed inputs).
 (b)  ``fmpy.simulate_fmu`` on the closed-loop FMUs (fmpy has no controller hook); ME: fmpy's
      only fixed-step solver, forward Euler at 1 ms (and CVode); CS: one doStep per 1 ms.

@@ -78,7 +78,7 @@ static int run_continuous(const dixon_t* c, const double* pose0, double h, long 
     dixon_signals_rate(c, t, s, s[3], row + 4);
     if (!row_finite(row)) return -1;
     if (i == n) return 0;
-    /* the RK4 of orchestrate/build/cosim_wrap.py (inside the CS FMUs) */
+    /* the RK4 of orchestrate/compiler/c/wmr_rk4.h (inside the CS FMUs) */
     cl_rhs(c, t, s, k1);
     for (j = 0; j < 4; ++j) st[j] = s[j] + 0.5 * h * k1[j];
     cl_rhs(c, t + 0.5 * h, st, k2);
