@@ -27,10 +27,11 @@ e.g. ``--out`` on a read-only disk) is converted there, at the command's boundar
 from __future__ import annotations
 
 import argparse
+import difflib
 import functools
 import sys
 import traceback
-from typing import Callable, Sequence, TypeVar
+from typing import Callable, Iterable, Sequence, TypeVar
 
 __all__ = [
     "WmrCosimError",
@@ -40,6 +41,7 @@ __all__ = [
     "FileAccessError",
     "BUG_HINT",
     "first_line",
+    "unknown_key_message",
     "parse_args",
     "report_error",
     "report_exception",
@@ -93,6 +95,28 @@ def first_line(exc: BaseException, default: str | None = None) -> str:
     """The first line of ``exc``'s message (``default``, else the exception's type name, when it is empty)."""
     text = str(exc)
     return text.splitlines()[0] if text else (default or type(exc).__name__)
+
+
+def unknown_key_message(key: str, known: Iterable[str]) -> str:
+    """``unknown key 'stop_tme' (did you mean 'stop_time'?)``, or the known keys when none is close.
+
+    Parameters
+    ----------
+    key : str
+        The key the user wrote.
+    known : iterable of str
+        The keys that are accepted where it was written.
+
+    Returns
+    -------
+    str
+        One line; the closest known key is the one :func:`difflib.get_close_matches` ranks first
+        (similarity ratio >= 0.6).
+    """
+    known = sorted(known)
+    close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+    hint = f"did you mean '{close[0]}'?" if close else f"known: {', '.join(known)}"
+    return f"unknown key {str(key)!r} ({hint})"
 
 
 def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace | int:

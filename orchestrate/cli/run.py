@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
 
 from orchestrate.cosim.master import SimulationError
 from orchestrate.scenario.run import run_scenario
-from orchestrate.scenario.scenario import default_scenario, load_scenario
+from orchestrate.scenario.scenario import Scenario, default_scenario, load_scenario
 
 HELP = "run a closed-loop scenario and write result.csv, summary.json and plots"
 
@@ -46,11 +47,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
 
 
+def _absolute(path: str | None) -> str | None:
+    """``path`` (a command-line value, relative to the current folder) as an absolute path; ``None`` stays.
+
+    An empty value is returned as is, for the scenario schema to refuse.
+    """
+    return path if not path else os.path.abspath(os.path.expanduser(path))
+
+
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
     sc = load_scenario(args.scenario) if args.scenario else default_scenario()
-    over = {k: getattr(args, k) for k in ("plant", "interface", "stop_time", "step", "mode", "integrator", "engine",
-                                          "loop", "out", "animate")}
+    over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "integrator", "engine", "loop", "animate")}
+    # paths on the command line are relative to the current folder, paths in a file to the file
+    over |= {k: _absolute(getattr(args, k)) for k in ("interface", "out")}
+    if args.plant:      # relative to the current folder, then the project's fmus/ (the rule of Scenario.plant_path)
+        over["plant"] = str(Scenario(plant=args.plant, base_dir=os.getcwd()).plant_path().absolute())
     over |= {k: getattr(args, k) for k in ("k", "alpha0", "alpha1", "delta_min", "phase0")}
     over["ka"] = list(args.ka) if args.ka else None
     over["compiled"] = args.compiled
@@ -63,19 +75,19 @@ def command(args: argparse.Namespace) -> int:
     over["initial"] = tuple(args.initial) if args.initial else None
     over["setpoint"] = tuple(args.setpoint) if args.setpoint else None
     if args.plant and not args.interface:
-        over["interface"] = None
-        sc = sc.with_overrides(interface=None)
+        sc = replace(sc, interface=None)     # the scenario's interface belongs to its own plant
     sc = sc.with_overrides(**over)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    out = sc.out_path()
     try:
         res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log)
     except SimulationError as exc:
         # the same class: an interrupted run (SimulationInterrupted) still exits with 130
-        raise type(exc)(f"{exc} (the {len(exc.result)} rows before it are in {sc.out}/result.csv)", exc.result) from exc
+        raise type(exc)(f"{exc} (the {len(exc.result)} rows before it are in {out}/result.csv)", exc.result) from exc
     if not args.quiet:
         s = res.summary()
         fe = s["final_error"]
-        print(f"{sc.out}: {len(res)} rows, final |pos err| = {fe['position_err']:.3g} m, "
+        print(f"{out}: {len(res)} rows, final |pos err| = {fe['position_err']:.3g} m, "
               f"|theta err| = {abs(fe['theta_err']):.3g} rad, settling (1 cm, 1 deg) = "
               f"{s['settling_time_1cm_1deg']} s, peak |v| = {s['peak_abs_v']:.3g} m/s, "
               f"peak |omega| = {s['peak_abs_omega']:.3g} rad/s")

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import asdict
 from pathlib import Path
 from typing import Callable
@@ -20,7 +21,37 @@ from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller
 from orchestrate.scenario.scenario import Scenario, ScenarioError
 
-__all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "CONTROLLERS"]
+__all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "prepare_out", "CONTROLLERS"]
+
+
+def prepare_out(out: Path) -> Path:
+    """Create the output folder ``out`` (and its parents); one-line :class:`ScenarioError` if it cannot be.
+
+    Parameters
+    ----------
+    out : Path
+        The folder a run writes into.
+
+    Returns
+    -------
+    Path
+        ``out``, an existing folder this process may write into.
+
+    Raises
+    ------
+    ScenarioError
+        ``out`` is an existing file, lies under a file, has a name the file system refuses,
+        cannot be created or is not writable (e.g. ``/proc/self``).
+    """
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"output folder {out} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ScenarioError(f"output folder {out} is not writable")
+    return out
 
 
 def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
@@ -37,10 +68,9 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     if not path.is_file():
         raise PlantError(f"plant FMU not found: {path}")
-    plant = open_plant(path, sc.interface)
+    plant = open_plant(path, sc.interface_path())
     controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
-    out = Path(sc.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_out(sc.out_path())
     (out / "scenario.toml").write_text(sc.to_toml())
     meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
     if getattr(controller, "info", None):
@@ -67,8 +97,7 @@ def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
     if Path(sc.plant).name not in ("Kinematic_ME3.fmu", "Kinematic_ME2.fmu", "Kinematic_CS3.fmu", "Kinematic_CS2.fmu"):
         raise ScenarioError("engine 'compiled' runs the Modelica closed loop of the kinematic plant only; "
                             f"plant {sc.plant!r} has no compiled closed loop")
-    out = Path(sc.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_out(sc.out_path())
     (out / "scenario.toml").write_text(sc.to_toml())
     gains = scenario_gains(sc)
     res = run_closed_loop_fmu(sc, variant="CS3")

@@ -6,6 +6,8 @@
 A scenario file holds only what differs from :func:`default_scenario`::
 
     plant = "Kinematic_ME3.fmu"        # FMU path; relative: to the file, then the project's fmus/
+    # interface = "MyRobot.toml"       # relative: to the file
+    # out = "results/mine"             # relative: to the file
     initial = [-1.0, -1.0, 0.0]        # x [m], y [m], theta [rad]
     setpoint = [0.0, 0.0, 0.0]
     stop_time = 20.0                   # s
@@ -17,37 +19,45 @@ A scenario file holds only what differs from :func:`default_scenario`::
     alpha0 = 1.0
     alpha1 = 0.5
 
-Every run writes the scenario it ran beside its results (``scenario.toml``).
+**One rule for paths**: a relative ``plant``, ``interface`` or ``out`` in a file is relative to
+the file's folder (a bare FMU name not found there is looked up in the project's ``fmus/``); the
+default scenario, which has no file, is relative to the current folder. Every value is checked
+by the schema of :mod:`orchestrate.scenario.schema` (types, ranges, unknown keys).
+
+Every run writes the scenario it ran beside its results (``scenario.toml``, by :mod:`tomli_w`)
+with absolute ``plant`` and ``interface`` paths and ``out = "."`` (the folder it is in), so
+``wmr-cosim run results/x/scenario.toml`` repeats the run from any folder.
 """
 
 from __future__ import annotations
 
-import math
+import os
+import stat
 import tomllib
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from orchestrate.errors import WmrCosimError
+import tomli_w
 
-__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
+from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, ScenarioTypeError, check_rows,
+                                         check_top_level, check_value)
+
+__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR",
+           "read_scenario_text"]
 
 #: The project's FMU folder (``fmus/`` at the repository root).
 PROJECT_FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
 
 
-class ScenarioError(WmrCosimError, ValueError):
-    """A scenario file or option is malformed."""
-
-
-class ScenarioTypeError(ScenarioError, TypeError):
-    """A scenario value of a type TOML cannot hold (when writing the scenario)."""
-
-
 @dataclass(frozen=True)
 class Scenario:
-    """One closed-loop run; units SI (m, rad, s)."""
+    """One closed-loop run; units SI (m, rad, s).
+
+    ``base_dir`` is the folder relative paths (``plant``, ``interface``, ``out``) are relative to:
+    the scenario file's folder, ``"."`` (the current folder) for the default scenario.
+    """
 
     plant: str = "Kinematic_ME3.fmu"
     interface: str | None = None
@@ -74,101 +84,117 @@ class Scenario:
         return out
 
     def validate(self) -> None:
-        for name in ("initial", "setpoint"):
-            pose = getattr(self, name)
-            if len(pose) != 3 or not all(isinstance(p, (int, float)) and math.isfinite(p) for p in pose):
-                raise ScenarioError(f"scenario '{name}' must be three finite numbers [x, y, theta], got {list(pose)}")
-        for name in ("stop_time", "step"):
-            val = getattr(self, name)
-            if not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-                raise ScenarioError(f"scenario '{name}' must be a positive number of seconds, got {val!r}")
-        if self.step > self.stop_time:
-            raise ScenarioError(f"scenario step {self.step} s exceeds stop_time {self.stop_time} s")
-        if self.engine not in ("python", "compiled"):
-            raise ScenarioError(f"scenario 'engine' must be python or compiled, got {self.engine!r}")
-        if self.loop not in ("auto", "python", "native"):
-            raise ScenarioError(f"scenario 'loop' must be auto, python or native, got {self.loop!r}")
-        if self.mode not in ("sampled", "continuous"):
-            raise ScenarioError(f"scenario 'mode' must be sampled or continuous, got {self.mode!r}")
-        if not isinstance(self.controller, dict) or not isinstance(self.controller.get("type", "dixon"), str):
-            raise ScenarioError("scenario [controller] must be a table with a string 'type'")
+        """Check every field by the schema (:data:`orchestrate.scenario.schema.TOP_LEVEL`); raise :class:`ScenarioError`."""
+        for f in fields(self):
+            if f.name != "base_dir":
+                try:
+                    check_value(f.name, getattr(self, f.name))
+                except ScenarioError as exc:
+                    raise type(exc)(f"scenario {exc}") from None
+        check_rows(self.stop_time, self.step)
+
+    def _resolve(self, path: str) -> Path:
+        p = Path(path).expanduser()
+        return p if p.is_absolute() else Path(self.base_dir) / p
 
     def plant_path(self) -> Path:
-        """Resolve :attr:`plant`: as given, then relative to the scenario's folder, then in the project's fmus/."""
-        p = Path(self.plant)
-        for cand in (p, Path(self.base_dir) / p, PROJECT_FMU_DIR / p):
-            if cand.is_file():
-                return cand
-        return p if p.is_absolute() or p.parent != Path(".") else PROJECT_FMU_DIR / p
+        """Resolve :attr:`plant`: relative to :attr:`base_dir`, else (a name not found there) in the project's fmus/."""
+        p = self._resolve(self.plant)
+        if p.is_file() or Path(self.plant).is_absolute():
+            return p
+        project = PROJECT_FMU_DIR / self.plant
+        return project if project.is_file() or Path(self.plant).parent == Path(".") else p
+
+    def interface_path(self) -> Path | None:
+        """:attr:`interface` relative to :attr:`base_dir` (``None``: the plant's default names)."""
+        return None if self.interface is None else self._resolve(self.interface)
+
+    def out_path(self) -> Path:
+        """:attr:`out` relative to :attr:`base_dir`: the folder the run writes into."""
+        return self._resolve(self.out)
 
     def to_toml(self) -> str:
-        """The scenario as TOML (what :func:`load_scenario` reads back)."""
+        """The scenario as TOML (what :func:`load_scenario` reads back), written by :mod:`tomli_w`.
+
+        ``plant`` and ``interface`` are written as absolute paths and ``out`` as ``"."`` (the
+        folder the file is written to), so the written file repeats the run from any folder.
+        """
         d = asdict(self)
         d.pop("base_dir")
-        lines = ["# scenario written by wmr-cosim; `wmr-cosim run scenario.toml` repeats the run"]
-        tables = {k: d.pop(k) for k in ("controller", "start_values")}
-        lines += [f"{k} = {_toml_value(v)}" for k, v in d.items() if v is not None]
-        for name, table in tables.items():
-            lines.append(f"\n[{name}]")
-            lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
-        return "\n".join(lines) + "\n"
+        d["plant"] = str(self.plant_path().resolve())
+        if self.interface is not None:
+            d["interface"] = str(self.interface_path().resolve())
+        d["out"] = "."
+        d = {k: list(v) if isinstance(v, tuple) else v for k, v in d.items() if v is not None}
+        try:
+            text = tomli_w.dumps(d)
+        except (TypeError, ValueError) as exc:
+            raise ScenarioTypeError(f"scenario cannot be written as TOML: {exc}") from None
+        return "# scenario written by wmr-cosim; `wmr-cosim run scenario.toml` repeats the run\n" + text
 
 
 _TOP_FIELDS = {f for f in Scenario.__dataclass_fields__ if f != "controller"}
 
 
-def _toml_key(k: str) -> str:
-    return k if k.replace("_", "").isalnum() else '"' + k.replace('"', '\\"') + '"'
-
-
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise ScenarioTypeError(f"cannot write {type(v).__name__} to TOML")
-
-
 def _from_dict(data: dict[str, Any], where: str, base_dir: str) -> Scenario:
-    unknown = set(data) - (set(Scenario.__dataclass_fields__) - {"base_dir"})
-    if unknown:
-        raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; "
-                            f"known: {', '.join(sorted(set(Scenario.__dataclass_fields__) - {'base_dir'}))}")
-    kw = dict(data)
-    for pose in ("initial", "setpoint"):
-        if pose in kw:
-            if not isinstance(kw[pose], list):
-                raise ScenarioError(f"{where}: '{pose}' must be a list [x, y, theta], got {kw[pose]!r}")
-            kw[pose] = tuple(kw[pose])
+    kw = check_top_level(data, where)
     base = Scenario()
     if "controller" in kw:
-        if not isinstance(kw["controller"], dict):
-            raise ScenarioError(f"{where}: 'controller' must be a table")
         kw["controller"] = base.controller | kw["controller"]
-    for key in ("plant", "interface", "mode", "integrator", "engine", "loop", "out"):
-        if key in kw and not isinstance(kw[key], str):
-            raise ScenarioError(f"{where}: '{key}' must be a string, got {kw[key]!r}")
     sc = replace(base, **kw, base_dir=base_dir)
     try:
         sc.validate()
     except ScenarioError as exc:
-        raise ScenarioError(f"{where}: {exc}") from None
+        raise type(exc)(f"{where}: {exc}") from None
     return sc
+
+
+def read_scenario_text(path: str | Path, what: str = "scenario") -> str:
+    """The text of a small TOML file, read only up to :data:`MAX_SCENARIO_BYTES` (one-line errors).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What to call it in a message (``scenario``, ``interface``).
+
+    Returns
+    -------
+    str
+        The file's text (UTF-8).
+
+    Raises
+    ------
+    ScenarioError
+        The file is missing, not a regular file (``/dev/zero``, a folder, a pipe), larger than
+        the bound, unreadable or not UTF-8 text.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            mode = os.fstat(fh.fileno()).st_mode
+            if not stat.S_ISREG(mode):
+                raise ScenarioError(f"{what} {path} is not a regular file")
+            data = fh.read(MAX_SCENARIO_BYTES + 1)
+    except FileNotFoundError:
+        raise ScenarioError(f"{what} file not found: {path}") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{what} {path} is not a regular file") from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(f"{what} {path} is larger than {MAX_SCENARIO_BYTES} bytes (not a {what} file?)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{what} {path} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file; a missing or malformed file raises :class:`ScenarioError` (one line)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file not found: {path}") from None
-    except (IsADirectoryError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"cannot read scenario {path}: {exc}") from None
+    text = read_scenario_text(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -153,7 +153,7 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
     rows: list[dict[str, Any]] = []
     for label, (kind, extra) in laws.items():
         params = shared | ({"sample_time": sc.step} if sampled else {}) | dict(extra)
-        plant = open_plant(path, sc.interface)
+        plant = open_plant(path, sc.interface_path())
         ctrl = factories[kind](params, sc.setpoint, plant, sc.start_values)
         t0 = time.perf_counter()
         with warnings.catch_warnings():

@@ -123,7 +123,7 @@ def run_python_cosim(sc: Scenario, *, out_dir: str | Path | None = None, rtol: f
     path = ensure_project_fmu(sc.plant_path())
     if not path.is_file():
         raise ToolchainError(f"plant FMU not found: {path}")
-    plant = open_plant(path, sc.interface, interface_type="auto")
+    plant = open_plant(path, sc.interface_path(), interface_type="auto")
     # the guessed interface looks at names only (a dynamic plant has outputs named v, omega),
     # so the command roles must also be FMU inputs
     inputs_ok = all(plant.variable(m.name).causality == "input" for m in plant.interface.inputs)

@@ -153,7 +153,7 @@ def test_checker_reads_local_and_relative_imports(tmp_path, source, expected):
 
 
 #: Import name -> distribution in pyproject.toml, where they differ.
-_DIST_OF = {"distributed": "dask"}
+_DIST_OF = {"distributed": "dask", "tomli_w": "tomli-w"}
 
 
 def _third_party_imports() -> set[str]:

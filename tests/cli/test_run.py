@@ -64,7 +64,7 @@ def _bad(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
         "lacks variable": (["--interface", str(iface)], "lacks variable 'chassis.x'"),
         "k <= alpha1": (["--k", "0.2", "--alpha1", "0.25"], "k must exceed alpha1"),
         "malformed scenario": ([str(malformed)], "malformed scenario"),
-        "unknown key": ([str(wrong_key)], "unknown key(s) stop_tme"),
+        "unknown key": ([str(wrong_key)], "unknown key 'stop_tme' (did you mean 'stop_time'?)"),
         "zero step": (["--step", "0"], "'step' must be a positive number"),
         "closed loop as plant": (["--plant", str(REPO / "fmus" / "KinematicClosedLoop_CS3.fmu")],
                                  "has no input variables, so no controller can drive it"),

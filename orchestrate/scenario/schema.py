@@ -1,0 +1,217 @@
+"""The scenario schema: every key a scenario may hold, its type and its range.
+
+    check_top_level({"stop_tme": 3.0}, "run.toml")
+    # ScenarioError: run.toml: unknown key 'stop_tme' (did you mean 'stop_time'?)
+
+One table, :data:`TOP_LEVEL`, names each top-level key with the rule its value must satisfy;
+:func:`check_top_level` applies it to a parsed TOML table (unknown keys are refused with the
+closest known key), and :class:`~orchestrate.scenario.scenario.Scenario` applies the same rules
+to its fields, so a scenario built by a script and one read from a file are checked alike.
+
+Types are strict: a boolean is not a number (TOML's ``true`` is not ``1``), a number is not a
+boolean, a string is not a number. Ranges: times are positive and finite; the run may record at
+most :data:`MAX_ROWS` rows (``stop_time / step``), so a tiny step is refused before any memory is
+allocated; a file is read only up to :data:`MAX_SCENARIO_BYTES`.
+
+The ``[controller]`` table is checked for types here (``type`` a string, ``compiled``,
+``emf_feedforward`` and ``anti_windup`` booleans, ``phase0`` a number or ``"aligned"``, ``ka`` and ``ki``
+numbers or lists of numbers, ``model`` a table of numbers,
+every other value a finite number); which gain names a controller type knows is its own
+business (:func:`orchestrate.scenario.registry.make_controller` refuses an unknown one, again with
+the closest known name).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping
+
+from orchestrate.errors import WmrCosimError, unknown_key_message
+
+__all__ = ["ScenarioError", "ScenarioTypeError", "MAX_SCENARIO_BYTES", "MAX_ROWS", "MAX_NAME_BYTES", "TOP_LEVEL",
+           "is_number", "check_top_level", "check_controller", "check_value"]
+
+#: A scenario file larger than this is refused before it is parsed (a scenario is a few hundred bytes).
+MAX_SCENARIO_BYTES = 1 << 20
+#: Most rows a run may record (``stop_time / step + 1``): 10 million rows of 13 float64 columns ~ 1 GB.
+MAX_ROWS = 10_000_000
+#: Longest file or folder name (one path component, in bytes) of the file systems Linux uses (NAME_MAX).
+MAX_NAME_BYTES = 255
+
+_CHOICES = {
+    "mode": ("sampled", "continuous"),
+    "integrator": ("rk4", "dop853"),
+    "engine": ("python", "compiled"),
+    "loop": ("auto", "python", "native"),
+}
+
+
+class ScenarioError(WmrCosimError, ValueError):
+    """A scenario file or option is malformed."""
+
+
+class ScenarioTypeError(ScenarioError, TypeError):
+    """A scenario value of the wrong type (a boolean where a number belongs, a string for a pose, ...)."""
+
+
+def is_number(v: Any) -> bool:
+    """``v`` is a finite int or float and not a boolean (``True`` is an ``int`` in Python, not in a scenario)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _shown(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _type_error(name: str, what: str, v: Any) -> ScenarioTypeError:
+    return ScenarioTypeError(f"'{name}' must be {what}, got {_shown(v)}")
+
+
+def _positive_seconds(name: str, v: Any) -> Any:
+    if not is_number(v):
+        raise _type_error(name, "a positive number of seconds", v)
+    if v <= 0:
+        raise ScenarioError(f"'{name}' must be a positive number of seconds, got {v!r}")
+    return v
+
+
+def _pose(name: str, v: Any) -> Any:
+    if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(is_number(p) for p in v):
+        raise _type_error(name, "three finite numbers [x, y, theta]", v)
+    return tuple(v)
+
+
+def _path(name: str, v: Any) -> Any:
+    if not isinstance(v, str):
+        raise _type_error(name, "a path (a string)", v)
+    if not v.strip():
+        raise ScenarioError(f"'{name}' is an empty path")
+    if "\x00" in v:
+        raise ScenarioError(f"'{name}' has a NUL character")
+    long = next((part for part in v.replace("\\", "/").split("/") if len(part.encode("utf-8", "replace")) > MAX_NAME_BYTES), None)
+    if long is not None:
+        raise ScenarioError(f"'{name}' has a file name of {len(long.encode('utf-8', 'replace'))} bytes "
+                            f"(at most {MAX_NAME_BYTES}): {long[:40]}...")
+    return v
+
+
+def _optional_path(name: str, v: Any) -> Any:
+    return None if v is None else _path(name, v)
+
+
+def _choice(name: str, v: Any) -> Any:
+    options = _CHOICES[name]
+    if not isinstance(v, str) or v not in options:
+        raise ScenarioError(f"'{name}' must be {' or '.join(options)}, got {_shown(v)}")
+    return v
+
+
+def _boolean(name: str, v: Any) -> Any:
+    if not isinstance(v, bool):
+        raise _type_error(name, "true or false", v)
+    return v
+
+
+def _start_values(name: str, v: Any) -> Any:
+    if not isinstance(v, Mapping):
+        raise _type_error(name, "a table of FMU variable names and numbers ([start_values] x = 1.0)", v)
+    for key, value in v.items():
+        if not is_number(value):
+            raise _type_error(f"{name}.{key}", "a finite number (the variable's start value)", value)
+    return dict(v)
+
+
+def _controller(name: str, v: Any) -> Any:
+    if not isinstance(v, Mapping):
+        raise _type_error(name, "a table ([controller] type = \"dixon\" ...)", v)
+    check_controller(v)
+    return dict(v)
+
+
+#: Top-level scenario keys -> rule ``(name, value) -> value`` (raises :class:`ScenarioError`).
+TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
+    "plant": _path,
+    "interface": _optional_path,
+    "initial": _pose,
+    "setpoint": _pose,
+    "stop_time": _positive_seconds,
+    "step": _positive_seconds,
+    "mode": _choice,
+    "integrator": _choice,
+    "engine": _choice,
+    "loop": _choice,
+    "out": _path,
+    "animate": _boolean,
+    "controller": _controller,
+    "start_values": _start_values,
+}
+
+
+def check_value(name: str, value: Any) -> Any:
+    """``value`` checked by the rule of the top-level key ``name`` (poses become tuples)."""
+    return TOP_LEVEL[name](name, value)
+
+
+def check_rows(stop_time: float, step: float) -> None:
+    """Refuse a step larger than the run or a run of more than :data:`MAX_ROWS` rows."""
+    if step > stop_time:
+        raise ScenarioError(f"step {step} s exceeds stop_time {stop_time} s")
+    rows = stop_time / step + 1
+    if rows > MAX_ROWS:
+        raise ScenarioError(f"stop_time / step = {stop_time:g} / {step:g} s asks for {rows:.3g} rows "
+                            f"(at most {MAX_ROWS:g}): a larger step or a shorter run")
+
+
+def check_top_level(data: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """The top-level table ``data`` of a scenario file with every key checked (poses as tuples).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML table.
+    where : str
+        What to name in a message (the file).
+
+    Returns
+    -------
+    dict
+        The same keys, each value checked by its rule in :data:`TOP_LEVEL`.
+
+    Raises
+    ------
+    ScenarioError
+        ``<where>: <cause>`` for an unknown key (with the closest known key), a wrong type or a
+        value out of range.
+    """
+    out = {}
+    for key, value in data.items():
+        if key not in TOP_LEVEL:
+            raise ScenarioError(f"{where}: {unknown_key_message(key, TOP_LEVEL)}")
+        try:
+            out[key] = check_value(key, value)
+        except ScenarioError as exc:
+            raise type(exc)(f"{where}: {exc}") from None
+    return out
+
+
+def check_controller(table: Mapping[str, Any]) -> None:
+    """Check the types of a ``[controller]`` table's values (see the module docstring)."""
+    for key, value in table.items():
+        name = f"controller.{key}"
+        if key == "type":
+            if not isinstance(value, str) or not value:
+                raise _type_error(name, "a controller name (a string)", value)
+        elif key in ("compiled", "emf_feedforward", "anti_windup"):
+            _boolean(name, value)
+        elif key == "phase0":
+            if not (is_number(value) or value == "aligned"):
+                raise _type_error(name, "a finite angle in rad or \"aligned\"", value)
+        elif key in ("ka", "ki"):
+            if not (is_number(value) or isinstance(value, (list, tuple)) and value and all(is_number(x) for x in value)):
+                raise _type_error(name, "finite numbers ([KA1, KA2])", value)
+        elif key == "model":
+            if not isinstance(value, Mapping) or not all(is_number(x) for x in value.values()):
+                raise _type_error(name, "a table of model parameters and finite numbers", value)
+        elif not is_number(value):
+            raise _type_error(name, "a finite number", value)
