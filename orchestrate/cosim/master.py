@@ -21,6 +21,12 @@ Modes
 Every signal is recorded at every communication point into a buffer allocated once.
 On any failure (FMI error status, NaN/Inf, solver failure, Ctrl-C) the rows computed
 so far are kept: :class:`SimulationError` is raised with ``err.result`` holding them.
+A run that makes no progress ends too: the DOP853 solver may take at most
+:data:`MAX_SOLVER_STEPS` internal steps per communication step (a smooth closed loop takes
+1-10; a stiff or exploding one, e.g. ``k = 1e12``, would need ~1e12), so such a run stops
+within seconds with :class:`NoProgressError`. A failure that looks like divergence (a math
+error, NaN/Inf, an FMI error status, no progress) is reported with the likely cause: the
+controller's gains and the step.
 ``simulate`` returns a result and does nothing else: writing it to disk (also on failure)
 is :func:`orchestrate.scenario.run.run_scenario`'s job.
 """
@@ -32,19 +38,23 @@ from dataclasses import dataclass
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
 from scipy.integrate import DOP853
 
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
+
 from orchestrate.results.result import SimulationResult
 
-__all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
-           "MODES", "LOOPS"]
+__all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError",
+           "NoProgressError", "failure_message", "simulate", "MODES", "LOOPS", "MAX_SOLVER_STEPS"]
 
 MODES = ("sampled", "continuous")
 LOOPS = ("auto", "python", "native")
 POSE_ROLES = ("x", "y", "theta")
+#: Most internal DOP853 steps per communication step before a run is ended as making no progress.
+MAX_SOLVER_STEPS = 5000
 
 
 class ControllerBlock(Protocol):
@@ -79,6 +89,56 @@ class SimulationConfigError(WmrCosimError, ValueError):
 
 class SolverError(WmrCosimError, ArithmeticError):
     """The ODE solver of a Model Exchange plant failed (inside a run: reported as :class:`SimulationError`)."""
+
+
+class NoProgressError(SolverError):
+    """The ODE solver took :data:`MAX_SOLVER_STEPS` steps without reaching the next communication point."""
+
+
+def _no_progress(solver, target: float) -> NoProgressError:
+    return NoProgressError(f"no progress: the ODE solver took {MAX_SOLVER_STEPS} steps (the last {solver.step_size:.3g} s) "
+                           f"without reaching t = {target:.6g} s from t = {solver.t:.6g} s")
+
+
+def failure_message(exc: BaseException, gains: Any, step: float, t: float) -> str:
+    """The one-line message of a run failure; for one that looks like divergence, with the gains and step.
+
+    A math error of the law (``math domain error``, ``math range error``, a division by zero),
+    NaN/Inf, a solver failure or no progress (:class:`SolverError`), or an FMI error status of
+    the plant's ``doStep`` is what a closed loop that is too stiff for its step, or unstable,
+    produces; the message then names the likely cause.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What ended the run.
+    gains : dataclass instance or None
+        The controller's gains (e.g. :class:`~orchestrate.controllers.dixon.gains.DixonGains`);
+        its numeric fields are named in the message.
+    step : float
+        The communication step h [s].
+    t : float
+        The time of the last row recorded [s].
+
+    Returns
+    -------
+    str
+        ``exc``'s first line, or ``the closed loop diverged or stalled after t = ... (<first line>);
+        likely cause: the gains (k=..., ...) ... for the step h = ... s ...``.
+    """
+    msg = first_line(exc)
+    math_error = isinstance(exc, ArithmeticError) or (isinstance(exc, ValueError) and msg.startswith("math "))
+    step_failed = isinstance(exc, FMICallException) and "dostep" in msg.lower()
+    if not (math_error or step_failed):
+        return msg
+    if gains is not None and hasattr(gains, "__dataclass_fields__"):
+        values = {k: getattr(gains, k) for k in gains.__dataclass_fields__}
+        named = "gains (" + ", ".join(f"{k}={v:.3g}" for k, v in values.items()
+                                      if isinstance(v, (int, float)) and not isinstance(v, bool)) + ")"
+    else:
+        named = "controller's gains"
+    return (f"the closed loop diverged or stalled after t = {t:.6g} s ({msg}); likely cause: the {named} "
+            f"are too large or badly conditioned for the step h = {step:g} s: try smaller gains or a smaller step")
 
 
 @dataclass
@@ -224,7 +284,7 @@ def simulate(
         raise SimulationInterrupted(f"interrupted at t = {t:.6g} s; {done.n} rows kept",
                                     finish(f"interrupted at t = {t:.6g} s")) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
-        msg = first_line(exc)
+        msg = failure_message(exc, getattr(controller, "gains", None), step, data[done.n - 1, 0] if done.n else 0.0)
         raise SimulationError(msg, finish(f"failed: {msg}")) from exc
     finally:
         done.close()
@@ -324,8 +384,13 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
 
 def _dop853_step(fun, t, x, h, rtol, atol):
     solver = DOP853(fun, t, x, t + h, rtol=rtol, atol=atol)
-    while solver.status == "running":
+    for _ in range(MAX_SOLVER_STEPS):
+        if solver.status != "running":
+            break
         solver.step()
+    else:
+        if solver.status == "running":
+            raise _no_progress(solver, t + h)
     if solver.status != "finished":
         raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {solver.status}")
     return solver.y
@@ -386,8 +451,12 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     done.row_done(0, 0.0)
     solver = DOP853(rhs, 0.0, np.concatenate([x0, xc0]), n_steps * h, rtol=rtol, atol=atol)
     i = 1
+    taken = 0                                   # solver steps since the last communication point
     while i <= n_steps:
+        if taken == MAX_SOLVER_STEPS:
+            raise _no_progress(solver, i * h)
         msg = solver.step()
+        taken += 1
         if solver.status == "failed":
             raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
         if not np.all(np.isfinite(solver.y)):
@@ -398,3 +467,4 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
             record(i, t, solver.y if t == solver.t else dense(t))
             done.row_done(i, t)
             i += 1
+            taken = 0

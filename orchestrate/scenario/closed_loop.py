@@ -17,9 +17,10 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
 from scipy.integrate import solve_ivp
 
-from orchestrate.errors import WmrCosimError
+from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
 from orchestrate.cosim.record import NonFiniteError
@@ -130,16 +131,19 @@ def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path |
                 plant.outputs_at(grid[i], sol.y[:, i], no_u, out=data[i, 1:])
             if not sol.success:
                 status = f"failed: {sol.message}"
-        elif native_support(plant, None) is None:   # the same doStep/GetFloat64 loop in C, bit-identical
+        else:
             try:
-                run_fixed_inputs(plant, data, h, n)
+                if native_support(plant, None) is None:   # the same doStep/GetFloat64 loop in C, bit-identical
+                    run_fixed_inputs(plant, data, h, n)
+                else:
+                    plant.outputs(out=data[0, 1:])
+                    for i in range(n):
+                        plant.do_step(grid[i], h, no_u)
+                        plant.outputs(out=data[i + 1, 1:])
             except NonFiniteError:
                 pass   # it stops at the first non-finite row, like the rows the caller checks for
-        else:
-            plant.outputs(out=data[0, 1:])
-            for i in range(n):
-                plant.do_step(grid[i], h, no_u)
-                plant.outputs(out=data[i + 1, 1:])
+            except FMICallException as exc:   # an FMI error status (e.g. the FMU's RK4 overflowed): rows so far kept
+                status = f"failed: {first_line(exc)}"
     finally:
         plant.close()
     meta = {"plant": str(path), "toolchain": f"Modelica closed loop {variant}", "start_values": sv,

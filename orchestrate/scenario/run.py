@@ -12,7 +12,8 @@ from typing import Callable
 
 import numpy as np
 
-from orchestrate.cosim.master import SimulationError, simulate
+from orchestrate.cosim.master import SimulationError, failure_message, simulate
+from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
 from orchestrate.results.plots import animate
 from orchestrate.results.result import SimulationResult
@@ -105,10 +106,14 @@ def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
                  "gains": {k: float(v) for k, v in asdict(gains).items()},
                  "plant": str(closed_loop_fmu_path("CS3"))}
     bad = ~np.all(np.isfinite(res.data), axis=1)
-    if bad.any():
-        first = int(np.argmax(bad))
-        res = SimulationResult(res.names, res.data[:first], res.meta, f"failed: non-finite values at t = {res.data[first, 0]:.6g} s")
+    if bad.any() or res.status != "completed":
+        first = int(np.argmax(bad)) if bad.any() else len(res)
+        cause = res.status.removeprefix("failed: ") if res.status != "completed" else \
+            f"non-finite values at t = {res.data[first, 0]:.6g} s"
+        # an FMI error status of the closed loop's doStep or a NaN: both what a diverging loop gives
+        msg = failure_message(NonFiniteError(cause), gains, sc.step, float(res.data[first - 1, 0]) if first else 0.0)
+        res = SimulationResult(res.names, res.data[:first], res.meta, f"failed: {msg}")
         res.save(out, plots=plots)
-        raise SimulationError(res.status[len("failed: "):], res)
+        raise SimulationError(msg, res)
     res.save(out, plots=plots)
     return res
