@@ -27,8 +27,10 @@ e.g. ``--out`` on a read-only disk) is converted there, at the command's boundar
 from __future__ import annotations
 
 import argparse
+import contextvars
 import difflib
 import functools
+import re
 import sys
 import traceback
 from typing import Callable, Iterable, Sequence, TypeVar
@@ -37,6 +39,7 @@ __all__ = [
     "WmrCosimError",
     "Interrupted",
     "UsageError",
+    "ArgumentParser",
     "ParameterTypeError",
     "FileAccessError",
     "BUG_HINT",
@@ -89,6 +92,27 @@ class FileAccessError(WmrCosimError, OSError):
         if exc.filename is None:
             return cls(*exc.args)
         return cls(exc.errno, exc.strerror, exc.filename, None, exc.filename2)
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """The ``argparse`` parser of every ``wmr-cosim`` command.
+
+    Two differences from :class:`argparse.ArgumentParser`: a usage error is one line,
+    ``<prog>: error: <message> (see <prog> --help)``, exit code 2, instead of the whole usage
+    text; and a negative number in exponent form (``--delta-min -1e-3``, ``--initial -1 -2e-1 0``)
+    is read as a value, not as an unknown option (argparse's own pattern knows only ``-1`` and
+    ``-1.5``). Subparsers made by :meth:`add_subparsers` are of this class too.
+    """
+
+    _NEGATIVE_NUMBER = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$|^-inf(?:inity)?$", re.IGNORECASE)
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self._NEGATIVE_NUMBER   # the attribute argparse consults
+
+    def error(self, message: str):
+        """Print the one-line usage error and exit with code 2."""
+        self.exit(2, f"{self.prog}: error: {first_line(ValueError(message))} (see {self.prog} --help)\n")
 
 
 def first_line(exc: BaseException, default: str | None = None) -> str:
@@ -161,7 +185,11 @@ def report_exception(exc: BaseException) -> int:
     return 1
 
 
-def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
+#: Whether the command being run shows tracebacks (``--debug``); nested :func:`run_command` calls inherit it.
+_DEBUG: contextvars.ContextVar[bool] = contextvars.ContextVar("wmr_cosim_debug", default=False)
+
+
+def run_command(command: Callable[[], int], *, debug: bool | None = None) -> int:
     """``command()``, or the exit code :func:`report_exception` gives for what it raised.
 
     The one place where a ``wmr-cosim`` command's exception becomes an exit code. An ``OSError``
@@ -172,14 +200,18 @@ def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
     ----------
     command : callable
         The command's body, returning its exit code.
-    debug : bool
+    debug : bool or None
         Re-raise every ``Exception`` (``--debug``: show the traceback); Ctrl-C still exits with 130.
+        ``None``: as the enclosing :func:`run_command` (so a subcommand's own handler, e.g. one
+        made by :func:`reports_errors`, follows ``wmr-cosim --debug``), else ``False``.
 
     Returns
     -------
     int
         The exit code.
     """
+    debug = _DEBUG.get() if debug is None else debug
+    token = _DEBUG.set(debug)
     try:
         return command()
     except (Exception, KeyboardInterrupt) as exc:
@@ -188,6 +220,8 @@ def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
         if isinstance(exc, OSError) and not isinstance(exc, WmrCosimError):
             exc = FileAccessError.from_os_error(exc)
         return report_exception(exc)
+    finally:
+        _DEBUG.reset(token)
 
 
 _Entry = TypeVar("_Entry", bound=Callable[..., int])

@@ -11,7 +11,10 @@ The CLI stays thin: it parses, builds what a script would build, and calls the f
 script calls. A subcommand's module is imported only when that subcommand runs. Every subcommand
 reports through :func:`orchestrate.errors.run_command`: a ``WmrCosimError`` (bad input) is one
 line ``wmr-cosim: error: <cause>``, exit code 2; Ctrl-C exits with 130; anything else is a bug: the
-traceback and a line asking to report it, exit code 1. ``--debug`` re-raises instead.
+traceback and a line asking to report it, exit code 1. ``--debug``, before or after any
+subcommand (``wmr-cosim --debug run`` or ``wmr-cosim run ... --debug``), re-raises instead. Every
+parser is :class:`orchestrate.errors.ArgumentParser`: a usage error is one line, and
+``--delta-min -1e-3`` reads the negative number.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import sys
 import warnings
 from typing import Sequence
 
-from orchestrate.errors import run_command
+from orchestrate.errors import ArgumentParser, run_command
 
 __all__ = ["main"]
 
@@ -55,8 +58,8 @@ _TOOLCHAIN = ("orchestrate.cli.compare_toolchain", "cli_compare_toolchain")
 
 def _parser(command: str | None) -> argparse.ArgumentParser:
     """The top-level parser; only ``command``'s module is imported to add its options."""
-    p = argparse.ArgumentParser(prog="wmr-cosim", description="Dixon-Jiang-Dawson WMR setpoint regulation on plant FMUs.")
-    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p = ArgumentParser(prog="wmr-cosim", description="Dixon-Jiang-Dawson WMR setpoint regulation on plant FMUs.")
+    p.add_argument("--debug", action="store_true", help="show tracebacks (also accepted after the subcommand)")
     sub = p.add_subparsers(dest="command", required=True)
     for name, (module, help_) in _PARSED.items():
         sp = sub.add_parser(name, help=help_)
@@ -67,16 +70,27 @@ def _parser(command: str | None) -> argparse.ArgumentParser:
     return p
 
 
+def _take_debug(argv: list[str]) -> tuple[list[str], bool]:
+    """``argv`` without its ``--debug`` flags (anywhere before a ``--``), and whether there was one."""
+    end = argv.index("--") if "--" in argv else len(argv)
+    kept = [a for a in argv[:end] if a != "--debug"] + argv[end:]
+    return kept, len(kept) != len(argv)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """``wmr-cosim``: run the subcommand ``argv`` names; return its exit code (see the module docstring)."""
+    argv, debug = _take_debug(list(sys.argv[1:] if argv is None else argv))
     if argv[:1] == ["compare"] and "--toolchain" in argv:
         module, func = _TOOLCHAIN
-        return run_command(lambda: getattr(importlib.import_module(module), func)(argv[1:]))
+        return run_command(lambda: getattr(importlib.import_module(module), func)(argv[1:]), debug=debug)
     if argv[:1] and argv[0] in _DELEGATED:
         module, func, _ = _DELEGATED[argv[0]]
-        return run_command(lambda: getattr(importlib.import_module(module), func)(argv[1:]))
+        return run_command(lambda: getattr(importlib.import_module(module), func)(argv[1:]), debug=debug)
     command = next((a for a in argv if not a.startswith("-")), None)
-    args = _parser(command).parse_args(argv)
+    try:
+        args = _parser(command).parse_args(argv)
+    except SystemExit as exc:      # --help (0) or a usage error (2, one line already printed)
+        return 0 if exc.code in (0, None) else 2
 
     def body() -> int:
         handler = importlib.import_module(_PARSED[args.command][0]).command
@@ -85,4 +99,4 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.showwarning = lambda message, *a, **k: print(f"wmr-cosim: warning: {message}", file=sys.stderr)
             return handler(args)
 
-    return run_command(body, debug=args.debug)
+    return run_command(body, debug=debug)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import benchmark_controllers, CONTROLLER_TYPES, load_benchmark_scenarios
 
 
@@ -14,7 +13,7 @@ from orchestrate.studies.benchmark_controllers import benchmark_controllers, CON
 def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim benchmark-controllers``: 0 done, 2 bad input (one line on stderr)."""
 
-    p = argparse.ArgumentParser(prog="wmr-cosim benchmark-controllers",
+    p = ArgumentParser(prog="wmr-cosim benchmark-controllers",
                                 description="Run Dixon's regulator and the baselines on the same scenarios; "
                                             "write benchmark.csv, benchmark.md and overlay plots.")
     p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, parse_args, reports_errors
 from orchestrate.results.compare import _interface_mapping, _load_result, _parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
 from orchestrate.results.reference_io import read_reference
 
@@ -15,7 +14,7 @@ from orchestrate.results.reference_io import read_reference
 def cli_compare(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim compare RESULT REFERENCE ...``: 0 all signals pass, 1 some fail, 2 bad input."""
 
-    p = argparse.ArgumentParser(prog="wmr-cosim compare",
+    p = ArgumentParser(prog="wmr-cosim compare",
                                 description="Check a result against a reference (cross-check CSV or MAT v4) inside a tube.")
     p.add_argument("result", type=Path, help="result.csv written by wmr-cosim run (or a .csv/.mat reference-format file)")
     p.add_argument("reference", type=Path, help="reference: FMI cross-check CSV or Dymola/OpenModelica .mat")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrate.errors import parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, parse_args, reports_errors
 from orchestrate.studies.cascade_compare import compare_cascades
 
 
@@ -13,9 +13,8 @@ def cli_compare_cascades(argv: list[str] | None = None) -> int:
     """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR]``:
     the PI current cascade against the voltage-level backstepping law on the motor-driven plant
     (default scenario's poses and gains). 0 done, 2 bad input (one line on stderr)."""
-    import argparse
-
-    p = argparse.ArgumentParser(prog="wmr-cosim compare-cascades",
+    
+    p = ArgumentParser(prog="wmr-cosim compare-cascades",
                                 description="PI current cascade vs voltage-level backstepping on MotorDriven: "
                                             "settling time, peak voltage and current, energy drawn")
     p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default 30)")

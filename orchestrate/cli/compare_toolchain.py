@@ -8,23 +8,16 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cosim.master import SimulationError
-from orchestrate.errors import Interrupted, first_line, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, Interrupted, first_line, parse_args, reports_errors
 from orchestrate.scenario.closed_loop import VARIANTS
 from orchestrate.studies.toolchain import compare_toolchain, DEFAULT_ABS_TOL, DEFAULT_REL_TOL
-
-
-class _OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line on stderr (exit code 2)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 @reports_errors
 def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim compare --toolchain [SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
 
-    p = _OneLineParser(
+    p = ArgumentParser(
         prog="wmr-cosim compare --toolchain",
         description="Run a scenario in the Python co-simulation and as the Modelica closed-loop FMU "
                     "(WMR.Examples.KinematicClosedLoop) and check every signal inside a tube.")

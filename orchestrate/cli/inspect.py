@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, parse_args, reports_errors
 from orchestrate.plant.inspect_fmu import format_report, inspect_fmu
 
 
@@ -15,7 +14,7 @@ from orchestrate.plant.inspect_fmu import format_report, inspect_fmu
 def cli_inspect(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim inspect FMU [--interface TOML] [--json]``: 0 usable as some plant kind, 1 not, 2 bad input."""
 
-    p = argparse.ArgumentParser(prog="wmr-cosim inspect", description="Show an FMU's variables and how to map it to a plant kind.")
+    p = ArgumentParser(prog="wmr-cosim inspect", description="Show an FMU's variables and how to map it to a plant kind.")
     p.add_argument("fmu", type=Path, help="plant FMU (or a modelDescription.xml)")
     p.add_argument("--interface", help="interface TOML to check (default: <fmu stem>.toml beside the FMU, else the project's names)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, parse_args, reports_errors
 from orchestrate.studies.motor_analysis import run_motor_analysis
 
 
@@ -14,7 +13,7 @@ from orchestrate.studies.motor_analysis import run_motor_analysis
 def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim motor-analysis [--plant FMU] [--out DIR] ...``: 0 on success, 2 on bad input."""
 
-    p = argparse.ArgumentParser(prog="wmr-cosim motor-analysis",
+    p = ArgumentParser(prog="wmr-cosim motor-analysis",
                                 description="Linear analysis of the motor-driven plant and design of the PI current loop.")
     p.add_argument("--plant", type=Path, default=None, help="MotorDriven FMU (default: the project's fmus/MotorDriven_ME3.fmu)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import Interrupted, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, Interrupted, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.sweep import DEFAULT_STEP, sweep
 
@@ -15,7 +14,7 @@ from orchestrate.studies.sweep import DEFAULT_STEP, sweep
 def cli_sweep(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 interrupted."""
 
-    p = argparse.ArgumentParser(prog="wmr-cosim sweep",
+    p = ArgumentParser(prog="wmr-cosim sweep",
                                 description="Monte-Carlo sweep of random initial poses, run in parallel; "
                                             "writes runs/, runs.csv, sweep.json and plots.")
     p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")

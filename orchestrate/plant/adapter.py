@@ -70,7 +70,17 @@ class Plant:
             md = read_model_description(str(self.path), validate=False)
         except Exception as exc:  # fmpy raises bare Exceptions for broken archives
             msg = first_line(exc)
+            if isinstance(exc, KeyError):   # fmpy looks up value references by number while it reads
+                msg = (f"modelDescription.xml refers to value reference {exc.args[0]!r}, which no variable has "
+                       f"(a duplicate or missing valueReference?)")
             raise PlantError(f"not a readable FMU: {self.path}: {msg}") from None
+        if md.fmiVersion.startswith("3"):     # FMI 3 value references are unique (FMI 2 allows aliases)
+            owner: dict[int, str] = {}
+            for v in md.modelVariables:
+                if v.valueReference in owner:
+                    raise PlantError(f"not a readable FMU: {self.path}: variables '{owner[v.valueReference]}' and "
+                                     f"'{v.name}' share value reference {v.valueReference} (FMI 3 needs unique ones)")
+                owner[v.valueReference] = v.name
         self.model_description = md
         self.fmi_version = md.fmiVersion
         self.kind = self._choose_kind(md, interface_type)

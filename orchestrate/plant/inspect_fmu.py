@@ -30,7 +30,7 @@ from typing import Sequence
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
                                          ROLE_UNIT, UNIT_SCALE)
-from orchestrate.plant.safety import check_fmu_archive, FMUSafetyError
+from orchestrate.plant.safety import check_fmu_archive, check_no_dtd, FMUSafetyError
 from orchestrate.units import UNITS
 
 __all__ = [
@@ -183,8 +183,7 @@ def _read(path: Path):
     if not path.is_file():
         raise InspectError(f"file not found: {path}")
     if path.suffix.lower() == ".xml":
-        if b"<!ENTITY" in path.read_bytes():
-            raise InspectError(f"{path}: declares XML entities")
+        check_no_dtd(path.read_bytes(), path, path.name)
     else:
         if not zipfile.is_zipfile(path):
             raise InspectError(f"not an FMU (not a zip archive): {path}")

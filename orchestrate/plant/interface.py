@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Mapping
 
 from orchestrate.errors import WmrCosimError
+from orchestrate.textfile import read_text_file
 from orchestrate.units import ROLE_UNIT, UNIT_SCALE
 
 __all__ = [
@@ -142,10 +143,9 @@ def interface_from_dict(data: Mapping[str, object], where: str = "interface") ->
 def load_interface(path: str | Path) -> PlantInterface:
     """Read an interface TOML file (see the module docstring for the format)."""
     path = Path(path)
+    text = read_text_file(path, "interface", InterfaceError)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InterfaceError(f"interface file not found: {path}") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InterfaceError(f"{path}: malformed TOML: {exc}") from None
     return interface_from_dict(data, str(path))

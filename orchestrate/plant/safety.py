@@ -12,7 +12,9 @@ directory and ``modelDescription.xml`` alone, an archive that
   component, a symbolic link or another non-regular file;
 * unpacks to more than ``max_unpacked_bytes`` in total, or has an entry larger than
   1 MiB that is compressed more than ``max_compression_ratio`` : 1;
-* lacks ``modelDescription.xml`` at its root, declares XML entities or a DTD in it,
+* lacks ``modelDescription.xml`` at its root, declares XML entities or a DTD in it
+  (decided by parsing it, in whatever encoding its XML declaration or byte-order mark names,
+  e.g. UTF-16: :func:`check_no_dtd`),
   has an FMI version other than 2.0 / 3.x, or no Model Exchange / Co-Simulation
   interface (the one asked for by ``interface_type``);
 * lacks the shared library for this machine: ``binaries/<platform_tuple>/<id>.so``
@@ -28,6 +30,7 @@ import re
 import stat
 import zipfile
 import xml.etree.ElementTree as ET
+from xml.parsers import expat
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
@@ -39,6 +42,7 @@ __all__ = [
     "FMUSafetyError",
     "ArchiveInfo",
     "check_fmu_archive",
+    "check_no_dtd",
     "MAX_UNPACKED_BYTES",
     "MAX_COMPRESSION_RATIO",
 ]
@@ -131,6 +135,43 @@ def _check_entries(path: Path, infos: list[zipfile.ZipInfo], max_unpacked_bytes:
     return total
 
 
+def check_no_dtd(data: bytes, path: str | Path, name: str = "modelDescription.xml") -> None:
+    """Refuse an XML document that declares a DTD or an entity, decided by parsing it.
+
+    An FMU's model description needs neither (FMI 2.0 and 3.0 define no DTD), and entities are
+    how XML "billion laughs" bombs and external-file reads work. The document is parsed by
+    expat, which reads the encoding from the byte-order mark or the XML declaration, so a
+    UTF-16 (or UTF-32, ...) document is checked like a UTF-8 one; a byte search for
+    ``<!DOCTYPE`` would miss it.
+
+    Parameters
+    ----------
+    data : bytes
+        The document as stored.
+    path : str or Path
+        The file to name in a message (the FMU or the XML file).
+    name : str
+        What the document is called in a message.
+
+    Raises
+    ------
+    FMUSafetyError
+        The document has a ``<!DOCTYPE ...>`` (with or without entities) or an ``<!ENTITY ...>``,
+        or is not well-formed XML.
+    """
+    parser = expat.ParserCreate()
+
+    def refuse(*_args) -> None:       # an exception raised in a handler ends Parse and propagates
+        raise _fail(Path(path), f"{name} declares a DTD or XML entities (not allowed in an FMU)")
+
+    parser.StartDoctypeDeclHandler = refuse
+    parser.EntityDeclHandler = refuse
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        raise _fail(Path(path), f"{name} is not well-formed XML: {exc}") from None
+
+
 def _read_model_description(path: Path, zf: zipfile.ZipFile) -> ET.Element:
     """Root element and first-level children of modelDescription.xml (no entities allowed)."""
     try:
@@ -139,8 +180,7 @@ def _read_model_description(path: Path, zf: zipfile.ZipFile) -> ET.Element:
         raise _fail(path, "no modelDescription.xml at the archive root") from None
     except (zipfile.BadZipFile, OSError, EOFError, ValueError, NotImplementedError) as exc:
         raise _fail(path, f"modelDescription.xml cannot be read: {exc}") from None
-    if b"<!ENTITY" in data or b"<!DOCTYPE" in data:
-        raise _fail(path, "modelDescription.xml declares a DTD or XML entities (not allowed in an FMU)")
+    check_no_dtd(data, path)
     try:
         return ET.fromstring(data)
     except ET.ParseError as exc:

@@ -129,6 +129,9 @@ def reference_tube(ref_time: np.ndarray, ref_values: np.ndarray, rel_tol: float 
         raise CompareError(f"reference time and values must be 1-D of equal length, got {tr.shape} and {yr.shape}")
     if np.any(np.diff(tr) < 0):
         raise CompareError("reference time decreases")
+    if not tr[-1] > tr[0]:      # one sample (or one instant) spans no time: every result point would pass
+        raise CompareError(f"the reference has {tr.size} sample(s) spanning no time (t = {tr[0]:.6g} s); "
+                           f"a comparison needs a reference over a time interval")
     for name, tol in (("rel_tol", rel_tol), ("abs_tol", abs_tol), ("time_tol", time_tol)):
         if not (math.isfinite(tol) and tol >= 0):
             raise CompareError(f"{name} must be a finite number >= 0, got {tol!r}")

@@ -31,8 +31,6 @@ with absolute ``plant`` and ``interface`` paths and ``out = "."`` (the folder it
 
 from __future__ import annotations
 
-import os
-import stat
 import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import resources
@@ -41,11 +39,11 @@ from typing import Any
 
 import tomli_w
 
+from orchestrate.textfile import read_text_file
 from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, ScenarioTypeError, check_rows,
                                          check_top_level, check_value)
 
-__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR",
-           "read_scenario_text"]
+__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
 
 #: The project's FMU folder (``fmus/`` at the repository root).
 PROJECT_FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
@@ -149,52 +147,10 @@ def _from_dict(data: dict[str, Any], where: str, base_dir: str) -> Scenario:
     return sc
 
 
-def read_scenario_text(path: str | Path, what: str = "scenario") -> str:
-    """The text of a small TOML file, read only up to :data:`MAX_SCENARIO_BYTES` (one-line errors).
-
-    Parameters
-    ----------
-    path : str or Path
-        The file.
-    what : str
-        What to call it in a message (``scenario``, ``interface``).
-
-    Returns
-    -------
-    str
-        The file's text (UTF-8).
-
-    Raises
-    ------
-    ScenarioError
-        The file is missing, not a regular file (``/dev/zero``, a folder, a pipe), larger than
-        the bound, unreadable or not UTF-8 text.
-    """
-    path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            mode = os.fstat(fh.fileno()).st_mode
-            if not stat.S_ISREG(mode):
-                raise ScenarioError(f"{what} {path} is not a regular file")
-            data = fh.read(MAX_SCENARIO_BYTES + 1)
-    except FileNotFoundError:
-        raise ScenarioError(f"{what} file not found: {path}") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{what} {path} is not a regular file") from None
-    except OSError as exc:
-        raise ScenarioError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
-    if len(data) > MAX_SCENARIO_BYTES:
-        raise ScenarioError(f"{what} {path} is larger than {MAX_SCENARIO_BYTES} bytes (not a {what} file?)")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{what} {path} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file; a missing or malformed file raises :class:`ScenarioError` (one line)."""
     path = Path(path)
-    text = read_scenario_text(path)
+    text = read_text_file(path, "scenario", ScenarioError, MAX_SCENARIO_BYTES)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -459,8 +459,8 @@ def sweep(
     plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
     plant_path = ensure_project_fmu(plant_path)
     if not plant_path.is_file():
-
         raise PlantError(f"plant FMU not found: {plant_path}")
+    open_plant(plant_path).close()      # a file that is no usable FMU: one error before any run, not one per run
     tasks = make_tasks(n, seed, controller=controller, gains=gains, random_gains=random_gains, plant=plant_path,
                        setpoint=setpoint, pose_box=pose_box, step=step, stop_time=stop_time, compiled=compiled)
     out = Path(out_dir)
