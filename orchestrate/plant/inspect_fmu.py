@@ -20,12 +20,13 @@ the right dimension. It then proposes an interface TOML snippet (format: see
 
 from __future__ import annotations
 
-import json
 import re
 import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Sequence
+
+import tomli_w
 
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
@@ -391,15 +392,25 @@ def _assign(kind: str, match: KindMatch, variables: Sequence[VariableInfo]) -> d
     return chosen
 
 
+def _toml_string(text: str) -> str:
+    """``text`` as a TOML string, escaped by :mod:`tomli_w` (quotes, backslashes, control characters)."""
+    return tomli_w.dumps({"v": text}).removeprefix("v = ").rstrip("\n")
+
+
+def _comment(text: str) -> str:
+    """``text`` safe inside a TOML comment: control characters (a newline would end it) become ``?``."""
+    return re.sub(r"[\x00-\x1f\x7f]", "?", text)
+
+
 def _toml_value(s: Suggestion) -> str:
-    name = json.dumps(s.name, ensure_ascii=False)
-    return f"{{ name = {name}, unit = {json.dumps(s.unit)} }}" if s.unit else name
+    name = _toml_string(s.name)
+    return f"{{ name = {name}, unit = {_toml_string(s.unit)} }}" if s.unit else name
 
 
 def _toml(kind: str, chosen: dict[str, Suggestion | None], fmu_name: str) -> str:
     spec = PLANT_KINDS[kind]
-    lines = [f"# interface for {fmu_name}: suggested by wmr-cosim inspect; check every line before use",
-             f'plant = "{kind}"']
+    lines = [f"# interface for {_comment(fmu_name)}: suggested by wmr-cosim inspect; check every line before use",
+             tomli_w.dumps({"plant": kind}).rstrip("\n")]
     for section, roles in (("inputs", spec["inputs"]), ("outputs", spec["outputs"] + tuple(
             r for r in OPTIONAL_OUTPUTS if r not in spec["inputs"] + spec["outputs"]))):
         lines.append(f"[{section}]")
@@ -410,7 +421,7 @@ def _toml(kind: str, chosen: dict[str, Suggestion | None], fmu_name: str) -> str
             if s is None:
                 lines.append(f"# {role} = \"?\"   # no candidate found: name the FMU variable here")
             else:
-                note = "" if s.reason == "mapped" else f"   # {s.reason}"
+                note = "" if s.reason == "mapped" else f"   # {_comment(s.reason)}"
                 lines.append(f"{role} = {_toml_value(s)}{note}")
     return "\n".join(lines) + "\n"
 

@@ -9,19 +9,28 @@ kinematic law does not pay for python-control; ``tests/scenario`` checks every e
 from __future__ import annotations
 
 import importlib
+from dataclasses import fields
 from typing import Any, Callable
 
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.regulator import DixonRegulator, aligned_phase
+from orchestrate.errors import unknown_key_message
 from orchestrate.scenario.scenario import Scenario, ScenarioError
 
 __all__ = ["CONTROLLERS", "SAMPLED_DESIGNS", "make_controller", "controller_params"]
 
 
+#: The keys of a ``dixon`` controller table besides ``type``: the gains of (13)-(17) and ``compiled``.
+DIXON_KEYS = tuple(f.name for f in fields(DixonGains)) + ("compiled",)
+
+
 def _dixon(params: dict[str, Any], setpoint, plant=None, start_values=None):
     """``compiled = true``: the same law as a C kernel (bit-identical, ~5x cheaper per step)."""
+    unknown = sorted(set(params) - set(DIXON_KEYS))
+    if unknown:
+        raise ScenarioError(f"controller 'dixon': {unknown_key_message(unknown[0], DIXON_KEYS)}")
     params = dict(params)
     if params.pop("compiled", False):
         return CompiledDixonRegulator(DixonGains(**params), setpoint)

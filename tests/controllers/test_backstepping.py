@@ -213,7 +213,7 @@ def test_factory_reads_gains_ka_tau_max_and_model_overrides(rigid):
 
 
 @pytest.mark.parametrize("params, match", [
-    ({"kk": 1.0}, "unknown parameter.*kk"),
+    ({"kk": 1.0}, "unknown key 'kk'"),
     ({"ka": [1.0, -1.0]}, "ka must be"),
     ({"ka": "big"}, "ka must be"),
     ({"tau_max": 0.0}, "tau_max must be"),

@@ -89,7 +89,7 @@ def test_bad_gains_and_setpoints_raise_one_line_errors(name):
     for bad in (0.0, -1.0, math.nan, math.inf, True, "1"):
         with pytest.raises(GainError, match=gain):
             make_baseline(name, **{gain: bad})
-    with pytest.raises(GainError, match="unknown gain"):
+    with pytest.raises(GainError, match="unknown key"):
         make_baseline(name, not_a_gain=1.0)
     for sp in ((0.0, 0.0), (0.0, 0.0, math.nan), "abc", None):
         with pytest.raises(SetpointError):

@@ -200,7 +200,7 @@ def test_bad_parameters_raise_one_line_errors(built_fmus):
             make(GAINS, SETPOINT, rigid)
         with pytest.raises(CascadeError, match="needs the plant"):
             make(GAINS, SETPOINT, None)
-        with pytest.raises(CascadeError, match="unknown parameter"):
+        with pytest.raises(CascadeError, match="unknown key"):
             make(GAINS | {"kp": 1.0}, SETPOINT, open_plant(me3))
         with pytest.raises(CascadeError, match="v_max"):
             make(GAINS | {"v_max": -1.0}, SETPOINT, open_plant(me3))

@@ -236,3 +236,33 @@ def test_no_binaries_at_all(tmp_path):
     p = make_fmu(tmp_path / "src.fmu", {binary_path("3.0"): None, "sources/model.c": "int x;"})
     assert "has no binaries" in refused(p)
     assert check_fmu_archive(p, require_binary=False).binary is None
+
+
+def test_total_size_bound_is_on_the_sum_of_the_entries(tmp_path):
+    """Three entries of 700 bytes, each below a 1500-byte bound, 2100 bytes together: refused.
+    (A bound applied per entry would accept this archive.)"""
+    p = make_fmu(tmp_path / "many.fmu", {f"resources/part{i}.bin": bytes(range(100)) * 7 for i in range(3)})
+    assert "unpacks to more than 1500 bytes" in refused(p, max_unpacked_bytes=1500)
+    check_fmu_archive(p, max_unpacked_bytes=2500)
+
+
+def test_doctype_without_entities_is_refused(tmp_path):
+    xml = '<?xml version="1.0"?>\n<!DOCTYPE fmiModelDescription>\n' + md_xml().split("\n", 1)[1]
+    assert "DTD or XML entities" in refused(make_fmu(tmp_path / "doctype.fmu", {"modelDescription.xml": xml}))
+
+
+@pytest.mark.parametrize("codec", ["utf-16", "utf-16-be"])
+def test_entities_in_utf16_are_refused(tmp_path, codec):
+    """The check parses the XML (expat reads the encoding from the byte-order mark / declaration):
+    an entity in a UTF-16 document (little- or big-endian) is no `<!ENTITY` byte string, and is still refused."""
+    body = md_xml().split("\n", 1)[1].replace('modelName="Robot"', 'modelName="&a;"')
+    xml = '\ufeff<?xml version="1.0" encoding="UTF-16"?>\n<!DOCTYPE x [<!ENTITY a "Robot">]>\n' + body
+    data = xml.encode(codec) if codec != "utf-16" else xml[1:].encode(codec)   # "utf-16" writes its own BOM
+    assert b"<!ENTITY" not in data and b"<!DOCTYPE" not in data
+    assert "DTD or XML entities" in refused(make_fmu(tmp_path / "u16.fmu", {"modelDescription.xml": data}))
+
+
+def test_utf16_without_a_dtd_is_accepted(tmp_path):
+    xml = md_xml().replace('encoding="UTF-8"', 'encoding="UTF-16"').encode("utf-16")
+    info = check_fmu_archive(make_fmu(tmp_path / "u16ok.fmu", {"modelDescription.xml": xml}))
+    assert info.fmi_version == "3.0"

@@ -192,3 +192,39 @@ def test_cli_bad_input_exit_2(tmp_path, result_csv, capsys, args, cause):
     assert cause in err
     if cause:
         assert err.count("\n") == 1 and err.startswith("wmr-cosim: error:")
+
+
+def test_default_tolerance_is_one_percent_of_the_range():
+    """With the defaults (rel_tol = 1e-2: w = 0.02 for sin, range 2) an offset of 0.015 passes and one
+    of 0.03 fails near the extrema, where the 0.02 s time window widens the tube by ~1e-4 only.
+    A default twice as large (w = 0.04) would pass the 0.03 offset."""
+    assert compare_signals(T_REF, {"x": Y_REF + 0.015}, T_REF, {"x": Y_REF}).passed
+    s = compare_signals(T_REF, {"x": Y_REF + 0.03}, T_REF, {"x": Y_REF}).signals[0]
+    assert not s.passed and s.tube_width == pytest.approx(0.02, rel=1e-5)
+
+
+def test_cli_default_tolerance_is_the_library_default(tmp_path, capsys):
+    write_cross_check_csv(tmp_path / "ref.csv", T_REF, {"x": Y_REF})
+    for offset, code in ((0.015, 0), (0.03, 1)):
+        res = SimulationResult(("time", "x"), np.column_stack([T_REF, Y_REF + offset])).to_csv(tmp_path / "r.csv")
+        assert cli_compare([str(res), str(tmp_path / "ref.csv")]) == code, offset
+    assert "tube ±0.02" in capsys.readouterr().out
+
+
+def test_constant_reference_tube_is_relative_to_its_value():
+    """A constant reference 5.0 has range 0: the tube is rel_tol * |5.0| = 0.05 (not abs_tol = 1e-9),
+    so 5.03 passes and 5.06 fails."""
+    ref = np.full_like(T_REF, 5.0)
+    s = compare_signals(T_REF, {"x": ref + 0.03}, T_REF, {"x": ref}).signals[0]
+    assert s.passed and s.tube_width == pytest.approx(0.05)
+    assert not compare_signals(T_REF, {"x": ref + 0.06}, T_REF, {"x": ref}).passed
+
+
+def test_one_sample_reference_is_refused(tmp_path, result_csv, capsys):
+    """A reference with one sample spans no time: every result point would lie 'inside' it."""
+    with pytest.raises(CompareError, match="spanning no time"):
+        reference_tube(np.array([0.0]), np.array([1.0]))
+    one = write_cross_check_csv(tmp_path / "one.csv", np.array([0.0]), {"x": np.array([1.0])})
+    assert cli_compare([str(result_csv), str(one)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "1 sample(s) spanning no time" in err

@@ -34,6 +34,7 @@ import numpy as np
 
 from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
+from orchestrate.errors import unknown_key_message
 
 __all__ = [
     "BASELINES",
@@ -162,6 +163,5 @@ def make_baseline(name: str, setpoint: Sequence[float] = (0.0, 0.0, 0.0), **gain
     gains_cls = cls.gains_type
     unknown = set(gains) - set(gains_cls.__dataclass_fields__)
     if unknown:
-        raise GainError(f"{name}: unknown gain(s) {', '.join(sorted(unknown))}; "
-                        f"known: {', '.join(gains_cls.__dataclass_fields__)}")
+        raise GainError(f"{name}: {unknown_key_message(sorted(unknown)[0], gains_cls.__dataclass_fields__)}")
     return cls(gains_cls(**gains), setpoint)

@@ -96,7 +96,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
+from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError
 from orchestrate.controllers.dixon.transform import error_to_zw
 from orchestrate.controllers.dynamic.dynamics import MODEL_PARAMETERS, DynamicModel
@@ -329,7 +329,6 @@ def make_backstepping(params: Mapping[str, Any], setpoint, plant,
     gains = {n: p.pop(n) for n in _GAIN_NAMES if n in p}
     if p:
         known = _GAIN_NAMES + ("ka", "tau_max", "model") + MODEL_PARAMETERS
-        raise BacksteppingError(f"backstepping controller: unknown parameter(s) {', '.join(sorted(p))}; "
-                                f"known: {', '.join(known)}")
+        raise BacksteppingError(f"backstepping controller: {unknown_key_message(sorted(p)[0], known)}")
     model = DynamicModel.from_plant(plant, start_values).with_overrides(**overrides)
     return BacksteppingController(DixonGains(**gains), model, setpoint, ka=ka, tau_max=tau_max)

@@ -65,7 +65,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
+from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorAnalysisError, MotorParams
 from orchestrate.controllers.dynamic.backstepping import BacksteppingController, BacksteppingError
 from orchestrate.controllers.dynamic.current_loop import ANTI_WINDUP, RATED_VOLTAGE, CurrentLoopDesignError, PIDesign, design_current_pi
@@ -283,7 +283,6 @@ def make_backstepping_current(params: Mapping[str, Any], setpoint, plant,
     if p:
         known = _GAIN_NAMES + ("ka", "bandwidth", "phase_margin", "sample_time", "v_max", "emf_feedforward",
                                "anti_windup")
-        raise CascadeError(f"backstepping-current controller: unknown parameter(s) {', '.join(sorted(p))}; "
-                           f"known: {', '.join(known)}")
+        raise CascadeError(f"backstepping-current controller: {unknown_key_message(sorted(p)[0], known)}")
     motor = motor_params_of(plant, start_values, "backstepping-current controller")
     return BacksteppingCurrentController(DixonGains(**gains), motor, setpoint, **opts)

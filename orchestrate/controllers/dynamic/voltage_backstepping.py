@@ -108,7 +108,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
+from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorParams
 from orchestrate.controllers.dynamic.backstepping import _positive_vector, velocity_error_rate
 from orchestrate.controllers.dynamic.cascade import CascadeError, CascadeWarning, effective_dynamic_model, motor_params_of
@@ -444,7 +444,7 @@ def make_voltage_backstepping(params: Mapping[str, Any], setpoint, plant,
     opts = {n: p.pop(n) for n in _OPTIONS if n in p}
     gains = {n: p.pop(n) for n in _GAIN_NAMES if n in p}
     if p:
-        raise CascadeError(f"backstepping-voltage controller: unknown parameter(s) {', '.join(sorted(p))}; "
-                           f"known: {', '.join(_GAIN_NAMES + _OPTIONS)}")
+        raise CascadeError(f"backstepping-voltage controller: "
+                           f"{unknown_key_message(sorted(p)[0], _GAIN_NAMES + _OPTIONS)}")
     motor = motor_params_of(plant, start_values, "backstepping-voltage controller")
     return VoltageBacksteppingController(DixonGains(**gains), motor, setpoint, **opts)
