@@ -2,7 +2,7 @@
 
     text = read_text_file("run.toml", "scenario", ScenarioError)
 
-The file is opened once and must be a regular file (not ``/dev/zero``, a folder or a pipe); at
+The file must be a regular file (not ``/dev/zero``, a folder or a pipe); at
 most ``max_bytes`` + 1 bytes are read, so a huge or endless file costs neither time nor memory;
 it must be UTF-8 text. Each refusal is the caller's error class with a message naming the file.
 """
@@ -49,9 +49,10 @@ def read_text_file(path: str | Path, what: str, error: type[WmrCosimError],
     """
     path = Path(path)
     try:
+        # stat before open: opening a FIFO for reading would block until a writer comes
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            raise error(f"{what} {path} is not a regular file")
         with open(path, "rb") as fh:
-            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
-                raise error(f"{what} {path} is not a regular file")
             data = fh.read(max_bytes + 1)
     except FileNotFoundError:
         raise error(f"{what} file not found: {path}") from None
