@@ -27,19 +27,24 @@ e.g. ``--out`` on a read-only disk) is converted there, at the command's boundar
 from __future__ import annotations
 
 import argparse
+import contextvars
+import difflib
 import functools
+import re
 import sys
 import traceback
-from typing import Callable, Sequence, TypeVar
+from typing import Callable, Iterable, Sequence, TypeVar
 
 __all__ = [
     "WmrCosimError",
     "Interrupted",
     "UsageError",
+    "ArgumentParser",
     "ParameterTypeError",
     "FileAccessError",
     "BUG_HINT",
     "first_line",
+    "unknown_key_message",
     "parse_args",
     "report_error",
     "report_exception",
@@ -89,10 +94,53 @@ class FileAccessError(WmrCosimError, OSError):
         return cls(exc.errno, exc.strerror, exc.filename, None, exc.filename2)
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """The ``argparse`` parser of every ``wmr-cosim`` command.
+
+    Two differences from :class:`argparse.ArgumentParser`: a usage error is one line,
+    ``<prog>: error: <message> (see <prog> --help)``, exit code 2, instead of the whole usage
+    text; and a negative number in exponent form (``--delta-min -1e-3``, ``--initial -1 -2e-1 0``)
+    is read as a value, not as an unknown option (argparse's own pattern knows only ``-1`` and
+    ``-1.5``). Subparsers made by :meth:`add_subparsers` are of this class too.
+    """
+
+    _NEGATIVE_NUMBER = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$|^-inf(?:inity)?$", re.IGNORECASE)
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self._NEGATIVE_NUMBER   # the attribute argparse consults
+
+    def error(self, message: str):
+        """Print the one-line usage error and exit with code 2."""
+        self.exit(2, f"{self.prog}: error: {first_line(ValueError(message))} (see {self.prog} --help)\n")
+
+
 def first_line(exc: BaseException, default: str | None = None) -> str:
     """The first line of ``exc``'s message (``default``, else the exception's type name, when it is empty)."""
     text = str(exc)
     return text.splitlines()[0] if text else (default or type(exc).__name__)
+
+
+def unknown_key_message(key: str, known: Iterable[str]) -> str:
+    """``unknown key 'stop_tme' (did you mean 'stop_time'?)``, or the known keys when none is close.
+
+    Parameters
+    ----------
+    key : str
+        The key the user wrote.
+    known : iterable of str
+        The keys that are accepted where it was written.
+
+    Returns
+    -------
+    str
+        One line; the closest known key is the one :func:`difflib.get_close_matches` ranks first
+        (similarity ratio >= 0.6).
+    """
+    known = sorted(known)
+    close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+    hint = f"did you mean '{close[0]}'?" if close else f"known: {', '.join(known)}"
+    return f"unknown key {str(key)!r} ({hint})"
 
 
 def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace | int:
@@ -137,7 +185,11 @@ def report_exception(exc: BaseException) -> int:
     return 1
 
 
-def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
+#: Whether the command being run shows tracebacks (``--debug``); nested :func:`run_command` calls inherit it.
+_DEBUG: contextvars.ContextVar[bool] = contextvars.ContextVar("wmr_cosim_debug", default=False)
+
+
+def run_command(command: Callable[[], int], *, debug: bool | None = None) -> int:
     """``command()``, or the exit code :func:`report_exception` gives for what it raised.
 
     The one place where a ``wmr-cosim`` command's exception becomes an exit code. An ``OSError``
@@ -148,14 +200,18 @@ def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
     ----------
     command : callable
         The command's body, returning its exit code.
-    debug : bool
+    debug : bool or None
         Re-raise every ``Exception`` (``--debug``: show the traceback); Ctrl-C still exits with 130.
+        ``None``: as the enclosing :func:`run_command` (so a subcommand's own handler, e.g. one
+        made by :func:`reports_errors`, follows ``wmr-cosim --debug``), else ``False``.
 
     Returns
     -------
     int
         The exit code.
     """
+    debug = _DEBUG.get() if debug is None else debug
+    token = _DEBUG.set(debug)
     try:
         return command()
     except (Exception, KeyboardInterrupt) as exc:
@@ -164,6 +220,8 @@ def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
         if isinstance(exc, OSError) and not isinstance(exc, WmrCosimError):
             exc = FileAccessError.from_os_error(exc)
         return report_exception(exc)
+    finally:
+        _DEBUG.reset(token)
 
 
 _Entry = TypeVar("_Entry", bound=Callable[..., int])
