@@ -1,6 +1,6 @@
 """Comparison controllers for the kinematic setpoint problem, and what they share.
 
-Four published regulators of the unicycle ``x' = v cos(theta), y' = v sin(theta), theta' = omega``,
+Five published regulators of the unicycle ``x' = v cos(theta), y' = v sin(theta), theta' = omega``,
 each a controller block with the same protocol as :class:`~orchestrate.controllers.dixon.regulator.DixonRegulator`
 (reads the pose ``x, y, theta`` [m, m, rad], commands ``v, omega`` [m/s, rad/s]):
 
@@ -15,6 +15,8 @@ name                   law                                          claimed conv
                        (Canudas de Wit & Sordalen 1992)
 ``teel``               :class:`.teel.TeelRegulator`                 asymptotic, polynomial rate (smooth,
                        (Teel, Murray & Walsh 1995)                  time-periodic)
+``samson``             :class:`.samson.SamsonRegulator`             asymptotic, polynomial rate (continuous,
+                       (Samson 1995)                                time-periodic; W = k2 x3^2 + x2^2 non-increasing)
 =====================  ===========================================  ==========================================
 
 This module holds what they share: the goal frame, angle wrapping, the chained form
@@ -57,6 +59,7 @@ BASELINES: dict[str, str] = {
     "mcloskey_murray": "mcloskey_murray:McCloskeyMurrayRegulator",
     "canudas_sordalen": "canudas_sordalen:CanudasSordalenRegulator",
     "teel": "teel:TeelRegulator",
+    "samson": "samson:SamsonRegulator",
 }
 
 
