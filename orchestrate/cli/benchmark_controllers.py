@@ -1,4 +1,5 @@
-"""``wmr-cosim benchmark-controllers``: the paper's law and the baselines on the same scenarios."""
+"""``wmr-cosim benchmark-controllers``: the paper's law and the baselines on the same scenarios, optionally tuned
+under the same actuator limits (:mod:`orchestrate.studies.tuning`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,15 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.errors import parse_args, reports_errors
-from orchestrate.studies.benchmark_controllers import benchmark_controllers, CONTROLLER_TYPES, load_benchmark_scenarios
+from orchestrate.studies.benchmark_controllers import (BenchmarkError, benchmark_controllers, CONTROLLER_TYPES,
+                                                       load_benchmark_scenarios)
+
+
+def _controllers(values: Sequence[str] | None) -> tuple[str, ...]:
+    """``--controllers a b`` or ``--controllers a,b``."""
+    if not values:
+        return CONTROLLER_TYPES
+    return tuple(c.strip() for v in values for c in v.split(",") if c.strip())
 
 
 @reports_errors
@@ -16,18 +25,41 @@ def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="wmr-cosim benchmark-controllers",
                                 description="Run Dixon's regulator and the baselines on the same scenarios; "
-                                            "write benchmark.csv, benchmark.md and overlay plots.")
+                                            "write benchmark.csv, benchmark.md and overlay plots. With --tune, each "
+                                            "law's gains are searched first (seeded) to settle fastest within --limits; "
+                                            "adds tuning.json, pareto.csv and pareto.png.")
     p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
     p.add_argument("--scenarios", type=Path, help="TOML file with [[scenario]] tables (initial, setpoint, stop_time, step)")
     p.add_argument("--out", type=Path, default=Path("results/benchmark-controllers"), help="output folder")
-    p.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLER_TYPES)}")
+    p.add_argument("--controllers", nargs="+", metavar="NAME",
+                   help=f"subset of {' '.join(CONTROLLER_TYPES)} (space- or comma-separated)")
+    p.add_argument("--limits", nargs=2, type=float, metavar=("V_MAX", "OMEGA_MAX"),
+                   help="actuator limits [m/s, rad/s]: the table says which runs respect them; the bounds of --tune "
+                        "(default with --tune: 0.5 1.5, Pioneer-class)")
+    p.add_argument("--tune", action="store_true", help="search each law's gains under --limits first")
+    p.add_argument("--budget", type=int, default=None, help="--tune: points evaluated per law (default 32)")
+    p.add_argument("--seed", type=int, default=0, help="--tune: seed of the search (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="--tune: processes (default: the CPU count; 0: in this one)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
     scenarios = load_benchmark_scenarios(args.scenarios) if args.scenarios else None
-    controllers = CONTROLLER_TYPES if not args.controllers else tuple(c.strip() for c in args.controllers.split(",") if c.strip())
-    table = benchmark_controllers(args.plant, scenarios, args.out, controllers=controllers, plots=not args.no_plots)
+    controllers = _controllers(args.controllers)
+    if not args.tune:
+        if args.budget is not None or args.workers is not None:
+            raise BenchmarkError("--budget and --workers apply to --tune only")
+        table = benchmark_controllers(args.plant, scenarios, args.out, controllers=controllers,
+                                      plots=not args.no_plots, limits=args.limits)
+        files = table.files
+    else:
+        from orchestrate.studies.tuning import DEFAULT_BUDGET, DEFAULT_LIMITS, tuned_benchmark
+
+        res = tuned_benchmark(args.plant, scenarios, args.out, controllers=controllers,
+                              limits=args.limits or DEFAULT_LIMITS,
+                              budget=DEFAULT_BUDGET if args.budget is None else args.budget, seed=args.seed,
+                              workers=args.workers, plots=not args.no_plots, progress=lambda m: print(m, flush=True))
+        table, files = res.table, res.files
     print(table.to_markdown(), end="")
-    print(f"table: {table.files['csv']}, {table.files['markdown']}")
+    print("files: " + ", ".join(str(f) for k, f in files.items() if k in ("csv", "markdown", "tuning", "pareto_csv")))
     return 0

@@ -31,7 +31,9 @@ A scenarios file is TOML with a list of ``[[scenario]]`` tables::
 from __future__ import annotations
 
 import csv
+import json
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +42,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from orchestrate.errors import WmrCosimError
+from orchestrate.controllers.block import describe
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.saturation import check_limits, SaturatedBlock
 from orchestrate.cosim.master import simulate, SimulationError
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_POSITION, settling_time,
@@ -62,12 +66,16 @@ __all__ = [
     "dixon_settling_estimate",
     "load_benchmark_scenarios",
     "make_controller_block",
+    "make_law",
+    "check_controllers",
+    "resolve_plant",
+    "within_limits",
     "run_metrics",
     "wrapped_heading_error",
 ]
 
 #: Controllers benchmarked by default, in table order.
-CONTROLLER_TYPES: tuple[str, ...] = ("dixon", "aicardi", "canudas_sordalen", "mcloskey_murray", "teel")
+CONTROLLER_TYPES: tuple[str, ...] = ("dixon", "aicardi", "canudas_sordalen", "mcloskey_murray", "teel", "samson")
 
 #: Default communication step of a benchmark run [s].
 DEFAULT_STEP = 0.01
@@ -76,6 +84,7 @@ DEFAULT_STEP = 0.01
 TABLE_COLUMNS: tuple[str, ...] = (
     "scenario", "controller", "status", "settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s",
     "control_energy", "path_length_m", "final_position_error_m", "final_heading_error_rad", "fitted_rate_1_s",
+    "gains", "limited", "within_limits",
 )
 
 
@@ -99,6 +108,33 @@ def make_controller_block(name: str, params: dict[str, Any] | None = None, setpo
     if name not in CONTROLLER_TYPES:
         raise BenchmarkError(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_TYPES)}")
     return make_controller({"type": name, **(params or {})}, setpoint)
+
+
+def check_controllers(controllers: Sequence[str]) -> list[str]:
+    """``controllers`` as a list, each one of :data:`CONTROLLER_TYPES`, else :class:`BenchmarkError` naming the others."""
+    controllers = list(controllers)
+    unknown = [c for c in controllers if c not in CONTROLLER_TYPES]
+    if unknown or not controllers:
+        raise BenchmarkError(f"unknown controller(s) {', '.join(unknown) or '(none given)'}; "
+                             f"known: {', '.join(CONTROLLER_TYPES)}")
+    return controllers
+
+
+def resolve_plant(plant_path: str | Path | None) -> Path:
+    """The plant FMU (default: the project's ``Kinematic_ME3.fmu``, built on first use), which must exist."""
+    path = Path(plant_path) if plant_path is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
+    path = ensure_project_fmu(path)
+    if not path.is_file():
+        raise PlantError(f"plant FMU not found: {path}")
+    return path
+
+
+def make_law(name: str, params: dict[str, Any] | None, setpoint: Sequence[float], *, compiled: bool = False,
+             limits: Sequence[float] | None = None):
+    """:func:`make_controller_block`, Dixon's law as its C kernel when ``compiled``, clipped to ``limits`` if given."""
+    params = dict(params or {}) | ({"compiled": True} if compiled and name == "dixon" else {})
+    block = make_controller_block(name, params, setpoint)
+    return block if limits is None else SaturatedBlock(block, *limits)
 
 
 def dixon_settling_estimate(gains=None, band: float = min(SETTLING_POSITION, SETTLING_HEADING)) -> float:
@@ -155,7 +191,13 @@ class BenchmarkScenario:
 
 
 def default_scenarios() -> list[BenchmarkScenario]:
-    """Lateral offset, heading error pi, a far pose and a generic pose, all to the origin.
+    """The hard cases of the setpoint problem and a generic pose, all to the origin.
+
+    ``lateral``: a pure sideways offset (the direction the robot cannot move in; z1 = z2 = 0 in (5)-(6),
+    only ``w`` is non-zero). ``heading_pi``: on the goal's x axis, facing away from it (heading error pi).
+    ``far``: 3.6 m away, where laws whose commands grow with the distance peak. ``generic``: the default
+    scenario's start. ``at_setpoint``: at the goal position with a heading error (pi/2) only -- the robot
+    must turn on the spot, and a law that moves it away first pays for it.
 
     Stop time from :func:`default_stop_time` (long enough for Dixon's law with its current
     default gains to reach the 1 cm / 1° band).
@@ -165,6 +207,7 @@ def default_scenarios() -> list[BenchmarkScenario]:
         BenchmarkScenario("heading_pi", (1.0, 0.0, math.pi)),
         BenchmarkScenario("far", (-3.0, 2.0, 0.5)),
         BenchmarkScenario("generic", (-1.0, -1.0, 0.5 * math.pi)),
+        BenchmarkScenario("at_setpoint", (0.0, 0.0, 0.5 * math.pi)),
     ]
 
 
@@ -267,20 +310,25 @@ class BenchmarkTable:
         raise RowNotFoundError(f"no row for scenario {scenario!r}, controller {controller!r}")
 
     def to_csv(self, path: str | Path) -> Path:
+        """Write the rows (``gains`` as JSON, empty cells for ``None``) via a temporary name and a rename."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "w", newline="") as f:
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(TABLE_COLUMNS)
             for r in self.rows:
-                w.writerow(["" if r.get(c) is None else (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in TABLE_COLUMNS])
+                w.writerow([_csv_cell(r.get(c)) for c in TABLE_COLUMNS])
+        os.replace(tmp, path)
         return path
 
     def to_markdown(self) -> str:
         head = ["scenario", "controller", "settling [s]", "peak abs v [m/s]", "peak abs omega [rad/s]",
-                "int(v^2+omega^2)dt", "path [m]", "final pos err [m]", "final heading err [rad]", "rate [1/s]", "status"]
+                "int(v^2+omega^2)dt", "path [m]", "final pos err [m]", "final heading err [rad]", "rate [1/s]", "status",
+                "limited", "gains"]
         keys = ["scenario", "controller", "settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s", "control_energy",
-                "path_length_m", "final_position_error_m", "final_heading_error_rad", "fitted_rate_1_s", "status"]
+                "path_length_m", "final_position_error_m", "final_heading_error_rad", "fitted_rate_1_s", "status",
+                "limited", "gains"]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in self.rows:
             cells = []
@@ -288,12 +336,31 @@ class BenchmarkTable:
                 v = r.get(k)
                 if k == "settling_time_s" and v is None:
                     cells.append("not settled")
+                elif k == "gains":
+                    cells.append(", ".join(f"{n}={g:.3g}" for n, g in (v or {}).items()))
+                elif k == "limited":
+                    cells.append("clipped" if v else "")
                 elif isinstance(v, float):
                     cells.append("nan" if not math.isfinite(v) else f"{v:.3g}")
                 else:
                     cells.append("" if v is None else str(v))
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines) + "\n"
+
+
+def _csv_cell(value: Any) -> Any:
+    if value is None:
+        return ""
+    if isinstance(value, dict):
+        return json.dumps(value, sort_keys=False)
+    return repr(value) if isinstance(value, float) else value
+
+
+def within_limits(row: dict[str, Any], limits: Sequence[float] | None, tol: float = 0.0) -> bool | None:
+    """Whether the row's peak ``|v|`` and ``|omega|`` are within ``limits = (v_max, omega_max)`` times ``1 + tol``."""
+    if limits is None or row.get("peak_abs_v_m_s") is None:
+        return None
+    return bool(row["peak_abs_v_m_s"] <= limits[0] * (1 + tol) and row["peak_abs_omega_rad_s"] <= limits[1] * (1 + tol))
 
 
 def benchmark_controllers(
@@ -306,6 +373,10 @@ def benchmark_controllers(
     mode: str = "sampled",
     plots: bool = True,
     progress=None,
+    limits: Sequence[float] | None = None,
+    clipped: Sequence[str] = (),
+    compiled: bool = False,
+    report: str = "",
 ) -> BenchmarkTable:
     """Run each controller of ``controllers`` on each scenario with the plant FMU ``plant_path``.
 
@@ -313,30 +384,37 @@ def benchmark_controllers(
     gain overrides. A fresh plant instance is opened per run. Writes the files listed in
     the module docstring when ``out_dir`` is given. A run that fails keeps its partial
     rows (its ``status`` says why). Returns the :class:`BenchmarkTable`.
+
+    ``limits = (v_max, omega_max)`` [m/s, rad/s] fills the ``within_limits`` column; the controllers
+    named in ``clipped`` run inside a :class:`~orchestrate.controllers.saturation.SaturatedBlock` with
+    those limits (``limited`` true in their rows). ``compiled``: Dixon's law as its C kernel, which
+    the master runs on its native loop (the same record). ``report``: text put before the table in
+    ``benchmark.md``.
     """
 
-    path = Path(plant_path) if plant_path is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
-    path = ensure_project_fmu(path)
-    if not path.is_file():
-        raise PlantError(f"plant FMU not found: {path}")
+    path = resolve_plant(plant_path)
     scenarios = list(default_scenarios() if scenarios is None else scenarios)
-    controllers = list(controllers)
-    unknown = [c for c in controllers if c not in CONTROLLER_TYPES]
-    if unknown:
-        raise BenchmarkError(f"unknown controller(s) {', '.join(unknown)}; known: {', '.join(CONTROLLER_TYPES)}")
+    controllers = check_controllers(controllers)
     gains = gains or {}
+    if limits is not None:
+        limits = check_limits(*limits)
+    elif clipped:
+        raise BenchmarkError("clipping needs the limits (v_max, omega_max)")
     table = BenchmarkTable(rows=[])
     out = Path(out_dir) if out_dir is not None else None
     for sc in scenarios:
         for name in controllers:
-            ctrl = make_controller_block(name, gains.get(name), sc.setpoint)
+            ctrl = make_law(name, gains.get(name), sc.setpoint, compiled=compiled,
+                            limits=limits if name in clipped else None)
             try:
                 res = simulate(open_plant(path), ctrl, stop_time=sc.stop_time, step=sc.step, mode=mode,
                                initial_pose=sc.initial, meta={"initial": list(sc.initial), "scenario": sc.name})
             except SimulationError as exc:
                 res = exc.result
             table.results[(sc.name, name)] = res
-            table.rows.append({"scenario": sc.name, "controller": name} | run_metrics(res, sc.setpoint))
+            row = {"scenario": sc.name, "controller": name} | run_metrics(res, sc.setpoint)
+            row |= {"gains": describe(ctrl).get("gains", {}), "limited": name in clipped}
+            table.rows.append(row | {"within_limits": within_limits(row, limits)})
             if out is not None:
                 res.to_csv(out / "runs" / sc.name / f"{name}.csv")
             if progress is not None:
@@ -344,15 +422,24 @@ def benchmark_controllers(
     if out is not None:
         table.files["csv"] = table.to_csv(out / "benchmark.csv")
         md = out / "benchmark.md"
-        md.write_text(_markdown_report(table, scenarios, path))
+        tmp = md.with_name(f".{md.name}.{os.getpid()}.tmp")
+        tmp.write_text(_markdown_report(table, scenarios, path, limits, report))
+        os.replace(tmp, md)
         table.files["markdown"] = md
         if plots:
             table.files |= _plot_overlays(table, scenarios, controllers, out)
     return table
 
 
-def _markdown_report(table: BenchmarkTable, scenarios: Sequence[BenchmarkScenario], plant: Path) -> str:
+def _markdown_report(table: BenchmarkTable, scenarios: Sequence[BenchmarkScenario], plant: Path,
+                     limits: Sequence[float] | None = None, report: str = "") -> str:
     lines = [f"# Controller benchmark on {plant.name}", ""]
+    if report:
+        lines += [report.rstrip(), ""]
+    if limits is not None:
+        over = [f"{r['scenario']}/{r['controller']}" for r in table.rows if r.get("within_limits") is False]
+        lines += [f"Limits: |v| <= {limits[0]:g} m/s, |omega| <= {limits[1]:g} rad/s; "
+                  + (f"exceeded by {', '.join(over)}." if over else "every run within them."), ""]
     for sc in scenarios:
         lines.append(f"- **{sc.name}**: initial {list(sc.initial)} -> setpoint {list(sc.setpoint)}, "
                      f"stop time {sc.stop_time:g} s, step {sc.step:g} s")

@@ -40,8 +40,9 @@ def test_stop_time_follows_the_current_dixon_gains():
 
 
 def test_default_scenarios_table_on_the_plant(plant_path, tmp_path):
-    """The four default starts (coarse h = 0.05 s to keep it fast), all five controllers: Dixon and the
-    exponential laws settle everywhere, the smooth Teel law nowhere (its t^-1/2 decay needs ~1e4 s for 1 cm);
+    """The five default starts (coarse h = 0.05 s to keep it fast), all six controllers: Dixon and the
+    exponential laws settle everywhere, the smooth time-varying laws (Teel, Samson) only where the position is
+    already at the goal (Teel's t^-1/2 decay needs ~1e4 s for 1 cm; Samson's is slower still);
     the path length is the distance driven, sum |v_i| h (exact under the hold; chords are within 1 %)."""
     scenarios = [replace(sc, step=0.05) for sc in default_scenarios()]
     table = benchmark_controllers(plant_path, scenarios, tmp_path / "b")
@@ -50,7 +51,7 @@ def test_default_scenarios_table_on_the_plant(plant_path, tmp_path):
         res = table.results[(r["scenario"], r["controller"])]
         assert r["status"] == "completed"
         settled = r["settling_time_s"] is not None
-        assert settled == (r["controller"] != "teel"), r
+        assert settled == (r["controller"] not in ("teel", "samson") or r["scenario"] == "at_setpoint"), r
         driven = float(np.sum(np.abs(res["v"][:-1])) * 0.05)
         assert r["path_length_m"] <= driven * (1 + 1e-9) and r["path_length_m"] >= 0.99 * driven
         sc = next(s for s in scenarios if s.name == r["scenario"])

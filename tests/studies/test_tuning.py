@@ -1,0 +1,156 @@
+"""The tuned benchmark: the seeded search is reproducible, tuned rows respect the limits, clipping is the
+flagged last resort, the Pareto fronts are the non-dominated points; tiny budgets and short horizons."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from orchestrate.cli.benchmark_controllers import cli_benchmark_controllers
+from orchestrate.controllers.baselines.canudas_sordalen import CanudasSordalenRegulator
+from orchestrate.controllers.saturation import LimitError, SaturatedBlock
+from orchestrate.studies.benchmark_controllers import BenchmarkError, BenchmarkScenario
+from orchestrate.studies.tuning import (SEARCH_SPACES, gains_of, pareto_front, run_cost, tune_controllers,
+                                        tuned_benchmark)
+
+SCENARIOS = [BenchmarkScenario("near", (-0.3, 0.2, 0.4), stop_time=10.0, step=0.05),
+             BenchmarkScenario("spin", (0.0, 0.0, 1.0), stop_time=10.0, step=0.05)]
+LAWS = ["canudas_sordalen", "dixon"]
+
+
+@pytest.fixture(scope="module")
+def plant_path(built_fmus):
+    return built_fmus["Kinematic"]["ME3"]
+
+
+def _points(tuning):
+    return {law: [(e["point"], e["score_s"], e["peak_abs_v_m_s"]) for e in rec["evaluations"]]
+            for law, rec in tuning["laws"].items()}
+
+
+def test_search_is_reproducible_by_seed_on_any_executor(plant_path):
+    kw = dict(limits=(0.3, 1.0), budget=4)
+    a = tune_controllers(LAWS, SCENARIOS, plant_path, seed=3, workers=0, **kw)
+    b = tune_controllers(LAWS, SCENARIOS, plant_path, seed=3, workers=2, **kw)
+    c = tune_controllers(LAWS, SCENARIOS, plant_path, seed=4, workers=0, **kw)
+    assert _points(a) == _points(b)
+    assert {law: r["best"] for law, r in a["laws"].items()} == {law: r["best"] for law, r in b["laws"].items()}
+    pa, pc = _points(a), _points(c)
+    assert all(pa[law][0] == pc[law][0] for law in LAWS)  # evaluation 0: the default gains, whatever the seed
+    assert all(pa[law][1:] != pc[law][1:] for law in LAWS)
+    for law in LAWS:
+        assert len(a["laws"][law]["evaluations"]) == 4
+        for e in a["laws"][law]["evaluations"]:
+            for p in SEARCH_SPACES[law]:
+                assert p.lo <= e["point"][p.name] <= p.hi
+
+
+def test_tuned_rows_respect_the_limits_and_are_the_best_feasible_point(plant_path, tmp_path):
+    limits = (0.3, 1.0)
+    res = tuned_benchmark(plant_path, SCENARIOS, tmp_path / "t", controllers=LAWS, limits=limits, budget=6, seed=1,
+                          workers=0)
+    t = res.tuning
+    for law in LAWS:
+        rec = t["laws"][law]
+        assert not rec["limited"], law
+        feasible = [e for e in rec["evaluations"] if e["feasible"]]
+        # independent of the search's own bookkeeping: the lowest J among the points whose every run kept the limits
+        ok = [e for e in rec["evaluations"] if all(r["peak_abs_v_m_s"] <= limits[0] and r["peak_abs_omega_rad_s"] <= limits[1]
+                                                  for r in e["runs"].values())]
+        assert [e["evaluation"] for e in ok] == [e["evaluation"] for e in feasible]
+        worst = [max(r["settling_time_s"] if r["settling_time_s"] is not None else math.inf for r in e["runs"].values())
+                 for e in ok]
+        # no feasible point settles faster than the chosen one (None: none settles on both within 10 s)
+        assert rec["best"]["worst_settling_s"] == (min(worst) if min(worst) < math.inf else None)
+        best = next(e for e in rec["evaluations"] if e["evaluation"] == rec["best"]["evaluation"])
+        for sc in SCENARIOS:
+            row = res.table.row(sc.name, law)
+            assert row["peak_abs_v_m_s"] <= limits[0] * 1.01 and row["peak_abs_omega_rad_s"] <= limits[1] * 1.01
+            assert row["within_limits"] is True and row["limited"] is False
+            assert row["peak_abs_v_m_s"] == best["runs"][sc.name]["peak_abs_v_m_s"]  # the table re-runs the same point
+            for name, value in gains_of(law, best["point"]).items():
+                assert row["gains"][name] == pytest.approx(value, rel=1e-12)
+    out = tmp_path / "t"
+    disk = json.loads((out / "tuning.json").read_text())
+    assert disk["seed"] == 1 and disk["laws"]["dixon"]["bounds"]["alpha0"] == [0.2, 10.0]
+    with open(out / "pareto.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 * 6
+    with open(out / "benchmark.csv") as f:
+        table = list(csv.DictReader(f))
+    assert json.loads(table[0]["gains"]) == res.table.rows[0]["gains"] and table[0]["limited"] == "False"
+    assert (out / "pareto.png").stat().st_size > 0
+
+
+def test_clipping_only_when_no_point_respects_the_limits(plant_path, tmp_path):
+    """Limits no gain in the box can meet from 'near' (v_max 1 mm/s): the law is searched again clipped,
+    flagged limited, and its rows' peaks are the limits exactly."""
+    limits = (1e-3, 0.02)
+    res = tuned_benchmark(plant_path, SCENARIOS[:1], tmp_path / "c", controllers=["canudas_sordalen"], limits=limits,
+                          budget=2, seed=0, workers=0, plots=False)
+    rec = res.tuning["laws"]["canudas_sordalen"]
+    assert rec["limited"] and rec["best"]["clipped"]
+    assert [e["clipped"] for e in rec["evaluations"]] == [False, False, True, True]
+    row = res.table.rows[0]
+    assert row["limited"] is True and row["peak_abs_v_m_s"] == limits[0] and row["peak_abs_omega_rad_s"] <= limits[1]
+    assert "clipped" in res.table.files["markdown"].read_text()
+
+
+def test_pareto_front_is_the_set_of_non_dominated_points():
+    rng = np.random.default_rng(0)
+    pts = [tuple(p) for p in rng.uniform(0, 1, (60, 2))]
+    brute = {i for i, p in enumerate(pts)
+             if not any(q[0] <= p[0] and q[1] <= p[1] and q != p for q in pts)}
+    front = pareto_front(pts)
+    assert set(front) == brute
+    assert [pts[i][0] for i in front] == sorted(pts[i][0] for i in front)
+
+
+def test_run_cost():
+    m = {"status": "completed", "settling_time_s": 3.5}
+    assert run_cost(m, 10.0) == 3.5
+    m = {"status": "completed", "settling_time_s": None, "final_position_error_m": 0.1, "final_heading_error_rad": 0.0}
+    assert run_cost(m, 10.0) == pytest.approx(20.0)  # 10 cm = 10 bands: T (1 + log10 10)
+    assert run_cost({"status": "failed: NaN"}, 10.0) == math.inf
+
+
+def test_saturated_block_clips_the_commands_only():
+    inner = CanudasSordalenRegulator(setpoint=(0.0, 0.0, 0.0))
+    block = SaturatedBlock(inner, 0.1, 0.2)
+    pose = np.array([-2.0, 1.0, 0.3])
+    free = inner.signals(0.0, pose, inner.initial_state())
+    row = block.signals(0.0, pose, block.initial_state())
+    assert abs(free[0]) > 0.1 and abs(free[1]) > 0.2
+    assert row[0] == math.copysign(0.1, free[0]) and row[1] == math.copysign(0.2, free[1])
+    np.testing.assert_array_equal(row[2:], free[2:])
+    assert block.clipped_rows == 1 and block.describe()["limits"] == [0.1, 0.2]
+    for bad in ((0.0, 1.0), (1.0, math.inf), (True, 1.0)):
+        with pytest.raises(LimitError):
+            SaturatedBlock(inner, *bad)
+
+
+def test_bad_search_options():
+    for kw in ({"budget": 0}, {"seed": -1}, {"limits": (-1.0, 1.0)}):
+        with pytest.raises((BenchmarkError, LimitError)):
+            tune_controllers(LAWS, SCENARIOS, None, **({"limits": (1.0, 1.0)} | kw))
+
+
+def test_cli_tune(plant_path, tmp_path, capsys):
+    p = tmp_path / "s.toml"
+    p.write_text("[[scenario]]\nname = 'near'\ninitial = [-0.3, 0.2, 0.4]\nstop_time = 6.0\nstep = 0.05\n")
+    out = tmp_path / "out"
+    assert cli_benchmark_controllers(["--plant", str(plant_path), "--scenarios", str(p), "--out", str(out), "--tune",
+                                      "--limits", "0.3", "1.0", "--budget", "2", "--workers", "0", "--no-plots",
+                                      "--controllers", "canudas_sordalen", "aicardi"]) == 0
+    text = capsys.readouterr().out
+    assert "| near | aicardi |" in text and (out / "tuning.json").is_file() and (out / "pareto.csv").is_file()
+    for argv in (["--tune", "--limits", "-1", "1"], ["--budget", "3"], ["--tune", "--budget", "0"],
+                 ["--tune", "--controllers", "pid"]):
+        assert cli_benchmark_controllers(argv + ["--plant", str(plant_path), "--scenarios", str(p), "--out",
+                                                 str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("wmr-cosim: error:") and len(err.strip().splitlines()) == 1, err
