@@ -15,8 +15,13 @@ decorator for an entry point that takes ``argv``)::
         ...                              # raise a WmrCosimError on bad input
 
 - a :class:`WmrCosimError`: one line ``wmr-cosim: error: <first line>``, exit code 2;
-- an :class:`Interrupted` (Ctrl-C with the work done so far kept): ``wmr-cosim: <message>``, 130;
-  a bare ``KeyboardInterrupt``: ``wmr-cosim: interrupted``, 130;
+- an :class:`Interrupted` (Ctrl-C, SIGTERM or SIGHUP with the work done so far kept):
+  ``wmr-cosim: <message>``, exit code 128 + the signal number (130 SIGINT, 143 SIGTERM, 129 SIGHUP);
+  a bare ``KeyboardInterrupt`` or :class:`SignalReceived`: ``wmr-cosim: interrupted``, the same codes.
+
+While a command runs, :func:`run_command` turns SIGINT, SIGTERM and SIGHUP alike into a
+:class:`SignalReceived` raised in the main thread (a ``KeyboardInterrupt``, so ``except Exception``
+does not swallow it and every ``finally`` runs: temporary folders go, results are saved).
 - anything else is a bug in wmr-cosim: the traceback, then :data:`BUG_HINT`, exit code 1.
 
 An ``OSError`` that reaches a command (a file or folder the user named cannot be read or written,
@@ -27,7 +32,9 @@ e.g. ``--out`` on a read-only disk) is converted there, at the command's boundar
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
+import signal
 import sys
 import traceback
 from typing import Callable, Sequence, TypeVar
@@ -35,6 +42,10 @@ from typing import Callable, Sequence, TypeVar
 __all__ = [
     "WmrCosimError",
     "Interrupted",
+    "SignalReceived",
+    "HANDLED_SIGNALS",
+    "signal_exit_code",
+    "signals_as_interrupts",
     "UsageError",
     "ParameterTypeError",
     "FileAccessError",
@@ -56,7 +67,62 @@ class WmrCosimError(Exception):
 
 
 class Interrupted(WmrCosimError):
-    """Work stopped by Ctrl-C with what was done so far kept; the CLI prints ``wmr-cosim: <message>``, exit 130."""
+    """Work stopped by a signal with what was done so far kept; the CLI prints ``wmr-cosim: <message>``.
+
+    ``signum`` is the signal (default SIGINT, Ctrl-C); the exit code is ``128 + signum``.
+    """
+
+    signum: int = signal.SIGINT
+
+
+class SignalReceived(KeyboardInterrupt):
+    """SIGINT, SIGTERM or SIGHUP arrived (raised by the handler of :func:`signals_as_interrupts`).
+
+    A ``KeyboardInterrupt`` (not an ``Exception``): it is a request to stop, not an error, and code that
+    handles Ctrl-C handles it. ``signum`` says which signal; ``word`` is ``"interrupted"`` for SIGINT,
+    ``"terminated"`` for the others (the ``status`` a result store records).
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+    @property
+    def word(self) -> str:
+        return "interrupted" if self.signum == signal.SIGINT else "terminated"
+
+
+#: The signals a command handles alike: stop, keep and save what was done, exit 128 + signum.
+HANDLED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def signal_exit_code(exc: BaseException) -> int:
+    """``128 + signum`` of the signal behind ``exc`` (SIGINT for a plain ``KeyboardInterrupt``)."""
+    return 128 + int(getattr(exc, "signum", signal.SIGINT))
+
+
+def _raise_signal(signum, frame) -> None:
+    raise SignalReceived(signum)
+
+
+@contextlib.contextmanager
+def signals_as_interrupts():
+    """While inside: SIGINT, SIGTERM and SIGHUP raise :class:`SignalReceived` in the main thread.
+
+    Outside the main thread (where Python cannot install handlers) this does nothing. The previous
+    handlers come back on exit.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.signal(s, _raise_signal) for s in HANDLED_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 class UsageError(WmrCosimError, ValueError):
@@ -120,16 +186,16 @@ def report_exception(exc: BaseException) -> int:
     Returns
     -------
     int
-        130 for :class:`Interrupted` (``wmr-cosim: <message>``) and ``KeyboardInterrupt``
-        (``wmr-cosim: interrupted``); 2 for any other :class:`WmrCosimError` (one line, see
+        ``128 + signum`` for :class:`Interrupted` (``wmr-cosim: <message>``) and ``KeyboardInterrupt``
+        (``wmr-cosim: interrupted``): 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP; 2 for any other :class:`WmrCosimError` (one line, see
         :func:`report_error`); 1 for anything else, a bug: the traceback, then :data:`BUG_HINT`.
     """
     if isinstance(exc, Interrupted):
         print(f"wmr-cosim: {exc}", file=sys.stderr)
-        return 130
+        return signal_exit_code(exc)
     if isinstance(exc, KeyboardInterrupt):
-        print("wmr-cosim: interrupted", file=sys.stderr)
-        return 130
+        print(f"wmr-cosim: {getattr(exc, 'word', 'interrupted')}", file=sys.stderr)
+        return signal_exit_code(exc)
     if isinstance(exc, WmrCosimError):
         return report_error(exc)
     traceback.print_exception(exc)
@@ -149,7 +215,7 @@ def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
     command : callable
         The command's body, returning its exit code.
     debug : bool
-        Re-raise every ``Exception`` (``--debug``: show the traceback); Ctrl-C still exits with 130.
+        Re-raise every ``Exception`` (``--debug``: show the traceback); a signal still exits with 128 + signum.
 
     Returns
     -------
@@ -157,7 +223,8 @@ def run_command(command: Callable[[], int], *, debug: bool = False) -> int:
         The exit code.
     """
     try:
-        return command()
+        with signals_as_interrupts():
+            return command()
     except (Exception, KeyboardInterrupt) as exc:
         if debug and isinstance(exc, Exception):
             raise

@@ -68,14 +68,15 @@ def command(args: argparse.Namespace) -> int:
     sc = sc.with_overrides(**over)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log)
+        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False)
     except SimulationError as exc:
-        # the same class: an interrupted run (SimulationInterrupted) still exits with 130
-        raise type(exc)(f"{exc} (the {len(exc.result)} rows before it are in {sc.out}/result.csv)", exc.result) from exc
+        # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
+        exc.args = (f"{exc} (the {exc.result.summary()['rows']} rows before it are in {sc.out}/result.csv)",)
+        raise
     if not args.quiet:
         s = res.summary()
         fe = s["final_error"]
-        print(f"{sc.out}: {len(res)} rows, final |pos err| = {fe['position_err']:.3g} m, "
+        print(f"{sc.out}: {s['rows']} rows, final |pos err| = {fe['position_err']:.3g} m, "
               f"|theta err| = {abs(fe['theta_err']):.3g} rad, settling (1 cm, 1 deg) = "
               f"{s['settling_time_1cm_1deg']} s, peak |v| = {s['peak_abs_v']:.3g} m/s, "
               f"peak |omega| = {s['peak_abs_omega']:.3g} rad/s")

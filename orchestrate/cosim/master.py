@@ -19,10 +19,14 @@ Modes
     continuous-time theorem of the paper.
 
 Every signal is recorded at every communication point into a buffer allocated once.
-On any failure (FMI error status, NaN/Inf, solver failure, Ctrl-C) the rows computed
+On any failure (FMI error status, NaN/Inf, solver failure, Ctrl-C, SIGTERM) the rows computed
 so far are kept: :class:`SimulationError` is raised with ``err.result`` holding them.
 ``simulate`` returns a result and does nothing else: writing it to disk (also on failure)
-is :func:`orchestrate.scenario.run.run_scenario`'s job.
+is the caller's job (:func:`orchestrate.scenario.run.run_scenario`). A caller that wants the
+rows while the run goes passes a ``sink`` (:class:`RecordSink`, e.g. the result store): it gets
+every ``sink.chunk_rows`` rows as they are complete, and the rest before ``simulate`` returns or
+raises. With ``keep=False`` the buffer is one chunk used as a ring, so the memory a run needs does
+not depend on its stop time (the result then holds only the last row).
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
 from orchestrate.results.result import SimulationResult
 
-__all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
+__all__ = ["ControllerBlock", "RecordSink", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
            "MODES", "LOOPS"]
 
 MODES = ("sampled", "continuous")
@@ -61,6 +65,15 @@ class ControllerBlock(Protocol):
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray: ...
 
 
+class RecordSink(Protocol):
+    """Where :func:`simulate` hands the record's rows while it runs (e.g. ``ResultStore``)."""
+
+    chunk_rows: int
+
+    def start(self, names: Sequence[str], meta: dict[str, Any], expected_rows: int) -> None: ...
+    def write(self, rows: np.ndarray) -> None: ...
+
+
 class SimulationError(WmrCosimError, RuntimeError):
     """A run stopped early; ``result`` holds every row computed before the failure."""
 
@@ -70,7 +83,11 @@ class SimulationError(WmrCosimError, RuntimeError):
 
 
 class SimulationInterrupted(SimulationError, Interrupted):
-    """The run was interrupted (Ctrl-C); ``result`` holds the rows computed so far."""
+    """The run was stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP (``signum``); ``result`` holds the rows so far."""
+
+    def __init__(self, message: str, result: SimulationResult, signum: int = Interrupted.signum):
+        super().__init__(message, result)
+        self.signum = signum
 
 
 class SimulationConfigError(WmrCosimError, ValueError):
@@ -159,6 +176,8 @@ def simulate(
     progress: bool | Callable[[float], None] = False,
     meta: dict[str, Any] | None = None,
     loop: str = "auto",
+    sink: RecordSink | None = None,
+    keep: bool = True,
 ) -> SimulationResult:
     """Run ``controller`` in closed loop with ``plant`` from 0 to ``stop_time`` (s).
 
@@ -176,6 +195,15 @@ def simulate(
     loop : ``"python"``, ``"native"`` (the same loop in C, :mod:`orchestrate.cosim.native_loop`: a
         ``CompiledDixonRegulator`` in sampled mode with ``rk4`` or a Co-Simulation plant; the record
         is bit-identical) or ``"auto"`` (native when it can run the pair, else Python).
+    sink : a :class:`RecordSink` that receives the rows in chunks of ``sink.chunk_rows`` while the run goes
+        (``sink.start`` first, with the column names and meta); its exceptions end the run as failures.
+    keep : keep the whole record in the result (default). ``False`` (needs a ``sink``): a buffer of one
+        chunk, reused; the result then holds the last row only and the sink has them all.
+
+    Returns
+    -------
+    SimulationResult
+        The record (``status == "completed"``); on a failure :class:`SimulationError` carries it instead.
     """
     if mode not in MODES:
         raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
@@ -194,7 +222,10 @@ def simulate(
     n_steps = int(round(stop_time / step))
     if abs(n_steps * step - stop_time) > 1e-9 * stop_time:
         raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step}")
-    data = np.full((n_steps + 1, len(lay.names)), np.nan)
+    if not keep and sink is None:
+        raise SimulationConfigError("keep=False needs a sink to receive the rows")
+    cap = n_steps + 1 if keep else min(n_steps + 1, sink.chunk_rows)
+    data = np.full((cap, len(lay.names)), np.nan)
     meta = dict(meta or {}) | {"mode": mode, "step": step, "stop_time": stop_time,
                                "plant": str(plant.path), "plant_interface": plant.kind,
                                "fmi_version": plant.fmi_version, "integrator": integrator if plant.kind == "ME" else "doStep",
@@ -207,10 +238,16 @@ def simulate(
         meta.setdefault("gains", {k: float(getattr(gains, k)) for k in gains.__dataclass_fields__})
         meta.setdefault("delta_min", float(getattr(gains, "delta_min", 0.0)))
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
-    done = _Rows(_progress(progress, stop_time))
+    if sink is not None:
+        sink.start(lay.names, meta, n_steps + 1)
+    done = _Rows(_progress(progress, stop_time), data, sink)
 
     def finish(status: str) -> SimulationResult:
-        return SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
+        done.flush()
+        if keep:
+            return SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
+        last = data[(done.n - 1) % cap:(done.n - 1) % cap + 1] if done.n else data[:0]
+        return SimulationResult(lay.names, last.copy(), meta, status)
 
     try:
         plant.initialize(sv)
@@ -219,10 +256,11 @@ def simulate(
         else:
             runner = _run_continuous if mode == "continuous" else (_run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
             runner(plant, controller, lay, data, step, n_steps, integrator, rtol, atol, done)
-    except KeyboardInterrupt:
-        t = data[done.n - 1, 0] if done.n else 0.0
-        raise SimulationInterrupted(f"interrupted at t = {t:.6g} s; {done.n} rows kept",
-                                    finish(f"interrupted at t = {t:.6g} s")) from None
+    except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP as orchestrate.errors.SignalReceived
+        t = data[(done.n - 1) % cap, 0] if done.n else 0.0
+        word = getattr(exc, "word", "interrupted")
+        raise SimulationInterrupted(f"{word} at t = {t:.6g} s; {done.n} rows kept",
+                                    finish(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum)) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
         msg = first_line(exc)
         raise SimulationError(msg, finish(f"failed: {msg}")) from exc
@@ -233,24 +271,43 @@ def simulate(
 
 
 class _Rows:
-    """How many record rows are complete (``n``), and the progress display every 50 rows."""
+    """How many record rows are complete (``n``), the chunks handed to the sink, and the progress
+    display every 50 rows. Row ``i`` lives in ``data[i % len(data)]``."""
 
-    __slots__ = ("n", "_tick")
+    __slots__ = ("n", "_tick", "data", "sink", "flushed", "chunk", "broken")
 
-    def __init__(self, tick):
-        self.n, self._tick = 0, tick
+    def __init__(self, tick, data: np.ndarray, sink):
+        self.n, self._tick, self.data, self.sink, self.flushed = 0, tick, data, sink, 0
+        self.chunk = min(len(data), sink.chunk_rows) if sink is not None else len(data) + 1
+        self.broken = False
 
     def row_done(self, i: int, t: float) -> None:
         """Row ``i`` (time ``t``) is complete."""
         self.n = i + 1
+        if self.n - self.flushed >= self.chunk:
+            self.flush()
         if self._tick is not None and i % 50 == 0:
             self._tick(t)
 
     def rows_done(self, n: int, t: float) -> None:
         """Rows ``0 .. n-1`` are complete, the last at time ``t`` (the native loop, once per chunk)."""
         self.n = n
+        if self.n - self.flushed >= self.chunk:
+            self.flush()
         if self._tick is not None:
             self._tick(t)
+
+    def flush(self) -> None:
+        """Hand the complete rows not yet handed to the sink (they never wrap around the buffer)."""
+        if self.sink is None or self.broken or self.n == self.flushed:
+            return
+        a = self.flushed % len(self.data)
+        try:
+            self.sink.write(self.data[a:a + self.n - self.flushed])
+        except BaseException:
+            self.broken = True      # not again from the failure path
+            raise
+        self.flushed = self.n
 
     def close(self) -> None:
         if self._tick is not None:
@@ -279,7 +336,7 @@ def _progress(progress, stop_time: float):
 def _record(plant_out: np.ndarray, controller, lay: _Layout, data: np.ndarray, i: int, t: float,
             xc: np.ndarray) -> np.ndarray:
     """Fill row ``i``: time, plant outputs, controller signals; return the controller's commands."""
-    row = data[i]
+    row = data[i % len(data)]
     row[0] = t
     row[1:1 + lay.n_out] = plant_out
     sig = row[1 + lay.n_out:]
@@ -339,10 +396,10 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     meas_idx, cmd, names = lay.meas_idx, lay.cmd_perm, lay.names
     outputs, do_step = plant.outputs, plant.do_step
     signals, advance = controller.signals, controller.advance
-    isfinite, row_done = math.isfinite, done.row_done
+    isfinite, row_done, cap = math.isfinite, done.row_done, len(data)
     for i in range(n_steps + 1):
         t = i * h
-        row = data[i]
+        row = data[i % cap]
         y = row[out_sl]
         outputs(out=y)                  # plant outputs straight into the record
         row[0] = t

@@ -128,10 +128,10 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
             name = ("fmi3" if plant.fmi_version.startswith("3") else "fmi2") + name
         raise FMICallError(function=name, status=status)
     if code == R_ROW:
-        _check_row(data[rows], lay.names, rows * h)
+        _check_row(data[rows % len(data)], lay.names, rows * h)
         raise NonFiniteError(f"non-finite value at t = {rows * h:.6g} s")   # the row sum check would not name it
     if code == R_MEAS:
-        y = data[rows, 1:1 + lay.n_out]
+        y = data[rows % len(data), 1:1 + lay.n_out]
         controller._error(rows * h, y[lay.meas_idx])   # raises MeasurementError
     if code == R_CTRL:
         if detail == _S_ZERODIV:
@@ -147,7 +147,9 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
 
 def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
                rows_done: Callable[[int, float], None], u0=None) -> None:
-    """Fill ``data`` (``n_steps + 1`` rows of ``lay.names``) as the master's sampled loop does.
+    """Fill the record as the master's sampled loop does: row ``i`` of ``lay.names`` into
+    ``data[i % len(data)]`` (``data`` holds all ``n_steps + 1`` rows, or is a ring of chunks that
+    ``rows_done`` empties when it is full).
 
     ``controller``: a ``CompiledDixonRegulator`` or None (inputs held at ``u0``, role order,
     default zeros). ``rows_done(n, t)`` is called after every chunk with the rows complete.
@@ -156,11 +158,12 @@ def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
     if u0 is None:
         u0 = np.zeros(len(plant.input_roles))
     mod, ctx = _new_loop(plant, controller, lay, h, data.shape[1], u0)
-    rows = 0
+    rows, cap = 0, len(data)
     try:
         while rows < n_steps + 1:
-            end = min(rows + CHUNK_ROWS, n_steps + 1)
-            rows, code, detail, status, _ = mod.run(ctx, data, rows, end, n_steps)
+            base = rows - rows % cap                     # the ring's row 0 is record row base
+            end = min(rows + CHUNK_ROWS, n_steps + 1, base + cap)
+            rows, code, detail, status, _ = mod.run(ctx, data, rows, end, n_steps, base)
             if rows:
                 rows_done(rows, (rows - 1) * h)
             if code != R_OK:

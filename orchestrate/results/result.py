@@ -10,7 +10,6 @@ methods that write and plot it. One row per communication point.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from dataclasses import dataclass, field
@@ -20,20 +19,13 @@ from typing import Any
 import numpy as np
 
 from orchestrate.errors import WmrCosimError
+from orchestrate.results.csvfile import header_text, read_csv, rows_text
+from orchestrate.results.summary import SETTLING_HEADING, SETTLING_POSITION, RunningSummary
+
+#: Rows formatted per write.
+_CHUNK = 4096
 
 __all__ = ["ColumnError", "SimulationResult", "SETTLING_POSITION", "SETTLING_HEADING", "settling_time", "fitted_rate"]
-
-#: Settling band of the summary: position error 1 cm, heading error 1 degree.
-SETTLING_POSITION = 0.01
-SETTLING_HEADING = math.radians(1.0)
-
-UNITS: dict[str, str] = {
-    "time": "s", "x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s",
-    "w": "m", "z1": "rad", "z2": "m", "zd1": "rad", "zd2": "m", "delta_d": "1", "V": "1",
-    "tau_R": "N.m", "tau_L": "N.m", "V_R": "V", "V_L": "V", "i_R": "A", "i_L": "A",
-    "w_R": "rad/s", "w_L": "rad/s",
-}
-
 
 def settling_time(time: np.ndarray, position_error: np.ndarray, heading_error: np.ndarray,
                   position_band: float = SETTLING_POSITION, heading_band: float = SETTLING_HEADING) -> float | None:
@@ -73,6 +65,9 @@ class SimulationResult:
     data: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
     status: str = "completed"
+    #: The summary of the whole record when the rows were streamed to disk instead of kept
+    #: (``run_scenario(keep=False)``); :meth:`summary` returns it.
+    totals: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         self._index = {n: i for i, n in enumerate(self.names)}
@@ -106,46 +101,35 @@ class SimulationResult:
 
     # -- summary ----------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
-        """Final errors, settling time to 1 cm and 1°, peak |v| and |ω|, decay rate."""
-        out: dict[str, Any] = {"status": self.status, "rows": len(self)}
-        if len(self) == 0:
-            return out | {"meta": self.meta}
-        e = self.errors()
-        t = self.time
-        peak = lambda n: float(np.max(np.abs(self[n]))) if n in self else None  # noqa: E731
-        worst = np.maximum(np.maximum(np.abs(e["x_err"]), np.abs(e["y_err"])), np.abs(e["theta_err"]))
-        out |= {
-            "final_time": float(t[-1]),
-            "final_error": {k: float(v[-1]) for k, v in e.items()},
-            "settling_time_1cm_1deg": settling_time(t, e["position_err"], e["theta_err"]),
-            "peak_abs_v": peak("v"),
-            "peak_abs_omega": peak("omega"),
-            **{f"peak_abs_{n}": peak(n) for n in ("tau_R", "tau_L", "V_R", "V_L", "i_R", "i_L") if n in self},
-            "fitted_decay_rate": fitted_rate(t, worst, floor=10 * float(self.meta.get("delta_min", 0.0)) or 1e-12),
-            "units": {n: UNITS.get(n, "") for n in self.names},
-            "meta": self.meta,
-        }
-        return out
+        """Final errors, settling time to 1 cm and 1°, peak |v| and |ω|, decay rate (:class:`RunningSummary`
+        over the whole record: the numbers a streamed run writes into summary.json)."""
+        if self.totals is not None:
+            return self.totals
+        acc = self.running_summary()
+        acc.update(self.data)
+        return acc.summary(self.status, self.meta)
+
+    def running_summary(self) -> RunningSummary:
+        """An empty :class:`RunningSummary` for this result's columns, setpoint and decay floor."""
+        return RunningSummary(self.names, self.setpoint, 10 * float(self.meta.get("delta_min", 0.0)) or 1e-12)
 
     # -- files ------------------------------------------------------------------------
     def to_csv(self, path: str | Path) -> Path:
-        """Write one row per communication point, header = column names (SI units)."""
+        """Write one row per communication point, header = column names (SI units); see
+        :mod:`orchestrate.results.csvfile` for the format."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(path, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(self.names)
-            for row in self.data:
-                w.writerow([repr(float(v)) for v in row])
+            f.write(header_text(self.names))
+            for i in range(0, len(self.data), _CHUNK):
+                f.write(rows_text(self.data[i:i + _CHUNK]))
         return path
 
     @classmethod
     def from_csv(cls, path: str | Path, meta: dict[str, Any] | None = None) -> "SimulationResult":
-        """Read a file written by :meth:`to_csv`."""
-        with open(path, newline="") as f:
-            names = tuple(next(csv.reader(f)))
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2) if Path(path).stat().st_size else np.zeros((0, len(names)))
-        return cls(names, data.reshape(-1, len(names)), meta or {})
+        """Read a file written by :meth:`to_csv` (or streamed by a run: up to its last complete row)."""
+        names, data = read_csv(path)
+        return cls(names, data, meta or {})
 
     def save(self, out_dir: str | Path, plots: bool = True) -> dict[str, Path]:
         """Write ``result.csv``, ``summary.json`` and (unless ``plots=False``) the plots into ``out_dir``."""

@@ -13,8 +13,8 @@ import numpy as np
 
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.plant.adapter import PlantError, open_plant
-from orchestrate.results.plots import animate
 from orchestrate.results.result import SimulationResult
+from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, run_closed_loop_fmu, scenario_gains
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller
@@ -24,12 +24,27 @@ __all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_sc
 
 
 def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
-                 log: Callable[[str], None] | None = None) -> SimulationResult:
-    """Open the plant, make the controller, run the master, write results into ``sc.out``.
+                 log: Callable[[str], None] | None = None, keep: bool = True) -> SimulationResult:
+    """Open the plant, make the controller, run the master, stream the results into ``sc.out``.
 
-    Writes ``result.csv``, ``summary.json``, the plots, ``scenario.toml`` and (if
-    ``sc.animate``) ``animation.gif``. Raises ScenarioError, PlantError, GainError or
-    :class:`~orchestrate.cosim.master.SimulationError` (partial results already written).
+    The output folder is locked for the run (:class:`~orchestrate.results.store.OutputLockedError`
+    if another run holds it); ``result.csv`` grows chunk by chunk while the run goes, and at the
+    end ``result.csv``, ``summary.json`` (``status`` completed | failed | interrupted | terminated,
+    ``rows``), the plots, ``scenario.toml`` and (if ``sc.animate``) ``animation.gif`` replace an
+    earlier run's files as one set -- also when the run fails or a signal stops it.
+
+    Parameters
+    ----------
+    sc : Scenario
+    progress, plots : the progress bar; the PNG plots.
+    log : where messages of the FMU build go.
+    keep : return the whole record (default). ``False`` (the CLI): memory independent of the stop
+        time; the result holds the last row, and its ``summary()`` is the one written to disk.
+
+    Raises
+    ------
+    ScenarioError, PlantError, GainError, OutputLockedError, StoreWriteError, or
+    :class:`~orchestrate.cosim.master.SimulationError` (the rows before it already on disk).
     """
     sc.validate()
     if sc.engine == "compiled":
@@ -37,24 +52,27 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     if not path.is_file():
         raise PlantError(f"plant FMU not found: {path}")
-    plant = open_plant(path, sc.interface)
-    controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
     out = Path(sc.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.toml").write_text(sc.to_toml())
-    meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
-    if getattr(controller, "info", None):
-        meta["backstepping"] = controller.info
-    try:
-        res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
-                       initial_pose=sc.initial, start_values=sc.start_values, integrator=sc.integrator,
-                       progress=progress, meta=meta, loop=sc.loop)
-    except SimulationError as exc:          # the rows before the failure go to disk, then the error
-        exc.result.save(out, plots=plots)
-        raise
-    res.save(out, plots=plots)
-    if sc.animate:
-        animate(res, out / "animation.gif")
+    with ResultStore(out, plots=plots, animate=sc.animate) as store:
+        store.add_text("scenario.toml", sc.to_toml())
+        plant = open_plant(path, sc.interface)
+        controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
+        meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
+        if getattr(controller, "info", None):
+            meta["backstepping"] = controller.info
+        store.meta = meta
+        try:
+            res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
+                           initial_pose=sc.initial, start_values=sc.start_values, integrator=sc.integrator,
+                           progress=progress, meta=meta, loop=sc.loop, sink=store, keep=keep)
+        except SimulationError as exc:       # the rows before the failure are on disk, then the error
+            store.finish(exc.result.status, exc.result.meta)
+            if not keep:
+                exc.result.totals = store.acc.summary(exc.result.status, exc.result.meta)
+            raise
+        store.finish(res.status, res.meta)
+    if not keep:
+        res.totals = store.acc.summary(res.status, res.meta)
     return res
 
 
@@ -67,19 +85,21 @@ def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
     if Path(sc.plant).name not in ("Kinematic_ME3.fmu", "Kinematic_ME2.fmu", "Kinematic_CS3.fmu", "Kinematic_CS2.fmu"):
         raise ScenarioError("engine 'compiled' runs the Modelica closed loop of the kinematic plant only; "
                             f"plant {sc.plant!r} has no compiled closed loop")
-    out = Path(sc.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "scenario.toml").write_text(sc.to_toml())
-    gains = scenario_gains(sc)
-    res = run_closed_loop_fmu(sc, variant="CS3")
-    res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
-                 "gains": {k: float(v) for k, v in asdict(gains).items()},
-                 "plant": str(closed_loop_fmu_path("CS3"))}
-    bad = ~np.all(np.isfinite(res.data), axis=1)
-    if bad.any():
-        first = int(np.argmax(bad))
-        res = SimulationResult(res.names, res.data[:first], res.meta, f"failed: non-finite values at t = {res.data[first, 0]:.6g} s")
-        res.save(out, plots=plots)
+    with ResultStore(Path(sc.out), plots=plots) as store:
+        store.add_text("scenario.toml", sc.to_toml())
+        gains = scenario_gains(sc)
+        res = run_closed_loop_fmu(sc, variant="CS3")
+        res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
+                     "gains": {k: float(v) for k, v in asdict(gains).items()},
+                     "plant": str(closed_loop_fmu_path("CS3"))}
+        bad = ~np.all(np.isfinite(res.data), axis=1)
+        if bad.any():
+            first = int(np.argmax(bad))
+            res = SimulationResult(res.names, res.data[:first], res.meta, f"failed: non-finite values at t = {res.data[first, 0]:.6g} s")
+        store.start(res.names, res.meta, len(res))
+        for i in range(0, len(res), store.chunk_rows):
+            store.write(res.data[i:i + store.chunk_rows])
+        store.finish(res.status, res.meta)
+    if res.status != "completed":
         raise SimulationError(res.status[len("failed: "):], res)
-    res.save(out, plots=plots)
     return res

@@ -20,7 +20,7 @@ import orchestrate.controllers.dixon.compiled as compiled
 from orchestrate.cli import main
 from orchestrate.cli.inspect import cli_inspect
 from orchestrate.cosim.master import SimulationError, SimulationInterrupted
-from orchestrate.errors import (BUG_HINT, FileAccessError, Interrupted, WmrCosimError, report_exception,
+from orchestrate.errors import (BUG_HINT, FileAccessError, Interrupted, SignalReceived, WmrCosimError, report_exception,
                                 reports_errors, run_command)
 from orchestrate.results.result import SimulationResult
 
@@ -53,6 +53,12 @@ ALLOWED_BUILTIN_RAISES = {
     ("studies/motor_analysis.py", "_json_default", "TypeError"):
         "json.dumps' default= hook protocol: TypeError for an object it cannot encode",
 }
+
+
+#: Exceptions that are requests to stop, not errors: KeyboardInterrupts (SIGINT, SIGTERM, SIGHUP), so
+#: that no ``except Exception`` in the package (a sweep recording a failed run, simulate keeping the
+#: rows of a failure) mistakes them for a failure of the run.
+STOP_REQUESTS = {SignalReceived}
 
 
 def _modules() -> list[tuple[str, Path, ast.Module]]:
@@ -108,7 +114,9 @@ def test_every_exception_class_derives_from_wmr_cosim_error():
             if not (isinstance(cls, type) and issubclass(cls, BaseException)):
                 continue
             checked.append(cls)
-            if issubclass(cls, Warning):
+            if cls in STOP_REQUESTS:
+                assert not issubclass(cls, Exception), f"{cls}: a stop request must escape `except Exception`"
+            elif issubclass(cls, Warning):
                 if issubclass(cls, WmrCosimError):
                     bad.append(f"{name}.{qualname}: a warning, not an error")
             elif not issubclass(cls, WmrCosimError):

@@ -152,14 +152,14 @@ static int rk4(loop_t *L, double t)
     return RC_OK;
 }
 
-/* rows i0 .. i1-1 (i1 <= n_steps + 1); *rows = rows complete when it returns */
-static int run_rows(loop_t *L, double *data, long i0, long i1, long n_steps, long *rows)
+/* rows i0 .. i1-1 (i1 <= n_steps + 1) into data[i - base]; *rows = rows complete when it returns */
+static int run_rows(loop_t *L, double *data, long i0, long i1, long n_steps, long base, long *rows)
 {
     int r, ncol = L->ncol, nout = L->nout;
     double h = L->h;
     for (long i = i0; i < i1; i++) {
         double t = i * h;
-        double *row = data + i * ncol, *y = row + 1, *sig = row + 1 + nout;
+        double *row = data + (i - base) * ncol, *y = row + 1, *sig = row + 1 + nout;
         r = L->me ? me_outputs(L, t, y) : get_outputs(L, y);
         if (r) return r;
         row[0] = t;
@@ -296,28 +296,30 @@ fail:
     return NULL;
 }
 
-/* run(ctx, data, i0, i1, n_steps) -> (rows complete, code, detail, fmi status, phi) */
+/* run(ctx, data, i0, i1, n_steps[, base]) -> (rows complete, code, detail, fmi status, phi);
+   data holds record rows base .. base + len(data) - 1 (base = 0: the whole record) */
 static PyObject *k_run(PyObject *self, PyObject *args)
 {
     (void)self;
     PyObject *cap, *arr;
-    long i0, i1, n_steps;
-    if (!PyArg_ParseTuple(args, "OOlll", &cap, &arr, &i0, &i1, &n_steps)) return NULL;
+    long i0, i1, n_steps, base = 0;
+    if (!PyArg_ParseTuple(args, "OOlll|l", &cap, &arr, &i0, &i1, &n_steps, &base)) return NULL;
     loop_t *L = PyCapsule_GetPointer(cap, CTX_NAME);
     if (L == NULL) return NULL;
     Py_buffer v;
     if (PyObject_GetBuffer(arr, &v, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0) return NULL;
     if (v.ndim != 2 || v.itemsize != 8 || strcmp(v.format, "d") != 0 || v.shape[1] != L->ncol
-        || v.shape[0] < n_steps + 1 || i0 < 0 || i1 > n_steps + 1 || i0 > i1) {
+        || base < 0 || i0 < base || i1 - base > v.shape[0] || i1 > n_steps + 1 || i0 > i1) {
         PyBuffer_Release(&v);
-        PyErr_SetString(PyExc_ValueError, "run: data must be a C-contiguous float64 array (n_steps + 1, ncol)");
+        PyErr_SetString(PyExc_ValueError, "run: data must be a C-contiguous float64 array (rows, ncol) "
+                        "holding record rows base .. i1 - 1");
         return NULL;
     }
     long rows = i0;
     int code;
     L->detail = 0; L->fmi_status = 0;
     Py_BEGIN_ALLOW_THREADS
-    code = run_rows(L, (double *)v.buf, i0, i1, n_steps, &rows);
+    code = run_rows(L, (double *)v.buf, i0, i1, n_steps, base, &rows);
     Py_END_ALLOW_THREADS
     PyBuffer_Release(&v);
     return Py_BuildValue("liiid", rows, code, L->detail, L->fmi_status, L->phi);

@@ -1,0 +1,334 @@
+"""The result store: a run's files streamed into its output folder, locked, and committed as one set.
+
+    with ResultStore(out, plots=True) as store:          # locks out/, opens out/.wmr-run-<pid>/
+        store.add_text("scenario.toml", text)
+        res = simulate(plant, controller, ..., sink=store, keep=False)   # rows arrive chunk by chunk
+        store.finish(res.status, res.meta)                # summary.json, plots; then the set replaces the old one
+
+What it guarantees (issue 15):
+
+* **Streaming.** :meth:`write` appends each chunk of rows to ``result.csv`` in the staging folder
+  ``out/.wmr-run-<pid>/`` as it arrives (one ``os.write`` per chunk); the summary statistics
+  (:class:`~orchestrate.results.summary.RunningSummary`) and the plot record
+  (:class:`Decimator`) are accumulated on the way, so the memory a run needs does not grow with its
+  stop time. A process killed with SIGKILL leaves that ``result.csv`` readable up to its last
+  complete row (:func:`~orchestrate.results.csvfile.read_csv`), and the earlier run's files in
+  ``out/`` untouched.
+* **One set.** Nothing in ``out/`` changes until :meth:`finish`: it writes ``summary.json`` (``status``
+  completed | failed | interrupted | terminated, ``rows`` = the rows in ``result.csv``, ``files``)
+  into the staging folder, then -- with SIGINT, SIGTERM and SIGHUP blocked for the few renames --
+  removes the earlier run's files (the old ``summary.json`` first), renames the new ones in
+  (``summary.json`` last) and removes the staging folder. Old and new files never mix.
+* **Always a summary.** Leaving the ``with`` block by an exception (a failure, a signal, a full
+  disk) commits what was written, with the status that exception means, then re-raises.
+* **Disk full** (``ENOSPC``, ``EFBIG`` under ``ulimit -f``): the CSV is cut back to its last complete
+  row and :class:`StoreWriteError` names the folder (exit 2).
+* **Lock.** ``out/.wmr-lock`` is held with ``flock`` while the store is open (released by the kernel
+  even after SIGKILL); a second run into the folder gets :class:`OutputLockedError` naming the
+  folder and the other run (pid, start time, command line).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import os
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line
+from orchestrate.results.csvfile import header_text, rows_text
+from orchestrate.results.result import SimulationResult, _jsonable
+from orchestrate.results.summary import RunningSummary, status_word
+
+__all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
+           "RUN_FILES"]
+
+LOCK_NAME = ".wmr-lock"
+STAGING_PREFIX = ".wmr-run-"
+
+#: The files a run may leave in its folder (the set an earlier run's files are replaced as).
+RUN_FILES = ("result.csv", "result.mat", "summary.json", "scenario.toml", "animation.gif", "animation.mp4",
+             "overview.png", "path.png", "errors.png", "lyapunov.png", "commands.png", "oscillator.png",
+             "torques.png", "motors.png")
+
+
+class OutputLockedError(WmrCosimError, BlockingIOError):
+    """Another run is writing into the output folder."""
+
+
+class StoreWriteError(WmrCosimError, OSError):
+    """A result file cannot be written (disk full, file size limit, I/O error); names the folder."""
+
+
+@contextlib.contextmanager
+def signals_blocked():
+    """SIGINT, SIGTERM and SIGHUP held back (delivered on exit) while inside."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class OutputLock:
+    """``flock`` on ``folder/.wmr-lock``; the file says which run holds it."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.path = folder / LOCK_NAME
+        self.fd: int | None = None
+
+    def acquire(self) -> None:
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            try:
+                other = json.loads(os.pread(fd, 65536, 0) or b"{}")
+            except ValueError:
+                other = {}
+            os.close(fd)
+            who = (f"pid {other.get('pid', '?')}, started {other.get('started', '?')}: "
+                   f"{other.get('command', '?')}")
+            raise OutputLockedError(f"output folder {self.folder} is in use by another run ({who})") from None
+        info = {"pid": os.getpid(), "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+                "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(info).encode(), 0)
+        self.fd = fd
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)   # closing drops the flock; the file stays (unlinking it would race)
+            self.fd = None
+
+
+class Decimator:
+    """The rows a plot needs, in memory independent of the run length: the exact min/max envelope.
+
+    Up to ``keep_all`` rows are kept as they are. A longer run (``expected_rows`` tells in advance)
+    is cut into ``bins`` equal time bins over ``[0, stop_time]``; of each bin the first and last rows
+    and, for every column, the rows of its minimum and maximum are kept (whole rows, in time order).
+    A curve drawn through them reaches every bin's true minimum and maximum of every signal, so at
+    ``bins`` >= 2x the pixel columns of a plot no peak disappears; between kept rows it is linear.
+    """
+
+    def __init__(self, names: Sequence[str], stop_time: float, expected_rows: int,
+                 bins: int = 2048, keep_all: int = 20000):
+        self.names = tuple(names)
+        self.thin = expected_rows > keep_all
+        self.scale = bins / stop_time if stop_time > 0 else 0.0
+        self.bins = bins
+        self.parts: list[np.ndarray] = []
+
+    def update(self, rows: np.ndarray) -> None:
+        if len(rows) == 0:
+            return
+        if not self.thin:
+            self.parts.append(np.array(rows))
+            return
+        b = np.minimum((rows[:, 0] * self.scale).astype(np.int64), self.bins - 1)
+        starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
+        ends = np.r_[starts[1:], len(b)] - 1
+        lens = ends - starts + 1
+        pick = [starts, ends]
+        pos = np.arange(len(b))
+        big = len(b)
+        for j in range(1, rows.shape[1]):
+            col = rows[:, j]
+            for red in (np.minimum, np.maximum):
+                ext = np.repeat(red.reduceat(col, starts), lens)
+                pick.append(np.minimum.reduceat(np.where(col == ext, pos, big), starts))
+        idx = np.unique(np.concatenate(pick))
+        self.parts.append(rows[idx[idx < big]])
+
+    def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
+        data = np.concatenate(self.parts) if self.parts else np.zeros((0, len(self.names)))
+        return SimulationResult(self.names, data, meta, status)
+
+
+class ResultStore:
+    """A run's output folder: lock, staging folder, streamed CSV, summary and the commit (module docstring).
+
+    Parameters
+    ----------
+    out_dir : path
+        The output folder (created).
+    plots : bool
+        Write the PNG plots at :meth:`finish` (from the :class:`Decimator` rows).
+    animate : bool
+        Also write ``animation.gif``.
+    chunk_rows : int
+        Rows per chunk :func:`~orchestrate.cosim.master.simulate` hands to :meth:`write`.
+    """
+
+    def __init__(self, out_dir: str | Path, *, plots: bool = True, animate: bool = False, chunk_rows: int = 4096):
+        self.out = Path(out_dir)
+        self.plots, self.animate = plots, animate
+        self.chunk_rows = int(chunk_rows)
+        self.staging = self.out / f"{STAGING_PREFIX}{os.getpid()}"
+        self._lock = OutputLock(self.out)
+        self._fd: int | None = None
+        self._good = 0                   # bytes of result.csv that end in a complete row
+        self.names: tuple[str, ...] = ()
+        self.meta: dict[str, Any] = {}
+        self.acc: RunningSummary | None = None
+        self.dec: Decimator | None = None
+        self.files: dict[str, Path] = {}
+        self.finished = False
+
+    # -- the with block -----------------------------------------------------------------
+    def __enter__(self) -> "ResultStore":
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self._lock.acquire()
+        except OSError as exc:
+            if isinstance(exc, WmrCosimError):
+                raise
+            raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
+        try:
+            if self.staging.exists():
+                shutil.rmtree(self.staging)
+            self.staging.mkdir()
+        except OSError as exc:
+            self._lock.release()
+            raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
+        return self
+
+    def __exit__(self, etype, exc, tb) -> None:
+        try:
+            if exc is not None and not self.finished:
+                self.finish(_status_of(exc), self.meta, plots=False)
+        finally:
+            self._close_csv()
+            shutil.rmtree(self.staging, ignore_errors=True)
+            self._lock.release()
+
+    # -- what the run writes ----------------------------------------------------------------
+    def add_text(self, name: str, text: str) -> Path:
+        """Stage a text file of the set (e.g. ``scenario.toml``)."""
+        path = self.staging / name
+        self._guard(lambda: path.write_text(text))
+        self.files[Path(name).stem if name != "scenario.toml" else "scenario"] = self.out / name
+        return path
+
+    def start(self, names: Sequence[str], meta: dict[str, Any], expected_rows: int) -> None:
+        """The run's columns and meta are known: open ``result.csv`` and write its header."""
+        self.names, self.meta = tuple(names), meta
+        res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
+        self.acc = res.running_summary()
+        self.dec = Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
+        self._fd = self._guard(lambda: os.open(self.staging / "result.csv", os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
+        self._append(header_text(self.names).encode())
+
+    def write(self, rows: np.ndarray) -> None:
+        """Append ``rows`` (the record's next rows) to ``result.csv``; StoreWriteError if the disk refuses."""
+        if len(rows) == 0:
+            return
+        self._append(rows_text(rows).encode())
+        self.acc.update(rows)
+        self.dec.update(rows)
+
+    def _append(self, data: bytes) -> None:
+        view = memoryview(data)
+        try:
+            while view:
+                view = view[os.write(self._fd, view):]
+        except OSError as exc:
+            os.ftruncate(self._fd, self._good)      # back to the last complete row
+            raise StoreWriteError(f"cannot write the results into {self.out}: {exc.strerror or exc} "
+                                  f"({self.acc.rows if self.acc else 0} rows written)") from exc
+        self._good += len(data)
+
+    def _close_csv(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def _guard(self, fn):
+        try:
+            return fn()
+        except OSError as exc:
+            raise StoreWriteError(f"cannot write the results into {self.out}: {exc.strerror or exc}") from exc
+
+    # -- the end ------------------------------------------------------------------------
+    def finish(self, status: str, meta: dict[str, Any] | None = None, *, plots: bool | None = None) -> dict[str, Path]:
+        """Close ``result.csv``, write ``summary.json`` (and the plots), commit the set into the folder.
+
+        A signal during the plots stops them: the set is committed with status ``interrupted`` or
+        ``terminated`` (the rows are all there) and the signal's exception is re-raised.
+        """
+        self.finished = True
+        if meta is not None:
+            self.meta = meta
+        self._close_csv()
+        if self.acc is not None:
+            self.files["csv"] = self.out / "result.csv"
+        stopped: BaseException | None = None
+        if (self.plots if plots is None else plots) and self.dec is not None and self.acc.rows > 1:
+            try:
+                res = self.dec.result(self.meta, status)
+                self.files |= self._plot(res)
+            except KeyboardInterrupt as exc:
+                stopped = exc
+                status = f"{_status_of(exc)} while saving the plots (all {self.acc.rows} rows are in result.csv)"
+        summary = (self.acc.summary(status, self.meta) if self.acc is not None
+                   else {"status": status_word(status), "status_detail": status, "rows": 0, "meta": self.meta})
+        self.files["summary"] = self.out / "summary.json"
+        summary["files"] = sorted(p.name for p in self.files.values())
+        self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n"))
+        self._commit()
+        if stopped is not None:
+            raise stopped
+        return self.files
+
+    def _plot(self, res: SimulationResult) -> dict[str, Path]:
+        from orchestrate.results.plots import animate, plot_result
+
+        files = {k: self.out / p.name for k, p in plot_result(res, self.staging).items()}
+        if self.animate:
+            files["animation"] = self.out / animate(res, self.staging / "animation.gif").name
+        return files
+
+    def _commit(self) -> None:
+        new = sorted(p.name for p in self.staging.iterdir())
+        old = _files_of_earlier_run(self.out)
+        with signals_blocked():
+            self._guard(lambda: _replace_set(self.staging, self.out, old, new))
+
+
+def _files_of_earlier_run(out: Path) -> set[str]:
+    """The files of the run that wrote ``out/summary.json`` (its ``files`` list), else the known names there."""
+    names = {n for n in RUN_FILES if (out / n).exists()}
+    try:
+        listed = json.loads((out / "summary.json").read_text()).get("files", [])
+        names |= {Path(n).name for n in listed if isinstance(n, str)}
+    except (OSError, ValueError, AttributeError):
+        pass
+    return names
+
+
+def _replace_set(staging: Path, out: Path, old: Iterable[str], new: Sequence[str]) -> None:
+    for name in ["summary.json", *sorted(set(old) - {"summary.json"})]:
+        with contextlib.suppress(FileNotFoundError):
+            (out / name).unlink()
+    for name in [n for n in new if n != "summary.json"] + ["summary.json"]:
+        os.replace(staging / name, out / name)
+
+
+def _status_of(exc: BaseException) -> str:
+    """The status line a store records for the exception that ended a run."""
+    if isinstance(exc, KeyboardInterrupt):
+        return getattr(exc, "word", "interrupted")
+    result = getattr(exc, "result", None)
+    if isinstance(getattr(result, "status", None), str):
+        return result.status
+    return f"failed: {first_line(exc)}"

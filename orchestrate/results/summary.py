@@ -1,0 +1,148 @@
+"""The summary of a run, accumulated chunk by chunk: the same numbers for a record in memory and
+for one streamed to disk (memory independent of the stop time).
+
+    acc = RunningSummary(names, setpoint=(0, 0, 0), decay_floor=1e-12)
+    for chunk in chunks:            # rows of (time, x, y, theta, ...)
+        acc.update(chunk)
+    acc.summary("completed", meta)  # what summary.json holds
+
+Every statistic is exact under chunking except the fitted decay rate, a least-squares slope whose
+sums are merged by Chan, Golub & LeVeque's pairwise update (centred, so a 1e6 s horizon loses no
+digits): it equals ``np.polyfit(t, log|e|, 1)`` to rounding (tested to 1e-10 relative).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+__all__ = ["RunningSummary", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS"]
+
+#: Settling band of the summary: position error 1 cm, heading error 1 degree.
+SETTLING_POSITION = 0.01
+SETTLING_HEADING = math.radians(1.0)
+
+#: The ``status`` a summary.json can hold.
+STATUS_WORDS = ("completed", "failed", "interrupted", "terminated")
+
+UNITS: dict[str, str] = {
+    "time": "s", "x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s",
+    "w": "m", "z1": "rad", "z2": "m", "zd1": "rad", "zd2": "m", "delta_d": "1", "V": "1",
+    "tau_R": "N.m", "tau_L": "N.m", "V_R": "V", "V_L": "V", "i_R": "A", "i_L": "A",
+    "w_R": "rad/s", "w_L": "rad/s",
+}
+
+_PEAKS = ("v", "omega", "tau_R", "tau_L", "V_R", "V_L", "i_R", "i_L")
+
+
+def status_word(status: str) -> str:
+    """The first word of a result's status line: ``completed``, ``failed``, ``interrupted`` or ``terminated``."""
+    for w in STATUS_WORDS:
+        if status.startswith(w):
+            return w
+    return "failed"
+
+
+class RunningSummary:
+    """Final errors (7), settling time to 1 cm and 1 deg, peaks, fitted decay rate, over chunks of rows.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names (``names[0] == "time"``; ``x``, ``y``, ``theta`` for the pose errors (7)).
+    setpoint : (x, y, theta)
+        The setpoint the errors are taken against (m, m, rad).
+    decay_floor : float
+        Samples of the worst pose error at or below it are left out of the decay-rate fit (the
+        ``delta_min`` floor of the oscillator stops the exponential decay of Theorem 1 there).
+    """
+
+    def __init__(self, names: Sequence[str], setpoint: Sequence[float] = (0.0, 0.0, 0.0), decay_floor: float = 1e-12):
+        self.names = tuple(names)
+        self._col = {n: i for i, n in enumerate(self.names)}
+        self.setpoint = np.asarray(setpoint, dtype=float)
+        self.floor = float(decay_floor)
+        self.rows = 0
+        self.last: np.ndarray | None = None
+        self._peaks = {n: 0.0 for n in _PEAKS if n in self._col}
+        self._t0: float | None = None
+        self._settle: float | None = None   # time of the first row after the last row outside the band
+        self._pending = False               # the last row seen was outside the band
+        # least squares of log(worst error) on t: count, means, centred sums (Chan et al.)
+        self._n, self._mt, self._ml, self._stt, self._stl = 0, 0.0, 0.0, 0.0, 0.0
+
+    def update(self, rows: np.ndarray) -> None:
+        """Add a chunk of rows (the next rows of the record, in time order)."""
+        if len(rows) == 0:
+            return
+        rows = np.asarray(rows, dtype=float)
+        self.rows += len(rows)
+        self.last = rows[-1].copy()
+        t = rows[:, 0]
+        if self._t0 is None:
+            self._t0 = float(t[0])
+        for n in self._peaks:
+            self._peaks[n] = max(self._peaks[n], float(np.max(np.abs(rows[:, self._col[n]]))))
+        if not all(k in self._col for k in ("x", "y", "theta")):
+            return
+        ex, ey, et = (rows[:, self._col[k]] - self.setpoint[i] for i, k in enumerate(("x", "y", "theta")))
+        inside = (np.abs(np.hypot(ex, ey)) <= SETTLING_POSITION) & (np.abs(et) <= SETTLING_HEADING)
+        outside = np.flatnonzero(~inside)
+        if len(outside) == 0:
+            if self._pending or self._settle is None:
+                self._settle = float(t[0]) if self._pending else self._t0
+            self._pending = False
+        elif outside[-1] + 1 < len(t):
+            self._settle, self._pending = float(t[outside[-1] + 1]), False
+        else:
+            self._settle, self._pending = None, True
+        worst = np.maximum(np.maximum(np.abs(ex), np.abs(ey)), np.abs(et))
+        keep = np.isfinite(worst) & (worst > self.floor)
+        if keep.any():
+            self._merge(t[keep], np.log(worst[keep]))
+
+    def _merge(self, t: np.ndarray, lg: np.ndarray) -> None:
+        nb = len(t)
+        mt, ml = float(np.mean(t)), float(np.mean(lg))
+        dt = t - mt
+        stt, stl = float(dt @ dt), float(dt @ (lg - ml))
+        na, n = self._n, self._n + nb
+        d_t, d_l = mt - self._mt, ml - self._ml
+        self._stt += stt + d_t * d_t * na * nb / n
+        self._stl += stl + d_t * d_l * na * nb / n
+        self._mt += d_t * nb / n
+        self._ml += d_l * nb / n
+        self._n = n
+
+    def fitted_rate(self) -> float:
+        """Least-squares decay rate β1 (1/s) of ``worst error ≈ β0·exp(-β1 t)`` over the samples above the floor."""
+        if self._n < 2 or self._stt == 0.0:
+            return float("nan")
+        return float(-self._stl / self._stt)
+
+    def settling_time(self) -> float | None:
+        """First time after which the pose stays within 1 cm and 1 deg to the end (s); None if it ends outside."""
+        return None if self._pending else self._settle
+
+    def summary(self, status: str, meta: dict[str, Any]) -> dict[str, Any]:
+        """What ``summary.json`` holds: ``status`` (one of :data:`STATUS_WORDS`), ``status_detail``
+        (the one-line reason), ``rows`` and, for a non-empty record, the statistics and ``meta``."""
+        out: dict[str, Any] = {"status": status_word(status), "status_detail": status, "rows": self.rows}
+        if self.rows == 0 or self.last is None:
+            return out | {"meta": meta}
+        last = self.last
+        if all(k in self._col for k in ("x", "y", "theta")):
+            ex, ey, et = (float(last[self._col[k]] - self.setpoint[i]) for i, k in enumerate(("x", "y", "theta")))
+            out |= {"final_time": float(last[0]),
+                    "final_error": {"x_err": ex, "y_err": ey, "theta_err": et, "position_err": float(np.hypot(ex, ey))},
+                    "settling_time_1cm_1deg": self.settling_time()}
+        else:
+            out["final_time"] = float(last[0])
+        out |= {"peak_abs_v": self._peaks.get("v"), "peak_abs_omega": self._peaks.get("omega"),
+                **{f"peak_abs_{n}": p for n, p in self._peaks.items() if n not in ("v", "omega")},
+                "fitted_decay_rate": self.fitted_rate(),
+                "units": {n: UNITS.get(n, "") for n in self.names},
+                "meta": meta}
+        return out
