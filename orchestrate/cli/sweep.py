@@ -13,7 +13,7 @@ from orchestrate.studies.sweep import DEFAULT_STEP, sweep
 
 @reports_errors
 def cli_sweep(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 interrupted."""
+    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
 
     p = argparse.ArgumentParser(prog="wmr-cosim sweep",
                                 description="Monte-Carlo sweep of random initial poses, run in parallel; "
@@ -39,8 +39,10 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
         res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
                     random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
                     stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled)
-    except KeyboardInterrupt:
-        raise Interrupted(f"interrupted; finished runs are in {args.out}/runs") from None
+    except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
+        stop = Interrupted(f"{getattr(exc, 'word', 'interrupted')}; finished runs are in {args.out}/runs")
+        stop.signum = getattr(exc, "signum", Interrupted.signum)
+        raise stop from None
     s = res.summary()
     st = s["settling_time_s"]
     fmt = lambda v: "n/a" if v is None else f"{v:.3g}"  # noqa: E731

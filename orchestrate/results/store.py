@@ -155,6 +155,14 @@ class Decimator:
         return SimulationResult(self.names, data, meta, status)
 
 
+class _ShortWrite(WmrCosimError):
+    """Internal: a write stopped after ``lines`` complete lines (``error`` is the OSError)."""
+
+    def __init__(self, lines: int, error: OSError):
+        super().__init__(lines, error)
+        self.lines, self.error = lines, error
+
+
 class ResultStore:
     """A run's output folder: lock, staging folder, streamed CSV, summary and the commit (module docstring).
 
@@ -225,27 +233,43 @@ class ResultStore:
         self.names, self.meta = tuple(names), meta
         res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
         self.acc = res.running_summary()
-        self.dec = Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
+        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
+                    if self.plots or self.animate else None)
         self._fd = self._guard(lambda: os.open(self.staging / "result.csv", os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
-        self._append(header_text(self.names).encode())
+        try:
+            self._append(header_text(self.names).encode())
+        except _ShortWrite as short:
+            raise StoreWriteError(f"cannot write the results into {self.out}: {short.error.strerror or short.error}") from None
 
     def write(self, rows: np.ndarray) -> None:
-        """Append ``rows`` (the record's next rows) to ``result.csv``; StoreWriteError if the disk refuses."""
+        """Append ``rows`` (the record's next rows) to ``result.csv``; StoreWriteError if the disk refuses
+        (the file then ends with the last row that fitted whole, and the summary counts exactly those)."""
         if len(rows) == 0:
             return
-        self._append(rows_text(rows).encode())
+        try:
+            self._append(rows_text(rows).encode())
+        except _ShortWrite as short:
+            self._count(rows[:short.lines])
+            raise StoreWriteError(f"cannot write the results into {self.out}: {short.error.strerror or short.error} "
+                                  f"({self.acc.rows} rows written)") from short.error
+        self._count(rows)
+
+    def _count(self, rows: np.ndarray) -> None:
         self.acc.update(rows)
-        self.dec.update(rows)
+        if self.dec is not None:
+            self.dec.update(rows)
 
     def _append(self, data: bytes) -> None:
-        view = memoryview(data)
+        """Write ``data`` whole, or cut the file back to its last complete line and raise :class:`_ShortWrite`."""
+        view, done = memoryview(data), 0
         try:
-            while view:
-                view = view[os.write(self._fd, view):]
+            while done < len(data):
+                done += os.write(self._fd, view[done:])
         except OSError as exc:
-            os.ftruncate(self._fd, self._good)      # back to the last complete row
-            raise StoreWriteError(f"cannot write the results into {self.out}: {exc.strerror or exc} "
-                                  f"({self.acc.rows if self.acc else 0} rows written)") from exc
+            cut = data.rfind(b"\n", 0, done) + 1
+            os.ftruncate(self._fd, self._good + cut)
+            self._good += cut
+            raise _ShortWrite(data.count(b"\n", 0, cut), exc) from exc
         self._good += len(data)
 
     def _close_csv(self) -> None:
@@ -277,13 +301,16 @@ class ResultStore:
             try:
                 res = self.dec.result(self.meta, status)
                 self.files |= self._plot(res)
-            except KeyboardInterrupt as exc:
+            except KeyboardInterrupt as exc:    # a plot may be half written: the set goes without plots
                 stopped = exc
                 status = f"{_status_of(exc)} while saving the plots (all {self.acc.rows} rows are in result.csv)"
+                for p in self.staging.glob("*.png"):
+                    p.unlink()
+                self.files = {k: p for k, p in self.files.items() if p.suffix != ".png"}
         summary = (self.acc.summary(status, self.meta) if self.acc is not None
                    else {"status": status_word(status), "status_detail": status, "rows": 0, "meta": self.meta})
         self.files["summary"] = self.out / "summary.json"
-        summary["files"] = sorted(p.name for p in self.files.values())
+        summary["files"] = sorted({p.name for p in self.staging.iterdir()} | {"summary.json"})
         self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n"))
         self._commit()
         if stopped is not None:

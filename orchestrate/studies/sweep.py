@@ -42,11 +42,13 @@ wrapped), the settling-time distribution, the worst cases; plots
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
 import multiprocessing
 import os
+import signal
 import socket
 import time
 import uuid
@@ -279,12 +281,38 @@ def _execute_inline(tasks, fn, on_done) -> str:
     return "in-process"
 
 
+def _worker_init() -> None:
+    """In a worker: SIGINT (a Ctrl-C reaches the whole process group) is the sweep's to handle, not the run's."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _workers_end_with(pool: ProcessPoolExecutor):
+    """On a signal (or any exception) in the sweep, the pool's queued runs are dropped and its workers end now."""
+    try:
+        yield
+    except BaseException:
+        _stop_workers(pool)
+        raise
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Drop the pool's queued runs and end its worker processes (SIGTERM, then wait up to 5 s each)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.join(5)
+
+
 def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
     ctx = multiprocessing.get_context("spawn")
     pending = deque(tasks)
     suspects: list[dict[str, Any]] = []
     while pending:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool, \
+                _workers_end_with(pool):
             inflight: dict[Any, dict[str, Any]] = {}
             broken = False
             while (pending and not broken) or inflight:
@@ -316,7 +344,7 @@ def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
         for task in sorted(suspects, key=lambda t: t["index"]):
             for attempt in range(2, retries + 2):
                 if pool is None:
-                    pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+                    pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_worker_init)
                 fut = pool.submit(fn, task)
                 exc = fut.exception()
                 if isinstance(exc, BrokenProcessPool):
@@ -330,6 +358,10 @@ def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
             else:
                 if retries == 0:
                     on_done(_failed_record(task, "worker process died", 1))
+    except BaseException:
+        if pool is not None:
+            _stop_workers(pool)
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True)

@@ -163,3 +163,48 @@ def test_compiled_sweep_gives_the_python_sweeps_runs(plant_path, tmp_path):
     assert all(r["task"]["compiled"] is True for r in nat.runs) and py.converged_fraction == 1.0
     with pytest.raises(SweepError, match="dixon controller only"):
         make_tasks(2, 0, controller="aicardi", plant=plant_path, compiled=True)
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        kids += [int(c) for c in (task / "children").read_text().split()]
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/status").read_text().split("State:")[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state != "Z"
+
+
+@pytest.mark.parametrize("signum, code", [(2, 130), (15, 143)], ids=["SIGINT", "SIGTERM"])
+def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, tmp_path, signum, code):
+    """A sweep on 2 worker processes, stopped after some runs: exit code 130/143, the finished runs
+    on disk, every worker process gone within seconds (before: SIGTERM left them running)."""
+    import signal as _signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "s"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "sweep", "--n", "5000", "--workers", "2",
+                             "--out", str(out), "--plant", str(plant_path), "--no-plots"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while not (out / "runs").exists() or len(list((out / "runs").iterdir())) < 3:
+        assert proc.poll() is None and time.monotonic() - t0 < 120, proc.stderr.read() if proc.poll() else "slow"
+        time.sleep(0.05)
+    workers = [k for k in _children(proc.pid) if "multiprocessing" in Path(f"/proc/{k}/cmdline").read_text()]
+    assert workers, "no worker processes seen"
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert len(err.strip().splitlines()) == 1 and str(out) in err
+    deadline = time.monotonic() + 10
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [w for w in workers if _alive(w)], "worker processes outlived the sweep"
+    assert len(json.loads((out / "sweep.json").read_text())["failed"]) < 5000
