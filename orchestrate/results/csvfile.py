@@ -5,20 +5,27 @@ comma-separated, CRLF line ends (what :mod:`csv`'s default dialect writes).
     f.write(header_text(names)); f.write(rows_text(chunk))    # the writer, a chunk at a time
     names, data = read_csv(path)                               # up to the last complete row
 
-:func:`rows_text` formats a whole chunk in one C call (``repr`` of the nested list) instead of one
-Python call per value; the bytes are those of ``csv.writer(...).writerow([repr(float(v)) ...])``
+:func:`rows_bytes` formats a whole chunk in C (``c/shortest_csv.c``: Ryu's shortest round-trip
+digits laid out as CPython's ``repr``, compiled with gcc at first use, ~20-40x faster than a
+``repr`` per value); without gcc it falls back to :func:`rows_text` (``repr`` of the nested list,
+one C call per chunk). Both give the bytes of ``csv.writer(...).writerow([repr(float(v)) ...])``
 (tested byte for byte, and for bit-exact round trip).
 """
 
 from __future__ import annotations
 
 import csv
+import functools
 import io
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["header_text", "rows_text", "read_csv"]
+from orchestrate.native_build import NativeBuildError, library_path, load_extension, python_extension_flags, read_c_source
+
+__all__ = ["header_text", "rows_text", "rows_bytes", "native_formatter", "read_csv"]
+
+_WHAT = "the CSV number formatter"
 
 
 def header_text(names) -> str:
@@ -34,6 +41,26 @@ def rows_text(rows: np.ndarray) -> str:
         return ""
     text = repr(np.asarray(rows, dtype=float).tolist())     # '[[a, b], [c, d]]', floats by repr, in C
     return text[2:-2].replace("], [", "\r\n").replace(", ", ",") + "\r\n"
+
+
+@functools.lru_cache(maxsize=1)
+def native_formatter():
+    """The C module with ``format_rows(array) -> bytes`` (compiled at first use), or None without gcc."""
+    try:
+        extra, tag = python_extension_flags()
+        files = {n: read_c_source(__package__, n) for n in ("shortest_csv.c", "ryu_tables.h")}
+        return load_extension("_wmr_shortest_csv", library_path(files, "shortest_csv", extra=extra, tag=tag, what=_WHAT),
+                              what=_WHAT)
+    except NativeBuildError:
+        return None
+
+
+def rows_bytes(rows: np.ndarray) -> bytes:
+    """:func:`rows_text` encoded, formatted in C when it can be built (the same bytes)."""
+    mod = native_formatter()
+    if mod is None:
+        return rows_text(rows).encode()
+    return mod.format_rows(np.ascontiguousarray(rows, dtype=float))
 
 
 def read_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from orchestrate.errors import WmrCosimError
-from orchestrate.results.csvfile import header_text, read_csv, rows_text
+from orchestrate.results.csvfile import header_text, read_csv, rows_bytes
 from orchestrate.results.summary import SETTLING_HEADING, SETTLING_POSITION, RunningSummary
 
 #: Rows formatted per write.
@@ -119,10 +119,10 @@ class SimulationResult:
         :mod:`orchestrate.results.csvfile` for the format."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "w", newline="") as f:
-            f.write(header_text(self.names))
+        with open(path, "wb") as f:
+            f.write(header_text(self.names).encode())
             for i in range(0, len(self.data), _CHUNK):
-                f.write(rows_text(self.data[i:i + _CHUNK]))
+                f.write(rows_bytes(self.data[i:i + _CHUNK]))
         return path
 
     @classmethod

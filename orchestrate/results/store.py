@@ -44,7 +44,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line
-from orchestrate.results.csvfile import header_text, rows_text
+from orchestrate.results.csvfile import header_text, rows_bytes
 from orchestrate.results.result import SimulationResult, _jsonable
 from orchestrate.results.summary import RunningSummary, status_word
 
@@ -247,7 +247,7 @@ class ResultStore:
         if len(rows) == 0:
             return
         try:
-            self._append(rows_text(rows).encode())
+            self._append(rows_bytes(rows))
         except _ShortWrite as short:
             self._count(rows[:short.lines])
             raise StoreWriteError(f"cannot write the results into {self.out}: {short.error.strerror or short.error} "
