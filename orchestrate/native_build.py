@@ -15,7 +15,8 @@ them) and every ``.c`` file is a translation unit, with ``gcc -O2 -shared -fPIC 
 -fno-fast-math -Wall`` (no fused multiply-add, so C reproduces the Python arithmetic bit for bit;
 ``tests/architecture/test_c_sources.py`` keeps the files free of ``-Wall -Wextra`` warnings) into
 ``$XDG_CACHE_HOME/wmr-cosim`` (default ``~/.cache/wmr-cosim``), the file name keyed by a hash of the
-file names and texts, the flags, the platform and (extensions) the interpreter and NumPy version;
+file names and texts, the flags, the platform and (extensions) the interpreter's version and ABI and the NumPy version (not the
+interpreter's path: no rebuild for the same interpreter started as ``python`` or ``python3``);
 written as a temporary file and renamed atomically, so concurrent builders never see half a file. If
 that folder cannot be created or written: ``<tempdir>/wmr-cosim-<uid>``, then a fresh temporary
 folder. Errors are one line (:class:`NativeBuildError`, or the subclass the caller passes) naming
@@ -83,8 +84,13 @@ def python_include() -> str | None:
 
 
 def python_extension_flags() -> tuple[tuple[str, ...], str]:
-    """``(gcc include arguments, cache tag)`` of a CPython extension using the NumPy C API."""
-    tag = "\0".join((sys.version, sysconfig.get_config_var("EXT_SUFFIX") or "", sys.executable, np.__version__))
+    """``(gcc include arguments, cache tag)`` of a CPython extension using the NumPy C API.
+
+    The tag names the interpreter by what the binary depends on -- its version and build, the
+    extension ABI suffix, the NumPy version -- not by the path it was started from, so
+    ``.venv/bin/python``, ``.venv/bin/python3`` and the interpreter they link to share one build.
+    """
+    tag = "\0".join((sys.version, sysconfig.get_config_var("EXT_SUFFIX") or "", np.__version__))
     return (f"-I{python_include()}", f"-I{np.get_include()}"), tag
 
 
