@@ -42,6 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--integrator", choices=("rk4", "dop853"), help="master's integrator for an ME plant in sampled mode")
     p.add_argument("--out", help="output folder (default results/default)")
     p.add_argument("--animate", action="store_true", default=None, help="also write animation.gif")
+    p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
+                   help="result.csv (default), result.mat (MAT v4 result layout of Dymola/OpenModelica) or both")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
 
@@ -67,11 +69,13 @@ def command(args: argparse.Namespace) -> int:
         sc = sc.with_overrides(interface=None)
     sc = sc.with_overrides(**over)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    formats = ("csv", "mat") if args.format == "both" else (args.format,)
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False)
+        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats)
     except SimulationError as exc:
         # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
-        exc.args = (f"{exc} (the {exc.result.summary()['rows']} rows before it are in {sc.out}/result.csv)",)
+        where = Path(sc.out) / ("result.csv" if "csv" in formats else "result.mat")
+        exc.args = (f"{exc} (the {exc.result.summary()['rows']} rows before it are in {where})",)
         raise
     if not args.quiet:
         s = res.summary()

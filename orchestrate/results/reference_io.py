@@ -23,14 +23,13 @@ returned interpolated onto the block-2 time grid (they are constant there).
 from __future__ import annotations
 
 import csv
-import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 
-from orchestrate.errors import WmrCosimError
+from orchestrate.errors import WmrCosimError, first_line
 
 __all__ = [
     "ReferenceFormatError",
@@ -169,90 +168,80 @@ def write_cross_check_csv(path: str | Path, time: np.ndarray, signals: Mapping[s
 
 # -- MAT v4 container ---------------------------------------------------------------------
 
-# P digit of the MOPT type code -> numpy element type.
-_MAT4_PRECISION = {0: "f8", 1: "f4", 2: "i4", 3: "i2", 4: "u2", 5: "u1"}
-
-
-def _mat4_header(raw: bytes, offset: int, path: Path) -> tuple[str, int, int, int, int, int]:
-    """Byte order, type code P, T, rows, cols, name length of the matrix at ``offset``."""
-    for order in ("<", ">"):
-        mopt, mrows, ncols, imagf, namlen = struct.unpack_from(order + "5i", raw, offset)
-        m, rest = divmod(mopt, 1000)
-        o, pt = divmod(rest, 100)
-        p, t = divmod(pt, 10)
-        if 0 <= mopt < 5000 and m == (0 if order == "<" else 1) and o == 0 and p in _MAT4_PRECISION \
-                and t in (0, 1, 2) and mrows >= 0 and ncols >= 0 and 0 < namlen < 65536:
-            if imagf:
-                raise ReferenceFormatError(f"{path}: complex matrices are not supported")
-            if t == 2:
-                raise ReferenceFormatError(f"{path}: sparse matrices are not supported")
-            return order, p, t, mrows, ncols, namlen
-    raise ReferenceFormatError(f"{path}: not a MAT v4 file (bad matrix header at byte {offset})")
+# The level-4 matrices are read and written by scipy.io (loadmat / savemat(format="4")); this
+# module keeps the result layout (Aclass, name, description, dataInfo, data_1, data_2) on top.
 
 
 def read_mat4(path: str | Path) -> dict[str, np.ndarray]:
-    """All matrices of a MATLAB level-4 MAT file, each as a 2-D array (rows x cols).
+    """All matrices of a MATLAB level-4 MAT file, each as a 2-D array (rows x cols), by ``scipy.io.loadmat``.
 
-    Text matrices come back as ``uint8`` character codes. Little- and big-endian files
-    and all level-4 element types are read; complex and sparse matrices are refused.
+    Text matrices come back as ``uint8`` character codes, float matrices as float64, integer ones as
+    int64. Little- and big-endian files and all level-4 element types are read; complex and sparse
+    matrices are refused. Every failure is one :class:`ReferenceFormatError` line.
     """
+    import scipy.io
+    import scipy.sparse
+
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        with open(path, "rb") as f:
+            head = f.read(20)
     except FileNotFoundError:
         raise ReferenceFormatError(f"reference file not found: {path}") from None
-    if raw[:6] == b"MATLAB":
+    if head[:6] == b"MATLAB":
         raise ReferenceFormatError(f"{path}: a MAT v5/v7 file; only MAT v4 is read here")
+    if len(head) < 20:
+        raise ReferenceFormatError(f"{path}: truncated MAT v4 file (partial header at byte 0)")
+    try:
+        version = scipy.io.matlab.matfile_version(str(path))[0]
+        mats = scipy.io.loadmat(path, appendmat=False, chars_as_strings=False, squeeze_me=False)
+    except Exception as exc:  # noqa: BLE001 -- scipy raises ValueError, TypeError, EOFError, ... on a bad file
+        raise ReferenceFormatError(f"{path}: not a MAT v4 file or truncated ({first_line(exc)})") from None
+    if version != 0:
+        raise ReferenceFormatError(f"{path}: not a MAT v4 file (MAT version {version})")
     out: dict[str, np.ndarray] = {}
-    offset = 0
-    while offset < len(raw):
-        if len(raw) - offset < 20:
-            raise ReferenceFormatError(f"{path}: truncated MAT v4 file (partial header at byte {offset})")
-        order, p, t, mrows, ncols, namlen = _mat4_header(raw, offset, path)
-        offset += 20
-        name = raw[offset:offset + namlen].split(b"\x00", 1)[0].decode("latin-1")
-        offset += namlen
-        dtype = np.dtype(order + _MAT4_PRECISION[p])
-        nbytes = mrows * ncols * dtype.itemsize
-        if offset + nbytes > len(raw):
-            raise ReferenceFormatError(f"{path}: truncated MAT v4 file (matrix '{name}' needs {nbytes} bytes)")
-        values = np.frombuffer(raw, dtype=dtype, count=mrows * ncols, offset=offset)
-        offset += nbytes
-        matrix = values.reshape((ncols, mrows)).T  # stored column by column
-        if t == 1:
-            matrix = np.round(matrix).astype(np.uint8)
+    for name, m in mats.items():
+        if name.startswith("__"):
+            continue
+        if scipy.sparse.issparse(m):
+            raise ReferenceFormatError(f"{path}: sparse matrices are not supported")
+        m = np.atleast_2d(m)
+        if m.dtype.kind == "c":
+            raise ReferenceFormatError(f"{path}: complex matrices are not supported")
+        if m.dtype.kind == "U":
+            out[name] = np.ascontiguousarray(m).view(np.uint32).reshape(m.shape).astype(np.uint8)
         else:
-            matrix = matrix.astype(np.float64 if p <= 1 else np.int64)
-        out[name] = matrix
+            out[name] = m.astype(np.float64 if m.dtype.kind == "f" else np.int64)
     return out
 
 
 def write_mat4(path: str | Path, matrices: Mapping[str, object]) -> Path:
-    """Write a little-endian MATLAB level-4 MAT file.
+    """Write a little-endian MATLAB level-4 MAT file (``scipy.io.savemat(format="4")``).
 
     A ``list[str]`` becomes a text matrix with one string per row, padded with blanks,
     and a ``uint8`` array a text matrix of those character codes; other integer arrays
     are written as int32, anything else as float64 (2-D, column-major as MATLAB stores it).
     """
+    import scipy.io
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    out: dict[str, np.ndarray] = {}
+    for name, value in matrices.items():
+        if isinstance(value, list):
+            value = _text_matrix(value)
+        if isinstance(value, np.ndarray) and value.dtype == np.uint8:
+            matrix = np.ascontiguousarray(np.atleast_2d(value), dtype=np.uint32).view("U1")   # C order: scipy encodes the buffer
+        elif isinstance(value, np.ndarray) and value.dtype.kind in "iub":
+            matrix = np.ascontiguousarray(value, dtype="<i4")
+        else:
+            matrix = np.asarray(value, dtype="<f8")
+        matrix = np.atleast_2d(matrix)
+        if matrix.ndim != 2:
+            raise ReferenceFormatError(f"matrix '{name}' must be 2-D, got shape {matrix.shape}")
+        out[name] = matrix
     with open(path, "wb") as f:
-        for name, value in matrices.items():
-            if isinstance(value, list):
-                matrix, mopt = _text_matrix(value), 51
-            elif isinstance(value, np.ndarray) and value.dtype == np.uint8:
-                matrix, mopt = value, 51
-            elif isinstance(value, np.ndarray) and value.dtype.kind in "iub":
-                matrix, mopt = value.astype("<i4"), 20
-            else:
-                matrix, mopt = np.asarray(value, dtype="<f8"), 0
-            matrix = np.atleast_2d(matrix)
-            if matrix.ndim != 2:
-                raise ReferenceFormatError(f"matrix '{name}' must be 2-D, got shape {matrix.shape}")
-            encoded = name.encode("latin-1") + b"\x00"
-            f.write(struct.pack("<5i", mopt, matrix.shape[0], matrix.shape[1], 0, len(encoded)))
-            f.write(encoded)
-            f.write(np.ascontiguousarray(matrix.T).tobytes())
+        scipy.io.savemat(f, out, format="4")
     return path
 
 

@@ -52,6 +52,8 @@ __all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "Decimator", "
            "RUN_FILES"]
 
 LOCK_NAME = ".wmr-lock"
+RAW_RECORD = "record.f64"
+FORMATS = ("csv", "mat")
 STAGING_PREFIX = ".wmr-run-"
 
 #: The files a run may leave in its folder (the set an earlier run's files are replaced as).
@@ -62,6 +64,10 @@ RUN_FILES = ("result.csv", "result.mat", "summary.json", "scenario.toml", "anima
 
 class OutputLockedError(WmrCosimError, BlockingIOError):
     """Another run is writing into the output folder."""
+
+
+class StoreFormatError(WmrCosimError, ValueError):
+    """An unknown result format (not csv or mat)."""
 
 
 class StoreWriteError(WmrCosimError, OSError):
@@ -156,11 +162,11 @@ class Decimator:
 
 
 class _ShortWrite(WmrCosimError):
-    """Internal: a write stopped after ``lines`` complete lines (``error`` is the OSError)."""
+    """Internal: a write stopped after ``rows`` complete rows (``error`` is the OSError)."""
 
-    def __init__(self, lines: int, error: OSError):
-        super().__init__(lines, error)
-        self.lines, self.error = lines, error
+    def __init__(self, rows: int, error: OSError):
+        super().__init__(rows, error)
+        self.rows, self.error = rows, error
 
 
 class ResultStore:
@@ -176,16 +182,26 @@ class ResultStore:
         Also write ``animation.gif``.
     chunk_rows : int
         Rows per chunk :func:`~orchestrate.cosim.master.simulate` hands to :meth:`write`.
+    formats : sequence of ``"csv"``, ``"mat"``
+        ``result.csv`` (streamed) and/or ``result.mat``: the MAT v4 result layout Dymola and
+        OpenModelica write (``Aclass``, ``name``, ``description`` = the unit, ``dataInfo``,
+        ``data_1``, ``data_2``; :func:`~orchestrate.results.reference_io.write_dymola_mat`), assembled
+        at :meth:`finish` from the raw record streamed into the staging folder (so only writing the
+        MAT file needs the record in memory).
     """
 
-    def __init__(self, out_dir: str | Path, *, plots: bool = True, animate: bool = False, chunk_rows: int = 4096):
+    def __init__(self, out_dir: str | Path, *, plots: bool = True, animate: bool = False, chunk_rows: int = 4096,
+                 formats: Sequence[str] = ("csv",)):
+        bad = [f for f in formats if f not in FORMATS]
+        if bad or not formats:
+            raise StoreFormatError(f"result formats are {', '.join(FORMATS)}, got {', '.join(formats) or 'none'}")
         self.out = Path(out_dir)
         self.plots, self.animate = plots, animate
         self.chunk_rows = int(chunk_rows)
         self.staging = self.out / f"{STAGING_PREFIX}{os.getpid()}"
         self._lock = OutputLock(self.out)
-        self._fd: int | None = None
-        self._good = 0                   # bytes of result.csv that end in a complete row
+        self.formats = tuple(formats)
+        self._streams: list[_AppendFile] = []
         self.names: tuple[str, ...] = ()
         self.meta: dict[str, Any] = {}
         self.acc: RunningSummary | None = None
@@ -216,7 +232,7 @@ class ResultStore:
             if exc is not None and not self.finished:
                 self.finish(_status_of(exc), self.meta, plots=False)
         finally:
-            self._close_csv()
+            self._close_files()
             shutil.rmtree(self.staging, ignore_errors=True)
             self._lock.release()
 
@@ -229,29 +245,39 @@ class ResultStore:
         return path
 
     def start(self, names: Sequence[str], meta: dict[str, Any], expected_rows: int) -> None:
-        """The run's columns and meta are known: open ``result.csv`` and write its header."""
+        """The run's columns and meta are known: open ``result.csv`` (header written) and, for
+        ``result.mat``, the raw record ``record.f64`` it is assembled from at the end."""
         self.names, self.meta = tuple(names), meta
         res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
         self.acc = res.running_summary()
         self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
                     if self.plots or self.animate else None)
-        self._fd = self._guard(lambda: os.open(self.staging / "result.csv", os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644))
+        row_bytes = 8 * len(self.names)
         try:
-            self._append(header_text(self.names).encode())
-        except _ShortWrite as short:
-            raise StoreWriteError(f"cannot write the results into {self.out}: {short.error.strerror or short.error}") from None
+            if "csv" in self.formats:
+                self._streams.append(_AppendFile(self.staging / "result.csv", rows_bytes))
+                self._streams[-1].append(header_text(self.names).encode(), header=True)
+            if "mat" in self.formats:
+                self._streams.append(_AppendFile(self.staging / RAW_RECORD, _raw_bytes, row_bytes))
+        except (OSError, _ShortWrite) as exc:
+            raise StoreWriteError(f"cannot write the results into {self.out}: {_reason(exc)}") from None
 
     def write(self, rows: np.ndarray) -> None:
-        """Append ``rows`` (the record's next rows) to ``result.csv``; StoreWriteError if the disk refuses
-        (the file then ends with the last row that fitted whole, and the summary counts exactly those)."""
+        """Append ``rows`` (the record's next rows) to the files; StoreWriteError if the disk refuses
+        (each file then ends with the last row that fitted whole, and the summary counts the rows
+        every file holds)."""
         if len(rows) == 0:
             return
-        try:
-            self._append(rows_bytes(rows))
-        except _ShortWrite as short:
-            self._count(rows[:short.lines])
-            raise StoreWriteError(f"cannot write the results into {self.out}: {short.error.strerror or short.error} "
-                                  f"({self.acc.rows} rows written)") from short.error
+        for i, stream in enumerate(self._streams):
+            try:
+                stream.append(stream.encode(rows))
+            except _ShortWrite as short:
+                keep = short.rows
+                for other in self._streams[:i]:     # the files written before took all rows: cut them back
+                    other.cut_back(keep)
+                self._count(rows[:keep])
+                raise StoreWriteError(f"cannot write the results into {self.out}: {_reason(short.error)} "
+                                      f"({self.acc.rows} rows written)") from short.error
         self._count(rows)
 
     def _count(self, rows: np.ndarray) -> None:
@@ -259,23 +285,9 @@ class ResultStore:
         if self.dec is not None:
             self.dec.update(rows)
 
-    def _append(self, data: bytes) -> None:
-        """Write ``data`` whole, or cut the file back to its last complete line and raise :class:`_ShortWrite`."""
-        view, done = memoryview(data), 0
-        try:
-            while done < len(data):
-                done += os.write(self._fd, view[done:])
-        except OSError as exc:
-            cut = data.rfind(b"\n", 0, done) + 1
-            os.ftruncate(self._fd, self._good + cut)
-            self._good += cut
-            raise _ShortWrite(data.count(b"\n", 0, cut), exc) from exc
-        self._good += len(data)
-
-    def _close_csv(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+    def _close_files(self) -> None:
+        for stream in self._streams:
+            stream.close()
 
     def _guard(self, fn):
         try:
@@ -293,7 +305,7 @@ class ResultStore:
         self.finished = True
         if meta is not None:
             self.meta = meta
-        self._close_csv()
+        self._close_files()
         if self.acc is not None:
             self.files["csv"] = self.out / "result.csv"
         stopped: BaseException | None = None
@@ -307,6 +319,10 @@ class ResultStore:
                 for p in self.staging.glob("*.png"):
                     p.unlink()
                 self.files = {k: p for k, p in self.files.items() if p.suffix != ".png"}
+        if "mat" in self.formats and self.acc is not None and self.acc.rows:
+            self._guard(self._write_mat)
+        with contextlib.suppress(FileNotFoundError):
+            (self.staging / RAW_RECORD).unlink()
         summary = (self.acc.summary(status, self.meta) if self.acc is not None
                    else {"status": status_word(status), "status_detail": status, "rows": 0, "meta": self.meta})
         self.files["summary"] = self.out / "summary.json"
@@ -316,6 +332,16 @@ class ResultStore:
         if stopped is not None:
             raise stopped
         return self.files
+
+    def _write_mat(self) -> None:
+        from orchestrate.results.reference_io import write_dymola_mat
+        from orchestrate.results.summary import UNITS
+
+        raw = np.memmap(self.staging / RAW_RECORD, dtype=np.float64, mode="r").reshape(-1, len(self.names))
+        write_dymola_mat(self.staging / "result.mat", raw[:, 0], {n: raw[:, j] for j, n in enumerate(self.names) if j},
+                         descriptions={n: f"[{UNITS[n]}]" if n in UNITS else "" for n in self.names})
+        self.files["mat"] = self.out / "result.mat"
+        del raw
 
     def _plot(self, res: SimulationResult) -> dict[str, Path]:
         from orchestrate.results.plots import animate, plot_result
@@ -330,6 +356,63 @@ class ResultStore:
         old = _files_of_earlier_run(self.out)
         with signals_blocked():
             self._guard(lambda: _replace_set(self.staging, self.out, old, new))
+
+
+def _raw_bytes(rows: np.ndarray) -> bytes:
+    return np.ascontiguousarray(rows, dtype=np.float64).tobytes()
+
+
+def _reason(exc: BaseException) -> str:
+    exc = getattr(exc, "error", exc)
+    return getattr(exc, "strerror", None) or first_line(exc)
+
+
+class _AppendFile:
+    """A file of the staging folder written in whole rows: text lines (``row_bytes=None``) or raw
+    float64 rows of ``row_bytes`` bytes. After a short write it ends with its last complete row."""
+
+    def __init__(self, path: Path, encode, row_bytes: int | None = None):
+        self.path, self.encode, self.row_bytes = path, encode, row_bytes
+        self.fd: int | None = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        self.size = 0                       # bytes written, ending in a complete row
+        self._last = (0, b"")               # (size before, data) of the last append
+
+    def _end_of_rows(self, data: bytes, rows: int) -> int:
+        """Bytes of ``data`` holding its first ``rows`` rows."""
+        if self.row_bytes is not None:
+            return rows * self.row_bytes
+        at = 0
+        for _ in range(rows):
+            at = data.index(b"\n", at) + 1
+        return at
+
+    def append(self, data: bytes, header: bool = False) -> None:
+        """Write ``data`` whole, or cut the file back to its last complete row and raise :class:`_ShortWrite`."""
+        view, done = memoryview(data), 0
+        try:
+            while done < len(data):
+                done += os.write(self.fd, view[done:])
+        except OSError as exc:
+            rows = (0 if header else done // self.row_bytes if self.row_bytes is not None
+                    else data.count(b"\n", 0, done))
+            keep = 0 if header else self._end_of_rows(data, rows)
+            os.ftruncate(self.fd, self.size + keep)
+            self.size += keep
+            raise _ShortWrite(rows, exc) from exc
+        self._last = (self.size, data)
+        self.size += len(data)
+
+    def cut_back(self, rows: int) -> None:
+        """Keep only the first ``rows`` rows of the last append (another file could not take more)."""
+        before, data = self._last
+        self.size = before + self._end_of_rows(data, rows)
+        os.ftruncate(self.fd, self.size)
+        os.lseek(self.fd, self.size, os.SEEK_SET)
+
+    def close(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
 
 
 def _files_of_earlier_run(out: Path) -> set[str]:

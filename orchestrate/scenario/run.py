@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -24,7 +24,8 @@ __all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_sc
 
 
 def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
-                 log: Callable[[str], None] | None = None, keep: bool = True) -> SimulationResult:
+                 log: Callable[[str], None] | None = None, keep: bool = True,
+                 formats: Sequence[str] = ("csv",)) -> SimulationResult:
     """Open the plant, make the controller, run the master, stream the results into ``sc.out``.
 
     The output folder is locked for the run (:class:`~orchestrate.results.store.OutputLockedError`
@@ -40,6 +41,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     log : where messages of the FMU build go.
     keep : return the whole record (default). ``False`` (the CLI): memory independent of the stop
         time; the result holds the last row, and its ``summary()`` is the one written to disk.
+    formats : ``"csv"`` (``result.csv``) and/or ``"mat"`` (``result.mat``, the MAT v4 result layout of
+        Dymola and OpenModelica; see :class:`~orchestrate.results.store.ResultStore`).
 
     Raises
     ------
@@ -48,12 +51,12 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     """
     sc.validate()
     if sc.engine == "compiled":
-        return _run_compiled(sc, plots=plots)
+        return _run_compiled(sc, plots=plots, formats=formats)
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     if not path.is_file():
         raise PlantError(f"plant FMU not found: {path}")
     out = Path(sc.out)
-    with ResultStore(out, plots=plots, animate=sc.animate) as store:
+    with ResultStore(out, plots=plots, animate=sc.animate, formats=formats) as store:
         store.add_text("scenario.toml", sc.to_toml())
         plant = open_plant(path, sc.interface)
         controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
@@ -76,7 +79,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     return res
 
 
-def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
+def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str]) -> SimulationResult:
     """``engine = "compiled"``: the Modelica closed loop ``WMR.Examples.KinematicClosedLoop``
     (plant and regulator in one FMU, RK4 at 1 ms inside), one ``doStep`` per communication
     step. The controller runs in continuous time inside the FMU (no zero-order hold), so the
@@ -85,7 +88,7 @@ def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
     if Path(sc.plant).name not in ("Kinematic_ME3.fmu", "Kinematic_ME2.fmu", "Kinematic_CS3.fmu", "Kinematic_CS2.fmu"):
         raise ScenarioError("engine 'compiled' runs the Modelica closed loop of the kinematic plant only; "
                             f"plant {sc.plant!r} has no compiled closed loop")
-    with ResultStore(Path(sc.out), plots=plots) as store:
+    with ResultStore(Path(sc.out), plots=plots, formats=formats) as store:
         store.add_text("scenario.toml", sc.to_toml())
         gains = scenario_gains(sc)
         res = run_closed_loop_fmu(sc, variant="CS3")
