@@ -36,7 +36,6 @@ from dataclasses import dataclass
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
-from scipy.integrate import DOP853
 
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
@@ -380,6 +379,8 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
 
 
 def _dop853_step(fun, t, x, h, rtol, atol):
+    from scipy.integrate import DOP853   # scipy.integrate costs ~0.3 s to import: only runs that use it pay
+
     solver = DOP853(fun, t, x, t + h, rtol=rtol, atol=atol)
     while solver.status == "running":
         solver.step()
@@ -441,6 +442,8 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
 
     record(0, 0.0, np.concatenate([x0, xc0]))
     done.row_done(0, 0.0)
+    from scipy.integrate import DOP853
+
     solver = DOP853(rhs, 0.0, np.concatenate([x0, xc0]), n_steps * h, rtol=rtol, atol=atol)
     i = 1
     while i <= n_steps:

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
@@ -123,6 +122,8 @@ def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path |
         plant.initialize(sv)
         if kind == "ME":
             x0 = plant.states()
+            from scipy.integrate import solve_ivp   # ~0.3 s to import: only the ME variants pay
+
             sol = solve_ivp(lambda t, x: plant.derivatives(t, x, no_u), (0.0, grid[-1]), x0,
                             method="DOP853", t_eval=grid, rtol=rtol, atol=atol)
             rows = sol.y.shape[1]

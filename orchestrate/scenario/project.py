@@ -6,7 +6,6 @@ import re
 from pathlib import Path
 from typing import Callable
 
-from orchestrate.compiler.pipeline import DEFAULT_MODELS, build_all
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
 __all__ = ["ensure_project_fmu"]
@@ -19,6 +18,9 @@ def ensure_project_fmu(path: Path, progress: Callable[[str], None] | None = None
     m = _PROJECT_FMU.match(path.name)
     if path.is_file() or m is None or path.resolve().parent != PROJECT_FMU_DIR.resolve():
         return path
+    # the compiler (~0.2 s of imports) only when an FMU is missing: a run of built FMUs does not load it
+    from orchestrate.compiler.pipeline import DEFAULT_MODELS, build_all
+
     model = m["model"]
     if model not in DEFAULT_MODELS:
         return path
