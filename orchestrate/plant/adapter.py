@@ -98,6 +98,11 @@ class Plant:
         self._x_buf = np.zeros(self.nx)
         self._dx_buf = np.zeros(self.nx)
         self._fmu = None
+        #: Keep the FMU instance (and its loaded library) over :meth:`close`: the next
+        #: :meth:`initialize` resets it (``fmi2Reset``/``fmi3Reset``) instead of loading the library and
+        #: instantiating anew -- a sweep's per-run fixed cost paid once per worker.
+        self.keep_instance = False
+        self._kept = None
         self._unzip_dir = tempfile.mkdtemp(prefix="wmr-plant-")
         self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
         with zipfile.ZipFile(self.path) as zf:
@@ -161,19 +166,28 @@ class Plant:
         return float(var.start)
 
     def initialize(self, start_values: Mapping[str, float] | None = None, start_time: float = 0.0) -> None:
-        """(Re)instantiate the FMU, apply start values (by FMU variable name) and initialize."""
+        """(Re)instantiate the FMU -- or reset the instance kept by :attr:`keep_instance` -- apply start
+        values (by FMU variable name) and initialize."""
         self.close()
         md = self.model_description
         v3 = self.fmi_version.startswith("3")
-        cls = {("ME", True): FMU3Model, ("CS", True): FMU3Slave,
-               ("ME", False): FMU2Model, ("CS", False): FMU2Slave}[(self.kind, v3)]
-        ident = (md.modelExchange if self.kind == "ME" else md.coSimulation).modelIdentifier
-        token = md.instantiationToken if v3 else md.guid
-        try:
-            fmu = cls(guid=token, unzipDirectory=self._unzip_dir, modelIdentifier=ident, instanceName="plant")
-            fmu.instantiate()
-        except Exception as exc:
-            raise PlantError(f"{self.path.name}: cannot load or instantiate: {first_line(exc)}") from None
+        fmu, self._kept = self._kept, None
+        if fmu is not None:
+            try:
+                fmu.reset()
+            except Exception:  # noqa: BLE001 -- a reset the FMU refuses: a fresh instance instead
+                _free(fmu)
+                fmu = None
+        if fmu is None:
+            cls = {("ME", True): FMU3Model, ("CS", True): FMU3Slave,
+                   ("ME", False): FMU2Model, ("CS", False): FMU2Slave}[(self.kind, v3)]
+            ident = (md.modelExchange if self.kind == "ME" else md.coSimulation).modelIdentifier
+            token = md.instantiationToken if v3 else md.guid
+            try:
+                fmu = cls(guid=token, unzipDirectory=self._unzip_dir, modelIdentifier=ident, instanceName="plant")
+                fmu.instantiate()
+            except Exception as exc:
+                raise PlantError(f"{self.path.name}: cannot load or instantiate: {first_line(exc)}") from None
         self._fmu = fmu
         self._set_float = fmu.fmi3SetFloat64 if v3 else fmu.fmi2SetReal
         self._get_float = fmu.fmi3GetFloat64 if v3 else fmu.fmi2GetReal
@@ -268,14 +282,25 @@ class Plant:
         raise FMICallError(function=function, status=status)
 
     def close(self) -> None:
-        """Terminate and free the FMU instance (safe to call twice)."""
+        """Terminate and free the FMU instance (safe to call twice); with :attr:`keep_instance` the
+        terminated instance is kept for the next :meth:`initialize` (:meth:`release` frees it)."""
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
             try:
                 fmu.terminate()
             except Exception:
                 pass
-            fmu.freeInstance()
+            if self.keep_instance:
+                self._kept = fmu
+            else:
+                fmu.freeInstance()
+
+    def release(self) -> None:
+        """Close, and free an instance kept by :attr:`keep_instance`."""
+        self.close()
+        fmu, self._kept = self._kept, None
+        if fmu is not None:
+            _free(fmu)
 
     def _set_values(self, vrs, values) -> None:
         n = len(vrs)
@@ -419,6 +444,13 @@ class Plant:
         if self._v3 and self._cs_flags[1].value:
             raise PlantError(f"{self.path.name}: the FMU asked to terminate the simulation at t = {t + h:.6g} s")
         self.time = t + h
+
+
+def _free(fmu) -> None:
+    try:
+        fmu.freeInstance()
+    except Exception:  # noqa: BLE001 -- freeing a broken instance: nothing more to do
+        pass
 
 
 def open_plant(path: str | Path, interface: PlantInterface | str | Path | None = None,

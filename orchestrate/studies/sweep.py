@@ -167,8 +167,24 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     return tasks
 
 
+#: The plants of this process by FMU path: opened (extracted) once, their instance reset between runs.
+_PLANTS: dict[str, Any] = {}
+
+
+def _worker_plant(path: str):
+    """The plant for ``path`` in this process: extracted and loaded at the first run, then reused --
+    each run resets the kept instance (``fmi2Reset``/``fmi3Reset``) instead of unzipping the FMU,
+    loading its library and re-reading every function signature (tested: the same records)."""
+    plant = _PLANTS.get(path)
+    if plant is None:
+        plant = _PLANTS[path] = open_plant(path)
+        plant.keep_instance = True
+    return plant
+
+
 def run_task(task: dict[str, Any]) -> dict[str, Any]:
-    """Run one task in this process with a fresh plant; return its record (task, metrics, ``converged``).
+    """Run one task in this process (the plant reused from the previous run on the same FMU, reset);
+    return its record (task, metrics, ``converged``).
 
     A run that stops early (:class:`~orchestrate.cosim.master.SimulationError`) is a record with its
     ``status``; any other exception propagates (and is recorded by the caller).
@@ -177,7 +193,7 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     params = task["gains"] | ({"compiled": True} if task.get("compiled") else {})
     ctrl = make_controller_block(task["controller"], params, task["setpoint"])
-    plant = open_plant(task["plant"])
+    plant = _worker_plant(task["plant"])
     try:
         res = simulate(plant, ctrl, stop_time=task["stop_time"], step=task["step"], initial_pose=task["initial"],
                        integrator=task.get("integrator", "rk4"), meta={"initial": task["initial"]})

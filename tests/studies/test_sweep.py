@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrate.studies.benchmark_controllers import dixon_settling_estimate
+from orchestrate.studies.benchmark_controllers import dixon_settling_estimate, make_controller_block
 from orchestrate.cli.sweep import cli_sweep
 from orchestrate.studies.sweep import VOLATILE_FIELDS, SweepError, make_tasks, run_task, sweep
 
@@ -208,3 +208,24 @@ def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, t
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "worker processes outlived the sweep"
     assert len(json.loads((out / "sweep.json").read_text())["failed"]) < 5000
+
+
+@pytest.mark.parametrize("variant, compiled", [("ME3", False), ("CS3", True), ("ME2", True), ("CS2", False)])
+def test_reused_instance_records_are_bit_identical_to_fresh_ones(built_fmus, variant, compiled):
+    """The sweep's per-worker plant: a kept instance reset (fmi2Reset/fmi3Reset) between runs gives
+    every run's record bit for bit as a plant opened for that run alone."""
+    from orchestrate.cosim.master import simulate
+    from orchestrate.plant.adapter import open_plant
+
+    path = built_fmus["Kinematic"][variant]
+    poses = [t["initial"] for t in make_tasks(4, 11, plant=path)]
+    kept = open_plant(path)
+    kept.keep_instance = True
+    loop = "native" if compiled else "python"
+    for pose in poses:
+        ctrl = lambda: make_controller_block("dixon", {"compiled": True} if compiled else {}, (0.0, 0.0, 0.0))  # noqa: E731
+        fresh = simulate(open_plant(path), ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop)
+        again = simulate(kept, ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop)
+        assert kept._kept is not None                       # the instance stayed loaded
+        assert np.array_equal(fresh.data.view(np.uint64), again.data.view(np.uint64)), pose
+    kept.release()
