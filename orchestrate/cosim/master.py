@@ -42,7 +42,7 @@ from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
 from orchestrate.results.result import SimulationResult
 
-__all__ = ["ControllerBlock", "RecordSink", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
+__all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
            "MODES", "LOOPS"]
 
 MODES = ("sampled", "continuous")
@@ -239,7 +239,7 @@ def simulate(
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
     if sink is not None:
         sink.start(lay.names, meta, n_steps + 1)
-    done = _Rows(_progress(progress, stop_time), data, sink)
+    done = RecordRows(_progress(progress, stop_time), data, sink)
 
     def finish(status: str) -> SimulationResult:
         done.flush()
@@ -269,9 +269,11 @@ def simulate(
     return finish("completed")
 
 
-class _Rows:
+class RecordRows:
     """How many record rows are complete (``n``), the chunks handed to the sink, and the progress
-    display every 50 rows. Row ``i`` lives in ``data[i % len(data)]``."""
+    display every 50 rows (``tick(t)``, or None). Row ``i`` lives in ``data[i % len(data)]``: the
+    whole record, or a ring of one chunk (``len(data) == sink.chunk_rows``) that :meth:`flush`
+    empties into the sink each time it is full; call :meth:`flush` once more at the end."""
 
     __slots__ = ("n", "_tick", "data", "sink", "flushed", "chunk", "broken")
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.master import RecordRows
 from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import Plant
@@ -30,7 +31,7 @@ from orchestrate.scenario.registry import controller_params
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR, Scenario
 
 __all__ = ["ToolchainError", "SIGNALS", "CLOSED_LOOP_MODEL", "VARIANTS", "RTOL", "ATOL", "scenario_gains",
-           "closed_loop_start_values", "closed_loop_fmu_path", "step_grid", "run_closed_loop_fmu"]
+           "closed_loop_start_values", "closed_loop_fmu_path", "step_grid", "run_closed_loop_fmu", "stream_closed_loop_fmu"]
 
 #: Signals compared: every signal the Python co-simulation of the kinematic plant records.
 SIGNALS: tuple[str, ...] = ("x", "y", "theta", "v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
@@ -97,6 +98,52 @@ def _closed_loop_interface():
     return PlantInterface("closed_loop", (), tuple(RoleMap(n, n) for n in SIGNALS), "orchestrate.scenario.closed_loop")
 
 
+def stream_closed_loop_fmu(sc: Scenario, sink, *, variant: str = "CS3", keep: bool = False) -> SimulationResult:
+    """:func:`run_closed_loop_fmu` for ``run --engine compiled``: the rows go to ``sink`` (a
+    :class:`~orchestrate.cosim.master.RecordSink`) through a buffer of one chunk, so memory does not
+    depend on the stop time. The Co-Simulation variants on the C loop stream; anything else runs
+    :func:`run_closed_loop_fmu` and hands its rows over, as does ``keep=True``. Returns the status, meta
+    and the last row (all rows with ``keep``); the rows stop before the first non-finite one (status
+    ``failed: non-finite values at t = ...``)."""
+    n, h = step_grid(sc)
+    path = closed_loop_fmu_path(variant)
+    plant = Plant(path, _closed_loop_interface(), interface_type=variant[:2])
+    sv = closed_loop_start_values(sc)
+    meta = _meta(sc, path, variant, sv, h, RTOL, ATOL)
+    names = ("time",) + SIGNALS
+    if keep or variant[:2] != "CS" or native_support(plant, None) is not None:
+        plant.close()
+        res = run_closed_loop_fmu(sc, variant=variant)
+        bad = ~np.all(np.isfinite(res.data), axis=1)
+        rows = res.data[:int(np.argmax(bad))] if bad.any() else res.data
+        sink.start(names, res.meta, len(res))
+        for i in range(0, len(rows), sink.chunk_rows):
+            sink.write(rows[i:i + sink.chunk_rows])
+        status = f"failed: non-finite values at t = {res.data[len(rows), 0]:.6g} s" if bad.any() else res.status
+        return SimulationResult(names, rows if keep else rows[-1:].copy(), res.meta, status)
+    data = np.full((min(n + 1, sink.chunk_rows), len(names)), np.nan)
+    sink.start(names, meta, n + 1)
+    done = RecordRows(None, data, sink)
+    status = "completed"
+    try:
+        plant.initialize(sv)
+        run_fixed_inputs(plant, data, h, n, rows_done=done.rows_done)
+    except NonFiniteError:
+        status = f"failed: non-finite values at t = {done.n * h:.6g} s"   # the C loop stops at the first such row
+    finally:
+        plant.close()
+        done.flush()        # also on a signal: the rows so far reach the sink
+    last = data[(done.n - 1) % len(data):][:1].copy() if done.n else data[:0]
+    return SimulationResult(names, last, meta, status)
+
+
+def _meta(sc: Scenario, path: Path, variant: str, sv: dict, h: float, rtol: float, atol: float) -> dict:
+    return {"plant": str(path), "toolchain": f"Modelica closed loop {variant}", "start_values": sv,
+            "setpoint": [float(v) for v in sc.setpoint], "initial": list(sc.initial),
+            "delta_min": sv["delta_min"], "step": h, "stop_time": float(sc.stop_time),
+            "integrator": f"DOP853 rtol={rtol:g} atol={atol:g}" if variant[:2] == "ME" else "doStep (RK4 1 ms)"}
+
+
 def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path | None = None,
                         start_values: Mapping[str, float] | None = None, rtol: float = RTOL,
                         atol: float = ATOL) -> SimulationResult:
@@ -143,8 +190,5 @@ def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path |
                 plant.outputs(out=data[i + 1, 1:])
     finally:
         plant.close()
-    meta = {"plant": str(path), "toolchain": f"Modelica closed loop {variant}", "start_values": sv,
-            "setpoint": [float(v) for v in sc.setpoint], "initial": list(sc.initial),
-            "delta_min": sv["delta_min"], "step": h, "stop_time": float(sc.stop_time),
-            "integrator": f"DOP853 rtol={rtol:g} atol={atol:g}" if kind == "ME" else "doStep (RK4 1 ms)"}
+    meta = _meta(sc, path, variant, sv, h, rtol, atol)
     return SimulationResult(("time",) + SIGNALS, data, meta, status)

@@ -9,13 +9,12 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Callable, Sequence
 
-import numpy as np
 
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.plant.adapter import PlantError, open_plant
 from orchestrate.results.result import SimulationResult
 from orchestrate.results.store import ResultStore
-from orchestrate.scenario.closed_loop import closed_loop_fmu_path, run_closed_loop_fmu, scenario_gains
+from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller
 from orchestrate.scenario.scenario import Scenario, ScenarioError
@@ -51,7 +50,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     """
     sc.validate()
     if sc.engine == "compiled":
-        return _run_compiled(sc, plots=plots, formats=formats)
+        return _run_compiled(sc, plots=plots, formats=formats, keep=keep)
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     if not path.is_file():
         raise PlantError(f"plant FMU not found: {path}")
@@ -79,7 +78,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     return res
 
 
-def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str]) -> SimulationResult:
+def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bool) -> SimulationResult:
     """``engine = "compiled"``: the Modelica closed loop ``WMR.Examples.KinematicClosedLoop``
     (plant and regulator in one FMU, RK4 at 1 ms inside), one ``doStep`` per communication
     step. The controller runs in continuous time inside the FMU (no zero-order hold), so the
@@ -91,18 +90,13 @@ def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str]) -> Simul
     with ResultStore(Path(sc.out), plots=plots, formats=formats) as store:
         store.add_text("scenario.toml", sc.to_toml())
         gains = scenario_gains(sc)
-        res = run_closed_loop_fmu(sc, variant="CS3")
+        res = stream_closed_loop_fmu(sc, store, variant="CS3", keep=keep)
         res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
                      "gains": {k: float(v) for k, v in asdict(gains).items()},
                      "plant": str(closed_loop_fmu_path("CS3"))}
-        bad = ~np.all(np.isfinite(res.data), axis=1)
-        if bad.any():
-            first = int(np.argmax(bad))
-            res = SimulationResult(res.names, res.data[:first], res.meta, f"failed: non-finite values at t = {res.data[first, 0]:.6g} s")
-        store.start(res.names, res.meta, len(res))
-        for i in range(0, len(res), store.chunk_rows):
-            store.write(res.data[i:i + store.chunk_rows])
         store.finish(res.status, res.meta)
+    if not keep:
+        res.totals = store.acc.summary(res.status, res.meta)
     if res.status != "completed":
         raise SimulationError(res.status[len("failed: "):], res)
     return res
