@@ -296,11 +296,13 @@ class Plant:
                 fmu.freeInstance()
 
     def release(self) -> None:
-        """Close, and free an instance kept by :attr:`keep_instance`."""
+        """Close, free an instance kept by :attr:`keep_instance` and remove the extracted FMU folder
+        (the plant cannot be initialized again)."""
         self.close()
         fmu, self._kept = self._kept, None
         if fmu is not None:
             _free(fmu)
+        self._finalizer()
 
     def _set_values(self, vrs, values) -> None:
         n = len(vrs)

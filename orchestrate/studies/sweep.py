@@ -298,8 +298,19 @@ def _execute_inline(tasks, fn, on_done) -> str:
 
 
 def _worker_init() -> None:
-    """In a worker: SIGINT (a Ctrl-C reaches the whole process group) is the sweep's to handle, not the run's."""
+    """In a worker: SIGINT (a Ctrl-C reaches the whole process group) is the sweep's to handle, not the
+    run's; SIGTERM (the sweep ending its workers) removes the worker's extracted FMUs, then exits."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _worker_terminated)
+
+
+def _worker_terminated(signum, frame) -> None:
+    for plant in _PLANTS.values():
+        try:
+            plant.release()
+        except Exception:  # noqa: BLE001 -- exiting anyway; the folder removal is what matters
+            pass
+    os._exit(128 + signum)
 
 
 @contextlib.contextmanager

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import resource
 import signal
 import subprocess
@@ -102,6 +103,8 @@ def test_signal_while_rows_stream_leaves_a_consistent_set(reference, tmp_path, l
     s = json.loads((out / "summary.json").read_text())
     names, data = read_csv(out / "result.csv")
     assert s["status"] == word and s["rows"] == len(data) > 0, ctx
+    kept = re.search(r"; (\d+) rows kept", err)                  # every row the run computed is on disk
+    assert kept and int(kept[1]) == s["rows"], ctx
     assert (out / "result.csv").read_bytes().endswith(b"\r\n")
     assert sorted(s["files"]) == ["result.csv", "scenario.toml", "summary.json"]
     _check_prefix(data, reference[loop])

@@ -63,6 +63,16 @@ def test_streamed_summary_equals_the_whole_record_statistics():
     cuts = np.sort(rng.integers(0, len(t), 40))
     for chunk in np.split(data, cuts):
         acc.update(chunk)
+    last_out = int(np.flatnonzero((np.hypot(data[:, 1], data[:, 2]) > 0.01) | (np.abs(data[:, 3]) > np.radians(1)))[-1])
+    for split in ([last_out + 1], [last_out], [last_out + 2]):    # a chunk ending at, before, after the last row outside
+        edge = RunningSummary(names, decay_floor=1e-9)
+        for chunk in np.split(data, split):
+            edge.update(chunk)
+        assert edge.settling_time() == t[last_out + 1], split
+    tail = RunningSummary(names)                                  # outside the band again at the end: None
+    tail.update(data)
+    tail.update(np.r_[[[t[-1] + 0.01, 1.0, 0.0, 0.0, 0.0, 0.0]]])
+    assert tail.settling_time() is None
     worst = np.max(np.abs(data[:, 1:4]), axis=1)
     assert acc.fitted_rate() == pytest.approx(fitted_rate(t, worst, floor=1e-9), rel=1e-10)
     pos = np.hypot(data[:, 1], data[:, 2])
@@ -130,3 +140,32 @@ def test_a_new_set_replaces_the_earlier_one_whole(built_fmus, tmp_path):
     left = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     assert left == ["result.csv", "scenario.toml", "summary.json"]     # no plot or MAT file of the earlier run
     assert json.loads((out / "summary.json").read_text())["rows"] == len(SimulationResult.from_csv(out / "result.csv")) == 101
+
+
+def test_a_signal_during_the_commit_waits_for_the_whole_set(tmp_path, monkeypatch):
+    """SIGTERM between the renames of the commit: held back until the new set is complete in the folder."""
+    import signal
+
+    import orchestrate.results.store as store_module
+    from orchestrate.errors import SignalReceived, signals_as_interrupts
+
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "overview.png").write_bytes(b"an earlier run's plot")
+    real = store_module._replace_set
+
+    def signalled(*args):
+        os.kill(os.getpid(), signal.SIGTERM)       # arrives in the middle of the commit
+        return real(*args)
+
+    monkeypatch.setattr(store_module, "_replace_set", signalled)
+    rows = np.column_stack([np.arange(10) * 0.1, np.zeros((10, 3))])
+    with signals_as_interrupts(), pytest.raises(SignalReceived):
+        with ResultStore(out, plots=False) as store:
+            store.add_text("scenario.toml", "x = 1\n")
+            store.start(("time", "x", "y", "theta"), {"stop_time": 1.0}, 10)
+            store.write(rows)
+            store.finish("completed", {})
+    left = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert left == ["result.csv", "scenario.toml", "summary.json"]
+    assert json.loads((out / "summary.json").read_text())["rows"] == 10

@@ -190,24 +190,31 @@ def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, t
     import time
 
     out = tmp_path / "s"
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "sweep", "--n", "5000", "--workers", "2",
-                             "--out", str(out), "--plant", str(plant_path), "--no-plots"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    # runs of 20 000 s (400 000 steps, tens of seconds each): a sweep that waited for its workers would show
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "sweep", "--n", "6", "--workers", "2",
+                             "--stop-time", "20000", "--out", str(out), "--plant", str(plant_path), "--no-plots"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, TMPDIR=str(tmp)))
     t0 = time.monotonic()
-    while not (out / "runs").exists() or len(list((out / "runs").iterdir())) < 3:
+    workers: list[int] = []
+    while len(workers) < 2 or len(list(tmp.glob("wmr-plant-*"))) < 2:   # both workers have their plant open
         assert proc.poll() is None and time.monotonic() - t0 < 120, proc.stderr.read() if proc.poll() else "slow"
+        workers = [k for k in _children(proc.pid) if "multiprocessing" in Path(f"/proc/{k}/cmdline").read_text()]
         time.sleep(0.05)
-    workers = [k for k in _children(proc.pid) if "multiprocessing" in Path(f"/proc/{k}/cmdline").read_text()]
-    assert workers, "no worker processes seen"
+    time.sleep(1.0)
+    t_signal = time.monotonic()
     proc.send_signal(signum)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
+    assert time.monotonic() - t_signal < 15, "the sweep waited for its runs"
     assert proc.returncode == code, err
     assert len(err.strip().splitlines()) == 1 and str(out) in err
     deadline = time.monotonic() + 10
     while any(_alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "worker processes outlived the sweep"
-    assert len(json.loads((out / "sweep.json").read_text())["failed"]) < 5000
+    assert not list(tmp.glob("wmr-plant-*")), "a worker left its extracted FMU behind"
+    assert (out / "sweep.json").exists()
 
 
 @pytest.mark.parametrize("variant, compiled", [("ME3", False), ("CS3", True), ("ME2", True), ("CS2", False)])
@@ -222,10 +229,17 @@ def test_reused_instance_records_are_bit_identical_to_fresh_ones(built_fmus, var
     kept = open_plant(path)
     kept.keep_instance = True
     loop = "native" if compiled else "python"
+    resets, instances = [], set()
     for pose in poses:
+        if kept._kept is not None:                         # spy: the kept instance is reset, not replaced
+            if not instances:
+                real_reset = kept._kept.reset
+                kept._kept.reset = lambda: resets.append(1) or real_reset()
+            instances.add(id(kept._kept))
         ctrl = lambda: make_controller_block("dixon", {"compiled": True} if compiled else {}, (0.0, 0.0, 0.0))  # noqa: E731
         fresh = simulate(open_plant(path), ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop)
         again = simulate(kept, ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop)
         assert kept._kept is not None                       # the instance stayed loaded
         assert np.array_equal(fresh.data.view(np.uint64), again.data.view(np.uint64)), pose
+    assert len(resets) == len(poses) - 1 and len(instances) == 1
     kept.release()
