@@ -43,6 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--integrator", choices=("rk4", "dop853"), help="master's integrator for an ME plant in sampled mode")
     p.add_argument("--out", help="output folder (default results/default)")
     p.add_argument("--animate", action="store_true", default=None, help="also write animation.gif")
+    p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
+                   help="result.csv (default), result.mat (MAT v4 result layout of Dymola/OpenModelica) or both")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
 
@@ -79,15 +81,18 @@ def command(args: argparse.Namespace) -> int:
     sc = sc.with_overrides(**over)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     out = sc.out_path()
+    formats = ("csv", "mat") if args.format == "both" else (args.format,)
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log)
+        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats)
     except SimulationError as exc:
-        # the same class: an interrupted run (SimulationInterrupted) still exits with 130
-        raise type(exc)(f"{exc} (the {len(exc.result)} rows before it are in {out}/result.csv)", exc.result) from exc
+        # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
+        where = out / ("result.csv" if "csv" in formats else "result.mat")
+        exc.args = (f"{exc} (the {exc.result.summary()['rows']} rows before it are in {where})",)
+        raise
     if not args.quiet:
         s = res.summary()
         fe = s["final_error"]
-        print(f"{out}: {len(res)} rows, final |pos err| = {fe['position_err']:.3g} m, "
+        print(f"{out}: {s['rows']} rows, final |pos err| = {fe['position_err']:.3g} m, "
               f"|theta err| = {abs(fe['theta_err']):.3g} rad, settling (1 cm, 1 deg) = "
               f"{s['settling_time_1cm_1deg']} s, peak |v| = {s['peak_abs_v']:.3g} m/s, "
               f"peak |omega| = {s['peak_abs_omega']:.3g} rad/s")

@@ -8,16 +8,15 @@ from __future__ import annotations
 import os
 from dataclasses import asdict
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
-import numpy as np
 
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
-from orchestrate.results.plots import animate
 from orchestrate.results.result import SimulationResult
-from orchestrate.scenario.closed_loop import closed_loop_fmu_path, run_closed_loop_fmu, scenario_gains
+from orchestrate.results.store import ResultStore
+from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller
 from orchestrate.scenario.scenario import Scenario, ScenarioError
@@ -56,40 +55,66 @@ def prepare_out(out: Path) -> Path:
 
 
 def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
-                 log: Callable[[str], None] | None = None) -> SimulationResult:
-    """Open the plant, make the controller, run the master, write results into ``sc.out``.
+                 log: Callable[[str], None] | None = None, keep: bool = True,
+                 formats: Sequence[str] = ("csv",)) -> SimulationResult:
+    """Open the plant, make the controller, run the master, stream the results into ``sc.out``.
 
-    Writes ``result.csv``, ``summary.json``, the plots, ``scenario.toml`` and (if
-    ``sc.animate``) ``animation.gif``. Raises ScenarioError, PlantError, GainError or
-    :class:`~orchestrate.cosim.master.SimulationError` (partial results already written).
+    The output folder is locked for the run (:class:`~orchestrate.results.store.OutputLockedError`
+    if another run holds it); ``result.csv`` grows chunk by chunk while the run goes, and at the
+    end ``result.csv``, ``summary.json`` (``status`` completed | failed | interrupted | terminated,
+    ``rows``), the plots, ``scenario.toml`` and (if ``sc.animate``) ``animation.gif`` replace an
+    earlier run's files as one set -- also when the run fails or a signal stops it.
+
+    Parameters
+    ----------
+    sc : Scenario
+    progress, plots : the progress bar; the PNG plots.
+    log : where messages of the FMU build go.
+    keep : return the whole record (default). ``False`` (the CLI): memory independent of the stop
+        time; the result holds the last row, and its ``summary()`` is the one written to disk.
+    formats : ``"csv"`` (``result.csv``) and/or ``"mat"`` (``result.mat``, the MAT v4 result layout of
+        Dymola and OpenModelica; see :class:`~orchestrate.results.store.ResultStore`).
+
+    Raises
+    ------
+    ScenarioError, PlantError, GainError, OutputLockedError, StoreWriteError, or
+    :class:`~orchestrate.cosim.master.SimulationError` (the rows before it already on disk).
     """
     sc.validate()
     if sc.engine == "compiled":
-        return _run_compiled(sc, plots=plots)
+        return _run_compiled(sc, plots=plots, formats=formats, keep=keep)
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     if not path.is_file():
         raise PlantError(f"plant FMU not found: {path}")
     plant = open_plant(path, sc.interface_path())
-    controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
-    out = prepare_out(sc.out_path())
-    (out / "scenario.toml").write_text(sc.to_toml())
-    meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
-    if getattr(controller, "info", None):
-        meta["backstepping"] = controller.info
-    try:
-        res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
-                       initial_pose=sc.initial, start_values=sc.start_values, integrator=sc.integrator,
-                       progress=progress, meta=meta, loop=sc.loop)
-    except SimulationError as exc:          # the rows before the failure go to disk, then the error
-        exc.result.save(out, plots=plots)
+    try:                                     # bad gains are refused before anything is written
+        controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
+    except BaseException:
+        plant.close()
         raise
-    res.save(out, plots=plots)
-    if sc.animate:
-        animate(res, out / "animation.gif")
+    out = prepare_out(sc.out_path())
+    with ResultStore(out, plots=plots, animate=sc.animate, formats=formats) as store:
+        store.add_text("scenario.toml", sc.to_toml())
+        meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
+        if getattr(controller, "info", None):
+            meta["backstepping"] = controller.info
+        store.meta = meta
+        try:
+            res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
+                           initial_pose=sc.initial, start_values=sc.start_values, integrator=sc.integrator,
+                           progress=progress, meta=meta, loop=sc.loop, sink=store, keep=keep)
+        except SimulationError as exc:       # the rows before the failure are on disk, then the error
+            store.finish(exc.result.status, exc.result.meta)
+            if not keep:
+                exc.result.totals = store.acc.summary(exc.result.status, exc.result.meta)
+            raise
+        store.finish(res.status, res.meta)
+    if not keep:
+        res.totals = store.acc.summary(res.status, res.meta)
     return res
 
 
-def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
+def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bool) -> SimulationResult:
     """``engine = "compiled"``: the Modelica closed loop ``WMR.Examples.KinematicClosedLoop``
     (plant and regulator in one FMU, RK4 at 1 ms inside), one ``doStep`` per communication
     step. The controller runs in continuous time inside the FMU (no zero-order hold), so the
@@ -99,21 +124,21 @@ def _run_compiled(sc: Scenario, *, plots: bool) -> SimulationResult:
         raise ScenarioError("engine 'compiled' runs the Modelica closed loop of the kinematic plant only; "
                             f"plant {sc.plant!r} has no compiled closed loop")
     out = prepare_out(sc.out_path())
-    (out / "scenario.toml").write_text(sc.to_toml())
-    gains = scenario_gains(sc)
-    res = run_closed_loop_fmu(sc, variant="CS3")
-    res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
-                 "gains": {k: float(v) for k, v in asdict(gains).items()},
-                 "plant": str(closed_loop_fmu_path("CS3"))}
-    bad = ~np.all(np.isfinite(res.data), axis=1)
-    if bad.any() or res.status != "completed":
-        first = int(np.argmax(bad)) if bad.any() else len(res)
-        cause = res.status.removeprefix("failed: ") if res.status != "completed" else \
-            f"non-finite values at t = {res.data[first, 0]:.6g} s"
-        # an FMI error status of the closed loop's doStep or a NaN: both what a diverging loop gives
-        msg = failure_message(NonFiniteError(cause), gains, sc.step, float(res.data[first - 1, 0]) if first else 0.0)
-        res = SimulationResult(res.names, res.data[:first], res.meta, f"failed: {msg}")
-        res.save(out, plots=plots)
-        raise SimulationError(msg, res)
-    res.save(out, plots=plots)
+    with ResultStore(out, plots=plots, formats=formats) as store:
+        store.add_text("scenario.toml", sc.to_toml())
+        gains = scenario_gains(sc)
+        res = stream_closed_loop_fmu(sc, store, variant="CS3", keep=keep)
+        res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
+                     "gains": {k: float(v) for k, v in asdict(gains).items()},
+                     "plant": str(closed_loop_fmu_path("CS3"))}
+        if res.status != "completed":
+            # an FMI error status of the closed loop's doStep or a NaN: both what a diverging loop gives
+            t_last = float(res.data[-1, 0]) if len(res.data) else 0.0
+            msg = failure_message(NonFiniteError(res.status.removeprefix("failed: ")), gains, sc.step, t_last)
+            res = SimulationResult(res.names, res.data, res.meta, f"failed: {msg}")
+        store.finish(res.status, res.meta)
+    if not keep:
+        res.totals = store.acc.summary(res.status, res.meta)
+    if res.status != "completed":
+        raise SimulationError(res.status[len("failed: "):], res)
     return res

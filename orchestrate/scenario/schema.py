@@ -10,8 +10,8 @@ to its fields, so a scenario built by a script and one read from a file are chec
 
 Types are strict: a boolean is not a number (TOML's ``true`` is not ``1``), a number is not a
 boolean, a string is not a number. Ranges: times are positive and finite; the run may record at
-most :data:`MAX_ROWS` rows (``stop_time / step``), so a tiny step is refused before any memory is
-allocated; a file is read only up to :data:`MAX_SCENARIO_BYTES`.
+most :data:`MAX_ROWS` rows (``stop_time / step``), so an absurdly small step is refused before
+anything is allocated; a file is read only up to :data:`MAX_SCENARIO_BYTES`.
 
 The ``[controller]`` table is checked for types here (``type`` a string, ``compiled``,
 ``emf_feedforward`` and ``anti_windup`` booleans, ``phase0`` a number or ``"aligned"``, ``ka`` and ``ki``
@@ -33,8 +33,10 @@ __all__ = ["ScenarioError", "ScenarioTypeError", "MAX_SCENARIO_BYTES", "MAX_ROWS
 
 #: A scenario file larger than this is refused before it is parsed (a scenario is a few hundred bytes).
 MAX_SCENARIO_BYTES = 1 << 20
-#: Most rows a run may record (``stop_time / step + 1``): 10 million rows of 13 float64 columns ~ 1 GB.
-MAX_ROWS = 10_000_000
+#: Most rows a run may record (``stop_time / step + 1``). The CLI streams the rows to disk, so memory
+#: does not bound a run; this refuses a step that describes no run one could wait for (1e12 rows at
+#: ~1 us per step is ~12 days), such as ``step = 1e-300``, before anything is allocated.
+MAX_ROWS = 10**12
 #: Longest file or folder name (one path component, in bytes) of the file systems Linux uses (NAME_MAX).
 MAX_NAME_BYTES = 255
 

@@ -42,11 +42,13 @@ wrapped), the settling-time distribution, the worst cases; plots
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
 import multiprocessing
 import os
+import signal
 import socket
 import time
 import uuid
@@ -165,8 +167,24 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     return tasks
 
 
+#: The plants of this process by FMU path: opened (extracted) once, their instance reset between runs.
+_PLANTS: dict[str, Any] = {}
+
+
+def _worker_plant(path: str):
+    """The plant for ``path`` in this process: extracted and loaded at the first run, then reused --
+    each run resets the kept instance (``fmi2Reset``/``fmi3Reset``) instead of unzipping the FMU,
+    loading its library and re-reading every function signature (tested: the same records)."""
+    plant = _PLANTS.get(path)
+    if plant is None:
+        plant = _PLANTS[path] = open_plant(path)
+        plant.keep_instance = True
+    return plant
+
+
 def run_task(task: dict[str, Any]) -> dict[str, Any]:
-    """Run one task in this process with a fresh plant; return its record (task, metrics, ``converged``).
+    """Run one task in this process (the plant reused from the previous run on the same FMU, reset);
+    return its record (task, metrics, ``converged``).
 
     A run that stops early (:class:`~orchestrate.cosim.master.SimulationError`) is a record with its
     ``status``; any other exception propagates (and is recorded by the caller).
@@ -175,7 +193,7 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     params = task["gains"] | ({"compiled": True} if task.get("compiled") else {})
     ctrl = make_controller_block(task["controller"], params, task["setpoint"])
-    plant = open_plant(task["plant"])
+    plant = _worker_plant(task["plant"])
     try:
         res = simulate(plant, ctrl, stop_time=task["stop_time"], step=task["step"], initial_pose=task["initial"],
                        integrator=task.get("integrator", "rk4"), meta={"initial": task["initial"]})
@@ -279,12 +297,49 @@ def _execute_inline(tasks, fn, on_done) -> str:
     return "in-process"
 
 
+def _worker_init() -> None:
+    """In a worker: SIGINT (a Ctrl-C reaches the whole process group) is the sweep's to handle, not the
+    run's; SIGTERM (the sweep ending its workers) removes the worker's extracted FMUs, then exits."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _worker_terminated)
+
+
+def _worker_terminated(signum, frame) -> None:
+    for plant in _PLANTS.values():
+        try:
+            plant.release()
+        except Exception:  # noqa: BLE001 -- exiting anyway; the folder removal is what matters
+            pass
+    os._exit(128 + signum)
+
+
+@contextlib.contextmanager
+def _workers_end_with(pool: ProcessPoolExecutor):
+    """On a signal (or any exception) in the sweep, the pool's queued runs are dropped and its workers end now."""
+    try:
+        yield
+    except BaseException:
+        _stop_workers(pool)
+        raise
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Drop the pool's queued runs and end its worker processes (SIGTERM, then wait up to 5 s each)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.join(5)
+
+
 def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
     ctx = multiprocessing.get_context("spawn")
     pending = deque(tasks)
     suspects: list[dict[str, Any]] = []
     while pending:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool, \
+                _workers_end_with(pool):
             inflight: dict[Any, dict[str, Any]] = {}
             broken = False
             while (pending and not broken) or inflight:
@@ -316,7 +371,7 @@ def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
         for task in sorted(suspects, key=lambda t: t["index"]):
             for attempt in range(2, retries + 2):
                 if pool is None:
-                    pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+                    pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_worker_init)
                 fut = pool.submit(fn, task)
                 exc = fut.exception()
                 if isinstance(exc, BrokenProcessPool):
@@ -330,6 +385,10 @@ def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
             else:
                 if retries == 0:
                     on_done(_failed_record(task, "worker process died", 1))
+    except BaseException:
+        if pool is not None:
+            _stop_workers(pool)
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True)

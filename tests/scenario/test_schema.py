@@ -75,7 +75,7 @@ def test_every_field_has_a_rule():
     ('integrator = "euler"\n', "'integrator' must be rk4 or dop853"),
     ('engine = "c"\n', "'engine' must be python or compiled"),
     ('loop = "fast"\n', "'loop' must be auto or python or native"),
-    ("step = 1e-300\n", "asks for 3e+301 rows (at most 1e+07)"),
+    ("step = 1e-300\n", "asks for 3e+301 rows (at most 1e+12)"),
     ("stop_time = 1.0\nstep = 2.0\n", "step 2.0 s exceeds stop_time 1.0 s"),
 ])
 def test_wrong_types_and_ranges_are_refused(tmp_path, text, cause):

@@ -1,0 +1,444 @@
+"""The result store: a run's files streamed into its output folder, locked, and committed as one set.
+
+    with ResultStore(out, plots=True) as store:          # locks out/, opens out/.wmr-run-<pid>/
+        store.add_text("scenario.toml", text)
+        res = simulate(plant, controller, ..., sink=store, keep=False)   # rows arrive chunk by chunk
+        store.finish(res.status, res.meta)                # summary.json, plots; then the set replaces the old one
+
+What it guarantees (issue 15):
+
+* **Streaming.** :meth:`write` appends each chunk of rows to ``result.csv`` in the staging folder
+  ``out/.wmr-run-<pid>/`` as it arrives (one ``os.write`` per chunk); the summary statistics
+  (:class:`~orchestrate.results.summary.RunningSummary`) and the plot record
+  (:class:`Decimator`) are accumulated on the way, so the memory a run needs does not grow with its
+  stop time. A process killed with SIGKILL leaves that ``result.csv`` readable up to its last
+  complete row (:func:`~orchestrate.results.csvfile.read_csv`), and the earlier run's files in
+  ``out/`` untouched.
+* **One set.** Nothing in ``out/`` changes until :meth:`finish`: it writes ``summary.json`` (``status``
+  completed | failed | interrupted | terminated, ``rows`` = the rows in ``result.csv``, ``files``)
+  into the staging folder, then -- with SIGINT, SIGTERM and SIGHUP blocked for the few renames --
+  removes the earlier run's files (the old ``summary.json`` first), renames the new ones in
+  (``summary.json`` last) and removes the staging folder. Old and new files never mix.
+* **Always a summary.** Leaving the ``with`` block by an exception (a failure, a signal, a full
+  disk) commits what was written, with the status that exception means, then re-raises.
+* **Disk full** (``ENOSPC``, ``EFBIG`` under ``ulimit -f``): the CSV is cut back to its last complete
+  row and :class:`StoreWriteError` names the folder (exit 2).
+* **Lock.** ``out/.wmr-lock`` is held with ``flock`` while the store is open (released by the kernel
+  even after SIGKILL); a second run into the folder gets :class:`OutputLockedError` naming the
+  folder and the other run (pid, start time, command line).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import os
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line
+from orchestrate.results.csvfile import header_text, rows_bytes
+from orchestrate.results.result import SimulationResult, _jsonable
+from orchestrate.results.summary import RunningSummary, status_word
+
+__all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
+           "RUN_FILES"]
+
+LOCK_NAME = ".wmr-lock"
+RAW_RECORD = "record.f64"
+FORMATS = ("csv", "mat")
+STAGING_PREFIX = ".wmr-run-"
+
+#: The files a run may leave in its folder (the set an earlier run's files are replaced as).
+RUN_FILES = ("result.csv", "result.mat", "summary.json", "scenario.toml", "animation.gif", "animation.mp4",
+             "overview.png", "path.png", "errors.png", "lyapunov.png", "commands.png", "oscillator.png",
+             "torques.png", "motors.png")
+
+
+class OutputLockedError(WmrCosimError, BlockingIOError):
+    """Another run is writing into the output folder."""
+
+
+class StoreFormatError(WmrCosimError, ValueError):
+    """An unknown result format (not csv or mat)."""
+
+
+class StoreWriteError(WmrCosimError, OSError):
+    """A result file cannot be written (disk full, file size limit, I/O error); names the folder."""
+
+
+@contextlib.contextmanager
+def signals_blocked():
+    """SIGINT, SIGTERM and SIGHUP held back (delivered on exit) while inside."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class OutputLock:
+    """``flock`` on ``folder/.wmr-lock``; the file says which run holds it."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.path = folder / LOCK_NAME
+        self.fd: int | None = None
+
+    def acquire(self) -> None:
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            try:
+                other = json.loads(os.pread(fd, 65536, 0) or b"{}")
+            except ValueError:
+                other = {}
+            os.close(fd)
+            who = (f"pid {other.get('pid', '?')}, started {other.get('started', '?')}: "
+                   f"{other.get('command', '?')}")
+            raise OutputLockedError(f"output folder {self.folder} is in use by another run ({who})") from None
+        info = {"pid": os.getpid(), "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+                "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(info).encode(), 0)
+        self.fd = fd
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)   # closing drops the flock; the file stays (unlinking it would race)
+            self.fd = None
+
+
+class Decimator:
+    """The rows a plot needs, in memory independent of the run length: the exact min/max envelope.
+
+    Up to ``keep_all`` rows are kept as they are. A longer run (``expected_rows`` tells in advance)
+    is cut into ``bins`` equal time bins over ``[0, stop_time]``; of each bin the first and last rows
+    and, for every column, the rows of its minimum and maximum are kept (whole rows, in time order).
+    A curve drawn through them reaches every bin's true minimum and maximum of every signal, so at
+    ``bins`` >= 2x the pixel columns of a plot no peak disappears; between kept rows it is linear.
+    """
+
+    def __init__(self, names: Sequence[str], stop_time: float, expected_rows: int,
+                 bins: int = 2048, keep_all: int = 20000):
+        self.names = tuple(names)
+        self.thin = expected_rows > keep_all
+        self.scale = bins / stop_time if stop_time > 0 else 0.0
+        self.bins = bins
+        self.parts: list[np.ndarray] = []
+
+    def update(self, rows: np.ndarray) -> None:
+        if len(rows) == 0:
+            return
+        if not self.thin:
+            self.parts.append(np.array(rows))
+            return
+        b = np.minimum((rows[:, 0] * self.scale).astype(np.int64), self.bins - 1)
+        starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
+        ends = np.r_[starts[1:], len(b)] - 1
+        lens = ends - starts + 1
+        pick = [starts, ends]
+        pos = np.arange(len(b))
+        big = len(b)
+        for j in range(1, rows.shape[1]):
+            col = rows[:, j]
+            for red in (np.minimum, np.maximum):
+                ext = np.repeat(red.reduceat(col, starts), lens)
+                pick.append(np.minimum.reduceat(np.where(col == ext, pos, big), starts))
+        idx = np.unique(np.concatenate(pick))
+        self.parts.append(rows[idx[idx < big]])
+
+    def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
+        data = np.concatenate(self.parts) if self.parts else np.zeros((0, len(self.names)))
+        return SimulationResult(self.names, data, meta, status)
+
+
+class _ShortWrite(WmrCosimError):
+    """Internal: a write stopped after ``rows`` complete rows (``error`` is the OSError)."""
+
+    def __init__(self, rows: int, error: OSError):
+        super().__init__(rows, error)
+        self.rows, self.error = rows, error
+
+
+class ResultStore:
+    """A run's output folder: lock, staging folder, streamed CSV, summary and the commit (module docstring).
+
+    Parameters
+    ----------
+    out_dir : path
+        The output folder (created).
+    plots : bool
+        Write the PNG plots at :meth:`finish` (from the :class:`Decimator` rows).
+    animate : bool
+        Also write ``animation.gif``.
+    chunk_rows : int
+        Rows per chunk :func:`~orchestrate.cosim.master.simulate` hands to :meth:`write`.
+    formats : sequence of ``"csv"``, ``"mat"``
+        ``result.csv`` (streamed) and/or ``result.mat``: the MAT v4 result layout Dymola and
+        OpenModelica write (``Aclass``, ``name``, ``description`` = the unit, ``dataInfo``,
+        ``data_1``, ``data_2``; :func:`~orchestrate.results.reference_io.write_dymola_mat`), assembled
+        at :meth:`finish` from the raw record streamed into the staging folder (so only writing the
+        MAT file needs the record in memory).
+    """
+
+    def __init__(self, out_dir: str | Path, *, plots: bool = True, animate: bool = False, chunk_rows: int = 4096,
+                 formats: Sequence[str] = ("csv",)):
+        bad = [f for f in formats if f not in FORMATS]
+        if bad or not formats:
+            raise StoreFormatError(f"result formats are {', '.join(FORMATS)}, got {', '.join(formats) or 'none'}")
+        self.out = Path(out_dir)
+        self.plots, self.animate = plots, animate
+        self.chunk_rows = int(chunk_rows)
+        self.staging = self.out / f"{STAGING_PREFIX}{os.getpid()}"
+        self._lock = OutputLock(self.out)
+        self.formats = tuple(formats)
+        self._streams: list[_AppendFile] = []
+        self.names: tuple[str, ...] = ()
+        self.meta: dict[str, Any] = {}
+        self.acc: RunningSummary | None = None
+        self.dec: Decimator | None = None
+        self.files: dict[str, Path] = {}
+        self.finished = False
+
+    # -- the with block -----------------------------------------------------------------
+    def __enter__(self) -> "ResultStore":
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self._lock.acquire()
+        except OSError as exc:
+            if isinstance(exc, WmrCosimError):
+                raise
+            raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
+        try:
+            if self.staging.exists():
+                shutil.rmtree(self.staging)
+            self.staging.mkdir()
+        except OSError as exc:
+            self._lock.release()
+            raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
+        return self
+
+    def __exit__(self, etype, exc, tb) -> None:
+        try:
+            if exc is not None and not self.finished:
+                self.finish(_status_of(exc), self.meta, plots=False)
+        finally:
+            self._close_files()
+            shutil.rmtree(self.staging, ignore_errors=True)
+            self._lock.release()
+
+    # -- what the run writes ----------------------------------------------------------------
+    def add_text(self, name: str, text: str) -> Path:
+        """Stage a text file of the set (e.g. ``scenario.toml``)."""
+        path = self.staging / name
+        self._guard(lambda: path.write_text(text))
+        self.files[Path(name).stem if name != "scenario.toml" else "scenario"] = self.out / name
+        return path
+
+    def start(self, names: Sequence[str], meta: dict[str, Any], expected_rows: int) -> None:
+        """The run's columns and meta are known: open ``result.csv`` (header written) and, for
+        ``result.mat``, the raw record ``record.f64`` it is assembled from at the end."""
+        self.names, self.meta = tuple(names), meta
+        res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
+        self.acc = res.running_summary()
+        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
+                    if self.plots or self.animate else None)
+        row_bytes = 8 * len(self.names)
+        try:
+            if "csv" in self.formats:
+                self._streams.append(_AppendFile(self.staging / "result.csv", rows_bytes))
+                self._streams[-1].append(header_text(self.names).encode(), header=True)
+            if "mat" in self.formats:
+                self._streams.append(_AppendFile(self.staging / RAW_RECORD, _raw_bytes, row_bytes))
+        except (OSError, _ShortWrite) as exc:
+            raise StoreWriteError(f"cannot write the results into {self.out}: {_reason(exc)}") from None
+
+    def write(self, rows: np.ndarray) -> None:
+        """Append ``rows`` (the record's next rows) to the files; StoreWriteError if the disk refuses
+        (each file then ends with the last row that fitted whole, and the summary counts the rows
+        every file holds)."""
+        if len(rows) == 0:
+            return
+        for i, stream in enumerate(self._streams):
+            try:
+                stream.append(stream.encode(rows))
+            except _ShortWrite as short:
+                keep = short.rows
+                for other in self._streams[:i]:     # the files written before took all rows: cut them back
+                    other.cut_back(keep)
+                self._count(rows[:keep])
+                raise StoreWriteError(f"cannot write the results into {self.out}: {_reason(short.error)} "
+                                      f"({self.acc.rows} rows written)") from short.error
+        self._count(rows)
+
+    def _count(self, rows: np.ndarray) -> None:
+        self.acc.update(rows)
+        if self.dec is not None:
+            self.dec.update(rows)
+
+    def _close_files(self) -> None:
+        for stream in self._streams:
+            stream.close()
+
+    def _guard(self, fn):
+        try:
+            return fn()
+        except OSError as exc:
+            raise StoreWriteError(f"cannot write the results into {self.out}: {exc.strerror or exc}") from exc
+
+    # -- the end ------------------------------------------------------------------------
+    def finish(self, status: str, meta: dict[str, Any] | None = None, *, plots: bool | None = None) -> dict[str, Path]:
+        """Close ``result.csv``, write ``summary.json`` (and the plots), commit the set into the folder.
+
+        A signal during the plots stops them: the set is committed with status ``interrupted`` or
+        ``terminated`` (the rows are all there) and the signal's exception is re-raised.
+        """
+        self.finished = True
+        if meta is not None:
+            self.meta = meta
+        self._close_files()
+        if self.acc is not None:
+            self.files["csv"] = self.out / "result.csv"
+        stopped: BaseException | None = None
+        if (self.plots if plots is None else plots) and self.dec is not None and self.acc.rows > 1:
+            try:
+                res = self.dec.result(self.meta, status)
+                self.files |= self._plot(res)
+            except KeyboardInterrupt as exc:    # a plot may be half written: the set goes without plots
+                stopped = exc
+                status = f"{_status_of(exc)} while saving the plots (all {self.acc.rows} rows are in result.csv)"
+                for p in self.staging.glob("*.png"):
+                    p.unlink()
+                self.files = {k: p for k, p in self.files.items() if p.suffix != ".png"}
+        if "mat" in self.formats and self.acc is not None and self.acc.rows:
+            self._guard(self._write_mat)
+        with contextlib.suppress(FileNotFoundError):
+            (self.staging / RAW_RECORD).unlink()
+        summary = (self.acc.summary(status, self.meta) if self.acc is not None
+                   else {"status": status_word(status), "status_detail": status, "rows": 0, "meta": self.meta})
+        self.files["summary"] = self.out / "summary.json"
+        summary["files"] = sorted({p.name for p in self.staging.iterdir()} | {"summary.json"})
+        self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n"))
+        self._commit()
+        if stopped is not None:
+            raise stopped
+        return self.files
+
+    def _write_mat(self) -> None:
+        from orchestrate.results.reference_io import write_dymola_mat
+        from orchestrate.results.summary import UNITS
+
+        raw = np.memmap(self.staging / RAW_RECORD, dtype=np.float64, mode="r").reshape(-1, len(self.names))
+        write_dymola_mat(self.staging / "result.mat", raw[:, 0], {n: raw[:, j] for j, n in enumerate(self.names) if j},
+                         descriptions={n: f"[{UNITS[n]}]" if n in UNITS else "" for n in self.names})
+        self.files["mat"] = self.out / "result.mat"
+        del raw
+
+    def _plot(self, res: SimulationResult) -> dict[str, Path]:
+        from orchestrate.results.plots import animate, plot_result
+
+        files = {k: self.out / p.name for k, p in plot_result(res, self.staging).items()}
+        if self.animate:
+            files["animation"] = self.out / animate(res, self.staging / "animation.gif").name
+        return files
+
+    def _commit(self) -> None:
+        new = sorted(p.name for p in self.staging.iterdir())
+        old = _files_of_earlier_run(self.out)
+        with signals_blocked():
+            self._guard(lambda: _replace_set(self.staging, self.out, old, new))
+
+
+def _raw_bytes(rows: np.ndarray) -> bytes:
+    return np.ascontiguousarray(rows, dtype=np.float64).tobytes()
+
+
+def _reason(exc: BaseException) -> str:
+    exc = getattr(exc, "error", exc)
+    return getattr(exc, "strerror", None) or first_line(exc)
+
+
+class _AppendFile:
+    """A file of the staging folder written in whole rows: text lines (``row_bytes=None``) or raw
+    float64 rows of ``row_bytes`` bytes. After a short write it ends with its last complete row."""
+
+    def __init__(self, path: Path, encode, row_bytes: int | None = None):
+        self.path, self.encode, self.row_bytes = path, encode, row_bytes
+        self.fd: int | None = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        self.size = 0                       # bytes written, ending in a complete row
+        self._last = (0, b"")               # (size before, data) of the last append
+
+    def _end_of_rows(self, data: bytes, rows: int) -> int:
+        """Bytes of ``data`` holding its first ``rows`` rows."""
+        if self.row_bytes is not None:
+            return rows * self.row_bytes
+        at = 0
+        for _ in range(rows):
+            at = data.index(b"\n", at) + 1
+        return at
+
+    def append(self, data: bytes, header: bool = False) -> None:
+        """Write ``data`` whole, or cut the file back to its last complete row and raise :class:`_ShortWrite`."""
+        view, done = memoryview(data), 0
+        try:
+            while done < len(data):
+                done += os.write(self.fd, view[done:])
+        except OSError as exc:
+            rows = (0 if header else done // self.row_bytes if self.row_bytes is not None
+                    else data.count(b"\n", 0, done))
+            keep = 0 if header else self._end_of_rows(data, rows)
+            os.ftruncate(self.fd, self.size + keep)
+            self.size += keep
+            raise _ShortWrite(rows, exc) from exc
+        self._last = (self.size, data)
+        self.size += len(data)
+
+    def cut_back(self, rows: int) -> None:
+        """Keep only the first ``rows`` rows of the last append (another file could not take more)."""
+        before, data = self._last
+        self.size = before + self._end_of_rows(data, rows)
+        os.ftruncate(self.fd, self.size)
+        os.lseek(self.fd, self.size, os.SEEK_SET)
+
+    def close(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+
+def _files_of_earlier_run(out: Path) -> set[str]:
+    """The files of the run that wrote ``out/summary.json`` (its ``files`` list), else the known names there."""
+    names = {n for n in RUN_FILES if (out / n).exists()}
+    try:
+        listed = json.loads((out / "summary.json").read_text()).get("files", [])
+        names |= {Path(n).name for n in listed if isinstance(n, str)}
+    except (OSError, ValueError, AttributeError):
+        pass
+    return names
+
+
+def _replace_set(staging: Path, out: Path, old: Iterable[str], new: Sequence[str]) -> None:
+    for name in ["summary.json", *sorted(set(old) - {"summary.json"})]:
+        with contextlib.suppress(FileNotFoundError):
+            (out / name).unlink()
+    for name in [n for n in new if n != "summary.json"] + ["summary.json"]:
+        os.replace(staging / name, out / name)
+
+
+def _status_of(exc: BaseException) -> str:
+    """The status line a store records for the exception that ended a run."""
+    if isinstance(exc, KeyboardInterrupt):
+        return getattr(exc, "word", "interrupted")
+    result = getattr(exc, "result", None)
+    if isinstance(getattr(result, "status", None), str):
+        return result.status
+    return f"failed: {first_line(exc)}"
