@@ -33,6 +33,7 @@ import functools
 import re
 import sys
 import traceback
+from pathlib import Path
 from typing import Callable, Iterable, Sequence, TypeVar
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "Interrupted",
     "UsageError",
     "ArgumentParser",
+    "folder_argument",
     "ParameterTypeError",
     "FileAccessError",
     "BUG_HINT",
@@ -113,6 +115,19 @@ class ArgumentParser(argparse.ArgumentParser):
     def error(self, message: str):
         """Print the one-line usage error and exit with code 2."""
         self.exit(2, f"{self.prog}: error: {first_line(ValueError(message))} (see {self.prog} --help)\n")
+
+
+def folder_argument(text: str) -> Path:
+    """An argparse ``type`` for an output folder: the path, or a usage error for an empty one.
+
+    ``Path("")`` is ``Path(".")``, so ``--out ""`` would write into the current folder; the
+    empty value is refused (one line, exit code 2) instead.
+    """
+    if not text.strip():
+        raise argparse.ArgumentTypeError("the output folder is an empty path")
+    if "\x00" in text:
+        raise argparse.ArgumentTypeError("the output folder has a NUL character")
+    return Path(text)
 
 
 def first_line(exc: BaseException, default: str | None = None) -> str:

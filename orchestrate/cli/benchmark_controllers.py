@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import benchmark_controllers, CONTROLLER_TYPES, load_benchmark_scenarios
 
 
@@ -18,7 +18,7 @@ def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
                                             "write benchmark.csv, benchmark.md and overlay plots.")
     p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
     p.add_argument("--scenarios", type=Path, help="TOML file with [[scenario]] tables (initial, setpoint, stop_time, step)")
-    p.add_argument("--out", type=Path, default=Path("results/benchmark-controllers"), help="output folder")
+    p.add_argument("--out", type=folder_argument, default=Path("results/benchmark-controllers"), help="output folder")
     p.add_argument("--controllers", help=f"comma-separated subset of {','.join(CONTROLLER_TYPES)}")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     args = parse_args(p, argv)

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestrate.errors import UsageError
+from orchestrate.errors import UsageError, folder_argument
 from orchestrate.compiler.pipeline import DEFAULT_MODELS, build_all
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 
@@ -17,7 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``build`` options."""
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--model", action="append", help="build only this plant (e.g. Kinematic); repeatable")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: the project's fmus/)")
+    p.add_argument("--out", type=folder_argument, default=None, help="output folder (default: the project's fmus/)")
 
 
 def command(args: argparse.Namespace) -> int:

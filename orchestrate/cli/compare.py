@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.results.compare import _interface_mapping, _load_result, _parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
 from orchestrate.results.reference_io import read_reference
 
@@ -24,7 +24,7 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--abs-tol", type=float, default=DEFAULT_ABS_TOL, dest="abs_tol", help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
     p.add_argument("--time-tol", type=float, default=DEFAULT_TIME_TOL, dest="time_tol",
                    help=f"horizontal half-width / time span (default {DEFAULT_TIME_TOL:g})")
-    p.add_argument("--out", type=Path, help="write compare.md, compare.json and plots here")
+    p.add_argument("--out", type=folder_argument, help="write compare.md, compare.json and plots here")
     p.add_argument("--no-plots", action="store_true", help="with --out: skip the PNG plots")
     args = parse_args(p, argv)
     if isinstance(args, int):

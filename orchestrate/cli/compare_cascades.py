@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.cascade_compare import compare_cascades
 
 
@@ -20,7 +20,7 @@ def cli_compare_cascades(argv: list[str] | None = None) -> int:
     p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default 30)")
     p.add_argument("--step", type=float, help="communication step [s] (default 1e-3)")
     p.add_argument("--mode", choices=("sampled", "continuous"))
-    p.add_argument("--out", default="results/cascade-compare", help="output folder")
+    p.add_argument("--out", type=folder_argument, default=Path("results/cascade-compare"), help="output folder")
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args

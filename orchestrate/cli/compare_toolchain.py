@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cosim.master import SimulationError
-from orchestrate.errors import ArgumentParser, Interrupted, first_line, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, Interrupted, first_line, folder_argument, parse_args, reports_errors
 from orchestrate.scenario.closed_loop import VARIANTS
 from orchestrate.studies.toolchain import compare_toolchain, DEFAULT_ABS_TOL, DEFAULT_REL_TOL
 
@@ -23,7 +23,7 @@ def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
                     "(WMR.Examples.KinematicClosedLoop) and check every signal inside a tube.")
     p.add_argument("--toolchain", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
-    p.add_argument("--out", type=Path, default=Path("results/toolchain"), help="report folder (default results/toolchain)")
+    p.add_argument("--out", type=folder_argument, default=Path("results/toolchain"), help="report folder (default results/toolchain)")
     p.add_argument("--tol", type=float, default=DEFAULT_REL_TOL,
                    help=f"rel_tol: tube half-width / range of the reference signal (default {DEFAULT_REL_TOL:g})")
     p.add_argument("--abs-tol", type=float, default=DEFAULT_ABS_TOL, dest="abs_tol",

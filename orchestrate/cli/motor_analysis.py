@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.motor_analysis import run_motor_analysis
 
 
@@ -17,7 +17,7 @@ def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
                                 description="Linear analysis of the motor-driven plant and design of the PI current loop.")
     p.add_argument("--plant", type=Path, default=None, help="MotorDriven FMU (default: the project's fmus/MotorDriven_ME3.fmu)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
-    p.add_argument("--out", type=Path, default=Path("results/motor-analysis"), help="output folder (default results/motor-analysis)")
+    p.add_argument("--out", type=folder_argument, default=Path("results/motor-analysis"), help="output folder (default results/motor-analysis)")
     p.add_argument("--bandwidth", type=float, default=300.0, help="closed current-loop bandwidth [rad/s] (default 300)")
     p.add_argument("--phase-margin", type=float, default=60.0, dest="phase_margin", help="minimum phase margin [deg] (default 60)")
     p.add_argument("--outer-bandwidth", type=float, default=1.0, dest="outer_bandwidth",

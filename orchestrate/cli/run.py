@@ -50,9 +50,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _absolute(path: str | None) -> str | None:
     """``path`` (a command-line value, relative to the current folder) as an absolute path; ``None`` stays.
 
-    An empty value is returned as is, for the scenario schema to refuse.
+    An empty or blank value is returned as is, for the scenario schema to refuse.
     """
-    return path if not path else os.path.abspath(os.path.expanduser(path))
+    return path if not path or not path.strip() else os.path.abspath(os.path.expanduser(path))
 
 
 def command(args: argparse.Namespace) -> int:

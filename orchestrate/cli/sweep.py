@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, Interrupted, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.sweep import DEFAULT_STEP, sweep
 
@@ -19,7 +19,7 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
                                             "writes runs/, runs.csv, sweep.json and plots.")
     p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the pose generator (default 0)")
-    p.add_argument("--out", type=Path, default=Path("results/sweep"), help="output folder (default results/sweep)")
+    p.add_argument("--out", type=folder_argument, default=Path("results/sweep"), help="output folder (default results/sweep)")
     p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
     p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
     p.add_argument("--controller", default="dixon", help=f"one of {', '.join(CONTROLLER_TYPES)} (default dixon)")

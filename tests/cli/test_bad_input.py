@@ -55,15 +55,30 @@ def _rewrite_md(src: Path, dst: Path, edit) -> Path:
     ("300 characters", "has a file name of 300 bytes (at most 255)"),
     ("/proc/self", "output folder /proc/self is not writable"),
     ("empty", "'out' is an empty path"),
+    ("blank", "'out' is an empty path"),
 ])
 def test_bad_out(built_fmus, tmp_path, capsys, monkeypatch, case, cause):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("keep me")
     out = {"existing file": "afile", "under a file": "afile/sub", "300 characters": "a" * 300,
-           "/proc/self": "/proc/self", "empty": ""}[case]
+           "/proc/self": "/proc/self", "empty": "", "blank": " "}[case]
     before = files_under(tmp_path)
     one_line(capsys, main(["run", "--out", out, *QUICK]), cause)
     assert files_under(tmp_path) == before and (tmp_path / "afile").read_text() == "keep me"
+
+
+@pytest.mark.parametrize("argv", [
+    ["compare", "r.csv", "r.csv"], ["sweep", "--n", "1", "--workers", "0"], ["compare", "--toolchain"],
+    ["motor-analysis"], ["benchmark-controllers"], ["compare-cascades"], ["build"],
+])
+@pytest.mark.parametrize("out", ["", "  "])
+def test_empty_out_of_every_command_is_a_usage_error(tmp_path, capsys, monkeypatch, argv, out):
+    """Path("") is Path("."): `--out ""` wrote compare.md or a whole sweep into the current folder."""
+    monkeypatch.chdir(tmp_path)
+    rc = main([*argv, "--out", out])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "the output folder is an empty path" in err, err
+    assert not any(tmp_path.iterdir())
 
 
 # -- scenario files -------------------------------------------------------------------------
