@@ -136,6 +136,16 @@ def test_stiff_or_exploding_loop_ends_naming_gains_and_step(built_fmus, tmp_path
     assert f"the {len(res)} rows before it" in line
 
 
+@pytest.mark.parametrize("mode", [["--mode", "continuous"], ["--integrator", "dop853"]])
+def test_no_progress_guard_counts_steps_per_communication_step(built_fmus, tmp_path, capsys, monkeypatch, mode):
+    """The guard's wiring, fast: with a budget of 3 solver steps, a one-interval run (step = stop_time
+    = 20 s, which DOP853 crosses in tens of steps) stops on the guard, and with the real budget it completes."""
+    args = ["run", *mode, "--stop-time", "20", "--step", "20", "--out", str(tmp_path), "--quiet", "--no-plots"]
+    assert main(args) == 0
+    monkeypatch.setattr("orchestrate.cosim.master.MAX_SOLVER_STEPS", 3)
+    one_line(capsys, main(args), "no progress: the ODE solver took 3 steps", "without reaching t = 20 s")
+
+
 def test_no_progress_guard_names_the_solver(built_fmus, tmp_path, capsys):
     rc = main(["run", "--k", "1e12", "--mode", "continuous", "--stop-time", "2", "--out", str(tmp_path), "--quiet",
                "--no-plots"])
@@ -260,3 +270,7 @@ def test_relative_paths_in_a_scenario_are_relative_to_the_file(built_fmus, tmp_p
     monkeypatch.chdir(elsewhere)
     assert main(["run", str(cfg / "run.toml"), "--quiet", "--no-plots"]) == 0
     assert (cfg / "out" / "run1" / "result.csv").is_file() and not any(elsewhere.iterdir())
+    # the scenario that run wrote repeats it into its own folder (its out is ".", not "out/run1" again)
+    first = (cfg / "out" / "run1" / "result.csv").read_bytes()
+    assert main(["run", str(cfg / "out" / "run1" / "scenario.toml"), "--quiet", "--no-plots"]) == 0
+    assert (cfg / "out" / "run1" / "result.csv").read_bytes() == first and not (cfg / "out" / "run1" / "out").exists()
