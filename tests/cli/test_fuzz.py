@@ -175,17 +175,19 @@ def _check_cli(argv: list[str], out: str = "OUT") -> None:
         assert _snapshot(REPO / "fmus") == fmus_before, argv
 
 
+#: Each CLI example runs the command in a fresh sandbox; no example database is written into the repository.
+_CLI = dict(deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+
+
 @pytest.mark.usefixtures("built_fmus")
-@settings(max_examples=25, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                 HealthCheck.function_scoped_fixture])
+@settings(max_examples=25, **_CLI)
 @given(argv=_run_argv(), out=_outs)
 def test_run_arguments_exit_0_or_2_in_few_lines_and_write_only_out(argv, out):
     _check_cli(argv, out)
 
 
 @pytest.mark.usefixtures("built_fmus")
-@settings(max_examples=40, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                 HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, **_CLI)
 @given(argv=_other_argv(), out=_outs)
 def test_other_commands_exit_0_1_or_2_in_few_lines_and_write_only_out(argv, out):
     _check_cli(argv, out)
