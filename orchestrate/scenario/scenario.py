@@ -39,9 +39,9 @@ from typing import Any
 
 import tomli_w
 
-from orchestrate.textfile import read_text_file
 from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, ScenarioTypeError, check_rows,
                                          check_top_level, check_value)
+from orchestrate.textfile import read_text_file
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
 
