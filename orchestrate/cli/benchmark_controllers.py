@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import (BenchmarkError, benchmark_controllers, CONTROLLER_TYPES,
                                                        load_benchmark_scenarios)
 
@@ -29,7 +29,7 @@ def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
                                             "adds tuning.json, pareto.csv and pareto.png.")
     p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
     p.add_argument("--scenarios", type=Path, help="TOML file with [[scenario]] tables (initial, setpoint, stop_time, step)")
-    p.add_argument("--out", type=Path, default=Path("results/benchmark-controllers"), help="output folder")
+    p.add_argument("--out", type=folder_argument, default=Path("results/benchmark-controllers"), help="output folder")
     p.add_argument("--controllers", nargs="+", metavar="NAME",
                    help=f"subset of {' '.join(CONTROLLER_TYPES)} (space- or comma-separated)")
     p.add_argument("--limits", nargs=2, type=float, metavar=("V_MAX", "OMEGA_MAX"),

@@ -55,15 +55,30 @@ def _rewrite_md(src: Path, dst: Path, edit) -> Path:
     ("300 characters", "has a file name of 300 bytes (at most 255)"),
     ("/proc/self", "output folder /proc/self is not writable"),
     ("empty", "'out' is an empty path"),
+    ("blank", "'out' is an empty path"),
 ])
 def test_bad_out(built_fmus, tmp_path, capsys, monkeypatch, case, cause):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "afile").write_text("keep me")
     out = {"existing file": "afile", "under a file": "afile/sub", "300 characters": "a" * 300,
-           "/proc/self": "/proc/self", "empty": ""}[case]
+           "/proc/self": "/proc/self", "empty": "", "blank": " "}[case]
     before = files_under(tmp_path)
     one_line(capsys, main(["run", "--out", out, *QUICK]), cause)
     assert files_under(tmp_path) == before and (tmp_path / "afile").read_text() == "keep me"
+
+
+@pytest.mark.parametrize("argv", [
+    ["compare", "r.csv", "r.csv"], ["sweep", "--n", "1", "--workers", "0"], ["compare", "--toolchain"],
+    ["motor-analysis"], ["benchmark-controllers"], ["compare-cascades"], ["build"],
+])
+@pytest.mark.parametrize("out", ["", "  "])
+def test_empty_out_of_every_command_is_a_usage_error(tmp_path, capsys, monkeypatch, argv, out):
+    """Path("") is Path("."): `--out ""` wrote compare.md or a whole sweep into the current folder."""
+    monkeypatch.chdir(tmp_path)
+    rc = main([*argv, "--out", out])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "the output folder is an empty path" in err, err
+    assert not any(tmp_path.iterdir())
 
 
 # -- scenario files -------------------------------------------------------------------------
@@ -119,6 +134,16 @@ def test_stiff_or_exploding_loop_ends_naming_gains_and_step(built_fmus, tmp_path
     res = SimulationResult.from_csv(out / "result.csv")          # the rows so far are kept
     assert len(res) >= rows_at_least and np.all(np.isfinite(res.data))
     assert f"the {len(res)} rows before it" in line
+
+
+@pytest.mark.parametrize("mode", [["--mode", "continuous"], ["--integrator", "dop853"]])
+def test_no_progress_guard_counts_steps_per_communication_step(built_fmus, tmp_path, capsys, monkeypatch, mode):
+    """The guard's wiring, fast: with a budget of 3 solver steps, a one-interval run (step = stop_time
+    = 20 s, which DOP853 crosses in tens of steps) stops on the guard, and with the real budget it completes."""
+    args = ["run", *mode, "--stop-time", "20", "--step", "20", "--out", str(tmp_path), "--quiet", "--no-plots"]
+    assert main(args) == 0
+    monkeypatch.setattr("orchestrate.cosim.master.MAX_SOLVER_STEPS", 3)
+    one_line(capsys, main(args), "no progress: the ODE solver took 3 steps", "without reaching t = 20 s")
 
 
 def test_no_progress_guard_names_the_solver(built_fmus, tmp_path, capsys):
@@ -245,3 +270,7 @@ def test_relative_paths_in_a_scenario_are_relative_to_the_file(built_fmus, tmp_p
     monkeypatch.chdir(elsewhere)
     assert main(["run", str(cfg / "run.toml"), "--quiet", "--no-plots"]) == 0
     assert (cfg / "out" / "run1" / "result.csv").is_file() and not any(elsewhere.iterdir())
+    # the scenario that run wrote repeats it into its own folder (its out is ".", not "out/run1" again)
+    first = (cfg / "out" / "run1" / "result.csv").read_bytes()
+    assert main(["run", str(cfg / "out" / "run1" / "scenario.toml"), "--quiet", "--no-plots"]) == 0
+    assert (cfg / "out" / "run1" / "result.csv").read_bytes() == first and not (cfg / "out" / "run1" / "out").exists()
