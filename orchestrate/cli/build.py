@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from orchestrate.errors import UsageError, folder_argument
 from orchestrate.compiler.pipeline import DEFAULT_MODELS, build_all
