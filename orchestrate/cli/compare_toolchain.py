@@ -1,4 +1,5 @@
-"""``wmr-cosim compare --toolchain``: the Python co-simulation against the Modelica closed loop."""
+"""``wmr-cosim compare --toolchain``: the Python co-simulation against the Modelica closed loop, or
+``--toolchain <compiler>``: the project's FMUs against an independent Modelica compiler."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cosim.master import SimulationError
-from orchestrate.errors import Interrupted, first_line, parse_args, reports_errors
+from orchestrate.errors import Interrupted, first_line, parse_args, reports_errors, UsageError
 from orchestrate.scenario.closed_loop import VARIANTS
 from orchestrate.studies.toolchain import compare_toolchain, DEFAULT_ABS_TOL, DEFAULT_REL_TOL
+from orchestrate.studies import compiler_compare as cc
+from orchestrate.studies.toolchains import BACKENDS
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -20,9 +23,35 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _compiler_named(argv: Sequence[str]) -> str | None:
+    """The compiler ``--toolchain NAME`` / ``--toolchain=NAME`` names, or None (the closed-loop check).
+
+    A value after ``--toolchain`` that is not a scenario file (``*.toml`` or an existing file)
+    names a compiler; an unknown name is bad input rather than a missing scenario."""
+    argv = list(argv)
+    for i, a in enumerate(argv):
+        if a.startswith("--toolchain="):
+            value = a.split("=", 1)[1]
+        elif a == "--toolchain" and i + 1 < len(argv) and not argv[i + 1].startswith("-"):
+            value = argv[i + 1]
+        else:
+            continue
+        if value in BACKENDS:
+            return value
+        if value.endswith(".toml") or Path(value).exists():
+            return None
+        raise UsageError(f"unknown compiler '{value}' after --toolchain (known: {', '.join(BACKENDS)}; "
+                         f"or give a scenario .toml)")
+    return None
+
+
 @reports_errors
 def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim compare --toolchain [SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
+    """``wmr-cosim compare --toolchain [COMPILER|SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    compiler = _compiler_named(argv)
+    if compiler is not None:
+        return _cli_compiler(argv, compiler)
 
     p = _OneLineParser(
         prog="wmr-cosim compare --toolchain",
@@ -51,6 +80,40 @@ def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
     for s in report.comparison.signals:
         print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<8} max|dev| = {s.max_abs_deviation:.3g} "
               f"(tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")
+    print(report.summary_line())
+    print(f"report: {report.files['markdown']}")
+    return 0 if report.passed else 1
+
+
+def _cli_compiler(argv: list[str], compiler: str) -> int:
+    """``wmr-cosim compare --toolchain COMPILER [--library DIR --model NAME ...] ...``."""
+    p = _OneLineParser(
+        prog=f"wmr-cosim compare --toolchain {compiler}",
+        description=f"Simulate every WMR model (or the given models of your library) with {compiler} from the "
+                    f"same Modelica source and check the project's ME3 and CS3 FMUs against it inside a tube.")
+    p.add_argument("--toolchain", help=argparse.SUPPRESS)
+    p.add_argument("--library", type=Path, help="a Modelica package folder (package.mo) or a single .mo file "
+                                                "(default: the project's modelica/WMR)")
+    p.add_argument("--model", action="append", help="full Modelica name of a model to check; repeatable "
+                                                    "(default: every WMR model; required with --library)")
+    p.add_argument("--stop-time", type=float, default=cc.DEFAULT_STOP_TIME, dest="stop_time",
+                   help=f"simulated time, s (default {cc.DEFAULT_STOP_TIME:g})")
+    p.add_argument("--step", type=float, default=cc.DEFAULT_STEP, help=f"grid step, s (default {cc.DEFAULT_STEP:g})")
+    p.add_argument("--tol", type=float, default=cc.ME_REL_TOL,
+                   help=f"rel_tol of the ME comparison, tube half-width / signal range (default {cc.ME_REL_TOL:g})")
+    p.add_argument("--cs-tol", type=float, default=cc.CS_REL_TOL, dest="cs_tol",
+                   help=f"rel_tol of the CS comparison (fixed 1 ms RK4; default {cc.CS_REL_TOL:g})")
+    p.add_argument("--out", type=Path, default=Path(f"results/toolchain-{compiler}"),
+                   help=f"report folder (default results/toolchain-{compiler})")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    report = cc.compare_with_compiler(compiler, library=args.library, models=args.model, stop_time=args.stop_time,
+                                      step=args.step, out_dir=args.out, me_rel_tol=args.tol, cs_rel_tol=args.cs_tol,
+                                      plots=not args.no_plots, progress=lambda m: print(m, file=sys.stderr))
+    for name, v in report.models.items():
+        print(f"{'PASS' if v.passed else 'FAIL'}  {name:<36} max rel. deviation {v.max_rel_deviation:.3g}")
     print(report.summary_line())
     print(f"report: {report.files['markdown']}")
     return 0 if report.passed else 1
