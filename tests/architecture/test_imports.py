@@ -156,11 +156,18 @@ def test_checker_reads_local_and_relative_imports(tmp_path, source, expected):
 _DIST_OF = {"distributed": "dask"}
 
 
-def _third_party_imports() -> set[str]:
+#: The pytest plugin (``pytest11`` entry point) is imported only by a running pytest, which the
+#: user installed to run it: pytest is the one import it may make that is not a runtime dependency.
+_PYTEST_PLUGIN = PACKAGE / "testing" / "plugin.py"
+
+
+def _third_party_imports(skip: tuple[Path, ...] = (_PYTEST_PLUGIN,)) -> set[str]:
     import sys
 
     names: set[str] = set()
     for path in PACKAGE.rglob("*.py"):
+        if path in skip:
+            continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 names |= {a.name.split(".")[0] for a in node.names}
@@ -179,3 +186,5 @@ def test_runtime_dependencies_are_what_the_package_imports():
     declared = {re.split(r"[\[=<>~!; ]", d, maxsplit=1)[0].lower() for d in project["dependencies"]}
     imported = {_DIST_OF.get(n, n).lower() for n in _third_party_imports()}
     assert declared == imported
+    # the plugin imports pytest and nothing the runtime does not declare; nothing else imports pytest
+    assert {_DIST_OF.get(n, n).lower() for n in _third_party_imports(skip=())} == declared | {"pytest"}

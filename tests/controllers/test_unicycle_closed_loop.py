@@ -16,6 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from orchestrate.controllers import DixonGains, DixonRegulator, from_zw, pose_error, to_zw
+from orchestrate.testing import assert_exponential
 
 J = np.array([[0.0, -1.0], [1.0, 0.0]])  # (11)
 
@@ -96,8 +97,7 @@ def test_lyapunov_identity_and_pose_envelope(err0, setpoint, floor):
     # measured deviation is ~1e-8 at rtol 1e-11, so 1e-6 leaves a wide margin.
     live = V > 1e-10
     assert live.sum() > 100 and V[-1] < 1e-10  # the check covers the whole decay
-    ratio = V[live] / (V[0] * np.exp(-2 * g.k * ts[live]))
-    np.testing.assert_allclose(ratio, 1.0, rtol=0, atol=1e-6)
+    assert_exponential((ts, {"V": V}), "V", rate=2 * g.k, rel_tol=1e-6, floor=1e-10 / V[0])
     # (21) holds to rounding in polar form
     assert np.abs(np.hypot(sig[:, 5], sig[:, 6]) / sig[:, 7] - 1).max() <= 1e-12
     # Theorem 1 made explicit: the pose stays inside the envelope everywhere
