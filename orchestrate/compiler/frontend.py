@@ -15,8 +15,18 @@ the equations or construct):
 * nonlinear algebraic loops (a block whose Jacobian depends on its own unknowns);
 * constructs pymoca's CasADi backend mistranslates or rejects: ``noEvent``, ``smooth``,
   ``pre``/``edge``/``change``/``sample``/``reinit``/``initial``/``terminal``, ``delay``,
-  ``when``, algorithm and initial-equation sections, Modelica functions, arrays and array
-  literals, discrete (Integer/Boolean) variables.
+  ``when``, algorithm sections, Modelica functions, arrays and array literals, discrete
+  (Integer/Boolean, or ``discrete`` Real) variables;
+* initial equations that depend on an input, that are not one per state they mention, or
+  whose Newton iteration is singular or does not converge.
+
+Initial equations (:class:`_InitialSystem`): the states an ``initial equation`` mentions (as
+``x`` or ``der(x)``) are determined by the initial equations at ``t = 0`` (with the ODE's
+solved derivatives, so ``der(x) = 0`` is a steady state); the other states start at their
+start values. The system is solved by Newton's method at the default parameter values and the
+solution becomes the FMU's state start values; the parameters it depends on are substituted
+(not settable), since the FMU does not re-solve its initial state. rumoca, an independent
+compiler, gives the same initial states (``tests/studies/test_compiler_compare.py``).
 
 Only the top-level package of the model is loaded (``modelica_dir/WMR/**.mo`` for
 ``WMR.Plants.Kinematic``); the Modelica Standard Library is not available.
@@ -267,8 +277,6 @@ def _check_supported(flat_class, fail) -> None:
 
     if flat_class.statements or flat_class.initial_statements:
         fail("unsupported construct: algorithm section")
-    if flat_class.initial_equations:
-        fail("unsupported construct: initial equation section")
     for name, sym in flat_class.symbols.items():
         if getattr(sym, "_connector_type", None) is not None:
             continue
@@ -286,8 +294,9 @@ def _check_supported(flat_class, fail) -> None:
                     fail(f"unsupported construct: array literal in the {attr} of "
                          f"'{_strip(name)}'")
                 _check_call(node, f"the {attr} of '{_strip(name)}'", fail)
-    for eq in flat_class.equations:
-        where = f"equation '{_equation_text(eq)}'"
+    for eq in [*flat_class.equations, *flat_class.initial_equations]:
+        kind = "initial equation" if eq in flat_class.initial_equations else "equation"
+        where = f"{kind} '{_equation_text(eq)}'"
         if isinstance(eq, ast.WhenEquation):
             fail(f"unsupported construct: when-equation '{_equation_text(eq)}'")
         for node in _walk_expr(eq):
@@ -448,6 +457,8 @@ class _Dae:
     starts: dict[str, object] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
     comments: dict[str, str] = field(default_factory=dict)
+    init_residuals: list[ca.SX] = field(default_factory=list)
+    init_text: list[str] = field(default_factory=list)
 
 
 def _translate(tree, model_name: str, fail) -> tuple[object, object]:
@@ -524,6 +535,11 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
         mx = ca.MX(generator.src[eq])
         if not mx.is_empty():
             eq_rows.append((later(ca.vec(mx)), _equation_text(eq)))
+    init_texts = [_equation_text(eq) for eq in flat_class.initial_equations]
+    init_rows = []
+    for i, eq in enumerate(model.initial_equations):
+        text = init_texts[i] if len(init_texts) == len(model.initial_equations) else "initial equation"
+        init_rows.append((later(ca.vec(ca.MX(eq))), text))
     binding_of = {}
     for v in [*model.parameters, *model.constants]:
         name = _strip(v.symbol.name())
@@ -575,8 +591,14 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
         unit = getattr(sym.unit, "value", None)
         units[_strip(name)] = "" if unit in (None, "1") else str(unit)
         comments[_strip(name)] = sym.comment or ""
+    init_residuals, init_text = [], []
+    for index, text in init_rows:
+        rows = converted[index]
+        for k in range(rows.numel()):
+            init_residuals.append(rows[k])
+            init_text.append(text)
     return _Dae(states, state_syms, der_syms, algebraics, alg_syms, params, bindings, final,
-                residuals, texts, sx_syms[0], starts, units, comments)
+                residuals, texts, sx_syms[0], starts, units, comments, init_residuals, init_text)
 
 
 # --------------------------------------------------------------------------------------
@@ -797,9 +819,20 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
     input_syms = _take_inputs(dae, inputs, fail)
     settable = [n for n in top if n in dae.params and isinstance(dae.param_bindings[n], float)
                 and not dae.param_final[n]]
+    raw_residuals = list(dae.residuals)
     params = _ParameterSubstitution(dae, settable, fail)
-    dae.residuals = params.substitute(dae.residuals)
+    dae.residuals = params.substitute(raw_residuals)
     solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols], fail)
+    if dae.init_residuals:
+        init = _InitialSystem(dae, solution, params, input_syms, inputs, fail)
+        fixed = init.parameters_used(settable)
+        if fixed:   # the initial state follows them: fix them (substituted), so none is a dead start value
+            settable = [n for n in settable if n not in fixed]
+            params = _ParameterSubstitution(dae, settable, fail)
+            dae.residuals = params.substitute(raw_residuals)
+            solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols], fail)
+            init = _InitialSystem(dae, solution, params, input_syms, inputs, fail)
+        dae.starts.update(init.solve())
 
     # outputs: states, inputs or solved algebraics
     exprs = dict(zip(dae.states, dae.state_syms))
@@ -845,6 +878,73 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
         time_dependent=bool(ca.depends_on(ca.vertcat(xdot_vec, y_vec), dae.time)),
         source_files=[str(f) for f in _dependency_files(used, class_files, files)],
     )
+
+
+class _InitialSystem:
+    """The ``initial equation`` section: which states it determines, solved at ``t = 0``.
+
+    The unknowns are the states that appear in an initial equation (as ``x`` or ``der(x)``);
+    every other state starts at its start value (``fixed = true`` in Modelica's terms). The
+    derivatives and algebraics are replaced by their solved expressions, so ``der(x) = 0``
+    means a steady state of the ODE. The system is solved by Newton's method from the start
+    values at the default parameter values -- the FMU's state start values are the solution,
+    and the parameters it depends on are not settable (see :meth:`parameters_used`), so the
+    start value of the FMU is never stale. An initial equation that depends on an input is
+    refused (the FMU cannot re-solve its initial state when the input's value changes).
+    """
+
+    def __init__(self, dae: _Dae, solution: dict[str, ca.SX], params: "_ParameterSubstitution",
+                 input_syms: list[ca.SX], inputs: list[str], fail):
+        self._dae, self._fail, self._params = dae, fail, params
+        derived = [*dae.der_syms, *dae.alg_syms]
+        values = [solution[f"der({n})"] for n in dae.states] + [solution[n] for n in dae.algebraics]
+        res = params.substitute(dae.init_residuals)
+        res = list(ca.substitute([ca.SX(r) for r in res], derived, values)) if derived else res
+        res = list(ca.substitute([ca.SX(r) for r in res], [dae.time], [ca.SX(0.0)]))
+        self.residuals = res
+        for r, text in zip(res, dae.init_text):
+            for u, name in zip(input_syms, inputs):
+                if ca.depends_on(r, u):
+                    fail(f"unsupported construct: initial equation '{text}' depends on the input '{name}' "
+                         f"(the FMU cannot re-solve its initial state when an input changes)")
+        raw = [ca.SX(r) for r in dae.init_residuals]
+        self.unknowns = [i for i, (x, dx) in enumerate(zip(dae.state_syms, dae.der_syms))
+                         if any(ca.depends_on(r, x) or ca.depends_on(r, dx) for r in raw)]
+        if len(self.unknowns) != len(res):
+            names = ", ".join(dae.states[i] for i in self.unknowns) or "no state"
+            fail(f"unsupported construct: {len(res)} initial equation(s) ('{dae.init_text[0]}' ...) for "
+                 f"{len(self.unknowns)} state(s) they mention ({names}); the front end needs one "
+                 f"initial equation per state it determines")
+
+    def parameters_used(self, settable: list[str]) -> list[str]:
+        """The settable parameters the initial state depends on."""
+        return [n for n, s in zip(settable, self._params.symbols)
+                if any(ca.depends_on(r, s) for r in self.residuals)]
+
+    def solve(self) -> dict[str, float]:
+        """``{state: initial value}`` of the states the initial equations determine."""
+        dae = self._dae
+        x0 = [self._params.evaluate(dae.starts.get(n, 0.0), f"the start value of '{n}'") for n in dae.states]
+        known = [i for i in range(len(dae.states)) if i not in self.unknowns]
+        r = _column(self.residuals)
+        if known:    # the states no initial equation mentions keep their start values
+            r = ca.substitute(r, _column([dae.state_syms[i] for i in known]), ca.DM([x0[i] for i in known]))
+        unknown = _column([dae.state_syms[i] for i in self.unknowns])
+        f = ca.Function("init", [unknown, _column(self._params.symbols)], [r, ca.jacobian(r, unknown)])
+        pv = ca.DM(self._params.defaults) if self._params.defaults else ca.DM(0, 1)
+        z = ca.DM([x0[i] for i in self.unknowns])
+        for _ in range(50):
+            val, jac = f(z, pv)
+            if float(ca.norm_inf(val)) <= 1e-13 * (1.0 + float(ca.norm_inf(z))):
+                break
+            step = ca.solve(jac, val) if float(abs(ca.det(jac))) > 0 else ca.DM.nan(z.shape)
+            if not all(math.isfinite(float(v)) for v in ca.vertsplit(step)):
+                self._fail(f"unsupported construct: the initial equations ('{dae.init_text[0]}' ...) are "
+                           f"singular for {', '.join(dae.states[i] for i in self.unknowns)}")
+            z = z - step
+        else:
+            self._fail(f"the initial equations ('{dae.init_text[0]}' ...) do not converge (Newton, 50 steps)")
+        return {dae.states[i]: float(z[k]) for k, i in enumerate(self.unknowns)}
 
 
 def _column(items: list[ca.SX]) -> ca.SX:

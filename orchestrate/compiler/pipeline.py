@@ -33,10 +33,10 @@ from typing import Callable
 
 from orchestrate.compiler.cosim_wrap import wrap_cosim
 from orchestrate.compiler.fmu_writer import write_me_fmu
-from orchestrate.compiler.frontend import load_explicit_ode, model_source_files
+from orchestrate.compiler.frontend import load_explicit_ode, model_source_files, ModelicaBuildError
 from orchestrate.compiler.me2_wrap import wrap_me2
 
-__all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model"]
+__all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model", "library_models"]
 
 #: Short name -> Modelica class of the plants built by default.
 DEFAULT_MODELS: dict[str, str] = {
@@ -119,6 +119,33 @@ def _write_json_atomic(path: Path, data: dict) -> None:
         os.replace(tmp, path)
     finally:
         Path(tmp).unlink(missing_ok=True)
+
+
+def library_models(library: str | Path, names: list[str]) -> tuple[Path, dict[str, str]]:
+    """The folder holding a user's library and ``{short name: Modelica name}`` of ``names``.
+
+    ``library`` is a package folder (``MyLib/`` with ``package.mo``) or a single ``MyLib.mo``;
+    each name must be a class of that package (``MyLib.Robot``); the FMUs are named after the
+    last component (``Robot_ME3.fmu``), which must therefore differ between the models.
+    """
+    library = Path(library)
+    if library.is_file() and library.suffix == ".mo":
+        root, top = library.parent, library.stem
+    elif library.is_dir() and (library / "package.mo").is_file():
+        root, top = library.parent, library.name
+    elif library.exists():
+        raise ModelicaBuildError(f"{library}: not a Modelica package folder (no package.mo) nor a .mo file")
+    else:
+        raise ModelicaBuildError(f"library not found: {library}")
+    models: dict[str, str] = {}
+    for name in names:
+        if name.split(".")[0] != top:
+            raise ModelicaBuildError(f"{library}: model {name} is not in package {top} (write {top}.{name}?)")
+        short = name.rsplit(".", 1)[-1]
+        if short in models and models[short] != name:
+            raise ModelicaBuildError(f"{library}: models {models[short]} and {name} would both build {short}_*.fmu")
+        models[short] = name
+    return root, models
 
 
 def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],

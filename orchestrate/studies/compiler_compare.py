@@ -59,7 +59,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from orchestrate.compiler.pipeline import build_all, DEFAULT_MODELS
+from orchestrate.compiler.pipeline import build_all, DEFAULT_MODELS, library_models
 from orchestrate.errors import WmrCosimError
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
@@ -282,24 +282,14 @@ def _json_float(v: float) -> float | None:
 
 # -- the run ----------------------------------------------------------------------------------
 
-def _library_root(library: Path) -> Path:
-    """The folder that holds the library's top-level package (``WMR/`` or ``WMR.mo``)."""
-    if library.is_file():
-        if library.suffix != ".mo":
-            raise CompilerCompareError(f"library {library} is neither a package folder nor a .mo file")
-        return library.parent
-    if not library.is_dir():
-        raise CompilerCompareError(f"library not found: {library}")
-    return library.parent if (library / "package.mo").is_file() else library
-
-
 def _fmus_of(library: Path, model: str, out_dir: Path | None) -> dict[str, Path]:
     """``{"ME3": path, "CS3": path}`` of the project's build of ``model``."""
-    short = model.rsplit(".", 1)[-1]
+    root, shorts = library_models(library, [model])
+    short = next(iter(shorts))
     if library.resolve() == PROJECT_LIBRARY.resolve() and DEFAULT_MODELS.get(short) == model:
         return {v: ensure_project_fmu(PROJECT_FMU_DIR / f"{short}_{v}.fmu") for v in ("ME3", "CS3")}
     fmu_dir = (out_dir / "fmus") if out_dir is not None else Path(tempfile.mkdtemp(prefix="wmr-toolchain-"))
-    built = build_all(_library_root(library), fmu_dir, models={short: model})
+    built = build_all(root, fmu_dir, models=shorts)
     return {v: built[short][v] for v in ("ME3", "CS3")}
 
 
@@ -334,13 +324,13 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
     if abs(stop_time / step - round(stop_time / step)) > 1e-9 * stop_time / step:
         raise CompilerCompareError(f"stop_time {stop_time:g} is not a whole number of steps of {step:g}")
     lib = Path(library) if library is not None else PROJECT_LIBRARY
-    _library_root(lib)
     if models is None:
         if lib.resolve() != PROJECT_LIBRARY.resolve():
             raise CompilerCompareError("name the models of your library to compare: --model NAME (repeatable)")
         models = list(WMR_CASES)
     if not models:
         raise CompilerCompareError("the list of models is empty")
+    library_models(lib, list(models))          # bad library or model names: one line before any run
     be = backend(compiler)
     version = be.version()
     say = progress or (lambda _m: None)

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from orchestrate.cli.compare_toolchain import _compiler_named, cli_compare_toolchain
-from orchestrate.errors import UsageError
+from orchestrate.errors import UsageError, WmrCosimError
 from orchestrate.studies import compiler_compare as cc
 from orchestrate.studies import toolchains
 from orchestrate.studies.toolchains import BackendError, BackendUnavailable, InputSignal, wrapper_source
@@ -113,18 +113,19 @@ def test_a_users_library_is_compared(tmp_path, as_file):
         lib = tmp_path / "lib" / "UserLib.mo"
         lib.parent.mkdir()
         shutil.copy(USER_LIB / "package.mo", lib)
-    rep = cc.compare_with_compiler("rumoca", library=lib, models=["UserLib.Tank", "UserLib.Oscillator"],
-                                   out_dir=tmp_path / "out", plots=False)
+    models = ["UserLib.Tank", "UserLib.Oscillator", "UserLib.Released", "UserLib.Settled"]
+    rep = cc.compare_with_compiler("rumoca", library=lib, models=models, out_dir=tmp_path / "out", plots=False)
     assert rep.passed, rep.summary_line()
     assert set(rep.models["UserLib.Oscillator"].signal_table()) == {"s", "v", "a"}
     assert (tmp_path / "out" / "fmus" / "Tank_ME3.fmu").is_file()
-    assert rep.models["UserLib.Tank"].max_rel_deviation < 1e-8
+    # measured <= 2e-10; the initial equations (h = h0; der(s) = der(v) = 0) give rumoca's start
+    assert max(rep.models[m].max_rel_deviation for m in models) < 1e-8
 
 
 def test_bad_input_is_named():
     with pytest.raises(cc.CompilerCompareError, match="name the models"):
         cc.compare_with_compiler("rumoca", library=USER_LIB)
-    with pytest.raises(cc.CompilerCompareError, match="library not found"):
+    with pytest.raises(WmrCosimError, match="library not found"):
         cc.compare_with_compiler("rumoca", library="/nonexistent/Lib", models=["Lib.M"])
     with pytest.raises(cc.CompilerCompareError, match="whole number of steps"):
         cc.compare_with_compiler("rumoca", stop_time=1.0, step=0.3)

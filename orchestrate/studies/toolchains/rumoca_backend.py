@@ -60,7 +60,7 @@ class RumocaBackend(CompilerBackend):
         rumoca = _rumoca()
         library = Path(library).resolve()
         source = wrapper_source(model, inputs, parameters)
-        root = library.parent if library.is_dir() else library.parent
+        root = library.parent      # the folder holding the package folder or the single .mo file
         t0 = _time.perf_counter()
         try:
             session = rumoca.Session(roots=[str(root)])
