@@ -473,6 +473,10 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object]:
     try:
         flat_tree = flatten(tree, ast.ComponentRef.from_string(_WRAPPER))
     except Exception as exc:
+        msl = _msl_reference(tree, model_name, str(exc))
+        if msl:
+            fail(f"unsupported construct: {msl} (the Modelica Standard Library is not available; "
+                 f"declare the types and components in your own package)")
         fail(f"pymoca cannot flatten the model: {type(exc).__name__}: {_one_line(exc)}")
     flat_class = flat_tree.classes[_WRAPPER]
     _check_supported(flat_class, fail)
@@ -488,6 +492,27 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object]:
         fail(f"pymoca's CasADi backend cannot translate the model: {type(exc).__name__}: "
              f"{_one_line(exc)}")
     return flat_class, generator
+
+
+def _msl_reference(tree, model_name: str, message: str) -> str | None:
+    """``"import of Modelica.Units.SI"`` / ``"use of Modelica.Blocks.Sources.Sine"`` when a failed
+    flattening comes from the Modelica Standard Library, else None."""
+    import re
+
+    cls = _find_class(tree, model_name)
+    chain = []
+    parts = model_name.split(".")
+    for k in range(1, len(parts) + 1):       # the model and the packages enclosing it
+        c = _find_class(tree, ".".join(parts[:k]))
+        if c is not None:
+            chain.append(c)
+    for c in ([cls] if cls is not None else []) + chain:
+        for name, target in getattr(c, "imports", {}).items():
+            text = str(target).replace("'", "").replace("[", ".").replace("]", "")
+            if text.split(".")[0] == "Modelica":
+                return f"import of {text}"
+    m = re.search(r"\bType (Modelica\.[\w.]+)", message)
+    return f"use of {m.group(1)}" if m else None
 
 
 def _to_sx(generator, flat_class, fail) -> _Dae:

@@ -54,6 +54,10 @@ def _model(tmp_path, body: str) -> Path:
      "are singular for x"),
     ("    output Real x;\n  initial equation\n    0 = x^3 - 2*x + 2;\n  equation\n    der(x) = -x;",
      "do not converge (Newton, 50 steps)"),   # Newton from 0 cycles 0, 1, 0, ...
+    ("    Modelica.Blocks.Sources.Sine s;\n    output Real x;\n  equation\n    der(x) = -x;",
+     "unsupported construct: use of Modelica.Blocks.Sources.Sine (the Modelica Standard Library is not available"),
+    ("    import Modelica.Units.SI;\n    output SI.Length x;\n  equation\n    der(x) = -x;",
+     "unsupported construct: import of Modelica.Units.SI (the Modelica Standard Library"),
     ("    discrete Real s;\n    output Real x;\n  equation\n    der(x) = -x;",
      "discrete variable 's'"),
     ("    output Real x;\n  initial equation\n    x = noEvent(1.0);\n  equation\n    der(x) = -x;",
