@@ -596,12 +596,17 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
         kind, val = entry
         return ca.SX(converted[val]) if kind == "mx" else val
 
-    residuals, texts = [], []
-    for index, text in eq_rows:
-        rows = converted[index]
-        for k in range(rows.numel()):
-            residuals.append(rows[k])
-            texts.append(text)
+    def scalar_rows(spec) -> tuple[list[ca.SX], list[str]]:
+        """One residual (and its equation's text) per scalar row of each converted equation."""
+        exprs, labels = [], []
+        for index, text in spec:
+            rows = converted[index]
+            for k in range(rows.numel()):
+                exprs.append(rows[k])
+                labels.append(text)
+        return exprs, labels
+
+    residuals, texts = scalar_rows(eq_rows)
     bindings = {name: value(entry) for name, entry in binding_of.items()}
     starts = {name: value(entry) for name, entry in start_of.items()}
     # constants are parameters that are never settable
@@ -616,12 +621,7 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
         unit = getattr(sym.unit, "value", None)
         units[_strip(name)] = "" if unit in (None, "1") else str(unit)
         comments[_strip(name)] = sym.comment or ""
-    init_residuals, init_text = [], []
-    for index, text in init_rows:
-        rows = converted[index]
-        for k in range(rows.numel()):
-            init_residuals.append(rows[k])
-            init_text.append(text)
+    init_residuals, init_text = scalar_rows(init_rows)
     return _Dae(states, state_syms, der_syms, algebraics, alg_syms, params, bindings, final,
                 residuals, texts, sx_syms[0], starts, units, comments, init_residuals, init_text)
 
