@@ -19,10 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestrate.plant.adapter import open_plant
-from orchestrate.scenario.project import ensure_project_fmu
-from orchestrate.scenario.run import run_scenario
-from orchestrate.scenario.scenario import default_scenario, load_scenario, PROJECT_FMU_DIR, Scenario
+# The package is imported inside the fixtures: pytest loads this plugin in every session of an
+# environment where wmr-cosim is installed, and importing the master, fmpy and scipy up front
+# would add ~3.5 s to each of them.
 
 __all__ = ["open_fmu", "scenario_run", "project_fmu"]
 
@@ -33,6 +32,8 @@ def open_fmu():
     opened = []
 
     def _open(path, interface=None, interface_type: str = "auto"):
+        from orchestrate.plant.adapter import open_plant
+
         plant = open_plant(Path(path), interface, interface_type)
         opened.append(plant)
         return plant
@@ -48,6 +49,9 @@ def scenario_run(tmp_path):
     count = [0]
 
     def _run(scenario=None, **overrides):
+        from orchestrate.scenario.run import run_scenario
+        from orchestrate.scenario.scenario import default_scenario, load_scenario, Scenario
+
         if scenario is None:
             sc = default_scenario()
         elif isinstance(scenario, Scenario):
@@ -69,6 +73,9 @@ def project_fmu():
     """Factory: ``project_fmu("Kinematic_ME3.fmu") -> Path`` of the project's FMU, built if missing."""
 
     def _path(name: str) -> Path:
+        from orchestrate.scenario.project import ensure_project_fmu
+        from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+
         return ensure_project_fmu(PROJECT_FMU_DIR / name)
 
     return _path
