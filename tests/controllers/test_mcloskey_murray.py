@@ -11,6 +11,7 @@ from orchestrate.controllers.baselines.common import chained_coordinates, pose_f
 from orchestrate.controllers.baselines.mcloskey_murray import ChainedGains, McCloskeyMurrayRegulator, homogeneous_norm
 from orchestrate.cosim.master import simulate
 from orchestrate.plant.adapter import open_plant
+from orchestrate.testing import assert_converges
 
 SP = (0.3, -0.2, 0.4)
 PERIOD = 2 * math.pi  # frequency 1 rad/s
@@ -92,5 +93,4 @@ def test_sampled_mode_settles_with_the_default_gains(plant_path, pose):
     within 60 s (rho ~ e^(-0.12 t): from rho ~ 1.5 to the ~0.01-0.1 band takes ~40-55 s)."""
     res = simulate(open_plant(plant_path), McCloskeyMurrayRegulator(setpoint=SP), stop_time=60.0, step=0.05,
                    initial_pose=pose)
-    e = res.errors()
-    assert e["position_err"][-1] < 0.01 and abs(e["theta_err"][-1]) < math.radians(1)
+    assert_converges(res, position_tol=0.01, heading_tol=math.radians(1))

@@ -16,6 +16,7 @@ from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.plant.adapter import open_plant
 from orchestrate.results.result import SimulationResult, fitted_rate
+from orchestrate.testing import assert_converges
 
 PURE = DixonGains(k=1.0, alpha0=1.0, alpha1=0.25, delta_min=0.0)
 
@@ -74,7 +75,7 @@ def test_sampled_mode_converges_to_continuous_as_h_shrinks(built_fmus):
     assert orders == sorted(orders) and orders[-1] >= 0.97, f"deviations {devs}, observed orders {orders}"
     # and the sampled loop converges too
     res = _run(fmu, PURE.__class__(k=1.0, alpha0=1.0, alpha1=0.25), pose, mode="sampled", step=0.01, stop_time=40.0)
-    assert res.errors()["position_err"][-1] < 0.01
+    assert_converges(res, position_tol=0.01, heading_tol=math.inf)
 
 
 def test_same_trajectory_on_me3_cs3_cs2(built_fmus):
