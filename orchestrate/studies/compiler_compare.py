@@ -60,7 +60,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from orchestrate.compiler.pipeline import build_all, DEFAULT_MODELS, library_models
-from orchestrate.errors import WmrCosimError
+from orchestrate.errors import first_line, WmrCosimError
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
 from orchestrate.results.compare import compare_signals, ComparisonReport, write_report
@@ -246,10 +246,12 @@ class CompilerReport:
     models: dict[str, ModelVerdict]
     settings: dict
     files: dict[str, Path] = field(default_factory=dict)
+    #: the one-line cause when a model could not be compared (the report then holds the models before it)
+    error: str | None = None
 
     @property
     def passed(self) -> bool:
-        return bool(self.models) and all(m.passed for m in self.models.values())
+        return self.error is None and bool(self.models) and all(m.passed for m in self.models.values())
 
     def to_dict(self) -> dict:
         return {
@@ -264,6 +266,7 @@ class CompilerReport:
                                         for k, r in v.comparisons.items()}}
                        for name, v in self.models.items()},
             "settings": self.settings,
+            **({"error": self.error} if self.error else {}),
             "passed": self.passed,
         }
 
@@ -336,7 +339,13 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
     say = progress or (lambda _m: None)
     out = Path(out_dir) if out_dir is not None else None
     verdicts: dict[str, ModelVerdict] = {}
-    for model in models:
+    settings = {"library": str(lib), "stop_time": stop_time, "step": step, "me_rel_tol": me_rel_tol,
+                "cs_rel_tol": cs_rel_tol, "abs_tol": abs_tol, "time_tol": 0.0, "rtol": RTOL, "atol": ATOL,
+                "tube": "max(abs_tol, rel_tol * range(reference signal)) around the compiler's signal, "
+                        "no time slack; ME3 on every case, CS3 on the constant-input cases"}
+
+    def compare_model(model: str) -> None:
+        """Both runs of every case of ``model`` into ``verdicts[model]`` (and its report folder)."""
         fmus = _fmus_of(lib, model, out)
         iface, outputs = _fmu_interface(fmus["ME3"])
         model_cases = list((cases or {}).get(model) or WMR_CASES.get(model) or default_cases(iface.input_roles))
@@ -359,10 +368,14 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
                 if out is not None:
                     write_report(rep, out / model / key.replace("/", "_"), plots=plots)
             say(f"{model} {case.name}: {'PASS' if all(r.passed for k, r in verdict.comparisons.items() if k.startswith(case.name + '/')) else 'FAIL'}")
-    settings = {"library": str(lib), "stop_time": stop_time, "step": step, "me_rel_tol": me_rel_tol,
-                "cs_rel_tol": cs_rel_tol, "abs_tol": abs_tol, "time_tol": 0.0, "rtol": RTOL, "atol": ATOL,
-                "tube": "max(abs_tol, rel_tol * range(reference signal)) around the compiler's signal, "
-                        "no time slack; ME3 on every case, CS3 on the constant-input cases"}
+
+    try:
+        for model in models:
+            compare_model(model)
+    except WmrCosimError as exc:   # bad input in one model: keep what the others gave, then report it
+        if out is not None and verdicts:
+            _write(CompilerReport(compiler, version, verdicts, settings, error=first_line(exc)), out)
+        raise
     report = CompilerReport(compiler, version, verdicts, settings)
     if out is not None:
         report.files = _write(report, out)

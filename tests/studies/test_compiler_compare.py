@@ -169,3 +169,22 @@ def test_cli_writes_the_schema_and_exits_0_1_2(built_fmus, tmp_path, monkeypatch
     assert cli_compare_toolchain(["--toolchain", "rumoca", "--library", str(USER_LIB)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--model" in err[0]
+
+
+def test_a_model_that_cannot_be_compared_keeps_the_others(tmp_path, capsys):
+    """Bad input in the second model: exit 2 with one line, the first model's verdict is on disk."""
+    lib = tmp_path / "UserLib"
+    lib.mkdir()
+    text = (USER_LIB / "package.mo").read_text().replace(
+        "end UserLib;", "  model Broken\n    Modelica.Blocks.Sources.Sine s;\n    output Real x;\n"
+                        "  equation\n    der(x) = -x;\n  end Broken;\nend UserLib;")
+    (lib / "package.mo").write_text(text)
+    out = tmp_path / "out"
+    assert cli_compare_toolchain(["--toolchain", "rumoca", "--library", str(lib), "--model", "UserLib.Tank",
+                                  "--model", "UserLib.Broken", "--stop-time", "2", "--no-plots",
+                                  "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("wmr-cosim: error: ") and "Modelica.Blocks.Sources.Sine" in err[-1]
+    data = json.loads((out / "toolchain.json").read_text())
+    assert data["passed"] is False and "model UserLib.Broken" in data["error"]
+    assert list(data["models"]) == ["UserLib.Tank"] and data["models"]["UserLib.Tank"]["passed"] is True
