@@ -459,6 +459,7 @@ class _Dae:
     comments: dict[str, str] = field(default_factory=dict)
     init_residuals: list[ca.SX] = field(default_factory=list)
     init_text: list[str] = field(default_factory=list)
+    fixed_states: set[str] = field(default_factory=set)   # start(fixed = true): not an initial unknown
 
 
 def _translate(tree, model_name: str, fail) -> tuple[object, object]:
@@ -577,6 +578,10 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
         elif is_value(v.start) and not is_default(v.start):
             binding_of[name] = ("num", float(v.start))
         else:
+            fixed = getattr(getattr(flat_class.symbols.get(f"{_TOP}.{name}"), "fixed", None), "value", None)
+            if fixed is False:
+                fail(f"unsupported construct: parameter '{name}' with fixed=false (a parameter computed by the "
+                     f"initial equations)")
             fail(f"parameter '{name}' has no value")
     start_of = {}
     for v in [*model.states, *model.alg_states]:
@@ -622,8 +627,10 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
         units[_strip(name)] = "" if unit in (None, "1") else str(unit)
         comments[_strip(name)] = sym.comment or ""
     init_residuals, init_text = scalar_rows(init_rows)
+    fixed_states = {n for n in states
+                    if getattr(getattr(flat_class.symbols.get(f"{_TOP}.{n}"), "fixed", None), "value", None) is True}
     return _Dae(states, state_syms, der_syms, algebraics, alg_syms, params, bindings, final,
-                residuals, texts, sx_syms[0], starts, units, comments, init_residuals, init_text)
+                residuals, texts, sx_syms[0], starts, units, comments, init_residuals, init_text, fixed_states)
 
 
 # --------------------------------------------------------------------------------------
@@ -935,6 +942,10 @@ class _InitialSystem:
         raw = [ca.SX(r) for r in dae.init_residuals]
         self.unknowns = [i for i, (x, dx) in enumerate(zip(dae.state_syms, dae.der_syms))
                          if any(ca.depends_on(r, x) or ca.depends_on(r, dx) for r in raw)]
+        for i in self.unknowns:
+            if dae.states[i] in dae.fixed_states:
+                fail(f"unsupported construct: state '{dae.states[i]}' has a fixed start value (fixed = true) and "
+                     f"appears in the initial equations (over-determined)")
         if len(self.unknowns) != len(res):
             names = ", ".join(dae.states[i] for i in self.unknowns) or "no state"
             fail(f"unsupported construct: {len(res)} initial equation(s) ('{dae.init_text[0]}' ...) for "

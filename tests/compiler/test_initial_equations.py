@@ -54,6 +54,11 @@ def _model(tmp_path, body: str) -> Path:
      "are singular for x"),
     ("    output Real x;\n  initial equation\n    0 = x^3 - 2*x + 2;\n  equation\n    der(x) = -x;",
      "do not converge (Newton, 50 steps)"),   # Newton from 0 cycles 0, 1, 0, ...
+    ("    output Real x(start = 1, fixed = true);\n  initial equation\n    x = 2;\n  equation\n    der(x) = -x;",
+     "state 'x' has a fixed start value (fixed = true) and appears in the initial equations"),
+    ("    parameter Real p(fixed = false);\n    output Real x(start = 1);\n  initial equation\n    p = 2*x;\n"
+     "  equation\n    der(x) = -p*x;",
+     "unsupported construct: parameter 'p' with fixed=false (a parameter computed by the initial equations)"),
     ("    Modelica.Blocks.Sources.Sine s;\n    output Real x;\n  equation\n    der(x) = -x;",
      "unsupported construct: use of Modelica.Blocks.Sources.Sine (the Modelica Standard Library is not available"),
     ("    import Modelica.Units.SI;\n    output SI.Length x;\n  equation\n    der(x) = -x;",
