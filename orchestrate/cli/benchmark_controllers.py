@@ -37,7 +37,7 @@ def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
                    help="actuator limits [m/s, rad/s]: the table says which runs respect them; the bounds of --tune "
                         "(default with --tune: 0.5 1.5, Pioneer-class)")
     p.add_argument("--tune", action="store_true", help="search each law's gains under --limits first")
-    p.add_argument("--budget", type=int, default=None, help="--tune: points evaluated per law (default 32)")
+    p.add_argument("--budget", type=int, default=None, help="--tune: points evaluated per law (default 24)")
     p.add_argument("--seed", type=int, default=0, help="--tune: seed of the search (default 0)")
     p.add_argument("--workers", type=int, default=None, help="--tune: processes (default: the CPU count; 0: in this one)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")

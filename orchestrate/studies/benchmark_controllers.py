@@ -3,7 +3,8 @@
     table = benchmark_controllers("fmus/Kinematic_ME3.fmu", out_dir="results/benchmark-controllers")
     print(table.to_markdown())
 
-    wmr-cosim benchmark-controllers [--plant FMU] [--scenarios FILE] [--out DIR] [--controllers LIST]
+    wmr-cosim benchmark-controllers [--plant FMU] [--scenarios FILE] [--out DIR] [--controllers NAME ...]
+                                    [--limits V_MAX OMEGA_MAX] [--tune]   (tuning: :mod:`orchestrate.studies.tuning`)
 
 Per run (one scenario, one controller) the table holds: the settling time to 1 cm and 1°
 (:func:`~orchestrate.results.result.settling_time`), peak ``|v|`` and ``|omega|``, the control energy
@@ -11,7 +12,10 @@ Per run (one scenario, one controller) the table holds: the settling time to 1 c
 the path length (sum of the chord lengths between samples), the final position and
 heading errors, and the fitted convergence rate (:func:`~orchestrate.results.result.fitted_rate` of
 ``max(|x~|, |y~|, |theta~|)`` over the samples above ``1e-9``, or ``10 delta_min`` for Dixon's
-floored law). Heading errors are wrapped into ``(-pi, pi]`` here: the polar and circle
+floored law), the gains the law ran with (``gains``, JSON in the CSV), ``limited`` (its commands were
+clipped to the actuator limits by :class:`~orchestrate.controllers.saturation.SaturatedBlock`) and
+``within_limits`` (peak ``|v|`` and ``|omega|`` within the ``limits`` given, empty without limits).
+Heading errors are wrapped into ``(-pi, pi]`` here: the polar and circle
 laws steer ``theta`` to ``theta_d`` modulo ``2 pi``, which is the same pose.
 
 Outputs in ``out_dir``: ``benchmark.csv``, ``benchmark.md``, ``paths.png`` (x-y paths,

@@ -26,8 +26,9 @@ search can make progress on a law that does not settle anywhere in the box). A r
 The search (derivative-free: settling times are piecewise constant in the gains, so gradients
 are useless). For each law, with its own generator ``default_rng(SeedSequence([seed, crc32(law)]))``:
 
-1. *global*: ``budget // 2`` points -- the law's default gains (clamped into the box) and points
-   drawn log-uniformly in the box;
+1. *global*: ``budget // 2`` points -- the law's default gains (clamped into the box), the box's
+   gentlest corner (every coordinate at the end that makes the commands smaller, :class:`Param`) and
+   points drawn log-uniformly in the box;
 2. *refinement*: the rest of the budget in two rounds around the incumbent (the best feasible
    point so far, else the lowest-violation one), ``log g = log g* + sigma N(0, 1)`` per
    coordinate with ``sigma`` = 0.25, then 0.08 of the box's log-width, clamped into the box.
@@ -91,29 +92,31 @@ __all__ = [
 DEFAULT_LIMITS: tuple[float, float] = (0.5, 1.5)
 
 #: Evaluations per law (each one a run of every scenario).
-DEFAULT_BUDGET = 32
+DEFAULT_BUDGET = 24
 
 _REFINE_SIGMAS = (0.25, 0.08)
 
 
 @dataclass(frozen=True)
 class Param:
-    """One searched coordinate, drawn log-uniformly in ``[lo, hi]``."""
+    """One searched coordinate, drawn log-uniformly in ``[lo, hi]``; ``gentle`` is the end that makes the
+    commands smaller (the search's second point has every coordinate there)."""
 
     name: str
     lo: float
     hi: float
+    gentle: str = "lo"
 
 
 #: The box searched per law. Dixon is searched in ``(alpha1, k / alpha1, alpha0)``: ``k / alpha1 >= 2``
 #: keeps (29) and the oscillator's frequency bounded (``k >= 2 alpha1``, see ``DixonGains``).
 SEARCH_SPACES: dict[str, tuple[Param, ...]] = {
-    "dixon": (Param("alpha1", 0.02, 1.0), Param("k_over_alpha1", 2.0, 8.0), Param("alpha0", 0.2, 10.0)),
+    "dixon": (Param("alpha1", 0.01, 1.0), Param("k_over_alpha1", 2.0, 8.0), Param("alpha0", 0.2, 20.0, "hi")),
     "aicardi": (Param("gamma", 0.02, 3.0), Param("k", 0.05, 10.0), Param("h", 0.1, 10.0)),
     "canudas_sordalen": (Param("gamma", 0.02, 3.0), Param("k", 0.05, 10.0)),
-    "mcloskey_murray": (Param("k", 0.05, 5.0), Param("frequency", 0.1, 10.0)),
-    "teel": (Param("k", 0.05, 5.0), Param("frequency", 0.1, 10.0)),
-    "samson": (Param("k1", 0.05, 5.0), Param("k2", 0.1, 10.0), Param("k3", 0.1, 10.0), Param("c", 0.05, 30.0),
+    "mcloskey_murray": (Param("k", 0.05, 5.0), Param("frequency", 0.1, 10.0), Param("amplitude", 0.02, 2.0)),
+    "teel": (Param("k", 0.05, 5.0), Param("frequency", 0.1, 10.0), Param("amplitude", 0.02, 2.0)),
+    "samson": (Param("k1", 0.05, 5.0), Param("k2", 0.1, 10.0), Param("k3", 0.1, 10.0), Param("c", 0.002, 30.0),
                Param("frequency", 0.1, 10.0)),
 }
 
@@ -160,18 +163,36 @@ def run_cost(metrics: dict[str, Any], stop_time: float) -> float:
     return stop_time * (1.0 + math.log10(max(e, 1.0)))
 
 
+_PLANTS: dict[tuple, Any] = {}
+
+
+def _plant(path: str):
+    """This process's adapter for ``path``, opened once per file version: :func:`simulate` re-instantiates and
+    initializes the FMU at every run (``Plant.initialize``), so a run gets a fresh instance without
+    re-extracting the archive."""
+    st = os.stat(path)
+    key = (path, st.st_mtime_ns, st.st_size)
+    if key not in _PLANTS:
+        _PLANTS.clear()
+        _PLANTS[key] = open_plant(path)
+    return _PLANTS[key]
+
+
 def run_tuning_task(task: dict[str, Any]) -> dict[str, Any]:
-    """One law at one point on one scenario, in this process with a fresh plant (the executor's unit of work)."""
+    """One law at one point on one scenario, in this process (the executor's unit of work); ``cpu_s`` is
+    the CPU time it took in its process (their sum estimates the search on one core)."""
+    cpu0 = time.process_time()
     ctrl = make_law(task["controller"], task["gains"], task["setpoint"], compiled=True, limits=task.get("clip"))
     try:
-        res = simulate(open_plant(task["plant"]), ctrl, stop_time=task["stop_time"], step=task["step"],
+        res = simulate(_plant(task["plant"]), ctrl, stop_time=task["stop_time"], step=task["step"],
                        initial_pose=task["initial"])
     except SimulationError as exc:
         res = exc.result
     m = run_metrics(res, task["setpoint"])
     keep = ("status", "settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s", "control_energy",
             "final_position_error_m", "final_heading_error_rad")
-    return {"index": task["index"]} | {k: m.get(k) for k in keep} | {"cost": run_cost(m, task["stop_time"])}
+    return {"index": task["index"]} | {k: m.get(k) for k in keep} | {"cost": run_cost(m, task["stop_time"]),
+                                                                    "cpu_s": time.process_time() - cpu0}
 
 
 def _summarise(runs: list[dict[str, Any]], limits: tuple[float, float]) -> dict[str, Any]:
@@ -211,11 +232,13 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
                           "clip": list(limits) if clip else None, "plant": str(plant), "initial": list(sc.initial),
                           "setpoint": list(sc.setpoint), "stop_time": sc.stop_time, "step": sc.step})
     records: dict[int, dict[str, Any]] = {}
+    start.setdefault("__cpu_s__", 0.0)
 
     def on_done(rec: dict[str, Any]) -> None:
         if "cost" not in rec:  # the executor's record of a run that raised: the point is infeasible
             rec = rec | {"cost": math.inf, "settling_time_s": None, "control_energy": None}
         records[rec["index"]] = rec
+        start["__cpu_s__"] = start["__cpu_s__"] + float(rec.get("cpu_s") or 0.0)
 
     if workers <= 0 or len(tasks) == 1:
         _execute_inline(tasks, run_tuning_task, on_done)
@@ -234,7 +257,8 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
 
 
 def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, seed: int, workers: int,
-            clip: bool, progress: Callable[[str], None] | None) -> dict[str, list[dict[str, Any]]]:
+            clip: bool, progress: Callable[[str], None] | None) -> tuple[dict[str, list[dict[str, Any]]], float]:
+    """The evaluations per law, and the CPU time of their runs [s]."""
     rngs = {law: np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(law.encode())])) for law in laws}
     n_global = max(1, budget // 2)
     rest = budget - n_global
@@ -244,7 +268,8 @@ def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, se
     batch = []
     for law in laws:
         space = SEARCH_SPACES[law]
-        batch += [(law, _default_point(law))] + [(law, _draw_global(rngs[law], space)) for _ in range(n_global - 1)]
+        anchors = [_default_point(law), {p.name: getattr(p, p.gentle) for p in space}][:n_global]
+        batch += [(law, a) for a in anchors] + [(law, _draw_global(rngs[law], space)) for _ in range(n_global - len(anchors))]
     for law, e in _evaluate(batch, scenarios, plant, limits, clip, workers, counters):
         evals[law].append(e)
     if progress:
@@ -258,7 +283,7 @@ def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, se
             evals[law].append(e)
         if progress:
             progress(f"refinement round (sigma {sigma}): {len(batch)} points")
-    return evals
+    return evals, counters["__cpu_s__"]
 
 
 def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
@@ -297,12 +322,13 @@ def tune_controllers(
     plant = resolve_plant(plant_path)
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     t0 = time.perf_counter()
-    evals = _search(laws, scenarios, plant, limits, budget, seed, workers, False, progress)
+    evals, cpu_s = _search(laws, scenarios, plant, limits, budget, seed, workers, False, progress)
     limited = [law for law in laws if not any(e["feasible"] for e in evals[law])]
     if limited:
         if progress:
             progress(f"no point within the limits for {', '.join(limited)}: searching again with clipped commands")
-        clipped = _search(limited, scenarios, plant, limits, budget, seed, workers, True, progress)
+        clipped, cpu_clipped = _search(limited, scenarios, plant, limits, budget, seed, workers, True, progress)
+        cpu_s += cpu_clipped
         for law in limited:
             for e in clipped[law]:
                 e["feasible"] = e["violation"] <= 1.0  # clipped: within the limits by construction
@@ -319,7 +345,8 @@ def tune_controllers(
     return {
         "problem": "minimise max over scenarios of cost_s (settling time to 1 cm and 1 deg, or T_s (1 + log10 e_s) "
                    "if unsettled) subject to peak |v| <= v_max and peak |omega| <= omega_max on every scenario",
-        "search": f"seeded: {max(1, budget // 2)} global log-uniform points (the first the default gains), then "
+        "search": f"seeded: {max(1, budget // 2)} global points (the default gains, the gentlest corner of the box, "
+                  f"then log-uniform), then "
                   f"refinement rounds around the incumbent with sigma {list(_REFINE_SIGMAS)} of the log-width",
         "limits": {"v_max_m_s": limits[0], "omega_max_rad_s": limits[1]},
         "seed": seed, "budget": budget, "plant": str(plant),
@@ -328,6 +355,7 @@ def tune_controllers(
         "laws": out_laws,
         "runs": sum(len(v["evaluations"]) for v in out_laws.values()) * len(scenarios),
         "wall_time_s": time.perf_counter() - t0,
+        "cpu_time_s": cpu_s,
         "workers": workers,
     }
 
@@ -420,7 +448,8 @@ def _report(tuning: dict[str, Any]) -> str:
     lim = tuning["limits"]
     lines = [f"Gains tuned under |v| <= {lim['v_max_m_s']:g} m/s, |omega| <= {lim['omega_max_rad_s']:g} rad/s: "
              f"{tuning['search']}; seed {tuning['seed']}, budget {tuning['budget']} points per law, "
-             f"{tuning['runs']} runs in {tuning['wall_time_s']:.0f} s on {tuning['workers']} worker(s). "
+             f"{tuning['runs']} runs in {tuning['wall_time_s']:.0f} s on {tuning['workers']} worker(s) "
+             f"({tuning['cpu_time_s']:.0f} s of CPU time in the runs). "
              f"Objective: {tuning['problem']}.", ""]
     for law, rec in tuning["laws"].items():
         b = rec["best"]

@@ -76,7 +76,7 @@ def test_tuned_rows_respect_the_limits_and_are_the_best_feasible_point(plant_pat
                 assert row["gains"][name] == pytest.approx(value, rel=1e-12)
     out = tmp_path / "t"
     disk = json.loads((out / "tuning.json").read_text())
-    assert disk["seed"] == 1 and disk["laws"]["dixon"]["bounds"]["alpha0"] == [0.2, 10.0]
+    assert disk["seed"] == 1 and disk["laws"]["dixon"]["bounds"]["alpha0"] == [0.2, 20.0]
     with open(out / "pareto.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 2 * 6

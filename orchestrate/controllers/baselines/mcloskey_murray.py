@@ -57,14 +57,20 @@ __all__ = ["ChainedGains", "McCloskeyMurrayRegulator", "homogeneous_norm"]
 
 @dataclass(frozen=True)
 class ChainedGains:
-    """Gains of the chained-form time-periodic laws (:mod:`.mcloskey_murray`, :mod:`.teel`), both > 0.
+    """Gains of the chained-form time-periodic laws (:mod:`.mcloskey_murray`, :mod:`.teel`), all > 0.
 
     k : damping of ``x1, x2`` [1/s].
     frequency : ``w`` of the excitation ``cos(w t), sin(w t)`` [rad/s]; period ``2 pi / w``.
+    amplitude : factor ``a`` on both excitation terms (``u1 = -k x1 + a c1 cos(w t)``,
+        ``u2 = -k x2 + a c2 sin(w t)``) [1]. The laws as published have ``a = 1`` (the default, the
+        form the tests check); the factor keeps the homogeneity (a constant) and lets the controller
+        benchmark scale the excitation under an actuator limit, where ``|v| ~ |u1 x3| ~ a |x3|`` far
+        from the goal cannot otherwise be reduced by ``k`` or ``w``.
     """
 
     k: float = 1.0
     frequency: float = 1.0
+    amplitude: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -103,8 +109,9 @@ class ChainedLaw(StatelessBlock):
         c1, c2 = self.excitation(x3, rho)
         wt = self.gains.frequency * t
         k = self.gains.k
-        u1 = -k * x1 + c1 * math.cos(wt)
-        u2 = -k * x2 + c2 * math.sin(wt)
+        a = self.gains.amplitude
+        u1 = -k * x1 + a * c1 * math.cos(wt)
+        u2 = -k * x2 + a * c2 * math.sin(wt)
         out[0] = u2 + u1 * x3  # v      (inverse input map, Dixon's (38))
         out[1] = u1            # omega
         out[2] = x1

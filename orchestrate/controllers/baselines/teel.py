@@ -35,7 +35,8 @@ __all__ = ["ChainedGains", "TeelRegulator", "averaged_x3"]
 
 
 def averaged_x3(t, x3_0: float, gains: ChainedGains | None = None):
-    """First-order averaging prediction ``x3(t) = x3(0) / sqrt(1 + w x3(0)^2 t / (k^2 + w^2))`` [m]."""
+    """First-order averaging prediction ``x3(t) = x3(0) / sqrt(1 + w x3(0)^2 t / (k^2 + w^2))`` [m]
+    (derived for the published law, excitation amplitude 1)."""
     g = ChainedGains() if gains is None else gains
     w, k = g.frequency, g.k
     return x3_0 / np.sqrt(1.0 + w * x3_0 * x3_0 * np.asarray(t, dtype=float) / (k * k + w * w))
