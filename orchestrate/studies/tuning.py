@@ -251,7 +251,8 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
         out.append((law, {"evaluation": start[law], "point": point, "gains": gains_of(law, point), "clipped": clip}
                     | _summarise(runs, limits)
                     | {"runs": {sc.name: {k: r.get(k) for k in ("settling_time_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s",
-                                                                "control_energy", "status")}
+                                                                "control_energy", "final_position_error_m",
+                                                                "final_heading_error_rad", "status")}
                                 for sc, r in zip(scenarios, runs)}}))
     return out
 

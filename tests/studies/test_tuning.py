@@ -66,6 +66,9 @@ def test_tuned_rows_respect_the_limits_and_are_the_best_feasible_point(plant_pat
                  for e in ok]
         # no feasible point settles faster than the chosen one (None: none settles on both within 10 s)
         assert rec["best"]["worst_settling_s"] == (min(worst) if min(worst) < math.inf else None)
+        # and J, recomputed here from the runs' figures, is lowest at the chosen point among the feasible ones
+        J = [max(_cost(r, 10.0) for r in e["runs"].values()) for e in ok]
+        assert len(ok) >= 2 and rec["best"]["score_s"] == pytest.approx(min(J), rel=1e-12)
         best = next(e for e in rec["evaluations"] if e["evaluation"] == rec["best"]["evaluation"])
         for sc in SCENARIOS:
             row = res.table.row(sc.name, law)
@@ -84,6 +87,13 @@ def test_tuned_rows_respect_the_limits_and_are_the_best_feasible_point(plant_pat
         table = list(csv.DictReader(f))
     assert json.loads(table[0]["gains"]) == res.table.rows[0]["gains"] and table[0]["limited"] == "False"
     assert (out / "pareto.png").stat().st_size > 0
+
+
+def _cost(run, stop_time):
+    if run["settling_time_s"] is not None:
+        return run["settling_time_s"]
+    e = max(run["final_position_error_m"] / 0.01, run["final_heading_error_rad"] / math.radians(1.0), 1.0)
+    return stop_time * (1.0 + math.log10(e))
 
 
 def test_clipping_only_when_no_point_respects_the_limits(plant_path, tmp_path):
