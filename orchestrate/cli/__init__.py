@@ -3,6 +3,7 @@
     wmr-cosim build [--force] [--model NAME] [--out DIR]             orchestrate.cli.build
     wmr-cosim run [SCENARIO.toml] [options]                           orchestrate.cli.run
     wmr-cosim inspect FMU [--interface TOML] [--json]                 orchestrate.cli.inspect
+    wmr-cosim simulate FMU [fmpy's flags]                             orchestrate.cli.simulate
     wmr-cosim compare RESULT REFERENCE [...]                          orchestrate.cli.compare
     wmr-cosim compare --toolchain [SCENARIO.toml] [...]               orchestrate.cli.compare_toolchain
     wmr-cosim motor-analysis | compare-cascades | benchmark-controllers | sweep  (modules of the same names)
@@ -44,6 +45,8 @@ _DELEGATED = {
               "Monte-Carlo sweep of random initial poses on local processes or a Dask cluster"),
     "motor-analysis": ("orchestrate.cli.motor_analysis", "cli_motor_analysis",
                        "linearize the motor-driven plant FMU, analyse its motor stage and design the PI current loop"),
+    "simulate": ("orchestrate.cli.simulate", "cli_simulate",
+                 "simulate any FMU open loop (fmpy's flags) through the project's adapter; CSV and plot of its outputs"),
     "inspect": ("orchestrate.cli.inspect", "cli_inspect",
                 "show an FMU's variables and whether they satisfy a plant role set"),
     "compare": ("orchestrate.cli.compare", "cli_compare",

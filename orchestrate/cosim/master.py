@@ -37,6 +37,8 @@ from scipy.integrate import DOP853
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
+from orchestrate.plant.errors import PlantTerminated
+from orchestrate.plant.events import step_with_events
 from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
@@ -94,6 +96,8 @@ class _Layout:
 
 def _index(idx: list[int]) -> np.ndarray | slice:
     """A slice (a view, no copy) when the indices are consecutive, else an index array."""
+    if not idx:
+        return slice(0, 0)
     if idx == list(range(idx[0], idx[0] + len(idx))):
         return slice(idx[0], idx[0] + len(idx))
     return np.array(idx)
@@ -123,6 +127,8 @@ def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> st
     """``"native"`` or ``"python"`` for the requested ``loop``; SimulationConfigError if native cannot run the pair."""
     if loop == "python":
         return loop
+    if loop == "auto" and plant.kind == "ME" and getattr(plant, "needs_completed_step", False):
+        return "python"         # completedIntegratorStep may ask for a step event, which the C loop cannot serve
     reason = native_support(plant, controller, integrator, mode)
     if reason is None:
         try:
@@ -159,14 +165,15 @@ def simulate(
     progress: bool | Callable[[float], None] = False,
     meta: dict[str, Any] | None = None,
     loop: str = "auto",
+    start_time: float = 0.0,
 ) -> SimulationResult:
-    """Run ``controller`` in closed loop with ``plant`` from 0 to ``stop_time`` (s).
+    """Run ``controller`` in closed loop with ``plant`` from ``start_time`` (default 0) to ``stop_time`` (s).
 
     Parameters
     ----------
     plant : :class:`orchestrate.plant.adapter.Plant` (or an object with the same methods).
     controller : a :class:`ControllerBlock`, e.g. ``DixonRegulator``.
-    stop_time, step : run length and communication step ``h`` (s).
+    stop_time, step : end time and communication step ``h`` (s).
     mode : ``"sampled"`` or ``"continuous"`` (Model Exchange only); see the module docstring.
     initial_pose : ``(x, y, theta)`` in m, m, rad, set as start values of the pose variables.
     start_values : further start values by FMU variable name (parameters, states).
@@ -176,12 +183,17 @@ def simulate(
     loop : ``"python"``, ``"native"`` (the same loop in C, :mod:`orchestrate.cosim.native_loop`: a
         ``CompiledDixonRegulator`` in sampled mode with ``rk4`` or a Co-Simulation plant; the record
         is bit-identical) or ``"auto"`` (native when it can run the pair, else Python).
+    start_time : time [s] of the first row (the native loop starts at 0 only).
     """
     if mode not in MODES:
         raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-    if not (math.isfinite(stop_time) and stop_time > 0):
-        raise SimulationConfigError(f"stop time must be a positive number of seconds, got {stop_time}")
-    if not (math.isfinite(step) and 0 < step <= stop_time):
+    if not math.isfinite(start_time):
+        raise SimulationConfigError(f"start time must be a finite number of seconds, got {start_time}")
+    if not (math.isfinite(stop_time) and stop_time > start_time):
+        raise SimulationConfigError(f"stop time must be a number of seconds after the start time {start_time:g}, "
+                                    f"got {stop_time}")
+    span = stop_time - start_time
+    if not (math.isfinite(step) and 0 < step <= span):
         raise SimulationConfigError(f"step must be in (0, stop time], got {step}")
     if mode == "continuous" and plant.kind != "ME":
         raise SimulationConfigError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
@@ -190,10 +202,13 @@ def simulate(
     if loop not in LOOPS:
         raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     lay = _layout(plant, controller)
+    loop = "python" if start_time != 0 and loop == "auto" else loop
+    if start_time != 0 and loop == "native":
+        raise SimulationConfigError("loop 'native' is not available: the native loop starts at t = 0 only")
     loop = _choose_loop(loop, plant, controller, integrator, mode)
-    n_steps = int(round(stop_time / step))
-    if abs(n_steps * step - stop_time) > 1e-9 * stop_time:
-        raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step}")
+    n_steps = int(round(span / step))
+    if abs(n_steps * step - span) > 1e-9 * span:
+        raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step} after {start_time:g}")
     data = np.full((n_steps + 1, len(lay.names)), np.nan)
     meta = dict(meta or {}) | {"mode": mode, "step": step, "stop_time": stop_time,
                                "plant": str(plant.path), "plant_interface": plant.kind,
@@ -213,12 +228,24 @@ def simulate(
         return SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
 
     try:
-        plant.initialize(sv)
+        plant.initialize(sv, start_time=start_time)
+        if loop == "native" and (blocker := plant.native_blocker()) is not None:
+            loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
+            meta["loop_note"] = blocker
+        if mode == "continuous" and plant.has_events:
+            raise SimulationConfigError("continuous mode does not handle FMU events (the FMU has event "
+                                        "indicators, discrete inputs or time events): use mode = sampled")
         if loop == "native":
             run_native(plant, controller, lay, data, step, n_steps, done.rows_done)
         else:
-            runner = _run_continuous if mode == "continuous" else (_run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
-            runner(plant, controller, lay, data, step, n_steps, integrator, rtol, atol, done)
+            runner = _run_continuous if mode == "continuous" else (
+                _run_open_loop if not controller.measured_roles else
+                _run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
+            runner(plant, controller, lay, data, step, n_steps, integrator, rtol, atol, done, start_time)
+    except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
+        return finish(f"terminated by the FMU at t = {exc.time:.6g} s")
+    except SimulationConfigError:
+        raise
     except KeyboardInterrupt:
         t = data[done.n - 1, 0] if done.n else 0.0
         raise SimulationInterrupted(f"interrupted at t = {t:.6g} s; {done.n} rows kept",
@@ -289,7 +316,9 @@ def _record(plant_out: np.ndarray, controller, lay: _Layout, data: np.ndarray, i
     return sig[lay.cmd_perm]                     # the commands are the first signals
 
 
-def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done):
+def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+    if plant.has_events:
+        return _run_sampled_me_events(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0)
     x = plant.states()
     xc = np.array(controller.initial_state(), dtype=float)
     y = np.empty(lay.n_out)
@@ -298,7 +327,7 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     xt = np.empty(plant.nx)
     f = plant.state_derivatives          # inputs are held over the step: written once per step
     for i in range(n_steps + 1):
-        t = i * h
+        t = t0 + i * h
         plant.outputs_at(t, x, u, out=y)
         u = _record(y, controller, lay, data, i, t, xc)
         done.row_done(i, t)
@@ -322,6 +351,90 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
             raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
 
 
+def _run_sampled_me_events(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+    """:func:`_run_sampled_me` for an FMU with events: each step through
+    :func:`~orchestrate.plant.events.step_with_events` (the same RK4 or DOP853, cut at events)."""
+    x = plant.states()
+    xc = np.array(controller.initial_state(), dtype=float)
+    y = np.empty(lay.n_out)
+    u = np.zeros(len(plant.input_roles))
+    substep = _substep(plant, integrator, rtol, atol)
+    for i in range(n_steps + 1):
+        t = t0 + i * h
+        plant.outputs_at(t, x, u, out=y)
+        u = _record(y, controller, lay, data, i, t, xc)
+        done.row_done(i, t)
+        if i == n_steps:
+            return
+        meas = y[lay.meas_idx]
+        plant.set_inputs(u)              # a changed discrete input: event mode inside
+        if plant.states_reset:
+            x = plant.states()
+        x = step_with_events(plant, t, h, x, substep)
+        xc = controller.advance(t, h, meas, xc)
+        if not math.isfinite(sum(x.tolist())):
+            raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
+
+
+def _substep(plant, integrator: str, rtol: float, atol: float):
+    """``substep(t, x, dt) -> x(t + dt)`` of a Model Exchange plant with its inputs held: one RK4 step
+    (the arithmetic of :func:`_run_sampled_me`) or a DOP853 solve."""
+    f = plant.state_derivatives
+    stages = tuple(np.empty(plant.nx) for _ in range(5))
+
+    def rk4(t, x, dt):
+        k1, k2, k3, k4, xt = stages
+        f(t, x, k1)
+        np.multiply(k1, 0.5 * dt, out=xt); xt += x; f(t + 0.5 * dt, xt, k2)
+        np.multiply(k2, 0.5 * dt, out=xt); xt += x; f(t + 0.5 * dt, xt, k3)
+        np.multiply(k3, dt, out=xt); xt += x; f(t + dt, xt, k4)
+        k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= dt / 6.0
+        return x + k1
+
+    def dop853(t, x, dt):
+        return _dop853_step(lambda tt, xx: f(tt, xx), t, x, dt, rtol, atol) if plant.nx else x
+
+    return rk4 if integrator == "rk4" else dop853
+
+
+def _run_open_loop(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+    """A block that measures nothing (inputs from a table, :mod:`orchestrate.cosim.open_loop`): the
+    inputs of row ``i`` are written before its outputs are read, so each row shows the outputs under
+    that row's inputs (fmpy's convention after an input change). Model Exchange through
+    :func:`~orchestrate.plant.events.step_with_events`, Co-Simulation with ``doStep``."""
+    me = plant.kind == "ME"
+    x = plant.states() if me else None
+    substep = _substep(plant, integrator, rtol, atol) if me else None
+    xc = np.array(controller.initial_state(), dtype=float)
+    none = np.zeros(0)
+    out_sl, sig_sl = slice(1, 1 + lay.n_out), slice(1 + lay.n_out, None)
+    for i in range(n_steps + 1):
+        t = t0 + i * h
+        row = data[i]
+        row[0] = t
+        sig = row[sig_sl]
+        controller.signals(t, none, xc, out=sig)
+        u = sig[lay.cmd_perm]
+        plant.set_inputs(u)
+        if me:
+            if plant.states_reset:
+                x = plant.states()
+            plant.outputs_at(t, x, u, out=row[out_sl])
+        else:
+            plant.outputs(out=row[out_sl])
+        if not math.isfinite(sum(row.tolist())):
+            _check_row(row, lay.names, t)
+        done.row_done(i, t)
+        if i == n_steps:
+            return
+        if me:
+            x = step_with_events(plant, t, h, x, substep)
+            if not math.isfinite(sum(x.tolist())):
+                raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
+        else:
+            plant.do_step(t, h, u)
+
+
 def _dop853_step(fun, t, x, h, rtol, atol):
     solver = DOP853(fun, t, x, t + h, rtol=rtol, atol=atol)
     while solver.status == "running":
@@ -331,7 +444,7 @@ def _dop853_step(fun, t, x, h, rtol, atol):
     return solver.y
 
 
-def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done):
+def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
     # The loop body of _record, inlined with names bound once: on a Co-Simulation FMU a step
     # of the plant costs only 3-4 us, so every Python operation here shows in the overhead.
     xc = np.array(controller.initial_state(), dtype=float)
@@ -341,7 +454,7 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     signals, advance = controller.signals, controller.advance
     isfinite, row_done = math.isfinite, done.row_done
     for i in range(n_steps + 1):
-        t = i * h
+        t = t0 + i * h
         row = data[i]
         y = row[out_sl]
         outputs(out=y)                  # plant outputs straight into the record
@@ -358,7 +471,7 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         xc = advance(t, h, meas, xc)
 
 
-def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done):
+def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
     nx = plant.nx
     x0 = plant.states()
     xc0 = np.array(controller.initial_state(), dtype=float)
@@ -382,9 +495,9 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         plant.outputs_at(t, s[:nx], u, out=y)
         _record(y, controller, lay, data, i, t, s[nx:])
 
-    record(0, 0.0, np.concatenate([x0, xc0]))
-    done.row_done(0, 0.0)
-    solver = DOP853(rhs, 0.0, np.concatenate([x0, xc0]), n_steps * h, rtol=rtol, atol=atol)
+    record(0, t0, np.concatenate([x0, xc0]))
+    done.row_done(0, t0)
+    solver = DOP853(rhs, t0, np.concatenate([x0, xc0]), t0 + n_steps * h, rtol=rtol, atol=atol)
     i = 1
     while i <= n_steps:
         msg = solver.step()
@@ -393,8 +506,8 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         if not np.all(np.isfinite(solver.y)):
             raise NonFiniteError(f"non-finite state at t = {solver.t:.6g} s")
         dense = solver.dense_output()
-        while i <= n_steps and i * h <= solver.t * (1 + 1e-14):
-            t = i * h
+        while i <= n_steps and t0 + i * h <= solver.t * (1 + 1e-14):
+            t = t0 + i * h
             record(i, t, solver.y if t == solver.t else dense(t))
             done.row_done(i, t)
             i += 1

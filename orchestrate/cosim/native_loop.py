@@ -35,7 +35,7 @@ import numpy as np
 
 from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator, kernel_sources
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
-from orchestrate.plant.errors import FMICallError, PlantError
+from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
 from orchestrate.native_build import (NativeBuildError, library_path, load_extension, python_extension_flags,
                                        python_include, read_c_source)
 
@@ -50,7 +50,7 @@ LOOP_FILE = "native_loop.c"
 
 _WHAT = "the native master loop"
 _MODULE = "_wmr_native_loop"
-R_OK, R_FMI, R_ROW, R_MEAS, R_CTRL, R_STATE, R_TERMINATE = range(7)
+R_OK, R_FMI, R_ROW, R_MEAS, R_CTRL, R_STATE, R_TERMINATE, R_STEP_EVENT = range(8)
 _FMI_NAMES = ("SetFloat64/SetReal (inputs)", "GetFloat64/GetReal (outputs)", "DoStep", "SetTime",
               "SetContinuousStates", "GetContinuousStateDerivatives", "CompletedIntegratorStep")
 _S_ZERODIV, _S_OVF_STEP = 2, 8
@@ -85,6 +85,9 @@ def native_support(plant, controller, integrator: str = "rk4", mode: str = "samp
         return f"the native loop runs the sampled mode only, not {mode!r}"
     if controller is not None and not isinstance(controller, CompiledDixonRegulator):
         return f"the native loop runs the compiled Dixon regulator only (--compiled), not {type(controller).__name__}"
+    blocker = getattr(plant, "native_blocker", None)
+    if blocker is not None and (reason := blocker()) is not None:
+        return reason
     if plant.kind == "ME" and integrator != "rk4":
         return f"the native loop integrates Model Exchange plants with rk4 only, not {integrator}"
     if max(len(plant.input_roles), len(plant.output_roles), plant.nx) > MAX_VARS:
@@ -141,7 +144,10 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
     if code == R_STATE:
         raise NonFiniteError(f"non-finite plant state at t = {t1:.6g} s")
     if code == R_TERMINATE:
-        raise PlantError(f"{plant.path.name}: the FMU asked to terminate the simulation at t = {t1:.6g} s")
+        raise PlantTerminated(plant.path.name, t1)
+    if code == R_STEP_EVENT:
+        raise PlantError(f"{plant.path.name}: the FMU asked for event mode after the integrator step to "
+                         f"t = {t1:.6g} s, which the native loop does not handle: use loop = python")
     raise RuntimeError(f"native loop: unknown result code {code}")
 
 

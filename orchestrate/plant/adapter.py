@@ -17,6 +17,7 @@ fmpy's ``freeInstance()`` also unloads the shared library, so every
 
 from __future__ import annotations
 
+import math
 import shutil
 import tempfile
 import weakref
@@ -28,15 +29,17 @@ from typing import Mapping
 import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Boolean
+from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Boolean, fmi2Discard, fmi2Terminated
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean
 
 from orchestrate.errors import first_line
-from orchestrate.plant.errors import FMICallError, PlantError
-from orchestrate.plant.interface import InterfaceError, PlantInterface, default_interface, load_interface
+from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
+from orchestrate.plant.interface import (InterfaceError, PlantInterface, check_interface, default_interface,
+                                         load_interface)
 from orchestrate.plant.safety import check_fmu_archive
+from orchestrate.plant.typed_io import FLOAT_TYPES, TypedValues, is_discrete, start_number, unsupported
 
-__all__ = ["PlantError", "Plant", "open_plant"]
+__all__ = ["PlantError", "PlantTerminated", "Plant", "open_plant"]
 
 
 #: Bound on the discrete-state updates of the initial event iteration (Model Exchange).
@@ -73,13 +76,29 @@ class Plant:
             raise PlantError(f"not a readable FMU: {self.path}: {msg}") from None
         self.model_description = md
         self.fmi_version = md.fmiVersion
+        self._v3 = md.fmiVersion.startswith("3")
         self.kind = self._choose_kind(md, interface_type)
-        self.interface = self._resolve_interface(interface)
         self._vars = {v.name: v for v in md.modelVariables}
+        clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+        if clocks:
+            raise PlantError(f"{self.path.name}: FMI 3 clocks are not supported (clock variable '{clocks[0]}')")
+        self.interface = self._resolve_interface(interface)
         self.input_roles = self.interface.input_roles
         self.output_roles = self.interface.output_roles
-        self._in_vr = self._vrs(self.interface.inputs, "input")
-        self._out_vr = self._vrs(self.interface.outputs, "output")
+        in_vars = self._variables(self.interface.inputs, "input")
+        out_vars = self._variables(self.interface.outputs, "output")
+        self._in_vr = (c_uint32 * len(in_vars))(*[v.valueReference for v in in_vars])
+        self._out_vr = (c_uint32 * len(out_vars))(*[v.valueReference for v in out_vars])
+        # Variables that are not Float64/Real, and discrete inputs of a Model Exchange FMU (set in
+        # event mode), go through TypedValues; everything else takes the float fast path.
+        disc = [k for k, v in enumerate(in_vars) if self.kind == "ME" and is_discrete(v)]
+        cont = [k for k in range(len(in_vars)) if k not in disc]
+        self._in_typed = bool(disc) or not all(v.type in FLOAT_TYPES for v in in_vars)
+        self._in_groups = tuple((np.array(idx, dtype=int), TypedValues([in_vars[k] for k in idx], self._v3))
+                                for idx in (cont, disc)) if self._in_typed else ()
+        self._has_discrete_inputs = bool(disc)
+        self._disc_last: np.ndarray | None = None
+        self._out_io = None if all(v.type in FLOAT_TYPES for v in out_vars) else TypedValues(out_vars, self._v3)
         self._in_scale = np.array([r.scale for r in self.interface.inputs])
         self._out_scale = np.array([r.scale for r in self.interface.outputs])
         self._has_inputs = len(self.interface.inputs) > 0
@@ -90,13 +109,20 @@ class Plant:
             if self.kind == "ME" else ()
         self.nx = len(self.state_names)
         # Outputs that are states are read from the state vector, not through the FMU.
-        state_vr = [d.variable.derivative.valueReference for d in md.derivatives] if self.kind == "ME" else []
-        out_vr = list(self._out_vr)
-        self._out_state_idx = np.array([state_vr.index(v) for v in out_vr]) \
-            if out_vr and all(v in state_vr for v in out_vr) else None
+        # (By name: FMI 2 value references are unique per type only.)
+        out_names = [m.name for m in self.interface.outputs]
+        self._out_state_idx = np.array([self.state_names.index(n) for n in out_names]) \
+            if out_names and all(n in self.state_names for n in out_names) else None
         self.needs_completed_step = bool(self.kind == "ME" and md.modelExchange.needsCompletedIntegratorStep)
+        #: Number of event indicators (Model Exchange; state events).
+        self.nz = int(md.numberOfEventIndicators or 0) if self.kind == "ME" else 0
+        #: Time of the next time event the FMU announced (inf: none); set by initialize and events.
+        self.next_event_time = math.inf
+        #: Set when an event changed the continuous states (re-read them with :meth:`states`).
+        self.states_reset = False
         self._x_buf = np.zeros(self.nx)
         self._dx_buf = np.zeros(self.nx)
+        self._z_buf = np.zeros(self.nz)
         self._fmu = None
         self._unzip_dir = tempfile.mkdtemp(prefix="wmr-plant-")
         self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
@@ -123,22 +149,26 @@ class Plant:
                 interface = beside
         try:
             if interface is not None:
-                return load_interface(interface)
+                return check_interface(load_interface(interface), self.model_description, self.kind)
             mv = self.model_description.modelVariables
-            return default_interface({v.name for v in mv}, {v.name for v in mv if v.causality == "input"})
+            guessed = default_interface({v.name for v in mv}, {v.name for v in mv if v.causality == "input"})
+            return check_interface(guessed, self.model_description, self.kind)
         except InterfaceError as exc:
             raise PlantError(f"{self.path.name}: {exc}") from None
 
-    def _vrs(self, maps, direction: str):
-        vrs = []
+    def _variables(self, maps, direction: str) -> list:
+        out = []
         for m in maps:
             var = self._vars.get(m.name)
             if var is None:
                 raise PlantError(f"{self.path.name} lacks variable '{m.name}' needed for {direction} role '{m.role}'")
-            if var.type not in ("Real", "Float64"):
-                raise PlantError(f"{self.path.name}: variable '{m.name}' for role '{m.role}' is {var.type}, not a real")
-            vrs.append(var.valueReference)
-        return (c_uint32 * len(vrs))(*vrs)
+            why = unsupported(var, self._v3)
+            if why is None and direction == "input" and var.type == "String":
+                why = "is a String (String inputs are not supported)"
+            if why:
+                raise PlantError(f"{self.path.name}: variable '{m.name}' for {direction} role '{m.role}' {why}")
+            out.append(var)
+        return out
 
     # -- life cycle ---------------------------------------------------------------
     def variable(self, name: str):
@@ -155,10 +185,10 @@ class Plant:
 
     def start_value(self, name: str) -> float:
         """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value)."""
-        var = self.variable(name)
-        if var.start is None:
+        value = start_number(self.variable(name))
+        if value is None:
             raise PlantError(f"{self.path.name}: variable '{name}' has no start value")
-        return float(var.start)
+        return value
 
     def initialize(self, start_values: Mapping[str, float] | None = None, start_time: float = 0.0) -> None:
         """(Re)instantiate the FMU, apply start values (by FMU variable name) and initialize."""
@@ -175,28 +205,24 @@ class Plant:
         except Exception as exc:
             raise PlantError(f"{self.path.name}: cannot load or instantiate: {first_line(exc)}") from None
         self._fmu = fmu
-        self._set_float = fmu.fmi3SetFloat64 if v3 else fmu.fmi2SetReal
-        self._get_float = fmu.fmi3GetFloat64 if v3 else fmu.fmi2GetReal
         self._v3 = v3
+        self.next_event_time, self.states_reset, self._disc_last = math.inf, False, None
+        for _, io in self._in_groups:
+            io.bind(fmu._functions, fmu.component)
+        if self._out_io is not None:
+            self._out_io.bind(fmu._functions, fmu.component)
         try:
             if not v3:
                 fmu.setupExperiment(startTime=start_time)
             for name, value in (start_values or {}).items():
-                self._set_values([self.variable(name).valueReference], [float(value)])
+                self._set_values([name], [value])
             if v3:
                 fmu.enterInitializationMode(startTime=start_time)
             else:
                 fmu.enterInitializationMode()
             fmu.exitInitializationMode()
             if self.kind == "ME":
-                # the event iteration ends when no discrete-state update is needed (FMI 2 and 3)
-                update = fmu.updateDiscreteStates if v3 else fmu.newDiscreteStates
-                for _ in range(_MAX_EVENT_ITERATIONS):
-                    if not update()[0]:
-                        break
-                else:
-                    raise PlantError(f"{self.path.name}: initialization failed: the event iteration did not "
-                                     f"end after {_MAX_EVENT_ITERATIONS} discrete-state updates")
+                self._event_iteration(start_time)
                 fmu.enterContinuousTimeMode()
                 self._x_ptr, self._dx_ptr = _as_ptr(self._x_buf), _as_ptr(self._dx_buf)
                 self._get_states = fmu.fmi3GetContinuousStates if v3 else fmu.fmi2GetContinuousStates
@@ -206,6 +232,27 @@ class Plant:
         self._in_ptr, self._out_ptr = _as_ptr(self._in_buf), _as_ptr(self._out_buf)
         self._bind_hot_calls(fmu, v3)
         self.time = start_time
+
+    def _event_iteration(self, t: float) -> bool:
+        """Update the discrete states until the FMU needs no further update (event mode, FMI 2 and 3).
+
+        Sets :attr:`next_event_time`; returns whether the continuous states' values changed;
+        raises :class:`PlantTerminated` when the FMU asks to terminate.
+        """
+        update = self._fmu.updateDiscreteStates if self._v3 else self._fmu.newDiscreteStates
+        changed = False
+        for _ in range(_MAX_EVENT_ITERATIONS):
+            need, terminate, _, values_changed, time_defined, next_time = update()
+            changed = changed or bool(values_changed)
+            if terminate:
+                raise PlantTerminated(self.path.name, t)
+            if not need:
+                break
+        else:
+            raise PlantError(f"{self.path.name}: the event iteration at t = {t:.6g} s did not end after "
+                             f"{_MAX_EVENT_ITERATIONS} discrete-state updates")
+        self.next_event_time = float(next_time) if time_defined else math.inf
+        return changed
 
     def _bind_hot_calls(self, fmu, v3: bool) -> None:
         """The per-step FMI calls as raw ctypes functions with their argument tuples built once.
@@ -226,6 +273,7 @@ class Plant:
             self._raw_set_x = (fn[f"{pre}SetContinuousStates"], (comp, self._x_ptr, self.nx))
             self._raw_get_dx = (fn["fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives"],
                                 (comp, self._dx_ptr, self.nx))
+            self._raw_get_z = (fn[f"{pre}GetEventIndicators"], (comp, _as_ptr(self._z_buf), self.nz))
         elif v3:
             flags = [fmi3Boolean() for _ in range(3)]
             self._cs_last_time = c_double()
@@ -277,18 +325,28 @@ class Plant:
                 pass
             fmu.freeInstance()
 
-    def _set_values(self, vrs, values) -> None:
-        n = len(vrs)
-        self._set_float(self._fmu.component, (c_uint32 * n)(*vrs), n, *(((c_double * n)(*values), n) if self._v3 else ((c_double * n)(*values),)))
+    def _typed(self, names) -> TypedValues:
+        variables = [self.variable(n) for n in names]
+        for var in variables:
+            if why := unsupported(var, self._v3):
+                raise PlantError(f"{self.path.name}: variable '{var.name}' {why}")
+        io = TypedValues(variables, self._v3)
+        io.bind(self._fmu._functions, self._fmu.component)
+        return io
+
+    def _set_values(self, names, values) -> None:
+        """Write FMU variables by name, each with its own type's FMI function (start values)."""
+        try:
+            vals = np.array([float(v) for v in values])
+        except (TypeError, ValueError):
+            raise PlantError(f"{self.path.name}: start values must be numbers, got {list(values)}") from None
+        self._typed(names).write(vals)
 
     def get_values(self, names: list[str]) -> np.ndarray:
-        """Raw values of FMU variables by name (FMU units), e.g. parameters after initialization."""
-        vrs = [self.variable(n).valueReference for n in names]
-        n = len(vrs)
-        out = (c_double * n)()
-        args = (out, n) if self._v3 else (out,)
-        self._get_float(self._fmu.component, (c_uint32 * n)(*vrs), n, *args)
-        return np.array(out[:])
+        """Raw values of FMU variables by name (FMU units; booleans 0/1), e.g. parameters after initialization."""
+        out = np.empty(len(names))
+        self._typed(names).read(out)
+        return out
 
     @property
     def provides_directional_derivatives(self) -> bool:
@@ -327,6 +385,9 @@ class Plant:
         """Write role-ordered SI inputs (nothing to do for a plant without inputs, e.g. a closed loop)."""
         if not self._has_inputs:
             return
+        if self._in_typed:
+            self._set_inputs_typed(np.asarray(u, dtype=float) if self._in_si else np.divide(u, self._in_scale))
+            return
         if self._in_si:
             self._in_buf[:] = u
         else:
@@ -336,12 +397,35 @@ class Plant:
             if status > 1:
                 self._fail("SetFloat64/SetReal (inputs)", status)
 
+    def _set_inputs_typed(self, values: np.ndarray) -> None:
+        """Inputs of other types than Float64, or discrete: continuous ones written directly; discrete
+        ones of a Model Exchange FMU only when they change, in event mode, followed by the event
+        iteration (FMI 2.0.4 section 3.2.3, FMI 3.0 section 3.2.1)."""
+        (cidx, cio), (didx, dio) = self._in_groups
+        if cio.n:
+            cio.write(values[cidx])
+        if not dio.n:
+            return
+        d = values[didx]
+        if self._disc_last is not None and np.array_equal(d, self._disc_last):
+            return
+        self._disc_last = d.copy()
+        t = self.time if self._t_loaded is None else self._t_loaded
+        self._fmu.enterEventMode()
+        dio.write(d)
+        if self._event_iteration(t):
+            self.states_reset = True
+        self._fmu.enterContinuousTimeMode()
+
     def outputs(self, out: np.ndarray | None = None) -> np.ndarray:
         """Read role-ordered SI outputs at the FMU's current point."""
-        f, args = self._raw_get_out
-        if status := f(*args):
-            if status > 1:
-                self._fail("GetFloat64/GetReal (outputs)", status)
+        if self._out_io is not None:
+            self._out_io.read(self._out_buf)
+        else:
+            f, args = self._raw_get_out
+            if status := f(*args):
+                if status > 1:
+                    self._fail("GetFloat64/GetReal (outputs)", status)
         if out is None:
             out = np.empty(len(self._out_vr))
         if self._out_si:
@@ -353,7 +437,11 @@ class Plant:
     # -- Model Exchange ---------------------------------------------------------------
     def states(self) -> np.ndarray:
         """The FMU's continuous state vector (ME only; FMU units, order of :attr:`state_names`)."""
-        self._get_states(self._fmu.component, self._x_ptr, self.nx)
+        self.states_reset = False
+        if self.nx == 0:
+            return np.zeros(0)          # an FMU without states: fmi2GetContinuousStates(nx = 0) is not called
+        if (status := self._get_states(self._fmu.component, self._x_ptr, self.nx) or 0) > 1:
+            self._fail("GetContinuousStates", status)
         return self._x_buf.copy()
 
     def _load_time_and_states(self, t: float, x: np.ndarray) -> None:
@@ -362,6 +450,8 @@ class Plant:
                 if status > 1:
                     self._fail("SetTime", status)
             self._t_loaded = t
+        if not self.nx:
+            return
         self._x_buf[:] = x
         f, args = self._raw_set_x
         if status := f(*args):
@@ -380,6 +470,8 @@ class Plant:
     def state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls)."""
         self._load_time_and_states(t, x)
+        if not self.nx:
+            return self._dx_buf.copy() if out is None else out
         f, args = self._raw_get_dx
         if status := f(*args):
             if status > 1:
@@ -404,20 +496,64 @@ class Plant:
         self._load(t, x, u)
         return self.outputs(out)
 
-    def completed_step(self, t: float, x: np.ndarray) -> None:
-        """Tell a Model Exchange FMU an integrator step to ``(t, x)`` is complete."""
+    def completed_step(self, t: float, x: np.ndarray) -> bool:
+        """Tell a Model Exchange FMU an integrator step to ``(t, x)`` is complete; return whether it asks
+        for event mode (a step event). Raises :class:`PlantTerminated` if it asks to terminate."""
         self._load_time_and_states(t, x)
-        self._completed()
+        enter, terminate = self._completed()
+        if terminate:
+            raise PlantTerminated(self.path.name, t)
+        return bool(enter)
+
+    # -- events (Model Exchange) ---------------------------------------------------------
+    @property
+    def has_events(self) -> bool:
+        """Whether a Model Exchange FMU can have events: event indicators, discrete inputs, a
+        requested ``completedIntegratorStep`` or an announced time event (known after :meth:`initialize`)."""
+        return self.kind == "ME" and bool(self.nz or self._has_discrete_inputs or self.needs_completed_step
+                                          or math.isfinite(self.next_event_time))
+
+    def native_blocker(self) -> str | None:
+        """Why the C master loop cannot drive this plant (it does no event handling and exchanges
+        Float64 only), or None. A requested ``completedIntegratorStep`` alone does not block it: the C
+        loop calls it and stops with an error if the FMU then asks for event mode."""
+        if self.kind == "ME" and (self.nz or self._has_discrete_inputs or math.isfinite(self.next_event_time)):
+            return "the FMU has events (the native loop does not handle them)"
+        if self._in_typed or self._out_io is not None:
+            return "the FMU exchanges variables that are not Float64 (the native loop does not)"
+        return None
+
+    def event_indicators(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The event indicators ``z(t, x)`` with the inputs last written (a copy)."""
+        self._load_time_and_states(t, x)
+        if self.nz:
+            f, args = self._raw_get_z
+            if (status := f(*args)) > 1:
+                self._fail("GetEventIndicators", status)
+        return self._z_buf.copy()
+
+    def handle_event(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Event mode at ``(t, x)``: the event iteration until no discrete state changes, back to
+        continuous-time mode; returns the states after the event (``x`` itself when unchanged)."""
+        self._load_time_and_states(t, x)
+        self._fmu.enterEventMode()
+        changed = self._event_iteration(t)
+        self._fmu.enterContinuousTimeMode()
+        self._t_loaded = None
+        self.time = t
+        return self.states() if changed else x
 
     # -- Co-Simulation ----------------------------------------------------------------
     def do_step(self, t: float, h: float, u: np.ndarray) -> None:
         """Hold ``u`` and advance a Co-Simulation FMU from ``t`` to ``t + h``."""
         self.set_inputs(u)
         if status := self._raw_step(self._comp, t, h, *self._raw_step_tail):
+            if status == fmi2Discard and not self._v3 and self._fmu.getBooleanStatus(fmi2Terminated):
+                raise PlantTerminated(self.path.name, self._fmu.getRealStatus(2))   # fmi2LastSuccessfulTime
             if status > 1:
                 self._fail("DoStep", status)
         if self._v3 and self._cs_flags[1].value:
-            raise PlantError(f"{self.path.name}: the FMU asked to terminate the simulation at t = {t + h:.6g} s")
+            raise PlantTerminated(self.path.name, self._cs_last_time.value)
         self.time = t + h
 
 

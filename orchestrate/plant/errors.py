@@ -6,11 +6,23 @@ from fmpy.fmi1 import FMICallException
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["PlantError", "FMICallError"]
+__all__ = ["PlantError", "PlantTerminated", "FMICallError"]
 
 
 class PlantError(WmrCosimError, RuntimeError):
     """The plant FMU is missing, broken, lacks a variable, or an FMI call failed."""
+
+
+class PlantTerminated(PlantError):
+    """The FMU asked to end the simulation (``terminateSimulation``) at ``time`` [s].
+
+    :func:`~orchestrate.cosim.master.simulate` ends the run there and keeps the rows so far
+    (status ``terminated by the FMU at t = ...``); it is not a failure.
+    """
+
+    def __init__(self, fmu_name: str, time: float):
+        super().__init__(f"{fmu_name}: the FMU asked to terminate the simulation at t = {time:.6g} s")
+        self.time = float(time)
 
 
 class FMICallError(WmrCosimError, FMICallException):

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Mapping
 
 from orchestrate.errors import WmrCosimError
-from orchestrate.units import ROLE_UNIT, UNIT_SCALE
+from orchestrate.units import ROLE_UNIT, UNIT_SCALE, UNITS
 
 __all__ = [
     "InterfaceError",
@@ -40,6 +40,8 @@ __all__ = [
     "UNIT_SCALE",
     "load_interface",
     "default_interface",
+    "check_interface",
+    "fmu_unit",
 ]
 
 
@@ -71,9 +73,13 @@ class RoleMap:
     role: str
     name: str
     unit: str | None = None
+    #: Factor to SI when ``unit`` is not in the units table but the FMU defines it (``<BaseUnit factor>``).
+    factor: float | None = None
 
     @property
     def scale(self) -> float:
+        if self.factor is not None:
+            return self.factor
         if self.unit is None:
             return 1.0
         return UNIT_SCALE[self.unit]
@@ -172,3 +178,91 @@ def default_interface(variable_names: set[str], input_names: set[str] | None = N
     raise InterfaceError(
         f"FMU variables match no plant kind (need one of: {wanted}); write an interface file (see fmus/README.md)"
     )
+
+
+#: SI base-unit exponents (FMI ``<BaseUnit>`` attributes) of the roles' SI units.
+_SI_DIMENSION: dict[str, dict[str, int]] = {
+    "m": {"m": 1}, "rad": {"rad": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "A": {"A": 1},
+}
+_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def fmu_unit(var) -> str | None:
+    """The unit an FMU declares for a variable (its own, else its declared type's), None if none."""
+    unit = getattr(var, "unit", None)
+    if unit is None and getattr(var, "declaredType", None) is not None:
+        unit = getattr(var.declaredType, "unit", None)
+    return unit or None
+
+
+def unit_to_si(unit: str, model_description=None) -> tuple[str, float] | None:
+    """``(SI unit, factor)`` of ``unit`` from the units table, else from the FMU's ``<UnitDefinitions>``
+    (a ``<BaseUnit>`` with the dimension of one of the roles' SI units and no offset); None if unknown."""
+    if unit in UNITS:
+        return UNITS[unit]
+    for u in getattr(model_description, "unitDefinitions", None) or ():
+        base = getattr(u, "baseUnit", None)
+        if u.name != unit or base is None or base.offset:
+            continue
+        dims = {k: getattr(base, k) for k in _BASE if getattr(base, k)}
+        for si, want in _SI_DIMENSION.items():
+            if dims == want:
+                return si, float(base.factor)
+    return None
+
+
+def _role_problem(role: str, section: str, name: str, var, state_names: set[str]) -> str | None:
+    """Why ``var`` cannot play ``role`` by causality, or None."""
+    what = "a state" if name in state_names else f"{'an' if var.causality[0] in 'aeiou' else 'a'} {var.causality}"
+    if section == "inputs" and var.causality != "input":
+        return f"it is {what} variable, not an input (commands are written to inputs)"
+    if section == "outputs" and var.causality != "output" and name not in state_names:
+        return f"it is {what} variable, neither an output nor a state"
+    return None
+
+
+def check_interface(interface: PlantInterface, model_description, kind: str = "ME") -> PlantInterface:
+    """Check ``interface`` against the FMU's ``model_description`` (fmpy) and fill in units.
+
+    Every role must map to a variable of the right causality (input roles to ``causality="input"``,
+    output roles to outputs or continuous states), and its unit must convert to the role's SI unit
+    (:data:`ROLE_UNIT`). A unit left out of the file is taken from the FMU's declaration; a unit in
+    the file that disagrees with the FMU's declaration is an error.
+
+    Returns the interface with every unit filled in; raises :class:`InterfaceError` with one line
+    naming the role, the variable and the problem.
+    """
+    variables = {v.name: v for v in model_description.modelVariables}
+    state_names = {d.variable.derivative.name for d in model_description.derivatives
+                   if getattr(d.variable, "derivative", None) is not None}
+    where = interface.source
+    checked: dict[str, list[RoleMap]] = {"inputs": [], "outputs": []}
+    for section, maps in (("inputs", interface.inputs), ("outputs", interface.outputs)):
+        for m in maps:
+            var = variables.get(m.name)
+            if var is None:
+                raise InterfaceError(f"{where}: the FMU lacks variable '{m.name}' needed for {section[:-1]} role '{m.role}'")
+            label = f"{where}: {section[:-1]} role '{m.role}' -> variable '{m.name}'"
+            if problem := _role_problem(m.role, section, m.name, var, state_names):
+                raise InterfaceError(f"{label}: {problem}")
+            declared = fmu_unit(var)
+            unit = m.unit if m.unit is not None else declared
+            factor = None
+            if unit is not None:
+                conv = unit_to_si(unit, model_description)
+                if conv is None:
+                    raise InterfaceError(f"{label}: unit '{unit}' is not convertible (known: "
+                                         f"{', '.join(u for u in UNITS if u)}); give the unit in the interface file")
+                if m.unit is not None and declared is not None and declared != m.unit:
+                    dconv = unit_to_si(declared, model_description)
+                    if dconv is None or dconv != conv:
+                        raise InterfaceError(f"{label}: the file says unit '{m.unit}' but the FMU declares '{declared}'")
+                want = ROLE_UNIT.get(m.role)
+                if want is not None and conv[0] != want:
+                    raise InterfaceError(f"{label}: unit '{unit}' does not convert to {want}, the unit of '{m.role}'")
+                if unit not in UNITS:
+                    factor = conv[1]
+            checked[section].append(RoleMap(m.role, m.name, unit, factor))
+    return PlantInterface(interface.kind, tuple(checked["inputs"]), tuple(checked["outputs"]), interface.source,
+                          interface.parameters)

@@ -230,15 +230,25 @@ def failing_do_step(monkeypatch):
     return install
 
 
-@pytest.mark.parametrize("how, message", [("error", "DoStep failed with status 3 (error)."),
-                                          ("terminate", "asked to terminate the simulation at t = 0.26 s")])
-def test_fmi_failure_mid_run_fails_alike(built_fmus, failing_do_step, how, message):
-    failing_do_step(how)
+def test_fmi_failure_mid_run_fails_alike(built_fmus, failing_do_step):
+    failing_do_step("error")
     kw = dict(stop_time=1.0, step=0.01, initial_pose=START)
     e = {loop: _failure(built_fmus["Kinematic"]["CS3"], loop, **kw) for loop in ("python", "native")}
-    assert message in str(e["native"]) and str(e["native"]) == str(e["python"])
+    assert "DoStep failed with status 3 (error)." in str(e["native"]) and str(e["native"]) == str(e["python"])
     assert len(e["native"].result.data) == len(e["python"].result.data) == 26    # rows at t = 0 .. 0.25 s
     assert np.array_equal(e["native"].result.data, e["python"].result.data)
+
+
+def test_terminate_simulation_ends_both_loops_alike(built_fmus, failing_do_step):
+    """terminateSimulation is the FMU ending the run, not a failure (issue 13): both loops return the
+    rows up to the step that asked for it, with the status naming the time."""
+    failing_do_step("terminate")
+    kw = dict(stop_time=1.0, step=0.01, initial_pose=START)
+    r = {loop: simulate(open_plant(built_fmus["Kinematic"]["CS3"]), _ctrl(), loop=loop, **kw)
+         for loop in ("python", "native")}
+    assert r["python"].status == r["native"].status == "terminated by the FMU at t = 0.26 s"
+    assert len(r["native"].data) == len(r["python"].data) == 26    # rows at t = 0 .. 0.25 s
+    assert np.array_equal(r["native"].data, r["python"].data)
 
 
 def test_completed_integrator_step_is_called_alike(built_fmus, monkeypatch):

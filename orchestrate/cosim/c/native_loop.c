@@ -27,7 +27,8 @@ typedef int (*completed3_t)(void *, bool, bool *, bool *);
 typedef int (*completed2_t)(void *, int, int *, int *);
 
 /* result codes (returned to Python with a detail and an FMI status) */
-enum { RC_OK = 0, RC_FMI = 1, RC_ROW = 2, RC_MEAS = 3, RC_CTRL = 4, RC_STATE = 5, RC_TERMINATE = 6 };
+enum { RC_OK = 0, RC_FMI = 1, RC_ROW = 2, RC_MEAS = 3, RC_CTRL = 4, RC_STATE = 5, RC_TERMINATE = 6,
+       RC_STEP_EVENT = 7 };
 /* FMI function ids of RC_FMI */
 enum { F_SET_IN = 0, F_GET_OUT = 1, F_DO_STEP = 2, F_SET_TIME = 3, F_SET_X = 4, F_GET_DX = 5, F_COMPLETED = 6 };
 
@@ -175,10 +176,20 @@ static int run_rows(loop_t *L, double *data, long i0, long i1, long n_steps, lon
             if ((r = rk4(L, t))) return r;
             if (L->needs_completed) {
                 if ((r = load_time_and_states(L, t + h, L->x))) return r;
-                int s;
-                if (L->v3) { bool ee = false, term = false; s = ((completed3_t)L->completed)(L->comp, true, &ee, &term); }
-                else { int ee = 0, term = 0; s = ((completed2_t)L->completed)(L->comp, 1, &ee, &term); }
+                int s, enter, stop;
+                if (L->v3) {
+                    bool ee = false, term = false;
+                    s = ((completed3_t)L->completed)(L->comp, true, &ee, &term);
+                    enter = ee; stop = term;
+                } else {
+                    int ee = 0, term = 0;
+                    s = ((completed2_t)L->completed)(L->comp, 1, &ee, &term);
+                    enter = ee; stop = term;
+                }
                 if (s > 1) FAIL_FMI(F_COMPLETED, s);
+                /* the step's rows are kept; events are the Python loop's (orchestrate.plant.events) */
+                if (stop) return RC_TERMINATE;
+                if (enter) return RC_STEP_EVENT;
             }
             if ((r = advance(L))) return r;
             if (!row_finite(L->x, L->nx)) return RC_STATE;

@@ -1,0 +1,128 @@
+"""``wmr-cosim simulate``: run any FMU open loop through the project's adapter and master (fmpy's
+flags and defaults), write a CSV and a plot of its outputs -- how a user checks a foreign plant
+before swapping it in.
+
+    wmr-cosim simulate FMU [--fmi-type ModelExchange|CoSimulation] [--start-time T0] [--stop-time T]
+                       [--output-interval H] [--start-values NAME VALUE ...] [--input-file CSV]
+                       [--output-variables NAME ...] [--output-file CSV] [--out DIR] [--no-plots]
+
+The CSV has ``time`` then each variable under its FMU name (FMU units; integers and booleans as
+integers, booleans 0/1), then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...``
+and one row per time (booleans ``0``/``1`` or ``true``/``false``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from orchestrate.cosim.open_loop import simulate_fmu
+from orchestrate.errors import UsageError, parse_args, reports_errors
+from orchestrate.results.signal_plot import plot_signals
+
+__all__ = ["cli_simulate", "read_input_file", "write_signals_csv"]
+
+_INTEGER_TYPES = {"Integer", "Enumeration", "Boolean", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+                  "Int64", "UInt64"}
+
+
+def _number(text: str, where: str) -> float:
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return float(low == "true")
+    try:
+        return float(text)
+    except ValueError:
+        raise UsageError(f"{where}: '{text}' is not a number") from None
+
+
+def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """fmpy's input CSV (header ``time,NAME,...``) as ``name -> (times, values)``."""
+    try:
+        with open(path, newline="") as f:
+            rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
+    except FileNotFoundError:
+        raise UsageError(f"input file not found: {path}") from None
+    if not rows or rows[0][0].strip() != "time" or len(rows[0]) < 2:
+        raise UsageError(f"{path}: the first line must be 'time,NAME,...' (fmpy's input format)")
+    header = [h.strip() for h in rows[0]]
+    data = []
+    for k, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise UsageError(f"{path}, line {k}: {len(row)} values for {len(header)} columns")
+        data.append([_number(v, f"{path}, line {k}") for v in row])
+    if not data:
+        raise UsageError(f"{path}: no rows after the header")
+    a = np.array(data)
+    if np.any(np.diff(a[:, 0]) < 0):
+        raise UsageError(f"{path}: the times must not decrease")
+    return {name: (a[:, 0], a[:, j]) for j, name in enumerate(header) if j}
+
+
+def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
+    """``res`` as CSV (header = column names), integer columns without a decimal point; written under a
+    temporary name and renamed."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+    ints = [n in integer_columns for n in res.names]
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(res.names)
+            for row in res.data:
+                w.writerow([str(int(v)) if is_int and np.isfinite(v) else repr(float(v)) for v, is_int in zip(row, ints)])
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def _start_values(pairs: Sequence[str] | None) -> dict[str, float]:
+    pairs = list(pairs or [])
+    if len(pairs) % 2:
+        raise UsageError(f"--start-values takes NAME VALUE pairs, got an odd number of words ({len(pairs)})")
+    return {pairs[k]: _number(pairs[k + 1], f"--start-values {pairs[k]}") for k in range(0, len(pairs), 2)}
+
+
+@reports_errors
+def cli_simulate(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim simulate FMU ...`` (see the module docstring): 0 completed or terminated by the FMU, 2 bad input."""
+    p = argparse.ArgumentParser(prog="wmr-cosim simulate",
+                                description="Simulate an FMU open loop (fmpy's flags) through the project's adapter.")
+    p.add_argument("fmu", type=Path, help="the FMU (FMI 2 or 3, ME or CS)")
+    p.add_argument("--fmi-type", choices=("ModelExchange", "CoSimulation"), help="interface (default: ME if present)")
+    p.add_argument("--start-time", type=float, help="start time [s] (default: the FMU's default experiment, else 0)")
+    p.add_argument("--stop-time", type=float, help="stop time [s] (default: the FMU's default experiment, else start + 1)")
+    p.add_argument("--output-interval", type=float, help="interval between output rows [s] (default: the "
+                                                         "experiment's stepSize, else (stop - start) / 500)")
+    p.add_argument("--start-values", nargs="+", metavar="NAME VALUE", help="start values: NAME VALUE pairs")
+    p.add_argument("--input-file", type=Path, help="CSV of input values: time,NAME,... (fmpy's format)")
+    p.add_argument("--output-variables", nargs="+", metavar="NAME", help="variables to record (default: the outputs)")
+    p.add_argument("--output-file", type=Path, help="CSV to write (default: OUT/result.csv)")
+    p.add_argument("--out", type=Path, help="output directory (default: results/simulate-<FMU stem>)")
+    p.add_argument("--no-plots", action="store_true", help="do not write outputs.png")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    out = args.out or Path("results") / f"simulate-{args.fmu.stem}"
+    res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=args.start_time, stop_time=args.stop_time,
+                       output_interval=args.output_interval, start_values=_start_values(args.start_values),
+                       input=read_input_file(args.input_file) if args.input_file else None,
+                       output=args.output_variables)
+    types = res.meta.get("variable_types", {})
+    csv_path = write_signals_csv(res, args.output_file or out / "result.csv",
+                                 {n for n, t in types.items() if t in _INTEGER_TYPES})
+    outputs = list(res.meta.get("outputs", res.names[1:]))
+    if not args.no_plots and len(res) > 1 and outputs:
+        plot_signals(res, outputs, out / "outputs.png", title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
+    note = "" if res.status == "completed" else f" ({res.status})"
+    print(f"{csv_path}: {len(res)} rows, {len(res.names) - 1} variables{note}", file=sys.stderr)
+    return 0

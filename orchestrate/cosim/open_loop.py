@@ -1,0 +1,164 @@
+"""Run any FMU open loop through the project's adapter and master: how a user checks a foreign
+plant before swapping it in (``wmr-cosim simulate``).
+
+    res = simulate_fmu("Robot.fmu", stop_time=5.0, input={"cmd.lin": ([0, 1], [0.0, 0.5])})
+    res["pose.x_mm"], res.time                     # FMU units, columns under the FMU's names
+
+fmpy's ``simulate_fmu`` idiom and defaults: the FMU's default experiment (start and stop time, its
+``stepSize`` as output interval, else (stop - start) / 500), the FMU's outputs when no variables are
+named, start values by variable name. The plant is a :class:`~orchestrate.plant.adapter.Plant`
+with a ``"generic"`` interface (one role per variable, named after it, no unit conversion), driven
+by :func:`~orchestrate.cosim.master.simulate` in sampled mode: a Model Exchange FMU integrated by
+the master's RK4 at the output interval, cut at its events
+(:mod:`orchestrate.plant.events`); a Co-Simulation FMU stepped with ``doStep``. Inputs come from a
+table (:class:`InputTable`): a continuous Real input is interpolated linearly and sampled at each
+communication point, a discrete one (Integer, Boolean, enumeration, discrete Real) is the last
+table value at or before the communication point; both are held over the step (zero-order hold).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from orchestrate.cosim.master import SimulationConfigError, simulate
+from orchestrate.plant.adapter import Plant
+from orchestrate.plant.interface import PlantInterface, RoleMap
+from orchestrate.plant.typed_io import is_discrete, start_number
+from orchestrate.results.result import SimulationResult
+
+__all__ = ["InputTable", "simulate_fmu", "default_experiment", "generic_plant"]
+
+#: fmpy's limit on the number of output intervals of a default run (it doubles the interval above it).
+MAX_DEFAULT_INTERVALS = 1000
+
+
+class InputTable:
+    """A controller block (see :class:`~orchestrate.cosim.master.ControllerBlock`) without state or
+    measurements whose commands are table columns.
+
+    Parameters
+    ----------
+    names : the input variables, in command order.
+    table : ``name -> (times, values)``; a name missing from it keeps its start value ``starts[name]``.
+    discrete : per name, whether it is held from the last table time (else interpolated linearly).
+    starts : value of each input without a table column.
+    """
+
+    measured_roles: tuple[str, ...] = ()
+    n_states = 0
+
+    def __init__(self, names: Sequence[str], table: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+                 discrete: Mapping[str, bool], starts: Mapping[str, float]):
+        self.command_names = self.signal_names = tuple(names)
+        self._cols = []
+        for name in names:
+            if name in table:
+                t, v = (np.asarray(a, dtype=float) for a in table[name])
+                if t.ndim != 1 or t.shape != v.shape or t.size == 0 or np.any(np.diff(t) < 0):
+                    raise SimulationConfigError(f"input '{name}': times must be non-decreasing and as many as values")
+                self._cols.append((t, v, bool(discrete.get(name, False))))
+            else:
+                self._cols.append((np.zeros(1), np.array([float(starts.get(name, 0.0))]), True))
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        out = np.empty(len(self._cols)) if out is None else out
+        for k, (times, values, held) in enumerate(self._cols):
+            if held:
+                out[k] = values[max(int(np.searchsorted(times, t, side="right")) - 1, 0)]
+            else:
+                out[k] = np.interp(t, times, values)
+        return out
+
+    def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+    def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        return xc
+
+
+def default_experiment(model_description, start_time: float | None, stop_time: float | None,
+                       output_interval: float | None) -> tuple[float, float, float]:
+    """``(start, stop, interval)`` with fmpy's defaults for what is None: the default experiment,
+    else 0 and 1 s; the interval is the experiment's ``stepSize``, else ``(stop - start) / 500``,
+    doubled while the run would have more than :data:`MAX_DEFAULT_INTERVALS` intervals."""
+    ex = model_description.defaultExperiment
+    if start_time is None:
+        start_time = float(ex.startTime) if ex is not None and ex.startTime is not None else 0.0
+    if stop_time is None:
+        stop_time = float(ex.stopTime) if ex is not None and ex.stopTime is not None else start_time + 1.0
+    if output_interval is None:
+        if ex is not None and ex.stepSize is not None:
+            output_interval = float(ex.stepSize)
+            while (stop_time - start_time) / output_interval > MAX_DEFAULT_INTERVALS:
+                output_interval *= 2
+        else:
+            output_interval = (stop_time - start_time) / 500
+    for label, value in (("start time", start_time), ("stop time", stop_time), ("output interval", output_interval)):
+        if not math.isfinite(value):
+            raise SimulationConfigError(f"{label} must be finite, got {value}")
+    return start_time, stop_time, output_interval
+
+
+def generic_plant(path: str | Path, output_variables: Sequence[str] | None = None, fmi_type: str | None = None) -> Plant:
+    """A :class:`Plant` whose roles are the FMU's own variables: every input, and ``output_variables``
+    (default: every output), each role named after its variable, in FMU units."""
+    kind = {None: "auto", "ModelExchange": "ME", "CoSimulation": "CS"}.get(fmi_type)
+    if kind is None:
+        raise SimulationConfigError(f"FMI type must be ModelExchange or CoSimulation, got {fmi_type!r}")
+    probe = Plant(path, PlantInterface("generic", (), ()), kind)
+    md = probe.model_description
+    probe.close()
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    names = list(output_variables) if output_variables else [v.name for v in md.modelVariables
+                                                              if v.causality == "output"]
+    iface = PlantInterface("generic", tuple(RoleMap(n, n) for n in inputs), tuple(RoleMap(n, n) for n in names),
+                           source="simulate")
+    return Plant(path, iface, kind)
+
+
+def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: float | None = None,
+                 stop_time: float | None = None, output_interval: float | None = None,
+                 start_values: Mapping[str, float] | None = None,
+                 input: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
+                 output: Sequence[str] | None = None, integrator: str = "rk4") -> SimulationResult:
+    """Simulate an FMU open loop (fmpy's ``simulate_fmu`` arguments and defaults, the project's adapter).
+
+    Parameters
+    ----------
+    path : the FMU.
+    fmi_type : ``"ModelExchange"`` or ``"CoSimulation"``; default ME when the FMU has it.
+    start_time, stop_time, output_interval : [s]; defaults from the FMU's default experiment.
+    start_values : by variable name (parameters, states, inputs without a table column).
+    input : ``name -> (times, values)`` of input variables (FMU units).
+    output : variables to record (default: the FMU's outputs).
+    integrator : ``"rk4"`` or ``"dop853"`` (Model Exchange).
+
+    Returns
+    -------
+    A :class:`~orchestrate.results.result.SimulationResult` with ``time`` and one column per variable
+    (FMU units, booleans 0/1); ``status`` says whether the FMU terminated the run early.
+    """
+    plant = generic_plant(path, output, fmi_type)
+    start, stop, interval = default_experiment(plant.model_description, start_time, stop_time, output_interval)
+    input = dict(input or {})
+    unknown = sorted(set(input) - set(plant.input_roles))
+    if unknown:
+        raise SimulationConfigError(f"{plant.path.name}: '{unknown[0]}' is not an input of the FMU "
+                                    f"(inputs: {', '.join(plant.input_roles) or 'none'})")
+    sv = dict(start_values or {})
+    starts = {n: float(sv[n]) if n in sv else (start_number(plant.variable(n)) or 0.0) for n in plant.input_roles}
+    discrete = {n: is_discrete(plant.variable(n)) for n in plant.input_roles}
+    block = InputTable(plant.input_roles, input, discrete, starts)
+    return simulate(plant, block, stop_time=stop, step=interval, start_time=start, start_values=sv,
+                    integrator=integrator, loop="python",
+                    meta={"controller": "open loop (inputs from a table)", "fmi_type": plant.kind,
+                          "outputs": list(plant.output_roles),
+                          "variable_types": {n: plant.variable(n).type
+                                             for n in plant.output_roles + plant.input_roles}})
