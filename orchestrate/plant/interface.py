@@ -172,8 +172,11 @@ def default_interface(variable_names: set[str], input_names: set[str] | None = N
             outputs += [RoleMap(r, r) for r in OPTIONAL_OUTPUTS if r in variable_names and r not in input_names and r not in roles["outputs"]]
             return PlantInterface(kind, tuple(RoleMap(r, r) for r in roles["inputs"]), tuple(outputs))
     if input_names is not None and not input_names:
-        raise InterfaceError("the FMU has no input variables, so no controller can drive it (a closed-loop "
-                             "model? `--engine compiled` runs the project's KinematicClosedLoop)")
+        # the hint only for what looks like the project's closed loop (a pose among its variables)
+        hint = (" (a closed-loop model? `--engine compiled` runs the project's KinematicClosedLoop)"
+                if {"x", "y", "theta"} <= variable_names else "")
+        raise InterfaceError(f"the FMU has no input variables, so no controller can drive it{hint}; "
+                             f"`wmr-cosim simulate` runs it open loop")
     wanted = "; ".join(f"{k}: {', '.join(r['inputs'] + r['outputs'])}" for k, r in PLANT_KINDS.items())
     raise InterfaceError(
         f"FMU variables match no plant kind (need one of: {wanted}); write an interface file (see fmus/README.md)"

@@ -183,6 +183,9 @@ def check_fmu_archive(path: str | Path, *, max_unpacked_bytes: int = MAX_UNPACKE
             total = _check_entries(path, infos, max_unpacked_bytes, max_compression_ratio)
             root = _read_model_description(path, zf)
             names = {i.filename for i in infos}
+            # platforms that really hold a file (not an empty folder or a zero-byte placeholder)
+            holding = sorted({i.filename.split("/")[1] for i in infos if i.filename.startswith("binaries/")
+                              and i.filename.count("/") >= 2 and not i.filename.endswith("/") and i.file_size > 0})
     except zipfile.BadZipFile as exc:
         raise _fail(path, f"corrupt zip archive: {exc}") from None
 
@@ -217,7 +220,6 @@ def check_fmu_archive(path: str | Path, *, max_unpacked_bytes: int = MAX_UNPACKE
     if require_binary:
         binary = str(PurePosixPath("binaries", _platform_dir(version), identifiers[chosen] + fmpy.sharedLibraryExtension))
         if binary not in names:
-            present = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
-            has = f"has binaries for: {', '.join(present)}" if present else "has no binaries"
+            has = f"has binaries for: {', '.join(holding)}" if holding else "has no binaries"
             raise _fail(path, f"no binary for this machine: {binary} is missing ({has})")
     return ArchiveInfo(version, identifiers, chosen, binary, total)

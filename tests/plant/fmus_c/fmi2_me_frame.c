@@ -160,14 +160,16 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSet, fmi2B
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { M->time = t; return fmi2OK; }
 
+/* Like some exporters, the state functions refuse nx = 0 ("Invalid argument nx = 0"): a model
+ * without states must not be asked for them (the defect of issue 13). */
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    if (nx != NX) return fmi2Error;
+    if (nx != NX || nx == 0) return fmi2Error;
     for (size_t k = 0; k < nx; k++) M->r[STATE_VR[k]] = x[k];
     return fmi2OK;
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
-    if (nx != NX || model_compute(M)) return fmi2Error;
+    if (nx != NX || nx == 0 || model_compute(M)) return fmi2Error;
     for (size_t k = 0; k < nx; k++) dx[k] = M->r[DER_VR[k]];
     return fmi2OK;
 }
@@ -179,7 +181,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) {
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    if (nx != NX) return fmi2Error;   /* the defect of issue 13: nx = 0 on a stateless FMU is fine */
+    if (nx != NX || nx == 0) return fmi2Error;
     for (size_t k = 0; k < nx; k++) x[k] = M->r[STATE_VR[k]];
     return fmi2OK;
 }

@@ -1,0 +1,169 @@
+"""The adapter on Model Exchange FMUs with events that this project did not generate: the C FMUs
+of ``tests/plant/fmus_c`` (built at test time with gcc and fmpy's FMI headers), run open loop
+through the project's master, each compared with its analytic solution and with fmpy's
+``simulate_fmu`` (CVode, which handles events) within issue 13's target (2 % of each signal's
+range at >= 98 % of the output points).
+
+Tolerances against the analytic solutions: the master integrates with RK4, which is exact for the
+ball's quadratic flight and the stair's piecewise-linear integral, so what remains is the event
+location (bisection bracket EVENT_TOLERANCE = 1e-10 s times a speed of at most 4.5 m/s, carried
+over six bounces) and rounding: 1e-8.
+"""
+
+from __future__ import annotations
+
+import math
+
+import fmpy
+import numpy as np
+import pytest
+
+from agreement import MIN_FRACTION_OF_POINTS, fraction_agreeing
+from c_fmus import c_fmus  # noqa: F401  (fixture)
+from orchestrate.cosim.master import SimulationError, simulate
+from orchestrate.cosim.native_loop import native_support
+from orchestrate.cosim.open_loop import generic_plant, simulate_fmu
+from orchestrate.plant.errors import FMICallError
+from orchestrate.plant.events import EVENT_TOLERANCE
+
+G, E, H0 = 9.81, 0.8, 1.0
+
+
+def ball(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Analytic height, speed and number of bounces of the ball dropped from H0 at rest."""
+    t1 = math.sqrt(2 * H0 / G)
+    h, v, n = np.empty(len(t)), np.empty(len(t)), np.zeros(len(t))
+    for k, tt in enumerate(t):
+        if tt < t1:
+            h[k], v[k] = H0 - 0.5 * G * tt ** 2, -G * tt
+            continue
+        tk, vk, bounces = t1, E * G * t1, 1
+        while tt >= tk + 2 * vk / G:
+            tk, vk, bounces = tk + 2 * vk / G, vk * E, bounces + 1
+        h[k], v[k], n[k] = vk * (tt - tk) - 0.5 * G * (tt - tk) ** 2, vk - G * (tt - tk), bounces
+    return h, v, n
+
+
+def impact_times(n: int) -> list[float]:
+    t1 = math.sqrt(2 * H0 / G)
+    times, v = [t1], E * G * t1
+    for _ in range(n - 1):
+        times.append(times[-1] + 2 * v / G)
+        v *= E
+    return times
+
+
+def _agree(res, ref, names):
+    for name in names:
+        frac = fraction_agreeing(res.time, res[name], ref["time"], ref[name].astype(float))
+        assert frac >= MIN_FRACTION_OF_POINTS, (name, frac)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "dop853"])
+def test_bouncing_ball_state_events_match_the_analytic_bounces_and_fmpy(c_fmus, integrator):
+    res = simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-3, integrator=integrator)
+    assert res.status == "completed" and res.time[-1] == pytest.approx(3.0)
+    h, v, n = ball(res.time)
+    assert np.max(np.abs(res["h"] - h)) < 1e-8 and np.max(np.abs(res["v"] - v)) < 1e-8
+    assert np.min(res["h"]) > -1e-8                        # never through the floor
+    assert np.array_equal(res["bounces"], n)               # Integer output, read with fmi2GetInteger
+    assert np.array_equal(res["falling"], (v < 0).astype(float))   # Boolean output, 0/1
+    ref = fmpy.simulate_fmu(str(c_fmus["bouncing_ball"]), output_interval=1e-3)
+    _agree(res, ref, ["h", "v", "bounces"])
+
+
+def test_a_state_event_is_located_to_the_stated_tolerance(c_fmus):
+    """With a 10 ms step, the first impact (t1 = 0.4515 s) lies inside a step: located by bisection,
+    the rebound speed and hence the second impact time follow from it."""
+    res = simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-2)
+    t = impact_times(2)
+    k = int(np.argmax(res["bounces"] >= 2))
+    assert res.time[k - 1] < t[1] <= res.time[k]
+    h, _, _ = ball(res.time)
+    assert np.max(np.abs(res["h"] - h)) < 1e-8 + 10 * EVENT_TOLERANCE * G * t[0]
+
+
+def test_time_events_and_a_step_event_on_the_stair(c_fmus):
+    res = simulate_fmu(c_fmus["stair"], output_interval=1e-2)
+    t = res.time
+    level = np.floor(t + 1e-9)
+    assert np.array_equal(res["level"], level)                          # time events at 1, 2, 3, 4 s
+    assert np.array_equal(res["odd"], level % 2)
+    assert np.max(np.abs(res["s"] - 0.5 * (level * (level - 1) / 2 + level * (t - level)))) < 1e-9
+    # the step event: latched at the first completed step with s >= 1 (s = 1 at t = 2.5 s)
+    first = t[np.argmax(res["latched"] > 0)]
+    assert 2.5 - 1e-9 <= first <= 2.51 + 1e-9
+    ref = fmpy.simulate_fmu(str(c_fmus["stair"]), output_interval=1e-2)
+    _agree(res, ref, ["s", "y", "level", "odd", "latched"])
+
+
+def test_without_time_events_the_stair_would_stay_at_level_0(c_fmus, monkeypatch):
+    """The stair test can fail: if the adapter ignored nextEventTime, the level would never rise."""
+    from orchestrate.plant.adapter import Plant
+
+    orig = Plant._event_iteration
+
+    def no_time_events(self, t):
+        changed = orig(self, t)
+        self.next_event_time = math.inf
+        return changed
+    monkeypatch.setattr(Plant, "_event_iteration", no_time_events)
+    res = simulate_fmu(c_fmus["stair"], output_interval=1e-2)
+    assert np.all(res["level"] == 0)
+
+
+def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus):
+    """nx = 0 (fmi2GetContinuousStates is not called with nx = 0), Integer/Boolean inputs written
+    only in event mode (the FMU refuses them in continuous-time mode), an enumeration output."""
+    table = {"n_in": ([0, 1, 1, 2.5, 2.5], [0, 0, 3, 3, -2]), "on": ([0, 2, 2], [0, 0, 1]),
+             "k": ([0, 4], [1, 3])}
+    res = simulate_fmu(c_fmus["discrete_io"], input=table)
+    t = res.time
+    n_in = np.where(t < 1, 0, np.where(t < 2.5, 3, -2))
+    on = (t >= 2).astype(float)
+    k = 1 + 0.5 * t
+    assert res.status == "completed" and len(t) == 401
+    assert np.array_equal(res["doubled"], 2 * n_in)
+    assert np.array_equal(res["flag"], on)
+    assert np.array_equal(res["mode"], 1 + on)
+    assert np.max(np.abs(res["y"] - (k * n_in + on * np.sin(t)))) < 1e-12
+    sig = np.array([(0, 0, 1, False), (1, 0, 1.5, False), (1, 3, 1.5, False), (2, 3, 2, False), (2, 3, 2, True),
+                    (2.5, 3, 2.25, True), (2.5, -2, 2.25, True), (4, -2, 3, True)],
+                   dtype=[("time", float), ("n_in", np.int32), ("k", float), ("on", np.bool_)])
+    ref = fmpy.simulate_fmu(str(c_fmus["discrete_io"]), input=sig, output_interval=1e-2)
+    _agree(res, ref, ["y", "doubled", "mode", "flag"])
+
+
+def test_terminate_simulation_ends_the_run_at_the_third_impact(c_fmus):
+    res = simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-3, start_values={"max_bounces": 3})
+    t3 = impact_times(3)[2]
+    assert res.status == f"terminated by the FMU at t = {t3:.6g} s"
+    assert res.time[-1] < t3 <= res.time[-1] + 1e-3 and res["bounces"][-1] == 2
+
+
+def test_an_error_status_of_get_derivatives_stops_the_run(c_fmus):
+    """Mutation of issue 13: an ignored error status of GetContinuousStateDerivatives survived."""
+    plant = generic_plant(c_fmus["bouncing_ball"], ["h"])
+    plant.initialize({"fail_time": 0.5})
+    x = plant.states()
+    assert plant.state_derivatives(0.4, x).tolist() == [0.0, -9.81]
+    with pytest.raises(FMICallError, match="GetContinuousStateDerivatives failed with status 3"):
+        plant.state_derivatives(0.6, x)
+    plant.close()
+    with pytest.raises(SimulationError, match="GetContinuousStateDerivatives failed") as err:
+        simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-2, start_values={"fail_time": 0.5})
+    assert err.value.result.time[-1] == pytest.approx(0.5)
+
+
+def test_event_fmus_stay_on_the_python_loop(c_fmus):
+    plant = generic_plant(c_fmus["bouncing_ball"], ["h"])
+    assert "events" in native_support(plant, None)
+    assert plant.nz == 1 and plant.has_events
+
+
+def test_continuous_mode_refuses_an_fmu_with_events_in_one_line(c_fmus):
+    from orchestrate.cosim.open_loop import InputTable
+
+    plant = generic_plant(c_fmus["bouncing_ball"], ["h"])
+    with pytest.raises(ValueError, match="continuous mode does not handle FMU events"):
+        simulate(plant, InputTable((), {}, {}, {}), stop_time=1.0, step=0.1, mode="continuous")

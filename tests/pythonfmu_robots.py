@@ -1,0 +1,27 @@
+"""Robot FMUs built at test time by other tools: pythonfmu3 (FMI 3.0 Co-Simulation, units declared)
+and pythonfmu (FMI 2.0 Co-Simulation, no units), from the slave scripts in
+``tests/plant/pythonfmu_src`` (fixture ``pythonfmu_robots``)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SOURCES = Path(__file__).resolve().parent / "plant" / "pythonfmu_src"
+
+
+def _build(tool: str, script: str, out: Path) -> Path:
+    pytest.importorskip(tool)
+    subprocess.run([sys.executable, "-m", tool, "build", "-f", str(SOURCES / script), "-d", str(out)],
+                   check=True, capture_output=True, text=True)
+    return out / script.replace(".py", ".fmu")
+
+
+@pytest.fixture(scope="session")
+def pythonfmu_robots(tmp_path_factory) -> dict[str, Path]:
+    """``{"fmi3": ForeignRobot3.fmu (pythonfmu3), "fmi2": ForeignRobot2.fmu (pythonfmu)}``."""
+    d = tmp_path_factory.mktemp("pythonfmu")
+    return {"fmi3": _build("pythonfmu3", "ForeignRobot3.py", d), "fmi2": _build("pythonfmu", "ForeignRobot2.py", d)}
