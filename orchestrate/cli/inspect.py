@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
+import tempfile
 from pathlib import Path
 from typing import Sequence
 
@@ -13,15 +16,35 @@ from orchestrate.plant.inspect_fmu import format_report, inspect_fmu
 
 @reports_errors
 def cli_inspect(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim inspect FMU [--interface TOML] [--json]``: 0 usable as some plant kind, 1 not, 2 bad input."""
+    """``wmr-cosim inspect FMU [--interface TOML] [--json] [--write-interface PATH]``: 0 usable as some plant
+    kind, 1 not, 2 bad input."""
 
     p = argparse.ArgumentParser(prog="wmr-cosim inspect", description="Show an FMU's variables and how to map it to a plant kind.")
     p.add_argument("fmu", type=Path, help="plant FMU (or a modelDescription.xml)")
     p.add_argument("--interface", help="interface TOML to check (default: <fmu stem>.toml beside the FMU, else the project's names)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--write-interface", type=Path, metavar="PATH",
+                   help="write the suggested interface TOML to PATH (check it, then pass it to run --interface)")
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
     report = inspect_fmu(args.fmu, args.interface)
     print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report), end="" if not args.json else "\n")
+    if args.write_interface is not None:
+        _write_atomic(args.write_interface, report.toml)
+        print(f"wrote {args.write_interface} (a suggestion for a {report.best_kind} plant: check every line)",
+              file=sys.stderr)
     return 0 if report.satisfied_kinds else 1
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    """``text`` to ``path`` under a temporary name in the same folder, then renamed."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

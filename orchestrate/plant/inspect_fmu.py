@@ -29,7 +29,7 @@ from typing import Sequence
 
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
-                                         ROLE_UNIT, UNIT_SCALE)
+                                         ROLE_UNIT, UNIT_SCALE, unit_to_si)
 from orchestrate.plant.safety import check_fmu_archive, FMUSafetyError
 from orchestrate.units import UNITS
 
@@ -84,6 +84,9 @@ MIN_SCORE = 40
 #: Command/reference affixes stripped before a second, weaker synonym match.
 _AFFIXES = re.compile(r"^(cmd_|ref_|set_|des_|in_|out_)|(_cmd|cmd|_ref|_set|_sp|_des|_in|_out|_meas|_act)$")
 
+#: Unit suffixes of variable names (``x_mm``, ``heading_deg``, ``v_mps``) removed before a name match.
+_UNIT_SUFFIX = re.compile(r"(?i)[_.]?(mm|cm|m|deg|degrees|rad|mps|m_s|mm_s|degps|deg_s|rad_s|rpm|nm|v|a)$")
+
 #: SI unit each unit of :data:`UNIT_SCALE` converts to (the dimension check), from :data:`orchestrate.units.UNITS`.
 _SI_OF: dict[str, str] = {unit: si for unit, (si, _) in UNITS.items() if unit}
 
@@ -100,6 +103,8 @@ class VariableInfo:
     description: str
     start: str | None
     display_unit: str | None = None
+    #: SI unit the declared unit converts to (units table or the FMU's <BaseUnit>), None if unknown.
+    si_unit: str | None = None
 
 
 @dataclass(frozen=True)
@@ -170,8 +175,10 @@ def _variables(md) -> tuple[VariableInfo, ...]:
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None and getattr(v.declaredType, "unit", None) else None)
         display = v.displayUnit or (getattr(v.declaredType, "displayUnit", None) if v.declaredType is not None else None)
+        conv = unit_to_si(unit, md) if unit else None
         out.append(VariableInfo(v.name, v.causality or "local", v.variability or "continuous", v.type, unit,
-                                v.description or "", None if v.start is None else str(v.start), display))
+                                v.description or "", None if v.start is None else str(v.start), display,
+                                conv[0] if conv else None))
     return tuple(out)
 
 
@@ -241,6 +248,10 @@ def _unit_for(role: str, var: VariableInfo) -> tuple[int | None, str | None, str
         if _SI_OF[unit] == si:
             return 3, unit, f"unit {unit} converted"
         return None, None, f"unit {unit} is not a {si} quantity"
+    if var.si_unit is not None:      # defined by the FMU's <UnitDefinitions>: the run takes it from there
+        if var.si_unit == si:
+            return 3, None, f"unit {unit} (defined by the FMU) converted"
+        return None, None, f"unit {unit} is not a {si} quantity"
     return -5, None, f"unit '{unit}' unknown to the interface (assumed {si})"
 
 
@@ -261,7 +272,21 @@ def _score_name(role: str, var: VariableInfo) -> tuple[int, str] | None:
     stripped = _AFFIXES.sub("", _camel(last).lower())
     if stripped and stripped != last.lower() and _norm(stripped) in _SYN_NORM[role]:
         return 65, f"'{last}' without its affix is a synonym of '{role}'"
+    bare = _UNIT_SUFFIX.sub("", last)
+    if bare and bare != last and (bare == role or _norm(_camel(bare)) in _SYN_NORM[role]):
+        return 80, f"'{last}' without its unit suffix is '{bare}' ~ '{role}'"
     return None
+
+
+def _dimension_hit(role: str, var: VariableInfo, same_dimension: int) -> tuple[int, str] | None:
+    """A candidate by unit alone: ``var`` declares a unit of ``role``'s dimension; unambiguous when it
+    is the only variable of that dimension on its side (inputs or outputs)."""
+    si = ROLE_UNIT.get(role)
+    if not var.unit or si is None or (_SI_OF.get(var.unit) or var.si_unit) != si:
+        return None
+    if same_dimension == 1:
+        return 50, f"the only {'input' if var.causality == 'input' else 'output'} in a {si} unit ({var.unit})"
+    return 42, f"ambiguous: one of {same_dimension} variables in {si} units ({var.unit})"
 
 
 def _generic_index(role: str, kind: str, var: VariableInfo) -> tuple[int, str] | None:
@@ -298,10 +323,13 @@ def suggest_roles(variables: Sequence[VariableInfo], kind: str, roles: Sequence[
     for role in wanted:
         direction = "input" if role in spec["inputs"] else "output"
         cands = []
+        si = ROLE_UNIT.get(role)
+        same = sum(1 for v in variables if _eligible(v, direction) and v.unit
+                   and (_SI_OF.get(v.unit) or v.si_unit) == si)
         for var in variables:
             if not _eligible(var, direction):
                 continue
-            hit = _score_name(role, var) or _generic_index(role, kind, var)
+            hit = _score_name(role, var) or _generic_index(role, kind, var) or _dimension_hit(role, var, same)
             if hit is None:
                 continue
             score, reason = hit
@@ -329,10 +357,10 @@ def _mapping_problem(direction: str, role: str, var: VariableInfo, given_unit: s
     if _unit_for(role, var)[0] is None:
         return f"{direction} role '{role}' maps to '{name}' in {var.unit}, not a {ROLE_UNIT[role]} quantity"
     declared = var.unit if var.unit in _SI_OF else None
-    expected = None if declared == ROLE_UNIT.get(role) else declared
-    if (given_unit or None) != expected and declared is not None:
+    # a unit left out of the interface is taken from the FMU's declaration (orchestrate.plant.interface)
+    if given_unit and declared is not None and UNITS[given_unit] != UNITS[declared]:
         return (f"{direction} role '{role}': '{name}' is in {declared} but the interface says "
-                f"{given_unit or 'nothing (SI)'}; use unit = \"{declared}\"")
+                f"{given_unit}; use unit = \"{declared}\" or leave the unit out")
     return None
 
 

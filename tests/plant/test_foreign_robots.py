@@ -158,3 +158,22 @@ def test_binaries_message_names_only_platforms_holding_a_binary(pythonfmu_robots
     with pytest.raises(FMUSafetyError) as err:
         check_fmu_archive(win)
     assert "has binaries for: win64)" in str(err.value) and "linux64" not in str(err.value).split("(")[-1]
+
+
+# -- inspect --write-interface ----------------------------------------------------------------------
+
+def test_inspect_writes_an_interface_with_all_five_roles_from_units_and_names(pythonfmu_robots, tmp_path, capsys):
+    """Issue 13: on the pythonfmu3 robot (cmd.lin [m/s], cmd.ang [deg/s], pose.x_mm, pose.y_mm [mm],
+    pose.heading [deg]) the suggestions give all five roles; the file written runs as is and
+    reproduces the hand-written interface's mapping."""
+    out = tmp_path / "suggested.toml"
+    rc = main(["inspect", str(pythonfmu_robots["fmi3"]), "--write-interface", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 1 and out.is_file()          # 1: not usable as is (names differ) -- but the file is
+    assert "ambiguous: one of 2 variables in m units" in text     # pose.y_mm as a candidate for x
+    plant = open_plant(pythonfmu_robots["fmi3"], out)
+    assert plant.interface.kind == "kinematic"
+    assert [(m.role, m.name) for m in plant.interface.inputs] == [("v", "cmd.lin"), ("omega", "cmd.ang")]
+    assert [(m.role, m.name, m.unit) for m in plant.interface.outputs] == [
+        ("x", "pose.x_mm", "mm"), ("y", "pose.y_mm", "mm"), ("theta", "pose.heading", "deg")]
+    assert [m.unit for m in plant.interface.inputs] == ["m/s", "deg/s"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import json
 import tomllib
 import zipfile
@@ -179,17 +181,28 @@ def test_bare_model_description(tmp_path, suffix):
 
 
 def test_unit_mismatch_between_fmu_and_interface(tmp_path):
-    """theta declared in deg: the default mapping (SI) and an interface without the unit are flagged,
-    and the suggested TOML carries unit = "deg"."""
+    """theta declared in deg: a unit left out of the interface is taken from the FMU's declaration
+    (issue 13), so the default mapping and an interface without the unit are fine -- for inspect and
+    for the adapter's check alike; a unit contradicting the declaration is flagged by both. The
+    suggested TOML carries unit = "deg"."""
+    from fmpy import read_model_description
+
+    from orchestrate.plant.interface import InterfaceError, check_interface
+
     fmu = fmi2_fmu(tmp_path / "deg.fmu", [("v", "input", "m/s"), ("omega", "input", "rad/s"), ("x", "output", "m"),
                                           ("y", "output", "m"), ("theta", "output", "deg")])
+    md = read_model_description(str(fmu), validate=False)
     rep = inspect_fmu(fmu)
-    kin = rep.kinds["kinematic"]
-    assert not kin.satisfied and "'theta' is in deg but the interface says nothing (SI)" in kin.problems[0]
+    assert rep.kinds["kinematic"].satisfied
     iface = interface_from_dict(tomllib.loads(rep.toml))
     assert [(m.name, m.unit) for m in iface.outputs if m.role == "theta"] == [("theta", "deg")]
     toml = tmp_path / "no_unit.toml"
     toml.write_text('plant = "kinematic"\n[outputs]\ntheta = "theta"\n')
-    assert not inspect_fmu(fmu, toml).kinds["kinematic"].satisfied
-    toml.write_text('plant = "kinematic"\n[outputs]\ntheta = { name = "theta", unit = "deg" }\n')
     assert inspect_fmu(fmu, toml).kinds["kinematic"].satisfied
+    checked = check_interface(interface_from_dict(tomllib.loads(toml.read_text())), md)
+    assert [(m.unit, m.scale) for m in checked.outputs if m.role == "theta"] == [("deg", math.pi / 180)]
+    toml.write_text('plant = "kinematic"\n[outputs]\ntheta = { name = "theta", unit = "rad" }\n')
+    kin = inspect_fmu(fmu, toml).kinds["kinematic"]
+    assert not kin.satisfied and "'theta' is in deg but the interface says rad" in kin.problems[0]
+    with pytest.raises(InterfaceError, match="the file says unit 'rad' but the FMU declares 'deg'"):
+        check_interface(interface_from_dict(tomllib.loads(toml.read_text())), md)
