@@ -177,3 +177,34 @@ def test_inspect_writes_an_interface_with_all_five_roles_from_units_and_names(py
     assert [(m.role, m.name, m.unit) for m in plant.interface.outputs] == [
         ("x", "pose.x_mm", "mm"), ("y", "pose.y_mm", "mm"), ("theta", "pose.heading", "deg")]
     assert [m.unit for m in plant.interface.inputs] == ["m/s", "deg/s"]
+
+
+# -- what the adapter does not support is refused with one line naming it ---------------------------
+
+def _with_variables(src, dst, xml: str):
+    """A copy of ``src`` whose modelDescription.xml declares the extra variables ``xml``."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b"</ModelVariables>", xml.encode() + b"</ModelVariables>")
+            zout.writestr(info, data)
+    return dst
+
+
+@pytest.mark.parametrize("xml, message", [
+    ('<Clock name="tick" valueReference="90" causality="input" intervalVariability="constant" '
+     'intervalDecimal="0.1"/>', "FMI 3 clocks are not supported (clock variable 'tick')"),
+    ('<String name="label" valueReference="91" causality="input"><Start value="a"/></String>',
+     "variable 'label' for input role 'label' is of type String"),
+    ('<Float64 name="arr" valueReference="92" causality="output"><Dimension start="2"/></Float64>',
+     "variable 'arr' for output role 'arr' is an array (arrays are not supported)"),
+])
+def test_clocks_string_inputs_and_arrays_are_refused_in_one_line(pythonfmu_robots, tmp_path, capsys, xml, message):
+    fmu = _with_variables(pythonfmu_robots["fmi3"], tmp_path / "Odd.fmu", xml)
+    args = ["simulate", str(fmu), "--out", str(tmp_path / "out"), "--no-plots"]
+    if "arr" in xml:
+        args += ["--output-variables", "pose.x_mm", "arr"]
+    rc = main(args)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and message in err[0], err

@@ -1,0 +1,104 @@
+"""``wmr-cosim simulate``: fmpy's flags and defaults, through the project's adapter and master,
+on FMUs this project did not write; the CSV against fmpy's ``simulate_fmu`` on the same FMU (CVode
+for ME, the FMU's own stepping for CS) within issue 13's target."""
+
+from __future__ import annotations
+
+import csv
+
+import fmpy
+import numpy as np
+import pytest
+
+from agreement import MIN_FRACTION_OF_POINTS, fraction_agreeing
+from c_fmus import c_fmus  # noqa: F401  (fixture)
+from orchestrate.cli import main
+from pythonfmu_robots import pythonfmu_robots  # noqa: F401  (fixture)
+
+
+def _read(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:], np.array([[float(v) for v in r] for r in rows[1:]])
+
+
+def _agree(header, data, ref, names):
+    t = data[:, 0]
+    for name in names:
+        frac = fraction_agreeing(t, data[:, header.index(name)], ref["time"], ref[name].astype(float))
+        assert frac >= MIN_FRACTION_OF_POINTS, (name, frac)
+
+
+def test_simulate_defaults_follow_fmpy_and_the_csv_names_the_fmu_variables(c_fmus, tmp_path, capsys):
+    out = tmp_path / "ball"
+    assert main(["simulate", str(c_fmus["bouncing_ball"]), "--out", str(out)]) == 0
+    header, rows, data = _read(out / "result.csv")
+    assert header == ["time", "h", "v", "bounces", "falling"]        # the FMU's outputs, its names
+    ref = fmpy.simulate_fmu(str(c_fmus["bouncing_ball"]))            # fmpy's defaults: same grid
+    # fmpy's default interval: stepSize 1 ms doubled while more than 1000 intervals -> 4 ms (plus its event rows)
+    assert data[-1, 0] == pytest.approx(3.0) and len(data) == 751 and ref["time"][1] == pytest.approx(data[1, 0])
+    assert {r[header.index("falling")] for r in rows} == {"0", "1"}  # booleans as 0/1
+    assert all("." not in r[header.index("bounces")] for r in rows)  # integers as integers
+    _agree(header, data, ref, ["h", "v", "bounces", "falling"])
+    assert (out / "outputs.png").stat().st_size > 0
+    assert "result.csv: 751 rows" in capsys.readouterr().err
+
+
+def test_simulate_with_an_input_file_start_values_and_an_output_file(c_fmus, tmp_path):
+    inputs = tmp_path / "in.csv"
+    inputs.write_text("time,n_in,on,k\n0,0,false,1\n1,0,false,1.5\n1,3,false,1.5\n2,3,true,2\n"
+                      "2.5,3,true,2.25\n2.5,-2,true,2.25\n4,-2,true,3\n")
+    target = tmp_path / "elsewhere" / "io.csv"
+    assert main(["simulate", str(c_fmus["discrete_io"]), "--input-file", str(inputs), "--output-file", str(target),
+                 "--out", str(tmp_path / "o"), "--no-plots", "--stop-time", "3"]) == 0
+    header, _, data = _read(target)
+    assert header[:5] == ["time", "y", "doubled", "mode", "flag"] and data[-1, 0] == pytest.approx(3.0)
+    assert not (tmp_path / "o" / "outputs.png").exists()
+    sig = np.array([(0, 0, 1, False), (1, 0, 1.5, False), (1, 3, 1.5, False), (2, 3, 2, True),
+                    (2.5, 3, 2.25, True), (2.5, -2, 2.25, True), (4, -2, 3, True)],
+                   dtype=[("time", float), ("n_in", np.int32), ("k", float), ("on", np.bool_)])
+    ref = fmpy.simulate_fmu(str(c_fmus["discrete_io"]), input=sig, stop_time=3)
+    _agree(header, data, ref, ["y", "doubled", "mode", "flag"])
+    # start values: a parameter of the ball, and the terminateSimulation it causes
+    ball = tmp_path / "ball.csv"
+    assert main(["simulate", str(c_fmus["bouncing_ball"]), "--start-values", "e", "0.5", "max_bounces", "2",
+                 "--output-file", str(ball), "--no-plots", "--output-interval", "0.001"]) == 0
+    header, _, data = _read(ball)
+    assert data[-1, header.index("bounces")] == 1 and data[-1, 0] < 1.0
+
+
+def test_simulate_a_co_simulation_fmu_from_pythonfmu3_against_fmpy(pythonfmu_robots, tmp_path):
+    inputs = tmp_path / "cmd.csv"
+    inputs.write_text("time,cmd.lin,cmd.ang\n0,0.5,30\n1,0.5,30\n1,0.2,-45\n2,0.2,-45\n")
+    out = tmp_path / "robot"
+    assert main(["simulate", str(pythonfmu_robots["fmi3"]), "--fmi-type", "CoSimulation", "--input-file", str(inputs),
+                 "--start-values", "start.heading", "10", "--out", str(out), "--no-plots"]) == 0
+    header, _, data = _read(out / "result.csv")
+    assert header[:4] == ["time", "pose.x_mm", "pose.y_mm", "pose.heading"]
+    sig = np.array([(0, 0.5, 30), (1, 0.5, 30), (1, 0.2, -45), (2, 0.2, -45)],
+                   dtype=[("time", float), ("cmd.lin", float), ("cmd.ang", float)])
+    ref = fmpy.simulate_fmu(str(pythonfmu_robots["fmi3"]), input=sig, start_values={"start.heading": 10.0},
+                            validate=False)      # pythonfmu3 0.3.4 declares no independent variable
+    _agree(header, data, ref, ["pose.x_mm", "pose.y_mm", "pose.heading"])
+    assert data[0, header.index("pose.heading")] == 10.0
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["nope.fmu"], "plant FMU not found"),
+    (["BALL", "--start-values", "e"], "--start-values takes NAME VALUE pairs"),
+    (["BALL", "--start-values", "e", "abc"], "'abc' is not a number"),
+    (["BALL", "--input-file", "BAD"], "the first line must be 'time,NAME,...'"),
+    (["BALL", "--input-file", "NOT_INPUT"], "'h' is not an input of the FMU"),
+    (["BALL", "--output-variables", "nope"], "lacks variable 'nope'"),
+    (["BALL", "--fmi-type", "CoSimulation"], "no CoSimulation interface"),
+    (["BALL", "--stop-time", "-1"], "stop time must be a number of seconds after the start time"),
+])
+def test_simulate_bad_input_exits_2_with_one_line(c_fmus, tmp_path, capsys, args, expected):
+    (tmp_path / "bad.csv").write_text("t,x\n0,1\n")
+    (tmp_path / "not_input.csv").write_text("time,h\n0,1\n")
+    subst = {"BALL": str(c_fmus["bouncing_ball"]), "BAD": str(tmp_path / "bad.csv"),
+             "NOT_INPUT": str(tmp_path / "not_input.csv"), "nope.fmu": str(tmp_path / "nope.fmu")}
+    rc = main(["simulate", *[subst.get(a, a) for a in args], "--out", str(tmp_path / "out"), "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("wmr-cosim: error: ") and expected in err[0], err
+    assert not (tmp_path / "out" / "result.csv").exists()
