@@ -1,8 +1,10 @@
-"""The hand-written C Model Exchange FMUs of ``tests/plant/fmus_c`` (FMI 2.0, with events), built
-at test time with gcc against the FMI headers fmpy ships (``fmpy/c-code``), not with the project's
-compiler: these are FMUs this project's own tool chain did not write.
+"""The hand-written C Model Exchange FMUs of ``tests/plant/fmus_c`` (with events), built at test
+time with gcc against the FMI headers fmpy ships (``fmpy/c-code``), not with the project's compiler:
+these are FMUs this project's own tool chain did not write. Each model file compiles to FMI 2.0
+(``<name>.xml``) and, with ``-DFMI3``, to FMI 3.0 (``<name>3.xml``, identifier ``<name>3``).
 
-    fmu = build_c_fmu("bouncing_ball", tmp_path)      # -> tmp_path / "bouncing_ball.fmu"
+    fmu = build_c_fmu("bouncing_ball", tmp_path)            # -> tmp_path / "bouncing_ball.fmu"
+    fmu = build_c_fmu("bouncing_ball", tmp_path, fmi=3)     # -> tmp_path / "bouncing_ball3.fmu"
 """
 
 from __future__ import annotations
@@ -20,24 +22,29 @@ HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
 MODELS = ("bouncing_ball", "stair", "discrete_io")
 
 
-def build_c_fmu(name: str, out_dir: Path) -> Path:
-    """Compile ``fmus_c/<name>.c`` and zip it with ``<name>.xml`` into ``out_dir/<name>.fmu``."""
+def build_c_fmu(name: str, out_dir: Path, fmi: int = 2) -> Path:
+    """Compile ``fmus_c/<name>.c`` for FMI ``fmi`` (2 or 3) and zip it with its model description
+    into ``out_dir/<identifier>.fmu``."""
     if shutil.which("gcc") is None:
         pytest.skip("gcc is needed to build the C test FMUs")
-    lib = out_dir / f"{name}.so"
+    ident = name if fmi == 2 else f"{name}3"
+    lib = out_dir / f"{ident}.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(HEADERS),
-                    "-I", str(SOURCES), str(SOURCES / f"{name}.c"), "-o", str(lib), "-lm"],
-                   check=True, capture_output=True, text=True)
-    fmu = out_dir / f"{name}.fmu"
+                    "-I", str(SOURCES), *(["-DFMI3"] if fmi == 3 else []), str(SOURCES / f"{name}.c"),
+                    "-o", str(lib), "-lm"], check=True, capture_output=True, text=True)
+    fmu = out_dir / f"{ident}.fmu"
+    platform = fmpy.platform if fmi == 2 else fmpy.platform_tuple
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.write(SOURCES / f"{name}.xml", "modelDescription.xml")
-        zf.write(lib, f"binaries/{fmpy.platform}/{name}{fmpy.sharedLibraryExtension}")
-        zf.write(SOURCES / f"{name}.c", f"sources/{name}.c")
+        zf.write(SOURCES / f"{ident}.xml", "modelDescription.xml")
+        zf.write(lib, f"binaries/{platform}/{ident}{fmpy.sharedLibraryExtension}")
+        for src in [f"{name}.c", "me_frame.h", "me_frame.c", f"fmi{fmi}_me_frame.c"]:
+            zf.write(SOURCES / src, f"sources/{src}")
     return fmu
 
 
 @pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
-    """``{"bouncing_ball": path, "stair": path, "discrete_io": path}``, built once per session."""
+    """``{"bouncing_ball": FMI 2 path, "bouncing_ball3": FMI 3 path, "stair": ..., ...}``, built once per session."""
     d = tmp_path_factory.mktemp("c_fmus")
-    return {name: build_c_fmu(name, d) for name in MODELS}
+    built = {name: build_c_fmu(name, d) for name in MODELS}
+    return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS}

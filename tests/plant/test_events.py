@@ -1,5 +1,6 @@
 """The adapter on Model Exchange FMUs with events that this project did not generate: the C FMUs
-of ``tests/plant/fmus_c`` (built at test time with gcc and fmpy's FMI headers), run open loop
+of ``tests/plant/fmus_c`` (built at test time with gcc and fmpy's FMI headers, each as FMI 2.0 and
+as FMI 3.0 -- parameter ``v``: "" or "3"), run open loop
 through the project's master, each compared with its analytic solution and with fmpy's
 ``simulate_fmu`` (CVode, which handles events) within issue 13's target (2 % of each signal's
 range at >= 98 % of the output points).
@@ -59,23 +60,30 @@ def _agree(res, ref, names):
         assert frac >= MIN_FRACTION_OF_POINTS, (name, frac)
 
 
+FMI = pytest.mark.parametrize("v", ["", "3"], ids=["fmi2", "fmi3"])
+
+
+@FMI
 @pytest.mark.parametrize("integrator", ["rk4", "dop853"])
-def test_bouncing_ball_state_events_match_the_analytic_bounces_and_fmpy(c_fmus, integrator):
-    res = simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-3, integrator=integrator)
+def test_bouncing_ball_state_events_match_the_analytic_bounces_and_fmpy(c_fmus, integrator, v):
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-3, integrator=integrator)
     assert res.status == "completed" and res.time[-1] == pytest.approx(3.0)
-    h, v, n = ball(res.time)
-    assert np.max(np.abs(res["h"] - h)) < 1e-8 and np.max(np.abs(res["v"] - v)) < 1e-8
+    h, speed, n = ball(res.time)
+    assert np.max(np.abs(res["h"] - h)) < 1e-8 and np.max(np.abs(res["v"] - speed)) < 1e-8
     assert np.min(res["h"]) > -1e-8                        # never through the floor
-    assert np.array_equal(res["bounces"], n)               # Integer output, read with fmi2GetInteger
-    assert np.array_equal(res["falling"], (v < 0).astype(float))   # Boolean output, 0/1
-    ref = fmpy.simulate_fmu(str(c_fmus["bouncing_ball"]), output_interval=1e-3)
+    assert np.array_equal(res["bounces"], n)               # Integer output (fmi2GetInteger / fmi3GetInt32)
+    assert np.array_equal(res["falling"], (speed < 0).astype(float))   # Boolean output, 0/1
+    if v == "3":       # Float32 output (fmi3GetFloat32): h to single precision
+        assert np.max(np.abs(res["h_f32"] - res["h"])) <= 1e-7 and not np.array_equal(res["h_f32"], res["h"])
+    ref = fmpy.simulate_fmu(str(c_fmus["bouncing_ball" + v]), output_interval=1e-3)
     _agree(res, ref, ["h", "v", "bounces"])
 
 
-def test_a_state_event_is_located_to_the_stated_tolerance(c_fmus):
+@FMI
+def test_a_state_event_is_located_to_the_stated_tolerance(c_fmus, v):
     """With a 10 ms step, the first impact (t1 = 0.4515 s) lies inside a step: located by bisection,
     the rebound speed and hence the second impact time follow from it."""
-    res = simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-2)
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-2)
     t = impact_times(2)
     k = int(np.argmax(res["bounces"] >= 2))
     assert res.time[k - 1] < t[1] <= res.time[k]
@@ -83,8 +91,9 @@ def test_a_state_event_is_located_to_the_stated_tolerance(c_fmus):
     assert np.max(np.abs(res["h"] - h)) < 1e-8 + 10 * EVENT_TOLERANCE * G * t[0]
 
 
-def test_time_events_and_a_step_event_on_the_stair(c_fmus):
-    res = simulate_fmu(c_fmus["stair"], output_interval=1e-2)
+@FMI
+def test_time_events_and_a_step_event_on_the_stair(c_fmus, v):
+    res = simulate_fmu(c_fmus["stair" + v], output_interval=1e-2)
     t = res.time
     level = np.floor(t + 1e-9)
     assert np.array_equal(res["level"], level)                          # time events at 1, 2, 3, 4 s
@@ -93,7 +102,7 @@ def test_time_events_and_a_step_event_on_the_stair(c_fmus):
     # the step event: latched at the first completed step with s >= 1 (s = 1 at t = 2.5 s)
     first = t[np.argmax(res["latched"] > 0)]
     assert 2.5 - 1e-9 <= first <= 2.51 + 1e-9
-    ref = fmpy.simulate_fmu(str(c_fmus["stair"]), output_interval=1e-2)
+    ref = fmpy.simulate_fmu(str(c_fmus["stair" + v]), output_interval=1e-2)
     _agree(res, ref, ["s", "y", "level", "odd", "latched"])
 
 
@@ -112,12 +121,14 @@ def test_without_time_events_the_stair_would_stay_at_level_0(c_fmus, monkeypatch
     assert np.all(res["level"] == 0)
 
 
-def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus):
-    """nx = 0 (fmi2GetContinuousStates is not called with nx = 0), Integer/Boolean inputs written
-    only in event mode (the FMU refuses them in continuous-time mode), an enumeration output."""
+@FMI
+def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus, v):
+    """nx = 0 (GetContinuousStates is not called with nx = 0: the FMU refuses it), Integer/Boolean
+    inputs written only in event mode (the FMU refuses them in continuous-time mode), an enumeration
+    output (FMI 3: Int64), and in FMI 3 a Float32 input k."""
     table = {"n_in": ([0, 1, 1, 2.5, 2.5], [0, 0, 3, 3, -2]), "on": ([0, 2, 2], [0, 0, 1]),
              "k": ([0, 4], [1, 3])}
-    res = simulate_fmu(c_fmus["discrete_io"], input=table)
+    res = simulate_fmu(c_fmus["discrete_io" + v], input=table)
     t = res.time
     n_in = np.where(t < 1, 0, np.where(t < 2.5, 3, -2))
     on = (t >= 2).astype(float)
@@ -126,24 +137,28 @@ def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus):
     assert np.array_equal(res["doubled"], 2 * n_in)
     assert np.array_equal(res["flag"], on)
     assert np.array_equal(res["mode"], 1 + on)
+    if v == "3":
+        k = k.astype(np.float32).astype(float)             # written through fmi3SetFloat32
     assert np.max(np.abs(res["y"] - (k * n_in + on * np.sin(t)))) < 1e-12
     sig = np.array([(0, 0, 1, False), (1, 0, 1.5, False), (1, 3, 1.5, False), (2, 3, 2, False), (2, 3, 2, True),
                     (2.5, 3, 2.25, True), (2.5, -2, 2.25, True), (4, -2, 3, True)],
-                   dtype=[("time", float), ("n_in", np.int32), ("k", float), ("on", np.bool_)])
-    ref = fmpy.simulate_fmu(str(c_fmus["discrete_io"]), input=sig, output_interval=1e-2)
+                   dtype=[("time", float), ("n_in", np.int32), ("k", np.float32 if v else float), ("on", np.bool_)])
+    ref = fmpy.simulate_fmu(str(c_fmus["discrete_io" + v]), input=sig, output_interval=1e-2)
     _agree(res, ref, ["y", "doubled", "mode", "flag"])
 
 
-def test_terminate_simulation_ends_the_run_at_the_third_impact(c_fmus):
-    res = simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-3, start_values={"max_bounces": 3})
+@FMI
+def test_terminate_simulation_ends_the_run_at_the_third_impact(c_fmus, v):
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-3, start_values={"max_bounces": 3})
     t3 = impact_times(3)[2]
     assert res.status == f"terminated by the FMU at t = {t3:.6g} s"
     assert res.time[-1] < t3 <= res.time[-1] + 1e-3 and res["bounces"][-1] == 2
 
 
-def test_an_error_status_of_get_derivatives_stops_the_run(c_fmus):
+@FMI
+def test_an_error_status_of_get_derivatives_stops_the_run(c_fmus, v):
     """Mutation of issue 13: an ignored error status of GetContinuousStateDerivatives survived."""
-    plant = generic_plant(c_fmus["bouncing_ball"], ["h"])
+    plant = generic_plant(c_fmus["bouncing_ball" + v], ["h"])
     plant.initialize({"fail_time": 0.5})
     x = plant.states()
     assert plant.state_derivatives(0.4, x).tolist() == [0.0, -9.81]
@@ -151,7 +166,7 @@ def test_an_error_status_of_get_derivatives_stops_the_run(c_fmus):
         plant.state_derivatives(0.6, x)
     plant.close()
     with pytest.raises(SimulationError, match="GetContinuousStateDerivatives failed") as err:
-        simulate_fmu(c_fmus["bouncing_ball"], output_interval=1e-2, start_values={"fail_time": 0.5})
+        simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-2, start_values={"fail_time": 0.5})
     assert err.value.result.time[-1] == pytest.approx(0.5)
 
 

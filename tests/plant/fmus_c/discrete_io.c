@@ -1,4 +1,4 @@
-/* A model without continuous states with discrete inputs, FMI 2.0 Model Exchange (test FMU of
+/* A model without continuous states with discrete inputs, Model Exchange (FMI 2.0, or 3.0 with -DFMI3) (test FMU of
  * issue 13).  Inputs: n_in (Integer), on (Boolean), k (Real).  Outputs:
  *   doubled = 2 n_in,  flag = on,  mode = 2 if on else 1 (an enumeration),
  *   y = k n_in + (on ? sin(time) : 0).
@@ -15,7 +15,7 @@ enum { N_IN, DOUBLED, MODE };
 enum { ON, FLAG };
 static const unsigned STATE_VR[1] = {0};
 static const unsigned DER_VR[1] = {0};
-#include "fmi2_me_frame.h"
+#include "me_frame.h"
 
 static void model_start(Model *m) { m->r[K] = 1.0; m->i[N_IN] = 0; m->b[ON] = 0; }
 
@@ -30,4 +30,4 @@ static int model_compute(Model *m) {
 static void model_indicators(Model *m, double *z) { (void)m; (void)z; }
 static void model_event(Model *m, Event *e) { (void)m; (void)e; }
 
-#include "fmi2_me_frame.c"
+#include "me_frame.c"

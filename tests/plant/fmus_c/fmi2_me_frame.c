@@ -1,6 +1,6 @@
-/* The FMI 2.0 functions over a model file's definitions (see fmi2_me_frame.h). Included at the end
- * of the model file, so the model's static functions and sizes are visible here. */
-#include "fmi2_me_frame.h"
+/* The FMI 2.0 functions over a model file's definitions (see me_frame.h). Included at the end of
+ * the model file (through me_frame.c), so the model's static functions and sizes are visible here. */
+#include "me_frame.h"
 
 #define M ((Model *)c)
 

@@ -1,4 +1,4 @@
-/* Time-event stair with a step event, FMI 2.0 Model Exchange (test FMU of issue 13).
+/* Time-event stair with a step event, Model Exchange (FMI 2.0, or 3.0 with -DFMI3) (test FMU of issue 13).
  *   level jumps by one at every whole second (time events, nextEventTime = level + 1),
  *   y = 0.5 level, der(s) = y, odd = level is odd;
  *   latched becomes true at the first completed integrator step with s >= 1 (a step event).
@@ -14,7 +14,7 @@ enum { LEVEL };
 enum { ODD, LATCHED };
 static const unsigned STATE_VR[NX] = {S};
 static const unsigned DER_VR[NX] = {DER_S};
-#include "fmi2_me_frame.h"
+#include "me_frame.h"
 
 static void model_start(Model *m) {
     m->r[S] = 0.0; m->i[LEVEL] = 0; m->b[LATCHED] = 0;
@@ -42,4 +42,4 @@ static void model_event(Model *m, Event *e) {
 static int stair_step_event(Model *m) { return !m->b[LATCHED] && m->r[S] >= 1.0; }
 #define MODEL_STEP_EVENT stair_step_event
 
-#include "fmi2_me_frame.c"
+#include "me_frame.c"

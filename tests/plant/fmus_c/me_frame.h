@@ -1,10 +1,14 @@
-/* A small FMI 2.0 Model Exchange frame for the adapter's test FMUs (written for the tests, not
- * generated). A model file defines the sizes, the start values and four functions, then includes
- * this file:
+/* A small Model Exchange frame for the adapter's test FMUs (written for the tests, not generated),
+ * FMI 2.0 (fmi2_me_frame.c) or, compiled with -DFMI3, FMI 3.0 (fmi3_me_frame.c). A model file
+ * defines the sizes, the start values and four functions, then includes this file:
  *
- *   #define NR 6   number of Real variables   (value references 0 .. NR-1, stored in m->r)
- *   #define NI 1   number of Integer/Enumeration variables (value references 0 .. NI-1, in m->i)
- *   #define NB 1   number of Boolean variables (value references 0 .. NB-1, in m->b)
+ *   #define NR 6   number of Real variables   (index 0 .. NR-1 in m->r)
+ *   #define NI 1   number of Integer/Enumeration variables (index 0 .. NI-1 in m->i)
+ *   #define NB 1   number of Boolean variables (index 0 .. NB-1 in m->b)
+ *
+ * FMI 2 value references are the indices (unique per type); FMI 3 ones are unique across types:
+ * Reals (Float64, or Float32 read from the same double) k, Integers (Int32, enumerations as Int64)
+ * 100 + k, Booleans 200 + k.
  *   #define NX 2   continuous states: m->r[STATE_VR[k]], derivative m->r[DER_VR[k]]
  *   #define NZ 1   event indicators
  *   static void model_start(Model *m);                      start values
@@ -14,14 +18,18 @@
  *   static void model_event(Model *m, Event *e);            one event-iteration step (the model's
  *                                                           discrete equations at an event)
  *
- * The frame enforces the FMI 2 rule the adapter must respect: Integer and Boolean inputs (discrete)
- * may be set only in initialization or event mode, not in continuous-time mode (fmi2Error). */
-#ifndef FMI2_ME_FRAME_H
-#define FMI2_ME_FRAME_H
+ * The frame enforces the rule the adapter must respect: Integer and Boolean inputs (discrete) may be
+ * set only in initialization or event mode, not in continuous-time mode (an error status). */
+#ifndef ME_FRAME_H
+#define ME_FRAME_H
 
 #include <stdlib.h>
 #include <string.h>
+#ifdef FMI3
+#include "fmi3Functions.h"
+#else
 #include "fmi2Functions.h"
+#endif
 
 typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_EVENT, MODE_CONTINUOUS, MODE_TERMINATED } Mode;
 
@@ -33,7 +41,7 @@ typedef struct {
     Mode mode;
     int next_time_defined;
     double next_time;
-    const fmi2CallbackFunctions *cb;
+    const void *cb;
 } Model;
 
 typedef struct {

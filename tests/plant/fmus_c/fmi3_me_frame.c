@@ -1,0 +1,255 @@
+/* The FMI 3.0 Model Exchange functions over a model file's definitions (see me_frame.h). Included at
+ * the end of the model file (through me_frame.c, compiled with -DFMI3). Value references: Reals k,
+ * Integers 100 + k, Booleans 200 + k. Float32 variables read and write the same doubles as Float64
+ * (rounded to float), enumerations are Int64 over the integers. */
+#include <stdbool.h>
+#include "me_frame.h"
+
+#define M ((Model *)instance)
+#define VR_INT 100
+#define VR_BOOL 200
+
+static fmi3Status compute_if_live(Model *m) {
+    if (m->mode == MODE_CONTINUOUS || m->mode == MODE_EVENT)
+        return model_compute(m) ? fmi3Error : fmi3OK;
+    return fmi3OK;
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String res, fmi3Boolean vis,
+                                          fmi3Boolean log, fmi3InstanceEnvironment env, fmi3LogMessageCallback cb) {
+    (void)name; (void)res; (void)vis; (void)log; (void)env;
+    if (strcmp(token, MODEL_GUID) != 0) return NULL;
+    Model *m = calloc(1, sizeof(Model));
+    if (!m) return NULL;
+    m->cb = (const void *)cb;
+    m->mode = MODE_INSTANTIATED;
+    model_start(m);
+    return m;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolDef, fmi3Float64 tol, fmi3Float64 t0,
+                                       fmi3Boolean stopDef, fmi3Float64 stop) {
+    (void)tolDef; (void)tol; (void)stopDef; (void)stop;
+    M->time = t0;
+    M->mode = MODE_INIT;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+    M->mode = MODE_EVENT;
+    return model_compute(M) ? fmi3Error : fmi3OK;
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { M->mode = MODE_EVENT; return fmi3OK; }
+fmi3Status fmi3Terminate(fmi3Instance instance) { M->mode = MODE_TERMINATED; return fmi3OK; }
+fmi3Status fmi3Reset(fmi3Instance instance) { M->mode = MODE_INSTANTIATED; model_start(M); return fmi3OK; }
+
+/* -- values ------------------------------------------------------------------------------------- */
+#define GET_REAL(NAME, T)                                                                              \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
+        if (nv != n || compute_if_live(M)) return fmi3Error;                                          \
+        for (size_t k = 0; k < n; k++) {                                                              \
+            if (vr[k] >= NR) return fmi3Error;                                                        \
+            v[k] = (T)M->r[vr[k]];                                                                    \
+        }                                                                                             \
+        return fmi3OK;                                                                                \
+    }
+GET_REAL(fmi3GetFloat64, fmi3Float64)
+GET_REAL(fmi3GetFloat32, fmi3Float32)
+
+#define SET_REAL(NAME, T)                                                                                    \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
+        if (nv != n) return fmi3Error;                                                                       \
+        for (size_t k = 0; k < n; k++) {                                                                     \
+            if (vr[k] >= NR) return fmi3Error;                                                               \
+            M->r[vr[k]] = (double)v[k];                                                                      \
+        }                                                                                                    \
+        return fmi3OK;                                                                                       \
+    }
+SET_REAL(fmi3SetFloat64, fmi3Float64)
+SET_REAL(fmi3SetFloat32, fmi3Float32)
+
+#define GET_INT(NAME, T)                                                                               \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
+        if (nv != n || compute_if_live(M)) return fmi3Error;                                          \
+        for (size_t k = 0; k < n; k++) {                                                              \
+            if (vr[k] < VR_INT || vr[k] >= VR_INT + NI) return fmi3Error;                             \
+            v[k] = (T)M->i[vr[k] - VR_INT];                                                           \
+        }                                                                                             \
+        return fmi3OK;                                                                                \
+    }
+GET_INT(fmi3GetInt32, fmi3Int32)
+GET_INT(fmi3GetInt64, fmi3Int64)
+
+/* Discrete inputs: not in continuous-time mode (FMI 3.0, section 3.2.1). */
+#define SET_INT(NAME, T)                                                                                     \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
+        if (nv != n || M->mode == MODE_CONTINUOUS) return fmi3Error;                                         \
+        for (size_t k = 0; k < n; k++) {                                                                     \
+            if (vr[k] < VR_INT || vr[k] >= VR_INT + NI) return fmi3Error;                                    \
+            M->i[vr[k] - VR_INT] = (int)v[k];                                                                \
+        }                                                                                                    \
+        return fmi3OK;                                                                                       \
+    }
+SET_INT(fmi3SetInt32, fmi3Int32)
+SET_INT(fmi3SetInt64, fmi3Int64)
+
+fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3Boolean v[], size_t nv) {
+    if (nv != n || compute_if_live(M)) return fmi3Error;
+    for (size_t k = 0; k < n; k++) {
+        if (vr[k] < VR_BOOL || vr[k] >= VR_BOOL + NB) return fmi3Error;
+        v[k] = M->b[vr[k] - VR_BOOL] != 0;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const fmi3Boolean v[],
+                          size_t nv) {
+    if (nv != n || M->mode == MODE_CONTINUOUS) return fmi3Error;
+    for (size_t k = 0; k < n; k++) {
+        if (vr[k] < VR_BOOL || vr[k] >= VR_BOOL + NB) return fmi3Error;
+        M->b[vr[k] - VR_BOOL] = v[k] ? 1 : 0;
+    }
+    return fmi3OK;
+}
+
+/* -- Model Exchange ----------------------------------------------------------------------------- */
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *need, fmi3Boolean *terminate,
+                                    fmi3Boolean *nominals, fmi3Boolean *values, fmi3Boolean *timeDefined,
+                                    fmi3Float64 *nextTime) {
+    Event e = {0, 0, 0};
+    if (model_compute(M)) return fmi3Error;
+    model_event(M, &e);
+    if (model_compute(M)) return fmi3Error;
+    *need = e.new_discrete_states_needed != 0;
+    *terminate = e.terminate != 0;
+    *nominals = false;
+    *values = e.states_changed != 0;
+    *timeDefined = M->next_time_defined != 0;
+    *nextTime = M->next_time;
+    return fmi3OK;
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { M->mode = MODE_CONTINUOUS; return fmi3OK; }
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSet, fmi3Boolean *enter,
+                                       fmi3Boolean *terminate) {
+    (void)instance; (void)noSet;
+    *enter = false;
+    *terminate = false;
+#ifdef MODEL_STEP_EVENT
+    *enter = MODEL_STEP_EVENT(M) != 0;
+#endif
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 t) { M->time = t; return fmi3OK; }
+
+/* As in the FMI 2 frame: nx = 0 is refused, a model without states must not be asked for them. */
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx) {
+    if (nx != NX || nx == 0) return fmi3Error;
+    for (size_t k = 0; k < nx; k++) M->r[STATE_VR[k]] = x[k];
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[], size_t nx) {
+    if (nx != NX || nx == 0 || model_compute(M)) return fmi3Error;
+    for (size_t k = 0; k < nx; k++) dx[k] = M->r[DER_VR[k]];
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 z[], size_t nz) {
+    if (nz != NZ || model_compute(M)) return fmi3Error;
+    if (nz) model_indicators(M, z);
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
+    if (nx != NX || nx == 0) return fmi3Error;
+    for (size_t k = 0; k < nx; k++) x[k] = M->r[STATE_VR[k]];
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 xn[], size_t nx) {
+    (void)instance;
+    for (size_t k = 0; k < nx; k++) xn[k] = 1.0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nz) { (void)instance; *nz = NZ; return fmi3OK; }
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nx) { (void)instance; *nx = NX; return fmi3OK; }
+
+/* -- not provided: every other function of fmi3Functions.h returns fmi3Error ---------------------- */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean on, size_t n, const fmi3String c[]) { return fmi3OK; }
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String a, fmi3String b, fmi3String c, fmi3Boolean d, fmi3Boolean e,
+                                         fmi3Boolean f, fmi3Boolean g, const fmi3ValueReference h[], size_t i,
+                                         fmi3InstanceEnvironment j, fmi3LogMessageCallback k,
+                                         fmi3IntermediateUpdateCallback l) { return NULL; }
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String a, fmi3String b, fmi3String c, fmi3Boolean d,
+                                               fmi3Boolean e, fmi3InstanceEnvironment f, fmi3LogMessageCallback g,
+                                               fmi3ClockUpdateCallback h, fmi3LockPreemptionCallback i,
+                                               fmi3UnlockPreemptionCallback j) { return NULL; }
+#define UNSUPPORTED_GET(NAME, T) \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { return fmi3Error; }
+#define UNSUPPORTED_SET(NAME, T) \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { return fmi3Error; }
+UNSUPPORTED_GET(fmi3GetInt8, fmi3Int8) UNSUPPORTED_GET(fmi3GetUInt8, fmi3UInt8)
+UNSUPPORTED_GET(fmi3GetInt16, fmi3Int16) UNSUPPORTED_GET(fmi3GetUInt16, fmi3UInt16)
+UNSUPPORTED_GET(fmi3GetUInt32, fmi3UInt32) UNSUPPORTED_GET(fmi3GetUInt64, fmi3UInt64)
+UNSUPPORTED_GET(fmi3GetString, fmi3String)
+UNSUPPORTED_SET(fmi3SetInt8, fmi3Int8) UNSUPPORTED_SET(fmi3SetUInt8, fmi3UInt8)
+UNSUPPORTED_SET(fmi3SetInt16, fmi3Int16) UNSUPPORTED_SET(fmi3SetUInt16, fmi3UInt16)
+UNSUPPORTED_SET(fmi3SetUInt32, fmi3UInt32) UNSUPPORTED_SET(fmi3SetUInt64, fmi3UInt64)
+UNSUPPORTED_SET(fmi3SetString, fmi3String)
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, size_t s[], fmi3Binary v[],
+                         size_t nv) { return fmi3Error; }
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const size_t s[],
+                         const fmi3Binary v[], size_t nv) { return fmi3Error; }
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3Clock v[]) { return fmi3Error; }
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const fmi3Clock v[]) { return fmi3Error; }
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr, size_t *n) { return fmi3Error; }
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference d, size_t a[], fmi3ValueReference b[],
+                                       size_t c[], fmi3DependencyKind k[], size_t n) { return fmi3Error; }
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *s) { return fmi3Error; }
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState s) { return fmi3Error; }
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *s) { return fmi3Error; }
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState s, size_t *n) { return fmi3Error; }
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState s, fmi3Byte b[], size_t n) { return fmi3Error; }
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte b[], size_t n, fmi3FMUState *s) { return fmi3Error; }
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference u[], size_t nu,
+                                        const fmi3ValueReference k[], size_t nk, const fmi3Float64 s[], size_t ns,
+                                        fmi3Float64 o[], size_t no) { return fmi3Error; }
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference u[], size_t nu,
+                                    const fmi3ValueReference k[], size_t nk, const fmi3Float64 s[], size_t ns,
+                                    fmi3Float64 o[], size_t no) { return fmi3Error; }
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) { return fmi3Error; }
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) { return fmi3Error; }
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3Float64 i[],
+                                  fmi3IntervalQualifier q[]) { return fmi3Error; }
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3UInt64 c[],
+                                   fmi3UInt64 r[], fmi3IntervalQualifier q[]) { return fmi3Error; }
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3Float64 s[]) { return fmi3Error; }
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3UInt64 c[],
+                                fmi3UInt64 r[]) { return fmi3Error; }
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                                  const fmi3Float64 i[]) { return fmi3Error; }
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                                   const fmi3UInt64 c[], const fmi3UInt64 r[]) { return fmi3Error; }
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                               const fmi3Float64 s[]) { return fmi3Error; }
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                                const fmi3UInt64 c[], const fmi3UInt64 r[]) { return fmi3Error; }
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) { return fmi3Error; }
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) { return fmi3Error; }
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                                    const fmi3Int32 o[], fmi3Float64 v[], size_t nv) { return fmi3Error; }
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h, fmi3Boolean ns, fmi3Boolean *e,
+                      fmi3Boolean *term, fmi3Boolean *early, fmi3Float64 *last) { return fmi3Error; }
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference c, fmi3Float64 t) { return fmi3Error; }
+#pragma GCC diagnostic pop
