@@ -15,8 +15,8 @@ SOURCES = Path(__file__).resolve().parent / "plant" / "pythonfmu_src"
 
 def _build(tool: str, script: str, out: Path) -> Path:
     pytest.importorskip(tool)
-    subprocess.run([sys.executable, "-m", tool, "build", "-f", str(SOURCES / script), "-d", str(out)],
-                   check=True, capture_output=True, text=True)
+    subprocess.run([sys.executable, "-m", tool, "build", "-f", str(SOURCES / script), "-d", str(out),
+                    str(SOURCES / "robot_kinematics.py")], check=True, capture_output=True, text=True)
     return out / script.replace(".py", ".fmu")
 
 

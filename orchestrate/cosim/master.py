@@ -38,7 +38,7 @@ from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
 from orchestrate.plant.errors import PlantTerminated
-from orchestrate.plant.events import step_with_events
+from orchestrate.plant.events import EVENT_TOLERANCE, crossed, step_with_events
 from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
@@ -232,9 +232,9 @@ def simulate(
         if loop == "native" and (blocker := plant.native_blocker()) is not None:
             loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
             meta["loop_note"] = blocker
-        if mode == "continuous" and plant.has_events:
-            raise SimulationConfigError("continuous mode does not handle FMU events (the FMU has event "
-                                        "indicators, discrete inputs or time events): use mode = sampled")
+        if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):
+            raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
+                                        "events, the controller's commands continuously): use mode = sampled")
         if loop == "native":
             run_native(plant, controller, lay, data, step, n_steps, done.rows_done)
         else:
@@ -317,8 +317,9 @@ def _record(plant_out: np.ndarray, controller, lay: _Layout, data: np.ndarray, i
 
 
 def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
-    if plant.has_events:
-        return _run_sampled_me_events(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0)
+    """Sampled mode on a Model Exchange plant. An FMU with events takes each step through
+    :func:`~orchestrate.plant.events.step_with_events` (the same RK4 or DOP853, cut at events);
+    without events the RK4 stages are inlined here (the hot path)."""
     x = plant.states()
     xc = np.array(controller.initial_state(), dtype=float)
     y = np.empty(lay.n_out)
@@ -326,39 +327,8 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     k1, k2, k3, k4 = (np.empty(plant.nx) for _ in range(4))
     xt = np.empty(plant.nx)
     f = plant.state_derivatives          # inputs are held over the step: written once per step
-    for i in range(n_steps + 1):
-        t = t0 + i * h
-        plant.outputs_at(t, x, u, out=y)
-        u = _record(y, controller, lay, data, i, t, xc)
-        done.row_done(i, t)
-        if i == n_steps:
-            return
-        meas = y[lay.meas_idx]
-        plant.set_inputs(u)
-        if integrator == "rk4":
-            f(t, x, k1)
-            np.multiply(k1, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k2)
-            np.multiply(k2, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k3)
-            np.multiply(k3, h, out=xt); xt += x; f(t + h, xt, k4)
-            k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= h / 6.0
-            x += k1
-        else:
-            x = _dop853_step(lambda tt, xx: f(tt, xx), t, x, h, rtol, atol)
-        if plant.needs_completed_step:
-            plant.completed_step(t + h, x)
-        xc = controller.advance(t, h, meas, xc)
-        if not math.isfinite(sum(x.tolist())):
-            raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
-
-
-def _run_sampled_me_events(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
-    """:func:`_run_sampled_me` for an FMU with events: each step through
-    :func:`~orchestrate.plant.events.step_with_events` (the same RK4 or DOP853, cut at events)."""
-    x = plant.states()
-    xc = np.array(controller.initial_state(), dtype=float)
-    y = np.empty(lay.n_out)
-    u = np.zeros(len(plant.input_roles))
-    substep = _substep(plant, integrator, rtol, atol)
+    events = getattr(plant, "has_events", False)
+    substep = _substep(plant, integrator, rtol, atol) if events else None
     for i in range(n_steps + 1):
         t = t0 + i * h
         plant.outputs_at(t, x, u, out=y)
@@ -368,9 +338,19 @@ def _run_sampled_me_events(plant, controller, lay, data, h, n_steps, integrator,
             return
         meas = y[lay.meas_idx]
         plant.set_inputs(u)              # a changed discrete input: event mode inside
-        if plant.states_reset:
-            x = plant.states()
-        x = step_with_events(plant, t, h, x, substep)
+        if events:
+            if plant.states_reset:
+                x = plant.states()
+            x = step_with_events(plant, t, h, x, substep)
+        elif integrator == "rk4":
+            f(t, x, k1)
+            np.multiply(k1, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k2)
+            np.multiply(k2, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k3)
+            np.multiply(k3, h, out=xt); xt += x; f(t + h, xt, k4)
+            k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= h / 6.0
+            x += k1
+        else:
+            x = _dop853_step(lambda tt, xx: f(tt, xx), t, x, h, rtol, atol)
         xc = controller.advance(t, h, meas, xc)
         if not math.isfinite(sum(x.tolist())):
             raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
@@ -495,19 +475,61 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         plant.outputs_at(t, s[:nx], u, out=y)
         _record(y, controller, lay, data, i, t, s[nx:])
 
-    record(0, t0, np.concatenate([x0, xc0]))
+    def indicators(t, s):
+        rhs(t, s)                            # the controller's inputs at (t, s) written first
+        return plant.event_indicators(t, s[:nx])
+
+    t, s, t_end = t0, np.concatenate([x0, xc0]), t0 + n_steps * h
+    record(0, t0, s)
     done.row_done(0, t0)
-    solver = DOP853(rhs, t0, np.concatenate([x0, xc0]), t0 + n_steps * h, rtol=rtol, atol=atol)
+    events = getattr(plant, "has_events", False)      # the solver restarts after every event
     i = 1
     while i <= n_steps:
-        msg = solver.step()
-        if solver.status == "failed":
-            raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
-        if not np.all(np.isfinite(solver.y)):
-            raise NonFiniteError(f"non-finite state at t = {solver.t:.6g} s")
-        dense = solver.dense_output()
-        while i <= n_steps and t0 + i * h <= solver.t * (1 + 1e-14):
-            t = t0 + i * h
-            record(i, t, solver.y if t == solver.t else dense(t))
-            done.row_done(i, t)
-            i += 1
+        bound = min(t_end, plant.next_event_time) if events else t_end
+        solver = DOP853(rhs, t, s, bound, rtol=rtol, atol=atol)
+        z0 = indicators(t, s) if events and plant.nz else None
+        while i <= n_steps:
+            msg = solver.step()
+            if solver.status == "failed":
+                raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
+            if not np.all(np.isfinite(solver.y)):
+                raise NonFiniteError(f"non-finite state at t = {solver.t:.6g} s")
+            dense = solver.dense_output()
+            t_stop, s_stop, event = solver.t, solver.y, False
+            if events:
+                t_stop, s_stop, event, z0 = _continuous_event(plant, solver, dense, z0, indicators, bound < t_end)
+            # rows at an event's time show the values after it (recorded from the restarted solver)
+            last = t_stop - 1e-12 * max(1.0, abs(t_stop)) if event else t_stop * (1 + 1e-14)
+            while i <= n_steps and (t0 + i * h < last if event else t0 + i * h <= last):
+                tt = t0 + i * h
+                record(i, tt, s_stop if tt == t_stop else dense(tt))
+                done.row_done(i, tt)
+                i += 1
+            if event:
+                t, s = t_stop, np.concatenate([plant.handle_event(t_stop, s_stop[:nx]), s_stop[nx:]])
+                break
+            if solver.status == "finished":
+                t, s = solver.t, solver.y
+                break
+
+
+def _continuous_event(plant, solver, dense, z0, indicators, time_event_at_bound: bool):
+    """After one DOP853 step of the continuous mode: ``(t, s, event, z)`` -- where the step ends (the
+    state event located by bisection on the dense output to EVENT_TOLERANCE, else the step's end),
+    whether the FMU must enter event mode there (state, time or step event) and the indicators."""
+    t_stop, s_stop = solver.t, solver.y
+    if plant.nz:
+        z1 = indicators(t_stop, s_stop)
+        if crossed(z0, z1):
+            lo, hi = solver.t_old, t_stop
+            while hi - lo > EVENT_TOLERANCE:
+                mid = 0.5 * (lo + hi)
+                if crossed(z0, indicators(mid, dense(mid))):
+                    hi = mid
+                else:
+                    lo = mid
+            return hi, dense(hi), True, z1
+        z0 = z1
+    if plant.needs_completed_step and plant.completed_step(t_stop, s_stop[:plant.nx]):
+        return t_stop, s_stop, True, z0
+    return t_stop, s_stop, time_event_at_bound and solver.status == "finished", z0

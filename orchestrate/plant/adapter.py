@@ -507,6 +507,11 @@ class Plant:
 
     # -- events (Model Exchange) ---------------------------------------------------------
     @property
+    def has_discrete_inputs(self) -> bool:
+        """Whether some input of a Model Exchange FMU is discrete (set in event mode only)."""
+        return self._has_discrete_inputs
+
+    @property
     def has_events(self) -> bool:
         """Whether a Model Exchange FMU can have events: event indicators, discrete inputs, a
         requested ``completedIntegratorStep`` or an announced time event (known after :meth:`initialize`)."""

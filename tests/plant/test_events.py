@@ -176,9 +176,29 @@ def test_event_fmus_stay_on_the_python_loop(c_fmus):
     assert plant.nz == 1 and plant.has_events
 
 
-def test_continuous_mode_refuses_an_fmu_with_events_in_one_line(c_fmus):
+@FMI
+def test_continuous_mode_handles_state_time_and_step_events(c_fmus, v):
+    """The continuous mode (DOP853 over the whole run, restarted at every event) on the ball and the
+    stair: the same analytic answers, to the solver's tolerance (rtol 1e-10) instead of RK4's exactness."""
     from orchestrate.cosim.open_loop import InputTable
 
-    plant = generic_plant(c_fmus["bouncing_ball"], ["h"])
-    with pytest.raises(ValueError, match="continuous mode does not handle FMU events"):
-        simulate(plant, InputTable((), {}, {}, {}), stop_time=1.0, step=0.1, mode="continuous")
+    res = simulate(generic_plant(c_fmus["bouncing_ball" + v], ["h", "bounces"]), InputTable((), {}, {}, {}),
+                   stop_time=3.0, step=1e-3, mode="continuous")
+    h, _, n = ball(res.time)
+    assert res.status == "completed" and np.max(np.abs(res["h"] - h)) < 1e-7
+    assert np.array_equal(res["bounces"], n)
+    res = simulate(generic_plant(c_fmus["stair" + v], ["s", "level", "latched"]), InputTable((), {}, {}, {}),
+                   stop_time=4.5, step=1e-2, mode="continuous")
+    t, level = res.time, np.floor(res.time + 1e-9)
+    assert np.array_equal(res["level"], level)
+    assert np.max(np.abs(res["s"] - 0.5 * (level * (level - 1) / 2 + level * (t - level)))) < 1e-9
+    assert np.all(res["latched"][t >= 3.0] == 1) and np.all(res["latched"][t < 2.5 - 1e-9] == 0)
+
+
+def test_continuous_mode_refuses_discrete_inputs_in_one_line(c_fmus):
+    from orchestrate.cosim.open_loop import InputTable
+
+    plant = generic_plant(c_fmus["discrete_io"], ["y"])
+    block = InputTable(plant.input_roles, {}, {}, {"k": 1.0, "n_in": 0.0, "on": 0.0})
+    with pytest.raises(ValueError, match="continuous mode cannot drive discrete inputs"):
+        simulate(plant, block, stop_time=1.0, step=0.1, mode="continuous")

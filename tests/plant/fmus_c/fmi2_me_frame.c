@@ -1,6 +1,5 @@
 /* The FMI 2.0 functions over a model file's definitions (see me_frame.h). Included at the end of
  * the model file (through me_frame.c), so the model's static functions and sizes are visible here. */
-#include "me_frame.h"
 
 #define M ((Model *)c)
 
@@ -44,65 +43,35 @@ fmi2Status fmi2Terminate(fmi2Component c) { M->mode = MODE_TERMINATED; return fm
 fmi2Status fmi2Reset(fmi2Component c) { M->mode = MODE_INSTANTIATED; model_start(M); return fmi2OK; }
 
 /* -- values ------------------------------------------------------------------------------------ */
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    if (M->mode == MODE_CONTINUOUS || M->mode == MODE_EVENT)
-        if (model_compute(M)) return fmi2Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NR) return fmi2Error;
-        v[k] = M->r[vr[k]];
+#define GET(NAME, T, ARR, N)                                                                       \
+    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, T v[]) {              \
+        if (frame_compute(M)) return fmi2Error;                                                    \
+        for (size_t k = 0; k < n; k++) {                                                           \
+            if (vr[k] >= (N)) return fmi2Error;                                                    \
+            v[k] = M->ARR[vr[k]];                                                                  \
+        }                                                                                          \
+        return fmi2OK;                                                                             \
     }
-    return fmi2OK;
-}
+GET(fmi2GetReal, fmi2Real, r, NR)
+GET(fmi2GetInteger, fmi2Integer, i, NI)
+GET(fmi2GetBoolean, fmi2Boolean, b, NB)
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
-    if (M->mode == MODE_CONTINUOUS || M->mode == MODE_EVENT)
-        if (model_compute(M)) return fmi2Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NI) return fmi2Error;
-        v[k] = M->i[vr[k]];
+/* Discrete (Integer, Boolean) inputs: not in continuous-time mode (FMI 2.0.4, section 3.2.3). */
+#define SET(NAME, T, ARR, N, DISCRETE)                                                             \
+    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, const T v[]) {        \
+        if ((DISCRETE) && M->mode == MODE_CONTINUOUS) return fmi2Error;                            \
+        for (size_t k = 0; k < n; k++) {                                                           \
+            if (vr[k] >= (N)) return fmi2Error;                                                    \
+            M->ARR[vr[k]] = v[k];                                                                  \
+        }                                                                                          \
+        return fmi2OK;                                                                             \
     }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
-    if (M->mode == MODE_CONTINUOUS || M->mode == MODE_EVENT)
-        if (model_compute(M)) return fmi2Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NB) return fmi2Error;
-        v[k] = M->b[vr[k]];
-    }
-    return fmi2OK;
-}
+SET(fmi2SetReal, fmi2Real, r, NR, 0)
+SET(fmi2SetInteger, fmi2Integer, i, NI, 1)
+SET(fmi2SetBoolean, fmi2Boolean, b, NB, 1)
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
     (void)c; (void)vr; (void)n; (void)v; return fmi2Error;
-}
-
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NR) return fmi2Error;
-        M->r[vr[k]] = v[k];
-    }
-    return fmi2OK;
-}
-
-/* Discrete (Integer, Boolean) inputs: not in continuous-time mode (FMI 2.0.4, section 3.2.3). */
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) {
-    if (M->mode == MODE_CONTINUOUS) return fmi2Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NI) return fmi2Error;
-        M->i[vr[k]] = v[k];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
-    if (M->mode == MODE_CONTINUOUS) return fmi2Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] >= NB) return fmi2Error;
-        M->b[vr[k]] = v[k] != fmi2False;
-    }
-    return fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) {
@@ -133,9 +102,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) { M->mode = MODE_EVENT; return fm
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     Event e = {0, 0, 0};
-    if (model_compute(M)) return fmi2Error;
-    model_event(M, &e);
-    if (model_compute(M)) return fmi2Error;
+    if (frame_update(M, &e)) return fmi2Error;
     info->newDiscreteStatesNeeded = e.new_discrete_states_needed ? fmi2True : fmi2False;
     info->terminateSimulation = e.terminate ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
@@ -149,41 +116,28 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { M->mode = MODE_CONTINU
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSet, fmi2Boolean *enter,
                                        fmi2Boolean *term) {
-    (void)c; (void)noSet;
-    *enter = fmi2False;
+    (void)noSet;
+    *enter = frame_step_event(M) ? fmi2True : fmi2False;
     *term = fmi2False;
-#ifdef MODEL_STEP_EVENT
-    *enter = MODEL_STEP_EVENT(M) ? fmi2True : fmi2False;
-#endif
     return fmi2OK;
 }
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { M->time = t; return fmi2OK; }
 
-/* Like some exporters, the state functions refuse nx = 0 ("Invalid argument nx = 0"): a model
- * without states must not be asked for them (the defect of issue 13). */
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    if (nx != NX || nx == 0) return fmi2Error;
-    for (size_t k = 0; k < nx; k++) M->r[STATE_VR[k]] = x[k];
-    return fmi2OK;
+    return frame_set_states(M, x, nx) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real dx[], size_t nx) {
-    if (nx != NX || nx == 0 || model_compute(M)) return fmi2Error;
-    for (size_t k = 0; k < nx; k++) dx[k] = M->r[DER_VR[k]];
-    return fmi2OK;
+    return frame_get_derivatives(M, dx, nx) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real z[], size_t nz) {
-    if (nz != NZ || model_compute(M)) return fmi2Error;
-    if (nz) model_indicators(M, z);
-    return fmi2OK;
+    return frame_get_indicators(M, z, nz) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    if (nx != NX || nx == 0) return fmi2Error;
-    for (size_t k = 0; k < nx; k++) x[k] = M->r[STATE_VR[k]];
-    return fmi2OK;
+    return frame_get_states(M, x, nx) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real xn[], size_t nx) {

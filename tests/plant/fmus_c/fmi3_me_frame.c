@@ -3,17 +3,10 @@
  * Integers 100 + k, Booleans 200 + k. Float32 variables read and write the same doubles as Float64
  * (rounded to float), enumerations are Int64 over the integers. */
 #include <stdbool.h>
-#include "me_frame.h"
 
 #define M ((Model *)instance)
 #define VR_INT 100
 #define VR_BOOL 200
-
-static fmi3Status compute_if_live(Model *m) {
-    if (m->mode == MODE_CONTINUOUS || m->mode == MODE_EVENT)
-        return model_compute(m) ? fmi3Error : fmi3OK;
-    return fmi3OK;
-}
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
@@ -49,82 +42,43 @@ fmi3Status fmi3Terminate(fmi3Instance instance) { M->mode = MODE_TERMINATED; ret
 fmi3Status fmi3Reset(fmi3Instance instance) { M->mode = MODE_INSTANTIATED; model_start(M); return fmi3OK; }
 
 /* -- values ------------------------------------------------------------------------------------- */
-#define GET_REAL(NAME, T)                                                                              \
+#define GET(NAME, T, ARR, LO, N)                                                                      \
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
-        if (nv != n || compute_if_live(M)) return fmi3Error;                                          \
+        if (nv != n || frame_compute(M)) return fmi3Error;                                            \
         for (size_t k = 0; k < n; k++) {                                                              \
-            if (vr[k] >= NR) return fmi3Error;                                                        \
-            v[k] = (T)M->r[vr[k]];                                                                    \
+            if ((fmi3ValueReference)(vr[k] - (LO)) >= (N)) return fmi3Error;  /* below LO wraps */     \
+            v[k] = (T)M->ARR[vr[k] - (LO)];                                                           \
         }                                                                                             \
         return fmi3OK;                                                                                \
     }
-GET_REAL(fmi3GetFloat64, fmi3Float64)
-GET_REAL(fmi3GetFloat32, fmi3Float32)
+GET(fmi3GetFloat64, fmi3Float64, r, 0, NR)
+GET(fmi3GetFloat32, fmi3Float32, r, 0, NR)
+GET(fmi3GetInt32, fmi3Int32, i, VR_INT, NI)
+GET(fmi3GetInt64, fmi3Int64, i, VR_INT, NI)
+GET(fmi3GetBoolean, fmi3Boolean, b, VR_BOOL, NB)
 
-#define SET_REAL(NAME, T)                                                                                    \
+/* Discrete (Int32, Int64, Boolean) inputs: not in continuous-time mode (FMI 3.0, section 3.2.1). */
+#define SET(NAME, T, ARR, LO, N, CAST, DISCRETE)                                                             \
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
-        if (nv != n) return fmi3Error;                                                                       \
+        if (nv != n || ((DISCRETE) && M->mode == MODE_CONTINUOUS)) return fmi3Error;                         \
         for (size_t k = 0; k < n; k++) {                                                                     \
-            if (vr[k] >= NR) return fmi3Error;                                                               \
-            M->r[vr[k]] = (double)v[k];                                                                      \
+            if ((fmi3ValueReference)(vr[k] - (LO)) >= (N)) return fmi3Error;                                 \
+            M->ARR[vr[k] - (LO)] = (CAST)v[k];                                                               \
         }                                                                                                    \
         return fmi3OK;                                                                                       \
     }
-SET_REAL(fmi3SetFloat64, fmi3Float64)
-SET_REAL(fmi3SetFloat32, fmi3Float32)
-
-#define GET_INT(NAME, T)                                                                               \
-    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
-        if (nv != n || compute_if_live(M)) return fmi3Error;                                          \
-        for (size_t k = 0; k < n; k++) {                                                              \
-            if (vr[k] < VR_INT || vr[k] >= VR_INT + NI) return fmi3Error;                             \
-            v[k] = (T)M->i[vr[k] - VR_INT];                                                           \
-        }                                                                                             \
-        return fmi3OK;                                                                                \
-    }
-GET_INT(fmi3GetInt32, fmi3Int32)
-GET_INT(fmi3GetInt64, fmi3Int64)
-
-/* Discrete inputs: not in continuous-time mode (FMI 3.0, section 3.2.1). */
-#define SET_INT(NAME, T)                                                                                     \
-    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
-        if (nv != n || M->mode == MODE_CONTINUOUS) return fmi3Error;                                         \
-        for (size_t k = 0; k < n; k++) {                                                                     \
-            if (vr[k] < VR_INT || vr[k] >= VR_INT + NI) return fmi3Error;                                    \
-            M->i[vr[k] - VR_INT] = (int)v[k];                                                                \
-        }                                                                                                    \
-        return fmi3OK;                                                                                       \
-    }
-SET_INT(fmi3SetInt32, fmi3Int32)
-SET_INT(fmi3SetInt64, fmi3Int64)
-
-fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3Boolean v[], size_t nv) {
-    if (nv != n || compute_if_live(M)) return fmi3Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] < VR_BOOL || vr[k] >= VR_BOOL + NB) return fmi3Error;
-        v[k] = M->b[vr[k] - VR_BOOL] != 0;
-    }
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const fmi3Boolean v[],
-                          size_t nv) {
-    if (nv != n || M->mode == MODE_CONTINUOUS) return fmi3Error;
-    for (size_t k = 0; k < n; k++) {
-        if (vr[k] < VR_BOOL || vr[k] >= VR_BOOL + NB) return fmi3Error;
-        M->b[vr[k] - VR_BOOL] = v[k] ? 1 : 0;
-    }
-    return fmi3OK;
-}
+SET(fmi3SetFloat64, fmi3Float64, r, 0, NR, double, 0)
+SET(fmi3SetFloat32, fmi3Float32, r, 0, NR, double, 0)
+SET(fmi3SetInt32, fmi3Int32, i, VR_INT, NI, int, 1)
+SET(fmi3SetInt64, fmi3Int64, i, VR_INT, NI, int, 1)
+SET(fmi3SetBoolean, fmi3Boolean, b, VR_BOOL, NB, int, 1)
 
 /* -- Model Exchange ----------------------------------------------------------------------------- */
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *need, fmi3Boolean *terminate,
                                     fmi3Boolean *nominals, fmi3Boolean *values, fmi3Boolean *timeDefined,
                                     fmi3Float64 *nextTime) {
     Event e = {0, 0, 0};
-    if (model_compute(M)) return fmi3Error;
-    model_event(M, &e);
-    if (model_compute(M)) return fmi3Error;
+    if (frame_update(M, &e)) return fmi3Error;
     *need = e.new_discrete_states_needed != 0;
     *terminate = e.terminate != 0;
     *nominals = false;
@@ -138,40 +92,28 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) { M->mode = MODE_C
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSet, fmi3Boolean *enter,
                                        fmi3Boolean *terminate) {
-    (void)instance; (void)noSet;
-    *enter = false;
+    (void)noSet;
+    *enter = frame_step_event(M) != 0;
     *terminate = false;
-#ifdef MODEL_STEP_EVENT
-    *enter = MODEL_STEP_EVENT(M) != 0;
-#endif
     return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 t) { M->time = t; return fmi3OK; }
 
-/* As in the FMI 2 frame: nx = 0 is refused, a model without states must not be asked for them. */
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx) {
-    if (nx != NX || nx == 0) return fmi3Error;
-    for (size_t k = 0; k < nx; k++) M->r[STATE_VR[k]] = x[k];
-    return fmi3OK;
+    return frame_set_states(M, x, nx) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[], size_t nx) {
-    if (nx != NX || nx == 0 || model_compute(M)) return fmi3Error;
-    for (size_t k = 0; k < nx; k++) dx[k] = M->r[DER_VR[k]];
-    return fmi3OK;
+    return frame_get_derivatives(M, dx, nx) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 z[], size_t nz) {
-    if (nz != NZ || model_compute(M)) return fmi3Error;
-    if (nz) model_indicators(M, z);
-    return fmi3OK;
+    return frame_get_indicators(M, z, nz) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
-    if (nx != NX || nx == 0) return fmi3Error;
-    for (size_t k = 0; k < nx; k++) x[k] = M->r[STATE_VR[k]];
-    return fmi3OK;
+    return frame_get_states(M, x, nx) ? fmi3Error : fmi3OK;
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 xn[], size_t nx) {

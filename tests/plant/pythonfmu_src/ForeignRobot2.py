@@ -5,13 +5,11 @@ Boolean output ``moving``. Built at test time (``pythonfmu build``)."""
 
 import math
 
+from robot_kinematics import advance
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
 DEG = math.pi / 180.0
 
-
-def _rates(s, v, w):
-    return (v * math.cos(s[2]), v * math.sin(s[2]), w)
 
 
 class ForeignRobot2(Fmi2Slave):
@@ -34,16 +32,7 @@ class ForeignRobot2(Fmi2Slave):
         self.register_variable(Boolean("moving", causality=Fmi2Causality.output, variability=Fmi2Variability.discrete))
 
     def do_step(self, current_time, step_size):
-        n = max(1, math.ceil(step_size / 1e-3 - 1e-9))
-        dt, v, w = step_size / n, self.lin, self.ang * DEG
-        s = self.s
-        for _ in range(n):
-            k1 = _rates(s, v, w)
-            k2 = _rates([s[i] + 0.5 * dt * k1[i] for i in range(3)], v, w)
-            k3 = _rates([s[i] + 0.5 * dt * k2[i] for i in range(3)], v, w)
-            k4 = _rates([s[i] + dt * k3[i] for i in range(3)], v, w)
-            s = [s[i] + dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(3)]
-        self.s = s
+        self.s = advance(self.s, self.lin, self.ang * DEG, step_size)
         self.steps += 1
-        self.moving = v != 0.0 or w != 0.0
+        self.moving = self.lin != 0.0 or self.ang != 0.0
         return True

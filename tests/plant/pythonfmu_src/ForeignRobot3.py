@@ -1,18 +1,16 @@
 """A kinematic robot as an FMI 3.0 Co-Simulation FMU written with pythonfmu3 (issue 13's example):
 inputs ``cmd.lin`` [m/s] and ``cmd.ang`` [deg/s], outputs ``pose.x_mm`` [mm], ``pose.y_mm`` [mm],
 ``pose.heading`` [deg]; unicycle kinematics (eqs. (1)-(4) of Dixon, Jiang & Dawson 2000) integrated
-inside ``do_step`` by RK4 on sub-steps of at most 1 ms. Built at test time (``pythonfmu3 build``)."""
+inside ``do_step`` by ``robot_kinematics.advance``. Built at test time (``pythonfmu3 build``)."""
 
 import math
 
+from robot_kinematics import advance
 from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Unit
 from pythonfmu3.default_experiment import DefaultExperiment
 
 DEG = math.pi / 180.0
 
-
-def _rates(s, v, w):
-    return (v * math.cos(s[2]), v * math.sin(s[2]), w)
 
 
 class ForeignRobot3(Fmi3Slave):
@@ -47,14 +45,5 @@ class ForeignRobot3(Fmi3Slave):
         return setter
 
     def do_step(self, current_time, step_size):
-        n = max(1, math.ceil(step_size / 1e-3 - 1e-9))
-        dt, v, w = step_size / n, self.lin, self.ang * DEG
-        s = self.s
-        for _ in range(n):
-            k1 = _rates(s, v, w)
-            k2 = _rates([s[i] + 0.5 * dt * k1[i] for i in range(3)], v, w)
-            k3 = _rates([s[i] + 0.5 * dt * k2[i] for i in range(3)], v, w)
-            k4 = _rates([s[i] + dt * k3[i] for i in range(3)], v, w)
-            s = [s[i] + dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(3)]
-        self.s = s
+        self.s = advance(self.s, self.lin, self.ang * DEG, step_size)
         return True
