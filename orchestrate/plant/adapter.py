@@ -123,6 +123,14 @@ class Plant:
         self._x_buf = np.zeros(self.nx)
         self._dx_buf = np.zeros(self.nx)
         self._z_buf = np.zeros(self.nz)
+        # The hot methods stay those of a Float64 FMU with states; the others are bound in their place
+        # (no per-call test on the common path).
+        if self._in_typed:
+            self.set_inputs = self._set_inputs_any_type
+        if self._out_io is not None:
+            self.outputs = self._outputs_any_type
+        if self.kind == "ME" and self.nx == 0:
+            self._load_time_and_states, self.state_derivatives = self._load_time, self._no_state_derivatives
         self._fmu = None
         self._unzip_dir = tempfile.mkdtemp(prefix="wmr-plant-")
         self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
@@ -385,9 +393,6 @@ class Plant:
         """Write role-ordered SI inputs (nothing to do for a plant without inputs, e.g. a closed loop)."""
         if not self._has_inputs:
             return
-        if self._in_typed:
-            self._set_inputs_typed(np.asarray(u, dtype=float) if self._in_si else np.divide(u, self._in_scale))
-            return
         if self._in_si:
             self._in_buf[:] = u
         else:
@@ -396,6 +401,10 @@ class Plant:
         if status := f(*args):
             if status > 1:
                 self._fail("SetFloat64/SetReal (inputs)", status)
+
+    def _set_inputs_any_type(self, u: np.ndarray) -> None:
+        """:meth:`set_inputs` of a plant with inputs that are not all continuous Float64 (bound in its place)."""
+        self._set_inputs_typed(np.asarray(u, dtype=float) if self._in_si else np.divide(u, self._in_scale))
 
     def _set_inputs_typed(self, values: np.ndarray) -> None:
         """Inputs of other types than Float64, or discrete: continuous ones written directly; discrete
@@ -419,13 +428,10 @@ class Plant:
 
     def outputs(self, out: np.ndarray | None = None) -> np.ndarray:
         """Read role-ordered SI outputs at the FMU's current point."""
-        if self._out_io is not None:
-            self._out_io.read(self._out_buf)
-        else:
-            f, args = self._raw_get_out
-            if status := f(*args):
-                if status > 1:
-                    self._fail("GetFloat64/GetReal (outputs)", status)
+        f, args = self._raw_get_out
+        if status := f(*args):
+            if status > 1:
+                self._fail("GetFloat64/GetReal (outputs)", status)
         if out is None:
             out = np.empty(len(self._out_vr))
         if self._out_si:
@@ -433,6 +439,12 @@ class Plant:
         else:
             np.multiply(self._out_buf, self._out_scale, out=out)
         return out
+
+    def _outputs_any_type(self, out: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`outputs` of a plant with outputs that are not all Float64 (bound in its place)."""
+        self._out_io.read(self._out_buf)
+        out = np.empty(len(self._out_vr)) if out is None else out
+        return np.multiply(self._out_buf, self._out_scale, out=out)
 
     # -- Model Exchange ---------------------------------------------------------------
     def states(self) -> np.ndarray:
@@ -450,13 +462,24 @@ class Plant:
                 if status > 1:
                     self._fail("SetTime", status)
             self._t_loaded = t
-        if not self.nx:
-            return
         self._x_buf[:] = x
         f, args = self._raw_set_x
         if status := f(*args):
             if status > 1:
                 self._fail("SetContinuousStates", status)
+
+    def _load_time(self, t: float, x: np.ndarray) -> None:
+        """:meth:`_load_time_and_states` of an FMU without states (bound in its place): the time only."""
+        if t != self._t_loaded:
+            if status := self._raw_time(self._comp, t):
+                if status > 1:
+                    self._fail("SetTime", status)
+            self._t_loaded = t
+
+    def _no_state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`state_derivatives` of an FMU without states (bound in its place): loads the time."""
+        self._load_time(t, x)
+        return self._dx_buf.copy() if out is None else out
 
     def _load(self, t: float, x: np.ndarray, u: np.ndarray) -> None:
         self._load_time_and_states(t, x)
@@ -470,8 +493,6 @@ class Plant:
     def state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls)."""
         self._load_time_and_states(t, x)
-        if not self.nx:
-            return self._dx_buf.copy() if out is None else out
         f, args = self._raw_get_dx
         if status := f(*args):
             if status > 1:
