@@ -11,6 +11,9 @@ of wheeled mobile robots: a Lyapunov approach", Automatica 36 (2000) 1741-1746.
     result = simulate(plant, controller, stop_time=30.0, step=0.01, initial_pose=(2.0, 1.0, 3.0))
     result.save("results/mine")
 
+    from orchestrate import simulate_fmu            # any FMU open loop (fmpy's arguments), e.g. a foreign plant
+    res = simulate_fmu("Other.fmu", stop_time=5.0, input={"cmd.v": ([0, 5], [0.5, 0.5])})
+
 The names below are the public API; each is imported from its sub-package on first use, so
 ``import orchestrate`` (and every ``wmr-cosim`` subcommand) pays only for what it touches.
 """
@@ -26,6 +29,7 @@ __version__ = "0.1.0"
 _API: dict[str, str] = {
     "simulate": "orchestrate.cosim.master",
     "SimulationError": "orchestrate.cosim.master",
+    "simulate_fmu": "orchestrate.cosim.open_loop",
     "open_plant": "orchestrate.plant.adapter",
     "Plant": "orchestrate.plant.adapter",
     "run_scenario": "orchestrate.scenario.run",

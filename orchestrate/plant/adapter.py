@@ -150,7 +150,7 @@ class Plant:
 
     def _resolve_interface(self, interface) -> PlantInterface:
         if isinstance(interface, PlantInterface):
-            return interface
+            return interface        # built in code: used as given (files and the guessed default are checked)
         if interface is None:
             beside = self.path.with_suffix(".toml")
             if beside.is_file():

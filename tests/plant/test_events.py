@@ -202,3 +202,14 @@ def test_continuous_mode_refuses_discrete_inputs_in_one_line(c_fmus):
     block = InputTable(plant.input_roles, {}, {}, {"k": 1.0, "n_in": 0.0, "on": 0.0})
     with pytest.raises(ValueError, match="continuous mode cannot drive discrete inputs"):
         simulate(plant, block, stop_time=1.0, step=0.1, mode="continuous")
+
+
+def test_an_fmu_without_inputs_gets_the_closed_loop_hint_only_if_it_has_a_pose(c_fmus):
+    """Issue 13: the '(a closed-loop model? --engine compiled ...)' hint was printed for any FMU
+    without inputs; the stair has none and no pose: it is pointed to `simulate` instead."""
+    from orchestrate.plant.adapter import PlantError, open_plant
+
+    with pytest.raises(PlantError) as err:
+        open_plant(c_fmus["stair"])
+    assert "has no input variables" in str(err.value) and "closed-loop" not in str(err.value)
+    assert "`wmr-cosim simulate` runs it open loop" in str(err.value)
