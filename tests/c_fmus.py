@@ -20,6 +20,7 @@ import pytest
 SOURCES = Path(__file__).resolve().parent / "plant" / "fmus_c"
 HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
 MODELS = ("bouncing_ball", "stair", "discrete_io")
+FMI2_ONLY = ("wall_robot",)
 
 
 def build_c_fmu(name: str, out_dir: Path, fmi: int = 2) -> Path:
@@ -47,4 +48,5 @@ def c_fmus(tmp_path_factory) -> dict[str, Path]:
     """``{"bouncing_ball": FMI 2 path, "bouncing_ball3": FMI 3 path, "stair": ..., ...}``, built once per session."""
     d = tmp_path_factory.mktemp("c_fmus")
     built = {name: build_c_fmu(name, d) for name in MODELS}
+    built |= {name: build_c_fmu(name, d) for name in FMI2_ONLY}
     return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS}

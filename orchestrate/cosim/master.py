@@ -123,6 +123,15 @@ def _layout(plant, controller) -> _Layout:
     )
 
 
+def _plant_note(plant) -> str | None:
+    """Why the plant itself (its events or variable types) keeps a run off the native loop, or None."""
+    blocker = getattr(plant, "native_blocker", None)
+    note = blocker() if blocker is not None else None
+    if note is None and plant.kind == "ME" and getattr(plant, "needs_completed_step", False):
+        note = "the FMU needs completedIntegratorStep, which may ask for step events (the native loop does not handle them)"
+    return note
+
+
 def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> str:
     """``"native"`` or ``"python"`` for the requested ``loop``; SimulationConfigError if native cannot run the pair."""
     if loop == "python":
@@ -205,7 +214,7 @@ def simulate(
     loop = "python" if start_time != 0 and loop == "auto" else loop
     if start_time != 0 and loop == "native":
         raise SimulationConfigError("loop 'native' is not available: the native loop starts at t = 0 only")
-    loop = _choose_loop(loop, plant, controller, integrator, mode)
+    requested, loop = loop, _choose_loop(loop, plant, controller, integrator, mode)
     n_steps = int(round(span / step))
     if abs(n_steps * step - span) > 1e-9 * span:
         raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step} after {start_time:g}")
@@ -214,6 +223,8 @@ def simulate(
                                "plant": str(plant.path), "plant_interface": plant.kind,
                                "fmi_version": plant.fmi_version, "integrator": integrator if plant.kind == "ME" else "doStep",
                                "loop": loop}
+    if requested == "auto" and loop == "python" and (note := _plant_note(plant)) is not None:
+        meta["loop_note"] = note             # the native loop was possible but for the plant
     meta.setdefault("controller", type(controller).__name__)
     if getattr(controller, "setpoint", None) is not None:
         meta.setdefault("setpoint", [float(v) for v in controller.setpoint])

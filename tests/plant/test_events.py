@@ -213,3 +213,32 @@ def test_an_fmu_without_inputs_gets_the_closed_loop_hint_only_if_it_has_a_pose(c
         open_plant(c_fmus["stair"])
     assert "has no input variables" in str(err.value) and "closed-loop" not in str(err.value)
     assert "`wmr-cosim simulate` runs it open loop" in str(err.value)
+
+
+def test_the_regulator_on_a_robot_with_state_events(c_fmus, built_fmus, monkeypatch):
+    """The Dixon regulator on a C kinematic robot whose event indicator x - wall counts the crossings
+    of a line (the motion is the unicycle's): the master locates and handles every crossing in the
+    closed loop and the run follows the project's Kinematic plant; the native loop, which does not
+    handle events, leaves such a plant to the Python loop ('auto', meta['loop_note']) or refuses it."""
+    from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
+    from orchestrate.controllers.dixon.gains import DixonGains
+    from orchestrate.plant.adapter import Plant, open_plant
+
+    gains, goal, start = DixonGains(k=1.0, alpha0=3.0, alpha1=0.4), (0.5, -0.3, 0.2), (-1.0, 0.7, 2.5)
+    events = []
+    orig = Plant.handle_event
+
+    def counting(self, t, x):
+        events.append(t)
+        return orig(self, t, x)
+    monkeypatch.setattr(Plant, "handle_event", counting)
+    kw = dict(stop_time=15.0, step=0.01, initial_pose=start)
+    res = simulate(open_plant(c_fmus["wall_robot"]), CompiledDixonRegulator(gains, goal), **kw)
+    assert res.meta["loop"] == "python" and res.meta["loop_note"] == "the FMU has events (the native loop does not handle them)"
+    crossings = int(np.sum(np.diff(np.sign(res["x"] + 0.5)) != 0))
+    assert crossings >= 1 and len(events) == crossings
+    ref = simulate(open_plant(built_fmus["Kinematic"]["ME2"]), CompiledDixonRegulator(gains, goal), loop="python", **kw)
+    for c in ("x", "y", "theta", "v", "omega"):
+        assert np.max(np.abs(res[c] - ref[c])) < 1e-6, c     # RK4 steps split at the crossings
+    with pytest.raises(ValueError, match="loop 'native' is not available: the FMU has events"):
+        simulate(open_plant(c_fmus["wall_robot"]), CompiledDixonRegulator(gains, goal), loop="native", **kw)
