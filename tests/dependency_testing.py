@@ -136,10 +136,10 @@ def check_cs_runtime(plant: Plant, rng, *, parameters: bool, trials: int = 3) ->
                 _record(seen, name, base, plant.get_values(names))
             plant.set_inputs(u)
             for name in params:
-                vr, value = plant.variable(name).valueReference, plant.get_values([name])[0]
-                plant._set_values([vr], [value * 1.3 + 0.11])
+                value = plant.get_values([name])[0]
+                plant.set_values([name], [value * 1.3 + 0.11])
                 _record(seen, name, base, plant.get_values(names))
-                plant._set_values([vr], [value])
+                plant.set_values([name], [value])
             assert np.array_equal(plant.get_values(names), base)  # everything restored
     finally:
         plant.close()

@@ -11,6 +11,16 @@ and names through a :class:`~orchestrate.plant.interface.PlantInterface`. Knows 
 controllers. Buffers are allocated once, so a step allocates nothing on the Python
 side beyond what ctypes needs.
 
+Foreign FMUs (issue 13): Model Exchange events -- the event iteration after initialization and
+at every event (:meth:`Plant.handle_event`), event indicators (:meth:`Plant.event_indicators`),
+``nextEventTime`` (:attr:`Plant.next_event_time`), step events (:meth:`Plant.completed_step`) --
+are driven by :func:`orchestrate.plant.events.step_with_events`; ``terminateSimulation`` raises
+:class:`~orchestrate.plant.errors.PlantTerminated`; FMUs without states never see the state
+functions; variables that are not Float64 go through :mod:`orchestrate.plant.typed_io`, discrete
+inputs of a Model Exchange FMU are written in event mode. An interface file, and the interface
+guessed from the project's names, are checked against the FMU
+(:func:`orchestrate.plant.interface.check_interface`).
+
 fmpy's ``freeInstance()`` also unloads the shared library, so every
 :meth:`Plant.initialize` creates a fresh fmpy object.
 """
@@ -223,7 +233,7 @@ class Plant:
             if not v3:
                 fmu.setupExperiment(startTime=start_time)
             for name, value in (start_values or {}).items():
-                self._set_values([name], [value])
+                self.set_values([name], [value])
             if v3:
                 fmu.enterInitializationMode(startTime=start_time)
             else:
@@ -257,8 +267,8 @@ class Plant:
             if not need:
                 break
         else:
-            raise PlantError(f"{self.path.name}: the event iteration at t = {t:.6g} s did not end after "
-                             f"{_MAX_EVENT_ITERATIONS} discrete-state updates")
+            raise PlantError(f"{self.path.name}: the event iteration did not end after "
+                             f"{_MAX_EVENT_ITERATIONS} discrete-state updates (t = {t:.6g} s)")
         self.next_event_time = float(next_time) if time_defined else math.inf
         return changed
 
@@ -342,8 +352,9 @@ class Plant:
         io.bind(self._fmu._functions, self._fmu.component)
         return io
 
-    def _set_values(self, names, values) -> None:
-        """Write FMU variables by name, each with its own type's FMI function (start values)."""
+    def set_values(self, names: list[str], values) -> None:
+        """Write FMU variables by name (FMU units; booleans 0/1), each with its own type's FMI function:
+        start values before initialization, parameters, inputs outside a run."""
         try:
             vals = np.array([float(v) for v in values])
         except (TypeError, ValueError):

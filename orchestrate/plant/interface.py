@@ -18,7 +18,9 @@ and units, can be used unchanged::
 All values exchanged with controllers are SI (m, rad, s, N·m, V, A); a role whose
 FMU variable is in another unit is converted by the factor in :data:`UNIT_SCALE` (the units
 table of :mod:`orchestrate.units`).
-Without an interface file the roles are the project's own variable names.
+Without an interface file the roles are the project's own variable names. Before a run the
+adapter checks the file against the FMU (:func:`check_interface`): causalities, units convertible
+to the roles' SI units, and a unit left out taken from the FMU's declaration.
 """
 
 from __future__ import annotations
