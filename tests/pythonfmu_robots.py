@@ -22,6 +22,8 @@ def _build(tool: str, script: str, out: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def pythonfmu_robots(tmp_path_factory) -> dict[str, Path]:
-    """``{"fmi3": ForeignRobot3.fmu (pythonfmu3), "fmi2": ForeignRobot2.fmu (pythonfmu)}``."""
+    """``{"fmi3": ForeignRobot3.fmu (pythonfmu3), "fmi2": ForeignRobot2.fmu (pythonfmu),
+    "stopper2": Stopper2.fmu (pythonfmu, terminates itself at 0.5 s)}``."""
     d = tmp_path_factory.mktemp("pythonfmu")
-    return {"fmi3": _build("pythonfmu3", "ForeignRobot3.py", d), "fmi2": _build("pythonfmu", "ForeignRobot2.py", d)}
+    return {"fmi3": _build("pythonfmu3", "ForeignRobot3.py", d), "fmi2": _build("pythonfmu", "ForeignRobot2.py", d),
+            "stopper2": _build("pythonfmu", "Stopper2.py", d)}

@@ -208,3 +208,12 @@ def test_clocks_string_inputs_and_arrays_are_refused_in_one_line(pythonfmu_robot
     rc = main(args)
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and message in err[0], err
+
+
+def test_an_fmi2_co_simulation_fmu_that_terminates_itself(pythonfmu_robots):
+    """fmi2DoStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) is true: the run ends
+    at the last successful time (fmi2LastSuccessfulTime), with the rows before it, not as a failure."""
+    res = simulate_fmu(pythonfmu_robots["stopper2"], stop_time=1.0, output_interval=0.1)
+    assert res.status == "terminated by the FMU at t = 0.4 s"
+    np.testing.assert_allclose(res.time, [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-12)
+    np.testing.assert_allclose(res["t"], res.time, atol=1e-12)
