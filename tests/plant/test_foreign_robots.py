@@ -217,3 +217,16 @@ def test_an_fmi2_co_simulation_fmu_that_terminates_itself(pythonfmu_robots):
     assert res.status == "terminated by the FMU at t = 0.4 s"
     np.testing.assert_allclose(res.time, [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-12)
     np.testing.assert_allclose(res["t"], res.time, atol=1e-12)
+
+
+def test_fmi3_integer_unsigned_and_boolean_variables_of_a_pythonfmu3_fmu(pythonfmu_robots):
+    """Int32 input (rounded from the table's floats: 1.6 -> 2, not truncated to 1), UInt64, Int64 and
+    Boolean outputs, each through its own fmi3Get/Set function; the gear doubles the speed after 1 s:
+    x = 0.5 + 2 * 0.5 m at 2 s."""
+    res = simulate_fmu(pythonfmu_robots["fmi3"], stop_time=2.0, output_interval=0.1,
+                       input={"cmd.lin": ([0, 2], [0.5, 0.5]), "gear": ([0, 1, 1, 2], [1, 1, 1.6, 1.6])})
+    np.testing.assert_allclose(res["pose.x_mm"][[10, 20]], [500.0, 1500.0], atol=1e-9)
+    assert res["steps"].tolist() == list(range(21))
+    assert res["elapsed_ms"].tolist() == [100 * k for k in range(21)]
+    assert res["moving"].tolist() == [0] + [1] * 20
+    assert res.meta["variable_types"]["gear"] == "Int32"

@@ -1,12 +1,13 @@
 """A kinematic robot as an FMI 3.0 Co-Simulation FMU written with pythonfmu3 (issue 13's example):
 inputs ``cmd.lin`` [m/s] and ``cmd.ang`` [deg/s], outputs ``pose.x_mm`` [mm], ``pose.y_mm`` [mm],
-``pose.heading`` [deg]; unicycle kinematics (eqs. (1)-(4) of Dixon, Jiang & Dawson 2000) integrated
+``pose.heading`` [deg]; other FMI 3 types: an Int32 input ``gear`` (the speed is ``gear * cmd.lin``),
+UInt64 ``steps`` (doStep calls), Int64 ``elapsed_ms`` and Boolean ``moving`` outputs; unicycle kinematics (eqs. (1)-(4) of Dixon, Jiang & Dawson 2000) integrated
 inside ``do_step`` by ``robot_kinematics.advance``. Built at test time (``pythonfmu3 build``)."""
 
 import math
 
 from robot_kinematics import advance
-from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Unit
+from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Slave, Fmi3Variability, Float64, Int32, Int64, UInt64, Unit
 from pythonfmu3.default_experiment import DefaultExperiment
 
 DEG = math.pi / 180.0
@@ -21,6 +22,7 @@ class ForeignRobot3(Fmi3Slave):
         self.lin, self.ang = 0.0, 0.0            # m/s, deg/s
         self.x0_mm, self.y0_mm, self.heading0 = 0.0, 0.0, 0.0
         self.s = [0.0, 0.0, 0.0]                 # SI state: m, m, rad
+        self.gear, self.steps, self.elapsed_ms, self.moving = 1, 0, 0, False
         self.register_units([Unit("m/s", m=1, s=-1), Unit("deg/s", rad=1, s=-1, factor=DEG),
                              Unit("mm", m=1, factor=0.001), Unit("deg", rad=1, factor=DEG)])
         io = Fmi3Causality.input
@@ -32,6 +34,12 @@ class ForeignRobot3(Fmi3Slave):
                                      ("pose.heading", 2, 1.0 / DEG, "deg")):
             self.register_variable(Float64(name, causality=Fmi3Causality.output, variability=Fmi3Variability.continuous,
                                            unit=unit, getter=(lambda k=k, c=scale: self.s[k] * c)))
+        self.register_variable(Int32("gear", causality=io, variability=Fmi3Variability.discrete, start=1))
+        self.register_variable(UInt64("steps", causality=Fmi3Causality.output, variability=Fmi3Variability.discrete))
+        self.register_variable(Int64("elapsed_ms", causality=Fmi3Causality.output,
+                                     variability=Fmi3Variability.discrete))
+        self.register_variable(Boolean("moving", causality=Fmi3Causality.output,
+                                       variability=Fmi3Variability.discrete))
         for name, attr in (("start.x_mm", "x0_mm"), ("start.y_mm", "y0_mm"), ("start.heading", "heading0")):
             self.register_variable(Float64(name, causality=Fmi3Causality.parameter, variability=Fmi3Variability.fixed,
                                            start=0.0, unit="mm" if "mm" in name else "deg",
@@ -45,5 +53,9 @@ class ForeignRobot3(Fmi3Slave):
         return setter
 
     def do_step(self, current_time, step_size):
-        self.s = advance(self.s, self.lin, self.ang * DEG, step_size)
+        v = self.gear * self.lin
+        self.s = advance(self.s, v, self.ang * DEG, step_size)
+        self.steps += 1
+        self.elapsed_ms = round(1000 * (current_time + step_size))
+        self.moving = v != 0.0 or self.ang != 0.0
         return True
