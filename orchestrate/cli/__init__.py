@@ -2,7 +2,7 @@
 
     wmr-cosim build [--force] [--model NAME] [--out DIR]             orchestrate.cli.build
     wmr-cosim run [SCENARIO.toml] [options]                           orchestrate.cli.run
-    wmr-cosim inspect FMU [--interface TOML] [--json]                 orchestrate.cli.inspect
+    wmr-cosim inspect FMU [--interface TOML] [--json] [--write-interface PATH]   orchestrate.cli.inspect
     wmr-cosim simulate FMU [fmpy's flags]                             orchestrate.cli.simulate
     wmr-cosim compare RESULT REFERENCE [...]                          orchestrate.cli.compare
     wmr-cosim compare --toolchain [SCENARIO.toml] [...]               orchestrate.cli.compare_toolchain
