@@ -156,6 +156,15 @@ def _pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
     if len(pose) != 3 or not all(math.isfinite(float(p)) for p in pose):
         raise SimulationConfigError(f"initial pose must be three finite numbers x y theta, got {list(pose)}")
     maps = {m.role: m for m in plant.interface.outputs}
+    variable = getattr(plant, "variable", None)
+    for r in POSE_ROLES:
+        var = variable(maps[r].name) if variable is not None else None
+        # FMI 2.0.4 / 3.0: an output without 'initial' is calculated; a calculated variable cannot be set
+        initial = getattr(var, "initial", None) or ("calculated" if getattr(var, "causality", None) == "output" else None)
+        if initial == "calculated":
+            raise SimulationConfigError(f"{plant.path.name}: the initial pose cannot be set: variable '{var.name}' "
+                                        f"(role {r}) is calculated by the FMU (initial=\"calculated\"); set the "
+                                        f"FMU's own start-pose parameters through start values instead")
     return {maps[r].name: float(p) / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
 
 

@@ -230,3 +230,15 @@ def test_fmi3_integer_unsigned_and_boolean_variables_of_a_pythonfmu3_fmu(pythonf
     assert res["elapsed_ms"].tolist() == [100 * k for k in range(21)]
     assert res["moving"].tolist() == [0] + [1] * 20
     assert res.meta["variable_types"]["gear"] == "Int32"
+
+
+def test_an_initial_pose_on_calculated_outputs_is_refused_in_one_line(pythonfmu_robots, tmp_path, capsys):
+    """The robot's pose outputs are calculated (its start pose is a parameter): `run` cannot set
+    them as start values and says so, instead of the FMU's fatal error inside initialization."""
+    iface = tmp_path / "robot.toml"
+    iface.write_text(NAMES_ONLY)
+    rc = main(["run", "--plant", str(pythonfmu_robots["fmi3"]), "--interface", str(iface), "--out",
+               str(tmp_path / "out"), "--quiet", "--stop-time", "0.1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert "the initial pose cannot be set: variable 'pose.x_mm' (role x) is calculated by the FMU" in err[0]
