@@ -38,8 +38,8 @@ not depend on its stop time (the result then holds only the last row).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any, Callable, Protocol, Sequence
+from dataclasses import asdict, dataclass, is_dataclass
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
@@ -48,7 +48,8 @@ from orchestrate.controllers.block import describe
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
-
+from orchestrate.plant.errors import PlantTerminated
+from orchestrate.plant.events import EVENT_TOLERANCE, crossed, step_with_events
 from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "SimulationInterrupted",
@@ -130,9 +131,9 @@ def failure_message(exc: BaseException, gains: Any, step: float, t: float) -> st
     ----------
     exc : BaseException
         What ended the run.
-    gains : dataclass instance or None
-        The controller's gains (e.g. :class:`~orchestrate.controllers.dixon.gains.DixonGains`);
-        its numeric fields are named in the message.
+    gains : dataclass instance, mapping or None
+        The controller's gains (e.g. :class:`~orchestrate.controllers.dixon.gains.DixonGains`, or the
+        ``gains`` a block's ``describe()`` reports); its numeric entries are named in the message.
     step : float
         The communication step h [s].
     t : float
@@ -149,8 +150,8 @@ def failure_message(exc: BaseException, gains: Any, step: float, t: float) -> st
     step_failed = isinstance(exc, FMICallException) and "dostep" in msg.lower()
     if not (math_error or step_failed):
         return msg
-    if gains is not None and hasattr(gains, "__dataclass_fields__"):
-        values = {k: getattr(gains, k) for k in gains.__dataclass_fields__}
+    values = asdict(gains) if is_dataclass(gains) else dict(gains) if isinstance(gains, Mapping) else None
+    if values:
         named = "gains (" + ", ".join(f"{k}={v:.3g}" for k, v in values.items()
                                       if isinstance(v, (int, float)) and not isinstance(v, bool)) + ")"
     else:
@@ -172,6 +173,8 @@ class _Layout:
 
 def _index(idx: list[int]) -> np.ndarray | slice:
     """A slice (a view, no copy) when the indices are consecutive, else an index array."""
+    if not idx:
+        return slice(0, 0)
     if idx == list(range(idx[0], idx[0] + len(idx))):
         return slice(idx[0], idx[0] + len(idx))
     return np.array(idx)
@@ -197,10 +200,21 @@ def _layout(plant, controller) -> _Layout:
     )
 
 
+def _plant_note(plant) -> str | None:
+    """Why the plant itself (its events or variable types) keeps a run off the native loop, or None."""
+    blocker = getattr(plant, "native_blocker", None)
+    note = blocker() if blocker is not None else None
+    if note is None and plant.kind == "ME" and getattr(plant, "needs_completed_step", False):
+        note = "the FMU needs completedIntegratorStep, which may ask for step events (the native loop does not handle them)"
+    return note
+
+
 def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> str:
     """``"native"`` or ``"python"`` for the requested ``loop``; SimulationConfigError if native cannot run the pair."""
     if loop == "python":
         return loop
+    if loop == "auto" and plant.kind == "ME" and getattr(plant, "needs_completed_step", False):
+        return "python"         # completedIntegratorStep may ask for a step event, which the C loop cannot serve
     reason = native_support(plant, controller, integrator, mode)
     if reason is None:
         try:
@@ -219,6 +233,15 @@ def _pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
     if len(pose) != 3 or not all(math.isfinite(float(p)) for p in pose):
         raise SimulationConfigError(f"initial pose must be three finite numbers x y theta, got {list(pose)}")
     maps = {m.role: m for m in plant.interface.outputs}
+    variable = getattr(plant, "variable", None)
+    for r in POSE_ROLES:
+        var = variable(maps[r].name) if variable is not None else None
+        # FMI 2.0.4 / 3.0: an output without 'initial' is calculated; a calculated variable cannot be set
+        initial = getattr(var, "initial", None) or ("calculated" if getattr(var, "causality", None) == "output" else None)
+        if initial == "calculated":
+            raise SimulationConfigError(f"{plant.path.name}: the initial pose cannot be set: variable '{var.name}' "
+                                        f"(role {r}) is calculated by the FMU (initial=\"calculated\"); set the "
+                                        f"FMU's own start-pose parameters through start values instead")
     return {maps[r].name: float(p) / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
 
 
@@ -239,14 +262,15 @@ def simulate(
     loop: str = "auto",
     sink: RecordSink | None = None,
     keep: bool = True,
+    start_time: float = 0.0,
 ) -> SimulationResult:
-    """Run ``controller`` in closed loop with ``plant`` from 0 to ``stop_time`` (s).
+    """Run ``controller`` in closed loop with ``plant`` from ``start_time`` (default 0) to ``stop_time`` (s).
 
     Parameters
     ----------
     plant : :class:`orchestrate.plant.adapter.Plant` (or an object with the same methods).
     controller : a :class:`ControllerBlock`, e.g. ``DixonRegulator``.
-    stop_time, step : run length and communication step ``h`` (s).
+    stop_time, step : end time and communication step ``h`` (s).
     mode : ``"sampled"`` or ``"continuous"`` (Model Exchange only); see the module docstring.
     initial_pose : ``(x, y, theta)`` in m, m, rad, set as start values of the pose variables.
     start_values : further start values by FMU variable name (parameters, states).
@@ -256,6 +280,7 @@ def simulate(
     loop : ``"python"``, ``"native"`` (the same loop in C, :mod:`orchestrate.cosim.native_loop`: a
         ``CompiledDixonRegulator`` in sampled mode with ``rk4`` or a Co-Simulation plant; the record
         is bit-identical) or ``"auto"`` (native when it can run the pair, else Python).
+    start_time : time [s] of the first row (the native loop starts at 0 only).
     sink : a :class:`RecordSink` that receives the rows in chunks of ``sink.chunk_rows`` while the run goes
         (``sink.start`` first, with the column names and meta); its exceptions end the run as failures.
     keep : keep the whole record in the result (default). ``False`` (needs a ``sink``): a buffer of one
@@ -268,9 +293,13 @@ def simulate(
     """
     if mode not in MODES:
         raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-    if not (math.isfinite(stop_time) and stop_time > 0):
-        raise SimulationConfigError(f"stop time must be a positive number of seconds, got {stop_time}")
-    if not (math.isfinite(step) and 0 < step <= stop_time):
+    if not math.isfinite(start_time):
+        raise SimulationConfigError(f"start time must be a finite number of seconds, got {start_time}")
+    if not (math.isfinite(stop_time) and stop_time > start_time):
+        raise SimulationConfigError(f"stop time must be a number of seconds after the start time {start_time:g}, "
+                                    f"got {stop_time}")
+    span = stop_time - start_time
+    if not (math.isfinite(step) and 0 < step <= span):
         raise SimulationConfigError(f"step must be in (0, stop time], got {step}")
     if mode == "continuous" and plant.kind != "ME":
         raise SimulationConfigError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
@@ -279,10 +308,13 @@ def simulate(
     if loop not in LOOPS:
         raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     lay = _layout(plant, controller)
-    loop = _choose_loop(loop, plant, controller, integrator, mode)
-    n_steps = int(round(stop_time / step))
-    if abs(n_steps * step - stop_time) > 1e-9 * stop_time:
-        raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step}")
+    loop = "python" if start_time != 0 and loop == "auto" else loop
+    if start_time != 0 and loop == "native":
+        raise SimulationConfigError("loop 'native' is not available: the native loop starts at t = 0 only")
+    requested, loop = loop, _choose_loop(loop, plant, controller, integrator, mode)
+    n_steps = int(round(span / step))
+    if abs(n_steps * step - span) > 1e-9 * span:
+        raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step} after {start_time:g}")
     if not keep and sink is None:
         raise SimulationConfigError("keep=False needs a sink to receive the rows")
     cap = n_steps + 1 if keep else min(n_steps + 1, sink.chunk_rows)
@@ -291,6 +323,8 @@ def simulate(
                                "plant": str(plant.path), "plant_interface": plant.kind,
                                "fmi_version": plant.fmi_version, "integrator": integrator if plant.kind == "ME" else "doStep",
                                "loop": loop}
+    if requested == "auto" and loop == "python" and (note := _plant_note(plant)) is not None:
+        meta["loop_note"] = note             # the native loop was possible but for the plant
     for key, value in describe(controller).items():     # name, setpoint, gains: the block's own account
         meta.setdefault(key, value)
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
@@ -306,19 +340,31 @@ def simulate(
         return SimulationResult(lay.names, last.copy(), meta, status)
 
     try:
-        plant.initialize(sv)
+        plant.initialize(sv, start_time=start_time)
+        if loop == "native" and (blocker := plant.native_blocker()) is not None:
+            loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
+            meta["loop_note"] = blocker
+        if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):
+            raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
+                                        "events, the controller's commands continuously): use mode = sampled")
         if loop == "native":
             run_native(plant, controller, lay, data, step, n_steps, done.rows_done)
         else:
-            runner = _run_continuous if mode == "continuous" else (_run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
-            runner(plant, controller, lay, data, step, n_steps, integrator, rtol, atol, done)
+            runner = _run_continuous if mode == "continuous" else (
+                _run_open_loop if not controller.measured_roles else
+                _run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
+            runner(plant, controller, lay, data, step, n_steps, integrator, rtol, atol, done, start_time)
+    except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
+        return finish(f"terminated by the FMU at t = {exc.time:.6g} s")
+    except SimulationConfigError:
+        raise
     except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP as orchestrate.errors.SignalReceived
         t = data[(done.n - 1) % cap, 0] if done.n else 0.0
         word = getattr(exc, "word", "interrupted")
         raise SimulationInterrupted(f"{word} at t = {t:.6g} s; {done.n} rows kept",
                                     finish(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum)) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
-        msg = failure_message(exc, getattr(controller, "gains", None), step, data[done.n - 1, 0] if done.n else 0.0)
+        msg = failure_message(exc, meta.get("gains"), step, data[(done.n - 1) % cap, 0] if done.n else 0.0)
         raise SimulationError(msg, finish(f"failed: {msg}")) from exc
     finally:
         done.close()
@@ -404,7 +450,10 @@ def _record(plant_out: np.ndarray, controller, lay: _Layout, data: np.ndarray, i
     return sig[lay.cmd_perm]                     # the commands are the first signals
 
 
-def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done):
+def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+    """Sampled mode on a Model Exchange plant. An FMU with events takes each step through
+    :func:`~orchestrate.plant.events.step_with_events` (the same RK4 or DOP853, cut at events);
+    without events the RK4 stages are inlined here (the hot path)."""
     x = plant.states()
     xc = np.array(controller.initial_state(), dtype=float)
     y = np.empty(lay.n_out)
@@ -412,16 +461,22 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     k1, k2, k3, k4 = (np.empty(plant.nx) for _ in range(4))
     xt = np.empty(plant.nx)
     f = plant.state_derivatives          # inputs are held over the step: written once per step
+    events = getattr(plant, "has_events", False)
+    substep = _substep(plant, integrator, rtol, atol) if events else None
     for i in range(n_steps + 1):
-        t = i * h
+        t = t0 + i * h
         plant.outputs_at(t, x, u, out=y)
         u = _record(y, controller, lay, data, i, t, xc)
         done.row_done(i, t)
         if i == n_steps:
             return
         meas = y[lay.meas_idx]
-        plant.set_inputs(u)
-        if integrator == "rk4":
+        plant.set_inputs(u)              # a changed discrete input: event mode inside
+        if events:
+            if plant.states_reset:
+                x = plant.states()
+            x = step_with_events(plant, t, h, x, substep)
+        elif integrator == "rk4":
             f(t, x, k1)
             np.multiply(k1, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k2)
             np.multiply(k2, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k3)
@@ -430,11 +485,68 @@ def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, 
             x += k1
         else:
             x = _dop853_step(lambda tt, xx: f(tt, xx), t, x, h, rtol, atol)
-        if plant.needs_completed_step:
-            plant.completed_step(t + h, x)
         xc = controller.advance(t, h, meas, xc)
         if not math.isfinite(sum(x.tolist())):
             raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
+
+
+def _substep(plant, integrator: str, rtol: float, atol: float):
+    """``substep(t, x, dt) -> x(t + dt)`` of a Model Exchange plant with its inputs held: one RK4 step
+    (the arithmetic of :func:`_run_sampled_me`) or a DOP853 solve."""
+    f = plant.state_derivatives
+    stages = tuple(np.empty(plant.nx) for _ in range(5))
+
+    def rk4(t, x, dt):
+        k1, k2, k3, k4, xt = stages
+        f(t, x, k1)
+        np.multiply(k1, 0.5 * dt, out=xt); xt += x; f(t + 0.5 * dt, xt, k2)
+        np.multiply(k2, 0.5 * dt, out=xt); xt += x; f(t + 0.5 * dt, xt, k3)
+        np.multiply(k3, dt, out=xt); xt += x; f(t + dt, xt, k4)
+        k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= dt / 6.0
+        return x + k1
+
+    def dop853(t, x, dt):
+        return _dop853_step(lambda tt, xx: f(tt, xx), t, x, dt, rtol, atol) if plant.nx else x
+
+    return rk4 if integrator == "rk4" else dop853
+
+
+def _run_open_loop(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+    """A block that measures nothing (inputs from a table, :mod:`orchestrate.cosim.open_loop`): the
+    inputs of row ``i`` are written before its outputs are read, so each row shows the outputs under
+    that row's inputs (fmpy's convention after an input change). Model Exchange through
+    :func:`~orchestrate.plant.events.step_with_events`, Co-Simulation with ``doStep``."""
+    me = plant.kind == "ME"
+    x = plant.states() if me else None
+    substep = _substep(plant, integrator, rtol, atol) if me else None
+    xc = np.array(controller.initial_state(), dtype=float)
+    none = np.zeros(0)
+    out_sl, sig_sl = slice(1, 1 + lay.n_out), slice(1 + lay.n_out, None)
+    for i in range(n_steps + 1):
+        t = t0 + i * h
+        row = data[i % len(data)]
+        row[0] = t
+        sig = row[sig_sl]
+        controller.signals(t, none, xc, out=sig)
+        u = sig[lay.cmd_perm]
+        plant.set_inputs(u)
+        if me:
+            if plant.states_reset:
+                x = plant.states()
+            plant.outputs_at(t, x, u, out=row[out_sl])
+        else:
+            plant.outputs(out=row[out_sl])
+        if not math.isfinite(sum(row.tolist())):
+            _check_row(row, lay.names, t)
+        done.row_done(i, t)
+        if i == n_steps:
+            return
+        if me:
+            x = step_with_events(plant, t, h, x, substep)
+            if not math.isfinite(sum(x.tolist())):
+                raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
+        else:
+            plant.do_step(t, h, u)
 
 
 def _dop853_step(fun, t, x, h, rtol, atol):
@@ -453,7 +565,7 @@ def _dop853_step(fun, t, x, h, rtol, atol):
     return solver.y
 
 
-def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done):
+def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
     # The loop body of _record, inlined with names bound once: on a Co-Simulation FMU a step
     # of the plant costs only 3-4 us, so every Python operation here shows in the overhead.
     xc = np.array(controller.initial_state(), dtype=float)
@@ -463,7 +575,7 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     signals, advance = controller.signals, controller.advance
     isfinite, row_done, cap = math.isfinite, done.row_done, len(data)
     for i in range(n_steps + 1):
-        t = i * h
+        t = t0 + i * h
         row = data[i % cap]
         y = row[out_sl]
         outputs(out=y)                  # plant outputs straight into the record
@@ -480,7 +592,7 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         xc = advance(t, h, meas, xc)
 
 
-def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done):
+def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
     nx = plant.nx
     x0 = plant.states()
     xc0 = np.array(controller.initial_state(), dtype=float)
@@ -504,26 +616,68 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         plant.outputs_at(t, s[:nx], u, out=y)
         _record(y, controller, lay, data, i, t, s[nx:])
 
-    record(0, 0.0, np.concatenate([x0, xc0]))
-    done.row_done(0, 0.0)
-    from scipy.integrate import DOP853
+    def indicators(t, s):
+        rhs(t, s)                            # the controller's inputs at (t, s) written first
+        return plant.event_indicators(t, s[:nx])
 
-    solver = DOP853(rhs, 0.0, np.concatenate([x0, xc0]), n_steps * h, rtol=rtol, atol=atol)
+    t, s, t_end = t0, np.concatenate([x0, xc0]), t0 + n_steps * h
+    record(0, t0, s)
+    done.row_done(0, t0)
+    events = getattr(plant, "has_events", False)      # the solver restarts after every event
+    from scipy.integrate import DOP853   # scipy.integrate costs ~0.3 s to import: only runs that use it pay
+
     i = 1
     taken = 0                                   # solver steps since the last communication point
     while i <= n_steps:
-        if taken == MAX_SOLVER_STEPS:
-            raise _no_progress(solver, i * h)
-        msg = solver.step()
-        taken += 1
-        if solver.status == "failed":
-            raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
-        if not np.all(np.isfinite(solver.y)):
-            raise NonFiniteError(f"non-finite state at t = {solver.t:.6g} s")
-        dense = solver.dense_output()
-        while i <= n_steps and i * h <= solver.t * (1 + 1e-14):
-            t = i * h
-            record(i, t, solver.y if t == solver.t else dense(t))
-            done.row_done(i, t)
-            i += 1
-            taken = 0
+        bound = min(t_end, plant.next_event_time) if events else t_end
+        solver = DOP853(rhs, t, s, bound, rtol=rtol, atol=atol)
+        z0 = indicators(t, s) if events and plant.nz else None
+        while i <= n_steps:
+            if taken == MAX_SOLVER_STEPS:
+                raise _no_progress(solver, t0 + i * h)
+            msg = solver.step()
+            taken += 1
+            if solver.status == "failed":
+                raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {msg}")
+            if not np.all(np.isfinite(solver.y)):
+                raise NonFiniteError(f"non-finite state at t = {solver.t:.6g} s")
+            dense = solver.dense_output()
+            t_stop, s_stop, event = solver.t, solver.y, False
+            if events:
+                t_stop, s_stop, event, z0 = _continuous_event(plant, solver, dense, z0, indicators, bound < t_end)
+            # rows at an event's time show the values after it (recorded from the restarted solver)
+            last = t_stop - 1e-12 * max(1.0, abs(t_stop)) if event else t_stop * (1 + 1e-14)
+            while i <= n_steps and (t0 + i * h < last if event else t0 + i * h <= last):
+                tt = t0 + i * h
+                record(i, tt, s_stop if tt == t_stop else dense(tt))
+                done.row_done(i, tt)
+                i += 1
+                taken = 0
+            if event:
+                t, s = t_stop, np.concatenate([plant.handle_event(t_stop, s_stop[:nx]), s_stop[nx:]])
+                break
+            if solver.status == "finished":
+                t, s = solver.t, solver.y
+                break
+
+
+def _continuous_event(plant, solver, dense, z0, indicators, time_event_at_bound: bool):
+    """After one DOP853 step of the continuous mode: ``(t, s, event, z)`` -- where the step ends (the
+    state event located by bisection on the dense output to EVENT_TOLERANCE, else the step's end),
+    whether the FMU must enter event mode there (state, time or step event) and the indicators."""
+    t_stop, s_stop = solver.t, solver.y
+    if plant.nz:
+        z1 = indicators(t_stop, s_stop)
+        if crossed(z0, z1):
+            lo, hi = solver.t_old, t_stop
+            while hi - lo > EVENT_TOLERANCE:
+                mid = 0.5 * (lo + hi)
+                if crossed(z0, indicators(mid, dense(mid))):
+                    hi = mid
+                else:
+                    lo = mid
+            return hi, dense(hi), True, z1
+        z0 = z1
+    if plant.needs_completed_step and plant.completed_step(t_stop, s_stop[:plant.nx]):
+        return t_stop, s_stop, True, z0
+    return t_stop, s_stop, time_event_at_bound and solver.status == "finished", z0
