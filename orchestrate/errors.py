@@ -46,6 +46,7 @@ __all__ = [
     "HANDLED_SIGNALS",
     "signal_exit_code",
     "signals_as_interrupts",
+    "signals_blocked",
     "UsageError",
     "ParameterTypeError",
     "FileAccessError",
@@ -101,8 +102,39 @@ def signal_exit_code(exc: BaseException) -> int:
     return 128 + int(getattr(exc, "signum", signal.SIGINT))
 
 
+_deferring = 0                   # depth of signals_blocked() blocks in progress
+_pending: list[int] = []         # a signal that arrived inside one, raised when the outermost ends
+
+
 def _raise_signal(signum, frame) -> None:
+    if _deferring:
+        _pending.append(signum)
+        return
     raise SignalReceived(signum)
+
+
+@contextlib.contextmanager
+def signals_blocked():
+    """SIGINT, SIGTERM and SIGHUP held back while inside, delivered on exit: a piece of work that must
+    not stop half done (a chunk of rows written and counted, the renames of a commit) finishes first.
+
+    Two layers: the signals are blocked (``pthread_sigmask``), and one that the kernel delivered just
+    before -- whose Python handler would run at the next bytecode inside the block -- is recorded by
+    the handler of :func:`signals_as_interrupts` and raised as :class:`SignalReceived` when the
+    outermost block ends.
+    """
+    global _deferring
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
+    _deferring += 1
+    try:
+        yield
+    finally:
+        _deferring -= 1
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)   # a signal blocked meanwhile is handled here
+        if not _deferring and _pending:
+            signum = _pending[0]
+            _pending.clear()
+            raise SignalReceived(signum)
 
 
 @contextlib.contextmanager

@@ -39,7 +39,7 @@ import numpy as np
 
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
-from orchestrate.errors import Interrupted, WmrCosimError, first_line
+from orchestrate.errors import Interrupted, WmrCosimError, first_line, signals_blocked
 from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "SimulationInterrupted", "SimulationConfigError", "SolverError", "simulate",
@@ -303,12 +303,13 @@ class RecordRows:
         if self.sink is None or self.broken or self.n == self.flushed:
             return
         a = self.flushed % len(self.data)
-        try:
-            self.sink.write(self.data[a:a + self.n - self.flushed])
-        except BaseException:
-            self.broken = True      # not again from the failure path
-            raise
-        self.flushed = self.n
+        with signals_blocked():     # a signal now would leave rows written but not counted: it waits
+            try:
+                self.sink.write(self.data[a:a + self.n - self.flushed])
+            except BaseException:
+                self.broken = True      # the sink failed: not again from the failure path
+                raise
+            self.flushed = self.n
 
     def close(self) -> None:
         if self._tick is not None:

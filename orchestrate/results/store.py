@@ -35,7 +35,6 @@ import fcntl
 import json
 import os
 import shutil
-import signal
 import sys
 import time
 from pathlib import Path
@@ -43,7 +42,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line
+from orchestrate.errors import WmrCosimError, first_line, signals_blocked
 from orchestrate.results.csvfile import header_text, rows_bytes
 from orchestrate.results.result import SimulationResult, _jsonable
 from orchestrate.results.summary import RunningSummary, status_word
@@ -72,16 +71,6 @@ class StoreFormatError(WmrCosimError, ValueError):
 
 class StoreWriteError(WmrCosimError, OSError):
     """A result file cannot be written (disk full, file size limit, I/O error); names the folder."""
-
-
-@contextlib.contextmanager
-def signals_blocked():
-    """SIGINT, SIGTERM and SIGHUP held back (delivered on exit) while inside."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 class OutputLock:
@@ -268,6 +257,10 @@ class ResultStore:
         every file holds)."""
         if len(rows) == 0:
             return
+        with signals_blocked():     # a chunk is written and counted whole, or not at all
+            self._write(rows)
+
+    def _write(self, rows: np.ndarray) -> None:
         for i, stream in enumerate(self._streams):
             try:
                 stream.append(stream.encode(rows))
