@@ -1,7 +1,7 @@
 """What the user waits for, end to end (issue 15): the whole ``wmr-cosim run`` command, the writer,
 sweeps and peak memory.
 
-    .venv/bin/python benchmarks/bench_end_to_end.py [--quick]
+    .venv/bin/python benchmarks/bench_end_to_end.py [--quick] [SECTION ...]      # sections 1-4, default all
 
 Prints, in one run:
 
@@ -166,7 +166,6 @@ def section_4() -> None:
 
 
 if __name__ == "__main__":
-    section_2()
-    section_3()
-    section_4()
-    section_1()
+    chosen = [a for a in sys.argv[1:] if a.isdigit()] or ["2", "3", "4", "1"]
+    for number in chosen:
+        {"1": section_1, "2": section_2, "3": section_3, "4": section_4}[number]()

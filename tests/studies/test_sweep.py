@@ -182,9 +182,9 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.parametrize("signum, code", [(2, 130), (15, 143)], ids=["SIGINT", "SIGTERM"])
 def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, tmp_path, signum, code):
-    """A sweep on 2 worker processes, stopped after some runs: exit code 130/143, the finished runs
-    on disk, every worker process gone within seconds (before: SIGTERM left them running)."""
-    import signal as _signal
+    """A sweep on 2 worker processes, signalled while its long runs are in flight: exit code 130/143
+    within seconds, sweep.json written, every worker process gone and no extracted FMU left behind
+    (before: SIGTERM left the workers running)."""
     import subprocess
     import sys
     import time
