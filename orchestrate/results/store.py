@@ -305,6 +305,7 @@ class ResultStore:
         if (self.plots if plots is None else plots) and self.dec is not None and self.acc.rows > 1:
             try:
                 res = self.dec.result(self.meta, status)
+                res.totals = self.acc.summary(status, self.meta)   # the summary panel tells of every row
                 self.files |= self._plot(res)
             except KeyboardInterrupt as exc:    # a plot may be half written: the set goes without plots
                 stopped = exc

@@ -169,3 +169,24 @@ def test_a_signal_during_the_commit_waits_for_the_whole_set(tmp_path, monkeypatc
     left = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     assert left == ["result.csv", "scenario.toml", "summary.json"]
     assert json.loads((out / "summary.json").read_text())["rows"] == 10
+
+
+def test_plots_of_a_long_run_get_the_decimated_rows_and_the_whole_summary(built_fmus, tmp_path, monkeypatch):
+    """60 000 rows: the plots draw a few thousand rows (every bin's extremes) but the summary panel shows
+    the summary.json of all rows."""
+    import orchestrate.results.plots as plots
+
+    seen = {}
+    real = plots.plot_result
+
+    def spy(res, out_dir):
+        seen["rows"], seen["summary"] = len(res), res.summary()
+        return real(res, out_dir)
+
+    monkeypatch.setattr(plots, "plot_result", spy)
+    out = tmp_path / "o"
+    assert main(["run", "--compiled", "--stop-time", "60", "--step", "0.001", "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["rows"] == 60001 and seen["rows"] < 20000
+    assert seen["summary"]["rows"] == 60001
+    assert seen["summary"]["fitted_decay_rate"] == s["fitted_decay_rate"]
