@@ -52,3 +52,28 @@ def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, cause):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and cause in err[0], err
     assert not (tmp_path / "fmus").exists() or not list((tmp_path / "fmus").glob("*.fmu"))
+
+
+@pytest.mark.parametrize("variant", ["ME3", "CS2"])
+def test_a_users_model_runs_open_loop_through_simulate(tmp_path, variant):
+    """The user's tank, built from its Modelica and run by ``wmr-cosim simulate`` with an input table:
+    the reference is the closed form of ``A h' = q_in - c h`` (A = 2, c = 0.5, h(0) = 1), with the
+    inflow switched from 0 to 1 at t = 2 s: h = e^(-t/4) before, then 2 + (h(2) - 2) e^(-(t-2)/4).
+    The tolerance 1e-6 is well above the integrators' error (RK4 at 10 ms or 1 ms on a 4 s time
+    constant: ~1e-10) and far below the effect of a wrong parameter or input (~1e-2)."""
+    out = tmp_path / "fmus"
+    assert main(["build", "--library", str(USER_LIB), "--model", "UserLib.Tank", "--out", str(out)]) == 0
+    table = tmp_path / "inputs.csv"
+    table.write_text("time,q_in\n0,0\n1.999999,0\n2,1\n10,1\n")
+    csv = tmp_path / "tank.csv"
+    assert main(["simulate", str(out / f"Tank_{variant}.fmu"), "--stop-time", "8", "--output-interval", "0.01",
+                 "--input-file", str(table), "--output-file", str(csv), "--out", str(tmp_path / "sim"),
+                 "--no-plots"]) == 0
+    import numpy as np
+
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    t, h = data["time"], data["h"]
+    h2 = math.exp(-0.5)
+    expected = np.where(t < 2.0, np.exp(-t / 4.0), 2.0 + (h2 - 2.0) * np.exp(-(t - 2.0) / 4.0))
+    keep = np.abs(t - 2.0) > 0.011          # the sample at the switch itself is the tables' business
+    assert np.max(np.abs(h[keep] - expected[keep])) < 1e-6
