@@ -1,4 +1,4 @@
-"""Read a small text file the user named (a scenario, an interface file) with one-line errors.
+"""Text files in and out: read a small file the user named with one-line errors; write one atomically.
 
     text = read_text_file("run.toml", "scenario", ScenarioError)
 
@@ -9,13 +9,16 @@ it must be UTF-8 text. Each refusal is the caller's error class with a message n
 
 from __future__ import annotations
 
+import io
 import os
 import stat
+import tempfile
 from pathlib import Path
+from typing import Callable
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["MAX_TEXT_BYTES", "read_text_file"]
+__all__ = ["MAX_TEXT_BYTES", "read_text_file", "atomic_write_text"]
 
 #: Default bound on the size of a configuration file (scenarios and interfaces are a few hundred bytes).
 MAX_TEXT_BYTES = 1 << 20
@@ -66,3 +69,41 @@ def read_text_file(path: str | Path, what: str, error: type[WmrCosimError],
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+
+
+def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None], mode: int = 0o644) -> Path:
+    """Write ``text`` to ``path`` under a temporary name in the same folder, then rename it.
+
+    A reader (or a crash, a signal, a full disk) never sees half a file: ``path`` holds the old
+    content or the new, and the temporary file is removed on every failure.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its folder is created if missing.
+    text : str or callable
+        The content, or a function that writes it into a :class:`io.StringIO` (e.g. a
+        :func:`csv.writer` on it).
+    mode : int
+        Permission bits of the file (``mkstemp`` would leave it readable by the owner only).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    path = Path(path)
+    if callable(text):
+        buf = io.StringIO(newline="")
+        text(buf)
+        text = buf.getvalue()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            f.write(text)
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    return path

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
 from orchestrate.errors import ArgumentParser, parse_args, reports_errors
 from orchestrate.plant.inspect_fmu import format_report, inspect_fmu
+from orchestrate.textfile import atomic_write_text
 
 
 @reports_errors
@@ -30,20 +29,7 @@ def cli_inspect(argv: Sequence[str] | None = None) -> int:
     report = inspect_fmu(args.fmu, args.interface)
     print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report), end="" if not args.json else "\n")
     if args.write_interface is not None:
-        _write_atomic(args.write_interface, report.toml)
+        atomic_write_text(args.write_interface, report.toml)
         print(f"wrote {args.write_interface} (a suggestion for a {report.best_kind} plant: check every line)",
               file=sys.stderr)
     return 0 if report.satisfied_kinds else 1
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """``text`` to ``path`` under a temporary name in the same folder, then renamed."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)

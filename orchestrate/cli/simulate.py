@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
@@ -26,6 +24,7 @@ import numpy as np
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
 from orchestrate.results.signal_plot import plot_signals
+from orchestrate.textfile import atomic_write_text
 
 __all__ = ["cli_simulate", "read_input_file", "write_signals_csv"]
 
@@ -69,19 +68,14 @@ def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
     """``res`` as CSV (header = column names), integer columns without a decimal point; written under a
     temporary name and renamed."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent)
     ints = [n in integer_columns for n in res.names]
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(res.names)
-            for row in res.data:
-                w.writerow([str(int(v)) if is_int and np.isfinite(v) else repr(float(v)) for v, is_int in zip(row, ints)])
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+
+    def rows(f) -> None:
+        w = csv.writer(f)
+        w.writerow(res.names)
+        for row in res.data:
+            w.writerow([str(int(v)) if is_int and np.isfinite(v) else repr(float(v)) for v, is_int in zip(row, ints)])
+    atomic_write_text(path, rows)
     return path
 
 

@@ -35,6 +35,7 @@ from orchestrate.compiler.cosim_wrap import wrap_cosim
 from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import load_explicit_ode, model_source_files, ModelicaBuildError
 from orchestrate.compiler.me2_wrap import wrap_me2
+from orchestrate.textfile import atomic_write_text
 
 __all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model", "library_models"]
 
@@ -110,15 +111,7 @@ def _is_up_to_date(record_path: Path, expected: dict, modelica_dir: Path,
 
 
 def _write_json_atomic(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".json.part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(data, f, indent=2, sort_keys=True)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True))
 
 
 def library_models(library: str | Path, names: list[str]) -> tuple[Path, dict[str, str]]:

@@ -213,8 +213,8 @@ def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> st
     """``"native"`` or ``"python"`` for the requested ``loop``; SimulationConfigError if native cannot run the pair."""
     if loop == "python":
         return loop
-    if loop == "auto" and plant.kind == "ME" and getattr(plant, "needs_completed_step", False):
-        return "python"         # completedIntegratorStep may ask for a step event, which the C loop cannot serve
+    if loop == "auto" and _plant_note(plant) is not None:
+        return "python"         # the plant's events or types (or a step event it may ask for) keep it off the C loop
     reason = native_support(plant, controller, integrator, mode)
     if reason is None:
         try:
@@ -303,6 +303,9 @@ def simulate(
         raise SimulationConfigError(f"step must be in (0, stop time], got {step}")
     if mode == "continuous" and plant.kind != "ME":
         raise SimulationConfigError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
+    if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):   # before any file or instance exists
+        raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
+                                    "events, the controller's commands continuously): use mode = sampled")
     if integrator not in ("rk4", "dop853"):
         raise SimulationConfigError(f"integrator must be rk4 or dop853, got {integrator!r}")
     if loop not in LOOPS:
@@ -344,9 +347,6 @@ def simulate(
         if loop == "native" and (blocker := plant.native_blocker()) is not None:
             loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
             meta["loop_note"] = blocker
-        if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):
-            raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
-                                        "events, the controller's commands continuously): use mode = sampled")
         if loop == "native":
             run_native(plant, controller, lay, data, step, n_steps, done.rows_done)
         else:

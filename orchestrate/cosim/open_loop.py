@@ -114,7 +114,7 @@ def generic_plant(path: str | Path, output_variables: Sequence[str] | None = Non
         raise SimulationConfigError(f"FMI type must be ModelExchange or CoSimulation, got {fmi_type!r}")
     probe = Plant(path, PlantInterface("generic", (), ()), kind)
     md = probe.model_description
-    probe.close()
+    probe.release()                   # its extracted folder goes now, not when collected
     inputs = [v.name for v in md.modelVariables if v.causality == "input"]
     names = list(output_variables) if output_variables else [v.name for v in md.modelVariables
                                                               if v.causality == "output"]

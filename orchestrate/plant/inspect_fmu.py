@@ -30,7 +30,7 @@ import tomli_w
 
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
-                                         ROLE_UNIT, UNIT_SCALE, unit_to_si)
+                                         ROLE_UNIT, unit_to_si)
 from orchestrate.plant.safety import check_fmu_archive, check_no_dtd, FMUSafetyError
 from orchestrate.units import UNITS
 
@@ -88,7 +88,7 @@ _AFFIXES = re.compile(r"^(cmd_|ref_|set_|des_|in_|out_)|(_cmd|cmd|_ref|_set|_sp|
 #: Unit suffixes of variable names (``x_mm``, ``heading_deg``, ``v_mps``) removed before a name match.
 _UNIT_SUFFIX = re.compile(r"(?i)[_.]?(mm|cm|m|deg|degrees|rad|mps|m_s|mm_s|degps|deg_s|rad_s|rpm|nm|v|a)$")
 
-#: SI unit each unit of :data:`UNIT_SCALE` converts to (the dimension check), from :data:`orchestrate.units.UNITS`.
+#: SI unit each unit of :data:`orchestrate.units.UNITS` converts to (the dimension check).
 _SI_OF: dict[str, str] = {unit: si for unit, (si, _) in UNITS.items() if unit}
 
 
@@ -489,7 +489,7 @@ def inspect_fmu(path: str | Path, interface: PlantInterface | str | Path | None 
     if md.coSimulation is not None:
         interfaces["CS"] = md.coSimulation.modelIdentifier
     for v in variables:
-        if v.unit and v.unit not in UNIT_SCALE and any(v.name == s.name for s in chosen.values() if s):
+        if v.unit and v.unit not in UNITS and any(v.name == s.name for s in chosen.values() if s):
             warnings.append(f"variable '{v.name}' has unit '{v.unit}', which the interface cannot convert (taken as SI)")
     return InspectReport(str(path), md.fmiVersion, md.modelName, interfaces, variables, source, kinds, best,
                          _toml(best, chosen, path.name), warnings)

@@ -32,7 +32,7 @@ from typing import Mapping
 
 from orchestrate.errors import WmrCosimError
 from orchestrate.textfile import read_text_file
-from orchestrate.units import ROLE_UNIT, UNIT_SCALE, UNITS
+from orchestrate.units import ROLE_UNIT, UNIT_SCALE, UNITS, to_si_factor
 
 __all__ = [
     "InterfaceError",
@@ -85,7 +85,7 @@ class RoleMap:
             return self.factor
         if self.unit is None:
             return 1.0
-        return UNIT_SCALE[self.unit]
+        return to_si_factor(self.unit)
 
 
 @dataclass(frozen=True)
@@ -112,9 +112,9 @@ def _role_map(role: str, value: object, where: str) -> RoleMap:
         return RoleMap(role, value)
     if isinstance(value, dict) and isinstance(value.get("name"), str):
         unit = value.get("unit")
-        if unit is not None and unit not in UNIT_SCALE:
+        if unit is not None and unit not in UNITS:
             raise InterfaceError(
-                f"{where}: role '{role}' has unknown unit '{unit}' (known: {', '.join(sorted(u for u in UNIT_SCALE if u))})"
+                f"{where}: role '{role}' has unknown unit '{unit}' (known: {', '.join(sorted(u for u in UNITS if u))})"
             )
         return RoleMap(role, value["name"], unit)
     raise InterfaceError(f"{where}: role '{role}' must be a variable name or {{ name = ..., unit = ... }}")

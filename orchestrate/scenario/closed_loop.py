@@ -120,7 +120,9 @@ def stream_closed_loop_fmu(sc: Scenario, sink, *, variant: str = "CS3", keep: bo
         sink.start(names, res.meta, len(res))
         for i in range(0, len(rows), sink.chunk_rows):
             sink.write(rows[i:i + sink.chunk_rows])
-        status = f"failed: non-finite values at t = {res.data[len(rows), 0]:.6g} s" if bad.any() else res.status
+        status = res.status     # an FMI error or the solver's message, as the streaming path keeps it
+        if status == "completed" and bad.any():
+            status = f"failed: non-finite values at t = {res.data[len(rows), 0]:.6g} s"
         return SimulationResult(names, rows if keep else rows[-1:].copy(), res.meta, status)
     data = np.full((min(n + 1, sink.chunk_rows), len(names)), np.nan)
     sink.start(names, meta, n + 1)

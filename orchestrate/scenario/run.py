@@ -13,7 +13,7 @@ from typing import Callable, Sequence
 
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
-from orchestrate.plant.adapter import PlantError, open_plant
+from orchestrate.plant.adapter import open_plant
 from orchestrate.results.result import SimulationResult
 from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
@@ -84,9 +84,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     if sc.engine == "compiled":
         return _run_compiled(sc, plots=plots, formats=formats, keep=keep)
     path = ensure_project_fmu(sc.plant_path(), progress=log)
-    if not path.is_file():
-        raise PlantError(f"plant FMU not found: {path}")
-    plant = open_plant(path, sc.interface_path())
+    plant = open_plant(path, sc.interface_path())      # one line naming the file if it is missing or broken
     try:                                     # bad gains are refused before anything is written
         controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
     except BaseException:

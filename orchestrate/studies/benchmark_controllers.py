@@ -37,7 +37,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +54,7 @@ from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_
                                         SimulationResult)
 from orchestrate.scenario.run import ensure_project_fmu, make_controller
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+from orchestrate.textfile import atomic_write_text
 
 __all__ = [
     "BenchmarkError",
@@ -315,16 +315,12 @@ class BenchmarkTable:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the rows (``gains`` as JSON, empty cells for ``None``) via a temporary name and a rename."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with open(tmp, "w", newline="") as f:
+        def write(f) -> None:
             w = csv.writer(f)
             w.writerow(TABLE_COLUMNS)
             for r in self.rows:
                 w.writerow([_csv_cell(r.get(c)) for c in TABLE_COLUMNS])
-        os.replace(tmp, path)
-        return path
+        return atomic_write_text(path, write)
 
     def to_markdown(self) -> str:
         head = ["scenario", "controller", "settling [s]", "peak abs v [m/s]", "peak abs omega [rad/s]",
@@ -425,10 +421,7 @@ def benchmark_controllers(
                 progress(f"{sc.name} / {name}: {res.status}")
     if out is not None:
         table.files["csv"] = table.to_csv(out / "benchmark.csv")
-        md = out / "benchmark.md"
-        tmp = md.with_name(f".{md.name}.{os.getpid()}.tmp")
-        tmp.write_text(_markdown_report(table, scenarios, path, limits, report))
-        os.replace(tmp, md)
+        md = atomic_write_text(out / "benchmark.md", _markdown_report(table, scenarios, path, limits, report))
         table.files["markdown"] = md
         if plots:
             table.files |= _plot_overlays(table, scenarios, controllers, out)

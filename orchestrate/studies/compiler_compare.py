@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,6 +66,7 @@ from orchestrate.results.compare import compare_signals, ComparisonReport, write
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.toolchains import backend, InputSignal
+from orchestrate.textfile import atomic_write_text
 
 __all__ = ["CompilerCompareError", "CheckCase", "ModelVerdict", "CompilerReport", "WMR_CASES", "DEFAULT_STOP_TIME",
            "DEFAULT_STEP", "ME_REL_TOL", "CS_REL_TOL", "ABS_TOL", "RTOL", "ATOL", "REF_RTOL", "REF_ATOL", "PROJECT_LIBRARY",
@@ -382,20 +382,10 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
     return report
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
-
 
 def _write(report: CompilerReport, out: Path) -> dict[str, Path]:
     files = {"toolchain": out / "toolchain.json", "markdown": out / "toolchain.md"}
-    _atomic_text(files["toolchain"], json.dumps(report.to_dict(), indent=2) + "\n")
+    atomic_write_text(files["toolchain"], json.dumps(report.to_dict(), indent=2) + "\n")
     s = report.settings
     lines = [f"# The project's FMUs against {report.compiler} {report.compiler_version}", "",
              f"Library `{s['library']}`, 0 to {s['stop_time']:g} s on a {s['step']:g} s grid. Reference: "
@@ -418,5 +408,5 @@ def _write(report: CompilerReport, out: Path) -> dict[str, Path]:
             lines.append(f"| {sig} | {row['max_abs_deviation']:.3g} | {row['max_rel_deviation']:.3g} | "
                          f"{row['worst']} | {'PASS' if row['passed'] else 'FAIL'} |")
         lines.append("")
-    _atomic_text(files["markdown"], "\n".join(lines))
+    atomic_write_text(files["markdown"], "\n".join(lines))
     return files

@@ -70,6 +70,7 @@ from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
                                                        run_metrics)
+from orchestrate.textfile import atomic_write_text
 
 __all__ = [
     "SweepError",
@@ -167,11 +168,12 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     return tasks
 
 
-#: The plants of this process by FMU path: opened (extracted) once, their instance reset between runs.
+#: The plants of this process by FMU path: opened (extracted) once, their instance reset between runs
+#: (the sweep's and the tuning's runs; the worker's SIGTERM handler releases them).
 _PLANTS: dict[str, Any] = {}
 
 
-def _worker_plant(path: str):
+def worker_plant(path: str):
     """The plant for ``path`` in this process: extracted and loaded at the first run, then reused --
     each run resets the kept instance (``fmi2Reset``/``fmi3Reset``) instead of unzipping the FMU,
     loading its library and re-reading every function signature (tested: the same records)."""
@@ -193,7 +195,7 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     params = task["gains"] | ({"compiled": True} if task.get("compiled") else {})
     ctrl = make_controller_block(task["controller"], params, task["setpoint"])
-    plant = _worker_plant(task["plant"])
+    plant = worker_plant(task["plant"])
     try:
         res = simulate(plant, ctrl, stop_time=task["stop_time"], step=task["step"], initial_pose=task["initial"],
                        integrator=task.get("integrator", "rk4"), meta={"initial": task["initial"]})
@@ -468,9 +470,7 @@ def _plain(obj: Any) -> Any:
 
 
 def _write_json(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(_plain(obj), indent=1) + "\n")
-    os.replace(tmp, path)  # atomic: a reader never sees half a file
+    atomic_write_text(path, json.dumps(_plain(obj), indent=1) + "\n")   # a reader never sees half a file
 
 
 def sweep(

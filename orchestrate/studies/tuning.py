@@ -67,13 +67,13 @@ import numpy as np
 
 from orchestrate.controllers.saturation import check_limits
 from orchestrate.cosim.master import simulate, SimulationError
-from orchestrate.plant.adapter import open_plant
 from orchestrate.results.result import SETTLING_HEADING, SETTLING_POSITION
 from orchestrate.studies.benchmark_controllers import (BenchmarkError, BenchmarkScenario, BenchmarkTable,
                                                        CONTROLLER_TYPES, benchmark_controllers, check_controllers,
                                                        default_scenarios, make_controller_block, make_law,
                                                        resolve_plant, run_metrics)
-from orchestrate.studies.sweep import _execute_inline, _execute_processes, _write_json
+from orchestrate.studies.sweep import _execute_inline, _execute_processes, _write_json, worker_plant
+from orchestrate.textfile import atomic_write_text
 
 __all__ = [
     "DEFAULT_LIMITS",
@@ -163,28 +163,13 @@ def run_cost(metrics: dict[str, Any], stop_time: float) -> float:
     return stop_time * (1.0 + math.log10(max(e, 1.0)))
 
 
-_PLANTS: dict[tuple, Any] = {}
-
-
-def _plant(path: str):
-    """This process's adapter for ``path``, opened once per file version: :func:`simulate` re-instantiates and
-    initializes the FMU at every run (``Plant.initialize``), so a run gets a fresh instance without
-    re-extracting the archive."""
-    st = os.stat(path)
-    key = (path, st.st_mtime_ns, st.st_size)
-    if key not in _PLANTS:
-        _PLANTS.clear()
-        _PLANTS[key] = open_plant(path)
-    return _PLANTS[key]
-
-
 def run_tuning_task(task: dict[str, Any]) -> dict[str, Any]:
     """One law at one point on one scenario, in this process (the executor's unit of work); ``cpu_s`` is
     the CPU time it took in its process (their sum estimates the search on one core)."""
     cpu0 = time.process_time()
     ctrl = make_law(task["controller"], task["gains"], task["setpoint"], compiled=True, limits=task.get("clip"))
     try:
-        res = simulate(_plant(task["plant"]), ctrl, stop_time=task["stop_time"], step=task["step"],
+        res = simulate(worker_plant(task["plant"]), ctrl, stop_time=task["stop_time"], step=task["step"],
                        initial_pose=task["initial"])
     except SimulationError as exc:
         res = exc.result
@@ -394,15 +379,13 @@ def pareto_rows(tuning: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _write_pareto_csv(rows: list[dict[str, Any]], path: Path) -> Path:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as f:
+    def write(f) -> None:
         w = csv.writer(f)
         w.writerow(PARETO_COLUMNS)
         for r in rows:
             w.writerow(["" if r[c] is None else (json.dumps(r[c]) if isinstance(r[c], dict) else r[c])
                         for c in PARETO_COLUMNS])
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(path, write)
 
 
 def _plot_pareto(rows: list[dict[str, Any]], tuning: dict[str, Any], path: Path) -> Path:
