@@ -14,7 +14,8 @@ SOURCES = Path(__file__).resolve().parent / "plant" / "pythonfmu_src"
 
 
 def _build(tool: str, script: str, out: Path) -> Path:
-    pytest.importorskip(tool)
+    # pythonfmu and pythonfmu3 are test dependencies (pyproject's test extra): a missing one is an
+    # error, not a silent skip of every foreign-FMU test
     subprocess.run([sys.executable, "-m", tool, "build", "-f", str(SOURCES / script), "-d", str(out),
                     str(SOURCES / "robot_kinematics.py")], check=True, capture_output=True, text=True)
     return out / script.replace(".py", ".fmu")

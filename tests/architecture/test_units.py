@@ -12,18 +12,16 @@ from orchestrate.plant import inspect_fmu, interface
 
 def test_interface_and_inspection_use_the_one_table():
     assert interface.UNIT_SCALE is units.UNIT_SCALE and interface.ROLE_UNIT is units.ROLE_UNIT
-    assert inspect_fmu.UNIT_SCALE is units.UNIT_SCALE and inspect_fmu.ROLE_UNIT is units.ROLE_UNIT
+    assert inspect_fmu.UNITS is units.UNITS and inspect_fmu.ROLE_UNIT is units.ROLE_UNIT
     assert inspect_fmu._SI_OF == {u: units.si_unit(u) for u in units.UNITS if u}
-    assert units.UNIT_SCALE == {u: units.to_si_factor(u) for u in units.UNITS}
 
 
 def test_a_unit_added_to_the_table_is_accepted_and_scaled(monkeypatch):
     """An edit of UNITS reaches the interface loader: the table is read, not copied."""
     monkeypatch.setitem(units.UNITS, "km", ("m", 1e3))
-    monkeypatch.setitem(units.UNIT_SCALE, "km", 1e3)
     rm = interface._role_map("x", {"name": "pos.x", "unit": "km"}, "test")
     assert rm.scale == 1e3
-    monkeypatch.delitem(units.UNIT_SCALE, "km")
+    monkeypatch.delitem(units.UNITS, "km")
     with pytest.raises(interface.InterfaceError, match="unknown unit 'km'"):
         interface._role_map("x", {"name": "pos.x", "unit": "km"}, "test")
 

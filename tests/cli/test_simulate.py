@@ -80,6 +80,12 @@ def test_simulate_a_co_simulation_fmu_from_pythonfmu3_against_fmpy(pythonfmu_rob
     ref = fmpy.simulate_fmu(str(pythonfmu_robots["fmi3"]), input=sig, start_values={"start.heading": 10.0},
                             validate=False)      # pythonfmu3 0.3.4 declares no independent variable
     _agree(header, data, ref, ["pose.x_mm", "pose.y_mm", "pose.heading"])
+    # Both step the FMU's own doStep on the same grid with the same inputs, so they agree to rounding
+    # (3e-13 mm measured), not only within 2 % of the range: a wrong unit scale or input timing of any
+    # size shows here.
+    assert len(data) == len(ref)
+    for name in ("pose.x_mm", "pose.y_mm", "pose.heading"):
+        assert np.max(np.abs(data[:, header.index(name)] - ref[name])) < 1e-9, name
     assert data[0, header.index("pose.heading")] == 10.0
 
 

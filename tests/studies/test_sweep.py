@@ -90,7 +90,7 @@ def test_paper_law_converges_in_every_run_of_a_200_pose_sweep(plant_path, tmp_pa
 def test_process_dask_and_inline_executors_give_the_same_runs(plant_path, tmp_path):
     """Same seed: identical records (bit for bit) from this process, two spawned processes, and a Dask
     LocalCluster of two worker processes started here, as a user would give its address."""
-    distributed = pytest.importorskip("distributed")
+    import distributed   # a runtime dependency (dask[distributed]): no skip
     inline = sweep(16, 5, tmp_path / "inline", workers=0, plant=plant_path, plots=False)
     procs = sweep(16, 5, tmp_path / "procs", workers=2, plant=plant_path, plots=False)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
@@ -126,7 +126,6 @@ def test_run_whose_worker_died_once_is_retried(plant_path, tmp_path):
 def test_killed_worker_on_the_embedded_dask_cluster(plant_path, tmp_path):
     """Dask reports KilledWorker (allowed-failures 0 on the embedded cluster); the run is retried alone once,
     then reported; the rest are kept."""
-    pytest.importorskip("distributed")
     res = sweep(6, 9, tmp_path / "dask-killed", workers=2, dask_address="local", plant=plant_path, plots=False,
                 run_function=functools.partial(killing_run, kill_index=2))
     assert [r["index"] for r in res.failed] == [2] and "KilledWorker" in res.runs[2]["status"]
