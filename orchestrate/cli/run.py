@@ -41,6 +41,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="master loop: native runs the sampled loop in C (needs --compiled; bit-identical record); "
                         "auto (default) picks native when it can")
     p.add_argument("--integrator", choices=("rk4", "dop853"), help="master's integrator for an ME plant in sampled mode")
+    p.add_argument("--noise", type=float, nargs=2, metavar=("SIGMA_POS", "SIGMA_HEADING"),
+                   help="sensor: Gaussian pose noise, standard deviations [m rad] (the [sensors] table's noise)")
+    p.add_argument("--encoder-ticks", type=int, dest="encoder_ticks", metavar="N",
+                   help="sensor: pose from wheel-encoder odometry with N ticks per revolution")
+    p.add_argument("--delay", type=float, metavar="SECONDS", help="sensor: measurement delay, a multiple of the step")
+    p.add_argument("--controller-period", type=float, dest="controller_period", metavar="SECONDS",
+                   help="sensor: controller sample period, a multiple of the step (commands held between samples)")
+    p.add_argument("--seed", type=int, help="sensor: seed of every random draw (same seed, same result.csv)")
     p.add_argument("--out", help="output folder (default results/default)")
     p.add_argument("--animate", action="store_true", default=None, help="also write animation.gif")
     p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
@@ -78,6 +86,12 @@ def command(args: argparse.Namespace) -> int:
     over["setpoint"] = tuple(args.setpoint) if args.setpoint else None
     if args.plant and not args.interface:
         sc = replace(sc, interface=None)     # the scenario's interface belongs to its own plant
+    sensors = {k: getattr(args, k) for k in ("encoder_ticks", "delay", "controller_period", "seed")
+               if getattr(args, k) is not None}
+    if args.noise is not None:
+        sensors["noise"] = list(args.noise)
+    if sensors:
+        over["sensors"] = sc.sensors | sensors
     sc = sc.with_overrides(**over)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     out = sc.out_path()

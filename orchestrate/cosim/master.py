@@ -45,6 +45,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 
 from orchestrate.controllers.block import describe
+from orchestrate.controllers.sensors import SensedBlock
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line, signals_blocked
@@ -310,6 +311,9 @@ def simulate(
         raise SimulationConfigError(f"integrator must be rk4 or dop853, got {integrator!r}")
     if loop not in LOOPS:
         raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
+    if mode == "continuous" and getattr(controller, "sampled_only", False):
+        raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
+                                    f"between plant and controller): use mode = sampled")
     lay = _layout(plant, controller)
     loop = "python" if start_time != 0 and loop == "auto" else loop
     if start_time != 0 and loop == "native":
@@ -328,6 +332,8 @@ def simulate(
                                "loop": loop}
     if requested == "auto" and loop == "python" and (note := _plant_note(plant)) is not None:
         meta["loop_note"] = note             # the native loop was possible but for the plant
+    elif requested == "auto" and loop == "python" and isinstance(controller, SensedBlock):
+        meta["loop_note"] = native_support(plant, controller, integrator, mode)   # the sensor is not dropped
     for key, value in describe(controller).items():     # name, setpoint, gains: the block's own account
         meta.setdefault(key, value)
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
@@ -365,6 +371,8 @@ def simulate(
                                     finish(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum)) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
         msg = failure_message(exc, meta.get("gains"), step, data[(done.n - 1) % cap, 0] if done.n else 0.0)
+        if isinstance(controller, SensedBlock) and msg != first_line(exc):
+            msg += "; with a sensor in the loop, also its noise against delta_min or its delay and period"
         raise SimulationError(msg, finish(f"failed: {msg}")) from exc
     finally:
         done.close()

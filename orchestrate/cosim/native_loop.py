@@ -34,6 +34,7 @@ from typing import Callable
 import numpy as np
 
 from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator, kernel_sources
+from orchestrate.controllers.sensors import SensedBlock
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
 from orchestrate.native_build import (NativeBuildError, library_path, load_extension, python_extension_flags,
@@ -83,6 +84,9 @@ def native_support(plant, controller, integrator: str = "rk4", mode: str = "samp
     """None when :func:`run_native` can run this plant and controller, else the reason (one line)."""
     if mode != "sampled":
         return f"the native loop runs the sampled mode only, not {mode!r}"
+    if isinstance(controller, SensedBlock):
+        return ("the native loop has no sensor block (noise, encoders, delay, controller period): "
+                "the Python loop runs it")
     if controller is not None and not isinstance(controller, CompiledDixonRegulator):
         return f"the native loop runs the compiled Dixon regulator only (--compiled), not {type(controller).__name__}"
     blocker = getattr(plant, "native_blocker", None)

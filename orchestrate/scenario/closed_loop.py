@@ -30,6 +30,7 @@ from orchestrate.results.result import SimulationResult
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import controller_params
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR, Scenario
+from orchestrate.scenario.schema import check_sensors
 
 __all__ = ["ToolchainError", "SIGNALS", "CLOSED_LOOP_MODEL", "VARIANTS", "RTOL", "ATOL", "scenario_gains",
            "closed_loop_start_values", "closed_loop_fmu_path", "step_grid", "run_closed_loop_fmu", "stream_closed_loop_fmu"]
@@ -70,7 +71,11 @@ def scenario_gains(sc: Scenario):
 
 
 def closed_loop_start_values(sc: Scenario) -> dict[str, float]:
-    """FMU start values of ``KinematicClosedLoop`` for the scenario: pose, setpoint, gains."""
+    """FMU start values of ``KinematicClosedLoop`` for the scenario: pose, setpoint, gains.
+    A scenario with a sensor is refused: the regulator inside the FMU reads the true pose."""
+    if check_sensors(sc.sensors).active:
+        raise ToolchainError("the Modelica closed loop has its regulator inside the FMU, with no sensor "
+                             "between: remove the scenario's [sensors] table or use engine = python")
     values = dict(zip(_POSE, map(float, sc.initial)))
     values |= dict(zip(_SETPOINT, map(float, sc.setpoint)))
     values |= {k: float(v) for k, v in asdict(scenario_gains(sc)).items()}

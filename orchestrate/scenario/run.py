@@ -18,7 +18,7 @@ from orchestrate.results.result import SimulationResult
 from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
 from orchestrate.scenario.project import ensure_project_fmu
-from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller
+from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller, with_sensors
 from orchestrate.scenario.scenario import Scenario, ScenarioError
 
 __all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "prepare_out", "CONTROLLERS"]
@@ -86,7 +86,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     plant = open_plant(path, sc.interface_path())      # one line naming the file if it is missing or broken
     try:                                     # bad gains are refused before anything is written
-        controller = make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values)
+        controller = with_sensors(make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values),
+                                  sc, plant)
     except BaseException:
         plant.close()
         raise

@@ -13,6 +13,9 @@ A scenario file holds only what differs from :func:`default_scenario`::
     stop_time = 20.0                   # s
     step = 0.01                        # communication step h [s]
     mode = "sampled"                   # sampled | continuous
+    [sensors]                          # optional: what the controller sees (orchestrate.controllers.sensors)
+    noise = [0.001, 0.001]             # sigma_pos [m], sigma_heading [rad]
+    seed = 1
     [controller]
     type = "dixon"
     k = 2.0
@@ -39,8 +42,9 @@ from typing import Any
 
 import tomli_w
 
+from orchestrate.controllers.sensors import SensorConfig, SensorError
 from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, ScenarioTypeError, check_rows,
-                                         check_top_level, check_value)
+                                         check_sensors, check_top_level, check_value)
 from orchestrate.textfile import read_text_file
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
@@ -71,6 +75,7 @@ class Scenario:
     animate: bool = False
     controller: dict[str, Any] = field(default_factory=lambda: {"type": "dixon"})
     start_values: dict[str, float] = field(default_factory=dict)
+    sensors: dict[str, Any] = field(default_factory=dict)
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> "Scenario":
@@ -90,6 +95,26 @@ class Scenario:
                 except ScenarioError as exc:
                     raise type(exc)(f"scenario {exc}") from None
         check_rows(self.stop_time, self.step)
+        self.sensor_config()
+
+    def sensor_config(self) -> SensorConfig | None:
+        """The ``[sensors]`` table as a :class:`~orchestrate.controllers.sensors.SensorConfig`, or None when
+        it asks for nothing; :class:`ScenarioError` if it does not fit the run (delay or controller period
+        not a whole number of steps, continuous mode, the compiled engine)."""
+        cfg = check_sensors(self.sensors)
+        if not cfg.active:
+            return None
+        try:
+            cfg.sample_counts(self.step)
+        except SensorError as exc:
+            raise ScenarioError(f"scenario {str(exc).replace('sensor ', 'sensors.', 1)}") from None
+        if self.mode != "sampled":
+            raise ScenarioError(f"scenario [sensors] needs mode = sampled (a sensor samples the pose at the "
+                                f"communication step), not {self.mode!r}")
+        if self.engine != "python":
+            raise ScenarioError("scenario [sensors] needs engine = python: the compiled closed loop has its "
+                                "regulator inside the FMU, with no sensor between")
+        return cfg
 
     def _resolve(self, path: str) -> Path:
         p = Path(path).expanduser()
@@ -119,6 +144,8 @@ class Scenario:
         """
         d = asdict(self)
         d.pop("base_dir")
+        if not d["sensors"]:
+            d.pop("sensors")      # no sensor: the file a run writes stays what it was before sensors existed
         d["plant"] = str(self.plant_path().resolve())
         if self.interface is not None:
             d["interface"] = str(self.interface_path().resolve())

@@ -26,10 +26,11 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Mapping
 
+from orchestrate.controllers.sensors import SensorConfig, SensorError
 from orchestrate.errors import WmrCosimError, unknown_key_message
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "MAX_SCENARIO_BYTES", "MAX_ROWS", "MAX_NAME_BYTES", "TOP_LEVEL",
-           "is_number", "check_top_level", "check_controller", "check_value"]
+           "SENSOR_KEYS", "is_number", "check_top_level", "check_controller", "check_sensors", "check_value"]
 
 #: A scenario file larger than this is refused before it is parsed (a scenario is a few hundred bytes).
 MAX_SCENARIO_BYTES = 1 << 20
@@ -131,6 +132,43 @@ def _controller(name: str, v: Any) -> Any:
     return dict(v)
 
 
+#: Keys of the ``[sensors]`` table (:class:`~orchestrate.controllers.sensors.SensorConfig`'s fields).
+SENSOR_KEYS = ("noise", "encoder_ticks", "delay", "controller_period", "seed", "wheel_radius", "half_axle")
+
+
+def check_sensors(table: Mapping[str, Any]) -> SensorConfig:
+    """The :class:`~orchestrate.controllers.sensors.SensorConfig` a ``[sensors]`` table describes.
+
+    ``noise = [SIGMA_POS, SIGMA_HEADING]`` (m, rad, >= 0), ``encoder_ticks`` (a positive integer),
+    ``delay`` and ``controller_period`` (s; whole numbers of steps, checked by the run), ``seed``
+    (a non-negative integer), ``wheel_radius`` and ``half_axle`` (m, positive); unknown keys are
+    refused with the closest known one, booleans are not numbers.
+    """
+    for key, value in table.items():
+        name = f"sensors.{key}"
+        if key not in SENSOR_KEYS:
+            raise ScenarioError(f"[sensors]: {unknown_key_message(key, SENSOR_KEYS)}")
+        if key == "noise":
+            if not isinstance(value, (list, tuple)) or len(value) != 2 or not all(is_number(x) for x in value):
+                raise _type_error(name, "two finite numbers [SIGMA_POS, SIGMA_HEADING] (m, rad)", value)
+        elif key in ("encoder_ticks", "seed"):
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise _type_error(name, "a whole number", value)
+        elif not is_number(value):
+            raise _type_error(name, "a finite number", value)
+    try:
+        return SensorConfig(**{k: tuple(v) if k == "noise" else v for k, v in table.items()})
+    except SensorError as exc:
+        raise ScenarioError(str(exc).replace("sensor ", "sensors.", 1)) from None
+
+
+def _sensors(name: str, v: Any) -> Any:
+    if not isinstance(v, Mapping):
+        raise _type_error(name, "a table ([sensors] noise = [0.001, 0.001] ...)", v)
+    check_sensors(v)
+    return {k: list(x) if isinstance(x, tuple) else x for k, x in v.items()}
+
+
 #: Top-level scenario keys -> rule ``(name, value) -> value`` (raises :class:`ScenarioError`).
 TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "plant": _path,
@@ -147,6 +185,7 @@ TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "animate": _boolean,
     "controller": _controller,
     "start_values": _start_values,
+    "sensors": _sensors,
 }
 
 
