@@ -6,7 +6,7 @@
     wmr-cosim simulate FMU [fmpy's flags]                             orchestrate.cli.simulate
     wmr-cosim compare RESULT REFERENCE [...]                          orchestrate.cli.compare
     wmr-cosim compare --toolchain [SCENARIO.toml] [...]               orchestrate.cli.compare_toolchain
-    wmr-cosim motor-analysis | compare-cascades | benchmark-controllers | sweep  (modules of the same names)
+    wmr-cosim motor-analysis | compare-cascades | benchmark-controllers | sweep | robustness  (modules of the same names)
 
 The CLI stays thin: it parses, builds what a script would build, and calls the function a
 script calls. A subcommand's module is imported only when that subcommand runs. Every subcommand
@@ -46,6 +46,8 @@ _DELEGATED = {
                               "run the paper's law and the baselines on the same scenarios; table and overlay plots"),
     "sweep": ("orchestrate.cli.sweep", "cli_sweep",
               "Monte-Carlo sweep of random initial poses on local processes or a Dask cluster"),
+    "robustness": ("orchestrate.cli.robustness", "cli_robustness",
+                   "the laws against sensor noise, delay and encoder odometry: a grid of runs, table and plots"),
     "motor-analysis": ("orchestrate.cli.motor_analysis", "cli_motor_analysis",
                        "linearize the motor-driven plant FMU, analyse its motor stage and design the PI current loop"),
     "simulate": ("orchestrate.cli.simulate", "cli_simulate",

@@ -1,0 +1,65 @@
+"""``wmr-cosim robustness``: the laws against sensor noise, delay and encoder odometry on a grid of levels."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
+from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
+from orchestrate.studies.robustness import (DEFAULT_DELAY, DEFAULT_NOISE, DEFAULT_SEEDS, DEFAULT_STOP_TIME,
+                                            robustness_study)
+
+
+def _controllers(values: Sequence[str] | None) -> list[str]:
+    """``--controller a --controller b``, ``--controller a,b`` or ``--controller all``."""
+    if not values:
+        return ["dixon"]
+    names = [c.strip() for v in values for c in v.split(",") if c.strip()]
+    return list(CONTROLLER_TYPES) if "all" in names else names
+
+
+@reports_errors
+def cli_robustness(argv: Sequence[str] | None = None) -> int:
+    """``wmr-cosim robustness``: 0 done (diverged runs are results), 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
+    p = ArgumentParser(prog="wmr-cosim robustness",
+                       description="Run the default scenario with a sensor between plant and controller over a grid "
+                                   "of noise levels, delays and encoder resolutions, several seeds each; write "
+                                   "robustness.csv, runs.csv, robustness.md and the ultimate bound plots.")
+    p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
+    p.add_argument("--controller", action="append", metavar="TYPE",
+                   help=f"a law ({', '.join(CONTROLLER_TYPES)}) or all; repeat or comma-separate (default dixon)")
+    p.add_argument("--delta-min", type=float, nargs="+", dest="delta_min", metavar="D",
+                   help="the dixon law once per floor delta_min (default: the default scenario's, 1e-3)")
+    p.add_argument("--noise", type=float, nargs="+", metavar="LEVEL",
+                   help=f"noise levels: sigma on x, y [m] and theta [rad] (default {' '.join(map(str, DEFAULT_NOISE))})")
+    p.add_argument("--delay", type=float, nargs="+", metavar="D",
+                   help=f"measurement delays [s], multiples of the step (default {' '.join(map(str, DEFAULT_DELAY))})")
+    p.add_argument("--encoder-ticks", type=int, nargs="+", dest="encoder_ticks", metavar="N",
+                   help="encoder resolutions [ticks per revolution] (default: the pose without odometry)")
+    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, help=f"runs per cell (default {DEFAULT_SEEDS})")
+    p.add_argument("--seed", type=int, default=0, help="first sensor seed (default 0)")
+    p.add_argument("--stop-time", type=float, dest="stop_time", default=DEFAULT_STOP_TIME,
+                   help=f"run length T [s] (default {DEFAULT_STOP_TIME:g})")
+    p.add_argument("--out", type=folder_argument, default=Path("results/robustness"), help="output folder")
+    p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
+    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = parse_args(p, argv)
+    if isinstance(args, int):
+        return args
+    try:
+        res = robustness_study(args.out, plant=args.plant, controllers=_controllers(args.controller),
+                               delta_mins=args.delta_min, noise=args.noise or DEFAULT_NOISE,
+                               delay=args.delay if args.delay is not None else DEFAULT_DELAY,
+                               encoder_ticks=args.encoder_ticks or (None,), seeds=args.seeds, seed=args.seed,
+                               stop_time=args.stop_time, workers=args.workers, dask_address=args.dask,
+                               plots=not args.no_plots)
+    except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
+        stop = Interrupted(f"{getattr(exc, 'word', 'interrupted')}; finished runs are in {args.out}/runs.csv")
+        stop.signum = getattr(exc, "signum", Interrupted.signum)
+        raise stop from None
+    diverged = sum(c["diverged"] for c in res.cells)
+    print(f"{args.out}: {len(res.runs)} runs in {len(res.cells)} cells ({diverged} diverged) in {res.wall_time_s:.1f} s "
+          f"on {res.config['executor']}; files: " + ", ".join(str(f) for f in res.files.values()))
+    return 0
