@@ -31,6 +31,7 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
                    help=f"a law ({', '.join(CONTROLLER_TYPES)}) or all; repeat or comma-separate (default dixon)")
     p.add_argument("--delta-min", type=float, nargs="+", dest="delta_min", metavar="D",
                    help="the dixon law once per floor delta_min (default: the default scenario's, 1e-3)")
+    p.add_argument("--k", type=float, help="gain k of the dixon law (default: the default scenario's, 1)")
     p.add_argument("--noise", type=float, nargs="+", metavar="LEVEL",
                    help=f"noise levels: sigma on x, y [m] and theta [rad] (default {' '.join(map(str, DEFAULT_NOISE))})")
     p.add_argument("--delay", type=float, nargs="+", metavar="D",
@@ -41,6 +42,7 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="first sensor seed (default 0)")
     p.add_argument("--stop-time", type=float, dest="stop_time", default=DEFAULT_STOP_TIME,
                    help=f"run length T [s] (default {DEFAULT_STOP_TIME:g})")
+    p.add_argument("--step", type=float, help="communication step h [s] (default: the default scenario's, 0.01)")
     p.add_argument("--out", type=folder_argument, default=Path("results/robustness"), help="output folder")
     p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
     p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
@@ -53,7 +55,8 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
                                delta_mins=args.delta_min, noise=args.noise or DEFAULT_NOISE,
                                delay=args.delay if args.delay is not None else DEFAULT_DELAY,
                                encoder_ticks=args.encoder_ticks or (None,), seeds=args.seeds, seed=args.seed,
-                               stop_time=args.stop_time, workers=args.workers, dask_address=args.dask,
+                               stop_time=args.stop_time, step=args.step, workers=args.workers, dask_address=args.dask,
+                               dixon_gains={"k": args.k} if args.k is not None else None,
                                plots=not args.no_plots)
     except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
         stop = Interrupted(f"{getattr(exc, 'word', 'interrupted')}; finished runs are in {args.out}/runs.csv")

@@ -20,7 +20,8 @@ Definitions (position error ``e(t) = |(x, y)(t) - (x_d, y_d)|``, heading error w
 
 - **final error**: ``e(T)`` and ``|theta~(T)|`` at the stop time ``T``;
 - **ultimate bound** ``b``: the largest position error over the last quarter of the run,
-  ``b = max_{t in [3T/4, T]} e(t)`` [m] (``inf`` for a run that diverged);
+  ``b = max_{t in [3T/4, T]} e(t)`` [m] (``inf`` for a run that diverged); likewise the heading
+  bound, the largest ``|theta~|`` over the last quarter [rad];
 - **time to enter it**: the first time after which the error stays within the bound,
   ``t_b = min{t : e(s) <= b for all s >= t}`` (so ``t_b <= 3T/4``);
 - **peak commands**: ``max |v|`` and ``max |omega|`` over the run.
@@ -73,8 +74,8 @@ DEFAULT_STOP_TIME = 60.0
 RUN_COLUMNS = ("law", "controller", "delta_min", "noise", "delay", "encoder_ticks", "seed", "status", "final_time_s",
                "final_position_error_m", "final_heading_error_rad", "ultimate_bound_m", "ultimate_heading_bound_rad",
                "time_to_bound_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s")
-_STATS = ("final_position_error_m", "final_heading_error_rad", "ultimate_bound_m", "time_to_bound_s",
-          "peak_abs_v_m_s", "peak_abs_omega_rad_s")
+_STATS = ("final_position_error_m", "final_heading_error_rad", "ultimate_bound_m", "ultimate_heading_bound_rad",
+          "time_to_bound_s", "peak_abs_v_m_s", "peak_abs_omega_rad_s")
 CELL_COLUMNS = (("law", "controller", "delta_min", "noise", "delay", "encoder_ticks", "seeds", "diverged")
                 + tuple(f"{s}_{q}" for s in _STATS for q in ("median", "max")))
 
@@ -283,24 +284,28 @@ def report(res: RobustnessResult) -> str:
         f"T = {cfg['stop_time']:g} s; {cfg['seeds']} seed(s) per cell (sensor seeds {cfg['seed']}.."
         f"{cfg['seed'] + cfg['seeds'] - 1}, the same in every cell); {len(res.runs)} runs in {res.wall_time_s:.1f} s "
         f"on {cfg['executor']}.", "",
+        "Dixon law's gains: " + ", ".join(f"{k} = {v}" for k, v in cfg.get("dixon_gains", {}).items()
+                                          if k != "delta_min") + " (delta_min per law).", "",
         "Noise level σ: standard deviation of the Gaussian noise on x and y [m] and on θ [rad] (the same number). "
         "Delay D [s]: the controller sees the pose of D seconds ago.", "",
         "- **final error**: position error |p(T) − p_d| [m] and heading error |θ̃(T)| [rad] at the stop time;",
         "- **ultimate bound** b: the largest position error over the last quarter of the run, "
-        "b = max over t in [3T/4, T] of |p(t) − p_d| [m] (a run that diverged: *diverged*);",
+        "b = max over t in [3T/4, T] of |p(t) − p_d| [m] (a run that diverged: *diverged*); the heading "
+        "bound b_θ likewise, the largest |θ̃| over the last quarter [rad];",
         "- **time to enter it** t_b: the first time after which the position error stays within b;",
         "- **peak |v|, |ω|**: the largest commands over the run.", "",
         "Each figure: median / max over the seeds.", "",
     ]
     head = ("| σ | D [s] | diverged | final pos. err. [m] | final heading err. [rad] | ultimate bound b [m] | "
-            "t_b [s] | peak abs(v) [m/s] | peak abs(ω) [rad/s] |")
+            "heading bound b_θ [rad] | t_b [s] | peak abs(v) [m/s] | peak abs(ω) [rad/s] |")
     laws = list(dict.fromkeys(c["law"] for c in res.cells))
     for law in laws:
-        lines += [f"## {law}", "", head, "|" + "---|" * 9]
+        lines += [f"## {law}", "", head, "|" + "---|" * 10]
         for c in (c for c in res.cells if c["law"] == law):
             mm = lambda s, u="": f"{_fmt(c[s + '_median'], u)} / {_fmt(c[s + '_max'], u)}"  # noqa: E731
             lines.append(f"| {_levels_text(c)} | {c['diverged']}/{c['seeds']} | {mm('final_position_error_m')} | "
-                         f"{mm('final_heading_error_rad')} | {mm('ultimate_bound_m')} | {mm('time_to_bound_s')} | "
+                         f"{mm('final_heading_error_rad')} | {mm('ultimate_bound_m')} | "
+                         f"{mm('ultimate_heading_bound_rad')} | {mm('time_to_bound_s')} | "
                          f"{mm('peak_abs_v_m_s')} | {mm('peak_abs_omega_rad_s')} |")
         lines.append("")
     lines += ["## The laws side by side: ultimate bound b [m], median / max over the seeds", "",
@@ -312,6 +317,18 @@ def report(res: RobustnessResult) -> str:
             try:
                 c = res.cell(law, *key)
                 row.append(f"{_fmt(c['ultimate_bound_m_median'])} / {_fmt(c['ultimate_bound_m_max'])}")
+            except RobustnessError:
+                row.append("")
+        ticks = "" if key[2] is None else f", {key[2]} ticks"
+        lines.append(f"| {key[0]:g} | {key[1]:g}{ticks} | " + " | ".join(row) + " |")
+    lines += ["", "## The laws side by side: heading bound b_θ [rad], median / max over the seeds", "",
+              "| σ | D [s] | " + " | ".join(laws) + " |", "|---|---|" + "---|" * len(laws)]
+    for key in keys:
+        row = []
+        for law in laws:
+            try:
+                c = res.cell(law, *key)
+                row.append(f"{_fmt(c['ultimate_heading_bound_rad_median'])} / {_fmt(c['ultimate_heading_bound_rad_max'])}")
             except RobustnessError:
                 row.append("")
         ticks = "" if key[2] is None else f", {key[2]} ticks"
@@ -426,6 +443,7 @@ def robustness_study(
     seed: int = 0,
     stop_time: float = DEFAULT_STOP_TIME,
     step: float | None = None,
+    dixon_gains: dict[str, float] | None = None,
     workers: int | None = None,
     dask_address: str | None = None,
     plots: bool = True,
@@ -442,6 +460,7 @@ def robustness_study(
     noise, delay, encoder_ticks : the levels (``None`` in ``encoder_ticks``: the pose without odometry).
     seeds, seed : runs per cell and the first sensor seed.
     stop_time, step : the horizon ``T`` and the communication step [s] (default step: the default scenario's).
+    dixon_gains : gains of the Dixon law replacing the default scenario's (e.g. ``{"k": 3.0}``).
     workers : processes (default the CPU count; 0: this process); ``dask_address``: a Dask scheduler
         or ``"local"`` (as :func:`orchestrate.studies.sweep.sweep`).
     progress : ``progress(done, total)`` after each run.
@@ -462,6 +481,8 @@ def robustness_study(
             or stop_time <= 0:
         raise RobustnessError(f"--stop-time must be a positive number of seconds, got {stop_time!r}")
     base = base.with_overrides(**over)
+    if dixon_gains:
+        base = base.with_overrides(**dict(dixon_gains))      # the [controller] table: the dixon law's gains
     n_steps = round(base.stop_time / base.step)
     if abs(n_steps * base.step - base.stop_time) > 1e-9 * base.stop_time:
         raise RobustnessError(f"--stop-time {base.stop_time:g} s is not a whole number of steps h = {base.step:g} s")
@@ -504,6 +525,7 @@ def robustness_study(
               "step": base.step, "stop_time": base.stop_time, "controllers": list(controllers),
               "delta_mins": [float(d) for d in delta_mins], "noise": [float(v) for v in noise],
               "delay": [float(v) for v in delay], "encoder_ticks": list(encoder_ticks), "seeds": seeds, "seed": seed,
+              "dixon_gains": {k: v for k, v in base.controller.items() if k != "type"},
               "executor": executor, "workers": workers}
     res = RobustnessResult(config, runs, aggregate(runs), time.perf_counter() - t0)
     res.files["runs"] = out / "runs.csv"

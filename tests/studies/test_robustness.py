@@ -39,24 +39,48 @@ def _read(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def independent_figures(res: SimulationResult, stop_time: float) -> tuple[float, float, float | None]:
-    """(final position error, ultimate bound, time to enter it) of a run, written without the study's code."""
+def independent_figures(res: SimulationResult, stop_time: float) -> tuple[float, float, float | None, float]:
+    """(final position error, ultimate bound, time to enter it, heading bound) of a run, written without the
+    study's code (the heading error wrapped by atan2)."""
     t, e = res.time, np.sqrt(res["x"] ** 2 + res["y"] ** 2)          # the setpoint is the origin
     if res.status != "completed":
-        return math.inf, math.inf, None
-    b = e[t >= 0.75 * stop_time - 1e-9].max()
+        return math.inf, math.inf, None, math.inf
+    tail = t >= 0.75 * stop_time - 1e-9
+    b = e[tail].max()
     future_max = np.maximum.accumulate(e[::-1])[::-1]                    # max of e over [t_j, T]
-    return float(e[-1]), float(b), float(t[np.argmax(future_max <= b)])
+    heading = np.abs(np.arctan2(np.sin(res["theta"]), np.cos(res["theta"])))
+    return float(e[-1]), float(b), float(t[np.argmax(future_max <= b)]), float(heading[tail].max())
+
+
+def test_run_figures_on_a_record_computed_by_hand():
+    """A hand-made record over T = 8 s (h = 1 s): the error is 5, 4, 3, 0.5, 1, 0.2, 0.9, 0.1, 0.3 m, so the
+    last quarter [6, 8] s has b = 0.9 m, last exceeded at t = 4 s (1 m): t_b = 5 s; a heading of
+    2 pi - 0.05 rad is 0.05 rad from the setpoint heading 0."""
+    from orchestrate.studies.robustness import run_metrics
+
+    t = np.arange(9.0)
+    e = np.array([5, 4, 3, 0.5, 1, 0.2, 0.9, 0.1, 0.3])
+    theta = np.full(9, 2 * math.pi - 0.05)
+    theta[6] = -math.pi + 0.01          # 3.13 rad from 0 in the last quarter
+    v, om = np.linspace(-2, 1, 9), np.linspace(0, 0.5, 9)
+    m = run_metrics(t, e, np.zeros(9), theta, v, om, (0.0, 0.0, 0.0), 8.0, True)
+    assert m["ultimate_bound_m"] == 0.9 and m["time_to_bound_s"] == 5.0 and m["final_position_error_m"] == 0.3
+    assert m["final_heading_error_rad"] == pytest.approx(0.05)
+    assert m["ultimate_heading_bound_rad"] == pytest.approx(math.pi - 0.01)
+    assert m["peak_abs_v_m_s"] == 2.0 and m["peak_abs_omega_rad_s"] == 0.5
+    failed = run_metrics(t, e, np.zeros(9), theta, v, om, (0.0, 0.0, 0.0), 8.0, False)
+    assert math.isinf(failed["ultimate_bound_m"]) and failed["time_to_bound_s"] is None
 
 
 def test_grid_rows_columns_and_statistics_match_runs_made_another_way(plant_path, tmp_path):
-    laws, noise, delay, seeds = ("dixon", "aicardi"), (0.0, 2e-3), (0.0, 0.02), 3
+    laws, noise, delay, ticks, seeds = ("dixon", "aicardi"), (0.0, 2e-3), (0.0, 0.02), (None, 512), 3
     res = robustness_study(tmp_path / "rob", plant=plant_path, controllers=laws, delta_mins=(1e-2,), noise=noise,
-                           delay=delay, seeds=seeds, seed=7, stop_time=STOP, workers=0, plots=False)
+                           delay=delay, encoder_ticks=ticks, seeds=seeds, seed=7, stop_time=STOP, workers=0,
+                           plots=False)
     cells = _read(tmp_path / "rob" / "robustness.csv")
     runs = _read(tmp_path / "rob" / "runs.csv")
     assert tuple(cells[0]) == CELL_COLUMNS and tuple(runs[0]) == ("index",) + RUN_COLUMNS
-    assert len(cells) == 2 * 2 * 2 and len(runs) == 2 * 2 * 2 * seeds
+    assert len(cells) == 2 * 2 * 2 * 2 and len(runs) == 2 * 2 * 2 * 2 * seeds
     assert {c["law"] for c in cells} == {"dixon(delta_min=0.01)", "aicardi"}
     base = default_scenario()
     for cell in cells:
@@ -65,19 +89,23 @@ def test_grid_rows_columns_and_statistics_match_runs_made_another_way(plant_path
         figures = []
         for s in range(seeds):
             sensors = {"noise": [float(cell["noise"])] * 2, "delay": float(cell["delay"]), "seed": 7 + s}
+            if cell["encoder_ticks"]:
+                sensors["encoder_ticks"] = int(cell["encoder_ticks"])
             sc = base.with_overrides(plant=str(plant_path), stop_time=STOP, out=str(tmp_path / "one"))
-            sc = replace(sc, controller=controller,
-                         sensors=sensors if float(cell["noise"]) or float(cell["delay"]) else {})
+            sc = replace(sc, controller=controller, sensors=sensors
+                         if float(cell["noise"]) or float(cell["delay"]) or cell["encoder_ticks"] else {})
             figures.append(independent_figures(run_scenario(sc, progress=False, plots=False), STOP))
-        fe, b, tb = (np.array([f[i] for f in figures], dtype=float) for i in range(3))
-        for name, vals in (("final_position_error_m", fe), ("ultimate_bound_m", b), ("time_to_bound_s", tb)):
+        fe, b, tb, hb = (np.array([f[i] for f in figures], dtype=float) for i in range(4))
+        for name, vals in (("final_position_error_m", fe), ("ultimate_bound_m", b), ("time_to_bound_s", tb),
+                           ("ultimate_heading_bound_rad", hb)):
             assert float(cell[f"{name}_median"]) == pytest.approx(np.median(vals), rel=1e-12, abs=1e-15), (law, name)
             assert float(cell[f"{name}_max"]) == pytest.approx(np.max(vals), rel=1e-12, abs=1e-15), (law, name)
         assert int(cell["diverged"]) == 0 and int(cell["seeds"]) == seeds
     # noise changes the runs of a cell from seed to seed; without noise every seed is the same run
-    quiet = res.cell("aicardi", 0.0, 0.02)
+    quiet = res.cell("aicardi", 0.0, 0.02, 512)
     assert quiet["ultimate_bound_m_median"] == quiet["ultimate_bound_m_max"]
-    noisy = [r for r in res.runs if r["law"] == "aicardi" and r["noise"] == 2e-3 and r["delay"] == 0.0]
+    noisy = [r for r in res.runs if r["law"] == "aicardi" and r["noise"] == 2e-3 and r["delay"] == 0.0
+             and r["encoder_ticks"] is None]
     assert len({r["ultimate_bound_m"] for r in noisy}) == seeds
 
 
@@ -139,6 +167,18 @@ def test_cli_robustness_writes_the_comparison(plant_path, tmp_path, capsys):
     assert not list(out.glob("*.tmp*")) and not list(out.glob(".*"))
 
 
+def test_dixon_gain_and_step_reach_the_runs(plant_path, tmp_path):
+    """--k and --step: the study's run is the run_scenario run with that gain and step."""
+    res = robustness_study(tmp_path / "rob", plant=plant_path, delta_mins=(1e-2,), noise=(1e-3,), delay=(0.0,),
+                           seeds=1, stop_time=STOP, step=0.02, dixon_gains={"k": 3.0}, workers=0, plots=False)
+    sc = default_scenario().with_overrides(plant=str(plant_path), stop_time=STOP, step=0.02, k=3.0, delta_min=1e-2,
+                                           out=str(tmp_path / "one"), sensors={"noise": [1e-3, 1e-3], "seed": 0})
+    expect = independent_figures(run_scenario(sc, progress=False, plots=False), STOP)
+    assert res.runs[0]["ultimate_bound_m"] == pytest.approx(expect[1], rel=1e-12)
+    assert res.config["step"] == 0.02 and res.config["dixon_gains"]["k"] == 3.0
+    assert "k = 3.0" in (tmp_path / "rob" / "robustness.md").read_text()
+
+
 def test_cli_all_means_every_law():
     from orchestrate.cli.robustness import _controllers
     from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
@@ -157,6 +197,8 @@ def test_cli_all_means_every_law():
     (["--stop-time", "0"], "--stop-time must be a positive number"),
     (["--stop-time", "1.005"], "is not a whole number of steps"),
     (["--seeds", "two"], "invalid int value"),
+    (["--k", "0.1"], "k must exceed alpha1"),
+    (["--step", "0.007"], "is not a whole number of steps"),
 ])
 def test_bad_input_exits_2_with_one_line(plant_path, tmp_path, capsys, extra, cause):
     rc = main(["robustness", "--plant", str(plant_path), "--workers", "0", "--out", str(tmp_path / "o"), *extra])
