@@ -170,9 +170,9 @@ def safe_delta_min(sigma_pos: float, sigma_heading: float, k: float, period: flo
     Why: noise ``sigma`` in ``w`` (5)-(6) moves the oscillator's phase, whose rate is ``k w / delta_d^2``
     near the floor (15)-(16), by about ``kappa = k sigma P / delta_min^2`` rad per controller sample
     ``P``. The study (README, "Robustness: sensors and the delta_d floor") found the loop diverging or
-    near it (peak ``|v|`` 10-1e250 m/s) at ``kappa = 1`` and bounded at ``kappa <= 0.3`` for
-    ``k`` in {1, 3}, ``P`` in {1, 10, 20} ms, ``sigma`` in {1e-4, 1e-3} m; ``KAPPA_SAFE = 0.1`` keeps a
-    margin of 3. ``sigma = max(sigma_pos [m], sigma_heading [rad])`` (both enter ``z`` with unit
+    near it (peak ``|v|`` 5 to 1e280 m/s) at ``kappa = 1`` and bounded at ``kappa <= 0.3`` for
+    ``k`` in {1, 3}, ``P`` in {1, 10, 20} ms, ``sigma`` in {1e-4, 1e-3, 1e-2} m; ``KAPPA_SAFE = 0.1``
+    keeps a margin of 3. ``sigma = max(sigma_pos [m], sigma_heading [rad])`` (both enter ``z`` with unit
     weight); the floor is never below ``sigma`` itself (the precision a noisy sensor allows).
 
     Parameters

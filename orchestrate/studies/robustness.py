@@ -44,6 +44,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import textwrap
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -308,43 +309,30 @@ def report(res: RobustnessResult) -> str:
                          f"{mm('ultimate_heading_bound_rad')} | {mm('time_to_bound_s')} | "
                          f"{mm('peak_abs_v_m_s')} | {mm('peak_abs_omega_rad_s')} |")
         lines.append("")
-    lines += ["## The laws side by side: ultimate bound b [m], median / max over the seeds", "",
-              "| σ | D [s] | " + " | ".join(laws) + " |", "|---|---|" + "---|" * len(laws)]
     keys = list(dict.fromkeys((c["noise"], c["delay"], c["encoder_ticks"]) for c in res.cells))
+    both = lambda s: lambda c: f"{_fmt(c[s + '_median'])} / {_fmt(c[s + '_max'])}"  # noqa: E731
+    for title, cell_text in (("ultimate bound b [m], median / max over the seeds", both("ultimate_bound_m")),
+                             ("heading bound b_θ [rad], median / max over the seeds", both("ultimate_heading_bound_rad")),
+                             ("peak abs(v) [m/s], max over the seeds", lambda c: _fmt(c["peak_abs_v_m_s_max"]))):
+        lines += _side_by_side(res, laws, keys, title, cell_text)
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _side_by_side(res: RobustnessResult, laws: Sequence[str], keys: Sequence[tuple], title: str,
+                  cell_text: Callable[[dict[str, Any]], str]) -> list[str]:
+    """A markdown table of one figure: a row per level, a column per law (empty where the grid has no cell)."""
+    lines = [f"## The laws side by side: {title}", "", "| σ | D [s] | " + " | ".join(laws) + " |",
+             "|---|---|" + "---|" * len(laws)]
     for key in keys:
         row = []
         for law in laws:
             try:
-                c = res.cell(law, *key)
-                row.append(f"{_fmt(c['ultimate_bound_m_median'])} / {_fmt(c['ultimate_bound_m_max'])}")
+                row.append(cell_text(res.cell(law, *key)))
             except RobustnessError:
                 row.append("")
         ticks = "" if key[2] is None else f", {key[2]} ticks"
         lines.append(f"| {key[0]:g} | {key[1]:g}{ticks} | " + " | ".join(row) + " |")
-    lines += ["", "## The laws side by side: heading bound b_θ [rad], median / max over the seeds", "",
-              "| σ | D [s] | " + " | ".join(laws) + " |", "|---|---|" + "---|" * len(laws)]
-    for key in keys:
-        row = []
-        for law in laws:
-            try:
-                c = res.cell(law, *key)
-                row.append(f"{_fmt(c['ultimate_heading_bound_rad_median'])} / {_fmt(c['ultimate_heading_bound_rad_max'])}")
-            except RobustnessError:
-                row.append("")
-        ticks = "" if key[2] is None else f", {key[2]} ticks"
-        lines.append(f"| {key[0]:g} | {key[1]:g}{ticks} | " + " | ".join(row) + " |")
-    lines += ["", "## The laws side by side: peak abs(v) [m/s], max over the seeds", "",
-              "| σ | D [s] | " + " | ".join(laws) + " |", "|---|---|" + "---|" * len(laws)]
-    for key in keys:
-        row = []
-        for law in laws:
-            try:
-                row.append(_fmt(res.cell(law, *key)["peak_abs_v_m_s_max"]))
-            except RobustnessError:
-                row.append("")
-        ticks = "" if key[2] is None else f", {key[2]} ticks"
-        lines.append(f"| {key[0]:g} | {key[1]:g}{ticks} | " + " | ".join(row) + " |")
-    return "\n".join(lines) + "\n"
+    return lines + [""]
 
 
 def _save_figure(fig, path: Path) -> Path:
@@ -405,8 +393,8 @@ def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:
     others = ", ".join(f"{k} = {mild[k]}" for k in mild if k != axis)
     title = f"ultimate bound against {axis} ({others}); line: median, bar: max over {cfg['seeds']} seeds"
     if diverged:
-        title += f"\ndiverged in some seed (x at the top: the median diverged): {', '.join(dict.fromkeys(diverged))}"
-    ax.set_title(title, fontsize=9)
+        title += f"; diverged in some seed (x at the top: the median diverged): {', '.join(dict.fromkeys(diverged))}"
+    ax.set_title("\n".join(textwrap.wrap(title, 95)), fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
