@@ -72,7 +72,7 @@ from orchestrate.compiler.fmu_writer import (
 )
 from orchestrate.native_build import read_c_source
 
-__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS",
+__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS", "EVENT_HEADERS",
            # shared with me2_wrap (FMI 2.0 Model Exchange)
            "fmi2_source_head", "write_layer_source", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml"]
 
@@ -125,6 +125,11 @@ def fmi2_source_head(*, what: str, token: str, fmi2_type: str) -> list[str]:
             f"#define WMR_FMI2_TYPE {fmi2_type}", "#define FMI3_FUNCTION_PREFIX wmr_me_"]
 
 
+#: Included by ``wmr_rk4.h`` when the model has events (``WMR_EVENTS`` in the wrapper, from fmu_writer):
+#: the RK4 sub-step with the events located inside it, shipped only with such models.
+EVENT_HEADERS: tuple[str, ...] = ("wmr_rk4_events.h",)
+
+
 def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) -> list[Path]:
     """Write an FMU's C file: the generated ``head``, CasADi's patched wrapper and a C layer.
 
@@ -146,7 +151,10 @@ def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) 
         ``path`` and the headers beside it: the C sources the FMU compiles and ships.
     """
     path.write_text("\n".join(head) + "\n" + wrap_text + read_c_source(_C_PACKAGE, layer))
-    headers = [path.parent / name for name in LAYERS[layer]]
+    names = LAYERS[layer]
+    if "wmr_rk4.h" in names and "\n#define WMR_EVENTS 1\n" in wrap_text:
+        names = (*names, *EVENT_HEADERS)
+    headers = [path.parent / name for name in names]
     for header in headers:
         header.write_text(read_c_source(_C_PACKAGE, header.name))
     return [path, *headers]

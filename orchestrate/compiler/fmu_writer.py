@@ -60,6 +60,7 @@ import numpy as np
 from orchestrate.errors import WmrCosimError
 from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
 from orchestrate.compiler.ode import ExplicitODE, Variable
+from orchestrate.native_build import read_c_source
 
 __all__ = [
     "FMUBuildError",
@@ -81,6 +82,10 @@ PLATFORM_FMI2 = "linux64"
 PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
 
 _GENERATION_TOOL = f"wmr-cosim fmu_writer (CasADi {ca.__version__} DaeBuilder)"
+
+#: Name stem of the event indicator variables (local, listed as ``<EventIndicator>``), numbered from 0.
+EVENT_INDICATOR = "__wmr_z"
+_NEXT = "__wmr_n"   # hidden outputs: d_next = update(t, x, u, p, d)
 
 
 class FMUBuildError(WmrCosimError, RuntimeError):
@@ -228,9 +233,14 @@ def _check_ode(ode: ExplicitODE) -> _Layout:
     if not _C_IDENTIFIER.match(ode.model_identifier):
         raise _fail(name, f"model name {name!r} does not give a C identifier")
     f = ode.rhs
-    if f.n_in() != 4 or f.n_out() != 2:
-        raise _fail(name, f"rhs must map (t, x, u, p) -> (xdot, y), has {f.n_in()} inputs and {f.n_out()} outputs")
+    n_in = 5 if ode.events is not None else 4
+    if f.n_in() != n_in or f.n_out() != 2:
+        raise _fail(name, f"rhs must map (t, x, u, p{', d' if ode.events else ''}) -> (xdot, y), has {f.n_in()} "
+                          f"inputs and {f.n_out()} outputs")
     expected_in = (1, len(ode.states), len(ode.inputs), len(ode.parameters))
+    if ode.events is not None:
+        expected_in += (len(ode.events.discrete),)
+        _check_events(ode, expected_in)
     for i, n in enumerate(expected_in):
         if f.numel_in(i) != n or (n and f.size2_in(i) != 1):
             raise _fail(name, f"rhs input {f.name_in(i)!r} has shape {f.size_in(i)}, expected ({n}, 1)")
@@ -241,7 +251,7 @@ def _check_ode(ode: ExplicitODE) -> _Layout:
     if not ode.states:
         raise _fail(name, "the model has no state")
 
-    declared = [*ode.states, *ode.inputs, *ode.parameters]
+    declared = [*ode.states, *ode.inputs, *ode.parameters, *(ode.events.observed if ode.events else [])]
     names = [v.name for v in declared]
     for var in [*declared, *ode.outputs]:
         if not _NAME.match(var.name):
@@ -269,6 +279,26 @@ def _check_ode(ode: ExplicitODE) -> _Layout:
     return _Layout(tuple(state_outputs), tuple(computed))
 
 
+def _check_events(ode: ExplicitODE, expected_in: tuple[int, ...]) -> None:
+    ev = ode.events
+    for f, n_out in ((ev.indicators, len(ev.relations)), (ev.update, len(ev.discrete))):
+        if f.n_in() != 5 or f.n_out() != 1 or f.numel_out(0) != n_out:
+            raise _fail(ode.name, f"events function {f.name()} must map (t, x, u, p, d) to {n_out} values")
+        if tuple(f.numel_in(i) for i in range(5)) != expected_in:
+            raise _fail(ode.name, f"events function {f.name()} has inputs of sizes "
+                                  f"{[f.numel_in(i) for i in range(5)]}, expected {list(expected_in)}")
+    if not 0 <= ev.n_modes <= len(ev.discrete):
+        raise _fail(ode.name, f"{ev.n_modes} modes among {len(ev.discrete)} held values")
+    for v in ev.observed:
+        if not 0 <= v.index < len(ev.discrete):
+            raise _fail(ode.name, f"discrete variable {v.name!r} has no held value")
+
+
+def _held(ode: ExplicitODE) -> tuple:
+    """The extra ``d`` argument of a model with events (its start values), else nothing."""
+    return () if ode.events is None else (np.array([v.start for v in ode.events.discrete], dtype=float),)
+
+
 def _check_state_outputs(ode: ExplicitODE, state_outputs: list[int]) -> None:
     """An output named like a state must *be* that state: checked at two points."""
     if not state_outputs:
@@ -279,7 +309,7 @@ def _check_state_outputs(ode: ExplicitODE, state_outputs: list[int]) -> None:
     for k in range(2):
         x, u, p = (s + k * rng.uniform(-1.0, 1.0, s.shape) for s in starts)
         try:
-            _, y = ode.rhs(0.5 * k, x, u, p)
+            _, y = ode.rhs(0.5 * k, x, u, p, *_held(ode))
         except RuntimeError as exc:
             raise _fail(ode.name, f"rhs cannot be evaluated: {str(exc).splitlines()[0]}") from exc
         y = np.asarray(y, dtype=float).ravel()
@@ -319,6 +349,10 @@ def _build_dae(ode: ExplicitODE, layout: _Layout) -> ca.DaeBuilder:
     y = {i: dae.add(ode.outputs[i].name, "output", _opts(ode.outputs[i])) for i in layout.computed_outputs}
 
     args = [t, ca.vertcat(*x), ca.vertcat(*u), ca.vertcat(*p)]
+    events = ode.events
+    if events is not None:  # the held d: hidden tunable parameters after the model's own
+        d = [dae.add(v.name, "parameter", "tunable", {"start": float(v.start)}) for v in events.discrete]
+        args.append(ca.vertcat(*d))
     if ode.rhs.is_a("MXFunction"):
         xdot, yexpr = ode.rhs.call(args, True, False)  # inline the MX graph
     else:
@@ -327,6 +361,15 @@ def _build_dae(ode: ExplicitODE, layout: _Layout) -> ca.DaeBuilder:
         dae.eq(dae.der(xi), xdot[i])
     for i, yi in y.items():
         dae.eq(yi, yexpr[i])
+    if events is not None:  # shown discrete variables, event indicators, d_next: outputs CasADi computes
+        for v in events.observed:
+            dae.eq(dae.add(v.name, "output", _opts(v)), d[v.index])
+        z = events.indicators(*args)
+        for k, text in enumerate(events.relations):
+            dae.eq(dae.add(f"{EVENT_INDICATOR}{k}", "output", {"description": f"event indicator of '{text}'"}), z[k])
+        d_next = events.update(*args)
+        for j, v in enumerate(events.discrete):
+            dae.eq(dae.add(f"{_NEXT}{j}", "output", {"description": f"update of {v.name}"}), d_next[j])
     if dae.nz() or dae.nq():
         raise _fail(ode.name, f"DaeBuilder made algebraic/quadrature variables {dae.z() + dae.q()}")
     return dae
@@ -382,6 +425,10 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
                 raise _fail(ode.name, f"helper variable {var.get('name')} is referenced by ModelStructure")
             variables.remove(var)
 
+    # 1b. events: the held d and d_next are hidden; indicators are local; discrete variables discrete
+    if ode.events is not None:
+        _event_variables(ode, variables, structure)
+
     # 2. derivatives carry their state's unit per second and say what they are
     for der in structure.findall("ContinuousStateDerivative"):
         dvar = next(v for v in variables if v.get("valueReference") == der.get("valueReference"))
@@ -423,6 +470,10 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         structure.remove(element)
     for vr in expected:  # keep CasADi's dependencies where it listed the unknown (checked in 5.)
         structure.append(existing.get(vr, ET.Element("InitialUnknown", {"valueReference": str(vr)})))
+    if ode.events is not None:   # <EventIndicator> come last (FMI 3.0 schema order)
+        for k in range(len(ode.events.relations)):
+            var = next(v for v in variables if v.get("name") == f"{EVENT_INDICATOR}{k}")
+            structure.append(ET.Element("EventIndicator", {"valueReference": var.get("valueReference")}))
 
     # 5. complete dependencies (time, parameters) from CasADi's serialized model; without it,
     #    none ("depends on every known"): CasADi's own lists are incomplete
@@ -439,6 +490,51 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
 
     ET.indent(tree, space="    ")
     tree.write(path, encoding="UTF-8", xml_declaration=True)
+
+
+def _event_variables(ode: ExplicitODE, variables: ET.Element, structure: ET.Element) -> None:
+    """The variables of a model with events as an importer must see them (FMI 3.0, 2.4.7):
+    the held ``d`` and its update are internal (removed), the event indicators are local
+    continuous variables, the Modelica discrete variables have ``variability="discrete"`` and are
+    local unless the model declares them ``output``."""
+    events = ode.events
+    hidden = {v.name for v in events.discrete} | {f"{_NEXT}{j}" for j in range(len(events.discrete))}
+    local = {f"{EVENT_INDICATOR}{k}" for k in range(len(events.relations))}
+    local |= {v.name for v in events.observed if not v.output}
+    discrete = {v.name for v in events.observed}
+    drop: set[str] = set()
+    for var in list(variables):
+        name = var.get("name")
+        if name in hidden:
+            variables.remove(var)
+            drop.add(var.get("valueReference"))
+            continue
+        if name in local:
+            var.set("causality", "local")
+            drop.add(var.get("valueReference"))
+        if name in discrete:
+            var.set("variability", "discrete")
+    for element in list(structure):
+        if element.get("valueReference") in drop:
+            structure.remove(element)
+
+
+def event_head(ode: ExplicitODE, model_description: Path) -> list[str]:
+    """The generated ``#define`` lines ``c/wmr_events.h`` reads: counts and value references."""
+    events = ode.events
+    vr = {v.get("name"): int(v.get("valueReference"))
+          for v in ET.parse(model_description).getroot().find("ModelVariables")}
+
+    def vrs(names: list[str]) -> str:
+        return "{" + ", ".join(str(vr[n]) for n in names) + "}" if names else "{0}"
+
+    return ["/* wmr-cosim fmu_writer: events of the model (generated) */", "#define WMR_FMU_BUILD 1",
+            "#define WMR_EVENTS 1",
+            f"#define WMR_EV_NZ {len(events.relations)}", f"#define WMR_EV_ND {len(events.discrete)}",
+            f"#define WMR_EV_NM {events.n_modes}",
+            f"#define WMR_EV_Z_VR {vrs([f'{EVENT_INDICATOR}{k}' for k in range(len(events.relations))])}",
+            f"#define WMR_EV_D_VR {vrs([v.name for v in events.discrete])}",
+            f"#define WMR_EV_NEXT_VR {vrs([f'{_NEXT}{j}' for j in range(len(events.discrete))])}"]
 
 
 # --------------------------------------------------------------------------------------
@@ -510,13 +606,28 @@ _WRAP_PATCHES: tuple[tuple[str, str, str, int], ...] = (
 )
 
 
-def _patch_wrapper(path: Path, ode_name: str) -> None:
+# A model with events: CasADi's event functions (one-directional zero crossings of its own `when`
+# transitions, no discrete states) are renamed out of the way; c/wmr_events.h defines them.
+_EVENT_RENAMES: tuple[tuple[str, str], ...] = tuple(
+    (f"FMI3_Export fmi3Status fmi3{name}(", f"{'' if name == 'ExitInitializationMode' else '__attribute__((unused)) '}"
+                                            f"static fmi3Status wmr_casadi_{name}(")
+    for name in ("GetNumberOfEventIndicators", "GetEventIndicators", "EnterEventMode", "UpdateDiscreteStates",
+                 "ExitInitializationMode"))
+
+
+def _patch_wrapper(path: Path, ode_name: str, events_head: list[str] | None = None) -> None:
     text = path.read_text()
-    for what, anchor, replacement, count in _WRAP_PATCHES:
+    patches = list(_WRAP_PATCHES)
+    if events_head is not None:
+        patches += [(f"events: {anchor.split('(')[0].split()[-1]}", anchor, replacement, 1)
+                    for anchor, replacement in _EVENT_RENAMES]
+    for what, anchor, replacement, count in patches:
         found = text.count(anchor)
         if found != count:
             raise _fail(ode_name, f"cannot patch CasADi's wrapper ({what}): anchor found {found} times, expected {count}")
         text = text.replace(anchor, replacement)
+    if events_head is not None:
+        text += "\n" + "\n".join(events_head) + "\n" + read_c_source("orchestrate.compiler", "wmr_events.h")
     path.write_text(PATCH_MARKER + "\n" + text)
 
 
@@ -597,7 +708,8 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2") -> 
         wrap_c, model_c = tmp / f"{ident}_wrap.c", tmp / f"{ident}.c"
         if not wrap_c.is_file() or not model_c.is_file():
             raise _fail(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
-        _patch_wrapper(wrap_c, ode.name)
+        head = event_head(ode, tmp / "modelDescription.xml") if ode.events is not None else None
+        _patch_wrapper(wrap_c, ode.name, head)
         oracle = files.get(ORACLE)
         _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text())
         library = compile_shared_library([model_c, wrap_c], tmp / f"{ident}.so", optimise=optimise,

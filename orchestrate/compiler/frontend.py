@@ -13,12 +13,24 @@ the equations or construct):
 * structurally singular systems (high-index DAEs such as rigidly coupled inertias, or
   missing/redundant equations) -- there is no index reduction;
 * nonlinear algebraic loops (a block whose Jacobian depends on its own unknowns);
-* constructs pymoca's CasADi backend mistranslates or rejects: ``noEvent``, ``smooth``,
-  ``pre``/``edge``/``change``/``sample``/``reinit``/``initial``/``terminal``, ``delay``,
-  ``when``, algorithm sections, Modelica functions, arrays and array literals, discrete
-  (Integer/Boolean, or ``discrete`` Real) variables;
-* initial equations that depend on an input, that are not one per state they mention, or
-  whose Newton iteration is singular or does not converge.
+* constructs pymoca's CasADi backend mistranslates or rejects, or the FMUs cannot carry:
+  ``sample``/``reinit``/``initial``/``terminal`` (no time events, no jumps of the continuous
+  states), ``delay``, algorithm sections, Modelica functions, arrays and array literals, a
+  ``when`` whose body is not ``v = e`` equations or that is inside an ``if``, ``pre``/``edge``/
+  ``change`` of a continuous variable or outside the equations, ``min``/``max`` of one argument;
+* initial equations that depend on an input, that are not one per state they mention, whose
+  Newton iteration is singular or does not converge, or in a model with events.
+
+Events (:mod:`.event_lowering`, Modelica 3.5 sections 8.5 and 8.6): before the translation every
+relation outside ``noEvent``/``smooth`` becomes a held mode with an event indicator ``lhs - rhs``;
+``sign``, ``min``, ``max`` become if-expressions over such relations (``abs`` is continuous: no
+event); ``Boolean``, ``Integer`` and ``discrete Real`` variables get a held pre value
+(``pre``/``edge``/``change``), and ``when``/``elsewhen`` becomes
+``v = if edge(c) then e else pre(v)``. The modes and pre values are knowns of the BLT solve, like
+the inputs; :func:`_events` builds the :class:`~orchestrate.compiler.ode.Events` (indicators with a
+hysteresis of ``HYSTERESIS * (1 + |lhs| + |rhs|)``, see :func:`_mode_update`; the update of ``d``;
+start values by the event iteration at the defaults). A model without any of these constructs has
+``events = None`` and the same ``rhs(t, x, u, p)`` as before.
 
 Initial equations (:class:`_InitialSystem`): the states an ``initial equation`` mentions (as
 ``x`` or ``der(x)``) are determined by the initial equations at ``t = 0`` (with the ODE's
@@ -68,7 +80,8 @@ from typing import Iterator
 import casadi as ca
 
 from orchestrate.errors import WmrCosimError
-from orchestrate.compiler.ode import ExplicitODE, Variable
+from orchestrate.compiler.event_lowering import INDICATOR, Lowered, lower_events
+from orchestrate.compiler.ode import DiscreteVariable, Events, ExplicitODE, Variable
 
 __all__ = ["ModelicaBuildError", "load_explicit_ode", "model_source_files"]
 
@@ -83,15 +96,18 @@ _ELEMENTARY = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "co
 # Modelica names that pymoca passes to CasADi verbatim but CasADi spells differently.
 _CASADI_NAMES = {"asin": "arcsin", "acos": "arccos", "atan": "arctan", "atan2": "__arctan2__"}
 _MODELICA_NAMES = {v: k for k, v in _CASADI_NAMES.items()}
+_OUTSIDE = "outside the model's equations (in an initial equation, a binding or a start value)"
 _UNSUPPORTED_CALLS = {
-    "noEvent": "noEvent() (not translated by pymoca's CasADi backend; an if-expression is "
-               "evaluated without events anyway)",
-    "smooth": "smooth() (not translated by pymoca's CasADi backend)",
+    # noEvent, smooth, pre, edge, change in equations: taken care of by event_lowering
+    "noEvent": f"noEvent() {_OUTSIDE}",
+    "smooth": f"smooth() {_OUTSIDE}",
     "delay": "delay() (pymoca turns it into an extra input)",
     "homotopy": "homotopy() (not translated by pymoca's CasADi backend)",
     "semiLinear": "semiLinear() (not translated by pymoca's CasADi backend)",
-    **{op: f"{op}() (discrete-event operator; the explicit ODE has no events)"
-       for op in ("pre", "edge", "change", "sample", "reinit", "initial", "terminal")},
+    **{op: f"{op}() {_OUTSIDE}" for op in ("pre", "edge", "change")},
+    "sample": "sample() (time events are not supported)",
+    "reinit": "reinit() (the FMUs do not change continuous states at events)",
+    **{op: f"{op}() (not supported)" for op in ("initial", "terminal")},
 }
 
 
@@ -271,8 +287,11 @@ def _walk_expr(node) -> Iterator:
         yield from _walk_expr(node.equations)
 
 
-def _check_supported(flat_class, fail) -> None:
-    """Call ``fail(message)`` for the first construct the front end cannot translate."""
+def _check_supported(flat_class, fail, discrete: dict | None = None) -> None:
+    """Call ``fail(message)`` for the first construct the front end cannot translate.
+
+    ``discrete``: the discrete variables :func:`~.event_lowering.lower_events` took care of.
+    """
     from pymoca import ast
 
     if flat_class.statements or flat_class.initial_statements:
@@ -283,10 +302,12 @@ def _check_supported(flat_class, fail) -> None:
         if any(d is not None and getattr(d, "value", d) is not None
                for dims in sym.dimensions for d in dims):
             fail(f"unsupported construct: array variable '{_strip(name)}'")
-        if sym.type.name in ("Integer", "Boolean") and not (
+        if name in (discrete or {}):
+            pass
+        elif sym.type.name in ("Integer", "Boolean") and not (
                 {"parameter", "constant"} & set(sym.prefixes)):
             fail(f"unsupported construct: discrete {sym.type.name} variable '{_strip(name)}'")
-        if "discrete" in sym.prefixes:
+        elif "discrete" in sym.prefixes:
             fail(f"unsupported construct: discrete variable '{_strip(name)}'")
         for attr in ("value", "start"):
             for node in _walk_expr(getattr(sym, attr, None)):
@@ -462,8 +483,9 @@ class _Dae:
     fixed_states: set[str] = field(default_factory=set)   # start(fixed = true): not an initial unknown
 
 
-def _translate(tree, model_name: str, fail) -> tuple[object, object]:
-    """Flatten ``model_name`` inside the wrapper; return (flat class, pymoca Generator)."""
+def _translate(tree, model_name: str, fail) -> tuple[object, object, Lowered]:
+    """Flatten ``model_name`` inside the wrapper, make its events explicit
+    (:func:`~.event_lowering.lower_events`); return (flat class, pymoca Generator, the events)."""
     from pymoca import ast, parser
     from pymoca.backends.casadi.generator import Generator, GeneratorWalker
     from pymoca.backends.casadi._options import _merge_default_options
@@ -480,7 +502,10 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object]:
                  f"declare the types and components in your own package)")
         fail(f"pymoca cannot flatten the model: {type(exc).__name__}: {_one_line(exc)}")
     flat_class = flat_tree.classes[_WRAPPER]
-    _check_supported(flat_class, fail)
+    if flat_class.statements or flat_class.initial_statements:
+        fail("unsupported construct: algorithm section")
+    lowered = lower_events(flat_class, _TOP, _expr_text, fail)
+    _check_supported(flat_class, fail, lowered.pre)
     _rename_builtins(flat_class)
     for name, cls in flat_tree.classes.items():
         if name != _WRAPPER and getattr(cls, "type", "") == "function":
@@ -492,7 +517,7 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object]:
     except Exception as exc:
         fail(f"pymoca's CasADi backend cannot translate the model: {type(exc).__name__}: "
              f"{_one_line(exc)}")
-    return flat_class, generator
+    return flat_class, generator, lowered
 
 
 def _msl_reference(tree, model_name: str, message: str) -> str | None:
@@ -516,7 +541,7 @@ def _msl_reference(tree, model_name: str, message: str) -> str | None:
     return f"use of {m.group(1)}" if m else None
 
 
-def _to_sx(generator, flat_class, fail) -> _Dae:
+def _to_sx(generator, flat_class, fail, discrete: dict | None = None) -> _Dae:
     """Convert pymoca's MX model to SX symbols named without the wrapper prefix."""
     model = generator.model
     if model.inputs:
@@ -524,7 +549,7 @@ def _to_sx(generator, flat_class, fail) -> _Dae:
     for v in [*model.states, *model.alg_states, *model.parameters]:
         if v.symbol.size1() * v.symbol.size2() != 1:
             fail(f"unsupported construct: array variable '{_strip(v.symbol.name())}'")
-        if v.python_type is not float and v not in model.parameters:
+        if v.python_type is not float and v not in model.parameters and v.symbol.name() not in (discrete or {}):
             fail(f"unsupported construct: discrete variable '{_strip(v.symbol.name())}'")
 
     mx_syms, sx_syms = [model.time], [ca.SX.sym("time")]
@@ -842,19 +867,23 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
 
     used: set[str] = set()
     decls = _declarations(cls, used=used)
-    flat_class, generator = _translate(tree, model_name, fail)
-    dae = _to_sx(generator, flat_class, fail)
+    flat_class, generator, lowered = _translate(tree, model_name, fail)
+    dae = _to_sx(generator, flat_class, fail, lowered.pre)
     top = sorted((n for n, d in decls.items() if d.top_level), key=lambda n: decls[n].order)
     inputs = [n for n in top if "input" in decls[n].prefixes]
-    outputs = [n for n in top if "output" in decls[n].prefixes]
+    discrete = [_strip(n) for n in lowered.discrete]
+    outputs = [n for n in top if "output" in decls[n].prefixes and n not in discrete]
 
     input_syms = _take_inputs(dae, inputs, fail)
+    held_syms = _take_held(dae, lowered)
+    if held_syms and dae.init_residuals:
+        fail(f"unsupported construct: initial equations ('{dae.init_text[0]}' ...) in a model with events")
     settable = [n for n in top if n in dae.params and isinstance(dae.param_bindings[n], float)
                 and not dae.param_final[n]]
     raw_residuals = list(dae.residuals)
     params = _ParameterSubstitution(dae, settable, fail)
     dae.residuals = params.substitute(raw_residuals)
-    solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols], fail)
+    solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols, *held_syms], fail)
     if dae.init_residuals:
         init = _InitialSystem(dae, solution, params, input_syms, inputs, fail)
         fixed = init.parameters_used(settable)
@@ -862,7 +891,7 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
             settable = [n for n in settable if n not in fixed]
             params = _ParameterSubstitution(dae, settable, fail)
             dae.residuals = params.substitute(raw_residuals)
-            solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols], fail)
+            solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols, *held_syms], fail)
             init = _InitialSystem(dae, solution, params, input_syms, inputs, fail)
         dae.starts.update(init.solve())
 
@@ -897,8 +926,16 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
     u_vec, p_vec = _column(input_syms), _column(params.symbols)
     xdot_vec = _column([solution[f"der({dae.states[i]})"] for i in order])
     y_vec = _column([exprs[n] for n in outputs])
-    rhs = ca.Function("rhs", [dae.time, x_vec, u_vec, p_vec], [xdot_vec, y_vec],
-                      ["t", "x", "u", "p"], ["xdot", "y"])
+    args, arg_names = [dae.time, x_vec, u_vec, p_vec], ["t", "x", "u", "p"]
+    events = None
+    if held_syms:
+        args, arg_names = [*args, _column(held_syms)], [*arg_names, "d"]
+        x0 = [state_start[v.name] for v in states]
+        u0 = [var(n, n).start for n in inputs]
+        events = _events(dae, solution, lowered, flat_class, args, [x0, u0, params.defaults], var,
+                         set(top) & {n for n in top if "output" in decls[n].prefixes}, fail)
+    rhs = ca.Function("rhs", args, [xdot_vec, y_vec], arg_names, ["xdot", "y"])
+    checked = ca.vertcat(xdot_vec, y_vec, *([events.indicators(*args)] if events else []))
     return ExplicitODE(
         name=model_name,
         description=cls.comment or "",
@@ -907,9 +944,100 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
         outputs=[var(n, n, state_start.get(n)) for n in outputs],
         parameters=[var(n, n, dae.param_bindings[n]) for n in settable],
         rhs=rhs,
-        time_dependent=bool(ca.depends_on(ca.vertcat(xdot_vec, y_vec), dae.time)),
+        time_dependent=bool(ca.depends_on(checked, dae.time)),
         source_files=[str(f) for f in _dependency_files(used, class_files, files)],
+        events=events,
     )
+
+
+_RELATION = {">": lambda z: z > 0, ">=": lambda z: z >= 0, "<": lambda z: z < 0, "<=": lambda z: z <= 0}
+_MAX_EVENT_ITERATIONS = 100   # the C layer's WMR_EV_MAX_ITER (c/wmr_events.h)
+#: Hysteresis of a relation with an event indicator, relative to 1 + |lhs| + |rhs|: larger than the
+#: overshoot of an importer's root finding (fmpy's CVode ~1e-14 s, the project's adapter 1e-10 s, times
+#: the indicator's rate), small against any tolerance of interest (1e-9 of the operands).
+HYSTERESIS = 1e-9
+
+
+def _mode_update(op: str, z: ca.SX, scale: ca.SX, m: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(event indicator, next mode) of a relation ``lhs op rhs`` with ``z = lhs - rhs`` and mode ``m``.
+
+    With ``s = z`` for ``>``/``>=`` and ``s = -z`` for ``<``/``<=`` the relation is true for
+    ``s > 0``; the indicator is ``r = s + eps`` while the mode is true and ``s - eps`` while it is
+    false (``eps = HYSTERESIS * (1 + |lhs| + |rhs|)``), and at an event the mode becomes
+    ``r > 0`` (true before) or ``r >= 0`` (false before). So an importer that stops exactly on
+    ``r = 0`` still switches the mode, the switched mode's indicator is ``2 eps`` away from zero
+    on its own side (no toggling in the event iteration), and the relation switches within
+    ``eps`` of its exact threshold (``>`` and ``>=`` differ only there).
+    """
+    s = z if op in (">", ">=") else -z
+    eps = HYSTERESIS * (1 + scale)
+    r = s + (2 * m - 1) * eps
+    return r, ca.if_else(m, r > 0, r >= 0)
+
+
+def _take_held(dae: _Dae, lowered: Lowered) -> list[ca.SX]:
+    """Remove the held event symbols (modes, then pre values) from the algebraic unknowns."""
+    names = [_strip(m.name) for m in lowered.modes] + [_strip(lowered.pre[n]) for n in lowered.discrete]
+    index = {n: i for i, n in enumerate(dae.algebraics)}
+    syms = [dae.alg_syms[index[n]] for n in names]
+    keep = [i for i, n in enumerate(dae.algebraics) if n not in set(names)]
+    dae.algebraics = [dae.algebraics[i] for i in keep]
+    dae.alg_syms = [dae.alg_syms[i] for i in keep]
+    return syms
+
+
+def _events(dae: _Dae, solution: dict[str, ca.SX], lowered: Lowered, flat_class, args: list[ca.SX],
+            defaults: list[list[float]], var, outputs: set[str], fail) -> Events:
+    """The :class:`Events` of a lowered model: indicators, the update of ``d`` and its start values.
+
+    The indicators are the relations' ``lhs - rhs`` that depend on the time, states or inputs
+    (the others change only at events, where the update re-evaluates them). The start values
+    of ``d`` are the fixed point of the event iteration at the defaults (``pre(v) = v.start``
+    first), the values the FMU starts from.
+    """
+    t, x, u = args[0], args[1], args[2]
+    continuous_args = ca.vertcat(t, x, u)
+    z = [solution[_strip(m.indicator)] for m in lowered.modes]
+    continuous = [k for k, zk in enumerate(z) if ca.depends_on(zk, continuous_args)]
+    d = args[4]
+    next_values = []
+    for k, (m, zk) in enumerate(zip(lowered.modes, z)):
+        if k in continuous:   # hysteresis: see _mode_update
+            z[k], nxt = _mode_update(m.op, zk, solution[_strip(m.scale)], d[k])
+        else:                 # a relation of discrete values only: exact
+            nxt = _RELATION[m.op](zk)
+        next_values.append(ca.SX(nxt))
+    types = [flat_class.symbols[n].type.name for n in lowered.discrete]
+    for n, kind in zip(lowered.discrete, types):
+        e = solution[_strip(n)]
+        next_values.append(e != 0 if kind == "Boolean" else e)
+    indicators = ca.Function("indicators", args, [_column([z[k] for k in continuous])],
+                             ["t", "x", "u", "p", "d"], ["z"])
+    update = ca.Function("update", args, [_column(next_values)], ["t", "x", "u", "p", "d"], ["d_next"])
+
+    n_modes = len(lowered.modes)
+    d0 = [0.0] * n_modes + [float(var(_strip(n), _strip(n)).start) for n in lowered.discrete]
+    events = Events(discrete=[], n_modes=n_modes, indicators=indicators, update=update,
+                    relations=[lowered.modes[k].text for k in continuous])
+    d = events.iterate(0.0, *defaults, d0, _MAX_EVENT_ITERATIONS)
+    if d is None:
+        fail(f"the event iteration at the start values finds no fixed point in {_MAX_EVENT_ITERATIONS} passes")
+    if not all(math.isfinite(v) for v in d):
+        fail("the event iteration at the start values gives a non-finite discrete value")
+    held = [Variable(name=_strip(m.name), description=f"mode of '{m.text}'", start=d[k])
+            for k, m in enumerate(lowered.modes)]
+    held += [Variable(name=_strip(lowered.pre[n]), description=f"pre({_strip(n)})", start=d[n_modes + j])
+             for j, n in enumerate(lowered.discrete)]
+    observed = []
+    for j, (n, kind) in enumerate(zip(lowered.discrete, types)):
+        if n in lowered.hidden_conditions:
+            continue
+        v = var(_strip(n), _strip(n))
+        observed.append(DiscreteVariable(name=v.name, unit=v.unit, description=v.description,
+                                         start=d[n_modes + j], index=n_modes + j, type=kind,
+                                         output=v.name in outputs))
+    events.discrete, events.observed = held, observed
+    return events
 
 
 class _InitialSystem:

@@ -18,10 +18,12 @@ The layer is a thin translation; what it relies on from the patched FMI 3 wrappe
   Start values may be set between ``fmi2SetupExperiment`` and
   ``fmi2EnterInitializationMode`` (CasADi's ``fmi3EnterInitializationMode`` only sets
   the time).
-* No events: ``fmi2NewDiscreteStates`` (``fmi3UpdateDiscreteStates``) reports
-  ``newDiscreteStatesNeeded = false``, ``nextEventTimeDefined = false``;
-  ``fmi2CompletedIntegratorStep`` reports ``enterEventMode = terminateSimulation = false``;
-  there are 0 event indicators (a model with event indicators is refused).
+* Events: ``numberOfEventIndicators`` is the ME3 FMU's number of ``<EventIndicator>``;
+  ``fmi2GetEventIndicators``, ``fmi2EnterEventMode`` and ``fmi2NewDiscreteStates`` are the FMI 3
+  functions (``c/wmr_events.h`` for a model with events: the whole event iteration runs in one
+  ``fmi2NewDiscreteStates``, which then reports ``newDiscreteStatesNeeded = false``); no time
+  events (``nextEventTimeDefined = false``), no reinit (``valuesOfContinuousStatesChanged = false``);
+  ``fmi2CompletedIntegratorStep`` reports ``enterEventMode = terminateSimulation = false``.
 * ``fmi2GetDirectionalDerivative`` is ``fmi3GetDirectionalDerivative`` (patched to the
   current time); ``providesDirectionalDerivative`` follows the ME3 FMU's flag.
 * The state-vector functions check that the caller's length is the number of states
@@ -74,10 +76,7 @@ def _me2_sources(path: Path, wrap_text: str, *, token: str, directional: bool) -
 def _me2_description(me_root: ET.Element, deps: dict[int, set[int]] | None) -> ET.Element:
     src = ET.fromstring(ET.tostring(me_root))
     me = src.find("ModelExchange")
-    model = src.get("modelName")
     fmi3_structure = src.find("ModelStructure")
-    if fmi3_structure.findall("EventIndicator"):
-        raise FMUBuildError(f"{model}: the FMI 2 ME wrapper supports models without event indicators only")
     directional = me.get("providesDirectionalDerivatives", "false")
     interface = ET.Element("ModelExchange", {
         "modelIdentifier": me.get("modelIdentifier"),
@@ -91,7 +90,7 @@ def _me2_description(me_root: ET.Element, deps: dict[int, set[int]] | None) -> E
     experiment = src.find("DefaultExperiment")
     root, index = fmi2_description(src, interface, tool=_GENERATION_TOOL,
                                    experiment=None if experiment is None else dict(experiment.attrib))
-    root.set("numberOfEventIndicators", "0")
+    root.set("numberOfEventIndicators", str(len(fmi3_structure.findall("EventIndicator"))))
 
     variables = {int(v.get("valueReference")): v for v in src.find("ModelVariables")}
     runtime = fmi2_runtime_knowns(src)      # Outputs, Derivatives (FMI 2.0, 2.2.8)

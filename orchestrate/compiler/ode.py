@@ -8,6 +8,14 @@ An :class:`ExplicitODE` is the contract between :mod:`orchestrate.compiler.front
 
 Every variable carries the unit and description of its Modelica declaration so the
 FMU's modelDescription.xml can show them.
+
+A model with events (if-expressions, relations, ``when``, ``pre``: see :class:`Events`)
+carries a vector ``d`` of discrete values held constant between events, and then
+
+    xdot = f(t, x, u, p, d)     y = g(t, x, u, p, d)
+    z = indicators(t, x, u, p, d)          d_next = update(t, x, u, p, d)
+
+A model without events has ``events is None`` and the four-argument ``rhs`` of before.
 """
 
 from __future__ import annotations
@@ -32,6 +40,63 @@ class Variable:
     start: float = 0.0
 
 
+@dataclass(frozen=True)
+class DiscreteVariable(Variable):
+    """A Modelica discrete variable (``Boolean``, ``Integer`` or ``discrete Real``) shown by the FMU.
+
+    ``index`` is its position in the held vector ``d`` of :class:`Events` (its value between
+    events is ``d[index]``); ``type`` is ``"Boolean"``, ``"Integer"`` or ``"Real"``; ``output``
+    says whether it is a top-level ``output`` of the model (else it is a local variable).
+    """
+
+    index: int = 0
+    type: str = "Real"
+    output: bool = False
+
+
+@dataclass
+class Events:
+    """State events and discrete states of a model (Modelica 3.5, sections 8.5 and 8.6).
+
+    ``discrete`` is the held vector ``d = [modes; pre values]``: one Boolean mode (0 or 1) per
+    relation that is not inside ``noEvent`` (``m_k`` replaces ``lhs > rhs`` between events), then
+    the value at the last event of every discrete variable. Their ``start`` values are a fixed
+    point of ``update`` at the default parameters, inputs and initial states.
+
+    ``indicators`` maps ``(t, x, u, p, d)`` to the event indicators ``z`` (``lhs - rhs`` of the
+    relations whose value can change continuously; ``relations[k]`` is the Modelica text of
+    indicator ``k``). ``update`` maps ``(t, x, u, p, d)`` to ``d_next``: every mode re-evaluated from
+    its relation and every discrete variable from its equation with ``pre(v) = d``. The event
+    iteration (:meth:`iterate`; at run time ``wmr_ev_iterate`` in ``c/wmr_events.h``) settles the
+    modes first, the pre values held, then sets ``pre(v) := v`` and repeats until nothing changes.
+    ``observed`` are the discrete variables the FMU shows (their values are entries of ``d``).
+    """
+
+    discrete: list[Variable]
+    n_modes: int
+    indicators: ca.Function
+    update: ca.Function
+    relations: list[str]
+    observed: list[DiscreteVariable] = field(default_factory=list)
+
+    def iterate(self, t: float, x, u, p, d, max_passes: int = 100) -> list[float] | None:
+        """The event iteration from ``d`` at ``(t, x, u, p)``: the fixed point, or None after
+        ``max_passes`` passes. A pass takes ``d_next = update(d)``; if a mode changed, only the
+        modes are replaced (pre values held: they are the values before the event), else the
+        pre values are (``pre(v) := v``); no change ends the iteration."""
+        d = [float(v) for v in d]
+        m = self.n_modes
+        for _ in range(max_passes):
+            nxt = [float(v) for v in ca.vertsplit(self.update(t, x, u, p, d))]
+            if nxt[:m] != d[:m]:
+                d = nxt[:m] + d[m:]
+            elif nxt[m:] != d[m:]:
+                d = d[:m] + nxt[m:]
+            else:
+                return d
+        return None
+
+
 @dataclass
 class ExplicitODE:
     """An explicit ODE ``xdot = f(t, x, u, p)``, outputs ``y = g(t, x, u, p)``.
@@ -41,6 +106,7 @@ class ExplicitODE:
     ``parameters`` and ``outputs``. An output whose name equals a state's name is
     that state itself exposed with causality ``output`` (its ``y`` entry is the state).
     ``time_dependent`` says whether ``rhs`` depends explicitly on ``t``.
+    With ``events`` (:class:`Events`), ``rhs`` has a fifth input ``d``, the held discrete vector.
     """
 
     name: str
@@ -52,6 +118,7 @@ class ExplicitODE:
     rhs: ca.Function
     time_dependent: bool = False
     source_files: list[str] = field(default_factory=list)
+    events: Events | None = None
 
     @property
     def model_identifier(self) -> str:

@@ -55,8 +55,8 @@ VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")
 COSIM_STEP: float = 1e-3
 
 _RECORD_FORMAT = 1
-_BUILD_MODULES = ("ode.py", "frontend.py", "pipeline.py", "fmu_writer.py", "dependencies.py", "cosim_wrap.py",
-                  "me2_wrap.py")
+_BUILD_MODULES = ("ode.py", "event_lowering.py", "frontend.py", "pipeline.py", "fmu_writer.py", "dependencies.py",
+                  "cosim_wrap.py", "me2_wrap.py")
 
 
 def _sha256(data: bytes) -> str:

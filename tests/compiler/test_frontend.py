@@ -130,14 +130,24 @@ def test_linear_algebraic_loop_is_solved_symbolically():
         np.testing.assert_allclose(float(xdot), -a, rtol=1e-13, atol=1e-14)
 
 
+def _held(ode, t, x, u, p):
+    """The modes and discrete values after the event iteration at (t, x, u, p), from the start values."""
+    d = ode.events.iterate(t, x, u, p, [v.start for v in ode.events.discrete])
+    assert d is not None
+    return d
+
+
 def test_if_expressions_on_states_time_and_algebraics():
-    # if-expressions become CasADi if_else (no events); y's condition references the
-    # algebraic s only inside the condition, so s must be solved before y.
+    # if-expressions become CasADi if_else on modes (events: one indicator per relation, each
+    # depending on a state, the time or an input); y's condition references the algebraic s only
+    # inside the condition, so s must be solved before y. The modes after the event iteration give
+    # the if-expressions' values away from the thresholds.
     ode = load_explicit_ode(OK, "Switching")
     assert ode.time_dependent and [v.name for v in ode.parameters] == ["t_switch"]
+    assert ode.events.relations == ["s > 0", "time < t_switch", "x > 2"]
     for t, x, u, t_switch in [(0.5, 1.0, 2.0, 1.0), (1.5, 1.0, 0.0, 1.0), (0.5, 3.0, 4.0, 1.0),
                               (1.5, 1.0, 2.0, 2.0)]:
-        xdot, y = ode.rhs(t, [x], [u], [t_switch])
+        xdot, y = ode.rhs(t, [x], [u], [t_switch], _held(ode, t, [x], [u], [t_switch]))
         expected_xdot = (1.0 if t < t_switch else -1.0) + (-x if x > 2 else 0.0)
         assert float(xdot) == expected_xdot
         assert float(y) == (x if u - x > 0 else -x)
@@ -164,8 +174,10 @@ def test_elementary_functions():
            "floor": np.floor, "ceil": np.ceil, "atan2": np.arctan2, "min": np.minimum,
            "max": np.maximum}
     assert [v.name for v in ode.outputs] == [f"y_{f}" for f in ref]
+    # sign, min and max trigger events (modes), abs does not (Modelica 3.5 section 3.7.1)
+    assert ode.events.relations == ["sign(u)", "sign(u)", "min(u, c)", "max(u, c)"]
     for u, c in [(0.5, 0.3), (-0.7, 0.2), (0.2, -1.5)]:
-        _, y = ode.rhs(0.0, [], [u], [c])
+        _, y = ode.rhs(0.0, [], [u], [c], _held(ode, 0.0, [], [u], [c]))
         with np.errstate(invalid="ignore"):   # log/sqrt of u < 0: NaN on both sides
             expected = [fn(u, c) if f in ("atan2", "min", "max") else fn(u) for f, fn in ref.items()]
         np.testing.assert_allclose(np.array(y).ravel(), expected, rtol=1e-15, atol=1e-15)
@@ -187,13 +199,19 @@ BAD_CASES = {
                      r"'z \+ z\^3 = x'",
     "NonlinearSystem": r"NonlinearSystem\.mo: model NonlinearSystem: nonlinear algebraic loop in "
                        r"(b, a|a, b): 'a \+ b = x'; 'a\*b = 1'",
-    "NoEvent": r"NoEvent\.mo: model NoEvent: unsupported construct: noEvent\(\).* in equation "
-               r"'der\(x\) = noEvent\(if x > 0 then -x else x\)'",
-    "Smooth": r"Smooth\.mo: model Smooth: unsupported construct: smooth\(\)",
     "FunctionCall.M": r"FunctionCall\.mo: model FunctionCall\.M: unsupported construct: call of "
                       r"function 'FunctionCall\.twice'",
-    "WhenEquation": r"WhenEquation\.mo: model WhenEquation: unsupported construct: when-equation "
-                    r"'when x < 0\.5 then reinit\(x, 1\)",
+    "WhenEquation": r"WhenEquation\.mo: model WhenEquation: unsupported construct: reinit\(\) in "
+                    r"'when x < 0\.5' \(the FMUs do not change continuous states at events\)",
+    "WhenBody": r"WhenBody\.mo: model WhenBody: unsupported construct: 'a \+ b' in 'when x < 0\.5' \(only "
+                r"'v = expression' equations",
+    "Sample": r"Sample\.mo: model Sample: unsupported construct: sample\(\) in 'when sample\(0, 0\.1\)' "
+              r"\(time events",
+    "PreOfContinuous": r"PreOfContinuous\.mo: model PreOfContinuous: unsupported construct: pre\(x\) of a "
+                       r"continuous variable",
+    "EventsInitial": r"EventsInitial\.mo: model EventsInitial: unsupported construct: initial equations "
+                     r"\('der\(x\) = 0' \.\.\.\) in a model with events",
+    "MinOfArray": r"MinOfArray\.mo: model MinOfArray: unsupported construct: min\(\) of 1 argument\(s\)",
     "ArrayLiteral": r"ArrayLiteral\.mo: model ArrayLiteral: unsupported construct: array variable 'a'",
     "Algorithm": r"Algorithm\.mo: model Algorithm: unsupported construct: algorithm section",
     "Underdetermined": r"Underdetermined\.mo: model Underdetermined: underdetermined: 1 equations "

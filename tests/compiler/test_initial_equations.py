@@ -64,10 +64,10 @@ def _model(tmp_path, body: str) -> Path:
     ("    import Modelica.Units.SI;\n    output SI.Length x;\n  equation\n    der(x) = -x;",
      "unsupported construct: import of Modelica.Units.SI (the Modelica Standard Library"),
     ("    discrete Real s;\n    output Real x;\n  equation\n    der(x) = -x;",
-     "discrete variable 's'"),
+     "underdetermined: 1 equations for 2 unknowns; no equation determines s"),   # a discrete variable without equation
     ("    output Real x;\n  initial equation\n    x = noEvent(1.0);\n  equation\n    der(x) = -x;",
-     "noEvent() (not translated by pymoca's CasADi backend; an if-expression is evaluated without events "
-     "anyway) in initial equation 'x = noEvent(1)'"),
+     "noEvent() outside the model's equations (in an initial equation, a binding or a start value) in initial "
+     "equation 'x = noEvent(1)'"),
 ])
 def test_refused_constructs_name_file_model_and_construct(tmp_path, body, construct):
     path = _model(tmp_path, body)

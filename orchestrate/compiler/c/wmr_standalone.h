@@ -4,7 +4,7 @@
  * cs2_layer.c or me2_layer.c with the headers it includes -- is appended to CasADi's patched FMI 3
  * wrapper in one C file, after a generated head of #defines: WMR_FMU_BUILD, WMR_TOKEN (the FMU's
  * instantiation token), WMR_CS_STEP (the internal RK4 step), WMR_FMI2_TYPE, WMR_DIRECTIONAL and, for
- * FMI 2, FMI3_FUNCTION_PREFIX. The wrapper includes fmi3Functions.h and defines N_X (the number of
+ * FMI 2, FMI3_FUNCTION_PREFIX (and, for a model with events, the WMR_EV_* lines of fmu_writer.py). The wrapper includes fmi3Functions.h and defines N_X (the number of
  * continuous states). Without WMR_FMU_BUILD the layers include this header instead: the values below
  * are PLACEHOLDERS, never compiled into an FMU.
  */
@@ -24,5 +24,15 @@
 
 #include "fmi3Functions.h" /* CasADi's wrapper includes it (FMI 2 layers: with FMI3_FUNCTION_PREFIX) */
 #define N_X 3              /* placeholder: CasADi's wrapper defines the number of continuous states */
+
+/* Events (wmr_events.h, wmr_rk4_events.h): fmu_writer.py generates these for a model with events. */
+#define WMR_EV_NZ 2             /* placeholder: number of event indicators */
+#define WMR_EV_ND 3             /* placeholder: modes + discrete values held between events */
+#define WMR_EV_NM 2             /* placeholder: how many of them are modes */
+#define WMR_EV_Z_VR {10, 11}    /* placeholder: value references of the event indicators */
+#define WMR_EV_D_VR {12, 13, 14} /* placeholder: of the held values */
+#define WMR_EV_NEXT_VR {15, 16, 17} /* placeholder: of their updates */
+/* CasADi's fmi3ExitInitializationMode, renamed by fmu_writer.py for a model with events */
+fmi3Status wmr_casadi_ExitInitializationMode(fmi3Instance instance);
 
 #endif
