@@ -75,6 +75,27 @@ equation
   pos = x;
 end Friction;
 ''',
+    "Breakaway": '''
+model Breakaway "A block pushed by a ramp force: stuck until the force reaches the static friction, then sliding"
+  parameter Real m = 1 "Mass";
+  parameter Real F_s = 2 "Static friction force";
+  parameter Real F_c = 1 "Coulomb friction force";
+  parameter Real a = 1 "Force ramp";
+  Real x(start=0) "Position";
+  Real v(start=0) "Velocity";
+  Real F "Applied force";
+  Real f "Friction force";
+  Boolean stuck(start=true) "Stuck";
+  output Real pos "Position";
+equation
+  F = a*time;
+  stuck = pre(stuck) and F < F_s;
+  f = if stuck then F else F_c*sign(v);
+  der(x) = v;
+  m*der(v) = F - f;
+  pos = x;
+end Breakaway;
+''',
     "Saturation": '''
 model Saturation "A first-order lag whose rate is limited with min and max"
   parameter Real r = 1 "Rate limit";
@@ -234,7 +255,8 @@ def _saturation_reference(t_eval: np.ndarray):
 # Structure of the FMUs
 # --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, indicators", [("Tank", 3), ("Friction", 2), ("Saturation", 2), ("Kink", 0),
+@pytest.mark.parametrize("name, indicators", [("Tank", 3), ("Friction", 2), ("Breakaway", 3), ("Saturation", 2),
+                                              ("Kink", 0),
                                               ("Stop", 1), ("StopNoEvent", 0), ("StopSmooth", 0)])
 def test_event_indicators_counted_and_fmus_validate(fmus, name, indicators):
     """One indicator per relation outside noEvent/smooth (sign: two; abs: none), in the ME3 FMU's
@@ -298,6 +320,21 @@ def test_coulomb_friction_against_the_closed_form(fmus, variant):
         found = _event_times(res)
         found = found[found > 1e-6]     # sign(0) = 0 at the start: the first mode switch at t ~ 1e-9 s
         np.testing.assert_allclose(found, crossings, atol=1e-6)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_breakaway_against_the_closed_form(fmus, variant):
+    """Stiction with a discrete stuck state: the block stays put while F = t < F_s = 2, then slides
+    against F_c = 1: v = t^2/2 - t, x = t^3/6 - t^2/2 + 2/3 after t = 2 (m = 1). At the breakaway
+    sign(0) = 0 for the first ~1e-9 s of sliding: an error ~1e-9."""
+    res = _run(fmus["Breakaway"][variant], 4.0, ["pos", "stuck"])
+    t = res["time"]
+    ref = np.where(t < 2.0, 0.0, t**3 / 6 - t**2 / 2 + 2.0 / 3.0)
+    assert np.max(np.abs(res["pos"] - ref)) < 1e-7
+    away = np.abs(t - 2.0) > 1e-6
+    np.testing.assert_array_equal(res["stuck"][away], (t < 2.0)[away])
+    if variant.startswith("ME"):
+        np.testing.assert_allclose(_event_times(res)[:1], [2.0], atol=1e-6)
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
