@@ -96,6 +96,16 @@ equation
   pos = x;
 end Breakaway;
 ''',
+    "Relay": '''
+model Relay "A relation on an input: its mode follows the input at the communication points"
+  input Real u(start=1) "Command";
+  Real x(start=0) "State";
+  output Real y "State";
+equation
+  der(x) = if u > 0 then 1 else -1;
+  y = x;
+end Relay;
+''',
     "Saturation": '''
 model Saturation "A first-order lag whose rate is limited with min and max"
   parameter Real r = 1 "Rate limit";
@@ -256,7 +266,7 @@ def _saturation_reference(t_eval: np.ndarray):
 # --------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name, indicators", [("Tank", 3), ("Friction", 2), ("Breakaway", 3), ("Saturation", 2),
-                                              ("Kink", 0),
+                                              ("Relay", 1), ("Kink", 0),
                                               ("Stop", 1), ("StopNoEvent", 0), ("StopSmooth", 0)])
 def test_event_indicators_counted_and_fmus_validate(fmus, name, indicators):
     """One indicator per relation outside noEvent/smooth (sign: two; abs: none), in the ME3 FMU's
@@ -338,6 +348,18 @@ def test_breakaway_against_the_closed_form(fmus, variant):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
+def test_a_relation_on_an_input_follows_the_input(fmus, variant):
+    """u steps from 1 to -1 at t = 0.5 (fmpy: a time event for ME; for CS the input is set before the
+    doStep starting at 0.5, and the FMU's event iteration at the step's start re-evaluates the mode):
+    x = t, then 1 - t."""
+    signals = np.array([(0.0, 1.0), (0.5, 1.0), (0.5, -1.0), (1.0, -1.0)], dtype=[("time", float), ("u", float)])
+    res = simulate_fmu(str(fmus["Relay"][variant]), stop_time=1.0, output_interval=0.01, input=signals,
+                       relative_tolerance=1e-10, output=["y"])
+    ref = np.where(res["time"] <= 0.5, res["time"], 1.0 - res["time"])
+    assert np.max(np.abs(res["y"] - ref)) < 1e-7
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_rate_limit_min_max_against_solve_ivp(fmus, variant):
     stop = 10.0
     res = _run(fmus["Saturation"][variant], stop, ["y"])
@@ -400,6 +422,19 @@ def test_the_projects_adapter_runs_the_event_fmus(fmus, tmp_path, variant):
     assert np.max(np.abs(data["level"] - h_ref)) < 1e-6
     away = np.min(np.abs(data["time"][:, None] - switches[None, :]), axis=1) > 1e-6
     np.testing.assert_array_equal(data["n"][away], [np.sum(ups <= ti) for ti in data["time"][away]])
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_initial_event_iteration_follows_the_start_values(fmus, variant):
+    """A start level above h_high set before initialisation: the initial event iteration (in the FMU)
+    turns the pump off (pre(on) = true, h < h_high false), so the level falls from 1.8 to h_low = 0.5
+    at t = 1.3, then rises at 2."""
+    res = simulate_fmu(str(fmus["Tank"][variant]), stop_time=1.5, output_interval=0.01, start_values={"h": 1.8},
+                       relative_tolerance=1e-10, output=["level", "on"])
+    t = res["time"]
+    ref = np.where(t <= 1.3, 1.8 - t, 0.5 + 2 * (t - 1.3))
+    assert np.max(np.abs(res["level"] - ref)) < 2e-7
+    assert not res["on"][0]
 
 
 def test_the_event_iteration_and_start_values():
