@@ -28,6 +28,15 @@ Sub-step ``i`` starts at ``t + i*H/n`` (no accumulated time round-off).
 The internal step is fixed when the FMU is built (``fixedInternalStepSize``);
 a smaller communication step gives a proportionally smaller RK4 step.
 
+Events (a model with :class:`~orchestrate.compiler.ode.Events`, ``c/wmr_rk4_events.h``): the event
+iteration runs at the start of ``doStep`` (inputs and parameters set since the last step); each
+sub-step is taken with the modes and discrete values held; when an event is due at its end (some
+mode or discrete value disagrees with its update), the first such time is bracketed by bisection to
+1e-12 of the sub-step, each trial point a fresh RK4 step from the sub-step's start with the same
+held values; the state is advanced to the bracket's right end, the event iteration runs and the rest
+of the sub-step is taken from there (at most 1000 events per sub-step: chattering is an error).
+The FMI 3 CS FMU has ``hasEventMode="false"``: the importer never sees the events.
+
 ``<ModelStructure>``: ``dependencies`` are computed from the ME FMU's serialized CasADi
 model (:mod:`.dependencies`) by the Co-Simulation reading of the knowns at a communication
 point: time, inputs and (FMI 3) parameters -- not the states, which are not exposed as

@@ -33,6 +33,18 @@ the defects of that export (each one checked by ``tests/compiler/test_fmu_writer
 * ``compile_fmu`` compiles without optimisation: the shared library is compiled
   here with gcc and ``optimise`` (default ``-O2``).
 
+Events (an ExplicitODE with :class:`~orchestrate.compiler.ode.Events`): CasADi 3.8.2's own zero
+crossings are one-directional (positive to negative, for its ``when`` transitions) and it has no
+discrete states (``fmi3UpdateDiscreteStates``: "Discrete variables not yet supported"), so they are
+not used. The held vector ``d`` (modes and pre values) is added as hidden tunable parameters after
+the model's own, the event indicators as computed outputs shown as local variables listed in
+``<EventIndicator>``, ``d_next = update(d)`` as hidden computed outputs, the discrete variables as
+outputs ``= d[j]`` shown with ``variability="discrete"`` (local unless declared ``output``).
+CasADi's event functions are renamed out of the way (:data:`_EVENT_RENAMES`) and ``c/wmr_events.h``,
+after a generated head of ``#define`` lines (:func:`event_head`), defines them: the event iteration
+runs in ``fmi3UpdateDiscreteStates`` and at the end of ``fmi3ExitInitializationMode``.
+A model without events is written exactly as before.
+
 Only explicit ODEs are accepted: no algebraic variable is ever created (CasADi
 would expose one as an FMU *input*).  The time is always an explicit independent
 variable named ``time`` (value reference 0).  CasADi's wrapper never computes

@@ -50,6 +50,7 @@ model Tank "A tank filled by a pump with a relay (hysteresis through pre), count
   output Boolean on(start=true) "Pump on";
   Integer n(start=0) "Number of times the level reached h_high";
   discrete Real t_full(start=-1) "Last time the level reached h_high";
+  Boolean twice "Filled at least twice (a relation of a discrete value: exact, no indicator)";
   output Real level "Level";
 equation
   der(h) = (if on then q_in else 0) - q_out;
@@ -58,6 +59,7 @@ equation
     n = pre(n) + 1;
     t_full = time;
   end when;
+  twice = n >= 2;
   level = h;
 end Tank;
 ''',
@@ -105,6 +107,21 @@ equation
   der(x) = if u > 0 then 1 else -1;
   y = x;
 end Relay;
+''',
+    "Latch": '''
+model Latch "c is a, one relation later: a latch on (a and not c) must never set"
+  Real x(start=0) "State";
+  Boolean a "x above 1";
+  Real s "1 while a";
+  Boolean c "Same as a, through s";
+  output Boolean latch(start=false) "Set by a glitch of the event iteration only";
+equation
+  der(x) = 1;
+  a = x > 1;
+  s = if a then 1 else 0;
+  c = s > 0.5;
+  latch = pre(latch) or (a and not c);
+end Latch;
 ''',
     "Saturation": '''
 model Saturation "A first-order lag whose rate is limited with min and max"
@@ -266,7 +283,7 @@ def _saturation_reference(t_eval: np.ndarray):
 # --------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name, indicators", [("Tank", 3), ("Friction", 2), ("Breakaway", 3), ("Saturation", 2),
-                                              ("Relay", 1), ("Kink", 0),
+                                              ("Relay", 1), ("Latch", 1), ("Kink", 0),
                                               ("Stop", 1), ("StopNoEvent", 0), ("StopSmooth", 0)])
 def test_event_indicators_counted_and_fmus_validate(fmus, name, indicators):
     """One indicator per relation outside noEvent/smooth (sign: two; abs: none), in the ME3 FMU's
@@ -302,7 +319,7 @@ def test_discrete_variables_are_shown_discrete_and_internals_hidden(fmus):
 def test_tank_relay_and_when_against_the_closed_form(fmus, variant):
     """The relay switches at the closed form's times; ``when`` counts the fillings and samples the time."""
     stop = 6.0
-    res = _run(fmus["Tank"][variant], stop, ["level", "on", "n", "t_full"])
+    res = _run(fmus["Tank"][variant], stop, ["level", "on", "n", "t_full", "twice"])
     t = res["time"]
     h_ref, ups, switches = _tank_reference(t, stop)
     tol = 2e-7 if variant.startswith("CS") else 5e-7
@@ -310,6 +327,7 @@ def test_tank_relay_and_when_against_the_closed_form(fmus, variant):
     away = np.min(np.abs(t[:, None] - switches[None, :]), axis=1) > 1e-6
     n_ref = np.array([np.sum(ups <= ti) for ti in t])
     np.testing.assert_array_equal(res["n"][away], n_ref[away])
+    np.testing.assert_array_equal(res["twice"][away], n_ref[away] >= 2)
     last = np.array([ups[ups <= ti].max() if np.any(ups <= ti) else -1.0 for ti in t])
     np.testing.assert_allclose(res["t_full"][away], last[away], atol=1e-6)   # event times via when
     assert np.all(res["on"][away] == np.array([np.sum(switches <= ti) % 2 == 0 for ti in t])[away])
@@ -435,6 +453,16 @@ def test_the_initial_event_iteration_follows_the_start_values(fmus, variant):
     ref = np.where(t <= 1.3, 1.8 - t, 0.5 + 2 * (t - 1.3))
     assert np.max(np.abs(res["level"] - ref)) < 2e-7
     assert not res["on"][0]
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_event_iteration_settles_the_modes_before_pre_values(fmus, variant):
+    """At x = 1 the relation x > 1 switches, and c = (s > 0.5) follows one pass later. The modes settle
+    first with the pre values held (Modelica: pre(v) is the value before the event), so a and c are
+    equal whenever pre(latch) is replaced and the latch stays false; taking pre(latch) := latch in
+    the pass where c still lags would set it for good."""
+    res = _run(fmus["Latch"][variant], 2.0, ["latch"])
+    assert not np.any(res["latch"])
 
 
 def test_the_event_iteration_and_start_values():
