@@ -952,10 +952,11 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
 
 _RELATION = {">": lambda z: z > 0, ">=": lambda z: z >= 0, "<": lambda z: z < 0, "<=": lambda z: z <= 0}
 _MAX_EVENT_ITERATIONS = 100   # the C layer's WMR_EV_MAX_ITER (c/wmr_events.h)
-#: Hysteresis of a relation with an event indicator, relative to 1 + |lhs| + |rhs|: larger than the
-#: overshoot of an importer's root finding (fmpy's CVode ~1e-14 s, the project's adapter 1e-10 s, times
-#: the indicator's rate), small against any tolerance of interest (1e-9 of the operands).
-HYSTERESIS = 1e-9
+#: Hysteresis of a relation with an event indicator, relative to 1 + |lhs| + |rhs|: far above the
+#: rounding of ``lhs - rhs`` (1e-16 relative), so a switched mode's indicator is on its own side, and
+#: small against any tolerance of interest. An importer's overshoot past the root does not matter: it
+#: is in the direction of the crossing (the switched indicator is then further on its side).
+HYSTERESIS = 1e-10
 
 
 def _mode_update(op: str, z: ca.SX, scale: ca.SX, m: ca.SX) -> tuple[ca.SX, ca.SX]:

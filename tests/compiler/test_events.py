@@ -11,11 +11,13 @@ CS2). References, each independent of the build:
 * the project's adapter and ``wmr-cosim simulate`` (``orchestrate/plant/events.py``: bisection and
   event iteration of its own) on the same FMUs.
 
-Tolerances: the relations switch within ``HYSTERESIS * (1 + |lhs| + |rhs|)`` (4e-9 for the tank)
-of their thresholds, so the tank's level drifts by ~2 * 4e-9 per switch (measured 7e-8 after 12
-switches); otherwise the piecewise-linear tank is integrated exactly by RK4 between events (events
-located to 1e-12 of the 1 ms sub-step), so 2e-7 for the CS FMUs; CVode at relative tolerance 1e-10
-adds its own error: 5e-7. Event times: 1e-6 s (the brief's bound), met with margin.
+Tolerances (measured with ``HYSTERESIS = 1e-10`` in brackets): the relations switch within
+``HYSTERESIS * (1 + |lhs| + |rhs|)`` (4e-10 for the tank) of their thresholds, so the tank's level
+drifts by ~2 * 4e-10 per switch (7.2e-9 after the 12 switches); otherwise the piecewise-linear
+tank is integrated exactly by RK4 between events (located to 1e-12 of the 1 ms sub-step): 2e-8 for
+the CS FMUs; CVode at relative tolerance 1e-10 adds its own error: 5e-8 for the ME FMUs. Friction
+(CS 9e-11, ME 2.7e-8), rate limit (CS 6.7e-12, ME 4.4e-9), breakaway (9e-10): bounds a decade
+above. Event times: 1e-6 s (the brief's bound).
 """
 
 from __future__ import annotations
@@ -322,7 +324,7 @@ def test_tank_relay_and_when_against_the_closed_form(fmus, variant):
     res = _run(fmus["Tank"][variant], stop, ["level", "on", "n", "t_full", "twice"])
     t = res["time"]
     h_ref, ups, switches = _tank_reference(t, stop)
-    tol = 2e-7 if variant.startswith("CS") else 5e-7
+    tol = 2e-8 if variant.startswith("CS") else 5e-8
     assert np.max(np.abs(res["level"] - h_ref)) < tol
     away = np.min(np.abs(t[:, None] - switches[None, :]), axis=1) > 1e-6
     n_ref = np.array([np.sum(ups <= ti) for ti in t])
@@ -343,7 +345,7 @@ def test_coulomb_friction_against_the_closed_form(fmus, variant):
     stop = 4.5 * math.pi
     res = _run(fmus["Friction"][variant], stop, ["pos"])
     x_ref, crossings = _friction_reference(res["time"])
-    assert np.max(np.abs(res["pos"] - x_ref)) < (1e-7 if variant.startswith("CS") else 1e-6)
+    assert np.max(np.abs(res["pos"] - x_ref)) < (1e-9 if variant.startswith("CS") else 2e-7)
     if variant.startswith("ME"):
         found = _event_times(res)
         found = found[found > 1e-6]     # sign(0) = 0 at the start: the first mode switch at t ~ 1e-9 s
@@ -354,11 +356,11 @@ def test_coulomb_friction_against_the_closed_form(fmus, variant):
 def test_breakaway_against_the_closed_form(fmus, variant):
     """Stiction with a discrete stuck state: the block stays put while F = t < F_s = 2, then slides
     against F_c = 1: v = t^2/2 - t, x = t^3/6 - t^2/2 + 2/3 after t = 2 (m = 1). At the breakaway
-    sign(0) = 0 for the first ~1e-9 s of sliding: an error ~1e-9."""
+    sign(0) = 0 for the first ~1e-10 s of sliding: an error ~1e-9."""
     res = _run(fmus["Breakaway"][variant], 4.0, ["pos", "stuck"])
     t = res["time"]
     ref = np.where(t < 2.0, 0.0, t**3 / 6 - t**2 / 2 + 2.0 / 3.0)
-    assert np.max(np.abs(res["pos"] - ref)) < 1e-7
+    assert np.max(np.abs(res["pos"] - ref)) < 1e-8
     away = np.abs(t - 2.0) > 1e-6
     np.testing.assert_array_equal(res["stuck"][away], (t < 2.0)[away])
     if variant.startswith("ME"):
@@ -383,7 +385,7 @@ def test_rate_limit_min_max_against_solve_ivp(fmus, variant):
     res = _run(fmus["Saturation"][variant], stop, ["y"])
     t = res["time"]
     x_ref, kinks = _saturation_reference(t)
-    assert np.max(np.abs(res["y"] - x_ref)) < (1e-9 if variant.startswith("CS") else 1e-7)
+    assert np.max(np.abs(res["y"] - x_ref)) < (1e-10 if variant.startswith("CS") else 5e-8)
     if variant.startswith("ME"):
         np.testing.assert_allclose(_event_times(res), kinks, atol=1e-6)
 
@@ -402,8 +404,8 @@ def test_abs_without_events_against_the_closed_form(fmus, variant):
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
 def test_an_event_located_inside_the_rk4_step_and_without(fmus, variant):
     """x' = (if x > 0.5 then 0 else 1): x = min(t, 0.5). With the event the CS FMU's root finding
-    stops x within the hysteresis of 0.5; the noEvent/smooth versions let RK4's stages straddle the
-    switch (the state stops somewhere in [0.5, 0.5 + 1 ms * 1]): a visible, bounded error."""
+    stops x within the hysteresis of 0.5 (measured 2e-10); the noEvent/smooth versions let RK4's stages
+    straddle the switch (the state stops somewhere in [0.5, 0.5 + 1 ms * 1]; measured 3.3e-4)."""
     errors = {}
     for name in ("Stop", "StopNoEvent", "StopSmooth"):
         res = _run(fmus[name][variant], 1.0, ["y"], interval=0.003)
@@ -417,7 +419,7 @@ def test_an_event_located_inside_the_rk4_step_and_without(fmus, variant):
                                                 ("Saturation", "y", 10.0)])
 def test_me_with_cvode_against_cs(fmus, name, signal, stop):
     """fmpy's CVode on the ME FMUs against the CS FMUs: within 1e-4 of each signal's range (the brief
-    asks 2 %); measured ~1e-7."""
+    asks 2 %); measured < 3e-8 of the range."""
     runs = {v: _run(fmus[name][v], stop, [signal]) for v in VARIANTS}
     grid = runs["CS3"]["time"]
     span = np.ptp(runs["CS3"][signal])
@@ -451,7 +453,7 @@ def test_the_initial_event_iteration_follows_the_start_values(fmus, variant):
                        relative_tolerance=1e-10, output=["level", "on"])
     t = res["time"]
     ref = np.where(t <= 1.3, 1.8 - t, 0.5 + 2 * (t - 1.3))
-    assert np.max(np.abs(res["level"] - ref)) < 2e-7
+    assert np.max(np.abs(res["level"] - ref)) < 5e-8
     assert not res["on"][0]
 
 
@@ -494,7 +496,7 @@ def test_refused_constructs_are_one_line(tmp_path):
     assert "\n" not in str(info.value) and "unsupported construct" in str(info.value)
 
 
-@pytest.mark.parametrize("name, signal, stop, tol", [("Tank", "level", 6.0, 2e-7), ("Friction", "pos", 4.5 * math.pi, 1e-7),
+@pytest.mark.parametrize("name, signal, stop, tol", [("Tank", "level", 6.0, 2e-8), ("Friction", "pos", 4.5 * math.pi, 1e-8),
                                                      ("Saturation", "y", 10.0, 1e-8), ("Stop", "y", 1.0, 1e-8),
                                                      ("Kink", "y", 3.0, 1e-7)])
 def test_rumoca_compiles_the_event_models_and_agrees(library, fmus, name, signal, stop, tol):
