@@ -65,6 +65,25 @@ equation
   level = h;
 end Tank;
 ''',
+    "TankWhen": '''
+model TankWhen "The tank's relay written with when/elsewhen"
+  parameter Real q_in = 3 "Pump inflow";
+  parameter Real q_out = 1 "Outflow";
+  parameter Real h_high = 1.5 "Level at which the pump stops";
+  parameter Real h_low = 0.5 "Level at which the pump starts";
+  Real h(start=1) "Level";
+  Boolean on(start=true) "Pump on";
+  output Real level "Level";
+equation
+  der(h) = (if on then q_in else 0) - q_out;
+  when h > h_high then
+    on = false;
+  elsewhen h < h_low then
+    on = true;
+  end when;
+  level = h;
+end TankWhen;
+''',
     "Friction": '''
 model Friction "Spring and mass with Coulomb friction (sign of the velocity)"
   parameter Real k = 1 "Spring stiffness";
@@ -284,7 +303,7 @@ def _saturation_reference(t_eval: np.ndarray):
 # Structure of the FMUs
 # --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, indicators", [("Tank", 3), ("Friction", 2), ("Breakaway", 3), ("Saturation", 2),
+@pytest.mark.parametrize("name, indicators", [("Tank", 3), ("TankWhen", 2), ("Friction", 2), ("Breakaway", 3), ("Saturation", 2),
                                               ("Relay", 1), ("Latch", 1), ("Kink", 0),
                                               ("Stop", 1), ("StopNoEvent", 0), ("StopSmooth", 0)])
 def test_event_indicators_counted_and_fmus_validate(fmus, name, indicators):
@@ -337,6 +356,15 @@ def test_tank_relay_and_when_against_the_closed_form(fmus, variant):
         found = _event_times(res)
         assert len(found) == len(switches[switches <= stop])
         np.testing.assert_allclose(found, switches[switches <= stop], atol=1e-6)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_when_elsewhen_relay_against_the_closed_form(fmus, variant):
+    res = _run(fmus["TankWhen"][variant], 6.0, ["level", "on"])
+    h_ref, _, switches = _tank_reference(res["time"], 6.0)
+    assert np.max(np.abs(res["level"] - h_ref)) < (2e-8 if variant.startswith("CS") else 5e-8)
+    if variant.startswith("ME"):
+        np.testing.assert_allclose(_event_times(res), switches[switches <= 6.0], atol=1e-6)
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
