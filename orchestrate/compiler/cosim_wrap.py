@@ -28,6 +28,15 @@ Sub-step ``i`` starts at ``t + i*H/n`` (no accumulated time round-off).
 The internal step is fixed when the FMU is built (``fixedInternalStepSize``);
 a smaller communication step gives a proportionally smaller RK4 step.
 
+Events (a model with :class:`~orchestrate.compiler.ode.Events`, ``c/wmr_rk4_events.h``): the event
+iteration runs at the start of ``doStep`` (inputs and parameters set since the last step); each
+sub-step is taken with the modes and discrete values held; when an event is due at its end (some
+mode or discrete value disagrees with its update), the first such time is bracketed by bisection to
+1e-12 of the sub-step, each trial point a fresh RK4 step from the sub-step's start with the same
+held values; the state is advanced to the bracket's right end, the event iteration runs and the rest
+of the sub-step is taken from there (at most 1000 events per sub-step: chattering is an error).
+The FMI 3 CS FMU has ``hasEventMode="false"``: the importer never sees the events.
+
 ``<ModelStructure>``: ``dependencies`` are computed from the ME FMU's serialized CasADi
 model (:mod:`.dependencies`) by the Co-Simulation reading of the knowns at a communication
 point: time, inputs and (FMI 3) parameters -- not the states, which are not exposed as
@@ -72,7 +81,7 @@ from orchestrate.compiler.fmu_writer import (
 )
 from orchestrate.native_build import read_c_source
 
-__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS",
+__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS", "EVENT_HEADERS",
            # shared with me2_wrap (FMI 2.0 Model Exchange)
            "fmi2_source_head", "write_layer_source", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml"]
 
@@ -125,6 +134,11 @@ def fmi2_source_head(*, what: str, token: str, fmi2_type: str) -> list[str]:
             f"#define WMR_FMI2_TYPE {fmi2_type}", "#define FMI3_FUNCTION_PREFIX wmr_me_"]
 
 
+#: Included by ``wmr_rk4.h`` when the model has events (``WMR_EVENTS`` in the wrapper, from fmu_writer):
+#: the RK4 sub-step with the events located inside it, shipped only with such models.
+EVENT_HEADERS: tuple[str, ...] = ("wmr_rk4_events.h",)
+
+
 def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) -> list[Path]:
     """Write an FMU's C file: the generated ``head``, CasADi's patched wrapper and a C layer.
 
@@ -146,7 +160,10 @@ def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) 
         ``path`` and the headers beside it: the C sources the FMU compiles and ships.
     """
     path.write_text("\n".join(head) + "\n" + wrap_text + read_c_source(_C_PACKAGE, layer))
-    headers = [path.parent / name for name in LAYERS[layer]]
+    names = LAYERS[layer]
+    if "wmr_rk4.h" in names and "\n#define WMR_EVENTS 1\n" in wrap_text:
+        names = (*names, *EVENT_HEADERS)
+    headers = [path.parent / name for name in names]
     for header in headers:
         header.write_text(read_c_source(_C_PACKAGE, header.name))
     return [path, *headers]
