@@ -4,22 +4,63 @@
 the setpoint), ``errors.png`` (|x̃|, |ỹ|, |θ̃| on a log axis with the e^(−α1 t)
 envelope), ``lyapunov.png`` (V(t) with V(0)e^(−2kt), eq. (33)), ``commands.png``
 (v and ω), ``oscillator.png`` (‖zd‖ against δd, eq. (21)) and ``overview.png`` with all
-of them. ``animate(res, path)`` writes a GIF (or MP4 when ffmpeg exists) of the robot.
+of them. A panel whose signals the record does not have is not drawn and has no file (a
+baseline controller has no ``V``, so no ``lyapunov.png``; no oscillator, no ``oscillator.png``;
+``torques.png`` and ``motors.png`` only for the dynamic plants). ``animate(res, path)`` writes a
+GIF (or MP4 when ffmpeg exists) of the robot.
+
+The axes sit at fixed places (:mod:`orchestrate.results.plot_layout`, no ``tight_layout``) and a
+long record is drawn through its exact min/max envelope per pixel column of each time axis
+(:meth:`~orchestrate.results.plot_layout.Layout.envelope_rows`), so no peak disappears. Figures are
+made with :class:`matplotlib.figure.Figure` on an Agg canvas (no pyplot state). Titles are placed
+at a fixed height (``y=1.0``, where matplotlib puts them anyway when no tick labels are on top), so
+drawing does not measure every tick label to place them.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import LogFormatterSciNotation
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from orchestrate.results.plot_layout import OVERVIEW_DPI, PANEL_DPI, Layout, time_limits
 
-__all__ = ["plot_result", "animate", "PANELS"]
+__all__ = ["plot_result", "animate", "PANELS", "panel_figures", "plot_rows", "figure_names", "warm_up"]
 
 _TINY = 1e-300
+#: Records longer than this are drawn through their per-pixel-column envelope.
+KEEP_ALL = 20000
+
+_SUPERSCRIPT = str.maketrans("0123456789-+.", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺·")
+
+
+class _LogLabels(LogFormatterSciNotation):
+    """matplotlib's log-axis tick labels (10⁻³, 2×10⁻³) as plain text instead of mathtext: the same
+    labels, without parsing a TeX string for every tick of every figure."""
+
+    def __call__(self, x, pos=None):
+        label = super().__call__(x, pos)
+        m = re.fullmatch(r"\$\\mathdefault\{(.*)\}\$", label)
+        if not m:
+            return label
+        body = re.sub(r"\^\{([^{}]*)\}", lambda g: g.group(1).translate(_SUPERSCRIPT), m.group(1).replace(r"\times", "×"))
+        return label if any(c in body for c in "\\{}$^_") else body.replace("-", "\N{MINUS SIGN}")
+
+
+def _log_y(ax) -> None:
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(_LogLabels())
+    ax.yaxis.set_minor_formatter(_LogLabels(labelOnlyBase=False, minor_thresholds=(1, 0.4)))
+
+
+def _time_axis(ax, res) -> None:
+    """The time axis spans the planned horizon (meta ``stop_time``) or the rows, whichever is longer."""
+    t = res.time
+    ax.set_xlim(*time_limits(float(t[0]), max(float(t[-1]), float(res.meta.get("stop_time") or 0.0))))
 
 
 def _gains(res) -> dict:
@@ -45,7 +86,7 @@ def draw_path(ax, res) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title("Path")
+    ax.set_title("Path", y=1.0)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
@@ -55,8 +96,10 @@ def draw_errors(ax, res) -> None:
     t = res.time
     e = res.errors()
     mags = [np.abs(e["x_err"]), np.abs(e["y_err"]), np.abs(e["theta_err"])]
+    _log_y(ax)
+    _time_axis(ax, res)
     for m, lab in zip(mags, ["|x̃| [m]", "|ỹ| [m]", "|θ̃| [rad]"]):
-        ax.semilogy(t, np.maximum(m, _TINY), lw=1.2, label=lab)
+        ax.plot(t, np.maximum(m, _TINY), lw=1.2, label=lab)
     g = _gains(res)
     worst = np.maximum.reduce(mags)
     if "alpha1" in g and np.any(worst > 0):
@@ -64,13 +107,13 @@ def draw_errors(ax, res) -> None:
         above = worst > max(10 * dmin, 1e-14)
         if np.any(above):
             c = np.max(worst[above] * np.exp(g["alpha1"] * t[above]))
-            ax.semilogy(t, c * np.exp(-g["alpha1"] * t), "k--", lw=1, label=f"{c:.3g}·e^(−α1 t), α1={g['alpha1']:g}")
+            ax.plot(t, c * np.exp(-g["alpha1"] * t), "k--", lw=1, label=f"{c:.3g}·e^(−α1 t), α1={g['alpha1']:g}")
         if dmin > 0:
             ax.axhline(dmin, color="gray", ls=":", lw=1, label=f"δ_min = {dmin:g}")
     lo = max(np.min(worst[worst > 0]) if np.any(worst > 0) else 1e-16, 1e-16)
     ax.set_ylim(lo / 3, None)
     ax.set_xlabel("time [s]")
-    ax.set_title("Pose errors")
+    ax.set_title("Pose errors", y=1.0)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
@@ -81,15 +124,17 @@ def draw_lyapunov(ax, res) -> None:
         ax.set_visible(False)
         return
     t, V = res.time, res["V"]
-    ax.semilogy(t, np.maximum(V, _TINY), lw=1.5, label="V(t)")
+    _log_y(ax)
+    _time_axis(ax, res)
+    ax.plot(t, np.maximum(V, _TINY), lw=1.5, label="V(t)")
     g = _gains(res)
     if "k" in g:
-        ax.semilogy(t, V[0] * np.exp(-2 * g["k"] * t), "k--", lw=1, label=f"V(0)·e^(−2kt), k={g['k']:g}")
+        ax.plot(t, V[0] * np.exp(-2 * g["k"] * t), "k--", lw=1, label=f"V(0)·e^(−2kt), k={g['k']:g}")
     if "V2" in res:
-        ax.semilogy(t, np.maximum(res["V2"], _TINY), lw=1.2, label="V₂(t) (backstepping)")
+        ax.plot(t, np.maximum(res["V2"], _TINY), lw=1.2, label="V₂(t) (backstepping)")
     ax.set_ylim(max(np.min(V[V > 0]) if np.any(V > 0) else 1e-30, 1e-30) / 3, None)
     ax.set_xlabel("time [s]")
-    ax.set_title("Lyapunov function")
+    ax.set_title("Lyapunov function", y=1.0)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
@@ -97,12 +142,13 @@ def draw_lyapunov(ax, res) -> None:
 def draw_commands(ax, res) -> None:
     """Linear and angular velocity commands v [m/s], ω [rad/s]."""
     t = res.time
+    _time_axis(ax, res)
     for name, lab, c in (("v", "v [m/s]", "C0"), ("omega", "ω [rad/s]", "C1")):
         if name in res:
             ax.plot(t, res[name], color=c, lw=1.2, label=lab)
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("time [s]")
-    ax.set_title("Velocities")
+    ax.set_title("Velocities", y=1.0)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
@@ -113,10 +159,12 @@ def draw_oscillator(ax, res) -> None:
         ax.set_visible(False)
         return
     t = res.time
-    ax.semilogy(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
-    ax.semilogy(t, res["delta_d"], "k--", lw=1, label="δd")
+    _log_y(ax)
+    _time_axis(ax, res)
+    ax.plot(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
+    ax.plot(t, res["delta_d"], "k--", lw=1, label="δd")
     ax.set_xlabel("time [s]")
-    ax.set_title("Oscillator radius")
+    ax.set_title("Oscillator radius", y=1.0)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
@@ -127,6 +175,7 @@ def draw_torques(ax, result) -> None:
         ax.set_visible(False)
         return
     t = result.time
+    _time_axis(ax, result)
     ax.plot(t, result["tau_R"], color="C0", lw=1.2, label="τ_R [N·m]")
     ax.plot(t, result["tau_L"], color="C1", lw=1.2, label="τ_L [N·m]")
     ax.axhline(0, color="k", lw=0.5)
@@ -136,7 +185,7 @@ def draw_torques(ax, result) -> None:
             ax.axhline(s * tau_max, color="gray", ls=":", lw=1)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("torque [N·m]")
-    ax.set_title("Wheel torques and velocity errors")
+    ax.set_title("Wheel torques and velocity errors", y=1.0)
     ax.grid(True, alpha=0.3)
     handles, labels = ax.get_legend_handles_labels()
     if "eta1" in result:
@@ -158,6 +207,7 @@ def draw_motors(ax, res) -> None:
         ax.set_visible(False)
         return
     t = res.time
+    _time_axis(ax, res)
     for n, c in (("V_R", "C0"), ("V_L", "C1")):
         ax.plot(t, res[n], color=c, lw=1.2, label=f"{n} [V]")
     ax.set_xlabel("time [s]")
@@ -172,7 +222,7 @@ def draw_motors(ax, res) -> None:
     ax2.set_ylabel("current [A]")
     lines = ax.get_legend_handles_labels(), ax2.get_legend_handles_labels()
     ax.legend(lines[0][0] + lines[1][0], lines[0][1] + lines[1][1], loc="best", fontsize=8)
-    ax.set_title("Motor voltages and currents")
+    ax.set_title("Motor voltages and currents", y=1.0)
 
 
 PANELS = {"path": draw_path, "errors": draw_errors, "lyapunov": draw_lyapunov,
@@ -180,32 +230,74 @@ PANELS = {"path": draw_path, "errors": draw_errors, "lyapunov": draw_lyapunov,
           "motors": draw_motors}
 
 
-def plot_result(res, out_dir: Path) -> dict[str, Path]:
-    """Write each panel as its own PNG and all of them in ``overview.png``; return the paths."""
+def warm_up() -> None:
+    """Draw a small figure with a log axis and text (loads the font list and the glyph caches), so the
+    first real figure does not pay for it; :class:`~orchestrate.results.store.ResultStore` calls it
+    in a thread while the run computes."""
+    fig = Figure(figsize=(2, 1))
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.3, 0.3, 0.6, 0.6))
+    _log_y(ax)
+    ax.plot([0.0, 1.0], [1e-3, 1.0], label="|x̃| [m]")
+    ax.set_title("t", y=1.0)
+    ax.legend(fontsize=8)
+    fig.canvas.draw()
+
+
+def plot_rows(res):
+    """``res`` itself, or for a record longer than :data:`KEEP_ALL` the rows of its exact min/max
+    envelope per pixel column of every time axis of the figures. Exact also for the rows the result
+    store kept while the run streamed (a superset of that envelope, :class:`~orchestrate.results.store.Decimator`)."""
+    if len(res) <= KEEP_ALL:
+        return res
+    t = res.time
+    limits = time_limits(float(t[0]), max(float(t[-1]), float(res.meta.get("stop_time") or 0.0)))
+    keep = Layout.for_names(res.names).envelope_rows(res.data, res.names, res.setpoint, limits)
+    out = type(res)(res.names, res.data[keep], res.meta, res.status)
+    out.totals = res.summary()      # the summary panel tells of every row
+    return out
+
+
+def figure_names(names) -> list[str]:
+    """The figures :func:`plot_result` writes for a record with columns ``names`` (the file stems)."""
+    return [*Layout.for_names(names).panels, "overview"]
+
+
+def panel_figures(res, only=None) -> dict:
+    """The figures of :func:`plot_result` (name -> (Figure, dpi)), drawn, not saved; ``only``: a
+    subset of :func:`figure_names`. ``res`` is drawn through :func:`plot_rows`."""
+    res = plot_rows(res)
+    lay = Layout.for_names(res.names)
+    figs = {}
+    for name in lay.panels:
+        if only is None or name in only:
+            fig = Figure(figsize=lay.panel_size(name))
+            FigureCanvasAgg(fig)
+            PANELS[name](fig.add_axes(lay.panel_rect(name)), res)
+            figs[name] = (fig, PANEL_DPI)
+    if only is None or "overview" in only:
+        fig = Figure(figsize=lay.overview_size())
+        FigureCanvasAgg(fig)
+        rects = lay.overview_rects()
+        for name, rect in zip(lay.panels, rects):
+            PANELS[name](fig.add_axes(rect), res)
+        _summary_panel(fig.add_axes(rects[-1]), res)
+        title = (res.meta.get("title")
+                 or f"{res.meta.get('controller', 'controller')} on {Path(str(res.meta.get('plant', 'plant'))).name}")
+        fig.suptitle(f"{title} — {res.status}", fontsize=12)
+        figs["overview"] = (fig, OVERVIEW_DPI)
+    return figs
+
+
+def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
+    """Write each panel as its own PNG and all of them in ``overview.png`` (or only the figures named
+    in ``only``); return the paths."""
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
-    needs = {"torques": "tau_R", "motors": "V_R"}
-    panels = {n: d for n, d in PANELS.items() if n not in needs or needs[n] in res}
-    for name, draw in panels.items():
-        fig, ax = plt.subplots(figsize=(6.4, 4.8) if name == "path" else (7, 4))
-        draw(ax, res)
-        fig.tight_layout()
+    for name, (fig, dpi) in panel_figures(res, only).items():
         files[name] = out_dir / f"{name}.png"
-        fig.savefig(files[name], dpi=110)
-        plt.close(fig)
-    ncol = 3 if len(panels) < 6 else 4   # one cell is left for the summary
-    fig, axes = plt.subplots(2, ncol, figsize=(5.4 * ncol, 9))
-    for ax, draw in zip(axes.flat, panels.values()):
-        draw(ax, res)
-    for ax in list(axes.flat)[len(panels):]:
-        ax.axis("off")
-    _summary_panel(axes.flat[-1], res)
-    title = res.meta.get("title") or f"{res.meta.get('controller', 'controller')} on {Path(str(res.meta.get('plant', 'plant'))).name}"
-    fig.suptitle(f"{title} — {res.status}", fontsize=12)
-    fig.tight_layout()
-    files["overview"] = out_dir / "overview.png"
-    fig.savefig(files["overview"], dpi=90)
-    plt.close(fig)
+        fig.savefig(files[name], dpi=dpi)
     return files
 
 
@@ -233,12 +325,16 @@ def animate(res, path: str | Path, frames: int = 150, fps: int = 25) -> Path:
     from matplotlib.patches import Polygon
 
     path = Path(path)
+    res = plot_rows(res)        # the trail goes through every time pixel column's extremes of x and y
     x, y, th, t = res["x"], res["y"], res["theta"], res.time
     sp = res.setpoint
-    idx = np.unique(np.linspace(0, len(t) - 1, frames).astype(int))
+    # frames equally spaced in time (a decimated record has more rows where the signals move)
+    idx = np.unique(np.minimum(np.searchsorted(t, np.linspace(t[0], t[-1], frames)), len(t) - 1))
     span = max(np.ptp(np.r_[x, sp[0]]), np.ptp(np.r_[y, sp[1]]), 0.5)
     size = 0.06 * span
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig = Figure(figsize=(6, 6))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     ax.set_aspect("equal")
     pad = 0.15 * span + size
     ax.set_xlim(min(x.min(), sp[0]) - pad, max(x.max(), sp[0]) + pad)
@@ -265,5 +361,4 @@ def animate(res, path: str | Path, frames: int = 150, fps: int = 25) -> Path:
         anim.save(path, writer=animation.FFMpegWriter(fps=fps))
     else:
         anim.save(path, writer=animation.PillowWriter(fps=fps))
-    plt.close(fig)
     return path

@@ -35,15 +35,18 @@ import fcntl
 import json
 import os
 import shutil
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from orchestrate.errors import WmrCosimError, first_line, signals_blocked
+from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line, signals_blocked
 from orchestrate.results.csvfile import header_text, rows_bytes
+from orchestrate.results.plot_layout import Layout, time_limits
 from orchestrate.results.result import SimulationResult, _jsonable
 from orchestrate.results.summary import RunningSummary, status_word
 
@@ -109,19 +112,22 @@ class OutputLock:
 class Decimator:
     """The rows a plot needs, in memory independent of the run length: the exact min/max envelope.
 
-    Up to ``keep_all`` rows are kept as they are. A longer run (``expected_rows`` tells in advance)
-    is cut into ``bins`` equal time bins over ``[0, stop_time]``; of each bin the first and last rows
-    and, for every column, the rows of its minimum and maximum are kept (whole rows, in time order).
-    A curve drawn through them reaches every bin's true minimum and maximum of every signal, so at
-    ``bins`` >= 2x the pixel columns of a plot no peak disappears; between kept rows it is linear.
+    Up to ``keep_all`` rows are kept as they are. Of a longer run (``expected_rows`` tells in advance)
+    each chunk keeps, for every pixel column of every time axis the plots draw
+    (:class:`~orchestrate.results.plot_layout.Layout`, time limits for ``[t0, stop_time]``), its first
+    and last row and the rows of every drawn series' minimum and maximum (whole rows, in time order):
+    a superset of each column's envelope over the whole run, so a curve drawn through them covers
+    every column's true minimum and maximum -- no peak disappears.
     """
 
     def __init__(self, names: Sequence[str], stop_time: float, expected_rows: int,
-                 bins: int = 2048, keep_all: int = 20000):
+                 setpoint: Sequence[float] = (0.0, 0.0, 0.0), keep_all: int = 20000):
         self.names = tuple(names)
         self.thin = expected_rows > keep_all
-        self.scale = bins / stop_time if stop_time > 0 else 0.0
-        self.bins = bins
+        self.stop_time = float(stop_time)
+        self.setpoint = tuple(float(v) for v in setpoint)
+        self.layout = Layout.for_names(self.names)
+        self.limits: tuple[float, float] | None = None
         self.parts: list[np.ndarray] = []
 
     def update(self, rows: np.ndarray) -> None:
@@ -130,20 +136,10 @@ class Decimator:
         if not self.thin:
             self.parts.append(np.array(rows))
             return
-        b = np.minimum((rows[:, 0] * self.scale).astype(np.int64), self.bins - 1)
-        starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
-        ends = np.r_[starts[1:], len(b)] - 1
-        lens = ends - starts + 1
-        pick = [starts, ends]
-        pos = np.arange(len(b))
-        big = len(b)
-        for j in range(1, rows.shape[1]):
-            col = rows[:, j]
-            for red in (np.minimum, np.maximum):
-                ext = np.repeat(red.reduceat(col, starts), lens)
-                pick.append(np.minimum.reduceat(np.where(col == ext, pos, big), starts))
-        idx = np.unique(np.concatenate(pick))
-        self.parts.append(rows[idx[idx < big]])
+        if self.limits is None:     # the time axes span [first time, stop time] (plots._time_axis)
+            t0 = float(rows[0, 0])
+            self.limits = time_limits(t0, max(self.stop_time, t0))
+        self.parts.append(rows[self.layout.envelope_rows(rows, self.names, self.setpoint, self.limits)])
 
     def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
         data = np.concatenate(self.parts) if self.parts else np.zeros((0, len(self.names)))
@@ -197,6 +193,7 @@ class ResultStore:
         self.dec: Decimator | None = None
         self.files: dict[str, Path] = {}
         self.finished = False
+        self._warming: threading.Thread | None = None
 
     # -- the with block -----------------------------------------------------------------
     def __enter__(self) -> "ResultStore":
@@ -239,8 +236,13 @@ class ResultStore:
         self.names, self.meta = tuple(names), meta
         res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
         self.acc = res.running_summary()
-        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
+        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows, res.setpoint)
                     if self.plots or self.animate else None)
+        if self.dec is not None and self._warming is None:
+            # matplotlib's import and first figure (~1 s) while the run computes: the engine and the
+            # CSV formatter release the GIL, so the thread costs the run nothing on a second core
+            self._warming = threading.Thread(target=_warm_plots, name="wmr-warm-plots", daemon=True)
+            self._warming.start()
         row_bytes = 8 * len(self.names)
         try:
             if "csv" in self.formats:
@@ -338,18 +340,87 @@ class ResultStore:
         del raw
 
     def _plot(self, res: SimulationResult) -> dict[str, Path]:
-        from orchestrate.results.plots import animate, plot_result
+        """The PNGs (and the animation) into the staging folder. ``overview.png`` is drawn by a forked
+        child while this process draws the single panels (two cores; :func:`_plot_overview_in_child`),
+        and redrawn here if the child fails; a signal ends the child before it is re-raised."""
+        if self._warming is not None:
+            self._warming.join()
+        from orchestrate.results.plots import animate, figure_names, plot_result
 
-        files = {k: self.out / p.name for k, p in plot_result(res, self.staging).items()}
-        if self.animate:
-            files["animation"] = self.out / animate(res, self.staging / "animation.gif").name
-        return files
+        names = figure_names(res.names)
+        child = _plot_overview_in_child(res, self.staging, self._lock.fd) if "overview" in names else None
+        try:
+            files = plot_result(res, self.staging, only=[n for n in names if n != "overview" or child is None])
+            if child is not None:
+                if _wait_child(child) == 0:
+                    files["overview"] = self.staging / "overview.png"
+                else:           # the child could not: here, where an error is reported
+                    with contextlib.suppress(FileNotFoundError):
+                        (self.staging / "overview.png").unlink()
+                    files |= plot_result(res, self.staging, only=["overview"])
+                child = None
+            if self.animate:
+                files["animation"] = animate(res, self.staging / "animation.gif")
+        finally:
+            if child is not None:   # a signal (or an error) while the child draws: it ends too
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(child, signal.SIGKILL)
+                _wait_child(child)
+        return {k: self.out / p.name for k, p in files.items()}
 
     def _commit(self) -> None:
         new = sorted(p.name for p in self.staging.iterdir())
         old = _files_of_earlier_run(self.out)
         with signals_blocked():
             self._guard(lambda: _replace_set(self.staging, self.out, old, new))
+
+
+def _warm_plots() -> None:
+    """Import the plotting module and draw a first figure (a thread that takes no signals: they stay
+    with the main thread, where :func:`~orchestrate.errors.signals_blocked` holds them back)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
+    try:
+        from orchestrate.results.plots import warm_up
+
+        warm_up()
+    except Exception:       # noqa: BLE001 - the plots themselves report it, in the main thread
+        pass
+
+
+def _plot_overview_in_child(res: SimulationResult, folder: Path, lock_fd: int | None) -> int | None:
+    """Fork a child that writes ``folder/overview.png`` and exits 0 (1 on any error); its pid, or None
+    if it cannot be forked. The child takes SIGINT/SIGTERM/SIGHUP as their default (it just ends),
+    closes its copy of the lock, and leaves by ``os._exit`` (no cleanup of the parent's)."""
+    from orchestrate.results.plots import plot_result
+
+    try:
+        pid = os.fork()
+    except OSError:
+        return None
+    if pid:
+        return pid
+    code = 1
+    try:
+        for s in HANDLED_SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
+        if lock_fd is not None:
+            os.close(lock_fd)
+        plot_result(res, folder, only=["overview"])
+        code = 0
+    finally:
+        os._exit(code)
+
+
+def _wait_child(pid: int) -> int:
+    """Exit code of child ``pid`` (a signal's number negated), waiting through EINTR."""
+    while True:
+        try:
+            return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+        except ChildProcessError:
+            return -1
+        except InterruptedError:
+            continue
 
 
 def _raw_bytes(rows: np.ndarray) -> bytes:

@@ -1,7 +1,7 @@
 """The result store in-process: result.mat in the Dymola/OpenModelica layout (read back by the
 project's reader, scipy and DyMat, an independent reader of those tools' files, bit for bit equal to
-result.csv), the streamed summary against the one of the whole record, the plot decimation's exact
-min/max envelope, a disk error while two files stream, and the set replacing an earlier one."""
+result.csv), the streamed summary against the one of the whole record (the plot decimation's exact
+min/max envelope: test_plot_envelope.py), a disk error while two files stream, and the set replacing an earlier one."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from orchestrate.cli import main
 from orchestrate.results.csvfile import read_csv
 from orchestrate.results.reference_io import read_dymola_mat
 from orchestrate.results.result import SimulationResult, fitted_rate, settling_time
-from orchestrate.results.store import Decimator, ResultStore, StoreWriteError
+from orchestrate.results.store import ResultStore, StoreWriteError
 from orchestrate.results.summary import RunningSummary
 
 
@@ -80,28 +80,6 @@ def test_streamed_summary_equals_the_whole_record_statistics():
     assert acc.rows == len(t)
     s = acc.summary("completed", {})
     assert s["peak_abs_v"] == np.max(np.abs(data[:, 4])) and s["final_time"] == t[-1]
-
-
-def test_decimated_plot_rows_keep_every_bins_min_and_max():
-    rng = np.random.default_rng(5)
-    n = 400_001
-    t = np.arange(n) * 0.0025
-    spikes = np.zeros(n)
-    spikes[rng.integers(0, n, 30)] = rng.standard_normal(30) * 50   # one-sample peaks
-    data = np.column_stack([t, np.sin(t) + spikes, rng.standard_normal(n)])
-    dec = Decimator(("time", "a", "b"), stop_time=t[-1], expected_rows=n, bins=1000)
-    for chunk in np.array_split(data, 37):
-        dec.update(chunk)
-    kept = dec.result({}, "completed").data
-    assert len(kept) < n / 20
-    assert np.all(np.diff(kept[:, 0]) > 0) and set(map(tuple, kept)) <= set(map(tuple, data))
-    b_all = np.minimum((t * (1000 / t[-1])).astype(int), 999)
-    b_kept = np.minimum((kept[:, 0] * (1000 / t[-1])).astype(int), 999)
-    for j in (1, 2):
-        for red in (np.minimum, np.maximum):
-            full = red.reduceat(data[:, j], np.flatnonzero(np.r_[True, np.diff(b_all) != 0]))
-            mine = red.reduceat(kept[:, j], np.flatnonzero(np.r_[True, np.diff(b_kept) != 0]))
-            assert np.array_equal(full, mine)
 
 
 def test_a_disk_error_in_the_second_file_cuts_both_back(tmp_path, monkeypatch):
@@ -179,9 +157,9 @@ def test_plots_of_a_long_run_get_the_decimated_rows_and_the_whole_summary(built_
     seen = {}
     real = plots.plot_result
 
-    def spy(res, out_dir):
+    def spy(res, out_dir, only=None):
         seen["rows"], seen["summary"] = len(res), res.summary()
-        return real(res, out_dir)
+        return real(res, out_dir, only)
 
     monkeypatch.setattr(plots, "plot_result", spy)
     out = tmp_path / "o"
@@ -190,3 +168,6 @@ def test_plots_of_a_long_run_get_the_decimated_rows_and_the_whole_summary(built_
     assert s["rows"] == 60001 and seen["rows"] < 20000
     assert seen["summary"]["rows"] == 60001
     assert seen["summary"]["fitted_decay_rate"] == s["fitted_decay_rate"]
+    pngs = sorted(p.name for p in out.glob("*.png"))    # the overview drawn by the forked child too
+    assert pngs == ["commands.png", "errors.png", "lyapunov.png", "oscillator.png", "overview.png", "path.png"]
+    assert sorted(s["files"]) == sorted(pngs + ["result.csv", "scenario.toml", "summary.json"])
