@@ -66,6 +66,7 @@ from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.master import simulate, SimulationError
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.adapter import open_plant, PlantError
+from orchestrate.results.summary import status_word
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
@@ -225,6 +226,9 @@ class SweepResult:
     runs: list[dict[str, Any]]
     wall_time_s: float
     files: dict[str, Path] = field(default_factory=dict)
+    #: ``completed`` (every run was attempted), ``interrupted`` / ``terminated`` (a signal stopped the
+    #: sweep; its workers ended) or ``failed: <reason>``.
+    status: str = "completed"
 
     @property
     def n(self) -> int:
@@ -268,6 +272,8 @@ class SweepResult:
                            "final_position_error_m": r.get("final_position_error_m"),
                            "final_heading_error_rad": r.get("final_heading_error_rad")}
         return {
+            "status": status_word(self.status),
+            "status_detail": self.status,
             "n": self.n,
             "completed": sum(1 for r in self.runs if r.get("status") == "completed"),
             "converged": len(self.converged),
@@ -416,6 +422,9 @@ def _execute_dask(tasks, fn, on_done, address: str, workers: int, retries: int) 
     token = uuid.uuid4().hex[:8]
     suspects = []
     try:
+        from orchestrate.studies.dask_worker import RemovePlantFolders
+
+        client.register_plugin(RemovePlantFolders())
         futures = {client.submit(fn, t, key=f"wmr-sweep-{token}-{t['index']}-1", pure=False): t for t in tasks}
         for fut in as_completed(futures):
             task = futures[fut]
@@ -547,15 +556,25 @@ def sweep(
             progress(len(records), n)
 
     executor = "none (all resumed)"
+    status = "completed"
     t0 = time.perf_counter()
     try:
         if todo:
             if dask_address is not None:
+                executor = f"dask {dask_address}"
                 executor = _execute_dask(todo, fn, on_done, dask_address, workers or 1, retries)
             elif workers == 0:
+                executor = "in-process"
                 executor = _execute_inline(todo, fn, on_done)
             else:
+                executor = f"processes x{min(workers, len(todo))}"
                 executor = _execute_processes(todo, fn, on_done, min(workers, len(todo)), retries)
+    except KeyboardInterrupt as exc:        # SIGINT, SIGTERM, SIGHUP: the workers have ended; say so in sweep.json
+        status = getattr(exc, "word", "interrupted")
+        raise
+    except BaseException as exc:
+        status = f"failed: {first_line(exc)}"
+        raise
     finally:
         wall = time.perf_counter() - t0
         config = {"n": n, "seed": seed, "controller": controller, "compiled": compiled, "gains": dict(gains or {}),
@@ -563,7 +582,7 @@ def sweep(
                   "pose_box": list(map(float, pose_box)), "step": step,
                   "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)",
                   "executor": executor, "workers": workers, "resumed": n - len(todo)}
-        result = SweepResult(config, [records[i] for i in sorted(records)], wall)
+        result = SweepResult(config, [records[i] for i in sorted(records)], wall, status=status)
         _write_outputs(result, out, plots=plots and len(records) == n)
     return result
 

@@ -179,11 +179,21 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _descendants(pid: int) -> list[int]:
+    try:
+        kids = _children(pid)
+    except FileNotFoundError:           # ended meanwhile
+        return []
+    return kids + [g for k in kids for g in _descendants(k)]
+
+
+@pytest.mark.parametrize("executor", ["processes", "dask"])
 @pytest.mark.parametrize("signum, code", [(2, 130), (15, 143)], ids=["SIGINT", "SIGTERM"])
-def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, tmp_path, signum, code):
-    """A sweep on 2 worker processes, signalled while its long runs are in flight: exit code 130/143
-    within seconds, sweep.json written, every worker process gone and no extracted FMU left behind
-    (before: SIGTERM left the workers running)."""
+def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, tmp_path, signum, code, executor):
+    """A sweep on 2 worker processes (a process pool, or the embedded Dask LocalCluster: its nannies
+    and their workers), signalled while its long runs are in flight: exit code 130/143 within seconds,
+    one line, sweep.json written, every worker process gone and no extracted FMU left behind
+    (before: SIGTERM left the pool's workers running, and a Dask sweep's)."""
     import subprocess
     import sys
     import time
@@ -191,29 +201,32 @@ def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, t
     out = tmp_path / "s"
     tmp = tmp_path / "tmp"
     tmp.mkdir()
+    extra = ["--dask", "local"] if executor == "dask" else []
     # runs of 20 000 s (400 000 steps, tens of seconds each): a sweep that waited for its workers would show
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "sweep", "--n", "6", "--workers", "2",
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "sweep", "--n", "6", "--workers", "2", *extra,
                              "--stop-time", "20000", "--out", str(out), "--plant", str(plant_path), "--no-plots"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, TMPDIR=str(tmp)))
     t0 = time.monotonic()
-    workers: list[int] = []
-    while len(workers) < 2 or len(list(tmp.glob("wmr-plant-*"))) < 2:   # both workers have their plant open
+    while len(list(tmp.glob("wmr-plant-*"))) < 2:   # both workers have their plant open
         assert proc.poll() is None and time.monotonic() - t0 < 120, proc.stderr.read() if proc.poll() else "slow"
-        workers = [k for k in _children(proc.pid) if "multiprocessing" in Path(f"/proc/{k}/cmdline").read_text()]
         time.sleep(0.05)
     time.sleep(1.0)
+    workers = [k for k in _descendants(proc.pid) if _alive(k)]      # pool workers; Dask's nannies and workers
+    assert len(workers) >= 2
     t_signal = time.monotonic()
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=120)
-    assert time.monotonic() - t_signal < 15, "the sweep waited for its runs"
+    assert time.monotonic() - t_signal < 20, "the sweep waited for its runs"
     assert proc.returncode == code, err
-    assert len(err.strip().splitlines()) == 1 and str(out) in err
+    assert len(err.strip().splitlines()) == 1 and str(out) in err, err
     deadline = time.monotonic() + 10
     while any(_alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "worker processes outlived the sweep"
     assert not list(tmp.glob("wmr-plant-*")), "a worker left its extracted FMU behind"
-    assert (out / "sweep.json").exists()
+    summary = json.loads((out / "sweep.json").read_text())
+    assert summary["status"] == ("interrupted" if signum == 2 else "terminated") and summary["completed"] < 6
+    assert summary["config"]["executor"].startswith("dask" if executor == "dask" else "processes")
 
 
 @pytest.mark.parametrize("variant, compiled", [("ME3", False), ("CS3", True), ("ME2", True), ("CS2", False)])

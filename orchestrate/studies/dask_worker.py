@@ -1,0 +1,48 @@
+"""What a sweep installs on its Dask workers: the extracted plant FMUs are removed when a worker ends.
+
+A Dask worker runs the sweep's tasks in a thread of its own process, so the SIGTERM handler of the
+sweep's process-pool workers (:func:`orchestrate.studies.sweep._worker_init`, which runs between two
+bytecodes of the task) cannot be used: the plugin removes the folders in the worker's event loop
+when it closes (``teardown``) and, on SIGTERM from its nanny, before the process exits. The FMU
+instances are not freed there -- the task thread may be inside ``doStep`` -- only their folders are
+removed (the loaded library stays mapped until the process exits).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+
+from distributed.diagnostics.plugin import WorkerPlugin
+
+__all__ = ["RemovePlantFolders"]
+
+
+def _remove_folders() -> None:
+    from orchestrate.studies.sweep import _PLANTS
+
+    for plant in list(_PLANTS.values()):
+        try:
+            plant._finalizer()      # shutil.rmtree of the extracted FMU, once
+        except Exception:  # noqa: BLE001 -- exiting anyway
+            pass
+
+
+def _terminated(signum, frame) -> None:
+    _remove_folders()
+    os._exit(128 + signum)
+
+
+class RemovePlantFolders(WorkerPlugin):
+    """Worker plugin: remove the sweep's extracted plant folders when the worker closes or is terminated."""
+
+    name = "wmr-remove-plant-folders"
+
+    def setup(self, worker) -> None:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, _terminated)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)     # a Ctrl-C is the sweep's to handle
+
+    def teardown(self, worker) -> None:
+        _remove_folders()
