@@ -13,36 +13,30 @@ from __future__ import annotations
 import os
 import signal
 import threading
+from typing import Callable
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
 __all__ = ["RemovePlantFolders"]
 
 
-def _remove_folders() -> None:
-    from orchestrate.studies.sweep import _PLANTS
-
-    for plant in list(_PLANTS.values()):
-        try:
-            plant._finalizer()      # shutil.rmtree of the extracted FMU, once
-        except Exception:  # noqa: BLE001 -- exiting anyway
-            pass
-
-
-def _terminated(signum, frame) -> None:
-    _remove_folders()
-    os._exit(128 + signum)
-
-
 class RemovePlantFolders(WorkerPlugin):
-    """Worker plugin: remove the sweep's extracted plant folders when the worker closes or is terminated."""
+    """Worker plugin: call ``remove`` (the sweep's function removing its worker's extracted plant
+    folders, pickled by reference) when the worker closes or is terminated."""
 
     name = "wmr-remove-plant-folders"
 
+    def __init__(self, remove: Callable[[], None]):
+        self.remove = remove
+
     def setup(self, worker) -> None:
         if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGTERM, _terminated)
+            signal.signal(signal.SIGTERM, self._terminated)
             signal.signal(signal.SIGINT, signal.SIG_IGN)     # a Ctrl-C is the sweep's to handle
 
+    def _terminated(self, signum, frame) -> None:
+        self.remove()
+        os._exit(128 + signum)
+
     def teardown(self, worker) -> None:
-        _remove_folders()
+        self.remove()

@@ -321,6 +321,16 @@ def _worker_terminated(signum, frame) -> None:
     os._exit(128 + signum)
 
 
+def _remove_plant_folders() -> None:
+    """Remove this worker's extracted plant FMUs, without freeing their instances (a Dask worker's task
+    thread may be inside ``doStep``; the library stays mapped until the process exits)."""
+    for plant in list(_PLANTS.values()):
+        try:
+            plant._finalizer()      # the plant's weakref.finalize: shutil.rmtree of its folder, once
+        except Exception:  # noqa: BLE001 -- exiting anyway
+            pass
+
+
 @contextlib.contextmanager
 def _workers_end_with(pool: ProcessPoolExecutor):
     """On a signal (or any exception) in the sweep, the pool's queued runs are dropped and its workers end now."""
@@ -424,7 +434,7 @@ def _execute_dask(tasks, fn, on_done, address: str, workers: int, retries: int) 
     try:
         from orchestrate.studies.dask_worker import RemovePlantFolders
 
-        client.register_plugin(RemovePlantFolders())
+        client.register_plugin(RemovePlantFolders(_remove_plant_folders))
         futures = {client.submit(fn, t, key=f"wmr-sweep-{token}-{t['index']}-1", pure=False): t for t in tasks}
         for fut in as_completed(futures):
             task = futures[fut]
