@@ -26,6 +26,11 @@ What it guarantees (issue 15):
 * **Lock.** ``out/.wmr-lock`` is held with ``flock`` while the store is open (released by the kernel
   even after SIGKILL); a second run into the folder gets :class:`OutputLockedError` naming the
   folder and the other run (pid, start time, command line).
+* **A killed run's leftovers.** A run killed with SIGKILL leaves its staging folder (the lock goes
+  with the process, so it blocks nobody). The next store opened on the folder -- holding the lock, so
+  no live run is writing there -- removes every ``.wmr-run-*`` folder it finds, each with one
+  :class:`StaleRunWarning` line (the CLI prints ``wmr-cosim: warning: ...``): whose it was, how many
+  complete rows its ``result.csv`` had, and where the last complete set is.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -50,7 +56,7 @@ from orchestrate.results.plot_layout import Layout, time_limits
 from orchestrate.results.result import SimulationResult, _jsonable
 from orchestrate.results.summary import RunningSummary, status_word
 
-__all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
+__all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "StaleRunWarning", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
            "RUN_FILES"]
 
 LOCK_NAME = ".wmr-lock"
@@ -62,6 +68,10 @@ STAGING_PREFIX = ".wmr-run-"
 RUN_FILES = ("result.csv", "result.mat", "summary.json", "scenario.toml", "animation.gif", "animation.mp4",
              "overview.png", "path.png", "errors.png", "lyapunov.png", "commands.png", "oscillator.png",
              "torques.png", "motors.png")
+
+
+class StaleRunWarning(UserWarning):
+    """A staging folder of a run that ended without committing (killed) was found and removed."""
 
 
 class OutputLockedError(WmrCosimError, BlockingIOError):
@@ -205,8 +215,7 @@ class ResultStore:
                 raise
             raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
         try:
-            if self.staging.exists():
-                shutil.rmtree(self.staging)
+            _remove_stale_staging(self.out)
             self.staging.mkdir()
         except OSError as exc:
             self._lock.release()
@@ -478,6 +487,47 @@ class _AppendFile:
         if self.fd is not None:
             os.close(self.fd)
             self.fd = None
+
+
+def _remove_stale_staging(out: Path) -> None:
+    """Remove the staging folders ``.wmr-run-<pid>/`` other runs left in ``out`` (the caller holds the
+    folder's lock, so none of them is being written: their runs were killed before the commit), each
+    with a :class:`StaleRunWarning` of one line: whose it was, its complete rows, and where the last
+    complete set is."""
+    for folder in sorted(out.glob(f"{STAGING_PREFIX}*")):
+        if not folder.is_dir():
+            continue
+        note = _stale_note(folder, out)
+        shutil.rmtree(folder)
+        warnings.warn(note, StaleRunWarning, stacklevel=4)
+
+
+def _stale_note(folder: Path, out: Path) -> str:
+    pid = folder.name[len(STAGING_PREFIX):]
+    alive = pid.isdigit() and _pid_alive(int(pid))
+    who = f"run {pid} ({'that pid is now another process' if alive else 'no longer running'})"
+    try:
+        with open(folder / "result.csv", "rb") as f:
+            lines = sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b""))
+        rows = f"{max(lines - 1, 0)} complete rows in its result.csv"
+    except OSError:
+        rows = "no result.csv"
+    try:
+        earlier = json.loads((out / "summary.json").read_text())
+        last = f"the last complete set in {out} is the earlier run's ({earlier.get('status')}, {earlier.get('rows')} rows)"
+    except (OSError, ValueError, AttributeError):
+        last = f"{out} holds no complete set"
+    return f"{folder} was left by {who}, killed before it finished ({rows}): removed; {last}"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _files_of_earlier_run(out: Path) -> set[str]:
