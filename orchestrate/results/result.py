@@ -10,8 +10,6 @@ methods that write and plot it. One row per communication point.
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +18,7 @@ import numpy as np
 
 from orchestrate.errors import WmrCosimError
 from orchestrate.results.csvfile import header_text, read_csv, rows_bytes
-from orchestrate.results.summary import SETTLING_HEADING, SETTLING_POSITION, RunningSummary
+from orchestrate.results.summary import SETTLING_HEADING, SETTLING_POSITION, RunningSummary, jsonable
 
 #: Rows formatted per write.
 _CHUNK = 4096
@@ -111,7 +109,7 @@ class SimulationResult:
 
     def running_summary(self) -> RunningSummary:
         """An empty :class:`RunningSummary` for this result's columns, setpoint and decay floor."""
-        return RunningSummary(self.names, self.setpoint, 10 * float(self.meta.get("delta_min", 0.0)) or 1e-12)
+        return RunningSummary.for_meta(self.names, self.meta)
 
     # -- files ------------------------------------------------------------------------
     def to_csv(self, path: str | Path) -> Path:
@@ -132,15 +130,21 @@ class SimulationResult:
         return cls(names, data, meta or {})
 
     def save(self, out_dir: str | Path, plots: bool = True) -> dict[str, Path]:
-        """Write ``result.csv``, ``summary.json`` and (unless ``plots=False``) the plots into ``out_dir``."""
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        files = {"csv": self.to_csv(out_dir / "result.csv")}
-        files["summary"] = out_dir / "summary.json"
-        files["summary"].write_text(json.dumps(_jsonable(self.summary()), indent=2) + "\n")
-        if plots and len(self) > 1:
-            files |= self.plot(out_dir)
-        return files
+        """Write ``result.csv``, ``summary.json`` and (unless ``plots=False``) the plots into ``out_dir``.
+
+        Through the result store, as a run of the CLI (:class:`~orchestrate.results.store.ResultStore`):
+        the folder is locked, the files are written in a staging folder and replace an earlier set as
+        one, and ``summary.json`` (``status``, ``rows``) always tells what ``result.csv`` holds -- a
+        failure or a signal during the save commits the rows written so far with the status it means
+        (``failed: ...``, ``interrupted``, ``terminated``) and is re-raised; never a mixed or cut set.
+        """
+        from orchestrate.results.store import ResultStore
+
+        with ResultStore(out_dir, plots=plots and len(self) > 1, record=type(self)) as store:
+            store.start(self.names, self.meta, len(self))
+            for i in range(0, len(self), _CHUNK):
+                store.write(self.data[i:i + _CHUNK])
+            return store.finish(self.status, self.meta)
 
     def plot(self, out_dir: str | Path) -> dict[str, Path]:
         """Save the standard plots as PNG files into ``out_dir`` (see :mod:`orchestrate.results.plots`)."""
@@ -149,17 +153,5 @@ class SimulationResult:
         return plot_result(self, Path(out_dir))
 
 
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
+#: The JSON conversion of summary.json (kept under its old name for scripts that import it).
+_jsonable = jsonable

@@ -53,8 +53,7 @@ import numpy as np
 from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line, signals_blocked
 from orchestrate.results.csvfile import header_text, rows_bytes
 from orchestrate.results.plot_layout import Layout, time_limits
-from orchestrate.results.result import SimulationResult, _jsonable
-from orchestrate.results.summary import RunningSummary, status_word
+from orchestrate.results.summary import RunningSummary, jsonable, status_word
 
 __all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "StaleRunWarning", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
            "RUN_FILES"]
@@ -80,6 +79,10 @@ class OutputLockedError(WmrCosimError, BlockingIOError):
 
 class StoreFormatError(WmrCosimError, ValueError):
     """An unknown result format (not csv or mat)."""
+
+
+class StoreConfigError(WmrCosimError, TypeError):
+    """A result store set up to plot without the record class to draw from."""
 
 
 class StoreWriteError(WmrCosimError, OSError):
@@ -151,9 +154,10 @@ class Decimator:
             self.limits = time_limits(t0, max(self.stop_time, t0))
         self.parts.append(rows[self.layout.envelope_rows(rows, self.names, self.setpoint, self.limits)])
 
-    def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
+    def result(self, record: type, meta: dict[str, Any], status: str):
+        """The kept rows as a ``record`` (the result class, :class:`~orchestrate.results.result.SimulationResult`)."""
         data = np.concatenate(self.parts) if self.parts else np.zeros((0, len(self.names)))
-        return SimulationResult(self.names, data, meta, status)
+        return record(self.names, data, meta, status)
 
 
 class _ShortWrite(WmrCosimError):
@@ -183,13 +187,19 @@ class ResultStore:
         ``data_1``, ``data_2``; :func:`~orchestrate.results.reference_io.write_dymola_mat`), assembled
         at :meth:`finish` from the raw record streamed into the staging folder (so only writing the
         MAT file needs the record in memory).
+    record : type
+        The result class the plots are drawn from (:class:`~orchestrate.results.result.SimulationResult`,
+        which imports this module: so it is handed in, not imported); needed with ``plots`` or ``animate``.
     """
 
     def __init__(self, out_dir: str | Path, *, plots: bool = True, animate: bool = False, chunk_rows: int = 4096,
-                 formats: Sequence[str] = ("csv",)):
+                 formats: Sequence[str] = ("csv",), record: type | None = None):
         bad = [f for f in formats if f not in FORMATS]
         if bad or not formats:
             raise StoreFormatError(f"result formats are {', '.join(FORMATS)}, got {', '.join(formats) or 'none'}")
+        if (plots or animate) and record is None:
+            raise StoreConfigError("a result store that plots needs the record class (record=SimulationResult)")
+        self.record = record
         self.out = Path(out_dir)
         self.plots, self.animate = plots, animate
         self.chunk_rows = int(chunk_rows)
@@ -243,9 +253,8 @@ class ResultStore:
         """The run's columns and meta are known: open ``result.csv`` (header written) and, for
         ``result.mat``, the raw record ``record.f64`` it is assembled from at the end."""
         self.names, self.meta = tuple(names), meta
-        res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
-        self.acc = res.running_summary()
-        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows, res.setpoint)
+        self.acc = RunningSummary.for_meta(self.names, meta)
+        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows, self.acc.setpoint)
                     if self.plots or self.animate else None)
         if self.dec is not None and self._warming is None:
             # matplotlib's import and first figure (~1 s) while the run computes: the engine and the
@@ -315,7 +324,7 @@ class ResultStore:
         stopped: BaseException | None = None
         if (self.plots if plots is None else plots) and self.dec is not None and self.acc.rows > 1:
             try:
-                res = self.dec.result(self.meta, status)
+                res = self.dec.result(self.record, self.meta, status)
                 res.totals = self.acc.summary(status, self.meta)   # the summary panel tells of every row
                 self.files |= self._plot(res)
             except KeyboardInterrupt as exc:    # a plot may be half written: the set goes without plots
@@ -332,7 +341,7 @@ class ResultStore:
                    else {"status": status_word(status), "status_detail": status, "rows": 0, "meta": self.meta})
         self.files["summary"] = self.out / "summary.json"
         summary["files"] = sorted({p.name for p in self.staging.iterdir()} | {"summary.json"})
-        self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n"))
+        self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(jsonable(summary), indent=2) + "\n"))
         self._commit()
         if stopped is not None:
             raise stopped
@@ -348,7 +357,7 @@ class ResultStore:
         self.files["mat"] = self.out / "result.mat"
         del raw
 
-    def _plot(self, res: SimulationResult) -> dict[str, Path]:
+    def _plot(self, res) -> dict[str, Path]:
         """The PNGs (and the animation) into the staging folder. ``overview.png`` is drawn by a forked
         child while this process draws the single panels (two cores; :func:`_plot_overview_in_child`),
         and redrawn here if the child fails; a signal ends the child before it is re-raised."""
@@ -396,7 +405,7 @@ def _warm_plots() -> None:
         pass
 
 
-def _plot_overview_in_child(res: SimulationResult, folder: Path, lock_fd: int | None) -> int | None:
+def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | None:
     """Fork a child that writes ``folder/overview.png`` and exits 0 (1 on any error); its pid, or None
     if it cannot be forked. The child takes SIGINT/SIGTERM/SIGHUP as their default (it just ends),
     closes its copy of the lock, and leaves by ``os._exit`` (no cleanup of the parent's)."""

@@ -14,11 +14,12 @@ digits): it equals ``np.polyfit(t, log|e|, 1)`` to rounding (tested to 1e-10 rel
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["RunningSummary", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS"]
+__all__ = ["RunningSummary", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
 
 #: Settling band of the summary: position error 1 cm, heading error 1 degree.
 SETTLING_POSITION = 0.01
@@ -72,6 +73,12 @@ class RunningSummary:
         self._pending = False               # the last row seen was outside the band
         # least squares of log(worst error) on t: count, means, centred sums (Chan et al.)
         self._n, self._mt, self._ml, self._stt, self._stl = 0, 0.0, 0.0, 0.0, 0.0
+
+    @classmethod
+    def for_meta(cls, names: Sequence[str], meta: dict[str, Any]) -> "RunningSummary":
+        """The summary of a record with columns ``names`` and ``meta``: its ``setpoint`` and, as the
+        decay-fit floor, 10 x its ``delta_min`` (the oscillator's floor; 1e-12 without one)."""
+        return cls(names, meta.get("setpoint", (0.0, 0.0, 0.0)), 10 * float(meta.get("delta_min", 0.0)) or 1e-12)
 
     def update(self, rows: np.ndarray) -> None:
         """Add a chunk of rows (the next rows of the record, in time order)."""
@@ -146,3 +153,21 @@ class RunningSummary:
                 "units": {n: UNITS.get(n, "") for n in self.names},
                 "meta": meta}
         return out
+
+
+def jsonable(obj: Any) -> Any:
+    """A JSON-ready copy of ``obj``: numpy scalars and arrays to Python, non-finite floats to ``None``,
+    paths to strings (what summary.json holds)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj

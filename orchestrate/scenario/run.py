@@ -91,7 +91,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         plant.close()
         raise
     out = prepare_out(sc.out_path())
-    with ResultStore(out, plots=plots, animate=sc.animate, formats=formats) as store:
+    with ResultStore(out, plots=plots, animate=sc.animate, formats=formats, record=SimulationResult) as store:
         store.add_text("scenario.toml", sc.to_toml())
         meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
         if getattr(controller, "info", None):
@@ -122,7 +122,7 @@ def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bo
         raise ScenarioError("engine 'compiled' runs the Modelica closed loop of the kinematic plant only; "
                             f"plant {sc.plant!r} has no compiled closed loop")
     out = prepare_out(sc.out_path())
-    with ResultStore(out, plots=plots, formats=formats) as store:
+    with ResultStore(out, plots=plots, formats=formats, record=SimulationResult) as store:
         store.add_text("scenario.toml", sc.to_toml())
         gains = scenario_gains(sc)
         res = stream_closed_loop_fmu(sc, store, variant="CS3", keep=keep)

@@ -103,7 +103,7 @@ def test_streamed_decimation_keeps_every_pixel_columns_extremes(full):
     rng = np.random.default_rng(2)
     for chunk in np.split(full, np.sort(rng.integers(0, len(full), 50))):
         dec.update(chunk)
-    res = dec.result(meta, "completed")
+    res = dec.result(SimulationResult, meta, "completed")
     assert len(res) < len(full) / 10
     assert set(map(tuple, res.data)) <= set(map(tuple, full))           # rows of the record, unchanged
     assert check_every_column(res, full) == 2 * (3 + 1 + 2 + 2)     # |x̃|,|ỹ|,|θ̃|; V; v, ω; ‖zd‖, δd: panel + overview
