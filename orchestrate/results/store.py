@@ -411,6 +411,7 @@ def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | Non
     closes its copy of the lock, and leaves by ``os._exit`` (no cleanup of the parent's)."""
     from orchestrate.results.plots import plot_result
 
+    parent = os.getpid()
     try:
         pid = os.fork()
     except OSError:
@@ -419,6 +420,7 @@ def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | Non
         return pid
     code = 1
     try:
+        _die_with_parent(parent)
         for s in HANDLED_SIGNALS:
             signal.signal(s, signal.SIG_DFL)
         signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
@@ -428,6 +430,17 @@ def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | Non
         code = 0
     finally:
         os._exit(code)
+
+
+def _die_with_parent(parent: int) -> None:
+    """In a forked child: be killed when the parent dies (Linux ``PR_SET_PDEATHSIG``), so a parent
+    killed with SIGKILL leaves no child writing into the staging folder the next run removes."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # PR_SET_PDEATHSIG = 1
+    if os.getppid() != parent:      # the parent died before the call
+        os._exit(1)
 
 
 def _wait_child(pid: int) -> int:
