@@ -98,10 +98,12 @@ def section_1() -> None:
     print(f"   -> python loop / compiled engine slope = {per['python loop', False] / per['compiled engine', False]:.1f} "
           "(target >= 8)")
     horizon = 100 if QUICK else 500
-    w0 = run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001", "--no-plots"])[0]
-    w1 = run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001"])[0]
+    w0 = w1 = float("inf")
+    for _ in range(3):          # best of 3, the two alternating (a shared machine's load falls on both)
+        w0 = min(w0, run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001", "--no-plots"])[0])
+        w1 = min(w1, run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001"])[0])
     print(f"   {horizon} s at 1 kHz, native loop: {w0:.2f} s without plots, {w1:.2f} s with plots "
-          f"(ratio {w1 / w0:.2f}, target <= 2.5)")
+          f"(ratio {w1 / w0:.2f}, target <= 2.5; best of 3 each)")
 
 
 def section_2() -> None:

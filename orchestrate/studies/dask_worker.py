@@ -35,6 +35,7 @@ class RemovePlantFolders(WorkerPlugin):
             signal.signal(signal.SIGINT, signal.SIG_IGN)     # a Ctrl-C is the sweep's to handle
 
     def _terminated(self, signum, frame) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)    # a second SIGTERM must not cut the removal short
         self.remove()
         os._exit(128 + signum)
 

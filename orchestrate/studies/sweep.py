@@ -64,7 +64,7 @@ import numpy as np
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.master import simulate, SimulationError
-from orchestrate.errors import WmrCosimError, first_line
+from orchestrate.errors import WmrCosimError, first_line, signals_blocked
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.summary import status_word
 from orchestrate.scenario.run import ensure_project_fmu
@@ -180,7 +180,8 @@ def worker_plant(path: str):
     loading its library and re-reading every function signature (tested: the same records)."""
     plant = _PLANTS.get(path)
     if plant is None:
-        plant = _PLANTS[path] = open_plant(path)
+        with signals_blocked():     # a SIGTERM while the FMU is extracted is handled once it is in _PLANTS
+            plant = _PLANTS[path] = open_plant(path)
         plant.keep_instance = True
     return plant
 
@@ -313,11 +314,12 @@ def _worker_init() -> None:
 
 
 def _worker_terminated(signum, frame) -> None:
-    for plant in _PLANTS.values():
-        try:
-            plant.release()
-        except Exception:  # noqa: BLE001 -- exiting anyway; the folder removal is what matters
-            pass
+    # a second SIGTERM (the pool's shutdown sends one too) would re-enter this handler and exit
+    # in the middle of the first one's folder removal: ignored from here on
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # only the folders: the handler runs between two bytecodes of a run, whose instance freeing it
+    # (fmiFreeInstance mid-run) could crash the process before the folders are gone; the process exits
+    _remove_plant_folders()
     os._exit(128 + signum)
 
 
