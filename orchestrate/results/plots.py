@@ -58,9 +58,10 @@ def _log_y(ax) -> None:
 
 
 def _time_axis(ax, res) -> None:
-    """The time axis spans the planned horizon (meta ``stop_time``) or the rows, whichever is longer."""
+    """The time axis spans the rows (with matplotlib's default 5 % margins), set before drawing so the
+    pixel columns are those the envelope was taken for."""
     t = res.time
-    ax.set_xlim(*time_limits(float(t[0]), max(float(t[-1]), float(res.meta.get("stop_time") or 0.0))))
+    ax.set_xlim(*time_limits(float(t[0]), float(t[-1])))
 
 
 def _gains(res) -> dict:
@@ -251,7 +252,7 @@ def plot_rows(res):
     if len(res) <= KEEP_ALL:
         return res
     t = res.time
-    limits = time_limits(float(t[0]), max(float(t[-1]), float(res.meta.get("stop_time") or 0.0)))
+    limits = time_limits(float(t[0]), float(t[-1]))
     keep = Layout.for_names(res.names).envelope_rows(res.data, res.names, res.setpoint, limits)
     out = type(res)(res.names, res.data[keep], res.meta, res.status)
     out.totals = res.summary()      # the summary panel tells of every row

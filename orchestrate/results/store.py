@@ -130,7 +130,9 @@ class Decimator:
     (:class:`~orchestrate.results.plot_layout.Layout`, time limits for ``[t0, stop_time]``), its first
     and last row and the rows of every drawn series' minimum and maximum (whole rows, in time order):
     a superset of each column's envelope over the whole run, so a curve drawn through them covers
-    every column's true minimum and maximum -- no peak disappears.
+    every column's true minimum and maximum -- no peak disappears. The columns are those of a run that
+    reaches its stop time; the time axes of a run that failed early span only its rows, so there the
+    kept rows are each planned column's extremes (coarser than the drawn pixels).
     """
 
     def __init__(self, names: Sequence[str], stop_time: float, expected_rows: int,
