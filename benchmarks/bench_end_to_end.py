@@ -144,13 +144,13 @@ def section_3() -> None:
     plant = REPO / "fmus" / "Kinematic_ME3.fmu"
     tasks = sw.make_tasks(n, 0, plant=plant, compiled=True, step=0.05)
     print(f"3. sweep --compiled, h = 0.05 s, {n} runs in one process")
-    orig = sw._worker_plant
-    sw._worker_plant = lambda path: sw.open_plant(path)       # before: a plant opened for every run
+    orig = sw.worker_plant
+    sw.worker_plant = lambda path: sw.open_plant(path)        # before: a plant opened for every run
     t0 = time.perf_counter()
     for t in tasks:
         sw.run_task(t)
     before = n / (time.perf_counter() - t0)
-    sw._worker_plant = orig
+    sw.worker_plant = orig
     sw.run_task(tasks[0])                                     # the worker's first run opens the plant
     t0 = time.perf_counter()
     for t in tasks:
