@@ -98,10 +98,12 @@ def section_1() -> None:
     print(f"   -> python loop / compiled engine slope = {per['python loop', False] / per['compiled engine', False]:.1f} "
           "(target >= 8)")
     horizon = 100 if QUICK else 500
-    w0 = run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001", "--no-plots"])[0]
-    w1 = run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001"])[0]
+    w0 = w1 = float("inf")
+    for _ in range(3):          # best of 3, the two alternating (a shared machine's load falls on both)
+        w0 = min(w0, run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001", "--no-plots"])[0])
+        w1 = min(w1, run_child([*LOOPS["native loop"], "--stop-time", str(horizon), "--step", "0.001"])[0])
     print(f"   {horizon} s at 1 kHz, native loop: {w0:.2f} s without plots, {w1:.2f} s with plots "
-          f"(ratio {w1 / w0:.2f}, target <= 2.5)")
+          f"(ratio {w1 / w0:.2f}, target <= 2.5; best of 3 each)")
 
 
 def section_2() -> None:
@@ -142,13 +144,13 @@ def section_3() -> None:
     plant = REPO / "fmus" / "Kinematic_ME3.fmu"
     tasks = sw.make_tasks(n, 0, plant=plant, compiled=True, step=0.05)
     print(f"3. sweep --compiled, h = 0.05 s, {n} runs in one process")
-    orig = sw._worker_plant
-    sw._worker_plant = lambda path: sw.open_plant(path)       # before: a plant opened for every run
+    orig = sw.worker_plant
+    sw.worker_plant = lambda path: sw.open_plant(path)        # before: a plant opened for every run
     t0 = time.perf_counter()
     for t in tasks:
         sw.run_task(t)
     before = n / (time.perf_counter() - t0)
-    sw._worker_plant = orig
+    sw.worker_plant = orig
     sw.run_task(tasks[0])                                     # the worker's first run opens the plant
     t0 = time.perf_counter()
     for t in tasks:

@@ -26,6 +26,11 @@ What it guarantees (issue 15):
 * **Lock.** ``out/.wmr-lock`` is held with ``flock`` while the store is open (released by the kernel
   even after SIGKILL); a second run into the folder gets :class:`OutputLockedError` naming the
   folder and the other run (pid, start time, command line).
+* **A killed run's leftovers.** A run killed with SIGKILL leaves its staging folder (the lock goes
+  with the process, so it blocks nobody). The next store opened on the folder -- holding the lock, so
+  no live run is writing there -- removes every ``.wmr-run-*`` folder it finds, each with one
+  :class:`StaleRunWarning` line (the CLI prints ``wmr-cosim: warning: ...``): whose it was, how many
+  complete rows its ``result.csv`` had, and where the last complete set is.
 """
 
 from __future__ import annotations
@@ -35,19 +40,22 @@ import fcntl
 import json
 import os
 import shutil
+import signal
 import sys
+import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from orchestrate.errors import WmrCosimError, first_line, signals_blocked
+from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line, signals_blocked
 from orchestrate.results.csvfile import header_text, rows_bytes
-from orchestrate.results.result import SimulationResult, _jsonable
-from orchestrate.results.summary import RunningSummary, status_word
+from orchestrate.results.plot_layout import Layout, time_limits
+from orchestrate.results.summary import RunningSummary, jsonable, status_word
 
-__all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
+__all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "StaleRunWarning", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
            "RUN_FILES"]
 
 LOCK_NAME = ".wmr-lock"
@@ -61,12 +69,20 @@ RUN_FILES = ("result.csv", "result.mat", "summary.json", "scenario.toml", "anima
              "torques.png", "motors.png")
 
 
+class StaleRunWarning(UserWarning):
+    """A staging folder of a run that ended without committing (killed) was found and removed."""
+
+
 class OutputLockedError(WmrCosimError, BlockingIOError):
     """Another run is writing into the output folder."""
 
 
 class StoreFormatError(WmrCosimError, ValueError):
     """An unknown result format (not csv or mat)."""
+
+
+class StoreConfigError(WmrCosimError, TypeError):
+    """A result store set up to plot without the record class to draw from."""
 
 
 class StoreWriteError(WmrCosimError, OSError):
@@ -109,19 +125,24 @@ class OutputLock:
 class Decimator:
     """The rows a plot needs, in memory independent of the run length: the exact min/max envelope.
 
-    Up to ``keep_all`` rows are kept as they are. A longer run (``expected_rows`` tells in advance)
-    is cut into ``bins`` equal time bins over ``[0, stop_time]``; of each bin the first and last rows
-    and, for every column, the rows of its minimum and maximum are kept (whole rows, in time order).
-    A curve drawn through them reaches every bin's true minimum and maximum of every signal, so at
-    ``bins`` >= 2x the pixel columns of a plot no peak disappears; between kept rows it is linear.
+    Up to ``keep_all`` rows are kept as they are. Of a longer run (``expected_rows`` tells in advance)
+    each chunk keeps, for every pixel column of every time axis the plots draw
+    (:class:`~orchestrate.results.plot_layout.Layout`, time limits for ``[t0, stop_time]``), its first
+    and last row and the rows of every drawn series' minimum and maximum (whole rows, in time order):
+    a superset of each column's envelope over the whole run, so a curve drawn through them covers
+    every column's true minimum and maximum -- no peak disappears. The columns are those of a run that
+    reaches its stop time; the time axes of a run that failed early span only its rows, so there the
+    kept rows are each planned column's extremes (coarser than the drawn pixels).
     """
 
     def __init__(self, names: Sequence[str], stop_time: float, expected_rows: int,
-                 bins: int = 2048, keep_all: int = 20000):
+                 setpoint: Sequence[float] = (0.0, 0.0, 0.0), keep_all: int = 20000):
         self.names = tuple(names)
         self.thin = expected_rows > keep_all
-        self.scale = bins / stop_time if stop_time > 0 else 0.0
-        self.bins = bins
+        self.stop_time = float(stop_time)
+        self.setpoint = tuple(float(v) for v in setpoint)
+        self.layout = Layout.for_names(self.names)
+        self.limits: tuple[float, float] | None = None
         self.parts: list[np.ndarray] = []
 
     def update(self, rows: np.ndarray) -> None:
@@ -130,24 +151,15 @@ class Decimator:
         if not self.thin:
             self.parts.append(np.array(rows))
             return
-        b = np.minimum((rows[:, 0] * self.scale).astype(np.int64), self.bins - 1)
-        starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
-        ends = np.r_[starts[1:], len(b)] - 1
-        lens = ends - starts + 1
-        pick = [starts, ends]
-        pos = np.arange(len(b))
-        big = len(b)
-        for j in range(1, rows.shape[1]):
-            col = rows[:, j]
-            for red in (np.minimum, np.maximum):
-                ext = np.repeat(red.reduceat(col, starts), lens)
-                pick.append(np.minimum.reduceat(np.where(col == ext, pos, big), starts))
-        idx = np.unique(np.concatenate(pick))
-        self.parts.append(rows[idx[idx < big]])
+        if self.limits is None:     # the time axes span [first time, stop time] (plots._time_axis)
+            t0 = float(rows[0, 0])
+            self.limits = time_limits(t0, max(self.stop_time, t0))
+        self.parts.append(rows[self.layout.envelope_rows(rows, self.names, self.setpoint, self.limits)])
 
-    def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
+    def result(self, record: type, meta: dict[str, Any], status: str):
+        """The kept rows as a ``record`` (the result class, :class:`~orchestrate.results.result.SimulationResult`)."""
         data = np.concatenate(self.parts) if self.parts else np.zeros((0, len(self.names)))
-        return SimulationResult(self.names, data, meta, status)
+        return record(self.names, data, meta, status)
 
 
 class _ShortWrite(WmrCosimError):
@@ -177,13 +189,19 @@ class ResultStore:
         ``data_1``, ``data_2``; :func:`~orchestrate.results.reference_io.write_dymola_mat`), assembled
         at :meth:`finish` from the raw record streamed into the staging folder (so only writing the
         MAT file needs the record in memory).
+    record : type
+        The result class the plots are drawn from (:class:`~orchestrate.results.result.SimulationResult`,
+        which imports this module: so it is handed in, not imported); needed with ``plots`` or ``animate``.
     """
 
     def __init__(self, out_dir: str | Path, *, plots: bool = True, animate: bool = False, chunk_rows: int = 4096,
-                 formats: Sequence[str] = ("csv",)):
+                 formats: Sequence[str] = ("csv",), record: type | None = None):
         bad = [f for f in formats if f not in FORMATS]
         if bad or not formats:
             raise StoreFormatError(f"result formats are {', '.join(FORMATS)}, got {', '.join(formats) or 'none'}")
+        if (plots or animate) and record is None:
+            raise StoreConfigError("a result store that plots needs the record class (record=SimulationResult)")
+        self.record = record
         self.out = Path(out_dir)
         self.plots, self.animate = plots, animate
         self.chunk_rows = int(chunk_rows)
@@ -197,6 +215,7 @@ class ResultStore:
         self.dec: Decimator | None = None
         self.files: dict[str, Path] = {}
         self.finished = False
+        self._warming: threading.Thread | None = None
 
     # -- the with block -----------------------------------------------------------------
     def __enter__(self) -> "ResultStore":
@@ -208,8 +227,7 @@ class ResultStore:
                 raise
             raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
         try:
-            if self.staging.exists():
-                shutil.rmtree(self.staging)
+            _remove_stale_staging(self.out)
             self.staging.mkdir()
         except OSError as exc:
             self._lock.release()
@@ -237,10 +255,14 @@ class ResultStore:
         """The run's columns and meta are known: open ``result.csv`` (header written) and, for
         ``result.mat``, the raw record ``record.f64`` it is assembled from at the end."""
         self.names, self.meta = tuple(names), meta
-        res = SimulationResult(self.names, np.zeros((0, len(self.names))), meta)
-        self.acc = res.running_summary()
-        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows)
+        self.acc = RunningSummary.for_meta(self.names, meta)
+        self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows, self.acc.setpoint)
                     if self.plots or self.animate else None)
+        if self.dec is not None and self._warming is None:
+            # matplotlib's import and first figure (~1 s) while the run computes: the engine and the
+            # CSV formatter release the GIL, so the thread costs the run nothing on a second core
+            self._warming = threading.Thread(target=_warm_plots, name="wmr-warm-plots", daemon=True)
+            self._warming.start()
         row_bytes = 8 * len(self.names)
         try:
             if "csv" in self.formats:
@@ -304,7 +326,7 @@ class ResultStore:
         stopped: BaseException | None = None
         if (self.plots if plots is None else plots) and self.dec is not None and self.acc.rows > 1:
             try:
-                res = self.dec.result(self.meta, status)
+                res = self.dec.result(self.record, self.meta, status)
                 res.totals = self.acc.summary(status, self.meta)   # the summary panel tells of every row
                 self.files |= self._plot(res)
             except KeyboardInterrupt as exc:    # a plot may be half written: the set goes without plots
@@ -321,7 +343,7 @@ class ResultStore:
                    else {"status": status_word(status), "status_detail": status, "rows": 0, "meta": self.meta})
         self.files["summary"] = self.out / "summary.json"
         summary["files"] = sorted({p.name for p in self.staging.iterdir()} | {"summary.json"})
-        self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n"))
+        self._guard(lambda: (self.staging / "summary.json").write_text(json.dumps(jsonable(summary), indent=2) + "\n"))
         self._commit()
         if stopped is not None:
             raise stopped
@@ -337,19 +359,101 @@ class ResultStore:
         self.files["mat"] = self.out / "result.mat"
         del raw
 
-    def _plot(self, res: SimulationResult) -> dict[str, Path]:
-        from orchestrate.results.plots import animate, plot_result
+    def _plot(self, res) -> dict[str, Path]:
+        """The PNGs (and the animation) into the staging folder. ``overview.png`` is drawn by a forked
+        child while this process draws the single panels (two cores; :func:`_plot_overview_in_child`),
+        and redrawn here if the child fails; a signal ends the child before it is re-raised."""
+        if self._warming is not None:
+            self._warming.join()
+        from orchestrate.results.plots import animate, figure_names, plot_result
 
-        files = {k: self.out / p.name for k, p in plot_result(res, self.staging).items()}
-        if self.animate:
-            files["animation"] = self.out / animate(res, self.staging / "animation.gif").name
-        return files
+        names = figure_names(res.names)
+        child = _plot_overview_in_child(res, self.staging, self._lock.fd) if "overview" in names else None
+        try:
+            files = plot_result(res, self.staging, only=[n for n in names if n != "overview" or child is None])
+            if child is not None:
+                if _wait_child(child) == 0:
+                    files["overview"] = self.staging / "overview.png"
+                else:           # the child could not: here, where an error is reported
+                    with contextlib.suppress(FileNotFoundError):
+                        (self.staging / "overview.png").unlink()
+                    files |= plot_result(res, self.staging, only=["overview"])
+                child = None
+            if self.animate:
+                files["animation"] = animate(res, self.staging / "animation.gif")
+        finally:
+            if child is not None:   # a signal (or an error) while the child draws: it ends too
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(child, signal.SIGKILL)
+                _wait_child(child)
+        return {k: self.out / p.name for k, p in files.items()}
 
     def _commit(self) -> None:
         new = sorted(p.name for p in self.staging.iterdir())
         old = _files_of_earlier_run(self.out)
         with signals_blocked():
             self._guard(lambda: _replace_set(self.staging, self.out, old, new))
+
+
+def _warm_plots() -> None:
+    """Import the plotting module and draw a first figure (a thread that takes no signals: they stay
+    with the main thread, where :func:`~orchestrate.errors.signals_blocked` holds them back)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
+    try:
+        from orchestrate.results.plots import warm_up
+
+        warm_up()
+    except Exception:       # noqa: BLE001 - the plots themselves report it, in the main thread
+        pass
+
+
+def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | None:
+    """Fork a child that writes ``folder/overview.png`` and exits 0 (1 on any error); its pid, or None
+    if it cannot be forked. The child takes SIGINT/SIGTERM/SIGHUP as their default (it just ends),
+    closes its copy of the lock, and leaves by ``os._exit`` (no cleanup of the parent's)."""
+    from orchestrate.results.plots import plot_result
+
+    parent = os.getpid()
+    try:
+        pid = os.fork()
+    except OSError:
+        return None
+    if pid:
+        return pid
+    code = 1
+    try:
+        _die_with_parent(parent)
+        for s in HANDLED_SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
+        if lock_fd is not None:
+            os.close(lock_fd)
+        plot_result(res, folder, only=["overview"])
+        code = 0
+    finally:
+        os._exit(code)
+
+
+def _die_with_parent(parent: int) -> None:
+    """In a forked child: be killed when the parent dies (Linux ``PR_SET_PDEATHSIG``), so a parent
+    killed with SIGKILL leaves no child writing into the staging folder the next run removes."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # PR_SET_PDEATHSIG = 1
+    if os.getppid() != parent:      # the parent died before the call
+        os._exit(1)
+
+
+def _wait_child(pid: int) -> int:
+    """Exit code of child ``pid`` (a signal's number negated), waiting through EINTR."""
+    while True:
+        try:
+            return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+        except ChildProcessError:
+            return -1
+        except InterruptedError:
+            continue
 
 
 def _raw_bytes(rows: np.ndarray) -> bytes:
@@ -407,6 +511,47 @@ class _AppendFile:
         if self.fd is not None:
             os.close(self.fd)
             self.fd = None
+
+
+def _remove_stale_staging(out: Path) -> None:
+    """Remove the staging folders ``.wmr-run-<pid>/`` other runs left in ``out`` (the caller holds the
+    folder's lock, so none of them is being written: their runs were killed before the commit), each
+    with a :class:`StaleRunWarning` of one line: whose it was, its complete rows, and where the last
+    complete set is."""
+    for folder in sorted(out.glob(f"{STAGING_PREFIX}*")):
+        if not folder.is_dir():
+            continue
+        note = _stale_note(folder, out)
+        shutil.rmtree(folder)
+        warnings.warn(note, StaleRunWarning, stacklevel=4)
+
+
+def _stale_note(folder: Path, out: Path) -> str:
+    pid = folder.name[len(STAGING_PREFIX):]
+    alive = pid.isdigit() and _pid_alive(int(pid))
+    who = f"run {pid} ({'that pid is now another process' if alive else 'no longer running'})"
+    try:
+        with open(folder / "result.csv", "rb") as f:
+            lines = sum(block.count(b"\n") for block in iter(lambda: f.read(1 << 20), b""))
+        rows = f"{max(lines - 1, 0)} complete rows in its result.csv"
+    except OSError:
+        rows = "no result.csv"
+    try:
+        earlier = json.loads((out / "summary.json").read_text())
+        last = f"the last complete set in {out} is the earlier run's ({earlier.get('status')}, {earlier.get('rows')} rows)"
+    except (OSError, ValueError, AttributeError):
+        last = f"{out} holds no complete set"
+    return f"{folder} was left by {who}, killed before it finished ({rows}): removed; {last}"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _files_of_earlier_run(out: Path) -> set[str]:

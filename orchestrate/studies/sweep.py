@@ -64,8 +64,9 @@ import numpy as np
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.master import simulate, SimulationError
-from orchestrate.errors import WmrCosimError, first_line
+from orchestrate.errors import WmrCosimError, first_line, signals_blocked
 from orchestrate.plant.adapter import open_plant, PlantError
+from orchestrate.results.summary import status_word
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
@@ -179,7 +180,8 @@ def worker_plant(path: str):
     loading its library and re-reading every function signature (tested: the same records)."""
     plant = _PLANTS.get(path)
     if plant is None:
-        plant = _PLANTS[path] = open_plant(path)
+        with signals_blocked():     # a SIGTERM while the FMU is extracted is handled once it is in _PLANTS
+            plant = _PLANTS[path] = open_plant(path)
         plant.keep_instance = True
     return plant
 
@@ -225,6 +227,9 @@ class SweepResult:
     runs: list[dict[str, Any]]
     wall_time_s: float
     files: dict[str, Path] = field(default_factory=dict)
+    #: ``completed`` (every run was attempted), ``interrupted`` / ``terminated`` (a signal stopped the
+    #: sweep; its workers ended) or ``failed: <reason>``.
+    status: str = "completed"
 
     @property
     def n(self) -> int:
@@ -268,6 +273,8 @@ class SweepResult:
                            "final_position_error_m": r.get("final_position_error_m"),
                            "final_heading_error_rad": r.get("final_heading_error_rad")}
         return {
+            "status": status_word(self.status),
+            "status_detail": self.status,
             "n": self.n,
             "completed": sum(1 for r in self.runs if r.get("status") == "completed"),
             "converged": len(self.converged),
@@ -307,12 +314,23 @@ def _worker_init() -> None:
 
 
 def _worker_terminated(signum, frame) -> None:
-    for plant in _PLANTS.values():
-        try:
-            plant.release()
-        except Exception:  # noqa: BLE001 -- exiting anyway; the folder removal is what matters
-            pass
+    # a second SIGTERM (the pool's shutdown sends one too) would re-enter this handler and exit
+    # in the middle of the first one's folder removal: ignored from here on
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # only the folders: the handler runs between two bytecodes of a run, whose instance freeing it
+    # (fmiFreeInstance mid-run) could crash the process before the folders are gone; the process exits
+    _remove_plant_folders()
     os._exit(128 + signum)
+
+
+def _remove_plant_folders() -> None:
+    """Remove this worker's extracted plant FMUs, without freeing their instances (a Dask worker's task
+    thread may be inside ``doStep``; the library stays mapped until the process exits)."""
+    for plant in list(_PLANTS.values()):
+        try:
+            plant._finalizer()      # the plant's weakref.finalize: shutil.rmtree of its folder, once
+        except Exception:  # noqa: BLE001 -- exiting anyway
+            pass
 
 
 @contextlib.contextmanager
@@ -416,6 +434,9 @@ def _execute_dask(tasks, fn, on_done, address: str, workers: int, retries: int) 
     token = uuid.uuid4().hex[:8]
     suspects = []
     try:
+        from orchestrate.studies.dask_worker import RemovePlantFolders
+
+        client.register_plugin(RemovePlantFolders(_remove_plant_folders))
         futures = {client.submit(fn, t, key=f"wmr-sweep-{token}-{t['index']}-1", pure=False): t for t in tasks}
         for fut in as_completed(futures):
             task = futures[fut]
@@ -547,15 +568,25 @@ def sweep(
             progress(len(records), n)
 
     executor = "none (all resumed)"
+    status = "completed"
     t0 = time.perf_counter()
     try:
         if todo:
             if dask_address is not None:
+                executor = f"dask {dask_address}"
                 executor = _execute_dask(todo, fn, on_done, dask_address, workers or 1, retries)
             elif workers == 0:
+                executor = "in-process"
                 executor = _execute_inline(todo, fn, on_done)
             else:
+                executor = f"processes x{min(workers, len(todo))}"
                 executor = _execute_processes(todo, fn, on_done, min(workers, len(todo)), retries)
+    except KeyboardInterrupt as exc:        # SIGINT, SIGTERM, SIGHUP: the workers have ended; say so in sweep.json
+        status = getattr(exc, "word", "interrupted")
+        raise
+    except BaseException as exc:
+        status = f"failed: {first_line(exc)}"
+        raise
     finally:
         wall = time.perf_counter() - t0
         config = {"n": n, "seed": seed, "controller": controller, "compiled": compiled, "gains": dict(gains or {}),
@@ -563,7 +594,7 @@ def sweep(
                   "pose_box": list(map(float, pose_box)), "step": step,
                   "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)",
                   "executor": executor, "workers": workers, "resumed": n - len(todo)}
-        result = SweepResult(config, [records[i] for i in sorted(records)], wall)
+        result = SweepResult(config, [records[i] for i in sorted(records)], wall, status=status)
         _write_outputs(result, out, plots=plots and len(records) == n)
     return result
 
