@@ -11,6 +11,7 @@ import control
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from orchestrate.controllers.dynamic.current_loop import (RATED_VOLTAGE, CurrentLoopBlock, CurrentLoopDesignError, CurrentPI,
                                                   design_current_pi, loop_margins, rise_time, torque_to_current)
@@ -82,6 +83,61 @@ def test_sampled_design_meets_its_bandwidth_and_margin(params, h):
     at_nyquist = complex(np.squeeze(L(-1.0)))
     assert at_nyquist.real < 0 and d.gain_margin == pytest.approx(1 / abs(at_nyquist), rel=1e-6)
     assert np.all(np.abs(T.poles()) < 1)
+
+
+def _bandwidth_of_discrete_tf(T: control.TransferFunction, h: float) -> float:
+    """-3 dB frequency [rad/s] of a discrete closed loop evaluated at z = exp(j w h): grid then Brent."""
+    level = abs(complex(np.squeeze(T(1.0)))) * 10 ** (-3 / 20)
+    mag = lambda w: abs(complex(np.squeeze(T(np.exp(1j * w * h))))) - level  # noqa: E731
+    w = np.geomspace(1.0, math.pi / h, 3000)
+    i = next((k for k in range(w.size) if mag(w[k]) < 0), None)
+    if i is None:                      # no -3 dB point below the Nyquist frequency
+        return math.inf
+    return brentq(mag, w[i - 1], w[i], xtol=1e-12, rtol=1e-13)
+
+
+def test_sampled_zero_cancels_the_zoh_discretised_electrical_pole(params):
+    """Pins the sampled design's zero placement (issue 17).
+
+    Theory: the sampled PI ``C(z) = Kp + Ki h/(z - 1) = Kp (z - z0)/(z - 1)`` has its zero at
+    ``z0 = 1 - h Ki/Kp``. The design cancels the plant's electrical pole, which after a ZOH
+    discretisation sits at ``exp(-p_e h)``; so ``Ki/Kp = (1 - exp(-p_e h))/h``, not the
+    continuous ``p_e`` (at h = 1 ms, ``p_e h ~ 1.06``: 653 vs 1060 rad/s). The reference here
+    is independent of the design code: the common-mode V -> i transfer function from
+    ``mode_transfer_functions`` discretised by python-control's ``c2d(..., "zoh")``, its fast
+    pole taken from the roots, Kp re-solved for the 300 rad/s bandwidth on the transfer-function
+    loop, and the phase margin from ``control.stability_margins`` (well conditioned at 1 ms,
+    see test_sampled_design_meets_its_bandwidth_and_margin). With the continuous zero the
+    design gives Kp = 0.159 and 79.5 deg instead of 0.292 and 85.5 deg (issue 17), so each
+    assertion below separates the two placements by far more than its tolerance.
+    """
+    h = 1e-3
+    d = design_current_pi(params, BANDWIDTH, PHASE_MARGIN, sample_time=h)
+    Gd = control.c2d(mode_transfer_functions(params)["common"]["V->i"], h, "zoh")
+    z_e = float(np.real(Gd.poles()[np.argmin(np.abs(Gd.poles()))]))     # fast (electrical) pole, |z| smallest
+    # the continuous electrical pole maps to exp(p h) under the ZOH (a check of the reference itself)
+    p_e = -float(np.real(mode_transfer_functions(params)["common"]["V->i"].poles()).min())
+    assert z_e == pytest.approx(math.exp(-p_e * h), rel=1e-9)
+    # the design's zero is on the discrete pole: 1 - h Ki/Kp = z_e  (roots of c2d to ~1e-12)
+    assert 1.0 - h * d.ki / d.kp == pytest.approx(z_e, rel=1e-9)
+    assert d.ki / d.kp == pytest.approx((1.0 - z_e) / h, rel=1e-9)
+    assert not d.ki / d.kp == pytest.approx(p_e, rel=0.1)                   # and not the continuous zero
+
+    # Kp for the 300 rad/s bandwidth with that zero, solved here on the transfer-function loop
+    ratio = (1.0 - z_e) / h
+
+    def bw_error(kp: float) -> float:
+        C = control.tf([kp, ratio * kp * h - kp], [1, -1], h)
+        return _bandwidth_of_discrete_tf(control.feedback(C * Gd, 1), h) / BANDWIDTH - 1.0
+
+    kp = brentq(bw_error, 0.1, 0.5, xtol=1e-12)
+    # the TF route's polynomial rounding moves the -3 dB point by ~1e-7 relative at 1 ms
+    assert d.kp == pytest.approx(kp, rel=1e-5)
+    L = control.tf([kp, ratio * kp * h - kp], [1, -1], h) * Gd
+    _, pm, _, _, _, _ = control.stability_margins(L)
+    assert d.phase_margin == pytest.approx(pm, abs=1e-4)
+    # the figures quoted in issue 17 (3 significant digits), a cross-check of the above
+    assert (round(kp, 3), round(pm, 1)) == (0.292, 85.5)
 
 
 def test_emf_feedforward_design_is_first_order(params):
