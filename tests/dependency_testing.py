@@ -146,8 +146,12 @@ def check_cs_runtime(plant: Plant, rng, *, parameters: bool, trials: int = 3) ->
     return _assert_within(names, listed, seen, "CS communication point")
 
 
-def check_initial(plant: Plant, rng) -> dict[str, set[str]]:
-    """InitialUnknowns: inputs, ``initial="exact"`` start values and the start time."""
+def check_initial(plant: Plant, rng, piecewise_constant: tuple[str, ...] = ()) -> dict[str, set[str]]:
+    """InitialUnknowns: inputs, ``initial="exact"`` start values and the start time.
+
+    ``piecewise_constant``: outputs that are constant between events (mode flags), exempt from the
+    check that every initial unknown moves with some known.
+    """
     md = plant.model_description
     names, listed = listed_dependencies(md.initialUnknowns)
     knowns = [v.name for v in md.modelVariables if v.initial == "exact" or v.causality == "input"]
@@ -168,5 +172,5 @@ def check_initial(plant: Plant, rng) -> dict[str, set[str]]:
         _record(seen, known, base, initial_values(point | {known: point[known] * 1.3 + 0.11}))
     result = _assert_within(names, listed, seen, "initialization")
     for name, changed in result.items():
-        assert changed, name  # every initial unknown moves with something: the check has teeth
+        assert changed or name in piecewise_constant, name  # every initial unknown moves with something: the check has teeth
     return result

@@ -45,6 +45,7 @@ DEFAULT_MODELS: dict[str, str] = {
     "RigidBody": "WMR.Plants.RigidBody",
     "MotorDriven": "WMR.Plants.MotorDriven",
     "MotorDrivenFlat": "WMR.Plants.MotorDrivenFlat",
+    "MotorDrivenFriction": "WMR.Plants.MotorDrivenFriction",
     "KinematicClosedLoop": "WMR.Examples.KinematicClosedLoop",
 }
 

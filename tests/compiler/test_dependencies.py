@@ -36,6 +36,8 @@ from dependency_testing import check_cs_runtime, check_initial, check_me_runtime
 MODELICA_DIR = Path(__file__).resolve().parents[2] / "modelica"
 MODELS = list(DEFAULT_MODELS)
 VARIANTS = ("ME3", "ME2", "CS3", "CS2")
+#: Outputs constant between events (mode flags): a perturbation of a known need not move them.
+PIECEWISE_CONSTANT = {"MotorDrivenFriction": ("stuck_R", "stuck_L")}
 
 
 def _check_variant(fmu, variant: str, seed: int = 7) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
@@ -44,7 +46,7 @@ def _check_variant(fmu, variant: str, seed: int = 7) -> tuple[dict[str, set[str]
     fmi3 = variant.endswith("3")  # parameters are run-time knowns in FMI 3 only
     plant = test_plant(fmu)
     runtime = (check_me_runtime if variant.startswith("ME") else check_cs_runtime)(plant, rng, parameters=fmi3)
-    return runtime, check_initial(plant, rng)
+    return runtime, check_initial(plant, rng, PIECEWISE_CONSTANT.get(Path(fmu).name.rsplit("_", 1)[0], ()))
 
 
 @pytest.mark.parametrize("variant", ["ME3", "CS3", "CS2"])
