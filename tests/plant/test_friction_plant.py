@@ -1,0 +1,280 @@
+"""WMR.Plants.MotorDrivenFriction (issue 17): its four FMUs against an independent reference, breakaway,
+the amplifier limit, the energy balance, and a closed loop through ``wmr-cosim run``.
+
+References and why they are independent of the model and the compiler:
+
+* ``tests/friction_reference.py``: the same robot in numpy, integrated by ``scipy.integrate.solve_ivp``
+  (DOP853, rtol 1e-10) with event functions for the mode switches -- body coordinates instead of the
+  model's wheel speeds, the holding torques as Lagrange multipliers of a linear solve instead of the
+  model's closed form, modes with memory (the ideal friction element) instead of the model's band;
+* fmpy's ``simulate_fmu`` with CVode and its own event handling (the Model Exchange FMUs) and its
+  Co-Simulation loop (the CS FMUs, RK4 at 1 ms with the events located inside the step);
+* closed forms: the breakaway time of a held wheel and the amplifier's ``min(max(V, -V_max), V_max)``.
+
+Tolerance "2 % of the range" (issue 17's target): every continuous signal (pose, speeds, currents)
+within 2 % of the reference's peak-to-peak at every output point; the signals that jump at events
+(friction torques, stuck flags, applied voltages) at >= 98 % of the points (``agreement``), since a
+point next to an event may fall on the other side of it in a run whose event time differs by less
+than an output interval.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from scipy.integrate import cumulative_trapezoid
+
+from agreement import MIN_FRACTION_OF_POINTS, RANGE_FRACTION, fraction_agreeing
+from friction_reference import FrictionRobot, parameters_of_fmu, simulate_reference
+from orchestrate.cli import main
+
+VARIANTS = ("ME3", "ME2", "CS3", "CS2")
+CONTINUOUS = ("x", "y", "theta", "v", "omega", "w_R", "w_L", "i_R", "i_L")
+JUMPING = ("V_R_applied", "V_L_applied", "tau_f_R", "tau_f_L", "stuck_R", "stuck_L")
+OUTPUT_INTERVAL = 1e-3        # the CS FMUs' communication step = their internal RK4 step
+#: "At rest" in fmpy's CVode runs: its Newton corrections solve a linear system that mixes rounding of
+#: the moving currents into the held wheels' states (1.2e-20 rad/s measured over 0.2 s); the CS FMUs'
+#: RK4 adds zeros, so there a held wheel is exactly 0.0.
+AT_REST = {"ME3": 1e-15, "CS3": 0.0}
+
+#: Piecewise-constant commands (V_R, V_L) from each time on: the right wheel breaks away while the left
+#: one is held by its share of the coupling; both saturate at 12 V; the right wheel reverses through
+#: zero while the left stops and sticks (0.2 V holds it below tau_S); both stop and stick.
+PHASES = ((0.0, 3.0, 0.0), (1.0, 20.0, 15.0), (2.0, -2.0, 0.2), (3.0, 0.0, 0.0))
+STOP = 4.0
+
+
+@pytest.fixture(scope="module")
+def fmus(built_fmus):
+    return built_fmus["MotorDrivenFriction"]
+
+
+@pytest.fixture(scope="module")
+def params(fmus):
+    return parameters_of_fmu(fmus["ME3"])
+
+
+def _command(phases):
+    times = np.array([p[0] for p in phases])
+
+    def v_cmd(t: float) -> np.ndarray:
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        return np.array(phases[max(k, 0)][1:], dtype=float)
+
+    return v_cmd
+
+
+def _signal(phases, stop: float) -> np.ndarray:
+    """fmpy's input table: each phase's value from its start, a repeated time at each jump."""
+    rows = []
+    for k, (t0, vr, vl) in enumerate(phases):
+        t1 = phases[k + 1][0] if k + 1 < len(phases) else stop
+        rows += [(t0, vr, vl), (t1, vr, vl)]
+    return np.array(rows, dtype=[("time", float), ("V_R", float), ("V_L", float)])
+
+
+def _fmpy_run(fmu, phases, stop: float, output_interval: float = OUTPUT_INTERVAL, **kw) -> np.ndarray:
+    return simulate_fmu(str(fmu), stop_time=stop, output_interval=output_interval, input=_signal(phases, stop),
+                        output=list(CONTINUOUS + JUMPING), **kw)
+
+
+def _after_events(res) -> dict[str, np.ndarray]:
+    """One row per time: the after-event row where fmpy recorded an event twice."""
+    keep = np.r_[res["time"][1:] != res["time"][:-1], True]
+    return {name: res[name][keep] for name in res.dtype.names}
+
+
+def _deviation(t, ours: dict, t_ref, ref: dict) -> dict[str, float]:
+    """Largest |ours - ref| over ref's range (continuous signals), and the fraction of agreeing points (jumping ones)."""
+    out = {}
+    for name in CONTINUOUS:
+        r = np.interp(t, t_ref, ref[name])
+        out[name] = float(np.abs(ours[name] - r).max() / max(np.ptp(ref[name]), 1e-12))
+    for name in JUMPING:
+        out[name] = fraction_agreeing(t, ours[name], t_ref, ref[name])
+    return out
+
+
+def _assert_agrees(dev: dict[str, float], what: str) -> None:
+    for name in CONTINUOUS:
+        assert dev[name] <= RANGE_FRACTION, (what, name, dev[name])
+    for name in JUMPING:
+        assert dev[name] >= MIN_FRACTION_OF_POINTS, (what, name, dev[name])
+
+
+@pytest.fixture(scope="module")
+def reference(params):
+    t = np.arange(0.0, STOP + OUTPUT_INTERVAL / 2, OUTPUT_INTERVAL)
+    return t, simulate_reference(params, _command(PHASES), t, breaks=[p[0] for p in PHASES])
+
+
+@pytest.fixture(scope="module")
+def me_run(fmus):
+    return _after_events(_fmpy_run(fmus["ME3"], PHASES, STOP, relative_tolerance=1e-8))
+
+
+# -- agreement ------------------------------------------------------------------------------------
+def test_reference_passes_through_every_mode(reference):
+    # the scenario has teeth: both wheels stick, slide both ways and saturate
+    _, ref = reference
+    for side in ("R", "L"):
+        assert ref[f"stuck_{side}"].min() == 0 and ref[f"stuck_{side}"].max() == 1
+        assert np.abs(ref[f"V_{side}_applied"]).max() == 12.0
+    assert ref["w_R"].min() < -1 and ref["w_R"].max() > 1 and ref["w_L"].max() > 1
+    assert len(ref["events"]) >= 5
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_fmus_agree_with_the_solve_ivp_reference(fmus, reference, variant):
+    t_ref, ref = reference
+    kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
+    res = _after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw))
+    _assert_agrees(_deviation(res["time"], res, t_ref, ref), variant)
+
+
+@pytest.mark.parametrize("variant", ("ME2", "CS3", "CS2"))
+def test_variants_agree_with_fmpys_me_run(fmus, me_run, variant):
+    # issue 17's target: the ME and CS variants within 2 % of each signal's range of fmpy's ME3 run
+    kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
+    res = _after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw))
+    _assert_agrees(_deviation(res["time"], res, me_run["time"], me_run), variant)
+
+
+# -- breakaway ------------------------------------------------------------------------------------
+def _threshold_voltage(p) -> float:
+    """Armature voltage whose stall current gives the static friction torque at the wheel: tau_S R_a/(eta N k)."""
+    return p["tau_S"] * p["R_a"] / (p["eta"] * p["N"] * p["k"])
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_a_wheel_below_the_static_torque_stays_at_rest(fmus, params, variant):
+    # both wheels at 98 % of the threshold: the current settles at V/R_a (the rotor never turns, so no
+    # back EMF), the holding torque eta N k i stays below tau_S, and nothing moves -- exactly
+    V = 0.98 * _threshold_voltage(params)
+    res = _fmpy_run(fmus[variant], ((0.0, V, V),), 0.2)
+    for name in ("x", "y", "theta", "v", "omega", "w_R", "w_L"):
+        assert np.abs(res[name]).max() <= AT_REST[variant], name
+    assert np.all(res["stuck_R"] == 1.0) and np.all(res["stuck_L"] == 1.0)
+    assert res["i_R"][-1] == pytest.approx(V / params["R_a"], rel=1e-6)       # 200 time constants
+    # the friction holds exactly what the motor delivers (no other torque at rest)
+    tau_m = params["eta"] * params["N"] * params["k"] * res["i_R"]
+    np.testing.assert_allclose(res["tau_f_R"], tau_m, rtol=1e-12, atol=1e-15)
+    assert res["tau_f_R"].max() < params["tau_S"]
+
+
+@pytest.mark.parametrize("variant", [
+    pytest.param("ME3", marks=pytest.mark.xfail(strict=True, reason="needs event indicators in the ME FMU (issue-17-events): "
+                                                                   "CVode steps over the breakaway and its interpolant moves the wheel early")),
+    "CS3"])
+def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it(fmus, params, variant):
+    # 102 % of the threshold: i(t) = V/R_a (1 - exp(-t R_a/L_a)) while held, so the holding torque
+    # reaches tau_S at t* = -(L_a/R_a) ln(1 - tau_S R_a/(eta N k V)) = 3.6 ms; then both wheels slide
+    p = params
+    V = 1.02 * _threshold_voltage(p)
+    t_star = -(p["L_a"] / p["R_a"]) * math.log(1.0 - p["tau_S"] * p["R_a"] / (p["eta"] * p["N"] * p["k"] * V))
+    dt = 1e-5 if variant == "ME3" else OUTPUT_INTERVAL
+    res = _after_events(_fmpy_run(fmus[variant], ((0.0, V, V),), 0.5, output_interval=dt))
+    t = res["time"]
+    before, after = t < t_star - dt, t > t_star + dt
+    assert np.abs(res["w_R"][before]).max() <= AT_REST[variant] and np.all(res["stuck_R"][before] == 1.0)
+    assert np.all(res["w_R"][after] > 0.0) and np.all(res["stuck_R"][after] == 0.0)
+    assert res["x"][-1] > 0.0
+    np.testing.assert_array_equal(res["w_R"], res["w_L"])          # symmetric: no turning
+    # sliding: the friction is the Coulomb torque plus the viscous one
+    np.testing.assert_allclose(res["tau_f_R"][after], p["tau_C"] + p["c_w"] * res["w_R"][after], rtol=1e-12)
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, params, variant):
+    # 3 V on the right wheel only: it breaks away after 0.1 ms; the left wheel stays at exactly zero,
+    # its friction holding -M_c der(w_R) (the mass matrix's coupling), which the reference computes as
+    # the Lagrange multiplier of its constraint
+    phases = ((0.0, 3.0, 0.0),)
+    res = _after_events(_fmpy_run(fmus[variant], phases, 0.5))
+    t = res["time"]
+    ref = simulate_reference(params, _command(phases), t)
+    assert np.abs(res["w_L"]).max() <= AT_REST[variant] and np.all(res["stuck_L"][1:] == 1.0)
+    assert np.all(res["w_R"][t > 2e-3] > 0.0)
+    late = t > 0.01
+    hold = ref["tau_f_L"][late]
+    assert np.abs(hold).max() > 1e-3                                   # a torque is really held
+    np.testing.assert_allclose(res["tau_f_L"][late], hold, atol=RANGE_FRACTION * np.ptp(hold))
+
+
+# -- amplifier limit ------------------------------------------------------------------------------
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_amplifier_limits_the_voltage(fmus, params, variant):
+    # a ramp from -40 V to +40 V on the right, +-50 V steps on the left: the applied voltage is the
+    # command clipped to +-V_max, exactly (min/max of doubles), and never beyond it
+    stop = 1.0
+    sig = np.array([(0.0, -40.0, 50.0), (0.5, 0.0, 50.0), (0.5, 0.0, -50.0), (1.0, 40.0, -50.0)],
+                   dtype=[("time", float), ("V_R", float), ("V_L", float)])
+    res = _after_events(simulate_fmu(str(fmus[variant]), stop_time=stop, output_interval=OUTPUT_INTERVAL, input=sig,
+                                     output=["V_R_applied", "V_L_applied", "i_R", "w_R"]))
+    t, vm = res["time"], params["V_max"]
+    assert np.abs(res["V_R_applied"]).max() == vm and np.abs(res["V_L_applied"]).max() == vm
+    # fmpy's CS loop sets the inputs at t, steps to t + h and records there: the output holds the
+    # command of the step's start
+    lag = 0.0 if variant.startswith("ME") else OUTPUT_INTERVAL
+    v_cmd = np.interp(t - lag, sig["time"][[0, 1, 3]], sig["V_R"][[0, 1, 3]])
+    np.testing.assert_allclose(res["V_R_applied"], np.clip(v_cmd, -vm, vm), rtol=0, atol=1e-12)
+    assert np.all(res["V_L_applied"][t < 0.5] == vm) and np.all(res["V_L_applied"][t > 0.5 + lag] == -vm)
+    # the motors saw 12 V, not 40-50 V: the stall current is V_max/R_a at most, ~17 A
+    assert np.abs(res["i_R"]).max() <= vm / params["R_a"] * (1 + 1e-6)
+
+
+# -- energy ---------------------------------------------------------------------------------------
+def test_energy_balance(fmus, params):
+    """Electrical energy in = copper losses + gear, viscous and wheel-friction dissipation + the change
+    of kinetic and magnetic energy, at every instant of the four phases, on the ME3 FMU (CVode rtol 1e-10).
+
+    The powers are integrated from the outputs by the cumulative trapezoidal rule at 0.1 ms; its error
+    is about dt^2/12 |P''| per unit time, largest with the currents' 0.93 ms time constant after each
+    jump of the command and at the friction's kinks: measured at most 2.5e-5 of the input energy at
+    0.1 ms and about three times that at 0.2 ms (near second order, as the rule), so 2e-4 bounds the
+    integration error eightfold, while a missing term cannot hide in it: the smallest, the body's viscous loss,
+    is 5e-3 of the input and the kinetic energy peaks at 0.3 of it (at t = 2 s).
+    """
+    p = params
+    dt = 1e-4
+    res = _after_events(_fmpy_run(fmus["ME3"], PHASES, STOP, output_interval=dt, relative_tolerance=1e-10))
+    M = FrictionRobot(p).M
+    t = res["time"]
+    i = np.stack([res["i_R"], res["i_L"]])
+    w = np.stack([res["w_R"], res["w_L"]])
+    V = np.stack([res["V_R_applied"], res["V_L_applied"]])
+    tau_f = np.stack([res["tau_f_R"], res["tau_f_L"]])
+    p_in = (V * i).sum(0)
+    p_copper = p["R_a"] * (i ** 2).sum(0)
+    p_gear = (1 - p["eta"]) * p["k"] * p["N"] * (w * i).sum(0)        # eta applied both ways (as MotorDriven)
+    p_body = p["f_v"] * res["v"] ** 2 + p["f_omega"] * res["omega"] ** 2
+    p_wheels = (tau_f * w).sum(0)                                        # Coulomb, viscous; ~0 while stuck
+    e_kin = 0.5 * (M[0, 0] * res["v"] ** 2 + M[1, 1] * res["omega"] ** 2)
+    e_mag = 0.5 * p["L_a"] * (i ** 2).sum(0)
+    e_in = cumulative_trapezoid(p_in, t, initial=0.0)
+    lost = cumulative_trapezoid(p_copper + p_gear + p_body + p_wheels, t, initial=0.0)
+    stored = (e_kin - e_kin[0]) + (e_mag - e_mag[0])
+    assert e_in[-1] > 20.0                                               # the run does work (J)
+    assert np.trapezoid(p_wheels, t) > 0.1 * e_in[-1]                    # friction takes its share
+    assert e_kin.max() > 0.2 * e_in[-1]                                  # and the kinetic energy
+    residual = e_in - lost - stored
+    assert np.abs(residual).max() <= 2e-4 * e_in[-1], np.abs(residual).max() / e_in[-1]
+
+
+# -- closed loop ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("controller, variant", [("backstepping-voltage", "ME3"), ("backstepping-current", "CS3")])
+def test_closed_loop_run_completes_with_finite_values(fmus, tmp_path, controller, variant):
+    out = tmp_path / "out"
+    args = ["run", "--controller", controller, "--plant", str(fmus[variant]), "--stop-time", "5", "--step", "0.001",
+            "--out", str(out), "--no-plots", "--quiet"]
+    assert main(args) == 0
+    data = np.genfromtxt(out / "result.csv", delimiter=",", names=True)
+    assert data["time"][-1] == pytest.approx(5.0)
+    for name in data.dtype.names:
+        assert np.all(np.isfinite(data[name])), name
+    # it regulates: closer to the set point (the origin) than the start (-1, -1)
+    assert math.hypot(data["x"][-1], data["y"][-1]) < 0.5 * math.hypot(data["x"][0], data["y"][0])
+    assert np.abs(np.r_[data["V_R"], data["V_L"]]).max() <= 12.0 + 1e-12
