@@ -12,6 +12,9 @@ engineering estimates, not measured data.</p>
 composed of components.</li>
 <li><code>MotorDrivenFlat</code>: the same plant as <code>MotorDriven</code> written as
 flat equations.</li>
+<li><code>MotorDrivenFriction</code>: <code>MotorDriven</code> with Coulomb, viscous and static
+friction at each wheel and an amplifier that limits the armature voltages to
+<code>+-V_max</code>.</li>
 </ul>
 </html>"));
 end Plants;
