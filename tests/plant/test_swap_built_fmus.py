@@ -18,7 +18,7 @@ from orchestrate.plant.adapter import open_plant
 from orchestrate.results.reference_io import write_dymola_mat
 
 KIND = {"Kinematic": "kinematic", "RigidBody": "rigid_body", "MotorDriven": "motor_driven",
-        "MotorDrivenFlat": "motor_driven"}
+        "MotorDrivenFlat": "motor_driven", "MotorDrivenFriction": "motor_driven"}
 
 
 def test_built_fmus_pass_the_safety_check_and_match_their_kind(built_fmus):
