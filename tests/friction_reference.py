@@ -9,14 +9,13 @@ What makes it independent of the model and the compiler:
 * a stuck wheel is a constraint ``w' = 0`` with its friction torque as a Lagrange multiplier:
   the accelerations and the holding torques come from one linear (KKT) system solved by
   ``numpy.linalg.solve``, not from the model's closed-form 2x2 solution;
-* the modes are a hybrid automaton with memory, the ideal element of the Modelica Standard
-  Library (``BearingFriction``): a sliding wheel sticks when its speed *crosses zero* (the speed
-  is then set to exactly zero) if the holding torque is within ``tau_S``; a stuck wheel breaks
-  away when ``|holding torque|`` reaches ``tau_S``. When wheels are at rest the modes are the
-  first consistent assignment of {stuck, forward, backward} (an enumeration of the
-  complementarity problem, stuck preferred). The model decides the modes without memory in a
-  band ``|w| < w_small`` (a Karnopp model); the two differ by at most ``w_small`` in a stuck
-  wheel's speed, which the tests' tolerances cover.
+* the modes are a hybrid automaton, the ideal element of the Modelica Standard Library
+  (``BearingFriction``): a sliding wheel sticks when its speed crosses zero (the speed is then set
+  to exactly zero, which the model cannot do: it has no ``reinit``) if the holding torque is within
+  ``tau_S``; a stuck wheel breaks away when ``|holding torque|`` reaches ``tau_S``. When wheels are
+  at rest the modes are the first consistent assignment of {stuck, forward, backward} (an
+  enumeration of the complementarity problem, stuck preferred), where the model runs its event
+  iteration over the two wheels' modes.
 
 Inputs are the armature voltage *commands* as functions of time, limited to ``+-V_max`` here
 (``np.clip``); their discontinuities and the limit crossings are passed as ``breaks`` / found
@@ -37,7 +36,7 @@ __all__ = ["FRICTION_PARAMETERS", "FrictionRobot", "parameters_of_fmu", "simulat
 
 #: Parameter names of the model (body, drive train, friction and amplifier), SI units.
 FRICTION_PARAMETERS = ("m", "I", "d", "r", "L", "f_v", "f_omega", "R_a", "L_a", "k", "J_m", "J_w", "N", "eta",
-                       "tau_C", "tau_S", "c_w", "w_small", "V_max")
+                       "tau_C", "tau_S", "c_w", "V_max")
 
 
 def parameters_of_fmu(path) -> dict[str, float]:

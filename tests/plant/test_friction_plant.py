@@ -6,7 +6,7 @@ References and why they are independent of the model and the compiler:
 * ``tests/friction_reference.py``: the same robot in numpy, integrated by ``scipy.integrate.solve_ivp``
   (DOP853, rtol 1e-10) with event functions for the mode switches -- body coordinates instead of the
   model's wheel speeds, the holding torques as Lagrange multipliers of a linear solve instead of the
-  model's closed form, modes with memory (the ideal friction element) instead of the model's band;
+  model's closed form, and the modes decided by enumerating the complementarity problem;
 * fmpy's ``simulate_fmu`` with CVode and its own event handling (the Model Exchange FMUs) and its
   Co-Simulation loop (the CS FMUs, RK4 at 1 ms with the events located inside the step);
 * closed forms: the breakaway time of a held wheel and the amplifier's ``min(max(V, -V_max), V_max)``.
@@ -87,6 +87,18 @@ def _after_events(res) -> dict[str, np.ndarray]:
     return {name: res[name][keep] for name in res.dtype.names}
 
 
+def _on_grid(res: dict, h: float = OUTPUT_INTERVAL) -> dict[str, np.ndarray]:
+    """One row per point of the output grid: the last one at or (by rounding) just after it.
+
+    fmpy adds a row at every event in a Model Exchange run; between two grid points a reference on
+    the grid would be interpolated across a fast transient of the currents.
+    """
+    t = res["time"]
+    grid = np.arange(0.0, t[-1] + h / 2, h)
+    rows = np.searchsorted(t, grid + 1e-9, side="right") - 1
+    return {name: values[rows] for name, values in res.items()}
+
+
 def _deviation(t, ours: dict, t_ref, ref: dict) -> dict[str, float]:
     """Largest |ours - ref| over ref's range (continuous signals), and the fraction of agreeing points (jumping ones)."""
     out = {}
@@ -113,7 +125,7 @@ def reference(params):
 
 @pytest.fixture(scope="module")
 def me_run(fmus):
-    return _after_events(_fmpy_run(fmus["ME3"], PHASES, STOP, relative_tolerance=1e-8))
+    return _on_grid(_after_events(_fmpy_run(fmus["ME3"], PHASES, STOP, relative_tolerance=1e-8)))
 
 
 # -- agreement ------------------------------------------------------------------------------------
@@ -131,15 +143,21 @@ def test_reference_passes_through_every_mode(reference):
 def test_fmus_agree_with_the_solve_ivp_reference(fmus, reference, variant):
     t_ref, ref = reference
     kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
-    res = _after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw))
-    _assert_agrees(_deviation(res["time"], res, t_ref, ref), variant)
+    res = _on_grid(_after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw)))
+    assert res["time"].size == t_ref.size
+    dev = _deviation(res["time"], res, t_ref, ref)
+    _assert_agrees(dev, variant)
+    if variant.startswith("ME"):
+        # both event-located, CVode at rtol 1e-8 and DOP853 at 1e-10: 5.4e-6 of the range measured
+        # (the currents); 1e-4 still tells a mode switch misplaced by a tenth of a millisecond
+        assert max(dev[name] for name in CONTINUOUS) <= 1e-4, dev
 
 
 @pytest.mark.parametrize("variant", ("ME2", "CS3", "CS2"))
 def test_variants_agree_with_fmpys_me_run(fmus, me_run, variant):
     # issue 17's target: the ME and CS variants within 2 % of each signal's range of fmpy's ME3 run
     kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
-    res = _after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw))
+    res = _on_grid(_after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw)))
     _assert_agrees(_deviation(res["time"], res, me_run["time"], me_run), variant)
 
 
@@ -165,10 +183,7 @@ def test_a_wheel_below_the_static_torque_stays_at_rest(fmus, params, variant):
     assert res["tau_f_R"].max() < params["tau_S"]
 
 
-@pytest.mark.parametrize("variant", [
-    pytest.param("ME3", marks=pytest.mark.xfail(strict=True, reason="needs event indicators in the ME FMU (issue-17-events): "
-                                                                   "CVode steps over the breakaway and its interpolant moves the wheel early")),
-    "CS3"])
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
 def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it(fmus, params, variant):
     # 102 % of the threshold: i(t) = V/R_a (1 - exp(-t R_a/L_a)) while held, so the holding torque
     # reaches tau_S at t* = -(L_a/R_a) ln(1 - tau_S R_a/(eta N k V)) = 3.6 ms; then both wheels slide
@@ -182,7 +197,7 @@ def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it
     assert np.abs(res["w_R"][before]).max() <= AT_REST[variant] and np.all(res["stuck_R"][before] == 1.0)
     assert np.all(res["w_R"][after] > 0.0) and np.all(res["stuck_R"][after] == 0.0)
     assert res["x"][-1] > 0.0
-    np.testing.assert_array_equal(res["w_R"], res["w_L"])          # symmetric: no turning
+    np.testing.assert_allclose(res["w_R"], res["w_L"], rtol=1e-12, atol=AT_REST[variant])   # symmetric: no turning
     # sliding: the friction is the Coulomb torque plus the viscous one
     np.testing.assert_allclose(res["tau_f_R"][after], p["tau_C"] + p["c_w"] * res["w_R"][after], rtol=1e-12)
 

@@ -29,7 +29,6 @@ each drive train (12 V armature-controlled DC motor, gearbox, wheel).</p></html>
     parameter WMR.Units.Torque tau_C = 0.2 "Coulomb (sliding) friction torque at each wheel (estimate: rolling resistance 0.02 m g r/2 = 0.086 N.m plus a gearmotor no-load current of about 0.2 A, 0.14 N.m at the wheel)";
     parameter WMR.Units.Torque tau_S = 0.3 "Static (breakaway) friction torque at each wheel, tau_S >= tau_C (estimate: 1.5 tau_C)";
     parameter WMR.Units.RotationalDampingConstant c_w = 1e-3 "Viscous friction coefficient of each wheel bearing and gear, on top of f_v and f_omega of the body (estimate)";
-    parameter WMR.Units.AngularVelocity w_small = 1e-3 "Half-width of the speed band in which a wheel can stick (Karnopp band; estimate: 0.1 mm/s at the rim)";
     parameter WMR.Units.Voltage V_max = 12 "Armature amplifier limit |V| <= V_max (the 12 V rated voltage of the drive motors, MotorParameters)";
     annotation(Documentation(info="<html><p>Friction at each wheel as the Modelica Standard
 Library's <code>Rotational.Components.BearingFriction</code> describes it (sliding friction

@@ -21,18 +21,22 @@ model MotorDrivenFriction "MotorDriven with Coulomb, viscous and static friction
   WMR.Units.Torque tau_L "Motor torque at the left wheel";
   WMR.Units.Torque u_R "Motor torque at the right wheel less the body's viscous and Coriolis terms (generalized force)";
   WMR.Units.Torque u_L "Motor torque at the left wheel less the body's viscous and Coriolis terms (generalized force)";
-  WMR.Units.Torque g_R "Sliding friction of the right wheel, breakaway direction from u_R (used for the left wheel's holding torque)";
-  WMR.Units.Torque g_L "Sliding friction of the left wheel, breakaway direction from u_L (used for the right wheel's holding torque)";
   WMR.Units.Torque h_R "Torque the right wheel's friction must exert to hold it at rest";
   WMR.Units.Torque h_L "Torque the left wheel's friction must exert to hold it at rest";
   WMR.Units.Torque s_R "Sliding friction torque of the right wheel";
   WMR.Units.Torque s_L "Sliding friction torque of the left wheel";
   Real a_R(unit="rad/s2") "Angular acceleration of the right wheel";
   Real a_L(unit="rad/s2") "Angular acceleration of the left wheel";
+  Boolean locked_R(start=true) "The right wheel sticks (mode of the friction element; at rest at the start)";
+  Boolean locked_L(start=true) "The left wheel sticks (mode of the friction element; at rest at the start)";
+  Boolean forward_R "The right wheel turns forward";
+  Boolean forward_L "The left wheel turns forward";
 equation
-  // amplifier: the applied armature voltage is the command limited to +-V_max
-  V_R_applied = min(max(V_R, -V_max), V_max);
-  V_L_applied = min(max(V_L, -V_max), V_max);
+  // amplifier: the applied armature voltage is the command limited to +-V_max, with an event at each
+  // limit; the noEvent clip in the linear branch keeps |V| <= V_max also while a crossing is being
+  // located (the held branch of a relation lags the command by the event tolerance)
+  V_R_applied = if V_R > V_max then V_max elseif V_R < -V_max then -V_max else noEvent(min(max(V_R, -V_max), V_max));
+  V_L_applied = if V_L > V_max then V_max elseif V_L < -V_max then -V_max else noEvent(min(max(V_L, -V_max), V_max));
   L_a*der(i_R) = V_R_applied - R_a*i_R - k*N*w_R;
   L_a*der(i_L) = V_L_applied - R_a*i_L - k*N*w_L;
   tau_R = eta*N*k*i_R;
@@ -46,25 +50,26 @@ equation
   // M_w der([w_R; w_L]) = [u_R - tau_f_R; u_L - tau_f_L], M_w = [M_s, M_c; M_c, M_s]
   u_R = tau_R - r/2*((f_v*v - m*d*omega^2) + (f_omega*omega + m*d*omega*v)/L);
   u_L = tau_L - r/2*((f_v*v - m*d*omega^2) - (f_omega*omega + m*d*omega*v)/L);
-  // holding torques: the other wheel held (if it is at rest and its own torque is within tau_S) or sliding
-  g_R = (if w_R >= w_small then tau_C elseif w_R <= -w_small then -tau_C elseif u_R >= 0 then tau_C else -tau_C) + c_w*w_R;
-  g_L = (if w_L >= w_small then tau_C elseif w_L <= -w_small then -tau_C elseif u_L >= 0 then tau_C else -tau_C) + c_w*w_L;
-  h_R = u_R - M_c*(if w_L > -w_small and w_L < w_small and abs(u_L) <= tau_S then 0 else (u_L - g_L)/M_s);
-  h_L = u_L - M_c*(if w_R > -w_small and w_R < w_small and abs(u_R) <= tau_S then 0 else (u_R - g_R)/M_s);
-  // sliding friction: against the motion, or against the holding torque at breakaway
-  s_R = (if w_R >= w_small then tau_C elseif w_R <= -w_small then -tau_C elseif h_R >= 0 then tau_C else -tau_C) + c_w*w_R;
-  s_L = (if w_L >= w_small then tau_C elseif w_L <= -w_small then -tau_C elseif h_L >= 0 then tau_C else -tau_C) + c_w*w_L;
-  // modes: stuck while at rest and the holding torque is within the static limit
-  stuck_R = if w_R > -w_small and w_R < w_small and abs(h_R) <= tau_S then 1 else 0;
-  stuck_L = if w_L > -w_small and w_L < w_small and abs(h_L) <= tau_S then 1 else 0;
-  a_R = if w_R > -w_small and w_R < w_small and abs(h_R) <= tau_S then 0
-        elseif w_L > -w_small and w_L < w_small and abs(h_L) <= tau_S then (u_R - s_R)/M_s
+  // sliding friction: against the motion; from exactly zero speed (a wheel that never moved) against the drive
+  forward_R = w_R > 0;
+  forward_L = w_L > 0;
+  s_R = (if forward_R then tau_C elseif w_R < 0 then -tau_C elseif u_R >= 0 then tau_C else -tau_C) + c_w*w_R;
+  s_L = (if forward_L then tau_C elseif w_L < 0 then -tau_C elseif u_L >= 0 then tau_C else -tau_C) + c_w*w_L;
+  // holding torques: with the other wheel in its (previous) mode, held or sliding
+  h_R = u_R - M_c*(if pre(locked_L) then 0 else (u_L - s_L)/M_s);
+  h_L = u_L - M_c*(if pre(locked_R) then 0 else (u_R - s_R)/M_s);
+  // modes (BearingFriction): stuck stays stuck while |h| <= tau_S; a sliding wheel sticks when its speed
+  // crosses zero with |h| <= tau_S; the event iteration settles the two wheels' modes together
+  locked_R = (pre(locked_R) or change(forward_R)) and abs(h_R) <= tau_S;
+  locked_L = (pre(locked_L) or change(forward_L)) and abs(h_L) <= tau_S;
+  stuck_R = if locked_R then 1 else 0;
+  stuck_L = if locked_L then 1 else 0;
+  a_R = if locked_R then 0 elseif locked_L then (u_R - s_R)/M_s
         else (M_s*(u_R - s_R) - M_c*(u_L - s_L))/(M_s^2 - M_c^2);
-  a_L = if w_L > -w_small and w_L < w_small and abs(h_L) <= tau_S then 0
-        elseif w_R > -w_small and w_R < w_small and abs(h_R) <= tau_S then (u_L - s_L)/M_s
+  a_L = if locked_L then 0 elseif locked_R then (u_L - s_L)/M_s
         else (M_s*(u_L - s_L) - M_c*(u_R - s_R))/(M_s^2 - M_c^2);
-  tau_f_R = if w_R > -w_small and w_R < w_small and abs(h_R) <= tau_S then u_R - M_c*a_L else s_R;
-  tau_f_L = if w_L > -w_small and w_L < w_small and abs(h_L) <= tau_S then u_L - M_c*a_R else s_L;
+  tau_f_R = if locked_R then u_R - M_c*a_L else s_R;
+  tau_f_L = if locked_L then u_L - M_c*a_R else s_L;
   der(w_R) = a_R;
   der(w_L) = a_L;
   annotation(Documentation(info="<html>
@@ -73,7 +78,7 @@ with friction at each wheel and an armature amplifier that limits the voltage. W
 flat equations with the wheel speeds as states, so that a stuck wheel's speed stays exactly
 where it stuck (exactly zero when it never moved).</p>
 <pre>
-  V_applied = min(max(V, -V_max), V_max)                       (amplifier)
+  V_applied = min(max(V, -V_max), V_max)                       (amplifier, events at the limits)
   L_a der(i) = V_applied - R_a i - k N w,   tau = eta N k i      (each armature)
   [M_s, M_c; M_c, M_s] der([w_R; w_L]) = [u_R - tau_f_R; u_L - tau_f_L]
   u_R, u_L = tau_R, tau_L - (r/2) (c_v +- c_omega/L),  c_v = f_v v - m d omega^2,
@@ -85,28 +90,24 @@ where it stuck (exactly zero when it never moved).</p>
 mass matrix with <code>[v; omega] = T [w_R; w_L]</code>; <code>T' B = I</code>).</p>
 <p><b>Friction</b> (as <code>Modelica.Mechanics.Rotational.Components.BearingFriction</code>:
 sliding forward, stuck, sliding backward). Sliding: <code>tau_f = tau_C sign(w) + c_w w</code>.
-A wheel sticks while it is at rest and the torque its friction must exert to hold it,
-<code>h</code>, stays within <code>+-tau_S</code>; it breaks away, against <code>h</code>, when
-<code>|h| &gt; tau_S</code>; a sliding wheel sticks again when its speed reaches zero with
-<code>|h| &lt;= tau_S</code>. The wheels are coupled by the mass matrix: the holding torque of
-a stuck wheel is <code>h_R = u_R - M_c der(w_L)</code> with the other wheel's acceleration
-from its own equation (zero if it sticks too), solved here in closed form for the four
-combinations of modes (no algebraic loop).</p>
-<p><b>Limitations.</b> The front end has no discrete states, so the mode is not stored
-(no <code>pre</code>): it is decided from the state at every instant with if-expressions on
-relations (event indicators). &quot;At rest&quot; is therefore the band
-<code>|w| &lt; w_small</code> (a Karnopp model): a wheel that stops from sliding sticks on
-entering the band and keeps the speed it had there (at most <code>w_small</code>, 0.1 mm/s at
-the rim), where the ideal element would hold it at exactly zero; a wheel that never moved stays
-at exactly zero. There is no breakaway hysteresis (the Standard Library keeps a starting wheel
-sliding while the torque exceeds <code>tau_C</code>): here it sticks again if the holding torque
-falls back below <code>tau_S</code> inside the band. When both wheels are at rest, each one's
-holding torque is computed with the other held if the other's own torque is within
-<code>tau_S</code>, else sliding; the mass-matrix coupling <code>M_c/M_s</code> is 2 % with the
-default parameters, so this decides a mode differently from the exact complementarity
-problem only for torques within about 2 % of the static limit on both wheels at once.</p>
+A stuck wheel (<code>locked</code>, a discrete state with <code>pre</code>) stays stuck while the
+torque its friction must exert to hold it, <code>h</code>, stays within <code>+-tau_S</code>; it
+breaks away, against <code>h</code>, when <code>|h| &gt; tau_S</code>; a sliding wheel sticks again
+when its speed crosses zero with <code>|h| &lt;= tau_S</code>, else it reverses. The wheels are
+coupled by the mass matrix: the holding torque of a stuck wheel is
+<code>h_R = u_R - M_c der(w_L)</code> with the other wheel's acceleration from its own equation
+(zero if it sticks too), solved here in closed form for the four combinations of modes (no
+algebraic loop); each wheel's holding torque uses the other's mode before the event, and the event
+iteration repeats until neither changes.</p>
+<p><b>Limitations.</b> The front end has no <code>reinit</code>: a wheel that sticks after sliding
+keeps the speed it had when the crossing was located (about 1e-14 rad/s in the CS FMUs, the event
+bracket of 1e-12 of the 1 ms step; CVode's root tolerance in a Model Exchange run), where the ideal
+element would hold it at exactly zero; a wheel that never moved stays at zero. There is no
+breakaway hysteresis (the Standard Library keeps a starting wheel sliding while the torque exceeds
+<code>tau_C</code>, and has a <code>peak</code> torque): a wheel that broke away and whose speed
+crosses zero again with <code>|h| &lt;= tau_S</code> sticks.</p>
 <p>The gear efficiency <code>eta</code> is applied in both directions as in
 <code>MotorDriven</code>. Outputs beyond <code>MotorDriven</code>'s: the applied voltages, the
-friction torques and the stuck flags. States: <code>x, y, theta, w_R, w_L, i_R, i_L</code>.</p>
+friction torques and the stuck flags (1 while stuck, else 0). States: <code>x, y, theta, w_R, w_L, i_R, i_L</code>.</p>
 </html>"));
 end MotorDrivenFriction;
