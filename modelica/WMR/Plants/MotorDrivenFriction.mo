@@ -100,9 +100,9 @@ coupled by the mass matrix: the holding torque of a stuck wheel is
 algebraic loop); each wheel's holding torque uses the other's mode before the event, and the event
 iteration repeats until neither changes.</p>
 <p><b>Limitations.</b> The front end has no <code>reinit</code>: a wheel that sticks after sliding
-keeps the speed it had when the crossing was located (about 1e-14 rad/s in the CS FMUs, the event
-bracket of 1e-12 of the 1 ms step; CVode's root tolerance in a Model Exchange run), where the ideal
-element would hold it at exactly zero; a wheel that never moved stays at zero. There is no
+keeps the speed it had when its crossing of zero was detected, about 1e-9 rad/s past zero (the
+build's event hysteresis on relations; 0.1 nm/s at the rim), where the ideal element would hold it
+at exactly zero; a wheel that never moved stays at zero. There is no
 breakaway hysteresis (the Standard Library keeps a starting wheel sliding while the torque exceeds
 <code>tau_C</code>, and has a <code>peak</code> torque): a wheel that broke away and whose speed
 crosses zero again with <code>|h| &lt;= tau_S</code> sticks.</p>
