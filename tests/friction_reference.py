@@ -184,6 +184,8 @@ def simulate_reference(p: dict, v_cmd: Callable[[float], np.ndarray], t_out: np.
             funcs.append(ev)
         for j in range(2):                             # the amplifier limit (a kink of the input)
             for sign in (1.0, -1.0):
+                if u(t)[j] == sign * vm:               # a command held at the limit: no crossing to find
+                    continue
                 ev = (lambda tt, ss, j=j, sign=sign, u=u: u(tt)[j] - sign * vm)
                 ev.terminal = True
                 funcs.append(ev)

@@ -76,9 +76,17 @@ def _signal(phases, stop: float) -> np.ndarray:
     return np.array(rows, dtype=[("time", float), ("V_R", float), ("V_L", float)])
 
 
+#: fmpy's wall-clock limit per run [s]: a model that chatters (e.g. a wheel that never sticks again
+#: oscillating through zero) ends early, short of the stop time, and fails, instead of hanging; the
+#: runs here take 0.01-0.5 s.
+FMPY_TIMEOUT = 60.0
+
+
 def _fmpy_run(fmu, phases, stop: float, output_interval: float = OUTPUT_INTERVAL, **kw) -> np.ndarray:
-    return simulate_fmu(str(fmu), stop_time=stop, output_interval=output_interval, input=_signal(phases, stop),
-                        output=list(CONTINUOUS + JUMPING), **kw)
+    res = simulate_fmu(str(fmu), stop_time=stop, output_interval=output_interval, input=_signal(phases, stop),
+                       output=list(CONTINUOUS + JUMPING), timeout=FMPY_TIMEOUT, **kw)
+    assert res["time"][-1] == pytest.approx(stop), f"{fmu}: stopped at t = {res['time'][-1]} (fmpy timeout)"
+    return res
 
 
 def _after_events(res) -> dict[str, np.ndarray]:
@@ -217,6 +225,28 @@ def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, p
     hold = ref["tau_f_L"][late]
     assert np.abs(hold).max() > 1e-3                                   # a torque is really held
     np.testing.assert_allclose(res["tau_f_L"][late], hold, atol=RANGE_FRACTION * np.ptp(hold))
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_the_other_wheels_start_can_break_a_wheel_loose(fmus, params, variant):
+    # 12 V on the right wheel accelerates it at ~200 rad/s^2; through the mass matrix's coupling
+    # (M_c < 0 with these parameters) that pulls the left wheel forward by -M_c der(w_R) ~ 0.27 N.m.
+    # With 0.3 of the threshold voltage on the left (its own torque 0.09 N.m, a third of tau_S) the
+    # holding torque passes tau_S and the left wheel breaks away (1.7 ms in the reference); with -0.3
+    # the two partly cancel and it stays. A stuck test on the wheel's own torque would hold it in both.
+    p = params
+    dt, stop = 1e-4, 0.02
+    t = np.arange(0.0, stop + dt / 2, dt)
+    broke = {}
+    for fraction in (0.3, -0.3):
+        phases = ((0.0, 12.0, fraction * _threshold_voltage(p)),)
+        ref = simulate_reference(p, _command(phases), t)
+        res = _on_grid(_after_events(_fmpy_run(fmus[variant], phases, stop, output_interval=dt)), dt)
+        assert fraction_agreeing(t, res["stuck_L"], t, ref["stuck_L"]) >= MIN_FRACTION_OF_POINTS
+        scale = max(np.ptp(ref["w_L"]), np.ptp(ref["w_R"]))
+        assert np.abs(res["w_L"] - ref["w_L"]).max() <= RANGE_FRACTION * scale
+        broke[fraction] = bool(res["stuck_L"][-1] == 0.0 and res["w_L"][-1] > 0.0)
+    assert broke == {0.3: True, -0.3: False}
 
 
 # -- amplifier limit ------------------------------------------------------------------------------

@@ -75,8 +75,8 @@ equation
   annotation(Documentation(info="<html>
 <p>The motor-driven robot of <code>MotorDriven</code> (same parameters, inputs and outputs)
 with friction at each wheel and an armature amplifier that limits the voltage. Written as
-flat equations with the wheel speeds as states, so that a stuck wheel's speed stays exactly
-where it stuck (exactly zero when it never moved).</p>
+flat equations with the wheel speeds as states, so that a stuck wheel has exactly zero
+acceleration and keeps its speed (zero when it never moved).</p>
 <pre>
   V_applied = min(max(V, -V_max), V_max)                       (amplifier, events at the limits)
   L_a der(i) = V_applied - R_a i - k N w,   tau = eta N k i      (each armature)
@@ -92,7 +92,8 @@ mass matrix with <code>[v; omega] = T [w_R; w_L]</code>; <code>T' B = I</code>).
 sliding forward, stuck, sliding backward). Sliding: <code>tau_f = tau_C sign(w) + c_w w</code>.
 A stuck wheel (<code>locked</code>, a discrete state with <code>pre</code>) stays stuck while the
 torque its friction must exert to hold it, <code>h</code>, stays within <code>+-tau_S</code>; it
-breaks away, against <code>h</code>, when <code>|h| &gt; tau_S</code>; a sliding wheel sticks again
+breaks away when <code>|h| &gt; tau_S</code> and slides the way it is pushed (the friction against
+it); a sliding wheel sticks again
 when its speed crosses zero with <code>|h| &lt;= tau_S</code>, else it reverses. The wheels are
 coupled by the mass matrix: the holding torque of a stuck wheel is
 <code>h_R = u_R - M_c der(w_L)</code> with the other wheel's acceleration from its own equation
