@@ -101,8 +101,8 @@ coupled by the mass matrix: the holding torque of a stuck wheel is
 algebraic loop); each wheel's holding torque uses the other's mode before the event, and the event
 iteration repeats until neither changes.</p>
 <p><b>Limitations.</b> The front end has no <code>reinit</code>: a wheel that sticks after sliding
-keeps the speed it had when its crossing of zero was detected, about 1e-9 rad/s past zero (the
-build's event hysteresis on relations; 0.1 nm/s at the rim), where the ideal element would hold it
+keeps the speed it had when its crossing of zero was detected, about 1e-10 rad/s past zero (the
+build's event hysteresis on relations; 0.01 nm/s at the rim), where the ideal element would hold it
 at exactly zero; a wheel that never moved stays at zero. There is no
 breakaway hysteresis (the Standard Library keeps a starting wheel sliding while the torque exceeds
 <code>tau_C</code>, and has a <code>peak</code> torque): a wheel that broke away and whose speed
