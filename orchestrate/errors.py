@@ -82,6 +82,14 @@ class Interrupted(WmrCosimError):
 
     signum: int = signal.SIGINT
 
+    @classmethod
+    def kept(cls, exc: KeyboardInterrupt, where: str) -> "Interrupted":
+        """The interruption ``exc`` (Ctrl-C or a :class:`SignalReceived`) as an error saying the
+        finished work is kept in ``where``, with the signal's exit code."""
+        stop = cls(f"{getattr(exc, 'word', 'interrupted')}; finished runs are in {where}")
+        stop.signum = getattr(exc, "signum", cls.signum)
+        return stop
+
 
 class SignalReceived(KeyboardInterrupt):
     """SIGINT, SIGTERM or SIGHUP arrived (raised by the handler of :func:`signals_as_interrupts`).

@@ -59,9 +59,7 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
                                dixon_gains={"k": args.k} if args.k is not None else None,
                                plots=not args.no_plots)
     except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
-        stop = Interrupted(f"{getattr(exc, 'word', 'interrupted')}; finished runs are in {args.out}/runs.csv")
-        stop.signum = getattr(exc, "signum", Interrupted.signum)
-        raise stop from None
+        raise Interrupted.kept(exc, f"{args.out}/runs.csv") from None
     diverged = sum(c["diverged"] for c in res.cells)
     print(f"{args.out}: {len(res.runs)} runs in {len(res.cells)} cells ({diverged} diverged) in {res.wall_time_s:.1f} s "
           f"on {res.config['executor']}; files: " + ", ".join(str(f) for f in res.files.values()))

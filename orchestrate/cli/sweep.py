@@ -39,9 +39,7 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
                     random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
                     stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled)
     except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
-        stop = Interrupted(f"{getattr(exc, 'word', 'interrupted')}; finished runs are in {args.out}/runs")
-        stop.signum = getattr(exc, "signum", Interrupted.signum)
-        raise stop from None
+        raise Interrupted.kept(exc, f"{args.out}/runs") from None
     s = res.summary()
     st = s["settling_time_s"]
     fmt = lambda v: "n/a" if v is None else f"{v:.3g}"  # noqa: E731

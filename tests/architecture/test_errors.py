@@ -298,3 +298,22 @@ def test_file_access_error_keeps_the_os_error_message(tmp_path):
         assert str(new) == str(info.value) and new.errno == info.value.errno
         assert isinstance(new, OSError) and isinstance(new, WmrCosimError)
     assert str(FileAccessError.from_os_error(OSError("no errno"))) == "no errno"
+
+
+def test_an_interruption_keeps_its_signal_and_names_where_the_runs_are(capsys):
+    """``Interrupted.kept`` (the sweep's and the robustness study's Ctrl-C/SIGTERM path): the exit code
+    is 128 + the signal that arrived (130 for Ctrl-C, 143 for SIGTERM, as a shell reports them) and the
+    one line names the folder of the finished runs."""
+    import signal
+
+    def raising(exc):
+        def f():
+            raise Interrupted.kept(exc, "out/runs.csv")
+        return f
+
+    assert run_command(raising(SignalReceived(signal.SIGTERM))) == 128 + 15
+    assert _stderr_lines(capsys) == ["wmr-cosim: terminated; finished runs are in out/runs.csv"]
+    assert run_command(raising(SignalReceived(signal.SIGHUP))) == 128 + 1
+    assert _stderr_lines(capsys) == ["wmr-cosim: terminated; finished runs are in out/runs.csv"]
+    assert run_command(raising(KeyboardInterrupt())) == 130          # plain Ctrl-C: no signum, no word
+    assert _stderr_lines(capsys) == ["wmr-cosim: interrupted; finished runs are in out/runs.csv"]
