@@ -33,11 +33,14 @@ UNITS: dict[str, tuple[str, float]] = {
     "": ("", 1.0),
 }
 
-#: SI unit of each controller-facing role of a plant (pose, velocities, wheel torques, voltages, currents).
+#: SI unit of each controller-facing role of a plant (pose, velocities, wheel torques, voltages, currents)
+#: and of the recorded-only outputs of the friction plant (applied voltages, friction torques, stuck
+#: flags); a flag is dimensionless: ``""``, the table's "no unit" (factor 1, no dimension check).
 ROLE_UNIT: dict[str, str] = {
     "x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s",
     "tau_R": "N.m", "tau_L": "N.m", "V_R": "V", "V_L": "V", "i_R": "A", "i_L": "A",
     "w_R": "rad/s", "w_L": "rad/s",
+    "V_R_applied": "V", "V_L_applied": "V", "tau_f_R": "N.m", "tau_f_L": "N.m", "stuck_R": "", "stuck_L": "",
 }
 
 #: ``value_SI = UNIT_SCALE[unit] * value_in_unit`` (the factors of :data:`UNITS`).

@@ -77,6 +77,16 @@ ROLE_SYNONYMS: dict[str, tuple[str, ...]] = {
             "omega_wheel[1]", "w[1]", "omega[1]"),
     "w_L": ("w_l", "omega_l", "omegaleft", "omega_left", "wheelspeed_l", "w_left", "phidot_l", "w_wheel[2]",
             "omega_wheel[2]", "w[2]", "omega[2]"),
+    "V_R_applied": ("v_r_applied", "v_applied_r", "v_applied_right", "voltage_applied_r", "applied_voltage_r",
+                    "v_r_sat", "v_sat_r", "v_r_limited", "v_applied[1]"),
+    "V_L_applied": ("v_l_applied", "v_applied_l", "v_applied_left", "voltage_applied_l", "applied_voltage_l",
+                    "v_l_sat", "v_sat_l", "v_l_limited", "v_applied[2]"),
+    "tau_f_R": ("tau_f_r", "tau_fric_r", "tau_friction_r", "friction_torque_r", "frictiontorque_right",
+                "tau_f[1]", "tau_fric[1]"),
+    "tau_f_L": ("tau_f_l", "tau_fric_l", "tau_friction_l", "friction_torque_l", "frictiontorque_left",
+                "tau_f[2]", "tau_fric[2]"),
+    "stuck_R": ("stuck_r", "stuck_right", "sticking_r", "locked_r", "stuck[1]", "locked[1]"),
+    "stuck_L": ("stuck_l", "stuck_left", "sticking_l", "locked_l", "stuck[2]", "locked[2]"),
 }
 
 #: Candidates scoring below this are not suggested.

@@ -39,6 +39,8 @@ __all__ = [
     "RoleMap",
     "PlantInterface",
     "PLANT_KINDS",
+    "OPTIONAL_OUTPUTS",
+    "FRICTION_OUTPUTS",
     "ROLE_UNIT",
     "UNIT_SCALE",
     "load_interface",
@@ -62,8 +64,10 @@ PLANT_KINDS: dict[str, dict[str, tuple[str, ...]]] = {
     },
 }
 
-#: Optional outputs recorded when the FMU has them.
-OPTIONAL_OUTPUTS: tuple[str, ...] = ("v", "omega", "w_R", "w_L", "i_R", "i_L")
+#: Optional outputs recorded when the FMU has them: velocities, wheel speeds, currents, and the friction
+#: plant's applied (amplifier-limited) voltages, friction torques and stuck flags (1 while stuck, else 0).
+FRICTION_OUTPUTS: tuple[str, ...] = ("V_R_applied", "V_L_applied", "tau_f_R", "tau_f_L", "stuck_R", "stuck_L")
+OPTIONAL_OUTPUTS: tuple[str, ...] = ("v", "omega", "w_R", "w_L", "i_R", "i_L") + FRICTION_OUTPUTS
 
 # ROLE_UNIT (SI unit of each role) and UNIT_SCALE (value_SI = UNIT_SCALE[unit] * value_in_unit)
 # are the one units table of orchestrate.units, re-exported here.

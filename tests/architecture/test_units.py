@@ -28,7 +28,7 @@ def test_a_unit_added_to_the_table_is_accepted_and_scaled(monkeypatch):
 
 def test_every_unit_converts_to_a_role_unit():
     roles = set(units.ROLE_UNIT.values())
-    assert {si for si, _ in units.UNITS.values()} - {""} == roles
+    assert {si for si, _ in units.UNITS.values()} == roles   # "" (no unit) is the stuck flags' unit
     for unit, (si, factor) in units.UNITS.items():
         assert factor > 0 and math.isfinite(factor), unit
         if unit == si:
