@@ -33,6 +33,7 @@ UNITS: dict[str, str] = {
     "w": "m", "z1": "rad", "z2": "m", "zd1": "rad", "zd2": "m", "delta_d": "1", "V": "1",
     "tau_R": "N.m", "tau_L": "N.m", "V_R": "V", "V_L": "V", "i_R": "A", "i_L": "A",
     "w_R": "rad/s", "w_L": "rad/s",
+    "V_R_applied": "V", "V_L_applied": "V", "tau_f_R": "N.m", "tau_f_L": "N.m", "stuck_R": "1", "stuck_L": "1",
 }
 
 _PEAKS = ("v", "omega", "tau_R", "tau_L", "V_R", "V_L", "i_R", "i_L")

@@ -13,6 +13,8 @@ References and why they are independent of the master's recording:
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
@@ -53,12 +55,13 @@ def _run(fmu, controller: str, out, extra=()) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def runs(fmus, tmp_path_factory):
-    return {v: _run(fmus[v], c, tmp_path_factory.mktemp(v)) for v, c in
-            (("ME3", "backstepping-voltage"), ("CS3", "backstepping-current"))}
+    outs = {"ME3": (tmp_path_factory.mktemp("ME3"), "backstepping-voltage"),
+            "CS3": (tmp_path_factory.mktemp("CS3"), "backstepping-current")}
+    return {v: _run(fmus[v], c, out) for v, (out, c) in outs.items()} | {"out": {v: o for v, (o, _) in outs.items()}}
 
 
 @pytest.mark.parametrize("variant", ["ME3", "CS3"])
-def test_the_columns_are_recorded_in_si(fmus, variant):
+def test_the_columns_are_recorded_in_si(fmus, runs, variant):
     plant = open_plant(fmus[variant])
     try:
         units = {m.role: m.unit for m in plant.interface.outputs}
@@ -66,6 +69,9 @@ def test_the_columns_are_recorded_in_si(fmus, variant):
         plant.close()
     assert {r: units.get(r, "missing") for r in FRICTION_OUTPUTS} == WANT_UNIT
     assert all(ROLE_UNIT[r] == (u or "") for r, u in WANT_UNIT.items())
+    # summary.json names the columns' units; its table writes a dimensionless column as "1" (like delta_d)
+    units = json.loads((runs["out"][variant] / "summary.json").read_text())["units"]
+    assert {r: units[r] for r in FRICTION_OUTPUTS} == {r: u or "1" for r, u in WANT_UNIT.items()}
 
 
 @pytest.mark.parametrize("variant", ["ME3", "CS3"])
