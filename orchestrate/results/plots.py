@@ -202,6 +202,22 @@ def draw_torques(ax, result) -> None:
     ax.legend(handles, labels, loc="best", fontsize=8)
 
 
+def _draw_amplifier(ax, res) -> None:
+    """The friction plant's applied voltages (dotted), its limit +-V_max (the run's ``amplifier`` meta)
+    and the spans in which a wheel sticks (shaded; ``stuck_R``, ``stuck_L`` are 1 while stuck)."""
+    for n, c in (("V_R_applied", "C0"), ("V_L_applied", "C1")):
+        if n in res:
+            ax.plot(res.time, res[n], color=c, lw=1.0, ls=":", label=f"{n} [V]")
+    v_max = (res.meta.get("amplifier") or {}).get("V_max") if hasattr(res, "meta") else None
+    if v_max and "V_R_applied" in res:
+        for s in (1, -1):
+            ax.axhline(s * v_max, color="gray", ls="--", lw=0.8, label="±V_max" if s > 0 else None)
+    for n, c in (("stuck_R", "C0"), ("stuck_L", "C1")):
+        if n in res:
+            ax.fill_between(res.time, 0, 1, where=np.asarray(res[n]) > 0.5, color=c, alpha=0.12, lw=0,
+                            transform=ax.get_xaxis_transform(), label=f"{n[-1]} wheel stuck")
+
+
 def draw_motors(ax, res) -> None:
     """Armature voltages V_R, V_L [V] and (right axis) currents i_R, i_L with their references [A]."""
     if "V_R" not in res:
@@ -211,6 +227,7 @@ def draw_motors(ax, res) -> None:
     _time_axis(ax, res)
     for n, c in (("V_R", "C0"), ("V_L", "C1")):
         ax.plot(t, res[n], color=c, lw=1.2, label=f"{n} [V]")
+    _draw_amplifier(ax, res)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("voltage [V]")
     ax.grid(True, alpha=0.3)

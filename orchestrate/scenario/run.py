@@ -13,7 +13,7 @@ from typing import Callable, Sequence
 
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
-from orchestrate.plant.adapter import open_plant
+from orchestrate.plant.adapter import PlantError, open_plant
 from orchestrate.results.result import SimulationResult
 from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
@@ -52,6 +52,19 @@ def prepare_out(out: Path) -> Path:
     if not os.access(out, os.W_OK | os.X_OK):
         raise ScenarioError(f"output folder {out} is not writable")
     return out
+
+
+def amplifier_limit(plant, start_values=None) -> dict[str, float]:
+    """``{"V_max": limit}`` [V] for a plant that reports its applied (amplifier-limited) voltages and
+    declares the limit as a parameter (with the scenario's ``start_values``), else ``{}``; the motors
+    plot marks it (:func:`orchestrate.results.plots.draw_motors`)."""
+    if "V_R_applied" not in plant.output_roles:
+        return {}
+    name = plant.interface.parameters.get("V_max", "V_max")
+    try:
+        return {"V_max": float((start_values or {}).get(name, plant.start_value(name)))}
+    except PlantError:
+        return {}
 
 
 def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
@@ -97,6 +110,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
         if getattr(controller, "info", None):
             meta["backstepping"] = controller.info
+        if limit := amplifier_limit(plant, sc.start_values):
+            meta["amplifier"] = limit
         store.meta = meta
         try:
             res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,

@@ -162,3 +162,34 @@ def test_inspect_suggests_the_new_roles_by_name(tmp_path):
     for line in ('V_R = "drive.voltage_right"', 'i_L = "motor.current_left"', 'V_R_applied = "amp.V_R_sat"',
                  'V_L_applied = "amp.V_L_sat"', 'tau_f_R = "wheel.friction_torque_r"', 'stuck_R = "brake.locked[1]"'):
         assert any(l.startswith(line) for l in toml.splitlines()), (line, toml)
+
+
+def test_the_motors_plot_shows_the_limit_the_applied_voltages_and_the_stuck_spans(fmus, runs):
+    """The motors panel of the CS3 run: +-V_max (the run's meta, read from the FMU) as two horizontal
+    lines, the applied voltages drawn as recorded, one shaded span set per wheel; without the
+    friction columns (a MotorDriven-like record) none of them."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.figure import Figure
+
+    from orchestrate.results.plots import draw_motors
+    from orchestrate.results.result import SimulationResult
+
+    r, out = runs["CS3"], runs["out"]["CS3"]
+    meta = json.loads((out / "summary.json").read_text())["meta"]
+    v_max = _start(fmus["CS3"], "V_max")
+    assert meta["amplifier"] == {"V_max": v_max}
+    names = r.dtype.names
+    full = SimulationResult(names, np.column_stack([r[n] for n in names]), meta, "completed")
+    keep = [n for n in names if n not in FRICTION_OUTPUTS]
+    bare = SimulationResult(keep, np.column_stack([r[n] for n in keep]), meta, "completed")
+    for res, with_friction in ((full, True), (bare, False)):
+        ax = Figure().add_subplot()
+        draw_motors(ax, res)
+        lines = {l.get_label(): l for l in ax.get_lines()}
+        limits = [l for l in ax.get_lines() if list(l.get_ydata()) in ([v_max, v_max], [-v_max, -v_max])]
+        spans = [c.get_label() for c in ax.collections if isinstance(c, PolyCollection)]
+        if with_friction:
+            assert np.array_equal(lines["V_R_applied [V]"].get_ydata(), r["V_R_applied"])
+            assert len(limits) == 2 and spans == ["R wheel stuck", "L wheel stuck"]
+        else:
+            assert "V_R_applied [V]" not in lines and not limits and not spans
