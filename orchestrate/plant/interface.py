@@ -169,7 +169,8 @@ def default_interface(variable_names: set[str], input_names: set[str] | None = N
     The kind is the one whose input roles all exist as variables -- as input variables when
     ``input_names`` (the FMU's ``causality="input"`` variables) is given, even if empty: a
     closed-loop FMU without inputs is no plant; optional outputs (velocities, wheel speeds,
-    currents) are added when present and not inputs.
+    currents, the friction plant's applied voltages, friction torques and stuck flags) are added when
+    present and not inputs.
     """
     for kind, roles in PLANT_KINDS.items():
         inputs_ok = set(roles["inputs"]) <= (variable_names if input_names is None else input_names)
