@@ -187,9 +187,17 @@ def test_the_motors_plot_shows_the_limit_the_applied_voltages_and_the_stuck_span
         draw_motors(ax, res)
         lines = {l.get_label(): l for l in ax.get_lines()}
         limits = [l for l in ax.get_lines() if list(l.get_ydata()) in ([v_max, v_max], [-v_max, -v_max])]
-        spans = [c.get_label() for c in ax.collections if isinstance(c, PolyCollection)]
+        shaded = [c for c in ax.collections if isinstance(c, PolyCollection)]
+        spans = [c.get_label() for c in shaded]
         if with_friction:
             assert np.array_equal(lines["V_R_applied [V]"].get_ydata(), r["V_R_applied"])
             assert len(limits) == 2 and spans == ["R wheel stuck", "L wheel stuck"]
+            for c, s in zip(shaded, "RL"):    # the shading covers the rows of stuck == 1, and only those
+                t, stuck = r["time"], r[f"stuck_{s}"]
+                inside = np.zeros(len(t), bool)
+                for path in c.get_paths():
+                    x = path.vertices[:, 0]
+                    inside |= (t >= x.min()) & (t <= x.max())
+                assert np.array_equal(inside, stuck == 1), s
         else:
             assert "V_R_applied [V]" not in lines and not limits and not spans
