@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from orchestrate.cli.executor_args import add_executor_arguments
 from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.robustness import (DEFAULT_DELAY, DEFAULT_NOISE, DEFAULT_SEEDS, DEFAULT_STOP_TIME,
@@ -44,9 +45,7 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
                    help=f"run length T [s] (default {DEFAULT_STOP_TIME:g})")
     p.add_argument("--step", type=float, help="communication step h [s] (default: the default scenario's, 0.01)")
     p.add_argument("--out", type=folder_argument, default=Path("results/robustness"), help="output folder")
-    p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
-    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    add_executor_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from orchestrate.cli.executor_args import add_executor_arguments
 from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.sweep import DEFAULT_STEP, sweep
@@ -20,8 +21,6 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the pose generator (default 0)")
     p.add_argument("--out", type=folder_argument, default=Path("results/sweep"), help="output folder (default results/sweep)")
-    p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
-    p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
     p.add_argument("--controller", default="dixon", help=f"one of {', '.join(CONTROLLER_TYPES)} (default dixon)")
     p.add_argument("--random-gains", action="store_true", help="draw each run's gains too")
     p.add_argument("--compiled", action="store_true",
@@ -30,7 +29,7 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default: from the gains)")
     p.add_argument("--plant", type=Path, help="plant FMU (default the project's Kinematic_ME3.fmu)")
     p.add_argument("--resume", action="store_true", help="keep the finished runs already in OUT/runs")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    add_executor_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
