@@ -78,6 +78,41 @@ def test_scenario_parser_survives_any_bytes(data):
         _check_parse(path)
 
 
+#: Tables every key of which is valid (the parser must accept them and keep the values): without this
+#: property, a parser that refused everything would pass the two above.
+_finite = st.floats(-1e3, 1e3, allow_nan=False)
+_valid_tables = st.fixed_dictionaries({}, optional={
+    "stop_time": st.floats(0.5, 100.0), "step": st.sampled_from([0.001, 0.01, 0.05]),
+    "mode": st.sampled_from(["sampled", "continuous"]), "integrator": st.sampled_from(["rk4", "dop853"]),
+    "engine": st.sampled_from(["python", "compiled"]), "loop": st.sampled_from(["auto", "python", "native"]),
+    "initial": st.lists(_finite, min_size=3, max_size=3), "setpoint": st.lists(_finite, min_size=3, max_size=3),
+    "animate": st.booleans(), "plant": st.sampled_from(["Kinematic_CS2.fmu", "Kinematic_ME3.fmu"]),
+    "controller": st.fixed_dictionaries({"type": st.just("dixon")}, optional={
+        "k": st.floats(0.1, 10.0), "alpha0": st.floats(0.1, 10.0), "alpha1": st.floats(0.1, 1.0),
+        "delta_min": st.floats(1e-4, 1e-1)}),
+    "sensors": st.fixed_dictionaries({}, optional={"seed": st.integers(0, 2**31)}),
+})
+
+
+@settings(max_examples=80, deadline=None, database=None)
+@given(table=_valid_tables)
+def test_scenario_parser_accepts_every_valid_table_and_keeps_its_values(table):
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "s.toml"
+        path.write_text(tomli_w.dumps(table))
+        sc = load_scenario(path)
+    for key, value in table.items():
+        got = getattr(sc, key)
+        if key in ("initial", "setpoint"):
+            assert tuple(got) == tuple(value), key
+        elif key == "plant":
+            assert Path(got).name == value
+        elif isinstance(value, dict):
+            assert {k: got[k] for k in value} == value, key
+        else:
+            assert got == value, key
+
+
 # -- the command line -----------------------------------------------------------------------
 
 _numbers = st.sampled_from(["1", "0", "-1", "-1e-3", "1e12", "1e-300", "nan", "inf", "-inf", "0.25", "2", "x", "",
@@ -191,3 +226,41 @@ def test_run_arguments_exit_0_or_2_in_few_lines_and_write_only_out(argv, out):
 @given(argv=_other_argv(), out=_outs)
 def test_other_commands_exit_0_1_or_2_in_few_lines_and_write_only_out(argv, out):
     _check_cli(argv, out)
+
+
+_VALID_RUN_OPTIONS = {
+    "--k": st.sampled_from(["0.5", "1", "2"]), "--alpha0": st.sampled_from(["1", "3"]),
+    "--alpha1": st.sampled_from(["0.2", "0.4"]), "--delta-min": st.sampled_from(["1e-3", "1e-2"]),
+    "--step": st.sampled_from(["0.01", "0.05"]), "--integrator": st.sampled_from(["rk4", "dop853"]),
+    "--loop": st.sampled_from(["auto", "python"]), "--plant": st.sampled_from(["Kinematic_CS2.fmu", "Kinematic_ME3.fmu"]),
+}
+_DIXON_GAINS = ("--k", "--alpha0", "--alpha1", "--delta-min")
+
+
+@st.composite
+def _valid_run_argv(draw) -> list[str]:
+    argv = ["run", "--stop-time", "0.1", "--no-plots", "--quiet"]
+    controller = draw(st.sampled_from(["dixon", "dixon", "aicardi", "teel"]))   # the Dixon gains are its own
+    options = sorted(o for o in _VALID_RUN_OPTIONS if controller == "dixon" or o not in _DIXON_GAINS)
+    argv += ["--controller", controller]
+    for opt in draw(st.lists(st.sampled_from(options), max_size=4, unique=True)):
+        argv += [opt, draw(_VALID_RUN_OPTIONS[opt])]
+    return argv
+
+
+@pytest.mark.usefixtures("built_fmus")
+@settings(max_examples=8, **_CLI)
+@given(argv=_valid_run_argv())
+def test_valid_run_arguments_run_and_write_the_result(argv, tmp_path_factory):
+    """The counterpart of the hostile-argument property: with only valid values ``run`` exits 0 and
+    writes a completed result (a CLI refusing everything would pass the property above)."""
+    import json
+
+    out = tmp_path_factory.mktemp("valid-run") / "out"
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(argv + ["--out", str(out)])
+    assert rc == 0, (argv, err.getvalue())
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["rows"] >= 3, (argv, summary)
+    assert (out / "result.csv").read_text().count("\n") == summary["rows"] + 1
