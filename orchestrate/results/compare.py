@@ -38,6 +38,8 @@ from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import load_interface
 from orchestrate.results.reference_io import read_reference
 from orchestrate.results.result import SimulationResult
+from orchestrate.results.summary import jsonable
+from orchestrate.textfile import atomic_write_text
 
 __all__ = [
     "CompareError",
@@ -166,8 +168,8 @@ class SignalComparison:
         return {
             "name": self.name, "reference_name": self.reference_name, "passed": self.passed,
             "reason": self.reason, "checked_points": self.checked, "points_outside": self.outside,
-            "first_failure_time": self.first_failure_time, "max_excess": _finite(self.max_excess),
-            "max_abs_deviation": _finite(self.max_abs_deviation), "tube_half_width": self.tube_width,
+            "first_failure_time": self.first_failure_time, "max_excess": jsonable(self.max_excess),
+            "max_abs_deviation": jsonable(self.max_abs_deviation), "tube_half_width": self.tube_width,
             "tube_half_width_time": self.tube_dt,
         }
 
@@ -206,10 +208,6 @@ class ComparisonReport:
         if not bad:
             return f"PASS: {n} signal(s) inside the tube (rel_tol={self.rel_tol:g}, time_tol={self.time_tol:g})"
         return f"FAIL: {len(bad)} of {n} signal(s) leave the tube: " + ", ".join(s.name for s in bad)
-
-
-def _finite(v: float) -> float | None:
-    return float(v) if v is not None and math.isfinite(v) else None
 
 
 def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: Tube) -> SignalComparison:
@@ -378,8 +376,8 @@ def write_report(report: ComparisonReport, out_dir: str | Path, plots: bool = Tr
     out_dir.mkdir(parents=True, exist_ok=True)
     pngs = plot_comparison(report, out_dir) if plots else {}
     files = {"markdown": out_dir / "compare.md", "json": out_dir / "compare.json"}
-    files["markdown"].write_text(_markdown(report, pngs))
-    files["json"].write_text(json.dumps(report.to_dict(), indent=2) + "\n")
+    atomic_write_text(files["markdown"], _markdown(report, pngs))
+    atomic_write_text(files["json"], json.dumps(report.to_dict(), indent=2) + "\n")
     return files | {f"png:{k}": v for k, v in pngs.items()}
 
 

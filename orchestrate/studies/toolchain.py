@@ -54,11 +54,13 @@ from orchestrate.cosim.master import simulate, SimulationError
 from orchestrate.plant.adapter import open_plant
 from orchestrate.results.compare import compare_signals, ComparisonReport, write_report
 from orchestrate.results.result import SimulationResult
+from orchestrate.results.summary import jsonable
 from orchestrate.scenario.closed_loop import (ATOL, closed_loop_fmu_path, CLOSED_LOOP_MODEL,
                                               closed_loop_start_values, RTOL, run_closed_loop_fmu, scenario_gains,
                                               SIGNALS, step_grid, ToolchainError, VARIANTS)
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import default_scenario, load_scenario, Scenario
+from orchestrate.textfile import atomic_write_text
 
 __all__ = [
     "ToolchainError",
@@ -203,21 +205,17 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
     if out is not None:
         files = write_report(report, out, plots=plots)
         files["toolchain"] = out / "toolchain.json"
-        files["toolchain"].write_text(json.dumps({
+        atomic_write_text(files["toolchain"], json.dumps({
             "passed": report.passed,
             "scenario": {"initial": list(sc.initial), "setpoint": list(sc.setpoint), "stop_time": sc.stop_time,
                          "step": sc.step, "controller": dict(sc.controller), "plant": sc.plant},
             "closed_loop_start_values": res.meta["start_values"],
             "variant": variant, "rel_tol": rel_tol, "abs_tol": abs_tol, "time_tol": 0.0,
             "modelica_status": res.status,
-            "max_abs_deviation": {k: _finite(v) for k, v in
+            "max_abs_deviation": {k: jsonable(v) for k, v in
                                   ((s.name, s.max_abs_deviation) for s in report.signals)},
         }, indent=2) + "\n")
     return ToolchainReport(report, ref, res, files)
-
-
-def _finite(v: float) -> float | None:
-    return float(v) if v is not None and math.isfinite(v) else None
 
 
 # -- command line --------------------------------------------------------------------------
