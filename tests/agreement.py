@@ -23,3 +23,11 @@ def fraction_agreeing(t: np.ndarray, ours: np.ndarray, t_ref: np.ndarray, ref: n
     r = np.interp(t, t_ref[keep], ref[keep])
     tol = RANGE_FRACTION * max(float(np.ptp(ref)), 1e-12)
     return float(np.mean(np.abs(np.asarray(ours, dtype=float) - r) <= tol))
+
+
+def assert_agree(t: np.ndarray, ours, ref, names) -> None:
+    """Assert that every signal of ``names`` agrees (:func:`fraction_agreeing`) at >= 98 % of the points
+    ``t``: ``ours[name]`` is our run's signal, ``ref`` fmpy's result (a structured array with ``time``)."""
+    for name in names:
+        frac = fraction_agreeing(t, ours[name], ref["time"], ref[name].astype(float))
+        assert frac >= MIN_FRACTION_OF_POINTS, (name, frac)

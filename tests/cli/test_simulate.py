@@ -10,7 +10,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from agreement import MIN_FRACTION_OF_POINTS, fraction_agreeing
+from agreement import assert_agree
 from c_fmus import c_fmus  # noqa: F401  (fixture)
 from orchestrate.cli import main
 from pythonfmu_robots import pythonfmu_robots  # noqa: F401  (fixture)
@@ -23,10 +23,7 @@ def _read(path):
 
 
 def _agree(header, data, ref, names):
-    t = data[:, 0]
-    for name in names:
-        frac = fraction_agreeing(t, data[:, header.index(name)], ref["time"], ref[name].astype(float))
-        assert frac >= MIN_FRACTION_OF_POINTS, (name, frac)
+    assert_agree(data[:, 0], {name: data[:, header.index(name)] for name in names}, ref, names)
 
 
 def test_simulate_defaults_follow_fmpy_and_the_csv_names_the_fmu_variables(c_fmus, tmp_path, capsys):

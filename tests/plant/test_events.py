@@ -19,7 +19,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from agreement import MIN_FRACTION_OF_POINTS, fraction_agreeing
+from agreement import assert_agree
 from c_fmus import c_fmus  # noqa: F401  (fixture)
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.cosim.native_loop import native_support
@@ -55,9 +55,7 @@ def impact_times(n: int) -> list[float]:
 
 
 def _agree(res, ref, names):
-    for name in names:
-        frac = fraction_agreeing(res.time, res[name], ref["time"], ref[name].astype(float))
-        assert frac >= MIN_FRACTION_OF_POINTS, (name, frac)
+    assert_agree(res.time, res, ref, names)
 
 
 FMI = pytest.mark.parametrize("v", ["", "3"], ids=["fmi2", "fmi3"])
