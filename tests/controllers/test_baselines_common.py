@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
 import pytest
 
 from orchestrate.controllers import to_zw, pose_error
+from orchestrate.errors import ParameterTypeError, WmrCosimError
 from orchestrate.controllers.baselines.common import (
     BASELINES,
     GainError,
@@ -96,3 +98,38 @@ def test_bad_gains_and_setpoints_raise_one_line_errors(name):
             make_baseline(name, sp)
     with pytest.raises(GainError, match="unknown baseline"):
         make_baseline("nope")
+
+
+#: What each baseline's constructor reported before its set-up moved into common.py (the messages,
+#: written out here by hand from the pre-refactor per-class ``__init__`` bodies, are the reference).
+_GAINS_TYPE_MESSAGE = {
+    "aicardi": "gains must be an AicardiGains, got int",
+    "canudas_sordalen": "gains must be a CanudasSordalenGains, got int",
+    "mcloskey_murray": "gains must be a ChainedGains, got int",
+    "teel": "gains must be a ChainedGains, got int",
+    "samson": "gains must be a SamsonGains, got int",
+}
+
+
+@pytest.mark.parametrize("name", sorted(BASELINES))
+def test_shared_construction_keeps_setpoint_checks_every_gain_and_refuses_foreign_gains(name):
+    """The shared set-up: setpoint kept as given, every gain field checked, gains of the wrong type,
+    ``goal_radius`` (where the law has one) defaulted and checked, ``repr`` and ``describe``."""
+    ctrl = make_baseline(name, (0.5, -1.25, 2))
+    assert ctrl.setpoint == (0.5, -1.25, 2.0) and all(type(v) is float for v in ctrl.setpoint)
+    info = ctrl.describe()
+    assert info["controller"] == type(ctrl).__name__ and info["setpoint"] == [0.5, -1.25, 2.0]
+    assert info["gains"] == {k: float(v) for k, v in vars(ctrl.gains).items()}
+    assert repr(ctrl) == f"{type(ctrl).__name__}({ctrl.gains!r}, setpoint=(0.5, -1.25, 2.0))"
+    for field in ctrl.gains.__dataclass_fields__:  # every field, not only the first
+        with pytest.raises(GainError, match=f"gain {field} must be > 0"):
+            make_baseline(name, **{field: -1.0})
+    with pytest.raises(ParameterTypeError) as err:
+        type(ctrl)(3)
+    assert str(err.value) == _GAINS_TYPE_MESSAGE[name] and isinstance(err.value, (WmrCosimError, TypeError))
+    if "goal_radius" in inspect.signature(type(ctrl)).parameters:
+        assert ctrl.goal_radius == 1e-9 and type(ctrl)(None, (0, 0, 0), 0.0).goal_radius == 0.0
+        with pytest.raises(GainError, match="goal_radius"):
+            type(ctrl)(None, (0, 0, 0), math.nan)
+    else:
+        assert not hasattr(ctrl, "goal_radius")

@@ -49,19 +49,18 @@ exactly away from the goal).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
-from orchestrate.controllers.baselines.common import StatelessBlock, check_gain, check_setpoint, goal_frame, wrap_angle
+from orchestrate.controllers.baselines.common import GoalRadiusBlock, PositiveGains, goal_frame, wrap_angle
 
 __all__ = ["AicardiGains", "AicardiRegulator", "aicardi_polar"]
 
 
 @dataclass(frozen=True)
-class AicardiGains:
+class AicardiGains(PositiveGains):
     """Gains of the polar law, all > 0.
 
     gamma : ``u = gamma e cos(alpha)`` [1/s].
@@ -80,10 +79,6 @@ class AicardiGains:
     h: float = 1.0
     lam: float = 1.0
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            check_gain(f.name, getattr(self, f.name))
-
 
 def aicardi_polar(measured: Sequence[float], setpoint: Sequence[float],
                   goal_radius: float = 0.0) -> tuple[float, float, float]:
@@ -95,7 +90,7 @@ def aicardi_polar(measured: Sequence[float], setpoint: Sequence[float],
     return e, wrap_angle(theta_e - phi), theta_e
 
 
-class AicardiRegulator(StatelessBlock):
+class AicardiRegulator(GoalRadiusBlock):
     """Aicardi et al. (1995) polar-coordinate setpoint regulator (no own state).
 
     Signals: ``v, omega`` [m/s, rad/s], ``e`` [m], ``alpha``, ``theta_e`` [rad] and the
@@ -105,17 +100,6 @@ class AicardiRegulator(StatelessBlock):
 
     gains_type = AicardiGains
     signal_names: tuple[str, ...] = ("v", "omega", "e", "alpha", "theta_e", "lyapunov")
-
-    def __init__(self, gains: AicardiGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0),
-                 goal_radius: float = 1e-9):
-        self.gains = AicardiGains() if gains is None else gains
-        if not isinstance(self.gains, AicardiGains):
-            raise ParameterTypeError(f"gains must be an AicardiGains, got {type(self.gains).__name__}")
-        self.setpoint = check_setpoint(setpoint)
-        self.goal_radius = check_gain("goal_radius", goal_radius, positive=False)
-
-    def __repr__(self) -> str:
-        return f"AicardiRegulator({self.gains!r}, setpoint={self.setpoint!r})"
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         if out is None:

@@ -50,13 +50,11 @@ noise and ``omega = ... - k alpha`` would turn the robot at random.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
-from orchestrate.controllers.baselines.common import StatelessBlock, check_gain, check_setpoint, goal_frame, wrap_angle
+from orchestrate.controllers.baselines.common import GoalRadiusBlock, PositiveGains, goal_frame, wrap_angle
 
 __all__ = ["CanudasSordalenGains", "CanudasSordalenRegulator", "circle_coordinates"]
 
@@ -64,7 +62,7 @@ _HALF_PI = 0.5 * math.pi
 
 
 @dataclass(frozen=True)
-class CanudasSordalenGains:
+class CanudasSordalenGains(PositiveGains):
     """Gains, both > 0.
 
     gamma : rate of the arc length once aligned, ``a' = -gamma b1^2 a`` [1/s].
@@ -76,10 +74,6 @@ class CanudasSordalenGains:
 
     gamma: float = 1.0
     k: float = 2.0
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            check_gain(f.name, getattr(self, f.name))
 
 
 def _s_series(q: float) -> float:
@@ -121,7 +115,7 @@ def circle_coordinates(X: float, Y: float) -> tuple[float, float, float, float, 
     return a, 2.0 * A, a_X, a_Y, -2.0 * Y / r2, 2.0 * X / r2
 
 
-class CanudasSordalenRegulator(StatelessBlock):
+class CanudasSordalenRegulator(GoalRadiusBlock):
     """Canudas de Wit & Sordalen (1992) piecewise smooth exponential regulator (no own state).
 
     Signals: ``v, omega`` [m/s, rad/s], the arc length ``a`` [m], the heading error to
@@ -131,17 +125,6 @@ class CanudasSordalenRegulator(StatelessBlock):
 
     gains_type = CanudasSordalenGains
     signal_names: tuple[str, ...] = ("v", "omega", "a", "alpha", "theta_c")
-
-    def __init__(self, gains: CanudasSordalenGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0),
-                 goal_radius: float = 1e-9):
-        self.gains = CanudasSordalenGains() if gains is None else gains
-        if not isinstance(self.gains, CanudasSordalenGains):
-            raise ParameterTypeError(f"gains must be a CanudasSordalenGains, got {type(self.gains).__name__}")
-        self.setpoint = check_setpoint(setpoint)
-        self.goal_radius = check_gain("goal_radius", goal_radius, positive=False)
-
-    def __repr__(self) -> str:
-        return f"CanudasSordalenRegulator({self.gains!r}, setpoint={self.setpoint!r})"
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         if out is None:

@@ -20,8 +20,8 @@ name                   law                                          claimed conv
 =====================  ===========================================  ==========================================
 
 This module holds what they share: the goal frame, angle wrapping, the chained form
-of the unicycle (the same coordinates as Dixon's (5)-(9)), the stateless block base
-class and :func:`make_baseline`. The law modules import from here, never the reverse
+of the unicycle (the same coordinates as Dixon's (5)-(9)), the gains base class, the stateless
+block base classes (gains, setpoint and ``goal_radius`` set-up, ``repr``) and :func:`make_baseline`. The law modules import from here, never the reverse
 (the registry imports them lazily).
 """
 
@@ -30,6 +30,7 @@ from __future__ import annotations
 import importlib
 import math
 import numbers
+from dataclasses import fields
 from typing import Any, Sequence
 
 import numpy as np
@@ -37,7 +38,7 @@ import numpy as np
 from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
 from orchestrate.controllers.block import BlockInfo
-from orchestrate.errors import unknown_key_message
+from orchestrate.errors import ParameterTypeError, unknown_key_message
 
 __all__ = [
     "BASELINES",
@@ -46,11 +47,13 @@ __all__ = [
     "wrap_angle",
     "check_setpoint",
     "check_gain",
+    "PositiveGains",
     "goal_frame",
     "chained_coordinates",
     "pose_from_chained",
     "chained_inputs_to_velocities",
     "StatelessBlock",
+    "GoalRadiusBlock",
     "make_baseline",
 ]
 
@@ -90,6 +93,18 @@ def check_gain(name: str, value: Any, *, positive: bool = True) -> float:
     return float(value)
 
 
+class PositiveGains:
+    """Base of each baseline's frozen gains dataclass: every field finite and ``> 0``.
+
+    Its ``__post_init__`` (run by the dataclass ``__init__``) passes every field, in field
+    order, through :func:`check_gain`, so a bad one raises :class:`GainError` naming it.
+    """
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # type: ignore[arg-type]
+            check_gain(f.name, getattr(self, f.name))
+
+
 def goal_frame(measured: Sequence[float], setpoint: Sequence[float]) -> tuple[float, float, float]:
     """Pose in the goal frame: ``(X, Y) = R(-theta_d) (p - p_d)`` [m] and ``phi = theta - theta_d`` [rad], unwrapped."""
     xd, yd, thd = setpoint
@@ -127,13 +142,34 @@ def chained_inputs_to_velocities(u1: float, u2: float, x3: float) -> tuple[float
 class StatelessBlock(BlockInfo):
     """Controller-block plumbing for a static or explicitly time-varying law (no own state).
 
-    Subclasses set :attr:`signal_names` (commands first) and implement :meth:`signals`.
+    Subclasses set :attr:`gains_type` (the law's frozen gains dataclass) and :attr:`signal_names`
+    (commands first) and implement :meth:`signals`.
+
+    Parameters
+    ----------
+    gains : instance of :attr:`gains_type`, optional
+        The law's gains; ``None`` means the dataclass defaults. Any other type raises
+        :class:`~orchestrate.errors.ParameterTypeError`.
+    setpoint : sequence of 3 floats
+        ``(x_d, y_d, theta_d)`` [m, m, rad], checked by :func:`check_setpoint`.
     """
 
+    gains_type: type
     measured_roles: tuple[str, ...] = ("x", "y", "theta")
     command_names: tuple[str, ...] = ("v", "omega")
     signal_names: tuple[str, ...] = ("v", "omega")
     n_states: int = 0
+
+    def __init__(self, gains: Any = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
+        self.gains = self.gains_type() if gains is None else gains
+        if not isinstance(self.gains, self.gains_type):
+            name = self.gains_type.__name__
+            article = "an" if name[0] in "AEIOU" else "a"
+            raise ParameterTypeError(f"gains must be {article} {name}, got {type(self.gains).__name__}")
+        self.setpoint = check_setpoint(setpoint)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.gains!r}, setpoint={self.setpoint!r})"
 
     def initial_state(self) -> np.ndarray:
         return np.empty(0)
@@ -153,6 +189,19 @@ class StatelessBlock(BlockInfo):
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         raise NotImplementedError
+
+
+class GoalRadiusBlock(StatelessBlock):
+    """:class:`StatelessBlock` of a law that is discontinuous at the goal and so needs a ``goal_radius``.
+
+    ``goal_radius`` [m] (any finite number, default 1e-9): distance below which the position
+    counts as reached; the law's :meth:`signals` decides what it does there.
+    """
+
+    def __init__(self, gains: Any = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0),
+                 goal_radius: float = 1e-9):
+        super().__init__(gains, setpoint)
+        self.goal_radius = check_gain("goal_radius", goal_radius, positive=False)
 
 
 def make_baseline(name: str, setpoint: Sequence[float] = (0.0, 0.0, 0.0), **gains: float):

@@ -44,19 +44,17 @@ trajectory, and ``rho`` contracts by the same factor every period from any scale
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
-from orchestrate.controllers.baselines.common import StatelessBlock, chained_coordinates, check_gain, check_setpoint
+from orchestrate.controllers.baselines.common import PositiveGains, StatelessBlock, chained_coordinates
 
 __all__ = ["ChainedGains", "McCloskeyMurrayRegulator", "homogeneous_norm"]
 
 
 @dataclass(frozen=True)
-class ChainedGains:
+class ChainedGains(PositiveGains):
     """Gains of the chained-form time-periodic laws (:mod:`.mcloskey_murray`, :mod:`.teel`), all > 0.
 
     k : damping of ``x1, x2`` [1/s].
@@ -72,10 +70,6 @@ class ChainedGains:
     frequency: float = 1.0
     amplitude: float = 1.0
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            check_gain(f.name, getattr(self, f.name))
-
 
 def homogeneous_norm(x1: float, x2: float, x3: float) -> float:
     """``rho = (x1^4 + x2^4 + x3^2)^(1/4)``, homogeneous of degree 1 for the dilation ``(l, l, l^2)``."""
@@ -87,15 +81,6 @@ class ChainedLaw(StatelessBlock):
 
     gains_type = ChainedGains
     signal_names: tuple[str, ...] = ("v", "omega", "x1", "x2", "x3", "rho")
-
-    def __init__(self, gains: ChainedGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
-        self.gains = ChainedGains() if gains is None else gains
-        if not isinstance(self.gains, ChainedGains):
-            raise ParameterTypeError(f"gains must be a ChainedGains, got {type(self.gains).__name__}")
-        self.setpoint = check_setpoint(setpoint)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.gains!r}, setpoint={self.setpoint!r})"
 
     def excitation(self, x3: float, rho: float) -> tuple[float, float]:
         """Amplitudes ``(c1, c2)`` of ``cos(w t)`` in ``u1`` and ``sin(w t)`` in ``u2``."""

@@ -47,20 +47,18 @@ the plant FMU, and that the pose converges on the unicycle.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrate.errors import ParameterTypeError
-from orchestrate.controllers.baselines.common import (StatelessBlock, chained_coordinates, chained_inputs_to_velocities,
-                                                      check_gain, check_setpoint)
+from orchestrate.controllers.baselines.common import (PositiveGains, StatelessBlock, chained_coordinates,
+                                                      chained_inputs_to_velocities)
 
 __all__ = ["SamsonGains", "SamsonRegulator"]
 
 
 @dataclass(frozen=True)
-class SamsonGains:
+class SamsonGains(PositiveGains):
     """Gains of Samson's time-varying law, all > 0.
 
     k1 : rate of the heading error ``x1`` [1/s].
@@ -78,10 +76,6 @@ class SamsonGains:
     c: float = 1.0
     frequency: float = 1.0
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            check_gain(f.name, getattr(self, f.name))
-
 
 class SamsonRegulator(StatelessBlock):
     """Samson (1995) time-varying point stabiliser on the chained form (no own state).
@@ -92,15 +86,6 @@ class SamsonRegulator(StatelessBlock):
 
     gains_type = SamsonGains
     signal_names: tuple[str, ...] = ("v", "omega", "x1", "x2", "x3", "W")
-
-    def __init__(self, gains: SamsonGains | None = None, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
-        self.gains = SamsonGains() if gains is None else gains
-        if not isinstance(self.gains, SamsonGains):
-            raise ParameterTypeError(f"gains must be a SamsonGains, got {type(self.gains).__name__}")
-        self.setpoint = check_setpoint(setpoint)
-
-    def __repr__(self) -> str:
-        return f"SamsonRegulator({self.gains!r}, setpoint={self.setpoint!r})"
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         if out is None:
