@@ -48,8 +48,10 @@ The C layer is package data in ``orchestrate/compiler/c/`` (:data:`LAYERS`): ``c
 ``#define`` lines (``WMR_FMU_BUILD``, the token, the step), the patched CasADi wrapper and the
 layer (:func:`write_layer_source`), compiled with ``-Wall`` and shipped in ``sources/`` with the
 layer's headers. The FMI 2 functions that are not Co-Simulation specific (``wmr_fmi2_common.h``),
-the FMI 2 ``modelDescription.xml`` skeleton (:func:`fmi2_description`) and the unpacking of the ME
-FMU (:func:`unpack_me_fmu`) are shared with :mod:`.me2_wrap` (FMI 2.0 Model Exchange).
+the FMI 2 ``modelDescription.xml`` skeleton (:func:`fmi2_description`) and the build itself
+(:func:`build_from_me_fmu`: unpack the ME FMU, write the C file, compile, write the description, zip)
+are shared with :mod:`.me2_wrap` (FMI 2.0 Model Exchange); each wrapper supplies only its C layer
+and its ``modelDescription.xml``.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ from __future__ import annotations
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -83,7 +86,8 @@ from orchestrate.native_build import read_c_source
 
 __all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS", "EVENT_HEADERS",
            # shared with me2_wrap (FMI 2.0 Model Exchange)
-           "fmi2_source_head", "write_layer_source", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml"]
+           "fmi2_source_head", "write_layer_source", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml",
+           "build_from_me_fmu"]
 
 _C_PACKAGE = "orchestrate.compiler"  # its c/ folder holds the layers
 
@@ -352,6 +356,68 @@ def unpack_me_fmu(me_fmu: Path, where: Path) -> UnpackedME:
     return UnpackedME(me_root, ident, model, wrap_text, model_c, model_h)
 
 
+def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str, optimise: str,
+                      layer: Callable[[Path, UnpackedME], list[Path]],
+                      description: Callable[[UnpackedME, dict[int, set[int]] | None], ET.Element]) -> Path:
+    """The build every wrapper of an ME FMU shares; return ``out_path``.
+
+    Unpacks ``me_fmu`` (:func:`unpack_me_fmu`), computes its ``dependencies``
+    (:func:`~.dependencies.me_fmu_dependencies`), writes the FMU's C file with ``layer``,
+    compiles it with the CasADi model, writes ``description`` as ``modelDescription.xml``
+    and zips the FMU at ``out_path`` (validated with fmpy, moved there atomically).
+
+    Parameters
+    ----------
+    me_fmu, out_path : Path
+        The FMI 3.0 ME FMU of :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` and the FMU to write.
+    kind : str
+        Names the temporary directory (``wmr-<kind>-``) and the C file (``<ident>_<kind>.c``).
+    platform : str
+        The ``binaries/`` folder (:data:`~.fmu_writer.PLATFORM_FMI3` or ``PLATFORM_FMI2``).
+    optimise : str
+        The compiler's optimisation and visibility flags.
+    layer : callable
+        ``layer(path, me)`` writes the C file ``path`` (:func:`write_layer_source`) and returns the
+        C sources the FMU ships beside the CasADi model.
+    description : callable
+        ``description(me, deps)`` returns the ``<fmiModelDescription>`` root.
+
+    Raises
+    ------
+    FMUBuildError
+        ``me_fmu`` is missing or not fmu_writer's, its dependencies disagree, or the build fails.
+    """
+    me_fmu, out_path = Path(me_fmu), Path(out_path)
+    if not me_fmu.is_file():
+        raise FMUBuildError(f"{me_fmu.name}: ME FMU not found at {me_fmu}")
+    with tempfile.TemporaryDirectory(prefix=f"wmr-{kind}-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        me = unpack_me_fmu(me_fmu, tmp / "me")
+        try:
+            deps = me_fmu_dependencies(tmp / "me" / ORACLE, me.wrap_text, me.root)
+        except DependencyError as exc:
+            raise FMUBuildError(f"{me.model}: {exc}") from None
+
+        build = tmp / "build"
+        build.mkdir()
+        layer_c = build / f"{me.ident}_{kind}.c"
+        layer_files = layer(layer_c, me)
+        for src in (me.model_c, me.model_h):
+            (build / src.name).write_bytes(src.read_bytes())
+        library = build / f"{me.ident}.so"
+        compile_shared_library([build / me.model_c.name, layer_c], library, optimise=optimise,
+                               include_dirs=[fmi_headers_dir(), build], model=me.model)
+        write_xml(description(me, deps), build / "modelDescription.xml")
+        files = {
+            "modelDescription.xml": build / "modelDescription.xml",
+            f"binaries/{platform}/{me.ident}.so": library,
+            f"sources/{me.model_c.name}": build / me.model_c.name,
+            f"sources/{me.model_h.name}": build / me.model_h.name,
+            **{f"sources/{f.name}": f for f in layer_files},
+        }
+        return atomic_write_fmu(files, out_path, model=me.model)
+
+
 def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 1e-3) -> Path:
     """Write a Co-Simulation FMU (FMI ``fmi_version`` 3 or 2) of ``me_fmu`` at ``out_path``; return ``out_path``.
 
@@ -362,48 +428,22 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
     Built in a temporary directory, validated with fmpy, moved to ``out_path``
     atomically. Raises :class:`FMUBuildError` on failure.
     """
-    me_fmu, out_path = Path(me_fmu), Path(out_path)
+    me_fmu = Path(me_fmu)
     if fmi_version not in (2, 3):
         raise FMUBuildError(f"{me_fmu.name}: fmi_version must be 2 or 3, not {fmi_version!r}")
     if not (isinstance(step, (int, float)) and step > 0 and step < float("inf")):
         raise FMUBuildError(f"{me_fmu.name}: internal step must be a positive number, not {step!r}")
     step = float(step)
-    if not me_fmu.is_file():
-        raise FMUBuildError(f"{me_fmu.name}: ME FMU not found at {me_fmu}")
-    with tempfile.TemporaryDirectory(prefix=f"wmr-cs{fmi_version}-") as tmp_dir:
-        tmp = Path(tmp_dir)
-        me = unpack_me_fmu(me_fmu, tmp / "me")
-        me_root, ident, model, wrap_text = me.root, me.ident, me.model, me.wrap_text
-        model_c, model_h = me.model_c, me.model_h
-        try:
-            deps = me_fmu_dependencies(tmp / "me" / ORACLE, wrap_text, me_root)
-        except DependencyError as exc:
-            raise FMUBuildError(f"{model}: {exc}") from None
 
-        build = tmp / "build"
-        build.mkdir()
-        cs_c = build / f"{ident}_cs{fmi_version}.c"
-        layer_files = _cs_sources(cs_c, wrap_text, fmi_version=fmi_version, step=step,
-                                  token=me_root.get("instantiationToken", ""), model=model)
-        for src in (model_c, model_h):
-            (build / src.name).write_bytes(src.read_bytes())
-        library = build / f"{ident}.so"
-        flags = "-O2" if fmi_version == 3 else "-O2 -fvisibility=hidden"
-        compile_shared_library([build / model_c.name, cs_c], library, optimise=flags,
-                               include_dirs=[fmi_headers_dir(), build], model=model)
+    def layer(path: Path, me: UnpackedME) -> list[Path]:
+        return _cs_sources(path, me.wrap_text, fmi_version=fmi_version, step=step,
+                           token=me.root.get("instantiationToken", ""), model=me.model)
 
-        description = build / "modelDescription.xml"
-        if fmi_version == 3:
-            write_xml(_cs3_description(me_root, step=step, deps=deps), description)
-            platform = PLATFORM_FMI3
-        else:
-            write_xml(_cs2_description(me_root, step=step, deps=deps), description)
-            platform = PLATFORM_FMI2
-        files = {
-            "modelDescription.xml": description,
-            f"binaries/{platform}/{ident}.so": library,
-            f"sources/{model_c.name}": build / model_c.name,
-            f"sources/{model_h.name}": build / model_h.name,
-            **{f"sources/{f.name}": f for f in layer_files},
-        }
-        return atomic_write_fmu(files, out_path, model=model)
+    def description(me: UnpackedME, deps: dict[int, set[int]] | None) -> ET.Element:
+        write = _cs3_description if fmi_version == 3 else _cs2_description
+        return write(me.root, step=step, deps=deps)
+
+    return build_from_me_fmu(me_fmu, out_path, kind=f"cs{fmi_version}",
+                             platform=PLATFORM_FMI3 if fmi_version == 3 else PLATFORM_FMI2,
+                             optimise="-O2" if fmi_version == 3 else "-O2 -fvisibility=hidden",
+                             layer=layer, description=description)

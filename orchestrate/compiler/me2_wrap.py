@@ -43,15 +43,12 @@ of the ME FMU's serialized CasADi model (``extra/org.casadi.fmi-ls-serialization
 
 from __future__ import annotations
 
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from orchestrate.compiler.cosim_wrap import (fmi2_description, fmi2_source_head, unpack_me_fmu, write_layer_source,
-                                             write_xml)
-from orchestrate.compiler.dependencies import (ORACLE, DependencyError, add_fmi2_unknown, fmi2_runtime_knowns, initial_knowns,
-                           me_fmu_dependencies)
-from orchestrate.compiler.fmu_writer import PLATFORM_FMI2, FMUBuildError, atomic_write_fmu, compile_shared_library, fmi_headers_dir
+from orchestrate.compiler.cosim_wrap import UnpackedME, build_from_me_fmu, fmi2_description, fmi2_source_head, write_layer_source
+from orchestrate.compiler.dependencies import add_fmi2_unknown, fmi2_runtime_knowns, initial_knowns
+from orchestrate.compiler.fmu_writer import PLATFORM_FMI2, FMUBuildError
 
 __all__ = ["wrap_me2", "FMUBuildError"]
 
@@ -127,38 +124,14 @@ def wrap_me2(me_fmu: Path, out_path: Path) -> Path:
     ``me_fmu`` must come from :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` (its
     patched C sources are recompiled). The FMU has all the ME FMU's variables (with
     ``der(x)``), units, descriptions and directional derivatives. Built in a temporary
-    directory, validated with fmpy, moved to ``out_path`` atomically. Raises
+    directory, validated with fmpy, moved to ``out_path`` atomically
+    (:func:`~orchestrate.compiler.cosim_wrap.build_from_me_fmu`). Raises
     :class:`FMUBuildError` on failure.
     """
-    me_fmu, out_path = Path(me_fmu), Path(out_path)
-    if not me_fmu.is_file():
-        raise FMUBuildError(f"{me_fmu.name}: ME FMU not found at {me_fmu}")
-    with tempfile.TemporaryDirectory(prefix="wmr-me2-") as tmp_dir:
-        tmp = Path(tmp_dir)
-        me = unpack_me_fmu(me_fmu, tmp / "me")
-        try:
-            deps = me_fmu_dependencies(tmp / "me" / ORACLE, me.wrap_text, me.root)
-        except DependencyError as exc:
-            raise FMUBuildError(f"{me.model}: {exc}") from None
-        description = _me2_description(me.root, deps)
-        directional = description.find("ModelExchange").get("providesDirectionalDerivative") == "true"
 
-        build = tmp / "build"
-        build.mkdir()
-        me2_c = build / f"{me.ident}_me2.c"
-        layer_files = _me2_sources(me2_c, me.wrap_text, token=me.root.get("instantiationToken", ""),
-                                   directional=directional)
-        for src in (me.model_c, me.model_h):
-            (build / src.name).write_bytes(src.read_bytes())
-        library = build / f"{me.ident}.so"
-        compile_shared_library([build / me.model_c.name, me2_c], library, optimise="-O2 -fvisibility=hidden",
-                               include_dirs=[fmi_headers_dir(), build], model=me.model)
-        write_xml(description, build / "modelDescription.xml")
-        files = {
-            "modelDescription.xml": build / "modelDescription.xml",
-            f"binaries/{PLATFORM_FMI2}/{me.ident}.so": library,
-            f"sources/{me.model_c.name}": build / me.model_c.name,
-            f"sources/{me.model_h.name}": build / me.model_h.name,
-            **{f"sources/{f.name}": f for f in layer_files},
-        }
-        return atomic_write_fmu(files, out_path, model=me.model)
+    def layer(path: Path, me: UnpackedME) -> list[Path]:
+        directional = me.root.find("ModelExchange").get("providesDirectionalDerivatives") == "true"
+        return _me2_sources(path, me.wrap_text, token=me.root.get("instantiationToken", ""), directional=directional)
+
+    return build_from_me_fmu(me_fmu, out_path, kind="me2", platform=PLATFORM_FMI2, optimise="-O2 -fvisibility=hidden",
+                             layer=layer, description=lambda me, deps: _me2_description(me.root, deps))
