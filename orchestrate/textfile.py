@@ -18,7 +18,7 @@ from typing import Callable
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["MAX_TEXT_BYTES", "read_text_file", "atomic_write_text"]
+__all__ = ["MAX_TEXT_BYTES", "read_text_file", "atomic_write_text", "atomic_write_file"]
 
 #: Default bound on the size of a configuration file (scenarios and interfaces are a few hundred bytes).
 MAX_TEXT_BYTES = 1 << 20
@@ -102,6 +102,41 @@ def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None
     try:
         with os.fdopen(fd, "w", newline="") as f:
             f.write(text)
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    return path
+
+
+def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int = 0o644) -> Path:
+    """Have ``write`` write the file ``path`` under a temporary name (same folder, same suffix, so a
+    writer that picks its format by the extension -- ``Figure.savefig`` -- still does), then rename it.
+
+    The binary counterpart of :func:`atomic_write_text` (the PNGs of the studies and of ``simulate``):
+    ``path`` holds the old content or the new, never a cut file, and the temporary is removed on
+    every failure.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its folder is created if missing.
+    write : callable
+        Called with the temporary path; writes the whole file there.
+    mode : int
+        Permission bits of the file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
         os.chmod(tmp, mode)
         os.replace(tmp, path)
     finally:

@@ -39,7 +39,7 @@ from orchestrate.plant.interface import load_interface
 from orchestrate.results.reference_io import read_reference
 from orchestrate.results.result import SimulationResult
 from orchestrate.results.summary import jsonable
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
     "CompareError",
@@ -343,7 +343,7 @@ def plot_comparison(report: ComparisonReport, out_dir: str | Path) -> dict[str, 
         axd.set_xlabel("time [s]")
         axd.grid(True, alpha=0.3)
         path = out_dir / f"compare_{_slug(s.name)}.png"
-        fig.savefig(path, dpi=100)
+        atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
         files[s.name] = path
     return files
 

@@ -54,7 +54,7 @@ from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_
                                         SimulationResult)
 from orchestrate.scenario.run import ensure_project_fmu, make_controller
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
     "BenchmarkError",
@@ -477,7 +477,7 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
         ax.set_visible(False)
     fig.tight_layout()
     files["paths"] = out / "paths.png"
-    fig.savefig(files["paths"], dpi=100)
+    atomic_write_file(files["paths"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
 
     fig, axes = plt.subplots(2, n, figsize=(4.8 * n, 7), squeeze=False)
@@ -502,7 +502,7 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
         axes[0, j].legend(fontsize=7)
     fig.tight_layout()
     files["errors"] = out / "errors.png"
-    fig.savefig(files["errors"], dpi=100)
+    atomic_write_file(files["errors"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
     return files
 

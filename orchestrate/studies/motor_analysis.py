@@ -33,6 +33,7 @@ from orchestrate.plant.interface import interface_from_dict
 from orchestrate.plant.linearize import linearize
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+from orchestrate.textfile import atomic_write_file
 
 __all__ = [
     "MotorAnalysisError",
@@ -171,7 +172,7 @@ def _plots(out: Path, params: MotorParams, designs: dict, track: dict | None, wi
     wheel = wheel_transfer_functions(params)
 
     def save(fig, name):
-        fig.savefig(out / name, dpi=110, bbox_inches="tight")
+        atomic_write_file(out / name, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
         plt.close(fig)
         files.append(name)
 

@@ -60,7 +60,7 @@ from orchestrate.scenario.registry import controller_params, make_controller, od
 from orchestrate.scenario.scenario import Scenario, default_scenario
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, resolve_plant, wrapped_heading_error
 from orchestrate.studies.sweep import _execute_dask, _execute_inline, _execute_processes, worker_plant
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["RobustnessError", "RobustnessResult", "DEFAULT_NOISE", "DEFAULT_DELAY", "DEFAULT_SEEDS",
            "DEFAULT_STOP_TIME", "CELL_COLUMNS", "RUN_COLUMNS", "make_tasks", "run_robustness_task", "run_metrics",
@@ -337,13 +337,7 @@ def _side_by_side(res: RobustnessResult, laws: Sequence[str], keys: Sequence[tup
 
 def _save_figure(fig, path: Path) -> Path:
     """``fig`` as a PNG at ``path``, written under a temporary name and renamed."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
-    try:
-        fig.savefig(tmp, dpi=100)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
 
 
 def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:

@@ -71,7 +71,7 @@ from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
                                                        run_metrics)
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
     "SweepError",
@@ -636,7 +636,7 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     files["settling_hist"] = out / "settling_hist.png"
-    fig.savefig(files["settling_hist"], dpi=100)
+    atomic_write_file(files["settling_hist"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
@@ -660,7 +660,7 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     files["initial_poses"] = out / "initial_poses.png"
-    fig.savefig(files["initial_poses"], dpi=100)
+    atomic_write_file(files["initial_poses"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
     return files
 

@@ -73,7 +73,7 @@ from orchestrate.studies.benchmark_controllers import (BenchmarkError, Benchmark
                                                        default_scenarios, make_controller_block, make_law,
                                                        resolve_plant, run_metrics)
 from orchestrate.studies.sweep import _execute_inline, _execute_processes, _write_json, worker_plant
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
     "DEFAULT_LIMITS",
@@ -423,7 +423,7 @@ def _plot_pareto(rows: list[dict[str, Any]], tuning: dict[str, Any], path: Path)
         title += f"; never settled on every scenario: {', '.join(unsettled)}"
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
     return path
 
