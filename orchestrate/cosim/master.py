@@ -8,10 +8,13 @@ Modes
 ``sampled``
     Fixed communication step ``h``; the controller is evaluated at ``t_i = i·h`` and
     its commands are held (zero-order hold) over ``[t_i, t_i + h)``. A Model Exchange
-    FMU is integrated by the master with fixed-step RK4 (``integrator="rk4"``) or with
-    a DOP853 solve restarted at every input change (``integrator="dop853"``); a
-    Co-Simulation FMU is stepped with ``doStep``. The controller's own state (the
-    oscillator phase) is advanced exactly over the step by ``controller.advance``.
+    FMU is advanced between communication points by one of the integrators of
+    :mod:`orchestrate.cosim.integrators` (``solver``): CVode (BDF, error-controlled, the
+    default), DOP853 (error-controlled), or the fixed-step RK4 and Euler (one step of ``h``,
+    no error control); a Co-Simulation FMU is stepped with ``doStep`` (its own integrator, to the
+    ``relative_tolerance`` handed to it at initialization). The controller's own state (the
+    oscillator phase) is advanced exactly over the step by ``controller.advance``. A stop time
+    that is not a whole number of steps after the start ends with a shorter last step.
 ``continuous``
     The controller is evaluated inside the ODE right-hand side of a Model Exchange FMU
     (no hold) and the joint state is integrated by DOP853 to tight tolerance; results
@@ -20,13 +23,16 @@ Modes
 
 Every signal is recorded at every communication point into a buffer allocated once.
 On any failure (FMI error status, NaN/Inf, solver failure, Ctrl-C, SIGTERM) the rows computed
-so far are kept: :class:`SimulationError` is raised with ``err.result`` holding them.
-A run that makes no progress ends too: the DOP853 solver may take at most
+so far are kept: :class:`SimulationError` is raised with ``err.result`` holding them. When the
+FMU ends the simulation (``terminateSimulation``) the last row is at that time, with the values
+after the event there.
+A run that makes no progress ends too: an error-controlled solver may take at most
 :data:`MAX_SOLVER_STEPS` internal steps per communication step (a smooth closed loop takes
-1-10; a stiff or exploding one, e.g. ``k = 1e12``, would need ~1e12), so such a run stops
+1-50; a stiff or exploding one, e.g. ``k = 1e12``, would need ~1e12), so such a run stops
 within seconds with :class:`NoProgressError`. A failure that looks like divergence (a math
-error, NaN/Inf, an FMI error status, no progress) is reported with the likely cause: the
-controller's gains and the step.
+error, NaN/Inf, an FMI error status, no progress) is reported with the likely cause: in closed
+loop the controller's gains and the step (and, with a fixed-step solver, the plant's stiffness);
+open loop the solver and the step.
 ``simulate`` returns a result and does nothing else: writing it to disk (also on failure)
 is the caller's job (:func:`orchestrate.scenario.run.run_scenario`). A caller that wants the
 rows while the run goes passes a ``sink`` (:class:`RecordSink`, e.g. the result store): it gets
@@ -46,11 +52,15 @@ from fmpy.fmi1 import FMICallException
 
 from orchestrate.controllers.block import describe
 from orchestrate.controllers.sensors import SensedBlock
+from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
+                                           SolverError, make_integrator, resolve_tolerance, rk4_step, solver_name)
+from orchestrate.cosim.integrators import base as _integrators_base
+from orchestrate.cosim.integrators.fixed import make_stages
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.errors import Interrupted, WmrCosimError, first_line, signals_blocked
 from orchestrate.plant.errors import PlantTerminated
-from orchestrate.plant.events import EVENT_TOLERANCE, crossed, step_with_events
+from orchestrate.plant.events import EVENT_TOLERANCE, crossed
 from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "SimulationInterrupted",
@@ -60,8 +70,6 @@ __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "Si
 MODES = ("sampled", "continuous")
 LOOPS = ("auto", "python", "native")
 POSE_ROLES = ("x", "y", "theta")
-#: Most internal DOP853 steps per communication step before a run is ended as making no progress.
-MAX_SOLVER_STEPS = 5000
 
 
 class ControllerBlock(Protocol):
@@ -107,26 +115,21 @@ class SimulationConfigError(WmrCosimError, ValueError):
     """The arguments of :func:`simulate` do not describe a run (mode, times, loop, roles, initial pose)."""
 
 
-class SolverError(WmrCosimError, ArithmeticError):
-    """The ODE solver of a Model Exchange plant failed (inside a run: reported as :class:`SimulationError`)."""
-
-
-class NoProgressError(SolverError):
-    """The ODE solver took :data:`MAX_SOLVER_STEPS` steps without reaching the next communication point."""
-
-
 def _no_progress(solver, target: float) -> NoProgressError:
-    return NoProgressError(f"no progress: the ODE solver took {MAX_SOLVER_STEPS} steps (the last {solver.step_size:.3g} s) "
+    return NoProgressError(f"no progress: the ODE solver took {_integrators_base.MAX_SOLVER_STEPS} steps (the last "
+                           f"{solver.step_size:.3g} s) "
                            f"without reaching t = {target:.6g} s from t = {solver.t:.6g} s")
 
 
-def failure_message(exc: BaseException, gains: Any, step: float, t: float) -> str:
-    """The one-line message of a run failure; for one that looks like divergence, with the gains and step.
+def failure_message(exc: BaseException, gains: Any, step: float, t: float, *, open_loop: bool = False,
+                    solver: str | None = None) -> str:
+    """The one-line message of a run failure; for one that looks like divergence, with its likely cause.
 
     A math error of the law (``math domain error``, ``math range error``, a division by zero),
     NaN/Inf, a solver failure or no progress (:class:`SolverError`), or an FMI error status of
     the plant's ``doStep`` is what a closed loop that is too stiff for its step, or unstable,
-    produces; the message then names the likely cause.
+    produces; the message then names the likely cause. Open loop (no controller) the cause is the
+    plant and its integration: the solver and the step, never a controller's gains.
 
     Parameters
     ----------
@@ -139,26 +142,46 @@ def failure_message(exc: BaseException, gains: Any, step: float, t: float) -> st
         The communication step h [s].
     t : float
         The time of the last row recorded [s].
+    open_loop : bool
+        The run has no controller (inputs from a table, ``wmr-cosim simulate``).
+    solver : str or None
+        The integrator of a Model Exchange plant (``"cvode"``, ``"rk4"``, ...); None for Co-Simulation.
 
     Returns
     -------
     str
         ``exc``'s first line, or ``the closed loop diverged or stalled after t = ... (<first line>);
-        likely cause: the gains (k=..., ...) ... for the step h = ... s ...``.
+        likely cause: ...``, or for an open-loop run ``the FMU's simulation failed after t = ...
+        (<first line>); likely cause: ...``.
     """
     msg = first_line(exc)
     math_error = isinstance(exc, ArithmeticError) or (isinstance(exc, ValueError) and msg.startswith("math "))
     step_failed = isinstance(exc, FMICallException) and "dostep" in msg.lower()
     if not (math_error or step_failed):
         return msg
+    fixed = solver in FIXED_STEP
+    if open_loop:
+        if fixed:
+            cause = (f"the fixed-step {solver} at h = {step:g} s is unstable or inaccurate for this plant (a stiff "
+                     f"plant needs a far smaller step): try --solver cvode or a smaller --output-interval")
+        elif solver is None:
+            cause = (f"the FMU's own integrator could not take the step h = {step:g} s: try a smaller "
+                     f"--output-interval or a tighter --relative-tolerance")
+        else:
+            cause = (f"the plant is stiff, discontinuous or unstable beyond what {solver} resolves: check the "
+                     f"inputs and start values, try a tighter --relative-tolerance or --solver cvode")
+        return f"the FMU's simulation failed after t = {t:.6g} s ({msg}); likely cause: {cause}"
     values = asdict(gains) if is_dataclass(gains) else dict(gains) if isinstance(gains, Mapping) else None
     if values:
         named = "gains (" + ", ".join(f"{k}={v:.3g}" for k, v in values.items()
                                       if isinstance(v, (int, float)) and not isinstance(v, bool)) + ")"
     else:
         named = "controller's gains"
+    also = (f"; or the plant is too stiff for the fixed-step {solver} at this step: try solver = cvode"
+            if fixed else "")
     return (f"the closed loop diverged or stalled after t = {t:.6g} s ({msg}); likely cause: the {named} "
-            f"are too large or badly conditioned for the step h = {step:g} s: try smaller gains or a smaller step")
+            f"are too large or badly conditioned for the step h = {step:g} s: try smaller gains or a smaller step"
+            f"{also}")
 
 
 @dataclass
@@ -255,7 +278,9 @@ def simulate(
     mode: str = "sampled",
     initial_pose: Sequence[float] | None = None,
     start_values: dict[str, float] | None = None,
-    integrator: str = "rk4",
+    solver: str | None = None,
+    relative_tolerance: float | None = None,
+    integrator: str | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     progress: bool | Callable[[float], None] = False,
@@ -271,12 +296,20 @@ def simulate(
     ----------
     plant : :class:`orchestrate.plant.adapter.Plant` (or an object with the same methods).
     controller : a :class:`ControllerBlock`, e.g. ``DixonRegulator``.
-    stop_time, step : end time and communication step ``h`` (s).
+    stop_time, step : end time and communication step ``h`` (s); a span that is not a whole number of
+        steps ends with a shorter last step.
     mode : ``"sampled"`` or ``"continuous"`` (Model Exchange only); see the module docstring.
     initial_pose : ``(x, y, theta)`` in m, m, rad, set as start values of the pose variables.
     start_values : further start values by FMU variable name (parameters, states).
-    integrator : ``"rk4"`` or ``"dop853"`` for a Model Exchange plant in sampled mode.
-    rtol, atol : tolerances of the continuous mode (and of ``dop853``).
+    solver : the integrator of a Model Exchange plant in sampled mode, one of
+        :data:`~orchestrate.cosim.integrators.SOLVERS`: ``"cvode"`` (default: BDF, error-controlled),
+        ``"dop853"`` (error-controlled), ``"rk4"`` or ``"euler"`` (one fixed step of ``h``, no error
+        control). Continuous mode integrates the joint state with DOP853 (``solver`` None or ``"dop853"``).
+    relative_tolerance : of ``cvode``/``dop853``, and handed to a Co-Simulation FMU at initialization
+        for its own integrator; default: the FMU's default-experiment tolerance, else 1e-5 (fmpy's).
+        In continuous mode it replaces ``rtol`` (and ``atol`` becomes 1e-2 of it).
+    integrator : the former name of ``solver`` (``"rk4"`` or ``"dop853"``); ``solver`` wins.
+    rtol, atol : tolerances of the continuous mode.
     progress : ``True`` for a tqdm bar shown after 2 s, or a callable receiving the simulated time.
     loop : ``"python"``, ``"native"`` (the same loop in C, :mod:`orchestrate.cosim.native_loop`: a
         ``CompiledDixonRegulator`` in sampled mode with ``rk4`` or a Co-Simulation plant; the record
@@ -290,7 +323,8 @@ def simulate(
     Returns
     -------
     SimulationResult
-        The record (``status == "completed"``); on a failure :class:`SimulationError` carries it instead.
+        The record (``status == "completed"``, or ``"terminated by the FMU at t = ..."``); on a failure
+        :class:`SimulationError` carries it instead.
     """
     if mode not in MODES:
         raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
@@ -307,39 +341,59 @@ def simulate(
     if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):   # before any file or instance exists
         raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
                                     "events, the controller's commands continuously): use mode = sampled")
-    if integrator not in ("rk4", "dop853"):
-        raise SimulationConfigError(f"integrator must be rk4 or dop853, got {integrator!r}")
+    solver = _solver(solver if solver is not None else integrator, mode)
+    if relative_tolerance is not None:
+        try:
+            relative_tolerance = resolve_tolerance(None, relative_tolerance)
+        except SolverError as exc:
+            raise SimulationConfigError(str(exc)) from None
+        if mode == "continuous":
+            rtol, atol = relative_tolerance, 1e-2 * relative_tolerance
     if loop not in LOOPS:
         raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     if mode == "continuous" and getattr(controller, "sampled_only", False):
         raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
                                     f"between plant and controller): use mode = sampled")
     lay = _layout(plant, controller)
-    loop = "python" if start_time != 0 and loop == "auto" else loop
+    n_steps = int(round(span / step))
+    uniform = abs(n_steps * step - span) <= 1e-9 * span
+    if not uniform:
+        n_steps = math.ceil(span / step)        # the last step is shorter: it ends at the stop time
+    loop = "python" if (start_time != 0 or not uniform) and loop == "auto" else loop
     if start_time != 0 and loop == "native":
         raise SimulationConfigError("loop 'native' is not available: the native loop starts at t = 0 only")
-    requested, loop = loop, _choose_loop(loop, plant, controller, integrator, mode)
-    n_steps = int(round(span / step))
-    if abs(n_steps * step - span) > 1e-9 * span:
-        raise SimulationConfigError(f"stop time {stop_time} is not a whole number of steps {step} after {start_time:g}")
+    if not uniform and loop == "native":
+        raise SimulationConfigError(f"loop 'native' is not available: the stop time {stop_time:g} is not a whole "
+                                    f"number of steps {step:g} after {start_time:g}")
+    requested, loop = loop, _choose_loop(loop, plant, controller, solver, mode)
     if not keep and sink is None:
         raise SimulationConfigError("keep=False needs a sink to receive the rows")
     cap = n_steps + 1 if keep else min(n_steps + 1, sink.chunk_rows)
     data = np.full((cap, len(lay.names)), np.nan)
+    me = plant.kind == "ME"
     meta = dict(meta or {}) | {"mode": mode, "step": step, "stop_time": stop_time,
                                "plant": str(plant.path), "plant_interface": plant.kind,
-                               "fmi_version": plant.fmi_version, "integrator": integrator if plant.kind == "ME" else "doStep",
+                               "fmi_version": plant.fmi_version, "integrator": solver if me else "doStep",
+                               "solver": solver if me else "doStep (the FMU's own)",
+                               "error_controlled": (solver not in FIXED_STEP) if me else None,
                                "loop": loop}
+    if me:
+        meta["relative_tolerance"] = (rtol if mode == "continuous" else None if solver in FIXED_STEP else
+                                      resolve_tolerance(plant.model_description, relative_tolerance))
+    else:
+        meta["relative_tolerance"] = relative_tolerance     # None: the FMU's own default
     if requested == "auto" and loop == "python" and (note := _plant_note(plant)) is not None:
         meta["loop_note"] = note             # the native loop was possible but for the plant
     elif requested == "auto" and loop == "python" and isinstance(controller, SensedBlock):
-        meta["loop_note"] = native_support(plant, controller, integrator, mode)   # the sensor is not dropped
+        meta["loop_note"] = native_support(plant, controller, solver, mode)   # the sensor is not dropped
     for key, value in describe(controller).items():     # name, setpoint, gains: the block's own account
         meta.setdefault(key, value)
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
     if sink is not None:
         sink.start(lay.names, meta, n_steps + 1)
     done = RecordRows(_progress(progress, stop_time), data, sink)
+    grid = _Grid(start_time, step, n_steps, stop_time, uniform)
+    open_loop = not controller.measured_roles
 
     def finish(status: str) -> SimulationResult:
         done.flush()
@@ -348,18 +402,26 @@ def simulate(
         last = data[(done.n - 1) % cap:(done.n - 1) % cap + 1] if done.n else data[:0]
         return SimulationResult(lay.names, last.copy(), meta, status)
 
+    integ = None
     try:
-        plant.initialize(sv, start_time=start_time)
-        if loop == "native" and (blocker := plant.native_blocker()) is not None:
-            loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
-            meta["loop_note"] = blocker
-        if loop == "native":
-            run_native(plant, controller, lay, data, step, n_steps, done.rows_done)
-        else:
-            runner = _run_continuous if mode == "continuous" else (
-                _run_open_loop if not controller.measured_roles else
-                _run_sampled_me if plant.kind == "ME" else _run_sampled_cs)
-            runner(plant, controller, lay, data, step, n_steps, integrator, rtol, atol, done, start_time)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # non-finite values are checked
+            plant.initialize(sv, start_time=start_time,
+                             **({"tolerance": relative_tolerance} if relative_tolerance is not None else {}))
+            if loop == "native" and (blocker := plant.native_blocker()) is not None:
+                loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
+                meta["loop_note"] = blocker
+            if loop == "native":
+                def terminated(rows: int, t_end: float, xc: np.ndarray) -> None:
+                    prev = data[(rows - 1) % cap]
+                    meas = prev[1:1 + lay.n_out][lay.meas_idx].copy()
+                    _terminated_row(plant, controller, lay, data, rows, t_end, done, prev[0], xc, meas)
+                run_native(plant, controller, lay, data, step, n_steps, done.rows_done, on_terminate=terminated)
+            elif mode == "continuous":
+                _run_continuous(plant, controller, lay, data, grid, rtol, atol, done)
+            else:
+                integ = make_integrator(solver, plant, relative_tolerance) if me else None
+                runner = _run_open_loop if open_loop else _run_sampled_me if me else _run_sampled_cs
+                runner(plant, controller, lay, data, grid, integ, done)
     except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
         return finish(f"terminated by the FMU at t = {exc.time:.6g} s")
     except SimulationConfigError:
@@ -370,14 +432,52 @@ def simulate(
         raise SimulationInterrupted(f"{word} at t = {t:.6g} s; {done.n} rows kept",
                                     finish(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum)) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
-        msg = failure_message(exc, meta.get("gains"), step, data[(done.n - 1) % cap, 0] if done.n else 0.0)
+        msg = failure_message(exc, meta.get("gains"), step, data[(done.n - 1) % cap, 0] if done.n else 0.0,
+                              open_loop=open_loop, solver=solver if me else None)
         if isinstance(controller, SensedBlock) and msg != first_line(exc):
             msg += "; with a sensor in the loop, also its noise against delta_min or its delay and period"
         raise SimulationError(msg, finish(f"failed: {msg}")) from exc
     finally:
         done.close()
+        if integ is not None and hasattr(integ, "describe"):
+            meta.update({k: v for k, v in integ.describe().items() if k == "solver_statistics"})
+        if hasattr(integ, "free"):
+            integ.free()
         plant.close()
     return finish("completed")
+
+
+def _solver(name: str | None, mode: str) -> str:
+    """The canonical solver for ``name`` (None: cvode in sampled mode, dop853 in continuous mode)."""
+    if name is None:
+        return "dop853" if mode == "continuous" else DEFAULT_SOLVER
+    try:
+        name = solver_name(name)
+    except SolverError as exc:
+        raise SimulationConfigError(str(exc)) from None
+    if mode == "continuous" and name != "dop853":
+        raise SimulationConfigError(f"continuous mode integrates the joint state of plant and controller with "
+                                    f"dop853, not {name}: use solver = dop853 or mode = sampled")
+    return name
+
+
+class _Grid:
+    """The communication points: ``t_i = t0 + i h`` for ``i < n``, and ``t_n`` the stop time (equal to
+    ``t0 + n h`` when the span is a whole number of steps; otherwise the last step is shorter)."""
+
+    __slots__ = ("t0", "h", "n", "stop", "uniform", "last_h")
+
+    def __init__(self, t0: float, h: float, n: int, stop: float, uniform: bool):
+        self.t0, self.h, self.n, self.stop, self.uniform = t0, h, n, stop, uniform
+        self.last_h = h if uniform else stop - (t0 + (n - 1) * h)
+
+    def time(self, i: int) -> float:
+        """``t_i`` [s]."""
+        return self.t0 + i * self.h if (i < self.n or self.uniform) else self.stop
+
+    def step(self, i: int) -> float:
+        """The length of the step from ``t_i`` [s]."""
+        return self.h if i < self.n - 1 else self.last_h
 
 
 class RecordRows:
@@ -459,122 +559,113 @@ def _record(plant_out: np.ndarray, controller, lay: _Layout, data: np.ndarray, i
     return sig[lay.cmd_perm]                     # the commands are the first signals
 
 
-def _run_sampled_me(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
-    """Sampled mode on a Model Exchange plant. An FMU with events takes each step through
-    :func:`~orchestrate.plant.events.step_with_events` (the same RK4 or DOP853, cut at events);
-    without events the RK4 stages are inlined here (the hot path)."""
+def _terminated_row(plant, controller, lay: _Layout, data: np.ndarray, i: int, t_end: float, done,
+                    t_prev: float | None = None, xc: np.ndarray | None = None, meas: np.ndarray | None = None) -> None:
+    """Row ``i`` at the time ``t_end`` the FMU ended the simulation (``terminateSimulation``), with the
+    plant's values after the event there. ``t_prev``: the row follows a step from ``t_prev``, so its
+    signals are the controller's at ``t_end`` (its state ``xc`` advanced with ``meas`` held), or for a
+    block that measures nothing the held inputs of the row before; a step that ended no later than
+    ``t_prev`` (a Co-Simulation FMU's discarded step, its last successful time the step's start) adds
+    no row. None: row ``i``'s signals are already written (the termination came while its inputs were
+    written)."""
+    if t_prev is not None and t_end <= t_prev + 1e-12 * max(1.0, abs(t_prev)):
+        return
+    row = data[i % len(data)]
+    y = plant.outputs()
+    if t_prev is not None:
+        if meas is None:
+            row[1 + lay.n_out:] = data[(i - 1) % len(data)][1 + lay.n_out:]
+        else:
+            xc_end = controller.advance(t_prev, t_end - t_prev, meas, xc) if t_end > t_prev else xc
+            controller.signals(t_end, y[lay.meas_idx], xc_end, out=row[1 + lay.n_out:])
+    row[0] = t_end
+    row[1:1 + lay.n_out] = y
+    if not math.isfinite(sum(row.tolist())):
+        _check_row(row, lay.names, t_end)
+    done.row_done(i, t_end)
+
+
+def _run_sampled_me(plant, controller, lay, data, grid: _Grid, integ, done):
+    """Sampled mode on a Model Exchange plant: the controller's commands held over each step while the
+    integrator (:mod:`orchestrate.cosim.integrators`) advances the plant through its events."""
     x = plant.states()
     xc = np.array(controller.initial_state(), dtype=float)
     y = np.empty(lay.n_out)
     u = np.zeros(len(plant.input_roles))
-    k1, k2, k3, k4 = (np.empty(plant.nx) for _ in range(4))
-    xt = np.empty(plant.nx)
-    f = plant.state_derivatives          # inputs are held over the step: written once per step
-    events = getattr(plant, "has_events", False)
-    substep = _substep(plant, integrator, rtol, atol) if events else None
+    n_steps = grid.n
+    # RK4 on a plant without events: the stages inlined (the hot path; the arithmetic of rk4_step)
+    fast = getattr(integ, "name", None) == "rk4" and not getattr(integ, "events", True)
+    f, stages = plant.state_derivatives, make_stages(plant.nx)
     for i in range(n_steps + 1):
-        t = t0 + i * h
+        t = grid.time(i)
         plant.outputs_at(t, x, u, out=y)
         u = _record(y, controller, lay, data, i, t, xc)
         done.row_done(i, t)
         if i == n_steps:
             return
+        h = grid.step(i)
         meas = y[lay.meas_idx]
-        plant.set_inputs(u)              # a changed discrete input: event mode inside
-        if events:
+        try:
+            plant.set_inputs(u)              # a changed discrete input: event mode inside
             if plant.states_reset:
                 x = plant.states()
-            x = step_with_events(plant, t, h, x, substep)
-        elif integrator == "rk4":
-            f(t, x, k1)
-            np.multiply(k1, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k2)
-            np.multiply(k2, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k3)
-            np.multiply(k3, h, out=xt); xt += x; f(t + h, xt, k4)
-            k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= h / 6.0
-            x += k1
-        else:
-            x = _dop853_step(lambda tt, xx: f(tt, xx), t, x, h, rtol, atol)
+            x = rk4_step(f, t, x, h, stages) if fast else integ.advance(t, h, x)
+        except PlantTerminated as exc:
+            _terminated_row(plant, controller, lay, data, i + 1, exc.time, done, t, xc, meas.copy())
+            raise
         xc = controller.advance(t, h, meas, xc)
         if not math.isfinite(sum(x.tolist())):
             raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
 
 
-def _substep(plant, integrator: str, rtol: float, atol: float):
-    """``substep(t, x, dt) -> x(t + dt)`` of a Model Exchange plant with its inputs held: one RK4 step
-    (the arithmetic of :func:`_run_sampled_me`) or a DOP853 solve."""
-    f = plant.state_derivatives
-    stages = tuple(np.empty(plant.nx) for _ in range(5))
-
-    def rk4(t, x, dt):
-        k1, k2, k3, k4, xt = stages
-        f(t, x, k1)
-        np.multiply(k1, 0.5 * dt, out=xt); xt += x; f(t + 0.5 * dt, xt, k2)
-        np.multiply(k2, 0.5 * dt, out=xt); xt += x; f(t + 0.5 * dt, xt, k3)
-        np.multiply(k3, dt, out=xt); xt += x; f(t + dt, xt, k4)
-        k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= dt / 6.0
-        return x + k1
-
-    def dop853(t, x, dt):
-        return _dop853_step(lambda tt, xx: f(tt, xx), t, x, dt, rtol, atol) if plant.nx else x
-
-    return rk4 if integrator == "rk4" else dop853
-
-
-def _run_open_loop(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+def _run_open_loop(plant, controller, lay, data, grid: _Grid, integ, done):
     """A block that measures nothing (inputs from a table, :mod:`orchestrate.cosim.open_loop`): the
     inputs of row ``i`` are written before its outputs are read, so each row shows the outputs under
-    that row's inputs (fmpy's convention after an input change). Model Exchange through
-    :func:`~orchestrate.plant.events.step_with_events`, Co-Simulation with ``doStep``."""
+    that row's inputs (fmpy's convention after an input change). Model Exchange through the
+    integrator (:mod:`orchestrate.cosim.integrators`), Co-Simulation with ``doStep``."""
     me = plant.kind == "ME"
     x = plant.states() if me else None
-    substep = _substep(plant, integrator, rtol, atol) if me else None
     xc = np.array(controller.initial_state(), dtype=float)
     none = np.zeros(0)
     out_sl, sig_sl = slice(1, 1 + lay.n_out), slice(1 + lay.n_out, None)
+    n_steps = grid.n
     for i in range(n_steps + 1):
-        t = t0 + i * h
+        t = grid.time(i)
         row = data[i % len(data)]
         row[0] = t
         sig = row[sig_sl]
         controller.signals(t, none, xc, out=sig)
         u = sig[lay.cmd_perm]
-        plant.set_inputs(u)
-        if me:
-            if plant.states_reset:
-                x = plant.states()
-            plant.outputs_at(t, x, u, out=row[out_sl])
-        else:
-            plant.outputs(out=row[out_sl])
+        try:
+            plant.set_inputs(u)
+            if me:
+                if plant.states_reset:
+                    x = plant.states()
+                plant.outputs_at(t, x, u, out=row[out_sl])
+            else:
+                plant.outputs(out=row[out_sl])
+        except PlantTerminated as exc:      # a discrete input's event ended it: this row, after the event
+            _terminated_row(plant, controller, lay, data, i, exc.time, done)
+            raise
         if not math.isfinite(sum(row.tolist())):
             _check_row(row, lay.names, t)
         done.row_done(i, t)
         if i == n_steps:
             return
-        if me:
-            x = step_with_events(plant, t, h, x, substep)
-            if not math.isfinite(sum(x.tolist())):
-                raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
-        else:
-            plant.do_step(t, h, u)
+        h = grid.step(i)
+        try:
+            if me:
+                x = integ.advance(t, h, x)
+            else:
+                plant.do_step(t, h, u)
+        except PlantTerminated as exc:
+            _terminated_row(plant, controller, lay, data, i + 1, exc.time, done, t)
+            raise
+        if me and not math.isfinite(sum(x.tolist())):
+            raise NonFiniteError(f"non-finite plant state at t = {t + h:.6g} s")
 
 
-def _dop853_step(fun, t, x, h, rtol, atol):
-    from scipy.integrate import DOP853   # scipy.integrate costs ~0.3 s to import: only runs that use it pay
-
-    solver = DOP853(fun, t, x, t + h, rtol=rtol, atol=atol)
-    for _ in range(MAX_SOLVER_STEPS):
-        if solver.status != "running":
-            break
-        solver.step()
-    else:
-        if solver.status == "running":
-            raise _no_progress(solver, t + h)
-    if solver.status != "finished":
-        raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {solver.status}")
-    return solver.y
-
-
-def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
+def _run_sampled_cs(plant, controller, lay, data, grid: _Grid, integ, done):
     # The loop body of _record, inlined with names bound once: on a Co-Simulation FMU a step
     # of the plant costs only 3-4 us, so every Python operation here shows in the overhead.
     xc = np.array(controller.initial_state(), dtype=float)
@@ -583,8 +674,9 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
     outputs, do_step = plant.outputs, plant.do_step
     signals, advance = controller.signals, controller.advance
     isfinite, row_done, cap = math.isfinite, done.row_done, len(data)
+    t0, h, n_steps, uniform = grid.t0, grid.h, grid.n, grid.uniform
     for i in range(n_steps + 1):
-        t = t0 + i * h
+        t = t0 + i * h if (uniform or i < n_steps) else grid.stop
         row = data[i % cap]
         y = row[out_sl]
         outputs(out=y)                  # plant outputs straight into the record
@@ -597,12 +689,17 @@ def _run_sampled_cs(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         row_done(i, t)
         if i == n_steps:
             return
-        do_step(t, h, sig[cmd])
-        xc = advance(t, h, meas, xc)
+        hi = h if (uniform or i < n_steps - 1) else grid.last_h
+        try:
+            do_step(t, hi, sig[cmd])
+        except PlantTerminated as exc:
+            _terminated_row(plant, controller, lay, data, i + 1, exc.time, done, t, xc, meas.copy())
+            raise
+        xc = advance(t, hi, meas, xc)
 
 
-def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, atol, done, t0=0.0):
-    nx = plant.nx
+def _run_continuous(plant, controller, lay, data, grid: _Grid, rtol, atol, done):
+    nx, n_steps, t0 = plant.nx, grid.n, grid.t0
     x0 = plant.states()
     xc0 = np.array(controller.initial_state(), dtype=float)
     y = np.empty(lay.n_out)
@@ -629,7 +726,7 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         rhs(t, s)                            # the controller's inputs at (t, s) written first
         return plant.event_indicators(t, s[:nx])
 
-    t, s, t_end = t0, np.concatenate([x0, xc0]), t0 + n_steps * h
+    t, s, t_end = t0, np.concatenate([x0, xc0]), grid.time(n_steps)
     record(0, t0, s)
     done.row_done(0, t0)
     events = getattr(plant, "has_events", False)      # the solver restarts after every event
@@ -642,8 +739,8 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
         solver = DOP853(rhs, t, s, bound, rtol=rtol, atol=atol)
         z0 = indicators(t, s) if events and plant.nz else None
         while i <= n_steps:
-            if taken == MAX_SOLVER_STEPS:
-                raise _no_progress(solver, t0 + i * h)
+            if taken == _integrators_base.MAX_SOLVER_STEPS:
+                raise _no_progress(solver, grid.time(i))
             msg = solver.step()
             taken += 1
             if solver.status == "failed":
@@ -656,8 +753,8 @@ def _run_continuous(plant, controller, lay, data, h, n_steps, integrator, rtol, 
                 t_stop, s_stop, event, z0 = _continuous_event(plant, solver, dense, z0, indicators, bound < t_end)
             # rows at an event's time show the values after it (recorded from the restarted solver)
             last = t_stop - 1e-12 * max(1.0, abs(t_stop)) if event else t_stop * (1 + 1e-14)
-            while i <= n_steps and (t0 + i * h < last if event else t0 + i * h <= last):
-                tt = t0 + i * h
+            while i <= n_steps and (grid.time(i) < last if event else grid.time(i) <= last):
+                tt = grid.time(i)
                 record(i, tt, s_stop if tt == t_stop else dense(tt))
                 done.row_done(i, tt)
                 i += 1

@@ -156,14 +156,17 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
 
 
 def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
-               rows_done: Callable[[int, float], None], u0=None) -> None:
+               rows_done: Callable[[int, float], None], u0=None,
+               on_terminate: Callable[[int, float, np.ndarray], None] | None = None) -> None:
     """Fill the record as the master's sampled loop does: row ``i`` of ``lay.names`` into
     ``data[i % len(data)]`` (``data`` holds all ``n_steps + 1`` rows, or is a ring of chunks that
     ``rows_done`` empties when it is full).
 
     ``controller``: a ``CompiledDixonRegulator`` or None (inputs held at ``u0``, role order,
     default zeros). ``rows_done(n, t)`` is called after every chunk with the rows complete.
-    Raises the Python loop's exceptions; the rows before the failure are complete.
+    ``on_terminate(rows, t, xc)``: when the FMU ends the simulation at ``t`` after ``rows`` rows, with
+    the controller's state ``xc`` at the last row (the master writes the row at ``t``, as its Python loop
+    does). Raises the Python loop's exceptions; the rows before the failure are complete.
     """
     if u0 is None:
         u0 = np.zeros(len(plant.input_roles))
@@ -173,9 +176,11 @@ def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
         while rows < n_steps + 1:
             base = rows - rows % cap                     # the ring's row 0 is record row base
             end = min(rows + CHUNK_ROWS, n_steps + 1, base + cap)
-            rows, code, detail, status, _ = mod.run(ctx, data, rows, end, n_steps, base)
+            rows, code, detail, status, phi = mod.run(ctx, data, rows, end, n_steps, base)
             if rows:
                 rows_done(rows, (rows - 1) * h)
+            if code == R_TERMINATE and on_terminate is not None and rows:
+                on_terminate(rows, rows * h, np.array([phi]) if controller is not None else np.zeros(0))
             if code != R_OK:
                 _raise(code, detail, status, rows, plant, controller, lay, data, h)
     finally:

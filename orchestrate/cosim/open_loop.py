@@ -9,8 +9,11 @@ fmpy's ``simulate_fmu`` idiom and defaults: the FMU's default experiment (start 
 named, start values by variable name. The plant is a :class:`~orchestrate.plant.adapter.Plant`
 with a ``"generic"`` interface (one role per variable, named after it, no unit conversion), driven
 by :func:`~orchestrate.cosim.master.simulate` in sampled mode: a Model Exchange FMU integrated by
-the master's RK4 at the output interval, cut at its events
-(:mod:`orchestrate.plant.events`); a Co-Simulation FMU stepped with ``doStep``. Inputs come from a
+CVode (fmpy's solver: BDF with error control to the relative tolerance, root finding on the event
+indicators; :mod:`orchestrate.cosim.integrators`) or another ``solver``; a Co-Simulation FMU stepped
+with ``doStep`` (the relative tolerance, when given, handed to it at initialization). An output
+interval that does not divide the span ends with a shorter last step (a row at the stop time, as
+fmpy); when the FMU terminates the simulation the last row is at that time. Inputs come from a
 table (:class:`InputTable`): a continuous Real input is interpolated linearly and sampled at each
 communication point, a discrete one (Integer, Boolean, enumeration, discrete Real) is the last
 table value at or before the communication point; both are held over the step (zero-order hold).
@@ -127,7 +130,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
                  stop_time: float | None = None, output_interval: float | None = None,
                  start_values: Mapping[str, float] | None = None,
                  input: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
-                 output: Sequence[str] | None = None, integrator: str = "rk4") -> SimulationResult:
+                 output: Sequence[str] | None = None, solver: str = "cvode",
+                 relative_tolerance: float | None = None, integrator: str | None = None) -> SimulationResult:
     """Simulate an FMU open loop (fmpy's ``simulate_fmu`` arguments and defaults, the project's adapter).
 
     Parameters
@@ -138,7 +142,11 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     start_values : by variable name (parameters, states, inputs without a table column).
     input : ``name -> (times, values)`` of input variables (FMU units).
     output : variables to record (default: the FMU's outputs).
-    integrator : ``"rk4"`` or ``"dop853"`` (Model Exchange).
+    solver : the integrator of a Model Exchange FMU: ``"cvode"`` (default, fmpy's ``"CVode"`` too),
+        ``"dop853"``, or the fixed-step ``"rk4"`` / ``"euler"`` (one step per output interval).
+    relative_tolerance : of CVode and DOP853, and handed to the FMU at initialization; default the
+        FMU's default-experiment tolerance, else 1e-5 (fmpy's default).
+    integrator : the former name of ``solver``.
 
     Returns
     -------
@@ -157,7 +165,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     discrete = {n: is_discrete(plant.variable(n)) for n in plant.input_roles}
     block = InputTable(plant.input_roles, input, discrete, starts)
     return simulate(plant, block, stop_time=stop, step=interval, start_time=start, start_values=sv,
-                    integrator=integrator, loop="python",
+                    solver=integrator if integrator is not None else solver,
+                    relative_tolerance=relative_tolerance, loop="python",
                     meta={"controller": "open loop (inputs from a table)", "fmi_type": plant.kind,
                           "outputs": list(plant.output_roles),
                           "variable_types": {n: plant.variable(n).type

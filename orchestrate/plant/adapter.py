@@ -223,9 +223,19 @@ class Plant:
             raise PlantError(f"{self.path.name}: variable '{name}' has no start value")
         return value
 
-    def initialize(self, start_values: Mapping[str, float] | None = None, start_time: float = 0.0) -> None:
+    def initialize(self, start_values: Mapping[str, float] | None = None, start_time: float = 0.0,
+                   tolerance: float | None = None) -> None:
         """(Re)instantiate the FMU -- or reset the instance kept by :attr:`keep_instance` -- apply start
-        values (by FMU variable name) and initialize."""
+        values (by FMU variable name) and initialize.
+
+        Parameters
+        ----------
+        start_values : by FMU variable name (FMU units).
+        start_time : [s].
+        tolerance : the relative tolerance handed to the FMU at initialization (``fmi2SetupExperiment`` /
+            ``fmi3EnterInitializationMode``): a Co-Simulation FMU's own integrator controls its error to
+            it. None: not defined (the FMU uses its own default).
+        """
         self.close()
         md = self.model_description
         v3 = self.fmi_version.startswith("3")
@@ -255,11 +265,11 @@ class Plant:
             self._out_io.bind(fmu._functions, fmu.component)
         try:
             if not v3:
-                fmu.setupExperiment(startTime=start_time)
+                fmu.setupExperiment(tolerance=tolerance, startTime=start_time)
             for name, value in (start_values or {}).items():
                 self.set_values([name], [value])
             if v3:
-                fmu.enterInitializationMode(startTime=start_time)
+                fmu.enterInitializationMode(tolerance=tolerance, startTime=start_time)
             else:
                 fmu.enterInitializationMode()
             fmu.exitInitializationMode()
@@ -452,7 +462,9 @@ class Plant:
 
     def _set_inputs_any_type(self, u: np.ndarray) -> None:
         """:meth:`set_inputs` of a plant with inputs that are not all continuous Float64 (bound in its place)."""
-        self._set_inputs_typed(np.asarray(u, dtype=float) if self._in_si else np.divide(u, self._in_scale))
+        values = np.asarray(u, dtype=float) if self._in_si else np.divide(u, self._in_scale)
+        self._in_buf[:] = values
+        self._set_inputs_typed(values)
 
     def _set_inputs_typed(self, values: np.ndarray) -> None:
         """Inputs of other types than Float64, or discrete: continuous ones written directly; discrete
@@ -495,6 +507,24 @@ class Plant:
         return np.multiply(self._out_buf, self._out_scale, out=out)
 
     # -- Model Exchange ---------------------------------------------------------------
+    def state_nominals(self) -> np.ndarray:
+        """The nominal values of the continuous states (``GetNominalsOfContinuousStates``; ME only): the
+        scale of each state's absolute tolerance. A nominal that is not a positive finite number is 1."""
+        self._require()
+        if self.nx == 0:
+            return np.zeros(0)
+        nominals = np.ones(self.nx)
+        status = self._fmu.getNominalsOfContinuousStates(_as_ptr(nominals), self.nx) or 0
+        if status > 1:
+            self._fail("GetNominalsOfContinuousStates", status)
+        nominals[~(np.isfinite(nominals) & (nominals > 0))] = 1.0
+        return nominals
+
+    def input_snapshot(self) -> np.ndarray:
+        """A copy of the input values last written (FMU units, role order): an integrator compares two
+        snapshots to see whether the held inputs changed."""
+        return self._in_buf.copy()
+
     def states(self) -> np.ndarray:
         """The FMU's continuous state vector (ME only; FMU units, order of :attr:`state_names`)."""
         self.states_reset = False

@@ -21,6 +21,7 @@ from fmpy.fmi1 import FMICallException
 
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.cosim.integrators import SolverError, make_integrator
 from orchestrate.cosim.master import RecordRows
 from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
 from orchestrate.cosim.record import NonFiniteError
@@ -159,8 +160,8 @@ def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path |
                         atol: float = ATOL) -> SimulationResult:
     """Simulate ``KinematicClosedLoop`` for the scenario; columns ``time`` + :data:`SIGNALS`.
 
-    ``variant="ME3"`` or ``"ME2"``: scipy DOP853 on :meth:`Plant.derivatives` (``rtol``, ``atol``),
-    read off its dense output at ``t_i = i * step``. ``"CS3"``/``"CS2"``: ``doStep`` of
+    ``variant="ME3"`` or ``"ME2"``: DOP853 (:mod:`orchestrate.cosim.integrators`, ``rtol``, ``atol``)
+    from one communication point to the next, ``t_i = i * step``. ``"CS3"``/``"CS2"``: ``doStep`` of
     ``step`` seconds (the FMU's internal RK4 takes 1 ms steps), from the C loop of
     :func:`~orchestrate.cosim.native_loop.run_fixed_inputs` when it can be built. ``start_values`` override
     the ones :func:`closed_loop_start_values` derives from the scenario.
@@ -178,16 +179,15 @@ def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path |
     try:
         plant.initialize(sv)
         if kind == "ME":
-            x0 = plant.states()
-            from scipy.integrate import solve_ivp   # ~0.3 s to import: only the ME variants pay
-
-            sol = solve_ivp(lambda t, x: plant.derivatives(t, x, no_u), (0.0, grid[-1]), x0,
-                            method="DOP853", t_eval=grid, rtol=rtol, atol=atol)
-            rows = sol.y.shape[1]
-            for i in range(rows):
-                plant.outputs_at(grid[i], sol.y[:, i], no_u, out=data[i, 1:])
-            if not sol.success:
-                status = f"failed: {sol.message}"
+            x = plant.states()
+            integ = make_integrator("dop853", plant, rtol, atol)
+            plant.outputs_at(0.0, x, no_u, out=data[0, 1:])
+            try:
+                for i in range(n):
+                    x = integ.advance(grid[i], h, x)
+                    plant.outputs_at(grid[i + 1], x, no_u, out=data[i + 1, 1:])
+            except SolverError as exc:
+                status = f"failed: {first_line(exc)}"
         else:
             try:
                 if native_support(plant, None) is None:   # the same doStep/GetFloat64 loop in C, bit-identical

@@ -1,0 +1,202 @@
+"""The integrators that advance a Model Exchange plant over one communication step, inputs held.
+
+    integ = make_integrator("cvode", plant, rtol=1e-8)
+    x = integ.advance(t, h, x)             # x(t + h) through the plant's events
+
+Every integrator has the same small interface: ``advance(t, h, x) -> x(t + h)`` with the plant's
+inputs already written, its state, time and step events handled on the way (event mode and the
+event iteration at each, :meth:`~orchestrate.plant.adapter.Plant.handle_event`), ``name``,
+``error_controlled`` and ``describe()``. The master's sampled loop, the open-loop ``simulate`` and
+the studies all advance a plant through one of these.
+
+========  ===============  ==========================================================================
+solver    error control    events
+========  ===============  ==========================================================================
+cvode     yes (rtol)       BDF (SUNDIALS CVode, the libraries fmpy ships), Newton with a dense direct
+                           linear solver: for stiff plants. Roots of the event indicators located by
+                           CVode; restarted after every event and every change of the inputs
+                           (:mod:`.cvode`).
+dop853    yes (rtol)       scipy's DOP853, an explicit 8th-order method, solved afresh over each
+                           communication step; state events located by bisection on re-solved
+                           sub-steps to ``EVENT_TOLERANCE`` (:mod:`orchestrate.plant.events`).
+rk4       **no**: fixed    one classical RK4 step per communication step (the pinned records and the
+          step h           native C loop); events as for dop853. Exact for the kinematic plant's
+                           records, wrong or unstable for a stiff plant at a large step.
+euler     **no**: fixed    one explicit Euler step per communication step; events as for dop853.
+          step h
+========  ===============  ==========================================================================
+
+The relative tolerance of ``cvode`` and ``dop853`` defaults to the FMU's ``DefaultExperiment``
+``tolerance``, else :data:`DEFAULT_RTOL` (fmpy's default); the absolute tolerance of each state is
+the relative one times the state's nominal value (fmpy's rule).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from orchestrate.cosim.integrators import base
+from orchestrate.cosim.integrators.base import MAX_SOLVER_STEPS, Integrator, NoProgressError, SolverError
+from orchestrate.cosim.integrators.fixed import euler_step, make_stages, rk4_step
+from orchestrate.plant.events import step_with_events
+
+__all__ = ["Integrator", "SOLVERS", "FIXED_STEP", "DEFAULT_SOLVER", "DEFAULT_RTOL", "MAX_SOLVER_STEPS",
+           "SolverError", "NoProgressError", "solver_name", "default_tolerance", "resolve_tolerance",
+           "make_integrator", "rk4_step", "dop853_solve"]
+
+SOLVERS = ("cvode", "rk4", "dop853", "euler")
+#: The solvers that take one fixed step per communication step and do not control their error.
+FIXED_STEP = ("rk4", "euler")
+DEFAULT_SOLVER = "cvode"
+#: fmpy's relative tolerance when the FMU's default experiment gives none.
+DEFAULT_RTOL = 1e-5
+_ALIASES = {"cvode": "cvode", "rk4": "rk4", "dop853": "dop853", "euler": "euler"}
+
+
+def solver_name(name: str) -> str:
+    """The canonical solver name for ``name`` (case-insensitive: fmpy's ``"CVode"`` and ``"Euler"`` too).
+
+    Raises
+    ------
+    SolverError
+        ``name`` is not one of :data:`SOLVERS`.
+    """
+    key = str(name).strip().lower()
+    if key not in _ALIASES:
+        raise SolverError(f"solver must be one of {', '.join(SOLVERS)}, got {name!r}")
+    return _ALIASES[key]
+
+
+def default_tolerance(model_description) -> float | None:
+    """The ``tolerance`` of the FMU's ``DefaultExperiment``, or None when it gives none (or a useless one)."""
+    ex = getattr(model_description, "defaultExperiment", None)
+    tol = getattr(ex, "tolerance", None) if ex is not None else None
+    try:
+        tol = float(tol) if tol is not None else None
+    except (TypeError, ValueError):
+        return None
+    return tol if tol is not None and math.isfinite(tol) and 0 < tol < 1 else None
+
+
+def resolve_tolerance(model_description, rtol: float | None) -> float:
+    """``rtol`` if given, else the FMU's default-experiment tolerance, else :data:`DEFAULT_RTOL`.
+
+    Raises
+    ------
+    SolverError
+        ``rtol`` is given and is not a number in (0, 1).
+    """
+    if rtol is None:
+        return default_tolerance(model_description) or DEFAULT_RTOL
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (math.isfinite(rtol) and 0 < rtol < 1):
+        raise SolverError(f"the relative tolerance must be a number in (0, 1), got {rtol!r}")
+    return float(rtol)
+
+
+def dop853_solve(fun: Callable, t: float, x: np.ndarray, h: float, rtol: float, atol) -> np.ndarray:
+    """``x(t + h)`` of ``x' = fun(t, x)`` by scipy's DOP853 (at most :data:`MAX_SOLVER_STEPS` steps)."""
+    from scipy.integrate import DOP853   # scipy.integrate costs ~0.3 s to import: only runs that use it pay
+
+    solver = DOP853(fun, t, x, t + h, rtol=rtol, atol=atol)
+    limit = base.MAX_SOLVER_STEPS
+    for _ in range(limit):
+        if solver.status != "running":
+            break
+        solver.step()
+    else:
+        if solver.status == "running":
+            raise NoProgressError(f"no progress: the ODE solver took {limit} steps (the last "
+                                  f"{solver.step_size:.3g} s) without reaching t = {t + h:.6g} s from "
+                                  f"t = {solver.t:.6g} s")
+    if solver.status != "finished":
+        raise SolverError(f"ODE solver failed at t = {solver.t:.6g} s: {solver.status}")
+    return solver.y
+
+
+class _StepIntegrator:
+    """A one-shot ``substep(t, x, dt) -> x(t + dt)`` (RK4, Euler or a DOP853 solve) over a communication
+    step; events located by :func:`~orchestrate.plant.events.step_with_events` (bisection on the
+    sub-step length). Without events the step is the one substep call (the pinned arithmetic)."""
+
+    def __init__(self, name: str, plant, substep: Callable, error_controlled: bool, rtol: float | None):
+        self.name, self.plant, self.substep = name, plant, substep
+        self.error_controlled, self.rtol = error_controlled, rtol
+        # known after initialization (a time event announced then counts); an FMU without events
+        # then never gets one: its events would come only from indicators, discrete inputs or steps
+        self.events = bool(getattr(plant, "has_events", False))
+
+    def advance(self, t: float, h: float, x: np.ndarray) -> np.ndarray:
+        if self.events:
+            return step_with_events(self.plant, t, h, x, self.substep)
+        return self.substep(t, x, h)
+
+    def describe(self) -> dict:
+        return {"solver": self.name, "error_controlled": self.error_controlled,
+                "relative_tolerance": self.rtol if self.error_controlled else None}
+
+
+def _fixed(name: str, plant) -> _StepIntegrator:
+    f = plant.state_derivatives
+    stages = make_stages(plant.nx)
+    method = rk4_step if name == "rk4" else euler_step
+
+    def substep(t, x, dt):
+        return method(f, t, x, dt, stages) if plant.nx else x
+    return _StepIntegrator(name, plant, substep, False, None)
+
+
+def _dop853(plant, rtol: float, atol) -> _StepIntegrator:
+    f = plant.state_derivatives
+
+    def substep(t, x, dt):
+        return dop853_solve(lambda tt, xx: f(tt, xx), t, x, dt, rtol, atol) if plant.nx else x
+    return _StepIntegrator("dop853", plant, substep, True, rtol)
+
+
+class _CVode:
+    """:class:`~orchestrate.cosim.integrators.cvode.CVodeIntegrator` with its ``describe``."""
+
+    name, error_controlled = "cvode", True
+
+    def __init__(self, plant, rtol: float, atol):
+        from orchestrate.cosim.integrators.cvode import CVodeIntegrator
+
+        self.rtol = rtol
+        self.impl = CVodeIntegrator(plant, rtol, atol, max_steps=base.MAX_SOLVER_STEPS)
+        self.advance = self.impl.advance
+
+    def describe(self) -> dict:
+        return {"solver": "cvode", "error_controlled": True, "relative_tolerance": self.rtol,
+                "solver_statistics": self.impl.statistics()}
+
+    def free(self) -> None:
+        self.impl.free()
+
+
+def make_integrator(solver: str, plant, rtol: float | None = None, atol: float | None = None):
+    """The integrator ``solver`` over an initialized Model Exchange ``plant``.
+
+    Parameters
+    ----------
+    solver : one of :data:`SOLVERS` (case-insensitive).
+    plant : an initialized :class:`~orchestrate.plant.adapter.Plant` (Model Exchange).
+    rtol : relative tolerance of the error-controlled solvers; None: the FMU's default experiment's,
+        else :data:`DEFAULT_RTOL`. Ignored by the fixed-step ones.
+    atol : absolute tolerance of every state; None: ``rtol`` times each state's nominal value.
+
+    Returns
+    -------
+    Integrator
+        With ``advance(t, h, x)``, ``name``, ``error_controlled`` and ``describe()``.
+    """
+    name = solver_name(solver)
+    if name in FIXED_STEP:
+        return _fixed(name, plant)
+    tol = resolve_tolerance(plant.model_description, rtol)
+    if name == "dop853":
+        scale = atol if atol is not None else tol * (plant.state_nominals() if plant.nx else np.ones(0))
+        return _dop853(plant, tol, scale)
+    return _CVode(plant, tol, atol)
