@@ -8,6 +8,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.scenario.run import run_scenario
 from orchestrate.scenario.scenario import Scenario, default_scenario, load_scenario
@@ -40,7 +41,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--loop", choices=("auto", "python", "native"),
                    help="master loop: native runs the sampled loop in C (needs --compiled; bit-identical record); "
                         "auto (default) picks native when it can")
-    p.add_argument("--integrator", choices=("rk4", "dop853"), help="master's integrator for an ME plant in sampled mode")
+    p.add_argument("--solver", choices=SOLVERS,
+                   help="integrator of a Model Exchange plant between communication points: cvode (default; BDF, "
+                        "error-controlled, for stiff plants), dop853 (error-controlled), rk4 or euler (one fixed "
+                        "step of --step, no error control); the default scenario's kinematic plant uses rk4")
+    p.add_argument("--integrator", dest="solver", choices=("rk4", "dop853"), help=argparse.SUPPRESS)
+    p.add_argument("--relative-tolerance", type=float, dest="relative_tolerance", metavar="RTOL",
+                   help="relative tolerance of cvode/dop853 and of a Co-Simulation FMU's own integrator "
+                        "(default: the FMU's default experiment, else 1e-5)")
     p.add_argument("--noise", type=float, nargs=2, metavar=("SIGMA_POS", "SIGMA_HEADING"),
                    help="sensor: Gaussian pose noise, standard deviations [m rad] (the [sensors] table's noise)")
     p.add_argument("--encoder-ticks", type=int, dest="encoder_ticks", metavar="N",
@@ -68,7 +76,8 @@ def _absolute(path: str | None) -> str | None:
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
     sc = load_scenario(args.scenario) if args.scenario else default_scenario()
-    over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "integrator", "engine", "loop", "animate")}
+    over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "solver", "relative_tolerance", "engine",
+                                          "loop", "animate")}
     # paths on the command line are relative to the current folder, paths in a file to the file
     over |= {k: _absolute(getattr(args, k)) for k in ("interface", "out")}
     if args.plant:      # relative to the current folder, then the project's fmus/ (the rule of Scenario.plant_path)

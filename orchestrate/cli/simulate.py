@@ -3,8 +3,14 @@ flags and defaults), write a CSV and a plot of its outputs -- how a user checks 
 before swapping it in.
 
     wmr-cosim simulate FMU [--fmi-type ModelExchange|CoSimulation] [--start-time T0] [--stop-time T]
-                       [--output-interval H] [--start-values NAME VALUE ...] [--input-file CSV]
+                       [--output-interval H] [--solver cvode|rk4|dop853|euler] [--relative-tolerance RTOL]
+                       [--options-file OPT] [--start-values NAME VALUE ...] [--input-file CSV]
                        [--output-variables NAME ...] [--output-file CSV] [--out DIR] [--no-plots]
+
+A Model Exchange FMU is integrated by CVode (fmpy's default solver: BDF with error control, event
+indicators located by root finding) at the FMU's default-experiment tolerance (else 1e-5); ``--solver
+rk4`` or ``euler`` take one fixed step per output interval. ``--options-file`` reads an FMI Cross-Check
+``<Model>_ref.opt`` (StartTime, StopTime, StepSize, RelTol); a flag given as well wins.
 
 The CSV has ``time`` then each variable under its FMU name (FMU units; integers and booleans as
 integers, booleans 0/1), then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...``
@@ -21,8 +27,10 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
+from orchestrate.results.reference_io import read_options_file
 from orchestrate.results.signal_plot import plot_signals
 from orchestrate.textfile import atomic_write_text
 
@@ -97,6 +105,14 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--stop-time", type=float, help="stop time [s] (default: the FMU's default experiment, else start + 1)")
     p.add_argument("--output-interval", type=float, help="interval between output rows [s] (default: the "
                                                          "experiment's stepSize, else (stop - start) / 500)")
+    p.add_argument("--solver", choices=SOLVERS, help="integrator of a Model Exchange FMU: cvode (default; BDF, "
+                   "error-controlled, events by root finding), dop853 (error-controlled), rk4 or euler (one "
+                   "fixed step per output interval, no error control)")
+    p.add_argument("--relative-tolerance", type=float, metavar="RTOL",
+                   help="relative tolerance of cvode/dop853, also handed to the FMU (a Co-Simulation FMU's own "
+                        "integrator); default: the FMU's default experiment, else 1e-5")
+    p.add_argument("--options-file", type=Path, metavar="OPT",
+                   help="FMI Cross-Check options file (StartTime, StopTime, StepSize, RelTol)")
     p.add_argument("--start-values", nargs="+", metavar="NAME VALUE", help="start values: NAME VALUE pairs")
     p.add_argument("--input-file", type=Path, help="CSV of input values: time,NAME,... (fmpy's format)")
     p.add_argument("--output-variables", nargs="+", metavar="NAME", help="variables to record (default: the outputs)")
@@ -107,10 +123,17 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     out = args.out or Path("results") / f"simulate-{args.fmu.stem}"
-    res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=args.start_time, stop_time=args.stop_time,
-                       output_interval=args.output_interval, start_values=_start_values(args.start_values),
+    opts = read_options_file(args.options_file) if args.options_file else {}
+
+    def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
+        return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
+    res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
+                       stop_time=option(args.stop_time, "StopTime"),
+                       output_interval=option(args.output_interval, "StepSize"),
+                       start_values=_start_values(args.start_values),
                        input=read_input_file(args.input_file) if args.input_file else None,
-                       output=args.output_variables)
+                       output=args.output_variables, solver=args.solver or "cvode",
+                       relative_tolerance=option(args.relative_tolerance, "RelTol"))
     types = res.meta.get("variable_types", {})
     csv_path = write_signals_csv(res, args.output_file or out / "result.csv",
                                  {n for n, t in types.items() if t in _INTEGER_TYPES})

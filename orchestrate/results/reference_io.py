@@ -23,6 +23,7 @@ returned interpolated onto the block-2 time grid (they are constant there).
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
@@ -30,8 +31,11 @@ from typing import Mapping
 import numpy as np
 
 from orchestrate.errors import WmrCosimError, first_line
+from orchestrate.textfile import read_text_file
 
 __all__ = [
+    "OPTION_KEYS",
+    "read_options_file",
     "ReferenceFormatError",
     "ReferenceData",
     "read_reference",
@@ -131,6 +135,59 @@ def read_cross_check_csv(path: str | Path) -> ReferenceData:
     if back.size:
         raise ReferenceFormatError(f"{path}: time decreases at line {back[0] + 3} ({t[back[0]]!r} -> {t[back[0] + 1]!r})")
     return ReferenceData(t.copy(), {h: data[:, j].copy() for j, h in enumerate(header[1:], start=1)}, source=str(path))
+
+
+#: The keys of an FMI Cross-Check options file (``<Model>_ref.opt``).
+OPTION_KEYS = ("StartTime", "StopTime", "StepSize", "RelTol")
+
+
+def read_options_file(path: str | Path) -> dict[str, float]:
+    """The options of an FMI Cross-Check options file (``<Model>_ref.opt``): lines ``Name,value``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (at most 64 KiB).
+
+    Returns
+    -------
+    dict
+        ``StartTime``, ``StopTime``, ``StepSize`` (the output interval; 0: the default) and ``RelTol`` [s, s,
+        s, 1], each a finite number; other ``Name,value`` lines are kept too.
+
+    Raises
+    ------
+    ReferenceFormatError
+        One line: a missing key, a value that is not a finite number, StopTime not after StartTime, StepSize
+        negative or longer than the span, RelTol not in (0, 1).
+    """
+    path = Path(path)
+    text = read_text_file(path, "options file", ReferenceFormatError, 1 << 16)
+    opts: dict[str, float] = {}
+    for k, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        parts = [p.strip() for p in line.split(",")]
+        if len(parts) != 2 or not parts[0]:
+            raise ReferenceFormatError(f"{path}, line {k}: expected 'Name,value', got {line.strip()[:60]!r}")
+        try:
+            value = float(parts[1])
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value) or "_" in parts[1]:
+            raise ReferenceFormatError(f"{path}, line {k}: {parts[0]} = {parts[1][:40]!r} is not a finite number")
+        opts[parts[0]] = value
+    missing = [key for key in OPTION_KEYS if key not in opts]
+    if missing:
+        raise ReferenceFormatError(f"{path}: no {missing[0]} (an options file has {', '.join(OPTION_KEYS)})")
+    start, stop, step, rtol = (opts[key] for key in OPTION_KEYS)
+    if not stop > start:
+        raise ReferenceFormatError(f"{path}: StopTime {stop:g} is not after StartTime {start:g}")
+    if not 0 <= step <= stop - start:
+        raise ReferenceFormatError(f"{path}: StepSize {step:g} must be in [0, StopTime - StartTime]")
+    if not 0 < rtol < 1:
+        raise ReferenceFormatError(f"{path}: RelTol {rtol:g} must be in (0, 1)")
+    return opts
 
 
 def _is_float(text: str) -> bool:

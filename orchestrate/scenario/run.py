@@ -115,7 +115,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         store.meta = meta
         try:
             res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
-                           initial_pose=sc.initial, start_values=sc.start_values, integrator=sc.integrator,
+                           initial_pose=sc.initial, start_values=sc.start_values, solver=sc.solver,
+                           relative_tolerance=sc.relative_tolerance,
                            progress=progress, meta=meta, loop=sc.loop, sink=store, keep=keep)
         except SimulationError as exc:       # the rows before the failure are on disk, then the error
             store.finish(exc.result.status, exc.result.meta)

@@ -13,6 +13,8 @@ A scenario file holds only what differs from :func:`default_scenario`::
     stop_time = 20.0                   # s
     step = 0.01                        # communication step h [s]
     mode = "sampled"                   # sampled | continuous
+    solver = "cvode"                   # ME plant in sampled mode: cvode (default) | dop853 | rk4 | euler
+    relative_tolerance = 1e-8          # of cvode/dop853 and a CS FMU's own integrator (default: the FMU's)
     [sensors]                          # optional: what the controller sees (orchestrate.controllers.sensors)
     noise = [0.001, 0.001]             # sigma_pos [m], sigma_heading [rad]
     seed = 1
@@ -68,7 +70,8 @@ class Scenario:
     stop_time: float = 30.0
     step: float = 0.01
     mode: str = "sampled"
-    integrator: str = "rk4"
+    solver: str | None = None
+    relative_tolerance: float | None = None
     engine: str = "python"
     loop: str = "auto"
     out: str = "results/default"
@@ -79,9 +82,19 @@ class Scenario:
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> "Scenario":
-        """A copy with top-level fields and controller parameters (``k=...``) replaced; ``None`` values are ignored."""
+        """A copy with top-level fields and controller parameters (``k=...``) replaced; ``None`` values are ignored.
+
+        The solver and its tolerance belong to the plant and mode they were chosen for: a new ``plant``,
+        or ``mode = "continuous"``, without a ``solver`` of its own goes back to the default solver (the
+        shipped default scenario's fixed-step rk4 is its kinematic plant's; another plant gets cvode).
+        """
         top = {k: v for k, v in kw.items() if v is not None and k in _TOP_FIELDS}
         ctrl = {k: v for k, v in kw.items() if v is not None and k not in _TOP_FIELDS}
+        new_plant = "plant" in top and top["plant"] != self.plant
+        new_mode = self.mode != "continuous" and top.get("mode") == "continuous"
+        if (new_plant or new_mode) and "solver" not in top:
+            top["solver"] = None
+            top.setdefault("relative_tolerance", None if new_plant else self.relative_tolerance)
         out = replace(self, **top, controller=self.controller | ctrl)
         out.validate()
         return out
@@ -95,6 +108,9 @@ class Scenario:
                 except ScenarioError as exc:
                     raise type(exc)(f"scenario {exc}") from None
         check_rows(self.stop_time, self.step)
+        if self.mode == "continuous" and self.solver not in (None, "dop853"):
+            raise ScenarioError(f"scenario mode = continuous integrates the joint state of plant and controller "
+                                f"with dop853, not solver = {self.solver!r}: leave solver out or use mode = sampled")
         self.sensor_config()
 
     def sensor_config(self) -> SensorConfig | None:

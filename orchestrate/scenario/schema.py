@@ -43,7 +43,7 @@ MAX_NAME_BYTES = 255
 
 _CHOICES = {
     "mode": ("sampled", "continuous"),
-    "integrator": ("rk4", "dop853"),
+    "solver": ("cvode", "rk4", "dop853", "euler"),
     "engine": ("python", "compiled"),
     "loop": ("auto", "python", "native"),
 }
@@ -108,6 +108,20 @@ def _choice(name: str, v: Any) -> Any:
     if not isinstance(v, str) or v not in options:
         raise ScenarioError(f"'{name}' must be {' or '.join(options)}, got {_shown(v)}")
     return v
+
+
+def _optional_choice(name: str, v: Any) -> Any:
+    return None if v is None else _choice(name, v)
+
+
+def _tolerance(name: str, v: Any) -> Any:
+    if v is None:
+        return None
+    if not is_number(v):
+        raise _type_error(name, "a number in (0, 1)", v)
+    if not 0 < v < 1:
+        raise ScenarioError(f"'{name}' must be a number in (0, 1), got {v!r}")
+    return float(v)
 
 
 def _boolean(name: str, v: Any) -> Any:
@@ -178,7 +192,8 @@ TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "stop_time": _positive_seconds,
     "step": _positive_seconds,
     "mode": _choice,
-    "integrator": _choice,
+    "solver": _optional_choice,
+    "relative_tolerance": _tolerance,
     "engine": _choice,
     "loop": _choice,
     "out": _path,
@@ -226,6 +241,10 @@ def check_top_level(data: Mapping[str, Any], where: str) -> dict[str, Any]:
         value out of range.
     """
     out = {}
+    if "integrator" in data:       # the key's former name (rk4 or dop853)
+        if "solver" in data:
+            raise ScenarioError(f"{where}: 'integrator' is the former name of 'solver': give one of them")
+        data = {("solver" if k == "integrator" else k): v for k, v in data.items()}
     for key, value in data.items():
         if key not in TOP_LEVEL:
             raise ScenarioError(f"{where}: {unknown_key_message(key, TOP_LEVEL)}")

@@ -159,7 +159,8 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
         with warnings.catch_warnings():
             warnings.simplefilter("error", category=_cascade_warning())  # a mismatched sample time is a bug here
             res = simulate(plant, ctrl, stop_time=sc.stop_time, step=sc.step, mode=sc.mode, initial_pose=sc.initial,
-                           start_values=sc.start_values, integrator=sc.integrator,
+                           start_values=sc.start_values, solver=sc.solver,
+                           relative_tolerance=sc.relative_tolerance,
                            meta={"initial": list(sc.initial), "law": label, "cascade": ctrl.info})
         wall = time.perf_counter() - t0
         res.save(out / _slug(label), plots=False)
