@@ -136,13 +136,13 @@ def test_stiff_or_exploding_loop_ends_naming_gains_and_step(built_fmus, tmp_path
     assert f"the {len(res)} rows before it" in line
 
 
-@pytest.mark.parametrize("mode", [["--mode", "continuous"], ["--integrator", "dop853"]])
+@pytest.mark.parametrize("mode", [["--mode", "continuous"], ["--integrator", "dop853", "--relative-tolerance", "1e-10"]])
 def test_no_progress_guard_counts_steps_per_communication_step(built_fmus, tmp_path, capsys, monkeypatch, mode):
     """The guard's wiring, fast: with a budget of 3 solver steps, a one-interval run (step = stop_time
     = 20 s, which DOP853 crosses in tens of steps) stops on the guard, and with the real budget it completes."""
     args = ["run", *mode, "--stop-time", "20", "--step", "20", "--out", str(tmp_path), "--quiet", "--no-plots"]
     assert main(args) == 0
-    monkeypatch.setattr("orchestrate.cosim.master.MAX_SOLVER_STEPS", 3)
+    monkeypatch.setattr("orchestrate.cosim.integrators.base.MAX_SOLVER_STEPS", 3)
     one_line(capsys, main(args), "no progress: the ODE solver took 3 steps", "without reaching t = 20 s")
 
 

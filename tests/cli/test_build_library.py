@@ -59,8 +59,8 @@ def test_a_users_model_runs_open_loop_through_simulate(tmp_path, variant):
     """The user's tank, built from its Modelica and run by ``wmr-cosim simulate`` with an input table:
     the reference is the closed form of ``A h' = q_in - c h`` (A = 2, c = 0.5, h(0) = 1), with the
     inflow switched from 0 to 1 at t = 2 s: h = e^(-t/4) before, then 2 + (h(2) - 2) e^(-(t-2)/4).
-    The tolerance 1e-6 is well above the integrators' error (RK4 at 10 ms or 1 ms on a 4 s time
-    constant: ~1e-10) and far below the effect of a wrong parameter or input (~1e-2)."""
+    The tolerance 1e-6 is well above the integrators' error (CVode at rtol 1e-9 on ME, the CS FMU's own
+    integrator on CS: ~1e-8) and far below the effect of a wrong parameter or input (~1e-2)."""
     out = tmp_path / "fmus"
     assert main(["build", "--library", str(USER_LIB), "--model", "UserLib.Tank", "--out", str(out)]) == 0
     table = tmp_path / "inputs.csv"
@@ -68,7 +68,7 @@ def test_a_users_model_runs_open_loop_through_simulate(tmp_path, variant):
     csv = tmp_path / "tank.csv"
     assert main(["simulate", str(out / f"Tank_{variant}.fmu"), "--stop-time", "8", "--output-interval", "0.01",
                  "--input-file", str(table), "--output-file", str(csv), "--out", str(tmp_path / "sim"),
-                 "--no-plots"]) == 0
+                 "--relative-tolerance", "1e-9", "--no-plots"]) == 0
     import numpy as np
 
     data = np.genfromtxt(csv, delimiter=",", names=True)

@@ -83,7 +83,8 @@ def test_scenario_parser_survives_any_bytes(data):
 _finite = st.floats(-1e3, 1e3, allow_nan=False)
 _valid_tables = st.fixed_dictionaries({}, optional={
     "stop_time": st.floats(0.5, 100.0), "step": st.sampled_from([0.001, 0.01, 0.05]),
-    "mode": st.sampled_from(["sampled", "continuous"]), "integrator": st.sampled_from(["rk4", "dop853"]),
+    "mode": st.sampled_from(["sampled", "continuous"]), "solver": st.sampled_from(["cvode", "rk4", "dop853", "euler"]),
+    "relative_tolerance": st.floats(1e-12, 1e-2),
     "engine": st.sampled_from(["python", "compiled"]), "loop": st.sampled_from(["auto", "python", "native"]),
     "initial": st.lists(_finite, min_size=3, max_size=3), "setpoint": st.lists(_finite, min_size=3, max_size=3),
     "animate": st.booleans(), "plant": st.sampled_from(["Kinematic_CS2.fmu", "Kinematic_ME3.fmu"]),
@@ -91,7 +92,7 @@ _valid_tables = st.fixed_dictionaries({}, optional={
         "k": st.floats(0.1, 10.0), "alpha0": st.floats(0.1, 10.0), "alpha1": st.floats(0.1, 1.0),
         "delta_min": st.floats(1e-4, 1e-1)}),
     "sensors": st.fixed_dictionaries({}, optional={"seed": st.integers(0, 2**31)}),
-})
+}).filter(lambda t: t.get("mode") != "continuous" or t.get("solver", "dop853") == "dop853")   # (the rest: refused)
 
 
 @settings(max_examples=80, deadline=None, database=None)
@@ -126,6 +127,8 @@ _RUN_OPTIONS = {
     "--step": st.sampled_from(["0.01", "0.05", "0", "-0.01", "1e-300", "inf", "x"]),
     "--mode": st.sampled_from(["sampled", "continuous", "fast", ""]),
     "--integrator": st.sampled_from(["rk4", "dop853", "euler"]),
+    "--solver": st.sampled_from(["cvode", "rk4", "dop853", "euler", "radau"]),
+    "--relative-tolerance": st.sampled_from(["1e-6", "0", "1", "nan", "-1e-3", "x"]),
     "--engine": st.sampled_from(["python", "compiled", "c"]),
     "--loop": st.sampled_from(["auto", "python", "native", "x"]),
     "--controller": st.sampled_from(["dixon", "aicardi", "teel", "nope", ""]),
@@ -231,7 +234,8 @@ def test_other_commands_exit_0_1_or_2_in_few_lines_and_write_only_out(argv, out)
 _VALID_RUN_OPTIONS = {
     "--k": st.sampled_from(["0.5", "1", "2"]), "--alpha0": st.sampled_from(["1", "3"]),
     "--alpha1": st.sampled_from(["0.2", "0.4"]), "--delta-min": st.sampled_from(["1e-3", "1e-2"]),
-    "--step": st.sampled_from(["0.01", "0.05"]), "--integrator": st.sampled_from(["rk4", "dop853"]),
+    "--step": st.sampled_from(["0.01", "0.05"]), "--solver": st.sampled_from(["cvode", "rk4", "dop853"]),
+    "--relative-tolerance": st.sampled_from(["1e-6", "1e-8"]),
     "--loop": st.sampled_from(["auto", "python"]), "--plant": st.sampled_from(["Kinematic_CS2.fmu", "Kinematic_ME3.fmu"]),
 }
 _DIXON_GAINS = ("--k", "--alpha0", "--alpha1", "--delta-min")

@@ -189,7 +189,8 @@ def test_compiled_controller_flag_gives_the_identical_run(built_fmus, tmp_path):
                     reason="no Python.h: the native loop cannot be built")
 def test_native_loop_flag_gives_the_identical_run_and_says_so(built_fmus, tmp_path):
     a, b = tmp_path / "py", tmp_path / "native"
-    common = ["--plant", str(built_fmus["Kinematic"]["ME3"]), "--compiled", "--stop-time", "5", "--quiet", "--no-plots"]
+    common = ["--plant", str(built_fmus["Kinematic"]["ME3"]), "--compiled", "--solver", "rk4", "--stop-time", "5",
+              "--quiet", "--no-plots"]
     assert main(["run", "--loop", "python", "--out", str(a), *common]) == 0
     assert main(["run", "--loop", "native", "--out", str(b), *common]) == 0
     assert (a / "result.csv").read_bytes() == (b / "result.csv").read_bytes()

@@ -60,8 +60,8 @@ def test_simulate_with_an_input_file_start_values_and_an_output_file(c_fmus, tmp
     ball = tmp_path / "ball.csv"
     assert main(["simulate", str(c_fmus["bouncing_ball"]), "--start-values", "e", "0.5", "max_bounces", "2",
                  "--output-file", str(ball), "--no-plots", "--output-interval", "0.001"]) == 0
-    header, _, data = _read(ball)
-    assert data[-1, header.index("bounces")] == 1 and data[-1, 0] < 1.0
+    header, _, data = _read(ball)     # the last row: the 2nd impact, with the count after it
+    assert data[-1, header.index("bounces")] == 2 and data[-2, header.index("bounces")] == 1 and data[-1, 0] < 1.0
 
 
 def test_simulate_a_co_simulation_fmu_from_pythonfmu3_against_fmpy(pythonfmu_robots, tmp_path):

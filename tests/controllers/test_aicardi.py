@@ -70,10 +70,10 @@ def test_lyapunov_non_increasing_and_polar_coordinates_converge(plant_path, star
 
 @pytest.mark.parametrize("start", ["lateral", "far", "facing_away"])
 def test_sampled_mode_settles_with_the_default_gains(plant_path, start):
-    """The master's default use: zero-order hold, h = 0.02 s, RK4. Pose inside 1 cm and 1 deg (heading
+    """The default scenario's use: zero-order hold, h = 0.02 s, RK4. Pose inside 1 cm and 1 deg (heading
     modulo 2 pi) within 20 s, V non-increasing up to the O(h) effect of the hold (1 % of V(0))."""
     res = simulate(open_plant(plant_path), AicardiRegulator(setpoint=SP), stop_time=20.0, step=0.02,
-                   initial_pose=to_world(*STARTS_GOAL_FRAME[start]))
+                   initial_pose=to_world(*STARTS_GOAL_FRAME[start]), solver="rk4")
     pos = np.hypot(res["x"] - SP[0], res["y"] - SP[1])
     head = np.remainder(res["theta"] - SP[2] + math.pi, 2 * math.pi) - math.pi
     assert pos[-1] < 1e-6 and abs(head[-1]) < 1e-6

@@ -226,11 +226,11 @@ def _mode_closed_loops(params, d, h):
 
 def test_sampled_loop_on_the_me_fmu_equals_the_discrete_model(fmus, params):
     # d = 0 and no saturation: the FMU closed loop is linear and sampled exactly like c2d(zoh);
-    # the master's RK4 at h = 1e-4 adds ~1e-7 relative per step.
+    # the master's CVode at rtol 1e-10 (restarted at every new voltage) adds ~1e-9.
     h, step = 1e-4, 2.0
     d = design_current_pi(params, BANDWIDTH, PHASE_MARGIN, sample_time=h)
     res = simulate(open_plant(fmus["ME3"], motor_interface()), CurrentLoopBlock(d.current_pi(), (step, 0.0)),
-                   stop_time=0.05, step=h)
+                   stop_time=0.05, step=h, relative_tolerance=1e-10)
     Tc, Td = _mode_closed_loops(params, d, h)
     t = res["time"]
     yc, yd = (control.step_response(T, t).outputs for T in (Tc, Td))

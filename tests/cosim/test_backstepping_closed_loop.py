@@ -28,8 +28,10 @@ V2_FLOOR = 1e-10  # below this V2 is dominated by the solver's atol = 1e-12 on v
 def _run(path, params, *, mode, stop_time, step, start_values=None, matched=True):
     plant = open_plant(path)
     ctrl = make_backstepping(params, (0.0, 0.0, 0.0), plant, start_values=start_values if matched else None)
+    # sampled mode on ME: the fixed-step RK4 of h that the CS FMUs' own RK4 repeats (compared below)
     res = simulate(plant, ctrl, stop_time=stop_time, step=step, mode=mode, initial_pose=START,
-                   start_values=start_values, rtol=1e-10, atol=1e-12)
+                   start_values=start_values, rtol=1e-10, atol=1e-12,
+                   solver="rk4" if mode == "sampled" else None)
     assert res.status == "completed"
     return res, ctrl
 

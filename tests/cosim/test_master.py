@@ -30,10 +30,10 @@ POSES = {
 }
 
 
-def _run(fmu, gains, pose, *, mode, step, stop_time, setpoint=SETPOINT, interface_type="auto"):
+def _run(fmu, gains, pose, *, mode, step, stop_time, setpoint=SETPOINT, interface_type="auto", solver=None):
     plant = open_plant(fmu, interface_type=interface_type)
     return simulate(plant, DixonRegulator(gains, setpoint), stop_time=stop_time, step=step, mode=mode,
-                    initial_pose=pose)
+                    initial_pose=pose, solver=solver)
 
 
 @pytest.mark.parametrize("case", list(POSES))
@@ -61,8 +61,8 @@ def test_sampled_mode_converges_to_continuous_as_h_shrinks(built_fmus):
     pose, T = POSES["lateral offset"], 10.0
     ref = _run(fmu, PURE, pose, mode="continuous", step=0.02, stop_time=T)
     devs = []
-    for h in (0.02, 0.01, 0.005, 0.0025):
-        res = _run(fmu, PURE, pose, mode="sampled", step=h, stop_time=T)
+    for h in (0.02, 0.01, 0.005, 0.0025):      # RK4 (error O(h^4)): what remains is the hold's O(h)
+        res = _run(fmu, PURE, pose, mode="sampled", step=h, stop_time=T, solver="rk4")
         every = int(round(0.02 / h))
         d = max(np.max(np.abs(res[c][::every] - ref[c])) for c in ("x", "y", "theta"))
         devs.append(d)
@@ -81,7 +81,7 @@ def test_sampled_mode_converges_to_continuous_as_h_shrinks(built_fmus):
 def test_same_trajectory_on_me3_cs3_cs2(built_fmus):
     """The CS FMUs integrate with RK4 inside; at h equal to their inner step they match the master's RK4."""
     v = built_fmus["Kinematic"]
-    runs = {name: _run(v[name], DixonGains(), POSES["far"], mode="sampled", step=1e-3, stop_time=3.0)
+    runs = {name: _run(v[name], DixonGains(), POSES["far"], mode="sampled", step=1e-3, stop_time=3.0, solver="rk4")
             for name in ("ME3", "CS3", "CS2")}
     for name in ("CS3", "CS2"):
         for c in ("x", "y", "theta", "v", "omega"):

@@ -19,12 +19,21 @@ from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.native_build import python_include
-from orchestrate.cosim.master import SimulationError, SimulationInterrupted, simulate
+from orchestrate.cosim.master import SimulationError, SimulationInterrupted
+from orchestrate.cosim.master import simulate as _simulate
 from orchestrate.plant.adapter import Plant, open_plant
 
 from foreign_fmus import foreign_fmu  # noqa: F401  (fixture: the kinematic plant in degrees, other names)
 
 pytestmark = pytest.mark.skipif(python_include() is None, reason="no Python.h: the native loop cannot be built")
+
+
+def simulate(plant, controller, **kw):
+    """The master with the native loop's integrator of Model Exchange plants, rk4 (one fixed step of h),
+    unless a test names another: the C loop transcribes the Python loop's RK4, nothing else."""
+    if kw.get("mode") != "continuous" and "integrator" not in kw:
+        kw.setdefault("solver", "rk4")
+    return _simulate(plant, controller, **kw)
 
 GAINS = DixonGains(k=1.0, alpha0=3.0, alpha1=0.4)
 START = (-1.0, -1.0, math.pi / 2)
@@ -134,6 +143,10 @@ def test_auto_picks_native_only_for_the_compiled_regulator(built_fmus):
     assert runs["compiled"].meta["loop"] == "native" and runs["python"].meta["loop"] == "python"
     me = simulate(open_plant(built_fmus["Kinematic"]["ME3"]), _ctrl(), stop_time=0.1, step=1e-2, integrator="dop853")
     assert me.meta["loop"] == "python"     # DOP853 is not in C
+    me = _simulate(open_plant(built_fmus["Kinematic"]["ME3"]), _ctrl(), stop_time=0.1, step=1e-2)
+    assert me.meta["loop"] == "python" and me.meta["solver"] == "cvode"    # the default solver, nor CVode
+    with pytest.raises(ValueError, match="rk4 only, not cvode"):
+        _simulate(open_plant(built_fmus["Kinematic"]["ME3"]), _ctrl(), stop_time=0.1, step=1e-2, loop="native")
 
 
 def test_native_refused_with_one_line_reason(built_fmus):
@@ -241,13 +254,15 @@ def test_fmi_failure_mid_run_fails_alike(built_fmus, failing_do_step):
 
 def test_terminate_simulation_ends_both_loops_alike(built_fmus, failing_do_step):
     """terminateSimulation is the FMU ending the run, not a failure (issue 13): both loops return the
-    rows up to the step that asked for it, with the status naming the time."""
+    rows up to the step that asked for it and a last row at the time it ended (issue 22), with the
+    status naming the time."""
     failing_do_step("terminate")
     kw = dict(stop_time=1.0, step=0.01, initial_pose=START)
     r = {loop: simulate(open_plant(built_fmus["Kinematic"]["CS3"]), _ctrl(), loop=loop, **kw)
          for loop in ("python", "native")}
     assert r["python"].status == r["native"].status == "terminated by the FMU at t = 0.26 s"
-    assert len(r["native"].data) == len(r["python"].data) == 26    # rows at t = 0 .. 0.25 s
+    assert len(r["native"].data) == len(r["python"].data) == 27    # rows at t = 0 .. 0.25 s, and 0.26 s
+    assert r["python"].data[-1, 0] == 0.26
     assert np.array_equal(r["native"].data, r["python"].data)
 
 

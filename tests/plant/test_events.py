@@ -5,10 +5,12 @@ through the project's master, each compared with its analytic solution and with 
 ``simulate_fmu`` (CVode, which handles events) within issue 13's target (2 % of each signal's
 range at >= 98 % of the output points).
 
-Tolerances against the analytic solutions: the master integrates with RK4, which is exact for the
-ball's quadratic flight and the stair's piecewise-linear integral, so what remains is the event
-location (bisection bracket EVENT_TOLERANCE = 1e-10 s times a speed of at most 4.5 m/s, carried
-over six bounces) and rounding: 1e-8.
+Tolerances against the analytic solutions: where a test names ``solver="rk4"`` (or dop853) the
+master integrates with a method that is exact for the ball's quadratic flight and the stair's
+piecewise-linear integral, so what remains is the event location by bisection (bracket
+EVENT_TOLERANCE = 1e-10 s times a speed of at most 4.5 m/s, carried over six bounces) and rounding:
+1e-8. The default solver, CVode (root finding of its own), is held to the same answers in
+``tests/cosim/test_integrators.py``.
 """
 
 from __future__ import annotations
@@ -81,7 +83,7 @@ def test_bouncing_ball_state_events_match_the_analytic_bounces_and_fmpy(c_fmus, 
 def test_a_state_event_is_located_to_the_stated_tolerance(c_fmus, v):
     """With a 10 ms step, the first impact (t1 = 0.4515 s) lies inside a step: located by bisection,
     the rebound speed and hence the second impact time follow from it."""
-    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-2)
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-2, solver="rk4")
     t = impact_times(2)
     k = int(np.argmax(res["bounces"] >= 2))
     assert res.time[k - 1] < t[1] <= res.time[k]
@@ -147,10 +149,13 @@ def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus, v)
 
 @FMI
 def test_terminate_simulation_ends_the_run_at_the_third_impact(c_fmus, v):
-    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-3, start_values={"max_bounces": 3})
+    """The last row is at the third impact itself (located to EVENT_TOLERANCE), with the count after it."""
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-3, start_values={"max_bounces": 3},
+                       solver="rk4")
     t3 = impact_times(3)[2]
     assert res.status == f"terminated by the FMU at t = {t3:.6g} s"
-    assert res.time[-1] < t3 <= res.time[-1] + 1e-3 and res["bounces"][-1] == 2
+    assert abs(res.time[-1] - t3) <= 2 * EVENT_TOLERANCE and res["bounces"][-1] == 3
+    assert res.time[-2] < t3 <= res.time[-2] + 1e-3 and res["bounces"][-2] == 2
 
 
 @FMI
@@ -230,7 +235,7 @@ def test_the_regulator_on_a_robot_with_state_events(c_fmus, built_fmus, monkeypa
         events.append(t)
         return orig(self, t, x)
     monkeypatch.setattr(Plant, "handle_event", counting)
-    kw = dict(stop_time=15.0, step=0.01, initial_pose=start)
+    kw = dict(stop_time=15.0, step=0.01, initial_pose=start, solver="rk4")
     res = simulate(open_plant(c_fmus["wall_robot"]), CompiledDixonRegulator(gains, goal), **kw)
     assert res.meta["loop"] == "python" and res.meta["loop_note"] == "the FMU has events (the native loop does not handle them)"
     crossings = int(np.sum(np.diff(np.sign(res["x"] + 0.5)) != 0))

@@ -6,6 +6,11 @@ behaviour-preserving refactor keeps every CSV byte: any change of arithmetic ord
 the master, the native loop or the writer changes a hash. ``bsv`` ends in a non-finite value
 after 8 rows (exit 2): the kept rows are pinned too. On a change that is meant to alter results,
 re-take the hashes and say why in the commit.
+
+Issue 22 made CVode the default solver of a Model Exchange plant, and a plant swapped in with
+``--plant`` (no ``--solver``) runs on it; the cases on other ME plants than the default scenario's name
+``--solver rk4`` so that they still pin the fixed-step arithmetic they were taken with (``bsv``, which
+diverges under RK4 at 10 ms, completes under CVode: tests/cosim/test_integrators.py).
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from orchestrate.cli import main
 CASES = [
     pytest.param([], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="default"),
     pytest.param(['--compiled'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="compiled"),
-    pytest.param(['--plant', 'Kinematic_ME2.fmu', '--compiled', '--loop', 'native'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="me2native"),
+    pytest.param(['--plant', 'Kinematic_ME2.fmu', '--compiled', '--loop', 'native', '--solver', 'rk4'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="me2native"),
     pytest.param(['--plant', 'Kinematic_CS2.fmu'], 0, "3865f59f66b6dcf216d50576b4a474ae5bad66814e26d6d584612378b053732b", id="cs2"),
     pytest.param(['--mode', 'continuous', '--stop-time', '10'], 0, "7bbcf55285dfeabbc3abdd7285f70e3c13ed15cbeaeffb77e16f99bdd7c6d87a", id="cont"),
     pytest.param(['--engine', 'compiled', '--stop-time', '10'], 0, "3191b9cd6a7086f4a700fdf7ddd99fdd201e05f9bb8e6418a7c027d6d6fde4ca", id="eng"),
@@ -27,8 +32,8 @@ CASES = [
     pytest.param(['--controller', 'teel', '--stop-time', '10'], 0, "75f4e2201c2290724a73ba18f24c01340e2f104374c1a144113d57436b4682dc", id="tee"),
     pytest.param(['--controller', 'canudas_sordalen', '--stop-time', '10'], 0, "00df0c7db3ba0142385ac49e1acd2bbb093af4bbe07477223d0c033d3de99aa2", id="cs"),
     pytest.param(['--controller', 'mcloskey_murray', '--stop-time', '10'], 0, "a995bbe5f5b95efd3e490dbc41a459998cdcddca0e9d867e2274ea91ad5f3f2a", id="mm"),
-    pytest.param(['--controller', 'backstepping', '--plant', 'RigidBody_ME3.fmu', '--stop-time', '10'], 0, "4bd745b409af567152420a0bd986ee4330813d58520599cecbff235e9d4940f5", id="bs"),
-    pytest.param(['--controller', 'backstepping-voltage', '--plant', 'MotorDriven_ME3.fmu', '--stop-time', '5'], 2, "a6c1c2ae1cfe832f786bb97a4919b5887c30af15eede27d7366fd044a86c5934", id="bsv"),
+    pytest.param(['--controller', 'backstepping', '--plant', 'RigidBody_ME3.fmu', '--stop-time', '10', '--solver', 'rk4'], 0, "4bd745b409af567152420a0bd986ee4330813d58520599cecbff235e9d4940f5", id="bs"),
+    pytest.param(['--controller', 'backstepping-voltage', '--plant', 'MotorDriven_ME3.fmu', '--stop-time', '5', '--solver', 'rk4'], 2, "a6c1c2ae1cfe832f786bb97a4919b5887c30af15eede27d7366fd044a86c5934", id="bsv"),
     pytest.param(['--controller', 'backstepping-current', '--plant', 'MotorDriven_CS3.fmu', '--stop-time', '3', '--step', '0.001'], 0, "028195c92f6e8d2fc25b0edd284351636df90a248a4ade83539bece18956c41d", id="bsc"),
 ]
 

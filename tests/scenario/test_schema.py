@@ -72,7 +72,13 @@ def test_every_field_has_a_rule():
     ('interface = ["a"]\n', "'interface' must be a path"),
     ('mode = "fast"\n', "'mode' must be sampled or continuous, got 'fast'"),
     ("mode = true\n", "'mode' must be sampled or continuous"),
-    ('integrator = "euler"\n', "'integrator' must be rk4 or dop853"),
+    ('solver = "radau"\n', "'solver' must be cvode or rk4 or dop853 or euler"),
+    ('integrator = "radau"\n', "'solver' must be cvode or rk4 or dop853 or euler"),
+    ('solver = "rk4"\nintegrator = "rk4"\n', "'integrator' is the former name of 'solver'"),
+    ('relative_tolerance = 0\n', "'relative_tolerance' must be a number in (0, 1)"),
+    ('relative_tolerance = 1.5\n', "'relative_tolerance' must be a number in (0, 1)"),
+    ('relative_tolerance = true\n', "'relative_tolerance' must be a number in (0, 1)"),
+    ('mode = "continuous"\nsolver = "cvode"\n', "integrates the joint state"),
     ('engine = "c"\n', "'engine' must be python or compiled"),
     ('loop = "fast"\n', "'loop' must be auto or python or native"),
     ("step = 1e-300\n", "asks for 3e+301 rows (at most 1e+12)"),
@@ -200,7 +206,7 @@ def test_to_toml_round_trips_through_tomllib(tmp_path):
     back = load_scenario(f)
     assert back.out_path() == f.parent
     assert back.plant_path() == sc.plant_path().resolve() and back.interface_path() == Path(sc.interface)
-    for name in ("initial", "setpoint", "stop_time", "step", "mode", "integrator", "engine", "loop", "animate",
+    for name in ("initial", "setpoint", "stop_time", "step", "mode", "solver", "relative_tolerance", "engine", "loop", "animate",
                  "controller", "start_values"):
         assert getattr(back, name) == getattr(sc, name), name
 

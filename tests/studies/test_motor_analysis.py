@@ -84,12 +84,13 @@ def test_per_wheel_transfer_functions_equal_the_two_wheel_plant(motor):
 @pytest.mark.parametrize("mode", MODES)
 def test_fmu_open_loop_step_follows_the_mode_transfer_functions(built_fmus, motor, mode):
     # d = 0: the velocity/current dynamics are linear, so the FMU's response to a voltage step is
-    # exactly the mode model's. RK4 at h = 1e-4 s on the -1060 rad/s pole: local error
-    # ~(0.106)^5/120 ~ 1e-7 relative; 1e-5 of the peak is the bound.
+    # exactly the mode model's. CVode at rtol 1e-10 (the voltage held, so one uninterrupted solve
+    # stopping every 1e-4 s): error ~1e-9 relative; 1e-5 of the peak is the bound.
     plant, params = built_fmus["MotorDriven"]["ME3"], motor[1]
     volts = 6.0
     v_r, v_l = (volts, volts) if mode == "common" else (volts, -volts)
-    res = simulate(open_plant(plant, motor_interface()), ConstantVoltage(v_r, v_l), stop_time=1.0, step=1e-4)
+    res = simulate(open_plant(plant, motor_interface()), ConstantVoltage(v_r, v_l), stop_time=1.0, step=1e-4,
+                   solver="cvode", relative_tolerance=1e-10)
     t = res["time"]
     g = mode_transfer_functions(params)[mode]
     i_model = volts * control.step_response(g["V->i"], t).outputs

@@ -249,8 +249,8 @@ def test_reused_instance_records_are_bit_identical_to_fresh_ones(built_fmus, var
                 kept._kept.reset = lambda: resets.append(1) or real_reset()
             instances.add(id(kept._kept))
         ctrl = lambda: make_controller_block("dixon", {"compiled": True} if compiled else {}, (0.0, 0.0, 0.0))  # noqa: E731
-        fresh = simulate(open_plant(path), ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop)
-        again = simulate(kept, ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop)
+        fresh = simulate(open_plant(path), ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop, solver="rk4")
+        again = simulate(kept, ctrl(), stop_time=3.0, step=0.01, initial_pose=pose, loop=loop, solver="rk4")
         assert kept._kept is not None                       # the instance stayed loaded
         assert np.array_equal(fresh.data.view(np.uint64), again.data.view(np.uint64)), pose
     assert len(resets) == len(poses) - 1 and len(instances) == 1
