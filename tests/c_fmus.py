@@ -19,8 +19,9 @@ import pytest
 
 SOURCES = Path(__file__).resolve().parent / "plant" / "fmus_c"
 HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
-MODELS = ("bouncing_ball", "stair", "discrete_io")
+MODELS = ("bouncing_ball", "stair", "discrete_io", "alias_inertia", "string_io", "stair_stop")
 FMI2_ONLY = ("wall_robot",)
+FMI3_ONLY = ("array_gain", "array_robot")      # FMI 3 array variables (FMI 2 has none)
 
 
 def build_c_fmu(name: str, out_dir: Path, fmi: int = 2) -> Path:
@@ -49,4 +50,4 @@ def c_fmus(tmp_path_factory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("c_fmus")
     built = {name: build_c_fmu(name, d) for name in MODELS}
     built |= {name: build_c_fmu(name, d) for name in FMI2_ONLY}
-    return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS}
+    return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS + FMI3_ONLY}

@@ -52,7 +52,16 @@ fmi2Status fmi2Reset(fmi2Component c) { M->mode = MODE_INSTANTIATED; model_start
         }                                                                                          \
         return fmi2OK;                                                                             \
     }
-GET(fmi2GetReal, fmi2Real, r, NR)
+/* Reals through frame_real_span (scalars only in FMI 2: value reference k is m->r[k]). */
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+    size_t first, size;
+    if (frame_compute(M)) return fmi2Error;
+    for (size_t k = 0; k < n; k++) {
+        if (frame_real_span(vr[k], &first, &size) || size != 1) return fmi2Error;
+        v[k] = M->r[first];
+    }
+    return fmi2OK;
+}
 GET(fmi2GetInteger, fmi2Integer, i, NI)
 GET(fmi2GetBoolean, fmi2Boolean, b, NB)
 
@@ -66,16 +75,33 @@ GET(fmi2GetBoolean, fmi2Boolean, b, NB)
         }                                                                                          \
         return fmi2OK;                                                                             \
     }
-SET(fmi2SetReal, fmi2Real, r, NR, 0)
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
+    size_t first, size;
+    for (size_t k = 0; k < n; k++) {
+        if (frame_real_span(vr[k], &first, &size) || size != 1) return fmi2Error;
+        M->r[first] = v[k];
+    }
+    return fmi2OK;
+}
 SET(fmi2SetInteger, fmi2Integer, i, NI, 1)
 SET(fmi2SetBoolean, fmi2Boolean, b, NB, 1)
 
+/* Strings (discrete: not in continuous-time mode); fmi2GetString hands out the model's own buffers. */
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
-    (void)c; (void)vr; (void)n; (void)v; return fmi2Error;
+    size_t ns = NS;
+    if (frame_compute(M)) return fmi2Error;
+    for (size_t k = 0; k < n; k++) {
+        if (vr[k] >= ns) return fmi2Error;
+        v[k] = M->s[vr[k]];
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) {
-    (void)c; (void)vr; (void)n; (void)v; return fmi2Error;
+    if (M->mode == MODE_CONTINUOUS) return fmi2Error;
+    for (size_t k = 0; k < n; k++)
+        if (frame_set_string(M, vr[k], v[k])) return fmi2Error;
+    return fmi2OK;
 }
 
 /* -- not provided ------------------------------------------------------------------------------ */

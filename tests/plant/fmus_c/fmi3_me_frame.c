@@ -1,12 +1,16 @@
 /* The FMI 3.0 Model Exchange functions over a model file's definitions (see me_frame.h). Included at
  * the end of the model file (through me_frame.c, compiled with -DFMI3). Value references: Reals k,
- * Integers 100 + k, Booleans 200 + k. Float32 variables read and write the same doubles as Float64
- * (rounded to float), enumerations are Int64 over the integers. */
+ * Integers 100 + k, Booleans 200 + k, Strings 300 + k, Binaries 400 + k, Float64/Float32 arrays those
+ * of REAL_ARRAYS (each covering several elements of m->r: nValues counts elements). Float32 variables
+ * read and write the same doubles as Float64 (rounded to float), enumerations are Int64 over the
+ * integers. */
 #include <stdbool.h>
 
 #define M ((Model *)instance)
 #define VR_INT 100
 #define VR_BOOL 200
+#define VR_STRING 300
+#define VR_BINARY 400
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
@@ -51,8 +55,19 @@ fmi3Status fmi3Reset(fmi3Instance instance) { M->mode = MODE_INSTANTIATED; model
         }                                                                                             \
         return fmi3OK;                                                                                \
     }
-GET(fmi3GetFloat64, fmi3Float64, r, 0, NR)
-GET(fmi3GetFloat32, fmi3Float32, r, 0, NR)
+/* Float64/Float32: scalars and arrays, nValues elements in all (row-major within an array). */
+#define GET_REAL(NAME, T)                                                                             \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
+        size_t j = 0, first, size;                                                                    \
+        if (frame_compute(M)) return fmi3Error;                                                       \
+        for (size_t k = 0; k < n; k++) {                                                              \
+            if (frame_real_span(vr[k], &first, &size) || j + size > nv) return fmi3Error;             \
+            for (size_t e = 0; e < size; e++) v[j++] = (T)M->r[first + e];                            \
+        }                                                                                             \
+        return j == nv ? fmi3OK : fmi3Error;                                                          \
+    }
+GET_REAL(fmi3GetFloat64, fmi3Float64)
+GET_REAL(fmi3GetFloat32, fmi3Float32)
 GET(fmi3GetInt32, fmi3Int32, i, VR_INT, NI)
 GET(fmi3GetInt64, fmi3Int64, i, VR_INT, NI)
 GET(fmi3GetBoolean, fmi3Boolean, b, VR_BOOL, NB)
@@ -67,11 +82,66 @@ GET(fmi3GetBoolean, fmi3Boolean, b, VR_BOOL, NB)
         }                                                                                                    \
         return fmi3OK;                                                                                       \
     }
-SET(fmi3SetFloat64, fmi3Float64, r, 0, NR, double, 0)
-SET(fmi3SetFloat32, fmi3Float32, r, 0, NR, double, 0)
+#define SET_REAL(NAME, T)                                                                                    \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
+        size_t j = 0, first, size;                                                                           \
+        for (size_t k = 0; k < n; k++) {                                                                     \
+            if (frame_real_span(vr[k], &first, &size) || j + size > nv) return fmi3Error;                    \
+            for (size_t e = 0; e < size; e++) M->r[first + e] = (double)v[j++];                              \
+        }                                                                                                    \
+        return j == nv ? fmi3OK : fmi3Error;                                                                 \
+    }
+SET_REAL(fmi3SetFloat64, fmi3Float64)
+SET_REAL(fmi3SetFloat32, fmi3Float32)
 SET(fmi3SetInt32, fmi3Int32, i, VR_INT, NI, int, 1)
 SET(fmi3SetInt64, fmi3Int64, i, VR_INT, NI, int, 1)
 SET(fmi3SetBoolean, fmi3Boolean, b, VR_BOOL, NB, int, 1)
+
+/* Strings and binaries (discrete: not in continuous-time mode). fmi3GetString hands out the model's
+ * own buffers, valid until the next call that changes them (FMI 3.0, section 2.2.6.1). */
+fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3String v[], size_t nv) {
+    size_t ns = NS;
+    if (nv != n || frame_compute(M)) return fmi3Error;
+    for (size_t k = 0; k < n; k++) {
+        if ((fmi3ValueReference)(vr[k] - VR_STRING) >= ns) return fmi3Error;
+        v[k] = M->s[vr[k] - VR_STRING];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const fmi3String v[],
+                         size_t nv) {
+    if (nv != n || M->mode == MODE_CONTINUOUS) return fmi3Error;
+    for (size_t k = 0; k < n; k++)
+        if (frame_set_string(M, (fmi3ValueReference)(vr[k] - VR_STRING), v[k])) return fmi3Error;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, size_t sizes[],
+                         fmi3Binary v[], size_t nv) {
+    size_t nbin = NBIN;
+    if (nv != n || frame_compute(M)) return fmi3Error;
+    for (size_t k = 0; k < n; k++) {
+        size_t j = (fmi3ValueReference)(vr[k] - VR_BINARY);
+        if (j >= nbin) return fmi3Error;
+        sizes[k] = M->bin_len[j];
+        v[k] = M->bin[j];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const size_t sizes[],
+                         const fmi3Binary v[], size_t nv) {
+    size_t nbin = NBIN;
+    if (nv != n || M->mode == MODE_CONTINUOUS) return fmi3Error;
+    for (size_t k = 0; k < n; k++) {
+        size_t j = (fmi3ValueReference)(vr[k] - VR_BINARY);
+        if (j >= nbin || sizes[k] > FRAME_BINLEN || (sizes[k] && v[k] == NULL)) return fmi3Error;
+        if (sizes[k]) memcpy(M->bin[j], v[k], sizes[k]);
+        M->bin_len[j] = sizes[k];
+    }
+    return fmi3OK;
+}
 
 /* -- Model Exchange ----------------------------------------------------------------------------- */
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *need, fmi3Boolean *terminate,
@@ -144,15 +214,9 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String a, fmi3String b, fmi3S
 UNSUPPORTED_GET(fmi3GetInt8, fmi3Int8) UNSUPPORTED_GET(fmi3GetUInt8, fmi3UInt8)
 UNSUPPORTED_GET(fmi3GetInt16, fmi3Int16) UNSUPPORTED_GET(fmi3GetUInt16, fmi3UInt16)
 UNSUPPORTED_GET(fmi3GetUInt32, fmi3UInt32) UNSUPPORTED_GET(fmi3GetUInt64, fmi3UInt64)
-UNSUPPORTED_GET(fmi3GetString, fmi3String)
 UNSUPPORTED_SET(fmi3SetInt8, fmi3Int8) UNSUPPORTED_SET(fmi3SetUInt8, fmi3UInt8)
 UNSUPPORTED_SET(fmi3SetInt16, fmi3Int16) UNSUPPORTED_SET(fmi3SetUInt16, fmi3UInt16)
 UNSUPPORTED_SET(fmi3SetUInt32, fmi3UInt32) UNSUPPORTED_SET(fmi3SetUInt64, fmi3UInt64)
-UNSUPPORTED_SET(fmi3SetString, fmi3String)
-fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, size_t s[], fmi3Binary v[],
-                         size_t nv) { return fmi3Error; }
-fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const size_t s[],
-                         const fmi3Binary v[], size_t nv) { return fmi3Error; }
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, fmi3Clock v[]) { return fmi3Error; }
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const fmi3Clock v[]) { return fmi3Error; }
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr, size_t *n) { return fmi3Error; }

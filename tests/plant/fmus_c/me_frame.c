@@ -41,6 +41,32 @@ static int frame_get_indicators(Model *m, double *z, size_t nz) {
     return 0;
 }
 
+/* The elements value reference ``vr`` of a Float64/Float32 variable covers in m->r: a scalar ``vr < NR``
+ * is m->r[vr], an array of REAL_ARRAYS its span (FMI 3). 0 = found, else an unknown reference. */
+static int frame_real_span(unsigned vr, size_t *first, size_t *size) {
+#ifdef NRA
+    for (size_t k = 0; k < NRA; k++) {
+        if (REAL_ARRAYS[k].vr == vr) {
+            *first = REAL_ARRAYS[k].first;
+            *size = REAL_ARRAYS[k].size;
+            return 0;
+        }
+    }
+#endif
+    if (vr >= NR) return 1;
+    *first = vr;
+    *size = 1;
+    return 0;
+}
+
+/* Copy ``text`` into String variable ``k`` (0 = ok; too long, or an unknown ``k``, is an error). */
+static int frame_set_string(Model *m, size_t k, const char *text) {
+    size_t ns = NS;
+    if (k >= ns || text == NULL || strlen(text) >= FRAME_STRLEN) return 1;
+    strcpy(m->s[k], text);
+    return 0;
+}
+
 /* Whether completedIntegratorStep asks for event mode (a step event of the model, if it has one). */
 static int frame_step_event(Model *m) {
 #ifdef MODEL_STEP_EVENT

@@ -18,8 +18,19 @@
  *   static void model_event(Model *m, Event *e);            one event-iteration step (the model's
  *                                                           discrete equations at an event)
  *
- * The frame enforces the rule the adapter must respect: Integer and Boolean inputs (discrete) may be
- * set only in initialization or event mode, not in continuous-time mode (an error status). */
+ * Optional, before including this file:
+ *   #define NS 2     String variables: m->s[k] (at most FRAME_STRLEN - 1 characters), FMI 3 value
+ *                    reference 300 + k, FMI 2 String value reference k
+ *   #define NBIN 1   Binary variables (FMI 3 only): m->bin[k], m->bin_len[k] bytes (at most
+ *                    FRAME_BINLEN), value reference 400 + k
+ *   #define NRA 3    FMI 3 array variables of type Float64/Float32, listed in
+ *                    static const Span REAL_ARRAYS[NRA] = {{vr, first, size}, ...};
+ *                    value reference vr reads and writes m->r[first .. first + size) (row-major, the
+ *                    order FMI 3.0 serializes arrays in); array value references must not be below NR.
+ *
+ * The frame enforces the rule the adapter must respect: Integer, Boolean, String and Binary inputs
+ * (discrete) may be set only in initialization or event mode, not in continuous-time mode (an error
+ * status). */
 #ifndef ME_FRAME_H
 #define ME_FRAME_H
 
@@ -31,6 +42,22 @@
 #include "fmi2Functions.h"
 #endif
 
+#ifndef NS
+#define NS 0
+#endif
+#ifndef NBIN
+#define NBIN 0
+#endif
+#define FRAME_STRLEN 64
+#define FRAME_BINLEN 32
+
+/* An FMI 3 array variable: value reference, index of its first element in m->r, number of elements. */
+typedef struct {
+    unsigned vr;
+    unsigned first;
+    unsigned size;
+} Span;
+
 typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_EVENT, MODE_CONTINUOUS, MODE_TERMINATED } Mode;
 
 typedef struct {
@@ -38,6 +65,9 @@ typedef struct {
     double r[NR > 0 ? NR : 1];
     int i[NI > 0 ? NI : 1];
     int b[NB > 0 ? NB : 1];
+    char s[NS > 0 ? NS : 1][FRAME_STRLEN];
+    unsigned char bin[NBIN > 0 ? NBIN : 1][FRAME_BINLEN];
+    size_t bin_len[NBIN > 0 ? NBIN : 1];
     Mode mode;
     int next_time_defined;
     double next_time;
