@@ -7,8 +7,12 @@ before swapping it in.
                        [--output-variables NAME ...] [--output-file CSV] [--out DIR] [--no-plots]
 
 The CSV has ``time`` then each variable under its FMU name (FMU units; integers and booleans as
-integers, booleans 0/1), then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...``
-and one row per time (booleans ``0``/``1`` or ``true``/``false``).
+integers, booleans 0/1; an FMI 3 array as one column per element ``name[i,j]``, 1-based, row-major),
+then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...`` and one row per time
+(booleans ``0``/``1`` or ``true``/``false``; an array as its element columns, or as one column under
+its name with the elements separated by spaces). ``--start-values`` takes a number, an array's
+elements in one word separated by spaces (``u "1 2 4"``), a String's text or a Binary's hex digits.
+String and Binary outputs are left out of the default record (a note says which).
 """
 
 from __future__ import annotations
@@ -43,7 +47,9 @@ def _number(text: str, where: str) -> float:
 
 
 def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """fmpy's input CSV (header ``time,NAME,...``) as ``name -> (times, values)``."""
+    """fmpy's input CSV (header ``time,NAME,...``) as ``name -> (times, values)``: a column of numbers
+    (or ``true``/``false``) as floats, any other column as its texts (an array's elements separated by
+    spaces, or a String column that :func:`~orchestrate.cosim.open_loop.simulate_fmu` refuses naming it)."""
     try:
         with open(path, newline="") as f:
             rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
@@ -56,13 +62,20 @@ def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     for k, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
             raise UsageError(f"{path}, line {k}: {len(row)} values for {len(header)} columns")
-        data.append([_number(v, f"{path}, line {k}") for v in row])
+        data.append(row)
     if not data:
         raise UsageError(f"{path}: no rows after the header")
-    a = np.array(data)
-    if np.any(np.diff(a[:, 0]) < 0):
+    times = np.array([_number(r[0], f"{path}, line {k}") for k, r in enumerate(data, start=2)])
+    if np.any(np.diff(times) < 0):
         raise UsageError(f"{path}: the times must not decrease")
-    return {name: (a[:, 0], a[:, j]) for j, name in enumerate(header) if j}
+    out = {}
+    for j, name in enumerate(header[1:], start=1):
+        cells = [r[j] for r in data]
+        try:
+            out[name] = (times, np.array([_number(c, "") for c in cells]))
+        except UsageError:
+            out[name] = (times, np.array([c.strip() for c in cells], dtype=object))
+    return out
 
 
 def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
@@ -79,11 +92,19 @@ def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
     return path
 
 
-def _start_values(pairs: Sequence[str] | None) -> dict[str, float]:
+def _start_values(pairs: Sequence[str] | None) -> dict[str, float | str]:
+    """NAME VALUE pairs: a number as a float, any other word as given (an array's elements, a String's
+    text, a Binary's hex digits: the plant checks it against the variable's type)."""
     pairs = list(pairs or [])
     if len(pairs) % 2:
         raise UsageError(f"--start-values takes NAME VALUE pairs, got an odd number of words ({len(pairs)})")
-    return {pairs[k]: _number(pairs[k + 1], f"--start-values {pairs[k]}") for k in range(0, len(pairs), 2)}
+    out: dict[str, float | str] = {}
+    for k in range(0, len(pairs), 2):
+        try:
+            out[pairs[k]] = _number(pairs[k + 1], "")
+        except UsageError:
+            out[pairs[k]] = pairs[k + 1]
+    return out
 
 
 @reports_errors
@@ -119,4 +140,7 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
         plot_signals(res, outputs, out / "outputs.png", title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
     note = "" if res.status == "completed" else f" ({res.status})"
     print(f"{csv_path}: {len(res)} rows, {len(res.names) - 1} variables{note}", file=sys.stderr)
+    if left_out := res.meta.get("left_out"):
+        print(f"note: String/Binary outputs not recorded (the record holds numbers): {', '.join(left_out)}",
+              file=sys.stderr)
     return 0

@@ -14,6 +14,15 @@ the master's RK4 at the output interval, cut at its events
 table (:class:`InputTable`): a continuous Real input is interpolated linearly and sampled at each
 communication point, a discrete one (Integer, Boolean, enumeration, discrete Real) is the last
 table value at or before the communication point; both are held over the step (zero-order hold).
+
+Names (issue 22): an FMI 3 alias is read and written under its own name (an input column under an
+alias drives its variable; two columns for one variable are refused); an FMI 3 array is a column per
+element ``name[i,j]`` (1-based, row-major) in the record and in the input table, where fmpy's form
+-- one column under the array's name, each cell the elements separated by spaces -- is taken too; a
+start value of an array is all its elements (fmpy's form). String and Binary variables keep their
+start values (or take one from ``start_values``): a String or Binary input is no command of the
+run, a table column for one is refused in one line, and String and Binary outputs are left out of
+the default record (``meta["left_out"]``), as fmpy's ``Recorder`` leaves them out.
 """
 
 from __future__ import annotations
@@ -27,10 +36,11 @@ import numpy as np
 from orchestrate.cosim.master import SimulationConfigError, simulate
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
-from orchestrate.plant.typed_io import is_discrete, start_number
+from orchestrate.plant.typed_io import TEXT_TYPES, as_number, is_discrete, start_number, value_numbers
+from orchestrate.plant.variables import VariableNames, element_names, same_value, shape, size
 from orchestrate.results.result import SimulationResult
 
-__all__ = ["InputTable", "simulate_fmu", "default_experiment", "generic_plant"]
+__all__ = ["InputTable", "simulate_fmu", "default_experiment", "generic_plant", "default_outputs"]
 
 #: fmpy's limit on the number of output intervals of a default run (it doubles the interval above it).
 MAX_DEFAULT_INTERVALS = 1000
@@ -106,21 +116,137 @@ def default_experiment(model_description, start_time: float | None, stop_time: f
     return start_time, stop_time, output_interval
 
 
+def default_outputs(model_description) -> tuple[list[str], list[str]]:
+    """``(recorded, left_out)``: the names fmpy's ``simulate_fmu`` records by default -- every
+    ``causality="output"`` variable, FMI 3 aliases included, an array as its elements -- and the
+    String and Binary outputs left out of them (the record holds numbers)."""
+    recorded, left_out = [], []
+    for v in model_description.modelVariables:
+        if v.causality != "output" or v.type == "Clock":
+            continue
+        if v.type in TEXT_TYPES:
+            left_out.append(v.name)
+        else:
+            recorded += element_names(v)
+    return recorded, left_out
+
+
+def _expand(md, names: Sequence[str]) -> list[str]:
+    """``names`` with every whole array replaced by its elements (fmpy records an array under its name)."""
+    table, out = VariableNames(md), []
+    for name in names:
+        found = table.get(name) if "[" not in name else None
+        out += element_names(found) if found is not None and shape(found) else [name]
+    return out
+
+
+def _input_variables(md) -> list:
+    """The inputs the run drives: every ``causality="input"`` variable but Strings and Binaries (they
+    keep their start values), one name per value (an alias of a listed input is left out)."""
+    out: list = []
+    for v in md.modelVariables:
+        if v.causality == "input" and v.type not in TEXT_TYPES and not any(same_value(v, w) for w in out):
+            out.append(v)
+    return out
+
+
 def generic_plant(path: str | Path, output_variables: Sequence[str] | None = None, fmi_type: str | None = None) -> Plant:
-    """A :class:`Plant` whose roles are the FMU's own variables: every input, and ``output_variables``
-    (default: every output), each role named after its variable, in FMU units."""
+    """A :class:`Plant` whose roles are the FMU's own variables: every input (an array as its
+    elements; not String or Binary inputs, which keep their start values), and ``output_variables``
+    (default: :func:`default_outputs`), each role named after its variable, in FMU units."""
     kind = {None: "auto", "ModelExchange": "ME", "CoSimulation": "CS"}.get(fmi_type)
     if kind is None:
         raise SimulationConfigError(f"FMI type must be ModelExchange or CoSimulation, got {fmi_type!r}")
     probe = Plant(path, PlantInterface("generic", (), ()), kind)
     md = probe.model_description
     probe.release()                   # its extracted folder goes now, not when collected
-    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
-    names = list(output_variables) if output_variables else [v.name for v in md.modelVariables
-                                                              if v.causality == "output"]
+    inputs = [n for v in _input_variables(md) for n in element_names(v)]
+    names = _expand(md, output_variables) if output_variables else default_outputs(md)[0]
     iface = PlantInterface("generic", tuple(RoleMap(n, n) for n in inputs), tuple(RoleMap(n, n) for n in names),
                            source="simulate")
     return Plant(path, iface, kind)
+
+
+def _input_role(plant: Plant, name: str) -> str | None:
+    """The input role (variable or element name) that ``name`` -- a role, an alias of one, or the
+    same element under an alias -- drives; None if it names no input the run drives."""
+    var, element = plant.resolve(name)
+    for role in plant.input_roles:
+        rv, re_ = plant.resolve(role)
+        if re_ == element and same_value(rv, var):
+            return role
+    return None
+
+
+def _as_columns(plant: Plant, name: str, times, values) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """One input-table column as ``role -> (times, values)``: a scalar's, or an array's in fmpy's
+    form (per time all elements, a sequence or a text of numbers separated by spaces) split by element."""
+    var, element = plant.resolve(name)
+    if var.causality != "input":
+        raise SimulationConfigError(f"{plant.path.name}: '{name}' is not an input of the FMU "
+                                    f"(inputs: {', '.join(plant.input_roles) or 'none'})")
+    if var.type in TEXT_TYPES:
+        raise SimulationConfigError(f"{plant.path.name}: input column '{name}': {var.type} inputs cannot be driven from "
+                                    f"a table (it keeps its start value {var.start!r}; give another with a start value)")
+    times = np.asarray(times, dtype=float)
+    cells = list(values)
+    whole = bool(shape(var)) and element is None
+    rows = []
+    for cell in cells:
+        try:
+            rows.append(value_numbers(var, cell) if whole else [as_number(cell)])
+        except (TypeError, ValueError) as exc:
+            why = exc if whole else f"'{cell}' is not a number"
+            raise SimulationConfigError(f"{plant.path.name}: input column '{name}': {why}") from None
+    data = np.array(rows, dtype=float).reshape(len(cells), size(var) if whole else 1)
+    targets = element_names(var) if whole else [name]
+    out = {}
+    for j, target in enumerate(targets):
+        role = _input_role(plant, target)
+        if role is None:
+            raise SimulationConfigError(f"{plant.path.name}: '{name}' is not an input of the FMU "
+                                        f"(inputs: {', '.join(plant.input_roles) or 'none'})")
+        out[role] = (times, data[:, j])
+    return out
+
+
+def _input_table(plant: Plant, table: Mapping[str, tuple[Sequence[float], Sequence]]) -> dict:
+    """The input table by role; a column for no input, for a String or Binary input, with a cell that
+    is no number, or for a variable another column already drives is refused in one line."""
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    source: dict[str, str] = {}
+    for name, (times, values) in table.items():
+        if plant.find(name) is None:
+            raise SimulationConfigError(f"{plant.path.name}: '{name}' is not an input of the FMU "
+                                        f"(inputs: {', '.join(plant.input_roles) or 'none'})")
+        for role, column in _as_columns(plant, name, times, values).items():
+            if role in out:
+                raise SimulationConfigError(f"{plant.path.name}: input columns '{source[role]}' and '{name}' both "
+                                            f"drive '{role}'")
+            out[role], source[role] = column, name
+    return out
+
+
+def _input_starts(plant: Plant, start_values: Mapping[str, object]) -> dict[str, float]:
+    """Each input role's value when the table has no column for it: its start value given by any
+    of its names (an array's as a whole), else the FMU's declared start, else 0."""
+    starts: dict[str, float] = {}
+    for name, value in start_values.items():
+        var, element = plant.resolve(name)
+        if var.causality != "input" or var.type in TEXT_TYPES or element is not None:
+            continue                  # not a command (the plant sets it, or refuses an element name)
+        try:
+            vals = value_numbers(var, value)
+        except ValueError:
+            continue                  # the plant refuses it, naming it, when it sets the start values
+        for target, v in zip(element_names(var), vals):
+            if (role := _input_role(plant, target)) is not None:
+                starts[role] = v
+    for role in plant.input_roles:
+        if role not in starts:
+            var, element = plant.resolve(role)
+            starts[role] = start_number(var, element) or 0.0
+    return starts
 
 
 def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: float | None = None,
@@ -135,9 +261,13 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     path : the FMU.
     fmi_type : ``"ModelExchange"`` or ``"CoSimulation"``; default ME when the FMU has it.
     start_time, stop_time, output_interval : [s]; defaults from the FMU's default experiment.
-    start_values : by variable name (parameters, states, inputs without a table column).
-    input : ``name -> (times, values)`` of input variables (FMU units).
-    output : variables to record (default: the FMU's outputs).
+    start_values : by variable name or alias (parameters, states, inputs without a table column); an
+        array's as all its elements (a sequence, or one text of numbers separated by spaces), a
+        String's as text, a Binary's as hex digits (fmpy's forms).
+    input : ``name -> (times, values)`` of input variables (FMU units): a variable, an alias, an
+        array element ``name[i,j]``, or a whole array (each value all its elements, row-major).
+    output : variables to record (default: the FMU's outputs, String and Binary ones left out); a
+        whole array is recorded as its elements.
     integrator : ``"rk4"`` or ``"dop853"`` (Model Exchange).
 
     Returns
@@ -147,18 +277,15 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     """
     plant = generic_plant(path, output, fmi_type)
     start, stop, interval = default_experiment(plant.model_description, start_time, stop_time, output_interval)
-    input = dict(input or {})
-    unknown = sorted(set(input) - set(plant.input_roles))
-    if unknown:
-        raise SimulationConfigError(f"{plant.path.name}: '{unknown[0]}' is not an input of the FMU "
-                                    f"(inputs: {', '.join(plant.input_roles) or 'none'})")
+    table = _input_table(plant, dict(input or {}))
     sv = dict(start_values or {})
-    starts = {n: float(sv[n]) if n in sv else (start_number(plant.variable(n)) or 0.0) for n in plant.input_roles}
+    starts = _input_starts(plant, sv)
     discrete = {n: is_discrete(plant.variable(n)) for n in plant.input_roles}
-    block = InputTable(plant.input_roles, input, discrete, starts)
+    block = InputTable(plant.input_roles, table, discrete, starts)
+    left_out = [] if output else default_outputs(plant.model_description)[1]
     return simulate(plant, block, stop_time=stop, step=interval, start_time=start, start_values=sv,
                     integrator=integrator, loop="python",
                     meta={"controller": "open loop (inputs from a table)", "fmi_type": plant.kind,
-                          "outputs": list(plant.output_roles),
+                          "outputs": list(plant.output_roles), "left_out": left_out,
                           "variable_types": {n: plant.variable(n).type
                                              for n in plant.output_roles + plant.input_roles}})

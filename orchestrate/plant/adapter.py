@@ -16,10 +16,16 @@ at every event (:meth:`Plant.handle_event`), event indicators (:meth:`Plant.even
 ``nextEventTime`` (:attr:`Plant.next_event_time`), step events (:meth:`Plant.completed_step`) --
 are driven by :func:`orchestrate.plant.events.step_with_events`; ``terminateSimulation`` raises
 :class:`~orchestrate.plant.errors.PlantTerminated`; FMUs without states never see the state
-functions; variables that are not Float64 go through :mod:`orchestrate.plant.typed_io`, discrete
+functions; variables that are not scalar Float64 go through :mod:`orchestrate.plant.typed_io`, discrete
 inputs of a Model Exchange FMU are written in event mode. An interface file, and the interface
 guessed from the project's names, are checked against the FMU
 (:func:`orchestrate.plant.interface.check_interface`).
+
+Names (issue 22, :mod:`orchestrate.plant.variables`): every variable is reached under its own name
+and its FMI 3 ``<Alias>`` names (one value reference); an element of an FMI 3 array under
+``name[i,j]`` (1-based, row-major), the array's sizes those of its declaration (structural
+parameters at their start values). String and Binary variables are not exchanged during a run:
+they keep their start values or take one given before initialization (:meth:`Plant.set_values`).
 
 fmpy's ``freeInstance()`` also unloads the shared library, so every
 :meth:`Plant.initialize` creates a fresh fmpy object.
@@ -47,7 +53,10 @@ from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
 from orchestrate.plant.interface import (InterfaceError, PlantInterface, check_interface, default_interface,
                                          load_interface)
 from orchestrate.plant.safety import check_fmu_archive
-from orchestrate.plant.typed_io import FLOAT_TYPES, TypedValues, is_discrete, start_number, unsupported
+from orchestrate.plant.typed_io import (FLOAT_TYPES, TEXT_TYPES, TypedValues, is_discrete, start_number,
+                                        start_numbers, unsupported, value_numbers)
+from orchestrate.plant.variables import (VariableNameError, VariableNames, base_variable, dimension_parameters,
+                                         element_names, shape, size)
 
 __all__ = ["PlantError", "PlantTerminated", "Plant", "open_plant"]
 
@@ -90,6 +99,8 @@ class Plant:
         if md.fmiVersion.startswith("3"):     # FMI 3 value references are unique (FMI 2 allows aliases)
             owner: dict[int, str] = {}
             for v in md.modelVariables:
+                if getattr(v, "alias", None) is not None:
+                    continue                  # an <Alias> (fmpy lists it as a copy): its variable's reference
                 if v.valueReference in owner:
                     raise PlantError(f"not a readable FMU: {self.path}: variables '{owner[v.valueReference]}' and "
                                      f"'{v.name}' share value reference {v.valueReference} (FMI 3 needs unique ones)")
@@ -98,39 +109,45 @@ class Plant:
         self.fmi_version = md.fmiVersion
         self._v3 = md.fmiVersion.startswith("3")
         self.kind = self._choose_kind(md, interface_type)
-        self._vars = {v.name: v for v in md.modelVariables}
+        self._names = VariableNames(md)
         clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
         if clocks:
             raise PlantError(f"{self.path.name}: FMI 3 clocks are not supported (clock variable '{clocks[0]}')")
+        #: Structural parameter -> the arrays whose size it gives (kept at its start value).
+        self._dimension_params = dimension_parameters(md)
+        self._check_dimensions(md)
         self.interface = self._resolve_interface(interface)
         self.input_roles = self.interface.input_roles
         self.output_roles = self.interface.output_roles
-        in_vars = self._variables(self.interface.inputs, "input")
-        out_vars = self._variables(self.interface.outputs, "output")
+        in_refs = self._variables(self.interface.inputs, "input")
+        out_refs = self._variables(self.interface.outputs, "output")
+        in_vars, out_vars = [v for v, _ in in_refs], [v for v, _ in out_refs]
         self._in_vr = (c_uint32 * len(in_vars))(*[v.valueReference for v in in_vars])
         self._out_vr = (c_uint32 * len(out_vars))(*[v.valueReference for v in out_vars])
-        # Variables that are not Float64/Real, and discrete inputs of a Model Exchange FMU (set in
-        # event mode), go through TypedValues; everything else takes the float fast path.
+        # Variables that are not scalar Float64/Real, and discrete inputs of a Model Exchange FMU (set
+        # in event mode), go through TypedValues; everything else takes the float fast path.
         disc = [k for k, v in enumerate(in_vars) if self.kind == "ME" and is_discrete(v)]
         cont = [k for k in range(len(in_vars)) if k not in disc]
-        self._in_typed = bool(disc) or not all(v.type in FLOAT_TYPES for v in in_vars)
-        self._in_groups = tuple((np.array(idx, dtype=int), TypedValues([in_vars[k] for k in idx], self._v3))
+        self._in_typed = bool(disc) or not _scalar_floats(in_refs)
+        self._in_groups = tuple((np.array(idx, dtype=int), TypedValues([in_vars[k] for k in idx], self._v3,
+                                                                       [in_refs[k][1] for k in idx]))
                                 for idx in (cont, disc)) if self._in_typed else ()
         self._has_discrete_inputs = bool(disc)
         self._disc_last: np.ndarray | None = None
-        self._out_io = None if all(v.type in FLOAT_TYPES for v in out_vars) else TypedValues(out_vars, self._v3)
+        self._out_io = None if _scalar_floats(out_refs) else TypedValues(out_vars, self._v3, [e for _, e in out_refs])
         self._in_scale = np.array([r.scale for r in self.interface.inputs])
         self._out_scale = np.array([r.scale for r in self.interface.outputs])
         self._has_inputs = len(self.interface.inputs) > 0
         self._in_si, self._out_si = bool(np.all(self._in_scale == 1)), bool(np.all(self._out_scale == 1))
         self._in_buf = np.zeros(len(self._in_vr))
         self._out_buf = np.zeros(len(self._out_vr))
-        self.state_names: tuple[str, ...] = tuple(d.variable.derivative.name for d in md.derivatives) \
-            if self.kind == "ME" else ()
+        # The continuous states in the order of the derivatives, an array's elements row-major.
+        self.state_names: tuple[str, ...] = tuple(n for d in md.derivatives for n in
+                                                  element_names(d.variable.derivative)) if self.kind == "ME" else ()
         self.nx = len(self.state_names)
-        # Outputs that are states are read from the state vector, not through the FMU.
-        # (By name: FMI 2 value references are unique per type only.)
-        out_names = [m.name for m in self.interface.outputs]
+        # Outputs that are states (under any of their names) are read from the state vector, not
+        # through the FMU. (By name: FMI 2 value references are unique per type only.)
+        out_names = [self._names.canonical(m.name) for m in self.interface.outputs]
         self._out_state_idx = np.array([self.state_names.index(n) for n in out_names]) \
             if out_names and all(n in self.state_names for n in out_names) else None
         self.needs_completed_step = bool(self.kind == "ME" and md.modelExchange.needsCompletedIntegratorStep)
@@ -189,27 +206,55 @@ class Plant:
         except InterfaceError as exc:
             raise PlantError(f"{self.path.name}: {exc}") from None
 
+    def _check_dimensions(self, md) -> None:
+        """Refuse array sizes the adapter cannot hold fixed: a dimension given by a variable that is
+        neither a structural parameter nor a constant."""
+        for v in md.modelVariables:
+            for dim in getattr(v, "dimensions", None) or ():
+                ref = getattr(dim, "variable", None)
+                if ref is not None and ref.causality != "structuralParameter" and ref.variability != "constant":
+                    raise PlantError(f"{self.path.name}: array '{v.name}' takes a size from '{ref.name}', which is "
+                                     f"{ref.causality} {ref.variability}, not a structural parameter or a constant")
+
+    def find(self, name: str):
+        """``(variable, element)`` for ``name`` (:class:`~orchestrate.plant.variables.VariableNames`), None if absent."""
+        try:
+            return self._names.find(name)
+        except VariableNameError as exc:
+            raise PlantError(f"{self.path.name}: {exc}") from None
+
     def _variables(self, maps, direction: str) -> list:
+        """``(variable, element)`` per role of ``maps``; one line naming the role for what cannot play it."""
         out = []
         for m in maps:
-            var = self._vars.get(m.name)
-            if var is None:
+            found = self.find(m.name)
+            if found is None:
                 raise PlantError(f"{self.path.name} lacks variable '{m.name}' needed for {direction} role '{m.role}'")
+            var, element = found
             why = unsupported(var, self._v3)
-            if why is None and direction == "input" and var.type == "String":
-                why = "is a String (String inputs are not supported)"
+            if why and direction == "output" and var.type in TEXT_TYPES:
+                why = f"is of type {var.type}: the record holds numbers, so {var.type} outputs are left out"
+            if why is None and shape(var) and element is None:
+                why = (f"is an array of {size(var)} elements (shape {'x'.join(map(str, shape(var)))}): map the "
+                       f"role to one element, e.g. '{element_names(var)[0]}'")
             if why:
                 raise PlantError(f"{self.path.name}: variable '{m.name}' for {direction} role '{m.role}' {why}")
-            out.append(var)
+            out.append((var, element))
         return out
 
     # -- life cycle ---------------------------------------------------------------
     def variable(self, name: str):
-        """The fmpy ``ModelVariable`` called ``name`` (PlantError if absent)."""
-        try:
-            return self._vars[name]
-        except KeyError:
-            raise PlantError(f"{self.path.name} lacks variable '{name}'") from None
+        """The fmpy ``ModelVariable`` called ``name`` -- also an FMI 3 alias name, and an array's element
+        name ``name[i,j]`` (its array) -- PlantError if absent."""
+        return self.resolve(name)[0]
+
+    def resolve(self, name: str):
+        """``(variable, element)`` for ``name``: ``element`` the row-major index of an array element
+        named ``name[i,j]``, None for a scalar or a whole array (PlantError if absent)."""
+        found = self.find(name)
+        if found is None:
+            raise PlantError(f"{self.path.name} lacks variable '{name}'")
+        return found
 
     @property
     def initialized(self) -> bool:
@@ -218,7 +263,11 @@ class Plant:
 
     def start_value(self, name: str) -> float:
         """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value)."""
-        value = start_number(self.variable(name))
+        var, element = self.resolve(name)
+        if shape(var) and element is None:
+            raise PlantError(f"{self.path.name}: variable '{name}' is an array: name one element, e.g. "
+                             f"'{element_names(var)[0]}'")
+        value = start_number(var, element)
         if value is None:
             raise PlantError(f"{self.path.name}: variable '{name}' has no start value")
         return value
@@ -256,8 +305,8 @@ class Plant:
         try:
             if not v3:
                 fmu.setupExperiment(startTime=start_time)
-            for name, value in (start_values or {}).items():
-                self.set_values([name], [value])
+            if start_values:
+                self.set_values(list(start_values), list(start_values.values()))
             if v3:
                 fmu.enterInitializationMode(startTime=start_time)
             else:
@@ -271,6 +320,9 @@ class Plant:
                 self._completed = fmu.completedIntegratorStep
         except FMICallException as exc:
             raise PlantError(f"{self.path.name}: initialization failed: {exc}") from None
+        for _, io in self._in_groups:
+            if io.partial:                  # array inputs with elements no role writes: keep their values
+                io.refresh()
         self._in_ptr, self._out_ptr = _as_ptr(self._in_buf), _as_ptr(self._out_buf)
         self._bind_hot_calls(fmu, v3)
         self.time = start_time
@@ -380,28 +432,89 @@ class Plant:
             _free(fmu)
         self._finalizer()
 
-    def _typed(self, names) -> TypedValues:
-        variables = [self.variable(n) for n in names]
-        for var in variables:
-            if why := unsupported(var, self._v3):
-                raise PlantError(f"{self.path.name}: variable '{var.name}' {why}")
-        io = TypedValues(variables, self._v3)
+    def _typed(self, refs) -> TypedValues:
+        """A bound :class:`TypedValues` over ``(variable, element)`` pairs."""
+        io = TypedValues([v for v, _ in refs], self._v3, [e for _, e in refs])
         io.bind(self._fmu._functions, self._fmu.component)
         return io
 
+    def _scalar(self, name: str):
+        """``(variable, element)`` of a name that must stand for one number (an element of an array)."""
+        var, element = self.resolve(name)
+        if why := unsupported(var, self._v3):
+            raise PlantError(f"{self.path.name}: variable '{name}' {why}")
+        if shape(var) and element is None:
+            raise PlantError(f"{self.path.name}: variable '{name}' is an array: name its elements, e.g. "
+                             f"'{element_names(var)[0]}'")
+        return var, element
+
     def set_values(self, names: list[str], values) -> None:
-        """Write FMU variables by name (FMU units; booleans 0/1), each with its own type's FMI function:
-        start values before initialization, parameters, inputs outside a run."""
+        """Write FMU variables by name, each with its own type's FMI function: start values before
+        initialization, parameters, inputs outside a run.
+
+        A value is a number in FMU units (booleans 0/1 or ``true``/``false``); an FMI 3 array takes all
+        its elements, row-major, as a sequence or as one text of numbers separated by spaces (fmpy's
+        form; not by element name); a String its text; a Binary its bytes or their hex digits (fmpy's
+        form). Two names of one variable (an alias) given different values, an element name, and a
+        structural parameter away from its start value (it sizes arrays) are refused in one line.
+        """
+        names, values = list(names), list(values)
+        refs, numbers, texts, given = [], [], [], {}
+        for name, value in zip(names, values):
+            var, element = self.resolve(name)
+            base = base_variable(var)
+            if element is not None:
+                raise PlantError(f"{self.path.name}: '{name}' is an element of the array '{var.name}': give the "
+                                 f"whole array ({size(var)} values, row-major, as fmpy takes them)")
+            if var.type in TEXT_TYPES:
+                vals = [value if isinstance(value, (bytes, bytearray)) else str(value)]
+            elif why := unsupported(var, self._v3):
+                raise PlantError(f"{self.path.name}: variable '{name}' {why}")
+            else:
+                try:
+                    vals = value_numbers(var, value)
+                except ValueError as exc:
+                    raise PlantError(f"{self.path.name}: value of '{name}': {exc}") from None
+            key = (base.type, base.valueReference)
+            if key in given and given[key][1] != vals:
+                first, _, first_value, first_base = given[key]
+                raise PlantError(f"{self.path.name}: '{first}' and '{name}' name one variable ('{first_base}') "
+                                 f"but are given different values ({first_value!r}, {value!r})")
+            given.setdefault(key, (name, vals, value, base.name))
+            if var.type in TEXT_TYPES:
+                texts.append((name, var, value))
+            elif base.name in self._dimension_params:
+                if vals != start_numbers(base):
+                    raise PlantError(f"{self.path.name}: '{name}' is a structural parameter that sizes "
+                                     f"{', '.join(repr(a) for a in self._dimension_params[base.name])}; it stays at "
+                                     f"its start value {base.start} (changing array sizes is not supported)")
+            else:
+                refs += [(var, k if shape(var) else None) for k in range(len(vals))]
+                numbers += vals
+        if refs:
+            self._typed(refs).write(np.array(numbers, dtype=float))
+        for name, var, value in texts:
+            self._set_text(name, var, value)
+
+    def _set_text(self, name: str, var, value) -> None:
+        """Set a String (text) or Binary (bytes, or their hex digits) variable through fmpy."""
         try:
-            vals = np.array([float(v) for v in values])
-        except (TypeError, ValueError):
-            raise PlantError(f"{self.path.name}: start values must be numbers, got {list(values)}") from None
-        self._typed(names).write(vals)
+            if var.type == "String":
+                self._fmu.setString([var.valueReference], [str(value)])
+            else:
+                data = bytes(value) if isinstance(value, (bytes, bytearray)) else bytes.fromhex(str(value))
+                self._fmu.setBinary([var.valueReference], [data])
+        except ValueError:
+            raise PlantError(f"{self.path.name}: value of Binary '{name}': {value!r} is not hex digits "
+                             f"(fmpy's form, e.g. '0a0b0c')") from None
+        except FMICallException as exc:
+            raise PlantError(f"{self.path.name}: setting {var.type} '{name}' failed: {exc}") from None
 
     def get_values(self, names: list[str]) -> np.ndarray:
-        """Raw values of FMU variables by name (FMU units; booleans 0/1), e.g. parameters after initialization."""
+        """Raw values of FMU variables by name (FMU units; booleans 0/1; array elements by
+        ``name[i,j]``), e.g. parameters after initialization."""
         out = np.empty(len(names))
-        self._typed(names).read(out)
+        self._typed([self._scalar(n) for n in names]).read(out)
         return out
 
     @property
@@ -428,9 +541,15 @@ class Plant:
         self._require()
         if not self.provides_directional_derivatives:
             raise PlantError(f"{self.path.name} does not provide directional derivatives")
-        vr_u = [self.variable(n).valueReference for n in unknowns]
-        vr_k = [self.variable(n).valueReference for n in knowns]
+        vr_u = [self._scalar_vr(n) for n in unknowns]
+        vr_k = [self._scalar_vr(n) for n in knowns]
         return np.array(self._fmu.getDirectionalDerivative(vr_u, vr_k, list(map(float, seed))))
+
+    def _scalar_vr(self, name: str) -> int:
+        var, element = self._scalar(name)
+        if element is not None:
+            raise PlantError(f"{self.path.name}: directional derivatives of array elements ('{name}') are not supported")
+        return var.valueReference
 
     # -- signal exchange ------------------------------------------------------------
     def _require(self) -> None:
@@ -629,6 +748,11 @@ class Plant:
         if self._v3 and self._cs_flags[1].value:
             raise PlantTerminated(self.path.name, self._cs_last_time.value)
         self.time = t + h
+
+
+def _scalar_floats(refs) -> bool:
+    """Whether every ``(variable, element)`` is a scalar Float64/Real (the adapter's fast path)."""
+    return all(v.type in FLOAT_TYPES and e is None for v, e in refs)
 
 
 def _free(fmu) -> None:

@@ -16,13 +16,17 @@ candidates by name: case-insensitive, on the last path component (``chassis.x`` 
 preferring a variable of the right causality (inputs for input roles) and a unit of
 the right dimension. It then proposes an interface TOML snippet (format: see
 :mod:`orchestrate.plant.interface`) for the best-covered kind, to check and paste.
+
+FMI 3 aliases are listed (and matched) under their own names, marked with the variable they name;
+an FMI 3 array is one row of the table, its elements ``name[i,j]`` (1-based, row-major) the
+candidates and the names an interface file maps (:mod:`orchestrate.plant.variables`).
 """
 
 from __future__ import annotations
 
 import re
 import zipfile
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -32,6 +36,7 @@ from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
                                          ROLE_UNIT, unit_to_si)
 from orchestrate.plant.safety import check_fmu_archive, check_no_dtd, FMUSafetyError
+from orchestrate.plant.variables import indexed_names, shape
 from orchestrate.units import UNITS
 
 __all__ = [
@@ -116,6 +121,10 @@ class VariableInfo:
     display_unit: str | None = None
     #: SI unit the declared unit converts to (units table or the FMU's <BaseUnit>), None if unknown.
     si_unit: str | None = None
+    #: The variable an FMI 3 ``<Alias>`` names (None: no alias).
+    alias_of: str | None = None
+    #: The shape of an FMI 3 array (None: a scalar).
+    dimensions: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -187,9 +196,28 @@ def _variables(md) -> tuple[VariableInfo, ...]:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None and getattr(v.declaredType, "unit", None) else None)
         display = v.displayUnit or (getattr(v.declaredType, "displayUnit", None) if v.declaredType is not None else None)
         conv = unit_to_si(unit, md) if unit else None
+        alias = getattr(v, "alias", None)
         out.append(VariableInfo(v.name, v.causality or "local", v.variability or "continuous", v.type, unit,
                                 v.description or "", None if v.start is None else str(v.start), display,
-                                conv[0] if conv else None))
+                                conv[0] if conv else None, alias.name if alias is not None else None,
+                                shape(v) or None))
+    return tuple(out)
+
+
+def _scalars(variables: Sequence[VariableInfo]) -> tuple[VariableInfo, ...]:
+    """``variables`` with every array replaced by its elements ``name[i,j]`` (row-major, each with its
+    start value): the names roles map to."""
+    out = []
+    for v in variables:
+        if not v.dimensions:
+            out.append(v)
+            continue
+        names = indexed_names(v.name, v.dimensions)
+        starts = (v.start or "").split()
+        if len(starts) == 1:
+            starts *= len(names)
+        for k, name in enumerate(names):
+            out.append(replace(v, name=name, start=starts[k] if len(starts) == len(names) else None, dimensions=None))
     return tuple(out)
 
 
@@ -334,8 +362,8 @@ def suggest_roles(variables: Sequence[VariableInfo], kind: str, roles: Sequence[
         direction = "input" if role in spec["inputs"] else "output"
         cands = []
         si = ROLE_UNIT.get(role)
-        same = sum(1 for v in variables if _eligible(v, direction) and v.unit
-                   and (_SI_OF.get(v.unit) or v.si_unit) == si)
+        same = sum(1 for v in variables if _eligible(v, direction) and v.unit and v.alias_of is None
+                   and (_SI_OF.get(v.unit) or v.si_unit) == si)      # an alias is no second candidate
         for var in variables:
             if not _eligible(var, direction):
                 continue
@@ -475,6 +503,7 @@ def inspect_fmu(path: str | Path, interface: PlantInterface | str | Path | None 
     path = Path(path)
     md, warnings = _read(path)
     variables = _variables(md)
+    scalars = _scalars(variables)
     if interface is None and path.with_suffix(".toml").is_file() and path.suffix.lower() != ".toml":
         interface = path.with_suffix(".toml")
     if isinstance(interface, PlantInterface):
@@ -483,7 +512,7 @@ def inspect_fmu(path: str | Path, interface: PlantInterface | str | Path | None 
         iface, source = None, "default (role = variable name)"
     else:
         iface, source = load_interface(interface), str(interface)
-    kinds = {k: _match_kind(k, variables, iface) for k in PLANT_KINDS}
+    kinds = {k: _match_kind(k, scalars, iface) for k in PLANT_KINDS}
 
     def coverage(k: str) -> tuple:
         m = kinds[k]
@@ -492,13 +521,13 @@ def inspect_fmu(path: str | Path, interface: PlantInterface | str | Path | None 
         return (m.satisfied, iface is not None and iface.kind == k, found / len(m.mapping), len(m.mapping))
 
     best = max(PLANT_KINDS, key=coverage)
-    chosen = _assign(best, kinds[best], variables)
+    chosen = _assign(best, kinds[best], scalars)
     interfaces = {}
     if md.modelExchange is not None:
         interfaces["ME"] = md.modelExchange.modelIdentifier
     if md.coSimulation is not None:
         interfaces["CS"] = md.coSimulation.modelIdentifier
-    for v in variables:
+    for v in scalars:
         if v.unit and v.unit not in UNITS and any(v.name == s.name for s in chosen.values() if s):
             warnings.append(f"variable '{v.name}' has unit '{v.unit}', which the interface cannot convert (taken as SI)")
     return InspectReport(str(path), md.fmiVersion, md.modelName, interfaces, variables, source, kinds, best,
@@ -507,6 +536,14 @@ def inspect_fmu(path: str | Path, interface: PlantInterface | str | Path | None 
 
 # -- output ----------------------------------------------------------------------------------
 
+def _described(v: VariableInfo) -> str:
+    """The table's description column: an alias's variable, an array's shape, then the description."""
+    notes = ([f"alias of {v.alias_of}"] if v.alias_of else []) + \
+        ([f"array {'x'.join(map(str, v.dimensions))}, elements {v.name}[{','.join('1' * len(v.dimensions))}] ..."]
+         if v.dimensions else [])
+    return "; ".join(notes + ([v.description[:50]] if v.description else []))
+
+
 def format_report(report: InspectReport) -> str:
     """Human-readable text: header, variable table, per-kind verdicts with suggestions, TOML."""
     kinds = ", ".join(f"{k} ({ident})" for k, ident in report.interfaces.items()) or "none"
@@ -514,7 +551,7 @@ def format_report(report: InspectReport) -> str:
            f"interface: {report.interface_source}"]
     out += [f"warning: {w}" for w in report.warnings]
     rows = [("name", "causality", "variability", "unit", "start", "description")]
-    rows += [(v.name, v.causality, v.variability, v.unit or "", v.start or "", v.description[:50]) for v in report.variables]
+    rows += [(v.name, v.causality, v.variability, v.unit or "", v.start or "", _described(v)) for v in report.variables]
     widths = [min(max(len(r[i]) for r in rows), 32) for i in range(5)]
     out.append("")
     out.append(f"variables ({len(report.variables)}):")

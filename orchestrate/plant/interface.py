@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Mapping
 
 from orchestrate.errors import WmrCosimError
+from orchestrate.plant.variables import VariableNameError, VariableNames, element_names
 from orchestrate.textfile import read_text_file
 from orchestrate.units import ROLE_UNIT, UNIT_SCALE, UNITS, to_si_factor
 
@@ -243,18 +244,21 @@ def check_interface(interface: PlantInterface, model_description, kind: str = "M
     Returns the interface with every unit filled in; raises :class:`InterfaceError` with one line
     naming the role, the variable and the problem.
     """
-    variables = {v.name: v for v in model_description.modelVariables}
-    state_names = {d.variable.derivative.name for d in model_description.derivatives
-                   if getattr(d.variable, "derivative", None) is not None}
+    variables = VariableNames(model_description)      # names, FMI 3 alias names, array elements name[i,j]
+    state_names = {n for d in model_description.derivatives if getattr(d.variable, "derivative", None) is not None
+                   for n in element_names(d.variable.derivative)}
     where = interface.source
     checked: dict[str, list[RoleMap]] = {"inputs": [], "outputs": []}
     for section, maps in (("inputs", interface.inputs), ("outputs", interface.outputs)):
         for m in maps:
-            var = variables.get(m.name)
+            try:
+                var = variables.get(m.name)
+            except VariableNameError as exc:
+                raise InterfaceError(f"{where}: {section[:-1]} role '{m.role}': {exc}") from None
             if var is None:
                 raise InterfaceError(f"{where}: the FMU lacks variable '{m.name}' needed for {section[:-1]} role '{m.role}'")
             label = f"{where}: {section[:-1]} role '{m.role}' -> variable '{m.name}'"
-            if problem := _role_problem(m.role, section, m.name, var, state_names):
+            if problem := _role_problem(m.role, section, variables.canonical(m.name), var, state_names):
                 raise InterfaceError(f"{label}: {problem}")
             declared = fmu_unit(var)
             unit = m.unit if m.unit is not None else declared

@@ -105,3 +105,39 @@ def test_simulate_bad_input_exits_2_with_one_line(c_fmus, tmp_path, capsys, args
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and err[0].startswith("wmr-cosim: error: ") and expected in err[0], err
     assert not (tmp_path / "out" / "result.csv").exists()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 22: the row at the terminating event comes with the lead's change of orchestrate/cosim/master.py; "
+    "remove this marker then"))
+def test_simulate_records_the_row_at_the_terminating_event(c_fmus, tmp_path, capsys):
+    """stair_stop.c terminates in the event iteration at t = 9 s (counter 10, s = 45): the CSV's last
+    row is that time with the values after the event (tests/plant/test_events.py compares with fmpy)."""
+    out = tmp_path / "stair"
+    assert main(["simulate", str(c_fmus["stair_stop3"]), "--out", str(out), "--no-plots"]) == 0
+    header, rows, data = _read(out / "result.csv")
+    assert header == ["time", "s", "counter"]
+    assert rows[-1][2] == "10" and data[-1, 0] == pytest.approx(9.0) and data[-1, 1] == pytest.approx(45.0)
+    assert "(terminated by the FMU at t = 9 s)" in capsys.readouterr().err
+
+
+def test_simulate_aliases_and_arrays_through_the_command_line(c_fmus, tmp_path, capsys):
+    """--output-variables under alias and array names (a whole array as its elements, as fmpy records
+    it), --input-file with element columns, --start-values of an array as one word; fmpy on the same."""
+    (tmp_path / "in.csv").write_text("time,u[1],u[2],u[3]\n0,1,2,4\n3,1,2,4\n")
+    out = tmp_path / "arr"
+    assert main(["simulate", str(c_fmus["array_gain3"]), "--input-file", str(tmp_path / "in.csv"),
+                 "--start-values", "k", "1 3", "--output-variables", "Y", "x[2]", "--out", str(out), "--no-plots"]) == 0
+    header, _, data = _read(out / "result.csv")
+    assert header == ["time", "Y[1,1]", "Y[1,2]", "Y[1,3]", "Y[2,1]", "Y[2,2]", "Y[2,3]", "x[2]", "u[1]", "u[2]", "u[3]"]
+    ref = fmpy.simulate_fmu(str(c_fmus["array_gain3"]), start_values={"k": "1 3"}, output=["Y", "x"],
+                            relative_tolerance=1e-10, output_interval=0.01)
+    np.testing.assert_allclose(ref["time"], data[:, 0], atol=1e-9)
+    # RK4 at 0.01 s against CVode at rtol 1e-10 on time constants >= 1/3 s (tests/plant/test_fmi3_names.py)
+    assert np.max(np.abs(data[:, header.index("Y[2,1]")] - ref["Y"][:, 1, 0])) < 1e-6
+    assert np.max(np.abs(data[:, header.index("x[2]")] - ref["x"][:, 1])) < 1e-6
+    out = tmp_path / "alias"
+    assert main(["simulate", str(c_fmus["alias_inertia3"]), "--output-variables", "J1.phi", "w",
+                 "--start-values", "J1.J", "2", "--out", str(out), "--no-plots"]) == 0
+    header, _, data = _read(out / "result.csv")
+    assert header == ["time", "J1.phi", "w", "tau"]

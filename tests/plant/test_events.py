@@ -240,3 +240,49 @@ def test_the_regulator_on_a_robot_with_state_events(c_fmus, built_fmus, monkeypa
         assert np.max(np.abs(res[c] - ref[c])) < 1e-6, c     # RK4 steps split at the crossings
     with pytest.raises(ValueError, match="loop 'native' is not available: the FMU has events"):
         simulate(open_plant(c_fmus["wall_robot"]), CompiledDixonRegulator(gains, goal), loop="native", **kw)
+
+
+def _stair_stop(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic counter and s of stair_stop.c on the record's times, the values after each event:
+    counter = floor(t) + 1 (10 from the terminating event at t = 9 s on), s = n (n + 1) / 2 + (n + 1) (t - n)."""
+    n = np.floor(t + 1e-9)
+    return np.minimum(n + 1, 10), n * (n + 1) / 2 + (n + 1) * (t - n)
+
+
+TERMINATION_ROW = pytest.mark.xfail(strict=True, reason=(
+    "issue 22: the record's row at the time the FMU terminates (t = 9 s, the values after the event) comes "
+    "with the lead's change of the master's loops (orchestrate/cosim/master.py); remove this marker then"))
+
+
+@FMI
+@TERMINATION_ROW
+def test_the_record_ends_at_the_terminating_event_with_the_values_after_it(c_fmus, v):
+    """stair_stop.c (issue 22, the Reference FMUs' Stair): terminateSimulation in the event iteration at
+    t = 9 s, where counter becomes 10. The record's last row is t = 9 s with counter 10 and s = 45.
+
+    Against fmpy's simulate_fmu (CVode, rtol 1e-10): the same grid up to and including t = 9 s, the same
+    s everywhere and the same counter before 9 s. At t = 9 s fmpy 0.3.32's ME loop records the values
+    *before* the event (it samples before the event iteration, and terminateSimulation ends its loop
+    without a sample after it), so its last counter is 9; the values after the event are the analytic ones."""
+    fmu = c_fmus["stair_stop" + v]
+    res = simulate_fmu(fmu, output_interval=0.02)
+    assert res.status == "terminated by the FMU at t = 9 s"
+    assert res.time[-1] == pytest.approx(9.0, abs=1e-12)
+    assert (res["counter"][-1], res["s"][-1]) == (10, pytest.approx(45.0, abs=1e-9))
+    counter, s = _stair_stop(res.time)
+    assert np.array_equal(res["counter"], counter)
+    assert np.max(np.abs(res["s"] - s)) < 1e-9           # RK4 is exact on a piecewise-constant rate
+    ref = fmpy.simulate_fmu(str(fmu), output_interval=0.02, relative_tolerance=1e-10)
+    keep = np.r_[ref["time"][1:] != ref["time"][:-1], True]      # the after-event row at an event time
+    np.testing.assert_allclose(ref["time"][keep], res.time, atol=1e-9)
+    assert np.max(np.abs(ref["s"][keep] - res["s"])) < 1e-6
+    assert np.array_equal(ref["counter"][keep][:-1], res["counter"][:-1]) and ref["counter"][-1] == 9
+
+
+def test_stair_stop_as_fmpy_and_the_analytic_answer_record_it_before_the_terminating_event(c_fmus):
+    """The part of the termination check that holds on any master: every row before t = 9 s."""
+    res = simulate_fmu(c_fmus["stair_stop3"], output_interval=0.02)
+    before = res.time < 9.0 - 1e-9
+    counter, s = _stair_stop(res.time[before])
+    assert res.status == "terminated by the FMU at t = 9 s" and res.time[before][-1] == pytest.approx(8.98)
+    assert np.array_equal(res["counter"][before], counter) and np.max(np.abs(res["s"][before] - s)) < 1e-9

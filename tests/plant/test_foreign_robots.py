@@ -195,19 +195,28 @@ def _with_variables(src, dst, xml: str):
 @pytest.mark.parametrize("xml, message", [
     ('<Clock name="tick" valueReference="90" causality="input" intervalVariability="constant" '
      'intervalDecimal="0.1"/>', "FMI 3 clocks are not supported (clock variable 'tick')"),
-    ('<String name="label" valueReference="91" causality="input"><Start value="a"/></String>',
-     "variable 'label' for input role 'label' is of type String"),
-    ('<Float64 name="arr" valueReference="92" causality="output"><Dimension start="2"/></Float64>',
-     "variable 'arr' for output role 'arr' is an array (arrays are not supported)"),
+    ('<Float64 name="gain" valueReference="93" causality="parameter" variability="tunable" start="2"/>'
+     '<Float64 name="arr" valueReference="92" causality="output"><Dimension valueReference="93"/></Float64>',
+     "array 'arr' takes a size from 'gain', which is parameter tunable, not a structural parameter or a constant"),
 ])
-def test_clocks_string_inputs_and_arrays_are_refused_in_one_line(pythonfmu_robots, tmp_path, capsys, xml, message):
+def test_clocks_and_arrays_sized_by_a_tunable_parameter_are_refused_in_one_line(pythonfmu_robots, tmp_path, capsys,
+                                                                               xml, message):
+    """Issue 22 lifted the refusal of String inputs and of arrays (tests/plant/test_fmi3_names.py);
+    what stays refused: clocks, and an array whose size could change during the run."""
     fmu = _with_variables(pythonfmu_robots["fmi3"], tmp_path / "Odd.fmu", xml)
-    args = ["simulate", str(fmu), "--out", str(tmp_path / "out"), "--no-plots"]
-    if "arr" in xml:
-        args += ["--output-variables", "pose.x_mm", "arr"]
-    rc = main(args)
+    rc = main(["simulate", str(fmu), "--out", str(tmp_path / "out"), "--no-plots"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and message in err[0], err
+
+
+def test_a_string_input_that_nothing_drives_keeps_its_start_value(pythonfmu_robots, tmp_path, capsys):
+    """Issue 22 (the Reference FMUs' Feedthrough): the run leaves the String input alone -- the
+    pythonfmu3 robot does not even have value reference 91, so any FMI call on it would fail."""
+    fmu = _with_variables(pythonfmu_robots["fmi3"], tmp_path / "Odd.fmu",
+                          '<String name="label" valueReference="91" causality="input"><Start value="a"/></String>')
+    assert main(["simulate", str(fmu), "--out", str(tmp_path / "out"), "--no-plots"]) == 0
+    with open(tmp_path / "out" / "result.csv") as f:
+        assert "label" not in f.readline()
 
 
 def test_an_fmi2_co_simulation_fmu_that_terminates_itself(pythonfmu_robots):
