@@ -12,7 +12,7 @@ are exact below 2**53). A float written to an integer variable is rounded to the
 integer, to a boolean it is ``value != 0``. FMI 3 arrays: a role is one element (``elements[k]``,
 row-major, see :mod:`orchestrate.plant.variables`); each array is read and written whole, one value
 reference with ``nValues`` counting its elements, the elements no role names keeping the values
-they had (:meth:`TypedValues.refresh`). Variables named twice (an alias and its variable) are read
+they had (:meth:`TypedValues.refresh`, called by the plant after initialization). Variables named twice (an alias and its variable) are read
 once. String and Binary variables are not numbers: they keep their start values or are set once,
 before initialization, through fmpy (:meth:`orchestrate.plant.adapter.Plant.set_values`); clocks
 are refused (:func:`unsupported`). Used by :class:`orchestrate.plant.adapter.Plant` for every
@@ -150,10 +150,6 @@ class TypedValues:
                     owners.append(var)
             pos = np.array([first[variables[k].valueReference] + (elements[k] or 0) for k in idx], dtype=np.intp)
             buf = np.zeros(sum(size(v) for v in owners), dtype=dtype)
-            for var in owners:                  # an array's elements start at its start values
-                if shape(var) and (start := start_numbers(var)) is not None:
-                    at = first[var.valueReference]
-                    buf[at:at + size(var)] = start
             self.partial = self.partial or len(set(pos.tolist())) < len(buf)
             vr = (c_uint32 * len(owners))(*first)
             self._groups.append((suffix, np.array(idx, dtype=np.intp), vr, buf, pos))

@@ -396,3 +396,20 @@ def test_input_tables_that_must_fail(c_fmus, table, message):
     with pytest.raises((SimulationConfigError, PlantError)) as err:
         simulate_fmu(c_fmus["array_gain3"], input=table, stop_time=0.1)
     assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_array_elements_no_role_writes_keep_their_values(c_fmus):
+    """Only u[2] is an input role: the array is written whole at every step, so u[1] and u[3] must keep
+    the values the start values gave them (1 -> 3, 4 -> 6), not fall to 0 or back to the declared start."""
+    from orchestrate.cosim.master import simulate
+    from orchestrate.cosim.open_loop import InputTable
+
+    plant = open_plant(c_fmus["array_gain3"], _generic(["u[2]"], ["x[1]", "x[2]"]))
+    block = InputTable(("u[2]",), {"u[2]": ([0, 3], [5.0, 5.0])}, {"u[2]": False}, {})
+    res = simulate(plant, block, stop_time=3.0, step=0.01, start_values={"u": "3 2 6", "x": [1.0, -1.0]})
+    x, _ = _array_gain(res.time, u=np.array([3.0, 5.0, 6.0]))
+    assert np.max(np.abs(np.c_[res["x[1]"], res["x[2]"]] - x)) < TOL * 10
+    plant.initialize({"u": "3 2 6"})
+    plant.set_inputs(np.array([5.0]))
+    assert plant.get_values(["u[1]", "u[2]", "u[3]"]).tolist() == [3.0, 5.0, 6.0]
+    plant.release()
