@@ -12,10 +12,10 @@ are exact below 2**53). A float written to an integer variable is rounded to the
 integer, to a boolean it is ``value != 0``. FMI 3 arrays: a role is one element (``elements[k]``,
 row-major, see :mod:`orchestrate.plant.variables`); each array is read and written whole, one value
 reference with ``nValues`` counting its elements, the elements no role names keeping the values
-they had (:meth:`TypedValues.refresh`, called by the plant after initialization). Variables named twice (an alias and its variable) are read
-once. String and Binary variables are not numbers: they keep their start values or are set once,
-before initialization, through fmpy (:meth:`orchestrate.plant.adapter.Plant.set_values`); clocks
-are refused (:func:`unsupported`). Used by :class:`orchestrate.plant.adapter.Plant` for every
+they had (:meth:`TypedValues.refresh`, called by the plant after initialization). Variables named
+twice (an alias and its variable) are read once. String and Binary variables are not numbers: they
+keep their start values or are set once, before initialization, through fmpy
+(:meth:`orchestrate.plant.adapter.Plant.set_values`); clocks are refused (:func:`unsupported`). Used by :class:`orchestrate.plant.adapter.Plant` for every
 variable that is not a scalar Float64/Real (those take the adapter's faster path).
 """
 
@@ -29,8 +29,8 @@ from orchestrate.errors import WmrCosimError
 from orchestrate.plant.errors import FMICallError, PlantError
 from orchestrate.plant.variables import shape, size
 
-__all__ = ["FLOAT_TYPES", "TEXT_TYPES", "ValueFormError", "TypedValues", "unsupported", "is_discrete", "as_number", "value_numbers",
-           "start_number", "start_numbers"]
+__all__ = ["FLOAT_TYPES", "TEXT_TYPES", "ValueFormError", "TypedValues", "unsupported", "is_discrete", "as_number",
+           "value_numbers", "start_number", "start_numbers"]
 
 #: The types the adapter's float fast path reads and writes.
 FLOAT_TYPES = ("Real", "Float64")
@@ -90,8 +90,8 @@ def value_numbers(var, value) -> list[float]:
             raise ValueFormError(f"'{value}' is not a number") from None
     words = value.split() if isinstance(value, str) else list(np.ravel(np.asarray(value, dtype=object)))
     if len(words) != size(var):
-        raise ValueFormError(f"'{var.name}' is an array of {size(var)} elements (shape "
-                         f"{'x'.join(map(str, shape(var)))}): give {size(var)} values in row-major order, got {len(words)}")
+        raise ValueFormError(f"'{var.name}' is an array of {size(var)} elements (shape {'x'.join(map(str, shape(var)))}): "
+                             f"give {size(var)} values in row-major order, got {len(words)}")
     try:
         return [as_number(w) for w in words]
     except (TypeError, ValueError):
