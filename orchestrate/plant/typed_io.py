@@ -15,8 +15,9 @@ reference with ``nValues`` counting its elements, the elements no role names kee
 they had (:meth:`TypedValues.refresh`, called by the plant after initialization). Variables named
 twice (an alias and its variable) are read once. String and Binary variables are not numbers: they
 keep their start values or are set once, before initialization, through fmpy
-(:meth:`orchestrate.plant.adapter.Plant.set_values`); clocks are refused (:func:`unsupported`). Used by :class:`orchestrate.plant.adapter.Plant` for every
-variable that is not a scalar Float64/Real (those take the adapter's faster path).
+(:meth:`orchestrate.plant.adapter.Plant.set_values`); clocks are refused (:func:`unsupported`).
+Used by :class:`orchestrate.plant.adapter.Plant` for every variable that is not a scalar
+Float64/Real (those take the adapter's faster path).
 """
 
 from __future__ import annotations
