@@ -360,3 +360,42 @@ def test_the_closed_loop_on_the_motor_plant_runs_on_cvode_by_default(built_fmus)
 def test_input_table_is_a_block_without_measurements():
     block = InputTable(("u",), {"u": ([0.0, 1.0], [0.0, 2.0])}, {"u": False}, {})
     assert block.signals(0.5, np.zeros(0), np.zeros(0))[0] == pytest.approx(1.0)
+
+
+# -- the friction plant open loop: the issue's case -------------------------------------------------
+
+def test_friction_plant_open_loop_under_cvode_matches_fmpy_and_rk4_fails_in_one_open_loop_line(
+        built_fmus, tmp_path, capsys):
+    """MotorDrivenFriction_ME3 with 1 V on each motor (issue 22): at a 20 ms output interval RK4 is
+    unstable on the 0.93 ms armature and the run ends with exit 2 and one line naming the fixed-step
+    solver (not a controller's gains), no numpy warning, the rows before it in the CSV; CVode (the
+    default) runs, and at a 3 ms interval its armature currents agree with fmpy's CVode (rtol 1e-10, an
+    independent event loop over the same FMU) within 1e-6 of their range."""
+    from orchestrate.cli import main
+
+    path = built_fmus["MotorDrivenFriction"]["ME3"]
+    table = tmp_path / "in.csv"
+    table.write_text("time,V_R,V_L\n0,1,1\n10,1,1\n")
+    out = tmp_path / "rk4"
+    rc = main(["simulate", str(path), "--input-file", str(table), "--solver", "rk4", "--stop-time", "10",
+               "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert "fixed-step rk4" in err[0] and "--solver cvode" in err[0] and "gains" not in err[0]
+    assert "Warning" not in err[0]
+    kept = np.genfromtxt(out / "result.csv", delimiter=",", names=True)
+    assert len(kept) > 10 and np.all(np.isfinite(kept["i_R"]))
+    assert main(["simulate", str(path), "--input-file", str(table), "--stop-time", "10",
+                 "--out", str(tmp_path / "cv"), "--no-plots"]) == 0
+    capsys.readouterr()
+    names = ["i_R", "i_L", "x"]
+    ours = simulate_fmu(path, stop_time=1.0, output_interval=0.003, input={"V_R": ([0.0], [1.0]),
+                        "V_L": ([0.0], [1.0])}, output=names, relative_tolerance=1e-10)
+    sig = np.array([(0.0, 1.0, 1.0), (1.0, 1.0, 1.0)], dtype=[("time", float), ("V_R", float), ("V_L", float)])
+    ref = fmpy.simulate_fmu(str(path), stop_time=1.0, output_interval=0.003, input=sig, output=names,
+                            relative_tolerance=1e-10)
+    # fmpy records event rows too (record_events): keep its last row at each of our output times
+    at = [int(np.nonzero(np.abs(ref["time"] - t) < 1e-9)[0][-1]) for t in ours["time"]]
+    for n in names:
+        span = np.ptp(ref[n][at]) or 1.0
+        assert np.max(np.abs(ours[n] - ref[n][at])) < 1e-6 * span, n
