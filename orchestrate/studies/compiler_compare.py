@@ -11,34 +11,48 @@ compiler. Here the *reference* is another compiler (a back end of
 :mod:`orchestrate.studies.toolchains`, rumoca by default) that parses, flattens and integrates
 the library's ``.mo`` files itself; the *result* is the project's FMU of the same model:
 
-* ``ME3`` -- the FMI 3 Model Exchange FMU integrated by scipy's DOP853 at ``rtol = 1e-12``,
-  ``atol = 1e-14`` through :meth:`~orchestrate.plant.adapter.Plant.derivatives`, the inputs
-  evaluated at every right-hand-side call (so a time-varying input is seen as continuous, like
-  the wrapper's equation ``m.u = a + b*sin(w*time)``);
-* ``CS3`` -- the FMI 3 Co-Simulation FMU stepped with ``doStep`` (its internal fixed RK4 of
-  1 ms). ``doStep`` holds an input over the communication step, so CS is checked on the
-  constant-input cases only (a time-varying input would compare the hold, not the compiler).
+* ``ME3`` -- the FMI 3 Model Exchange FMU through the project's open-loop path
+  (:func:`orchestrate.cosim.open_loop.simulate_fmu`, what ``wmr-cosim simulate`` runs; the call
+  is :func:`_open_loop`): the master's DOP853 between output points at its ``rtol = 1e-10``,
+  ``atol = 1e-12`` (:data:`RTOL`, :data:`ATOL`), restarted at every output point, with the FMU's
+  events -- time events, state events located on the event indicators by bisection to 1e-10 s,
+  step events -- and the event iteration (:mod:`orchestrate.plant.events`);
+* ``CS3`` -- the FMI 3 Co-Simulation FMU through the same path, stepped with ``doStep`` (its
+  internal fixed RK4 of 1 ms).
+
+**The inputs.** The open-loop path holds each input over an output interval (zero-order hold:
+``u(i h)`` on ``[i h, (i + 1) h)``), so the back end's wrapper holds a time-varying input the same
+way (``hold=True``: a state set to ``u(i h)`` by ``reinit`` at the time events of ``sample(h, h)``,
+see :mod:`orchestrate.studies.toolchains.base`): both sides then integrate the same
+piecewise-constant input, exactly, and the comparison sees the compilers, not the hold (a hold against the continuous
+``sin`` would differ by about ``amplitude * frequency * h / 2``, 1e-3 of a range at ``h = 0.01 s``;
+a grid fine enough to hide that below 1e-6 would cost a thousand times more steps). With held
+inputs the CS FMU is comparable on every case too.
 
 Every model runs in *cases*: one with constant inputs, one with time-varying inputs (through
 the generated wrapper of :func:`~orchestrate.studies.toolchains.base.wrapper_source`), and one
 with parameters moved by tens of percent (FMU start values on one side, wrapper modifiers on
-the other). Each output the model declares is compared on the grid ``i * step``.
+the other). Each output the model declares is compared on the grid ``i * step``, the values
+after any event at a grid point on both sides.
 
 **The tube.** Every signal of the result must stay within ``max(abs_tol, rel_tol * range)``
-of the reference at every grid point (``time_tol = 0``: both are sampled at the same instants
-and no model has events). ``rel_tol = 1e-6`` for ME: both sides solve the same ODE with
-error-controlled integrators at ``rtol = 1e-12`` (rumoca's explicit Runge-Kutta, DOP853), and
-the largest deviation measured over 10 s is ``5e-12`` (Kinematic), ``1.5e-11`` (RigidBody),
-``2e-8`` / ``4e-8`` (MotorDriven / MotorDrivenFlat, the stiff armature currents), ``1.2e-10``
-(DixonRegulator) and ``1.1e-10`` (KinematicClosedLoop) of a signal's range. The tube is 25
-times wider than the worst of these, and a parameter off by ``1e-4`` (or a sign, a missing
-term) moves a signal by ``~1e-5`` to ``1e-4`` of its range and fails
-(``tests/studies/test_compiler_compare.py`` moves one and checks that it does).
-``cs_rel_tol = 1e-4`` for CS: the CS FMU wraps the ME FMU's equations (checked at 1e-6 above)
-in a fixed 1 ms RK4, whose global error on the armature currents of the motor-driven plants
-(time constant ``L_a / R_a = 0.93 ms``, about one step) is ``9e-6`` of their range (``1.2e-7`` on
-their velocities, below ``5e-11`` on every other model); a defect of the wrapper (a wrong step
-size, a stale output, inputs applied a step late) moves the signals by ``1e-3`` or more.
+of the reference at every grid point (``time_tol = 0``: both are sampled at the same instants,
+and both locate the events between them, rumoca by its root finding, the project by bisection,
+to well below 1e-9 s). ``rel_tol = 1e-6`` for ME: both sides solve the same ODE with
+error-controlled integrators (rumoca's explicit Runge-Kutta at ``rtol = 1e-12``, DOP853 at
+``1e-10``), and the largest deviation measured over 10 s is ``4e-12`` (Kinematic, RigidBody),
+``2.7e-9`` (MotorDriven, MotorDrivenFlat: the stiff armature currents, time constant 0.93 ms),
+``1.6e-9`` (MotorDrivenFriction: its wheels break away, stick again and reverse in the
+time-varying cases), ``4.4e-11`` (DixonRegulator) and ``7.6e-9`` (KinematicClosedLoop) of a
+signal's range. The tube is 130 times wider than the worst of these, and a parameter off by
+``1e-4`` (or a sign, a missing term, an event not handled) moves a signal by ``~1e-5`` to ``1``
+of its range and fails (``tests/studies/test_compiler_compare.py`` moves one and checks that it
+does). ``cs_rel_tol = 1e-4`` for CS: the CS FMU wraps the ME FMU's equations (checked at 1e-6
+above) in a fixed 1 ms RK4, whose global error on the armature currents of the motor-driven
+plants (about one step) is ``9e-6`` of their range (``1.2e-7`` on their velocities, below
+``4e-11`` on the models without motors), ``3.6e-5`` on MotorDrivenFriction (a breakaway or a
+stick inside a 1 ms step); a defect of the wrapper (a wrong step size, a stale output, inputs
+applied a step late) moves the signals by ``1e-3`` or more.
 ``abs_tol = 1e-9`` (signal units) only matters for a signal that stays constant.
 
 ``max_rel_deviation`` of a signal is its largest ``|result - reference|`` divided by
@@ -56,13 +70,12 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from orchestrate.compiler.pipeline import build_all, DEFAULT_MODELS, library_models
+from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import first_line, WmrCosimError
-from orchestrate.plant.adapter import Plant
-from orchestrate.plant.interface import PlantInterface, RoleMap
 from orchestrate.results.compare import compare_signals, ComparisonReport, write_report
+from orchestrate.results.result import SimulationResult
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.toolchains import backend, InputSignal
@@ -79,10 +92,12 @@ DEFAULT_STEP = 0.01
 ME_REL_TOL = 1e-6
 CS_REL_TOL = 1e-4
 ABS_TOL = 1e-9
-#: DOP853's tolerances on the ME FMU: at 1e-10 the armature currents of the motor-driven plants
-#: (time constant 0.93 ms) are off by 2e-6 of their range against DOP853 at 1e-13, at 1e-12 by 2e-8.
-RTOL = 1e-12
-ATOL = 1e-14
+#: The project's side, ME: the integrator :func:`_open_loop` hands the open-loop path, and the
+#: tolerances it runs at there (the master's DOP853 defaults; ``simulate_fmu`` takes none yet).
+#: Restarted at every 0.01 s output point, it is within 2.7e-9 of rumoca on the armature currents.
+ME_INTEGRATOR = "dop853"
+RTOL = 1e-10
+ATOL = 1e-12
 #: The back end's integrator tolerances (rumoca's "rk-like" solver, see its back end): 1.3e-10 of
 #: the range on the closed loop against DOP853 at 1e-13, 3e-9 on the motor-driven plant.
 REF_RTOL = 1e-12
@@ -105,8 +120,8 @@ class CheckCase:
 
     @property
     def on_cs(self) -> bool:
-        """Whether the CS FMU is checked: constant inputs (doStep holds them) and a step that fits."""
-        return self.cs_step_fits and all(s.constant for s in self.inputs.values())
+        """Whether the CS FMU is checked: when its step fits (both sides hold the inputs over a step)."""
+        return self.cs_step_fits
 
 
 def _cases(inputs: Mapping[str, tuple[float, float, float]], parameters: Mapping[str, float] | None = None):
@@ -128,6 +143,14 @@ WMR_CASES: dict[str, list[CheckCase]] = {
                                      {"R_a": 0.9, "N": 30.0, "eta": 0.9, "d": 0.05}),
     "WMR.Plants.MotorDrivenFlat": _cases({"V_R": (6.0, 2.0, 1.0), "V_L": (4.0, 2.0, 0.7)},
                                          {"R_a": 0.9, "N": 30.0, "eta": 0.9, "d": 0.05}),
+    # friction: both wheels break away within the first step; in the time-varying cases the right
+    # wheel sticks again (3.9 s) and breaks away (5.7 s), the left one reverses through short sticks
+    # (4.65 s, 8.9 s). The commands stay inside the amplifier's +-V_max: a held command that jumps
+    # across V_max at an output point changes the sign of an event indicator there, which the
+    # open-loop path does not yet treat as an event (tests/studies/test_compiler_compare.py,
+    # test_a_held_input_that_crosses_a_relation_is_an_event)
+    "WMR.Plants.MotorDrivenFriction": _cases({"V_R": (1.0, 1.2, 1.0), "V_L": (0.8, 10.0, 0.7)},
+                                             {"tau_C": 0.25, "tau_S": 0.4, "c_w": 2e-3, "V_max": 11.0, "R_a": 0.9}),
     "WMR.Control.DixonRegulator": _cases({"x": (-1.0, 0.5, 0.3), "y": (-1.0, 0.4, 0.5), "theta": (0.5, 1.0, 0.7)},
                                          {"k": 1.0, "alpha0": 2.0, "alpha1": 0.05, "x_d": 0.2}),
     "WMR.Examples.KinematicClosedLoop": [
@@ -147,54 +170,56 @@ def default_cases(inputs: Sequence[str]) -> list[CheckCase]:
 
 # -- the project's side ------------------------------------------------------------------------
 
-def _fmu_interface(path: Path) -> tuple[PlantInterface, list[str]]:
+def _fmu_interface(path: Path) -> tuple[list[str], list[str]]:
+    """``(inputs, outputs)``: the names of the FMU's input and output variables, in its order."""
     from fmpy import read_model_description
 
     md = read_model_description(str(path), validate=False)
-    ins = tuple(RoleMap(v.name, v.name) for v in md.modelVariables if v.causality == "input")
-    outs = [v.name for v in md.modelVariables if v.causality == "output"]
-    return PlantInterface("toolchain-check", ins, tuple(RoleMap(n, n) for n in outs), "compiler_compare"), outs
+    return ([v.name for v in md.modelVariables if v.causality == "input"],
+            [v.name for v in md.modelVariables if v.causality == "output"])
 
 
-def run_fmu(path: Path, case: CheckCase, stop_time: float, step: float, *, rtol: float = RTOL,
-            atol: float = ATOL) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _open_loop(path: Path, kind: str, *, stop_time: float, step: float, start_values: Mapping[str, float],
+               table: Mapping[str, tuple[np.ndarray, np.ndarray]], outputs: Sequence[str]) -> SimulationResult:
+    """The project's open-loop run of one FMU: the only place the project's side is integrated.
+
+    :func:`orchestrate.cosim.open_loop.simulate_fmu` (the path of ``wmr-cosim simulate``): a Model
+    Exchange FMU integrated by the master between the output points with its events (time events,
+    state events located on the event indicators, step events, the event iteration), here with
+    :data:`ME_INTEGRATOR`; a Co-Simulation FMU stepped with ``doStep``. The inputs are the table's
+    values at each output point, held over the interval.
+    """
+    if kind == "ME":
+        return simulate_fmu(path, fmi_type="ModelExchange", start_time=0.0, stop_time=stop_time,
+                            output_interval=step, start_values=start_values, input=table, output=outputs,
+                            integrator=ME_INTEGRATOR)
+    return simulate_fmu(path, fmi_type="CoSimulation", start_time=0.0, stop_time=stop_time, output_interval=step,
+                        start_values=start_values, input=table, output=outputs)
+
+
+def run_fmu(path: Path, case: CheckCase, stop_time: float, step: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The project's FMU under ``case`` on ``i * step``: ``(time, {output: values})``.
 
-    ME: DOP853 with the inputs evaluated at each right-hand-side call; CS: ``doStep`` with the
-    inputs of the step's start held (exact for constant inputs). The inputs' start values are
-    their values at ``t = 0``, so the initialization sees the same point as the wrapper.
+    Through :func:`_open_loop`: each input is ``u(i * step)`` on ``[i step, (i + 1) step)`` (the
+    wrapper of the back end holds it the same way, ``hold=True``); ME with its events, CS with
+    ``doStep``. The inputs' start values are their values at ``t = 0``, so the initialization sees
+    the same point as the wrapper.
     """
-    iface, outs = _fmu_interface(path)
     kind = "ME" if "_ME" in path.stem else "CS"
-    plant = Plant(path, iface, interface_type=kind)
-    names = plant.input_roles
+    names, outs = _fmu_interface(path)
     missing = [n for n in case.inputs if n not in names]
     if missing or len(case.inputs) != len(names):
         raise CompilerCompareError(f"{path.name}: case '{case.name}' drives {', '.join(case.inputs) or 'no input'}, "
                                    f"the FMU's inputs are {', '.join(names) or 'none'}")
-    signals = [case.inputs[n] for n in names]
-
-    def u(t: float) -> np.ndarray:
-        return np.array([s(t) for s in signals], dtype=float)
-
     n = int(round(stop_time / step))
     grid = np.arange(n + 1) * step
-    data = np.full((n + 1, len(outs)), np.nan)
-    try:
-        plant.initialize(dict(case.parameters) | dict(zip(names, u(0.0))))
-        if kind == "ME":
-            sol = solve_ivp(lambda t, x: plant.derivatives(t, x, u(t)), (0.0, grid[-1]), plant.states(),
-                            method="DOP853", t_eval=grid, rtol=rtol, atol=atol)
-            for i in range(sol.y.shape[1]):
-                plant.outputs_at(grid[i], sol.y[:, i], u(grid[i]), out=data[i])
-        else:
-            plant.outputs(out=data[0])
-            for i in range(n):
-                plant.do_step(grid[i], step, u(grid[i]))
-                plant.outputs(out=data[i + 1])
-    finally:
-        plant.close()
-    return grid, {name: data[:, j] for j, name in enumerate(outs)}
+    table = {k: (grid, np.zeros_like(grid) + s(grid)) for k, s in case.inputs.items()}
+    starts = dict(case.parameters) | {k: float(s(0.0)) for k, s in case.inputs.items()}
+    res = _open_loop(path, kind, stop_time=stop_time, step=step, start_values=starts, table=table, outputs=outs)
+    if res.status != "completed":
+        raise CompilerCompareError(f"{path.name}: case '{case.name}': {res.status}")
+    t = np.asarray(res.time, dtype=float)
+    return t, {name: np.asarray(res[name], dtype=float) for name in outs}
 
 
 # -- the verdicts ---------------------------------------------------------------------------
@@ -296,6 +321,13 @@ def _fmus_of(library: Path, model: str, out_dir: Path | None) -> dict[str, Path]
     return {v: built[short][v] for v in ("ME3", "CS3")}
 
 
+def _side(variant: str) -> str:
+    """How the project's side integrates ``variant`` (``"ME3"``, ``"CS3"``), for the reports."""
+    if variant.startswith("ME"):
+        return f"{ME_INTEGRATOR.upper()} rtol={RTOL:g} atol={ATOL:g} between output points, events located and iterated"
+    return "doStep, RK4 1 ms inside"
+
+
 def _check_tol(name: str, tol: float) -> None:
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
         raise CompilerCompareError(f"{name} must be a finite number >= 0, got {tol!r}")
@@ -341,18 +373,21 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
     verdicts: dict[str, ModelVerdict] = {}
     settings = {"library": str(lib), "stop_time": stop_time, "step": step, "me_rel_tol": me_rel_tol,
                 "cs_rel_tol": cs_rel_tol, "abs_tol": abs_tol, "time_tol": 0.0, "rtol": RTOL, "atol": ATOL,
+                "integrator": f"{ME_INTEGRATOR} with events (orchestrate.cosim.open_loop.simulate_fmu)",
+                "ref_rtol": REF_RTOL, "ref_atol": REF_ATOL,
+                "inputs": "u(i*step) held over [i*step, (i+1)*step) on both sides (zero-order hold)",
                 "tube": "max(abs_tol, rel_tol * range(reference signal)) around the compiler's signal, "
-                        "no time slack; ME3 on every case, CS3 on the constant-input cases"}
+                        "no time slack; ME3 and CS3 on every case (CS3 not where its 1 ms step is too coarse)"}
 
     def compare_model(model: str) -> None:
         """Both runs of every case of ``model`` into ``verdicts[model]`` (and its report folder)."""
         fmus = _fmus_of(lib, model, out)
-        iface, outputs = _fmu_interface(fmus["ME3"])
-        model_cases = list((cases or {}).get(model) or WMR_CASES.get(model) or default_cases(iface.input_roles))
+        inputs, outputs = _fmu_interface(fmus["ME3"])
+        model_cases = list((cases or {}).get(model) or WMR_CASES.get(model) or default_cases(inputs))
         verdict = verdicts[model] = ModelVerdict(model)
         for case in model_cases:
             ref = be.simulate(lib, model, outputs, inputs=case.inputs, parameters=case.parameters,
-                              stop_time=stop_time, step=step, rtol=REF_RTOL, atol=REF_ATOL)
+                              stop_time=stop_time, step=step, rtol=REF_RTOL, atol=REF_ATOL, hold=True)
             for variant, path in fmus.items():
                 if variant.startswith("CS") and not case.on_cs:
                     continue
@@ -361,7 +396,7 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
                 key = f"{case.name}/{variant}"
                 rep = compare_signals(t, values, ref.time, ref.signals, signals=outputs, rel_tol=tol,
                                       abs_tol=abs_tol, time_tol=0.0,
-                                      result_source=f"{path.name} ({'DOP853 rtol=%g' % RTOL if variant.startswith('ME') else 'doStep, RK4 1 ms'})",
+                                      result_source=f"{path.name} ({_side(variant)})",
                                       reference_source=f"{compiler} {version}, wrapper:\n{ref.wrapper}")
                 verdict.comparisons[key] = rep
                 verdict.seconds[key] = round(ref.seconds, 4)
@@ -389,9 +424,9 @@ def _write(report: CompilerReport, out: Path) -> dict[str, Path]:
     s = report.settings
     lines = [f"# The project's FMUs against {report.compiler} {report.compiler_version}", "",
              f"Library `{s['library']}`, 0 to {s['stop_time']:g} s on a {s['step']:g} s grid. Reference: "
-             f"{report.compiler} simulating a generated wrapper of each model (rtol {s['rtol']:g}). Result: the "
-             f"project's ME3 FMU under DOP853 (rtol {s['rtol']:g}, every case) and CS3 FMU (doStep, "
-             f"constant-input cases). Tube: {s['me_rel_tol']:g} (ME) / {s['cs_rel_tol']:g} (CS) of each "
+             f"{report.compiler} simulating a generated wrapper of each model (rtol {s['ref_rtol']:g}). Result: the "
+             f"project's ME3 FMU through its open-loop path ({_side('ME3')}) and CS3 FMU ({_side('CS3')}). "
+             f"Inputs: {s['inputs']}. Tube: {s['me_rel_tol']:g} (ME) / {s['cs_rel_tol']:g} (CS) of each "
              f"signal's range, at least {s['abs_tol']:g}.", "",
              f"**{report.summary_line()}**", "",
              "| model | verdict | max rel. deviation | worst signal | worst case |", "|---|---|---|---|---|"]

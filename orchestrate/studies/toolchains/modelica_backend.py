@@ -31,5 +31,5 @@ class ModelicaBackend(CompilerBackend):
 
     def simulate(self, library: Path, model: str, outputs: Sequence[str], *, inputs: Mapping[str, InputSignal],
                  parameters: Mapping[str, float] | None, stop_time: float, step: float,
-                 rtol: float, atol: float) -> BackendRun:
+                 rtol: float, atol: float, hold: bool = False) -> BackendRun:
         raise BackendUnavailable("the 'modelica' back end is not implemented yet; use --toolchain rumoca")
