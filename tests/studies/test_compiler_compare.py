@@ -158,6 +158,7 @@ def test_grid_rows_takes_the_row_after_each_event():
     t = np.array([0.0, 0.003, 0.003 + 1e-18, 0.01, 0.01 + 2e-18, 0.02])
     assert grid_rows(t, 0.02, 0.01).tolist() == [0, 4, 5]
     assert grid_rows(np.array([0.0]), 0.0, 0.01).tolist() == [0]
+    assert grid_rows(np.array([0.0, 0.01, 0.015]), 0.015, 0.01).tolist() == [0, 1, 2]      # the stop time too
     for bad, why in ((np.array([0.0, 0.01]), "no row at t = 0.02"), (np.array([0.0, 0.02, 0.01]), "decreases"),
                      (np.array([]), "not a finite"), (np.array([0.0, np.nan, 0.02]), "not a finite"),
                      (np.array([0.0, 0.011, 0.02]), "no row at t = 0.01"), (np.zeros((2, 2)), "not a finite")):

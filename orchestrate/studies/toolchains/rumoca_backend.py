@@ -17,12 +17,14 @@ package folder or its single ``.mo`` file (rumoca accepts both as a root) -- and
 
 **The grid.** At an event rumoca records a row before and one after it (a few 1e-18 s apart), and a
 state event between grid points adds rows off the grid. The back end returns one row per grid
-point ``i * h``: the last one recorded at that instant, the values after the event -- what the
-project's open-loop master records there after writing that instant's inputs.
+point ``i * h`` (and one at the stop time when it is not on the grid): the last one recorded
+there, the values after the event -- what the project's open-loop master records there after
+writing that instant's inputs.
 """
 
 from __future__ import annotations
 
+import math
 import time as _time
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -33,7 +35,7 @@ from orchestrate.errors import first_line
 from orchestrate.studies.toolchains.base import (BackendError, BackendRun, BackendUnavailable, CompilerBackend,
                                                  INSTANCE, InputSignal, WRAPPER_NAME, wrapper_source)
 
-__all__ = ["RumocaBackend", "grid_rows"]
+__all__ = ["RumocaBackend", "grid_rows", "grid_times"]
 
 
 def _rumoca():
@@ -98,11 +100,19 @@ class RumocaBackend(CompilerBackend):
                 raise BackendError(f"rumoca: {model}: the simulation has no variable '{out}' "
                                    f"(has: {', '.join(sorted(names)[:12])})")
             signals[out] = np.asarray(res[key], dtype=float)[rows]
-        return BackendRun(np.arange(rows.size) * float(step), signals, source, seconds)
+        return BackendRun(grid_times(stop_time, step), signals, source, seconds)
+
+
+def grid_times(stop_time: float, step: float) -> np.ndarray:
+    """The grid ``i * step`` from 0 up to ``stop_time``, and ``stop_time`` itself when it is not on it."""
+    step = float(step)
+    n = int(math.floor(stop_time / step + 1e-9))
+    grid = np.arange(n + 1) * step
+    return grid if stop_time - grid[-1] <= 1e-9 * step else np.append(grid, float(stop_time))
 
 
 def grid_rows(time: np.ndarray, stop_time: float, step: float) -> np.ndarray:
-    """Index of the last row at each grid point ``i * step`` (``i = 0 .. stop_time / step``).
+    """Index of the last row at each point of :func:`grid_times` (``i * step``, and the stop time).
 
     Parameters
     ----------
@@ -116,12 +126,11 @@ def grid_rows(time: np.ndarray, stop_time: float, step: float) -> np.ndarray:
     with a row within ``1e-9 * step`` of every grid point.
     """
     t = np.asarray(time, dtype=float)
-    n = int(round(stop_time / step))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
         raise BackendError(f"the result's time is not a finite 1-D record (shape {t.shape})")
     if np.any(np.diff(t) < 0):
         raise BackendError("the result's time decreases")
-    grid = np.arange(n + 1) * float(step)
+    grid = grid_times(stop_time, step)
     slack = 1e-9 * float(step)
     rows = np.searchsorted(t, grid + slack, side="right") - 1
     off = (rows < 0) | (np.abs(t[np.maximum(rows, 0)] - grid) > slack)
