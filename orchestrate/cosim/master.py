@@ -641,6 +641,7 @@ def _run_open_loop(plant, controller, lay, data, grid: _Grid, integ, done):
             if me:
                 if plant.states_reset:
                     x = plant.states()
+                x = integ.inputs_written(t, x)       # a relation of the inputs that moved: its event first
                 plant.outputs_at(t, x, u, out=row[out_sl])
             else:
                 plant.outputs(out=row[out_sl])

@@ -28,7 +28,7 @@ import numpy as np
 
 from orchestrate.plant.errors import PlantError
 
-__all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_PER_STEP", "step_with_events", "crossed"]
+__all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_PER_STEP", "step_with_events", "crossed", "input_event"]
 
 #: Width [s] of the bracket a state event is located in (bisection on the substep length).
 EVENT_TOLERANCE = 1e-10
@@ -39,6 +39,30 @@ MAX_EVENTS_PER_STEP = 1000
 def crossed(z0: np.ndarray, z1: np.ndarray) -> bool:
     """Whether some event indicator changed sign (``z > 0`` on one side, ``z <= 0`` on the other)."""
     return bool(np.any((z0 > 0) != (z1 > 0)))
+
+
+def input_event(plant, t: float, x: np.ndarray, z_before: np.ndarray | None) -> np.ndarray:
+    """The event at a communication point that the inputs just written cause: a relation of the inputs
+    (an amplifier's ``V > V_max``) changes sign when a held input jumps, not between two points.
+
+    Parameters
+    ----------
+    plant : an initialized Model Exchange :class:`~orchestrate.plant.adapter.Plant`, the new inputs written.
+    t : the communication point [s].
+    x : the states at ``t``.
+    z_before : the event indicators at ``(t, x)`` under the inputs before (None: nothing to compare).
+
+    Returns
+    -------
+    numpy.ndarray
+        The states after event mode and the event iteration at ``t`` if some indicator changed sign
+        with the inputs (FMI 3.0 section 3.1.1), else ``x`` itself.
+    """
+    if z_before is None or not plant.nz:
+        return x
+    if crossed(z_before, plant.event_indicators(t, x)):
+        return plant.handle_event(t, x)
+    return x
 
 
 def _locate(plant, t: float, x: np.ndarray, z0: np.ndarray, dt: float,

@@ -13,12 +13,13 @@ the library's ``.mo`` files itself; the *result* is the project's FMU of the sam
 
 * ``ME3`` -- the FMI 3 Model Exchange FMU through the project's open-loop path
   (:func:`orchestrate.cosim.open_loop.simulate_fmu`, what ``wmr-cosim simulate`` runs; the call
-  is :func:`_open_loop`): the master's DOP853 between output points at its ``rtol = 1e-10``,
-  ``atol = 1e-12`` (:data:`RTOL`, :data:`ATOL`), restarted at every output point, with the FMU's
-  events -- time events, state events located on the event indicators by bisection to 1e-10 s,
-  step events -- and the event iteration (:mod:`orchestrate.plant.events`);
-* ``CS3`` -- the FMI 3 Co-Simulation FMU through the same path, stepped with ``doStep`` (its
-  internal fixed RK4 of 1 ms).
+  is :func:`_open_loop`): CVode between output points at ``rtol = 1e-12`` (:data:`RTOL`; absolute
+  tolerance rtol times each state's nominal), restarted at every new input, with the FMU's events --
+  time events, state events located on the event indicators by CVode's root finding, step events,
+  an indicator that changes sign with the inputs written at an output point -- and the event
+  iteration (:mod:`orchestrate.cosim.integrators`);
+* ``CS3`` -- the FMI 3 Co-Simulation FMU through the same path, stepped with ``doStep`` (its own
+  integrator).
 
 **The inputs.** The open-loop path holds each input over an output interval (zero-order hold:
 ``u(i h)`` on ``[i h, (i + 1) h)``), so the back end's wrapper holds a time-varying input the same
@@ -95,8 +96,12 @@ ABS_TOL = 1e-9
 #: The project's side, ME: the integrator :func:`_open_loop` hands the open-loop path, and the
 #: tolerances it runs at there (the master's DOP853 defaults; ``simulate_fmu`` takes none yet).
 #: Restarted at every 0.01 s output point, it is within 2.7e-9 of rumoca on the armature currents.
-ME_INTEGRATOR = "dop853"
-RTOL = 1e-10
+ME_INTEGRATOR = "cvode"
+#: CVode's relative tolerance on the ME FMU (absolute: this times each state's nominal). CVode restarts
+#: at every new held input (1000 per case), and its global error grows with the restarts: at 1e-10 the
+#: user library's Settled (s ~ 2 m, range 0.07 m) was 1.4e-7 m off rumoca, twice the 1e-6-of-range tube;
+#: at 1e-12, 5e-10 m.
+RTOL = 1e-12
 ATOL = 1e-12
 #: The back end's integrator tolerances (rumoca's "rk-like" solver, see its back end): 1.3e-10 of
 #: the range on the closed loop against DOP853 at 1e-13, 3e-9 on the motor-driven plant.
@@ -192,7 +197,7 @@ def _open_loop(path: Path, kind: str, *, stop_time: float, step: float, start_va
     if kind == "ME":
         return simulate_fmu(path, fmi_type="ModelExchange", start_time=0.0, stop_time=stop_time,
                             output_interval=step, start_values=start_values, input=table, output=outputs,
-                            integrator=ME_INTEGRATOR)
+                            solver=ME_INTEGRATOR, relative_tolerance=RTOL)
     return simulate_fmu(path, fmi_type="CoSimulation", start_time=0.0, stop_time=stop_time, output_interval=step,
                         start_values=start_values, input=table, output=outputs)
 
@@ -324,7 +329,8 @@ def _fmus_of(library: Path, model: str, out_dir: Path | None) -> dict[str, Path]
 def _side(variant: str) -> str:
     """How the project's side integrates ``variant`` (``"ME3"``, ``"CS3"``), for the reports."""
     if variant.startswith("ME"):
-        return f"{ME_INTEGRATOR.upper()} rtol={RTOL:g} atol={ATOL:g} between output points, events located and iterated"
+        return (f"{ME_INTEGRATOR} rtol={RTOL:g} (atol rtol x nominal) between output points, events located "
+                f"by root finding and iterated")
     return "doStep, RK4 1 ms inside"
 
 

@@ -399,3 +399,20 @@ def test_friction_plant_open_loop_under_cvode_matches_fmpy_and_rk4_fails_in_one_
     for n in names:
         span = np.ptp(ref[n][at]) or 1.0
         assert np.max(np.abs(ours[n] - ref[n][at])) < 1e-6 * span, n
+
+
+@pytest.mark.parametrize("solver", ["cvode", "rk4"])
+def test_an_input_that_moves_a_relation_is_an_event_at_its_output_point(built_fmus, solver):
+    """The friction plant's amplifier clips V_L to V_max (12 V) through the relation V_L > V_max, which
+    depends on the input only: when the held input jumps from 13 V to 11.5 V at t = 0.5 s the indicator
+    changes sign at that output point, not inside a step. The row at 0.5 s and every one after must show
+    the applied voltage min(V_L, V_max) = 11.5 V (the amplifier's closed form); without the event at the
+    output point the FMU keeps its clipped branch (12 V) until some later event."""
+    path = built_fmus["MotorDrivenFriction"]["ME3"]
+    table = {"V_R": ([0.0], [1.0]), "V_L": ([0.0, 0.5, 0.5, 1.0], [13.0, 13.0, 11.5, 11.5])}
+    res = simulate_fmu(path, stop_time=1.0, output_interval=0.01, input=table, solver=solver,
+                       output=["V_L_applied", "V_R_applied"], relative_tolerance=1e-8)
+    t = res["time"]
+    expected = np.where(t < 0.5 - 1e-9, 12.0, 11.5)
+    assert np.max(np.abs(res["V_L_applied"] - expected)) < 1e-12
+    assert np.max(np.abs(res["V_R_applied"] - 1.0)) < 1e-12

@@ -166,13 +166,12 @@ def test_grid_rows_takes_the_row_after_each_event():
             grid_rows(bad, 0.02, 0.01)
 
 
-@pytest.mark.xfail(strict=True, reason="the open-loop path does not see an event indicator that changes sign "
-                                       "when a held input jumps at an output point (V_L crosses V_max)")
 def test_a_held_input_that_crosses_a_relation_is_an_event(built_fmus):
     """The amplifier's limit ``if V_L > V_max`` depends on the input only: with the input held, it
     changes sign at an output point, when the new input is written, not between two. rumoca (its
     time event re-evaluates every relation) clips V_L to 12 V until it falls below, at 0.53 s; the
-    project's ME3 keeps the branch of before the jump (V_L_applied = 12 V long after)."""
+    project's ME3 must see the indicator change with the input (orchestrate.plant.events.input_event),
+    or it keeps the branch of before the jump (V_L_applied = 12 V long after)."""
     case = cc.CheckCase("limit", {"V_R": InputSignal(1.0), "V_L": InputSignal(12.5, -1.0, 1.0)})
     rep = cc.compare_with_compiler("rumoca", models=[FRICTION], cases={FRICTION: [case]}, stop_time=1.0, plots=False)
     assert rep.models[FRICTION].comparisons["limit/ME3"].passed
@@ -275,9 +274,10 @@ def test_a_users_library_is_compared(tmp_path, as_file):
     assert rep.passed, rep.summary_line()
     assert set(rep.models["UserLib.Oscillator"].signal_table()) == {"s", "v", "a"}
     assert (tmp_path / "out" / "fmus" / "Tank_ME3.fmu").is_file()
-    # measured <= 2e-10; the initial equations (h = h0; der(s) = der(v) = 0) give rumoca's start
-    # (also with the held input of the varying case, a state of the wrapper: see wrapper_source)
-    assert max(rep.models[m].max_rel_deviation for m in models) < 1e-8
+    # measured <= 1.4e-8 (CVode at rtol 1e-12 restarted at each of the 1000 held inputs; DOP853 gave
+    # 2e-10); the initial equations (h = h0; der(s) = der(v) = 0) give rumoca's start (also with the
+    # held input of the varying case, a state of the wrapper: see wrapper_source)
+    assert max(rep.models[m].max_rel_deviation for m in models) < 1e-7
 
 
 @pytest.mark.parametrize("as_file", [False, True])
@@ -292,7 +292,7 @@ def test_a_redefinition_beside_the_library_stays_out(tmp_path, capsys, as_file):
     assert cli_compare_toolchain(["--toolchain", "rumoca", "--library", str(lib), "--model", "UserLib.Tank",
                                   "--stop-time", "1", "--no-plots", "--out", str(out)]) == 0, capsys.readouterr().err
     data = json.loads((out / "toolchain.json").read_text())
-    assert data["passed"] is True and data["models"]["UserLib.Tank"]["max_rel_deviation"] < 1e-8   # as above
+    assert data["passed"] is True and data["models"]["UserLib.Tank"]["max_rel_deviation"] < 1e-7   # as above
 
 
 def test_bad_input_is_named():

@@ -39,9 +39,10 @@ from typing import Callable
 import numpy as np
 
 from orchestrate.cosim.integrators import base
-from orchestrate.cosim.integrators.base import MAX_SOLVER_STEPS, Integrator, NoProgressError, SolverError
+from orchestrate.cosim.integrators.base import (MAX_SOLVER_STEPS, IndicatorsAtEnd, Integrator, NoProgressError,
+                                                SolverError)
 from orchestrate.cosim.integrators.fixed import euler_step, make_stages, rk4_step
-from orchestrate.plant.events import step_with_events
+from orchestrate.plant.events import input_event, step_with_events
 
 __all__ = ["Integrator", "SOLVERS", "FIXED_STEP", "DEFAULT_SOLVER", "DEFAULT_RTOL", "MAX_SOLVER_STEPS",
            "SolverError", "NoProgressError", "solver_name", "default_tolerance", "resolve_tolerance",
@@ -127,11 +128,23 @@ class _StepIntegrator:
         # known after initialization (a time event announced then counts); an FMU without events
         # then never gets one: its events would come only from indicators, discrete inputs or steps
         self.events = bool(getattr(plant, "has_events", False))
+        self._end = IndicatorsAtEnd(plant)
+
+    def inputs_written(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The states at ``t`` after the event the inputs just written cause, if they cause one (a relation
+        of the inputs changed sign): call it before reading outputs that must show the new inputs."""
+        if not self.events:
+            return x
+        x = self._end.consumed(t, input_event(self.plant, t, x, self._end.before(t)))
+        return x
 
     def advance(self, t: float, h: float, x: np.ndarray) -> np.ndarray:
-        if self.events:
-            return step_with_events(self.plant, t, h, x, self.substep)
-        return self.substep(t, x, h)
+        if not self.events:
+            return self.substep(t, x, h)
+        x = input_event(self.plant, t, x, self._end.before(t))
+        x = step_with_events(self.plant, t, h, x, self.substep)
+        self._end.record(t + h, x)
+        return x
 
     def describe(self) -> dict:
         return {"solver": self.name, "error_controlled": self.error_controlled,
@@ -167,6 +180,9 @@ class _CVode:
         self.rtol = rtol
         self.impl = CVodeIntegrator(plant, rtol, atol, max_steps=base.MAX_SOLVER_STEPS)
         self.advance = self.impl.advance
+
+    def inputs_written(self, t: float, x: np.ndarray) -> np.ndarray:
+        return self.impl.inputs_written(t, x)
 
     def describe(self) -> dict:
         return {"solver": "cvode", "error_controlled": True, "relative_tolerance": self.rtol,

@@ -8,7 +8,7 @@ import numpy as np
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["Integrator", "SolverError", "NoProgressError", "MAX_SOLVER_STEPS"]
+__all__ = ["Integrator", "SolverError", "NoProgressError", "MAX_SOLVER_STEPS", "IndicatorsAtEnd"]
 
 #: Most internal steps an error-controlled solver may take to reach one stop time before the run is
 #: ended as making no progress (a smooth closed loop takes 1-50; a stiff or exploding one far more).
@@ -33,6 +33,38 @@ class Integrator(Protocol):
         """The plant's states at ``t + h`` from ``x`` at ``t``, through its events."""
         ...
 
+    def inputs_written(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The states at ``t`` after the event the inputs just written cause (else ``x``)."""
+        ...
+
     def describe(self) -> dict:
         """``solver``, ``error_controlled``, ``relative_tolerance`` (and statistics) for the run's metadata."""
         ...
+
+
+class IndicatorsAtEnd:
+    """The event indicators where the last step ended, under the inputs it was taken with: compared at
+    the next step's start with those under the new inputs (:func:`~orchestrate.plant.events.input_event`)."""
+
+    __slots__ = ("plant", "t", "z")
+
+    def __init__(self, plant):
+        self.plant = plant
+        self.t, self.z = (plant.time, plant.event_indicators(plant.time, plant.states())) if plant.nz else (None, None)
+
+    def before(self, t: float) -> np.ndarray | None:
+        """The indicators of the step that ended at ``t`` (None if the last one ended elsewhere)."""
+        if self.z is None or self.t is None or abs(t - self.t) > 1e-12 * max(1.0, abs(t)):
+            return None
+        return self.z
+
+    def record(self, t: float, x: np.ndarray) -> None:
+        """The indicators at ``(t, x)`` under the inputs now written."""
+        if self.plant.nz:
+            self.t, self.z = t, self.plant.event_indicators(t, x)
+
+    def consumed(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The inputs written at ``t`` were checked (and their event handled): the indicators under them
+        become the reference of the next check; returns ``x``."""
+        self.record(t, x)
+        return x

@@ -30,8 +30,9 @@ from ctypes import CFUNCTYPE, POINTER, byref, c_double, c_int, c_long, c_void_p,
 
 import numpy as np
 
-from orchestrate.cosim.integrators.base import NoProgressError, SolverError
+from orchestrate.cosim.integrators.base import IndicatorsAtEnd, NoProgressError, SolverError
 from orchestrate.plant.errors import PlantError
+from orchestrate.plant.events import input_event
 
 __all__ = ["CVodeIntegrator", "CVodeError"]
 
@@ -78,6 +79,7 @@ class _Sundials:
         self.SetMaxStep = _bind(sundials_cvode, "CVodeSetMaxStep", [mem, c_double])
         self.Free = _bind(sundials_cvode, "CVodeFree", [POINTER(c_void_p)], None)
         self.ContextFree = _bind(sundials_core, "SUNContext_Free", [POINTER(c_void_p)])
+        self.ClearErrHandlers = _bind(sundials_core, "SUNContext_ClearErrHandlers", [c_void_p])
         self.NVDestroy = sd.N_VDestroy_Serial
         self.MatDestroy = _bind(sundials_core, "SUNMatDestroy", [c_void_p], None)
         self.LinSolFree = _bind(sundials_core, "SUNLinSolFree", [c_void_p])
@@ -139,6 +141,7 @@ class CVodeIntegrator:
             self._mem = c_void_p(sd.CVodeCreate(_CV_BDF, self._ctx))
             self._rhs_cb, self._root_cb = _RHS(self._rhs), _ROOT(self._roots)
             self._err_cb = sd.SUNErrHandlerFn(self._on_error)
+            S.ClearErrHandlers(self._ctx)       # SUNDIALS' own handler prints to stderr: the message is ours to give
             sd.SUNContext_PushErrHandler(self._ctx, self._err_cb, None)
             self._check(sd.CVodeInit(self._mem, cast(self._rhs_cb, sd.CVRhsFn), float(plant.time), self._y), "CVodeInit")
             self._check(sd.CVodeSVtolerances(self._mem, self.rtol, self._abstol), "CVodeSVtolerances")
@@ -159,6 +162,7 @@ class CVodeIntegrator:
         self._u_last = plant.input_snapshot()
         self.restarts = 0
         self._steps = self._rhs_evals = 0
+        self._end = IndicatorsAtEnd(plant)
 
     # -- callbacks (run inside CVode: they must not raise) ---------------------------------------
     def _view(self, address: int) -> np.ndarray:
@@ -237,6 +241,14 @@ class CVodeIntegrator:
                              f"from t = {t:.6g} s{detail}")
         raise CVodeError(f"CVode failed at t = {t:.6g} s: {text}{detail}")
 
+    def inputs_written(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The states at ``t`` after the event the inputs just written cause, if they cause one (a relation
+        of the inputs changed sign): call it before reading outputs that must show the new inputs."""
+        x_new = self._end.consumed(t, input_event(self.plant, t, x, self._end.before(t)))
+        if x_new is not x:
+            self._x_last = None       # the states changed at t: the next advance restarts from them
+        return x_new
+
     def advance(self, t: float, h: float, x: np.ndarray) -> np.ndarray:
         """The plant's continuous states at ``t + h`` from ``x`` at ``t``, the inputs held, through its events.
 
@@ -256,6 +268,7 @@ class CVodeIntegrator:
         eps = 1e-12 * max(1.0, abs(t_end))
         u = plant.input_snapshot()
         if x is not self._x_last or abs(t - self._t) > eps or not np.array_equal(u, self._u_last):
+            x = input_event(plant, t, x, self._end.before(t))     # a relation of the inputs may have moved
             self._restart(t, x)        # new inputs (a discontinuity of the right-hand side) or new states
             self._u_last = u
         events = stalled = 0
@@ -290,6 +303,7 @@ class CVodeIntegrator:
             if t_now >= t_end - eps:
                 self._t = t_end
                 self._x_last = x_now
+                self._end.record(t_end, x_now)
                 return x_now
 
     def statistics(self) -> dict[str, int | float]:
