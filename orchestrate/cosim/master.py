@@ -44,6 +44,7 @@ not depend on its stop time (the result then holds only the last row).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass, is_dataclass
 from typing import Any, Callable, Mapping, Protocol, Sequence
 
@@ -69,6 +70,8 @@ __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "Si
 
 MODES = ("sampled", "continuous")
 LOOPS = ("auto", "python", "native")
+#: Wall time [s] a run with ``progress=True`` takes before its progress bar appears.
+PROGRESS_DELAY = 2.0
 POSE_ROLES = ("x", "y", "theta")
 
 
@@ -532,17 +535,27 @@ def _progress(progress, stop_time: float):
         return lambda t: None if t is None else progress(t)
     if not progress:
         return None
-    from tqdm import tqdm
-
-    # disable=None: no bar when stderr is not a terminal (CI logs); delay: only runs longer than 2 s.
-    bar = tqdm(total=round(stop_time, 6), unit="s", delay=2.0, leave=False, disable=None,
-               bar_format="{l_bar}{bar}| t={n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+    started = time.time()             # tqdm's clock
+    bar = None
 
     def tick(t):
+        nonlocal bar
         if t is None:
-            bar.close()
-        else:
+            if bar is not None:
+                bar.close()
+        elif bar is not None:
             bar.update(float(t) - bar.n)
+        elif time.time() - started >= PROGRESS_DELAY:
+            # tqdm only now: its import (~0.05 s, it looks up its installed version) is not paid by
+            # the runs shorter than the delay, which never show a bar
+            from tqdm import tqdm
+
+            # disable=None: no bar when stderr is not a terminal (CI logs); its clock and delay start
+            # with the run (the delay is over, so the update below draws it)
+            bar = tqdm(total=round(stop_time, 6), unit="s", delay=PROGRESS_DELAY, leave=False, disable=None,
+                       bar_format="{l_bar}{bar}| t={n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+            bar.start_t = bar.last_print_t = started
+            bar.update(float(t))
     return tick
 
 

@@ -9,12 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from orchestrate.textfile import atomic_write_file  # noqa: E402
+from orchestrate.textfile import atomic_write_file
 
 __all__ = ["plot_signals", "MAX_PANELS"]
 
@@ -36,6 +31,11 @@ def plot_signals(res, names: Sequence[str], path: str | Path, title: str = "") -
     -------
     The path written.
     """
+    # matplotlib here, not at module level: `wmr-cosim simulate --no-plots` must not pay its ~0.5 s of imports
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     path = Path(path)
     names = list(names)
     panels = [[n] for n in names[:MAX_PANELS - 1]] + ([names[MAX_PANELS - 1:]] if len(names) >= MAX_PANELS else [])
