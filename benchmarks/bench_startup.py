@@ -15,8 +15,8 @@ the shared machine changes less than the wall time):
   ``bouncing_ball`` of ``tests/c_fmus.py`` (FMI 2 and FMI 3, compiled into a temporary folder).
 
 The reference lines (``python -c pass``, ``import numpy``, ``import fmpy``) show the floor every
-command that touches an FMU pays, and how loaded the machine is (on an idle machine ``import numpy``
-costs ~0.1 s of CPU). ``--imports`` adds, per command, the packages whose imports cost most
+command that touches an FMU pays, and how loaded the machine is (the CPU time of the same work grows
+with the load of a shared machine). ``--imports`` adds, per command, the packages whose imports cost most
 (``python -X importtime``, self time summed per top-level package, best of 3).
 
 Bytecode: an installed package has its ``.pyc`` files. When ``PYTHONDONTWRITEBYTECODE`` is set (as on
@@ -64,6 +64,7 @@ def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float]:
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     err = proc.stderr.read()
+    proc.stderr.close()
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -104,7 +105,7 @@ def commands(fmus: dict[str, Path], out: Path) -> list[tuple[str, list[str]]]:
 
 
 def same_rows(fmus: dict[str, Path], out: Path) -> list[str]:
-    """A line per FMU: the rows of both simulators' results (the same settings give the same grid)."""
+    """A line per FMU: the rows of both simulators' results (the same output grid; fmpy adds a row at each event)."""
     from fmpy import simulate_fmu
 
     notes = []
@@ -179,8 +180,8 @@ def main(argv=None) -> int:
                 else:
                     note += " (outputs.png: matplotlib; no target)"
             print(f"   {label:44s} {med[label]:8.3f} {medw[label]:9.3f}   {note}")
-        for note in same_rows({k: v for k, v in fmus.items()}, tmp / "out"):
-            print(f"   same grid: {note}")
+        for note in same_rows(fmus, tmp / "out"):
+            print(f"   rows: {note}")
         if args.imports:
             print("where the imports go (python -X importtime, self time per top-level package, best of 3):")
             for label, cmd in lines:
