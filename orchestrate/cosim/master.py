@@ -54,8 +54,9 @@ from fmpy.fmi1 import FMICallException
 from orchestrate.controllers.block import describe
 from orchestrate.controllers.sensors import SensedBlock
 from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
-                                           SolverError, make_integrator, resolve_tolerance, rk4_step, solver_name)
+                                           SolverError, resolve_tolerance, solver_name)
 from orchestrate.cosim.integrators import base as _integrators_base
+from orchestrate.cosim.integrators.factory import make_integrator, rk4_step
 from orchestrate.cosim.integrators.fixed import make_stages
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row

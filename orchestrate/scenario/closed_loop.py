@@ -21,7 +21,8 @@ from fmpy.fmi1 import FMICallException
 
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.cosim.integrators import SolverError, make_integrator
+from orchestrate.cosim.integrators import SolverError
+from orchestrate.cosim.integrators.factory import make_integrator
 from orchestrate.cosim.master import RecordRows
 from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
 from orchestrate.cosim.record import NonFiniteError

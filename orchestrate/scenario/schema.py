@@ -27,6 +27,7 @@ import math
 from typing import Any, Callable, Mapping
 
 from orchestrate.controllers.sensors import SensorConfig, SensorError
+from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.errors import WmrCosimError, unknown_key_message
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "MAX_SCENARIO_BYTES", "MAX_ROWS", "MAX_NAME_BYTES", "TOP_LEVEL",
@@ -43,7 +44,7 @@ MAX_NAME_BYTES = 255
 
 _CHOICES = {
     "mode": ("sampled", "continuous"),
-    "solver": ("cvode", "rk4", "dop853", "euler"),
+    "solver": SOLVERS,
     "engine": ("python", "compiled"),
     "loop": ("auto", "python", "native"),
 }

@@ -25,8 +25,8 @@ from fmpy import read_model_description
 from fmpy.fmi3 import FMU3Model
 
 from c_fmus import c_fmus  # noqa: F401  (fixture)
-from orchestrate.cosim.integrators import (DEFAULT_RTOL, SOLVERS, SolverError, default_tolerance, make_integrator,
-                                           resolve_tolerance, solver_name)
+from orchestrate.cosim.integrators import DEFAULT_RTOL, SOLVERS, SolverError, default_tolerance, resolve_tolerance, solver_name
+from orchestrate.cosim.integrators.factory import make_integrator
 from orchestrate.cosim.master import SimulationConfigError, SimulationError, simulate
 from orchestrate.cosim.open_loop import InputTable, generic_plant, simulate_fmu
 from orchestrate.plant.adapter import open_plant

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Protocol
-
-import numpy as np
+from typing import TYPE_CHECKING, Protocol
 
 from orchestrate.errors import WmrCosimError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["Integrator", "SolverError", "NoProgressError", "MAX_SOLVER_STEPS", "IndicatorsAtEnd"]
 
