@@ -47,7 +47,7 @@ fmi2Status fmi2Reset(fmi2Component c) { M->mode = MODE_INSTANTIATED; model_start
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, T v[]) {              \
         if (frame_compute(M)) return fmi2Error;                                                    \
         for (size_t k = 0; k < n; k++) {                                                           \
-            if (vr[k] >= (N)) return fmi2Error;                                                    \
+            if (!frame_in_range(vr[k], (N))) return fmi2Error;                                     \
             v[k] = M->ARR[vr[k]];                                                                  \
         }                                                                                          \
         return fmi2OK;                                                                             \
@@ -61,7 +61,7 @@ GET(fmi2GetBoolean, fmi2Boolean, b, NB)
     fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, const T v[]) {        \
         if ((DISCRETE) && M->mode == MODE_CONTINUOUS) return fmi2Error;                            \
         for (size_t k = 0; k < n; k++) {                                                           \
-            if (vr[k] >= (N)) return fmi2Error;                                                    \
+            if (!frame_in_range(vr[k], (N))) return fmi2Error;                                     \
             M->ARR[vr[k]] = v[k];                                                                  \
         }                                                                                          \
         return fmi2OK;                                                                             \
@@ -142,7 +142,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real xn[], size_t nx) {
     (void)c;
-    for (size_t k = 0; k < nx; k++) xn[k] = 1.0;
+    for (size_t k = 0; k < nx; k++) xn[k] = frame_nominal(k);
     return fmi2OK;
 }
 

@@ -46,7 +46,7 @@ fmi3Status fmi3Reset(fmi3Instance instance) { M->mode = MODE_INSTANTIATED; model
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, T v[], size_t nv) { \
         if (nv != n || frame_compute(M)) return fmi3Error;                                            \
         for (size_t k = 0; k < n; k++) {                                                              \
-            if ((fmi3ValueReference)(vr[k] - (LO)) >= (N)) return fmi3Error;  /* below LO wraps */     \
+            if (!frame_in_range(vr[k] - (LO), (N))) return fmi3Error;  /* below LO wraps */           \
             v[k] = (T)M->ARR[vr[k] - (LO)];                                                           \
         }                                                                                             \
         return fmi3OK;                                                                                \
@@ -62,7 +62,7 @@ GET(fmi3GetBoolean, fmi3Boolean, b, VR_BOOL, NB)
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
         if (nv != n || ((DISCRETE) && M->mode == MODE_CONTINUOUS)) return fmi3Error;                         \
         for (size_t k = 0; k < n; k++) {                                                                     \
-            if ((fmi3ValueReference)(vr[k] - (LO)) >= (N)) return fmi3Error;                                 \
+            if (!frame_in_range(vr[k] - (LO), (N))) return fmi3Error;  /* below LO wraps */                  \
             M->ARR[vr[k] - (LO)] = (CAST)v[k];                                                               \
         }                                                                                                    \
         return fmi3OK;                                                                                       \
@@ -118,7 +118,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 xn[], size_t nx) {
     (void)instance;
-    for (size_t k = 0; k < nx; k++) xn[k] = 1.0;
+    for (size_t k = 0; k < nx; k++) xn[k] = frame_nominal(k);
     return fmi3OK;
 }
 

@@ -41,6 +41,20 @@ static int frame_get_indicators(Model *m, double *z, size_t nz) {
     return 0;
 }
 
+/* Whether a value reference (less the type's offset) indexes an array of n: a function, not an inline
+ * comparison, so that a model without Integers or Booleans (n = 0) compiles without -Wtype-limits. */
+static int frame_in_range(unsigned index, unsigned n) { return index < n; }
+
+/* Nominal value of state k: the model's STATE_NOMINAL[k] when it defines MODEL_NOMINALS, else 1. */
+static double frame_nominal(size_t k) {
+#ifdef MODEL_NOMINALS
+    return k < NX ? STATE_NOMINAL[k] : 1.0;
+#else
+    (void)k;
+    return 1.0;
+#endif
+}
+
 /* Whether completedIntegratorStep asks for event mode (a step event of the model, if it has one). */
 static int frame_step_event(Model *m) {
 #ifdef MODEL_STEP_EVENT

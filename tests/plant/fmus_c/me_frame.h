@@ -17,6 +17,10 @@
  *   static void model_indicators(Model *m, double *z);
  *   static void model_event(Model *m, Event *e);            one event-iteration step (the model's
  *                                                           discrete equations at an event)
+ * and optionally
+ *   #define MODEL_NOMINALS  with  static const double STATE_NOMINAL[NX]   nominal values of the states
+ *                                                           (default 1; fmpy's CVode scales atol by them)
+ *   #define MODEL_STEP_EVENT f  with  static int f(Model *m)   a step event (completedIntegratorStep)
  *
  * The frame enforces the rule the adapter must respect: Integer and Boolean inputs (discrete) may be
  * set only in initialization or event mode, not in continuous-time mode (an error status). */
