@@ -21,6 +21,8 @@ SOURCES = Path(__file__).resolve().parent / "plant" / "fmus_c"
 HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
 MODELS = ("bouncing_ball", "stair", "discrete_io")
 FMI2_ONLY = ("wall_robot",)
+#: The stiff test models of issue 22 (Van der Pol mu = 1000, Robertson, a diode bridge), FMI 2 and 3.
+STIFF_MODELS = ("van_der_pol", "robertson", "diode_bridge")
 
 
 def build_c_fmu(name: str, out_dir: Path, fmi: int = 2) -> Path:
@@ -50,3 +52,11 @@ def c_fmus(tmp_path_factory) -> dict[str, Path]:
     built = {name: build_c_fmu(name, d) for name in MODELS}
     built |= {name: build_c_fmu(name, d) for name in FMI2_ONLY}
     return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS}
+
+
+@pytest.fixture(scope="session")
+def stiff_c_fmus(tmp_path_factory) -> dict[str, Path]:
+    """``{"van_der_pol": FMI 2 path, "van_der_pol3": FMI 3 path, "robertson": ..., ...}``, built once per session."""
+    d = tmp_path_factory.mktemp("stiff_c_fmus")
+    return {f"{name}{suffix}": build_c_fmu(name, d, fmi=fmi) for name in STIFF_MODELS
+            for fmi, suffix in ((2, ""), (3, "3"))}
