@@ -30,7 +30,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-__all__ = ["VanDerPol", "Robertson", "DiodeBridge", "Reference", "solve", "outliers", "tube", "tube_outliers", "RTOL",
+__all__ = ["VanDerPol", "Robertson", "DiodeBridge", "Reference", "BudgetExceeded", "solve", "outliers", "tube", "tube_outliers", "RTOL",
            "MODELS", "TUBE", "NOMINAL_FACTOR", "stiff_references"]
 
 #: Relative tolerance of every reference run.
@@ -115,10 +115,11 @@ class DiodeBridge:
     ill-conditioned (it moves by 40 us when ``v_hyst`` goes from 1 nV to 0.24 nV, ``v_neg`` by
     8e-4 V). With ``R_g`` the second diode carries the bleeder's milliamperes and blocks transversally.
 
-    Why the hysteresis: at a restart the switched diode's indicator is zero to rounding; switched
-    exactly at the knee, rounding can put it back on the old side and an integrator may toggle the
-    mode at one instant. 1 nV is 1e-10 of the source amplitude; the solution moves by less than
-    1e-7 V when it is 1e-12 V instead (measured).
+    Why the hysteresis: it is the C FMU's (where an importer's root finding, which is not directional,
+    needs it: at a restart the switched diode's indicator is zero to rounding and may be found again),
+    so that both are the same model. This reference would not need it (its events are directional: an
+    on diode only looks for a downward crossing), and the solution moves by less than 1e-7 V when it is
+    1e-12 V or none (measured). 1 nV is 1e-10 of the source amplitude.
 
     ``atol``: every state is a voltage of order 1-10 V; relative accuracy down to 0.1 V (``v_neg``
     sits at +-0.7 V while a lower diode conducts, ``v_load`` starts at 0). ``max_step``: SciPy's dense
@@ -230,13 +231,29 @@ def _mode_events(model, modes) -> list[Callable]:
     return [indicator(k, on) for k, on in enumerate(modes)]
 
 
+class BudgetExceeded(RuntimeError):
+    """A reference run needed more right-hand-side evaluations than its budget (a wrong equation)."""
+
+
 def solve(model, stop_time: float, method: str = "Radau", rtol: float = RTOL, atol: Sequence[float] | None = None,
-          max_events: int = 1000) -> Reference:
+          max_events: int = 1000, max_evaluations: int = 500_000) -> Reference:
     """Solve ``model`` from 0 to ``stop_time`` by ``solve_ivp(method)`` at ``rtol`` with ``atol`` (default: the
     model's) and the analytic Jacobian, steps of at most the model's ``max_step`` (if it has one); a model
     with ``n_modes`` is restarted at each located switch with that mode flipped (at most ``max_events``
-    switches, else RuntimeError)."""
+    switches, else RuntimeError). At most ``max_evaluations`` of the right-hand side (else
+    :class:`BudgetExceeded`; the runs here take 1e3 to 7e4), so that a model broken into something far
+    stiffer fails in seconds instead of running for an hour."""
     atol = np.array(model.atol if atol is None else atol, dtype=float)
+    evaluations = 0
+
+    def rhs(t, x, modes):
+        nonlocal evaluations
+        evaluations += 1
+        if evaluations > max_evaluations:
+            raise BudgetExceeded(f"{type(model).__name__} ({method}): more than {max_evaluations} evaluations "
+                                 f"before t = {t:g} s")
+        return model.rhs(t, x, modes)
+
     ref = Reference(model, method)
     x = np.array(model.x0, dtype=float)
     n_modes = getattr(model, "n_modes", 0)
@@ -244,7 +261,7 @@ def solve(model, stop_time: float, method: str = "Radau", rtol: float = RTOL, at
     t = 0.0
     while True:
         events = _mode_events(model, modes) if n_modes else None
-        sol = solve_ivp(model.rhs, (t, stop_time), x, method=method, rtol=rtol, atol=atol,
+        sol = solve_ivp(rhs, (t, stop_time), x, method=method, rtol=rtol, atol=atol,
                         jac=model.jac, args=(modes,), events=events, dense_output=True,
                         max_step=getattr(model, "max_step", np.inf))
         if sol.status < 0:

@@ -52,6 +52,9 @@ KINDS = ("C2", "C3", "ME2", "ME3")
 SPANS = [("VanDerPol", 2000.0, 1.0), ("Robertson", 1e-2, 1e-5), ("Robertson", 10.0, 1e-2),
          ("Robertson", 1e5, 100.0), ("DiodeBridge", 0.1, 1e-4)]
 SPAN_IDS = [f"{m}-{stop:g}s" for m, stop, _ in SPANS]
+#: Wall-clock limit of an fmpy run [s] (each takes 0.1 to 1 s): a model whose events toggle without end
+#: at one instant then stops early (and fails the stop-time check) instead of hanging the test run.
+FMPY_TIMEOUT = 120.0
 #: The signals compared (outputs of every variant, Real).
 SIGNALS = {name: model.names for name, (model, _) in MODELS.items()}
 
@@ -284,7 +287,8 @@ def test_fmpy_cvode_matches_the_reference(request, stiff_references, cvode_witho
     no time window: the jump comes 1e-5 to 1e-4 s early), Robertson 2.1e-9 (C FMUs, y2 nominal 1e-5)
     and 2.6e-8 (the project's, without it), the bridge 2.2e-8 (i_source)."""
     path = stiff_fmu(request, name, kind)
-    res = fmpy.simulate_fmu(str(path), stop_time=stop, output_interval=interval, relative_tolerance=1e-10)
+    res = fmpy.simulate_fmu(str(path), stop_time=stop, output_interval=interval, relative_tolerance=1e-10,
+                            timeout=FMPY_TIMEOUT)
     assert res["time"][-1] == pytest.approx(stop)
     assert_in_tube(f"fmpy CVode on {path.name}", res["time"], res, stiff_references(name), name, 1e-10,
                    nominals(path))
@@ -294,7 +298,7 @@ def test_fmpy_runs_the_default_experiment_of_each_c_fmu(stiff_c_fmus):
     """The declared default experiment (tolerance 1e-6) runs in fmpy without arguments and without lifting
     the step cap, to the stop time: the FMUs are usable as they are."""
     for key, stop in {"van_der_pol": 3000.0, "robertson": 1e5, "diode_bridge": 0.1}.items():
-        res = fmpy.simulate_fmu(str(stiff_c_fmus[key]))
+        res = fmpy.simulate_fmu(str(stiff_c_fmus[key]), timeout=FMPY_TIMEOUT)
         assert res["time"][-1] == pytest.approx(stop)
         assert all(np.all(np.isfinite(res[n].astype(float))) for n in res.dtype.names)
 
