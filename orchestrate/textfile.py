@@ -1,10 +1,24 @@
 """Text files in and out: read a small file the user named with one-line errors; write one atomically.
 
     text = read_text_file("run.toml", "scenario", ScenarioError)
+    atomic_write_text(out / "report.md", text)                  # a name the project chose
+    atomic_write_text(args.output_file, text, named=True)       # a file the user named
 
-The file must be a regular file (not ``/dev/zero``, a folder or a pipe); at
+Reading: the file must be a regular file (not ``/dev/zero``, a folder or a pipe); at
 most ``max_bytes`` + 1 bytes are read, so a huge or endless file costs neither time nor memory;
 it must be UTF-8 text. Each refusal is the caller's error class with a message naming the file.
+
+Writing never replaces what is not a regular file. What is at the path decides (``lstat``):
+
+* nothing, or a regular file: written under a temporary name in the same folder (``mkstemp``:
+  ``O_CREAT | O_EXCL``, and ``O_NOFOLLOW`` where the platform has it) and renamed over it;
+* a symbolic link, a FIFO, a device, a folder or a socket at a name *the project chose*: refused
+  with :class:`OutputFileError` (one line), nothing written;
+* at a name *the user gave* (``named=True``, e.g. ``simulate --output-file``): a symbolic link is
+  followed (the link stays; the regular file it points to is replaced as above), a character device
+  (``/dev/null``, ``/dev/stdout`` on a terminal) or a FIFO is written through -- opened for writing
+  without ``O_CREAT`` or ``O_TRUNC``, like the shell's ``>`` (a FIFO waits for its reader) -- and a
+  folder, a block device, a socket or a link to nothing is refused.
 """
 
 from __future__ import annotations
@@ -18,10 +32,15 @@ from typing import Callable
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["MAX_TEXT_BYTES", "read_text_file", "atomic_write_text", "atomic_write_file"]
+__all__ = ["MAX_TEXT_BYTES", "OutputFileError", "read_text_file", "atomic_write_text", "atomic_write_file",
+           "output_target"]
 
 #: Default bound on the size of a configuration file (scenarios and interfaces are a few hundred bytes).
 MAX_TEXT_BYTES = 1 << 20
+
+
+class OutputFileError(WmrCosimError, ValueError):
+    """An output path holds something that is not a regular file and is not replaced (one line)."""
 
 
 def read_text_file(path: str | Path, what: str, error: type[WmrCosimError],
@@ -71,11 +90,87 @@ def read_text_file(path: str | Path, what: str, error: type[WmrCosimError],
         raise error(f"{what} {path} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
 
 
-def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None], mode: int = 0o644) -> Path:
+def _kind(mode: int) -> str:
+    for test, word in ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return word
+    return "not a regular file"
+
+
+def output_target(path: str | Path, named: bool = False) -> tuple[str, Path]:
+    """How a file is written at ``path``: ``("replace", file)`` -- temporary name and rename onto
+    ``file`` (``path``, or the regular file a named link points to) -- or ``("through", path)`` (a
+    character device or a FIFO the user named, opened for writing as it is).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    named : bool
+        The user gave this path (links followed, devices and FIFOs written through); else the
+        project chose the name and anything but a regular file (or nothing) is refused.
+
+    Returns
+    -------
+    tuple of (str, Path)
+        The way and the path to write.
+
+    Raises
+    ------
+    OutputFileError
+        ``path`` is a folder, a block device, a socket, a link to nothing, or (``named`` false) a
+        link, a FIFO or a device.
+    """
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return "replace", path
+    except OSError as exc:
+        raise OutputFileError(f"cannot write {path}: {exc.strerror or exc}") from None
+    if stat.S_ISREG(st.st_mode):
+        return "replace", path
+    if not named:
+        raise OutputFileError(f"{path} is {_kind(st.st_mode)}, not a file this program wrote: not replaced "
+                              f"(move it away)")
+    if stat.S_ISLNK(st.st_mode):
+        try:
+            target = os.stat(path)
+        except OSError:
+            raise OutputFileError(f"{path} is a symbolic link to nothing: not written (give the file itself)") from None
+        if stat.S_ISREG(target.st_mode):
+            return "replace", Path(os.path.realpath(path))
+        st = target
+    if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
+        return "through", path
+    raise OutputFileError(f"{path} is {_kind(st.st_mode)}: not written")
+
+
+def _write_through(path: Path, data: bytes) -> None:
+    """Write ``data`` into the device or FIFO ``path`` (no ``O_CREAT``, no ``O_TRUNC``: nothing is replaced)."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_NOCTTY | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise OutputFileError(f"cannot write {path}: {exc.strerror or exc}") from None
+    try:
+        view, done = memoryview(data), 0
+        while done < len(data):
+            done += os.write(fd, view[done:])
+    except OSError as exc:
+        raise OutputFileError(f"cannot write {path}: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+
+
+def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None], mode: int = 0o644, *,
+                      named: bool = False) -> Path:
     """Write ``text`` to ``path`` under a temporary name in the same folder, then rename it.
 
     A reader (or a crash, a signal, a full disk) never sees half a file: ``path`` holds the old
-    content or the new, and the temporary file is removed on every failure.
+    content or the new, and the temporary file is removed on every failure. What is not a regular
+    file is never replaced (module docstring; :func:`output_target`).
 
     Parameters
     ----------
@@ -86,36 +181,49 @@ def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None
         :func:`csv.writer` on it).
     mode : int
         Permission bits of the file (``mkstemp`` would leave it readable by the owner only).
+    named : bool
+        The user named ``path`` (a link is followed, a device or a FIFO written through).
 
     Returns
     -------
     Path
         ``path``.
+
+    Raises
+    ------
+    OutputFileError
+        ``path`` is not a regular file and cannot be written through (:func:`output_target`).
     """
     path = Path(path)
     if callable(text):
         buf = io.StringIO(newline="")
         text(buf)
         text = buf.getvalue()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    way, target = output_target(path, named)
+    if way == "through":
+        _write_through(target, text.encode())
+        return path
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
     try:
         with os.fdopen(fd, "w", newline="") as f:
             f.write(text)
         os.chmod(tmp, mode)
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     finally:
         Path(tmp).unlink(missing_ok=True)
     return path
 
 
-def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int = 0o644) -> Path:
+def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int = 0o644, *,
+                      named: bool = False) -> Path:
     """Have ``write`` write the file ``path`` under a temporary name (same folder, same suffix, so a
     writer that picks its format by the extension -- ``Figure.savefig`` -- still does), then rename it.
 
     The binary counterpart of :func:`atomic_write_text` (the PNGs of the studies and of ``simulate``):
     ``path`` holds the old content or the new, never a cut file, and the temporary is removed on
-    every failure.
+    every failure. What is not a regular file is never replaced; a device or FIFO the user named
+    gets the bytes ``write`` wrote into a temporary file of the system's temporary folder.
 
     Parameters
     ----------
@@ -125,20 +233,33 @@ def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int
         Called with the temporary path; writes the whole file there.
     mode : int
         Permission bits of the file.
+    named : bool
+        The user named ``path`` (a link is followed, a device or a FIFO written through).
 
     Returns
     -------
     Path
         ``path``.
+
+    Raises
+    ------
+    OutputFileError
+        ``path`` is not a regular file and cannot be written through (:func:`output_target`).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    way, target = output_target(path, named)
+    if way == "replace":
+        target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
+                               dir=target.parent if way == "replace" else None)
     os.close(fd)
     try:
         write(Path(tmp))
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
+        if way == "through":
+            _write_through(target, Path(tmp).read_bytes())
+        else:
+            os.chmod(tmp, mode)
+            os.replace(tmp, target)
     finally:
         Path(tmp).unlink(missing_ok=True)
     return path

@@ -19,6 +19,12 @@ then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...`` a
 its name with the elements separated by spaces). ``--start-values`` takes a number, an array's
 elements in one word separated by spaces (``u "1 2 4"``), a String's text or a Binary's hex digits.
 String and Binary outputs are left out of the default record (a note says which).
+
+``--out`` is written as one set (``result.csv``, ``outputs.png``; locked, staged, committed like a
+run's folder: :mod:`orchestrate.results.outdir`). ``--output-file`` is the file the user named: a
+regular file is replaced whole (temporary name and rename), a symbolic link is followed (the link
+stays), a character device (``/dev/null``) or a FIFO is written through, and anything else is
+refused in one line.
 """
 
 from __future__ import annotations
@@ -34,11 +40,15 @@ import numpy as np
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
+from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.results.reference_io import read_options_file
 from orchestrate.results.signal_plot import plot_signals
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_text, output_target
 
 __all__ = ["cli_simulate", "read_input_file", "write_signals_csv"]
+
+#: The files of ``simulate``'s ``--out`` folder.
+SIMULATE_KINDS = FileKinds.of_names(("result.csv", "outputs.png"), last="result.csv")
 
 _INTEGER_TYPES = {"Integer", "Enumeration", "Boolean", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
                   "Int64", "UInt64"}
@@ -86,9 +96,10 @@ def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
+def write_signals_csv(res, path: Path, integer_columns: set[str], named: bool = False) -> Path:
     """``res`` as CSV (header = column names), integer columns without a decimal point; written under a
-    temporary name and renamed."""
+    temporary name and renamed (``named``: the user named ``path``, so a link is followed and a device
+    or FIFO written through: :func:`~orchestrate.textfile.atomic_write_text`)."""
     ints = [n in integer_columns for n in res.names]
 
     def rows(f) -> None:
@@ -96,7 +107,7 @@ def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
         w.writerow(res.names)
         for row in res.data:
             w.writerow([str(int(v)) if is_int and np.isfinite(v) else repr(float(v)) for v, is_int in zip(row, ints)])
-    atomic_write_text(path, rows)
+    atomic_write_text(path, rows, named=named)
     return path
 
 
@@ -145,6 +156,17 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
         return args
     out = args.out or Path("results") / f"simulate-{args.fmu.stem}"
     opts = read_options_file(args.options_file) if args.options_file else {}
+    if args.output_file is not None:
+        output_target(args.output_file, named=True)     # a folder, a link to nothing...: refused before the run
+    folder = OutputFolder(out, SIMULATE_KINDS) if args.output_file is None or not args.no_plots else None
+    if folder is None:
+        return _simulate(args, opts, out, None)
+    with folder:        # locked, and refused if it holds files not of an earlier simulate, before the run
+        return _simulate(args, opts, out, folder)
+
+
+def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFolder | None) -> int:
+    """Run the FMU, write the CSV (into ``folder``'s staging folder, or the named file) and the plot."""
 
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
@@ -156,11 +178,18 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
                        output=args.output_variables, solver=args.solver or "cvode",
                        relative_tolerance=option(args.relative_tolerance, "RelTol"))
     types = res.meta.get("variable_types", {})
-    csv_path = write_signals_csv(res, args.output_file or out / "result.csv",
-                                 {n for n, t in types.items() if t in _INTEGER_TYPES})
+    integers = {n for n, t in types.items() if t in _INTEGER_TYPES}
+    if args.output_file is not None:
+        csv_path = write_signals_csv(res, args.output_file, integers, named=True)
+    else:
+        write_signals_csv(res, folder.staging / "result.csv", integers)
+        csv_path = out / "result.csv"
     outputs = list(res.meta.get("outputs", res.names[1:]))
-    if not args.no_plots and len(res) > 1 and outputs:
-        plot_signals(res, outputs, out / "outputs.png", title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
+    if folder is not None:
+        if not args.no_plots and len(res) > 1 and outputs:
+            plot_signals(res, outputs, folder.staging / "outputs.png",
+                         title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
+        folder.commit()
     note = "" if res.status == "completed" else f" ({res.status})"
     print(f"{csv_path}: {len(res)} rows, {len(res.names) - 1} variables{note}", file=sys.stderr)
     if left_out := res.meta.get("left_out"):

@@ -23,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -37,7 +38,8 @@ from orchestrate.compiler.frontend import load_explicit_ode, model_source_files,
 from orchestrate.compiler.me2_wrap import wrap_me2
 from orchestrate.textfile import atomic_write_text
 
-__all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model", "library_models"]
+__all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model", "library_models",
+           "check_model_name"]
 
 #: Short name -> Modelica class of the plants built by default.
 DEFAULT_MODELS: dict[str, str] = {
@@ -58,6 +60,40 @@ COSIM_STEP: float = 1e-3
 _RECORD_FORMAT = 1
 _BUILD_MODULES = ("ode.py", "event_lowering.py", "frontend.py", "pipeline.py", "fmu_writer.py", "dependencies.py",
                   "cosim_wrap.py", "me2_wrap.py")
+
+
+#: A Modelica IDENT (Modelica 3.6 §2.3.1: NONDIGIT {DIGIT | NONDIGIT}, NONDIGIT = "_" | a-z | A-Z).
+#: Quoted identifiers (Q-IDENT, ``'any text'``) are not taken as model names: the last component
+#: names the FMUs and the build record, so it must be a plain file name.
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def check_model_name(name: object) -> str:
+    """``name`` if it is a Modelica class name -- identifiers joined by dots (``MyLib.Plants.Robot``).
+
+    Called before any file is touched: the last component becomes the FMUs' and the build record's
+    file names (``<Short>_ME3.fmu``, ``.build/<Short>.json``), so a name such as
+    ``MyLib./abs/path/victim`` must never reach a path.
+
+    Parameters
+    ----------
+    name : object
+        The model name as given (``--model``, ``build_all(models=...)``).
+
+    Returns
+    -------
+    str
+        ``name``, unchanged.
+
+    Raises
+    ------
+    ModelicaBuildError
+        ``name`` is not a string of dot-separated Modelica identifiers (one line, naming it).
+    """
+    if not isinstance(name, str) or not all(_IDENT.fullmatch(part) for part in name.split(".")):
+        raise ModelicaBuildError(f"model name {name!r} is not a Modelica class name (identifiers of letters, "
+                                 f"digits and _ joined by dots, e.g. MyLib.Robot)")
+    return name
 
 
 def _sha256(data: bytes) -> str:
@@ -122,6 +158,8 @@ def library_models(library: str | Path, names: list[str]) -> tuple[Path, dict[st
     each name must be a class of that package (``MyLib.Robot``); the FMUs are named after the
     last component (``Robot_ME3.fmu``), which must therefore differ between the models.
     """
+    for name in names:          # before any file is looked at
+        check_model_name(name)
     library = Path(library)
     if library.is_file() and library.suffix == ".mo":
         root, top = library.parent, library.stem
@@ -187,6 +225,11 @@ def build_all(
     """
     modelica_dir, out_dir = Path(modelica_dir), Path(out_dir)
     models = DEFAULT_MODELS if models is None else models
+    for short, model_name in models.items():     # both become file names: checked before any file is touched
+        check_model_name(model_name)
+        if not isinstance(short, str) or not _IDENT.fullmatch(short):
+            raise ModelicaBuildError(f"short name {short!r} of {model_name} is not a Modelica identifier "
+                                     f"(it names the FMUs: <short>_ME3.fmu)")
     say = progress or (lambda _msg: None)
     code = _code_version()
     result: dict[str, dict[str, Path]] = {}

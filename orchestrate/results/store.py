@@ -16,65 +16,67 @@ What it guarantees (issue 15):
   ``out/`` untouched.
 * **One set.** Nothing in ``out/`` changes until :meth:`finish`: it writes ``summary.json`` (``status``
   completed | failed | interrupted | terminated, ``rows`` = the rows in ``result.csv``, ``files``)
-  into the staging folder, then -- with SIGINT, SIGTERM and SIGHUP blocked for the few renames --
-  removes the earlier run's files (the old ``summary.json`` first), renames the new ones in
-  (``summary.json`` last) and removes the staging folder. Old and new files never mix.
+  into the staging folder, then commits the set (:meth:`~orchestrate.results.outdir.OutputFolder.commit`,
+  with SIGINT, SIGTERM and SIGHUP held back): the earlier run's files are removed (its ``summary.json``
+  first), the new ones renamed in (``summary.json`` last), the staging folder removed. Old and new
+  files never mix.
+* **Only its own files.** An earlier run's file is removed or replaced only if the set record
+  ``out/.wmr-set.json`` proves it (a file of :data:`RUN_FILES` by name, regular, with the size and
+  nanosecond time recorded when it was committed); ``summary.json``'s ``files`` list proves nothing.
+  A folder holding unproven files at those names is refused before the run (one line naming them).
 * **Always a summary.** Leaving the ``with`` block by an exception (a failure, a signal, a full
   disk) commits what was written, with the status that exception means, then re-raises.
 * **Disk full** (``ENOSPC``, ``EFBIG`` under ``ulimit -f``): the CSV is cut back to its last complete
   row and :class:`StoreWriteError` names the folder (exit 2).
 * **Lock.** ``out/.wmr-lock`` is held with ``flock`` while the store is open (released by the kernel
-  even after SIGKILL); a second run into the folder gets :class:`OutputLockedError` naming the
-  folder and the other run (pid, start time, command line).
+  even after SIGKILL; opened ``O_NOFOLLOW``, regular files only); a second run into the folder gets
+  :class:`OutputLockedError` naming the folder and the other run (pid, start time, command line).
+  The lock file is removed when the run ends (the lock is taken again if its file was replaced
+  meanwhile, so removing it opens no race); a run killed by SIGKILL leaves it.
 * **A killed run's leftovers.** A run killed with SIGKILL leaves its staging folder (the lock goes
-  with the process, so it blocks nobody). The next store opened on the folder -- holding the lock, so
-  no live run is writing there -- removes every ``.wmr-run-*`` folder it finds, each with one
-  :class:`StaleRunWarning` line (the CLI prints ``wmr-cosim: warning: ...``): whose it was, how many
-  complete rows its ``result.csv`` had, and where the last complete set is.
+  with the process, so it blocks nobody) and its name in the lock file. The next store opened on
+  the folder -- holding the lock, so no live run is writing there -- removes that folder (only the
+  files of a run in it) with one :class:`StaleRunWarning` line (the CLI prints
+  ``wmr-cosim: warning: ...``): whose it was, how many complete rows its ``result.csv`` had, and
+  where the last complete set is. A ``.wmr-run-*`` entry that no lock file names is not touched.
+
+The folder machinery (lock, staging, record, commit) is :mod:`orchestrate.results.outdir`, shared
+with ``simulate`` and the studies.
 """
 
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import json
 import os
-import shutil
 import signal
-import sys
 import threading
-import time
-import warnings
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
 from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line, signals_blocked
 from orchestrate.results.csvfile import header_text, rows_bytes
+from orchestrate.results.outdir import (LOCK_NAME, STAGING_PREFIX, FileKinds, OutputFolder, OutputLock,
+                                        OutputLockedError, StaleRunWarning)
 from orchestrate.results.plot_layout import Layout, time_limits
 from orchestrate.results.summary import RunningSummary, jsonable, status_word
 
 __all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "StaleRunWarning", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
-           "RUN_FILES"]
+           "RUN_FILES", "RUN_KINDS", "OutputLock"]
 
-LOCK_NAME = ".wmr-lock"
 RAW_RECORD = "record.f64"
 FORMATS = ("csv", "mat")
-STAGING_PREFIX = ".wmr-run-"
 
 #: The files a run may leave in its folder (the set an earlier run's files are replaced as).
 RUN_FILES = ("result.csv", "result.mat", "summary.json", "scenario.toml", "animation.gif", "animation.mp4",
              "overview.png", "path.png", "errors.png", "lyapunov.png", "commands.png", "oscillator.png",
              "torques.png", "motors.png")
 
-
-class StaleRunWarning(UserWarning):
-    """A staging folder of a run that ended without committing (killed) was found and removed."""
-
-
-class OutputLockedError(WmrCosimError, BlockingIOError):
-    """Another run is writing into the output folder."""
+#: A run's set for :class:`~orchestrate.results.outdir.OutputFolder`: ``summary.json`` renamed in last,
+#: the raw record ``record.f64`` (the source of ``result.mat``) only in the staging folder.
+RUN_KINDS = FileKinds.of_names(RUN_FILES, last="summary.json", scratch=(RAW_RECORD,))
 
 
 class StoreFormatError(WmrCosimError, ValueError):
@@ -87,39 +89,6 @@ class StoreConfigError(WmrCosimError, TypeError):
 
 class StoreWriteError(WmrCosimError, OSError):
     """A result file cannot be written (disk full, file size limit, I/O error); names the folder."""
-
-
-class OutputLock:
-    """``flock`` on ``folder/.wmr-lock``; the file says which run holds it."""
-
-    def __init__(self, folder: Path):
-        self.folder = folder
-        self.path = folder / LOCK_NAME
-        self.fd: int | None = None
-
-    def acquire(self) -> None:
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            try:
-                other = json.loads(os.pread(fd, 65536, 0) or b"{}")
-            except ValueError:
-                other = {}
-            os.close(fd)
-            who = (f"pid {other.get('pid', '?')}, started {other.get('started', '?')}: "
-                   f"{other.get('command', '?')}")
-            raise OutputLockedError(f"output folder {self.folder} is in use by another run ({who})") from None
-        info = {"pid": os.getpid(), "started": time.strftime("%Y-%m-%d %H:%M:%S"),
-                "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])}
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, json.dumps(info).encode(), 0)
-        self.fd = fd
-
-    def release(self) -> None:
-        if self.fd is not None:
-            os.close(self.fd)   # closing drops the flock; the file stays (unlinking it would race)
-            self.fd = None
 
 
 class Decimator:
@@ -205,8 +174,7 @@ class ResultStore:
         self.out = Path(out_dir)
         self.plots, self.animate = plots, animate
         self.chunk_rows = int(chunk_rows)
-        self.staging = self.out / f"{STAGING_PREFIX}{os.getpid()}"
-        self._lock = OutputLock(self.out)
+        self._folder = OutputFolder(self.out, RUN_KINDS, note=_stale_note)
         self.formats = tuple(formats)
         self._streams: list[_AppendFile] = []
         self.names: tuple[str, ...] = ()
@@ -217,20 +185,18 @@ class ResultStore:
         self.finished = False
         self._warming: threading.Thread | None = None
 
+    @property
+    def staging(self) -> Path:
+        """The staging folder the set is written into (``out/.wmr-run-<pid>/``)."""
+        return self._folder.staging
+
     # -- the with block -----------------------------------------------------------------
     def __enter__(self) -> "ResultStore":
         try:
-            self.out.mkdir(parents=True, exist_ok=True)
-            self._lock.acquire()
+            self._folder.open()
         except OSError as exc:
             if isinstance(exc, WmrCosimError):
                 raise
-            raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
-        try:
-            _remove_stale_staging(self.out)
-            self.staging.mkdir()
-        except OSError as exc:
-            self._lock.release()
             raise StoreWriteError(f"cannot write into output folder {self.out}: {exc.strerror or exc}") from exc
         return self
 
@@ -240,12 +206,13 @@ class ResultStore:
                 self.finish(_status_of(exc), self.meta, plots=False)
         finally:
             self._close_files()
-            shutil.rmtree(self.staging, ignore_errors=True)
-            self._lock.release()
+            self._folder.close()
 
     # -- what the run writes ----------------------------------------------------------------
     def add_text(self, name: str, text: str) -> Path:
-        """Stage a text file of the set (e.g. ``scenario.toml``)."""
+        """Stage a text file of the set (e.g. ``scenario.toml``; a name of :data:`RUN_FILES`)."""
+        if not RUN_KINDS.matches(name):
+            raise StoreConfigError(f"{name!r} is not a file of a run's set ({', '.join(RUN_FILES)})")
         path = self.staging / name
         self._guard(lambda: path.write_text(text))
         self.files[Path(name).stem if name != "scenario.toml" else "scenario"] = self.out / name
@@ -368,7 +335,7 @@ class ResultStore:
         from orchestrate.results.plots import animate, figure_names, plot_result
 
         names = figure_names(res.names)
-        child = _plot_overview_in_child(res, self.staging, self._lock.fd) if "overview" in names else None
+        child = _plot_overview_in_child(res, self.staging, self._folder.lock.fd) if "overview" in names else None
         try:
             files = plot_result(res, self.staging, only=[n for n in names if n != "overview" or child is None])
             if child is not None:
@@ -389,10 +356,7 @@ class ResultStore:
         return {k: self.out / p.name for k, p in files.items()}
 
     def _commit(self) -> None:
-        new = sorted(p.name for p in self.staging.iterdir())
-        old = _files_of_earlier_run(self.out)
-        with signals_blocked():
-            self._guard(lambda: _replace_set(self.staging, self.out, old, new))
+        self._guard(self._folder.commit)
 
 
 def _warm_plots() -> None:
@@ -513,20 +477,8 @@ class _AppendFile:
             self.fd = None
 
 
-def _remove_stale_staging(out: Path) -> None:
-    """Remove the staging folders ``.wmr-run-<pid>/`` other runs left in ``out`` (the caller holds the
-    folder's lock, so none of them is being written: their runs were killed before the commit), each
-    with a :class:`StaleRunWarning` of one line: whose it was, its complete rows, and where the last
-    complete set is."""
-    for folder in sorted(out.glob(f"{STAGING_PREFIX}*")):
-        if not folder.is_dir():
-            continue
-        note = _stale_note(folder, out)
-        shutil.rmtree(folder)
-        warnings.warn(note, StaleRunWarning, stacklevel=4)
-
-
-def _stale_note(folder: Path, out: Path) -> str:
+def _stale_note(folder: Path, out: Path) -> tuple[str, str]:
+    """What a killed run's staging folder held (whose, its complete rows) and where the last complete set is."""
     pid = folder.name[len(STAGING_PREFIX):]
     alive = pid.isdigit() and _pid_alive(int(pid))
     who = f"run {pid} ({'that pid is now another process' if alive else 'no longer running'})"
@@ -541,7 +493,7 @@ def _stale_note(folder: Path, out: Path) -> str:
         last = f"the last complete set in {out} is the earlier run's ({earlier.get('status')}, {earlier.get('rows')} rows)"
     except (OSError, ValueError, AttributeError):
         last = f"{out} holds no complete set"
-    return f"{folder} was left by {who}, killed before it finished ({rows}): removed; {last}"
+    return f"{folder} was left by {who}, killed before it finished ({rows})", last
 
 
 def _pid_alive(pid: int) -> bool:
@@ -552,25 +504,6 @@ def _pid_alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
-
-
-def _files_of_earlier_run(out: Path) -> set[str]:
-    """The files of the run that wrote ``out/summary.json`` (its ``files`` list), else the known names there."""
-    names = {n for n in RUN_FILES if (out / n).exists()}
-    try:
-        listed = json.loads((out / "summary.json").read_text()).get("files", [])
-        names |= {Path(n).name for n in listed if isinstance(n, str)}
-    except (OSError, ValueError, AttributeError):
-        pass
-    return names
-
-
-def _replace_set(staging: Path, out: Path, old: Iterable[str], new: Sequence[str]) -> None:
-    for name in ["summary.json", *sorted(set(old) - {"summary.json"})]:
-        with contextlib.suppress(FileNotFoundError):
-            (out / name).unlink()
-    for name in [n for n in new if n != "summary.json"] + ["summary.json"]:
-        os.replace(staging / name, out / name)
 
 
 def _status_of(exc: BaseException) -> str:

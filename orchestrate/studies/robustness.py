@@ -30,7 +30,8 @@ Per cell (law x levels) the CSV and the report give the median and the maximum o
 The runs go through the sweep's executors (:mod:`orchestrate.studies.sweep`): local processes, a Dask
 cluster (``dask_address``) or this process (``workers = 0``); each worker reuses its plant between runs.
 
-Files (each written under a temporary name, then renamed): ``robustness.csv`` (one row per cell),
+Files (written as one set into the locked folder, replacing the earlier study's: as a run's,
+:mod:`orchestrate.results.outdir`): ``robustness.csv`` (one row per cell),
 ``runs.csv`` (one row per run; also written, with the runs that finished, when a signal stops the
 study), ``robustness.md`` (definitions, the per-law tables, the laws side by side), and
 ``bound_vs_noise.png``, ``bound_vs_delay.png``, ``bound_vs_encoder.png`` (each for a disturbance given
@@ -56,6 +57,7 @@ from orchestrate.controllers.sensors import SensedBlock, SensorConfig, SensorErr
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.errors import WmrCosimError
 from orchestrate.plant.adapter import open_plant
+from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.scenario.registry import controller_params, make_controller, odometry_geometry
 from orchestrate.scenario.scenario import Scenario, default_scenario
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, resolve_plant, wrapped_heading_error
@@ -65,6 +67,10 @@ from orchestrate.textfile import atomic_write_file, atomic_write_text
 __all__ = ["RobustnessError", "RobustnessResult", "DEFAULT_NOISE", "DEFAULT_DELAY", "DEFAULT_SEEDS",
            "DEFAULT_STOP_TIME", "CELL_COLUMNS", "RUN_COLUMNS", "make_tasks", "run_robustness_task", "run_metrics",
            "aggregate", "robustness_study"]
+
+#: The files of a robustness study's folder (one set, ``robustness.csv`` last: :mod:`orchestrate.results.outdir`).
+ROBUSTNESS_KINDS = FileKinds.of_names(("robustness.csv", "runs.csv", "robustness.md", "bound_vs_noise.png",
+                                       "bound_vs_delay.png", "bound_vs_encoder.png"), last="robustness.csv")
 
 DEFAULT_NOISE: tuple[float, ...] = (1e-4, 1e-3, 1e-2)
 DEFAULT_DELAY: tuple[float, ...] = (0.0, 0.01, 0.05)
@@ -474,8 +480,19 @@ def robustness_study(
         delta_mins = (float(base.controller.get("delta_min", 1e-3)),)
     tasks = make_tasks(plant=plant_path, base=base, controllers=list(controllers), delta_mins=delta_mins,
                        noise=noise, delay=delay, encoder_ticks=encoder_ticks, seeds=seeds, seed=seed)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    with OutputFolder(out_dir, ROBUSTNESS_KINDS) as folder:    # locked; one set, committed at the end
+        return _study_into(folder, tasks, base, plant_path, controllers, delta_mins, noise, delay, encoder_ticks,
+                           seeds, seed, workers, dask_address, plots, progress)
+
+
+def _study_into(folder: OutputFolder, tasks: list[dict[str, Any]], base: Scenario, plant_path: Path,
+                controllers: Sequence[str], delta_mins: Sequence[float], noise: Sequence[float],
+                delay: Sequence[float], encoder_ticks: Sequence[int | None], seeds: int, seed: int,
+                workers: int, dask_address: str | None, plots: bool,
+                progress: Callable[[int, int], None] | None) -> RobustnessResult:
+    """Run the grid, write its files into the staging folder, commit them (``runs.csv`` alone, with the
+    runs that finished, when a signal or an error stops the study)."""
+    out, stage = folder.out, folder.staging
     records: dict[int, dict[str, Any]] = {}
 
     def on_done(rec: dict[str, Any]) -> None:
@@ -502,7 +519,9 @@ def robustness_study(
         complete = True
     finally:
         runs = [records[i] for i in sorted(records)]
-        _write_csv(out / "runs.csv", ("index",) + RUN_COLUMNS, runs)    # also what finished before a signal
+        _write_csv(stage / "runs.csv", ("index",) + RUN_COLUMNS, runs)    # also what finished before a signal
+        if not complete:
+            folder.commit()
     config = {"plant": str(plant_path), "initial": list(base.initial), "setpoint": list(base.setpoint),
               "step": base.step, "stop_time": base.stop_time, "controllers": list(controllers),
               "delta_mins": [float(d) for d in delta_mins], "noise": [float(v) for v in noise],
@@ -510,7 +529,10 @@ def robustness_study(
               "dixon_gains": {k: v for k, v in base.controller.items() if k != "type"},
               "executor": executor, "workers": workers}
     res = RobustnessResult(config, runs, aggregate(runs), time.perf_counter() - t0)
-    res.files["runs"] = out / "runs.csv"
-    if complete:
-        _write_outputs(res, out, plots)
+    res.files["runs"] = stage / "runs.csv"
+    try:
+        _write_outputs(res, stage, plots)
+    finally:            # a figure that fails keeps the runs and the tables
+        folder.commit()
+    res.files = {k: out / p.relative_to(stage) for k, p in res.files.items()}
     return res

@@ -18,8 +18,16 @@ process); with ``dask_address`` a Dask cluster (``"local"`` starts an embedded
 plant (FMUs are not picklable, and fmpy's ``freeInstance`` unloads the library), so
 workers share nothing; on a remote Dask cluster the workers must see the plant file
 at the same path. Results travel back to this process, which writes
-``out_dir/runs/run_NNNNNN.json`` the moment a run finishes, so a worker that dies
-loses only the run it was doing.
+``runs/run_NNNNNN.json`` into the folder's staging folder the moment a run finishes, so a worker
+that dies loses only the run it was doing.
+
+The folder. ``out_dir`` is locked and written as one set, like a run's
+(:mod:`orchestrate.results.outdir`): ``runs/``, ``runs.csv``, the plots and ``sweep.json`` (last)
+replace the earlier sweep's files at the end -- also when a signal or an error ends the sweep --
+so no stale run file of a larger or an earlier sweep stays beside them, and a second sweep into a
+folder in use is refused naming the first. A sweep killed by SIGKILL leaves its finished runs in
+``out_dir/.wmr-run-<pid>/runs/``; the next sweep into the folder removes that folder, and with
+``resume`` first takes its finished runs.
 
 A dead worker. Runs that were in flight when a worker process died are *suspects*.
 Each is re-run on its own (one process, one run at a time, so a second death is
@@ -66,6 +74,7 @@ from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.master import simulate, SimulationError
 from orchestrate.errors import WmrCosimError, first_line, signals_blocked
 from orchestrate.plant.adapter import open_plant, PlantError
+from orchestrate.results.outdir import STAGING_PREFIX, FileKinds, OutputFolder
 from orchestrate.results.summary import status_word
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
@@ -90,6 +99,10 @@ DEFAULT_STEP = 0.05
 
 #: Half-widths of the box of initial poses about the setpoint: x, y [m], theta [rad].
 DEFAULT_POSE_BOX = (2.0, 2.0, math.pi)
+
+#: The files of a sweep's folder (written as one set, ``sweep.json`` last: :mod:`orchestrate.results.outdir`).
+SWEEP_KINDS = FileKinds((r"sweep\.json", r"runs\.csv", r"settling_hist\.png", r"initial_poses\.png",
+                         r"runs/run_\d{6,}\.json"), last="sweep.json", folders=("runs",))
 
 #: Fields of a run record that depend on where and how fast it ran, not on what it computed.
 VOLATILE_FIELDS = ("wall_time_s", "worker", "attempts")
@@ -544,21 +557,68 @@ def sweep(
     tasks = make_tasks(n, seed, controller=controller, gains=gains, random_gains=random_gains, plant=plant_path,
                        setpoint=setpoint, pose_box=pose_box, step=step, stop_time=stop_time, compiled=compiled)
     out = Path(out_dir)
-    runs_dir = out / "runs"
-    runs_dir.mkdir(parents=True, exist_ok=True)
+    salvaged: list[dict[str, Any]] = []
+
+    def take_killed_runs(staging: Path) -> None:      # a sweep killed by SIGKILL: its finished runs, for resume
+        salvaged.extend(_read_records(staging, sorted(p.relative_to(staging).as_posix()
+                                                      for p in staging.glob("runs/run_*.json"))))
+
+    def killed_note(staging: Path, where: Path) -> tuple[str, str]:
+        pid = staging.name[len(STAGING_PREFIX):].split("-")[0]
+        kept = f"; {len(salvaged)} of them kept for --resume" if resume else ""
+        what = (f"{staging} was left by sweep {pid}, killed before it finished "
+                f"({len(list(staging.glob('runs/run_*.json')))} finished runs in its runs/{kept})")
+        try:
+            earlier = json.loads((where / "sweep.json").read_text())
+            last = (f"the last complete set in {where} is the earlier sweep's ({earlier.get('status')}, "
+                    f"{earlier.get('completed')} of {earlier.get('n')} runs)")
+        except (OSError, ValueError, AttributeError):
+            last = f"{where} holds no complete set"
+        return what, last
+
+    folder = OutputFolder(out, SWEEP_KINDS, note=killed_note, on_stale=take_killed_runs if resume else None)
+    with folder:        # locked; the files go to its staging folder and replace the earlier set at the end
+        return _sweep_into(folder, tasks, n, resume, salvaged, run_function or run_task, progress,
+                           workers, dask_address, retries, plots,
+                           {"n": n, "seed": seed, "controller": controller, "compiled": compiled,
+                            "gains": dict(gains or {}), "random_gains": random_gains, "plant": str(plant_path),
+                            "setpoint": list(map(float, setpoint)), "pose_box": list(map(float, pose_box)),
+                            "step": step,
+                            "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)"})
+
+
+def _read_records(root: Path, rels: Sequence[str]) -> list[dict[str, Any]]:
+    """The run records ``root/rel`` that read as JSON objects (a cut or foreign file is skipped)."""
+    records = []
+    for rel in rels:
+        try:
+            rec = json.loads((root / rel).read_text())
+        except (OSError, ValueError, UnicodeDecodeError):
+            continue
+        if isinstance(rec, dict):
+            records.append(rec)
+    return records
+
+
+def _sweep_into(folder: OutputFolder, tasks: list[dict[str, Any]], n: int, resume: bool,
+                salvaged: list[dict[str, Any]], fn: Callable[[dict[str, Any]], dict[str, Any]],
+                progress: Callable[[int, int], None] | None, workers: int, dask_address: str | None,
+                retries: int, plots: bool, config: dict[str, Any]) -> SweepResult:
+    """Run the tasks not resumed, each record written into the staging folder as it finishes; write
+    the aggregates and commit the set (also when a signal or an error ends the sweep)."""
+    out, stage = folder.out, folder.staging
+    runs_dir = stage / "runs"
+    runs_dir.mkdir()
     records: dict[int, dict[str, Any]] = {}
-    if resume:
+    if resume:      # the earlier set's records (those its record proves) and a killed sweep's
+        earlier = [rel for rel in folder.earlier_files() if rel.startswith("runs/")]
+        found = {rec.get("index"): rec for rec in _read_records(out, earlier) + salvaged}
         for task in tasks:
-            f = runs_dir / f"run_{task['index']:06d}.json"
-            if f.is_file():
-                try:
-                    rec = json.loads(f.read_text())
-                except (OSError, json.JSONDecodeError):
-                    continue
-                if rec.get("task") == _plain(task) and rec.get("status") == "completed":
-                    records[task["index"]] = rec
+            rec = found.get(task["index"])
+            if rec is not None and rec.get("task") == _plain(task) and rec.get("status") == "completed":
+                records[task["index"]] = rec
+                _write_json(runs_dir / f"run_{task['index']:06d}.json", rec)    # part of the new set
     todo = [t for t in tasks if t["index"] not in records]
-    fn = run_function or run_task
 
     def on_done(rec: dict[str, Any]) -> None:
         rec = _plain(rec)  # the record in memory is the record on disk
@@ -589,13 +649,13 @@ def sweep(
         raise
     finally:
         wall = time.perf_counter() - t0
-        config = {"n": n, "seed": seed, "controller": controller, "compiled": compiled, "gains": dict(gains or {}),
-                  "random_gains": random_gains, "plant": str(plant_path), "setpoint": list(map(float, setpoint)),
-                  "pose_box": list(map(float, pose_box)), "step": step,
-                  "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)",
-                  "executor": executor, "workers": workers, "resumed": n - len(todo)}
+        config = config | {"executor": executor, "workers": workers, "resumed": n - len(todo)}
         result = SweepResult(config, [records[i] for i in sorted(records)], wall, status=status)
-        _write_outputs(result, out, plots=plots and len(records) == n)
+        try:
+            _write_outputs(result, stage, plots=plots and len(records) == n)
+        finally:        # a figure that fails keeps the runs
+            folder.commit()
+        result.files = {k: out / p.relative_to(stage) for k, p in result.files.items()}
     return result
 
 

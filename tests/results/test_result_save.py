@@ -22,6 +22,7 @@ import pytest
 
 import orchestrate.results.store as store_module
 from orchestrate.results.csvfile import read_csv
+from orchestrate.results.outdir import SET_RECORD, read_set_record
 from orchestrate.results.result import SimulationResult
 
 NAMES = ("time", "x", "y", "theta", "v", "omega")
@@ -35,7 +36,8 @@ def record(n: int) -> SimulationResult:
 
 
 def listing(folder):
-    return sorted(p.name for p in folder.iterdir() if not p.name.startswith(".wmr-lock"))
+    """The folder's files but the set's record (checked against summary.json's list in check_one_set)."""
+    return sorted(p.name for p in folder.iterdir() if p.name != SET_RECORD)
 
 
 def check_one_set(out, res: SimulationResult, status: str) -> int:
@@ -44,7 +46,8 @@ def check_one_set(out, res: SimulationResult, status: str) -> int:
     assert s["status"] == status and s["rows"] == len(rows) and names == NAMES
     assert np.array_equal(rows, res.data[:len(rows)])                   # the record's first rows, exact
     assert (out / "result.csv").read_bytes().endswith(b"\r\n")          # ends with a complete row
-    assert listing(out) == sorted(s["files"])                            # nothing else: not mixed, no staging
+    assert listing(out) == sorted(s["files"])                            # nothing else: not mixed, no staging, no lock
+    assert sorted(read_set_record(out)) == sorted(s["files"])            # the record proves the set it committed
     return len(rows)
 
 

@@ -121,29 +121,37 @@ def test_a_new_set_replaces_the_earlier_one_whole(built_fmus, tmp_path):
 
 
 def test_a_signal_during_the_commit_waits_for_the_whole_set(tmp_path, monkeypatch):
-    """SIGTERM between the renames of the commit: held back until the new set is complete in the folder."""
+    """SIGTERM at the first rename of the commit: held back until the new set is complete in the folder
+    (the earlier set, written by a store, had an overview.png: it goes with its set)."""
     import signal
 
-    import orchestrate.results.store as store_module
+    import orchestrate.results.outdir as outdir_module
     from orchestrate.errors import SignalReceived, signals_as_interrupts
 
     out = tmp_path / "o"
-    out.mkdir()
-    (out / "overview.png").write_bytes(b"an earlier run's plot")
-    real = store_module._replace_set
-
-    def signalled(*args):
-        os.kill(os.getpid(), signal.SIGTERM)       # arrives in the middle of the commit
-        return real(*args)
-
-    monkeypatch.setattr(store_module, "_replace_set", signalled)
     rows = np.column_stack([np.arange(10) * 0.1, np.zeros((10, 3))])
+    with ResultStore(out, plots=False) as store:         # the earlier set
+        store.add_text("overview.png", "an earlier run's plot")
+        store.start(("time", "x", "y", "theta"), {"stop_time": 1.0}, 10)
+        store.write(rows[:5])
+        store.finish("completed", {})
+    real, sent = os.replace, []
+
+    def signalled(src, dst):
+        if not sent:
+            sent.append(dst)
+            os.kill(os.getpid(), signal.SIGTERM)       # arrives in the middle of the commit
+        return real(src, dst)
+
+    monkeypatch.setattr(outdir_module.os, "replace", signalled)
     with signals_as_interrupts(), pytest.raises(SignalReceived):
         with ResultStore(out, plots=False) as store:
             store.add_text("scenario.toml", "x = 1\n")
             store.start(("time", "x", "y", "theta"), {"stop_time": 1.0}, 10)
             store.write(rows)
             store.finish("completed", {})
+    monkeypatch.undo()
+    assert sent
     left = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     assert left == ["result.csv", "scenario.toml", "summary.json"]
     assert json.loads((out / "summary.json").read_text())["rows"] == 10
