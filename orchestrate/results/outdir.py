@@ -191,19 +191,27 @@ def read_set_record(out: str | Path) -> dict[str, list[Stamp]]:
     data = _read_bounded(path, MAX_RECORD_BYTES, "a record of a set")
     if data is None:
         return {}
+    files = _parse_record(data)
+    if files is None:
+        raise OutputFolderError(f"{path} is not a record of a set this program wrote: remove it")
+    return files
+
+
+def _parse_record(data: bytes) -> dict[str, list[Stamp]] | None:
+    """The entries of a record's bytes, None if they are not a record of this program's format."""
     try:
         obj = json.loads(data)
-        if not (isinstance(obj, dict) and obj.get("format") == RECORD_FORMAT and isinstance(obj.get("files"), dict)):
-            raise ValueError("not a record")
-        files = {}
-        for rel, stamps in obj["files"].items():
-            if not (isinstance(rel, str) and isinstance(stamps, list)):
-                raise ValueError("bad entry")
-            files[rel] = [(int(s[0]), int(s[1])) for s in stamps
-                          if isinstance(s, list) and len(s) == 2 and all(type(v) is int for v in s)]
-        return files
-    except (ValueError, TypeError, RecursionError):
-        raise OutputFolderError(f"{path} is not a record of a set this program wrote: remove it") from None
+    except (ValueError, RecursionError):
+        return None
+    if not (isinstance(obj, dict) and obj.get("format") == RECORD_FORMAT and isinstance(obj.get("files"), dict)):
+        return None
+    files: dict[str, list[Stamp]] = {}
+    for rel, stamps in obj["files"].items():
+        if not isinstance(stamps, list):
+            return None
+        files[rel] = [(s[0], s[1]) for s in stamps
+                      if isinstance(s, list) and len(s) == 2 and all(type(v) is int for v in s)]
+    return files
 
 
 class OutputLock:

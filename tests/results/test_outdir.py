@@ -60,7 +60,8 @@ def snapshot(root: Path) -> dict[str, bytes | str]:
 
 
 def set_files(out: Path) -> list[str]:
-    return sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    """The folder's entries but the program's own hidden ones (record, lock, staging folders)."""
+    return sorted(p.name for p in out.iterdir() if not p.name.startswith(".wmr"))
 
 
 # -- a planted summary.json proves nothing ----------------------------------------------------------

@@ -244,3 +244,22 @@ def test_signalled_study_exits_128_plus_signum_keeping_its_finished_runs(plant_p
     assert len(err.strip().splitlines()) == 1 and "runs.csv" in err
     assert (out / "runs.csv").read_text().startswith("index,law,")
     assert not (out / "robustness.csv").exists()
+
+
+def test_the_folder_is_locked_and_a_smaller_study_leaves_nothing_of_a_larger_one(plant_path, tmp_path):
+    """Before: no lock (two studies both wrote), and a study with fewer levels left the earlier one's
+    figures beside its own tables."""
+    from orchestrate.results.outdir import OutputFolder, OutputLockedError
+    from orchestrate.studies.robustness import ROBUSTNESS_KINDS
+
+    out = tmp_path / "r"
+    small = dict(plant=plant_path, delay=(0.0,), seeds=1, stop_time=2.0, workers=0)
+    robustness_study(out, noise=(1e-3, 1e-2), **small)
+    assert (out / "bound_vs_noise.png").exists()
+    with OutputFolder(out, ROBUSTNESS_KINDS):
+        with pytest.raises(OutputLockedError, match=f"in use by another run \\(pid {os.getpid()}"):
+            robustness_study(out, noise=(1e-3,), **small)
+    assert (out / "bound_vs_noise.png").exists()          # the refused study changed nothing
+    res = robustness_study(out, noise=(1e-3,), **small)
+    assert sorted(p.name for p in out.iterdir()) == [".wmr-set.json", "robustness.csv", "robustness.md", "runs.csv"]
+    assert res.files["csv"] == out / "robustness.csv" and len(_read(out / "runs.csv")) == 1

@@ -255,3 +255,72 @@ def test_reused_instance_records_are_bit_identical_to_fresh_ones(built_fmus, var
         assert np.array_equal(fresh.data.view(np.uint64), again.data.view(np.uint64)), pose
     assert len(resets) == len(poses) - 1 and len(instances) == 1
     kept.release()
+
+
+# -- the output folder: locked, one set (issue 26) ---------------------------------------------------
+
+def test_a_second_sweep_into_a_folder_in_use_is_refused_naming_the_first(plant_path, tmp_path, capsys):
+    """Before: two sweeps into one --out both exited 0, runs.csv of one beside the other's run files.
+    A real sweep process holds the folder (long runs); a second sweep is refused in one line naming
+    its pid; the first, stopped by SIGTERM, commits its own set whole."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "s"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "sweep", "--n", "4", "--workers", "1",
+                             "--stop-time", "20000", "--out", str(out), "--plant", str(plant_path), "--no-plots"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while not (out / ".wmr-lock").exists() or f'"pid": {proc.pid}' not in (out / ".wmr-lock").read_text():
+        assert proc.poll() is None and time.monotonic() - t0 < 60, proc.stderr.read() if proc.poll() else "slow"
+        time.sleep(0.05)
+    capsys.readouterr()
+    assert cli_sweep(["--n", "2", "--workers", "0", "--out", str(out), "--plant", str(plant_path), "--no-plots"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"is in use by another run (pid {proc.pid}" in err[0], err
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=120)
+    assert proc.returncode == 143
+    summary = json.loads((out / "sweep.json").read_text())
+    assert summary["status"] == "terminated" and summary["config"]["n"] == 4
+    assert len(list(out.glob("runs/*"))) == summary["completed"] < 4
+    assert not (out / ".wmr-lock").exists() and not list(out.glob(".wmr-run-*"))
+
+
+def test_a_smaller_sweep_after_a_larger_one_leaves_no_stale_run(plant_path, tmp_path):
+    out = tmp_path / "s"
+    sweep(5, 1, out, workers=0, plant=plant_path, plots=True, stop_time=2.0)
+    assert (out / "settling_hist.png").exists()
+    res = sweep(2, 1, out, workers=0, plant=plant_path, plots=False, stop_time=2.0)
+    assert sorted(p.name for p in (out / "runs").iterdir()) == ["run_000000.json", "run_000001.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".wmr-set.json", "runs", "runs.csv", "sweep.json"]
+    assert len((out / "runs.csv").read_text().splitlines()) == 3 and res.files["runs"] == out / "runs.csv"
+
+
+def test_resume_takes_the_runs_of_a_sweep_killed_by_sigkill(plant_path, tmp_path):
+    """A sweep ended by ``os._exit`` (what SIGKILL leaves: its staging folder, its name in the lock
+    file) with three finished runs; ``resume`` takes them and runs the rest; the folder ends as one set."""
+    from orchestrate.results.outdir import OutputFolder
+    from orchestrate.studies.sweep import SWEEP_KINDS
+
+    done = sweep(5, 2, tmp_path / "ref", workers=0, plant=plant_path, plots=False, stop_time=2.0)
+    out = tmp_path / "s"
+    pid = os.fork()
+    if pid == 0:
+        try:
+            folder = OutputFolder(out, SWEEP_KINDS)
+            folder.open()
+            (folder.staging / "runs").mkdir()
+            for i in range(3):
+                name = f"run_{i:06d}.json"
+                (folder.staging / "runs" / name).write_bytes((tmp_path / "ref" / "runs" / name).read_bytes())
+        finally:
+            os._exit(0)
+    assert os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) == 0
+    with pytest.warns(UserWarning, match=f"left by sweep {pid}.*3 finished runs.*3 of them kept for --resume"):
+        res = sweep(5, 2, out, workers=0, plant=plant_path, plots=False, stop_time=2.0, resume=True)
+    assert res.config["resumed"] == 3 and comparable(res.runs) == comparable(done.runs)
+    assert sorted(p.name for p in (out / "runs").iterdir()) == [f"run_{i:06d}.json" for i in range(5)]
+    assert not list(out.glob(".wmr-run-*")) and not (out / ".wmr-lock").exists()
