@@ -29,7 +29,7 @@ def cli_inspect(argv: Sequence[str] | None = None) -> int:
     report = inspect_fmu(args.fmu, args.interface)
     print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report), end="" if not args.json else "\n")
     if args.write_interface is not None:
-        atomic_write_text(args.write_interface, report.toml)
+        atomic_write_text(args.write_interface, report.toml, named=True)     # the file the user named
         print(f"wrote {args.write_interface} (a suggestion for a {report.best_kind} plant: check every line)",
               file=sys.stderr)
     return 0 if report.satisfied_kinds else 1

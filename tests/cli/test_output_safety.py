@@ -19,7 +19,7 @@ import pytest
 
 from orchestrate.cli import main
 from orchestrate.compiler.frontend import ModelicaBuildError
-from orchestrate.compiler.pipeline import build_all, check_model_name
+from orchestrate.compiler.pipeline import build_all, check_model_name, library_models
 
 USER_LIB = Path(__file__).resolve().parents[1] / "studies" / "data" / "UserLib"
 
@@ -68,6 +68,11 @@ def test_build_all_refuses_a_short_name_that_is_a_path(tmp_path, victim):
 def test_what_is_not_a_modelica_class_name_is_refused(name):
     with pytest.raises(ModelicaBuildError, match="is not a Modelica class name"):
         check_model_name(name)
+
+
+def test_library_models_checks_the_names_before_it_looks_at_the_library(tmp_path):
+    with pytest.raises(ModelicaBuildError, match="is not a Modelica class name"):
+        library_models(tmp_path / "missing", [f"UserLib.{tmp_path}/victim"])
 
 
 @pytest.mark.parametrize("name", ["UserLib", "UserLib.SlipUnicycle", "_a.b_1.C2", "WMR.Plants.Kinematic"])
@@ -202,3 +207,35 @@ def test_simulate_out_folder_is_one_set(fmu, tmp_path):
     assert main(["simulate", fmu, "--stop-time", "2", "--out", str(out), "--no-plots"]) == 0
     assert sorted(p.name for p in out.iterdir()) == [".wmr-set.json", "result.csv"]
     assert len((out / "result.csv").read_text().splitlines()) == 502
+
+
+# -- the atomic writers at a name the project chose -------------------------------------------------
+
+@pytest.mark.parametrize("what", ["link", "fifo", "folder", "device"])
+@pytest.mark.parametrize("writer", ["text", "file"])
+def test_the_atomic_writers_never_replace_what_is_not_a_regular_file(tmp_path, what, writer):
+    """A study's report name holding a link, a FIFO (not opened: no wait for a reader), a folder or a
+    device: refused in one line, the entry and a link's target unchanged, no temporary left."""
+    from orchestrate.textfile import OutputFileError, atomic_write_file, atomic_write_text
+
+    path = tmp_path / "report.md"
+    target = tmp_path / "target.txt"
+    target.write_text("the user's")
+    if what == "link":
+        path.symlink_to(target)
+    elif what == "fifo":
+        os.mkfifo(path)
+    elif what == "folder":
+        path.mkdir()
+    else:
+        _device(path, 3)
+    before = os.lstat(path)
+    with pytest.raises(OutputFileError) as err:
+        if writer == "text":
+            atomic_write_text(path, "# new\n")
+        else:
+            atomic_write_file(path, lambda tmp: tmp.write_bytes(b"new"))
+    assert len(str(err.value).splitlines()) == 1 and "not replaced" in str(err.value)
+    after = os.lstat(path)
+    assert (after.st_ino, after.st_mode) == (before.st_ino, before.st_mode) and target.read_text() == "the user's"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.md", "target.txt"]

@@ -124,26 +124,39 @@ def test_a_file_edited_since_its_run_is_not_replaced(tmp_path):
     assert (out / "scenario.toml").read_text() == "a = 2  # mine now\n"
 
 
-def test_a_record_listing_a_folder_or_a_link_removes_neither(tmp_path):
-    """A forged record naming a folder, a link and a file outside with their real stamps: none of them
-    is a regular file of the set's kinds inside the folder, so none is proven, and the folder (with
-    files at the set's names it no longer proves) is refused whole."""
+@pytest.mark.parametrize("plant", ["folder", "link", "outside"])
+def test_a_record_listing_a_folder_a_link_or_a_file_outside_removes_none(tmp_path, plant):
+    """The folder's own record, with one forged entry carrying the real stamps of a folder, of a link
+    (to a file outside) or of a file outside the folder: none of them is a regular file of the set's
+    kinds inside the folder, so none is proven; a folder or a link at a name of the set is refused,
+    a path outside is ignored -- and nothing is removed either way."""
     out = tmp_path / "o"
     write_run(out, 5)
-    (out / "result.mat").mkdir()
-    (out / "result.mat" / "data").write_text("a folder at a name of the set")
     (tmp_path / "victim.txt").write_text("outside")
-    (out / "overview.png").symlink_to(tmp_path / "victim.txt")
     forged = read_set_record(out)
-    for rel, p in (("result.mat", out / "result.mat"), ("overview.png", out / "overview.png"),
-                   ("../victim.txt", tmp_path / "victim.txt")):
-        s = os.stat(p)
-        forged[rel] = [[s.st_size, s.st_mtime_ns]]
+    if plant == "folder":
+        (out / "result.mat").mkdir()
+        (out / "result.mat" / "data").write_text("a folder at a name of the set")
+        rel, p = "result.mat", out / "result.mat"
+    elif plant == "link":
+        (out / "overview.png").symlink_to(tmp_path / "victim.txt")
+        rel, p = "overview.png", out / "overview.png"
+    else:
+        rel, p = "../victim.txt", tmp_path / "victim.txt"
+    s = os.stat(p)
+    forged[rel] = [[s.st_size, s.st_mtime_ns]]
     (out / SET_RECORD).write_text(json.dumps({"format": 1, "files": forged}))
-    before = snapshot(tmp_path)
-    with pytest.raises(OutputFolderError):
+    before = {k: v for k, v in snapshot(tmp_path).items() if plant == "outside" or not k.startswith("o/")
+              or k[2:] in ("result.mat", "result.mat/data", "overview.png")}
+    if plant == "outside":
         write_run(out, 3)
-    assert snapshot(tmp_path) == before
+    else:
+        with pytest.raises(OutputFolderError, match=rel):
+            write_run(out, 3)
+        before = snapshot(tmp_path)
+    after = snapshot(tmp_path)
+    assert all(after.get(k) == v for k, v in before.items() if not k.startswith("o/") or plant != "outside")
+    assert (tmp_path / "victim.txt").read_text() == "outside"
 
 
 _names = st.one_of(st.sampled_from(["../notes.md", "../../etc/passwd", "/etc/hostname", "notes.md", "sub", "sub/x",
@@ -261,16 +274,17 @@ def test_a_planted_lock_symlink_is_refused_and_its_target_untouched(tmp_path):
     assert victim.read_text() == "precious" and os.path.islink(out / LOCK_NAME)
 
 
-@pytest.mark.parametrize("plant", ["fifo", "hardlink", "foreign", "folder"])
+@pytest.mark.parametrize("plant", ["fifo", "hardlink", "hardlink to an empty file", "foreign", "folder"])
 def test_a_lock_name_holding_anything_but_a_lock_is_refused_untouched(tmp_path, plant):
+    """(An empty file hard-linked at the lock's name would otherwise take the lock record: the user's file.)"""
     out = tmp_path / "o"
     out.mkdir()
     lock = out / LOCK_NAME
     victim = tmp_path / "victim.txt"
-    victim.write_text("precious")
+    victim.write_text("" if "empty" in plant else "precious")
     if plant == "fifo":
         os.mkfifo(lock)
-    elif plant == "hardlink":
+    elif plant.startswith("hardlink"):
         os.link(victim, lock)
     elif plant == "foreign":
         lock.write_text("my notes, not a lock")
