@@ -164,7 +164,8 @@ def test_cli_robustness_writes_the_comparison(plant_path, tmp_path, capsys):
     assert "| 0.001 | 0.02, 2048 ticks |" in md
     for png in ("bound_vs_noise", "bound_vs_delay", "bound_vs_encoder"):
         assert (out / f"{png}.png").stat().st_size > 10_000
-    assert not list(out.glob("*.tmp*")) and not list(out.glob(".*"))
+    assert not list(out.glob("*.tmp*"))       # no temporary, no lock, no staging folder: only the set's record
+    assert [p.name for p in out.glob(".*")] == [".wmr-set.json"]
 
 
 def test_dixon_gain_and_step_reach_the_runs(plant_path, tmp_path):
