@@ -10,7 +10,10 @@
 
 Each helper raises :class:`CheckFailed` (an :class:`AssertionError`) with a message that names the signal, the time and
 the amount (like pytest's own ``assert`` explanations) and hides its own frame from the
-traceback. The fixtures of :mod:`orchestrate.testing.plugin` (``open_fmu``, ``scenario_run``)
+traceback. None passes vacuously: each fails when it could check fewer points than its stated
+``min_points``, when time is not finite and strictly increasing, or when lengths differ; an argument
+that is not a finite number in its range, or a setpoint no one gave, is :class:`BadCheckArgument`
+(a ``ValueError``: the test is wrong, not the plant). The fixtures of :mod:`orchestrate.testing.plugin` (``open_fmu``, ``scenario_run``)
 reach every test once the package is installed: the plugin is registered through the
 ``pytest11`` entry point.
 """
@@ -18,7 +21,7 @@ reach every test once the package is installed: the plugin is registered through
 from __future__ import annotations
 
 from orchestrate.testing.assertions import (as_signals, assert_converges, assert_exponential, assert_in_tube,
-                                            CheckFailed, NotASignalSource)
+                                            BadCheckArgument, CheckFailed, NotASignalSource)
 
 __all__ = ["assert_in_tube", "assert_converges", "assert_exponential", "as_signals", "CheckFailed",
-           "NotASignalSource"]
+           "NotASignalSource", "BadCheckArgument"]

@@ -73,9 +73,10 @@ def test_sampled_mode_converges_to_continuous_as_h_shrinks(built_fmus):
     # finest pair is within 3 % of first order.
     assert all(np.diff(devs) < 0), f"deviation must shrink with h: {devs}"
     assert orders == sorted(orders) and orders[-1] >= 0.97, f"deviations {devs}, observed orders {orders}"
-    # and the sampled loop converges too
+    # and the sampled loop converges too: to the 1 cm / 1 deg band of the summary (measured at 40 s:
+    # 1.3e-5 m, 4.4e-5 rad; a tolerance must be finite, orchestrate.testing refuses inf as vacuous)
     res = _run(fmu, PURE.__class__(k=1.0, alpha0=1.0, alpha1=0.25), pose, mode="sampled", step=0.01, stop_time=40.0)
-    assert_converges(res, position_tol=0.01, heading_tol=math.inf)
+    assert_converges(res, position_tol=0.01, heading_tol=math.radians(1.0))
 
 
 def test_same_trajectory_on_me3_cs3_cs2(built_fmus):
