@@ -72,25 +72,29 @@ def break_form(draw, kind: str, t: np.ndarray, values: dict[str, np.ndarray], na
         values[name] = values[name][:-1]
     elif kind == "signal_long":
         values[name] = np.append(values[name], values[name][-1])
-    elif kind == "few_rows":
+    elif kind == "few_rows":                # the last rows: those that would pass a check of the final row
         k = draw(st.integers(0, min_rows - 1))
-        t, values = t[:k], {n: v[:k] for n, v in values.items()}
+        t, values = t[len(t) - k:], {n: v[len(v) - k:] for n, v in values.items()}
     return t, values
 
 
 # -- assert_exponential ---------------------------------------------------------------------
 
 @st.composite
-def decays(draw):
+def decays(draw, tail: bool = False):
     """``(t, s, rate, rel_tol, floor)``: an exponential from ``t[0]`` with noise <= rel_tol / 2; at least
-    rows 0, 1, 2 above the floor (the decay rate is at most 0.9 ln(1/floor) / (t[2] - t[0]))."""
+    rows 0, 1, 2 above the floor (the decay rate is at most 0.9 ln(1/floor) / (t[2] - t[0])), and for
+    some decays (every one if ``tail``) a tail of rows 1 s apart after the envelope crossed the floor."""
     t = draw(times(3, 120))
     s0 = draw(st.floats(1e-3, 1e3)) * draw(st.sampled_from([1.0, -1.0]))
     rel_tol = draw(st.floats(1e-9, 0.1))
     floor = draw(st.floats(1e-12, 0.5))
-    u = draw(st.floats(0.0, 1.0))
-    if draw(st.booleans()):
-        rate = u * 0.9 * -math.log(floor) / (t[2] - t[0])
+    u = draw(st.floats(0.01 if tail else 0.0, 1.0))
+    if tail or draw(st.booleans()):
+        rate = u * 0.9 * -math.log(floor) / (t[2] - t[0])        # >= 3e-3 when u >= 0.01
+        if rate > 1e-3:
+            crossing = max(t[-1], t[0] + math.log(1.0 / floor) / rate)
+            t = np.concatenate([t, crossing + np.arange(1.0, draw(st.integers(1 if tail else 0, 5)) + 1.0)])
     else:                                   # growth, at most e^5 over the run
         rate = -u * 5.0 / (t[-1] - t[0])
     env = s0 * np.exp(-rate * (t - t[0]))
@@ -109,7 +113,7 @@ def test_exponential_passes_an_exact_decay_with_noise_below_the_tolerance(case, 
 
 
 @FAST
-@given(decays(), st.sampled_from(("off", "sign", "nan_value", "inf_value", "risen", "min_points") + FORM_BREAKS),
+@given(decays(), st.sampled_from(("off", "sign", "nan_value", "inf_value", "min_points") + FORM_BREAKS),
        st.data())
 def test_exponential_fails_on_data_that_breaks_the_claim(case, kind, data):
     t, s, rate, rel_tol, floor = case
@@ -117,11 +121,7 @@ def test_exponential_fails_on_data_that_breaks_the_claim(case, kind, data):
     above = np.flatnonzero(np.abs(env) > floor * abs(s[0]))
     below = np.flatnonzero(np.abs(env) <= floor * abs(s[0]))
     min_points = 3
-    if kind == "risen":
-        assume(below.size > 0)
-        s[data.draw(st.sampled_from(below.tolist()))] = data.draw(st.floats(1.5, 100.0)) * floor * abs(s[0]) \
-            * data.draw(st.sampled_from([1.0, -1.0]))
-    elif kind in ("off", "sign", "nan_value", "inf_value"):
+    if kind in ("off", "sign", "nan_value", "inf_value"):
         i = data.draw(st.sampled_from(above[1:].tolist()))
         s[i] = {"off": env[i] * (1.0 + data.draw(st.sampled_from([1.0, -1.0])) * data.draw(st.floats(1.5, 9.0)) * rel_tol),
                 "sign": -env[i], "nan_value": math.nan, "inf_value": math.inf}[kind]
@@ -133,6 +133,21 @@ def test_exponential_fails_on_data_that_breaks_the_claim(case, kind, data):
         s = values["V"]
     with pytest.raises(CheckFailed):
         assert_exponential((t, {"V": s}), "V", rate=rate, rel_tol=rel_tol, floor=floor, min_points=min_points)
+
+
+@FAST
+@given(decays(tail=True), st.data())
+def test_exponential_fails_when_the_signal_rises_after_the_envelope_fell_below_the_floor(case, data):
+    """Below the floor the relative check stops; a value 1.5x to 100x the floor there (either sign) fails."""
+    t, s, rate, rel_tol, floor = case
+    env = s[0] * np.exp(-rate * (t - t[0]))
+    below = np.flatnonzero(np.abs(env) <= floor * abs(s[0]))
+    assert below.size > 0
+    assert_exponential((t, {"V": s}), "V", rate=rate, rel_tol=rel_tol, floor=floor)
+    s[data.draw(st.sampled_from(below.tolist()))] = data.draw(st.floats(1.5, 100.0)) * floor * abs(s[0]) \
+        * data.draw(st.sampled_from([1.0, -1.0]))
+    with pytest.raises(CheckFailed, match="does not stay below the floor"):
+        assert_exponential((t, {"V": s}), "V", rate=rate, rel_tol=rel_tol, floor=floor)
 
 
 @FAST
