@@ -221,7 +221,7 @@ def assert_in_tube(result, reference, signals: Sequence[str] | Mapping[str, str]
     _check_time(t, values, list(values), "result", "assert_in_tube", min_points)
     if rt.ndim != 1 or rt.size < 2 or not np.all(np.isfinite(rt)):
         raise BadCheckArgument(f"the reference's time must be finite with at least 2 rows, it has {rt.size} "
-                          f"({int(np.sum(~np.isfinite(rt)))} not finite)")
+                               f"({int(np.sum(~np.isfinite(rt)))} not finite)")
     eps = 1e-9 * max(1.0, abs(float(rt[-1])))
     outside = (t < rt[0] - eps) | (t > rt[-1] + eps)
     if outside.any() and not allow_outside_span:

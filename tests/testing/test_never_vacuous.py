@@ -414,6 +414,22 @@ def test_in_tube_fails_on_a_result_outside_the_tube_or_the_span(case, kind, data
                        allow_outside_span=allow)
 
 
+@FAST
+@given(tubes(), st.lists(st.tuples(st.booleans(), st.floats(1e-3, 1e9)), min_size=1, max_size=5),
+       st.floats(-1e9, 1e9))
+def test_in_tube_fails_on_rows_outside_the_reference_span_unless_told(case, extra, value):
+    """Rows before the reference starts or after it ends (of any value) cannot be checked: they fail,
+    and with ``allow_outside_span=True`` they are left out and the rest passes."""
+    t, y, tr, yr, rel_tol, abs_tol, _ = case
+    before = sorted({tr[0] - d for late, d in extra if not late})
+    after = sorted({tr[-1] + d for late, d in extra if late})
+    t2 = np.concatenate([before, t, after])
+    y2 = np.concatenate([np.full(len(before), value), y, np.full(len(after), value)])
+    with pytest.raises(CheckFailed, match=f"{len(before) + len(after)} of {t2.size} rows of the result lie outside"):
+        assert_in_tube((t2, {"y": y2}), (tr, {"y": yr}), rel_tol=rel_tol, abs_tol=abs_tol)
+    assert_in_tube((t2, {"y": y2}), (tr, {"y": yr}), rel_tol=rel_tol, abs_tol=abs_tol, allow_outside_span=True)
+
+
 def test_in_tube_issue_cases():
     """Issue 26: result rows with NaN time (values 99 in a ±0.002 tube) and a row after the
     reference ends (1e9) passed; a cut-short result and one with no point in the span must fail."""
