@@ -13,9 +13,10 @@ import pytest
 SOURCES = Path(__file__).resolve().parent / "plant" / "pythonfmu_src"
 
 
-def _build(tool: str, script: str, out: Path) -> Path:
-    # pythonfmu and pythonfmu3 are test dependencies (pyproject's test extra): a missing one is an
-    # error, not a silent skip of every foreign-FMU test
+def build_pythonfmu(tool: str, script: str, out: Path) -> Path:
+    """Build ``pythonfmu_src/<script>`` with ``tool`` (``"pythonfmu"`` or ``"pythonfmu3"``) into
+    ``out``; returns the FMU. pythonfmu and pythonfmu3 are test dependencies (pyproject's test extra):
+    a missing one is an error, not a silent skip of every foreign-FMU test."""
     subprocess.run([sys.executable, "-m", tool, "build", "-f", str(SOURCES / script), "-d", str(out),
                     str(SOURCES / "robot_kinematics.py")], check=True, capture_output=True, text=True)
     return out / script.replace(".py", ".fmu")
@@ -26,5 +27,6 @@ def pythonfmu_robots(tmp_path_factory) -> dict[str, Path]:
     """``{"fmi3": ForeignRobot3.fmu (pythonfmu3), "fmi2": ForeignRobot2.fmu (pythonfmu),
     "stopper2": Stopper2.fmu (pythonfmu, terminates itself at 0.5 s)}``."""
     d = tmp_path_factory.mktemp("pythonfmu")
-    return {"fmi3": _build("pythonfmu3", "ForeignRobot3.py", d), "fmi2": _build("pythonfmu", "ForeignRobot2.py", d),
-            "stopper2": _build("pythonfmu", "Stopper2.py", d)}
+    return {"fmi3": build_pythonfmu("pythonfmu3", "ForeignRobot3.py", d),
+            "fmi2": build_pythonfmu("pythonfmu", "ForeignRobot2.py", d),
+            "stopper2": build_pythonfmu("pythonfmu", "Stopper2.py", d)}
