@@ -53,7 +53,7 @@ from c_fmus import build_c_fmu
 from pythonfmu_robots import build_pythonfmu
 
 __all__ = ["Options", "Case", "Pair", "Run", "Verdict", "REFERENCE_KINDS", "cases", "write_tree", "read_tree",
-           "run_fmpy", "run_wmr_cosim", "validate", "check", "without_event_rows", "step_table", "output_grid", "wmr_cosim_command"]
+           "run_fmpy", "run_wmr_cosim", "validate", "check", "without_event_rows", "read_reference", "step_table", "output_grid", "wmr_cosim_command"]
 
 #: Reference kinds, as the table prints them.
 REFERENCE_KINDS = {
@@ -677,6 +677,11 @@ def _read_ref_csv(path: Path, fmu: Path) -> dict[str, np.ndarray]:
     return out
 
 
+def read_reference(pair: Pair) -> dict[str, np.ndarray]:
+    """The reference of ``pair`` as columns (``time`` first, an array as its elements ``name[i,j]``)."""
+    return _read_ref_csv(pair.ref, pair.fmu)
+
+
 def _variable_types(fmu: Path) -> dict[str, str]:
     """Variable name (aliases included) -> its type (fmpy's reading)."""
     from fmpy import read_model_description
@@ -829,4 +834,4 @@ def check(pair: Pair, run: Run) -> Verdict:
     """:func:`validate` of a run against the pair's reference file, or the run's error."""
     if run.columns is None:
         return Verdict(False, run.error)
-    return validate(run.columns, _read_ref_csv(pair.ref, pair.fmu))
+    return validate(run.columns, read_reference(pair))

@@ -20,8 +20,8 @@ import math
 import numpy as np
 import pytest
 
-from cross_check_tree import (Case, Options, cases, check, output_grid, run_fmpy, run_wmr_cosim, validate,
-                              write_tree)
+from cross_check_tree import (Case, Options, cases, check, output_grid, read_reference, run_fmpy, run_wmr_cosim,
+                              validate, write_tree)
 
 #: The pairs run here (labels of :func:`cross_check_tree.cases`): one of each feature issue 22 lost.
 PAIRS = ("string_io3 (FMI 3.0 ME)", "alias_inertia3 (FMI 3.0 ME)", "array_gain3 (FMI 3.0 ME)",
@@ -41,16 +41,37 @@ def tree(built_fmus, tmp_path_factory):
 
 def test_wmr_cosim_reproduces_every_pair_fmpy_reproduces(tree):
     pairs, base = tree
-    verdicts = {}
+    verdicts, ends = {}, {}
     for pair in pairs:
         # the tree's layout: FMI_<v>/<type>/<platform>/<tool>/<version>/<Model>/ with the four files
         assert pair.opt.is_file() and pair.ref.is_file() and pair.folder.parts[-6].startswith("FMI_")
-        verdicts[pair.label] = check(pair, run_fmpy(pair)), check(pair, run_wmr_cosim(pair, base / "results"))
+        wmr = run_wmr_cosim(pair, base / "results")
+        verdicts[pair.label] = check(pair, run_fmpy(pair)), check(pair, wmr)
+        if wmr.columns is not None and pair.ref_kind != "scipy":
+            ends[pair.label] = _end_mismatch(wmr.columns, read_reference(pair))
     # fmpy reproducing each pair is what makes it a pair that counts (and shows the reference is
     # one an established importer meets); wmr-cosim must then reproduce it too
     assert all(fmpy.passed for fmpy, _ in verdicts.values()), {k: v[0].why for k, v in verdicts.items() if not v[0].passed}
     lost = {label: wmr.why for label, (fmpy, wmr) in verdicts.items() if fmpy.passed and not wmr.passed}
     assert not lost, lost
+    # the band (20 samples wide in time, 10 % of the range) hides a last row that repeats the row
+    # before it (the stair's counter 9 at t = 9 s, where the FMU ended the run with 10): the last
+    # row against the reference's, each signal within 1e-3 of its range (CVode and the CS FMUs'
+    # error control at RelTol 1e-6 leave about 1e-5 there; one count of the counter is 1/9).
+    # Not on MotorDriven: its reference ramps the voltages linearly inside each output interval,
+    # where both importers hold them (fmpy's simulateME applies a continuous input once per
+    # interval), so its pose ends 2e-3..4e-3 of its range off the reference in both
+    assert not any(ends.values()), ends
+
+
+def _end_mismatch(result, reference) -> list[str]:
+    """The signals whose last value is off the reference's by more than 1e-3 of its range (or the
+    time, by more than 1e-9 of the span)."""
+    t_ref = reference["time"]
+    if abs(result["time"][-1] - t_ref[-1]) > 1e-9 * (t_ref[-1] - t_ref[0]):
+        return [f"time {result['time'][-1]} != {t_ref[-1]}"]
+    return [name for name, y in reference.items() if name != "time"
+            and abs(float(result[name][-1]) - float(y[-1])) > 1e-3 * max(float(np.ptp(y)), 1e-300)]
 
 
 def _reference():
