@@ -9,6 +9,9 @@ pair through
   (b) ``wmr-cosim simulate FMU --fmi-type T --options-file OPT [--input-file IN] --output-file OUT``
       as a child process (the command a user runs; its whole process is timed),
 
+and, for a like-for-like time, (a) again as a whole ``python -c`` child (the "fmpy process" column)
+on the pairs fmpy reproduces,
+
 and check every reference signal of each result with ``fmpy.util.validate_signal`` (no outlier, the
 stop time reached). Prints a row per pair and the totals: pairs fmpy reproduces, pairs wmr-cosim
 reproduces, their ratio (target >= 95 %, and never fewer than fmpy), and every pair fmpy reproduces
@@ -33,8 +36,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / "tests")]
 
-from cross_check_tree import (REFERENCE_KINDS, Run, cases, check, run_fmpy, run_wmr_cosim,  # noqa: E402
-                              without_event_rows, write_tree)
+from cross_check_tree import (REFERENCE_KINDS, Run, cases, check, fmpy_process_wall, run_fmpy,  # noqa: E402
+                              run_wmr_cosim, without_event_rows, write_tree)
 
 TARGET = 0.95
 
@@ -62,16 +65,22 @@ def main(argv: list[str] | None = None) -> int:
         pairs = write_tree(base / "fmus", selected, Path(tmp) / "scratch")
         print(f"tree: {len(pairs)} pairs under {base / 'fmus'} (written in {time.perf_counter() - t0:.1f} s, "
               f"references included)\n")
-        print(f"{'pair':<34} {'reference':<10} {'fmpy':<14} {'wmr-cosim':<14} why")
+        print(f"{'pair':<34} {'reference':<10} {'fmpy':<14} {'wmr-cosim':<14} {'fmpy process':<13} why")
         both = fmpy_only = wmr_only = fmpy_after_events = 0
-        wall_fmpy = wall_wmr = 0.0
+        wall_fmpy = wall_wmr = wall_fmpy_process = 0.0
+        process_failed = 0
         lost, event_rows = [], []
+        sum_both_wmr = 0.0
         for pair in pairs:
             a = run_fmpy(pair)
             va = check(pair, a)
             b = run_wmr_cosim(pair, base / "results", env)
             vb = check(pair, b)
             wall_fmpy, wall_wmr = wall_fmpy + a.wall, wall_wmr + b.wall
+            process = fmpy_process_wall(pair) if va.passed else None
+            if process is not None and vb.passed:
+                wall_fmpy_process += process
+            process_failed += process is None and va.passed
             if a.columns is not None and not va.passed:
                 # fmpy records each event as two rows (before, after); the values before may be a
                 # peak narrower than the band's resampling (a measurement artefact, not an error)
@@ -80,9 +89,10 @@ def main(argv: list[str] | None = None) -> int:
                     event_rows.append(pair.label)
             fmpy_after_events += va.passed or (a.columns is not None and pair.label in event_rows)
             why = "; ".join(f"{who}: {v.why}" for who, v in (("fmpy", va), ("wmr-cosim", vb)) if not v.passed)
-            print(f"{pair.label:<34} {pair.ref_kind:<10} {_cell(va, a.wall):<14} {_cell(vb, b.wall):<14} {why}",
+            print(f"{pair.label:<34} {pair.ref_kind:<10} {_cell(va, a.wall):<14} {_cell(vb, b.wall):<14} {f'{process:6.2f} s' if process is not None else '-':<13} {why}",
                   flush=True)
             both += va.passed and vb.passed
+            sum_both_wmr += b.wall if va.passed and vb.passed and process is not None else 0.0
             fmpy_only += va.passed and not vb.passed
             wmr_only += vb.passed and not va.passed
             if va.passed and not vb.passed:
@@ -96,7 +106,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  fmpy reproduces, wmr-cosim does not: {line}")
         print(f"fmpy with its event rows' values before each event dropped (the values after kept) reproduces "
               f"{fmpy_after_events}" + (f" (passes then: {', '.join(event_rows)})" if event_rows else ""))
-        print(f"wall time, all pairs: fmpy {wall_fmpy:.1f} s, wmr-cosim {wall_wmr:.1f} s")
+        print(f"wall time, all pairs: fmpy {wall_fmpy:.1f} s (simulate_fmu in this process), wmr-cosim {wall_wmr:.1f} s "
+              f"(whole processes)")
+        print(f"wall time of whole processes, the pairs both reproduce: fmpy (python -c simulate_fmu) "
+              f"{wall_fmpy_process:.1f} s, wmr-cosim {sum_both_wmr:.1f} s"
+              + (f"; {process_failed} fmpy child(ren) failed" if process_failed else ""))
         print("\nreferences: " + "; ".join(f"{k} = {v}" for k, v in REFERENCE_KINDS.items()))
         print("times: fmpy = the simulate_fmu call in this process; wmr-cosim = its whole child process "
               "(interpreter start and imports included)")

@@ -53,7 +53,7 @@ from c_fmus import build_c_fmu
 from pythonfmu_robots import build_pythonfmu
 
 __all__ = ["Options", "Case", "Pair", "Run", "Verdict", "REFERENCE_KINDS", "cases", "write_tree", "read_tree",
-           "run_fmpy", "run_wmr_cosim", "validate", "check", "without_event_rows", "read_reference", "step_table", "output_grid", "wmr_cosim_command"]
+           "run_fmpy", "fmpy_process_wall", "run_wmr_cosim", "validate", "check", "without_event_rows", "read_reference", "step_table", "output_grid", "wmr_cosim_command"]
 
 #: Reference kinds, as the table prints them.
 REFERENCE_KINDS = {
@@ -751,6 +751,34 @@ def run_fmpy(pair: Pair) -> Run:
                    time.perf_counter() - t0)
     wall = time.perf_counter() - t0
     return Run(_typed(_fmpy_columns(res), _variable_types(pair.fmu)), "", wall)
+
+
+#: The child of :func:`fmpy_process_wall`: :func:`run_fmpy`'s call, nothing else imported.
+_FMPY_CHILD = """import sys
+import fmpy
+from fmpy.util import read_csv, read_ref_opt_file
+fmu, kind, opt, inputs, outputs = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5].split(",")
+o = read_ref_opt_file(opt)
+step = o["StepSize"] or None
+fmpy.simulate_fmu(fmu, validate=False, fmi_type=kind, start_time=o["StartTime"], stop_time=o["StopTime"],
+                  step_size=step, output_interval=step, relative_tolerance=o["RelTol"],
+                  input=read_csv(inputs) if inputs else None, output=outputs)
+"""
+
+
+def fmpy_process_wall(pair: Pair) -> float | None:
+    """Wall time [s] of :func:`run_fmpy`'s ``simulate_fmu`` call as a whole child process
+    (``python -c``: interpreter start, fmpy's imports, the run, exit) -- what :func:`run_wmr_cosim`
+    times for wmr-cosim; None if the child fails."""
+    ref_names = list(read_reference(pair))[1:]
+    outputs = ",".join(dict.fromkeys(n.split("[", 1)[0] for n in ref_names))
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run([sys.executable, "-c", _FMPY_CHILD, str(pair.fmu), pair.fmi_type, str(pair.opt),
+                               str(pair.inputs or ""), outputs], capture_output=True, text=True, timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return None
+    return time.perf_counter() - t0 if proc.returncode == 0 else None
 
 
 def wmr_cosim_command(pair: Pair, output_file: Path) -> list[str]:
