@@ -73,14 +73,32 @@ from __future__ import annotations
 
 import contextlib
 import math
+import sys
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 import casadi as ca
 
-from orchestrate.errors import WmrCosimError
 from orchestrate.compiler.event_lowering import INDICATOR, Lowered, lower_events
+from orchestrate.compiler.modelica_ast import (
+    CONDITION,
+    ConditionalComponent,
+    constant_value,
+    enumerations_as_integers,
+    inline_package_constants,
+    parse_modelica,
+    remove_disabled_components,
+    walk_expr,
+)
+from orchestrate.compiler.modelica_source import (
+    ModelicaBuildError,
+    library_files,
+    longest_statement,
+    read_source,
+    unescape_string,
+)
 from orchestrate.compiler.ode import DiscreteVariable, Events, ExplicitODE, Variable
 
 __all__ = ["ModelicaBuildError", "load_explicit_ode", "model_source_files"]
@@ -111,33 +129,19 @@ _UNSUPPORTED_CALLS = {
 }
 
 
-class ModelicaBuildError(WmrCosimError, ValueError):
-    """A Modelica model cannot be turned into an explicit ODE (one-line message)."""
-
-
 # --------------------------------------------------------------------------------------
 # Loading and parsing
 # --------------------------------------------------------------------------------------
 
 
 def model_source_files(modelica_dir: Path, model_name: str) -> list[Path]:
-    """The ``.mo`` files of the top-level package (or class) of ``model_name``.
+    """The ``.mo`` files of the top-level package (or class) of ``model_name``
+    (:func:`~.modelica_source.library_files`).
 
     ``WMR.Plants.Kinematic`` -> every ``.mo`` file under ``modelica_dir/WMR/`` (or the
     single file ``modelica_dir/WMR.mo``), package files first.
     """
-    modelica_dir = Path(modelica_dir)
-    top = model_name.split(".")[0]
-    directory, single = modelica_dir / top, modelica_dir / f"{top}.mo"
-    if directory.is_dir():
-        files = sorted(directory.rglob("*.mo"),
-                       key=lambda p: (len(p.parts), p.name != "package.mo", p.name))
-    elif single.is_file():
-        files = [single]
-    else:
-        raise ModelicaBuildError(
-            f"{modelica_dir}: model {model_name}: no package directory {top}/ or file {top}.mo")
-    return files
+    return library_files(modelica_dir, model_name)
 
 
 def _parse_library(files: list[Path], model_name: str):
@@ -146,9 +150,11 @@ def _parse_library(files: list[Path], model_name: str):
 
     tree, class_files = None, {}
     for path in files:
+        text = read_source(path)
         try:
-            modelica_file = parser.parse_text(path.read_text(encoding="utf-8"),
-                                              bypass_cache=True)
+            modelica_file = parse_modelica(text)
+        except RecursionError:
+            raise
         except parser.ModelicaSyntaxError as exc:
             line, col = exc.args[1][1:3]
             raise ModelicaBuildError(f"{path}:{line}:{col}: syntax error (loading model "
@@ -159,7 +165,12 @@ def _parse_library(files: list[Path], model_name: str):
         within = str(modelica_file.within[0]) + "." if modelica_file.within else ""
         for name, cls in modelica_file.classes.items():
             for full in _class_names(cls, within + name):
-                class_files.setdefault(full, path)
+                if full in class_files:
+                    first = class_files[full]
+                    where = f"twice in {path}" if first == path else f"in {first} and in {path}"
+                    raise ModelicaBuildError(f"{path}: class {full} is defined {where} (loading model "
+                                             f"{model_name}); remove one")
+                class_files[full] = path
         part = parser.file_to_tree(modelica_file)
         if tree is None:
             tree = part
@@ -209,36 +220,45 @@ class _Decl:
     order: int
 
 
-def _declarations(cls, prefix: str = "", out: dict | None = None, used: set | None = None,
-                  depth: int = 0) -> dict:
+def _declarations(cls, prefix: str = "", out: dict | None = None, used: dict | None = None,
+                  path: tuple = (), conditionals: list | None = None) -> dict:
     """``{flat name: _Decl}`` for every variable declared in ``cls`` and its components.
 
-    ``used`` collects the full names of the classes visited (the model's dependencies).
+    ``used`` collects ``{full name: class}`` of the classes visited (the model's dependencies),
+    ``conditionals`` the conditional components (:class:`~.modelica_ast.ConditionalComponent`,
+    outer ones first). ``path`` holds the classes being expanded above ``cls``: a class met again
+    on it (an enumeration's literals are components of the enumeration's own type; a class
+    containing itself) is not expanded a second time, so the walk visits each declaration once.
     """
     from pymoca import ast
     from pymoca.tree import find_name
 
     out = {} if out is None else out
-    used = set() if used is None else used
-    used.add(cls.full_name)
-    if depth > 50:
+    used = {} if used is None else used
+    conditionals = [] if conditionals is None else conditionals
+    used[cls.full_name] = cls
+    if any(c is cls for c in path):
         return out
+    path = (*path, cls)
     for ext in cls.extends:
         base = _lookup(find_name, cls, ext.component)
         if isinstance(base, ast.Class):
-            _declarations(base, prefix, out, used, depth + 1)
+            _declarations(base, prefix, out, used, path, conditionals)
     for name, sym in cls.symbols.items():
         full = prefix + name
-        out.setdefault(full, _Decl(sym.comment or "", list(sym.prefixes), not prefix, len(out)))
+        out.setdefault(full, _Decl(unescape_string(sym.comment or ""), list(sym.prefixes), not prefix, len(out)))
+        condition = getattr(sym, CONDITION, None)
+        if condition is not None:
+            conditionals.append(ConditionalComponent(full, prefix, condition))
         if sym.type.name in ast.Class.BUILTIN:
             continue
         typ = _lookup(find_name, cls, sym.type)
         if not isinstance(typ, ast.Class):
             continue
         if typ.type == "type":
-            _declarations(typ, full + ".", {}, used, depth + 1)  # record the type chain
+            _declarations(typ, full + ".", {}, used, path, [])  # record the type chain
         else:
-            _declarations(typ, full + ".", out, used, depth + 1)
+            _declarations(typ, full + ".", out, used, path, conditionals)
     return out
 
 
@@ -252,39 +272,6 @@ def _lookup(find_name, scope, ref):
 # --------------------------------------------------------------------------------------
 # Unsupported constructs
 # --------------------------------------------------------------------------------------
-
-
-def _walk_expr(node) -> Iterator:
-    """Yield every expression node below ``node`` (an AST expression or equation)."""
-    from pymoca import ast
-
-    if isinstance(node, (list, tuple)):
-        for n in node:
-            yield from _walk_expr(n)
-        return
-    if not isinstance(node, ast.Node):
-        return
-    yield node
-    if isinstance(node, ast.Expression):
-        if isinstance(node.operator, ast.ComponentRef):
-            yield from _walk_expr(node.operator.indices)
-        yield from _walk_expr(node.operands)
-    elif isinstance(node, ast.IfExpression):
-        yield from _walk_expr(node.conditions)
-        yield from _walk_expr(node.expressions)
-    elif isinstance(node, ast.Array):
-        yield from _walk_expr(node.values)
-    elif isinstance(node, ast.ComponentRef):
-        yield from _walk_expr(node.indices)
-        yield from _walk_expr(node.child)
-    elif isinstance(node, ast.Equation):
-        yield from _walk_expr(node.left)
-        yield from _walk_expr(node.right)
-    elif isinstance(node, (ast.IfEquation, ast.WhenEquation)):
-        yield from _walk_expr(node.conditions)
-        yield from _walk_expr(node.blocks)
-    elif isinstance(node, ast.ForEquation):
-        yield from _walk_expr(node.equations)
 
 
 def _check_supported(flat_class, fail, discrete: dict | None = None) -> None:
@@ -310,7 +297,7 @@ def _check_supported(flat_class, fail, discrete: dict | None = None) -> None:
         elif "discrete" in sym.prefixes:
             fail(f"unsupported construct: discrete variable '{_strip(name)}'")
         for attr in ("value", "start"):
-            for node in _walk_expr(getattr(sym, attr, None)):
+            for node in walk_expr(getattr(sym, attr, None)):
                 if isinstance(node, ast.Array):
                     fail(f"unsupported construct: array literal in the {attr} of "
                          f"'{_strip(name)}'")
@@ -320,7 +307,7 @@ def _check_supported(flat_class, fail, discrete: dict | None = None) -> None:
         where = f"{kind} '{_equation_text(eq)}'"
         if isinstance(eq, ast.WhenEquation):
             fail(f"unsupported construct: when-equation '{_equation_text(eq)}'")
-        for node in _walk_expr(eq):
+        for node in walk_expr(eq):
             if isinstance(node, ast.WhenEquation):
                 fail(f"unsupported construct: when-equation in {where}")
             if isinstance(node, ast.Array):
@@ -336,9 +323,9 @@ def _rename_builtins(flat_class) -> None:
     """
     from pymoca import ast
 
-    nodes = [*_walk_expr(flat_class.equations)]
+    nodes = [*walk_expr(flat_class.equations)]
     for sym in flat_class.symbols.values():
-        nodes.extend(_walk_expr([getattr(sym, "value", None), getattr(sym, "start", None)]))
+        nodes.extend(walk_expr([getattr(sym, "value", None), getattr(sym, "start", None)]))
     for node in nodes:
         if isinstance(node, ast.Expression) and isinstance(node.operator, ast.ComponentRef) \
                 and node.operator.name in _CASADI_NAMES and not node.operator.child:
@@ -438,6 +425,19 @@ def _one_line(msg) -> str:
     return " ".join(str(msg).split())
 
 
+_XML_FORBIDDEN = {c for c in range(32) if c not in (9, 10, 13)}
+
+
+def _xml_text(text: str, what: str, fail) -> str:
+    """``text`` (a description or unit, escapes already replaced) if ``modelDescription.xml`` can carry
+    it; XML 1.0 has no control characters other than tab, newline and carriage return."""
+    bad = next((ch for ch in text if ord(ch) in _XML_FORBIDDEN), None)
+    if bad is not None:
+        fail(f"{what} holds the control character U+{ord(bad):04X} (from a Modelica escape such as \\a, \\b, "
+             f"\\f or \\v), which modelDescription.xml cannot carry")
+    return text
+
+
 # --------------------------------------------------------------------------------------
 # Flattening and translation with pymoca
 # --------------------------------------------------------------------------------------
@@ -483,8 +483,10 @@ class _Dae:
     fixed_states: set[str] = field(default_factory=set)   # start(fixed = true): not an initial unknown
 
 
-def _translate(tree, model_name: str, fail) -> tuple[object, object, Lowered]:
-    """Flatten ``model_name`` inside the wrapper, make its events explicit
+def _translate(tree, model_name: str, fail, conditionals: list[ConditionalComponent],
+               progress) -> tuple[object, object, Lowered]:
+    """Flatten ``model_name`` inside the wrapper, remove its disabled conditional components
+    (:func:`~.modelica_ast.remove_disabled_components`), make its events explicit
     (:func:`~.event_lowering.lower_events`); return (flat class, pymoca Generator, the events)."""
     from pymoca import ast, parser
     from pymoca.backends.casadi.generator import Generator, GeneratorWalker
@@ -493,8 +495,11 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object, Lowered]:
 
     tree.extend(parser.file_to_tree(parser.parse_text(
         f"model {_WRAPPER} {model_name} {_TOP}; end {_WRAPPER};", bypass_cache=True)))
+    progress("flattening (pymoca)")
     try:
         flat_tree = flatten(tree, ast.ComponentRef.from_string(_WRAPPER))
+    except RecursionError:
+        raise
     except Exception as exc:
         msl = _msl_reference(tree, model_name, str(exc))
         if msl:
@@ -504,6 +509,7 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object, Lowered]:
     flat_class = flat_tree.classes[_WRAPPER]
     if flat_class.statements or flat_class.initial_statements:
         fail("unsupported construct: algorithm section")
+    remove_disabled_components(flat_class, conditionals, _TOP, _equation_text, fail)
     lowered = lower_events(flat_class, _TOP, _expr_text, fail)
     _check_supported(flat_class, fail, lowered.pre)
     _rename_builtins(flat_class)
@@ -511,9 +517,12 @@ def _translate(tree, model_name: str, fail) -> tuple[object, object, Lowered]:
         if name != _WRAPPER and getattr(cls, "type", "") == "function":
             fail(f"unsupported construct: Modelica function '{name}'")
     generator = Generator(flat_tree, _WRAPPER, _merge_default_options(None))
+    progress(f"translating {len(flat_class.equations)} equations to CasADi (pymoca)")
     try:
         with _pymoca_division():
             GeneratorWalker().walk(generator, flat_tree)
+    except RecursionError:
+        raise
     except Exception as exc:
         fail(f"pymoca's CasADi backend cannot translate the model: {type(exc).__name__}: "
              f"{_one_line(exc)}")
@@ -649,8 +658,10 @@ def _to_sx(generator, flat_class, fail, discrete: dict | None = None) -> _Dae:
     units, comments = {}, {}
     for name, sym in flat_class.symbols.items():
         unit = getattr(sym.unit, "value", None)
-        units[_strip(name)] = "" if unit in (None, "1") else str(unit)
-        comments[_strip(name)] = sym.comment or ""
+        units[_strip(name)] = "" if unit in (None, "1") else _xml_text(unescape_string(str(unit)),
+                                                                      f"the unit of '{_strip(name)}'", fail)
+        comments[_strip(name)] = _xml_text(unescape_string(sym.comment or ""), f"the description of '{_strip(name)}'",
+                                           fail)
     init_residuals, init_text = scalar_rows(init_rows)
     fixed_states = {n for n in states
                     if getattr(getattr(flat_class.symbols.get(f"{_TOP}.{n}"), "fixed", None), "value", None) is True}
@@ -664,34 +675,45 @@ def _to_sx(generator, flat_class, fail, discrete: dict | None = None) -> _Dae:
 
 
 def _max_matching(adj: list[list[int]], n_vars: int) -> list[int]:
-    """Maximum bipartite matching equations -> unknowns; ``match_of_var[v] = eq or -1``."""
+    """Maximum bipartite matching equations -> unknowns; ``match_of_var[v] = eq or -1``.
+
+    Duff's MC21 (ACM TOMS 7, 1981): for every equation a depth-first search of alternating
+    paths, each equation looking first for an unmatched unknown of its own (the cheap
+    assignment; a matched unknown stays matched, so each equation's look-ahead pointer only
+    moves forward) before following a matched one. Unknowns are marked visited per search by a
+    stamp, so a chain of ``n`` equations costs ``O(n)``, not ``O(n^2)``.
+    """
     match_of_var = [-1] * n_vars
-    for e in range(len(adj)):
-        seen = [False] * n_vars
-        # iterative augmenting-path search (depth-first)
-        stack = [(e, iter(adj[e]))]
-        path = []
-        found = False
-        while stack and not found:
-            eq, it = stack[-1]
-            for v in it:
-                if seen[v]:
-                    continue
-                seen[v] = True
-                if match_of_var[v] == -1:
-                    path.append((eq, v))
-                    found = True
-                    break
-                path.append((eq, v))
-                stack.append((match_of_var[v], iter(adj[match_of_var[v]])))
+    stamp = [-1] * n_vars
+    look = [0] * len(adj)
+    for root in range(len(adj)):
+        path, via, pos = [root], [], [0]
+        while path:
+            eq = path[-1]
+            row, k = adj[eq], look[eq]
+            while k < len(row) and match_of_var[row[k]] != -1:
+                k += 1
+            look[eq] = k
+            if k < len(row):              # a free unknown: augment along the path
+                match_of_var[row[k]] = eq
+                for i, v in enumerate(via):
+                    match_of_var[v] = path[i]
                 break
-            else:
-                stack.pop()
-                if path:
-                    path.pop()
-        if found:
-            for eq, v in path:
-                match_of_var[v] = eq
+            i = pos[-1]
+            while i < len(row) and stamp[row[i]] == root:
+                i += 1
+            if i == len(row):             # a dead end: back up
+                path.pop()
+                pos.pop()
+                if via:
+                    via.pop()
+                continue
+            v = row[i]
+            stamp[v] = root
+            pos[-1] = i + 1
+            via.append(v)
+            path.append(match_of_var[v])
+            pos.append(0)
     return match_of_var
 
 
@@ -809,32 +831,36 @@ def _solve(dae: _Dae, known: list[ca.SX], fail) -> dict[str, ca.SX]:
         var_of_eq[e] = v
     blocks = _tarjan_blocks(deps, match_of_var, var_of_eq)
 
-    solved_syms, solved_exprs = [], []
+    # Each block's residuals, their Jacobian in the block's unknowns and their value at zero are
+    # formed on the raw residuals (a few nodes) and the earlier blocks' solutions substituted in
+    # one call afterwards: working on the substituted residuals instead would walk every earlier
+    # solution again (quadratic in the length of a chain of algebraic links).
+    solved: dict[str, ca.SX] = {}
     for block in blocks:
         vars_ = [var_of_eq[e] for e in block]
-        gb = ca.vertcat(*[dae.residuals[e] for e in block])
+        raw = ca.vertcat(*[dae.residuals[e] for e in block])
         wb = ca.vertcat(*[unknown_syms[v] for v in vars_])
-        if solved_syms:
-            gb = ca.substitute(gb, ca.vertcat(*solved_syms), ca.vertcat(*solved_exprs))
-        jac = ca.jacobian(gb, wb)
-        if ca.depends_on(jac, wb):
+        jac_raw = ca.jacobian(raw, wb)
+        raw0 = ca.substitute(raw, wb, ca.SX.zeros(wb.shape))
+        earlier = [s for s in ca.symvar(raw) if s.name() in solved]
+        if earlier:
+            jac, g0 = ca.substitute([jac_raw, raw0], earlier, [solved[s.name()] for s in earlier])
+        else:
+            jac, g0 = jac_raw, raw0
+        if ca.depends_on(jac_raw, wb) and ca.depends_on(jac, wb):
             names = ", ".join(unknown_names[v] for v in vars_[:6])
             fail(f"nonlinear algebraic {'loop' if len(block) > 1 else 'equation'} in "
                  f"{names}: {eqs_text(block)}; only blocks linear in their unknowns are "
                  f"solved")
-        g0 = ca.substitute(gb, wb, ca.SX.zeros(wb.shape))
         if len(block) == 1:
             sol = -g0 / jac
         else:
             sol = ca.solve(jac, -g0)
-        solved_syms.extend(unknown_syms[v] for v in vars_)
-        solved_exprs.extend(sol[i] for i in range(len(vars_)))
-    by_sym = {}
-    for s, e in zip(solved_syms, solved_exprs):
-        by_sym[s.name()] = e
-    leftover = set()
-    for e in solved_exprs:
-        leftover |= {s.name() for s in ca.symvar(e)} - {k.name() for k in known}
+        for i, v in enumerate(vars_):
+            solved[unknown_syms[v].name()] = sol[i]
+    by_sym = solved
+    everything = ca.vertcat(*solved.values()) if solved else ca.SX(0, 1)
+    leftover = {s.name() for s in ca.symvar(everything)} - {k.name() for k in known}
     if leftover:  # cannot happen for a correct BLT order; guard the invariant
         fail("internal error: unsolved symbols " + ", ".join(sorted(leftover)))
     return {name: by_sym[sym.name()] for name, sym in zip(unknown_names, unknown_syms)}
@@ -845,15 +871,95 @@ def _solve(dae: _Dae, known: list[ca.SX], fail) -> dict[str, ca.SX]:
 # --------------------------------------------------------------------------------------
 
 
-def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
+def load_explicit_ode(modelica_dir: Path, model_name: str, *,
+                      progress: Callable[[str], None] | None = None) -> ExplicitODE:
     """Load ``model_name`` (e.g. ``"WMR.Plants.Kinematic"``) from ``modelica_dir``.
 
-    Returns the model as :class:`ExplicitODE` ``xdot = f(t, x, u, p)``,
-    ``y = g(t, x, u, p)`` with the Modelica inputs, outputs, states and settable
-    parameters. Raises :class:`ModelicaBuildError` with a one-line message otherwise.
+    Parameters
+    ----------
+    modelica_dir : Path
+        The folder holding the model's top-level package (``WMR/`` or ``WMR.mo``).
+    model_name : str
+        The model's full Modelica name.
+    progress : callable, optional
+        ``progress(stage)`` is called as each stage starts (``"parsing 3 files (420 lines)"``,
+        ``"flattening (pymoca)"``, ``"solving 12 equations"``, ...).
+
+    Returns
+    -------
+    ExplicitODE
+        ``xdot = f(t, x, u, p)``, ``y = g(t, x, u, p)`` with the Modelica inputs, outputs, states
+        and settable parameters.
+
+    Raises
+    ------
+    ModelicaBuildError
+        One line naming the file (and the line where there is one) and the cause.
+
+    Notes
+    -----
+    pymoca's parser and flattening recurse a few Python frames per level of an expression (a
+    sum of ``n`` terms is ``n`` levels deep), so the front end runs in a thread of its own with
+    a stack of :data:`_STACK_BYTES` and a recursion limit of :data:`_RECURSION_LIMIT` (restored
+    when it ends); brackets nested deeper than :data:`~.modelica_source.MAX_NESTING` are refused
+    before parsing.
     """
     modelica_dir = Path(modelica_dir)
     files = model_source_files(modelica_dir, model_name)
+    try:
+        return _with_deep_stack(lambda: _load(modelica_dir, model_name, files, progress or (lambda _s: None)))
+    except RecursionError:
+        path, line = longest_statement(files)
+        raise ModelicaBuildError(f"{path}:{line}: model {model_name}: an expression nested too deeply for pymoca "
+                                 f"(RecursionError; the longest statement starts here): split it with "
+                                 f"intermediate variables") from None
+
+
+#: Stack of the front end's thread (virtual memory: only the pages a deep expression touches are used).
+_STACK_BYTES = 512 << 20
+#: Python recursion limit while the front end runs (a 20,000-term sum takes about 100,000 frames).
+_RECURSION_LIMIT = 400_000
+
+
+def _with_deep_stack(work: Callable[[], ExplicitODE]) -> ExplicitODE:
+    """``work()`` in a thread with a deep stack and a raised recursion limit, its error re-raised here.
+
+    Falls back to the calling thread when no such thread can be made (a limit on virtual memory).
+    The thread is a daemon: a signal ending the caller (its ``join`` is interruptible) does not wait
+    for it.
+    """
+    result: dict[str, object] = {}
+
+    def target() -> None:
+        try:
+            result["value"] = work()
+        except BaseException as exc:  # re-raised in the caller's thread
+            result["error"] = exc
+
+    old_limit, old_stack = sys.getrecursionlimit(), threading.stack_size()
+    thread = threading.Thread(target=target, name="wmr-modelica-front-end", daemon=True)
+    try:
+        threading.stack_size(_STACK_BYTES)
+        sys.setrecursionlimit(max(old_limit, _RECURSION_LIMIT))
+        try:
+            thread.start()
+        finally:
+            threading.stack_size(old_stack)
+    except (RuntimeError, ValueError, MemoryError):
+        sys.setrecursionlimit(old_limit)
+        return work()
+    try:
+        thread.join()
+    finally:
+        sys.setrecursionlimit(old_limit)
+    if "error" in result:
+        raise result["error"]
+    return result["value"]
+
+
+def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Callable[[str], None]) -> ExplicitODE:
+    """:func:`load_explicit_ode` in the calling thread."""
+    progress(f"parsing {len(files)} file{'s' if len(files) != 1 else ''}")
     tree, class_files = _parse_library(files, model_name)
     model_file = class_files.get(model_name)
     cls = _find_class(tree, model_name)
@@ -865,12 +971,22 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
     def fail(msg: str):
         raise ModelicaBuildError(f"{model_file}: model {model_name}: {_one_line(msg)}")
 
-    used: set[str] = set()
-    decls = _declarations(cls, used=used)
-    flat_class, generator, lowered = _translate(tree, model_name, fail)
+    used: dict[str, object] = {}
+    conditionals: list[ConditionalComponent] = []
+    decls = _declarations(cls, used=used, conditionals=conditionals)
+    for name in inline_package_constants(list(used.values()), fail):
+        used.setdefault(name, None)
+    enumerations_as_integers(list(c for c in used.values() if c is not None), fail)
+    flat_class, generator, lowered = _translate(tree, model_name, fail, conditionals, progress)
     dae = _to_sx(generator, flat_class, fail, lowered.pre)
-    top = sorted((n for n, d in decls.items() if d.top_level), key=lambda n: decls[n].order)
+    top = sorted((n for n, d in decls.items() if d.top_level and f"{_TOP}.{n}" in flat_class.symbols),
+                 key=lambda n: decls[n].order)
     inputs = [n for n in top if "input" in decls[n].prefixes]
+    for n in inputs:
+        kind = flat_class.symbols[f"{_TOP}.{n}"].type.name
+        if kind != "Real":
+            fail(f"unsupported construct: input {kind} '{n}' (the FMUs take Real inputs only; declare it "
+                 f"'input Real {n}' and compare it with a threshold)")
     discrete = [_strip(n) for n in lowered.discrete]
     outputs = [n for n in top if "output" in decls[n].prefixes and n not in discrete]
 
@@ -882,7 +998,9 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
                 and not dae.param_final[n]]
     raw_residuals = list(dae.residuals)
     params = _ParameterSubstitution(dae, settable, fail)
+    _check_parameters(dae, params, flat_class, fail)
     dae.residuals = params.substitute(raw_residuals)
+    progress(f"solving {len(dae.residuals)} equations (block-triangular)")
     solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols, *held_syms], fail)
     if dae.init_residuals:
         init = _InitialSystem(dae, solution, params, input_syms, inputs, fail)
@@ -907,6 +1025,7 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
     def var(name: str, flat: str, start=None) -> Variable:
         d = decls.get(flat)
         desc = d.comment if d is not None and d.comment else dae.comments.get(flat, "")
+        desc = _xml_text(desc, f"the description of '{name}'", fail)
         if start is None:
             start = dae.starts.get(flat, 0.0)
         return Variable(name=name, unit=dae.units.get(flat, ""), description=desc,
@@ -938,7 +1057,7 @@ def load_explicit_ode(modelica_dir: Path, model_name: str) -> ExplicitODE:
     checked = ca.vertcat(xdot_vec, y_vec, *([events.indicators(*args)] if events else []))
     return ExplicitODE(
         name=model_name,
-        description=cls.comment or "",
+        description=_xml_text(unescape_string(cls.comment or ""), "the model's description", fail),
         states=states,
         inputs=[var(n, n) for n in inputs],
         outputs=[var(n, n, state_start.get(n)) for n in outputs],
@@ -1133,13 +1252,16 @@ def _name_and_order_states(dae: _Dae, outputs: list[str], exprs: dict[str, ca.SX
     """Name each component state after the top-level output that is an alias of it
     (``x = body.x`` -> state ``x``); order the states as the top-level declarations."""
     names = list(dae.states)
+    taken = set(names)
+    state_of = {s.name(): i for i, s in enumerate(dae.state_syms)}
     for n in outputs:
         e = exprs[n]
         if not e.is_symbolic():
             continue
-        for i, s in enumerate(dae.state_syms):
-            if ca.is_equal(e, s) and "." in names[i] and n not in names:
-                names[i] = n
+        i = state_of.get(e.name())
+        if i is not None and ca.is_equal(e, dae.state_syms[i]) and "." in names[i] and n not in taken:
+            names[i] = n
+            taken.add(n)
     top_order = {n: d.order for n, d in decls.items() if d.top_level}
     order = sorted(range(len(names)), key=lambda i: top_order.get(names[i], len(decls) + i))
     return names, order
@@ -1152,7 +1274,9 @@ class _ParameterSubstitution:
         self.symbols = [dae.params[n] for n in settable]
         self.defaults = [float(dae.param_bindings[n]) for n in settable]
         values = _parameter_expressions(dae, settable, fail)
-        others = [n for n in dae.params if n not in settable]
+        self.values = values    # every parameter as an expression of the settable ones
+        chosen = set(settable)
+        others = [n for n in dae.params if n not in chosen]
         self._syms = [dae.params[n] for n in others]
         self._exprs = [values[n] for n in others]
         self._fail = fail
@@ -1172,6 +1296,41 @@ class _ParameterSubstitution:
             self._fail(f"{what} depends on the variable(s) {', '.join(sorted(free))}")
         f = ca.Function("start", [_column(self.symbols)], [e])
         return float(f(ca.DM(self.defaults) if self.defaults else ca.DM(0, 1)))
+
+
+def _check_parameters(dae: _Dae, params: _ParameterSubstitution, flat_class, fail) -> None:
+    """Refuse a parameter whose value at the defaults is not finite (``1/0``, ``sqrt(-1)``), a settable
+    parameter whose start value lies outside its ``min``/``max``, and any variable whose ``min``
+    exceeds its ``max``.
+
+    The values are those the FMU starts from (settable parameters at their start values, every
+    other parameter through its binding); ``min``/``max`` given by parameter expressions are
+    evaluated the same way, those that are not parameter expressions are not checked. A computed
+    parameter outside its bounds is not refused (other tools warn at initialisation; the bounds are
+    not written into ``modelDescription.xml``).
+    """
+    names = list(dae.params)
+    if names:
+        f = ca.Function("parameter_values", [_column(params.symbols)], [_column([params.values[n] for n in names])])
+        values = f(ca.DM(params.defaults) if params.defaults else ca.DM(0, 1)).full().ravel()
+    else:
+        values = []
+    value_of = dict(zip(names, (float(v) for v in values)))
+    settable = {s.name() for s in params.symbols}
+    for name, v in value_of.items():
+        if not math.isfinite(v):
+            sym = flat_class.symbols.get(f"{_TOP}.{name}")
+            binding = _expr_text(sym.value) if sym is not None and sym.value is not None else "its binding"
+            fail(f"parameter '{name}' = {binding} is {v} at the default parameter values (not a finite number)")
+    for flat, sym in flat_class.symbols.items():
+        name = _strip(flat)
+        lo, hi = (constant_value(getattr(sym, a, None), flat_class) for a in ("min", "max"))
+        if lo is not None and hi is not None and lo > hi:
+            fail(f"'{name}' has min = {lo:g} > max = {hi:g} (contradictory bounds)")
+        v = value_of.get(name) if name in settable else None
+        if v is not None and ((lo is not None and v < lo) or (hi is not None and v > hi)):
+            fail(f"parameter '{name}' = {v:g} is outside its bounds [{'-inf' if lo is None else f'{lo:g}'}, "
+                 f"{'inf' if hi is None else f'{hi:g}'}]")
 
 
 def _parameter_expressions(dae: _Dae, settable: list[str], fail) -> dict[str, ca.SX]:
