@@ -40,7 +40,10 @@ def command(args: argparse.Namespace) -> int:
                 raise UsageError(f"unknown model(s) {', '.join(unknown)}; known: {', '.join(DEFAULT_MODELS)}")
             models = {m: DEFAULT_MODELS[m] for m in args.model}
         root, out = PROJECT_FMU_DIR.parent / "modelica", args.out or PROJECT_FMU_DIR
-    built = build_all(root, out, models=models, force=args.force, progress=lambda m: print(m, file=sys.stderr))
+    def say(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    built = build_all(root, out, models=models, force=args.force, progress=say, stages=say)
     for name, variants in built.items():
         print(f"{name}: " + ", ".join(str(p) for p in variants.values()))
     return 0

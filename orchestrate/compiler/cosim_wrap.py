@@ -358,7 +358,8 @@ def unpack_me_fmu(me_fmu: Path, where: Path) -> UnpackedME:
 
 def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str, optimise: str,
                       layer: Callable[[Path, UnpackedME], list[Path]],
-                      description: Callable[[UnpackedME, dict[int, set[int]] | None], ET.Element]) -> Path:
+                      description: Callable[[UnpackedME, dict[int, set[int]] | None], ET.Element],
+                      object_cache: Path | None = None) -> Path:
     """The build every wrapper of an ME FMU shares; return ``out_path``.
 
     Unpacks ``me_fmu`` (:func:`unpack_me_fmu`), computes its ``dependencies``
@@ -381,6 +382,8 @@ def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str,
         C sources the FMU ships beside the CasADi model.
     description : callable
         ``description(me, deps)`` returns the ``<fmiModelDescription>`` root.
+    object_cache : Path, optional
+        Compiled objects to reuse (:func:`~.fmu_writer.compile_shared_library`).
 
     Raises
     ------
@@ -406,7 +409,7 @@ def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str,
             (build / src.name).write_bytes(src.read_bytes())
         library = build / f"{me.ident}.so"
         compile_shared_library([build / me.model_c.name, layer_c], library, optimise=optimise,
-                               include_dirs=[fmi_headers_dir(), build], model=me.model)
+                               include_dirs=[fmi_headers_dir(), build], model=me.model, object_cache=object_cache)
         write_xml(description(me, deps), build / "modelDescription.xml")
         files = {
             "modelDescription.xml": build / "modelDescription.xml",
@@ -418,7 +421,8 @@ def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str,
         return atomic_write_fmu(files, out_path, model=me.model)
 
 
-def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 1e-3) -> Path:
+def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 1e-3,
+               object_cache: Path | None = None) -> Path:
     """Write a Co-Simulation FMU (FMI ``fmi_version`` 3 or 2) of ``me_fmu`` at ``out_path``; return ``out_path``.
 
     ``me_fmu`` must come from :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` (its
@@ -426,7 +430,7 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
     The CS FMU has the ME FMU's inputs, outputs, parameters (settable before
     initialisation), units and descriptions; ``der(x)`` variables are not exposed.
     Built in a temporary directory, validated with fmpy, moved to ``out_path``
-    atomically. Raises :class:`FMUBuildError` on failure.
+    atomically; ``object_cache`` as in :func:`build_from_me_fmu`. Raises :class:`FMUBuildError` on failure.
     """
     me_fmu = Path(me_fmu)
     if fmi_version not in (2, 3):
@@ -446,4 +450,4 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
     return build_from_me_fmu(me_fmu, out_path, kind=f"cs{fmi_version}",
                              platform=PLATFORM_FMI3 if fmi_version == 3 else PLATFORM_FMI2,
                              optimise="-O2" if fmi_version == 3 else "-O2 -fvisibility=hidden",
-                             layer=layer, description=description)
+                             layer=layer, description=description, object_cache=object_cache)

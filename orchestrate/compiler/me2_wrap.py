@@ -118,14 +118,14 @@ def _me2_description(me_root: ET.Element, deps: dict[int, set[int]] | None) -> E
 # --------------------------------------------------------------------------------------
 
 
-def wrap_me2(me_fmu: Path, out_path: Path) -> Path:
+def wrap_me2(me_fmu: Path, out_path: Path, *, object_cache: Path | None = None) -> Path:
     """Write an FMI 2.0 Model Exchange FMU of ``me_fmu`` at ``out_path``; return ``out_path``.
 
     ``me_fmu`` must come from :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` (its
     patched C sources are recompiled). The FMU has all the ME FMU's variables (with
     ``der(x)``), units, descriptions and directional derivatives. Built in a temporary
     directory, validated with fmpy, moved to ``out_path`` atomically
-    (:func:`~orchestrate.compiler.cosim_wrap.build_from_me_fmu`). Raises
+    (:func:`~orchestrate.compiler.cosim_wrap.build_from_me_fmu`, ``object_cache`` as there). Raises
     :class:`FMUBuildError` on failure.
     """
 
@@ -134,4 +134,5 @@ def wrap_me2(me_fmu: Path, out_path: Path) -> Path:
         return _me2_sources(path, me.wrap_text, token=me.root.get("instantiationToken", ""), directional=directional)
 
     return build_from_me_fmu(me_fmu, out_path, kind="me2", platform=PLATFORM_FMI2, optimise="-O2 -fvisibility=hidden",
-                             layer=layer, description=lambda me, deps: _me2_description(me.root, deps))
+                             layer=layer, description=lambda me, deps: _me2_description(me.root, deps),
+                             object_cache=object_cache)

@@ -26,6 +26,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 import time
 from importlib import metadata
 from pathlib import Path
@@ -56,8 +57,12 @@ VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")
 COSIM_STEP: float = 1e-3
 
 _RECORD_FORMAT = 1
-_BUILD_MODULES = ("ode.py", "event_lowering.py", "frontend.py", "pipeline.py", "fmu_writer.py", "dependencies.py",
-                  "cosim_wrap.py", "me2_wrap.py")
+_BUILD_MODULES = ("ode.py", "event_lowering.py", "modelica_source.py", "modelica_ast.py", "frontend.py", "pipeline.py",
+                  "fmu_writer.py", "dependencies.py", "cosim_wrap.py", "me2_wrap.py")
+
+#: A build stage running longer than this (seconds) is announced, and a build that has run this long
+#: reports the end of each stage with its seconds; shorter builds print only their one line.
+STAGE_REPORT_AFTER = 10.0
 
 
 def _sha256(data: bytes) -> str:
@@ -142,27 +147,77 @@ def library_models(library: str | Path, names: list[str]) -> tuple[Path, dict[st
     return root, models
 
 
+class _StageReport:
+    """Lines on what a long build of one model is doing (``say(line)``), quiet while it is short.
+
+    A stage still running :data:`STAGE_REPORT_AFTER` seconds after it started is announced
+    (``"Robot: gcc (ME3) ..."``, from a timer thread); once the build has run that long, the end
+    of every stage is reported with its seconds (``"Robot: gcc (ME3) 12.3 s"``).
+    """
+
+    def __init__(self, short: str, say: Callable[[str], None] | None, after: float = STAGE_REPORT_AFTER):
+        self._short, self._say, self._after = short, say, after
+        self._lock = threading.Lock()
+        self._t0 = time.perf_counter()
+        self._stage: str | None = None
+        self._started = 0.0
+        self._timer: threading.Timer | None = None
+
+    def __call__(self, stage: str) -> None:
+        """Start ``stage`` (ending the one before)."""
+        self.done()
+        if self._say is None:
+            return
+        with self._lock:
+            self._stage, self._started = stage, time.perf_counter()
+            self._timer = threading.Timer(self._after, self._announce, args=(stage,))
+            self._timer.daemon = True
+            self._timer.start()
+
+    def _announce(self, stage: str) -> None:
+        with self._lock:
+            if self._stage == stage:
+                self._say(f"{self._short}: {stage} ...")
+
+    def done(self) -> None:
+        """End the current stage."""
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+            now = time.perf_counter()
+            if self._stage is not None and self._say is not None and now - self._t0 >= self._after:
+                self._say(f"{self._short}: {self._stage} {now - self._started:.1f} s")
+            self._stage, self._timer = None, None
+
+
 def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
-                *, step: float = COSIM_STEP) -> list[Path]:
+                *, step: float = COSIM_STEP, stages: Callable[[str], None] | None = None) -> list[Path]:
     """Build the FMUs ``{variant: path}`` of ``model_name``; return its Modelica sources.
 
     All FMUs are built in a staging directory next to the targets and moved into place
-    only when every one succeeded. Raises :class:`~.frontend.ModelicaBuildError` or
+    only when every one succeeded; the four FMUs share the objects gcc compiled for the model's
+    CasADi code (:func:`~.fmu_writer.compile_shared_library`). ``stages(name)`` is called as each
+    stage starts (the front end's, then each FMU). Raises :class:`~.frontend.ModelicaBuildError` or
     :class:`~.fmu_writer.FMUBuildError`.
     """
-
-    ode = load_explicit_ode(modelica_dir, model_name)
+    stage = stages or (lambda _name: None)
+    ode = load_explicit_ode(modelica_dir, model_name, progress=stage)
     out_dir = next(iter(fmus.values())).parent
     out_dir.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
+    objects = staging / ".objects"
     try:
         staged = {v: staging / p.name for v, p in fmus.items()}
-        write_me_fmu(ode, staged["ME3"])
+        n = len(ode.states)
+        stage(f"ME3 FMU: CasADi code, gcc ({n} state{'s' if n != 1 else ''})")
+        write_me_fmu(ode, staged["ME3"], object_cache=objects)
         if "ME2" in staged:
-            wrap_me2(staged["ME3"], staged["ME2"])
+            stage("ME2 FMU: gcc")
+            wrap_me2(staged["ME3"], staged["ME2"], object_cache=objects)
         for variant, version in (("CS3", 3), ("CS2", 2)):
             if variant in staged:
-                wrap_cosim(staged["ME3"], staged[variant], fmi_version=version, step=step)
+                stage(f"{variant} FMU: gcc")
+                wrap_cosim(staged["ME3"], staged[variant], fmi_version=version, step=step, object_cache=objects)
         for variant, path in staged.items():
             os.chmod(path, 0o644)  # the writers' temporary files are private (0600)
             os.replace(path, fmus[variant])
@@ -177,13 +232,16 @@ def build_all(
     models: dict[str, str] | None = None,
     force: bool = False,
     progress: Callable[[str], None] | None = None,
+    stages: Callable[[str], None] | None = None,
 ) -> dict[str, dict[str, Path]]:
     """Build (if needed) the FMUs of ``models`` (default :data:`DEFAULT_MODELS`).
 
     Returns ``{short name: {"ME3": path, "ME2": path, "CS3": path, "CS2": path}}``. A model is skipped
     when its sources, the build code and the options are unchanged and its FMUs exist;
     ``force`` rebuilds regardless. ``progress`` receives one line per model
-    (``"building Kinematic ... 1.6 s"`` or ``"Kinematic up to date"``).
+    (``"building Kinematic ... 1.6 s"`` or ``"Kinematic up to date"``); ``stages`` the lines of a
+    long build (:class:`_StageReport`: a stage running past :data:`STAGE_REPORT_AFTER` seconds, and
+    then each stage's seconds).
     """
     modelica_dir, out_dir = Path(modelica_dir), Path(out_dir)
     models = DEFAULT_MODELS if models is None else models
@@ -206,12 +264,15 @@ def build_all(
             continue
         record_path.unlink(missing_ok=True)
         t0 = time.perf_counter()
-        sources = build_model(modelica_dir, model_name, fmus)
+        report = _StageReport(short, stages)
+        try:
+            sources = build_model(modelica_dir, model_name, fmus, stages=report)
+        finally:
+            report.done()
         seconds = time.perf_counter() - t0
         record = dict(expected)
-        record["sources"] = {
-            str(Path(s).resolve().relative_to(modelica_dir.resolve())):
-                _sha256(Path(s).read_bytes()) for s in sources}
+        # the sources are files of the library folder (modelica_source.library_files refuses links out of it)
+        record["sources"] = {str(Path(s).relative_to(modelica_dir)): _sha256(Path(s).read_bytes()) for s in sources}
         record["fmus"] = {v: p.name for v, p in fmus.items()}
         record["seconds"] = round(seconds, 3)
         _write_json_atomic(record_path, record)
