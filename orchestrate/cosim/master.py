@@ -44,6 +44,7 @@ not depend on its stop time (the result then holds only the last row).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass, is_dataclass
 from typing import Any, Callable, Mapping, Protocol, Sequence
 
@@ -53,8 +54,9 @@ from fmpy.fmi1 import FMICallException
 from orchestrate.controllers.block import describe
 from orchestrate.controllers.sensors import SensedBlock
 from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
-                                           SolverError, make_integrator, resolve_tolerance, rk4_step, solver_name)
+                                           SolverError, resolve_tolerance, solver_name)
 from orchestrate.cosim.integrators import base as _integrators_base
+from orchestrate.cosim.integrators.factory import make_integrator, rk4_step
 from orchestrate.cosim.integrators.fixed import make_stages
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
@@ -69,6 +71,8 @@ __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "Si
 
 MODES = ("sampled", "continuous")
 LOOPS = ("auto", "python", "native")
+#: Wall time [s] a run with ``progress=True`` takes before its progress bar appears.
+PROGRESS_DELAY = 2.0
 POSE_ROLES = ("x", "y", "theta")
 
 
@@ -532,17 +536,27 @@ def _progress(progress, stop_time: float):
         return lambda t: None if t is None else progress(t)
     if not progress:
         return None
-    from tqdm import tqdm
-
-    # disable=None: no bar when stderr is not a terminal (CI logs); delay: only runs longer than 2 s.
-    bar = tqdm(total=round(stop_time, 6), unit="s", delay=2.0, leave=False, disable=None,
-               bar_format="{l_bar}{bar}| t={n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+    started = time.time()             # tqdm's clock
+    bar = None
 
     def tick(t):
+        nonlocal bar
         if t is None:
-            bar.close()
-        else:
+            if bar is not None:
+                bar.close()
+        elif bar is not None:
             bar.update(float(t) - bar.n)
+        elif time.time() - started >= PROGRESS_DELAY:
+            # tqdm only now: its import (~0.05 s, it looks up its installed version) is not paid by
+            # the runs shorter than the delay, which never show a bar
+            from tqdm import tqdm
+
+            # disable=None: no bar when stderr is not a terminal (CI logs); its clock and delay start
+            # with the run (the delay is over, so the update below draws it)
+            bar = tqdm(total=round(stop_time, 6), unit="s", delay=PROGRESS_DELAY, leave=False, disable=None,
+                       bar_format="{l_bar}{bar}| t={n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+            bar.start_t = bar.last_print_t = started
+            bar.update(float(t))
     return tick
 
 
@@ -641,6 +655,7 @@ def _run_open_loop(plant, controller, lay, data, grid: _Grid, integ, done):
             if me:
                 if plant.states_reset:
                     x = plant.states()
+                x = integ.inputs_written(t, x)       # a relation of the inputs that moved: its event first
                 plant.outputs_at(t, x, u, out=row[out_sl])
             else:
                 plant.outputs(out=row[out_sl])

@@ -25,8 +25,8 @@ from fmpy import read_model_description
 from fmpy.fmi3 import FMU3Model
 
 from c_fmus import c_fmus  # noqa: F401  (fixture)
-from orchestrate.cosim.integrators import (DEFAULT_RTOL, SOLVERS, SolverError, default_tolerance, make_integrator,
-                                           resolve_tolerance, solver_name)
+from orchestrate.cosim.integrators import DEFAULT_RTOL, SOLVERS, SolverError, default_tolerance, resolve_tolerance, solver_name
+from orchestrate.cosim.integrators.factory import make_integrator
 from orchestrate.cosim.master import SimulationConfigError, SimulationError, simulate
 from orchestrate.cosim.open_loop import InputTable, generic_plant, simulate_fmu
 from orchestrate.plant.adapter import open_plant
@@ -360,3 +360,59 @@ def test_the_closed_loop_on_the_motor_plant_runs_on_cvode_by_default(built_fmus)
 def test_input_table_is_a_block_without_measurements():
     block = InputTable(("u",), {"u": ([0.0, 1.0], [0.0, 2.0])}, {"u": False}, {})
     assert block.signals(0.5, np.zeros(0), np.zeros(0))[0] == pytest.approx(1.0)
+
+
+# -- the friction plant open loop: the issue's case -------------------------------------------------
+
+def test_friction_plant_open_loop_under_cvode_matches_fmpy_and_rk4_fails_in_one_open_loop_line(
+        built_fmus, tmp_path, capsys):
+    """MotorDrivenFriction_ME3 with 1 V on each motor (issue 22): at a 20 ms output interval RK4 is
+    unstable on the 0.93 ms armature and the run ends with exit 2 and one line naming the fixed-step
+    solver (not a controller's gains), no numpy warning, the rows before it in the CSV; CVode (the
+    default) runs, and at a 3 ms interval its armature currents agree with fmpy's CVode (rtol 1e-10, an
+    independent event loop over the same FMU) within 1e-6 of their range."""
+    from orchestrate.cli import main
+
+    path = built_fmus["MotorDrivenFriction"]["ME3"]
+    table = tmp_path / "in.csv"
+    table.write_text("time,V_R,V_L\n0,1,1\n10,1,1\n")
+    out = tmp_path / "rk4"
+    rc = main(["simulate", str(path), "--input-file", str(table), "--solver", "rk4", "--stop-time", "10",
+               "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert "fixed-step rk4" in err[0] and "--solver cvode" in err[0] and "gains" not in err[0]
+    assert "Warning" not in err[0]
+    kept = np.genfromtxt(out / "result.csv", delimiter=",", names=True)
+    assert len(kept) > 10 and np.all(np.isfinite(kept["i_R"]))
+    assert main(["simulate", str(path), "--input-file", str(table), "--stop-time", "10",
+                 "--out", str(tmp_path / "cv"), "--no-plots"]) == 0
+    capsys.readouterr()
+    names = ["i_R", "i_L", "x"]
+    ours = simulate_fmu(path, stop_time=1.0, output_interval=0.003, input={"V_R": ([0.0], [1.0]),
+                        "V_L": ([0.0], [1.0])}, output=names, relative_tolerance=1e-10)
+    sig = np.array([(0.0, 1.0, 1.0), (1.0, 1.0, 1.0)], dtype=[("time", float), ("V_R", float), ("V_L", float)])
+    ref = fmpy.simulate_fmu(str(path), stop_time=1.0, output_interval=0.003, input=sig, output=names,
+                            relative_tolerance=1e-10)
+    # fmpy records event rows too (record_events): keep its last row at each of our output times
+    at = [int(np.nonzero(np.abs(ref["time"] - t) < 1e-9)[0][-1]) for t in ours["time"]]
+    for n in names:
+        span = np.ptp(ref[n][at]) or 1.0
+        assert np.max(np.abs(ours[n] - ref[n][at])) < 1e-6 * span, n
+
+
+@pytest.mark.parametrize("solver", ["cvode", "rk4"])
+def test_an_input_that_moves_a_relation_is_an_event_at_its_output_point(built_fmus, solver):
+    """The friction plant's amplifier clips V_L to V_max (12 V) through the relation V_L > V_max, which
+    depends on the input only: when the held input jumps from 13 V to 11.5 V at t = 0.5 s the indicator
+    changes sign at that output point, not inside a step. The row at 0.5 s and every one after must show
+    the applied voltage min(V_L, V_max) = 11.5 V (the amplifier's closed form); without the event at the
+    output point the FMU keeps its clipped branch (12 V) until some later event."""
+    path = built_fmus["MotorDrivenFriction"]["ME3"]
+    table = {"V_R": ([0.0], [1.0]), "V_L": ([0.0, 0.5, 0.5, 1.0], [13.0, 13.0, 11.5, 11.5])}
+    res = simulate_fmu(path, stop_time=1.0, output_interval=0.01, input=table, solver=solver,
+                       output=["V_L_applied", "V_R_applied"], relative_tolerance=1e-8)
+    t = res["time"]
+    expected = np.where(t < 0.5 - 1e-9, 12.0, 11.5)
+    assert np.max(np.abs(res["V_L_applied"] - expected)) < 1e-12
+    assert np.max(np.abs(res["V_R_applied"] - 1.0)) < 1e-12
