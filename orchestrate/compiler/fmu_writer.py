@@ -424,6 +424,13 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         root.set("description", ode.description)
 
     variables = root.find("ModelVariables")
+    # 0. descriptions as the model has them: reading CasADi's file normalised a tab or newline in an
+    #    attribute to a space (XML 1.0 section 3.3.3); ElementTree writes them back as &#09; / &#10;
+    described = {v.name: v.description for v in (*ode.states, *ode.inputs, *ode.outputs, *ode.parameters)
+                 if v.description}
+    for var in variables if variables is not None else ():
+        if var.get("name") in described:
+            var.set("description", described[var.get("name")])
     time_vrs = [v.get("valueReference") for v in variables if v.get("causality") == "independent"]
     if time_vrs != ["0"]:   # the wrapper patch passes the time's seed as d[var_offset[0]]
         raise _fail(ode.name, f"expected the independent variable at value reference 0, found {time_vrs}")

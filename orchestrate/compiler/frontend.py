@@ -84,6 +84,7 @@ import casadi as ca
 from orchestrate.compiler.event_lowering import INDICATOR, Lowered, lower_events
 from orchestrate.compiler.modelica_ast import (
     CONDITION,
+    WHERE,
     ConditionalComponent,
     constant_value,
     enumerations_as_integers,
@@ -148,11 +149,11 @@ def _parse_library(files: list[Path], model_name: str):
     """Parse every file; return the merged pymoca tree and ``{class full name: file}``."""
     from pymoca import parser
 
-    tree, class_files = None, {}
+    tree, class_files, class_lines = None, {}, {}
     for path in files:
         text = read_source(path)
         try:
-            modelica_file = parse_modelica(text)
+            modelica_file = parse_modelica(text, path)
         except RecursionError:
             raise
         except parser.ModelicaSyntaxError as exc:
@@ -164,13 +165,14 @@ def _parse_library(files: list[Path], model_name: str):
                                      f"{type(exc).__name__}: {_one_line(exc)}") from None
         within = str(modelica_file.within[0]) + "." if modelica_file.within else ""
         for name, cls in modelica_file.classes.items():
-            for full in _class_names(cls, within + name):
+            for full, node in _class_names(cls, within + name):
                 if full in class_files:
-                    first = class_files[full]
-                    where = f"twice in {path}" if first == path else f"in {first} and in {path}"
-                    raise ModelicaBuildError(f"{path}: class {full} is defined {where} (loading model "
-                                             f"{model_name}); remove one")
+                    first = class_lines[full]
+                    line = _line_of(node)
+                    raise ModelicaBuildError(f"{path}:{line}: class {full} is defined again (loading model "
+                                             f"{model_name}); first defined at {first[0]}:{first[1]}; remove one")
                 class_files[full] = path
+                class_lines[full] = (path, _line_of(node))
         part = parser.file_to_tree(modelica_file)
         if tree is None:
             tree = part
@@ -179,10 +181,22 @@ def _parse_library(files: list[Path], model_name: str):
     return tree, class_files
 
 
-def _class_names(cls, full: str) -> Iterator[str]:
-    yield full
+def _class_names(cls, full: str) -> Iterator[tuple[str, object]]:
+    yield full, cls
     for name, sub in cls.classes.items():
         yield from _class_names(sub, f"{full}.{name}")
+
+
+def _raise_at(where: tuple | None, model_name: str, msg: str, fail) -> None:
+    """Raise :class:`ModelicaBuildError` ``"file:line: model M: msg"``; ``fail(msg)`` when ``where`` is None."""
+    if where is None:
+        fail(msg)
+    raise ModelicaBuildError(f"{where[0]}:{where[1]}: model {model_name}: {_one_line(msg)}")
+
+
+def _line_of(node) -> int:
+    """The line a class or component is declared on (1 when the parser did not record it)."""
+    return getattr(node, WHERE, (None, 1))[1]
 
 
 def _dependency_files(used: set[str], class_files: dict[str, Path],
@@ -218,6 +232,7 @@ class _Decl:
     prefixes: list[str]
     top_level: bool
     order: int
+    where: tuple | None = None     # (file, line) of the declaration
 
 
 def _declarations(cls, prefix: str = "", out: dict | None = None, used: dict | None = None,
@@ -246,7 +261,8 @@ def _declarations(cls, prefix: str = "", out: dict | None = None, used: dict | N
             _declarations(base, prefix, out, used, path, conditionals)
     for name, sym in cls.symbols.items():
         full = prefix + name
-        out.setdefault(full, _Decl(unescape_string(sym.comment or ""), list(sym.prefixes), not prefix, len(out)))
+        out.setdefault(full, _Decl(unescape_string(sym.comment or ""), list(sym.prefixes), not prefix, len(out),
+                                   getattr(sym, WHERE, None)))
         condition = getattr(sym, CONDITION, None)
         if condition is not None:
             conditionals.append(ConditionalComponent(full, prefix, condition))
@@ -550,8 +566,13 @@ def _msl_reference(tree, model_name: str, message: str) -> str | None:
     return f"use of {m.group(1)}" if m else None
 
 
-def _to_sx(generator, flat_class, fail, discrete: dict | None = None) -> _Dae:
-    """Convert pymoca's MX model to SX symbols named without the wrapper prefix."""
+def _to_sx(generator, flat_class, fail, discrete: dict | None = None,
+           fail_at: Callable[[str, str], None] | None = None) -> _Dae:
+    """Convert pymoca's MX model to SX symbols named without the wrapper prefix.
+
+    ``fail_at(name, message)`` (default ``fail(message)``) refuses a unit or description of ``name``.
+    """
+    fail_at = fail_at or (lambda _name, msg: fail(msg))
     model = generator.model
     if model.inputs:
         fail("unsupported construct: delay() or delayed input " + str(model.inputs[0]))
@@ -659,9 +680,10 @@ def _to_sx(generator, flat_class, fail, discrete: dict | None = None) -> _Dae:
     for name, sym in flat_class.symbols.items():
         unit = getattr(sym.unit, "value", None)
         units[_strip(name)] = "" if unit in (None, "1") else _xml_text(unescape_string(str(unit)),
-                                                                      f"the unit of '{_strip(name)}'", fail)
+                                                                      f"the unit of '{_strip(name)}'",
+                                                                      lambda m, n=name: fail_at(_strip(n), m))
         comments[_strip(name)] = _xml_text(unescape_string(sym.comment or ""), f"the description of '{_strip(name)}'",
-                                           fail)
+                                           lambda m, n=name: fail_at(_strip(n), m))
     init_residuals, init_text = scalar_rows(init_rows)
     fixed_states = {n for n in states
                     if getattr(getattr(flat_class.symbols.get(f"{_TOP}.{n}"), "fixed", None), "value", None) is True}
@@ -971,6 +993,11 @@ def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Call
     def fail(msg: str):
         raise ModelicaBuildError(f"{model_file}: model {model_name}: {_one_line(msg)}")
 
+    def fail_at(name: str, msg: str):
+        """``fail(msg)`` naming the file and line where variable ``name`` (flat) is declared."""
+        d = decls.get(name)
+        _raise_at(d.where if d is not None else None, model_name, msg, fail)
+
     used: dict[str, object] = {}
     conditionals: list[ConditionalComponent] = []
     decls = _declarations(cls, used=used, conditionals=conditionals)
@@ -978,15 +1005,17 @@ def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Call
         used.setdefault(name, None)
     enumerations_as_integers(list(c for c in used.values() if c is not None), fail)
     flat_class, generator, lowered = _translate(tree, model_name, fail, conditionals, progress)
-    dae = _to_sx(generator, flat_class, fail, lowered.pre)
+    dae = _to_sx(generator, flat_class, fail, lowered.pre, fail_at)
     top = sorted((n for n, d in decls.items() if d.top_level and f"{_TOP}.{n}" in flat_class.symbols),
                  key=lambda n: decls[n].order)
     inputs = [n for n in top if "input" in decls[n].prefixes]
     for n in inputs:
         kind = flat_class.symbols[f"{_TOP}.{n}"].type.name
         if kind != "Real":
-            fail(f"unsupported construct: input {kind} '{n}' (the FMUs take Real inputs only; declare it "
-                 f"'input Real {n}' and compare it with a threshold)")
+            path, line = decls[n].where or (model_file, 1)
+            raise ModelicaBuildError(f"{path}:{line}: model {model_name}: unsupported construct: input {kind} '{n}' "
+                                     f"(the FMUs take Real inputs only; declare it 'input Real {n}' and compare it "
+                                     f"with a threshold)")
     discrete = [_strip(n) for n in lowered.discrete]
     outputs = [n for n in top if "output" in decls[n].prefixes and n not in discrete]
 
@@ -998,7 +1027,7 @@ def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Call
                 and not dae.param_final[n]]
     raw_residuals = list(dae.residuals)
     params = _ParameterSubstitution(dae, settable, fail)
-    _check_parameters(dae, params, flat_class, fail)
+    _check_parameters(dae, params, flat_class, fail_at)
     dae.residuals = params.substitute(raw_residuals)
     progress(f"solving {len(dae.residuals)} equations (block-triangular)")
     solution = _solve(dae, [dae.time, *dae.state_syms, *input_syms, *params.symbols, *held_syms], fail)
@@ -1025,7 +1054,7 @@ def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Call
     def var(name: str, flat: str, start=None) -> Variable:
         d = decls.get(flat)
         desc = d.comment if d is not None and d.comment else dae.comments.get(flat, "")
-        desc = _xml_text(desc, f"the description of '{name}'", fail)
+        desc = _xml_text(desc, f"the description of '{name}'", lambda m: fail_at(flat, m))
         if start is None:
             start = dae.starts.get(flat, 0.0)
         return Variable(name=name, unit=dae.units.get(flat, ""), description=desc,
@@ -1057,7 +1086,8 @@ def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Call
     checked = ca.vertcat(xdot_vec, y_vec, *([events.indicators(*args)] if events else []))
     return ExplicitODE(
         name=model_name,
-        description=_xml_text(unescape_string(cls.comment or ""), "the model's description", fail),
+        description=_xml_text(unescape_string(cls.comment or ""), "the model's description",
+                              lambda m: _raise_at(getattr(cls, WHERE, None), model_name, m, fail)),
         states=states,
         inputs=[var(n, n) for n in inputs],
         outputs=[var(n, n, state_start.get(n)) for n in outputs],
@@ -1298,7 +1328,8 @@ class _ParameterSubstitution:
         return float(f(ca.DM(self.defaults) if self.defaults else ca.DM(0, 1)))
 
 
-def _check_parameters(dae: _Dae, params: _ParameterSubstitution, flat_class, fail) -> None:
+def _check_parameters(dae: _Dae, params: _ParameterSubstitution, flat_class,
+                      fail_at: Callable[[str, str], None]) -> None:
     """Refuse a parameter whose value at the defaults is not finite (``1/0``, ``sqrt(-1)``), a settable
     parameter whose start value lies outside its ``min``/``max``, and any variable whose ``min``
     exceeds its ``max``.
@@ -1307,7 +1338,8 @@ def _check_parameters(dae: _Dae, params: _ParameterSubstitution, flat_class, fai
     other parameter through its binding); ``min``/``max`` given by parameter expressions are
     evaluated the same way, those that are not parameter expressions are not checked. A computed
     parameter outside its bounds is not refused (other tools warn at initialisation; the bounds are
-    not written into ``modelDescription.xml``).
+    not written into ``modelDescription.xml``). ``fail_at(name, message)`` raises, naming where
+    ``name`` is declared.
     """
     names = list(dae.params)
     if names:
@@ -1321,15 +1353,15 @@ def _check_parameters(dae: _Dae, params: _ParameterSubstitution, flat_class, fai
         if not math.isfinite(v):
             sym = flat_class.symbols.get(f"{_TOP}.{name}")
             binding = _expr_text(sym.value) if sym is not None and sym.value is not None else "its binding"
-            fail(f"parameter '{name}' = {binding} is {v} at the default parameter values (not a finite number)")
+            fail_at(name, f"parameter '{name}' = {binding} is {v} at the default parameter values (not a finite number)")
     for flat, sym in flat_class.symbols.items():
         name = _strip(flat)
         lo, hi = (constant_value(getattr(sym, a, None), flat_class) for a in ("min", "max"))
         if lo is not None and hi is not None and lo > hi:
-            fail(f"'{name}' has min = {lo:g} > max = {hi:g} (contradictory bounds)")
+            fail_at(name, f"'{name}' has min = {lo:g} > max = {hi:g} (contradictory bounds)")
         v = value_of.get(name) if name in settable else None
         if v is not None and ((lo is not None and v < lo) or (hi is not None and v > hi)):
-            fail(f"parameter '{name}' = {v:g} is outside its bounds [{'-inf' if lo is None else f'{lo:g}'}, "
+            fail_at(name, f"parameter '{name}' = {v:g} is outside its bounds [{'-inf' if lo is None else f'{lo:g}'}, "
                  f"{'inf' if hi is None else f'{hi:g}'}]")
 
 

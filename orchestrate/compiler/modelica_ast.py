@@ -30,11 +30,14 @@ from typing import Callable, Iterator
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["CONDITION", "Condition", "ConditionalComponent", "parse_modelica", "walk_expr", "constant_value",
+__all__ = ["CONDITION", "WHERE", "Condition", "ConditionalComponent", "parse_modelica", "walk_expr", "constant_value",
            "inline_package_constants", "enumerations_as_integers", "remove_disabled_components"]
 
 #: Attribute of a pymoca ``Symbol`` holding its :class:`Condition` (set by :func:`parse_modelica`).
 CONDITION = "_wmr_condition"
+#: Attribute of a pymoca ``Symbol`` or ``Class`` holding ``(file, line)`` of its declaration (set by
+#: :func:`parse_modelica` when given the file's path).
+WHERE = "_wmr_where"
 
 
 @dataclass
@@ -55,19 +58,22 @@ class ConditionalComponent:
     condition: Condition
 
 
-def parse_modelica(text: str):
+def parse_modelica(text: str, path=None):
     """Parse Modelica ``text`` as ``pymoca.parser.parse_text`` does (no cache), conditions kept.
 
     Parameters
     ----------
     text : str
         A Modelica file.
+    path : Path, optional
+        The file ``text`` was read from: each component's ``Symbol`` and each ``Class`` gets
+        ``(path, line)`` as attribute :data:`WHERE` (for messages naming the declaration).
 
     Returns
     -------
     pymoca.parser.ModelicaFile
         The parsed file; a conditional component's ``Symbol`` has a :class:`Condition` as
-        attribute :data:`CONDITION`.
+        attribute :data:`CONDITION`; with ``path``, symbols and classes have :data:`WHERE`.
 
     Raises
     ------
@@ -83,6 +89,14 @@ def parse_modelica(text: str):
             super().exitComponent_declaration(ctx)
             if condition is not None:
                 setattr(symbol, CONDITION, Condition(self.ast[condition.expression()], condition.start.line))
+            if path is not None:
+                setattr(symbol, WHERE, (path, ctx.start.line))
+
+        def exitClass_definition(self, ctx):
+            cls = self.ast[ctx]
+            super().exitClass_definition(ctx)
+            if path is not None:
+                setattr(cls, WHERE, (path, ctx.start.line))
 
     lexer = parser.ModelicaLexer(antlr4.InputStream(text))
     grammar = parser.ModelicaParser(antlr4.CommonTokenStream(lexer))
