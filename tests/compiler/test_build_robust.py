@@ -237,13 +237,18 @@ def test_a_disabled_component_still_connected_is_refused(tmp_path):
         "package Cc\n  model Sub\n    Real z(start = 1, fixed = true);\n  equation\n    der(z) = -z;\n  end Sub;\n"
         "  model M\n    parameter Boolean use = false;\n    Sub s if use;\n    Real x(start = 1, fixed = true);\n"
         "  equation\n    der(x) = -x + s.z;\n  end M;\n"
-        "  model N\n    Real t0 = time;\n    Sub s if t0 > 1;\n  equation\n  end N;\nend Cc;\n")
+        "  model N\n    Real t0 = time;\n    Sub s if t0 > 1;\n  equation\n  end N;\n"
+        "  model P\n    Sub s if false;\n    Real x(start = 1, fixed = true);\n"
+        "  equation\n    der(x) = if x > 0 then -x + s.z else -x;\n  end P;\nend Cc;\n")
     with pytest.raises(ModelicaBuildError, match=r"Cc\.mo: model Cc\.M: unsupported construct: the conditional "
                                                  r"component 's' \(line 9\) is disabled .* referenced in"):
         load_explicit_ode(tmp_path, "Cc.M")
     with pytest.raises(ModelicaBuildError, match=r"the condition 't0 > 1' of the conditional component 's' "
                                                  r"\(line 16\) is not a parameter expression"):
         load_explicit_ode(tmp_path, "Cc.N")
+    with pytest.raises(ModelicaBuildError, match=r"component 's' \(line 20\) is disabled .* referenced in "
+                                                 r"'der\(x\) = if x > 0 then -x \+ s\.z else -x'"):
+        load_explicit_ode(tmp_path, "Cc.P")     # a reference inside an if-expression counts too
 
 
 def _package(root: Path, name: str, models: dict[str, str]) -> Path:
