@@ -10,6 +10,7 @@ from pathlib import Path
 
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
+from orchestrate.results.summary import theorem1_lines
 from orchestrate.scenario.run import run_scenario
 from orchestrate.scenario.scenario import Scenario, default_scenario, load_scenario
 
@@ -119,4 +120,6 @@ def command(args: argparse.Namespace) -> int:
               f"|theta err| = {abs(fe['theta_err']):.3g} rad, settling (1 cm, 1 deg) = "
               f"{s['settling_time_1cm_1deg']} s, peak |v| = {s['peak_abs_v']:.3g} m/s, "
               f"peak |omega| = {s['peak_abs_omega']:.3g} rad/s")
+        for line in theorem1_lines(s):
+            print(f"  {line}")
     return 0

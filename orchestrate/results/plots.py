@@ -28,6 +28,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import LogFormatterSciNotation
 
 from orchestrate.results.plot_layout import OVERVIEW_DPI, PANEL_DPI, Layout, time_limits
+from orchestrate.results.summary import theorem1_for_meta, theorem1_lines
 
 __all__ = ["plot_result", "animate", "PANELS", "panel_figures", "plot_rows", "figure_names", "warm_up"]
 
@@ -92,66 +93,141 @@ def draw_path(ax, res) -> None:
     ax.legend(loc="best", fontsize=8)
 
 
+def _split(ax, top_fraction: float = 0.5, gap: float = 0.06):
+    """Split the axes ``ax`` (its place in the figure) into two stacked axes sharing the time axis;
+    return (upper, lower). The upper one is ``ax`` itself, its time tick labels hidden."""
+    x0, y0, w, h = ax.get_position().bounds
+    g = gap * h
+    h_top = (h - g) * top_fraction
+    ax.set_position((x0, y0 + h - h_top, w, h_top))
+    low = ax.figure.add_axes((x0, y0, w, h - g - h_top), sharex=ax)
+    ax.tick_params(labelbottom=False)
+    return ax, low
+
+
+def _theorem1(res):
+    """Theorem 1's constants for ``res`` (None unless it is a record of the kinematic law (13)-(17))."""
+    if not hasattr(res, "meta") or len(res) == 0 or not all(n in res for n in ("x", "y", "theta")):
+        return None
+    return theorem1_for_meta(res.meta, [float(res[n][0]) for n in ("x", "y", "theta")])
+
+
+def _floor_line(ax, res) -> None:
+    dmin = float(_gains(res).get("delta_min", 0.0))
+    if dmin > 0:
+        ax.axhline(dmin, color="gray", ls=":", lw=1, label=f"δ_min = {dmin:g}")
+
+
 def draw_errors(ax, res) -> None:
-    """|x̃|, |ỹ|, |θ̃| (7) with the envelope c·e^(−α1 t) of Theorem 1 (28)."""
+    """|x̃|, |ỹ| [m] (upper axes) and |θ̃| [rad] (lower) of (7) on log axes, each with Theorem 1's
+    bound β0·e^(−β1 t) (28), its constants computed from the start pose and the gains
+    (:func:`~orchestrate.controllers.dixon.bounds.theorem1_bound`), not fitted to the run."""
     t = res.time
     e = res.errors()
-    mags = [np.abs(e["x_err"]), np.abs(e["y_err"]), np.abs(e["theta_err"])]
-    _log_y(ax)
-    _time_axis(ax, res)
-    for m, lab in zip(mags, ["|x̃| [m]", "|ỹ| [m]", "|θ̃| [rad]"]):
-        ax.plot(t, np.maximum(m, _TINY), lw=1.2, label=lab)
-    g = _gains(res)
-    worst = np.maximum.reduce(mags)
-    if "alpha1" in g and np.any(worst > 0):
-        dmin = float(g.get("delta_min", 0.0))
-        above = worst > max(10 * dmin, 1e-14)
-        if np.any(above):
-            c = np.max(worst[above] * np.exp(g["alpha1"] * t[above]))
-            ax.plot(t, c * np.exp(-g["alpha1"] * t), "k--", lw=1, label=f"{c:.3g}·e^(−α1 t), α1={g['alpha1']:g}")
-        if dmin > 0:
-            ax.axhline(dmin, color="gray", ls=":", lw=1, label=f"δ_min = {dmin:g}")
-    lo = max(np.min(worst[worst > 0]) if np.any(worst > 0) else 1e-16, 1e-16)
-    ax.set_ylim(lo / 3, None)
-    ax.set_xlabel("time [s]")
-    ax.set_title("Pose errors", y=1.0)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    bound = _theorem1(res)
+    top, low = _split(ax)
+    for a, series, unit in ((top, (("x_err", "|x̃|"), ("y_err", "|ỹ|")), "m"), (low, (("theta_err", "|θ̃|"),), "rad")):
+        _log_y(a)
+        _time_axis(a, res)
+        mags = [np.abs(e[n]) for n, _ in series]
+        for m, (n, lab), c in zip(mags, series, ("C0", "C1") if unit == "m" else ("C2",)):
+            a.plot(t, np.maximum(m, _TINY), lw=1.2, color=c, label=f"{lab} [{unit}]")
+        if bound is not None:
+            a.plot(t, bound.error_bound(t - t[0]), "k--", lw=1,
+                   label=("Theorem 1 (28): β0·e^(−β1 t)" + (" + δ_min term" if bound.floor else "")
+                          + f", β0 = {bound.beta0:.3g}, β1 = {bound.beta1:g}"))
+        _floor_line(a, res)
+        worst = np.maximum.reduce(mags)
+        pos = worst[np.isfinite(worst) & (worst > 0)]
+        lo = max(np.min(pos) if pos.size else 1e-16, 1e-16)
+        a.set_ylim(lo / 3, None)
+        a.set_ylabel(f"{'position' if unit == 'm' else 'heading'} error [{unit}]")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(loc="upper right", fontsize=7)
+    low.set_xlabel("time [s]")
+    top.set_title("Pose errors (7) and Theorem 1's bound (28)" if bound is not None else "Pose errors (7)", y=1.0)
 
 
 def draw_lyapunov(ax, res) -> None:
-    """V(t) of (30) against V(0)·e^(−2kt) of (33); with backstepping also V₂ = V + ½ηᵀMη."""
+    """V(t) of (30) against V(0)·e^(−2kt) of (33); with backstepping also V₂ = V + ½ηᵀMη.
+
+    (32) holds for the law in continuous time. In sampled mode the command is held between samples
+    (zero-order hold), so V departs from (33) by an amount that shrinks with the step; the figure
+    draws that departure |V − V(0)e^(−2kt)| and says so."""
     if "V" not in res:
         ax.set_visible(False)
         return
     t, V = res.time, res["V"]
     _log_y(ax)
     _time_axis(ax, res)
-    ax.plot(t, np.maximum(V, _TINY), lw=1.5, label="V(t)")
+    ax.plot(t, np.maximum(V, _TINY), lw=1.5, label="V(t) (30)")
     g = _gains(res)
     if "k" in g:
-        ax.plot(t, V[0] * np.exp(-2 * g["k"] * t), "k--", lw=1, label=f"V(0)·e^(−2kt), k={g['k']:g}")
+        ideal = V[0] * np.exp(-2 * g["k"] * (t - t[0]))
+        ax.plot(t, ideal, "k--", lw=1, label=f"V(0)·e^(−2kt) (33), k = {g['k']:g}")
+        mode = str(res.meta.get("mode", "")) if hasattr(res, "meta") else ""
+        if mode.startswith("sampled"):
+            dep = np.abs(V - ideal)
+            ax.plot(t, np.maximum(dep, _TINY), color="C3", lw=0.8, ls=":",
+                    label=f"|V − V(0)e^(−2kt)|: zero-order hold, h = {res.meta.get('step')} s")
+            ax.text(0.02, 0.03, "sampled mode: u is held between samples, so (32) holds only to O(h)",
+                    transform=ax.transAxes, fontsize=7, color="C3")
     if "V2" in res:
         ax.plot(t, np.maximum(res["V2"], _TINY), lw=1.2, label="V₂(t) (backstepping)")
-    ax.set_ylim(max(np.min(V[V > 0]) if np.any(V > 0) else 1e-30, 1e-30) / 3, None)
+    pos = V[np.isfinite(V) & (V > 0)]
+    if pos.size:        # the limits of V itself (a zero departure drawn at 1e-300 must not stretch the axis)
+        ax.set_ylim(max(np.min(pos), 1e-30) / 3, np.max(pos) * 3)
     ax.set_xlabel("time [s]")
-    ax.set_title("Lyapunov function", y=1.0)
+    ax.set_ylabel("V = ½w² + ½‖z̃‖² [m², rad²]")
+    ax.set_title("Lyapunov function (30) and (33)", y=1.0)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper right", fontsize=7)
+
+
+def _input_norm(res) -> np.ndarray:
+    """‖u‖ of the transformed input (9), u1 = ω, u2 = v − ω (x̃ sin θ − ỹ cos θ), from the record."""
+    e = res.errors()
+    th = res["theta"]
+    lat = e["x_err"] * np.sin(th) - e["y_err"] * np.cos(th)
+    return np.hypot(res["omega"], res["v"] - res["omega"] * lat)
 
 
 def draw_commands(ax, res) -> None:
-    """Linear and angular velocity commands v [m/s], ω [rad/s]."""
+    """The commands v [m/s] (left axis) and ω [rad/s] (right axis); for the kinematic law also ‖u‖ of
+    (9) on a log axis below with Remark 3's bound (40)."""
     t = res.time
-    _time_axis(ax, res)
-    for name, lab, c in (("v", "v [m/s]", "C0"), ("omega", "ω [rad/s]", "C1")):
-        if name in res:
-            ax.plot(t, res[name], color=c, lw=1.2, label=lab)
-    ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("time [s]")
-    ax.set_title("Velocities", y=1.0)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    bound = _theorem1(res) if all(n in res for n in ("v", "omega", "x", "y", "theta")) else None
+    top, low = _split(ax, 0.55) if bound is not None else (ax, None)
+    _time_axis(top, res)
+    handles = []
+    if "v" in res:
+        handles += top.plot(t, res["v"], color="C0", lw=1.2, label="v [m/s]")
+    top.axhline(0, color="k", lw=0.5)
+    top.set_ylabel("v [m/s]")
+    if "omega" in res:
+        right = top.twinx()
+        handles += right.plot(t, res["omega"], color="C1", lw=1.2, label="ω [rad/s]")
+        right.set_ylabel("ω [rad/s]")
+        for a in (top, right):  # symmetric limits put both zeros on one line
+            lim = max(abs(v) for v in a.get_ylim())
+            a.set_ylim(-lim, lim)
+    top.grid(True, alpha=0.3)
+    top.legend(handles, [h.get_label() for h in handles], loc="upper right", fontsize=7)
+    top.set_title("Commands v, ω" + (" and ‖u‖ (9) with Remark 3's bound (40)" if bound is not None else ""), y=1.0)
+    if low is None:
+        top.set_xlabel("time [s]")
+        return
+    _log_y(low)
+    _time_axis(low, res)
+    un = _input_norm(res)
+    low.plot(t, np.maximum(un, _TINY), color="C4", lw=1.2, label="‖u‖ (9)")
+    low.plot(t, bound.input_bound(t - t[0]), "k--", lw=1, label="Remark 3 (40)")
+    pos = un[np.isfinite(un) & (un > 0)]
+    low.set_ylim(max(np.min(pos) if pos.size else 1e-16, 1e-16) / 3, None)
+    low.set_ylabel("‖u‖ [rad/s, m/s]")
+    low.set_xlabel("time [s]")
+    low.grid(True, which="both", alpha=0.3)
+    low.legend(loc="upper right", fontsize=7)
 
 
 def draw_oscillator(ax, res) -> None:
@@ -165,7 +241,8 @@ def draw_oscillator(ax, res) -> None:
     ax.plot(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
     ax.plot(t, res["delta_d"], "k--", lw=1, label="δd")
     ax.set_xlabel("time [s]")
-    ax.set_title("Oscillator radius", y=1.0)
+    ax.set_ylabel("radius [rad, m]")
+    ax.set_title("Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)", y=1.0)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
@@ -193,7 +270,7 @@ def draw_torques(ax, result) -> None:
         ax2 = ax.twinx()
         ax2.plot(t, result["eta1"], color="C2", lw=1, ls="--", label="η1 = v_c − v [m/s]")
         ax2.plot(t, result["eta2"], color="C3", lw=1, ls="--", label="η2 = ω_c − ω [rad/s]")
-        ax2.set_ylabel("velocity error")
+        ax2.set_ylabel("velocity error [m/s, rad/s]")
         for a in (ax, ax2):  # symmetric limits put both zeros on one line
             lim = max(abs(v) for v in a.get_ylim())
             a.set_ylim(-lim, lim)
@@ -319,22 +396,26 @@ def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
     return files
 
 
+def _num(x) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.3g}"
+
+
 def _summary_panel(ax, res) -> None:
     s = res.summary()
     fe = s.get("final_error", {})
-    g = _gains(res)
+    g = [f"{k}={v:.4g}" for k, v in _gains(res).items() if isinstance(v, (int, float))]
     lines = [
         f"mode: {res.meta.get('mode')}   step: {res.meta.get('step')} s",
-        "gains: " + ", ".join(f"{k}={v:.4g}" for k, v in g.items() if isinstance(v, (int, float))),
+        *("gains: " + ", ".join(g[i:i + 3]) if i == 0 else "       " + ", ".join(g[i:i + 3])
+          for i in range(0, len(g), 3)),
         f"final |x̃|, |ỹ|: {abs(fe.get('x_err', np.nan)):.3g}, {abs(fe.get('y_err', np.nan)):.3g} m",
         f"final |θ̃|: {abs(fe.get('theta_err', np.nan)):.3g} rad",
         f"settling (1 cm, 1°): {s.get('settling_time_1cm_1deg')} s",
-        f"peak |v|: {s.get('peak_abs_v', float('nan')):.3g} m/s",
-        f"peak |ω|: {s.get('peak_abs_omega', float('nan')):.3g} rad/s",
-        f"fitted decay rate: {s.get('fitted_decay_rate', float('nan')):.3g} 1/s",
+        f"peak |v|: {_num(s.get('peak_abs_v'))} m/s   peak |ω|: {_num(s.get('peak_abs_omega'))} rad/s",
+        *(theorem1_lines(s) or [f"fitted decay rate: {_num(s.get('fitted_decay_rate'))} 1/s"]),
     ]
     ax.axis("off")
-    ax.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=10, transform=ax.transAxes)
+    ax.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=8, transform=ax.transAxes)
 
 
 def animate(res, path: str | Path, frames: int = 150, fps: int = 25) -> Path:

@@ -14,12 +14,16 @@ digits): it equals ``np.polyfit(t, log|e|, 1)`` to rounding (tested to 1e-10 rel
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["RunningSummary", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
+from orchestrate.controllers.dixon.bounds import Theorem1Bound, check_bound, theorem1_bound
+from orchestrate.controllers.dixon.gains import DixonGains, GainError
+
+__all__ = ["RunningSummary", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
 
 #: Settling band of the summary: position error 1 cm, heading error 1 degree.
 SETTLING_POSITION = 0.01
@@ -37,6 +41,102 @@ UNITS: dict[str, str] = {
 }
 
 _PEAKS = ("v", "omega", "tau_R", "tau_L", "V_R", "V_L", "i_R", "i_L")
+
+
+#: Controllers whose record Theorem 1 (28) and Remark 3 (40) speak of: the kinematic law (13)-(17)
+#: (the Python block, its C kernel, the Modelica closed loop).
+THEOREM1_CONTROLLERS = ("DixonRegulator", "CompiledDixonRegulator", "WMR.Control.DixonRegulator")
+
+
+def theorem1_for_meta(meta: dict[str, Any], pose0: Sequence[float]) -> Theorem1Bound | None:
+    """Theorem 1's constants for a record's ``meta`` (its controller, gains and setpoint) and its first
+    pose ``pose0`` (x, y, theta), or None when the record is not of the kinematic law (13)-(17) or its
+    meta lacks the gains."""
+    if meta.get("controller") not in THEOREM1_CONTROLLERS:
+        return None
+    g = meta.get("gains") or {}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")          # a GainWarning was given when the run started
+            gains = DixonGains(**{n: float(g[n]) for n in ("k", "alpha0", "alpha1", "delta_min", "phase0")})
+        pose = [float(v) for v in pose0]
+        setpoint = [float(v) for v in meta.get("setpoint", (0.0, 0.0, 0.0))]
+    except (KeyError, TypeError, ValueError, GainError):
+        return None
+    if len(pose) != 3 or len(setpoint) != 3 or not all(map(math.isfinite, pose + setpoint)):
+        return None
+    return theorem1_bound(pose, setpoint, gains)
+
+
+class Theorem1Tracker:
+    """Whether a record stayed inside Theorem 1's bound (28) on the pose errors and Remark 3's bound
+    (40) on ``‖u‖`` (``u`` of (9) from v, ω and the pose), chunk by chunk.
+
+    Parameters
+    ----------
+    bound : the constants (:func:`~orchestrate.controllers.dixon.bounds.theorem1_bound`).
+    names : column names of the record (``time``, ``x``, ``y``, ``theta``; ``v``, ``omega`` for (40)).
+    setpoint : (x, y, theta) [m, m, rad].
+    t0 : the time the bound starts from (the run's start) [s].
+    """
+
+    def __init__(self, bound: Theorem1Bound, names: Sequence[str], setpoint: Sequence[float], t0: float):
+        self.bound = bound
+        self._col = {n: i for i, n in enumerate(names)}
+        self.setpoint = np.asarray(setpoint, dtype=float)
+        self.t0 = float(t0)
+        self._checks: dict[str, list] = {"error": [], "input": []}
+
+    def update(self, rows: np.ndarray) -> None:
+        """Check a chunk of rows (next in time order) against both bounds."""
+        c = self._col
+        t = rows[:, 0]
+        tau = t - self.t0
+        ex, ey, et = (rows[:, c[k]] - self.setpoint[i] for i, k in enumerate(("x", "y", "theta")))
+        worst = np.maximum(np.maximum(np.abs(ex), np.abs(ey)), np.abs(et))
+        self._checks["error"].append(check_bound(t, worst, self.bound.error_bound(tau)))
+        if "v" in c and "omega" in c:
+            th = rows[:, c["theta"]]
+            lat = ex * np.sin(th) - ey * np.cos(th)          # the lateral term of (9)
+            u1, u2 = rows[:, c["omega"]], rows[:, c["v"]] - rows[:, c["omega"]] * lat
+            self._checks["input"].append(check_bound(t, np.hypot(u1, u2), self.bound.input_bound(tau)))
+
+    def report(self, fitted_rate: float) -> dict[str, Any]:
+        """What ``summary.json`` holds under ``theorem1``: the constants, whether each bound held at
+        every row and where it first did not, and the fitted decay rate beside ``alpha1``."""
+        b = self.bound
+        out: dict[str, Any] = {"psi0": b.psi0, "V0": 0.5 * b.psi0 * b.psi0, "beta0": b.beta0, "beta1": b.beta1,
+                               "floor": b.floor, "alpha1": b.gains.alpha1, "fitted_decay_rate": fitted_rate,
+                               "fitted_over_alpha1": fitted_rate / b.gains.alpha1}
+        for name, checks in self._checks.items():
+            if not checks:
+                continue
+            bad = [ch.first_violation for ch in checks if ch.first_violation is not None]
+            out[f"{name}_bound"] = {"held": not bad, "rows": sum(ch.rows for ch in checks),
+                                    "first_violation_time": bad[0] if bad else None,
+                                    "max_ratio": max(ch.max_ratio for ch in checks)}
+        return out
+
+
+def theorem1_lines(summary: dict) -> list[str]:
+    """Lines on Theorem 1 for a run's summary (its ``theorem1`` section): the constants of (28), the
+    fitted rate beside ``alpha1`` and whether (28) and (40) held at every row. Empty without it."""
+    th = summary.get("theorem1")
+    if not th:
+        return []
+    lines = [f"Theorem 1 (28): β0 = {th['beta0']:.3g}, β1 = α1 = {th['beta1']:g} 1/s, ‖Ψ(0)‖ = {th['psi0']:.3g}",
+             f"fitted decay rate {_fmt(th.get('fitted_decay_rate'))} 1/s = {_fmt(th.get('fitted_over_alpha1'))} × α1"]
+    for key, what in (("error_bound", "bound (28) on the pose error"), ("input_bound", "bound (40) on ‖u‖")):
+        b = th.get(key)
+        if b:
+            lines.append(f"{what}: " + ("held at every row" if b["held"] else
+                                         f"NOT held from t = {_fmt(b['first_violation_time'])} s "
+                                         f"(max ratio {_fmt(b['max_ratio'])})"))
+    return lines
+
+
+def _fmt(x) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.3g}"
 
 
 def status_word(status: str) -> str:
@@ -74,12 +174,16 @@ class RunningSummary:
         self._pending = False               # the last row seen was outside the band
         # least squares of log(worst error) on t: count, means, centred sums (Chan et al.)
         self._n, self._mt, self._ml, self._stt, self._stl = 0, 0.0, 0.0, 0.0, 0.0
+        self.meta: dict[str, Any] | None = None         # set by for_meta: Theorem 1 is checked from its first row
+        self._t1: Theorem1Tracker | None = None
 
     @classmethod
     def for_meta(cls, names: Sequence[str], meta: dict[str, Any]) -> "RunningSummary":
         """The summary of a record with columns ``names`` and ``meta``: its ``setpoint`` and, as the
         decay-fit floor, 10 x its ``delta_min`` (the oscillator's floor; 1e-12 without one)."""
-        return cls(names, meta.get("setpoint", (0.0, 0.0, 0.0)), 10 * float(meta.get("delta_min", 0.0)) or 1e-12)
+        acc = cls(names, meta.get("setpoint", (0.0, 0.0, 0.0)), 10 * float(meta.get("delta_min", 0.0)) or 1e-12)
+        acc.meta = meta
+        return acc
 
     def update(self, rows: np.ndarray) -> None:
         """Add a chunk of rows (the next rows of the record, in time order)."""
@@ -106,6 +210,12 @@ class RunningSummary:
             self._settle, self._pending = float(t[outside[-1] + 1]), False
         else:
             self._settle, self._pending = None, True
+        if self.meta is not None and self._t1 is None and self.rows == len(rows):     # the first chunk
+            bound = theorem1_for_meta(self.meta, [rows[0, self._col[k]] for k in ("x", "y", "theta")])
+            if bound is not None:
+                self._t1 = Theorem1Tracker(bound, self.names, self.setpoint, self._t0)
+        if self._t1 is not None:
+            self._t1.update(rows)
         worst = np.maximum(np.maximum(np.abs(ex), np.abs(ey)), np.abs(et))
         keep = np.isfinite(worst) & (worst > self.floor)
         if keep.any():
@@ -151,6 +261,7 @@ class RunningSummary:
         out |= {"peak_abs_v": self._peaks.get("v"), "peak_abs_omega": self._peaks.get("omega"),
                 **{f"peak_abs_{n}": p for n, p in self._peaks.items() if n not in ("v", "omega")},
                 "fitted_decay_rate": self.fitted_rate(),
+                **({"theorem1": self._t1.report(self.fitted_rate())} if self._t1 is not None else {}),
                 "units": {n: UNITS.get(n, "") for n in self.names},
                 "meta": meta}
         return out

@@ -50,7 +50,7 @@ def drawn_series(full: np.ndarray) -> dict[str, np.ndarray]:
     return {"|x̃| [m]": np.maximum(np.abs(c["x"] - SETPOINT[0]), tiny),
             "|ỹ| [m]": np.maximum(np.abs(c["y"] - SETPOINT[1]), tiny),
             "|θ̃| [rad]": np.maximum(np.abs(c["theta"] - SETPOINT[2]), tiny),
-            "v [m/s]": c["v"], "ω [rad/s]": c["omega"], "V(t)": np.maximum(c["V"], tiny),
+            "v [m/s]": c["v"], "ω [rad/s]": c["omega"], "V(t) (30)": np.maximum(c["V"], tiny),
             "‖zd‖": np.hypot(c["zd1"], c["zd2"]), "δd": c["delta_d"]}
 
 

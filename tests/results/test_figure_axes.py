@@ -1,0 +1,77 @@
+"""Every axis of every figure of a run has a label with its unit, m and rad never share an axis, and
+the titles say what is drawn (issue 23). Read back from the matplotlib figures ``panel_figures``
+draws, for a record of the kinematic law (with Theorem 1's bound drawn) and one of a motor-driven
+plant (torques, motors).
+
+The records are synthetic (smooth decays with the columns the plants write); what is checked is the
+figure, not the dynamics.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from orchestrate.results.plots import panel_figures
+from orchestrate.results.result import SimulationResult
+
+GAINS = {"k": 1.0, "alpha0": 3.0, "alpha1": 0.4, "delta_min": 1e-3, "phase0": 0.0}
+
+
+def _record(names, controller):
+    t = np.linspace(0.0, 10.0, 401)
+    d = np.exp(-0.4 * t)
+    cols = {"time": t, "x": -d, "y": -0.5 * d, "theta": 1.5 * d}
+    data = np.column_stack([cols.get(n, 0.1 * d * (1 + i % 3)) for i, n in enumerate(names)])
+    meta = {"controller": controller, "gains": GAINS, "setpoint": [0.0, 0.0, 0.0], "mode": "sampled", "step": 0.025}
+    return SimulationResult(names, data, meta)
+
+
+KINEMATIC = ("time", "x", "y", "theta", "v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
+DYNAMIC = KINEMATIC + ("V2", "tau_R", "tau_L", "eta1", "eta2", "V_R", "V_L", "i_R", "i_L")
+UNIT = re.compile(r"\[[^\]]+\]")
+
+
+def _drawn_axes(fig):
+    return [a for a in fig.axes if a.get_visible() and a.axison]
+
+
+@pytest.mark.parametrize("names, controller, panels", [
+    (KINEMATIC, "DixonRegulator", {"path", "errors", "lyapunov", "commands", "oscillator", "overview"}),
+    (DYNAMIC, "BacksteppingController", {"path", "errors", "lyapunov", "commands", "oscillator", "torques",
+                                         "motors", "overview"}),
+])
+def test_every_axis_is_labelled_with_its_unit(names, controller, panels):
+    figs = panel_figures(_record(names, controller))
+    assert set(figs) == panels
+    for name, (fig, _dpi) in figs.items():
+        fig.canvas.draw()
+        axes = _drawn_axes(fig)
+        assert axes, name
+        for ax in axes:
+            ylabel = ax.get_ylabel()
+            assert UNIT.search(ylabel), (name, ax.get_title(), ylabel)
+            shows_time = ax.xaxis.get_visible() and any(t.get_visible() and t.get_text()
+                                                        for t in ax.get_xticklabels())
+            if shows_time:
+                assert UNIT.search(ax.get_xlabel()), (name, ylabel, ax.get_xlabel())
+            # m and rad never on one axis (the path's x-y plane and the mixed-unit V, u, radius excepted)
+            units = set(re.findall(r"\[(m|rad)\]", " ".join(line.get_label() for line in ax.get_lines())))
+            assert len(units) <= 1, (name, ylabel, units)
+        titles = [a.get_title() for a in axes if a.get_title()]
+        assert titles or name == "overview", name
+
+
+def test_the_kinematic_figures_name_the_paper_equations_they_draw():
+    figs = panel_figures(_record(KINEMATIC, "DixonRegulator"))
+    titles = {name: " ".join(a.get_title() for a in fig.axes) for name, (fig, _) in figs.items()}
+    assert "(28)" in titles["errors"] and "(40)" in titles["commands"] and "(33)" in titles["lyapunov"]
+    assert "Velocities" not in titles["commands"]
+    labels = [line.get_label() for ax in figs["errors"][0].axes for line in ax.get_lines()]
+    assert sum("Theorem 1 (28)" in lab for lab in labels) == 2              # one on each error axis
+    assert not any("fitted" in lab and "Theorem" in lab for lab in labels)
+    # the sampled mode says why V departs from (33)
+    texts = [t.get_text() for ax in figs["lyapunov"][0].axes for t in ax.texts]
+    assert any("held between samples" in t for t in texts)
