@@ -65,6 +65,7 @@ def _parser(command: str | None) -> argparse.ArgumentParser:
     """The top-level parser; only ``command``'s module is imported to add its options."""
     p = ArgumentParser(prog="wmr-cosim", description="Dixon-Jiang-Dawson WMR setpoint regulation on plant FMUs.")
     p.add_argument("--debug", action="store_true", help="show tracebacks (also accepted after the subcommand)")
+    p.add_argument("--version", action="version", version=f"wmr-cosim {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     for name, (module, help_) in _PARSED.items():
         sp = sub.add_parser(name, help=help_)
@@ -73,6 +74,15 @@ def _parser(command: str | None) -> argparse.ArgumentParser:
     for name, (_, _, help_) in _DELEGATED.items():
         sub.add_parser(name, help=help_, add_help=False)
     return p
+
+
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml), or "unknown" when run from a bare tree."""
+    from importlib import metadata
+    try:
+        return metadata.version("wmr-cosim")
+    except metadata.PackageNotFoundError:
+        return "unknown"
 
 
 def _take_debug(argv: list[str]) -> tuple[list[str], bool]:

@@ -11,6 +11,7 @@ from pathlib import Path
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.results.summary import theorem1_lines
+from orchestrate.scenario.registry import CONTROLLERS
 from orchestrate.scenario.run import run_scenario
 from orchestrate.scenario.scenario import Scenario, default_scenario, load_scenario
 
@@ -22,7 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
     p.add_argument("--plant", help="plant FMU (FMI 2/3, ME or CS)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
-    p.add_argument("--controller", dest="controller_type", help="controller type (default dixon)")
+    p.add_argument("--controller", dest="controller_type", metavar="TYPE",
+                   help=f"controller type, one of: {', '.join(CONTROLLERS)} (default dixon; a dynamic plant "
+                        f"needs backstepping or a law built on it)")
     p.add_argument("--k", type=float, help="gain k of (13) [1/s], must exceed alpha1 (29)")
     p.add_argument("--alpha0", type=float, help="delta_d(0) of (17)")
     p.add_argument("--alpha1", type=float, help="decay rate of delta_d (17) [1/s]")

@@ -208,6 +208,15 @@ def _index(idx: list[int]) -> np.ndarray | slice:
     return np.array(idx)
 
 
+#: The laws whose commands each plant kind takes (class, and the scenario's ``[controller] type``).
+LAWS_FOR_KIND = {
+    "kinematic": "DixonRegulator (type dixon) or a baseline (aicardi, samson, ...)",
+    "rigid_body": "BacksteppingController (type backstepping)",
+    "motor_driven": "VoltageBacksteppingController (type backstepping-voltage) or "
+                    "BacksteppingCurrentController (type backstepping-current)",
+}
+
+
 def _layout(plant, controller) -> _Layout:
     out_roles = tuple(plant.output_roles)
     missing = [r for r in controller.measured_roles if r not in out_roles]
@@ -217,7 +226,8 @@ def _layout(plant, controller) -> _Layout:
     cmds = tuple(controller.command_names)
     if set(cmds) != set(plant.input_roles):
         raise SimulationConfigError(f"controller commands ({', '.join(cmds)}) do not match the plant's inputs "
-                                    f"({', '.join(plant.input_roles)}): wrong controller for a {plant.interface.kind} plant?")
+                                    f"({', '.join(plant.input_roles)}): a {plant.interface.kind} plant takes "
+                                    f"{LAWS_FOR_KIND.get(plant.interface.kind, 'a law with those commands')}")
     sig = tuple(s if s not in out_roles else f"{s}_cmd" for s in controller.signal_names)
     return _Layout(
         names=("time",) + out_roles + sig,

@@ -40,6 +40,7 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
+from collections.abc import Mapping
 from typing import Any
 
 import tomli_w
@@ -82,14 +83,18 @@ class Scenario:
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> "Scenario":
-        """A copy with top-level fields and controller parameters (``k=...``) replaced; ``None`` values are ignored.
+        """A copy with top-level fields and controller parameters (``k=...``, or ``controller={"k": ...}``)
+        replaced; ``None`` values are ignored.
 
         The solver and its tolerance belong to the plant and mode they were chosen for: a new ``plant``,
         or ``mode = "continuous"``, without a ``solver`` of its own goes back to the default solver (the
         shipped default scenario's fixed-step rk4 is its kinematic plant's; another plant gets cvode).
         """
+        table = kw.pop("controller", None)          # controller={...}: the [controller] table's entries
+        if table is not None and not isinstance(table, Mapping):
+            raise ScenarioTypeError(f"with_overrides(controller=...) takes a table of controller parameters, got {table!r}")
         top = {k: v for k, v in kw.items() if v is not None and k in _TOP_FIELDS}
-        ctrl = {k: v for k, v in kw.items() if v is not None and k not in _TOP_FIELDS}
+        ctrl = {k: v for k, v in (dict(table or {}) | kw).items() if v is not None and k not in _TOP_FIELDS}
         new_plant = "plant" in top and top["plant"] != self.plant
         new_mode = self.mode != "continuous" and top.get("mode") == "continuous"
         if (new_plant or new_mode) and "solver" not in top:
