@@ -179,12 +179,14 @@ def _plots(out: Path, params: MotorParams, designs: dict, track: dict | None, wi
     plt.figure(figsize=(8, 6))
     control.bode_plot([g["common"]["V->i"], g["differential"]["V->i"], wheel["V_R->i_R"], wheel["V_R->i_L"]], _FREQ,
                       label=["common V->i", "differential V->i", "V_R->i_R", "V_R->i_L (coupling)"],
-                      title="Armature current per volt [A/V]")
+                      title="Armature current per volt", dB=True, deg=True,
+                      magnitude_label="|i/V| [dB re 1 A/V]", phase_label="phase [deg]")
     save(plt.gcf(), "bode_current.png")
     plt.figure(figsize=(8, 6))
     control.bode_plot([g["common"]["V->w"], g["differential"]["V->w"], wheel["V_R->w_R"], wheel["V_R->w_L"]], _FREQ,
                       label=["common V->w", "differential V->w", "V_R->w_R", "V_R->w_L"],
-                      title="Wheel speed per volt [rad/s/V]")
+                      title="Wheel speed per volt", dB=True, deg=True,
+                      magnitude_label="|w/V| [dB re 1 rad/s/V]", phase_label="phase [deg]")
     save(plt.gcf(), "bode_speed.png")
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -208,7 +210,8 @@ def _plots(out: Path, params: MotorParams, designs: dict, track: dict | None, wi
     if sampled is not None:
         systems += [sampled.loop, sampled.closed_loop]
         labels += ["L (h = 1 ms)", "T (h = 1 ms)"]
-    control.bode_plot(systems, np.geomspace(1, 3e3, 600), label=labels,
+    control.bode_plot(systems, np.geomspace(1, 3e3, 600), label=labels, dB=True, deg=True,
+                      magnitude_label="magnitude [dB]", phase_label="phase [deg]",
                       title=f"Current loop: PM {main.phase_margin:.1f} deg at {main.crossover:.0f} rad/s, "
                             f"bandwidth {main.bandwidth:.0f} rad/s")
     save(plt.gcf(), "bode_current_loop.png")

@@ -346,9 +346,18 @@ def _save_figure(fig, path: Path) -> Path:
     return atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
 
 
+def _level_text(axis: str, level) -> str:
+    """A disturbance level as a title says it: ``no encoder (exact pose)`` rather than ``encoder_ticks = None``."""
+    if axis == "encoder_ticks":
+        return "no encoder (exact pose)" if level is None else f"encoder N = {level} ticks/rev"
+    unit = {"noise": " [m, rad]", "delay": " s"}.get(axis, "")
+    return f"{axis} = {level:g}{unit}" if isinstance(level, (int, float)) else f"{axis} = {level}"
+
+
 def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:
     """The ultimate bound against one disturbance (the others at their mildest level), log axes."""
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -387,10 +396,13 @@ def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:
         ax.set_xscale("symlog", linthresh=min(positive))     # the level 0 on the same axis, linear below it
     else:
         ax.set_xscale("log")
+    grid = sorted({2 * math.pi / n if axis == "encoder_ticks" else float(n) for n in cfg[axis] if n is not None})
+    ax.set_xticks(grid, [f"{x:.3g}" for x in grid])     # a tick at every level of the grid, and no other
+    ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     ax.set_yscale("log")
     ax.set_xlabel(label[axis])
     ax.set_ylabel("ultimate bound b = max position error over the last quarter [m]")
-    others = ", ".join(f"{k} = {mild[k]}" for k in mild if k != axis)
+    others = ", ".join(_level_text(k, mild[k]) for k in mild if k != axis)
     title = f"ultimate bound against {axis} ({others}); line: median, bar: max over {cfg['seeds']} seeds"
     if diverged:
         title += f"; diverged in some seed (x at the top: the median diverged): {', '.join(dict.fromkeys(diverged))}"

@@ -581,10 +581,23 @@ def sweep(
         return _sweep_into(folder, tasks, n, resume, salvaged, run_function or run_task, progress,
                            workers, dask_address, retries, plots,
                            {"n": n, "seed": seed, "controller": controller, "compiled": compiled,
-                            "gains": dict(gains or {}), "random_gains": random_gains, "plant": str(plant_path),
+                            "gains": resolved_gains(make_controller_block(controller, dict(gains or {}), tuple(setpoint)),
+                                                    dict(gains or {})),
+                            "random_gains": random_gains, "plant": str(plant_path),
                             "setpoint": list(map(float, setpoint)), "pose_box": list(map(float, pose_box)),
                             "step": step,
                             "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)"})
+
+
+def resolved_gains(block: Any, given: dict[str, Any]) -> dict[str, Any]:
+    """The gains a sweep's law runs with: those ``given``, and the defaults it filled in (a law with a
+    :class:`~orchestrate.controllers.dixon.gains.DixonGains` reports every field), so ``sweep.json``
+    says which gains ran even when none were given."""
+    g = getattr(block, "gains", None)
+    if g is not None and hasattr(g, "__dataclass_fields__"):
+        return {name: getattr(g, name) for name in g.__dataclass_fields__} | {k: v for k, v in given.items()
+                                                                              if k not in g.__dataclass_fields__}
+    return dict(given)
 
 
 def _read_records(root: Path, rels: Sequence[str]) -> list[dict[str, Any]]:
@@ -685,7 +698,7 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
 
     files = {}
     st = res.settling_times
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, (ax, axp) = plt.subplots(1, 2, figsize=(11, 4))
     if len(st):
         ax.hist(st, bins=min(40, max(5, len(st) // 5)), color="C0", alpha=0.8)
         ax.axvline(np.median(st), color="k", ls="--", lw=1, label=f"median {np.median(st):.3g} s")
@@ -694,6 +707,19 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     ax.set_ylabel("runs")
     ax.set_title(f"{res.config['controller']}: {len(st)}/{res.n} converged ({100 * res.converged_fraction:.1f} %)")
     ax.grid(True, alpha=0.3)
+    peaks = {key: np.array([r.get(key) for r in res.runs if r.get(key) is not None], dtype=float)
+             for key in ("peak_abs_v_m_s", "peak_abs_omega_rad_s")}
+    for key, label, c in (("peak_abs_v_m_s", "peak |v| [m/s]", "C0"), ("peak_abs_omega_rad_s", "peak |ω| [rad/s]", "C1")):
+        vals = peaks[key][np.isfinite(peaks[key])]
+        if vals.size:
+            axp.hist(vals, bins=min(40, max(5, vals.size // 5)), color=c, alpha=0.6,
+                     label=f"{label}: max {vals.max():.3g}")
+    axp.set_xlabel("peak command over the run [m/s, rad/s]")
+    axp.set_ylabel("runs")
+    axp.set_title("peak commands per run")
+    axp.grid(True, alpha=0.3)
+    if axp.get_legend_handles_labels()[0]:
+        axp.legend(fontsize=8)
     fig.tight_layout()
     files["settling_hist"] = out / "settling_hist.png"
     atomic_write_file(files["settling_hist"], lambda tmp: fig.savefig(tmp, dpi=100))

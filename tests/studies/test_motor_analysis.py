@@ -105,8 +105,20 @@ def test_fmu_open_loop_step_follows_the_mode_transfer_functions(built_fmus, moto
     assert w_mode[-1] == pytest.approx(volts * g["V->w"].dcgain(), rel=1e-4)
 
 
-def test_report_files_and_numbers(built_fmus, tmp_path):
+def test_report_files_and_numbers(built_fmus, tmp_path, monkeypatch):
+    import matplotlib.pyplot as plt
+    closed = []                                 # the figures, read back before the study closes them
+    real_close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: (closed.append(fig), real_close(fig)))
     rep = run_motor_analysis(built_fmus["MotorDriven"]["ME3"], tmp_path, fmu_checks=False)
+    bodes = [f for f in closed if f is not None and any("phase" in a.get_ylabel() for a in f.axes)]
+    assert len(bodes) == 3                      # current, speed, current loop
+    for fig in bodes:                           # magnitude in dB, phase in degrees, every axis labelled
+        labels = [a.get_ylabel() for a in fig.axes]
+        assert any("dB" in lab for lab in labels) and any("deg" in lab for lab in labels), labels
+        for a in fig.axes:
+            if "dB" in a.get_ylabel():
+                assert a.get_yscale() == "linear"          # dB is drawn on a linear axis, not log |G|
     for name in rep["files"]:
         assert (tmp_path / name).is_file(), name
     assert {"report.md", "report.json", "bode_current.png", "bode_current_loop.png", "step_current_loop.png"} <= set(rep["files"])

@@ -152,7 +152,11 @@ def test_process_dask_and_inline_executors_give_the_same_grid(plant_path, tmp_pa
     assert (tmp_path / "i" / "robustness.csv").read_bytes() == (tmp_path / "d" / "robustness.csv").read_bytes()
 
 
-def test_cli_robustness_writes_the_comparison(plant_path, tmp_path, capsys):
+def test_cli_robustness_writes_the_comparison(plant_path, tmp_path, capsys, monkeypatch):
+    import matplotlib.pyplot as plt
+    closed = []                                 # the figures, read back before the study closes them
+    real_close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: (closed.append(fig), real_close(fig)))
     out = tmp_path / "cli"
     rc = main(["robustness", "--plant", str(plant_path), "--controller", "dixon", "--controller", "aicardi,teel",
                "--delta-min", "1e-3", "1e-2", "--noise", "1e-4", "1e-3", "--delay", "0", "0.02", "--encoder-ticks",
@@ -164,6 +168,15 @@ def test_cli_robustness_writes_the_comparison(plant_path, tmp_path, capsys):
     assert "| 0.001 | 0.02, 2048 ticks |" in md
     for png in ("bound_vs_noise", "bound_vs_delay", "bound_vs_encoder"):
         assert (out / f"{png}.png").stat().st_size > 10_000
+    # a tick at every level of each grid (the 0.02 s delay had none), titles in words, not "= None"
+    figs = [f for f in closed if f is not None]
+    grids = [[1e-4, 1e-3], [0.0, 0.02], sorted([2 * 3.141592653589793 / 512, 2 * 3.141592653589793 / 2048])]
+    assert len(figs) == 3
+    for fig, grid in zip(figs, grids):
+        ax = fig.axes[0]
+        assert list(ax.get_xticks()) == pytest.approx(grid, rel=1e-12)
+        assert all(t.get_text() for t in ax.get_xticklabels())
+        assert "None" not in ax.get_title() and ax.get_xlabel() and "[m]" in ax.get_ylabel()
     assert not list(out.glob("*.tmp*"))       # no temporary, no lock, no staging folder: only the set's record
     assert [p.name for p in out.glob(".*")] == [".wmr-set.json"]
 

@@ -82,6 +82,10 @@ def test_paper_law_converges_in_every_run_of_a_200_pose_sweep(plant_path, tmp_pa
     assert json.loads(files[17].read_text()) == res.runs[17]  # the record in memory is the one on disk
     summary = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
     assert summary["converged"] == 200 and summary["settling_time_s"]["max"] == pytest.approx(np.max(st))
+    # no gains given: sweep.json names the ones that ran (DixonGains' defaults), not {}
+    from dataclasses import asdict
+    from orchestrate.controllers.dixon.gains import DixonGains
+    assert summary["config"]["gains"] == asdict(DixonGains())
     assert len((tmp_path / "sweep" / "runs.csv").read_text().splitlines()) == 201
     assert (tmp_path / "sweep" / "settling_hist.png").stat().st_size > 0
     assert (tmp_path / "sweep" / "initial_poses.png").stat().st_size > 0
