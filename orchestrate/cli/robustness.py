@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cli.executor_args import add_executor_arguments
+from orchestrate.cli.progress import RunCounter
 from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.robustness import (DEFAULT_DELAY, DEFAULT_NOISE, DEFAULT_SEEDS, DEFAULT_STOP_TIME,
@@ -50,13 +51,14 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     try:
-        res = robustness_study(args.out, plant=args.plant, controllers=_controllers(args.controller),
-                               delta_mins=args.delta_min, noise=args.noise or DEFAULT_NOISE,
-                               delay=args.delay if args.delay is not None else DEFAULT_DELAY,
-                               encoder_ticks=args.encoder_ticks or (None,), seeds=args.seeds, seed=args.seed,
-                               stop_time=args.stop_time, step=args.step, workers=args.workers, dask_address=args.dask,
-                               dixon_gains={"k": args.k} if args.k is not None else None,
-                               plots=not args.no_plots)
+        with RunCounter("robustness", args.quiet) as bar:
+            res = robustness_study(args.out, plant=args.plant, controllers=_controllers(args.controller),
+                                   delta_mins=args.delta_min, noise=args.noise or DEFAULT_NOISE,
+                                   delay=args.delay if args.delay is not None else DEFAULT_DELAY,
+                                   encoder_ticks=args.encoder_ticks or (None,), seeds=args.seeds, seed=args.seed,
+                                   stop_time=args.stop_time, step=args.step, workers=args.workers, dask_address=args.dask,
+                                   dixon_gains={"k": args.k} if args.k is not None else None,
+                                   plots=not args.no_plots, progress=bar.callback)
     except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
         raise Interrupted.kept(exc, f"{args.out}/runs.csv") from None
     diverged = sum(c["diverged"] for c in res.cells)

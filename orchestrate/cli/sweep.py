@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cli.executor_args import add_executor_arguments
+from orchestrate.cli.progress import RunCounter
 from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.sweep import DEFAULT_STEP, sweep
@@ -34,9 +35,11 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     try:
-        res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
-                    random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
-                    stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled)
+        with RunCounter("sweep", args.quiet) as bar:
+            res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
+                        random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
+                        stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled,
+                        progress=bar.callback)
     except KeyboardInterrupt as exc:     # Ctrl-C, SIGTERM or SIGHUP: exit 128 + signum
         raise Interrupted.kept(exc, f"{args.out}/runs") from None
     s = res.summary()
