@@ -162,7 +162,7 @@ class Layout:
 
 def drawn_series(rows: np.ndarray, names: Sequence[str], setpoint: Sequence[float]) -> np.ndarray:
     """The series the panels draw against time (rows x series): every column, the pose errors'
-    magnitudes and ``||zd||``."""
+    magnitudes, ``||zd||`` and ``||u||`` of (9) (``commands.png``'s lower axis)."""
     col = {n: j for j, n in enumerate(names)}
     out = [rows[:, j] for j in range(1, rows.shape[1])]
     for k, n in enumerate(("x", "y", "theta")):
@@ -170,5 +170,9 @@ def drawn_series(rows: np.ndarray, names: Sequence[str], setpoint: Sequence[floa
             out.append(np.abs(rows[:, col[n]] - setpoint[k]))
     if "zd1" in col and "zd2" in col:
         out.append(np.hypot(rows[:, col["zd1"]], rows[:, col["zd2"]]))
+    if all(n in col for n in ("x", "y", "theta", "v", "omega")):
+        th, om = rows[:, col["theta"]], rows[:, col["omega"]]
+        lat = (rows[:, col["x"]] - setpoint[0]) * np.sin(th) - (rows[:, col["y"]] - setpoint[1]) * np.cos(th)
+        out.append(np.hypot(om, rows[:, col["v"]] - om * lat))
     return np.column_stack(out) if out else np.zeros((len(rows), 0))
 

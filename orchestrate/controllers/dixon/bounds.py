@@ -38,13 +38,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dixon.transform import error_to_zw
 
-__all__ = ["Theorem1Bound", "theorem1_bound", "BoundCheck", "check_bound", "BOUND_SLACK"]
+__all__ = ["Theorem1Bound", "theorem1_bound", "BoundCheck", "check_bound", "BOUND_SLACK", "BoundDataError"]
 
 #: Relative slack of :func:`check_bound`: a row is inside when ``value <= bound (1 + BOUND_SLACK)``;
 #: rounding in the record (17 significant digits in the CSV) is far below it.
 BOUND_SLACK = 1e-9
+
+
+class BoundDataError(WmrCosimError, ValueError):
+    """:func:`check_bound` was given no rows or arrays of different lengths."""
 
 
 @dataclass(frozen=True)
@@ -141,14 +146,14 @@ def check_bound(t: ArrayLike, value: ArrayLike, bound: ArrayLike) -> BoundCheck:
 
     Raises
     ------
-    ValueError
+    BoundDataError
         If the arrays are empty or their lengths differ.
     """
     t, value, bound = (np.asarray(a, dtype=float).ravel() for a in (t, value, bound))
     if not (len(t) == len(value) == len(bound)):
-        raise ValueError(f"check_bound: lengths differ ({len(t)}, {len(value)}, {len(bound)})")
+        raise BoundDataError(f"check_bound: lengths differ ({len(t)}, {len(value)}, {len(bound)})")
     if len(t) == 0:
-        raise ValueError("check_bound: no rows")
+        raise BoundDataError("check_bound: no rows")
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         inside = np.isfinite(value) & np.isfinite(bound) & (value <= bound * (1.0 + BOUND_SLACK))
         ratio = np.where(bound > 0, value / bound, np.where(value <= 0, 0.0, np.inf))
