@@ -10,6 +10,8 @@ from pathlib import Path
 
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
+from orchestrate.results.summary import theorem1_lines
+from orchestrate.scenario.registry import CONTROLLERS
 from orchestrate.scenario.run import run_scenario
 from orchestrate.scenario.scenario import Scenario, default_scenario, load_scenario
 
@@ -21,7 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
     p.add_argument("--plant", help="plant FMU (FMI 2/3, ME or CS)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
-    p.add_argument("--controller", dest="controller_type", help="controller type (default dixon)")
+    p.add_argument("--controller", dest="controller_type", metavar="TYPE",
+                   help=f"controller type, one of: {', '.join(CONTROLLERS)} (default dixon; a dynamic plant "
+                        f"needs backstepping or a law built on it)")
     p.add_argument("--k", type=float, help="gain k of (13) [1/s], must exceed alpha1 (29)")
     p.add_argument("--alpha0", type=float, help="delta_d(0) of (17)")
     p.add_argument("--alpha1", type=float, help="decay rate of delta_d (17) [1/s]")
@@ -119,4 +123,6 @@ def command(args: argparse.Namespace) -> int:
               f"|theta err| = {abs(fe['theta_err']):.3g} rad, settling (1 cm, 1 deg) = "
               f"{s['settling_time_1cm_1deg']} s, peak |v| = {s['peak_abs_v']:.3g} m/s, "
               f"peak |omega| = {s['peak_abs_omega']:.3g} rad/s")
+        for line in theorem1_lines(s):
+            print(f"  {line}")
     return 0
