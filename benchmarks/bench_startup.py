@@ -91,7 +91,8 @@ def commands(fmus: dict[str, Path], out: Path) -> list[tuple[str, list[str]]]:
              ("wmr-cosim --help", [*WMR, "--help"]),
              ("wmr-cosim run --help", [*WMR, "run", "--help"]),
              ("wmr-cosim run --no-plots", [*WMR, "run", "--no-plots", "--out", str(out / "run")]),
-             ("wmr-cosim run --no-plots --quiet", [*WMR, "run", "--no-plots", "--quiet", "--out", str(out / "run")])]
+             ("wmr-cosim run --no-plots --quiet", [*WMR, "run", "--no-plots", "--quiet", "--out", str(out / "run")]),
+             ("wmr-cosim run (six PNGs)", [*WMR, "run", "--quiet", "--out", str(out / "run_plots")])]
     for name, path in fmus.items():
         stop, interval, rtol = SETTINGS[name]
         lines.append((f"fmpy simulate_fmu {name}",
@@ -170,6 +171,9 @@ def main(argv=None) -> int:
             note = ""
             if label in ("wmr-cosim --help", "wmr-cosim run --no-plots", "wmr-cosim run --no-plots --quiet"):
                 note = f"<= {CPU_TARGET} s CPU: {'ok' if med[label] <= CPU_TARGET else 'MISSED'}"
+            if label == "wmr-cosim run (six PNGs)":
+                ratio = med[label] / med["wmr-cosim run --no-plots --quiet"]
+                note = f"{ratio:.2f}x the CPU of run --no-plots (issue 23's goal 2x: {'ok' if ratio <= 2 else 'MISSED'})"
             m = re.match(r"wmr-cosim simulate (\S+)( --no-plots)?$", label)
             if m:
                 ref = f"fmpy simulate_fmu {m.group(1)}"

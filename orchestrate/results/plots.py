@@ -19,13 +19,14 @@ drawing does not measure every tick label to place them.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import LogFormatterSciNotation
+from matplotlib.ticker import LogFormatterSciNotation, LogLocator
 
 from orchestrate.results.plot_layout import OVERVIEW_DPI, PANEL_DPI, Layout, time_limits
 from orchestrate.results.summary import theorem1_for_meta, theorem1_lines
@@ -52,8 +53,29 @@ class _LogLabels(LogFormatterSciNotation):
         return label if any(c in body for c in "\\{}$^_") else body.replace("-", "\N{MINUS SIGN}")
 
 
+class _SparseMinor(LogLocator):
+    """matplotlib's minor log ticks (2..9 per decade) on an axis of at most :data:`MINOR_DECADES` decades,
+    none on a wider one: there they are a dense grey band that carries no label, and each tick is an
+    artist matplotlib builds and draws (most of a figure's cost on a V axis of 18 decades)."""
+
+    def __call__(self):
+        lo, hi = self.axis.get_view_interval()
+        if lo > 0 and hi > 0 and abs(math.log10(hi / lo)) > MINOR_DECADES:
+            return []
+        return super().__call__()
+
+
+#: zlib level of the PNGs: 1 encodes in a fifth of the time of PIL's default 6 for files ~1.3x larger
+#: (flat-coloured line plots compress well at any level).
+PNG_COMPRESSION = 1
+
+#: The widest log axis (decades) that gets minor ticks.
+MINOR_DECADES = 4
+
+
 def _log_y(ax) -> None:
     ax.set_yscale("log")
+    ax.yaxis.set_minor_locator(_SparseMinor(10.0, subs="auto"))
     ax.yaxis.set_major_formatter(_LogLabels())
     ax.yaxis.set_minor_formatter(_LogLabels(labelOnlyBase=False, minor_thresholds=(1, 0.4)))
 
@@ -392,7 +414,7 @@ def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
     files: dict[str, Path] = {}
     for name, (fig, dpi) in panel_figures(res, only).items():
         files[name] = out_dir / f"{name}.png"
-        fig.savefig(files[name], dpi=dpi)
+        fig.savefig(files[name], dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESSION})
     return files
 
 
