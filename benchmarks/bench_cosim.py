@@ -196,14 +196,14 @@ def run_master(plant: Plant, gains: DixonGains | None, stop: float):
     """``simulate`` re-instantiates and initializes the (already opened and extracted) plant FMU;
     ``gains=None`` runs it with :class:`HeldCommands` instead of the Dixon regulator."""
     ctrl = HeldCommands() if gains is None else DixonRegulator(gains, SETPOINT)
-    return simulate(plant, ctrl, stop_time=stop, step=H, mode="sampled",
+    return simulate(plant, ctrl, stop_time=stop, step=H, mode="sampled", solver="rk4",
                     initial_pose=POSE0)
 
 
 def run_master_native(plant: Plant, gains: DixonGains, stop: float):
     """``simulate`` with :class:`CompiledDixonRegulator` on the native loop (the master's loop in C)."""
     return simulate(plant, CompiledDixonRegulator(gains, SETPOINT, sample_time=H), stop_time=stop, step=H,
-                    mode="sampled", initial_pose=POSE0, loop="native")
+                    mode="sampled", solver="rk4", initial_pose=POSE0, loop="native")
 
 
 class HeldCommands:
@@ -649,7 +649,7 @@ def profile_master(fmu: Path, kind: str, gains: DixonGains, stop: float, top: in
     reg = DixonRegulator(gains, SETPOINT)
     prof = cProfile.Profile()
     prof.enable()
-    simulate(plant, reg, stop_time=stop, step=H, mode="sampled", initial_pose=POSE0)
+    simulate(plant, reg, stop_time=stop, step=H, mode="sampled", solver="rk4", initial_pose=POSE0)
     prof.disable()
     st = pstats.Stats(prof)
     total = st.total_tt
@@ -684,7 +684,7 @@ def status_kib(field):
 fmu, stop, use_trace, loop = sys.argv[2], float(sys.argv[3]), sys.argv[4] == "1", sys.argv[5]
 plant = open_plant(fmu)
 reg = DixonRegulator() if loop == "python" else CompiledDixonRegulator(sample_time=1e-3)
-simulate(plant, reg, stop_time=0.01, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), loop=loop)  # warm
+simulate(plant, reg, stop_time=0.01, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), loop=loop, solver="rk4")  # warm
 rss0, hwm0 = status_kib("VmRSS"), status_kib("VmHWM")
 try:  # "5" resets the peak RSS (VmHWM) to the current RSS (Linux >= 4.0)
     open("/proc/self/clear_refs", "w").write("5")
@@ -693,7 +693,7 @@ except OSError:
     reset = False
 if use_trace:
     tracemalloc.start()
-res = simulate(plant, reg, stop_time=stop, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), loop=loop)
+res = simulate(plant, reg, stop_time=stop, step=1e-3, initial_pose=(-1.0, -1.0, math.pi / 2), loop=loop, solver="rk4")
 peak = tracemalloc.get_traced_memory()[1] if use_trace else 0
 print(json.dumps({"rss0": rss0, "hwm0": hwm0, "rss1": status_kib("VmRSS"), "hwm1": status_kib("VmHWM"),
                   "reset": reset, "trace_peak": peak, "rows": len(res), "result_bytes": res.data.nbytes}))
