@@ -44,6 +44,24 @@ def build_c_fmu(name: str, out_dir: Path, fmi: int = 2) -> Path:
     return fmu
 
 
+def build_standalone_c_fmu(name: str, out_dir: Path, description: str | None = None) -> Path:
+    """Compile ``fmus_c/<name>.c`` (a whole FMI 2.0 FMU in one file, without the ME frame, e.g. with
+    Model Exchange and Co-Simulation in one binary) and zip it with ``fmus_c/<description>.xml``
+    (default ``<name>.xml``) into ``out_dir/<description>.fmu``."""
+    description = description or name
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is needed to build the C test FMUs")
+    lib = out_dir / f"{name}.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-I", str(HEADERS),
+                    str(SOURCES / f"{name}.c"), "-o", str(lib), "-lm"], check=True, capture_output=True, text=True)
+    fmu = out_dir / f"{description}.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.write(SOURCES / f"{description}.xml", "modelDescription.xml")
+        zf.write(lib, f"binaries/{fmpy.platform}/{name}{fmpy.sharedLibraryExtension}")
+        zf.write(SOURCES / f"{name}.c", f"sources/{name}.c")
+    return fmu
+
+
 @pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
     """``{"bouncing_ball": FMI 2 path, "bouncing_ball3": FMI 3 path, "stair": ..., ...}``, built once per session."""

@@ -106,7 +106,8 @@ def command(args: argparse.Namespace) -> int:
     out = sc.out_path()
     formats = ("csv", "mat") if args.format == "both" else (args.format,)
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats)
+        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats,
+                           isolate=True)
     except SimulationError as exc:
         # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
         where = out / ("result.csv" if "csv" in formats else "result.mat")

@@ -32,6 +32,7 @@ from typing import Sequence
 import numpy as np
 
 from orchestrate.cosim.integrators import SOLVERS
+from orchestrate.cosim.master import SimulationError
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
 from orchestrate.results.reference_io import read_options_file
@@ -100,6 +101,12 @@ def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
     return path
 
 
+def _write_csv(res, path: Path) -> Path:
+    """``res`` into ``path`` by :func:`write_signals_csv`, integer and boolean columns as integers."""
+    types = res.meta.get("variable_types", {})
+    return write_signals_csv(res, path, {n for n, t in types.items() if t in _INTEGER_TYPES})
+
+
 def _start_values(pairs: Sequence[str] | None) -> dict[str, float | str]:
     """NAME VALUE pairs: a number as a float, any other word as given (an array's elements, a String's
     text, a Binary's hex digits: the plant checks it against the variable's type)."""
@@ -148,16 +155,20 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
 
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
-    res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
-                       stop_time=option(args.stop_time, "StopTime"),
-                       output_interval=option(args.output_interval, "StepSize"),
-                       start_values=_start_values(args.start_values),
-                       input=read_input_file(args.input_file) if args.input_file else None,
-                       output=args.output_variables, solver=args.solver or "cvode",
-                       relative_tolerance=option(args.relative_tolerance, "RelTol"))
-    types = res.meta.get("variable_types", {})
-    csv_path = write_signals_csv(res, args.output_file or out / "result.csv",
-                                 {n for n, t in types.items() if t in _INTEGER_TYPES})
+    try:        # in a child process: a stuck or crashing FMU ends the run, not this process
+        res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
+                           stop_time=option(args.stop_time, "StopTime"),
+                           output_interval=option(args.output_interval, "StepSize"),
+                           start_values=_start_values(args.start_values),
+                           input=read_input_file(args.input_file) if args.input_file else None,
+                           output=args.output_variables, solver=args.solver or "cvode",
+                           relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
+    except SimulationError as exc:      # a failure, a crash or a signal: the rows before it are written
+        if len(exc.result):
+            kept = _write_csv(exc.result, args.output_file or out / "result.csv")
+            exc.args = (f"{exc} (the {len(exc.result)} rows before it are in {kept})",)
+        raise
+    csv_path = _write_csv(res, args.output_file or out / "result.csv")
     outputs = list(res.meta.get("outputs", res.names[1:]))
     if not args.no_plots and len(res) > 1 and outputs:
         plot_signals(res, outputs, out / "outputs.png", title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")

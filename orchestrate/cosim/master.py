@@ -63,7 +63,7 @@ from orchestrate.plant.errors import PlantTerminated
 from orchestrate.plant.events import EVENT_TOLERANCE, crossed
 from orchestrate.results.result import SimulationResult
 
-__all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "SimulationInterrupted",
+__all__ = ["ControllerBlock", "RecordSink", "RecordRows", "record_buffer", "record_rows", "SimulationError", "SimulationInterrupted",
            "SimulationConfigError", "SolverError", "NoProgressError", "failure_message", "simulate", "MODES", "LOOPS",
            "MAX_SOLVER_STEPS"]
 
@@ -87,7 +87,14 @@ class ControllerBlock(Protocol):
 
 
 class RecordSink(Protocol):
-    """Where :func:`simulate` hands the record's rows while it runs (e.g. ``ResultStore``)."""
+    """Where :func:`simulate` hands the record's rows while it runs (e.g. ``ResultStore``).
+
+    Two optional members let a sink see the rows before they are handed over (the proxy of an
+    isolated run, :mod:`orchestrate.cosim.isolated`, whose parent process reads them after a crash):
+    ``record_buffer(rows, cols)`` returns the array the record is written into (NaN-filled), and
+    ``live``, a writable buffer of int64 slots, is kept at the rows complete (slot 0) and, by the
+    native loop, at the FMI function being called (slot 1; :func:`~orchestrate.cosim.native_loop.run_native`).
+    """
 
     chunk_rows: int
 
@@ -369,7 +376,7 @@ def simulate(
     if not keep and sink is None:
         raise SimulationConfigError("keep=False needs a sink to receive the rows")
     cap = n_steps + 1 if keep else min(n_steps + 1, sink.chunk_rows)
-    data = np.full((cap, len(lay.names)), np.nan)
+    data = record_buffer(sink, cap, len(lay.names))
     me = plant.kind == "ME"
     meta = dict(meta or {}) | {"mode": mode, "step": step, "stop_time": stop_time,
                                "plant": str(plant.path), "plant_interface": plant.kind,
@@ -391,7 +398,7 @@ def simulate(
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
     if sink is not None:
         sink.start(lay.names, meta, n_steps + 1)
-    done = RecordRows(_progress(progress, stop_time), data, sink)
+    done = record_rows(_progress(progress, stop_time), data, sink)
     grid = _Grid(start_time, step, n_steps, stop_time, uniform)
     open_loop = not controller.measured_roles
 
@@ -415,7 +422,8 @@ def simulate(
                     prev = data[(rows - 1) % cap]
                     meas = prev[1:1 + lay.n_out][lay.meas_idx].copy()
                     _terminated_row(plant, controller, lay, data, rows, t_end, done, prev[0], xc, meas)
-                run_native(plant, controller, lay, data, step, n_steps, done.rows_done, on_terminate=terminated)
+                run_native(plant, controller, lay, data, step, n_steps, done.rows_done, on_terminate=terminated,
+                           live=done.live)
             elif mode == "continuous":
                 _run_continuous(plant, controller, lay, data, grid, rtol, atol, done)
             else:
@@ -486,12 +494,13 @@ class RecordRows:
     whole record, or a ring of one chunk (``len(data) == sink.chunk_rows``) that :meth:`flush`
     empties into the sink each time it is full; call :meth:`flush` once more at the end."""
 
-    __slots__ = ("n", "_tick", "data", "sink", "flushed", "chunk", "broken")
+    __slots__ = ("n", "_tick", "data", "sink", "flushed", "chunk", "broken", "live")
 
     def __init__(self, tick, data: np.ndarray, sink):
         self.n, self._tick, self.data, self.sink, self.flushed = 0, tick, data, sink, 0
         self.chunk = min(len(data), sink.chunk_rows) if sink is not None else len(data) + 1
         self.broken = False
+        self.live = None        # the sink's live slots (:class:`_LiveRecordRows`)
 
     def row_done(self, i: int, t: float) -> None:
         """Row ``i`` (time ``t``) is complete."""
@@ -525,6 +534,65 @@ class RecordRows:
     def close(self) -> None:
         if self._tick is not None:
             self._tick(None)
+
+
+class _LiveRecordRows(RecordRows):
+    """:class:`RecordRows` that also keeps the sink's live slot 0 at the rows complete (a sink with
+    ``live``, :class:`RecordSink`): a separate class, so a run into any other sink pays nothing for it."""
+
+    __slots__ = ()
+
+    def __init__(self, tick, data: np.ndarray, sink):
+        super().__init__(tick, data, sink)
+        self.live = memoryview(sink.live).cast("B").cast("q")
+
+    def row_done(self, i: int, t: float) -> None:
+        self.n = n = i + 1
+        self.live[0] = n
+        if n - self.flushed >= self.chunk:
+            self.flush()
+        if self._tick is not None and i % 50 == 0:
+            self._tick(t)
+
+    def rows_done(self, n: int, t: float) -> None:
+        self.live[0] = n
+        super().rows_done(n, t)
+
+
+def record_rows(tick, data: np.ndarray, sink) -> RecordRows:
+    """The :class:`RecordRows` of a run into ``sink``: one that keeps the sink's live slots if it has them.
+
+    Parameters
+    ----------
+    tick : callable or None
+        The progress display (see :class:`RecordRows`).
+    data : ndarray
+        The record's buffer (:func:`record_buffer`).
+    sink : RecordSink or None
+
+    Returns
+    -------
+    RecordRows
+    """
+    return (_LiveRecordRows if getattr(sink, "live", None) is not None else RecordRows)(tick, data, sink)
+
+
+def record_buffer(sink, rows: int, cols: int) -> np.ndarray:
+    """The NaN-filled ``(rows, cols)`` float64 array a run records into: the sink's own when it has
+    ``record_buffer`` (memory another process can read, :class:`RecordSink`), else a new one.
+
+    Parameters
+    ----------
+    sink : RecordSink or None
+    rows, cols : int
+        The buffer's rows (the whole record or one chunk) and the record's columns.
+
+    Returns
+    -------
+    ndarray
+    """
+    make = getattr(sink, "record_buffer", None)
+    return make(rows, cols) if make is not None else np.full((rows, cols), np.nan)
 
 
 def _progress(progress, stop_time: float):

@@ -37,11 +37,12 @@ from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator, kerne
 from orchestrate.controllers.sensors import SensedBlock
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
+from orchestrate.plant.fmi_calls import NATIVE_CALLS
 from orchestrate.native_build import (NativeBuildError, library_path, load_extension, python_extension_flags,
                                        python_include, read_c_source)
 
-__all__ = ["MAX_VARS", "CHUNK_ROWS", "native_support", "ensure_built", "run_native", "run_fixed_inputs",
-           "NativeBuildError"]
+__all__ = ["MAX_VARS", "CHUNK_ROWS", "LIVE_SLOTS", "native_support", "ensure_built", "run_native",
+           "run_fixed_inputs", "native_call_name", "NativeBuildError"]
 
 MAX_VARS = 64
 CHUNK_ROWS = 500
@@ -56,6 +57,9 @@ _FMI_NAMES = ("SetFloat64/SetReal (inputs)", "GetFloat64/GetReal (outputs)", "Do
               "SetContinuousStates", "GetContinuousStateDerivatives", "CompletedIntegratorStep")
 _S_ZERODIV, _S_OVF_STEP = 2, 8
 _FUNCTIONS = ("set_inputs", "get_outputs", "do_step", "set_time", "set_states", "get_derivatives", "completed")
+#: The live slots the C loop keeps (int64, ``live`` of :func:`run_native`): rows complete, and 1 + the
+#: index in ``_FUNCTIONS`` of the FMI function it is calling (0: none) -- ``LIVE_ROWS``/``LIVE_CALL`` of the C.
+LIVE_SLOTS = 2
 
 _lock = threading.Lock()
 _module: list = []
@@ -105,7 +109,22 @@ def _address(fn) -> int:
     return ctypes.cast(fn, ctypes.c_void_p).value or 0
 
 
-def _new_loop(plant, controller, lay, h: float, ncol: int, u0):
+def native_call_name(slot: int, fmi3: bool) -> str | None:
+    """The FMI function the live call slot ``slot`` names (``"fmi2DoStep"``, ...), None for 0 (no call)."""
+    if not 0 < slot <= len(_FUNCTIONS):
+        return None
+    return NATIVE_CALLS[_FUNCTIONS[slot - 1]][int(fmi3)]
+
+
+def _live_address(live) -> int:
+    """The address of the writable buffer ``live`` (:data:`LIVE_SLOTS` int64 slots), 0 for None."""
+    if live is None:
+        return 0
+    # from_buffer refuses a read-only buffer (TypeError) and a short one (ValueError)
+    return ctypes.addressof((ctypes.c_int64 * LIVE_SLOTS).from_buffer(memoryview(live).cast("B")))
+
+
+def _new_loop(plant, controller, lay, h: float, ncol: int, u0, live=None):
     """The C loop context for an initialized ``plant`` (its FMU functions, buffers and layout)."""
     mod = _load()
     h_ = plant.native_handles()
@@ -124,7 +143,8 @@ def _new_loop(plant, controller, lay, h: float, ncol: int, u0):
     x0 = plant.states().tolist() if plant.kind == "ME" else []
     return mod, mod.new_loop(int(plant.kind == "ME"), int(h_["fmi3"]), h_["instance"], fns, h_["in_vr"],
                              h_["out_vr"], h_["in_scale"], h_["out_scale"], h_["out_state_idx"],
-                             int(plant.needs_completed_step), x0, list(u0), ctrl, float(h), ncol)
+                             int(plant.needs_completed_step), x0, list(u0), ctrl, float(h), ncol,
+                             _live_address(live))
 
 
 def _raise(code: int, detail: int, status: int, rows: int, plant, controller, lay, data, h: float) -> None:
@@ -157,7 +177,7 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
 
 def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
                rows_done: Callable[[int, float], None], u0=None,
-               on_terminate: Callable[[int, float, np.ndarray], None] | None = None) -> None:
+               on_terminate: Callable[[int, float, np.ndarray], None] | None = None, live=None) -> None:
     """Fill the record as the master's sampled loop does: row ``i`` of ``lay.names`` into
     ``data[i % len(data)]`` (``data`` holds all ``n_steps + 1`` rows, or is a ring of chunks that
     ``rows_done`` empties when it is full).
@@ -166,11 +186,14 @@ def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
     default zeros). ``rows_done(n, t)`` is called after every chunk with the rows complete.
     ``on_terminate(rows, t, xc)``: when the FMU ends the simulation at ``t`` after ``rows`` rows, with
     the controller's state ``xc`` at the last row (the master writes the row at ``t``, as its Python loop
-    does). Raises the Python loop's exceptions; the rows before the failure are complete.
+    does). ``live``: a writable buffer of :data:`LIVE_SLOTS` int64 values (e.g. shared with another
+    process, :mod:`orchestrate.cosim.isolated`) that the C loop keeps at the rows complete and the FMI
+    function it is calling, row by row and call by call. Raises the Python loop's exceptions; the rows
+    before the failure are complete.
     """
     if u0 is None:
         u0 = np.zeros(len(plant.input_roles))
-    mod, ctx = _new_loop(plant, controller, lay, h, data.shape[1], u0)
+    mod, ctx = _new_loop(plant, controller, lay, h, data.shape[1], u0, live)
     rows, cap = 0, len(data)
     try:
         while rows < n_steps + 1:
@@ -188,9 +211,10 @@ def run_native(plant, controller, lay, data: np.ndarray, h: float, n_steps: int,
 
 
 def run_fixed_inputs(plant, data: np.ndarray, h: float, n_steps: int, u0=None,
-                     rows_done: Callable[[int, float], None] | None = None) -> int:
+                     rows_done: Callable[[int, float], None] | None = None, live=None) -> int:
     """Step an initialized plant with inputs held at ``u0`` (e.g. a closed-loop FMU without inputs),
-    recording ``time`` + outputs in ``data``; returns the rows complete (raises as :func:`run_native`)."""
+    recording ``time`` + outputs in ``data``; returns the rows complete (raises and keeps ``live`` as
+    :func:`run_native`)."""
     from types import SimpleNamespace
 
     lay = SimpleNamespace(names=("time",) + tuple(plant.output_roles), n_out=len(plant.output_roles),
@@ -201,6 +225,6 @@ def run_fixed_inputs(plant, data: np.ndarray, h: float, n_steps: int, u0=None,
         done[0] = n
         if rows_done is not None:
             rows_done(n, t)
-    run_native(plant, None, lay, data, h, n_steps, tick, u0)
+    run_native(plant, None, lay, data, h, n_steps, tick, u0, live=live)
     return done[0]
 

@@ -36,6 +36,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.cosim.isolated import simulate_isolated
 from orchestrate.cosim.master import SimulationConfigError, simulate
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
@@ -257,7 +258,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
                  start_values: Mapping[str, float] | None = None,
                  input: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
                  output: Sequence[str] | None = None, solver: str = "cvode",
-                 relative_tolerance: float | None = None, integrator: str | None = None) -> SimulationResult:
+                 relative_tolerance: float | None = None, integrator: str | None = None,
+                 isolate: bool = False) -> SimulationResult:
     """Simulate an FMU open loop (fmpy's ``simulate_fmu`` arguments and defaults, the project's adapter).
 
     Parameters
@@ -277,6 +279,9 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     relative_tolerance : of CVode and DOP853, and handed to the FMU at initialization; default the
         FMU's default-experiment tolerance, else 1e-5 (fmpy's default).
     integrator : the former name of ``solver``.
+    isolate : run the simulation in a child process (:mod:`orchestrate.cosim.isolated`; ``wmr-cosim
+        simulate`` does): a signal ends a run stuck inside an FMU call, and a crash or an ``exit()``
+        inside the FMU is a :class:`~orchestrate.cosim.master.SimulationError` naming the FMI function.
 
     Returns
     -------
@@ -291,7 +296,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     discrete = {n: is_discrete(plant.variable(n)) for n in plant.input_roles}
     block = InputTable(plant.input_roles, table, discrete, starts)
     left_out = [] if output else default_outputs(plant.model_description)[1]
-    return simulate(plant, block, stop_time=stop, step=interval, start_time=start, start_values=sv,
+    return (simulate_isolated if isolate else simulate)(
+                    plant, block, stop_time=stop, step=interval, start_time=start, start_values=sv,
                     solver=integrator if integrator is not None else solver,
                     relative_tolerance=relative_tolerance, loop="python",
                     meta={"controller": "open loop (inputs from a table)", "fmi_type": plant.kind,

@@ -50,6 +50,7 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Boolean
 
 from orchestrate.errors import first_line
 from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
+from orchestrate.plant.fmi_calls import NATIVE_CALLS, RAW_CALLS
 from orchestrate.plant.interface import (InterfaceError, PlantInterface, check_interface, default_interface,
                                          load_interface)
 from orchestrate.plant.safety import check_fmu_archive
@@ -366,26 +367,25 @@ class Plant:
         """
         fn, comp = fmu._functions, fmu.component
         nin, nout = len(self._in_vr), len(self._out_vr)
-        pre = "fmi3" if v3 else "fmi2"
-        self._raw_set_in = (fn[f"{pre}SetFloat64" if v3 else "fmi2SetReal"],
-                            (comp, self._in_vr, nin, self._in_ptr) + ((nin,) if v3 else ()))
-        self._raw_get_out = (fn[f"{pre}GetFloat64" if v3 else "fmi2GetReal"],
-                             (comp, self._out_vr, nout, self._out_ptr) + ((nout,) if v3 else ()))
+
+        def raw(attr: str):             # the function RAW_CALLS names for it (how a crash is named)
+            return fn[RAW_CALLS[attr][int(v3)]]
+        self._raw_set_in = (raw("_raw_set_in"), (comp, self._in_vr, nin, self._in_ptr) + ((nin,) if v3 else ()))
+        self._raw_get_out = (raw("_raw_get_out"), (comp, self._out_vr, nout, self._out_ptr) + ((nout,) if v3 else ()))
         self._t_loaded = None
         if self.kind == "ME":
-            self._raw_time = fn[f"{pre}SetTime"]
-            self._raw_set_x = (fn[f"{pre}SetContinuousStates"], (comp, self._x_ptr, self.nx))
-            self._raw_get_dx = (fn["fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives"],
-                                (comp, self._dx_ptr, self.nx))
-            self._raw_get_z = (fn[f"{pre}GetEventIndicators"], (comp, _as_ptr(self._z_buf), self.nz))
+            self._raw_time = raw("_raw_time")
+            self._raw_set_x = (raw("_raw_set_x"), (comp, self._x_ptr, self.nx))
+            self._raw_get_dx = (raw("_raw_get_dx"), (comp, self._dx_ptr, self.nx))
+            self._raw_get_z = (raw("_raw_get_z"), (comp, _as_ptr(self._z_buf), self.nz))
         elif v3:
             flags = [fmi3Boolean() for _ in range(3)]
             self._cs_last_time = c_double()
-            self._raw_step = fn["fmi3DoStep"]
+            self._raw_step = raw("_raw_step")
             self._cs_flags = flags
             self._raw_step_tail = (fmi3Boolean(True), *(byref(f) for f in flags), byref(self._cs_last_time))
         else:
-            self._raw_step = fn["fmi2DoStep"]
+            self._raw_step = raw("_raw_step")
             self._raw_step_tail = (fmi2Boolean(1),)
         self._comp = comp
 
@@ -396,17 +396,10 @@ class Plant:
         output is not a state). A function the FMU does not export is None."""
         self._require()
         fn, v3 = self._fmu._functions, self._v3
-        pre = "fmi3" if v3 else "fmi2"
-        names = {"set_inputs": "fmi3SetFloat64" if v3 else "fmi2SetReal",
-                 "get_outputs": "fmi3GetFloat64" if v3 else "fmi2GetReal"}
-        if self.kind == "ME":
-            names |= {"set_time": f"{pre}SetTime", "set_states": f"{pre}SetContinuousStates",
-                      "get_derivatives": "fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives",
-                      "completed": f"{pre}CompletedIntegratorStep"}
-        else:
-            names["do_step"] = f"{pre}DoStep"
+        keys = ("set_inputs", "get_outputs") + (("set_time", "set_states", "get_derivatives", "completed")
+                                                if self.kind == "ME" else ("do_step",))
         return {"fmi3": v3, "instance": int(getattr(self._comp, "value", self._comp) or 0),
-                "functions": {k: fn.get(n) for k, n in names.items()},
+                "functions": {k: fn.get(NATIVE_CALLS[k][int(v3)]) for k in keys},
                 "in_vr": list(self._in_vr), "out_vr": list(self._out_vr),
                 "in_scale": self._in_scale.tolist(), "out_scale": self._out_scale.tolist(),
                 "out_state_idx": None if self._out_state_idx is None else self._out_state_idx.tolist()}

@@ -22,7 +22,7 @@ from fmpy.fmi1 import FMICallException
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.integrators import SolverError, make_integrator
-from orchestrate.cosim.master import RecordRows
+from orchestrate.cosim.master import record_buffer, record_rows
 from orchestrate.cosim.native_loop import native_support, run_fixed_inputs
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import Plant
@@ -130,13 +130,13 @@ def stream_closed_loop_fmu(sc: Scenario, sink, *, variant: str = "CS3", keep: bo
         if status == "completed" and bad.any():
             status = f"failed: non-finite values at t = {res.data[len(rows), 0]:.6g} s"
         return SimulationResult(names, rows if keep else rows[-1:].copy(), res.meta, status)
-    data = np.full((min(n + 1, sink.chunk_rows), len(names)), np.nan)
+    data = record_buffer(sink, min(n + 1, sink.chunk_rows), len(names))
     sink.start(names, meta, n + 1)
-    done = RecordRows(None, data, sink)
+    done = record_rows(None, data, sink)
     status = "completed"
     try:
         plant.initialize(sv)
-        run_fixed_inputs(plant, data, h, n, rows_done=done.rows_done)
+        run_fixed_inputs(plant, data, h, n, rows_done=done.rows_done, live=done.live)
     except NonFiniteError:
         status = f"failed: non-finite values at t = {done.n * h:.6g} s"   # the C loop stops at the first such row
     except FMICallException as exc:   # an FMI error status (e.g. the FMU's RK4 overflowed): rows so far kept

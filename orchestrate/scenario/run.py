@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 
+from orchestrate.cosim.isolated import run_isolated, simulate_isolated
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
@@ -69,7 +70,7 @@ def amplifier_limit(plant, start_values=None) -> dict[str, float]:
 
 def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
                  log: Callable[[str], None] | None = None, keep: bool = True,
-                 formats: Sequence[str] = ("csv",)) -> SimulationResult:
+                 formats: Sequence[str] = ("csv",), isolate: bool = False) -> SimulationResult:
     """Open the plant, make the controller, run the master, stream the results into ``sc.out``.
 
     The output folder is locked for the run (:class:`~orchestrate.results.store.OutputLockedError`
@@ -87,6 +88,9 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         time; the result holds the last row, and its ``summary()`` is the one written to disk.
     formats : ``"csv"`` (``result.csv``) and/or ``"mat"`` (``result.mat``, the MAT v4 result layout of
         Dymola and OpenModelica; see :class:`~orchestrate.results.store.ResultStore`).
+    isolate : run the simulation in a child process (:mod:`orchestrate.cosim.isolated`; the CLI does):
+        Ctrl-C and SIGTERM end a run stuck inside an FMU call, and a crash or an ``exit()`` inside the
+        FMU ends it as a failure naming the FMU and the FMI function, the rows so far kept.
 
     Raises
     ------
@@ -95,7 +99,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     """
     sc.validate()
     if sc.engine == "compiled":
-        return _run_compiled(sc, plots=plots, formats=formats, keep=keep)
+        return _run_compiled(sc, plots=plots, formats=formats, keep=keep, isolate=isolate)
     path = ensure_project_fmu(sc.plant_path(), progress=log)
     plant = open_plant(path, sc.interface_path())      # one line naming the file if it is missing or broken
     try:                                     # bad gains are refused before anything is written
@@ -114,7 +118,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
             meta["amplifier"] = limit
         store.meta = meta
         try:
-            res = simulate(plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
+            res = (simulate_isolated if isolate else simulate)(
+                           plant, controller, stop_time=sc.stop_time, step=sc.step, mode=sc.mode,
                            initial_pose=sc.initial, start_values=sc.start_values, solver=sc.solver,
                            relative_tolerance=sc.relative_tolerance,
                            progress=progress, meta=meta, loop=sc.loop, sink=store, keep=keep)
@@ -129,7 +134,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     return res
 
 
-def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bool) -> SimulationResult:
+def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bool,
+                  isolate: bool = False) -> SimulationResult:
     """``engine = "compiled"``: the Modelica closed loop ``WMR.Examples.KinematicClosedLoop``
     (plant and regulator in one FMU, RK4 at 1 ms inside), one ``doStep`` per communication
     step. The controller runs in continuous time inside the FMU (no zero-order hold), so the
@@ -142,7 +148,17 @@ def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bo
     with ResultStore(out, plots=plots, formats=formats, record=SimulationResult) as store:
         store.add_text("scenario.toml", sc.to_toml())
         gains = scenario_gains(sc)
-        res = stream_closed_loop_fmu(sc, store, variant="CS3", keep=keep)
+        try:
+            if isolate:
+                res = run_isolated(lambda sink: stream_closed_loop_fmu(sc, sink, variant="CS3", keep=False),
+                                   sink=store, keep=keep, fmu=closed_loop_fmu_path("CS3").name, fmi3=True)
+            else:
+                res = stream_closed_loop_fmu(sc, store, variant="CS3", keep=keep)
+        except SimulationError as exc:       # the child was stopped or crashed: its rows are on disk
+            store.finish(exc.result.status, exc.result.meta)
+            if not keep:
+                exc.result.totals = store.acc.summary(exc.result.status, exc.result.meta)
+            raise
         res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
                      "gains": {k: float(v) for k, v in asdict(gains).items()},
                      "plant": str(closed_loop_fmu_path("CS3"))}

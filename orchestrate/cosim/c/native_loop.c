@@ -31,6 +31,10 @@ enum { RC_OK = 0, RC_FMI = 1, RC_ROW = 2, RC_MEAS = 3, RC_CTRL = 4, RC_STATE = 5
        RC_STEP_EVENT = 7 };
 /* FMI function ids of RC_FMI */
 enum { F_SET_IN = 0, F_GET_OUT = 1, F_DO_STEP = 2, F_SET_TIME = 3, F_SET_X = 4, F_GET_DX = 5, F_COMPLETED = 6 };
+/* The live slots (int64): rows complete, and 1 + the id of the FMI function being called (0: none).
+   They point into the loop context, or into memory the caller shares with another process
+   (orchestrate/cosim/isolated.py), which reads them after a crash or a hang inside the FMU. */
+enum { LIVE_ROWS = 0, LIVE_CALL = 1, LIVE_N = 2 };
 
 typedef struct {
     int me, v3, needs_completed, has_ctrl;
@@ -49,26 +53,31 @@ typedef struct {
     int meas_idx[3], cmd_perm[MAXV], st;
     double h;
     int detail, fmi_status;
+    volatile int64_t *live;     /* LIVE_N slots: own_live, or the caller's */
+    int64_t own_live[LIVE_N];
 } loop_t;
 
 static void ctx_free(PyObject *cap) { PyMem_Free(PyCapsule_GetPointer(cap, CTX_NAME)); }
 
 #define FAIL_FMI(fid, s) do { L->detail = (fid); L->fmi_status = (s); return RC_FMI; } while (0)
+/* the value of the FMI call `expr` to function `fid`, the live call slot naming it meanwhile */
+#define FMI(fid, expr) (L->live[LIVE_CALL] = (fid) + 1, fmi_done(L, (expr)))
+static inline int fmi_done(loop_t *L, int s) { L->live[LIVE_CALL] = 0; return s; }
 
 static int set_inputs(loop_t *L)
 {
     if (L->nin == 0) return RC_OK;
     for (int j = 0; j < L->nin; j++) L->in_buf[j] = L->in_si ? L->u[j] : L->u[j] / L->in_scale[j];
-    int s = L->v3 ? ((set_real3_t)L->set_in)(L->comp, L->in_vr, L->nin, L->in_buf, L->nin)
-                  : ((set_real2_t)L->set_in)(L->comp, L->in_vr, L->nin, L->in_buf);
+    int s = FMI(F_SET_IN, L->v3 ? ((set_real3_t)L->set_in)(L->comp, L->in_vr, L->nin, L->in_buf, L->nin)
+                                : ((set_real2_t)L->set_in)(L->comp, L->in_vr, L->nin, L->in_buf));
     if (s > 1) FAIL_FMI(F_SET_IN, s);
     return RC_OK;
 }
 
 static int get_outputs(loop_t *L, double *y)
 {
-    int s = L->v3 ? ((get_real3_t)L->get_out)(L->comp, L->out_vr, L->nout, L->out_buf, L->nout)
-                  : ((get_real2_t)L->get_out)(L->comp, L->out_vr, L->nout, L->out_buf);
+    int s = FMI(F_GET_OUT, L->v3 ? ((get_real3_t)L->get_out)(L->comp, L->out_vr, L->nout, L->out_buf, L->nout)
+                                 : ((get_real2_t)L->get_out)(L->comp, L->out_vr, L->nout, L->out_buf));
     if (s > 1) FAIL_FMI(F_GET_OUT, s);
     for (int j = 0; j < L->nout; j++) y[j] = L->out_si ? L->out_buf[j] : L->out_buf[j] * L->out_scale[j];
     return RC_OK;
@@ -77,12 +86,12 @@ static int get_outputs(loop_t *L, double *y)
 static int load_time_and_states(loop_t *L, double t, const double *x)
 {
     if (t != L->t_loaded) {
-        int s = ((set_time_t)L->set_time)(L->comp, t);
+        int s = FMI(F_SET_TIME, ((set_time_t)L->set_time)(L->comp, t));
         if (s > 1) FAIL_FMI(F_SET_TIME, s);
         L->t_loaded = t;
     }
     memcpy(L->x_buf, x, sizeof(double) * L->nx);
-    int s = ((set_x_t)L->set_x)(L->comp, L->x_buf, L->nx);
+    int s = FMI(F_SET_X, ((set_x_t)L->set_x)(L->comp, L->x_buf, L->nx));
     if (s > 1) FAIL_FMI(F_SET_X, s);
     return RC_OK;
 }
@@ -91,7 +100,7 @@ static int derivatives(loop_t *L, double t, const double *x, double *k)
 {
     int r = load_time_and_states(L, t, x);
     if (r) return r;
-    int s = ((get_dx_t)L->get_dx)(L->comp, L->dx_buf, L->nx);
+    int s = FMI(F_GET_DX, ((get_dx_t)L->get_dx)(L->comp, L->dx_buf, L->nx));
     if (s > 1) FAIL_FMI(F_GET_DX, s);
     memcpy(k, L->dx_buf, sizeof(double) * L->nx);
     return RC_OK;
@@ -170,6 +179,7 @@ static int run_rows(loop_t *L, double *data, long i0, long i1, long n_steps, lon
         }
         if (!row_finite(row, ncol)) return RC_ROW;
         *rows = i + 1;
+        __atomic_store_n(&L->live[LIVE_ROWS], (int64_t)(i + 1), __ATOMIC_RELEASE);   /* after the row's stores */
         if (i == n_steps) return RC_OK;
         if ((r = set_inputs(L))) return r;
         if (L->me) {
@@ -179,11 +189,11 @@ static int run_rows(loop_t *L, double *data, long i0, long i1, long n_steps, lon
                 int s, enter, stop;
                 if (L->v3) {
                     bool ee = false, term = false;
-                    s = ((completed3_t)L->completed)(L->comp, true, &ee, &term);
+                    s = FMI(F_COMPLETED, ((completed3_t)L->completed)(L->comp, true, &ee, &term));
                     enter = ee; stop = term;
                 } else {
                     int ee = 0, term = 0;
-                    s = ((completed2_t)L->completed)(L->comp, 1, &ee, &term);
+                    s = FMI(F_COMPLETED, ((completed2_t)L->completed)(L->comp, 1, &ee, &term));
                     enter = ee; stop = term;
                 }
                 if (s > 1) FAIL_FMI(F_COMPLETED, s);
@@ -198,11 +208,11 @@ static int run_rows(loop_t *L, double *data, long i0, long i1, long n_steps, lon
             if (L->v3) {
                 bool eh = false, term = false, early = false;
                 double last = 0.0;
-                s = ((do_step3_t)L->do_step)(L->comp, t, h, true, &eh, &term, &early, &last);
+                s = FMI(F_DO_STEP, ((do_step3_t)L->do_step)(L->comp, t, h, true, &eh, &term, &early, &last));
                 if (s > 1) FAIL_FMI(F_DO_STEP, s);
                 if (term) return RC_TERMINATE;
             } else {
-                s = ((do_step2_t)L->do_step)(L->comp, t, h, 1);
+                s = FMI(F_DO_STEP, ((do_step2_t)L->do_step)(L->comp, t, h, 1));
                 if (s > 1) FAIL_FMI(F_DO_STEP, s);
             }
             if ((r = advance(L))) return r;
@@ -235,7 +245,8 @@ static int fill(PyObject *seq, double *d, long *l, int n, const char *what)
 #define fill_ints(seq, l, n, what) fill(seq, NULL, l, n, what)
 
 /* new_loop(me, v3, comp, fns(7), in_vr, out_vr, in_scale, out_scale, out_x_idx|None, needs_completed,
-            x0, u0, ctrl|None, h, ncol); ctrl = (params(9), phi0, meas_idx(3), cmd_perm(nin)) */
+            x0, u0, ctrl|None, h, ncol[, live]); ctrl = (params(9), phi0, meas_idx(3), cmd_perm(nin));
+   live: the address of LIVE_N int64 slots the loop keeps up to date (0 or absent: its own) */
 static PyObject *k_new_loop(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -243,8 +254,9 @@ static PyObject *k_new_loop(PyObject *self, PyObject *args)
     unsigned long long comp;
     PyObject *fns, *in_vr, *out_vr, *in_scale, *out_scale, *out_x_idx, *x0, *u0, *ctrl;
     double h;
-    if (!PyArg_ParseTuple(args, "iiKOOOOOOiOOOdi", &me, &v3, &comp, &fns, &in_vr, &out_vr, &in_scale, &out_scale,
-                          &out_x_idx, &needs_completed, &x0, &u0, &ctrl, &h, &ncol))
+    unsigned long long live = 0;
+    if (!PyArg_ParseTuple(args, "iiKOOOOOOiOOOdi|K", &me, &v3, &comp, &fns, &in_vr, &out_vr, &in_scale, &out_scale,
+                          &out_x_idx, &needs_completed, &x0, &u0, &ctrl, &h, &ncol, &live))
         return NULL;
     Py_ssize_t nin = PySequence_Size(in_vr), nout = PySequence_Size(out_vr), nx = PySequence_Size(x0);
     if (nin < 0 || nout < 0 || nx < 0) return NULL;
@@ -258,6 +270,7 @@ static PyObject *k_new_loop(PyObject *self, PyObject *args)
     L->me = me; L->v3 = v3; L->needs_completed = needs_completed; L->comp = (void *)(uintptr_t)comp;
     L->nin = (int)nin; L->nout = (int)nout; L->nx = (int)nx; L->ncol = ncol; L->h = h;
     L->t_loaded = NAN;
+    L->live = live ? (volatile int64_t *)(uintptr_t)live : L->own_live;
     PyObject *ff = PySequence_Fast(fns, "fns");
     if (ff == NULL || PySequence_Fast_GET_SIZE(ff) != 7) {
         Py_XDECREF(ff);
