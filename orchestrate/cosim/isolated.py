@@ -204,7 +204,10 @@ class _Run:
 
             fcntl.fcntl(self.wfd, _F_SETPIPE_SZ, 1 << 20)
         self.pid = 0
-        self.buf = bytearray()
+        self.head = bytearray(_HEAD.size)          # the message being received: its header,
+        self.payload: np.ndarray | None = None     # then its payload,
+        self.got = 0                               # bytes of the one or the other read so far
+        self.kind = b""
         self.eof = False
         self.names: tuple[str, ...] | None = None
         self.meta: dict[str, Any] = {}
@@ -239,35 +242,42 @@ class _Run:
         return self._outcome()
 
     def _receive(self, deadline: float | None) -> None:
-        """Handle the child's messages until its report, the end of the pipe, a sink error or ``deadline``."""
+        """Handle the child's messages until its report, the end of the pipe, a sink error or ``deadline``
+        (None: block)."""
         while self.final is None and not self.eof and self.sink_error is None:
             if deadline is not None:
                 left = deadline - time.monotonic()
                 if left <= 0 or not select.select([self.rfd], [], [], left)[0]:
                     return
-            data = os.read(self.rfd, 1 << 20)
-            if not data:
-                self.eof = True
-                return
-            self.buf += data
-            self._handle_messages()
+            self._read_some()
 
-    def _handle_messages(self) -> None:
-        while len(self.buf) >= _HEAD.size and self.sink_error is None:
-            kind, size = _HEAD.unpack_from(self.buf)
-            if len(self.buf) < _HEAD.size + size:
-                return
-            payload = bytes(self.buf[_HEAD.size:_HEAD.size + size])
-            del self.buf[:_HEAD.size + size]
-            with signals_blocked():         # a chunk is written to the sink and counted, or neither
-                if kind == _START:
-                    self.names, self.meta, expected = pickle.loads(payload)
-                    self.sink_started = self._to_sink(lambda: self.sink.start(self.names, self.meta, expected))
-                elif kind == _ROWS:
-                    self._deliver(np.frombuffer(payload, dtype=np.float64).reshape(-1, len(self.names)))
-                else:
-                    self.final = (kind, pickle.loads(payload))
-                    return
+    def _read_some(self) -> None:
+        """One read from the pipe into the message being received (its header, then its payload,
+        read straight into the array it becomes); a complete message is handled. A signal may
+        interrupt the read: the next call goes on where this one stopped."""
+        target = self.head if self.payload is None else self.payload
+        n = os.readv(self.rfd, [memoryview(target)[self.got:]])
+        if n == 0:
+            self.eof = True             # a message cut short (the child died writing it) is dropped
+            return
+        self.got += n
+        if self.payload is None and self.got == len(self.head):
+            self.kind, size = _HEAD.unpack(self.head)
+            self.payload, self.got = np.empty(size, dtype=np.uint8), 0
+        if self.payload is not None and self.got == len(self.payload):
+            kind, payload = self.kind, self.payload
+            self.payload, self.got = None, 0
+            self._handle(kind, payload)
+
+    def _handle(self, kind: bytes, payload: np.ndarray) -> None:
+        with signals_blocked():         # a chunk is written to the sink and counted, or neither
+            if kind == _START:
+                self.names, self.meta, expected = pickle.loads(payload)
+                self.sink_started = self._to_sink(lambda: self.sink.start(self.names, self.meta, expected))
+            elif kind == _ROWS:
+                self._deliver(payload.view(np.float64).reshape(-1, len(self.names)))
+            else:
+                self.final = (kind, pickle.loads(payload))
 
     def _to_sink(self, call) -> bool:
         if self.sink is None:
@@ -286,7 +296,7 @@ class _Run:
         self.received += len(rows)
         self.last = rows[-1].copy()
         if self.keep:
-            self.parts.append(np.array(rows))
+            self.parts.append(rows)     # an array of its own (a message's payload, or copied from the buffer)
         if self.progress is not None:
             self.progress(float(rows[-1, 0]))
 
@@ -341,12 +351,8 @@ class _Run:
         if not self.eof:
             os.set_blocking(self.rfd, False)
             with contextlib.suppress(BlockingIOError):
-                while self.final is None and self.sink_error is None:
-                    data = os.read(self.rfd, 1 << 20)
-                    if not data:
-                        break
-                    self.buf += data
-                    self._handle_messages()
+                while self.final is None and self.sink_error is None and not self.eof:
+                    self._read_some()
 
     def _recover_rows(self) -> None:
         """Rows the child completed but did not hand over (it was killed or crashed): from the shared buffer."""
@@ -522,17 +528,18 @@ class _ChildSink:
 
     def send(self, kind: bytes, payload) -> None:
         with signals_blocked():         # a message goes whole or not at all
-            view = memoryview(_HEAD.pack(kind, len(payload)) + bytes(payload)) if len(payload) < 65536 else None
-            if view is None:
-                _write_all(self._run.wfd, memoryview(_HEAD.pack(kind, len(payload))))
-                view = memoryview(payload)
-            _write_all(self._run.wfd, view)
+            _write_all(self._run.wfd, [memoryview(_HEAD.pack(kind, len(payload))), memoryview(payload)])
 
 
-def _write_all(fd: int, view: memoryview) -> None:
-    done = 0
-    while done < len(view):
-        done += os.write(fd, view[done:])
+def _write_all(fd: int, views: list[memoryview]) -> None:
+    """Write the buffers ``views`` in order, whole (one ``writev`` when the pipe takes them)."""
+    while views:
+        done = os.writev(fd, views)
+        while views and done >= len(views[0]):
+            done -= len(views[0])
+            views.pop(0)
+        if views:
+            views[0] = views[0][done:]
 
 
 def _child_main(work, run: _Run, parent: int) -> NoReturn:

@@ -43,6 +43,8 @@ RUN_CASES = {
     "me-cvode": ("faulty.fmu", ["--solver", "cvode"], GET_DERIVATIVES, "fmi2GetDerivatives", None),
     "cs-python": ("faulty_cs.fmu", ["--loop", "python"], DO_STEP, "fmi2DoStep", 31),
     "cs-native": ("faulty_cs.fmu", ["--compiled", "--loop", "native"], DO_STEP, "fmi2DoStep", 31),
+    "me-native": ("faulty.fmu", ["--compiled", "--loop", "native", "--solver", "rk4"], GET_DERIVATIVES,
+                  "fmi2GetDerivatives", 30),
 }
 
 
@@ -153,7 +155,7 @@ def test_run_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, reference,
 CRASHES = [(ABORT, "SIGABRT"), (SEGV, "SIGSEGV"), (EXIT0, "exit(0)")]
 
 
-@pytest.mark.parametrize("case", ["me-rk4", "cs-python", "cs-native"])
+@pytest.mark.parametrize("case", ["me-rk4", "cs-python", "cs-native", "me-native"])
 @pytest.mark.parametrize("fault, what", CRASHES, ids=[c[1] for c in CRASHES])
 def test_run_crashing_in_an_fmu_call_fails_in_one_line_naming_the_function(faulty, reference, tmp_path, case,
                                                                            fault, what):
