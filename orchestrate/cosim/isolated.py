@@ -133,14 +133,15 @@ def simulate_isolated(plant, controller, *, sink=None, keep: bool = True, progre
     try:
         return run_isolated(work, sink=sink, keep=keep, fmu=plant.path.name,
                             fmi3=str(plant.fmi_version).startswith("3"),
-                            progress=progress if callable(progress) else None, columns=columns)
+                            progress=progress if callable(progress) else None, columns=columns,
+                            bar=in_child)
     finally:
         plant.close()
 
 
 def run_isolated(work: Callable[[Any], SimulationResult], *, sink=None, keep: bool = True, fmu: str = "the FMU",
                  fmi3: bool = False, progress: Callable[[float], None] | None = None,
-                 columns: int | None = None) -> SimulationResult:
+                 columns: int | None = None, bar: bool = False) -> SimulationResult:
     """``work(proxy)`` in a forked child, the rows it streams into ``proxy`` handed to ``sink`` here.
 
     Parameters
@@ -162,6 +163,9 @@ def run_isolated(work: Callable[[Any], SimulationResult], *, sink=None, keep: bo
     columns : int or None
         The record's columns, if known: the shared buffer is mapped before the fork for them (an
         anonymous mapping, which no file size limit applies to); a wider record gets a ``memfd``.
+    bar : bool
+        ``work`` draws a progress bar on stderr: a child that ends without closing it (killed,
+        crashed) leaves its line, which is cleared on a terminal before the one-line report.
 
     Returns
     -------
@@ -169,6 +173,7 @@ def run_isolated(work: Callable[[Any], SimulationResult], *, sink=None, keep: bo
         The record (``keep``) or its last row, with ``work``'s status and meta.
     """
     run = _Run(sink, keep, fmu, fmi3, progress, max(columns or 0, _MIN_COLUMNS))
+    run.bar = bar
     for stream in (sys.stdout, sys.stderr):     # not written twice by the child
         with contextlib.suppress(Exception):
             stream.flush()
@@ -220,6 +225,7 @@ class _Run:
         self.sink_error: BaseException | None = None
         self.sink_started = False
         self.exit_status: int | None = None
+        self.bar = False
 
     # -- the parent's loop ---------------------------------------------------------------------
     def relay(self) -> SimulationResult:
@@ -236,6 +242,11 @@ class _Run:
             with signals_blocked():
                 self._reap()
                 self._recover_rows()
+            if self.bar and self.final is None:          # the child's bar was left on the terminal
+                with contextlib.suppress(Exception):
+                    if sys.stderr.isatty():
+                        sys.stderr.write("\r\x1b[K")
+                        sys.stderr.flush()
         except BaseException:
             self._kill()
             raise
