@@ -63,7 +63,7 @@ from orchestrate.results.result import SimulationResult
 __all__ = ["simulate_isolated", "run_isolated", "SimulationProcessError", "GRACE", "DUMP_SIGNAL"]
 
 #: Seconds a child has to stop after a relayed signal before it is killed.
-GRACE = 1.0
+GRACE = 0.5
 #: The signal that asks the child for its Python stack (``faulthandler.register``).
 DUMP_SIGNAL = signal.SIGUSR1
 #: Seconds the child's stack dump may take before the child is killed anyway.
@@ -256,16 +256,18 @@ class _Run:
         """Handle the child's messages until its report, the end of the pipe, a sink error or ``deadline``
         (None: block)."""
         while self.final is None and not self.eof and self.sink_error is None:
-            if deadline is not None:
-                left = deadline - time.monotonic()
-                if left <= 0 or not select.select([self.rfd], [], [], left)[0]:
-                    return
-            self._read_some()
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                return
+            if not select.select([self.rfd], [], [], left)[0]:      # a signal may stop the wait here
+                return
+            with signals_blocked():     # but not between the read and the bookkeeping of what it read
+                self._read_some()
 
     def _read_some(self) -> None:
         """One read from the pipe into the message being received (its header, then its payload,
-        read straight into the array it becomes); a complete message is handled. A signal may
-        interrupt the read: the next call goes on where this one stopped."""
+        read straight into the array it becomes); a complete message is handled. Called with the
+        signals blocked (a chunk is written to the sink and counted, or neither)."""
         target = self.head if self.payload is None else self.payload
         n = os.readv(self.rfd, [memoryview(target)[self.got:]])
         if n == 0:
@@ -281,14 +283,13 @@ class _Run:
             self._handle(kind, payload)
 
     def _handle(self, kind: bytes, payload: np.ndarray) -> None:
-        with signals_blocked():         # a chunk is written to the sink and counted, or neither
-            if kind == _START:
-                self.names, self.meta, expected = pickle.loads(payload)
-                self.sink_started = self._to_sink(lambda: self.sink.start(self.names, self.meta, expected))
-            elif kind == _ROWS:
-                self._deliver(payload.view(np.float64).reshape(-1, len(self.names)))
-            else:
-                self.final = (kind, pickle.loads(payload))
+        if kind == _START:
+            self.names, self.meta, expected = pickle.loads(payload)
+            self.sink_started = self._to_sink(lambda: self.sink.start(self.names, self.meta, expected))
+        elif kind == _ROWS:
+            self._deliver(payload.view(np.float64).reshape(-1, len(self.names)))
+        else:
+            self.final = (kind, pickle.loads(payload))
 
     def _to_sink(self, call) -> bool:
         if self.sink is None:
