@@ -19,6 +19,17 @@ on Kinematic_CS3 and Kinematic_ME3, in wall time and in CPU time (this process a
 of ``--stop-time`` seconds, so the fixed costs (instantiation; the fork) cancel; the isolated run's
 fixed cost over the in-process one is printed last. Every isolated record is checked equal, bit for
 bit, to the in-process one (exit code 1 if not).
+
+Then the two commands end to end, in wall time, best of ``--reps``, ``isolate=False`` and ``True``
+interleaved (the commands always isolate; the library call chooses):
+
+* ``run`` -- :func:`~orchestrate.scenario.run.run_scenario` of the default scenario (what ``wmr-cosim
+  run --no-plots --quiet`` runs: Kinematic_ME3, CVode, 20 s at 10 ms) into a temporary folder, the
+  result store writing ``result.csv`` and ``summary.json``;
+* ``simulate`` -- :func:`~orchestrate.cosim.open_loop.simulate_fmu` of Kinematic_ME3 (what ``wmr-cosim
+  simulate fmus/Kinematic_ME3.fmu`` runs before it writes its CSV; CVode, the FMU's experiment).
+
+``--end-to-end`` prints only these two lines.
 """
 
 from __future__ import annotations
@@ -27,6 +38,7 @@ import argparse
 import math
 import resource
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -40,6 +52,9 @@ from orchestrate.controllers.dixon.gains import DixonGains  # noqa: E402
 from orchestrate.controllers.dixon.regulator import DixonRegulator  # noqa: E402
 from orchestrate.cosim.isolated import simulate_isolated  # noqa: E402
 from orchestrate.cosim.master import simulate  # noqa: E402
+from orchestrate.cosim.open_loop import simulate_fmu  # noqa: E402
+from orchestrate.scenario.run import run_scenario  # noqa: E402
+from orchestrate.scenario.scenario import default_scenario  # noqa: E402
 from orchestrate.plant.adapter import open_plant  # noqa: E402
 
 FMUS = REPO / "fmus"
@@ -83,11 +98,45 @@ def one_run(run, variant: str, native: bool, stop: float) -> tuple[tuple[float, 
     return took, sink
 
 
+def end_to_end(reps: int) -> bool:
+    """Print the wall time of the default ``run`` and of a ``simulate``, in this process and isolated;
+    whether the isolated records equal the in-process ones bit for bit."""
+    def run_default(isolate: bool, folder: Path) -> tuple[bytes, int]:
+        out = folder / f"out-{isolate}"
+        res = run_scenario(default_scenario().with_overrides(out=str(out)), progress=False, plots=False,
+                           keep=False, isolate=isolate)
+        return (out / "result.csv").read_bytes(), res.summary()["rows"]
+
+    def simulate_me3(isolate: bool, folder: Path) -> tuple[bytes, int]:
+        res = simulate_fmu(FMUS / "Kinematic_ME3.fmu", isolate=isolate)
+        return res.data.tobytes(), len(res)
+    ok = True
+    print(f"{'end to end, wall ms (best of ' + str(reps) + ')':52s} {'in-process':>16s} {'isolated':>9s} {'diff':>8s}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, call in (("run (default scenario, CVode, result store)", run_default),
+                           ("simulate Kinematic_ME3.fmu (CVode)", simulate_me3)):
+            best, last = {False: math.inf, True: math.inf}, {}
+            for _ in range(reps):
+                for isolate in (False, True):
+                    t0 = time.perf_counter()
+                    last[isolate] = call(isolate, Path(tmp))
+                    best[isolate] = min(best[isolate], time.perf_counter() - t0)
+            same = last[False] == last[True]        # result.csv's bytes / the record's bytes, and the rows
+            ok &= same
+            print(f"{name:52s} {best[False] * 1e3:16.1f} {best[True] * 1e3:9.1f} "
+                  f"{(best[True] - best[False]) * 1e3:+8.1f}  ({last[True][1]} rows)"
+                  f"{'' if same else '   RECORDS DIFFER'}")
+    return ok
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--stop-time", type=float, default=20.0)
+    p.add_argument("--end-to-end", action="store_true", help="only the end-to-end lines")
     args = p.parse_args()
+    if args.end_to_end:
+        return 0 if end_to_end(args.reps) else 1
     short, long_ = args.stop_time / 10, args.stop_time
     n_short, n_long = round(short / H), round(long_ / H)
     print(f"bench_isolated: per step = slope between {n_short} and {n_long} steps at h = {H * 1e3:g} ms "
@@ -118,6 +167,7 @@ def main() -> int:
             cols = "   ".join(f"{slope['in', m]:{16 if m == 0 else 15}.3f} {slope['iso', m]:9.3f} "
                               f"{slope['iso', m] - slope['in', m]:+8.3f}" for m in (0, 1))
             print(f"{what:52s} {cols}   {fixed:+.1f} ms{'' if same else '   RECORDS DIFFER'}")
+    ok &= end_to_end(args.reps)
     return 0 if ok else 1
 
 

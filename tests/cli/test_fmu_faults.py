@@ -116,8 +116,8 @@ def _check_rows(data: np.ndarray, ref: np.ndarray, expected: int | None) -> None
 
 def _check_clean(out: Path | None, tmp: Path, pid: int) -> None:
     assert not list(tmp.glob("wmr-plant-*")), "extracted FMU folder left in TMPDIR"
-    if out is not None:
-        assert not (out / f"{STAGING_PREFIX}{pid}").exists(), "staging folder left behind"
+    if out is not None:     # the staging folder is .wmr-run-<pid>, or .wmr-run-<pid>-<random> when that is taken
+        assert not list(out.glob(f"{STAGING_PREFIX}*")), "staging folder left behind"
 
 
 SIGNALS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]

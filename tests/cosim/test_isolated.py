@@ -49,22 +49,25 @@ class _Sink:
         self.chunks.append(np.array(rows))
 
 
-def _pair(built_fmus, variant: str, compiled: bool, loop: str, **kw):
+def _pair(built_fmus, variant: str, compiled: bool, loop: str, solver: str = "rk4", **kw):
     ctrl = (lambda: CompiledDixonRegulator(GAINS, SP, sample_time=0.01)) if compiled else (lambda: DixonRegulator(GAINS, SP))
-    args = dict(stop_time=3.0, step=0.01, initial_pose=START, solver="rk4", loop=loop, **kw)
+    args = dict(stop_time=3.0, step=0.01, initial_pose=START, solver=solver, loop=loop, **kw)
     a = simulate(open_plant(built_fmus["Kinematic"][variant]), ctrl(), **args)
     b = simulate_isolated(open_plant(built_fmus["Kinematic"][variant]), ctrl(), **args)
     return a, b
 
 
-CASES = [("ME3", False, "python"), ("CS2", False, "python"), ("CS3", True, "native"), ("ME2", True, "native")]
+#: (variant, compiled law, loop, ME solver): CVode (the default) keeps its own state across the steps,
+#: RK4 and the native loop are the fixed-step paths; CS plants ignore the solver.
+CASES = [("ME3", False, "python", "rk4"), ("ME3", False, "python", "cvode"), ("ME2", True, "python", "cvode"),
+         ("CS2", False, "python", "rk4"), ("CS3", True, "native", "rk4"), ("ME2", True, "native", "rk4")]
 
 
-@pytest.mark.parametrize("variant, compiled, loop", CASES)
-def test_the_isolated_run_is_the_same_run(built_fmus, variant, compiled, loop):
+@pytest.mark.parametrize("variant, compiled, loop, solver", CASES)
+def test_the_isolated_run_is_the_same_run(built_fmus, variant, compiled, loop, solver):
     if loop == "native" and python_include() is None:
         pytest.skip("no Python.h: the native loop cannot be built")
-    a, b = _pair(built_fmus, variant, compiled, loop)
+    a, b = _pair(built_fmus, variant, compiled, loop, solver)
     assert b.names == a.names and b.status == a.status == "completed"
     assert np.array_equal(a.data.view(np.uint64), b.data.view(np.uint64))
     assert b.meta == a.meta and b.meta["loop"] == loop
