@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -312,3 +313,59 @@ def test_the_progress_bar_still_appears(built_fmus, tmp_path):
         proc.wait(timeout=60)
         os.close(master)
     assert proc.returncode == 130
+
+
+def _read_pty(master: int, proc: subprocess.Popen, until, timeout: float = 120.0) -> bytes:
+    """What the pseudo-terminal shows until ``until(seen)`` or the end of the process (EIO)."""
+    seen, t0 = b"", time.monotonic()
+    while not until(seen):
+        assert time.monotonic() - t0 < timeout, seen
+        if select.select([master], [], [], 0.2)[0]:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:         # EIO: every writer closed the terminal
+                break
+            if not chunk:
+                break
+            seen += chunk
+        elif proc.poll() is not None:
+            break
+    return seen
+
+
+def test_a_killed_simulation_leaves_no_progress_bar_before_the_line(faulty, tmp_path):
+    """The bar is drawn by the simulation process; killed inside fmi2DoStep it cannot close it, so the
+    command clears the bar's line on the terminal before its one-line report: the report's line on the
+    terminal holds the report only (what a user sees: the text after the last carriage return)."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    stuck, go = tmp_path / "stuck", tmp_path / "go"
+    sc = _scenario(faulty, "faulty_cs.fmu", HANG, DO_STEP, "hang-late")
+    sc.write_text(sc.read_text().replace("stop_time = 2.0", "stop_time = 100000.0"))
+    # the FMU gets stuck once "go" exists: after the bar is drawn (it appears after PROGRESS_DELAY)
+    env = dict(os.environ, TMPDIR=str(tmp_path), WMR_FAULTY_STUCK=str(stuck), WMR_FAULTY_GO=str(go))
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "run", str(sc), "--out", str(tmp_path / "out"),
+                             "--no-plots"], stdout=subprocess.DEVNULL, stderr=slave, env=env)
+    os.close(slave)
+    try:
+        seen = _read_pty(master, proc, lambda s: b"t=" in s)
+        go.touch()
+        seen += _read_pty(master, proc, lambda s: stuck.exists())
+        proc.send_signal(signal.SIGINT)
+        seen += _read_pty(master, proc, lambda s: False)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+        os.close(master)
+    assert proc.returncode == 130
+    text = seen.decode("utf-8", "replace")
+    assert "t=" in text                                   # the bar was there
+    report = text.rstrip().rsplit("\n", 1)[-1]
+    shown = report.rsplit("\r", 1)[-1]
+    assert shown.startswith("\x1b[Kwmr-cosim: interrupted at t = ") and "did not return from fmi2DoStep" in shown, \
+        repr(report)

@@ -10,6 +10,8 @@
  * 5 fmi2ExitInitializationMode, 6 fmi2SetTime; t_fault [s] = the time from which the fault happens
  * (communication point of doStep, the FMU's time otherwise; ExitInitializationMode: always). Before
  * it loops forever it creates the file named by the environment variable WMR_FAULTY_STUCK, if set.
+ * If the environment variable WMR_FAULTY_GO names a file, the fault waits (the calls behave) until
+ * that file exists: a test chooses the moment.
  *
  * Value references: Reals 0 x, 1 y, 2 theta, 3 v, 4 omega, 5 der(x), 6 der(y), 7 der(theta),
  * 8 t_fault; Integers 0 fault, 1 where. */
@@ -17,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 
@@ -37,10 +40,18 @@ typedef struct {
 
 #define M ((Model *)c)
 
+/* Whether the test lets the fault happen: WMR_FAULTY_GO unset, or the file it names exists. */
+static int go_given(void)
+{
+    const char *go = getenv("WMR_FAULTY_GO");
+    return go == NULL || access(go, F_OK) == 0;
+}
+
 /* The fault chosen by the parameters, if it is due for function `where` at time t. */
 static void maybe_fail(Model *m, int where, double t)
 {
     if (m->i[WHERE] != where || m->i[FAULT] == 0 || (where != W_EXIT_INIT && t < m->r[T_FAULT])) return;
+    if (!go_given()) return;
     switch (m->i[FAULT]) {
     case 1: {
         const char *mark = getenv("WMR_FAULTY_STUCK");     /* the tests wait for this file */
