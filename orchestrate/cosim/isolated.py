@@ -29,8 +29,10 @@ What it guarantees (issue 26):
   master's :class:`~orchestrate.cosim.master.RecordRows` row by row, by the C loop row by row): the
   rows of a chunk the child could not hand over are read from there.
 
-What it costs: one ``fork`` per run (a few ms) and, per row, one store of the row count into shared
-memory; the rows cross a pipe once per chunk (4096 rows). No FMI call pays anything (the stack is
+What it costs: one ``fork`` per run (about 10 ms with the child's start; with its copy-on-write page
+faults and its own load of the FMU's library, +20 ms on the default ``run`` and +40 to +75 ms on a
+500-row ``simulate``, measured on a loaded machine) and, per row, one store of the row count into
+shared memory; the rows cross a pipe once per chunk (4096 rows). No FMI call pays anything (the stack is
 only read when something went wrong). ``benchmarks/bench_isolated.py`` measures it.
 """
 
