@@ -77,7 +77,14 @@ def test_simulate_without_plots_loads_no_matplotlib_compiler_or_cluster(c_fmus, 
     rc, modules = _loaded("simulate", str(c_fmus[fmu]), "--no-plots", "--out", str(tmp_path / "o"))
     assert rc == 0 and (tmp_path / "o" / "result.csv").is_file()
     assert not _packages(modules) & {*HEAVY, "tqdm"}       # CVode is fmpy's SUNDIALS, not scipy
-    assert "fmpy.sundials" in modules                        # the run did integrate with CVode
+    # the run did integrate with CVode: it ran in the simulation process (issue 26), which imported
+    # fmpy.sundials there, so the proof is its record: the bytes of an explicit --solver cvode run,
+    # not those of rk4 (which differ: the comparison can fail)
+    def csv(solver: str) -> bytes:
+        assert _loaded("simulate", str(c_fmus[fmu]), "--no-plots", "--solver", solver, "--out", str(tmp_path / solver))[0] == 0
+        return (tmp_path / solver / "result.csv").read_bytes()
+    got = (tmp_path / "o" / "result.csv").read_bytes()
+    assert got == csv("cvode") and got != csv("rk4")
     assert _project(modules, "orchestrate.compiler", "orchestrate.studies", "orchestrate.cli.") == \
         ["orchestrate.cli.simulate"]
 
