@@ -185,15 +185,15 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
 
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
-    try:
+    try:        # in a child process: a stuck or crashing FMU ends the run, not this process
         res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
                            stop_time=option(args.stop_time, "StopTime"),
                            output_interval=option(args.output_interval, "StepSize"),
                            start_values=_start_values(args.start_values),
                            input=read_input_file(args.input_file) if args.input_file else None,
                            output=args.output_variables, solver=args.solver or "cvode",
-                           relative_tolerance=option(args.relative_tolerance, "RelTol"))
-    except SimulationError as exc:      # the rows before the failure are kept, then the one line
+                           relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
+    except SimulationError as exc:      # a failure, crash or signal: rows before it kept, one line
         kept = exc.result
         if len(kept):
             where = _write_rows(kept, args, folder, out)
