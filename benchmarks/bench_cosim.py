@@ -814,7 +814,7 @@ def main(argv=None) -> int:
         cl = {v: FmuFiles(FMUS / f"KinematicClosedLoop_{v}.fmu", work) for v in ("ME3", "CS3")}
         for var, fmi_type, solver, label in (("ME3", "ModelExchange", "Euler", "forward Euler h = 1 ms"),
                                             ("ME3", "ModelExchange", "CVode", "CVode, rtol 1e-5 (default)"),
-                                            ("CS3", "CoSimulation", None, "doStep 1 ms (RK4 inside)")):
+                                            ("CS3", "CoSimulation", None, "doStep 1 ms (Dormand-Prince inside)")):
             t, data = best_time(lambda: fmpy_run(cl[var], fmi_type, solver, sv, stop), min(reps, 2))
             dev = max_dev(data[:, 1:], ref_c[:, 1:]) if data.shape[0] == n + 1 else float("nan")
             lines.append(Line("b", f"fmpy.simulate_fmu KinematicClosedLoop_{var}, {label}, output 1 ms",

@@ -22,9 +22,8 @@ __all__ = [
     "me_instance",
     "me_eval",
     "me_jacobian",
-    "me_rk4",
+    "me_held_inputs",
     "cs_run",
-    "python_rk4_substeps",
     "unicycle_ode",
     "time_dependent_ode",
     "oscillator_ode",
@@ -132,19 +131,16 @@ def me_jacobian(fmu: OpenedFMU, t: float, x: Sequence[float], u: Mapping[str, fl
     return jac
 
 
-def python_rk4_substeps(communication_step: float, step: float) -> int:
-    """Independent copy of the CS FMU's sub-step rule (multiple of ``step`` -> exact count, else ceil)."""
-    ratio = communication_step / step
-    nearest = round(ratio)
-    if nearest >= 1 and abs(ratio - nearest) <= 1e-9 * ratio:
-        return int(nearest)
-    return max(1, int(np.ceil(ratio)))
+def me_held_inputs(fmu: OpenedFMU, t_grid: Sequence[float], inputs: Callable[[float], Mapping[str, float]], *,
+                   params: Mapping[str, float] | None = None, outputs: Sequence[str] = (),
+                   rtol: float = 1e-12, method: str = "DOP853") -> np.ndarray:
+    """The ME FMU's derivatives integrated by scipy's ``solve_ivp`` (``method``: DOP853, the explicit
+    8(5,3) pair, or Radau, implicit; each with its own step and error control; ``rtol``,
+    ``atol = rtol * 1e-2``), restarted at every grid time with the inputs ``inputs(t_k)`` held over the
+    interval, as a CS FMU holds them over a ``doStep``. Returns ``outputs`` at every grid time (a
+    reference independent of the CS FMUs' integrator)."""
+    from scipy.integrate import solve_ivp
 
-
-def me_rk4(fmu: OpenedFMU, t_grid: Sequence[float], inputs: Callable[[float], Mapping[str, float]], *,
-           step: float, params: Mapping[str, float] | None = None, outputs: Sequence[str] = ()) -> np.ndarray:
-    """Python fixed-step RK4 over the ME FMU's derivatives; inputs ``inputs(t_k)`` held over each
-    communication interval, which is cut as the CS FMU does. Returns ``outputs`` at every grid time."""
     rows = []
     with me_instance(fmu, start=params, t0=t_grid[0]) as model:
         nx = model.getNumberOfContinuousStates()
@@ -158,25 +154,21 @@ def me_rk4(fmu: OpenedFMU, t_grid: Sequence[float], inputs: Callable[[float], Ma
             model.setTime(float(t0))
             model.setContinuousStates(_array(x), nx)
             rows.append(model.getFloat64([fmu.vr[n] for n in outputs]))
-            if k + 1 == len(t_grid):
-                break
-            big = t_grid[k + 1] - t0
-            n = python_rk4_substeps(big, step)
-            hs = big / n
-            for i in range(n):
-                t = t0 + i * hs
-                k1 = _eval(model, fmu, t, x, {})
-                k2 = _eval(model, fmu, t + 0.5 * hs, x + 0.5 * hs * k1, {})
-                k3 = _eval(model, fmu, t + 0.5 * hs, x + 0.5 * hs * k2, {})
-                k4 = _eval(model, fmu, t + hs, x + hs * k3, {})
-                x = x + hs / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            if k + 1 == len(t_grid) or nx == 0:
+                continue
+            sol = solve_ivp(lambda t, xv: _eval(model, fmu, t, xv, {}), (float(t0), float(t_grid[k + 1])), x,
+                            method=method, rtol=rtol, atol=rtol * 1e-2)
+            assert sol.success, sol.message
+            x = sol.y[:, -1]
     return np.array(rows)
 
 
 def cs_run(fmu: OpenedFMU, t_grid: Sequence[float], inputs: Callable[[float], Mapping[str, float]], *,
-           params: Mapping[str, float] | None = None, outputs: Sequence[str] = ()) -> np.ndarray:
+           params: Mapping[str, float] | None = None, outputs: Sequence[str] = (),
+           tolerance: float | None = None) -> np.ndarray:
     """Run a CS FMU (FMI 2 or 3) over ``t_grid``: set ``inputs(t_k)``, read ``outputs``, doStep.
-    Returns ``outputs`` at every grid time."""
+    ``tolerance`` is passed at initialization (None: the FMU's default). Returns ``outputs`` at
+    every grid time."""
     fmi3 = fmu.md.fmiVersion.startswith("3")
     cls = FMU3Slave if fmi3 else FMU2Slave
     slave = cls(guid=fmu.md.guid, unzipDirectory=str(fmu.unzipdir),
@@ -188,9 +180,9 @@ def cs_run(fmu: OpenedFMU, t_grid: Sequence[float], inputs: Callable[[float], Ma
         if params:
             set_([fmu.vr[n] for n in params], list(params.values()))
         if fmi3:
-            slave.enterInitializationMode(startTime=t_grid[0])
+            slave.enterInitializationMode(tolerance=tolerance, startTime=t_grid[0])
         else:
-            slave.setupExperiment(startTime=t_grid[0])
+            slave.setupExperiment(tolerance=tolerance, startTime=t_grid[0])
             slave.enterInitializationMode()
         slave.exitInitializationMode()
         for k, t0 in enumerate(t_grid):

@@ -6,7 +6,8 @@
  *                 unicycle, advance the phase exactly (DixonRegulator.advance).
  * cl_continuous : the continuous closed loop (controller inside the right-hand side, phase a
  *                 state) with one RK4 step of h per row: what the Modelica closed-loop FMU
- *                 KinematicClosedLoop computes with its internal RK4 (the reference of (f)).
+ *                 KinematicClosedLoop computes (the reference of (f); the CS FMU's own
+ *                 error-controlled integrator agrees with it to its tolerance).
  *
  * Both fill data[(n + 1) * 13] (columns as the master's result) and return the best of
  * `reps` runs in microseconds per step (timed with CLOCK_MONOTONIC), or -1 on a non-finite row.
@@ -78,7 +79,7 @@ static int run_continuous(const dixon_t* c, const double* pose0, double h, long 
     dixon_signals_rate(c, t, s, s[3], row + 4);
     if (!row_finite(row)) return -1;
     if (i == n) return 0;
-    /* the RK4 of orchestrate/compiler/c/wmr_rk4.h (inside the CS FMUs) */
+    /* classical RK4 (the CS FMUs integrated this way before their error-controlled integrator) */
     cl_rhs(c, t, s, k1);
     for (j = 0; j < 4; ++j) st[j] = s[j] + 0.5 * h * k1[j];
     cl_rhs(c, t + 0.5 * h, st, k2);

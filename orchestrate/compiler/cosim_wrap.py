@@ -1,4 +1,4 @@
-"""FMI 3.0 Model Exchange FMU -> FMI 3.0 or 2.0 Co-Simulation FMU with a fixed-step RK4.
+"""FMI 3.0 Model Exchange FMU -> FMI 3.0 or 2.0 Co-Simulation FMU with an error-controlled integrator.
 
 :func:`wrap_cosim` builds a Co-Simulation FMU from an ME FMU written by
 :func:`orchestrate.compiler.fmu_writer.write_me_fmu`: it recompiles the ME FMU's
@@ -17,25 +17,42 @@ parameters ``<fmu>.<name>``, lists exact outputs as InitialUnknowns (fmpy
 validation fails), prints ``[ERROR] Solver configure....`` at each
 instantiation, and for a communication step that is not a multiple of its
 internal step integrates only whole internal steps (outputs lag behind the
-reported ``lastSuccessfulTime``).
+reported ``lastSuccessfulTime``). Why not fmpy's ``fmpy.cswrapper`` (CVode over an
+ME FMU): it is a Python-side wrapper that needs fmpy and its SUNDIALS libraries at
+run time, not a self-contained FMU another importer can load.
 
-Semantics of ``doStep(t, H)``: the inputs (and tunable parameters) set before
-the call are held constant over the step; the states are advanced with the
-classical RK4 in ``n`` equal sub-steps of ``H/n``, where ``n = H/step`` when
-``H`` is a multiple of ``step`` (relative tolerance 1e-9) and
-``n = ceil(H/step)`` otherwise, so the FMU always lands exactly on ``t + H``.
-Sub-step ``i`` starts at ``t + i*H/n`` (no accumulated time round-off).
-The internal step is fixed when the FMU is built (``fixedInternalStepSize``);
-a smaller communication step gives a proportionally smaller RK4 step.
+Semantics of ``doStep(t, H)`` (``c/wmr_dopri5.h``): the inputs (and tunable parameters) set
+before the call are held constant over the step; the states are advanced by the explicit
+Dormand--Prince 5(4) pair (7 stages, first same as last, the 5th-order solution propagated) with
+the step-size control of Hairer, Norsett & Wanner's DOPRI5 (PI control, ratio in [0.2, 10], safety
+0.9, their initial-step heuristic). The local error estimate is held below 1 in the largest over
+the states of ``|err_i| / (rtol |nominal_i| + rtol max(|x_i|, |x_new_i|))``: a maximum rather than
+an RMS norm so that no state's error hides behind the others', ``atol = rtol * nominal`` as the FMI
+standard suggests and fmpy's CVode does. ``rtol`` is the tolerance passed at initialization
+(``fmi3EnterInitializationMode`` / ``fmi2SetupExperiment`` with ``toleranceDefined``), else the
+FMU's ``DefaultExperiment`` tolerance (:data:`~.fmu_writer.DEFAULT_TOLERANCE`, compiled in as
+``WMR_CS_TOLERANCE``). The proposed step carries over between ``doStep`` calls; the last step of a
+call ends exactly at ``t + H``. More than 100000 steps in one call, a step below the time's
+resolution or non-finite derivatives at an accepted point return ``fmi3Error``/``fmi2Error`` with a
+message to the importer's logger; with ``loggingOn`` each call logs its step counts.
 
-Events (a model with :class:`~orchestrate.compiler.ode.Events`, ``c/wmr_rk4_events.h``): the event
+Why an explicit pair: the models are non-stiff or mildly stiff (the motor plants' armature, 0.93 ms),
+where an explicit method needs no Jacobian or linear solve and is cheaper per step than BDF; on a
+stiff model the error control keeps the step near the stability limit (rejecting unstable
+steps), so a large communication step costs steps, never accuracy or a blow-up. DP5 over the older
+4(5) pairs (Fehlberg, Cash--Karp): smaller error constants and first-same-as-last; over DOP853:
+6 rather than 12 evaluations per step, which matters at the stability limit, where the step, not
+the order, sets the cost.
+
+Events (a model with :class:`~orchestrate.compiler.ode.Events`, ``c/wmr_dopri5_events.h``): the event
 iteration runs at the start of ``doStep`` (inputs and parameters set since the last step); each
-sub-step is taken with the modes and discrete values held; when an event is due at its end (some
-mode or discrete value disagrees with its update), the first such time is bracketed by bisection to
-1e-12 of the sub-step, each trial point a fresh RK4 step from the sub-step's start with the same
-held values; the state is advanced to the bracket's right end, the event iteration runs and the rest
-of the sub-step is taken from there (at most 1000 events per sub-step: chattering is an error).
-The FMI 3 CS FMU has ``hasEventMode="false"``: the importer never sees the events.
+step is taken with the modes and discrete values held and accepted by the error control; when an
+event is due at its end (some mode or discrete value disagrees with its update), the first such
+time is bracketed by bisection to 1e-12 of the step, each trial point a fresh Dormand--Prince step
+from the step's start with the same held values; the state is advanced to the bracket's right
+end, the event iteration runs and the integration restarts there (at most 1000 events per
+``doStep``: chattering is an error). The FMI 3 CS FMU has ``hasEventMode="false"``: the importer
+never sees the events.
 
 ``<ModelStructure>``: ``dependencies`` are computed from the ME FMU's serialized CasADi
 model (:mod:`.dependencies`) by the Co-Simulation reading of the knowns at a communication
@@ -44,8 +61,10 @@ such (no derivatives, no directional derivatives), so an output's list is its di
 feedthrough; InitialUnknowns depend on the time, inputs and ``initial="exact"`` start values.
 
 The C layer is package data in ``orchestrate/compiler/c/`` (:data:`LAYERS`): ``cs3_layer.c`` /
-``cs2_layer.c`` with the RK4 of ``wmr_rk4.h``; the FMU's C file is a generated head of
-``#define`` lines (``WMR_FMU_BUILD``, the token, the step), the patched CasADi wrapper and the
+``cs2_layer.c`` with the integrator of ``wmr_dopri5.h`` and its per-instance state
+``wmr_cs_memory.h``; the FMU's C file is a generated head of ``#define`` lines
+(``WMR_FMU_BUILD``, the token, the default tolerance), the patched CasADi wrapper with a few of its
+functions renamed and the integrator's state added to its instance (:data:`_CS_PATCHES`) and the
 layer (:func:`write_layer_source`), compiled with ``-Wall`` and shipped in ``sources/`` with the
 layer's headers. The FMI 2 functions that are not Co-Simulation specific (``wmr_fmi2_common.h``),
 the FMI 2 ``modelDescription.xml`` skeleton (:func:`fmi2_description`) and the build itself
@@ -74,6 +93,7 @@ from orchestrate.compiler.dependencies import (
     set_fmi3_dependencies,
 )
 from orchestrate.compiler.fmu_writer import (
+    DEFAULT_TOLERANCE,
     PATCH_MARKER,
     PLATFORM_FMI2,
     PLATFORM_FMI3,
@@ -84,24 +104,46 @@ from orchestrate.compiler.fmu_writer import (
 )
 from orchestrate.native_build import read_c_source
 
-__all__ = ["wrap_cosim", "rk4_substeps", "FMUBuildError", "LAYERS", "EVENT_HEADERS",
+__all__ = ["wrap_cosim", "experiment_tolerance", "FMUBuildError", "LAYERS", "EVENT_HEADERS",
            # shared with me2_wrap (FMI 2.0 Model Exchange)
            "fmi2_source_head", "write_layer_source", "fmi2_description", "unpack_me_fmu", "UnpackedME", "write_xml",
            "build_from_me_fmu"]
 
 _C_PACKAGE = "orchestrate.compiler"  # its c/ folder holds the layers
 
-_GENERATION_TOOL = "wmr-cosim cosim_wrap (fixed-step RK4 around the CasADi model)"
+_GENERATION_TOOL = "wmr-cosim cosim_wrap (error-controlled Dormand-Prince 5(4) around the CasADi model)"
 
 
-def rk4_substeps(communication_step: float, step: float) -> int:
-    """Number of RK4 sub-steps the CS FMU takes for one ``doStep`` (mirrors ``wmr_cs_substeps`` in
-    ``c/wmr_rk4.h``)."""
-    ratio = communication_step / step
-    nearest = float(int(ratio + 0.5))
-    if nearest >= 1.0 and abs(ratio - nearest) <= 1e-9 * ratio:
-        return int(nearest)
-    return max(1, int(-(-ratio // 1)))
+def experiment_tolerance(root: ET.Element) -> float | None:
+    """The ``tolerance`` of a model description's ``<DefaultExperiment>`` (FMI 2 or 3), or None.
+
+    Parameters
+    ----------
+    root : Element
+        ``<fmiModelDescription>``.
+
+    Returns
+    -------
+    float or None
+        The tolerance, None if there is no such attribute.
+
+    Raises
+    ------
+    FMUBuildError
+        The attribute is there but not a positive finite number.
+    """
+    experiment = root.find("DefaultExperiment")
+    text = None if experiment is None else experiment.get("tolerance")
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (0.0 < value < float("inf")):
+        raise FMUBuildError(f"{root.get('modelName')}: DefaultExperiment tolerance must be a positive number, "
+                            f"not {text!r}")
+    return value
 
 
 # --------------------------------------------------------------------------------------
@@ -109,21 +151,33 @@ def rk4_substeps(communication_step: float, step: float) -> int:
 # --------------------------------------------------------------------------------------
 
 #: The hand-written C layers (package data, ``orchestrate/compiler/c/``) and the headers each one
-#: includes: ``wmr_rk4.h`` (the fixed-step RK4 over the FMI 3 ME functions) and
-#: ``wmr_fmi2_common.h`` (the FMI 2.0 functions common to CS and ME, shared with :mod:`.me2_wrap`).
-#: Without ``WMR_FMU_BUILD`` they include ``wmr_standalone.h`` (placeholders), so each file is
-#: valid C on its own.
+#: includes: ``wmr_dopri5.h`` (the error-controlled Dormand-Prince 5(4) over the FMI 3 ME functions)
+#: with ``wmr_cs_memory.h`` (its state, a field of CasADi's instance) and ``wmr_fmi2_common.h`` (the
+#: FMI 2.0 functions common to CS and ME, shared with :mod:`.me2_wrap`). Without ``WMR_FMU_BUILD``
+#: they include ``wmr_standalone.h`` (placeholders), so each file is valid C on its own.
 LAYERS: dict[str, tuple[str, ...]] = {
-    "cs3_layer.c": ("wmr_rk4.h",),
-    "cs2_layer.c": ("wmr_rk4.h", "wmr_fmi2_common.h"),
+    "cs3_layer.c": ("wmr_dopri5.h", "wmr_cs_memory.h"),
+    "cs2_layer.c": ("wmr_dopri5.h", "wmr_cs_memory.h", "wmr_fmi2_common.h"),
     "me2_layer.c": ("wmr_fmi2_common.h",),
 }
 
-# The CasADi wrapper's Co-Simulation stubs ("Not implemented") are renamed out of the way.
+# The CasADi wrapper's Co-Simulation stubs ("Not implemented") are renamed out of the way (FMI 3).
 _FMI3_STUBS = (
     ("FMI3_Export fmi3Instance fmi3InstantiateCoSimulation(", "static fmi3Instance wmr_unused_InstantiateCoSimulation("),
     ("FMI3_Export fmi3Status fmi3EnterStepMode(", "static fmi3Status wmr_unused_EnterStepMode("),
     ("FMI3_Export fmi3Status fmi3DoStep(", "static fmi3Status wmr_unused_DoStep("),
+)
+
+_INSTANCE = "typedef struct {\n  // Name of instance\n"
+#: Both CS builds: CasADi's instantiation, reset and initialization renamed (``c/wmr_dopri5.h`` defines
+#: the FMI functions, which call them and keep the integrator's state), and that state
+#: (``c/wmr_cs_memory.h``) added to CasADi's instance struct, so each instance has its own.
+_CS_PATCHES = (
+    ("FMI3_Export fmi3Instance fmi3InstantiateModelExchange(", "static fmi3Instance wmr_casadi_InstantiateModelExchange("),
+    ("FMI3_Export fmi3Status fmi3Reset(", "static fmi3Status wmr_casadi_Reset("),
+    ("FMI3_Export fmi3Status fmi3EnterInitializationMode(", "static fmi3Status wmr_casadi_EnterInitializationMode("),
+    (_INSTANCE, '#include "wmr_cs_memory.h" /* wmr-cosim cosim_wrap: the integrator\'s state */\n' + _INSTANCE),
+    ("} casadi_fmi_memory;", "  wmr_cs_memory wmr_cs;  /* wmr-cosim cosim_wrap: the integrator's state */\n} casadi_fmi_memory;"),
 )
 
 
@@ -138,9 +192,9 @@ def fmi2_source_head(*, what: str, token: str, fmi2_type: str) -> list[str]:
             f"#define WMR_FMI2_TYPE {fmi2_type}", "#define FMI3_FUNCTION_PREFIX wmr_me_"]
 
 
-#: Included by ``wmr_rk4.h`` when the model has events (``WMR_EVENTS`` in the wrapper, from fmu_writer):
-#: the RK4 sub-step with the events located inside it, shipped only with such models.
-EVENT_HEADERS: tuple[str, ...] = ("wmr_rk4_events.h",)
+#: Included by ``wmr_dopri5.h`` when the model has events (``WMR_EVENTS`` in the wrapper, from
+#: fmu_writer): the events located inside the steps, shipped only with such models.
+EVENT_HEADERS: tuple[str, ...] = ("wmr_dopri5_events.h",)
 
 
 def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) -> list[Path]:
@@ -152,7 +206,7 @@ def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) 
         The C file to write; the headers the layer includes are written beside it.
     head : list[str]
         The generated head: ``#define WMR_FMU_BUILD 1`` and the model's values (``WMR_TOKEN``,
-        ``WMR_CS_STEP``, ...), the lines the layers read in place of ``wmr_standalone.h``.
+        ``WMR_CS_TOLERANCE``, ...), the lines the layers read in place of ``wmr_standalone.h``.
     wrap_text : str
         The patched CasADi FMI 3 wrapper (it defines ``N_X``).
     layer : str
@@ -165,7 +219,7 @@ def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) 
     """
     path.write_text("\n".join(head) + "\n" + wrap_text + read_c_source(_C_PACKAGE, layer))
     names = LAYERS[layer]
-    if "wmr_rk4.h" in names and "\n#define WMR_EVENTS 1\n" in wrap_text:
+    if "wmr_dopri5.h" in names and "\n#define WMR_EVENTS 1\n" in wrap_text:
         names = (*names, *EVENT_HEADERS)
     headers = [path.parent / name for name in names]
     for header in headers:
@@ -173,18 +227,27 @@ def write_layer_source(path: Path, head: list[str], wrap_text: str, layer: str) 
     return [path, *headers]
 
 
-def _cs_sources(path: Path, wrap_text: str, *, fmi_version: int, step: float, token: str, model: str) -> list[Path]:
-    head = [f"/* wmr-cosim cosim_wrap: FMI {fmi_version}.0 Co-Simulation, fixed-step RK4, step {step!r} s */",
-            "#define WMR_FMU_BUILD 1", f"#define WMR_CS_STEP {step!r}", f"#define WMR_TOKEN {_c_string(token)}"]
+def _patched(wrap_text: str, patches: tuple[tuple[str, str], ...], model: str) -> str:
+    for anchor, replacement in patches:
+        if wrap_text.count(anchor) != 1:
+            raise FMUBuildError(f"{model}: cannot find CasADi's {anchor.split('(')[0].strip()!r} in its wrapper")
+        wrap_text = wrap_text.replace(anchor, replacement)
+    return wrap_text
+
+
+def _cs_sources(path: Path, wrap_text: str, *, fmi_version: int, tolerance: float, token: str,
+                model: str) -> list[Path]:
+    what = f"FMI {fmi_version}.0 Co-Simulation, Dormand-Prince 5(4), default tolerance {tolerance!r}"
+    wrap_text = _patched(wrap_text, _CS_PATCHES, model)
     if fmi_version == 3:
-        for anchor, replacement in _FMI3_STUBS:
-            if wrap_text.count(anchor) != 1:
-                raise FMUBuildError(f"{model}: cannot find CasADi's CS stub {anchor.split('(')[0].split()[-1]}")
-            wrap_text = wrap_text.replace(anchor, "__attribute__((unused)) " + replacement)
-        return write_layer_source(path, head + ["#include <string.h>"], wrap_text, "cs3_layer.c")
+        wrap_text = _patched(wrap_text, tuple((a, "__attribute__((unused)) " + r) for a, r in _FMI3_STUBS), model)
+        head = [f"/* wmr-cosim cosim_wrap: {what} */", "#define WMR_FMU_BUILD 1",
+                f"#define WMR_CS_TOLERANCE {tolerance!r}", f"#define WMR_TOKEN {_c_string(token)}",
+                "#include <string.h>"]
+        return write_layer_source(path, head, wrap_text, "cs3_layer.c")
     # FMI 2: the FMI 3 ME functions get a prefix (and hidden visibility), the FMI 2 layer calls them.
-    head = fmi2_source_head(what=f"FMI 2.0 Co-Simulation, fixed-step RK4, step {step!r} s", token=token,
-                            fmi2_type="fmi2CoSimulation") + [f"#define WMR_CS_STEP {step!r}"]
+    head = fmi2_source_head(what=what, token=token, fmi2_type="fmi2CoSimulation") + [
+        f"#define WMR_CS_TOLERANCE {tolerance!r}"]
     return write_layer_source(path, head, wrap_text, "cs2_layer.c")
 
 
@@ -212,14 +275,14 @@ def _strip_derivatives(root: ET.Element) -> None:
             element.attrib.pop("dependenciesKind", None)
 
 
-def _cs3_description(me_root: ET.Element, *, step: float, deps: dict[int, set[int]] | None) -> ET.Element:
+def _cs3_description(me_root: ET.Element, *, step: float, tolerance: float,
+                     deps: dict[int, set[int]] | None) -> ET.Element:
     root = ET.fromstring(ET.tostring(me_root))
     me = root.find("ModelExchange")
     ident = me.get("modelIdentifier")
     cs = ET.Element("CoSimulation", {
         "modelIdentifier": ident,
         "canHandleVariableCommunicationStepSize": "true",
-        "fixedInternalStepSize": repr(step),
         "canGetAndSetFMUState": "false",
         "canSerializeFMUState": "false",
         "providesDirectionalDerivatives": "false",
@@ -238,6 +301,7 @@ def _cs3_description(me_root: ET.Element, *, step: float, deps: dict[int, set[in
         experiment = ET.Element("DefaultExperiment")
         root.insert(list(root).index(root.find("ModelVariables")), experiment)
     experiment.set("stepSize", repr(step))
+    experiment.set("tolerance", repr(tolerance))
     _strip_derivatives(root)
     set_fmi3_dependencies(root, deps, states=False)
     return root
@@ -283,7 +347,8 @@ def fmi2_description(src: ET.Element, interface: ET.Element, *, tool: str,
     return root, {int(vr): i for vr, i in index.items()}
 
 
-def _cs2_description(me_root: ET.Element, *, step: float, deps: dict[int, set[int]] | None) -> ET.Element:
+def _cs2_description(me_root: ET.Element, *, step: float, tolerance: float,
+                     deps: dict[int, set[int]] | None) -> ET.Element:
     src = ET.fromstring(ET.tostring(me_root))
     _strip_derivatives(src)
     knowns = {"Output": fmi2_runtime_knowns(src, states=False), "InitialUnknown": initial_knowns(src)}
@@ -296,7 +361,8 @@ def _cs2_description(me_root: ET.Element, *, step: float, deps: dict[int, set[in
         "canSerializeFMUstate": "false",
         "providesDirectionalDerivative": "false",
     })
-    root, index = fmi2_description(src, cs, tool=_GENERATION_TOOL, experiment={"stepSize": repr(step)})
+    experiment = {"stepSize": repr(step), "tolerance": repr(tolerance)}
+    root, index = fmi2_description(src, cs, tool=_GENERATION_TOOL, experiment=experiment)
     structure = ET.SubElement(root, "ModelStructure")
     for fmi3_tag, fmi2_tag in (("Output", "Outputs"), ("InitialUnknown", "InitialUnknowns")):
         unknowns = src.find("ModelStructure").findall(fmi3_tag)
@@ -418,30 +484,61 @@ def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str,
         return atomic_write_fmu(files, out_path, model=me.model)
 
 
-def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 1e-3) -> Path:
+def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 1e-3,
+               tolerance: float | None = None) -> Path:
     """Write a Co-Simulation FMU (FMI ``fmi_version`` 3 or 2) of ``me_fmu`` at ``out_path``; return ``out_path``.
 
     ``me_fmu`` must come from :func:`~orchestrate.compiler.fmu_writer.write_me_fmu` (its
-    patched C sources are recompiled). ``step`` is the internal RK4 step in seconds.
-    The CS FMU has the ME FMU's inputs, outputs, parameters (settable before
-    initialisation), units and descriptions; ``der(x)`` variables are not exposed.
-    Built in a temporary directory, validated with fmpy, moved to ``out_path``
-    atomically. Raises :class:`FMUBuildError` on failure.
+    patched C sources are recompiled). The CS FMU has the ME FMU's inputs, outputs, parameters
+    (settable before initialisation), units and descriptions; ``der(x)`` variables are not exposed.
+    Built in a temporary directory, validated with fmpy, moved to ``out_path`` atomically.
+
+    Parameters
+    ----------
+    me_fmu, out_path : Path
+        The FMI 3.0 ME FMU and the CS FMU to write.
+    fmi_version : int
+        3 or 2.
+    step : float
+        The ``DefaultExperiment`` ``stepSize`` [s]: the communication step suggested to importers
+        (the internal steps are chosen by the error control, whatever the communication step).
+    tolerance : float, optional
+        The default relative tolerance (``DefaultExperiment`` ``tolerance``), used when the importer
+        passes none at initialization; default: the ME FMU's, else
+        :data:`~.fmu_writer.DEFAULT_TOLERANCE`.
+
+    Returns
+    -------
+    Path
+        ``out_path``.
+
+    Raises
+    ------
+    FMUBuildError
+        Bad arguments, an ME FMU not written by ``write_me_fmu``, or a failed build.
     """
     me_fmu = Path(me_fmu)
     if fmi_version not in (2, 3):
         raise FMUBuildError(f"{me_fmu.name}: fmi_version must be 2 or 3, not {fmi_version!r}")
     if not (isinstance(step, (int, float)) and step > 0 and step < float("inf")):
-        raise FMUBuildError(f"{me_fmu.name}: internal step must be a positive number, not {step!r}")
+        raise FMUBuildError(f"{me_fmu.name}: the default step size must be a positive number, not {step!r}")
+    if tolerance is not None and not (isinstance(tolerance, (int, float)) and 0 < tolerance < float("inf")):
+        raise FMUBuildError(f"{me_fmu.name}: the tolerance must be a positive number, not {tolerance!r}")
     step = float(step)
 
+    def default_tolerance(me: UnpackedME) -> float:
+        if tolerance is not None:
+            return float(tolerance)
+        own = experiment_tolerance(me.root)
+        return DEFAULT_TOLERANCE if own is None else own
+
     def layer(path: Path, me: UnpackedME) -> list[Path]:
-        return _cs_sources(path, me.wrap_text, fmi_version=fmi_version, step=step,
+        return _cs_sources(path, me.wrap_text, fmi_version=fmi_version, tolerance=default_tolerance(me),
                            token=me.root.get("instantiationToken", ""), model=me.model)
 
     def description(me: UnpackedME, deps: dict[int, set[int]] | None) -> ET.Element:
         write = _cs3_description if fmi_version == 3 else _cs2_description
-        return write(me.root, step=step, deps=deps)
+        return write(me.root, step=step, tolerance=default_tolerance(me), deps=deps)
 
     return build_from_me_fmu(me_fmu, out_path, kind=f"cs{fmi_version}",
                              platform=PLATFORM_FMI3 if fmi_version == 3 else PLATFORM_FMI2,

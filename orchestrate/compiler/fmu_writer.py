@@ -32,6 +32,9 @@ the defects of that export (each one checked by ``tests/compiler/test_fmu_writer
   ``fmi3Fatal`` for a model without event indicators.  Patched.
 * ``compile_fmu`` compiles without optimisation: the shared library is compiled
   here with gcc and ``optimise`` (default ``-O2``).
+* There is no ``<DefaultExperiment>``: one with the ``tolerance`` of
+  :data:`DEFAULT_TOLERANCE` is added (the importer's integrator reads it; the CS wrappers take
+  it as their own default).
 
 Events (an ExplicitODE with :class:`~orchestrate.compiler.ode.Events`): CasADi 3.8.2's own zero
 crossings are one-directional (positive to negative, for its ``when`` transitions) and it has no
@@ -84,11 +87,21 @@ __all__ = [
     "PLATFORM_FMI3",
     "PLATFORM_FMI2",
     "PATCH_MARKER",
+    "DEFAULT_TOLERANCE",
 ]
 
 #: Binary directory of the shared library inside an FMI 3 / FMI 2 FMU (Linux x86-64 only).
 PLATFORM_FMI3 = "x86_64-linux"
 PLATFORM_FMI2 = "linux64"
+
+#: The relative tolerance every FMU of the project suggests (``<DefaultExperiment tolerance>``): for
+#: the importer's integrator of the ME FMUs, and the CS FMUs' own when the importer passes none.
+#: Measured on the motor plants against CVode at 1e-12 (tests/compiler/test_cs_adaptive.py), at
+#: communication steps of 1 ms, 10 ms and 0.1 s: at 1e-9 the CS runs are within 2.7e-9 of every
+#: output's range (the friction plant's holding torque, an output computed from the currents and the
+#: other wheel's acceleration; the states within 1.5e-10); at 1e-8 that torque is 2.2e-8 off, above the
+#: 1e-8 the project asks for, the states 2e-9.
+DEFAULT_TOLERANCE = 1e-9
 
 #: Comment written at the top of the patched CasADi wrapper; :mod:`cosim_wrap` checks it.
 PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
@@ -413,7 +426,8 @@ def _per_second(unit: str) -> str:
     return unit + "/s"
 
 
-def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | None, wrap_text: str) -> None:
+def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | None, wrap_text: str,
+                             tolerance: float = DEFAULT_TOLERANCE) -> None:
     tree = ET.parse(path)
     root = tree.getroot()
     root.set("modelName", ode.name)
@@ -457,6 +471,13 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         unit_defs.extend(unit_definition(u) for u in units)
         position = next(i for i, child in enumerate(root) if child.tag in _BEFORE_UNITS)
         root.insert(position, unit_defs)
+
+    # 3b. the suggested tolerance: DefaultExperiment comes right before ModelVariables
+    experiment = root.find("DefaultExperiment")
+    if experiment is None:
+        experiment = ET.Element("DefaultExperiment")
+        root.insert(list(root).index(variables), experiment)
+    experiment.set("tolerance", repr(tolerance))
 
     # 4. InitialUnknowns by the FMI 3.0 rules (section 2.4.8)
     by_vr = {int(v.get("valueReference")): v for v in variables}
@@ -694,18 +715,22 @@ def atomic_write_fmu(files: dict[str, Path], out_path: Path, *, validate: bool =
     return out_path
 
 
-def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2") -> Path:
+def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2",
+                 tolerance: float = DEFAULT_TOLERANCE) -> Path:
     """Write ``ode`` as an FMI 3.0 Model Exchange FMU at ``out_path`` and return ``out_path``.
 
     The FMU carries every variable's unit and description, the model's description,
     directional (and adjoint) derivatives, and its sources (``sources/``, patched C
     as compiled; :func:`orchestrate.compiler.cosim_wrap.wrap_cosim` builds on them).
-    ``optimise`` holds the gcc optimisation flags (e.g. ``"-O0"``, ``"-O2"``).
+    ``optimise`` holds the gcc optimisation flags (e.g. ``"-O0"``, ``"-O2"``); ``tolerance``
+    is the ``<DefaultExperiment>`` tolerance (a positive number).
     The FMU is built in a temporary directory, validated with fmpy, and moved to
     ``out_path`` atomically. Raises :class:`FMUBuildError` on failure.
     """
     if not isinstance(ode, ExplicitODE):
         raise FMUBuildError(f"write_me_fmu expects an ExplicitODE, got {type(ode).__name__}")
+    if not (isinstance(tolerance, (int, float)) and 0 < tolerance < math.inf):
+        raise FMUBuildError(f"{ode.name}: the tolerance must be a positive number, not {tolerance!r}")
     layout = _check_ode(ode)
     ident = ode.model_identifier
     with tempfile.TemporaryDirectory(prefix=f"wmr-me-{ident}-") as tmp_dir:
@@ -723,7 +748,8 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2") -> 
         head = event_head(ode, tmp / "modelDescription.xml") if ode.events is not None else None
         _patch_wrapper(wrap_c, ode.name, head)
         oracle = files.get(ORACLE)
-        _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text())
+        _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text(),
+                                 tolerance=float(tolerance))
         library = compile_shared_library([model_c, wrap_c], tmp / f"{ident}.so", optimise=optimise,
                                          include_dirs=[fmi_headers_dir(), tmp], model=ode.name)
         files[f"binaries/{PLATFORM_FMI3}/{ident}.so"] = library

@@ -3,8 +3,10 @@
 For every model ``<Short>`` (see :data:`DEFAULT_MODELS`) :func:`build_all` writes
 ``out_dir/<Short>_ME3.fmu`` (FMI 3.0 Model Exchange, :func:`~.fmu_writer.write_me_fmu`),
 ``<Short>_ME2.fmu`` (FMI 2.0 Model Exchange, the same compiled model, :func:`~.me2_wrap.wrap_me2`),
-``<Short>_CS3.fmu`` and ``<Short>_CS2.fmu`` (FMI 3.0 / 2.0 Co-Simulation with a fixed-step
-RK4 of :data:`COSIM_STEP` seconds, :func:`~.cosim_wrap.wrap_cosim`).
+``<Short>_CS3.fmu`` and ``<Short>_CS2.fmu`` (FMI 3.0 / 2.0 Co-Simulation, an error-controlled
+Dormand-Prince 5(4) inside ``doStep``, :func:`~.cosim_wrap.wrap_cosim`). Every FMU's
+``<DefaultExperiment>`` has the tolerance :data:`~.fmu_writer.DEFAULT_TOLERANCE`; the CS FMUs' also
+the ``stepSize`` :data:`COSIM_STEP`.
 
 Incremental: ``out_dir/.build/<Short>.json`` records what a model was built from -- the
 content hashes of the Modelica files it depends on (``ExplicitODE.source_files``), the
@@ -32,7 +34,7 @@ from pathlib import Path
 from typing import Callable
 
 from orchestrate.compiler.cosim_wrap import wrap_cosim
-from orchestrate.compiler.fmu_writer import write_me_fmu
+from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE, write_me_fmu
 from orchestrate.compiler.frontend import load_explicit_ode, model_source_files, ModelicaBuildError
 from orchestrate.compiler.me2_wrap import wrap_me2
 from orchestrate.textfile import atomic_write_text
@@ -52,7 +54,8 @@ DEFAULT_MODELS: dict[str, str] = {
 #: FMU variants built for every model.
 VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")
 
-#: Internal fixed RK4 step of the Co-Simulation FMUs, s.
+#: The communication step the Co-Simulation FMUs suggest (``DefaultExperiment stepSize``), s; their
+#: internal steps follow the error control.
 COSIM_STEP: float = 1e-3
 
 _RECORD_FORMAT = 1
@@ -197,7 +200,7 @@ def build_all(
             "format": _RECORD_FORMAT,
             "model": model_name,
             "code": code,
-            "options": {"variants": list(VARIANTS), "cosim_step": COSIM_STEP},
+            "options": {"variants": list(VARIANTS), "cosim_step": COSIM_STEP, "tolerance": DEFAULT_TOLERANCE},
             "listing": _listing(modelica_dir, model_name),
         }
         if not force and _is_up_to_date(record_path, expected, modelica_dir, fmus):

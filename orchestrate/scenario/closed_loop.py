@@ -5,7 +5,8 @@
 Plant and regulator are one FMU (``WMR.Plants.Kinematic`` + ``WMR.Control.DixonRegulator``,
 exported by the project's build). Its Model Exchange variants are integrated by scipy's DOP853
 through :meth:`orchestrate.plant.adapter.Plant.derivatives` (the closed loop has no inputs),
-its Co-Simulation variants stepped with ``doStep`` (internal RK4, 1 ms), from the C loop of
+its Co-Simulation variants stepped with ``doStep`` (their own error-controlled Dormand-Prince 5(4) inside,
+at the FMU's default tolerance), from the C loop of
 :func:`orchestrate.cosim.native_loop.run_fixed_inputs` when it can be built. ``run --engine
 compiled`` and the toolchain comparison (:mod:`orchestrate.studies.toolchain`) both run it.
 """
@@ -151,7 +152,7 @@ def _meta(sc: Scenario, path: Path, variant: str, sv: dict, h: float, rtol: floa
     return {"plant": str(path), "toolchain": f"Modelica closed loop {variant}", "start_values": sv,
             "setpoint": [float(v) for v in sc.setpoint], "initial": list(sc.initial),
             "delta_min": sv["delta_min"], "step": h, "stop_time": float(sc.stop_time),
-            "integrator": f"DOP853 rtol={rtol:g} atol={atol:g}" if variant[:2] == "ME" else "doStep (RK4 1 ms)"}
+            "integrator": f"DOP853 rtol={rtol:g} atol={atol:g}" if variant[:2] == "ME" else "doStep (Dormand-Prince 5(4) inside, the FMU's default tolerance)"}
 
 
 def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path | None = None,
@@ -161,7 +162,7 @@ def run_closed_loop_fmu(sc: Scenario, *, variant: str = "ME3", fmu: str | Path |
 
     ``variant="ME3"`` or ``"ME2"``: scipy DOP853 on :meth:`Plant.derivatives` (``rtol``, ``atol``),
     read off its dense output at ``t_i = i * step``. ``"CS3"``/``"CS2"``: ``doStep`` of
-    ``step`` seconds (the FMU's internal RK4 takes 1 ms steps), from the C loop of
+    ``step`` seconds (the FMU's own error-controlled integrator inside), from the C loop of
     :func:`~orchestrate.cosim.native_loop.run_fixed_inputs` when it can be built. ``start_values`` override
     the ones :func:`closed_loop_start_values` derives from the scenario.
     """

@@ -130,7 +130,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
 
 def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bool) -> SimulationResult:
     """``engine = "compiled"``: the Modelica closed loop ``WMR.Examples.KinematicClosedLoop``
-    (plant and regulator in one FMU, RK4 at 1 ms inside), one ``doStep`` per communication
+    (plant and regulator in one FMU, an error-controlled integrator inside), one ``doStep`` per communication
     step. The controller runs in continuous time inside the FMU (no zero-order hold), so the
     result matches ``mode = "continuous"`` of the Python master, not ``"sampled"``.
     """

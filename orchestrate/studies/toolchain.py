@@ -19,7 +19,7 @@ plant is ``WMR.Plants.Kinematic`` in both, exported by the same build:
    ``WMR.Control.DixonRegulator``, written in Modelica) exported by the project's build:
    its Model Exchange FMU integrated by scipy's DOP853 at the same tolerances through
    :meth:`orchestrate.plant.adapter.Plant.derivatives` (the closed loop has no inputs), or one of
-   its Co-Simulation FMUs stepped with ``doStep`` (internal RK4, 1 ms).
+   its Co-Simulation FMUs stepped with ``doStep`` (their own error-controlled integrator inside).
 
 Both are recorded on the grid ``t_i = i * step`` and every shared signal
 (:data:`SIGNALS`) is checked against the tube of :func:`orchestrate.results.compare.compare_signals`

@@ -24,7 +24,7 @@ import pytest
 import orchestrate
 from orchestrate import native_build
 from orchestrate.compiler import pipeline
-from orchestrate.compiler.cosim_wrap import LAYERS
+from orchestrate.compiler.cosim_wrap import EVENT_HEADERS, LAYERS
 from orchestrate.compiler.fmu_writer import fmi_headers_dir
 from orchestrate.controllers.dixon.compiled import kernel_sources
 
@@ -61,7 +61,8 @@ def _needs_python_h(path: Path) -> bool:
 def test_the_c_files_exist():
     names = {p.name for p in C_FILES}
     assert {"dixon_kernel.h", "dixon_kernel.c", "dixon_extension.c", "native_loop.c", "wmr_standalone.h",
-            "wmr_rk4.h", "wmr_fmi2_common.h", "cs3_layer.c", "cs2_layer.c", "me2_layer.c"} <= names
+            "wmr_dopri5.h", "wmr_dopri5_events.h", "wmr_cs_memory.h", "wmr_fmi2_common.h", "cs3_layer.c",
+            "cs2_layer.c", "me2_layer.c"} <= names
     for layer, headers in LAYERS.items():
         assert {layer, *headers} <= names
 
@@ -95,16 +96,18 @@ def test_a_warning_fails_the_check(tmp_path):
 
 
 @needs_gcc
+@pytest.mark.parametrize("plant", ["Kinematic", "MotorDrivenFriction"])      # without and with events
 @pytest.mark.parametrize("variant, layer", [("CS3", "cs3"), ("CS2", "cs2"), ("ME2", "me2")])
-def test_the_fmu_sources_as_built_are_warning_free(built_fmus, tmp_path, variant, layer):
+def test_the_fmu_sources_as_built_are_warning_free(built_fmus, tmp_path, plant, variant, layer):
     """The layer in its FMU translation unit (generated head + patched CasADi wrapper + layer), from
     the FMU's ``sources/``: ``-Wall`` clean (CasADi's code is too), and the shipped headers suffice."""
-    with zipfile.ZipFile(built_fmus["Kinematic"][variant]) as archive:
+    with zipfile.ZipFile(built_fmus[plant][variant]) as archive:
         names = [n for n in archive.namelist() if n.startswith("sources/")]
         archive.extractall(tmp_path, members=names)
     sources = tmp_path / "sources"
     unit = next(sources.glob(f"*_{layer}.c"))
-    assert {p.name for p in sources.glob("wmr_*.h")} == set(LAYERS[f"{layer}_layer.c"])
+    events = set(EVENT_HEADERS) if plant == "MotorDrivenFriction" and layer != "me2" else set()
+    assert {p.name for p in sources.glob("wmr_*.h")} == set(LAYERS[f"{layer}_layer.c"]) | events
     run = _gcc(["-Wall", "-Werror", "-fsyntax-only", "-std=gnu99", f"-I{fmi_headers_dir()}", f"-I{sources}",
                 str(unit)])
     assert run.returncode == 0, run.stderr
@@ -138,7 +141,7 @@ def test_the_fmu_build_hash_covers_the_c_layers(tmp_path, monkeypatch):
     monkeypatch.setattr(pipeline, "__file__", str(compiler / "pipeline.py"))
     before = pipeline._code_version()
     assert pipeline._code_version() == before
-    for name in ("cs3_layer.c", "wmr_rk4.h"):
+    for name in ("cs3_layer.c", "wmr_dopri5.h", "wmr_dopri5_events.h", "wmr_cs_memory.h"):
         path = compiler / "c" / name
         path.write_text(path.read_text() + "\n/* edited */\n")
         after = pipeline._code_version()

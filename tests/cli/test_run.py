@@ -121,9 +121,10 @@ def test_backstepping_needs_a_rigid_body_plant(built_fmus, tmp_path, capsys):
 
 
 def test_compiled_engine_matches_continuous_mode(built_fmus, tmp_path):
-    """--engine compiled runs the Modelica closed loop (RK4 at 1 ms inside the CS FMU): it must give
-    the continuous-mode trajectory of the Python master (DOP853, rtol 1e-10) to RK4's O(h^4) error
-    (measured 8e-10 on the default scenario; 1e-7 leaves room for other poses)."""
+    """--engine compiled runs the Modelica closed loop (an error-controlled integrator inside the CS FMU,
+    tolerance 1e-9): it must give the continuous-mode trajectory of the Python master (DOP853, rtol
+    1e-10) to the two integrators' errors (measured 4.1e-10 on this scenario; 1e-7 leaves room for
+    other poses)."""
     a_dir, b_dir = tmp_path / "compiled", tmp_path / "continuous"
     common = ["--initial", "0.5", "1.0", "-2.0", "--stop-time", "20", "--quiet", "--no-plots"]
     assert main(["run", "--engine", "compiled", "--out", str(a_dir), *common]) == 0

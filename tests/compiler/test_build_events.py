@@ -7,15 +7,16 @@ CS2). References, each independent of the build:
   friction as half-periods of harmonic motion about +-F/k, the saturated integrator),
 * scipy ``solve_ivp`` with its own ``events=`` root finding on a numpy right-hand side written here,
 * fmpy's ``simulate_fmu`` (CVode with the FMU's event indicators) for the ME FMUs against the CS
-  FMUs (the project's RK4 with its own root finding, ``c/wmr_rk4_events.h``),
+  FMUs (the project's error-controlled Dormand-Prince with its own root finding,
+  ``c/wmr_dopri5_events.h``; fmpy passes them the tolerance, 1e-10),
 * the project's adapter and ``wmr-cosim simulate`` (``orchestrate/plant/events.py``: bisection and
   event iteration of its own) on the same FMUs.
 
 Tolerances (measured with ``HYSTERESIS = 1e-10`` in brackets): the relations switch within
 ``HYSTERESIS * (1 + |lhs| + |rhs|)`` (4e-10 for the tank) of their thresholds, so the tank's level
 drifts by ~2 * 4e-10 per switch (7.2e-9 after the 12 switches); otherwise the piecewise-linear
-tank is integrated exactly by RK4 between events (located to 1e-12 of the 1 ms sub-step): 2e-8 for
-the CS FMUs; CVode at relative tolerance 1e-10 adds its own error: 5e-8 for the ME FMUs. Friction
+tank is integrated exactly by the Runge-Kutta steps between events (located to 1e-12 of the step):
+2e-8 for the CS FMUs; CVode at relative tolerance 1e-10 adds its own error: 5e-8 for the ME FMUs. Friction
 (CS 9e-11, ME 2.7e-8), rate limit (CS 6.7e-12, ME 4.4e-9), breakaway (9e-10): bounds a decade
 above. Event times: 1e-6 s (the brief's bound).
 """
@@ -23,6 +24,7 @@ above. Event times: 1e-6 s (the brief's bound).
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -429,18 +431,33 @@ def test_abs_without_events_against_the_closed_form(fmus, variant):
     assert len(_event_times(res)) == 0
 
 
+def _logged_counts(fmu: Path, stop: float, outputs: list[str], interval: float):
+    """``_run`` with the CS FMU's logging on: the result and its counts since initialization."""
+    messages: list[str] = []
+    res = simulate_fmu(str(fmu), stop_time=stop, output_interval=interval, relative_tolerance=1e-10,
+                       output=outputs, debug_logging=True,
+                       logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else a[-1]))
+    found = re.search(r"since initialization: (\d+) steps, (\d+) rejected, (\d+) evaluations, (\d+) events",
+                      messages[-1])
+    return res, dict(zip(("steps", "rejected", "evaluations", "events"), map(int, found.groups())))
+
+
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
-def test_an_event_located_inside_the_rk4_step_and_without(fmus, variant):
-    """x' = (if x > 0.5 then 0 else 1): x = min(t, 0.5). With the event the CS FMU's root finding
-    stops x within the hysteresis of 0.5 (measured 2e-10); the noEvent/smooth versions let RK4's stages
-    straddle the switch (the state stops somewhere in [0.5, 0.5 + 1 ms * 1]; measured 3.3e-4)."""
-    errors = {}
+def test_an_event_located_inside_the_step_and_without(fmus, variant):
+    """x' = (if x > 0.5 then 0 else 1): x = min(t, 0.5). With the event the CS FMU locates the switch
+    inside its step (bisection on recomputed steps to 1e-12 of the step) and stops x within the
+    hysteresis of 0.5 (measured 2e-10), rejecting no step. The noEvent/smooth versions switch inside
+    a step, unseen but by the error estimate: the steps straddling the switch are rejected and shrunk
+    until their estimate passes the tolerance (1e-10), which bounds the error there (measured 1.1e-9,
+    with 24 rejected steps against none); a fixed step would leave up to a whole step's overshoot."""
+    errors, counts = {}, {}
     for name in ("Stop", "StopNoEvent", "StopSmooth"):
-        res = _run(fmus[name][variant], 1.0, ["y"], interval=0.003)
+        res, counts[name] = _logged_counts(fmus[name][variant], 1.0, ["y"], 0.003)
         errors[name] = np.max(np.abs(res["y"] - np.minimum(res["time"], 0.5)))
-    assert errors["Stop"] < 1e-8
+    assert errors["Stop"] < 1e-8 and counts["Stop"]["events"] == 1 and counts["Stop"]["rejected"] == 0, (errors, counts)
     for name in ("StopNoEvent", "StopSmooth"):
-        assert 1e-6 < errors[name] < 1.1e-3, (name, errors)
+        assert errors[name] < 1e-7 and counts[name]["events"] == 0, (name, errors, counts)
+        assert counts[name]["rejected"] >= 10, (name, counts)
 
 
 @pytest.mark.parametrize("name, signal, stop", [("Tank", "level", 6.0), ("Friction", "pos", 4.5 * math.pi),

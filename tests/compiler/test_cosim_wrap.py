@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from orchestrate.compiler.cosim_wrap import rk4_substeps, wrap_cosim
-from orchestrate.compiler.fmu_writer import FMUBuildError, write_me_fmu
+from orchestrate.compiler.cosim_wrap import experiment_tolerance, wrap_cosim
+from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE, FMUBuildError, write_me_fmu
 
-from fmu_testing import SYNTHETIC_MODELS, cs_run, me_rk4, open_fmu, python_rk4_substeps
+from fmu_testing import SYNTHETIC_MODELS, cs_run, me_held_inputs, open_fmu
 
-STEP = 1e-3  # internal RK4 step of the CS FMUs [s]
-COARSE = 0.05  # a coarse inner step, where the RK4 sub-step count shows in the result
+STEP = 1e-3  # the CS FMUs' DefaultExperiment stepSize [s]
+LOOSE = 1e-4  # a loose default tolerance, where the integrator's error shows in the result
 MODELS = list(SYNTHETIC_MODELS)
 VERSIONS = (3, 2)
 
@@ -33,8 +33,9 @@ def built(tmp_path_factory):
             cs = wrap_cosim(me, root / f"{name}_CS{version}.fmu", fmi_version=version, step=STEP)
             entry[f"CS{version}"] = open_fmu(cs, root / f"{name}_CS{version}")
             if name == "oscillator":
-                cs = wrap_cosim(me, root / f"{name}_CS{version}_coarse.fmu", fmi_version=version, step=COARSE)
-                entry[f"CS{version}_coarse"] = open_fmu(cs, root / f"{name}_CS{version}_coarse")
+                cs = wrap_cosim(me, root / f"{name}_CS{version}_loose.fmu", fmi_version=version, step=STEP,
+                                tolerance=LOOSE)
+                entry[f"CS{version}_loose"] = open_fmu(cs, root / f"{name}_CS{version}_loose")
         out[name] = entry
     return out
 
@@ -68,40 +69,47 @@ def test_cs_interface_equals_me_interface(built, name, version):
     with zipfile.ZipFile(cs.path) as archive:
         root = ET.fromstring(archive.read("modelDescription.xml"))
     assert {u.get("name") for u in root.iter("Unit")} == {v.unit for v in me.md.modelVariables if v.unit}
-    assert root.find("DefaultExperiment").get("stepSize") == repr(STEP)
+    experiment = root.find("DefaultExperiment")
+    assert experiment.get("stepSize") == repr(STEP)
+    assert float(experiment.get("tolerance")) == DEFAULT_TOLERANCE == float(me.md.defaultExperiment.tolerance)
+    assert cs.md.coSimulation.fixedInternalStepSize is None      # the internal steps follow the error control
 
 
-@pytest.mark.parametrize("grid_step", [10 * STEP, 12.5 * STEP])  # a multiple of the inner step, and not
+@pytest.mark.parametrize("grid_step", [10 * STEP, 12.5 * STEP])  # a multiple of the default step, and not
 @pytest.mark.parametrize("version", VERSIONS)
 @pytest.mark.parametrize("name", MODELS)
-def test_cs_trajectory_equals_python_rk4_over_the_me_fmu(built, name, version, grid_step):
+def test_cs_trajectory_agrees_with_solve_ivp_over_the_me_fmu(built, name, version, grid_step):
+    # the reference: scipy's DOP853 (rtol 1e-12) on the ME FMU's derivatives, inputs held per interval
     entry = built[name]
     ode, outputs = entry["ode"], [v.name for v in entry["ode"].outputs]
     t_grid = 0.2 + grid_step * np.arange(41)
-    reference = me_rk4(entry["ME3"], t_grid, _inputs(ode), step=STEP, outputs=outputs)
-    result = cs_run(entry[f"CS{version}"], t_grid, _inputs(ode), outputs=outputs)
-    # Same operations in the same order in C and numpy (no FMA at -O2 on x86-64): equal to
-    # rounding (bitwise equal in practice), well below the 1e-9 asked for.
-    np.testing.assert_allclose(result, reference, rtol=1e-9, atol=1e-12)
+    reference = me_held_inputs(entry["ME3"], t_grid, _inputs(ode), outputs=outputs)
+    result = cs_run(entry[f"CS{version}"], t_grid, _inputs(ode), outputs=outputs, tolerance=1e-10)
+    # local errors below 1e-10 * (1 + |x|) per step, over ~0.5 s of smooth motion with O(1) states:
+    # measured <= 1.2e-12 (the oscillator); 1e-9 bounds it with the reference's own error
+    np.testing.assert_allclose(result, reference, rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("grid_step, substeps", [(0.5, 10), (0.125, 3)])  # multiple of 0.05, and not
 @pytest.mark.parametrize("version", VERSIONS)
-def test_cs_coarse_step_follows_the_substep_rule(built, version, grid_step, substeps, monkeypatch):
-    import fmu_testing
-
+def test_the_default_tolerance_is_the_one_built_in_and_a_passed_one_overrides_it(built, version):
+    # the oscillator built with a loose default tolerance (1e-4): without a tolerance from the importer
+    # its run is the one at 1e-4 bit for bit and far off the reference; with 1e-10 passed it is close
     entry = built["oscillator"]
     params, outputs = {"k": 9.0, "c": 0.1, "m": 0.5}, ["pos", "energy"]  # omega ~ 4.2 rad/s
-    t_grid = grid_step * np.arange(17)
+    t_grid = 0.25 * np.arange(17)
     inputs = _inputs(entry["ode"])
-    assert python_rk4_substeps(grid_step, COARSE) == substeps
-    result = cs_run(entry[f"CS{version}_coarse"], t_grid, inputs, params=params, outputs=outputs)
-    reference = me_rk4(entry["ME3"], t_grid, inputs, step=COARSE, params=params, outputs=outputs)
-    np.testing.assert_allclose(result, reference, rtol=1e-12, atol=1e-12)
-    # the tolerance discriminates: one sub-step more per interval changes the result by far more
-    monkeypatch.setattr(fmu_testing, "python_rk4_substeps", lambda big, step: substeps + 1)
-    other = me_rk4(entry["ME3"], t_grid, inputs, step=COARSE, params=params, outputs=outputs)
-    assert np.abs(other - result).max() > 1e-7
+    fmu = entry[f"CS{version}_loose"]
+    assert float(fmu.md.defaultExperiment.tolerance) == LOOSE
+    reference = me_held_inputs(entry["ME3"], t_grid, inputs, params=params, outputs=outputs)
+    default = cs_run(fmu, t_grid, inputs, params=params, outputs=outputs)
+    np.testing.assert_array_equal(default, cs_run(fmu, t_grid, inputs, params=params, outputs=outputs, tolerance=LOOSE))
+    tight = cs_run(fmu, t_grid, inputs, params=params, outputs=outputs, tolerance=1e-10)
+    assert np.abs(tight - reference).max() < 1e-8         # measured 1.3e-9 (energy ~4.5)
+    assert np.abs(default - reference).max() > 1e-5       # the loose tolerance shows (measured 5e-4)
+    # the project's default build: without a tolerance, the run at DEFAULT_TOLERANCE
+    own = entry[f"CS{version}"]
+    np.testing.assert_array_equal(cs_run(own, t_grid, inputs, params=params, outputs=outputs),
+                                  cs_run(own, t_grid, inputs, params=params, outputs=outputs, tolerance=DEFAULT_TOLERANCE))
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -110,11 +118,11 @@ def test_cs_unicycle_matches_the_exact_solution(built, version):
     fmu = built["unicycle"][f"CS{version}"]
     v, omega, (x0, y0, th0) = 0.8, -1.3, (0.1, -0.2, 0.3)
     t_grid = np.linspace(0.0, 2.0, 21)
-    out = cs_run(fmu, t_grid, lambda t: {"v": v, "omega": omega}, outputs=["x", "y", "theta"])
+    out = cs_run(fmu, t_grid, lambda t: {"v": v, "omega": omega}, outputs=["x", "y", "theta"], tolerance=1e-12)
     theta = th0 + omega * t_grid
     exact = np.column_stack([x0 + v / omega * (np.sin(theta) - np.sin(th0)),
                              y0 - v / omega * (np.cos(theta) - np.cos(th0)), theta])
-    # RK4 global error ~ (h^4 / 180) |f^(5)| T with h = 1e-3: ~1e-14 here; 1e-10 leaves margin
+    # local errors below 1e-12 * (1 + |x|) per step over 2 s: measured 1.2e-13; 1e-10 leaves margin
     np.testing.assert_allclose(out, exact, rtol=0, atol=1e-10)
 
 
@@ -123,7 +131,7 @@ def test_cs_time_dependent_model_matches_the_exact_solution(built, version):
     # q' = sin t + u (u constant): q = q0 + cos t0 - cos t + u (t - t0); output s = t q
     fmu = built["time_dependent"][f"CS{version}"]
     t_grid = np.linspace(0.5, 3.0, 11)
-    out = cs_run(fmu, t_grid, lambda t: {"u": 0.25}, outputs=["q", "s"])
+    out = cs_run(fmu, t_grid, lambda t: {"u": 0.25}, outputs=["q", "s"], tolerance=1e-12)
     q = 0.5 + np.cos(0.5) - np.cos(t_grid) + 0.25 * (t_grid - 0.5)
     np.testing.assert_allclose(out, np.column_stack([q, t_grid * q]), rtol=0, atol=1e-11)
 
@@ -134,9 +142,9 @@ def test_cs_parameters_set_by_start_values(built, version):
     params = {"k": 9.0, "c": 0.1, "m": 0.5}
     t_grid = np.linspace(0.0, 2.0, 41)
     outputs = ["pos", "energy"]
-    free = cs_run(entry[f"CS{version}"], t_grid, lambda t: {"F": 0.0}, params=params, outputs=outputs)
-    reference = me_rk4(entry["ME3"], t_grid, lambda t: {"F": 0.0}, step=STEP, params=params, outputs=outputs)
-    np.testing.assert_allclose(free, reference, rtol=1e-9, atol=1e-12)
+    free = cs_run(entry[f"CS{version}"], t_grid, lambda t: {"F": 0.0}, params=params, outputs=outputs, tolerance=1e-12)
+    reference = me_held_inputs(entry["ME3"], t_grid, lambda t: {"F": 0.0}, params=params, outputs=outputs)
+    np.testing.assert_allclose(free, reference, rtol=0, atol=1e-10)
     # as the ODE says: underdamped oscillation, omega_d = sqrt(k/m - (c/2m)^2), pos0 = 1, vel0 = 0
     zeta_w, w_d = params["c"] / (2 * params["m"]), np.sqrt(params["k"] / params["m"] - (params["c"] / (2 * params["m"])) ** 2)
     pos = np.exp(-zeta_w * t_grid) * (np.cos(w_d * t_grid) + zeta_w / w_d * np.sin(w_d * t_grid))
@@ -145,19 +153,32 @@ def test_cs_parameters_set_by_start_values(built, version):
     assert np.abs(default[:, 0] - free[:, 0]).max() > 0.1
 
 
-@pytest.mark.parametrize("big, n", [(1e-3, 1), (0.01, 10), (0.1, 100), (0.3, 300), (0.0125, 13), (4e-4, 1),
-                                    (2.0000000001, 2000)])
-def test_substep_rule(big, n):
-    assert rk4_substeps(big, STEP) == python_rk4_substeps(big, STEP) == n
-
-
 def test_wrap_cosim_rejects_what_it_cannot_wrap(built, tmp_path):
     out = tmp_path / "x_CS3.fmu"
     with pytest.raises(FMUBuildError, match="not an FMI 3.0 Model Exchange FMU"):
         wrap_cosim(built["unicycle"]["CS3"].path, out, fmi_version=3)
     with pytest.raises(FMUBuildError, match="fmi_version must be 2 or 3"):
         wrap_cosim(built["unicycle"]["ME3"].path, out, fmi_version=1)
+    for bad in (0.0, -1e-8, float("nan"), float("inf"), "1e-8"):
+        with pytest.raises(FMUBuildError, match="tolerance must be a positive number"):
+            wrap_cosim(built["unicycle"]["ME3"].path, out, fmi_version=3, tolerance=bad)
     (tmp_path / "junk.fmu").write_bytes(b"not a zip")
     with pytest.raises(FMUBuildError, match="not an FMU archive"):
         wrap_cosim(tmp_path / "junk.fmu", out, fmi_version=2)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["junk.fmu"]
+
+
+@pytest.mark.parametrize("text, expected", [("1e-07", 1e-7), ("0.5", 0.5), (None, None)])
+def test_the_default_experiment_tolerance_is_read(text, expected):
+    root = ET.fromstring('<fmiModelDescription modelName="M"><DefaultExperiment stepSize="0.1"/></fmiModelDescription>')
+    if text is not None:
+        root.find("DefaultExperiment").set("tolerance", text)
+    assert experiment_tolerance(root) == expected
+    assert experiment_tolerance(ET.fromstring('<fmiModelDescription modelName="M"/>')) is None
+
+
+@pytest.mark.parametrize("text", ["0", "-1e-8", "nan", "inf", "abc", ""])
+def test_a_bad_default_experiment_tolerance_is_refused(text):
+    root = ET.fromstring(f'<fmiModelDescription modelName="M"><DefaultExperiment tolerance="{text}"/></fmiModelDescription>')
+    with pytest.raises(FMUBuildError, match="M: DefaultExperiment tolerance must be a positive number"):
+        experiment_tolerance(root)

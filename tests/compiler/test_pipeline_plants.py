@@ -14,7 +14,7 @@ from fmpy.fmi3 import fmi3Float64
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
-from fmu_testing import cs_run, me_instance, me_jacobian, me_rk4, open_fmu
+from fmu_testing import cs_run, me_held_inputs, me_instance, me_jacobian, open_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError
 from orchestrate.compiler.pipeline import VARIANTS, build_all
 from reference_plants import PLANTS
@@ -158,14 +158,18 @@ def test_directional_derivatives_give_the_finite_difference_jacobian(fmus, short
 
 @pytest.mark.parametrize("short", list(PLANTS))
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
-def test_cosim_fmus_agree_with_rk4_on_the_me_fmu(fmus, short, variant):
+def test_cosim_fmus_agree_with_solve_ivp_on_the_me_fmu(fmus, short, variant):
+    # the reference: scipy's DOP853 (rtol 1e-12) on the ME FMU's derivatives, the inputs held over each
+    # 10 ms communication step as the CS FMU holds them; the CS FMU at its default tolerance
     u_of, _ = INPUTS[short]
     outputs = PLANTS[short][6]
-    grid = np.linspace(0.0, 0.5, 51)          # 10 ms communication step: 10 RK4 steps of 1 ms
-    me = me_rk4(fmus[(short, "ME3")], grid, u_of, step=1e-3, outputs=outputs)
+    grid = np.linspace(0.0, 0.5, 51)
+    me = me_held_inputs(fmus[(short, "ME3")], grid, u_of, outputs=outputs)
     cs = cs_run(fmus[(short, variant)], grid, u_of, outputs=outputs)
-    # the same RK4 with the same step and held inputs: round-off only
-    np.testing.assert_allclose(cs, me, rtol=1e-10, atol=1e-10)
+    # DEFAULT_TOLERANCE 1e-9 per step: measured <= 1.3e-10 of each output's range (the motor plants'
+    # currents; 1.2e-13 with 1e-12 passed, the reference's floor); 1e-8 of the range is the project's bound
+    scale = np.maximum(np.ptp(me, axis=0), 1e-12)
+    assert (np.abs(cs - me) / scale).max() <= 1e-8
     assert np.abs(cs - cs[0]).max() > 1e-3
 
 

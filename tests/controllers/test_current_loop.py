@@ -241,7 +241,7 @@ def test_sampled_loop_on_the_me_fmu_equals_the_discrete_model(fmus, params):
 
 @pytest.mark.parametrize("variant, h, sampled_design", [("CS3", 1e-3, True), ("ME3", 1e-4, False)])
 def test_current_step_on_the_fmu_has_the_designed_rise_time(fmus, params, variant, h, sampled_design):
-    # CS3: the Co-Simulation FMU (RK4 at 1 ms inside) stepped at 1 ms with the 1 ms design;
+    # CS3: the Co-Simulation FMU (its error-controlled integrator inside) stepped at 1 ms with the 1 ms design;
     # ME3 at 0.1 ms with the continuous design. Equal references: the common mode.
     d = design_current_pi(params, BANDWIDTH, PHASE_MARGIN, sample_time=h if sampled_design else None)
     step = 3.0

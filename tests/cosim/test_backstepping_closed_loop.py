@@ -3,7 +3,7 @@
 Continuous mode (DOP853, rtol 1e-10) with the pure law (delta_min = 0): the Lyapunov bound
 V2(t) <= V2(0) exp(-2 min(k, lambda) t), the identity for K_a = k M, v_c' against finite
 differences of v_c, the pose decay rate alpha1. Sampled mode (h = 1 ms): convergence to the
-floor of Remark 4 on ME3 (master RK4), CS3 and CS2, which agree to rounding, and a 20 % mass
+floor of Remark 4 on ME3 (master RK4), CS3 and CS2, which agree within 1e-9, and a 20 % mass
 mismatch between plant and controller.
 """
 
@@ -121,8 +121,8 @@ def _final_errors(res):
 def test_sampled_converges_to_the_floor_on_me_and_cs_plants(sampled_runs):
     """h = 1 ms, delta_min = 1e-3: the pose ends inside the delta_min neighbourhood (37):
     |theta~| <= |z| ~ delta_min, |(x~, y~)| ~ |z2| (measured 0.94e-3 m, 0.35e-3 rad), z -> z_d,
-    and V2 falls 17 decades. ME3 (master RK4, h = 1 ms) and CS3/CS2 (inner RK4, 1 ms) take the
-    same RK4 steps: the runs agree to rounding (measured 7e-15)."""
+    and V2 falls 17 decades. ME3 (master RK4, h = 1 ms) and CS3/CS2 (stepped at 1 ms, their own
+    error-controlled integrator inside at tolerance 1e-9) agree within 1e-9 (measured 6e-13)."""
     dmin = FLOOR["delta_min"]
     for variant, res in sampled_runs.items():
         pos, head = _final_errors(res)

@@ -1,7 +1,7 @@
 """The PI cascade and the voltage-level law in closed loop with the MotorDriven FMUs, through the master.
 
 Sampled (h = 1 ms: the PI's ZOH design at 300 rad/s needs bandwidth x h < 1, the master's RK4 on the
-1076 rad/s armature pole needs h < 2.6 ms, and the CS FMUs step their RK4 at 1 ms): convergence to the
+1076 rad/s armature pole needs h < 2.6 ms, and the CS FMUs are stepped at 1 ms): convergence to the
 delta_min floor of Remark 4, |V| <= v_max in every row, also with the rated 12 V limit active.
 Continuous (DOP853, rtol 1e-9, atol 1e-10): V3(t) <= V3(0) exp(-2 c t), the identity for K_i = k L_a,
 i_d' against finite differences of the recorded i_d, the pose decay rate alpha1.
@@ -46,7 +46,7 @@ def motor(built_fmus):
 
 @pytest.fixture(scope="module")
 def sampled_runs(motor):
-    """25 s at h = 1 ms, default gains: the PI cascade on ME3 (master RK4), the voltage law on CS2 (inner RK4)."""
+    """25 s at h = 1 ms, default gains: the PI cascade on ME3 (master RK4), the voltage law on CS2 (its own integrator)."""
     return {"cascade": _run(motor["ME3"], make_backstepping_current, DEFAULT, stop_time=25.0),
             "voltage": _run(motor["CS2"], make_voltage_backstepping, DEFAULT, stop_time=25.0)}
 

@@ -94,7 +94,8 @@ def test_the_amplifier_and_the_stuck_flags(fmus, runs, variant):
 def test_the_columns_equal_fmpys_run_of_the_same_fmu(fmus, runs):
     """CS3 by fmpy's Co-Simulation loop at the same communication step, with the recorded commands as
     a piecewise-constant input (a repeated time at each jump): the same doStep sequence, so the same
-    values to rounding of the communication times (fmpy's t = n h against the master's own sum). Row 0
+    values to rounding of the communication times (fmpy's t = n h against the master's own sum), which
+    the FMU's error-controlled steps and the events located inside them carry on. Row 0
     is left out: fmpy sets the t = 0 input before it reads the first outputs, the master records the
     outputs before the controller's first command (the applied voltage there is the start value, 0)."""
     r = runs["CS3"]
@@ -107,8 +108,10 @@ def test_the_columns_equal_fmpys_run_of_the_same_fmu(fmus, runs):
     assert len(ref) == len(t) and np.allclose(ref["time"], t, rtol=0, atol=1e-12)
     for name in FRICTION_OUTPUTS + ("w_R", "w_L"):
         span = np.ptp(ref[name]) or 1.0
-        # measured: flags and voltages identical, torques 2e-16, speeds 5e-15 of their range (rounding of t)
-        assert np.abs(r[name][1:] - ref[name][1:]).max() <= 1e-12 * span, name
+        # measured: flags and voltages identical, torques up to 2.8e-12, speeds 3e-14 of their range (the
+        # rounding of t moves the steps and the events located to 1e-12 of a step; a wrong command or a
+        # row off by one step would be 1e-3 or more)
+        assert np.abs(r[name][1:] - ref[name][1:]).max() <= 1e-10 * span, name
 
 
 def test_a_motor_driven_run_has_none_of_the_columns(built_fmus, tmp_path):

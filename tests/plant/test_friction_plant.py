@@ -8,7 +8,8 @@ References and why they are independent of the model and the compiler:
   model's wheel speeds, the holding torques as Lagrange multipliers of a linear solve instead of the
   model's closed form, and the modes decided by enumerating the complementarity problem;
 * fmpy's ``simulate_fmu`` with CVode and its own event handling (the Model Exchange FMUs) and its
-  Co-Simulation loop (the CS FMUs, RK4 at 1 ms with the events located inside the step);
+  Co-Simulation loop (the CS FMUs, their own error-controlled integrator with the events located
+  inside its steps);
 * closed forms: the breakaway time of a held wheel and the amplifier's ``min(max(V, -V_max), V_max)``.
 
 Tolerance "2 % of the range" (issue 17's target): every continuous signal (pose, speeds, currents)
@@ -34,10 +35,10 @@ from orchestrate.cli import main
 VARIANTS = ("ME3", "ME2", "CS3", "CS2")
 CONTINUOUS = ("x", "y", "theta", "v", "omega", "w_R", "w_L", "i_R", "i_L")
 JUMPING = ("V_R_applied", "V_L_applied", "tau_f_R", "tau_f_L", "stuck_R", "stuck_L")
-OUTPUT_INTERVAL = 1e-3        # the CS FMUs' communication step = their internal RK4 step
+OUTPUT_INTERVAL = 1e-3        # the CS FMUs' communication step (their DefaultExperiment stepSize)
 #: "At rest" in fmpy's CVode runs: its Newton corrections solve a linear system that mixes rounding of
 #: the moving currents into the held wheels' states (1.2e-20 rad/s measured over 0.2 s); the CS FMUs'
-#: RK4 adds zeros, so there a held wheel is exactly 0.0.
+#: explicit Runge-Kutta steps add zeros, so there a held wheel is exactly 0.0.
 AT_REST = {"ME3": 1e-15, "CS3": 0.0}
 
 #: Piecewise-constant commands (V_R, V_L) from each time on: the right wheel breaks away while the left
@@ -155,10 +156,11 @@ def test_fmus_agree_with_the_solve_ivp_reference(fmus, reference, variant):
     assert res["time"].size == t_ref.size
     dev = _deviation(res["time"], res, t_ref, ref)
     _assert_agrees(dev, variant)
-    if variant.startswith("ME"):
-        # both event-located, CVode at rtol 1e-8 and DOP853 at 1e-10: 5.4e-6 of the range measured
-        # (the currents); 1e-4 still tells a mode switch misplaced by a tenth of a millisecond
-        assert max(dev[name] for name in CONTINUOUS) <= 1e-4, dev
+    # all event-located: CVode at rtol 1e-8 (ME), the CS FMUs' own integrator at their default
+    # tolerance, DOP853 at 1e-10 (the reference): 5.4e-6 of the range measured for all four (the
+    # currents, the same for each: the reference's own error); 1e-4 still tells a mode switch misplaced
+    # by a tenth of a millisecond
+    assert max(dev[name] for name in CONTINUOUS) <= 1e-4, dev
 
 
 @pytest.mark.parametrize("variant", ("ME2", "CS3", "CS2"))
@@ -257,8 +259,12 @@ def test_the_amplifier_limits_the_voltage(fmus, params, variant):
     stop = 1.0
     sig = np.array([(0.0, -40.0, 50.0), (0.5, 0.0, 50.0), (0.5, 0.0, -50.0), (1.0, 40.0, -50.0)],
                    dtype=[("time", float), ("V_R", float), ("V_L", float)])
+    # ME: fmpy's CVode at its own default 1e-5 -- at 1e-7 or tighter (the FMUs' DefaultExperiment says
+    # 1e-9) it stalls (mxstep) where the ramp leaves the limit at 0.35 s: fmpy applies the input only
+    # between its steps, so the relation on it jumps there (the FMUs of before the tolerance did the same)
+    kw = {"relative_tolerance": 1e-5} if variant.startswith("ME") else {}
     res = _after_events(simulate_fmu(str(fmus[variant]), stop_time=stop, output_interval=OUTPUT_INTERVAL, input=sig,
-                                     output=["V_R_applied", "V_L_applied", "i_R", "w_R"]))
+                                     output=["V_R_applied", "V_L_applied", "i_R", "w_R"], **kw))
     t, vm = res["time"], params["V_max"]
     assert np.abs(res["V_R_applied"]).max() == vm and np.abs(res["V_L_applied"]).max() == vm
     # fmpy's CS loop sets the inputs at t, steps to t + h and records there: the output holds the

@@ -1,13 +1,27 @@
 /* ---- wmr-cosim cosim_wrap: FMI 2.0 Co-Simulation interface ---- */
 /* Appended to CasADi's patched FMI 3 wrapper (FMI 3 functions prefixed, hidden) by
-   orchestrate/compiler/cosim_wrap.py: an FMI 2.0 Co-Simulation FMU with a fixed-step RK4. */
+   orchestrate/compiler/cosim_wrap.py: an FMI 2.0 Co-Simulation FMU whose doStep integrates with the
+   error-controlled Dormand-Prince 5(4) of wmr_dopri5.h. */
 #ifndef WMR_FMU_BUILD /* read on its own: stand-ins for the FMU build's head and CasADi's wrapper */
 #define FMI3_FUNCTION_PREFIX wmr_me_
 #include "wmr_standalone.h"
 #endif
 
-#include "wmr_rk4.h"
+#include "wmr_dopri5.h"
 #include "wmr_fmi2_common.h"
+
+/* The importer's fmi2CallbackLogger, kept in wmr_cs_memory (the message passed as a "%s" argument). */
+static void wmr_cs2_log(const wmr_cs_memory* cs, fmi3Status status, const char* category, const char* message) {
+  fmi2CallbackLogger logger = (fmi2CallbackLogger)cs->callback;
+  if (logger) logger((fmi2ComponentEnvironment)cs->environment, cs->name, wmr_status2(status), category, "%s", message);
+}
+/* Called by fmi2Instantiate (wmr_fmi2_common.h): keep the logger (FMI 2 lets the struct go). */
+void wmr_fmi2_instantiated(fmi2Component c, fmi2String instanceName, const fmi2CallbackFunctions* functions,
+                           fmi2Boolean loggingOn) {
+  if (c && functions)
+    wmr_cs_set_logger((fmi3Instance)c, instanceName, loggingOn, wmr_cs2_log, (void (*)(void))functions->logger,
+                      functions->componentEnvironment);
+}
 
 FMI2_Export fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                                     size_t nUnknown, const fmi2ValueReference vKnown_ref[],

@@ -8,6 +8,12 @@
 
 #include "wmr_fmi2_common.h"
 
+/* Called by fmi2Instantiate (wmr_fmi2_common.h): nothing to keep, the ME FMU does not log. */
+void wmr_fmi2_instantiated(fmi2Component c, fmi2String instanceName, const fmi2CallbackFunctions* functions,
+                           fmi2Boolean loggingOn) {
+  (void)c; (void)instanceName; (void)functions; (void)loggingOn;
+}
+
 FMI2_Export fmi2Status fmi2EnterEventMode(fmi2Component c) {
   return wmr_status2(fmi3EnterEventMode((fmi3Instance)c));
 }

@@ -27,15 +27,20 @@ FMI2_Export fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingO
   (void)c; (void)loggingOn; (void)nCategories; (void)categories;
   return fmi2OK;
 }
+/* Defined by each layer: what it keeps of the importer's callbacks at instantiation. */
+void wmr_fmi2_instantiated(fmi2Component c, fmi2String instanceName, const fmi2CallbackFunctions* functions,
+                           fmi2Boolean loggingOn);
 FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                                           fmi2String fmuResourceLocation,
                                           const fmi2CallbackFunctions* functions, fmi2Boolean visible,
                                           fmi2Boolean loggingOn) {
-  (void)functions;
+  fmi2Component c;
   if (fmuType != WMR_FMI2_TYPE) return NULL;
   if (!fmuGUID || strcmp(fmuGUID, WMR_TOKEN) != 0) return NULL;
-  return (fmi2Component)fmi3InstantiateModelExchange(instanceName, fmuGUID, fmuResourceLocation,
-                                                     visible, loggingOn, NULL, NULL);
+  c = (fmi2Component)fmi3InstantiateModelExchange(instanceName, fmuGUID, fmuResourceLocation,
+                                                  visible, loggingOn, NULL, NULL);
+  wmr_fmi2_instantiated(c, instanceName, functions, loggingOn);
+  return c;
 }
 FMI2_Export void fmi2FreeInstance(fmi2Component c) { fmi3FreeInstance((fmi3Instance)c); }
 FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,

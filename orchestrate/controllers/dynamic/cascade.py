@@ -52,7 +52,7 @@ loop, it settles within 0.2 s of that.
 
 Sample time. The armature pole is ``R_a/L_a = 1076 rad/s``: the master's RK4 at ``h`` is
 stable for ``1076 h < 2.78`` (h < 2.6 ms), and the PI design needs ``bandwidth h < 1``
-(300 rad/s: h < 3.3 ms). Run it at ``h = 1 ms`` (the CS FMUs' inner RK4 step) or below.
+(300 rad/s: h < 3.3 ms). Run it at ``h = 1 ms`` or below.
 """
 
 from __future__ import annotations
