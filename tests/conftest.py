@@ -20,3 +20,14 @@ def built_fmus() -> dict[str, dict[str, Path]]:
     from orchestrate.compiler.pipeline import build_all
 
     return build_all(MODELICA_DIR, FMU_DIR)
+
+
+@pytest.fixture(autouse=True)
+def _fmpy_fmi2_logger_restored():
+    """After each test, fmpy's FMI 2 logger proxy points at its default logger again: a test's own
+    logger (``simulate_fmu(..., logger=...)`` on an FMI 2 FMU) would otherwise be called, freed, by the
+    next FMI 2 FMU that logs (see ``fmu_testing.restore_fmpy_logger``)."""
+    yield
+    from fmu_testing import restore_fmpy_logger
+
+    restore_fmpy_logger()

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, printLogMessage
 from fmpy.fmi3 import FMU3Model, FMU3Slave, fmi3Float64
 
 __all__ = [
@@ -24,11 +24,35 @@ __all__ = [
     "me_jacobian",
     "me_held_inputs",
     "cs_run",
+    "restore_fmpy_logger",
     "unicycle_ode",
     "time_dependent_ode",
     "oscillator_ode",
     "SYNTHETIC_MODELS",
 ]
+
+
+#: fmpy's default FMI 2 logger, held for the life of the process (see :func:`restore_fmpy_logger`).
+_PRINT_LOGGER = fmi2CallbackLoggerTYPE(printLogMessage)
+
+
+def restore_fmpy_logger() -> None:
+    """Point fmpy's FMI 2 logger proxy back at its default ``printLogMessage``.
+
+    fmpy formats an FMI 2 FMU's variadic log message in a C proxy (``fmpy.logging``) that calls the
+    Python logger it wraps, kept in one global of that library: a ``logger`` given to
+    ``simulate_fmu`` or ``instantiate_fmu`` for an FMI 2 FMU stays there after that instance is gone,
+    and the next FMI 2 FMU that logs through fmpy's default callbacks calls it -- freed by then: a
+    segmentation fault. Call this after every run with such a logger (``tests/conftest.py`` does,
+    after every test).
+    """
+    from ctypes import byref
+
+    from fmpy.logging import addLoggerProxy
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _PRINT_LOGGER
+    addLoggerProxy(byref(callbacks))
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
+from fmu_testing import restore_fmpy_logger
 from orchestrate.cli import main
 from orchestrate.compiler.cosim_wrap import wrap_cosim
 from orchestrate.compiler.fmu_writer import write_me_fmu
@@ -434,9 +435,12 @@ def test_abs_without_events_against_the_closed_form(fmus, variant):
 def _logged_counts(fmu: Path, stop: float, outputs: list[str], interval: float):
     """``_run`` with the CS FMU's logging on: the result and its counts since initialization."""
     messages: list[str] = []
-    res = simulate_fmu(str(fmu), stop_time=stop, output_interval=interval, relative_tolerance=1e-10,
-                       output=outputs, debug_logging=True,
-                       logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else a[-1]))
+    try:
+        res = simulate_fmu(str(fmu), stop_time=stop, output_interval=interval, relative_tolerance=1e-10,
+                           output=outputs, debug_logging=True,
+                           logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else a[-1]))
+    finally:
+        restore_fmpy_logger()   # fmpy's FMI 2 logger proxy keeps the lambda otherwise (see fmu_testing)
     found = re.search(r"since initialization: (\d+) steps, (\d+) rejected, (\d+) evaluations, (\d+) events",
                       messages[-1])
     return res, dict(zip(("steps", "rejected", "evaluations", "events"), map(int, found.groups())))

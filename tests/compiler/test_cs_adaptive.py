@@ -36,7 +36,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.simulation import instantiate_fmu
 
-from fmu_testing import open_fmu
+from fmu_testing import open_fmu, restore_fmpy_logger
 from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE
 from orchestrate.compiler.pipeline import COSIM_STEP, VARIANTS
 
@@ -89,11 +89,21 @@ class Log:
         return dict(zip(("steps", "rejected", "evaluations", "events"), map(int, found.groups())))
 
 
+def _simulate_logged(path, log: Log | None, **kw) -> np.ndarray:
+    """fmpy's ``simulate_fmu``, with the FMU's logging to ``log`` when given (fmpy's FMI 2 logger
+    proxy pointed back at its default right after: see ``fmu_testing.restore_fmpy_logger``)."""
+    if log is None:
+        return simulate_fmu(str(path), **kw)
+    try:
+        return simulate_fmu(str(path), debug_logging=True, logger=log, **kw)
+    finally:
+        restore_fmpy_logger()
+
+
 def _cs_run(path, plant: str, step: float, tolerance: float | None = None, log: Log | None = None) -> np.ndarray:
     phases, stop = PHASES[plant]
-    kw = {"debug_logging": True, "logger": log} if log is not None else {}
-    res = simulate_fmu(str(path), stop_time=stop, output_interval=step, input=_signal(phases, stop),
-                       relative_tolerance=tolerance, output=_outputs(path), **kw)
+    res = _simulate_logged(path, log, stop_time=stop, output_interval=step, input=_signal(phases, stop),
+                           relative_tolerance=tolerance, output=_outputs(path))
     assert res["time"][-1] == pytest.approx(stop)
     return res
 
@@ -194,8 +204,7 @@ def test_the_step_carries_over_between_do_steps(built_fmus):
     controller's memory."""
     path = built_fmus["Kinematic"]["CS3"]
     log = Log()
-    res = simulate_fmu(str(path), stop_time=1.0, output_interval=1e-3, start_values={"v": 0.8, "omega": -1.3},
-                       debug_logging=True, logger=log)
+    res = _simulate_logged(path, log, stop_time=1.0, output_interval=1e-3, start_values={"v": 0.8, "omega": -1.3})
     assert res["x"][-1] != 0.0
     per_call = [re.search(r": (\d+) steps, (\d+) rejected, (\d+) evaluations", m).groups()
                 for m in log.messages if "doStep from" in m]
@@ -217,8 +226,8 @@ def test_a_stiff_plant_at_a_large_communication_step_stays_bounded(built_fmus, v
     md = read_model_description(str(path))
     p = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
     volts, log = 12.0, Log()
-    res = simulate_fmu(str(path), stop_time=3.0, output_interval=0.1, start_values={"V_R": volts, "V_L": volts},
-                       debug_logging=True, logger=log, output=["i_R", "i_L", "w_R", "w_L", "v", "omega"])
+    res = _simulate_logged(path, log, stop_time=3.0, output_interval=0.1, start_values={"V_R": volts, "V_L": volts},
+                           output=["i_R", "i_L", "w_R", "w_L", "v", "omega"])
     assert res["time"][-1] == pytest.approx(3.0)
     for name in res.dtype.names:
         assert np.all(np.isfinite(res[name])), name
@@ -236,7 +245,9 @@ def test_a_stiff_plant_at_a_large_communication_step_stays_bounded(built_fmus, v
 
 # -- errors, never a hang ------------------------------------------------------------------------
 def _slave(path, log: Log):
-    """An instantiated FMU2Slave/FMU3Slave of ``path`` (extracted to a fresh folder) logging to ``log``."""
+    """An instantiated FMU2Slave/FMU3Slave of ``path`` (extracted to a fresh folder) logging to ``log``
+    (its callbacks live as long as the instance; tests/conftest.py points fmpy's FMI 2 logger proxy
+    back at its default after the test)."""
     fmu = open_fmu(path, Path(tempfile.mkdtemp(prefix="wmr-cs-")))
     return fmu, instantiate_fmu(str(fmu.unzipdir), fmu.md, fmi_type="CoSimulation", logger=log)
 
@@ -309,3 +320,39 @@ def test_a_do_step_before_initialization_is_an_error(built_fmus):
     finally:
         slave.freeInstance()
     assert any("before the instance was initialized" in m for m in log.messages), log.messages
+
+
+_AFTER_A_LOGGED_RUN = """
+import gc, sys
+sys.path.insert(0, sys.argv[2])
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmu_testing import restore_fmpy_logger
+path = sys.argv[1]
+simulate_fmu(path, stop_time=0.01, debug_logging=True, logger=lambda *a: None)   # an FMI 2 run with its own logger
+restore_fmpy_logger()
+gc.collect()                                                                     # that logger is gone
+md = read_model_description(path)
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier)
+slave.instantiate()                                                              # fmpy's default callbacks
+try:
+    slave.setupExperiment(tolerance=-1.0)                                        # the FMU logs an error
+except Exception as exc:
+    print("refused:", exc)
+"""
+
+
+def test_an_fmi2_error_logged_after_a_run_with_its_own_logger(built_fmus):
+    """The CS2 FMUs log their errors; through fmpy's default FMI 2 callbacks that reaches fmpy's C
+    proxy, which calls the last Python logger it wrapped -- a test's own, freed, unless
+    ``restore_fmpy_logger`` pointed it back (without it this script ends in a segmentation fault).
+    In a fresh interpreter, so a crash fails the test instead of the session."""
+    import subprocess
+    import sys
+
+    tests = Path(__file__).resolve().parents[1]
+    run = subprocess.run([sys.executable, "-c", _AFTER_A_LOGGED_RUN, str(built_fmus["MotorDriven"]["CS2"]), str(tests)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "the tolerance must be a positive finite number, not -1" in run.stdout
+    assert "refused: fmi2SetupExperiment failed" in run.stdout

@@ -310,8 +310,8 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
     if (++attempts > WMR_CS_MAX_STEPS) {
       wmr_cs_log(instance, fmi3Error, "logStatusError",
                  "more than %ld steps in doStep from t = %.17g by %g s (at t = %.17g, step %g s, tolerance %g): "
-                 "the model is too stiff for this explicit integrator at this communication step, or the "
-                 "tolerance too tight; take shorter communication steps",
+                 "the states change too fast for this communication step (a stiff or diverging model, or "
+                 "inputs too large?); take shorter communication steps or a looser tolerance",
                  WMR_CS_MAX_STEPS, t0, H, t, h, cs->rtol);
       return fmi3Error;
     }
