@@ -3,12 +3,28 @@ flags and defaults), write a CSV and a plot of its outputs -- how a user checks 
 before swapping it in.
 
     wmr-cosim simulate FMU [--fmi-type ModelExchange|CoSimulation] [--start-time T0] [--stop-time T]
-                       [--output-interval H] [--start-values NAME VALUE ...] [--input-file CSV]
+                       [--output-interval H] [--solver cvode|rk4|dop853|euler] [--relative-tolerance RTOL]
+                       [--options-file OPT] [--start-values NAME VALUE ...] [--input-file CSV]
                        [--output-variables NAME ...] [--output-file CSV] [--out DIR] [--no-plots]
 
+A Model Exchange FMU is integrated by CVode (fmpy's default solver: BDF with error control, event
+indicators located by root finding) at the FMU's default-experiment tolerance (else 1e-5); ``--solver
+rk4`` or ``euler`` take one fixed step per output interval. ``--options-file`` reads an FMI Cross-Check
+``<Model>_ref.opt`` (StartTime, StopTime, StepSize, RelTol); a flag given as well wins.
+
 The CSV has ``time`` then each variable under its FMU name (FMU units; integers and booleans as
-integers, booleans 0/1), then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...``
-and one row per time (booleans ``0``/``1`` or ``true``/``false``).
+integers, booleans 0/1; an FMI 3 array as one column per element ``name[i,j]``, 1-based, row-major),
+then the inputs; ``--input-file`` is fmpy's format: a header ``time,NAME,...`` and one row per time
+(booleans ``0``/``1`` or ``true``/``false``; an array as its element columns, or as one column under
+its name with the elements separated by spaces). ``--start-values`` takes a number, an array's
+elements in one word separated by spaces (``u "1 2 4"``), a String's text or a Binary's hex digits.
+String and Binary outputs are left out of the default record (a note says which).
+
+``--out`` is written as one set (``result.csv``, ``outputs.png``; locked, staged, committed like a
+run's folder: :mod:`orchestrate.results.outdir`). ``--output-file`` is the file the user named: a
+regular file is replaced whole (temporary name and rename), a symbolic link is followed (the link
+stays), a character device (``/dev/null``) or a FIFO is written through, and anything else is
+refused in one line.
 """
 
 from __future__ import annotations
@@ -21,12 +37,19 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.cosim.integrators import SOLVERS
+from orchestrate.cosim.master import SimulationError
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
+from orchestrate.results.outdir import FileKinds, OutputFolder
+from orchestrate.results.reference_io import read_options_file
 from orchestrate.results.signal_plot import plot_signals
-from orchestrate.textfile import atomic_write_text
+from orchestrate.textfile import atomic_write_text, output_target
 
 __all__ = ["cli_simulate", "read_input_file", "write_signals_csv"]
+
+#: The files of ``simulate``'s ``--out`` folder.
+SIMULATE_KINDS = FileKinds.of_names(("result.csv", "outputs.png"), last="result.csv")
 
 _INTEGER_TYPES = {"Integer", "Enumeration", "Boolean", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
                   "Int64", "UInt64"}
@@ -43,7 +66,9 @@ def _number(text: str, where: str) -> float:
 
 
 def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """fmpy's input CSV (header ``time,NAME,...``) as ``name -> (times, values)``."""
+    """fmpy's input CSV (header ``time,NAME,...``) as ``name -> (times, values)``: a column of numbers
+    (or ``true``/``false``) as floats, any other column as its texts (an array's elements separated by
+    spaces, or a String column that :func:`~orchestrate.cosim.open_loop.simulate_fmu` refuses naming it)."""
     try:
         with open(path, newline="") as f:
             rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
@@ -56,18 +81,26 @@ def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     for k, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
             raise UsageError(f"{path}, line {k}: {len(row)} values for {len(header)} columns")
-        data.append([_number(v, f"{path}, line {k}") for v in row])
+        data.append(row)
     if not data:
         raise UsageError(f"{path}: no rows after the header")
-    a = np.array(data)
-    if np.any(np.diff(a[:, 0]) < 0):
+    times = np.array([_number(r[0], f"{path}, line {k}") for k, r in enumerate(data, start=2)])
+    if np.any(np.diff(times) < 0):
         raise UsageError(f"{path}: the times must not decrease")
-    return {name: (a[:, 0], a[:, j]) for j, name in enumerate(header) if j}
+    out = {}
+    for j, name in enumerate(header[1:], start=1):
+        cells = [r[j] for r in data]
+        try:
+            out[name] = (times, np.array([_number(c, "") for c in cells]))
+        except UsageError:
+            out[name] = (times, np.array([c.strip() for c in cells], dtype=object))
+    return out
 
 
-def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
+def write_signals_csv(res, path: Path, integer_columns: set[str], named: bool = False) -> Path:
     """``res`` as CSV (header = column names), integer columns without a decimal point; written under a
-    temporary name and renamed."""
+    temporary name and renamed (``named``: the user named ``path``, so a link is followed and a device
+    or FIFO written through: :func:`~orchestrate.textfile.atomic_write_text`)."""
     ints = [n in integer_columns for n in res.names]
 
     def rows(f) -> None:
@@ -75,15 +108,37 @@ def write_signals_csv(res, path: Path, integer_columns: set[str]) -> Path:
         w.writerow(res.names)
         for row in res.data:
             w.writerow([str(int(v)) if is_int and np.isfinite(v) else repr(float(v)) for v, is_int in zip(row, ints)])
-    atomic_write_text(path, rows)
+    atomic_write_text(path, rows, named=named)
     return path
 
 
-def _start_values(pairs: Sequence[str] | None) -> dict[str, float]:
+def _write_rows(res, args: argparse.Namespace, folder: OutputFolder | None, out: Path) -> Path:
+    """The CSV of ``res``: the file the user named, else ``result.csv`` of the output folder's set (staged)."""
+    integers = _integer_columns(res)
+    if args.output_file is not None:
+        return write_signals_csv(res, args.output_file, integers, named=True)
+    write_signals_csv(res, folder.staging / "result.csv", integers)
+    return out / "result.csv"
+
+
+def _integer_columns(res) -> set[str]:
+    """The columns of ``res`` whose FMU variables are integers, enumerations or booleans."""
+    return {n for n, t in res.meta.get("variable_types", {}).items() if t in _INTEGER_TYPES}
+
+
+def _start_values(pairs: Sequence[str] | None) -> dict[str, float | str]:
+    """NAME VALUE pairs: a number as a float, any other word as given (an array's elements, a String's
+    text, a Binary's hex digits: the plant checks it against the variable's type)."""
     pairs = list(pairs or [])
     if len(pairs) % 2:
         raise UsageError(f"--start-values takes NAME VALUE pairs, got an odd number of words ({len(pairs)})")
-    return {pairs[k]: _number(pairs[k + 1], f"--start-values {pairs[k]}") for k in range(0, len(pairs), 2)}
+    out: dict[str, float | str] = {}
+    for k in range(0, len(pairs), 2):
+        try:
+            out[pairs[k]] = _number(pairs[k + 1], "")
+        except UsageError:
+            out[pairs[k]] = pairs[k + 1]
+    return out
 
 
 @reports_errors
@@ -97,6 +152,14 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--stop-time", type=float, help="stop time [s] (default: the FMU's default experiment, else start + 1)")
     p.add_argument("--output-interval", type=float, help="interval between output rows [s] (default: the "
                                                          "experiment's stepSize, else (stop - start) / 500)")
+    p.add_argument("--solver", choices=SOLVERS, help="integrator of a Model Exchange FMU: cvode (default; BDF, "
+                   "error-controlled, events by root finding), dop853 (error-controlled), rk4 or euler (one "
+                   "fixed step per output interval, no error control)")
+    p.add_argument("--relative-tolerance", type=float, metavar="RTOL",
+                   help="relative tolerance of cvode/dop853, also handed to the FMU (a Co-Simulation FMU's own "
+                        "integrator); default: the FMU's default experiment, else 1e-5")
+    p.add_argument("--options-file", type=Path, metavar="OPT",
+                   help="FMI Cross-Check options file (StartTime, StopTime, StepSize, RelTol)")
     p.add_argument("--start-values", nargs="+", metavar="NAME VALUE", help="start values: NAME VALUE pairs")
     p.add_argument("--input-file", type=Path, help="CSV of input values: time,NAME,... (fmpy's format)")
     p.add_argument("--output-variables", nargs="+", metavar="NAME", help="variables to record (default: the outputs)")
@@ -107,16 +170,47 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     out = args.out or Path("results") / f"simulate-{args.fmu.stem}"
-    res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=args.start_time, stop_time=args.stop_time,
-                       output_interval=args.output_interval, start_values=_start_values(args.start_values),
-                       input=read_input_file(args.input_file) if args.input_file else None,
-                       output=args.output_variables)
-    types = res.meta.get("variable_types", {})
-    csv_path = write_signals_csv(res, args.output_file or out / "result.csv",
-                                 {n for n, t in types.items() if t in _INTEGER_TYPES})
+    opts = read_options_file(args.options_file) if args.options_file else {}
+    if args.output_file is not None:
+        output_target(args.output_file, named=True)     # a folder, a link to nothing...: refused before the run
+    folder = OutputFolder(out, SIMULATE_KINDS) if args.output_file is None or not args.no_plots else None
+    if folder is None:
+        return _simulate(args, opts, out, None)
+    with folder:        # locked, and refused if it holds files not of an earlier simulate, before the run
+        return _simulate(args, opts, out, folder)
+
+
+def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFolder | None) -> int:
+    """Run the FMU, write the CSV (into ``folder``'s staging folder, or the named file) and the plot."""
+
+    def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
+        return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
+    try:
+        res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
+                           stop_time=option(args.stop_time, "StopTime"),
+                           output_interval=option(args.output_interval, "StepSize"),
+                           start_values=_start_values(args.start_values),
+                           input=read_input_file(args.input_file) if args.input_file else None,
+                           output=args.output_variables, solver=args.solver or "cvode",
+                           relative_tolerance=option(args.relative_tolerance, "RelTol"))
+    except SimulationError as exc:      # the rows before the failure are kept, then the one line
+        kept = exc.result
+        if len(kept):
+            where = _write_rows(kept, args, folder, out)
+            if folder is not None:
+                folder.commit()
+            exc.args = (f"{exc} (the {len(kept)} rows before it are in {where})",)
+        raise
+    csv_path = _write_rows(res, args, folder, out)
     outputs = list(res.meta.get("outputs", res.names[1:]))
-    if not args.no_plots and len(res) > 1 and outputs:
-        plot_signals(res, outputs, out / "outputs.png", title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
+    if folder is not None:
+        if not args.no_plots and len(res) > 1 and outputs:
+            plot_signals(res, outputs, folder.staging / "outputs.png",
+                         title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
+        folder.commit()
     note = "" if res.status == "completed" else f" ({res.status})"
     print(f"{csv_path}: {len(res)} rows, {len(res.names) - 1} variables{note}", file=sys.stderr)
+    if left_out := res.meta.get("left_out"):
+        print(f"note: String/Binary outputs not recorded (the record holds numbers): {', '.join(left_out)}",
+              file=sys.stderr)
     return 0

@@ -5,10 +5,12 @@ through the project's master, each compared with its analytic solution and with 
 ``simulate_fmu`` (CVode, which handles events) within issue 13's target (2 % of each signal's
 range at >= 98 % of the output points).
 
-Tolerances against the analytic solutions: the master integrates with RK4, which is exact for the
-ball's quadratic flight and the stair's piecewise-linear integral, so what remains is the event
-location (bisection bracket EVENT_TOLERANCE = 1e-10 s times a speed of at most 4.5 m/s, carried
-over six bounces) and rounding: 1e-8.
+Tolerances against the analytic solutions: where a test names ``solver="rk4"`` (or dop853) the
+master integrates with a method that is exact for the ball's quadratic flight and the stair's
+piecewise-linear integral, so what remains is the event location by bisection (bracket
+EVENT_TOLERANCE = 1e-10 s times a speed of at most 4.5 m/s, carried over six bounces) and rounding:
+1e-8. The default solver, CVode (root finding of its own), is held to the same answers in
+``tests/cosim/test_integrators.py``.
 """
 
 from __future__ import annotations
@@ -81,7 +83,7 @@ def test_bouncing_ball_state_events_match_the_analytic_bounces_and_fmpy(c_fmus, 
 def test_a_state_event_is_located_to_the_stated_tolerance(c_fmus, v):
     """With a 10 ms step, the first impact (t1 = 0.4515 s) lies inside a step: located by bisection,
     the rebound speed and hence the second impact time follow from it."""
-    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-2)
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-2, solver="rk4")
     t = impact_times(2)
     k = int(np.argmax(res["bounces"] >= 2))
     assert res.time[k - 1] < t[1] <= res.time[k]
@@ -147,10 +149,13 @@ def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus, v)
 
 @FMI
 def test_terminate_simulation_ends_the_run_at_the_third_impact(c_fmus, v):
-    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-3, start_values={"max_bounces": 3})
+    """The last row is at the third impact itself (located to EVENT_TOLERANCE), with the count after it."""
+    res = simulate_fmu(c_fmus["bouncing_ball" + v], output_interval=1e-3, start_values={"max_bounces": 3},
+                       solver="rk4")
     t3 = impact_times(3)[2]
     assert res.status == f"terminated by the FMU at t = {t3:.6g} s"
-    assert res.time[-1] < t3 <= res.time[-1] + 1e-3 and res["bounces"][-1] == 2
+    assert abs(res.time[-1] - t3) <= 2 * EVENT_TOLERANCE and res["bounces"][-1] == 3
+    assert res.time[-2] < t3 <= res.time[-2] + 1e-3 and res["bounces"][-2] == 2
 
 
 @FMI
@@ -230,7 +235,7 @@ def test_the_regulator_on_a_robot_with_state_events(c_fmus, built_fmus, monkeypa
         events.append(t)
         return orig(self, t, x)
     monkeypatch.setattr(Plant, "handle_event", counting)
-    kw = dict(stop_time=15.0, step=0.01, initial_pose=start)
+    kw = dict(stop_time=15.0, step=0.01, initial_pose=start, solver="rk4")
     res = simulate(open_plant(c_fmus["wall_robot"]), CompiledDixonRegulator(gains, goal), **kw)
     assert res.meta["loop"] == "python" and res.meta["loop_note"] == "the FMU has events (the native loop does not handle them)"
     crossings = int(np.sum(np.diff(np.sign(res["x"] + 0.5)) != 0))
@@ -240,3 +245,36 @@ def test_the_regulator_on_a_robot_with_state_events(c_fmus, built_fmus, monkeypa
         assert np.max(np.abs(res[c] - ref[c])) < 1e-6, c     # RK4 steps split at the crossings
     with pytest.raises(ValueError, match="loop 'native' is not available: the FMU has events"):
         simulate(open_plant(c_fmus["wall_robot"]), CompiledDixonRegulator(gains, goal), loop="native", **kw)
+
+
+def _stair_stop(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic counter and s of stair_stop.c on the record's times, the values after each event:
+    counter = floor(t) + 1 (10 from the terminating event at t = 9 s on), s = n (n + 1) / 2 + (n + 1) (t - n)."""
+    n = np.floor(t + 1e-9)
+    return np.minimum(n + 1, 10), n * (n + 1) / 2 + (n + 1) * (t - n)
+
+
+@FMI
+def test_the_record_ends_at_the_terminating_event_with_the_values_after_it(c_fmus, v):
+    """stair_stop.c (issue 22, the Reference FMUs' Stair): terminateSimulation in the event iteration at
+    t = 9 s, where counter becomes 10. The record's last row is t = 9 s with counter 10 and s = 45.
+
+    Against fmpy's simulate_fmu (CVode, rtol 1e-10): the same grid up to and including t = 9 s, the same
+    s everywhere and the same counter before 9 s. At t = 9 s fmpy 0.3.32's ME loop records the values
+    *before* the event (it samples before the event iteration, and terminateSimulation ends its loop
+    without a sample after it), so its last counter is 9; the values after the event are the analytic ones."""
+    fmu = c_fmus["stair_stop" + v]
+    res = simulate_fmu(fmu, output_interval=0.02, solver="rk4")
+    assert res.status == "terminated by the FMU at t = 9 s"
+    assert res.time[-1] == pytest.approx(9.0, abs=1e-12)
+    assert (res["counter"][-1], res["s"][-1]) == (10, pytest.approx(45.0, abs=1e-9))
+    counter, s = _stair_stop(res.time)
+    assert np.array_equal(res["counter"], counter)
+    assert np.max(np.abs(res["s"] - s)) < 1e-9           # RK4 is exact on a piecewise-constant rate
+    ref = fmpy.simulate_fmu(str(fmu), output_interval=0.02, relative_tolerance=1e-10)
+    keep = np.r_[ref["time"][1:] != ref["time"][:-1], True]      # the after-event row at an event time
+    np.testing.assert_allclose(ref["time"][keep], res.time, atol=1e-9)
+    assert np.max(np.abs(ref["s"][keep] - res["s"])) < 1e-6
+    assert np.array_equal(ref["counter"][keep][:-1], res["counter"][:-1]) and ref["counter"][-1] == 9
+
+
