@@ -179,6 +179,42 @@ def test_a_tighter_tolerance_gives_a_smaller_error(built_fmus, references, varia
 
 
 @pytest.mark.parametrize("variant", CS)
+def test_the_projects_importer_hands_its_relative_tolerance_to_the_cs_fmu(built_fmus, variant):
+    """The same plumbing through the project's own importer: ``orchestrate.cosim.open_loop.simulate_fmu``
+    (the adapter and the master, the path of ``wmr-cosim simulate`` and ``run --relative-tolerance``)
+    on the CS FMU, constant voltages (6 V, 3 V: a turn) for 1 s at 10 ms, against fmpy's CVode on the
+    ME3 FMU at rtol 1e-12 (independent as above). Each hundredfold tighter tolerance brings the run
+    at least tenfold closer; no tolerance passed is the FMU's DefaultExperiment tolerance bit for bit.
+    Measured: 5.1e-7, 3.3e-9, 1.7e-11 of the worst output's range at 1e-6, 1e-8, 1e-10."""
+    from orchestrate.cosim.open_loop import simulate_fmu as project_simulate_fmu
+
+    plant, stop, step = "MotorDriven", 1.0, 1e-2
+    volts = {"V_R": 6.0, "V_L": 3.0}
+    me = built_fmus[plant]["ME3"]
+    outputs = _outputs(me)
+    ref = simulate_fmu(str(me), stop_time=stop, output_interval=1e-3, start_values=volts,
+                       relative_tolerance=REFERENCE_RTOL, output=outputs)
+
+    def run(tol):
+        res = project_simulate_fmu(built_fmus[plant][variant], fmi_type="CoSimulation", stop_time=stop,
+                                   output_interval=step, start_values=volts, output=outputs,
+                                   relative_tolerance=tol)
+        assert res.status == "completed" and res["time"][-1] == pytest.approx(stop)
+        return res
+
+    def worst(res) -> float:
+        rows = np.searchsorted(ref["time"], res["time"] - 1e-9)
+        np.testing.assert_allclose(ref["time"][rows], res["time"], rtol=0, atol=1e-9)
+        return max(float(np.abs(res[n] - ref[n][rows]).max() / np.ptp(ref[n])) for n in outputs)
+
+    errors = {tol: worst(run(tol)) for tol in (1e-6, 1e-8, 1e-10)}
+    assert errors[1e-6] > 10 * errors[1e-8] > 100 * errors[1e-10], errors
+    assert errors[1e-10] < 1e-10, errors
+    assert np.ptp(ref["i_R"]) > 1.0 and np.ptp(ref["omega"]) > 0.1            # the run has teeth
+    np.testing.assert_array_equal(run(None).data, run(DEFAULT_TOLERANCE).data)
+
+
+@pytest.mark.parametrize("variant", CS)
 def test_the_step_count_follows_the_tolerance(built_fmus, variant):
     """The FMU's own counts (logged by each doStep with loggingOn): more steps at a tighter tolerance,
     and every step is 6 evaluations (first same as last) plus at most one per doStep.
