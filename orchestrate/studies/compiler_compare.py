@@ -48,12 +48,13 @@ time-varying cases), ``4.4e-11`` (DixonRegulator) and ``7.6e-9`` (KinematicClose
 signal's range. The tube is 130 times wider than the worst of these, and a parameter off by
 ``1e-4`` (or a sign, a missing term, an event not handled) moves a signal by ``~1e-5`` to ``1``
 of its range and fails (``tests/studies/test_compiler_compare.py`` moves one and checks that it
-does). ``cs_rel_tol = 1e-4`` for CS: the CS FMU wraps the ME FMU's equations (checked at 1e-6
-above) in a fixed 1 ms RK4, whose global error on the armature currents of the motor-driven
-plants (about one step) is ``9e-6`` of their range (``1.2e-7`` on their velocities, below
-``4e-11`` on the models without motors), ``3.6e-5`` on MotorDrivenFriction (a breakaway or a
-stick inside a 1 ms step); a defect of the wrapper (a wrong step size, a stale output, inputs
-applied a step late) moves the signals by ``1e-3`` or more.
+does). ``cs_rel_tol = 1e-6`` for CS too: the CS FMU integrates the ME FMU's equations (checked at 1e-6
+above) with its own error-controlled Dormand-Prince 5(4) at its default tolerance 1e-9, and the
+largest deviation measured over 10 s is ``9.8e-10`` (MotorDrivenFriction's armature current; before
+the error control, a fixed 1 ms RK4 was off by ``3.6e-5`` there and ``9e-6`` on MotorDriven's
+currents), ``2.2e-10`` on the motor-driven plants, below ``2e-10`` elsewhere; a defect of the
+wrapper (a wrong step size, a stale output, inputs applied a step late) moves the signals by
+``1e-3`` or more.
 ``abs_tol = 1e-9`` (signal units) only matters for a signal that stays constant.
 
 ``max_rel_deviation`` of a signal is its largest ``|result - reference|`` divided by
@@ -91,7 +92,7 @@ PROJECT_LIBRARY = PROJECT_FMU_DIR.parent / "modelica" / "WMR"
 DEFAULT_STOP_TIME = 10.0
 DEFAULT_STEP = 0.01
 ME_REL_TOL = 1e-6
-CS_REL_TOL = 1e-4
+CS_REL_TOL = 1e-6
 ABS_TOL = 1e-9
 #: The project's side, ME: the integrator :func:`_open_loop` hands the open-loop path, and the
 #: tolerances it runs at there (the master's DOP853 defaults; ``simulate_fmu`` takes none yet).
@@ -120,7 +121,7 @@ class CheckCase:
     name: str
     inputs: Mapping[str, InputSignal] = field(default_factory=dict)
     parameters: Mapping[str, float] = field(default_factory=dict)
-    #: False: the CS FMU's fixed 1 ms RK4 is too coarse for this case (checked on ME only).
+    #: False: the CS FMU at its default tolerance is too close to the tube for this case (checked on ME only).
     cs_step_fits: bool = True
 
     @property
@@ -160,8 +161,9 @@ WMR_CASES: dict[str, list[CheckCase]] = {
                                          {"k": 1.0, "alpha0": 2.0, "alpha1": 0.05, "x_d": 0.2}),
     "WMR.Examples.KinematicClosedLoop": [
         CheckCase("default"),
-        # the oscillator's phase rate grows like k w / delta_d^2: here the CS FMU's 1 ms RK4 is off
-        # by 7e-3 of the range (rumoca and DOP853 agree to 4e-9), so this case is checked on ME only
+        # the oscillator's phase rate grows like k w / delta_d^2: here the CS FMU at its default
+        # tolerance 1e-9 is off by 4.5e-7 of the range (its fixed 1 ms RK4 was off by 7e-3), within
+        # the 1e-6 tube but without margin, so this case is checked on ME only
         CheckCase("parameters", {}, {"x0": 2.0, "y0": 1.0, "theta0": 3.0, "k": 1.0, "alpha0": 1.0,
                                      "alpha1": 0.25, "phase0": 0.4}, cs_step_fits=False),
     ],
@@ -331,7 +333,7 @@ def _side(variant: str) -> str:
     if variant.startswith("ME"):
         return (f"{ME_INTEGRATOR} rtol={RTOL:g} (atol rtol x nominal) between output points, events located "
                 f"by root finding and iterated")
-    return "doStep, RK4 1 ms inside"
+    return "doStep, error-controlled Dormand-Prince 5(4) inside at the FMU's tolerance"
 
 
 def _check_tol(name: str, tol: float) -> None:
@@ -383,7 +385,7 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
                 "ref_rtol": REF_RTOL, "ref_atol": REF_ATOL,
                 "inputs": "u(i*step) held over [i*step, (i+1)*step) on both sides (zero-order hold)",
                 "tube": "max(abs_tol, rel_tol * range(reference signal)) around the compiler's signal, "
-                        "no time slack; ME3 and CS3 on every case (CS3 not where its 1 ms step is too coarse)"}
+                        "no time slack; ME3 and CS3 on every case (CS3 not where it is too close to the tube)"}
 
     def compare_model(model: str) -> None:
         """Both runs of every case of ``model`` into ``verdicts[model]`` (and its report folder)."""

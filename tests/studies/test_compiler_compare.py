@@ -53,10 +53,11 @@ def test_all_wmr_models_agree_with_rumoca(wmr_report):
     assert list(wmr_report.models) == list(cc.WMR_CASES) and len(wmr_report.models) == 7
     assert wmr_report.passed, wmr_report.summary_line()
     for name, verdict in wmr_report.models.items():
-        # measured (module docstring): ME <= 7.6e-9 of the range, CS <= 9e-6 (1 ms RK4, armature
-        # currents), 3.6e-5 on the friction plant (a breakaway or a stick inside a 1 ms step)
+        # measured: ME <= 3.3e-8 of the range (KinematicClosedLoop's parameter case), CS <= 9.8e-10
+        # (the error-controlled doStep at the FMUs' tolerance 1e-9; the fixed 1 ms RK4 it replaced
+        # was 9e-6 off on the armature currents, 3.6e-5 on the friction plant)
         assert _me_deviation(verdict) < 1e-7, (name, _me_deviation(verdict))
-        assert verdict.max_rel_deviation < (1e-4 if name == FRICTION else 2e-5), name
+        assert verdict.max_rel_deviation < 1e-7, (name, verdict.max_rel_deviation)
         assert any(k.endswith("CS3") for k in verdict.comparisons), name
         outputs = {s.name for r in verdict.comparisons.values() for s in r.signals}
         assert len(outputs) >= 3, name
@@ -120,12 +121,13 @@ def test_the_friction_plant_travels_as_far_in_every_importer(friction_issue_runs
     """The issue's symptom: the project's side never left x = 0 while rumoca and fmpy travelled
     0.877 m. Now all four agree. Tolerances: the ME tube (1e-6 of each signal's range) for the
     project's ME3 and fmpy's CVode run, both error-controlled (measured 8e-10 and 1.6e-9); the CS
-    tube (1e-4) for the CS2 FMU's fixed 1 ms RK4 (measured 7e-6, on the armature currents)."""
+    tube too for the CS2 FMU, its doStep error-controlled at the FMU's tolerance 1e-9 (its fixed 1 ms
+    RK4 was 7e-6 off, on the armature currents, before)."""
     runs = friction_issue_runs
     ref = runs["rumoca"]
     assert ref["x"][-1] == pytest.approx(0.8767, abs=1e-4)         # the issue's 0.877 m, by rumoca
     assert ref["stuck_R"][0] == 1 and not ref["stuck_R"][1:].any()  # broke away within the first step
-    for name, tol in (("project", 1e-6), ("fmpy ME3", 1e-6), ("fmpy CS2", 1e-4)):
+    for name, tol in (("project", 1e-6), ("fmpy ME3", 1e-6), ("fmpy CS2", 1e-6)):
         assert runs[name]["x"][-1] == pytest.approx(ref["x"][-1], rel=tol), name
         for k, y in runs[name].items():
             scale = max(np.ptp(ref[k]), 1e-9 / tol)
