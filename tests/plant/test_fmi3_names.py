@@ -249,9 +249,12 @@ def test_an_interface_file_maps_roles_to_array_elements_and_alias_names(c_fmus, 
     own = open_plant(built_fmus["Kinematic"]["ME3"])
     law = dict(gains=DixonGains(k=1.0, alpha0=3.0, alpha1=0.4), goal=(0.5, -0.3, 0.2))
     start = (-1.0, 0.7, 2.5)
+    # solver="rk4" on both: the premise is the same arithmetic. Under the default CVode each would
+    # run at its FMU's own DefaultExperiment tolerance (the project's 1e-9, none in the C FMU: 1e-5)
     res = simulate(robot, DixonRegulator(law["gains"], law["goal"]), stop_time=5.0, step=0.01,
-                   start_values={"chassis.pose": list(start)})
-    ref = simulate(own, DixonRegulator(law["gains"], law["goal"]), stop_time=5.0, step=0.01, initial_pose=start)
+                   start_values={"chassis.pose": list(start)}, solver="rk4")
+    ref = simulate(own, DixonRegulator(law["gains"], law["goal"]), stop_time=5.0, step=0.01, initial_pose=start,
+                   solver="rk4")
     for c in ("x", "y", "theta", "v", "omega"):
         assert np.max(np.abs(res[c] - ref[c])) < 1e-12, c
     assert res.errors()["position_err"][-1] < 0.5 * res.errors()["position_err"][0]     # it is regulating
