@@ -41,6 +41,7 @@ from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
+from orchestrate.results.input_file import cell_number, read_input_file
 from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.results.reference_io import read_options_file
 from orchestrate.results.signal_plot import plot_signals
@@ -53,48 +54,6 @@ SIMULATE_KINDS = FileKinds.of_names(("result.csv", "outputs.png"), last="result.
 
 _INTEGER_TYPES = {"Integer", "Enumeration", "Boolean", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
                   "Int64", "UInt64"}
-
-
-def _number(text: str, where: str) -> float:
-    low = text.strip().lower()
-    if low in ("true", "false"):
-        return float(low == "true")
-    try:
-        return float(text)
-    except ValueError:
-        raise UsageError(f"{where}: '{text}' is not a number") from None
-
-
-def read_input_file(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """fmpy's input CSV (header ``time,NAME,...``) as ``name -> (times, values)``: a column of numbers
-    (or ``true``/``false``) as floats, any other column as its texts (an array's elements separated by
-    spaces, or a String column that :func:`~orchestrate.cosim.open_loop.simulate_fmu` refuses naming it)."""
-    try:
-        with open(path, newline="") as f:
-            rows = [r for r in csv.reader(f) if r and not r[0].lstrip().startswith("#")]
-    except FileNotFoundError:
-        raise UsageError(f"input file not found: {path}") from None
-    if not rows or rows[0][0].strip() != "time" or len(rows[0]) < 2:
-        raise UsageError(f"{path}: the first line must be 'time,NAME,...' (fmpy's input format)")
-    header = [h.strip() for h in rows[0]]
-    data = []
-    for k, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise UsageError(f"{path}, line {k}: {len(row)} values for {len(header)} columns")
-        data.append(row)
-    if not data:
-        raise UsageError(f"{path}: no rows after the header")
-    times = np.array([_number(r[0], f"{path}, line {k}") for k, r in enumerate(data, start=2)])
-    if np.any(np.diff(times) < 0):
-        raise UsageError(f"{path}: the times must not decrease")
-    out = {}
-    for j, name in enumerate(header[1:], start=1):
-        cells = [r[j] for r in data]
-        try:
-            out[name] = (times, np.array([_number(c, "") for c in cells]))
-        except UsageError:
-            out[name] = (times, np.array([c.strip() for c in cells], dtype=object))
-    return out
 
 
 def write_signals_csv(res, path: Path, integer_columns: set[str], named: bool = False) -> Path:
@@ -135,7 +94,7 @@ def _start_values(pairs: Sequence[str] | None) -> dict[str, float | str]:
     out: dict[str, float | str] = {}
     for k in range(0, len(pairs), 2):
         try:
-            out[pairs[k]] = _number(pairs[k + 1], "")
+            out[pairs[k]] = cell_number(pairs[k + 1], "")
         except UsageError:
             out[pairs[k]] = pairs[k + 1]
     return out
