@@ -26,7 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("orchestrate.results",),
     ("orchestrate.plant", "orchestrate.controllers"),
     ("orchestrate.compiler",),
-    ("orchestrate.native_build", "orchestrate.units", "orchestrate.textfile"),
+    ("orchestrate.native_build", "orchestrate.units", "orchestrate.textfile", "orchestrate.checks"),
     ("orchestrate.errors",),
 )
 

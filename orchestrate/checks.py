@@ -1,0 +1,293 @@
+"""Checks of the values a caller hands the project: one validator for numbers and one for sequences of
+numbers, the strict reading of a number written as text, paths, mappings and the objects a function
+expects, each failing with a one-line :class:`~orchestrate.errors.WmrCosimError`.
+
+    step = check_number(step, "step", low=0, low_open=True)                  # a positive finite float
+    pose = check_numbers(pose, "initial pose", n=3)                          # three finite floats
+    n = check_number(n, "number of runs", integer=True, low=1, high=10**6)   # an int
+    value = number_text("1.5e-3", "in.csv, line 4, column 'u'")              # text -> float
+
+What is a number: an ``int`` or ``float`` (NumPy's numbers too), never a ``bool`` (``True`` is an
+``int`` in Python, not a number of seconds) and never text (``"1"``, and ``"000"``, which
+``tuple(float(c) for c in "000")`` turns into three zeros). A sequence of numbers is a list, a
+tuple or a one-dimensional array, never a string or a mapping. Text is read as a number only by
+:func:`number_text`: a decimal literal (``1``, ``-2.5``, ``1e-3``, ``inf``/``nan`` where allowed),
+without Python's digit separators (``1_000``) that no CSV or TOML writer produces.
+
+Each check raises the ``error`` class its caller passes (a :class:`WmrCosimError` subclass: the
+caller's own family, e.g. ``SimulationConfigError``), by default :class:`ArgumentTypeError` for a
+value of the wrong type and :class:`ArgumentValueError` for one out of range.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from orchestrate.errors import WmrCosimError
+
+__all__ = ["ArgumentTypeError", "ArgumentValueError", "is_number", "check_number", "check_numbers",
+           "number_text", "check_path", "check_mapping", "check_names", "check_members", "shown"]
+
+
+class ArgumentTypeError(WmrCosimError, TypeError):
+    """A value of the wrong type handed to the Python API (a string for a number, None for a plant, ...)."""
+
+
+class ArgumentValueError(WmrCosimError, ValueError):
+    """A value of the right type out of its range (a negative step, a NaN, a fractional count, ...)."""
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for a one-line message."""
+    text = repr(value).replace("\n", " ")
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def is_number(value: Any) -> bool:
+    """``value`` is a real number: an int or a float (NumPy's too), not a bool and not text."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)   # NumPy's bool_ is no Real
+
+
+def check_number(value: Any, what: str, *, low: float | None = None, high: float | None = None,
+                 low_open: bool = False, high_open: bool = False, finite: bool = True, integer: bool = False,
+                 error: type[WmrCosimError] | None = None) -> Any:
+    """``value`` as a float (an int with ``integer``), or a one-line error naming ``what``.
+
+    Parameters
+    ----------
+    value : Any
+        What the caller was given.
+    what : str
+        Its name in the message (``"step"``, ``"number of runs"``).
+    low, high : float or None
+        Bounds, inclusive unless ``low_open`` / ``high_open``.
+    finite : bool
+        Refuse NaN and infinities (default).
+    integer : bool
+        A whole number (an ``int``, or a float equal to one) is wanted; returned as ``int``.
+    error : type or None
+        The error class for both a wrong type and a value out of range; default
+        :class:`ArgumentTypeError` / :class:`ArgumentValueError`.
+
+    Returns
+    -------
+    float or int
+        The checked value.
+
+    Raises
+    ------
+    WmrCosimError
+        ``<what> must be ..., got <value>``.
+    """
+    kind = "a whole number" if integer else "a number"
+    if not is_number(value):
+        raise (error or ArgumentTypeError)(f"{what} must be {kind}, got {shown(value)}")
+    v = float(value)
+    if finite and not math.isfinite(v):
+        raise (error or ArgumentValueError)(f"{what} must be finite, got {shown(value)}")
+    if integer and not (math.isfinite(v) and v == int(v)):
+        raise (error or ArgumentValueError)(f"{what} must be a whole number, got {shown(value)}")
+    too_low = low is not None and (v <= low if low_open else v < low)
+    too_high = high is not None and (v >= high if high_open else v > high)
+    if too_low or too_high or math.isnan(v):
+        lo = "" if low is None else f"{'>' if low_open else '>='} {low:g}"
+        hi = "" if high is None else f"{'<' if high_open else '<='} {high:g}"
+        raise (error or ArgumentValueError)(f"{what} must be {' and '.join(b for b in (lo, hi) if b)}, "
+                                            f"got {shown(value)}")
+    return int(value) if integer else v
+
+
+def check_numbers(value: Any, what: str, *, n: int | None = None, finite: bool = True,
+                  error: type[WmrCosimError] | None = None) -> tuple[float, ...]:
+    """``value`` -- a list, tuple or one-dimensional array of numbers (``n`` of them, if given) -- as a
+    tuple of floats; a string, a mapping, a scalar or a wrong count is a one-line error naming ``what``.
+
+    Parameters
+    ----------
+    value : Any
+        What the caller was given.
+    what : str
+        Its name in the message (``"setpoint (x_d, y_d, theta_d)"``).
+    n : int or None
+        How many numbers are wanted.
+    finite : bool
+        Refuse NaN and infinities (default).
+    error : type or None
+        The error class (default :class:`ArgumentTypeError` / :class:`ArgumentValueError`).
+
+    Returns
+    -------
+    tuple of float
+    """
+    count = f"{n} numbers" if n is not None else "numbers"
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__") or getattr(value, "ndim", 1) != 1:
+        raise (error or ArgumentTypeError)(f"{what} must be {count}, got {shown(value)}")
+    items = list(value)
+    if n is not None and len(items) != n:
+        raise (error or ArgumentValueError)(f"{what} must be {count}, got {len(items)}: {shown(value)}")
+    if not all(is_number(v) for v in items):
+        raise (error or ArgumentTypeError)(f"{what} must be {count}, got {shown(value)}")
+    out = tuple(float(v) for v in items)
+    if finite and not all(math.isfinite(v) for v in out):
+        raise (error or ArgumentValueError)(f"{what} must be finite, got {shown(out)}")
+    return out
+
+
+def number_text(text: str, where: str, *, booleans: bool = False, finite: bool = True,
+                error: type[WmrCosimError] | None = None) -> float:
+    """The number a text cell or word stands for, read strictly.
+
+    Parameters
+    ----------
+    text : str
+        The text; spaces around it are ignored.
+    where : str
+        What to name in a message (``"in.csv, line 4, column 'u'"``).
+    booleans : bool
+        ``true`` / ``false`` (any case) are 1 and 0.
+    finite : bool
+        Refuse ``nan``, ``inf`` and a literal that overflows (``1e400``).
+    error : type or None
+        The error class (default :class:`ArgumentValueError`).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    WmrCosimError
+        ``<where>: '<text>' is not a number`` (or ``... has digit separators '_'``, ``... is not finite``).
+    """
+    err = error or ArgumentValueError
+    word = text.strip()
+    if booleans and word.lower() in ("true", "false"):
+        return float(word.lower() == "true")
+    if "_" in word:
+        raise err(f"{where}: '{_cut(text)}' is not a number (digit separators '_' are not allowed)")
+    try:
+        v = float(word)
+    except ValueError:
+        raise err(f"{where}: '{_cut(text)}' is not a number") from None
+    if finite and not math.isfinite(v):
+        raise err(f"{where}: '{_cut(text)}' is not a finite number")
+    return v
+
+
+def _cut(text: str, limit: int = 40) -> str:
+    text = text.replace("\n", " ")
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def check_path(value: Any, what: str, *, error: type[WmrCosimError] | None = None) -> Path:
+    """``value`` -- a ``str`` or ``os.PathLike``, not empty, without NUL -- as a :class:`~pathlib.Path`.
+
+    Parameters
+    ----------
+    value : Any
+    what : str
+        Its name in the message (``"plant FMU"``).
+    error : type or None
+
+    Returns
+    -------
+    Path
+    """
+    if not isinstance(value, (str, os.PathLike)):
+        raise (error or ArgumentTypeError)(f"{what} must be a path (a str or a pathlib.Path), got {shown(value)}")
+    text = os.fspath(value)
+    if not isinstance(text, str):
+        raise (error or ArgumentTypeError)(f"{what} must be a path (a str or a pathlib.Path), got {shown(value)}")
+    if not text.strip():
+        raise (error or ArgumentValueError)(f"{what} is an empty path")
+    if "\x00" in text:
+        raise (error or ArgumentValueError)(f"{what} has a NUL character")
+    return Path(text)
+
+
+def check_mapping(value: Any, what: str, *, optional: bool = True,
+                  error: type[WmrCosimError] | None = None) -> dict:
+    """``value`` -- a mapping with ``str`` keys (or None when ``optional``: ``{}``) -- as a dict.
+
+    Parameters
+    ----------
+    value : Any
+    what : str
+        Its name in the message (``"start_values"``).
+    optional : bool
+        None is accepted as an empty mapping.
+    error : type or None
+
+    Returns
+    -------
+    dict
+    """
+    if value is None and optional:
+        return {}
+    if not isinstance(value, Mapping):
+        raise (error or ArgumentTypeError)(f"{what} must be a mapping (a dict of names), got {shown(value)}")
+    bad = next((k for k in value if not isinstance(k, str)), None)
+    if bad is not None:
+        raise (error or ArgumentTypeError)(f"{what}: the names must be strings, got {shown(bad)}")
+    return dict(value)
+
+
+def check_names(value: Any, what: str, *, optional: bool = True,
+                error: type[WmrCosimError] | None = None) -> list[str] | None:
+    """``value`` -- a list or tuple of ``str`` (None when ``optional``) -- as a list; a single string
+    (which Python would iterate letter by letter) is refused.
+
+    Parameters
+    ----------
+    value : Any
+    what : str
+        Its name in the message (``"output"``).
+    optional : bool
+        None is accepted (returned as None).
+    error : type or None
+
+    Returns
+    -------
+    list of str or None
+    """
+    if value is None and optional:
+        return None
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Iterable):
+        raise (error or ArgumentTypeError)(f"{what} must be a list of names, got {shown(value)}")
+    items = list(value)
+    if not all(isinstance(v, str) for v in items):
+        raise (error or ArgumentTypeError)(f"{what} must be a list of names (strings), got {shown(items)}")
+    return items
+
+
+def check_members(obj: Any, members: Iterable[str], what: str, hint: str = "",
+                  error: type[WmrCosimError] | None = None) -> Any:
+    """``obj`` if it has every attribute in ``members`` (a protocol object: a plant, a controller block),
+    else a one-line error naming ``what``, the type given and ``hint``.
+
+    Parameters
+    ----------
+    obj : Any
+    members : iterable of str
+        The attributes (methods or fields) the caller will use.
+    what : str
+        What was expected (``"plant"``).
+    hint : str
+        How to make one (``"open it with orchestrate.open_plant(path)"``).
+    error : type or None
+
+    Returns
+    -------
+    Any
+        ``obj``.
+    """
+    missing = [m for m in members if not hasattr(obj, m)]
+    if missing:
+        kind = "a path" if isinstance(obj, (str, os.PathLike)) else f"a {type(obj).__name__}"
+        raise (error or ArgumentTypeError)(f"{what} must be {hint or 'an object with ' + ', '.join(missing)}, "
+                                           f"got {kind} ({shown(obj, 40)})")
+    return obj
