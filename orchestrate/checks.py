@@ -29,7 +29,7 @@ from typing import Any, Iterable, Mapping
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["ArgumentTypeError", "ArgumentValueError", "is_number", "check_number", "check_numbers",
+__all__ = ["ArgumentTypeError", "ArgumentValueError", "is_number", "check_number", "check_int", "check_numbers",
            "number_text", "check_path", "check_mapping", "check_names", "check_members", "shown"]
 
 
@@ -99,6 +99,37 @@ def check_number(value: Any, what: str, *, low: float | None = None, high: float
         raise (error or ArgumentValueError)(f"{what} must be {' and '.join(b for b in (lo, hi) if b)}, "
                                             f"got {shown(value)}")
     return int(value) if integer else v
+
+
+def check_int(value: Any, what: str, *, low: int | None = None, high: int | None = None,
+              error: type[WmrCosimError] | None = None) -> int:
+    """``value`` -- an ``int`` (NumPy's too; not a bool, not a float even if whole) -- within ``[low,
+    high]``, or a one-line error ``<what> must be an integer >= <low>, got <value>``.
+
+    Parameters
+    ----------
+    value : Any
+        What the caller was given.
+    what : str
+        Its name in the message (``"number of runs"``).
+    low, high : int or None
+        Inclusive bounds.
+    error : type or None
+        The error class (default :class:`ArgumentTypeError` / :class:`ArgumentValueError`).
+
+    Returns
+    -------
+    int
+    """
+    bounds = " and ".join(b for b in (f">= {low}" if low is not None else "",
+                                      f"<= {high}" if high is not None else "") if b)
+    kind = f"an integer {bounds}".rstrip()
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise (error or ArgumentTypeError)(f"{what} must be {kind}, got {shown(value)}")
+    v = int(value)
+    if (low is not None and v < low) or (high is not None and v > high):
+        raise (error or ArgumentValueError)(f"{what} must be {kind}, got {shown(value)}")
+    return v
 
 
 def check_numbers(value: Any, what: str, *, n: int | None = None, finite: bool = True,

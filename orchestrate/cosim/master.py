@@ -51,6 +51,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
+from orchestrate.checks import check_members
 from orchestrate.controllers.block import describe
 from orchestrate.controllers.sensors import SensedBlock
 from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
@@ -67,13 +68,17 @@ from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "SimulationError", "SimulationInterrupted",
            "SimulationConfigError", "SolverError", "NoProgressError", "failure_message", "simulate", "MODES", "LOOPS",
-           "MAX_SOLVER_STEPS"]
+           "MAX_SOLVER_STEPS", "MAX_KEPT_ROWS", "check_kept_rows"]
 
 MODES = ("sampled", "continuous")
 LOOPS = ("auto", "python", "native")
 #: Wall time [s] a run with ``progress=True`` takes before its progress bar appears.
 PROGRESS_DELAY = 2.0
 POSE_ROLES = ("x", "y", "theta")
+#: Most rows a run keeps in memory (``keep=True``, the default): 10 million, 80 MB a column, so a
+#: record of the plants' 10-40 columns stays under ~3 GB. A longer run streams its rows to a sink with
+#: ``keep=False`` (the CLI's ``run`` does), bounded only by the scenario's ``MAX_ROWS``.
+MAX_KEPT_ROWS = 10**7
 
 
 class ControllerBlock(Protocol):
@@ -273,6 +278,36 @@ def _pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
     return {maps[r].name: float(p) / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
 
 
+def check_kept_rows(span: float, step: float, hint: str = "a larger step, a shorter run, or a sink with "
+                                                             "keep=False") -> int:
+    """The rows a run of ``span`` seconds at ``step`` records (the start row included), refused with one
+    line naming that number and :data:`MAX_KEPT_ROWS` when the record would not fit in memory.
+
+    Parameters
+    ----------
+    span, step : float
+        The run's length and its communication (output) step [s], both positive and finite.
+    hint : str
+        What the caller can change, ending the message.
+
+    Returns
+    -------
+    int
+        The number of rows.
+
+    Raises
+    ------
+    SimulationConfigError
+        ``<span> s at a step of <step> s is <rows> rows; at most <MAX_KEPT_ROWS> are kept in memory: <hint>``.
+    """
+    ratio = span / step
+    if not ratio <= MAX_KEPT_ROWS - 1:          # also NaN; before ceil, which overflows on inf
+        raise SimulationConfigError(f"{span:g} s at a step of {step:g} s is {ratio + 1:.4g} rows; at most "
+                                    f"{MAX_KEPT_ROWS:g} rows are kept in memory: {hint}")
+    n_steps = int(round(ratio))
+    return (n_steps if abs(n_steps * step - span) <= 1e-9 * span else math.ceil(ratio)) + 1
+
+
 def simulate(
     plant,
     controller: ControllerBlock,
@@ -330,6 +365,10 @@ def simulate(
         The record (``status == "completed"``, or ``"terminated by the FMU at t = ..."``); on a failure
         :class:`SimulationError` carries it instead.
     """
+    check_members(plant, ("kind", "initialize"), "plant",
+                  "an opened FMU (orchestrate.open_plant(path))", error=SimulationConfigError)
+    check_members(controller, ("measured_roles", "command_names", "initial_state"), "controller", "a controller block (e.g. orchestrate.DixonRegulator())",
+                  error=SimulationConfigError)
     if mode not in MODES:
         raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     if not math.isfinite(start_time):
@@ -358,6 +397,8 @@ def simulate(
     if mode == "continuous" and getattr(controller, "sampled_only", False):
         raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
                                     f"between plant and controller): use mode = sampled")
+    if keep:
+        check_kept_rows(span, step)
     lay = _layout(plant, controller)
     n_steps = int(round(span / step))
     uniform = abs(n_steps * step - span) <= 1e-9 * span
@@ -393,6 +434,11 @@ def simulate(
     for key, value in describe(controller).items():     # name, setpoint, gains: the block's own account
         meta.setdefault(key, value)
     sv = dict(start_values or {}) | _pose_start_values(plant, initial_pose)
+    find = getattr(plant, "find", None)
+    for name in sv if find is not None else ():     # refused before the run, not as a failure of it
+        if (found := find(name)) is not None and found[0].causality == "independent":
+            raise SimulationConfigError(f"{plant.path.name}: '{name}' is the independent variable (time) and "
+                                        f"takes no value: give the start time instead (start_time, --start-time)")
     if sink is not None:
         sink.start(lay.names, meta, n_steps + 1)
     done = RecordRows(_progress(progress, stop_time), data, sink)

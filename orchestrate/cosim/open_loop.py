@@ -36,7 +36,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.cosim.master import SimulationConfigError, simulate
+from orchestrate.cosim.master import SimulationConfigError, check_kept_rows, simulate
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
 from orchestrate.plant.typed_io import TEXT_TYPES, as_number, is_discrete, start_number, value_numbers
@@ -109,6 +109,9 @@ def default_experiment(model_description, start_time: float | None, stop_time: f
     if output_interval is None:
         if ex is not None and ex.stepSize is not None:
             output_interval = float(ex.stepSize)
+            if not (math.isfinite(output_interval) and output_interval > 0):
+                raise SimulationConfigError(f"the FMU's default experiment has stepSize=\"{ex.stepSize}\", which is "
+                                            f"no output interval: give one (--output-interval)")
             while (stop_time - start_time) / output_interval > MAX_DEFAULT_INTERVALS:
                 output_interval *= 2
         else:
@@ -285,6 +288,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     """
     plant = generic_plant(path, output, fmi_type)
     start, stop, interval = default_experiment(plant.model_description, start_time, stop_time, output_interval)
+    if stop > start and interval > 0:       # else simulate names the bad time or interval
+        check_kept_rows(stop - start, interval, "a larger output interval or a shorter run")
     table = _input_table(plant, dict(input or {}))
     sv = dict(start_values or {})
     starts = _input_starts(plant, sv)

@@ -473,6 +473,9 @@ class Plant:
         for name, value in zip(names, values):
             var, element = self.resolve(name)
             base = base_variable(var)
+            if var.causality == "independent":       # FMI 3's time: no FMU takes it as a value
+                raise PlantError(f"{self.path.name}: '{name}' is the independent variable (time) and takes no "
+                                 f"value: give the start time instead (start_time, --start-time)")
             if element is not None:
                 raise PlantError(f"{self.path.name}: '{name}' is an element of the array '{var.name}': give the "
                                  f"whole array ({size(var)} values, row-major, as fmpy takes them)")

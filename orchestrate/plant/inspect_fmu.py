@@ -33,7 +33,7 @@ from typing import Sequence
 import tomli_w
 
 from orchestrate.errors import WmrCosimError, first_line
-from orchestrate.plant.interface import (load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
+from orchestrate.plant.interface import (duplicate_roles, load_interface, OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface,
                                          ROLE_UNIT, unit_to_si)
 from orchestrate.plant.safety import check_fmu_archive, check_no_dtd, FMUSafetyError
 from orchestrate.plant.variables import indexed_names, shape
@@ -424,6 +424,12 @@ def _match_kind(kind: str, variables: Sequence[VariableInfo], iface: PlantInterf
             if problem:
                 problems.append(problem)
                 bad_roles.append(role)
+    mapped = [(m.role, m.name) for m in given.values()] if given else []
+    if problem := duplicate_roles(mapped):          # the check the adapter makes before a run
+        problems.append(problem)
+    if given:
+        problems += [f"[parameters] {p} = '{n}': the FMU lacks variable '{n}'"
+                     for p, n in iface.parameters.items() if n not in by_name]
     return KindMatch(kind, mapping, problems, suggest_roles(variables, kind, bad_roles))
 
 

@@ -25,6 +25,7 @@ to the roles' SI units, and a unit left out taken from the FMU's declaration.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +38,8 @@ from orchestrate.units import ROLE_UNIT, UNIT_SCALE, UNITS, to_si_factor
 
 __all__ = [
     "InterfaceError",
+    "PARAMETER_NAMES",
+    "duplicate_roles",
     "RoleMap",
     "PlantInterface",
     "PLANT_KINDS",
@@ -112,10 +115,30 @@ class PlantInterface:
         return tuple(r.role for r in self.outputs)
 
 
+#: The names ``[parameters]`` may map to FMU variables: ``V_max``, the amplifier's voltage limit [V]
+#: that the motors plot marks.
+PARAMETER_NAMES = ("V_max",)
+
+
+def duplicate_roles(maps) -> str | None:
+    """The one-line problem when two roles map to one variable (by ``canonical`` name, so an alias is
+    the same variable), else None. ``maps`` yields ``(role, canonical variable name)``."""
+    seen: dict[str, str] = {}
+    for role, name in maps:
+        if name in seen:
+            return (f"roles '{seen[name]}' and '{role}' both map to variable '{name}': each role needs a "
+                    f"variable of its own")
+        seen[name] = role
+    return None
+
+
 def _role_map(role: str, value: object, where: str) -> RoleMap:
     if isinstance(value, str):
         return RoleMap(role, value)
     if isinstance(value, dict) and isinstance(value.get("name"), str):
+        extra = sorted(set(value) - {"name", "unit"})
+        if extra:
+            raise InterfaceError(f"{where}: role '{role}' has unknown key(s) {', '.join(extra)} (known: name, unit)")
         unit = value.get("unit")
         if unit is not None and unit not in UNITS:
             raise InterfaceError(
@@ -150,6 +173,10 @@ def interface_from_dict(data: Mapping[str, object], where: str = "interface") ->
     params = data.get("parameters", {})
     if not isinstance(params, dict) or not all(isinstance(v, str) for v in params.values()):
         raise InterfaceError(f"{where}: [parameters] must map names to FMU variable names")
+    extra = sorted(set(params) - set(PARAMETER_NAMES))
+    if extra:
+        raise InterfaceError(f"{where}: [parameters] has unknown name(s) {', '.join(extra)} "
+                             f"(known: {', '.join(PARAMETER_NAMES)})")
     return PlantInterface(kind, tables["inputs"], tables["outputs"], where, dict(params))
 
 
@@ -249,6 +276,13 @@ def check_interface(interface: PlantInterface, model_description, kind: str = "M
                    for n in element_names(d.variable.derivative)}
     where = interface.source
     checked: dict[str, list[RoleMap]] = {"inputs": [], "outputs": []}
+    for name, target in interface.parameters.items():
+        try:
+            found = variables.get(target)
+        except VariableNameError as exc:
+            raise InterfaceError(f"{where}: [parameters] {name}: {exc}") from None
+        if found is None:
+            raise InterfaceError(f"{where}: [parameters] {name} = '{target}': the FMU lacks variable '{target}'")
     for section, maps in (("inputs", interface.inputs), ("outputs", interface.outputs)):
         for m in maps:
             try:
@@ -277,6 +311,12 @@ def check_interface(interface: PlantInterface, model_description, kind: str = "M
                     raise InterfaceError(f"{label}: unit '{unit}' does not convert to {want}, the unit of '{m.role}'")
                 if unit not in UNITS:
                     factor = conv[1]
+            if factor is not None and not (math.isfinite(factor) and factor > 0):
+                raise InterfaceError(f"{label}: the FMU's unit '{unit}' has <BaseUnit factor=\"{factor:g}\">, "
+                                     f"which converts to no value (a factor must be finite and > 0)")
             checked[section].append(RoleMap(m.role, m.name, unit, factor))
+    if problem := duplicate_roles((m.role, variables.canonical(m.name))
+                                  for m in checked["inputs"] + checked["outputs"]):
+        raise InterfaceError(f"{where}: {problem}")
     return PlantInterface(interface.kind, tuple(checked["inputs"]), tuple(checked["outputs"]), interface.source,
                           interface.parameters)

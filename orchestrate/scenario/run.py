@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 
+from orchestrate.checks import ArgumentTypeError
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
@@ -93,6 +94,9 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     ScenarioError, PlantError, GainError, OutputLockedError, StoreWriteError, or
     :class:`~orchestrate.cosim.master.SimulationError` (the rows before it already on disk).
     """
+    if not isinstance(sc, Scenario):
+        raise ArgumentTypeError(f"run_scenario needs a Scenario (orchestrate.load_scenario(path) or Scenario(...)), "
+                                f"got {type(sc).__name__}")
     sc.validate()
     if sc.engine == "compiled":
         return _run_compiled(sc, plots=plots, formats=formats, keep=keep)

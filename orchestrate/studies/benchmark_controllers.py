@@ -48,7 +48,8 @@ from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.block import describe
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.saturation import check_limits, SaturatedBlock
-from orchestrate.cosim.master import simulate, SimulationError
+from orchestrate.checks import check_number, check_numbers
+from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_POSITION, settling_time,
                                         SimulationResult)
@@ -181,14 +182,17 @@ class BenchmarkScenario:
         where = f"scenario {self.name!r}"
         for key in ("initial", "setpoint"):
             pose = getattr(self, key)
-            if (not isinstance(pose, (list, tuple)) or len(pose) != 3
-                    or not all(isinstance(p, (int, float)) and not isinstance(p, bool) and math.isfinite(p) for p in pose)):
+            if not isinstance(pose, (list, tuple)):
                 raise BenchmarkError(f"{where}: '{key}' must be three finite numbers [x, y, theta], got {pose!r}")
-            object.__setattr__(self, key, tuple(float(p) for p in pose))
+            object.__setattr__(self, key, check_numbers(pose, f"{where}: '{key}' [x, y, theta]", n=3,
+                                                        error=BenchmarkError))
         for key in ("stop_time", "step"):
-            val = getattr(self, key)
-            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-                raise BenchmarkError(f"{where}: '{key}' must be a positive number of seconds, got {val!r}")
+            object.__setattr__(self, key, check_number(getattr(self, key), f"{where}: '{key}' [s]", low=0,
+                                                       low_open=True, error=BenchmarkError))
+        try:
+            check_kept_rows(self.stop_time, self.step, "a larger step or a shorter stop_time")
+        except SimulationConfigError as exc:
+            raise BenchmarkError(f"{where}: {exc}") from None
         n = round(self.stop_time / self.step)
         if n < 1 or abs(n * self.step - self.stop_time) > 1e-9 * self.stop_time:
             raise BenchmarkError(f"{where}: stop_time {self.stop_time} s is not a whole number of steps {self.step} s")

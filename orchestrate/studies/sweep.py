@@ -71,7 +71,8 @@ import numpy as np
 
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.cosim.master import simulate, SimulationError
+from orchestrate.checks import check_int
+from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.errors import WmrCosimError, first_line, signals_blocked
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.outdir import STAGING_PREFIX, FileKinds, OutputFolder
@@ -87,6 +88,7 @@ __all__ = [
     "SweepResult",
     "DEFAULT_STEP",
     "DEFAULT_POSE_BOX",
+    "MAX_RUNS",
     "make_tasks",
     "run_task",
     "sweep",
@@ -99,6 +101,10 @@ DEFAULT_STEP = 0.05
 
 #: Half-widths of the box of initial poses about the setpoint: x, y [m], theta [rad].
 DEFAULT_POSE_BOX = (2.0, 2.0, math.pi)
+
+#: Most runs of one sweep: its task list, records and ``runs/`` files are held whole (about 2 kB a run
+#: in memory, one file each on disk); 100,000 runs of ~0.1 s are ~3 hours on one core.
+MAX_RUNS = 100_000
 
 #: The files of a sweep's folder (written as one set, ``sweep.json`` last: :mod:`orchestrate.results.outdir`).
 SWEEP_KINDS = FileKinds((r"sweep\.json", r"runs\.csv", r"settling_hist\.png", r"initial_poses\.png",
@@ -147,10 +153,11 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     the master then runs on its native loop (same numbers; the task carries ``compiled: true``).
     """
 
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise SweepError(f"number of runs must be a positive integer, got {n!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise SweepError(f"seed must be a non-negative integer, got {seed!r}")
+    n = check_int(n, "number of runs", low=1, error=SweepError)
+    if n > MAX_RUNS:
+        raise SweepError(f"number of runs {n} is more than the {MAX_RUNS} one sweep holds (its tasks and "
+                         f"records are kept whole): split it into sweeps with other seeds")
+    seed = check_int(seed, "seed", low=0, error=SweepError)
     if controller not in CONTROLLER_TYPES:
         raise SweepError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLER_TYPES)}")
     if compiled and controller != "dixon":
@@ -174,6 +181,10 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
         pose = sp + rng.uniform(-1.0, 1.0, 3) * box
         g = _random_gains(rng, controller, base) if random_gains else dict(base)
         t_end = float(stop_time) if stop_time is not None else _stop_time_for(controller, g)
+        try:            # the record of every run is kept in memory: refused before any run, not per run
+            check_kept_rows(t_end, step, "a larger --step or a shorter --stop-time")
+        except SimulationConfigError as exc:
+            raise SweepError(f"run {i}: {exc}") from None
         t_end = max(1, math.ceil(t_end / step - 1e-9)) * step
         tasks.append({"index": i, "seed": seed, "controller": controller, "gains": g,
                       "initial": [float(p) for p in pose], "setpoint": [float(p) for p in sp],
@@ -543,12 +554,10 @@ def sweep(
 
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-        raise SweepError(f"workers must be a non-negative integer, got {workers!r}")
+    workers = check_int(workers, "workers", low=0, error=SweepError)
     if dask_address is not None and workers == 0:
         raise SweepError("workers=0 (in-process) cannot be combined with a Dask cluster")
-    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise SweepError(f"retries must be a non-negative integer, got {retries!r}")
+    retries = check_int(retries, "retries", low=0, error=SweepError)
     plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
     plant_path = ensure_project_fmu(plant_path)
     if not plant_path.is_file():

@@ -35,6 +35,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_numbers
 from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
 from orchestrate.controllers.block import BlockInfo
@@ -74,14 +75,9 @@ def wrap_angle(a: float) -> float:
 
 
 def check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
-    """``(x_d, y_d, theta_d)`` as three finite floats, else :class:`SetpointError` (one line)."""
-    try:
-        values = tuple(float(v) for v in setpoint)
-    except (TypeError, ValueError):
-        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {setpoint!r}") from None
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise SetpointError(f"setpoint must be three finite numbers (x_d, y_d, theta_d), got {setpoint!r}")
-    return values  # type: ignore[return-value]
+    """``(x_d, y_d, theta_d)`` as three finite floats, else :class:`SetpointError` (one line; a string
+    such as ``"000"`` is no setpoint)."""
+    return check_numbers(setpoint, "setpoint (x_d, y_d, theta_d)", n=3, error=SetpointError)  # type: ignore[return-value]
 
 
 def check_gain(name: str, value: Any, *, positive: bool = True) -> float:

@@ -55,6 +55,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orchestrate.checks import check_numbers
 from orchestrate.errors import ParameterTypeError, WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.transform import (Real, error_to_zw, error_to_zw_rate, pose_error, to_zw,
@@ -397,15 +398,8 @@ def aligned_phase(pose: ArrayLike, setpoint: ArrayLike) -> float:
 # The controller block
 # --------------------------------------------------------------------------------------
 def _check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
-    try:
-        values = tuple(float(v) for v in setpoint)
-    except (TypeError, ValueError):
-        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {setpoint!r}") from None
-    if len(values) != 3:
-        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {len(values)}")
-    if not all(math.isfinite(v) for v in values):
-        raise SetpointError(f"setpoint must be finite, got {values!r}")
-    return values  # type: ignore[return-value]
+    """``(x_d, y_d, theta_d)`` as three finite floats, else :class:`SetpointError` (a string is refused)."""
+    return check_numbers(setpoint, "setpoint (x_d, y_d, theta_d)", n=3, error=SetpointError)  # type: ignore[return-value]
 
 
 class DixonRegulator(BlockInfo):
