@@ -83,7 +83,7 @@ def check_number(value: Any, what: str, *, low: float | None = None, high: float
     WmrCosimError
         ``<what> must be ..., got <value>``.
     """
-    kind = "a whole number" if integer else "a number"
+    kind = "a whole number" if integer else "a real number"
     if not is_number(value):
         raise (error or ArgumentTypeError)(f"{what} must be {kind}, got {shown(value)}")
     v = float(value)
@@ -104,7 +104,8 @@ def check_number(value: Any, what: str, *, low: float | None = None, high: float
 def check_int(value: Any, what: str, *, low: int | None = None, high: int | None = None,
               error: type[WmrCosimError] | None = None) -> int:
     """``value`` -- an ``int`` (NumPy's too; not a bool, not a float even if whole) -- within ``[low,
-    high]``, or a one-line error ``<what> must be an integer >= <low>, got <value>``.
+    high]``, or a one-line error ``<what> must be a positive whole number, got <value>`` (``a
+    non-negative whole number`` for ``low=0``, ``a whole number >= <low>`` otherwise).
 
     Parameters
     ----------
@@ -121,9 +122,8 @@ def check_int(value: Any, what: str, *, low: int | None = None, high: int | None
     -------
     int
     """
-    bounds = " and ".join(b for b in (f">= {low}" if low is not None else "",
-                                      f"<= {high}" if high is not None else "") if b)
-    kind = f"an integer {bounds}".rstrip()
+    kind = ({0: "a non-negative whole number", 1: "a positive whole number"}.get(low, f"a whole number >= {low}")
+            if low is not None else "a whole number") + (f" <= {high}" if high is not None else "")
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise (error or ArgumentTypeError)(f"{what} must be {kind}, got {shown(value)}")
     v = int(value)

@@ -15,11 +15,11 @@ command was actually clipped.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from orchestrate.checks import check_number
 from orchestrate.controllers.block import describe
 from orchestrate.errors import WmrCosimError
 
@@ -34,9 +34,7 @@ def check_limits(v_max: Any, omega_max: Any) -> tuple[float, float]:
     """``(v_max, omega_max)`` as positive finite floats [m/s, rad/s], else :class:`LimitError` (one line)."""
     out = []
     for name, value in (("v_max", v_max), ("omega_max", omega_max)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise LimitError(f"actuator limit {name} must be a positive finite number, got {value!r}")
-        out.append(float(value))
+        out.append(check_number(value, f"actuator limit {name}", low=0, low_open=True, error=LimitError))
     return out[0], out[1]
 
 

@@ -55,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrate.checks import check_int, check_number
 from orchestrate.controllers.block import describe
 from orchestrate.errors import WmrCosimError
 
@@ -84,11 +85,7 @@ class SensorWarning(UserWarning):
 
 
 def _number(name: str, value: Any, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise SensorError(f"sensor {name} must be a finite number, got {value!r}")
-    if value < 0 or (positive and value == 0):
-        raise SensorError(f"sensor {name} must be {'positive' if positive else '>= 0'}, got {value!r}")
-    return float(value)
+    return check_number(value, f"sensor {name}", low=0, low_open=positive, error=SensorError)
 
 
 def _steps(name: str, value: float, step: float) -> int:
@@ -129,15 +126,14 @@ class SensorConfig:
         object.__setattr__(self, "noise", (_number("noise sigma_pos", self.noise[0]),
                                            _number("noise sigma_heading", self.noise[1])))
         n = self.encoder_ticks
-        if n is not None and (isinstance(n, bool) or not isinstance(n, int) or n < 1):
-            raise SensorError(f"sensor encoder_ticks must be a positive whole number of ticks per revolution, got {n!r}")
+        if n is not None:
+            check_int(n, "sensor encoder_ticks (ticks per revolution)", low=1, error=SensorError)
         object.__setattr__(self, "delay", _number("delay", self.delay))
         if self.controller_period is not None:
             object.__setattr__(self, "controller_period",
                                _number("controller_period", self.controller_period, positive=True))
         s = self.seed
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise SensorError(f"sensor seed must be a non-negative whole number, got {s!r}")
+        check_int(s, "sensor seed", low=0, error=SensorError)
         object.__setattr__(self, "wheel_radius", _number("wheel_radius", self.wheel_radius, positive=True))
         object.__setattr__(self, "half_axle", _number("half_axle", self.half_axle, positive=True))
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Mapping
 
+from orchestrate.checks import is_number as _is_real
 from orchestrate.controllers.sensors import SensorConfig, SensorError
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.errors import WmrCosimError, unknown_key_message
@@ -60,7 +61,7 @@ class ScenarioTypeError(ScenarioError, TypeError):
 
 def is_number(v: Any) -> bool:
     """``v`` is a finite int or float and not a boolean (``True`` is an ``int`` in Python, not in a scenario)."""
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return _is_real(v) and math.isfinite(v)
 
 
 def _shown(v: Any) -> str:

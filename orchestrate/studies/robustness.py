@@ -53,6 +53,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_int, check_number
 from orchestrate.controllers.sensors import SensedBlock, SensorConfig, SensorError
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.errors import WmrCosimError
@@ -108,13 +109,9 @@ def _levels(name: str, values: Sequence[Any], *, integer: bool = False) -> list[
             out.append(None)
             continue
         if integer:
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise RobustnessError(f"{name} must be positive whole numbers of ticks per revolution, got {v!r}")
-            out.append(int(v))
+            out.append(check_int(v, f"{name} (ticks per revolution)", low=1, error=RobustnessError))
         else:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise RobustnessError(f"{name} levels must be finite numbers >= 0, got {v!r}")
-            out.append(float(v))
+            out.append(check_number(v, f"{name} level", low=0, error=RobustnessError))
     if len(set(out)) != len(out):
         raise RobustnessError(f"{name} has a level twice: {values}")
     return out
@@ -124,10 +121,8 @@ def make_tasks(*, plant: Path, base: Scenario, controllers: Sequence[str], delta
                noise: Sequence[float], delay: Sequence[float], encoder_ticks: Sequence[int | None],
                seeds: int, seed: int = 0) -> list[dict[str, Any]]:
     """The runs of the grid (plain, picklable dicts), in the order law, noise, delay, ticks, seed."""
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise RobustnessError(f"seeds must be a positive whole number, got {seeds!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise RobustnessError(f"seed must be a non-negative whole number, got {seed!r}")
+    seeds = check_int(seeds, "seeds", low=1, error=RobustnessError)
+    seed = check_int(seed, "seed", low=0, error=RobustnessError)
     unknown = [c for c in controllers if c not in CONTROLLER_TYPES]
     if unknown or not controllers:
         raise RobustnessError(f"unknown controller(s) {', '.join(unknown) or '(none given)'}; "
@@ -459,15 +454,12 @@ def robustness_study(
     """
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
-        raise RobustnessError(f"workers must be a non-negative whole number, got {workers!r}")
+    workers = check_int(workers, "workers", low=0, error=RobustnessError)
     if dask_address is not None and workers == 0:
         raise RobustnessError("workers=0 (in-process) cannot be combined with a Dask cluster")
     base = default_scenario()
     over: dict[str, Any] = {"stop_time": stop_time} | ({"step": step} if step is not None else {})
-    if isinstance(stop_time, bool) or not isinstance(stop_time, (int, float)) or not math.isfinite(stop_time) \
-            or stop_time <= 0:
-        raise RobustnessError(f"--stop-time must be a positive number of seconds, got {stop_time!r}")
+    check_number(stop_time, "--stop-time [s]", low=0, low_open=True, error=RobustnessError)
     base = base.with_overrides(**over)
     if dixon_gains:
         base = base.with_overrides(**dict(dixon_gains))      # the [controller] table: the dixon law's gains

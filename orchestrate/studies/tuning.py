@@ -65,6 +65,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_int
 from orchestrate.controllers.saturation import check_limits
 from orchestrate.cosim.master import simulate, SimulationError
 from orchestrate.results.result import SETTLING_HEADING, SETTLING_POSITION
@@ -298,10 +299,8 @@ def tune_controllers(
 
     ``workers``: processes of the executor (default the CPU count; 0 runs in this process).
     """
-    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-        raise BenchmarkError(f"tuning budget must be a positive integer, got {budget!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise BenchmarkError(f"seed must be a non-negative integer, got {seed!r}")
+    budget = check_int(budget, "tuning budget", low=1, error=BenchmarkError)
+    seed = check_int(seed, "seed", low=0, error=BenchmarkError)
     limits = check_limits(*limits)
     laws = check_controllers(controllers)
     scenarios = list(default_scenarios() if scenarios is None else scenarios)

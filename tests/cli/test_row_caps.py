@@ -104,7 +104,7 @@ def test_sweep_n_over_the_cap_is_refused_without_building_the_tasks(tmp_path, ca
                "--out", str(tmp_path / "sw"), "--workers", "0", "--no-plots"])
     one_line(capsys, rc, f"number of runs {10**12} is more than the {MAX_RUNS}")
     assert len(make_tasks(3, 0)) == 3 and len(make_tasks(np.int64(2), 0)) == 2
-    for n, needle in ((MAX_RUNS + 1, "is more than"), (0, "must be an integer >= 1"),
-                      (2.0, "must be an integer >= 1, got 2.0"), (True, "got True")):
+    for n, needle in ((MAX_RUNS + 1, "is more than"), (0, "must be a positive whole number"),
+                      (2.0, "must be a positive whole number, got 2.0"), (True, "got True")):
         with pytest.raises(SweepError, match=needle):
             make_tasks(n, 0)

@@ -58,7 +58,7 @@ def test_check_number_and_int_pass_what_they_should():
     assert check_number(3.0, "n", integer=True) == 3 and isinstance(check_number(3.0, "n", integer=True), int)
     assert check_int(np.int64(4), "n", low=1) == 4
     for bad in (4.0, True, "4", -1):
-        with pytest.raises(WmrCosimError, match=r"n must be an integer >= 0"):
+        with pytest.raises(WmrCosimError, match=r"n must be a non-negative whole number"):
             check_int(bad, "n", low=0)
     assert check_numbers([1, 2.5], "p", n=2) == (1.0, 2.5)
     for bad in ("12", [1, "2"], [1, math.nan], 3.0):

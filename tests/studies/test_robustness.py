@@ -188,14 +188,14 @@ def test_cli_all_means_every_law():
 
 
 @pytest.mark.parametrize("extra, cause", [
-    (["--noise", "-1e-3"], "--noise levels must be finite numbers >= 0"),
+    (["--noise", "-1e-3"], "--noise level must be >= 0"),
     (["--noise", "1e-3", "1e-3"], "--noise has a level twice"),
     (["--delay", "0.015"], "--delay: sensor delay 0.015 s is not a whole number of communication steps"),
     (["--encoder-ticks", "0"], "--encoder-ticks must be positive whole numbers"),
     (["--seeds", "0"], "seeds must be a positive whole number"),
     (["--controller", "dixn"], "unknown controller(s) dixn"),
-    (["--delta-min", "-1"], "--delta-min levels must be finite numbers >= 0"),
-    (["--stop-time", "0"], "--stop-time must be a positive number"),
+    (["--delta-min", "-1"], "--delta-min level must be >= 0"),
+    (["--stop-time", "0"], "--stop-time [s] must be > 0"),
     (["--stop-time", "1.005"], "is not a whole number of steps"),
     (["--seeds", "two"], "invalid int value"),
     (["--k", "0.1"], "k must exceed alpha1"),

@@ -29,13 +29,12 @@ from __future__ import annotations
 
 import importlib
 import math
-import numbers
 from dataclasses import fields
 from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrate.checks import check_numbers
+from orchestrate.checks import check_number, check_numbers
 from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
 from orchestrate.controllers.block import BlockInfo
@@ -82,11 +81,7 @@ def check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
 
 def check_gain(name: str, value: Any, *, positive: bool = True) -> float:
     """A gain as a finite float (``> 0`` when ``positive``), else :class:`GainError` naming it."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise GainError(f"gain {name} must be a finite real number, got {value!r}")
-    if positive and value <= 0:
-        raise GainError(f"gain {name} must be > 0, got {value!r}")
-    return float(value)
+    return check_number(value, f"gain {name}", low=0 if positive else None, low_open=True, error=GainError)
 
 
 class PositiveGains:

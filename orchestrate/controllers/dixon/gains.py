@@ -7,11 +7,10 @@ The defaults suit a Pioneer-class differential-drive robot (|v| <= ~1.2 m/s,
 
 from __future__ import annotations
 
-import math
-import numbers
 import warnings
 from dataclasses import dataclass, fields
 
+from orchestrate.checks import check_number
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["GainError", "GainWarning", "DixonGains"]
@@ -64,10 +63,7 @@ class DixonGains:
         """Raise :class:`GainError` unless (29) holds; warn (:class:`GainWarning`) if ``k < 2 alpha1``."""
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise GainError(f"gain {f.name} must be a real number, got {value!r}")
-            if not math.isfinite(value):
-                raise GainError(f"gain {f.name} must be finite, got {value!r}")
+            check_number(value, f"gain {f.name}", error=GainError)
         if self.alpha0 <= 0:
             raise GainError(f"alpha0 must be > 0 (delta_d(0) = alpha0, eq. 17), got {self.alpha0!r}")
         if self.alpha1 <= 0:

@@ -96,6 +96,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError
 from orchestrate.controllers.dixon.transform import error_to_zw
@@ -172,9 +173,8 @@ class BacksteppingController(BlockInfo):
         k = float(self.gains.k)
         self.ka = np.array([k * model.m, k * model.I]) if ka is None else _positive_vector(ka, "ka")
         if tau_max is not None:
-            if isinstance(tau_max, bool) or not isinstance(tau_max, numbers.Real) or not (math.isfinite(tau_max) and tau_max > 0):
-                raise BacksteppingError(f"tau_max must be a positive number of N.m (or omitted), got {tau_max!r}")
-            tau_max = float(tau_max)
+            tau_max = check_number(tau_max, "tau_max [N.m] (or omitted)", low=0, low_open=True,
+                                   error=BacksteppingError)
         self.tau_max = tau_max
         self.rate = min(k, velocity_error_rate(model, self.ka))  # c of V2' <= -2 c V2
         if self.rate <= 1.5 * self.gains.alpha1:

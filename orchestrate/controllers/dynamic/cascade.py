@@ -57,14 +57,13 @@ stable for ``1076 h < 2.78`` (h < 2.6 ms), and the PI design needs ``bandwidth h
 
 from __future__ import annotations
 
-import math
-import numbers
 import warnings
 from dataclasses import fields
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorAnalysisError, MotorParams
 from orchestrate.controllers.dynamic.backstepping import BacksteppingController, BacksteppingError
@@ -127,9 +126,7 @@ def motor_params_of(plant, start_values: Mapping[str, float] | None = None, who:
 
 
 def _positive(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
-        raise CascadeError(f"{name} must be a positive number, got {value!r}")
-    return float(value)
+    return check_number(value, name, low=0, low_open=True, error=CascadeError)
 
 
 class BacksteppingCurrentController(BlockInfo):

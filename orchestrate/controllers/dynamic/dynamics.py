@@ -23,13 +23,13 @@ declare kg, kg.m2, m, N.s/m, N.m.s/rad).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 from typing import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orchestrate.checks import check_number
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["ModelError", "DynamicModel", "MODEL_PARAMETERS", "validate_parameters", "plant_parameters"]
@@ -61,10 +61,7 @@ def validate_parameters(params, *, positive: tuple[str, ...], nonnegative: tuple
     ``float``), the ``positive`` ones > 0, the ``nonnegative`` ones >= 0; else ``error`` (one line)."""
     for f in fields(params):
         value = getattr(params, f.name)
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-                or not math.isfinite(value):
-            raise error(f"{what} {f.name} must be a finite number, got {value!r}")
-        object.__setattr__(params, f.name, float(value))
+        object.__setattr__(params, f.name, check_number(value, f"{what} {f.name}", error=error))
     for name in positive:
         if getattr(params, name) <= 0:
             raise error(f"{what} {name} must be > 0, got {getattr(params, name)!r}")

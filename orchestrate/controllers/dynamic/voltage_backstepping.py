@@ -101,13 +101,13 @@ issues one :class:`~.cascade.CascadeWarning`.
 from __future__ import annotations
 
 import math
-import numbers
 import warnings
 from dataclasses import fields
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorParams
 from orchestrate.controllers.dynamic.backstepping import _positive_vector, velocity_error_rate
@@ -242,9 +242,8 @@ class VoltageBacksteppingController(BlockInfo):
         self.ka = _gain_vector(ka, "ka", np.array([k * self.model.m, k * self.model.I]))
         for name, value in (("bandwidth", bandwidth), ("weight", weight), ("v_max", v_max),
                             ("sample_time", sample_time)):
-            if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Real)
-                                      or not (math.isfinite(value) and value > 0)):
-                raise CascadeError(f"{name} must be a positive number, got {value!r}")
+            if value is not None:
+                check_number(value, name, low=0, low_open=True, error=CascadeError)
         self.ki = _gain_vector(ki, "ki", np.array([bandwidth * motor.L_a, bandwidth * motor.L_a]))
         self.weight = float(weight)
         self.v_max = float(v_max)

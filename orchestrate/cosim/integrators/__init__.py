@@ -38,6 +38,7 @@ line's parsers import it); :func:`~orchestrate.cosim.integrators.factory.make_in
 from __future__ import annotations
 
 import math
+from orchestrate.checks import check_number
 from orchestrate.cosim.integrators.base import MAX_SOLVER_STEPS, Integrator, NoProgressError, SolverError
 
 __all__ = ["Integrator", "SOLVERS", "FIXED_STEP", "DEFAULT_SOLVER", "DEFAULT_RTOL", "MAX_SOLVER_STEPS",
@@ -87,6 +88,5 @@ def resolve_tolerance(model_description, rtol: float | None) -> float:
     """
     if rtol is None:
         return default_tolerance(model_description) or DEFAULT_RTOL
-    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (math.isfinite(rtol) and 0 < rtol < 1):
-        raise SolverError(f"the relative tolerance must be a number in (0, 1), got {rtol!r}")
-    return float(rtol)
+    return check_number(rtol, "the relative tolerance", low=0, high=1, low_open=True, high_open=True,
+                        error=SolverError)
