@@ -36,6 +36,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import shown
 from orchestrate.cosim.master import SimulationConfigError, check_kept_rows, simulate
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
@@ -194,8 +195,22 @@ def _as_columns(plant: Plant, name: str, times, values) -> dict[str, tuple[np.nd
     if var.type in TEXT_TYPES:
         raise SimulationConfigError(f"{plant.path.name}: input column '{name}': {var.type} inputs cannot be driven from "
                                     f"a table (it keeps its start value {var.start!r}; give another with a start value)")
-    times = np.asarray(times, dtype=float)
+    where = f"{plant.path.name}: input column '{name}'"
+    try:
+        times = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationConfigError(f"{where}: the times must be numbers, got {shown(times)}") from None
     cells = list(values)
+    if times.ndim != 1 or len(times) != len(cells) or not len(cells):
+        raise SimulationConfigError(f"{where}: {times.size} times for {len(cells)} values (one time per value, "
+                                    f"at least one)")
+    if not np.all(np.isfinite(times)):
+        k = int(np.flatnonzero(~np.isfinite(times))[0])
+        raise SimulationConfigError(f"{where}: time {k} is {times[k]}, not a finite number")
+    if np.any(np.diff(times) < 0):
+        k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
+        raise SimulationConfigError(f"{where}: time {k} ({times[k]:g}) is before time {k - 1} ({times[k - 1]:g}); "
+                                    f"the times must not decrease")
     whole = bool(shape(var)) and element is None
     rows = []
     for cell in cells:
@@ -205,6 +220,9 @@ def _as_columns(plant: Plant, name: str, times, values) -> dict[str, tuple[np.nd
             why = exc if whole else f"'{cell}' is not a number"
             raise SimulationConfigError(f"{plant.path.name}: input column '{name}': {why}") from None
     data = np.array(rows, dtype=float).reshape(len(cells), size(var) if whole else 1)
+    if not np.all(np.isfinite(data)):
+        k = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
+        raise SimulationConfigError(f"{where}: value {k} (at t = {times[k]:g}) is not finite: {shown(cells[k])}")
     targets = element_names(var) if whole else [name]
     out = {}
     for j, target in enumerate(targets):

@@ -144,3 +144,13 @@ def test_a_start_value_of_time_is_refused(kinematic, tmp_path, capsys, built_fmu
             simulate_fmu(fmu, start_values={"time": 3})
         one_line(capsys, main(["simulate", str(fmu), "--start-values", "time", "5", "--no-plots",
                                "--output-file", str(tmp_path / "r.csv")]), "'time' is the independent variable")
+
+
+def test_the_adapter_refuses_a_value_of_time_itself(kinematic):
+    # The master refuses it before a run; the adapter's own set_values (scripts call it) refuses it too.
+    plant = open_plant(kinematic)
+    try:
+        with pytest.raises(PlantError, match=r"'time' is the independent variable"):
+            plant.initialize({"time": 3.0})
+    finally:
+        plant.close()

@@ -173,7 +173,7 @@ class BacksteppingController(BlockInfo):
         k = float(self.gains.k)
         self.ka = np.array([k * model.m, k * model.I]) if ka is None else _positive_vector(ka, "ka")
         if tau_max is not None:
-            tau_max = check_number(tau_max, "tau_max [N.m] (or omitted)", low=0, low_open=True,
+            tau_max = check_number(tau_max, "tau_max", low=0, low_open=True,
                                    error=BacksteppingError)
         self.tau_max = tau_max
         self.rate = min(k, velocity_error_rate(model, self.ka))  # c of V2' <= -2 c V2
