@@ -55,14 +55,14 @@ import numpy as np
 
 from orchestrate.checks import check_int, check_number
 from orchestrate.controllers.sensors import SensedBlock, SensorConfig, SensorError
-from orchestrate.cosim.master import SimulationError, simulate
+from orchestrate.cosim.master import SimulationConfigError, SimulationError, check_kept_rows, simulate
 from orchestrate.errors import WmrCosimError
 from orchestrate.plant.adapter import open_plant
 from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.scenario.registry import controller_params, make_controller, odometry_geometry
 from orchestrate.scenario.scenario import Scenario, default_scenario
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, resolve_plant, wrapped_heading_error
-from orchestrate.studies.sweep import _execute_dask, _execute_inline, _execute_processes, worker_plant
+from orchestrate.studies.sweep import MAX_RUNS, _execute_dask, _execute_inline, _execute_processes, worker_plant
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["RobustnessError", "RobustnessResult", "DEFAULT_NOISE", "DEFAULT_DELAY", "DEFAULT_SEEDS",
@@ -142,6 +142,14 @@ def make_tasks(*, plant: Path, base: Scenario, controllers: Sequence[str], delta
                 laws.append((_law_label(c, dm), c, dixon | {"delta_min": dm}, dm))
         else:
             laws.append((c, c, {"type": c}, None))
+    runs = len(laws) * len(noise) * len(delay) * len(ticks) * seeds
+    if runs > MAX_RUNS:
+        raise RobustnessError(f"the grid has {runs} runs ({len(laws)} laws x {len(noise)} noise x {len(delay)} delay "
+                              f"x {len(ticks)} ticks x {seeds} seeds), more than the {MAX_RUNS} one study holds")
+    try:        # every run's record is kept in memory: refused before any run, not per run
+        check_kept_rows(base.stop_time, base.step, "a larger --step or a shorter --stop-time")
+    except SimulationConfigError as exc:
+        raise RobustnessError(str(exc)) from None
     tasks = []
     for label, controller, params, dm in laws:
         make_controller(_resolved(params, base), base.setpoint)   # bad gains: one error now, not one per run

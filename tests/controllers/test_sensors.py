@@ -257,9 +257,9 @@ def test_warning_names_the_safe_floor():
     ({"encoder_ticks": 0}, "positive whole number"),
     ({"encoder_ticks": 2.5}, "positive whole number"),
     ({"delay": -0.01}, "delay must be >= 0"),
-    ({"controller_period": 0.0}, "controller_period must be positive"),
+    ({"controller_period": 0.0}, "controller_period must be > 0"),
     ({"seed": -1}, "seed must be a non-negative"),
-    ({"wheel_radius": 0}, "wheel_radius must be positive"),
+    ({"wheel_radius": 0}, "wheel_radius must be > 0"),
 ])
 def test_bad_settings_are_refused_in_one_line(kw, cause):
     with pytest.raises(SensorError, match=cause) as err:

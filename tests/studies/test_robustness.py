@@ -191,13 +191,16 @@ def test_cli_all_means_every_law():
     (["--noise", "-1e-3"], "--noise level must be >= 0"),
     (["--noise", "1e-3", "1e-3"], "--noise has a level twice"),
     (["--delay", "0.015"], "--delay: sensor delay 0.015 s is not a whole number of communication steps"),
-    (["--encoder-ticks", "0"], "--encoder-ticks must be positive whole numbers"),
+    (["--encoder-ticks", "0"], "--encoder-ticks (ticks per revolution) must be a positive whole number"),
     (["--seeds", "0"], "seeds must be a positive whole number"),
     (["--controller", "dixn"], "unknown controller(s) dixn"),
     (["--delta-min", "-1"], "--delta-min level must be >= 0"),
     (["--stop-time", "0"], "--stop-time [s] must be > 0"),
     (["--stop-time", "1.005"], "is not a whole number of steps"),
     (["--seeds", "two"], "invalid int value"),
+    (["--seeds", "100001"], "the grid has 900009 runs (1 laws x 3 noise x 3 delay x 1 ticks x 100001 seeds), more "
+                            "than the 100000"),
+    (["--stop-time", "1e6"], "rows; at most 1e+07 rows are kept in memory"),
     (["--k", "0.1"], "k must exceed alpha1"),
     (["--step", "0.007"], "is not a whole number of steps"),
 ])
