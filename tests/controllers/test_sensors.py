@@ -273,3 +273,10 @@ def test_a_law_that_does_not_measure_the_pose_is_refused():
 
     with pytest.raises(SensorError, match="measures x, y, theta"):
         SensedBlock(Open(), SensorConfig(noise=(1e-3, 0.0)), 0.01)
+
+
+@pytest.mark.parametrize("delay, step, d", [(0.29, 0.01, 29), (0.03, 0.01, 3), (0.07, 0.01, 7), (0.3, 0.1, 3)])
+def test_a_delay_that_is_a_whole_number_of_steps_in_decimal_is_taken(delay, step, d):
+    # 0.29 / 0.01 is 28.999999999999996 in binary floating point: the count is rounded, not truncated
+    # (issue 26: int(d / h) refused a valid delay). The controller period goes through the same rule.
+    assert SensorConfig(delay=delay, controller_period=delay).sample_counts(step) == (d, d)
