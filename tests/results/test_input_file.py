@@ -78,7 +78,12 @@ def test_a_repeated_time_is_a_step_and_text_columns_are_kept(tmp_path):
 
 
 def test_a_decreasing_time_across_blocks_is_found(tmp_path, monkeypatch):
+    # Blocks of 3 rows: [header, 0, 1], [2, 3, 4], [3.5]: the decrease is from the last row of one
+    # block to the first of the next, and within a block ([2, 3, 2.5]).
     monkeypatch.setattr(inp, "_BLOCK_ROWS", 3)
+    p = _write(tmp_path, "time,u\n0,0\n1,0\n2,0\n3,0\n4,0\n3.5,0\n")
+    with pytest.raises(InputFileError, match=r"line 7: time 3.5 is before the time 4 of line 6"):
+        read_input_file(p)
     p = _write(tmp_path, "time,u\n0,0\n1,0\n2,0\n3,0\n2.5,0\n")
     with pytest.raises(InputFileError, match=r"line 6: time 2.5 is before the time 3 of line 5"):
         read_input_file(p)
