@@ -127,7 +127,7 @@ class SensorConfig:
                                            _number("noise sigma_heading", self.noise[1])))
         n = self.encoder_ticks
         if n is not None:
-            check_int(n, "sensor encoder_ticks (ticks per revolution)", low=1, error=SensorError)
+            check_int(n, "sensor encoder_ticks", low=1, error=SensorError)
         object.__setattr__(self, "delay", _number("delay", self.delay))
         if self.controller_period is not None:
             object.__setattr__(self, "controller_period",

@@ -144,7 +144,7 @@ def test_cli_sweep(plant_path, tmp_path, capsys):
                       "--plant", str(plant_path), "--no-plots"]) == 0
     out = capsys.readouterr().out
     assert "3 runs, 3 converged (100.0 %)" in out
-    for bad, cause in ((["--n", "0"], "positive integer"), (["--workers", "-1"], "non-negative"),
+    for bad, cause in ((["--n", "0"], "positive whole number"), (["--workers", "-1"], "non-negative"),
                        (["--controller", "pid"], "unknown controller"), (["--plant", str(tmp_path / "no.fmu")], "not found"),
                        (["--step", "-0.1"], "step")):
         assert cli_sweep(bad + ["--out", str(tmp_path / "bad")]) == 2
