@@ -97,12 +97,19 @@ class _Terminal(io.StringIO):
 
 def _run_with_bar(fmu, monkeypatch, delay: float, stop_time: float) -> list[str]:
     """The lines a progress bar drew on a terminal during a run of ``stop_time`` s (3000 steps take ~0.2 s),
-    the master's clock 100 s behind tqdm's (so the elapsed time shows which clock the bar counts from)."""
+    the master's clock 100 s behind tqdm's (so the elapsed time shows which clock the bar counts from).
+
+    The master's clock advances 10 ms per reading (it reads it once at the start and once per row until
+    the bar appears), not with the wall clock: on a loaded machine the plant's initialization alone
+    took over 50 ms, so a wall clock drew the bar at t = 0 and the test failed for the machine's load."""
+    import itertools
+
     from orchestrate import DixonGains, DixonRegulator, open_plant
     from orchestrate.cosim import master
 
+    origin, readings = time.time() - 100.0, itertools.count()
     monkeypatch.setattr(master, "PROGRESS_DELAY", delay)
-    monkeypatch.setattr(master, "time", types.SimpleNamespace(time=lambda: time.time() - 100.0))
+    monkeypatch.setattr(master, "time", types.SimpleNamespace(time=lambda: origin + 0.01 * next(readings)))
     term = _Terminal()
     monkeypatch.setattr(sys, "stderr", term)
     plant = open_plant(fmu)
