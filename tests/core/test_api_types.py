@@ -18,7 +18,8 @@ from orchestrate.errors import WmrCosimError
 
 
 @pytest.mark.parametrize("setpoint", ["000", "0,0,0", (1.0, 2.0), (1.0, 2.0, math.nan), (1, 2, True), None,
-                                      {"x": 0, "y": 0, "theta": 0}, np.zeros((3, 1))])
+                                      {"x": 0, "y": 0, "theta": 0}, {0: 1.0, 1: 2.0, 2: 3.0}, b"abc",
+                                      np.zeros((3, 1))])
 def test_setpoints_that_are_not_three_finite_numbers(setpoint):
     for check in (lambda s: o.DixonRegulator(setpoint=s), check_setpoint):
         with pytest.raises(SetpointError) as e:
