@@ -84,9 +84,10 @@ def _open(path: Path) -> int:
     return fd
 
 
-def _blocks(fd: int, path: Path, size: int = _BLOCK_ROWS) -> Iterator[tuple[list[int], list[list[str]]]]:
+def _blocks(fd: int, path: Path, size: int | None = None) -> Iterator[tuple[list[int], list[list[str]]]]:
     """The rows that are not empty or comments, from the start of ``fd``, in blocks of up to ``size``
     rows read: their line numbers and their cells (the header is the first row of the first block)."""
+    size = size or _BLOCK_ROWS          # read at the call: a test shrinks it to put rows across blocks
     os.lseek(fd, 0, os.SEEK_SET)
     raw = io.FileIO(fd, "rb", closefd=False)
     text = io.TextIOWrapper(io.BufferedReader(raw, 1 << 16), encoding="utf-8-sig", newline="")
