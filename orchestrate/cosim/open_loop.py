@@ -202,15 +202,15 @@ def _as_columns(plant: Plant, name: str, times, values) -> dict[str, tuple[np.nd
         raise SimulationConfigError(f"{where}: the times must be numbers, got {shown(times)}") from None
     cells = list(values)
     if times.ndim != 1 or len(times) != len(cells) or not len(cells):
-        raise SimulationConfigError(f"{where}: {times.size} times for {len(cells)} values (one time per value, "
-                                    f"at least one)")
+        raise SimulationConfigError(f"{where}: times must be non-decreasing and as many as values ({times.size} "
+                                    f"times for {len(cells)} values, at least one)")
     if not np.all(np.isfinite(times)):
         k = int(np.flatnonzero(~np.isfinite(times))[0])
         raise SimulationConfigError(f"{where}: time {k} is {times[k]}, not a finite number")
     if np.any(np.diff(times) < 0):
         k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
-        raise SimulationConfigError(f"{where}: time {k} ({times[k]:g}) is before time {k - 1} ({times[k - 1]:g}); "
-                                    f"the times must not decrease")
+        raise SimulationConfigError(f"{where}: times must be non-decreasing and as many as values (time {k} "
+                                    f"({times[k]:g}) is before time {k - 1} ({times[k - 1]:g}))")
     whole = bool(shape(var)) and element is None
     rows = []
     for cell in cells:

@@ -16,9 +16,9 @@ from orchestrate.cosim.open_loop import simulate_fmu
 @pytest.mark.parametrize("table, needle", [
     ({"v": ([0.0, 1.0], [0.5, math.nan])}, "input column 'v': value 1 (at t = 1) is not finite"),
     ({"v": ([0.0, math.nan], [0.5, 0.5])}, "input column 'v': time 1 is nan, not a finite number"),
-    ({"v": ([0.0, 1.0, 0.5], [0.5, 0.5, 0.5])}, "time 2 (0.5) is before time 1 (1); the times must not decrease"),
-    ({"v": ([0.0, 1.0], [0.5])}, "input column 'v': 2 times for 1 values"),
-    ({"v": ([], [])}, "0 times for 0 values"),
+    ({"v": ([0.0, 1.0, 0.5], [0.5, 0.5, 0.5])}, "non-decreasing and as many as values (time 2 (0.5) is before time 1 (1))"),
+    ({"v": ([0.0, 1.0], [0.5])}, "input column 'v': times must be non-decreasing and as many as values (2 times for 1 values"),
+    ({"v": ([], [])}, "(0 times for 0 values, at least one)"),
     ({"omega": ([0.0], [math.inf])}, "input column 'omega': value 0 (at t = 0) is not finite"),
 ])
 def test_bad_input_tables_are_refused_naming_the_entry(built_fmus, table, needle):
