@@ -36,8 +36,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import shown
 from orchestrate.cosim.isolated import simulate_isolated
-from orchestrate.cosim.master import SimulationConfigError, simulate
+from orchestrate.cosim.master import SimulationConfigError, check_kept_rows, simulate
 from orchestrate.plant.adapter import Plant
 from orchestrate.plant.interface import PlantInterface, RoleMap
 from orchestrate.plant.typed_io import TEXT_TYPES, as_number, is_discrete, start_number, value_numbers
@@ -110,6 +111,9 @@ def default_experiment(model_description, start_time: float | None, stop_time: f
     if output_interval is None:
         if ex is not None and ex.stepSize is not None:
             output_interval = float(ex.stepSize)
+            if not (math.isfinite(output_interval) and output_interval > 0):
+                raise SimulationConfigError(f"the FMU's default experiment has stepSize=\"{ex.stepSize}\", which is "
+                                            f"no output interval: give one (--output-interval)")
             while (stop_time - start_time) / output_interval > MAX_DEFAULT_INTERVALS:
                 output_interval *= 2
         else:
@@ -192,8 +196,22 @@ def _as_columns(plant: Plant, name: str, times, values) -> dict[str, tuple[np.nd
     if var.type in TEXT_TYPES:
         raise SimulationConfigError(f"{plant.path.name}: input column '{name}': {var.type} inputs cannot be driven from "
                                     f"a table (it keeps its start value {var.start!r}; give another with a start value)")
-    times = np.asarray(times, dtype=float)
+    where = f"{plant.path.name}: input column '{name}'"
+    try:
+        times = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationConfigError(f"{where}: the times must be numbers, got {shown(times)}") from None
     cells = list(values)
+    if times.ndim != 1 or len(times) != len(cells) or not len(cells):
+        raise SimulationConfigError(f"{where}: times must be non-decreasing and as many as values ({times.size} "
+                                    f"times for {len(cells)} values, at least one)")
+    if not np.all(np.isfinite(times)):
+        k = int(np.flatnonzero(~np.isfinite(times))[0])
+        raise SimulationConfigError(f"{where}: time {k} is {times[k]}, not a finite number")
+    if np.any(np.diff(times) < 0):
+        k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
+        raise SimulationConfigError(f"{where}: times must be non-decreasing and as many as values (time {k} "
+                                    f"({times[k]:g}) is before time {k - 1} ({times[k - 1]:g}))")
     whole = bool(shape(var)) and element is None
     rows = []
     for cell in cells:
@@ -203,6 +221,9 @@ def _as_columns(plant: Plant, name: str, times, values) -> dict[str, tuple[np.nd
             why = exc if whole else f"'{cell}' is not a number"
             raise SimulationConfigError(f"{plant.path.name}: input column '{name}': {why}") from None
     data = np.array(rows, dtype=float).reshape(len(cells), size(var) if whole else 1)
+    if not np.all(np.isfinite(data)):
+        k = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
+        raise SimulationConfigError(f"{where}: value {k} (at t = {times[k]:g}) is not finite: {shown(cells[k])}")
     targets = element_names(var) if whole else [name]
     out = {}
     for j, target in enumerate(targets):
@@ -290,6 +311,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     """
     plant = generic_plant(path, output, fmi_type)
     start, stop, interval = default_experiment(plant.model_description, start_time, stop_time, output_interval)
+    if stop > start and interval > 0:       # else simulate names the bad time or interval
+        check_kept_rows(stop - start, interval, "a larger output interval or a shorter run")
     table = _input_table(plant, dict(input or {}))
     sv = dict(start_values or {})
     starts = _input_starts(plant, sv)

@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import importlib
 import math
-import numbers
 from dataclasses import fields
 from typing import Any, Sequence
 
 import numpy as np
 
+from orchestrate.checks import check_number, check_numbers
 from orchestrate.controllers.dixon.regulator import SetpointError, StepError
 from orchestrate.controllers.dixon.gains import GainError
 from orchestrate.controllers.block import BlockInfo
@@ -74,23 +74,14 @@ def wrap_angle(a: float) -> float:
 
 
 def check_setpoint(setpoint: Sequence[float]) -> tuple[float, float, float]:
-    """``(x_d, y_d, theta_d)`` as three finite floats, else :class:`SetpointError` (one line)."""
-    try:
-        values = tuple(float(v) for v in setpoint)
-    except (TypeError, ValueError):
-        raise SetpointError(f"setpoint must be three numbers (x_d, y_d, theta_d), got {setpoint!r}") from None
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise SetpointError(f"setpoint must be three finite numbers (x_d, y_d, theta_d), got {setpoint!r}")
-    return values  # type: ignore[return-value]
+    """``(x_d, y_d, theta_d)`` as three finite floats, else :class:`SetpointError` (one line; a string
+    such as ``"000"`` is no setpoint)."""
+    return check_numbers(setpoint, "setpoint (x_d, y_d, theta_d)", n=3, error=SetpointError)  # type: ignore[return-value]
 
 
 def check_gain(name: str, value: Any, *, positive: bool = True) -> float:
     """A gain as a finite float (``> 0`` when ``positive``), else :class:`GainError` naming it."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise GainError(f"gain {name} must be a finite real number, got {value!r}")
-    if positive and value <= 0:
-        raise GainError(f"gain {name} must be > 0, got {value!r}")
-    return float(value)
+    return check_number(value, f"gain {name}", low=0 if positive else None, low_open=True, error=GainError)
 
 
 class PositiveGains:
