@@ -32,7 +32,7 @@ from typing import Callable
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["MAX_TEXT_BYTES", "OutputFileError", "read_text_file", "atomic_write_text", "atomic_write_file",
+__all__ = ["MAX_TEXT_BYTES", "OutputFileError", "open_regular_file", "read_text_file", "atomic_write_text", "atomic_write_file",
            "output_target"]
 
 #: Default bound on the size of a configuration file (scenarios and interfaces are a few hundred bytes).
@@ -41,6 +41,58 @@ MAX_TEXT_BYTES = 1 << 20
 
 class OutputFileError(WmrCosimError, ValueError):
     """An output path holds something that is not a regular file and is not replaced (one line)."""
+
+
+def open_regular_file(path: str | Path, what: str, error: type[WmrCosimError], max_bytes: int,
+                      missing: str | None = None) -> int:
+    """A read-only file descriptor of ``path`` if it is a regular file of at most ``max_bytes``.
+
+    Opened without blocking (a FIFO with no writer does not hang) and checked with ``fstat`` on the
+    descriptor, so what was checked is what is read (no stat-then-open race).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What to call it in a message (``input file``, ``scenario``).
+    error : type
+        The :class:`~orchestrate.errors.WmrCosimError` subclass to raise.
+    max_bytes : int
+        Largest size accepted.
+    missing : str, optional
+        The message when there is no such file (default ``<what> file not found: <path>``).
+
+    Returns
+    -------
+    int
+        The descriptor (the caller closes it).
+
+    Raises
+    ------
+    WmrCosimError
+        (of class ``error``) missing, not a regular file (naming what it is), larger than ``max_bytes``
+        or unreadable; one line.
+    """
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise error(missing or f"{what} file not found: {path}") from None
+    except IsADirectoryError:
+        raise error(f"{what} {path} is not a regular file (a folder)") from None
+    except OSError as exc:
+        raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    st = os.fstat(fd)
+    problem = None
+    if not stat.S_ISREG(st.st_mode):
+        problem = f"{what} {path} is not a regular file ({_kind(st.st_mode)})"
+    elif st.st_size > max_bytes:
+        problem = f"{what} {path} is larger than {max_bytes} bytes ({st.st_size})"
+    if problem is not None:
+        os.close(fd)
+        raise error(problem)
+    return fd
 
 
 def read_text_file(path: str | Path, what: str, error: type[WmrCosimError],
@@ -70,16 +122,10 @@ def read_text_file(path: str | Path, what: str, error: type[WmrCosimError],
         unreadable or not UTF-8 text.
     """
     path = Path(path)
+    fd = open_regular_file(path, what, error, max_bytes)
     try:
-        # stat before open: opening a FIFO for reading would block until a writer comes
-        if not stat.S_ISREG(os.stat(path).st_mode):
-            raise error(f"{what} {path} is not a regular file")
-        with open(path, "rb") as fh:
+        with os.fdopen(fd, "rb") as fh:
             data = fh.read(max_bytes + 1)
-    except FileNotFoundError:
-        raise error(f"{what} file not found: {path}") from None
-    except IsADirectoryError:
-        raise error(f"{what} {path} is not a regular file") from None
     except OSError as exc:
         raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
     if len(data) > max_bytes:

@@ -28,7 +28,6 @@ import io
 import itertools
 import math
 import os
-import stat
 from array import array
 from pathlib import Path
 from typing import Iterator
@@ -37,6 +36,7 @@ import numpy as np
 
 from orchestrate.checks import number_text
 from orchestrate.errors import UsageError
+from orchestrate.textfile import open_regular_file
 
 __all__ = ["InputFileError", "MAX_INPUT_BYTES", "cell_number", "read_input_file"]
 
@@ -59,29 +59,9 @@ def cell_number(text: str, where: str) -> float:
 
 
 def _open(path: Path) -> int:
-    """A file descriptor of the regular file ``path`` (opened without blocking: a FIFO with no writer
-    does not hang; checked by ``fstat``, so what was checked is what is read)."""
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except FileNotFoundError:
-        raise InputFileError(f"input file not found: {path}") from None
-    except IsADirectoryError:
-        raise InputFileError(f"input file {path} is a folder, not a regular file") from None
-    except OSError as exc:
-        raise InputFileError(f"cannot read input file {path}: {exc.strerror or exc}") from None
-    st = os.fstat(fd)
-    problem = None
-    if not stat.S_ISREG(st.st_mode):
-        kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a character device" if stat.S_ISCHR(st.st_mode)
-                else "a folder" if stat.S_ISDIR(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
-                else "a block device" if stat.S_ISBLK(st.st_mode) else "not a regular file")
-        problem = f"input file {path} is {kind}, not a regular file"
-    elif st.st_size > MAX_INPUT_BYTES:
-        problem = f"input file {path} is larger than {MAX_INPUT_BYTES} bytes ({st.st_size})"
-    if problem is not None:
-        os.close(fd)
-        raise InputFileError(problem)
-    return fd
+    """A file descriptor of the regular file ``path`` (:func:`~orchestrate.textfile.open_regular_file`:
+    opened without blocking, checked by ``fstat``, at most :data:`MAX_INPUT_BYTES`)."""
+    return open_regular_file(path, "input file", InputFileError, MAX_INPUT_BYTES, missing=f"input file not found: {path}")
 
 
 def _blocks(fd: int, path: Path, size: int | None = None) -> Iterator[tuple[list[int], list[list[str]]]]:

@@ -103,13 +103,13 @@ def test_a_fifo_is_refused_without_hanging(tmp_path):
     th.start()
     th.join(5.0)          # a blocking open of a FIFO with no writer would never return
     assert not th.is_alive(), "reading a FIFO hung"
-    assert result["msg"] == f"input file {fifo} is a FIFO, not a regular file"
+    assert result["msg"] == f"input file {fifo} is not a regular file (a FIFO)"
 
 
 def test_dev_zero_and_a_folder_are_refused(tmp_path):
-    with pytest.raises(InputFileError, match="is a character device, not a regular file"):
+    with pytest.raises(InputFileError, match=r"is not a regular file \(a character device\)"):
         read_input_file("/dev/zero")
-    with pytest.raises(InputFileError, match="is a folder, not a regular file"):
+    with pytest.raises(InputFileError, match=r"is not a regular file \(a folder\)"):
         read_input_file(tmp_path)
     with pytest.raises(InputFileError, match="input file not found"):
         read_input_file(tmp_path / "nope.csv")
