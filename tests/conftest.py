@@ -31,3 +31,33 @@ def _fmpy_fmi2_logger_restored():
     from fmu_testing import restore_fmpy_logger
 
     restore_fmpy_logger()
+
+
+#: The slow part of the suite, marked ``slow`` so that ``pytest -m "not slow"`` is a fast loop while
+#: working (the README's command runs everything). Whole files whose module fixtures build FMUs or run
+#: studies, and single tests of 4 s or more, measured with ``pytest --durations=100`` on a 2-core
+#: machine (tests/architecture/test_slow_marker.py checks every entry still names a test).
+SLOW_FILES = frozenset({
+    "tests/compiler/test_build_robust.py", "tests/compiler/test_build_events.py", "tests/compiler/test_cosim_wrap.py",
+    "tests/compiler/test_pipeline_plants.py", "tests/studies/test_compiler_compare.py", "tests/studies/test_sweep.py",
+    "tests/cli/test_run_signals.py", "tests/cosim/test_stiff_models.py", "tests/cosim/test_cascade_closed_loop.py",
+    "tests/cli/test_cross_check.py", "tests/cli/test_build_library.py", "tests/studies/test_benchmark_controllers.py",
+    "tests/studies/test_robustness.py", "tests/studies/test_motor_analysis.py", "tests/cli/test_fmu_faults.py",
+    "tests/results/test_theorem1_bound.py", "tests/cli/test_study_progress.py",
+})
+SLOW_TESTS = frozenset({
+    "tests/results/test_csvfile.py::test_writer_bytes_are_csv_writer_with_repr",
+    "tests/cli/test_bad_input.py::test_stiff_or_exploding_loop_ends_naming_gains_and_step",
+    "tests/cli/test_bad_input.py::test_no_progress_guard_names_the_solver",
+    "tests/cli/test_run.py::test_backstepping_current_run_writes_motor_columns",
+    "tests/cli/test_run.py::test_example_script_runs",
+    "tests/cli/test_lazy_imports.py::test_simulate_without_plots_loads_no_matplotlib_compiler_or_cluster",
+})
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark :data:`SLOW_FILES` and :data:`SLOW_TESTS` ``slow`` (a parametrized test by its name)."""
+    for item in items:
+        path, _, rest = item.nodeid.partition("::")
+        if path in SLOW_FILES or f"{path}::{rest.split('[')[0]}" in SLOW_TESTS:
+            item.add_marker(pytest.mark.slow)
