@@ -72,3 +72,39 @@ def test_at_the_position_it_turns_on_the_spot_exactly(plant_path):
                    initial_pose=(SP[0], SP[1], SP[2] + 2.0))
     np.testing.assert_allclose(res["theta"] - SP[2], 2.0 * np.exp(-0.8 * res.time), rtol=1e-8)
     assert np.max(np.abs(res["v"])) == 0.0
+
+
+def test_w_signal_is_samsons_weighting_at_k2_not_one():
+    """W = k2 x3^2 + x2^2 (Samson's path-following Lyapunov function; the weight k2 sits on the lateral error x3,
+    the one multiplied by k2 in u2). Written again here from the world-frame errors (complex arithmetic, not the
+    package's chained helpers) at k2 far from 1, where a swap of the two weights shows; the default k2 = 1 hides it."""
+    rng = np.random.default_rng(11)
+    for k2 in (0.2, 3.0, 7.5):
+        g = SamsonGains(k2=k2)
+        pose = rng.uniform(-2, 2, 3)
+        e = complex(pose[0] - SP[0], pose[1] - SP[1]) * cmath.exp(-1j * pose[2])
+        x2, x3 = e.real, -e.imag
+        row = SamsonRegulator(g, SP).signals(1.3, pose, np.empty(0))
+        assert row[5] == pytest.approx(k2 * x3 ** 2 + x2 ** 2, rel=1e-12)
+
+
+def test_w_never_increases_at_k2_not_one_on_an_independent_unicycle():
+    """The derivation W' = -2 k3 |u1| x2^2 <= 0 holds for the weighting k2 x3^2 + x2^2 only. The unicycle
+    x' = v cos th, y' = v sin th, th' = omega is integrated by scipy (DOP853, rtol 1e-11) with k2 = 4, and the
+    W signal the block reports must not rise by more than the integration error (1e-8 W(0)); with the weights
+    swapped it rises by a large fraction of W(0) early in the run."""
+    from scipy.integrate import solve_ivp
+    g = SamsonGains(k2=4.0, c=2.0)
+    reg = SamsonRegulator(g, SP)
+
+    def rhs(t, s):
+        v, w = reg.commands(t, s)
+        return [v * math.cos(s[2]), v * math.sin(s[2]), w]
+
+    t_eval = np.linspace(0.0, 20.0, 2001)
+    sol = solve_ivp(rhs, (0.0, 20.0), [SP[0] + 0.3, SP[1] - 0.5, SP[2] + 0.8], method="DOP853", rtol=1e-11,
+                    atol=1e-13, t_eval=t_eval)
+    assert sol.success
+    W = np.array([reg.signals(t, s, np.empty(0))[5] for t, s in zip(sol.t, sol.y.T)])
+    assert np.max(np.diff(W)) <= 1e-8 * W[0]
+    assert W[-1] < W[0]
