@@ -83,6 +83,22 @@ def test_draws_depend_on_seed_and_sample_only():
 
 
 # -- delay -----------------------------------------------------------------------------------------------
+def test_draws_are_the_documented_counter_keyed_streams_past_the_first_chunk():
+    """The module's contract: the draws of samples [4096 j, 4096 (j + 1)) are
+    numpy.random.default_rng([seed, j]).standard_normal((4096, 3)), row i - 4096 j. Drawn here directly from
+    numpy, sample by sample, in an order that enters each chunk at a sample other than its first (so a stream
+    keyed by the sample instead of its chunk shows); exact equality, as both are the same numpy generator."""
+    seed = 9
+    blk = SensedBlock(make_baseline("aicardi"), SensorConfig(noise=(1e-3, 1e-3), seed=seed), 0.01)
+    for i in (5000, 4096, 8191, 12_345, 100, 0, 4097):
+        j = i // 4096
+        expected = np.random.default_rng([seed, j]).standard_normal((4096, 3))[i - 4096 * j]
+        assert np.array_equal(blk.noise_at(i), expected), i
+    # and the draws of a sample do not depend on which sample of its chunk was asked for first
+    fresh = SensedBlock(make_baseline("aicardi"), SensorConfig(noise=(1e-3, 1e-3), seed=seed), 0.01)
+    assert np.array_equal(fresh.noise_at(4096), blk.noise_at(4096))
+
+
 def test_delay_shows_the_pose_d_steps_ago_exactly(built_fmus):
     h, d = 0.01, 7
     block = SensedBlock(DixonRegulator(DixonGains(delta_min=1e-2)), SensorConfig(delay=d * h), h)
