@@ -230,6 +230,30 @@ def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, p
 
 
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_the_held_right_wheel_takes_its_share_of_the_left_wheels_acceleration(fmus, params, variant):
+    # The mirror of the test above: 3 V on the left wheel only, the right one held. Its recorded friction
+    # torque tau_f_R = u_R - M_c der(w_L) is checked against the reference's Lagrange multiplier (the KKT
+    # solve of friction_reference, which never writes the coupling term out), so a wrong sign of the
+    # coupling in the right wheel's holding torque shows: the coupling is the whole of it here (u_R = 0
+    # but for the body's small viscous terms), so a flipped sign flips the torque.
+    phases = ((0.0, 0.0, 3.0),)
+    res = _after_events(_fmpy_run(fmus[variant], phases, 0.5))
+    t = res["time"]
+    ref = simulate_reference(params, _command(phases), t)
+    assert np.abs(res["w_R"]).max() <= AT_REST[variant] and np.all(res["stuck_R"][1:] == 1.0)
+    assert np.all(res["w_L"][t > 2e-3] > 0.0)
+    late = t > 0.01
+    hold = ref["tau_f_R"][late]
+    assert np.abs(hold).max() > 1e-3                                   # a torque is really held
+    np.testing.assert_allclose(res["tau_f_R"][late], hold, atol=RANGE_FRACTION * np.ptp(hold))
+    # and it is the mirror image of the left wheel's when the right one drives (the robot is symmetric);
+    # two separate reference integrations (DOP853, rtol 1e-10, breakaway events located separately): they
+    # differ by 4e-8 N.m (1e-6 of the range), so 1e-4 of the range
+    mirror = simulate_reference(params, _command(((0.0, 3.0, 0.0),)), t)
+    np.testing.assert_allclose(hold, mirror["tau_f_L"][late], atol=1e-4 * np.ptp(hold))
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
 def test_the_other_wheels_start_can_break_a_wheel_loose(fmus, params, variant):
     # 12 V on the right wheel accelerates it at ~200 rad/s^2; through the mass matrix's coupling
     # (M_c < 0 with these parameters) that pulls the left wheel forward by -M_c der(w_R) ~ 0.27 N.m.
