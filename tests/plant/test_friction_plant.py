@@ -193,6 +193,42 @@ def test_a_wheel_below_the_static_torque_stays_at_rest(fmus, params, variant):
     assert res["tau_f_R"].max() < params["tau_S"]
 
 
+def test_the_static_friction_default_is_the_stated_one(fmus):
+    """Every other test reads tau_S from the FMU, so its default is pinned here against its stated sources:
+    the README's "±`tau_S` (0.3 N·m)" and breakaway voltage "= 0.30 V", and the parameter's own description
+    in modelDescription.xml ("estimate: 1.5 tau_C", with tau_C = 0.2 N·m, the README's sliding torque).
+    Exact: 0.3 is a literal of the model, carried through as a double."""
+    import re
+    from pathlib import Path
+
+    from fmpy import read_model_description
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    stated = re.search(r"±`tau_S` \(([0-9.]+) N·m\)", readme)
+    assert stated is not None, "the README no longer states tau_S"
+    volts = re.search(r"`tau_S R_a/\(eta N k\)` = ([0-9.]+) V", readme)
+    assert volts is not None, "the README no longer states the breakaway voltage"
+    for variant in VARIANTS:
+        md = read_model_description(str(fmus[variant]))
+        var = {v.name: v for v in md.modelVariables}
+        p = parameters_of_fmu(fmus[variant])
+        assert p["tau_S"] == float(stated.group(1)), variant
+        factor = re.search(r"estimate: ([0-9.]+) tau_C", var["tau_S"].description)
+        assert factor is not None and p["tau_S"] == pytest.approx(float(factor.group(1)) * p["tau_C"], rel=1e-15)
+        assert _threshold_voltage(p) == pytest.approx(float(volts.group(1)), abs=0.005)   # stated to 2 digits
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_the_static_friction_parameter_sets_the_breakaway(fmus, params, variant):
+    # tau_S is used, not only declared: at 102 % of the default threshold the wheels break away with the
+    # default (test below) but stay at rest, exactly, when the FMU is given tau_S 10 % higher
+    V = 1.02 * _threshold_voltage(params)
+    res = _fmpy_run(fmus[variant], ((0.0, V, V),), 0.2, start_values={"tau_S": 1.1 * params["tau_S"]})
+    for name in ("x", "v", "w_R", "w_L"):
+        assert np.abs(res[name]).max() <= AT_REST[variant], name
+    assert np.all(res["stuck_R"] == 1.0) and np.all(res["stuck_L"] == 1.0)
+
+
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
 def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it(fmus, params, variant):
     # 102 % of the threshold: i(t) = V/R_a (1 - exp(-t R_a/L_a)) while held, so the holding torque
