@@ -81,6 +81,22 @@ def test_figures_against_closed_form_turn_on_the_spot(plant_path):
     assert r["path_length_m"] == 0.0 and r["peak_abs_omega_rad_s"] == pytest.approx(k * a0)
 
 
+def test_control_energy_of_a_zero_order_hold_against_the_exact_sum(plant_path):
+    """Sampled mode, the same turn on the spot: omega_i = -k a_i is held over [t_i, t_i + h) and the kinematic
+    plant integrates a constant rate exactly, so a_(i+1) = q a_i, q = 1 - k h, and the energy of the held
+    command is the geometric sum h (k a0)^2 (1 - q^(2N)) / (1 - q^2), N = T / h steps -- each step's
+    command counted from its left end (the one that acts over it). Tolerance 1e-9 relative: the plant's
+    integration of a constant rate over 200 steps (rounding and the master's integrator tolerance)."""
+    a0, k, T, h = 1.2, 2.0, 10.0, 0.05
+    sc = BenchmarkScenario("spin", (0.5, -0.5, 0.3 + a0), (0.5, -0.5, 0.3), stop_time=T, step=h)
+    r = benchmark_controllers(plant_path, [sc], None, controllers=["canudas_sordalen"], mode="sampled").rows[0]
+    q, n = 1.0 - k * h, round(T / h)
+    exact = h * (k * a0) ** 2 * (1.0 - q ** (2 * n)) / (1.0 - q ** 2)
+    assert r["control_energy"] == pytest.approx(exact, rel=1e-9)
+    # the right-end sum would be q^2 = 0.81 of it: far outside the tolerance
+    assert abs(q ** 2 * exact - exact) > 1e-3 * exact
+
+
 SCENARIO_FILE = """
 [[scenario]]
 name = "short"
