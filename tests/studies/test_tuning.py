@@ -120,6 +120,64 @@ def test_pareto_front_is_the_set_of_non_dominated_points():
     assert [pts[i][0] for i in front] == sorted(pts[i][0] for i in front)
 
 
+def test_pareto_front_drops_points_dominated_through_a_tie():
+    """Points on a small integer grid, so many share one coordinate: (2, 1) is dominated by (1, 1) though
+    their second coordinates tie. Brute force from the definition -- q dominates p if q <= p in both and
+    q != p -- and of exact duplicates only the first is kept (the docstring's "ties keep the first")."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        pts = [tuple(float(c) for c in p) for p in rng.integers(0, 4, (25, 2))]
+        brute = {i for i, p in enumerate(pts)
+                 if not any(q[0] <= p[0] and q[1] <= p[1] and q != p for q in pts) and pts.index(p) == i}
+        assert set(pareto_front(pts)) == brute, pts
+    assert pareto_front([(1.0, 1.0), (2.0, 1.0), (1.0, 2.0), (1.0, 1.0)]) == [0]
+
+
+@pytest.fixture(scope="module")
+def small_search(plant_path):
+    """Two laws, one short scenario, budget 6 (3 global points per law: the two anchors and one random draw);
+    limits between the laws' peaks of |v| and |omega|, so some points are infeasible on one limit only."""
+    sc = [BenchmarkScenario("near", (-0.3, 0.2, 0.4), stop_time=4.0, step=0.05)]
+    limits = (0.15, 0.6)
+    return limits, tune_controllers(LAWS, sc, plant_path, limits=limits, budget=6, seed=5, workers=0)
+
+
+def test_feasibility_and_violation_are_recomputed_from_the_runs(small_search):
+    """The module's definitions, written again from each evaluation's per-run peaks: feasible iff every run
+    has peak |v| <= v_max and peak |omega| <= omega_max; violation = max(peak |v| / v_max, peak |omega| /
+    omega_max) over the runs (the worse of the two limits ranks an infeasible point). Exact: the same
+    floating-point divisions of the same numbers."""
+    (v_max, om_max), tuning = small_search
+    seen_infeasible = False
+    for law in LAWS:
+        for e in tuning["laws"][law]["evaluations"]:
+            runs = list(e["runs"].values())
+            pv = max(r["peak_abs_v_m_s"] for r in runs)
+            po = max(r["peak_abs_omega_rad_s"] for r in runs)
+            assert e["feasible"] == (pv <= v_max and po <= om_max), (law, e["evaluation"], pv, po)
+            assert e["violation"] == max(pv / v_max, po / om_max), (law, e["evaluation"])
+            seen_infeasible |= not e["feasible"]
+    assert seen_infeasible
+    # the data tell the limits apart: some point's peak |omega| lies between v_max and omega_max
+    peaks = [max(r["peak_abs_omega_rad_s"] for r in e["runs"].values())
+             for law in LAWS for e in tuning["laws"][law]["evaluations"]]
+    assert any(v_max < p <= om_max for p in peaks) or any(om_max < p for p in peaks)
+
+
+def test_each_law_draws_its_own_documented_stream(small_search):
+    """The docstring's generator default_rng(SeedSequence([seed, crc32(law)])) per law: the third global point
+    (after the two anchors) is exp(uniform(log lo, log hi)) per coordinate in the space's order, drawn here
+    from numpy directly; exact. Two laws with one generator would share it and fail for one of them."""
+    import zlib
+
+    _, tuning = small_search
+    for law in LAWS:
+        rng = np.random.default_rng(np.random.SeedSequence([5, zlib.crc32(law.encode())]))
+        expected = {p.name: math.exp(rng.uniform(math.log(p.lo), math.log(p.hi))) for p in SEARCH_SPACES[law]}
+        point = tuning["laws"][law]["evaluations"][2]["point"]
+        assert point == pytest.approx(expected, rel=1e-15), law
+
+
 def test_run_cost():
     m = {"status": "completed", "settling_time_s": 3.5}
     assert run_cost(m, 10.0) == 3.5
