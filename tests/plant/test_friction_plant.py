@@ -193,6 +193,42 @@ def test_a_wheel_below_the_static_torque_stays_at_rest(fmus, params, variant):
     assert res["tau_f_R"].max() < params["tau_S"]
 
 
+def test_the_static_friction_default_is_the_stated_one(fmus):
+    """Every other test reads tau_S from the FMU, so its default is pinned here against its stated sources:
+    the README's "±`tau_S` (0.3 N·m)" and breakaway voltage "= 0.30 V", and the parameter's own description
+    in modelDescription.xml ("estimate: 1.5 tau_C", with tau_C = 0.2 N·m, the README's sliding torque).
+    Exact: 0.3 is a literal of the model, carried through as a double."""
+    import re
+    from pathlib import Path
+
+    from fmpy import read_model_description
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    stated = re.search(r"±`tau_S` \(([0-9.]+) N·m\)", readme)
+    assert stated is not None, "the README no longer states tau_S"
+    volts = re.search(r"`tau_S R_a/\(eta N k\)` = ([0-9.]+) V", readme)
+    assert volts is not None, "the README no longer states the breakaway voltage"
+    for variant in VARIANTS:
+        md = read_model_description(str(fmus[variant]))
+        var = {v.name: v for v in md.modelVariables}
+        p = parameters_of_fmu(fmus[variant])
+        assert p["tau_S"] == float(stated.group(1)), variant
+        factor = re.search(r"estimate: ([0-9.]+) tau_C", var["tau_S"].description)
+        assert factor is not None and p["tau_S"] == pytest.approx(float(factor.group(1)) * p["tau_C"], rel=1e-15)
+        assert _threshold_voltage(p) == pytest.approx(float(volts.group(1)), abs=0.005)   # stated to 2 digits
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_the_static_friction_parameter_sets_the_breakaway(fmus, params, variant):
+    # tau_S is used, not only declared: at 102 % of the default threshold the wheels break away with the
+    # default (test below) but stay at rest, exactly, when the FMU is given tau_S 10 % higher
+    V = 1.02 * _threshold_voltage(params)
+    res = _fmpy_run(fmus[variant], ((0.0, V, V),), 0.2, start_values={"tau_S": 1.1 * params["tau_S"]})
+    for name in ("x", "v", "w_R", "w_L"):
+        assert np.abs(res[name]).max() <= AT_REST[variant], name
+    assert np.all(res["stuck_R"] == 1.0) and np.all(res["stuck_L"] == 1.0)
+
+
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
 def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it(fmus, params, variant):
     # 102 % of the threshold: i(t) = V/R_a (1 - exp(-t R_a/L_a)) while held, so the holding torque
@@ -227,6 +263,30 @@ def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, p
     hold = ref["tau_f_L"][late]
     assert np.abs(hold).max() > 1e-3                                   # a torque is really held
     np.testing.assert_allclose(res["tau_f_L"][late], hold, atol=RANGE_FRACTION * np.ptp(hold))
+
+
+@pytest.mark.parametrize("variant", ("ME3", "CS3"))
+def test_the_held_right_wheel_takes_its_share_of_the_left_wheels_acceleration(fmus, params, variant):
+    # The mirror of the test above: 3 V on the left wheel only, the right one held. Its recorded friction
+    # torque tau_f_R = u_R - M_c der(w_L) is checked against the reference's Lagrange multiplier (the KKT
+    # solve of friction_reference, which never writes the coupling term out), so a wrong sign of the
+    # coupling in the right wheel's holding torque shows: the coupling is the whole of it here (u_R = 0
+    # but for the body's small viscous terms), so a flipped sign flips the torque.
+    phases = ((0.0, 0.0, 3.0),)
+    res = _after_events(_fmpy_run(fmus[variant], phases, 0.5))
+    t = res["time"]
+    ref = simulate_reference(params, _command(phases), t)
+    assert np.abs(res["w_R"]).max() <= AT_REST[variant] and np.all(res["stuck_R"][1:] == 1.0)
+    assert np.all(res["w_L"][t > 2e-3] > 0.0)
+    late = t > 0.01
+    hold = ref["tau_f_R"][late]
+    assert np.abs(hold).max() > 1e-3                                   # a torque is really held
+    np.testing.assert_allclose(res["tau_f_R"][late], hold, atol=RANGE_FRACTION * np.ptp(hold))
+    # and it is the mirror image of the left wheel's when the right one drives (the robot is symmetric);
+    # two separate reference integrations (DOP853, rtol 1e-10, breakaway events located separately): they
+    # differ by 4e-8 N.m (1e-6 of the range), so 1e-4 of the range
+    mirror = simulate_reference(params, _command(((0.0, 3.0, 0.0),)), t)
+    np.testing.assert_allclose(hold, mirror["tau_f_L"][late], atol=1e-4 * np.ptp(hold))
 
 
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
