@@ -75,3 +75,21 @@ def test_refused_constructs_name_file_model_and_construct(tmp_path, body, constr
         load_explicit_ode(tmp_path, "Bad.M")
     msg = str(info.value)
     assert msg.startswith(f"{path}: model Bad.M: ") and construct in msg and "\n" not in msg
+
+
+def test_a_state_the_initial_equations_do_not_name_enters_them_at_its_start_value(tmp_path):
+    """``der(x) = 0`` with ``der(x) = y - x``: the residual is ``y - x``, and y (named in no initial
+    equation) enters it at its start value 2, so x starts at 2 (closed form, Modelica 3.5 section 8.6:
+    y keeps ``fixed = true`` semantics). Taking y as 0 there would start x at 0. Then y = 2 e^-t and
+    x = (2 + 2 t) e^-t; the right-hand side at the start state is checked to 1e-15 (exact arithmetic
+    on small integers)."""
+    (tmp_path / "Init").mkdir()
+    (tmp_path / "Init" / "package.mo").write_text(
+        "package Init\n  model Lag\n    output Real x;\n    Real y(start = 2);\n  initial equation\n"
+        "    der(x) = 0;\n  equation\n    der(x) = y - x;\n    der(y) = -y;\n  end Lag;\nend Init;\n")
+    ode = load_explicit_ode(tmp_path, "Init.Lag")
+    start = {v.name: v.start for v in ode.states}
+    assert start == {"x": 2.0, "y": 2.0}
+    xdot, _ = ode.rhs(0.0, [start[v.name] for v in ode.states], [], [])
+    assert np.max(np.abs(np.asarray(xdot, dtype=float).ravel()
+                         - [0.0 if v.name == "x" else -2.0 for v in ode.states])) < 1e-15
