@@ -19,7 +19,7 @@ import pytest
 
 SOURCES = Path(__file__).resolve().parent / "plant" / "fmus_c"
 HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
-MODELS = ("bouncing_ball", "stair", "discrete_io", "alias_inertia", "string_io", "stair_stop")
+MODELS = ("bouncing_ball", "stair", "discrete_io", "alias_inertia", "string_io", "stair_stop", "discrete_gain")
 FMI2_ONLY = ("wall_robot",)
 FMI3_ONLY = ("array_gain", "array_robot")      # FMI 3 array variables (FMI 2 has none)
 #: The stiff test models of issue 22 (Van der Pol mu = 1000, Robertson, a diode bridge), FMI 2 and 3.
