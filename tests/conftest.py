@@ -39,6 +39,7 @@ def _fmpy_fmi2_logger_restored():
 #: machine (tests/architecture/test_slow_marker.py checks every entry still names a test).
 SLOW_FILES = frozenset({
     "tests/compiler/test_build_robust.py", "tests/compiler/test_build_events.py", "tests/compiler/test_cosim_wrap.py",
+    "tests/compiler/test_build_event_semantics.py",
     "tests/compiler/test_pipeline_plants.py", "tests/studies/test_compiler_compare.py", "tests/studies/test_sweep.py",
     "tests/cli/test_run_signals.py", "tests/cosim/test_stiff_models.py", "tests/cosim/test_cascade_closed_loop.py",
     "tests/cli/test_cross_check.py", "tests/cli/test_build_library.py", "tests/studies/test_benchmark_controllers.py",

@@ -1,0 +1,143 @@
+"""Event semantics the models of test_build_events.py do not reach (issue 26: mutations no test noticed).
+
+* ``edge(b)`` written by the user (``b and not pre(b)``, Modelica 3.5 section 3.7.5): counting the
+  rising edges of ``sin(t) > 0.5``;
+* ``when`` and ``elsewhen`` firing at one event: the first branch whose condition became true wins
+  (section 8.3.5: the conditions are tested in order);
+* continuous ``a >= b`` and ``a <= b`` (relations with an event indicator; only ``>`` of a state and
+  ``>=`` of discrete values are in test_build_events.py).
+
+The models are written here (package ``Sem``) and built into all four FMUs (ME3, ME2, CS3, CS2); the
+references are closed forms written here, independent of the build. fmpy runs the FMUs (ME: CVode at
+relative tolerance 1e-10 with the FMU's event indicators; CS: the project's Dormand-Prince with its root
+finding). Tolerances: a relation switches within ``HYSTERESIS * (1 + |lhs| + |rhs|)`` = 1.5e-10 of its
+threshold and the piecewise-linear integrators are exact between events, so 1e-8 on the stopped
+integrator bounds CVode's error at 1e-10 a decade above (test_build_events.py measures the same for
+``Stop``); the counters and the when-values are compared exactly away from the events (1e-6 s).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from orchestrate.compiler.cosim_wrap import wrap_cosim
+from orchestrate.compiler.fmu_writer import write_me_fmu
+from orchestrate.compiler.frontend import load_explicit_ode
+from orchestrate.compiler.me2_wrap import wrap_me2
+
+VARIANTS = ("ME3", "ME2", "CS3", "CS2")
+
+MODELS = {
+    "EdgeCount": '''
+model EdgeCount "edge() counts the rising edges of sin(t) > 0.5"
+  Real x(start=0) "sin(time)";
+  Boolean b "x above 0.5";
+  output Integer n(start=0) "Rising edges of b";
+equation
+  der(x) = cos(time);
+  b = x > 0.5;
+  n = if edge(b) then pre(n) + 1 else pre(n);
+end EdgeCount;
+''',
+    "WhenFirst": '''
+model WhenFirst "when and elsewhen firing at one event: the when branch wins; a later elsewhen alone"
+  Real x(start=0) "time";
+  Boolean b "x above 1";
+  output Real v(start=0) "Set by the branch that fired";
+equation
+  der(x) = 1;
+  b = x > 1;
+  when b then
+    v = 1;
+  elsewhen b then
+    v = 2;
+  elsewhen x > 2 then
+    v = 3;
+  end when;
+end WhenFirst;
+''',
+    "StopGe": '''
+model StopGe "Integrators that stop at +-0.5, written with >= and <="
+  Real x(start=0) "Rising";
+  Real w(start=0) "Falling";
+  output Real y "x";
+  output Real yw "w";
+equation
+  der(x) = if x >= 0.5 then 0 else 1;
+  der(w) = if w <= -0.5 then 0 else -1;
+  y = x;
+  yw = w;
+end StopGe;
+''',
+}
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    """``fmus(name)`` -> ``{variant: path}``, each model built on first use (a model the build refuses
+    fails only its own tests)."""
+    root = tmp_path_factory.mktemp("semlib")
+    (root / "Sem").mkdir()
+    (root / "Sem" / "package.mo").write_text('package Sem "Event semantics test models"\nend Sem;\n')
+    for name, text in MODELS.items():
+        (root / "Sem" / f"{name}.mo").write_text("within Sem;\n" + text.strip() + "\n")
+    out = tmp_path_factory.mktemp("semfmus")
+    built: dict[str, dict[str, Path]] = {}
+
+    def build(name: str) -> dict[str, Path]:
+        if name not in built:
+            me3 = write_me_fmu(load_explicit_ode(root, f"Sem.{name}"), out / f"{name}_ME3.fmu")
+            built[name] = {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
+                           "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
+                           "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
+        return built[name]
+
+    return build
+
+
+def _run(fmu: Path, stop: float, outputs: list[str]):
+    return simulate_fmu(str(fmu), stop_time=stop, output_interval=0.01, relative_tolerance=1e-10, output=outputs)
+
+
+def _away(t: np.ndarray, events: list[float]) -> np.ndarray:
+    return np.min(np.abs(t[:, None] - np.array(events)[None, :]), axis=1) > 1e-6
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_edge_counts_the_rising_edges(fmus, variant):
+    """sin(t) > 0.5 rises at pi/6 + 2 pi k and falls at 5 pi/6 + 2 pi k: over [0, 14] n is 0, then 1
+    after pi/6, 2 after pi/6 + 2 pi, 3 after pi/6 + 4 pi; the falls do not count, nor does the start
+    (b = false = pre(b) there)."""
+    res = _run(fmus("EdgeCount")[variant], 14.0, ["n"])
+    t = res["time"]
+    rises = [math.pi / 6 + 2 * math.pi * k for k in range(3)]
+    falls = [5 * math.pi / 6 + 2 * math.pi * k for k in range(2)]
+    away = _away(t, rises + falls)
+    expected = np.array([sum(r <= ti for r in rises) for ti in t])
+    assert res["n"][0] == 0
+    np.testing.assert_array_equal(res["n"][away], expected[away])
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_when_wins_over_elsewhen_at_one_event(fmus, variant):
+    """At t = 1 both ``b`` branches fire: v = 1 (the when branch), not 2; at t = 2 only the last
+    elsewhen fires: v = 3."""
+    res = _run(fmus("WhenFirst")[variant], 3.0, ["v"])
+    t = res["time"]
+    away = _away(t, [1.0, 2.0])
+    expected = np.where(t < 1, 0.0, np.where(t < 2, 1.0, 3.0))
+    np.testing.assert_array_equal(res["v"][away], expected[away])
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_continuous_greater_equal_and_less_equal(fmus, variant):
+    """x rises at rate 1 until x >= 0.5, w falls until w <= -0.5: y = min(t, 0.5), yw = -min(t, 0.5)."""
+    res = _run(fmus("StopGe")[variant], 1.0, ["y", "yw"])
+    t = res["time"]
+    assert np.max(np.abs(res["y"] - np.minimum(t, 0.5))) < 1e-8
+    assert np.max(np.abs(res["yw"] + np.minimum(t, 0.5))) < 1e-8
