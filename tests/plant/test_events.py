@@ -150,8 +150,8 @@ def test_a_model_without_states_and_discrete_inputs_set_in_event_mode(c_fmus, v)
 @FMI
 def test_a_discrete_float64_input_is_written_in_event_mode_only(c_fmus, v):
     """A Real/Float64 input of variability discrete (the C FMU discrete_gain, not made by this project)
-    may change only in event mode (FMI 2.0.4 section 3.2.3, FMI 3.0 section 3.2.1): the FMU latches it
-    there and answers a write in continuous-time mode with an error status. The output is the input
+    may change only in event mode (FMI 2.0.4 section 3.2.3, FMI 3.0 section 3.2.1): the FMU refuses a
+    write in continuous-time mode (an error status) and takes g only at events. The output is the input
     as a step function (closed form, exact: a copy of the written double)."""
     table = {"g": ([0, 1, 1, 2.5, 2.5], [1, 1, 3, 3, -2])}
     res = simulate_fmu(c_fmus["discrete_gain" + v], input=table)

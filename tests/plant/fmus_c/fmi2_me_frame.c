@@ -78,7 +78,7 @@ GET(fmi2GetBoolean, fmi2Boolean, b, NB)
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     size_t first, size;
     for (size_t k = 0; k < n; k++) {
-        if (frame_real_span(vr[k], &first, &size) || size != 1) return fmi2Error;
+        if (frame_real_span(vr[k], &first, &size) || size != 1 || frame_real_refused(M, vr[k])) return fmi2Error;
         M->r[first] = v[k];
     }
     return fmi2OK;

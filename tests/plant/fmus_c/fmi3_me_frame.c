@@ -86,7 +86,8 @@ GET(fmi3GetBoolean, fmi3Boolean, b, VR_BOOL, NB)
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const T v[], size_t nv) { \
         size_t j = 0, first, size;                                                                           \
         for (size_t k = 0; k < n; k++) {                                                                     \
-            if (frame_real_span(vr[k], &first, &size) || j + size > nv) return fmi3Error;                    \
+            if (frame_real_span(vr[k], &first, &size) || j + size > nv || frame_real_refused(M, vr[k]))      \
+                return fmi3Error;                                                                            \
             for (size_t e = 0; e < size; e++) M->r[first + e] = (double)v[j++];                              \
         }                                                                                                    \
         return j == nv ? fmi3OK : fmi3Error;                                                                 \

@@ -41,6 +41,18 @@ static int frame_get_indicators(Model *m, double *z, size_t nz) {
     return 0;
 }
 
+/* Whether a Real/Float64 write to ``vr`` is allowed now: a discrete one (DISCRETE_REAL_VR) not in
+ * continuous-time mode (FMI 2.0.4 section 3.2.3, FMI 3.0 section 3.2.1). 0 = allowed. */
+static int frame_real_refused(const Model *m, unsigned vr) {
+#ifdef NRD
+    for (size_t k = 0; k < NRD; k++)
+        if (DISCRETE_REAL_VR[k] == vr) return m->mode == MODE_CONTINUOUS;
+#else
+    (void)m; (void)vr;
+#endif
+    return 0;
+}
+
 /* The elements value reference ``vr`` of a Float64/Float32 variable covers in m->r: a scalar ``vr < NR``
  * is m->r[vr], an array of REAL_ARRAYS its span (FMI 3). 0 = found, else an unknown reference. */
 static int frame_real_span(unsigned vr, size_t *first, size_t *size) {

@@ -32,9 +32,12 @@
  *                    value reference vr reads and writes m->r[first .. first + size) (row-major, the
  *                    order FMI 3.0 serializes arrays in); array value references must not be below NR.
  *
+ *   #define NRD 1    Real/Float64 variables of variability discrete, listed in
+ *                    static const unsigned DISCRETE_REAL_VR[NRD] = {vr, ...};
+ *
  * The frame enforces the rule the adapter must respect: Integer, Boolean, String and Binary inputs
- * (discrete) may be set only in initialization or event mode, not in continuous-time mode (an error
- * status). */
+ * and the DISCRETE_REAL_VR (discrete) may be set only in initialization or event mode, not in
+ * continuous-time mode (an error status). */
 #ifndef ME_FRAME_H
 #define ME_FRAME_H
 
