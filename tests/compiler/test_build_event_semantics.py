@@ -141,3 +141,32 @@ def test_continuous_greater_equal_and_less_equal(fmus, variant):
     t = res["time"]
     assert np.max(np.abs(res["y"] - np.minimum(t, 0.5))) < 1e-8
     assert np.max(np.abs(res["yw"] + np.minimum(t, 0.5))) < 1e-8
+
+
+@pytest.mark.parametrize("name, signals, stop, events", [
+    ("EdgeCount", ["n"], 14.0, [math.pi / 6 + 2 * math.pi * k for k in range(3)]
+     + [5 * math.pi / 6 + 2 * math.pi * k for k in range(2)]),
+    ("WhenFirst", ["v"], 3.0, [1.0, 2.0]),
+    ("StopGe", ["y", "yw"], 1.0, [0.5])])
+def test_rumoca_reads_the_semantics_the_same_way(fmus, tmp_path, name, signals, stop, events):
+    """rumoca 0.10.2, an independent Modelica compiler with its own event handling, on the same models:
+    it agrees with the CS3 FMU away from the events (the counters and when-values exactly; the stopped
+    integrators to 1e-8, as above), so the closed forms above are Modelica's semantics as another
+    tool reads them, not only this compiler's."""
+    from orchestrate.studies.toolchains.rumoca_backend import RumocaBackend
+
+    (tmp_path / "Sem").mkdir()
+    (tmp_path / "Sem" / "package.mo").write_text('package Sem "Event semantics test models"\nend Sem;\n')
+    (tmp_path / "Sem" / f"{name}.mo").write_text("within Sem;\n" + MODELS[name].strip() + "\n")
+    run = RumocaBackend().simulate(tmp_path / "Sem", f"Sem.{name}", signals, inputs={}, parameters=None,
+                                   stop_time=stop, step=0.01, rtol=1e-10, atol=1e-12)
+    cs = _run(fmus(name)["CS3"], stop, signals)
+    keep = np.concatenate([np.diff(run.time) > 0, [True]])     # rumoca adds rows at its events
+    assert run.time[keep][-1] >= stop - 1e-9
+    away = _away(cs["time"], events)
+    for s in signals:
+        ref = np.interp(cs["time"], run.time[keep], run.signals[s][keep])
+        if name == "StopGe":
+            assert np.max(np.abs(ref - cs[s])) < 1e-8, s
+        else:
+            np.testing.assert_array_equal(ref[away], cs[s][away].astype(float))
