@@ -3,7 +3,7 @@ package WMR "Wheeled mobile robot plant models for the Dixon-Jiang-Dawson setpoi
   annotation(Documentation(info="<html>
 <p>Plant models of a differential-drive wheeled mobile robot (WMR) sized like a
 Pioneer&nbsp;3-DX, written for the <code>wmr-cosim</code> toolkit. They are flattened by
-pymoca, solved into an explicit ODE by <code>orchestrate.build.frontend</code> and exported
+pymoca, solved into an explicit ODE by <code>orchestrate.compiler.frontend</code> and exported
 as FMI&nbsp;3.0 / 2.0 FMUs.</p>
 <ul>
 <li><code>Units</code>: SI unit types in the style of <code>Modelica.Units.SI</code>
@@ -17,7 +17,9 @@ Automatica 36 (2000) 1741-1746), the rigid-body model and the motor-driven model
 <p>Restrictions imposed by the build chain (pymoca 0.12 without index reduction): every
 model must be index 1 after flattening, so rotational connectors carry an angular
 <em>velocity</em>, not an angle, and no inertia is attached rigidly to a shaft whose speed
-is already fixed by the body; no <code>noEvent</code>, <code>smooth</code>, functions,
-arrays, <code>when</code> or algorithm sections.</p>
+is already fixed by the body. The front end takes events (relations, <code>noEvent</code>,
+<code>smooth</code>, <code>when</code>/<code>elsewhen</code>, <code>pre</code>, <code>edge</code>,
+<code>change</code>), enumerations, package constants and conditional components; a construct it
+cannot take is refused in one line naming the file and the line.</p>
 </html>"));
 end WMR;
