@@ -22,6 +22,8 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.controllers.dixon.bounds import input_norm
+
 __all__ = ["Layout", "PANEL_DPI", "OVERVIEW_DPI", "TIME_MARGIN", "time_limits", "pixel_columns", "column_envelope",
            "PANEL_NEEDS"]
 
@@ -171,8 +173,7 @@ def drawn_series(rows: np.ndarray, names: Sequence[str], setpoint: Sequence[floa
     if "zd1" in col and "zd2" in col:
         out.append(np.hypot(rows[:, col["zd1"]], rows[:, col["zd2"]]))
     if all(n in col for n in ("x", "y", "theta", "v", "omega")):
-        th, om = rows[:, col["theta"]], rows[:, col["omega"]]
-        lat = (rows[:, col["x"]] - setpoint[0]) * np.sin(th) - (rows[:, col["y"]] - setpoint[1]) * np.cos(th)
-        out.append(np.hypot(om, rows[:, col["v"]] - om * lat))
+        err = np.column_stack([rows[:, col[n]] - setpoint[k] for k, n in enumerate(("x", "y", "theta"))])
+        out.append(input_norm(rows[:, col["v"]], rows[:, col["omega"]], err, rows[:, col["theta"]]))
     return np.column_stack(out) if out else np.zeros((len(rows), 0))
 

@@ -29,7 +29,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import LogFormatterSciNotation, LogLocator
 
 from orchestrate.results.plot_layout import OVERVIEW_DPI, PANEL_DPI, Layout, time_limits
-from orchestrate.results.summary import theorem1_for_meta, theorem1_lines
+from orchestrate.controllers.dixon.bounds import input_norm
+from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
 
 __all__ = ["plot_result", "animate", "PANELS", "panel_figures", "plot_rows", "figure_names", "warm_up"]
 
@@ -207,11 +208,9 @@ def draw_lyapunov(ax, res) -> None:
 
 
 def _input_norm(res) -> np.ndarray:
-    """‖u‖ of the transformed input (9), u1 = ω, u2 = v − ω (x̃ sin θ − ỹ cos θ), from the record."""
+    """‖u‖ of the transformed input (9) from the record (:func:`~orchestrate.controllers.dixon.bounds.input_norm`)."""
     e = res.errors()
-    th = res["theta"]
-    lat = e["x_err"] * np.sin(th) - e["y_err"] * np.cos(th)
-    return np.hypot(res["omega"], res["v"] - res["omega"] * lat)
+    return input_norm(res["v"], res["omega"], np.c_[e["x_err"], e["y_err"], e["theta_err"]], res["theta"])
 
 
 def draw_commands(ax, res) -> None:
@@ -418,10 +417,6 @@ def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
     return files
 
 
-def _num(x) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.3g}"
-
-
 def _summary_panel(ax, res) -> None:
     s = res.summary()
     fe = s.get("final_error", {})
@@ -433,8 +428,8 @@ def _summary_panel(ax, res) -> None:
         f"final |x̃|, |ỹ|: {abs(fe.get('x_err', np.nan)):.3g}, {abs(fe.get('y_err', np.nan)):.3g} m",
         f"final |θ̃|: {abs(fe.get('theta_err', np.nan)):.3g} rad",
         f"settling (1 cm, 1°): {s.get('settling_time_1cm_1deg')} s",
-        f"peak |v|: {_num(s.get('peak_abs_v'))} m/s   peak |ω|: {_num(s.get('peak_abs_omega'))} rad/s",
-        *(theorem1_lines(s) or [f"fitted decay rate: {_num(s.get('fitted_decay_rate'))} 1/s"]),
+        f"peak |v|: {format_number(s.get('peak_abs_v'))} m/s   peak |ω|: {format_number(s.get('peak_abs_omega'))} rad/s",
+        *(theorem1_lines(s) or [f"fitted decay rate: {format_number(s.get('fitted_decay_rate'))} 1/s"]),
     ]
     ax.axis("off")
     ax.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=8, transform=ax.transAxes)

@@ -20,10 +20,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrate.controllers.dixon.bounds import Theorem1Bound, check_bound, theorem1_bound
+from orchestrate.controllers.dixon.bounds import Theorem1Bound, check_bound, input_norm, theorem1_bound
 from orchestrate.controllers.dixon.gains import DixonGains, GainError
 
-__all__ = ["RunningSummary", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
+__all__ = ["RunningSummary", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "format_number", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
 
 #: Settling band of the summary: position error 1 cm, heading error 1 degree.
 SETTLING_POSITION = 0.01
@@ -96,10 +96,8 @@ class Theorem1Tracker:
         worst = np.maximum(np.maximum(np.abs(ex), np.abs(ey)), np.abs(et))
         self._checks["error"].append(check_bound(t, worst, self.bound.error_bound(tau)))
         if "v" in c and "omega" in c:
-            th = rows[:, c["theta"]]
-            lat = ex * np.sin(th) - ey * np.cos(th)          # the lateral term of (9)
-            u1, u2 = rows[:, c["omega"]], rows[:, c["v"]] - rows[:, c["omega"]] * lat
-            self._checks["input"].append(check_bound(t, np.hypot(u1, u2), self.bound.input_bound(tau)))
+            un = input_norm(rows[:, c["v"]], rows[:, c["omega"]], np.c_[ex, ey, et], rows[:, c["theta"]])
+            self._checks["input"].append(check_bound(t, un, self.bound.input_bound(tau)))
 
     def report(self, fitted_rate: float) -> dict[str, Any]:
         """What ``summary.json`` holds under ``theorem1``: the constants, whether each bound held at
@@ -125,17 +123,18 @@ def theorem1_lines(summary: dict) -> list[str]:
     if not th:
         return []
     lines = [f"Theorem 1 (28): β0 = {th['beta0']:.3g}, β1 = α1 = {th['beta1']:g} 1/s, ‖Ψ(0)‖ = {th['psi0']:.3g}",
-             f"fitted decay rate {_fmt(th.get('fitted_decay_rate'))} 1/s = {_fmt(th.get('fitted_over_alpha1'))} × α1"]
+             f"fitted decay rate {format_number(th.get('fitted_decay_rate'))} 1/s = {format_number(th.get('fitted_over_alpha1'))} × α1"]
     for key, what in (("error_bound", "bound (28) on the pose error"), ("input_bound", "bound (40) on ‖u‖")):
         b = th.get(key)
         if b:
             lines.append(f"{what}: " + ("held at every row" if b["held"] else
-                                         f"NOT held from t = {_fmt(b['first_violation_time'])} s "
-                                         f"(max ratio {_fmt(b['max_ratio'])})"))
+                                         f"NOT held from t = {format_number(b['first_violation_time'])} s "
+                                         f"(max ratio {format_number(b['max_ratio'])})"))
     return lines
 
 
-def _fmt(x) -> str:
+def format_number(x) -> str:
+    """``x`` to three significant digits, ``n/a`` for None or a non-finite number (the summary's lines)."""
     return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.3g}"
 
 

@@ -39,9 +39,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.errors import WmrCosimError
-from orchestrate.controllers.dixon.transform import error_to_zw
+from orchestrate.controllers.dixon.transform import error_to_zw, input_map
 
-__all__ = ["Theorem1Bound", "theorem1_bound", "BoundCheck", "check_bound", "BOUND_SLACK", "BoundDataError"]
+__all__ = ["Theorem1Bound", "theorem1_bound", "input_norm", "BoundCheck", "check_bound", "BOUND_SLACK", "BoundDataError"]
 
 #: Relative slack of :func:`check_bound`: a row is inside when ``value <= bound (1 + BOUND_SLACK)``;
 #: rounding in the record (17 significant digits in the CSV) is far below it.
@@ -111,6 +111,23 @@ def theorem1_bound(pose0: Sequence[float], setpoint: Sequence[float], gains: Dix
     beta0 = a + a * a / 4.0 + a * dm / 2.0 + p / 2.0
     return Theorem1Bound(psi0=p, beta0=beta0, beta1=min(gains.k, gains.alpha1), floor=dm + dm * dm / 4.0,
                          gains=gains)
+
+
+def input_norm(v: ArrayLike, omega: ArrayLike, error: ArrayLike, theta: ArrayLike) -> NDArray:
+    """``||u||`` of the transformed input (9) (:func:`~.transform.input_map`), the signal (40) bounds.
+
+    Parameters
+    ----------
+    v, omega : linear [m/s] and angular [rad/s] velocity.
+    error : ``(..., 3)`` pose error (7); theta : actual heading [rad].
+
+    Returns
+    -------
+    NDArray
+        ``sqrt(u1^2 + u2^2)`` [rad/s, m/s mixed].
+    """
+    u1, u2 = input_map(v, omega, error, theta)
+    return np.hypot(u1, u2)
 
 
 @dataclass(frozen=True)
