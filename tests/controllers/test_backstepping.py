@@ -18,11 +18,11 @@ from fmpy import read_model_description  # noqa: E402
 from orchestrate.controllers.dynamic.backstepping import (  # noqa: E402
     BacksteppingController,
     BacksteppingError,
-    KinematicCommandAD,
     make_backstepping,
     velocity_error_rate,
 )
 from orchestrate.controllers.dixon.regulator import MeasurementError  # noqa: E402
+from ad_oracles import KinematicCommandAD  # noqa: E402  (tests/ad_oracles.py)
 from orchestrate.controllers.dynamic.dynamics import MODEL_PARAMETERS, DynamicModel, ModelError  # noqa: E402
 from orchestrate.controllers.dixon.gains import DixonGains, GainWarning  # noqa: E402
 from orchestrate.plant.adapter import open_plant  # noqa: E402

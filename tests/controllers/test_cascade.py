@@ -17,9 +17,10 @@ from orchestrate.controllers.dynamic.backstepping import BacksteppingController
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.controllers.dynamic.dynamics import DynamicModel
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.controllers.dynamic.voltage_backstepping import (VOLTAGE_SIGNALS, VoltageLawAD, command_jet,
+from orchestrate.controllers.dynamic.voltage_backstepping import (VOLTAGE_SIGNALS, command_jet,
                                                           make_voltage_backstepping)
 from orchestrate.plant.interface import PLANT_KINDS
+from ad_oracles import VoltageLawAD  # tests/ad_oracles.py
 from orchestrate.studies.motor_analysis import MotorParams
 from orchestrate.plant.adapter import open_plant
 

@@ -53,7 +53,8 @@ command becomes the reference of a velocity-error loop. Derivation, step by step
    ``t`` and the pose only: ``v_c'`` is a function of ``t``, the measured state ``(q, v)`` and
    ``phi``, and ``v'`` (which needs ``tau``) never enters. It is computed in closed form by
    :meth:`DixonRegulator.command_derivative` and, independently, by CasADi forward-mode
-   automatic differentiation of (13)-(16), (38) in :class:`KinematicCommandAD`.
+   automatic differentiation of (13)-(16), (38) in the test oracle ``KinematicCommandAD``
+   (``tests/ad_oracles.py``).
 
 Gain conditions. With ``c = min(k, lambda)`` the terms (18) obey (36) with ``k -> c``: the
 kinematic command stays bounded for ``c > alpha1`` (29). ``v_c'`` contains
@@ -107,7 +108,6 @@ from orchestrate.controllers.block import BlockInfo
 __all__ = [
     "BacksteppingError",
     "BacksteppingController",
-    "KinematicCommandAD",
     "make_backstepping",
     "velocity_error_rate",
 ]
@@ -136,6 +136,8 @@ def velocity_error_rate(model: DynamicModel, ka: Sequence[float]) -> float:
 
 class BacksteppingController(BlockInfo):
     """Wheel-torque regulator of the module docstring as a co-simulation controller block.
+
+    Implements: Remark 5
 
     Parameters
     ----------
@@ -249,55 +251,6 @@ class BacksteppingController(BlockInfo):
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi(t + h)]`` in closed form with the sampled pose held (:meth:`DixonRegulator.advance`)."""
         return self.kinematic.advance(t, h, measured[:3], xc)
-
-
-class KinematicCommandAD:
-    """``v_c`` (13)-(16), (38) written afresh in CasADi, and ``v_c'`` by forward-mode AD (step 7).
-
-    An implementation independent of :mod:`.dixon`, to check :meth:`BacksteppingController.command_rate`::
-
-        ad = KinematicCommandAD(gains, setpoint)
-        vc, vc_dot = ad(t, (x, y, theta, v, omega), phi)
-
-    ``delta_d^2 = alpha0^2 exp(-2 alpha1 t) + delta_min^2`` is evaluated directly (fine for
-    moderate ``t``; :mod:`.dixon` works in log space).
-    """
-
-    def __init__(self, gains: DixonGains, setpoint: Sequence[float] = (0.0, 0.0, 0.0)):
-        import casadi as ca
-
-        g = gains
-        t, phi = ca.SX.sym("t"), ca.SX.sym("phi")
-        pose, vel = ca.SX.sym("pose", 3), ca.SX.sym("vel", 2)
-        xd, yd, thd = (float(s) for s in setpoint)
-        ex, ey, th = pose[0] - xd, pose[1] - yd, pose[2]
-        et = th - thd
-        # (5)-(6)
-        z1 = et
-        z2 = ex * ca.cos(th) + ey * ca.sin(th)
-        w = (-et * ca.cos(th) + 2 * ca.sin(th)) * ex + (-et * ca.sin(th) - 2 * ca.cos(th)) * ey
-        # (17) with the floor, and delta_d'/delta_d
-        a = g.alpha0**2 * ca.exp(-2 * g.alpha1 * t)
-        dd2 = a + g.delta_min**2
-        ratio = -g.alpha1 * a / dd2
-        zd = ca.sqrt(dd2) * ca.vertcat(ca.cos(phi), ca.sin(phi))
-        Jzd = ca.vertcat(-zd[1], zd[0])
-        om1 = g.k + ratio + g.k * w**2 / dd2  # (16)
-        ua = (g.k * w / dd2) * Jzd + om1 * zd  # (14)
-        u = ua - g.k * ca.vertcat(z1, z2)  # (13)
-        phi_dot = g.k * w / dd2 + w * om1  # (15) in polar form
-        rho = ex * ca.sin(th) - ey * ca.cos(th)
-        vc = ca.vertcat(u[1] + u[0] * rho, u[0])  # (38)
-        # d/dt along (1) and (15): tangent (1, S(q) v, phi')
-        args = ca.vertcat(t, pose, phi)
-        tangent = ca.vertcat(1, vel[0] * ca.cos(th), vel[0] * ca.sin(th), vel[1], phi_dot)
-        vc_dot = ca.jtimes(vc, args, tangent)
-        self._f = ca.Function("vc", [t, pose, vel, phi], [vc, vc_dot])
-
-    def __call__(self, t: float, measured: Sequence[float], phi: float) -> tuple[np.ndarray, np.ndarray]:
-        m = np.asarray(measured, dtype=float)
-        vc, vcd = self._f(t, m[:3], m[3:5], phi)
-        return np.asarray(vc).ravel(), np.asarray(vcd).ravel()
 
 
 _GAIN_NAMES = tuple(f.name for f in fields(DixonGains))

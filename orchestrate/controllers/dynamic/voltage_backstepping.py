@@ -71,8 +71,8 @@ Derivation. Steps 1-3 are those of :mod:`.backstepping` (the paper's kinematic l
    :meth:`~.dixon.DixonRegulator.command_derivative` is carried with its first and second
    derivative (hand-written chain rule in :func:`command_jet`; ``delta_d`` terms in closed
    form, ``rho' = 2 alpha1^2 s (1 - s)``, ``rho'' = -4 alpha1^3 s (1 - s)(1 - 2 s)``,
-   ``s = a/(a + delta_min^2)``). :class:`VoltageLawAD` builds the same law afresh in CasADi and
-   differentiates ``i_d`` by forward-mode AD, to check it.
+   ``s = a/(a + delta_min^2)``). The test oracle ``VoltageLawAD`` (``tests/ad_oracles.py``) builds the same law afresh in
+   CasADi and differentiates ``i_d`` by forward-mode AD, to check it.
 
 Gain condition. ``v_c''`` contains ``(k w / delta_d^2)^3 delta_d ~ exp(-(3c - 5 alpha1) t)``:
 with ``delta_min = 0`` the voltage stays bounded only if ``c > 5 alpha1 / 3`` (a
@@ -122,7 +122,6 @@ from orchestrate.controllers.block import BlockInfo
 
 __all__ = [
     "VoltageBacksteppingController",
-    "VoltageLawAD",
     "command_jet",
     "make_voltage_backstepping",
     "VOLTAGE_SIGNALS",
@@ -368,66 +367,6 @@ class VoltageBacksteppingController(BlockInfo):
             warnings.warn(f"voltage-level law for sample time {self.sample_time!r} s runs at h = {h:g} s: pass "
                           f"sample_time = {h:g} for its sampled form", CascadeWarning, stacklevel=2)
         return self.kinematic.advance(t, h, measured[:3], xc)
-
-
-class VoltageLawAD:
-    """The law (*) written afresh in CasADi, with ``i_d'`` by forward-mode AD (step 4), to check the hand derivation.
-
-        ad = VoltageLawAD(gains, motor, setpoint, ka, ki)
-        i_d, i_d_dot, V = ad(t, (x, y, theta, v, omega, i_R, i_L), phi)     # continuous law, unclipped
-
-    ``v_c'`` is the AD directional derivative of (13)-(16), (38) along ``(1, S(q) v, phi')``;
-    ``i_d'`` that of ``i_d(t, q, v, phi)`` along ``(1, S(q) v, v'(i), phi')``. ``delta_d^2`` is
-    evaluated directly (fine for moderate ``t``).
-    """
-
-    def __init__(self, gains: DixonGains, motor: MotorParams, setpoint: Sequence[float] = (0.0, 0.0, 0.0),
-                 ka: Sequence[float] | None = None, ki: Sequence[float] | None = None):
-        import casadi as ca
-
-        g = gains
-        mdl = effective_dynamic_model(motor)
-        ka = np.array([g.k * mdl.m, g.k * mdl.I]) if ka is None else np.asarray(ka, dtype=float)
-        ki = np.array([g.k * motor.L_a] * 2) if ki is None else np.asarray(ki, dtype=float) * np.ones(2)
-        t, phi = ca.SX.sym("t"), ca.SX.sym("phi")
-        pose, vel, cur = ca.SX.sym("pose", 3), ca.SX.sym("vel", 2), ca.SX.sym("cur", 2)
-        xd, yd, thd = (float(s) for s in setpoint)
-        ex, ey, th = pose[0] - xd, pose[1] - yd, pose[2]
-        et = th - thd
-        z1, z2 = et, ex * ca.cos(th) + ey * ca.sin(th)
-        w = (-et * ca.cos(th) + 2 * ca.sin(th)) * ex + (-et * ca.sin(th) - 2 * ca.cos(th)) * ey
-        a = g.alpha0 ** 2 * ca.exp(-2 * g.alpha1 * t)
-        dd2 = a + g.delta_min ** 2
-        rho_d = -g.alpha1 * a / dd2
-        zd = ca.sqrt(dd2) * ca.vertcat(ca.cos(phi), ca.sin(phi))
-        om1 = g.k + rho_d + g.k * w ** 2 / dd2
-        u = (g.k * w / dd2) * ca.vertcat(-zd[1], zd[0]) + om1 * zd - g.k * ca.vertcat(z1, z2)
-        phi_dot = g.k * w / dd2 + w * om1
-        lat = ex * ca.sin(th) - ey * ca.cos(th)
-        vc = ca.vertcat(u[1] + u[0] * lat, u[0])
-        qdot = ca.vertcat(vel[0] * ca.cos(th), vel[0] * ca.sin(th), vel[1])
-        vc_dot = ca.jtimes(vc, ca.vertcat(t, pose, phi), ca.vertcat(1, qdot, phi_dot))
-        # B tau_d = M v_c' + V_m v + F v + K_a eta + Pi^T q
-        M = ca.diag(ca.vertcat(mdl.m, mdl.I))
-        md = mdl.m * mdl.d
-        Vm_v = ca.vertcat(-md * vel[1] ** 2, md * vel[1] * vel[0])
-        Fv = ca.vertcat(mdl.f_v * vel[0], mdl.f_omega * vel[1])
-        q = (zd - ca.vertcat(z1, z2)) - w * ca.vertcat(z2, -z1)
-        Pi = ca.vertcat(ca.horzcat(0, 1), ca.horzcat(1, -lat))
-        f = M @ vc_dot + Vm_v + Fv + ca.diag(ca.DM(ka)) @ (vc - vel) + Pi.T @ q
-        B = ca.DM([[1.0, 1.0], [mdl.L, -mdl.L]]) / mdl.r
-        kt, ke = motor.torque_constant, motor.emf_constant
-        i_d = ca.solve(B, f) / kt
-        vel_dot = ca.solve(M, kt * (B @ cur) - Vm_v - Fv)
-        i_d_dot = ca.jtimes(i_d, ca.vertcat(t, pose, vel, phi), ca.vertcat(1, qdot, vel_dot, phi_dot))
-        V = (motor.L_a * i_d_dot + motor.R_a * cur + ke * (B.T @ vel)
-             + ca.diag(ca.DM(ki)) @ (i_d - cur) + kt * (B.T @ (vc - vel)))
-        self._f = ca.Function("voltage_law", [t, pose, vel, cur, phi], [i_d, i_d_dot, V])
-
-    def __call__(self, t: float, measured: Sequence[float], phi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        m = np.asarray(measured, dtype=float)
-        out = self._f(t, m[:3], m[3:5], m[5:7], phi)
-        return tuple(np.asarray(o).ravel() for o in out)  # type: ignore[return-value]
 
 
 def make_voltage_backstepping(params: Mapping[str, Any], setpoint, plant,
