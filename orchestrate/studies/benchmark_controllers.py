@@ -384,6 +384,11 @@ def benchmark_controllers(
 ) -> BenchmarkTable:
     """Run each controller of ``controllers`` on each scenario with the plant FMU ``plant_path``.
 
+    The comparison with the laws Remark 6 names (M'Closkey-Murray, Samson, Teel et al.; plus Aicardi
+    and Canudas de Wit-Sordalen), made on the project's plants.
+
+    Implements: Remark 6
+
     ``scenarios`` default to :func:`default_scenarios`; ``gains`` maps a controller name to
     gain overrides. A fresh plant instance is opened per run. Writes the files listed in
     the module docstring when ``out_dir`` is given. A run that fails keeps its partial

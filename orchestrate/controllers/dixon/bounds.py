@@ -71,12 +71,18 @@ class Theorem1Bound:
     gains: DixonGains
 
     def error_bound(self, t: ArrayLike) -> NDArray:
-        """``beta0 e^(−beta1 t) + floor`` (28) at times ``t`` [s] (from the start of the run)."""
+        """``beta0 e^(−beta1 t) + floor`` (28) at times ``t`` [s] (from the start of the run).
+
+        Implements: (28)
+        """
         return self.beta0 * np.exp(-self.beta1 * np.asarray(t, dtype=float)) + self.floor
 
     def input_bound(self, t: ArrayLike) -> NDArray:
         """Remark 3's bound (40) on ``‖u(t)‖`` (``u`` of (9)) at times ``t`` [s], with ``P²`` on the
-        ``w²`` term (module docstring)."""
+        ``w²`` term (module docstring).
+
+        Implements: (40), Remark 3
+        """
         g, p = self.gains, self.psi0
         t = np.asarray(t, dtype=float)
         d = g.alpha0 * np.exp(-g.alpha1 * t) + g.delta_min
@@ -87,6 +93,8 @@ class Theorem1Bound:
 
 def theorem1_bound(pose0: Sequence[float], setpoint: Sequence[float], gains: DixonGains) -> Theorem1Bound:
     """Theorem 1's constants (28) from the start pose and the gains, through (34), (37) and (39).
+
+    Implements: Theorem 1, (34), (35), (39)
 
     Parameters
     ----------

@@ -26,14 +26,14 @@ class GainWarning(UserWarning):
 
 @dataclass(frozen=True)
 class DixonGains:
-    """Design parameters of (13)-(17), with the practical floor of Remark 4.
+    """Design parameters of (13)-(17), with the project's practical floor ``delta_min`` (see Remark 4).
 
     k : gain of (13)-(16) [1/s]; ``V(t) = V(0) exp(-2 k t)`` (33). Must exceed ``alpha1`` (29).
     alpha0 : initial oscillator radius ``delta_d(0)`` (17) [in units of z, i.e. rad or m].
     alpha1 : decay rate of ``delta_d`` (17) [1/s]; the pose converges like ``exp(-alpha1 t)`` (39).
     delta_min : floor of ``delta_d(t) = sqrt(alpha0^2 exp(-2 alpha1 t) + delta_min^2)``;
         0 is exactly (17). The pose then converges to a ``delta_min``-neighbourhood of
-        the setpoint (Remark 4).
+        the setpoint (the project's floor, not the modified controller the paper's Remark 4 cites).
     phase0 : direction of ``z_d(0) = delta_d(0) [cos(phase0), sin(phase0)]`` [rad] (15).
 
     Why the defaults (k = 0.3, alpha0 = 2, alpha1 = 0.125, delta_min = 1e-3):
@@ -60,7 +60,12 @@ class DixonGains:
         self.validate()
 
     def validate(self) -> "DixonGains":
-        """Raise :class:`GainError` unless (29) holds; warn (:class:`GainWarning`) if ``k < 2 alpha1``."""
+        """Raise :class:`GainError` unless (29) holds; warn (:class:`GainWarning`) if ``k < 2 alpha1``.
+
+        (29) is what keeps the terms (18) of Remark 1 bounded.
+
+        Implements: (29), Remark 1
+        """
         for f in fields(self):
             value = getattr(self, f.name)
             check_number(value, f"gain {f.name}", error=GainError)

@@ -14,7 +14,9 @@ Oscillator in polar form. (15) is a rotation plus a radial scaling, so with
 and ``|z_d| = delta_d`` (21) holds to rounding, not merely to integrator tolerance.
 The controller state is ``xc = [phi]`` with ``phi(0) = phase0``.
 
-Practical floor (Remark 4). ``delta_d`` of (17) is replaced by
+Practical floor ``delta_min`` (the project's own modification; the paper's Remark 4 says only that
+measurement errors call for one and cites a different modified controller). ``delta_d`` of (17) is
+replaced by
 
     delta_d(t) = sqrt(alpha0^2 exp(-2 alpha1 t) + delta_min^2),   delta_min >= 0,
 
@@ -110,6 +112,8 @@ def _ln_floor_sq(gains: DixonGains) -> float:
 
 def radius_terms(t: float, ln_a0sq: float, alpha1: float, ln_floor_sq: float) -> tuple[float, float, float]:
     """Oscillator radius (17) with the floor, in log space, and the ratio ``rho = delta_d'/delta_d``.
+
+    Implements: (17), Remark 4
 
     ``delta_d^2 = a + m``, ``a = alpha0^2 exp(-2 alpha1 t)``, ``m = delta_min^2``; the sum is
     taken as ``ln(a + m) = logaddexp(ln a, ln m)``, so nothing overflows for large ``t``.
@@ -217,6 +221,8 @@ def _step_terms(ln_dd2_t: float, h: float, two_a1: float, ln_m: float) -> tuple[
 def law_gains_polar(k: Real, w: Real, rho: Real, dd: Real) -> tuple[Real, Real]:
     """Coefficients of (14) scaled by ``delta_d``, for ``e = [cos phi, sin phi]``.
 
+    Implements: (16)
+
     Parameters
     ----------
     k : gain [1/s]; w : transformed state (5) [m]; rho : ``delta_d'/delta_d`` [1/s];
@@ -256,6 +262,8 @@ def law_gains(k: Real, w: Real, rho: Real, inv_dd2: Real, w_rate: Real,
 
 def law_inputs(a: Real, b: Real, e1: Real, e2: Real, k: Real, z1: Real, z2: Real) -> tuple[Real, Real]:
     """The law (13)-(14): ``u = a J e + b e - k z`` with ``J e = [-e2, e1]`` (11).
+
+    Implements: (13), (14)
 
     Parameters
     ----------
@@ -297,6 +305,8 @@ def oscillator_vector_rate(rho: Real, phi_rate: Real, zd1: Real, zd2: Real) -> t
 
 def phase_rate(k: Real, w: Real, rho: Real, inv_dd2: Real) -> Real:
     """Phase rate of (15)-(16) in polar form, ``phi' = w (k + rho) + k w (1 + w^2) / delta_d^2`` [rad/s].
+
+    Implements: (15)
 
     The same quantity as ``phi_rate`` of :func:`law_gains`, grouped as the block's ``derivative``
     (and the C kernel) evaluate it.
@@ -455,7 +465,13 @@ class DixonRegulator(BlockInfo):
         return np.array([float(self.gains.phase0)])
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Fill ``out`` (``len(signal_names)``) with the signal row at ``t``; ``out[:2]`` are ``(v, omega)``."""
+        """Fill ``out`` (``len(signal_names)``) with the signal row at ``t``; ``out[:2]`` are ``(v, omega)``.
+
+        ``z_d = delta_d [cos(phi), sin(phi)]`` is formed here from the phase, so ``|z_d| = delta_d`` (21)
+        holds to rounding; ``z~ = z_d - z`` (12) and ``V`` (30) are the recorded ``V`` column.
+
+        Implements: (12), (21), (30)
+        """
         if out is None:
             out = np.empty(9)
         ex, ey, th = self._error(t, measured)

@@ -42,6 +42,8 @@ Real = Union[float, NDArray[np.float64]]
 def error_to_zw(ex: Real, ey: Real, et: Real, c: Real, s: Real) -> tuple[Real, Real, Real]:
     """Transformed state (5)-(6) of a pose error, and the lateral term of (9) and (38).
 
+    Implements: (5), (6)
+
     Parameters
     ----------
     ex, ey : position error ``x~ = x - x_d``, ``y~ = y - y_d`` (7) [m].
@@ -65,6 +67,10 @@ def error_to_zw_rate(xr: Real, yr: Real, thr: Real, et: Real, z2: Real, lat: Rea
                      c: Real, s: Real) -> tuple[Real, Real, Real]:
     """Time derivative of (5)-(6) along a pose rate (the setpoint is constant).
 
+    Along a rate that obeys (1)-(4) this is the transformed kinematics (8).
+
+    Implements: (8)
+
     Parameters
     ----------
     xr, yr, thr : pose rate ``(x', y', theta')`` [m/s, m/s, rad/s] (need not obey (1)-(4)).
@@ -84,6 +90,8 @@ def error_to_zw_rate(xr: Real, yr: Real, thr: Real, et: Real, z2: Real, lat: Rea
 def zw_to_error(z1: Real, z2: Real, w: Real, c: Real, s: Real) -> tuple[Real, Real]:
     """Inverse transformation (37): position error from ``(z1, z2, w)``; ``theta~ = z1``.
 
+    Implements: (37)
+
     Parameters
     ----------
     z1, z2, w : transformed state (5) [rad, m, m].
@@ -102,6 +110,8 @@ def zw_to_error(z1: Real, z2: Real, w: Real, c: Real, s: Real) -> tuple[Real, Re
 def velocities_to_u(v: Real, omega: Real, lat: Real) -> tuple[Real, Real]:
     """Transformed input (9): ``u1 = omega``, ``u2 = v - omega lat``.
 
+    Implements: (9)
+
     Parameters
     ----------
     v, omega : linear [m/s] and angular [rad/s] velocity of the robot.
@@ -116,6 +126,8 @@ def velocities_to_u(v: Real, omega: Real, lat: Real) -> tuple[Real, Real]:
 
 def u_to_velocities(u1: Real, u2: Real, lat: Real) -> tuple[Real, Real]:
     """Inverse input map (38): ``v = u2 + u1 lat``, ``omega = u1``.
+
+    Implements: (38)
 
     Parameters
     ----------
@@ -149,6 +161,8 @@ def u_to_velocities_rate(u1: Real, u1_rate: Real, u2_rate: Real, lat: Real, lat_
 # --------------------------------------------------------------------------------------
 def pose_error(pose: ArrayLike, setpoint: ArrayLike) -> NDArray[np.float64]:
     """Setpoint error ``[x~, y~, theta~] = [x - x_d, y - y_d, theta - theta_d]`` (7), no wrapping.
+
+    Implements: (7)
 
     Parameters
     ----------
