@@ -195,19 +195,19 @@ def test_a_wheel_below_the_static_torque_stays_at_rest(fmus, params, variant):
 
 def test_the_static_friction_default_is_the_stated_one(fmus):
     """Every other test reads tau_S from the FMU, so its default is pinned here against its stated sources:
-    the README's "±`tau_S` (0.3 N·m)" and breakaway voltage "= 0.30 V", and the parameter's own description
-    in modelDescription.xml ("estimate: 1.5 tau_C", with tau_C = 0.2 N·m, the README's sliding torque).
+    docs/plants.md's "±`tau_S` (0.3 N·m)" and breakaway voltage "= 0.30 V", and the parameter's own description
+    in modelDescription.xml ("estimate: 1.5 tau_C", with tau_C = 0.2 N·m, the sliding torque docs/plants.md states).
     Exact: 0.3 is a literal of the model, carried through as a double."""
     import re
     from pathlib import Path
 
     from fmpy import read_model_description
 
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    readme = (Path(__file__).resolve().parents[2] / "docs" / "plants.md").read_text(encoding="utf-8")
     stated = re.search(r"±`tau_S` \(([0-9.]+) N·m\)", readme)
-    assert stated is not None, "the README no longer states tau_S"
+    assert stated is not None, "docs/plants.md no longer states tau_S"
     volts = re.search(r"`tau_S R_a/\(eta N k\)` = ([0-9.]+) V", readme)
-    assert volts is not None, "the README no longer states the breakaway voltage"
+    assert volts is not None, "docs/plants.md no longer states the breakaway voltage"
     for variant in VARIANTS:
         md = read_model_description(str(fmus[variant]))
         var = {v.name: v for v in md.modelVariables}

@@ -65,7 +65,7 @@ equation
 <p>The kinematic setpoint regulator of W. E. Dixon, Z. P. Jiang, D. M. Dawson, &quot;Global
 exponential setpoint control of wheeled mobile robots: a Lyapunov approach&quot;, Automatica
 36 (2000) 1741-1746, the same law as the Python block
-<code>orchestrate.controllers.dixon.DixonRegulator</code> (same parameters, same defaults,
+<code>orchestrate.controllers.dixon.regulator.DixonRegulator</code> (same parameters, same defaults,
 same signals). Inputs: the pose <code>x, y, theta</code>; outputs: the commands
 <code>v, omega</code> and the diagnostics <code>w, z1, z2, zd1, zd2, delta_d, V</code>.</p>
 <pre>
@@ -90,8 +90,8 @@ a tight tube. The state is <code>phi_rel = phi - phase0</code> starting at 0, no
 <code>phi</code> with <code>start = phase0</code>: the project's front end evaluates a start
 value given by a parameter at the parameter's default, so a start binding would not follow
 <code>phase0</code> when it is set in the FMU; with the offset form it does.</p>
-<p><b>The floor</b> <code>delta_min</code> (Remark 4 in the Python controller's
-documentation) keeps every <code>1/delta_d^2</code> at most <code>1/delta_min^2</code>; the
+<p><b>The floor</b> <code>delta_min</code> (the project's own floor, not a modification from the paper: docs/paper_map.md, Remark 4;
+its Python form is orchestrate.controllers.dixon.regulator) keeps every <code>1/delta_d^2</code> at most <code>1/delta_min^2</code>; the
 proof of (33) uses only (21) and the same <code>delta_d'/delta_d</code> in (15) and (16), so
 <code>V(t) = V(0) exp(-2 k t)</code> still holds exactly, and the pose converges to a
 <code>delta_min</code>-neighbourhood of the setpoint. <code>delta_min = 0</code> is exactly
