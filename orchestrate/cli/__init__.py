@@ -93,7 +93,18 @@ def _take_debug(argv: list[str]) -> tuple[list[str], bool]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim``: run the subcommand ``argv`` names; return its exit code (see the module docstring)."""
+    """``wmr-cosim``: run the subcommand ``argv`` names; return its exit code (see the module docstring).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``wmr-cosim`` (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 1 a check failed or a bug, 2 bad input, 128 + the signal number.
+    """
     argv, debug = _take_debug(list(sys.argv[1:] if argv is None else argv))
     if argv[:1] == ["compare"] and "--toolchain" in argv:
         module, func = _TOOLCHAIN

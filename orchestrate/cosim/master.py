@@ -371,6 +371,7 @@ def simulate(
         ``CompiledDixonRegulator`` in sampled mode with ``rk4`` or a Co-Simulation plant; the record
         is bit-identical) or ``"auto"`` (native when it can run the pair, else Python).
     start_time : time [s] of the first row (the native loop starts at 0 only).
+    meta : entries for the result's metadata (``summary.json``); the run's own (mode, step, plant, ...) win.
     sink : a :class:`RecordSink` that receives the rows in chunks of ``sink.chunk_rows`` while the run goes
         (``sink.start`` first, with the column names and meta); its exceptions end the run as failures.
     keep : keep the whole record in the result (default). ``False`` (needs a ``sink``): a buffer of one

@@ -218,7 +218,18 @@ class Plant:
                                      f"{ref.causality} {ref.variability}, not a structural parameter or a constant")
 
     def find(self, name: str):
-        """``(variable, element)`` for ``name`` (:class:`~orchestrate.plant.variables.VariableNames`), None if absent."""
+        """``(variable, element)`` for ``name`` (:class:`~orchestrate.plant.variables.VariableNames`), None if absent.
+
+        Parameters
+        ----------
+        name : str
+            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+
+        Returns
+        -------
+        tuple or None
+            ``(variable, element)``, None if the FMU has no such variable.
+        """
         try:
             return self._names.find(name)
         except VariableNameError as exc:
@@ -246,12 +257,33 @@ class Plant:
     # -- life cycle ---------------------------------------------------------------
     def variable(self, name: str):
         """The fmpy ``ModelVariable`` called ``name`` -- also an FMI 3 alias name, and an array's element
-        name ``name[i,j]`` (its array) -- PlantError if absent."""
+        name ``name[i,j]`` (its array) -- PlantError if absent.
+
+        Parameters
+        ----------
+        name : str
+            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+
+        Returns
+        -------
+        fmpy.model_description.ScalarVariable
+        """
         return self.resolve(name)[0]
 
     def resolve(self, name: str):
         """``(variable, element)`` for ``name``: ``element`` the row-major index of an array element
-        named ``name[i,j]``, None for a scalar or a whole array (PlantError if absent)."""
+        named ``name[i,j]``, None for a scalar or a whole array (PlantError if absent).
+
+        Parameters
+        ----------
+        name : str
+            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+
+        Returns
+        -------
+        tuple
+            ``(variable, element)``; ``element`` None for a scalar or a whole array.
+        """
         found = self.find(name)
         if found is None:
             raise PlantError(f"{self.path.name} lacks variable '{name}'")
@@ -263,7 +295,17 @@ class Plant:
         return self._fmu is not None
 
     def start_value(self, name: str) -> float:
-        """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value)."""
+        """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value).
+
+        Parameters
+        ----------
+        name : str
+            The variable.
+
+        Returns
+        -------
+        float
+        """
         var, element = self.resolve(name)
         if shape(var) and element is None:
             raise PlantError(f"{self.path.name}: variable '{name}' is an array: name one element, e.g. "
@@ -393,7 +435,13 @@ class Plant:
         """What a C loop needs to make the per-step FMI calls itself (:mod:`orchestrate.cosim.native_loop`):
         the instance address, the loaded FMI functions, value references, unit scales (FMU value
         times scale = SI) and, for Model Exchange, the state index of each output (None if some
-        output is not a state). A function the FMU does not export is None."""
+        output is not a state). A function the FMU does not export is None.
+
+        Returns
+        -------
+        dict
+            Addresses, FMI functions, value references and scales for the C loop.
+        """
         self._require()
         fn, v3 = self._fmu._functions, self._v3
         keys = ("set_inputs", "get_outputs") + (("set_time", "set_states", "get_derivatives", "completed")
@@ -405,7 +453,13 @@ class Plant:
                 "out_state_idx": None if self._out_state_idx is None else self._out_state_idx.tolist()}
 
     def native_loop_done(self, t: float) -> None:
-        """A C loop drove the FMU up to time ``t``: forget the cached loaded time, set :attr:`time`."""
+        """A C loop drove the FMU up to time ``t``: forget the cached loaded time, set :attr:`time`.
+
+        Parameters
+        ----------
+        t : float
+            The time the C loop reached [s].
+        """
         self._t_loaded = None
         self.time = t
 
@@ -460,6 +514,13 @@ class Plant:
         form; not by element name); a String its text; a Binary its bytes or their hex digits (fmpy's
         form). Two names of one variable (an alias) given different values, an element name, and a
         structural parameter away from its start value (it sizes arrays) are refused in one line.
+
+        Parameters
+        ----------
+        names : list of str
+            Variable names.
+        values : sequence
+            One value per name (an array as a sequence, a String as text, a Binary as bytes).
         """
         names, values = list(names), list(values)
         refs, numbers, texts, given = [], [], [], {}
@@ -518,7 +579,18 @@ class Plant:
 
     def get_values(self, names: list[str]) -> np.ndarray:
         """Raw values of FMU variables by name (FMU units; booleans 0/1; array elements by
-        ``name[i,j]``), e.g. parameters after initialization."""
+        ``name[i,j]``), e.g. parameters after initialization.
+
+        Parameters
+        ----------
+        names : list of str
+            Variable names.
+
+        Returns
+        -------
+        ndarray
+            One value per name, FMU units.
+        """
         out = np.empty(len(names))
         self._typed([self._scalar(n) for n in names]).read(out)
         return out
@@ -543,6 +615,20 @@ class Plant:
 
         Names are FMU variable names (for states' derivatives use the derivative
         variable's name, e.g. ``der(x)``). Raw FMU units.
+
+        Parameters
+        ----------
+        unknowns : list of str
+            Output or derivative variables.
+        knowns : list of str
+            State, input or parameter variables.
+        seed : ndarray
+            One entry per known.
+
+        Returns
+        -------
+        ndarray
+            One entry per unknown.
         """
         self._require()
         if not self.provides_directional_derivatives:
@@ -563,7 +649,13 @@ class Plant:
             raise PlantError(f"{self.path.name}: plant used before initialize()")
 
     def set_inputs(self, u: np.ndarray) -> None:
-        """Write role-ordered SI inputs (nothing to do for a plant without inputs, e.g. a closed loop)."""
+        """Write role-ordered SI inputs (nothing to do for a plant without inputs, e.g. a closed loop).
+
+        Parameters
+        ----------
+        u : ndarray
+            The inputs in role order, SI units.
+        """
         if not self._has_inputs:
             return
         if self._in_si:
@@ -602,7 +694,18 @@ class Plant:
         self._fmu.enterContinuousTimeMode()
 
     def outputs(self, out: np.ndarray | None = None) -> np.ndarray:
-        """Read role-ordered SI outputs at the FMU's current point."""
+        """Read role-ordered SI outputs at the FMU's current point.
+
+        Parameters
+        ----------
+        out : ndarray, optional
+            The buffer to fill (a new one when None).
+
+        Returns
+        -------
+        ndarray
+            The outputs in role order, SI units.
+        """
         f, args = self._raw_get_out
         if status := f(*args):
             if status > 1:
@@ -624,7 +727,13 @@ class Plant:
     # -- Model Exchange ---------------------------------------------------------------
     def state_nominals(self) -> np.ndarray:
         """The nominal values of the continuous states (``GetNominalsOfContinuousStates``; ME only): the
-        scale of each state's absolute tolerance. A nominal that is not a positive finite number is 1."""
+        scale of each state's absolute tolerance. A nominal that is not a positive finite number is 1.
+
+        Returns
+        -------
+        ndarray
+            One nominal per state.
+        """
         self._require()
         if self.nx == 0:
             return np.zeros(0)
@@ -637,11 +746,21 @@ class Plant:
 
     def input_snapshot(self) -> np.ndarray:
         """A copy of the input values last written (FMU units, role order): an integrator compares two
-        snapshots to see whether the held inputs changed."""
+        snapshots to see whether the held inputs changed.
+
+        Returns
+        -------
+        ndarray
+        """
         return self._in_buf.copy()
 
     def states(self) -> np.ndarray:
-        """The FMU's continuous state vector (ME only; FMU units, order of :attr:`state_names`)."""
+        """The FMU's continuous state vector (ME only; FMU units, order of :attr:`state_names`).
+
+        Returns
+        -------
+        ndarray
+        """
         self.states_reset = False
         if self.nx == 0:
             return np.zeros(0)          # an FMU without states: fmi2GetContinuousStates(nx = 0) is not called
@@ -679,12 +798,44 @@ class Plant:
         self.set_inputs(u)
 
     def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``xdot = f(t, x, u)`` of a Model Exchange FMU."""
+        """``xdot = f(t, x, u)`` of a Model Exchange FMU.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            The continuous states (FMU units).
+        u : ndarray
+            The inputs in role order, SI units.
+        out : ndarray, optional
+            The buffer to fill.
+
+        Returns
+        -------
+        ndarray
+            ``xdot``.
+        """
         self.set_inputs(u)
         return self.state_derivatives(t, x, out)
 
     def state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls)."""
+        """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            The continuous states (FMU units).
+        out : ndarray, optional
+            The buffer to fill.
+
+        Returns
+        -------
+        ndarray
+            ``xdot``.
+        """
         self._load_time_and_states(t, x)
         f, args = self._raw_get_dx
         if status := f(*args):
@@ -699,6 +850,22 @@ class Plant:
         """Role-ordered SI outputs ``y = g(t, x, u)`` of a Model Exchange FMU.
 
         When every output role is a state, the outputs are taken from ``x`` (no FMU call).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            The continuous states (FMU units).
+        u : ndarray
+            The inputs in role order, SI units.
+        out : ndarray, optional
+            The buffer to fill.
+
+        Returns
+        -------
+        ndarray
+            The outputs in role order, SI units.
         """
         if self._out_state_idx is not None:
             if out is None:
@@ -712,7 +879,20 @@ class Plant:
 
     def completed_step(self, t: float, x: np.ndarray) -> bool:
         """Tell a Model Exchange FMU an integrator step to ``(t, x)`` is complete; return whether it asks
-        for event mode (a step event). Raises :class:`PlantTerminated` if it asks to terminate."""
+        for event mode (a step event). Raises :class:`PlantTerminated` if it asks to terminate.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            The continuous states (FMU units).
+
+        Returns
+        -------
+        bool
+            Whether the FMU asks for event mode.
+        """
         self._load_time_and_states(t, x)
         enter, terminate = self._completed()
         if terminate:
@@ -735,7 +915,12 @@ class Plant:
     def native_blocker(self) -> str | None:
         """Why the C master loop cannot drive this plant (it does no event handling and exchanges
         Float64 only), or None. A requested ``completedIntegratorStep`` alone does not block it: the C
-        loop calls it and stops with an error if the FMU then asks for event mode."""
+        loop calls it and stops with an error if the FMU then asks for event mode.
+
+        Returns
+        -------
+        str or None
+        """
         if self.kind == "ME" and (self.nz or self._has_discrete_inputs or math.isfinite(self.next_event_time)):
             return "the FMU has events (the native loop does not handle them)"
         if self._in_typed or self._out_io is not None:
@@ -743,7 +928,19 @@ class Plant:
         return None
 
     def event_indicators(self, t: float, x: np.ndarray) -> np.ndarray:
-        """The event indicators ``z(t, x)`` with the inputs last written (a copy)."""
+        """The event indicators ``z(t, x)`` with the inputs last written (a copy).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            The continuous states (FMU units).
+
+        Returns
+        -------
+        ndarray
+        """
         self._load_time_and_states(t, x)
         if self.nz:
             f, args = self._raw_get_z
@@ -753,7 +950,20 @@ class Plant:
 
     def handle_event(self, t: float, x: np.ndarray) -> np.ndarray:
         """Event mode at ``(t, x)``: the event iteration until no discrete state changes, back to
-        continuous-time mode; returns the states after the event (``x`` itself when unchanged)."""
+        continuous-time mode; returns the states after the event (``x`` itself when unchanged).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            The continuous states (FMU units).
+
+        Returns
+        -------
+        ndarray
+            The states after the event.
+        """
         self._load_time_and_states(t, x)
         self._fmu.enterEventMode()
         changed = self._event_iteration(t)
@@ -764,7 +974,17 @@ class Plant:
 
     # -- Co-Simulation ----------------------------------------------------------------
     def do_step(self, t: float, h: float, u: np.ndarray) -> None:
-        """Hold ``u`` and advance a Co-Simulation FMU from ``t`` to ``t + h``."""
+        """Hold ``u`` and advance a Co-Simulation FMU from ``t`` to ``t + h``.
+
+        Parameters
+        ----------
+        t : float
+            The communication point [s].
+        h : float
+            The step [s].
+        u : ndarray
+            The inputs in role order, SI units, held over the step.
+        """
         self.set_inputs(u)
         if status := self._raw_step(self._comp, t, h, *self._raw_step_tail):
             if status == fmi2Discard and not self._v3 and self._fmu.getBooleanStatus(fmi2Terminated):
@@ -790,5 +1010,21 @@ def _free(fmu) -> None:
 
 def open_plant(path: str | Path, interface: PlantInterface | str | Path | None = None,
                interface_type: str = "auto") -> Plant:
-    """Open a plant FMU (see :class:`Plant`); raises :class:`PlantError` with a one-line cause."""
+    """Open a plant FMU (see :class:`Plant`); raises :class:`PlantError` with a one-line cause.
+
+    Parameters
+    ----------
+    path : str or Path
+        The FMU file.
+    interface : PlantInterface, str, Path or None
+        The role mapping, or an interface TOML file; ``None`` reads ``<fmu stem>.toml`` beside the FMU
+        if it exists, else takes the project's own variable names.
+    interface_type : str
+        ``"ME"``, ``"CS"`` or ``"auto"`` (ME when the FMU has it).
+
+    Returns
+    -------
+    Plant
+        The opened plant (instantiated on first use; close it with ``close()``).
+    """
     return Plant(path, interface, interface_type)

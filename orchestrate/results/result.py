@@ -57,6 +57,19 @@ class SimulationResult:
     ``names`` (``names[0] == "time"``). ``meta`` holds what produced it (plant,
     controller, gains, setpoint, mode, step) and ``status`` is ``"completed"`` or the
     one-line reason the run stopped early.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The column names, ``"time"`` first.
+    data : ndarray
+        ``(rows, len(names))``, SI units.
+    meta : dict
+        What produced the record.
+    status : str
+        ``"completed"``, or why the run stopped.
+    totals : dict or None
+        The whole record's summary when the rows were streamed to disk (``run_scenario(keep=False)``).
     """
 
     names: tuple[str, ...]
@@ -92,7 +105,13 @@ class SimulationResult:
         return np.asarray(self.meta.get("setpoint", (0.0, 0.0, 0.0)), dtype=float)
 
     def errors(self) -> dict[str, np.ndarray]:
-        """Pose errors (7) ``x_err, y_err, theta_err`` and the position error norm (m, rad)."""
+        """Pose errors (7) ``x_err, y_err, theta_err`` and the position error norm (m, rad).
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``x_err, y_err, theta_err, position_err`` per row.
+        """
         sp = self.setpoint
         ex, ey, et = self["x"] - sp[0], self["y"] - sp[1], self["theta"] - sp[2]
         return {"x_err": ex, "y_err": ey, "theta_err": et, "position_err": np.hypot(ex, ey)}
@@ -100,7 +119,13 @@ class SimulationResult:
     # -- summary ----------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
         """Final errors, settling time to 1 cm and 1°, peak |v| and |ω|, decay rate (:class:`RunningSummary`
-        over the whole record: the numbers a streamed run writes into summary.json)."""
+        over the whole record: the numbers a streamed run writes into summary.json).
+
+        Returns
+        -------
+        dict
+            The ``summary.json`` entries (``totals`` when the rows were streamed).
+        """
         if self.totals is not None:
             return self.totals
         acc = self.running_summary()
@@ -108,13 +133,30 @@ class SimulationResult:
         return acc.summary(self.status, self.meta)
 
     def running_summary(self) -> RunningSummary:
-        """An empty :class:`RunningSummary` for this result's columns, setpoint and decay floor."""
+        """An empty :class:`RunningSummary` for this result's columns, setpoint and decay floor.
+
+        Returns
+        -------
+        RunningSummary
+            To be fed the rows chunk by chunk.
+        """
         return RunningSummary.for_meta(self.names, self.meta)
 
     # -- files ------------------------------------------------------------------------
     def to_csv(self, path: str | Path) -> Path:
         """Write one row per communication point, header = column names (SI units); see
-        :mod:`orchestrate.results.csvfile` for the format."""
+        :mod:`orchestrate.results.csvfile` for the format.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file (replaced whole; a link, FIFO or device as ``textfile`` handles them).
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(path, "wb") as f:
@@ -125,7 +167,19 @@ class SimulationResult:
 
     @classmethod
     def from_csv(cls, path: str | Path, meta: dict[str, Any] | None = None) -> "SimulationResult":
-        """Read a file written by :meth:`to_csv` (or streamed by a run: up to its last complete row)."""
+        """Read a file written by :meth:`to_csv` (or streamed by a run: up to its last complete row).
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file.
+        meta : dict, optional
+            The metadata to attach (e.g. from the run's ``summary.json``).
+
+        Returns
+        -------
+        SimulationResult
+        """
         names, data = read_csv(path)
         return cls(names, data, meta or {})
 
@@ -137,6 +191,18 @@ class SimulationResult:
         one, and ``summary.json`` (``status``, ``rows``) always tells what ``result.csv`` holds -- a
         failure or a signal during the save commits the rows written so far with the status it means
         (``failed: ...``, ``interrupted``, ``terminated``) and is re-raised; never a mixed or cut set.
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            The output folder (created if missing).
+        plots : bool
+            Draw the PNG plots too.
+
+        Returns
+        -------
+        dict of str to Path
+            The files of the set, by name.
         """
         from orchestrate.results.store import ResultStore
 
@@ -147,7 +213,18 @@ class SimulationResult:
             return store.finish(self.status, self.meta)
 
     def plot(self, out_dir: str | Path) -> dict[str, Path]:
-        """Save the standard plots as PNG files into ``out_dir`` (see :mod:`orchestrate.results.plots`)."""
+        """Save the standard plots as PNG files into ``out_dir`` (see :mod:`orchestrate.results.plots`).
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            The folder.
+
+        Returns
+        -------
+        dict of str to Path
+            Each plot's name and file.
+        """
         from orchestrate.results.plots import plot_result
 
         return plot_result(self, Path(out_dir))

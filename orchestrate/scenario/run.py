@@ -93,6 +93,11 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         Ctrl-C and SIGTERM end a run stuck inside an FMU call, and a crash or an ``exit()`` inside the
         FMU ends it as a failure naming the FMU and the FMI function, the rows so far kept.
 
+    Returns
+    -------
+    SimulationResult
+        The record (with ``keep=False`` its last row only) and the run's metadata.
+
     Raises
     ------
     ScenarioError, PlantError, GainError, OutputLockedError, StoreWriteError, or

@@ -62,6 +62,39 @@ class Scenario:
 
     ``base_dir`` is the folder relative paths (``plant``, ``interface``, ``out``) are relative to:
     the scenario file's folder, ``"."`` (the current folder) for the default scenario.
+
+    Attributes
+    ----------
+    plant : str
+        The plant FMU (relative to ``base_dir``, then the project's ``fmus/``).
+    interface : str or None
+        An interface TOML file (None: the plant's own variable names).
+    initial, setpoint : tuple of float
+        ``(x, y, theta)`` [m, m, rad].
+    stop_time, step : float
+        The run's end and communication step [s].
+    mode : str
+        ``"sampled"`` or ``"continuous"``.
+    solver : str or None
+        The Model Exchange integrator (None: the default, cvode).
+    relative_tolerance : float or None
+        Its tolerance (None: the FMU's default experiment's).
+    engine : str
+        ``"python"`` or ``"compiled"`` (the Modelica closed loop).
+    loop : str
+        ``"auto"``, ``"python"`` or ``"native"``.
+    out : str
+        The output folder.
+    animate : bool
+        Also write ``animation.gif``.
+    controller : dict
+        The ``[controller]`` table: ``type`` and its parameters.
+    start_values : dict
+        FMU start values by variable name.
+    sensors : dict
+        The ``[sensors]`` table (noise, delay, encoder, controller period, seed).
+    base_dir : str
+        The folder relative paths are relative to.
     """
 
     plant: str = "Kinematic_ME3.fmu"
@@ -89,6 +122,17 @@ class Scenario:
         The solver and its tolerance belong to the plant and mode they were chosen for: a new ``plant``,
         or ``mode = "continuous"``, without a ``solver`` of its own goes back to the default solver (the
         shipped default scenario's fixed-step rk4 is its kinematic plant's; another plant gets cvode).
+
+        Parameters
+        ----------
+        **kw
+            Fields of the scenario, ``controller={...}`` (entries of its table), or controller
+            parameters by name.
+
+        Returns
+        -------
+        Scenario
+            The new scenario, checked.
         """
         table = kw.pop("controller", None)          # controller={...}: the [controller] table's entries
         if table is not None and not isinstance(table, Mapping):
@@ -121,7 +165,12 @@ class Scenario:
     def sensor_config(self) -> SensorConfig | None:
         """The ``[sensors]`` table as a :class:`~orchestrate.controllers.sensors.SensorConfig`, or None when
         it asks for nothing; :class:`ScenarioError` if it does not fit the run (delay or controller period
-        not a whole number of steps, continuous mode, the compiled engine)."""
+        not a whole number of steps, continuous mode, the compiled engine).
+
+        Returns
+        -------
+        SensorConfig or None
+        """
         cfg = check_sensors(self.sensors)
         if not cfg.active:
             return None
@@ -142,7 +191,12 @@ class Scenario:
         return p if p.is_absolute() else Path(self.base_dir) / p
 
     def plant_path(self) -> Path:
-        """Resolve :attr:`plant`: relative to :attr:`base_dir`, else (a name not found there) in the project's fmus/."""
+        """Resolve :attr:`plant`: relative to :attr:`base_dir`, else (a name not found there) in the project's fmus/.
+
+        Returns
+        -------
+        Path
+        """
         p = self._resolve(self.plant)
         if p.is_file() or Path(self.plant).is_absolute():
             return p
@@ -150,11 +204,21 @@ class Scenario:
         return project if project.is_file() or Path(self.plant).parent == Path(".") else p
 
     def interface_path(self) -> Path | None:
-        """:attr:`interface` relative to :attr:`base_dir` (``None``: the plant's default names)."""
+        """:attr:`interface` relative to :attr:`base_dir` (``None``: the plant's default names).
+
+        Returns
+        -------
+        Path or None
+        """
         return None if self.interface is None else self._resolve(self.interface)
 
     def out_path(self) -> Path:
-        """:attr:`out` relative to :attr:`base_dir`: the folder the run writes into."""
+        """:attr:`out` relative to :attr:`base_dir`: the folder the run writes into.
+
+        Returns
+        -------
+        Path
+        """
         return self._resolve(self.out)
 
     def to_toml(self) -> str:
@@ -162,6 +226,11 @@ class Scenario:
 
         ``plant`` and ``interface`` are written as absolute paths and ``out`` as ``"."`` (the
         folder the file is written to), so the written file repeats the run from any folder.
+
+        Returns
+        -------
+        str
+            The TOML text.
         """
         d = asdict(self)
         d.pop("base_dir")
@@ -196,7 +265,18 @@ def _from_dict(data: dict[str, Any], where: str, base_dir: str) -> Scenario:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario TOML file; a missing or malformed file raises :class:`ScenarioError` (one line)."""
+    """Read a scenario TOML file; a missing or malformed file raises :class:`ScenarioError` (one line).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file (relative paths inside it are relative to its folder).
+
+    Returns
+    -------
+    Scenario
+        The default scenario with the file's entries applied, every key checked.
+    """
     path = Path(path)
     text = read_text_file(path, "scenario", ScenarioError, MAX_SCENARIO_BYTES)
     try:
@@ -207,6 +287,12 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def default_scenario() -> Scenario:
-    """The shipped default scenario (``orchestrate/scenario/data/default_scenario.toml``)."""
+    """The shipped default scenario (``orchestrate/scenario/data/default_scenario.toml``).
+
+    Returns
+    -------
+    Scenario
+        What ``wmr-cosim run`` runs without arguments.
+    """
     text = resources.files("orchestrate.scenario").joinpath("data/default_scenario.toml").read_text()
     return _from_dict(tomllib.loads(text), "default scenario", ".")

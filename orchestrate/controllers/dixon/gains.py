@@ -28,6 +28,8 @@ class GainWarning(UserWarning):
 class DixonGains:
     """Design parameters of (13)-(17), with the project's practical floor ``delta_min`` (see Remark 4).
 
+    Parameters
+    ----------
     k : gain of (13)-(16) [1/s]; ``V(t) = V(0) exp(-2 k t)`` (33). Must exceed ``alpha1`` (29).
     alpha0 : initial oscillator radius ``delta_d(0)`` (17) [in units of z, i.e. rad or m].
     alpha1 : decay rate of ``delta_d`` (17) [1/s]; the pose converges like ``exp(-alpha1 t)`` (39).
@@ -65,6 +67,11 @@ class DixonGains:
         (29) is what keeps the terms (18) of Remark 1 bounded.
 
         Implements: (29), Remark 1
+
+        Returns
+        -------
+        DixonGains
+            ``self``, checked.
         """
         for f in fields(self):
             value = getattr(self, f.name)

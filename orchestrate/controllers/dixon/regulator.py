@@ -341,27 +341,94 @@ def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
 
 
 def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free."""
+    """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s] (any shape).
+    gains : DixonGains
+        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+
+    Returns
+    -------
+    NDArray
+        ``ln delta_d(t)^2``, the shape of ``t``.
+    """
     return _radius_arrays(t, gains)[0]
 
 
 def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``."""
+    """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s] (any shape).
+    gains : DixonGains
+        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+
+    Returns
+    -------
+    NDArray
+        ``delta_d(t)`` [units of z], the shape of ``t``.
+    """
     return np.exp(0.5 * log_delta_d_sq(t, gains))
 
 
 def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``."""
+    """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s] (any shape).
+    gains : DixonGains
+        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+
+    Returns
+    -------
+    NDArray
+        ``rho`` [1/s], the shape of ``t``.
+    """
     return _radius_arrays(t, gains)[1]
 
 
 def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``)."""
+    """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s] (any shape).
+    gains : DixonGains
+        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+
+    Returns
+    -------
+    NDArray
+        ``rho'`` [1/s^2], the shape of ``t``.
+    """
     return _radius_arrays(t, gains)[2]
 
 
 def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
-    r"""``\int_t^{t+h} ds / delta_d(s)^2`` [s per unit z^2] in closed form (``h >= 0``)."""
+    r"""``\int_t^{t+h} ds / delta_d(s)^2`` [s per unit z^2] in closed form (``h >= 0``).
+
+    Parameters
+    ----------
+    t : array_like
+        Start of the step [s].
+    h : array_like
+        Step [s], ``>= 0`` (:class:`StepError` otherwise), broadcast against ``t``.
+    gains : DixonGains
+        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+
+    Returns
+    -------
+    NDArray
+        The integral, the broadcast shape of ``t`` and ``h``.
+    """
     return _step_arrays(t, h, gains)[1]
 
 
@@ -381,14 +448,46 @@ def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray
 
 
 def oscillator_rate(t: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
-    """``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] in polar form, ``z_d = delta_d [cos phi, sin phi]``."""
+    """``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] in polar form, ``z_d = delta_d [cos phi, sin phi]``.
+
+    Parameters
+    ----------
+    t : array_like
+        Time [s].
+    w : array_like
+        Transformed state ``w`` (5) [m], broadcast against ``t``.
+    gains : DixonGains
+        The law's gains.
+
+    Returns
+    -------
+    NDArray
+        ``phi'`` [rad/s] (:func:`phase_rate` element by element).
+    """
     ln_dd2, rho, _ = _radius_arrays(t, gains)
     return phase_rate(gains.k, np.asarray(w, dtype=float), rho, np.exp(-ln_dd2))
 
 
 def phase_increment(t: ArrayLike, h: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
     r"""``\int_t^{t+h} phi' ds`` with ``w`` held (``h >= 0``) [rad]:
-    ``w (k h + ln(delta_d(t+h)/delta_d(t))) + k w (1 + w^2) \int ds/delta_d^2``."""
+    ``w (k h + ln(delta_d(t+h)/delta_d(t))) + k w (1 + w^2) \int ds/delta_d^2``.
+
+    Parameters
+    ----------
+    t : array_like
+        Start of the step [s].
+    h : array_like
+        Step [s], ``>= 0``.
+    w : array_like
+        Transformed state ``w`` (5) [m], held over the step.
+    gains : DixonGains
+        The law's gains.
+
+    Returns
+    -------
+    NDArray
+        The phase increment [rad] (:func:`phase_step` element by element).
+    """
     d_ln, integral = _step_arrays(t, h, gains)
     return phase_step(gains.k, np.asarray(w, dtype=float), np.asarray(h, dtype=float), d_ln, integral)
 
@@ -398,6 +497,18 @@ def aligned_phase(pose: ArrayLike, setpoint: ArrayLike) -> float:
 
     This minimises ``|z~(0)|`` for a given ``alpha0`` and usually the start-up commands;
     use it as ``DixonGains(..., phase0=aligned_phase(pose0, setpoint))``.
+
+    Parameters
+    ----------
+    pose : array_like
+        Start pose ``(x, y, theta)`` [m, m, rad].
+    setpoint : array_like
+        ``(x_d, y_d, theta_d)`` [m, m, rad].
+
+    Returns
+    -------
+    float
+        The phase [rad].
     """
     pose = np.asarray(pose, dtype=float)
     z1, z2, _ = to_zw(pose_error(pose, setpoint), pose[..., 2])
@@ -430,6 +541,13 @@ class DixonRegulator(BlockInfo):
     reaches 4e-2 to 7e-2 at h = 1 ms and 0.6 to 1.8 at h = 10 ms (still converging to the
     delta_min ball); a 7 m start diverges at h = 0.1 s, since ``phi'(0)`` is -105 rad/s there.
     A non-finite measured pose raises :class:`MeasurementError`.
+
+    Parameters
+    ----------
+    gains : DixonGains, optional
+        The law's gains (default ``DixonGains()``).
+    setpoint : sequence of float
+        ``(x_d, y_d, theta_d)`` [m, m, rad], three finite numbers (:class:`SetpointError` otherwise).
     """
 
     measured_roles: tuple[str, ...] = ("x", "y", "theta")
@@ -461,7 +579,13 @@ class DixonRegulator(BlockInfo):
 
     # -- block interface ----------------------------------------------------------------
     def initial_state(self) -> np.ndarray:
-        """``[phase0]``: the direction of ``z_d(0)`` (15)."""
+        """``[phase0]``: the direction of ``z_d(0)`` (15).
+
+        Returns
+        -------
+        ndarray
+            The initial controller state ``[phi(0)]`` [rad].
+        """
         return np.array([float(self.gains.phase0)])
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -471,6 +595,22 @@ class DixonRegulator(BlockInfo):
         holds to rounding; ``z~ = z_d - z`` (12) and ``V`` (30) are the recorded ``V`` column.
 
         Implements: (12), (21), (30)
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        measured : ndarray
+            The measured pose ``(x, y, theta)`` [m, m, rad].
+        xc : ndarray
+            The controller state ``[phi]`` [rad].
+        out : ndarray, optional
+            The row to fill (``len(signal_names)``); a new one when None.
+
+        Returns
+        -------
+        ndarray
+            ``out``: ``v, omega, w, z1, z2, zd1, zd2, delta_d, V``.
         """
         if out is None:
             out = np.empty(9)
@@ -509,7 +649,22 @@ class DixonRegulator(BlockInfo):
         return w, ln_dd2, rho
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
-        """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s]."""
+        """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        measured : ndarray
+            The measured pose ``(x, y, theta)`` [m, m, rad].
+        xc : ndarray
+            The controller state ``[phi]`` [rad].
+
+        Returns
+        -------
+        ndarray
+            ``[phi']`` [rad/s] (continuous mode).
+        """
         w, ln_dd2, rho = self._w_and_delta(t, measured)
         return np.array([phase_rate(self._k, w, rho, math.exp(-ln_dd2))])
 
@@ -518,6 +673,22 @@ class DixonRegulator(BlockInfo):
 
         ``Delta phi = w (k h + ln delta_d(t+h) - ln delta_d(t)) + k w (1 + w^2) int dt/delta_d^2``,
         the integral in closed form (see :func:`inv_delta_d_sq_integral`).
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s], ``>= 0`` (:class:`StepError` otherwise).
+        measured : ndarray
+            The pose ``(x, y, theta)`` sampled at ``t`` and held [m, m, rad].
+        xc : ndarray
+            ``[phi(t)]`` [rad].
+
+        Returns
+        -------
+        ndarray
+            ``[phi(t + h)]`` [rad] (sampled mode).
         """
         if not h >= 0.0:
             raise StepError(f"advance needs a step h >= 0, got {h!r}")
@@ -534,6 +705,22 @@ class DixonRegulator(BlockInfo):
 
         ``measured_rate = (x', y', theta')`` is the pose rate (it need not satisfy the
         rolling constraint); ``phi`` is taken to evolve by :meth:`derivative` (continuous mode).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        measured : ndarray
+            The measured pose ``(x, y, theta)`` [m, m, rad].
+        xc : ndarray
+            The controller state ``[phi]`` [rad].
+        measured_rate : ndarray
+            The pose rate ``(x', y', theta')`` [m/s, m/s, rad/s].
+
+        Returns
+        -------
+        ndarray
+            ``[v_c', omega_c']`` [m/s^2, rad/s^2].
         """
         ex, ey, th = self._error(t, measured)
         xr, yr, thr = float(measured_rate[0]), float(measured_rate[1]), float(measured_rate[2])

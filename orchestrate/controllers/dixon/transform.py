@@ -223,7 +223,8 @@ def input_map(v: ArrayLike, omega: ArrayLike, error: ArrayLike, theta: ArrayLike
     Parameters
     ----------
     v, omega : linear [m/s] and angular [rad/s] velocity of the robot.
-    error : ``(..., 3)`` pose error (7); theta : actual heading [rad].
+    error : ``(..., 3)`` pose error (7).
+    theta : actual heading [rad].
 
     Returns
     -------
@@ -240,7 +241,8 @@ def inverse_input_map(u1: ArrayLike, u2: ArrayLike, error: ArrayLike, theta: Arr
     Parameters
     ----------
     u1, u2 : transformed input [rad/s, m/s].
-    error : ``(..., 3)`` pose error (7); theta : actual heading [rad].
+    error : ``(..., 3)`` pose error (7).
+    theta : actual heading [rad].
 
     Returns
     -------

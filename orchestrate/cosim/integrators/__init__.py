@@ -56,6 +56,16 @@ _ALIASES = {"cvode": "cvode", "rk4": "rk4", "dop853": "dop853", "euler": "euler"
 def solver_name(name: str) -> str:
     """The canonical solver name for ``name`` (case-insensitive: fmpy's ``"CVode"`` and ``"Euler"`` too).
 
+    Parameters
+    ----------
+    name : str
+        A solver name as a user writes it.
+
+    Returns
+    -------
+    str
+        One of :data:`SOLVERS`.
+
     Raises
     ------
     SolverError
@@ -68,7 +78,18 @@ def solver_name(name: str) -> str:
 
 
 def default_tolerance(model_description) -> float | None:
-    """The ``tolerance`` of the FMU's ``DefaultExperiment``, or None when it gives none (or a useless one)."""
+    """The ``tolerance`` of the FMU's ``DefaultExperiment``, or None when it gives none (or a useless one).
+
+    Parameters
+    ----------
+    model_description : fmpy.model_description.ModelDescription
+        The FMU's model description (``defaultExperiment`` is read; anything without it gives None).
+
+    Returns
+    -------
+    float or None
+        The tolerance, when it is a finite number in (0, 1).
+    """
     ex = getattr(model_description, "defaultExperiment", None)
     tol = getattr(ex, "tolerance", None) if ex is not None else None
     try:
@@ -80,6 +101,18 @@ def default_tolerance(model_description) -> float | None:
 
 def resolve_tolerance(model_description, rtol: float | None) -> float:
     """``rtol`` if given, else the FMU's default-experiment tolerance, else :data:`DEFAULT_RTOL`.
+
+    Parameters
+    ----------
+    model_description : fmpy.model_description.ModelDescription
+        The FMU's model description.
+    rtol : float or None
+        The tolerance the user asked for, or None.
+
+    Returns
+    -------
+    float
+        The relative tolerance to integrate with.
 
     Raises
     ------

@@ -31,15 +31,49 @@ class Integrator(Protocol):
     error_controlled: bool
 
     def advance(self, t: float, h: float, x: np.ndarray) -> np.ndarray:
-        """The plant's states at ``t + h`` from ``x`` at ``t``, through its events."""
+        """The plant's states at ``t + h`` from ``x`` at ``t``, through its events.
+
+        Parameters
+        ----------
+        t : float
+            Start of the step [s].
+        h : float
+            Step [s].
+        x : ndarray
+            The plant's states at ``t``.
+
+        Returns
+        -------
+        ndarray
+            The states at ``t + h``.
+        """
         ...
 
     def inputs_written(self, t: float, x: np.ndarray) -> np.ndarray:
-        """The states at ``t`` after the event the inputs just written cause (else ``x``)."""
+        """The states at ``t`` after the event the inputs just written cause (else ``x``).
+
+        Parameters
+        ----------
+        t : float
+            The time the inputs were written [s].
+        x : ndarray
+            The plant's states at ``t``.
+
+        Returns
+        -------
+        ndarray
+            The states after that event, or ``x``.
+        """
         ...
 
     def describe(self) -> dict:
-        """``solver``, ``error_controlled``, ``relative_tolerance`` (and statistics) for the run's metadata."""
+        """``solver``, ``error_controlled``, ``relative_tolerance`` (and statistics) for the run's metadata.
+
+        Returns
+        -------
+        dict
+            JSON-ready entries for ``summary.json``.
+        """
         ...
 
 

@@ -26,7 +26,18 @@ BACKENDS: dict[str, type[CompilerBackend]] = {b.name: b for b in (RumocaBackend,
 
 def backend(name: str) -> CompilerBackend:
     """The back end called ``name``; :class:`BackendError` for an unknown name,
-    :class:`BackendUnavailable` when its compiler is not installed."""
+    :class:`BackendUnavailable` when its compiler is not installed.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BACKENDS` (``rumoca``, ``modelica``).
+
+    Returns
+    -------
+    CompilerBackend
+        An instance, its compiler found.
+    """
     try:
         cls = BACKENDS[name]
     except KeyError:

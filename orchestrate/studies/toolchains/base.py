@@ -72,7 +72,17 @@ class BackendUnavailable(WmrCosimError, RuntimeError):
 
 @dataclass(frozen=True)
 class InputSignal:
-    """``u(t) = offset + amplitude * sin(frequency * t)`` (rad/s); amplitude 0 is a constant."""
+    """``u(t) = offset + amplitude * sin(frequency * t)`` (rad/s); amplitude 0 is a constant.
+
+    Parameters
+    ----------
+    offset : float
+        The constant part (finite).
+    amplitude : float
+        The amplitude of the sine (0: a constant input).
+    frequency : float
+        The angular frequency [rad/s].
+    """
 
     offset: float
     amplitude: float = 0.0
@@ -89,7 +99,13 @@ class InputSignal:
 
     def modelica(self) -> str:
         """The signal as a Modelica expression of ``time`` (``repr`` keeps every float bit; a
-        negative factor in parentheses, as Modelica has no ``a + -b``)."""
+        negative factor in parentheses, as Modelica has no ``a + -b``).
+
+        Returns
+        -------
+        str
+            E.g. ``1.0 + 0.5*sin(1.3*time)``.
+        """
         if self.constant:
             return repr(float(self.offset))
         return f"{float(self.offset)!r} + {_factor(self.amplitude)}*sin({_factor(self.frequency)}*time)"
@@ -124,6 +140,11 @@ def wrapper_source(model: str, inputs: Mapping[str, InputSignal],
     hold : None: a time-varying input is the continuous function of ``time``; a period ``h`` [s]:
         it is sampled at ``i * h`` and held until the next sample (see the module docstring), so its
         value on ``[i h, (i + 1) h)`` is ``u(i h)``. A constant input is the same either way.
+
+    Returns
+    -------
+    str
+        The Modelica source of the model ``WmrCosimCheck``.
     """
     _check_name(model, "model")
     if hold is not None and not (isinstance(hold, (int, float)) and math.isfinite(hold) and hold > 0):
@@ -146,7 +167,19 @@ def wrapper_source(model: str, inputs: Mapping[str, InputSignal],
 
 @dataclass
 class BackendRun:
-    """What a back end returns: the time grid and every requested signal on it (SI units)."""
+    """What a back end returns: the time grid and every requested signal on it (SI units).
+
+    Attributes
+    ----------
+    time : ndarray
+        The grid [s].
+    signals : dict of str to ndarray
+        Each requested output on the grid.
+    wrapper : str
+        The wrapper model the compiler simulated (:func:`wrapper_source`).
+    seconds : float
+        Wall time of the compiler's run [s].
+    """
 
     time: np.ndarray
     signals: dict[str, np.ndarray]
@@ -163,7 +196,13 @@ class CompilerBackend(ABC):
     @classmethod
     @abstractmethod
     def version(cls) -> str:
-        """The compiler's version; raises :class:`BackendUnavailable` if it is not installed."""
+        """The compiler's version; raises :class:`BackendUnavailable` if it is not installed.
+
+        Returns
+        -------
+        str
+            The version string.
+        """
 
     @abstractmethod
     def simulate(self, library: Path, model: str, outputs: Sequence[str], *, inputs: Mapping[str, InputSignal],
@@ -173,4 +212,30 @@ class CompilerBackend(ABC):
         beside it) through :func:`wrapper_source` on the grid ``i * step`` up to ``stop_time``; return
         ``outputs`` (names of the model, without the wrapper's instance prefix), one value per grid
         point: the value *after* any event at that instant. ``hold``: the time-varying inputs are
-        sampled at ``i * step`` and held over the step (``wrapper_source(..., hold=step)``)."""
+        sampled at ``i * step`` and held over the step (``wrapper_source(..., hold=step)``).
+
+        Parameters
+        ----------
+        library : Path
+            A package folder or a single ``.mo`` file.
+        model : str
+            Full Modelica name of the model.
+        outputs : sequence of str
+            The model's variables to return.
+        inputs : mapping of str to InputSignal
+            The model's inputs and what drives each.
+        parameters : mapping of str to float or None
+            Parameter modifiers of the model.
+        stop_time : float
+            End of the grid [s].
+        step : float
+            Grid step [s].
+        rtol, atol : float
+            The compiler's integration tolerances.
+        hold : bool
+            Hold each time-varying input over a grid step.
+
+        Returns
+        -------
+        BackendRun
+        """
