@@ -12,9 +12,10 @@ single ``(N)``, then ``Remark N`` / ``Theorem 1``. What is checked here:
 * every test the map names exists (file and ``def``);
 * the run-path column is what a traced run calls: the default ``run`` (sampled), the same in
   continuous mode and a backstepping run on the rigid body, each traced with ``sys.setprofile``
-  (which sees every Python function called): ``control``/``record`` items are called in the default
-  run, ``control (continuous)`` in the continuous one, ``control (backstepping)`` in the backstepping
-  one, and ``no`` items in none of them. That is the check that (9) and (37), once described as on
+  (which sees every Python function called, and whether ``orchestrate/results/`` -- the summary and
+  the plots -- is on the stack): ``control`` items are called in the default run outside the results
+  layer, ``record`` items only from it, ``control (continuous)`` in the continuous run (not the
+  sampled one), ``control (backstepping)`` in the backstepping one, and ``no`` items in none of them. That is the check that (9) and (37), once described as on
   the run path, are what the map says now.
 """
 
@@ -189,7 +190,13 @@ called = set()
 def prof(frame, event, arg):
     if event == "call":
         code = frame.f_code
-        called.add((code.co_filename, code.co_qualname))
+        via_results = False
+        if "/orchestrate/controllers/" in code.co_filename or "/orchestrate/studies/" in code.co_filename:
+            f = frame.f_back
+            while f is not None and not via_results:
+                via_results = "/orchestrate/results/" in f.f_code.co_filename
+                f = f.f_back
+        called.add((code.co_filename, code.co_qualname, via_results))
 sc = default_scenario()
 sc = OVERRIDES
 sc = sc.with_overrides(out=sys.argv[1])
@@ -202,19 +209,22 @@ json.dump(sorted(called), sys.stdout)
 """
 
 
-def _traced(tmp_path: Path, name: str, overrides: str) -> set[tuple[str, str]]:
+def _traced(tmp_path: Path, name: str, overrides: str) -> set[tuple[str, str, bool]]:
     script = _TRACE.replace("OVERRIDES", overrides)
     out = subprocess.run([sys.executable, "-c", script, str(tmp_path / name)], capture_output=True, text=True,
                          cwd=ROOT, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     import json
-    return {(f, q) for f, q in json.loads(out.stdout)}
+    return {(f, q, r) for f, q, r in json.loads(out.stdout)}
 
 
-def _called(trace: set[tuple[str, str]], impl: str) -> bool:
+def _called(trace: set[tuple[str, str, bool]], impl: str, *, outside_results: bool = False) -> bool:
+    """Whether the run called ``impl`` (a method of it, for a class); with ``outside_results``, at least
+    once with no frame of ``orchestrate/results/`` (the summary, the plots) on the stack."""
     module, qual = impl.split(":")
     file = str(ROOT / (module.replace(".", "/") + ".py"))
-    return any(f == file and (q == qual or q.startswith(qual + ".")) for f, q in trace)
+    return any(f == file and (q == qual or q.startswith(qual + ".")) and not (outside_results and r)
+               for f, q, r in trace)
 
 
 @pytest.mark.slow
@@ -232,6 +242,12 @@ def test_the_run_path_column_is_what_a_traced_run_calls(tmp_path, built_fmus):
         impl, run = row["impl"], row["run"]
         if run in runs:
             assert _called(runs[run], impl), f"{row['items']}: the map says {run!r}, but the run never calls {impl}"
+        if run.startswith("control"):
+            assert _called(runs[run], impl, outside_results=True), (
+                f"{row['items']}: the map says {run!r}, but only the summary or the plots call {impl}: say 'record'")
+        if run == "record":
+            assert not _called(default, impl, outside_results=True), (
+                f"{row['items']}: the map says 'record', but the run calls {impl} outside the summary and plots")
         if run == "no":
             for label, trace in (("default", default), ("continuous", continuous), ("backstepping", backstepping)):
                 assert not _called(trace, impl), f"{row['items']}: the map says 'no', but the {label} run calls {impl}"
