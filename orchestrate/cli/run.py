@@ -20,7 +20,8 @@ HELP = "run a closed-loop scenario and write result.csv, summary.json and plots"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``run`` options (every scenario key that has a flag)."""
-    p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
+    p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario), "
+                   "or an SSP of several FMUs (LOOP.ssp, docs/ssp.md)")
     p.add_argument("--plant", help="plant FMU (FMI 2/3, ME or CS)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
     p.add_argument("--controller", dest="controller_type", metavar="TYPE",
@@ -79,7 +80,8 @@ def _absolute(path: str | None) -> str | None:
 
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
-    sc = load_scenario(args.scenario) if args.scenario else default_scenario()
+    ssp = args.scenario is not None and args.scenario.suffix.lower() == ".ssp"
+    sc = load_scenario(args.scenario) if args.scenario and not ssp else default_scenario()
     over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "solver", "relative_tolerance", "engine",
                                           "loop", "animate")}
     # paths on the command line are relative to the current folder, paths in a file to the file
@@ -109,9 +111,17 @@ def command(args: argparse.Namespace) -> int:
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     out = sc.out_path()
     formats = ("csv", "mat") if args.format == "both" else (args.format,)
+    if ssp:         # the system's plant and controller FMUs; the scenario gives a law to a system without one
+        out = Path(_absolute(args.out)) if args.out else Path("results") / args.scenario.stem
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats,
-                           isolate=True)
+        if ssp:
+            from orchestrate.ssp.run import run_ssp
+            res = run_ssp(args.scenario, sc=sc, out=out, stop_time=args.stop_time, step=args.step,
+                          relative_tolerance=args.relative_tolerance, initial=args.initial, progress=not args.quiet,
+                          plots=not args.no_plots, formats=formats, keep=False, isolate=True, log=log)
+        else:
+            res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False,
+                               formats=formats, isolate=True)
     except SimulationError as exc:
         # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
         where = out / ("result.csv" if "csv" in formats else "result.mat")

@@ -105,7 +105,8 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim simulate FMU ...`` (see the module docstring): 0 completed or terminated by the FMU, 2 bad input."""
     p = argparse.ArgumentParser(prog="wmr-cosim simulate",
                                 description="Simulate an FMU open loop (fmpy's flags) through the project's adapter.")
-    p.add_argument("fmu", type=Path, help="the FMU (FMI 2 or 3, ME or CS)")
+    p.add_argument("fmu", type=Path, help="the FMU (FMI 2 or 3, ME or CS), or an SSP of Co-Simulation FMUs "
+                                         "(LOOP.ssp, docs/ssp.md)")
     p.add_argument("--fmi-type", choices=("ModelExchange", "CoSimulation"), help="interface (default: ME if present)")
     p.add_argument("--start-time", type=float, help="start time [s] (default: the FMU's default experiment, else 0)")
     p.add_argument("--stop-time", type=float, help="stop time [s] (default: the FMU's default experiment, else start + 1)")
@@ -145,13 +146,21 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
     try:        # in a child process: a stuck or crashing FMU ends the run, not this process
-        res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
-                           stop_time=option(args.stop_time, "StopTime"),
-                           output_interval=option(args.output_interval, "StepSize"),
-                           start_values=_start_values(args.start_values),
-                           input=read_input_file(args.input_file) if args.input_file else None,
-                           output=args.output_variables, solver=args.solver or "cvode",
-                           relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
+        if args.fmu.suffix.lower() == ".ssp":
+            from orchestrate.ssp.run import simulate_system
+            res = simulate_system(args.fmu, start_time=option(args.start_time, "StartTime"),
+                                  stop_time=option(args.stop_time, "StopTime"),
+                                  output_interval=option(args.output_interval, "StepSize"),
+                                  start_values=_start_values(args.start_values),
+                                  relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
+        else:
+            res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
+                               stop_time=option(args.stop_time, "StopTime"),
+                               output_interval=option(args.output_interval, "StepSize"),
+                               start_values=_start_values(args.start_values),
+                               input=read_input_file(args.input_file) if args.input_file else None,
+                               output=args.output_variables, solver=args.solver or "cvode",
+                               relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
     except SimulationError as exc:      # a failure, crash or signal: rows before it kept, one line
         kept = exc.result
         if len(kept):

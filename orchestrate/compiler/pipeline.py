@@ -52,6 +52,10 @@ DEFAULT_MODELS: dict[str, str] = {
     "MotorDrivenFlat": "WMR.Plants.MotorDrivenFlat",
     "MotorDrivenFriction": "WMR.Plants.MotorDrivenFriction",
     "KinematicClosedLoop": "WMR.Examples.KinematicClosedLoop",
+    # MotorDriven cut into three FMUs for an SSP system (docs/ssp.md)
+    "MotorStage": "WMR.Plants.Split.MotorStage",
+    "Gearbox": "WMR.Plants.Split.Gearbox",
+    "DriveBody": "WMR.Plants.Split.DriveBody",
 }
 
 #: FMU variants built for every model.

@@ -43,6 +43,7 @@ __all__ = [
     "ArchiveInfo",
     "check_fmu_archive",
     "check_no_dtd",
+    "check_archive_entries",
     "MAX_UNPACKED_BYTES",
     "MAX_COMPRESSION_RATIO",
 ]
@@ -99,6 +100,35 @@ def _entry_problem(info: zipfile.ZipInfo) -> str | None:
         if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)) and stat.S_IFMT(mode):
             return f"entry '{shown}' is not a regular file or directory"
     return None
+
+
+def check_archive_entries(path: str | Path, infos: list[zipfile.ZipInfo], *, what: str = "archive",
+                          max_unpacked_bytes: int = MAX_UNPACKED_BYTES,
+                          max_compression_ratio: float = MAX_COMPRESSION_RATIO) -> int:
+    """The entry checks of :func:`check_fmu_archive` for any zip archive (e.g. an SSP), before extraction.
+
+    Parameters
+    ----------
+    path : the archive, for the message.
+    infos : its central directory (``ZipFile.infolist()``).
+    what : what the archive is, named in the message (``"SSP"``).
+    max_unpacked_bytes, max_compression_ratio : as for :func:`check_fmu_archive`.
+
+    Returns
+    -------
+    int
+        The bytes the entries unpack to.
+
+    Raises
+    ------
+    FMUSafetyError
+        ``unsafe or unusable <what> <path>: <cause>`` (absolute or ``..`` names, links, duplicates,
+        overlapping entries, sizes).
+    """
+    try:
+        return _check_entries(Path(path), infos, max_unpacked_bytes, max_compression_ratio)
+    except FMUSafetyError as exc:
+        raise FMUSafetyError(str(exc).replace("unsafe or unusable FMU", f"unsafe or unusable {what}", 1)) from None
 
 
 def _raw_name_length(info: zipfile.ZipInfo) -> int:

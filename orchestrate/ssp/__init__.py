@@ -1,0 +1,1 @@
+"""SSP 1.0 systems of several FMUs run by the project's master (``wmr-cosim run LOOP.ssp``; docs/ssp.md)."""
