@@ -1,0 +1,197 @@
+"""``wmr-cosim run/simulate LOOP.ssp``: SSP systems of several FMUs in the project's master, against
+references the project did not make -- fmpy's SSP runner on the same archive, a pythonfmu plant in
+place of the project's, the master on one FMU -- and the split motor-driven plant against the one-FMU
+plant as the communication step shrinks."""
+
+from __future__ import annotations
+
+import csv
+import json
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssv
+
+from conftest import FMU_DIR
+from orchestrate.cli import main
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.cosim.master import simulate
+from orchestrate.plant.adapter import open_plant
+from orchestrate.ssp.run import run_ssp, simulate_system
+from orchestrate.ssp.system import open_system
+from systems import build_pythonfmu, loop_ssp, one_plant_ssp, split_ssp
+
+GAINS = {"k": 1.0, "alpha0": 2.0, "alpha1": 0.2, "delta_min": 1e-3, "phase0": 0.3}
+SETPOINT = (0.5, -0.25, 0.2)
+START = {"plant.x": -1.0, "plant.y": -1.0, "plant.theta": 0.0}
+SIGNALS = ("v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
+
+
+@pytest.fixture(scope="module")
+def pyfmus(built_fmus, tmp_path_factory):
+    """The stand-in controller and the SI kinematic robot, built by pythonfmu (FMI 2.0 Co-Simulation)."""
+    d = tmp_path_factory.mktemp("ssp_pythonfmu")
+    return {"controller": build_pythonfmu("StandInController.py", d), "robot": build_pythonfmu("SiRobot2.py", d)}
+
+
+def _parameters() -> dict[str, float]:
+    return START | {f"controller.{k}": v for k, v in GAINS.items()} | {
+        "controller.x_d": SETPOINT[0], "controller.y_d": SETPOINT[1], "controller.theta_d": SETPOINT[2]}
+
+
+def _columns(res, names):
+    return res.data[:, [res.names.index(n) for n in names]]
+
+
+def test_a_plant_with_the_controller_fmu_gives_the_masters_record_on_one_plant(pyfmus, tmp_path):
+    """The SSP loop (Kinematic_CS2 + the controller FMU) against the master on the same plant FMU with the
+    project's DixonRegulator: the stand-in evaluates that regulator at the pose it is handed, so the two
+    records are the same arithmetic on the same FMU -- equal to rounding (1e-12); a connection swapped, a
+    command not held or a stale pose would differ by the law's change over one step (~1e-2)."""
+    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS2.fmu", pyfmus["controller"], parameters=_parameters())
+    res = run_ssp(ssp, out=tmp_path / "out", step=0.01, progress=False, plots=False)
+    ref = simulate(open_plant(FMU_DIR / "Kinematic_CS2.fmu", interface_type="CS"),
+                   DixonRegulator(DixonGains(**GAINS), setpoint=SETPOINT), stop_time=4.0, step=0.01,
+                   initial_pose=(-1.0, -1.0, 0.0))
+    assert res.names == ref.names == ("time", "x", "y", "theta") + SIGNALS
+    assert res.status == "completed" and len(res.data) == len(ref.data) == 401
+    np.testing.assert_allclose(res.data, ref.data, rtol=0, atol=1e-12)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    meta = summary["meta"]
+    assert meta["setpoint"] == list(SETPOINT) and meta["gains"]["k"] == GAINS["k"] and meta["initial"] == [-1, -1, 0]
+    with open(tmp_path / "out" / "result.csv") as f:
+        assert tuple(next(csv.reader(f))) == ref.names
+
+
+def test_run_loop_ssp_on_the_command_line_writes_a_runs_folder(pyfmus, tmp_path, capsys):
+    """``wmr-cosim run LOOP.ssp``: exit 0, result.csv with one plant's columns, summary and plots."""
+    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS2.fmu", pyfmus["controller"], parameters=_parameters(),
+                   stop_time=2.0)
+    out = tmp_path / "run"
+    assert main(["run", str(ssp), "--out", str(out), "--step", "0.02", "--quiet"]) == 0
+    rows = list(csv.reader(open(out / "result.csv")))
+    assert tuple(rows[0]) == ("time", "x", "y", "theta") + SIGNALS and len(rows) == 1 + 101
+    assert float(rows[1][1]) == -1.0 and float(rows[-1][0]) == 2.0
+    assert {"summary.json", "path.png", "overview.png"} <= {p.name for p in out.iterdir()}
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+
+
+def test_a_pythonfmu_plant_in_place_of_the_projects(pyfmus, tmp_path):
+    """The same loop with a kinematic robot written with pythonfmu (RK4 on 1 ms sub-steps inside its
+    doStep; no units declared, the SSP's connectors give them) in place of Kinematic_CS2 (DOPRI5 at rtol
+    1e-9): two integrators of the same ODE under the same held commands. RK4's error at 1 ms on this
+    smooth loop is ~1e-12 per step, DOPRI5's ~1e-9 relative, so 1e-7 separates them from any coupling
+    mistake (a one-step lag moves the pose by ~1e-2)."""
+    ours = run_ssp(loop_ssp(tmp_path / "a.ssp", FMU_DIR / "Kinematic_CS2.fmu", pyfmus["controller"],
+                            parameters=_parameters()), out=tmp_path / "a", step=0.01, progress=False, plots=False)
+    foreign = run_ssp(loop_ssp(tmp_path / "b.ssp", pyfmus["robot"], pyfmus["controller"], parameters=_parameters()),
+                      out=tmp_path / "b", step=0.01, progress=False, plots=False)
+    assert foreign.names == ours.names
+    np.testing.assert_allclose(foreign.data, ours.data, rtol=0, atol=1e-7)
+    assert np.ptp(ours.data[:, 1]) > 0.5          # the robot did move
+
+
+def _fmpy_split(ssp, tmp_path, stop: float, h: float):
+    with zipfile.ZipFile(ssp) as zf:
+        zf.extract("resources/parameters.ssv", tmp_path)
+    return simulate_ssp(str(ssp), stop_time=stop, step_size=h,
+                        parameter_set=read_ssv(str(tmp_path / "resources" / "parameters.ssv")))
+
+
+def test_the_split_plant_equals_fmpys_ssp_runner_on_the_same_archive(built_fmus, tmp_path):
+    """fmpy's ``simulate_ssp`` (an independent master, FMI 2 CS) on the same .ssp: it also steps every
+    component from the connection values of the step's start (Jacobi), records each row at the step's
+    start time with the values at its end, and starts every connection at 0 -- which here is every
+    coupling output's value at t = 0 (currents, torques and speeds start at rest). So its row k is our
+    row k + 1, the same FMU calls in the same order: equal to rounding (1e-12 relative)."""
+    ssp = split_ssp(tmp_path / "split.ssp", FMU_DIR)
+    h, stop = 2e-3, 0.4
+    ref = _fmpy_split(ssp, tmp_path, stop, h)
+    ours = simulate_system(ssp, stop_time=stop, output_interval=h)
+    n = len(ref)
+    assert n == 200 and len(ours.data) == n + 1
+    np.testing.assert_allclose(ours.data[1:, 0], ref["time"] + h, rtol=0, atol=1e-12)
+    for name, col in (("x", "body.x"), ("theta", "body.theta"), ("v", "body.v"), ("omega", "body.omega"),
+                      ("i_R", "motor.i_R"), ("i_L", "motor.i_L"), ("w_R", "body.w_R")):
+        a, b = ours.data[1:, ours.names.index(name)], ref[col]
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15, err_msg=name)
+    assert np.max(np.abs(ours.data[:, ours.names.index("v")])) > 0.1
+
+
+COUPLED = ("x", "y", "theta", "v", "omega", "i_R", "i_L")
+
+
+def coupling_errors(tmp_path, steps=(4e-3, 2e-3, 1e-3), stop: float = 1.0) -> dict[float, np.ndarray]:
+    """Max |split - one FMU| per signal of :data:`COUPLED` over [0, stop] at each communication step
+    (both on the same grid: the one-FMU plant's outputs do not depend on the step, its inputs are constant)."""
+    split = split_ssp(tmp_path / "split.ssp", FMU_DIR, stop_time=stop)
+    one = one_plant_ssp(tmp_path / "one.ssp", FMU_DIR / "MotorDriven_CS2.fmu", stop_time=stop)
+    out = {}
+    for h in steps:
+        a, b = simulate_system(split, output_interval=h), simulate_system(one, output_interval=h)
+        out[h] = np.max(np.abs(_columns(a, COUPLED) - _columns(b, COUPLED)), axis=0)
+    return out
+
+
+def test_the_split_plant_converges_to_the_one_fmu_plant_as_the_step_shrinks(built_fmus, tmp_path):
+    """MotorStage + Gearbox + DriveBody (each coupling variable held over a step) against MotorDriven in
+    one FMU at constant voltages: the hold is a first-order error, so halving the step halves the error
+    of every signal (ratio 2 +- 0.3 -- above 1.7 excludes a coupling that does not converge or converges
+    to something else, below 2.3 one that is secretly exact); at h = 1 ms the pose is within 1e-3 m/rad."""
+    err = coupling_errors(tmp_path)
+    e4, e2, e1 = err[4e-3], err[2e-3], err[1e-3]
+    for r in (e4 / e2, e2 / e1):
+        assert np.all((r > 1.7) & (r < 2.3)), dict(zip(COUPLED, r))
+    assert np.all(e1[:3] < 1.2e-3) and np.all(e1[:3] > 1e-5), dict(zip(COUPLED, e1))
+
+
+def test_a_voltage_law_on_the_split_plant_follows_the_one_fmu_plant(built_fmus, tmp_path):
+    """``run SPLIT.ssp --controller backstepping-voltage``: the project's voltage law, made for the system
+    plant (its model parameters read from the components, which must agree), regulates the split plant
+    as it regulates MotorDriven; the two closed loops differ by the coupling error (the pose within
+    5e-3 m at h = 1 ms, a hundredth of the 1.4 m the robot travels)."""
+    ssp = split_ssp(tmp_path / "split.ssp", FMU_DIR, voltages=None, stop_time=3.0)
+    assert main(["run", str(ssp), "--controller", "backstepping-voltage", "--step", "1e-3", "--initial", "-1", "-1",
+                 "0", "--out", str(tmp_path / "split"), "--quiet", "--no-plots"]) == 0
+    assert main(["run", "--plant", str(FMU_DIR / "MotorDriven_CS2.fmu"), "--controller", "backstepping-voltage",
+                 "--step", "1e-3", "--stop-time", "3", "--initial", "-1", "-1", "0", "--out", str(tmp_path / "one"),
+                 "--quiet", "--no-plots"]) == 0
+    a = np.genfromtxt(tmp_path / "split" / "result.csv", delimiter=",", names=True)
+    b = np.genfromtxt(tmp_path / "one" / "result.csv", delimiter=",", names=True)
+    assert len(a) == len(b) == 3001
+    for n in ("x", "y", "theta"):
+        assert np.max(np.abs(a[n] - b[n])) < 5e-3, n
+    assert np.hypot(a["x"][-1] - a["x"][0], a["y"][-1] - a["y"][0]) > 0.5
+
+
+def test_simulate_ssp_on_the_command_line(built_fmus, tmp_path, capsys):
+    """``wmr-cosim simulate SPLIT.ssp``: the system open loop, result.csv (time, the outputs) and outputs.png."""
+    ssp = split_ssp(tmp_path / "split.ssp", FMU_DIR, stop_time=0.5)
+    out = tmp_path / "sim"
+    assert main(["simulate", str(ssp), "--output-interval", "1e-3", "--out", str(out)]) == 0
+    rows = list(csv.reader(open(out / "result.csv")))
+    assert rows[0] == ["time", "x", "y", "theta", "v", "omega", "i_R", "i_L", "w_R", "w_L"] and len(rows) == 502
+    assert (out / "outputs.png").is_file()
+
+
+def test_the_system_plant_reads_parameters_every_component_agrees_on(built_fmus, tmp_path):
+    """A model-based law reads ``N`` once: the components that declare it must agree; an SSP binding one
+    value to one component only is refused in one line naming both values."""
+    system = open_system(split_ssp(tmp_path / "s.ssp", FMU_DIR))
+    try:
+        assert system.plant.start_value("N") == 38.3 and system.plant.start_value("motor.V_R") == 6.0
+    finally:
+        system.close()
+    from ssp_files import write_ssp
+    from systems import SPLIT_CONNECTIONS, split_components
+    ssp = write_ssp(tmp_path / "t.ssp", split_components(FMU_DIR), SPLIT_CONNECTIONS, parameters={"body.N": 40.0})
+    system = open_system(ssp)
+    try:
+        with pytest.raises(Exception, match=r"parameter 'N' differs between the components motor \(38.3\), "
+                                            r"gearbox \(38.3\), body \(40\)"):
+            system.plant.start_value("N")
+    finally:
+        system.close()
