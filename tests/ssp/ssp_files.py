@@ -70,9 +70,12 @@ def write_ssp(path: Path, comps: list[Comp], connections: list[tuple[str, str, s
                                                 system_connectors=system_connectors)
     with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", text)
+        written: set[str] = set()
         for c in comps:
-            if c.name not in skip_fmus and (c.entry is None or c.entry.startswith("resources/")):
-                zf.write(c.fmu, c.entry or "resources/" + c.fmu.name)
+            entry = c.entry or "resources/" + c.fmu.name
+            if c.name not in skip_fmus and entry.startswith("resources/") and entry not in written | set(extra or ()):
+                zf.write(c.fmu, entry)          # components that share an FMU share its entry
+                written.add(entry)
         if parameters:
             zf.writestr(ssv, _parameter_set(parameters))
         for name, data in (extra or {}).items():
