@@ -16,6 +16,13 @@ CasADi translation) by the Modelica 3.5 semantics of events (sections 3.7, 8.3.5
 * discrete variables (``Boolean``, ``Integer``, ``discrete Real`` and every variable assigned in a
   ``when``) get a hidden Real ``__wmr_q<j>``, the value at the last event: ``pre(v)`` is that
   symbol, ``edge(b)`` is ``b and not pre(b)``, ``change(v)`` is ``v <> pre(v)``;
+* ``sample(start, interval)`` (a time event, :mod:`.time_events`) becomes
+  ``noEvent(time >= __wmr_t<j>) and pre(__wmr_on)`` with ``__wmr_t<j> = start + pre(__wmr_k<j>) interval``
+  the next instant and ``__wmr_k<j>`` (discrete, start 0) the instants passed,
+  ``__wmr_k<j> = if <the condition> then pre(__wmr_k<j>) + 1 else pre(__wmr_k<j>)``; ``__wmr_on``
+  (discrete, start 0, ``__wmr_on = pre(__wmr_on)``) is set to 1 by the FMU after the initialization,
+  so no sample fires while the start values are found (Modelica 3.5, 3.7.5 and 8.6: a sample at
+  ``start`` = the start time fires at the first event iteration after the initialization);
 * ``when c1 then v = e1; elsewhen c2 then v = e2; end when;`` becomes
   ``v = if edge(c1) then e1 elseif edge(c2) then e2 else pre(v)``, each condition ``c`` a
   hidden discrete Boolean ``__wmr_c<i> = c`` (so ``edge`` of an expression is defined).
@@ -32,10 +39,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-__all__ = ["Lowered", "lower_events", "MODE", "INDICATOR", "SCALE", "PRE", "CONDITION"]
+__all__ = ["Lowered", "Sample", "lower_events", "MODE", "INDICATOR", "SCALE", "PRE", "CONDITION", "SAMPLE_COUNT",
+           "SAMPLE_TIME", "ENABLE"]
 
 #: Name stems of the hidden symbols (after the flat prefix), numbered from 0.
 MODE, INDICATOR, SCALE, PRE, CONDITION = "__wmr_m", "__wmr_z", "__wmr_s", "__wmr_q", "__wmr_c"
+#: Name stems of the hidden symbols of the time events ``sample(start, interval)``.
+SAMPLE_COUNT, SAMPLE_TIME, ENABLE = "__wmr_k", "__wmr_t", "__wmr_on"
 _RELATIONS = {">", ">=", "<", "<="}
 
 
@@ -51,17 +61,28 @@ class Mode:
 
 
 @dataclass
+class Sample:
+    """A time event ``sample(start, interval)``: its next instant ``start + pre(count) interval``."""
+
+    count: str       # flat symbol of the number of instants passed (a hidden discrete Real, start 0)
+    time: str        # flat symbol of the next instant (an algebraic of the parameters and pre(count))
+    text: str        # the call as written
+
+
+@dataclass
 class Lowered:
     """What :func:`lower_events` added to the flat class (flat names, with the prefix)."""
 
     modes: list[Mode] = field(default_factory=list)
     discrete: list[str] = field(default_factory=list)        # discrete variables, declaration order
     pre: dict[str, str] = field(default_factory=dict)         # discrete variable -> its __wmr_q symbol
-    hidden_conditions: set[str] = field(default_factory=set)  # the __wmr_c<i> variables
+    hidden_conditions: set[str] = field(default_factory=set)  # the __wmr_c<i> (and __wmr_k<j>, __wmr_on) variables
+    samples: list[Sample] = field(default_factory=list)      # the time events, in order of appearance
+    enable: str | None = None                                # __wmr_on, the time events' switch (with samples)
 
     @property
     def any(self) -> bool:
-        return bool(self.modes or self.discrete)
+        return bool(self.modes or self.discrete or self.samples)
 
 
 def _walk(node):
@@ -149,6 +170,8 @@ class _Lowering:
             name = self._discrete_name(args[0], "edge")
             return ast.Expression(operator="and", operands=[
                 self._ref(name), ast.Expression(operator="not", operands=[self.pre_ref(name)])])
+        if op == "sample":
+            return self.sample(args, node)
         if op == "change" and len(args) == 1:
             name = self._discrete_name(args[0], "change")
             return ast.Expression(operator="!=", operands=[self._ref(name), self.pre_ref(name)])
@@ -188,6 +211,40 @@ class _Lowering:
         self.out.modes.append(Mode(name, z, s, op, text))
         return self._ref(name)
 
+    def sample(self, args, node):
+        """``sample(start, interval)`` -> ``noEvent(time >= __wmr_t<j>) and pre(__wmr_on)`` (module docstring)."""
+        from pymoca import ast
+
+        text = self.text(node)
+        if len(args) != 2:
+            self.fail(f"unsupported construct: '{text}' (sample takes a start time and an interval)")
+        start, interval = (self.rewrite(a, False) for a in args)
+        if self.out.enable is None:
+            self.out.enable = self._symbol(ENABLE, comment="time events on (set to 1 after the initialization)")
+            self._declare_discrete(self.out.enable)
+            self.out.hidden_conditions.add(self.out.enable)
+            self.equations.append(ast.Equation(left=self._ref(self.out.enable), right=self.pre_ref(self.out.enable)))
+        j = len(self.out.samples)
+        count = self._symbol(f"{SAMPLE_COUNT}{j}", comment=f"instants of '{text}' passed")
+        self._declare_discrete(count)
+        self.out.hidden_conditions.add(count)
+        instant = self._symbol(f"{SAMPLE_TIME}{j}", comment=f"next instant of '{text}'")
+        self.equations.append(ast.Equation(left=self._ref(instant), right=ast.Expression(operator="+", operands=[
+            start, ast.Expression(operator="*", operands=[self.pre_ref(count), interval])])))
+        self.out.samples.append(Sample(count, instant, text))
+
+        def due():
+            return ast.Expression(operator="and", operands=[
+                ast.Expression(operator="noEvent", operands=[ast.Expression(operator=">=", operands=[
+                    self._ref("time"), self._ref(instant)])]),
+                self.pre_ref(self.out.enable)])
+
+        self.equations.append(ast.Equation(left=self._ref(count), right=ast.IfExpression(
+            conditions=[due()],
+            expressions=[ast.Expression(operator="+", operands=[self.pre_ref(count), ast.Primary(value=1)]),
+                         self.pre_ref(count)])))
+        return self.rewrite(due(), False)
+
     # -- equations -------------------------------------------------------------------------
 
     def when_equations(self, eq) -> list:
@@ -201,9 +258,9 @@ class _Lowering:
                 self.fail(f"unsupported construct: when-equation with a vector of conditions "
                           f"'{self.text(cond)}'")
             for node in _walk(cond):
-                if _op(node) in ("sample", "initial", "terminal"):
-                    self.fail(f"unsupported construct: {_op(node)}() in 'when {self.text(cond)}' (time events, "
-                              f"initial() and terminal() are not supported)")
+                if _op(node) in ("initial", "terminal"):
+                    self.fail(f"unsupported construct: {_op(node)}() in 'when {self.text(cond)}' (initial() and "
+                              f"terminal() are not supported)")
             c = self._symbol(f"{CONDITION}{len(self.out.hidden_conditions)}", "Boolean", False,
                              f"condition of 'when {self.text(cond)}'")
             self.out.hidden_conditions.add(c)

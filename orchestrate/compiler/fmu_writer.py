@@ -110,6 +110,8 @@ PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
 
 _GENERATION_TOOL = f"wmr-cosim fmu_writer (CasADi {ca.__version__} DaeBuilder)"
 
+#: The hidden output of a model with time events: the next instant (``Events.next_time``).
+NEXT_TIME = "__wmr_tnext"
 #: Name stem of the event indicator variables (local, listed as ``<EventIndicator>``), numbered from 0.
 EVENT_INDICATOR = "__wmr_z"
 _NEXT = "__wmr_n"   # hidden outputs: d_next = update(t, x, u, p, d)
@@ -275,7 +277,7 @@ def _check_ode(ode: ExplicitODE) -> _Layout:
     for i, n in enumerate(expected_out):
         if f.numel_out(i) != n or (n and f.size2_out(i) != 1):
             raise _fail(name, f"rhs output {f.name_out(i)!r} has shape {f.size_out(i)}, expected ({n}, 1)")
-    if not ode.states:
+    if not ode.states and ode.events is None:
         raise _fail(name, "the model has no state")
 
     declared = [*ode.states, *ode.inputs, *ode.parameters, *(ode.events.observed if ode.events else [])]
@@ -397,6 +399,9 @@ def _build_dae(ode: ExplicitODE, layout: _Layout) -> ca.DaeBuilder:
         d_next = events.update(*args)
         for j, v in enumerate(events.discrete):
             dae.eq(dae.add(f"{_NEXT}{j}", "output", {"description": f"update of {v.name}"}), d_next[j])
+        if events.next_time is not None:  # time events: the next instant (c/wmr_events.h)
+            dae.eq(dae.add(NEXT_TIME, "output", {"description": "next instant of a time event"}),
+                   events.next_time(*args))
     if dae.nz() or dae.nq():
         raise _fail(ode.name, f"DaeBuilder made algebraic/quadrature variables {dae.z() + dae.q()}")
     return dae
@@ -541,6 +546,7 @@ def _event_variables(ode: ExplicitODE, variables: ET.Element, structure: ET.Elem
     local unless the model declares them ``output``."""
     events = ode.events
     hidden = {v.name for v in events.discrete} | {f"{_NEXT}{j}" for j in range(len(events.discrete))}
+    hidden.add(NEXT_TIME)
     local = {f"{EVENT_INDICATOR}{k}" for k in range(len(events.relations))}
     local |= {v.name for v in events.observed if not v.output}
     discrete = {v.name for v in events.observed}
@@ -576,7 +582,10 @@ def event_head(ode: ExplicitODE, model_description: Path) -> list[str]:
             f"#define WMR_EV_NM {events.n_modes}",
             f"#define WMR_EV_Z_VR {vrs([f'{EVENT_INDICATOR}{k}' for k in range(len(events.relations))])}",
             f"#define WMR_EV_D_VR {vrs([v.name for v in events.discrete])}",
-            f"#define WMR_EV_NEXT_VR {vrs([f'{_NEXT}{j}' for j in range(len(events.discrete))])}"]
+            f"#define WMR_EV_NEXT_VR {vrs([f'{_NEXT}{j}' for j in range(len(events.discrete))])}",
+            *([] if events.next_time is None else [
+                "#define WMR_EV_NT 1", f"#define WMR_EV_TNEXT_VR {vr[NEXT_TIME]}",
+                f"#define WMR_EV_ON_VR {vr[events.discrete[events.enable].name]}"])]
 
 
 # --------------------------------------------------------------------------------------

@@ -82,6 +82,7 @@ from typing import Callable, Iterator
 import casadi as ca
 
 from orchestrate.compiler.event_lowering import INDICATOR, Lowered, lower_events
+from orchestrate.compiler.time_events import next_time_function
 from orchestrate.compiler.modelica_ast import (
     CONDITION,
     WHERE,
@@ -124,7 +125,7 @@ _UNSUPPORTED_CALLS = {
     "homotopy": "homotopy() (not translated by pymoca's CasADi backend)",
     "semiLinear": "semiLinear() (not translated by pymoca's CasADi backend)",
     **{op: f"{op}() {_OUTSIDE}" for op in ("pre", "edge", "change")},
-    "sample": "sample() (time events are not supported)",
+    "sample": f"sample() {_OUTSIDE}",
     "reinit": "reinit() (the FMUs do not change continuous states at events)",
     **{op: f"{op}() (not supported)" for op in ("initial", "terminal")},
 }
@@ -1187,6 +1188,7 @@ def _events(dae: _Dae, solution: dict[str, ca.SX], lowered: Lowered, flat_class,
                                          start=d[n_modes + j], index=n_modes + j, type=kind,
                                          output=v.name in outputs))
     events.discrete, events.observed = held, observed
+    events.next_time, events.enable = next_time_function(lowered, solution, args, n_modes, _strip, fail, defaults)
     return events
 
 

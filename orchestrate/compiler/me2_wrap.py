@@ -102,9 +102,11 @@ def _me2_description(me_root: ET.Element, deps: dict[int, set[int]] | None) -> E
         section = ET.SubElement(structure, "Outputs")
         for vr in sorted(outputs, key=index.get):
             unknown(section, vr, runtime)
-    section = ET.SubElement(structure, "Derivatives")  # in the state order of the C code
-    for element in fmi3_structure.findall("ContinuousStateDerivative"):
-        unknown(section, int(element.get("valueReference")), runtime)
+    derivatives = fmi3_structure.findall("ContinuousStateDerivative")
+    if derivatives:  # none for a model of discrete variables only (a sampled controller)
+        section = ET.SubElement(structure, "Derivatives")  # in the state order of the C code
+        for element in derivatives:
+            unknown(section, int(element.get("valueReference")), runtime)
     initial_unknowns = [int(e.get("valueReference")) for e in fmi3_structure.findall("InitialUnknown")]
     if initial_unknowns:
         section = ET.SubElement(structure, "InitialUnknowns")

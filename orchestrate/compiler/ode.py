@@ -70,6 +70,9 @@ class Events:
     iteration (:meth:`iterate`; at run time ``wmr_ev_iterate`` in ``c/wmr_events.h``) settles the
     modes first, the pre values held, then sets ``pre(v) := v`` and repeats until nothing changes.
     ``observed`` are the discrete variables the FMU shows (their values are entries of ``d``).
+    ``next_time`` (time events, ``sample()``: :mod:`.time_events`) maps ``(t, x, u, p, d)`` to the next
+    instant of a time event; ``enable`` is the index in ``d`` of the switch that the FMU sets to 1
+    after its initialization (no time event fires before). Both are None without time events.
     """
 
     discrete: list[Variable]
@@ -78,6 +81,8 @@ class Events:
     update: ca.Function
     relations: list[str]
     observed: list[DiscreteVariable] = field(default_factory=list)
+    next_time: ca.Function | None = None
+    enable: int | None = None
 
     def iterate(self, t: float, x, u, p, d, max_passes: int = 100) -> list[float] | None:
         """The event iteration from ``d`` at ``(t, x, u, p)``: the fixed point, or None after

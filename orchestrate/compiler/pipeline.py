@@ -52,6 +52,7 @@ DEFAULT_MODELS: dict[str, str] = {
     "MotorDrivenFlat": "WMR.Plants.MotorDrivenFlat",
     "MotorDrivenFriction": "WMR.Plants.MotorDrivenFriction",
     "KinematicClosedLoop": "WMR.Examples.KinematicClosedLoop",
+    "DixonController": "WMR.Control.DixonController",
 }
 
 #: FMU variants built for every model.

@@ -268,7 +268,8 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
   int last;
   size_t j;
 #ifdef WMR_EVENTS
-  int pending;
+  int pending, at_tev;
+  double tn, snap, tb;
 #endif
   memset(&cs->step_counts, 0, sizeof cs->step_counts);
   if (!cs->initialized) {
@@ -291,10 +292,15 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
   if (cs->t != t0 && fmi3SetTime(instance, t0) > fmi3Warning) return fmi3Error;
   cs->t = NAN; /* until the step succeeds */
 #ifdef WMR_EVENTS
+  /* a sample instant that the rounding of the importer's time puts just after t0 is due at t0 */
+  if (wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
+  if (t0 < tn && tn - t0 <= WMR_EV_TSNAP * (fabs(tn) + H) && fmi3SetTime(instance, tn) > fmi3Warning)
+    return fmi3Error;
   if (wmr_ev_iterate(instance) != fmi3OK) { /* inputs and parameters set since the last step */
     wmr_cs_log(instance, fmi3Error, "logStatusError", "the event iteration at t = %.17g found no fixed point", t0);
     return fmi3Error;
   }
+  if (fmi3SetTime(instance, t0) > fmi3Warning || wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
 #endif
   ++cs->step_counts.evaluations;
   if (fmi3GetContinuousStateDerivatives(instance, k[0], N_X) > fmi3Warning) return fmi3Error;
@@ -318,6 +324,17 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
     last = t + WMR_DP_STRETCH * h >= t_end;
     hh = last ? t_end - t : h;
     t_new = last ? t_end : t + hh;
+#ifdef WMR_EVENTS
+    /* a time event inside the doStep: the step ends on its instant (one at the end, within the
+       snap, is left due: the next doStep fires it with the inputs set for it) */
+    snap = WMR_EV_TSNAP * (fabs(tn) + H);
+    at_tev = tn > t && tn < t_end - snap && t + WMR_DP_STRETCH * hh >= tn;
+    if (at_tev) {
+      hh = tn - t;
+      t_new = tn;
+      last = 0;
+    }
+#endif
     hmin = 10.0 * DBL_EPSILON * fmax(fabs(t), fabs(t_end));
     if (!last && !(hh > hmin)) {
       wmr_cs_log(instance, fmi3Error, "logStatusError",
@@ -334,7 +351,46 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
     ++cs->step_counts.steps;
     hnew = wmr_dp_after_accepted(cs, hh, err);
 #ifdef WMR_EVENTS
-    if (wmr_ev_pending(instance, &pending) != fmi3OK) return fmi3Error;
+    if (at_tev || (last && fabs(tn - t_end) <= snap)) {
+      /* a step that ends on a sample instant: a state event before it is due just before it */
+      tb = t_new < tn ? t_new : nextafter(tn, -INFINITY);
+      if (fmi3SetTime(instance, tb) > fmi3Warning || wmr_ev_pending(instance, &pending) != fmi3OK ||
+          fmi3SetTime(instance, t_new) > fmi3Warning)
+        return fmi3Error;
+      if (!pending && at_tev) { /* the time event: its event iteration, then a restart */
+        if (wmr_ev_iterate(instance) != fmi3OK) {
+          wmr_cs_log(instance, fmi3Error, "logStatusError", "the event iteration at t = %.17g found no fixed point",
+                     tn);
+          return fmi3Error;
+        }
+        if (++cs->step_counts.events > WMR_EV_MAX_EVENTS) {
+          wmr_cs_log(instance, fmi3Error, "logStatusError",
+                     "more than %d events in doStep from t = %.17g by %g s, the last at t = %.17g",
+                     WMR_EV_MAX_EVENTS, t0, H, tn);
+          return fmi3Error;
+        }
+        t = tn;
+        for (j = 0; j < N_X; ++j) x[j] = xn[j];
+        if (wmr_ev_next_time(instance, &tn) != fmi3OK || wmr_dp_f(instance, cs, t, x, k[0]) != fmi3OK ||
+            wmr_dp_initial_step(instance, cs, t, t_end - t, x, k[0], &h) != fmi3OK)
+          return fmi3Error;
+        h = fmin(h, hnew);
+        cs->facold = 1e-4;
+        continue;
+      }
+      if (!pending) { /* the instant at the end of the doStep: left due, its outputs shown there */
+        t = t_new;
+        for (j = 0; j < N_X; ++j) {
+          x[j] = xn[j];
+          k[0][j] = k[6][j];
+        }
+        h = fmax(hnew, h);
+        if (tn > t_end && fmi3SetTime(instance, tn) > fmi3Warning) return fmi3Error;
+        continue;
+      }
+    } else if (wmr_ev_pending(instance, &pending) != fmi3OK) {
+      return fmi3Error;
+    }
     if (pending) {
       if (wmr_cs_locate_event(instance, cs, t, hh, x, k, xn, &t_new) != fmi3OK) return fmi3Error;
       if (++cs->step_counts.events > WMR_EV_MAX_EVENTS) {
@@ -345,6 +401,7 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
       }
       t = t_new;
       for (j = 0; j < N_X; ++j) x[j] = xn[j];
+      if (wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
       if (t < t_end) { /* restart: the initial step, at most what the controller proposed */
         if (wmr_dp_initial_step(instance, cs, t, t_end - t, x, k[0], &h) != fmi3OK) return fmi3Error;
         h = fmin(h, hnew);

@@ -21,6 +21,10 @@
 
 #define WMR_EV_TOL 1e-12        /* width of the bracket of a located event, relative to the step */
 #define WMR_EV_MAX_EVENTS 1000  /* events in one doStep before giving up (chattering) */
+/* A sample instant within WMR_EV_TSNAP (|instant| + step) of a communication point is taken to be at that
+   point: the importer's time, built by its own arithmetic (t0 + i h, or sums of steps), and the
+   model's start + n interval may differ in their last bits. */
+#define WMR_EV_TSNAP 1e-9
 
 /* An event is due at the end *te of the accepted step of size h from (t, x) (first stage k[0]),
    whose state there is xe. Locate the first such time, leave in (*te, xe) the state there after the

@@ -10,12 +10,21 @@
    (wmr_ev_iterate) repeats: if a mode differs from its d_next, set the modes (pre values held);
    else if a pre value differs, set the pre values (pre(v) := v); else stop. It runs in
    fmi3UpdateDiscreteStates (all of it: newDiscreteStatesNeeded is then false), at the end of
-   fmi3ExitInitializationMode and, in the Co-Simulation layers, at each located event. */
+   fmi3ExitInitializationMode and, in the Co-Simulation layers, at each located event.
+   Time events (sample(start, interval), orchestrate/compiler/time_events.py; the head then defines
+   WMR_EV_NT 1, WMR_EV_TNEXT_VR and WMR_EV_ON_VR): CasADi computes the next instant (hidden output
+   WMR_EV_TNEXT_VR) from the same expression the condition time >= T compares with, and every sample is
+   gated by a held switch (WMR_EV_ON_VR) that fmi3ExitInitializationMode sets to 1 after its iteration:
+   no sample fires during the initialization; one due at the start time fires at the first event
+   iteration after it (fmi3UpdateDiscreteStates, or the first doStep), with the inputs set by then.
+   fmi3UpdateDiscreteStates reports the next instant as nextEventTime. */
 #ifndef WMR_EVENTS_H
 #define WMR_EVENTS_H
 #ifndef WMR_FMU_BUILD /* read on its own: stand-ins for the FMU build's head and CasADi's wrapper */
 #include "wmr_standalone.h"
 #endif
+
+#include <math.h>
 
 #define WMR_EV_MAX_ITER 100 /* passes of one event iteration (frontend.py: _MAX_EVENT_ITERATIONS) */
 #define WMR_EV_NZ_ALLOC (WMR_EV_NZ > 0 ? WMR_EV_NZ : 1)
@@ -23,6 +32,21 @@
 static const fmi3ValueReference wmr_ev_z_vr[WMR_EV_NZ_ALLOC] = WMR_EV_Z_VR;
 static const fmi3ValueReference wmr_ev_d_vr[WMR_EV_ND] = WMR_EV_D_VR;
 static const fmi3ValueReference wmr_ev_next_vr[WMR_EV_ND] = WMR_EV_NEXT_VR;
+#ifndef WMR_EV_NT
+#define WMR_EV_NT 0 /* no time events */
+#endif
+
+/* *tn = the next instant of a time event (INFINITY without time events). */
+__attribute__((unused)) static fmi3Status wmr_ev_next_time(fmi3Instance inst, double* tn) {
+#if WMR_EV_NT
+  const fmi3ValueReference vr = WMR_EV_TNEXT_VR;
+  return fmi3GetFloat64(inst, &vr, 1, tn, 1) > fmi3Warning ? fmi3Error : fmi3OK;
+#else
+  (void)inst;
+  *tn = INFINITY;
+  return fmi3OK;
+#endif
+}
 
 /* d and d_next = update(d) at the instance's current time, states, inputs and parameters. */
 static fmi3Status wmr_ev_read(fmi3Instance inst, double* d, double* next) {
@@ -84,17 +108,27 @@ FMI3_Export fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boole
                                                 fmi3Boolean* valuesOfContinuousStatesChanged,
                                                 fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
   fmi3Status status = wmr_ev_iterate(instance);
+  double tn = INFINITY;
+  if (status == fmi3OK && wmr_ev_next_time(instance, &tn) != fmi3OK) status = fmi3Error;
   if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;  /* the whole iteration ran */
   if (terminateSimulation) *terminateSimulation = fmi3False;
   if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = fmi3False;
   if (valuesOfContinuousStatesChanged) *valuesOfContinuousStatesChanged = fmi3False;  /* no reinit */
-  if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
-  if (nextEventTime) *nextEventTime = 0.0;
+  if (nextEventTimeDefined) *nextEventTimeDefined = isfinite(tn) ? fmi3True : fmi3False;
+  if (nextEventTime) *nextEventTime = isfinite(tn) ? tn : 0.0;
   return status;
 }
 FMI3_Export fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
   if (wmr_casadi_ExitInitializationMode(instance) > fmi3Warning) return fmi3Error;
-  return wmr_ev_iterate(instance);  /* the initial modes and discrete values */
+  if (wmr_ev_iterate(instance) != fmi3OK) return fmi3Error;  /* the initial modes and discrete values */
+#if WMR_EV_NT
+  {  /* time events on from now: a sample due at the start time fires at the next event iteration */
+    const fmi3ValueReference on_vr = WMR_EV_ON_VR;
+    const double on = 1.0;
+    if (fmi3SetFloat64(instance, &on_vr, 1, &on, 1) > fmi3Warning) return fmi3Error;
+  }
+#endif
+  return fmi3OK;
 }
 
 #endif
