@@ -17,7 +17,10 @@ CasADi translation) by the Modelica 3.5 semantics of events (sections 3.7, 8.3.5
   ``when``) get a hidden Real ``__wmr_q<j>``, the value at the last event: ``pre(v)`` is that
   symbol, ``edge(b)`` is ``b and not pre(b)``, ``change(v)`` is ``v <> pre(v)``;
 * ``sample(start, interval)`` (a time event, :mod:`.time_events`) becomes
-  ``noEvent(time >= __wmr_t<j>) and pre(__wmr_on)`` with ``__wmr_t<j> = start + pre(__wmr_k<j>) interval``
+  ``m``, the mode of ``pre(__wmr_on) and time >= __wmr_t<j> - __wmr_e<j>`` without an event
+  indicator (:attr:`Lowered.time_modes`: held between events, re-evaluated exactly at each event),
+  ``__wmr_t<j> = start + pre(__wmr_k<j>) interval`` the next instant and the slack
+  ``__wmr_e<j> = TIME_EVENT_TOLERANCE (|__wmr_t<j>| + interval)``,
   the next instant and ``__wmr_k<j>`` (discrete, start 0) the instants passed,
   ``__wmr_k<j> = if <the condition> then pre(__wmr_k<j>) + 1 else pre(__wmr_k<j>)``; ``__wmr_on``
   (discrete, start 0, ``__wmr_on = pre(__wmr_on)``) is set to 1 by the FMU after the initialization,
@@ -36,16 +39,21 @@ variable, ``when`` inside an ``if``, ``min``/``max`` of one (array) argument.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Callable
 
 __all__ = ["Lowered", "Sample", "lower_events", "MODE", "INDICATOR", "SCALE", "PRE", "CONDITION", "SAMPLE_COUNT",
-           "SAMPLE_TIME", "ENABLE"]
+           "SAMPLE_TIME", "SAMPLE_SLACK", "ENABLE", "TIME_EVENT_TOLERANCE"]
 
 #: Name stems of the hidden symbols (after the flat prefix), numbered from 0.
 MODE, INDICATOR, SCALE, PRE, CONDITION = "__wmr_m", "__wmr_z", "__wmr_s", "__wmr_q", "__wmr_c"
 #: Name stems of the hidden symbols of the time events ``sample(start, interval)``.
-SAMPLE_COUNT, SAMPLE_TIME, ENABLE = "__wmr_k", "__wmr_t", "__wmr_on"
+SAMPLE_COUNT, SAMPLE_TIME, SAMPLE_SLACK, ENABLE = "__wmr_k", "__wmr_t", "__wmr_e", "__wmr_on"
+#: A sample instant ``T`` is due from ``T - TIME_EVENT_TOLERANCE (|T| + interval)``: importers compare
+#: times to about 1e-9 relative (fmpy's ``math.isclose``) and may stop that close before ``T``; the
+#: Co-Simulation layer snaps a communication point that close to ``T`` (``c/wmr_dopri5_events.h``).
+TIME_EVENT_TOLERANCE = 1e-9
 _RELATIONS = {">", ">=", "<", "<="}
 
 
@@ -79,6 +87,7 @@ class Lowered:
     hidden_conditions: set[str] = field(default_factory=set)  # the __wmr_c<i> (and __wmr_k<j>, __wmr_on) variables
     samples: list[Sample] = field(default_factory=list)      # the time events, in order of appearance
     enable: str | None = None                                # __wmr_on, the time events' switch (with samples)
+    time_modes: set[str] = field(default_factory=set)        # modes of time >= instant: exact, no indicator
 
     @property
     def any(self) -> bool:
@@ -233,11 +242,22 @@ class _Lowering:
             start, ast.Expression(operator="*", operands=[self.pre_ref(count), interval])])))
         self.out.samples.append(Sample(count, instant, text))
 
+        slack = self._symbol(f"{SAMPLE_SLACK}{j}", comment=f"tolerance on the instants of '{text}'")
+        self.equations.append(ast.Equation(left=self._ref(slack), right=ast.Expression(operator="*", operands=[
+            ast.Primary(value=TIME_EVENT_TOLERANCE), ast.Expression(operator="+", operands=[
+                ast.Expression(operator="abs", operands=[self._ref(instant)]), copy.deepcopy(interval)])])))
+
+        # a mode without an event indicator (frontend: Lowered.time_modes): held between events, so
+        # nothing changes before the event iteration at the instant; re-evaluated exactly there
+        # (switched off, its relation is false: -1 >= 0)
+        mode = self.mode(">=", ast.IfExpression(conditions=[self.pre_ref(self.out.enable)], expressions=[
+            ast.Expression(operator="-", operands=[self._ref("time"), ast.Expression(operator="-", operands=[
+                self._ref(instant), self._ref(slack)])]), ast.Primary(value=-1)]), ast.Primary(value=0), node,
+            text).name
+        self.out.time_modes.add(mode)
+
         def due():
-            return ast.Expression(operator="and", operands=[
-                ast.Expression(operator="noEvent", operands=[ast.Expression(operator=">=", operands=[
-                    self._ref("time"), self._ref(instant)])]),
-                self.pre_ref(self.out.enable)])
+            return self._ref(mode)
 
         self.equations.append(ast.Equation(left=self._ref(count), right=ast.IfExpression(
             conditions=[due()],

@@ -1149,7 +1149,8 @@ def _events(dae: _Dae, solution: dict[str, ca.SX], lowered: Lowered, flat_class,
     t, x, u = args[0], args[1], args[2]
     continuous_args = ca.vertcat(t, x, u)
     z = [solution[_strip(m.indicator)] for m in lowered.modes]
-    continuous = [k for k, zk in enumerate(z) if ca.depends_on(zk, continuous_args)]
+    continuous = [k for k, zk in enumerate(z) if ca.depends_on(zk, continuous_args)
+                  and lowered.modes[k].name not in lowered.time_modes]  # time events: no indicator
     d = args[4]
     next_values = []
     for k, (m, zk) in enumerate(zip(lowered.modes, z)):

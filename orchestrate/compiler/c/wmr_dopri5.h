@@ -352,8 +352,8 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
     hnew = wmr_dp_after_accepted(cs, hh, err);
 #ifdef WMR_EVENTS
     if (at_tev || (last && fabs(tn - t_end) <= snap)) {
-      /* a step that ends on a sample instant: a state event before it is due just before it */
-      tb = t_new < tn ? t_new : nextafter(tn, -INFINITY);
+      /* a step that ends on a sample instant: a state event before it is due before the instant's slack */
+      tb = t_new < tn - snap ? t_new : fmax(t, tn - snap);
       if (fmi3SetTime(instance, tb) > fmi3Warning || wmr_ev_pending(instance, &pending) != fmi3OK ||
           fmi3SetTime(instance, t_new) > fmi3Warning)
         return fmi3Error;

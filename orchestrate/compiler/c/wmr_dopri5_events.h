@@ -23,8 +23,10 @@
 #define WMR_EV_MAX_EVENTS 1000  /* events in one doStep before giving up (chattering) */
 /* A sample instant within WMR_EV_TSNAP (|instant| + step) of a communication point is taken to be at that
    point: the importer's time, built by its own arithmetic (t0 + i h, or sums of steps), and the
-   model's start + n interval may differ in their last bits. */
-#define WMR_EV_TSNAP 1e-9
+   model's start + n interval may differ in their last bits. At least the slack with which the model
+   takes an instant as due (event_lowering.py: TIME_EVENT_TOLERANCE (|instant| + interval)), so a
+   communication point at which a sample is due is never mistaken for one before it. */
+#define WMR_EV_TSNAP 1e-8
 
 /* An event is due at the end *te of the accepted step of size h from (t, x) (first stage k[0]),
    whose state there is xe. Locate the first such time, leave in (*te, xe) the state there after the
