@@ -82,6 +82,7 @@ from typing import Callable, Iterator
 import casadi as ca
 
 from orchestrate.compiler.event_lowering import INDICATOR, Lowered, lower_events
+from orchestrate.compiler.time_events import next_time_function
 from orchestrate.compiler.modelica_ast import (
     CONDITION,
     WHERE,
@@ -124,7 +125,7 @@ _UNSUPPORTED_CALLS = {
     "homotopy": "homotopy() (not translated by pymoca's CasADi backend)",
     "semiLinear": "semiLinear() (not translated by pymoca's CasADi backend)",
     **{op: f"{op}() {_OUTSIDE}" for op in ("pre", "edge", "change")},
-    "sample": "sample() (time events are not supported)",
+    "sample": f"sample() {_OUTSIDE}",
     "reinit": "reinit() (the FMUs do not change continuous states at events)",
     **{op: f"{op}() (not supported)" for op in ("initial", "terminal")},
 }
@@ -1148,7 +1149,8 @@ def _events(dae: _Dae, solution: dict[str, ca.SX], lowered: Lowered, flat_class,
     t, x, u = args[0], args[1], args[2]
     continuous_args = ca.vertcat(t, x, u)
     z = [solution[_strip(m.indicator)] for m in lowered.modes]
-    continuous = [k for k, zk in enumerate(z) if ca.depends_on(zk, continuous_args)]
+    continuous = [k for k, zk in enumerate(z) if ca.depends_on(zk, continuous_args)
+                  and lowered.modes[k].name not in lowered.time_modes]  # time events: no indicator
     d = args[4]
     next_values = []
     for k, (m, zk) in enumerate(zip(lowered.modes, z)):
@@ -1187,6 +1189,7 @@ def _events(dae: _Dae, solution: dict[str, ca.SX], lowered: Lowered, flat_class,
                                          start=d[n_modes + j], index=n_modes + j, type=kind,
                                          output=v.name in outputs))
     events.discrete, events.observed = held, observed
+    events.next_time, events.enable = next_time_function(lowered, solution, args, n_modes, _strip, fail, defaults)
     return events
 
 
