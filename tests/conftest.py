@@ -53,6 +53,8 @@ SLOW_TESTS = frozenset({
     "tests/cli/test_run.py::test_backstepping_current_run_writes_motor_columns",
     "tests/cli/test_run.py::test_example_script_runs",
     "tests/cli/test_lazy_imports.py::test_simulate_without_plots_loads_no_matplotlib_compiler_or_cluster",
+    "tests/ssp/test_ssp_run.py::test_a_voltage_law_on_the_split_plant_follows_the_one_fmu_plant",
+    "tests/ssp/test_ssp_run.py::test_run_loop_ssp_on_the_command_line_writes_a_runs_folder",
 })
 
 

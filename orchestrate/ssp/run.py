@@ -101,7 +101,7 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
         start, stop = experiment(system, None, stop_time, sc.stop_time)
         h = float(step if step is not None else sc.step)
         if system.controller is not None:
-            system.controller.start_time = start
+            system.controller.start_time, system.controller.step = start, h
             system.controller.tolerance = relative_tolerance
         pose = _pose_at_start(system, initial)
         if log is not None:

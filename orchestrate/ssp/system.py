@@ -268,10 +268,24 @@ class SystemPlant:
 class FmuController:
     """A controller block (the master's protocol) over a Co-Simulation controller FMU.
 
-    The FMU holds its own state: ``n_states`` is 0, and ``advance`` is its ``doStep`` over the
-    communication step with the measured pose held. ``signals`` writes the measurement, then reads
-    the outputs: the commands ``v, omega`` first, then every other output connector (``w``, ``z1``,
-    ...), as the FMU reports them at that communication point.
+    The FMU holds its own state (``n_states`` is 0). ``signals`` at ``t`` writes the measured pose and
+    reads the outputs: the commands ``v, omega`` first, then every other output connector (``w``, ``z1``,
+    ...). Which values those are depends on the FMU:
+
+    * **sampled** (its commands are ``discrete`` outputs, ``WMR.Control.DixonController``): the values it
+      holds over ``[t, t + h)`` exist only once its sample at ``t`` has been taken, inside ``doStep``. So
+      ``signals`` steps the controller over ``[t, t + step]`` first (the controller before the plant: a
+      Gauss-Seidel order, causal because a sample at ``t`` reads only the pose at ``t``) and ``advance``
+      has nothing left to do. The commands held over each step are then the law at the step's start, the
+      zero-order hold of the master's own sampled loop.
+    * **continuous** outputs (a law evaluated at its inputs): ``signals`` reads them after writing the
+      pose, and ``advance`` is the ``doStep`` over the communication step with the pose held.
+
+    Parameters
+    ----------
+    unit : the controller component.
+    measured, commands : its input connectors fed by the plant, its output connectors feeding the plant.
+    start_time : when the run starts [s] (the FMU is initialized then, in :meth:`initial_state`).
     """
 
     n_states = 0
@@ -288,6 +302,11 @@ class FmuController:
         self._out_scale = np.array([_si_scale(unit.units.get(n)) for n in self.signal_names])
         self.start_time = start_time
         self.tolerance: float | None = None
+        #: The communication step [s] a sampled controller is stepped over in :meth:`signals`.
+        self.step: float | None = None
+        #: The commands are discrete outputs: the controller is stepped before the plant.
+        self.sampled = all(getattr(unit.variables[n], "variability", None) == "discrete" for n in self.command_names)
+        self._stepped_at: float | None = None
 
     def describe(self) -> dict[str, Any]:
         """The FMU, its bound parameters as gains, its setpoint parameters (summary.json)."""
@@ -308,6 +327,7 @@ class FmuController:
         """Initialize the FMU (its SSP parameters) at :attr:`start_time`; no state for the master."""
         self._unit.plant.initialize(dict(self._unit.comp.parameters), start_time=self.start_time,
                                     tolerance=self.tolerance)
+        self._stepped_at = None
         return np.zeros(0)
 
     def _write(self, measured: np.ndarray) -> None:
@@ -318,6 +338,11 @@ class FmuController:
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         self._write(measured)
+        if self.sampled and self._stepped_at != t:
+            if self.step is None:
+                raise SspError("a sampled controller FMU needs the communication step (FmuController.step)")
+            self._unit.plant.do_step(t, self.step, self._unit.u)     # its sample at t: the commands over [t, t + h)
+            self._stepped_at = t
         y = self._unit.plant.outputs(out=self._unit.y)
         values = y[self._out_idx] * self._out_scale
         if out is None:
@@ -329,6 +354,8 @@ class FmuController:
         raise SspError("a controller FMU advances by doStep: run the SSP in sampled mode")
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        if self.sampled:
+            return xc                   # stepped in signals at t already
         self._write(measured)
         self._unit.plant.do_step(t, h, self._unit.u)
         return xc

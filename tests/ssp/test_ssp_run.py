@@ -46,12 +46,18 @@ def _columns(res, names):
     return res.data[:, [res.names.index(n) for n in names]]
 
 
-def test_a_plant_with_the_controller_fmu_gives_the_masters_record_on_one_plant(pyfmus, tmp_path):
-    """The SSP loop (Kinematic_CS2 + the controller FMU) against the master on the same plant FMU with the
-    project's DixonRegulator: the stand-in evaluates that regulator at the pose it is handed, so the two
-    records are the same arithmetic on the same FMU -- equal to rounding (1e-12); a connection swapped, a
-    command not held or a stale pose would differ by the law's change over one step (~1e-2)."""
-    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS2.fmu", pyfmus["controller"], parameters=_parameters())
+@pytest.mark.parametrize("controller", ["DixonController_CS2", "DixonController_CS3", "stand-in"])
+def test_a_plant_with_the_controller_fmu_gives_the_masters_record_on_one_plant(pyfmus, tmp_path, controller):
+    """The SSP loop (Kinematic_CS2 + a controller FMU) against the master on the same plant FMU with the
+    project's DixonRegulator. The project's controller FMU (FMI 2 and 3, sampled at the step: stepped
+    before the plant) holds over each step the law it sampled at the step's start; the pythonfmu stand-in
+    evaluates the same regulator at the pose it is handed. Both are the master's zero-order hold of the
+    same law on the same FMU: equal to rounding (1e-12; the controller FMU's own test holds it to the C
+    kernel at 1e-12). A connection swapped, the controller stepped after the plant (a one-step lag) or a
+    stale pose differ by the law's change over one step (~1e-2)."""
+    fmu = pyfmus["controller"] if controller == "stand-in" else FMU_DIR / f"{controller}.fmu"
+    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS2.fmu", fmu,
+                   parameters=_parameters() | ({"controller.sample_period": 0.01} if controller != "stand-in" else {}))
     res = run_ssp(ssp, out=tmp_path / "out", step=0.01, progress=False, plots=False)
     ref = simulate(open_plant(FMU_DIR / "Kinematic_CS2.fmu", interface_type="CS"),
                    DixonRegulator(DixonGains(**GAINS), setpoint=SETPOINT), stop_time=4.0, step=0.01,
@@ -66,10 +72,11 @@ def test_a_plant_with_the_controller_fmu_gives_the_masters_record_on_one_plant(p
         assert tuple(next(csv.reader(f))) == ref.names
 
 
-def test_run_loop_ssp_on_the_command_line_writes_a_runs_folder(pyfmus, tmp_path, capsys):
-    """``wmr-cosim run LOOP.ssp``: exit 0, result.csv with one plant's columns, summary and plots."""
-    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS2.fmu", pyfmus["controller"], parameters=_parameters(),
-                   stop_time=2.0)
+def test_run_loop_ssp_on_the_command_line_writes_a_runs_folder(built_fmus, tmp_path, capsys):
+    """``wmr-cosim run LOOP.ssp`` (FMI 3 plant and controller FMU): exit 0, result.csv with one plant's
+    columns, summary and plots."""
+    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS3.fmu", FMU_DIR / "DixonController_CS3.fmu",
+                   parameters=_parameters() | {"controller.sample_period": 0.02}, stop_time=2.0)
     out = tmp_path / "run"
     assert main(["run", str(ssp), "--out", str(out), "--step", "0.02", "--quiet"]) == 0
     rows = list(csv.reader(open(out / "result.csv")))
