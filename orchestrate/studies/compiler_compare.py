@@ -157,6 +157,13 @@ WMR_CASES: dict[str, list[CheckCase]] = {
     # test_a_held_input_that_crosses_a_relation_is_an_event)
     "WMR.Plants.MotorDrivenFriction": _cases({"V_R": (1.0, 1.2, 1.0), "V_L": (0.8, 10.0, 0.7)},
                                              {"tau_C": 0.25, "tau_S": 0.4, "c_w": 2e-3, "V_max": 11.0, "R_a": 0.9}),
+    # MotorDriven cut at its gearboxes (the SSP split plant): each part with the inputs it gets there
+    "WMR.Plants.Split.MotorStage": _cases({"V_R": (6.0, 2.0, 1.0), "V_L": (4.0, 2.0, 0.7), "w_mR": (200.0, 50.0, 0.8),
+                                           "w_mL": (150.0, 50.0, 0.5)}, {"R_a": 0.9, "k": 0.03}),
+    "WMR.Plants.Split.Gearbox": _cases({"tau_mR": (0.1, 0.05, 1.0), "tau_mL": (0.08, 0.05, 0.7), "w_R": (5.0, 2.0, 0.8),
+                                        "w_L": (4.0, 2.0, 0.5)}, {"N": 30.0, "eta": 0.9}),
+    "WMR.Plants.Split.DriveBody": _cases({"tau_R": (0.5, 0.2, 1.0), "tau_L": (0.3, 0.2, 0.7)},
+                                         {"m": 12.0, "I": 0.3, "d": 0.05, "N": 30.0}),
     "WMR.Control.DixonRegulator": _cases({"x": (-1.0, 0.5, 0.3), "y": (-1.0, 0.4, 0.5), "theta": (0.5, 1.0, 0.7)},
                                          {"k": 1.0, "alpha0": 2.0, "alpha1": 0.05, "x_d": 0.2}),
     "WMR.Examples.KinematicClosedLoop": [

@@ -50,7 +50,7 @@ def _me_deviation(verdict) -> float:
 
 
 def test_all_wmr_models_agree_with_rumoca(wmr_report):
-    assert list(wmr_report.models) == list(cc.WMR_CASES) and len(wmr_report.models) == 7
+    assert list(wmr_report.models) == list(cc.WMR_CASES) and len(wmr_report.models) == 10
     assert wmr_report.passed, wmr_report.summary_line()
     for name, verdict in wmr_report.models.items():
         # measured: ME <= 3.3e-8 of the range (KinematicClosedLoop's parameter case), CS <= 9.8e-10
