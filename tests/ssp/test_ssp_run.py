@@ -22,6 +22,7 @@ from orchestrate.cosim.master import simulate
 from orchestrate.plant.adapter import open_plant
 from orchestrate.ssp.run import run_ssp, simulate_system
 from orchestrate.ssp.system import open_system
+from pythonfmu_robots import pythonfmu_robots  # noqa: F401  (fixture)
 from systems import build_pythonfmu, loop_ssp, one_plant_ssp, split_ssp
 
 GAINS = {"k": 1.0, "alpha0": 2.0, "alpha1": 0.2, "delta_min": 1e-3, "phase0": 0.3}
@@ -202,3 +203,29 @@ def test_the_system_plant_reads_parameters_every_component_agrees_on(built_fmus,
             system.plant.start_value("N")
     finally:
         system.close()
+
+
+def test_a_foreign_plant_in_mm_and_deg_is_run_in_si(pythonfmu_robots, tmp_path):
+    """pythonfmu's ForeignRobot2 (inputs ``cmd.lin`` [m/s], ``cmd.ang`` [deg/s]; outputs ``pose.x_mm``,
+    ``pose.y_mm`` [mm], ``pose.heading`` [deg]; no units declared, the SSP's connectors give them) behind
+    the system's connectors ``v, omega, x, y, theta`` in those units, driven by the scenario's Dixon law:
+    the master sees SI (the commands converted to deg/s, the pose to m and rad), so the record is the one
+    of the project's Kinematic_CS2 under the same law within the two integrators' difference (1e-7, as
+    above); a unit factor left out is off by 1000 or 57."""
+    from orchestrate.scenario.registry import controller_params, make_controller
+    from orchestrate.scenario.scenario import default_scenario
+    from ssp_files import Comp, write_ssp
+    units = {"x": "mm", "y": "mm", "theta": "deg", "v": "m/s", "omega": "deg/s"}
+    names = {"x": "pose.x_mm", "y": "pose.y_mm", "theta": "pose.heading", "v": "cmd.lin", "omega": "cmd.ang"}
+    plant = Comp("robot", pythonfmu_robots["fmi2"], [(names[r], "output" if r in ("x", "y", "theta") else "input",
+                                                      units[r]) for r in names])
+    conns = ([("robot", names[r], "", r) for r in ("x", "y", "theta")] + [("", r, "robot", names[r]) for r in ("v", "omega")])
+    system = [(r, "output" if r in ("x", "y", "theta") else "input", units[r]) for r in names]
+    ssp = write_ssp(tmp_path / "foreign.ssp", [plant], conns, system_connectors=system, stop_time=3.0)
+    sc = default_scenario().with_overrides(setpoint=(1.0, 0.5, 0.3), k=1.0, alpha0=1.0)
+    res = run_ssp(ssp, sc=sc, out=tmp_path / "out", step=0.01, progress=False, plots=False)
+    ref = simulate(open_plant(FMU_DIR / "Kinematic_CS2.fmu", interface_type="CS"),
+                   make_controller(controller_params(sc), sc.setpoint), stop_time=3.0, step=0.01)
+    assert res.names == ref.names
+    np.testing.assert_allclose(res.data, ref.data, rtol=0, atol=1e-7)
+    assert np.ptp(res.data[:, 1]) > 0.3
