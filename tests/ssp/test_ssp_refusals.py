@@ -153,6 +153,13 @@ def test_the_reader_on_its_own(tmp_path):
     assert dict(ssd.components[0].parameters) == {"x": -1.0} and dict(ssd.components[1].parameters) == {"y": 0.5}
     with pytest.raises(SspError, match="binds parameter 'c.x', which names no component"):
         read_ssp(write_ssp(tmp_path / "p.ssp", [_plant("a")], [], parameters={"c.x": 1.0}))
+    for value in (float("nan"), float("inf")):
+        with pytest.raises(SspError, match=r"parameter 'a.x'\): '(nan|inf)' is not a finite number"):
+            read_ssp(write_ssp(tmp_path / "n.ssp", [_plant("a")], [], parameters={"a.x": value}))
+    with pytest.raises(SspError, match="the system has no components"):
+        read_ssp(write_ssp(tmp_path / "e.ssp", [], []))
+    with pytest.raises(SspError, match="two components are called 'a'"):
+        read_ssp(write_ssp(tmp_path / "d.ssp", [_plant("a"), _plant("a")], []))
     system = open_system(ssp)
     try:
         assert system.controller is None and system.plant.input_roles == ()
