@@ -10,6 +10,7 @@ from pathlib import Path
 
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
+from orchestrate.errors import UsageError
 from orchestrate.results.summary import theorem1_lines
 from orchestrate.scenario.registry import CONTROLLERS
 from orchestrate.scenario.run import run_scenario
@@ -78,6 +79,28 @@ def _absolute(path: str | None) -> str | None:
     return path if not path or not path.strip() else os.path.abspath(os.path.expanduser(path))
 
 
+#: Flags of one-plant runs that an SSP run does not take (its FMUs are the plant, stepped by doStep).
+SSP_REFUSED = ("plant", "interface", "engine", "loop", "mode", "solver", "noise", "encoder_ticks", "delay",
+               "controller_period", "seed")
+#: Flags that set a controller FMU's parameters (Dixon's names) in an SSP run.
+SSP_CONTROLLER = ("k", "alpha0", "alpha1", "delta_min", "phase0")
+
+
+def _ssp_flags(args: argparse.Namespace) -> tuple[dict[str, float], bool]:
+    """For ``run LOOP.ssp``: UsageError for a flag that does not apply; else ``(values, law)``: the
+    controller flags as a controller FMU's parameters (``--setpoint`` as ``x_d, y_d, theta_d``), and
+    whether the scenario's law was asked for (``--controller``, ``--compiled``, ``--ka``, ``--tau-max``)."""
+    given = [k for k in SSP_REFUSED if getattr(args, k) is not None]
+    if given:
+        raise UsageError(f"--{given[0].replace('_', '-')} does not apply to an SSP run (its FMUs are the plant, "
+                         f"stepped by doStep on the Python loop)")
+    law = bool(args.controller_type or args.compiled or args.ka or args.tau_max is not None)
+    values = {k: getattr(args, k) for k in SSP_CONTROLLER if getattr(args, k) is not None}
+    if args.setpoint:
+        values |= dict(zip(("x_d", "y_d", "theta_d"), args.setpoint))
+    return values, law
+
+
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
     ssp = args.scenario is not None and args.scenario.suffix.lower() == ".ssp"
@@ -113,12 +136,15 @@ def command(args: argparse.Namespace) -> int:
     formats = ("csv", "mat") if args.format == "both" else (args.format,)
     if ssp:         # the system's plant and controller FMUs; the scenario gives a law to a system without one
         out = Path(_absolute(args.out)) if args.out else Path("results") / args.scenario.stem
+        fmu_params, law = _ssp_flags(args)
     try:
         if ssp:
             from orchestrate.ssp.run import run_ssp
             res = run_ssp(args.scenario, sc=sc, out=out, stop_time=args.stop_time, step=args.step,
-                          relative_tolerance=args.relative_tolerance, initial=args.initial, progress=not args.quiet,
-                          plots=not args.no_plots, formats=formats, keep=False, isolate=True, log=log)
+                          relative_tolerance=args.relative_tolerance, initial=args.initial,
+                          controller_parameters=fmu_params, scenario_law=law, progress=not args.quiet,
+                          plots=not args.no_plots,
+                          animate=bool(args.animate), formats=formats, keep=False, isolate=True, log=log)
         else:
             res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False,
                                formats=formats, isolate=True)

@@ -65,7 +65,9 @@ def _pose_at_start(system: SspSystem, initial: Sequence[float] | None) -> list[f
 
 def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = None,
             stop_time: float | None = None, step: float | None = None, relative_tolerance: float | None = None,
-            initial: Sequence[float] | None = None, progress: bool = True, plots: bool = True,
+            initial: Sequence[float] | None = None, controller_parameters: Mapping[str, float] | None = None,
+            scenario_law: bool = False,
+            progress: bool = True, plots: bool = True, animate: bool = False,
             formats: Sequence[str] = ("csv",), keep: bool = True, isolate: bool = False,
             log: Callable[[str], None] | None = None) -> SimulationResult:
     """Run the SSP's system in closed loop with the master; stream the record into ``out``.
@@ -80,7 +82,11 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
         stop time (else the scenario's) and the scenario's step.
     relative_tolerance : handed to every FMU at initialization (their own integrators), default theirs.
     initial : the initial pose (x, y, theta) [m m rad], set on the plant's pose outputs; default the SSP's.
-    progress, plots, formats, keep, isolate : as for :func:`~orchestrate.scenario.run.run_scenario`.
+    controller_parameters : values of the controller FMU's parameters over the SSP's (``k``, ``x_d``, ...);
+        without a controller FMU they are not used (the scenario's law has its own).
+    scenario_law : the scenario's law was asked for (``--controller``): refused (SspError) for a system
+        with a controller FMU.
+    progress, plots, animate, formats, keep, isolate : as for :func:`~orchestrate.scenario.run.run_scenario`.
     log : where a one-line note goes (the controller used).
 
     Returns
@@ -96,6 +102,11 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
     system = open_system(path)
     try:
         controller = system.controller
+        if scenario_law and controller is not None:
+            raise SspError(f"{Path(path).name} has a controller FMU (component '{controller.component}'): the "
+                           f"scenario's law (--controller) drives a system without one")
+        if controller_parameters and controller is not None:
+            controller.set_parameters(controller_parameters)
         if controller is None:
             controller = make_controller(controller_params(sc), sc.setpoint, system.plant, {})
         start, stop = experiment(system, None, stop_time, sc.stop_time)
@@ -115,7 +126,7 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
             "coupling": "Jacobi: each connection's value at the start of a step held over it"}
     if pose is not None:
         meta["initial"] = pose
-    with ResultStore(target, plots=plots, formats=formats, record=SimulationResult) as store:
+    with ResultStore(target, plots=plots, animate=animate, formats=formats, record=SimulationResult) as store:
         store.meta = meta
         try:
             res = (simulate_isolated if isolate else simulate)(

@@ -292,6 +292,8 @@ class FmuController:
 
     def __init__(self, unit: _Unit, measured: Sequence[str], commands: Sequence[str], start_time: float = 0.0):
         self._unit = unit
+        #: The controller's component name in the SSP.
+        self.component = unit.name
         self.measured_roles = tuple(measured)
         self.command_names = tuple(commands)
         others = tuple(n for n in unit.outputs if n not in self.command_names)
@@ -305,6 +307,8 @@ class FmuController:
         #: The communication step [s] a sampled controller is stepped over in :meth:`signals`.
         self.step: float | None = None
         #: The commands are discrete outputs: the controller is stepped before the plant.
+        #: Parameter values that replace the SSP's (``k``, ``x_d``, ...; the command line's flags).
+        self.overrides: dict[str, float] = {}
         self.sampled = all(getattr(unit.variables[n], "variability", None) == "discrete" for n in self.command_names)
         self._stepped_at: float | None = None
 
@@ -312,20 +316,35 @@ class FmuController:
         """The FMU, its bound parameters as gains, its setpoint parameters (summary.json)."""
         u = self._unit
         info: dict[str, Any] = {"controller": f"FMU {Path(u.comp.source).name} (component '{u.name}')"}
+        values = dict(u.comp.parameters) | self.overrides
         try:
-            info["setpoint"] = [float(u.start_value(n)) for n in SETPOINT_PARAMETERS]
+            info["setpoint"] = [float(values[n]) if n in values else float(u.start_value(n)) for n in SETPOINT_PARAMETERS]
         except (PlantError, SspError):
-            pass
-        gains = {k: float(v) for k, v in u.comp.parameters.items() if k not in SETPOINT_PARAMETERS}
+            info.pop("setpoint", None)
+        gains = {k: float(v) for k, v in values.items() if k not in SETPOINT_PARAMETERS}
         if gains:
             info["gains"] = gains
             if "delta_min" in gains:
                 info["delta_min"] = gains["delta_min"]
         return info
 
+    def set_parameters(self, values: Mapping[str, float]) -> None:
+        """Replace the SSP's values of the controller FMU's parameters (SspError for a name it lacks).
+
+        Parameters
+        ----------
+        values : by the FMU's variable name, e.g. ``{"k": 1.0, "x_d": 0.5}``.
+        """
+        u = self._unit
+        for name in values:
+            var = u.variables.get(name)
+            if var is None or var.causality != "parameter":
+                raise SspError(f"the controller FMU {Path(u.comp.source).name} has no parameter '{name}'")
+        self.overrides |= {k: float(v) for k, v in values.items()}
+
     def initial_state(self) -> np.ndarray:
         """Initialize the FMU (its SSP parameters) at :attr:`start_time`; no state for the master."""
-        self._unit.plant.initialize(dict(self._unit.comp.parameters), start_time=self.start_time,
+        self._unit.plant.initialize(dict(self._unit.comp.parameters) | self.overrides, start_time=self.start_time,
                                     tolerance=self.tolerance)
         self._stepped_at = None
         return np.zeros(0)
@@ -361,19 +380,19 @@ class FmuController:
         return xc
 
 
-@dataclass
 class SspSystem:
-    """An opened SSP: the plant (always) and the controller FMU's block (None without one)."""
+    """An opened SSP: the plant (always) and the controller FMU's block (None without one); the folder
+    the FMUs were copied into is removed by :meth:`close` (or when the object is collected)."""
 
-    description: SystemDescription
-    plant: SystemPlant
-    controller: FmuController | None
-    folder: Path
+    def __init__(self, description: SystemDescription, plant: SystemPlant, controller: FmuController | None,
+                 folder: Path):
+        self.description, self.plant, self.controller, self.folder = description, plant, controller, folder
+        self._remove = weakref.finalize(self, shutil.rmtree, str(folder), True)
 
     def close(self) -> None:
         """Close every FMU instance and remove the folder the FMUs were copied into."""
         self.plant.close()
-        self.plant.folder_finalizer()
+        self._remove()
 
 
 def _extract(ssd: SystemDescription) -> Path:
@@ -528,7 +547,6 @@ def _assemble(ssd: SystemDescription, units: list[_Unit], folder: Path, want_con
     in_roles = [r for r, _, _ in inputs]
     kind = _plant_kind(in_roles, [r for r, _, _ in outputs])
     plant = SystemPlant(ssp, plant_units, inputs, outputs, links, kind, owned=[cu.plant] if cu else [])
-    plant.folder_finalizer = weakref.finalize(plant, shutil.rmtree, str(folder), True)
     block = FmuController(cu, measured, commands) if cu is not None else None
     if cu is not None and set(commands) != set(CONTROLLER_COMMANDS):
         raise SspError(f"{ssp}: controller outputs {', '.join(CONTROLLER_COMMANDS)} must each feed a plant input "

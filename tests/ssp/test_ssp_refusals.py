@@ -167,3 +167,15 @@ def test_the_reader_on_its_own(tmp_path):
     finally:
         system.close()
     assert not system.folder.exists()
+
+
+def test_run_flags_that_do_not_apply_to_an_ssp_are_refused(tmp_path, capsys, built_fmus):
+    """The one-plant flags an SSP run has no use for are refused in one line, not ignored."""
+    ssp = write_ssp(tmp_path / "ok.ssp", [_plant("a")], [])
+    for flags, expected in ((["--solver", "rk4"], "--solver does not apply to an SSP run"),
+                            (["--mode", "continuous"], "--mode does not apply"),
+                            (["--plant", str(KIN)], "--plant does not apply"),
+                            (["--noise", "0.01", "0.01"], "--noise does not apply")):
+        rc = main(["run", str(ssp), "--out", str(tmp_path / "out"), "--quiet", *flags])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and expected in err[0], (flags, err)

@@ -229,3 +229,23 @@ def test_a_foreign_plant_in_mm_and_deg_is_run_in_si(pythonfmu_robots, tmp_path):
     assert res.names == ref.names
     np.testing.assert_allclose(res.data, ref.data, rtol=0, atol=1e-7)
     assert np.ptp(res.data[:, 1]) > 0.3
+
+
+def test_the_command_lines_gains_and_setpoint_set_the_controller_fmus_parameters(built_fmus, tmp_path, capsys):
+    """``run LOOP.ssp --k 2 --setpoint ...`` sets the controller FMU's ``k`` and ``x_d, y_d, theta_d`` over
+    the SSP's values (the record then is the master's with those gains); ``--controller`` with a
+    controller FMU in the system is refused in one line."""
+    ssp = loop_ssp(tmp_path / "loop.ssp", FMU_DIR / "Kinematic_CS2.fmu", FMU_DIR / "DixonController_CS2.fmu",
+                   parameters=_parameters() | {"controller.sample_period": 0.01}, stop_time=1.0)
+    assert main(["run", str(ssp), "--k", "2", "--setpoint", "0.1", "0.2", "0.3", "--step", "0.01", "--out",
+                 str(tmp_path / "o"), "--quiet", "--no-plots"]) == 0
+    got = np.genfromtxt(tmp_path / "o" / "result.csv", delimiter=",", skip_header=1)
+    ref = simulate(open_plant(FMU_DIR / "Kinematic_CS2.fmu", interface_type="CS"),
+                   DixonRegulator(DixonGains(**(GAINS | {"k": 2.0})), setpoint=(0.1, 0.2, 0.3)), stop_time=1.0,
+                   step=0.01, initial_pose=(-1.0, -1.0, 0.0))
+    np.testing.assert_allclose(got, ref.data, rtol=0, atol=1e-12)
+    meta = json.loads((tmp_path / "o" / "summary.json").read_text())["meta"]
+    assert meta["gains"]["k"] == 2.0 and meta["setpoint"] == [0.1, 0.2, 0.3]
+    rc = main(["run", str(ssp), "--controller", "samson", "--out", str(tmp_path / "p"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "has a controller FMU (component 'controller')" in err[0], err
