@@ -318,7 +318,8 @@ class FmuController:
         info: dict[str, Any] = {"controller": f"FMU {Path(u.comp.source).name} (component '{u.name}')"}
         values = dict(u.comp.parameters) | self.overrides
         try:
-            info["setpoint"] = [float(values[n]) if n in values else float(u.start_value(n)) for n in SETPOINT_PARAMETERS]
+            info["setpoint"] = [float(values[n]) if n in values else float(u.start_value(n))
+                                for n in SETPOINT_PARAMETERS]
         except (PlantError, SspError):
             info.pop("setpoint", None)
         gains = {k: float(v) for k, v in values.items() if k not in SETPOINT_PARAMETERS}
@@ -466,7 +467,8 @@ def _check_connection(ssd: SystemDescription, units: Mapping[str, _Unit], conn: 
                   else units[conn.start_element].comp.connector(conn.start_connector).kind)
     end_kind = (next(c.kind for c in ssd.connectors if c.name == conn.end_connector) if conn.end_element is None
                 else units[conn.end_element].comp.connector(conn.end_connector).kind)
-    # a component's output (or the system's input) starts a connection; a component's input (or the system's output) ends it
+    # a component's output (or the system's input) starts a connection; a component's input (or the
+    # system's output) ends it
     ok_start = ("input" if conn.start_element is None else "output", "inout")
     ok_end = ("output" if conn.end_element is None else "input", "inout")
     if start_kind not in ok_start or end_kind not in ok_end:

@@ -32,7 +32,8 @@ def _connector(name: str, kind: str, unit: str | None) -> str:
 def _parameter_set(values: dict[str, float]) -> str:
     rows = "".join(f'<ssv:Parameter name={quoteattr(k)}><ssv:Real value="{v!r}"/></ssv:Parameter>'
                    for k, v in values.items())
-    return f'<ssv:ParameterSet version="1.0" name="parameters" {NS}><ssv:Parameters>{rows}</ssv:Parameters></ssv:ParameterSet>'
+    return (f'<ssv:ParameterSet version="1.0" name="parameters" {NS}><ssv:Parameters>{rows}</ssv:Parameters>'
+            f'</ssv:ParameterSet>')
 
 
 def ssd_text(comps: list[Comp], connections: list[tuple[str, str, str, str]], *, ssv: str | None = None,

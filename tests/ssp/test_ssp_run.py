@@ -219,7 +219,8 @@ def test_a_foreign_plant_in_mm_and_deg_is_run_in_si(pythonfmu_robots, tmp_path):
     names = {"x": "pose.x_mm", "y": "pose.y_mm", "theta": "pose.heading", "v": "cmd.lin", "omega": "cmd.ang"}
     plant = Comp("robot", pythonfmu_robots["fmi2"], [(names[r], "output" if r in ("x", "y", "theta") else "input",
                                                       units[r]) for r in names])
-    conns = ([("robot", names[r], "", r) for r in ("x", "y", "theta")] + [("", r, "robot", names[r]) for r in ("v", "omega")])
+    conns = ([("robot", names[r], "", r) for r in ("x", "y", "theta")]
+             + [("", r, "robot", names[r]) for r in ("v", "omega")])
     system = [(r, "output" if r in ("x", "y", "theta") else "input", units[r]) for r in names]
     ssp = write_ssp(tmp_path / "foreign.ssp", [plant], conns, system_connectors=system, stop_time=3.0)
     sc = default_scenario().with_overrides(setpoint=(1.0, 0.5, 0.3), k=1.0, alpha0=1.0)
