@@ -39,11 +39,11 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-
 from fmpy import read_model_description
 
 from orchestrate.plant.adapter import Plant, PlantError
 from orchestrate.plant.interface import OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface, RoleMap
+from orchestrate.plant.safety import FMUSafetyError, check_fmu_archive
 from orchestrate.ssp.read import Component, Connection, SspError, SystemDescription, read_ssp
 from orchestrate.units import UNITS, to_si_factor
 
@@ -96,6 +96,10 @@ class _Unit:
     def __init__(self, comp: Component, fmu: Path, ssp: Path):
         self.comp = comp
         self.name = comp.name
+        try:                    # the archive checked before fmpy reads or extracts anything of it
+            check_fmu_archive(fmu, interface_type="CS")
+        except FMUSafetyError as exc:
+            raise SspError(f"{ssp}: component '{comp.name}': {comp.source}: {exc}") from None
         try:
             md = read_model_description(str(fmu), validate=False)
         except Exception as exc:  # noqa: BLE001 -- fmpy raises bare Exceptions for broken archives

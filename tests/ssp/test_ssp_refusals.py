@@ -180,3 +180,15 @@ def test_run_flags_that_do_not_apply_to_an_ssp_are_refused(tmp_path, capsys, bui
         rc = main(["run", str(ssp), "--out", str(tmp_path / "out"), "--quiet", *flags])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc == 2 and len(err) == 1 and expected in err[0], (flags, err)
+
+
+def test_an_fmu_in_the_ssp_is_checked_before_it_is_read(tmp_path, capsys, built_fmus):
+    """An FMU entry that is no FMU (or lacks a Co-Simulation interface) is refused naming the component."""
+    fake = tmp_path / "Fake.fmu"
+    with zipfile.ZipFile(fake, "w") as zf:
+        zf.writestr("modelDescription.xml", '<?xml version="1.0"?><!DOCTYPE x [<!ENTITY e "e">]><x>&e;</x>')
+    ssp = write_ssp(tmp_path / "f.ssp", [Comp("a", fake, [])], [])
+    line = _refused(tmp_path, capsys, ssp, "component 'a': resources/Fake.fmu: ")
+    assert "DTD" in line or "entit" in line, line
+    me_only = write_ssp(tmp_path / "m.ssp", [Comp("a", FMU_DIR / "Kinematic_ME3.fmu", [])], [])
+    _refused(tmp_path, capsys, me_only, "component 'a': resources/Kinematic_ME3.fmu: ")
