@@ -10,6 +10,7 @@ from pathlib import Path
 
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
+from orchestrate.errors import UsageError
 from orchestrate.results.summary import theorem1_lines
 from orchestrate.scenario.registry import CONTROLLERS
 from orchestrate.scenario.run import run_scenario
@@ -20,7 +21,8 @@ HELP = "run a closed-loop scenario and write result.csv, summary.json and plots"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``run`` options (every scenario key that has a flag)."""
-    p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
+    p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario), "
+                   "or an SSP of several FMUs (LOOP.ssp, docs/ssp.md)")
     p.add_argument("--plant", help="plant FMU (FMI 2/3, ME or CS)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
     p.add_argument("--controller", dest="controller_type", metavar="TYPE",
@@ -77,9 +79,32 @@ def _absolute(path: str | None) -> str | None:
     return path if not path or not path.strip() else os.path.abspath(os.path.expanduser(path))
 
 
+#: Flags of one-plant runs that an SSP run does not take (its FMUs are the plant, stepped by doStep).
+SSP_REFUSED = ("plant", "interface", "engine", "loop", "mode", "solver", "noise", "encoder_ticks", "delay",
+               "controller_period", "seed")
+#: Flags that set a controller FMU's parameters (Dixon's names) in an SSP run.
+SSP_CONTROLLER = ("k", "alpha0", "alpha1", "delta_min", "phase0")
+
+
+def _ssp_flags(args: argparse.Namespace) -> tuple[dict[str, float], bool]:
+    """For ``run LOOP.ssp``: UsageError for a flag that does not apply; else ``(values, law)``: the
+    controller flags as a controller FMU's parameters (``--setpoint`` as ``x_d, y_d, theta_d``), and
+    whether the scenario's law was asked for (``--controller``, ``--compiled``, ``--ka``, ``--tau-max``)."""
+    given = [k for k in SSP_REFUSED if getattr(args, k) is not None]
+    if given:
+        raise UsageError(f"--{given[0].replace('_', '-')} does not apply to an SSP run (its FMUs are the plant, "
+                         f"stepped by doStep on the Python loop)")
+    law = bool(args.controller_type or args.compiled or args.ka or args.tau_max is not None)
+    values = {k: getattr(args, k) for k in SSP_CONTROLLER if getattr(args, k) is not None}
+    if args.setpoint:
+        values |= dict(zip(("x_d", "y_d", "theta_d"), args.setpoint))
+    return values, law
+
+
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
-    sc = load_scenario(args.scenario) if args.scenario else default_scenario()
+    ssp = args.scenario is not None and args.scenario.suffix.lower() == ".ssp"
+    sc = load_scenario(args.scenario) if args.scenario and not ssp else default_scenario()
     over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "solver", "relative_tolerance", "engine",
                                           "loop", "animate")}
     # paths on the command line are relative to the current folder, paths in a file to the file
@@ -109,9 +134,20 @@ def command(args: argparse.Namespace) -> int:
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     out = sc.out_path()
     formats = ("csv", "mat") if args.format == "both" else (args.format,)
+    if ssp:         # the system's plant and controller FMUs; the scenario gives a law to a system without one
+        out = Path(_absolute(args.out)) if args.out else Path("results") / args.scenario.stem
+        fmu_params, law = _ssp_flags(args)
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats,
-                           isolate=True)
+        if ssp:
+            from orchestrate.ssp.run import run_ssp
+            res = run_ssp(args.scenario, sc=sc, out=out, stop_time=args.stop_time, step=args.step,
+                          relative_tolerance=args.relative_tolerance, initial=args.initial,
+                          controller_parameters=fmu_params, scenario_law=law, progress=not args.quiet,
+                          plots=not args.no_plots,
+                          animate=bool(args.animate), formats=formats, keep=False, isolate=True, log=log)
+        else:
+            res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False,
+                               formats=formats, isolate=True)
     except SimulationError as exc:
         # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
         where = out / ("result.csv" if "csv" in formats else "result.mat")
