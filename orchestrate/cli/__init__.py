@@ -6,6 +6,8 @@
     wmr-cosim simulate FMU [fmpy's flags]                             orchestrate.cli.simulate
     wmr-cosim compare RESULT REFERENCE [...]                          orchestrate.cli.compare
     wmr-cosim compare --toolchain [SCENARIO.toml] [...]               orchestrate.cli.compare_toolchain
+    wmr-cosim compare --engines [SCENARIO.toml] [...] --out DIR       orchestrate.cli.compare_engines
+    wmr-cosim export-ssp [SCENARIO.toml] [...] --out LOOP.ssp         orchestrate.cli.export_ssp
     wmr-cosim motor-analysis | compare-cascades | benchmark-controllers | sweep | robustness  (modules of the same names)
 
 The CLI stays thin: it parses, builds what a script would build, and calls the function a
@@ -56,9 +58,13 @@ _DELEGATED = {
                 "show an FMU's variables and whether they satisfy a plant role set"),
     "compare": ("orchestrate.cli.compare", "cli_compare",
                 "compare a result.csv with a reference (cross-check CSV or MAT v4), or --toolchain: "
-                "the Python co-simulation against the Modelica closed-loop FMU"),
+                "the Python co-simulation against the Modelica closed-loop FMU; or --engines: "
+                "the master, libcosim and fmpy's SSP runner on one closed loop"),
+    "export-ssp": ("orchestrate.cli.export_ssp", "cli_export_ssp",
+                   "write the scenario's closed loop (plant FMU + controller FMU) as an SSP 1.0 archive"),
 }
 _TOOLCHAIN = ("orchestrate.cli.compare_toolchain", "cli_compare_toolchain")
+_ENGINES = ("orchestrate.cli.compare_engines", "cli_compare_engines")
 
 
 def _parser(command: str | None) -> argparse.ArgumentParser:
@@ -95,8 +101,8 @@ def _take_debug(argv: list[str]) -> tuple[list[str], bool]:
 def main(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim``: run the subcommand ``argv`` names; return its exit code (see the module docstring)."""
     argv, debug = _take_debug(list(sys.argv[1:] if argv is None else argv))
-    if argv[:1] == ["compare"] and "--toolchain" in argv:
-        module, func = _TOOLCHAIN
+    if argv[:1] == ["compare"] and ("--toolchain" in argv or "--engines" in argv):
+        module, func = _TOOLCHAIN if "--toolchain" in argv else _ENGINES
         return run_command(lambda: getattr(importlib.import_module(module), func)(argv[1:]), debug=debug)
     if argv[:1] and argv[0] in _DELEGATED:
         module, func, _ = _DELEGATED[argv[0]]

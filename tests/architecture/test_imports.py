@@ -21,6 +21,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("orchestrate.cli",),
     ("orchestrate.testing",),
     ("orchestrate.studies",),
+    ("orchestrate.ssp",),
     ("orchestrate.scenario",),
     ("orchestrate.cosim",),
     ("orchestrate.results",),

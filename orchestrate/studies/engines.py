@@ -1,0 +1,562 @@
+"""One closed loop, three co-simulation engines: the project's master, libcosim and fmpy's SSP runner.
+
+    report = compare_engines("scenario.toml", "results/engines")
+    report.passed, report.max_deviation["libcosim"]["x"]
+
+    wmr-cosim compare --engines [SCENARIO.toml] [--plant FMU] [--controller FMU] --out DIR
+
+The scenario is exported as an SSP 1.0 archive (:mod:`orchestrate.ssp.export`: plant FMU, controller
+FMU, connections, parameter values, default experiment) and run
+
+1. **master** -- the project's master, :func:`orchestrate.cosim.master.simulate` in ``sampled`` mode,
+   on the same plant FMU with the project's Python sampled law (``DixonRegulator``); the project's
+   master does not read an SSP here (``wmr-cosim run LOOP.ssp`` is another piece of work), so it runs
+   the scenario the archive was made from;
+2. **libcosim** -- the Open Simulation Platform's engine (``libcosimpy``) on the archive
+   (``CosimExecution.from_ssp_file``: components, connections, the ``.ssv`` values, the step of the
+   default experiment's OSP annotation);
+3. **fmpy** -- fmpy's SSP runner ``fmpy.ssp.simulation.simulate_ssp`` on the archive, handed the
+   archive's own ``.ssv`` values (read by fmpy's ``read_ssd``) and default experiment.
+
+**The coupling** (which signal is read when; ``docs/engines.md`` says it at length). The controller
+FMU samples its inputs when a ``doStep`` starts at a sample instant and holds its outputs until the
+next one (``sample_period`` = the step ``h``):
+
+* the master is controller-first (Gauss-Seidel): at ``t_i`` it reads the pose ``p_i``, evaluates the
+  law ``u_i = L(p_i)`` and holds it while the plant steps to ``t_{i+1}``;
+* libcosim steps every FMU from ``t_i`` with the inputs of ``t_i`` and transfers outputs after
+  the step (Jacobi): the plant steps with the controller output read at ``t_i``, the sample of
+  ``t_{i-1}``: ``u = L(p_{i-1})``, one step late (``L(p_0)`` twice at the start: its initialization
+  passes ``p_0`` to the controller);
+* fmpy's runner is Jacobi too, but starts every connector at 0: over ``[t_0, t_1]`` the plant gets
+  ``v = omega = 0`` and the controller's first sample sees the pose ``(0, 0, 0)``; it labels each
+  row with the time at the start of the step it has just taken (the rows are re-labelled here).
+
+:class:`JacobiHold` is the master's law with either engine's coupling; the master with it gives
+libcosim's and fmpy's records to ``EXPLAINED_TOL`` (the same plant FMU, the same law), which is
+how each difference is explained, and measured (``explained`` in ``engines.json``).
+
+**The tube.** Against the master, each engine differs by a one-step delay of the commands (and
+fmpy by its start-up), an ``O(h)`` perturbation of an exponentially stable loop: every deviation
+halves with ``h`` (``tests/studies/test_engines.py``). The tube of a signal ``s`` is
+``TUBE_STEPS * h * max |ds/dt|`` over the master's run: a one-step delay moves a command by at most
+``h`` times its rate, and the pose by what that command error integrates to while the loop damps
+it; ``TUBE_STEPS = 3`` is about three times the largest deviation measured (libcosim, default
+scenario, ``h`` = 10 ms and 5 ms). fmpy's start-up is outside any rate bound (its first sample is of
+the pose ``(0, 0, 0)``, not on the trajectory), so for fmpy the pose's tube adds the displacement of
+the two start-up commands, ``h * sum |u_fmpy - u_master|`` (the first is 0 by its rule), and its
+commands are checked from ``t_0 + 2 h`` on, once its controller has sampled a true pose.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from orchestrate.controllers.block import BlockInfo
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.cosim.master import simulate
+from orchestrate.errors import first_line, WmrCosimError
+from orchestrate.plant.adapter import open_plant
+from orchestrate.results.outdir import FileKinds, OutputFolder
+from orchestrate.results.summary import jsonable
+from orchestrate.scenario.closed_loop import scenario_gains
+from orchestrate.scenario.scenario import Scenario
+from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, CONTROLLER_OUTPUTS, Loop, loop_of_scenario, PLANT, POSE,
+                                    read_default_experiment, write_ssp)
+from orchestrate.textfile import atomic_write_file, atomic_write_text
+
+__all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
+           "TUBE_STEPS", "EXPLAINED_TOL", "STARTUP", "tube_of", "checked_deviation", "ENGINE_KINDS", "run_master", "run_libcosim", "run_fmpy",
+           "compare_runs", "compare_engines"]
+
+ENGINES: tuple[str, ...] = ("master", "libcosim", "fmpy")
+#: The signals compared: the pose the plant outputs and the commands the plant is given.
+SIGNALS: tuple[str, ...] = POSE + COMMANDS
+UNITS = {"x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s"}
+#: Tube half-width in steps' worth of each signal's largest rate (module docstring).
+TUBE_STEPS = 3.0
+#: The master with an engine's coupling (:class:`JacobiHold`) against that engine: the same plant FMU
+#: stepped by the same doStep sequence and the same law in the same arithmetic; what is left is the
+#: plant's own integrator (error-controlled to 1e-9) seeing inputs written through another path.
+EXPLAINED_TOL = 1e-9
+#: Start-up steps of each engine whose commands are not the delayed law's: fmpy's zero command over
+#: ``[t_0, t_1]`` and its first sample, of the pose ``(0, 0, 0)``, held over ``[t_1, t_2]``.
+STARTUP = {"libcosim": 0, "fmpy": 2}
+ENGINE_KINDS = FileKinds.of_names(("loop.ssp", "engines.json", "engines.md") +
+                                  tuple(f"engines_{s}.png" for s in SIGNALS), last="engines.json")
+
+
+class EngineError(WmrCosimError, RuntimeError):
+    """An engine could not run the loop, or its record cannot be compared (one line)."""
+
+
+@dataclass
+class EngineRun:
+    """One engine's record on the grid ``t_i``: the pose after the step to ``t_i``, and the commands
+    the plant holds over the next step."""
+
+    name: str
+    time: np.ndarray
+    values: dict[str, np.ndarray]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class EnginesReport:
+    """The three runs, the deviations from the master, the tube, the verdict and the files written."""
+
+    runs: dict[str, EngineRun]
+    #: ``{engine: {signal: max |engine - master|}}`` over every row (and libcosim vs fmpy)
+    max_deviation: dict[str, dict[str, float]]
+    #: ``{engine: {signal: deviation checked}}`` (:func:`checked_deviation`)
+    checked: dict[str, dict[str, float]]
+    #: ``{engine: {signal: tube half-width}}`` (:func:`tube_of`)
+    tube: dict[str, dict[str, float]]
+    explained: dict[str, dict[str, float]]
+    step: float
+    files: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        inside = all(self.checked[e][s] <= self.tube[e][s] for e in self.tube for s in SIGNALS)
+        return inside and all(d <= EXPLAINED_TOL for e in self.explained for d in self.explained[e].values())
+
+    def summary_line(self) -> str:
+        worst = {e: max(self.checked[e][s] / self.tube[e][s] for s in SIGNALS) for e in self.tube}
+        return (f"{'PASS' if self.passed else 'FAIL'}: " +
+                ", ".join(f"{e} at {w:.2g} of its tube" for e, w in worst.items()) +
+                f"; coupling explained to {max(max(d.values()) for d in self.explained.values()):.1g}")
+
+
+# -- the master with an engine's coupling ----------------------------------------------------------
+
+class JacobiHold(BlockInfo):
+    """A sampled law behind a Jacobi coupling: the command over ``[t_i, t_{i+1}]`` is the law's sample
+    of ``t_{i-1}`` (what a master that steps plant and controller together from the same inputs hands
+    the plant), ``L(p_0)`` at the start (libcosim) or, with ``zero_start``, 0 at the start and the
+    first sample taken at the pose ``(0, 0, 0)`` (fmpy's runner, whose connectors all start at 0).
+
+    State ``xc = [phi, x, y, theta, t]``: the inner law's phase, pose and time of the last sample
+    (``t`` NaN before the first step). ``signals`` evaluates the inner law there; ``advance``
+    propagates the inner phase from that sample to ``t`` with that pose held, and takes ``(t, p)``.
+
+    Parameters
+    ----------
+    inner : DixonRegulator
+        The sampled law (13)-(17), (38); its ``signals`` and ``advance`` do all the arithmetic.
+    zero_start : bool
+        fmpy's start (above) instead of libcosim's.
+    """
+
+    measured_roles: tuple[str, ...] = ("x", "y", "theta")
+    command_names: tuple[str, ...] = ("v", "omega")
+
+    def __init__(self, inner: DixonRegulator, zero_start: bool = False):
+        self.inner = inner
+        self.zero_start = zero_start
+        self.signal_names = inner.signal_names
+        self.n_states = 5
+        self.setpoint, self.gains = inner.setpoint, inner.gains
+
+    def initial_state(self) -> np.ndarray:
+        return np.array([float(self.inner.initial_state()[0]), 0.0, 0.0, 0.0, math.nan])
+
+    def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        if math.isnan(xc[4]):
+            if self.zero_start:
+                out = np.zeros(len(self.signal_names)) if out is None else out
+                out[:] = 0.0
+                return out
+            return self.inner.signals(t, measured, xc[:1], out)
+        return self.inner.signals(float(xc[4]), xc[1:4], xc[:1], out)
+
+    def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        raise EngineError("JacobiHold is a sampled block: run it in sampled mode")
+
+    def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
+        if math.isnan(xc[4]):
+            pose = np.zeros(3) if self.zero_start else np.asarray(measured, dtype=float)[:3]
+            return np.array([float(xc[0]), *pose, t])
+        phi = self.inner.advance(float(xc[4]), t - float(xc[4]), xc[1:4], xc[:1])
+        return np.array([float(phi[0]), float(measured[0]), float(measured[1]), float(measured[2]), t])
+
+
+# -- the three engines ------------------------------------------------------------------------------
+
+def _master_law(sc: Scenario) -> DixonRegulator:
+    return DixonRegulator(scenario_gains(sc), sc.setpoint)
+
+
+def run_master(sc: Scenario, loop: Loop, coupling: str | None = None) -> EngineRun:
+    """The project's master on the loop's plant FMU with the project's sampled law.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario the loop was made from (gains, setpoint, initial pose, start values).
+    loop : Loop
+        The exported loop (its plant FMU, step and stop time).
+    coupling : {None, "libcosim", "fmpy"}
+        None: the master's own coupling; else that engine's (:class:`JacobiHold`).
+
+    Returns
+    -------
+    EngineRun
+        Rows ``t_0 ... t_N``.
+    """
+    law = _master_law(sc)
+    block = law if coupling is None else JacobiHold(law, zero_start=(coupling == "fmpy"))
+    plant_fmu = next(c.fmu for c in loop.components if c.name == PLANT)
+    plant = open_plant(plant_fmu, sc.interface_path() if plant_fmu == sc.plant_path() else None)
+    start = {n: v for n, (v, _) in next(c for c in loop.components if c.name == PLANT).parameters.items()
+             if n not in POSE}
+    try:
+        res = simulate(plant, block, stop_time=loop.stop_time, step=loop.step, mode="sampled",
+                       initial_pose=sc.initial, start_values=start or None, start_time=loop.start_time)
+    finally:
+        plant.close()
+    cols = {s: (f"{s}_cmd" if s in COMMANDS and f"{s}_cmd" in res else s) for s in SIGNALS}
+    return EngineRun("master" if coupling is None else f"master ({coupling} coupling)", np.asarray(res.time),
+                     {s: np.asarray(res[c]) for s, c in cols.items()},
+                     {"status": res.status, "law": "orchestrate DixonRegulator (Python, sampled)"})
+
+
+def _fmi2_cs_only(loop: Loop) -> None:
+    from fmpy import read_model_description
+    for c in loop.components:
+        md = read_model_description(str(c.fmu), validate=False)
+        if md.fmiVersion != "2.0" or md.coSimulation is None:
+            raise EngineError(f"libcosim and fmpy's SSP runner step FMI 2.0 Co-Simulation FMUs; the {c.name} FMU "
+                              f"{c.fmu.name} is FMI {md.fmiVersion}")
+
+
+def _grid(start: float, stop: float, h: float) -> np.ndarray:
+    n = int(round((stop - start) / h))
+    return start + h * np.arange(n + 1)
+
+
+def run_libcosim(ssp: Path) -> EngineRun:
+    """libcosim on the archive ``ssp``: one row after each step, at ``t_1 ... t_N``.
+
+    libcosim applies an ``.ssv`` value only to a parameter or an input (it logs a warning for any
+    other and goes on): the plant's initial pose, start values of its outputs, is read from the
+    archive's ``plant.ssv`` (by fmpy's reader) and set with ``real_initial_value``.
+
+    Parameters
+    ----------
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+
+    Returns
+    -------
+    EngineRun
+        The pose and the plant's commands on the grid.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    start, stop, h = read_default_experiment(ssp)
+    log_output_level(CosimLogLevel.ERROR)
+    try:
+        ex = CosimExecution.from_ssp_file(str(ssp))
+    except AssertionError:
+        raise EngineError(f"libcosim could not load {ssp} (its log above says why)") from None
+    slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
+    refs = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in slaves.items()}
+    for name, value in _ssv_values(ssp, PLANT).items():
+        if name in refs[PLANT]:
+            ex.real_initial_value(slaves[PLANT], refs[PLANT][name], value)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    grid = _grid(start, stop, h)
+    pose_refs = [refs[PLANT][s] for s in POSE]
+    cmd_refs = [refs[CONTROLLER][s] for s in COMMANDS]
+    rows = np.empty((len(grid) - 1, len(SIGNALS)))
+    for i in range(len(grid) - 1):
+        if not ex.step():
+            raise EngineError(f"libcosim failed at t={grid[i]:g} s")
+        rows[i, :3] = obs.last_real_values(slaves[PLANT], pose_refs)
+        rows[i, 3:] = obs.last_real_values(slaves[CONTROLLER], cmd_refs)
+    return EngineRun("libcosim", grid[1:], {s: rows[:, k] for k, s in enumerate(SIGNALS)},
+                     {"engine": "libcosimpy 0.0.6 (libcosim), fixed-step Jacobi"})
+
+
+def _ssv_values(ssp: Path, component: str) -> dict[str, float]:
+    """``{name: value}`` of a component's ``.ssv`` bindings in the archive, as fmpy's ``read_ssd`` reads them."""
+    from fmpy.ssp.ssd import read_ssd
+    ssd = read_ssd(str(ssp))
+    for c in ssd.system.elements:
+        if c.name == component:
+            return {p.name: float(p.value) for b in c.parameterBindings for s in b.parameterValues
+                    for p in s.parameters}
+    raise EngineError(f"{ssp}: no component '{component}'")
+
+
+def run_fmpy(ssp: Path) -> EngineRun:
+    """fmpy's SSP runner on the archive: handed its ``.ssv`` values and default experiment.
+
+    ``simulate_ssp`` labels each row with the time at the start of the step it took; the rows are
+    re-labelled with the time at its end (``t_1 ... t_N``), where the pose is.
+
+    Parameters
+    ----------
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+
+    Returns
+    -------
+    EngineRun
+        The pose and the plant's commands on the grid.
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+    start, stop, h = read_default_experiment(ssp)
+    pset = ParameterSet(name="loop")
+    for comp in (PLANT, CONTROLLER):
+        for name, value in _ssv_values(ssp, comp).items():
+            pset.parameters.append(Parameter(name=f"{comp}.{name}", type="Real", value=repr(value)))
+    grid = _grid(start, stop, h)
+    # fmpy's loop adds h to a float until it passes stop: ask for the grid's last step start + h/2
+    rec = simulate_ssp(str(ssp), start_time=start, stop_time=float(grid[-2]) + 0.5 * h, step_size=h,
+                       parameter_set=pset)
+    if len(rec) != len(grid) - 1:
+        raise EngineError(f"fmpy's SSP runner returned {len(rec)} rows, expected {len(grid) - 1}")
+    names = {s: f"{PLANT}.{s}" for s in POSE} | {s: f"{PLANT}.{s}" for s in COMMANDS}
+    return EngineRun("fmpy", grid[1:], {s: np.asarray(rec[n], dtype=float) for s, n in names.items()},
+                     {"engine": "fmpy.ssp.simulation.simulate_ssp, fixed-step Jacobi, connectors start at 0"})
+
+
+# -- the comparison ---------------------------------------------------------------------------------
+
+def compare_runs(reference: EngineRun, other: EngineRun) -> dict[str, float]:
+    """``{signal: max |other - reference|}`` over the times both recorded (to 1e-9 of a step).
+
+    Parameters
+    ----------
+    reference, other : EngineRun
+        The records.
+
+    Returns
+    -------
+    dict of str to float
+        The largest deviation of each signal (``inf`` where one is not finite).
+
+    Raises
+    ------
+    EngineError
+        No common time, or a signal missing or of another length than its times.
+    """
+    for run in (reference, other):
+        for s in SIGNALS:
+            if s not in run.values or len(run.values[s]) != len(run.time):
+                raise EngineError(f"{run.name}: signal {s} missing or not one value per time")
+    if len(reference.time) < 2:
+        raise EngineError(f"{reference.name}: fewer than two rows")
+    h = float(np.min(np.diff(reference.time)))
+    idx = np.searchsorted(reference.time, other.time)
+    idx = np.clip(idx, 0, len(reference.time) - 1)
+    near = np.abs(reference.time[idx] - other.time) <= 1e-9 * h
+    if not np.any(near):
+        raise EngineError(f"{other.name} and {reference.name} share no time")
+    out = {}
+    for s in SIGNALS:
+        d = np.abs(other.values[s][near] - reference.values[s][idx[near]])
+        out[s] = float(np.max(d)) if np.all(np.isfinite(d)) else math.inf
+    return out
+
+
+def tube_of(master: EngineRun, run: EngineRun, h: float, startup: int = 0) -> dict[str, float]:
+    """The tube of ``run`` around ``master`` (module docstring): ``TUBE_STEPS * h * max |ds/dt|`` of the
+    master's record, plus for the pose the direct displacement of ``startup`` start-up commands:
+    ``h * sum |u_engine - u_master|`` over them (the first one, over ``[t_0, t_1]``, is not in the
+    engine's record; it is 0 by the engine's rule, so its error is the master's first command).
+
+    Parameters
+    ----------
+    master, run : EngineRun
+        The master's record (rows from ``t_0``) and the engine's (rows from ``t_1``).
+    h : float
+        The communication step [s].
+    startup : int
+        The engine's start-up steps whose commands are not the delayed law's (fmpy: 2, libcosim: 0).
+
+    Returns
+    -------
+    dict of str to float
+        The half-width of each signal's tube.
+    """
+    if len(master.time) < startup + 2:
+        raise EngineError(f"{master.name}: {len(master.time)} rows, too few for a tube")
+    out = {s: TUBE_STEPS * h * float(np.max(np.abs(np.diff(master.values[s])) / np.diff(master.time)))
+           for s in SIGNALS}
+    if startup:
+        err = {c: abs(float(master.values[c][0])) for c in COMMANDS}      # the zero command over [t_0, t_1]
+        for k in range(startup - 1):                                        # the recorded start-up commands
+            for c in COMMANDS:
+                err[c] += abs(float(run.values[c][k]) - float(master.values[c][k + 1]))
+        out["x"] += h * err["v"]
+        out["y"] += h * err["v"]
+        out["theta"] += h * err["omega"]
+    return out
+
+
+def checked_deviation(master: EngineRun, run: EngineRun, startup: int = 0) -> dict[str, float]:
+    """``{signal: max |run - master|}``: the pose over every row, the commands after the engine's
+    ``startup`` steps (from ``t_startup`` on, where its controller has sampled a true pose).
+
+    Parameters
+    ----------
+    master, run : EngineRun
+        The records.
+    startup : int
+        As in :func:`tube_of`.
+
+    Returns
+    -------
+    dict of str to float
+        The deviation the tube is checked against.
+    """
+    full = compare_runs(master, run)
+    if startup <= 1:
+        return full
+    late = EngineRun(run.name, run.time[startup - 1:], {s: v[startup - 1:] for s, v in run.values.items()})
+    return {s: (full[s] if s in POSE else compare_runs(master, late)[s]) for s in SIGNALS}
+
+
+def _plot(path: Path, signal: str, runs: dict[str, EngineRun], tubes: dict[str, dict[str, float]]) -> None:
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(8, 5.5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    master = runs["master"]
+    for name, run in runs.items():
+        top.plot(run.time, run.values[signal], lw=1.0, ls="-" if name == "master" else "--", label=name)
+    top.set_ylabel(f"{signal} [{UNITS[signal]}]")
+    top.legend(loc="best")
+    top.set_title(f"{signal}: the project's master, libcosim and fmpy's SSP runner on one loop")
+    for name, run in runs.items():
+        if name == "master":
+            continue
+        ref = np.interp(run.time, master.time, master.values[signal])
+        line, = bottom.plot(run.time, run.values[signal] - ref, lw=1.0, label=f"{name} - master")
+        tube = tubes[name][signal]
+        bottom.axhline(tube, color=line.get_color(), lw=0.6, ls=":", label=f"{name} tube ±{tube:.2g} {UNITS[signal]}")
+        bottom.axhline(-tube, color=line.get_color(), lw=0.6, ls=":")
+    bottom.set_ylabel(f"deviation [{UNITS[signal]}]")
+    bottom.set_xlabel("time t [s]")
+    bottom.legend(loc="best")
+    fig.tight_layout()
+    atomic_write_file(path, lambda p: fig.savefig(p, dpi=100))
+
+
+def _markdown(report: EnginesReport, title: str) -> str:
+    lines = [f"# The closed loop on three engines: {title}", "",
+             f"Step h = {report.step:g} s. Tube of each engine around the project's master: "
+             f"{TUBE_STEPS:g} h max|ds/dt| of the master's run, plus for fmpy's pose the displacement of its "
+             f"{STARTUP['fmpy']} start-up commands; fmpy's commands are checked from t_0 + {STARTUP['fmpy']} h on "
+             f"(docs/engines.md).", "", f"Verdict: {report.summary_line()}", "",
+             "| engine | " + " | ".join(f"{s} [{UNITS[s]}]" for s in SIGNALS) + " |",
+             "|---|" + "---|" * len(SIGNALS)]
+    for e in report.tube:
+        lines.append(f"| {e}: deviation checked | " + " | ".join(f"{report.checked[e][s]:.3g}" for s in SIGNALS) + " |")
+        lines.append(f"| {e}: tube | " + " | ".join(f"{report.tube[e][s]:.3g}" for s in SIGNALS) + " |")
+    for e, d in report.max_deviation.items():
+        lines.append(f"| {e}: max deviation, every row | " + " | ".join(f"{d[s]:.3g}" for s in SIGNALS) + " |")
+    lines += ["", "The master with each engine's coupling (JacobiHold) against that engine, every row "
+              f"(each must be below {EXPLAINED_TOL:g}):", "",
+              "| engine | " + " | ".join(f"{s} [{UNITS[s]}]" for s in SIGNALS) + " |", "|---|" + "---|" * len(SIGNALS)]
+    for e, d in report.explained.items():
+        lines.append(f"| {e} | " + " | ".join(f"{d[s]:.2g}" for s in SIGNALS) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def compare_engines(scenario: Scenario | str | Path | None, out_dir: str | Path | None, *,
+                    plant: str | Path | None = None, controller: str | Path | None = None,
+                    plots: bool = True, progress: Callable[[str], None] | None = None) -> EnginesReport:
+    """Run the scenario's closed loop on the three engines and compare them (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario, str, Path or None
+        The scenario (None: the shipped default).
+    out_dir : str or Path or None
+        Where ``loop.ssp``, ``engines.json``, ``engines.md`` and ``engines_<signal>.png`` go (one set,
+        :class:`~orchestrate.results.outdir.OutputFolder`); None writes nothing (the archive goes to a
+        temporary folder).
+    plant, controller : str or Path, optional
+        The FMUs (see :func:`orchestrate.ssp.export.loop_of_scenario`).
+    plots : bool
+        Write the overlay plots.
+    progress : callable, optional
+        Told the name of each engine as it starts.
+
+    Returns
+    -------
+    EnginesReport
+        The runs, deviations, tube and verdict.
+    """
+    sc = as_scenario(scenario)
+    loop = loop_of_scenario(sc, plant=plant, controller=controller)
+    _fmi2_cs_only(loop)
+    say = progress or (lambda _m: None)
+    if out_dir is None:
+        tmp = Path(tempfile.mkdtemp(prefix="wmr-engines-"))
+        try:
+            return _compare(sc, loop, tmp / "loop.ssp", None, plots=False, say=say)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    with OutputFolder(out_dir, ENGINE_KINDS) as folder:
+        report = _compare(sc, loop, folder.staging / "loop.ssp", folder.staging, plots=plots, say=say)
+        folder.commit()
+    out = Path(out_dir)
+    report.files = {k: out / p.name for k, p in report.files.items()}
+    return report
+
+
+def _compare(sc: Scenario, loop: Loop, ssp: Path, out: Path | None, *, plots: bool,
+             say: Callable[[str], None]) -> EnginesReport:
+    write_ssp(loop, ssp)
+    say("engine: the project's master")
+    runs = {"master": run_master(sc, loop)}
+    say("engine: libcosim")
+    runs["libcosim"] = run_libcosim(ssp)
+    say("engine: fmpy's SSP runner")
+    runs["fmpy"] = run_fmpy(ssp)
+    say("the master with each engine's coupling")
+    explained = {e: compare_runs(run_master(sc, loop, coupling=e), runs[e]) for e in ("libcosim", "fmpy")}
+    deviation = {e: compare_runs(runs["master"], runs[e]) for e in ("libcosim", "fmpy")}
+    deviation["libcosim vs fmpy"] = compare_runs(runs["libcosim"], runs["fmpy"])
+    engines = ("libcosim", "fmpy")
+    checked = {e: checked_deviation(runs["master"], runs[e], STARTUP[e]) for e in engines}
+    tube = {e: tube_of(runs["master"], runs[e], loop.step, STARTUP[e]) for e in engines}
+    report = EnginesReport(runs, deviation, checked, tube, explained, loop.step)
+    if out is None:
+        return report
+    files = {"ssp": ssp}
+    if plots:
+        for s in SIGNALS:
+            files[f"plot_{s}"] = out / f"engines_{s}.png"
+            _plot(files[f"plot_{s}"], s, runs, report.tube)
+    files["markdown"] = atomic_write_text(out / "engines.md", _markdown(report, loop.description))
+    files["json"] = atomic_write_text(out / "engines.json", json.dumps({
+        "passed": report.passed,
+        "step": loop.step, "stop_time": loop.stop_time, "tube_steps": TUBE_STEPS, "explained_tol": EXPLAINED_TOL,
+        "scenario": {"initial": list(sc.initial), "setpoint": list(sc.setpoint), "controller": dict(sc.controller)},
+        "fmus": {c.name: c.fmu.name for c in loop.components},
+        "units": UNITS,
+        "startup_steps": STARTUP,
+        "tube": report.tube,
+        "checked_deviation": {e: {s: jsonable(v) for s, v in d.items()} for e, d in checked.items()},
+        "max_deviation": {e: {s: jsonable(v) for s, v in d.items()} for e, d in deviation.items()},
+        "explained": {e: {s: jsonable(v) for s, v in d.items()} for e, d in explained.items()},
+        "engines": {e: r.meta for e, r in runs.items()},
+    }, indent=2) + "\n")
+    report.files = files
+    return report
