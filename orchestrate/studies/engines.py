@@ -74,7 +74,7 @@ from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, CONTROLLE
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
-           "TUBE_STEPS", "EXPLAINED_TOL", "STARTUP", "tube_of", "checked_deviation", "ENGINE_KINDS", "run_master", "run_libcosim", "run_fmpy",
+           "TUBE_STEPS", "EXPLAINED_TOL", "STARTUP", "tube_of", "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_libcosim", "run_fmpy",
            "compare_runs", "compare_engines"]
 
 ENGINES: tuple[str, ...] = ("master", "libcosim", "fmpy")
@@ -431,7 +431,24 @@ def checked_deviation(master: EngineRun, run: EngineRun, startup: int = 0) -> di
     return {s: (full[s] if s in POSE else compare_runs(master, late)[s]) for s in SIGNALS}
 
 
-def _plot(path: Path, signal: str, runs: dict[str, EngineRun], tubes: dict[str, dict[str, float]]) -> None:
+def overlay_figure(signal: str, runs: dict[str, EngineRun], tubes: dict[str, dict[str, float]]):
+    """The overlay of ``signal`` by every engine (top) and each engine's deviation from the master with
+    its tube (bottom); axes labelled with units.
+
+    Parameters
+    ----------
+    signal : str
+        One of :data:`SIGNALS`.
+    runs : dict of str to EngineRun
+        The records, ``"master"`` among them.
+    tubes : dict
+        ``{engine: {signal: half-width}}``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not drawn to a file).
+    """
     from matplotlib.figure import Figure
     fig = Figure(figsize=(8, 5.5))
     top, bottom = fig.subplots(2, 1, sharex=True)
@@ -453,6 +470,11 @@ def _plot(path: Path, signal: str, runs: dict[str, EngineRun], tubes: dict[str, 
     bottom.set_xlabel("time t [s]")
     bottom.legend(loc="best")
     fig.tight_layout()
+    return fig
+
+
+def _plot(path: Path, signal: str, runs: dict[str, EngineRun], tubes: dict[str, dict[str, float]]) -> None:
+    fig = overlay_figure(signal, runs, tubes)
     atomic_write_file(path, lambda p: fig.savefig(p, dpi=100))
 
 

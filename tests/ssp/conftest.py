@@ -1,0 +1,44 @@
+"""FMUs for the SSP tests that the project did not make, built at test time with pythonfmu (FMI 2.0
+Co-Simulation, what libcosim and fmpy's SSP runner step):
+
+* ``DixonController.fmu`` -- a stand-in for the controller FMU ``WMR.Control.DixonController``: the
+  project's sampled law (``DixonRegulator``) behind the controller FMU's interface
+  (``pythonfmu_src/DixonController.py``), so the engines can be tested before that FMU exists;
+* ``ForeignKinematic2.fmu`` -- a unicycle plant written with pythonfmu (RK4 on 1 ms sub-steps),
+  in place of the project's ``Kinematic_CS2.fmu``.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+SOURCES = HERE / "pythonfmu_src"
+ROBOT = HERE.parent / "plant" / "pythonfmu_src" / "robot_kinematics.py"
+
+
+def _build(script: str, out: Path, *extra: Path) -> Path:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROBOT.parent), os.environ.get("PYTHONPATH", "")]))
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(SOURCES / script), "-d", str(out),
+                    *map(str, extra)], check=True, capture_output=True, text=True, env=env)
+    return out / script.replace(".py", ".fmu")
+
+
+@pytest.fixture(scope="session")
+def ssp_fmus(tmp_path_factory) -> dict[str, Path]:
+    """``{"controller": DixonController.fmu, "plant": ForeignKinematic2.fmu}`` (pythonfmu, FMI 2 CS)."""
+    d = tmp_path_factory.mktemp("ssp_fmus")
+    return {"controller": _build("DixonController.py", d), "plant": _build("ForeignKinematic2.py", d, ROBOT)}
+
+
+@pytest.fixture(scope="session")
+def kinematic_cs2() -> Path:
+    """The project's kinematic plant as FMI 2 Co-Simulation (built on first use)."""
+    from orchestrate.scenario.project import ensure_project_fmu
+    from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+    return ensure_project_fmu(PROJECT_FMU_DIR / "Kinematic_CS2.fmu")

@@ -1,0 +1,101 @@
+"""The pieces of ``compare --engines`` that judge: the record comparison fed data that must fail, the
+tube's arithmetic, and JacobiHold's command sequence against the sampled law stepped by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.studies import engines as E
+
+
+def _run(name, t, **sig):
+    values = {s: np.asarray(sig.get(s, np.zeros(len(t))), dtype=float) for s in E.SIGNALS}
+    return E.EngineRun(name, np.asarray(t, dtype=float), values)
+
+
+def test_compare_runs_on_shared_times_only():
+    ref = _run("ref", [0.0, 0.1, 0.2, 0.3], x=[0, 1, 2, 3])
+    other = _run("other", [0.1, 0.2, 0.3], x=[1, 2.5, 3])
+    assert E.compare_runs(ref, other)["x"] == 0.5
+    assert E.compare_runs(ref, other)["y"] == 0.0
+
+
+def test_compare_runs_refuses_what_cannot_be_compared():
+    ref = _run("ref", [0.0, 0.1, 0.2])
+    with pytest.raises(E.EngineError, match="share no time"):
+        E.compare_runs(ref, _run("late", [5.0, 5.1]))
+    with pytest.raises(E.EngineError, match="fewer than two rows"):
+        E.compare_runs(_run("one", [0.0]), ref)
+    with pytest.raises(E.EngineError, match="fewer than two rows"):
+        E.compare_runs(_run("none", []), ref)
+    short = _run("short", [0.0, 0.1, 0.2])
+    short.values["v"] = short.values["v"][:2]
+    with pytest.raises(E.EngineError, match="signal v"):
+        E.compare_runs(ref, short)
+    missing = _run("missing", [0.0, 0.1, 0.2])
+    del missing.values["omega"]
+    with pytest.raises(E.EngineError, match="signal omega"):
+        E.compare_runs(ref, missing)
+
+
+def test_a_non_finite_value_is_an_infinite_deviation_and_fails_the_tube():
+    ref = _run("master", [0.0, 0.1, 0.2], x=[0.0, 0.1, 0.2])
+    bad = _run("libcosim", [0.1, 0.2], x=[0.1, math.nan])
+    dev = E.compare_runs(ref, bad)
+    assert dev["x"] == math.inf
+    assert not dev["x"] <= E.tube_of(ref, bad, 0.1)["x"]
+
+
+def test_tube_is_steps_times_the_largest_rate_plus_the_startup_displacement():
+    t = [0.0, 0.1, 0.2, 0.3]
+    master = _run("master", t, x=[0, 0.1, 0.3, 0.4], v=[1.0, 2.0, 1.0, 1.0], omega=[0.5, 0.5, 0.5, 0.5])
+    run = _run("fmpy", t[1:], v=[4.0, 1.0, 1.0], omega=[-0.5, 0.5, 0.5])
+    tube = E.tube_of(master, run, 0.1)
+    assert tube["x"] == pytest.approx(3 * 0.1 * 2.0)            # largest |dx/dt| = 0.2 / 0.1
+    assert tube["v"] == pytest.approx(3 * 0.1 * 10.0)           # largest |dv/dt| = 1 / 0.1
+    start = E.tube_of(master, run, 0.1, startup=2)
+    # zero command over [t0, t1] (error |v_0| = 1) and the recorded first command (|4 - 2| = 2)
+    assert start["x"] - tube["x"] == pytest.approx(0.1 * (1.0 + 2.0))
+    assert start["theta"] - tube["theta"] == pytest.approx(0.1 * (0.5 + 1.0))
+    assert start["v"] == tube["v"]
+    with pytest.raises(E.EngineError, match="too few"):
+        E.tube_of(_run("master", [0.0, 0.1]), run, 0.1, startup=2)
+
+
+def test_checked_deviation_skips_the_startup_commands_not_the_pose():
+    master = _run("master", [0.0, 0.1, 0.2, 0.3])
+    run = _run("fmpy", [0.1, 0.2, 0.3], x=[0.5, 0, 0], v=[9.0, 0.25, 0])
+    dev = E.checked_deviation(master, run, startup=2)
+    assert dev["x"] == 0.5 and dev["v"] == 0.25
+    assert E.checked_deviation(master, run, startup=0)["v"] == 9.0
+
+
+@pytest.mark.parametrize("zero_start", [False, True])
+def test_jacobi_hold_is_the_law_one_sample_late(zero_start):
+    """Against the sampled law stepped by hand: the command over [t_i, t_i+1] is the law's sample of
+    t_i-1 (its phase advanced with the pose of t_i-2 held); at the start L(p_0) twice (libcosim), or
+    0 and then the sample of the pose (0, 0, 0) (fmpy)."""
+    gains = DixonGains(k=1.0, alpha0=3.0, alpha1=0.4, phase0=0.3)
+    h, poses = 0.05, [np.array([-1.0 + 0.1 * i, -0.8 + 0.05 * i, 1.2 - 0.1 * i]) for i in range(6)]
+    block = E.JacobiHold(DixonRegulator(gains), zero_start=zero_start)
+    xc = block.initial_state()
+    got = []
+    for i, p in enumerate(poses):
+        got.append(block.signals(i * h, p, xc)[:2].copy())
+        xc = block.advance(i * h, h, p, xc)
+    law = DixonRegulator(gains)
+    samples = [np.zeros(3) if zero_start else poses[0]] + poses[1:]   # what the controller sampled at t_i
+    phi, want = law.initial_state(), []
+    for i, p in enumerate(samples):
+        want.append(law.signals(i * h, p, phi)[:2].copy())
+        phi = law.advance(i * h, h, p, phi)
+    first = np.zeros(2) if zero_start else want[0]
+    expected = [first] + want[:-1]
+    np.testing.assert_allclose(np.array(got), np.array(expected), rtol=0, atol=1e-15)
+    with pytest.raises(E.EngineError, match="sampled"):
+        block.derivative(0.0, poses[0], xc)
