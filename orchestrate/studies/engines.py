@@ -26,30 +26,34 @@ next one (``sample_period`` = the step ``h``):
   law ``u_i = L(p_i)`` and holds it while the plant steps to ``t_{i+1}``;
 * libcosim steps every FMU from ``t_i`` with the inputs of ``t_i`` and transfers outputs after
   the step (Jacobi): the plant steps with the controller output read at ``t_i``, the sample of
-  ``t_{i-1}``: ``u = L(p_{i-1})``, one step late (``L(p_0)`` twice at the start: its initialization
-  passes ``p_0`` to the controller);
+  ``t_{i-1}``: ``u = L(p_{i-1})``, one step late. Over ``[t_0, t_1]`` the plant holds the controller's
+  output after its initialization (libcosim's initialization passes ``p_0`` along the connection
+  first): 0 for ``WMR.Control.DixonController``, whose first sample is at ``t_0`` in the first step,
+  ``L(p_0)`` for a controller that samples during its initialization;
 * fmpy's runner is Jacobi too, but starts every connector at 0: over ``[t_0, t_1]`` the plant gets
   ``v = omega = 0`` and the controller's first sample sees the pose ``(0, 0, 0)``; it labels each
   row with the time at the start of the step it has just taken (the rows are re-labelled here).
 
-:class:`JacobiHold` is the master's law with either engine's coupling; the master with it gives
-libcosim's and fmpy's records to ``EXPLAINED_TOL`` (the same plant FMU, the same law), which is
-how each difference is explained, and measured (``explained`` in ``engines.json``).
+:class:`JacobiHold` is the master's law with an engine's coupling (:class:`Coupling`; libcosim's first
+command is read from the controller FMU, :func:`controller_initial_outputs`); the master with it gives
+libcosim's and fmpy's records to ``EXPLAINED_TOL`` (the same plant FMU, the same law), which is how
+each difference is explained, and measured (``explained`` in ``engines.json``).
 
-**The tube.** Against the master, each engine differs by a one-step delay of the commands (and
-fmpy by its start-up), an ``O(h)`` perturbation of an exponentially stable loop: every deviation
-halves with ``h`` (``tests/studies/test_engines.py``). The tube of a signal ``s`` is
-``TUBE_STEPS * h * max |ds/dt|`` over the master's run: a one-step delay moves a command by at most
-``h`` times its rate, and the pose by what that command error integrates to while the loop damps
-it; ``TUBE_STEPS = 3`` is about three times the largest deviation measured (libcosim, default
-scenario, ``h`` = 10 ms and 5 ms). fmpy's start-up is outside any rate bound (its first sample is of
-the pose ``(0, 0, 0)``, not on the trajectory), so for fmpy the pose's tube adds the displacement of
-the two start-up commands, ``h * sum |u_fmpy - u_master|`` (the first is 0 by its rule), and its
-commands are checked from ``t_0 + 2 h`` on, once its controller has sampled a true pose.
+**The tube.** Against the master, each engine differs by a one-step delay of the commands and its
+start-up, an ``O(h)`` perturbation of an exponentially stable loop: every deviation halves with
+``h`` (``tests/ssp/test_engines.py``). The tube of a signal ``s`` is ``TUBE_STEPS * h * max |ds/dt|``
+over the master's run: a one-step delay moves a command by at most ``h`` times its rate, and the
+pose by what that command error integrates to while the loop damps it; ``TUBE_STEPS = 3`` is about
+three times the largest deviation measured (libcosim, default scenario, ``h`` = 10 ms and 5 ms).
+A start-up command is outside any rate bound (0, or fmpy's sample of the pose ``(0, 0, 0)``, which is
+not on the trajectory), so the pose's tube adds the displacement of the start-up commands,
+``h * sum |u_engine - u_master|`` over them, and fmpy's commands are checked from ``t_0 + 2 h`` on,
+once its controller has sampled a true pose.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -74,7 +78,7 @@ from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, CONTROLLE
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
-           "TUBE_STEPS", "EXPLAINED_TOL", "STARTUP", "tube_of", "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_libcosim", "run_fmpy",
+           "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of", "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_libcosim", "run_fmpy",
            "compare_runs", "compare_engines"]
 
 ENGINES: tuple[str, ...] = ("master", "libcosim", "fmpy")
@@ -87,9 +91,6 @@ TUBE_STEPS = 3.0
 #: stepped by the same doStep sequence and the same law in the same arithmetic; what is left is the
 #: plant's own integrator (error-controlled to 1e-9) seeing inputs written through another path.
 EXPLAINED_TOL = 1e-9
-#: Start-up steps of each engine whose commands are not the delayed law's: fmpy's zero command over
-#: ``[t_0, t_1]`` and its first sample, of the pose ``(0, 0, 0)``, held over ``[t_1, t_2]``.
-STARTUP = {"libcosim": 0, "fmpy": 2}
 ENGINE_KINDS = FileKinds.of_names(("loop.ssp", "engines.json", "engines.md") +
                                   tuple(f"engines_{s}.png" for s in SIGNALS), last="engines.json")
 
@@ -138,11 +139,36 @@ class EnginesReport:
 
 # -- the master with an engine's coupling ----------------------------------------------------------
 
+@dataclass(frozen=True)
+class Coupling:
+    """How a Jacobi engine starts the loop (after the start both hand the plant the controller's sample
+    of the step before).
+
+    Attributes
+    ----------
+    engine : str
+        Whose coupling.
+    first_command : tuple of float or None
+        ``(v, omega)`` the plant holds over ``[t_0, t_1]``; None: the controller's first sample (of
+        ``first_pose``), as a controller that samples during its initialization gives.
+    first_pose : tuple of float or None
+        The pose the controller's first sample (at ``t_0``) sees; None: the plant's ``p_0``.
+    startup : int
+        Steps whose commands are not the delayed law's: 1 (only ``[t_0, t_1]``) or 2 (also
+        ``[t_1, t_2]``, when the first sample saw another pose).
+    """
+
+    engine: str
+    first_command: tuple[float, float] | None
+    first_pose: tuple[float, float, float] | None
+    startup: int
+
+
 class JacobiHold(BlockInfo):
     """A sampled law behind a Jacobi coupling: the command over ``[t_i, t_{i+1}]`` is the law's sample
     of ``t_{i-1}`` (what a master that steps plant and controller together from the same inputs hands
-    the plant), ``L(p_0)`` at the start (libcosim) or, with ``zero_start``, 0 at the start and the
-    first sample taken at the pose ``(0, 0, 0)`` (fmpy's runner, whose connectors all start at 0).
+    the plant), and over ``[t_0, t_1]`` the coupling's first command; the first sample sees the
+    coupling's first pose (:class:`Coupling`).
 
     State ``xc = [phi, x, y, theta, t]``: the inner law's phase, pose and time of the last sample
     (``t`` NaN before the first step). ``signals`` evaluates the inner law there; ``advance``
@@ -152,16 +178,16 @@ class JacobiHold(BlockInfo):
     ----------
     inner : DixonRegulator
         The sampled law (13)-(17), (38); its ``signals`` and ``advance`` do all the arithmetic.
-    zero_start : bool
-        fmpy's start (above) instead of libcosim's.
+    coupling : Coupling
+        The engine's start.
     """
 
     measured_roles: tuple[str, ...] = ("x", "y", "theta")
     command_names: tuple[str, ...] = ("v", "omega")
 
-    def __init__(self, inner: DixonRegulator, zero_start: bool = False):
+    def __init__(self, inner: DixonRegulator, coupling: Coupling):
         self.inner = inner
-        self.zero_start = zero_start
+        self.coupling = coupling
         self.signal_names = inner.signal_names
         self.n_states = 5
         self.setpoint, self.gains = inner.setpoint, inner.gains
@@ -171,11 +197,14 @@ class JacobiHold(BlockInfo):
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         if math.isnan(xc[4]):
-            if self.zero_start:
-                out = np.zeros(len(self.signal_names)) if out is None else out
-                out[:] = 0.0
-                return out
-            return self.inner.signals(t, measured, xc[:1], out)
+            first = self.coupling.first_command
+            if first is None:
+                pose = measured if self.coupling.first_pose is None else np.asarray(self.coupling.first_pose, float)
+                return self.inner.signals(t, pose, xc[:1], out)
+            out = np.zeros(len(self.signal_names)) if out is None else out
+            out[:] = 0.0
+            out[0], out[1] = first
+            return out
         return self.inner.signals(float(xc[4]), xc[1:4], xc[:1], out)
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
@@ -183,10 +212,59 @@ class JacobiHold(BlockInfo):
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         if math.isnan(xc[4]):
-            pose = np.zeros(3) if self.zero_start else np.asarray(measured, dtype=float)[:3]
+            first = self.coupling.first_pose
+            pose = np.asarray(measured, dtype=float)[:3] if first is None else np.asarray(first, dtype=float)
             return np.array([float(xc[0]), *pose, t])
         phi = self.inner.advance(float(xc[4]), t - float(xc[4]), xc[1:4], xc[:1])
         return np.array([float(phi[0]), float(measured[0]), float(measured[1]), float(measured[2]), t])
+
+
+def controller_initial_outputs(loop: Loop, pose: Sequence[float]) -> tuple[float, float]:
+    """``(v, omega)`` of the loop's controller FMU right after its initialization with its ``.ssv``
+    values and the inputs ``pose`` (fmpy's FMI 2 calls): what libcosim hands the plant over
+    ``[t_0, t_1]``, since its initialization passes the plant's initial pose to the controller.
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop (its controller component and start time).
+    pose : sequence of float
+        ``(x, y, theta)`` at its inputs.
+
+    Returns
+    -------
+    tuple of float
+        The initial commands.
+    """
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    comp = next(c for c in loop.components if c.name == CONTROLLER)
+    md = read_model_description(str(comp.fmu), validate=False)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(comp.fmu))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="probe")
+    try:
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=loop.start_time)
+        names = list(comp.parameters) + list(POSE)
+        values = [v for v, _ in comp.parameters.values()] + [float(p) for p in pose]
+        fmu.setReal([vr[n] for n in names], values)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        v, omega = fmu.getReal([vr[c] for c in COMMANDS])
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzipped, ignore_errors=True)
+    return float(v), float(omega)
+
+
+def couplings(loop: Loop, pose: Sequence[float]) -> dict[str, Coupling]:
+    """Each engine's start (module docstring): libcosim's first command is the controller's initial
+    output and its first sample sees ``p_0``; fmpy's runner starts every connector at 0."""
+    return {"libcosim": Coupling("libcosim", controller_initial_outputs(loop, pose), None, 1),
+            "fmpy": Coupling("fmpy", (0.0, 0.0), (0.0, 0.0, 0.0), 2)}
 
 
 # -- the three engines ------------------------------------------------------------------------------
@@ -195,7 +273,7 @@ def _master_law(sc: Scenario) -> DixonRegulator:
     return DixonRegulator(scenario_gains(sc), sc.setpoint)
 
 
-def run_master(sc: Scenario, loop: Loop, coupling: str | None = None) -> EngineRun:
+def run_master(sc: Scenario, loop: Loop, coupling: Coupling | None = None) -> EngineRun:
     """The project's master on the loop's plant FMU with the project's sampled law.
 
     Parameters
@@ -204,7 +282,7 @@ def run_master(sc: Scenario, loop: Loop, coupling: str | None = None) -> EngineR
         The scenario the loop was made from (gains, setpoint, initial pose, start values).
     loop : Loop
         The exported loop (its plant FMU, step and stop time).
-    coupling : {None, "libcosim", "fmpy"}
+    coupling : Coupling, optional
         None: the master's own coupling; else that engine's (:class:`JacobiHold`).
 
     Returns
@@ -213,7 +291,7 @@ def run_master(sc: Scenario, loop: Loop, coupling: str | None = None) -> EngineR
         Rows ``t_0 ... t_N``.
     """
     law = _master_law(sc)
-    block = law if coupling is None else JacobiHold(law, zero_start=(coupling == "fmpy"))
+    block = law if coupling is None else JacobiHold(law, coupling)
     plant_fmu = next(c.fmu for c in loop.components if c.name == PLANT)
     plant = open_plant(plant_fmu, sc.interface_path() if plant_fmu == sc.plant_path() else None)
     start = {n: v for n, (v, _) in next(c for c in loop.components if c.name == PLANT).parameters.items()
@@ -224,7 +302,7 @@ def run_master(sc: Scenario, loop: Loop, coupling: str | None = None) -> EngineR
     finally:
         plant.close()
     cols = {s: (f"{s}_cmd" if s in COMMANDS and f"{s}_cmd" in res else s) for s in SIGNALS}
-    return EngineRun("master" if coupling is None else f"master ({coupling} coupling)", np.asarray(res.time),
+    return EngineRun("master" if coupling is None else f"master ({coupling.engine} coupling)", np.asarray(res.time),
                      {s: np.asarray(res[c]) for s, c in cols.items()},
                      {"status": res.status, "law": "orchestrate DixonRegulator (Python, sampled)"})
 
@@ -373,11 +451,11 @@ def compare_runs(reference: EngineRun, other: EngineRun) -> dict[str, float]:
     return out
 
 
-def tube_of(master: EngineRun, run: EngineRun, h: float, startup: int = 0) -> dict[str, float]:
+def tube_of(master: EngineRun, run: EngineRun, h: float, coupling: Coupling | None = None) -> dict[str, float]:
     """The tube of ``run`` around ``master`` (module docstring): ``TUBE_STEPS * h * max |ds/dt|`` of the
-    master's record, plus for the pose the direct displacement of ``startup`` start-up commands:
-    ``h * sum |u_engine - u_master|`` over them (the first one, over ``[t_0, t_1]``, is not in the
-    engine's record; it is 0 by the engine's rule, so its error is the master's first command).
+    master's record, plus for the pose the direct displacement of the coupling's start-up commands,
+    ``h * sum |u_engine - u_master|`` over them (the first, over ``[t_0, t_1]``, is not in the engine's
+    record: it is the coupling's first command).
 
     Parameters
     ----------
@@ -385,20 +463,23 @@ def tube_of(master: EngineRun, run: EngineRun, h: float, startup: int = 0) -> di
         The master's record (rows from ``t_0``) and the engine's (rows from ``t_1``).
     h : float
         The communication step [s].
-    startup : int
-        The engine's start-up steps whose commands are not the delayed law's (fmpy: 2, libcosim: 0).
+    coupling : Coupling, optional
+        The engine's start; None: no start-up allowance.
 
     Returns
     -------
     dict of str to float
         The half-width of each signal's tube.
     """
+    startup = 0 if coupling is None else coupling.startup
     if len(master.time) < startup + 2:
         raise EngineError(f"{master.name}: {len(master.time)} rows, too few for a tube")
     out = {s: TUBE_STEPS * h * float(np.max(np.abs(np.diff(master.values[s])) / np.diff(master.time)))
            for s in SIGNALS}
-    if startup:
-        err = {c: abs(float(master.values[c][0])) for c in COMMANDS}      # the zero command over [t_0, t_1]
+    if coupling is not None:
+        first = coupling.first_command
+        err = {c: (0.0 if first is None else abs(first[k] - float(master.values[c][0])))
+               for k, c in enumerate(COMMANDS)}
         for k in range(startup - 1):                                        # the recorded start-up commands
             for c in COMMANDS:
                 err[c] += abs(float(run.values[c][k]) - float(master.values[c][k + 1]))
@@ -417,7 +498,7 @@ def checked_deviation(master: EngineRun, run: EngineRun, startup: int = 0) -> di
     master, run : EngineRun
         The records.
     startup : int
-        As in :func:`tube_of`.
+        As :attr:`Coupling.startup`.
 
     Returns
     -------
@@ -481,8 +562,8 @@ def _plot(path: Path, signal: str, runs: dict[str, EngineRun], tubes: dict[str, 
 def _markdown(report: EnginesReport, title: str) -> str:
     lines = [f"# The closed loop on three engines: {title}", "",
              f"Step h = {report.step:g} s. Tube of each engine around the project's master: "
-             f"{TUBE_STEPS:g} h max|ds/dt| of the master's run, plus for fmpy's pose the displacement of its "
-             f"{STARTUP['fmpy']} start-up commands; fmpy's commands are checked from t_0 + {STARTUP['fmpy']} h on "
+             f"{TUBE_STEPS:g} h max|ds/dt| of the master's run, plus for the pose the displacement of each engine's "
+             f"start-up commands; fmpy's commands are checked from t_0 + 2 h on "
              f"(docs/engines.md).", "", f"Verdict: {report.summary_line()}", "",
              "| engine | " + " | ".join(f"{s} [{UNITS[s]}]" for s in SIGNALS) + " |",
              "|---|" + "---|" * len(SIGNALS)]
@@ -552,12 +633,13 @@ def _compare(sc: Scenario, loop: Loop, ssp: Path, out: Path | None, *, plots: bo
     say("engine: fmpy's SSP runner")
     runs["fmpy"] = run_fmpy(ssp)
     say("the master with each engine's coupling")
-    explained = {e: compare_runs(run_master(sc, loop, coupling=e), runs[e]) for e in ("libcosim", "fmpy")}
+    coupled = couplings(loop, sc.initial)
+    explained = {e: compare_runs(run_master(sc, loop, coupling=coupled[e]), runs[e]) for e in coupled}
     deviation = {e: compare_runs(runs["master"], runs[e]) for e in ("libcosim", "fmpy")}
     deviation["libcosim vs fmpy"] = compare_runs(runs["libcosim"], runs["fmpy"])
     engines = ("libcosim", "fmpy")
-    checked = {e: checked_deviation(runs["master"], runs[e], STARTUP[e]) for e in engines}
-    tube = {e: tube_of(runs["master"], runs[e], loop.step, STARTUP[e]) for e in engines}
+    checked = {e: checked_deviation(runs["master"], runs[e], coupled[e].startup) for e in engines}
+    tube = {e: tube_of(runs["master"], runs[e], loop.step, coupled[e]) for e in engines}
     report = EnginesReport(runs, deviation, checked, tube, explained, loop.step)
     if out is None:
         return report
@@ -573,7 +655,7 @@ def _compare(sc: Scenario, loop: Loop, ssp: Path, out: Path | None, *, plots: bo
         "scenario": {"initial": list(sc.initial), "setpoint": list(sc.setpoint), "controller": dict(sc.controller)},
         "fmus": {c.name: c.fmu.name for c in loop.components},
         "units": UNITS,
-        "startup_steps": STARTUP,
+        "couplings": {e: dataclasses.asdict(c) for e, c in coupled.items()},
         "tube": report.tube,
         "checked_deviation": {e: {s: jsonable(v) for s, v in d.items()} for e, d in checked.items()},
         "max_deviation": {e: {s: jsonable(v) for s, v in d.items()} for e, d in deviation.items()},

@@ -58,13 +58,18 @@ def test_tube_is_steps_times_the_largest_rate_plus_the_startup_displacement():
     tube = E.tube_of(master, run, 0.1)
     assert tube["x"] == pytest.approx(3 * 0.1 * 2.0)            # largest |dx/dt| = 0.2 / 0.1
     assert tube["v"] == pytest.approx(3 * 0.1 * 10.0)           # largest |dv/dt| = 1 / 0.1
-    start = E.tube_of(master, run, 0.1, startup=2)
+    start = E.tube_of(master, run, 0.1, E.Coupling("fmpy", (0.0, 0.0), (0.0, 0.0, 0.0), 2))
     # zero command over [t0, t1] (error |v_0| = 1) and the recorded first command (|4 - 2| = 2)
     assert start["x"] - tube["x"] == pytest.approx(0.1 * (1.0 + 2.0))
     assert start["theta"] - tube["theta"] == pytest.approx(0.1 * (0.5 + 1.0))
     assert start["v"] == tube["v"]
     with pytest.raises(E.EngineError, match="too few"):
-        E.tube_of(_run("master", [0.0, 0.1]), run, 0.1, startup=2)
+        E.tube_of(_run("master", [0.0, 0.1]), run, 0.1, E.Coupling("fmpy", (0.0, 0.0), (0.0, 0.0, 0.0), 2))
+    # libcosim with a controller that samples at its initialization: no start-up allowance
+    assert E.tube_of(master, run, 0.1, E.Coupling("libcosim", None, None, 1)) == tube
+    # ... and with one whose first output is (0.25, 0.5): |0.25 - 1| for x, y and |0.5 - 0.5| for theta
+    late = E.tube_of(master, run, 0.1, E.Coupling("libcosim", (0.25, 0.5), None, 1))
+    assert late["x"] - tube["x"] == pytest.approx(0.1 * 0.75) and late["theta"] == tube["theta"]
 
 
 def test_checked_deviation_skips_the_startup_commands_not_the_pose():
@@ -76,13 +81,15 @@ def test_checked_deviation_skips_the_startup_commands_not_the_pose():
 
 
 @pytest.mark.parametrize("zero_start", [False, True])
-def test_jacobi_hold_is_the_law_one_sample_late(zero_start):
+@pytest.mark.parametrize("first_command", [None, (0.0, 0.0), (0.3, -0.2)])
+def test_jacobi_hold_is_the_law_one_sample_late(zero_start, first_command):
     """Against the sampled law stepped by hand: the command over [t_i, t_i+1] is the law's sample of
-    t_i-1 (its phase advanced with the pose of t_i-2 held); at the start L(p_0) twice (libcosim), or
-    0 and then the sample of the pose (0, 0, 0) (fmpy)."""
+    t_i-1 (its phase advanced with the pose of t_i-2 held); over [t_0, t_1] the coupling's first command
+    (None: the sample of t_0); the first sample of p_0 or, fmpy's, of the pose (0, 0, 0)."""
     gains = DixonGains(k=1.0, alpha0=3.0, alpha1=0.4, phase0=0.3)
     h, poses = 0.05, [np.array([-1.0 + 0.1 * i, -0.8 + 0.05 * i, 1.2 - 0.1 * i]) for i in range(6)]
-    block = E.JacobiHold(DixonRegulator(gains), zero_start=zero_start)
+    coupling = E.Coupling("e", first_command, (0.0, 0.0, 0.0) if zero_start else None, 2 if zero_start else 1)
+    block = E.JacobiHold(DixonRegulator(gains), coupling)
     xc = block.initial_state()
     got = []
     for i, p in enumerate(poses):
@@ -94,7 +101,7 @@ def test_jacobi_hold_is_the_law_one_sample_late(zero_start):
     for i, p in enumerate(samples):
         want.append(law.signals(i * h, p, phi)[:2].copy())
         phi = law.advance(i * h, h, p, phi)
-    first = np.zeros(2) if zero_start else want[0]
+    first = want[0] if first_command is None else np.array(first_command)
     expected = [first] + want[:-1]
     np.testing.assert_allclose(np.array(got), np.array(expected), rtol=0, atol=1e-15)
     with pytest.raises(E.EngineError, match="sampled"):

@@ -4,8 +4,9 @@
 References and why they are independent: libcosim and fmpy read the archive with their own SSP
 parsers, instantiate and step the FMUs with their own FMI 2 code and move the values along the
 connections themselves; the project's master reads no SSP at all. The controller in the archive is
-the pythonfmu stand-in of ``WMR.Control.DixonController`` (``conftest.py``); a pythonfmu plant
-replaces the project's in one test.
+the project's ``DixonController_CS2.fmu`` (``WMR.Control.DixonController``) in the command's test,
+else the pythonfmu stand-in (``conftest.py``: the Python law, sampling also at its initialization,
+so libcosim's other start is covered); a pythonfmu plant replaces the project's in one test.
 """
 
 from __future__ import annotations
@@ -25,9 +26,9 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory, ssp_fmus, kinematic_cs2):
+def report(tmp_path_factory, kinematic_cs2):
     out = tmp_path_factory.mktemp("engines")
-    assert main(["compare", "--engines", "--controller", str(ssp_fmus["controller"]), "--out", str(out)]) == 0
+    assert main(["compare", "--engines", "--out", str(out)]) == 0    # the project's plant and controller FMUs
     return out
 
 
@@ -43,6 +44,9 @@ def test_the_three_agree_on_the_default_scenario_within_the_stated_tube(report):
     assert data["max_deviation"]["libcosim"]["theta"] > 1e-4
     assert {p.name for p in report.iterdir() if not p.name.startswith(".")} == {
         "loop.ssp", "engines.json", "engines.md", *(f"engines_{s}.png" for s in E.SIGNALS)}
+    assert data["fmus"] == {"plant": "Kinematic_CS2.fmu", "controller": "DixonController_CS2.fmu"}
+    # WMR.Control.DixonController takes no sample in its initialization: libcosim's first command is 0
+    assert data["couplings"]["libcosim"]["first_command"] == [0.0, 0.0]
     md = (report / "engines.md").read_text()
     assert "| libcosim: tube |" in md and "theta [rad]" in md
 
@@ -59,12 +63,17 @@ def test_libcosim_and_fmpy_are_the_masters_law_behind_their_coupling(tmp_path, s
     (measured 4e-15; EXPLAINED_TOL 1e-9 is the plant's own integrator tolerance)."""
     sc, loop = _runs(0.01, 5.0, ssp_fmus["controller"])
     ssp = write_ssp(loop, tmp_path / "loop.ssp")
+    coupled = E.couplings(loop, sc.initial)
+    master = E.run_master(sc, loop)
     for engine, run in (("libcosim", E.run_libcosim(ssp)), ("fmpy", E.run_fmpy(ssp))):
         assert len(run.time) == 500 and run.time[0] == pytest.approx(0.01) and run.time[-1] == pytest.approx(5.0)
-        held = E.run_master(sc, loop, coupling=engine)
+        held = E.run_master(sc, loop, coupling=coupled[engine])
+        if engine == "libcosim":                 # the stand-in samples in its initialization: L(p_0)
+            assert coupled[engine].first_command == pytest.approx(tuple(master.values[c][0] for c in E.COMMANDS),
+                                                                  rel=1e-12)
         assert max(E.compare_runs(held, run).values()) <= E.EXPLAINED_TOL, engine
         # and the master's own coupling is measurably different from it
-        assert max(E.compare_runs(E.run_master(sc, loop), run).values()) > 1e-3, engine
+        assert max(E.compare_runs(master, run).values()) > 1e-3, engine
 
 
 def test_the_engines_differences_are_first_order_in_the_step(tmp_path, ssp_fmus):
@@ -76,7 +85,7 @@ def test_the_engines_differences_are_first_order_in_the_step(tmp_path, ssp_fmus)
         ssp = write_ssp(loop, tmp_path / f"loop_{h}.ssp")
         master = E.run_master(sc, loop)
         dev[h] = {"libcosim": E.compare_runs(master, E.run_libcosim(ssp)),
-                  "fmpy": E.checked_deviation(master, E.run_fmpy(ssp), E.STARTUP["fmpy"])}
+                  "fmpy": E.checked_deviation(master, E.run_fmpy(ssp), 2)}
     for e in ("libcosim", "fmpy"):
         for s in E.POSE:
             assert 1.7 <= dev[0.01][e][s] / dev[0.005][e][s] <= 2.3, (e, s, dev[0.01][e][s], dev[0.005][e][s])
@@ -106,7 +115,8 @@ def test_a_swapped_connection_is_caught(tmp_path, ssp_fmus):
     dev = E.compare_runs(master, run)
     tube = E.tube_of(master, run, 0.01)
     assert any(dev[s] > tube[s] for s in E.SIGNALS)
-    assert max(E.compare_runs(E.run_master(sc, loop, coupling="libcosim"), run).values()) > 1e3 * E.EXPLAINED_TOL
+    held = E.run_master(sc, loop, coupling=E.couplings(loop, sc.initial)["libcosim"])
+    assert max(E.compare_runs(held, run).values()) > 1e3 * E.EXPLAINED_TOL
 
 
 def test_overlay_axes_carry_units(report, ssp_fmus):
