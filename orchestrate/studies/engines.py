@@ -43,8 +43,8 @@ each difference is explained, and measured (``explained`` in ``engines.json``).
 start-up, an ``O(h)`` perturbation of an exponentially stable loop: every deviation halves with
 ``h`` (``tests/ssp/test_engines.py``). The tube of a signal ``s`` is ``TUBE_STEPS * h * max |ds/dt|``
 over the master's run: a one-step delay moves a command by at most ``h`` times its rate, and the
-pose by what that command error integrates to while the loop damps it; ``TUBE_STEPS = 3`` is about
-three times the largest deviation measured (libcosim, default scenario, ``h`` = 10 ms and 5 ms).
+pose by what that command error integrates to while the loop damps it; ``TUBE_STEPS = 3`` leaves 2.6
+times the largest deviation measured (libcosim's ``v`` on the default scenario at ``h`` = 10 ms).
 A start-up command is outside any rate bound (0, or fmpy's sample of the pose ``(0, 0, 0)``, which is
 not on the trajectory), so the pose's tube adds the displacement of the start-up commands,
 ``h * sum |u_engine - u_master|`` over them, and fmpy's commands are checked from ``t_0 + 2 h`` on,

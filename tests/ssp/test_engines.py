@@ -78,7 +78,7 @@ def test_libcosim_and_fmpy_are_the_masters_law_behind_their_coupling(tmp_path, s
 
 def test_the_engines_differences_are_first_order_in_the_step(tmp_path, ssp_fmus):
     """The tube's reason: a one-step delay is an O(h) perturbation of an exponentially stable loop.
-    Halving h must halve each pose deviation (ratio 2 within 15 %; measured 1.97-2.05)."""
+    Halving h must halve each pose deviation (ratio 2 within 15 %; measured 1.99-2.04)."""
     dev = {}
     for h in (0.01, 0.005):
         sc, loop = _runs(h, 10.0, ssp_fmus["controller"])
