@@ -229,3 +229,12 @@ def test_read_default_experiment_refuses_what_is_not_an_archive_of_this_module(t
                                            'name="n"/>' % NS["ssd"])
     with pytest.raises(ex.SspExportError, match="no default experiment"):
         ex.read_default_experiment(empty)
+
+
+def test_command_line_usage_errors_are_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for argv in (["export-ssp"], ["compare", "--engines", "--out", ""], ["compare", "--engines", "--out", "  "]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and err.startswith("wmr-cosim") and "error:" in err, (argv, err)
+    assert not any(tmp_path.iterdir())
