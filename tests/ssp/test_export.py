@@ -238,3 +238,21 @@ def test_command_line_usage_errors_are_one_line(tmp_path, capsys, monkeypatch):
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and err.startswith("wmr-cosim") and "error:" in err, (argv, err)
     assert not any(tmp_path.iterdir())
+
+
+def test_the_projects_controller_fmu_by_default(tmp_path, kinematic_cs2):
+    """Without --controller the archive holds fmus/DixonController_CS2.fmu, its units as the FMU declares
+    them (k in 1/s, sample_period in s), every unit defined in the .ssd, and valid by fmpy's schemas."""
+    out = tmp_path / "loop.ssp"
+    assert main(["export-ssp", "--out", str(out)]) == 0
+    ssd = _xml(out, "SystemStructure.ssd")
+    assert _schema("SystemStructureDescription.xsd").validate(ssd)
+    comp = {c.get("name"): c for c in ssd.iterfind(".//ssd:Component", NS)}
+    assert comp["controller"].get("source") == "resources/DixonController_CS2.fmu"
+    units = {p.get("name"): p.find("ssv:Real", NS).get("unit")
+             for p in _xml(out, "resources/controller.ssv").iterfind(".//ssv:Parameter", NS)}
+    assert units["k"] == "1/s" and units["alpha1"] == "1/s" and units["sample_period"] == "s"
+    assert units["x_d"] == "m" and units["theta_d"] == "rad"
+    defined = {u.get("name") for u in ssd.iterfind("ssd:Units/ssc:Unit", NS)}
+    used = {r.get("unit") for r in ssd.iter("{%s}Real" % NS["ssc"]) if r.get("unit")} | {u for u in units.values() if u}
+    assert used <= defined, used - defined
