@@ -1,5 +1,3 @@
-"""The closed loop as an SSP (System Structure and Parameterization 1.0) archive.
-
-``export`` writes one (``wmr-cosim export-ssp``): the plant FMU, the controller FMU, their connections
-with units, the scenario's parameter values (``.ssv``) and its default experiment.
+"""SSP 1.0 systems of several FMUs: run by the project's master (``wmr-cosim run LOOP.ssp``; docs/ssp.md),
+and the scenario's closed loop written as one (``export``: ``wmr-cosim export-ssp``; docs/engines.md).
 """
