@@ -8,10 +8,10 @@
 The scenario is exported as an SSP 1.0 archive (:mod:`orchestrate.ssp.export`: plant FMU, controller
 FMU, connections, parameter values, default experiment) and run
 
-1. **master** -- the project's master, :func:`orchestrate.cosim.master.simulate` in ``sampled`` mode,
-   on the same plant FMU with the project's Python sampled law (``DixonRegulator``); the project's
-   master does not read an SSP here (``wmr-cosim run LOOP.ssp`` is another piece of work), so it runs
-   the scenario the archive was made from;
+1. **master** -- the project's master on the archive (:mod:`orchestrate.ssp.system`: the plant
+   component as its plant, the controller FMU as its block, stepped before the plant), and once more
+   on the same plant FMU with the project's Python sampled law (``DixonRegulator``), which must give
+   the same record (``master_vs_python_law``);
 2. **libcosim** -- the Open Simulation Platform's engine (``libcosimpy``) on the archive
    (``CosimExecution.from_ssp_file``: components, connections, the ``.ssv`` values, the step of the
    default experiment's OSP annotation);
@@ -78,7 +78,7 @@ from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, CONTROLLE
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
-           "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of", "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_libcosim", "run_fmpy",
+           "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of", "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_master_ssp", "run_libcosim", "run_fmpy",
            "compare_runs", "compare_engines"]
 
 ENGINES: tuple[str, ...] = ("master", "libcosim", "fmpy")
@@ -123,12 +123,15 @@ class EnginesReport:
     tube: dict[str, dict[str, float]]
     explained: dict[str, dict[str, float]]
     step: float
+    #: ``{signal: max |master on the SSP - master with the Python law|}``: the controller FMU is the law
+    python_law: dict[str, float] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
         inside = all(self.checked[e][s] <= self.tube[e][s] for e in self.tube for s in SIGNALS)
-        return inside and all(d <= EXPLAINED_TOL for e in self.explained for d in self.explained[e].values())
+        same_law = all(d <= EXPLAINED_TOL for d in self.python_law.values())
+        return inside and same_law and all(d <= EXPLAINED_TOL for e in self.explained for d in self.explained[e].values())
 
     def summary_line(self) -> str:
         worst = {e: max(self.checked[e][s] / self.tube[e][s] for s in SIGNALS) for e in self.tube}
@@ -305,6 +308,42 @@ def run_master(sc: Scenario, loop: Loop, coupling: Coupling | None = None) -> En
     return EngineRun("master" if coupling is None else f"master ({coupling.engine} coupling)", np.asarray(res.time),
                      {s: np.asarray(res[c]) for s, c in cols.items()},
                      {"status": res.status, "law": "orchestrate DixonRegulator (Python, sampled)"})
+
+
+def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
+    """The project's master on the archive itself (:func:`orchestrate.ssp.system.open_system`: its plant
+    component as the plant, its controller FMU as the block, stepped before the plant; the initial pose
+    the archive's ``plant.ssv`` gives), at the loop's step.
+
+    Parameters
+    ----------
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+    loop : Loop
+        The loop it holds (its step, start and stop time).
+
+    Returns
+    -------
+    EngineRun
+        Rows ``t_0 ... t_N``.
+    """
+    from orchestrate.ssp.system import open_system
+    system = open_system(ssp)
+    try:
+        ctrl = system.controller
+        if ctrl is None:
+            raise EngineError(f"{ssp}: the project's master found no controller component")
+        ctrl.start_time, ctrl.step = loop.start_time, loop.step
+        maps = {m.role: m for m in system.plant.interface.outputs}
+        pose = [system.plant.start_value(maps[r].name) * maps[r].scale for r in POSE]
+        res = simulate(system.plant, ctrl, stop_time=loop.stop_time, step=loop.step, mode="sampled",
+                       start_time=loop.start_time, initial_pose=pose, loop="python")
+    finally:
+        system.close()
+    cols = {s: (f"{s}_cmd" if s in COMMANDS and f"{s}_cmd" in res else s) for s in SIGNALS}
+    return EngineRun("master", np.asarray(res.time), {s: np.asarray(res[c]) for s, c in cols.items()},
+                     {"status": res.status, "engine": "the project's master on the SSP (orchestrate.ssp), "
+                                                      "controller FMU stepped before the plant"})
 
 
 def _fmi2_cs_only(loop: Loop) -> None:
@@ -577,6 +616,8 @@ def _markdown(report: EnginesReport, title: str) -> str:
               "| engine | " + " | ".join(f"{s} [{UNITS[s]}]" for s in SIGNALS) + " |", "|---|" + "---|" * len(SIGNALS)]
     for e, d in report.explained.items():
         lines.append(f"| {e} | " + " | ".join(f"{d[s]:.2g}" for s in SIGNALS) + " |")
+    lines += ["", "The project's master on the SSP (its controller FMU) against the master with the Python law "
+              f"(must be below {EXPLAINED_TOL:g}): " + ", ".join(f"{s} {report.python_law[s]:.2g}" for s in SIGNALS)]
     return "\n".join(lines) + "\n"
 
 
@@ -626,13 +667,14 @@ def compare_engines(scenario: Scenario | str | Path | None, out_dir: str | Path 
 def _compare(sc: Scenario, loop: Loop, ssp: Path, out: Path | None, *, plots: bool,
              say: Callable[[str], None]) -> EnginesReport:
     write_ssp(loop, ssp)
-    say("engine: the project's master")
-    runs = {"master": run_master(sc, loop)}
+    say("engine: the project's master on the SSP")
+    runs = {"master": run_master_ssp(ssp, loop)}
     say("engine: libcosim")
     runs["libcosim"] = run_libcosim(ssp)
     say("engine: fmpy's SSP runner")
     runs["fmpy"] = run_fmpy(ssp)
-    say("the master with each engine's coupling")
+    say("the master with the Python law, with each engine's coupling")
+    python_law = compare_runs(runs["master"], run_master(sc, loop))
     coupled = couplings(loop, sc.initial)
     explained = {e: compare_runs(run_master(sc, loop, coupling=coupled[e]), runs[e]) for e in coupled}
     deviation = {e: compare_runs(runs["master"], runs[e]) for e in ("libcosim", "fmpy")}
@@ -640,7 +682,7 @@ def _compare(sc: Scenario, loop: Loop, ssp: Path, out: Path | None, *, plots: bo
     engines = ("libcosim", "fmpy")
     checked = {e: checked_deviation(runs["master"], runs[e], coupled[e].startup) for e in engines}
     tube = {e: tube_of(runs["master"], runs[e], loop.step, coupled[e]) for e in engines}
-    report = EnginesReport(runs, deviation, checked, tube, explained, loop.step)
+    report = EnginesReport(runs, deviation, checked, tube, explained, loop.step, python_law)
     if out is None:
         return report
     files = {"ssp": ssp}
@@ -660,6 +702,7 @@ def _compare(sc: Scenario, loop: Loop, ssp: Path, out: Path | None, *, plots: bo
         "checked_deviation": {e: {s: jsonable(v) for s, v in d.items()} for e, d in checked.items()},
         "max_deviation": {e: {s: jsonable(v) for s, v in d.items()} for e, d in deviation.items()},
         "explained": {e: {s: jsonable(v) for s, v in d.items()} for e, d in explained.items()},
+        "master_vs_python_law": {s: jsonable(v) for s, v in python_law.items()},
         "engines": {e: r.meta for e, r in runs.items()},
     }, indent=2) + "\n")
     report.files = files

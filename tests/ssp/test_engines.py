@@ -40,6 +40,8 @@ def test_the_three_agree_on_the_default_scenario_within_the_stated_tube(report):
             assert data["checked_deviation"][e][s] <= data["tube"][e][s], (e, s)
             # each engine's difference is its coupling: the master with it gives that engine's record
             assert data["explained"][e][s] <= E.EXPLAINED_TOL, (e, s)
+    # the project's master on the archive (its reader, the controller FMU) is the Python law's run
+    assert max(data["master_vs_python_law"].values()) <= E.EXPLAINED_TOL
     # the differences are real (a one-step delay at h = 10 ms), not zero: the tube is not vacuous
     assert data["max_deviation"]["libcosim"]["theta"] > 1e-4
     assert {p.name for p in report.iterdir() if not p.name.startswith(".")} == {
