@@ -5,7 +5,7 @@ References and why they are independent: libcosim and fmpy read the archive with
 parsers, instantiate and step the FMUs with their own FMI 2 code and move the values along the
 connections themselves; the project's master reads no SSP at all. The controller in the archive is
 the project's ``DixonController_CS2.fmu`` (``WMR.Control.DixonController``) in the command's test,
-else the pythonfmu stand-in (``conftest.py``: the Python law, sampling also at its initialization,
+else the pythonfmu stand-in (``engine_fmus.py``: the Python law, sampling also at its initialization,
 so libcosim's other start is covered); a pythonfmu plant replaces the project's in one test.
 """
 
@@ -17,6 +17,7 @@ import json
 import numpy as np
 import pytest
 
+from engine_fmus import kinematic_cs2, ssp_fmus  # noqa: F401  (fixtures)
 from orchestrate.cli import main
 from orchestrate.scenario.scenario import default_scenario
 from orchestrate.ssp.export import Connection, loop_of_scenario, write_ssp

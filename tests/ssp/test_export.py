@@ -14,6 +14,7 @@ import pytest
 from lxml import etree
 
 import fmpy.ssp
+from engine_fmus import kinematic_cs2, ssp_fmus  # noqa: F401  (fixtures)
 from orchestrate.cli import main
 from orchestrate.scenario.scenario import default_scenario
 from orchestrate.ssp import export as ex

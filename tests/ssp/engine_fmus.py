@@ -1,4 +1,5 @@
-"""FMUs for the SSP tests that the project did not make, built at test time with pythonfmu (FMI 2.0
+"""Fixtures of the export and engine tests (imported by them: a ``conftest.py`` here would shadow the
+suite's ``import conftest``). FMUs the project did not make, built at test time with pythonfmu (FMI 2.0
 Co-Simulation, what libcosim and fmpy's SSP runner step):
 
 * ``DixonController.fmu`` -- a stand-in for the controller FMU ``WMR.Control.DixonController``: the
