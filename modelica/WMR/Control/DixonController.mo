@@ -46,7 +46,7 @@ protected
   Real xs(unit="1") "2 alpha1 T";
   Real em1(unit="1") "expm1(2 alpha1 T) = 2 sinh(alpha1 T) exp(alpha1 T)";
   Real q(unit="1") "delta_min^2 expm1(2 alpha1 T)/delta_d(t)^2";
-  Real ser(unit="1") "ln(1 + q)/q by its series, for q < 0.01";
+  Real ser(unit="1") "ln(1 + q)/q by its series to q^17, for q < 0.1 (truncation below 1e-18)";
   Real l1p(unit="1") "ln(1 + q), accurate for small q";
   Real l1p_q(unit="1") "ln(1 + q)/q (1 at q = 0)";
   Real d_ln(unit="1") "ln(delta_d(t+T)^2/delta_d(t)^2) = ln(1 + q) - 2 alpha1 T";
@@ -68,10 +68,11 @@ equation
   xs = 2.0*alpha1*sample_period;
   em1 = 2.0*sinh(0.5*xs)*exp(0.5*xs);
   q = delta_min^2*em1/dd2;
-  ser = 1.0 - q*(1.0/2.0 - q*(1.0/3.0 - q*(1.0/4.0 - q*(1.0/5.0 - q*(1.0/6.0 - q*(1.0/7.0 - q*(1.0/8.0
-    - q*(1.0/9.0 - q/10.0))))))));
-  l1p = noEvent(if q < 0.01 then q*ser else log(1.0 + q));
-  l1p_q = noEvent(if q < 0.01 then ser else l1p/q);
+  ser = 1.0 - q*(1.0/2.0 - q*(1.0/3.0 - q*(1.0/4.0 - q*(1.0/5.0 - q*(1.0/6.0 - q*(1.0/7.0 -
+    q*(1.0/8.0 - q*(1.0/9.0 - q*(1.0/10.0 - q*(1.0/11.0 - q*(1.0/12.0 - q*(1.0/13.0 - q*(1.0/14.0 -
+    q*(1.0/15.0 - q*(1.0/16.0 - q*(1.0/17.0 - q*(1.0/18.0)))))))))))))))));
+  l1p = noEvent(if q < 0.1 then q*ser else log(1.0 + q));
+  l1p_q = noEvent(if q < 0.1 then ser else l1p/q);
   d_ln = l1p - xs;
   integral = noEvent(if q > 1.0 then l1p/(2.0*alpha1*delta_min^2) else em1/(2.0*alpha1*dd2)*l1p_q);
   dphi = w_now*(k*sample_period + 0.5*d_ln) + k*w_now*(1.0 + w_now*w_now)*integral;
@@ -79,14 +80,14 @@ equation
   when sample(0, sample_period) then
     started = true;
     phi = if pre(started) then pre(phi_next) else phase0;
+    v = ga*cos(phi) + gb*sin(phi) - k*z2_now + omega*lat;
+    omega = -ga*sin(phi) + gb*cos(phi) - k*z1_now;
     w = w_now;
     z1 = z1_now;
     z2 = z2_now;
-    delta_d = dd;
     zd1 = dd*cos(phi);
     zd2 = dd*sin(phi);
-    omega = -ga*sin(phi) + gb*cos(phi) - k*z1_now;
-    v = ga*cos(phi) + gb*sin(phi) - k*z2_now + omega*lat;
+    delta_d = dd;
     V = 0.5*(w_now*w_now + (zd1 - z1_now)*(zd1 - z1_now) + (zd2 - z2_now)*(zd2 - z2_now));
     phi_next = phi + dphi;
   end when;
@@ -109,8 +110,8 @@ at its sampled value: with <code>x = 2 alpha1 T</code>, <code>m = delta_min^2</c
 </pre>
 <p>with <code>phi_0 = phase0</code>. <code>expm1</code> and <code>ln(1 + q)</code> are written so
 that they keep full precision for small arguments (<code>expm1(x) = 2 sinh(x/2) exp(x/2)</code>;
-<code>ln(1 + q)/q</code> by its series to <code>q^9</code> for <code>q &lt; 0.01</code>, truncation
-below <code>1e-20</code>; Goldberg's <code>ln(u) q/(u - 1)</code> would not survive the symbolic
+<code>ln(1 + q)/q</code> by its series to <code>q^17</code> for <code>q &lt; 0.1</code>, truncation
+below <code>1e-18</code>, so that no <code>1 + q</code> is rounded where it matters; Goldberg's <code>ln(u) q/(u - 1)</code> would not survive the symbolic
 simplification of <code>(1 + q) - 1</code> to <code>q</code>).
 The outputs at <code>t_k</code> depend directly on the inputs at <code>t_k</code> (the sample is
 taken with the inputs set for that instant); between samples they do not depend on the inputs.
