@@ -257,3 +257,17 @@ def test_the_projects_controller_fmu_by_default(tmp_path, kinematic_cs2):
     defined = {u.get("name") for u in ssd.iterfind("ssd:Units/ssc:Unit", NS)}
     used = {r.get("unit") for r in ssd.iter("{%s}Real" % NS["ssc"]) if r.get("unit")} | {u for u in units.values() if u}
     assert used <= defined, used - defined
+
+
+def test_compare_engines_never_replaces_a_file_it_did_not_write(tmp_path, capsys, ssp_fmus):
+    """A planted engines.json (or loop.ssp) in the report folder is no file of an earlier set: refused in
+    one line before any engine runs, the file kept, nothing else written."""
+    for name in ("engines.json", "loop.ssp"):
+        out = tmp_path / name.replace(".", "_")
+        out.mkdir()
+        (out / name).write_text("mine")
+        assert main(["compare", "--engines", "--controller", str(ssp_fmus["controller"]), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len([line for line in err if line.startswith("wmr-cosim")]) == 1 and name in err[-1], err
+        assert (out / name).read_text() == "mine"
+        assert sorted(p.name for p in out.iterdir()) == [name]
