@@ -235,7 +235,18 @@ def _finite(value: Any, what: str) -> float:
 
 
 def as_scenario(scenario: Scenario | str | Path | None) -> Scenario:
-    """The scenario: a :class:`Scenario` (validated), a TOML path, or None for the shipped default."""
+    """The scenario: a :class:`Scenario` (validated), a TOML path, or None for the shipped default.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, Path or None
+        What the caller gave.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+    """
     if scenario is None:
         return default_scenario()
     if isinstance(scenario, Scenario):

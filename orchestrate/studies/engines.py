@@ -265,7 +265,20 @@ def controller_initial_outputs(loop: Loop, pose: Sequence[float]) -> tuple[float
 
 def couplings(loop: Loop, pose: Sequence[float]) -> dict[str, Coupling]:
     """Each engine's start (module docstring): libcosim's first command is the controller's initial
-    output and its first sample sees ``p_0``; fmpy's runner starts every connector at 0."""
+    output and its first sample sees ``p_0``; fmpy's runner starts every connector at 0.
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop (its controller FMU is probed, :func:`controller_initial_outputs`).
+    pose : sequence of float
+        The initial pose ``(x, y, theta)``.
+
+    Returns
+    -------
+    dict of str to Coupling
+        ``{"libcosim": ..., "fmpy": ...}``.
+    """
     return {"libcosim": Coupling("libcosim", controller_initial_outputs(loop, pose), None, 1),
             "fmpy": Coupling("fmpy", (0.0, 0.0), (0.0, 0.0, 0.0), 2)}
 
