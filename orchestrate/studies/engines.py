@@ -455,8 +455,11 @@ def run_fmpy(ssp: Path) -> EngineRun:
             pset.parameters.append(Parameter(name=f"{comp}.{name}", type="Real", value=repr(value)))
     grid = _grid(start, stop, h)
     # fmpy's loop adds h to a float until it passes stop: ask for the grid's last step start + h/2
-    rec = simulate_ssp(str(ssp), start_time=start, stop_time=float(grid[-2]) + 0.5 * h, step_size=h,
-                       parameter_set=pset)
+    try:
+        rec = simulate_ssp(str(ssp), start_time=start, stop_time=float(grid[-2]) + 0.5 * h, step_size=h,
+                           parameter_set=pset)
+    except Exception as exc:  # fmpy raises plain exceptions (an FMU's failed call, a bad archive)
+        raise EngineError(f"fmpy's SSP runner failed on {ssp.name}: {first_line(exc)}") from None
     if len(rec) != len(grid) - 1:
         raise EngineError(f"fmpy's SSP runner returned {len(rec)} rows, expected {len(grid) - 1}")
     names = {s: f"{PLANT}.{s}" for s in POSE} | {s: f"{PLANT}.{s}" for s in COMMANDS}

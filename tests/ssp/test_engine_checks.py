@@ -106,3 +106,27 @@ def test_jacobi_hold_is_the_law_one_sample_late(zero_start, first_command):
     np.testing.assert_allclose(np.array(got), np.array(expected), rtol=0, atol=1e-15)
     with pytest.raises(E.EngineError, match="sampled"):
         block.derivative(0.0, poses[0], xc)
+
+
+def test_an_fmpy_failure_is_one_line(tmp_path, monkeypatch):
+    """fmpy's runner raises a plain exception when an FMU call fails: it reaches the user as EngineError."""
+    import zipfile
+
+    import fmpy.ssp.simulation
+
+    def fails(*a, **k):
+        raise Exception("fmi2DoStep failed with status 3 (error).\nmore detail")
+    monkeypatch.setattr(fmpy.ssp.simulation, "simulate_ssp", fails)
+    ssp = tmp_path / "loop.ssp"
+    with zipfile.ZipFile(ssp, "w") as zf:
+        zf.writestr("SystemStructure.ssd", '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/'
+                    'SystemStructureDescription" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
+                    'xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations" version="1.0" name="n">'
+                    '<ssd:System name="n"/><ssd:DefaultExperiment startTime="0" stopTime="1"><ssd:Annotations>'
+                    '<ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm '
+                    'baseStepSize="0.1"/></osp:Algorithm></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>'
+                    '</ssd:SystemStructureDescription>')
+    monkeypatch.setattr(E, "_ssv_values", lambda ssp, comp: {})
+    with pytest.raises(E.EngineError, match="fmpy's SSP runner failed on loop.ssp: fmi2DoStep failed") as info:
+        E.run_fmpy(ssp)
+    assert "\n" not in str(info.value)
