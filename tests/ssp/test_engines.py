@@ -131,3 +131,16 @@ def test_overlay_axes_carry_units(report, ssp_fmus):
         top, bottom = fig.axes
         assert top.get_ylabel() == f"{s} [{E.UNITS[s]}]"
         assert bottom.get_ylabel() == f"deviation [{E.UNITS[s]}]" and bottom.get_xlabel() == "time t [s]"
+
+
+def test_where_the_delay_is_no_small_perturbation_the_verdict_is_fail(kinematic_cs2):
+    """An aggressive loop (2.5 m off, k = 0.6, h = 20 ms: |omega| up to 14 rad/s in the transient): the
+    one-step delay of the Jacobi engines moves theta by about a radian, far outside the O(h) tube, and
+    the command says so, while each engine is still the master behind its coupling."""
+    sc = dataclasses.replace(default_scenario(), initial=(1.0, 2.0, -1.0), setpoint=(0.5, -0.5, 0.3),
+                             stop_time=10.0, step=0.02,
+                             controller={"type": "dixon", "k": 0.6, "alpha0": 2.0, "alpha1": 0.2, "phase0": 0.4})
+    rep = E.compare_engines(sc, None, plots=False)
+    assert not rep.passed
+    assert rep.checked["libcosim"]["theta"] > rep.tube["libcosim"]["theta"]
+    assert max(max(d.values()) for d in rep.explained.values()) <= E.EXPLAINED_TOL
