@@ -43,7 +43,8 @@ TWO = [("a", "x", "b", "v")]
     ("source_outside", "component 'a' references FMU '../Kinematic_CS2.fmu', which is not in the archive"),
     ("source_absolute", "component 'a' references FMU '/etc/passwd', which is not in the archive"),
     ("unknown_connector", "ends at 'b.speed', an unknown variable: component 'b' declares no such connector"),
-    ("unknown_variable", "connector 'b.speed' is an unknown variable: resources/Kinematic_CS2.fmu has no variable 'speed'"),
+    ("unknown_variable",
+     "connector 'b.speed' is an unknown variable: resources/Kinematic_CS2.fmu has no variable 'speed'"),
     ("unknown_element", "ends at element 'c', which the system does not have"),
     ("unknown_parameter", "parameter 'a.kk' is an unknown variable"),
     ("connector_unit", "connector 'a.x' has unit mm but the FMU declares m"),
@@ -153,6 +154,13 @@ def test_the_reader_on_its_own(tmp_path):
     assert dict(ssd.components[0].parameters) == {"x": -1.0} and dict(ssd.components[1].parameters) == {"y": 0.5}
     with pytest.raises(SspError, match="binds parameter 'c.x', which names no component"):
         read_ssp(write_ssp(tmp_path / "p.ssp", [_plant("a")], [], parameters={"c.x": 1.0}))
+    for value in (float("nan"), float("inf")):
+        with pytest.raises(SspError, match=r"parameter 'a.x'\): '(nan|inf)' is not a finite number"):
+            read_ssp(write_ssp(tmp_path / "n.ssp", [_plant("a")], [], parameters={"a.x": value}))
+    with pytest.raises(SspError, match="the system has no components"):
+        read_ssp(write_ssp(tmp_path / "e.ssp", [], []))
+    with pytest.raises(SspError, match="two components are called 'a'"):
+        read_ssp(write_ssp(tmp_path / "d.ssp", [_plant("a"), _plant("a")], []))
     system = open_system(ssp)
     try:
         assert system.controller is None and system.plant.input_roles == ()
@@ -160,3 +168,15 @@ def test_the_reader_on_its_own(tmp_path):
     finally:
         system.close()
     assert not system.folder.exists()
+
+
+def test_run_flags_that_do_not_apply_to_an_ssp_are_refused(tmp_path, capsys, built_fmus):
+    """The one-plant flags an SSP run has no use for are refused in one line, not ignored."""
+    ssp = write_ssp(tmp_path / "ok.ssp", [_plant("a")], [])
+    for flags, expected in ((["--solver", "rk4"], "--solver does not apply to an SSP run"),
+                            (["--mode", "continuous"], "--mode does not apply"),
+                            (["--plant", str(KIN)], "--plant does not apply"),
+                            (["--noise", "0.01", "0.01"], "--noise does not apply")):
+        rc = main(["run", str(ssp), "--out", str(tmp_path / "out"), "--quiet", *flags])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and expected in err[0], (flags, err)
