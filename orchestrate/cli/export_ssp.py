@@ -12,7 +12,9 @@ from orchestrate.ssp.export import CONTROLLER_FMU, export_ssp
 
 @reports_errors
 def cli_export_ssp(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim export-ssp [SCENARIO.toml] [--plant FMU] [--controller FMU] --out LOOP.ssp``: 0 written, 2 bad input."""
+    """``wmr-cosim export-ssp [SCENARIO.toml] [--plant FMU] [--controller FMU] --out LOOP.ssp``.
+
+    0: written; 2: bad input (one line)."""
     p = ArgumentParser(prog="wmr-cosim export-ssp",
                        description="Write the scenario's closed loop as an SSP 1.0 archive: the plant FMU, the "
                                    "controller FMU, their connections with units, the scenario's parameter "
@@ -22,7 +24,8 @@ def cli_export_ssp(argv: Sequence[str] | None = None) -> int:
                                               "(default: the scenario's plant as its _CS2 variant)")
     p.add_argument("--controller", type=Path,
                    help=f"controller FMU (default: the project's fmus/{CONTROLLER_FMU}, built on first use)")
-    p.add_argument("--out", type=Path, required=True, help="the archive to create, *.ssp (an existing file is not replaced)")
+    p.add_argument("--out", type=Path, required=True,
+                   help="the archive to create, *.ssp (an existing file is not replaced)")
     args = parse_args(p, list(sys.argv[1:] if argv is None else argv))
     if isinstance(args, int):
         return args

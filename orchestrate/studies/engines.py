@@ -73,13 +73,14 @@ from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.results.summary import jsonable
 from orchestrate.scenario.closed_loop import scenario_gains
 from orchestrate.scenario.scenario import Scenario
-from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, CONTROLLER_OUTPUTS, Loop, loop_of_scenario, PLANT, POSE,
+from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, Loop, loop_of_scenario, PLANT, POSE,
                                     read_default_experiment, write_ssp)
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
-           "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of", "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_master_ssp", "run_libcosim", "run_fmpy",
-           "compare_runs", "compare_engines"]
+           "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of",
+           "checked_deviation", "overlay_figure", "ENGINE_KINDS", "run_master", "run_master_ssp", "run_libcosim",
+           "run_fmpy", "compare_runs", "compare_engines"]
 
 ENGINES: tuple[str, ...] = ("master", "libcosim", "fmpy")
 #: The signals compared: the pose the plant outputs and the commands the plant is given.
@@ -131,7 +132,8 @@ class EnginesReport:
     def passed(self) -> bool:
         inside = all(self.checked[e][s] <= self.tube[e][s] for e in self.tube for s in SIGNALS)
         same_law = all(d <= EXPLAINED_TOL for d in self.python_law.values())
-        return inside and same_law and all(d <= EXPLAINED_TOL for e in self.explained for d in self.explained[e].values())
+        coupling = all(d <= EXPLAINED_TOL for e in self.explained for d in self.explained[e].values())
+        return inside and same_law and coupling
 
     def summary_line(self) -> str:
         worst = {e: max(self.checked[e][s] / self.tube[e][s] for s in SIGNALS) for e in self.tube}

@@ -72,7 +72,8 @@ def test_archive_holds_the_scenario_written_out_by_hand(archive, kinematic_cs2, 
     for role, unit in {"v": "m/s", "omega": "rad/s"}.items():
         assert units["plant", role] == ("input", unit) and units["controller", role] == ("output", unit)
     base = {u.get("name"): dict(u.find("ssc:BaseUnit", NS).attrib) for u in ssd.iterfind("ssd:Units/ssc:Unit", NS)}
-    assert base == {"m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"}, "rad/s": {"rad": "1", "s": "-1"}}
+    assert base == {"m": {"m": "1"}, "rad": {"rad": "1"}, "m/s": {"m": "1", "s": "-1"},
+                    "rad/s": {"rad": "1", "s": "-1"}}
     sources = {c.get("name"): c.get("source") for c in ssd.iterfind(".//ssd:Component", NS)}
     assert sources == {"plant": "resources/Kinematic_CS2.fmu", "controller": "resources/DixonController.fmu"}
     with zipfile.ZipFile(archive) as zf:        # the FMUs themselves, byte for byte
