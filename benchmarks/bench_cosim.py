@@ -72,7 +72,8 @@ from orchestrate.controllers.dixon.regulator import DixonRegulator  # noqa: E402
 from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator  # noqa: E402
 from orchestrate.controllers.dixon.gains import DixonGains  # noqa: E402
 from orchestrate.plant.interface import PlantInterface, RoleMap  # noqa: E402
-from orchestrate.cosim.master import _pose_start_values, simulate  # noqa: E402
+from orchestrate.cosim.integrators.fixed import make_stages, rk4_step  # noqa: E402
+from orchestrate.cosim.master import pose_start_values, simulate  # noqa: E402
 from orchestrate.cosim.native_loop import run_fixed_inputs  # noqa: E402
 from orchestrate.plant.adapter import Plant, open_plant  # noqa: E402
 
@@ -237,7 +238,7 @@ class HeldCommands:
 def bare_me(plant: Plant, n: int) -> np.ndarray:
     """The master's RK4 through the same Plant calls, with fixed inputs, no controller, no recording.
 
-    Mirrors ``master._run_sampled_me``: outputs_at, then (with ``Plant.state_derivatives``, the
+    Mirrors ``loops.run_sampled_me``: outputs_at, then (with ``Plant.state_derivatives``, the
     inputs written once per step) set_inputs + 4 state_derivatives, else 4 derivatives; then
     completed_step when the FMU needs it. :func:`count_calls` checks that it makes as many FMI
     calls per step as the master.
@@ -246,8 +247,7 @@ def bare_me(plant: Plant, n: int) -> np.ndarray:
     x = plant.states()
     y = np.empty(len(plant.output_roles))
     u = BARE_U
-    k1, k2, k3, k4 = (np.empty(plant.nx) for _ in range(4))
-    xt = np.empty(plant.nx)
+    stages = make_stages(plant.nx)
     held = getattr(plant, "state_derivatives", None)
     f = held if held is not None else (lambda t, x, out: plant.derivatives(t, x, u, out))
     completed = getattr(plant, "needs_completed_step", True)
@@ -257,12 +257,7 @@ def bare_me(plant: Plant, n: int) -> np.ndarray:
         plant.outputs_at(t, x, u, out=y)
         if held is not None:
             plant.set_inputs(u)
-        f(t, x, k1)
-        np.multiply(k1, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k2)
-        np.multiply(k2, 0.5 * h, out=xt); xt += x; f(t + 0.5 * h, xt, k3)
-        np.multiply(k3, h, out=xt); xt += x; f(t + h, xt, k4)
-        k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= h / 6.0
-        x += k1
+        x = rk4_step(f, t, x, h, stages)    # the master's one RK4 step function
         if completed:
             plant.completed_step(t + h, x)
     plant.close()
@@ -284,7 +279,7 @@ def bare_c(plant: Plant, n: int, data: np.ndarray) -> np.ndarray:
     """The native loop with fixed inputs ``BARE_U`` and no controller (``run_fixed_inputs``): the C
     counterpart of :func:`bare_cs`/:func:`bare_me`; it also records time + outputs into ``data``
     (``(n + 1, 1 + outputs)``, allocated once by the caller) and checks every row for NaN/Inf."""
-    plant.initialize(_pose_start_values(plant, POSE0))
+    plant.initialize(pose_start_values(plant, POSE0))
     try:
         run_fixed_inputs(plant, data, H, n, BARE_U)
     finally:
@@ -361,10 +356,21 @@ def lean_python_me(fmu: FmuFiles, gains: DixonGains, n: int, with_controller: bo
     set_time, set_x, get_dx = d.fmi3SetTime, d.fmi3SetContinuousStates, d.fmi3GetContinuousStateDerivatives
     set_f, get_f = d.fmi3SetFloat64, d.fmi3GetFloat64
     nx = fmu.nx
-    x, xt, u, y = np.zeros(nx), np.zeros(nx), np.zeros(2), np.zeros(3)
-    k1, k2, k3, k4 = (np.zeros(nx) for _ in range(4))
-    px, pxt, pu, py = ptr(x), ptr(xt), ptr(u), ptr(y)
-    pk = [ptr(k) for k in (k1, k2, k3, k4)]
+    x, u, y = np.zeros(nx), np.zeros(2), np.zeros(3)
+    stages = make_stages(nx)
+    px, pu, py = ptr(x), ptr(u), ptr(y)
+    pointers = {id(a): ptr(a) for a in stages}
+    now = [0.0]                 # the FMU's time; its states are x's between steps
+
+    def f(t: float, xs: np.ndarray, out: np.ndarray) -> None:
+        """The derivatives by raw calls for :func:`rk4_step` (the master's one RK4 step function): the
+        time and the states written only when they differ from the FMU's, so 12 FMI calls a step."""
+        if t != now[0]:
+            set_time(inst, t)
+            now[0] = t
+        if xs is not x:
+            set_x(inst, pointers[id(xs)], nx)
+        get_dx(inst, pointers[id(out)], nx)
     in_vr = (c_uint32 * 2)(*map(int, fmu.vrs(("v", "omega"))))
     out_vr = (c_uint32 * 3)(*map(int, fmu.vrs(("x", "y", "theta"))))
     d.fmi3GetContinuousStates(inst, px, nx)
@@ -387,15 +393,7 @@ def lean_python_me(fmu: FmuFiles, gains: DixonGains, n: int, with_controller: bo
         if i == n:
             break
         set_f(inst, in_vr, 2, pu, 2)
-        get_dx(inst, pk[0], nx)
-        np.multiply(k1, 0.5 * h, out=xt); xt += x
-        set_time(inst, t + 0.5 * h); set_x(inst, pxt, nx); get_dx(inst, pk[1], nx)
-        np.multiply(k2, 0.5 * h, out=xt); xt += x
-        set_x(inst, pxt, nx); get_dx(inst, pk[2], nx)
-        np.multiply(k3, h, out=xt); xt += x
-        set_time(inst, t + h); set_x(inst, pxt, nx); get_dx(inst, pk[3], nx)
-        k2 += k3; k2 *= 2.0; k1 += k2; k1 += k4; k1 *= h / 6.0
-        x += k1
+        x[:] = rk4_step(f, t, x, h, stages)
         set_x(inst, px, nx)
         if with_controller:
             xc = reg.advance(t, h, y, xc)

@@ -237,6 +237,11 @@ class SensedBlock:
     """
 
     sampled_only = True
+    #: Why the native loop does not run this block (:mod:`orchestrate.controllers.block`, ``loop_note``).
+    loop_note = ("the native loop has no sensor block (noise, encoders, delay, controller period): "
+                 "the Python loop runs it")
+    #: The sensor's part of the likely cause of a run that diverged (``failure_note``).
+    failure_note = "with a sensor in the loop, also its noise against delta_min or its delay and period"
 
     def __init__(self, inner: Any, config: SensorConfig, step: float):
         if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):

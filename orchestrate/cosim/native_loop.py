@@ -33,8 +33,8 @@ from typing import Callable
 
 import numpy as np
 
-from orchestrate.controllers.dixon.compiled import CompiledDixonRegulator, kernel_sources
-from orchestrate.controllers.sensors import SensedBlock
+from orchestrate.controllers.dixon.compiled import kernel_sources
+from orchestrate.controllers.dixon.regulator import MeasurementError
 from orchestrate.cosim.record import NonFiniteError, check_row as _check_row
 from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
 from orchestrate.plant.fmi_calls import NATIVE_CALLS
@@ -88,11 +88,13 @@ def native_support(plant, controller, integrator: str = "rk4", mode: str = "samp
     """None when :func:`run_native` can run this plant and controller, else the reason (one line)."""
     if mode != "sampled":
         return f"the native loop runs the sampled mode only, not {mode!r}"
-    if isinstance(controller, SensedBlock):
-        return ("the native loop has no sensor block (noise, encoders, delay, controller period): "
-                "the Python loop runs it")
-    if controller is not None and not isinstance(controller, CompiledDixonRegulator):
-        return f"the native loop runs the compiled Dixon regulator only (--compiled), not {type(controller).__name__}"
+    if controller is not None:
+        # the block says what it needs (orchestrate.controllers.block): its own loop note, else whether
+        # it is the compiled Dixon kernel (kernel_parameters), the one law the C loop evaluates
+        if (note := getattr(controller, "loop_note", None)):
+            return note
+        if not callable(getattr(controller, "kernel_parameters", None)):
+            return f"the native loop runs the compiled Dixon regulator only (--compiled), not {type(controller).__name__}"
     blocker = getattr(plant, "native_blocker", None)
     if blocker is not None and (reason := blocker()) is not None:
         return reason
@@ -159,7 +161,9 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
         raise NonFiniteError(f"non-finite value at t = {rows * h:.6g} s")   # the row sum check would not name it
     if code == R_MEAS:
         y = data[rows % len(data), 1:1 + lay.n_out]
-        controller._error(rows * h, y[lay.meas_idx])   # raises MeasurementError
+        # the block's own check of its measurement raises the Python loop's MeasurementError
+        controller.signals(rows * h, y[lay.meas_idx], np.asarray(controller.initial_state(), dtype=float))
+        raise MeasurementError(f"measured pose is not finite at t={rows * h!r}")   # a block that did not check
     if code == R_CTRL:
         if detail == _S_ZERODIV:
             raise ZeroDivisionError("float division by zero")
