@@ -10,7 +10,7 @@ What it guarantees (issue 15):
 * **Streaming.** :meth:`write` appends each chunk of rows to ``result.csv`` in the staging folder
   ``out/.wmr-run-<pid>/`` as it arrives (one ``os.write`` per chunk); the summary statistics
   (:class:`~orchestrate.results.summary.RunningSummary`) and the plot record
-  (:class:`Decimator`) are accumulated on the way, so the memory a run needs does not grow with its
+  (:class:`~orchestrate.results.decimate.Decimator`) are accumulated on the way, so the memory a run needs does not grow with its
   stop time. A process killed with SIGKILL leaves that ``result.csv`` readable up to its last
   complete row (:func:`~orchestrate.results.csvfile.read_csv`), and the earlier run's files in
   ``out/`` untouched.
@@ -41,7 +41,9 @@ What it guarantees (issue 15):
   where the last complete set is. A ``.wmr-run-*`` entry that no lock file names is not touched.
 
 The folder machinery (lock, staging, record, commit) is :mod:`orchestrate.results.outdir`, shared
-with ``simulate`` and the studies.
+with ``simulate`` and the studies; the files written in whole rows :mod:`orchestrate.results.append_file`;
+the plot record :mod:`orchestrate.results.decimate`; the plotting threads and the forked plotting
+child :mod:`orchestrate.results.plot_runner`. This module puts them together for one run.
 """
 
 from __future__ import annotations
@@ -49,18 +51,19 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import signal
 import threading
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-from orchestrate.errors import HANDLED_SIGNALS, WmrCosimError, first_line, signals_blocked
+from orchestrate.errors import WmrCosimError, first_line, signals_blocked
 from orchestrate.results.csvfile import header_text, rows_bytes
 from orchestrate.results.outdir import (LOCK_NAME, STAGING_PREFIX, FileKinds, OutputFolder, OutputLock,
                                         OutputLockedError, StaleRunWarning)
-from orchestrate.results.plot_layout import Layout, time_limits
+from orchestrate.results.append_file import AppendFile, ShortWrite, raw_bytes
+from orchestrate.results.decimate import Decimator
+from orchestrate.results.plot_runner import draw_plots, start_warming
 from orchestrate.results.summary import RunningSummary, jsonable, status_word
 
 __all__ = ["ResultStore", "OutputLockedError", "StoreWriteError", "StaleRunWarning", "Decimator", "LOCK_NAME", "STAGING_PREFIX",
@@ -91,54 +94,6 @@ class StoreWriteError(WmrCosimError, OSError):
     """A result file cannot be written (disk full, file size limit, I/O error); names the folder."""
 
 
-class Decimator:
-    """The rows a plot needs, in memory independent of the run length: the exact min/max envelope.
-
-    Up to ``keep_all`` rows are kept as they are. Of a longer run (``expected_rows`` tells in advance)
-    each chunk keeps, for every pixel column of every time axis the plots draw
-    (:class:`~orchestrate.results.plot_layout.Layout`, time limits for ``[t0, stop_time]``), its first
-    and last row and the rows of every drawn series' minimum and maximum (whole rows, in time order):
-    a superset of each column's envelope over the whole run, so a curve drawn through them covers
-    every column's true minimum and maximum -- no peak disappears. The columns are those of a run that
-    reaches its stop time; the time axes of a run that failed early span only its rows, so there the
-    kept rows are each planned column's extremes (coarser than the drawn pixels).
-    """
-
-    def __init__(self, names: Sequence[str], stop_time: float, expected_rows: int,
-                 setpoint: Sequence[float] = (0.0, 0.0, 0.0), keep_all: int = 20000):
-        self.names = tuple(names)
-        self.thin = expected_rows > keep_all
-        self.stop_time = float(stop_time)
-        self.setpoint = tuple(float(v) for v in setpoint)
-        self.layout = Layout.for_names(self.names)
-        self.limits: tuple[float, float] | None = None
-        self.parts: list[np.ndarray] = []
-
-    def update(self, rows: np.ndarray) -> None:
-        if len(rows) == 0:
-            return
-        if not self.thin:
-            self.parts.append(np.array(rows))
-            return
-        if self.limits is None:     # the time axes span [first time, stop time] (plots._time_axis)
-            t0 = float(rows[0, 0])
-            self.limits = time_limits(t0, max(self.stop_time, t0))
-        self.parts.append(rows[self.layout.envelope_rows(rows, self.names, self.setpoint, self.limits)])
-
-    def result(self, record: type, meta: dict[str, Any], status: str):
-        """The kept rows as a ``record`` (the result class, :class:`~orchestrate.results.result.SimulationResult`)."""
-        data = np.concatenate(self.parts) if self.parts else np.zeros((0, len(self.names)))
-        return record(self.names, data, meta, status)
-
-
-class _ShortWrite(WmrCosimError):
-    """Internal: a write stopped after ``rows`` complete rows (``error`` is the OSError)."""
-
-    def __init__(self, rows: int, error: OSError):
-        super().__init__(rows, error)
-        self.rows, self.error = rows, error
-
-
 class ResultStore:
     """A run's output folder: lock, staging folder, streamed CSV, summary and the commit (module docstring).
 
@@ -147,7 +102,7 @@ class ResultStore:
     out_dir : path
         The output folder (created).
     plots : bool
-        Write the PNG plots at :meth:`finish` (from the :class:`Decimator` rows).
+        Write the PNG plots at :meth:`finish` (from the :class:`~orchestrate.results.decimate.Decimator` rows).
     animate : bool
         Also write ``animation.gif``.
     chunk_rows : int
@@ -176,7 +131,7 @@ class ResultStore:
         self.chunk_rows = int(chunk_rows)
         self._folder = OutputFolder(self.out, RUN_KINDS, note=_stale_note)
         self.formats = tuple(formats)
-        self._streams: list[_AppendFile] = []
+        self._streams: list[AppendFile] = []
         self.names: tuple[str, ...] = ()
         self.meta: dict[str, Any] = {}
         self.acc: RunningSummary | None = None
@@ -226,18 +181,15 @@ class ResultStore:
         self.dec = (Decimator(self.names, float(meta.get("stop_time", 0.0)), expected_rows, self.acc.setpoint)
                     if self.plots or self.animate else None)
         if self.dec is not None and self._warming is None:
-            # matplotlib's import and first figure (~1 s) while the run computes: the engine and the
-            # CSV formatter release the GIL, so the thread costs the run nothing on a second core
-            self._warming = threading.Thread(target=_warm_plots, name="wmr-warm-plots", daemon=True)
-            self._warming.start()
+            self._warming = start_warming()     # matplotlib's import while the run computes
         row_bytes = 8 * len(self.names)
         try:
             if "csv" in self.formats:
-                self._streams.append(_AppendFile(self.staging / "result.csv", rows_bytes))
+                self._streams.append(AppendFile(self.staging / "result.csv", rows_bytes))
                 self._streams[-1].append(header_text(self.names).encode(), header=True)
             if "mat" in self.formats:
-                self._streams.append(_AppendFile(self.staging / RAW_RECORD, _raw_bytes, row_bytes))
-        except (OSError, _ShortWrite) as exc:
+                self._streams.append(AppendFile(self.staging / RAW_RECORD, raw_bytes, row_bytes))
+        except (OSError, ShortWrite) as exc:
             raise StoreWriteError(f"cannot write the results into {self.out}: {_reason(exc)}") from None
 
     def write(self, rows: np.ndarray) -> None:
@@ -253,7 +205,7 @@ class ResultStore:
         for i, stream in enumerate(self._streams):
             try:
                 stream.append(stream.encode(rows))
-            except _ShortWrite as short:
+            except ShortWrite as short:
                 keep = short.rows
                 for other in self._streams[:i]:     # the files written before took all rows: cut them back
                     other.cut_back(keep)
@@ -327,154 +279,17 @@ class ResultStore:
         del raw
 
     def _plot(self, res) -> dict[str, Path]:
-        """The PNGs (and the animation) into the staging folder. ``overview.png`` is drawn by a forked
-        child while this process draws the single panels (two cores; :func:`_plot_overview_in_child`),
-        and redrawn here if the child fails; a signal ends the child before it is re-raised."""
-        if self._warming is not None:
-            self._warming.join()
-        from orchestrate.results.plots import animate, figure_names, plot_result
-
-        names = figure_names(res.names)
-        child = _plot_overview_in_child(res, self.staging, self._folder.lock.fd) if "overview" in names else None
-        try:
-            files = plot_result(res, self.staging, only=[n for n in names if n != "overview" or child is None])
-            if child is not None:
-                if _wait_child(child) == 0:
-                    files["overview"] = self.staging / "overview.png"
-                else:           # the child could not: here, where an error is reported
-                    with contextlib.suppress(FileNotFoundError):
-                        (self.staging / "overview.png").unlink()
-                    files |= plot_result(res, self.staging, only=["overview"])
-                child = None
-            if self.animate:
-                files["animation"] = animate(res, self.staging / "animation.gif")
-        finally:
-            if child is not None:   # a signal (or an error) while the child draws: it ends too
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(child, signal.SIGKILL)
-                _wait_child(child)
+        """The PNGs (and the animation) into the staging folder (:func:`~orchestrate.results.plot_runner.draw_plots`)."""
+        files = draw_plots(res, self.staging, self._folder.lock.fd, animate=self.animate, warming=self._warming)
         return {k: self.out / p.name for k, p in files.items()}
 
     def _commit(self) -> None:
         self._guard(self._folder.commit)
 
 
-def _warm_plots() -> None:
-    """Import the plotting module and draw a first figure (a thread that takes no signals: they stay
-    with the main thread, where :func:`~orchestrate.errors.signals_blocked` holds them back)."""
-    signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
-    try:
-        from orchestrate.results.plots import warm_up
-
-        warm_up()
-    except Exception:       # noqa: BLE001 - the plots themselves report it, in the main thread
-        pass
-
-
-def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | None:
-    """Fork a child that writes ``folder/overview.png`` and exits 0 (1 on any error); its pid, or None
-    if it cannot be forked. The child takes SIGINT/SIGTERM/SIGHUP as their default (it just ends),
-    closes its copy of the lock, and leaves by ``os._exit`` (no cleanup of the parent's)."""
-    from orchestrate.results.plots import plot_result
-
-    parent = os.getpid()
-    try:
-        pid = os.fork()
-    except OSError:
-        return None
-    if pid:
-        return pid
-    code = 1
-    try:
-        _die_with_parent(parent)
-        for s in HANDLED_SIGNALS:
-            signal.signal(s, signal.SIG_DFL)
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
-        if lock_fd is not None:
-            os.close(lock_fd)
-        plot_result(res, folder, only=["overview"])
-        code = 0
-    finally:
-        os._exit(code)
-
-
-def _die_with_parent(parent: int) -> None:
-    """In a forked child: be killed when the parent dies (Linux ``PR_SET_PDEATHSIG``), so a parent
-    killed with SIGKILL leaves no child writing into the staging folder the next run removes."""
-    import ctypes
-
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # PR_SET_PDEATHSIG = 1
-    if os.getppid() != parent:      # the parent died before the call
-        os._exit(1)
-
-
-def _wait_child(pid: int) -> int:
-    """Exit code of child ``pid`` (a signal's number negated), waiting through EINTR."""
-    while True:
-        try:
-            return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
-        except ChildProcessError:
-            return -1
-        except InterruptedError:
-            continue
-
-
-def _raw_bytes(rows: np.ndarray) -> bytes:
-    return np.ascontiguousarray(rows, dtype=np.float64).tobytes()
-
-
 def _reason(exc: BaseException) -> str:
     exc = getattr(exc, "error", exc)
     return getattr(exc, "strerror", None) or first_line(exc)
-
-
-class _AppendFile:
-    """A file of the staging folder written in whole rows: text lines (``row_bytes=None``) or raw
-    float64 rows of ``row_bytes`` bytes. After a short write it ends with its last complete row."""
-
-    def __init__(self, path: Path, encode, row_bytes: int | None = None):
-        self.path, self.encode, self.row_bytes = path, encode, row_bytes
-        self.fd: int | None = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-        self.size = 0                       # bytes written, ending in a complete row
-        self._last = (0, b"")               # (size before, data) of the last append
-
-    def _end_of_rows(self, data: bytes, rows: int) -> int:
-        """Bytes of ``data`` holding its first ``rows`` rows."""
-        if self.row_bytes is not None:
-            return rows * self.row_bytes
-        at = 0
-        for _ in range(rows):
-            at = data.index(b"\n", at) + 1
-        return at
-
-    def append(self, data: bytes, header: bool = False) -> None:
-        """Write ``data`` whole, or cut the file back to its last complete row and raise :class:`_ShortWrite`."""
-        view, done = memoryview(data), 0
-        try:
-            while done < len(data):
-                done += os.write(self.fd, view[done:])
-        except OSError as exc:
-            rows = (0 if header else done // self.row_bytes if self.row_bytes is not None
-                    else data.count(b"\n", 0, done))
-            keep = 0 if header else self._end_of_rows(data, rows)
-            os.ftruncate(self.fd, self.size + keep)
-            self.size += keep
-            raise _ShortWrite(rows, exc) from exc
-        self._last = (self.size, data)
-        self.size += len(data)
-
-    def cut_back(self, rows: int) -> None:
-        """Keep only the first ``rows`` rows of the last append (another file could not take more)."""
-        before, data = self._last
-        self.size = before + self._end_of_rows(data, rows)
-        os.ftruncate(self.fd, self.size)
-        os.lseek(self.fd, self.size, os.SEEK_SET)
-
-    def close(self) -> None:
-        if self.fd is not None:
-            os.close(self.fd)
-            self.fd = None
 
 
 def _stale_note(folder: Path, out: Path) -> tuple[str, str]:
