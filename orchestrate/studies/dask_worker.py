@@ -1,7 +1,7 @@
 """What a sweep installs on its Dask workers: the extracted plant FMUs are removed when a worker ends.
 
 A Dask worker runs the sweep's tasks in a thread of its own process, so the SIGTERM handler of the
-sweep's process-pool workers (:func:`orchestrate.studies.sweep._worker_init`, which runs between two
+sweep's process-pool workers (:func:`orchestrate.studies.executors.worker_init`, which runs between two
 bytecodes of the task) cannot be used: the plugin removes the folders in the worker's event loop
 when it closes (``teardown``) and, on SIGTERM from its nanny, before the process exits. The FMU
 instances are not freed there -- the task thread may be inside ``doStep`` -- only their folders are

@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import textwrap
 import time
 from dataclasses import dataclass, field
@@ -62,7 +61,8 @@ from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.scenario.registry import controller_params, make_controller, odometry_geometry
 from orchestrate.scenario.scenario import Scenario, default_scenario
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, resolve_plant, wrapped_heading_error
-from orchestrate.studies.sweep import MAX_RUNS, _execute_dask, _execute_inline, _execute_processes, worker_plant
+from orchestrate.studies.executors import check_workers, execute, worker_plant
+from orchestrate.studies.sweep import MAX_RUNS
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = ["RobustnessError", "RobustnessResult", "DEFAULT_NOISE", "DEFAULT_DELAY", "DEFAULT_SEEDS",
@@ -472,11 +472,7 @@ def robustness_study(
     -------
     RobustnessResult
     """
-    if workers is None:
-        workers = os.cpu_count() or 1
-    workers = check_int(workers, "workers", low=0, error=RobustnessError)
-    if dask_address is not None and workers == 0:
-        raise RobustnessError("workers=0 (in-process) cannot be combined with a Dask cluster")
+    workers = check_workers(workers, dask_address, error=RobustnessError)
     base = default_scenario()
     over: dict[str, Any] = {"stop_time": stop_time} | ({"step": step} if step is not None else {})
     check_number(stop_time, "--stop-time [s]", low=0, low_open=True, error=RobustnessError)
@@ -522,12 +518,8 @@ def _study_into(folder: OutputFolder, tasks: list[dict[str, Any]], base: Scenari
     executor = "none"
     complete = False
     try:
-        if dask_address is not None:
-            executor = _execute_dask(tasks, run_robustness_task, on_done, dask_address, workers or 1, 1)
-        elif workers == 0 or len(tasks) == 1:
-            executor = _execute_inline(tasks, run_robustness_task, on_done)
-        else:
-            executor = _execute_processes(tasks, run_robustness_task, on_done, min(workers, len(tasks)), 1)
+        executor = execute(tasks, run_robustness_task, on_done, workers=workers, dask_address=dask_address,
+                           retries=1, error=RobustnessError)
         complete = True
     finally:
         runs = [records[i] for i in sorted(records)]

@@ -50,19 +50,12 @@ wrapped), the settling-time distribution, the worst cases; plots
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import math
-import multiprocessing
 import os
-import signal
 import socket
 import time
-import uuid
-from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -73,7 +66,7 @@ from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.checks import check_int
 from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
-from orchestrate.errors import WmrCosimError, first_line, signals_blocked
+from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.outdir import STAGING_PREFIX, FileKinds, OutputFolder
 from orchestrate.results.summary import status_word
@@ -81,6 +74,7 @@ from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
                                                        run_metrics)
+from orchestrate.studies.executors import check_workers, execute, plan, worker_plant
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
@@ -92,6 +86,8 @@ __all__ = [
     "make_tasks",
     "run_task",
     "sweep",
+    "worker_plant",
+    "write_json",
 ]
 
 #: Communication step of a sweep run [s]: coarse, and every run of Dixon's law still settles in the
@@ -193,23 +189,6 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     return tasks
 
 
-#: The plants of this process by FMU path: opened (extracted) once, their instance reset between runs
-#: (the sweep's and the tuning's runs; the worker's SIGTERM handler releases them).
-_PLANTS: dict[str, Any] = {}
-
-
-def worker_plant(path: str):
-    """The plant for ``path`` in this process: extracted and loaded at the first run, then reused --
-    each run resets the kept instance (``fmi2Reset``/``fmi3Reset``) instead of unzipping the FMU,
-    loading its library and re-reading every function signature (tested: the same records)."""
-    plant = _PLANTS.get(path)
-    if plant is None:
-        with signals_blocked():     # a SIGTERM while the FMU is extracted is handled once it is in _PLANTS
-            plant = _PLANTS[path] = open_plant(path)
-        plant.keep_instance = True
-    return plant
-
-
 def run_task(task: dict[str, Any]) -> dict[str, Any]:
     """Run one task in this process (the plant reused from the previous run on the same FMU, reset);
     return its record (task, metrics, ``converged``).
@@ -233,11 +212,6 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
         "wall_time_s": time.perf_counter() - t0,
         "worker": f"{socket.gethostname()}:{os.getpid()}",
     }
-
-
-def _failed_record(task: dict[str, Any], reason: str, attempts: int) -> dict[str, Any]:
-    return {"index": task["index"], "task": task, "status": f"failed: {reason}", "converged": False,
-            "settling_time_s": None, "attempts": attempts}
 
 
 # --------------------------------------------------------------------------------------------
@@ -314,187 +288,6 @@ class SweepResult:
 
 
 # --------------------------------------------------------------------------------------------
-# Executors: each calls on_done(record) as runs finish
-# --------------------------------------------------------------------------------------------
-def _record_exception(task, exc: BaseException, attempts: int) -> dict[str, Any]:
-    msg = first_line(exc)
-    return _failed_record(task, f"{type(exc).__name__}: {msg}", attempts)
-
-
-def _execute_inline(tasks, fn, on_done) -> str:
-    for task in tasks:
-        try:
-            on_done(fn(task) | {"attempts": 1})
-        except Exception as exc:  # noqa: BLE001 -- recorded, the sweep goes on
-            on_done(_record_exception(task, exc, 1))
-    return "in-process"
-
-
-def _worker_init() -> None:
-    """In a worker: SIGINT (a Ctrl-C reaches the whole process group) is the sweep's to handle, not the
-    run's; SIGTERM (the sweep ending its workers) removes the worker's extracted FMUs, then exits."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _worker_terminated)
-
-
-def _worker_terminated(signum, frame) -> None:
-    # a second SIGTERM (the pool's shutdown sends one too) would re-enter this handler and exit
-    # in the middle of the first one's folder removal: ignored from here on
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    # only the folders: the handler runs between two bytecodes of a run, whose instance freeing it
-    # (fmiFreeInstance mid-run) could crash the process before the folders are gone; the process exits
-    _remove_plant_folders()
-    os._exit(128 + signum)
-
-
-def _remove_plant_folders() -> None:
-    """Remove this worker's extracted plant FMUs, without freeing their instances (a Dask worker's task
-    thread may be inside ``doStep``; the library stays mapped until the process exits)."""
-    for plant in list(_PLANTS.values()):
-        try:
-            plant._finalizer()      # the plant's weakref.finalize: shutil.rmtree of its folder, once
-        except Exception:  # noqa: BLE001 -- exiting anyway
-            pass
-
-
-@contextlib.contextmanager
-def _workers_end_with(pool: ProcessPoolExecutor):
-    """On a signal (or any exception) in the sweep, the pool's queued runs are dropped and its workers end now."""
-    try:
-        yield
-    except BaseException:
-        _stop_workers(pool)
-        raise
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Drop the pool's queued runs and end its worker processes (SIGTERM, then wait up to 5 s each)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        p.terminate()
-    for p in procs:
-        p.join(5)
-
-
-def _execute_processes(tasks, fn, on_done, workers: int, retries: int) -> str:
-    ctx = multiprocessing.get_context("spawn")
-    pending = deque(tasks)
-    suspects: list[dict[str, Any]] = []
-    while pending:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as pool, \
-                _workers_end_with(pool):
-            inflight: dict[Any, dict[str, Any]] = {}
-            broken = False
-            while (pending and not broken) or inflight:
-                while pending and not broken and len(inflight) < workers + 1:
-                    task = pending.popleft()
-                    try:
-                        inflight[pool.submit(fn, task)] = task
-                    except BrokenProcessPool:   # a worker died since the last wait(): the task never ran
-                        pending.appendleft(task)
-                        broken = True
-                if not inflight:
-                    break
-                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
-                if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
-                    broken = True
-                    done, _ = wait(inflight)  # every other in-flight run fails with the pool
-                for f in done:
-                    task = inflight.pop(f)
-                    exc = f.exception()
-                    if isinstance(exc, BrokenProcessPool):
-                        suspects.append(task)
-                    elif exc is not None:
-                        on_done(_record_exception(task, exc, 1))
-                    else:
-                        on_done(f.result() | {"attempts": 1})
-    # suspects: one at a time in a one-process pool, so a death is theirs
-    pool = None
-    try:
-        for task in sorted(suspects, key=lambda t: t["index"]):
-            for attempt in range(2, retries + 2):
-                if pool is None:
-                    pool = ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_worker_init)
-                fut = pool.submit(fn, task)
-                exc = fut.exception()
-                if isinstance(exc, BrokenProcessPool):
-                    pool.shutdown(wait=True)
-                    pool = None
-                    if attempt == retries + 1:
-                        on_done(_failed_record(task, f"worker process died in each of {attempt} attempts", attempt))
-                    continue
-                on_done(_record_exception(task, exc, attempt) if exc is not None else fut.result() | {"attempts": attempt})
-                break
-            else:
-                if retries == 0:
-                    on_done(_failed_record(task, "worker process died", 1))
-    except BaseException:
-        if pool is not None:
-            _stop_workers(pool)
-        raise
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True)
-    return f"processes x{workers}"
-
-
-def _execute_dask(tasks, fn, on_done, address: str, workers: int, retries: int) -> str:
-    import dask
-    from dask.distributed import Client, LocalCluster, as_completed
-    from distributed.scheduler import KilledWorker
-
-    cluster = None
-    if address == "local":
-        with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40)
-        client = Client(cluster)
-    else:
-        try:
-            client = Client(address, timeout=30)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"cannot connect to the Dask scheduler at {address}: {first_line(exc)}") from None
-    token = uuid.uuid4().hex[:8]
-    suspects = []
-    try:
-        from orchestrate.studies.dask_worker import RemovePlantFolders
-
-        client.register_plugin(RemovePlantFolders(_remove_plant_folders))
-        futures = {client.submit(fn, t, key=f"wmr-sweep-{token}-{t['index']}-1", pure=False): t for t in tasks}
-        for fut in as_completed(futures):
-            task = futures[fut]
-            try:
-                on_done(fut.result() | {"attempts": 1})
-            except KilledWorker:
-                suspects.append(task)
-            except Exception as exc:  # noqa: BLE001
-                on_done(_record_exception(task, exc, 1))
-            fut.release()
-        for task in sorted(suspects, key=lambda t: t["index"]):
-            for attempt in range(2, retries + 2):
-                fut = client.submit(fn, task, key=f"wmr-sweep-{token}-{task['index']}-{attempt}", pure=False)
-                try:
-                    on_done(fut.result() | {"attempts": attempt})
-                    break
-                except KilledWorker:
-                    if attempt == retries + 1:
-                        on_done(_failed_record(task, f"worker process died in each of {attempt} attempts (KilledWorker)", attempt))
-                except Exception as exc:  # noqa: BLE001
-                    on_done(_record_exception(task, exc, attempt))
-                    break
-            else:
-                if retries == 0:
-                    on_done(_failed_record(task, "worker process died (KilledWorker)", 1))
-        desc = f"dask {client.scheduler.address} x{len(client.scheduler_info().get('workers', {}))}"
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return desc
-
-
-# --------------------------------------------------------------------------------------------
 # The sweep
 # --------------------------------------------------------------------------------------------
 def _plain(obj: Any) -> Any:
@@ -514,7 +307,7 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
-def _write_json(path: Path, obj: Any) -> None:
+def write_json(path: Path, obj: Any) -> None:
     atomic_write_text(path, json.dumps(_plain(obj), indent=1) + "\n")   # a reader never sees half a file
 
 
@@ -552,11 +345,7 @@ def sweep(
     Returns the :class:`SweepResult`; the files are listed in the module docstring.
     """
 
-    if workers is None:
-        workers = os.cpu_count() or 1
-    workers = check_int(workers, "workers", low=0, error=SweepError)
-    if dask_address is not None and workers == 0:
-        raise SweepError("workers=0 (in-process) cannot be combined with a Dask cluster")
+    workers = check_workers(workers, dask_address, error=SweepError)
     retries = check_int(retries, "retries", low=0, error=SweepError)
     plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
     plant_path = ensure_project_fmu(plant_path)
@@ -639,13 +428,13 @@ def _sweep_into(folder: OutputFolder, tasks: list[dict[str, Any]], n: int, resum
             rec = found.get(task["index"])
             if rec is not None and rec.get("task") == _plain(task) and rec.get("status") == "completed":
                 records[task["index"]] = rec
-                _write_json(runs_dir / f"run_{task['index']:06d}.json", rec)    # part of the new set
+                write_json(runs_dir / f"run_{task['index']:06d}.json", rec)    # part of the new set
     todo = [t for t in tasks if t["index"] not in records]
 
     def on_done(rec: dict[str, Any]) -> None:
         rec = _plain(rec)  # the record in memory is the record on disk
         records[rec["index"]] = rec
-        _write_json(runs_dir / f"run_{rec['index']:06d}.json", rec)
+        write_json(runs_dir / f"run_{rec['index']:06d}.json", rec)
         if progress is not None:
             progress(len(records), n)
 
@@ -654,15 +443,9 @@ def _sweep_into(folder: OutputFolder, tasks: list[dict[str, Any]], n: int, resum
     t0 = time.perf_counter()
     try:
         if todo:
-            if dask_address is not None:
-                executor = f"dask {dask_address}"
-                executor = _execute_dask(todo, fn, on_done, dask_address, workers or 1, retries)
-            elif workers == 0:
-                executor = "in-process"
-                executor = _execute_inline(todo, fn, on_done)
-            else:
-                executor = f"processes x{min(workers, len(todo))}"
-                executor = _execute_processes(todo, fn, on_done, min(workers, len(todo)), retries)
+            executor = plan(len(todo), workers, dask_address, inline_single=False)   # named if interrupted
+            executor = execute(todo, fn, on_done, workers=workers, dask_address=dask_address, retries=retries,
+                               inline_single=False, error=SweepError)
     except KeyboardInterrupt as exc:        # SIGINT, SIGTERM, SIGHUP: the workers have ended; say so in sweep.json
         status = getattr(exc, "word", "interrupted")
         raise
@@ -683,7 +466,7 @@ def _sweep_into(folder: OutputFolder, tasks: list[dict[str, Any]], n: int, resum
 
 def _write_outputs(res: SweepResult, out: Path, plots: bool) -> None:
     res.files["summary"] = out / "sweep.json"
-    _write_json(res.files["summary"], res.summary())
+    write_json(res.files["summary"], res.summary())
     cols = ["index", "x0", "y0", "theta0", "status", "converged", "settling_time_s", "final_position_error_m",
             "final_heading_error_rad", "peak_abs_v_m_s", "peak_abs_omega_rad_s", "control_energy", "path_length_m",
             "fitted_rate_1_s", "attempts"]

@@ -56,7 +56,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import time
 import zlib
 from dataclasses import dataclass, field
@@ -73,7 +72,8 @@ from orchestrate.studies.benchmark_controllers import (BenchmarkError, Benchmark
                                                        CONTROLLER_TYPES, benchmark_controllers, check_controllers,
                                                        default_scenarios, make_controller_block, make_law,
                                                        resolve_plant, run_metrics)
-from orchestrate.studies.sweep import _execute_inline, _execute_processes, _write_json, worker_plant
+from orchestrate.studies.executors import check_workers, execute, worker_plant
+from orchestrate.studies.sweep import write_json
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
@@ -226,10 +226,7 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
         records[rec["index"]] = rec
         start["__cpu_s__"] = start["__cpu_s__"] + float(rec.get("cpu_s") or 0.0)
 
-    if workers <= 0 or len(tasks) == 1:
-        _execute_inline(tasks, run_tuning_task, on_done)
-    else:
-        _execute_processes(tasks, run_tuning_task, on_done, min(workers, len(tasks)), retries=1)
+    execute(tasks, run_tuning_task, on_done, workers=workers, retries=1)
     out = []
     for b, (law, point) in enumerate(batch):
         runs = [records[b * len(scenarios) + j] for j in range(len(scenarios))]
@@ -305,7 +302,7 @@ def tune_controllers(
     laws = check_controllers(controllers)
     scenarios = list(default_scenarios() if scenarios is None else scenarios)
     plant = resolve_plant(plant_path)
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    workers = check_workers(workers, None, error=BenchmarkError)
     t0 = time.perf_counter()
     evals, cpu_s = _search(laws, scenarios, plant, limits, budget, seed, workers, False, progress)
     limited = [law for law in laws if not any(e["feasible"] for e in evals[law])]
@@ -467,7 +464,7 @@ def tuned_benchmark(
     res = TunedBenchmark(table, tuning, dict(table.files))
     if out_dir is not None:
         out = Path(out_dir)
-        _write_json(out / "tuning.json", tuning)
+        write_json(out / "tuning.json", tuning)
         res.files["tuning"] = out / "tuning.json"
         rows = pareto_rows(tuning)
         res.files["pareto_csv"] = _write_pareto_csv(rows, out / "pareto.csv")
