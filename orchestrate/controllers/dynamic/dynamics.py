@@ -32,7 +32,8 @@ from numpy.typing import ArrayLike, NDArray
 from orchestrate.checks import check_number
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["ModelError", "DynamicModel", "MODEL_PARAMETERS", "validate_parameters", "plant_parameters"]
+__all__ = ["ModelError", "DynamicModel", "MODEL_PARAMETERS", "check_parameters", "validate_parameters",
+           "plant_parameters"]
 
 
 def plant_parameters(plant, names: tuple[str, ...], overrides: Mapping[str, float] | None,
@@ -55,19 +56,45 @@ def plant_parameters(plant, names: tuple[str, ...], overrides: Mapping[str, floa
     return values
 
 
+def check_parameters(values: Mapping[str, object], *, positive: tuple[str, ...], nonnegative: tuple[str, ...],
+                     error: type[Exception], what: str) -> dict[str, float]:
+    """Physical parameters checked: every value a finite real, the ``positive`` ones > 0, the
+    ``nonnegative`` ones >= 0; else ``error`` (one line naming ``what`` and the parameter).
+
+    Parameters
+    ----------
+    values : mapping
+        Parameter name -> value, in the order they are checked.
+    positive, nonnegative : tuple of str
+        The names bounded below by 0 (strictly, or not).
+    error : exception class
+        Raised with the one-line message.
+    what : str
+        The kind of parameter in the message (``"motor parameter"``).
+
+    Returns
+    -------
+    dict
+        The values as ``float``, in the order given.
+    """
+    checked = {name: check_number(value, f"{what} {name}", error=error) for name, value in values.items()}
+    for name in positive:
+        if checked[name] <= 0:
+            raise error(f"{what} {name} must be > 0, got {checked[name]!r}")
+    for name in nonnegative:
+        if checked[name] < 0:
+            raise error(f"{what} {name} must be >= 0, got {checked[name]!r}")
+    return checked
+
+
 def validate_parameters(params, *, positive: tuple[str, ...], nonnegative: tuple[str, ...],
                         error: type[Exception], what: str) -> None:
-    """Check a frozen dataclass of physical parameters: every field a finite real (stored as
-    ``float``), the ``positive`` ones > 0, the ``nonnegative`` ones >= 0; else ``error`` (one line)."""
-    for f in fields(params):
-        value = getattr(params, f.name)
-        object.__setattr__(params, f.name, check_number(value, f"{what} {f.name}", error=error))
-    for name in positive:
-        if getattr(params, name) <= 0:
-            raise error(f"{what} {name} must be > 0, got {getattr(params, name)!r}")
-    for name in nonnegative:
-        if getattr(params, name) < 0:
-            raise error(f"{what} {name} must be >= 0, got {getattr(params, name)!r}")
+    """Check a frozen dataclass of physical parameters (:func:`check_parameters` on its fields) and
+    store them as ``float``."""
+    checked = check_parameters({f.name: getattr(params, f.name) for f in fields(params)}, positive=positive,
+                               nonnegative=nonnegative, error=error, what=what)
+    for name, value in checked.items():
+        object.__setattr__(params, name, value)
 
 #: Parameter names of the model (= the RigidBody plant's parameter names).
 MODEL_PARAMETERS: tuple[str, ...] = ("m", "I", "d", "r", "L", "f_v", "f_omega")

@@ -41,21 +41,23 @@ What is exact and what is not:
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import control
 import numpy as np
 
 from orchestrate.errors import WmrCosimError
-from orchestrate.controllers.dynamic.dynamics import plant_parameters, validate_parameters
+from orchestrate.controllers.dynamic.dynamics import (MODEL_PARAMETERS, DynamicModel, check_parameters,
+                                                     plant_parameters)
 
-__all__ = ["MotorAnalysisError", "MotorParams", "MOTOR_PARAMETERS", "MODES", "PLANT_OUTPUTS", "PLANT_STATES", "PLANT_INPUTS",
+__all__ = ["MotorAnalysisError", "MotorParams", "MOTOR_PARAMETERS", "DRIVE_PARAMETERS", "MODES", "PLANT_OUTPUTS", "PLANT_STATES", "PLANT_INPUTS",
            "analytic_linearization", "mode_state_space", "mode_transfer_functions", "wheel_transfer_functions", "wheel_plant"]
 
 #: Parameter names of ``WMR.Plants.MotorDriven`` (body, then drive train), SI units.
-MOTOR_PARAMETERS: tuple[str, ...] = ("m", "I", "d", "r", "L", "f_v", "f_omega",
-                                     "R_a", "L_a", "k", "J_m", "J_w", "N", "eta")
+MOTOR_PARAMETERS: tuple[str, ...] = MODEL_PARAMETERS + ("R_a", "L_a", "k", "J_m", "J_w", "N", "eta")
+#: The drive train's parameters (the rest are the rigid body's, :data:`MODEL_PARAMETERS`).
+DRIVE_PARAMETERS: tuple[str, ...] = MOTOR_PARAMETERS[len(MODEL_PARAMETERS):]
 #: The two decoupled modes: common (forward speed v) and differential (turn rate omega).
 MODES: tuple[str, ...] = ("common", "differential")
 #: Output rows of :func:`analytic_linearization` (the MotorDriven FMU's outputs).
@@ -66,17 +68,20 @@ class MotorAnalysisError(WmrCosimError, ValueError):
     """A motor parameter is missing or out of range, or an analysis option is invalid."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class MotorParams:
-    """Parameters of ``WMR.Plants.MotorDriven`` (SI: kg, kg.m2, m, N.s/m, N.m.s/rad, Ohm, H, N.m/A, -)."""
+    """Parameters of ``WMR.Plants.MotorDriven``: the rigid body's (``body``, a
+    :class:`~orchestrate.controllers.dynamic.dynamics.DynamicModel`: m, I, d, r, L, f_v, f_omega) and
+    the drive train's (R_a, L_a, k, J_m, J_w, N, eta). SI: kg, kg.m2, m, N.s/m, N.m.s/rad, Ohm, H,
+    N.m/A, -.
 
-    m: float
-    I: float  # noqa: E741 (the plant's name)
-    d: float
-    r: float
-    L: float
-    f_v: float
-    f_omega: float
+    Constructed as before from the fourteen values by name or position
+    (``MotorParams(m=..., I=..., ..., eta=...)``, the order of :data:`MOTOR_PARAMETERS`), or from a
+    body with :meth:`of_body`; the body's values read as attributes (``params.m``) and
+    :meth:`as_dict` gives all fourteen, flat.
+    """
+
+    body: DynamicModel
     R_a: float
     L_a: float
     k: float
@@ -85,10 +90,30 @@ class MotorParams:
     N: float
     eta: float
 
-    def __post_init__(self) -> None:
-        validate_parameters(self, positive=("m", "I", "r", "L", "R_a", "L_a", "k", "N", "eta"),
-                            nonnegative=("f_v", "f_omega", "J_m", "J_w"), error=MotorAnalysisError,
-                            what="motor parameter")
+    def __init__(self, m: float, I: float, d: float, r: float, L: float, f_v: float,  # noqa: E741
+                 f_omega: float, R_a: float, L_a: float, k: float, J_m: float, J_w: float, N: float,
+                 eta: float) -> None:
+        values = dict(zip(MOTOR_PARAMETERS, (m, I, d, r, L, f_v, f_omega, R_a, L_a, k, J_m, J_w, N, eta)))
+        checked = check_parameters(values, positive=("m", "I", "r", "L", "R_a", "L_a", "k", "N", "eta"),
+                                   nonnegative=("f_v", "f_omega", "J_m", "J_w"), error=MotorAnalysisError,
+                                   what="motor parameter")
+        object.__setattr__(self, "body", DynamicModel(**{n: checked[n] for n in MODEL_PARAMETERS}))
+        for name in DRIVE_PARAMETERS:
+            object.__setattr__(self, name, checked[name])
+
+    @classmethod
+    def of_body(cls, body: DynamicModel, **drive: float) -> "MotorParams":
+        """The parameters of ``body`` (a :class:`DynamicModel`) driven by the drive train ``drive``
+        (R_a, L_a, k, J_m, J_w, N, eta by name)."""
+        return cls(**body.as_dict(), **drive)
+
+    m = property(lambda self: self.body.m, doc="Mass [kg] (the body's).")
+    I = property(lambda self: self.body.I, doc="Inertia about the vertical axis [kg.m2] (the body's).")  # noqa: E741
+    d = property(lambda self: self.body.d, doc="Centre of mass ahead of the axle [m] (the body's).")
+    r = property(lambda self: self.body.r, doc="Wheel radius [m] (the body's).")
+    L = property(lambda self: self.body.L, doc="Half the track [m] (the body's).")
+    f_v = property(lambda self: self.body.f_v, doc="Viscous friction of v [N.s/m] (the body's).")
+    f_omega = property(lambda self: self.body.f_omega, doc="Viscous friction of omega [N.m.s/rad] (the body's).")
 
     @classmethod
     def from_plant(cls, plant, overrides: Mapping[str, float] | None = None) -> "MotorParams":
@@ -102,7 +127,8 @@ class MotorParams:
                                       "cannot read the motor parameters"))
 
     def as_dict(self) -> dict[str, float]:
-        return asdict(self)
+        """All fourteen values by name, flat, in the order of :data:`MOTOR_PARAMETERS`."""
+        return self.body.as_dict() | {name: getattr(self, name) for name in DRIVE_PARAMETERS}
 
     # -- derived quantities ------------------------------------------------------------
     @property
