@@ -83,6 +83,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
+from orchestrate.checks import is_number
 from orchestrate.compiler.dependencies import (
     ORACLE,
     DependencyError,
@@ -525,9 +526,9 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
     me_fmu = Path(me_fmu)
     if fmi_version not in (2, 3):
         raise FMUBuildError(f"{me_fmu.name}: fmi_version must be 2 or 3, not {fmi_version!r}")
-    if not (isinstance(step, (int, float)) and step > 0 and step < float("inf")):
+    if not (is_number(step) and step > 0 and step < float("inf")):
         raise FMUBuildError(f"{me_fmu.name}: the default step size must be a positive number, not {step!r}")
-    if tolerance is not None and not (isinstance(tolerance, (int, float)) and 0 < tolerance < float("inf")):
+    if tolerance is not None and not (is_number(tolerance) and 0 < tolerance < float("inf")):
         raise FMUBuildError(f"{me_fmu.name}: the tolerance must be a positive number, not {tolerance!r}")
     step = float(step)
 

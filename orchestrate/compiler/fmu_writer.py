@@ -72,6 +72,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError
 from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
 from orchestrate.compiler.ode import ExplicitODE, Variable
@@ -831,7 +832,7 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
     """
     if not isinstance(ode, ExplicitODE):
         raise FMUBuildError(f"write_me_fmu expects an ExplicitODE, got {type(ode).__name__}")
-    if not (isinstance(tolerance, (int, float)) and 0 < tolerance < math.inf):
+    if not (is_number(tolerance) and 0 < tolerance < math.inf):
         raise FMUBuildError(f"{ode.name}: the tolerance must be a positive number, not {tolerance!r}")
     layout = _check_ode(ode)
     ident = ode.model_identifier

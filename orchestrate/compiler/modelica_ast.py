@@ -28,6 +28,7 @@ import operator
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
+from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["CONDITION", "WHERE", "Condition", "ConditionalComponent", "parse_modelica", "walk_expr", "constant_value",
@@ -468,7 +469,7 @@ def constant_value(node, flat_class) -> float | None:
         value = _evaluate(node, lookup)
     except (_NotConstant, TypeError, ArithmeticError):
         return None
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+    return float(value) if is_number(value) else None
 
 
 def remove_disabled_components(flat_class, conditionals: list[ConditionalComponent], prefix: str,

@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrate.checks import check_int, check_number
+from orchestrate.checks import check_int, check_number, is_number
 from orchestrate.controllers.block import describe
 from orchestrate.errors import WmrCosimError
 
@@ -244,7 +244,7 @@ class SensedBlock:
     failure_note = "with a sensor in the loop, also its noise against delta_min or its delay and period"
 
     def __init__(self, inner: Any, config: SensorConfig, step: float):
-        if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
+        if not (is_number(step) and math.isfinite(step) and step > 0):
             raise SensorError(f"sensor step must be a positive number of seconds, got {step!r}")
         missing = [r for r in _POSE if r not in inner.measured_roles]
         if missing:

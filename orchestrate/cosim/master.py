@@ -51,7 +51,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrate.checks import check_members
+from orchestrate.checks import check_members, is_number
 from orchestrate.controllers.block import describe
 from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
                                            SolverError, resolve_tolerance, solver_name)
@@ -184,7 +184,7 @@ def failure_message(exc: BaseException, gains: Any, step: float, t: float, *, op
     values = asdict(gains) if is_dataclass(gains) else dict(gains) if isinstance(gains, Mapping) else None
     if values:
         named = "gains (" + ", ".join(f"{k}={v:.3g}" for k, v in values.items()
-                                      if isinstance(v, (int, float)) and not isinstance(v, bool)) + ")"
+                                      if is_number(v)) + ")"
     else:
         named = "controller's gains"
     also = (f"; or the plant is too stiff for the fixed-step {solver} at this step: try solver = cvode"

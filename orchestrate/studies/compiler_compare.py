@@ -73,6 +73,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import is_number
 from orchestrate.compiler.pipeline import build_all, DEFAULT_MODELS, library_models
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import first_line, WmrCosimError
@@ -337,7 +338,7 @@ def _side(variant: str) -> str:
 
 
 def _check_tol(name: str, tol: float) -> None:
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
+    if not (is_number(tol) and math.isfinite(tol) and tol >= 0):
         raise CompilerCompareError(f"{name} must be a finite number >= 0, got {tol!r}")
 
 

@@ -52,7 +52,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from orchestrate.checks import check_int, check_number
+from orchestrate.checks import check_int, check_number, is_number
 from orchestrate.controllers.sensors import SensedBlock, SensorConfig, SensorError
 from orchestrate.cosim.master import SimulationConfigError, SimulationError, check_kept_rows, simulate
 from orchestrate.errors import WmrCosimError
@@ -354,7 +354,7 @@ def _level_text(axis: str, level) -> str:
     if axis == "encoder_ticks":
         return "no encoder (exact pose)" if level is None else f"encoder N = {level} ticks/rev"
     unit = {"noise": " [m, rad]", "delay": " s"}.get(axis, "")
-    return f"{axis} = {level:g}{unit}" if isinstance(level, (int, float)) else f"{axis} = {level}"
+    return f"{axis} = {level:g}{unit}" if is_number(level) else f"{axis} = {level}"
 
 
 def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:

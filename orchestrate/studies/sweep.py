@@ -64,7 +64,7 @@ import numpy as np
 
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.checks import check_int
+from orchestrate.checks import check_int, is_number
 from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.adapter import open_plant, PlantError
@@ -158,9 +158,9 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
         raise SweepError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLER_TYPES)}")
     if compiled and controller != "dixon":
         raise SweepError(f"compiled applies to the dixon controller only, not {controller!r}")
-    if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
+    if not (is_number(step) and math.isfinite(step) and step > 0):
         raise SweepError(f"step must be a positive number of seconds, got {step!r}")
-    if stop_time is not None and not (isinstance(stop_time, (int, float)) and math.isfinite(stop_time) and stop_time >= step):
+    if stop_time is not None and not (is_number(stop_time) and math.isfinite(stop_time) and stop_time >= step):
         raise SweepError(f"stop time must be a number of seconds >= the step, got {stop_time!r}")
     box = np.asarray(pose_box, dtype=float)
     sp = np.asarray(setpoint, dtype=float)

@@ -49,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrate.checks import is_number
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.cosim.master import simulate, SimulationError
 from orchestrate.plant.adapter import open_plant
@@ -177,7 +178,7 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
     ``toolchain.json`` (scenario, tolerances, verdict, max deviations).
     """
     for name, tol in (("rel_tol", rel_tol), ("abs_tol", abs_tol)):
-        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
+        if not (is_number(tol) and math.isfinite(tol) and tol >= 0):
             raise ToolchainError(f"{name} must be a finite number >= 0, got {tol!r}")
     if variant not in VARIANTS:
         raise ToolchainError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")

@@ -19,6 +19,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.results.compare import compare_signals
 from orchestrate.results.reference_io import read_reference
@@ -137,7 +138,7 @@ def as_signals(obj, what: str = "result") -> Signals:
 def _number(name: str, value, low: float = -math.inf, high: float = math.inf, *, high_open: bool = False) -> float:
     """``value`` as a float, if it is a finite real number in ``[low, high]`` (``[low, high)``)."""
     __tracebackhide__ = True
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    ok = is_number(value)
     x = float(value) if ok else math.nan
     if not (ok and math.isfinite(x) and low <= x and (x < high if high_open else x <= high)):
         span = "" if (low, high) == (-math.inf, math.inf) else \

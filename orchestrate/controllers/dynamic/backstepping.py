@@ -89,14 +89,13 @@ the Lyapunov identity then holds only up to ``O(h)``.
 from __future__ import annotations
 
 import math
-import numbers
 import warnings
 from dataclasses import fields
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.checks import check_number
+from orchestrate.checks import check_number, is_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError
 from orchestrate.controllers.dixon.transform import error_to_zw
@@ -118,7 +117,7 @@ class BacksteppingError(GainError):
 
 
 def _positive_vector(value: Any, name: str) -> np.ndarray:
-    vals = [value, value] if isinstance(value, numbers.Real) and not isinstance(value, bool) else value
+    vals = [value, value] if is_number(value) else value
     try:
         arr = np.array([float(v) for v in vals])
     except (TypeError, ValueError):

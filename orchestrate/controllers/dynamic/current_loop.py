@@ -63,6 +63,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dynamic.motor_model import MODES, mode_state_space
 from orchestrate.controllers.block import BlockInfo
@@ -320,7 +321,7 @@ def design_current_pi(params, bandwidth: float = 300.0, phase_margin: float = 60
         raise CurrentLoopDesignError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     for name, value in (("bandwidth", bandwidth), ("phase_margin", phase_margin),
                         ("outer_bandwidth", outer_bandwidth), ("min_separation", min_separation)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (is_number(value) and math.isfinite(value) and value > 0):
             raise CurrentLoopDesignError(f"{name} must be a positive number, got {value!r}")
     if phase_margin >= 180:
         raise CurrentLoopDesignError(f"phase margin must be below 180 deg, got {phase_margin}")

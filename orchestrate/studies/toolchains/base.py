@@ -50,6 +50,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["BackendError", "BackendUnavailable", "CompilerBackend", "InputSignal", "BackendRun",
@@ -126,7 +127,7 @@ def wrapper_source(model: str, inputs: Mapping[str, InputSignal],
         value on ``[i h, (i + 1) h)`` is ``u(i h)``. A constant input is the same either way.
     """
     _check_name(model, "model")
-    if hold is not None and not (isinstance(hold, (int, float)) and math.isfinite(hold) and hold > 0):
+    if hold is not None and not (is_number(hold) and math.isfinite(hold) and hold > 0):
         raise BackendError(f"the hold period must be a finite number of seconds > 0, got {hold!r}")
     mods = ", ".join(f"{_check_name(k, 'parameter')}={float(v)!r}" for k, v in (parameters or {}).items())
     lines = [f"model {WRAPPER_NAME}", f"  {model} {INSTANCE}{f'({mods})' if mods else ''};"]
