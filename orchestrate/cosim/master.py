@@ -33,7 +33,10 @@ within seconds with :class:`NoProgressError`. A failure that looks like divergen
 error, NaN/Inf, an FMI error status, no progress) is reported with the likely cause: in closed
 loop the controller's gains and the step (and, with a fixed-step solver, the plant's stiffness);
 open loop the solver and the step.
-``simulate`` returns a result and does nothing else: writing it to disk (also on failure)
+``simulate`` checks its arguments, chooses the loop (the Python loops of :mod:`orchestrate.cosim.loops`
+or the C loop of :mod:`orchestrate.cosim.native_loop`) and maps the failures; it asks the controller
+only what the block protocol of :mod:`orchestrate.controllers.block` lets it ask.
+It returns a result and does nothing else: writing it to disk (also on failure)
 is the caller's job (:func:`orchestrate.scenario.run.run_scenario`). A caller that wants the
 rows while the run goes passes a ``sink`` (:class:`RecordSink`, e.g. the result store): it gets
 every ``sink.chunk_rows`` rows as they are complete, and the rest before ``simulate`` returns or

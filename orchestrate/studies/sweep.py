@@ -11,7 +11,7 @@ Poses. Run ``i`` draws its initial pose ``setpoint + U(-1, 1) * pose_box`` (and,
 the same ``seed`` gives the same runs on any executor, and the first ``m`` runs of a sweep
 of ``n > m`` are the runs of the sweep of ``m``.
 
-Executors. By default a :class:`concurrent.futures.ProcessPoolExecutor` (spawned
+Executors (:mod:`orchestrate.studies.executors`). By default a :class:`concurrent.futures.ProcessPoolExecutor` (spawned
 processes; ``workers`` of them, default the CPU count; ``workers=0`` runs in this
 process); with ``dask_address`` a Dask cluster (``"local"`` starts an embedded
 ``LocalCluster`` of ``workers`` single-threaded processes). Every run opens its own
