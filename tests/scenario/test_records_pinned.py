@@ -1,4 +1,11 @@
-"""Records pinned byte for byte: ``result.csv`` of ``wmr-cosim run`` hashed before the issue-12 refactor.
+"""Records pinned byte for byte where bit-identity is the feature: ``result.csv`` of ``wmr-cosim run``.
+
+Kept (issue 24): the default scenario on the Python loop, with the compiled Dixon kernel
+(``--compiled``) and on the native C loop (``me2native``) -- the three share one hash, which is the
+claim that the C loop and the C kernel give the Python loop's record bit for bit -- and ``bsv``, whose
+divergence after 8 rows is a property of the exact arithmetic. The other nine cases are compared
+with reference records within tubes (``test_records_reference.py``), so that a change of rounding
+(one scaling of (14)-(16) instead of two, say) does not need their hashes re-taken.
 
 The reference is the project as it was before the modules moved into layered packages (commit
 76e7124, every hash below taken from ``wmr-cosim run ARGS --no-plots --quiet`` there). A
@@ -31,16 +38,7 @@ CASES = [
     pytest.param([], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="default"),
     pytest.param(['--compiled'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="compiled"),
     pytest.param(['--plant', 'Kinematic_ME2.fmu', '--compiled', '--loop', 'native', '--solver', 'rk4'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="me2native"),
-    pytest.param(['--plant', 'Kinematic_CS2.fmu'], 0, "e1a4738723d33c0a905ee857967b3c22410390fb71be40e2f4847eb3ad0dd2e1", id="cs2"),
-    pytest.param(['--mode', 'continuous', '--stop-time', '10'], 0, "7bbcf55285dfeabbc3abdd7285f70e3c13ed15cbeaeffb77e16f99bdd7c6d87a", id="cont"),
-    pytest.param(['--engine', 'compiled', '--stop-time', '10'], 0, "65d44565287d87f11cd15c4867eec57254f928d44dd545b032aa86cce35a4cbe", id="eng"),
-    pytest.param(['--controller', 'aicardi', '--stop-time', '10'], 0, "8686e6eca8d0a03d8838fc5844b49bdc72d7866a81e82e2ff89a67ccbaa65786", id="aicardi"),
-    pytest.param(['--controller', 'teel', '--stop-time', '10'], 0, "75f4e2201c2290724a73ba18f24c01340e2f104374c1a144113d57436b4682dc", id="tee"),
-    pytest.param(['--controller', 'canudas_sordalen', '--stop-time', '10'], 0, "00df0c7db3ba0142385ac49e1acd2bbb093af4bbe07477223d0c033d3de99aa2", id="cs"),
-    pytest.param(['--controller', 'mcloskey_murray', '--stop-time', '10'], 0, "a995bbe5f5b95efd3e490dbc41a459998cdcddca0e9d867e2274ea91ad5f3f2a", id="mm"),
-    pytest.param(['--controller', 'backstepping', '--plant', 'RigidBody_ME3.fmu', '--stop-time', '10', '--solver', 'rk4'], 0, "4bd745b409af567152420a0bd986ee4330813d58520599cecbff235e9d4940f5", id="bs"),
     pytest.param(['--controller', 'backstepping-voltage', '--plant', 'MotorDriven_ME3.fmu', '--stop-time', '5', '--solver', 'rk4'], 2, "a6c1c2ae1cfe832f786bb97a4919b5887c30af15eede27d7366fd044a86c5934", id="bsv"),
-    pytest.param(['--controller', 'backstepping-current', '--plant', 'MotorDriven_CS3.fmu', '--stop-time', '3', '--step', '0.001'], 0, "ef69b3458315fe2a75c0b7383fc5506d31327a3fc7cf0bb4faf2f575541562e5", id="bsc"),
 ]
 
 

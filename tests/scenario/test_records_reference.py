@@ -1,0 +1,80 @@
+"""Records of ``wmr-cosim run`` against reference records, within tubes that a change of rounding stays in.
+
+The references (``data/reference/<id>.csv``, taken by ``reference_records.py``) are every 20th row and
+the last of the records that ``test_records_pinned.py`` pinned by SHA-256 up to this change: they were
+taken from the tree whose records still had those hashes. Each run is compared at the same rows: its
+time column exactly, every other column within ``rel`` of that column's range in the reference.
+
+Why those tubes. A refactor that reorders floating-point operations (e.g. one scaling of (14)-(16)
+instead of two) perturbs every step by about one unit in the last place. Measured here: perturbing
+the start pose by one ulp (x = -1 -> nextafter) moves these records by at most 6.3e-14 of a signal's
+range (``cont``; 3.3e-14 ``bsc``, <= 9e-16 for the fixed-step cases), so a perturbation at each of
+the <= 3000 steps stays below ~2e-10 of the range. ``FIXED`` = 1e-9 is five times that. The cases on
+an error-controlled integrator (DOPRI5 in the CS FMUs at 1e-9, DOP853 at 1e-10 in continuous mode) may
+also flip a step-size decision, which moves the record by about the error the solver accepts (its
+tolerance times the state's scale): ``ADAPTIVE`` = 1e-7 is a hundred times the tolerance. A change of
+the law, the hold or the step moves these records by 1e-4 to 1 of the range (the mutations of
+DEVELOPERS.md: an advance over h/2, a dropped factor), far outside either tube.
+
+Bit-identity is itself the feature of the C loop against the Python loop and of the compiled kernel
+against the Python law: those cases keep their hashes in ``test_records_pinned.py``.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+
+from reference_records import CASES, DATA, kept_lines, run_case
+
+#: Half-width of the tube as a fraction of each signal's range in the reference (module docstring).
+FIXED = 1e-9
+ADAPTIVE = 1e-7
+#: The cases whose plant or mode controls its error (a step-size decision may flip).
+ADAPTIVE_CASES = {"cs2", "cont", "eng", "bsc"}
+
+
+def read(text_lines: list[str]) -> tuple[list[str], np.ndarray]:
+    names = text_lines[0].split(",")
+    return names, np.loadtxt(io.StringIO("\n".join(text_lines[1:])), delimiter=",", ndmin=2)
+
+
+def outside_tube(names: list[str], got: np.ndarray, ref: np.ndarray, rel: float) -> list[str]:
+    """The columns of ``got`` outside the tube around ``ref`` (time must match exactly), with the
+    worst deviation as a fraction of the reference's range."""
+    if got.shape != ref.shape:
+        return [f"shape {got.shape} != reference {ref.shape}"]
+    bad = [] if np.array_equal(got[:, 0], ref[:, 0]) else ["time"]
+    span = np.ptp(ref, axis=0)
+    scale = np.where(span > 0, span, np.maximum(np.abs(ref).max(axis=0), 1.0))
+    dev = np.abs(got - ref).max(axis=0) / scale
+    bad += [f"{names[j]} ({dev[j]:.2e} of its range)" for j in range(1, len(names))
+            if not dev[j] <= rel]                              # NaN fails too
+    return bad
+
+
+@pytest.mark.parametrize("case_id", list(CASES))
+def test_record_is_inside_the_tube_around_its_reference(built_fmus, tmp_path, case_id):
+    code, text = run_case(case_id, tmp_path / "out")
+    assert code == CASES[case_id][1]
+    names, got = read(kept_lines(text))
+    ref_names, ref = read((DATA / f"{case_id}.csv").read_text().splitlines())
+    assert names == ref_names
+    assert outside_tube(names, got, ref, ADAPTIVE if case_id in ADAPTIVE_CASES else FIXED) == []
+
+
+def test_the_tube_check_fails_on_what_it_must():
+    names = ["time", "x", "v"]
+    ref = np.array([[0.0, 1.0, 0.0], [0.2, 0.5, 2.0], [0.4, 0.0, 1.0]])
+    assert outside_tube(names, ref.copy(), ref, 1e-9) == []
+    shifted = ref.copy(); shifted[1, 1] += 2e-9                 # 2e-9 of x's range 1
+    assert outside_tube(names, shifted, ref, 1e-9) == ["x (2.00e-09 of its range)"]
+    assert outside_tube(names, shifted, ref, 1e-8) == []
+    nan = ref.copy(); nan[2, 2] = np.nan
+    assert outside_tube(names, nan, ref, 1.0) == ["v (nan of its range)"]
+    late = ref.copy(); late[2, 0] = 0.41
+    assert outside_tube(names, late, ref, 1.0) == ["time"]
+    assert outside_tube(names, ref[:2], ref, 1.0) == ["shape (2, 3) != reference (3, 3)"]
+    assert outside_tube(names, ref[:1], ref[:1], 1e-9) == []   # one row: a constant column's scale is its size
