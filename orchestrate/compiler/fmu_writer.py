@@ -391,12 +391,16 @@ def _build_dae(ode: ExplicitODE, layout: _Layout) -> ca.DaeBuilder:
     for i, yi in y.items():
         dae.eq(yi, yexpr[i])
     if events is not None:  # shown discrete variables, event indicators, d_next: outputs CasADi computes
+        d_next = events.update(*args)
+        # a shown discrete variable is its update: the held value between events (d is the update's
+        # fixed point there, bit for bit), and its listed dependencies are what it depends on at an
+        # event (a sampled output on the inputs and parameters); before the event iteration the
+        # modes are held, so nothing shows a new value early
         for v in events.observed:
-            dae.eq(dae.add(v.name, "output", _opts(v)), d[v.index])
+            dae.eq(dae.add(v.name, "output", _opts(v)), d_next[v.index])
         z = events.indicators(*args)
         for k, text in enumerate(events.relations):
             dae.eq(dae.add(f"{EVENT_INDICATOR}{k}", "output", {"description": f"event indicator of '{text}'"}), z[k])
-        d_next = events.update(*args)
         for j, v in enumerate(events.discrete):
             dae.eq(dae.add(f"{_NEXT}{j}", "output", {"description": f"update of {v.name}"}), d_next[j])
         if events.next_time is not None:  # time events: the next instant (c/wmr_events.h)

@@ -37,7 +37,9 @@ MODELICA_DIR = Path(__file__).resolve().parents[2] / "modelica"
 MODELS = list(DEFAULT_MODELS)
 VARIANTS = ("ME3", "ME2", "CS3", "CS2")
 #: Outputs constant between events (mode flags): a perturbation of a known need not move them.
-PIECEWISE_CONSTANT = {"MotorDrivenFriction": ("stuck_R", "stuck_L")}
+PIECEWISE_CONSTANT = {"MotorDrivenFriction": ("stuck_R", "stuck_L"),
+                      # sampled and held: the start values until the first sample, after the initialization
+                      "DixonController": ("v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")}
 
 
 def _check_variant(fmu, variant: str, seed: int = 7) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
@@ -88,6 +90,14 @@ def _rhs_sparsity(ode: ExplicitODE) -> dict[str, set[str]]:
             pattern = np.array(ca.DM(f.sparsity_jac(i, o), 1)) != 0
             for r, c in zip(*np.nonzero(pattern)):
                 deps[unknowns[r]].add(knowns[c])
+    if ode.events is not None:  # a discrete output is its update (fmu_writer): what it depends on at an event
+        shown = [v for v in ode.events.observed if v.output]
+        for i, knowns in enumerate(known_names):
+            if not knowns or not shown:
+                continue
+            pattern = np.array(ca.DM(ode.events.update.sparsity_jac(i, 0), 1)) != 0
+            for v in shown:
+                deps.setdefault(v.name, set()).update(knowns[c] for c in np.nonzero(pattern[v.index])[0])
     return deps
 
 

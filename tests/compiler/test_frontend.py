@@ -205,8 +205,8 @@ BAD_CASES = {
                     r"'when x < 0\.5' \(the FMUs do not change continuous states at events\)",
     "WhenBody": r"WhenBody\.mo: model WhenBody: unsupported construct: 'a \+ b' in 'when x < 0\.5' \(only "
                 r"'v = expression' equations",
-    "Sample": r"Sample\.mo: model Sample: unsupported construct: sample\(\) in 'when sample\(0, 0\.1\)' "
-              r"\(time events",
+    "Sample": r"Sample\.mo: model Sample: unsupported construct: 'sample\(0, x\)' whose start or interval "
+              r"depends on the time, the states or the inputs",
     "PreOfContinuous": r"PreOfContinuous\.mo: model PreOfContinuous: unsupported construct: pre\(x\) of a "
                        r"continuous variable",
     "EventsInitial": r"EventsInitial\.mo: model EventsInitial: unsupported construct: initial equations "

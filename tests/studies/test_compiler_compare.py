@@ -69,8 +69,9 @@ def test_all_wmr_models_agree_with_rumoca(wmr_report):
 
 def test_the_default_set_has_every_built_model(wmr_report):
     """Every plant the build makes (DEFAULT_MODELS) is compared by default, the friction plant --
-    the one model with events -- among them."""
-    assert set(DEFAULT_MODELS.values()) <= set(wmr_report.models)
+    the one model with events -- among them. (The controller FMU WMR.Control.DixonController is no
+    plant driven by held inputs: tests/controllers/test_controller_fmu.py checks it against the C kernel.)"""
+    assert set(DEFAULT_MODELS.values()) - {"WMR.Control.DixonController"} <= set(wmr_report.models)
     assert FRICTION in wmr_report.models and wmr_report.models[FRICTION].passed
     assert wmr_report.settings["inputs"].startswith("u(i*step) held")
 

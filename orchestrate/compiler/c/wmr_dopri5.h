@@ -268,7 +268,7 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
   int last;
   size_t j;
 #ifdef WMR_EVENTS
-  int pending, at_tev;
+  int pending, at_tev, snapped;
   double tn, snap, tb;
 #endif
   memset(&cs->step_counts, 0, sizeof cs->step_counts);
@@ -294,13 +294,14 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
 #ifdef WMR_EVENTS
   /* a sample instant that the rounding of the importer's time puts just after t0 is due at t0 */
   if (wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
-  if (t0 < tn && tn - t0 <= WMR_EV_TSNAP * (fabs(tn) + H) && fmi3SetTime(instance, tn) > fmi3Warning)
-    return fmi3Error;
+  snapped = isfinite(tn) && t0 < tn && tn - t0 <= WMR_EV_TSNAP * (fabs(tn) + H);
+  if (snapped && fmi3SetTime(instance, tn) > fmi3Warning) return fmi3Error;
   if (wmr_ev_iterate(instance) != fmi3OK) { /* inputs and parameters set since the last step */
     wmr_cs_log(instance, fmi3Error, "logStatusError", "the event iteration at t = %.17g found no fixed point", t0);
     return fmi3Error;
   }
-  if (fmi3SetTime(instance, t0) > fmi3Warning || wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
+  if ((snapped && fmi3SetTime(instance, t0) > fmi3Warning) || wmr_ev_next_time(instance, &tn) != fmi3OK)
+    return fmi3Error;
 #endif
   ++cs->step_counts.evaluations;
   if (fmi3GetContinuousStateDerivatives(instance, k[0], N_X) > fmi3Warning) return fmi3Error;
@@ -327,8 +328,8 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
 #ifdef WMR_EVENTS
     /* a time event inside the doStep: the step ends on its instant (one at the end, within the
        snap, is left due: the next doStep fires it with the inputs set for it) */
-    snap = WMR_EV_TSNAP * (fabs(tn) + H);
-    at_tev = tn > t && tn < t_end - snap && t + WMR_DP_STRETCH * hh >= tn;
+    snap = isfinite(tn) ? WMR_EV_TSNAP * (fabs(tn) + H) : 0.0; /* tn = INFINITY: no time event */
+    at_tev = isfinite(tn) && tn > t && tn < t_end - snap && t + WMR_DP_STRETCH * hh >= tn;
     if (at_tev) {
       hh = tn - t;
       t_new = tn;
@@ -351,7 +352,7 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
     ++cs->step_counts.steps;
     hnew = wmr_dp_after_accepted(cs, hh, err);
 #ifdef WMR_EVENTS
-    if (at_tev || (last && fabs(tn - t_end) <= snap)) {
+    if (at_tev || (last && isfinite(tn) && fabs(tn - t_end) <= snap)) {
       /* a step that ends on a sample instant: a state event before it is due before the instant's slack */
       tb = t_new < tn - snap ? t_new : fmax(t, tn - snap);
       if (fmi3SetTime(instance, tb) > fmi3Warning || wmr_ev_pending(instance, &pending) != fmi3OK ||

@@ -1,9 +1,9 @@
-model Sample "A when-equation on sample(): time events are not supported"
+model Sample "A when-equation on sample() whose interval is a state: start and interval must be parameter expressions"
   Real x(start=1) "State";
   discrete Real xs(start=0) "Sampled state";
 equation
   der(x) = -x;
-  when sample(0, 0.1) then
+  when sample(0, x) then
     xs = x;
   end when;
 end Sample;
