@@ -14,7 +14,7 @@ forms in a different order with different elementary functions (``delta_d`` by `
 ``2 sinh(x/2) exp(x/2)``), each a few ulps, and the phase sums one such rounding per sample, so
 the phase differs by a few ulps of ``|phi|`` times the number of samples, and the commands by that
 times ``dv/dphi``. Measured: at most 1.4e-14 on the random poses below (|phi| up to 37 rad) and
-4e-16 along the closed loop. (Random poses of 5 m drive |phi| to thousands of rad, where the same
+7e-15 along the closed loop. (Random poses of 5 m drive |phi| to thousands of rad, where the same
 few ulps are 1e-9 of the commands.) Any error in the law, its ordering or its timing is of the
 order of the signal.
 """
