@@ -93,7 +93,7 @@ equation
   end when;
   annotation(Documentation(info="<html>
 <p>The sampled form of <code>WMR.Control.DixonRegulator</code>, the law the project's sampled master
-runs (<code>orchestrate.controllers.dixon.DixonRegulator</code> with <code>signals</code> and
+runs (<code>orchestrate.controllers.dixon.regulator.DixonRegulator</code> with <code>signals</code> and
 <code>advance</code>, or its C kernel): at each sample instant <code>t_k = k sample_period</code>
 the block reads the pose <code>x, y, theta</code>, sets and holds until <code>t_{k+1}</code> the
 commands <code>v, omega</code> and the signals <code>w, z1, z2, zd1, zd2, delta_d, V</code>, all
