@@ -62,7 +62,7 @@ VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")
 COSIM_STEP: float = 1e-3
 
 _RECORD_FORMAT = 1
-_BUILD_MODULES = ("ode.py", "event_lowering.py", "modelica_source.py", "modelica_ast.py", "frontend.py", "pipeline.py",
+_BUILD_MODULES = ("ode.py", "event_lowering.py", "modelica_source.py", "modelica_ast.py", "pipeline.py",
                   "fmu_writer.py", "dependencies.py", "cosim_wrap.py", "me2_wrap.py")
 
 #: A build stage running longer than this (seconds) is announced, and a build that has run this long
@@ -113,7 +113,8 @@ def _code_version() -> str:
     here = Path(__file__).resolve().parent
     h = hashlib.sha256()
     layer_files = sorted(f"c/{p.name}" for p in (here / "c").iterdir() if p.suffix in (".c", ".h"))
-    for name in (*_BUILD_MODULES, *layer_files):   # the C layers (c/*.c, c/*.h) compiled into the FMUs
+    front_end = sorted(f"frontend/{p.name}" for p in (here / "frontend").glob("*.py"))
+    for name in (*_BUILD_MODULES, *front_end, *layer_files):   # the C layers (c/*.c, c/*.h) compiled into the FMUs
         path = here / name
         h.update(name.encode() + b"\0" + (path.read_bytes() if path.is_file() else b""))
     for dist in ("casadi", "pymoca", "fmpy"):

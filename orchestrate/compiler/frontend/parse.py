@@ -1,0 +1,157 @@
+"""Loading and parsing the library; the declarations (descriptions and causality, which pymoca's
+flattening loses)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator
+
+from ..modelica_ast import CONDITION, WHERE, ConditionalComponent, parse_modelica
+from ..modelica_source import ModelicaBuildError, library_files, read_source, unescape_string
+from .text import one_line
+
+
+def model_source_files(modelica_dir: Path, model_name: str) -> list[Path]:
+    """The ``.mo`` files of the top-level package (or class) of ``model_name``
+    (:func:`~.modelica_source.library_files`).
+
+    ``WMR.Plants.Kinematic`` -> every ``.mo`` file under ``modelica_dir/WMR/`` (or the
+    single file ``modelica_dir/WMR.mo``), package files first.
+    """
+    return library_files(modelica_dir, model_name)
+
+
+def parse_library(files: list[Path], model_name: str):
+    """Parse every file; return the merged pymoca tree and ``{class full name: file}``."""
+    from pymoca import parser
+
+    tree, class_files, class_lines = None, {}, {}
+    for path in files:
+        text = read_source(path)
+        try:
+            modelica_file = parse_modelica(text, path)
+        except RecursionError:
+            raise
+        except parser.ModelicaSyntaxError as exc:
+            line, col = exc.args[1][1:3]
+            raise ModelicaBuildError(f"{path}:{line}:{col}: syntax error (loading model "
+                                     f"{model_name}): {one_line(exc.args[0])}") from None
+        except Exception as exc:  # pymoca raises NotImplementedError and others
+            raise ModelicaBuildError(f"{path}: cannot parse (loading model {model_name}): "
+                                     f"{type(exc).__name__}: {one_line(exc)}") from None
+        within = str(modelica_file.within[0]) + "." if modelica_file.within else ""
+        for name, cls in modelica_file.classes.items():
+            for full, node in _class_names(cls, within + name):
+                if full in class_files:
+                    first = class_lines[full]
+                    line = _line_of(node)
+                    raise ModelicaBuildError(f"{path}:{line}: class {full} is defined again (loading model "
+                                             f"{model_name}); first defined at {first[0]}:{first[1]}; remove one")
+                class_files[full] = path
+                class_lines[full] = (path, _line_of(node))
+        part = parser.file_to_tree(modelica_file)
+        if tree is None:
+            tree = part
+        else:
+            tree.extend(part)
+    return tree, class_files
+
+
+def _class_names(cls, full: str) -> Iterator[tuple[str, object]]:
+    yield full, cls
+    for name, sub in cls.classes.items():
+        yield from _class_names(sub, f"{full}.{name}")
+
+
+def raise_at(where: tuple | None, model_name: str, msg: str, fail) -> None:
+    """Raise :class:`ModelicaBuildError` ``"file:line: model M: msg"``; ``fail(msg)`` when ``where`` is None."""
+    if where is None:
+        fail(msg)
+    raise ModelicaBuildError(f"{where[0]}:{where[1]}: model {model_name}: {one_line(msg)}")
+
+
+def _line_of(node) -> int:
+    """The line a class or component is declared on (1 when the parser did not record it)."""
+    return getattr(node, WHERE, (None, 1))[1]
+
+
+def dependency_files(used: set[str], class_files: dict[str, Path],
+                      files: list[Path]) -> list[Path]:
+    """The files defining the used classes and the packages enclosing them, in load order."""
+    deps = set()
+    for name in used:
+        parts = name.split(".")
+        for k in range(1, len(parts) + 1):
+            path = class_files.get(".".join(parts[:k]))
+            if path is not None:
+                deps.add(path)
+    return [f for f in files if f in deps]
+
+
+def find_class(tree, model_name: str):
+    cls = tree
+    for part in model_name.split("."):
+        cls = cls.classes.get(part)
+        if cls is None:
+            return None
+    return cls
+
+
+@dataclass
+class Declaration:
+    comment: str
+    prefixes: list[str]
+    top_level: bool
+    order: int
+    where: tuple | None = None     # (file, line) of the declaration
+
+
+def declarations(cls, prefix: str = "", out: dict | None = None, used: dict | None = None,
+                  path: tuple = (), conditionals: list | None = None) -> dict:
+    """``{flat name: Declaration}`` for every variable declared in ``cls`` and its components.
+
+    ``used`` collects ``{full name: class}`` of the classes visited (the model's dependencies),
+    ``conditionals`` the conditional components (:class:`~.modelica_ast.ConditionalComponent`,
+    outer ones first). ``path`` holds the classes being expanded above ``cls``: a class met again
+    on it (an enumeration's literals are components of the enumeration's own type; a class
+    containing itself) is not expanded a second time, so the walk visits each declaration once.
+    """
+    from pymoca import ast
+    from pymoca.tree import find_name
+
+    out = {} if out is None else out
+    used = {} if used is None else used
+    conditionals = [] if conditionals is None else conditionals
+    used[cls.full_name] = cls
+    if any(c is cls for c in path):
+        return out
+    path = (*path, cls)
+    for ext in cls.extends:
+        base = _lookup(find_name, cls, ext.component)
+        if isinstance(base, ast.Class):
+            declarations(base, prefix, out, used, path, conditionals)
+    for name, sym in cls.symbols.items():
+        full = prefix + name
+        out.setdefault(full, Declaration(unescape_string(sym.comment or ""), list(sym.prefixes), not prefix, len(out),
+                                   getattr(sym, WHERE, None)))
+        condition = getattr(sym, CONDITION, None)
+        if condition is not None:
+            conditionals.append(ConditionalComponent(full, prefix, condition))
+        if sym.type.name in ast.Class.BUILTIN:
+            continue
+        typ = _lookup(find_name, cls, sym.type)
+        if not isinstance(typ, ast.Class):
+            continue
+        if typ.type == "type":
+            declarations(typ, full + ".", {}, used, path, [])  # record the type chain
+        else:
+            declarations(typ, full + ".", out, used, path, conditionals)
+    return out
+
+
+def _lookup(find_name, scope, ref):
+    try:
+        return find_name(scope, ref)
+    except Exception:  # unresolved names are reported by flattening
+        return None
