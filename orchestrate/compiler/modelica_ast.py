@@ -30,7 +30,7 @@ from typing import Callable, Iterator
 
 from orchestrate.errors import WmrCosimError
 
-__all__ = ["CONDITION", "WHERE", "Condition", "ConditionalComponent", "parse_modelica", "walk_expr", "constant_value",
+__all__ = ["BASE_PREFIX", "CONDITION", "WHERE", "Condition", "ConditionalComponent", "parse_modelica", "walk_expr", "constant_value",
            "inline_package_constants", "enumerations_as_integers", "remove_disabled_components"]
 
 #: Attribute of a pymoca ``Symbol`` holding its :class:`Condition` (set by :func:`parse_modelica`).
@@ -38,6 +38,10 @@ CONDITION = "_wmr_condition"
 #: Attribute of a pymoca ``Symbol`` or ``Class`` holding ``(file, line)`` of its declaration (set by
 #: :func:`parse_modelica` when given the file's path).
 WHERE = "_wmr_where"
+#: Attribute of a pymoca ``Class`` defined by a short class definition with a prefix
+#: (``connector RealInput = input Real``) holding the prefix words (``("input",)``), which pymoca's
+#: parser drops (set by :func:`parse_modelica`).
+BASE_PREFIX = "_wmr_base_prefix"
 
 
 @dataclass
@@ -73,7 +77,8 @@ def parse_modelica(text: str, path=None):
     -------
     pymoca.parser.ModelicaFile
         The parsed file; a conditional component's ``Symbol`` has a :class:`Condition` as
-        attribute :data:`CONDITION`; with ``path``, symbols and classes have :data:`WHERE`.
+        attribute :data:`CONDITION`; with ``path``, symbols and classes have :data:`WHERE`; a short
+        class definition with a prefix (``= input Real``) has the prefix as :data:`BASE_PREFIX`.
 
     Raises
     ------
@@ -91,6 +96,14 @@ def parse_modelica(text: str, path=None):
                 setattr(symbol, CONDITION, Condition(self.ast[condition.expression()], condition.start.line))
             if path is not None:
                 setattr(symbol, WHERE, (path, ctx.start.line))
+
+        def exitClass_spec_base(self, ctx):
+            cls = self.class_node
+            super().exitClass_spec_base(ctx)
+            prefix = ctx.base_prefix()
+            words = tuple(t.getText() for t in prefix.type_prefix().getChildren()) if prefix is not None else ()
+            if words:
+                setattr(cls, BASE_PREFIX, words)
 
         def exitClass_definition(self, ctx):
             cls = self.ast[ctx]

@@ -72,6 +72,7 @@ The package, one module per stage (each imports only the ones before it):
 
 * :mod:`.text` -- the wrapper's names, equations as text for the error messages, XML-safe text;
 * :mod:`.parse` -- loading and parsing the library, the declarations;
+* :mod:`.connectors` -- components of prefixed short classes (``RealInput u``) as ``input Real u``;
 * :mod:`.checks` -- the unsupported constructs;
 * :mod:`.dae` and :mod:`.translate` -- flattening and translation with pymoca, the flat DAE in SX;
 * :mod:`.parameters` -- settable and substituted parameters, their checks;

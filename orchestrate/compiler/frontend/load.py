@@ -14,6 +14,7 @@ from ..modelica_ast import WHERE, ConditionalComponent, enumerations_as_integers
 from ..modelica_source import ModelicaBuildError, longest_statement, unescape_string
 from ..ode import ExplicitODE, Variable
 from .blt import solve_blt
+from .connectors import apply_base_prefixes
 from .dae import Dae, column
 from .events import build_events, take_held
 from .initial import InitialSystem
@@ -131,6 +132,7 @@ class _Model:
         if self.cls.type not in ("model", "block", "class"):
             raise ModelicaBuildError(f"{self.model_file}: {model_name} is a {self.cls.type}, not a model")
         self.decls: dict = {}
+        apply_base_prefixes(self.tree, self.fail)
 
     def fail(self, msg: str):
         """Raise :class:`ModelicaBuildError` naming the model's file and the model."""
