@@ -69,7 +69,7 @@ MEAS_NAMES = ("x_meas", "y_meas", "theta_meas")
 #: (:func:`safe_delta_min`; the study found 1 unsafe and 0.3 bounded).
 KAPPA_SAFE = 0.1
 #: Wheel radius [m] and half track [m] when neither the plant nor the scenario declares them
-#: (the project's plants: Pioneer 3-DX, ``modelica/WMR/Plants/BaseClasses.mo``).
+#: (the project's plants: Pioneer 3-DX, ``modelica/WMR/Plants/BaseClasses/``).
 DEFAULT_WHEEL_RADIUS = 0.0975
 DEFAULT_HALF_AXLE = 0.165
 _CHUNK = 4096                    # noise samples per counter-keyed stream

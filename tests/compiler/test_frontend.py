@@ -101,9 +101,9 @@ def test_every_variable_has_a_description_and_si_unit(odes, short):
 def test_source_files_are_the_dependencies(odes):
     kin = [Path(f).name for f in odes["Kinematic"].source_files]
     motor = [Path(f).name for f in odes["MotorDriven"].source_files]
-    assert "Kinematic.mo" in kin and "Components.mo" not in kin
-    assert {"Components.mo", "Interfaces.mo", "Units.mo", "MotorDriven.mo"} <= set(motor)
-    assert "Kinematic.mo" not in motor
+    assert "Kinematic.mo" in kin and not {"DCMotor.mo", "Resistor.mo", "Flange.mo"} & set(kin)
+    assert {"DCMotor.mo", "Resistor.mo", "Flange.mo", "Units.mo", "MotorDriven.mo"} <= set(motor)
+    assert not {"Kinematic.mo", "TorqueSource.mo", "FrictionParameters.mo"} & set(motor)   # one class per file
 
 
 def test_top_level_modifiers_and_dependent_parameters():
@@ -236,8 +236,8 @@ def test_a_syntax_error_elsewhere_in_the_package_is_reported(tmp_path):
     import shutil
 
     shutil.copytree(MODELICA / "WMR", lib)
-    (lib / "Components.mo").write_text((lib / "Components.mo").read_text().replace(
+    (lib / "Components" / "Resistor.mo").write_text((lib / "Components" / "Resistor.mo").read_text().replace(
         "end Resistor;", "end Resistor"))
-    with pytest.raises(ModelicaBuildError, match=r"Components\.mo:\d+:\d+: syntax error "
+    with pytest.raises(ModelicaBuildError, match=r"Resistor\.mo:\d+:\d+: syntax error "
                                                  r"\(loading model WMR\.Plants\.Kinematic\)"):
         load_explicit_ode(tmp_path, "WMR.Plants.Kinematic")

@@ -1,33 +1,34 @@
 within WMR.Control;
 block DixonRegulator "Oscillator-based global exponential setpoint regulator of Dixon, Jiang, Dawson (2000), eqs. (5)-(17), (38)"
+  import SI = WMR.Units;
   parameter Real k(unit="1/s") = 0.3 "Control gain k of (13)-(16); V(t) = V(0)exp(-2 k t) (33); must exceed alpha1 (29)";
   parameter Real alpha0(unit="1") = 2.0 "Initial oscillator radius delta_d(0) of (17), in the units of z (z1 in rad, z2 in m)";
   parameter Real alpha1(unit="1/s") = 0.125 "Decay rate of delta_d (17); the pose converges like exp(-alpha1 t) (39)";
   parameter Real delta_min(unit="1") = 1e-3 "Floor of delta_d = sqrt(alpha0^2 exp(-2 alpha1 t) + delta_min^2); 0 gives exactly (17)";
-  parameter WMR.Units.Angle phase0 = 0.0 "Direction of z_d(0) = delta_d(0) [cos(phase0), sin(phase0)] (15)";
-  parameter WMR.Units.Length x_d = 0.0 "Setpoint x coordinate x_cd (7)";
-  parameter WMR.Units.Length y_d = 0.0 "Setpoint y coordinate y_cd (7)";
-  parameter WMR.Units.Angle theta_d = 0.0 "Setpoint heading theta_d (7), used as given (no wrapping)";
+  parameter SI.Angle phase0 = 0.0 "Direction of z_d(0) = delta_d(0) [cos(phase0), sin(phase0)] (15)";
+  parameter SI.Length x_d = 0.0 "Setpoint x coordinate x_cd (7)";
+  parameter SI.Length y_d = 0.0 "Setpoint y coordinate y_cd (7)";
+  parameter SI.Angle theta_d = 0.0 "Setpoint heading theta_d (7), used as given (no wrapping)";
 
-  input WMR.Units.Length x "Measured x coordinate x_c of the robot";
-  input WMR.Units.Length y "Measured y coordinate y_c of the robot";
-  input WMR.Units.Angle theta "Measured heading theta of the robot";
+  input SI.Length x "Measured x coordinate x_c of the robot";
+  input SI.Length y "Measured y coordinate y_c of the robot";
+  input SI.Angle theta "Measured heading theta of the robot";
 
-  output WMR.Units.Velocity v "Commanded linear velocity v_l = u2 + u1 (x~ sin(theta) - y~ cos(theta)) (38)";
-  output WMR.Units.AngularVelocity omega "Commanded angular velocity = u1 (38)";
-  output WMR.Units.Length w "Transformed variable w = 2 (x~ sin(theta) - y~ cos(theta)) - theta~ z2 (5)-(6)";
-  output WMR.Units.Angle z1 "Transformed variable z1 = theta~ (5)-(6)";
-  output WMR.Units.Length z2 "Transformed variable z2 = x~ cos(theta) + y~ sin(theta) (5)-(6)";
+  output SI.Velocity v "Commanded linear velocity v_l = u2 + u1 (x~ sin(theta) - y~ cos(theta)) (38)";
+  output SI.AngularVelocity omega "Commanded angular velocity = u1 (38)";
+  output SI.Length w "Transformed variable w = 2 (x~ sin(theta) - y~ cos(theta)) - theta~ z2 (5)-(6)";
+  output SI.Angle z1 "Transformed variable z1 = theta~ (5)-(6)";
+  output SI.Length z2 "Transformed variable z2 = x~ cos(theta) + y~ sin(theta) (5)-(6)";
   output Real zd1(unit="1") "First component of the oscillator z_d = delta_d [cos(phi), sin(phi)] (15)";
   output Real zd2(unit="1") "Second component of the oscillator z_d (15)";
   output Real delta_d(unit="1") "Oscillator radius delta_d(t) = |z_d| (17), (21), with the floor delta_min";
   output Real V(unit="1") "Lyapunov function V = w^2/2 + |z_d - z|^2/2 (30)";
 
-  WMR.Units.Angle phi_rel(start=0) "Oscillator phase relative to phase0: phi = phase0 + phi_rel (state)";
-  WMR.Units.Angle phi "Oscillator phase, z_d = delta_d [cos(phi), sin(phi)]";
-  WMR.Units.Length x_err "Position error x~ = x - x_d (7)";
-  WMR.Units.Length y_err "Position error y~ = y - y_d (7)";
-  WMR.Units.Length lat "x~ sin(theta) - y~ cos(theta), the term of (9) and (38)";
+  SI.Angle phi_rel(start=0) "Oscillator phase relative to phase0: phi = phase0 + phi_rel (state)";
+  SI.Angle phi "Oscillator phase, z_d = delta_d [cos(phi), sin(phi)]";
+  SI.Length x_err "Position error x~ = x - x_d (7)";
+  SI.Length y_err "Position error y~ = y - y_d (7)";
+  SI.Length lat "x~ sin(theta) - y~ cos(theta), the term of (9) and (38)";
   Real a(unit="1") "alpha0^2 exp(-2 alpha1 t), the unfloored delta_d^2 of (17)";
   Real rho(unit="1/s") "delta_d'/delta_d = -alpha1 a/(a + delta_min^2)";
   Real g(unit="1/s") "k w/delta_d^2, the gain of J z_d in (14) and (15)";

@@ -1,10 +1,11 @@
 within WMR.Plants;
 model Kinematic "Unicycle kinematics of the WMR, eqs. (1)-(4) of Dixon, Jiang, Dawson (2000)"
-  input WMR.Units.Velocity v(start=0) "Forward (linear) velocity v_l of the robot";
-  input WMR.Units.AngularVelocity omega(start=0) "Angular velocity der(theta) of the robot";
-  output WMR.Units.Length x(start=0) "x coordinate x_c of the robot in the world frame";
-  output WMR.Units.Length y(start=0) "y coordinate y_c of the robot in the world frame";
-  output WMR.Units.Angle theta(start=0) "Heading angle of the robot (from the world x axis)";
+  import SI = WMR.Units;
+  input SI.Velocity v(start=0) "Forward (linear) velocity v_l of the robot";
+  input SI.AngularVelocity omega(start=0) "Angular velocity der(theta) of the robot";
+  output SI.Length x(start=0) "x coordinate x_c of the robot in the world frame";
+  output SI.Length y(start=0) "y coordinate y_c of the robot in the world frame";
+  output SI.Angle theta(start=0) "Heading angle of the robot (from the world x axis)";
 equation
   der(x) = v*cos(theta);
   der(y) = v*sin(theta);

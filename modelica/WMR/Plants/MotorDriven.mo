@@ -1,12 +1,13 @@
 within WMR.Plants;
 model MotorDriven "Differential-drive robot driven by two armature-controlled DC motors through gears"
+  import SI = WMR.Units;
   extends WMR.Plants.BaseClasses.BodyParameters;
   extends WMR.Plants.BaseClasses.MotorParameters;
   extends WMR.Plants.BaseClasses.BodyOutputs;
-  input WMR.Units.Voltage V_R(start=0) "Armature voltage of the right motor";
-  input WMR.Units.Voltage V_L(start=0) "Armature voltage of the left motor";
-  output WMR.Units.Current i_R "Armature current of the right motor";
-  output WMR.Units.Current i_L "Armature current of the left motor";
+  input SI.Voltage V_R(start=0) "Armature voltage of the right motor";
+  input SI.Voltage V_L(start=0) "Armature voltage of the left motor";
+  output SI.Current i_R "Armature current of the right motor";
+  output SI.Current i_L "Armature current of the left motor";
   WMR.Components.DiffDriveBody body(m=m, I=I, d=d, r=r, L=L, J=J_w + N^2*J_m, f_v=f_v, f_omega=f_omega) "Robot body with wheel and reflected rotor inertia";
   WMR.Components.SignalVoltage source_R "Right armature voltage";
   WMR.Components.SignalVoltage source_L "Left armature voltage";

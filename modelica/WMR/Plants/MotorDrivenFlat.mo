@@ -1,15 +1,16 @@
 within WMR.Plants;
 model MotorDrivenFlat "MotorDriven written as flat equations (reference for the component model)"
+  import SI = WMR.Units;
   extends WMR.Plants.BaseClasses.BodyParameters;
   extends WMR.Plants.BaseClasses.MotorParameters;
   extends WMR.Plants.BaseClasses.BodyOutputs;
-  parameter WMR.Units.MomentOfInertia J = J_w + N^2*J_m "Inertia rotating with each wheel: wheel plus reflected rotor (computed)";
-  input WMR.Units.Voltage V_R(start=0) "Armature voltage of the right motor";
-  input WMR.Units.Voltage V_L(start=0) "Armature voltage of the left motor";
-  output WMR.Units.Current i_R(start=0) "Armature current of the right motor";
-  output WMR.Units.Current i_L(start=0) "Armature current of the left motor";
-  WMR.Units.Torque tau_R "Torque on the right wheel";
-  WMR.Units.Torque tau_L "Torque on the left wheel";
+  parameter SI.MomentOfInertia J = J_w + N^2*J_m "Inertia rotating with each wheel: wheel plus reflected rotor (computed)";
+  input SI.Voltage V_R(start=0) "Armature voltage of the right motor";
+  input SI.Voltage V_L(start=0) "Armature voltage of the left motor";
+  output SI.Current i_R(start=0) "Armature current of the right motor";
+  output SI.Current i_L(start=0) "Armature current of the left motor";
+  SI.Torque tau_R "Torque on the right wheel";
+  SI.Torque tau_L "Torque on the left wheel";
 equation
   der(x) = v*cos(theta);
   der(y) = v*sin(theta);

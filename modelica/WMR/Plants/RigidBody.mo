@@ -1,9 +1,10 @@
 within WMR.Plants;
 model RigidBody "Differential-drive robot driven by wheel torques"
+  import SI = WMR.Units;
   extends WMR.Plants.BaseClasses.BodyParameters;
   extends WMR.Plants.BaseClasses.BodyOutputs;
-  input WMR.Units.Torque tau_R(start=0) "Torque on the right wheel";
-  input WMR.Units.Torque tau_L(start=0) "Torque on the left wheel";
+  input SI.Torque tau_R(start=0) "Torque on the right wheel";
+  input SI.Torque tau_L(start=0) "Torque on the left wheel";
   WMR.Components.DiffDriveBody body(m=m, I=I, d=d, r=r, L=L, J=0, f_v=f_v, f_omega=f_omega) "Robot body (wheel inertia neglected)";
   WMR.Components.TorqueSource torque_R "Right wheel drive torque";
   WMR.Components.TorqueSource torque_L "Left wheel drive torque";

@@ -1,7 +1,7 @@
 r"""Rigid-body dynamics of the differential-drive robot, ``M v' + V_m(v) v + F(v) = B tau``.
 
 The model the torque-level (backstepping) controller inverts, built from the *plant's own
-parameters* so there is one source of truth (``modelica/WMR/Components.mo``, ``DiffDriveBody``
+parameters* so there is one source of truth (``modelica/WMR/Components/DiffDriveBody.mo``
 with ``J = 0``, as in ``WMR.Plants.RigidBody``)::
 
     v = [v, omega]        forward speed of the axle midpoint [m/s], turn rate [rad/s]
