@@ -8,13 +8,14 @@ as FMI&nbsp;3.0 / 2.0 FMUs.</p>
 <ul>
 <li><code>Units</code>: SI unit types in the style of <code>Modelica.Units.SI</code>
 (declared locally; the Modelica Standard Library is not loaded).</li>
-<li><code>Interfaces</code>: electrical pins and a rotational flange.</li>
+<li><code>Interfaces</code>: electrical pins, a rotational flange and the signal connectors
+<code>RealInput</code>, <code>RealOutput</code>.</li>
 <li><code>Components</code>: resistor, inductor, EMF, DC motor, gear, torque and voltage
 sources, the planar body of a differential-drive robot.</li>
 <li><code>Plants</code>: the kinematic model (eqs. (1)-(4) of Dixon, Jiang, Dawson,
 Automatica 36 (2000) 1741-1746), the rigid-body model and the motor-driven model.</li>
-<li><code>Control</code>: the Dixon-Jiang-Dawson regulator.</li>
-<li><code>Examples</code>: closed loops.</li>
+<li><code>Control</code>: the Dixon-Jiang-Dawson regulator and its gains record.</li>
+<li><code>Examples</code>: closed loops with an <code>experiment</code> annotation.</li>
 </ul>
 <p>Restrictions imposed by the build chain (pymoca 0.12 without index reduction): every
 model must be index 1 after flattening, so rotational connectors carry an angular

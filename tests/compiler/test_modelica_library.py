@@ -11,6 +11,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
+from orchestrate.compiler.frontend import load_explicit_ode
 
 MODELICA = Path(__file__).resolve().parents[2] / "modelica"
 WMR = MODELICA / "WMR"
@@ -83,3 +86,43 @@ def test_types_are_written_through_the_si_alias():
 
 def test_the_package_has_a_version():
     assert re.search(r'annotation\(version="\d+\.\d+\.\d+"', (WMR / "package.mo").read_text())
+
+
+def test_the_examples_have_an_experiment():
+    examples = [f for f in (WMR / "Examples").glob("*.mo") if f.name != "package.mo"]
+    assert examples
+    for f in examples:
+        m = re.search(r"experiment\(([^)]*)\)", f.read_text())
+        assert m, f.name
+        keys = {kv.split("=")[0].strip() for kv in m.group(1).split(",")}
+        assert keys == {"StartTime", "StopTime", "Tolerance", "Interval"}, f.name
+
+
+def test_the_regulator_and_the_closed_loop_share_one_gains_record():
+    """The defaults of the regulator's parameters are written once, in ``DixonGains``; both classes
+    extend it and neither declares a parameter of its own with the record's names."""
+    record = (WMR / "Control" / "DixonGains.mo").read_text()
+    names = re.findall(r"parameter [\w.]+ (\w+)(?:\([^)]*\))? =", record)
+    assert names == ["k", "alpha0", "alpha1", "delta_min", "phase0", "x_d", "y_d", "theta_d"]
+    for f in (WMR / "Control" / "DixonRegulator.mo", WMR / "Examples" / "KinematicClosedLoop.mo"):
+        text = f.read_text()
+        assert "extends WMR.Control.DixonGains;" in text, f.name
+        assert not [n for n in names if re.search(rf"parameter [\w.]+ {n}(?:\([^)]*\))? =", text)], f.name
+
+
+def test_the_regulator_and_the_closed_loop_read_the_record(regulator_ode_new, loop_ode_new):
+    """Both ODEs have the record's parameters with its defaults (the closed loop's also x0, y0, theta0)."""
+    gains = {"k": 0.3, "alpha0": 2.0, "alpha1": 0.125, "delta_min": 1e-3, "phase0": 0.0, "x_d": 0.0,
+             "y_d": 0.0, "theta_d": 0.0}
+    assert {v.name: v.start for v in regulator_ode_new.parameters} == gains
+    assert {v.name: v.start for v in loop_ode_new.parameters} == {**gains, "x0": -1.0, "y0": -1.0, "theta0": 0.0}
+
+
+@pytest.fixture(scope="module")
+def regulator_ode_new():
+    return load_explicit_ode(MODELICA, "WMR.Control.DixonRegulator")
+
+
+@pytest.fixture(scope="module")
+def loop_ode_new():
+    return load_explicit_ode(MODELICA, "WMR.Examples.KinematicClosedLoop")

@@ -1,28 +1,21 @@
 within WMR.Control;
 block DixonRegulator "Oscillator-based global exponential setpoint regulator of Dixon, Jiang, Dawson (2000), eqs. (5)-(17), (38)"
   import SI = WMR.Units;
-  parameter Real k(unit="1/s") = 0.3 "Control gain k of (13)-(16); V(t) = V(0)exp(-2 k t) (33); must exceed alpha1 (29)";
-  parameter Real alpha0(unit="1") = 2.0 "Initial oscillator radius delta_d(0) of (17), in the units of z (z1 in rad, z2 in m)";
-  parameter Real alpha1(unit="1/s") = 0.125 "Decay rate of delta_d (17); the pose converges like exp(-alpha1 t) (39)";
-  parameter Real delta_min(unit="1") = 1e-3 "Floor of delta_d = sqrt(alpha0^2 exp(-2 alpha1 t) + delta_min^2); 0 gives exactly (17)";
-  parameter SI.Angle phase0 = 0.0 "Direction of z_d(0) = delta_d(0) [cos(phase0), sin(phase0)] (15)";
-  parameter SI.Length x_d = 0.0 "Setpoint x coordinate x_cd (7)";
-  parameter SI.Length y_d = 0.0 "Setpoint y coordinate y_cd (7)";
-  parameter SI.Angle theta_d = 0.0 "Setpoint heading theta_d (7), used as given (no wrapping)";
+  extends WMR.Control.DixonGains;
 
-  input SI.Length x "Measured x coordinate x_c of the robot";
-  input SI.Length y "Measured y coordinate y_c of the robot";
-  input SI.Angle theta "Measured heading theta of the robot";
+  WMR.Interfaces.RealInput x(unit="m") "Measured x coordinate x_c of the robot";
+  WMR.Interfaces.RealInput y(unit="m") "Measured y coordinate y_c of the robot";
+  WMR.Interfaces.RealInput theta(unit="rad") "Measured heading theta of the robot";
 
-  output SI.Velocity v "Commanded linear velocity v_l = u2 + u1 (x~ sin(theta) - y~ cos(theta)) (38)";
-  output SI.AngularVelocity omega "Commanded angular velocity = u1 (38)";
-  output SI.Length w "Transformed variable w = 2 (x~ sin(theta) - y~ cos(theta)) - theta~ z2 (5)-(6)";
-  output SI.Angle z1 "Transformed variable z1 = theta~ (5)-(6)";
-  output SI.Length z2 "Transformed variable z2 = x~ cos(theta) + y~ sin(theta) (5)-(6)";
-  output Real zd1(unit="1") "First component of the oscillator z_d = delta_d [cos(phi), sin(phi)] (15)";
-  output Real zd2(unit="1") "Second component of the oscillator z_d (15)";
-  output Real delta_d(unit="1") "Oscillator radius delta_d(t) = |z_d| (17), (21), with the floor delta_min";
-  output Real V(unit="1") "Lyapunov function V = w^2/2 + |z_d - z|^2/2 (30)";
+  WMR.Interfaces.RealOutput v(unit="m/s") "Commanded linear velocity v_l = u2 + u1 (x~ sin(theta) - y~ cos(theta)) (38)";
+  WMR.Interfaces.RealOutput omega(unit="rad/s") "Commanded angular velocity = u1 (38)";
+  WMR.Interfaces.RealOutput w(unit="m") "Transformed variable w = 2 (x~ sin(theta) - y~ cos(theta)) - theta~ z2 (5)-(6)";
+  WMR.Interfaces.RealOutput z1(unit="rad") "Transformed variable z1 = theta~ (5)-(6)";
+  WMR.Interfaces.RealOutput z2(unit="m") "Transformed variable z2 = x~ cos(theta) + y~ sin(theta) (5)-(6)";
+  WMR.Interfaces.RealOutput zd1(unit="1") "First component of the oscillator z_d = delta_d [cos(phi), sin(phi)] (15)";
+  WMR.Interfaces.RealOutput zd2(unit="1") "Second component of the oscillator z_d (15)";
+  WMR.Interfaces.RealOutput delta_d(unit="1") "Oscillator radius delta_d(t) = |z_d| (17), (21), with the floor delta_min";
+  WMR.Interfaces.RealOutput V(unit="1") "Lyapunov function V = w^2/2 + |z_d - z|^2/2 (30)";
 
   SI.Angle phi_rel(start=0) "Oscillator phase relative to phase0: phi = phase0 + phi_rel (state)";
   SI.Angle phi "Oscillator phase, z_d = delta_d [cos(phi), sin(phi)]";

@@ -8,7 +8,9 @@ co-simulation (<code>wmr-cosim compare --toolchain</code>, <code>orchestrate.stu
 <li><code>DixonRegulator</code>: the oscillator-based kinematic setpoint regulator,
 eqs. (5)-(17), (30), (38) of Dixon, Jiang, Dawson, Automatica 36 (2000) 1741-1746, with the
 practical floor of <code>delta_d</code> of the Python controller
-<code>orchestrate.controllers.dixon</code>.</li>
+<code>orchestrate.controllers.dixon</code>; inputs and outputs are <code>RealInput</code>/<code>RealOutput</code> connectors.</li>
+<li><code>DixonGains</code>: the regulator's gains and setpoint, a record that the regulator and
+<code>WMR.Examples.KinematicClosedLoop</code> both extend, so the defaults are written once.</li>
 </ul>
 </html>"));
 end Control;

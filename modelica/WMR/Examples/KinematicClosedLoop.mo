@@ -1,17 +1,10 @@
 within WMR.Examples;
 model KinematicClosedLoop "Kinematic WMR regulated to a setpoint by the Dixon-Jiang-Dawson (2000) regulator"
   import SI = WMR.Units;
+  extends WMR.Control.DixonGains;
   parameter SI.Length x0 = -1.0 "Initial x coordinate of the robot";
   parameter SI.Length y0 = -1.0 "Initial y coordinate of the robot";
   parameter SI.Angle theta0 = 0.0 "Initial heading of the robot";
-  parameter Real k(unit="1/s") = 0.3 "Control gain k of (13)-(16); must exceed alpha1 (29)";
-  parameter Real alpha0(unit="1") = 2.0 "Initial oscillator radius delta_d(0) of (17)";
-  parameter Real alpha1(unit="1/s") = 0.125 "Decay rate of delta_d (17)";
-  parameter Real delta_min(unit="1") = 1e-3 "Floor of delta_d; 0 gives exactly (17)";
-  parameter SI.Angle phase0 = 0.0 "Direction of z_d(0) (15)";
-  parameter SI.Length x_d = 0.0 "Setpoint x coordinate (7)";
-  parameter SI.Length y_d = 0.0 "Setpoint y coordinate (7)";
-  parameter SI.Angle theta_d = 0.0 "Setpoint heading (7)";
 
   output SI.Length x "x coordinate of the robot in the world frame";
   output SI.Length y "y coordinate of the robot in the world frame";
@@ -71,5 +64,6 @@ given by a parameter at the parameter's default: with a start binding the FMU pa
 <code>regulator.phi_rel</code>.</p>
 <p>The closed loop is time-dependent (<code>delta_d(t)</code>). Theorem 1 of the paper
 holds for it: <code>V(t) = V(0) exp(-2 k t)</code> (33) for any <code>delta_min</code>.</p>
-</html>"));
+</html>"),
+    experiment(StartTime=0, StopTime=40, Tolerance=1e-9, Interval=0.01));
 end KinematicClosedLoop;
