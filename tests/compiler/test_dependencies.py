@@ -88,6 +88,9 @@ def _rhs_sparsity(ode: ExplicitODE) -> dict[str, set[str]]:
             pattern = np.array(ca.DM(f.sparsity_jac(i, o), 1)) != 0
             for r, c in zip(*np.nonzero(pattern)):
                 deps[unknowns[r]].add(knowns[c])
+    for v in (ode.events.observed if ode.events else []):   # a discrete output (Boolean stuck_R) is a held
+        if v.output:                                        # value d[k]: it changes only in event mode
+            deps[v.name] = set()
     return deps
 
 

@@ -16,8 +16,8 @@ model MotorDrivenFriction "MotorDriven with Coulomb, viscous and static friction
   output SI.Voltage V_L_applied "Armature voltage of the left motor after the amplifier limit";
   output SI.Torque tau_f_R "Friction torque at the right wheel, against its rotation (the holding torque while it sticks)";
   output SI.Torque tau_f_L "Friction torque at the left wheel, against its rotation (the holding torque while it sticks)";
-  output Real stuck_R "1 while the right wheel sticks, else 0";
-  output Real stuck_L "1 while the left wheel sticks, else 0";
+  output Boolean stuck_R(start=true) "true (1) while the right wheel sticks, else false (0): the mode of its friction element; at rest at the start";
+  output Boolean stuck_L(start=true) "true (1) while the left wheel sticks, else false (0): the mode of its friction element; at rest at the start";
   SI.Torque tau_R "Motor torque at the right wheel";
   SI.Torque tau_L "Motor torque at the left wheel";
   SI.Torque u_R "Motor torque at the right wheel less the body's viscous and Coriolis terms (generalized force)";
@@ -28,8 +28,6 @@ model MotorDrivenFriction "MotorDriven with Coulomb, viscous and static friction
   SI.Torque s_L "Sliding friction torque of the left wheel";
   Real a_R(unit="rad/s2") "Angular acceleration of the right wheel";
   Real a_L(unit="rad/s2") "Angular acceleration of the left wheel";
-  Boolean locked_R(start=true) "The right wheel sticks (mode of the friction element; at rest at the start)";
-  Boolean locked_L(start=true) "The left wheel sticks (mode of the friction element; at rest at the start)";
   Boolean forward_R "The right wheel turns forward";
   Boolean forward_L "The left wheel turns forward";
 equation
@@ -57,20 +55,18 @@ equation
   s_R = (if forward_R then tau_C elseif w_R < 0 then -tau_C elseif u_R >= 0 then tau_C else -tau_C) + c_w*w_R;
   s_L = (if forward_L then tau_C elseif w_L < 0 then -tau_C elseif u_L >= 0 then tau_C else -tau_C) + c_w*w_L;
   // holding torques: with the other wheel in its (previous) mode, held or sliding
-  h_R = u_R - M_c*(if pre(locked_L) then 0 else (u_L - s_L)/M_s);
-  h_L = u_L - M_c*(if pre(locked_R) then 0 else (u_R - s_R)/M_s);
+  h_R = u_R - M_c*(if pre(stuck_L) then 0 else (u_L - s_L)/M_s);
+  h_L = u_L - M_c*(if pre(stuck_R) then 0 else (u_R - s_R)/M_s);
   // modes (BearingFriction): stuck stays stuck while |h| <= tau_S; a sliding wheel sticks when its speed
   // crosses zero with |h| <= tau_S; the event iteration settles the two wheels' modes together
-  locked_R = (pre(locked_R) or change(forward_R)) and abs(h_R) <= tau_S;
-  locked_L = (pre(locked_L) or change(forward_L)) and abs(h_L) <= tau_S;
-  stuck_R = if locked_R then 1 else 0;
-  stuck_L = if locked_L then 1 else 0;
-  a_R = if locked_R then 0 elseif locked_L then (u_R - s_R)/M_s
+  stuck_R = (pre(stuck_R) or change(forward_R)) and abs(h_R) <= tau_S;
+  stuck_L = (pre(stuck_L) or change(forward_L)) and abs(h_L) <= tau_S;
+  a_R = if stuck_R then 0 elseif stuck_L then (u_R - s_R)/M_s
         else (M_s*(u_R - s_R) - M_c*(u_L - s_L))/(M_s^2 - M_c^2);
-  a_L = if locked_L then 0 elseif locked_R then (u_L - s_L)/M_s
+  a_L = if stuck_L then 0 elseif stuck_R then (u_L - s_L)/M_s
         else (M_s*(u_L - s_L) - M_c*(u_R - s_R))/(M_s^2 - M_c^2);
-  tau_f_R = if locked_R then u_R - M_c*a_L else s_R;
-  tau_f_L = if locked_L then u_L - M_c*a_R else s_L;
+  tau_f_R = if stuck_R then u_R - M_c*a_L else s_R;
+  tau_f_L = if stuck_L then u_L - M_c*a_R else s_L;
   der(w_R) = a_R;
   der(w_L) = a_L;
   annotation(Documentation(info="<html>
@@ -91,7 +87,7 @@ acceleration and keeps its speed (zero when it never moved).</p>
 mass matrix with <code>[v; omega] = T [w_R; w_L]</code>; <code>T' B = I</code>).</p>
 <p><b>Friction</b> (as <code>Modelica.Mechanics.Rotational.Components.BearingFriction</code>:
 sliding forward, stuck, sliding backward). Sliding: <code>tau_f = tau_C sign(w) + c_w w</code>.
-A stuck wheel (<code>locked</code>, a discrete state with <code>pre</code>) stays stuck while the
+A stuck wheel (<code>stuck_R</code>, <code>stuck_L</code>: Boolean discrete states with <code>pre</code>) stays stuck while the
 torque its friction must exert to hold it, <code>h</code>, stays within <code>+-tau_S</code>; it
 breaks away when <code>|h| &gt; tau_S</code> and slides the way it is pushed (the friction against
 it); a sliding wheel sticks again
@@ -110,6 +106,6 @@ breakaway hysteresis (the Standard Library keeps a starting wheel sliding while 
 crosses zero again with <code>|h| &lt;= tau_S</code> sticks.</p>
 <p>The gear efficiency <code>eta</code> is applied in both directions as in
 <code>MotorDriven</code>. Outputs beyond <code>MotorDriven</code>'s: the applied voltages, the
-friction torques and the stuck flags (1 while stuck, else 0). States: <code>x, y, theta, w_R, w_L, i_R, i_L</code>.</p>
+friction torques and the stuck flags (Boolean; the FMUs give them as Float64 1 while stuck, else 0). States: <code>x, y, theta, w_R, w_L, i_R, i_L</code>.</p>
 </html>"));
 end MotorDrivenFriction;
