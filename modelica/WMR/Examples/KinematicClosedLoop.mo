@@ -1,25 +1,19 @@
 within WMR.Examples;
 model KinematicClosedLoop "Kinematic WMR regulated to a setpoint by the Dixon-Jiang-Dawson (2000) regulator"
-  parameter WMR.Units.Length x0 = -1.0 "Initial x coordinate of the robot";
-  parameter WMR.Units.Length y0 = -1.0 "Initial y coordinate of the robot";
-  parameter WMR.Units.Angle theta0 = 0.0 "Initial heading of the robot";
-  parameter Real k(unit="1/s") = 0.3 "Control gain k of (13)-(16); must exceed alpha1 (29)";
-  parameter Real alpha0(unit="1") = 2.0 "Initial oscillator radius delta_d(0) of (17)";
-  parameter Real alpha1(unit="1/s") = 0.125 "Decay rate of delta_d (17)";
-  parameter Real delta_min(unit="1") = 1e-3 "Floor of delta_d; 0 gives exactly (17)";
-  parameter WMR.Units.Angle phase0 = 0.0 "Direction of z_d(0) (15)";
-  parameter WMR.Units.Length x_d = 0.0 "Setpoint x coordinate (7)";
-  parameter WMR.Units.Length y_d = 0.0 "Setpoint y coordinate (7)";
-  parameter WMR.Units.Angle theta_d = 0.0 "Setpoint heading (7)";
+  import SI = WMR.Units;
+  extends WMR.Control.DixonGains;
+  parameter SI.Length x0 = -1.0 "Initial x coordinate of the robot";
+  parameter SI.Length y0 = -1.0 "Initial y coordinate of the robot";
+  parameter SI.Angle theta0 = 0.0 "Initial heading of the robot";
 
-  output WMR.Units.Length x "x coordinate of the robot in the world frame";
-  output WMR.Units.Length y "y coordinate of the robot in the world frame";
-  output WMR.Units.Angle theta "Heading of the robot (from the world x axis)";
-  output WMR.Units.Velocity v "Commanded (= actual) linear velocity (38)";
-  output WMR.Units.AngularVelocity omega "Commanded (= actual) angular velocity (38)";
-  output WMR.Units.Length w "Transformed variable w (5)-(6)";
-  output WMR.Units.Angle z1 "Transformed variable z1 = theta~ (5)-(6)";
-  output WMR.Units.Length z2 "Transformed variable z2 (5)-(6)";
+  output SI.Length x "x coordinate of the robot in the world frame";
+  output SI.Length y "y coordinate of the robot in the world frame";
+  output SI.Angle theta "Heading of the robot (from the world x axis)";
+  output SI.Velocity v "Commanded (= actual) linear velocity (38)";
+  output SI.AngularVelocity omega "Commanded (= actual) angular velocity (38)";
+  output SI.Length w "Transformed variable w (5)-(6)";
+  output SI.Angle z1 "Transformed variable z1 = theta~ (5)-(6)";
+  output SI.Length z2 "Transformed variable z2 (5)-(6)";
   output Real zd1(unit="1") "First component of the oscillator z_d (15)";
   output Real zd2(unit="1") "Second component of the oscillator z_d (15)";
   output Real delta_d(unit="1") "Oscillator radius delta_d(t) = |z_d| (17), (21)";
@@ -70,5 +64,6 @@ given by a parameter at the parameter's default: with a start binding the FMU pa
 <code>regulator.phi_rel</code>.</p>
 <p>The closed loop is time-dependent (<code>delta_d(t)</code>). Theorem 1 of the paper
 holds for it: <code>V(t) = V(0) exp(-2 k t)</code> (33) for any <code>delta_min</code>.</p>
-</html>"));
+</html>"),
+    experiment(StartTime=0, StopTime=40, Tolerance=1e-9, Interval=0.01));
 end KinematicClosedLoop;
