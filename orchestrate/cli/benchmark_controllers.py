@@ -3,12 +3,15 @@ under the same actuator limits (:mod:`orchestrate.studies.tuning`)."""
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Sequence
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import (BenchmarkError, benchmark_controllers, CONTROLLER_TYPES,
-                                                       load_benchmark_scenarios)
+                                                       default_scenarios, load_benchmark_scenarios)
+from orchestrate.studies.headlines import benchmark_headline
 
 
 def _controllers(values: Sequence[str] | None) -> tuple[str, ...]:
@@ -19,6 +22,7 @@ def _controllers(values: Sequence[str] | None) -> tuple[str, ...]:
 
 
 @reports_errors
+@restores_logging
 def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim benchmark-controllers``: 0 done, 2 bad input (one line on stderr)."""
 
@@ -40,25 +44,45 @@ def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="--tune: seed of the search (default 0)")
     p.add_argument("--workers", type=int, default=None, help="--tune: processes (default: the CPU count; 0: in this one)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--table", action="store_true", help="also print the whole table (it is always in benchmark.md)")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
-    scenarios = load_benchmark_scenarios(args.scenarios) if args.scenarios else None
+    feedback = configure(args)
+    scenarios = load_benchmark_scenarios(args.scenarios) if args.scenarios else default_scenarios()
     controllers = _controllers(args.controllers)
+    limits = args.limits
     if not args.tune:
         if args.budget is not None or args.workers is not None:
             raise BenchmarkError("--budget and --workers apply to --tune only")
-        table = benchmark_controllers(args.plant, scenarios, args.out, controllers=controllers,
-                                      plots=not args.no_plots, limits=args.limits)
-        files = table.files
-    else:
-        from orchestrate.studies.tuning import DEFAULT_BUDGET, DEFAULT_LIMITS, tuned_benchmark
+        with feedback.counter("benchmark") as bar:
+            total, done = len(scenarios) * len(controllers), [0]
 
-        res = tuned_benchmark(args.plant, scenarios, args.out, controllers=controllers,
-                              limits=args.limits or DEFAULT_LIMITS,
-                              budget=DEFAULT_BUDGET if args.budget is None else args.budget, seed=args.seed,
-                              workers=args.workers, plots=not args.no_plots, progress=lambda m: print(m, flush=True))
+            def one_run(_line: str) -> None:
+                done[0] += 1
+                bar(done[0], total)
+            bar(0, total)
+            table = benchmark_controllers(args.plant, scenarios, args.out, controllers=controllers,
+                                          plots=not args.no_plots, limits=limits, progress=one_run)
+        files = table.files
+        warnings: list[str] = []
+    else:
+        from orchestrate.studies.tuning import DEFAULT_BUDGET, DEFAULT_LIMITS, budget_warnings, tuned_benchmark
+
+        limits = limits or DEFAULT_LIMITS
+        with feedback.counter("tuning") as bar:
+            res = tuned_benchmark(args.plant, scenarios, args.out, controllers=controllers, limits=limits,
+                                  budget=DEFAULT_BUDGET if args.budget is None else args.budget, seed=args.seed,
+                                  workers=args.workers, plots=not args.no_plots, progress=feedback.say,
+                                  runs=bar.callback)
         table, files = res.table, res.files
-    print(table.to_markdown(), end="")
+        warnings = budget_warnings(res.tuning)
+    if args.table:
+        print(table.to_markdown(), end="")
+    for line in benchmark_headline(table.rows, limits):
+        print(line)
+    for line in warnings:
+        logging.getLogger("orchestrate.cli").warning(f"tuning budget: {line}")
     print("files: " + ", ".join(str(f) for k, f in files.items() if k in ("csv", "markdown", "tuning", "pareto_csv")))
     return 0

@@ -5,12 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.results.compare import _interface_mapping, _load_result, _parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
 from orchestrate.results.reference_io import read_reference
+from orchestrate.studies.headlines import compare_headline
 
 
 @reports_errors
+@restores_logging
 def cli_compare(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim compare RESULT REFERENCE ...``: 0 all signals pass, 1 some fail, 2 bad input."""
 
@@ -26,9 +29,11 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
                    help=f"horizontal half-width / time span (default {DEFAULT_TIME_TOL:g})")
     p.add_argument("--out", type=folder_argument, help="write compare.md, compare.json and plots here")
     p.add_argument("--no-plots", action="store_true", help="with --out: skip the PNG plots")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
+    configure(args)
     t, values = _load_result(args.result)
     ref = read_reference(args.reference)
     signals = _parse_signals(args.signals)
@@ -45,6 +50,8 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
         print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<16} vs {s.reference_name:<20} max|dev| = "
               f"{s.max_abs_deviation:.3g} (tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")
     print(report.summary_line())
+    if worst := compare_headline(report):
+        print(worst)
     if args.out:
         files = write_report(report, args.out, plots=not args.no_plots)
         print(f"report: {files['markdown']}")

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.cascade_compare import compare_cascades
 
 
 @reports_errors
+@restores_logging
 def cli_compare_cascades(argv: list[str] | None = None) -> int:
     """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR]``:
     the PI current cascade against the voltage-level backstepping law on the motor-driven plant
@@ -21,10 +23,12 @@ def cli_compare_cascades(argv: list[str] | None = None) -> int:
     p.add_argument("--step", type=float, help="communication step [s] (default 1e-3)")
     p.add_argument("--mode", choices=("sampled", "continuous"))
     p.add_argument("--out", type=folder_argument, default=Path("results/cascade-compare"), help="output folder")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
-    kw = {k: v for k, v in vars(args).items() if k != "out" and v is not None}
+    configure(args)
+    kw = {k: v for k, v in vars(args).items() if k in ("stop_time", "step", "mode") and v is not None}
     report = compare_cascades(kw, args.out)
     print((Path(args.out) / "comparison.md").read_text())
     return 0 if report["rows"] else 2

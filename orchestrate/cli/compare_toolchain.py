@@ -8,11 +8,13 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.cosim.master import SimulationError
 from orchestrate.errors import ArgumentParser, Interrupted, first_line, folder_argument, parse_args, reports_errors, UsageError
 from orchestrate.scenario.closed_loop import VARIANTS
 from orchestrate.studies.toolchain import compare_toolchain, DEFAULT_ABS_TOL, DEFAULT_REL_TOL
 from orchestrate.studies import compiler_compare as cc
+from orchestrate.studies.headlines import compare_headline
 from orchestrate.studies.toolchains import BACKENDS
 
 
@@ -39,6 +41,7 @@ def _compiler_named(argv: Sequence[str]) -> str | None:
 
 
 @reports_errors
+@restores_logging
 def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim compare --toolchain [COMPILER|SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -59,9 +62,11 @@ def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
                    help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
     p.add_argument("--variant", choices=VARIANTS, default="ME3", help="closed-loop FMU to simulate (default ME3)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
+    configure(args)
     try:
         report = compare_toolchain(args.scenario, args.out, rel_tol=args.tol, abs_tol=args.abs_tol,
                                    variant=args.variant, plots=not args.no_plots)
@@ -74,6 +79,8 @@ def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
         print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<8} max|dev| = {s.max_abs_deviation:.3g} "
               f"(tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")
     print(report.summary_line())
+    if worst := compare_headline(report.comparison):
+        print(worst)
     print(f"report: {report.files['markdown']}")
     return 0 if report.passed else 1
 
@@ -99,12 +106,14 @@ def _cli_compiler(argv: list[str], compiler: str) -> int:
     p.add_argument("--out", type=Path, default=Path(f"results/toolchain-{compiler}"),
                    help=f"report folder (default results/toolchain-{compiler})")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
+    feedback = configure(args)
     report = cc.compare_with_compiler(compiler, library=args.library, models=args.model, stop_time=args.stop_time,
                                       step=args.step, out_dir=args.out, me_rel_tol=args.tol, cs_rel_tol=args.cs_tol,
-                                      plots=not args.no_plots, progress=lambda m: print(m, file=sys.stderr))
+                                      plots=not args.no_plots, progress=feedback.say)
     for name, v in report.models.items():
         print(f"{'PASS' if v.passed else 'FAIL'}  {name:<36} max rel. deviation {v.max_rel_deviation:.3g}")
     print(report.summary_line())

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 
+from orchestrate.cli.progress import add_feedback_arguments
+
 __all__ = ["add_executor_arguments"]
 
 
 def add_executor_arguments(p: argparse.ArgumentParser) -> None:
-    """``--workers``, ``--dask``, ``--no-plots`` and ``--quiet``, spelled and defaulted the same in every study."""
+    """``--workers``, ``--dask``, ``--no-plots`` and the feedback flags (``--quiet``, ``--verbose``, ``--progress``),
+    spelled and defaulted the same in every study."""
     p.add_argument("--workers", type=int, help="worker processes (default: CPU count; 0 = in this process)")
     p.add_argument("--dask", metavar="ADDRESS", help="Dask scheduler address, or 'local' for an embedded LocalCluster")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress bar (it is drawn on stderr, on a terminal only)")
+    add_feedback_arguments(p)

@@ -5,11 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.studies.headlines import motor_headline
 from orchestrate.studies.motor_analysis import run_motor_analysis
 
 
 @reports_errors
+@restores_logging
 def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim motor-analysis [--plant FMU] [--out DIR] ...``: 0 on success, 2 on bad input."""
 
@@ -24,13 +27,17 @@ def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
                    help="bandwidth of the outer (kinematic) loop [rad/s] (default 1)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-fmu-checks", action="store_true", help="skip the closed-loop runs on the FMU")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
+    configure(args)
     rep = run_motor_analysis(args.plant, args.out, interface=args.interface, bandwidth=args.bandwidth,
                              phase_margin=args.phase_margin, outer_bandwidth=args.outer_bandwidth,
                              plots=not args.no_plots, fmu_checks=not args.no_fmu_checks)
     d = rep["current_loop"]["continuous"]
     print(f"{args.out}/report.md: Kp = {d['kp']:.4g} V/A, Ki = {d['ki']:.4g} V/(A s), bandwidth {d['bandwidth']:.1f} rad/s, "
           f"PM {d['phase_margin']:.1f} deg")
+    for line in motor_headline(rep)[1:]:       # the checks' verdicts (the line above has the design)
+        print(line)
     return 0

@@ -6,9 +6,10 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cli.executor_args import add_executor_arguments
-from orchestrate.cli.progress import RunCounter
+from orchestrate.cli.progress import configure, restores_logging
 from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
+from orchestrate.studies.headlines import robustness_headline
 from orchestrate.studies.robustness import (DEFAULT_DELAY, DEFAULT_NOISE, DEFAULT_SEEDS, DEFAULT_STOP_TIME,
                                             robustness_study)
 
@@ -22,6 +23,7 @@ def _controllers(values: Sequence[str] | None) -> list[str]:
 
 
 @reports_errors
+@restores_logging
 def cli_robustness(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim robustness``: 0 done (diverged runs are results), 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
     p = ArgumentParser(prog="wmr-cosim robustness",
@@ -51,7 +53,7 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     try:
-        with RunCounter("robustness", args.quiet) as bar:
+        with configure(args).counter("robustness") as bar:
             res = robustness_study(args.out, plant=args.plant, controllers=_controllers(args.controller),
                                    delta_mins=args.delta_min, noise=args.noise or DEFAULT_NOISE,
                                    delay=args.delay if args.delay is not None else DEFAULT_DELAY,
@@ -64,4 +66,6 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
     diverged = sum(c["diverged"] for c in res.cells)
     print(f"{args.out}: {len(res.runs)} runs in {len(res.cells)} cells ({diverged} diverged) in {res.wall_time_s:.1f} s "
           f"on {res.config['executor']}; files: " + ", ".join(str(f) for f in res.files.values()))
+    for line in robustness_headline(res.cells)[1:]:     # per law (the line above has the counts)
+        print(line)
     return 0

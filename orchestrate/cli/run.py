@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
-import sys
 from dataclasses import replace
 from pathlib import Path
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.results.summary import theorem1_lines
@@ -66,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
                    help="result.csv (default), result.mat (MAT v4 result layout of Dymola/OpenModelica) or both")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+    add_feedback_arguments(p)       # --quiet (also: no summary line), --verbose, --progress
 
 
 def _absolute(path: str | None) -> str | None:
@@ -77,8 +78,10 @@ def _absolute(path: str | None) -> str | None:
     return path if not path or not path.strip() else os.path.abspath(os.path.expanduser(path))
 
 
+@restores_logging
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
+    feedback = configure(args)
     sc = load_scenario(args.scenario) if args.scenario else default_scenario()
     over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "solver", "relative_tolerance", "engine",
                                           "loop", "animate")}
@@ -106,12 +109,15 @@ def command(args: argparse.Namespace) -> int:
     if sensors:
         over["sensors"] = sc.sensors | sensors
     sc = sc.with_overrides(**over)
-    log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    log = None if args.quiet else feedback.say
     out = sc.out_path()
     formats = ("csv", "mat") if args.format == "both" else (args.format,)
     try:
-        res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False, formats=formats,
-                           isolate=True)
+        # on a terminal the run's own bar (drawn per row by the simulation process, after 2 s); with
+        # --progress a bar here, fed the time of each chunk of rows the run streams (also into a pipe)
+        with feedback.time_bar(sc.stop_time) if feedback.force else contextlib.nullcontext() as bar:
+            res = run_scenario(sc, progress=bar.callback or False if bar is not None else not feedback.quiet,
+                               plots=not args.no_plots, log=log, keep=False, formats=formats, isolate=True)
     except SimulationError as exc:
         # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
         where = out / ("result.csv" if "csv" in formats else "result.mat")

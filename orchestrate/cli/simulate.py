@@ -37,6 +37,7 @@ from typing import Sequence
 
 import numpy as np
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.cosim.open_loop import simulate_fmu
@@ -101,6 +102,7 @@ def _start_values(pairs: Sequence[str] | None) -> dict[str, float | str]:
 
 
 @reports_errors
+@restores_logging
 def cli_simulate(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim simulate FMU ...`` (see the module docstring): 0 completed or terminated by the FMU, 2 bad input."""
     p = argparse.ArgumentParser(prog="wmr-cosim simulate",
@@ -125,6 +127,7 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--output-file", type=Path, help="CSV to write (default: OUT/result.csv)")
     p.add_argument("--out", type=Path, help="output directory (default: results/simulate-<FMU stem>)")
     p.add_argument("--no-plots", action="store_true", help="do not write outputs.png")
+    add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
@@ -144,6 +147,8 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
 
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
+    feedback = configure(args)
+    bar = feedback.time_bar(option(args.stop_time, "StopTime") or 0.0, "simulate") if feedback.force else None
     try:        # in a child process: a stuck or crashing FMU ends the run, not this process
         res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
                            stop_time=option(args.stop_time, "StopTime"),
@@ -151,7 +156,8 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
                            start_values=_start_values(args.start_values),
                            input=read_input_file(args.input_file) if args.input_file else None,
                            output=args.output_variables, solver=args.solver or "cvode",
-                           relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
+                           relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True,
+                           progress=(bar.callback or False) if bar is not None else not feedback.quiet)
     except SimulationError as exc:      # a failure, crash or signal: rows before it kept, one line
         kept = exc.result
         if len(kept):
@@ -160,6 +166,9 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
                 folder.commit()
             exc.args = (f"{exc} (the {len(kept)} rows before it are in {where})",)
         raise
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
     csv_path = _write_rows(res, args, folder, out)
     outputs = list(res.meta.get("outputs", res.names[1:]))
     if folder is not None:
@@ -168,6 +177,8 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
                          title=f"{args.fmu.name} ({res.meta.get('fmi_type')})")
         folder.commit()
     note = "" if res.status == "completed" else f" ({res.status})"
+    if feedback.quiet:
+        return 0
     print(f"{csv_path}: {len(res)} rows, {len(res.names) - 1} variables{note}", file=sys.stderr)
     if left_out := res.meta.get("left_out"):
         print(f"note: String/Binary outputs not recorded (the record holds numbers): {', '.join(left_out)}",

@@ -6,13 +6,15 @@ from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cli.executor_args import add_executor_arguments
-from orchestrate.cli.progress import RunCounter
+from orchestrate.cli.progress import configure, restores_logging
 from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
+from orchestrate.studies.headlines import sweep_headline
 from orchestrate.studies.sweep import DEFAULT_STEP, sweep
 
 
 @reports_errors
+@restores_logging
 def cli_sweep(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
 
@@ -35,7 +37,7 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     try:
-        with RunCounter("sweep", args.quiet) as bar:
+        with configure(args).counter("sweep") as bar:
             res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
                         random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
                         stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled,
@@ -48,4 +50,6 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
     print(f"{args.out}: {s['n']} runs, {s['converged']} converged ({100 * s['converged_fraction']:.1f} %), "
           f"{len(s['failed'])} failed; settling time min/median/max = {fmt(st['min'])}/{fmt(st['median'])}/"
           f"{fmt(st['max'])} s; {s['throughput_runs_per_s']:.3g} runs/s on {res.config['executor']}")
+    for line in sweep_headline(s)[2:]:      # the slowest and the failed runs (the line above has the rest)
+        print(line)
     return 1 if s["failed"] else 0

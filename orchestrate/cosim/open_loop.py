@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -280,7 +280,7 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
                  input: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
                  output: Sequence[str] | None = None, solver: str = "cvode",
                  relative_tolerance: float | None = None, integrator: str | None = None,
-                 isolate: bool = False) -> SimulationResult:
+                 isolate: bool = False, progress: bool | Callable[[float], None] = False) -> SimulationResult:
     """Simulate an FMU open loop (fmpy's ``simulate_fmu`` arguments and defaults, the project's adapter).
 
     Parameters
@@ -303,6 +303,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     isolate : run the simulation in a child process (:mod:`orchestrate.cosim.isolated`; ``wmr-cosim
         simulate`` does): a signal ends a run stuck inside an FMU call, and a crash or an ``exit()``
         inside the FMU is a :class:`~orchestrate.cosim.master.SimulationError` naming the FMI function.
+    progress : the master's progress bar (``True``) or a callable given the simulated time (see
+        :func:`~orchestrate.cosim.master.simulate`).
 
     Returns
     -------
@@ -322,7 +324,7 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     return (simulate_isolated if isolate else simulate)(
                     plant, block, stop_time=stop, step=interval, start_time=start, start_values=sv,
                     solver=integrator if integrator is not None else solver,
-                    relative_tolerance=relative_tolerance, loop="python",
+                    relative_tolerance=relative_tolerance, loop="python", progress=progress,
                     meta={"controller": "open loop (inputs from a table)", "fmi_type": plant.kind,
                           "outputs": list(plant.output_roles), "left_out": left_out,
                           "variable_types": {n: plant.variable(n).type

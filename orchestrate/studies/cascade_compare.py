@@ -129,6 +129,7 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
 
     Returns ``{"rows": [row per law], "scenario": {...}, "files": [...]}`` (rows keyed by :data:`COLUMNS`).
     """
+    import logging
     import time
 
 
@@ -151,7 +152,8 @@ def compare_cascades(scenario_kwargs: Mapping[str, Any] | None = None, out_dir: 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
-    for label, (kind, extra) in laws.items():
+    for i, (label, (kind, extra)) in enumerate(laws.items()):
+        logging.getLogger(__name__).info("compare-cascades [%d/%d]: %s (%g s)", i + 1, len(laws), label, sc.stop_time)
         params = shared | ({"sample_time": sc.step} if sampled else {}) | dict(extra)
         plant = open_plant(path, sc.interface_path())
         ctrl = factories[kind](params, sc.setpoint, plant, sc.start_values)

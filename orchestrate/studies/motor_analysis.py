@@ -13,6 +13,7 @@ writes the report (``report.md``, ``report.json``, Bode and step plots).
 from __future__ import annotations
 
 import json
+import logging
 import math
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,8 @@ from orchestrate.plant.linearize import linearize
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.textfile import atomic_write_file
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "MotorAnalysisError",
@@ -281,6 +284,11 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
     params = MotorParams.from_plant(plant)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    stages = 3 + bool(fmu_checks) + bool(plots)
+
+    def stage(n: int, what: str) -> None:    # the study's progress, on the orchestrate.* loggers
+        logger.info("motor-analysis [%d/%d]: %s", n, stages, what)
+    stage(1, f"linearization of {path.name} against the analytic model")
 
     report: dict[str, Any] = {"plant": str(path), "parameters": params.as_dict(), "derived": {
         "J": params.J, "M_v": float(params.mass_matrix[0, 0]), "M_omega": float(params.mass_matrix[1, 1]),
@@ -294,6 +302,7 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
         report["linearization"] = (f"skipped: needs a Model Exchange FMU with directional derivatives "
                                    f"({plant.kind}, FMI {plant.fmi_version})")
 
+    stage(2, "transfer functions and open-loop steps")
     g = mode_transfer_functions(params)
     wheel = wheel_transfer_functions(params)
     report["modes"] = {m: {k: _tf_summary(G) for k, G in g[m].items()} for m in MODES}
@@ -315,6 +324,7 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
             "i_final_A": float(RATED * g[m]["V->i"].dcgain())}
     report["open_loop_step"]["common"]["v_final_m_s"] = report["open_loop_step"]["common"]["w_final_rad_s"] * params.r
 
+    stage(3, f"{len(REPORT_DESIGNS)} PI current-loop designs")
     designs: dict[str, dict[str, Any]] = {}
     for label, h, ff in REPORT_DESIGNS:
         try:
@@ -334,6 +344,7 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
                                            "outer_bandwidth": outer_bandwidth, "v_max": RATED}
     track = windup = None
     if fmu_checks:
+        stage(4, "closed-loop checks on the FMU (current step, anti-windup)")
         try:
             track, windup = _fmu_closed_loop(plant, params, bandwidth, phase_margin, outer_bandwidth)
         except CurrentLoopDesignError as exc:
@@ -343,6 +354,8 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
             report["fmu_anti_windup"] = {**{k: v for k, v in windup.items() if k != "runs"},
                                          "runs": {aw: {k: v for k, v in r.items() if k != "series"}
                                                   for aw, r in windup["runs"].items()}}
+    if plots:
+        stage(stages, "plots")
     report["files"] = ["report.md", "report.json"] + (_plots(out, params, designs, track, windup) if plots else [])
     (out / "report.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
     (out / "report.md").write_text(_markdown(report, params))

@@ -43,6 +43,7 @@ setpoint); it is far above rounding (1e-16) and far below any physical deviation
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,6 +62,8 @@ from orchestrate.scenario.closed_loop import (ATOL, closed_loop_fmu_path, CLOSED
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import default_scenario, load_scenario, Scenario
 from orchestrate.textfile import atomic_write_text
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "ToolchainError",
@@ -186,8 +189,11 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
         raise ToolchainError(f"scenario start_values ({', '.join(sc.start_values)}) name plant FMU variables "
                              f"that have no counterpart in the closed-loop FMU; remove them")
     out = Path(out_dir) if out_dir is not None else None
+    logger.info("compare --toolchain [1/3]: the Python co-simulation (%g s)", sc.stop_time)
     ref = run_python_cosim(sc, out_dir=None if out is None else out / "python")
+    logger.info("compare --toolchain [2/3]: the Modelica closed-loop FMU (%s)", variant)
     res = run_closed_loop_fmu(sc, variant=variant)
+    logger.info("compare --toolchain [3/3]: the comparison%s", " and its report" if out is not None else "")
     if out is not None:
         res.save(out / "modelica", plots=False)
     cols = _python_names(ref)

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import csv
 import json
+import logging
 import math
 import os
 import time
@@ -79,6 +80,8 @@ from orchestrate.textfile import atomic_write_file, atomic_write_text
 __all__ = [
     "DEFAULT_LIMITS",
     "DEFAULT_BUDGET",
+    "budget_warnings",
+    "minimum_budget",
     "Param",
     "SEARCH_SPACES",
     "TunedBenchmark",
@@ -96,6 +99,8 @@ DEFAULT_LIMITS: tuple[float, float] = (0.5, 1.5)
 DEFAULT_BUDGET = 24
 
 _REFINE_SIGMAS = (0.25, 0.08)
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -209,8 +214,10 @@ def _incumbent(evals: list[dict[str, Any]]) -> dict[str, Any]:
 # The search
 # --------------------------------------------------------------------------------------------
 def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path, limits, clip: bool,
-              workers: int, start: dict[str, int]) -> list[tuple[str, dict[str, Any]]]:
-    """Run every (law, point) of ``batch`` on every scenario; the points' summaries in batch order."""
+              workers: int, start: dict[str, int],
+              runs: Callable[[], None] | None = None) -> list[tuple[str, dict[str, Any]]]:
+    """Run every (law, point) of ``batch`` on every scenario; the points' summaries in batch order.
+    ``runs()`` is called as each run ends (a progress count)."""
     tasks = []
     for b, (law, point) in enumerate(batch):
         for j, sc in enumerate(scenarios):
@@ -225,6 +232,8 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
             rec = rec | {"cost": math.inf, "settling_time_s": None, "control_energy": None}
         records[rec["index"]] = rec
         start["__cpu_s__"] = start["__cpu_s__"] + float(rec.get("cpu_s") or 0.0)
+        if runs is not None:
+            runs()
 
     if workers <= 0 or len(tasks) == 1:
         _execute_inline(tasks, run_tuning_task, on_done)
@@ -243,13 +252,74 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
     return out
 
 
-def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, seed: int, workers: int,
-            clip: bool, progress: Callable[[str], None] | None) -> tuple[dict[str, list[dict[str, Any]]], float]:
-    """The evaluations per law, and the CPU time of their runs [s]."""
-    rngs = {law: np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(law.encode())])) for law in laws}
+def _rounds(budget: int) -> tuple[int, list[int]]:
+    """The points of the global round and of each refinement round for ``budget`` points per law."""
     n_global = max(1, budget // 2)
     rest = budget - n_global
-    round_sizes = [n for n in (rest - rest // 2, rest // 2) if n > 0]
+    return n_global, [n for n in (rest - rest // 2, rest // 2) if n > 0]
+
+
+def minimum_budget(dimensions: int) -> int:
+    """The smallest budget whose every refinement round has ``dimensions + 1`` points (see :func:`budget_warnings`)."""
+    budget = 1
+    while len(_rounds(budget)[1]) < len(_REFINE_SIGMAS) or min(_rounds(budget)[1]) < dimensions + 1:
+        budget += 1
+    return budget
+
+
+def budget_warnings(tuning: dict[str, Any]) -> list[str]:
+    """One line per law whose search was too small to conclude from; empty when every law's was not.
+
+    "Too small" is either of:
+
+    - *structural*: a refinement round of fewer than ``d + 1`` points for ``d`` searched gains (or no
+      refinement round at all). ``d + 1`` points are the fewest that can probe every direction around
+      the incumbent (a simplex in ``d`` dimensions); with fewer, some direction is never tried and the
+      round cannot tell the incumbent is a local best. :func:`minimum_budget` gives the smallest sufficient budget.
+    - *still improving*: the law's best point came from the last round and beat the best point of the
+      rounds before by more than the scenarios' largest communication step. The score is a settling time
+      read on the record's time grid, so a smaller change is below its resolution; a larger one means
+      the search was still descending when the budget ran out.
+
+    Parameters
+    ----------
+    tuning : dict
+        The record :func:`tune_controllers` returns (``tuning.json``).
+
+    Returns
+    -------
+    list of str
+    """
+    budget = int(tuning["budget"])
+    _, sizes = _rounds(budget)
+    resolution = max((float(s["step"]) for s in tuning.get("scenarios", [])), default=0.0)
+    out = []
+    for law, rec in tuning["laws"].items():
+        d = len(rec["bounds"])
+        if len(sizes) < len(_REFINE_SIGMAS) or min(sizes) < d + 1:
+            out.append(f"{law}: budget {budget} leaves refinement rounds of {sizes or [0]} points for {d} gains "
+                       f"(fewer than {d + 1} cannot probe every direction): too small to conclude; use --budget "
+                       f">= {minimum_budget(d)}")
+            continue
+        pool = [e for e in rec["evaluations"] if e["clipped"] == rec["limited"]]
+        before, last = pool[:len(pool) - sizes[-1]], pool[len(pool) - sizes[-1]:]
+        if not before or not last:
+            continue
+        best_before, best = _incumbent(before), _incumbent(pool)
+        gain = float(best_before["score_s"]) - float(best["score_s"])
+        if any(e is best for e in last) and best["feasible"] == best_before["feasible"] and gain > resolution:
+            out.append(f"{law}: the last round still improved the worst settling time by {gain:.3g} s "
+                       f"(more than the step, {resolution:g} s): the search had not settled; a larger --budget "
+                       f"may find faster gains")
+    return out
+
+
+def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, seed: int, workers: int,
+            clip: bool, progress: Callable[[str], None] | None,
+            runs: Callable[[], None] | None = None) -> tuple[dict[str, list[dict[str, Any]]], float]:
+    """The evaluations per law, and the CPU time of their runs [s]; ``runs()`` after each run."""
+    rngs = {law: np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(law.encode())])) for law in laws}
+    n_global, round_sizes = _rounds(budget)
     evals: dict[str, list[dict[str, Any]]] = {law: [] for law in laws}
     counters: dict[str, int] = {}
     batch = []
@@ -257,7 +327,7 @@ def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, se
         space = SEARCH_SPACES[law]
         anchors = [_default_point(law), {p.name: getattr(p, p.gentle) for p in space}][:n_global]
         batch += [(law, a) for a in anchors] + [(law, _draw_global(rngs[law], space)) for _ in range(n_global - len(anchors))]
-    for law, e in _evaluate(batch, scenarios, plant, limits, clip, workers, counters):
+    for law, e in _evaluate(batch, scenarios, plant, limits, clip, workers, counters, runs):
         evals[law].append(e)
     if progress:
         progress(f"global round: {len(batch)} points")
@@ -266,7 +336,7 @@ def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, se
         for law in laws:
             centre = _incumbent(evals[law])["point"]
             batch += [(law, _draw_near(rngs[law], SEARCH_SPACES[law], centre, sigma)) for _ in range(size)]
-        for law, e in _evaluate(batch, scenarios, plant, limits, clip, workers, counters):
+        for law, e in _evaluate(batch, scenarios, plant, limits, clip, workers, counters, runs):
             evals[law].append(e)
         if progress:
             progress(f"refinement round (sigma {sigma}): {len(batch)} points")
@@ -294,10 +364,13 @@ def tune_controllers(
     seed: int = 0,
     workers: int | None = None,
     progress: Callable[[str], None] | None = None,
+    runs: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Search each law's gains (module docstring); returns the record written to ``tuning.json``.
 
     ``workers``: processes of the executor (default the CPU count; 0 runs in this process).
+    ``progress(line)`` after each round; ``runs(done, total)`` after each run (``total`` grows if a law
+    is searched again with clipped commands).
     """
     budget = check_int(budget, "tuning budget", low=1, error=BenchmarkError)
     seed = check_int(seed, "seed", low=0, error=BenchmarkError)
@@ -307,12 +380,24 @@ def tune_controllers(
     plant = resolve_plant(plant_path)
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     t0 = time.perf_counter()
-    evals, cpu_s = _search(laws, scenarios, plant, limits, budget, seed, workers, False, progress)
+    count = {"done": 0, "total": budget * len(laws) * len(scenarios)}
+    logger.info("tuning %d law(s): %d points x %d scenario(s) each, %d runs on %s", len(laws), budget,
+                len(scenarios), count["total"], f"{workers} processes" if workers > 0 else "this process")
+
+    def one_run() -> None:
+        count["done"] += 1
+        if runs is not None:
+            runs(count["done"], count["total"])
+    if runs is not None:
+        runs(0, count["total"])
+    evals, cpu_s = _search(laws, scenarios, plant, limits, budget, seed, workers, False, progress, one_run)
     limited = [law for law in laws if not any(e["feasible"] for e in evals[law])]
     if limited:
         if progress:
             progress(f"no point within the limits for {', '.join(limited)}: searching again with clipped commands")
-        clipped, cpu_clipped = _search(limited, scenarios, plant, limits, budget, seed, workers, True, progress)
+        count["total"] += budget * len(limited) * len(scenarios)
+        clipped, cpu_clipped = _search(limited, scenarios, plant, limits, budget, seed, workers, True, progress,
+                                       one_run)
         cpu_s += cpu_clipped
         for law in limited:
             for e in clipped[law]:
@@ -455,10 +540,12 @@ def tuned_benchmark(
     workers: int | None = None,
     plots: bool = True,
     progress: Callable[[str], None] | None = None,
+    runs: Callable[[int, int], None] | None = None,
 ) -> TunedBenchmark:
-    """:func:`tune_controllers`, then the benchmark table with each law's best gains (clipped where limited)."""
+    """:func:`tune_controllers`, then the benchmark table with each law's best gains (clipped where limited).
+    ``progress`` and ``runs`` are the search's (:func:`tune_controllers`)."""
     tuning = tune_controllers(controllers, scenarios, plant_path, limits=limits, budget=budget, seed=seed,
-                              workers=workers, progress=progress)
+                              workers=workers, progress=progress, runs=runs)
     laws = list(tuning["laws"])
     gains = {law: tuning["laws"][law]["best"]["gains"] for law in laws}
     clipped = [law for law in laws if tuning["laws"][law]["limited"]]

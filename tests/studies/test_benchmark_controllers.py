@@ -145,7 +145,16 @@ def test_cli(plant_path, tmp_path, capsys):
     assert cli_benchmark_controllers(["--plant", str(plant_path), "--scenarios", str(p), "--out", str(out),
                                       "--controllers", "dixon,aicardi", "--no-plots"]) == 0
     text = capsys.readouterr().out
-    assert "| short | aicardi |" in text and (out / "benchmark.csv").is_file() and not (out / "paths.png").exists()
+    # the conclusions on stdout, the table in the files (issue 23: no raw table dump)
+    assert "| short | aicardi |" not in text and "| short | aicardi |" in (out / "benchmark.md").read_text()
+    assert text.startswith("benchmark: 2 law(s) x 2 scenario(s)\n"), text
+    # the headline's verdict read back against the table it summarises (benchmark.csv)
+    import csv
+    rows = list(csv.DictReader((out / "benchmark.csv").open()))
+    unsettled = sorted({r["controller"] for r in rows if not r["settling_time_s"]})
+    line = next((ln for ln in text.splitlines() if "did not settle" in ln), "")
+    assert sorted(w.split(" (")[0] for w in line.split(": ", 1)[1].split(", ")) == unsettled if unsettled else not line
+    assert (out / "benchmark.csv").is_file() and not (out / "paths.png").exists()
     for argv in (["--scenarios", str(tmp_path / "none.toml")], ["--controllers", "dixon,pid", "--scenarios", str(p)],
                  ["--plant", str(tmp_path / "no.fmu"), "--scenarios", str(p)]):
         assert cli_benchmark_controllers(argv + ["--out", str(out)]) == 2

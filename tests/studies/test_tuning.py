@@ -213,9 +213,13 @@ def test_cli_tune(plant_path, tmp_path, capsys):
     out = tmp_path / "out"
     assert cli_benchmark_controllers(["--plant", str(plant_path), "--scenarios", str(p), "--out", str(out), "--tune",
                                       "--limits", "0.3", "1.0", "--budget", "2", "--workers", "0", "--no-plots",
-                                      "--controllers", "canudas_sordalen", "aicardi"]) == 0
-    text = capsys.readouterr().out
+                                      "--controllers", "canudas_sordalen", "aicardi", "--table"]) == 0
+    captured = capsys.readouterr()
+    text = captured.out
     assert "| near | aicardi |" in text and (out / "tuning.json").is_file() and (out / "pareto.csv").is_file()
+    # budget 2 leaves no refinement round: each law is warned about on stderr, nothing of it on stdout
+    assert captured.err.count("wmr-cosim: warning: tuning budget: ") == 2 and "too small" in captured.err, captured.err
+    assert "global round" in captured.err and "global round" not in text
     for argv in (["--tune", "--limits", "-1", "1"], ["--budget", "3"], ["--tune", "--budget", "0"],
                  ["--tune", "--controllers", "pid"]):
         assert cli_benchmark_controllers(argv + ["--plant", str(plant_path), "--scenarios", str(p), "--out",
