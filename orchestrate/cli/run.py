@@ -67,6 +67,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
                    help="result.csv (default), result.mat (MAT v4 result layout of Dymola/OpenModelica) or both")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--record", nargs="+", metavar="NAME",
+                   help="also record these plant variables in result.csv (FMU names and units; added to the "
+                        "scenario's [record] names), e.g. an actuator's actual speed")
     add_feedback_arguments(p)       # --quiet (also: no summary line), --verbose, --progress
 
 
@@ -108,6 +111,9 @@ def command(args: argparse.Namespace) -> int:
         sensors["noise"] = list(args.noise)
     if sensors:
         over["sensors"] = sc.sensors | sensors
+    if args.record:
+        # added to the scenario's (a repeated run of a written scenario.toml names them again)
+        over["record"] = {"names": [*sc.record_names, *(n for n in args.record if n not in sc.record_names)]}
     sc = sc.with_overrides(**over)
     log = None if args.quiet else feedback.say
     out = sc.out_path()

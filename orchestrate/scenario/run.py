@@ -16,6 +16,7 @@ from orchestrate.cosim.isolated import run_isolated, simulate_isolated
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
+from orchestrate.plant.record import recording_interface
 from orchestrate.results.result import SimulationResult
 from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
@@ -109,6 +110,10 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     try:                                     # bad gains are refused before anything is written
         controller = with_sensors(make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values),
                                   sc, plant)
+        if sc.record_names:          # the variables of [record]: more outputs of the same plant
+            iface = recording_interface(plant, sc.record_names, taken=getattr(controller, "signal_names", ()))
+            plant.close()
+            plant = open_plant(path, iface)
     except BaseException:
         plant.close()
         raise

@@ -18,6 +18,8 @@ A scenario file holds only what differs from :func:`default_scenario`::
     [sensors]                          # optional: what the controller sees (orchestrate.controllers.sensors)
     noise = [0.001, 0.001]             # sigma_pos [m], sigma_heading [rad]
     seed = 1
+    [record]                           # optional: plant variables recorded beside the roles (FMU units)
+    names = ["wheelR.w"]
     [controller]
     type = "dixon"
     k = 2.0
@@ -80,6 +82,7 @@ class Scenario:
     controller: dict[str, Any] = field(default_factory=lambda: {"type": "dixon"})
     start_values: dict[str, float] = field(default_factory=dict)
     sensors: dict[str, Any] = field(default_factory=dict)
+    record: dict[str, Any] = field(default_factory=dict)
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> "Scenario":
@@ -117,6 +120,14 @@ class Scenario:
             raise ScenarioError(f"scenario mode = continuous integrates the joint state of plant and controller "
                                 f"with dop853, not solver = {self.solver!r}: leave solver out or use mode = sampled")
         self.sensor_config()
+        if self.record_names and self.engine != "python":
+            raise ScenarioError("scenario [record] needs engine = python: the compiled closed loop records its own "
+                                "signals only")
+
+    @property
+    def record_names(self) -> tuple[str, ...]:
+        """The ``[record]`` table's ``names``: plant variables recorded beside the roles."""
+        return tuple(self.record.get("names", ()))
 
     def sensor_config(self) -> SensorConfig | None:
         """The ``[sensors]`` table as a :class:`~orchestrate.controllers.sensors.SensorConfig`, or None when
@@ -167,6 +178,8 @@ class Scenario:
         d.pop("base_dir")
         if not d["sensors"]:
             d.pop("sensors")      # no sensor: the file a run writes stays what it was before sensors existed
+        if not d["record"]:
+            d.pop("record")       # likewise without recorded variables
         d["plant"] = str(self.plant_path().resolve())
         if self.interface is not None:
             d["interface"] = str(self.interface_path().resolve())

@@ -185,6 +185,24 @@ def _sensors(name: str, v: Any) -> Any:
     return {k: list(x) if isinstance(x, tuple) else x for k, x in v.items()}
 
 
+#: Keys of the ``[record]`` table.
+RECORD_KEYS = ("names",)
+
+
+def _record(name: str, v: Any) -> Any:
+    """``[record] names = ["wheelR.w", ...]``: plant variables recorded beside the roles (checked against the
+    FMU when the run opens it: :func:`orchestrate.plant.record.recording_interface`)."""
+    if not isinstance(v, Mapping):
+        raise _type_error(name, 'a table ([record] names = ["wheelR.w"])', v)
+    for key in v:
+        if key not in RECORD_KEYS:
+            raise ScenarioError(f"[record]: {unknown_key_message(key, RECORD_KEYS)}")
+    names = v.get("names", [])
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n.strip() for n in names):
+        raise _type_error(f"{name}.names", "a list of FMU variable names", names)
+    return {"names": list(names)} if names else {}
+
+
 #: Top-level scenario keys -> rule ``(name, value) -> value`` (raises :class:`ScenarioError`).
 TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "plant": _path,
@@ -203,6 +221,7 @@ TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "controller": _controller,
     "start_values": _start_values,
     "sensors": _sensors,
+    "record": _record,
 }
 
 
