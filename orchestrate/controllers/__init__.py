@@ -7,6 +7,8 @@ No I/O and no FMU calls here.
 - :mod:`.dynamic` -- torque-level backstepping (Remark 5), the motor model, the PI current loop,
   the cascade and voltage-level backstepping
 - :mod:`.baselines` -- Aicardi, Canudas de Wit–Sørdalen, M'Closkey–Murray, Teel et al.
+- :mod:`.laws` -- one public constructor per law (``dixon``, ``backstepping``, ``backstepping_current``,
+  ``backstepping_voltage``, ``aicardi``, ``canudas_sordalen``, ``mcloskey_murray``, ``teel``, ``samson``)
 """
 
 from orchestrate.controllers.dixon.regulator import (
@@ -24,6 +26,8 @@ from orchestrate.controllers.dixon.regulator import (
 )
 from orchestrate.controllers.dixon.gains import DixonGains, GainError, GainWarning
 from orchestrate.controllers.dixon.transform import from_zw, input_map, inverse_input_map, pose_error, to_zw
+from orchestrate.controllers.laws import (aicardi, backstepping, backstepping_current, backstepping_voltage,
+                                          canudas_sordalen, dixon, mcloskey_murray, samson, teel)
 
 __all__ = [
     "DixonGains",
@@ -32,7 +36,16 @@ __all__ = [
     "GainWarning",
     "MeasurementError",
     "SetpointError",
+    "aicardi",
     "aligned_phase",
+    "backstepping",
+    "backstepping_current",
+    "backstepping_voltage",
+    "canudas_sordalen",
+    "dixon",
+    "mcloskey_murray",
+    "samson",
+    "teel",
     "delta_d",
     "delta_d_rate_ratio",
     "delta_d_rate_ratio_derivative",
