@@ -7,8 +7,8 @@ No I/O and no FMU calls here.
 - :mod:`.dynamic` -- torque-level backstepping (Remark 5), the motor model, the PI current loop,
   the cascade and voltage-level backstepping
 - :mod:`.baselines` -- Aicardi, Canudas de Wit–Sørdalen, M'Closkey–Murray, Teel et al.
-- :mod:`.laws` -- one public constructor per law (``dixon``, ``backstepping``, ``backstepping_current``,
-  ``backstepping_voltage``, ``aicardi``, ``canudas_sordalen``, ``mcloskey_murray``, ``teel``, ``samson``)
+- :mod:`.laws` -- one public constructor per law (``dixon_regulator``, not ``dixon``: that is the sub-package;
+  ``backstepping``, ``backstepping_current``, ``backstepping_voltage``, ``aicardi``, ``canudas_sordalen``, ``mcloskey_murray``, ``teel``, ``samson``)
 """
 
 from orchestrate.controllers.dixon.regulator import (
@@ -27,7 +27,8 @@ from orchestrate.controllers.dixon.regulator import (
 from orchestrate.controllers.dixon.gains import DixonGains, GainError, GainWarning
 from orchestrate.controllers.dixon.transform import from_zw, input_map, inverse_input_map, pose_error, to_zw
 from orchestrate.controllers.laws import (aicardi, backstepping, backstepping_current, backstepping_voltage,
-                                          canudas_sordalen, dixon, mcloskey_murray, samson, teel)
+                                          canudas_sordalen, dixon_regulator, mcloskey_murray, samson,
+                                          teel)
 
 __all__ = [
     "DixonGains",
@@ -42,7 +43,7 @@ __all__ = [
     "backstepping_current",
     "backstepping_voltage",
     "canudas_sordalen",
-    "dixon",
+    "dixon_regulator",
     "mcloskey_murray",
     "samson",
     "teel",

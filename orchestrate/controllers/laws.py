@@ -23,7 +23,7 @@ from typing import Any, Mapping, Sequence
 from orchestrate.controllers.dixon.gains import DixonGains
 
 __all__ = ["aicardi", "backstepping", "backstepping_current", "backstepping_voltage", "canudas_sordalen",
-           "dixon", "mcloskey_murray", "samson", "teel"]
+           "dixon_regulator", "mcloskey_murray", "samson", "teel"]
 
 Pose = Sequence[float]
 
@@ -37,8 +37,8 @@ def _gain_table(gains: DixonGains | Mapping[str, Any] | None) -> dict[str, Any]:
     return dict(gains)
 
 
-def dixon(setpoint: Pose = (0.0, 0.0, 0.0), gains: DixonGains | Mapping[str, Any] | None = None, *,
-          compiled: bool = False):
+def dixon_regulator(setpoint: Pose = (0.0, 0.0, 0.0), gains: DixonGains | Mapping[str, Any] | None = None, *,
+                    compiled: bool = False):
     """Dixon--Jiang--Dawson's setpoint regulator, (13)-(17) with the oscillator (16)-(17).
 
     Parameters

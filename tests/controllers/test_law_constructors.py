@@ -22,7 +22,7 @@ SETPOINT = (0.2, -0.1, 0.3)
 
 #: law -> (plant, step, stop_time, constructor(plant), the scenario's [controller] table)
 CASES = {
-    "dixon": ("Kinematic", 0.01, 1.0, lambda p: oc.dixon(SETPOINT, GAINS), {"type": "dixon"} | KIN),
+    "dixon": ("Kinematic", 0.01, 1.0, lambda p: oc.dixon_regulator(SETPOINT, GAINS), {"type": "dixon"} | KIN),
     "aicardi": ("Kinematic", 0.01, 1.0, lambda p: oc.aicardi(SETPOINT, gamma=0.7, k=3.0, h=1.5),
                 {"type": "aicardi", "gamma": 0.7, "k": 3.0, "h": 1.5}),
     "canudas_sordalen": ("Kinematic", 0.01, 1.0, lambda p: oc.canudas_sordalen(SETPOINT, gamma=0.8, k=2.5),
@@ -48,8 +48,9 @@ CASES = {
 def test_every_registered_law_has_a_constructor():
     assert sorted(CASES) == sorted(CONTROLLERS)
     for name in CONTROLLERS:
-        fn = getattr(oc, name.replace("-", "_"))
-        assert name.replace("-", "_") in oc.__all__
+        public = {"dixon": "dixon_regulator"}.get(name, name.replace("-", "_"))   # oc.dixon is the sub-package
+        fn = getattr(oc, public)
+        assert public in oc.__all__
         assert "Parameters" in fn.__doc__ and "Returns" in fn.__doc__     # numpydoc
 
 
@@ -72,6 +73,6 @@ def test_a_constructed_law_runs_the_loop_of_the_scenario_built_one_bit_for_bit(l
 
 
 def test_dixon_takes_a_mapping_and_checks_the_gains():
-    assert oc.dixon(gains={"k": 2.0}).gains == DixonGains(k=2.0)
+    assert oc.dixon_regulator(gains={"k": 2.0}).gains == DixonGains(k=2.0)
     with pytest.raises(oc.GainError):
-        oc.dixon(gains={"k": 0.1, "alpha1": 0.5})       # (29): k must exceed alpha1
+        oc.dixon_regulator(gains={"k": 0.1, "alpha1": 0.5})       # (29): k must exceed alpha1
