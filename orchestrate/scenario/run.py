@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import asdict
 from pathlib import Path
@@ -23,6 +24,8 @@ from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gain
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller, with_sensors
 from orchestrate.scenario.scenario import Scenario, ScenarioError
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "prepare_out", "CONTROLLERS"]
 
@@ -118,6 +121,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         plant.close()
         raise
     out = prepare_out(sc.out_path())
+    logger.debug("run: %s (%s, FMI %s) under %s, %g s in steps of %g s (%s mode), into %s", path.name, plant.kind,
+                 plant.fmi_version, type(controller).__name__, sc.stop_time, sc.step, sc.mode, out)
     with ResultStore(out, plots=plots, animate=sc.animate, formats=formats, record=SimulationResult) as store:
         store.add_text("scenario.toml", sc.to_toml())
         meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}

@@ -1,0 +1,168 @@
+"""What every command says while it works (issue 23): bars and messages on stderr only, ``--quiet``
+silences them, ``--verbose`` adds the debug messages, ``--progress`` draws the bars into a pipe.
+
+References: the bytes a pseudo-terminal and a pipe receive from the command run as a user runs it
+(a subprocess), and the ``logging`` module's own state read back after an in-process command."""
+
+from __future__ import annotations
+
+import fcntl
+import logging
+import os
+import pty
+import re
+import select
+import struct
+import subprocess
+import sys
+import termios
+
+import pytest
+
+from orchestrate.cli import main
+from orchestrate.cli.progress import LOGGER, Feedback, add_feedback_arguments, configure, restores_logging
+from orchestrate.errors import ArgumentParser
+
+CLI = [sys.executable, "-m", "orchestrate.cli"]
+#: A benchmark short enough for a test: one scenario, two laws (the default scenarios take ~10 s).
+SCENARIO = "[[scenario]]\nname = 'near'\ninitial = [-0.3, 0.2, 0.4]\nstop_time = 3.0\nstep = 0.05\n"
+
+
+def _on_terminal(argv: list[str], timeout: float = 240) -> tuple[int, str, str]:
+    """``argv`` with stderr on a pseudo-terminal (100 columns) and stdout on a pipe: (rc, stderr, stdout)."""
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen(CLI + argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave, close_fds=True)
+    os.close(slave)
+    chunks = []
+    while True:
+        r, _, _ = select.select([master], [], [], timeout)
+        if not r:
+            proc.kill()
+            break
+        try:
+            data = os.read(master, 65536)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    out = proc.stdout.read().decode()
+    return proc.wait(timeout=60), b"".join(chunks).decode(errors="replace"), out
+
+
+def _in_a_pipe(argv: list[str]) -> subprocess.CompletedProcess:
+    return subprocess.run(CLI + argv, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+
+
+@pytest.fixture
+def bench(tmp_path, built_fmus):
+    f = tmp_path / "s.toml"
+    f.write_text(SCENARIO)
+    return ["benchmark-controllers", "--scenarios", str(f), "--controllers", "dixon,aicardi", "--no-plots",
+            "--out", str(tmp_path / "b")]
+
+
+def test_the_benchmark_draws_its_bar_on_a_terminal_and_its_conclusions_on_stdout(bench):
+    rc, err, out = _on_terminal(bench)
+    assert rc == 0, err
+    assert re.search(r"benchmark: .*\d/2 \[.*run/s\]", err), err          # tqdm's "benchmark: 1/2 [..run/s]"
+    assert "\r" not in out and "run/s" not in out and out.startswith("benchmark: 2 law(s) x 1 scenario(s)"), out
+
+
+def test_in_a_pipe_no_bar_unless_asked(bench):
+    r = _in_a_pipe(bench)
+    assert r.returncode == 0 and "\r" not in r.stderr and "benchmark:" not in r.stderr, r.stderr
+    r = _in_a_pipe(bench + ["--progress"])
+    assert r.returncode == 0 and re.search(r"benchmark: .*\d/2 \[", r.stderr), r.stderr
+    assert "\r" not in r.stdout and "run/s" not in r.stdout           # the bar never reaches stdout
+
+
+def test_quiet_leaves_the_result_only(bench):
+    r = _in_a_pipe(bench + ["--quiet", "--progress"])             # --quiet wins over --progress
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert r.stdout.startswith("benchmark:")
+
+
+def test_the_tuning_counts_its_runs_and_says_its_rounds_on_stderr(bench):
+    r = _in_a_pipe(bench + ["--tune", "--budget", "4", "--workers", "0", "--limits", "0.5", "1.5", "--progress"])
+    assert r.returncode == 0, r.stderr
+    # 2 laws x 4 points x 1 scenario = 8 runs, counted as they end; the round lines are messages
+    assert re.search(r"tuning: .*\d/8 \[", r.stderr) and "wmr-cosim: global round" in r.stderr, r.stderr
+    assert "wmr-cosim: tuning 2 law(s): 4 points x 1 scenario(s) each, 8 runs" in r.stderr
+    assert "global round" not in r.stdout and "\r" not in r.stdout
+    assert r.stderr.count("wmr-cosim: warning: tuning budget: ") == 2        # budget 4 is too small for both
+    q = _in_a_pipe(bench + ["--tune", "--budget", "4", "--workers", "0", "--quiet"])
+    assert q.returncode == 0 and "global round" not in q.stderr and "tuning:" not in q.stderr
+    assert q.stderr.count("wmr-cosim: warning: tuning budget: ") == 2        # a warning stays under --quiet
+
+
+def test_motor_analysis_says_each_stage_before_it_runs(built_fmus, tmp_path):
+    r = _in_a_pipe(["motor-analysis", "--no-plots", "--no-fmu-checks", "--out", str(tmp_path / "m")])
+    assert r.returncode == 0, r.stderr
+    lines = r.stderr.splitlines()
+    assert [ln.split("]")[0] for ln in lines] == [f"wmr-cosim: motor-analysis [{i}/3" for i in (1, 2, 3)], lines
+    assert r.stdout.startswith(f"{tmp_path / 'm'}/report.md: Kp = ") and "linearization" in r.stdout
+    q = _in_a_pipe(["motor-analysis", "--no-plots", "--no-fmu-checks", "--out", str(tmp_path / "m"), "--quiet"])
+    assert q.returncode == 0 and q.stderr == "", q.stderr
+
+
+def test_run_with_progress_draws_its_bar_into_a_pipe_and_verbose_says_what_runs(built_fmus, tmp_path):
+    r = _in_a_pipe(["run", "--stop-time", "60", "--no-plots", "--out", str(tmp_path / "r"), "--progress", "--verbose"])
+    assert r.returncode == 0, r.stderr
+    assert re.search(r"run: .*t=\d+\.\d\d/60\.00 s", r.stderr), r.stderr
+    assert "wmr-cosim: run: Kinematic_ME3.fmu (ME, FMI 3.0) under DixonRegulator" in r.stderr
+    assert "\r" not in r.stdout and "run:" not in r.stdout
+
+
+def test_build_counts_models_on_a_terminal_and_says_nothing_quiet(built_fmus):
+    rc, err, out = _on_terminal(["build", "--model", "Kinematic"])
+    assert rc == 0 and "wmr-cosim: Kinematic up to date" in err and "Kinematic_ME3.fmu" in out, err
+    r = _in_a_pipe(["build", "--model", "Kinematic", "--quiet"])
+    assert r.returncode == 0 and r.stderr == "" and "Kinematic_ME3.fmu" in r.stdout
+
+
+@pytest.mark.parametrize("command", ["build", "run", "sweep", "robustness", "benchmark-controllers", "motor-analysis",
+                                     "compare-cascades", "simulate", "inspect", "compare"])
+def test_every_command_takes_the_feedback_flags(command, capsys):
+    assert main([command, "--help"]) == 0
+    text = capsys.readouterr().out
+    assert all(flag in text for flag in ("--quiet", "--verbose", "--progress")), text
+
+
+def test_quiet_and_verbose_together_are_a_usage_error(capsys):
+    assert main(["run", "--quiet", "--verbose"]) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_configure_sets_the_levels_and_a_command_leaves_logging_as_it_found_it(capsys):
+    logger = logging.getLogger(LOGGER)
+    before = (list(logger.handlers), logger.level, logger.propagate)
+
+    @restores_logging
+    def command(**flags) -> Feedback:
+        fb = configure(**flags)
+        logging.getLogger("orchestrate.studies.x").info("info line")
+        logging.getLogger("orchestrate.studies.x").debug("debug line")
+        logging.getLogger("orchestrate.studies.x").warning("warning line")
+        return fb
+
+    assert command(quiet=True).disable is True
+    err = capsys.readouterr()
+    assert err.err == "wmr-cosim: warning: warning line\n" and err.out == ""
+    assert command().disable is None                          # a terminal decides
+    assert capsys.readouterr().err == "wmr-cosim: info line\nwmr-cosim: warning: warning line\n"
+    assert command(verbose=True, force=True).disable is False
+    assert "wmr-cosim: debug line" in capsys.readouterr().err
+    assert (list(logger.handlers), logger.level, logger.propagate) == before
+    # configured twice: one handler, not two (one line per message)
+    p = ArgumentParser()
+    add_feedback_arguments(p)
+    configure(p.parse_args([]))
+    configure(p.parse_args(["--verbose"]))
+    try:
+        logging.getLogger("orchestrate.y").info("once")
+        assert capsys.readouterr().err == "wmr-cosim: once\n"
+    finally:
+        logger.handlers[:], logger.level, logger.propagate = before[0], before[1], before[2]
