@@ -55,7 +55,8 @@ def test_run_without_plots_loads_no_compiler_plots_or_ode_solver(built_fmus, tmp
     rc, modules = _loaded("run", "--compiled", "--stop-time", "2", "--no-plots", "--quiet", "--out", str(tmp_path / "o"))
     assert rc == 0
     assert not _packages(modules) & {*HEAVY, "tqdm"}
-    assert _project(modules, "orchestrate.compiler", "orchestrate.studies", "orchestrate.cli.") == ["orchestrate.cli.run"]
+    assert _project(modules, "orchestrate.compiler", "orchestrate.studies", "orchestrate.cli.") == \
+        ["orchestrate.cli.progress", "orchestrate.cli.run"]      # progress: stdlib only, tqdm at a bar
 
 
 def test_default_run_with_its_progress_bar_but_no_plots_loads_neither_tqdm_nor_matplotlib(built_fmus, tmp_path):
@@ -63,7 +64,8 @@ def test_default_run_with_its_progress_bar_but_no_plots_loads_neither_tqdm_nor_m
     rc, modules = _loaded("run", "--stop-time", "2", "--no-plots", "--out", str(tmp_path / "o"))
     assert rc == 0
     assert not _packages(modules) & {*HEAVY, "tqdm"}
-    assert _project(modules, "orchestrate.compiler", "orchestrate.studies", "orchestrate.cli.") == ["orchestrate.cli.run"]
+    assert _project(modules, "orchestrate.compiler", "orchestrate.studies", "orchestrate.cli.") == \
+        ["orchestrate.cli.progress", "orchestrate.cli.run"]      # progress: stdlib only, tqdm at a bar
 
 
 def test_plots_load_matplotlib_only_when_drawn(built_fmus, tmp_path):
@@ -86,7 +88,7 @@ def test_simulate_without_plots_loads_no_matplotlib_compiler_or_cluster(c_fmus, 
     got = (tmp_path / "o" / "result.csv").read_bytes()
     assert got == csv("cvode") and got != csv("rk4")
     assert _project(modules, "orchestrate.compiler", "orchestrate.studies", "orchestrate.cli.") == \
-        ["orchestrate.cli.simulate"]
+        ["orchestrate.cli.progress", "orchestrate.cli.simulate"]
 
 
 def test_simulate_with_plots_draws_outputs_png_with_matplotlib(c_fmus, tmp_path):
