@@ -31,8 +31,8 @@ def test_recorded_columns_follow_the_kinematics_and_leave_the_others_alone(built
     np.testing.assert_allclose(b["der(x)"][1:], b["v"][:-1] * np.cos(b["theta"][1:]), rtol=0, atol=1e-15)
     np.testing.assert_array_equal(b["der(theta)"][1:], b["omega"][:-1])
     assert b["der(x)"][0] == 0.0        # before the first command the input is its start value, 0
-    # and in the order given, named as given (a column shifted would swap them)
-    assert b.names.index("der(theta)") + 1 == b.names.index("der(x)")
+    # in the order given, after the plant's roles and before the controller's signals (docs/cli_feedback.md)
+    assert list(b.names) == list(a.names[:4]) + ["der(theta)", "der(x)"] + list(a.names[4:])
 
 
 def test_a_parameter_is_recorded_at_its_declared_value(built_fmus, tmp_path):
