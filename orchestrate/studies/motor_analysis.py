@@ -285,6 +285,8 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stages = 3 + bool(fmu_checks) + bool(plots)
+    # the requirements checked before the first stage line (a few ms): a refused design is one line of error
+    design_current_pi(params, bandwidth, phase_margin, outer_bandwidth=outer_bandwidth)
 
     def stage(n: int, what: str) -> None:    # the study's progress, on the orchestrate.* loggers
         logger.info("motor-analysis [%d/%d]: %s", n, stages, what)

@@ -141,6 +141,8 @@ def run_python_cosim(sc: Scenario, *, out_dir: str | Path | None = None, rtol: f
                              f"{path.name} is {what}")
     step_grid(sc)
     meta = {"initial": list(sc.initial), "toolchain": "python co-simulation (reference)"}
+    # said once the input is checked: a refused plant is one line of error, not a stage line and an error
+    logger.info("compare --toolchain [1/3]: the Python co-simulation (%g s)", sc.stop_time)
     try:
         res = simulate(plant, DixonRegulator(gains, sc.setpoint), stop_time=sc.stop_time, step=sc.step,
                        mode="continuous", initial_pose=sc.initial, start_values=sc.start_values,
@@ -189,7 +191,6 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
         raise ToolchainError(f"scenario start_values ({', '.join(sc.start_values)}) name plant FMU variables "
                              f"that have no counterpart in the closed-loop FMU; remove them")
     out = Path(out_dir) if out_dir is not None else None
-    logger.info("compare --toolchain [1/3]: the Python co-simulation (%g s)", sc.stop_time)
     ref = run_python_cosim(sc, out_dir=None if out is None else out / "python")
     logger.info("compare --toolchain [2/3]: the Modelica closed-loop FMU (%s)", variant)
     res = run_closed_loop_fmu(sc, variant=variant)
