@@ -6,7 +6,6 @@ from pathlib import Path
 
 from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
-from orchestrate.studies.cascade_compare import compare_cascades
 
 
 @reports_errors
@@ -27,8 +26,10 @@ def cli_compare_cascades(argv: list[str] | None = None) -> int:
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
-    configure(args)
     kw = {k: v for k, v in vars(args).items() if k in ("stop_time", "step", "mode") and v is not None}
-    report = compare_cascades(kw, args.out)
+    with configure(args).starting("compare-cascades"):      # python-control's import takes seconds
+        from orchestrate.studies.cascade_compare import compare_cascades
+
+        report = compare_cascades(kw, args.out)
     print((Path(args.out) / "comparison.md").read_text())
     return 0 if report["rows"] else 2

@@ -8,7 +8,6 @@ from typing import Sequence
 from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
 from orchestrate.studies.headlines import motor_headline
-from orchestrate.studies.motor_analysis import run_motor_analysis
 
 
 @reports_errors
@@ -31,10 +30,12 @@ def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
-    configure(args)
-    rep = run_motor_analysis(args.plant, args.out, interface=args.interface, bandwidth=args.bandwidth,
-                             phase_margin=args.phase_margin, outer_bandwidth=args.outer_bandwidth,
-                             plots=not args.no_plots, fmu_checks=not args.no_fmu_checks)
+    with configure(args).starting("motor-analysis"):      # python-control's import alone takes ~2.5 s
+        from orchestrate.studies.motor_analysis import run_motor_analysis
+
+        rep = run_motor_analysis(args.plant, args.out, interface=args.interface, bandwidth=args.bandwidth,
+                                 phase_margin=args.phase_margin, outer_bandwidth=args.outer_bandwidth,
+                                 plots=not args.no_plots, fmu_checks=not args.no_fmu_checks)
     d = rep["current_loop"]["continuous"]
     print(f"{args.out}/report.md: Kp = {d['kp']:.4g} V/A, Ki = {d['ki']:.4g} V/(A s), bandwidth {d['bandwidth']:.1f} rad/s, "
           f"PM {d['phase_margin']:.1f} deg")

@@ -98,6 +98,12 @@ class Feedback:
         """A :class:`TimeBar` for ``progress(t)`` callbacks (simulated time up to ``total`` seconds)."""
         return TimeBar(total, label, self)
 
+    def starting(self, label: str):
+        """A status line ``<label>: working ...`` on a terminal while a command loads its libraries (python-control
+        and scipy take seconds); cleared when the command ends, and kept above by the lines logged meanwhile.
+        A context manager (the tqdm bar itself)."""
+        return self.bar(total=None, desc=label, delay=0, bar_format="{desc}: working ...")
+
     def say(self, message: str) -> None:
         """Log ``message`` at INFO on the CLI's logger (shown unless ``--quiet``)."""
         logging.getLogger(f"{LOGGER}.cli").info(message)

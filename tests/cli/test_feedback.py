@@ -108,6 +108,14 @@ def test_motor_analysis_says_each_stage_before_it_runs(built_fmus, tmp_path):
     assert q.returncode == 0 and q.stderr == "", q.stderr
 
 
+def test_motor_analysis_says_it_is_working_before_it_loads_python_control(built_fmus, tmp_path):
+    # python-control's import takes seconds: the terminal is told first, and the line is gone at the end
+    rc, err, out = _on_terminal(["motor-analysis", "--no-plots", "--no-fmu-checks", "--out", str(tmp_path / "m")])
+    assert rc == 0 and err.lstrip("\r").startswith("motor-analysis: working ..."), err
+    assert err.index("working") < err.index("[1/3]") and err.rstrip(" ").endswith("\r"), err   # cleared at the end
+    assert "working" not in out
+
+
 def test_run_with_progress_draws_its_bar_into_a_pipe_and_verbose_says_what_runs(built_fmus, tmp_path):
     r = _in_a_pipe(["run", "--stop-time", "60", "--no-plots", "--out", str(tmp_path / "r"), "--progress", "--verbose"])
     assert r.returncode == 0, r.stderr
