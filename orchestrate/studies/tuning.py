@@ -278,8 +278,9 @@ def budget_warnings(tuning: dict[str, Any]) -> list[str]:
       round cannot tell the incumbent is a local best. :func:`minimum_budget` gives the smallest sufficient budget.
     - *still improving*: the law's best point came from the last round and beat the best point of the
       rounds before by more than the scenarios' largest communication step. The score is a settling time
-      read on the record's time grid, so a smaller change is below its resolution; a larger one means
-      the search was still descending when the budget ran out.
+      (or, unsettled, the stop time scaled by the final error) read on the record's time grid, so a
+      smaller change is below its resolution; a larger one means the search was still descending when
+      the budget ran out.
 
     Parameters
     ----------
@@ -308,7 +309,7 @@ def budget_warnings(tuning: dict[str, Any]) -> list[str]:
         best_before, best = _incumbent(before), _incumbent(pool)
         gain = float(best_before["score_s"]) - float(best["score_s"])
         if any(e is best for e in last) and best["feasible"] == best_before["feasible"] and gain > resolution:
-            out.append(f"{law}: the last round still improved the worst settling time by {gain:.3g} s "
+            out.append(f"{law}: the last round still improved the score (the worst cost over the scenarios) by {gain:.3g} s "
                        f"(more than the step, {resolution:g} s): the search had not settled; a larger --budget "
                        f"may find faster gains")
     return out

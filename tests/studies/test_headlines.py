@@ -116,7 +116,7 @@ def test_a_budget_whose_rounds_cannot_probe_every_direction_is_too_small(budget)
 def test_a_search_still_improving_in_its_last_round_is_reported_and_a_settled_one_is_not():
     still = _tuning(24, [[10.0] * 12, [8.0] * 6, [8.0] * 5 + [7.9]])       # last round: 0.1 s > the step 0.05 s
     warn = budget_warnings(still)
-    assert len(warn) == 1 and "still improved the worst settling time by 0.1 s" in warn[0]
+    assert len(warn) == 1 and "still improved the score (the worst cost over the scenarios) by 0.1 s" in warn[0]
     settled = _tuning(24, [[10.0] * 12, [8.0] * 6, [8.0] * 5 + [7.97]])    # 0.03 s: below the grid's resolution
     assert budget_warnings(settled) == []
     early = _tuning(24, [[10.0] * 12, [7.0] * 6, [8.0] * 6])               # the best came before the last round
