@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
-import sys
 from dataclasses import replace
 from pathlib import Path
 
+from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.errors import UsageError
@@ -68,7 +69,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
                    help="result.csv (default), result.mat (MAT v4 result layout of Dymola/OpenModelica) or both")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+    p.add_argument("--record", nargs="+", metavar="NAME",
+                   help="also record these plant variables in result.csv (FMU names and units; added to the "
+                        "scenario's [record] names), e.g. an actuator's actual speed")
+    add_feedback_arguments(p)       # --quiet (also: no summary line), --verbose, --progress
 
 
 def _absolute(path: str | None) -> str | None:
@@ -81,7 +85,7 @@ def _absolute(path: str | None) -> str | None:
 
 #: Flags of one-plant runs that an SSP run does not take (its FMUs are the plant, stepped by doStep).
 SSP_REFUSED = ("plant", "interface", "engine", "loop", "mode", "solver", "noise", "encoder_ticks", "delay",
-               "controller_period", "seed")
+               "controller_period", "seed", "record")
 #: Flags that set a controller FMU's parameters (Dixon's names) in an SSP run.
 SSP_CONTROLLER = ("k", "alpha0", "alpha1", "delta_min", "phase0")
 
@@ -101,8 +105,10 @@ def _ssp_flags(args: argparse.Namespace) -> tuple[dict[str, float], bool]:
     return values, law
 
 
+@restores_logging
 def command(args: argparse.Namespace) -> int:
     """Run the scenario the arguments describe; print a one-line summary unless ``--quiet``."""
+    feedback = configure(args)
     ssp = args.scenario is not None and args.scenario.suffix.lower() == ".ssp"
     sc = load_scenario(args.scenario) if args.scenario and not ssp else default_scenario()
     over = {k: getattr(args, k) for k in ("stop_time", "step", "mode", "solver", "relative_tolerance", "engine",
@@ -124,14 +130,17 @@ def command(args: argparse.Namespace) -> int:
     over["setpoint"] = tuple(args.setpoint) if args.setpoint else None
     if args.plant and not args.interface:
         sc = replace(sc, interface=None)     # the scenario's interface belongs to its own plant
-    sensors = {k: getattr(args, k) for k in ("encoder_ticks", "delay", "controller_period", "seed")
+    sensors = {k: getattr(args, k) for k in ("encoder_ticks", "delay", "controller_period", "seed", "record")
                if getattr(args, k) is not None}
     if args.noise is not None:
         sensors["noise"] = list(args.noise)
     if sensors:
         over["sensors"] = sc.sensors | sensors
+    if args.record:
+        # added to the scenario's (a repeated run of a written scenario.toml names them again)
+        over["record"] = {"names": [*sc.record_names, *(n for n in args.record if n not in sc.record_names)]}
     sc = sc.with_overrides(**over)
-    log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    log = None if args.quiet else feedback.say
     out = sc.out_path()
     formats = ("csv", "mat") if args.format == "both" else (args.format,)
     if ssp:         # the system's plant and controller FMUs; the scenario gives a law to a system without one
@@ -142,12 +151,15 @@ def command(args: argparse.Namespace) -> int:
             from orchestrate.ssp.run import run_ssp
             res = run_ssp(args.scenario, sc=sc, out=out, stop_time=args.stop_time, step=args.step,
                           relative_tolerance=args.relative_tolerance, initial=args.initial,
-                          controller_parameters=fmu_params, scenario_law=law, progress=not args.quiet,
+                          controller_parameters=fmu_params, scenario_law=law, progress=not feedback.quiet,
                           plots=not args.no_plots,
                           animate=bool(args.animate), formats=formats, keep=False, isolate=True, log=log)
         else:
-            res = run_scenario(sc, progress=not args.quiet, plots=not args.no_plots, log=log, keep=False,
-                               formats=formats, isolate=True)
+            # on a terminal the run's own bar (drawn per row by the simulation process, after 2 s); with
+            # --progress a bar here, fed the time of each chunk of rows the run streams (also into a pipe)
+            with feedback.time_bar(sc.stop_time) if feedback.force else contextlib.nullcontext() as bar:
+                res = run_scenario(sc, progress=bar.callback or False if bar is not None else not feedback.quiet,
+                                   plots=not args.no_plots, log=log, keep=False, formats=formats, isolate=True)
     except SimulationError as exc:
         # the same exception, message extended: an interrupted run (SimulationInterrupted) keeps its exit code
         where = out / ("result.csv" if "csv" in formats else "result.mat")

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import asdict
 from pathlib import Path
@@ -16,12 +17,15 @@ from orchestrate.cosim.isolated import run_isolated, simulate_isolated
 from orchestrate.cosim.master import SimulationError, failure_message, simulate
 from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
+from orchestrate.plant.record import recording_interface
 from orchestrate.results.result import SimulationResult
 from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller, with_sensors
 from orchestrate.scenario.scenario import Scenario, ScenarioError
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "prepare_out", "CONTROLLERS"]
 
@@ -114,10 +118,16 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     try:                                     # bad gains are refused before anything is written
         controller = with_sensors(make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values),
                                   sc, plant)
+        if sc.record_names:          # the variables of [record]: more outputs of the same plant
+            iface = recording_interface(plant, sc.record_names, taken=getattr(controller, "signal_names", ()))
+            plant.close()
+            plant = open_plant(path, iface)
     except BaseException:
         plant.close()
         raise
     out = prepare_out(sc.out_path())
+    logger.debug("run: %s (%s, FMI %s) under %s, %g s in steps of %g s (%s mode), into %s", path.name, plant.kind,
+                 plant.fmi_version, type(controller).__name__, sc.stop_time, sc.step, sc.mode, out)
     with ResultStore(out, plots=plots, animate=sc.animate, formats=formats, record=SimulationResult) as store:
         store.add_text("scenario.toml", sc.to_toml())
         meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}

@@ -43,6 +43,7 @@ setpoint); it is far above rounding (1e-16) and far below any physical deviation
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,6 +63,8 @@ from orchestrate.scenario.closed_loop import (ATOL, closed_loop_fmu_path, CLOSED
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import default_scenario, load_scenario, Scenario
 from orchestrate.textfile import atomic_write_text
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "ToolchainError",
@@ -139,6 +142,8 @@ def run_python_cosim(sc: Scenario, *, out_dir: str | Path | None = None, rtol: f
                              f"{path.name} is {what}")
     step_grid(sc)
     meta = {"initial": list(sc.initial), "toolchain": "python co-simulation (reference)"}
+    # said once the input is checked: a refused plant is one line of error, not a stage line and an error
+    logger.info("compare --toolchain [1/3]: the Python co-simulation (%g s)", sc.stop_time)
     try:
         res = simulate(plant, DixonRegulator(gains, sc.setpoint), stop_time=sc.stop_time, step=sc.step,
                        mode="continuous", initial_pose=sc.initial, start_values=sc.start_values,
@@ -188,7 +193,9 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
                              f"that have no counterpart in the closed-loop FMU; remove them")
     out = Path(out_dir) if out_dir is not None else None
     ref = run_python_cosim(sc, out_dir=None if out is None else out / "python")
+    logger.info("compare --toolchain [2/3]: the Modelica closed-loop FMU (%s)", variant)
     res = run_closed_loop_fmu(sc, variant=variant)
+    logger.info("compare --toolchain [3/3]: the comparison%s", " and its report" if out is not None else "")
     if out is not None:
         res.save(out / "modelica", plots=False)
     cols = _python_names(ref)
