@@ -130,7 +130,7 @@ def command(args: argparse.Namespace) -> int:
     over["setpoint"] = tuple(args.setpoint) if args.setpoint else None
     if args.plant and not args.interface:
         sc = replace(sc, interface=None)     # the scenario's interface belongs to its own plant
-    sensors = {k: getattr(args, k) for k in ("encoder_ticks", "delay", "controller_period", "seed", "record")
+    sensors = {k: getattr(args, k) for k in ("encoder_ticks", "delay", "controller_period", "seed")
                if getattr(args, k) is not None}
     if args.noise is not None:
         sensors["noise"] = list(args.noise)

@@ -95,6 +95,8 @@ class Scenario:
         FMU start values by variable name.
     sensors : dict
         The ``[sensors]`` table (noise, delay, encoder, controller period, seed).
+    record : dict
+        The ``[record]`` table: ``names`` of plant variables recorded beside the roles.
     base_dir : str
         The folder relative paths are relative to.
     """

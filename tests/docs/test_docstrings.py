@@ -34,7 +34,7 @@ from numpydoc.docscrape import NumpyDocString
 import orchestrate
 
 #: The packages whose ``__all__`` is the public API checked here.
-SCOPED_PACKAGES = ("orchestrate", "orchestrate.cli", "orchestrate.controllers", "orchestrate.cosim.integrators",
+SCOPED_PACKAGES = ("orchestrate", "orchestrate.cli", "orchestrate.compiler.frontend", "orchestrate.controllers", "orchestrate.cosim.integrators",
                    "orchestrate.studies.toolchains", "orchestrate.testing")
 
 

@@ -1,41 +1,35 @@
 within WMR.Control;
 block DixonController "Sampled Dixon-Jiang-Dawson (2000) setpoint regulator: at t_k = k sample_period it reads the pose, holds the commands and advances the oscillator phase exactly, eqs. (5)-(17), (38)"
-  parameter Real k(unit="1/s") = 0.3 "Control gain k of (13)-(16); must exceed alpha1 (29)";
-  parameter Real alpha0(unit="1") = 2.0 "Initial oscillator radius delta_d(0) of (17), in the units of z (z1 in rad, z2 in m)";
-  parameter Real alpha1(unit="1/s") = 0.125 "Decay rate of delta_d (17), > 0";
-  parameter Real delta_min(unit="1") = 1e-3 "Floor of delta_d = sqrt(alpha0^2 exp(-2 alpha1 t) + delta_min^2); 0 gives exactly (17)";
-  parameter WMR.Units.Angle phase0 = 0.0 "Direction of z_d(0) = delta_d(0) [cos(phase0), sin(phase0)] (15)";
-  parameter WMR.Units.Length x_d = 0.0 "Setpoint x coordinate x_cd (7)";
-  parameter WMR.Units.Length y_d = 0.0 "Setpoint y coordinate y_cd (7)";
-  parameter WMR.Units.Angle theta_d = 0.0 "Setpoint heading theta_d (7), used as given (no wrapping)";
+  import SI = WMR.Units;
+  extends WMR.Control.DixonGains;
   parameter Real sample_period(unit="s") = 0.01 "Sample period T: the pose is read and the commands are set at t_k = k T";
 
-  input WMR.Units.Length x "Measured x coordinate x_c of the robot";
-  input WMR.Units.Length y "Measured y coordinate y_c of the robot";
-  input WMR.Units.Angle theta "Measured heading theta of the robot";
+  WMR.Interfaces.RealInput x(unit="m") "Measured x coordinate x_c of the robot";
+  WMR.Interfaces.RealInput y(unit="m") "Measured y coordinate y_c of the robot";
+  WMR.Interfaces.RealInput theta(unit="rad") "Measured heading theta of the robot";
 
-  output WMR.Units.Velocity v "Commanded linear velocity v_l = u2 + u1 (x~ sin(theta) - y~ cos(theta)) (38), held from t_k";
-  output WMR.Units.AngularVelocity omega "Commanded angular velocity = u1 (38), held from t_k";
-  output WMR.Units.Length w "Transformed variable w = 2 (x~ sin(theta) - y~ cos(theta)) - theta~ z2 (5)-(6) at t_k";
-  output WMR.Units.Angle z1 "Transformed variable z1 = theta~ (5)-(6) at t_k";
-  output WMR.Units.Length z2 "Transformed variable z2 = x~ cos(theta) + y~ sin(theta) (5)-(6) at t_k";
-  output Real zd1(unit="1") "First component of the oscillator z_d = delta_d [cos(phi), sin(phi)] (15) at t_k";
-  output Real zd2(unit="1") "Second component of the oscillator z_d (15) at t_k";
-  output Real delta_d(unit="1") "Oscillator radius delta_d(t_k) (17), with the floor delta_min";
-  output Real V(unit="1") "Lyapunov function V = w^2/2 + |z_d - z|^2/2 (30) at t_k";
+  WMR.Interfaces.RealOutput v(unit="m/s") "Commanded linear velocity v_l = u2 + u1 (x~ sin(theta) - y~ cos(theta)) (38), held from t_k";
+  WMR.Interfaces.RealOutput omega(unit="rad/s") "Commanded angular velocity = u1 (38), held from t_k";
+  WMR.Interfaces.RealOutput w(unit="m") "Transformed variable w = 2 (x~ sin(theta) - y~ cos(theta)) - theta~ z2 (5)-(6) at t_k";
+  WMR.Interfaces.RealOutput z1(unit="rad") "Transformed variable z1 = theta~ (5)-(6) at t_k";
+  WMR.Interfaces.RealOutput z2(unit="m") "Transformed variable z2 = x~ cos(theta) + y~ sin(theta) (5)-(6) at t_k";
+  WMR.Interfaces.RealOutput zd1(unit="1") "First component of the oscillator z_d = delta_d [cos(phi), sin(phi)] (15) at t_k";
+  WMR.Interfaces.RealOutput zd2(unit="1") "Second component of the oscillator z_d (15) at t_k";
+  WMR.Interfaces.RealOutput delta_d(unit="1") "Oscillator radius delta_d(t_k) (17), with the floor delta_min";
+  WMR.Interfaces.RealOutput V(unit="1") "Lyapunov function V = w^2/2 + |z_d - z|^2/2 (30) at t_k";
 
-  discrete WMR.Units.Angle phi(start=0) "Oscillator phase phi_k used at t_k";
-  discrete WMR.Units.Angle phi_next(start=0) "Oscillator phase phi_{k+1} for the next sample";
+  discrete SI.Angle phi(start=0) "Oscillator phase phi_k used at t_k";
+  discrete SI.Angle phi_next(start=0) "Oscillator phase phi_{k+1} for the next sample";
   Boolean started(start=false) "A sample has been taken (phi_k = phase0 at the first one)";
 
 protected
   // the pose and time now (continuous); the when-equation samples them
-  WMR.Units.Length x_err "x~ = x - x_d (7)";
-  WMR.Units.Length y_err "y~ = y - y_d (7)";
-  WMR.Units.Angle z1_now "theta~ = theta - theta_d";
-  WMR.Units.Length z2_now "x~ cos(theta) + y~ sin(theta)";
-  WMR.Units.Length lat "x~ sin(theta) - y~ cos(theta), the term of (9) and (38)";
-  WMR.Units.Length w_now "2 lat - z1 z2 (5)-(6)";
+  SI.Length x_err "x~ = x - x_d (7)";
+  SI.Length y_err "y~ = y - y_d (7)";
+  SI.Angle z1_now "theta~ = theta - theta_d";
+  SI.Length z2_now "x~ cos(theta) + y~ sin(theta)";
+  SI.Length lat "x~ sin(theta) - y~ cos(theta), the term of (9) and (38)";
+  SI.Length w_now "2 lat - z1 z2 (5)-(6)";
   Real a(unit="1") "alpha0^2 exp(-2 alpha1 t)";
   Real dd2(unit="1") "delta_d^2 = a + delta_min^2 (17)";
   Real dd(unit="1") "delta_d (17)";
@@ -51,7 +45,7 @@ protected
   Real l1p_q(unit="1") "ln(1 + q)/q (1 at q = 0)";
   Real d_ln(unit="1") "ln(delta_d(t+T)^2/delta_d(t)^2) = ln(1 + q) - 2 alpha1 T";
   Real integral(unit="s") "int_t^{t+T} ds/delta_d(s)^2";
-  WMR.Units.Angle dphi "int_t^{t+T} phi' ds with w held";
+  SI.Angle dphi "int_t^{t+T} phi' ds with w held";
 equation
   x_err = x - x_d;
   y_err = y - y_d;

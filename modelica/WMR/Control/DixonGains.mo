@@ -11,6 +11,6 @@ record DixonGains "Gains of the Dixon-Jiang-Dawson (2000) regulator (13)-(17) an
   parameter SI.Angle theta_d = 0.0 "Setpoint heading theta_d (7), used as given (no wrapping)";
   annotation(Documentation(info="<html><p>The parameters of <code>DixonRegulator</code>, declared once:
 the regulator and <code>WMR.Examples.KinematicClosedLoop</code> both extend this record, so the
-defaults (those of the Python controller <code>orchestrate.controllers.dixon.DixonRegulator</code>)
+defaults (those of the Python controller <code>orchestrate.controllers.dixon.regulator.DixonRegulator</code>)
 live in one place.</p></html>"));
 end DixonGains;

@@ -18,6 +18,18 @@ def model_source_files(modelica_dir: Path, model_name: str) -> list[Path]:
 
     ``WMR.Plants.Kinematic`` -> every ``.mo`` file under ``modelica_dir/WMR/`` (or the
     single file ``modelica_dir/WMR.mo``), package files first.
+
+    Parameters
+    ----------
+    modelica_dir : Path
+        The folder holding the library (``WMR/`` or ``WMR.mo``).
+    model_name : str
+        A full class name; its first part names the library.
+
+    Returns
+    -------
+    list of Path
+        The library's ``.mo`` files, package files first.
     """
     return library_files(modelica_dir, model_name)
 

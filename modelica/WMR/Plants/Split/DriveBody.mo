@@ -1,10 +1,11 @@
 within WMR.Plants.Split;
 model DriveBody "The body of MotorDriven: wheel torques in, pose, velocities and wheel speeds out"
+  import SI = WMR.Units;
   extends WMR.Plants.BaseClasses.BodyParameters;
   extends WMR.Plants.BaseClasses.MotorParameters;
   extends WMR.Plants.BaseClasses.BodyOutputs;
-  input WMR.Units.Torque tau_R(start=0) "Torque on the right wheel (from the gearbox)";
-  input WMR.Units.Torque tau_L(start=0) "Torque on the left wheel (from the gearbox)";
+  input SI.Torque tau_R(start=0) "Torque on the right wheel (from the gearbox)";
+  input SI.Torque tau_L(start=0) "Torque on the left wheel (from the gearbox)";
   WMR.Components.DiffDriveBody body(m=m, I=I, d=d, r=r, L=L, J=J_w + N^2*J_m, f_v=f_v, f_omega=f_omega) "Robot body with wheel and reflected rotor inertia";
   WMR.Components.TorqueSource torque_R "Right wheel drive torque";
   WMR.Components.TorqueSource torque_L "Left wheel drive torque";

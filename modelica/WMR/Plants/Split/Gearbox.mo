@@ -1,16 +1,17 @@
 within WMR.Plants.Split;
 model Gearbox "The two gears of MotorDriven between motor shafts and wheels, with wheel encoders"
+  import SI = WMR.Units;
   extends WMR.Plants.BaseClasses.MotorParameters;
-  input WMR.Units.Torque tau_mR(start=0) "Torque of the right motor on its shaft";
-  input WMR.Units.Torque tau_mL(start=0) "Torque of the left motor on its shaft";
-  input WMR.Units.AngularVelocity w_R(start=0) "Right wheel speed (from the body)";
-  input WMR.Units.AngularVelocity w_L(start=0) "Left wheel speed (from the body)";
-  output WMR.Units.Torque tau_R "Torque driving the right wheel";
-  output WMR.Units.Torque tau_L "Torque driving the left wheel";
-  output WMR.Units.AngularVelocity w_mR "Right motor shaft speed";
-  output WMR.Units.AngularVelocity w_mL "Left motor shaft speed";
-  output WMR.Units.Angle phi_R(start=0) "Right wheel angle (the encoder on the gear output shaft)";
-  output WMR.Units.Angle phi_L(start=0) "Left wheel angle (the encoder on the gear output shaft)";
+  input SI.Torque tau_mR(start=0) "Torque of the right motor on its shaft";
+  input SI.Torque tau_mL(start=0) "Torque of the left motor on its shaft";
+  input SI.AngularVelocity w_R(start=0) "Right wheel speed (from the body)";
+  input SI.AngularVelocity w_L(start=0) "Left wheel speed (from the body)";
+  output SI.Torque tau_R "Torque driving the right wheel";
+  output SI.Torque tau_L "Torque driving the left wheel";
+  output SI.AngularVelocity w_mR "Right motor shaft speed";
+  output SI.AngularVelocity w_mL "Left motor shaft speed";
+  output SI.Angle phi_R(start=0) "Right wheel angle (the encoder on the gear output shaft)";
+  output SI.Angle phi_L(start=0) "Left wheel angle (the encoder on the gear output shaft)";
   WMR.Components.TorqueSource motor_R "Right motor torque on the gear input";
   WMR.Components.TorqueSource motor_L "Left motor torque on the gear input";
   WMR.Components.IdealGear gear_R(ratio=N, eta=eta) "Right gearbox";

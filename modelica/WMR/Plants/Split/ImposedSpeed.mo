@@ -1,7 +1,8 @@
 within WMR.Plants.Split;
 model ImposedSpeed "Flange turned at a given speed; reports the torque it takes"
-  input WMR.Units.AngularVelocity w "Speed imposed on the flange";
-  output WMR.Units.Torque tau "Torque acting on the flange from the connected shaft";
+  import SI = WMR.Units;
+  input SI.AngularVelocity w "Speed imposed on the flange";
+  output SI.Torque tau "Torque acting on the flange from the connected shaft";
   WMR.Interfaces.Flange flange "Flange whose speed is imposed";
 equation
   flange.w = w;

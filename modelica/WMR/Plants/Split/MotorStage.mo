@@ -1,14 +1,15 @@
 within WMR.Plants.Split;
 model MotorStage "The two armature-controlled DC motors of MotorDriven, cut at their shafts"
+  import SI = WMR.Units;
   extends WMR.Plants.BaseClasses.MotorParameters;
-  input WMR.Units.Voltage V_R(start=0) "Armature voltage of the right motor";
-  input WMR.Units.Voltage V_L(start=0) "Armature voltage of the left motor";
-  input WMR.Units.AngularVelocity w_mR(start=0) "Right motor shaft speed (from the gearbox)";
-  input WMR.Units.AngularVelocity w_mL(start=0) "Left motor shaft speed (from the gearbox)";
-  output WMR.Units.Torque tau_mR "Torque of the right motor on its shaft";
-  output WMR.Units.Torque tau_mL "Torque of the left motor on its shaft";
-  output WMR.Units.Current i_R "Armature current of the right motor";
-  output WMR.Units.Current i_L "Armature current of the left motor";
+  input SI.Voltage V_R(start=0) "Armature voltage of the right motor";
+  input SI.Voltage V_L(start=0) "Armature voltage of the left motor";
+  input SI.AngularVelocity w_mR(start=0) "Right motor shaft speed (from the gearbox)";
+  input SI.AngularVelocity w_mL(start=0) "Left motor shaft speed (from the gearbox)";
+  output SI.Torque tau_mR "Torque of the right motor on its shaft";
+  output SI.Torque tau_mL "Torque of the left motor on its shaft";
+  output SI.Current i_R "Armature current of the right motor";
+  output SI.Current i_L "Armature current of the left motor";
   WMR.Components.SignalVoltage source_R "Right armature voltage";
   WMR.Components.SignalVoltage source_L "Left armature voltage";
   WMR.Components.Ground ground "Common electrical ground";
