@@ -28,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from orchestrate.controllers import DixonGains  # noqa: E402
 from orchestrate.controllers.dynamic.backstepping import make_backstepping  # noqa: E402
 from orchestrate.cosim.master import simulate  # noqa: E402
 from orchestrate.plant.adapter import open_plant  # noqa: E402
@@ -61,7 +62,7 @@ def main() -> None:
     warnings.simplefilter("ignore")
     probe = open_plant(FMU / "RigidBody_ME3.fmu")
     m, inertia = probe.start_value("m"), probe.start_value("I")
-    print("1. default scenario, sampled h = 10 ms, 60 s (k = 0.3, alpha0 = 2, alpha1 = 0.125, delta_min = 1e-3)")
+    print(f"1. default start, sampled h = 10 ms, 60 s ({DixonGains()})")
     for kappa in (None, 1.0, 5.0, 20.0):
         params = {} if kappa is None else {"ka": [kappa * m, kappa * inertia]}
         res, ctrl, wall = run(params)

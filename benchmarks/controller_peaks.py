@@ -5,7 +5,8 @@
 Closed loop: unicycle (1)-(4) + :class:`DixonRegulator` (continuous oscillator), solved by
 scipy DOP853 (rtol 1e-10). For each start pose prints the peak |v| [m/s], |omega| [rad/s],
 the largest distance from the setpoint [m], the time the max pose error first stays
-below 1 cm [s], with ``phase0 = 0`` and with ``phase0 = aligned_phase(pose0)``.
+below 1 cm [s], with ``phase0 = 0`` and with ``phase0 = aligned_phase(pose0)``. The first poses are
+the default scenario's start and the README's example (and its former start, (2, 1, 3)).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from orchestrate.controllers import DixonGains, DixonRegulator, aligned_phase  # noqa: E402
 
-POSES = [(-1.0, -1.0, 0.0), (0.0, 1.0, 0.0), (0.0, 2.0, 0.0), (2.0, 0.0, 0.0), (0.0, 0.0, 1.0),
+POSES = [(-1.0, -1.0, np.pi / 2), (2.0, 1.0, 0.5), (2.0, 1.0, 3.0), (-1.0, -1.0, 0.0), (0.0, 1.0, 0.0), (0.0, 2.0, 0.0), (2.0, 0.0, 0.0), (0.0, 0.0, 1.0),
          (-1.5, 1.0, 1.0), (1.0, -2.0, -1.0), (-2.0, -2.0, 1.0), (-1.0, 0.0, np.pi), (-6.0, 4.0, 0.5)]
 
 

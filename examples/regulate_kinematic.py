@@ -13,7 +13,7 @@ from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 out_dir = sys.argv[1] if len(sys.argv) > 1 else "results/example"
 
 plant = open_plant(ensure_project_fmu(PROJECT_FMU_DIR / "Kinematic_ME3.fmu"))   # builds it if missing
-start, goal = (2.0, 1.0, 3.0), (0.0, 0.0, 0.0)            # x [m], y [m], theta [rad]
+start, goal = (2.0, 1.0, 0.5), (0.0, 0.0, 0.0)            # x [m], y [m], theta [rad]
 gains = DixonGains(k=1.0, alpha0=3.0, alpha1=0.4, phase0=aligned_phase(start, goal))
 result = simulate(plant, DixonRegulator(gains, goal), stop_time=30.0, step=0.01, mode="sampled",
                   initial_pose=start)

@@ -61,6 +61,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller-period", type=float, dest="controller_period", metavar="SECONDS",
                    help="sensor: controller sample period, a multiple of the step (commands held between samples)")
     p.add_argument("--seed", type=int, help="sensor: seed of every random draw (same seed, same result.csv)")
+    p.add_argument("--limits", type=float, nargs=2, metavar=("V_MAX", "OMEGA_MAX"),
+                   help="the robot's command limits [m/s rad/s] (the [limits] table; default 1.0 3.0): a peak "
+                        "command above them is warned about and summary.json sets the peaks against them")
     p.add_argument("--out", help="output folder (default results/default)")
     p.add_argument("--animate", action="store_true", default=None, help="also write animation.gif")
     p.add_argument("--format", choices=("csv", "mat", "both"), default="csv",
@@ -105,6 +108,8 @@ def command(args: argparse.Namespace) -> int:
         sensors["noise"] = list(args.noise)
     if sensors:
         over["sensors"] = sc.sensors | sensors
+    if args.limits is not None:
+        over["limits"] = dict(zip(("v_max", "omega_max"), args.limits))
     sc = sc.with_overrides(**over)
     log = None if args.quiet else (lambda m: print(m, file=sys.stderr))
     out = sc.out_path()

@@ -23,7 +23,7 @@ import numpy as np
 from orchestrate.controllers.dixon.bounds import Theorem1Bound, check_bound, theorem1_bound
 from orchestrate.controllers.dixon.gains import DixonGains, GainError
 
-__all__ = ["RunningSummary", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
+__all__ = ["RunningSummary", "limits_report", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
 
 #: Settling band of the summary: position error 1 cm, heading error 1 degree.
 SETTLING_POSITION = 0.01
@@ -262,9 +262,36 @@ class RunningSummary:
                 **{f"peak_abs_{n}": p for n, p in self._peaks.items() if n not in ("v", "omega")},
                 "fitted_decay_rate": self.fitted_rate(),
                 **({"theorem1": self._t1.report(self.fitted_rate())} if self._t1 is not None else {}),
+                **({"limits": limits_report(meta["limits"], self._peaks.get("v"), self._peaks.get("omega"))}
+                   if meta.get("limits") else {}),
                 "units": {n: UNITS.get(n, "") for n in self.names},
                 "meta": meta}
         return out
+
+
+def limits_report(limits: dict[str, Any], peak_v: float | None, peak_omega: float | None) -> dict[str, Any]:
+    """The peak commands set against the robot's limits: what ``summary.json``'s ``limits`` holds.
+
+    Parameters
+    ----------
+    limits : dict
+        ``v_max`` [m/s] and ``omega_max`` [rad/s] (a run's ``meta["limits"]``).
+    peak_v, peak_omega : float or None
+        The run's peak ``|v|`` and ``|omega|`` (None: the record has no such column).
+
+    Returns
+    -------
+    dict
+        ``v_max, omega_max, peak_v, peak_omega`` and ``exceeded``: True when a peak is above its limit
+        (or is not finite: a diverged run exceeds every limit).
+    """
+    v_max, omega_max = float(limits["v_max"]), float(limits["omega_max"])
+
+    def above(peak: float | None, limit: float) -> bool:
+        return peak is not None and not (math.isfinite(peak) and peak <= limit)
+
+    return {"v_max": v_max, "omega_max": omega_max, "peak_v": peak_v, "peak_omega": peak_omega,
+            "exceeded": above(peak_v, v_max) or above(peak_omega, omega_max)}
 
 
 def jsonable(obj: Any) -> Any:

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import asdict
 from pathlib import Path
 from typing import Callable, Sequence
@@ -21,7 +22,39 @@ from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.registry import CONTROLLERS, controller_params, make_controller, with_sensors
 from orchestrate.scenario.scenario import Scenario, ScenarioError
 
-__all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "prepare_out", "CONTROLLERS"]
+__all__ = ["make_controller", "controller_params", "ensure_project_fmu", "run_scenario", "prepare_out", "CONTROLLERS",
+           "CommandLimitWarning", "limits_message"]
+
+
+class CommandLimitWarning(UserWarning):
+    """A run's peak command exceeded the scenario's ``[limits]`` (the robot could not follow it)."""
+
+
+def limits_message(summary: dict) -> str | None:
+    """The one-line warning for a run whose peak commands exceed its limits (``summary["limits"]``,
+    :func:`~orchestrate.results.summary.limits_report`), or None when they do not.
+
+    The start-up command of the kinematic law is ``|u_a(0)| ~ k (|w| + w^2) / alpha0`` (14), (40):
+    a larger ``alpha0`` or ``phase0 = "aligned"`` (z_d(0) along z(0)) lowers it; a zero-order hold
+    at a large step overshoots it, and a small ``delta_min`` lets ``k w / delta_d^2`` grow near the end.
+    """
+    lim = summary.get("limits")
+    if not lim or not lim["exceeded"]:
+        return None
+    parts = [f"peak |{name}| = {peak:.3g} {unit} exceeds {key} = {limit:g} {unit}"
+             for name, peak, key, limit, unit in (("v", lim["peak_v"], "v_max", lim["v_max"], "m/s"),
+                                                  ("omega", lim["peak_omega"], "omega_max", lim["omega_max"], "rad/s"))
+             if peak is not None and not peak <= limit]
+    return (f"{' and '.join(parts)}: a robot of these limits cannot follow the commands; lower them with a "
+            f"larger alpha0, phase0 = \"aligned\", a smaller step or a larger --delta-min "
+            f"(or give the robot's own [limits] / --limits V_MAX OMEGA_MAX)")
+
+
+def _warn_limits(res: SimulationResult) -> None:
+    """Warn once (:class:`CommandLimitWarning`) if the run's peaks exceed its limits."""
+    message = limits_message(res.summary())
+    if message is not None:
+        warnings.warn(message, CommandLimitWarning, stacklevel=3)
 
 
 def prepare_out(out: Path) -> Path:
@@ -107,7 +140,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
     out = prepare_out(sc.out_path())
     with ResultStore(out, plots=plots, animate=sc.animate, formats=formats, record=SimulationResult) as store:
         store.add_text("scenario.toml", sc.to_toml())
-        meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml")}
+        meta = {"initial": list(sc.initial), "scenario": str(out / "scenario.toml"), "limits": sc.command_limits()}
         if getattr(controller, "info", None):
             meta["backstepping"] = controller.info
         if limit := amplifier_limit(plant, sc.start_values):
@@ -122,10 +155,12 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
             store.finish(exc.result.status, exc.result.meta)
             if not keep:
                 exc.result.totals = store.acc.summary(exc.result.status, exc.result.meta)
+            _warn_limits(exc.result)
             raise
         store.finish(res.status, res.meta)
     if not keep:
         res.totals = store.acc.summary(res.status, res.meta)
+    _warn_limits(res)
     return res
 
 
@@ -145,7 +180,7 @@ def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bo
         res = stream_closed_loop_fmu(sc, store, variant="CS3", keep=keep)
         res.meta |= {"engine": "compiled", "mode": "continuous (inside the FMU)", "controller": "WMR.Control.DixonRegulator",
                      "gains": {k: float(v) for k, v in asdict(gains).items()},
-                     "plant": str(closed_loop_fmu_path("CS3"))}
+                     "plant": str(closed_loop_fmu_path("CS3")), "limits": sc.command_limits()}
         if res.status != "completed":
             # an FMI error status of the closed loop's doStep or a NaN: both what a diverging loop gives
             t_last = float(res.data[-1, 0]) if len(res.data) else 0.0
@@ -154,6 +189,7 @@ def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bo
         store.finish(res.status, res.meta)
     if not keep:
         res.totals = store.acc.summary(res.status, res.meta)
+    _warn_limits(res)
     if res.status != "completed":
         raise SimulationError(res.status[len("failed: "):], res)
     return res

@@ -18,6 +18,9 @@ A scenario file holds only what differs from :func:`default_scenario`::
     [sensors]                          # optional: what the controller sees (orchestrate.controllers.sensors)
     noise = [0.001, 0.001]             # sigma_pos [m], sigma_heading [rad]
     seed = 1
+    [limits]                           # optional: what the robot can do; a peak above is warned about
+    v_max = 1.0                        # m/s
+    omega_max = 3.0                    # rad/s
     [controller]
     type = "dixon"
     k = 2.0
@@ -47,7 +50,7 @@ import tomli_w
 
 from orchestrate.controllers.sensors import SensorConfig, SensorError
 from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, ScenarioTypeError, check_rows,
-                                         check_sensors, check_top_level, check_value)
+                                         check_sensors, check_top_level, check_value, command_limits)
 from orchestrate.textfile import read_text_file
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
@@ -66,7 +69,7 @@ class Scenario:
 
     plant: str = "Kinematic_ME3.fmu"
     interface: str | None = None
-    initial: tuple[float, float, float] = (-1.0, -1.0, 0.0)
+    initial: tuple[float, float, float] = (-1.0, -1.0, 1.5707963267948966)
     setpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     stop_time: float = 30.0
     step: float = 0.01
@@ -80,6 +83,7 @@ class Scenario:
     controller: dict[str, Any] = field(default_factory=lambda: {"type": "dixon"})
     start_values: dict[str, float] = field(default_factory=dict)
     sensors: dict[str, Any] = field(default_factory=dict)
+    limits: dict[str, float] = field(default_factory=dict)
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> "Scenario":
@@ -117,6 +121,11 @@ class Scenario:
             raise ScenarioError(f"scenario mode = continuous integrates the joint state of plant and controller "
                                 f"with dop853, not solver = {self.solver!r}: leave solver out or use mode = sampled")
         self.sensor_config()
+
+    def command_limits(self) -> dict[str, float]:
+        """``{"v_max": ..., "omega_max": ...}`` [m/s, rad/s]: the ``[limits]`` table completed by the
+        defaults (:data:`orchestrate.scenario.schema.DEFAULT_LIMITS`)."""
+        return command_limits(self.limits)
 
     def sensor_config(self) -> SensorConfig | None:
         """The ``[sensors]`` table as a :class:`~orchestrate.controllers.sensors.SensorConfig`, or None when
@@ -167,6 +176,8 @@ class Scenario:
         d.pop("base_dir")
         if not d["sensors"]:
             d.pop("sensors")      # no sensor: the file a run writes stays what it was before sensors existed
+        if not d["limits"]:
+            d.pop("limits")       # the default limits: likewise
         d["plant"] = str(self.plant_path().resolve())
         if self.interface is not None:
             d["interface"] = str(self.interface_path().resolve())

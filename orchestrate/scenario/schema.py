@@ -19,6 +19,10 @@ numbers or lists of numbers, ``model`` a table of numbers,
 every other value a finite number); which gain names a controller type knows is its own
 business (:func:`orchestrate.scenario.registry.make_controller` refuses an unknown one, again with
 the closest known name).
+
+The ``[limits]`` table (``v_max`` [m/s], ``omega_max`` [rad/s], positive; defaults
+:data:`DEFAULT_LIMITS`) names what the robot can do: a run whose peak command exceeds a limit is
+warned about and ``summary.json`` sets the peaks against them (:func:`command_limits`).
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.errors import WmrCosimError, unknown_key_message
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "MAX_SCENARIO_BYTES", "MAX_ROWS", "MAX_NAME_BYTES", "TOP_LEVEL",
-           "SENSOR_KEYS", "is_number", "check_top_level", "check_controller", "check_sensors", "check_value"]
+           "SENSOR_KEYS", "LIMIT_KEYS", "DEFAULT_LIMITS", "command_limits", "is_number", "check_top_level", "check_controller", "check_sensors", "check_value"]
 
 #: A scenario file larger than this is refused before it is parsed (a scenario is a few hundred bytes).
 MAX_SCENARIO_BYTES = 1 << 20
@@ -184,6 +188,54 @@ def _sensors(name: str, v: Any) -> Any:
     return {k: list(x) if isinstance(x, tuple) else x for k, x in v.items()}
 
 
+#: Keys of the ``[limits]`` table: the largest forward speed [m/s] and turn rate [rad/s] the robot can take.
+LIMIT_KEYS = ("v_max", "omega_max")
+
+#: Command limits of a scenario that names none: a small differential-drive robot (Pioneer 3-DX class,
+#: wheels of ~0.1 m radius). Its top speed is ~1.2 m/s and ~5 rad/s on the spot, and
+#: both cannot be had at once (the wheel speeds ``(v +- omega L/2)/r`` share one motor limit), so
+#: 1 m/s and 3 rad/s are what such a robot gives while it also does the other. A run whose peak
+#: command exceeds them asks for a robot this class is not; it is a warning, not a clip (the law's
+#: guarantee holds only for the commands it computes).
+DEFAULT_LIMITS = {"v_max": 1.0, "omega_max": 3.0}
+
+
+def command_limits(table: Mapping[str, Any]) -> dict[str, float]:
+    """The ``[limits]`` table checked and completed by :data:`DEFAULT_LIMITS`.
+
+    Parameters
+    ----------
+    table : mapping
+        ``v_max`` [m/s] and/or ``omega_max`` [rad/s], positive finite numbers; a key left out takes
+        its default.
+
+    Returns
+    -------
+    dict
+        ``{"v_max": ..., "omega_max": ...}`` as floats.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown key (with the closest known one), a value that is not a positive finite number.
+    """
+    if not isinstance(table, Mapping):
+        raise _type_error("limits", "a table ([limits] v_max = 1.0  omega_max = 3.0)", table)
+    for key, value in table.items():
+        if key not in LIMIT_KEYS:
+            raise ScenarioError(f"[limits]: {unknown_key_message(key, LIMIT_KEYS)}")
+        if not is_number(value):
+            raise _type_error(f"limits.{key}", "a positive finite number", value)
+        if value <= 0:
+            raise ScenarioError(f"'limits.{key}' must be a positive number, got {value!r}")
+    return {k: float(table.get(k, d)) for k, d in DEFAULT_LIMITS.items()}
+
+
+def _limits(name: str, v: Any) -> Any:
+    command_limits(v)
+    return dict(v)
+
+
 #: Top-level scenario keys -> rule ``(name, value) -> value`` (raises :class:`ScenarioError`).
 TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "plant": _path,
@@ -202,6 +254,7 @@ TOP_LEVEL: dict[str, Callable[[str, Any], Any]] = {
     "controller": _controller,
     "start_values": _start_values,
     "sensors": _sensors,
+    "limits": _limits,
 }
 
 

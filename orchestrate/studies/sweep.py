@@ -37,7 +37,10 @@ On Dask the scheduler first re-schedules on its own (``allowed-failures``, set t
 the embedded cluster; an external scheduler keeps its own setting, default 3) and
 reports ``KilledWorker``, which makes the run a suspect as above.
 
-The default step suits the default gains (every one of 2 x 200 runs settles). With
+The default step suits the default gains, ``DixonGains()`` (every one of 2 x 200 runs settles, seeds 1
+and 2); with their ``phase0 = 0`` from poses up to 2 m and pi rad off the start-up commands are far
+beyond a small robot's (peak ``|v|`` median 6.8 m/s, max 67 m/s over seed 1's 200 runs): the
+sweep measures convergence, not what a robot could follow. With
 ``random_gains`` some draws command ``|omega|`` ~ 20 rad/s (``k w^2 / delta_d``, (14)-(16)) and
 the zero-order-hold loop at h = 0.05 s can diverge (1 of 200 runs, seed 1: ``|omega| h`` ~ 1
 rad, NaN after 4 s; the same run settles at h = 0.02 s): give a smaller ``step`` there.

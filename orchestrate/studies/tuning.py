@@ -5,8 +5,9 @@ r"""Every law tuned under the same actuator limits: a seeded gain search, the tu
 
     wmr-cosim benchmark-controllers --limits 0.5 1.5 --tune [--budget N] [--seed S] [--workers W]
 
-Why. With its own default gains each law is a different trade-off (Dixon's conservative
-``k = 0.3, alpha1 = 0.125`` settle in ~40 s and peak at 17 m/s on the far start; Canudas de
+Why. With its own default gains each law is a different trade-off (Dixon's ``k = 1, alpha1 = 0.4``
+settle in ~14 s but command hundreds of m/s from 7 m away, 284 m/s from (-6, 4, 0.5) by
+``benchmarks/controller_peaks.py``; Canudas de
 Wit--Sordalen settles in ~5 s at higher speed), so a table of defaults compares gain choices, not
 laws. A robot has a speed limit: here each law gets the gains that make it fastest *under the
 same limit*.

@@ -58,7 +58,7 @@ def test_admissible_gains_do_not_warn(kwargs):
 def test_defaults_satisfy_29_without_warning():
     g = DixonGains()
     assert g.k >= 2 * g.alpha1 > 0 and g.alpha0 > 0 and g.delta_min > 0
-    assert (g.k, g.alpha0, g.alpha1, g.delta_min, g.phase0) == (0.3, 2.0, 0.125, 1e-3, 0.0)
+    assert (g.k, g.alpha0, g.alpha1, g.delta_min, g.phase0) == (1.0, 3.0, 0.4, 1e-3, 0.0)
 
 
 def test_gains_are_frozen():

@@ -24,6 +24,7 @@ import rumoca
 
 from orchestrate.cli.compare_toolchain import _compiler_named, cli_compare_toolchain
 from orchestrate.compiler.pipeline import DEFAULT_MODELS
+from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.errors import UsageError, WmrCosimError
 from orchestrate.studies import compiler_compare as cc
 from orchestrate.studies import toolchains
@@ -202,7 +203,7 @@ class _Skewed(RumocaBackend):
 @pytest.mark.parametrize("model,skew", [
     ("WMR.Plants.RigidBody", {"m": 9 * (1 + 1e-4)}),
     ("WMR.Plants.MotorDriven", {"k": 0.023 * (1 + 1e-4)}),
-    ("WMR.Examples.KinematicClosedLoop", {"alpha1": 0.125 * (1 + 1e-4)}),
+    ("WMR.Examples.KinematicClosedLoop", {"alpha1": DixonGains().alpha1 * (1 + 1e-4)}),
 ])
 def test_a_parameter_off_by_1e_4_fails(built_fmus, monkeypatch, model, skew):
     monkeypatch.setattr(_Skewed, "skew", skew)

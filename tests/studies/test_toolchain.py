@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from orchestrate.cli.compare_toolchain import cli_compare_toolchain
+from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.results.compare import compare_signals
 from orchestrate.scenario.scenario import Scenario
 from orchestrate.studies.toolchain import (
@@ -56,7 +57,7 @@ def test_cosimulation_variants_agree_too(built_fmus, variant):
     assert rep.passed, rep.comparison.summary_line()
 
 
-@pytest.mark.parametrize("start_values", [{"k": 0.3 * (1 + 1e-4)}, {"alpha1": 0.125 * (1 + 1e-4)},
+@pytest.mark.parametrize("start_values", [{"k": DixonGains().k * (1 + 1e-4)}, {"alpha1": DixonGains().alpha1 * (1 + 1e-4)},
                                           {"phase0": 1e-4}, {"delta_min": 1.1e-3}])
 def test_the_tube_catches_a_small_modelling_slip(built_fmus, start_values):
     """A gain off by 1e-4 (or delta_min by 10 %) in the Modelica run must leave the 1e-6 tube:

@@ -2,10 +2,10 @@ within WMR.Examples;
 model KinematicClosedLoop "Kinematic WMR regulated to a setpoint by the Dixon-Jiang-Dawson (2000) regulator"
   parameter WMR.Units.Length x0 = -1.0 "Initial x coordinate of the robot";
   parameter WMR.Units.Length y0 = -1.0 "Initial y coordinate of the robot";
-  parameter WMR.Units.Angle theta0 = 0.0 "Initial heading of the robot";
-  parameter Real k(unit="1/s") = 0.3 "Control gain k of (13)-(16); must exceed alpha1 (29)";
-  parameter Real alpha0(unit="1") = 2.0 "Initial oscillator radius delta_d(0) of (17)";
-  parameter Real alpha1(unit="1/s") = 0.125 "Decay rate of delta_d (17)";
+  parameter WMR.Units.Angle theta0 = 1.5707963267948966 "Initial heading of the robot";
+  parameter Real k(unit="1/s") = 1.0 "Control gain k of (13)-(16); must exceed alpha1 (29)";
+  parameter Real alpha0(unit="1") = 3.0 "Initial oscillator radius delta_d(0) of (17)";
+  parameter Real alpha1(unit="1/s") = 0.4 "Decay rate of delta_d (17)";
   parameter Real delta_min(unit="1") = 1e-3 "Floor of delta_d; 0 gives exactly (17)";
   parameter WMR.Units.Angle phase0 = 0.0 "Direction of z_d(0) (15)";
   parameter WMR.Units.Length x_d = 0.0 "Setpoint x coordinate (7)";

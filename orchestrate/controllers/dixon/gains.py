@@ -1,8 +1,9 @@
 """Gains of the Dixon-Jiang-Dawson (2000) kinematic regulator and their validation (29).
 
-The defaults suit a Pioneer-class differential-drive robot (|v| <= ~1.2 m/s,
-|omega| <= ~5 rad/s) started 1-2 m and ~1 rad from the setpoint; see
-:class:`DixonGains` for the reasoning and the measured peak commands.
+The defaults (k = 1, alpha0 = 3, alpha1 = 0.4) are the project's one default set (the default
+scenario's, the sweep's, the README's, the Modelica regulator's); with ``phase0`` aligned they suit a
+Pioneer-class differential-drive robot (|v| <= ~1.2 m/s, |omega| <= ~5 rad/s) started 1-2 m and
+< ~1 rad from the setpoint; see :class:`DixonGains` for the reasoning and the measured peak commands.
 """
 
 from __future__ import annotations
@@ -37,23 +38,31 @@ class DixonGains:
         the setpoint (Remark 4).
     phase0 : direction of ``z_d(0) = delta_d(0) [cos(phase0), sin(phase0)]`` [rad] (15).
 
-    Why the defaults (k = 0.3, alpha0 = 2, alpha1 = 0.125, delta_min = 1e-3):
-    the start-up command is dominated by ``|u_a(0)| ~ k (|w| + w^2) / alpha0`` (14), (40),
-    and ``v`` adds ``omega (x~ sin(theta) - y~ cos(theta))`` (38), so peaks grow with ``k`` and
-    shrink with ``alpha0``; ``k >= 2 alpha1`` keeps ``k w / delta_d^2 ~ exp((2 alpha1 - k) t)``
-    from growing (k > 2 alpha1 strictly lets the oscillation die out). With these values a
-    start 1.4 m / 0 rad off, (-1, -1, 0) -> (0, 0, 0), peaks at |v| = 1.55 m/s,
-    |omega| = 0.95 rad/s (0.36 m/s, 0.58 rad/s with ``phase0 = aligned_phase(...)``), a pure
-    1 m lateral offset at 1.31 m/s, 0.95 rad/s; the pose error stays below 1 cm after
-    ~42 s and reaches the ``delta_min`` neighbourhood after ~60 s (``ln(alpha0/delta_min)/alpha1``).
-    A pure 2 m lateral offset needs |v| = 6.3 m/s: the law is not scale invariant (``w`` is
-    quadratic in the error), so far starts need a larger ``alpha0`` or a smaller ``k``.
+    Why the defaults (k = 1, alpha0 = 3, alpha1 = 0.4, delta_min = 1e-3, phase0 = 0): they are
+    the one default set -- the shipped default scenario's, ``Scenario()``'s, a sweep's given no gains,
+    the README's and the Modelica ``WMR.Control.DixonRegulator``'s (tests/controllers/test_default_gains.py).
+    The start-up command is dominated by ``|u_a(0)| ~ k (|w| + w^2) / alpha0`` (14), (40), and ``v``
+    adds ``omega (x~ sin(theta) - y~ cos(theta))`` (38), so peaks grow with ``k`` and shrink with
+    ``alpha0``; ``k >= 2 alpha1`` keeps ``k w / delta_d^2 ~ exp((2 alpha1 - k) t)`` from growing
+    (k > 2 alpha1 strictly lets the oscillation die out). Measured on the unicycle (continuous,
+    DOP853 at rtol 1e-10): from the default scenario's start (-1, -1, pi/2) -> (0, 0, 0) the peaks
+    are |v| = 0.57 m/s, |omega| = 0.61 rad/s (0.41 m/s, 0.41 rad/s with ``phase0 =
+    aligned_phase(...)``, the default scenario's ``phase0 = "aligned"``), from the README's (2, 1, 0.5)
+    2.42 m/s, 1.60 rad/s (0.66, 0.36 aligned), from (-1, -1, 0) 4.80 m/s, 3.13 rad/s (1.47, 1.55
+    aligned), a pure 1 m lateral offset 3.91 m/s, 3.13 rad/s; the pose error stays below 1 cm after
+    ~14 s from each of these and reaches the ``delta_min`` neighbourhood after ~20 s
+    (``ln(alpha0/delta_min)/alpha1``). Within a small robot's 1 m/s, 3 rad/s
+    (:data:`orchestrate.scenario.schema.DEFAULT_LIMITS`) only with ``phase0`` aligned and starts
+    ~1-2 m and < ~1 rad off: the law is not scale invariant (``w`` is quadratic in the error), so a
+    pure 2 m lateral offset needs |v| = 15.9 m/s and (2, 1, 3), facing away, 24.5 m/s even aligned;
+    far starts need a larger ``alpha0`` or a smaller ``k`` (the former default, k = 0.3, alpha0 = 2,
+    alpha1 = 0.125, peaks at 1.55 m/s from (-1, -1, 0) and settles in ~42 s).
     ``benchmarks/controller_peaks.py`` prints these figures.
     """
 
-    k: float = 0.3
-    alpha0: float = 2.0
-    alpha1: float = 0.125
+    k: float = 1.0
+    alpha0: float = 3.0
+    alpha1: float = 0.4
     delta_min: float = 1e-3
     phase0: float = 0.0
 
