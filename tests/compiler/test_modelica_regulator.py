@@ -139,10 +139,14 @@ def test_closed_loop_fmu_reproduces_the_lyapunov_identity(built_fmus, variant, s
 
 
 def test_floor_keeps_the_lyapunov_identity(built_fmus):
-    """With the default floor delta_min = 1e-3 (33) still holds exactly (same rho in (15), (16))."""
-    sc = Scenario(initial=(-1.0, -1.0, 1.2), stop_time=30.0, step=0.02)
+    """With the default floor delta_min = 1e-3 (33) still holds exactly (same rho in (15), (16)).
+
+    The former slow gains (k = 0.3) keep V above 1e-8 V(0) for the whole 30 s (e^(-2kt) = 1.5e-8 at
+    the end), so every row checks the identity; the default k = 1 would leave it after 9 s."""
+    slow = {"type": "dixon", "k": 0.3, "alpha0": 2.0, "alpha1": 0.125}       # delta_min: the default floor
+    sc = Scenario(initial=(-1.0, -1.0, 1.2), stop_time=30.0, step=0.02, controller=slow)
     res = run_closed_loop_fmu(sc, fmu=built_fmus["KinematicClosedLoop"]["ME3"])
-    k = DixonGains().k
+    k = slow["k"]
     live = res["V"] >= 1e-8 * res["V"][0]
     ratio = res["V"][live] / (res["V"][0] * np.exp(-2.0 * k * res.time[live]))
     assert live.all() and np.max(np.abs(ratio - 1.0)) < 1e-6
