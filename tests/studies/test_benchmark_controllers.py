@@ -43,9 +43,14 @@ def test_default_scenarios_table_on_the_plant(plant_path, tmp_path):
     """The five default starts (coarse h = 0.05 s to keep it fast), all six controllers: Dixon and the
     exponential laws settle everywhere, the smooth time-varying laws (Teel, Samson) only where the position is
     already at the goal (Teel's t^-1/2 decay needs ~1e4 s for 1 cm; Samson's is slower still);
-    the path length is the distance driven, sum |v_i| h (exact under the hold; chords are within 1 %)."""
-    scenarios = [replace(sc, step=0.05) for sc in default_scenarios()]
-    table = benchmark_controllers(plant_path, scenarios, tmp_path / "b")
+    the path length is the distance driven, sum |v_i| h (exact under the hold; chords are within 1 %).
+    Dixon runs with the former slow gains (k = 0.3, alpha0 = 2, alpha1 = 0.125), and the runs last as
+    long as they need (65 s): the default gains turn at ~10 rad/s on `far`, where a chord at h = 0.05 s
+    is 1.1 % short of |v| h, and their stop time (~25 s) is too short for McCloskey-Murray on `lateral`."""
+    slow = {"k": 0.3, "alpha0": 2.0, "alpha1": 0.125}
+    slow_stop = default_stop_time(DixonGains(**slow))
+    scenarios = [replace(sc, step=0.05, stop_time=slow_stop) for sc in default_scenarios()]
+    table = benchmark_controllers(plant_path, scenarios, tmp_path / "b", gains={"dixon": slow})
     assert len(table.rows) == len(scenarios) * len(CONTROLLER_TYPES)
     for r in table.rows:
         res = table.results[(r["scenario"], r["controller"])]
