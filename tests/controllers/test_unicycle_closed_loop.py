@@ -118,7 +118,8 @@ def test_pose_error_decays_at_rate_alpha1_without_floor(err0, setpoint):
     The direction of z_d still turns slowly (phi' ~ k w/delta_d^2 ~ e^{(2 alpha1 - k) t} = e^{-0.05 t}),
     which bends the fitted slope by a few per cent (measured 0.95-1.01 alpha1 over these starts).
     """
-    g = DixonGains(delta_min=0.0)
+    g = DixonGains(k=0.3, alpha0=2.0, alpha1=0.125, delta_min=0.0)    # the former slow set, explicitly:
+    # at the default alpha1 = 0.4, delta_d^2 = 9 e^(-0.8 t) is 1e-20 at 60 s and phi' ~ k w / delta_d^2 stalls DOP853
     ts, s, _, _ = closed_loop(g, np.add(err0, setpoint), setpoint, t_end=60.0)
     e = np.abs(pose_error(s[:3].T, setpoint)).max(axis=1)
     tail = ts >= 20.0
