@@ -37,10 +37,18 @@ On Dask the scheduler first re-schedules on its own (``allowed-failures``, set t
 the embedded cluster; an external scheduler keeps its own setting, default 3) and
 reports ``KilledWorker``, which makes the run a suspect as above.
 
-The default step suits the default gains, ``DixonGains()`` (every one of 2 x 200 runs settles, seeds 1
-and 2); with their ``phase0 = 0`` from poses up to 2 m and pi rad off the start-up commands are far
-beyond a small robot's (peak ``|v|`` median 6.8 m/s, max 67 m/s over seed 1's 200 runs): the
-sweep measures convergence, not what a robot could follow. With
+Dixon's law runs with the default gains of :class:`~orchestrate.controllers.dixon.gains.DixonGains`
+and, as in the default scenario, ``phase0 = "aligned"`` (:data:`ALIGNED`): each run's ``z_d(0)`` along
+its own ``z(0)`` (:func:`~orchestrate.controllers.dixon.regulator.aligned_phase`, resolved per pose into
+the run's task, so a record names the angle it ran with). A number for ``phase0`` in ``gains`` is used
+as given for every pose. Why: with one fixed ``phase0 = 0`` the start-up commands from poses up to 2 m
+and pi rad off are far beyond any robot (peak ``|v|`` median 6.8 m/s, max 67 m/s over seed 1's 200
+runs); aligned per pose median 2.4 m/s, max 44 m/s (``benchmarks/sweep_peaks.py``). The law is not
+scale invariant (its start-up command grows with the square of the distance, (14), (40)): runs started
+within 1 m of the setpoint peak at a median 1.0 m/s (max 2.8), those 2-2.8 m away at 12 m/s (max 44),
+so a sweep over the default box measures convergence, not what a small robot could follow
+(``settling_hist.png`` sets the peaks against the default ``[limits]``). The default step suits these
+gains (every one of 2 x 200 runs settles, seeds 1 and 2). With
 ``random_gains`` some draws command ``|omega|`` ~ 20 rad/s (``k w^2 / delta_d``, (14)-(16)) and
 the zero-order-hold loop at h = 0.05 s can diverge (1 of 200 runs, seed 1: ``|omega| h`` ~ 1
 rad, NaN after 4 s; the same run settles at h = 0.02 s): give a smaller ``step`` there.
@@ -74,6 +82,7 @@ import numpy as np
 
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.controllers.dixon.regulator import aligned_phase
 from orchestrate.checks import check_int
 from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.errors import WmrCosimError, first_line, signals_blocked
@@ -92,6 +101,7 @@ __all__ = [
     "DEFAULT_STEP",
     "DEFAULT_POSE_BOX",
     "MAX_RUNS",
+    "ALIGNED",
     "make_tasks",
     "run_task",
     "sweep",
@@ -104,6 +114,10 @@ DEFAULT_STEP = 0.05
 
 #: Half-widths of the box of initial poses about the setpoint: x, y [m], theta [rad].
 DEFAULT_POSE_BOX = (2.0, 2.0, math.pi)
+
+#: ``phase0`` given as this word: ``z_d(0)`` along each run's own ``z(0)`` (the default of a Dixon sweep,
+#: as of the default scenario's ``[controller]`` table).
+ALIGNED = "aligned"
 
 #: Most runs of one sweep: its task list, records and ``runs/`` files are held whole (about 2 kB a run
 #: in memory, one file each on disk); 100,000 runs of ~0.1 s are ~3 hours on one core.
@@ -136,6 +150,33 @@ def _random_gains(rng: np.random.Generator, controller: str, base: dict[str, Any
     defaults = make_baseline(controller).gains if controller in BASELINES else None
     names = list(defaults.__dataclass_fields__) if defaults is not None else []
     return base | {n: float(getattr(defaults, n)) * 2.0 ** rng.uniform(-1.0, 1.0) for n in names}
+
+
+def dixon_phase_rule(controller: str, gains: dict[str, Any], random_gains: bool = False) -> tuple[dict[str, Any], bool]:
+    """The gains of a sweep without the ``phase0`` rule, and whether each run aligns ``phase0`` to its pose.
+
+    Parameters
+    ----------
+    controller : str
+        The sweep's law: only Dixon's has a ``phase0`` (15).
+    gains : dict
+        The gains given (``phase0`` may be a number or :data:`ALIGNED`).
+    random_gains : bool
+        Whether each run draws its gains (then ``phase0`` is drawn too unless given).
+
+    Returns
+    -------
+    base, aligned : dict, bool
+        ``gains`` without ``phase0 = "aligned"``; True when ``phase0`` is ``"aligned"`` or, for a sweep of
+        Dixon's law that neither gives nor draws it, left out (the default scenario's rule).
+    """
+    base = dict(gains)
+    if controller != "dixon":
+        return base, False
+    if base.get("phase0") == ALIGNED:
+        del base["phase0"]
+        return base, True
+    return base, "phase0" not in base and not random_gains
 
 
 def _stop_time_for(controller: str, gains: dict[str, Any]) -> float:
@@ -176,13 +217,15 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     if sp.shape != (3,) or not np.all(np.isfinite(sp)):
         raise SweepError(f"setpoint must be three finite numbers, got {list(setpoint)}")
     plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
-    base = dict(gains or {})
+    base, aligned = dixon_phase_rule(controller, dict(gains or {}), random_gains)
     make_controller_block(controller, base, tuple(sp))  # bad gain names/values fail here, once, with one line
     tasks = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
         rng = np.random.default_rng(child)
         pose = sp + rng.uniform(-1.0, 1.0, 3) * box
         g = _random_gains(rng, controller, base) if random_gains else dict(base)
+        if aligned:
+            g["phase0"] = aligned_phase(pose, sp)
         t_end = float(stop_time) if stop_time is not None else _stop_time_for(controller, g)
         try:            # the record of every run is kept in memory: refused before any run, not per run
             check_kept_rows(t_end, step, "a larger --step or a shorter --stop-time")
@@ -593,12 +636,18 @@ def sweep(
         return _sweep_into(folder, tasks, n, resume, salvaged, run_function or run_task, progress,
                            workers, dask_address, retries, plots,
                            {"n": n, "seed": seed, "controller": controller, "compiled": compiled,
-                            "gains": resolved_gains(make_controller_block(controller, dict(gains or {}), tuple(setpoint)),
-                                                    dict(gains or {})),
+                            "gains": _recorded_gains(controller, dict(gains or {}), random_gains, tuple(setpoint)),
                             "random_gains": random_gains, "plant": str(plant_path),
                             "setpoint": list(map(float, setpoint)), "pose_box": list(map(float, pose_box)),
                             "step": step,
                             "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)"})
+
+
+def _recorded_gains(controller: str, gains: dict[str, Any], random_gains: bool, setpoint: tuple) -> dict[str, Any]:
+    """``sweep.json``'s gains: :func:`resolved_gains`, with ``phase0 = "aligned"`` when each run aligns it."""
+    base, aligned = dixon_phase_rule(controller, gains, random_gains)
+    out = resolved_gains(make_controller_block(controller, base, setpoint), base)
+    return out | {"phase0": ALIGNED} if aligned else out
 
 
 def resolved_gains(block: Any, given: dict[str, Any]) -> dict[str, Any]:

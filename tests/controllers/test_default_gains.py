@@ -90,9 +90,12 @@ def test_scenario_defaults_are_the_shipped_default_scenarios():
 
 
 def test_a_sweep_given_no_gains_runs_dixon_gains():
+    """DixonGains' numbers, with the default scenario's phase0 rule: aligned to each run's start pose."""
     tasks = make_tasks(3, seed=1)
+    assert _shipped_toml()["controller"]["phase0"] == "aligned"
     for task in tasks:
-        assert make_controller_block(task["controller"], task["gains"], task["setpoint"]).gains == DixonGains()
+        gains = make_controller_block(task["controller"], task["gains"], task["setpoint"]).gains
+        assert gains == DixonGains(phase0=aligned_phase(task["initial"], task["setpoint"]))
 
 
 def test_readme_scenario_example_uses_the_default_gains():

@@ -41,6 +41,37 @@ def killing_once_run(task, kill_index, marker_dir):
     return run_task(task)
 
 
+def _v0(gains: dict, pose) -> float:
+    """V(0) of (30) of Dixon's law with ``gains`` at ``pose`` (setpoint the origin)."""
+    from orchestrate.controllers import DixonGains, DixonRegulator
+    reg = DixonRegulator(DixonGains(**gains), (0.0, 0.0, 0.0))
+    row = np.empty(len(reg.signal_names))
+    reg.signals(0.0, np.asarray(pose, dtype=float), reg.initial_state(), row)
+    return float(row[reg.signal_names.index("V")])
+
+
+def test_a_dixon_sweep_aligns_phase0_to_each_pose_unless_given(plant_path):
+    """No phase0 given: each run's phase0 points z_d(0) along its own z(0), as the default scenario's
+    ``phase0 = "aligned"`` does. Checked without aligned_phase's formula: that phase gives the smallest
+    V(0) = w^2/2 + |z - z_d|^2/2 (30) over 256 phases (|z~(0)| is least when z_d(0) is parallel to z(0);
+    the grid's spacing, 0.025 rad, makes its best V(0) at most ~1e-3 relatively above the true minimum,
+    so the aligned phase must not exceed it). A phase0 given as a number is every run's; "aligned" is
+    the default spelled out; drawn gains keep their drawn phase."""
+    tasks = make_tasks(6, 3, plant=plant_path)
+    grid = np.linspace(-math.pi, math.pi, 256, endpoint=False)
+    for t in tasks:
+        v_aligned = _v0(t["gains"], t["initial"])
+        v_grid = [_v0(t["gains"] | {"phase0": float(p)}, t["initial"]) for p in grid]
+        assert v_aligned <= min(v_grid) * (1 + 1e-9), (t["initial"], t["gains"]["phase0"])
+        assert v_aligned < max(v_grid)      # the phase matters at this pose: the check could fail
+    assert [t["gains"]["phase0"] for t in make_tasks(6, 3, plant=plant_path, gains={"phase0": "aligned"})] == \
+        [t["gains"]["phase0"] for t in tasks]
+    assert {t["gains"]["phase0"] for t in make_tasks(6, 3, plant=plant_path, gains={"phase0": 0.25})} == {0.25}
+    drawn = make_tasks(6, 3, plant=plant_path, random_gains=True)
+    assert [t["gains"]["phase0"] for t in drawn] != [t["gains"]["phase0"] for t in tasks]
+    assert all("phase0" not in t["gains"] for t in make_tasks(3, 3, plant=plant_path, controller="aicardi"))
+
+
 def test_tasks_are_reproducible_prefix_stable_and_inside_the_box(plant_path):
     a = make_tasks(50, 11, plant=plant_path)
     b = make_tasks(20, 11, plant=plant_path)
@@ -85,7 +116,7 @@ def test_paper_law_converges_in_every_run_of_a_200_pose_sweep(plant_path, tmp_pa
     # no gains given: sweep.json names the ones that ran (DixonGains' defaults), not {}
     from dataclasses import asdict
     from orchestrate.controllers.dixon.gains import DixonGains
-    assert summary["config"]["gains"] == asdict(DixonGains())
+    assert summary["config"]["gains"] == asdict(DixonGains()) | {"phase0": "aligned"}
     assert len((tmp_path / "sweep" / "runs.csv").read_text().splitlines()) == 201
     assert (tmp_path / "sweep" / "settling_hist.png").stat().st_size > 0
     assert (tmp_path / "sweep" / "initial_poses.png").stat().st_size > 0
