@@ -24,11 +24,12 @@ import numpy as np
 
 from orchestrate.controllers.dixon.bounds import input_norm
 
-__all__ = ["Layout", "PANEL_DPI", "OVERVIEW_DPI", "TIME_MARGIN", "time_limits", "pixel_columns", "column_envelope",
+__all__ = ["Layout", "PANEL_DPI", "OVERVIEW_TITLE_PX", "TIME_MARGIN", "time_limits", "pixel_columns", "column_envelope",
            "PANEL_NEEDS"]
 
 PANEL_DPI = 110
-OVERVIEW_DPI = 90
+#: Height of the overview's title band [px].
+OVERVIEW_TITLE_PX = 44
 #: Fraction of the run's duration left blank at each end of a time axis (matplotlib's default margin).
 TIME_MARGIN = 0.05
 
@@ -36,7 +37,7 @@ TIME_MARGIN = 0.05
 PANEL_NEEDS: dict[str, str] = {"path": "x", "errors": "x", "lyapunov": "V", "commands": "v", "oscillator": "zd1",
                                "torques": "tau_R", "motors": "V_R"}
 #: Panels with a second y axis on the right (room for its label).
-TWIN = ("torques", "motors")
+TWIN = ("commands", "torques", "motors")
 
 _PANEL_SIZE = (7.0, 4.0)
 _PATH_SIZE = (6.4, 4.8)
@@ -90,7 +91,9 @@ class Layout:
     """The panels drawn for a record's columns, the figures' sizes and the axes boxes of each.
 
     ``panels`` are the names of :data:`PANEL_NEEDS` whose column the record has; the overview puts them
-    row by row into a 2 x ``ncol`` grid, the last cell holding the summary.
+    row by row into a 2 x ``ncol`` grid of cells, the last cell holding the summary; a cell shows the
+    single panel's own pixels (:func:`orchestrate.results.plots.plot_result`), so the time axes whose
+    pixel columns count are the single panels'.
     """
 
     panels: tuple[str, ...]
@@ -113,17 +116,35 @@ class Layout:
     def ncol(self) -> int:
         return 3 if len(self.panels) < 6 else 4     # one cell is left for the summary
 
+    def overview_cell_px(self) -> tuple[int, int]:
+        """Width and height [px] of one cell of the overview: room for the largest single panel."""
+        sizes = [self.panel_size(n) for n in self.panels] or [_PANEL_SIZE]
+        return (round(max(w for w, _ in sizes) * PANEL_DPI), round(max(h for _, h in sizes) * PANEL_DPI))
+
+    def overview_px(self) -> tuple[int, int]:
+        """Width and height [px] of ``overview.png``: the title band over the 2 x ncol grid of cells."""
+        w, h = self.overview_cell_px()
+        return self.ncol * w, OVERVIEW_TITLE_PX + 2 * h
+
     def overview_size(self) -> tuple[float, float]:
-        return 5.4 * self.ncol, 9.0
+        """The overview figure's size [in] at :data:`PANEL_DPI` (a whole number of pixels each way)."""
+        w, h = self.overview_px()
+        return w / PANEL_DPI, h / PANEL_DPI
+
+    def title_fraction(self) -> float:
+        """The title band's share of the overview's height."""
+        return OVERVIEW_TITLE_PX / self.overview_px()[1]
+
+    def overview_cells(self) -> list[tuple[int, int, int, int]]:
+        """``(x, y, width, height)`` [px, from the top left] of the overview's cells, row by row: one
+        per panel, in the order of :attr:`panels`, the last one for the summary."""
+        w, h = self.overview_cell_px()
+        return [(j * w, OVERVIEW_TITLE_PX + i * h, w, h) for i in range(2) for j in range(self.ncol)]
 
     def overview_rects(self) -> list[tuple[float, float, float, float]]:
-        """Axes boxes of the 2 x ncol overview grid, row by row (figure fractions)."""
-        ncol = self.ncol
-        left, right, bottom, top, wspace, hspace = 0.045, 0.975, 0.06, 0.915, 0.36, 0.30
-        w = (right - left) / (ncol + wspace * (ncol - 1))
-        h = (top - bottom) / (2 + hspace)
-        return [(left + j * w * (1 + wspace), bottom + (1 - i) * h * (1 + hspace), w, h)
-                for i in range(2) for j in range(ncol)]
+        """The cells of :meth:`overview_cells` as axes boxes (left, bottom, width, height) in figure fractions."""
+        W, H = self.overview_px()
+        return [(x / W, 1.0 - (y + h) / H, w / W, h / H) for x, y, w, h in self.overview_cells()]
 
     # -- pixel columns of the time axes -----------------------------------------------------
     def time_axes(self) -> list[tuple[float, float]]:
@@ -135,11 +156,7 @@ class Layout:
             left, _, width, _ = self.panel_rect(name)
             fig_px = self.panel_size(name)[0] * PANEL_DPI
             boxes.add((left * fig_px, width * fig_px))
-        fig_px = self.overview_size()[0] * OVERVIEW_DPI
-        for name, (left, _, width, _) in zip(self.panels, self.overview_rects()):
-            if name != "path":
-                boxes.add((left * fig_px, width * fig_px))
-        return sorted(boxes)
+        return sorted(boxes)        # the overview shows these panels' own pixels: no axes of its own
 
     def envelope_rows(self, rows: np.ndarray, names: Sequence[str], setpoint: Sequence[float],
                       limits: tuple[float, float]) -> np.ndarray:

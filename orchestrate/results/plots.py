@@ -1,10 +1,11 @@
 """Plots of a :class:`~orchestrate.results.result.SimulationResult` (matplotlib, PNG files).
 
-``plot_result(res, out_dir)`` writes ``path.png`` (x-y path with heading arrows and
+``plot_result(res, out_dir)`` draws each panel once and writes ``path.png`` (x-y path with heading arrows and
 the setpoint), ``errors.png`` (|x̃|, |ỹ|, |θ̃| on a log axis with the e^(−α1 t)
 envelope), ``lyapunov.png`` (V(t) with V(0)e^(−2kt), eq. (33)), ``commands.png``
 (v and ω), ``oscillator.png`` (‖zd‖ against δd, eq. (21)) and ``overview.png`` with all
-of them. A panel whose signals the record does not have is not drawn and has no file (a
+of them: the panels' own pixels pasted into a grid under a title, with the summary in the last
+cell. A panel whose signals the record does not have is not drawn and has no file (a
 baseline controller has no ``V``, so no ``lyapunov.png``; no oscillator, no ``oscillator.png``;
 ``torques.png`` and ``motors.png`` only for the dynamic plants). ``animate(res, path)`` writes a
 GIF (or MP4 when ffmpeg exists) of the robot.
@@ -26,9 +27,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.image import imsave
 from matplotlib.ticker import LogFormatterSciNotation, LogLocator
 
-from orchestrate.results.plot_layout import OVERVIEW_DPI, PANEL_DPI, Layout, time_limits
+from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout, time_limits
 from orchestrate.controllers.dixon.bounds import input_norm
 from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
 
@@ -380,40 +382,85 @@ def figure_names(names) -> list[str]:
 
 
 def panel_figures(res, only=None) -> dict:
-    """The figures of :func:`plot_result` (name -> (Figure, dpi)), drawn, not saved; ``only``: a
-    subset of :func:`figure_names`. ``res`` is drawn through :func:`plot_rows`."""
+    """The single-panel figures of :func:`plot_result` (name -> (Figure, dpi)), drawn, not saved, and
+    ``"overview"``: the figure of the overview's title and summary cell (the panels' cells are left blank:
+    :func:`plot_result` pastes the panels' own pixels there). ``only``: a subset of :func:`figure_names`.
+    ``res`` is drawn through :func:`plot_rows`."""
     res = plot_rows(res)
     lay = Layout.for_names(res.names)
     figs = {}
     for name in lay.panels:
         if only is None or name in only:
-            fig = Figure(figsize=lay.panel_size(name))
+            fig = Figure(figsize=lay.panel_size(name), dpi=PANEL_DPI)
             FigureCanvasAgg(fig)
             PANELS[name](fig.add_axes(lay.panel_rect(name)), res)
             figs[name] = (fig, PANEL_DPI)
     if only is None or "overview" in only:
-        fig = Figure(figsize=lay.overview_size())
-        FigureCanvasAgg(fig)
-        rects = lay.overview_rects()
-        for name, rect in zip(lay.panels, rects):
-            PANELS[name](fig.add_axes(rect), res)
-        _summary_panel(fig.add_axes(rects[-1]), res)
-        title = (res.meta.get("title")
-                 or f"{res.meta.get('controller', 'controller')} on {Path(str(res.meta.get('plant', 'plant'))).name}")
-        fig.suptitle(f"{title} — {res.status}", fontsize=12)
-        figs["overview"] = (fig, OVERVIEW_DPI)
+        figs["overview"] = (_overview_text_figure(res, lay), PANEL_DPI)
     return figs
+
+
+def _overview_text_figure(res, lay: Layout):
+    """The overview's text: the title band over its summary cell, one figure (the title band's width is
+    the overview's; the summary sits at the right end, under it)."""
+    W, _ = lay.overview_px()
+    x, _, w, h = lay.overview_cells()[-1]
+    fh = OVERVIEW_TITLE_PX + h
+    fig = Figure(figsize=(W / PANEL_DPI, fh / PANEL_DPI), dpi=PANEL_DPI)
+    FigureCanvasAgg(fig)
+    _summary_panel(fig.add_axes((x / W, 0.0, w / W, h / fh)), res)
+    title = (res.meta.get("title")
+             or f"{res.meta.get('controller', 'controller')} on {Path(str(res.meta.get('plant', 'plant'))).name}")
+    fig.text(0.5, 1.0 - 0.5 * OVERVIEW_TITLE_PX / fh, f"{title} — {res.status}", fontsize=12, ha="center", va="center")
+    return fig
+
+
+def _pixels(fig) -> np.ndarray:
+    """The figure rendered (Agg) as an RGB array (rows x columns x 3): its background is opaque."""
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[:, :, :3]
+
+
+def _write_png(path: Path, rgb: np.ndarray) -> None:
+    """``rgb`` (rows x columns x 3, uint8) as a PNG, pixel for pixel (matplotlib's writer, Pillow's zlib)."""
+    imsave(path, rgb, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
 
 
 def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
     """Write each panel as its own PNG and all of them in ``overview.png`` (or only the figures named
-    in ``only``); return the paths."""
+    in ``only``); return the paths.
+
+    Each panel is drawn once: ``overview.png`` is its title and summary cell with every panel's own
+    pixels pasted into its cell (:meth:`~orchestrate.results.plot_layout.Layout.overview_cells`), so it
+    shows exactly what the single PNGs show, at their resolution, for the cost of pasting them.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    lay = Layout.for_names(res.names)
+    want_overview = only is None or "overview" in only
+    figs = panel_figures(res, None if want_overview else only)
     files: dict[str, Path] = {}
-    for name, (fig, dpi) in panel_figures(res, only).items():
-        files[name] = out_dir / f"{name}.png"
-        fig.savefig(files[name], dpi=dpi, pil_kwargs={"compress_level": PNG_COMPRESSION})
+    pixels = {}
+    for name, (fig, _dpi) in figs.items():
+        if name == "overview":
+            continue
+        pixels[name] = _pixels(fig)
+        if only is None or name in only:
+            files[name] = out_dir / f"{name}.png"
+            _write_png(files[name], pixels[name])
+    if want_overview:
+        W, H = lay.overview_px()
+        canvas = np.full((H, W, 3), 255, dtype=np.uint8)
+        text = _pixels(figs["overview"][0])     # the title band and, under its right end, the summary cell
+        canvas[:OVERVIEW_TITLE_PX] = text[:OVERVIEW_TITLE_PX]
+        x, y, w, h = lay.overview_cells()[-1]
+        canvas[y:y + h, x:x + w] = text[OVERVIEW_TITLE_PX:OVERVIEW_TITLE_PX + h, x:x + w]
+        for name, (x, y, w, h) in zip(lay.panels, lay.overview_cells()):
+            img = pixels[name]
+            dy, dx = (h - img.shape[0]) // 2, (w - img.shape[1]) // 2     # centred in its cell
+            canvas[y + dy:y + dy + img.shape[0], x + dx:x + dx + img.shape[1]] = img
+        files["overview"] = out_dir / "overview.png"
+        _write_png(files["overview"], canvas)
     return files
 
 

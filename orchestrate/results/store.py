@@ -327,32 +327,15 @@ class ResultStore:
         del raw
 
     def _plot(self, res) -> dict[str, Path]:
-        """The PNGs (and the animation) into the staging folder. ``overview.png`` is drawn by a forked
-        child while this process draws the single panels (two cores; :func:`_plot_overview_in_child`),
-        and redrawn here if the child fails; a signal ends the child before it is re-raised."""
+        """The PNGs (and the animation) into the staging folder, in this process: each panel is drawn
+        once and ``overview.png`` is composed of their pixels (:func:`~orchestrate.results.plots.plot_result`)."""
         if self._warming is not None:
             self._warming.join()
-        from orchestrate.results.plots import animate, figure_names, plot_result
+        from orchestrate.results.plots import animate, plot_result
 
-        names = figure_names(res.names)
-        child = _plot_overview_in_child(res, self.staging, self._folder.lock.fd) if "overview" in names else None
-        try:
-            files = plot_result(res, self.staging, only=[n for n in names if n != "overview" or child is None])
-            if child is not None:
-                if _wait_child(child) == 0:
-                    files["overview"] = self.staging / "overview.png"
-                else:           # the child could not: here, where an error is reported
-                    with contextlib.suppress(FileNotFoundError):
-                        (self.staging / "overview.png").unlink()
-                    files |= plot_result(res, self.staging, only=["overview"])
-                child = None
-            if self.animate:
-                files["animation"] = animate(res, self.staging / "animation.gif")
-        finally:
-            if child is not None:   # a signal (or an error) while the child draws: it ends too
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(child, signal.SIGKILL)
-                _wait_child(child)
+        files = plot_result(res, self.staging)
+        if self.animate:
+            files["animation"] = animate(res, self.staging / "animation.gif")
         return {k: self.out / p.name for k, p in files.items()}
 
     def _commit(self) -> None:
@@ -369,55 +352,6 @@ def _warm_plots() -> None:
         warm_up()
     except Exception:       # noqa: BLE001 - the plots themselves report it, in the main thread
         pass
-
-
-def _plot_overview_in_child(res, folder: Path, lock_fd: int | None) -> int | None:
-    """Fork a child that writes ``folder/overview.png`` and exits 0 (1 on any error); its pid, or None
-    if it cannot be forked. The child takes SIGINT/SIGTERM/SIGHUP as their default (it just ends),
-    closes its copy of the lock, and leaves by ``os._exit`` (no cleanup of the parent's)."""
-    from orchestrate.results.plots import plot_result
-
-    parent = os.getpid()
-    try:
-        pid = os.fork()
-    except OSError:
-        return None
-    if pid:
-        return pid
-    code = 1
-    try:
-        _die_with_parent(parent)
-        for s in HANDLED_SIGNALS:
-            signal.signal(s, signal.SIG_DFL)
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
-        if lock_fd is not None:
-            os.close(lock_fd)
-        plot_result(res, folder, only=["overview"])
-        code = 0
-    finally:
-        os._exit(code)
-
-
-def _die_with_parent(parent: int) -> None:
-    """In a forked child: be killed when the parent dies (Linux ``PR_SET_PDEATHSIG``), so a parent
-    killed with SIGKILL leaves no child writing into the staging folder the next run removes."""
-    import ctypes
-
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # PR_SET_PDEATHSIG = 1
-    if os.getppid() != parent:      # the parent died before the call
-        os._exit(1)
-
-
-def _wait_child(pid: int) -> int:
-    """Exit code of child ``pid`` (a signal's number negated), waiting through EINTR."""
-    while True:
-        try:
-            return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
-        except ChildProcessError:
-            return -1
-        except InterruptedError:
-            continue
 
 
 def _raw_bytes(rows: np.ndarray) -> bytes:

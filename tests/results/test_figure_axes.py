@@ -49,7 +49,16 @@ def test_every_axis_is_labelled_with_its_unit(names, controller, panels):
     for name, (fig, _dpi) in figs.items():
         fig.canvas.draw()
         axes = _drawn_axes(fig)
+        if name == "overview":      # its title and summary text only: the panels' pixels are pasted in
+            assert not axes and any("—" in t.get_text() for t in fig.texts)
+            continue
         assert axes, name
+        inside = fig.bbox.padded(1.0)   # a label drawn off the figure (a twin axis too near the edge) is no label
+        for ax in axes:
+            for lab in (ax.yaxis.label, ax.xaxis.label):
+                if lab.get_text() and lab.get_visible():
+                    box = lab.get_window_extent()
+                    assert inside.x0 <= box.x0 and box.x1 <= inside.x1, (name, lab.get_text(), box, fig.bbox)
         for ax in axes:
             ylabel = ax.get_ylabel()
             assert UNIT.search(ylabel), (name, ax.get_title(), ylabel)
@@ -75,3 +84,26 @@ def test_the_kinematic_figures_name_the_paper_equations_they_draw():
     # the sampled mode says why V departs from (33)
     texts = [t.get_text() for ax in figs["lyapunov"][0].axes for t in ax.texts]
     assert any("held between samples" in t for t in texts)
+
+
+def test_the_overview_is_the_panels_own_pixels(tmp_path):
+    """overview.png: every panel's PNG, pixel for pixel, in its cell (centred), the summary in the last
+    cell and the title above: nothing drawn twice, nothing lost against the single figures."""
+    from PIL import Image
+
+    from orchestrate.results.plot_layout import Layout
+    from orchestrate.results.plots import plot_result
+
+    res = _record(KINEMATIC, "DixonRegulator")
+    files = plot_result(res, tmp_path)
+    over = np.asarray(Image.open(files["overview"]).convert("RGB"))
+    lay = Layout.for_names(res.names)
+    assert over.shape[:2] == lay.overview_px()[::-1]
+    for name, (x, y, w, h) in zip(lay.panels, lay.overview_cells()):
+        img = np.asarray(Image.open(files[name]).convert("RGB"))
+        dy, dx = (h - img.shape[0]) // 2, (w - img.shape[1]) // 2
+        assert np.array_equal(over[y + dy:y + dy + img.shape[0], x + dx:x + dx + img.shape[1]], img), name
+        assert (img < 128).any(), name                  # the panel has drawn something dark
+    x, y, w, h = lay.overview_cells()[-1]
+    assert (over[y:y + h, x:x + w] < 128).any()         # the summary's text
+    assert (over[:y, :] < 128).any()                    # the title

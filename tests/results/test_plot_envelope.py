@@ -96,7 +96,7 @@ def full():
 
 def test_streamed_decimation_keeps_every_pixel_columns_extremes(full):
     """The result store's Decimator, fed in uneven chunks, keeps a few % of the rows, yet every column
-    of every time axis (single panels at 110 dpi, overview cells at 90 dpi) shows the full record's
+    of every time axis (single panels at 110 dpi, pasted as they are into the overview) shows the full record's
     extremes, the spikes and the zero-crossing dips included."""
     meta = {"setpoint": SETPOINT, "stop_time": float(full[-1, 0])}
     dec = Decimator(NAMES, meta["stop_time"], len(full), SETPOINT)
@@ -106,13 +106,13 @@ def test_streamed_decimation_keeps_every_pixel_columns_extremes(full):
     res = dec.result(SimulationResult, meta, "completed")
     assert len(res) < len(full) / 10
     assert set(map(tuple, res.data)) <= set(map(tuple, full))           # rows of the record, unchanged
-    assert check_every_column(res, full) == 2 * (3 + 1 + 2 + 2)     # |x̃|,|ỹ|,|θ̃|; V; v, ω; ‖zd‖, δd: panel + overview
+    assert check_every_column(res, full) == 3 + 1 + 2 + 2   # |x̃|,|ỹ|,|θ̃|; V; v, ω; ‖zd‖, δd (the overview shows these pixels)
 
 
 def test_a_whole_record_is_drawn_through_the_same_envelope(full):
     """A script's record in memory (no store): plot_rows decimates it for the actual axes, exactly."""
     res = SimulationResult(NAMES, full, {"setpoint": SETPOINT, "stop_time": float(full[-1, 0])})
-    assert check_every_column(res, full) == 16
+    assert check_every_column(res, full) == 8
 
 
 def test_a_blank_panel_has_no_figure():

@@ -176,28 +176,8 @@ def test_plots_of_a_long_run_get_the_decimated_rows_and_the_whole_summary(built_
     assert s["rows"] == 60001 and seen["rows"] < 20000
     assert seen["summary"]["rows"] == 60001
     assert seen["summary"]["fitted_decay_rate"] == s["fitted_decay_rate"]
-    pngs = sorted(p.name for p in out.glob("*.png"))    # the overview drawn by the forked child too
+    pngs = sorted(p.name for p in out.glob("*.png"))    # the overview composed of the panels' pixels
     assert pngs == ["commands.png", "errors.png", "lyapunov.png", "oscillator.png", "overview.png", "path.png"]
     assert sorted(s["files"]) == sorted(pngs + ["result.csv", "scenario.toml", "summary.json"])
 
 
-def test_an_overview_child_that_fails_is_redrawn_here(built_fmus, tmp_path, monkeypatch):
-    """The forked child that draws overview.png dies with an error: the parent draws it itself, and the
-    set is complete (the same files as when the child succeeds)."""
-    import orchestrate.results.plots as plots
-
-    main_pid, real, calls = os.getpid(), plots.plot_result, []
-
-    def child_fails(res, out_dir, only=None):
-        calls.append((os.getpid() == main_pid, tuple(only or ())))
-        if os.getpid() != main_pid:
-            raise RuntimeError("no overview in the child")
-        return real(res, out_dir, only)
-
-    monkeypatch.setattr(plots, "plot_result", child_fails)
-    out = tmp_path / "o"
-    assert main(["run", "--stop-time", "3", "--out", str(out), "--quiet"]) == 0
-    assert calls[-1] == (True, ("overview",))                        # redrawn in this process
-    s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "completed" and "overview.png" in s["files"] and (out / "overview.png").stat().st_size > 10_000
-    assert not list(out.glob(".wmr-run-*"))
