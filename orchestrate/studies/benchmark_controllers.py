@@ -59,6 +59,8 @@ from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
     "BenchmarkError",
+    "errors_figure",
+    "ERROR_FLOOR",
     "RowNotFoundError",
     "BenchmarkScenario",
     "BenchmarkTable",
@@ -451,6 +453,10 @@ def _markdown_report(table: BenchmarkTable, scenarios: Sequence[BenchmarkScenari
     return "\n".join(lines)
 
 
+#: Lower end of errors.png's log axes [m, rad].
+ERROR_FLOOR = 1e-10
+
+
 def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> dict[str, Path]:
     import matplotlib
 
@@ -484,8 +490,39 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
     atomic_write_file(files["paths"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
 
+    fig = errors_figure(table, scenarios, controllers)
+    files["errors"] = out / "errors.png"
+    atomic_write_file(files["errors"], lambda tmp: fig.savefig(tmp, dpi=100))
+    plt.close(fig)
+    return files
+
+
+def errors_figure(table: BenchmarkTable, scenarios, controllers):
+    """``errors.png``'s figure: per scenario, each law's position error [m] (upper row) and heading error
+    [rad] (lower row) against time on log axes from :data:`ERROR_FLOOR`, the settling band dotted; a law
+    whose error stays below the floor the whole run (a start at the setpoint's position) is named on
+    its panel instead of leaving it blank.
+
+    Parameters
+    ----------
+    table : BenchmarkTable
+        The runs (``table.results[(scenario, law)]``).
+    scenarios, controllers : sequence
+        The scenarios (columns) and the laws (curves) drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(scenarios)
     fig, axes = plt.subplots(2, n, figsize=(4.8 * n, 7), squeeze=False)
     for j, sc in enumerate(scenarios):
+        below: tuple[list[str], list[str]] = ([], [])
         for i, name in enumerate(controllers):
             res = table.results[(sc.name, name)]
             if not len(res):
@@ -493,22 +530,28 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
             t = res.time
             pos = np.hypot(res["x"] - sc.setpoint[0], res["y"] - sc.setpoint[1])
             head = np.abs(wrapped_heading_error(res["theta"], sc.setpoint[2]))
-            axes[0, j].semilogy(t, np.maximum(pos, 1e-16), color=f"C{i}", lw=1.2, label=name)
-            axes[1, j].semilogy(t, np.maximum(head, 1e-16), color=f"C{i}", lw=1.2, label=name)
-        axes[0, j].axhline(SETTLING_POSITION, color="gray", ls=":", lw=1)
-        axes[1, j].axhline(SETTLING_HEADING, color="gray", ls=":", lw=1)
-        axes[0, j].set_title(f"{sc.name}: position error [m]")
-        axes[1, j].set_title(f"{sc.name}: |heading error| [rad]")
-        for ax in axes[:, j]:
+            for row, err in enumerate((pos, head)):
+                # the axis starts at ERROR_FLOOR: a law whose error never reaches it has no curve to see
+                if not np.any(err >= ERROR_FLOOR):
+                    below[row].append(name)
+                axes[row, j].semilogy(t, np.maximum(err, 1e-16), color=f"C{i}", lw=1.2, label=name)
+        axes[0, j].axhline(SETTLING_POSITION, color="gray", ls=":", lw=1, label="settling band")
+        axes[1, j].axhline(SETTLING_HEADING, color="gray", ls=":", lw=1, label="settling band")
+        axes[0, j].set_title(f"{sc.name}: position error")
+        axes[1, j].set_title(f"{sc.name}: heading error")
+        axes[0, j].set_ylabel("position error |p − p*| [m]")
+        axes[1, j].set_ylabel("|heading error| [rad]")
+        for row, ax in enumerate(axes[:, j]):
             ax.set_xlabel("time [s]")
-            ax.set_ylim(1e-10, None)
+            ax.set_ylim(ERROR_FLOOR, None)
             ax.grid(True, which="both", alpha=0.3)
+            if below[row]:
+                ax.text(0.5, 0.5, f"below {ERROR_FLOOR:g} {'m' if row == 0 else 'rad'} throughout"
+                        f" (the run starts there):\n{', '.join(below[row])}", transform=ax.transAxes,
+                        ha="center", va="center", fontsize=8, color="0.3")
         axes[0, j].legend(fontsize=7)
     fig.tight_layout()
-    files["errors"] = out / "errors.png"
-    atomic_write_file(files["errors"], lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
-    return files
+    return fig
 
 
 # --------------------------------------------------------------------------------------------

@@ -91,6 +91,7 @@ from orchestrate.results.outdir import STAGING_PREFIX, FileKinds, OutputFolder
 from orchestrate.results.summary import status_word
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+from orchestrate.scenario.schema import DEFAULT_LIMITS
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
                                                        run_metrics)
 from orchestrate.textfile import atomic_write_file, atomic_write_text
@@ -759,7 +760,7 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
 
     files = {}
     st = res.settling_times
-    fig, (ax, axp) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (ax, axv, axw) = plt.subplots(1, 3, figsize=(15, 4))
     if len(st):
         ax.hist(st, bins=min(40, max(5, len(st) // 5)), color="C0", alpha=0.8)
         ax.axvline(np.median(st), color="k", ls="--", lw=1, label=f"median {np.median(st):.3g} s")
@@ -768,19 +769,22 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     ax.set_ylabel("runs")
     ax.set_title(f"{res.config['controller']}: {len(st)}/{res.n} converged ({100 * res.converged_fraction:.1f} %)")
     ax.grid(True, alpha=0.3)
-    peaks = {key: np.array([r.get(key) for r in res.runs if r.get(key) is not None], dtype=float)
-             for key in ("peak_abs_v_m_s", "peak_abs_omega_rad_s")}
-    for key, label, c in (("peak_abs_v_m_s", "peak |v| [m/s]", "C0"), ("peak_abs_omega_rad_s", "peak |ω| [rad/s]", "C1")):
-        vals = peaks[key][np.isfinite(peaks[key])]
+    # m/s and rad/s on their own axes, each against the default [limits] of a run (what a small robot can do)
+    for a, key, label, unit, limit, c in ((axv, "peak_abs_v_m_s", "peak |v|", "m/s", DEFAULT_LIMITS["v_max"], "C0"),
+                                          (axw, "peak_abs_omega_rad_s", "peak |ω|", "rad/s", DEFAULT_LIMITS["omega_max"], "C1")):
+        vals = np.array([r.get(key) for r in res.runs if r.get(key) is not None], dtype=float)
+        vals = vals[np.isfinite(vals)]
         if vals.size:
-            axp.hist(vals, bins=min(40, max(5, vals.size // 5)), color=c, alpha=0.6,
-                     label=f"{label}: max {vals.max():.3g}")
-    axp.set_xlabel("peak command over the run [m/s, rad/s]")
-    axp.set_ylabel("runs")
-    axp.set_title("peak commands per run")
-    axp.grid(True, alpha=0.3)
-    if axp.get_legend_handles_labels()[0]:
-        axp.legend(fontsize=8)
+            a.hist(vals, bins=min(40, max(5, vals.size // 5)), color=c, alpha=0.7)
+            a.set_title(f"{label} per run: median {np.median(vals):.3g}, max {vals.max():.3g} {unit}; "
+                        f"{int(np.sum(vals > limit))}/{vals.size} above {limit:g}", fontsize=9)
+        else:
+            a.set_title(f"{label} per run: no finite value", fontsize=9)
+        a.axvline(limit, color="gray", ls="--", lw=1, label=f"default limit {limit:g} {unit}")
+        a.set_xlabel(f"{label} over the run [{unit}]")
+        a.set_ylabel("runs")
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
     fig.tight_layout()
     files["settling_hist"] = out / "settling_hist.png"
     atomic_write_file(files["settling_hist"], lambda tmp: fig.savefig(tmp, dpi=100))

@@ -85,6 +85,8 @@ __all__ = [
     "TunedBenchmark",
     "gains_of",
     "pareto_front",
+    "front_staircase",
+    "pareto_figure",
     "run_cost",
     "tune_controllers",
     "tuned_benchmark",
@@ -388,7 +390,45 @@ def _write_pareto_csv(rows: list[dict[str, Any]], path: Path) -> Path:
     return atomic_write_text(path, write)
 
 
+def front_staircase(xs: Sequence[float], ys: Sequence[float]) -> tuple[list[float], list[float]]:
+    """The staircase through front points ``(xs, ys)`` sorted by x (y falling): from each point right to
+    the next one's x, then down to it -- the boundary of the region the points dominate (both minimised).
+    A straight line between two front points would promise trade-offs no evaluated gain reached."""
+    sx, sy = [], []
+    for i, (x, y) in enumerate(zip(xs, ys)):
+        if i:
+            sx.append(x)
+            sy.append(sy[-1])
+        sx.append(x)
+        sy.append(y)
+    return sx, sy
+
+
 def _plot_pareto(rows: list[dict[str, Any]], tuning: dict[str, Any], path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig = pareto_figure(rows, tuning)
+    atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
+    plt.close(fig)
+    return path
+
+
+def pareto_figure(rows: list[dict[str, Any]], tuning: dict[str, Any]):
+    """``pareto.png``'s figure: per law, worst settling time against peak ``|v|`` (left) and control energy
+    (right) of every unclipped point that settles everywhere, its front as a staircase
+    (:func:`front_staircase`), the tuned point starred, ``|v| > v_max`` shaded.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`pareto_rows` of ``tuning``.
+    tuning : dict
+        The search record (:func:`tune_controllers`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -402,30 +442,38 @@ def _plot_pareto(rows: list[dict[str, Any]], tuning: dict[str, Any], path: Path)
         for ax, key, front in ((axes[0], "peak_abs_v_m_s", "on_front_v"), (axes[1], "control_energy", "on_front_energy")):
             if not mine:
                 continue
-            ax.scatter([r[key] for r in mine], [r["worst_settling_s"] for r in mine], s=10, color=f"C{i}", alpha=0.35)
+            rest = [r for r in mine if not r[front]]
+            ax.scatter([r[key] for r in rest], [r["worst_settling_s"] for r in rest], s=12, color=f"C{i}", alpha=0.35,
+                       label=f"{law}: dominated ({len(rest)})")
             f = sorted((r for r in mine if r[front]), key=lambda r: r[key])
-            ax.plot([r[key] for r in f], [r["worst_settling_s"] for r in f], "-o", ms=4, color=f"C{i}", label=law)
+            ax.plot(*front_staircase([r[key] for r in f], [r["worst_settling_s"] for r in f]), "-", color=f"C{i}",
+                    lw=1.5, label=f"{law}: Pareto front ({len(f)})")
+            ax.plot([r[key] for r in f], [r["worst_settling_s"] for r in f], "o", ms=5, color=f"C{i}")
             if best["worst_settling_s"] is not None and not best["clipped"]:
                 ax.plot(best[key], best["worst_settling_s"], "*", ms=14, color=f"C{i}", mec="k")
     unsettled = [law for law in laws if not any(r["controller"] == law and r["worst_settling_s"] is not None
-                                                 for r in rows)]
+                                                 and not r["clipped"] for r in rows)]
     v_max = tuning["limits"]["v_max_m_s"]
-    axes[0].axvline(v_max, color="gray", ls="--", lw=1, label=f"v_max = {v_max:g} m/s")
-    axes[0].set_xlabel("peak |v| over the scenarios [m/s]")
-    axes[1].set_xlabel("control energy, sum over the scenarios of int (v^2 + omega^2) dt")
     for ax in axes:
         ax.set_xscale("log")
+    lo, hi = axes[0].get_xlim() if axes[0].has_data() else (v_max / 2, 2 * v_max)
+    lo, hi = min(lo, v_max / 1.5), max(hi, v_max * 1.5)
+    axes[0].axvspan(v_max, hi, color="gray", alpha=0.08, label=f"peak |v| > v_max = {v_max:g} m/s: infeasible")
+    axes[0].axvline(v_max, color="gray", ls="--", lw=1)
+    axes[0].set_xlim(lo, hi)
+    axes[0].set_xlabel("peak |v| over the scenarios [m/s]")
+    axes[1].set_xlabel("control energy, sum over the scenarios of ∫ (v² + ω²) dt [m²/s + rad²/s]")
+    for ax in axes:
         ax.set_ylabel("worst settling time over the scenarios [s]")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    title = "Pareto fronts as the gains vary (star: tuned under the limits)"
+        ax.legend(fontsize=7)
+    title = ("Pareto fronts as the gains vary: points that settle on every scenario, unclipped; "
+             "staircase = non-dominated points, star = tuned under the limits")
     if unsettled:
-        title += f"; never settled on every scenario: {', '.join(unsettled)}"
-    fig.suptitle(title, fontsize=10)
+        title += f"\nnot shown (no unclipped point settled on every scenario): {', '.join(unsettled)}"
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
-    return path
+    return fig
 
 
 def _report(tuning: dict[str, Any]) -> str:

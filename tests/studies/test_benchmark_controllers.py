@@ -156,3 +156,27 @@ def test_cli(plant_path, tmp_path, capsys):
         assert cli_benchmark_controllers(argv + ["--out", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("wmr-cosim: error:") and len(err.strip().splitlines()) == 1
+
+
+def test_errors_figure_labels_its_axes_and_names_a_law_whose_error_stays_below_the_axis(plant_path):
+    """Read back from matplotlib. A turn on the spot (Canudas-Sordalen from the goal position: v = 0, so
+    the position error is 0 throughout) leaves its position panel without a visible curve: the panel
+    names the law instead of being blank. Its heading error starts at 1.2 rad, visible: no such note."""
+    import matplotlib.pyplot as plt
+
+    from orchestrate.studies.benchmark_controllers import ERROR_FLOOR, errors_figure
+
+    spin = BenchmarkScenario("spin", (0.5, -0.5, 1.5), (0.5, -0.5, 0.3), stop_time=3.0, step=0.05)
+    near = BenchmarkScenario("near", (-0.3, 0.2, 0.4), stop_time=3.0, step=0.05)
+    table = benchmark_controllers(plant_path, [spin, near], None, controllers=["canudas_sordalen"])
+    fig = errors_figure(table, [spin, near], ["canudas_sordalen"])
+    try:
+        (pos_spin, pos_near), (head_spin, head_near) = np.asarray(fig.axes).reshape(2, 2)
+        for ax, unit in ((pos_spin, "[m]"), (pos_near, "[m]"), (head_spin, "[rad]"), (head_near, "[rad]")):
+            assert unit in ax.get_ylabel() and "[s]" in ax.get_xlabel(), ax.get_title()
+            assert ax.get_ylim()[0] == pytest.approx(ERROR_FLOOR)
+        notes = {ax: " ".join(t.get_text() for t in ax.texts) for ax in fig.axes}
+        assert "canudas_sordalen" in notes[pos_spin] and "below" in notes[pos_spin]
+        assert notes[head_spin] == notes[pos_near] == notes[head_near] == ""
+    finally:
+        plt.close(fig)

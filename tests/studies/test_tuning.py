@@ -222,3 +222,54 @@ def test_cli_tune(plant_path, tmp_path, capsys):
                                                  str(out)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("wmr-cosim: error:") and len(err.strip().splitlines()) == 1, err
+
+
+def _synthetic_tuning(points, clipped_law=False):
+    """A search record of two laws whose evaluations are ``points`` = (peak |v|, energy, worst settling)."""
+    def ev(i, v, e, s):
+        return {"evaluation": i, "point": [float(i)], "gains": {"k": float(i)}, "score_s": s, "worst_settling_s": s,
+                "peak_abs_v_m_s": v, "peak_abs_omega_rad_s": v, "control_energy": e, "feasible": v <= 1.0,
+                "clipped": False, "violation": v}
+    laws = {}
+    for law, pts in points.items():
+        evals = [ev(i, *p) for i, p in enumerate(pts)]
+        laws[law] = {"evaluations": evals, "best": evals[0], "limited": False, "bounds": {}}
+    return {"laws": laws, "limits": {"v_max_m_s": 1.0, "omega_max_rad_s": 3.0}}
+
+
+def test_pareto_figure_draws_each_front_as_the_staircase_of_its_non_dominated_points():
+    """Read back from matplotlib: each law's 'Pareto front' line passes through exactly the points no other
+    point dominates (checked here by brute force over all pairs, not by pareto_front), as a staircase
+    (each step right then down, so it never cuts through the region a front point dominates); every
+    dominated point lies on or above the staircase; the axes carry units; v_max is drawn."""
+    import matplotlib.pyplot as plt
+
+    from orchestrate.studies.tuning import pareto_figure, pareto_rows
+
+    rng = np.random.default_rng(4)
+    pts = {"dixon": [(float(v), float(e), float(s)) for v, e, s in
+                     zip(rng.uniform(0.2, 5, 25), rng.uniform(1, 50, 25), rng.uniform(5, 30, 25))],
+           "aicardi": [(0.5, 2.0, 20.0), (0.8, 3.0, 12.0), (0.9, 1.5, 12.0), (2.0, 9.0, 6.0)]}
+    pts["aicardi"].append((None, None, None))     # a point that never settled: never on any axis
+    tuning = _synthetic_tuning({k: [p for p in v if p[0] is not None] for k, v in pts.items()})
+    fig = pareto_figure(pareto_rows(tuning), tuning)
+    try:
+        for ax, j in zip(fig.axes[:2], (0, 1)):
+            assert "[m/s]" in ax.get_xlabel() if j == 0 else "[" in ax.get_xlabel()
+            assert "[s]" in ax.get_ylabel()
+            for law, p in pts.items():
+                xy = [(q[j], q[2]) for q in p if q[0] is not None]
+                nd = {(x, y) for x, y in xy
+                      if not any(x2 <= x and y2 <= y and (x2, y2) != (x, y) for x2, y2 in xy)}
+                line, = [ln for ln in ax.get_lines() if ln.get_label().startswith(f"{law}: Pareto front")]
+                sx, sy = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+                assert np.all(np.diff(sx) >= 0) and np.all(np.diff(sy) <= 0)       # right, then down
+                assert np.all((np.diff(sx) == 0) | (np.diff(sy) == 0))              # axis-parallel steps
+                corners = {(x, y) for x, y in zip(sx, sy)}
+                assert nd <= corners and {c for c in corners if c in set(xy)} == nd, (law, j)
+                for x, y in xy:         # every point is on or above the staircase at its x
+                    k = np.searchsorted(sx, x, side="right") - 1
+                    assert k < 0 or y >= sy[k] - 1e-12, (law, x, y)
+        assert any("v_max" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    finally:
+        plt.close(fig)
