@@ -106,6 +106,7 @@ __all__ = [
     "make_tasks",
     "run_task",
     "sweep",
+    "settling_figure",
 ]
 
 #: Communication step of a sweep run [s]: coarse, and every run of Dixon's law still settles in the
@@ -752,13 +753,24 @@ def _write_outputs(res: SweepResult, out: Path, plots: bool) -> None:
         res.files |= _plot_sweep(res, out)
 
 
-def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
+def settling_figure(res: SweepResult):
+    """``settling_hist.png``'s figure: the settling times, and peak ``|v|`` [m/s] and ``|omega|`` [rad/s]
+    per run each on its own axes against the default ``[limits]`` (a peak equal to a limit is within it).
+
+    Parameters
+    ----------
+    res : SweepResult
+        The sweep's records.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    files = {}
     st = res.settling_times
     fig, (ax, axv, axw) = plt.subplots(1, 3, figsize=(15, 4))
     if len(st):
@@ -786,6 +798,17 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
         a.grid(True, alpha=0.3)
         a.legend(fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = {}
+    fig = settling_figure(res)
     files["settling_hist"] = out / "settling_hist.png"
     atomic_write_file(files["settling_hist"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)

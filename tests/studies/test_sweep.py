@@ -359,3 +359,27 @@ def test_resume_takes_the_runs_of_a_sweep_killed_by_sigkill(plant_path, tmp_path
     assert res.config["resumed"] == 3 and comparable(res.runs) == comparable(done.runs)
     assert sorted(p.name for p in (out / "runs").iterdir()) == [f"run_{i:06d}.json" for i in range(5)]
     assert not list(out.glob(".wmr-run-*")) and not (out / ".wmr-lock").exists()
+
+
+def test_settling_figure_sets_each_peak_against_its_own_limit_on_its_own_axes():
+    """Read back from matplotlib: peak |v| [m/s] and peak |omega| [rad/s] on separate axes, each with the
+    default limit drawn and the count of runs above it in the title -- a peak equal to the limit is within
+    it (as summary.json's limits say), a NaN peak (a diverged run) is not counted as a number."""
+    import matplotlib.pyplot as plt
+
+    from orchestrate.scenario.schema import DEFAULT_LIMITS
+    from orchestrate.studies.sweep import SweepResult, settling_figure
+
+    v_max, om_max = DEFAULT_LIMITS["v_max"], DEFAULT_LIMITS["omega_max"]
+    peaks = [(0.5, 1.0), (v_max, om_max), (2.0, om_max + 0.5), (float("nan"), 0.1)]
+    runs = [{"index": i, "converged": True, "status": "completed", "settling_time_s": 10.0 + i,
+             "peak_abs_v_m_s": v, "peak_abs_omega_rad_s": w} for i, (v, w) in enumerate(peaks)]
+    fig = settling_figure(SweepResult({"controller": "dixon"}, runs, 0.0))
+    try:
+        _, axv, axw = fig.axes
+        assert "[m/s]" in axv.get_xlabel() and "[rad/s]" in axw.get_xlabel()
+        assert "1/3 above" in axv.get_title() and "1/4 above" in axw.get_title()
+        for ax, limit in ((axv, v_max), (axw, om_max)):
+            assert any(list(ln.get_xdata()) == [limit, limit] for ln in ax.get_lines())
+    finally:
+        plt.close(fig)
