@@ -103,11 +103,11 @@ def draw_path(ax, res) -> None:
     # heading arrows at equal path-length intervals (time samples bunch up near the goal)
     s = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
     idx = np.unique(np.searchsorted(s, np.linspace(0, s[-1], 12)[:-1]))
-    ax.quiver(x[idx], y[idx], np.cos(th[idx]), np.sin(th[idx]), color="C0", angles="xy",
+    ax.quiver(x[idx], y[idx], np.cos(th[idx]), np.sin(th[idx]), color="C0", angles="uv",
               scale_units="xy", scale=10 / span, width=0.005, alpha=0.9)
-    ax.quiver([x[0]], [y[0]], [np.cos(th[0])], [np.sin(th[0])], color="C2", angles="xy",
+    ax.quiver([x[0]], [y[0]], [np.cos(th[0])], [np.sin(th[0])], color="C2", angles="uv",
               scale_units="xy", scale=6 / span, width=0.007, label="start")
-    ax.quiver([sp[0]], [sp[1]], [np.cos(sp[2])], [np.sin(sp[2])], color="C3", angles="xy",
+    ax.quiver([sp[0]], [sp[1]], [np.cos(sp[2])], [np.sin(sp[2])], color="C3", angles="uv",
               scale_units="xy", scale=6 / span, width=0.007, label="setpoint")
     ax.plot([sp[0]], [sp[1]], "o", color="C3", ms=6)
     ax.set_aspect("equal", adjustable="datalim")
@@ -504,7 +504,7 @@ def animate(res, path: str | Path, frames: int = 150, fps: int = 25) -> Path:
     ax.set_ylim(min(y.min(), sp[1]) - pad, max(y.max(), sp[1]) + pad)
     ax.grid(True, alpha=0.3)
     ax.plot([sp[0]], [sp[1]], "o", color="C3")
-    ax.quiver([sp[0]], [sp[1]], [np.cos(sp[2])], [np.sin(sp[2])], color="C3", angles="xy", scale_units="xy", scale=1 / (2 * size))
+    ax.quiver([sp[0]], [sp[1]], [np.cos(sp[2])], [np.sin(sp[2])], color="C3", angles="uv", scale_units="xy", scale=1 / (2 * size))
     trail, = ax.plot([], [], color="C0", lw=1)
     body = Polygon(np.zeros((3, 2)), closed=True, color="C0", alpha=0.8)
     ax.add_patch(body)

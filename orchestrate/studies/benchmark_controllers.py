@@ -60,6 +60,7 @@ from orchestrate.textfile import atomic_write_file, atomic_write_text
 __all__ = [
     "BenchmarkError",
     "errors_figure",
+    "paths_figure",
     "ERROR_FLOOR",
     "RowNotFoundError",
     "BenchmarkScenario",
@@ -463,29 +464,8 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n = len(scenarios)
-    cols = min(n, 2)
-    rows = math.ceil(n / cols)
     files = {}
-    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.5 * rows), squeeze=False)
-    for ax, sc in zip(axes.flat, scenarios):
-        for i, name in enumerate(controllers):
-            res = table.results[(sc.name, name)]
-            if len(res):
-                ax.plot(res["x"], res["y"], color=f"C{i}", lw=1.3, label=name)
-        ax.plot(*sc.initial[:2], "o", color="k", ms=5)
-        ax.quiver([sc.initial[0]], [sc.initial[1]], [math.cos(sc.initial[2])], [math.sin(sc.initial[2])],
-                  color="k", angles="xy", width=0.006)
-        ax.plot(*sc.setpoint[:2], "*", color="C3", ms=12)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"{sc.name}: start {tuple(round(v, 2) for v in sc.initial)}")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    for ax in list(axes.flat)[n:]:
-        ax.set_visible(False)
-    fig.tight_layout()
+    fig = paths_figure(table, scenarios, controllers)
     files["paths"] = out / "paths.png"
     atomic_write_file(files["paths"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
@@ -495,6 +475,56 @@ def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> 
     atomic_write_file(files["errors"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)
     return files
+
+
+def paths_figure(table: BenchmarkTable, scenarios, controllers):
+    """``paths.png``'s figure: per scenario each law's x-y path (its legend entry says when the run did not
+    settle), the start pose (black) and the setpoint pose (red), each with its heading arrow.
+
+    The arrows take their angle from ``(cos theta, sin theta)`` on equal axes (``angles="uv"``): matplotlib's
+    ``angles="xy"`` divides by the data's extent and draws heading 0 for a scenario that never moves
+    (a turn on the spot at the goal position).
+
+    Parameters
+    ----------
+    table : BenchmarkTable
+        The runs (``table.results[(scenario, law)]``) and their rows.
+    scenarios, controllers : sequence
+        The scenarios (panels) and the laws (curves) drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(scenarios)
+    cols = min(n, 2)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(6.5 * cols, 5.5 * rows), squeeze=False)
+    for ax, sc in zip(axes.flat, scenarios):
+        for i, name in enumerate(controllers):
+            res = table.results[(sc.name, name)]
+            if len(res):
+                settled = table.row(sc.name, name).get("settling_time_s") is not None
+                ax.plot(res["x"], res["y"], color=f"C{i}", lw=1.3, label=name + ("" if settled else " (not settled)"))
+        for pose, color, what in ((sc.initial, "k", "start"), (sc.setpoint, "C3", "setpoint")):
+            ax.plot(*pose[:2], "o" if what == "start" else "*", color=color, ms=5 if what == "start" else 12)
+            ax.quiver([pose[0]], [pose[1]], [math.cos(pose[2])], [math.sin(pose[2])], color=color, angles="uv",
+                      width=0.006, label=f"{what} pose, θ = {pose[2]:.3g} rad")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{sc.name}: start {tuple(round(v, 2) for v in sc.initial)}")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    return fig
 
 
 def errors_figure(table: BenchmarkTable, scenarios, controllers):

@@ -159,14 +159,16 @@ def test_cli(plant_path, tmp_path, capsys):
 
 
 def test_errors_figure_labels_its_axes_and_names_a_law_whose_error_stays_below_the_axis(plant_path):
-    """Read back from matplotlib. A turn on the spot (Canudas-Sordalen from the goal position: v = 0, so
+    """Read back from matplotlib. A turn on the spot (Canudas-Sordalen at the goal position: v = 0, so
     the position error is 0 throughout) leaves its position panel without a visible curve: the panel
     names the law instead of being blank. Its heading error starts at 1.2 rad, visible: no such note."""
     import matplotlib.pyplot as plt
 
-    from orchestrate.studies.benchmark_controllers import ERROR_FLOOR, errors_figure
+    from orchestrate.studies.benchmark_controllers import ERROR_FLOOR, errors_figure, paths_figure
 
-    spin = BenchmarkScenario("spin", (0.5, -0.5, 1.5), (0.5, -0.5, 0.3), stop_time=3.0, step=0.05)
+    # at the origin, as the default at_setpoint scenario: there matplotlib's quiver(angles="xy") divides
+    # by a zero extent and would draw both headings as 0
+    spin = BenchmarkScenario("spin", (0.0, 0.0, 1.5), (0.0, 0.0, 0.3), stop_time=3.0, step=0.05)
     near = BenchmarkScenario("near", (-0.3, 0.2, 0.4), stop_time=3.0, step=0.05)
     table = benchmark_controllers(plant_path, [spin, near], None, controllers=["canudas_sordalen"])
     fig = errors_figure(table, [spin, near], ["canudas_sordalen"])
@@ -178,5 +180,20 @@ def test_errors_figure_labels_its_axes_and_names_a_law_whose_error_stays_below_t
         notes = {ax: " ".join(t.get_text() for t in ax.texts) for ax in fig.axes}
         assert "canudas_sordalen" in notes[pos_spin] and "below" in notes[pos_spin]
         assert notes[head_spin] == notes[pos_near] == notes[head_near] == ""
+    finally:
+        plt.close(fig)
+    # paths.png: the start and setpoint arrows point along their headings even when the robot never
+    # leaves the point (the turn on the spot: a path of zero extent)
+    fig = paths_figure(table, [spin, near], ["canudas_sordalen"])
+    try:
+        fig.canvas.draw()
+        for ax, sc in zip(fig.axes, (spin, near)):
+            assert "[m]" in ax.get_xlabel() and "[m]" in ax.get_ylabel()
+            arrows = [c for c in ax.collections if c.get_label().endswith("rad")]
+            assert len(arrows) == 2, [c.get_label() for c in ax.collections]
+            for q, pose in zip(arrows, (sc.initial, sc.setpoint)):
+                verts = q.get_paths()[0].vertices           # the arrow from its tail at 0, rotated by its angle
+                tip = verts[np.argmax(np.hypot(verts[:, 0], verts[:, 1]))]
+                assert math.atan2(tip[1], tip[0]) == pytest.approx(pose[2], abs=1e-6), (sc.name, q.get_label())
     finally:
         plt.close(fig)
