@@ -72,6 +72,12 @@ STARTS = {
     "far": ((-6.0, 4.0, 0.5), SP1),
 }
 FLOORS = {"pure": 0.0, "floor": DixonGains().delta_min}
+#: The former default gains (k 0.3, alpha0 2, alpha1 0.125), for the checks of identities that hold at any
+#: gains but are integrated here from far starts at rtol 1e-11: with the default k = 1, alpha1 = 0.4 the
+#: far start (-6, 4) commands ~280 m/s, the pure law's delta_d^2 falls to ~1e-20 within the window and the
+#: solver stalls (minutes per case), and the 4th-order differences at h = 10 ms miss the faster commands'
+#: derivative by ~2e-5 of its scale. The default gains' own closed loop is checked by the other tests here.
+SLOW = {"k": 0.3, "alpha0": 2.0, "alpha1": 0.125}
 
 
 def _pose_envelope(g: DixonGains, v0: float, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +94,7 @@ def _pose_envelope(g: DixonGains, v0: float, ts: np.ndarray) -> tuple[np.ndarray
 @pytest.mark.parametrize("floor", FLOORS.values(), ids=FLOORS.keys())
 @pytest.mark.parametrize("err0, setpoint", STARTS.values(), ids=STARTS.keys())
 def test_lyapunov_identity_and_pose_envelope(err0, setpoint, floor):
-    g = DixonGains(delta_min=floor)
+    g = DixonGains(**SLOW, delta_min=floor)
     pose0 = np.add(err0, setpoint)
     ts, s, sig, _ = closed_loop(g, pose0, setpoint, t_end=60.0)
     V = sig[:, 8]
@@ -190,8 +196,8 @@ def test_signals_match_the_paper_written_out(floor):
 
 
 def test_command_derivative_along_closed_loop():
-    """d/dt (v, omega) along the unicycle closed loop: analytic vs 4th-order differences."""
-    g = DixonGains()
+    """d/dt (v, omega) along the unicycle closed loop: analytic vs 4th-order differences (:data:`SLOW`)."""
+    g = DixonGains(**SLOW)
     setpoint = SP1
     _, _, _, sol = closed_loop(g, np.add((-1.0, 0.8, 1.0), setpoint), setpoint, t_end=30.0, n=2)
     reg = DixonRegulator(g, setpoint)
@@ -216,9 +222,10 @@ def test_input_bound_of_remark3(err0, setpoint):
     (40) as printed has ``k |Psi(0)| / alpha0 e^{-(2k - alpha1)t}`` for the ``k w^2/delta_d^2 z_d``
     term, but ``|w| <= |Psi(0)| e^{-kt}`` and ``|z_d| = delta_d`` give ``k |Psi(0)|^2 / alpha0``
     (the powers in (36) are off the same way). The printed bound fails for the far start
-    (|u| reaches 3.2x it); the corrected one holds for all starts. delta_min = 0 as in the paper.
+    (|u| reaches 3.2x it); the corrected one holds for all starts. delta_min = 0 as in the paper;
+    the gains :data:`SLOW` (the far start's solve stalls at the default ones).
     """
-    g = DixonGains(delta_min=0.0)
+    g = DixonGains(**SLOW, delta_min=0.0)
     k, a0, a1 = g.k, g.alpha0, g.alpha1
     ts, s, sig, _ = closed_loop(g, np.add(err0, setpoint), setpoint, t_end=30.0)
     e = pose_error(s[:3].T, setpoint)
