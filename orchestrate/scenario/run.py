@@ -164,8 +164,7 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
             store.finish(exc.result.status, exc.result.meta)
             if not keep:
                 exc.result.totals = store.acc.summary(exc.result.status, exc.result.meta)
-            _warn_limits(exc.result)
-            raise
+            raise       # no limit warning: the error's one line names the cause (summary.json has the peaks)
         store.finish(res.status, res.meta)
     if not keep:
         res.totals = store.acc.summary(res.status, res.meta)
@@ -209,7 +208,7 @@ def _run_compiled(sc: Scenario, *, plots: bool, formats: Sequence[str], keep: bo
         store.finish(res.status, res.meta)
     if not keep:
         res.totals = store.acc.summary(res.status, res.meta)
-    _warn_limits(res)
     if res.status != "completed":
         raise SimulationError(res.status[len("failed: "):], res)
+    _warn_limits(res)
     return res

@@ -142,6 +142,7 @@ def test_no_progress_guard_counts_steps_per_communication_step(built_fmus, tmp_p
     = 20 s, which DOP853 crosses in tens of steps) stops on the guard, and with the real budget it completes."""
     args = ["run", *mode, "--stop-time", "20", "--step", "20", "--out", str(tmp_path), "--quiet", "--no-plots"]
     assert main(args) == 0
+    capsys.readouterr()     # that run's own lines (at h = 20 s its held commands exceed the default [limits])
     monkeypatch.setattr("orchestrate.cosim.integrators.base.MAX_SOLVER_STEPS", 3)
     one_line(capsys, main(args), "no progress: the ODE solver took 3 steps", "without reaching t = 20 s")
 

@@ -69,6 +69,17 @@ def test_the_readme_old_example_warns_once_and_records_the_peaks(built_fmus, tmp
     assert f"{peak_v:.3g} m/s" in lines[0] and f"{peak_omega:.3g} rad/s" in lines[0]
 
 
+@pytest.mark.parametrize("extra", [[], ["--compiled"]])
+def test_a_run_that_diverges_says_one_line_not_a_limit_warning_too(built_fmus, tmp_path, capsys, extra):
+    """k = 1e12 blows the loop up at once: exit 2 and the error's one line (bad input: one line naming the
+    cause); the peaks it reached stay in summary.json's limits, exceeded, for whoever reads the folder."""
+    out = tmp_path / "o"
+    assert main(["run", "--k", "1e12", "--stop-time", "1", "--out", str(out), "--no-plots", "--quiet", *extra]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 1 and err[0].startswith("wmr-cosim: error:"), err
+    assert json.loads((out / "summary.json").read_text())["limits"]["exceeded"] is True
+
+
 def test_limits_flag_sets_the_limits_and_silences_the_warning(built_fmus, tmp_path, capsys):
     scenario = tmp_path / "old.toml"
     scenario.write_text(OLD_README_EXAMPLE)
