@@ -279,8 +279,9 @@ class ResultStore:
         del raw
 
     def _plot(self, res) -> dict[str, Path]:
-        """The PNGs (and the animation) into the staging folder (:func:`~orchestrate.results.plot_runner.draw_plots`)."""
-        files = draw_plots(res, self.staging, self._folder.lock.fd, animate=self.animate, warming=self._warming)
+        """The PNGs (and the animation) into the staging folder, in this process: each panel is drawn once and
+        ``overview.png`` is composed of their pixels (:func:`~orchestrate.results.plot_runner.draw_plots`)."""
+        files = draw_plots(res, self.staging, animate=self.animate, warming=self._warming)
         return {k: self.out / p.name for k, p in files.items()}
 
     def _commit(self) -> None:

@@ -20,6 +20,9 @@ A scenario file holds only what differs from :func:`default_scenario`::
     seed = 1
     [record]                           # optional: plant variables recorded beside the roles (FMU units)
     names = ["wheelR.w"]
+    [limits]                           # optional: what the robot can do; a peak above is warned about
+    v_max = 1.0                        # m/s
+    omega_max = 3.0                    # rad/s
     [controller]
     type = "dixon"
     k = 2.0
@@ -49,7 +52,7 @@ import tomli_w
 
 from orchestrate.controllers.sensors import SensorConfig, SensorError
 from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, ScenarioTypeError, check_rows,
-                                         check_sensors, check_top_level, check_value)
+                                         check_sensors, check_top_level, check_value, command_limits)
 from orchestrate.textfile import read_text_file
 
 __all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
@@ -97,13 +100,16 @@ class Scenario:
         The ``[sensors]`` table (noise, delay, encoder, controller period, seed).
     record : dict
         The ``[record]`` table: ``names`` of plant variables recorded beside the roles.
+    limits : dict
+        The ``[limits]`` table: ``v_max`` [m/s], ``omega_max`` [rad/s] (defaults filled by
+        :meth:`command_limits`).
     base_dir : str
         The folder relative paths are relative to.
     """
 
     plant: str = "Kinematic_ME3.fmu"
     interface: str | None = None
-    initial: tuple[float, float, float] = (-1.0, -1.0, 0.0)
+    initial: tuple[float, float, float] = (-1.0, -1.0, 1.5707963267948966)
     setpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     stop_time: float = 30.0
     step: float = 0.01
@@ -118,6 +124,7 @@ class Scenario:
     start_values: dict[str, float] = field(default_factory=dict)
     sensors: dict[str, Any] = field(default_factory=dict)
     record: dict[str, Any] = field(default_factory=dict)
+    limits: dict[str, float] = field(default_factory=dict)
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> "Scenario":
@@ -174,6 +181,11 @@ class Scenario:
     def record_names(self) -> tuple[str, ...]:
         """The ``[record]`` table's ``names``: plant variables recorded beside the roles."""
         return tuple(self.record.get("names", ()))
+
+    def command_limits(self) -> dict[str, float]:
+        """``{"v_max": ..., "omega_max": ...}`` [m/s, rad/s]: the ``[limits]`` table completed by the
+        defaults (:data:`orchestrate.scenario.schema.DEFAULT_LIMITS`)."""
+        return command_limits(self.limits)
 
     def sensor_config(self) -> SensorConfig | None:
         """The ``[sensors]`` table as a :class:`~orchestrate.controllers.sensors.SensorConfig`, or None when
@@ -251,6 +263,8 @@ class Scenario:
             d.pop("sensors")      # no sensor: the file a run writes stays what it was before sensors existed
         if not d["record"]:
             d.pop("record")       # likewise without recorded variables
+        if not d["limits"]:
+            d.pop("limits")       # the default limits: likewise
         d["plant"] = str(self.plant_path().resolve())
         if self.interface is not None:
             d["interface"] = str(self.interface_path().resolve())

@@ -37,7 +37,18 @@ On Dask the scheduler first re-schedules on its own (``allowed-failures``, set t
 the embedded cluster; an external scheduler keeps its own setting, default 3) and
 reports ``KilledWorker``, which makes the run a suspect as above.
 
-The default step suits the default gains (every one of 2 x 200 runs settles). With
+Dixon's law runs with the default gains of :class:`~orchestrate.controllers.dixon.gains.DixonGains`
+and, as in the default scenario, ``phase0 = "aligned"`` (:data:`ALIGNED`): each run's ``z_d(0)`` along
+its own ``z(0)`` (:func:`~orchestrate.controllers.dixon.regulator.aligned_phase`, resolved per pose into
+the run's task, so a record names the angle it ran with). A number for ``phase0`` in ``gains`` is used
+as given for every pose. Why: with one fixed ``phase0 = 0`` the start-up commands from poses up to 2 m
+and pi rad off are far beyond any robot (peak ``|v|`` median 6.8 m/s, max 67 m/s over seed 1's 200
+runs); aligned per pose median 2.4 m/s, max 44 m/s (``benchmarks/sweep_peaks.py``). The law is not
+scale invariant (its start-up command grows with the square of the distance, (14), (40)): runs started
+within 1 m of the setpoint peak at a median 1.0 m/s (max 2.8), those 2-2.8 m away at 12 m/s (max 44),
+so a sweep over the default box measures convergence, not what a small robot could follow
+(``settling_hist.png`` sets the peaks against the default ``[limits]``). The default step suits these
+gains (every one of 2 x 200 runs settles, seeds 1 and 2). With
 ``random_gains`` some draws command ``|omega|`` ~ 20 rad/s (``k w^2 / delta_d``, (14)-(16)) and
 the zero-order-hold loop at h = 0.05 s can diverge (1 of 200 runs, seed 1: ``|omega| h`` ~ 1
 rad, NaN after 4 s; the same run settles at h = 0.02 s): give a smaller ``step`` there.
@@ -65,6 +76,7 @@ import numpy as np
 from orchestrate.controllers.baselines.common import BASELINES, make_baseline
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.checks import check_int, is_number
+from orchestrate.controllers.dixon.regulator import aligned_phase
 from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.adapter import open_plant, PlantError
@@ -72,6 +84,7 @@ from orchestrate.results.outdir import STAGING_PREFIX, FileKinds, OutputFolder
 from orchestrate.results.summary import status_word
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
+from orchestrate.scenario.schema import DEFAULT_LIMITS
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
                                                        run_metrics)
 from orchestrate.studies.executors import check_workers, execute, plan, worker_plant
@@ -83,11 +96,13 @@ __all__ = [
     "DEFAULT_STEP",
     "DEFAULT_POSE_BOX",
     "MAX_RUNS",
+    "ALIGNED",
     "make_tasks",
     "run_task",
     "sweep",
     "worker_plant",
     "write_json",
+    "settling_figure",
 ]
 
 #: Communication step of a sweep run [s]: coarse, and every run of Dixon's law still settles in the
@@ -97,6 +112,10 @@ DEFAULT_STEP = 0.05
 
 #: Half-widths of the box of initial poses about the setpoint: x, y [m], theta [rad].
 DEFAULT_POSE_BOX = (2.0, 2.0, math.pi)
+
+#: ``phase0`` given as this word: ``z_d(0)`` along each run's own ``z(0)`` (the default of a Dixon sweep,
+#: as of the default scenario's ``[controller]`` table).
+ALIGNED = "aligned"
 
 #: Most runs of one sweep: its task list, records and ``runs/`` files are held whole (about 2 kB a run
 #: in memory, one file each on disk); 100,000 runs of ~0.1 s are ~3 hours on one core.
@@ -129,6 +148,33 @@ def _random_gains(rng: np.random.Generator, controller: str, base: dict[str, Any
     defaults = make_baseline(controller).gains if controller in BASELINES else None
     names = list(defaults.__dataclass_fields__) if defaults is not None else []
     return base | {n: float(getattr(defaults, n)) * 2.0 ** rng.uniform(-1.0, 1.0) for n in names}
+
+
+def dixon_phase_rule(controller: str, gains: dict[str, Any], random_gains: bool = False) -> tuple[dict[str, Any], bool]:
+    """The gains of a sweep without the ``phase0`` rule, and whether each run aligns ``phase0`` to its pose.
+
+    Parameters
+    ----------
+    controller : str
+        The sweep's law: only Dixon's has a ``phase0`` (15).
+    gains : dict
+        The gains given (``phase0`` may be a number or :data:`ALIGNED`).
+    random_gains : bool
+        Whether each run draws its gains (then ``phase0`` is drawn too unless given).
+
+    Returns
+    -------
+    base, aligned : dict, bool
+        ``gains`` without ``phase0 = "aligned"``; True when ``phase0`` is ``"aligned"`` or, for a sweep of
+        Dixon's law that neither gives nor draws it, left out (the default scenario's rule).
+    """
+    base = dict(gains)
+    if controller != "dixon":
+        return base, False
+    if base.get("phase0") == ALIGNED:
+        del base["phase0"]
+        return base, True
+    return base, "phase0" not in base and not random_gains
 
 
 def _stop_time_for(controller: str, gains: dict[str, Any]) -> float:
@@ -169,13 +215,15 @@ def make_tasks(n: int, seed: int, *, controller: str = "dixon", gains: dict[str,
     if sp.shape != (3,) or not np.all(np.isfinite(sp)):
         raise SweepError(f"setpoint must be three finite numbers, got {list(setpoint)}")
     plant_path = Path(plant) if plant is not None else PROJECT_FMU_DIR / "Kinematic_ME3.fmu"
-    base = dict(gains or {})
+    base, aligned = dixon_phase_rule(controller, dict(gains or {}), random_gains)
     make_controller_block(controller, base, tuple(sp))  # bad gain names/values fail here, once, with one line
     tasks = []
     for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
         rng = np.random.default_rng(child)
         pose = sp + rng.uniform(-1.0, 1.0, 3) * box
         g = _random_gains(rng, controller, base) if random_gains else dict(base)
+        if aligned:
+            g["phase0"] = aligned_phase(pose, sp)
         t_end = float(stop_time) if stop_time is not None else _stop_time_for(controller, g)
         try:            # the record of every run is kept in memory: refused before any run, not per run
             check_kept_rows(t_end, step, "a larger --step or a shorter --stop-time")
@@ -379,12 +427,18 @@ def sweep(
         return _sweep_into(folder, tasks, n, resume, salvaged, run_function or run_task, progress,
                            workers, dask_address, retries, plots,
                            {"n": n, "seed": seed, "controller": controller, "compiled": compiled,
-                            "gains": resolved_gains(make_controller_block(controller, dict(gains or {}), tuple(setpoint)),
-                                                    dict(gains or {})),
+                            "gains": _recorded_gains(controller, dict(gains or {}), random_gains, tuple(setpoint)),
                             "random_gains": random_gains, "plant": str(plant_path),
                             "setpoint": list(map(float, setpoint)), "pose_box": list(map(float, pose_box)),
                             "step": step,
                             "stop_time": stop_time if stop_time is not None else "per run (default_stop_time)"})
+
+
+def _recorded_gains(controller: str, gains: dict[str, Any], random_gains: bool, setpoint: tuple) -> dict[str, Any]:
+    """``sweep.json``'s gains: :func:`resolved_gains`, with ``phase0 = "aligned"`` when each run aligns it."""
+    base, aligned = dixon_phase_rule(controller, gains, random_gains)
+    out = resolved_gains(make_controller_block(controller, base, setpoint), base)
+    return out | {"phase0": ALIGNED} if aligned else out
 
 
 def resolved_gains(block: Any, given: dict[str, Any]) -> dict[str, Any]:
@@ -482,15 +536,26 @@ def _write_outputs(res: SweepResult, out: Path, plots: bool) -> None:
         res.files |= _plot_sweep(res, out)
 
 
-def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
+def settling_figure(res: SweepResult):
+    """``settling_hist.png``'s figure: the settling times, and peak ``|v|`` [m/s] and ``|omega|`` [rad/s]
+    per run each on its own axes against the default ``[limits]`` (a peak equal to a limit is within it).
+
+    Parameters
+    ----------
+    res : SweepResult
+        The sweep's records.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    files = {}
     st = res.settling_times
-    fig, (ax, axp) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (ax, axv, axw) = plt.subplots(1, 3, figsize=(15, 4))
     if len(st):
         ax.hist(st, bins=min(40, max(5, len(st) // 5)), color="C0", alpha=0.8)
         ax.axvline(np.median(st), color="k", ls="--", lw=1, label=f"median {np.median(st):.3g} s")
@@ -499,20 +564,34 @@ def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     ax.set_ylabel("runs")
     ax.set_title(f"{res.config['controller']}: {len(st)}/{res.n} converged ({100 * res.converged_fraction:.1f} %)")
     ax.grid(True, alpha=0.3)
-    peaks = {key: np.array([r.get(key) for r in res.runs if r.get(key) is not None], dtype=float)
-             for key in ("peak_abs_v_m_s", "peak_abs_omega_rad_s")}
-    for key, label, c in (("peak_abs_v_m_s", "peak |v| [m/s]", "C0"), ("peak_abs_omega_rad_s", "peak |ω| [rad/s]", "C1")):
-        vals = peaks[key][np.isfinite(peaks[key])]
+    # m/s and rad/s on their own axes, each against the default [limits] of a run (what a small robot can do)
+    for a, key, label, unit, limit, c in ((axv, "peak_abs_v_m_s", "peak |v|", "m/s", DEFAULT_LIMITS["v_max"], "C0"),
+                                          (axw, "peak_abs_omega_rad_s", "peak |ω|", "rad/s", DEFAULT_LIMITS["omega_max"], "C1")):
+        vals = np.array([r.get(key) for r in res.runs if r.get(key) is not None], dtype=float)
+        vals = vals[np.isfinite(vals)]
         if vals.size:
-            axp.hist(vals, bins=min(40, max(5, vals.size // 5)), color=c, alpha=0.6,
-                     label=f"{label}: max {vals.max():.3g}")
-    axp.set_xlabel("peak command over the run [m/s, rad/s]")
-    axp.set_ylabel("runs")
-    axp.set_title("peak commands per run")
-    axp.grid(True, alpha=0.3)
-    if axp.get_legend_handles_labels()[0]:
-        axp.legend(fontsize=8)
+            a.hist(vals, bins=min(40, max(5, vals.size // 5)), color=c, alpha=0.7)
+            a.set_title(f"{label} per run: median {np.median(vals):.3g}, max {vals.max():.3g} {unit}; "
+                        f"{int(np.sum(vals > limit))}/{vals.size} above {limit:g}", fontsize=9)
+        else:
+            a.set_title(f"{label} per run: no finite value", fontsize=9)
+        a.axvline(limit, color="gray", ls="--", lw=1, label=f"default limit {limit:g} {unit}")
+        a.set_xlabel(f"{label} over the run [{unit}]")
+        a.set_ylabel("runs")
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = {}
+    fig = settling_figure(res)
     files["settling_hist"] = out / "settling_hist.png"
     atomic_write_file(files["settling_hist"], lambda tmp: fig.savefig(tmp, dpi=100))
     plt.close(fig)

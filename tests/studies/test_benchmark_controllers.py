@@ -43,9 +43,14 @@ def test_default_scenarios_table_on_the_plant(plant_path, tmp_path):
     """The five default starts (coarse h = 0.05 s to keep it fast), all six controllers: Dixon and the
     exponential laws settle everywhere, the smooth time-varying laws (Teel, Samson) only where the position is
     already at the goal (Teel's t^-1/2 decay needs ~1e4 s for 1 cm; Samson's is slower still);
-    the path length is the distance driven, sum |v_i| h (exact under the hold; chords are within 1 %)."""
-    scenarios = [replace(sc, step=0.05) for sc in default_scenarios()]
-    table = benchmark_controllers(plant_path, scenarios, tmp_path / "b")
+    the path length is the distance driven, sum |v_i| h (exact under the hold; chords are within 1 %).
+    Dixon runs with the former slow gains (k = 0.3, alpha0 = 2, alpha1 = 0.125), and the runs last as
+    long as they need (65 s): the default gains turn at ~10 rad/s on `far`, where a chord at h = 0.05 s
+    is 1.1 % short of |v| h, and their stop time (~25 s) is too short for McCloskey-Murray on `lateral`."""
+    slow = {"k": 0.3, "alpha0": 2.0, "alpha1": 0.125}
+    slow_stop = default_stop_time(DixonGains(**slow))
+    scenarios = [replace(sc, step=0.05, stop_time=slow_stop) for sc in default_scenarios()]
+    table = benchmark_controllers(plant_path, scenarios, tmp_path / "b", gains={"dixon": slow})
     assert len(table.rows) == len(scenarios) * len(CONTROLLER_TYPES)
     for r in table.rows:
         res = table.results[(r["scenario"], r["controller"])]
@@ -160,3 +165,44 @@ def test_cli(plant_path, tmp_path, capsys):
         assert cli_benchmark_controllers(argv + ["--out", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("wmr-cosim: error:") and len(err.strip().splitlines()) == 1
+
+
+def test_errors_figure_labels_its_axes_and_names_a_law_whose_error_stays_below_the_axis(plant_path):
+    """Read back from matplotlib. A turn on the spot (Canudas-Sordalen at the goal position: v = 0, so
+    the position error is 0 throughout) leaves its position panel without a visible curve: the panel
+    names the law instead of being blank. Its heading error starts at 1.2 rad, visible: no such note."""
+    import matplotlib.pyplot as plt
+
+    from orchestrate.studies.benchmark_controllers import ERROR_FLOOR, errors_figure, paths_figure
+
+    # at the origin, as the default at_setpoint scenario: there matplotlib's quiver(angles="xy") divides
+    # by a zero extent and would draw both headings as 0
+    spin = BenchmarkScenario("spin", (0.0, 0.0, 1.5), (0.0, 0.0, 0.3), stop_time=3.0, step=0.05)
+    near = BenchmarkScenario("near", (-0.3, 0.2, 0.4), stop_time=3.0, step=0.05)
+    table = benchmark_controllers(plant_path, [spin, near], None, controllers=["canudas_sordalen"])
+    fig = errors_figure(table, [spin, near], ["canudas_sordalen"])
+    try:
+        (pos_spin, pos_near), (head_spin, head_near) = np.asarray(fig.axes).reshape(2, 2)
+        for ax, unit in ((pos_spin, "[m]"), (pos_near, "[m]"), (head_spin, "[rad]"), (head_near, "[rad]")):
+            assert unit in ax.get_ylabel() and "[s]" in ax.get_xlabel(), ax.get_title()
+            assert ax.get_ylim()[0] == pytest.approx(ERROR_FLOOR)
+        notes = {ax: " ".join(t.get_text() for t in ax.texts) for ax in fig.axes}
+        assert "canudas_sordalen" in notes[pos_spin] and "below" in notes[pos_spin]
+        assert notes[head_spin] == notes[pos_near] == notes[head_near] == ""
+    finally:
+        plt.close(fig)
+    # paths.png: the start and setpoint arrows point along their headings even when the robot never
+    # leaves the point (the turn on the spot: a path of zero extent)
+    fig = paths_figure(table, [spin, near], ["canudas_sordalen"])
+    try:
+        fig.canvas.draw()
+        for ax, sc in zip(fig.axes, (spin, near)):
+            assert "[m]" in ax.get_xlabel() and "[m]" in ax.get_ylabel()
+            arrows = [c for c in ax.collections if c.get_label().endswith("rad")]
+            assert len(arrows) == 2, [c.get_label() for c in ax.collections]
+            for q, pose in zip(arrows, (sc.initial, sc.setpoint)):
+                verts = q.get_paths()[0].vertices           # the arrow from its tail at 0, rotated by its angle
+                tip = verts[np.argmax(np.hypot(verts[:, 0], verts[:, 1]))]
+                assert math.atan2(tip[1], tip[0]) == pytest.approx(pose[2], abs=1e-6), (sc.name, q.get_label())
+    finally:
+        plt.close(fig)

@@ -41,6 +41,37 @@ def killing_once_run(task, kill_index, marker_dir):
     return run_task(task)
 
 
+def _v0(gains: dict, pose) -> float:
+    """V(0) of (30) of Dixon's law with ``gains`` at ``pose`` (setpoint the origin)."""
+    from orchestrate.controllers import DixonGains, DixonRegulator
+    reg = DixonRegulator(DixonGains(**gains), (0.0, 0.0, 0.0))
+    row = np.empty(len(reg.signal_names))
+    reg.signals(0.0, np.asarray(pose, dtype=float), reg.initial_state(), row)
+    return float(row[reg.signal_names.index("V")])
+
+
+def test_a_dixon_sweep_aligns_phase0_to_each_pose_unless_given(plant_path):
+    """No phase0 given: each run's phase0 points z_d(0) along its own z(0), as the default scenario's
+    ``phase0 = "aligned"`` does. Checked without aligned_phase's formula: that phase gives the smallest
+    V(0) = w^2/2 + |z - z_d|^2/2 (30) over 256 phases (|z~(0)| is least when z_d(0) is parallel to z(0);
+    the grid's spacing, 0.025 rad, makes its best V(0) at most ~1e-3 relatively above the true minimum,
+    so the aligned phase must not exceed it). A phase0 given as a number is every run's; "aligned" is
+    the default spelled out; drawn gains keep their drawn phase."""
+    tasks = make_tasks(6, 3, plant=plant_path)
+    grid = np.linspace(-math.pi, math.pi, 256, endpoint=False)
+    for t in tasks:
+        v_aligned = _v0(t["gains"], t["initial"])
+        v_grid = [_v0(t["gains"] | {"phase0": float(p)}, t["initial"]) for p in grid]
+        assert v_aligned <= min(v_grid) * (1 + 1e-9), (t["initial"], t["gains"]["phase0"])
+        assert v_aligned < max(v_grid)      # the phase matters at this pose: the check could fail
+    assert [t["gains"]["phase0"] for t in make_tasks(6, 3, plant=plant_path, gains={"phase0": "aligned"})] == \
+        [t["gains"]["phase0"] for t in tasks]
+    assert {t["gains"]["phase0"] for t in make_tasks(6, 3, plant=plant_path, gains={"phase0": 0.25})} == {0.25}
+    drawn = make_tasks(6, 3, plant=plant_path, random_gains=True)
+    assert [t["gains"]["phase0"] for t in drawn] != [t["gains"]["phase0"] for t in tasks]
+    assert all("phase0" not in t["gains"] for t in make_tasks(3, 3, plant=plant_path, controller="aicardi"))
+
+
 def test_tasks_are_reproducible_prefix_stable_and_inside_the_box(plant_path):
     a = make_tasks(50, 11, plant=plant_path)
     b = make_tasks(20, 11, plant=plant_path)
@@ -85,7 +116,7 @@ def test_paper_law_converges_in_every_run_of_a_200_pose_sweep(plant_path, tmp_pa
     # no gains given: sweep.json names the ones that ran (DixonGains' defaults), not {}
     from dataclasses import asdict
     from orchestrate.controllers.dixon.gains import DixonGains
-    assert summary["config"]["gains"] == asdict(DixonGains())
+    assert summary["config"]["gains"] == asdict(DixonGains()) | {"phase0": "aligned"}
     assert len((tmp_path / "sweep" / "runs.csv").read_text().splitlines()) == 201
     assert (tmp_path / "sweep" / "settling_hist.png").stat().st_size > 0
     assert (tmp_path / "sweep" / "initial_poses.png").stat().st_size > 0
@@ -328,3 +359,27 @@ def test_resume_takes_the_runs_of_a_sweep_killed_by_sigkill(plant_path, tmp_path
     assert res.config["resumed"] == 3 and comparable(res.runs) == comparable(done.runs)
     assert sorted(p.name for p in (out / "runs").iterdir()) == [f"run_{i:06d}.json" for i in range(5)]
     assert not list(out.glob(".wmr-run-*")) and not (out / ".wmr-lock").exists()
+
+
+def test_settling_figure_sets_each_peak_against_its_own_limit_on_its_own_axes():
+    """Read back from matplotlib: peak |v| [m/s] and peak |omega| [rad/s] on separate axes, each with the
+    default limit drawn and the count of runs above it in the title -- a peak equal to the limit is within
+    it (as summary.json's limits say), a NaN peak (a diverged run) is not counted as a number."""
+    import matplotlib.pyplot as plt
+
+    from orchestrate.scenario.schema import DEFAULT_LIMITS
+    from orchestrate.studies.sweep import SweepResult, settling_figure
+
+    v_max, om_max = DEFAULT_LIMITS["v_max"], DEFAULT_LIMITS["omega_max"]
+    peaks = [(0.5, 1.0), (v_max, om_max), (2.0, om_max + 0.5), (float("nan"), 0.1)]
+    runs = [{"index": i, "converged": True, "status": "completed", "settling_time_s": 10.0 + i,
+             "peak_abs_v_m_s": v, "peak_abs_omega_rad_s": w} for i, (v, w) in enumerate(peaks)]
+    fig = settling_figure(SweepResult({"controller": "dixon"}, runs, 0.0))
+    try:
+        _, axv, axw = fig.axes
+        assert "[m/s]" in axv.get_xlabel() and "[rad/s]" in axw.get_xlabel()
+        assert "1/3 above" in axv.get_title() and "1/4 above" in axw.get_title()
+        for ax, limit in ((axv, v_max), (axw, om_max)):
+            assert any(list(ln.get_xdata()) == [limit, limit] for ln in ax.get_lines())
+    finally:
+        plt.close(fig)

@@ -4,7 +4,7 @@ model KinematicClosedLoop "Kinematic WMR regulated to a setpoint by the Dixon-Ji
   extends WMR.Control.DixonGains;
   parameter SI.Length x0 = -1.0 "Initial x coordinate of the robot";
   parameter SI.Length y0 = -1.0 "Initial y coordinate of the robot";
-  parameter SI.Angle theta0 = 0.0 "Initial heading of the robot";
+  parameter SI.Angle theta0 = 1.5707963267948966 "Initial heading of the robot";
 
   output SI.Length x "x coordinate of the robot in the world frame";
   output SI.Length y "y coordinate of the robot in the world frame";
