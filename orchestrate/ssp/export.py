@@ -50,6 +50,7 @@ from orchestrate.scenario.closed_loop import scenario_gains
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.schema import check_sensors
 from orchestrate.scenario.scenario import default_scenario, load_scenario, PROJECT_FMU_DIR, Scenario
+from orchestrate.ssp.read import Connector   # one connector type for the archive written and the archive read
 from orchestrate.units import ROLE_UNIT
 
 __all__ = ["SspExportError", "Connector", "Component", "Connection", "Loop", "NS", "PLANT", "CONTROLLER",
@@ -85,15 +86,6 @@ _FMU_MIME = "application/x-fmu-sharedlibrary"
 
 class SspExportError(WmrCosimError, ValueError):
     """The closed loop cannot be exported as asked (one line naming the cause)."""
-
-
-@dataclass(frozen=True)
-class Connector:
-    """One connector of a component: an FMU variable, its kind (``input``/``output``) and unit."""
-
-    name: str
-    kind: str
-    unit: str | None = None
 
 
 @dataclass(frozen=True)
