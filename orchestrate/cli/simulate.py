@@ -183,7 +183,7 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
     if folder is not None:
         if not args.no_plots and len(res) > 1 and outputs:
             plot_signals(res, outputs, folder.staging / "outputs.png",
-                         title=f"{args.fmu.name} ({res.meta.get('fmi_type')})", units=declared_units(args.fmu))
+                         title=f"{args.fmu.name} ({res.meta.get('fmi_type')})", units=res.meta["output_units"] if "ssp" in res.meta else declared_units(args.fmu))
         folder.commit()
     note = "" if res.status == "completed" else f" ({res.status})"
     if feedback.quiet:

@@ -183,8 +183,13 @@ class Scenario:
         return tuple(self.record.get("names", ()))
 
     def command_limits(self) -> dict[str, float]:
-        """``{"v_max": ..., "omega_max": ...}`` [m/s, rad/s]: the ``[limits]`` table completed by the
-        defaults (:data:`orchestrate.scenario.schema.DEFAULT_LIMITS`)."""
+        """The ``[limits]`` table completed by the defaults (:data:`orchestrate.scenario.schema.DEFAULT_LIMITS`).
+
+        Returns
+        -------
+        dict
+            ``{"v_max": ..., "omega_max": ...}`` [m/s, rad/s].
+        """
         return command_limits(self.limits)
 
     def sensor_config(self) -> SensorConfig | None:

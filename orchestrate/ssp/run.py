@@ -26,6 +26,7 @@ from orchestrate.scenario.run import prepare_out
 from orchestrate.scenario.scenario import Scenario, default_scenario
 from orchestrate.ssp.read import SspError
 from orchestrate.ssp.system import SspSystem, open_system
+from orchestrate.units import si_unit
 
 __all__ = ["run_ssp", "simulate_system", "experiment"]
 
@@ -178,7 +179,8 @@ def simulate_system(path: str | Path, *, start_time: float | None = None, stop_t
         system.close()
         raise
     meta = {"ssp": str(Path(path).absolute()), "components": [c.name for c in system.description.components],
-            "fmi_type": "CoSimulation", "outputs": list(plant.output_roles)}
+            "fmi_type": "CoSimulation", "outputs": list(plant.output_roles),
+            "output_units": {m.role: si_unit(m.unit) for m in plant.interface.outputs if m.unit and si_unit(m.unit)}}
     try:
         return (simulate_isolated if isolate else simulate)(
             plant, table, stop_time=stop, step=h, start_time=start, start_values=dict(start_values or {}),

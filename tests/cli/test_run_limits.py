@@ -100,7 +100,8 @@ def test_only_omega_over_its_limit_names_omega_only(built_fmus, tmp_path, capsys
 
 
 def _readme_toml() -> str:
-    text = (REPO / "README.md").read_text()
+    """The documented scenario-file example (docs/cli.md, where the README points for scenario files)."""
+    text = (REPO / "docs" / "cli.md").read_text()
     after = text[text.index("A scenario file holds only"):]
     return re.search(r"```toml\n(.*?)```", after, re.S).group(1)
 

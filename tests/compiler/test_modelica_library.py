@@ -112,10 +112,15 @@ def test_the_regulator_and_the_closed_loop_share_one_gains_record():
 
 def test_the_regulator_and_the_closed_loop_read_the_record(regulator_ode_new, loop_ode_new):
     """Both ODEs have the record's parameters with its defaults (the closed loop's also x0, y0, theta0)."""
-    gains = {"k": 0.3, "alpha0": 2.0, "alpha1": 0.125, "delta_min": 1e-3, "phase0": 0.0, "x_d": 0.0,
-             "y_d": 0.0, "theta_d": 0.0}
+    from orchestrate.controllers.dixon.gains import DixonGains
+    from orchestrate.scenario.scenario import Scenario
+
+    g = DixonGains()        # the one set of defaults (issue 23), read, not copied
+    gains = {"k": g.k, "alpha0": g.alpha0, "alpha1": g.alpha1, "delta_min": g.delta_min, "phase0": g.phase0,
+             "x_d": 0.0, "y_d": 0.0, "theta_d": 0.0}
+    x0, y0, theta0 = Scenario().initial
     assert {v.name: v.start for v in regulator_ode_new.parameters} == gains
-    assert {v.name: v.start for v in loop_ode_new.parameters} == {**gains, "x0": -1.0, "y0": -1.0, "theta0": 0.0}
+    assert {v.name: v.start for v in loop_ode_new.parameters} == {**gains, "x0": x0, "y0": y0, "theta0": theta0}
 
 
 @pytest.fixture(scope="module")

@@ -42,11 +42,12 @@ def _shipped_toml() -> dict:
 
 
 def _readme_toml() -> dict:
-    """The README's scenario-file example: the ```toml block after 'A scenario file holds only'."""
-    text = (REPO / "README.md").read_text()
+    """The documented scenario-file example (docs/cli.md, the README's reference for scenario files):
+    the ```toml block after 'A scenario file holds only'."""
+    text = (REPO / "docs" / "cli.md").read_text()
     after = text[text.index("A scenario file holds only"):]
     block = re.search(r"```toml\n(.*?)```", after, re.S)
-    assert block, "the README's scenario-file example (```toml) is gone"
+    assert block, "docs/cli.md's scenario-file example (```toml) is gone"
     return tomllib.loads(block.group(1))
 
 
@@ -62,7 +63,7 @@ def _dixon_gains_calls(source: str) -> list[dict]:
 
 def _readme_python() -> str:
     text = (REPO / "README.md").read_text()
-    after = text[text.index("## Co-simulation scripts"):]
+    after = text[text.index("## From Python"):]
     return re.search(r"```python\n(.*?)```", after, re.S).group(1)
 
 

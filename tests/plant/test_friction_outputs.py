@@ -118,7 +118,8 @@ def test_a_motor_driven_run_has_none_of_the_columns(built_fmus, tmp_path):
     r = _run(built_fmus["MotorDriven"]["ME3"], "backstepping-voltage", tmp_path / "md", ["--stop-time", "0.05"])
     assert not set(FRICTION_OUTPUTS) & set(r.dtype.names)
     for plant, paths in built_fmus.items():
-        if plant in ("MotorDrivenFriction", "DixonController"):  # the controller FMU is no plant
+        if plant in ("MotorDrivenFriction", "DixonController",   # the controller FMU is no plant, nor is a
+                     "MotorStage", "Gearbox", "DriveBody"):       # component of the split plant on its own
             continue
         for path in paths.values():
             md = read_model_description(str(path))
