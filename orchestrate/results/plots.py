@@ -27,9 +27,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.image import imsave
 from matplotlib.ticker import LogFormatterSciNotation, LogLocator
 
+from orchestrate.results.png import write_png
 from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout, time_limits
 from orchestrate.controllers.dixon.bounds import input_norm
 from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
@@ -68,7 +68,7 @@ class _SparseMinor(LogLocator):
         return super().__call__()
 
 
-#: zlib level of the PNGs: 1 encodes in a fifth of the time of PIL's default 6 for files ~1.3x larger
+#: zlib level of the PNGs: 1 encodes in a fifth of the time of level 6 for files ~1.1x larger
 #: (flat-coloured line plots compress well at any level).
 PNG_COMPRESSION = 1
 
@@ -422,8 +422,9 @@ def _pixels(fig) -> np.ndarray:
 
 
 def _write_png(path: Path, rgb: np.ndarray) -> None:
-    """``rgb`` (rows x columns x 3, uint8) as a PNG, pixel for pixel (matplotlib's writer, Pillow's zlib)."""
-    imsave(path, rgb, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
+    """``rgb`` (rows x columns x 3, uint8) as an RGB PNG at :data:`PANEL_DPI`, pixel for pixel
+    (:func:`~orchestrate.results.png.write_png`: no alpha channel, no per-row filter search)."""
+    write_png(path, rgb, dpi=PANEL_DPI, level=PNG_COMPRESSION)
 
 
 def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
