@@ -24,6 +24,7 @@ import math
 import re
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -71,6 +72,11 @@ class _SparseMinor(LogLocator):
 #: zlib level of the PNGs: 1 encodes in a fifth of the time of level 6 for files ~1.1x larger
 #: (flat-coloured line plots compress well at any level).
 PNG_COMPRESSION = 1
+
+#: Text drawn with FreeType's outlines as they are (no hinting): at 110 dpi the glyphs differ from the
+#: hinted ones by a fraction of a pixel, and the hinter's grid fitting is ~0.08 s of a run's plots.
+RENDER_RC = {"text.hinting": "no_hinting"}
+
 
 #: The widest log axis (decades) that gets minor ticks.
 MINOR_DECADES = 4
@@ -352,6 +358,11 @@ def warm_up() -> None:
     """Draw a small figure with a log axis and text (loads the font list and the glyph caches), so the
     first real figure does not pay for it; :class:`~orchestrate.results.store.ResultStore` calls it
     in a thread while the run computes."""
+    with matplotlib.rc_context(RENDER_RC):
+        _warm_figure()
+
+
+def _warm_figure() -> None:
     fig = Figure(figsize=(2, 1))
     FigureCanvasAgg(fig)
     ax = fig.add_axes((0.3, 0.3, 0.6, 0.6))
@@ -434,7 +445,13 @@ def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
     Each panel is drawn once: ``overview.png`` is its title and summary cell with every panel's own
     pixels pasted into its cell (:meth:`~orchestrate.results.plot_layout.Layout.overview_cells`), so it
     shows exactly what the single PNGs show, at their resolution, for the cost of pasting them.
+    The figures are made and drawn under :data:`RENDER_RC`.
     """
+    with matplotlib.rc_context(RENDER_RC):
+        return _write_figures(res, Path(out_dir), only)
+
+
+def _write_figures(res, out_dir: Path, only) -> dict[str, Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     lay = Layout.for_names(res.names)
