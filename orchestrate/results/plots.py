@@ -28,7 +28,7 @@ import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import LogFormatterSciNotation, LogLocator
+from matplotlib.ticker import Locator, LogFormatterSciNotation, LogLocator, NullLocator
 
 from orchestrate.results.png import write_png
 from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout, time_limits
@@ -67,6 +67,52 @@ class _SparseMinor(LogLocator):
         if lo > 0 and hi > 0 and abs(math.log10(hi / lo)) > MINOR_DECADES:
             return []
         return super().__call__()
+
+
+class _InView(Locator):
+    """The ticks of ``base`` that matplotlib draws: those inside the view (within its tolerance,
+    ``transforms._interval_contains_close``, 1e-10 of the span in the axis's scale). matplotlib makes a
+    tick (three lines, two texts) for every location a locator returns, one or two beyond each end
+    included, then draws the ones inside; asking only for those draws the same ticks with ~20 % fewer
+    tick artists."""
+
+    def __init__(self, base: Locator):
+        self.base = base
+
+    def set_axis(self, axis) -> None:
+        super().set_axis(axis)
+        self.base.set_axis(axis)
+
+    def __call__(self):
+        locs = np.asarray(self.base(), dtype=float)
+        if locs.size == 0:
+            return locs
+        tr = self.axis.get_transform()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lo, hi = np.sort(tr.transform(np.asarray(self.axis.get_view_interval(), dtype=float)))
+            at = tr.transform(locs)
+        tol = 1e-10 * (hi - lo)
+        return locs[np.isfinite(at) & (at >= lo - tol) & (at <= hi + tol)]
+
+    def tick_values(self, vmin, vmax):
+        return self.base.tick_values(vmin, vmax)
+
+    def nonsingular(self, v0, v1):
+        return self.base.nonsingular(v0, v1)
+
+    def view_limits(self, vmin, vmax):
+        return self.base.view_limits(vmin, vmax)
+
+
+def _ticks_in_view(fig) -> None:
+    """Every axis of ``fig`` asks its locators for the ticks in view only (:class:`_InView`)."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for ticker in (axis.major, axis.minor):     # a shared axis shares its tickers: wrapped once
+                if not isinstance(ticker.locator, (_InView, NullLocator)):
+                    wrapped = _InView(ticker.locator)
+                    wrapped.set_axis(axis)
+                    ticker.locator = wrapped
 
 
 #: zlib level of the PNGs: 1 encodes in a fifth of the time of level 6 for files ~1.1x larger
@@ -405,6 +451,7 @@ def panel_figures(res, only=None) -> dict:
             fig = Figure(figsize=lay.panel_size(name), dpi=PANEL_DPI)
             FigureCanvasAgg(fig)
             PANELS[name](fig.add_axes(lay.panel_rect(name)), res)
+            _ticks_in_view(fig)
             figs[name] = (fig, PANEL_DPI)
     if only is None or "overview" in only:
         figs["overview"] = (_overview_text_figure(res, lay), PANEL_DPI)
