@@ -20,7 +20,7 @@ __all__ = ["start_warming", "warm_plots", "draw_plots"]
 
 
 def start_warming() -> threading.Thread:
-    """Start the thread of :func:`warm_plots`: matplotlib's import and first figure (~1 s) while the run
+    """Start the thread of :func:`warm_plots`: matplotlib's import and its fonts (~0.4 s of CPU) while the run
     computes (the engine and the CSV formatter release the GIL, so it costs the run nothing on a
     second core).
 
@@ -67,7 +67,7 @@ def draw_plots(res, folder: Path, *, animate: bool = False,
 
 
 def warm_plots() -> None:
-    """Import the plotting module and draw a first figure (a thread that takes no signals: they stay
+    """Import the plotting module and open its fonts (a thread that takes no signals: they stay
     with the main thread, where :func:`~orchestrate.errors.signals_blocked` holds them back)."""
     signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
     try:

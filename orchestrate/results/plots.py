@@ -401,22 +401,15 @@ PANELS = {"path": draw_path, "errors": draw_errors, "lyapunov": draw_lyapunov,
 
 
 def warm_up() -> None:
-    """Draw a small figure with a log axis and text (loads the font list and the glyph caches), so the
-    first real figure does not pay for it; :class:`~orchestrate.results.store.ResultStore` calls it
-    in a thread while the run computes."""
-    with matplotlib.rc_context(RENDER_RC):
-        _warm_figure()
+    """Find and open the fonts the figures use (sans-serif, and monospace for the summary);
+    :class:`~orchestrate.results.store.ResultStore` calls it in a thread while the run computes, after
+    this module's import (matplotlib's, the part that saves the run's end ~0.4 s of waiting). It draws no
+    figure: a warm-up figure cost ~0.035 s of CPU and made the real ones no faster (the glyphs are
+    rendered per draw, the per-artist work is per figure), and CPU is what the plots' budget counts."""
+    from matplotlib.font_manager import FontProperties, findfont, get_font
 
-
-def _warm_figure() -> None:
-    fig = Figure(figsize=(2, 1))
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.3, 0.3, 0.6, 0.6))
-    _log_y(ax)
-    ax.plot([0.0, 1.0], [1e-3, 1.0], label="|x̃| [m]")
-    ax.set_title("t", y=1.0)
-    ax.legend(fontsize=8)
-    fig.canvas.draw()
+    for family in ("sans-serif", "monospace"):
+        get_font(findfont(FontProperties(family=[family])))
 
 
 def plot_rows(res):
