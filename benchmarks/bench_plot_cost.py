@@ -12,7 +12,7 @@ as an installed package's is: otherwise both commands would compile the project'
 run, which inflates the run without plots (by ~0.1 s) more than the one with them.
 
 It also prints the floor no drawing can go under: the CPU of importing the matplotlib modules the
-plots use (``python -c "import orchestrate.results.plots"`` less ``python -c "import orchestrate.results.store"``,
+plots use, and of the interpreter's freeing them at exit (``python -c "import orchestrate.results.plots"`` less ``python -c "import orchestrate.results.store"``,
 which the run without plots imports too).
 """
 
@@ -69,7 +69,7 @@ def main() -> None:
     print(f"wmr-cosim run (default scenario), median of {args.reps}:")
     print(f"  with its {len(pngs)} PNGs ({', '.join(pngs)}): {a:.3f} s CPU  (runs: {', '.join(f'{x:.2f}' for x in with_plots)})")
     print(f"  --no-plots:                   {b:.3f} s CPU  (runs: {', '.join(f'{x:.2f}' for x in without)})")
-    print(f"  the plots' matplotlib import alone: {statistics.median(floor):.3f} s CPU (a floor: ratio >= {(b + statistics.median(floor)) / b:.2f})")
+    print(f"  the plots' matplotlib import (and teardown) alone: {statistics.median(floor):.3f} s CPU (a floor: ratio >= {(b + statistics.median(floor)) / b:.2f})")
     print(f"  ratio {a / b:.2f} (target <= {RATIO_TARGET:g}): {'met' if a / b <= RATIO_TARGET else 'NOT met'}")
 
 
