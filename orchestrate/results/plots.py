@@ -20,6 +20,7 @@ drawing does not measure every tick label to place them.
 
 from __future__ import annotations
 
+import io
 import math
 import re
 from pathlib import Path
@@ -30,7 +31,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import Locator, LogFormatterSciNotation, LogLocator, NullLocator
 
-from orchestrate.results.png import write_png
+from orchestrate.textfile import atomic_write_file
 from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout, time_limits
 from orchestrate.controllers.dixon.bounds import input_norm
 from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
@@ -474,8 +475,14 @@ def _pixels(fig) -> np.ndarray:
 
 def _write_png(path: Path, rgb: np.ndarray) -> None:
     """``rgb`` (rows x columns x 3, uint8) as an RGB PNG at :data:`PANEL_DPI`, pixel for pixel
-    (:func:`~orchestrate.results.png.write_png`: no alpha channel, no per-row filter search)."""
-    write_png(path, rgb, dpi=PANEL_DPI, level=PNG_COMPRESSION)
+    (Pillow, as matplotlib's own writer, but given the RGB array itself: matplotlib's ``imsave`` adds an
+    alpha channel, half again the encoding time), written by temp name + rename."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB").save(
+        buf, format="png", compress_level=PNG_COMPRESSION, dpi=(PANEL_DPI, PANEL_DPI))
+    atomic_write_file(Path(path), lambda tmp: tmp.write_bytes(buf.getvalue()))
 
 
 def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:

@@ -154,7 +154,7 @@ def test_checker_reads_local_and_relative_imports(tmp_path, source, expected):
 
 
 #: Import name -> distribution in pyproject.toml, where they differ.
-_DIST_OF = {"distributed": "dask", "tomli_w": "tomli-w", "antlr4": "antlr4-python3-runtime"}
+_DIST_OF = {"distributed": "dask", "tomli_w": "tomli-w", "antlr4": "antlr4-python3-runtime", "PIL": "pillow"}
 
 
 #: The pytest plugin (``pytest11`` entry point) is imported only by a running pytest, which the
