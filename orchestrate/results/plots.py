@@ -20,16 +20,18 @@ drawing does not measure every tick label to place them.
 
 from __future__ import annotations
 
+import io
 import math
 import re
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.image import imsave
-from matplotlib.ticker import LogFormatterSciNotation, LogLocator
+from matplotlib.ticker import Locator, LogFormatterSciNotation, LogLocator, NullLocator
 
+from orchestrate.textfile import atomic_write_file
 from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout, time_limits
 from orchestrate.controllers.dixon.bounds import input_norm
 from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
@@ -68,9 +70,60 @@ class _SparseMinor(LogLocator):
         return super().__call__()
 
 
-#: zlib level of the PNGs: 1 encodes in a fifth of the time of PIL's default 6 for files ~1.3x larger
+class _InView(Locator):
+    """The ticks of ``base`` that matplotlib draws: those inside the view (within its tolerance,
+    ``transforms._interval_contains_close``, 1e-10 of the span in the axis's scale). matplotlib makes a
+    tick (three lines, two texts) for every location a locator returns, one or two beyond each end
+    included, then draws the ones inside; asking only for those draws the same ticks with ~20 % fewer
+    tick artists."""
+
+    def __init__(self, base: Locator):
+        self.base = base
+
+    def set_axis(self, axis) -> None:
+        super().set_axis(axis)
+        self.base.set_axis(axis)
+
+    def __call__(self):
+        locs = np.asarray(self.base(), dtype=float)
+        if locs.size == 0:
+            return locs
+        tr = self.axis.get_transform()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lo, hi = np.sort(tr.transform(np.asarray(self.axis.get_view_interval(), dtype=float)))
+            at = tr.transform(locs)
+        tol = 1e-10 * (hi - lo)
+        return locs[np.isfinite(at) & (at >= lo - tol) & (at <= hi + tol)]
+
+    def tick_values(self, vmin, vmax):
+        return self.base.tick_values(vmin, vmax)
+
+    def nonsingular(self, v0, v1):
+        return self.base.nonsingular(v0, v1)
+
+    def view_limits(self, vmin, vmax):
+        return self.base.view_limits(vmin, vmax)
+
+
+def _ticks_in_view(fig) -> None:
+    """Every axis of ``fig`` asks its locators for the ticks in view only (:class:`_InView`)."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for ticker in (axis.major, axis.minor):     # a shared axis shares its tickers: wrapped once
+                if not isinstance(ticker.locator, (_InView, NullLocator)):
+                    wrapped = _InView(ticker.locator)
+                    wrapped.set_axis(axis)
+                    ticker.locator = wrapped
+
+
+#: zlib level of the PNGs: 1 encodes in a fifth of the time of level 6 for files ~1.1x larger
 #: (flat-coloured line plots compress well at any level).
 PNG_COMPRESSION = 1
+
+#: Text drawn with FreeType's outlines as they are (no hinting): at 110 dpi the glyphs differ from the
+#: hinted ones by a fraction of a pixel, and the hinter's grid fitting is ~0.08 s of a run's plots.
+RENDER_RC = {"text.hinting": "no_hinting"}
+
 
 #: The widest log axis (decades) that gets minor ticks.
 MINOR_DECADES = 4
@@ -349,17 +402,15 @@ PANELS = {"path": draw_path, "errors": draw_errors, "lyapunov": draw_lyapunov,
 
 
 def warm_up() -> None:
-    """Draw a small figure with a log axis and text (loads the font list and the glyph caches), so the
-    first real figure does not pay for it; :class:`~orchestrate.results.store.ResultStore` calls it
-    in a thread while the run computes."""
-    fig = Figure(figsize=(2, 1))
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.3, 0.3, 0.6, 0.6))
-    _log_y(ax)
-    ax.plot([0.0, 1.0], [1e-3, 1.0], label="|x̃| [m]")
-    ax.set_title("t", y=1.0)
-    ax.legend(fontsize=8)
-    fig.canvas.draw()
+    """Find and open the fonts the figures use (sans-serif, and monospace for the summary);
+    :class:`~orchestrate.results.store.ResultStore` calls it in a thread while the run computes, after
+    this module's import (matplotlib's, the part that saves the run's end ~0.4 s of waiting). It draws no
+    figure: a warm-up figure cost ~0.035 s of CPU and made the real ones no faster (the glyphs are
+    rendered per draw, the per-artist work is per figure), and CPU is what the plots' budget counts."""
+    from matplotlib.font_manager import FontProperties, findfont, get_font
+
+    for family in ("sans-serif", "monospace"):
+        get_font(findfont(FontProperties(family=[family])))
 
 
 def plot_rows(res):
@@ -394,6 +445,7 @@ def panel_figures(res, only=None) -> dict:
             fig = Figure(figsize=lay.panel_size(name), dpi=PANEL_DPI)
             FigureCanvasAgg(fig)
             PANELS[name](fig.add_axes(lay.panel_rect(name)), res)
+            _ticks_in_view(fig)
             figs[name] = (fig, PANEL_DPI)
     if only is None or "overview" in only:
         figs["overview"] = (_overview_text_figure(res, lay), PANEL_DPI)
@@ -422,8 +474,15 @@ def _pixels(fig) -> np.ndarray:
 
 
 def _write_png(path: Path, rgb: np.ndarray) -> None:
-    """``rgb`` (rows x columns x 3, uint8) as a PNG, pixel for pixel (matplotlib's writer, Pillow's zlib)."""
-    imsave(path, rgb, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
+    """``rgb`` (rows x columns x 3, uint8) as an RGB PNG at :data:`PANEL_DPI`, pixel for pixel
+    (Pillow, as matplotlib's own writer, but given the RGB array itself: matplotlib's ``imsave`` adds an
+    alpha channel, half again the encoding time), written by temp name + rename."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB").save(
+        buf, format="png", compress_level=PNG_COMPRESSION, dpi=(PANEL_DPI, PANEL_DPI))
+    atomic_write_file(Path(path), lambda tmp: tmp.write_bytes(buf.getvalue()))
 
 
 def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
@@ -433,7 +492,13 @@ def plot_result(res, out_dir: Path, only=None) -> dict[str, Path]:
     Each panel is drawn once: ``overview.png`` is its title and summary cell with every panel's own
     pixels pasted into its cell (:meth:`~orchestrate.results.plot_layout.Layout.overview_cells`), so it
     shows exactly what the single PNGs show, at their resolution, for the cost of pasting them.
+    The figures are made and drawn under :data:`RENDER_RC`.
     """
+    with matplotlib.rc_context(RENDER_RC):
+        return _write_figures(res, Path(out_dir), only)
+
+
+def _write_figures(res, out_dir: Path, only) -> dict[str, Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     lay = Layout.for_names(res.names)
