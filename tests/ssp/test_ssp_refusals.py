@@ -176,7 +176,8 @@ def test_run_flags_that_do_not_apply_to_an_ssp_are_refused(tmp_path, capsys, bui
     for flags, expected in ((["--solver", "rk4"], "--solver does not apply to an SSP run"),
                             (["--mode", "continuous"], "--mode does not apply"),
                             (["--plant", str(KIN)], "--plant does not apply"),
-                            (["--noise", "0.01", "0.01"], "--noise does not apply")):
+                            (["--noise", "0.01", "0.01"], "--noise does not apply"),
+                            (["--record", "a.x"], "--record does not apply")):
         rc = main(["run", str(ssp), "--out", str(tmp_path / "out"), "--quiet", *flags])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc == 2 and len(err) == 1 and expected in err[0], (flags, err)

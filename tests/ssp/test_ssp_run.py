@@ -183,6 +183,10 @@ def test_simulate_ssp_on_the_command_line(built_fmus, tmp_path, capsys):
     rows = list(csv.reader(open(out / "result.csv")))
     assert rows[0] == ["time", "x", "y", "theta", "v", "omega", "i_R", "i_L", "w_R", "w_L"] and len(rows) == 502
     assert (out / "outputs.png").is_file()
+    # the plot's units are the system's, in SI (the components' SSD units converted, as the values are)
+    units = simulate_system(ssp, stop_time=0.01, output_interval=1e-3).meta["output_units"]
+    assert {n: units.get(n) for n in ("x", "theta", "v", "omega", "i_R")} == {
+        "x": "m", "theta": "rad", "v": "m/s", "omega": "rad/s", "i_R": "A"}
 
 
 def test_the_system_plant_reads_parameters_every_component_agrees_on(built_fmus, tmp_path):
