@@ -38,8 +38,10 @@ from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.plant.interface import load_interface
 from orchestrate.results.reference_io import read_reference
 from orchestrate.results.result import SimulationResult
+from orchestrate.results.signal_plot import axis_label
 from orchestrate.results.summary import jsonable
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.units import ROLE_UNIT
 
 __all__ = [
     "CompareError",
@@ -50,6 +52,8 @@ __all__ = [
     "compare_signals",
     "write_report",
     "plot_comparison",
+    "comparison_figure",
+    "signal_unit",
     "DEFAULT_REL_TOL",
     "DEFAULT_ABS_TOL",
     "DEFAULT_TIME_TOL",
@@ -163,6 +167,8 @@ class SignalComparison:
     values: np.ndarray = field(repr=False, default=None)
     outside_mask: np.ndarray = field(repr=False, default=None)
     tube: Tube | None = field(repr=False, default=None)
+    #: The signal's unit for the plots' axes (``"1"`` dimensionless), ``None`` when none is known.
+    unit: str | None = field(repr=False, default=None)
 
     def to_dict(self) -> dict:
         return {
@@ -210,9 +216,29 @@ class ComparisonReport:
         return f"FAIL: {len(bad)} of {n} signal(s) leave the tube: " + ", ".join(s.name for s in bad)
 
 
-def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: Tube) -> SignalComparison:
+def signal_unit(name: str, units: Mapping[str, str] | None = None) -> str | None:
+    """The unit of the result signal ``name``: ``units[name]`` if given, else the role's SI unit.
+
+    Parameters
+    ----------
+    name : a result signal's name (a role such as ``"theta"``, or an FMU variable).
+    units : units by name (e.g. an FMU's declared units), consulted first.
+
+    Returns
+    -------
+    str or None
+        The unit; ``"1"`` for a dimensionless role (a flag, ``ROLE_UNIT`` ``""``); ``None`` when neither
+        ``units`` nor :data:`~orchestrate.units.ROLE_UNIT` knows ``name``.
+    """
+    unit = (units or {}).get(name, ROLE_UNIT.get(name))
+    return None if unit is None else (unit or "1")
+
+
+def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: Tube,
+                 unit: str | None = None) -> SignalComparison:
     tr = tube.ref_time
-    common = dict(name=name, reference_name=ref_name, tube_width=tube.width, tube_dt=tube.dt, time=t, values=y, tube=tube)
+    common = dict(name=name, reference_name=ref_name, tube_width=tube.width, tube_dt=tube.dt, time=t, values=y,
+                  tube=tube, unit=unit)
     if not np.all(np.isfinite(tube.ref_values)):
         return SignalComparison(passed=False, reason="the reference has NaN/Inf values", checked=0, outside=0,
                                 first_failure_time=None, max_excess=math.nan, max_abs_deviation=math.nan,
@@ -269,7 +295,8 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
                     signals: Sequence[str] | Mapping[str, str] | None = None,
                     rel_tol: float = DEFAULT_REL_TOL, abs_tol: float = DEFAULT_ABS_TOL,
                     time_tol: float = DEFAULT_TIME_TOL, ref_scale: Mapping[str, float] | None = None,
-                    result_source: str = "", reference_source: str = "") -> ComparisonReport:
+                    result_source: str = "", reference_source: str = "",
+                    units: Mapping[str, str] | None = None) -> ComparisonReport:
     """Check each signal of a result against the tube around the reference.
 
     Parameters
@@ -281,6 +308,14 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
     rel_tol, abs_tol, time_tol : tube half-widths (see the module docstring).
     ref_scale : optional factor per *reference* name applied to its values first
         (unit conversion to the result's units, e.g. deg -> rad).
+    result_source, reference_source : where the two came from (for the report).
+    units : unit of each *result* signal for the plots' axes (e.g. an FMU's declared units); a role
+        not in it has its SI unit (:data:`~orchestrate.units.ROLE_UNIT`), any other signal none
+        (its axes say "no unit declared").
+
+    Returns
+    -------
+    ComparisonReport
     """
     t = np.asarray(time, dtype=float)
     if t.ndim != 1 or t.size == 0:
@@ -295,7 +330,7 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
             raise CompareError(f"result signal '{res_name}' has {y.size} values for {t.size} time points")
         yr = np.asarray(ref_values[ref_name], dtype=float) * float(ref_scale.get(ref_name, 1.0))
         tube = reference_tube(ref_t, yr, rel_tol, abs_tol, time_tol)
-        out.append(_compare_one(res_name, ref_name, t, y, tube))
+        out.append(_compare_one(res_name, ref_name, t, y, tube, signal_unit(res_name, units)))
     used = {r for _, r in pairs}
     unmatched = tuple(n for n in ref_values if n not in used and n != "time")
     return ComparisonReport(out, rel_tol, abs_tol, time_tol, result_source, reference_source, unmatched)
@@ -307,41 +342,71 @@ def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_.") or "signal"
 
 
-def plot_comparison(report: ComparisonReport, out_dir: str | Path) -> dict[str, Path]:
-    """One PNG per signal, ``compare_<signal>.png``: reference, shaded tube, result, failures marked,
-    and below it the deviation from the reference with the tube's limits."""
+def comparison_figure(s: SignalComparison):
+    """The figure of ``compare_<signal>.png``: reference, shaded tube, result, failures marked, and below
+    it the deviation from the reference with the tube's limits. Both y axes carry the signal's unit
+    (:func:`~orchestrate.results.signal_plot.axis_label`: "no unit declared" when it has none).
+
+    Parameters
+    ----------
+    s : one signal's comparison (its arrays, tube and unit).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from matplotlib.figure import Figure
 
+    tube = s.tube
+    fig = Figure(figsize=(8, 5.5), layout="constrained")
+    ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    if tube is not None and np.all(np.isfinite(tube.ref_values)):
+        tr = tube.ref_time
+        grid = np.unique(np.concatenate([np.linspace(tr[0], tr[-1], 2000), tr]))
+        lo, hi = tube.bounds(grid)
+        ref_g = np.interp(grid, tr, tube.ref_values)
+        ax.fill_between(grid, lo, hi, color="C0", alpha=0.25, lw=0, label="tube")
+        ax.plot(tr, tube.ref_values, color="C0", lw=1.2, label=f"reference {s.reference_name}")
+        axd.fill_between(grid, lo - ref_g, hi - ref_g, color="C0", alpha=0.25, lw=0)
+        dev = s.values - np.interp(s.time, tr, tube.ref_values)
+        axd.plot(s.time, dev, color="C1", lw=1.0)
+    ax.plot(s.time, s.values, color="C1", lw=1.0, ls="--", label=f"result {s.name}")
+    if s.outside:
+        m = s.outside_mask
+        ax.plot(s.time[m], s.values[m], "x", color="C3", ms=5, label=f"outside ({s.outside})")
+        if tube is not None:
+            axd.plot(s.time[m], (s.values - np.interp(s.time, tube.ref_time, tube.ref_values))[m], "x", color="C3", ms=5)
+    verdict = "PASS" if s.passed else "FAIL"
+    deviation = "result − reference"
+    units = {} if s.unit is None else {s.name: s.unit, deviation: s.unit}
+    ax.set_title(f"{s.name}: {verdict} (tube ±{s.tube_width:.3g}, ±{s.tube_dt:.3g} s)")
+    ax.set_ylabel(axis_label([s.name], units))
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    axd.set_ylabel(axis_label([deviation], units))
+    axd.set_xlabel("time [s]")
+    axd.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_comparison(report: ComparisonReport, out_dir: str | Path) -> dict[str, Path]:
+    """One PNG per signal, ``compare_<signal>.png`` (:func:`comparison_figure`).
+
+    Parameters
+    ----------
+    report : the comparison.
+    out_dir : the folder the PNGs go to.
+
+    Returns
+    -------
+    dict
+        ``{signal name: PNG path}``.
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
     for s in report.signals:
-        tube = s.tube
-        fig = Figure(figsize=(8, 5.5), layout="constrained")
-        ax, axd = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
-        if tube is not None and np.all(np.isfinite(tube.ref_values)):
-            tr = tube.ref_time
-            grid = np.unique(np.concatenate([np.linspace(tr[0], tr[-1], 2000), tr]))
-            lo, hi = tube.bounds(grid)
-            ref_g = np.interp(grid, tr, tube.ref_values)
-            ax.fill_between(grid, lo, hi, color="C0", alpha=0.25, lw=0, label="tube")
-            ax.plot(tr, tube.ref_values, color="C0", lw=1.2, label=f"reference {s.reference_name}")
-            axd.fill_between(grid, lo - ref_g, hi - ref_g, color="C0", alpha=0.25, lw=0)
-            dev = s.values - np.interp(s.time, tr, tube.ref_values)
-            axd.plot(s.time, dev, color="C1", lw=1.0)
-        ax.plot(s.time, s.values, color="C1", lw=1.0, ls="--", label=f"result {s.name}")
-        if s.outside:
-            m = s.outside_mask
-            ax.plot(s.time[m], s.values[m], "x", color="C3", ms=5, label=f"outside ({s.outside})")
-            if tube is not None:
-                axd.plot(s.time[m], (s.values - np.interp(s.time, tube.ref_time, tube.ref_values))[m], "x", color="C3", ms=5)
-        verdict = "PASS" if s.passed else "FAIL"
-        ax.set_title(f"{s.name}: {verdict} (tube ±{s.tube_width:.3g}, ±{s.tube_dt:.3g} s)")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(True, alpha=0.3)
-        axd.set_ylabel("result − reference")
-        axd.set_xlabel("time [s]")
-        axd.grid(True, alpha=0.3)
+        fig = comparison_figure(s)
         path = out_dir / f"compare_{_slug(s.name)}.png"
         atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
         files[s.name] = path

@@ -79,6 +79,7 @@ from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import first_line, WmrCosimError
 from orchestrate.results.compare import compare_signals, ComparisonReport, write_report
 from orchestrate.results.result import SimulationResult
+from orchestrate.results.signal_plot import declared_units
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.toolchains import backend, InputSignal
@@ -399,6 +400,7 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
         """Both runs of every case of ``model`` into ``verdicts[model]`` (and its report folder)."""
         fmus = _fmus_of(lib, model, out)
         inputs, outputs = _fmu_interface(fmus["ME3"])
+        units = declared_units(fmus["ME3"])     # the compare_<signal>.png axes: each output's declared unit
         model_cases = list((cases or {}).get(model) or WMR_CASES.get(model) or default_cases(inputs))
         verdict = verdicts[model] = ModelVerdict(model)
         for case in model_cases:
@@ -413,7 +415,8 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
                 rep = compare_signals(t, values, ref.time, ref.signals, signals=outputs, rel_tol=tol,
                                       abs_tol=abs_tol, time_tol=0.0,
                                       result_source=f"{path.name} ({_side(variant)})",
-                                      reference_source=f"{compiler} {version}, wrapper:\n{ref.wrapper}")
+                                      reference_source=f"{compiler} {version}, wrapper:\n{ref.wrapper}",
+                                      units=units)
                 verdict.comparisons[key] = rep
                 verdict.seconds[key] = round(ref.seconds, 4)
                 if out is not None:
