@@ -6,14 +6,16 @@ from pathlib import Path
 
 from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.studies.headlines import cascade_headline
 
 
 @reports_errors
 @restores_logging
 def cli_compare_cascades(argv: list[str] | None = None) -> int:
-    """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR]``:
+    """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR] [--table]``:
     the PI current cascade against the voltage-level backstepping law on the motor-driven plant
-    (default scenario's poses and gains). 0 done, 2 bad input (one line on stderr)."""
+    (default scenario's poses and gains); prints a few lines of conclusions (the whole table with
+    ``--table``; it is always in ``comparison.md``). 0 done, 2 bad input (one line on stderr)."""
     
     p = ArgumentParser(prog="wmr-cosim compare-cascades",
                                 description="PI current cascade vs voltage-level backstepping on MotorDriven: "
@@ -22,6 +24,7 @@ def cli_compare_cascades(argv: list[str] | None = None) -> int:
     p.add_argument("--step", type=float, help="communication step [s] (default 1e-3)")
     p.add_argument("--mode", choices=("sampled", "continuous"))
     p.add_argument("--out", type=folder_argument, default=Path("results/cascade-compare"), help="output folder")
+    p.add_argument("--table", action="store_true", help="also print the whole table (it is always in comparison.md)")
     add_feedback_arguments(p)
     args = parse_args(p, argv)
     if isinstance(args, int):
@@ -31,5 +34,10 @@ def cli_compare_cascades(argv: list[str] | None = None) -> int:
         from orchestrate.studies.cascade_compare import compare_cascades
 
         report = compare_cascades(kw, args.out)
-    print((Path(args.out) / "comparison.md").read_text())
+    table = Path(args.out) / "comparison.md"
+    if args.table:
+        print(table.read_text(), end="")
+    for line in cascade_headline(report["rows"]):
+        print(line)
+    print(f"table: {table}")
     return 0 if report["rows"] else 2

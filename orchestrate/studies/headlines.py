@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable, Mapping, Sequence
 
-__all__ = ["benchmark_headline", "compare_headline", "motor_headline", "robustness_headline", "sweep_headline"]
+__all__ = ["benchmark_headline", "cascade_headline", "compare_headline", "motor_headline", "robustness_headline", "sweep_headline"]
 
 
 def _fmt(v: Any, unit: str = "") -> str:
@@ -73,6 +73,43 @@ def benchmark_headline(rows: Sequence[Mapping[str, Any]], limits: Sequence[float
     if any(math.isfinite(e) for e in energy.values()):
         least = min(energy, key=lambda k: (energy[k], k))
         lines.append(f"  least control energy (sum over the scenarios): {least} {_fmt(energy[least])}")
+    return lines
+
+
+def cascade_headline(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """compare-cascades' conclusions: the laws ranked by settling time (those that did not settle named),
+    the least energy drawn, and each law's peak voltage (with its time at the limit) and current.
+
+    Parameters
+    ----------
+    rows : the comparison's rows (``law``, ``settling_time_s``, ``peak_abs_V_V``, ``saturated_s``,
+        ``peak_abs_i_A``, ``energy_drawn_J``).
+
+    Returns
+    -------
+    list of str
+    """
+    if not rows:
+        return ["compare-cascades: no runs"]
+    settled = {str(r["law"]): float(r["settling_time_s"]) for r in rows if r.get("settling_time_s") is not None}
+    unsettled = [str(r["law"]) for r in rows if r.get("settling_time_s") is None]
+    lines = [f"compare-cascades: {len(rows)} law(s)"]
+    if settled:
+        ranked = sorted(settled, key=lambda k: (settled[k], k))
+        lines.append("  settling (1 cm, 1 deg), fastest first: "
+                     + ", ".join(f"{law} {_fmt(settled[law], 's')}" for law in ranked))
+    if unsettled:
+        lines.append("  did not settle: " + ", ".join(unsettled))
+    drawn = {str(r["law"]): float(r["energy_drawn_J"]) for r in rows
+             if r.get("energy_drawn_J") is not None and math.isfinite(float(r["energy_drawn_J"]))}
+    if drawn:
+        least = min(drawn, key=lambda k: (drawn[k], k))
+        others = ", ".join(f"{law} {_fmt(drawn[law], 'J')}" for law in drawn if law != least)
+        lines.append(f"  least energy drawn: {least} {_fmt(drawn[least], 'J')}" + (f" ({others})" if others else ""))
+    lines.append("  peak |V|, |i|: " + ", ".join(
+        f"{r['law']} {_fmt(r.get('peak_abs_V_V'), 'V')}"
+        + (f" ({_fmt(r.get('saturated_s'), 's')} at the limit)" if float(r.get("saturated_s") or 0.0) > 0 else "")
+        + f", {_fmt(r.get('peak_abs_i_A'), 'A')}" for r in rows))
     return lines
 
 

@@ -153,10 +153,19 @@ def test_backstepping_current_run_writes_motor_columns(built_fmus, tmp_path):
 
 
 def test_compare_cascades_command(built_fmus, tmp_path, capsys):
+    """A few lines of conclusions on stdout, the table in comparison.md (and on stdout with --table)."""
+    from orchestrate.studies.headlines import cascade_headline
+
     assert main(["compare-cascades", "--stop-time", "2", "--out", str(tmp_path)]) == 0
     table = (tmp_path / "comparison.md").read_text()
     assert "PI cascade" in table and "voltage" in table
-    assert "peak" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    rows = json.loads((tmp_path / "comparison.json").read_text())["rows"]
+    assert out.splitlines() == cascade_headline(rows) + [f"table: {tmp_path / 'comparison.md'}"]
+    assert "|---" not in out and "peak |V|" in out
+    assert main(["compare-cascades", "--stop-time", "2", "--out", str(tmp_path), "--table"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith((tmp_path / "comparison.md").read_text()) and "peak |V|" in out
 
 
 def test_animation_gif_has_the_robot_moving(built_fmus, tmp_path):
