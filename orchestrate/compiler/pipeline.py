@@ -41,10 +41,10 @@ from orchestrate.compiler.frontend import load_explicit_ode, model_source_files,
 from orchestrate.compiler.me2_wrap import wrap_me2
 from orchestrate.textfile import atomic_write_text
 
-__all__ = ["DEFAULT_MODELS", "VARIANTS", "COSIM_STEP", "build_all", "build_model", "library_models",
+__all__ = ["DEFAULT_MODELS", "MODEL_KINDS", "models_of_kind", "VARIANTS", "COSIM_STEP", "build_all", "build_model", "library_models",
            "check_model_name"]
 
-#: Short name -> Modelica class of the plants built by default.
+#: Short name -> Modelica class of the models built by default (what each is: :data:`MODEL_KINDS`).
 DEFAULT_MODELS: dict[str, str] = {
     "Kinematic": "WMR.Plants.Kinematic",
     "RigidBody": "WMR.Plants.RigidBody",
@@ -58,6 +58,45 @@ DEFAULT_MODELS: dict[str, str] = {
     "Gearbox": "WMR.Plants.Split.Gearbox",
     "DriveBody": "WMR.Plants.Split.DriveBody",
 }
+
+#: The package of a model of :data:`DEFAULT_MODELS` -> what the model is (the first prefix that
+#: matches): ``"component"`` (one FMU of a plant cut into several for an SSP system, docs/ssp.md),
+#: ``"plant"`` (a whole robot that the adapter drives, the commands in and the pose out),
+#: ``"controller"`` (the Dixon law as a sampled FMU, the pose in and the commands out) or
+#: ``"closed loop"`` (plant and controller in one model, no inputs).
+_KIND_OF_PACKAGE: tuple[tuple[str, str], ...] = (("WMR.Plants.Split.", "component"), ("WMR.Plants.", "plant"),
+                                                 ("WMR.Control.", "controller"), ("WMR.Examples.", "closed loop"))
+
+#: Short name of each of :data:`DEFAULT_MODELS` -> its kind (see ``_KIND_OF_PACKAGE``). Callers that
+#: need the models of one kind ask :func:`models_of_kind` rather than list names.
+MODEL_KINDS: dict[str, str] = {short: next(kind for prefix, kind in _KIND_OF_PACKAGE if name.startswith(prefix))
+                               for short, name in DEFAULT_MODELS.items()}
+
+
+def models_of_kind(*kinds: str) -> dict[str, str]:
+    """``{short name: Modelica class}`` of the :data:`DEFAULT_MODELS` of the given kinds.
+
+    Parameters
+    ----------
+    *kinds : str
+        Kinds of :data:`MODEL_KINDS` (``"plant"``, ``"closed loop"``, ``"controller"``, ``"component"``).
+
+    Returns
+    -------
+    dict[str, str]
+        The models of those kinds, in the order of :data:`DEFAULT_MODELS`.
+
+    Raises
+    ------
+    ModelicaBuildError
+        No kind, or one that is not a kind (a typo would otherwise select nothing).
+    """
+    known = {kind for _, kind in _KIND_OF_PACKAGE}
+    if not kinds or set(kinds) - known:
+        raise ModelicaBuildError(f"unknown model kind(s) {sorted(set(kinds) - known) or '(none given)'}; "
+                                 f"known: {', '.join(sorted(known))}")
+    return {short: name for short, name in DEFAULT_MODELS.items() if MODEL_KINDS[short] in kinds}
+
 
 #: FMU variants built for every model.
 VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 
 from fmu_testing import cs_run, me_held_inputs, me_instance, me_jacobian, open_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError
-from orchestrate.compiler.pipeline import VARIANTS, build_all
+from orchestrate.compiler.pipeline import DEFAULT_MODELS, MODEL_KINDS, VARIANTS, build_all, models_of_kind
 from reference_plants import PLANTS
 
 REPO = Path(__file__).resolve().parents[2]
@@ -240,3 +240,31 @@ def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_
     messages.clear()
     build_all(src, out, models=models, progress=messages.append)   # the failed model is rebuilt
     assert messages[0].startswith("building Kinematic") and messages[1] == "RigidBody up to date"
+
+
+def test_the_kind_of_each_default_model_matches_its_fmus_causalities(built_fmus):
+    """``MODEL_KINDS`` (derived from the Modelica package) against what the built FMUs expose: a plant
+    takes commands and gives the pose, the controller takes the pose, the closed loop takes nothing, a
+    component of the split plant gives no pose (so callers asking ``models_of_kind`` get the right set)."""
+    from fmpy import read_model_description
+
+    assert set(MODEL_KINDS) == set(DEFAULT_MODELS) == set(built_fmus)
+    assert set(MODEL_KINDS.values()) == {"plant", "closed loop", "controller", "component"}
+    pose = {"x", "y", "theta"}
+    for short, kind in MODEL_KINDS.items():
+        md = read_model_description(str(built_fmus[short]["ME3"]))
+        inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+        outputs = {v.name for v in md.modelVariables if v.causality == "output"}
+        expected = {"plant": bool(inputs) and pose <= outputs and not pose & inputs,
+                    "controller": pose <= inputs and not pose & outputs,
+                    "closed loop": not inputs and pose <= outputs,
+                    "component": bool(inputs) and bool(outputs)}[kind]
+        assert expected, (short, kind, sorted(inputs), sorted(outputs))
+    assert list(models_of_kind("plant", "component")) == [s for s in DEFAULT_MODELS
+                                                          if MODEL_KINDS[s] in ("plant", "component")]
+
+
+@pytest.mark.parametrize("kinds", [(), ("plants",), ("plant", "")])
+def test_models_of_kind_refuses_no_kind_or_an_unknown_one(kinds):
+    with pytest.raises(ModelicaBuildError, match="unknown model kind"):
+        models_of_kind(*kinds)

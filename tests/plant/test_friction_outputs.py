@@ -21,6 +21,7 @@ from fmpy import read_model_description, simulate_fmu
 
 from orchestrate.cli import main
 from orchestrate.compiler.frontend import HYSTERESIS
+from orchestrate.compiler.pipeline import models_of_kind
 from orchestrate.plant.adapter import open_plant
 from orchestrate.plant.inspect_fmu import inspect_fmu
 from orchestrate.plant.interface import (FRICTION_OUTPUTS, InterfaceError, check_interface, default_interface,
@@ -117,16 +118,13 @@ def test_the_columns_equal_fmpys_run_of_the_same_fmu(fmus, runs):
 def test_a_motor_driven_run_has_none_of_the_columns(built_fmus, tmp_path):
     r = _run(built_fmus["MotorDriven"]["ME3"], "backstepping-voltage", tmp_path / "md", ["--stop-time", "0.05"])
     assert not set(FRICTION_OUTPUTS) & set(r.dtype.names)
-    for plant, paths in built_fmus.items():
-        if plant in ("MotorDrivenFriction", "DixonController",   # the controller FMU is no plant, nor is a
-                     "MotorStage", "Gearbox", "DriveBody"):       # component of the split plant on its own
-            continue
-        for path in paths.values():
+    plants = set(models_of_kind("plant")) - {"MotorDrivenFriction"}
+    assert plants >= {"Kinematic", "RigidBody", "MotorDriven", "MotorDrivenFlat"}   # not vacuous
+    for plant in plants:
+        for path in built_fmus[plant].values():
             md = read_model_description(str(path))
             names = {v.name for v in md.modelVariables}
             inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-            if not inputs:
-                continue                      # the closed-loop FMU: no plant
             assert not set(FRICTION_OUTPUTS) & set(default_interface(names, inputs).output_roles), path
 
 

@@ -23,7 +23,7 @@ import pytest
 import rumoca
 
 from orchestrate.cli.compare_toolchain import _compiler_named, cli_compare_toolchain
-from orchestrate.compiler.pipeline import DEFAULT_MODELS
+from orchestrate.compiler.pipeline import DEFAULT_MODELS, models_of_kind
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.errors import UsageError, WmrCosimError
 from orchestrate.studies import compiler_compare as cc
@@ -72,7 +72,8 @@ def test_the_default_set_has_every_built_model(wmr_report):
     """Every plant the build makes (DEFAULT_MODELS) is compared by default, the friction plant --
     the one model with events -- among them. (The controller FMU WMR.Control.DixonController is no
     plant driven by held inputs: tests/controllers/test_controller_fmu.py checks it against the C kernel.)"""
-    assert set(DEFAULT_MODELS.values()) - {"WMR.Control.DixonController"} <= set(wmr_report.models)
+    compared = models_of_kind("plant", "closed loop", "component")
+    assert len(compared) == len(DEFAULT_MODELS) - 1 and set(compared.values()) <= set(wmr_report.models)
     assert FRICTION in wmr_report.models and wmr_report.models[FRICTION].passed
     assert wmr_report.settings["inputs"].startswith("u(i*step) held")
 
