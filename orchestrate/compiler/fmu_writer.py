@@ -438,6 +438,48 @@ def _per_second(unit: str) -> str:
     return unit + "/s"
 
 
+def _initial_unknowns(ode: ExplicitODE, variables: ET.Element, structure: ET.Element) -> None:
+    """Replace ``structure``'s ``<InitialUnknown>`` by the FMI 3.0 list (section 2.4.8), then append the
+    ``<EventIndicator>`` elements of a model with events (they come last in the schema's order).
+
+    Parameters
+    ----------
+    ode : ExplicitODE
+        The model (its events, if any).
+    variables : Element
+        ``<ModelVariables>``.
+    structure : Element
+        ``<ModelStructure>``, changed in place: CasADi's dependencies are kept where it listed the unknown.
+    """
+    by_vr = {int(v.get("valueReference")): v for v in variables}
+
+    def initial_of(v: ET.Element) -> str | None:
+        return v.get("initial") or _default_initial(v.get("causality", "local"), v.get("variability", "continuous"))
+
+    expected: list[int] = []
+    for v in variables:
+        if v.get("causality") == "output" and initial_of(v) in ("approx", "calculated"):
+            expected.append(int(v.get("valueReference")))
+        elif v.get("causality") == "calculatedParameter":
+            expected.append(int(v.get("valueReference")))
+    for der in structure.findall("ContinuousStateDerivative"):
+        der_vr = int(der.get("valueReference"))
+        state = by_vr[int(by_vr[der_vr].get("derivative"))]
+        for v in (state, by_vr[der_vr]):
+            vr = int(v.get("valueReference"))
+            if initial_of(v) in ("approx", "calculated") and vr not in expected:
+                expected.append(vr)
+    existing = {int(e.get("valueReference")): e for e in structure.findall("InitialUnknown")}
+    for element in existing.values():
+        structure.remove(element)
+    for vr in expected:  # keep CasADi's dependencies where it listed the unknown (checked later, step 5.)
+        structure.append(existing.get(vr, ET.Element("InitialUnknown", {"valueReference": str(vr)})))
+    if ode.events is not None:   # <EventIndicator> come last (FMI 3.0 schema order)
+        for k in range(len(ode.events.relations)):
+            var = next(v for v in variables if v.get("name") == f"{EVENT_INDICATOR}{k}")
+            structure.append(ET.Element("EventIndicator", {"valueReference": var.get("valueReference")}))
+
+
 def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | None, wrap_text: str,
                              tolerance: float = DEFAULT_TOLERANCE) -> None:
     tree = ET.parse(path)
@@ -448,19 +490,19 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         root.set("description", ode.description)
 
     variables = root.find("ModelVariables")
+    structure = root.find("ModelStructure")
+    if variables is None or structure is None:
+        raise _fail(ode.name, "CasADi's modelDescription.xml has no ModelVariables/ModelStructure")
     # 0. descriptions as the model has them: reading CasADi's file normalised a tab or newline in an
     #    attribute to a space (XML 1.0 section 3.3.3); ElementTree writes them back as &#09; / &#10;
     described = {v.name: v.description for v in (*ode.states, *ode.inputs, *ode.outputs, *ode.parameters)
                  if v.description}
-    for var in variables if variables is not None else ():
+    for var in variables:
         if var.get("name") in described:
             var.set("description", described[var.get("name")])
     time_vrs = [v.get("valueReference") for v in variables if v.get("causality") == "independent"]
     if time_vrs != ["0"]:   # the wrapper patch passes the time's seed as d[var_offset[0]]
         raise _fail(ode.name, f"expected the independent variable at value reference 0, found {time_vrs}")
-    structure = root.find("ModelStructure")
-    if variables is None or structure is None:
-        raise _fail(ode.name, "CasADi's modelDescription.xml has no ModelVariables/ModelStructure")
 
     # 1. drop eq()'s never-computed helper variables (illegal structured names)
     referenced = {int(e.get("valueReference")) for e in structure}
@@ -498,34 +540,8 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         root.insert(list(root).index(variables), experiment)
     experiment.set("tolerance", repr(tolerance))
 
-    # 4. InitialUnknowns by the FMI 3.0 rules (section 2.4.8)
-    by_vr = {int(v.get("valueReference")): v for v in variables}
-
-    def initial_of(v: ET.Element) -> str | None:
-        return v.get("initial") or _default_initial(v.get("causality", "local"), v.get("variability", "continuous"))
-
-    expected: list[int] = []
-    for v in variables:
-        if v.get("causality") == "output" and initial_of(v) in ("approx", "calculated"):
-            expected.append(int(v.get("valueReference")))
-        elif v.get("causality") == "calculatedParameter":
-            expected.append(int(v.get("valueReference")))
-    for der in structure.findall("ContinuousStateDerivative"):
-        der_vr = int(der.get("valueReference"))
-        state = by_vr[int(by_vr[der_vr].get("derivative"))]
-        for v in (state, by_vr[der_vr]):
-            vr = int(v.get("valueReference"))
-            if initial_of(v) in ("approx", "calculated") and vr not in expected:
-                expected.append(vr)
-    existing = {int(e.get("valueReference")): e for e in structure.findall("InitialUnknown")}
-    for element in existing.values():
-        structure.remove(element)
-    for vr in expected:  # keep CasADi's dependencies where it listed the unknown (checked in 5.)
-        structure.append(existing.get(vr, ET.Element("InitialUnknown", {"valueReference": str(vr)})))
-    if ode.events is not None:   # <EventIndicator> come last (FMI 3.0 schema order)
-        for k in range(len(ode.events.relations)):
-            var = next(v for v in variables if v.get("name") == f"{EVENT_INDICATOR}{k}")
-            structure.append(ET.Element("EventIndicator", {"valueReference": var.get("valueReference")}))
+    # 4. InitialUnknowns by the FMI 3.0 rules (section 2.4.8), then the EventIndicators
+    _initial_unknowns(ode, variables, structure)
 
     # 5. complete dependencies (time, parameters) from CasADi's serialized model; without it,
     #    none ("depends on every known"): CasADi's own lists are incomplete
