@@ -21,6 +21,7 @@ instant, or handled it late, would integrate the old value past it.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +30,12 @@ from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
 from orchestrate.compiler.cosim_wrap import wrap_cosim
+from orchestrate.compiler.event_lowering import TIME_EVENT_TOLERANCE
 from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
+from orchestrate.compiler.frontend.events import MAX_EVENT_ITERATIONS
 from orchestrate.compiler.me2_wrap import wrap_me2
+from orchestrate.native_build import read_c_source
 
 pytestmark = pytest.mark.slow
 
@@ -246,3 +250,20 @@ def test_bad_samples_refused_with_one_line(tmp_path, name):
     with pytest.raises(ModelicaBuildError, match=pattern) as info:
         load_explicit_ode(library, f"Te.{name}")
     assert "\n" not in str(info.value)
+
+
+def _c_define(header: str, name: str) -> float:
+    """The value of ``#define name <number>`` in the package's ``c/<header>`` (exactly one such line)."""
+    found = re.findall(rf"^#define {name} ([0-9.eE+-]+)\b", read_c_source("orchestrate.compiler", header), re.M)
+    assert len(found) == 1, (header, name, found)
+    return float(found[0])
+
+
+def test_the_c_layers_constants_agree_with_the_front_ends():
+    """Constants the C layers hard-code and the Python front end states: the event iteration's passes
+    (the front end's check at the start values must not accept what the FMU then refuses) and the CS
+    layer's snap of a sample instant to a communication point, at least the slack with which the model
+    takes the instant as due (fmpy compares times to 1e-9 relative, event_lowering.TIME_EVENT_TOLERANCE;
+    the CS layer's 1e-8 is a decade above it)."""
+    assert _c_define("wmr_events.h", "WMR_EV_MAX_ITER") == MAX_EVENT_ITERATIONS
+    assert _c_define("wmr_dopri5_events.h", "WMR_EV_TSNAP") >= TIME_EVENT_TOLERANCE > 0

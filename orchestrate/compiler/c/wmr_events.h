@@ -26,7 +26,7 @@
 
 #include <math.h>
 
-#define WMR_EV_MAX_ITER 100 /* passes of one event iteration (frontend.py: _MAX_EVENT_ITERATIONS) */
+#define WMR_EV_MAX_ITER 100 /* passes of one event iteration (frontend/events.py: MAX_EVENT_ITERATIONS) */
 #define WMR_EV_NZ_ALLOC (WMR_EV_NZ > 0 ? WMR_EV_NZ : 1)
 
 static const fmi3ValueReference wmr_ev_z_vr[WMR_EV_NZ_ALLOC] = WMR_EV_Z_VR;

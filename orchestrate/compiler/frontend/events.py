@@ -14,7 +14,9 @@ from .dae import Dae, column
 from .text import strip_top
 
 _RELATION = {">": lambda z: z > 0, ">=": lambda z: z >= 0, "<": lambda z: z < 0, "<=": lambda z: z <= 0}
-_MAX_EVENT_ITERATIONS = 100   # the C layer's WMR_EV_MAX_ITER (c/wmr_events.h)
+#: Passes of the event iteration at the start values: the C layer's WMR_EV_MAX_ITER (c/wmr_events.h),
+#: so a model the front end accepts is one whose FMU's iteration converges too (a test checks both agree).
+MAX_EVENT_ITERATIONS = 100
 #: Hysteresis of a relation with an event indicator, relative to 1 + |lhs| + |rhs|: far above the
 #: rounding of ``lhs - rhs`` (1e-16 relative), so a switched mode's indicator is on its own side, and
 #: small against any tolerance of interest. An importer's overshoot past the root does not matter: it
@@ -84,9 +86,9 @@ def build_events(dae: Dae, solution: dict[str, ca.SX], lowered: Lowered, flat_cl
     d0 = [0.0] * n_modes + [float(var(strip_top(n), strip_top(n)).start) for n in lowered.discrete]
     events = Events(discrete=[], n_modes=n_modes, indicators=indicators, update=update,
                     relations=[lowered.modes[k].text for k in continuous])
-    d = events.iterate(0.0, *defaults, d0, _MAX_EVENT_ITERATIONS)
+    d = events.iterate(0.0, *defaults, d0, MAX_EVENT_ITERATIONS)
     if d is None:
-        fail(f"the event iteration at the start values finds no fixed point in {_MAX_EVENT_ITERATIONS} passes")
+        fail(f"the event iteration at the start values finds no fixed point in {MAX_EVENT_ITERATIONS} passes")
     if not all(math.isfinite(v) for v in d):
         fail("the event iteration at the start values gives a non-finite discrete value")
     held = [Variable(name=strip_top(m.name), description=f"mode of '{m.text}'", start=d[k])
