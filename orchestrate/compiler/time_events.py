@@ -28,7 +28,7 @@ __all__ = ["next_time_function"]
 
 
 def next_time_function(lowered: Lowered, solution: dict, args: list, n_modes: int, strip: Callable[[str], str],
-                       fail: Callable, defaults: list | None = None) -> tuple[ca.Function | None, int | None]:
+                       fail: Callable, defaults: list) -> tuple[ca.Function | None, int | None]:
     """``(next_time, index of __wmr_on in d)`` of a lowered model, ``(None, None)`` without ``sample()``.
 
     Parameters
@@ -39,7 +39,7 @@ def next_time_function(lowered: Lowered, solution: dict, args: list, n_modes: in
     n_modes : number of modes at the head of ``d``.
     strip : flat name -> plain name (without the wrapper prefix).
     fail : raises the front end's one-line error.
-    defaults : ``[x0, u0, p0]``, to check that the intervals are positive at the defaults.
+    defaults : ``[x0, u0, p0]``, at which the intervals are checked to be positive.
 
     Returns
     -------
@@ -60,15 +60,14 @@ def next_time_function(lowered: Lowered, solution: dict, args: list, n_modes: in
     for e in instants[1:]:
         nxt = ca.fmin(nxt, e)
     function = ca.Function("next_time", args, [nxt], ["t", "x", "u", "p", "d"], ["t_next"])
-    if defaults is not None:
-        for s in lowered.samples:
-            count = lowered.discrete.index(s.count)
-            probe = ca.Function("probe", args, [solution[strip(s.time)]])
-            d0 = [0.0] * (n_modes + len(lowered.discrete))
-            d1 = list(d0)
-            d1[n_modes + count] = 1.0
-            first, second = (float(probe(0.0, *defaults, d)) for d in (d0, d1))
-            if not second > first:
-                fail(f"unsupported construct: '{s.text}' with an interval that is not positive "
-                     f"({second - first!r} at the default parameters)")
+    for s, instant in zip(lowered.samples, instants):   # the interval: T_j after one instant minus before
+        count = lowered.discrete.index(s.count)
+        probe = ca.Function("probe", args, [instant])
+        d0 = [0.0] * (n_modes + len(lowered.discrete))
+        d1 = list(d0)
+        d1[n_modes + count] = 1.0
+        first, second = (float(probe(0.0, *defaults, d)) for d in (d0, d1))
+        if not second > first:
+            fail(f"unsupported construct: '{s.text}' with an interval that is not positive "
+                 f"({second - first!r} at the default parameters)")
     return function, n_modes + lowered.discrete.index(lowered.enable)
