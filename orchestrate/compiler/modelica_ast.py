@@ -32,7 +32,7 @@ from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["BASE_PREFIX", "CONDITION", "WHERE", "Condition", "ConditionalComponent", "parse_modelica", "walk_expr", "constant_value",
-           "inline_package_constants", "enumerations_as_integers", "remove_disabled_components"]
+           "lookup", "inline_package_constants", "enumerations_as_integers", "remove_disabled_components"]
 
 #: Attribute of a pymoca ``Symbol`` holding its :class:`Condition` (set by :func:`parse_modelica`).
 CONDITION = "_wmr_condition"
@@ -252,13 +252,29 @@ def _own_names(cls, find_name) -> set[str]:
         seen.add(id(c))
         names |= set(c.symbols)
         for ext in c.extends:
-            base = _lookup(find_name, c, ext.component)
+            base = lookup(find_name, c, ext.component)
             if isinstance(base, ast.Class):
                 todo.append(base)
     return names
 
 
-def _lookup(find_name, scope, ref):
+def lookup(find_name: Callable, scope, ref):
+    """``find_name(scope, ref)`` (pymoca's name lookup), or None for a name it cannot resolve.
+
+    Parameters
+    ----------
+    find_name : callable
+        ``pymoca.tree.find_name``.
+    scope : pymoca Class
+        Where the lookup starts.
+    ref : pymoca ComponentRef
+        The name to look up.
+
+    Returns
+    -------
+    object or None
+        What the name denotes, None if pymoca raised (unresolved names are reported by flattening).
+    """
     try:
         return find_name(scope, ref)
     except Exception:  # pymoca raises its own errors for names it cannot resolve
@@ -316,7 +332,7 @@ def inline_package_constants(classes: list, fail: Callable) -> list[str]:
     def resolve(ref, scope, own: set[str], chain: tuple = ()):
         if ref.name in own or ref.name == "time":
             return None
-        found = _lookup(find_name, scope, ref)
+        found = lookup(find_name, scope, ref)
         if isinstance(found, ast.EnumerationLiteral):
             return None       # enumerations_as_integers takes them
         if isinstance(found, ast.Symbol) and "constant" in found.prefixes:
@@ -352,7 +368,7 @@ def _enumeration(cls, find_name):
             return cls
         if cls.type != "type" or len(cls.extends) != 1:
             return None
-        cls = _lookup(find_name, cls, cls.extends[0].component)
+        cls = lookup(find_name, cls, cls.extends[0].component)
     return None
 
 
@@ -380,7 +396,7 @@ def enumerations_as_integers(classes: list, fail: Callable) -> list[str]:
     def literal(ref, scope):
         if scope is None:
             return None
-        found = _lookup(find_name, scope, ref)
+        found = lookup(find_name, scope, ref)
         if not isinstance(found, ast.EnumerationLiteral):
             return None
         if found.ordinal is None:
@@ -393,7 +409,7 @@ def enumerations_as_integers(classes: list, fail: Callable) -> list[str]:
         for sym in cls.symbols.values():
             if sym.type.name in ast.Class.BUILTIN:
                 continue
-            enum = _enumeration(_lookup(find_name, cls, sym.type), find_name)
+            enum = _enumeration(lookup(find_name, cls, sym.type), find_name)
             if enum is not None:
                 met[enum.full_name] = enum
                 sym.type = ast.ComponentRef(name="Integer")

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
-from ..modelica_ast import CONDITION, WHERE, ConditionalComponent, parse_modelica
+from ..modelica_ast import CONDITION, WHERE, ConditionalComponent, lookup, parse_modelica
 from ..modelica_source import ModelicaBuildError, library_files, read_source, unescape_string
 from .text import one_line
 
@@ -140,7 +140,7 @@ def declarations(cls, prefix: str = "", out: dict | None = None, used: dict | No
         return out
     path = (*path, cls)
     for ext in cls.extends:
-        base = _lookup(find_name, cls, ext.component)
+        base = lookup(find_name, cls, ext.component)
         if isinstance(base, ast.Class):
             declarations(base, prefix, out, used, path, conditionals)
     for name, sym in cls.symbols.items():
@@ -152,7 +152,7 @@ def declarations(cls, prefix: str = "", out: dict | None = None, used: dict | No
             conditionals.append(ConditionalComponent(full, prefix, condition))
         if sym.type.name in ast.Class.BUILTIN:
             continue
-        typ = _lookup(find_name, cls, sym.type)
+        typ = lookup(find_name, cls, sym.type)
         if not isinstance(typ, ast.Class):
             continue
         if typ.type == "type":
@@ -160,10 +160,3 @@ def declarations(cls, prefix: str = "", out: dict | None = None, used: dict | No
         else:
             declarations(typ, full + ".", out, used, path, conditionals)
     return out
-
-
-def _lookup(find_name, scope, ref):
-    try:
-        return find_name(scope, ref)
-    except Exception:  # unresolved names are reported by flattening
-        return None
