@@ -107,6 +107,18 @@ equation
   end when;
 end ZeroInterval;
 ''', r"interval that is not positive"),
+    "NegativeInterval": ('''
+model NegativeInterval
+  parameter Real T = -0.1;
+  Real x(start = 1);
+  discrete Real n(start = 0);
+equation
+  der(x) = 1;
+  when sample(0, T) then
+    n = pre(n) + 1;
+  end when;
+end NegativeInterval;
+''', r"interval that is not positive"),
     "OneArgument": ('''
 model OneArgument
   Real x(start = 1);
