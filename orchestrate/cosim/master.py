@@ -361,45 +361,20 @@ def simulate(
         The record (``status == "completed"``, or ``"terminated by the FMU at t = ..."``); on a failure
         :class:`SimulationError` carries it instead.
     """
-    span = _check_arguments(plant, controller, mode, start_time, stop_time, step)
+    span = _check_arguments(plant, controller, mode, start_time, stop_time, step, loop=loop, keep=keep, sink=sink)
     solver = _solver(solver if solver is not None else integrator, mode)
-    if relative_tolerance is not None:
-        try:
-            relative_tolerance = resolve_tolerance(None, relative_tolerance)
-        except SolverError as exc:
-            raise SimulationConfigError(str(exc)) from None
-        if mode == "continuous":
-            rtol, atol = relative_tolerance, 1e-2 * relative_tolerance
-    if loop not in LOOPS:
-        raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
-    if mode == "continuous" and getattr(controller, "sampled_only", False):
-        raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
-                                    f"between plant and controller): use mode = sampled")
+    relative_tolerance, rtol, atol = _tolerances(relative_tolerance, mode, rtol, atol)
     if keep:
         check_kept_rows(span, step)
-    lay = _layout(plant, controller)
-    grid = _grid(start_time, stop_time, step)
+    lay, grid = _layout(plant, controller), _grid(start_time, stop_time, step)
     requested, loop = loop, _loop_for(loop, plant, controller, solver, mode, grid)
-    if not keep and sink is None:
-        raise SimulationConfigError("keep=False needs a sink to receive the rows")
-    cap = grid.n + 1 if keep else min(grid.n + 1, sink.chunk_rows)
-    data = record_buffer(sink, cap, len(lay.names))
-    me = plant.kind == "ME"
+    data = record_buffer(sink, grid.n + 1 if keep else min(grid.n + 1, sink.chunk_rows), len(lay.names))
     meta = _run_meta(meta, plant, controller, mode=mode, step=step, stop_time=stop_time, solver=solver, loop=loop,
                      requested=requested, rtol=rtol, relative_tolerance=relative_tolerance)
     sv = _start_values(plant, start_values, initial_pose)
     if sink is not None:
         sink.start(lay.names, meta, grid.n + 1)
     done = record_rows(_progress(progress, stop_time), data, sink)
-    open_loop = not controller.measured_roles
-
-    def finish(status: str) -> SimulationResult:
-        done.flush()
-        if keep:
-            return SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
-        last = data[(done.n - 1) % cap:(done.n - 1) % cap + 1] if done.n else data[:0]
-        return SimulationResult(lay.names, last.copy(), meta, status)
-
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # non-finite values are checked
             plant.initialize(sv, start_time=start_time,
@@ -407,29 +382,67 @@ def simulate(
             _run_loop(plant, controller, lay, data, grid, done, meta, loop=loop, mode=mode, solver=solver,
                       relative_tolerance=relative_tolerance, rtol=rtol, atol=atol)
     except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
-        return finish(f"terminated by the FMU at t = {exc.time:.6g} s")
+        return _result(lay, data, meta, done, keep, f"terminated by the FMU at t = {exc.time:.6g} s")
     except SimulationConfigError:
         raise
     except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP as orchestrate.errors.SignalReceived
-        t = data[(done.n - 1) % cap, 0] if done.n else 0.0
-        word = getattr(exc, "word", "interrupted")
+        t, word = _last_time(data, done), getattr(exc, "word", "interrupted")
         raise SimulationInterrupted(f"{word} at t = {t:.6g} s; {done.n} rows kept",
-                                    finish(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum)) from None
+                                    _result(lay, data, meta, done, keep, f"{word} at t = {t:.6g} s"),
+                                    getattr(exc, "signum", Interrupted.signum)) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
-        msg = failure_message(exc, meta.get("gains"), step, data[(done.n - 1) % cap, 0] if done.n else 0.0,
-                              open_loop=open_loop, solver=solver if me else None)
-        note = getattr(controller, "failure_note", None)     # the block's own part of the likely cause
-        if note and msg != first_line(exc):
-            msg += f"; {note}"
-        raise SimulationError(msg, finish(f"failed: {msg}")) from exc
+        msg = _failure_line(exc, controller, meta, step, _last_time(data, done),
+                            solver if plant.kind == "ME" else None)
+        raise SimulationError(msg, _result(lay, data, meta, done, keep, f"failed: {msg}")) from exc
     finally:
         done.close()
         plant.close()
-    return finish("completed")
+    return _result(lay, data, meta, done, keep, "completed")
 
 
-def _check_arguments(plant, controller, mode: str, start_time: float, stop_time: float, step: float) -> float:
-    """The run's span [s] once plant, controller, mode and times describe a run; SimulationConfigError if not."""
+def _result(lay: Layout, data: np.ndarray, meta: dict[str, Any], done: RecordRows, keep: bool,
+            status: str) -> SimulationResult:
+    """The run's result once its rows are flushed to the sink: the record (a view of ``data``, no second
+    copy), or with ``keep=False`` its last row only."""
+    done.flush()
+    if keep:
+        return SimulationResult(lay.names, data[:done.n], meta, status)
+    last = (done.n - 1) % len(data)
+    return SimulationResult(lay.names, data[last:last + 1].copy() if done.n else data[:0].copy(), meta, status)
+
+
+def _last_time(data: np.ndarray, done: RecordRows) -> float:
+    """The time of the last complete row (0 before the first)."""
+    return data[(done.n - 1) % len(data), 0] if done.n else 0.0
+
+
+def _failure_line(exc: BaseException, controller, meta: dict[str, Any], step: float, t: float,
+                  solver: str | None) -> str:
+    """The one line a failed run reports: :func:`failure_message`, then the block's own ``failure_note``."""
+    msg = failure_message(exc, meta.get("gains"), step, t, open_loop=not controller.measured_roles, solver=solver)
+    note = getattr(controller, "failure_note", None)     # the block's own part of the likely cause
+    return f"{msg}; {note}" if note and msg != first_line(exc) else msg
+
+
+def _tolerances(relative_tolerance: float | None, mode: str, rtol: float, atol: float
+                ) -> tuple[float | None, float, float]:
+    """``(relative_tolerance, rtol, atol)``: the relative tolerance checked; in continuous mode it
+    replaces ``rtol`` (and ``atol`` becomes 1e-2 of it)."""
+    if relative_tolerance is None:
+        return None, rtol, atol
+    try:
+        relative_tolerance = resolve_tolerance(None, relative_tolerance)
+    except SolverError as exc:
+        raise SimulationConfigError(str(exc)) from None
+    if mode == "continuous":
+        return relative_tolerance, relative_tolerance, 1e-2 * relative_tolerance
+    return relative_tolerance, rtol, atol
+
+
+def _check_arguments(plant, controller, mode: str, start_time: float, stop_time: float, step: float, *,
+                     loop: str, keep: bool, sink) -> float:
+    """The run's span [s] once plant, controller, mode, times, loop and sink describe a run;
+    SimulationConfigError if not."""
     check_members(plant, ("kind", "initialize"), "plant",
                   "an opened FMU (orchestrate.open_plant(path))", error=SimulationConfigError)
     check_members(controller, ("measured_roles", "command_names", "initial_state"), "controller", "a controller block (e.g. orchestrate.DixonRegulator())",
@@ -449,6 +462,13 @@ def _check_arguments(plant, controller, mode: str, start_time: float, stop_time:
     if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):   # before any file or instance exists
         raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
                                     "events, the controller's commands continuously): use mode = sampled")
+    if loop not in LOOPS:
+        raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
+    if mode == "continuous" and getattr(controller, "sampled_only", False):
+        raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
+                                    f"between plant and controller): use mode = sampled")
+    if not keep and sink is None:
+        raise SimulationConfigError("keep=False needs a sink to receive the rows")
     return span
 
 
