@@ -299,8 +299,7 @@ def check_kept_rows(span: float, step: float, hint: str = "a larger step, a shor
     if not ratio <= MAX_KEPT_ROWS - 1:          # also NaN; before ceil, which overflows on inf
         raise SimulationConfigError(f"{span:g} s at a step of {step:g} s is {ratio + 1:.4g} rows; at most "
                                     f"{MAX_KEPT_ROWS:g} rows are kept in memory: {hint}")
-    n_steps = int(round(ratio))
-    return (n_steps if abs(n_steps * step - span) <= 1e-9 * span else math.ceil(ratio)) + 1
+    return _steps(span, step)[0] + 1
 
 
 def simulate(
@@ -474,12 +473,16 @@ def _check_arguments(plant, controller, mode: str, start_time: float, stop_time:
 
 def _grid(start_time: float, stop_time: float, step: float) -> Grid:
     """The communication points from ``start_time`` to ``stop_time``: whole steps, the last shorter if needed."""
-    span = stop_time - start_time
+    n_steps, uniform = _steps(stop_time - start_time, step)
+    return Grid(start_time, step, n_steps, stop_time, uniform)
+
+
+def _steps(span: float, step: float) -> tuple[int, bool]:
+    """``(n, uniform)``: the steps of ``step`` that cover ``span`` and whether they are whole (within
+    1e-9 of the span), else the last one is shorter and ends at the span's end."""
     n_steps = int(round(span / step))
     uniform = abs(n_steps * step - span) <= 1e-9 * span
-    if not uniform:
-        n_steps = math.ceil(span / step)        # the last step is shorter: it ends at the stop time
-    return Grid(start_time, step, n_steps, stop_time, uniform)
+    return (n_steps if uniform else math.ceil(span / step)), uniform
 
 
 def _loop_for(loop: str, plant, controller, solver: str, mode: str, grid: Grid) -> str:
