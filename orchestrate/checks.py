@@ -53,9 +53,10 @@ def is_number(value: Any) -> bool:
 
 
 def check_number(value: Any, what: str, *, low: float | None = None, high: float | None = None,
-                 low_open: bool = False, high_open: bool = False, finite: bool = True, integer: bool = False,
+                 low_open: bool = False, high_open: bool = False, integer: bool = False,
                  error: type[WmrCosimError] | None = None) -> Any:
-    """``value`` as a float (an int with ``integer``), or a one-line error naming ``what``.
+    """``value`` -- a finite real number -- as a float (an int with ``integer``), or a one-line error
+    naming ``what``.
 
     Parameters
     ----------
@@ -65,8 +66,6 @@ def check_number(value: Any, what: str, *, low: float | None = None, high: float
         Its name in the message (``"step"``, ``"number of runs"``).
     low, high : float or None
         Bounds, inclusive unless ``low_open`` / ``high_open``.
-    finite : bool
-        Refuse NaN and infinities (default).
     integer : bool
         A whole number (an ``int``, or a float equal to one) is wanted; returned as ``int``.
     error : type or None
@@ -87,13 +86,13 @@ def check_number(value: Any, what: str, *, low: float | None = None, high: float
     if not is_number(value):
         raise (error or ArgumentTypeError)(f"{what} must be {kind}, got {shown(value)}")
     v = float(value)
-    if finite and not math.isfinite(v):
+    if not math.isfinite(v):
         raise (error or ArgumentValueError)(f"{what} must be finite, got {shown(value)}")
-    if integer and not (math.isfinite(v) and v == int(v)):
+    if integer and v != int(v):
         raise (error or ArgumentValueError)(f"{what} must be a whole number, got {shown(value)}")
     too_low = low is not None and (v <= low if low_open else v < low)
     too_high = high is not None and (v >= high if high_open else v > high)
-    if too_low or too_high or math.isnan(v):
+    if too_low or too_high:
         lo = "" if low is None else f"{'>' if low_open else '>='} {low:g}"
         hi = "" if high is None else f"{'<' if high_open else '<='} {high:g}"
         raise (error or ArgumentValueError)(f"{what} must be {' and '.join(b for b in (lo, hi) if b)}, "
@@ -132,9 +131,9 @@ def check_int(value: Any, what: str, *, low: int | None = None, high: int | None
     return v
 
 
-def check_numbers(value: Any, what: str, *, n: int | None = None, finite: bool = True,
+def check_numbers(value: Any, what: str, *, n: int | None = None,
                   error: type[WmrCosimError] | None = None) -> tuple[float, ...]:
-    """``value`` -- a list, tuple or one-dimensional array of numbers (``n`` of them, if given) -- as a
+    """``value`` -- a list, tuple or one-dimensional array of finite numbers (``n`` of them, if given) -- as a
     tuple of floats; a string, a mapping, a scalar or a wrong count is a one-line error naming ``what``.
 
     Parameters
@@ -145,8 +144,6 @@ def check_numbers(value: Any, what: str, *, n: int | None = None, finite: bool =
         Its name in the message (``"setpoint (x_d, y_d, theta_d)"``).
     n : int or None
         How many numbers are wanted.
-    finite : bool
-        Refuse NaN and infinities (default).
     error : type or None
         The error class (default :class:`ArgumentTypeError` / :class:`ArgumentValueError`).
 
@@ -163,14 +160,14 @@ def check_numbers(value: Any, what: str, *, n: int | None = None, finite: bool =
     if not all(is_number(v) for v in items):
         raise (error or ArgumentTypeError)(f"{what} must be {count}, got {shown(value)}")
     out = tuple(float(v) for v in items)
-    if finite and not all(math.isfinite(v) for v in out):
+    if not all(math.isfinite(v) for v in out):
         raise (error or ArgumentValueError)(f"{what} must be finite, got {shown(out)}")
     return out
 
 
-def number_text(text: str, where: str, *, booleans: bool = False, finite: bool = True,
+def number_text(text: str, where: str, *, booleans: bool = False,
                 error: type[WmrCosimError] | None = None) -> float:
-    """The number a text cell or word stands for, read strictly.
+    """The finite number a text cell or word stands for, read strictly.
 
     Parameters
     ----------
@@ -180,8 +177,6 @@ def number_text(text: str, where: str, *, booleans: bool = False, finite: bool =
         What to name in a message (``"in.csv, line 4, column 'u'"``).
     booleans : bool
         ``true`` / ``false`` (any case) are 1 and 0.
-    finite : bool
-        Refuse ``nan``, ``inf`` and a literal that overflows (``1e400``).
     error : type or None
         The error class (default :class:`ArgumentValueError`).
 
@@ -204,7 +199,7 @@ def number_text(text: str, where: str, *, booleans: bool = False, finite: bool =
         v = float(word)
     except ValueError:
         raise err(f"{where}: '{_cut(text)}' is not a number") from None
-    if finite and not math.isfinite(v):
+    if not math.isfinite(v):  # also a literal that overflows (1e400)
         raise err(f"{where}: '{_cut(text)}' is not a finite number")
     return v
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import orchestrate as o
-from orchestrate.checks import ArgumentTypeError, ArgumentValueError, check_int, check_number, check_numbers
+from orchestrate.checks import (ArgumentTypeError, ArgumentValueError, check_int, check_number, check_numbers,
+                               number_text)
 from orchestrate.controllers.baselines.common import check_setpoint
 from orchestrate.controllers.dixon.regulator import SetpointError
 from orchestrate.cosim.master import SimulationConfigError
@@ -47,6 +48,9 @@ def test_simulate_and_run_scenario_refuse_wrong_objects(built_fmus):
     (math.nan, {}, ArgumentValueError), (math.inf, {}, ArgumentValueError), (0.0, {"low": 0, "low_open": True},
                                                                               ArgumentValueError),
     (2.0, {"high": 1}, ArgumentValueError), (1.5, {"integer": True}, ArgumentValueError),
+    (-math.inf, {}, ArgumentValueError), (np.float64("nan"), {"low": 0, "high": 1}, ArgumentValueError),
+    (math.inf, {"integer": True}, ArgumentValueError), (np.bool_(True), {}, ArgumentTypeError),
+    ([1.0], {}, ArgumentTypeError), (np.array([1.0]), {}, ArgumentTypeError),
 ])
 def test_check_number_refuses(value, kw, err):
     with pytest.raises(err) as e:
@@ -65,3 +69,20 @@ def test_check_number_and_int_pass_what_they_should():
     for bad in ("12", [1, "2"], [1, math.nan], 3.0):
         with pytest.raises(WmrCosimError, match="p must be"):
             check_numbers(bad, "p", n=2)
+
+
+@pytest.mark.parametrize("bad", [[], [1.0], [1.0, 2.0, 3.0], [1.0, math.inf], [-math.inf, 0.0], [True, 1.0],
+                                 np.array([True, False]), np.zeros((2, 1)), np.array([np.nan, 1.0])])
+def test_check_numbers_refuses_empty_short_long_nonfinite_and_bool(bad):
+    """A count that differs (empty, one, three for two), a non-finite or a boolean entry, a 2-D array."""
+    with pytest.raises(WmrCosimError, match="p must be") as e:
+        check_numbers(bad, "p", n=2)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("text", ["nan", "NaN", "inf", "-inf", "1e400", "", "  ", "true", "1_0", "0x10"])
+def test_number_text_refuses_what_is_not_a_finite_number(text):
+    """A cell must be a finite decimal number; ``true`` only with ``booleans``; 1e400 overflows to inf."""
+    with pytest.raises(ArgumentValueError, match="in.csv, line 2: '.*' is not"):
+        number_text(text, "in.csv, line 2")
+    assert number_text(" -2.5e-3 ", "w") == -2.5e-3 and number_text("TRUE", "w", booleans=True) == 1.0
