@@ -159,92 +159,45 @@ def backstepping_voltage(plant, setpoint: Pose = (0.0, 0.0, 0.0),
     return make_voltage_backstepping(_gain_table(gains) | dict(options), setpoint, plant, start_values)
 
 
-def _baseline(name: str, setpoint: Pose, gains: Mapping[str, float]):
-    from orchestrate.controllers.baselines.common import make_baseline
+def _baseline_law(name: str, title: str, gains_doc: str, returns: str):
+    """The public constructor of the baseline ``name`` (:func:`~orchestrate.controllers.baselines.common.make_baseline`):
+    the five baselines take the same arguments, so one body serves them and only their docstrings differ."""
+    def law(setpoint: Pose = (0.0, 0.0, 0.0), **gains: float):
+        from orchestrate.controllers.baselines.common import make_baseline
 
-    return make_baseline(name, setpoint, **gains)
+        return make_baseline(name, setpoint, **gains)
 
-
-def aicardi(setpoint: Pose = (0.0, 0.0, 0.0), **gains: float):
-    """Aicardi et al.'s polar-coordinate law (a baseline; not Dixon's paper).
-
-    Parameters
-    ----------
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    **gains : float
-        ``gamma``, ``k``, ``h``, ``lam`` (:class:`~orchestrate.controllers.baselines.aicardi.AicardiGains`).
-
-    Returns
-    -------
-    AicardiRegulator
-    """
-    return _baseline("aicardi", setpoint, gains)
-
-
-def canudas_sordalen(setpoint: Pose = (0.0, 0.0, 0.0), **gains: float):
-    """Canudas de Wit and Sordalen's piecewise-smooth law (a baseline).
+    law.__name__ = law.__qualname__ = name
+    law.__doc__ = f"""{title}
 
     Parameters
     ----------
     setpoint : sequence of 3 floats
         The pose to regulate to [m, m, rad].
     **gains : float
-        Of :class:`~orchestrate.controllers.baselines.canudas_sordalen.CanudasSordalenGains`.
+        {gains_doc}
 
     Returns
     -------
-    CanudasSordalenRegulator
+    {returns}
     """
-    return _baseline("canudas_sordalen", setpoint, gains)
+    return law
 
 
-def mcloskey_murray(setpoint: Pose = (0.0, 0.0, 0.0), **gains: float):
-    """M'Closkey and Murray's homogeneous time-varying law in chained form (a baseline).
-
-    Parameters
-    ----------
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    **gains : float
-        Of :class:`~orchestrate.controllers.baselines.mcloskey_murray.ChainedGains`.
-
-    Returns
-    -------
-    McCloskeyMurrayRegulator
-    """
-    return _baseline("mcloskey_murray", setpoint, gains)
-
-
-def teel(setpoint: Pose = (0.0, 0.0, 0.0), **gains: float):
-    """Teel, Murray and Walsh's sinusoidal time-varying law in chained form (a baseline).
-
-    Parameters
-    ----------
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    **gains : float
-        Of :class:`~orchestrate.controllers.baselines.mcloskey_murray.ChainedGains`.
-
-    Returns
-    -------
-    TeelRegulator
-    """
-    return _baseline("teel", setpoint, gains)
-
-
-def samson(setpoint: Pose = (0.0, 0.0, 0.0), **gains: float):
-    """Samson's smooth time-varying law (a baseline).
-
-    Parameters
-    ----------
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    **gains : float
-        Of :class:`~orchestrate.controllers.baselines.samson.SamsonGains`.
-
-    Returns
-    -------
-    SamsonRegulator
-    """
-    return _baseline("samson", setpoint, gains)
+aicardi = _baseline_law(
+    "aicardi", "Aicardi et al.'s polar-coordinate law (a baseline; not Dixon's paper).",
+    "``gamma``, ``k``, ``h``, ``lam`` (:class:`~orchestrate.controllers.baselines.aicardi.AicardiGains`).",
+    "AicardiRegulator")
+canudas_sordalen = _baseline_law(
+    "canudas_sordalen", "Canudas de Wit and Sordalen's piecewise-smooth law (a baseline).",
+    "Of :class:`~orchestrate.controllers.baselines.canudas_sordalen.CanudasSordalenGains`.",
+    "CanudasSordalenRegulator")
+mcloskey_murray = _baseline_law(
+    "mcloskey_murray", "M'Closkey and Murray's homogeneous time-varying law in chained form (a baseline).",
+    "Of :class:`~orchestrate.controllers.baselines.mcloskey_murray.ChainedGains`.", "McCloskeyMurrayRegulator")
+teel = _baseline_law(
+    "teel", "Teel, Murray and Walsh's sinusoidal time-varying law in chained form (a baseline).",
+    "Of :class:`~orchestrate.controllers.baselines.mcloskey_murray.ChainedGains`.", "TeelRegulator")
+samson = _baseline_law(
+    "samson", "Samson's smooth time-varying law (a baseline).",
+    "Of :class:`~orchestrate.controllers.baselines.samson.SamsonGains`.", "SamsonRegulator")
