@@ -98,8 +98,11 @@ def test_inv_delta_d_sq_integral_edge_cases():
     assert inv_delta_d_sq_integral(3.0, 2.0, PURE) == pytest.approx(exact, rel=1e-14, abs=0)
     # long step deep in the floor: h / delta_min^2 (+ the finite head start), no overflow with e^(2*5*1e4)
     assert inv_delta_d_sq_integral(100.0, 1e4, FAST) == pytest.approx(1e4 / FAST.delta_min**2, rel=1e-13, abs=0)
-    with pytest.raises(ValueError):
-        inv_delta_d_sq_integral(0.0, -1.0, DEFAULT)
+    for bad in (-1.0, math.nan, [0.1, math.nan]):     # a NaN step was taken as h = 0 (integral 0)
+        with pytest.raises(ValueError, match="h >= 0"):
+            inv_delta_d_sq_integral(0.0, bad, DEFAULT)
+        with pytest.raises(ValueError, match="h >= 0"):
+            phase_increment(0.0, bad, 0.7, DEFAULT)
     assert inv_delta_d_sq_integral([0.0, 1.0], 1.0, DEFAULT).shape == (2,)
 
 

@@ -435,7 +435,7 @@ def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> ND
 def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray, NDArray]:
     two_a1, ln_m = 2.0 * gains.alpha1, _ln_floor_sq(gains)
     t, h = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(h, dtype=float))
-    if np.any(h < 0):
+    if not np.all(h >= 0):          # NaN too, as DixonRegulator.advance refuses it
         raise StepError("a step h >= 0 is needed")
     ln_dd2 = log_delta_d_sq(t, gains)
     d_ln, integral = np.empty(t.shape), np.empty(t.shape)
