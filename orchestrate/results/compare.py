@@ -133,6 +133,8 @@ def reference_tube(ref_time: np.ndarray, ref_values: np.ndarray, rel_tol: float 
     yr = np.asarray(ref_values, dtype=float)
     if tr.ndim != 1 or tr.shape != yr.shape or tr.size == 0:
         raise CompareError(f"reference time and values must be 1-D of equal length, got {tr.shape} and {yr.shape}")
+    if not np.all(np.isfinite(tr)):     # a NaN time compares false: it would pass the order check below
+        raise CompareError(f"reference time has a NaN/Inf value (sample {int(np.argmin(np.isfinite(tr)))})")
     if np.any(np.diff(tr) < 0):
         raise CompareError("reference time decreases")
     if not tr[-1] > tr[0]:      # one sample (or one instant) spans no time: every result point would pass
@@ -320,6 +322,8 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
     t = np.asarray(time, dtype=float)
     if t.ndim != 1 or t.size == 0:
         raise CompareError(f"result time must be a non-empty 1-D array, got shape {t.shape}")
+    if not np.all(np.isfinite(t)):      # a point at a NaN time is in no time span: it would go unchecked
+        raise CompareError(f"result time has a NaN/Inf value (row {int(np.argmin(np.isfinite(t)))})")
     ref_t = np.asarray(ref_time, dtype=float)
     pairs = _pairs(signals, values, ref_values)
     ref_scale = ref_scale or {}

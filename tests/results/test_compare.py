@@ -228,3 +228,15 @@ def test_one_sample_reference_is_refused(tmp_path, result_csv, capsys):
     assert cli_compare([str(result_csv), str(one)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "1 sample(s) spanning no time" in err
+
+
+@pytest.mark.parametrize("where", ["result", "reference"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_non_finite_time_is_refused(where, bad):
+    """A NaN time compares false with everything: in the reference it passed the decreasing-time check,
+    in the result its point lay in no time span and went unchecked, and the comparison passed."""
+    t = T_REF.copy()
+    t[len(t) // 2] = bad
+    args = (t, {"x": Y_REF}, T_REF, {"x": Y_REF}) if where == "result" else (T_REF, {"x": Y_REF}, t, {"x": Y_REF})
+    with pytest.raises(CompareError, match=f"{where} time has a NaN/Inf value"):
+        compare_signals(*args)
