@@ -36,7 +36,7 @@ from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout
 from orchestrate.controllers.dixon.bounds import input_norm
 from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
 
-__all__ = ["plot_result", "animate", "PANELS", "panel_figures", "plot_rows", "figure_names", "warm_up"]
+__all__ = ["plot_result", "animate", "PANELS", "panel_figures", "plot_rows", "warm_up"]
 
 _TINY = 1e-300
 #: Records longer than this are drawn through their per-pixel-column envelope.
@@ -427,15 +427,10 @@ def plot_rows(res):
     return out
 
 
-def figure_names(names) -> list[str]:
-    """The figures :func:`plot_result` writes for a record with columns ``names`` (the file stems)."""
-    return [*Layout.for_names(names).panels, "overview"]
-
-
 def panel_figures(res, only=None) -> dict:
     """The single-panel figures of :func:`plot_result` (name -> (Figure, dpi)), drawn, not saved, and
     ``"overview"``: the figure of the overview's title and summary cell (the panels' cells are left blank:
-    :func:`plot_result` pastes the panels' own pixels there). ``only``: a subset of :func:`figure_names`.
+    :func:`plot_result` pastes the panels' own pixels there). ``only``: a subset of the panel names and ``"overview"``.
     ``res`` is drawn through :func:`plot_rows`."""
     res = plot_rows(res)
     lay = Layout.for_names(res.names)

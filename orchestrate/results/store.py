@@ -42,8 +42,8 @@ What it guarantees (issue 15):
 
 The folder machinery (lock, staging, record, commit) is :mod:`orchestrate.results.outdir`, shared
 with ``simulate`` and the studies; the files written in whole rows :mod:`orchestrate.results.append_file`;
-the plot record :mod:`orchestrate.results.decimate`; the plotting threads and the forked plotting
-child :mod:`orchestrate.results.plot_runner`. This module puts them together for one run.
+the plot record :mod:`orchestrate.results.decimate`; the warm-up thread and the drawing of the
+plots :mod:`orchestrate.results.plot_runner`. This module puts them together for one run.
 """
 
 from __future__ import annotations
