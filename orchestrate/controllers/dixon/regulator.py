@@ -437,10 +437,11 @@ def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray
     t, h = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(h, dtype=float))
     if not np.all(h >= 0):          # NaN too, as DixonRegulator.advance refuses it
         raise StepError("a step h >= 0 is needed")
-    ln_dd2 = log_delta_d_sq(t, gains)
+    ln_a0sq = 2.0 * math.log(gains.alpha0)
     d_ln, integral = np.empty(t.shape), np.empty(t.shape)
-    for i in np.ndindex(t.shape):
-        d_ln[i], ln_int = _step_terms(float(ln_dd2[i]), float(h[i]), two_a1, ln_m)
+    for i in np.ndindex(t.shape):     # ln delta_d(t)^2 only: not the rates _radius_arrays adds
+        ln_dd2 = radius_terms(float(t[i]), ln_a0sq, float(gains.alpha1), ln_m)[0]
+        d_ln[i], ln_int = _step_terms(ln_dd2, float(h[i]), two_a1, ln_m)
         integral[i] = math.exp(ln_int)
     if t.ndim == 0:
         return d_ln[()], integral[()]
