@@ -293,8 +293,12 @@ def check_kept_rows(span: float, step: float, hint: str = "a larger step, a shor
     Raises
     ------
     SimulationConfigError
-        ``<span> s at a step of <step> s is <rows> rows; at most <MAX_KEPT_ROWS> are kept in memory: <hint>``.
+        ``<span> s at a step of <step> s is <rows> rows; at most <MAX_KEPT_ROWS> are kept in memory: <hint>``;
+        also for a step that is not > 0 or a span that is not >= 0 (NaN included).
     """
+    if not (step > 0 and span >= 0):            # also NaN; a step of 0 would divide by zero below
+        raise SimulationConfigError(f"a record needs a step > 0 and a span >= 0, got {span:g} s at a step of "
+                                    f"{step:g} s")
     ratio = span / step
     if not ratio <= MAX_KEPT_ROWS - 1:          # also NaN; before ceil, which overflows on inf
         raise SimulationConfigError(f"{span:g} s at a step of {step:g} s is {ratio + 1:.4g} rows; at most "

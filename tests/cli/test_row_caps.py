@@ -40,6 +40,11 @@ def test_kept_rows_at_the_limit_pass_and_one_more_is_refused():
     for span, step in ((1e12, 0.01), (math.inf, 1.0), (1.0, 1e-300)):
         with pytest.raises(SimulationConfigError, match="rows are kept in memory"):
             check_kept_rows(span, step)
+    # a step of 0 divided by zero (ZeroDivisionError), a negative span or step counted -9 rows
+    for span, step in ((1.0, 0.0), (1.0, -0.1), (-1.0, 0.1), (1.0, math.nan), (math.nan, 0.1)):
+        with pytest.raises(SimulationConfigError, match="a record needs a step > 0 and a span >= 0"):
+            check_kept_rows(span, step)
+    assert check_kept_rows(0.0, 0.1) == 1                 # the start row only
 
 
 def test_simulate_output_interval_1e_9_is_refused_naming_rows_and_limit(tmp_path, capsys, built_fmus):
