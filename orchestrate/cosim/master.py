@@ -293,14 +293,17 @@ def check_kept_rows(span: float, step: float, hint: str = "a larger step, a shor
     Raises
     ------
     SimulationConfigError
-        ``<span> s at a step of <step> s is <rows> rows; at most <MAX_KEPT_ROWS> are kept in memory: <hint>``.
+        ``<span> s at a step of <step> s is <rows> rows; at most <MAX_KEPT_ROWS> are kept in memory: <hint>``;
+        also for a step that is not > 0 or a span that is not >= 0 (NaN included).
     """
+    if not (step > 0 and span >= 0):            # also NaN; a step of 0 would divide by zero below
+        raise SimulationConfigError(f"a record needs a step > 0 and a span >= 0, got {span:g} s at a step of "
+                                    f"{step:g} s")
     ratio = span / step
     if not ratio <= MAX_KEPT_ROWS - 1:          # also NaN; before ceil, which overflows on inf
         raise SimulationConfigError(f"{span:g} s at a step of {step:g} s is {ratio + 1:.4g} rows; at most "
                                     f"{MAX_KEPT_ROWS:g} rows are kept in memory: {hint}")
-    n_steps = int(round(ratio))
-    return (n_steps if abs(n_steps * step - span) <= 1e-9 * span else math.ceil(ratio)) + 1
+    return _steps(span, step)[0] + 1
 
 
 def simulate(
@@ -361,45 +364,20 @@ def simulate(
         The record (``status == "completed"``, or ``"terminated by the FMU at t = ..."``); on a failure
         :class:`SimulationError` carries it instead.
     """
-    span = _check_arguments(plant, controller, mode, start_time, stop_time, step)
+    span = _check_arguments(plant, controller, mode, start_time, stop_time, step, loop=loop, keep=keep, sink=sink)
     solver = _solver(solver if solver is not None else integrator, mode)
-    if relative_tolerance is not None:
-        try:
-            relative_tolerance = resolve_tolerance(None, relative_tolerance)
-        except SolverError as exc:
-            raise SimulationConfigError(str(exc)) from None
-        if mode == "continuous":
-            rtol, atol = relative_tolerance, 1e-2 * relative_tolerance
-    if loop not in LOOPS:
-        raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
-    if mode == "continuous" and getattr(controller, "sampled_only", False):
-        raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
-                                    f"between plant and controller): use mode = sampled")
+    relative_tolerance, rtol, atol = _tolerances(relative_tolerance, mode, rtol, atol)
     if keep:
         check_kept_rows(span, step)
-    lay = _layout(plant, controller)
-    grid = _grid(start_time, stop_time, step)
+    lay, grid = _layout(plant, controller), _grid(start_time, stop_time, step)
     requested, loop = loop, _loop_for(loop, plant, controller, solver, mode, grid)
-    if not keep and sink is None:
-        raise SimulationConfigError("keep=False needs a sink to receive the rows")
-    cap = grid.n + 1 if keep else min(grid.n + 1, sink.chunk_rows)
-    data = record_buffer(sink, cap, len(lay.names))
-    me = plant.kind == "ME"
+    data = record_buffer(sink, grid.n + 1 if keep else min(grid.n + 1, sink.chunk_rows), len(lay.names))
     meta = _run_meta(meta, plant, controller, mode=mode, step=step, stop_time=stop_time, solver=solver, loop=loop,
                      requested=requested, rtol=rtol, relative_tolerance=relative_tolerance)
     sv = _start_values(plant, start_values, initial_pose)
     if sink is not None:
         sink.start(lay.names, meta, grid.n + 1)
     done = record_rows(_progress(progress, stop_time), data, sink)
-    open_loop = not controller.measured_roles
-
-    def finish(status: str) -> SimulationResult:
-        done.flush()
-        if keep:
-            return SimulationResult(lay.names, data[:done.n], meta, status)   # a view: no second copy of the record
-        last = data[(done.n - 1) % cap:(done.n - 1) % cap + 1] if done.n else data[:0]
-        return SimulationResult(lay.names, last.copy(), meta, status)
-
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # non-finite values are checked
             plant.initialize(sv, start_time=start_time,
@@ -407,29 +385,67 @@ def simulate(
             _run_loop(plant, controller, lay, data, grid, done, meta, loop=loop, mode=mode, solver=solver,
                       relative_tolerance=relative_tolerance, rtol=rtol, atol=atol)
     except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
-        return finish(f"terminated by the FMU at t = {exc.time:.6g} s")
+        return _result(lay, data, meta, done, keep, f"terminated by the FMU at t = {exc.time:.6g} s")
     except SimulationConfigError:
         raise
     except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP as orchestrate.errors.SignalReceived
-        t = data[(done.n - 1) % cap, 0] if done.n else 0.0
-        word = getattr(exc, "word", "interrupted")
+        t, word = _last_time(data, done), getattr(exc, "word", "interrupted")
         raise SimulationInterrupted(f"{word} at t = {t:.6g} s; {done.n} rows kept",
-                                    finish(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum)) from None
+                                    _result(lay, data, meta, done, keep, f"{word} at t = {t:.6g} s"),
+                                    getattr(exc, "signum", Interrupted.signum)) from None
     except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
-        msg = failure_message(exc, meta.get("gains"), step, data[(done.n - 1) % cap, 0] if done.n else 0.0,
-                              open_loop=open_loop, solver=solver if me else None)
-        note = getattr(controller, "failure_note", None)     # the block's own part of the likely cause
-        if note and msg != first_line(exc):
-            msg += f"; {note}"
-        raise SimulationError(msg, finish(f"failed: {msg}")) from exc
+        msg = _failure_line(exc, controller, meta, step, _last_time(data, done),
+                            solver if plant.kind == "ME" else None)
+        raise SimulationError(msg, _result(lay, data, meta, done, keep, f"failed: {msg}")) from exc
     finally:
         done.close()
         plant.close()
-    return finish("completed")
+    return _result(lay, data, meta, done, keep, "completed")
 
 
-def _check_arguments(plant, controller, mode: str, start_time: float, stop_time: float, step: float) -> float:
-    """The run's span [s] once plant, controller, mode and times describe a run; SimulationConfigError if not."""
+def _result(lay: Layout, data: np.ndarray, meta: dict[str, Any], done: RecordRows, keep: bool,
+            status: str) -> SimulationResult:
+    """The run's result once its rows are flushed to the sink: the record (a view of ``data``, no second
+    copy), or with ``keep=False`` its last row only."""
+    done.flush()
+    if keep:
+        return SimulationResult(lay.names, data[:done.n], meta, status)
+    last = (done.n - 1) % len(data)
+    return SimulationResult(lay.names, data[last:last + 1].copy() if done.n else data[:0].copy(), meta, status)
+
+
+def _last_time(data: np.ndarray, done: RecordRows) -> float:
+    """The time of the last complete row (0 before the first)."""
+    return data[(done.n - 1) % len(data), 0] if done.n else 0.0
+
+
+def _failure_line(exc: BaseException, controller, meta: dict[str, Any], step: float, t: float,
+                  solver: str | None) -> str:
+    """The one line a failed run reports: :func:`failure_message`, then the block's own ``failure_note``."""
+    msg = failure_message(exc, meta.get("gains"), step, t, open_loop=not controller.measured_roles, solver=solver)
+    note = getattr(controller, "failure_note", None)     # the block's own part of the likely cause
+    return f"{msg}; {note}" if note and msg != first_line(exc) else msg
+
+
+def _tolerances(relative_tolerance: float | None, mode: str, rtol: float, atol: float
+                ) -> tuple[float | None, float, float]:
+    """``(relative_tolerance, rtol, atol)``: the relative tolerance checked; in continuous mode it
+    replaces ``rtol`` (and ``atol`` becomes 1e-2 of it)."""
+    if relative_tolerance is None:
+        return None, rtol, atol
+    try:
+        relative_tolerance = resolve_tolerance(None, relative_tolerance)
+    except SolverError as exc:
+        raise SimulationConfigError(str(exc)) from None
+    if mode == "continuous":
+        return relative_tolerance, relative_tolerance, 1e-2 * relative_tolerance
+    return relative_tolerance, rtol, atol
+
+
+def _check_arguments(plant, controller, mode: str, start_time: float, stop_time: float, step: float, *,
+                     loop: str, keep: bool, sink) -> float:
+    """The run's span [s] once plant, controller, mode, times, loop and sink describe a run;
+    SimulationConfigError if not."""
     check_members(plant, ("kind", "initialize"), "plant",
                   "an opened FMU (orchestrate.open_plant(path))", error=SimulationConfigError)
     check_members(controller, ("measured_roles", "command_names", "initial_state"), "controller", "a controller block (e.g. orchestrate.DixonRegulator())",
@@ -449,17 +465,28 @@ def _check_arguments(plant, controller, mode: str, start_time: float, stop_time:
     if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):   # before any file or instance exists
         raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
                                     "events, the controller's commands continuously): use mode = sampled")
+    if loop not in LOOPS:
+        raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
+    if mode == "continuous" and getattr(controller, "sampled_only", False):
+        raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
+                                    f"between plant and controller): use mode = sampled")
+    if not keep and sink is None:
+        raise SimulationConfigError("keep=False needs a sink to receive the rows")
     return span
 
 
 def _grid(start_time: float, stop_time: float, step: float) -> Grid:
     """The communication points from ``start_time`` to ``stop_time``: whole steps, the last shorter if needed."""
-    span = stop_time - start_time
+    n_steps, uniform = _steps(stop_time - start_time, step)
+    return Grid(start_time, step, n_steps, stop_time, uniform)
+
+
+def _steps(span: float, step: float) -> tuple[int, bool]:
+    """``(n, uniform)``: the steps of ``step`` that cover ``span`` and whether they are whole (within
+    1e-9 of the span), else the last one is shorter and ends at the span's end."""
     n_steps = int(round(span / step))
     uniform = abs(n_steps * step - span) <= 1e-9 * span
-    if not uniform:
-        n_steps = math.ceil(span / step)        # the last step is shorter: it ends at the stop time
-    return Grid(start_time, step, n_steps, stop_time, uniform)
+    return (n_steps if uniform else math.ceil(span / step)), uniform
 
 
 def _loop_for(loop: str, plant, controller, solver: str, mode: str, grid: Grid) -> str:
