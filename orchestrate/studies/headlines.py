@@ -12,13 +12,16 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable, Mapping, Sequence
 
+from orchestrate.results.summary import format_number
+
 __all__ = ["benchmark_headline", "cascade_headline", "compare_headline", "motor_headline", "robustness_headline", "sweep_headline"]
 
 
 def _fmt(v: Any, unit: str = "") -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "n/a"
-    return f"{float(v):.3g}{(' ' + unit) if unit else ''}"
+    """``v`` as the summary's lines show a number (:func:`~orchestrate.results.summary.format_number`), then
+    ``unit``; ``n/a`` alone for None or a non-finite number."""
+    text = format_number(None if v is None else float(v))
+    return text if text == "n/a" or not unit else f"{text} {unit}"
 
 
 def _per_law(rows: Iterable[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
