@@ -23,7 +23,7 @@ import numpy as np
 from orchestrate.controllers.dixon.bounds import Theorem1Bound, check_bound, input_norm, theorem1_bound
 from orchestrate.controllers.dixon.gains import DixonGains, GainError
 
-__all__ = ["RunningSummary", "limits_report", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "format_number", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
+__all__ = ["RunningSummary", "limits_report", "exceeds", "Theorem1Tracker", "theorem1_for_meta", "theorem1_lines", "format_number", "THEOREM1_CONTROLLERS", "STATUS_WORDS", "status_word", "SETTLING_POSITION", "SETTLING_HEADING", "UNITS", "jsonable"]
 
 #: Settling band of the summary: position error 1 cm, heading error 1 degree.
 SETTLING_POSITION = 0.01
@@ -285,12 +285,27 @@ def limits_report(limits: dict[str, Any], peak_v: float | None, peak_omega: floa
         (or is not finite: a diverged run exceeds every limit).
     """
     v_max, omega_max = float(limits["v_max"]), float(limits["omega_max"])
-
-    def above(peak: float | None, limit: float) -> bool:
-        return peak is not None and not (math.isfinite(peak) and peak <= limit)
-
     return {"v_max": v_max, "omega_max": omega_max, "peak_v": peak_v, "peak_omega": peak_omega,
-            "exceeded": above(peak_v, v_max) or above(peak_omega, omega_max)}
+            "exceeded": exceeds(peak_v, v_max) or exceeds(peak_omega, omega_max)}
+
+
+def exceeds(peak: float | None, limit: float) -> bool:
+    """A peak command above its limit, or not finite (a diverged run exceeds every limit); None (no such
+    column) exceeds nothing. The one comparison behind ``summary.json``'s ``limits.exceeded`` and the
+    run's warning.
+
+    Parameters
+    ----------
+    peak : float or None
+        The run's peak ``|v|`` [m/s] or ``|omega|`` [rad/s].
+    limit : float
+        Its limit ``v_max`` or ``omega_max``.
+
+    Returns
+    -------
+    bool
+    """
+    return peak is not None and not (math.isfinite(peak) and peak <= limit)
 
 
 def jsonable(obj: Any) -> Any:

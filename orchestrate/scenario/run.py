@@ -20,6 +20,7 @@ from orchestrate.cosim.record import NonFiniteError
 from orchestrate.plant.adapter import PlantError, open_plant
 from orchestrate.plant.record import recording_interface
 from orchestrate.results.result import SimulationResult
+from orchestrate.results.summary import exceeds
 from orchestrate.results.store import ResultStore
 from orchestrate.scenario.closed_loop import closed_loop_fmu_path, scenario_gains, stream_closed_loop_fmu
 from orchestrate.scenario.project import ensure_project_fmu
@@ -50,7 +51,7 @@ def limits_message(summary: dict) -> str | None:
     parts = [f"peak |{name}| = {peak:.3g} {unit} exceeds {key} = {limit:g} {unit}"
              for name, peak, key, limit, unit in (("v", lim["peak_v"], "v_max", lim["v_max"], "m/s"),
                                                   ("omega", lim["peak_omega"], "omega_max", lim["omega_max"], "rad/s"))
-             if peak is not None and not peak <= limit]
+             if exceeds(peak, limit)]
     return (f"{' and '.join(parts)}: a robot of these limits cannot follow the commands; lower them with a "
             f"larger alpha0, phase0 = \"aligned\", a smaller step or a larger --delta-min "
             f"(or give the robot's own [limits] / --limits V_MAX OMEGA_MAX)")
