@@ -92,7 +92,7 @@ class Feedback:
 
     def counter(self, label: str, unit: str = "run") -> "RunCounter":
         """A :class:`RunCounter` for ``progress(done, total)`` callbacks."""
-        return RunCounter(label, self.quiet, unit=unit, feedback=self)
+        return RunCounter(label, unit=unit, feedback=self)
 
     def time_bar(self, total: float, label: str = "run") -> "TimeBar":
         """A :class:`TimeBar` for ``progress(t)`` callbacks (simulated time up to ``total`` seconds)."""
@@ -163,20 +163,19 @@ class RunCounter:
     Parameters
     ----------
     label : what is counted (the bar's description), e.g. ``"sweep"``.
-    quiet : no bar at all.
     unit : the counted thing (tqdm's ``unit``).
-    feedback : the command's :class:`Feedback` (default: only the ``quiet`` flag, drawn on a terminal only).
+    feedback : the command's :class:`Feedback` (default: not quiet, drawn on a terminal only); its
+        ``quiet`` means no bar at all.
     """
 
-    def __init__(self, label: str, quiet: bool = False, *, unit: str = "run", feedback: Feedback | None = None):
+    def __init__(self, label: str, *, unit: str = "run", feedback: Feedback | None = None):
         self.label = label
-        self.quiet = quiet
         self.unit = unit
-        self.feedback = feedback or Feedback(quiet=quiet)
+        self.feedback = feedback or Feedback()
         self._bar = None
 
     def __call__(self, done: int, total: int) -> None:
-        if self.quiet:
+        if self.feedback.quiet:
             return
         if self._bar is None:
             # delay 0: the first finished run is drawn at once (a study's feedback within 2 s)
@@ -188,7 +187,7 @@ class RunCounter:
     @property
     def callback(self) -> Callable[[int, int], None] | None:
         """``self``, or None when quiet (the study then skips the call)."""
-        return None if self.quiet else self
+        return None if self.feedback.quiet else self
 
     def __enter__(self) -> "RunCounter":
         return self
