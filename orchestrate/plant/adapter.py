@@ -117,7 +117,58 @@ class Plant:
         #: Structural parameter -> the arrays whose size it gives (kept at its start value).
         self._dimension_params = dimension_parameters(md)
         self._check_dimensions(md)
-        self.interface = self._resolve_interface(interface)
+        # The continuous states in the order of the derivatives, an array's elements row-major.
+        self.state_names: tuple[str, ...] = tuple(n for d in md.derivatives for n in
+                                                  element_names(d.variable.derivative)) if self.kind == "ME" else ()
+        self.nx = len(self.state_names)
+        self.needs_completed_step = bool(self.kind == "ME" and md.modelExchange.needsCompletedIntegratorStep)
+        #: Number of event indicators (Model Exchange; state events).
+        self.nz = int(md.numberOfEventIndicators or 0) if self.kind == "ME" else 0
+        #: Time of the next time event the FMU announced (inf: none); set by initialize and events.
+        self.next_event_time = math.inf
+        #: Set when an event changed the continuous states (re-read them with :meth:`states`).
+        self.states_reset = False
+        self._x_buf = np.zeros(self.nx)
+        self._dx_buf = np.zeros(self.nx)
+        self._z_buf = np.zeros(self.nz)
+        if self.kind == "ME" and self.nx == 0:     # (no per-call test on the common path)
+            self._load_time_and_states, self.state_derivatives = self._load_time, self._no_state_derivatives
+        self._bind_interface(self._resolve_interface(interface))
+        self._fmu = None
+        #: Keep the FMU instance (and its loaded library) over :meth:`close`: the next
+        #: :meth:`initialize` resets it (``fmi2Reset``/``fmi3Reset``) instead of loading the library and
+        #: instantiating anew -- a sweep's per-run fixed cost paid once per worker.
+        self.keep_instance = False
+        self._kept = None
+        self._unzip_dir = tempfile.mkdtemp(prefix="wmr-plant-")
+        self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
+        with zipfile.ZipFile(self.path) as zf:
+            zf.extractall(self._unzip_dir)
+
+    # -- construction helpers -------------------------------------------------------
+    def set_interface(self, interface: PlantInterface) -> None:
+        """Use ``interface`` from now on, before :meth:`initialize` (the FMU read once: the model description,
+        the archive's checks and its extracted files are kept). Used as given, like a
+        :class:`~orchestrate.plant.interface.PlantInterface` passed to :func:`open_plant`.
+
+        Parameters
+        ----------
+        interface : PlantInterface
+            The role mapping, e.g. the plant's own with recorded variables appended
+            (:func:`orchestrate.plant.record.recording_interface`).
+
+        Raises
+        ------
+        PlantError
+            The plant is initialized, or a role names no variable of the FMU (or one of the wrong causality).
+        """
+        if self._fmu is not None:
+            raise PlantError(f"{self.path.name}: the interface cannot change while the FMU is initialized")
+        self._bind_interface(interface)
+
+    def _bind_interface(self, interface: PlantInterface) -> None:
+        """The roles' value references, unit scales, buffers and typed I/O, and the hot methods they choose."""
+        self.interface = interface
         self.input_roles = self.interface.input_roles
         self.output_roles = self.interface.output_roles
         in_refs = self._variables(self.interface.inputs, "input")
@@ -142,45 +193,20 @@ class Plant:
         self._in_si, self._out_si = bool(np.all(self._in_scale == 1)), bool(np.all(self._out_scale == 1))
         self._in_buf = np.zeros(len(self._in_vr))
         self._out_buf = np.zeros(len(self._out_vr))
-        # The continuous states in the order of the derivatives, an array's elements row-major.
-        self.state_names: tuple[str, ...] = tuple(n for d in md.derivatives for n in
-                                                  element_names(d.variable.derivative)) if self.kind == "ME" else ()
-        self.nx = len(self.state_names)
         # Outputs that are states (under any of their names) are read from the state vector, not
         # through the FMU. (By name: FMI 2 value references are unique per type only.)
         out_names = [self._names.canonical(m.name) for m in self.interface.outputs]
         self._out_state_idx = np.array([self.state_names.index(n) for n in out_names]) \
             if out_names and all(n in self.state_names for n in out_names) else None
-        self.needs_completed_step = bool(self.kind == "ME" and md.modelExchange.needsCompletedIntegratorStep)
-        #: Number of event indicators (Model Exchange; state events).
-        self.nz = int(md.numberOfEventIndicators or 0) if self.kind == "ME" else 0
-        #: Time of the next time event the FMU announced (inf: none); set by initialize and events.
-        self.next_event_time = math.inf
-        #: Set when an event changed the continuous states (re-read them with :meth:`states`).
-        self.states_reset = False
-        self._x_buf = np.zeros(self.nx)
-        self._dx_buf = np.zeros(self.nx)
-        self._z_buf = np.zeros(self.nz)
-        # The hot methods stay those of a Float64 FMU with states; the others are bound in their place
-        # (no per-call test on the common path).
+        # The hot methods stay those of a Float64 FMU; the others are bound in their place (no per-call
+        # test on the common path). A new interface first drops the previous one's choice.
+        for name in ("set_inputs", "outputs"):
+            self.__dict__.pop(name, None)
         if self._in_typed:
             self.set_inputs = self._set_inputs_any_type
         if self._out_io is not None:
             self.outputs = self._outputs_any_type
-        if self.kind == "ME" and self.nx == 0:
-            self._load_time_and_states, self.state_derivatives = self._load_time, self._no_state_derivatives
-        self._fmu = None
-        #: Keep the FMU instance (and its loaded library) over :meth:`close`: the next
-        #: :meth:`initialize` resets it (``fmi2Reset``/``fmi3Reset``) instead of loading the library and
-        #: instantiating anew -- a sweep's per-run fixed cost paid once per worker.
-        self.keep_instance = False
-        self._kept = None
-        self._unzip_dir = tempfile.mkdtemp(prefix="wmr-plant-")
-        self._finalizer = weakref.finalize(self, shutil.rmtree, self._unzip_dir, True)
-        with zipfile.ZipFile(self.path) as zf:
-            zf.extractall(self._unzip_dir)
 
-    # -- construction helpers -------------------------------------------------------
     def _choose_kind(self, md, interface_type: str) -> str:
         has = {"ME": md.modelExchange is not None, "CS": md.coSimulation is not None}
         if interface_type == "auto":

@@ -1,7 +1,7 @@
 """Plant variables recorded beside the roles: ``wmr-cosim run --record NAME ...`` and ``[record] names``.
 
     iface = recording_interface(plant, ["wheelR.w"])   # the plant's interface plus one output
-    plant = open_plant(path, iface)                     # result.csv gains a column "wheelR.w"
+    plant.set_interface(iface)                          # result.csv gains a column "wheelR.w"
 
 A recorded variable is one more output of the plant's interface, so the master records it like a
 role (its column follows the roles', before the controller's signals) and no controller sees it (a
@@ -54,7 +54,7 @@ def recording_interface(plant, names: Sequence[str], taken: Sequence[str] = ()) 
     Returns
     -------
     PlantInterface
-        The interface to open the plant with (``open_plant(path, interface)``).
+        The interface to give the plant (``plant.set_interface(interface)``, before it is initialized).
 
     Raises
     ------

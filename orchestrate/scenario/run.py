@@ -153,9 +153,8 @@ def run_scenario(sc: Scenario, *, progress: bool = True, plots: bool = True,
         controller = with_sensors(make_controller(controller_params(sc), sc.setpoint, plant, sc.start_values),
                                   sc, plant)
         if sc.record_names:          # the variables of [record]: more outputs of the same plant
-            iface = recording_interface(plant, sc.record_names, taken=getattr(controller, "signal_names", ()))
-            plant.close()
-            plant = open_plant(path, iface)
+            plant.set_interface(recording_interface(plant, sc.record_names,
+                                                    taken=getattr(controller, "signal_names", ())))
     except BaseException:
         plant.close()
         raise
