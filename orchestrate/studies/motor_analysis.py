@@ -286,7 +286,7 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
     out.mkdir(parents=True, exist_ok=True)
     stages = 3 + bool(fmu_checks) + bool(plots)
     # the requirements checked before the first stage line (a few ms): a refused design is one line of error
-    design_current_pi(params, bandwidth, phase_margin, outer_bandwidth=outer_bandwidth)
+    continuous = design_current_pi(params, bandwidth, phase_margin, outer_bandwidth=outer_bandwidth)
 
     def stage(n: int, what: str) -> None:    # the study's progress, on the orchestrate.* loggers
         logger.info("motor-analysis [%d/%d]: %s", n, stages, what)
@@ -330,8 +330,8 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
     designs: dict[str, dict[str, Any]] = {}
     for label, h, ff in REPORT_DESIGNS:
         try:
-            d = design_current_pi(params, bandwidth, phase_margin, sample_time=h, emf_feedforward=ff,
-                                  outer_bandwidth=outer_bandwidth)
+            d = continuous if (h, ff) == (None, False) else design_current_pi(
+                params, bandwidth, phase_margin, sample_time=h, emf_feedforward=ff, outer_bandwidth=outer_bandwidth)
         except CurrentLoopDesignError as exc:
             if label == "continuous":
                 raise
