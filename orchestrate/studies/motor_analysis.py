@@ -164,15 +164,16 @@ def _fmu_closed_loop(plant, params: MotorParams, bandwidth: float, phase_margin:
     return track, windup
 
 
-def _plots(out: Path, params: MotorParams, designs: dict, track: dict | None, windup: dict | None) -> list[str]:
+def _plots(out: Path, params: MotorParams, g: dict, wheel: dict, designs: dict, track: dict | None,
+           windup: dict | None) -> list[str]:
+    """The PNGs; ``g`` and ``wheel`` are the report's mode and per-wheel transfer functions
+    (:func:`mode_transfer_functions`, :func:`wheel_transfer_functions`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     files = []
-    g = mode_transfer_functions(params)
-    wheel = wheel_transfer_functions(params)
 
     def save(fig, name):
         atomic_write_file(out / name, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
@@ -358,7 +359,7 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
                                                   for aw, r in windup["runs"].items()}}
     if plots:
         stage(stages, "plots")
-    report["files"] = ["report.md", "report.json"] + (_plots(out, params, designs, track, windup) if plots else [])
+    report["files"] = ["report.md", "report.json"] + (_plots(out, params, g, wheel, designs, track, windup) if plots else [])
     (out / "report.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
     (out / "report.md").write_text(_markdown(report, params))
     return report
