@@ -121,3 +121,16 @@ def test_a_search_still_improving_in_its_last_round_is_reported_and_a_settled_on
     assert budget_warnings(settled) == []
     early = _tuning(24, [[10.0] * 12, [7.0] * 6, [8.0] * 6])               # the best came before the last round
     assert budget_warnings(early) == []
+
+
+def test_a_number_that_is_not_finite_reads_n_a_without_its_unit_as_in_the_summary():
+    """The headlines format numbers through :func:`orchestrate.results.summary.format_number` (the
+    summary's lines): NaN, inf and None read ``n/a``; a numpy float and a number given as text too."""
+    import numpy as np
+
+    summary = {"n": 1, "converged": 0, "converged_fraction": 0.0, "failed": [], "worst": [{
+        "index": 0, "initial": [0.0, 0.0, 0.0], "settling_time_s": np.float32("nan")}],
+        "settling_time_s": {"min": math.nan, "median": math.inf, "p90": "1.23456", "max": np.float64(2.5)}}
+    lines = sweep_headline(summary)
+    assert lines[1].endswith("= n/a / n/a / 1.23 / 2.5 s")
+    assert lines[2] == "  slowest: run 0 from (0.0, 0.0, 0.0), n/a"
