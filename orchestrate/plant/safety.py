@@ -75,8 +75,8 @@ class ArchiveInfo:
     unpacked_bytes: int
 
 
-def _fail(path: Path, cause: str) -> FMUSafetyError:
-    return FMUSafetyError(f"unsafe or unusable FMU {path}: {cause}")
+def _fail(path: Path, cause: str, what: str = "FMU") -> FMUSafetyError:
+    return FMUSafetyError(f"unsafe or unusable {what} {path}: {cause}")
 
 
 def _entry_problem(info: zipfile.ZipInfo) -> str | None:
@@ -125,10 +125,7 @@ def check_archive_entries(path: str | Path, infos: list[zipfile.ZipInfo], *, wha
         ``unsafe or unusable <what> <path>: <cause>`` (absolute or ``..`` names, links, duplicates,
         overlapping entries, sizes).
     """
-    try:
-        return _check_entries(Path(path), infos, max_unpacked_bytes, max_compression_ratio)
-    except FMUSafetyError as exc:
-        raise FMUSafetyError(str(exc).replace("unsafe or unusable FMU", f"unsafe or unusable {what}", 1)) from None
+    return _check_entries(Path(path), infos, max_unpacked_bytes, max_compression_ratio, what)
 
 
 def _raw_name_length(info: zipfile.ZipInfo) -> int:
@@ -137,31 +134,34 @@ def _raw_name_length(info: zipfile.ZipInfo) -> int:
 
 
 def _check_entries(path: Path, infos: list[zipfile.ZipInfo], max_unpacked_bytes: int,
-                   max_compression_ratio: float) -> int:
+                   max_compression_ratio: float, what: str = "FMU") -> int:
+    def fail(cause: str) -> FMUSafetyError:
+        return _fail(path, cause, what)
+
     seen: set[str] = set()
     total = 0
     for info in infos:
         problem = _entry_problem(info)
         if problem:
-            raise _fail(path, problem)
+            raise fail(problem)
         key = info.filename.rstrip("/")
         if key in seen:
-            raise _fail(path, f"entry '{info.filename}' appears twice")
+            raise fail(f"entry '{info.filename}' appears twice")
         seen.add(key)
         total += info.file_size
         if total > max_unpacked_bytes:
-            raise _fail(path, f"unpacks to more than {max_unpacked_bytes} bytes (limit max_unpacked_bytes)")
+            raise fail(f"unpacks to more than {max_unpacked_bytes} bytes (limit max_unpacked_bytes)")
         if info.file_size > RATIO_MIN_BYTES:
             ratio = info.file_size / max(info.compress_size, 1)
             if ratio > max_compression_ratio:
-                raise _fail(path, f"entry '{info.filename}' is compressed {ratio:.0f}:1 "
-                                  f"(limit {max_compression_ratio:g}:1; a zip bomb?)")
+                raise fail(f"entry '{info.filename}' is compressed {ratio:.0f}:1 "
+                                 f"(limit {max_compression_ratio:g}:1; a zip bomb?)")
     # Entries must occupy disjoint byte ranges: local header (>= 30 bytes + name) + data.
     spans = sorted((i.header_offset, i.header_offset + 30 + _raw_name_length(i) + i.compress_size, i.filename)
                    for i in infos)
     for (_, end, name), (start, _, nxt) in zip(spans, spans[1:]):
         if start < end:
-            raise _fail(path, f"entries '{name}' and '{nxt}' overlap in the archive (a zip bomb?)")
+            raise fail(f"entries '{name}' and '{nxt}' overlap in the archive (a zip bomb?)")
     return total
 
 
