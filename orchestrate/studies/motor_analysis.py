@@ -34,7 +34,7 @@ from orchestrate.plant.interface import interface_from_dict
 from orchestrate.plant.linearize import linearize
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
-from orchestrate.textfile import atomic_write_file
+from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 logger = logging.getLogger(__name__)
 
@@ -360,8 +360,8 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
     if plots:
         stage(stages, "plots")
     report["files"] = ["report.md", "report.json"] + (_plots(out, params, g, wheel, designs, track, windup) if plots else [])
-    (out / "report.json").write_text(json.dumps(report, indent=2, default=_json_default) + "\n")
-    (out / "report.md").write_text(_markdown(report, params))
+    atomic_write_text(out / "report.json", json.dumps(report, indent=2, default=_json_default) + "\n")
+    atomic_write_text(out / "report.md", _markdown(report, params))
     return report
 
 
