@@ -42,7 +42,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from orchestrate.plant.adapter import Plant, PlantError
-from orchestrate.plant.interface import OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface, RoleMap
+from orchestrate.plant.interface import OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface, RoleMap, fmu_unit
 from orchestrate.plant.safety import FMUSafetyError, check_fmu_archive
 from orchestrate.ssp.read import Component, Connection, SspError, SystemDescription, read_ssp
 from orchestrate.units import UNITS, to_si_factor
@@ -118,11 +118,11 @@ class _Unit:
             if var.causality not in _CAUSALITIES[c.kind]:
                 raise SspError(f"{ssp}: connector '{comp.name}.{c.name}' is declared {c.kind} but the FMU's "
                                f"variable is {var.causality}")
-            fmu_unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) else None)
-            if c.unit is not None and fmu_unit is not None and not same_unit(c.unit, fmu_unit):
+            declared = fmu_unit(var)
+            if c.unit is not None and declared is not None and not same_unit(c.unit, declared):
                 raise SspError(f"{ssp}: connector '{comp.name}.{c.name}' has unit {c.unit} but the FMU declares "
-                               f"{fmu_unit}")
-            self.units[c.name] = c.unit if c.unit is not None else fmu_unit
+                               f"{declared}")
+            self.units[c.name] = c.unit if c.unit is not None else declared
         for name in comp.parameters:
             if name not in self.variables:
                 raise SspError(f"{ssp}: parameter '{comp.name}.{name}' is an unknown variable: {comp.source} has "
