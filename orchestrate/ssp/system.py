@@ -174,11 +174,11 @@ class SystemPlant:
         self._out = [(index[c], self._units[index[c]].outputs.index(n)) for _, c, n in outputs]
         in_maps = tuple(RoleMap(r, f"{c}.{n}", self._units[index[c]].units.get(n)) for r, c, n in inputs)
         out_maps = tuple(RoleMap(r, f"{c}.{n}", self._units[index[c]].units.get(n)) for r, c, n in outputs)
-        self._in_scale = np.array([_si_scale(m.unit) for m in in_maps])
-        self._out_scale = np.array([_si_scale(m.unit) for m in out_maps])
         # the master divides a pose start value by the role's scale: FMU units
         self.interface = PlantInterface(kind, tuple(_known(m) for m in in_maps), tuple(_known(m) for m in out_maps),
                                         source=str(path))
+        self._in_scale = np.array([m.scale for m in self.interface.inputs])
+        self._out_scale = np.array([m.scale for m in self.interface.outputs])
         self.input_roles = self.interface.input_roles
         self.output_roles = self.interface.output_roles
         self._links = list(links)
