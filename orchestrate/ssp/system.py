@@ -354,24 +354,26 @@ class FmuController:
         self._stepped_at = None
         return np.zeros(0)
 
-    def _write(self, measured: np.ndarray) -> None:
+    def _hold(self, measured: np.ndarray) -> None:
+        """The measured pose (SI) into the component's input buffer, FMU units (written by the next
+        ``set_inputs`` or ``do_step``, which writes it itself)."""
         u = self._unit
         for k, value, scale in zip(self._in_idx, measured, self._in_scale):
             u.u[k] = value / scale
-        u.plant.set_inputs(u.u)
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        self._write(measured)
+        self._hold(measured)
         if self.sampled and self._stepped_at != t:
             if self.step is None:
                 raise SspError("a sampled controller FMU needs the communication step (FmuController.step)")
             self._unit.plant.do_step(t, self.step, self._unit.u)     # its sample at t: the commands over [t, t + h)
             self._stepped_at = t
+        else:
+            self._unit.plant.set_inputs(self._unit.u)
         y = self._unit.plant.outputs(out=self._unit.y)
-        values = y[self._out_idx] * self._out_scale
-        if out is None:
-            return values
-        out[:] = values
+        out = np.empty(len(self.signal_names)) if out is None else out     # no new array per step
+        np.take(y, self._out_idx, out=out)
+        out *= self._out_scale
         return out
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
@@ -380,7 +382,7 @@ class FmuController:
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         if self.sampled:
             return xc                   # stepped in signals at t already
-        self._write(measured)
+        self._hold(measured)
         self._unit.plant.do_step(t, h, self._unit.u)
         return xc
 
