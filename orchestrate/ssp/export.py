@@ -50,7 +50,8 @@ from orchestrate.scenario.closed_loop import scenario_gains
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.schema import check_sensors
 from orchestrate.scenario.scenario import default_scenario, load_scenario, PROJECT_FMU_DIR, Scenario
-from orchestrate.ssp.read import Connector   # one connector type for the archive written and the archive read
+# one connector type for the archive written and the archive read; one parse of its SystemStructure.ssd
+from orchestrate.ssp.read import Connector, SspError, ssd_root
 from orchestrate.units import ROLE_UNIT
 
 __all__ = ["SspExportError", "Connector", "Component", "Connection", "Loop", "NS", "PLANT", "CONTROLLER",
@@ -552,12 +553,10 @@ def read_default_experiment(ssp: str | Path) -> tuple[float, float, float]:
     SspExportError
         The archive has no ``SystemStructure.ssd``, no default experiment or no step.
     """
-    from lxml import etree
     try:
-        with zipfile.ZipFile(ssp) as zf:
-            root = etree.fromstring(zf.read("SystemStructure.ssd"))
-    except (OSError, KeyError, zipfile.BadZipFile, etree.XMLSyntaxError) as exc:
-        raise SspExportError(f"cannot read {ssp}: {first_line(exc)}") from None
+        root = ssd_root(ssp)        # checked and parsed as the reader parses it (no DTD, bounded)
+    except SspError as exc:
+        raise SspExportError(f"cannot read {ssp}: {first_line(exc).removeprefix(f'{Path(ssp)}: ')}") from None
     exp = root.find("ssd:DefaultExperiment", NS)
     step = None if exp is None else exp.find(".//osp:FixedStepAlgorithm", NS)
     if exp is None or exp.get("stopTime") is None or step is None or step.get("baseStepSize") is None:

@@ -24,11 +24,12 @@ links, bounded sizes), and a ``source`` must name a regular entry of the archive
 
 from __future__ import annotations
 
+import contextlib
 import math
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
-from typing import Mapping
+from typing import Iterator, Mapping
 from xml.etree.ElementTree import Element
 
 from defusedxml import DefusedXmlException
@@ -37,8 +38,8 @@ from defusedxml.ElementTree import ParseError, fromstring
 from orchestrate.errors import WmrCosimError
 from orchestrate.plant.safety import FMUSafetyError, check_archive_entries
 
-__all__ = ["SspError", "Connector", "Component", "Connection", "SystemDescription", "read_ssp", "SSD_NAME",
-           "member_path"]
+__all__ = ["SspError", "Connector", "Component", "Connection", "SystemDescription", "read_ssp", "ssd_root",
+           "SSD_NAME", "member_path"]
 
 SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
 SSC = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
@@ -240,6 +241,36 @@ def read_ssp(path: str | Path) -> SystemDescription:
         element or connector the SSD does not declare.
     """
     path = Path(path)
+    with _archive(path) as (zf, names):
+        return _describe(path, zf, _parse(path, zf, SSD_NAME), names)
+
+
+def ssd_root(path: str | Path) -> Element:
+    """The root element of an archive's ``SystemStructure.ssd``, parsed as :func:`read_ssp` parses it
+    (entries checked, no DTD or entities, bounded size) but not interpreted.
+
+    Parameters
+    ----------
+    path : the ``.ssp`` file.
+
+    Returns
+    -------
+    xml.etree.ElementTree.Element
+
+    Raises
+    ------
+    SspError
+        Not a zip archive, unsafe entries, no or a malformed ``SystemStructure.ssd``.
+    """
+    path = Path(path)
+    with _archive(path) as (zf, _):
+        return _parse(path, zf, SSD_NAME)
+
+
+@contextlib.contextmanager
+def _archive(path: Path) -> Iterator[tuple[zipfile.ZipFile, set[str]]]:
+    """The open archive and its file entries' names, its entries checked and ``SystemStructure.ssd``
+    among them (SspError otherwise)."""
     if not path.is_file():
         raise SspError(f"SSP not found: {path}")
     if not zipfile.is_zipfile(path):
@@ -254,9 +285,11 @@ def read_ssp(path: str | Path) -> SystemDescription:
             names = {i.filename for i in infos if not i.is_dir()}
             if SSD_NAME not in names:
                 raise _fail(path, f"not an SSP: no {SSD_NAME} at the root of the archive")
-            return _describe(path, zf, _parse(path, zf, SSD_NAME), names)
+            yield zf, names
     except zipfile.BadZipFile as exc:
         raise _fail(path, f"corrupt zip archive: {exc}") from None
+
+
 
 
 def _describe(path: Path, zf: zipfile.ZipFile, root: Element, names: set[str]) -> SystemDescription:

@@ -231,6 +231,14 @@ def test_read_default_experiment_refuses_what_is_not_an_archive_of_this_module(t
                                            'name="n"/>' % NS["ssd"])
     with pytest.raises(ex.SspExportError, match="no default experiment"):
         ex.read_default_experiment(empty)
+    # the reader's parse (defusedxml): an SSD declaring entities is refused, not expanded
+    dtd = tmp_path / "d.ssp"
+    with zipfile.ZipFile(dtd, "w") as zf:
+        zf.writestr("SystemStructure.ssd", '<?xml version="1.0"?><!DOCTYPE x [<!ENTITY e "1">]>'
+                                           '<ssd:SystemStructureDescription xmlns:ssd="%s" version="1.0" name="&e;"/>'
+                    % NS["ssd"])
+    with pytest.raises(ex.SspExportError, match="cannot read .*DTD or entities"):
+        ex.read_default_experiment(dtd)
 
 
 def test_command_line_usage_errors_are_one_line(tmp_path, capsys, monkeypatch):
