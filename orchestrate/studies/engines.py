@@ -76,6 +76,7 @@ from orchestrate.scenario.scenario import Scenario
 from orchestrate.ssp.export import (as_scenario, COMMANDS, CONTROLLER, Loop, loop_of_scenario, PLANT, POSE,
                                     read_default_experiment, write_ssp)
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.units import ROLE_UNIT
 
 __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
            "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of",
@@ -85,7 +86,8 @@ __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES",
 ENGINES: tuple[str, ...] = ("master", "libcosim", "fmpy")
 #: The signals compared: the pose the plant outputs and the commands the plant is given.
 SIGNALS: tuple[str, ...] = POSE + COMMANDS
-UNITS = {"x": "m", "y": "m", "theta": "rad", "v": "m/s", "omega": "rad/s"}
+#: Each compared signal's unit (the project's role table).
+UNITS = {s: ROLE_UNIT[s] for s in SIGNALS}
 #: Tube half-width in steps' worth of each signal's largest rate (module docstring).
 TUBE_STEPS = 3.0
 #: The master with an engine's coupling (:class:`JacobiHold`) against that engine: the same plant FMU
@@ -319,10 +321,30 @@ def run_master(sc: Scenario, loop: Loop, coupling: Coupling | None = None) -> En
                        initial_pose=sc.initial, start_values=start or None, start_time=loop.start_time)
     finally:
         plant.close()
+    return _master_run("master" if coupling is None else f"master ({coupling.engine} coupling)", res,
+                       {"law": "orchestrate DixonRegulator (Python, sampled)"})
+
+
+def _master_run(name: str, res, meta: dict[str, Any]) -> EngineRun:
+    """The master's record as an :class:`EngineRun`: the pose, and the commands the plant held (the
+    ``<command>_cmd`` column where the record has one, e.g. after a limiter).
+
+    Parameters
+    ----------
+    name : str
+        The run's name.
+    res : SimulationResult
+        The master's record.
+    meta : dict
+        What the run says of itself (the status is added).
+
+    Returns
+    -------
+    EngineRun
+    """
     cols = {s: (f"{s}_cmd" if s in COMMANDS and f"{s}_cmd" in res else s) for s in SIGNALS}
-    return EngineRun("master" if coupling is None else f"master ({coupling.engine} coupling)", np.asarray(res.time),
-                     {s: np.asarray(res[c]) for s, c in cols.items()},
-                     {"status": res.status, "law": "orchestrate DixonRegulator (Python, sampled)"})
+    return EngineRun(name, np.asarray(res.time), {s: np.asarray(res[c]) for s, c in cols.items()},
+                     {"status": res.status} | meta)
 
 
 def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
@@ -355,10 +377,8 @@ def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
                        start_time=loop.start_time, initial_pose=pose, loop="python")
     finally:
         system.close()
-    cols = {s: (f"{s}_cmd" if s in COMMANDS and f"{s}_cmd" in res else s) for s in SIGNALS}
-    return EngineRun("master", np.asarray(res.time), {s: np.asarray(res[c]) for s, c in cols.items()},
-                     {"status": res.status, "engine": "the project's master on the SSP (orchestrate.ssp), "
-                                                      "controller FMU stepped before the plant"})
+    return _master_run("master", res, {"engine": "the project's master on the SSP (orchestrate.ssp), controller "
+                                                 "FMU stepped before the plant"})
 
 
 def _fmi2_cs_only(loop: Loop) -> None:
