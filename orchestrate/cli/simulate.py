@@ -132,6 +132,8 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     args = parse_args(p, argv)
     if isinstance(args, int):
         return args
+    if args.fmu.suffix.lower() == ".ssp":
+        _refuse_ssp_flags(args)
     out = args.out or Path("results") / f"simulate-{args.fmu.stem}"
     opts = read_options_file(args.options_file) if args.options_file else {}
     if args.output_file is not None:
@@ -141,6 +143,27 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
         return _simulate(args, opts, out, None)
     with folder:        # locked, and refused if it holds files not of an earlier simulate, before the run
         return _simulate(args, opts, out, folder)
+
+
+#: The flags of one FMU's run that an SSP's open loop does not take (each component steps itself by
+#: doStep; free inputs keep their start values; the record is the system's outputs).
+SSP_REFUSED = ("solver", "input_file", "output_variables")
+
+
+def _refuse_ssp_flags(args: argparse.Namespace) -> None:
+    """UsageError for a flag ``simulate LOOP.ssp`` would otherwise ignore (``--fmi-type ModelExchange``
+    among them: an SSP's components are Co-Simulation FMUs).
+
+    Parameters
+    ----------
+    args : the parsed command line.
+    """
+    given = [k for k in SSP_REFUSED if getattr(args, k) is not None]
+    if args.fmi_type == "ModelExchange":
+        given.insert(0, "fmi_type")
+    if given:
+        raise UsageError(f"--{given[0].replace('_', '-')} does not apply to an SSP (its Co-Simulation FMUs step "
+                         f"themselves; free inputs keep their start values)")
 
 
 def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFolder | None) -> int:

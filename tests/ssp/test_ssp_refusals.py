@@ -183,6 +183,24 @@ def test_run_flags_that_do_not_apply_to_an_ssp_are_refused(tmp_path, capsys, bui
         assert rc == 2 and len(err) == 1 and expected in err[0], (flags, err)
 
 
+def test_simulate_flags_that_do_not_apply_to_an_ssp_are_refused(tmp_path, capsys, built_fmus):
+    """``simulate LOOP.ssp`` takes no input file, output list, solver or Model Exchange: refused in one
+    line (they were ignored), before any output folder is made; ``--fmi-type CoSimulation`` is what it is."""
+    ssp = write_ssp(tmp_path / "ok.ssp", [_plant("a")], [])
+    table = tmp_path / "in.csv"
+    table.write_text("time,a.v\n0,1\n1,1\n")
+    for flags, expected in ((["--input-file", str(table)], "--input-file does not apply to an SSP"),
+                            (["--output-variables", "a.x"], "--output-variables does not apply"),
+                            (["--solver", "rk4"], "--solver does not apply"),
+                            (["--fmi-type", "ModelExchange"], "--fmi-type does not apply")):
+        rc = main(["simulate", str(ssp), "--out", str(tmp_path / "out"), "--no-plots", *flags])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and expected in err[0], (flags, err)
+        assert not (tmp_path / "out").exists()
+    assert main(["simulate", str(ssp), "--out", str(tmp_path / "out"), "--no-plots", "--quiet", "--stop-time", "0.01",
+                 "--fmi-type", "CoSimulation"]) == 0
+
+
 def test_an_fmu_in_the_ssp_is_checked_before_it_is_read(tmp_path, capsys, built_fmus):
     """An FMU entry that is no FMU (or lacks a Co-Simulation interface) is refused naming the component."""
     fake = tmp_path / "Fake.fmu"
