@@ -254,3 +254,30 @@ def test_the_command_lines_gains_and_setpoint_set_the_controller_fmus_parameters
     rc = main(["run", str(ssp), "--controller", "samson", "--out", str(tmp_path / "p"), "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "has a controller FMU (component 'controller')" in err[0], err
+
+
+def test_the_controller_fmus_connector_units_are_converted_both_ways(pyfmus, tmp_path):
+    """The stand-in loop on SiRobot2 twice: with the SI connectors, and with ``x, y`` declared in mm and
+    ``v`` in mm/s on both ends of every connection (neither FMU declares a unit: the SSP's say). The raw
+    numbers each FMU sees are the same (SI = raw * 1e-3 out of an FMU, raw = SI / 1e-3 into the next),
+    so the loop is the same loop, while the record (SI) holds those columns 1000 times smaller. A
+    conversion left out at the controller's inputs or outputs changes the loop, or leaves a column
+    unscaled. Tolerance: the round trip x * 1e-3 / 1e-3 is within an ulp of x; the stable loop keeps that
+    near rounding (1e-12 of the values, 1e-15 absolute)."""
+    from ssp_files import Comp, write_ssp
+    from systems import AUX, LOOP_CONNECTIONS, controller_comp
+    params = _parameters()
+    si = loop_ssp(tmp_path / "si.ssp", pyfmus["robot"], pyfmus["controller"], parameters=params, stop_time=2.0)
+    units = {"x": "mm", "y": "mm", "theta": "rad", "v": "mm/s", "omega": "rad/s"}
+    plant = Comp("plant", pyfmus["robot"], [(n, "output", units[n]) for n in ("x", "y", "theta")]
+                 + [(n, "input", units[n]) for n in ("v", "omega")])
+    ctrl = controller_comp(pyfmus["controller"], units)
+    ctrl.connectors = ([(n, "input", units[n]) for n in ("x", "y", "theta")]
+                       + [(n, "output", units[n]) for n in ("v", "omega")] + [(n, "output", None) for n in AUX])
+    mm = write_ssp(tmp_path / "mm.ssp", [plant, ctrl], LOOP_CONNECTIONS, parameters=params, stop_time=2.0)
+    ref = run_ssp(si, out=tmp_path / "a", step=0.01, progress=False, plots=False)
+    res = run_ssp(mm, out=tmp_path / "b", step=0.01, progress=False, plots=False)
+    assert res.names == ref.names and len(res.data) == len(ref.data) == 201
+    factor = np.array([1.0] + [1e-3 if units.get(n, "") in ("mm", "mm/s") else 1.0 for n in ref.names[1:]])
+    assert np.ptp(ref["x"]) > 0.1 and np.ptp(ref["v"]) > 0.1           # the loop moves
+    np.testing.assert_allclose(res.data, ref.data * factor, rtol=1e-12, atol=1e-15)
