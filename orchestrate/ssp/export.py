@@ -294,6 +294,38 @@ def loop_of_scenario(scenario: Scenario | str | Path | None, *, plant: str | Pat
             raise SspExportError(f"plant role {r.role} is {r.name} in {r.unit}, not SI: the SSP engines "
                                  f"convert no units")
 
+    plant_conns, ctrl_conns = _loop_connectors(pvars, cvars, role_names, plant_path, ctrl_path)
+    ctrl_params = _controller_parameters(sc, gains, cvars)
+    plant_params = _plant_parameters(sc, pvars, role_names, plant_path)
+    components = (Component(PLANT, plant_path, plant_conns, plant_params),
+                  Component(CONTROLLER, ctrl_path, ctrl_conns, ctrl_params))
+    connections = tuple(Connection(PLANT, role_names[r], CONTROLLER, r) for r in POSE) + \
+        tuple(Connection(CONTROLLER, r, PLANT, role_names[r]) for r in COMMANDS)
+    _check_connection_units(components, connections)
+    units = _unit_table(components, _unit_definitions(pmd) | _unit_definitions(cmd))
+    return Loop("loop", components, connections, units, 0.0, _finite(sc.stop_time, "stop_time"),
+                _finite(sc.step, "step"),
+                description=f"{plant_path.name} regulated by {ctrl_path.name} (Dixon, Jiang & Dawson 2000)",
+                meta={"initial": list(sc.initial), "setpoint": list(sc.setpoint)})
+
+
+def _loop_connectors(pvars: dict[str, Any], cvars: dict[str, Any], role_names: dict[str, str], plant_path: Path,
+                     ctrl_path: Path) -> tuple[tuple[Connector, ...], tuple[Connector, ...]]:
+    """The plant's connectors (commands in, pose out) and the controller's (pose in, commands and the
+    auxiliary outputs it has out), each variable checked (causality, Real); the controller's parameters
+    checked too.
+
+    Parameters
+    ----------
+    pvars, cvars : the plant's and the controller's FMU variables by name.
+    role_names : the plant's variable of each role.
+    plant_path, ctrl_path : the FMUs (named in a refusal).
+
+    Returns
+    -------
+    tuple
+        ``(plant connectors, controller connectors)``.
+    """
     plant_conns = [_connector(_require(pvars, role_names[r], "input", "plant", plant_path), "input", r)
                    for r in COMMANDS]
     plant_conns += [_connector(_require(pvars, role_names[r], "output", "plant", plant_path), "output", r)
@@ -304,46 +336,98 @@ def loop_of_scenario(scenario: Scenario | str | Path | None, *, plant: str | Pat
                    for r in CONTROLLER_OUTPUTS if r in COMMANDS or r in cvars]
     for r in CONTROLLER_PARAMETERS:
         _require(cvars, r, "parameter", "controller", ctrl_path)
+    return tuple(plant_conns), tuple(ctrl_conns)
 
+
+def _controller_parameters(sc: Scenario, gains, cvars: dict[str, Any]) -> dict[str, tuple[float, str | None]]:
+    """The controller FMU's ``.ssv`` values: setpoint, gains, ``sample_period`` = the scenario's step.
+
+    Parameters
+    ----------
+    sc : the scenario.
+    gains : its Dixon gains (:func:`~orchestrate.scenario.closed_loop.scenario_gains`).
+    cvars : the controller FMU's variables by name.
+
+    Returns
+    -------
+    dict
+        ``{name: (value, unit)}`` of :data:`CONTROLLER_PARAMETERS`.
+    """
     values = {"x_d": sc.setpoint[0], "y_d": sc.setpoint[1], "theta_d": sc.setpoint[2], "k": gains.k,
               "alpha0": gains.alpha0, "alpha1": gains.alpha1, "delta_min": gains.delta_min,
               "phase0": gains.phase0, "sample_period": sc.step}
-    ctrl_params = {n: (_finite(values[n], f"controller parameter {n}"), fmu_unit(cvars[n]))
-                   for n in CONTROLLER_PARAMETERS}
-    plant_params = {}
+    return {n: (_finite(values[n], f"controller parameter {n}"), fmu_unit(cvars[n])) for n in CONTROLLER_PARAMETERS}
+
+
+def _plant_parameters(sc: Scenario, pvars: dict[str, Any], role_names: dict[str, str],
+                      plant_path: Path) -> dict[str, tuple[float, str | None]]:
+    """The plant FMU's ``.ssv`` values: the initial pose as its pose outputs' start values, then the
+    scenario's ``start_values``.
+
+    Parameters
+    ----------
+    sc : the scenario.
+    pvars : the plant FMU's variables by name.
+    role_names : the plant's variable of each role.
+    plant_path : the plant FMU (named in a refusal).
+
+    Returns
+    -------
+    dict
+        ``{name: (value, unit)}``.
+    """
+    out = {}
     for role, value in zip(POSE, sc.initial):
         var = pvars[role_names[role]]
         if var.initial not in (None, "exact", "approx") and var.causality == "output":
             raise SspExportError(f"the plant's {var.name} has initial={var.initial}: its start value (the initial "
                                  f"pose) cannot be set")
-        plant_params[var.name] = (_finite(value, f"initial {role}"), fmu_unit(var) or ROLE_UNIT[role])
+        out[var.name] = (_finite(value, f"initial {role}"), fmu_unit(var) or ROLE_UNIT[role])
     for name, value in sc.start_values.items():
         if name not in pvars:
             raise SspExportError(f"scenario start_values: the plant FMU {plant_path.name} has no variable '{name}'")
-        plant_params[name] = (_finite(value, f"start value {name}"), fmu_unit(pvars[name]))
+        out[name] = (_finite(value, f"start value {name}"), fmu_unit(pvars[name]))
+    return out
 
-    components = (Component(PLANT, plant_path, tuple(plant_conns), plant_params),
-                  Component(CONTROLLER, ctrl_path, tuple(ctrl_conns), ctrl_params))
-    connections = tuple(Connection(PLANT, role_names[r], CONTROLLER, r) for r in POSE) + \
-        tuple(Connection(CONTROLLER, r, PLANT, role_names[r]) for r in COMMANDS)
+
+def _check_connection_units(components: tuple[Component, Component], connections: tuple[Connection, ...]) -> None:
+    """SspExportError for a connection whose two ends declare different units (no engine converts).
+
+    Parameters
+    ----------
+    components : ``(plant, controller)``.
+    connections : the loop's connections.
+    """
     for c in connections:
         a = components[0 if c.start_element == PLANT else 1].connector(c.start_connector)
         b = components[0 if c.end_element == PLANT else 1].connector(c.end_connector)
         if a.unit != b.unit:
             raise SspExportError(f"mismatched units: {c.start_element}.{a.name} is [{a.unit}], "
                                  f"{c.end_element}.{b.name} is [{b.unit}] (the SSP engines convert no units)")
-    units = _unit_definitions(pmd) | _unit_definitions(cmd)
+
+
+def _unit_table(components: tuple[Component, ...], defined: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+    """The ``<ssd:Units>`` of the units the loop uses: each from the FMUs' ``<UnitDefinitions>``, else
+    a role's SI unit; sorted by name.
+
+    Parameters
+    ----------
+    components : the loop's components (their connectors' and parameters' units).
+    defined : the FMUs' unit definitions (:func:`_unit_definitions`).
+
+    Returns
+    -------
+    dict
+        ``{unit: {base: exponent, ...}}``.
+    """
     used = {c.unit for comp in components for c in comp.connectors if c.unit} | \
         {u for comp in components for _, u in comp.parameters.values() if u}
+    units = dict(defined)
     for u in sorted(used - set(units)):
         if u not in _ROLE_DIMENSION:
             raise SspExportError(f"unit '{u}' is declared by no FMU's <UnitDefinitions>: its SI dimension is unknown")
         units[u] = dict(_ROLE_DIMENSION[u])
-    units = {u: units[u] for u in sorted(used)}
-    return Loop("loop", components, connections, units, 0.0, _finite(sc.stop_time, "stop_time"),
-                _finite(sc.step, "step"),
-                description=f"{plant_path.name} regulated by {ctrl_path.name} (Dixon, Jiang & Dawson 2000)",
-                meta={"initial": list(sc.initial), "setpoint": list(sc.setpoint)})
+    return {u: units[u] for u in sorted(used)}
 
 
 # -- the documents --------------------------------------------------------------------------------
