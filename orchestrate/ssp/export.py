@@ -46,6 +46,7 @@ from typing import Any
 
 from orchestrate.errors import first_line, WmrCosimError
 from orchestrate.plant.interface import default_interface, fmu_unit, load_interface, PlantInterface
+from orchestrate.plant.safety import check_fmu_archive, FMUSafetyError
 from orchestrate.scenario.closed_loop import scenario_gains
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.schema import check_sensors
@@ -143,10 +144,15 @@ class Loop:
 # -- the FMUs -----------------------------------------------------------------------------------
 
 def _model_description(path: Path, what: str):
-    """fmpy's model description of ``path`` (one line on any failure); Co-Simulation required."""
+    """fmpy's model description of ``path`` (one line on any failure), the archive checked first
+    (:func:`~orchestrate.plant.safety.check_fmu_archive`); Co-Simulation required."""
     if not path.is_file():
         raise SspExportError(f"{what} FMU not found: {path}")
     from fmpy import read_model_description
+    try:        # the archive checked as every FMU the project opens, before fmpy reads any of it
+        check_fmu_archive(path, require_binary=False)       # export reads the FMU, runs nothing
+    except FMUSafetyError as exc:
+        raise SspExportError(f"cannot read the {what} FMU: {first_line(exc)}") from None
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain exceptions on a bad archive or XML

@@ -144,7 +144,13 @@ def test_refusals_name_the_cause(tmp_path, capsys, ssp_fmus, kinematic_cs2, buil
     garbage = tmp_path / "garbage.fmu"
     garbage.write_bytes(b"not a zip")
     _refused(capsys, [*c, "--plant", str(garbage), "--out", str(out)], "cannot read the plant FMU")
-    assert sorted(os.listdir(tmp_path)) == ["garbage.fmu"]
+    # checked before fmpy reads it (orchestrate.plant.safety): a modelDescription.xml declaring entities
+    entities = tmp_path / "entities.fmu"
+    with zipfile.ZipFile(entities, "w") as zf:
+        zf.writestr("modelDescription.xml", '<?xml version="1.0"?><!DOCTYPE x [<!ENTITY e "e">]>'
+                    '<fmiModelDescription fmiVersion="2.0" modelName="&e;"/>')
+    _refused(capsys, [*c, "--plant", str(entities), "--out", str(out)], "cannot read the plant FMU", "DTD")
+    assert sorted(os.listdir(tmp_path)) == ["entities.fmu", "garbage.fmu"]
 
 
 def test_mismatched_units_are_refused(tmp_path, capsys, ssp_fmus, kinematic_cs2):
