@@ -45,7 +45,7 @@ from orchestrate.errors import UsageError, parse_args, reports_errors
 from orchestrate.results.input_file import cell_number, read_input_file
 from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.results.reference_io import read_options_file
-from orchestrate.results.signal_plot import declared_units, plot_signals
+from orchestrate.results.signal_plot import plot_signals
 from orchestrate.textfile import atomic_write_text, output_target
 
 __all__ = ["cli_simulate", "read_input_file", "write_signals_csv"]
@@ -206,7 +206,8 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
     if folder is not None:
         if not args.no_plots and len(res) > 1 and outputs:
             plot_signals(res, outputs, folder.staging / "outputs.png",
-                         title=f"{args.fmu.name} ({res.meta.get('fmi_type')})", units=res.meta["output_units"] if "ssp" in res.meta else declared_units(args.fmu))
+                         title=f"{args.fmu.name} ({res.meta.get('fmi_type')})",
+                         units=res.meta.get("output_units", {}))   # each run says its columns' units
         folder.commit()
     note = "" if res.status == "completed" else f" ({res.status})"
     if feedback.quiet:

@@ -40,7 +40,7 @@ from orchestrate.checks import shown
 from orchestrate.cosim.isolated import simulate_isolated
 from orchestrate.cosim.master import SimulationConfigError, check_kept_rows, simulate
 from orchestrate.plant.adapter import Plant
-from orchestrate.plant.interface import PlantInterface, RoleMap
+from orchestrate.plant.interface import PlantInterface, RoleMap, fmu_unit
 from orchestrate.plant.typed_io import TEXT_TYPES, as_number, is_discrete, start_number, value_numbers
 from orchestrate.plant.variables import VariableNames, element_names, same_value, shape, size
 from orchestrate.results.result import SimulationResult
@@ -309,7 +309,8 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
     Returns
     -------
     A :class:`~orchestrate.results.result.SimulationResult` with ``time`` and one column per variable
-    (FMU units, booleans 0/1); ``status`` says whether the FMU terminated the run early.
+    (FMU units, booleans 0/1); ``status`` says whether the FMU terminated the run early;
+    ``meta["output_units"]`` the unit each recorded variable declares (the plot's axes).
     """
     plant = generic_plant(path, output, fmi_type)
     start, stop, interval = default_experiment(plant.model_description, start_time, stop_time, output_interval)
@@ -327,5 +328,6 @@ def simulate_fmu(path: str | Path, *, fmi_type: str | None = None, start_time: f
                     relative_tolerance=relative_tolerance, loop="python", progress=progress,
                     meta={"controller": "open loop (inputs from a table)", "fmi_type": plant.kind,
                           "outputs": list(plant.output_roles), "left_out": left_out,
+                          "output_units": {n: u for n in plant.output_roles if (u := fmu_unit(plant.variable(n)))},
                           "variable_types": {n: plant.variable(n).type
                                              for n in plant.output_roles + plant.input_roles}})

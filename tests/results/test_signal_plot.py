@@ -57,6 +57,20 @@ def test_outputs_png_labels_carry_the_fmus_declared_units(built_fmus):
         plt.close(fig)
 
 
+@pytest.mark.parametrize("variant", ["ME3", "CS2"])
+def test_simulate_fmu_says_its_outputs_units_as_an_ssp_run_does(built_fmus, variant):
+    """``simulate`` labels outputs.png from ``res.meta["output_units"]`` for an FMU as for an SSP
+    (tests/ssp/test_ssp_run.py): an FMU's run carries the units its XML declares for every output."""
+    from orchestrate.cosim.open_loop import simulate_fmu
+    fmu = built_fmus["Kinematic"][variant]
+    res = simulate_fmu(fmu, stop_time=0.1, output_interval=0.05)
+    ref = _xml_units(fmu)
+    outputs = res.meta["outputs"]
+    assert {"x", "y", "theta"} <= set(outputs)
+    assert res.meta["output_units"] == {n: ref[n] for n in outputs if n in ref}
+    assert res.meta["output_units"]["x"] == "m"
+
+
 @pytest.mark.parametrize("names, units, want", [
     (["h"], {"h": "m"}, "h [m]"),
     (["n"], {}, "n (no unit declared)"),
