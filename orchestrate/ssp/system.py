@@ -42,7 +42,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from orchestrate.plant.adapter import Plant, PlantError
-from orchestrate.plant.interface import OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface, RoleMap
+from orchestrate.plant.interface import OPTIONAL_OUTPUTS, PLANT_KINDS, PlantInterface, RoleMap, fmu_unit
 from orchestrate.plant.safety import FMUSafetyError, check_fmu_archive
 from orchestrate.ssp.read import Component, Connection, SspError, SystemDescription, read_ssp
 from orchestrate.units import UNITS, to_si_factor
@@ -118,11 +118,11 @@ class _Unit:
             if var.causality not in _CAUSALITIES[c.kind]:
                 raise SspError(f"{ssp}: connector '{comp.name}.{c.name}' is declared {c.kind} but the FMU's "
                                f"variable is {var.causality}")
-            fmu_unit = var.unit or (var.declaredType.unit if getattr(var, "declaredType", None) else None)
-            if c.unit is not None and fmu_unit is not None and not same_unit(c.unit, fmu_unit):
+            declared = fmu_unit(var)
+            if c.unit is not None and declared is not None and not same_unit(c.unit, declared):
                 raise SspError(f"{ssp}: connector '{comp.name}.{c.name}' has unit {c.unit} but the FMU declares "
-                               f"{fmu_unit}")
-            self.units[c.name] = c.unit if c.unit is not None else fmu_unit
+                               f"{declared}")
+            self.units[c.name] = c.unit if c.unit is not None else declared
         for name in comp.parameters:
             if name not in self.variables:
                 raise SspError(f"{ssp}: parameter '{comp.name}.{name}' is an unknown variable: {comp.source} has "
@@ -174,11 +174,11 @@ class SystemPlant:
         self._out = [(index[c], self._units[index[c]].outputs.index(n)) for _, c, n in outputs]
         in_maps = tuple(RoleMap(r, f"{c}.{n}", self._units[index[c]].units.get(n)) for r, c, n in inputs)
         out_maps = tuple(RoleMap(r, f"{c}.{n}", self._units[index[c]].units.get(n)) for r, c, n in outputs)
-        self._in_scale = np.array([_si_scale(m.unit) for m in in_maps])
-        self._out_scale = np.array([_si_scale(m.unit) for m in out_maps])
         # the master divides a pose start value by the role's scale: FMU units
         self.interface = PlantInterface(kind, tuple(_known(m) for m in in_maps), tuple(_known(m) for m in out_maps),
                                         source=str(path))
+        self._in_scale = np.array([m.scale for m in self.interface.inputs])
+        self._out_scale = np.array([m.scale for m in self.interface.outputs])
         self.input_roles = self.interface.input_roles
         self.output_roles = self.interface.output_roles
         self._links = list(links)
@@ -354,24 +354,26 @@ class FmuController:
         self._stepped_at = None
         return np.zeros(0)
 
-    def _write(self, measured: np.ndarray) -> None:
+    def _hold(self, measured: np.ndarray) -> None:
+        """The measured pose (SI) into the component's input buffer, FMU units (written by the next
+        ``set_inputs`` or ``do_step``, which writes it itself)."""
         u = self._unit
         for k, value, scale in zip(self._in_idx, measured, self._in_scale):
             u.u[k] = value / scale
-        u.plant.set_inputs(u.u)
 
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        self._write(measured)
+        self._hold(measured)
         if self.sampled and self._stepped_at != t:
             if self.step is None:
                 raise SspError("a sampled controller FMU needs the communication step (FmuController.step)")
             self._unit.plant.do_step(t, self.step, self._unit.u)     # its sample at t: the commands over [t, t + h)
             self._stepped_at = t
+        else:
+            self._unit.plant.set_inputs(self._unit.u)
         y = self._unit.plant.outputs(out=self._unit.y)
-        values = y[self._out_idx] * self._out_scale
-        if out is None:
-            return values
-        out[:] = values
+        out = np.empty(len(self.signal_names)) if out is None else out     # no new array per step
+        np.take(y, self._out_idx, out=out)
+        out *= self._out_scale
         return out
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
@@ -380,7 +382,7 @@ class FmuController:
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         if self.sampled:
             return xc                   # stepped in signals at t already
-        self._write(measured)
+        self._hold(measured)
         self._unit.plant.do_step(t, h, self._unit.u)
         return xc
 
