@@ -19,33 +19,9 @@ from orchestrate.cosim.master import SimulationConfigError, SimulationError, sim
 from orchestrate.cosim.native_loop import native_support
 from orchestrate.native_build import python_include
 from orchestrate.plant.adapter import open_plant
+from wrapped_block import Wrapped
 
 POSE0 = (-1.0, -1.0, 0.5)
-
-
-class Wrapped:
-    """A user's block: the Dixon regulator's members forwarded, plus the optional ones given."""
-
-    def __init__(self, inner, fail_at: float | None = None, **optional):
-        self.inner, self.fail_at = inner, fail_at
-        for name in ("measured_roles", "command_names", "signal_names", "n_states"):
-            setattr(self, name, getattr(inner, name))
-        for name, value in optional.items():
-            setattr(self, name, value)
-
-    def initial_state(self):
-        return self.inner.initial_state()
-
-    def signals(self, t, measured, xc, out=None):
-        if self.fail_at is not None and t >= self.fail_at:
-            raise ZeroDivisionError("float division by zero")
-        return self.inner.signals(t, measured, xc, out)
-
-    def derivative(self, t, measured, xc):
-        return self.inner.derivative(t, measured, xc)
-
-    def advance(self, t, h, measured, xc):
-        return self.inner.advance(t, h, measured, xc)
 
 
 def _run(fmu, block, **kw):

@@ -14,32 +14,9 @@ from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.plant.adapter import open_plant
+from wrapped_block import Wrapped
 
 POSE0 = (-1.0, -1.0, 0.5)
-
-
-class NaNAfter:
-    """The Dixon regulator, with a NaN forward speed from ``t_nan`` on (a fault injected mid-run)."""
-
-    def __init__(self, t_nan: float):
-        self.inner, self.t_nan = DixonRegulator(DixonGains()), t_nan
-        for a in ("measured_roles", "command_names", "signal_names", "n_states"):
-            setattr(self, a, getattr(self.inner, a))
-
-    def initial_state(self):
-        return self.inner.initial_state()
-
-    def signals(self, t, measured, xc, out=None):
-        out = self.inner.signals(t, measured, xc, out)
-        if t >= self.t_nan:
-            out[0] = np.nan
-        return out
-
-    def derivative(self, t, measured, xc):
-        return self.inner.derivative(t, measured, xc)
-
-    def advance(self, t, h, measured, xc):
-        return self.inner.advance(t, h, measured, xc)
 
 
 @pytest.mark.parametrize("variant, kw", [
@@ -51,7 +28,8 @@ def test_a_nan_command_stops_every_loop_with_the_rows_before_it(built_fmus, vari
     clean = simulate(open_plant(fmu), DixonRegulator(DixonGains()), stop_time=1.0, step=0.01, initial_pose=POSE0,
                      loop="python", **kw)
     with pytest.raises(SimulationError) as err:
-        simulate(open_plant(fmu), NaNAfter(0.5), stop_time=1.0, step=0.01, initial_pose=POSE0, loop="python", **kw)
+        simulate(open_plant(fmu), Wrapped(DixonRegulator(DixonGains()), nan_from=0.5), stop_time=1.0, step=0.01,
+                 initial_pose=POSE0, loop="python", **kw)
     kept = err.value.result
     if kw.get("mode") == "continuous":
         # inside the ODE the NaN reaches the state within the solver step that crosses t = 0.5 s: the run

@@ -17,6 +17,7 @@ from orchestrate.cosim.master import SimulationError, simulate
 from orchestrate.plant.adapter import open_plant
 from orchestrate.results.result import SimulationResult, fitted_rate
 from orchestrate.testing import assert_converges
+from wrapped_block import Wrapped
 
 PURE = DixonGains(k=1.0, alpha0=1.0, alpha1=0.25, delta_min=0.0)
 
@@ -89,34 +90,10 @@ def test_same_trajectory_on_me3_cs3_cs2(built_fmus):
             assert np.max(np.abs(runs[name][c] - runs["ME3"][c])) < 1e-6, (name, c)
 
 
-class _NaNAfter:
-    """Wraps a controller and returns NaN commands from ``t_nan`` on (a fault injected mid-run)."""
-
-    def __init__(self, inner, t_nan):
-        self.inner, self.t_nan = inner, t_nan
-        for a in ("measured_roles", "command_names", "signal_names", "n_states"):
-            setattr(self, a, getattr(inner, a))
-
-    def initial_state(self):
-        return self.inner.initial_state()
-
-    def signals(self, t, measured, xc, out=None):
-        out = self.inner.signals(t, measured, xc, out)
-        if t >= self.t_nan:
-            out[0] = np.nan
-        return out
-
-    def derivative(self, t, measured, xc):
-        return self.inner.derivative(t, measured, xc)
-
-    def advance(self, t, h, measured, xc):
-        return self.inner.advance(t, h, measured, xc)
-
-
 def test_nan_mid_run_keeps_every_earlier_row(built_fmus, tmp_path):
     fmu = built_fmus["Kinematic"]["ME3"]
     clean = _run(fmu, DixonGains(), POSES["far"], mode="sampled", step=0.01, stop_time=2.0)
-    ctrl = _NaNAfter(DixonRegulator(DixonGains(), SETPOINT), t_nan=1.0)
+    ctrl = Wrapped(DixonRegulator(DixonGains(), SETPOINT), nan_from=1.0)
     with pytest.raises(SimulationError, match="non-finite value in v at t = 1 s") as err:
         simulate(open_plant(fmu), ctrl, stop_time=2.0, step=0.01, initial_pose=POSES["far"])
     err.value.result.save(tmp_path, plots=False)       # what run_scenario does with the kept rows
@@ -137,19 +114,10 @@ def test_default_gains_120s_stay_finite_and_within_the_floor(built_fmus):
     assert e["position_err"][-1] <= 1.5 * g.delta_min
 
 
-class _InterruptAfter(_NaNAfter):
-    """Raises KeyboardInterrupt (Ctrl-C) from ``t_nan`` on."""
-
-    def signals(self, t, measured, xc, out=None):
-        if t >= self.t_nan:
-            raise KeyboardInterrupt
-        return self.inner.signals(t, measured, xc, out)
-
-
 def test_ctrl_c_keeps_every_earlier_row(built_fmus, tmp_path):
     from orchestrate.cosim.master import SimulationInterrupted
 
-    ctrl = _InterruptAfter(DixonRegulator(DixonGains(), SETPOINT), t_nan=0.5)
+    ctrl = Wrapped(DixonRegulator(DixonGains(), SETPOINT), fail_at=0.5, fail_with=KeyboardInterrupt())
     with pytest.raises(SimulationInterrupted, match="interrupted at t = 0.49 s; 50 rows kept") as err:
         simulate(open_plant(built_fmus["Kinematic"]["CS3"]), ctrl, stop_time=2.0, step=0.01,
                  initial_pose=POSES["far"])
