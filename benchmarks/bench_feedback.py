@@ -12,15 +12,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import pty
-import select
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests"))
+
+from terminal import run_on_terminal  # noqa: E402  (tests/terminal.py: shared with tests/cli/test_feedback.py)
 
 COMMANDS = {
     "build (up to date)": ["build"],
@@ -34,32 +33,6 @@ COMMANDS = {
 }
 
 
-def first_feedback(argv: list[str]) -> tuple[float | None, float, int]:
-    """(seconds to the first stderr byte or None, seconds to the end, exit code)."""
-    master, slave = pty.openpty()
-    t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", *argv], stdin=subprocess.DEVNULL,
-                            stdout=subprocess.DEVNULL, stderr=slave, close_fds=True, cwd=REPO)
-    os.close(slave)
-    first = None
-    while True:
-        r, _, _ = select.select([master], [], [], 600)
-        if not r:
-            proc.kill()
-            break
-        try:
-            data = os.read(master, 65536)
-        except OSError:
-            break
-        if not data:
-            break
-        if first is None:
-            first = time.perf_counter() - t0
-    os.close(master)
-    rc = proc.wait()
-    return first, time.perf_counter() - t0, rc
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, help="output folder of the studies (default: a temporary one)")
@@ -68,7 +41,8 @@ def main() -> None:
     print(f"{'command':<42} {'first stderr [s]':>16} {'total [s]':>10}  rc  load(1 min)")
     for name, argv in COMMANDS.items():
         extra = [] if argv[0] == "build" else ["--out", str(out / name.split()[0])]
-        first, total, rc = first_feedback(argv + extra)
+        run = run_on_terminal(argv + extra, timeout=600, cwd=REPO)
+        first, total, rc = run.first_stderr, run.total, run.rc
         shown = "none" if first is None else f"{first:.2f}"
         print(f"{name:<42} {shown:>16} {total:>10.1f}  {rc:>2}  {os.getloadavg()[0]:.1f}", flush=True)
 

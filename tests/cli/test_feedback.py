@@ -6,50 +6,19 @@ References: the bytes a pseudo-terminal and a pipe receive from the command run 
 
 from __future__ import annotations
 
-import fcntl
 import logging
-import os
-import pty
 import re
-import select
-import struct
 import subprocess
-import sys
-import termios
 
 import pytest
 
 from orchestrate.cli import main
 from orchestrate.cli.progress import LOGGER, Feedback, add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser
+from terminal import CLI, run_on_terminal
 
-CLI = [sys.executable, "-m", "orchestrate.cli"]
 #: A benchmark short enough for a test: one scenario, two laws (the default scenarios take ~10 s).
 SCENARIO = "[[scenario]]\nname = 'near'\ninitial = [-0.3, 0.2, 0.4]\nstop_time = 3.0\nstep = 0.05\n"
-
-
-def _on_terminal(argv: list[str], timeout: float = 240) -> tuple[int, str, str]:
-    """``argv`` with stderr on a pseudo-terminal (100 columns) and stdout on a pipe: (rc, stderr, stdout)."""
-    master, slave = pty.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
-    proc = subprocess.Popen(CLI + argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave, close_fds=True)
-    os.close(slave)
-    chunks = []
-    while True:
-        r, _, _ = select.select([master], [], [], timeout)
-        if not r:
-            proc.kill()
-            break
-        try:
-            data = os.read(master, 65536)
-        except OSError:
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
-    out = proc.stdout.read().decode()
-    return proc.wait(timeout=60), b"".join(chunks).decode(errors="replace"), out
 
 
 def _in_a_pipe(argv: list[str]) -> subprocess.CompletedProcess:
@@ -65,7 +34,8 @@ def bench(tmp_path, built_fmus):
 
 
 def test_the_benchmark_draws_its_bar_on_a_terminal_and_its_conclusions_on_stdout(bench):
-    rc, err, out = _on_terminal(bench)
+    term = run_on_terminal(bench)
+    rc, err, out = term.rc, term.stderr, term.stdout
     assert rc == 0, err
     assert re.search(r"benchmark: .*\d/2 \[.*run/s\]", err), err          # tqdm's "benchmark: 1/2 [..run/s]"
     assert "\r" not in out and "run/s" not in out and out.startswith("benchmark: 2 law(s) x 1 scenario(s)"), out
@@ -110,7 +80,8 @@ def test_motor_analysis_says_each_stage_before_it_runs(built_fmus, tmp_path):
 
 def test_motor_analysis_says_it_is_working_before_it_loads_python_control(built_fmus, tmp_path):
     # python-control's import takes seconds: the terminal is told first, and the line is gone at the end
-    rc, err, out = _on_terminal(["motor-analysis", "--no-plots", "--no-fmu-checks", "--out", str(tmp_path / "m")])
+    term = run_on_terminal(["motor-analysis", "--no-plots", "--no-fmu-checks", "--out", str(tmp_path / "m")])
+    rc, err, out = term.rc, term.stderr, term.stdout
     assert rc == 0 and err.lstrip("\r").startswith("motor-analysis: working ..."), err
     assert err.index("working") < err.index("[1/3]") and err.rstrip(" ").endswith("\r"), err   # cleared at the end
     assert "working" not in out
@@ -125,7 +96,8 @@ def test_run_with_progress_draws_its_bar_into_a_pipe_and_verbose_says_what_runs(
 
 
 def test_build_counts_models_on_a_terminal_and_says_nothing_quiet(built_fmus):
-    rc, err, out = _on_terminal(["build", "--model", "Kinematic"])
+    term = run_on_terminal(["build", "--model", "Kinematic"])
+    rc, err, out = term.rc, term.stderr, term.stdout
     assert rc == 0 and "wmr-cosim: Kinematic up to date" in err and "Kinematic_ME3.fmu" in out, err
     r = _in_a_pipe(["build", "--model", "Kinematic", "--quiet"])
     assert r.returncode == 0 and r.stderr == "" and "Kinematic_ME3.fmu" in r.stdout
