@@ -25,6 +25,9 @@ __all__ = [
     "me_held_inputs",
     "cs_run",
     "restore_fmpy_logger",
+    "VARIANTS",
+    "write_modelica_package",
+    "build_variants",
     "unicycle_ode",
     "time_dependent_ode",
     "oscillator_ode",
@@ -220,6 +223,70 @@ def cs_run(fmu: OpenedFMU, t_grid: Sequence[float], inputs: Callable[[float], Ma
     finally:
         slave.freeInstance()
     return np.array(rows)
+
+
+# --------------------------------------------------------------------------------------
+# Small Modelica packages written by a test, built into the four FMUs by the project's compiler
+# --------------------------------------------------------------------------------------
+
+#: The four FMUs the build makes of one model.
+VARIANTS = ("ME3", "ME2", "CS3", "CS2")
+
+
+def write_modelica_package(root: Path, package: str, models: Mapping[str, str], description: str = "") -> Path:
+    """Write ``root/<package>/package.mo`` and one ``<name>.mo`` per model (``within <package>;``).
+
+    Parameters
+    ----------
+    root
+        An existing directory: the library root the front end is given.
+    package
+        The package's name, e.g. ``"Ev"``.
+    models
+        ``{model name: Modelica text of the model}``.
+    description
+        The package's description string.
+
+    Returns
+    -------
+    Path
+        ``root``.
+    """
+    pkg = Path(root) / package
+    pkg.mkdir()
+    (pkg / "package.mo").write_text(f'package {package} "{description}"\nend {package};\n')
+    for name, text in models.items():
+        (pkg / f"{name}.mo").write_text(f"within {package};\n" + text.strip() + "\n")
+    return Path(root)
+
+
+def build_variants(library: Path, model: str, out: Path) -> dict[str, Path]:
+    """Build ``model`` (qualified, e.g. ``"Ev.Tank"``) of ``library`` into the :data:`VARIANTS`.
+
+    Parameters
+    ----------
+    library
+        The library root (see :func:`write_modelica_package`).
+    model
+        The model's qualified name.
+    out
+        The directory the FMUs are written to, as ``<model's last name>_<variant>.fmu``.
+
+    Returns
+    -------
+    dict
+        ``{variant: FMU path}``: ME3 by the project's writer, ME2, CS3 and CS2 wrapped from it.
+    """
+    from orchestrate.compiler.cosim_wrap import wrap_cosim
+    from orchestrate.compiler.fmu_writer import write_me_fmu
+    from orchestrate.compiler.frontend import load_explicit_ode
+    from orchestrate.compiler.me2_wrap import wrap_me2
+
+    name = model.rsplit(".", 1)[-1]
+    me3 = write_me_fmu(load_explicit_ode(library, model), out / f"{name}_ME3.fmu")
+    return {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
+            "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
+            "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
 
 
 # --------------------------------------------------------------------------------------

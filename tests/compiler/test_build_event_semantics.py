@@ -25,12 +25,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from orchestrate.compiler.cosim_wrap import wrap_cosim
-from orchestrate.compiler.fmu_writer import write_me_fmu
-from orchestrate.compiler.frontend import load_explicit_ode
-from orchestrate.compiler.me2_wrap import wrap_me2
-
-VARIANTS = ("ME3", "ME2", "CS3", "CS2")
+from fmu_testing import VARIANTS, build_variants, write_modelica_package
 
 MODELS = {
     "EdgeCount": '''
@@ -81,20 +76,13 @@ end StopGe;
 def fmus(tmp_path_factory):
     """``fmus(name)`` -> ``{variant: path}``, each model built on first use (a model the build refuses
     fails only its own tests)."""
-    root = tmp_path_factory.mktemp("semlib")
-    (root / "Sem").mkdir()
-    (root / "Sem" / "package.mo").write_text('package Sem "Event semantics test models"\nend Sem;\n')
-    for name, text in MODELS.items():
-        (root / "Sem" / f"{name}.mo").write_text("within Sem;\n" + text.strip() + "\n")
+    root = write_modelica_package(tmp_path_factory.mktemp("semlib"), "Sem", MODELS, "Event semantics test models")
     out = tmp_path_factory.mktemp("semfmus")
     built: dict[str, dict[str, Path]] = {}
 
     def build(name: str) -> dict[str, Path]:
         if name not in built:
-            me3 = write_me_fmu(load_explicit_ode(root, f"Sem.{name}"), out / f"{name}_ME3.fmu")
-            built[name] = {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
-                           "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
-                           "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
+            built[name] = build_variants(root, f"Sem.{name}", out)
         return built[name]
 
     return build
@@ -155,9 +143,7 @@ def test_rumoca_reads_the_semantics_the_same_way(fmus, tmp_path, name, signals, 
     tool reads them, not only this compiler's."""
     from orchestrate.studies.toolchains.rumoca_backend import RumocaBackend
 
-    (tmp_path / "Sem").mkdir()
-    (tmp_path / "Sem" / "package.mo").write_text('package Sem "Event semantics test models"\nend Sem;\n')
-    (tmp_path / "Sem" / f"{name}.mo").write_text("within Sem;\n" + MODELS[name].strip() + "\n")
+    write_modelica_package(tmp_path, "Sem", {name: MODELS[name]}, "Event semantics test models")
     run = RumocaBackend().simulate(tmp_path / "Sem", f"Sem.{name}", signals, inputs={}, parameters=None,
                                    stop_time=stop, step=0.01, rtol=1e-10, atol=1e-12)
     cs = _run(fmus(name)["CS3"], stop, signals)

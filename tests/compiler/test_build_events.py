@@ -35,14 +35,9 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
-from fmu_testing import restore_fmpy_logger
+from fmu_testing import VARIANTS, build_variants, restore_fmpy_logger, write_modelica_package
 from orchestrate.cli import main
-from orchestrate.compiler.cosim_wrap import wrap_cosim
-from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
-from orchestrate.compiler.me2_wrap import wrap_me2
-
-VARIANTS = ("ME3", "ME2", "CS3", "CS2")
 
 MODELS = {
     "Tank": '''
@@ -198,25 +193,13 @@ end StopSmooth;
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("evlib")
-    pkg = root / "Ev"
-    pkg.mkdir()
-    (pkg / "package.mo").write_text('package Ev "Event test models"\nend Ev;\n')
-    for name, text in MODELS.items():
-        (pkg / f"{name}.mo").write_text("within Ev;\n" + text.strip() + "\n")
-    return root
+    return write_modelica_package(tmp_path_factory.mktemp("evlib"), "Ev", MODELS, "Event test models")
 
 
 @pytest.fixture(scope="module")
 def fmus(library, tmp_path_factory) -> dict[str, dict[str, Path]]:
     out = tmp_path_factory.mktemp("evfmus")
-    built = {}
-    for name in MODELS:
-        me3 = write_me_fmu(load_explicit_ode(library, f"Ev.{name}"), out / f"{name}_ME3.fmu")
-        built[name] = {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
-                       "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
-                       "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
-    return built
+    return {name: build_variants(library, f"Ev.{name}", out) for name in MODELS}
 
 
 def _run(fmu: Path, stop: float, outputs: list[str], interval: float = 0.01):

@@ -28,15 +28,12 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from orchestrate.compiler.cosim_wrap import wrap_cosim
-from orchestrate.compiler.fmu_writer import write_me_fmu
+from fmu_testing import VARIANTS, build_variants, write_modelica_package
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
-from orchestrate.compiler.me2_wrap import wrap_me2
 
 pytestmark = pytest.mark.slow
 
 T, T0 = 0.1, 0.05   # interval and start of the sample in Sampled
-VARIANTS = ("ME3", "ME2", "CS3", "CS2")
 
 MODELS = {
     "Sampled": f'''
@@ -117,26 +114,11 @@ end OneArgument;
 }
 
 
-def _write(root: Path, models: dict[str, str]) -> Path:
-    pkg = root / "Te"
-    pkg.mkdir()
-    (pkg / "package.mo").write_text('package Te "Time event test models"\nend Te;\n')
-    for name, text in models.items():
-        (pkg / f"{name}.mo").write_text("within Te;\n" + text.strip() + "\n")
-    return root
-
-
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> dict[str, dict[str, Path]]:
-    library = _write(tmp_path_factory.mktemp("telib"), MODELS)
+    library = write_modelica_package(tmp_path_factory.mktemp("telib"), "Te", MODELS, "Time event test models")
     out = tmp_path_factory.mktemp("tefmus")
-    built = {}
-    for name in MODELS:
-        me3 = write_me_fmu(load_explicit_ode(library, f"Te.{name}"), out / f"{name}_ME3.fmu")
-        built[name] = {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
-                       "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
-                       "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
-    return built
+    return {name: build_variants(library, f"Te.{name}", out) for name in MODELS}
 
 
 def _u(t):
@@ -242,7 +224,7 @@ def test_bad_samples_refused_with_one_line(tmp_path, name):
     """A sample whose interval is not a parameter expression, is not positive, or that lacks an
     argument is refused with one line naming it."""
     text, pattern = REFUSED[name]
-    library = _write(tmp_path, {name: text})
+    library = write_modelica_package(tmp_path, "Te", {name: text}, "Time event test models")
     with pytest.raises(ModelicaBuildError, match=pattern) as info:
         load_explicit_ode(library, f"Te.{name}")
     assert "\n" not in str(info.value)
