@@ -163,8 +163,11 @@ def _input_table(stop: float) -> np.ndarray:
     return np.array(list(zip(t, _u(t))), dtype=[("time", float), ("u", float)])
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
-@pytest.mark.parametrize("interval", [0.05, 0.25], ids=["step-half-T", "step-2.5T"])
+@pytest.mark.parametrize("variant, interval", [
+    *[pytest.param(v, 0.05, id=f"step-half-T-{v}") for v in VARIANTS],
+    # the ME output interval does not change where the events are: the longer step is a CS case only
+    *[pytest.param(v, 0.25, id=f"step-2.5T-{v}") for v in VARIANTS if v.startswith("CS")],
+])
 def test_sampled_counter_held_value_and_integral(fmus, variant, interval):
     """n, the held sin(t_k) + u(t_k) and its integral equal the closed form; in ME every
     instant is a time event of its own (fmpy records a row before and after it); with a CS
@@ -178,8 +181,6 @@ def test_sampled_counter_held_value_and_integral(fmus, variant, interval):
     what is left is its stopping at each instant).
     """
     stop = 1.0
-    if variant.startswith("ME") and interval != 0.05:
-        pytest.skip("the ME output interval does not change where the events are")
     res = simulate_fmu(str(fmus["Sampled"][variant]), stop_time=stop, output_interval=interval,
                        relative_tolerance=1e-10, input=_input_table(stop), output=["y_n", "y_held", "y_s"])
     t, keep = _last_rows(res)
