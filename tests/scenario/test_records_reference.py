@@ -46,6 +46,10 @@ def outside_tube(names: list[str], got: np.ndarray, ref: np.ndarray, rel: float)
     worst deviation as a fraction of the reference's range."""
     if got.shape != ref.shape:
         return [f"shape {got.shape} != reference {ref.shape}"]
+    if ref.ndim != 2 or len(ref) == 0:
+        return ["no rows"]                                      # nothing compared is no pass
+    if ref.shape[1] != len(names):
+        return [f"{ref.shape[1]} columns, {len(names)} names"]  # a column without a name would go unchecked
     bad = [] if np.array_equal(got[:, 0], ref[:, 0]) else ["time"]
     span = np.ptp(ref, axis=0)
     scale = np.where(span > 0, span, np.maximum(np.abs(ref).max(axis=0), 1.0))
@@ -78,3 +82,12 @@ def test_the_tube_check_fails_on_what_it_must():
     assert outside_tube(names, late, ref, 1.0) == ["time"]
     assert outside_tube(names, ref[:2], ref, 1.0) == ["shape (2, 3) != reference (3, 3)"]
     assert outside_tube(names, ref[:1], ref[:1], 1e-9) == []   # one row: a constant column's scale is its size
+    one = ref[:1].copy(); one[0, 1] += 2e-9                     # one row: scale max(|x|, 1) = 1
+    assert outside_tube(names, one, ref[:1], 1e-9) == ["x (2.00e-09 of its range)"]
+    assert outside_tube(names, ref[:0], ref[:0], 1.0) == ["no rows"]
+    assert outside_tube(names, ref[:, :2], ref, 1.0) == ["shape (3, 2) != reference (3, 3)"]   # a column missing
+    assert outside_tube(names[:2], ref, ref, 1.0) == ["3 columns, 2 names"]
+    inf = ref.copy(); inf[0, 1] = np.inf
+    assert outside_tube(names, inf, ref, 1.0) == ["x (inf of its range)"]
+    nan_ref = ref.copy(); nan_ref[0, 2] = np.nan                # a NaN in the reference fails too
+    assert outside_tube(names, nan_ref.copy(), nan_ref, 1.0) == ["v (nan of its range)"]
