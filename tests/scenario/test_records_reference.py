@@ -7,9 +7,14 @@ time column exactly, every other column within ``rel`` of that column's range in
 
 Why those tubes. A refactor that reorders floating-point operations (e.g. one scaling of (14)-(16)
 instead of two) perturbs every step by about one unit in the last place. Measured here: perturbing
-the start pose by one ulp (x = -1 -> nextafter) moves these records by at most 6.3e-14 of a signal's
-range (``cont``; 3.3e-14 ``bsc``, <= 9e-16 for the fixed-step cases), so a perturbation at each of
-the <= 3000 steps stays below ~2e-10 of the range. ``FIXED`` = 1e-9 is five times that. The cases on
+the start pose by one ulp (``--initial`` with x = -1 moved to the next double either side) moves these
+records by at most 1.2e-13 of a signal's range on the adaptive cases (``bsc``; 6.3e-14 ``cont``,
+1.5e-15 ``cs2`` and ``eng``) and 8e-15 on the fixed-step ones (``bs``; <= 4.2e-16 ``aicardi``,
+``tee``, ``mm``), so a perturbation at each of the <= 3000 steps stays below ~4e-10 of the range, and
+below ~1e-11 at each of the 1000 fixed steps. ``FIXED`` = 1e-9 is a hundred times the latter. The
+exception is ``cs``: its ``alpha`` column is zero but for rounding (range 3.7e-12), and one ulp of the
+start moves it by 4.4e-16, 1.2e-4 of that range, so a change of rounding in the Canudas de Wit-Sordalen
+law fails that case: re-take its reference and say why. The cases on
 an error-controlled integrator (DOPRI5 in the CS FMUs at 1e-9, DOP853 at 1e-10 in continuous mode) may
 also flip a step-size decision, which moves the record by about the error the solver accepts (its
 tolerance times the state's scale): ``ADAPTIVE`` = 1e-7 is a hundred times the tolerance. A change of
