@@ -15,22 +15,8 @@ import numpy as np
 import pytest
 
 from orchestrate.results.plots import panel_figures
-from orchestrate.results.result import SimulationResult
+from synthetic_records import DYNAMIC, KINEMATIC, synthetic_record
 
-GAINS = {"k": 1.0, "alpha0": 3.0, "alpha1": 0.4, "delta_min": 1e-3, "phase0": 0.0}
-
-
-def _record(names, controller):
-    t = np.linspace(0.0, 10.0, 401)
-    d = np.exp(-0.4 * t)
-    cols = {"time": t, "x": -d, "y": -0.5 * d, "theta": 1.5 * d}
-    data = np.column_stack([cols.get(n, 0.1 * d * (1 + i % 3)) for i, n in enumerate(names)])
-    meta = {"controller": controller, "gains": GAINS, "setpoint": [0.0, 0.0, 0.0], "mode": "sampled", "step": 0.025}
-    return SimulationResult(names, data, meta)
-
-
-KINEMATIC = ("time", "x", "y", "theta", "v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
-DYNAMIC = KINEMATIC + ("V2", "tau_R", "tau_L", "eta1", "eta2", "V_R", "V_L", "i_R", "i_L")
 UNIT = re.compile(r"\[[^\]]+\]")
 
 
@@ -44,7 +30,7 @@ def _drawn_axes(fig):
                                          "motors", "overview"}),
 ])
 def test_every_axis_is_labelled_with_its_unit(names, controller, panels):
-    figs = panel_figures(_record(names, controller))
+    figs = panel_figures(synthetic_record(names, controller))
     assert set(figs) == panels
     for name, (fig, _dpi) in figs.items():
         fig.canvas.draw()
@@ -74,7 +60,7 @@ def test_every_axis_is_labelled_with_its_unit(names, controller, panels):
 
 
 def test_the_kinematic_figures_name_the_paper_equations_they_draw():
-    figs = panel_figures(_record(KINEMATIC, "DixonRegulator"))
+    figs = panel_figures(synthetic_record(KINEMATIC, "DixonRegulator"))
     titles = {name: " ".join(a.get_title() for a in fig.axes) for name, (fig, _) in figs.items()}
     assert "(28)" in titles["errors"] and "(40)" in titles["commands"] and "(33)" in titles["lyapunov"]
     assert "Velocities" not in titles["commands"]
@@ -94,7 +80,7 @@ def test_the_overview_is_the_panels_own_pixels(tmp_path):
     from orchestrate.results.plot_layout import Layout
     from orchestrate.results.plots import plot_result
 
-    res = _record(KINEMATIC, "DixonRegulator")
+    res = synthetic_record(KINEMATIC, "DixonRegulator")
     files = plot_result(res, tmp_path)
     over = np.asarray(Image.open(files["overview"]).convert("RGB"))
     lay = Layout.for_names(res.names)

@@ -11,21 +11,7 @@ import pytest
 from PIL import Image
 
 from orchestrate.results import plots
-from orchestrate.results.result import SimulationResult
-
-GAINS = {"k": 1.0, "alpha0": 3.0, "alpha1": 0.4, "delta_min": 1e-3, "phase0": 0.0}
-KINEMATIC = ("time", "x", "y", "theta", "v", "omega", "w", "z1", "z2", "zd1", "zd2", "delta_d", "V")
-DYNAMIC = KINEMATIC + ("V2", "tau_R", "tau_L", "eta1", "eta2", "V_R", "V_L", "i_R", "i_L")
-
-
-def _record(names, controller):
-    """A synthetic record (smooth decays with the plants' columns; the figures are checked, not the dynamics)."""
-    t = np.linspace(0.0, 10.0, 401)
-    d = np.exp(-0.4 * t)
-    cols = {"time": t, "x": -d, "y": -0.5 * d, "theta": 1.5 * d}
-    data = np.column_stack([cols.get(n, 0.1 * d * (1 + i % 3)) for i, n in enumerate(names)])
-    meta = {"controller": controller, "gains": GAINS, "setpoint": [0.0, 0.0, 0.0], "mode": "sampled", "step": 0.025}
-    return SimulationResult(names, data, meta)
+from synthetic_records import DYNAMIC, KINEMATIC, synthetic_record
 
 
 def _pngs(res, folder):
@@ -34,7 +20,7 @@ def _pngs(res, folder):
 
 @pytest.mark.parametrize("names, controller", [(KINEMATIC, "DixonRegulator"), (DYNAMIC, "BacksteppingController")])
 def test_the_figures_are_those_of_matplotlibs_own_locators(tmp_path, monkeypatch, names, controller):
-    res = _record(names, controller)
+    res = synthetic_record(names, controller)
     ours = _pngs(res, tmp_path / "ours")
     monkeypatch.setattr(plots, "_ticks_in_view", lambda fig: None)
     theirs = _pngs(res, tmp_path / "theirs")
@@ -44,7 +30,7 @@ def test_the_figures_are_those_of_matplotlibs_own_locators(tmp_path, monkeypatch
 
 
 def test_only_ticks_in_view_are_made_and_none_is_lost():
-    res = _record(KINEMATIC, "DixonRegulator")
+    res = synthetic_record(KINEMATIC, "DixonRegulator")
     for name, (fig, _dpi) in plots.panel_figures(res).items():
         fig.canvas.draw()
         for ax in fig.axes:
