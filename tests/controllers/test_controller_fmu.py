@@ -98,7 +98,25 @@ class _Stepper:
 
 
 def _close(actual: np.ndarray, expected: np.ndarray) -> float:
-    return float(np.max(np.abs(actual - expected) / (1.0 + np.abs(expected))))
+    """The largest deviation relative to ``1 + |expected|``; ``inf`` for a NaN, a shape that differs or
+    no values (the callers keep ``max(worst, _close(...))``, and Python's ``max`` drops a NaN)."""
+    actual, expected = np.asarray(actual, dtype=float), np.asarray(expected, dtype=float)
+    if actual.shape != expected.shape or actual.size == 0:
+        return math.inf
+    dev = float(np.max(np.abs(actual - expected) / (1.0 + np.abs(expected))))
+    return dev if math.isfinite(dev) else math.inf
+
+
+def test_the_deviation_is_infinite_on_what_must_fail():
+    ref = np.array([1.0, -2.0, 0.5])
+    assert _close(ref, ref) == 0.0 and _close(ref + 3e-12, ref) == pytest.approx(1.5e-12)
+    assert _close(np.array([1.0, np.nan, 0.5]), ref) == math.inf
+    assert _close(ref, np.array([1.0, -2.0, np.nan])) == math.inf
+    assert _close(np.array([1.0, np.inf, 0.5]), ref) == math.inf
+    assert _close(ref[:2], ref) == math.inf                      # lengths differ (no broadcasting)
+    assert _close(ref[:1], ref) == math.inf                      # one value against three
+    assert _close(np.zeros(0), np.zeros(0)) == math.inf          # nothing compared
+    assert max(0.0, _close(np.array([np.nan, 0.0, 0.0]), ref)) > TOL   # what the loops keep
 
 
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
