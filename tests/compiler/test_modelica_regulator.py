@@ -101,7 +101,7 @@ def test_regulator_equals_the_python_controller_pointwise(regulator_ode):
         xdot, y = ode.rhs(t, [phi - g.phase0], pose, [g.k, g.alpha0, g.alpha1, g.delta_min, g.phase0, *sp])
         want = np.r_[reg.signals(t, pose, np.array([phi])), reg.derivative(t, pose, np.array([phi]))]
         got = np.r_[np.array(y).ravel(), float(xdot)]
-        worst = max(worst, float(np.max(np.abs(got - want) / (1.0 + np.abs(want)))))
+        worst = float(np.maximum(worst, np.max(np.abs(got - want) / (1.0 + np.abs(want)))))   # a NaN stays NaN
     assert worst < 1e-12, worst
 
 
