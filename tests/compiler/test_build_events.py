@@ -301,6 +301,8 @@ def test_event_indicators_counted_and_fmus_validate(fmus, name, indicators):
         assert validate_fmu(str(path)) == [], variant
         md = read_model_description(str(path))
         assert md.numberOfEventIndicators == (indicators if variant.startswith("ME") else 0), variant
+        assert md.fmiVersion.split(".")[0] == variant[-1], (variant, md.fmiVersion)        # the kind and FMI
+        assert (md.modelExchange is not None, md.coSimulation is not None) == (variant[:2] == "ME", variant[:2] == "CS")
 
 
 def test_discrete_variables_are_shown_discrete_and_internals_hidden(fmus):

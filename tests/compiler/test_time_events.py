@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from fmu_testing import VARIANTS, build_variants, write_modelica_package
@@ -215,9 +215,13 @@ def test_stateless_counter_and_pre(fmus, variant):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_time_event_fmus_validate(fmus, variant):
-    """fmpy's validation (the FMI schemas and its own rules) passes on every variant."""
+    """fmpy's validation (the FMI schemas and its own rules) passes on every variant, and each is the
+    kind and FMI version its name says (fmpy runs either, so the tests above would not notice)."""
     for name in MODELS:
         assert validate_fmu(str(fmus[name][variant])) == []
+        md = read_model_description(str(fmus[name][variant]))
+        assert md.fmiVersion.split(".")[0] == variant[-1], (name, variant, md.fmiVersion)
+        assert (md.modelExchange is not None, md.coSimulation is not None) == (variant[:2] == "ME", variant[:2] == "CS")
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))
