@@ -1,7 +1,7 @@
 """Run ``wmr-cosim`` as a user does, stderr on a pseudo-terminal: what it printed there and when.
 
-Shared by ``tests/cli/test_feedback.py`` (what the bars and messages say) and
-``benchmarks/bench_feedback.py`` (how soon the first byte comes).
+Shared by ``tests/cli/test_feedback.py`` and ``tests/cli/test_study_progress.py`` (what the bars and
+messages say) and ``benchmarks/bench_feedback.py`` (how soon the first byte comes).
 """
 
 from __future__ import annotations

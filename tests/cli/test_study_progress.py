@@ -4,16 +4,12 @@ its stderr bytes are read back; in a pipe (a CI log) and with ``--quiet`` there 
 
 from __future__ import annotations
 
-import fcntl
-import os
-import pty
-import select
-import struct
 import subprocess
 import sys
-import termios
 
 import pytest
+
+from terminal import run_on_terminal
 
 STUDIES = {
     "sweep": ["sweep", "--n", "3", "--stop-time", "1", "--workers", "0", "--no-plots"],
@@ -23,26 +19,8 @@ STUDIES = {
 
 
 def _on_terminal(args, tmp_path) -> tuple[int, str]:
-    master, slave = pty.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))   # tqdm draws in the width
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", *args, "--out", str(tmp_path / "out")],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=slave, close_fds=True)
-    os.close(slave)
-    chunks = []
-    while True:
-        r, _, _ = select.select([master], [], [], 120)
-        if not r:
-            proc.kill()
-            break
-        try:
-            data = os.read(master, 65536)
-        except OSError:        # the terminal closed with the process
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
-    return proc.wait(timeout=60), b"".join(chunks).decode(errors="replace")
+    run = run_on_terminal([*args, "--out", str(tmp_path / "out")], timeout=120)   # tqdm draws in its 100 columns
+    return run.rc, run.stderr
 
 
 @pytest.mark.parametrize("study", sorted(STUDIES))
