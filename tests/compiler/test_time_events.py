@@ -26,21 +26,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from orchestrate.compiler.cosim_wrap import wrap_cosim
+from fmu_testing import VARIANTS, build_variants, write_modelica_package
 from orchestrate.compiler.event_lowering import TIME_EVENT_TOLERANCE
-from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
 from orchestrate.compiler.frontend.events import MAX_EVENT_ITERATIONS
-from orchestrate.compiler.me2_wrap import wrap_me2
 from orchestrate.native_build import read_c_source
 
 pytestmark = pytest.mark.slow
 
 T, T0 = 0.1, 0.05   # interval and start of the sample in Sampled
-VARIANTS = ("ME3", "ME2", "CS3", "CS2")
 
 MODELS = {
     "Sampled": f'''
@@ -133,26 +130,11 @@ end OneArgument;
 }
 
 
-def _write(root: Path, models: dict[str, str]) -> Path:
-    pkg = root / "Te"
-    pkg.mkdir()
-    (pkg / "package.mo").write_text('package Te "Time event test models"\nend Te;\n')
-    for name, text in models.items():
-        (pkg / f"{name}.mo").write_text("within Te;\n" + text.strip() + "\n")
-    return root
-
-
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> dict[str, dict[str, Path]]:
-    library = _write(tmp_path_factory.mktemp("telib"), MODELS)
+    library = write_modelica_package(tmp_path_factory.mktemp("telib"), "Te", MODELS, "Time event test models")
     out = tmp_path_factory.mktemp("tefmus")
-    built = {}
-    for name in MODELS:
-        me3 = write_me_fmu(load_explicit_ode(library, f"Te.{name}"), out / f"{name}_ME3.fmu")
-        built[name] = {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
-                       "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
-                       "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
-    return built
+    return {name: build_variants(library, f"Te.{name}", out) for name in MODELS}
 
 
 def _u(t):
@@ -197,8 +179,11 @@ def _input_table(stop: float) -> np.ndarray:
     return np.array(list(zip(t, _u(t))), dtype=[("time", float), ("u", float)])
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
-@pytest.mark.parametrize("interval", [0.05, 0.25], ids=["step-half-T", "step-2.5T"])
+@pytest.mark.parametrize("variant, interval", [
+    *[pytest.param(v, 0.05, id=f"step-half-T-{v}") for v in VARIANTS],
+    # the ME output interval does not change where the events are: the longer step is a CS case only
+    *[pytest.param(v, 0.25, id=f"step-2.5T-{v}") for v in VARIANTS if v.startswith("CS")],
+])
 def test_sampled_counter_held_value_and_integral(fmus, variant, interval):
     """n, the held sin(t_k) + u(t_k) and its integral equal the closed form; in ME every
     instant is a time event of its own (fmpy records a row before and after it); with a CS
@@ -212,8 +197,6 @@ def test_sampled_counter_held_value_and_integral(fmus, variant, interval):
     what is left is its stopping at each instant).
     """
     stop = 1.0
-    if variant.startswith("ME") and interval != 0.05:
-        pytest.skip("the ME output interval does not change where the events are")
     res = simulate_fmu(str(fmus["Sampled"][variant]), stop_time=stop, output_interval=interval,
                        relative_tolerance=1e-10, input=_input_table(stop), output=["y_n", "y_held", "y_s"])
     t, keep = _last_rows(res)
@@ -248,9 +231,13 @@ def test_stateless_counter_and_pre(fmus, variant):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_time_event_fmus_validate(fmus, variant):
-    """fmpy's validation (the FMI schemas and its own rules) passes on every variant."""
+    """fmpy's validation (the FMI schemas and its own rules) passes on every variant, and each is the
+    kind and FMI version its name says (fmpy runs either, so the tests above would not notice)."""
     for name in MODELS:
         assert validate_fmu(str(fmus[name][variant])) == []
+        md = read_model_description(str(fmus[name][variant]))
+        assert md.fmiVersion.split(".")[0] == variant[-1], (name, variant, md.fmiVersion)
+        assert (md.modelExchange is not None, md.coSimulation is not None) == (variant[:2] == "ME", variant[:2] == "CS")
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))
@@ -258,7 +245,7 @@ def test_bad_samples_refused_with_one_line(tmp_path, name):
     """A sample whose interval is not a parameter expression, is not positive, or that lacks an
     argument is refused with one line naming it."""
     text, pattern = REFUSED[name]
-    library = _write(tmp_path, {name: text})
+    library = write_modelica_package(tmp_path, "Te", {name: text}, "Time event test models")
     with pytest.raises(ModelicaBuildError, match=pattern) as info:
         load_explicit_ode(library, f"Te.{name}")
     assert "\n" not in str(info.value)

@@ -7,9 +7,14 @@ time column exactly, every other column within ``rel`` of that column's range in
 
 Why those tubes. A refactor that reorders floating-point operations (e.g. one scaling of (14)-(16)
 instead of two) perturbs every step by about one unit in the last place. Measured here: perturbing
-the start pose by one ulp (x = -1 -> nextafter) moves these records by at most 6.3e-14 of a signal's
-range (``cont``; 3.3e-14 ``bsc``, <= 9e-16 for the fixed-step cases), so a perturbation at each of
-the <= 3000 steps stays below ~2e-10 of the range. ``FIXED`` = 1e-9 is five times that. The cases on
+the start pose by one ulp (``--initial`` with x = -1 moved to the next double either side) moves these
+records by at most 1.2e-13 of a signal's range on the adaptive cases (``bsc``; 6.3e-14 ``cont``,
+1.5e-15 ``cs2`` and ``eng``) and 8e-15 on the fixed-step ones (``bs``; <= 4.2e-16 ``aicardi``,
+``tee``, ``mm``), so a perturbation at each of the <= 3000 steps stays below ~4e-10 of the range, and
+below ~1e-11 at each of the 1000 fixed steps. ``FIXED`` = 1e-9 is a hundred times the latter. The
+exception is ``cs``: its ``alpha`` column is zero but for rounding (range 3.7e-12), and one ulp of the
+start moves it by 4.4e-16, 1.2e-4 of that range, so a change of rounding in the Canudas de Wit-Sordalen
+law fails that case: re-take its reference and say why. The cases on
 an error-controlled integrator (DOPRI5 in the CS FMUs at 1e-9, DOP853 at 1e-10 in continuous mode) may
 also flip a step-size decision, which moves the record by about the error the solver accepts (its
 tolerance times the state's scale): ``ADAPTIVE`` = 1e-7 is a hundred times the tolerance. A change of
@@ -46,6 +51,10 @@ def outside_tube(names: list[str], got: np.ndarray, ref: np.ndarray, rel: float)
     worst deviation as a fraction of the reference's range."""
     if got.shape != ref.shape:
         return [f"shape {got.shape} != reference {ref.shape}"]
+    if ref.ndim != 2 or len(ref) == 0:
+        return ["no rows"]                                      # nothing compared is no pass
+    if ref.shape[1] != len(names):
+        return [f"{ref.shape[1]} columns, {len(names)} names"]  # a column without a name would go unchecked
     bad = [] if np.array_equal(got[:, 0], ref[:, 0]) else ["time"]
     span = np.ptp(ref, axis=0)
     scale = np.where(span > 0, span, np.maximum(np.abs(ref).max(axis=0), 1.0))
@@ -78,3 +87,12 @@ def test_the_tube_check_fails_on_what_it_must():
     assert outside_tube(names, late, ref, 1.0) == ["time"]
     assert outside_tube(names, ref[:2], ref, 1.0) == ["shape (2, 3) != reference (3, 3)"]
     assert outside_tube(names, ref[:1], ref[:1], 1e-9) == []   # one row: a constant column's scale is its size
+    one = ref[:1].copy(); one[0, 1] += 2e-9                     # one row: scale max(|x|, 1) = 1
+    assert outside_tube(names, one, ref[:1], 1e-9) == ["x (2.00e-09 of its range)"]
+    assert outside_tube(names, ref[:0], ref[:0], 1.0) == ["no rows"]
+    assert outside_tube(names, ref[:, :2], ref, 1.0) == ["shape (3, 2) != reference (3, 3)"]   # a column missing
+    assert outside_tube(names[:2], ref, ref, 1.0) == ["3 columns, 2 names"]
+    inf = ref.copy(); inf[0, 1] = np.inf
+    assert outside_tube(names, inf, ref, 1.0) == ["x (inf of its range)"]
+    nan_ref = ref.copy(); nan_ref[0, 2] = np.nan                # a NaN in the reference fails too
+    assert outside_tube(names, nan_ref.copy(), nan_ref, 1.0) == ["v (nan of its range)"]
