@@ -24,6 +24,15 @@ def _fmt(v: Any, unit: str = "") -> str:
     return text if text == "n/a" or not unit else f"{text} {unit}"
 
 
+def _finite(v: Any) -> float | None:
+    """``v`` as a float, or None when it is missing or not finite (a NaN settling time is "did not
+    settle", not a time to rank)."""
+    if v is None:
+        return None
+    x = float(v)
+    return x if math.isfinite(x) else None
+
+
 def _per_law(rows: Iterable[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
     out: dict[str, list[Mapping[str, Any]]] = {}
     for r in rows:
@@ -51,11 +60,11 @@ def benchmark_headline(rows: Sequence[Mapping[str, Any]], limits: Sequence[float
     n_sc = len({r["scenario"] for r in rows})
     settled, unsettled = {}, []
     for law, rs in laws.items():
-        times = [r.get("settling_time_s") for r in rs]
+        times = [_finite(r.get("settling_time_s")) for r in rs]
         if any(t is None for t in times):
             unsettled.append(f"{law} ({sum(t is None for t in times)}/{len(rs)})")
         else:
-            settled[law] = max(float(t) for t in times)
+            settled[law] = max(times)
     lines = [f"benchmark: {len(laws)} law(s) x {n_sc} scenario(s)"]
     if settled:
         ranked = sorted(settled, key=lambda k: (settled[k], k))
@@ -94,8 +103,8 @@ def cascade_headline(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """
     if not rows:
         return ["compare-cascades: no runs"]
-    settled = {str(r["law"]): float(r["settling_time_s"]) for r in rows if r.get("settling_time_s") is not None}
-    unsettled = [str(r["law"]) for r in rows if r.get("settling_time_s") is None]
+    settled = {str(r["law"]): t for r in rows if (t := _finite(r.get("settling_time_s"))) is not None}
+    unsettled = [str(r["law"]) for r in rows if _finite(r.get("settling_time_s")) is None]
     lines = [f"compare-cascades: {len(rows)} law(s)"]
     if settled:
         ranked = sorted(settled, key=lambda k: (settled[k], k))
@@ -103,8 +112,7 @@ def cascade_headline(rows: Sequence[Mapping[str, Any]]) -> list[str]:
                      + ", ".join(f"{law} {_fmt(settled[law], 's')}" for law in ranked))
     if unsettled:
         lines.append("  did not settle: " + ", ".join(unsettled))
-    drawn = {str(r["law"]): float(r["energy_drawn_J"]) for r in rows
-             if r.get("energy_drawn_J") is not None and math.isfinite(float(r["energy_drawn_J"]))}
+    drawn = {str(r["law"]): e for r in rows if (e := _finite(r.get("energy_drawn_J"))) is not None}
     if drawn:
         least = min(drawn, key=lambda k: (drawn[k], k))
         others = ", ".join(f"{law} {_fmt(drawn[law], 'J')}" for law in drawn if law != least)
@@ -186,8 +194,7 @@ def robustness_headline(cells: Sequence[Mapping[str, Any]]) -> list[str]:
     lines = [f"robustness: {len(cells)} cell(s), {sum(int(c['diverged']) for c in cells)} diverged run(s)"]
     for law in dict.fromkeys(c["law"] for c in cells):
         mine = [c for c in cells if c["law"] == law]
-        finite = [c for c in mine if c.get("ultimate_bound_m_max") is not None
-                  and math.isfinite(float(c["ultimate_bound_m_max"]))]
+        finite = [c for c in mine if _finite(c.get("ultimate_bound_m_max")) is not None]
         where = lambda c: (f"noise {c['noise']:g}, delay {c['delay']:g} s"    # noqa: E731
                            + (f", {c['encoder_ticks']} ticks" if c.get("encoder_ticks") is not None else ""))
         text = f"  {law}: "
@@ -200,6 +207,8 @@ def robustness_headline(cells: Sequence[Mapping[str, Any]]) -> list[str]:
         if bad:
             text += ("; " if finite else "") + "diverged at " + "; ".join(
                 f"{where(c)} ({c['diverged']}/{c['seeds']})" for c in bad[:3]) + (" ..." if len(bad) > 3 else "")
+        if not finite and not bad:
+            text += "no finite ultimate bound"
         lines.append(text)
     return lines
 

@@ -134,3 +134,16 @@ def test_a_number_that_is_not_finite_reads_n_a_without_its_unit_as_in_the_summar
     lines = sweep_headline(summary)
     assert lines[1].endswith("= n/a / n/a / 1.23 / 2.5 s")
     assert lines[2] == "  slowest: run 0 from (0.0, 0.0, 0.0), n/a"
+
+
+def test_a_nan_settling_time_is_not_ranked_as_fastest():
+    """A NaN settling time (a run the metric could not time) is "did not settle", never a rank."""
+    lines = benchmark_headline([_row("a", "s", math.nan), _row("b", "s", 5.0)])
+    assert lines[1].endswith("b 5 s") and "a" not in lines[1].split(":", 1)[1]
+    assert lines[2] == "  did not settle on every scenario: a (1/1)"
+
+
+def test_a_law_with_no_finite_bound_and_no_divergence_says_so():
+    cells = [{"law": "dixon", "noise": 1e-4, "delay": 0.0, "encoder_ticks": None, "seeds": 2, "diverged": 0,
+              "ultimate_bound_m_max": math.nan}]
+    assert robustness_headline(cells)[1] == "  dixon: no finite ultimate bound"
