@@ -11,10 +11,10 @@ the start pose by one ulp (``--initial`` with x = -1 moved to the next double ei
 records by at most 1.2e-13 of a signal's range on the adaptive cases (``bsc``; 6.3e-14 ``cont``,
 1.5e-15 ``cs2`` and ``eng``) and 8e-15 on the fixed-step ones (``bs``; <= 4.2e-16 ``aicardi``,
 ``tee``, ``mm``), so a perturbation at each of the <= 3000 steps stays below ~4e-10 of the range, and
-below ~1e-11 at each of the 1000 fixed steps. ``FIXED`` = 1e-9 is a hundred times the latter. The
-exception is ``cs``: its ``alpha`` column is zero but for rounding (range 3.7e-12), and one ulp of the
-start moves it by 4.4e-16, 1.2e-4 of that range, so a change of rounding in the Canudas de Wit-Sordalen
-law fails that case: re-take its reference and say why. The cases on
+below ~1e-11 at each of the 1000 fixed steps. ``FIXED`` = 1e-9 is a hundred times the latter. A column
+whose range is rounding residue (``cs``'s ``alpha``: zero but for 3.7e-12, which one ulp of the start moves
+by 4.4e-16, 1.2e-4 of that range) is compared as a constant, within ``rel`` of max(|value|, 1): a tube of
+its own range would be 1e-21 absolute, bit-identity, failing on any change of rounding. The cases on
 an error-controlled integrator (DOPRI5 in the CS FMUs at 1e-9, DOP853 at 1e-10 in continuous mode) may
 also flip a step-size decision, which moves the record by about the error the solver accepts (its
 tolerance times the state's scale): ``ADAPTIVE`` = 1e-7 is a hundred times the tolerance. A change of
@@ -57,7 +57,11 @@ def outside_tube(names: list[str], got: np.ndarray, ref: np.ndarray, rel: float)
         return [f"{ref.shape[1]} columns, {len(names)} names"]  # a column without a name would go unchecked
     bad = [] if np.array_equal(got[:, 0], ref[:, 0]) else ["time"]
     span = np.ptp(ref, axis=0)
-    scale = np.where(span > 0, span, np.maximum(np.abs(ref).max(axis=0), 1.0))
+    size = np.maximum(np.abs(ref).max(axis=0), 1.0)
+    # a column whose whole range is below 1e-9 of its size (cs's alpha: 3.6e-12, the law's rounding
+    # residue) is compared as a constant, relative to its size: its range would ask for 1e-21 absolute,
+    # bit-identity, not a tube; every other column keeps its range
+    scale = np.where(span > 1e-9 * size, span, size)
     dev = np.abs(got - ref).max(axis=0) / scale
     bad += [f"{names[j]} ({dev[j]:.2e} of its range)" for j in range(1, len(names))
             if not dev[j] <= rel]                              # NaN fails too
@@ -92,6 +96,11 @@ def test_the_tube_check_fails_on_what_it_must():
     assert outside_tube(names, ref[:0], ref[:0], 1.0) == ["no rows"]
     assert outside_tube(names, ref[:, :2], ref, 1.0) == ["shape (3, 2) != reference (3, 3)"]   # a column missing
     assert outside_tube(names[:2], ref, ref, 1.0) == ["3 columns, 2 names"]
+    residue = np.column_stack([ref, [0.0, 3e-12, 1e-12]]); names4 = names + ["alpha"]
+    moved = residue.copy(); moved[1, 3] += 4e-16                # rounding residue moved by a few ulps: in
+    assert outside_tube(names4, moved, residue, 1e-9) == []
+    moved[1, 3] += 2e-9                                         # by 2e-9 of its size 1: out
+    assert outside_tube(names4, moved, residue, 1e-9) == ["alpha (2.00e-09 of its range)"]
     inf = ref.copy(); inf[0, 1] = np.inf
     assert outside_tube(names, inf, ref, 1.0) == ["x (inf of its range)"]
     nan_ref = ref.copy(); nan_ref[0, 2] = np.nan                # a NaN in the reference fails too
