@@ -10,7 +10,7 @@ import pytest
 
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.regulator import DixonRegulator
-from orchestrate.studies import engines as E
+from orchestrate.studies import engine_runners, engines as E
 
 
 def _run(name, t, **sig):
@@ -126,7 +126,7 @@ def test_an_fmpy_failure_is_one_line(tmp_path, monkeypatch):
                     '<ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm '
                     'baseStepSize="0.1"/></osp:Algorithm></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>'
                     '</ssd:SystemStructureDescription>')
-    monkeypatch.setattr(E, "_ssv_values", lambda ssp, comp: {})
+    monkeypatch.setattr(engine_runners, "_ssv_values", lambda ssp, comp: {})
     with pytest.raises(E.EngineError, match="fmpy's SSP runner failed on loop.ssp: fmi2DoStep failed") as info:
         E.run_fmpy(ssp)
     assert "\n" not in str(info.value)

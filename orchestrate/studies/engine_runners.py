@@ -1,0 +1,225 @@
+"""The three engines on an exported loop, each record an :class:`~orchestrate.studies.engine_checks.EngineRun`
+on the grid ``t_i`` (``docs/engines.md``): the project's master on the archive (:func:`run_master_ssp`)
+and on the loop's plant FMU with the Python law (:func:`run_master`, optionally behind an engine's
+coupling), libcosim (:func:`run_libcosim`) and fmpy's SSP runner (:func:`run_fmpy`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orchestrate.controllers.dixon.regulator import DixonRegulator
+from orchestrate.cosim.master import simulate
+from orchestrate.errors import first_line
+from orchestrate.plant.adapter import open_plant
+from orchestrate.scenario.closed_loop import scenario_gains
+from orchestrate.scenario.scenario import Scenario
+from orchestrate.ssp.export import COMMANDS, CONTROLLER, Loop, PLANT, POSE, read_default_experiment
+from orchestrate.studies.engine_checks import Coupling, EngineError, EngineRun, SIGNALS
+from orchestrate.studies.engine_coupling import JacobiHold
+
+__all__ = ["run_master", "run_master_ssp", "run_libcosim", "run_fmpy", "check_fmi2_cs"]
+
+
+
+def _master_law(sc: Scenario) -> DixonRegulator:
+    return DixonRegulator(scenario_gains(sc), sc.setpoint)
+
+
+def run_master(sc: Scenario, loop: Loop, coupling: Coupling | None = None) -> EngineRun:
+    """The project's master on the loop's plant FMU with the project's sampled law.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario the loop was made from (gains, setpoint, initial pose, start values).
+    loop : Loop
+        The exported loop (its plant FMU, step and stop time).
+    coupling : Coupling, optional
+        None: the master's own coupling; else that engine's (:class:`JacobiHold`).
+
+    Returns
+    -------
+    EngineRun
+        Rows ``t_0 ... t_N``.
+    """
+    law = _master_law(sc)
+    block = law if coupling is None else JacobiHold(law, coupling)
+    plant_fmu = next(c.fmu for c in loop.components if c.name == PLANT)
+    plant = open_plant(plant_fmu, sc.interface_path() if plant_fmu == sc.plant_path() else None)
+    start = {n: v for n, (v, _) in next(c for c in loop.components if c.name == PLANT).parameters.items()
+             if n not in POSE}
+    try:
+        res = simulate(plant, block, stop_time=loop.stop_time, step=loop.step, mode="sampled",
+                       initial_pose=sc.initial, start_values=start or None, start_time=loop.start_time)
+    finally:
+        plant.close()
+    return _master_run("master" if coupling is None else f"master ({coupling.engine} coupling)", res,
+                       {"law": "orchestrate DixonRegulator (Python, sampled)"})
+
+
+def _master_run(name: str, res, meta: dict[str, Any]) -> EngineRun:
+    """The master's record as an :class:`EngineRun`: the pose, and the commands the plant held (the
+    ``<command>_cmd`` column where the record has one, e.g. after a limiter).
+
+    Parameters
+    ----------
+    name : str
+        The run's name.
+    res : SimulationResult
+        The master's record.
+    meta : dict
+        What the run says of itself (the status is added).
+
+    Returns
+    -------
+    EngineRun
+    """
+    cols = {s: (f"{s}_cmd" if s in COMMANDS and f"{s}_cmd" in res else s) for s in SIGNALS}
+    return EngineRun(name, np.asarray(res.time), {s: np.asarray(res[c]) for s, c in cols.items()},
+                     {"status": res.status} | meta)
+
+
+def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
+    """The project's master on the archive itself (:func:`orchestrate.ssp.system.open_system`: its plant
+    component as the plant, its controller FMU as the block, stepped before the plant; the initial pose
+    the archive's ``plant.ssv`` gives), at the loop's step.
+
+    Parameters
+    ----------
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+    loop : Loop
+        The loop it holds (its step, start and stop time).
+
+    Returns
+    -------
+    EngineRun
+        Rows ``t_0 ... t_N``.
+    """
+    from orchestrate.ssp.system import open_system
+    system = open_system(ssp)
+    try:
+        ctrl = system.controller
+        if ctrl is None:
+            raise EngineError(f"{ssp}: the project's master found no controller component")
+        ctrl.start_time, ctrl.step = loop.start_time, loop.step
+        maps = {m.role: m for m in system.plant.interface.outputs}
+        pose = [system.plant.start_value(maps[r].name) * maps[r].scale for r in POSE]
+        res = simulate(system.plant, ctrl, stop_time=loop.stop_time, step=loop.step, mode="sampled",
+                       start_time=loop.start_time, initial_pose=pose, loop="python")
+    finally:
+        system.close()
+    return _master_run("master", res, {"engine": "the project's master on the SSP (orchestrate.ssp), controller "
+                                                 "FMU stepped before the plant"})
+
+
+def check_fmi2_cs(loop: Loop) -> None:
+    from fmpy import read_model_description
+    for c in loop.components:
+        md = read_model_description(str(c.fmu), validate=False)
+        if md.fmiVersion != "2.0" or md.coSimulation is None:
+            raise EngineError(f"libcosim and fmpy's SSP runner step FMI 2.0 Co-Simulation FMUs; the {c.name} FMU "
+                              f"{c.fmu.name} is FMI {md.fmiVersion}")
+
+
+def _grid(start: float, stop: float, h: float) -> np.ndarray:
+    n = int(round((stop - start) / h))
+    return start + h * np.arange(n + 1)
+
+
+def run_libcosim(ssp: Path) -> EngineRun:
+    """libcosim on the archive ``ssp``: one row after each step, at ``t_1 ... t_N``.
+
+    libcosim applies an ``.ssv`` value only to a parameter or an input (it logs a warning for any
+    other and goes on): the plant's initial pose, start values of its outputs, is read from the
+    archive's ``plant.ssv`` (by fmpy's reader) and set with ``real_initial_value``.
+
+    Parameters
+    ----------
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+
+    Returns
+    -------
+    EngineRun
+        The pose and the plant's commands on the grid.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    start, stop, h = read_default_experiment(ssp)
+    log_output_level(CosimLogLevel.ERROR)
+    try:
+        ex = CosimExecution.from_ssp_file(str(ssp))
+    except AssertionError:
+        raise EngineError(f"libcosim could not load {ssp} (its log above says why)") from None
+    slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
+    refs = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in slaves.items()}
+    for name, value in _ssv_values(ssp, PLANT).items():
+        if name in refs[PLANT]:
+            ex.real_initial_value(slaves[PLANT], refs[PLANT][name], value)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    grid = _grid(start, stop, h)
+    pose_refs = [refs[PLANT][s] for s in POSE]
+    cmd_refs = [refs[CONTROLLER][s] for s in COMMANDS]
+    rows = np.empty((len(grid) - 1, len(SIGNALS)))
+    for i in range(len(grid) - 1):
+        if not ex.step():
+            raise EngineError(f"libcosim failed at t={grid[i]:g} s")
+        rows[i, :3] = obs.last_real_values(slaves[PLANT], pose_refs)
+        rows[i, 3:] = obs.last_real_values(slaves[CONTROLLER], cmd_refs)
+    return EngineRun("libcosim", grid[1:], {s: rows[:, k] for k, s in enumerate(SIGNALS)},
+                     {"engine": "libcosimpy 0.0.6 (libcosim), fixed-step Jacobi"})
+
+
+def _ssv_values(ssp: Path, component: str) -> dict[str, float]:
+    """``{name: value}`` of a component's ``.ssv`` bindings in the archive, as fmpy's ``read_ssd`` reads them."""
+    from fmpy.ssp.ssd import read_ssd
+    ssd = read_ssd(str(ssp))
+    for c in ssd.system.elements:
+        if c.name == component:
+            return {p.name: float(p.value) for b in c.parameterBindings for s in b.parameterValues
+                    for p in s.parameters}
+    raise EngineError(f"{ssp}: no component '{component}'")
+
+
+def run_fmpy(ssp: Path) -> EngineRun:
+    """fmpy's SSP runner on the archive: handed its ``.ssv`` values and default experiment.
+
+    ``simulate_ssp`` labels each row with the time at the start of the step it took; the rows are
+    re-labelled with the time at its end (``t_1 ... t_N``), where the pose is.
+
+    Parameters
+    ----------
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+
+    Returns
+    -------
+    EngineRun
+        The pose and the plant's commands on the grid.
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+    start, stop, h = read_default_experiment(ssp)
+    pset = ParameterSet(name="loop")
+    for comp in (PLANT, CONTROLLER):
+        for name, value in _ssv_values(ssp, comp).items():
+            pset.parameters.append(Parameter(name=f"{comp}.{name}", type="Real", value=repr(value)))
+    grid = _grid(start, stop, h)
+    # fmpy's loop adds h to a float until it passes stop: ask for the grid's last step start + h/2
+    try:
+        rec = simulate_ssp(str(ssp), start_time=start, stop_time=float(grid[-2]) + 0.5 * h, step_size=h,
+                           parameter_set=pset)
+    except Exception as exc:  # fmpy raises plain exceptions (an FMU's failed call, a bad archive)
+        raise EngineError(f"fmpy's SSP runner failed on {ssp.name}: {first_line(exc)}") from None
+    if len(rec) != len(grid) - 1:
+        raise EngineError(f"fmpy's SSP runner returned {len(rec)} rows, expected {len(grid) - 1}")
+    names = {s: f"{PLANT}.{s}" for s in POSE} | {s: f"{PLANT}.{s}" for s in COMMANDS}
+    return EngineRun("fmpy", grid[1:], {s: np.asarray(rec[n], dtype=float) for s, n in names.items()},
+                     {"engine": "fmpy.ssp.simulation.simulate_ssp, fixed-step Jacobi, connectors start at 0"})
