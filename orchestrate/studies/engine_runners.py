@@ -159,7 +159,7 @@ def run_libcosim(ssp: Path) -> EngineRun:
         raise EngineError(f"libcosim could not load {ssp} (its log above says why)") from None
     slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
     refs = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in slaves.items()}
-    for name, value in _ssv_values(ssp, PLANT).items():
+    for name, value in _ssv_values(_read_ssd(ssp), PLANT, ssp).items():
         if name in refs[PLANT]:
             ex.real_initial_value(slaves[PLANT], refs[PLANT][name], value)
     obs = CosimObserver.create_last_value()
@@ -177,10 +177,17 @@ def run_libcosim(ssp: Path) -> EngineRun:
                      {"engine": "libcosimpy 0.0.6 (libcosim), fixed-step Jacobi"})
 
 
-def _ssv_values(ssp: Path, component: str) -> dict[str, float]:
-    """``{name: value}`` of a component's ``.ssv`` bindings in the archive, as fmpy's ``read_ssd`` reads them."""
+def _read_ssd(ssp: Path):
+    """fmpy's reading of the archive's ``SystemStructure.ssd`` (its ``.ssv`` values resolved), once per run."""
     from fmpy.ssp.ssd import read_ssd
-    ssd = read_ssd(str(ssp))
+    try:
+        return read_ssd(str(ssp))
+    except Exception as exc:  # fmpy raises plain exceptions on a bad archive or XML
+        raise EngineError(f"fmpy cannot read {ssp.name}: {first_line(exc)}") from None
+
+
+def _ssv_values(ssd, component: str, ssp: Path) -> dict[str, float]:
+    """``{name: value}`` of a component's ``.ssv`` bindings in ``ssd`` (fmpy's reading of ``ssp``)."""
     for c in ssd.system.elements:
         if c.name == component:
             return {p.name: float(p.value) for b in c.parameterBindings for s in b.parameterValues
@@ -208,8 +215,9 @@ def run_fmpy(ssp: Path) -> EngineRun:
     from fmpy.ssp.ssd import Parameter, ParameterSet
     start, stop, h = read_default_experiment(ssp)
     pset = ParameterSet(name="loop")
+    ssd = _read_ssd(ssp)                # one reading for both components' values
     for comp in (PLANT, CONTROLLER):
-        for name, value in _ssv_values(ssp, comp).items():
+        for name, value in _ssv_values(ssd, comp, ssp).items():
             pset.parameters.append(Parameter(name=f"{comp}.{name}", type="Real", value=repr(value)))
     grid = _grid(start, stop, h)
     # fmpy's loop adds h to a float until it passes stop: ask for the grid's last step start + h/2

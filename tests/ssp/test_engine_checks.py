@@ -126,7 +126,8 @@ def test_an_fmpy_failure_is_one_line(tmp_path, monkeypatch):
                     '<ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm '
                     'baseStepSize="0.1"/></osp:Algorithm></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>'
                     '</ssd:SystemStructureDescription>')
-    monkeypatch.setattr(engine_runners, "_ssv_values", lambda ssp, comp: {})
+    monkeypatch.setattr(engine_runners, "_read_ssd", lambda ssp: None)
+    monkeypatch.setattr(engine_runners, "_ssv_values", lambda ssd, comp, ssp: {})
     with pytest.raises(E.EngineError, match="fmpy's SSP runner failed on loop.ssp: fmi2DoStep failed") as info:
         E.run_fmpy(ssp)
     assert "\n" not in str(info.value)
