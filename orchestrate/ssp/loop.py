@@ -59,12 +59,28 @@ class SspExportError(WmrCosimError, ValueError):
 
 @dataclass(frozen=True)
 class Component:
-    """One FMU of the loop with its connectors and its parameter values ``{name: (value, unit)}``."""
+    """One FMU of the loop with its connectors and its parameter values ``{name: (value, unit)}``;
+    ``model_description`` is fmpy's reading of the FMU that :func:`loop_of_scenario` made (None: read
+    on first use, :meth:`read_model_description`)."""
 
     name: str
     fmu: Path
     connectors: tuple[Connector, ...]
     parameters: dict[str, tuple[float, str | None]]
+    model_description: Any = field(default=None, compare=False, repr=False)
+
+    def read_model_description(self):
+        """The FMU's model description: the one the loop was made from, else fmpy's reading of the file.
+
+        Returns
+        -------
+        fmpy.model_description.ModelDescription
+            Its variables, FMI version and interfaces.
+        """
+        if self.model_description is not None:
+            return self.model_description
+        from fmpy import read_model_description
+        return read_model_description(str(self.fmu), validate=False)
 
     @property
     def source(self) -> str:
@@ -284,8 +300,8 @@ def loop_of_scenario(scenario: Scenario | str | Path | None, *, plant: str | Pat
     plant_conns, ctrl_conns = _loop_connectors(pvars, cvars, role_names, plant_path, ctrl_path)
     ctrl_params = _controller_parameters(sc, gains, cvars)
     plant_params = _plant_parameters(sc, pvars, role_names, plant_path)
-    components = (Component(PLANT, plant_path, plant_conns, plant_params),
-                  Component(CONTROLLER, ctrl_path, ctrl_conns, ctrl_params))
+    components = (Component(PLANT, plant_path, plant_conns, plant_params, pmd),      # read once, passed on
+                  Component(CONTROLLER, ctrl_path, ctrl_conns, ctrl_params, cmd))
     connections = tuple(Connection(PLANT, role_names[r], CONTROLLER, r) for r in POSE) + \
         tuple(Connection(CONTROLLER, r, PLANT, role_names[r]) for r in COMMANDS)
     _check_connection_units(components, connections)

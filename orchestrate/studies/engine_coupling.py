@@ -94,10 +94,10 @@ def controller_initial_outputs(loop: Loop, pose: Sequence[float]) -> tuple[float
     tuple of float
         The initial commands.
     """
-    from fmpy import extract, read_model_description
+    from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
     comp = next(c for c in loop.components if c.name == CONTROLLER)
-    md = read_model_description(str(comp.fmu), validate=False)
+    md = comp.read_model_description()          # the loop read it
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipped = extract(str(comp.fmu))
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,

@@ -118,9 +118,16 @@ def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
 
 
 def check_fmi2_cs(loop: Loop) -> None:
-    from fmpy import read_model_description
+    """EngineError unless every FMU of ``loop`` is FMI 2.0 Co-Simulation (what libcosim and fmpy's SSP
+    runner step); the model descriptions the loop already read.
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop (:func:`~orchestrate.ssp.export.loop_of_scenario`).
+    """
     for c in loop.components:
-        md = read_model_description(str(c.fmu), validate=False)
+        md = c.read_model_description()
         if md.fmiVersion != "2.0" or md.coSimulation is None:
             raise EngineError(f"libcosim and fmpy's SSP runner step FMI 2.0 Co-Simulation FMUs; the {c.name} FMU "
                               f"{c.fmu.name} is FMI {md.fmiVersion}")

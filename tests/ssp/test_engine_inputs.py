@@ -7,6 +7,7 @@ scenario's project FMUs (``fmus/Kinematic_CS2.fmu``, ``fmus/DixonController_CS2.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import pytest
@@ -38,3 +39,32 @@ def test_fmpy_runs_on_one_reading_of_the_archive(short_loop, tmp_path, monkeypat
     run = E.run_fmpy(ssp)
     assert len(calls) == 1, calls
     assert len(run.time) == 20 and run.time[-1] == pytest.approx(0.2)
+
+
+def test_the_engines_take_the_model_descriptions_the_loop_read(short_loop, monkeypatch):
+    """loop_of_scenario read both FMUs' model descriptions: the FMI-2-CS check and libcosim's probe of
+    the controller's first output use those, with fmpy's reader made to fail meanwhile."""
+    import fmpy
+    sc, loop = short_loop
+    probed = E.controller_initial_outputs(loop, sc.initial)
+
+    def no_second_reading(*a, **k):
+        raise AssertionError(f"model description read again: {a}")
+    monkeypatch.setattr(fmpy, "read_model_description", no_second_reading)
+    E.check_fmi2_cs(loop)
+    # WMR.Control.DixonController takes no sample in its initialization (docs/engines.md): 0, 0
+    assert E.controller_initial_outputs(loop, sc.initial) == probed == (0.0, 0.0)
+
+
+def test_the_fmi_check_reads_the_loops_description(short_loop):
+    """The description carried by the loop is the one judged: an FMI 3.0 one is refused in one line."""
+    sc, loop = short_loop
+    plant = loop.components[0]
+    fmi3 = copy.copy(plant.model_description)
+    fmi3.fmiVersion = "3.0"
+    other = dataclasses.replace(loop, components=(dataclasses.replace(plant, model_description=fmi3),
+                                                  *loop.components[1:]))
+    with pytest.raises(E.EngineError, match="plant FMU Kinematic_CS2.fmu is FMI 3.0"):
+        E.check_fmi2_cs(other)
+    E.check_fmi2_cs(dataclasses.replace(loop, components=tuple(
+        dataclasses.replace(c, model_description=None) for c in loop.components)))   # read from the files
