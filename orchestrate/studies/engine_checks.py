@@ -74,13 +74,18 @@ class Coupling:
     first_pose: tuple[float, float, float] | None
     startup: int
 
-def compare_runs(reference: EngineRun, other: EngineRun) -> dict[str, float]:
-    """``{signal: max |other - reference|}`` over the times both recorded (to 1e-9 of a step).
+def compare_runs(reference: EngineRun, other: EngineRun, *, skip: int = 1) -> dict[str, float]:
+    """``{signal: max |other - reference|}`` over the rows of ``other``, each at a time of ``reference``
+    (to 1e-9 of a step); ``other`` must cover the reference's span: its rows are the reference's times
+    without a gap, to the reference's last, from at most ``skip`` rows after its first.
 
     Parameters
     ----------
     reference, other : EngineRun
-        The records.
+        The records (times strictly increasing, at least two rows each).
+    skip : int
+        Leading rows of ``reference`` that ``other`` may lack: 1, an engine's record starts at ``t_1``,
+        one step after the master's; :func:`checked_deviation` asks for more.
 
     Returns
     -------
@@ -90,23 +95,42 @@ def compare_runs(reference: EngineRun, other: EngineRun) -> dict[str, float]:
     Raises
     ------
     EngineError
-        No common time, or a signal missing or of another length than its times.
+        A signal missing or of another length than its times; fewer than two rows, a time not finite
+        or not increasing; no common time, a row of ``other`` at a time the reference lacks, or a
+        record that does not cover the reference's span (truncated, a gap, a late start).
     """
     for run in (reference, other):
         for s in SIGNALS:
             if s not in run.values or len(run.values[s]) != len(run.time):
                 raise EngineError(f"{run.name}: signal {s} missing or not one value per time")
-    if len(reference.time) < 2:
-        raise EngineError(f"{reference.name}: fewer than two rows")
-    h = float(np.min(np.diff(reference.time)))
-    idx = np.searchsorted(reference.time, other.time)
-    idx = np.clip(idx, 0, len(reference.time) - 1)
-    near = np.abs(reference.time[idx] - other.time) <= 1e-9 * h
+        t = np.asarray(run.time, dtype=float)
+        if len(t) < 2:
+            raise EngineError(f"{run.name}: fewer than two rows ({len(t)})")
+        if not np.all(np.isfinite(t)):
+            raise EngineError(f"{run.name}: a time is not finite (row {int(np.argmin(np.isfinite(t)))})")
+        if not np.all(np.diff(t) > 0):
+            raise EngineError(f"{run.name}: times not strictly increasing (row {int(np.argmin(np.diff(t) > 0)) + 1})")
+    ref_t, t = np.asarray(reference.time, dtype=float), np.asarray(other.time, dtype=float)
+    h = float(np.min(np.diff(ref_t)))
+    idx = np.clip(np.searchsorted(ref_t, t), 0, len(ref_t) - 1)
+    below = np.clip(idx - 1, 0, len(ref_t) - 1)          # the nearer of the two neighbours
+    idx = np.where(np.abs(ref_t[below] - t) < np.abs(ref_t[idx] - t), below, idx)
+    near = np.abs(ref_t[idx] - t) <= 1e-9 * h
     if not np.any(near):
         raise EngineError(f"{other.name} and {reference.name} share no time")
+    if not np.all(near):
+        raise EngineError(f"{other.name}: a row at t={t[np.argmin(near)]:g} s, a time {reference.name} lacks")
+    if np.any(np.diff(idx) != 1):
+        k = int(np.argmax(np.diff(idx) != 1))
+        raise EngineError(f"{other.name} lacks rows of {reference.name} between t={t[k]:g} and {t[k + 1]:g} s")
+    if idx[-1] != len(ref_t) - 1:
+        raise EngineError(f"{other.name} ends at t={t[-1]:g} s, {reference.name} at {ref_t[-1]:g} s: truncated")
+    if idx[0] > skip:
+        raise EngineError(f"{other.name} starts at t={t[0]:g} s, {idx[0]} rows after {reference.name} "
+                          f"(at most {skip})")
     out = {}
     for s in SIGNALS:
-        d = np.abs(other.values[s][near] - reference.values[s][idx[near]])
+        d = np.abs(np.asarray(other.values[s], dtype=float) - np.asarray(reference.values[s], dtype=float)[idx])
         out[s] = float(np.max(d)) if np.all(np.isfinite(d)) else math.inf
     return out
 
@@ -169,4 +193,5 @@ def checked_deviation(master: EngineRun, run: EngineRun, startup: int = 0) -> di
     if startup <= 1:
         return full
     late = EngineRun(run.name, run.time[startup - 1:], {s: v[startup - 1:] for s, v in run.values.items()})
-    return {s: (full[s] if s in POSE else compare_runs(master, late)[s]) for s in SIGNALS}
+    commands = compare_runs(master, late, skip=startup)
+    return {s: (full[s] if s in POSE else commands[s]) for s in SIGNALS}

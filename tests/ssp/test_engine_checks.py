@@ -43,6 +43,37 @@ def test_compare_runs_refuses_what_cannot_be_compared():
         E.compare_runs(ref, missing)
 
 
+@pytest.mark.parametrize("times, why", [
+    ([0.3], "fewer than two rows"),                                  # one row
+    ([], "fewer than two rows"),                                     # empty
+    ([0.1, math.nan, 0.3], "time is not finite"),                    # a NaN time
+    ([0.1, 0.2], "ends at t=0.2 s, ref at 0.3 s: truncated"),        # stopped a step early
+    ([0.3, 0.4], "a row at t=0.4 s"),                                # shares only its first row
+    ([0.2, 0.3], "starts at t=0.2 s, 2 rows after ref"),             # shares the end, starts late
+    ([0.1, 0.3], "lacks rows of ref between t=0.1 and 0.3 s"),       # a gap
+    ([0.1, 0.15, 0.3], "a row at t=0.15 s"),                         # off the reference's grid
+    ([0.1, 0.3, 0.2], "not strictly increasing"),
+])
+def test_compare_runs_refuses_a_record_that_does_not_cover_the_span(times, why):
+    """Each record here would share some rows with the reference; the old comparison took the
+    shared ones (down to one row) as the whole run."""
+    ref = _run("ref", [0.0, 0.1, 0.2, 0.3])
+    with pytest.raises(E.EngineError, match=why) as info:
+        E.compare_runs(ref, _run("other", times))
+    assert "\n" not in str(info.value)
+    with pytest.raises(E.EngineError):         # and the other way round: a truncated reference
+        E.compare_runs(_run("ref", times), _run("full", [0.1, 0.2, 0.3]))
+
+
+def test_compare_runs_matches_times_off_by_rounding_to_either_side():
+    """An engine's grid ``start + h * i`` against the master's accumulated times: a time a rounding
+    above a reference time matches it (the insertion point is the next one)."""
+    ref = _run("ref", [0.0, 0.1, 0.2, 0.3], x=[0, 1, 2, 3])
+    other = _run("other", [0.1 + 1e-15, 0.2 - 1e-15, 0.3 + 1e-15], x=[1.75, 2, 3.5])
+    assert E.compare_runs(ref, other)["x"] == 0.75                  # the row at 0.1 + 1e-15 is compared
+    assert E.compare_runs(ref, _run("late", [0.2, 0.3]), skip=2)["x"] == 3.0
+
+
 def test_a_non_finite_value_is_an_infinite_deviation_and_fails_the_tube():
     ref = _run("master", [0.0, 0.1, 0.2], x=[0.0, 0.1, 0.2])
     bad = _run("libcosim", [0.1, 0.2], x=[0.1, math.nan])
