@@ -291,7 +291,9 @@ def loop_of_scenario(scenario: Scenario | str | Path | None, *, plant: str | Pat
     cmd = _model_description(ctrl_path, "controller")
     pvars, cvars = _variables(pmd), _variables(cmd)
     iface = _plant_interface(sc, pmd, plant is not None)
-    role_names = {r.role: r.name for r in iface.inputs + iface.outputs}
+    # a role both an input and an output (a plant that outputs the v, omega it is commanded): the input
+    # is what the controller's commands feed, the output is not connected
+    role_names = {r.role: r.name for r in iface.outputs} | {r.role: r.name for r in iface.inputs}
     for r in iface.inputs + iface.outputs:
         if r.role in POSE + COMMANDS and r.scale != 1.0:
             raise SspExportError(f"plant role {r.role} is {r.name} in {r.unit}, not SI: the SSP engines "

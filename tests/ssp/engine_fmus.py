@@ -43,3 +43,14 @@ def kinematic_cs2() -> Path:
     from orchestrate.scenario.project import ensure_project_fmu
     from orchestrate.scenario.scenario import PROJECT_FMU_DIR
     return ensure_project_fmu(PROJECT_FMU_DIR / "Kinematic_CS2.fmu")
+
+
+@pytest.fixture(scope="session")
+def echo_plant(tmp_path_factory) -> tuple[Path, Path]:
+    """``(EchoKinematic2.fmu, its interface file)``: a kinematic plant whose outputs include ``v``,
+    ``omega`` (half its commands ``u_v``, ``u_omega``), pythonfmu, FMI 2 CS."""
+    d = tmp_path_factory.mktemp("echo_plant")
+    iface = d / "echo.toml"
+    iface.write_text('plant = "kinematic"\n[inputs]\nv = "u_v"\nomega = "u_omega"\n'
+                     '[outputs]\nx = "x"\ny = "y"\ntheta = "theta"\nv = "v"\nomega = "omega"\n')
+    return _build("EchoKinematic2.py", d, ROBOT), iface

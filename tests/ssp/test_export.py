@@ -14,7 +14,7 @@ import pytest
 from lxml import etree
 
 import fmpy.ssp
-from engine_fmus import kinematic_cs2, ssp_fmus  # noqa: F401  (fixtures)
+from engine_fmus import echo_plant, kinematic_cs2, ssp_fmus  # noqa: F401  (fixtures)
 from orchestrate.cli import main
 from orchestrate.scenario.scenario import default_scenario
 from orchestrate.ssp import export as ex
@@ -286,3 +286,15 @@ def test_compare_engines_never_replaces_a_file_it_did_not_write(tmp_path, capsys
         assert len([line for line in err if line.startswith("wmr-cosim")]) == 1 and name in err[-1], err
         assert (out / name).read_text() == "mine"
         assert sorted(p.name for p in out.iterdir()) == [name]
+
+
+def test_a_plant_that_also_outputs_v_omega_is_fed_at_its_inputs(echo_plant, ssp_fmus):
+    """EchoKinematic2 takes the commands at u_v, u_omega (its interface file) and outputs a v, omega of
+    its own: the controller's commands go to the inputs; the role's output is not connected."""
+    fmu, iface = echo_plant
+    sc = dataclasses.replace(default_scenario(), plant=str(fmu), interface=str(iface))
+    loop = ex.loop_of_scenario(sc, controller=ssp_fmus["controller"])
+    ends = {(c.start_element, c.start_connector, c.end_element, c.end_connector) for c in loop.connections}
+    assert ("controller", "v", "plant", "u_v") in ends and ("controller", "omega", "plant", "u_omega") in ends
+    assert {(c.name, c.kind) for c in loop.components[0].connectors} == {
+        ("u_v", "input"), ("u_omega", "input"), ("x", "output"), ("y", "output"), ("theta", "output")}
