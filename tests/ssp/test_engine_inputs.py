@@ -10,9 +10,10 @@ from __future__ import annotations
 import copy
 import dataclasses
 
+import numpy as np
 import pytest
 
-from engine_fmus import kinematic_cs2  # noqa: F401  (fixture)
+from engine_fmus import echo_plant, kinematic_cs2  # noqa: F401  (fixtures)
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.scenario import default_scenario, PROJECT_FMU_DIR
 from orchestrate.ssp.export import CONTROLLER_FMU, loop_of_scenario, write_ssp
@@ -68,3 +69,20 @@ def test_the_fmi_check_reads_the_loops_description(short_loop):
         E.check_fmi2_cs(other)
     E.check_fmi2_cs(dataclasses.replace(loop, components=tuple(
         dataclasses.replace(c, model_description=None) for c in loop.components)))   # read from the files
+
+
+def test_the_masters_record_holds_the_commands_where_the_plant_outputs_v_omega(echo_plant, tmp_path):
+    """A plant that outputs its own ``v``, ``omega`` makes the master record the controller's commands
+    as ``v_cmd``, ``omega_cmd`` (cosim.master's layout): run_master must take those, the commands
+    the plant held. Reference: the project's master on the archive, whose plant component has only
+    the pose as outputs, with the controller FMU (an implementation of the law the master's Python
+    run does not share): the two records agree to EXPLAINED_TOL, as in compare --engines."""
+    ensure_project_fmu(PROJECT_FMU_DIR / CONTROLLER_FMU)
+    fmu, iface = echo_plant
+    sc = dataclasses.replace(default_scenario(), plant=str(fmu), interface=str(iface), step=0.01, stop_time=2.0)
+    loop = loop_of_scenario(sc)
+    python_law = E.run_master(sc, loop)
+    on_ssp = E.run_master_ssp(write_ssp(loop, tmp_path / "loop.ssp"), loop)
+    assert max(E.compare_runs(on_ssp, python_law, skip=0).values()) <= E.EXPLAINED_TOL
+    # the plant's own v (half the command) is a different signal: taking it would be seen
+    assert float(np.max(np.abs(python_law.values["v"]))) > 0.1
