@@ -173,6 +173,7 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
     feedback = configure(args)
     bar = feedback.time_bar(option(args.stop_time, "StopTime") or 0.0, "simulate") if feedback.force else None
+    progress = (bar.callback or False) if bar is not None else not feedback.quiet      # one bar for FMU and SSP
     try:        # in a child process: a stuck or crashing FMU ends the run, not this process
         if args.fmu.suffix.lower() == ".ssp":
             from orchestrate.ssp.run import simulate_system
@@ -180,7 +181,8 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
                                   stop_time=option(args.stop_time, "StopTime"),
                                   output_interval=option(args.output_interval, "StepSize"),
                                   start_values=_start_values(args.start_values),
-                                  relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True)
+                                  relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True,
+                                  progress=progress)
         else:
             res = simulate_fmu(args.fmu, fmi_type=args.fmi_type, start_time=option(args.start_time, "StartTime"),
                                stop_time=option(args.stop_time, "StopTime"),
@@ -189,7 +191,7 @@ def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFol
                                input=read_input_file(args.input_file) if args.input_file else None,
                                output=args.output_variables, solver=args.solver or "cvode",
                                relative_tolerance=option(args.relative_tolerance, "RelTol"), isolate=True,
-                               progress=(bar.callback or False) if bar is not None else not feedback.quiet)
+                               progress=progress)
     except SimulationError as exc:      # a failure, crash or signal: rows before it kept, one line
         kept = exc.result
         if len(kept):

@@ -149,7 +149,8 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
 
 def simulate_system(path: str | Path, *, start_time: float | None = None, stop_time: float | None = None,
                     output_interval: float | None = None, start_values: Mapping[str, float] | None = None,
-                    relative_tolerance: float | None = None, isolate: bool = False) -> SimulationResult:
+                    relative_tolerance: float | None = None, isolate: bool = False,
+                    progress: bool | Callable[[float], None] = False) -> SimulationResult:
     """The SSP's system open loop (every component is plant; free inputs keep their start values).
 
     Parameters
@@ -160,6 +161,8 @@ def simulate_system(path: str | Path, *, start_time: float | None = None, stop_t
     start_values : by ``component.variable`` (FMU units), over the SSP's parameter values.
     relative_tolerance : handed to every FMU at initialization.
     isolate : run in a child process (the CLI does).
+    progress : the master's progress bar (``True``) or a callable given the simulated time, as for one
+        FMU (:func:`~orchestrate.cosim.open_loop.simulate_fmu`).
 
     Returns
     -------
@@ -184,6 +187,6 @@ def simulate_system(path: str | Path, *, start_time: float | None = None, stop_t
     try:
         return (simulate_isolated if isolate else simulate)(
             plant, table, stop_time=stop, step=h, start_time=start, start_values=dict(start_values or {}),
-            relative_tolerance=relative_tolerance, meta=meta, loop="python")
+            relative_tolerance=relative_tolerance, meta=meta, loop="python", progress=progress)
     finally:
         system.close()
