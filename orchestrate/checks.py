@@ -5,6 +5,7 @@ expects, each failing with a one-line :class:`~orchestrate.errors.WmrCosimError`
     step = check_number(step, "step", low=0, low_open=True)                  # a positive finite float
     pose = check_numbers(pose, "initial pose", n=3)                          # three finite floats
     n = check_number(n, "number of runs", integer=True, low=1, high=10**6)   # an int
+    n = whole_steps(stop_time, step, "stop time")                            # 0.3 s of 0.1 s: 3 steps
     value = number_text("1.5e-3", "in.csv, line 4, column 'u'")              # text -> float
 
 What is a number: an ``int`` or ``float`` (NumPy's numbers too), never a ``bool`` (``True`` is an
@@ -30,7 +31,8 @@ from typing import Any, Iterable, Mapping
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["ArgumentTypeError", "ArgumentValueError", "is_number", "check_number", "check_int", "check_numbers",
-           "number_text", "check_path", "check_mapping", "check_names", "check_members", "shown"]
+           "number_text", "check_path", "check_mapping", "check_names", "check_members", "shown",
+           "step_count", "whole_steps", "WHOLE_STEPS_REL"]
 
 
 class ArgumentTypeError(WmrCosimError, TypeError):
@@ -129,6 +131,62 @@ def check_int(value: Any, what: str, *, low: int | None = None, high: int | None
     if (low is not None and v < low) or (high is not None and v > high):
         raise (error or ArgumentValueError)(f"{what} must be {kind}, got {shown(value)}")
     return v
+
+
+#: A span is a whole number of steps when ``n`` steps meet it within this fraction of the span (a
+#: span that is one up to rounding, ``0.3 / 0.1`` = 2.9999999999999996, is one).
+WHOLE_STEPS_REL = 1e-9
+
+
+def step_count(span: float, step: float, what: str = "span", *,
+               error: type[WmrCosimError] | None = None) -> int | None:
+    """The number ``n`` of steps ``step`` that make up ``span`` (``|n step - span| <= 1e-9 span``), None
+    when the span is no whole number of them; a one-line error for a span or step that is no number of
+    seconds.
+
+    Parameters
+    ----------
+    span : float
+        A duration [s], finite and >= 0 (0 is zero steps).
+    step : float
+        The step [s], finite and > 0.
+    what : str
+        The span's name in the message (``"stop time"``, ``"sensor delay"``).
+    error : type or None
+        The error class (default :class:`ArgumentValueError`).
+
+    Returns
+    -------
+    int or None
+        ``n``, or None if ``span`` is not a whole number of steps.
+    """
+    check_number(step, f"the step of the {what}", low=0, low_open=True, error=error)
+    check_number(span, what, low=0, error=error)
+    n = round(span / step)
+    return int(n) if abs(n * step - span) <= WHOLE_STEPS_REL * span else None
+
+
+def whole_steps(span: float, step: float, what: str = "span", *,
+                error: type[WmrCosimError] | None = None) -> int:
+    """:func:`step_count` for a span that must be a whole number of steps (a sensor's delay, a study's
+    stop time), or the one-line refusal ``<what> <span> s is not a whole number of communication
+    steps h = <step> s (use a multiple of the step)``.
+
+    Parameters
+    ----------
+    span, step, what, error :
+        As for :func:`step_count`.
+
+    Returns
+    -------
+    int
+        The number of steps.
+    """
+    n = step_count(span, step, what, error=error)
+    if n is None:
+        raise (error or ArgumentValueError)(f"{what} {span:g} s is not a whole number of communication steps "
+                                            f"h = {step:g} s (use a multiple of the step)")
+    return n
 
 
 def check_numbers(value: Any, what: str, *, n: int | None = None,

@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrate.checks import check_int, check_number, is_number
+from orchestrate.checks import check_int, check_number, is_number, step_count, whole_steps
 from orchestrate.controllers.block import describe
 from orchestrate.errors import WmrCosimError
 
@@ -86,15 +86,6 @@ class SensorWarning(UserWarning):
 
 def _number(name: str, value: Any, *, positive: bool = False) -> float:
     return check_number(value, f"sensor {name}", low=0, low_open=positive, error=SensorError)
-
-
-def _steps(name: str, value: float, step: float) -> int:
-    """``value / step`` as a whole number, else SensorError (no interpolation between samples)."""
-    n = round(value / step)
-    if abs(n * step - value) > 1e-9 * max(value, step):
-        raise SensorError(f"sensor {name} {value:g} s is not a whole number of communication steps "
-                          f"h = {step:g} s (use a multiple of the step)")
-    return int(n)
 
 
 @dataclass(frozen=True)
@@ -145,12 +136,13 @@ class SensorConfig:
 
     def sample_counts(self, step: float) -> tuple[int, int]:
         """``(d, m)``: the delay and the controller period in communication steps ``step``."""
-        d = _steps("delay", self.delay, step)
-        m = _steps("controller_period", self.controller_period, step) if self.controller_period is not None else 1
-        if m < 1:
+        d = whole_steps(self.delay, step, "sensor delay", error=SensorError)   # no interpolation
+        if self.controller_period is None:
+            return d, 1
+        if self.controller_period < step and step_count(self.controller_period, step) != 1:
             raise SensorError(f"sensor controller_period {self.controller_period:g} s is shorter than the "
                               f"communication step h = {step:g} s")
-        return d, m
+        return d, whole_steps(self.controller_period, step, "sensor controller_period", error=SensorError)
 
     def as_dict(self) -> dict[str, Any]:
         """The configuration for ``summary.json`` (``noise`` as a list, absent settings as None)."""

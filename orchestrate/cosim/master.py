@@ -54,7 +54,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrate.checks import check_members, is_number
+from orchestrate.checks import check_members, is_number, step_count
 from orchestrate.controllers.block import describe
 from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
                                            SolverError, resolve_tolerance, solver_name)
@@ -484,9 +484,8 @@ def _grid(start_time: float, stop_time: float, step: float) -> Grid:
 def _steps(span: float, step: float) -> tuple[int, bool]:
     """``(n, uniform)``: the steps of ``step`` that cover ``span`` and whether they are whole (within
     1e-9 of the span), else the last one is shorter and ends at the span's end."""
-    n_steps = int(round(span / step))
-    uniform = abs(n_steps * step - span) <= 1e-9 * span
-    return (n_steps if uniform else math.ceil(span / step)), uniform
+    n_steps = step_count(span, step, "span of the run", error=SimulationConfigError)
+    return (n_steps, True) if n_steps is not None else (math.ceil(span / step), False)
 
 
 def _loop_for(loop: str, plant, controller, solver: str, mode: str, grid: Grid) -> str:

@@ -20,6 +20,7 @@ from typing import Mapping
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
+from orchestrate.checks import whole_steps
 from orchestrate.errors import WmrCosimError, first_line
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.cosim.integrators import SolverError
@@ -97,10 +98,7 @@ def closed_loop_fmu_path(variant: str = "ME3", fmu_dir: str | Path | None = None
 
 
 def step_grid(sc: Scenario) -> tuple[int, float]:
-    n = int(round(sc.stop_time / sc.step))
-    if abs(n * sc.step - sc.stop_time) > 1e-9 * sc.stop_time:
-        raise ToolchainError(f"stop time {sc.stop_time} is not a whole number of steps {sc.step}")
-    return n, float(sc.step)
+    return whole_steps(sc.stop_time, sc.step, "stop time", error=ToolchainError), float(sc.step)
 
 
 def _closed_loop_interface():

@@ -48,7 +48,7 @@ from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.block import describe
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.saturation import check_limits, SaturatedBlock
-from orchestrate.checks import check_number, check_numbers
+from orchestrate.checks import check_number, check_numbers, whole_steps
 from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_POSITION, settling_time,
@@ -196,9 +196,7 @@ class BenchmarkScenario:
             check_kept_rows(self.stop_time, self.step, "a larger step or a shorter stop_time")
         except SimulationConfigError as exc:
             raise BenchmarkError(f"{where}: {exc}") from None
-        n = round(self.stop_time / self.step)
-        if n < 1 or abs(n * self.step - self.stop_time) > 1e-9 * self.stop_time:
-            raise BenchmarkError(f"{where}: stop_time {self.stop_time} s is not a whole number of steps {self.step} s")
+        whole_steps(self.stop_time, self.step, f"{where}: stop_time", error=BenchmarkError)   # > 0: one step or more
 
 
 def default_scenarios() -> list[BenchmarkScenario]:

@@ -73,7 +73,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.checks import is_number
+from orchestrate.checks import is_number, whole_steps
 from orchestrate.compiler.pipeline import build_all, DEFAULT_MODELS, library_models
 from orchestrate.cosim.open_loop import simulate_fmu
 from orchestrate.errors import first_line, WmrCosimError
@@ -227,7 +227,7 @@ def run_fmu(path: Path, case: CheckCase, stop_time: float, step: float) -> tuple
     if missing or len(case.inputs) != len(names):
         raise CompilerCompareError(f"{path.name}: case '{case.name}' drives {', '.join(case.inputs) or 'no input'}, "
                                    f"the FMU's inputs are {', '.join(names) or 'none'}")
-    n = int(round(stop_time / step))
+    n = whole_steps(stop_time, step, "stop_time", error=CompilerCompareError)
     grid = np.arange(n + 1) * step
     table = {k: (grid, np.zeros_like(grid) + s(grid)) for k, s in case.inputs.items()}
     starts = dict(case.parameters) | {k: float(s(0.0)) for k, s in case.inputs.items()}
@@ -373,8 +373,7 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
         _check_tol(name, tol)
     if not (math.isfinite(stop_time) and math.isfinite(step) and 0 < step <= stop_time):
         raise CompilerCompareError(f"need 0 < step <= stop_time, got step={step!r}, stop_time={stop_time!r}")
-    if abs(stop_time / step - round(stop_time / step)) > 1e-9 * stop_time / step:
-        raise CompilerCompareError(f"stop_time {stop_time:g} is not a whole number of steps of {step:g}")
+    whole_steps(stop_time, step, "stop_time", error=CompilerCompareError)
     lib = Path(library) if library is not None else PROJECT_LIBRARY
     if models is None:
         if lib.resolve() != PROJECT_LIBRARY.resolve():

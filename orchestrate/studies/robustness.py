@@ -52,7 +52,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from orchestrate.checks import check_int, check_number, is_number
+from orchestrate.checks import check_int, check_number, is_number, whole_steps
 from orchestrate.controllers.sensors import SensedBlock, SensorConfig, SensorError
 from orchestrate.cosim.master import SimulationConfigError, SimulationError, check_kept_rows, simulate
 from orchestrate.errors import WmrCosimError
@@ -479,9 +479,7 @@ def robustness_study(
     base = base.with_overrides(**over)
     if dixon_gains:
         base = base.with_overrides(**dict(dixon_gains))      # the [controller] table: the dixon law's gains
-    n_steps = round(base.stop_time / base.step)
-    if abs(n_steps * base.step - base.stop_time) > 1e-9 * base.stop_time:
-        raise RobustnessError(f"--stop-time {base.stop_time:g} s is not a whole number of steps h = {base.step:g} s")
+    whole_steps(base.stop_time, base.step, "--stop-time", error=RobustnessError)
     plant_path = resolve_plant(plant if plant is not None else base.plant_path())
     open_plant(plant_path).close()        # a file that is no usable FMU: one error before any run
     if delta_mins is None:

@@ -305,7 +305,7 @@ def test_bad_input_is_named():
         cc.compare_with_compiler("rumoca", library=USER_LIB)
     with pytest.raises(WmrCosimError, match="library not found"):
         cc.compare_with_compiler("rumoca", library="/nonexistent/Lib", models=["Lib.M"])
-    with pytest.raises(cc.CompilerCompareError, match="whole number of steps"):
+    with pytest.raises(cc.CompilerCompareError, match=r"stop_time 1 s is not a whole number of communication steps h = 0.3 s"):
         cc.compare_with_compiler("rumoca", stop_time=1.0, step=0.3)
     with pytest.raises(BackendError, match="unknown compiler 'dymola'"):
         toolchains.backend("dymola")

@@ -209,13 +209,13 @@ def test_cli_all_means_every_law():
     (["--controller", "dixn"], "unknown controller(s) dixn"),
     (["--delta-min", "-1"], "--delta-min level must be >= 0"),
     (["--stop-time", "0"], "--stop-time [s] must be > 0"),
-    (["--stop-time", "1.005"], "is not a whole number of steps"),
+    (["--stop-time", "1.005"], "--stop-time 1.005 s is not a whole number of communication steps h = 0.01 s"),
     (["--seeds", "two"], "invalid int value"),
     (["--seeds", "100001"], "the grid has 900009 runs (1 laws x 3 noise x 3 delay x 1 ticks x 100001 seeds), more "
                             "than the 100000"),
     (["--stop-time", "1e6"], "rows; at most 1e+07 rows are kept in memory"),
     (["--k", "0.1"], "k must exceed alpha1"),
-    (["--step", "0.007"], "is not a whole number of steps"),
+    (["--step", "0.007"], "is not a whole number of communication steps h = 0.007 s"),
 ])
 def test_bad_input_exits_2_with_one_line(plant_path, tmp_path, capsys, extra, cause):
     rc = main(["robustness", "--plant", str(plant_path), "--workers", "0", "--out", str(tmp_path / "o"), *extra])
