@@ -165,14 +165,17 @@ def generic_plant(path: str | Path, output_variables: Sequence[str] | None = Non
     kind = {None: "auto", "ModelExchange": "ME", "CoSimulation": "CS"}.get(fmi_type)
     if kind is None:
         raise SimulationConfigError(f"FMI type must be ModelExchange or CoSimulation, got {fmi_type!r}")
-    probe = Plant(path, PlantInterface("generic", (), ()), kind)
-    md = probe.model_description
-    probe.release()                   # its extracted folder goes now, not when collected
-    inputs = [n for v in _input_variables(md) for n in element_names(v)]
-    names = _expand(md, output_variables) if output_variables else default_outputs(md)[0]
-    iface = PlantInterface("generic", tuple(RoleMap(n, n) for n in inputs), tuple(RoleMap(n, n) for n in names),
-                           source="simulate")
-    return Plant(path, iface, kind)
+    plant = Plant(path, PlantInterface("generic", (), ()), kind)     # read, checked and extracted once
+    try:
+        md = plant.model_description
+        inputs = [n for v in _input_variables(md) for n in element_names(v)]
+        names = _expand(md, output_variables) if output_variables else default_outputs(md)[0]
+        plant.set_interface(PlantInterface("generic", tuple(RoleMap(n, n) for n in inputs),
+                                           tuple(RoleMap(n, n) for n in names), source="simulate"))
+    except BaseException:
+        plant.release()               # its extracted folder goes now, not when collected
+        raise
+    return plant
 
 
 def _input_role(plant: Plant, name: str) -> str | None:

@@ -75,3 +75,77 @@ def test_set_interface_refuses_a_role_the_fmu_lacks(built_fmus):
                                                plant.interface.outputs + (RoleMap("nope", "nope"),)))
     finally:
         plant.release()
+
+
+def _counting(monkeypatch, counts: dict) -> None:
+    """Count the FMU's reads (fmpy's read_model_description, in the adapter), extractions (the adapter's
+    temporary folders, kept in ``counts["dirs"]``) and instantiations (fmpy's ``instantiate``)."""
+    import tempfile
+
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+    import orchestrate.plant.adapter as adapter
+
+    def counted(key, fn):
+        def call(*args, **kwargs):
+            counts[key] = counts.get(key, 0) + 1
+            out = fn(*args, **kwargs)
+            if key == "extract":
+                counts.setdefault("dirs", []).append(out)
+            return out
+        return call
+    monkeypatch.setattr(adapter, "read_model_description", counted("read", adapter.read_model_description))
+    monkeypatch.setattr(tempfile, "mkdtemp", counted("extract", tempfile.mkdtemp))
+    for cls in (FMU2Model, FMU2Slave, FMU3Model, FMU3Slave):
+        monkeypatch.setattr(cls, "instantiate", counted("instantiate", cls.instantiate))
+
+
+@pytest.mark.parametrize("variant", ["ME3", "CS2"])
+def test_generic_plant_reads_extracts_and_instantiates_the_fmu_once(built_fmus, monkeypatch, variant):
+    from orchestrate.cosim.open_loop import simulate_fmu
+
+    path = built_fmus["Kinematic"][variant]
+    counts: dict = {}
+    _counting(monkeypatch, counts)
+    plant = generic_plant(path)
+    try:
+        assert (counts["read"], counts["extract"]) == (1, 1)
+        iface = plant.interface
+        assert plant.input_roles == ("v", "omega") and plant.output_roles == ("x", "y", "theta")
+    finally:
+        plant.release()
+    counts.clear()
+    res = simulate_fmu(path, stop_time=0.5, output_interval=0.1,
+                       input={"v": ([0.0, 0.5], [0.4, 0.4]), "omega": ([0.0, 0.5], [-1.1, -1.1])})
+    assert (counts["read"], counts["extract"], counts["instantiate"]) == (1, 1, 1)
+    # The same outputs as a plant opened with that interface from the start (the former second open),
+    # at a state and input chosen here; and against the kinematics (5), der(x) = v cos(theta).
+    plant, same = generic_plant(path), Plant(path, iface)
+    try:
+        for p in (plant, same):
+            p.initialize({})
+        u = np.array([0.4, -1.1])
+        if variant == "ME3":
+            x = np.array([0.3, -0.2, 0.7])
+            np.testing.assert_array_equal(plant.derivatives(0.0, x, u), same.derivatives(0.0, x, u))
+            np.testing.assert_allclose(plant.derivatives(0.0, x, u)[0], 0.4 * math.cos(0.7), rtol=0, atol=1e-15)
+            np.testing.assert_array_equal(plant.outputs_at(0.0, x, u), same.outputs_at(0.0, x, u))
+        else:
+            for p in (plant, same):
+                p.do_step(0.0, 0.01, u)
+            np.testing.assert_array_equal(plant.outputs(), same.outputs())
+    finally:
+        plant.release()
+        same.release()
+    assert np.all(np.isfinite(res["x"])) and res["time"][-1] == pytest.approx(0.5)
+
+
+def test_generic_plant_refusing_an_output_leaves_no_extracted_folder(built_fmus, monkeypatch):
+    import os
+
+    counts: dict = {}
+    _counting(monkeypatch, counts)
+    with pytest.raises(PlantError, match="lacks variable 'nope'"):
+        generic_plant(built_fmus["Kinematic"]["ME3"], ["x", "nope"])
+    assert counts["extract"] == 1 and not os.path.exists(counts["dirs"][0])
