@@ -38,7 +38,7 @@ import shutil
 import tempfile
 import weakref
 import zipfile
-from ctypes import POINTER, byref, c_double, c_uint32
+from ctypes import byref, c_double, c_uint32
 from pathlib import Path
 from typing import Mapping
 
@@ -53,24 +53,16 @@ from orchestrate.plant.errors import FMICallError, PlantError, PlantTerminated
 from orchestrate.plant.fmi_calls import NATIVE_CALLS, RAW_CALLS
 from orchestrate.plant.interface import (InterfaceError, PlantInterface, check_interface, default_interface,
                                          load_interface)
+from orchestrate.plant.model_exchange import ModelExchange, double_pointer
 from orchestrate.plant.safety import check_fmu_archive
-from orchestrate.plant.typed_io import (FLOAT_TYPES, TEXT_TYPES, TypedValues, is_discrete, start_number,
-                                        start_numbers, unsupported, value_numbers)
-from orchestrate.plant.variables import (VariableNameError, VariableNames, base_variable, dimension_parameters,
-                                         element_names, shape, size)
+from orchestrate.plant.typed_io import FLOAT_TYPES, TypedValues, is_discrete
+from orchestrate.plant.variable_access import VariableAccess
+from orchestrate.plant.variables import VariableNames, dimension_parameters, element_names
 
 __all__ = ["PlantError", "PlantTerminated", "Plant", "open_plant"]
 
 
-#: Bound on the discrete-state updates of the initial event iteration (Model Exchange).
-_MAX_EVENT_ITERATIONS = 100
-
-
-def _as_ptr(a: np.ndarray):
-    return a.ctypes.data_as(POINTER(c_double))
-
-
-class Plant:
+class Plant(ModelExchange, VariableAccess):
     """An initialized-on-demand FMU plant with role-ordered SI inputs and outputs.
 
     Parameters
@@ -243,103 +235,11 @@ class Plant:
                     raise PlantError(f"{self.path.name}: array '{v.name}' takes a size from '{ref.name}', which is "
                                      f"{ref.causality} {ref.variability}, not a structural parameter or a constant")
 
-    def find(self, name: str):
-        """``(variable, element)`` for ``name`` (:class:`~orchestrate.plant.variables.VariableNames`), None if absent.
-
-        Parameters
-        ----------
-        name : str
-            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
-
-        Returns
-        -------
-        tuple or None
-            ``(variable, element)``, None if the FMU has no such variable.
-        """
-        try:
-            return self._names.find(name)
-        except VariableNameError as exc:
-            raise PlantError(f"{self.path.name}: {exc}") from None
-
-    def _variables(self, maps, direction: str) -> list:
-        """``(variable, element)`` per role of ``maps``; one line naming the role for what cannot play it."""
-        out = []
-        for m in maps:
-            found = self.find(m.name)
-            if found is None:
-                raise PlantError(f"{self.path.name} lacks variable '{m.name}' needed for {direction} role '{m.role}'")
-            var, element = found
-            why = unsupported(var, self._v3)
-            if why and direction == "output" and var.type in TEXT_TYPES:
-                why = f"is of type {var.type}: the record holds numbers, so {var.type} outputs are left out"
-            if why is None and shape(var) and element is None:
-                why = (f"is an array of {size(var)} elements (shape {'x'.join(map(str, shape(var)))}): map the "
-                       f"role to one element, e.g. '{element_names(var)[0]}'")
-            if why:
-                raise PlantError(f"{self.path.name}: variable '{m.name}' for {direction} role '{m.role}' {why}")
-            out.append((var, element))
-        return out
-
     # -- life cycle ---------------------------------------------------------------
-    def variable(self, name: str):
-        """The fmpy ``ModelVariable`` called ``name`` -- also an FMI 3 alias name, and an array's element
-        name ``name[i,j]`` (its array) -- PlantError if absent.
-
-        Parameters
-        ----------
-        name : str
-            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
-
-        Returns
-        -------
-        fmpy.model_description.ScalarVariable
-        """
-        return self.resolve(name)[0]
-
-    def resolve(self, name: str):
-        """``(variable, element)`` for ``name``: ``element`` the row-major index of an array element
-        named ``name[i,j]``, None for a scalar or a whole array (PlantError if absent).
-
-        Parameters
-        ----------
-        name : str
-            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
-
-        Returns
-        -------
-        tuple
-            ``(variable, element)``; ``element`` None for a scalar or a whole array.
-        """
-        found = self.find(name)
-        if found is None:
-            raise PlantError(f"{self.path.name} lacks variable '{name}'")
-        return found
-
     @property
     def initialized(self) -> bool:
         """Whether an FMU instance is live (between :meth:`initialize` and :meth:`close`)."""
         return self._fmu is not None
-
-    def start_value(self, name: str) -> float:
-        """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value).
-
-        Parameters
-        ----------
-        name : str
-            The variable.
-
-        Returns
-        -------
-        float
-        """
-        var, element = self.resolve(name)
-        if shape(var) and element is None:
-            raise PlantError(f"{self.path.name}: variable '{name}' is an array: name one element, e.g. "
-                             f"'{element_names(var)[0]}'")
-        value = start_number(var, element)
-        if value is None:
-            raise PlantError(f"{self.path.name}: variable '{name}' has no start value")
-        return value
 
     def initialize(self, start_values: Mapping[str, float] | None = None, start_time: float = 0.0,
                    tolerance: float | None = None) -> None:
@@ -394,7 +294,7 @@ class Plant:
             if self.kind == "ME":
                 self._event_iteration(start_time)
                 fmu.enterContinuousTimeMode()
-                self._x_ptr, self._dx_ptr = _as_ptr(self._x_buf), _as_ptr(self._dx_buf)
+                self._x_ptr, self._dx_ptr = double_pointer(self._x_buf), double_pointer(self._dx_buf)
                 self._get_states = fmu.fmi3GetContinuousStates if v3 else fmu.fmi2GetContinuousStates
                 self._completed = fmu.completedIntegratorStep
         except FMICallException as exc:
@@ -402,30 +302,9 @@ class Plant:
         for _, io in self._in_groups:
             if io.partial:                  # array inputs with elements no role writes: keep their values
                 io.refresh()
-        self._in_ptr, self._out_ptr = _as_ptr(self._in_buf), _as_ptr(self._out_buf)
+        self._in_ptr, self._out_ptr = double_pointer(self._in_buf), double_pointer(self._out_buf)
         self._bind_hot_calls(fmu, v3)
         self.time = start_time
-
-    def _event_iteration(self, t: float) -> bool:
-        """Update the discrete states until the FMU needs no further update (event mode, FMI 2 and 3).
-
-        Sets :attr:`next_event_time`; returns whether the continuous states' values changed;
-        raises :class:`PlantTerminated` when the FMU asks to terminate.
-        """
-        update = self._fmu.updateDiscreteStates if self._v3 else self._fmu.newDiscreteStates
-        changed = False
-        for _ in range(_MAX_EVENT_ITERATIONS):
-            need, terminate, _, values_changed, time_defined, next_time = update()
-            changed = changed or bool(values_changed)
-            if terminate:
-                raise PlantTerminated(self.path.name, t)
-            if not need:
-                break
-        else:
-            raise PlantError(f"{self.path.name}: the event iteration did not end after "
-                             f"{_MAX_EVENT_ITERATIONS} discrete-state updates (t = {t:.6g} s)")
-        self.next_event_time = float(next_time) if time_defined else math.inf
-        return changed
 
     def _bind_hot_calls(self, fmu, v3: bool) -> None:
         """The per-step FMI calls as raw ctypes functions with their argument tuples built once.
@@ -445,7 +324,7 @@ class Plant:
             self._raw_time = raw("_raw_time")
             self._raw_set_x = (raw("_raw_set_x"), (comp, self._x_ptr, self.nx))
             self._raw_get_dx = (raw("_raw_get_dx"), (comp, self._dx_ptr, self.nx))
-            self._raw_get_z = (raw("_raw_get_z"), (comp, _as_ptr(self._z_buf), self.nz))
+            self._raw_get_z = (raw("_raw_get_z"), (comp, double_pointer(self._z_buf), self.nz))
         elif v3:
             flags = [fmi3Boolean() for _ in range(3)]
             self._cs_last_time = c_double()
@@ -515,160 +394,6 @@ class Plant:
             _free(fmu)
         self._finalizer()
 
-    def _typed(self, refs) -> TypedValues:
-        """A bound :class:`TypedValues` over ``(variable, element)`` pairs."""
-        io = TypedValues([v for v, _ in refs], self._v3, [e for _, e in refs])
-        io.bind(self._fmu._functions, self._fmu.component)
-        return io
-
-    def _scalar(self, name: str):
-        """``(variable, element)`` of a name that must stand for one number (an element of an array)."""
-        var, element = self.resolve(name)
-        if why := unsupported(var, self._v3):
-            raise PlantError(f"{self.path.name}: variable '{name}' {why}")
-        if shape(var) and element is None:
-            raise PlantError(f"{self.path.name}: variable '{name}' is an array: name its elements, e.g. "
-                             f"'{element_names(var)[0]}'")
-        return var, element
-
-    def set_values(self, names: list[str], values) -> None:
-        """Write FMU variables by name, each with its own type's FMI function: start values before
-        initialization, parameters, inputs outside a run.
-
-        A value is a number in FMU units (booleans 0/1 or ``true``/``false``); an FMI 3 array takes all
-        its elements, row-major, as a sequence or as one text of numbers separated by spaces (fmpy's
-        form; not by element name); a String its text; a Binary its bytes or their hex digits (fmpy's
-        form). Two names of one variable (an alias) given different values, an element name, and a
-        structural parameter away from its start value (it sizes arrays) are refused in one line.
-
-        Parameters
-        ----------
-        names : list of str
-            Variable names.
-        values : sequence
-            One value per name (an array as a sequence, a String as text, a Binary as bytes).
-        """
-        names, values = list(names), list(values)
-        refs, numbers, texts, given = [], [], [], {}
-        for name, value in zip(names, values):
-            var, element = self.resolve(name)
-            base = base_variable(var)
-            if var.causality == "independent":       # FMI 3's time: no FMU takes it as a value
-                raise PlantError(f"{self.path.name}: '{name}' is the independent variable (time) and takes no "
-                                 f"value: give the start time instead (start_time, --start-time)")
-            if element is not None:
-                raise PlantError(f"{self.path.name}: '{name}' is an element of the array '{var.name}': give the "
-                                 f"whole array ({size(var)} values, row-major, as fmpy takes them)")
-            if var.type in TEXT_TYPES:
-                vals = [value if isinstance(value, (bytes, bytearray)) else str(value)]
-            elif why := unsupported(var, self._v3):
-                raise PlantError(f"{self.path.name}: variable '{name}' {why}")
-            else:
-                try:
-                    vals = value_numbers(var, value)
-                except ValueError as exc:
-                    raise PlantError(f"{self.path.name}: value of '{name}': {exc}") from None
-            key = (base.type, base.valueReference)
-            if key in given and given[key][1] != vals:
-                first, _, first_value, first_base = given[key]
-                raise PlantError(f"{self.path.name}: '{first}' and '{name}' name one variable ('{first_base}') "
-                                 f"but are given different values ({first_value!r}, {value!r})")
-            given.setdefault(key, (name, vals, value, base.name))
-            if var.type in TEXT_TYPES:
-                texts.append((name, var, value))
-            elif base.name in self._dimension_params:
-                if vals != start_numbers(base):
-                    raise PlantError(f"{self.path.name}: '{name}' is a structural parameter that sizes "
-                                     f"{', '.join(repr(a) for a in self._dimension_params[base.name])}; it stays at "
-                                     f"its start value {base.start} (changing array sizes is not supported)")
-            else:
-                refs += [(var, k if shape(var) else None) for k in range(len(vals))]
-                numbers += vals
-        if refs:
-            self._typed(refs).write(np.array(numbers, dtype=float))
-        for name, var, value in texts:
-            self._set_text(name, var, value)
-
-    def _set_text(self, name: str, var, value) -> None:
-        """Set a String (text) or Binary (bytes, or their hex digits) variable through fmpy."""
-        try:
-            if var.type == "String":
-                self._fmu.setString([var.valueReference], [str(value)])
-            else:
-                data = bytes(value) if isinstance(value, (bytes, bytearray)) else bytes.fromhex(str(value))
-                self._fmu.setBinary([var.valueReference], [data])
-        except ValueError:
-            raise PlantError(f"{self.path.name}: value of Binary '{name}': {value!r} is not hex digits "
-                             f"(fmpy's form, e.g. '0a0b0c')") from None
-        except FMICallException as exc:
-            raise PlantError(f"{self.path.name}: setting {var.type} '{name}' failed: {exc}") from None
-
-    def get_values(self, names: list[str]) -> np.ndarray:
-        """Raw values of FMU variables by name (FMU units; booleans 0/1; array elements by
-        ``name[i,j]``), e.g. parameters after initialization.
-
-        Parameters
-        ----------
-        names : list of str
-            Variable names.
-
-        Returns
-        -------
-        ndarray
-            One value per name, FMU units.
-        """
-        out = np.empty(len(names))
-        self._typed([self._scalar(n) for n in names]).read(out)
-        return out
-
-    @property
-    def provides_directional_derivatives(self) -> bool:
-        """The interface's ``providesDirectionalDerivatives`` (FMI 3) / ``providesDirectionalDerivative``
-        (FMI 2) flag, read from the XML.
-
-        fmpy 0.3.32 parses only FMI 2's spelling ``providesDirectionalDerivative``.
-        """
-        import xml.etree.ElementTree as ET
-
-        root = ET.fromstring(zipfile.ZipFile(self.path).read("modelDescription.xml"))
-        elem = root.find("ModelExchange" if self.kind == "ME" else "CoSimulation")
-        flag = elem.get("providesDirectionalDerivatives", elem.get("providesDirectionalDerivative", "false"))
-        return flag == "true"
-
-    def directional_derivative(self, unknowns: list[str], knowns: list[str], seed: np.ndarray) -> np.ndarray:
-        """``fmi3GetDirectionalDerivative`` / ``fmi2GetDirectionalDerivative`` at the FMU's current
-        point: d(unknowns)/d(knowns) · seed.
-
-        Names are FMU variable names (for states' derivatives use the derivative
-        variable's name, e.g. ``der(x)``). Raw FMU units.
-
-        Parameters
-        ----------
-        unknowns : list of str
-            Output or derivative variables.
-        knowns : list of str
-            State, input or parameter variables.
-        seed : ndarray
-            One entry per known.
-
-        Returns
-        -------
-        ndarray
-            One entry per unknown.
-        """
-        self._require()
-        if not self.provides_directional_derivatives:
-            raise PlantError(f"{self.path.name} does not provide directional derivatives")
-        vr_u = [self._scalar_vr(n) for n in unknowns]
-        vr_k = [self._scalar_vr(n) for n in knowns]
-        return np.array(self._fmu.getDirectionalDerivative(vr_u, vr_k, list(map(float, seed))))
-
-    def _scalar_vr(self, name: str) -> int:
-        var, element = self._scalar(name)
-        if element is not None:
-            raise PlantError(f"{self.path.name}: directional derivatives of array elements ('{name}') are not supported")
-        return var.valueReference
-
     # -- signal exchange ------------------------------------------------------------
     def _require(self) -> None:
         if self._fmu is None:
@@ -698,26 +423,6 @@ class Plant:
         values = np.asarray(u, dtype=float) if self._in_si else np.divide(u, self._in_scale)
         self._in_buf[:] = values
         self._set_inputs_typed(values)
-
-    def _set_inputs_typed(self, values: np.ndarray) -> None:
-        """Inputs of other types than Float64, or discrete: continuous ones written directly; discrete
-        ones of a Model Exchange FMU only when they change, in event mode, followed by the event
-        iteration (FMI 2.0.4 section 3.2.3, FMI 3.0 section 3.2.1)."""
-        (cidx, cio), (didx, dio) = self._in_groups
-        if cio.n:
-            cio.write(values[cidx])
-        if not dio.n:
-            return
-        d = values[didx]
-        if self._disc_last is not None and np.array_equal(d, self._disc_last):
-            return
-        self._disc_last = d.copy()
-        t = self.time if self._t_loaded is None else self._t_loaded
-        self._fmu.enterEventMode()
-        dio.write(d)
-        if self._event_iteration(t):
-            self.states_reset = True
-        self._fmu.enterContinuousTimeMode()
 
     def outputs(self, out: np.ndarray | None = None) -> np.ndarray:
         """Read role-ordered SI outputs at the FMU's current point.
@@ -750,26 +455,6 @@ class Plant:
         out = np.empty(len(self._out_vr)) if out is None else out
         return np.multiply(self._out_buf, self._out_scale, out=out)
 
-    # -- Model Exchange ---------------------------------------------------------------
-    def state_nominals(self) -> np.ndarray:
-        """The nominal values of the continuous states (``GetNominalsOfContinuousStates``; ME only): the
-        scale of each state's absolute tolerance. A nominal that is not a positive finite number is 1.
-
-        Returns
-        -------
-        ndarray
-            One nominal per state.
-        """
-        self._require()
-        if self.nx == 0:
-            return np.zeros(0)
-        nominals = np.ones(self.nx)
-        status = self._fmu.getNominalsOfContinuousStates(_as_ptr(nominals), self.nx) or 0
-        if status > 1:
-            self._fail("GetNominalsOfContinuousStates", status)
-        nominals[~(np.isfinite(nominals) & (nominals > 0))] = 1.0
-        return nominals
-
     def input_snapshot(self) -> np.ndarray:
         """A copy of the input values last written (FMU units, role order): an integrator compares two
         snapshots to see whether the held inputs changed.
@@ -779,164 +464,6 @@ class Plant:
         ndarray
         """
         return self._in_buf.copy()
-
-    def states(self) -> np.ndarray:
-        """The FMU's continuous state vector (ME only; FMU units, order of :attr:`state_names`).
-
-        Returns
-        -------
-        ndarray
-        """
-        self.states_reset = False
-        if self.nx == 0:
-            return np.zeros(0)          # an FMU without states: fmi2GetContinuousStates(nx = 0) is not called
-        if (status := self._get_states(self._fmu.component, self._x_ptr, self.nx) or 0) > 1:
-            self._fail("GetContinuousStates", status)
-        return self._x_buf.copy()
-
-    def _load_time_and_states(self, t: float, x: np.ndarray) -> None:
-        if t != self._t_loaded:         # RK4's k2 and k3 share a time: one SetTime fewer per step
-            if status := self._raw_time(self._comp, t):
-                if status > 1:
-                    self._fail("SetTime", status)
-            self._t_loaded = t
-        self._x_buf[:] = x
-        f, args = self._raw_set_x
-        if status := f(*args):
-            if status > 1:
-                self._fail("SetContinuousStates", status)
-
-    def _load_time(self, t: float, x: np.ndarray) -> None:
-        """:meth:`_load_time_and_states` of an FMU without states (bound in its place): the time only."""
-        if t != self._t_loaded:
-            if status := self._raw_time(self._comp, t):
-                if status > 1:
-                    self._fail("SetTime", status)
-            self._t_loaded = t
-
-    def _no_state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`state_derivatives` of an FMU without states (bound in its place): loads the time."""
-        self._load_time(t, x)
-        return self._dx_buf.copy() if out is None else out
-
-    def _load(self, t: float, x: np.ndarray, u: np.ndarray) -> None:
-        self._load_time_and_states(t, x)
-        self.set_inputs(u)
-
-    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``xdot = f(t, x, u)`` of a Model Exchange FMU.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-        u : ndarray
-            The inputs in role order, SI units.
-        out : ndarray, optional
-            The buffer to fill.
-
-        Returns
-        -------
-        ndarray
-            ``xdot``.
-        """
-        self.set_inputs(u)
-        return self.state_derivatives(t, x, out)
-
-    def state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls).
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-        out : ndarray, optional
-            The buffer to fill.
-
-        Returns
-        -------
-        ndarray
-            ``xdot``.
-        """
-        self._load_time_and_states(t, x)
-        f, args = self._raw_get_dx
-        if status := f(*args):
-            if status > 1:
-                self._fail("GetContinuousStateDerivatives", status)
-        if out is None:
-            return self._dx_buf.copy()
-        out[:] = self._dx_buf
-        return out
-
-    def outputs_at(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Role-ordered SI outputs ``y = g(t, x, u)`` of a Model Exchange FMU.
-
-        When every output role is a state, the outputs are taken from ``x`` (no FMU call).
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-        u : ndarray
-            The inputs in role order, SI units.
-        out : ndarray, optional
-            The buffer to fill.
-
-        Returns
-        -------
-        ndarray
-            The outputs in role order, SI units.
-        """
-        if self._out_state_idx is not None:
-            if out is None:
-                out = np.empty(len(self._out_state_idx))
-            np.take(x, self._out_state_idx, out=out)
-            if not self._out_si:
-                out *= self._out_scale
-            return out
-        self._load(t, x, u)
-        return self.outputs(out)
-
-    def completed_step(self, t: float, x: np.ndarray) -> bool:
-        """Tell a Model Exchange FMU an integrator step to ``(t, x)`` is complete; return whether it asks
-        for event mode (a step event). Raises :class:`PlantTerminated` if it asks to terminate.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-
-        Returns
-        -------
-        bool
-            Whether the FMU asks for event mode.
-        """
-        self._load_time_and_states(t, x)
-        enter, terminate = self._completed()
-        if terminate:
-            raise PlantTerminated(self.path.name, t)
-        return bool(enter)
-
-    # -- events (Model Exchange) ---------------------------------------------------------
-    @property
-    def has_discrete_inputs(self) -> bool:
-        """Whether some input of a Model Exchange FMU is discrete (set in event mode only)."""
-        return self._has_discrete_inputs
-
-    @property
-    def has_events(self) -> bool:
-        """Whether a Model Exchange FMU can have events: event indicators, discrete inputs, a
-        requested ``completedIntegratorStep`` or an announced time event (known after :meth:`initialize`)."""
-        return self.kind == "ME" and bool(self.nz or self._has_discrete_inputs or self.needs_completed_step
-                                          or math.isfinite(self.next_event_time))
 
     def native_blocker(self) -> str | None:
         """Why the C master loop cannot drive this plant (it does no event handling and exchanges
@@ -952,51 +479,6 @@ class Plant:
         if self._in_typed or self._out_io is not None:
             return "the FMU exchanges variables that are not Float64 (the native loop does not)"
         return None
-
-    def event_indicators(self, t: float, x: np.ndarray) -> np.ndarray:
-        """The event indicators ``z(t, x)`` with the inputs last written (a copy).
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-
-        Returns
-        -------
-        ndarray
-        """
-        self._load_time_and_states(t, x)
-        if self.nz:
-            f, args = self._raw_get_z
-            if (status := f(*args)) > 1:
-                self._fail("GetEventIndicators", status)
-        return self._z_buf.copy()
-
-    def handle_event(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Event mode at ``(t, x)``: the event iteration until no discrete state changes, back to
-        continuous-time mode; returns the states after the event (``x`` itself when unchanged).
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-
-        Returns
-        -------
-        ndarray
-            The states after the event.
-        """
-        self._load_time_and_states(t, x)
-        self._fmu.enterEventMode()
-        changed = self._event_iteration(t)
-        self._fmu.enterContinuousTimeMode()
-        self._t_loaded = None
-        self.time = t
-        return self.states() if changed else x
 
     # -- Co-Simulation ----------------------------------------------------------------
     def do_step(self, t: float, h: float, u: np.ndarray) -> None:

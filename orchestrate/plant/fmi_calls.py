@@ -8,7 +8,8 @@ table it binds them from) and everything else through fmpy, whose methods are na
 functions (``fmi2EnterInitializationMode``, ...). A stack taken while the FMU runs (``faulthandler``
 on a fatal signal or on request, innermost frame first) therefore ends either in an fmpy method of
 that name or on the line of an adapter method that makes a raw call; the line is read back from the
-adapter's source (:mod:`ast`), so nothing is recorded while the run goes -- the hot path pays nothing.
+adapter's source (:mod:`ast`; the modules of :data:`ADAPTER_FILES`), so nothing is recorded while the run
+goes -- the hot path pays nothing.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import re
 from pathlib import Path
 from typing import Iterable, Sequence
 
-__all__ = ["RAW_CALLS", "NATIVE_CALLS", "Frame", "fmi_function_in", "parse_stack"]
+__all__ = ["RAW_CALLS", "NATIVE_CALLS", "ADAPTER_FILES", "Frame", "fmi_function_in", "parse_stack"]
 
 #: The adapter's raw ctypes calls: attribute -> (FMI 2 function, FMI 3 function). The adapter binds
 #: them from this table (``Plant._bind_hot_calls``), so the names here are the functions it calls.
@@ -32,6 +33,10 @@ RAW_CALLS: dict[str, tuple[str, str]] = {
     "_raw_get_z": ("fmi2GetEventIndicators", "fmi3GetEventIndicators"),
     "_raw_step": ("fmi2DoStep", "fmi3DoStep"),
 }
+
+#: The modules of this package whose methods make the raw calls: :class:`~orchestrate.plant.adapter.Plant`'s
+#: own and its Model Exchange base (:mod:`orchestrate.plant.model_exchange`).
+ADAPTER_FILES = ("adapter.py", "model_exchange.py")
 
 #: The FMI functions of the native master loop (:mod:`orchestrate.cosim.native_loop`), by the keys of
 #: ``Plant.native_handles``: key -> (FMI 2 function, FMI 3 function).
@@ -108,7 +113,7 @@ def fmi_function_in(frames: Sequence[Frame], fmi3: bool, skip: Iterable[str] = (
             if func == "_call":         # fmpy's dispatcher under each fmiX method
                 continue
             return None
-        if path.parent.resolve() == _HERE and path.name == "adapter.py":
+        if path.parent.resolve() == _HERE and path.name in ADAPTER_FILES:
             return _adapter_call(str(path), line, fmi3)
         if path.parent.resolve() == _HERE and path.name == "typed_io.py" and func in _TYPED_CALLS:
             return f"{'fmi3' if fmi3 else 'fmi2'}{_TYPED_CALLS[func]}<type>"
