@@ -39,26 +39,24 @@ only read when something went wrong). ``benchmarks/bench_isolated.py`` measures 
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import faulthandler
 import mmap
 import os
 import pickle
 import select
 import signal
-import struct
 import sys
 import time
-import traceback
 from pathlib import Path
 from typing import Any, Callable, NoReturn
 
 import numpy as np
 
+from orchestrate.cosim import isolated_child
+from orchestrate.cosim.isolated_child import (DUMP_SIGNAL, END, EXIT_MARK, FAIL, HEAD, IN_MAPPING, ROWS, RING_COLS,
+                                              RING_ROWS, RING_WHERE, START, child_main)
 from orchestrate.cosim.master import SimulationConfigError, SimulationError, SimulationInterrupted, simulate
 from orchestrate.cosim.native_loop import native_call_name
-from orchestrate.errors import (HANDLED_SIGNALS, SignalReceived, WmrCosimError, first_line, signals_as_interrupts,
-                                signals_blocked)
+from orchestrate.errors import SignalReceived, WmrCosimError, first_line, signals_blocked
 from orchestrate.plant.fmi_calls import Frame, fmi_function_in, parse_stack
 from orchestrate.results.result import SimulationResult
 
@@ -66,25 +64,15 @@ __all__ = ["simulate_isolated", "run_isolated", "SimulationProcessError", "GRACE
 
 #: Seconds a child has to stop after a relayed signal before it is killed.
 GRACE = 0.5
-#: The signal that asks the child for its Python stack (``faulthandler.register``).
-DUMP_SIGNAL = signal.SIGUSR1
 #: Seconds the child's stack dump may take before the child is killed anyway.
 _DUMP_WAIT = 0.2
 #: Rows per chunk without a sink (the result store's default).
 _CHUNK_ROWS = 4096
 
-# The shared page of int64 slots: 0 rows complete and 1 the native loop's FMI call (the live slots of
-# RecordSink), 2 and 3 the rows and columns of the shared record buffer, 4 where it is (_IN_*).
+# The shared page of int64 slots (its slots: orchestrate.cosim.isolated_child).
 _PAGE = mmap.PAGESIZE
-_RING_ROWS, _RING_COLS, _RING_WHERE = 2, 3, 4
-_IN_MAPPING, _IN_MEMFD = 1, 2
 #: Columns the shared mapping made before the fork holds at least (a wider record uses a memfd).
 _MIN_COLUMNS = 64
-# Messages child -> parent: kind (1 byte), payload length (uint64), payload.
-_HEAD = struct.Struct("<cQ")
-_START, _ROWS, _END, _FAIL = b"S", b"R", b"E", b"F"
-#: Written by the atexit hook before the stack: the FMU called exit().
-_EXIT_MARK = b"wmr-cosim: exit() called in the simulation process\n"
 _F_SETPIPE_SZ = 1031          # Linux fcntl: a pipe of 1 MiB holds a whole chunk
 
 
@@ -186,7 +174,7 @@ def run_isolated(work: Callable[[Any], SimulationResult], *, sink=None, keep: bo
         run.close()
         raise SimulationProcessError(f"cannot start the simulation process: {exc.strerror or exc}") from None
     if pid == 0:
-        _child_main(work, run, parent)
+        child_main(work, run, parent)
     run.pid = pid
     try:
         return run.relay()
@@ -211,7 +199,7 @@ class _Run:
 
             fcntl.fcntl(self.wfd, _F_SETPIPE_SZ, 1 << 20)
         self.pid = 0
-        self.head = bytearray(_HEAD.size)          # the message being received: its header,
+        self.head = bytearray(HEAD.size)          # the message being received: its header,
         self.payload: np.ndarray | None = None     # then its payload,
         self.got = 0                               # bytes of the one or the other read so far
         self.kind = b""
@@ -277,7 +265,7 @@ class _Run:
             return
         self.got += n
         if self.payload is None and self.got == len(self.head):
-            self.kind, size = _HEAD.unpack(self.head)
+            self.kind, size = HEAD.unpack(self.head)
             self.payload, self.got = np.empty(size, dtype=np.uint8), 0
         if self.payload is not None and self.got == len(self.payload):
             kind, payload = self.kind, self.payload
@@ -285,10 +273,10 @@ class _Run:
             self._handle(kind, payload)
 
     def _handle(self, kind: bytes, payload: np.ndarray) -> None:
-        if kind == _START:
+        if kind == START:
             self.names, self.meta, expected = pickle.loads(payload)
             self.sink_started = self._to_sink(lambda: self.sink.start(self.names, self.meta, expected))
-        elif kind == _ROWS:
+        elif kind == ROWS:
             self._deliver(payload.view(np.float64).reshape(-1, len(self.names)))
         else:
             self.final = (kind, pickle.loads(payload))
@@ -370,13 +358,13 @@ class _Run:
 
     def _recover_rows(self) -> None:
         """Rows the child completed but did not hand over (it was killed or crashed): from the shared buffer."""
-        live, cap, cols = self.slots[0], self.slots[_RING_ROWS], self.slots[_RING_COLS]
+        live, cap, cols = self.slots[0], self.slots[RING_ROWS], self.slots[RING_COLS]
         if self.names is None or self.sink_error is not None or live <= self.received or not cap:
             return
         if cols != len(self.names) or live - self.received > cap:
             return                  # not a buffer this record's rows can be read from
         a = self.received % cap
-        if self.slots[_RING_WHERE] == _IN_MAPPING:
+        if self.slots[RING_WHERE] == IN_MAPPING:
             data = np.frombuffer(self.mapping, dtype=np.float64, count=cap * cols).reshape(cap, cols)
             self._deliver(np.array(data[a:a + live - self.received]))
             del data
@@ -409,9 +397,9 @@ class _Run:
         kind, report = self.final if self.final is not None else (None, {})
         if self.signum is not None:
             return self._interrupted(report)
-        if kind == _END:
+        if kind == END:
             return self._result(report["status"], report["meta"])
-        if kind == _FAIL:
+        if kind == FAIL:
             raise self._rebuilt(report)
         raise self._ended_early()
 
@@ -462,7 +450,7 @@ class _Run:
                    f"the simulation process of {self.fmu} crashed ({how}){f' in {where}' if where else ''} {at}")
         else:
             code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else status
-            if _EXIT_MARK.decode() in text:
+            if EXIT_MARK.decode() in text:
                 msg = (f"{self.fmu} called exit({code}) in {fn} {at}" if fn else
                        f"{self.fmu} or a library called exit({code}){f' in {where}' if where else ''} {at}")
             else:
@@ -500,133 +488,9 @@ class _Run:
         self.mapping.close()
 
 
+
 def _is_here(frame: Frame) -> bool:
-    """Whether a frame is this module's (the atexit hook that took the stack)."""
-    return Path(frame[0]).resolve() == Path(__file__).resolve()
+    """Whether a frame is this module's or the child's (the atexit hook that took the stack, the child's
+    own frames)."""
+    return Path(frame[0]).resolve() in (Path(__file__).resolve(), Path(isolated_child.__file__).resolve())
 
-
-# -- the child ------------------------------------------------------------------------------------------
-class _ChildSink:
-    """The sink ``work`` streams into in the child: chunks and reports down the pipe, the record's
-    buffer in the shared ``memfd``, the live slots in the shared page (RecordSink's optional members)."""
-
-    def __init__(self, run: _Run):
-        self.chunk_rows = run.chunk_rows
-        self.live = run.slots
-        self._run = run
-        self._ring: mmap.mmap | None = None
-
-    def record_buffer(self, rows: int, cols: int) -> np.ndarray:
-        """The record's buffer in memory the parent reads: the mapping made before the fork, else a
-        ``memfd`` of the size (a file: a file size limit may refuse it), else private memory (the rows
-        not handed over are then lost with a crash)."""
-        size = rows * cols * 8
-        where, memory = _IN_MAPPING, self._run.mapping
-        if size > len(memory):
-            try:
-                os.ftruncate(self._run.ring_fd, size)
-                self._ring = memory = mmap.mmap(self._run.ring_fd, size)
-                where = _IN_MEMFD
-            except OSError:
-                return np.full((rows, cols), np.nan)
-        data = np.frombuffer(memory, dtype=np.float64, count=rows * cols).reshape(rows, cols)
-        data.fill(np.nan)
-        self.live[_RING_ROWS], self.live[_RING_COLS], self.live[_RING_WHERE] = rows, cols, where
-        return data
-
-    def start(self, names, meta, expected_rows: int) -> None:
-        self.send(_START, pickle.dumps((tuple(names), meta, int(expected_rows))))
-
-    def write(self, rows: np.ndarray) -> None:
-        self.send(_ROWS, memoryview(np.ascontiguousarray(rows, dtype=np.float64)).cast("B"))
-
-    def send(self, kind: bytes, payload) -> None:
-        with signals_blocked():         # a message goes whole or not at all
-            _write_all(self._run.wfd, [memoryview(_HEAD.pack(kind, len(payload))), memoryview(payload)])
-
-
-def _write_all(fd: int, views: list[memoryview]) -> None:
-    """Write the buffers ``views`` in order, whole (one ``writev`` when the pipe takes them)."""
-    while views:
-        done = os.writev(fd, views)
-        while views and done >= len(views[0]):
-            done -= len(views[0])
-            views.pop(0)
-        if views:
-            views[0] = views[0][done:]
-
-
-def _child_main(work, run: _Run, parent: int) -> NoReturn:
-    """The child: run ``work`` into a :class:`_ChildSink`, send its report, leave by ``os._exit``
-    (no finalizer of the parent's objects runs here: the extracted FMU folder stays the parent's)."""
-    code = 1
-    try:
-        _die_with_parent(parent)
-        os.close(run.rfd)
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
-        faulthandler.enable(file=run.stack_fd, all_threads=False)
-        faulthandler.register(DUMP_SIGNAL, file=run.stack_fd, all_threads=False, chain=False)
-        hook = _exit_hook(run.stack_fd)      # noqa: F841 -- alive until os._exit
-        sink = _ChildSink(run)
-        with signals_as_interrupts():
-            kind, report = _run_work(work, sink)
-            try:
-                payload = pickle.dumps(report)
-            except Exception as exc:         # noqa: BLE001 -- e.g. an unpicklable meta value
-                payload = pickle.dumps({"kind": "exception", "class": type(exc).__name__,
-                                        "message": first_line(exc), "traceback": traceback.format_exc()})
-                kind = _FAIL
-            sink.send(kind, payload)
-        code = 0
-    except BaseException:                    # noqa: BLE001 -- the parent reports the missing report
-        with contextlib.suppress(Exception):
-            traceback.print_exc()
-    finally:
-        for stream in (sys.stdout, sys.stderr):
-            with contextlib.suppress(Exception):
-                stream.flush()
-        os._exit(code)
-
-
-def _run_work(work, sink: _ChildSink) -> tuple[bytes, dict]:
-    """``work(sink)``'s result or exception as the report the parent rebuilds it from."""
-    try:
-        res = work(sink)
-        return _END, {"status": res.status, "meta": res.meta}
-    except SimulationError as exc:
-        return _FAIL, {"kind": "simulation", "message": str(exc), "status": exc.result.status,
-                       "meta": exc.result.meta, "signum": getattr(exc, "signum", None),
-                       "traceback": traceback.format_exc()}
-    except KeyboardInterrupt as exc:
-        return _FAIL, {"kind": "signal", "signum": int(getattr(exc, "signum", signal.SIGINT)), "meta": None}
-    except BaseException as exc:             # noqa: BLE001 -- raised again in the parent
-        report = {"kind": "exception", "class": type(exc).__name__, "message": first_line(exc),
-                  "traceback": traceback.format_exc()}
-        with contextlib.suppress(Exception):
-            if isinstance(pickle.loads(pickle.dumps(exc)), type(exc)):
-                report["exception"] = exc
-        return _FAIL, report
-
-
-def _exit_hook(fd: int):
-    """A C ``atexit`` function that writes :data:`_EXIT_MARK` and the Python stack into ``fd``: an FMU
-    calling ``exit()`` runs it (``os._exit`` does not). Returns the callback (keep it alive)."""
-    def on_exit(_arg) -> None:
-        with contextlib.suppress(BaseException):
-            os.write(fd, _EXIT_MARK)
-            faulthandler.dump_traceback(file=fd, all_threads=False)
-    hook = ctypes.CFUNCTYPE(None, ctypes.c_void_p)(on_exit)
-    with contextlib.suppress(OSError, AttributeError):   # glibc exports __cxa_atexit (atexit is a static stub)
-        libc = ctypes.CDLL(None)
-        libc.__cxa_atexit.argtypes = (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
-        libc.__cxa_atexit(ctypes.cast(hook, ctypes.c_void_p), None, None)
-    return hook
-
-
-def _die_with_parent(parent: int) -> None:
-    """Be killed when the parent dies (Linux ``PR_SET_PDEATHSIG``): a parent killed with SIGKILL
-    leaves no simulation running on."""
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # PR_SET_PDEATHSIG = 1
-    if os.getppid() != parent:
-        os._exit(1)
