@@ -29,6 +29,10 @@ they keep their start values or take one given before initialization (:meth:`Pla
 
 fmpy's ``freeInstance()`` also unloads the shared library, so every
 :meth:`Plant.initialize` creates a fresh fmpy object.
+
+:class:`Plant` is written in three modules: this one (reading the FMU, the interface, the life cycle,
+the role-ordered exchange, Co-Simulation), :mod:`orchestrate.plant.model_exchange` (its Model Exchange
+base: states, derivatives, events) and :mod:`orchestrate.plant.variable_access` (its by-name base).
 """
 
 from __future__ import annotations
