@@ -146,6 +146,9 @@ def test_generic_plant_refusing_an_output_leaves_no_extracted_folder(built_fmus,
 
     counts: dict = {}
     _counting(monkeypatch, counts)
-    with pytest.raises(PlantError, match="lacks variable 'nope'"):
+    with pytest.raises(PlantError, match="lacks variable 'nope'") as info:
         generic_plant(built_fmus["Kinematic"]["ME3"], ["x", "nope"])
+    # Removed when refused, not when the plant is collected: the traceback (held by ``info``) keeps
+    # generic_plant's frame, and with it the plant, alive here.
+    assert info.tb is not None
     assert counts["extract"] == 1 and not os.path.exists(counts["dirs"][0])
