@@ -13,6 +13,7 @@ import numpy as np
 
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.cosim.master import simulate
+from orchestrate.checks import whole_steps
 from orchestrate.errors import first_line
 from orchestrate.plant.adapter import open_plant
 from orchestrate.scenario.closed_loop import scenario_gains
@@ -134,7 +135,7 @@ def check_fmi2_cs(loop: Loop) -> None:
 
 
 def _grid(start: float, stop: float, h: float) -> np.ndarray:
-    n = int(round((stop - start) / h))
+    n = whole_steps(stop - start, h, "the engines' span", error=EngineError)
     return start + h * np.arange(n + 1)
 
 

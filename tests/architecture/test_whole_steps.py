@@ -19,8 +19,8 @@ from orchestrate.controllers.sensors import SensorError
 from orchestrate.errors import WmrCosimError
 
 ROOT = Path(__file__).resolve().parents[2]
-#: studies/engines.py's grid of an SSP run (not a check; the file is the `engines` helper's this session).
-LEFT = {"orchestrate/studies/engines.py": 1}
+#: Files allowed a hand-written round(span / step) (none: every grid counts its steps through checks).
+LEFT: dict[str, int] = {}
 
 
 @pytest.mark.parametrize("span, step, n", [
