@@ -7,7 +7,7 @@ from typing import Sequence
 
 from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
-from orchestrate.results.compare import _interface_mapping, _load_result, _parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
+from orchestrate.results.compare import interface_mapping, load_result, parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
 from orchestrate.results.reference_io import read_reference
 from orchestrate.studies.headlines import compare_headline
 
@@ -34,12 +34,12 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     configure(args)
-    t, values = _load_result(args.result)
+    t, values = load_result(args.result)
     ref = read_reference(args.reference)
-    signals = _parse_signals(args.signals)
+    signals = parse_signals(args.signals)
     scale = None
     if args.interface:
-        mapping, scale = _interface_mapping(args.interface, ref.signals)
+        mapping, scale = interface_mapping(args.interface, ref.signals)
         if signals is None:
             signals = {r: n for r, n in mapping.items() if r in values}
         elif isinstance(signals, list):

@@ -51,6 +51,9 @@ __all__ = [
     "ComparisonReport",
     "compare_signals",
     "write_report",
+    "load_result",
+    "parse_signals",
+    "interface_mapping",
     "plot_comparison",
     "comparison_figure",
     "signal_unit",
@@ -452,7 +455,24 @@ def write_report(report: ComparisonReport, out_dir: str | Path, plots: bool = Tr
 
 # -- command line --------------------------------------------------------------------------
 
-def _parse_signals(text: str | None) -> list[str] | dict[str, str] | None:
+def parse_signals(text: str | None) -> list[str] | dict[str, str] | None:
+    """The ``--signals`` argument of ``compare``: ``"a,b"`` -> ``["a", "b"]``, ``"a=x,b"`` -> ``{"a": "x", "b": "b"}``.
+
+    Parameters
+    ----------
+    text : str or None
+        Comma-separated names, each ``result name`` or ``result name=reference name``.
+
+    Returns
+    -------
+    list of str, dict or None
+        The names (a mapping if any item renames); None if ``text`` is None.
+
+    Raises
+    ------
+    CompareError
+        ``text`` holds no name.
+    """
     if text is None:
         return None
     items = [s.strip() for s in text.split(",") if s.strip()]
@@ -464,9 +484,24 @@ def _parse_signals(text: str | None) -> list[str] | dict[str, str] | None:
     return items
 
 
-def _load_result(path: Path):
-    """(time, signals) of a RESULT file: the project's result.csv, a cross-check CSV or a .mat file."""
+def load_result(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(time, signals) of a RESULT file: the project's result.csv, a cross-check CSV or a .mat file.
 
+    Parameters
+    ----------
+    path : Path
+        The file (``.csv``: the project's ``result.csv`` or a cross-check CSV; else MAT v4).
+
+    Returns
+    -------
+    tuple of (ndarray, dict)
+        The time column and ``{name: column}`` of every other signal.
+
+    Raises
+    ------
+    CompareError
+        The file is missing, or is a CSV without a ``time`` column or rows.
+    """
     if not path.is_file():
         raise CompareError(f"result file not found: {path}")
     if path.suffix.lower() == ".csv":
@@ -482,9 +517,26 @@ def _load_result(path: Path):
     return ref.time, ref.signals
 
 
-def _interface_mapping(toml_path: str, ref_names) -> tuple[dict[str, str], dict[str, float]]:
-    """``{role: reference name}`` and ``{reference name: SI factor}`` from an interface TOML."""
+def interface_mapping(toml_path: str, ref_names) -> tuple[dict[str, str], dict[str, float]]:
+    """``{role: reference name}`` and ``{reference name: SI factor}`` from an interface TOML.
 
+    Parameters
+    ----------
+    toml_path : str
+        The interface TOML (``compare --interface``).
+    ref_names : collection of str
+        The reference's signal names; the interface's variables not among them are left out.
+
+    Returns
+    -------
+    tuple of (dict, dict)
+        ``{role: reference name}`` and ``{reference name: factor to SI}``.
+
+    Raises
+    ------
+    CompareError
+        None of the interface's variables is in the reference.
+    """
     iface = load_interface(toml_path)
     mapping, scale = {}, {}
     for m in iface.outputs + iface.inputs:

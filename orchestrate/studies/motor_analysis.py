@@ -21,7 +21,7 @@ from typing import Any
 import control
 import numpy as np
 
-from orchestrate.controllers.dynamic.current_loop import (_closed_loop, _design_plant, CurrentLoopBlock,
+from orchestrate.controllers.dynamic.current_loop import (pi_closed_loop, design_plant, CurrentLoopBlock,
                                                           CurrentLoopDesignError, design_current_pi, loop_margins,
                                                           RATED_VOLTAGE, rise_time)
 from orchestrate.controllers.dynamic.motor_model import (analytic_linearization, mode_state_space,
@@ -139,8 +139,8 @@ def _fmu_closed_loop(plant, params: MotorParams, bandwidth: float, phase_margin:
     step = 2.0
     res = simulate(plant, CurrentLoopBlock(d.current_pi(), (step, 0.0)), stop_time=0.05, step=h)
     t = res["time"]
-    yc = control.step_response(_closed_loop(d.kp, d.ki, _design_plant(params, "common", False, h)[0], h), t).outputs
-    yd = control.step_response(_closed_loop(d.kp, d.ki, _design_plant(params, "differential", False, h)[0], h), t).outputs
+    yc = control.step_response(pi_closed_loop(d.kp, d.ki, design_plant(params, "common", False, h)[0], h), t).outputs
+    yd = control.step_response(pi_closed_loop(d.kp, d.ki, design_plant(params, "differential", False, h)[0], h), t).outputs
     model_R, model_L = step * (yc + yd) / 2, step * (yc - yd) / 2
     both = simulate(plant, CurrentLoopBlock(d.current_pi(), (step, step)), stop_time=0.05, step=h)
     track = {"sample_time": h, "step_A": step, "kp": d.kp, "ki": d.ki,

@@ -20,16 +20,11 @@ ROOT = Path(__file__).resolve().parents[2]
 #: the compare CLI is cli-talk's, the law modules docs'); each is to go, and none may be added. The
 #: test fails when one of them is gone too, so the list only shrinks.
 REMAINING = {
-    ("orchestrate/cli/compare.py", "orchestrate.results.compare", "_interface_mapping"),
-    ("orchestrate/cli/compare.py", "orchestrate.results.compare", "_load_result"),
-    ("orchestrate/cli/compare.py", "orchestrate.results.compare", "_parse_signals"),
     ("orchestrate/controllers/dixon/compiled.py", "orchestrate.controllers.dixon.regulator", "_ln_floor_sq"),
     ("orchestrate/controllers/dynamic/voltage_backstepping.py", "orchestrate.controllers.dynamic.backstepping",
      "_positive_vector"),
     ("orchestrate/controllers/dynamic/voltage_backstepping.py", "orchestrate.controllers.dixon.regulator",
      "_ln_floor_sq"),
-    ("orchestrate/studies/motor_analysis.py", "orchestrate.controllers.dynamic.current_loop", "_closed_loop"),
-    ("orchestrate/studies/motor_analysis.py", "orchestrate.controllers.dynamic.current_loop", "_design_plant"),
 }
 
 

@@ -79,6 +79,8 @@ __all__ = [
     "rise_time",
     "CurrentPI",
     "CurrentLoopBlock",
+    "design_plant",
+    "pi_closed_loop",
     "torque_to_current",
 ]
 
@@ -215,15 +217,49 @@ def _pi(kp: float, ki: float, h: float | None) -> control.StateSpace:
     return control.ss([[1.0]], [[h]], [[ki]], [[kp]], h, inputs="e", outputs="V", name="PI")
 
 
-def _closed_loop(kp: float, ki: float, plant: control.LTI, h: float | None) -> control.StateSpace:
+def pi_closed_loop(kp: float, ki: float, plant: control.LTI, h: float | None) -> control.StateSpace:
+    """The current loop closed around ``plant`` by the PI ``kp + ki/s`` (its ZOH form if ``h``), unit feedback.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain [V/A].
+    ki : float
+        Integral gain [V/(A s)].
+    plant : control.LTI
+        The plant ``V -> i`` (:func:`design_plant`), discrete with period ``h`` if ``h`` is given.
+    h : float or None
+        The sampling period [s]; None for the continuous loop.
+
+    Returns
+    -------
+    control.StateSpace
+        ``C G / (1 + C G)``, reference current to current.
+    """
     return control.feedback(_pi(kp, ki, h) * plant, 1)
 
 
-def _design_plant(params, mode: str, emf_feedforward: bool, h: float | None) -> tuple[control.StateSpace, float]:
+def design_plant(params, mode: str, emf_feedforward: bool, h: float | None) -> tuple[control.StateSpace, float]:
     """Plant ``V -> i`` (ZOH-discretized if ``h``), as a state space, and its electrical pole [rad/s].
 
     State space throughout: a discrete transfer function's rounded coefficients do not keep
     the integrator's root exactly at ``z = 1``, which spoils the closed loop's DC gain at 1e-7.
+
+    Parameters
+    ----------
+    params : MotorParams
+        The drive's parameters.
+    mode : str
+        ``"common"`` or ``"differential"`` (the wheel mode the loop is designed on).
+    emf_feedforward : bool
+        The back-EMF cancelled by a feedforward: the plant is the armature's ``R L`` alone.
+    h : float or None
+        The sampling period [s]; None for the continuous plant.
+
+    Returns
+    -------
+    tuple of (control.StateSpace, float)
+        The plant ``V -> i`` and its slowest electrical pole [rad/s].
     """
     if emf_feedforward:
         G = control.ss(control.tf([1.0], [params.L_a, params.R_a]))
@@ -335,11 +371,11 @@ def design_current_pi(params, bandwidth: float = 300.0, phase_margin: float = 60
         raise CurrentLoopDesignError(f"bandwidth x sample time = {bandwidth * h:.3g} must be < 1 "
                                      f"(fewer than 2 pi samples per period at the bandwidth)")
 
-    G, pole = _design_plant(params, mode, emf_feedforward, h)
+    G, pole = design_plant(params, mode, emf_feedforward, h)
     ratio = pole if h is None else -math.expm1(-pole * h) / h      # Ki/Kp: zero on the (discrete) pole
 
     def bw_error(kp: float) -> float:
-        return loop_bandwidth(_closed_loop(kp, ratio * kp, G, h)) / bandwidth - 1.0
+        return loop_bandwidth(pi_closed_loop(kp, ratio * kp, G, h)) / bandwidth - 1.0
 
     kp0 = bandwidth * params.L_a
     lo, hi = kp0 / 4, kp0 * 4
@@ -366,7 +402,7 @@ def design_current_pi(params, bandwidth: float = 300.0, phase_margin: float = 60
                                      f"(bandwidth {bandwidth:g} rad/s" + ("" if h is None else f", h = {h:g} s") + ")")
     modes = {}
     for m in MODES:
-        Lm = C * _design_plant(params, m, emf_feedforward, h)[0]
+        Lm = C * design_plant(params, m, emf_feedforward, h)[0]
         Tm = control.feedback(Lm, 1)
         modes[m] = {"bandwidth": loop_bandwidth(Tm), **loop_margins(Lm), "stable": bool(_stable(Tm))}
     return PIDesign(kp=float(kp), ki=float(ki), bandwidth=bw, crossover=marg["crossover"], phase_margin=pm,
