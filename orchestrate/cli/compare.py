@@ -7,7 +7,9 @@ from typing import Sequence
 
 from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
-from orchestrate.results.compare import interface_mapping, load_result, parse_signals, compare_signals, DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, write_report
+from orchestrate.results.compare import (interface_mapping, load_result, parse_signals, compare_signals, CompareError,
+                                        DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, FMPY_REL_TOL, FMPY_TIME_TOL,
+                                        RULES, write_report)
 from orchestrate.results.reference_io import read_reference
 from orchestrate.studies.headlines import compare_headline
 
@@ -23,10 +25,16 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
     p.add_argument("reference", type=Path, help="reference: FMI cross-check CSV or Dymola/OpenModelica .mat")
     p.add_argument("--signals", help="comma-separated names, or result=reference pairs (default: all shared names)")
     p.add_argument("--interface", help="interface TOML: compare each role against its FMU variable, converting units")
-    p.add_argument("--tol", type=float, default=DEFAULT_REL_TOL, help=f"rel_tol, tube half-width / reference range (default {DEFAULT_REL_TOL:g})")
-    p.add_argument("--abs-tol", type=float, default=DEFAULT_ABS_TOL, dest="abs_tol", help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
-    p.add_argument("--time-tol", type=float, default=DEFAULT_TIME_TOL, dest="time_tol",
-                   help=f"horizontal half-width / time span (default {DEFAULT_TIME_TOL:g})")
+    p.add_argument("--rule", choices=RULES, default="tube",
+                   help="tube: the project's tube (default); fmpy: fmpy.util.validate_signal's band, the FMI "
+                        "cross-check's rule (resampled on 1000 points; NaN and a short result fail)")
+    p.add_argument("--tol", type=float, help=f"rel_tol, tube half-width / reference range (default {DEFAULT_REL_TOL:g}; "
+                                             f"fmpy: its dy, default {FMPY_REL_TOL:g})")
+    p.add_argument("--abs-tol", type=float, dest="abs_tol",
+                   help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g}; not with --rule fmpy)")
+    p.add_argument("--time-tol", type=float, dest="time_tol",
+                   help=f"horizontal half-width / time span (default {DEFAULT_TIME_TOL:g}; fmpy: dx = 2 time_tol 1000 "
+                        f"samples, default {FMPY_TIME_TOL:g})")
     p.add_argument("--out", type=folder_argument, help="write compare.md, compare.json and plots here")
     p.add_argument("--no-plots", action="store_true", help="with --out: skip the PNG plots")
     add_feedback_arguments(p)
@@ -34,6 +42,12 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     configure(args)
+    fmpy = args.rule == "fmpy"
+    if fmpy and args.abs_tol is not None:
+        raise CompareError("--abs-tol applies to --rule tube only (fmpy's band has no smallest half-width)")
+    rel_tol = args.tol if args.tol is not None else (FMPY_REL_TOL if fmpy else DEFAULT_REL_TOL)
+    time_tol = args.time_tol if args.time_tol is not None else (FMPY_TIME_TOL if fmpy else DEFAULT_TIME_TOL)
+    abs_tol = DEFAULT_ABS_TOL if args.abs_tol is None else args.abs_tol
     t, values = load_result(args.result)
     ref = read_reference(args.reference)
     signals = parse_signals(args.signals)
@@ -44,8 +58,8 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
             signals = {r: n for r, n in mapping.items() if r in values}
         elif isinstance(signals, list):
             signals = {r: mapping.get(r, r) for r in signals}
-    report = compare_signals(t, values, ref.time, ref.signals, signals, args.tol, args.abs_tol, args.time_tol,
-                             ref_scale=scale, result_source=str(args.result), reference_source=str(args.reference))
+    report = compare_signals(t, values, ref.time, ref.signals, signals, rel_tol, abs_tol, time_tol, ref_scale=scale,
+                             result_source=str(args.result), reference_source=str(args.reference), rule=args.rule)
     for s in report.signals:
         print(f"{'PASS' if s.passed else 'FAIL'}  {s.name:<16} vs {s.reference_name:<20} max|dev| = "
               f"{s.max_abs_deviation:.3g} (tube ±{s.tube_width:.3g}){'' if s.passed else ': ' + s.reason}")

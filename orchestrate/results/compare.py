@@ -22,6 +22,17 @@ here the window min/max is exact on the reference's own samples (no resampling),
 reference's time span are checked; a result that stops more than ``dt`` before the
 reference ends (or starts after it starts) fails; a NaN/Inf is always outside.
 A signal passes when no checked point is outside.
+
+**The fmpy rule** (``rule="fmpy"``, ``wmr-cosim compare --rule fmpy``): the band of
+``fmpy.util.validate_signal`` itself, the check of the FMI cross-check results users know, called
+as it is: the reference resampled on ``num = 1000`` points, ``dy = rel_tol`` of its range (0.1 by
+default, :data:`FMPY_REL_TOL`), a min/max filter of ``dx = round(2 * time_tol * num)`` samples (20
+by default: ``time_tol`` = :data:`FMPY_TIME_TOL`); ``abs_tol`` does not apply. Where it differs from
+the tube: the band is built on the resampled reference, so a feature narrower than its grid is
+lost (a result that follows it fails); the points at the first and last grid instants are not
+checked. Two checks are added to fmpy's, as here: a NaN/Inf value of the result is outside (fmpy's
+comparisons count it inside), and the result must cover the reference's span (fmpy's
+``validate_result`` asks the same through its stop time).
 """
 
 from __future__ import annotations
@@ -60,6 +71,10 @@ __all__ = [
     "DEFAULT_REL_TOL",
     "DEFAULT_ABS_TOL",
     "DEFAULT_TIME_TOL",
+    "RULES",
+    "FMPY_REL_TOL",
+    "FMPY_TIME_TOL",
+    "FMPY_SAMPLES",
 ]
 
 #: Vertical tube half-width as a fraction of the reference's range.
@@ -68,6 +83,12 @@ DEFAULT_REL_TOL = 1e-2
 DEFAULT_ABS_TOL = 1e-9
 #: Horizontal tube half-width as a fraction of the reference's time span.
 DEFAULT_TIME_TOL = 2e-3
+#: The rules a signal can be checked by: the project's tube, fmpy's ``validate_signal`` band.
+RULES = ("tube", "fmpy")
+#: fmpy's defaults in this module's terms: ``dy = 0.1``, ``dx = 20`` samples of ``num = 1000``.
+FMPY_REL_TOL = 0.1
+FMPY_TIME_TOL = 0.01
+FMPY_SAMPLES = 1000
 
 
 class CompareError(WmrCosimError, ValueError):
@@ -151,6 +172,36 @@ def reference_tube(ref_time: np.ndarray, ref_values: np.ndarray, rel_tol: float 
     return Tube(tr, yr, w, time_tol * float(tr[-1] - tr[0]))
 
 
+@dataclass
+class FmpyBand(Tube):
+    """The band of ``fmpy.util.validate_signal`` (module docstring): its limits on its own grid."""
+
+    band_time: np.ndarray = field(default=None, repr=False)
+    band_lo: np.ndarray = field(default=None, repr=False)
+    band_hi: np.ndarray = field(default=None, repr=False)
+
+    def bounds(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper limits at times ``t``, interpolated on the band's grid as fmpy does."""
+        t = np.asarray(t, dtype=float)
+        return np.interp(t, self.band_time, self.band_lo), np.interp(t, self.band_time, self.band_hi)
+
+
+def _fmpy_band(t: np.ndarray, y: np.ndarray, tube: Tube, rel_tol: float, time_tol: float) -> tuple[FmpyBand, np.ndarray]:
+    """fmpy's band around ``tube``'s reference and its verdict per point of ``y(t)`` (True: outside)."""
+    from fmpy.util import validate_signal
+
+    dx = max(1, int(round(2 * time_tol * FMPY_SAMPLES)))
+    tr = tube.ref_time.copy()               # validate_signal moves repeated times of its t_ref in place
+    with np.errstate(invalid="ignore"):
+        t_band, lo, hi, out = validate_signal(t, y, tr, tube.ref_values, num=FMPY_SAMPLES, dx=dx, dy=rel_tol)
+    step = (t_band[-1] - t_band[0]) / (FMPY_SAMPLES - 1)
+    y_band = np.interp(t_band, tube.ref_time, tube.ref_values)   # the half-width fmpy used, for the report
+    span = float(np.ptp(y_band))
+    width = span * rel_tol if span > 0 else (0.5 if y_band[0] == 0 else abs(float(y_band[0])) * rel_tol)
+    band = FmpyBand(tube.ref_time, tube.ref_values, width, dx / 2 * step, t_band, lo, hi)
+    return band, np.asarray(out, dtype=bool)
+
+
 # -- comparison ----------------------------------------------------------------------------
 
 @dataclass
@@ -196,6 +247,7 @@ class ComparisonReport:
     result_source: str = ""
     reference_source: str = ""
     unmatched_reference: tuple[str, ...] = ()
+    rule: str = "tube"
 
     @property
     def passed(self) -> bool:
@@ -206,19 +258,25 @@ class ComparisonReport:
         return [s for s in self.signals if not s.passed]
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "passed": self.passed, "result": self.result_source, "reference": self.reference_source,
             "tolerances": {"rel_tol": self.rel_tol, "abs_tol": self.abs_tol, "time_tol": self.time_tol},
             "tube": "y_ref window min/max over |s-t| <= time_tol*span, widened by max(abs_tol, rel_tol*range(y_ref))",
             "signals": [s.to_dict() for s in self.signals],
             "reference_signals_not_compared": list(self.unmatched_reference),
         }
+        if self.rule == "fmpy":      # the default's file stays as it was
+            out["rule"] = "fmpy"
+            out["tube"] = (f"fmpy.util.validate_signal: reference resampled on {FMPY_SAMPLES} points, min/max filter "
+                           f"of round(2*time_tol*{FMPY_SAMPLES}) samples, widened by rel_tol*range; NaN/Inf outside")
+        return out
 
     def summary_line(self) -> str:
         n, bad = len(self.signals), self.failed
+        where = "the tube" if self.rule == "tube" else "fmpy's validate_signal band"
         if not bad:
-            return f"PASS: {n} signal(s) inside the tube (rel_tol={self.rel_tol:g}, time_tol={self.time_tol:g})"
-        return f"FAIL: {len(bad)} of {n} signal(s) leave the tube: " + ", ".join(s.name for s in bad)
+            return f"PASS: {n} signal(s) inside {where} (rel_tol={self.rel_tol:g}, time_tol={self.time_tol:g})"
+        return f"FAIL: {len(bad)} of {n} signal(s) leave {where}: " + ", ".join(s.name for s in bad)
 
 
 def signal_unit(name: str, units: Mapping[str, str] | None = None) -> str | None:
@@ -240,28 +298,36 @@ def signal_unit(name: str, units: Mapping[str, str] | None = None) -> str | None
 
 
 def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: Tube,
-                 unit: str | None = None) -> SignalComparison:
+                 unit: str | None = None, fmpy: tuple[float, float] | None = None) -> SignalComparison:
+    """One signal against ``tube``, or with ``fmpy = (rel_tol, time_tol)`` against fmpy's band around its reference."""
     tr = tube.ref_time
-    common = dict(name=name, reference_name=ref_name, tube_width=tube.width, tube_dt=tube.dt, time=t, values=y,
-                  tube=tube, unit=unit)
     if not np.all(np.isfinite(tube.ref_values)):
-        return SignalComparison(passed=False, reason="the reference has NaN/Inf values", checked=0, outside=0,
-                                first_failure_time=None, max_excess=math.nan, max_abs_deviation=math.nan,
-                                outside_mask=np.zeros(t.shape, bool), **common)
+        return SignalComparison(name=name, reference_name=ref_name, tube_width=tube.width, tube_dt=tube.dt, time=t,
+                                values=y, tube=tube, unit=unit, passed=False, reason="the reference has NaN/Inf values",
+                                checked=0, outside=0, first_failure_time=None, max_excess=math.nan,
+                                max_abs_deviation=math.nan, outside_mask=np.zeros(t.shape, bool))
     eps = 1e-9 * max(1.0, abs(tr[-1]))
-    checked = (t >= tr[0] - eps) & (t <= tr[-1] + eps)
-    lower, upper = tube.bounds(np.clip(t, tr[0], tr[-1]))
     finite = np.isfinite(y)
+    if fmpy is None:
+        checked = (t >= tr[0] - eps) & (t <= tr[-1] + eps)
+        lower, upper = tube.bounds(np.clip(t, tr[0], tr[-1]))
+    else:
+        tube, band_out = _fmpy_band(t, y, tube, *fmpy)
+        checked = (t > tube.band_time[0]) & (t < tube.band_time[-1])     # fmpy leaves both ends unchecked
+        lower, upper = tube.bounds(t)
     with np.errstate(invalid="ignore"):
         excess = np.where(finite, np.maximum(lower - y, y - upper), np.inf)
-    outside = checked & (excess > 0)
+    outside = checked & (excess > 0) if fmpy is None else checked & (band_out | ~finite)
+    common = dict(name=name, reference_name=ref_name, tube_width=tube.width, tube_dt=tube.dt, time=t, values=y,
+                  tube=tube, unit=unit)
     n_out = int(outside.sum())
     dev = np.abs(y - np.interp(t, tr, tube.ref_values))
     max_dev = float(np.max(dev[checked])) if checked.any() else math.nan
     first = float(t[np.argmax(outside)]) if n_out else None
     reasons = []
     if n_out:
-        reasons.append(f"{n_out} of {int(checked.sum())} points outside the tube, first at t={first:.6g} s")
+        where = "the tube" if fmpy is None else "fmpy's band"
+        reasons.append(f"{n_out} of {int(checked.sum())} points outside {where}, first at t={first:.6g} s")
     if not checked.any():
         reasons.append("no result point inside the reference's time span")
     else:
@@ -301,7 +367,7 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
                     rel_tol: float = DEFAULT_REL_TOL, abs_tol: float = DEFAULT_ABS_TOL,
                     time_tol: float = DEFAULT_TIME_TOL, ref_scale: Mapping[str, float] | None = None,
                     result_source: str = "", reference_source: str = "",
-                    units: Mapping[str, str] | None = None) -> ComparisonReport:
+                    units: Mapping[str, str] | None = None, rule: str = "tube") -> ComparisonReport:
     """Check each signal of a result against the tube around the reference.
 
     Parameters
@@ -317,11 +383,17 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
     units : unit of each *result* signal for the plots' axes (e.g. an FMU's declared units); a role
         not in it has its SI unit (:data:`~orchestrate.units.ROLE_UNIT`), any other signal none
         (its axes say "no unit declared").
+    rule : {"tube", "fmpy"}
+        The project's tube (default) or fmpy's ``validate_signal`` band, with ``dy = rel_tol`` and
+        ``dx = round(2 time_tol 1000)`` samples (module docstring; fmpy's own defaults are
+        :data:`FMPY_REL_TOL`, :data:`FMPY_TIME_TOL`).
 
     Returns
     -------
     ComparisonReport
     """
+    if rule not in RULES:
+        raise CompareError(f"unknown comparison rule {rule!r}; known: {', '.join(RULES)}")
     t = np.asarray(time, dtype=float)
     if t.ndim != 1 or t.size == 0:
         raise CompareError(f"result time must be a non-empty 1-D array, got shape {t.shape}")
@@ -337,10 +409,11 @@ def compare_signals(time: np.ndarray, values: Mapping[str, np.ndarray], ref_time
             raise CompareError(f"result signal '{res_name}' has {y.size} values for {t.size} time points")
         yr = np.asarray(ref_values[ref_name], dtype=float) * float(ref_scale.get(ref_name, 1.0))
         tube = reference_tube(ref_t, yr, rel_tol, abs_tol, time_tol)
-        out.append(_compare_one(res_name, ref_name, t, y, tube, signal_unit(res_name, units)))
+        out.append(_compare_one(res_name, ref_name, t, y, tube, signal_unit(res_name, units),
+                                None if rule == "tube" else (rel_tol, time_tol)))
     used = {r for _, r in pairs}
     unmatched = tuple(n for n in ref_values if n not in used and n != "time")
-    return ComparisonReport(out, rel_tol, abs_tol, time_tol, result_source, reference_source, unmatched)
+    return ComparisonReport(out, rel_tol, abs_tol, time_tol, result_source, reference_source, unmatched, rule)
 
 
 # -- report files --------------------------------------------------------------------------

@@ -21,7 +21,7 @@ import numpy as np
 
 from orchestrate.checks import is_number
 from orchestrate.errors import WmrCosimError, first_line
-from orchestrate.results.compare import compare_signals
+from orchestrate.results.compare import RULES, compare_signals
 from orchestrate.results.reference_io import read_reference
 from orchestrate.results.result import SimulationResult
 
@@ -182,7 +182,7 @@ def _check_time(t: np.ndarray, values: Mapping[str, np.ndarray], names: Sequence
 
 def assert_in_tube(result, reference, signals: Sequence[str] | Mapping[str, str] | None = None,
                    rel_tol: float = 1e-3, abs_tol: float = 1e-9, time_tol: float = 0.0, *,
-                   min_points: int = 2, allow_outside_span: bool = False) -> None:
+                   min_points: int = 2, allow_outside_span: bool = False, rule: str = "tube") -> None:
     """Every signal of ``result`` stays inside the tube around ``reference``.
 
     The tube of :func:`orchestrate.results.compare.compare_signals`: vertical half-width
@@ -204,6 +204,10 @@ def assert_in_tube(result, reference, signals: Sequence[str] | Mapping[str, str]
         The fewest result points each signal must be checked at (default 2, at least 1).
     allow_outside_span : bool
         Leave rows of the result outside the reference's time span unchecked instead of failing.
+    rule : {"tube", "fmpy"}
+        The tube (default) or fmpy's ``validate_signal`` band with ``dy = rel_tol`` and
+        ``dx = round(2 time_tol 1000)`` samples (:mod:`orchestrate.results.compare`; fmpy's own
+        defaults are ``rel_tol=0.1, time_tol=0.01``).
 
     Raises
     ------
@@ -211,9 +215,11 @@ def assert_in_tube(result, reference, signals: Sequence[str] | Mapping[str, str]
         A signal leaves the tube, fewer than ``min_points`` points were checked, the result does not
         cover the reference's span or has rows outside it, or its time is not finite and increasing.
     BadCheckArgument
-        A tolerance or ``min_points`` out of its range.
+        A tolerance, ``min_points`` or ``rule`` out of its range.
     """
     __tracebackhide__ = True
+    if rule not in RULES:
+        raise BadCheckArgument(f"rule must be one of {', '.join(RULES)}, got {rule!r}")
     rel_tol, abs_tol, time_tol = (_number(n, v, 0.0) for n, v in
                                   (("rel_tol", rel_tol), ("abs_tol", abs_tol), ("time_tol", time_tol)))
     min_points = _count("min_points", min_points, 1)
@@ -230,13 +236,14 @@ def assert_in_tube(result, reference, signals: Sequence[str] | Mapping[str, str]
         raise CheckFailed(f"{int(outside.sum())} of {t.size} rows of the result lie outside the reference's time span "
                           f"[{rt[0]:.6g}, {rt[-1]:.6g}] s, first at row {i} (t={t[i]:.6g} s); they cannot be checked "
                           f"(allow_outside_span=True leaves them unchecked)")
-    report = compare_signals(t, values, rt, ref, signals, rel_tol=rel_tol, abs_tol=abs_tol, time_tol=time_tol)
+    report = compare_signals(t, values, rt, ref, signals, rel_tol=rel_tol, abs_tol=abs_tol, time_tol=time_tol,
+                             rule=rule)
     bad = [s for s in report.signals if not s.passed or s.checked < min_points]
     if not bad:
         return
     verdict = "leave the tube" if all(not s.passed for s in bad) else "fail the check"
     lines = [f"{len(bad)} of {len(report.signals)} signal(s) {verdict} "
-             f"(rel_tol={rel_tol:g}, abs_tol={abs_tol:g}, time_tol={time_tol:g}):"]
+             f"({'' if rule == 'tube' else 'fmpy rule, '}rel_tol={rel_tol:g}, abs_tol={abs_tol:g}, time_tol={time_tol:g}):"]
     for s in bad:
         if s.outside:
             i = int(np.argmax(s.outside_mask))
