@@ -42,6 +42,17 @@ the robustness study write their folders through this one implementation. What i
   inode) with one :class:`StaleRunWarning` line, and only the files in it of the set's kinds, its
   scratch files and its temporary files; a folder holding anything else is left, said once. A
   ``.wmr-run-*`` entry no lock names (planted, a link) is never touched, and blocks nobody.
+
+**Why not filelock.** ``filelock`` 4.7 (with the ``O_NOFOLLOW`` fixes of CVE-2025-68146 and
+CVE-2026-22701) was weighed for the lock and not adopted, for three differences measured on it:
+its ``UnixFileLock`` leaves the lock file after every release, by design ("the file stays in place
+on release so waiters share the same inode"), where issue 23 asks for it gone after a run that
+ended -- this lock can remove it because it compares the locked inode with the path's after
+``flock`` and locks again if they differ; it takes a FIFO or a hard link to another file at the
+lock path as its lock file (only a symbolic link is refused, ``ELOOP``), where this lock writes the
+holder's record into the file and must refuse both; and it keeps no holder record (pid, command,
+staging folders), which the refusal's one line and the removal of a killed writer's staging folder
+read.
 """
 
 from __future__ import annotations
