@@ -39,6 +39,13 @@ executor (:mod:`orchestrate.studies.sweep`), so the numbers do not depend on the
 workers or the order runs finish in: the same seed and budget give the same search. Dixon's
 law runs as its C kernel on the master's native loop (the same record as the Python law).
 
+Why not ``scipy.optimize.differential_evolution``: on the same objective and budget it did not
+reach as good a cost (``benchmarks/bench_tuning_de.py``: ``canudas_sordalen`` on the ``lateral`` and
+``far`` scenarios, 20 evaluations each, DE's population 5 starting from the same default gains):
+best ``J`` 65.62 s (ours) against 69.03 s (DE) with seed 0, 62.43 s against 64.89 s with seed 1.
+With so few evaluations DE spends them on four generations of a population of five; ours spends
+half on the box and half near its incumbent.
+
 Clipping, only as a last resort: if no point of the search respects the limits, the law is
 searched again (same seed and budget) with its commands clipped
 (:class:`~orchestrate.controllers.saturation.SaturatedBlock`); its rows are then flagged
@@ -49,13 +56,12 @@ Outputs (besides the benchmark's own files, with the tuned gains): ``tuning.json
 the bounds, every evaluation, the best point per law), ``pareto.csv`` (one row per evaluated
 point: worst settling time, peak ``|v|``, peak ``|omega|`` and total control energy over the scenarios,
 feasibility and whether the point is on the law's front) and ``pareto.png`` (worst settling time
-against peak ``|v|`` and against control energy, each law's non-dominated points joined).
+against peak ``|v|`` and against control energy, each law's non-dominated points joined;
+:mod:`orchestrate.studies.pareto`).
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import logging
 import math
 import time
@@ -75,8 +81,9 @@ from orchestrate.studies.benchmark_controllers import (BenchmarkError, Benchmark
                                                        default_scenarios, make_controller_block, make_law,
                                                        resolve_plant, run_metrics)
 from orchestrate.studies.executors import check_workers, execute, worker_plant
+from orchestrate.studies.pareto import (front_staircase, pareto_figure, pareto_front, pareto_rows,  # noqa: F401 (re-exported)
+                                      plot_pareto, write_pareto_csv)
 from orchestrate.studies.sweep import write_json
-from orchestrate.textfile import atomic_write_file, atomic_write_text
 
 __all__ = [
     "DEFAULT_LIMITS",
@@ -87,6 +94,7 @@ __all__ = [
     "SEARCH_SPACES",
     "TunedBenchmark",
     "gains_of",
+    "evaluate_points",
     "pareto_front",
     "front_staircase",
     "pareto_figure",
@@ -252,6 +260,37 @@ def _evaluate(batch: list[tuple[str, dict[str, float]]], scenarios, plant: Path,
     return out
 
 
+def evaluate_points(law: str, points: Sequence[dict[str, float]], scenarios: Sequence[BenchmarkScenario] | None = None,
+                    plant_path: str | Path | None = None, *, limits: Sequence[float] = DEFAULT_LIMITS,
+                    workers: int | None = 0) -> list[dict[str, Any]]:
+    """The search's objective at ``points`` of ``law``'s box: each point's record as in ``tuning.json``.
+
+    Parameters
+    ----------
+    law : str
+        A controller type (:data:`SEARCH_SPACES`).
+    points : sequence of dict
+        ``{coordinate: value}`` per point (the names of :data:`SEARCH_SPACES` ``[law]``).
+    scenarios : sequence of BenchmarkScenario, optional
+        The scenarios (default :func:`default_scenarios`).
+    plant_path : str or Path, optional
+        The plant FMU (default the benchmark's).
+    limits : sequence of float
+        ``(v_max, omega_max)``.
+    workers : int or None
+        Processes of the executor (0: this process; None: the CPU count).
+
+    Returns
+    -------
+    list of dict
+        Per point: ``score_s`` (``J``), ``feasible``, ``violation``, the peaks, the energy, the runs.
+    """
+    scenarios = list(default_scenarios() if scenarios is None else scenarios)
+    batch = [(check_controllers([law])[0], dict(p)) for p in points]
+    return [e for _, e in _evaluate(batch, scenarios, resolve_plant(plant_path), check_limits(*limits), False,
+                                    check_workers(workers, None, error=BenchmarkError), {})]
+
+
 def _rounds(budget: int) -> tuple[int, list[int]]:
     """The points of the global round and of each refinement round for ``budget`` points per law."""
     n_global = max(1, budget // 2)
@@ -344,17 +383,6 @@ def _search(laws: Sequence[str], scenarios, plant: Path, limits, budget: int, se
     return evals, counters["__cpu_s__"]
 
 
-def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
-    """Indices of the non-dominated points (both coordinates minimised; ties keep the first), sorted by the first."""
-    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1], i))
-    front, best = [], math.inf
-    for i in order:
-        if points[i][1] < best:
-            front.append(i)
-            best = points[i][1]
-    return front
-
-
 def tune_controllers(
     controllers: Sequence[str] = CONTROLLER_TYPES,
     scenarios: Sequence[BenchmarkScenario] | None = None,
@@ -431,9 +459,6 @@ def tune_controllers(
     }
 
 
-# --------------------------------------------------------------------------------------------
-# The tuned benchmark and its outputs
-# --------------------------------------------------------------------------------------------
 @dataclass
 class TunedBenchmark:
     """The tuned table, the search record (``tuning.json``) and the files written."""
@@ -441,122 +466,6 @@ class TunedBenchmark:
     table: BenchmarkTable
     tuning: dict[str, Any]
     files: dict[str, Path] = field(default_factory=dict)
-
-
-PARETO_COLUMNS = ("controller", "evaluation", "clipped", "feasible", "worst_settling_s", "peak_abs_v_m_s",
-                  "peak_abs_omega_rad_s", "control_energy", "on_front_v", "on_front_energy", "gains")
-
-
-def pareto_rows(tuning: dict[str, Any]) -> list[dict[str, Any]]:
-    """One row per evaluated point (:data:`PARETO_COLUMNS`); fronts among the unclipped points that settle everywhere."""
-    rows = []
-    for law, rec in tuning["laws"].items():
-        evals = rec["evaluations"]
-        settled = [i for i, e in enumerate(evals) if e["worst_settling_s"] is not None and not e["clipped"]]
-        front_v = {settled[i] for i in pareto_front([(evals[j]["peak_abs_v_m_s"], evals[j]["worst_settling_s"])
-                                                     for j in settled])}
-        front_e = {settled[i] for i in pareto_front([(evals[j]["control_energy"], evals[j]["worst_settling_s"])
-                                                     for j in settled])}
-        for i, e in enumerate(evals):
-            rows.append({k: e.get(k) for k in PARETO_COLUMNS} | {"controller": law, "on_front_v": i in front_v,
-                                                                 "on_front_energy": i in front_e})
-    return rows
-
-
-def _write_pareto_csv(rows: list[dict[str, Any]], path: Path) -> Path:
-    def write(f) -> None:
-        w = csv.writer(f)
-        w.writerow(PARETO_COLUMNS)
-        for r in rows:
-            w.writerow(["" if r[c] is None else (json.dumps(r[c]) if isinstance(r[c], dict) else r[c])
-                        for c in PARETO_COLUMNS])
-    return atomic_write_text(path, write)
-
-
-def front_staircase(xs: Sequence[float], ys: Sequence[float]) -> tuple[list[float], list[float]]:
-    """The staircase through front points ``(xs, ys)`` sorted by x (y falling): from each point right to
-    the next one's x, then down to it -- the boundary of the region the points dominate (both minimised).
-    A straight line between two front points would promise trade-offs no evaluated gain reached."""
-    sx, sy = [], []
-    for i, (x, y) in enumerate(zip(xs, ys)):
-        if i:
-            sx.append(x)
-            sy.append(sy[-1])
-        sx.append(x)
-        sy.append(y)
-    return sx, sy
-
-
-def _plot_pareto(rows: list[dict[str, Any]], tuning: dict[str, Any], path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig = pareto_figure(rows, tuning)
-    atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
-    return path
-
-
-def pareto_figure(rows: list[dict[str, Any]], tuning: dict[str, Any]):
-    """``pareto.png``'s figure: per law, worst settling time against peak ``|v|`` (left) and control energy
-    (right) of every unclipped point that settles everywhere, its front as a staircase
-    (:func:`front_staircase`), the tuned point starred, ``|v| > v_max`` shaded.
-
-    Parameters
-    ----------
-    rows : list of dict
-        :func:`pareto_rows` of ``tuning``.
-    tuning : dict
-        The search record (:func:`tune_controllers`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
-    laws = list(tuning["laws"])
-    for i, law in enumerate(laws):
-        mine = [r for r in rows if r["controller"] == law and r["worst_settling_s"] is not None and not r["clipped"]]
-        best = tuning["laws"][law]["best"]
-        for ax, key, front in ((axes[0], "peak_abs_v_m_s", "on_front_v"), (axes[1], "control_energy", "on_front_energy")):
-            if not mine:
-                continue
-            rest = [r for r in mine if not r[front]]
-            ax.scatter([r[key] for r in rest], [r["worst_settling_s"] for r in rest], s=12, color=f"C{i}", alpha=0.35,
-                       label=f"{law}: dominated ({len(rest)})")
-            f = sorted((r for r in mine if r[front]), key=lambda r: r[key])
-            ax.plot(*front_staircase([r[key] for r in f], [r["worst_settling_s"] for r in f]), "-", color=f"C{i}",
-                    lw=1.5, label=f"{law}: Pareto front ({len(f)})")
-            ax.plot([r[key] for r in f], [r["worst_settling_s"] for r in f], "o", ms=5, color=f"C{i}")
-            if best["worst_settling_s"] is not None and not best["clipped"]:
-                ax.plot(best[key], best["worst_settling_s"], "*", ms=14, color=f"C{i}", mec="k")
-    unsettled = [law for law in laws if not any(r["controller"] == law and r["worst_settling_s"] is not None
-                                                 and not r["clipped"] for r in rows)]
-    v_max = tuning["limits"]["v_max_m_s"]
-    for ax in axes:
-        ax.set_xscale("log")
-    lo, hi = axes[0].get_xlim() if axes[0].has_data() else (v_max / 2, 2 * v_max)
-    lo, hi = min(lo, v_max / 1.5), max(hi, v_max * 1.5)
-    axes[0].axvspan(v_max, hi, color="gray", alpha=0.08, label=f"peak |v| > v_max = {v_max:g} m/s: infeasible")
-    axes[0].axvline(v_max, color="gray", ls="--", lw=1)
-    axes[0].set_xlim(lo, hi)
-    axes[0].set_xlabel("peak |v| over the scenarios [m/s]")
-    axes[1].set_xlabel("control energy, sum over the scenarios of ∫ (v² + ω²) dt [m²/s + rad²/s]")
-    for ax in axes:
-        ax.set_ylabel("worst settling time over the scenarios [s]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    title = ("Pareto fronts as the gains vary: points that settle on every scenario, unclipped; "
-             "staircase = non-dominated points, star = tuned under the limits")
-    if unsettled:
-        title += f"\nnot shown (no unclipped point settled on every scenario): {', '.join(unsettled)}"
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    return fig
 
 
 def _report(tuning: dict[str, Any]) -> str:
@@ -604,7 +513,7 @@ def tuned_benchmark(
         write_json(out / "tuning.json", tuning)
         res.files["tuning"] = out / "tuning.json"
         rows = pareto_rows(tuning)
-        res.files["pareto_csv"] = _write_pareto_csv(rows, out / "pareto.csv")
+        res.files["pareto_csv"] = write_pareto_csv(rows, out / "pareto.csv")
         if plots:
-            res.files["pareto_png"] = _plot_pareto(rows, tuning, out / "pareto.png")
+            res.files["pareto_png"] = plot_pareto(rows, tuning, out / "pareto.png")
     return res

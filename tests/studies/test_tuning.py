@@ -277,3 +277,19 @@ def test_pareto_figure_draws_each_front_as_the_staircase_of_its_non_dominated_po
         assert any("v_max" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
     finally:
         plt.close(fig)
+
+
+def test_evaluate_points_is_the_searchs_objective(plant_path):
+    """``evaluate_points`` (the objective the DE benchmark gives scipy) scores a point as the search did:
+    the search's own records of its evaluations are the reference, point for point."""
+    from orchestrate.studies.tuning import evaluate_points
+
+    kw = dict(limits=(0.3, 1.0))
+    rec = tune_controllers(["canudas_sordalen"], SCENARIOS, plant_path, budget=2, seed=1, workers=0, **kw)
+    evals = [e for e in rec["laws"]["canudas_sordalen"]["evaluations"] if not e["clipped"]]   # (a clipped re-search follows)
+    again = evaluate_points("canudas_sordalen", [e["point"] for e in evals], SCENARIOS, plant_path, **kw)
+    keys = ("score_s", "feasible", "violation", "peak_abs_v_m_s", "control_energy", "worst_settling_s")
+    assert [{k: e[k] for k in keys} for e in again] == [{k: e[k] for k in keys} for e in evals]
+    assert evals[0]["score_s"] != evals[1]["score_s"]           # two different points: the check can tell them apart
+    with pytest.raises(BenchmarkError, match="unknown controller"):
+        evaluate_points("pid", [{}], SCENARIOS, plant_path)
