@@ -14,16 +14,24 @@ run, which inflates the run without plots (by ~0.1 s) more than the one with the
 It also prints the floor no drawing can go under: the CPU of importing the matplotlib modules the
 plots use, and of the interpreter's freeing them at exit (``python -c "import orchestrate.results.plots"`` less ``python -c "import orchestrate.results.store"``,
 which the run without plots imports too).
+
+``--phases`` adds where the plots' CPU goes, measured in a fresh interpreter on the default run's
+``result.csv``: the import of matplotlib's modules (after what ``--no-plots`` imports too), the fonts,
+``plot_result`` drawing and writing all PNGs once (cold, as in a run), and each panel alone
+(``plot_result(only=[name])``, warm: after the cold pass, so it is the per-figure drawing and encoding
+without first-use costs).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -47,10 +55,41 @@ def cpu_seconds(cmd: list[str], pycache: str) -> float:
     return usage.ru_utime + usage.ru_stime
 
 
+def phases(run_dir: Path, out: Path) -> dict[str, float]:
+    """CPU [s] of the plotting's phases in this (fresh) interpreter, drawing the run in ``run_dir``
+    into ``out``: see the module docstring (``--phases``)."""
+    clock = time.process_time
+    t0 = clock()
+    from orchestrate.results.result import SimulationResult
+    from orchestrate.results import store  # noqa: F401 - what a run without plots imports too
+    t1 = clock()
+    from orchestrate.results import plots
+    t2 = clock()
+    plots.warm_up()
+    t3 = clock()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    res = SimulationResult.from_csv(run_dir / "result.csv", summary["meta"])
+    res.status = summary["status"]
+    t4 = clock()
+    files = plots.plot_result(res, out)
+    cpu = {"import of the project's results (as --no-plots)": t1 - t0, "import of matplotlib (plots)": t2 - t1,
+           "fonts (warm_up)": t3 - t2, f"plot_result, all {len(files)} PNGs (cold)": clock() - t4}
+    for name in plots.Layout.for_names(res.names).panels:
+        t = clock()
+        plots.plot_result(res, out, only=[name])
+        cpu[f"  {name}.png alone (warm)"] = clock() - t
+    return cpu
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--phases", action="store_true", help="also print where the plots' CPU goes")
+    ap.add_argument("--phases-of", type=Path, help=argparse.SUPPRESS)   # the child of --phases
     args = ap.parse_args()
+    if args.phases_of:
+        print(json.dumps(phases(args.phases_of, args.phases_of / "phases")))
+        return
     with tempfile.TemporaryDirectory(prefix="wmr-plot-cost-") as tmp:
         pyc = f"{tmp}/pycache"
         plots = WMR + ["run", "--quiet", "--out", f"{tmp}/plots"]
@@ -65,12 +104,23 @@ def main() -> None:
             floor.append(cpu_seconds(imports["orchestrate.results.plots"], pyc)
                          - cpu_seconds(imports["orchestrate.results.store"], pyc))
         pngs = sorted(p.name for p in Path(tmp, "plots").glob("*.png"))
+        runs = []
+        for _ in range(args.reps if args.phases else 0):
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
+                       PYTHONPYCACHEPREFIX=pyc)
+            env.pop("PYTHONDONTWRITEBYTECODE", None)
+            runs.append(json.loads(subprocess.run([sys.executable, __file__, "--phases-of", f"{tmp}/plots"], env=env,
+                                                  cwd=REPO, check=True, capture_output=True, text=True).stdout))
     a, b = statistics.median(with_plots), statistics.median(without)
     print(f"wmr-cosim run (default scenario), median of {args.reps}:")
     print(f"  with its {len(pngs)} PNGs ({', '.join(pngs)}): {a:.3f} s CPU  (runs: {', '.join(f'{x:.2f}' for x in with_plots)})")
     print(f"  --no-plots:                   {b:.3f} s CPU  (runs: {', '.join(f'{x:.2f}' for x in without)})")
     print(f"  the plots' matplotlib import (and teardown) alone: {statistics.median(floor):.3f} s CPU (a floor: ratio >= {(b + statistics.median(floor)) / b:.2f})")
     print(f"  ratio {a / b:.2f} (target <= {RATIO_TARGET:g}): {'met' if a / b <= RATIO_TARGET else 'NOT met'}")
+    if runs:
+        print(f"where the plots' CPU goes (in-process, median of {len(runs)} fresh interpreters):")
+        for key in runs[0]:
+            print(f"  {key + ':':52s} {statistics.median(r[key] for r in runs):.3f} s")
 
 
 if __name__ == "__main__":
