@@ -19,7 +19,8 @@ which the run without plots imports too).
 ``result.csv``: the import of matplotlib's modules (after what ``--no-plots`` imports too), the fonts,
 ``plot_result`` drawing and writing all PNGs once (cold, as in a run), and each panel alone
 (``plot_result(only=[name])``, warm: after the cold pass, so it is the per-figure drawing and encoding
-without first-use costs).
+without first-use costs). Last, the same figures with the same Axes boxes but nothing on them (matplotlib's
+default ticks and tick labels only; warm): what matplotlib costs per Axes before any curve, label or legend.
 """
 
 from __future__ import annotations
@@ -40,13 +41,18 @@ WMR = [str(_SCRIPT)] if _SCRIPT.is_file() else [sys.executable, "-m", "orchestra
 RATIO_TARGET = 2.0
 
 
-def cpu_seconds(cmd: list[str], pycache: str) -> float:
-    """CPU (user + sys) [s] of the whole command ``cmd`` and its children (bytecode cached in ``pycache``);
-    exits on a failed command."""
+def child_env(pycache: str) -> dict[str, str]:
+    """The environment of a measured child: this checkout first on the path, bytecode cached in ``pycache``."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
                PYTHONPYCACHEPREFIX=pycache)
     env.pop("PYTHONDONTWRITEBYTECODE", None)
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return env
+
+
+def cpu_seconds(cmd: list[str], pycache: str) -> float:
+    """CPU (user + sys) [s] of the whole command ``cmd`` and its children (bytecode cached in ``pycache``);
+    exits on a failed command."""
+    proc = subprocess.Popen(cmd, cwd=REPO, env=child_env(pycache), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     err = proc.stderr.read()
     proc.stderr.close()
     _, status, usage = os.wait4(proc.pid, 0)
@@ -64,6 +70,7 @@ def phases(run_dir: Path, out: Path) -> dict[str, float]:
     from orchestrate.results import store  # noqa: F401 - what a run without plots imports too
     t1 = clock()
     from orchestrate.results import plots
+    from orchestrate.results.plot_layout import Layout
     t2 = clock()
     plots.warm_up()
     t3 = clock()
@@ -74,11 +81,37 @@ def phases(run_dir: Path, out: Path) -> dict[str, float]:
     files = plots.plot_result(res, out)
     cpu = {"import of the project's results (as --no-plots)": t1 - t0, "import of matplotlib (plots)": t2 - t1,
            "fonts (warm_up)": t3 - t2, f"plot_result, all {len(files)} PNGs (cold)": clock() - t4}
-    for name in plots.Layout.for_names(res.names).panels:
+    for name in Layout.for_names(res.names).panels:
         t = clock()
         plots.plot_result(res, out, only=[name])
         cpu[f"  {name}.png alone (warm)"] = clock() - t
+    cpu.update(empty_axes(plots.panel_figures(res)))
     return cpu
+
+
+def empty_axes(figures: dict) -> dict[str, float]:
+    """CPU [s] of drawing, for each of ``figures`` (name -> (Figure, dpi), as ``plots.panel_figures``
+    returns), a figure of its size with an empty Axes at each of its Axes' places (those with their
+    axis on); once to warm up, then timed. The key says how many Axes were drawn."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    def draw_all() -> int:
+        n = 0
+        for fig, dpi in figures.values():
+            empty = Figure(figsize=fig.get_size_inches(), dpi=dpi)
+            FigureCanvasAgg(empty)
+            for ax in fig.axes:
+                if ax.axison:       # the overview's summary cell has its axis off
+                    empty.add_axes(ax.get_position().bounds)
+                    n += 1
+            empty.canvas.draw()
+        return n
+
+    draw_all()
+    t = time.process_time()
+    n = draw_all()
+    return {f"the same {n} Axes empty, all figures (warm)": time.process_time() - t}
 
 
 def main() -> None:
@@ -106,10 +139,7 @@ def main() -> None:
         pngs = sorted(p.name for p in Path(tmp, "plots").glob("*.png"))
         runs = []
         for _ in range(args.reps if args.phases else 0):
-            env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])]),
-                       PYTHONPYCACHEPREFIX=pyc)
-            env.pop("PYTHONDONTWRITEBYTECODE", None)
-            runs.append(json.loads(subprocess.run([sys.executable, __file__, "--phases-of", f"{tmp}/plots"], env=env,
+            runs.append(json.loads(subprocess.run([sys.executable, __file__, "--phases-of", f"{tmp}/plots"], env=child_env(pyc),
                                                   cwd=REPO, check=True, capture_output=True, text=True).stdout))
     a, b = statistics.median(with_plots), statistics.median(without)
     print(f"wmr-cosim run (default scenario), median of {args.reps}:")
@@ -121,6 +151,8 @@ def main() -> None:
         print(f"where the plots' CPU goes (in-process, median of {len(runs)} fresh interpreters):")
         for key in runs[0]:
             print(f"  {key + ':':52s} {statistics.median(r[key] for r in runs):.3f} s")
+        axes = statistics.median(r[key] for r in runs)      # the last key: the empty Axes
+        print(f"  floor with matplotlib (its import and these Axes, empty): ratio >= {(b + statistics.median(floor) + axes) / b:.2f}")
 
 
 if __name__ == "__main__":
