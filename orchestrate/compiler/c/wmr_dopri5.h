@@ -255,21 +255,94 @@ static void wmr_cs_count(wmr_cs_memory* cs) {
   cs->total_counts.events += cs->step_counts.events;
 }
 
+/* One doStep's integration: the interval, the current point and what the loop carries from step to step. */
+typedef struct {
+  double t0, H, t_end;        /* the doStep: from t0 by H to t_end = t0 + H */
+  double t;                   /* the current point */
+  double h;                   /* the step the controller proposes from it */
+  double tn;                  /* the next time event (INFINITY: none) */
+  double x[WMR_NX_ALLOC];     /* the states at t */
+  double k[7][WMR_NX_ALLOC];  /* the stages of the last step; k[0] = f(t, x), the next step's first */
+} wmr_dp_run;
+
 #ifdef WMR_EVENTS
 #include "wmr_dopri5_events.h"
 #endif
 
+/* The start of a doStep: the first stage at (t0, x) with the inputs set since the last step (and, with
+   events, the event iteration there). The instance is at (t0, x) -- the last doStep left it so -- and
+   its cached evaluation is used unless something was set since. */
+static fmi3Status wmr_cs_start(fmi3Instance instance, wmr_cs_memory* cs, wmr_dp_run* r) {
+  if (fmi3GetContinuousStates(instance, r->x, N_X) > fmi3Warning) return fmi3Error;
+  if (cs->t != r->t0 && fmi3SetTime(instance, r->t0) > fmi3Warning) return fmi3Error;
+  cs->t = NAN; /* until the step succeeds */
+  r->tn = INFINITY;
+#ifdef WMR_EVENTS
+  if (wmr_cs_start_events(instance, r) != fmi3OK) return fmi3Error;
+#endif
+  ++cs->step_counts.evaluations;
+  if (fmi3GetContinuousStateDerivatives(instance, r->k[0], N_X) > fmi3Warning) return fmi3Error;
+  if (!wmr_dp_finite(r->x) || !wmr_dp_finite(r->k[0])) {
+    wmr_cs_log(instance, fmi3Error, "logStatusError",
+               "the states or their derivatives are not finite at t = %.17g (inputs or parameters?)", r->t0);
+    return fmi3Error;
+  }
+  r->t = r->t0;
+  r->h = cs->h;
+  if (!(r->h > 0.0) && wmr_dp_initial_step(instance, cs, r->t, r->H, r->x, r->k[0], &r->h) != fmi3OK)
+    return fmi3Error;
+  return fmi3OK;
+}
+
+/* The end of a doStep at t_end: the states checked, the step proposed for the next kept, the counts logged. */
+static fmi3Status wmr_cs_finish(fmi3Instance instance, wmr_cs_memory* cs, const wmr_dp_run* r) {
+  if (!wmr_dp_finite(r->x)) {
+    wmr_cs_log(instance, fmi3Error, "logStatusError", "the states are not finite at t = %.17g", r->t_end);
+    return fmi3Error;
+  }
+  cs->h = r->h;
+  cs->t = r->t_end;
+  wmr_cs_count(cs);
+  wmr_cs_log(instance, fmi3OK, "logStatusInfo",
+             "doStep from t = %.17g by %g s: %ld steps, %ld rejected, %ld evaluations, %ld events, next step %g s "
+             "(since initialization: %ld steps, %ld rejected, %ld evaluations, %ld events; tolerance %g)",
+             r->t0, r->H, cs->step_counts.steps, cs->step_counts.rejected, cs->step_counts.evaluations,
+             cs->step_counts.events, cs->h, cs->total_counts.steps, cs->total_counts.rejected,
+             cs->total_counts.evaluations, cs->total_counts.events, cs->rtol);
+  return fmi3OK;
+}
+
+/* fmi3Error, logged, after WMR_CS_MAX_STEPS attempts, or when a step hh from r->t that is not the last of
+   the doStep is below the resolution of the time. */
+static fmi3Status wmr_cs_check_step(fmi3Instance instance, const wmr_cs_memory* cs, const wmr_dp_run* r,
+                                    double hh, int last, long attempts) {
+  if (attempts > WMR_CS_MAX_STEPS) {
+    wmr_cs_log(instance, fmi3Error, "logStatusError",
+               "more than %ld steps in doStep from t = %.17g by %g s (at t = %.17g, step %g s, tolerance %g): "
+               "the states change too fast for this communication step (a stiff or diverging model, or "
+               "inputs too large?); take shorter communication steps or a looser tolerance",
+               WMR_CS_MAX_STEPS, r->t0, r->H, r->t, r->h, cs->rtol);
+    return fmi3Error;
+  }
+  if (!last && !(hh > 10.0 * DBL_EPSILON * fmax(fabs(r->t), fabs(r->t_end)))) {
+    wmr_cs_log(instance, fmi3Error, "logStatusError",
+               "the step fell to %g s at t = %.17g, below the resolution of the time (tolerance %g)", hh, r->t,
+               cs->rtol);
+    return fmi3Error;
+  }
+  return fmi3OK;
+}
+
 /* Advance the states from t0 to t0 + H, inputs held; leaves the model at (t0 + H, x). */
 static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
   wmr_cs_memory* cs = wmr_cs_mem(instance);
-  double x[WMR_NX_ALLOC], xn[WMR_NX_ALLOC], k[7][WMR_NX_ALLOC];
-  double t, t_end, t_new, h, hh, hnew, err, hmin;
+  wmr_dp_run r;
+  double xn[WMR_NX_ALLOC], t_new, hh, hnew, err;
   long attempts = 0;
   int last;
   size_t j;
 #ifdef WMR_EVENTS
-  int pending, at_tev, snapped;
-  double tn, snap, tb;
+  int at_tev, handled;
 #endif
   memset(&cs->step_counts, 0, sizeof cs->step_counts);
   if (!cs->initialized) {
@@ -281,159 +354,43 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
                "doStep needs a finite time and a finite step >= 0, not t = %g, step %g", t0, H);
     return fmi3Error;
   }
-  t_end = t0 + H;
-  if (H == 0.0 || t_end == t0) {
+  r.t0 = t0;
+  r.H = H;
+  r.t_end = t0 + H;
+  if (H == 0.0 || r.t_end == t0) {
     cs->t = t0;
     return fmi3SetTime(instance, t0);
   }
-  /* The first stage at (t0, x) with the inputs set since the last step: the instance is there (the
-     last doStep left it so), and its cached evaluation is used unless something was set since. */
-  if (fmi3GetContinuousStates(instance, x, N_X) > fmi3Warning) return fmi3Error;
-  if (cs->t != t0 && fmi3SetTime(instance, t0) > fmi3Warning) return fmi3Error;
-  cs->t = NAN; /* until the step succeeds */
+  if (wmr_cs_start(instance, cs, &r) != fmi3OK) return fmi3Error;
+  while (r.t < r.t_end) {
+    last = r.t + WMR_DP_STRETCH * r.h >= r.t_end;
+    hh = last ? r.t_end - r.t : r.h;
+    t_new = last ? r.t_end : r.t + hh;
 #ifdef WMR_EVENTS
-  /* a sample instant that the rounding of the importer's time puts just after t0 is due at t0 */
-  if (wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
-  snapped = isfinite(tn) && t0 < tn && tn - t0 <= WMR_EV_TSNAP * (fabs(tn) + H);
-  if (snapped && fmi3SetTime(instance, tn) > fmi3Warning) return fmi3Error;
-  if (wmr_ev_iterate(instance) != fmi3OK) { /* inputs and parameters set since the last step */
-    wmr_cs_log(instance, fmi3Error, "logStatusError", "the event iteration at t = %.17g found no fixed point", t0);
-    return fmi3Error;
-  }
-  if ((snapped && fmi3SetTime(instance, t0) > fmi3Warning) || wmr_ev_next_time(instance, &tn) != fmi3OK)
-    return fmi3Error;
+    at_tev = wmr_cs_time_event_ahead(&r, &hh, &t_new, &last);
 #endif
-  ++cs->step_counts.evaluations;
-  if (fmi3GetContinuousStateDerivatives(instance, k[0], N_X) > fmi3Warning) return fmi3Error;
-  if (!wmr_dp_finite(x) || !wmr_dp_finite(k[0])) {
-    wmr_cs_log(instance, fmi3Error, "logStatusError",
-               "the states or their derivatives are not finite at t = %.17g (inputs or parameters?)", t0);
-    return fmi3Error;
-  }
-  t = t0;
-  h = cs->h;
-  if (!(h > 0.0) && wmr_dp_initial_step(instance, cs, t, H, x, k[0], &h) != fmi3OK) return fmi3Error;
-  while (t < t_end) {
-    if (++attempts > WMR_CS_MAX_STEPS) {
-      wmr_cs_log(instance, fmi3Error, "logStatusError",
-                 "more than %ld steps in doStep from t = %.17g by %g s (at t = %.17g, step %g s, tolerance %g): "
-                 "the states change too fast for this communication step (a stiff or diverging model, or "
-                 "inputs too large?); take shorter communication steps or a looser tolerance",
-                 WMR_CS_MAX_STEPS, t0, H, t, h, cs->rtol);
-      return fmi3Error;
-    }
-    last = t + WMR_DP_STRETCH * h >= t_end;
-    hh = last ? t_end - t : h;
-    t_new = last ? t_end : t + hh;
-#ifdef WMR_EVENTS
-    /* a time event inside the doStep: the step ends on its instant (one at the end, within the
-       snap, is left due: the next doStep fires it with the inputs set for it) */
-    snap = isfinite(tn) ? WMR_EV_TSNAP * (fabs(tn) + H) : 0.0; /* tn = INFINITY: no time event */
-    at_tev = isfinite(tn) && tn > t && tn < t_end - snap && t + WMR_DP_STRETCH * hh >= tn;
-    if (at_tev) {
-      hh = tn - t;
-      t_new = tn;
-      last = 0;
-    }
-#endif
-    hmin = 10.0 * DBL_EPSILON * fmax(fabs(t), fabs(t_end));
-    if (!last && !(hh > hmin)) {
-      wmr_cs_log(instance, fmi3Error, "logStatusError",
-                 "the step fell to %g s at t = %.17g, below the resolution of the time (tolerance %g)", hh, t,
-                 cs->rtol);
-      return fmi3Error;
-    }
-    if (wmr_dp_step(instance, cs, t, hh, t_new, x, k, xn, &err) != fmi3OK) return fmi3Error;
+    if (wmr_cs_check_step(instance, cs, &r, hh, last, ++attempts) != fmi3OK) return fmi3Error;
+    if (wmr_dp_step(instance, cs, r.t, hh, t_new, r.x, r.k, xn, &err) != fmi3OK) return fmi3Error;
     if (!(err <= 1.0)) {
-      h = wmr_dp_after_rejected(cs, hh, err);
+      r.h = wmr_dp_after_rejected(cs, hh, err);
       ++cs->step_counts.rejected;
       continue;
     }
     ++cs->step_counts.steps;
     hnew = wmr_dp_after_accepted(cs, hh, err);
 #ifdef WMR_EVENTS
-    if (at_tev || (last && isfinite(tn) && fabs(tn - t_end) <= snap)) {
-      /* a step that ends on a sample instant: a state event before it is due before the instant's slack */
-      tb = t_new < tn - snap ? t_new : fmax(t, tn - snap);
-      if (fmi3SetTime(instance, tb) > fmi3Warning || wmr_ev_pending(instance, &pending) != fmi3OK ||
-          fmi3SetTime(instance, t_new) > fmi3Warning)
-        return fmi3Error;
-      if (!pending && at_tev) { /* the time event: its event iteration, then a restart */
-        if (wmr_ev_iterate(instance) != fmi3OK) {
-          wmr_cs_log(instance, fmi3Error, "logStatusError", "the event iteration at t = %.17g found no fixed point",
-                     tn);
-          return fmi3Error;
-        }
-        if (++cs->step_counts.events > WMR_EV_MAX_EVENTS) {
-          wmr_cs_log(instance, fmi3Error, "logStatusError",
-                     "more than %d events in doStep from t = %.17g by %g s, the last at t = %.17g",
-                     WMR_EV_MAX_EVENTS, t0, H, tn);
-          return fmi3Error;
-        }
-        t = tn;
-        for (j = 0; j < N_X; ++j) x[j] = xn[j];
-        if (wmr_ev_next_time(instance, &tn) != fmi3OK || wmr_dp_f(instance, cs, t, x, k[0]) != fmi3OK ||
-            wmr_dp_initial_step(instance, cs, t, t_end - t, x, k[0], &h) != fmi3OK)
-          return fmi3Error;
-        h = fmin(h, hnew);
-        cs->facold = 1e-4;
-        continue;
-      }
-      if (!pending) { /* the instant at the end of the doStep: left due, its outputs shown there */
-        t = t_new;
-        for (j = 0; j < N_X; ++j) {
-          x[j] = xn[j];
-          k[0][j] = k[6][j];
-        }
-        h = fmax(hnew, h);
-        if (tn > t_end && fmi3SetTime(instance, tn) > fmi3Warning) return fmi3Error;
-        continue;
-      }
-    } else if (wmr_ev_pending(instance, &pending) != fmi3OK) {
+    if (wmr_cs_step_events(instance, cs, &r, xn, hh, t_new, hnew, at_tev, last, &handled) != fmi3OK)
       return fmi3Error;
-    }
-    if (pending) {
-      if (wmr_cs_locate_event(instance, cs, t, hh, x, k, xn, &t_new) != fmi3OK) return fmi3Error;
-      if (++cs->step_counts.events > WMR_EV_MAX_EVENTS) {
-        wmr_cs_log(instance, fmi3Error, "logStatusError",
-                   "more than %d events in doStep from t = %.17g by %g s, the last at t = %.17g (a chattering model?)",
-                   WMR_EV_MAX_EVENTS, t0, H, t_new);
-        return fmi3Error;
-      }
-      t = t_new;
-      for (j = 0; j < N_X; ++j) x[j] = xn[j];
-      if (wmr_ev_next_time(instance, &tn) != fmi3OK) return fmi3Error;
-      if (t < t_end) { /* restart: the initial step, at most what the controller proposed */
-        if (wmr_dp_initial_step(instance, cs, t, t_end - t, x, k[0], &h) != fmi3OK) return fmi3Error;
-        h = fmin(h, hnew);
-        cs->facold = 1e-4;
-      } else {
-        h = hnew;
-      }
-      continue;
-    }
+    if (handled) continue;
 #endif
-    t = t_new;
+    r.t = t_new;
     for (j = 0; j < N_X; ++j) {
-      x[j] = xn[j];
-      k[0][j] = k[6][j];
+      r.x[j] = xn[j];
+      r.k[0][j] = r.k[6][j];
     }
-    h = last ? fmax(hnew, h) : hnew;
+    r.h = last ? fmax(hnew, r.h) : hnew;
   }
-  if (!wmr_dp_finite(x)) {
-    wmr_cs_log(instance, fmi3Error, "logStatusError", "the states are not finite at t = %.17g", t_end);
-    return fmi3Error;
-  }
-  cs->h = h;
-  cs->t = t_end;
-  wmr_cs_count(cs);
-  wmr_cs_log(instance, fmi3OK, "logStatusInfo",
-             "doStep from t = %.17g by %g s: %ld steps, %ld rejected, %ld evaluations, %ld events, next step %g s "
-             "(since initialization: %ld steps, %ld rejected, %ld evaluations, %ld events; tolerance %g)",
-             t0, H, cs->step_counts.steps, cs->step_counts.rejected, cs->step_counts.evaluations,
-             cs->step_counts.events, cs->h, cs->total_counts.steps, cs->total_counts.rejected,
-             cs->total_counts.evaluations, cs->total_counts.events, cs->rtol);
-  return fmi3OK;
+  return wmr_cs_finish(instance, cs, &r);
 }
 
 #endif
