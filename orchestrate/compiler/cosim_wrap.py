@@ -51,7 +51,10 @@ event is due at its end (some mode or discrete value disagrees with its update),
 time is bracketed by bisection to 1e-12 of the step, each trial point a fresh Dormand--Prince step
 from the step's start with the same held values; the state is advanced to the bracket's right
 end, the event iteration runs and the integration restarts there (at most 1000 events per
-``doStep``: chattering is an error). The FMI 3 CS FMU has ``hasEventMode="false"``: the importer
+``doStep``: chattering is an error). State events are looked for with the time events masked: a
+``sample()`` instant inside a ``doStep`` ends a step of its own and fires there; one at a communication
+point (within the snap ``min(1e-8 (|T| + H), 0.01 H)``, or due there by the model's slack) fires at
+the start of the next ``doStep``, with the inputs set for it. The FMI 3 CS FMU has ``hasEventMode="false"``: the importer
 never sees the events.
 
 ``<ModelStructure>``: ``dependencies`` are computed from the ME FMU's serialized CasADi

@@ -51,8 +51,9 @@ MODE, INDICATOR, SCALE, PRE, CONDITION = "__wmr_m", "__wmr_z", "__wmr_s", "__wmr
 #: Name stems of the hidden symbols of the time events ``sample(start, interval)``.
 SAMPLE_COUNT, SAMPLE_TIME, SAMPLE_SLACK, ENABLE = "__wmr_k", "__wmr_t", "__wmr_e", "__wmr_on"
 #: A sample instant ``T`` is due from ``T - TIME_EVENT_TOLERANCE (|T| + interval)``: importers compare
-#: times to about 1e-9 relative (fmpy's ``math.isclose``) and may stop that close before ``T``; the
-#: Co-Simulation layer snaps a communication point that close to ``T`` (``c/wmr_dopri5_events.h``).
+#: times to about 1e-9 relative (fmpy's ``math.isclose``) and may stop that close before ``T``. The
+#: Co-Simulation layer (``c/wmr_dopri5_events.h``) takes ``T`` at a ``doStep``'s start when it is due there
+#: (by this slack, or by its own snap onto the communication point) and never as a state event.
 TIME_EVENT_TOLERANCE = 1e-9
 _RELATIONS = {">", ">=", "<", "<="}
 

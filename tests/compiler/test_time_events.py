@@ -261,8 +261,11 @@ def _c_define(header: str, name: str) -> float:
 def test_the_c_layers_constants_agree_with_the_front_ends():
     """Constants the C layers hard-code and the Python front end states: the event iteration's passes
     (the front end's check at the start values must not accept what the FMU then refuses) and the CS
-    layer's snap of a sample instant to a communication point, at least the slack with which the model
-    takes the instant as due (fmpy compares times to 1e-9 relative, event_lowering.TIME_EVENT_TOLERANCE;
-    the CS layer's 1e-8 is a decade above it)."""
+    layer's snap of a sample instant to a communication point (c/wmr_dopri5_events.h): at least the
+    1e-9 relative with which importers compare times (fmpy's ``math.isclose``, the relative part of
+    event_lowering.TIME_EVENT_TOLERANCE), and at most a small fraction of the step, so that the
+    points either side of an instant are never taken for it. (The snap and the model's slack need no
+    order: the layer checks for state events with the time events masked, test_time_events_snap.py.)"""
     assert _c_define("wmr_events.h", "WMR_EV_MAX_ITER") == MAX_EVENT_ITERATIONS
     assert _c_define("wmr_dopri5_events.h", "WMR_EV_TSNAP") >= TIME_EVENT_TOLERANCE > 0
+    assert 0 < _c_define("wmr_dopri5_events.h", "WMR_EV_TSNAP_STEP") <= 0.1
