@@ -31,8 +31,10 @@ Cases:
   model's slack 1e-3 s, and a snap growing with ``|T|`` alone (1e-8 x 1e6 = 1e-2 s) is a tenth of
   the step; at ``|T|`` = 2e5 s and ``H`` = 1 ms it would be twice the step and take the sample at the
   point before: the snap is at most a fraction of the step (``WMR_EV_TSNAP_STEP``);
-* the same at ``|T|`` = 2e5 s, ``H`` = 1 ms (the snap capped at 1 % of the step, the model's slack
-  2e-4 s a fifth of the step).
+* the same at ``|T|`` = 2e5 s, ``H`` = 1 ms and 2 ms (the snap capped at 1 % of the step, the model's
+  slack 2e-4 s a fifth or a tenth of the step). With 2 ms the summed points drift above the instants
+  (by 8.7e-11 and 3.9e-9 s): a snap without its ``|T|`` term (1e-8 H = 2e-11 s) would leave the instant
+  inside the step before its point, cut that step there and take the sample with its inputs.
 """
 
 from __future__ import annotations
@@ -140,7 +142,8 @@ def test_sample_at_a_point_is_taken_there_for_an_interval_longer_than_the_snap(f
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
 @pytest.mark.parametrize("start, interval, step, count", [
     pytest.param(1e6, 1.0, 0.1, 25, id="1e6-step-0.1"),
-    pytest.param(2e5, 1.0, 1e-3, 1100, id="2e5-step-1ms"),
+    pytest.param(2e5, 1.0, 1e-3, 1100, id="2e5-step-1ms"),       # the sums drift below the instants
+    pytest.param(2e5, 1.0, 2e-3, 600, id="2e5-step-2ms-drift-up"),  # above them: +8.7e-11, +3.9e-9 s
 ])
 def test_sample_near_a_large_time_is_taken_at_its_point(fmus, tmp_path, variant, start, interval, step, count):
     grid = _grid(start - 10 * step, step, count, True)
