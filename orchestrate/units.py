@@ -7,7 +7,7 @@ the factor, :mod:`orchestrate.plant.interface`) and by the FMU inspection (a var
 a role only if its unit converts to the role's SI unit, :mod:`orchestrate.plant.inspect_fmu`).
 Core layer: imports nothing from ``orchestrate``.
 
-The compiler's unit parser (``orchestrate.compiler.fmu_writer``) is a different thing: it turns
+The compiler's unit parser (``orchestrate.compiler.fmi_units``) is a different thing: it turns
 any Modelica unit string into SI base-unit exponents for the ``<UnitDefinitions>`` of an FMU;
 a test checks that it gives the factors of this table for the symbols both know.
 """

@@ -93,9 +93,8 @@ from orchestrate.compiler.dependencies import (
     me_fmu_dependencies,
     set_fmi3_dependencies,
 )
-from orchestrate.compiler.fmu_writer import (
-    DEFAULT_TOLERANCE,
-    PATCH_MARKER,
+from orchestrate.compiler.casadi_patches import PATCH_MARKER
+from orchestrate.compiler.fmu_package import (
     PLATFORM_FMI2,
     PLATFORM_FMI3,
     FMUBuildError,
@@ -103,6 +102,7 @@ from orchestrate.compiler.fmu_writer import (
     compile_shared_library,
     fmi_headers_dir,
 )
+from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE
 from orchestrate.native_build import read_c_source
 
 __all__ = ["wrap_cosim", "experiment_tolerance", "FMUBuildError", "LAYERS", "EVENT_HEADERS",

@@ -58,14 +58,9 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import re
-import shlex
-import shutil
-import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,10 +68,21 @@ import casadi as ca
 import numpy as np
 
 from orchestrate.checks import is_number
-from orchestrate.errors import WmrCosimError
+from orchestrate.compiler.casadi_patches import PATCH_MARKER, patch_wrapper
 from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
+from orchestrate.compiler.fmi_units import unit_definition
+from orchestrate.compiler.fmu_package import (
+    PLATFORM_FMI2,
+    PLATFORM_FMI3,
+    STRUCTURED_NAME,
+    FMUBuildError,
+    atomic_write_fmu,
+    build_error,
+    compile_shared_library,
+    fmi_headers_dir,
+    validate_fmu,
+)
 from orchestrate.compiler.ode import ExplicitODE, Variable
-from orchestrate.native_build import read_c_source
 
 __all__ = [
     "FMUBuildError",
@@ -93,10 +99,6 @@ __all__ = [
     "DEFAULT_TOLERANCE",
 ]
 
-#: Binary directory of the shared library inside an FMI 3 / FMI 2 FMU (Linux x86-64 only).
-PLATFORM_FMI3 = "x86_64-linux"
-PLATFORM_FMI2 = "linux64"
-
 #: The relative tolerance every FMU of the project suggests (``<DefaultExperiment tolerance>``): for
 #: the importer's integrator of the ME FMUs, and the CS FMUs' own when the importer passes none.
 #: Measured on the motor plants against CVode at 1e-12 (tests/compiler/test_cs_adaptive.py), at
@@ -105,9 +107,6 @@ PLATFORM_FMI2 = "linux64"
 #: other wheel's acceleration; the states within 1.5e-10); at 1e-8 that torque is 2.2e-8 off, above the
 #: 1e-8 the project asks for, the states 2e-9.
 DEFAULT_TOLERANCE = 1e-9
-
-#: Comment written at the top of the patched CasADi wrapper; :mod:`cosim_wrap` checks it.
-PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
 
 _GENERATION_TOOL = f"wmr-cosim fmu_writer (CasADi {ca.__version__} DaeBuilder)"
 
@@ -118,123 +117,6 @@ EVENT_INDICATOR = "__wmr_z"
 _NEXT = "__wmr_n"   # hidden outputs: d_next = update(t, x, u, p, d)
 
 
-class FMUBuildError(WmrCosimError, RuntimeError):
-    """An FMU could not be built; the one-line message names the model and the cause."""
-
-
-def fmi_headers_dir() -> Path:
-    """Directory with the FMI 2.0 and 3.0 C headers (the copies shipped with fmpy)."""
-    import fmpy
-
-    path = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (path / "fmi3Functions.h").is_file() or not (path / "fmi2Functions.h").is_file():
-        raise FMUBuildError(f"FMI C headers not found in {path}")
-    return path
-
-
-# --------------------------------------------------------------------------------------
-# Units
-# --------------------------------------------------------------------------------------
-
-_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-
-
-def _exps(**e: int) -> dict[str, int]:
-    return {k: v for k, v in e.items() if v}
-
-
-# symbol -> (exponents of the SI base units, factor, offset)
-_UNITS: dict[str, tuple[dict[str, int], float, float]] = {
-    "1": ({}, 1.0, 0.0),
-    "kg": (_exps(kg=1), 1.0, 0.0),
-    "g": (_exps(kg=1), 1e-3, 0.0),
-    "m": (_exps(m=1), 1.0, 0.0),
-    "s": (_exps(s=1), 1.0, 0.0),
-    "min": (_exps(s=1), 60.0, 0.0),
-    "h": (_exps(s=1), 3600.0, 0.0),
-    "A": (_exps(A=1), 1.0, 0.0),
-    "K": (_exps(K=1), 1.0, 0.0),
-    "degC": (_exps(K=1), 1.0, 273.15),
-    "mol": (_exps(mol=1), 1.0, 0.0),
-    "cd": (_exps(cd=1), 1.0, 0.0),
-    "rad": (_exps(rad=1), 1.0, 0.0),
-    "deg": (_exps(rad=1), math.pi / 180.0, 0.0),
-    "rev": (_exps(rad=1), 2.0 * math.pi, 0.0),
-    "Hz": (_exps(s=-1), 1.0, 0.0),
-    "N": (_exps(kg=1, m=1, s=-2), 1.0, 0.0),
-    "J": (_exps(kg=1, m=2, s=-2), 1.0, 0.0),
-    "W": (_exps(kg=1, m=2, s=-3), 1.0, 0.0),
-    "Pa": (_exps(kg=1, m=-1, s=-2), 1.0, 0.0),
-    "C": (_exps(A=1, s=1), 1.0, 0.0),
-    "V": (_exps(kg=1, m=2, s=-3, A=-1), 1.0, 0.0),
-    "Ohm": (_exps(kg=1, m=2, s=-3, A=-2), 1.0, 0.0),
-    "S": (_exps(kg=-1, m=-2, s=3, A=2), 1.0, 0.0),
-    "F": (_exps(kg=-1, m=-2, s=4, A=2), 1.0, 0.0),
-    "H": (_exps(kg=1, m=2, s=-2, A=-2), 1.0, 0.0),
-    "Wb": (_exps(kg=1, m=2, s=-2, A=-1), 1.0, 0.0),
-    "T": (_exps(kg=1, s=-2, A=-1), 1.0, 0.0),
-}
-_PREFIXES = {"G": 1e9, "M": 1e6, "k": 1e3, "c": 1e-2, "m": 1e-3, "u": 1e-6, "n": 1e-9}
-_OPERAND = re.compile(r"^([A-Za-z]+)([+-]?\d+)?$")
-
-
-def _parse_operand(text: str) -> tuple[dict[str, int], float, float] | None:
-    if text == "1":
-        return _UNITS["1"]
-    match = _OPERAND.match(text)
-    if not match:
-        return None
-    symbol, exponent = match.group(1), int(match.group(2) or 1)
-    if symbol in _UNITS:
-        exps, factor, offset = _UNITS[symbol]
-    elif symbol[0] in _PREFIXES and symbol[1:] in _UNITS:
-        exps, factor, offset = _UNITS[symbol[1:]]
-        factor *= _PREFIXES[symbol[0]]
-    else:
-        return None
-    if offset and exponent != 1:
-        return None
-    return {k: v * exponent for k, v in exps.items()}, factor**exponent, offset
-
-
-def _parse_unit(unit: str) -> tuple[dict[str, int], float, float] | None:
-    """Modelica unit string (``"m/s2"``, ``"kg.m2"``, ``"N.m/rad"``) -> base-unit exponents, factor, offset."""
-    numerator, _, denominator = unit.replace(" ", "").partition("/")
-    denominator = denominator.strip("()")
-    total: dict[str, int] = {}
-    factor, offset, n_operands = 1.0, 0.0, 0
-    for sign, part in ((1, numerator), (-1, denominator)):
-        if not part:
-            continue
-        for operand in part.split("."):
-            parsed = _parse_operand(operand)
-            if parsed is None:
-                return None
-            exps, f, off = parsed
-            n_operands += 1
-            offset = off
-            for k, v in exps.items():
-                total[k] = total.get(k, 0) + sign * v
-            factor = factor * f if sign > 0 else factor / f
-    if offset and n_operands != 1:
-        return None
-    return {k: v for k, v in total.items() if v}, factor, offset
-
-
-def unit_definition(unit: str, tag: str = "Unit") -> ET.Element:
-    """``<Unit name=...>`` with a ``<BaseUnit>`` when the unit string is understood (FMI 2 and 3 alike)."""
-    element = ET.Element(tag, {"name": unit})
-    parsed = _parse_unit(unit)
-    if parsed is not None:
-        exps, factor, offset = parsed
-        attrs = {k: str(exps[k]) for k in _BASE if k in exps}
-        if factor != 1.0:
-            attrs["factor"] = repr(factor)
-        if offset:
-            attrs["offset"] = repr(offset)
-        ET.SubElement(element, "BaseUnit", attrs)
-    return element
-
 
 # --------------------------------------------------------------------------------------
 # Checks of the ExplicitODE
@@ -244,8 +126,7 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 _C_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
-def _fail(ode_name: str, cause: str) -> FMUBuildError:
-    return FMUBuildError(f"{ode_name}: {' '.join(cause.split())}")
+_fail = build_error   # "<model>: <cause>" as an FMUBuildError
 
 
 @dataclass(frozen=True)
@@ -609,243 +490,6 @@ def event_head(ode: ExplicitODE, model_description: Path) -> list[str]:
                 f"#define WMR_EV_ON_VR {vr[events.discrete[events.enable].name]}"])]
 
 
-# --------------------------------------------------------------------------------------
-# Patches of the generated C wrapper
-# --------------------------------------------------------------------------------------
-
-# (what it fixes, anchor in CasADi's <model>_wrap.c, replacement, expected number of anchors)
-_WRAP_PATCHES: tuple[tuple[str, str, str, int], ...] = (
-    (
-        "fmi3SetTime/EnterInitializationMode keep a stale cached evaluation",
-        "  // Initialize time\n  m->t = time;\n",
-        "  // Initialize time\n  m->t = time;\n  m->up_to_date = 0;  /* wmr-cosim: time changed */\n",
-        1,
-    ),
-    (
-        "fmi3EnterInitializationMode keeps a stale cached evaluation",
-        "  // Initialize time\n  m->t = startTime;\n",
-        "  // Initialize time\n  m->t = startTime;\n  m->up_to_date = 0;  /* wmr-cosim: time changed */\n",
-        1,
-    ),
-    (
-        "derivative evaluations read a null (zero) time",
-        "  m->arg[i++] = 0;  // t\n",
-        "  m->arg[i++] = &m->t;  // t (wmr-cosim: current time, not 0)\n",
-        2,
-    ),
-    (
-        "fmi3GetDirectionalDerivative ignores a seed on the time",
-        "  // Map forward seeds\n  m->arg[i++] = 0;\n",
-        "  // Map forward seeds\n  m->arg[i++] = m->d + var_offset[0];  /* wmr-cosim: the time's seed (vr 0) */\n",
-        1,
-    ),
-    (
-        "fmi3Reset leaves the time uninitialised",
-        "  // Initialize variables\n  for (i = 0; i < SZ_MEM; ++i) m->v[i] = start[i];\n",
-        "  // Initialize variables\n  for (i = 0; i < SZ_MEM; ++i) m->v[i] = start[i];\n"
-        "  m->t = 0;  /* wmr-cosim: was left uninitialised */\n",
-        1,
-    ),
-    (
-        "fmi3CompletedIntegratorStep leaves its output flags unwritten",
-        "  // We should not need this as there are no internal iterations\n  return fmi3OK;\n",
-        "  // We should not need this as there are no internal iterations\n"
-        "  (void)instance;\n  (void)noSetFMUStatePriorToCurrentPoint;\n"
-        "  if (enterEventMode) *enterEventMode = fmi3False;  /* wmr-cosim */\n"
-        "  if (terminateSimulation) *terminateSimulation = fmi3False;  /* wmr-cosim */\n"
-        "  return fmi3OK;\n",
-        1,
-    ),
-    (
-        "fmi3GetEventIndicators fails for a model without event indicators",
-        "#else\n  // No zero crossings\n  return fmi3Fatal;\n#endif\n",
-        "#else\n  // No zero crossings\n  (void)instance;\n  (void)eventIndicators;\n"
-        "  return nEventIndicators == 0 ? fmi3OK : fmi3Error;  /* wmr-cosim */\n#endif\n",
-        1,
-    ),
-    (
-        "fmi3GetDirectionalDerivative is not declared exported",
-        "\nfmi3Status fmi3GetDirectionalDerivative(\n",
-        "\nFMI3_Export fmi3Status fmi3GetDirectionalDerivative(\n",
-        1,
-    ),
-    (
-        "fmi3GetAdjointDerivative is not declared exported",
-        "\nfmi3Status fmi3GetAdjointDerivative(\n",
-        "\nFMI3_Export fmi3Status fmi3GetAdjointDerivative(\n",
-        1,
-    ),
-)
-
-
-# A model with events: CasADi's event functions (one-directional zero crossings of its own `when`
-# transitions, no discrete states) are renamed out of the way; c/wmr_events.h defines them.
-_EVENT_RENAMES: tuple[tuple[str, str], ...] = tuple(
-    (f"FMI3_Export fmi3Status fmi3{name}(", f"{'' if name == 'ExitInitializationMode' else '__attribute__((unused)) '}"
-                                            f"static fmi3Status wmr_casadi_{name}(")
-    for name in ("GetNumberOfEventIndicators", "GetEventIndicators", "EnterEventMode", "UpdateDiscreteStates",
-                 "ExitInitializationMode"))
-
-
-def _patch_wrapper(path: Path, ode_name: str, events_head: list[str] | None = None) -> None:
-    text = path.read_text()
-    patches = list(_WRAP_PATCHES)
-    if events_head is not None:
-        patches += [(f"events: {anchor.split('(')[0].split()[-1]}", anchor, replacement, 1)
-                    for anchor, replacement in _EVENT_RENAMES]
-    for what, anchor, replacement, count in patches:
-        found = text.count(anchor)
-        if found != count:
-            raise _fail(ode_name, f"cannot patch CasADi's wrapper ({what}): anchor found {found} times, expected {count}")
-        text = text.replace(anchor, replacement)
-    if events_head is not None:
-        text += "\n" + "\n".join(events_head) + "\n" + read_c_source("orchestrate.compiler", "wmr_events.h")
-    path.write_text(PATCH_MARKER + "\n" + text)
-
-
-# --------------------------------------------------------------------------------------
-# Compilation and packaging
-# --------------------------------------------------------------------------------------
-
-
-def compile_shared_library(sources: list[Path], output: Path, *, optimise: str, include_dirs: list[Path],
-                           defines: dict[str, str] | None = None, model: str = "model",
-                           object_cache: Path | None = None) -> Path:
-    """Compile C ``sources`` into the shared library ``output`` with gcc (``-Wall``: the project's C
-    layers are warning-free, ``tests/architecture/test_c_sources.py``); :class:`FMUBuildError` on failure.
-
-    Parameters
-    ----------
-    sources : list of Path
-        The C files.
-    output : Path
-        The shared library to write.
-    optimise : str
-        gcc's optimisation (and visibility) flags.
-    include_dirs : list of Path
-        ``-I`` folders.
-    defines : dict, optional
-        ``-D`` macros.
-    model : str
-        Names the model in an error message.
-    object_cache : Path, optional
-        A folder of objects compiled before (one build of a model's four FMUs compiles the same
-        CasADi model code four times): each source is compiled on its own, keyed by the SHA-256 of
-        its preprocessed text (``gcc -E -P``: every header it includes, the macros) and the
-        compiler's flags, the object reused when the key is found, then the objects are linked. The
-        library's code is that of one ``gcc`` call on all the sources (gcc compiles each file on its
-        own either way).
-    """
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        raise _fail(model, "no C compiler (gcc) on PATH")
-    flags = [*shlex.split(optimise), "-std=gnu99", "-Wall", "-fPIC"]
-    flags += [f"-I{d}" for d in include_dirs]
-    flags += [f"-D{k}={v}" for k, v in (defines or {}).items()]
-    if object_cache is None:
-        _gcc(model, [compiler, *flags, "-shared", "-o", str(output), *(str(s) for s in sources), "-lm"], output)
-        return output
-    object_cache.mkdir(parents=True, exist_ok=True)
-    objects = [_cached_object(compiler, flags, Path(s), object_cache, model) for s in sources]
-    _gcc(model, [compiler, *shlex.split(optimise), "-fPIC", "-shared", "-o", str(output), *map(str, objects), "-lm"],
-         output)
-    return output
-
-
-def _gcc(model: str, command: list[str], output: Path) -> str:
-    """Run one gcc ``command`` that writes ``output``; its standard output, or :class:`FMUBuildError`."""
-    try:
-        run = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    except subprocess.TimeoutExpired as exc:
-        raise _fail(model, "gcc timed out after 600 s") from exc
-    if run.returncode != 0 or (output is not None and not output.is_file()):
-        lines = [line for line in run.stderr.splitlines() if line.strip()]
-        first = next((line for line in lines if "error" in line.lower()), lines[0] if lines else "no output")
-        raise _fail(model, f"gcc failed: {first}")
-    return run.stdout
-
-
-def _cached_object(compiler: str, flags: list[str], source: Path, cache: Path, model: str) -> Path:
-    """The object of ``source`` compiled with ``flags``, from ``cache`` or compiled into it."""
-    import hashlib
-
-    text = _gcc(model, [compiler, *flags, "-E", "-P", str(source)], None)
-    key = hashlib.sha256("\0".join([compiler, *(f for f in flags if not f.startswith("-I")), text]).encode())
-    obj = cache / f"{key.hexdigest()[:32]}.o"
-    if not obj.is_file():
-        part = cache / f".{obj.stem}.{os.getpid()}.part.o"
-        _gcc(model, [compiler, *flags, "-c", "-o", str(part), str(source)], part)
-        os.replace(part, obj)
-    return obj
-
-
-def atomic_write_fmu(files: dict[str, Path], out_path: Path, *, validate: bool = True, model: str = "model") -> Path:
-    """Zip ``{archive name: local file}`` into ``out_path`` atomically (validated first, :func:`validate_fmu`)."""
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out_path.stem}.", suffix=".fmu.part", dir=out_path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
-            for arcname in sorted(files, key=lambda n: (n != "modelDescription.xml", n)):
-                archive.write(files[arcname], arcname)
-        if validate:
-            problems = validate_fmu(tmp)
-            if problems:
-                raise _fail(model, f"the FMU does not validate ({len(problems)} problems): {problems[0]}")
-        os.chmod(tmp, 0o644)  # mkstemp made it private
-        os.replace(tmp, out_path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return out_path
-
-
-# FMI 3.0 section 2.4.7.5.1 (FMI 2.0 section 2.2.9): the grammar of a "structured" variable name as
-# fmpy's validation writes it for lark; it is regular, so it is this regular expression. lark reads the
-# grammar's escape literals its own way: "\\" is one backslash, "\"" a quote, "\f" "\n" "\r" "\t"
-# the control characters, and "\'" "\?" "\a" "\b" "\v" stay two characters (a backslash then a
-# character: of these only "\'" is not already a backslash followed by a qchar).
-_QCHAR = r"[_a-zA-Z0-9!#$%&()*+,\-./:;<>=?@\[\]^{}|~ \\\"\f\n\r\t]"
-_QNAME = rf"'(?:{_QCHAR}|\\')+'"
-_BNAME = rf"(?:[_a-zA-Z][_a-zA-Z0-9]*|{_QNAME})"
-_INDICES = r"(?:\[[0-9]+(?:,[0-9]+)*\])"
-_IDENTIFIER = rf"{_BNAME}{_INDICES}?(?:\.{_BNAME}{_INDICES}?)*"
-STRUCTURED_NAME = re.compile(rf"(?:{_IDENTIFIER}|der\({_IDENTIFIER}(?:,[0-9]+)?\))")
-
-
-def validate_fmu(path: Path) -> list[str]:
-    """The problems fmpy's ``validate_fmu`` finds in the FMU ``path`` (empty: none), in linear time.
-
-    fmpy checks every name of a ``structured`` naming convention with an Earley parser
-    (lark), 2 ms a name: 2 s for a model of 500 states, once per FMU. The same grammar is checked
-    here with :data:`STRUCTURED_NAME` (``tests/compiler/test_fmu_writer_me.py`` holds the two to the
-    same verdicts); everything else is fmpy's own validation (schema, uniqueness, ModelStructure,
-    start values, causality and variability, units) and its check of the archive's paths.
-    """
-    from fmpy import read_model_description
-    from fmpy.model_description import ValidationError
-
-    with zipfile.ZipFile(path) as archive:
-        problems = [f'The file path "{f.orig_filename}" contains a backslash.'
-                    for f in archive.filelist if "\\" in f.orig_filename]
-    try:
-        description = read_model_description(str(path), validate=True, validate_variable_names=False,
-                                             validate_model_structure=True)
-    except ValidationError as exc:
-        return exc.problems
-    except Exception as exc:  # fmpy's reader raises what its XML and schema libraries raise
-        return [str(exc)]
-    structured = description.variableNamingConvention != "flat"
-    for v in description.modelVariables:
-        if structured and not STRUCTURED_NAME.fullmatch(v.name):
-            problems.append(f'"{v.name}" (line {v.sourceline}) is not a legal variable name for naming convention '
-                            f'"structured".')
-        elif not structured and any(c in v.name for c in "\r\n\t"):
-            problems.append(f'Variable "{v.name}" (line {v.sourceline}) contains an illegal character (CR, LF or tab).')
-    return problems
-
-
 def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", object_cache: Path | None = None,
                  tolerance: float = DEFAULT_TOLERANCE) -> Path:
     """Write ``ode`` as an FMI 3.0 Model Exchange FMU at ``out_path`` and return ``out_path``.
@@ -878,7 +522,7 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
         if not wrap_c.is_file() or not model_c.is_file():
             raise _fail(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
         head = event_head(ode, tmp / "modelDescription.xml") if ode.events is not None else None
-        _patch_wrapper(wrap_c, ode.name, head)
+        patch_wrapper(wrap_c, ode.name, head)
         oracle = files.get(ORACLE)
         _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text(),
                                  tolerance=float(tolerance))

@@ -48,7 +48,7 @@ from pathlib import Path
 
 from orchestrate.compiler.cosim_wrap import UnpackedME, build_from_me_fmu, fmi2_description, fmi2_source_head, write_layer_source
 from orchestrate.compiler.dependencies import add_fmi2_unknown, fmi2_runtime_knowns, initial_knowns
-from orchestrate.compiler.fmu_writer import PLATFORM_FMI2, FMUBuildError
+from orchestrate.compiler.fmu_package import PLATFORM_FMI2, FMUBuildError
 
 __all__ = ["wrap_me2", "FMUBuildError"]
 

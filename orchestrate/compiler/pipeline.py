@@ -107,7 +107,8 @@ COSIM_STEP: float = 1e-3
 
 _RECORD_FORMAT = 1
 _BUILD_MODULES = ("ode.py", "event_lowering.py", "modelica_source.py", "modelica_ast.py", "pipeline.py",
-                  "fmu_writer.py", "dependencies.py", "cosim_wrap.py", "me2_wrap.py")
+                  "fmu_writer.py", "fmi_units.py", "fmu_package.py", "casadi_patches.py", "dependencies.py",
+                  "cosim_wrap.py", "me2_wrap.py")
 
 #: A build stage running longer than this (seconds) is announced, and a build that has run this long
 #: reports the end of each stage with its seconds; shorter builds print only their one line.
