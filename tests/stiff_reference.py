@@ -321,7 +321,8 @@ MODELS = {"VanDerPol": (VanDerPol(), 2000.0), "Robertson": (Robertson(), 1e5), "
 #: To ``dy`` the comparisons add ``NOMINAL_FACTOR * rtol * nominal`` of the signal as the FMU declares it
 #: (1 if it does not): the absolute tolerance an importer like fmpy asks CVode to hold (``atol = rtol *
 #: nominal``), with room for its accumulation. It matters only for Robertson's y2 in an FMU without
-#: y2's nominal value 1e-5 (the project's: 1e-9 absolute against a peak of 3.6e-5; measured 2.4e-11).
+#: y2's nominal value 1e-5 (1e-9 absolute against a peak of 3.6e-5; measured 2.4e-11); every FMU of
+#: these tests now declares it (the project's compiler carries Modelica's ``nominal``).
 TUBE: dict[str, tuple[float, float]] = {"VanDerPol": (1e-3, 1e-6), "Robertson": (0.0, 1e-7),
                                         "DiodeBridge": (1e-7, 2e-7)}
 

@@ -7,12 +7,13 @@ functions out of the way and appends ``c/wmr_events.h`` after the generated ``#d
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from orchestrate.compiler.fmu_package import build_error
 from orchestrate.native_build import read_c_source
 
-__all__ = ["PATCH_MARKER", "WRAP_PATCHES", "patch_wrapper"]
+__all__ = ["PATCH_MARKER", "WRAP_PATCHES", "NOMINALS_RENAME", "nominals_head", "patch_wrapper"]
 
 #: Comment written at the top of the patched CasADi wrapper; :mod:`cosim_wrap` checks it.
 PATCH_MARKER = "/* wmr-cosim fmu_writer: patched CasADi 3.8.2 FMI 3 wrapper */"
@@ -92,7 +93,46 @@ _EVENT_RENAMES: tuple[tuple[str, str], ...] = tuple(
                  "ExitInitializationMode"))
 
 
-def patch_wrapper(path: Path, ode_name: str, events_head: list[str] | None = None) -> None:
+#: CasADi's fmi3GetNominalsOfContinuousStates ("Not implemented: Assume 1"), renamed out of the way:
+#: c/wmr_nominals.h defines it with the model's nominal values.
+NOMINALS_RENAME = ("FMI3_Export fmi3Status fmi3GetNominalsOfContinuousStates(",
+                   "__attribute__((unused)) static fmi3Status wmr_casadi_GetNominalsOfContinuousStates(")
+
+_STATE_VRS = re.compile(r"^fmi3ValueReference x_vr\[N_X\] = \{([0-9, ]*)\};$", re.MULTILINE)
+
+
+def nominals_head(text: str, nominal_of: dict[int, float], ode_name: str) -> list[str]:
+    """The generated ``#define`` lines ``c/wmr_nominals.h`` reads, in the wrapper's order of the states.
+
+    Parameters
+    ----------
+    text : str
+        CasADi's ``<model>_wrap.c`` (its ``x_vr[N_X]``, the value references of the states in the order
+        of the continuous-state vector, is read).
+    nominal_of : dict
+        ``{value reference of a state: nominal}``; a state not in it has nominal 1.
+    ode_name : str
+        Names the model in an error message.
+
+    Returns
+    -------
+    list of str
+        ``#define WMR_NOMINAL_N`` and ``#define WMR_NOMINALS``.
+    """
+    found = _STATE_VRS.findall(text)
+    if len(found) != 1:
+        raise build_error(ode_name, f"cannot patch CasADi's wrapper (nominals): x_vr[N_X] found {len(found)} times")
+    vrs = [int(v) for v in found[0].replace(" ", "").split(",") if v]
+    unknown = sorted(set(nominal_of) - set(vrs))
+    if unknown:
+        raise build_error(ode_name, f"nominal values given for value references {unknown}, which are no states")
+    values = [repr(float(nominal_of.get(vr, 1.0))) for vr in vrs]
+    return ["/* wmr-cosim fmu_writer: nominal values of the states (generated) */", "#define WMR_FMU_BUILD 1",
+            f"#define WMR_NOMINAL_N {len(vrs)}", "#define WMR_NOMINALS {" + (", ".join(values) or "0") + "}"]
+
+
+def patch_wrapper(path: Path, ode_name: str, events_head: list[str] | None = None,
+                  nominal_of: dict[int, float] | None = None) -> None:
     """Patch CasADi's wrapper ``path`` in place and mark it with :data:`PATCH_MARKER`.
 
     Parameters
@@ -104,12 +144,19 @@ def patch_wrapper(path: Path, ode_name: str, events_head: list[str] | None = Non
     events_head : list of str, optional
         The generated ``#define`` lines of a model with events (``fmu_writer.event_head``): CasADi's
         event functions are renamed and ``c/wmr_events.h`` appended after them.
+    nominal_of : dict, optional
+        ``{value reference of a state: nominal}`` (:func:`nominals_head`): CasADi's
+        ``fmi3GetNominalsOfContinuousStates`` is renamed and ``c/wmr_nominals.h`` appended. None: left
+        as CasADi wrote it (every nominal 1).
     """
     text = path.read_text()
     patches = list(WRAP_PATCHES)
     if events_head is not None:
         patches += [(f"events: {anchor.split('(')[0].split()[-1]}", anchor, replacement, 1)
                     for anchor, replacement in _EVENT_RENAMES]
+    head = None if nominal_of is None else nominals_head(text, nominal_of, ode_name)
+    if head is not None:
+        patches.append(("nominals", *NOMINALS_RENAME, 1))
     for what, anchor, replacement, count in patches:
         found = text.count(anchor)
         if found != count:
@@ -117,4 +164,6 @@ def patch_wrapper(path: Path, ode_name: str, events_head: list[str] | None = Non
         text = text.replace(anchor, replacement)
     if events_head is not None:
         text += "\n" + "\n".join(events_head) + "\n" + read_c_source("orchestrate.compiler", "wmr_events.h")
+    if head is not None:
+        text += "\n" + "\n".join(head) + "\n" + read_c_source("orchestrate.compiler", "wmr_nominals.h")
     path.write_text(PATCH_MARKER + "\n" + text)

@@ -314,7 +314,7 @@ def fmi2_description(src: ET.Element, interface: ET.Element, *, tool: str,
 
     ``interface`` is the ``<CoSimulation>`` or ``<ModelExchange>`` element. Every variable of
     ``src`` (Float64 only) becomes a ``<ScalarVariable>`` with the same name, value reference,
-    description, causality, variability, initial, unit and start; a ``derivative`` (the
+    description, causality, variability, initial, unit, nominal and start; a ``derivative`` (the
     state's value reference in FMI 3) becomes the state's 1-based index. Returns the root
     (``<ModelStructure>`` is the caller's) and ``{value reference: index}``.
     """
@@ -342,7 +342,8 @@ def fmi2_description(src: ET.Element, interface: ET.Element, *, tool: str,
             if var.get(k) is not None})
         if var.get("causality") == "independent":
             sv.set("variability", "continuous")
-        real = ET.SubElement(sv, "Real", {k: var.get(k) for k in ("unit", "start") if var.get(k) is not None})
+        real = ET.SubElement(sv, "Real", {k: var.get(k) for k in ("unit", "nominal", "start")
+                                          if var.get(k) is not None})
         if var.get("derivative") is not None:
             real.set("derivative", str(index[var.get("derivative")]))
     return root, {int(vr): i for vr, i in index.items()}
@@ -362,7 +363,9 @@ def _cs2_description(me_root: ET.Element, *, step: float, tolerance: float,
         "canSerializeFMUstate": "false",
         "providesDirectionalDerivative": "false",
     })
-    experiment = {"stepSize": repr(step), "tolerance": repr(tolerance)}
+    own = src.find("DefaultExperiment")   # the model's start and stop time, as the ME FMU has them
+    experiment = {k: own.get(k) for k in ("startTime", "stopTime") if own is not None and own.get(k) is not None}
+    experiment.update({"stepSize": repr(step), "tolerance": repr(tolerance)})
     root, index = fmi2_description(src, cs, tool=_GENERATION_TOOL, experiment=experiment)
     structure = ET.SubElement(root, "ModelStructure")
     for fmi3_tag, fmi2_tag in (("Output", "Outputs"), ("InitialUnknown", "InitialUnknowns")):

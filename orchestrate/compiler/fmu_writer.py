@@ -32,9 +32,15 @@ the defects of that export (each one checked by ``tests/compiler/test_fmu_writer
   ``fmi3Fatal`` for a model without event indicators.  Patched.
 * ``compile_fmu`` compiles without optimisation: the shared library is compiled
   here with gcc and ``optimise`` (default ``-O2``).
-* There is no ``<DefaultExperiment>``: one with the ``tolerance`` of
-  :data:`DEFAULT_TOLERANCE` is added (the importer's integrator reads it; the CS wrappers take
-  it as their own default).
+* There is no ``<DefaultExperiment>``: one is added with the model's ``experiment`` annotation
+  (:class:`~orchestrate.compiler.ode.Experiment`: ``startTime``, ``stopTime``, ``stepSize`` = its
+  ``Interval``, only those given) and the ``tolerance`` of the annotation, else
+  :data:`DEFAULT_TOLERANCE` (the importer's integrator reads it; the CS wrappers take it as their own
+  default).
+* The variables have no ``nominal``, and ``fmi3GetNominalsOfContinuousStates`` returns 1 for every
+  state: the Modelica ``nominal`` of each variable that declares one is written on its ``<Float64>``
+  (a positive finite number, checked), and the function is replaced by ``c/wmr_nominals.h``, which
+  returns the states' nominals (so an importer's integrator controls a state to ``rtol * nominal``).
 
 Events (an ExplicitODE with :class:`~orchestrate.compiler.ode.Events`): CasADi 3.8.2's own zero
 crossings are one-directional (positive to negative, for its ``when`` transitions) and it has no
@@ -71,6 +77,7 @@ from orchestrate.checks import is_number
 from orchestrate.compiler.casadi_patches import PATCH_MARKER, patch_wrapper
 from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
 from orchestrate.compiler.fmi_units import unit_definition
+from orchestrate.compiler.fmu_defaults import DEFAULT_TOLERANCE, declared_nominals, default_experiment, state_nominals
 from orchestrate.compiler.fmu_package import (
     PLATFORM_FMI2,
     PLATFORM_FMI3,
@@ -82,7 +89,7 @@ from orchestrate.compiler.fmu_package import (
     fmi_headers_dir,
     validate_fmu,
 )
-from orchestrate.compiler.ode import ExplicitODE, Variable
+from orchestrate.compiler.ode import ExplicitODE, Variable, nominal_problem
 
 __all__ = [
     "FMUBuildError",
@@ -99,14 +106,6 @@ __all__ = [
     "DEFAULT_TOLERANCE",
 ]
 
-#: The relative tolerance every FMU of the project suggests (``<DefaultExperiment tolerance>``): for
-#: the importer's integrator of the ME FMUs, and the CS FMUs' own when the importer passes none.
-#: Measured on the motor plants against CVode at 1e-12 (tests/compiler/test_cs_adaptive.py), at
-#: communication steps of 1 ms, 10 ms and 0.1 s: at 1e-9 the CS runs are within 2.7e-9 of every
-#: output's range (the friction plant's holding torque, an output computed from the currents and the
-#: other wheel's acceleration; the states within 1.5e-10); at 1e-8 that torque is 2.2e-8 off, above the
-#: 1e-8 the project asks for, the states 2e-9.
-DEFAULT_TOLERANCE = 1e-9
 
 _GENERATION_TOOL = f"wmr-cosim fmu_writer (CasADi {ca.__version__} DaeBuilder)"
 
@@ -171,6 +170,11 @@ def _check_ode(ode: ExplicitODE) -> _Layout:
             raise _fail(name, f"variable name {var.name!r} is reserved")
         if not math.isfinite(var.start):
             raise _fail(name, f"start value of {var.name!r} is not finite")
+        problem = nominal_problem(var.nominal)
+        if problem:
+            raise _fail(name, f"{var.name!r}: {problem}")
+    if ode.experiment is not None and ode.experiment.problems():
+        raise _fail(name, f"malformed experiment: {ode.experiment.problems()[0]}")
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise _fail(name, f"duplicate variable names {duplicates}")
@@ -362,7 +366,7 @@ def _initial_unknowns(ode: ExplicitODE, variables: ET.Element, structure: ET.Ele
 
 
 def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | None, wrap_text: str,
-                             tolerance: float = DEFAULT_TOLERANCE) -> None:
+                             tolerance: float | None = None) -> None:
     tree = ET.parse(path)
     root = tree.getroot()
     root.set("modelName", ode.name)
@@ -414,12 +418,18 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         position = next(i for i, child in enumerate(root) if child.tag in _BEFORE_UNITS)
         root.insert(position, unit_defs)
 
-    # 3b. the suggested tolerance: DefaultExperiment comes right before ModelVariables
+    # 3b. the model's experiment and the suggested tolerance: DefaultExperiment comes right before
+    #     ModelVariables; the nominal values on the variables that declare one
     experiment = root.find("DefaultExperiment")
     if experiment is None:
         experiment = ET.Element("DefaultExperiment")
         root.insert(list(root).index(variables), experiment)
-    experiment.set("tolerance", repr(tolerance))
+    for attribute, value in default_experiment(ode, tolerance).items():
+        experiment.set(attribute, value)
+    nominal = declared_nominals(ode)
+    for var in variables:
+        if var.get("name") in nominal and var.tag == "Float64":
+            var.set("nominal", repr(nominal[var.get("name")]))
 
     # 4. InitialUnknowns by the FMI 3.0 rules (section 2.4.8), then the EventIndicators
     _initial_unknowns(ode, variables, structure)
@@ -491,7 +501,7 @@ def event_head(ode: ExplicitODE, model_description: Path) -> list[str]:
 
 
 def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", object_cache: Path | None = None,
-                 tolerance: float = DEFAULT_TOLERANCE) -> Path:
+                 tolerance: float | None = None) -> Path:
     """Write ``ode`` as an FMI 3.0 Model Exchange FMU at ``out_path`` and return ``out_path``.
 
     The FMU carries every variable's unit and description, the model's description,
@@ -499,13 +509,14 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
     as compiled; :func:`orchestrate.compiler.cosim_wrap.wrap_cosim` builds on them).
     ``optimise`` holds the gcc optimisation flags (e.g. ``"-O0"``, ``"-O2"``); ``object_cache`` a
     folder of compiled objects to reuse (:func:`compile_shared_library`); ``tolerance``
-    is the ``<DefaultExperiment>`` tolerance (a positive number).
+    is the ``<DefaultExperiment>`` tolerance (a positive number; default: the model's experiment
+    ``Tolerance``, else :data:`DEFAULT_TOLERANCE`).
     The FMU is built in a temporary directory, validated with fmpy, and moved to
     ``out_path`` atomically. Raises :class:`FMUBuildError` on failure.
     """
     if not isinstance(ode, ExplicitODE):
         raise FMUBuildError(f"write_me_fmu expects an ExplicitODE, got {type(ode).__name__}")
-    if not (is_number(tolerance) and 0 < tolerance < math.inf):
+    if tolerance is not None and not (is_number(tolerance) and 0 < tolerance < math.inf):
         raise FMUBuildError(f"{ode.name}: the tolerance must be a positive number, not {tolerance!r}")
     layout = _check_ode(ode)
     ident = ode.model_identifier
@@ -522,10 +533,10 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
         if not wrap_c.is_file() or not model_c.is_file():
             raise _fail(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
         head = event_head(ode, tmp / "modelDescription.xml") if ode.events is not None else None
-        patch_wrapper(wrap_c, ode.name, head)
+        patch_wrapper(wrap_c, ode.name, head, state_nominals(ode, tmp / "modelDescription.xml"))
         oracle = files.get(ORACLE)
         _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text(),
-                                 tolerance=float(tolerance))
+                                 tolerance=None if tolerance is None else float(tolerance))
         library = compile_shared_library([model_c, wrap_c], tmp / f"{ident}.so", optimise=optimise,
                                          include_dirs=[fmi_headers_dir(), tmp], model=ode.name,
                                          object_cache=object_cache)

@@ -20,9 +20,12 @@ A model without events has ``events is None`` and the four-argument ``rhs`` of b
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
+
+from orchestrate.checks import is_number
 
 
 @dataclass(frozen=True)
@@ -31,13 +34,84 @@ class Variable:
 
     ``name`` is the flattened Modelica name (for example ``"theta"`` or
     ``"motR.i"``); ``unit`` an SI unit string (``""`` if dimensionless);
-    ``start`` the start value (initial state, default input, parameter value).
+    ``start`` the start value (initial state, default input, parameter value); ``nominal`` the
+    Modelica ``nominal`` attribute (a positive number: the scale an importer's integrator takes the
+    absolute tolerance of a state from, ``rtol * nominal``), None when the model gives none.
     """
 
     name: str
     unit: str = ""
     description: str = ""
     start: float = 0.0
+    nominal: float | None = None
+
+
+def nominal_problem(nominal: object) -> str | None:
+    """Why ``nominal`` cannot be a variable's nominal value (FMI 2.0 and 3.0: a number > 0), or None.
+
+    Parameters
+    ----------
+    nominal : object
+        The value (None: not given, accepted).
+
+    Returns
+    -------
+    str or None
+        The cause in a few words, None if the value is acceptable.
+    """
+    if nominal is None:
+        return None
+    if not is_number(nominal):
+        return f"the nominal value must be a number, not {nominal!r}"
+    if not (math.isfinite(nominal) and nominal > 0):
+        return f"the nominal value must be a positive finite number, not {nominal!r}"
+    return None
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """The Modelica ``experiment`` annotation (Modelica 3.6, section 18.4) -> ``<DefaultExperiment>``.
+
+    Every field is optional (None: not given); an FMU carries only the attributes given.
+
+    Attributes
+    ----------
+    start_time, stop_time : float or None
+        ``StartTime`` and ``StopTime`` [s] (``startTime``, ``stopTime``).
+    interval : float or None
+        ``Interval`` [s], the output interval (``stepSize``).
+    tolerance : float or None
+        ``Tolerance``, the relative tolerance of the integrator (``tolerance``).
+    """
+
+    start_time: float | None = None
+    stop_time: float | None = None
+    interval: float | None = None
+    tolerance: float | None = None
+
+    def problems(self) -> list[str]:
+        """What makes this experiment malformed (empty: nothing): a value that is not a finite number,
+        ``Interval <= 0``, ``Tolerance <= 0``, ``StopTime < StartTime``.
+
+        Returns
+        -------
+        list of str
+            One cause per problem, in words.
+        """
+        found = []
+        for label, value in (("StartTime", self.start_time), ("StopTime", self.stop_time),
+                             ("Interval", self.interval), ("Tolerance", self.tolerance)):
+            if value is not None and not (is_number(value) and math.isfinite(value)):
+                found.append(f"experiment {label}={value!r} is not a finite number")
+        if found:
+            return found
+        for label, value in (("Interval", self.interval), ("Tolerance", self.tolerance)):
+            if value is not None and not value > 0:
+                found.append(f"experiment {label}={value!r} must be positive")
+        start = 0.0 if self.start_time is None else self.start_time
+        if self.stop_time is not None and self.stop_time < start:
+            found.append(f"experiment StopTime={self.stop_time!r} is before StartTime={start!r}")
+        return found
 
 
 @dataclass(frozen=True)
@@ -112,6 +186,7 @@ class ExplicitODE:
     that state itself exposed with causality ``output`` (its ``y`` entry is the state).
     ``time_dependent`` says whether ``rhs`` depends explicitly on ``t``.
     With ``events`` (:class:`Events`), ``rhs`` has a fifth input ``d``, the held discrete vector.
+    ``experiment`` is the model's ``experiment`` annotation (:class:`Experiment`), None without one.
     """
 
     name: str
@@ -124,6 +199,7 @@ class ExplicitODE:
     time_dependent: bool = False
     source_files: list[str] = field(default_factory=list)
     events: Events | None = None
+    experiment: Experiment | None = None
 
     @property
     def model_identifier(self) -> str:

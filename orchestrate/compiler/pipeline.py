@@ -5,8 +5,10 @@ For every model ``<Short>`` (see :data:`DEFAULT_MODELS`) :func:`build_all` write
 ``<Short>_ME2.fmu`` (FMI 2.0 Model Exchange, the same compiled model, :func:`~.me2_wrap.wrap_me2`),
 ``<Short>_CS3.fmu`` and ``<Short>_CS2.fmu`` (FMI 3.0 / 2.0 Co-Simulation, an error-controlled
 Dormand-Prince 5(4) inside ``doStep``, :func:`~.cosim_wrap.wrap_cosim`). Every FMU's
-``<DefaultExperiment>`` has the tolerance :data:`~.fmu_writer.DEFAULT_TOLERANCE`; the CS FMUs' also
-the ``stepSize`` :data:`COSIM_STEP`.
+``<DefaultExperiment>`` carries the model's ``experiment`` annotation (``startTime``, ``stopTime``,
+``stepSize`` = ``Interval``, ``tolerance``, those given) and otherwise the tolerance
+:data:`~.fmu_writer.DEFAULT_TOLERANCE`; the CS FMUs' ``stepSize`` is the ``Interval``, else
+:data:`COSIM_STEP`.
 
 Incremental: ``out_dir/.build/<Short>.json`` records what a model was built from -- the
 content hashes of the Modelica files it depends on (``ExplicitODE.source_files``), the
@@ -101,14 +103,14 @@ def models_of_kind(*kinds: str) -> dict[str, str]:
 #: FMU variants built for every model.
 VARIANTS: tuple[str, ...] = ("ME3", "ME2", "CS3", "CS2")
 
-#: The communication step the Co-Simulation FMUs suggest (``DefaultExperiment stepSize``), s; their
-#: internal steps follow the error control.
+#: The communication step the Co-Simulation FMUs suggest (``DefaultExperiment stepSize``) when the model's
+#: ``experiment`` annotation gives no ``Interval``, s; their internal steps follow the error control.
 COSIM_STEP: float = 1e-3
 
 _RECORD_FORMAT = 1
 _BUILD_MODULES = ("ode.py", "event_lowering.py", "modelica_source.py", "modelica_ast.py", "pipeline.py",
-                  "fmu_writer.py", "fmi_units.py", "fmu_package.py", "casadi_patches.py", "dependencies.py",
-                  "cosim_wrap.py", "me2_wrap.py")
+                  "fmu_writer.py", "fmu_defaults.py", "fmi_units.py", "fmu_package.py", "casadi_patches.py",
+                  "dependencies.py", "cosim_wrap.py", "me2_wrap.py")
 
 #: A build stage running longer than this (seconds) is announced, and a build that has run this long
 #: reports the end of each stage with its seconds; shorter builds print only their one line.
@@ -278,11 +280,12 @@ class _StageReport:
 
 
 def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
-                *, step: float = COSIM_STEP, stages: Callable[[str], None] | None = None) -> list[Path]:
+                *, step: float | None = None, stages: Callable[[str], None] | None = None) -> list[Path]:
     """Build the FMUs ``{variant: path}`` of ``model_name``; return its Modelica sources.
 
     All FMUs are built in a staging directory next to the targets and moved into place
-    only when every one succeeded; the four FMUs share the objects gcc compiled for the model's
+    only when every one succeeded (``step``: the CS FMUs' ``stepSize``, default the model's experiment
+    ``Interval``, else :data:`COSIM_STEP`); the four FMUs share the objects gcc compiled for the model's
     CasADi code (:func:`~.fmu_writer.compile_shared_library`). ``stages(name)`` is called as each
     stage starts (the front end's, then each FMU). Raises :class:`~.frontend.ModelicaBuildError` or
     :class:`~.fmu_writer.FMUBuildError`.
@@ -295,6 +298,8 @@ def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
     objects = staging / ".objects"
     try:
         staged = {v: staging / p.name for v, p in fmus.items()}
+        interval = None if ode.experiment is None else ode.experiment.interval
+        cs_step = step if step is not None else (COSIM_STEP if interval is None else interval)
         n = len(ode.states)
         stage(f"ME3 FMU: CasADi code, gcc ({n} state{'s' if n != 1 else ''})")
         write_me_fmu(ode, staged["ME3"], object_cache=objects)
@@ -304,7 +309,7 @@ def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
         for variant, version in (("CS3", 3), ("CS2", 2)):
             if variant in staged:
                 stage(f"{variant} FMU: gcc")
-                wrap_cosim(staged["ME3"], staged[variant], fmi_version=version, step=step, object_cache=objects)
+                wrap_cosim(staged["ME3"], staged[variant], fmi_version=version, step=cs_step, object_cache=objects)
         for variant, path in staged.items():
             os.chmod(path, 0o644)  # the writers' temporary files are private (0600)
             os.replace(path, fmus[variant])

@@ -129,6 +129,11 @@ def _deviation(res: np.ndarray, ref: np.ndarray) -> dict[str, float]:
 
 
 # -- every FMU says its tolerance ------------------------------------------------------------------
+#: The ``experiment`` annotations of the project's models (modelica/WMR): ``KinematicClosedLoop.mo`` has
+#: ``experiment(StartTime=0, StopTime=40, Tolerance=1e-9, Interval=0.01)``; the others have none.
+EXPERIMENTS = {"KinematicClosedLoop": {"startTime": "0.0", "stopTime": "40.0", "stepSize": "0.01"}}
+
+
 def test_every_project_fmu_has_a_default_experiment_tolerance(built_fmus):
     for plant, paths in built_fmus.items():
         for variant in VARIANTS:
@@ -136,8 +141,13 @@ def test_every_project_fmu_has_a_default_experiment_tolerance(built_fmus):
                 root = ET.fromstring(archive.read("modelDescription.xml"))
             experiment = root.find("DefaultExperiment")
             assert float(experiment.get("tolerance")) == DEFAULT_TOLERANCE, (plant, variant)
-            # the CS FMUs suggest a communication step; the ME FMUs leave the output interval to the importer
-            assert experiment.get("stepSize") == (repr(COSIM_STEP) if variant.startswith("CS") else None)
+            # the model's experiment where it has one; else the CS FMUs suggest a communication step and
+            # the ME FMUs leave the output interval to the importer
+            own = EXPERIMENTS.get(plant, {})
+            step = own.get("stepSize", repr(COSIM_STEP) if variant.startswith("CS") else None)
+            assert experiment.get("stepSize") == step, (plant, variant)
+            assert {k: experiment.get(k) for k in ("startTime", "stopTime")} == {
+                k: own.get(k) for k in ("startTime", "stopTime")}, (plant, variant)
             cs = root.find("CoSimulation")
             assert cs is None or cs.get("fixedInternalStepSize") is None     # the steps follow the error control
 

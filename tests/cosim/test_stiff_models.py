@@ -263,18 +263,55 @@ def test_the_c_fmus_declare_their_experiment_and_nominals(stiff_c_fmus):
             assert md.numberOfEventIndicators == (4 if key == "diode_bridge" else 0)
 
 
-@pytest.mark.xfail(strict=True, reason="the compiler drops the Modelica 'nominal' attribute and the "
-                   "'experiment' annotation: no nominal on y2, no DefaultExperiment in the FMUs")
+#: (start, stop, interval, tolerance) of each model's ``experiment`` annotation (tests/data/StiffModels),
+#: what the C FMUs declare by hand (:func:`test_the_c_fmus_declare_their_experiment_and_nominals`).
+EXPERIMENTS = {"VanDerPol": (0.0, 3000.0, 3.0, 1e-6), "Robertson": (0.0, 1e5, 100.0, 1e-6),
+               "DiodeBridge": (0.0, 0.1, 1e-4, 1e-6)}
+
+
 def test_the_projects_fmus_keep_the_nominal_and_the_experiment(stiff_built_fmus):
     """``Robertson.mo`` declares ``y2(nominal=1e-5)`` and every model an ``experiment`` annotation
-    (start, stop, interval, tolerance), as the MSL does; an FMU exported from it carries them as the
-    variable's ``nominal`` and the ``DefaultExperiment`` (what the C FMUs declare by hand). Without
-    the nominal fmpy's CVode controls y2 only to rtol * 1 absolute: 1e-10 against its peak 3.6e-5
-    (measured 6.5e-7 of its range off at t = 10 ms, where the C FMU with the nominal is 2e-9 off)."""
-    md = fmpy.read_model_description(str(stiff_built_fmus["Robertson_ME3"]))
-    assert float({v.name: v.nominal for v in md.modelVariables}["y2"] or 1.0) == 1e-5
-    ex = md.defaultExperiment
-    assert ex is not None and float(ex.stopTime) == 1e5 and float(ex.tolerance) == 1e-6
+    (start, stop, interval, tolerance), as the MSL does; each of the four FMUs built from it (ME2, ME3,
+    CS2, CS3) carries them as the variable's ``nominal`` and the ``DefaultExperiment`` (what the C FMUs
+    declare by hand), and validates in fmpy. The CS FMUs' ``stepSize`` is the interval too (their
+    suggested communication step)."""
+    from fmpy.validation import validate_fmu
+
+    for name, expected in EXPERIMENTS.items():
+        for kind in ("ME2", "ME3", "CS2", "CS3"):
+            path = stiff_built_fmus[f"{name}_{kind}"]
+            assert validate_fmu(str(path)) == [], (name, kind)
+            md = fmpy.read_model_description(str(path), validate=True)
+            ex = md.defaultExperiment
+            assert (float(ex.startTime), float(ex.stopTime), float(ex.stepSize), float(ex.tolerance)) == expected
+            declared = {v.name: float(v.nominal) for v in md.modelVariables if v.nominal is not None}
+            assert declared == ({"y2": 1e-5} if name == "Robertson" else {}), (name, kind)
+
+
+#: The span of Robertson where y2 rises to its peak (3.6e-5 at 4.6 ms) and the output interval.
+ROBERTSON_RISE = (1e-2, 1e-5)
+#: Largest deviation of y2 from the SciPy reference, as a fraction of its range, that the project's FMUs
+#: may show under fmpy's CVode at rtol 1e-10 over :data:`ROBERTSON_RISE`. Measured: 5.0e-9 (ME2 and ME3,
+#: with the nominal), the hand-written C FMUs (nominal 1e-5 by hand) 5e-9 as well; without the nominal
+#: (CVode's absolute tolerance 1e-10 * 1 against a peak of 3.6e-5) the project's FMUs were 1.9e-5 off.
+#: The bound, 5e-8, is ten times the measured error and 400 times below the error without the nominal.
+Y2_BOUND = 5e-8
+
+
+@pytest.mark.parametrize("kind", ["C2", "C3", "ME2", "ME3"])
+def test_the_nominal_makes_fmpys_cvode_control_y2(request, stiff_references, kind):
+    """The numerical benefit of carrying ``nominal``: fmpy's ``simulate_fmu`` (CVode, rtol 1e-10, the
+    absolute tolerance ``rtol * nominal`` of each state from ``GetNominalsOfContinuousStates``) on
+    Robertson's rise holds y2 within :data:`Y2_BOUND` of its range of the SciPy Radau reference (rtol
+    1e-10, ``stiff_reference.py``: independent of the FMUs and of fmpy). The hand-written C FMUs are
+    the second, independent witness: the project's FMUs must do as well as they do."""
+    stop, interval = ROBERTSON_RISE
+    path = stiff_fmu(request, "Robertson", kind)
+    res = fmpy.simulate_fmu(str(path), stop_time=stop, output_interval=interval, relative_tolerance=1e-10,
+                            timeout=FMPY_TIMEOUT)
+    ref = stiff_references("Robertson")(res["time"])
+    deviation = float(np.max(np.abs(res["y2"] - ref["y2"])) / np.ptp(ref["y2"]))
+    assert deviation <= Y2_BOUND, f"{path.name}: y2 is {deviation:.2g} of its range off the reference"
 
 
 # -- (a) fmpy's CVode at rtol 1e-10 ---------------------------------------------------------------
@@ -284,8 +321,8 @@ def test_fmpy_cvode_matches_the_reference(request, stiff_references, cvode_witho
                                           kind):
     """fmpy's ``simulate_fmu`` (CVode, rtol 1e-10) on each FMU: inside the tube (``TUBE``) of the
     SciPy reference. Measured (max deviation / range): Van der Pol 1.4e-8 at dt = 1e-4 s (2.2e-6 with
-    no time window: the jump comes 1e-5 to 1e-4 s early), Robertson 2.1e-9 (C FMUs, y2 nominal 1e-5)
-    and 2.6e-8 (the project's, without it), the bridge 2.2e-8 (i_source)."""
+    no time window: the jump comes 1e-5 to 1e-4 s early), Robertson 2.1e-9 (C FMUs and, since they carry
+    y2's nominal 1e-5, the project's; 2.6e-8 without it), the bridge 2.2e-8 (i_source)."""
     path = stiff_fmu(request, name, kind)
     res = fmpy.simulate_fmu(str(path), stop_time=stop, output_interval=interval, relative_tolerance=1e-10,
                             timeout=FMPY_TIMEOUT)

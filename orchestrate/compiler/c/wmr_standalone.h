@@ -35,6 +35,9 @@
 #define WMR_EV_Z_VR {10, 11}    /* placeholder: value references of the event indicators */
 #define WMR_EV_D_VR {12, 13, 14} /* placeholder: of the held values */
 #define WMR_EV_NEXT_VR {15, 16, 17} /* placeholder: of their updates */
+/* The nominal values (wmr_nominals.h): fmu_writer.py generates these for every model. */
+#define WMR_NOMINAL_N 3               /* placeholder: N_X */
+#define WMR_NOMINALS {1.0, 1e-5, 1.0} /* placeholder: the states' nominal values */
 /* CasADi's fmi3ExitInitializationMode, renamed by fmu_writer.py for a model with events */
 fmi3Status wmr_casadi_ExitInitializationMode(fmi3Instance instance);
 /* CasADi's functions that cosim_wrap.py renames in a Co-Simulation build (wmr_dopri5.h wraps them) */

@@ -71,6 +71,7 @@ Workarounds for pymoca 0.12 with CasADi 3.8 (applied here, nothing is patched gl
 The package, one module per stage (each imports only the ones before it):
 
 * :mod:`.text` -- the wrapper's names, equations as text for the error messages, XML-safe text;
+* :mod:`.experiment` -- the ``experiment`` annotation and the ``nominal`` attributes, checked;
 * :mod:`.parse` -- loading and parsing the library, the declarations;
 * :mod:`.connectors` -- components of prefixed short classes (``RealInput u``) as ``input Real u``;
 * :mod:`.checks` -- the unsupported constructs;

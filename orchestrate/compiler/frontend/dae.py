@@ -28,6 +28,7 @@ class Dae:
     init_residuals: list[ca.SX] = field(default_factory=list)
     init_text: list[str] = field(default_factory=list)
     fixed_states: set[str] = field(default_factory=set)   # start(fixed = true): not an initial unknown
+    nominals: dict[str, float] = field(default_factory=dict)   # the declared nominal values
 
 
 def column(items: list[ca.SX]) -> ca.SX:

@@ -3,6 +3,7 @@ solve, initial equations and events, and assembles the :class:`~orchestrate.comp
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import threading
 from pathlib import Path
@@ -17,6 +18,7 @@ from .blt import solve_blt
 from .connectors import apply_base_prefixes
 from .dae import Dae, column
 from .events import build_events, take_held
+from .experiment import model_experiment
 from .initial import InitialSystem
 from .parameters import ParameterSubstitution, check_parameters
 from .parse import declarations, dependency_files, find_class, model_source_files, parse_library, raise_at
@@ -206,7 +208,8 @@ class _Model:
         if start is None:
             start = dae.starts.get(flat, 0.0)
         return Variable(name=name, unit=dae.units.get(flat, ""), description=desc,
-                        start=self.params.evaluate(start, f"the start value of '{flat}'"))
+                        start=self.params.evaluate(start, f"the start value of '{flat}'"),
+                        nominal=dae.nominals.get(flat))
 
     def _states(self) -> tuple[list[Variable], list[int], dict[str, ca.SX]]:
         """The states named and ordered (:func:`_name_and_order_states`), their order, the outputs' expressions."""
@@ -225,7 +228,10 @@ class _Model:
                 states.append(self.var(name, own))
             else:  # an output alias: its declaration, the state's start unless it has its own
                 v = self.var(name, name, dae.starts.get(name, dae.starts.get(own, 0.0)))
-                states.append(v if v.description else self.var(name, own, v.start))
+                v = v if v.description else self.var(name, own, v.start)
+                own_nominal = self.dae.nominals.get(own)
+                states.append(v if v.nominal is not None or own_nominal is None
+                              else dataclasses.replace(v, nominal=own_nominal))
         return states, order, exprs
 
     def assemble(self) -> ExplicitODE:
@@ -261,6 +267,7 @@ class _Model:
             time_dependent=bool(ca.depends_on(checked, dae.time)),
             source_files=[str(f) for f in dependency_files(self.used, self.class_files, self.files)],
             events=events,
+            experiment=model_experiment(self.cls, self.fail),
         )
 
 

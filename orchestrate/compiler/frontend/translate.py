@@ -14,6 +14,7 @@ from ..modelica_ast import ConditionalComponent, remove_disabled_components
 from ..modelica_source import unescape_string
 from .checks import check_supported, rename_builtins
 from .dae import Dae
+from .experiment import nominals
 from .parse import find_class
 from .text import TOP, WRAPPER, equation_text, expr_text, one_line, strip_top, xml_text
 
@@ -158,7 +159,8 @@ def to_sx(generator, flat_class, fail, discrete: dict | None = None,
     fixed_states = {n for n in states
                     if getattr(getattr(flat_class.symbols.get(f"{TOP}.{n}"), "fixed", None), "value", None) is True}
     return Dae(states, state_syms, der_syms, algebraics, alg_syms, params, bindings, final,
-               residuals, texts, sx_syms[0], starts, units, comments, init_residuals, init_text, fixed_states)
+               residuals, texts, sx_syms[0], starts, units, comments, init_residuals, init_text, fixed_states,
+               nominals(flat_class, fail_at))
 
 
 def _check_variables(model, discrete: dict | None, fail) -> None:
