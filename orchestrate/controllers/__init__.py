@@ -3,6 +3,7 @@
 No I/O and no FMU calls here.
 
 - :mod:`.dixon` -- the paper's law: ``transform`` (5)-(9), (37)-(38); ``gains`` (29);
+  ``law`` (the kernels of (13)-(16)); ``radius`` (17);
   ``regulator`` (:class:`DixonRegulator`, (13)-(17)); ``compiled`` (the same law as a C kernel)
 - :mod:`.dynamic` -- torque-level backstepping (Remark 5), the motor model, the PI current loop,
   the cascade and voltage-level backstepping

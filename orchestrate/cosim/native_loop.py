@@ -22,7 +22,7 @@ continuous mode) stays on the Python loop; :func:`native_support` says why in on
 Failures give the Python loop's exceptions and messages (the master keeps the rows computed so
 far): ``FMICallError`` (fmpy's ``FMICallException``) for an FMI status above warning,
 ``PlantError`` when a Co-Simulation FMU asks to terminate, ``NonFiniteError`` naming the columns,
-``MeasurementError`` for a non-finite pose, ``ZeroDivisionError`` / ``OverflowError`` from the kernel.
+``MeasurementError`` for a non-finite pose, ``OverflowError`` from the kernel.
 """
 
 from __future__ import annotations
@@ -55,7 +55,6 @@ _MODULE = "_wmr_native_loop"
 R_OK, R_FMI, R_ROW, R_MEAS, R_CTRL, R_STATE, R_TERMINATE, R_STEP_EVENT = range(8)
 _FMI_NAMES = ("SetFloat64/SetReal (inputs)", "GetFloat64/GetReal (outputs)", "DoStep", "SetTime",
               "SetContinuousStates", "GetContinuousStateDerivatives", "CompletedIntegratorStep")
-_S_ZERODIV, _S_OVF_STEP = 2, 8
 _FUNCTIONS = ("set_inputs", "get_outputs", "do_step", "set_time", "set_states", "get_derivatives", "completed")
 #: The live slots the C loop keeps (int64, ``live`` of :func:`run_native`): rows complete, and 1 + the
 #: index in ``_FUNCTIONS`` of the FMI function it is calling (0: none) -- ``LIVE_ROWS``/``LIVE_CALL`` of the C.
@@ -165,8 +164,6 @@ def _raise(code: int, detail: int, status: int, rows: int, plant, controller, la
         controller.signals(rows * h, y[lay.meas_idx], np.asarray(controller.initial_state(), dtype=float))
         raise MeasurementError(f"measured pose is not finite at t={rows * h!r}")   # a block that did not check
     if code == R_CTRL:
-        if detail == _S_ZERODIV:
-            raise ZeroDivisionError("float division by zero")
         raise OverflowError("math range error")
     t1 = rows * h    # the step from row rows-1 failed: its end time
     if code == R_STATE:

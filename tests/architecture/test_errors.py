@@ -38,14 +38,12 @@ ALLOWED_BUILTIN_RAISES = {
         "abstract method of a base class, overridden by every baseline",
     ("controllers/baselines/mcloskey_murray.py", "ChainedLaw.excitation", "NotImplementedError"):
         "abstract method of a base class, overridden by the two chained-form laws",
-    ("controllers/dixon/compiled.py", "CompiledDixonRegulator._ct_signals", "ZeroDivisionError"):
-        "the exception Python's float arithmetic raises in DixonRegulator: the C kernel fails exactly like the law",
+    ("controllers/dixon/compiled.py", "CompiledDixonRegulator._ct_signals", "OverflowError"):
+        "the exception math.exp raises in DixonRegulator: the C kernel fails exactly like the law",
     ("controllers/dixon/compiled.py", "CompiledDixonRegulator._ct_derivative", "OverflowError"):
         "the exception math.exp raises in DixonRegulator: the C kernel fails exactly like the law",
     ("controllers/dixon/compiled.py", "CompiledDixonRegulator._ct_advance", "OverflowError"):
         "the exception math.exp raises in DixonRegulator: the C kernel fails exactly like the law",
-    ("cosim/native_loop.py", "_raise", "ZeroDivisionError"):
-        "the Python loop's exception for the same step (simulate reports it as SimulationError)",
     ("cosim/native_loop.py", "_raise", "OverflowError"):
         "the Python loop's exception for the same step (simulate reports it as SimulationError)",
     ("cosim/native_loop.py", "_raise", "RuntimeError"):

@@ -23,11 +23,6 @@ REMAINING = {
     ("orchestrate/cli/compare.py", "orchestrate.results.compare", "_interface_mapping"),
     ("orchestrate/cli/compare.py", "orchestrate.results.compare", "_load_result"),
     ("orchestrate/cli/compare.py", "orchestrate.results.compare", "_parse_signals"),
-    ("orchestrate/controllers/dixon/compiled.py", "orchestrate.controllers.dixon.regulator", "_ln_floor_sq"),
-    ("orchestrate/controllers/dynamic/voltage_backstepping.py", "orchestrate.controllers.dynamic.backstepping",
-     "_positive_vector"),
-    ("orchestrate/controllers/dynamic/voltage_backstepping.py", "orchestrate.controllers.dixon.regulator",
-     "_ln_floor_sq"),
     ("orchestrate/studies/motor_analysis.py", "orchestrate.controllers.dynamic.current_loop", "_closed_loop"),
     ("orchestrate/studies/motor_analysis.py", "orchestrate.controllers.dynamic.current_loop", "_design_plant"),
 }

@@ -1,12 +1,12 @@
-"""One implementation of the paper's law: the kernels of transform.py and regulator.py are the run path.
+"""One implementation of the paper's law: the kernels of transform.py, law.py and radius.py are the run path.
 
 Every kernel is replaced in place (its ``__code__``, which is what editing its source does) by a
 slightly wrong version, and each block that should use it must then compute something else:
 ``DixonRegulator`` (signals, advance, derivative, command_derivative), the backstepping and
 voltage-level laws, a sampled co-simulation, and the array functions. A block that kept a hand
 copy of an equation would not notice the edit and fail here. The other tests pin what the kernels
-compute: they take floats or arrays with the same bits, the two scalings of (14)-(16) agree, and
-the C kernel (another copy of the same arithmetic) equals the Python block bit for bit.
+compute: they take floats or arrays with the same bits, the one scaling of (14)-(16) is the paper's
+equations in exact arithmetic, and the C kernel (another copy of the same arithmetic) equals the Python block bit for bit.
 """
 
 from __future__ import annotations
@@ -15,11 +15,12 @@ import inspect
 import math
 import types
 import warnings
+from fractions import Fraction
 
 import numpy as np
 import pytest
 
-from orchestrate.controllers.dixon import regulator, transform
+from orchestrate.controllers.dixon import radius, regulator, transform
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.controllers.dynamic.backstepping import BacksteppingController
@@ -70,12 +71,13 @@ RUN_PATH = {
     (regulator, "radius_terms"): ["signals", "advance", "derivative", "command_derivative", "backstepping",
                                   "command_jet", "log_delta_d_sq", "oscillator_rate", "phase_increment"],
     (regulator, "radius_rate_terms"): ["command_derivative", "command_jet", "delta_d_rate_ratio_derivative"],
-    (regulator, "law_gains_polar"): ["signals", "backstepping"],
-    (regulator, "law_gains"): ["command_derivative", "command_jet"],
+    (regulator, "law_gains"): ["signals", "derivative", "command_derivative", "backstepping", "command_jet",
+                               "oscillator_rate"],
+    (regulator, "law_gains_rate"): ["command_derivative", "command_jet"],
     (regulator, "law_inputs"): ["signals", "command_derivative", "backstepping", "command_jet"],
     (regulator, "law_inputs_rate"): ["command_derivative", "command_jet"],
     (regulator, "oscillator_vector_rate"): ["command_derivative", "command_jet"],
-    (regulator, "phase_rate"): ["derivative", "oscillator_rate"],
+    (regulator, "phase_rate"): ["derivative", "command_derivative", "command_jet", "oscillator_rate"],
     (regulator, "phase_step"): ["advance", "phase_increment"],
 }
 
@@ -129,7 +131,7 @@ def test_editing_a_kernel_changes_what_its_consumers_compute(monkeypatch, module
 
 
 SAMPLED_RUN = [(transform, "error_to_zw"), (regulator, "law_inputs"), (regulator, "phase_step"),
-               (transform, "u_to_velocities"), (regulator, "radius_terms"), (regulator, "law_gains_polar")]
+               (transform, "u_to_velocities"), (regulator, "radius_terms"), (regulator, "law_gains")]
 
 
 @pytest.mark.parametrize("module, name", SAMPLED_RUN, ids=[n for _, n in SAMPLED_RUN])
@@ -165,8 +167,6 @@ def test_arithmetic_kernels_take_floats_or_arrays_with_the_same_bits(module, nam
     n_args = func.__code__.co_argcount
     rng = np.random.default_rng(12)
     args = _random_args(rng, n_args, 200)
-    if name == "law_gains_polar":
-        args[3] = np.abs(args[3]) + 0.1  # dd > 0
     vec = func(*args)
     vec = vec if isinstance(vec, tuple) else (vec,)
     for i in range(0, 200, 7):
@@ -180,7 +180,7 @@ def test_arithmetic_kernels_take_floats_or_arrays_with_the_same_bits(module, nam
                          ids=["default", "no-floor", "floor-0.5"])
 def test_radius_kernel_is_the_floored_eq17(g):
     """radius_terms against delta_d^2 = alpha0^2 exp(-2 alpha1 t) + delta_min^2 evaluated directly."""
-    ln_a0sq, ln_m = 2.0 * math.log(g.alpha0), regulator._ln_floor_sq(g)
+    ln_a0sq, ln_m = 2.0 * math.log(g.alpha0), radius.ln_floor_sq(g)
     for t in np.linspace(0.0, 30.0, 61):
         ln_dd2, sig, rho = regulator.radius_terms(float(t), ln_a0sq, g.alpha1, ln_m)
         a = g.alpha0 ** 2 * math.exp(-2.0 * g.alpha1 * t)
@@ -192,29 +192,50 @@ def test_radius_kernel_is_the_floored_eq17(g):
         assert rho_rate == pytest.approx(2.0 * g.alpha1 ** 2 * sig * oms, rel=1e-15, abs=0)
 
 
-def test_the_two_scalings_of_14_16_agree():
-    """law_gains_polar (e = z_d/delta_d) and law_gains (e = z_d) give the same u and the same phi'."""
+def _exact(x) -> Fraction:
+    return Fraction(float(x))
+
+
+def test_one_scaling_of_14_16_is_the_paper_written_out():
+    """law_gains, law_gains_rate, phase_rate and law_inputs against (14)-(16) in exact rational arithmetic.
+
+    The reference is the paper's formulas evaluated on the same float inputs with ``fractions.Fraction``
+    (no rounding at all), ``u_a = (k w/delta_d^2) J z_d + Omega_1 z_d`` (14), ``Omega_1 = k + rho +
+    k w^2/delta_d^2`` (16), ``phi' = k w/delta_d^2 + w Omega_1`` (15), and the derivatives by the product
+    rule with ``(1/delta_d^2)' = -2 rho/delta_d^2``. Each kernel does at most a handful of roundings of
+    terms no larger than the inputs' products, so 1e-14 of the scale of the terms (about 40 ulps) holds
+    with room; a dropped factor, a flipped sign or ``delta_d`` for ``delta_d^2`` is off by O(1).
+    """
     rng = np.random.default_rng(5)
-    k, w, rho = rng.uniform(0.2, 3, 500), rng.normal(0, 2, 500), -rng.uniform(0, 1, 500)
-    dd, phi = rng.uniform(0.05, 3, 500), rng.uniform(-4, 4, 500)
-    z1, z2 = rng.normal(size=500), rng.normal(size=500)
-    a, b = regulator.law_gains_polar(k, w, rho, dd)
-    g, om1, phi_rate, _, _ = regulator.law_gains(k, w, rho, 1.0 / dd ** 2, 0.0, 0.0)
-    np.testing.assert_allclose(a / dd, g, rtol=1e-13)
-    assert np.all(np.abs(b / dd - om1) <= 1e-13 * (k + np.abs(rho) + np.abs(g * w)))
-    u_polar = regulator.law_inputs(a, b, np.cos(phi), np.sin(phi), k, z1, z2)
-    u_cart = regulator.law_inputs(g, om1, dd * np.cos(phi), dd * np.sin(phi), k, z1, z2)
-    scale = 1.0 + np.abs(a) + np.abs(b) + k * (np.abs(z1) + np.abs(z2))
-    for p, c in zip(u_polar, u_cart):
-        np.testing.assert_allclose(p, c, rtol=0, atol=1e-13 * scale.max())
-    np.testing.assert_allclose(regulator.phase_rate(k, w, rho, 1.0 / dd ** 2), phi_rate, rtol=1e-12,
-                               atol=1e-13 * np.abs(phi_rate).max())
+    for _ in range(300):
+        k, w, rho = rng.uniform(0.2, 3), rng.normal(0, 2), -rng.uniform(0, 1)
+        inv, wr, rhor = 1.0 / rng.uniform(0.05, 3) ** 2, rng.normal(), rng.normal()
+        zd1, zd2, z1, z2 = rng.normal(size=4)
+        K, W, R, INV, WR, RR = map(_exact, (k, w, rho, inv, wr, rhor))
+        G = K * W * INV
+        OM1 = K + R + K * W * W * INV
+        GR = K * WR * INV - 2 * R * K * W * INV
+        OM1R = RR + K * (2 * W * WR * INV - 2 * R * W * W * INV)
+        g, om1 = regulator.law_gains(k, w, rho, inv)
+        gr, om1r = regulator.law_gains_rate(k, w, rho, inv, g, wr, rhor)
+        scale = float(1 + abs(K) + abs(R) + abs(G) * (1 + abs(W)) + abs(W * WR * INV) * abs(K) + abs(RR)
+                      + abs(R * G) * (1 + abs(W)))
+        for got, want in ((g, G), (om1, OM1), (gr, GR), (om1r, OM1R),
+                          (regulator.phase_rate(k, w, rho, inv), G + W * OM1)):
+            assert abs(_exact(got) - want) <= Fraction(1e-14) * Fraction(scale) * (1 + abs(W))
+        u1, u2 = regulator.law_inputs(g, om1, zd1, zd2, k, z1, z2)
+        ZD1, ZD2, Z1, Z2 = map(_exact, (zd1, zd2, z1, z2))
+        U1 = -G * ZD2 + OM1 * ZD1 - K * Z1   # (13)-(14), J z_d = [-zd2, zd1] (11)
+        U2 = G * ZD1 + OM1 * ZD2 - K * Z2
+        uscale = Fraction(scale) * (1 + abs(W)) * (1 + abs(ZD1) + abs(ZD2) + abs(Z1) + abs(Z2))
+        assert abs(_exact(u1) - U1) <= Fraction(1e-14) * uscale
+        assert abs(_exact(u2) - U2) <= Fraction(1e-14) * uscale
 
 
 def test_zd_rate_kernel_is_the_oscillator_eq15():
     """oscillator_vector_rate: z_d' = rho z_d + phi' J z_d, checked on z_d = delta_d e^{i phi} by differences."""
     g = GAINS
-    ln_a0sq, ln_m = 2.0 * math.log(g.alpha0), regulator._ln_floor_sq(g)
+    ln_a0sq, ln_m = 2.0 * math.log(g.alpha0), radius.ln_floor_sq(g)
     phi_rate, t, phi, h = 0.8, 1.5, 0.4, 1e-6
 
     def zd(s):

@@ -20,6 +20,14 @@ kinematic records moved by <= 8e-14 of a signal's range, the cascade on MotorDri
 4e-3 of the range of its current-tracking error (the RK4's error on the 0.93 ms armature); every
 Model Exchange case kept its hash.
 
+Re-taken since: ``default``, ``compiled`` and ``me2native`` when (14)-(16) became one scaling (issue 24:
+the signals' ``k w / delta_d`` and ``Omega_1 delta_d`` on ``[cos phi, sin phi]`` became ``law_gains``'
+``k w / delta_d^2`` and ``Omega_1`` on ``z_d``, in the Python law and the C kernel alike), from
+``90bcf682...`` to ``06e10005...``: the record moved by <= 1.9e-15 of a signal's range (``w``), and the
+Python loop, the compiled kernel and the native C loop still give one ``result.csv`` byte for byte,
+which is what these three pins claim. ``bsv`` (whose command derivatives were already in that
+scaling) kept its hash.
+
 Issue 22 made CVode the default solver of a Model Exchange plant, and a plant swapped in with
 ``--plant`` (no ``--solver``) runs on it; the cases on other ME plants than the default scenario's name
 ``--solver rk4`` so that they still pin the fixed-step arithmetic they were taken with (``bsv``, which
@@ -35,9 +43,9 @@ import pytest
 from orchestrate.cli import main
 
 CASES = [
-    pytest.param([], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="default"),
-    pytest.param(['--compiled'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="compiled"),
-    pytest.param(['--plant', 'Kinematic_ME2.fmu', '--compiled', '--loop', 'native', '--solver', 'rk4'], 0, "90bcf682721eb83fa70a63a457d4d621f55754e3672b4501c5bef017c87436f9", id="me2native"),
+    pytest.param([], 0, "06e10005a0ce3fc88066624f7a52fd0f70849068afb7ced89ab013edcf8937fc", id="default"),
+    pytest.param(['--compiled'], 0, "06e10005a0ce3fc88066624f7a52fd0f70849068afb7ced89ab013edcf8937fc", id="compiled"),
+    pytest.param(['--plant', 'Kinematic_ME2.fmu', '--compiled', '--loop', 'native', '--solver', 'rk4'], 0, "06e10005a0ce3fc88066624f7a52fd0f70849068afb7ced89ab013edcf8937fc", id="me2native"),
     pytest.param(['--controller', 'backstepping-voltage', '--plant', 'MotorDriven_ME3.fmu', '--stop-time', '5', '--solver', 'rk4'], 2, "a6c1c2ae1cfe832f786bb97a4919b5887c30af15eede27d7366fd044a86c5934", id="bsv"),
 ]
 

@@ -34,8 +34,8 @@ protected
   Real dd2(unit="1") "delta_d^2 = a + delta_min^2 (17)";
   Real dd(unit="1") "delta_d (17)";
   Real rho(unit="1/s") "delta_d'/delta_d = -alpha1 a/(a + delta_min^2)";
-  Real ga(unit="1/s") "k w/delta_d, (14) times delta_d";
-  Real gb(unit="1/s") "Omega_1 delta_d = (k + rho) delta_d + k w^2/delta_d (16) times delta_d";
+  Real g(unit="1/s") "k w/delta_d^2, the coefficient of J z_d in (14)";
+  Real Omega1(unit="1/s") "Omega_1 = k + rho + g w (16)";
   // the phase increment over [t, t + T] with w held, in closed form
   Real xs(unit="1") "2 alpha1 T";
   Real em1(unit="1") "expm1(2 alpha1 T) = 2 sinh(alpha1 T) exp(alpha1 T)";
@@ -57,8 +57,8 @@ equation
   dd2 = a + delta_min^2;
   dd = sqrt(dd2);
   rho = -alpha1*(a/dd2);
-  ga = k*w_now/dd;
-  gb = (k + rho)*dd + ga*w_now;
+  g = k*w_now/dd2;
+  Omega1 = k + rho + g*w_now;
   xs = 2.0*alpha1*sample_period;
   em1 = 2.0*sinh(0.5*xs)*exp(0.5*xs);
   q = delta_min^2*em1/dd2;
@@ -74,8 +74,9 @@ equation
   when sample(0, sample_period) then
     started = true;
     phi = if pre(started) then pre(phi_next) else phase0;
-    v = ga*cos(phi) + gb*sin(phi) - k*z2_now + omega*lat;
-    omega = -ga*sin(phi) + gb*cos(phi) - k*z1_now;
+    // (13)-(14): u = g J z_d + Omega1 z_d - k z, J z_d = [-zd2, zd1]; (38)
+    v = g*zd1 + Omega1*zd2 - k*z2_now + omega*lat;
+    omega = -g*zd2 + Omega1*zd1 - k*z1_now;
     w = w_now;
     z1 = z1_now;
     z2 = z2_now;

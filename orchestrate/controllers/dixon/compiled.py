@@ -4,7 +4,7 @@ r"""The Dixon regulator of :mod:`.dixon` with its per-step arithmetic in a small
 
 Same block protocol, attributes and numbers as :class:`~.dixon.DixonRegulator` (the C kernel,
 ``c/dixon_kernel.c`` next to this module, is a line-by-line transcription of its formulas: the log-space ``delta_d``, the closed-form
-phase increment of ``_step_terms``, the same libm functions and the same order of operations,
+phase increment of ``step_terms``, the same libm functions and the same order of operations,
 compiled with ``-ffp-contract=off`` so no fused multiply-add changes a rounding); the tests
 check agreement to 1e-12 and in practice it is bit for bit. Only the hot path is compiled:
 ``signals``, ``derivative``, ``advance``. Everything else (``command_derivative``, validation,
@@ -36,7 +36,7 @@ temporary file and renamed atomically; if that folder cannot be created or writt
 constructor raises :class:`KernelBuildError` with one line naming gcc.
 
 Errors match the Python class: :class:`~.dixon.MeasurementError` for a non-finite pose,
-``ZeroDivisionError`` / ``OverflowError`` where the Python arithmetic raises them (only with
+``OverflowError`` where the Python arithmetic raises it (only with
 ``delta_min = 0`` at very large ``t``), :class:`~.regulator.StepError` (a ``ValueError``) for ``h < 0``
 (the ``"extension"`` backend raises ``ValueError`` itself).
 """
@@ -56,7 +56,8 @@ import numpy as np
 from orchestrate.errors import WmrCosimError
 from orchestrate.native_build import (NativeBuildError, library_path, load_extension, python_extension_flags,
                                        python_include, read_c_source)
-from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError, StepError, _ln_floor_sq
+from orchestrate.controllers.dixon.radius import ln_floor_sq
+from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError, StepError
 from orchestrate.controllers.dixon.gains import DixonGains
 
 __all__ = ["CompiledDixonRegulator", "KernelBuildError", "KernelBackendError", "kernel_path", "kernel_sources", "KERNEL_FILES"]
@@ -87,7 +88,7 @@ def kernel_sources(extension: bool = False) -> dict[str, str]:
 
 _EXT_NAME = "_wmr_dixon_kernel"
 _WHAT = "the compiled Dixon controller"
-_S_MEAS, _S_ZERODIV, _S_OVF_DERIV, _S_OVF_STEP, _S_NO_STEP, _S_W_ZERO = 1, 2, 4, 8, 16, 32
+_S_MEAS, _S_OVF_INV, _S_OVF_STEP, _S_NO_STEP, _S_W_ZERO = 1, 4, 8, 16, 32
 _P_N, _O_N = 9, 16
 _NAN = math.nan
 _BACKENDS = ("auto", "extension", "ctypes")
@@ -174,7 +175,7 @@ class CompiledDixonRegulator(DixonRegulator):
                     raise
                 self.backend = "ctypes"
         two_a1 = 2.0 * self._a1
-        params = (self._k, self._a1, self._ln_a0sq, _ln_floor_sq(self.gains), self._xd, self._yd, self._thd,
+        params = (self._k, self._a1, self._ln_a0sq, ln_floor_sq(self.gains), self._xd, self._yd, self._thd,
                   two_a1, math.log(two_a1))
         self._params = params
         h0 = _NAN if sample_time is None else sample_time
@@ -236,8 +237,8 @@ class CompiledDixonRegulator(DixonRegulator):
 
     def _ct_signals(self, t, measured, xc, out=None):
         m = self._pose(measured)
-        if self._ct_eval(t, m, float(xc[0]), self._h) & _S_ZERODIV:
-            raise ZeroDivisionError("float division by zero")
+        if self._ct_eval(t, m, float(xc[0]), self._h) & _S_OVF_INV:
+            raise OverflowError("math range error")
         if out is None:
             return self._row.copy()
         out[:9] = self._row
@@ -246,7 +247,7 @@ class CompiledDixonRegulator(DixonRegulator):
     def _ct_derivative(self, t, measured, xc):
         m = self._pose(measured)
         st = self._kst if (t == self._kt and m == self._km) else self._ct_eval(t, m, 0.0, _NAN)
-        if st & _S_OVF_DERIV:
+        if st & _S_OVF_INV:
             raise OverflowError("math range error")
         return np.array((self._cbuf[_P_N + 6 + 9],))
 

@@ -45,7 +45,7 @@ commands defeat its error control); with the floor it needs ~200 per 10 s throug
 All ``delta_d`` quantities are evaluated in log space (``ln delta_d^2`` by logaddexp), so
 nothing overflows for large ``t`` when ``delta_min > 0``. With ``delta_min = 0`` the law
 itself is singular in floating point once ``exp(2 alpha1 t)/alpha0^2`` overflows
-(``t > ~354/alpha1`` s; the block then raises OverflowError or ZeroDivisionError), and
+(``t > ~354/alpha1`` s; the block then raises OverflowError), and
 ill-conditioned long before that.
 """
 
@@ -55,12 +55,18 @@ import math
 from typing import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from orchestrate.checks import check_numbers
 from orchestrate.errors import ParameterTypeError, WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.controllers.dixon.transform import (Real, error_to_zw, error_to_zw_rate, pose_error, to_zw,
+from orchestrate.controllers.dixon.law import (law_gains, law_gains_rate, law_inputs, law_inputs_rate,
+                                               oscillator_vector_rate, phase_rate, phase_step)
+from orchestrate.controllers.dixon.radius import (StepError, delta_d, delta_d_rate_ratio,
+                                                  delta_d_rate_ratio_derivative, inv_delta_d_sq_integral,
+                                                  ln_floor_sq, log_delta_d_sq, oscillator_rate, phase_increment,
+                                                  radius_rate_terms, radius_terms, step_terms)
+from orchestrate.controllers.dixon.transform import (error_to_zw, error_to_zw_rate, pose_error, to_zw,
                                                      u_to_velocities, u_to_velocities_rate)
 from orchestrate.controllers.block import BlockInfo
 
@@ -80,15 +86,13 @@ __all__ = [
     "radius_terms",
     "radius_rate_terms",
     "law_gains",
-    "law_gains_polar",
+    "law_gains_rate",
     "law_inputs",
     "law_inputs_rate",
     "oscillator_vector_rate",
     "phase_rate",
     "phase_step",
 ]
-
-_NEG_INF = -math.inf
 
 
 class SetpointError(WmrCosimError, ValueError):
@@ -99,400 +103,9 @@ class MeasurementError(WmrCosimError, ValueError):
     """The measured pose handed to the regulator is not finite (the plant has diverged)."""
 
 
-class StepError(WmrCosimError, ValueError):
-    """A controller block was asked to advance by a step ``h`` that is not ``>= 0`` (or a step is not positive)."""
-
-
 # --------------------------------------------------------------------------------------
-# delta_d(t) and friends -- scalar kernels (math module; used by the controller's hot path)
+# The oscillator's start
 # --------------------------------------------------------------------------------------
-def _ln_floor_sq(gains: DixonGains) -> float:
-    return 2.0 * math.log(gains.delta_min) if gains.delta_min > 0 else _NEG_INF
-
-
-def radius_terms(t: float, ln_a0sq: float, alpha1: float, ln_floor_sq: float) -> tuple[float, float, float]:
-    """Oscillator radius (17) with the floor, in log space, and the ratio ``rho = delta_d'/delta_d``.
-
-    Implements: (17), Remark 4
-
-    ``delta_d^2 = a + m``, ``a = alpha0^2 exp(-2 alpha1 t)``, ``m = delta_min^2``; the sum is
-    taken as ``ln(a + m) = logaddexp(ln a, ln m)``, so nothing overflows for large ``t``.
-    Scalar kernel (``math``): the array functions below apply it element by element.
-
-    Parameters
-    ----------
-    t : time [s].
-    ln_a0sq : ``ln alpha0^2`` (``2 ln alpha0``).
-    alpha1 : decay rate of (17) [1/s].
-    ln_floor_sq : ``ln delta_min^2`` (``-inf`` for ``delta_min = 0``, exactly (17)), see :func:`_ln_floor_sq`.
-
-    Returns
-    -------
-    ln_dd2 : ``ln delta_d(t)^2``.
-    sig : ``a / (a + m)`` (1 without the floor).
-    rho : ``delta_d'/delta_d = -alpha1 sig`` [1/s], shared by (15) and (16).
-    """
-    ln_a = ln_a0sq - 2.0 * alpha1 * t
-    if ln_a < ln_floor_sq:  # ln(a + m) = max + log1p(exp(min - max))
-        ln_dd2 = ln_floor_sq + math.log1p(math.exp(ln_a - ln_floor_sq))
-    elif ln_floor_sq == _NEG_INF:
-        ln_dd2 = ln_a
-    else:
-        ln_dd2 = ln_a + math.log1p(math.exp(ln_floor_sq - ln_a))
-    sig = math.exp(ln_a - ln_dd2)
-    return ln_dd2, sig, -alpha1 * sig
-
-
-def radius_rate_terms(alpha1: float, ln_floor_sq: float, ln_dd2: float, sig: float) -> tuple[float, float]:
-    """Time derivative of ``rho = delta_d'/delta_d`` (17) with the floor.
-
-    Parameters
-    ----------
-    alpha1, ln_floor_sq : as for :func:`radius_terms`.
-    ln_dd2, sig : from :func:`radius_terms` at the same ``t``.
-
-    Returns
-    -------
-    rho_rate : ``rho' = 2 alpha1^2 sig (1 - sig)`` [1/s^2] (0 for ``delta_min = 0``).
-    oms : ``1 - sig = m/(a + m)``, evaluated as ``exp(ln m - ln delta_d^2)`` without cancellation
-        (``rho'' = -4 alpha1^3 sig oms (oms - sig)``).
-    """
-    oms = math.exp(ln_floor_sq - ln_dd2)
-    return 2.0 * alpha1 * alpha1 * sig * oms, oms
-
-
-def _ln_expm1(x: float) -> float:
-    """``ln(exp(x) - 1)`` for ``x >= 0`` without overflow (``-inf`` at 0)."""
-    if x > 20.0:
-        return x + math.log1p(-math.exp(-x))
-    if x > 0.0:
-        return math.log(math.expm1(x))
-    return _NEG_INF
-
-
-def _ln_log1p_ratio(lq: float) -> float:
-    """``ln(ln(1 + q) / q)`` given ``lq = ln q`` (0 at ``q = 0``)."""
-    if lq < -20.0:  # q < 2e-9: ln(1 - q/2 + q^2/3 - ...) = -q/2 + 5 q^2/24 + O(q^3)
-        q = math.exp(lq)
-        return q * (-0.5 + q * (5.0 / 24.0))
-    l1p = lq + math.log1p(math.exp(-lq)) if lq > 0.0 else math.log1p(math.exp(lq))
-    return math.log(l1p) - lq
-
-
-def _step_terms(ln_dd2_t: float, h: float, two_a1: float, ln_m: float) -> tuple[float, float]:
-    r"""``(ln(delta_d(t+h)^2 / delta_d(t)^2), ln \int_t^{t+h} ds / delta_d(s)^2)`` for ``h >= 0``.
-
-    With ``a(s) = alpha0^2 e^{-2 alpha1 s}``, ``m = delta_min^2``, ``x = 2 alpha1 h`` and
-    ``q = m expm1(x) / delta_d(t)^2``::
-
-        ln(delta_d(t+h)^2 / delta_d(t)^2) = ln(1 + q) - x
-        \int ds / delta_d^2 = ln(1 + q) / (2 alpha1 m) = expm1(x) / (2 alpha1 delta_d(t)^2) * ln(1 + q)/q
-
-    The first form of the integral is used for ``q > 1`` (no cancellation of large ``x``
-    terms), the second for ``q <= 1`` (no ``1/m`` cancellation for tiny ``delta_min``;
-    exact for ``m = 0``). No difference of two ``ln delta_d^2`` values is ever formed, so
-    short steps keep full relative precision; sums are taken in logs, so long steps and
-    large ``t`` cannot overflow.
-    """
-    x = two_a1 * h
-    lx = _ln_expm1(x)
-    if lx == _NEG_INF:
-        return 0.0, _NEG_INF
-    lq = ln_m - ln_dd2_t + lx
-    if lq == _NEG_INF:  # delta_min = 0
-        return -x, lx - math.log(two_a1) - ln_dd2_t
-    l1p = lq + math.log1p(math.exp(-lq)) if lq > 0.0 else math.log1p(math.exp(lq))  # ln(1 + q)
-    if lq > 0.0:
-        ln_int = math.log(l1p) - math.log(two_a1) - ln_m
-    else:
-        ln_int = lx - math.log(two_a1) - ln_dd2_t + _ln_log1p_ratio(lq)
-    return l1p - x, ln_int
-
-
-# --------------------------------------------------------------------------------------
-# Kernels of the law (13)-(16): + - * / only, floats or arrays
-# --------------------------------------------------------------------------------------
-# u = u_a - k z with u_a = g J z_d + Omega_1 z_d is evaluated at two scalings. The block's
-# signals (and the C kernel, and the polar phase) use e = z_d/delta_d = [cos phi, sin phi]
-# with a = g delta_d, b = Omega_1 delta_d (law_gains_polar); the derivatives of the command
-# (command_derivative, the voltage law's command_jet) use e = z_d with a = g, b = Omega_1
-# (law_gains). Both feed the one evaluation of (13)-(14), law_inputs. Merging the two
-# scalings would change the records' last bits, so both stay; a test holds them together.
-def law_gains_polar(k: Real, w: Real, rho: Real, dd: Real) -> tuple[Real, Real]:
-    """Coefficients of (14) scaled by ``delta_d``, for ``e = [cos phi, sin phi]``.
-
-    Implements: (16)
-
-    Parameters
-    ----------
-    k : gain [1/s]; w : transformed state (5) [m]; rho : ``delta_d'/delta_d`` [1/s];
-    dd : ``delta_d`` (17).
-
-    Returns
-    -------
-    a : ``(k w / delta_d^2) delta_d = k w / delta_d``.
-    b : ``Omega_1 delta_d = (k + rho) delta_d + a w`` (16).
-    """
-    kw_dd = k * w / dd
-    return kw_dd, (k + rho) * dd + kw_dd * w
-
-
-def law_gains(k: Real, w: Real, rho: Real, inv_dd2: Real, w_rate: Real,
-              rho_rate: Real) -> tuple[Real, Real, Real, Real, Real]:
-    """Coefficients of (14)-(16) for ``e = z_d``, the rotation rate of (15), and their time derivatives.
-
-    Parameters
-    ----------
-    k : gain [1/s]; w : transformed state (5) [m]; rho : ``delta_d'/delta_d`` [1/s];
-    inv_dd2 : ``1/delta_d^2``; w_rate : ``w'``; rho_rate : ``rho'`` (:func:`radius_rate_terms`).
-
-    Returns
-    -------
-    g : ``k w / delta_d^2`` (14).
-    om1 : ``Omega_1 = k + rho + g w`` (16).
-    phi_rate : ``g + w Omega_1``, the rate of ``J z_d`` in (15) (the phase rate ``phi'``).
-    g_rate : ``g' = k w' / delta_d^2 - 2 rho g`` (``(1/delta_d^2)' = -2 rho / delta_d^2``).
-    om1_rate : ``Omega_1' = rho' + g' w + g w'``.
-    """
-    g = k * w * inv_dd2
-    om1 = k + rho + g * w
-    g_rate = k * w_rate * inv_dd2 - 2.0 * rho * g
-    return g, om1, g + w * om1, g_rate, rho_rate + g_rate * w + g * w_rate
-
-
-def law_inputs(a: Real, b: Real, e1: Real, e2: Real, k: Real, z1: Real, z2: Real) -> tuple[Real, Real]:
-    """The law (13)-(14): ``u = a J e + b e - k z`` with ``J e = [-e2, e1]`` (11).
-
-    Implements: (13), (14)
-
-    Parameters
-    ----------
-    a, b : from :func:`law_gains_polar` (``e = [cos phi, sin phi]``) or :func:`law_gains`
-        (``e = z_d``), so that ``a J e + b e = u_a`` (14).
-    e1, e2 : the vector ``e``.
-    k : gain [1/s]; z1, z2 : transformed state (5) [rad, m].
-
-    Returns
-    -------
-    u1, u2 : transformed input [rad/s, m/s]; the velocity commands are (38)
-        (:func:`~.transform.u_to_velocities`).
-    """
-    return -a * e2 + b * e1 - k * z1, a * e1 + b * e2 - k * z2
-
-
-def law_inputs_rate(g: Real, g_rate: Real, om1: Real, om1_rate: Real, zd1: Real, zd2: Real,
-                    zd1_rate: Real, zd2_rate: Real, k: Real, z1_rate: Real, z2_rate: Real) -> tuple[Real, Real]:
-    """Time derivative of (13)-(14) in the ``e = z_d`` scaling of :func:`law_inputs`.
-
-    Returns
-    -------
-    u1_rate, u2_rate : ``u' = g' J z_d + g J z_d' + Omega_1' z_d + Omega_1 z_d' - k z'``.
-    """
-    u1r = -g_rate * zd2 - g * zd2_rate + om1_rate * zd1 + om1 * zd1_rate - k * z1_rate
-    u2r = g_rate * zd1 + g * zd1_rate + om1_rate * zd2 + om1 * zd2_rate - k * z2_rate
-    return u1r, u2r
-
-
-def oscillator_vector_rate(rho: Real, phi_rate: Real, zd1: Real, zd2: Real) -> tuple[Real, Real]:
-    """The oscillator (15): ``z_d' = rho z_d + phi' J z_d`` (``phi_rate`` from :func:`law_gains`).
-
-    Returns
-    -------
-    zd1_rate, zd2_rate : components of ``z_d'``.
-    """
-    return rho * zd1 - phi_rate * zd2, rho * zd2 + phi_rate * zd1
-
-
-def phase_rate(k: Real, w: Real, rho: Real, inv_dd2: Real) -> Real:
-    """Phase rate of (15)-(16) in polar form, ``phi' = w (k + rho) + k w (1 + w^2) / delta_d^2`` [rad/s].
-
-    Implements: (15)
-
-    The same quantity as ``phi_rate`` of :func:`law_gains`, grouped as the block's ``derivative``
-    (and the C kernel) evaluate it.
-    """
-    return w * (k + rho) + k * w * (1.0 + w * w) * inv_dd2
-
-
-def phase_step(k: Real, w: Real, h: Real, d_ln_dd2: Real, integral: Real) -> Real:
-    r"""``\int_t^{t+h} phi' ds`` with ``w`` held: ``w (k h + d_ln_dd2 / 2) + k w (1 + w^2) integral`` [rad].
-
-    Parameters
-    ----------
-    k : gain [1/s]; w : held transformed state [m]; h : step [s].
-    d_ln_dd2 : ``ln(delta_d(t+h)^2 / delta_d(t)^2)``; integral : ``\int_t^{t+h} ds / delta_d^2``
-        (both from :func:`_step_terms`).
-    """
-    return w * (k * h + 0.5 * d_ln_dd2) + k * w * (1.0 + w * w) * integral
-
-
-# --------------------------------------------------------------------------------------
-# Public numpy-friendly helpers (for analysis and for the torque-level backstepping code)
-# --------------------------------------------------------------------------------------
-def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``[ln delta_d^2, rho, rho']`` at each ``t`` (stacked on a new first axis) from :func:`radius_terms`."""
-    t = np.asarray(t, dtype=float)
-    ln_a0sq, a1, ln_m = 2.0 * math.log(gains.alpha0), float(gains.alpha1), _ln_floor_sq(gains)
-    out = np.empty((3,) + t.shape)
-    for i in np.ndindex(t.shape):
-        ln_dd2, sig, rho = radius_terms(float(t[i]), ln_a0sq, a1, ln_m)
-        out[(slice(None),) + i] = ln_dd2, rho, radius_rate_terms(a1, ln_m, ln_dd2, sig)[0]
-    return out
-
-
-def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.
-
-    Parameters
-    ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
-
-    Returns
-    -------
-    NDArray
-        ``ln delta_d(t)^2``, the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[0]
-
-
-def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
-
-    Returns
-    -------
-    NDArray
-        ``delta_d(t)`` [units of z], the shape of ``t``.
-    """
-    return np.exp(0.5 * log_delta_d_sq(t, gains))
-
-
-def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
-
-    Returns
-    -------
-    NDArray
-        ``rho`` [1/s], the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[1]
-
-
-def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).
-
-    Parameters
-    ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
-
-    Returns
-    -------
-    NDArray
-        ``rho'`` [1/s^2], the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[2]
-
-
-def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
-    r"""``\int_t^{t+h} ds / delta_d(s)^2`` [s per unit z^2] in closed form (``h >= 0``).
-
-    Parameters
-    ----------
-    t : array_like
-        Start of the step [s].
-    h : array_like
-        Step [s], ``>= 0`` (:class:`StepError` otherwise), broadcast against ``t``.
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
-
-    Returns
-    -------
-    NDArray
-        The integral, the broadcast shape of ``t`` and ``h``.
-    """
-    return _step_arrays(t, h, gains)[1]
-
-
-def _step_arrays(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> tuple[NDArray, NDArray]:
-    two_a1, ln_m = 2.0 * gains.alpha1, _ln_floor_sq(gains)
-    t, h = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(h, dtype=float))
-    if not np.all(h >= 0):          # NaN too, as DixonRegulator.advance refuses it
-        raise StepError("a step h >= 0 is needed")
-    ln_a0sq = 2.0 * math.log(gains.alpha0)
-    d_ln, integral = np.empty(t.shape), np.empty(t.shape)
-    for i in np.ndindex(t.shape):     # ln delta_d(t)^2 only: not the rates _radius_arrays adds
-        ln_dd2 = radius_terms(float(t[i]), ln_a0sq, float(gains.alpha1), ln_m)[0]
-        d_ln[i], ln_int = _step_terms(ln_dd2, float(h[i]), two_a1, ln_m)
-        integral[i] = math.exp(ln_int)
-    if t.ndim == 0:
-        return d_ln[()], integral[()]
-    return d_ln, integral
-
-
-def oscillator_rate(t: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
-    """``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] in polar form, ``z_d = delta_d [cos phi, sin phi]``.
-
-    Parameters
-    ----------
-    t : array_like
-        Time [s].
-    w : array_like
-        Transformed state ``w`` (5) [m], broadcast against ``t``.
-    gains : DixonGains
-        The law's gains.
-
-    Returns
-    -------
-    NDArray
-        ``phi'`` [rad/s] (:func:`phase_rate` element by element).
-    """
-    ln_dd2, rho, _ = _radius_arrays(t, gains)
-    return phase_rate(gains.k, np.asarray(w, dtype=float), rho, np.exp(-ln_dd2))
-
-
-def phase_increment(t: ArrayLike, h: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
-    r"""``\int_t^{t+h} phi' ds`` with ``w`` held (``h >= 0``) [rad]:
-    ``w (k h + ln(delta_d(t+h)/delta_d(t))) + k w (1 + w^2) \int ds/delta_d^2``.
-
-    Parameters
-    ----------
-    t : array_like
-        Start of the step [s].
-    h : array_like
-        Step [s], ``>= 0``.
-    w : array_like
-        Transformed state ``w`` (5) [m], held over the step.
-    gains : DixonGains
-        The law's gains.
-
-    Returns
-    -------
-    NDArray
-        The phase increment [rad] (:func:`phase_step` element by element).
-    """
-    d_ln, integral = _step_arrays(t, h, gains)
-    return phase_step(gains.k, np.asarray(w, dtype=float), np.asarray(h, dtype=float), d_ln, integral)
-
-
 def aligned_phase(pose: ArrayLike, setpoint: ArrayLike) -> float:
     """``atan2(z2, z1)`` at ``pose``: a ``phase0`` that points ``z_d(0)`` along ``z(0)`` (0 if ``z(0) = 0``).
 
@@ -564,7 +177,7 @@ class DixonRegulator(BlockInfo):
         g = self.gains
         self._k, self._a1 = float(g.k), float(g.alpha1)
         self._ln_a0sq = 2.0 * math.log(g.alpha0)
-        self._ln_m = _ln_floor_sq(g)
+        self._ln_m = ln_floor_sq(g)
         self._xd, self._yd, self._thd = self.setpoint
         self._last: tuple[float, ...] | None = None   # (t, x, y, theta, w, ln dd^2, rho) of the last signals()
 
@@ -621,11 +234,10 @@ class DixonRegulator(BlockInfo):
         ln_dd2, _, rho = radius_terms(t, self._ln_a0sq, self._a1, self._ln_m)  # (17)
         dd = math.exp(0.5 * ln_dd2)
         phi = float(xc[0])
-        cp, sp = math.cos(phi), math.sin(phi)
+        zd1, zd2 = dd * math.cos(phi), dd * math.sin(phi)  # (15), |z_d| = delta_d (21)
         k = self._k
-        a, b = law_gains_polar(k, w, rho, dd)  # (14), (16) times |z_d|
-        u1, u2 = law_inputs(a, b, cp, sp, k, et, z2)  # (13)-(14)
-        zd1, zd2 = dd * cp, dd * sp
+        g, om1 = law_gains(k, w, rho, math.exp(-ln_dd2))  # (14), (16)
+        u1, u2 = law_inputs(g, om1, zd1, zd2, k, et, z2)  # (13)-(14)
         out[0], out[1] = u_to_velocities(u1, u2, lat)  # (v, omega) (38)
         out[2] = w
         out[3] = et
@@ -650,7 +262,7 @@ class DixonRegulator(BlockInfo):
         return w, ln_dd2, rho
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
-        """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s].
+        """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] (:func:`~.law.phase_rate`).
 
         Parameters
         ----------
@@ -696,7 +308,7 @@ class DixonRegulator(BlockInfo):
         w, ln_dd2, _ = self._w_and_delta(t, measured)
         if w == 0.0:
             return np.array([float(xc[0])])
-        d_ln_dd2, ln_int = _step_terms(ln_dd2, h, 2.0 * self._a1, self._ln_m)
+        d_ln_dd2, ln_int = step_terms(ln_dd2, h, 2.0 * self._a1, self._ln_m)
         return np.array([float(xc[0]) + phase_step(self._k, w, h, d_ln_dd2, math.exp(ln_int))])
 
     # -- for backstepping (torque-level control needs d/dt of the kinematic commands) ----
@@ -739,7 +351,9 @@ class DixonRegulator(BlockInfo):
         dd = math.exp(0.5 * ln_dd2)
         phi = float(xc[0])
         zd1, zd2 = dd * math.cos(phi), dd * math.sin(phi)
-        g, om1, phir, gr, om1r = law_gains(k, w, rho, inv_dd2, wr, rhor)
+        g, om1 = law_gains(k, w, rho, inv_dd2)
+        gr, om1r = law_gains_rate(k, w, rho, inv_dd2, g, wr, rhor)
+        phir = phase_rate(k, w, rho, inv_dd2)
         zd1r, zd2r = oscillator_vector_rate(rho, phir, zd1, zd2)
         u1 = law_inputs(g, om1, zd1, zd2, k, et, z2)[0]
         u1r, u2r = law_inputs_rate(g, gr, om1, om1r, zd1, zd2, zd1r, zd2r, k, thr, z2r)

@@ -109,6 +109,7 @@ __all__ = [
     "BacksteppingController",
     "make_backstepping",
     "velocity_error_rate",
+    "positive_vector",
 ]
 
 
@@ -116,7 +117,21 @@ class BacksteppingError(GainError):
     """A backstepping parameter (``ka``, ``tau_max``, a model override, the plant) is unusable."""
 
 
-def _positive_vector(value: Any, name: str) -> np.ndarray:
+def positive_vector(value: Any, name: str) -> np.ndarray:
+    """A gain vector ``[KA1, KA2]`` from one or two positive finite numbers.
+
+    Parameters
+    ----------
+    value : float or sequence of float
+        One number (used for both) or two.
+    name : str
+        The parameter's name, for the message.
+
+    Returns
+    -------
+    ndarray
+        ``[KA1, KA2]``; :class:`BacksteppingError` if ``value`` is not one or two positive finite numbers.
+    """
     vals = [value, value] if is_number(value) else value
     try:
         arr = np.array([float(v) for v in vals])
@@ -172,7 +187,7 @@ class BacksteppingController(BlockInfo):
         self.kinematic = DixonRegulator(self.gains, setpoint)
         self.setpoint = self.kinematic.setpoint
         k = float(self.gains.k)
-        self.ka = np.array([k * model.m, k * model.I]) if ka is None else _positive_vector(ka, "ka")
+        self.ka = np.array([k * model.m, k * model.I]) if ka is None else positive_vector(ka, "ka")
         if tau_max is not None:
             tau_max = check_number(tau_max, "tau_max", low=0, low_open=True,
                                    error=BacksteppingError)

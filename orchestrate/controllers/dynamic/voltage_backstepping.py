@@ -110,12 +110,13 @@ import numpy as np
 from orchestrate.checks import check_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorParams
-from orchestrate.controllers.dynamic.backstepping import _positive_vector, velocity_error_rate
+from orchestrate.controllers.dynamic.backstepping import positive_vector, velocity_error_rate
 from orchestrate.controllers.dynamic.cascade import CascadeError, CascadeWarning, effective_dynamic_model, motor_params_of
 from orchestrate.controllers.dynamic.current_loop import RATED_VOLTAGE
-from orchestrate.controllers.dixon.regulator import (DixonRegulator, MeasurementError, _ln_floor_sq, law_gains,
-                                                     law_inputs, law_inputs_rate,
-                                                     oscillator_vector_rate, radius_rate_terms, radius_terms)
+from orchestrate.controllers.dixon.law import (law_gains, law_gains_rate, law_inputs, law_inputs_rate,
+                                               oscillator_vector_rate, phase_rate)
+from orchestrate.controllers.dixon.radius import ln_floor_sq, radius_rate_terms, radius_terms
+from orchestrate.controllers.dixon.regulator import DixonRegulator, MeasurementError
 from orchestrate.controllers.dixon.transform import error_to_zw, error_to_zw_rate, u_to_velocities, u_to_velocities_rate
 from orchestrate.controllers.dixon.gains import DixonGains, GainWarning
 from orchestrate.controllers.block import BlockInfo
@@ -161,14 +162,16 @@ def command_jet(gains: DixonGains, t: float, error: Sequence[float], theta_d: fl
     lata = xa * s - ya * c + thr * (xr * c + yr * s) + tha * z2 + thr * z2r
     wa = 2.0 * lata - tha * z2 - 2.0 * thr * z2r - et * z2a
     # delta_d (17) with the floor: rho = delta_d'/delta_d = -alpha1 sig and its derivatives
-    ln_m = _ln_floor_sq(gains)
+    ln_m = ln_floor_sq(gains)
     ln_dd2, sig, rho = radius_terms(t, 2.0 * math.log(gains.alpha0), a1, ln_m)
     rhor, oms = radius_rate_terms(a1, ln_m, ln_dd2, sig)
     rhoa = -4.0 * a1 ** 3 * sig * oms * (oms - sig)
     inv = math.exp(-ln_dd2)
     dd = math.exp(0.5 * ln_dd2)
     # (14)-(16): g = k w / delta_d^2, Omega_1 = k + rho + g w, phi' = g + w Omega_1
-    g, om1, phir, gr, om1r = law_gains(k, w, rho, inv, wr, rhor)
+    g, om1 = law_gains(k, w, rho, inv)
+    gr, om1r = law_gains_rate(k, w, rho, inv, g, wr, rhor)
+    phir = phase_rate(k, w, rho, inv)
     ga = k * wa * inv - 2.0 * rho * k * wr * inv - 2.0 * rhor * g - 2.0 * rho * gr
     om1a = rhoa + ga * w + 2.0 * gr * wr + g * wa
     phia = gr + wr * om1 + w * om1r
@@ -195,7 +198,7 @@ def _gain_vector(value: Any, name: str, default: np.ndarray) -> np.ndarray:
     if value is None:
         return default
     try:
-        return _positive_vector(value, name)
+        return positive_vector(value, name)
     except Exception as exc:  # BacksteppingError (a GainError), reworded for the cascade
         raise CascadeError(str(exc).replace("[KA1, KA2]", "[right, left]" if name == "ki" else "[KA1, KA2]")) from None
 

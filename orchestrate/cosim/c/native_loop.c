@@ -124,7 +124,7 @@ static int control(loop_t *L, double t, const double *y, double *sig)
     double m0 = y[L->meas_idx[0]], m1 = y[L->meas_idx[1]], m2 = y[L->meas_idx[2]];
     if (!(isfinite(m0) && isfinite(m1) && isfinite(m2))) return RC_MEAS;
     L->st = dixon_eval(L->p, t, m0, m1, m2, L->phi, L->h, L->o);
-    if (L->st & S_ZERODIV) { L->detail = S_ZERODIV; return RC_CTRL; }
+    if (L->st & S_OVF_INV) { L->detail = S_OVF_INV; return RC_CTRL; }
     for (int j = 0; j < 9; j++) sig[j] = L->o[j];
     return RC_OK;
 }

@@ -139,7 +139,7 @@ static PyObject *k_signals(PyObject *self, PyObject *const *args, Py_ssize_t n)
     if (!(isfinite(m[0]) && isfinite(m[1]) && isfinite(m[2]))) { c->kvalid = 0; meas_raise(args[1], m); return NULL; }
     if (read_n(args[3], 1, &phi) < 0) return NULL;
     int st = eval_(c, t, m, phi, c->h);
-    if (st & S_ZERODIV) { PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero"); return NULL; }
+    if (st & S_OVF_INV) { PyErr_SetString(PyExc_OverflowError, "math range error"); return NULL; }
     if (write_9(args[4], c->o) < 0) return NULL;
     Py_INCREF(args[4]);
     return args[4];
@@ -159,7 +159,7 @@ static PyObject *k_derivative(PyObject *self, PyObject *const *args, Py_ssize_t 
         st = eval_(c, t, m, 0.0, NAN);
         if (st & S_MEAS) { meas_raise(args[1], m); return NULL; }
     }
-    if (st & S_OVF_DERIV) { PyErr_SetString(PyExc_OverflowError, "math range error"); return NULL; }
+    if (st & S_OVF_INV) { PyErr_SetString(PyExc_OverflowError, "math range error"); return NULL; }
     return array1(c->o[O_PHIDOT]);
 }
 

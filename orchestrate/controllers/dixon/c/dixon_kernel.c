@@ -70,13 +70,13 @@ int dixon_eval(const double *p, double t, double xm, double ym, double th, doubl
     double ln_dd2 = logaddexp_(ln_a, p[P_LNM]);
     double dd = exp(0.5 * ln_dd2);
     double rho = -p[P_A1] * exp(ln_a - ln_dd2);
-    double cp = cos(phi), sp = sin(phi);
-    if (dd == 0.0) status |= S_ZERODIV;
-    double kw_dd = k * w / dd;
-    double om_dd = (k + rho) * dd + kw_dd * w;
-    double u1 = -kw_dd * sp + om_dd * cp - k * et;
-    double u2 = kw_dd * cp + om_dd * sp - k * z2;
-    double zd1 = dd * cp, zd2 = dd * sp;
+    double zd1 = dd * cos(phi), zd2 = dd * sin(phi);
+    /* law_gains (14), (16): g = k w / dd^2, Omega_1 = k + rho + g w (math.exp raises on overflow) */
+    double g = k * w * exp_chk_(-ln_dd2, &status, S_OVF_INV);
+    double om1 = k + rho + g * w;
+    /* law_inputs (13)-(14): u = g J z_d + Omega_1 z_d - k z */
+    double u1 = -g * zd2 + om1 * zd1 - k * et;
+    double u2 = g * zd1 + om1 * zd2 - k * z2;
     o[0] = u2 + u1 * lat;
     o[1] = u1;
     o[2] = w;
@@ -87,8 +87,8 @@ int dixon_eval(const double *p, double t, double xm, double ym, double th, doubl
     o[7] = dd;
     double zt1 = zd1 - et, zt2 = zd2 - z2;
     o[8] = 0.5 * (w * w + zt1 * zt1 + zt2 * zt2);
-    /* derivative(): phi' = w (k + rho) + k w (1 + w^2) / dd^2 */
-    o[O_PHIDOT] = w * (k + rho) + k * w * (1.0 + w * w) * exp_chk_(-ln_dd2, &status, S_OVF_DERIV);
+    /* derivative(), phase_rate (15): phi' = g + w Omega_1 */
+    o[O_PHIDOT] = g + w * om1;
     /* advance(): Delta phi with the pose held */
     if (!(h >= 0.0)) { o[O_DPHI] = NAN; return status | S_NO_STEP; }
     if (w == 0.0) { o[O_DPHI] = 0.0; return status | S_W_ZERO; }
