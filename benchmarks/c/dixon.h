@@ -2,7 +2,7 @@
  *
  * The regulator is the project's own C kernel, dixon_eval() of
  * orchestrate/controllers/dixon/c/dixon_kernel.c (a line-by-line transcription of
- * orchestrate/controllers/dixon/regulator.py that the tests hold to DixonRegulator bit for bit);
+ * orchestrate/controllers/dixon/ (law.py, radius.py, regulator.py) that the tests hold to DixonRegulator bit for bit);
  * bench_cosim.py compiles and links that file, with -I orchestrate/controllers/dixon/c for its
  * header dixon_kernel.h. This header only adapts it to the loops: (5)-(7) transform, (13)-(16)
  * law, (17) delta_d with the delta_min floor, (38) back to (v, omega), (30) V, and the exact phase

@@ -63,7 +63,7 @@ from orchestrate.controllers.dixon.gains import DixonGains
 __all__ = ["CompiledDixonRegulator", "KernelBuildError", "KernelBackendError", "kernel_path", "kernel_sources", "KERNEL_FILES"]
 
 #: The C files of the kernel (package data in ``c/``): ``dixon_kernel.h`` (buffer layout, status bits),
-#: ``dixon_kernel.c`` (``dixon_eval``, the transcription of :mod:`.regulator`) and
+#: ``dixon_kernel.c`` (``dixon_eval``, the transcription of :mod:`.law`, :mod:`.radius`, :mod:`.regulator`) and
 #: ``dixon_extension.c`` (the CPython wrapper of the ``"extension"`` backend).
 KERNEL_FILES = ("dixon_kernel.h", "dixon_kernel.c")
 EXTENSION_FILE = "dixon_extension.c"

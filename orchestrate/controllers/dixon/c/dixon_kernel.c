@@ -1,5 +1,5 @@
 /* Dixon-Jiang-Dawson regulator kernel for wmr-cosim (buffer layout in dixon_kernel.h).
-   A transcription of orchestrate/controllers/dixon/regulator.py; keep the order of operations
+   A transcription of orchestrate/controllers/dixon/ (law.py, radius.py, regulator.py); keep the order of operations
    (compiled with -ffp-contract=off -fno-fast-math: no fused multiply-add changes a rounding). */
 #include <math.h>
 
@@ -29,7 +29,7 @@ static double ln_log1p_ratio_(double lq)   /* ln(ln(1 + q)/q), lq = ln q */
     return log(l1p) - lq;
 }
 
-/* _step_terms: *d_ln = ln(dd(t+h)^2/dd(t)^2), returns ln int_t^{t+h} ds/dd^2 */
+/* step_terms (radius.py): *d_ln = ln(dd(t+h)^2/dd(t)^2), returns ln int_t^{t+h} ds/dd^2 */
 static double step_terms_(double ln_dd2, double h, const double *p, double *d_ln)
 {
     double two_a1 = p[P_TWOA1], ln_m = p[P_LNM];

@@ -1,6 +1,6 @@
 /* Dixon-Jiang-Dawson regulator kernel for wmr-cosim: the layout of dixon_eval's buffers.
  *
- * dixon_kernel.c is a transcription of orchestrate/controllers/dixon/regulator.py (tests hold it to
+ * dixon_kernel.c is a transcription of orchestrate/controllers/dixon/ (law.py, radius.py, regulator.py; tests hold it to
  * DixonRegulator bit for bit). Its users: dixon_extension.c (the CPython module of
  * orchestrate/controllers/dixon/compiled.py), orchestrate/cosim/c/native_loop.c and the benchmarks'
  * C loops (benchmarks/c/dixon.h).
