@@ -16,16 +16,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Imports of private names that remain in files other helpers of this session are editing (issue 24:
-#: the compare CLI is cli-talk's, the law modules docs'); each is to go, and none may be added. The
-#: test fails when one of them is gone too, so the list only shrinks.
-REMAINING = {
-    ("orchestrate/controllers/dixon/compiled.py", "orchestrate.controllers.dixon.regulator", "_ln_floor_sq"),
-    ("orchestrate/controllers/dynamic/voltage_backstepping.py", "orchestrate.controllers.dynamic.backstepping",
-     "_positive_vector"),
-    ("orchestrate/controllers/dynamic/voltage_backstepping.py", "orchestrate.controllers.dixon.regulator",
-     "_ln_floor_sq"),
-}
+#: Imports of private names allowed to remain (none: issue 24 made the last ones public). The test
+#: fails when one is added, or when a listed one is gone, so the list only shrinks.
+REMAINING: set[tuple[str, str, str]] = set()
 
 
 def _private(name: str) -> bool:
