@@ -17,6 +17,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
+from shared_builds import shared_build
+
 SOURCES = Path(__file__).resolve().parent / "plant" / "fmus_c"
 HEADERS = Path(fmpy.__file__).resolve().parent / "c-code"
 MODELS = ("bouncing_ball", "stair", "discrete_io", "alias_inertia", "string_io", "stair_stop", "discrete_gain")
@@ -66,16 +68,18 @@ def build_standalone_c_fmu(name: str, out_dir: Path, description: str | None = N
 
 @pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory) -> dict[str, Path]:
-    """``{"bouncing_ball": FMI 2 path, "bouncing_ball3": FMI 3 path, "stair": ..., ...}``, built once per session."""
-    d = tmp_path_factory.mktemp("c_fmus")
-    built = {name: build_c_fmu(name, d) for name in MODELS}
-    built |= {name: build_c_fmu(name, d) for name in FMI2_ONLY}
-    return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS + FMI3_ONLY}
+    """``{"bouncing_ball": FMI 2 path, "bouncing_ball3": FMI 3 path, "stair": ..., ...}``, built once per
+    test run (shared by the modules that import this fixture and by xdist's workers)."""
+    def build(d: Path) -> dict[str, Path]:
+        built = {name: build_c_fmu(name, d) for name in MODELS}
+        built |= {name: build_c_fmu(name, d) for name in FMI2_ONLY}
+        return built | {f"{name}3": build_c_fmu(name, d, fmi=3) for name in MODELS + FMI3_ONLY}
+
+    return shared_build(tmp_path_factory, "c_fmus", build)
 
 
 @pytest.fixture(scope="session")
 def stiff_c_fmus(tmp_path_factory) -> dict[str, Path]:
-    """``{"van_der_pol": FMI 2 path, "van_der_pol3": FMI 3 path, "robertson": ..., ...}``, built once per session."""
-    d = tmp_path_factory.mktemp("stiff_c_fmus")
-    return {f"{name}{suffix}": build_c_fmu(name, d, fmi=fmi) for name in STIFF_MODELS
-            for fmi, suffix in ((2, ""), (3, "3"))}
+    """``{"van_der_pol": FMI 2 path, "van_der_pol3": FMI 3 path, "robertson": ..., ...}``, built once per test run."""
+    return shared_build(tmp_path_factory, "stiff_c_fmus", lambda d: {
+        f"{name}{suffix}": build_c_fmu(name, d, fmi=fmi) for name in STIFF_MODELS for fmi, suffix in ((2, ""), (3, "3"))})

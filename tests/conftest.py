@@ -12,14 +12,17 @@ FMU_DIR = REPO / "fmus"
 
 
 @pytest.fixture(scope="session")
-def built_fmus() -> dict[str, dict[str, Path]]:
+def built_fmus(tmp_path_factory) -> dict[str, dict[str, Path]]:
     """``{"Kinematic": {"ME3": path, "CS3": path, "CS2": path}, "RigidBody": {...}, ...}``.
 
-    Runs the incremental build, so an unchanged model is not rebuilt.
+    Runs the incremental build, so an unchanged model is not rebuilt; one xdist worker at a time, so
+    a missing model is built once and the other workers find it up to date.
     """
     from orchestrate.compiler.pipeline import build_all
+    from shared_builds import run_lock
 
-    return build_all(MODELICA_DIR, FMU_DIR)
+    with run_lock(tmp_path_factory, "built_fmus"):
+        return build_all(MODELICA_DIR, FMU_DIR)
 
 
 @pytest.fixture(autouse=True)

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from shared_builds import shared_build
+
 SOURCES = Path(__file__).resolve().parent / "plant" / "pythonfmu_src"
 
 
@@ -26,7 +28,7 @@ def build_pythonfmu(tool: str, script: str, out: Path) -> Path:
 def pythonfmu_robots(tmp_path_factory) -> dict[str, Path]:
     """``{"fmi3": ForeignRobot3.fmu (pythonfmu3), "fmi2": ForeignRobot2.fmu (pythonfmu),
     "stopper2": Stopper2.fmu (pythonfmu, terminates itself at 0.5 s)}``."""
-    d = tmp_path_factory.mktemp("pythonfmu")
-    return {"fmi3": build_pythonfmu("pythonfmu3", "ForeignRobot3.py", d),
-            "fmi2": build_pythonfmu("pythonfmu", "ForeignRobot2.py", d),
-            "stopper2": build_pythonfmu("pythonfmu", "Stopper2.py", d)}
+    return shared_build(tmp_path_factory, "pythonfmu", lambda d: {
+        "fmi3": build_pythonfmu("pythonfmu3", "ForeignRobot3.py", d),
+        "fmi2": build_pythonfmu("pythonfmu", "ForeignRobot2.py", d),
+        "stopper2": build_pythonfmu("pythonfmu", "Stopper2.py", d)})

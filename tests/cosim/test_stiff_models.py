@@ -38,6 +38,7 @@ import pytest
 
 from c_fmus import stiff_c_fmus  # noqa: F401  (fixture)
 from orchestrate.cli import main
+from shared_builds import shared_build
 from stiff_reference import MODELS, NOMINAL_FACTOR, TUBE, DiodeBridge, Robertson, outliers, solve, tube, tube_outliers
 from stiff_reference import stiff_references  # noqa: F401  (fixture)
 
@@ -62,13 +63,15 @@ SIGNALS = {name: model.names for name, (model, _) in MODELS.items()}
 # -- fixtures ------------------------------------------------------------------------------------
 @pytest.fixture(scope="session")
 def stiff_built_fmus(tmp_path_factory) -> dict[str, Path]:
-    """``{"VanDerPol_ME2": path, ...}``: the library built once per session by ``wmr-cosim build``."""
-    out = tmp_path_factory.mktemp("stiff_built")
-    argv = ["build", "--library", str(LIBRARY), "--out", str(out)]
-    for name in MODELS:
-        argv += ["--model", f"StiffModels.{name}"]
-    assert main(argv) == 0
-    return {f"{name}_{v}": out / f"{name}_{v}.fmu" for name in MODELS for v in ("ME2", "ME3", "CS2", "CS3")}
+    """``{"VanDerPol_ME2": path, ...}``: the library built once per test run by ``wmr-cosim build``."""
+    def build(out: Path) -> dict[str, Path]:
+        argv = ["build", "--library", str(LIBRARY), "--out", str(out)]
+        for name in MODELS:
+            argv += ["--model", f"StiffModels.{name}"]
+        assert main(argv) == 0
+        return {f"{name}_{v}": out / f"{name}_{v}.fmu" for name in MODELS for v in ("ME2", "ME3", "CS2", "CS3")}
+
+    return shared_build(tmp_path_factory, "stiff_built", build)
 
 
 def stiff_fmu(request, name: str, kind: str) -> Path:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from shared_builds import shared_build
+
 HERE = Path(__file__).resolve().parent
 SOURCES = HERE / "pythonfmu_src"
 ROBOT = HERE.parent / "plant" / "pythonfmu_src" / "robot_kinematics.py"
@@ -33,8 +35,8 @@ def _build(script: str, out: Path, *extra: Path) -> Path:
 @pytest.fixture(scope="session")
 def ssp_fmus(tmp_path_factory) -> dict[str, Path]:
     """``{"controller": DixonController.fmu, "plant": ForeignKinematic2.fmu}`` (pythonfmu, FMI 2 CS)."""
-    d = tmp_path_factory.mktemp("ssp_fmus")
-    return {"controller": _build("DixonController.py", d), "plant": _build("ForeignKinematic2.py", d, ROBOT)}
+    return shared_build(tmp_path_factory, "ssp_fmus", lambda d: {
+        "controller": _build("DixonController.py", d), "plant": _build("ForeignKinematic2.py", d, ROBOT)})
 
 
 @pytest.fixture(scope="session")
