@@ -48,6 +48,7 @@ SLOW_FILES = frozenset({
     "tests/cli/test_cross_check.py", "tests/cli/test_build_library.py", "tests/studies/test_benchmark_controllers.py",
     "tests/studies/test_robustness.py", "tests/studies/test_motor_analysis.py", "tests/cli/test_fmu_faults.py",
     "tests/results/test_theorem1_bound.py", "tests/cli/test_study_progress.py",
+    "tests/plant/test_friction_plant.py",
 })
 SLOW_TESTS = frozenset({
     "tests/results/test_csvfile.py::test_writer_bytes_are_csv_writer_with_repr",
@@ -58,6 +59,26 @@ SLOW_TESTS = frozenset({
     "tests/cli/test_lazy_imports.py::test_simulate_without_plots_loads_no_matplotlib_compiler_or_cluster",
     "tests/ssp/test_ssp_run.py::test_a_voltage_law_on_the_split_plant_follows_the_one_fmu_plant",
     "tests/ssp/test_ssp_run.py::test_run_loop_ssp_on_the_command_line_writes_a_runs_folder",
+    # measured under xdist (docs/testing.md): the longest of the fast subset, each with its package still run
+    "tests/compiler/test_dependencies.py::test_lists_are_the_model_sparsity_restricted_to_each_variants_knowns",
+    "tests/compiler/test_dependencies.py::test_feedthrough_model_lists",
+    "tests/compiler/test_fmu_writer_me.py::test_me_fmu_validates_without_problems",
+    "tests/compiler/test_cs_adaptive.py::test_cs_agrees_with_cvode_within_1e_8_of_each_range",
+    "tests/controllers/test_unicycle_closed_loop.py::test_120s_with_default_floor_is_finite_and_ends_in_delta_min_ball",
+    "tests/controllers/test_compiled.py::test_identical_to_python_on_random_points",
+    "tests/controllers/test_sensors.py::test_issue_measurement_default_floor_blows_up_and_safe_floor_stays_bounded_600_s",
+    "tests/controllers/test_sensors.py::test_noise_statistics_are_those_asked_for",
+    "tests/cosim/test_integrators.py::test_cvode_on_the_stiff_motor_plant_matches_radau",
+    "tests/results/test_compare.py::test_write_report_files",
+    "tests/cli/test_run.py::test_compare_cascades_command",
+    "tests/testing/test_never_vacuous.py::test_exponential_passes_an_exact_decay_with_noise_below_the_tolerance",
+    "tests/testing/test_never_vacuous.py::test_converges_fails_on_a_run_that_does_not_reach_its_setpoint",
+    "tests/testing/test_never_vacuous.py::test_exponential_fails_when_the_signal_rises_after_the_envelope_fell_below_the_floor",
+    "tests/testing/test_never_vacuous.py::test_exponential_fails_on_data_that_breaks_the_claim",
+    "tests/testing/test_never_vacuous.py::test_in_tube_passes_a_result_inside_the_tube",
+    "tests/testing/test_never_vacuous.py::test_in_tube_fails_on_rows_outside_the_reference_span_unless_told",
+    "tests/testing/test_never_vacuous.py::test_exponential_fails_with_a_huge_rate_on_random_data",
+    "tests/testing/test_never_vacuous.py::test_in_tube_fails_on_a_result_outside_the_tube_or_the_span",
 })
 
 
