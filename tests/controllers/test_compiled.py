@@ -26,6 +26,27 @@ def _close(a, b):
     np.testing.assert_allclose(np.asarray(b, float), np.asarray(a, float), **TOL)
 
 
+class _Pairs:
+    """(Python, compiled) pairs checked together by :meth:`check`: each pair the same shape (or one of
+    them a scalar, as assert_allclose allows), every element within :data:`TOL` -- what :func:`_close`
+    asserts per pair, in one assert_allclose (per pair it was 80 % of the random-points test's time)."""
+
+    def __init__(self):
+        self.py: list[np.ndarray] = []
+        self.cc: list[np.ndarray] = []
+
+    def add(self, a, b) -> None:
+        a, b = np.array(a, float), np.array(b, float)     # copies: a later call may reuse a buffer
+        assert not (a.ndim and b.ndim) or a.shape == b.shape, (a.shape, b.shape)
+        a, b = np.broadcast_arrays(a, b)
+        self.py.append(a.ravel())
+        self.cc.append(b.ravel())
+
+    def check(self) -> None:
+        assert self.py
+        np.testing.assert_allclose(np.concatenate(self.cc), np.concatenate(self.py), **TOL)
+
+
 def _cases(rng, n):
     """(t, pose, phase, h): t up to 120 s, near and far poses, theta~ = +-pi, h = 0 and long steps."""
     for i in range(n):
@@ -48,17 +69,19 @@ def test_identical_to_python_on_random_points(gains, backend):
     py = DixonRegulator(gains, SETPOINT)
     cc = CompiledDixonRegulator(gains, SETPOINT, backend=backend)
     rng = np.random.default_rng(1)
+    pairs = _Pairs()
     for t, pose, phase, h in _cases(rng, 3000):
         a, b = np.empty(9), np.empty(9)
         assert cc.signals(t, pose, phase, out=b) is b
-        _close(py.signals(t, pose, phase, out=a), b)
+        pairs.add(py.signals(t, pose, phase, out=a), b)
         # the master's order: signals, then advance at the same (t, pose); then a cache miss
-        _close(py.advance(t, h, pose, phase), cc.advance(t, h, pose, phase))
-        _close(py.derivative(t, pose, phase), cc.derivative(t, pose, phase))
+        pairs.add(py.advance(t, h, pose, phase), cc.advance(t, h, pose, phase))
+        pairs.add(py.derivative(t, pose, phase), cc.derivative(t, pose, phase))
         t2 = t + 0.37
-        _close(py.advance(t2, h, pose, phase), cc.advance(t2, h, pose, phase))
-        _close(py.advance(t2, 2 * h, pose, phase), cc.advance(t2, 2 * h, pose, phase))
-        _close(py.derivative(t2 + 1, pose, phase), cc.derivative(t2 + 1, pose, phase))
+        pairs.add(py.advance(t2, h, pose, phase), cc.advance(t2, h, pose, phase))
+        pairs.add(py.advance(t2, 2 * h, pose, phase), cc.advance(t2, 2 * h, pose, phase))
+        pairs.add(py.derivative(t2 + 1, pose, phase), cc.derivative(t2 + 1, pose, phase))
+    pairs.check()
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
