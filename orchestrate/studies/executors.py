@@ -281,8 +281,11 @@ def execute_dask(tasks, fn, on_done, address: str, workers: int, retries: int,
     cluster = None
     if address == "local":
         with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+            # no dashboard, and the scheduler's HTTP server on a free port: with dashboard_address=None it
+            # still binds 8787, and a second cluster on the machine printed a 4-line "Port 8787 is
+            # already in use" warning
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40)
+                                   dashboard_address=":0", scheduler_kwargs={"dashboard": False}, silence_logs=40)
         client = Client(cluster)
     else:
         try:
