@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 
 from orchestrate.results import plots
-from tests.synthetic_records import KINEMATIC, synthetic_record
+from synthetic_records import KINEMATIC, synthetic_record
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_plot_cost.py"
 
