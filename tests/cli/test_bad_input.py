@@ -120,7 +120,11 @@ def test_dev_zero_and_a_huge_file_are_refused_at_once(tmp_path, capsys):
     (["--k", "1e12", "--mode", "continuous", "--stop-time", "2"], 1, 60),     # hung > 180 s before
     (["--k", "1e12", "--integrator", "dop853"], 1, 60),                        # hung > 120 s before
     (["--k", "1e12", "--engine", "compiled"], 1, 30),                          # FMICallException traceback before
-    (["--alpha0", "1e-300", "--delta-min", "0"], 1, 30),                       # "math range error" before
+    # 1/delta_d^2 of (14)-(16) leaves the doubles at t > 0: the rows before it are kept ("math range
+    # error" before) ...
+    (["--alpha0", "1e-150", "--delta-min", "0"], 1, 30),
+    # ... or already at t = 0 (delta_d < 1e-154): no row to keep, the same one line
+    (["--alpha0", "1e-300", "--delta-min", "0"], 0, 30),
 ])
 def test_stiff_or_exploding_loop_ends_naming_gains_and_step(built_fmus, tmp_path, capsys, args, rows_at_least, limit_s):
     out = tmp_path / "o"
