@@ -55,7 +55,8 @@ from orchestrate.scenario.schema import (MAX_SCENARIO_BYTES, ScenarioError, Scen
                                          check_sensors, check_top_level, check_value, command_limits)
 from orchestrate.textfile import read_text_file
 
-__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR"]
+__all__ = ["ScenarioError", "ScenarioTypeError", "Scenario", "load_scenario", "default_scenario", "PROJECT_FMU_DIR",
+           "as_scenario"]
 
 #: The project's FMU folder (``fmus/`` at the repository root).
 PROJECT_FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
@@ -330,3 +331,24 @@ def default_scenario() -> Scenario:
     """
     text = resources.files("orchestrate.scenario").joinpath("data/default_scenario.toml").read_text()
     return _from_dict(tomllib.loads(text), "default scenario", ".")
+
+
+def as_scenario(scenario: Scenario | str | Path | None) -> Scenario:
+    """The scenario: a :class:`Scenario` (validated), a TOML path, or None for the shipped default.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, Path or None
+        What the caller gave.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+    """
+    if scenario is None:
+        return default_scenario()
+    if isinstance(scenario, Scenario):
+        scenario.validate()
+        return scenario
+    return load_scenario(scenario)

@@ -18,7 +18,7 @@ from orchestrate.plant.safety import check_fmu_archive, FMUSafetyError
 from orchestrate.scenario.closed_loop import scenario_gains
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.schema import check_sensors
-from orchestrate.scenario.scenario import default_scenario, load_scenario, PROJECT_FMU_DIR, Scenario
+from orchestrate.scenario.scenario import as_scenario, PROJECT_FMU_DIR, Scenario
 # one connector type for the archive written and the archive read
 from orchestrate.ssp.read import Connector
 from orchestrate.units import ROLE_UNIT
@@ -228,27 +228,6 @@ def finite(value: Any, what: str) -> float:
     if not math.isfinite(x):
         raise SspExportError(f"{what} must be finite, got {value!r}")
     return x
-
-
-def as_scenario(scenario: Scenario | str | Path | None) -> Scenario:
-    """The scenario: a :class:`Scenario` (validated), a TOML path, or None for the shipped default.
-
-    Parameters
-    ----------
-    scenario : Scenario, str, Path or None
-        What the caller gave.
-
-    Returns
-    -------
-    Scenario
-        The validated scenario.
-    """
-    if scenario is None:
-        return default_scenario()
-    if isinstance(scenario, Scenario):
-        scenario.validate()
-        return scenario
-    return load_scenario(scenario)
 
 
 def loop_of_scenario(scenario: Scenario | str | Path | None, *, plant: str | Path | None = None,

@@ -61,7 +61,7 @@ from orchestrate.scenario.closed_loop import (ATOL, closed_loop_fmu_path, CLOSED
                                               closed_loop_start_values, RTOL, run_closed_loop_fmu, scenario_gains,
                                               SIGNALS, step_grid, ToolchainError, VARIANTS)
 from orchestrate.scenario.run import ensure_project_fmu
-from orchestrate.scenario.scenario import default_scenario, load_scenario, Scenario
+from orchestrate.scenario.scenario import as_scenario, Scenario
 from orchestrate.textfile import atomic_write_text
 
 logger = logging.getLogger(__name__)
@@ -111,15 +111,6 @@ class ToolchainReport:
 
 
 # -- scenario -> both runs -----------------------------------------------------------------
-
-def _as_scenario(scenario: Scenario | str | Path | None) -> Scenario:
-    if scenario is None:
-        return default_scenario()
-    if isinstance(scenario, Scenario):
-        scenario.validate()
-        return scenario
-    return load_scenario(scenario)
-
 
 def run_python_cosim(sc: Scenario, *, out_dir: str | Path | None = None, rtol: float = RTOL,
                      atol: float = ATOL) -> SimulationResult:
@@ -187,7 +178,7 @@ def compare_toolchain(scenario: Scenario | str | Path | None, out_dir: str | Pat
             raise ToolchainError(f"{name} must be a finite number >= 0, got {tol!r}")
     if variant not in VARIANTS:
         raise ToolchainError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
-    sc = _as_scenario(scenario)
+    sc = as_scenario(scenario)
     if sc.start_values:
         raise ToolchainError(f"scenario start_values ({', '.join(sc.start_values)}) name plant FMU variables "
                              f"that have no counterpart in the closed-loop FMU; remove them")
