@@ -69,7 +69,10 @@ from orchestrate.controllers.dixon.radius import (StepError, delta_d, delta_d_ra
 from orchestrate.controllers.dixon.transform import (error_to_zw, error_to_zw_rate, pose_error, to_zw,
                                                      u_to_velocities, u_to_velocities_rate)
 from orchestrate.controllers.block import BlockInfo
+from orchestrate.controllers.dixon import law as law_module
 
+# The regulator's names, the radius kernels it re-exports (a chosen few, each traced to its consumers
+# by the law-kernel tests), then every name of the law, whose list is kept in law.py alone.
 __all__ = [
     "SetpointError",
     "MeasurementError",
@@ -85,13 +88,7 @@ __all__ = [
     "aligned_phase",
     "radius_terms",
     "radius_rate_terms",
-    "law_gains",
-    "law_gains_rate",
-    "law_inputs",
-    "law_inputs_rate",
-    "oscillator_vector_rate",
-    "phase_rate",
-    "phase_step",
+    *law_module.__all__,
 ]
 
 
