@@ -40,6 +40,33 @@ def _per_law(rows: Iterable[Mapping[str, Any]]) -> dict[str, list[Mapping[str, A
     return out
 
 
+def _settling_lines(settled: Mapping[str, float], unsettled: Sequence[str], ranked_label: str,
+                    unsettled_label: str) -> list[str]:
+    """A headline's settling lines: the laws that settled, fastest first (ties by name), then those that did not.
+
+    Parameters
+    ----------
+    settled : mapping
+        ``{law: settling time [s]}``.
+    unsettled : sequence of str
+        The laws (with any note) that did not settle.
+    ranked_label, unsettled_label : str
+        The two lines' labels.
+
+    Returns
+    -------
+    list of str
+        None, one or two lines.
+    """
+    lines = []
+    if settled:
+        ranked = sorted(settled, key=lambda k: (settled[k], k))
+        lines.append(f"  {ranked_label}: " + ", ".join(f"{law} {_fmt(settled[law], 's')}" for law in ranked))
+    if unsettled:
+        lines.append(f"  {unsettled_label}: " + ", ".join(unsettled))
+    return lines
+
+
 def benchmark_headline(rows: Sequence[Mapping[str, Any]], limits: Sequence[float] | None = None) -> list[str]:
     """The benchmark's conclusions: the laws ranked by their worst settling time over the scenarios,
     the ones that did not settle on some scenario, the limits' verdict and the least control energy.
@@ -66,12 +93,8 @@ def benchmark_headline(rows: Sequence[Mapping[str, Any]], limits: Sequence[float
         else:
             settled[law] = max(times)
     lines = [f"benchmark: {len(laws)} law(s) x {n_sc} scenario(s)"]
-    if settled:
-        ranked = sorted(settled, key=lambda k: (settled[k], k))
-        lines.append("  fastest worst-case settling (1 cm, 1 deg): "
-                     + ", ".join(f"{law} {_fmt(settled[law], 's')}" for law in ranked))
-    if unsettled:
-        lines.append("  did not settle on every scenario: " + ", ".join(unsettled))
+    lines += _settling_lines(settled, unsettled, "fastest worst-case settling (1 cm, 1 deg)",
+                             "did not settle on every scenario")
     if limits is not None:
         inside = [law for law, rs in laws.items() if all(r.get("within_limits") for r in rs)]
         outside = [f"{law} (peak |v| {_fmt(max(float(r.get('peak_abs_v_m_s') or math.nan) for r in rs), 'm/s')}, "
@@ -106,12 +129,7 @@ def cascade_headline(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     settled = {str(r["law"]): t for r in rows if (t := _finite(r.get("settling_time_s"))) is not None}
     unsettled = [str(r["law"]) for r in rows if _finite(r.get("settling_time_s")) is None]
     lines = [f"compare-cascades: {len(rows)} law(s)"]
-    if settled:
-        ranked = sorted(settled, key=lambda k: (settled[k], k))
-        lines.append("  settling (1 cm, 1 deg), fastest first: "
-                     + ", ".join(f"{law} {_fmt(settled[law], 's')}" for law in ranked))
-    if unsettled:
-        lines.append("  did not settle: " + ", ".join(unsettled))
+    lines += _settling_lines(settled, unsettled, "settling (1 cm, 1 deg), fastest first", "did not settle")
     drawn = {str(r["law"]): e for r in rows if (e := _finite(r.get("energy_drawn_J"))) is not None}
     if drawn:
         least = min(drawn, key=lambda k: (drawn[k], k))
