@@ -75,6 +75,7 @@ from orchestrate.controllers.block import BlockInfo
 __all__ = [
     "CascadeError",
     "CascadeWarning",
+    "SampleTimeCheck",
     "effective_dynamic_model",
     "motor_params_of",
     "BacksteppingCurrentController",
@@ -89,6 +90,46 @@ class CascadeError(BacksteppingError):
 
 class CascadeWarning(UserWarning):
     """The cascade runs at a step other than the one its PI was designed for."""
+
+
+class SampleTimeCheck:
+    """Warn once (a :class:`CascadeWarning`) when a law designed for ``sample_time`` runs otherwise.
+
+    A law designed for a sample time runs in continuous mode, or at a step ``h`` that differs from it
+    by more than ``1e-9 h``, or a continuous design (``sample_time`` None) runs sampled.
+
+    Parameters
+    ----------
+    continuous : str
+        The message for continuous mode; ``{sample_time}`` is formatted in.
+    sampled : str
+        The message for a sampled step; ``{sample_time}`` and ``{h}`` are formatted in.
+    """
+
+    def __init__(self, continuous: str, sampled: str) -> None:
+        self.messages = continuous, sampled
+        self.warned = False
+
+    def check(self, sample_time: float | None, h: float | None = None) -> None:
+        """Warn (once) if a law for ``sample_time`` runs in continuous mode (``h`` None) or at step ``h`` [s].
+
+        Parameters
+        ----------
+        sample_time : float or None
+            The sample time the law was designed for [s] (None: continuous).
+        h : float, optional
+            The step it runs at [s]; None in continuous mode.
+        """
+        if self.warned:
+            return
+        if h is None:
+            if sample_time is None:
+                return
+        elif sample_time is not None and abs(h - sample_time) <= 1e-9 * h:
+            return
+        self.warned = True
+        message = self.messages[h is not None].format(sample_time=sample_time, h=h)
+        warnings.warn(message, CascadeWarning, stacklevel=3)
 
 
 #: Recorded signals of :class:`BacksteppingCurrentController` (commands first).
@@ -190,7 +231,11 @@ class BacksteppingCurrentController(BlockInfo):
         self._row = np.empty(len(self.torque.signal_names))
         self._cache_key: tuple | None = None
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
-        self._warned = False
+        self._sample_check = SampleTimeCheck(
+            "cascade PI designed for sample time {sample_time:g} s runs in continuous mode: omit sample_time for the "
+            "continuous design",
+            "cascade PI designed for sample time {sample_time!r} s runs at h = {h:g} s: pass sample_time = {h:g} for "
+            "the ZOH design")
         self.info: dict[str, Any] = {
             "law": "backstepping-current", "ka": self.ka.tolist(), "model": self.model.as_dict(),
             "motor": motor.as_dict(), "v_max": self.v_max, "emf_feedforward": emf_feedforward,
@@ -243,10 +288,7 @@ class BacksteppingCurrentController(BlockInfo):
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi', x_R', x_L']`` [rad/s, V/s]: (15) and the PI with anti-windup."""
-        if not self._warned and self.sample_time is not None:
-            self._warned = True
-            warnings.warn(f"cascade PI designed for sample time {self.sample_time:g} s runs in continuous mode: omit "
-                          f"sample_time for the continuous design", CascadeWarning, stacklevel=2)
+        self._sample_check.check(self.sample_time)
         measured = np.asarray(measured, dtype=float)
         xc = np.asarray(xc, dtype=float)
         e, ff = self._error_and_feedforward(t, measured, xc)
@@ -254,10 +296,7 @@ class BacksteppingCurrentController(BlockInfo):
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi, x_R, x_L]`` at ``t + h``: phase in closed form, PI integrators exactly with ``e`` held."""
-        if not self._warned and (self.sample_time is None or abs(h - self.sample_time) > 1e-9 * h):
-            self._warned = True
-            warnings.warn(f"cascade PI designed for sample time {self.sample_time!r} s runs at h = {h:g} s: pass "
-                          f"sample_time = {h:g} for the ZOH design", CascadeWarning, stacklevel=2)
+        self._sample_check.check(self.sample_time, h)
         measured = np.asarray(measured, dtype=float)
         xc = np.asarray(xc, dtype=float)
         e, ff = self._error_and_feedforward(t, measured, xc)

@@ -111,7 +111,8 @@ from orchestrate.checks import check_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorParams
 from orchestrate.controllers.dynamic.backstepping import positive_vector, velocity_error_rate
-from orchestrate.controllers.dynamic.cascade import CascadeError, CascadeWarning, effective_dynamic_model, motor_params_of
+from orchestrate.controllers.dynamic.cascade import (CascadeError, effective_dynamic_model, motor_params_of,
+                                                     SampleTimeCheck)
 from orchestrate.controllers.dynamic.current_loop import RATED_VOLTAGE
 from orchestrate.controllers.dixon.law import (law_gains, law_gains_rate, law_inputs, law_inputs_rate,
                                                oscillator_vector_rate, phase_rate)
@@ -265,7 +266,10 @@ class VoltageBacksteppingController(BlockInfo):
         self._kt, self._ke = motor.torque_constant, motor.emf_constant
         self._kt_w = self._kt / self.weight
         self._Ra, self._La = motor.R_a, motor.L_a
-        self._warned = False
+        self._sample_check = SampleTimeCheck(
+            "voltage-level law in its sampled form (h = {sample_time:g} s) runs in continuous mode: omit sample_time",
+            "voltage-level law for sample time {sample_time!r} s runs at h = {h:g} s: pass sample_time = {h:g} for its "
+            "sampled form")
         self.info: dict[str, Any] = {
             "law": "backstepping-voltage", "ka": self.ka.tolist(), "ki": self.ki.tolist(), "weight": self.weight,
             "v_max": self.v_max,
@@ -357,18 +361,12 @@ class VoltageBacksteppingController(BlockInfo):
 
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi']`` (15)-(16) [rad/s]."""
-        if not self._warned and self.sample_time is not None:
-            self._warned = True
-            warnings.warn(f"voltage-level law in its sampled form (h = {self.sample_time:g} s) runs in continuous "
-                          f"mode: omit sample_time", CascadeWarning, stacklevel=2)
+        self._sample_check.check(self.sample_time)
         return self.kinematic.derivative(t, measured[:3], xc)
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi(t + h)]`` in closed form with the sampled pose held."""
-        if not self._warned and (self.sample_time is None or abs(h - self.sample_time) > 1e-9 * h):
-            self._warned = True
-            warnings.warn(f"voltage-level law for sample time {self.sample_time!r} s runs at h = {h:g} s: pass "
-                          f"sample_time = {h:g} for its sampled form", CascadeWarning, stacklevel=2)
+        self._sample_check.check(self.sample_time, h)
         return self.kinematic.advance(t, h, measured[:3], xc)
 
 
