@@ -16,14 +16,14 @@ import json
 import logging
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import control
 import numpy as np
 
 from orchestrate.controllers.dynamic.current_loop import (pi_closed_loop, design_plant, CurrentLoopBlock,
                                                           CurrentLoopDesignError, design_current_pi, loop_margins,
-                                                          RATED_VOLTAGE, rise_time)
+                                                          PIDesign, RATED_VOLTAGE, rise_time)
 from orchestrate.controllers.dynamic.motor_model import (analytic_linearization, mode_state_space,
                                                          mode_transfer_functions, MODES, MOTOR_PARAMETERS,
                                                          MotorAnalysisError, MotorParams, PLANT_OUTPUTS,
@@ -180,6 +180,17 @@ def _plots(out: Path, params: MotorParams, g: dict, wheel: dict, designs: dict, 
         plt.close(fig)
         files.append(name)
 
+    _plot_open_loop(plt, save, g, wheel)
+    _plot_current_loop(plt, save, designs)
+    if track is not None:
+        _plot_fmu_current_step(plt, save, track)
+    if windup is not None:
+        _plot_anti_windup(plt, save, windup)
+    return files
+
+
+def _plot_open_loop(plt, save: Callable[[Any, str], None], g: dict, wheel: dict) -> None:
+    """``bode_current.png``, ``bode_speed.png`` and ``step_open_loop.png``, each handed to ``save``."""
     plt.figure(figsize=(8, 6))
     control.bode_plot([g["common"]["V->i"], g["differential"]["V->i"], wheel["V_R->i_R"], wheel["V_R->i_L"]], _FREQ,
                       label=["common V->i", "differential V->i", "V_R->i_R", "V_R->i_L (coupling)"],
@@ -207,6 +218,9 @@ def _plots(out: Path, params: MotorParams, g: dict, wheel: dict, designs: dict, 
         ax.legend()
     save(fig, "step_open_loop.png")
 
+
+def _plot_current_loop(plt, save: Callable[[Any, str], None], designs: dict) -> None:
+    """``bode_current_loop.png`` and ``step_current_loop.png`` of the PI designs, each handed to ``save``."""
     main = designs["continuous"]["design"]
     sampled = designs.get("sampled h = 1 ms", {}).get("design")
     plt.figure(figsize=(8, 6))
@@ -234,35 +248,113 @@ def _plots(out: Path, params: MotorParams, g: dict, wheel: dict, designs: dict, 
     ax.legend(fontsize=8)
     save(fig, "step_current_loop.png")
 
-    if track is not None:
-        s = track["series"]
-        fig, ax = plt.subplots(figsize=(8, 4.5))
-        ax.plot(s["t"], s["i_R"], label="FMU i_R")
-        ax.plot(s["t"], s["model_i_R"], "--", label="model (T_c + T_D)/2")
-        ax.plot(s["t"], s["i_L"], label="FMU i_L")
-        ax.plot(s["t"], s["model_i_L"], "--", label="model (T_c - T_D)/2")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("current [A]")
-        ax.set_title(f"MotorDriven FMU, sampled PI at h = {track['sample_time']:g} s: {track['step_A']:g} A step on i_R_ref")
+
+def _plot_fmu_current_step(plt, save: Callable[[Any, str], None], track: dict) -> None:
+    """``fmu_current_step.png``: the FMU's currents against the model's, handed to ``save``."""
+    s = track["series"]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.plot(s["t"], s["i_R"], label="FMU i_R")
+    ax.plot(s["t"], s["model_i_R"], "--", label="model (T_c + T_D)/2")
+    ax.plot(s["t"], s["i_L"], label="FMU i_L")
+    ax.plot(s["t"], s["model_i_L"], "--", label="model (T_c - T_D)/2")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("current [A]")
+    ax.set_title(f"MotorDriven FMU, sampled PI at h = {track['sample_time']:g} s: {track['step_A']:g} A step on i_R_ref")
+    ax.grid(True)
+    ax.legend()
+    save(fig, "fmu_current_step.png")
+
+
+def _plot_anti_windup(plt, save: Callable[[Any, str], None], windup: dict) -> None:
+    """``anti_windup.png``: the saturating step with each anti-windup, handed to ``save``."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for aw, run in windup["runs"].items():
+        s = run["series"]
+        axes[0].plot(s["t"], s["i_R"], label=aw)
+        axes[1].plot(s["t"], s["V_R"], label=aw)
+    axes[0].plot(s["t"], s["i_ref"], "k:", label="i_ref")
+    axes[0].set_ylabel("i_R [A]")
+    axes[1].set_ylabel("V_R [V]")
+    axes[1].set_xlabel("t [s]")
+    axes[0].set_title("Saturating current step on the FMU: anti-windup")
+    for ax in axes:
         ax.grid(True)
         ax.legend()
-        save(fig, "fmu_current_step.png")
-    if windup is not None:
-        fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-        for aw, run in windup["runs"].items():
-            s = run["series"]
-            axes[0].plot(s["t"], s["i_R"], label=aw)
-            axes[1].plot(s["t"], s["V_R"], label=aw)
-        axes[0].plot(s["t"], s["i_ref"], "k:", label="i_ref")
-        axes[0].set_ylabel("i_R [A]")
-        axes[1].set_ylabel("V_R [V]")
-        axes[1].set_xlabel("t [s]")
-        axes[0].set_title("Saturating current step on the FMU: anti-windup")
-        for ax in axes:
-            ax.grid(True)
-            ax.legend()
-        save(fig, "anti_windup.png")
-    return files
+    save(fig, "anti_windup.png")
+
+
+def _open_loop_report(params: MotorParams, g: dict, wheel: dict, bandwidth: float) -> dict[str, Any]:
+    """The report's ``modes``, ``wheel`` (with the current cross-coupling) and ``open_loop_step`` entries.
+
+    Parameters
+    ----------
+    params : MotorParams
+        The plant's motor and body parameters.
+    g, wheel : dict
+        The mode and per-wheel transfer functions (:func:`mode_transfer_functions`,
+        :func:`wheel_transfer_functions`).
+    bandwidth : float
+        The current loop's bandwidth [rad/s], where the coupling is also read.
+
+    Returns
+    -------
+    dict
+        The three entries.
+    """
+    rep: dict[str, Any] = {"modes": {m: {k: _tf_summary(G) for k, G in g[m].items()} for m in MODES},
+                           "wheel": {k: _tf_summary(G) for k, G in wheel.items()}}
+    band = _FREQ[_FREQ >= 1.0]
+    ratio = np.abs(wheel["V_R->i_L"](1j * band)) / np.abs(wheel["V_R->i_R"](1j * band))
+    at_bw = abs(wheel["V_R->i_L"](1j * bandwidth)) / abs(wheel["V_R->i_R"](1j * bandwidth))
+    rep["wheel"]["coupling_ratio_i"] = {"max_above_1_rad_s": float(ratio.max()), "at_rad_s": float(band[ratio.argmax()]),
+                                        "at_bandwidth": float(at_bw), "bandwidth": bandwidth}
+    t_ol = np.linspace(0, 2.0, 8001)
+    rep["open_loop_step"] = {}
+    for m in MODES:
+        si_w = control.step_info(RATED * g[m]["V->w"], t_ol)
+        si_i = control.step_info(RATED * g[m]["V->i"], t_ol)
+        rep["open_loop_step"][m] = {
+            "V": RATED, "w_final_rad_s": float(RATED * g[m]["V->w"].dcgain()),
+            "w_rise_time_s": float(si_w["RiseTime"]), "w_settling_time_s": float(si_w["SettlingTime"]),
+            "i_peak_A": float(si_i["Peak"]), "i_peak_time_s": float(si_i["PeakTime"]),
+            "i_final_A": float(RATED * g[m]["V->i"].dcgain())}
+    rep["open_loop_step"]["common"]["v_final_m_s"] = rep["open_loop_step"]["common"]["w_final_rad_s"] * params.r
+    return rep
+
+
+def _report_designs(params: MotorParams, continuous: PIDesign, bandwidth: float, phase_margin: float,
+                    outer_bandwidth: float) -> dict[str, dict[str, Any]]:
+    """The PI designs of :data:`REPORT_DESIGNS`: each with its summary, or ``{"error": ...}`` if refused.
+
+    Parameters
+    ----------
+    params : MotorParams
+        The plant's motor and body parameters.
+    continuous : PIDesign
+        The continuous design without feed-forward, already made (its refusal is the study's error).
+    bandwidth, phase_margin, outer_bandwidth : float
+        The requirements [rad/s, deg, rad/s].
+
+    Returns
+    -------
+    dict
+        ``{label: {"design": PIDesign, summary...}}`` in the order of :data:`REPORT_DESIGNS`.
+    """
+    designs: dict[str, dict[str, Any]] = {}
+    for label, h, ff in REPORT_DESIGNS:
+        try:
+            d = continuous if (h, ff) == (None, False) else design_current_pi(
+                params, bandwidth, phase_margin, sample_time=h, emf_feedforward=ff, outer_bandwidth=outer_bandwidth)
+        except CurrentLoopDesignError as exc:
+            if label == "continuous":
+                raise
+            designs[label] = {"error": str(exc)}
+            continue
+        designs[label] = {"design": d, **d.summary(), "step_info": d.step_info(),
+                          "plateau": float(np.interp(10.0 / d.bandwidth, *d.step_response())),
+                          "loop_at_a_time": loop_at_a_time(params, d) if not ff else None,
+                          "separation": d.bandwidth / outer_bandwidth}
+    return designs
 
 
 def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path = "results/motor-analysis", *,
@@ -308,40 +400,10 @@ def run_motor_analysis(plant_path: str | Path | None = None, out_dir: str | Path
     stage(2, "transfer functions and open-loop steps")
     g = mode_transfer_functions(params)
     wheel = wheel_transfer_functions(params)
-    report["modes"] = {m: {k: _tf_summary(G) for k, G in g[m].items()} for m in MODES}
-    report["wheel"] = {k: _tf_summary(G) for k, G in wheel.items()}
-    band = _FREQ[_FREQ >= 1.0]
-    ratio = np.abs(wheel["V_R->i_L"](1j * band)) / np.abs(wheel["V_R->i_R"](1j * band))
-    at_bw = abs(wheel["V_R->i_L"](1j * bandwidth)) / abs(wheel["V_R->i_R"](1j * bandwidth))
-    report["wheel"]["coupling_ratio_i"] = {"max_above_1_rad_s": float(ratio.max()), "at_rad_s": float(band[ratio.argmax()]),
-                                           "at_bandwidth": float(at_bw), "bandwidth": bandwidth}
-    t_ol = np.linspace(0, 2.0, 8001)
-    report["open_loop_step"] = {}
-    for m in MODES:
-        si_w = control.step_info(RATED * g[m]["V->w"], t_ol)
-        si_i = control.step_info(RATED * g[m]["V->i"], t_ol)
-        report["open_loop_step"][m] = {
-            "V": RATED, "w_final_rad_s": float(RATED * g[m]["V->w"].dcgain()),
-            "w_rise_time_s": float(si_w["RiseTime"]), "w_settling_time_s": float(si_w["SettlingTime"]),
-            "i_peak_A": float(si_i["Peak"]), "i_peak_time_s": float(si_i["PeakTime"]),
-            "i_final_A": float(RATED * g[m]["V->i"].dcgain())}
-    report["open_loop_step"]["common"]["v_final_m_s"] = report["open_loop_step"]["common"]["w_final_rad_s"] * params.r
+    report.update(_open_loop_report(params, g, wheel, bandwidth))
 
     stage(3, f"{len(REPORT_DESIGNS)} PI current-loop designs")
-    designs: dict[str, dict[str, Any]] = {}
-    for label, h, ff in REPORT_DESIGNS:
-        try:
-            d = continuous if (h, ff) == (None, False) else design_current_pi(
-                params, bandwidth, phase_margin, sample_time=h, emf_feedforward=ff, outer_bandwidth=outer_bandwidth)
-        except CurrentLoopDesignError as exc:
-            if label == "continuous":
-                raise
-            designs[label] = {"error": str(exc)}
-            continue
-        designs[label] = {"design": d, **d.summary(), "step_info": d.step_info(),
-                          "plateau": float(np.interp(10.0 / d.bandwidth, *d.step_response())),
-                          "loop_at_a_time": loop_at_a_time(params, d) if not ff else None,
-                          "separation": d.bandwidth / outer_bandwidth}
+    designs = _report_designs(params, continuous, bandwidth, phase_margin, outer_bandwidth)
     report["current_loop"] = {k: {kk: vv for kk, vv in v.items() if kk != "design"} for k, v in designs.items()}
     report["current_loop_requirements"] = {"bandwidth": bandwidth, "phase_margin_min": phase_margin,
                                            "outer_bandwidth": outer_bandwidth, "v_max": RATED}
