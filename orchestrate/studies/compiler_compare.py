@@ -69,7 +69,7 @@ import math
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -350,6 +350,41 @@ def _check_tol(name: str, tol: float) -> None:
         raise CompilerCompareError(f"{name} must be a finite number >= 0, got {tol!r}")
 
 
+def _models_to_compare(lib: Path, models: Sequence[str] | None) -> list[str]:
+    """The models to compare: ``models``, or every model of :data:`WMR_CASES` for the project's library.
+
+    Parameters
+    ----------
+    lib : Path
+        The library (package folder or ``.mo`` file).
+    models : sequence of str or None
+        Full Modelica names; None only for the project's library.
+
+    Returns
+    -------
+    list of str
+        The names, each checked to be in ``lib`` (one line of :class:`CompilerCompareError` before any run).
+    """
+    if models is None:
+        if lib.resolve() != PROJECT_LIBRARY.resolve():
+            raise CompilerCompareError("name the models of your library to compare: --model NAME (repeatable)")
+        models = list(WMR_CASES)
+    if not models:
+        raise CompilerCompareError("the list of models is empty")
+    library_models(lib, list(models))          # bad library or model names: one line before any run
+    return list(models)
+
+
+#: The report's settings that do not depend on the call (integrators, reference tolerances, inputs, tube).
+_FIXED_SETTINGS: dict[str, Any] = {
+    "time_tol": 0.0, "rtol": RTOL, "atol": ATOL,
+    "integrator": f"{ME_INTEGRATOR} with events (orchestrate.cosim.open_loop.simulate_fmu)",
+    "ref_rtol": REF_RTOL, "ref_atol": REF_ATOL,
+    "inputs": "u(i*step) held over [i*step, (i+1)*step) on both sides (zero-order hold)",
+    "tube": "max(abs_tol, rel_tol * range(reference signal)) around the compiler's signal, "
+            "no time slack; ME3 and CS3 on every case (CS3 not where it is too close to the tube)"}
+
+
 def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | None = None,
                           models: Sequence[str] | None = None, stop_time: float = DEFAULT_STOP_TIME,
                           step: float = DEFAULT_STEP, out_dir: str | Path | None = None,
@@ -375,25 +410,14 @@ def compare_with_compiler(compiler: str = "rumoca", *, library: str | Path | Non
         raise CompilerCompareError(f"need 0 < step <= stop_time, got step={step!r}, stop_time={stop_time!r}")
     whole_steps(stop_time, step, "stop_time", error=CompilerCompareError)
     lib = Path(library) if library is not None else PROJECT_LIBRARY
-    if models is None:
-        if lib.resolve() != PROJECT_LIBRARY.resolve():
-            raise CompilerCompareError("name the models of your library to compare: --model NAME (repeatable)")
-        models = list(WMR_CASES)
-    if not models:
-        raise CompilerCompareError("the list of models is empty")
-    library_models(lib, list(models))          # bad library or model names: one line before any run
+    models = _models_to_compare(lib, models)
     be = backend(compiler)
     version = be.version()
     say = progress or (lambda _m: None)
     out = Path(out_dir) if out_dir is not None else None
     verdicts: dict[str, ModelVerdict] = {}
     settings = {"library": str(lib), "stop_time": stop_time, "step": step, "me_rel_tol": me_rel_tol,
-                "cs_rel_tol": cs_rel_tol, "abs_tol": abs_tol, "time_tol": 0.0, "rtol": RTOL, "atol": ATOL,
-                "integrator": f"{ME_INTEGRATOR} with events (orchestrate.cosim.open_loop.simulate_fmu)",
-                "ref_rtol": REF_RTOL, "ref_atol": REF_ATOL,
-                "inputs": "u(i*step) held over [i*step, (i+1)*step) on both sides (zero-order hold)",
-                "tube": "max(abs_tol, rel_tol * range(reference signal)) around the compiler's signal, "
-                        "no time slack; ME3 and CS3 on every case (CS3 not where it is too close to the tube)"}
+                "cs_rel_tol": cs_rel_tol, "abs_tol": abs_tol, **_FIXED_SETTINGS}
 
     def compare_model(model: str) -> None:
         """Both runs of every case of ``model`` into ``verdicts[model]`` (and its report folder)."""
