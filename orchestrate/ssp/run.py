@@ -64,6 +64,35 @@ def _pose_at_start(system: SspSystem, initial: Sequence[float] | None) -> list[f
         return None
 
 
+def _driving_controller(system, name: str, sc: Scenario, scenario_law: bool,
+                        controller_parameters: Mapping[str, float] | None):
+    """The controller that drives ``system``: its controller FMU (with ``controller_parameters`` set), else the
+    scenario's law.
+
+    Parameters
+    ----------
+    system : the opened SSP system (:func:`open_system`).
+    name : the SSP's file name, for the message.
+    sc : the scenario whose ``[controller]`` drives a system without a controller FMU.
+    scenario_law : the scenario's law was asked for: refused (:class:`SspError`) with a controller FMU.
+    controller_parameters : values of the controller FMU's parameters; unused without one.
+
+    Returns
+    -------
+    Controller
+        The system's controller FMU or the scenario's law.
+    """
+    controller = system.controller
+    if controller is None:
+        return make_controller(controller_params(sc), sc.setpoint, system.plant, {})
+    if scenario_law:
+        raise SspError(f"{name} has a controller FMU (component '{controller.component}'): the "
+                       f"scenario's law (--controller) drives a system without one")
+    if controller_parameters:
+        controller.set_parameters(controller_parameters)
+    return controller
+
+
 def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = None,
             stop_time: float | None = None, step: float | None = None, relative_tolerance: float | None = None,
             initial: Sequence[float] | None = None, controller_parameters: Mapping[str, float] | None = None,
@@ -102,14 +131,7 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
     sc = sc if sc is not None else default_scenario()
     system = open_system(path)
     try:
-        controller = system.controller
-        if scenario_law and controller is not None:
-            raise SspError(f"{Path(path).name} has a controller FMU (component '{controller.component}'): the "
-                           f"scenario's law (--controller) drives a system without one")
-        if controller_parameters and controller is not None:
-            controller.set_parameters(controller_parameters)
-        if controller is None:
-            controller = make_controller(controller_params(sc), sc.setpoint, system.plant, {})
+        controller = _driving_controller(system, Path(path).name, sc, scenario_law, controller_parameters)
         start, stop = experiment(system, None, stop_time, sc.stop_time)
         h = float(step if step is not None else sc.step)
         if system.controller is not None:
