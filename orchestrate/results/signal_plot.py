@@ -11,10 +11,29 @@ from typing import Mapping, Sequence
 
 from orchestrate.textfile import atomic_write_file
 
-__all__ = ["plot_signals", "signals_figure", "declared_units", "axis_label", "MAX_PANELS"]
+__all__ = ["plot_signals", "signals_figure", "declared_units", "axis_label", "MAX_PANELS", "agg_pyplot"]
 
 #: More signals than this are drawn into the last panel together.
 MAX_PANELS = 12
+
+
+def agg_pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (files only: no display needed).
+
+    Imported here, on first use, not at module level: a command run without plots (``--no-plots``)
+    does not pay matplotlib's ~0.5 s of imports (`simulate`'s and the studies' figures take pyplot here).
+
+    Returns
+    -------
+    module
+        ``matplotlib.pyplot``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def declared_units(fmu: str | Path) -> dict[str, str]:
@@ -88,10 +107,7 @@ def signals_figure(res, names: Sequence[str], title: str = "", units: Mapping[st
     -------
     matplotlib.figure.Figure
     """
-    # matplotlib here, not at module level: `wmr-cosim simulate --no-plots` must not pay its ~0.5 s of imports
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     names = list(names)
     units = dict(units or {})

@@ -56,6 +56,7 @@ from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_
 from orchestrate.scenario.run import ensure_project_fmu, make_controller
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot
 
 __all__ = [
     "BenchmarkError",
@@ -462,10 +463,7 @@ ERROR_FLOOR = 1e-10
 
 
 def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> dict[str, Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     files = {}
     fig = paths_figure(table, scenarios, controllers)
@@ -499,10 +497,7 @@ def paths_figure(table: BenchmarkTable, scenarios, controllers):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     n = len(scenarios)
     cols = min(n, 2)
@@ -547,10 +542,7 @@ def errors_figure(table: BenchmarkTable, scenarios, controllers):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     n = len(scenarios)
     fig, axes = plt.subplots(2, n, figsize=(4.8 * n, 7), squeeze=False)

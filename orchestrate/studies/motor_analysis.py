@@ -35,6 +35,7 @@ from orchestrate.plant.linearize import linearize
 from orchestrate.scenario.run import ensure_project_fmu
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot
 
 logger = logging.getLogger(__name__)
 
@@ -168,10 +169,7 @@ def _plots(out: Path, params: MotorParams, g: dict, wheel: dict, designs: dict, 
            windup: dict | None) -> list[str]:
     """The PNGs; ``g`` and ``wheel`` are the report's mode and per-wheel transfer functions
     (:func:`mode_transfer_functions`, :func:`wheel_transfer_functions`)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     files = []
 

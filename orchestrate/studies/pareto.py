@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot
 
 __all__ = ["PARETO_COLUMNS", "pareto_front", "pareto_rows", "write_pareto_csv", "front_staircase", "plot_pareto",
            "pareto_figure"]
@@ -101,10 +102,7 @@ def pareto_figure(rows: list[dict[str, Any]], tuning: dict[str, Any]):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
     laws = list(tuning["laws"])

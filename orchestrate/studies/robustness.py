@@ -64,6 +64,7 @@ from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, resolve_
 from orchestrate.studies.executors import check_workers, execute, worker_plant
 from orchestrate.studies.sweep import MAX_RUNS
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot
 
 __all__ = ["RobustnessError", "RobustnessResult", "DEFAULT_NOISE", "DEFAULT_DELAY", "DEFAULT_SEEDS",
            "DEFAULT_STOP_TIME", "CELL_COLUMNS", "RUN_COLUMNS", "make_tasks", "run_robustness_task", "run_metrics",
@@ -359,11 +360,8 @@ def _level_text(axis: str, level) -> str:
 
 def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:
     """The ultimate bound against one disturbance (the others at their mildest level), log axes."""
-    import matplotlib
+    plt = agg_pyplot()
     import matplotlib.ticker
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     cfg = res.config
     mild = {"noise": min(cfg["noise"]), "delay": min(cfg["delay"]),

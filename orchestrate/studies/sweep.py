@@ -89,6 +89,7 @@ from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default
                                                        run_metrics)
 from orchestrate.studies.executors import check_workers, execute, plan, worker_plant
 from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot
 
 __all__ = [
     "SweepError",
@@ -549,10 +550,7 @@ def settling_figure(res: SweepResult):
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     st = res.settling_times
     fig, (ax, axv, axw) = plt.subplots(1, 3, figsize=(15, 4))
@@ -585,10 +583,7 @@ def settling_figure(res: SweepResult):
 
 
 def _plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = agg_pyplot()
 
     files = {}
     fig = settling_figure(res)
