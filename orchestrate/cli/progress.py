@@ -20,7 +20,7 @@ import functools
 import logging
 import sys
 from dataclasses import dataclass
-from typing import Callable, TypeVar
+from typing import Callable, Self, TypeVar
 
 __all__ = ["Feedback", "RunCounter", "TimeBar", "add_feedback_arguments", "configure", "restores_logging", "LOGGER"]
 
@@ -157,7 +157,27 @@ def restores_logging(entry: _F) -> _F:
     return wrapper  # type: ignore[return-value]
 
 
-class RunCounter:
+class _Bar:
+    """What :class:`RunCounter` and :class:`TimeBar` share: ``feedback``, the tqdm bar (None until drawn, or
+    when quiet), the ``callback`` property and the context manager that closes the bar."""
+
+    feedback: Feedback
+    _bar = None
+
+    @property
+    def callback(self) -> Callable[..., None] | None:
+        """``self``, or None when quiet (the study then skips the call)."""
+        return None if self.feedback.quiet else self
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+class RunCounter(_Bar):
     """``progress(done, total)`` drawn as a tqdm bar of runs on stderr; a context manager that closes it.
 
     Parameters
@@ -184,20 +204,8 @@ class RunCounter:
             self._bar.total = total
         self._bar.update(done - self._bar.n)
 
-    @property
-    def callback(self) -> Callable[[int, int], None] | None:
-        """``self``, or None when quiet (the study then skips the call)."""
-        return None if self.feedback.quiet else self
 
-    def __enter__(self) -> "RunCounter":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._bar is not None:
-            self._bar.close()
-
-
-class TimeBar:
+class TimeBar(_Bar):
     """``progress(t)`` (simulated time [s]) drawn as a tqdm bar up to ``total`` seconds; a context manager.
 
     Parameters
@@ -221,15 +229,3 @@ class TimeBar:
     def __call__(self, t: float) -> None:
         if self._bar is not None and t is not None:
             self._bar.update(min(float(t), self.total) - self._bar.n)
-
-    @property
-    def callback(self) -> Callable[[float], None] | None:
-        """``self``, or None when quiet."""
-        return None if self.feedback.quiet else self
-
-    def __enter__(self) -> "TimeBar":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._bar is not None:
-            self._bar.close()
