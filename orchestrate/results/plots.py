@@ -147,6 +147,29 @@ def _gains(res) -> dict:
     return res.meta.get("gains", {}) or {}
 
 
+def _hidden_without(ax, res, column: str) -> bool:
+    """Hide the panel ``ax`` when the run ``res`` has no ``column`` (a law or plant without those signals).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel.
+    res : SimulationResult
+        The run.
+    column : str
+        The column the panel draws.
+
+    Returns
+    -------
+    bool
+        Whether the panel was hidden (nothing to draw).
+    """
+    if column in res:
+        return False
+    ax.set_visible(False)
+    return True
+
+
 def draw_path(ax, res) -> None:
     """x-y path, heading arrows along it, start and setpoint poses."""
     x, y, th = res["x"], res["y"], res["theta"]
@@ -232,8 +255,7 @@ def draw_lyapunov(ax, res) -> None:
     (32) holds for the law in continuous time. In sampled mode the command is held between samples
     (zero-order hold), so V departs from (33) by an amount that shrinks with the step; the figure
     draws that departure |V − V(0)e^(−2kt)| and says so."""
-    if "V" not in res:
-        ax.set_visible(False)
+    if _hidden_without(ax, res, "V"):
         return
     t, V = res.time, res["V"]
     _log_y(ax)
@@ -308,8 +330,7 @@ def draw_commands(ax, res) -> None:
 
 def draw_oscillator(ax, res) -> None:
     """‖zd‖ of the oscillator (15) against δd of (17): equal by (21)."""
-    if "zd1" not in res:
-        ax.set_visible(False)
+    if _hidden_without(ax, res, "zd1"):
         return
     t = res.time
     _log_y(ax)
@@ -325,8 +346,7 @@ def draw_oscillator(ax, res) -> None:
 
 def draw_torques(ax, result) -> None:
     """Wheel torques ``tau_R, tau_L`` [N.m] and (right axis) the velocity errors ``eta`` vs time."""
-    if "tau_R" not in result:
-        ax.set_visible(False)
+    if _hidden_without(ax, result, "tau_R"):
         return
     t = result.time
     _time_axis(ax, result)
@@ -373,8 +393,7 @@ def _draw_amplifier(ax, res) -> None:
 
 def draw_motors(ax, res) -> None:
     """Armature voltages V_R, V_L [V] and (right axis) currents i_R, i_L with their references [A]."""
-    if "V_R" not in res:
-        ax.set_visible(False)
+    if _hidden_without(ax, res, "V_R"):
         return
     t = res.time
     _time_axis(ax, res)
