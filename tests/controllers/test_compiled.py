@@ -26,27 +26,6 @@ def _close(a, b):
     np.testing.assert_allclose(np.asarray(b, float), np.asarray(a, float), **TOL)
 
 
-class _Pairs:
-    """(Python, compiled) pairs checked together by :meth:`check`: each pair the same shape (or one of
-    them a scalar, as assert_allclose allows), every element within :data:`TOL` -- what :func:`_close`
-    asserts per pair, in one assert_allclose (per pair it was 80 % of the random-points test's time)."""
-
-    def __init__(self):
-        self.py: list[np.ndarray] = []
-        self.cc: list[np.ndarray] = []
-
-    def add(self, a, b) -> None:
-        a, b = np.array(a, float), np.array(b, float)     # copies: a later call may reuse a buffer
-        assert not (a.ndim and b.ndim) or a.shape == b.shape, (a.shape, b.shape)
-        a, b = np.broadcast_arrays(a, b)
-        self.py.append(a.ravel())
-        self.cc.append(b.ravel())
-
-    def check(self) -> None:
-        assert self.py
-        np.testing.assert_allclose(np.concatenate(self.cc), np.concatenate(self.py), **TOL)
-
-
 def _cases(rng, n):
     """(t, pose, phase, h): t up to 120 s, near and far poses, theta~ = +-pi, h = 0 and long steps."""
     for i in range(n):
@@ -63,25 +42,58 @@ def _cases(rng, n):
         yield t, pose, phase, h
 
 
+#: Random points of :func:`test_identical_to_python_on_random_points`, one list per gain set.
+N_RANDOM = 3000
+
+
+def _random_calls(reg, cases) -> list[np.ndarray]:
+    """The call sequence the random-points test makes on ``reg``, as a list of output arrays (copies).
+
+    The master's order: signals, then advance at the same (t, pose); then a cache miss. The same
+    sequence on the Python and on the compiled regulator, so element ``i`` of the two lists pairs up.
+    """
+    got: list[np.ndarray] = []
+    for t, pose, phase, h in cases:
+        out = np.empty(9)
+        assert reg.signals(t, pose, phase, out=out) is out
+        got.append(out)
+        got.append(np.array(reg.advance(t, h, pose, phase), float))
+        got.append(np.array(reg.derivative(t, pose, phase), float))
+        t2 = t + 0.37
+        got.append(np.array(reg.advance(t2, h, pose, phase), float))
+        got.append(np.array(reg.advance(t2, 2 * h, pose, phase), float))
+        got.append(np.array(reg.derivative(t2 + 1, pose, phase), float))
+    return got
+
+
+@pytest.fixture(scope="module")
+def random_points():
+    """``(cases, get)``: the :data:`N_RANDOM` points of :func:`_cases` (seed 1) drawn once, and ``get(i)``
+    the Python regulator's answers on them for ``GAINS[i]``, computed once and compared with each backend.
+    Both are deterministic (the same seed, the same call order, a fresh regulator): drawing the points
+    (``rng.choice``) and the Python side were 60 % and 20 % of the test's time, repeated per backend."""
+    cases = list(_cases(np.random.default_rng(1), N_RANDOM))
+    cache: dict[int, list[np.ndarray]] = {}
+
+    def get(i: int) -> list[np.ndarray]:
+        if i not in cache:
+            cache[i] = _random_calls(DixonRegulator(GAINS[i], SETPOINT), cases)
+        return cache[i]
+
+    return cases, get
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("gains", GAINS, ids=lambda g: f"k{g.k}-dmin{g.delta_min}")
-def test_identical_to_python_on_random_points(gains, backend):
-    py = DixonRegulator(gains, SETPOINT)
-    cc = CompiledDixonRegulator(gains, SETPOINT, backend=backend)
-    rng = np.random.default_rng(1)
-    pairs = _Pairs()
-    for t, pose, phase, h in _cases(rng, 3000):
-        a, b = np.empty(9), np.empty(9)
-        assert cc.signals(t, pose, phase, out=b) is b
-        pairs.add(py.signals(t, pose, phase, out=a), b)
-        # the master's order: signals, then advance at the same (t, pose); then a cache miss
-        pairs.add(py.advance(t, h, pose, phase), cc.advance(t, h, pose, phase))
-        pairs.add(py.derivative(t, pose, phase), cc.derivative(t, pose, phase))
-        t2 = t + 0.37
-        pairs.add(py.advance(t2, h, pose, phase), cc.advance(t2, h, pose, phase))
-        pairs.add(py.advance(t2, 2 * h, pose, phase), cc.advance(t2, 2 * h, pose, phase))
-        pairs.add(py.derivative(t2 + 1, pose, phase), cc.derivative(t2 + 1, pose, phase))
-    pairs.check()
+def test_identical_to_python_on_random_points(gains, backend, random_points):
+    cases, python_answers = random_points
+    py_calls = python_answers(GAINS.index(gains))
+    cc_calls = _random_calls(CompiledDixonRegulator(gains, SETPOINT, backend=backend), cases)
+    assert len(cc_calls) == len(py_calls) == 6 * N_RANDOM
+    # each pair of the same shape ((9,) rows, (1,) phases), every element within TOL, in one assert_allclose
+    shapes = [(a.shape, b.shape) for a, b in zip(py_calls, cc_calls) if a.shape != b.shape]
+    assert not shapes, shapes[:3]
+    np.testing.assert_allclose(np.concatenate(cc_calls), np.concatenate(py_calls), **TOL)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
