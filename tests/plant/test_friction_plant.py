@@ -133,8 +133,42 @@ def reference(params):
 
 
 @pytest.fixture(scope="module")
-def me_run(fmus):
-    return _on_grid(_after_events(_fmpy_run(fmus["ME3"], PHASES, STOP, relative_tolerance=1e-8)))
+def reference_on(params):
+    """``get(phases, t)``: :func:`simulate_reference` of a constant-from-``t = 0`` command at the times ``t``,
+    solved once per (phases, t) and shared: the mirror run of the held-right-wheel test is the held-left-wheel
+    test's reference (same grid on CS3, and on ME3 the same mirrored event rows), and the two variants of the
+    breaking-loose test ask for the same fixed grid."""
+    cache: dict[tuple, dict[str, np.ndarray]] = {}
+
+    def get(phases, t: np.ndarray) -> dict[str, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        key = (tuple(phases), t.tobytes())
+        if key not in cache:
+            cache[key] = simulate_reference(params, _command(phases), t)
+        return cache[key]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def phase_runs(fmus):
+    """``get(variant)``: fmpy's run of the FMU through :data:`PHASES` (CVode at rtol 1e-8 for ME, the CS
+    FMUs' own integrator), on the output grid; run once per variant and shared by the tests against the
+    reference and against the ME3 run (they ran the same four runs, ME3 twice)."""
+    cache: dict[str, dict[str, np.ndarray]] = {}
+
+    def get(variant: str) -> dict[str, np.ndarray]:
+        if variant not in cache:
+            kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
+            cache[variant] = _on_grid(_after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw)))
+        return cache[variant]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def me_run(phase_runs):
+    return phase_runs("ME3")
 
 
 # -- agreement ------------------------------------------------------------------------------------
@@ -149,10 +183,9 @@ def test_reference_passes_through_every_mode(reference):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_fmus_agree_with_the_solve_ivp_reference(fmus, reference, variant):
+def test_fmus_agree_with_the_solve_ivp_reference(phase_runs, reference, variant):
     t_ref, ref = reference
-    kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
-    res = _on_grid(_after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw)))
+    res = phase_runs(variant)
     assert res["time"].size == t_ref.size
     dev = _deviation(res["time"], res, t_ref, ref)
     _assert_agrees(dev, variant)
@@ -164,10 +197,9 @@ def test_fmus_agree_with_the_solve_ivp_reference(fmus, reference, variant):
 
 
 @pytest.mark.parametrize("variant", ("ME2", "CS3", "CS2"))
-def test_variants_agree_with_fmpys_me_run(fmus, me_run, variant):
+def test_variants_agree_with_fmpys_me_run(phase_runs, me_run, variant):
     # issue 17's target: the ME and CS variants within 2 % of each signal's range of fmpy's ME3 run
-    kw = {"relative_tolerance": 1e-8} if variant.startswith("ME") else {}
-    res = _on_grid(_after_events(_fmpy_run(fmus[variant], PHASES, STOP, **kw)))
+    res = phase_runs(variant)
     _assert_agrees(_deviation(res["time"], res, me_run["time"], me_run), variant)
 
 
@@ -236,27 +268,32 @@ def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it
     p = params
     V = 1.02 * _threshold_voltage(p)
     t_star = -(p["L_a"] / p["R_a"]) * math.log(1.0 - p["tau_S"] * p["R_a"] / (p["eta"] * p["N"] * p["k"] * V))
-    dt = 1e-5 if variant == "ME3" else OUTPUT_INTERVAL
-    res = _after_events(_fmpy_run(fmus[variant], ((0.0, V, V),), 0.5, output_interval=dt))
-    t = res["time"]
-    before, after = t < t_star - dt, t > t_star + dt
-    assert np.abs(res["w_R"][before]).max() <= AT_REST[variant] and np.all(res["stuck_R"][before] == 1.0)
-    assert np.all(res["w_R"][after] > 0.0) and np.all(res["stuck_R"][after] == 0.0)
-    assert res["x"][-1] > 0.0
-    np.testing.assert_allclose(res["w_R"], res["w_L"], rtol=1e-12, atol=AT_REST[variant])   # symmetric: no turning
-    # sliding: the friction is the Coulomb torque plus the viscous one
-    np.testing.assert_allclose(res["tau_f_R"][after], p["tau_C"] + p["c_w"] * res["w_R"][after], rtol=1e-12)
+    # ME3: t* resolved at 10 us over the first 20 ms (5 t*), and every check again over the whole 0.5 s at
+    # the 1 ms grid (one run at 10 us over 0.5 s, 50000 rows, was 3.5 s of fmpy's per-row loop; the
+    # sliding after 20 ms is checked at every row of the coarse run either way); CS3 at its 1 ms step
+    runs = [(1e-5, 0.02), (OUTPUT_INTERVAL, 0.5)] if variant == "ME3" else [(OUTPUT_INTERVAL, 0.5)]
+    for dt, stop in runs:
+        res = _after_events(_fmpy_run(fmus[variant], ((0.0, V, V),), stop, output_interval=dt))
+        t = res["time"]
+        before, after = t < t_star - dt, t > t_star + dt
+        assert before.any() and after.any(), (dt, stop)
+        assert np.abs(res["w_R"][before]).max() <= AT_REST[variant] and np.all(res["stuck_R"][before] == 1.0)
+        assert np.all(res["w_R"][after] > 0.0) and np.all(res["stuck_R"][after] == 0.0)
+        assert res["x"][-1] > 0.0
+        np.testing.assert_allclose(res["w_R"], res["w_L"], rtol=1e-12, atol=AT_REST[variant])   # symmetric: no turning
+        # sliding: the friction is the Coulomb torque plus the viscous one
+        np.testing.assert_allclose(res["tau_f_R"][after], p["tau_C"] + p["c_w"] * res["w_R"][after], rtol=1e-12)
 
 
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
-def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, params, variant):
+def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, reference_on, variant):
     # 3 V on the right wheel only: it breaks away after 0.1 ms; the left wheel stays at exactly zero,
     # its friction holding -M_c der(w_R) (the mass matrix's coupling), which the reference computes as
     # the Lagrange multiplier of its constraint
     phases = ((0.0, 3.0, 0.0),)
     res = _after_events(_fmpy_run(fmus[variant], phases, 0.5))
     t = res["time"]
-    ref = simulate_reference(params, _command(phases), t)
+    ref = reference_on(phases, t)
     assert np.abs(res["w_L"]).max() <= AT_REST[variant] and np.all(res["stuck_L"][1:] == 1.0)
     assert np.all(res["w_R"][t > 2e-3] > 0.0)
     late = t > 0.01
@@ -266,7 +303,7 @@ def test_the_held_wheel_takes_its_share_of_the_other_wheels_acceleration(fmus, p
 
 
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
-def test_the_held_right_wheel_takes_its_share_of_the_left_wheels_acceleration(fmus, params, variant):
+def test_the_held_right_wheel_takes_its_share_of_the_left_wheels_acceleration(fmus, reference_on, variant):
     # The mirror of the test above: 3 V on the left wheel only, the right one held. Its recorded friction
     # torque tau_f_R = u_R - M_c der(w_L) is checked against the reference's Lagrange multiplier (the KKT
     # solve of friction_reference, which never writes the coupling term out), so a wrong sign of the
@@ -275,7 +312,7 @@ def test_the_held_right_wheel_takes_its_share_of_the_left_wheels_acceleration(fm
     phases = ((0.0, 0.0, 3.0),)
     res = _after_events(_fmpy_run(fmus[variant], phases, 0.5))
     t = res["time"]
-    ref = simulate_reference(params, _command(phases), t)
+    ref = reference_on(phases, t)
     assert np.abs(res["w_R"]).max() <= AT_REST[variant] and np.all(res["stuck_R"][1:] == 1.0)
     assert np.all(res["w_L"][t > 2e-3] > 0.0)
     late = t > 0.01
@@ -285,12 +322,12 @@ def test_the_held_right_wheel_takes_its_share_of_the_left_wheels_acceleration(fm
     # and it is the mirror image of the left wheel's when the right one drives (the robot is symmetric);
     # two separate reference integrations (DOP853, rtol 1e-10, breakaway events located separately): they
     # differ by 4e-8 N.m (1e-6 of the range), so 1e-4 of the range
-    mirror = simulate_reference(params, _command(((0.0, 3.0, 0.0),)), t)
+    mirror = reference_on(((0.0, 3.0, 0.0),), t)
     np.testing.assert_allclose(hold, mirror["tau_f_L"][late], atol=1e-4 * np.ptp(hold))
 
 
 @pytest.mark.parametrize("variant", ("ME3", "CS3"))
-def test_the_other_wheels_start_can_break_a_wheel_loose(fmus, params, variant):
+def test_the_other_wheels_start_can_break_a_wheel_loose(fmus, params, reference_on, variant):
     # 12 V on the right wheel accelerates it at ~200 rad/s^2; through the mass matrix's coupling
     # (M_c < 0 with these parameters) that pulls the left wheel forward by -M_c der(w_R) ~ 0.27 N.m.
     # With 0.3 of the threshold voltage on the left (its own torque 0.09 N.m, a third of tau_S) the
@@ -302,7 +339,7 @@ def test_the_other_wheels_start_can_break_a_wheel_loose(fmus, params, variant):
     broke = {}
     for fraction in (0.3, -0.3):
         phases = ((0.0, 12.0, fraction * _threshold_voltage(p)),)
-        ref = simulate_reference(p, _command(phases), t)
+        ref = reference_on(phases, t)
         res = _on_grid(_after_events(_fmpy_run(fmus[variant], phases, stop, output_interval=dt)), dt)
         assert fraction_agreeing(t, res["stuck_L"], t, ref["stuck_L"]) >= MIN_FRACTION_OF_POINTS
         scale = max(np.ptp(ref["w_L"]), np.ptp(ref["w_R"]))
