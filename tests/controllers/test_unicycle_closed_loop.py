@@ -80,6 +80,26 @@ FLOORS = {"pure": 0.0, "floor": DixonGains().delta_min}
 SLOW = {"k": 0.3, "alpha0": 2.0, "alpha1": 0.125}
 
 
+@pytest.fixture(scope="module")
+def slow_run():
+    """``get(delta_min, err0, setpoint)``: :func:`closed_loop` at the gains :data:`SLOW` with ``delta_min``
+    from ``setpoint + err0`` over 60 s (3001 points), integrated once and shared (read-only) by the tests
+    of the Lyapunov identity, the decay rate and the input bound, which integrated the same closed loop
+    each (the decay-rate test at the very same gains, start and span as the identity's ``pure`` case)."""
+    cache: dict[tuple, tuple] = {}
+
+    def get(delta_min: float, err0, setpoint) -> tuple:
+        key = (delta_min, tuple(err0), tuple(setpoint))
+        if key not in cache:
+            run = closed_loop(DixonGains(**SLOW, delta_min=delta_min), np.add(err0, setpoint), setpoint, t_end=60.0)
+            for a in run[:3]:
+                a.setflags(write=False)
+            cache[key] = run
+        return cache[key]
+
+    return get
+
+
 def _pose_envelope(g: DixonGains, v0: float, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A-priori bounds on |theta~| and |(x~, y~)| from (33), (37), (39).
 
@@ -93,10 +113,9 @@ def _pose_envelope(g: DixonGains, v0: float, ts: np.ndarray) -> tuple[np.ndarray
 
 @pytest.mark.parametrize("floor", FLOORS.values(), ids=FLOORS.keys())
 @pytest.mark.parametrize("err0, setpoint", STARTS.values(), ids=STARTS.keys())
-def test_lyapunov_identity_and_pose_envelope(err0, setpoint, floor):
+def test_lyapunov_identity_and_pose_envelope(err0, setpoint, floor, slow_run):
     g = DixonGains(**SLOW, delta_min=floor)
-    pose0 = np.add(err0, setpoint)
-    ts, s, sig, _ = closed_loop(g, pose0, setpoint, t_end=60.0)
+    ts, s, sig, _ = slow_run(floor, err0, setpoint)     # closed_loop(g, setpoint + err0, setpoint, t_end=60.0)
     V = sig[:, 8]
     assert np.all(np.isfinite(sig)) and np.all(np.isfinite(s))
     # (33): the paper's identity, up to integration error. The brief asked for 1 %; the
@@ -117,7 +136,7 @@ def test_lyapunov_identity_and_pose_envelope(err0, setpoint, floor):
 
 
 @pytest.mark.parametrize("err0, setpoint", STARTS.values(), ids=STARTS.keys())
-def test_pose_error_decays_at_rate_alpha1_without_floor(err0, setpoint):
+def test_pose_error_decays_at_rate_alpha1_without_floor(err0, setpoint, slow_run):
     """Fitted slope of ln max(|x~|, |y~|, |theta~|) over 20-60 s, after the e^{-(k-alpha1)t} transient.
 
     Theorem 1 gives beta1 = alpha1 here (k = 0.3 > alpha1 = 0.125): z -> z_d, |z_d| = delta_d.
@@ -126,7 +145,8 @@ def test_pose_error_decays_at_rate_alpha1_without_floor(err0, setpoint):
     """
     g = DixonGains(k=0.3, alpha0=2.0, alpha1=0.125, delta_min=0.0)    # the former slow set, explicitly:
     # at the default alpha1 = 0.4, delta_d^2 = 9 e^(-0.8 t) is 1e-20 at 60 s and phi' ~ k w / delta_d^2 stalls DOP853
-    ts, s, _, _ = closed_loop(g, np.add(err0, setpoint), setpoint, t_end=60.0)
+    assert g == DixonGains(**SLOW, delta_min=0.0)
+    ts, s, _, _ = slow_run(0.0, err0, setpoint)          # closed_loop(g, setpoint + err0, setpoint, t_end=60.0)
     e = np.abs(pose_error(s[:3].T, setpoint)).max(axis=1)
     tail = ts >= 20.0
     rate = -np.polyfit(ts[tail], np.log(e[tail]), 1)[0]
@@ -216,7 +236,7 @@ def test_command_derivative_along_closed_loop():
 
 
 @pytest.mark.parametrize("err0, setpoint", STARTS.values(), ids=STARTS.keys())
-def test_input_bound_of_remark3(err0, setpoint):
+def test_input_bound_of_remark3(err0, setpoint, slow_run):
     """|u(t)| below the bound (40) of Remark 3, with the w^2 term's |Psi(0)| squared.
 
     (40) as printed has ``k |Psi(0)| / alpha0 e^{-(2k - alpha1)t}`` for the ``k w^2/delta_d^2 z_d``
@@ -227,7 +247,13 @@ def test_input_bound_of_remark3(err0, setpoint):
     """
     g = DixonGains(**SLOW, delta_min=0.0)
     k, a0, a1 = g.k, g.alpha0, g.alpha1
-    ts, s, sig, _ = closed_loop(g, np.add(err0, setpoint), setpoint, t_end=30.0)
+    # the first 30 s of the shared 60-s solution (same ODE, same DOP853 at rtol 1e-11), sampled as
+    # closed_loop(g, ..., t_end=30.0) samples: 3001 points over 30 s and every step the solver took there
+    sol = slow_run(0.0, err0, setpoint)[3]
+    ts = np.unique(np.r_[np.linspace(0.0, 30.0, 3001), sol.t[sol.t <= 30.0]])
+    s = sol.sol(ts)
+    reg = DixonRegulator(g, setpoint)
+    sig = np.array([reg.signals(t, s[:3, i], s[3:, i]).copy() for i, t in enumerate(ts)])
     e = pose_error(s[:3].T, setpoint)
     lat = e[:, 0] * np.sin(s[2]) - e[:, 1] * np.cos(s[2])
     u_norm = np.hypot(sig[:, 1], sig[:, 0] - sig[:, 1] * lat)  # u from (9)
