@@ -98,11 +98,33 @@ def nominals(path: Path) -> dict[str, float]:
     return {v.name: float(v.nominal) if v.nominal is not None else 1.0 for v in md.modelVariables}
 
 
+def memoized(reference):
+    """``reference`` (a :class:`stiff_reference.Reference`: all of a model's signals at an array of times)
+    answering each array of times it has seen from a cache: ``tube_outliers`` evaluates the reference at
+    the points and at their time windows once per signal, each time for every signal, so a model with n
+    signals was evaluated n times over at the same times (dense output of the Radau pieces, the larger part
+    of this module's time). The values are the reference's own (the same arrays), read-only."""
+    cache: dict[bytes, dict[str, np.ndarray]] = {}
+
+    def get(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        key = t.tobytes()
+        if key not in cache:
+            values = reference(t)
+            for v in values.values():
+                v.setflags(write=False)
+            cache[key] = values
+        return cache[key]
+
+    return get
+
+
 def assert_in_tube(label: str, t, values, reference, name: str, rtol: float, nominal: dict[str, float]) -> None:
     """Every signal of model ``name`` in ``values`` (``values[signal]`` at times ``t``) lies in the
     reference's tube for ``rtol`` (``stiff_reference.TUBE``, with ``NOMINAL_FACTOR * rtol * nominal``)."""
     dt, dy = tube(name, rtol)
     t = np.asarray(t, dtype=float)
+    reference = memoized(reference)
     for signal in SIGNALS[name]:
         y = np.asarray(values[signal], dtype=float)
         bad = tube_outliers(t, y, reference, signal, dt, dy, NOMINAL_FACTOR * rtol * nominal.get(signal, 1.0))
@@ -185,10 +207,11 @@ def test_radau_and_bdf_agree_within_the_fmu_tube(stiff_references, name):
              "Robertson": [np.linspace(0, 1e-2, 1001), np.linspace(0, 10, 1001), np.linspace(0, 1e5, 1001)],
              "DiodeBridge": [np.linspace(0, 0.1, 1001)]}[name]
     dt, dy = TUBE[name]
+    radau = memoized(stiff_references(name))
     for t in grids:
         values = bdf(t)
         for signal in model.names:
-            bad = tube_outliers(t, values[signal], stiff_references(name), signal, dt, dy)
+            bad = tube_outliers(t, values[signal], radau, signal, dt, dy)
             assert bad.size == 0, (signal, t[bad[:3]])
     if name == "DiodeBridge":
         a, b = stiff_references(name).events, bdf.events
