@@ -268,7 +268,7 @@ def test_a_wheel_above_the_static_torque_breaks_away_when_the_current_reaches_it
     p = params
     V = 1.02 * _threshold_voltage(p)
     t_star = -(p["L_a"] / p["R_a"]) * math.log(1.0 - p["tau_S"] * p["R_a"] / (p["eta"] * p["N"] * p["k"] * V))
-    # ME3: t* resolved at 10 us over the first 20 ms (5 t*), and every check again over the whole 0.5 s at
+    # ME3: t* (3.6 ms) resolved at 10 us over the first 20 ms, and every check again over the whole 0.5 s at
     # the 1 ms grid (one run at 10 us over 0.5 s, 50000 rows, was 3.5 s of fmpy's per-row loop; the
     # sliding after 20 ms is checked at every row of the coarse run either way); CS3 at its 1 ms step
     runs = [(1e-5, 0.02), (OUTPUT_INTERVAL, 0.5)] if variant == "ME3" else [(OUTPUT_INTERVAL, 0.5)]
