@@ -7,9 +7,12 @@ per page that holds links to the project's ``fmus/``, ``modelica/`` and ``exampl
 
 * ``run``, ``simulate``, ``inspect`` and ``compare`` (of two files) are **run** when every input file
   they name exists there (the project's FMUs, or a file an earlier command of the page wrote). ``run``
-  and ``simulate`` get ``--stop-time 2 --no-plots`` appended (argparse takes the last value): what is
+  and ``simulate`` get ``--stop-time 0.5 --no-plots`` appended (argparse takes the last value): what is
   tested is that the command, its options and its files work and exit 0 -- not the figures the docs
-  quote, which come from the full runs and are each checked by the tests of their module. ``compare``
+  quote, which come from the full runs and are each checked by the tests of their module. 0.5 s is
+  50 steps of the default h = 0.01 s (500 of the pages' --step 0.001): every option is parsed, the
+  plant loaded and initialised, the loop and the result store run, whatever the span; 2 s cost
+  three times as much (the friction plant's runs at h = 1 ms) and tested nothing more. ``compare``
   may exit 1 (a signal outside the tube is its result, not a failure).
 * The studies (``sweep``, ``robustness``, ``benchmark-controllers``, ``compare-cascades``,
   ``motor-analysis``), ``build`` and ``compare --toolchain`` take minutes, and a command naming a
@@ -42,7 +45,7 @@ from orchestrate.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = sorted([ROOT / "README.md", ROOT / "fmus" / "README.md", *(ROOT / "docs").glob("*.md")])
 RUN = {"run", "simulate", "inspect", "compare"}
-CHEAP = {"run": ["--stop-time", "2", "--no-plots"], "simulate": ["--stop-time", "2", "--no-plots"]}
+CHEAP = {"run": ["--stop-time", "0.5", "--no-plots"], "simulate": ["--stop-time", "0.5", "--no-plots"]}
 OUTPUT_OPTIONS = {"--out", "--output-file", "--write-interface"}
 INPUT_SUFFIXES = (".fmu", ".csv", ".toml", ".mat", ".mo", ".opt")
 #: ``$`` commands that are not ``wmr-cosim``: the test that runs each.
