@@ -72,10 +72,17 @@ def test_run_figures_on_a_record_computed_by_hand():
     assert math.isinf(failed["ultimate_bound_m"]) and failed["time_to_bound_s"] is None
 
 
+#: The grid test's horizon: the figures are compared with runs made another way, which agree (to 1e-12)
+#: over any horizon; 5 s (500 steps, the last quarter 125 rows) keeps every level of every disturbance
+#: acting on the runs (the 0.02 s delay, the 512-tick encoder, the noise from seed to seed) at half the
+#: cost of the 10 s it had, for 96 runs.
+GRID_STOP = 5.0
+
+
 def test_grid_rows_columns_and_statistics_match_runs_made_another_way(plant_path, tmp_path):
     laws, noise, delay, ticks, seeds = ("dixon", "aicardi"), (0.0, 2e-3), (0.0, 0.02), (None, 512), 3
     res = robustness_study(tmp_path / "rob", plant=plant_path, controllers=laws, delta_mins=(1e-2,), noise=noise,
-                           delay=delay, encoder_ticks=ticks, seeds=seeds, seed=7, stop_time=STOP, workers=0,
+                           delay=delay, encoder_ticks=ticks, seeds=seeds, seed=7, stop_time=GRID_STOP, workers=0,
                            plots=False)
     cells = _read(tmp_path / "rob" / "robustness.csv")
     runs = _read(tmp_path / "rob" / "runs.csv")
@@ -91,10 +98,10 @@ def test_grid_rows_columns_and_statistics_match_runs_made_another_way(plant_path
             sensors = {"noise": [float(cell["noise"])] * 2, "delay": float(cell["delay"]), "seed": 7 + s}
             if cell["encoder_ticks"]:
                 sensors["encoder_ticks"] = int(cell["encoder_ticks"])
-            sc = base.with_overrides(plant=str(plant_path), stop_time=STOP, out=str(tmp_path / "one"))
+            sc = base.with_overrides(plant=str(plant_path), stop_time=GRID_STOP, out=str(tmp_path / "one"))
             sc = replace(sc, controller=controller, sensors=sensors
                          if float(cell["noise"]) or float(cell["delay"]) or cell["encoder_ticks"] else {})
-            figures.append(independent_figures(run_scenario(sc, progress=False, plots=False), STOP))
+            figures.append(independent_figures(run_scenario(sc, progress=False, plots=False), GRID_STOP))
         fe, b, tb, hb = (np.array([f[i] for f in figures], dtype=float) for i in range(4))
         for name, vals in (("final_position_error_m", fe), ("ultimate_bound_m", b), ("time_to_bound_s", tb),
                            ("ultimate_heading_bound_rad", hb)):
