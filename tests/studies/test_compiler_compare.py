@@ -270,30 +270,43 @@ def _beside_a_redefinition(tmp_path: Path, as_file: bool) -> Path:
     return lib
 
 
-@pytest.mark.parametrize("as_file", [False, True])
-def test_a_users_library_is_compared(tmp_path, as_file):
-    """A package folder or a single file, each beside a redefinition of its classes."""
-    lib = _beside_a_redefinition(tmp_path, as_file)
+@pytest.fixture(scope="module", params=[False, True], ids=["package folder", "single file"])
+def users_library(request, tmp_path_factory):
+    """``(lib, out, report)``: UserLib as a package folder or a single file, each beside a redefinition
+    of its classes, compared with rumoca into ``out``. Built and compared once per layout for the two
+    tests below (the redefinition test reuses the FMUs the comparison built into ``out/fmus``: the
+    incremental build finds them up to date by the content hashes of the very sources it reads, so it
+    compiles what it compiled here; its own check is rumoca's side, which reads the library again)."""
+    tmp = tmp_path_factory.mktemp("userlib")
+    lib = _beside_a_redefinition(tmp, request.param)
     models = ["UserLib.Tank", "UserLib.Oscillator", "UserLib.Released", "UserLib.Settled"]
-    rep = cc.compare_with_compiler("rumoca", library=lib, models=models, out_dir=tmp_path / "out", plots=False)
+    rep = cc.compare_with_compiler("rumoca", library=lib, models=models, out_dir=tmp / "out", plots=False)
+    return lib, tmp / "out", rep
+
+
+def test_a_users_library_is_compared(users_library):
+    """A package folder or a single file, each beside a redefinition of its classes."""
+    lib, out, rep = users_library
+    models = ["UserLib.Tank", "UserLib.Oscillator", "UserLib.Released", "UserLib.Settled"]
+    assert list(rep.models) == models
     assert rep.passed, rep.summary_line()
     assert set(rep.models["UserLib.Oscillator"].signal_table()) == {"s", "v", "a"}
-    assert (tmp_path / "out" / "fmus" / "Tank_ME3.fmu").is_file()
+    assert (out / "fmus" / "Tank_ME3.fmu").is_file()
     # measured <= 1.4e-8 (CVode at rtol 1e-12 restarted at each of the 1000 held inputs; DOP853 gave
     # 2e-10); the initial equations (h = h0; der(s) = der(v) = 0) give rumoca's start (also with the
     # held input of the varying case, a state of the wrapper: see wrapper_source)
     assert max(rep.models[m].max_rel_deviation for m in models) < 1e-7
 
 
-@pytest.mark.parametrize("as_file", [False, True])
-def test_a_redefinition_beside_the_library_stays_out(tmp_path, capsys, as_file):
+def test_a_redefinition_beside_the_library_stays_out(users_library, tmp_path, capsys):
     """``compare --toolchain rumoca --library L1/UserLib``: rumoca reads the named library only. The
     control: handed the folder above it, rumoca itself stops on the sibling's Tank."""
-    lib = _beside_a_redefinition(tmp_path, as_file)
+    lib, compared, _ = users_library
     with pytest.raises(rumoca.RumocaError, match="Duplicate class 'UserLib.Tank'"):
         rumoca.Session(roots=[str(lib.parent)]).loads(wrapper_source("UserLib.Tank", {"q_in": InputSignal(1.0)}),
                                                       model="WmrCosimCheck", filename="WmrCosimCheck.mo")
     out = tmp_path / "out"
+    shutil.copytree(compared / "fmus", out / "fmus")      # the project's side, built from this very lib
     assert cli_compare_toolchain(["--toolchain", "rumoca", "--library", str(lib), "--model", "UserLib.Tank",
                                   "--stop-time", "1", "--no-plots", "--out", str(out)]) == 0, capsys.readouterr().err
     data = json.loads((out / "toolchain.json").read_text())
