@@ -194,16 +194,24 @@ SIMULATE_CASES = {"cs": ("faulty_cs.fmu", DO_STEP, "fmi2DoStep", 31),
                   "me": ("faulty.fmu", GET_DERIVATIVES, "fmi2GetDerivatives", None)}
 
 
-def _simulate_reference(faulty: Path, fmu: str, out: Path) -> np.ndarray:
-    assert main(["simulate", str(faulty / fmu), "--out", str(out), "--no-plots"]) == 0
-    return np.loadtxt(out / "result.csv", delimiter=",", skiprows=1)
+@pytest.fixture(scope="module")
+def simulate_reference(faulty) -> dict[str, np.ndarray]:
+    """Each FMU's ``simulate`` rows without a fault, run in this process: once per FMU for the seven
+    tests below (the same command on the same file, deterministic; each test compared against it)."""
+    ref = {}
+    for fmu in sorted({case[0] for case in SIMULATE_CASES.values()}):
+        out = faulty / f"simulate-ref-{fmu}"
+        assert main(["simulate", str(faulty / fmu), "--out", str(out), "--no-plots"]) == 0
+        ref[fmu] = np.loadtxt(out / "result.csv", delimiter=",", skiprows=1)
+    return ref
 
 
 @pytest.mark.parametrize("case", sorted(SIMULATE_CASES))
 @pytest.mark.parametrize("signum, code, word", SIGNALS, ids=["SIGINT", "SIGTERM"])
-def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, tmp_path, case, signum, code, word):
+def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, simulate_reference, tmp_path, case, signum,
+                                                                   code, word):
     fmu, where, function, rows = SIMULATE_CASES[case]
-    ref = _simulate_reference(faulty, fmu, tmp_path / "ref")
+    ref = simulate_reference[fmu]
     out, stuck = tmp_path / "out", tmp_path / "stuck"
     proc = _start(["simulate", str(faulty / fmu), "--start-values", "fault", str(HANG), "where", str(where),
                    "--out", str(out), "--no-plots"], tmp_path / "tmp", stuck)
@@ -228,8 +236,8 @@ def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, tmp_p
 
 
 @pytest.mark.parametrize("fault, what", CRASHES, ids=[c[1] for c in CRASHES])
-def test_simulate_crashing_in_an_fmu_call_fails_in_one_line(faulty, tmp_path, fault, what):
-    ref = _simulate_reference(faulty, "faulty_cs.fmu", tmp_path / "ref")
+def test_simulate_crashing_in_an_fmu_call_fails_in_one_line(faulty, simulate_reference, tmp_path, fault, what):
+    ref = simulate_reference["faulty_cs.fmu"]
     out = tmp_path / "out"
     proc = _start(["simulate", str(faulty / "faulty_cs.fmu"), "--start-values", "fault", str(fault), "where",
                    str(DO_STEP), "--out", str(out), "--no-plots"], tmp_path / "tmp")
