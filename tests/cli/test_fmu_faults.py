@@ -122,10 +122,17 @@ def _check_clean(out: Path | None, tmp: Path, pid: int) -> None:
 
 
 SIGNALS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
+#: Each case once, with SIGINT or SIGTERM: the command's one handler (orchestrate.errors.signals_as_interrupts)
+#: turns both alike into the stop of the stuck simulation process; the signal decides only the word and
+#: the code (128 + signum). Each signal meets ME and CS, the Python and the native loop (and SIGTERM
+#: CVode), so every case's path and both signals' words and codes are checked; the full cross product
+#: ran the same paths twice (with the simulate tests below: 14 subprocesses stuck spinning in an FMU call, now 7).
+RUN_SIGNALS = {"me-rk4": SIGNALS[0], "me-cvode": SIGNALS[1], "cs-python": SIGNALS[1], "cs-native": SIGNALS[0],
+               "me-native": SIGNALS[1]}
 
 
-@pytest.mark.parametrize("case", sorted(RUN_CASES))
-@pytest.mark.parametrize("signum, code, word", SIGNALS, ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("case, signum, code, word", [(c, *RUN_SIGNALS[c]) for c in sorted(RUN_CASES)],
+                         ids=[f"{RUN_SIGNALS[c][2]}-{c}" for c in sorted(RUN_CASES)])
 def test_run_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, reference, tmp_path, case, signum, code,
                                                               word):
     fmu, args, where, function, rows = RUN_CASES[case]
@@ -206,8 +213,12 @@ def simulate_reference(faulty) -> dict[str, np.ndarray]:
     return ref
 
 
-@pytest.mark.parametrize("case", sorted(SIMULATE_CASES))
-@pytest.mark.parametrize("signum, code, word", SIGNALS, ids=["SIGINT", "SIGTERM"])
+#: As for run: one handler for both signals; each case once, SIGINT on CS, SIGTERM on ME.
+SIMULATE_SIGNALS = {"cs": SIGNALS[0], "me": SIGNALS[1]}
+
+
+@pytest.mark.parametrize("case, signum, code, word", [(c, *SIMULATE_SIGNALS[c]) for c in sorted(SIMULATE_CASES)],
+                         ids=[f"{SIMULATE_SIGNALS[c][2]}-{c}" for c in sorted(SIMULATE_CASES)])
 def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, simulate_reference, tmp_path, case, signum,
                                                                    code, word):
     fmu, where, function, rows = SIMULATE_CASES[case]
