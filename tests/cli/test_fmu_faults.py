@@ -203,7 +203,7 @@ SIMULATE_CASES = {"cs": ("faulty_cs.fmu", DO_STEP, "fmi2DoStep", 31),
 
 @pytest.fixture(scope="module")
 def simulate_reference(faulty) -> dict[str, np.ndarray]:
-    """Each FMU's ``simulate`` rows without a fault, run in this process: once per FMU for the seven
+    """Each FMU's ``simulate`` rows without a fault, run in this process: once per FMU for the simulate
     tests below (the same command on the same file, deterministic; each test compared against it)."""
     ref = {}
     for fmu in sorted({case[0] for case in SIMULATE_CASES.values()}):
