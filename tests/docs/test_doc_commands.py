@@ -11,8 +11,8 @@ per page that holds links to the project's ``fmus/``, ``modelica/`` and ``exampl
   tested is that the command, its options and its files work and exit 0 -- not the figures the docs
   quote, which come from the full runs and are each checked by the tests of their module. 0.5 s is
   50 steps of the default h = 0.01 s (500 of the pages' --step 0.001): every option is parsed, the
-  plant loaded and initialised, the loop and the result store run, whatever the span; 2 s cost
-  three times as much (the friction plant's runs at h = 1 ms) and tested nothing more. ``compare``
+  plant loaded and initialised, the loop and the result store run, whatever the span; 2 s tested
+  nothing more and cost about 1 CPU-s more per run at h = 1 ms (the friction plant's: 3.5 against 2.4). ``compare``
   may exit 1 (a signal outside the tube is its result, not a failure).
 * The studies (``sweep``, ``robustness``, ``benchmark-controllers``, ``compare-cascades``,
   ``motor-analysis``), ``build`` and ``compare --toolchain`` take minutes, and a command naming a
