@@ -122,10 +122,17 @@ def _check_clean(out: Path | None, tmp: Path, pid: int) -> None:
 
 
 SIGNALS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
+#: Each case once, with SIGINT or SIGTERM: the command's one handler (orchestrate.errors.signals_as_interrupts)
+#: turns both alike into the stop of the stuck simulation process; the signal decides only the word and
+#: the code (128 + signum). Each signal meets ME and CS, the Python and the native loop (and SIGTERM
+#: CVode), so every case's path and both signals' words and codes are checked; the full cross product
+#: ran the same paths twice (with the simulate tests below: 14 subprocesses stuck spinning in an FMU call, now 7).
+RUN_SIGNALS = {"me-rk4": SIGNALS[0], "me-cvode": SIGNALS[1], "cs-python": SIGNALS[1], "cs-native": SIGNALS[0],
+               "me-native": SIGNALS[1]}
 
 
-@pytest.mark.parametrize("case", sorted(RUN_CASES))
-@pytest.mark.parametrize("signum, code, word", SIGNALS, ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("case, signum, code, word", [(c, *RUN_SIGNALS[c]) for c in sorted(RUN_CASES)],
+                         ids=[f"{RUN_SIGNALS[c][2]}-{c}" for c in sorted(RUN_CASES)])
 def test_run_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, reference, tmp_path, case, signum, code,
                                                               word):
     fmu, args, where, function, rows = RUN_CASES[case]
@@ -194,16 +201,28 @@ SIMULATE_CASES = {"cs": ("faulty_cs.fmu", DO_STEP, "fmi2DoStep", 31),
                   "me": ("faulty.fmu", GET_DERIVATIVES, "fmi2GetDerivatives", None)}
 
 
-def _simulate_reference(faulty: Path, fmu: str, out: Path) -> np.ndarray:
-    assert main(["simulate", str(faulty / fmu), "--out", str(out), "--no-plots"]) == 0
-    return np.loadtxt(out / "result.csv", delimiter=",", skiprows=1)
+@pytest.fixture(scope="module")
+def simulate_reference(faulty) -> dict[str, np.ndarray]:
+    """Each FMU's ``simulate`` rows without a fault, run in this process: once per FMU for the simulate
+    tests below (the same command on the same file, deterministic; each test compared against it)."""
+    ref = {}
+    for fmu in sorted({case[0] for case in SIMULATE_CASES.values()}):
+        out = faulty / f"simulate-ref-{fmu}"
+        assert main(["simulate", str(faulty / fmu), "--out", str(out), "--no-plots"]) == 0
+        ref[fmu] = np.loadtxt(out / "result.csv", delimiter=",", skiprows=1)
+    return ref
 
 
-@pytest.mark.parametrize("case", sorted(SIMULATE_CASES))
-@pytest.mark.parametrize("signum, code, word", SIGNALS, ids=["SIGINT", "SIGTERM"])
-def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, tmp_path, case, signum, code, word):
+#: As for run: one handler for both signals; each case once, SIGINT on CS, SIGTERM on ME.
+SIMULATE_SIGNALS = {"cs": SIGNALS[0], "me": SIGNALS[1]}
+
+
+@pytest.mark.parametrize("case, signum, code, word", [(c, *SIMULATE_SIGNALS[c]) for c in sorted(SIMULATE_CASES)],
+                         ids=[f"{SIMULATE_SIGNALS[c][2]}-{c}" for c in sorted(SIMULATE_CASES)])
+def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, simulate_reference, tmp_path, case, signum,
+                                                                   code, word):
     fmu, where, function, rows = SIMULATE_CASES[case]
-    ref = _simulate_reference(faulty, fmu, tmp_path / "ref")
+    ref = simulate_reference[fmu]
     out, stuck = tmp_path / "out", tmp_path / "stuck"
     proc = _start(["simulate", str(faulty / fmu), "--start-values", "fault", str(HANG), "where", str(where),
                    "--out", str(out), "--no-plots"], tmp_path / "tmp", stuck)
@@ -228,8 +247,8 @@ def test_simulate_stuck_in_an_fmu_call_ends_within_2_s_of_a_signal(faulty, tmp_p
 
 
 @pytest.mark.parametrize("fault, what", CRASHES, ids=[c[1] for c in CRASHES])
-def test_simulate_crashing_in_an_fmu_call_fails_in_one_line(faulty, tmp_path, fault, what):
-    ref = _simulate_reference(faulty, "faulty_cs.fmu", tmp_path / "ref")
+def test_simulate_crashing_in_an_fmu_call_fails_in_one_line(faulty, simulate_reference, tmp_path, fault, what):
+    ref = simulate_reference["faulty_cs.fmu"]
     out = tmp_path / "out"
     proc = _start(["simulate", str(faulty / "faulty_cs.fmu"), "--start-values", "fault", str(fault), "where",
                    str(DO_STEP), "--out", str(out), "--no-plots"], tmp_path / "tmp")
