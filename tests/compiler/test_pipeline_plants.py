@@ -37,6 +37,11 @@ def _voltages(t):
 INPUTS = {"Kinematic": (_velocities, 4.0), "RigidBody": (_torques, 2.0),
           "MotorDriven": (_voltages, 1.0), "MotorDrivenFlat": (_voltages, 1.0)}
 RTOL, ATOL = 1e-10, 1e-12      # solve_ivp tolerances for both the FMU and the reference
+#: solve_ivp's method for both the FMU and the reference: the motor plants' currents settle within
+#: milliseconds (L/R), which limits DOP853's explicit steps by stability, not accuracy (7400 right-hand
+#: sides for 0.5 s at rtol 1e-10, against BDF's 1500 with its Jacobians); the same method on both sides,
+#: each an independent integration at RTOL/ATOL.
+METHOD = {"Kinematic": "DOP853", "RigidBody": "DOP853", "MotorDriven": "BDF", "MotorDrivenFlat": "BDF"}
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +58,7 @@ def _arr(values):
 
 
 def _simulate_me(fmu, short, params=None, t_end=None, n_out=41):
-    """Outputs of the ME FMU on a grid, its derivatives integrated by solve_ivp (DOP853)."""
+    """Outputs of the ME FMU on a grid, its derivatives integrated by solve_ivp (``METHOD[short]``)."""
     _, _, _, defaults, states, inputs, outputs = PLANTS[short]
     u_of, horizon = INPUTS[short]
     t_end = horizon if t_end is None else t_end
@@ -75,7 +80,7 @@ def _simulate_me(fmu, short, params=None, t_end=None, n_out=41):
             model.getContinuousStateDerivatives(xdot, nx)
             return np.array(xdot[:])
 
-        sol = solve_ivp(f, (0.0, t_end), np.array(x0[:]), method="DOP853", t_eval=grid,
+        sol = solve_ivp(f, (0.0, t_end), np.array(x0[:]), method=METHOD[short], t_eval=grid,
                         rtol=RTOL, atol=ATOL)
         assert sol.success, sol.message
         rows = []
@@ -96,7 +101,7 @@ def _simulate_reference(short, params=None, t_end=None, n_out=41):
         return np.array([u_of(t)[n] for n in inputs])
 
     sol = solve_ivp(lambda t, x: rhs(t, x, u(t), p), (0.0, t_end), np.zeros(len(states)),
-                    method="DOP853", t_eval=grid, rtol=RTOL, atol=ATOL)
+                    method=METHOD[short], t_eval=grid, rtol=RTOL, atol=ATOL)
     assert sol.success, sol.message
     return np.array([out(t, x, u(t), p) for t, x in zip(grid, sol.y.T)])
 
