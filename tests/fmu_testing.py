@@ -260,7 +260,7 @@ def write_modelica_package(root: Path, package: str, models: Mapping[str, str], 
     return Path(root)
 
 
-def build_variants(library: Path, model: str, out: Path) -> dict[str, Path]:
+def build_variants(library: Path, model: str, out: Path, *, object_cache: Path | None = None) -> dict[str, Path]:
     """Build ``model`` (qualified, e.g. ``"Ev.Tank"``) of ``library`` into the :data:`VARIANTS`.
 
     Parameters
@@ -271,6 +271,9 @@ def build_variants(library: Path, model: str, out: Path) -> dict[str, Path]:
         The model's qualified name.
     out
         The directory the FMUs are written to, as ``<model's last name>_<variant>.fmu``.
+    object_cache
+        A folder of gcc objects the four builds share (``compile_shared_library``'s ``object_cache``,
+        as ``wmr-cosim build`` does): the CasADi model code is compiled once, not four times.
 
     Returns
     -------
@@ -283,10 +286,10 @@ def build_variants(library: Path, model: str, out: Path) -> dict[str, Path]:
     from orchestrate.compiler.me2_wrap import wrap_me2
 
     name = model.rsplit(".", 1)[-1]
-    me3 = write_me_fmu(load_explicit_ode(library, model), out / f"{name}_ME3.fmu")
-    return {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu"),
-            "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3),
-            "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2)}
+    me3 = write_me_fmu(load_explicit_ode(library, model), out / f"{name}_ME3.fmu", object_cache=object_cache)
+    return {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu", object_cache=object_cache),
+            "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3, object_cache=object_cache),
+            "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2, object_cache=object_cache)}
 
 
 # --------------------------------------------------------------------------------------

@@ -198,8 +198,10 @@ def library(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def fmus(library, tmp_path_factory) -> dict[str, dict[str, Path]]:
+    """The 11 models' four FMUs; the gcc objects shared as ``wmr-cosim build`` shares them (each model's
+    CasADi code compiled once for its four FMUs, not four times)."""
     out = tmp_path_factory.mktemp("evfmus")
-    return {name: build_variants(library, f"Ev.{name}", out) for name in MODELS}
+    return {name: build_variants(library, f"Ev.{name}", out, object_cache=out / ".objects") for name in MODELS}
 
 
 def _run(fmu: Path, stop: float, outputs: list[str], interval: float = 0.01):
@@ -263,14 +265,16 @@ def _friction_reference(t: np.ndarray):
     return x, half * np.arange(1, int(t[-1] // half) + 1)
 
 
-def _saturation_reference(t_eval: np.ndarray):
-    """scipy solve_ivp (DOP853, rtol 1e-12) of x' = clip(2 sin t - x, -1, 1), restarted at each kink
-    located by its own ``events`` (2 sin t - x = +-1)."""
+def _saturation_segments(stop: float):
+    """scipy solve_ivp (DOP853, rtol 1e-12) of x' = clip(2 sin t - x, -1, 1) on [0, stop], restarted at
+    each kink located by its own ``events`` (2 sin t - x = +-1).
+
+    Returns (the segments ``(t0, t1, dense solution)``, the kink times)."""
     def rhs(t, x):
         return [np.clip(2 * np.sin(t) - x[0], -1.0, 1.0)]
 
     kinks = [lambda t, x, c=c: 2 * np.sin(t) - x[0] - c for c in (1.0, -1.0)]
-    t0, x0, stop = 0.0, [0.0], float(t_eval[-1])
+    t0, x0 = 0.0, [0.0]
     segments, times = [], []
     while t0 < stop:
         sol = solve_ivp(rhs, (t0, stop), x0, method="DOP853", rtol=1e-12, atol=1e-14, events=kinks,
@@ -281,8 +285,22 @@ def _saturation_reference(t_eval: np.ndarray):
         if found:
             times.append(t1)
         t0, x0 = t1, [float(sol.sol(t1)[0])]
-    x = np.array([next(s for a, b, s in segments if a <= ti <= b)(ti)[0] for ti in t_eval])
-    return x, np.array(times)
+    return segments, np.array(times)
+
+
+SATURATION_STOP = 10.0
+
+
+@pytest.fixture(scope="module")
+def saturation_segments():
+    """The reference's solution on [0, SATURATION_STOP], integrated once for the four FMUs (its dense
+    output is evaluated at each FMU's own output times, event rows included)."""
+    return _saturation_segments(SATURATION_STOP)
+
+
+def _saturation_reference(t_eval: np.ndarray, segments):
+    """The reference's x at ``t_eval`` (within ``segments``' span) from their dense outputs."""
+    return np.array([next(s for a, b, s in segments if a <= ti <= b)(ti)[0] for ti in t_eval])
 
 
 # --------------------------------------------------------------------------------------
@@ -396,11 +414,12 @@ def test_a_relation_on_an_input_follows_the_input(fmus, variant):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_rate_limit_min_max_against_solve_ivp(fmus, variant):
-    stop = 10.0
-    res = _run(fmus["Saturation"][variant], stop, ["y"])
+def test_rate_limit_min_max_against_solve_ivp(fmus, saturation_segments, variant):
+    segments, kinks = saturation_segments
+    res = _run(fmus["Saturation"][variant], SATURATION_STOP, ["y"])
     t = res["time"]
-    x_ref, kinks = _saturation_reference(t)
+    assert t[-1] == SATURATION_STOP
+    x_ref = _saturation_reference(t, segments)
     assert np.max(np.abs(res["y"] - x_ref)) < (1e-10 if variant.startswith("CS") else 5e-8)
     if variant.startswith("ME"):
         np.testing.assert_allclose(_event_times(res), kinks, atol=1e-6)
