@@ -26,11 +26,11 @@ from fmpy.validation import validate_fmu
 
 from orchestrate.compiler.cosim_wrap import wrap_cosim
 from orchestrate.compiler.fmu_writer import write_me_fmu
-from orchestrate.compiler.frontend import load_explicit_ode
 from orchestrate.compiler.me2_wrap import wrap_me2
 from orchestrate.compiler.ode import ExplicitODE, Variable
 from orchestrate.compiler.pipeline import DEFAULT_MODELS
 
+from default_odes import default_odes
 from dependency_testing import check_cs_runtime, check_initial, check_me_runtime, listed_dependencies, test_plant
 
 MODELICA_DIR = Path(__file__).resolve().parents[2] / "modelica"
@@ -102,8 +102,9 @@ def _rhs_sparsity(ode: ExplicitODE) -> dict[str, set[str]]:
 
 
 @pytest.fixture(scope="module")
-def odes():
-    return {short: load_explicit_ode(MODELICA_DIR, name) for short, name in DEFAULT_MODELS.items()}
+def odes(tmp_path_factory):
+    """The front end's ExplicitODE of every default model (loaded once per run, tests/default_odes.py)."""
+    return default_odes(tmp_path_factory)
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
+from default_odes import default_odes
 from reference_plants import PLANTS
 
 REPO = Path(__file__).resolve().parents[2]
@@ -20,8 +21,11 @@ BAD = Path(__file__).resolve().parent / "data" / "modelica_bad"
 
 
 @pytest.fixture(scope="module")
-def odes():
-    return {short: load_explicit_ode(MODELICA, spec[0]) for short, spec in PLANTS.items()}
+def odes(tmp_path_factory):
+    """The plants' ExplicitODEs, as ``load_explicit_ode(MODELICA, spec[0])`` gives them (loaded once per
+    run with the other default models, tests/default_odes.py; each test checks ``ode.name``)."""
+    loaded = default_odes(tmp_path_factory)
+    return {short: loaded[short] for short in PLANTS}
 
 
 def _random_params(defaults: dict[str, float], rng) -> dict[str, float]:

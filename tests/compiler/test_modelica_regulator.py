@@ -18,10 +18,11 @@ import pytest
 from fmpy import read_model_description
 
 from orchestrate.compiler.frontend import load_explicit_ode
-from orchestrate.compiler.pipeline import DEFAULT_MODELS
 from orchestrate.controllers import DixonGains, DixonRegulator
 from orchestrate.scenario.scenario import Scenario
 from orchestrate.studies.toolchain import SIGNALS, run_closed_loop_fmu
+
+from default_odes import default_odes
 
 MODELICA = Path(__file__).resolve().parents[2] / "modelica"
 GAINS = [f.name for f in fields(DixonGains)]  # k, alpha0, alpha1, delta_min, phase0
@@ -34,8 +35,10 @@ def regulator_ode():
 
 
 @pytest.fixture(scope="module")
-def loop_ode():
-    return load_explicit_ode(MODELICA, DEFAULT_MODELS["KinematicClosedLoop"])
+def loop_ode(tmp_path_factory):
+    """``load_explicit_ode(MODELICA, DEFAULT_MODELS["KinematicClosedLoop"])``, loaded once per run with
+    the other default models (tests/default_odes.py)."""
+    return default_odes(tmp_path_factory)["KinematicClosedLoop"]
 
 
 def _python_defaults() -> dict[str, float]:
