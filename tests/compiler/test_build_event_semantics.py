@@ -82,7 +82,7 @@ def fmus(tmp_path_factory):
 
     def build(name: str) -> dict[str, Path]:
         if name not in built:
-            built[name] = build_variants(root, f"Sem.{name}", out)
+            built[name] = build_variants(root, f"Sem.{name}", out, object_cache=out / ".objects")
         return built[name]
 
     return build

@@ -22,19 +22,22 @@ VERSIONS = (3, 2)
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """``{name: {"ode", "ME3", "CS3", "CS2"}}``: every FMU built once for this module."""
+    """``{name: {"ode", "ME3", "CS3", "CS2"}}``: every FMU built once for this module (the gcc objects
+    shared as ``wmr-cosim build`` shares them: each model's CasADi code compiled once)."""
     root = tmp_path_factory.mktemp("cs_fmus")
+    objects = root / ".objects"
     out = {}
     for name, make in SYNTHETIC_MODELS.items():
         ode = make()
-        me = write_me_fmu(ode, root / f"{name}_ME3.fmu")
+        me = write_me_fmu(ode, root / f"{name}_ME3.fmu", object_cache=objects)
         entry = {"ode": ode, "ME3": open_fmu(me, root / f"{name}_ME3")}
         for version in VERSIONS:
-            cs = wrap_cosim(me, root / f"{name}_CS{version}.fmu", fmi_version=version, step=STEP)
+            cs = wrap_cosim(me, root / f"{name}_CS{version}.fmu", fmi_version=version, step=STEP,
+                            object_cache=objects)
             entry[f"CS{version}"] = open_fmu(cs, root / f"{name}_CS{version}")
             if name == "oscillator":
                 cs = wrap_cosim(me, root / f"{name}_CS{version}_loose.fmu", fmi_version=version, step=STEP,
-                                tolerance=LOOSE)
+                                tolerance=LOOSE, object_cache=objects)
                 entry[f"CS{version}_loose"] = open_fmu(cs, root / f"{name}_CS{version}_loose")
         out[name] = entry
     return out

@@ -167,10 +167,11 @@ def _feedthrough_ode() -> ExplicitODE:
 @pytest.fixture(scope="module")
 def feedthrough(tmp_path_factory):
     root = tmp_path_factory.mktemp("feedthrough")
-    me = write_me_fmu(_feedthrough_ode(), root / "ft_ME3.fmu")
-    return {"ME3": me, "ME2": wrap_me2(me, root / "ft_ME2.fmu"),
-            "CS3": wrap_cosim(me, root / "ft_CS3.fmu", fmi_version=3),
-            "CS2": wrap_cosim(me, root / "ft_CS2.fmu", fmi_version=2)}
+    objects = root / ".objects"   # the gcc objects shared as wmr-cosim build shares them
+    me = write_me_fmu(_feedthrough_ode(), root / "ft_ME3.fmu", object_cache=objects)
+    return {"ME3": me, "ME2": wrap_me2(me, root / "ft_ME2.fmu", object_cache=objects),
+            "CS3": wrap_cosim(me, root / "ft_CS3.fmu", fmi_version=3, object_cache=objects),
+            "CS2": wrap_cosim(me, root / "ft_CS2.fmu", fmi_version=2, object_cache=objects)}
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

@@ -133,8 +133,8 @@ end OneArgument;
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> dict[str, dict[str, Path]]:
     library = write_modelica_package(tmp_path_factory.mktemp("telib"), "Te", MODELS, "Time event test models")
-    out = tmp_path_factory.mktemp("tefmus")
-    return {name: build_variants(library, f"Te.{name}", out) for name in MODELS}
+    out = tmp_path_factory.mktemp("tefmus")   # the gcc objects shared as wmr-cosim build shares them
+    return {name: build_variants(library, f"Te.{name}", out, object_cache=out / ".objects") for name in MODELS}
 
 
 def _u(t):

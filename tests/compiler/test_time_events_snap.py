@@ -80,9 +80,10 @@ def fmus(tmp_path_factory) -> dict[str, Path]:
 
     library = write_modelica_package(tmp_path_factory.mktemp("snaplib"), "Sn", {"Snap": MODEL})
     out = tmp_path_factory.mktemp("snapfmus")
-    me3 = write_me_fmu(load_explicit_ode(library, "Sn.Snap"), out / "Snap_ME3.fmu")
-    return {"CS3": wrap_cosim(me3, out / "Snap_CS3.fmu", fmi_version=3),
-            "CS2": wrap_cosim(me3, out / "Snap_CS2.fmu", fmi_version=2)}
+    objects = out / ".objects"   # the gcc objects shared as wmr-cosim build shares them
+    me3 = write_me_fmu(load_explicit_ode(library, "Sn.Snap"), out / "Snap_ME3.fmu", object_cache=objects)
+    return {"CS3": wrap_cosim(me3, out / "Snap_CS3.fmu", fmi_version=3, object_cache=objects),
+            "CS2": wrap_cosim(me3, out / "Snap_CS2.fmu", fmi_version=2, object_cache=objects)}
 
 
 def _grid(first: float, step: float, count: int, summed: bool) -> np.ndarray:
