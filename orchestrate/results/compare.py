@@ -336,7 +336,8 @@ def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: T
             reasons.append(f"the result ends at t={t_hi:.6g} s, the reference at {tr[-1]:.6g} s")
         if t_lo > tr[0] + tube.dt + eps:
             reasons.append(f"the result starts at t={t_lo:.6g} s, the reference at {tr[0]:.6g} s")
-    return SignalComparison(passed=not reasons, reason="; ".join(reasons) or "inside the tube",
+    inside = "inside the tube" if fmpy is None else "inside fmpy's band"
+    return SignalComparison(passed=not reasons, reason="; ".join(reasons) or inside,
                             checked=int(checked.sum()), outside=n_out, first_failure_time=first,
                             max_excess=float(np.max(excess[outside])) if n_out else 0.0,
                             max_abs_deviation=max_dev, outside_mask=outside, **common)

@@ -61,6 +61,15 @@ def test_the_rules_disagree_on_a_feature_narrower_than_fmpys_grid():
     assert "fmpy's validate_signal band" in band.summary_line()
 
 
+def test_a_passing_signal_names_the_rule_it_passed():
+    """A result that is its reference passes both rules, each saying which band it stayed in."""
+    y = np.sin(T_REF)
+    reasons = {rule: compare_signals(T_REF, {"y": y}, T_REF, {"y": y}, rel_tol=FMPY_REL_TOL, time_tol=FMPY_TIME_TOL,
+                                     rule=rule).signals[0] for rule in ("tube", "fmpy")}
+    assert all(s.passed for s in reasons.values())
+    assert (reasons["tube"].reason, reasons["fmpy"].reason) == ("inside the tube", "inside fmpy's band")
+
+
 def test_both_rules_fail_an_offset_result():
     """0.5 above sin (range 2): beyond the tube's 0.02 and fmpy's 0.2 everywhere."""
     t = np.linspace(0, 10, 501)
