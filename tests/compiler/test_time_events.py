@@ -80,6 +80,22 @@ end Counter;
 ''',
 }
 
+def interval_model(name: str, interval: str) -> str:
+    """A model counting ``sample(0, T)`` with the parameter ``T = interval`` (its text as written)."""
+    return f'''
+model {name}
+  parameter Real T = {interval};
+  Real x(start = 1);
+  discrete Real n(start = 0);
+equation
+  der(x) = 1;
+  when sample(0, T) then
+    n = pre(n) + 1;
+  end when;
+end {name};
+'''
+
+
 REFUSED = {
     "StateInterval": ('''
 model StateInterval
@@ -92,30 +108,8 @@ equation
   end when;
 end StateInterval;
 ''', r"sample\(0, x\).* must be parameter expressions"),
-    "ZeroInterval": ('''
-model ZeroInterval
-  parameter Real T = 0;
-  Real x(start = 1);
-  discrete Real n(start = 0);
-equation
-  der(x) = 1;
-  when sample(0, T) then
-    n = pre(n) + 1;
-  end when;
-end ZeroInterval;
-''', r"interval that is not positive"),
-    "NegativeInterval": ('''
-model NegativeInterval
-  parameter Real T = -0.1;
-  Real x(start = 1);
-  discrete Real n(start = 0);
-equation
-  der(x) = 1;
-  when sample(0, T) then
-    n = pre(n) + 1;
-  end when;
-end NegativeInterval;
-''', r"interval that is not positive"),
+    "ZeroInterval": (interval_model("ZeroInterval", "0"), r"interval that is not positive"),
+    "NegativeInterval": (interval_model("NegativeInterval", "-0.1"), r"interval that is not positive"),
     "OneArgument": ('''
 model OneArgument
   Real x(start = 1);
