@@ -173,8 +173,9 @@ def _check_ode(ode: ExplicitODE) -> _Layout:
         problem = nominal_problem(var.nominal)
         if problem:
             raise _fail(name, f"{var.name!r}: {problem}")
-    if ode.experiment is not None and ode.experiment.problems():
-        raise _fail(name, f"malformed experiment: {ode.experiment.problems()[0]}")
+    experiment_problems = ode.experiment.problems() if ode.experiment is not None else []
+    if experiment_problems:
+        raise _fail(name, f"malformed experiment: {experiment_problems[0]}")
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise _fail(name, f"duplicate variable names {duplicates}")
