@@ -56,7 +56,8 @@ def shared_build(tmp_path_factory: pytest.TempPathFactory, name: str,
         if record.is_file():
             return {key: Path(p) for key, p in json.loads(record.read_text()).items()}
         built = build(Path(tempfile.mkdtemp(prefix=f"{name}-", dir=root)))
-        part = root / f".{name}.json.part"
-        part.write_text(json.dumps({key: str(p) for key, p in built.items()}))
+        fd, part = tempfile.mkstemp(prefix=f".{name}-", suffix=".json.part", dir=root)  # O_EXCL, O_NOFOLLOW
+        with os.fdopen(fd, "w") as stream:
+            json.dump({key: str(p) for key, p in built.items()}, stream)
         os.replace(part, record)
     return built
