@@ -54,10 +54,16 @@ def closed_loop(g: DixonGains, pose0, setpoint, t_end: float, n: int = 3001):
     sol = solve_ivp(rhs, (0.0, t_end), np.r_[pose0, reg.initial_state()], method="DOP853",
                     rtol=1e-11, atol=1e-12, dense_output=True)
     assert sol.success, sol.message
-    ts = np.unique(np.r_[np.linspace(0.0, t_end, n), sol.t])
+    return (*sampled(sol, reg, t_end, n), sol)
+
+
+def sampled(sol, reg: DixonRegulator, t_end: float, n: int = 3001):
+    """``(ts, states, signals)`` of the dense solution ``sol`` over [0, ``t_end``]: ``n`` even points and
+    every step the solver took there, the regulator's signal row at each."""
+    ts = np.unique(np.r_[np.linspace(0.0, t_end, n), sol.t[sol.t <= t_end]])
     states = sol.sol(ts)
     sig = np.array([reg.signals(t, states[:3, i], states[3:, i]).copy() for i, t in enumerate(ts)])
-    return ts, states, sig, sol
+    return ts, states, sig
 
 
 SP0 = (0.0, 0.0, 0.0)
@@ -249,11 +255,7 @@ def test_input_bound_of_remark3(err0, setpoint, slow_run):
     k, a0, a1 = g.k, g.alpha0, g.alpha1
     # the first 30 s of the shared 60-s solution (same ODE, same DOP853 at rtol 1e-11), sampled as
     # closed_loop(g, ..., t_end=30.0) samples: 3001 points over 30 s and every step the solver took there
-    sol = slow_run(0.0, err0, setpoint)[3]
-    ts = np.unique(np.r_[np.linspace(0.0, 30.0, 3001), sol.t[sol.t <= 30.0]])
-    s = sol.sol(ts)
-    reg = DixonRegulator(g, setpoint)
-    sig = np.array([reg.signals(t, s[:3, i], s[3:, i]).copy() for i, t in enumerate(ts)])
+    ts, s, sig = sampled(slow_run(0.0, err0, setpoint)[3], DixonRegulator(g, setpoint), 30.0)
     e = pose_error(s[:3].T, setpoint)
     lat = e[:, 0] * np.sin(s[2]) - e[:, 1] * np.cos(s[2])
     u_norm = np.hypot(sig[:, 1], sig[:, 0] - sig[:, 1] * lat)  # u from (9)
