@@ -137,6 +137,7 @@ def test_stiff_or_exploding_loop_ends_naming_gains_and_step(built_fmus, tmp_path
     assert f"{args[0][2:].replace('-', '_')}={float(gain):.3g}" in line, line
     res = SimulationResult.from_csv(out / "result.csv")          # the rows so far are kept
     assert len(res) >= rows_at_least and np.all(np.isfinite(res.data))
+    assert rows_at_least or len(res) == 0          # 0 means none: the failure is at t = 0, before any row
     assert f"the {len(res)} rows before it" in line
 
 
