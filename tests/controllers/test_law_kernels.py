@@ -221,7 +221,7 @@ def test_one_scaling_of_14_16_is_the_paper_written_out():
         scale = float(1 + abs(K) + abs(R) + abs(G) * (1 + abs(W)) + abs(W * WR * INV) * abs(K) + abs(RR)
                       + abs(R * G) * (1 + abs(W)))
         for got, want in ((g, G), (om1, OM1), (gr, GR), (om1r, OM1R),
-                          (regulator.phase_rate(k, w, rho, inv), G + W * OM1)):
+                          (regulator.phase_rate(g, om1, w), G + W * OM1)):
             assert abs(_exact(got) - want) <= Fraction(1e-14) * Fraction(scale) * (1 + abs(W))
         u1, u2 = regulator.law_inputs(g, om1, zd1, zd2, k, z1, z2)
         ZD1, ZD2, Z1, Z2 = map(_exact, (zd1, zd2, z1, z2))

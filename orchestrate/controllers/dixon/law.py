@@ -79,25 +79,28 @@ def law_gains_rate(k: Real, w: Real, rho: Real, inv_dd2: Real, g: Real, w_rate: 
     return g_rate, rho_rate + g_rate * w + g * w_rate
 
 
-def phase_rate(k: Real, w: Real, rho: Real, inv_dd2: Real) -> Real:
+def phase_rate(g: Real, om1: Real, w: Real) -> Real:
     """Phase rate of the oscillator (15) in polar form, ``phi' = g + w Omega_1`` [rad/s].
 
     Implements: (15)
 
     With ``z_d = delta_d [cos phi, sin phi]``, (15) ``z_d' = rho z_d + (g + w Omega_1) J z_d`` is
     a radial scaling at rate ``rho`` (which ``delta_d`` carries) and a rotation at ``g + w Omega_1``.
+    It takes the coefficients :func:`law_gains` returns, so a caller that already has them (the
+    command's rate, the jet) does not compute them twice.
 
     Parameters
     ----------
-    k, w, rho, inv_dd2 : Real
-        As for :func:`law_gains`.
+    g, om1 : Real
+        ``g = k w / delta_d^2`` and ``Omega_1`` (16) from :func:`law_gains`.
+    w : Real
+        Transformed state ``w`` (5) [m], the one given to :func:`law_gains`.
 
     Returns
     -------
     Real
-        ``phi'`` [rad/s], ``g`` and ``Omega_1`` from :func:`law_gains`.
+        ``phi'`` [rad/s].
     """
-    g, om1 = law_gains(k, w, rho, inv_dd2)
     return g + w * om1
 
 

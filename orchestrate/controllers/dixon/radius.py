@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
-from orchestrate.controllers.dixon.law import phase_rate, phase_step
+from orchestrate.controllers.dixon.law import law_gains, phase_rate, phase_step
 
 __all__ = [
     "StepError",
@@ -316,7 +316,8 @@ def oscillator_rate(t: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:
         ``phi'`` [rad/s] (:func:`phase_rate` element by element).
     """
     ln_dd2, rho, _ = _radius_arrays(t, gains)
-    return phase_rate(gains.k, np.asarray(w, dtype=float), rho, np.exp(-ln_dd2))
+    w = np.asarray(w, dtype=float)
+    return phase_rate(*law_gains(gains.k, w, rho, np.exp(-ln_dd2)), w)
 
 
 def phase_increment(t: ArrayLike, h: ArrayLike, w: ArrayLike, gains: DixonGains) -> NDArray:

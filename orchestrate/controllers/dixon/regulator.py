@@ -276,7 +276,8 @@ class DixonRegulator(BlockInfo):
             ``[phi']`` [rad/s] (continuous mode).
         """
         w, ln_dd2, rho = self._w_and_delta(t, measured)
-        return np.array([phase_rate(self._k, w, rho, math.exp(-ln_dd2))])
+        g, om1 = law_gains(self._k, w, rho, math.exp(-ln_dd2))  # (16)
+        return np.array([phase_rate(g, om1, w)])
 
     def advance(self, t: float, h: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi(t + h)]``, integrating ``phi'`` exactly over ``[t, t + h]`` with the pose (so ``w``) held.
@@ -350,7 +351,7 @@ class DixonRegulator(BlockInfo):
         zd1, zd2 = dd * math.cos(phi), dd * math.sin(phi)
         g, om1 = law_gains(k, w, rho, inv_dd2)
         gr, om1r = law_gains_rate(k, w, rho, inv_dd2, g, wr, rhor)
-        phir = phase_rate(k, w, rho, inv_dd2)
+        phir = phase_rate(g, om1, w)
         zd1r, zd2r = oscillator_vector_rate(rho, phir, zd1, zd2)
         u1 = law_inputs(g, om1, zd1, zd2, k, et, z2)[0]
         u1r, u2r = law_inputs_rate(g, gr, om1, om1r, zd1, zd2, zd1r, zd2r, k, thr, z2r)

@@ -172,7 +172,7 @@ def command_jet(gains: DixonGains, t: float, error: Sequence[float], theta_d: fl
     # (14)-(16): g = k w / delta_d^2, Omega_1 = k + rho + g w, phi' = g + w Omega_1
     g, om1 = law_gains(k, w, rho, inv)
     gr, om1r = law_gains_rate(k, w, rho, inv, g, wr, rhor)
-    phir = phase_rate(k, w, rho, inv)
+    phir = phase_rate(g, om1, w)
     ga = k * wa * inv - 2.0 * rho * k * wr * inv - 2.0 * rhor * g - 2.0 * rho * gr
     om1a = rhoa + ga * w + 2.0 * gr * wr + g * wa
     phia = gr + wr * om1 + w * om1r
