@@ -308,8 +308,9 @@ def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: T
                                 max_abs_deviation=math.nan, outside_mask=np.zeros(t.shape, bool))
     eps = 1e-9 * max(1.0, abs(tr[-1]))
     finite = np.isfinite(y)
+    in_span = (t >= tr[0] - eps) & (t <= tr[-1] + eps)     # what the result covers (both rules)
     if fmpy is None:
-        checked = (t >= tr[0] - eps) & (t <= tr[-1] + eps)
+        checked = in_span
         lower, upper = tube.bounds(np.clip(t, tr[0], tr[-1]))
     else:
         tube, band_out = _fmpy_band(t, y, tube, *fmpy)
@@ -330,8 +331,8 @@ def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: T
         reasons.append(f"{n_out} of {int(checked.sum())} points outside {where}, first at t={first:.6g} s")
     if not checked.any():
         reasons.append("no result point inside the reference's time span")
-    else:
-        t_lo, t_hi = float(t[checked].min()), float(t[checked].max())
+    if in_span.any():   # coverage from every point in the span: fmpy's unchecked ends still count as covered
+        t_lo, t_hi = float(t[in_span].min()), float(t[in_span].max())
         if t_hi < tr[-1] - tube.dt - eps:
             reasons.append(f"the result ends at t={t_hi:.6g} s, the reference at {tr[-1]:.6g} s")
         if t_lo > tr[0] + tube.dt + eps:

@@ -132,3 +132,17 @@ def test_assert_in_tube_takes_the_rule():
         assert_in_tube((T_REF, {"y": y}), (T_REF, {"y": y}), rel_tol=0.1, time_tol=0.01, rule="fmpy")
     with pytest.raises(BadCheckArgument, match="rule must be one of"):
         assert_in_tube((T_REF, {"y": y}), (T_REF, {"y": y}), rule="csv")
+
+
+def test_a_result_equal_to_the_reference_passes_on_its_own_coarse_grid():
+    """fmpy leaves its band's end instants unchecked; they still count as covered. A result identical to a
+    101-sample reference, at a time_tol whose band reach (2 of 1000 steps) is below the 0.01 s sampling,
+    must pass; it failed ("the result ends at t=0.99 s") when coverage was taken from the checked points."""
+    tr = np.linspace(0.0, 1.0, 101)
+    for tt in (0.002, 0.01):
+        s = compare_signals(tr, {"y": np.sin(tr)}, tr, {"y": np.sin(tr)}, rel_tol=0.01, time_tol=tt,
+                            rule="fmpy").signals[0]
+        assert s.passed, (tt, s.reason)
+    ends = np.array([0.0, 1.0])            # only the two unchecked instants: nothing checked, so it fails
+    s = compare_signals(ends, {"y": np.sin(ends)}, tr, {"y": np.sin(tr)}, rule="fmpy").signals[0]
+    assert not s.passed and s.checked == 0 and "no result point" in s.reason
