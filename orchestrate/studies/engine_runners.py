@@ -134,9 +134,11 @@ def check_fmi2_cs(loop: Loop) -> None:
                               f"{c.fmu.name} is FMI {md.fmiVersion}")
 
 
-def _grid(start: float, stop: float, h: float) -> np.ndarray:
+def _grid(ssp: Path) -> tuple[np.ndarray, float]:
+    """The communication grid ``t_0 ... t_N`` of the archive's default experiment, and its step ``h``."""
+    start, stop, h = read_default_experiment(ssp)
     n = whole_steps(stop - start, h, "the engines' span", error=EngineError)
-    return start + h * np.arange(n + 1)
+    return start + h * np.arange(n + 1), h
 
 
 def run_libcosim(ssp: Path) -> EngineRun:
@@ -159,7 +161,7 @@ def run_libcosim(ssp: Path) -> EngineRun:
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
-    start, stop, h = read_default_experiment(ssp)
+    grid, _ = _grid(ssp)
     log_output_level(CosimLogLevel.ERROR)
     try:
         ex = CosimExecution.from_ssp_file(str(ssp))
@@ -172,7 +174,6 @@ def run_libcosim(ssp: Path) -> EngineRun:
             ex.real_initial_value(slaves[PLANT], refs[PLANT][name], value)
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
-    grid = _grid(start, stop, h)
     pose_refs = [refs[PLANT][s] for s in POSE]
     cmd_refs = [refs[CONTROLLER][s] for s in COMMANDS]
     rows = np.empty((len(grid) - 1, len(SIGNALS)))
@@ -221,13 +222,13 @@ def run_fmpy(ssp: Path) -> EngineRun:
     """
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import Parameter, ParameterSet
-    start, stop, h = read_default_experiment(ssp)
+    grid, h = _grid(ssp)
+    start = float(grid[0])
     pset = ParameterSet(name="loop")
     ssd = _read_ssd(ssp)                # one reading for both components' values
     for comp in (PLANT, CONTROLLER):
         for name, value in _ssv_values(ssd, comp, ssp).items():
             pset.parameters.append(Parameter(name=f"{comp}.{name}", type="Real", value=repr(value)))
-    grid = _grid(start, stop, h)
     # fmpy's loop adds h to a float until it passes stop: ask for the grid's last step start + h/2
     try:
         rec = simulate_ssp(str(ssp), start_time=start, stop_time=float(grid[-2]) + 0.5 * h, step_size=h,
