@@ -318,7 +318,8 @@ def _compare_one(name: str, ref_name: str, t: np.ndarray, y: np.ndarray, tube: T
         lower, upper = tube.bounds(t)
     with np.errstate(invalid="ignore"):
         excess = np.where(finite, np.maximum(lower - y, y - upper), np.inf)
-    outside = checked & (excess > 0) if fmpy is None else checked & (band_out | ~finite)
+    # fmpy's rule: a NaN/Inf is outside wherever the result covers the span, its unchecked end instants too
+    outside = checked & (excess > 0) if fmpy is None else (checked & band_out) | (in_span & ~finite)
     common = dict(name=name, reference_name=ref_name, tube_width=tube.width, tube_dt=tube.dt, time=t, values=y,
                   tube=tube, unit=unit)
     n_out = int(outside.sum())

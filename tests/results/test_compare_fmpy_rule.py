@@ -146,3 +146,14 @@ def test_a_result_equal_to_the_reference_passes_on_its_own_coarse_grid():
     ends = np.array([0.0, 1.0])            # only the two unchecked instants: nothing checked, so it fails
     s = compare_signals(ends, {"y": np.sin(ends)}, tr, {"y": np.sin(tr)}, rule="fmpy").signals[0]
     assert not s.passed and s.checked == 0 and "no result point" in s.reason
+
+
+def test_a_nan_at_the_bands_unchecked_end_instants_still_fails():
+    """The module promises a NaN/Inf is always outside; fmpy's band does not check its first and last instant."""
+    tr = np.linspace(0.0, 1.0, 101)
+    for k, bad in ((0, np.nan), (-1, np.inf)):
+        y = np.sin(tr)
+        y[k] = bad
+        s = compare_signals(tr, {"y": y}, tr, {"y": np.sin(tr)}, rel_tol=FMPY_REL_TOL, time_tol=FMPY_TIME_TOL,
+                            rule="fmpy").signals[0]
+        assert not s.passed and s.outside == 1 and s.first_failure_time == tr[k], (k, s.reason)
