@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from orchestrate.docstrings import fill_doc
 from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.law import law_gains, phase_rate, phase_step
@@ -32,6 +33,14 @@ __all__ = [
     "oscillator_rate",
     "phase_increment",
 ]
+
+#: The parameters the radius functions of (17) share (:func:`orchestrate.docstrings.fill_doc`).
+_RADIUS_DOC = {"t_gains": """
+    t : array_like
+        Time [s] (any shape).
+    gains : DixonGains
+        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+"""}
 
 _NEG_INF = -math.inf
 
@@ -190,15 +199,13 @@ def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
     return out
 
 
+@fill_doc(_RADIUS_DOC)
 def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
     """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.
 
     Parameters
     ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+    %(t_gains)s
 
     Returns
     -------
@@ -208,15 +215,13 @@ def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
     return _radius_arrays(t, gains)[0]
 
 
+@fill_doc(_RADIUS_DOC)
 def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
     """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.
 
     Parameters
     ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+    %(t_gains)s
 
     Returns
     -------
@@ -226,15 +231,13 @@ def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
     return np.exp(0.5 * log_delta_d_sq(t, gains))
 
 
+@fill_doc(_RADIUS_DOC)
 def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
     """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.
 
     Parameters
     ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+    %(t_gains)s
 
     Returns
     -------
@@ -244,15 +247,13 @@ def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
     return _radius_arrays(t, gains)[1]
 
 
+@fill_doc(_RADIUS_DOC)
 def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
     """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).
 
     Parameters
     ----------
-    t : array_like
-        Time [s] (any shape).
-    gains : DixonGains
-        ``alpha0``, ``alpha1`` and ``delta_min`` are used.
+    %(t_gains)s
 
     Returns
     -------
