@@ -105,3 +105,14 @@ def test_no_docstring_of_the_package_keeps_a_placeholder():
     assert checked > 500, checked
     assert left == []
 
+
+
+def test_the_package_imports_under_python_OO():
+    """-OO strips docstrings; the decorator must leave the objects alone there, not refuse them."""
+    import subprocess
+    import sys
+
+    code = ("import orchestrate.controllers.dixon.radius as r; import orchestrate.plant.model_exchange; "
+            "import orchestrate.controllers.laws; assert r.delta_d.__doc__ is None")
+    done = subprocess.run([sys.executable, "-OO", "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
