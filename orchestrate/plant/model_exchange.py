@@ -15,9 +15,28 @@ from ctypes import POINTER, c_double
 
 import numpy as np
 
+from orchestrate.docstrings import fill_doc
 from orchestrate.plant.errors import PlantError, PlantTerminated
 
 __all__ = ["ModelExchange", "MAX_EVENT_ITERATIONS", "double_pointer"]
+
+#: The parameters the per-point methods share (:func:`orchestrate.docstrings.fill_doc`).
+_POINT_DOC = {
+    "t_x": """
+    t : float
+        Time [s].
+    x : ndarray
+        The continuous states (FMU units).
+""",
+    "u": """
+    u : ndarray
+        The inputs in role order, SI units.
+""",
+    "out": """
+    out : ndarray, optional
+        The buffer to fill.
+""",
+}
 
 #: Bound on the discrete-state updates of one event iteration (Model Exchange).
 MAX_EVENT_ITERATIONS = 100
@@ -134,19 +153,15 @@ class ModelExchange:
         self._load_time_and_states(t, x)
         self.set_inputs(u)
 
+    @fill_doc(_POINT_DOC)
     def derivatives(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``xdot = f(t, x, u)`` of a Model Exchange FMU.
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-        u : ndarray
-            The inputs in role order, SI units.
-        out : ndarray, optional
-            The buffer to fill.
+        %(t_x)s
+        %(u)s
+        %(out)s
 
         Returns
         -------
@@ -156,17 +171,14 @@ class ModelExchange:
         self.set_inputs(u)
         return self.state_derivatives(t, x, out)
 
+    @fill_doc(_POINT_DOC)
     def state_derivatives(self, t: float, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``xdot = f(t, x, u)`` with the inputs last written by :meth:`set_inputs` (3 FMU calls).
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-        out : ndarray, optional
-            The buffer to fill.
+        %(t_x)s
+        %(out)s
 
         Returns
         -------
@@ -183,6 +195,7 @@ class ModelExchange:
         out[:] = self._dx_buf
         return out
 
+    @fill_doc(_POINT_DOC)
     def outputs_at(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Role-ordered SI outputs ``y = g(t, x, u)`` of a Model Exchange FMU.
 
@@ -190,14 +203,9 @@ class ModelExchange:
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
-        u : ndarray
-            The inputs in role order, SI units.
-        out : ndarray, optional
-            The buffer to fill.
+        %(t_x)s
+        %(u)s
+        %(out)s
 
         Returns
         -------
@@ -214,16 +222,14 @@ class ModelExchange:
         self._load(t, x, u)
         return self.outputs(out)
 
+    @fill_doc(_POINT_DOC)
     def completed_step(self, t: float, x: np.ndarray) -> bool:
         """Tell a Model Exchange FMU an integrator step to ``(t, x)`` is complete; return whether it asks
         for event mode (a step event). Raises :class:`PlantTerminated` if it asks to terminate.
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
+        %(t_x)s
 
         Returns
         -------
@@ -248,15 +254,13 @@ class ModelExchange:
         return self.kind == "ME" and bool(self.nz or self._has_discrete_inputs or self.needs_completed_step
                                           or math.isfinite(self.next_event_time))
 
+    @fill_doc(_POINT_DOC)
     def event_indicators(self, t: float, x: np.ndarray) -> np.ndarray:
         """The event indicators ``z(t, x)`` with the inputs last written (a copy).
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
+        %(t_x)s
 
         Returns
         -------
@@ -269,16 +273,14 @@ class ModelExchange:
                 self._fail("GetEventIndicators", status)
         return self._z_buf.copy()
 
+    @fill_doc(_POINT_DOC)
     def handle_event(self, t: float, x: np.ndarray) -> np.ndarray:
         """Event mode at ``(t, x)``: the event iteration until no discrete state changes, back to
         continuous-time mode; returns the states after the event (``x`` itself when unchanged).
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : ndarray
-            The continuous states (FMU units).
+        %(t_x)s
 
         Returns
         -------

@@ -14,6 +14,7 @@ import zipfile
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
+from orchestrate.docstrings import fill_doc
 from orchestrate.plant.errors import PlantError
 from orchestrate.plant.typed_io import (TEXT_TYPES, TypedValues, start_number, start_numbers, unsupported,
                                         value_numbers)
@@ -21,17 +22,23 @@ from orchestrate.plant.variables import VariableNameError, base_variable, elemen
 
 __all__ = ["VariableAccess"]
 
+#: The parameter the by-name look-ups share (:func:`orchestrate.docstrings.fill_doc`).
+_NAME_DOC = {"name": """
+    name : str
+        A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+"""}
+
 
 class VariableAccess:
     """The by-name methods of :class:`~orchestrate.plant.adapter.Plant` (a base class of it)."""
 
+    @fill_doc(_NAME_DOC)
     def find(self, name: str):
         """``(variable, element)`` for ``name`` (:class:`~orchestrate.plant.variables.VariableNames`), None if absent.
 
         Parameters
         ----------
-        name : str
-            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+        %(name)s
 
         Returns
         -------
@@ -62,14 +69,14 @@ class VariableAccess:
             out.append((var, element))
         return out
 
+    @fill_doc(_NAME_DOC)
     def variable(self, name: str):
         """The fmpy ``ModelVariable`` called ``name`` -- also an FMI 3 alias name, and an array's element
         name ``name[i,j]`` (its array) -- PlantError if absent.
 
         Parameters
         ----------
-        name : str
-            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+        %(name)s
 
         Returns
         -------
@@ -77,14 +84,14 @@ class VariableAccess:
         """
         return self.resolve(name)[0]
 
+    @fill_doc(_NAME_DOC)
     def resolve(self, name: str):
         """``(variable, element)`` for ``name``: ``element`` the row-major index of an array element
         named ``name[i,j]``, None for a scalar or a whole array (PlantError if absent).
 
         Parameters
         ----------
-        name : str
-            A variable name (an FMI 3 alias, an array element ``name[i,j]``).
+        %(name)s
 
         Returns
         -------
@@ -96,13 +103,13 @@ class VariableAccess:
             raise PlantError(f"{self.path.name} lacks variable '{name}'")
         return found
 
+    @fill_doc(_NAME_DOC)
     def start_value(self, name: str) -> float:
         """The start value the FMU declares for variable ``name`` (a parameter's default, a state's initial value).
 
         Parameters
         ----------
-        name : str
-            The variable.
+        %(name)s
 
         Returns
         -------
