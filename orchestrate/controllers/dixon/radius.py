@@ -19,20 +19,11 @@ from orchestrate.errors import WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.law import law_gains, phase_rate, phase_step
 
-__all__ = [
-    "StepError",
-    "ln_floor_sq",
-    "radius_terms",
-    "radius_rate_terms",
-    "step_terms",
-    "log_delta_d_sq",
-    "delta_d",
-    "delta_d_rate_ratio",
-    "delta_d_rate_ratio_derivative",
-    "inv_delta_d_sq_integral",
-    "oscillator_rate",
-    "phase_increment",
-]
+#: The array functions for analysis, built on the scalar kernels (:mod:`.regulator` re-exports them).
+ARRAY_FUNCTIONS = ("log_delta_d_sq", "delta_d", "delta_d_rate_ratio", "delta_d_rate_ratio_derivative",
+                   "inv_delta_d_sq_integral", "oscillator_rate", "phase_increment")
+
+__all__ = ["StepError", "ln_floor_sq", "radius_terms", "radius_rate_terms", "step_terms", *ARRAY_FUNCTIONS]
 
 #: The parameters the radius functions of (17) share (:func:`orchestrate.docstrings.fill_doc`).
 _RADIUS_DOC = {"t_gains": """

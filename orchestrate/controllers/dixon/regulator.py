@@ -58,6 +58,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from orchestrate.checks import check_numbers
+from orchestrate.docstrings import fill_doc
 from orchestrate.errors import ParameterTypeError, WmrCosimError
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.dixon.law import (law_gains, law_gains_rate, law_inputs, law_inputs_rate,
@@ -70,26 +71,33 @@ from orchestrate.controllers.dixon.transform import (error_to_zw, error_to_zw_ra
                                                      u_to_velocities, u_to_velocities_rate)
 from orchestrate.controllers.block import BlockInfo
 from orchestrate.controllers.dixon import law as law_module
+from orchestrate.controllers.dixon import radius as radius_module
 
-# The regulator's names, the radius kernels it re-exports (a chosen few, each traced to its consumers
-# by the law-kernel tests), then every name of the law, whose list is kept in law.py alone.
+# The regulator's names, the radius module's array functions (their list is kept in radius.py alone)
+# and the radius kernels it re-exports (a chosen few, each traced to its consumers by the law-kernel
+# tests), then every name of the law, whose list is kept in law.py alone.
 __all__ = [
     "SetpointError",
     "MeasurementError",
     "StepError",
     "DixonRegulator",
-    "log_delta_d_sq",
-    "delta_d",
-    "delta_d_rate_ratio",
-    "delta_d_rate_ratio_derivative",
-    "inv_delta_d_sq_integral",
-    "oscillator_rate",
-    "phase_increment",
+    *radius_module.ARRAY_FUNCTIONS,
     "aligned_phase",
     "radius_terms",
     "radius_rate_terms",
     *law_module.__all__,
 ]
+
+
+#: The parameters the block methods at a point share (:func:`orchestrate.docstrings.fill_doc`).
+_POINT_DOC = {"t_measured_xc": """
+    t : float
+        Time [s].
+    measured : ndarray
+        The measured pose ``(x, y, theta)`` [m, m, rad].
+    xc : ndarray
+        The controller state ``[phi]`` [rad].
+"""}
 
 
 class SetpointError(WmrCosimError, ValueError):
@@ -199,6 +207,7 @@ class DixonRegulator(BlockInfo):
         """
         return np.array([float(self.gains.phase0)])
 
+    @fill_doc(_POINT_DOC)
     def signals(self, t: float, measured: np.ndarray, xc: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Fill ``out`` (``len(signal_names)``) with the signal row at ``t``; ``out[:2]`` are ``(v, omega)``.
 
@@ -209,12 +218,7 @@ class DixonRegulator(BlockInfo):
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        measured : ndarray
-            The measured pose ``(x, y, theta)`` [m, m, rad].
-        xc : ndarray
-            The controller state ``[phi]`` [rad].
+        %(t_measured_xc)s
         out : ndarray, optional
             The row to fill (``len(signal_names)``); a new one when None.
 
@@ -258,17 +262,13 @@ class DixonRegulator(BlockInfo):
         ln_dd2, _, rho = radius_terms(t, self._ln_a0sq, self._a1, self._ln_m)
         return w, ln_dd2, rho
 
+    @fill_doc(_POINT_DOC)
     def derivative(self, t: float, measured: np.ndarray, xc: np.ndarray) -> np.ndarray:
         """``[phi']`` with ``phi' = k w / delta_d^2 + w Omega_1`` (15)-(16) [rad/s] (:func:`~.law.phase_rate`).
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        measured : ndarray
-            The measured pose ``(x, y, theta)`` [m, m, rad].
-        xc : ndarray
-            The controller state ``[phi]`` [rad].
+        %(t_measured_xc)s
 
         Returns
         -------
@@ -310,6 +310,7 @@ class DixonRegulator(BlockInfo):
         return np.array([float(xc[0]) + phase_step(self._k, w, h, d_ln_dd2, math.exp(ln_int))])
 
     # -- for backstepping (torque-level control needs d/dt of the kinematic commands) ----
+    @fill_doc(_POINT_DOC)
     def command_derivative(self, t: float, measured: np.ndarray, xc: np.ndarray,
                            measured_rate: np.ndarray) -> np.ndarray:
         """``[v_c', omega_c']`` [m/s^2, rad/s^2]: time derivative of the commands (38).
@@ -319,12 +320,7 @@ class DixonRegulator(BlockInfo):
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        measured : ndarray
-            The measured pose ``(x, y, theta)`` [m, m, rad].
-        xc : ndarray
-            The controller state ``[phi]`` [rad].
+        %(t_measured_xc)s
         measured_rate : ndarray
             The pose rate ``(x', y', theta')`` [m/s, m/s, rad/s].
 
