@@ -21,11 +21,32 @@ from dataclasses import asdict
 from typing import Any, Mapping, Sequence
 
 from orchestrate.controllers.dixon.gains import DixonGains
+from orchestrate.docstrings import fill_doc
 
 __all__ = ["aicardi", "backstepping", "backstepping_current", "backstepping_voltage", "canudas_sordalen",
            "dixon_regulator", "mcloskey_murray", "samson", "teel"]
 
 Pose = Sequence[float]
+
+#: The parameters the constructors share (:func:`orchestrate.docstrings.fill_doc`).
+_LAW_DOC = {
+    "setpoint": """
+    setpoint : sequence of 3 floats
+        The pose to regulate to [m, m, rad].
+""",
+    "gains": """
+    gains : DixonGains or mapping, optional
+        The kinematic law's gains, (13)-(17) and (29).
+""",
+    "start_values": """
+    start_values : mapping, optional
+        The scenario's start values (by FMU variable name), applied to the plant's parameters first.
+""",
+    "motor_plant": """
+    plant : Plant
+        The motor-driven plant; its motor and body parameters are the law's model.
+""",
+}
 
 
 def _gain_table(gains: DixonGains | Mapping[str, Any] | None) -> dict[str, Any]:
@@ -65,6 +86,7 @@ def dixon_regulator(setpoint: Pose = (0.0, 0.0, 0.0), gains: DixonGains | Mappin
     return DixonRegulator(g, setpoint)
 
 
+@fill_doc(_LAW_DOC)
 def backstepping(plant, setpoint: Pose = (0.0, 0.0, 0.0), gains: DixonGains | Mapping[str, Any] | None = None, *,
                  ka: Sequence[float] | None = None, tau_max: float | None = None,
                  start_values: Mapping[str, float] | None = None, **model: float):
@@ -75,16 +97,13 @@ def backstepping(plant, setpoint: Pose = (0.0, 0.0, 0.0), gains: DixonGains | Ma
     plant : Plant
         The rigid-body plant (:func:`orchestrate.open_plant`); its parameters ``m, I, d, r, L, f_v,
         f_omega`` are the controller's model of (2)-(4).
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    gains : DixonGains or mapping, optional
-        The kinematic law's gains, (13)-(17) and (29).
+    %(setpoint)s
+    %(gains)s
     ka : pair of floats, optional
         ``K_a = diag(KA1, KA2)``, the velocity-error gain of the backstepping step.
     tau_max : float, optional
         A wheel-torque limit [N m] (voids the guarantee while active).
-    start_values : mapping, optional
-        The scenario's start values (by FMU variable name), applied to the plant's parameters first.
+    %(start_values)s
     **model : float
         Model parameters of the controller that differ from the plant's (a mismatch study).
 
@@ -102,6 +121,7 @@ def backstepping(plant, setpoint: Pose = (0.0, 0.0, 0.0), gains: DixonGains | Ma
     return make_backstepping(params, setpoint, plant, start_values)
 
 
+@fill_doc(_LAW_DOC)
 def backstepping_current(plant, setpoint: Pose = (0.0, 0.0, 0.0),
                          gains: DixonGains | Mapping[str, Any] | None = None, *,
                          start_values: Mapping[str, float] | None = None, **options: Any):
@@ -109,14 +129,10 @@ def backstepping_current(plant, setpoint: Pose = (0.0, 0.0, 0.0),
 
     Parameters
     ----------
-    plant : Plant
-        The motor-driven plant; its motor and body parameters are the design's model.
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    gains : DixonGains or mapping, optional
-        The kinematic law's gains, (13)-(17) and (29).
-    start_values : mapping, optional
-        Applied to the plant's parameters first.
+    %(motor_plant)s
+    %(setpoint)s
+    %(gains)s
+    %(start_values)s
     **options
         ``ka``, ``bandwidth`` [rad/s], ``phase_margin`` [deg], ``v_max`` [V], ``emf_feedforward``,
         ``anti_windup`` and ``sample_time`` [s] (give the communication step for a sampled run: a
@@ -131,6 +147,7 @@ def backstepping_current(plant, setpoint: Pose = (0.0, 0.0, 0.0),
     return make_backstepping_current(_gain_table(gains) | dict(options), setpoint, plant, start_values)
 
 
+@fill_doc(_LAW_DOC)
 def backstepping_voltage(plant, setpoint: Pose = (0.0, 0.0, 0.0),
                          gains: DixonGains | Mapping[str, Any] | None = None, *,
                          start_values: Mapping[str, float] | None = None, **options: Any):
@@ -138,14 +155,10 @@ def backstepping_voltage(plant, setpoint: Pose = (0.0, 0.0, 0.0),
 
     Parameters
     ----------
-    plant : Plant
-        The motor-driven plant; its motor and body parameters are the law's model.
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
-    gains : DixonGains or mapping, optional
-        The kinematic law's gains, (13)-(17) and (29).
-    start_values : mapping, optional
-        Applied to the plant's parameters first.
+    %(motor_plant)s
+    %(setpoint)s
+    %(gains)s
+    %(start_values)s
     **options
         ``ka``, ``ki`` [V/A] or ``bandwidth`` [rad/s], ``weight``, ``v_max`` [V] and ``sample_time`` [s]
         (the communication step for a sampled run, as a sampled scenario sets it).
@@ -172,8 +185,7 @@ def _baseline_law(name: str, title: str, gains_doc: str, returns: str):
 
     Parameters
     ----------
-    setpoint : sequence of 3 floats
-        The pose to regulate to [m, m, rad].
+    %(setpoint)s
     **gains : float
         {gains_doc}
 
@@ -181,7 +193,7 @@ def _baseline_law(name: str, title: str, gains_doc: str, returns: str):
     -------
     {returns}
     """
-    return law
+    return fill_doc(_LAW_DOC)(law)
 
 
 aicardi = _baseline_law(
