@@ -110,14 +110,10 @@ def check_int(value: Any, what: str, *, low: int | None = None, high: int | None
 
     Parameters
     ----------
-    value : Any
-        What the caller was given.
-    what : str
-        Its name in the message (``"number of runs"``).
+    value, what, error :
+        As for :func:`check_number` (``what`` e.g. ``"number of runs"``).
     low, high : int or None
         Inclusive bounds.
-    error : type or None
-        The error class (default :class:`ArgumentTypeError` / :class:`ArgumentValueError`).
 
     Returns
     -------
@@ -196,14 +192,10 @@ def check_numbers(value: Any, what: str, *, n: int | None = None,
 
     Parameters
     ----------
-    value : Any
-        What the caller was given.
-    what : str
-        Its name in the message (``"setpoint (x_d, y_d, theta_d)"``).
+    value, what, error :
+        As for :func:`check_number` (``what`` e.g. ``"setpoint (x_d, y_d, theta_d)"``).
     n : int or None
         How many numbers are wanted.
-    error : type or None
-        The error class (default :class:`ArgumentTypeError` / :class:`ArgumentValueError`).
 
     Returns
     -------
@@ -272,10 +264,8 @@ def check_path(value: Any, what: str, *, error: type[WmrCosimError] | None = Non
 
     Parameters
     ----------
-    value : Any
-    what : str
-        Its name in the message (``"plant FMU"``).
-    error : type or None
+    value, what, error :
+        As for :func:`check_number` (``what`` e.g. ``"plant FMU"``).
 
     Returns
     -------
@@ -299,12 +289,10 @@ def check_mapping(value: Any, what: str, *, optional: bool = True,
 
     Parameters
     ----------
-    value : Any
-    what : str
-        Its name in the message (``"start_values"``).
+    value, what, error :
+        As for :func:`check_number` (``what`` e.g. ``"start_values"``).
     optional : bool
         None is accepted as an empty mapping.
-    error : type or None
 
     Returns
     -------
@@ -327,12 +315,10 @@ def check_names(value: Any, what: str, *, optional: bool = True,
 
     Parameters
     ----------
-    value : Any
-    what : str
-        Its name in the message (``"output"``).
+    value, what, error :
+        As for :func:`check_number` (``what`` e.g. ``"output"``).
     optional : bool
         None is accepted (returned as None).
-    error : type or None
 
     Returns
     -------

@@ -273,14 +273,10 @@ def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int
 
     Parameters
     ----------
-    path : str or Path
-        The file; its folder is created if missing.
+    path, mode, named :
+        As for :func:`atomic_write_text`.
     write : callable
         Called with the temporary path; writes the whole file there.
-    mode : int
-        Permission bits of the file.
-    named : bool
-        The user named ``path`` (a link is followed, a device or a FIFO written through).
 
     Returns
     -------
