@@ -26,6 +26,7 @@ Every refusal is an :class:`FMUSafetyError` with one line naming the file and ca
 
 from __future__ import annotations
 
+import contextlib
 import re
 import stat
 import zipfile
@@ -33,6 +34,7 @@ import xml.etree.ElementTree as ET
 from xml.parsers import expat
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
+from typing import Callable, Iterator
 
 import fmpy
 
@@ -44,6 +46,7 @@ __all__ = [
     "check_fmu_archive",
     "check_no_dtd",
     "check_archive_entries",
+    "open_zip_archive",
     "MAX_UNPACKED_BYTES",
     "MAX_COMPRESSION_RATIO",
 ]
@@ -126,6 +129,43 @@ def check_archive_entries(path: str | Path, infos: list[zipfile.ZipInfo], *, wha
         overlapping entries, sizes).
     """
     return _check_entries(Path(path), infos, max_unpacked_bytes, max_compression_ratio, what)
+
+
+@contextlib.contextmanager
+def open_zip_archive(path: Path, fail: Callable[[str], Exception], not_zip: str = "not a zip archive",
+                     ) -> Iterator[tuple[zipfile.ZipFile, list[zipfile.ZipInfo]]]:
+    """The zip archive ``path`` opened, with its central directory; what keeps it from being read is one line.
+
+    Used as ``with open_zip_archive(path, fail) as (zf, infos):`` by the FMU check and the SSP reader.
+    The caller has checked that ``path`` is a file (each names the missing file its own way).
+
+    Parameters
+    ----------
+    path : Path
+        The archive.
+    fail : callable
+        ``cause -> exception``: the caller's one-line error naming ``path`` and the cause.
+    not_zip : str
+        The cause for a file that is not a zip archive.
+
+    Yields
+    ------
+    (zipfile.ZipFile, list of zipfile.ZipInfo)
+        The open archive and ``ZipFile.infolist()``.
+
+    Raises
+    ------
+    Exception
+        ``fail(not_zip)``, or ``fail("corrupt zip archive: <cause>")`` when opening it, or reading it in
+        the ``with`` body, raises :class:`zipfile.BadZipFile`.
+    """
+    if not zipfile.is_zipfile(path):
+        raise fail(not_zip)
+    try:
+        with zipfile.ZipFile(path) as zf:
+            yield zf, zf.infolist()
+    except zipfile.BadZipFile as exc:
+        raise fail(f"corrupt zip archive: {exc}") from None
 
 
 def _raw_name_length(info: zipfile.ZipInfo) -> int:
@@ -243,21 +283,15 @@ def check_fmu_archive(path: str | Path, *, max_unpacked_bytes: int = MAX_UNPACKE
         raise FMUSafetyError(f"{path}: interface type must be ME, CS or auto, got {interface_type!r}")
     if not path.is_file():
         raise FMUSafetyError(f"plant FMU not found: {path}")
-    if not zipfile.is_zipfile(path):
-        raise _fail(path, "not a zip archive")
-    try:
-        with zipfile.ZipFile(path) as zf:
-            infos = zf.infolist()
-            if not infos:
-                raise _fail(path, "the archive is empty")
-            total = _check_entries(path, infos, max_unpacked_bytes, max_compression_ratio)
-            root = _read_model_description(path, zf)
-            names = {i.filename for i in infos}
-            # platforms that really hold a file (not an empty folder or a zero-byte placeholder)
-            holding = sorted({i.filename.split("/")[1] for i in infos if i.filename.startswith("binaries/")
-                              and i.filename.count("/") >= 2 and not i.filename.endswith("/") and i.file_size > 0})
-    except zipfile.BadZipFile as exc:
-        raise _fail(path, f"corrupt zip archive: {exc}") from None
+    with open_zip_archive(path, lambda cause: _fail(path, cause)) as (zf, infos):
+        if not infos:
+            raise _fail(path, "the archive is empty")
+        total = _check_entries(path, infos, max_unpacked_bytes, max_compression_ratio)
+        root = _read_model_description(path, zf)
+        names = {i.filename for i in infos}
+        # platforms that really hold a file (not an empty folder or a zero-byte placeholder)
+        holding = sorted({i.filename.split("/")[1] for i in infos if i.filename.startswith("binaries/")
+                          and i.filename.count("/") >= 2 and not i.filename.endswith("/") and i.file_size > 0})
 
     tag = root.tag.rsplit("}", 1)[-1]
     if tag != "fmiModelDescription":

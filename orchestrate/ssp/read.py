@@ -36,7 +36,7 @@ from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import ParseError, fromstring
 
 from orchestrate.errors import WmrCosimError
-from orchestrate.plant.safety import FMUSafetyError, check_archive_entries
+from orchestrate.plant.safety import FMUSafetyError, check_archive_entries, open_zip_archive
 
 __all__ = ["SspError", "Connector", "Component", "Connection", "SystemDescription", "read_ssp", "ssd_root",
            "SSD_NAME", "member_path"]
@@ -273,21 +273,15 @@ def _archive(path: Path) -> Iterator[tuple[zipfile.ZipFile, set[str]]]:
     among them (SspError otherwise)."""
     if not path.is_file():
         raise SspError(f"SSP not found: {path}")
-    if not zipfile.is_zipfile(path):
-        raise _fail(path, "not an SSP (not a zip archive)")
-    try:
-        with zipfile.ZipFile(path) as zf:
-            infos = zf.infolist()
-            try:
-                check_archive_entries(path, infos, what="SSP")
-            except FMUSafetyError as exc:
-                raise SspError(str(exc)) from None
-            names = {i.filename for i in infos if not i.is_dir()}
-            if SSD_NAME not in names:
-                raise _fail(path, f"not an SSP: no {SSD_NAME} at the root of the archive")
-            yield zf, names
-    except zipfile.BadZipFile as exc:
-        raise _fail(path, f"corrupt zip archive: {exc}") from None
+    with open_zip_archive(path, lambda cause: _fail(path, cause), "not an SSP (not a zip archive)") as (zf, infos):
+        try:
+            check_archive_entries(path, infos, what="SSP")
+        except FMUSafetyError as exc:
+            raise SspError(str(exc)) from None
+        names = {i.filename for i in infos if not i.is_dir()}
+        if SSD_NAME not in names:
+            raise _fail(path, f"not an SSP: no {SSD_NAME} at the root of the archive")
+        yield zf, names
 
 
 
