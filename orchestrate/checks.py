@@ -68,6 +68,8 @@ def check_number(value: Any, what: str, *, low: float | None = None, high: float
         Its name in the message (``"step"``, ``"number of runs"``).
     low, high : float or None
         Bounds, inclusive unless ``low_open`` / ``high_open``.
+    low_open, high_open : bool
+        The bound ``low`` / ``high`` itself is refused (``low=0, low_open=True``: a positive number).
     integer : bool
         A whole number (an ``int``, or a float equal to one) is wanted; returned as ``int``.
     error : type or None
