@@ -40,7 +40,7 @@ import numpy as np
 from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
-from orchestrate.cosim.open_loop import simulate_fmu
+from orchestrate.cosim.open_loop import default_experiment, generic_plant, simulate_fmu
 from orchestrate.errors import UsageError, parse_args, reports_errors
 from orchestrate.results.input_file import cell_number, read_input_file
 from orchestrate.results.outdir import FileKinds, OutputFolder
@@ -166,13 +166,47 @@ def _refuse_ssp_flags(args: argparse.Namespace) -> None:
                          f"themselves; free inputs keep their start values)")
 
 
+def _run_stop_time(args: argparse.Namespace, start: float | None, stop: float | None,
+                   interval: float | None) -> float:
+    """The stop time [s] the run will take, known before it starts (the progress bar's total): ``stop``,
+    else the SSP's or the FMU's default experiment, else start + 1 s -- each read as the run reads it
+    (:func:`~orchestrate.ssp.run.experiment`, :func:`~orchestrate.cosim.open_loop.default_experiment`),
+    so a file the run refuses is refused here with the run's own message.
+
+    Parameters
+    ----------
+    args : the parsed command line (``fmu``, ``fmi_type``).
+    start, stop, interval : the start time, stop time and output interval [s] given by a flag or the
+        options file, None where neither gives one.
+
+    Returns
+    -------
+    float
+    """
+    if stop is not None:
+        return float(stop)
+    if args.fmu.suffix.lower() == ".ssp":
+        from orchestrate.ssp.read import read_ssp
+        from orchestrate.ssp.run import experiment
+        return experiment(read_ssp(args.fmu), start, None, 1.0)[1]
+    plant = generic_plant(args.fmu, args.output_variables, args.fmi_type)
+    try:
+        return default_experiment(plant.model_description, start, None, interval)[1]
+    finally:
+        plant.release()
+
+
 def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFolder | None) -> int:
     """Run the FMU, write the CSV (into ``folder``'s staging folder, or the named file) and the plot."""
 
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
     feedback = configure(args)
-    bar = feedback.time_bar(option(args.stop_time, "StopTime") or 0.0, "simulate") if feedback.force else None
+    bar = None
+    if feedback.force:
+        stop = _run_stop_time(args, option(args.start_time, "StartTime"), option(args.stop_time, "StopTime"),
+                              option(args.output_interval, "StepSize"))
+        bar = feedback.time_bar(stop, "simulate")
     progress = (bar.callback or False) if bar is not None else not feedback.quiet      # one bar for FMU and SSP
     try:        # in a child process: a stuck or crashing FMU ends the run, not this process
         if args.fmu.suffix.lower() == ".ssp":

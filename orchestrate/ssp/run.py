@@ -24,7 +24,7 @@ from orchestrate.results.store import ResultStore
 from orchestrate.scenario.registry import controller_params, make_controller
 from orchestrate.scenario.run import prepare_out
 from orchestrate.scenario.scenario import Scenario, default_scenario
-from orchestrate.ssp.read import SspError
+from orchestrate.ssp.read import SspError, SystemDescription
 from orchestrate.ssp.system import SspSystem, open_system
 from orchestrate.units import si_unit
 
@@ -33,13 +33,13 @@ __all__ = ["run_ssp", "simulate_system", "experiment"]
 POSE = ("x", "y", "theta")
 
 
-def experiment(system: SspSystem, start_time: float | None, stop_time: float | None,
+def experiment(description: SystemDescription, start_time: float | None, stop_time: float | None,
                fallback_stop: float) -> tuple[float, float]:
     """``(start, stop)`` [s]: the arguments, else the SSP's ``DefaultExperiment``, else 0 and ``fallback_stop``.
 
     Parameters
     ----------
-    system : the opened SSP.
+    description : the SSP's system description (:func:`~orchestrate.ssp.read.read_ssp`).
     start_time, stop_time : the caller's, None for the SSP's.
     fallback_stop : the stop time when neither gives one.
 
@@ -47,7 +47,7 @@ def experiment(system: SspSystem, start_time: float | None, stop_time: float | N
     -------
     tuple of float
     """
-    ssd = system.description
+    ssd = description
     start = start_time if start_time is not None else ssd.start_time if ssd.start_time is not None else 0.0
     stop = stop_time if stop_time is not None else ssd.stop_time if ssd.stop_time is not None else start + fallback_stop
     return float(start), float(stop)
@@ -132,7 +132,7 @@ def run_ssp(path: str | Path, *, sc: Scenario | None = None, out: Path | None = 
     system = open_system(path)
     try:
         controller = _driving_controller(system, Path(path).name, sc, scenario_law, controller_parameters)
-        start, stop = experiment(system, None, stop_time, sc.stop_time)
+        start, stop = experiment(system.description, None, stop_time, sc.stop_time)
         h = float(step if step is not None else sc.step)
         if system.controller is not None:
             system.controller.start_time, system.controller.step = start, h
@@ -193,7 +193,7 @@ def simulate_system(path: str | Path, *, start_time: float | None = None, stop_t
     """
     system = open_system(path, controller=False)
     try:
-        start, stop = experiment(system, start_time, stop_time, 1.0)
+        start, stop = experiment(system.description, start_time, stop_time, 1.0)
         h = float(output_interval) if output_interval else (stop - start) / 500
         if not (math.isfinite(h) and h > 0):
             raise SspError(f"output interval must be a positive number of seconds, got {output_interval}")
