@@ -105,6 +105,7 @@ from orchestrate.compiler.fmu_package import (
     compile_shared_library,
     fmi_headers_dir,
 )
+from orchestrate.compiler.fmu_defaults import checked_tolerance
 from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE
 from orchestrate.native_build import read_c_source
 
@@ -138,16 +139,7 @@ def experiment_tolerance(root: ET.Element) -> float | None:
     """
     experiment = root.find("DefaultExperiment")
     text = None if experiment is None else experiment.get("tolerance")
-    if text is None:
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (0.0 < value < float("inf")):
-        raise FMUBuildError(f"{root.get('modelName')}: DefaultExperiment tolerance must be a positive number, "
-                            f"not {text!r}")
-    return value
+    return None if text is None else checked_tolerance(text, root.get("modelName"), attribute=True)
 
 
 # --------------------------------------------------------------------------------------
@@ -534,8 +526,8 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
         raise FMUBuildError(f"{me_fmu.name}: fmi_version must be 2 or 3, not {fmi_version!r}")
     if not (is_number(step) and step > 0 and step < float("inf")):
         raise FMUBuildError(f"{me_fmu.name}: the default step size must be a positive number, not {step!r}")
-    if tolerance is not None and not (is_number(tolerance) and 0 < tolerance < float("inf")):
-        raise FMUBuildError(f"{me_fmu.name}: the tolerance must be a positive number, not {tolerance!r}")
+    if tolerance is not None:
+        checked_tolerance(tolerance, me_fmu.name)
     step = float(step)
 
     def default_tolerance(me: UnpackedME) -> float:

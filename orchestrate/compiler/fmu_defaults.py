@@ -9,12 +9,15 @@ nominals to ``c/wmr_nominals.h`` (``fmi3GetNominalsOfContinuousStates``); the wr
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from orchestrate.checks import is_number
+from orchestrate.compiler.fmu_package import FMUBuildError
 from orchestrate.compiler.ode import ExplicitODE
 
-__all__ = ["DEFAULT_TOLERANCE", "declared_nominals", "default_experiment", "state_nominals"]
+__all__ = ["DEFAULT_TOLERANCE", "checked_tolerance", "declared_nominals", "default_experiment", "state_nominals"]
 
 #: The relative tolerance every FMU of the project suggests (``<DefaultExperiment tolerance>``): for
 #: the importer's integrator of the ME FMUs, and the CS FMUs' own when the importer passes none.
@@ -24,6 +27,44 @@ __all__ = ["DEFAULT_TOLERANCE", "declared_nominals", "default_experiment", "stat
 #: other wheel's acceleration; the states within 1.5e-10); at 1e-8 that torque is 2.2e-8 off, above the
 #: 1e-8 the project asks for, the states 2e-9.
 DEFAULT_TOLERANCE = 1e-9
+
+
+def checked_tolerance(value: object, owner: str, *, attribute: bool = False) -> float:
+    """``value`` as a float if it is a relative tolerance (a positive finite number), else FMUBuildError.
+
+    The one check of a tolerance an FMU is built with (:func:`~.fmu_writer.write_me_fmu`,
+    :func:`~.cosim_wrap.wrap_cosim`) or carries over (:func:`~.cosim_wrap.experiment_tolerance`).
+
+    Parameters
+    ----------
+    value : object
+        The tolerance: a number (text, a bool or NumPy's bool are refused), or with ``attribute`` the text
+        of a ``<DefaultExperiment tolerance>`` attribute.
+    owner : str
+        What the message names first (the model or the FMU file).
+    attribute : bool
+        ``value`` is the attribute's text, parsed as a float.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    FMUBuildError
+        ``"<owner>: the tolerance must be a positive number, not <value>"`` (with ``attribute``:
+        ``"<owner>: DefaultExperiment tolerance must be ..."``).
+    """
+    number = value
+    if attribute:
+        try:
+            number = float(str(value))
+        except ValueError:
+            number = math.nan
+    if not (is_number(number) and 0.0 < number < math.inf):
+        what = "DefaultExperiment tolerance" if attribute else "the tolerance"
+        raise FMUBuildError(f"{owner}: {what} must be a positive number, not {value!r}")
+    return float(number)
 
 
 def declared_nominals(ode: ExplicitODE) -> dict[str, float]:

@@ -73,11 +73,10 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from orchestrate.checks import is_number
 from orchestrate.compiler.casadi_patches import PATCH_MARKER, patch_wrapper
 from orchestrate.compiler.dependencies import ORACLE, DependencyError, check_listed, model_dependencies, set_fmi3_dependencies
 from orchestrate.compiler.fmi_units import unit_definition
-from orchestrate.compiler.fmu_defaults import DEFAULT_TOLERANCE, declared_nominals, default_experiment, state_nominals
+from orchestrate.compiler.fmu_defaults import DEFAULT_TOLERANCE, checked_tolerance, declared_nominals, default_experiment, state_nominals
 from orchestrate.compiler.fmu_package import (
     PLATFORM_FMI2,
     PLATFORM_FMI3,
@@ -517,8 +516,8 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
     """
     if not isinstance(ode, ExplicitODE):
         raise FMUBuildError(f"write_me_fmu expects an ExplicitODE, got {type(ode).__name__}")
-    if tolerance is not None and not (is_number(tolerance) and 0 < tolerance < math.inf):
-        raise FMUBuildError(f"{ode.name}: the tolerance must be a positive number, not {tolerance!r}")
+    if tolerance is not None:
+        checked_tolerance(tolerance, ode.name)
     layout = _check_ode(ode)
     ident = ode.model_identifier
     with tempfile.TemporaryDirectory(prefix=f"wmr-me-{ident}-") as tmp_dir:

@@ -23,11 +23,13 @@ from pathlib import Path
 
 import casadi as ca
 import fmpy
+import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model
 from fmpy.validation import validate_fmu
 
+from orchestrate.compiler.fmu_defaults import checked_tolerance
 from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE, FMUBuildError, write_me_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
 from orchestrate.compiler.ode import Experiment, ExplicitODE, Variable, nominal_problem
@@ -155,6 +157,41 @@ def test_the_writer_refuses_a_malformed_experiment(tmp_path, experiment):
     with pytest.raises(FMUBuildError, match=r"^Test\.Decay: malformed experiment: experiment "):
         write_me_fmu(ode, tmp_path / "bad.fmu")
     assert list(tmp_path.iterdir()) == []
+
+
+#: Tolerances no FMU is built with: not positive, not finite, not a number (text, a bool).
+BAD_TOLERANCES = [0.0, -1e-8, math.nan, math.inf, -math.inf, "1e-8", True, None]
+
+
+@pytest.mark.parametrize("tolerance", BAD_TOLERANCES[:-1])
+def test_the_writer_refuses_a_bad_tolerance(tmp_path, tolerance):
+    """``write_me_fmu(tolerance=...)`` refuses what ``wrap_cosim`` refuses, with the same words (one check,
+    :func:`~orchestrate.compiler.fmu_defaults.checked_tolerance`), before anything is written."""
+    with pytest.raises(FMUBuildError, match=r"^Test\.Decay: the tolerance must be a positive number, not "
+                                            + re.escape(repr(tolerance)) + "$"):
+        write_me_fmu(_decay(), tmp_path / "bad.fmu", tolerance=tolerance)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("value, attribute, expected", [
+    (1e-9, False, 1e-9), (1, False, 1.0), (np.float32(0.5), False, 0.5), ("1e-07", True, 1e-7), (" 2 ", True, 2.0)])
+def test_checked_tolerance_accepts_a_positive_finite_number(value, attribute, expected):
+    got = checked_tolerance(value, "M", attribute=attribute)
+    assert type(got) is float and got == expected
+
+
+@pytest.mark.parametrize("value", BAD_TOLERANCES)
+def test_checked_tolerance_refuses_the_rest(value):
+    with pytest.raises(FMUBuildError, match=r"^M: the tolerance must be a positive number, not "
+                                            + re.escape(repr(value)) + "$"):
+        checked_tolerance(value, "M")
+
+
+@pytest.mark.parametrize("text", ["0", "-1e-8", "nan", "inf", "abc", "", "True"])
+def test_checked_tolerance_refuses_bad_attribute_text(text):
+    with pytest.raises(FMUBuildError, match=r"^M: DefaultExperiment tolerance must be a positive number, not "
+                                            + re.escape(repr(text)) + "$"):
+        checked_tolerance(text, "M", attribute=True)
 
 
 # -- the four FMUs ---------------------------------------------------------------------------------
