@@ -31,6 +31,10 @@ Cases:
   model's slack 1e-3 s, and a snap growing with ``|T|`` alone (1e-8 x 1e6 = 1e-2 s) is a tenth of
   the step; at ``|T|`` = 2e5 s and ``H`` = 1 ms it would be twice the step and take the sample at the
   point before: the snap is at most a fraction of the step (``WMR_EV_TSNAP_STEP``);
+* a grid whose point lies a fraction of the snap before the instant (an importer's time off by more than
+  rounding): the sample is taken at that point, and the outputs read there are those of the point --
+  ``y_t = time`` reads ``t_k`` exactly (the closed form), not the instant (the layer set the time to
+  the instant at the end of such a doStep, and ``time`` read up to the snap, 1 ms at 1e6 s, ahead);
 * the same at ``|T|`` = 2e5 s, ``H`` = 1 ms and 2 ms (the snap capped at 1 % of the step, the model's
   slack 2e-4 s a fifth or a tenth of the step). With 2 ms the summed points drift above the instants
   (by 8.7e-11 and 3.9e-9 s): a snap without its ``|T|`` term (1e-8 H = 2e-11 s) would leave the instant
@@ -59,6 +63,7 @@ model Snap "a sampled input, held, and its integral"
   output Real y_n "n";
   output Real y_held "held";
   output Real y_s "s";
+  output Real y_t "time";
 equation
   der(s) = held;
   when sample(t0, T) then
@@ -68,6 +73,7 @@ equation
   y_n = n;
   y_held = held;
   y_s = s;
+  y_t = time;
 end Snap;
 '''
 
@@ -154,3 +160,24 @@ def test_sample_near_a_large_time_is_taken_at_its_point(fmus, tmp_path, variant,
     rows = cs_run(fmu, grid, lambda t: {"u": float(u[np.searchsorted(grid, t)])},
                   params={"t0": start, "T": interval}, outputs=["y_n", "y_held", "y_s"])
     _check(rows, grid, instants, u, step)
+
+
+@pytest.mark.parametrize("variant", ["CS3", "CS2"])
+@pytest.mark.parametrize("start, step, early", [
+    pytest.param(1e6, 0.1, 5e-5, id="1e6-step-0.1"),      # snap 1e-3 s (1 % of the step), slack 1e-3 s
+    pytest.param(1.0, 1e-3, 5e-9, id="1-step-1ms"),       # snap 1.0e-8 s, slack 2e-9 s
+])
+def test_the_outputs_read_at_a_point_are_those_of_the_point(fmus, tmp_path, variant, start, step, early):
+    """A point ``early`` (within the snap) before the instant: the sample is taken there (the contract of
+    :func:`_check`), and ``y_t = time`` read after each doStep is the communication point ``t_k`` bit for
+    bit -- the FMU is at ``t_k`` (FMI: ``doStep`` computes the state at ``tc + h``), whether or not an
+    instant follows within the snap. Reference: the grid itself (``y_t = time``, no arithmetic)."""
+    grid = _grid(start - 10 * step - early, step, 20, True)
+    m = int(np.argmin(np.abs(grid - start)))
+    assert 0.5 * early < start - grid[m] < 2 * early        # the point before the instant, by about ``early``
+    u = 10.0 + np.arange(len(grid), dtype=float)
+    fmu = open_fmu(fmus[variant], tmp_path / "x")
+    rows = cs_run(fmu, grid, lambda t: {"u": float(u[np.searchsorted(grid, t)])},
+                  params={"t0": start, "T": 1.0}, outputs=["y_n", "y_held", "y_s", "y_t"])
+    _check(rows[:, :3], grid, [start], u, step)
+    np.testing.assert_array_equal(rows[:, 3], grid)

@@ -379,7 +379,7 @@ static fmi3Status wmr_cs_advance(fmi3Instance instance, double t0, double H) {
     ++cs->step_counts.steps;
     hnew = wmr_dp_after_accepted(cs, hh, err);
 #ifdef WMR_EVENTS
-    if (wmr_cs_step_events(instance, cs, &r, xn, hh, t_new, hnew, at_tev, last, &handled) != fmi3OK)
+    if (wmr_cs_step_events(instance, cs, &r, xn, hh, t_new, hnew, at_tev, &handled) != fmi3OK)
       return fmi3Error;
     if (handled) continue;
 #endif

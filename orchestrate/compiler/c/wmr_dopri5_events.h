@@ -156,11 +156,14 @@ static fmi3Status wmr_cs_after_event(fmi3Instance instance, wmr_cs_memory* cs, w
 
 /* The events after an accepted step of size hh from (r->t, r->x) to (t_new, xn) (the instance left there
    by the step's last stage), hnew the step the controller proposes after it; at_tev: the step ends on the
-   time event r->tn; last: on the doStep's end. *handled = 1 when they moved the integration on (a restart
-   after an event), else 0: the caller accepts the step as any other. A state event in the step comes
-   first: it is located and the time event, now ahead, taken by a step of its own. */
+   time event r->tn. *handled = 1 when they moved the integration on (a restart after an event), else 0:
+   the caller accepts the step as any other. A state event in the step comes first: it is located and the
+   time event, now ahead, taken by a step of its own. An instant just after the doStep's end (within the
+   snap) is left due, the next doStep fires it; the instance stays at (t_end, xn), so the outputs read
+   there are those of the communication point (it was moved on to the instant, which put a
+   time-dependent output up to the snap ahead of the point). */
 static fmi3Status wmr_cs_step_events(fmi3Instance instance, wmr_cs_memory* cs, wmr_dp_run* r, double* xn,
-                                     double hh, double t_new, double hnew, int at_tev, int last, int* handled) {
+                                     double hh, double t_new, double hnew, int at_tev, int* handled) {
   int pending;
   *handled = 1;
   if (wmr_cs_state_pending(instance, &pending) != fmi3OK) return fmi3Error;
@@ -170,10 +173,6 @@ static fmi3Status wmr_cs_step_events(fmi3Instance instance, wmr_cs_memory* cs, w
   }
   if (at_tev) return wmr_cs_after_event(instance, cs, r, r->tn, xn, hnew); /* the time event */
   *handled = 0;
-  /* an instant just after the doStep's end: left due (the next doStep fires it), its outputs shown there */
-  if (last && isfinite(r->tn) && r->tn > r->t_end && r->tn - r->t_end <= wmr_ev_snap(r->tn, r->H) &&
-      fmi3SetTime(instance, r->tn) > fmi3Warning)
-    return fmi3Error;
   return fmi3OK;
 }
 
