@@ -32,8 +32,8 @@ A run that makes no progress ends too: an error-controlled solver may take at mo
 within seconds with :class:`NoProgressError`. A failure that looks like divergence (a math
 error, NaN/Inf, an FMI error status, no progress) is reported with the likely cause: in closed
 loop the controller's gains and the step (and, with a fixed-step solver, the plant's stiffness);
-open loop the solver and the step.
-``simulate`` checks its arguments, chooses the loop (the Python loops of :mod:`orchestrate.cosim.loops`
+open loop the solver and the step (:func:`~orchestrate.cosim.failures.failure_message`).
+``simulate`` checks its arguments (:mod:`orchestrate.cosim.arguments`), chooses the loop (the Python loops of :mod:`orchestrate.cosim.loops`
 or the C loop of :mod:`orchestrate.cosim.native_loop`) and maps the failures; it asks the controller
 only what the block protocol of :mod:`orchestrate.controllers.block` lets it ask.
 It returns a result and does nothing else: writing it to disk (also on failure)
@@ -46,36 +46,33 @@ not depend on its stop time (the result then holds only the last row).
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import asdict, is_dataclass
-from typing import Any, Callable, Mapping, Protocol, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
-from fmpy.fmi1 import FMICallException
 
-from orchestrate.checks import check_members, is_number, step_count
 from orchestrate.controllers.block import describe
-from orchestrate.cosim.integrators import (DEFAULT_SOLVER, FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError,
-                                           SolverError, resolve_tolerance, solver_name)
+from orchestrate.cosim.arguments import (LAWS_FOR_KIND, LOOPS, MODES, SimulationConfigError, check_arguments,
+                                         grid_steps, pose_start_values, record_layout, resolve_solver,
+                                         resolve_tolerances, run_grid, start_values_for)
+from orchestrate.cosim.failures import failure_message
+from orchestrate.cosim.integrators import FIXED_STEP, MAX_SOLVER_STEPS, NoProgressError, SolverError, resolve_tolerance
 from orchestrate.cosim.integrators.factory import make_integrator
 from orchestrate.cosim.loops import (Grid, run_continuous, run_open_loop, run_sampled_cs, run_sampled_me,
                                      terminated_row)
 from orchestrate.cosim.native_loop import NativeBuildError, ensure_built, native_support, run_native
-from orchestrate.cosim.record import Layout, RecordRows, column_index, record_buffer, record_rows
+from orchestrate.cosim.record import Layout, RecordRows, record_buffer, record_rows
 from orchestrate.errors import Interrupted, WmrCosimError, first_line
 from orchestrate.plant.errors import PlantTerminated
 from orchestrate.results.result import SimulationResult
 
 __all__ = ["ControllerBlock", "RecordSink", "RecordRows", "record_buffer", "record_rows", "SimulationError", "SimulationInterrupted",
            "SimulationConfigError", "SolverError", "NoProgressError", "failure_message", "simulate", "MODES", "LOOPS",
-           "MAX_SOLVER_STEPS", "MAX_KEPT_ROWS", "check_kept_rows", "pose_start_values"]
+           "MAX_SOLVER_STEPS", "MAX_KEPT_ROWS", "check_kept_rows", "pose_start_values", "LAWS_FOR_KIND"]
 
-MODES = ("sampled", "continuous")
-LOOPS = ("auto", "python", "native")
 #: Wall time [s] a run with ``progress=True`` takes before its progress bar appears.
 PROGRESS_DELAY = 2.0
-POSE_ROLES = ("x", "y", "theta")
 #: Most rows a run keeps in memory (``keep=True``, the default): 10 million, 80 MB a column, so a
 #: record of the plants' 10-40 columns stays under ~3 GB. A longer run streams its rows to a sink with
 #: ``keep=False`` (the CLI's ``run`` does), bounded only by the scenario's ``MAX_ROWS``.
@@ -129,105 +126,6 @@ class SimulationInterrupted(SimulationError, Interrupted):
         self.signum = signum
 
 
-class SimulationConfigError(WmrCosimError, ValueError):
-    """The arguments of :func:`simulate` do not describe a run (mode, times, loop, roles, initial pose)."""
-
-
-
-def failure_message(exc: BaseException, gains: Any, step: float, t: float, *, open_loop: bool = False,
-                    solver: str | None = None) -> str:
-    """The one-line message of a run failure; for one that looks like divergence, with its likely cause.
-
-    A math error of the law (``math domain error``, ``math range error``, a division by zero),
-    NaN/Inf, a solver failure or no progress (:class:`SolverError`), or an FMI error status of
-    the plant's ``doStep`` is what a closed loop that is too stiff for its step, or unstable,
-    produces; the message then names the likely cause. Open loop (no controller) the cause is the
-    plant and its integration: the solver and the step, never a controller's gains.
-
-    Parameters
-    ----------
-    exc : BaseException
-        What ended the run.
-    gains : dataclass instance, mapping or None
-        The controller's gains (e.g. :class:`~orchestrate.controllers.dixon.gains.DixonGains`, or the
-        ``gains`` a block's ``describe()`` reports); its numeric entries are named in the message.
-    step : float
-        The communication step h [s].
-    t : float
-        The time of the last row recorded [s].
-    open_loop : bool
-        The run has no controller (inputs from a table, ``wmr-cosim simulate``).
-    solver : str or None
-        The integrator of a Model Exchange plant (``"cvode"``, ``"rk4"``, ...); None for Co-Simulation.
-
-    Returns
-    -------
-    str
-        ``exc``'s first line, or ``the closed loop diverged or stalled after t = ... (<first line>);
-        likely cause: ...``, or for an open-loop run ``the FMU's simulation failed after t = ...
-        (<first line>); likely cause: ...``.
-    """
-    msg = first_line(exc)
-    math_error = isinstance(exc, ArithmeticError) or (isinstance(exc, ValueError) and msg.startswith("math "))
-    step_failed = isinstance(exc, FMICallException) and "dostep" in msg.lower()
-    if not (math_error or step_failed):
-        return msg
-    fixed = solver in FIXED_STEP
-    if open_loop:
-        if fixed:
-            cause = (f"the fixed-step {solver} at h = {step:g} s is unstable or inaccurate for this plant (a stiff "
-                     f"plant needs a far smaller step): try --solver cvode or a smaller --output-interval")
-        elif solver is None:
-            cause = (f"the FMU's own integrator could not take the step h = {step:g} s: try a smaller "
-                     f"--output-interval or a tighter --relative-tolerance")
-        else:
-            cause = (f"the plant is stiff, discontinuous or unstable beyond what {solver} resolves: check the "
-                     f"inputs and start values, try a tighter --relative-tolerance or --solver cvode")
-        return f"the FMU's simulation failed after t = {t:.6g} s ({msg}); likely cause: {cause}"
-    values = asdict(gains) if is_dataclass(gains) else dict(gains) if isinstance(gains, Mapping) else None
-    if values:
-        named = "gains (" + ", ".join(f"{k}={v:.3g}" for k, v in values.items()
-                                      if is_number(v)) + ")"
-    else:
-        named = "controller's gains"
-    also = (f"; or the plant is too stiff for the fixed-step {solver} at this step: try solver = cvode"
-            if fixed else "")
-    return (f"the closed loop diverged or stalled after t = {t:.6g} s ({msg}); likely cause: the {named} "
-            f"are too large or badly conditioned for the step h = {step:g} s: try smaller gains or a smaller step"
-            f"{also}")
-
-
-
-#: The laws whose commands each plant kind takes (class, and the scenario's ``[controller] type``).
-LAWS_FOR_KIND = {
-    "kinematic": "DixonRegulator (type dixon) or a baseline (aicardi, samson, ...)",
-    "rigid_body": "BacksteppingController (type backstepping)",
-    "motor_driven": "VoltageBacksteppingController (type backstepping-voltage) or "
-                    "BacksteppingCurrentController (type backstepping-current)",
-}
-
-
-def _layout(plant, controller) -> Layout:
-    out_roles = tuple(plant.output_roles)
-    missing = [r for r in controller.measured_roles if r not in out_roles]
-    if missing:
-        raise SimulationConfigError(f"plant {plant.path.name} has no output for role(s) {', '.join(missing)} "
-                                    f"that the controller measures")
-    cmds = tuple(controller.command_names)
-    if set(cmds) != set(plant.input_roles):
-        raise SimulationConfigError(f"controller commands ({', '.join(cmds)}) do not match the plant's inputs "
-                                    f"({', '.join(plant.input_roles)}): a {plant.interface.kind} plant takes "
-                                    f"{LAWS_FOR_KIND.get(plant.interface.kind, 'a law with those commands')}")
-    sig = tuple(s if s not in out_roles else f"{s}_cmd" for s in controller.signal_names)
-    return Layout(
-        names=("time",) + out_roles + sig,
-        meas_idx=column_index([out_roles.index(r) for r in controller.measured_roles]),
-        cmd_perm=column_index([cmds.index(r) for r in plant.input_roles]),
-        n_out=len(out_roles),
-        n_sig=len(sig),
-    )
-
-
 def _plant_note(plant) -> str | None:
     """Why the plant itself (its events or variable types) keeps a run off the native loop, or None."""
     blocker = getattr(plant, "native_blocker", None)
@@ -253,24 +151,6 @@ def _choose_loop(loop: str, plant, controller, integrator: str, mode: str) -> st
     if loop == "native":
         raise SimulationConfigError(f"loop 'native' is not available: {reason}")
     return "python"
-
-
-def pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
-    if pose is None:
-        return {}
-    if len(pose) != 3 or not all(math.isfinite(float(p)) for p in pose):
-        raise SimulationConfigError(f"initial pose must be three finite numbers x y theta, got {list(pose)}")
-    maps = {m.role: m for m in plant.interface.outputs}
-    variable = getattr(plant, "variable", None)
-    for r in POSE_ROLES:
-        var = variable(maps[r].name) if variable is not None else None
-        # FMI 2.0.4 / 3.0: an output without 'initial' is calculated; a calculated variable cannot be set
-        initial = getattr(var, "initial", None) or ("calculated" if getattr(var, "causality", None) == "output" else None)
-        if initial == "calculated":
-            raise SimulationConfigError(f"{plant.path.name}: the initial pose cannot be set: variable '{var.name}' "
-                                        f"(role {r}) is calculated by the FMU (initial=\"calculated\"); set the "
-                                        f"FMU's own start-pose parameters through start values instead")
-    return {maps[r].name: float(p) / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
 
 
 def check_kept_rows(span: float, step: float, hint: str = "a larger step, a shorter run, or a sink with "
@@ -303,7 +183,7 @@ def check_kept_rows(span: float, step: float, hint: str = "a larger step, a shor
     if not ratio <= MAX_KEPT_ROWS - 1:          # also NaN; before ceil, which overflows on inf
         raise SimulationConfigError(f"{span:g} s at a step of {step:g} s is {ratio + 1:.4g} rows; at most "
                                     f"{MAX_KEPT_ROWS:g} rows are kept in memory: {hint}")
-    return _steps(span, step)[0] + 1
+    return grid_steps(span, step)[0] + 1
 
 
 def simulate(
@@ -364,128 +244,116 @@ def simulate(
         The record (``status == "completed"``, or ``"terminated by the FMU at t = ..."``); on a failure
         :class:`SimulationError` carries it instead.
     """
-    span = _check_arguments(plant, controller, mode, start_time, stop_time, step, loop=loop, keep=keep, sink=sink)
-    solver = _solver(solver if solver is not None else integrator, mode)
-    relative_tolerance, rtol, atol = _tolerances(relative_tolerance, mode, rtol, atol)
+    run = _prepare(plant, controller, mode=mode, start_time=start_time, stop_time=stop_time, step=step,
+                   solver=solver if solver is not None else integrator, relative_tolerance=relative_tolerance,
+                   rtol=rtol, atol=atol, loop=loop, sink=sink, keep=keep, meta=meta, start_values=start_values,
+                   initial_pose=initial_pose)
+    _start_record(run, sink, progress, stop_time)
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # non-finite values are checked
+            _initialize(plant, run, start_time)
+            _run_loop(plant, controller, run)
+    except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
+        return run.result(f"terminated by the FMU at t = {exc.time:.6g} s")
+    except SimulationConfigError:
+        raise
+    except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP as orchestrate.errors.SignalReceived
+        raise _interrupted(exc, run) from None
+    except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
+        raise _failed(exc, run, controller, plant.kind) from exc
+    finally:
+        run.done.close()
+        plant.close()
+    return run.result("completed")
+
+
+@dataclass
+class _Run:
+    """One run as :func:`simulate` prepared it: the record's layout, grid and buffer, the metadata, the
+    loop and the solver with its tolerances, the start values; ``done`` once the rows are counted."""
+
+    lay: Layout
+    grid: Grid
+    data: np.ndarray
+    meta: dict[str, Any]
+    keep: bool
+    loop: str
+    mode: str
+    solver: str
+    relative_tolerance: float | None
+    rtol: float
+    atol: float
+    start_values: dict[str, float]
+    done: RecordRows | None = None
+
+    def result(self, status: str) -> SimulationResult:
+        """The run's result once its rows are flushed to the sink: the record (a view of ``data``, no
+        second copy), or with ``keep=False`` its last row only."""
+        done, data = self.done, self.data
+        done.flush()
+        if self.keep:
+            return SimulationResult(self.lay.names, data[:done.n], self.meta, status)
+        last = (done.n - 1) % len(data)
+        return SimulationResult(self.lay.names, data[last:last + 1].copy() if done.n else data[:0].copy(),
+                                self.meta, status)
+
+    def last_time(self) -> float:
+        """The time of the last complete row (0 before the first)."""
+        return self.data[(self.done.n - 1) % len(self.data), 0] if self.done.n else 0.0
+
+
+def _prepare(plant, controller, *, mode: str, start_time: float, stop_time: float, step: float,
+             solver: str | None, relative_tolerance: float | None, rtol: float, atol: float, loop: str,
+             sink: RecordSink | None, keep: bool, meta: dict[str, Any] | None,
+             start_values: dict[str, float] | None, initial_pose: Sequence[float] | None) -> _Run:
+    """:func:`simulate`'s arguments checked (:mod:`orchestrate.cosim.arguments`), the loop chosen, the
+    record's buffer allocated and the metadata written: everything before the plant is initialized."""
+    span = check_arguments(plant, controller, mode, start_time, stop_time, step, loop=loop, keep=keep, sink=sink)
+    solver = resolve_solver(solver, mode)
+    relative_tolerance, rtol, atol = resolve_tolerances(relative_tolerance, mode, rtol, atol)
     if keep:
         check_kept_rows(span, step)
-    lay, grid = _layout(plant, controller), _grid(start_time, stop_time, step)
+    lay, grid = record_layout(plant, controller), run_grid(start_time, stop_time, step)
     requested, loop = loop, _loop_for(loop, plant, controller, solver, mode, grid)
     data = record_buffer(sink, grid.n + 1 if keep else min(grid.n + 1, sink.chunk_rows), len(lay.names))
     meta = _run_meta(meta, plant, controller, mode=mode, step=step, stop_time=stop_time, solver=solver, loop=loop,
                      requested=requested, rtol=rtol, relative_tolerance=relative_tolerance)
-    sv = _start_values(plant, start_values, initial_pose)
+    sv = start_values_for(plant, start_values, initial_pose)
+    return _Run(lay, grid, data, meta, keep, loop, mode, solver, relative_tolerance, rtol, atol, sv)
+
+
+def _start_record(run: _Run, sink: RecordSink | None, progress: bool | Callable[[float], None],
+                  stop_time: float) -> None:
+    """The record started: the sink told its columns, the metadata and the rows to come; the rows counted
+    as they complete (``run.done``, which also drives the progress bar)."""
     if sink is not None:
-        sink.start(lay.names, meta, grid.n + 1)
-    done = record_rows(_progress(progress, stop_time), data, sink)
-    try:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # non-finite values are checked
-            plant.initialize(sv, start_time=start_time,
-                             **({"tolerance": relative_tolerance} if relative_tolerance is not None else {}))
-            _run_loop(plant, controller, lay, data, grid, done, meta, loop=loop, mode=mode, solver=solver,
-                      relative_tolerance=relative_tolerance, rtol=rtol, atol=atol)
-    except PlantTerminated as exc:          # the FMU ended the simulation: not a failure
-        return _result(lay, data, meta, done, keep, f"terminated by the FMU at t = {exc.time:.6g} s")
-    except SimulationConfigError:
-        raise
-    except KeyboardInterrupt as exc:   # Ctrl-C, or SIGTERM/SIGHUP as orchestrate.errors.SignalReceived
-        t, word = _last_time(data, done), getattr(exc, "word", "interrupted")
-        raise SimulationInterrupted(f"{word} at t = {t:.6g} s; {done.n} rows kept",
-                                    _result(lay, data, meta, done, keep, f"{word} at t = {t:.6g} s"),
-                                    getattr(exc, "signum", Interrupted.signum)) from None
-    except Exception as exc:  # FMI error status, PlantError, NaN/Inf, solver failure, a bug
-        msg = _failure_line(exc, controller, meta, step, _last_time(data, done),
-                            solver if plant.kind == "ME" else None)
-        raise SimulationError(msg, _result(lay, data, meta, done, keep, f"failed: {msg}")) from exc
-    finally:
-        done.close()
-        plant.close()
-    return _result(lay, data, meta, done, keep, "completed")
+        sink.start(run.lay.names, run.meta, run.grid.n + 1)
+    run.done = record_rows(_progress(progress, stop_time), run.data, sink)
 
 
-def _result(lay: Layout, data: np.ndarray, meta: dict[str, Any], done: RecordRows, keep: bool,
-            status: str) -> SimulationResult:
-    """The run's result once its rows are flushed to the sink: the record (a view of ``data``, no second
-    copy), or with ``keep=False`` its last row only."""
-    done.flush()
-    if keep:
-        return SimulationResult(lay.names, data[:done.n], meta, status)
-    last = (done.n - 1) % len(data)
-    return SimulationResult(lay.names, data[last:last + 1].copy() if done.n else data[:0].copy(), meta, status)
+def _initialize(plant, run: _Run, start_time: float) -> None:
+    """The plant initialized at ``start_time`` with the run's start values (and its relative tolerance,
+    when one is given, for a Co-Simulation FMU's own integrator)."""
+    plant.initialize(run.start_values, start_time=start_time,
+                     **({"tolerance": run.relative_tolerance} if run.relative_tolerance is not None else {}))
 
 
-def _last_time(data: np.ndarray, done: RecordRows) -> float:
-    """The time of the last complete row (0 before the first)."""
-    return data[(done.n - 1) % len(data), 0] if done.n else 0.0
+def _interrupted(exc: KeyboardInterrupt, run: _Run) -> SimulationInterrupted:
+    """The error of a run stopped by Ctrl-C, SIGTERM or SIGHUP (``exc``), with the rows so far."""
+    t, word = run.last_time(), getattr(exc, "word", "interrupted")
+    return SimulationInterrupted(f"{word} at t = {t:.6g} s; {run.done.n} rows kept",
+                                 run.result(f"{word} at t = {t:.6g} s"), getattr(exc, "signum", Interrupted.signum))
 
 
-def _failure_line(exc: BaseException, controller, meta: dict[str, Any], step: float, t: float,
-                  solver: str | None) -> str:
-    """The one line a failed run reports: :func:`failure_message`, then the block's own ``failure_note``."""
-    msg = failure_message(exc, meta.get("gains"), step, t, open_loop=not controller.measured_roles, solver=solver)
+def _failed(exc: Exception, run: _Run, controller, plant_kind: str) -> SimulationError:
+    """The error of a run that ``exc`` ended, with the rows so far: :func:`failure_message`, then the
+    block's own ``failure_note``."""
+    solver = run.solver if plant_kind == "ME" else None
+    msg = failure_message(exc, run.meta.get("gains"), run.grid.h, run.last_time(),
+                          open_loop=not controller.measured_roles, solver=solver)
     note = getattr(controller, "failure_note", None)     # the block's own part of the likely cause
-    return f"{msg}; {note}" if note and msg != first_line(exc) else msg
-
-
-def _tolerances(relative_tolerance: float | None, mode: str, rtol: float, atol: float
-                ) -> tuple[float | None, float, float]:
-    """``(relative_tolerance, rtol, atol)``: the relative tolerance checked; in continuous mode it
-    replaces ``rtol`` (and ``atol`` becomes 1e-2 of it)."""
-    if relative_tolerance is None:
-        return None, rtol, atol
-    try:
-        relative_tolerance = resolve_tolerance(None, relative_tolerance)
-    except SolverError as exc:
-        raise SimulationConfigError(str(exc)) from None
-    if mode == "continuous":
-        return relative_tolerance, relative_tolerance, 1e-2 * relative_tolerance
-    return relative_tolerance, rtol, atol
-
-
-def _check_arguments(plant, controller, mode: str, start_time: float, stop_time: float, step: float, *,
-                     loop: str, keep: bool, sink) -> float:
-    """The run's span [s] once plant, controller, mode, times, loop and sink describe a run;
-    SimulationConfigError if not."""
-    check_members(plant, ("kind", "initialize"), "plant",
-                  "an opened FMU (orchestrate.open_plant(path))", error=SimulationConfigError)
-    check_members(controller, ("measured_roles", "command_names", "initial_state"), "controller", "a controller block (e.g. orchestrate.DixonRegulator())",
-                  error=SimulationConfigError)
-    if mode not in MODES:
-        raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-    if not math.isfinite(start_time):
-        raise SimulationConfigError(f"start time must be a finite number of seconds, got {start_time}")
-    if not (math.isfinite(stop_time) and stop_time > start_time):
-        raise SimulationConfigError(f"stop time must be a number of seconds after the start time {start_time:g}, "
-                                    f"got {stop_time}")
-    span = stop_time - start_time
-    if not (math.isfinite(step) and 0 < step <= span):
-        raise SimulationConfigError(f"step must be in (0, stop time], got {step}")
-    if mode == "continuous" and plant.kind != "ME":
-        raise SimulationConfigError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
-    if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):   # before any file or instance exists
-        raise SimulationConfigError("continuous mode cannot drive discrete inputs (they change only at "
-                                    "events, the controller's commands continuously): use mode = sampled")
-    if loop not in LOOPS:
-        raise SimulationConfigError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
-    if mode == "continuous" and getattr(controller, "sampled_only", False):
-        raise SimulationConfigError(f"{type(controller).__name__} samples at the communication step (a sensor "
-                                    f"between plant and controller): use mode = sampled")
-    if not keep and sink is None:
-        raise SimulationConfigError("keep=False needs a sink to receive the rows")
-    return span
-
-
-def _grid(start_time: float, stop_time: float, step: float) -> Grid:
-    """The communication points from ``start_time`` to ``stop_time``: whole steps, the last shorter if needed."""
-    n_steps, uniform = _steps(stop_time - start_time, step)
-    return Grid(start_time, step, n_steps, stop_time, uniform)
-
-
-def _steps(span: float, step: float) -> tuple[int, bool]:
-    """``(n, uniform)``: the steps of ``step`` that cover ``span`` and whether they are whole (within
-    1e-9 of the span), else the last one is shorter and ends at the span's end."""
-    n_steps = step_count(span, step, "span of the run", error=SimulationConfigError)
-    return (n_steps, True) if n_steps is not None else (math.ceil(span / step), False)
+    msg = f"{msg}; {note}" if note and msg != first_line(exc) else msg
+    return SimulationError(msg, run.result(f"failed: {msg}"))
 
 
 def _loop_for(loop: str, plant, controller, solver: str, mode: str, grid: Grid) -> str:
@@ -524,22 +392,10 @@ def _run_meta(meta: dict[str, Any] | None, plant, controller, *, mode: str, step
     return meta
 
 
-def _start_values(plant, start_values: dict[str, float] | None, pose: Sequence[float] | None) -> dict[str, float]:
-    """The start values by variable name (the pose's among them); the independent variable refused."""
-    sv = dict(start_values or {}) | pose_start_values(plant, pose)
-    find = getattr(plant, "find", None)
-    for name in sv if find is not None else ():     # refused before the run, not as a failure of it
-        if (found := find(name)) is not None and found[0].causality == "independent":
-            raise SimulationConfigError(f"{plant.path.name}: '{name}' is the independent variable (time) and "
-                                        f"takes no value: give the start time instead (start_time, --start-time)")
-    return sv
-
-
-def _run_loop(plant, controller, lay: Layout, data: np.ndarray, grid: Grid, done: RecordRows,
-              meta: dict[str, Any], *, loop: str, mode: str, solver: str, relative_tolerance: float | None,
-              rtol: float, atol: float) -> None:
+def _run_loop(plant, controller, run: _Run) -> None:
     """Run the chosen loop on the initialized ``plant`` (:mod:`orchestrate.cosim.loops`, or the C loop of
-    :mod:`orchestrate.cosim.native_loop`); the integrator's statistics go into ``meta``."""
+    :mod:`orchestrate.cosim.native_loop`); the integrator's statistics go into ``run.meta``."""
+    lay, data, grid, done, meta, loop = run.lay, run.data, run.grid, run.done, run.meta, run.loop
     if loop == "native" and (blocker := plant.native_blocker()) is not None:
         loop = meta["loop"] = "python"          # known only now: a time event announced at initialization
         meta["loop_note"] = blocker
@@ -553,11 +409,11 @@ def _run_loop(plant, controller, lay: Layout, data: np.ndarray, grid: Grid, done
         run_native(plant, controller, lay, data, grid.h, grid.n, done.rows_done, on_terminate=terminated,
                    live=done.live)
         return
-    if mode == "continuous":
-        run_continuous(plant, controller, lay, data, grid, rtol, atol, done)
+    if run.mode == "continuous":
+        run_continuous(plant, controller, lay, data, grid, run.rtol, run.atol, done)
         return
     me = plant.kind == "ME"
-    integ = make_integrator(solver, plant, relative_tolerance) if me else None
+    integ = make_integrator(run.solver, plant, run.relative_tolerance) if me else None
     runner = run_open_loop if not controller.measured_roles else run_sampled_me if me else run_sampled_cs
     try:
         runner(plant, controller, lay, data, grid, integ, done)
@@ -566,21 +422,6 @@ def _run_loop(plant, controller, lay: Layout, data: np.ndarray, grid: Grid, done
             meta.update({k: v for k, v in integ.describe().items() if k == "solver_statistics"})
         if hasattr(integ, "free"):
             integ.free()
-
-
-def _solver(name: str | None, mode: str) -> str:
-    """The canonical solver for ``name`` (None: cvode in sampled mode, dop853 in continuous mode)."""
-    if name is None:
-        return "dop853" if mode == "continuous" else DEFAULT_SOLVER
-    try:
-        name = solver_name(name)
-    except SolverError as exc:
-        raise SimulationConfigError(str(exc)) from None
-    if mode == "continuous" and name != "dop853":
-        raise SimulationConfigError(f"continuous mode integrates the joint state of plant and controller with "
-                                    f"dop853, not {name}: use solver = dop853 or mode = sampled")
-    return name
-
 
 
 def _progress(progress, stop_time: float):
