@@ -368,6 +368,8 @@ def _initial_unknowns(ode: ExplicitODE, variables: ET.Element, structure: ET.Ele
 
 def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | None, wrap_text: str,
                              tolerance: float | None = None) -> None:
+    """Rewrite CasADi's ``modelDescription.xml`` at ``path`` into the FMU's: the model's name, descriptions,
+    units, experiment and nominals, its events' variables, and the FMI 3.0 ModelStructure (steps 0-5)."""
     tree = ET.parse(path)
     root = tree.getroot()
     root.set("modelName", ode.name)
@@ -379,8 +381,24 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
     structure = root.find("ModelStructure")
     if variables is None or structure is None:
         raise _fail(ode.name, "CasADi's modelDescription.xml has no ModelVariables/ModelStructure")
-    # 0. descriptions as the model has them: reading CasADi's file normalised a tab or newline in an
-    #    attribute to a space (XML 1.0 section 3.3.3); ElementTree writes them back as &#09; / &#10;
+    _restore_descriptions(ode, variables)                           # 0.
+    _drop_helper_variables(ode, variables, structure)               # 1.
+    if ode.events is not None:                                      # 1b.
+        _event_variables(ode, variables, structure)
+    _describe_derivatives(variables, structure)                     # 2.
+    _insert_unit_definitions(root, variables)                       # 3.
+    _suggest_experiment(ode, root, variables, tolerance)            # 3b.
+    _initial_unknowns(ode, variables, structure)                    # 4.
+    _complete_dependencies(ode, root, variables, oracle, wrap_text)  # 5.
+
+    ET.indent(tree, space="    ")
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+
+
+def _restore_descriptions(ode: ExplicitODE, variables: ET.Element) -> None:
+    """0. Descriptions as the model has them: reading CasADi's file normalised a tab or newline in an
+    attribute to a space (XML 1.0 section 3.3.3); ElementTree writes them back as ``&#09;`` / ``&#10;``.
+    The independent variable must be at value reference 0."""
     described = {v.name: v.description for v in (*ode.states, *ode.inputs, *ode.outputs, *ode.parameters)
                  if v.description}
     for var in variables:
@@ -390,7 +408,9 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
     if time_vrs != ["0"]:   # the wrapper patch passes the time's seed as d[var_offset[0]]
         raise _fail(ode.name, f"expected the independent variable at value reference 0, found {time_vrs}")
 
-    # 1. drop eq()'s never-computed helper variables (illegal structured names)
+
+def _drop_helper_variables(ode: ExplicitODE, variables: ET.Element, structure: ET.Element) -> None:
+    """1. Drop eq()'s never-computed helper variables (illegal structured names)."""
     referenced = {int(e.get("valueReference")) for e in structure}
     for var in list(variables):
         if var.get("name", "").startswith("__assign__"):
@@ -398,11 +418,9 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
                 raise _fail(ode.name, f"helper variable {var.get('name')} is referenced by ModelStructure")
             variables.remove(var)
 
-    # 1b. events: the held d and d_next are hidden; indicators are local; discrete variables discrete
-    if ode.events is not None:
-        _event_variables(ode, variables, structure)
 
-    # 2. derivatives carry their state's unit per second and say what they are
+def _describe_derivatives(variables: ET.Element, structure: ET.Element) -> None:
+    """2. Derivatives carry their state's unit per second and say what they are."""
     for der in structure.findall("ContinuousStateDerivative"):
         dvar = next(v for v in variables if v.get("valueReference") == der.get("valueReference"))
         state = next(v for v in variables if v.get("valueReference") == dvar.get("derivative"))
@@ -411,7 +429,9 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         if not dvar.get("description"):
             dvar.set("description", f"time derivative of {state.get('name')}")
 
-    # 3. unit definitions
+
+def _insert_unit_definitions(root: ET.Element, variables: ET.Element) -> None:
+    """3. ``<UnitDefinitions>`` of every unit a variable has, in its place in the schema's order."""
     units = sorted({v.get("unit") for v in variables if v.get("unit")})
     if units:
         unit_defs = ET.Element("UnitDefinitions")
@@ -419,8 +439,10 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         position = next(i for i, child in enumerate(root) if child.tag in _BEFORE_UNITS)
         root.insert(position, unit_defs)
 
-    # 3b. the model's experiment and the suggested tolerance: DefaultExperiment comes right before
-    #     ModelVariables; the nominal values on the variables that declare one
+
+def _suggest_experiment(ode: ExplicitODE, root: ET.Element, variables: ET.Element, tolerance: float | None) -> None:
+    """3b. The model's experiment and the suggested tolerance: DefaultExperiment comes right before
+    ModelVariables; the nominal values on the variables that declare one."""
     experiment = root.find("DefaultExperiment")
     if experiment is None:
         experiment = ET.Element("DefaultExperiment")
@@ -432,11 +454,11 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         if var.get("name") in nominal and var.tag == "Float64":
             var.set("nominal", repr(nominal[var.get("name")]))
 
-    # 4. InitialUnknowns by the FMI 3.0 rules (section 2.4.8), then the EventIndicators
-    _initial_unknowns(ode, variables, structure)
 
-    # 5. complete dependencies (time, parameters) from CasADi's serialized model; without it,
-    #    none ("depends on every known"): CasADi's own lists are incomplete
+def _complete_dependencies(ode: ExplicitODE, root: ET.Element, variables: ET.Element, oracle: Path | None,
+                           wrap_text: str) -> None:
+    """5. Complete dependencies (time, parameters) from CasADi's serialized model ``oracle``; without it,
+    none ("depends on every known"): CasADi's own lists are incomplete."""
     deps = model_dependencies(oracle, wrap_text, root) if oracle is not None else None
     if deps is not None:
         states_and_inputs = {int(v.get("derivative")) for v in variables if v.get("derivative") is not None}
@@ -447,9 +469,6 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
         except DependencyError as exc:
             raise _fail(ode.name, str(exc)) from None
     set_fmi3_dependencies(root, deps)
-
-    ET.indent(tree, space="    ")
-    tree.write(path, encoding="UTF-8", xml_declaration=True)
 
 
 def _event_variables(ode: ExplicitODE, variables: ET.Element, structure: ET.Element) -> None:

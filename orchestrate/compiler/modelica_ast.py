@@ -524,8 +524,6 @@ def remove_disabled_components(flat_class, conditionals: list[ConditionalCompone
     list of str
         The names of the components removed.
     """
-    from pymoca import ast
-
     symbols = flat_class.symbols
 
     def flat_lookup(name: str):
@@ -541,44 +539,59 @@ def remove_disabled_components(flat_class, conditionals: list[ConditionalCompone
         if not inside:
             continue    # inside a component removed before
         where = f"'{comp.name}' (line {comp.condition.line})"
-        try:
-            enabled = _evaluate(comp.condition.expression,
-                                lambda name: flat_lookup(f"{prefix}.{comp.scope}{name}"))
-        except _NotConstant as exc:
-            fail(f"unsupported construct: the condition '{text(comp.condition.expression)}' of the conditional "
-                 f"component {where} is not a parameter expression the front end can evaluate ({exc})")
-        if not isinstance(enabled, bool):
-            fail(f"the condition '{text(comp.condition.expression)}' of the conditional component {where} is not "
-                 f"a Boolean ({enabled!r})")
-        if enabled:
+        if _component_enabled(comp, where, lambda name: flat_lookup(f"{prefix}.{comp.scope}{name}"), text, fail):
             continue
-
-        known = set(symbols)
-
-        def refs(node) -> set[str]:
-            return {n.name for n in walk_expr(node) if isinstance(n, ast.ComponentRef)} & known
-
-        for section in ("equations", "initial_equations"):
-            keep = []
-            for eq in getattr(flat_class, section):
-                names = refs(eq)
-                if names and names <= inside:
-                    continue      # the component's own equation
-                if names & inside:
-                    fail(f"unsupported construct: the conditional component {where} is disabled "
-                         f"('{text(comp.condition.expression)}' is false) but connected or referenced in "
-                         f"'{text(eq)}' (the front end cannot remove its connections)")
-                keep.append(eq)
-            setattr(flat_class, section, keep)
-        for name, sym in symbols.items():
-            if name in inside:
-                continue
-            for attr in ("value", "start", "min", "max", "nominal"):
-                if refs(getattr(sym, attr, None)) & inside:
-                    fail(f"unsupported construct: the conditional component {where} is disabled "
-                         f"('{text(comp.condition.expression)}' is false) but the {attr} of "
-                         f"'{name.removeprefix(prefix + '.')}' refers to it")
-        for name in inside:
-            del symbols[name]
+        _remove_component(flat_class, comp, where, inside, prefix, text, fail)
         removed.append(comp.name)
     return removed
+
+
+def _component_enabled(comp: ConditionalComponent, where: str, lookup: Callable, text: Callable,
+                       fail: Callable) -> bool:
+    """The value of ``comp``'s condition, evaluated with ``lookup``; ``fail`` when it is not a parameter
+    expression or not a Boolean (``where`` names the component in the message)."""
+    try:
+        enabled = _evaluate(comp.condition.expression, lookup)
+    except _NotConstant as exc:
+        fail(f"unsupported construct: the condition '{text(comp.condition.expression)}' of the conditional "
+             f"component {where} is not a parameter expression the front end can evaluate ({exc})")
+    if not isinstance(enabled, bool):
+        fail(f"the condition '{text(comp.condition.expression)}' of the conditional component {where} is not "
+             f"a Boolean ({enabled!r})")
+    return enabled
+
+
+def _remove_component(flat_class, comp: ConditionalComponent, where: str, inside: set[str], prefix: str,
+                      text: Callable, fail: Callable) -> None:
+    """Remove the disabled ``comp`` (its flat names ``inside``) from ``flat_class``: its own equations
+    dropped, its symbols deleted; ``fail`` when an equation or another symbol's attribute refers to it."""
+    from pymoca import ast
+
+    symbols = flat_class.symbols
+    known = set(symbols)
+
+    def refs(node) -> set[str]:
+        return {n.name for n in walk_expr(node) if isinstance(n, ast.ComponentRef)} & known
+
+    for section in ("equations", "initial_equations"):
+        keep = []
+        for eq in getattr(flat_class, section):
+            names = refs(eq)
+            if names and names <= inside:
+                continue      # the component's own equation
+            if names & inside:
+                fail(f"unsupported construct: the conditional component {where} is disabled "
+                     f"('{text(comp.condition.expression)}' is false) but connected or referenced in "
+                     f"'{text(eq)}' (the front end cannot remove its connections)")
+            keep.append(eq)
+        setattr(flat_class, section, keep)
+    for name, sym in symbols.items():
+        if name in inside:
+            continue
+        for attr in ("value", "start", "min", "max", "nominal"):
+            if refs(getattr(sym, attr, None)) & inside:
+                fail(f"unsupported construct: the conditional component {where} is disabled "
+                     f"('{text(comp.condition.expression)}' is false) but the {attr} of "
+                     f"'{name.removeprefix(prefix + '.')}' refers to it")
+    for name in inside:
+        del symbols[name]
