@@ -310,11 +310,13 @@ def exceeds(peak: float | None, limit: float) -> bool:
 
 def jsonable(obj: Any) -> Any:
     """A JSON-ready copy of ``obj``: numpy scalars and arrays to Python, non-finite floats to ``None``,
-    paths to strings (what summary.json holds)."""
+    paths to strings (what summary.json and a sweep's records hold)."""
     if isinstance(obj, dict):
         return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [jsonable(v) for v in obj]
+    if isinstance(obj, np.bool_):
+        return bool(obj)
     if isinstance(obj, (np.floating, float)):
         return float(obj) if math.isfinite(obj) else None
     if isinstance(obj, np.integer):

@@ -85,7 +85,8 @@ from orchestrate.scenario.scenario import PROJECT_FMU_DIR
 from orchestrate.studies.benchmark_controllers import (CONTROLLER_TYPES, default_stop_time, make_controller_block,
                                                        run_metrics)
 from orchestrate.studies.executors import check_workers, execute, plan, worker_plant
-from orchestrate.studies.sweep_result import SweepResult, plain, settling_figure, write_json, write_outputs
+from orchestrate.results.summary import jsonable
+from orchestrate.studies.sweep_result import SweepResult, settling_figure, write_json, write_outputs
 
 __all__ = [
     "SweepError",
@@ -383,13 +384,13 @@ def _sweep_into(folder: OutputFolder, tasks: list[dict[str, Any]], n: int, resum
         found = {rec.get("index"): rec for rec in _read_records(out, earlier) + salvaged}
         for task in tasks:
             rec = found.get(task["index"])
-            if rec is not None and rec.get("task") == plain(task) and rec.get("status") == "completed":
+            if rec is not None and rec.get("task") == jsonable(task) and rec.get("status") == "completed":
                 records[task["index"]] = rec
                 write_json(runs_dir / f"run_{task['index']:06d}.json", rec)    # part of the new set
     todo = [t for t in tasks if t["index"] not in records]
 
     def on_done(rec: dict[str, Any]) -> None:
-        rec = plain(rec)  # the record in memory is the record on disk
+        rec = jsonable(rec)  # the record in memory is the record on disk
         records[rec["index"]] = rec
         write_json(runs_dir / f"run_{rec['index']:06d}.json", rec)
         if progress is not None:

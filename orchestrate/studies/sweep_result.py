@@ -7,15 +7,14 @@ and the files written from them into the sweep's staging folder.
 The sweep itself (:func:`orchestrate.studies.sweep.sweep`: its tasks, executors, output folder and
 resume) builds the result and calls :func:`write_outputs` once, when its runs are done or it is stopped;
 :class:`SweepResult`, :func:`write_json` and :func:`settling_figure` are importable from
-:mod:`orchestrate.studies.sweep` too, as before. A run record is written as :func:`plain` makes it (the
-record in memory is the record on disk).
+:mod:`orchestrate.studies.sweep` too, as before. A run record is written as
+:func:`~orchestrate.results.summary.jsonable` makes it (the record in memory is the record on disk).
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,11 +22,11 @@ from typing import Any
 import numpy as np
 
 from orchestrate.results.signal_plot import agg_pyplot
-from orchestrate.results.summary import status_word
+from orchestrate.results.summary import jsonable, status_word
 from orchestrate.scenario.schema import DEFAULT_LIMITS
 from orchestrate.textfile import atomic_write_file, atomic_write_text
 
-__all__ = ["SweepResult", "plain", "write_json", "write_outputs", "settling_figure", "plot_sweep"]
+__all__ = ["SweepResult", "write_json", "write_outputs", "settling_figure", "plot_sweep"]
 
 
 @dataclass
@@ -101,38 +100,9 @@ class SweepResult:
 
 
 
-def plain(obj: Any) -> Any:
-    """The JSON-ready copy of a run record (or any part of one) that the sweep keeps and writes.
-
-    Parameters
-    ----------
-    obj : Any
-        A record, task or value: dicts (keys to ``str``), lists and tuples (to lists), numpy scalars,
-        floats, paths.
-
-    Returns
-    -------
-    Any
-        ``obj`` with numpy scalars as Python ``bool``/``int``/``float``, non-finite floats as ``None``
-        and paths as strings; any other value as it is.
-    """
-    if isinstance(obj, dict):
-        return {str(k): plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [plain(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
-
-
 def write_json(path: Path, obj: Any) -> None:
-    """Write ``obj`` (through :func:`plain`) as indented JSON to ``path``, by temporary name and rename.
+    """Write ``obj`` (through :func:`~orchestrate.results.summary.jsonable`) as indented JSON to ``path``,
+    by temporary name and rename.
 
     Parameters
     ----------
@@ -141,7 +111,7 @@ def write_json(path: Path, obj: Any) -> None:
     obj : Any
         What it holds.
     """
-    atomic_write_text(path, json.dumps(plain(obj), indent=1) + "\n")   # a reader never sees half a file
+    atomic_write_text(path, json.dumps(jsonable(obj), indent=1) + "\n")   # a reader never sees half a file
 
 
 

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from orchestrate.studies.sweep import SweepResult as ReExported
-from orchestrate.studies.sweep_result import SweepResult, plain, write_outputs
+from orchestrate.results.summary import jsonable
+from orchestrate.studies.sweep_result import SweepResult, write_outputs
 
 
 def _record(i: int, status: str = "completed", converged: bool = True, settling: float | None = 10.0, **extra):
@@ -40,9 +41,9 @@ def test_sweep_re_exports_the_result():
     assert ReExported is SweepResult
 
 
-def test_plain_makes_every_value_json():
+def test_records_are_made_json_as_the_sweep_writes_them():
     obj = {1: (np.float64(0.5), np.int64(3), np.bool_(True), Path("/a/b")), "x": [np.float32(np.nan), math.inf]}
-    out = plain(obj)
+    out = jsonable(obj)
     assert out == {"1": [0.5, 3, True, "/a/b"], "x": [None, None]}
     assert [type(v) for v in out["1"]] == [float, int, bool, str]
     _strict(json.dumps(out))
@@ -69,7 +70,7 @@ def test_no_converged_run_has_no_settling_statistics():
 
 
 def test_the_files_are_strict_json_and_one_csv_row_a_run(tmp_path):
-    res = SweepResult({"controller": "dixon", "setpoint": [0.0, 0.0, 0.0]}, [plain(r) for r in RECORDS], 2.0)
+    res = SweepResult({"controller": "dixon", "setpoint": [0.0, 0.0, 0.0]}, [jsonable(r) for r in RECORDS], 2.0)
     write_outputs(res, tmp_path, plots=False)
     assert set(res.files) == {"summary", "runs"}
     summary = _strict((tmp_path / "sweep.json").read_text())
@@ -84,7 +85,7 @@ def test_the_files_are_strict_json_and_one_csv_row_a_run(tmp_path):
 @pytest.mark.parametrize("plots, expected", [(True, {"summary", "runs", "settling_hist", "initial_poses"}),
                                              (False, {"summary", "runs"})])
 def test_the_figures_are_drawn_when_asked(tmp_path, plots, expected):
-    res = SweepResult({"controller": "dixon", "setpoint": [0.0, 0.0, 0.0]}, [plain(r) for r in RECORDS], 2.0)
+    res = SweepResult({"controller": "dixon", "setpoint": [0.0, 0.0, 0.0]}, [jsonable(r) for r in RECORDS], 2.0)
     write_outputs(res, tmp_path, plots=plots)
     assert set(res.files) == expected
     for key in expected - {"summary", "runs"}:
