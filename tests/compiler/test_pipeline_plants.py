@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -182,12 +183,52 @@ def _stamps(out: Path) -> dict[str, int]:
     return {p.name: p.stat().st_mtime_ns for p in sorted(out.glob("*.fmu"))}
 
 
+def _copies_of_the_me_fmu(monkeypatch) -> list[str]:
+    """Replace the pipeline's ME2 and CS wrappers by a copy of the staged ME3 FMU; return the log of
+    the variants so written (``"ME2"``, ``"CS3"``, ``"CS2"``, one per call, in the order called).
+
+    The incremental-build test checks ``build_all``'s bookkeeping (which model it rebuilds, its
+    records, the staging and the atomic moves of all four files); the variants' content does not
+    enter it. The wrappers' gcc runs (1.3 CPU-s of each of the six model builds here) are
+    tested where their content is: test_cosim_wrap.py, test_me2_wrap.py, and every default model's real
+    four FMUs from ``build_all`` (``built_fmus``, validated above). The front end and the ME3 writer
+    stay real: the syntax error below is the front end's, the ME3 FMU the writer's."""
+    from orchestrate.compiler import pipeline
+
+    written: list[str] = []
+
+    def copy(me3: Path, out_path: Path, *, fmi_version: int | None = None, **_kwargs) -> Path:
+        written.append("ME2" if fmi_version is None else f"CS{fmi_version}")
+        assert zipfile.is_zipfile(me3) and out_path.parent == me3.parent   # the staged ME3, in the staging folder
+        shutil.copyfile(me3, out_path)
+        return out_path
+
+    monkeypatch.setattr(pipeline, "wrap_me2", copy)
+    monkeypatch.setattr(pipeline, "wrap_cosim", copy)
+    return written
+
+
+#: The files of modelica/WMR that Kinematic and RigidBody are built from (their records' sources) and the
+#: package.order beside them: the incremental-build test copies these only, as the front end parses every
+#: file of the library it is given (0.2 CPU-s for these 18, 0.8 for all 50 of WMR, at each of the six builds).
+INCREMENTAL_FILES = ("package.mo", "package.order", "Units.mo", "Plants/package.mo", "Plants/package.order",
+                     "Plants/Kinematic.mo", "Plants/RigidBody.mo", "Plants/BaseClasses/package.mo",
+                     "Plants/BaseClasses/package.order", "Plants/BaseClasses/BodyOutputs.mo",
+                     "Plants/BaseClasses/BodyParameters.mo", "Components/package.mo", "Components/package.order",
+                     "Components/DiffDriveBody.mo", "Components/TorqueSource.mo", "Interfaces/package.mo",
+                     "Interfaces/package.order", "Interfaces/Flange.mo")
+
+
 def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_path, monkeypatch):
     src, out = tmp_path / "modelica", tmp_path / "fmus"
-    shutil.copytree(REPO / "modelica" / "WMR", src / "WMR")
+    for rel in INCREMENTAL_FILES:
+        (src / "WMR" / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(REPO / "modelica" / "WMR" / rel, src / "WMR" / rel)
     models = {"Kinematic": "WMR.Plants.Kinematic", "RigidBody": "WMR.Plants.RigidBody"}
+    wrapped = _copies_of_the_me_fmu(monkeypatch)
     messages: list[str] = []
     first = build_all(src, out, models=models, progress=messages.append)
+    assert wrapped == ["ME2", "CS3", "CS2"] * 2             # every variant of both models, through the wrappers
     assert set(first) == set(models)
     assert all(re.fullmatch(r"building (Kinematic|RigidBody) \.\.\. \d+\.\d s", m) for m in messages)
     before = _stamps(out)
@@ -242,6 +283,7 @@ def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_
     assert _stamps(out) == before
     assert sorted(p.name for p in out.iterdir()) == sorted([*before, ".build"])
     monkeypatch.undo()
+    _copies_of_the_me_fmu(monkeypatch)
     messages.clear()
     build_all(src, out, models=models, progress=messages.append)   # the failed model is rebuilt
     assert messages[0].startswith("building Kinematic") and messages[1] == "RigidBody up to date"
