@@ -54,15 +54,23 @@ def test_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, cause):
     assert not (tmp_path / "fmus").exists() or not list((tmp_path / "fmus").glob("*.fmu"))
 
 
+@pytest.fixture(scope="module")
+def users_tank(tmp_path_factory) -> Path:
+    """The folder of the user's tank FMUs, built once by ``wmr-cosim build --library`` for both variants
+    below (one build makes all four FMUs; each test runs its own)."""
+    out = tmp_path_factory.mktemp("users_tank") / "fmus"
+    assert main(["build", "--library", str(USER_LIB), "--model", "UserLib.Tank", "--out", str(out)]) == 0
+    return out
+
+
 @pytest.mark.parametrize("variant", ["ME3", "CS2"])
-def test_a_users_model_runs_open_loop_through_simulate(tmp_path, variant):
+def test_a_users_model_runs_open_loop_through_simulate(users_tank, tmp_path, variant):
     """The user's tank, built from its Modelica and run by ``wmr-cosim simulate`` with an input table:
     the reference is the closed form of ``A h' = q_in - c h`` (A = 2, c = 0.5, h(0) = 1), with the
     inflow switched from 0 to 1 at t = 2 s: h = e^(-t/4) before, then 2 + (h(2) - 2) e^(-(t-2)/4).
     The tolerance 1e-6 is well above the integrators' error (CVode at rtol 1e-9 on ME, the CS FMU's own
     integrator on CS: ~1e-8) and far below the effect of a wrong parameter or input (~1e-2)."""
-    out = tmp_path / "fmus"
-    assert main(["build", "--library", str(USER_LIB), "--model", "UserLib.Tank", "--out", str(out)]) == 0
+    out = users_tank
     table = tmp_path / "inputs.csv"
     table.write_text("time,q_in\n0,0\n1.999999,0\n2,1\n10,1\n")
     csv = tmp_path / "tank.csv"
