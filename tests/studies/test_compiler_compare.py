@@ -270,27 +270,37 @@ def _beside_a_redefinition(tmp_path: Path, as_file: bool) -> Path:
     return lib
 
 
+#: The models of UserLib compared per layout. Every model in the package folder; in the single file the
+#: Tank only -- the class its sibling Other.mo redefines (test_a_redefinition_beside_the_library_stays_out):
+#: the layout decides where the library is found (its root for the build, rumoca's root), the same for
+#: each class of the one file, while the other three models' builds and comparisons (2 CPU-s each, gcc
+#: for the most part) would repeat the package folder's code path with no new branch.
+USER_MODELS = {False: ["UserLib.Tank", "UserLib.Oscillator", "UserLib.Released", "UserLib.Settled"],
+               True: ["UserLib.Tank"]}
+
+
 @pytest.fixture(scope="module", params=[False, True], ids=["package folder", "single file"])
 def users_library(request, tmp_path_factory):
-    """``(lib, out, report)``: UserLib as a package folder or a single file, each beside a redefinition
-    of its classes, compared with rumoca into ``out``. Built and compared once per layout for the two
-    tests below (the redefinition test reuses the FMUs the comparison built into ``out/fmus``: the
-    incremental build finds them up to date by the content hashes of the very sources it reads, so it
-    compiles what it compiled here; its own check is rumoca's side, which reads the library again)."""
+    """``(lib, out, report, models)``: UserLib as a package folder or a single file, each beside a
+    redefinition of its classes, its :data:`USER_MODELS` compared with rumoca into ``out``. Built and
+    compared once per layout for the two tests below (the redefinition test reuses the FMUs the
+    comparison built into ``out/fmus``: the incremental build finds them up to date by the content
+    hashes of the very sources it reads, so it compiles what it compiled here; its own check is
+    rumoca's side, which reads the library again)."""
     tmp = tmp_path_factory.mktemp("userlib")
     lib = _beside_a_redefinition(tmp, request.param)
-    models = ["UserLib.Tank", "UserLib.Oscillator", "UserLib.Released", "UserLib.Settled"]
+    models = USER_MODELS[request.param]
     rep = cc.compare_with_compiler("rumoca", library=lib, models=models, out_dir=tmp / "out", plots=False)
-    return lib, tmp / "out", rep
+    return lib, tmp / "out", rep, models
 
 
 def test_a_users_library_is_compared(users_library):
     """A package folder or a single file, each beside a redefinition of its classes."""
-    lib, out, rep = users_library
-    models = ["UserLib.Tank", "UserLib.Oscillator", "UserLib.Released", "UserLib.Settled"]
-    assert list(rep.models) == models
+    lib, out, rep, models = users_library
+    assert list(rep.models) == models and "UserLib.Tank" in models
     assert rep.passed, rep.summary_line()
-    assert set(rep.models["UserLib.Oscillator"].signal_table()) == {"s", "v", "a"}
+    if "UserLib.Oscillator" in models:
+        assert set(rep.models["UserLib.Oscillator"].signal_table()) == {"s", "v", "a"}
     assert (out / "fmus" / "Tank_ME3.fmu").is_file()
     # measured <= 1.4e-8 (CVode at rtol 1e-12 restarted at each of the 1000 held inputs; DOP853 gave
     # 2e-10); the initial equations (h = h0; der(s) = der(v) = 0) give rumoca's start (also with the
@@ -301,7 +311,7 @@ def test_a_users_library_is_compared(users_library):
 def test_a_redefinition_beside_the_library_stays_out(users_library, tmp_path, capsys):
     """``compare --toolchain rumoca --library L1/UserLib``: rumoca reads the named library only. The
     control: handed the folder above it, rumoca itself stops on the sibling's Tank."""
-    lib, compared, _ = users_library
+    lib, compared, _, _ = users_library
     with pytest.raises(rumoca.RumocaError, match="Duplicate class 'UserLib.Tank'"):
         rumoca.Session(roots=[str(lib.parent)]).loads(wrapper_source("UserLib.Tank", {"q_in": InputSignal(1.0)}),
                                                       model="WmrCosimCheck", filename="WmrCosimCheck.mo")
