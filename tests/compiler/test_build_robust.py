@@ -28,6 +28,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from scipy.integrate import solve_ivp
 
+from orchestrate.cli import main
 from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
 from orchestrate.errors import WmrCosimError
@@ -270,16 +271,30 @@ def test_a_class_defined_twice_is_refused_naming_both_places(tmp_path):
                                f"defined at {pkg / 'package.mo'}:3; remove one")
 
 
-def _cli_build(library: Path, model: str, out: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestrate.cli", "build", "--library", str(library), "--model",
-                           model, "--out", str(out)], capture_output=True, text=True, timeout=120)
+#: The planted sources that a build reading them would never finish (a FIFO without a writer, /dev/zero):
+#: built by ``wmr-cosim build`` in a process of its own, which the timeout ends. The others are built by
+#: the CLI's entry function in this process (a separate interpreter costs 0.35 CPU-s and adds nothing:
+#: the exit code and the error line are main's).
+ENDLESS = ("fifo", "link-dev-zero")
+
+
+def _cli_build(library: Path, model: str, out: Path, capsys, *, own_process: bool) -> tuple[int, str]:
+    """``wmr-cosim build --library library --model model --out out``: ``(exit code, standard error)``."""
+    argv = ["build", "--library", str(library), "--model", model, "--out", str(out)]
+    if own_process:
+        proc = subprocess.run([sys.executable, "-m", "orchestrate.cli", *argv], capture_output=True, text=True,
+                              timeout=120)
+        return proc.returncode, proc.stderr
+    capsys.readouterr()
+    code = main(argv)
+    return code, capsys.readouterr().err
 
 
 @pytest.mark.parametrize("kind", ["fifo", "link-outside", "link-dev-zero", "integer-input"])
-def test_cli_refuses_planted_sources_with_exit_2(tmp_path, kind):
+def test_cli_refuses_planted_sources_with_exit_2(tmp_path, capsys, kind):
     """A FIFO ``.mo`` (reading it would block for ever), a link to a file outside the library or to
-    ``/dev/zero`` (endless), an Integer input: exit 2 within the timeout, one line naming the file,
-    nothing written to ``--out``."""
+    ``/dev/zero`` (endless), an Integer input: exit 2 (within the timeout, for the endless ones), one
+    line naming the file, nothing written to ``--out``."""
     pkg = _package(tmp_path, "Lib", {"Ok": _model("Ok", "")})
     target = pkg / "M.mo"
     if kind == "fifo":
@@ -296,8 +311,9 @@ def test_cli_refuses_planted_sources_with_exit_2(tmp_path, kind):
         target.write_text("within Lib;\n" + _model("M", "  input Integer n;\n"))
         expected = f"{target}:4: model Lib.M: unsupported construct: input Integer 'n'"
     out = tmp_path / "out"
-    proc = _cli_build(pkg, "Lib.M" if kind == "integer-input" else "Lib.Ok", out)
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and expected in lines[0], proc.stderr
+    code, stderr = _cli_build(pkg, "Lib.M" if kind == "integer-input" else "Lib.Ok", out, capsys,
+                              own_process=kind in ENDLESS)
+    assert code == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0], stderr
     assert not out.exists() or not list(out.glob("*.fmu"))
