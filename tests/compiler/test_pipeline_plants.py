@@ -40,9 +40,12 @@ INPUTS = {"Kinematic": (_velocities, 4.0), "RigidBody": (_torques, 2.0),
 RTOL, ATOL = 1e-10, 1e-12      # solve_ivp tolerances for both the FMU and the reference
 #: solve_ivp's method for both the FMU and the reference: the motor plants' currents settle within
 #: milliseconds (L/R), which limits DOP853's explicit steps by stability, not accuracy (7400 right-hand
-#: sides for 0.5 s at rtol 1e-10, against BDF's 1500 with its Jacobians); the same method on both sides,
-#: each an independent integration at RTOL/ATOL.
-METHOD = {"Kinematic": "DOP853", "RigidBody": "DOP853", "MotorDriven": "BDF", "MotorDrivenFlat": "BDF"}
+#: sides for 0.5 s at rtol 1e-10). LSODA (ODEPACK: Adams, switched to BDF where the problem is stiff,
+#: its steps in compiled code) takes a quarter of the CPU of scipy's BDF in Python here (0.05 against
+#: 0.19 s for 0.5 s of MotorDriven) and meets BDF's reference within 4e-9. The same method on both
+#: sides, each an independent integration at RTOL/ATOL: measured, the FMU is within 1.9e-12 of the
+#: reference under the time-varying inputs and 9.2e-10 in the parameter test, against a bound of 1e-6.
+METHOD = {"Kinematic": "DOP853", "RigidBody": "DOP853", "MotorDriven": "LSODA", "MotorDrivenFlat": "LSODA"}
 
 
 @pytest.fixture(scope="module")
