@@ -165,15 +165,34 @@ def test_directional_derivatives_give_the_finite_difference_jacobian(fmus, short
     assert np.abs(jac).max() > 0.1
 
 
+#: The CS test's communication points: 10 ms steps over 0.5 s.
+CS_GRID = np.linspace(0.0, 0.5, 51)
+
+
+@pytest.fixture(scope="module")
+def held_reference(fmus):
+    """``held_reference(short)``: the CS test's reference for the plant ``short``, integrated on first use
+    and read-only; it does not depend on the CS variant, so its CS3 and CS2 FMUs are held to one run."""
+    cache: dict[str, np.ndarray] = {}
+
+    def get(short: str) -> np.ndarray:
+        if short not in cache:
+            cache[short] = me_held_inputs(fmus[(short, "ME3")], CS_GRID, INPUTS[short][0], outputs=PLANTS[short][6])
+            cache[short].setflags(write=False)
+        return cache[short]
+
+    return get
+
+
 @pytest.mark.parametrize("short", list(PLANTS))
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
-def test_cosim_fmus_agree_with_solve_ivp_on_the_me_fmu(fmus, short, variant):
+def test_cosim_fmus_agree_with_solve_ivp_on_the_me_fmu(fmus, held_reference, short, variant):
     # the reference: scipy's DOP853 (rtol 1e-12) on the ME FMU's derivatives, the inputs held over each
     # 10 ms communication step as the CS FMU holds them; the CS FMU at its default tolerance
     u_of, _ = INPUTS[short]
     outputs = PLANTS[short][6]
-    grid = np.linspace(0.0, 0.5, 51)
-    me = me_held_inputs(fmus[(short, "ME3")], grid, u_of, outputs=outputs)
+    grid = CS_GRID
+    me = held_reference(short)
     cs = cs_run(fmus[(short, variant)], grid, u_of, outputs=outputs)
     # DEFAULT_TOLERANCE 1e-9 per step: measured <= 1.3e-10 of each output's range (the motor plants'
     # currents; 1.2e-13 with 1e-12 passed, the reference's floor); 1e-8 of the range is the project's bound
