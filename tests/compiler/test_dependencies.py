@@ -47,6 +47,12 @@ def _check_variant(fmu, variant: str, seed: int = 7) -> tuple[dict[str, set[str]
     rng = np.random.default_rng(seed)
     fmi3 = variant.endswith("3")  # parameters are run-time knowns in FMI 3 only
     plant = test_plant(fmu)
+    # each perturbation re-initializes: reset the one instance (fmi2Reset/fmi3Reset, what a sweep's
+    # worker does, tests/studies/test_sweep.py) rather than load the library anew each time (fmpy's
+    # function loading was half of these checks' CPU). A reset that kept a perturbed value would show as
+    # a known changing what it should not (a failure); the checks below that a listed known does move
+    # its unknown (delta_d's time, w_R's r and L, every feedthrough list) fail if a start value is lost.
+    plant.keep_instance = True
     runtime = (check_me_runtime if variant.startswith("ME") else check_cs_runtime)(plant, rng, parameters=fmi3)
     return runtime, check_initial(plant, rng, PIECEWISE_CONSTANT.get(Path(fmu).name.rsplit("_", 1)[0], ()))
 
