@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -39,9 +40,12 @@ INPUTS = {"Kinematic": (_velocities, 4.0), "RigidBody": (_torques, 2.0),
 RTOL, ATOL = 1e-10, 1e-12      # solve_ivp tolerances for both the FMU and the reference
 #: solve_ivp's method for both the FMU and the reference: the motor plants' currents settle within
 #: milliseconds (L/R), which limits DOP853's explicit steps by stability, not accuracy (7400 right-hand
-#: sides for 0.5 s at rtol 1e-10, against BDF's 1500 with its Jacobians); the same method on both sides,
-#: each an independent integration at RTOL/ATOL.
-METHOD = {"Kinematic": "DOP853", "RigidBody": "DOP853", "MotorDriven": "BDF", "MotorDrivenFlat": "BDF"}
+#: sides for 0.5 s at rtol 1e-10). LSODA (ODEPACK: Adams, switched to BDF where the problem is stiff,
+#: its steps in compiled code) takes a quarter of the CPU of scipy's BDF in Python here (0.05 against
+#: 0.19 s for 0.5 s of MotorDriven) and meets BDF's reference within 4e-9. The same method on both
+#: sides, each an independent integration at RTOL/ATOL: measured, the FMU is within 1.9e-12 of the
+#: reference under the time-varying inputs and 9.2e-10 in the parameter test, against a bound of 1e-6.
+METHOD = {"Kinematic": "DOP853", "RigidBody": "DOP853", "MotorDriven": "LSODA", "MotorDrivenFlat": "LSODA"}
 
 
 @pytest.fixture(scope="module")
@@ -161,15 +165,34 @@ def test_directional_derivatives_give_the_finite_difference_jacobian(fmus, short
     assert np.abs(jac).max() > 0.1
 
 
+#: The CS test's communication points: 10 ms steps over 0.5 s.
+CS_GRID = np.linspace(0.0, 0.5, 51)
+
+
+@pytest.fixture(scope="module")
+def held_reference(fmus):
+    """``held_reference(short)``: the CS test's reference for the plant ``short``, integrated on first use
+    and read-only; it does not depend on the CS variant, so its CS3 and CS2 FMUs are held to one run."""
+    cache: dict[str, np.ndarray] = {}
+
+    def get(short: str) -> np.ndarray:
+        if short not in cache:
+            cache[short] = me_held_inputs(fmus[(short, "ME3")], CS_GRID, INPUTS[short][0], outputs=PLANTS[short][6])
+            cache[short].setflags(write=False)
+        return cache[short]
+
+    return get
+
+
 @pytest.mark.parametrize("short", list(PLANTS))
 @pytest.mark.parametrize("variant", ["CS3", "CS2"])
-def test_cosim_fmus_agree_with_solve_ivp_on_the_me_fmu(fmus, short, variant):
+def test_cosim_fmus_agree_with_solve_ivp_on_the_me_fmu(fmus, held_reference, short, variant):
     # the reference: scipy's DOP853 (rtol 1e-12) on the ME FMU's derivatives, the inputs held over each
     # 10 ms communication step as the CS FMU holds them; the CS FMU at its default tolerance
     u_of, _ = INPUTS[short]
     outputs = PLANTS[short][6]
-    grid = np.linspace(0.0, 0.5, 51)
-    me = me_held_inputs(fmus[(short, "ME3")], grid, u_of, outputs=outputs)
+    grid = CS_GRID
+    me = held_reference(short)
     cs = cs_run(fmus[(short, variant)], grid, u_of, outputs=outputs)
     # DEFAULT_TOLERANCE 1e-9 per step: measured <= 1.3e-10 of each output's range (the motor plants'
     # currents; 1.2e-13 with 1e-12 passed, the reference's floor); 1e-8 of the range is the project's bound
@@ -182,12 +205,52 @@ def _stamps(out: Path) -> dict[str, int]:
     return {p.name: p.stat().st_mtime_ns for p in sorted(out.glob("*.fmu"))}
 
 
+def _copies_of_the_me_fmu(monkeypatch) -> list[str]:
+    """Replace the pipeline's ME2 and CS wrappers by a copy of the staged ME3 FMU; return the log of
+    the variants so written (``"ME2"``, ``"CS3"``, ``"CS2"``, one per call, in the order called).
+
+    The incremental-build test checks ``build_all``'s bookkeeping (which model it rebuilds, its
+    records, the staging and the atomic moves of all four files); the variants' content does not
+    enter it. The wrappers' gcc runs (1.3 CPU-s of each of the six model builds here) are
+    tested where their content is: test_cosim_wrap.py, test_me2_wrap.py, and every default model's real
+    four FMUs from ``build_all`` (``built_fmus``, validated above). The front end and the ME3 writer
+    stay real: the syntax error below is the front end's, the ME3 FMU the writer's."""
+    from orchestrate.compiler import pipeline
+
+    written: list[str] = []
+
+    def copy(me3: Path, out_path: Path, *, fmi_version: int | None = None, **_kwargs) -> Path:
+        written.append("ME2" if fmi_version is None else f"CS{fmi_version}")
+        assert zipfile.is_zipfile(me3) and out_path.parent == me3.parent   # the staged ME3, in the staging folder
+        shutil.copyfile(me3, out_path)
+        return out_path
+
+    monkeypatch.setattr(pipeline, "wrap_me2", copy)
+    monkeypatch.setattr(pipeline, "wrap_cosim", copy)
+    return written
+
+
+#: The files of modelica/WMR that Kinematic and RigidBody are built from (their records' sources) and the
+#: package.order beside them: the incremental-build test copies these only, as the front end parses every
+#: file of the library it is given (0.2 CPU-s for these 18, 0.8 for all 50 of WMR, at each of the six builds).
+INCREMENTAL_FILES = ("package.mo", "package.order", "Units.mo", "Plants/package.mo", "Plants/package.order",
+                     "Plants/Kinematic.mo", "Plants/RigidBody.mo", "Plants/BaseClasses/package.mo",
+                     "Plants/BaseClasses/package.order", "Plants/BaseClasses/BodyOutputs.mo",
+                     "Plants/BaseClasses/BodyParameters.mo", "Components/package.mo", "Components/package.order",
+                     "Components/DiffDriveBody.mo", "Components/TorqueSource.mo", "Interfaces/package.mo",
+                     "Interfaces/package.order", "Interfaces/Flange.mo")
+
+
 def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_path, monkeypatch):
     src, out = tmp_path / "modelica", tmp_path / "fmus"
-    shutil.copytree(REPO / "modelica" / "WMR", src / "WMR")
+    for rel in INCREMENTAL_FILES:
+        (src / "WMR" / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(REPO / "modelica" / "WMR" / rel, src / "WMR" / rel)
     models = {"Kinematic": "WMR.Plants.Kinematic", "RigidBody": "WMR.Plants.RigidBody"}
+    wrapped = _copies_of_the_me_fmu(monkeypatch)
     messages: list[str] = []
     first = build_all(src, out, models=models, progress=messages.append)
+    assert wrapped == ["ME2", "CS3", "CS2"] * 2             # every variant of both models, through the wrappers
     assert set(first) == set(models)
     assert all(re.fullmatch(r"building (Kinematic|RigidBody) \.\.\. \d+\.\d s", m) for m in messages)
     before = _stamps(out)
@@ -242,6 +305,7 @@ def test_incremental_build_skips_unchanged_models_and_rebuilds_touched_ones(tmp_
     assert _stamps(out) == before
     assert sorted(p.name for p in out.iterdir()) == sorted([*before, ".build"])
     monkeypatch.undo()
+    _copies_of_the_me_fmu(monkeypatch)
     messages.clear()
     build_all(src, out, models=models, progress=messages.append)   # the failed model is rebuilt
     assert messages[0].startswith("building Kinematic") and messages[1] == "RigidBody up to date"
