@@ -39,7 +39,7 @@ from typing import Callable
 
 from orchestrate.compiler.cosim_wrap import wrap_cosim
 from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE, write_me_fmu
-from orchestrate.compiler.frontend import load_explicit_ode, model_source_files, ModelicaBuildError
+from orchestrate.compiler.frontend import ParseCache, load_explicit_ode, model_source_files, ModelicaBuildError
 from orchestrate.compiler.me2_wrap import wrap_me2
 from orchestrate.textfile import atomic_write_text
 
@@ -280,18 +280,20 @@ class _StageReport:
 
 
 def build_model(modelica_dir: Path, model_name: str, fmus: dict[str, Path],
-                *, step: float | None = None, stages: Callable[[str], None] | None = None) -> list[Path]:
+                *, step: float | None = None, stages: Callable[[str], None] | None = None,
+                cache: ParseCache | None = None) -> list[Path]:
     """Build the FMUs ``{variant: path}`` of ``model_name``; return its Modelica sources.
 
     All FMUs are built in a staging directory next to the targets and moved into place
     only when every one succeeded (``step``: the CS FMUs' ``stepSize``, default the model's experiment
     ``Interval``, else :data:`COSIM_STEP`); the four FMUs share the objects gcc compiled for the model's
     CasADi code (:func:`~.fmu_writer.compile_shared_library`). ``stages(name)`` is called as each
-    stage starts (the front end's, then each FMU). Raises :class:`~.frontend.ModelicaBuildError` or
+    stage starts (the front end's, then each FMU); ``cache``: the build's parsed files
+    (:class:`~.frontend.ParseCache`). Raises :class:`~.frontend.ModelicaBuildError` or
     :class:`~.fmu_writer.FMUBuildError`.
     """
     stage = stages or (lambda _name: None)
-    ode = load_explicit_ode(modelica_dir, model_name, progress=stage)
+    ode = load_explicit_ode(modelica_dir, model_name, progress=stage, cache=cache)
     out_dir = next(iter(fmus.values())).parent
     out_dir.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
@@ -345,6 +347,7 @@ def build_all(
     say = progress or (lambda _msg: None)
     code = _code_version()
     result: dict[str, dict[str, Path]] = {}
+    cache = ParseCache()  # the library's files, parsed once for all the models of this build
     for short, model_name in models.items():
         fmus = _fmu_paths(out_dir, short)
         record_path = _record_path(out_dir, short)
@@ -363,7 +366,7 @@ def build_all(
         t0 = time.perf_counter()
         report = _StageReport(short, stages)
         try:
-            sources = build_model(modelica_dir, model_name, fmus, stages=report)
+            sources = build_model(modelica_dir, model_name, fmus, stages=report, cache=cache)
         finally:
             report.done()
         seconds = time.perf_counter() - t0

@@ -77,7 +77,10 @@ def test_public_names_of_the_single_module_are_importable():
     from orchestrate.compiler.frontend import events, load, parse
     from orchestrate.compiler.modelica_source import ModelicaBuildError
 
-    assert set(frontend.__all__) == {"HYSTERESIS", "ModelicaBuildError", "load_explicit_ode", "model_source_files"}
+    # the old module's names, and ParseCache (added since: a build's parsed files, test_parse_cache.py)
+    assert set(frontend.__all__) == {"HYSTERESIS", "ModelicaBuildError", "load_explicit_ode", "model_source_files",
+                                     "ParseCache"}
+    assert frontend.ParseCache is parse.ParseCache
     assert frontend.load_explicit_ode is load.load_explicit_ode
     assert frontend.model_source_files is parse.model_source_files
     assert frontend.ModelicaBuildError is ModelicaBuildError

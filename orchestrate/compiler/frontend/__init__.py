@@ -88,6 +88,6 @@ from __future__ import annotations
 from ..modelica_source import ModelicaBuildError
 from .events import HYSTERESIS
 from .load import load_explicit_ode
-from .parse import model_source_files
+from .parse import ParseCache, model_source_files
 
-__all__ = ["HYSTERESIS", "ModelicaBuildError", "load_explicit_ode", "model_source_files"]
+__all__ = ["HYSTERESIS", "ModelicaBuildError", "ParseCache", "load_explicit_ode", "model_source_files"]

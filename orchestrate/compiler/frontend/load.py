@@ -21,13 +21,14 @@ from .events import build_events, take_held
 from .experiment import model_experiment
 from .initial import InitialSystem
 from .parameters import ParameterSubstitution, check_parameters
-from .parse import declarations, dependency_files, find_class, model_source_files, parse_library, raise_at
+from .parse import ParseCache, declarations, dependency_files, find_class, model_source_files, parse_library, raise_at
 from .text import TOP, one_line, strip_top, xml_text
 from .translate import to_sx, translate
 
 
 def load_explicit_ode(modelica_dir: Path, model_name: str, *,
-                      progress: Callable[[str], None] | None = None) -> ExplicitODE:
+                      progress: Callable[[str], None] | None = None,
+                      cache: ParseCache | None = None) -> ExplicitODE:
     """Load ``model_name`` (e.g. ``"WMR.Plants.Kinematic"``) from ``modelica_dir``.
 
     Parameters
@@ -39,6 +40,9 @@ def load_explicit_ode(modelica_dir: Path, model_name: str, *,
     progress : callable, optional
         ``progress(stage)`` is called as each stage starts (``"parsing 3 files (420 lines)"``,
         ``"flattening (pymoca)"``, ``"solving 12 equations"``, ...).
+    cache : ParseCache, optional
+        The parsed files of a build that loads several models of one library (:class:`ParseCache`);
+        by default every file is parsed.
 
     Returns
     -------
@@ -62,7 +66,7 @@ def load_explicit_ode(modelica_dir: Path, model_name: str, *,
     modelica_dir = Path(modelica_dir)
     files = model_source_files(modelica_dir, model_name)
     try:
-        return _with_deep_stack(lambda: _load(modelica_dir, model_name, files, progress or (lambda _s: None)))
+        return _with_deep_stack(lambda: _load(model_name, files, progress or (lambda _s: None), cache))
     except RecursionError:
         path, line = longest_statement(files)
         raise ModelicaBuildError(f"{path}:{line}: model {model_name}: an expression nested too deeply for pymoca "
@@ -112,9 +116,10 @@ def _with_deep_stack(work: Callable[[], ExplicitODE]) -> ExplicitODE:
     return result["value"]
 
 
-def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Callable[[str], None]) -> ExplicitODE:
+def _load(model_name: str, files: list[Path], progress: Callable[[str], None],
+          cache: ParseCache | None) -> ExplicitODE:
     """:func:`load_explicit_ode` in the calling thread: the stages in their order."""
-    model = _Model(model_name, files, progress)
+    model = _Model(model_name, files, progress, cache)
     model.translate()
     model.solve()
     return model.assemble()
@@ -123,10 +128,11 @@ def _load(modelica_dir: Path, model_name: str, files: list[Path], progress: Call
 class _Model:
     """One model on its way through the stages; each stage reads what the ones before it left."""
 
-    def __init__(self, model_name: str, files: list[Path], progress: Callable[[str], None]) -> None:
+    def __init__(self, model_name: str, files: list[Path], progress: Callable[[str], None],
+                 cache: ParseCache | None = None) -> None:
         progress(f"parsing {len(files)} file{'s' if len(files) != 1 else ''}")
         self.name, self.files, self.progress = model_name, files, progress
-        self.tree, self.class_files = parse_library(files, model_name)
+        self.tree, self.class_files = parse_library(files, model_name, cache)
         self.model_file = self.class_files.get(model_name)
         self.cls = find_class(self.tree, model_name)
         if self.cls is None or self.model_file is None:

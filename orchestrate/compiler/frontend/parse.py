@@ -3,6 +3,8 @@ flattening loses)."""
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
@@ -34,15 +36,65 @@ def model_source_files(modelica_dir: Path, model_name: str) -> list[Path]:
     return library_files(modelica_dir, model_name)
 
 
-def parse_library(files: list[Path], model_name: str):
-    """Parse every file; return the merged pymoca tree and ``{class full name: file}``."""
+class ParseCache:
+    """The files one build has parsed, so that its next model does not parse them again.
+
+    Each model is loaded from its whole library (:func:`model_source_files`: the 42 files of ``WMR``),
+    and pymoca's ANTLR parser takes about 0.6 CPU-s for them, some 90 % of loading a small model; a
+    build of the ten project models parsed the same files ten times. One cache serves one build
+    (``build_all`` makes it and passes it down; there is no global one). A file is parsed once per
+    path and content (the SHA-256 of the text read, so a file changed between two models is parsed
+    again), and every load gets a copy of its own -- a pickle made in memory at parse time (about
+    0.01 s to load for the whole library) -- since the later stages change the tree they are given.
+    A tree that cannot be pickled (nested too deep for it) is simply parsed each time.
+
+    Attributes
+    ----------
+    parsed : int
+        How many times a file was parsed (not served from the cache).
+    """
+
+    def __init__(self) -> None:
+        self.parsed = 0
+        self._trees: dict[tuple[str, str], bytes] = {}
+
+    def parse(self, text: str, path: Path):
+        """``parse_modelica(text, path)``, or a fresh copy of the tree it gave for the same path and text.
+
+        Parameters
+        ----------
+        text : str
+            The file's text, as read.
+        path : Path
+            The file (it is part of the key: the tree records it in each declaration's place).
+
+        Returns
+        -------
+        pymoca.parser.ModelicaFile
+            The parsed file, the caller's own to change.
+        """
+        key = (str(path), hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest())
+        blob = self._trees.get(key)
+        if blob is not None:
+            return pickle.loads(blob)  # our own bytes, made in this process from our own tree
+        self.parsed += 1
+        modelica_file = parse_modelica(text, path)
+        try:
+            self._trees[key] = pickle.dumps(modelica_file, protocol=pickle.HIGHEST_PROTOCOL)
+        except (RecursionError, pickle.PicklingError, TypeError, AttributeError):
+            pass  # parsed again next time
+        return modelica_file
+
+
+def parse_library(files: list[Path], model_name: str, cache: ParseCache | None = None):
+    """Parse every file (through ``cache`` when given); return the merged pymoca tree and ``{class full name: file}``."""
     from pymoca import parser
 
     tree, class_files, class_lines = None, {}, {}
     for path in files:
         text = read_source(path)
         try:
-            modelica_file = parse_modelica(text, path)
+            modelica_file = parse_modelica(text, path) if cache is None else cache.parse(text, path)
         except RecursionError:
             raise
         except parser.ModelicaSyntaxError as exc:
