@@ -31,11 +31,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import os
 import re
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -183,9 +180,13 @@ def _workspace(tmp_path: Path) -> Path:
 @pytest.mark.parametrize("page", [p.relative_to(ROOT).as_posix() for p in PAGES
                                   if any(c.startswith("wmr-cosim ") for c in
                                          console_commands(p.read_text(encoding="utf-8")))])
-def test_the_short_commands_run(page, tmp_path, built_fmus):
+def test_the_short_commands_run(page, tmp_path, built_fmus, monkeypatch, capsys):
+    """Each command through ``main`` (what the ``wmr-cosim`` console script calls) in this process, in
+    the page's folder: what is checked is its exit code, which needs no process of its own (no signal,
+    no terminal, no interpreter exit); a process per command cost its interpreter start and imports."""
     cwd = _workspace(tmp_path)
-    env = dict(os.environ, MPLBACKEND="Agg")
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
     ran = 0
     for command in console_commands((ROOT / page).read_text(encoding="utf-8")):
         argv = shlex.split(command)
@@ -194,10 +195,10 @@ def test_the_short_commands_run(page, tmp_path, built_fmus):
         if not all((cwd / f).exists() for f in _inputs(argv[2:])):
             continue            # a file the reader brings: parsed above
         full = argv[1:] + CHEAP.get(argv[1], [])
-        p = subprocess.run([sys.executable, "-m", "orchestrate.cli", *full], capture_output=True, text=True,
-                           cwd=cwd, env=env, timeout=600)
+        capsys.readouterr()
+        rc = main(full)
         ok = (0, 1) if argv[1] == "compare" else (0,)
-        assert p.returncode in ok, f"{page}: {' '.join(full)} exited {p.returncode}: {p.stderr.strip()[-1500:]}"
+        assert rc in ok, f"{page}: {' '.join(full)} exited {rc}: {capsys.readouterr().err.strip()[-1500:]}"
         ran += 1
     if ran == 0:
         pytest.skip(f"{page}: every command is a study, a build or names a file the reader brings (parsed above)")
