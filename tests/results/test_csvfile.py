@@ -40,6 +40,17 @@ def _hard_values(rng) -> np.ndarray:
     return v[: len(v) // 13 * 13].reshape(-1, 13)
 
 
+def _end_of_row(text: bytes, n: int) -> int:
+    """The offset just past the ``n``-th CRLF of ``text`` (all of it if it has fewer rows)."""
+    end = 0
+    for _ in range(n):
+        at = text.find(b"\r\n", end)
+        if at < 0:
+            return len(text)
+        end = at + 2
+    return end
+
+
 @pytest.mark.parametrize("kind", ["random bit patterns", "hard values"])
 def test_writer_bytes_are_csv_writer_with_repr(kind):
     rng = np.random.default_rng(15)
@@ -48,7 +59,12 @@ def test_writer_bytes_are_csv_writer_with_repr(kind):
     ref = reference_bytes(rows)
     assert native_formatter() is not None, "gcc is part of the set-up: the C formatter must build"
     assert rows_bytes(rows) == ref
-    assert rows_text(rows).encode() == ref                      # the fallback without gcc
+    # the fallback without gcc: Python's own repr of the nested list, the reference's repr, so no value can
+    # come out differently -- what it can get wrong is the layout (separators, line ends), the same for every
+    # row. All of the hard values (every binade, subnormals, nan, inf); of the random bit patterns the first
+    # 10 000 rows: a repr per value of all 200 000 (4 CPU-s) only repeated the reference's own repr.
+    fallback_rows = len(rows) if kind == "hard values" else 10_000
+    assert rows_text(rows[:fallback_rows]).encode() == ref[:_end_of_row(ref, fallback_rows)]
 
 
 def test_values_read_back_bit_for_bit(tmp_path):
