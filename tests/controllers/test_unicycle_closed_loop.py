@@ -42,8 +42,11 @@ def reference_law(t: float, pose: np.ndarray, zd: np.ndarray, g: DixonGains, set
     return v, omega, zd_dot, 0.5 * w**2 + 0.5 * zt @ zt  # (30)
 
 
-def closed_loop(g: DixonGains, pose0, setpoint, t_end: float, n: int = 3001):
-    """Integrate unicycle + regulator (continuous oscillator) with DOP853, rtol 1e-11."""
+def closed_loop(g: DixonGains, pose0, setpoint, t_end: float, n: int | None = 3001):
+    """Integrate unicycle + regulator (continuous oscillator) with DOP853, rtol 1e-11.
+
+    ``n`` even points and every step (:func:`sampled`, from the dense solution); ``n=None``: the steps
+    alone, the solver's own states, without the dense output (a fifth of the cost of a long run)."""
     reg = DixonRegulator(g, setpoint)
     row = np.empty(len(reg.signal_names))
 
@@ -52,9 +55,16 @@ def closed_loop(g: DixonGains, pose0, setpoint, t_end: float, n: int = 3001):
         return [row[0] * math.cos(s[2]), row[0] * math.sin(s[2]), row[1], reg.derivative(t, s[:3], s[3:])[0]]
 
     sol = solve_ivp(rhs, (0.0, t_end), np.r_[pose0, reg.initial_state()], method="DOP853",
-                    rtol=1e-11, atol=1e-12, dense_output=True)
+                    rtol=1e-11, atol=1e-12, dense_output=n is not None)
     assert sol.success, sol.message
+    if n is None:
+        return (sol.t, sol.y, signal_rows(reg, sol.t, sol.y), sol)
     return (*sampled(sol, reg, t_end, n), sol)
+
+
+def signal_rows(reg: DixonRegulator, ts: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """The regulator's signal row at each time of ``ts`` and its column of ``states``."""
+    return np.array([reg.signals(t, states[:3, i], states[3:, i]).copy() for i, t in enumerate(ts)])
 
 
 def sampled(sol, reg: DixonRegulator, t_end: float, n: int = 3001):
@@ -62,8 +72,7 @@ def sampled(sol, reg: DixonRegulator, t_end: float, n: int = 3001):
     every step the solver took there, the regulator's signal row at each."""
     ts = np.unique(np.r_[np.linspace(0.0, t_end, n), sol.t[sol.t <= t_end]])
     states = sol.sol(ts)
-    sig = np.array([reg.signals(t, states[:3, i], states[3:, i]).copy() for i, t in enumerate(ts)])
-    return ts, states, sig
+    return ts, states, signal_rows(reg, ts, states)
 
 
 SP0 = (0.0, 0.0, 0.0)
@@ -165,11 +174,14 @@ def test_120s_with_default_floor_is_finite_and_ends_in_delta_min_ball(err0, setp
 
     Bound from (37): |theta~| <= r and |(x~, y~)| <= sqrt(r^2 + (|w| + r^2/2)^2/4) with
     r = delta_d(120) + |Psi(0)| e^{-120 k} = delta_min (1 + 2e-7) + ~1e-15, i.e. <= 1.0001 delta_min.
+    Checked at every step the solver took (its own states, the last at t = 120 s): points interpolated
+    between them (2001 even ones, with the dense output they need) add nothing that can overflow.
     """
     g = DixonGains()
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no overflow / invalid-value RuntimeWarnings anywhere
-        ts, s, sig, _ = closed_loop(g, np.add(err0, setpoint), setpoint, t_end=120.0, n=2001)
+        ts, s, sig, _ = closed_loop(g, np.add(err0, setpoint), setpoint, t_end=120.0, n=None)
+    assert ts[-1] == 120.0 and len(ts) > 100
     assert np.all(np.isfinite(sig)) and np.all(np.isfinite(s))
     e = pose_error(s[:3, -1], setpoint)
     th_bound, pos_bound = _pose_envelope(g, sig[0, 8], ts[-1:])
