@@ -30,11 +30,11 @@ V3_FLOOR = 1e-9  # below this V3 is dominated by the solver's atol = 1e-10 on th
 REQUIRED = ("V_R", "V_L", "i_R", "i_L", "i_R_ref", "i_L_ref")
 
 
-def _run(path, make, params, *, mode="sampled", stop_time, step=H):
+def _run(path, make, params, *, mode="sampled", stop_time, step=H, solver=None):
     plant = open_plant(path)
     ctrl = make(params | ({"sample_time": step} if mode == "sampled" else {}), SETPOINT, plant)
     res = simulate(plant, ctrl, stop_time=stop_time, step=step, mode=mode, initial_pose=START,
-                   rtol=1e-9, atol=1e-10)
+                   rtol=1e-9, atol=1e-10, solver=solver)
     assert res.status == "completed"
     return res, ctrl
 
@@ -46,8 +46,13 @@ def motor(built_fmus):
 
 @pytest.fixture(scope="module")
 def sampled_runs(motor):
-    """25 s at h = 1 ms, default gains: the PI cascade on ME3 (master RK4), the voltage law on CS2 (its own integrator)."""
-    return {"cascade": _run(motor["ME3"], make_backstepping_current, DEFAULT, stop_time=25.0),
+    """25 s at h = 1 ms, default gains: the PI cascade on ME3 (master RK4), the voltage law on CS2 (its own integrator).
+
+    RK4 named: since the master's sampled-mode default became CVode, this run was CVode restarted at
+    each of the 25 000 samples (56 evaluations of the FMU per step, 10 CPU-s against RK4's 3.5); the
+    figures in the tests' docstrings agree on both (V3 2.2e-12 of V3(0), current error 5.8 %); CVode on
+    the closed loop of this plant is tests/cosim/test_integrators.py's."""
+    return {"cascade": _run(motor["ME3"], make_backstepping_current, DEFAULT, stop_time=25.0, solver="rk4"),
             "voltage": _run(motor["CS2"], make_voltage_backstepping, DEFAULT, stop_time=25.0)}
 
 
