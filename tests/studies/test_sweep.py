@@ -222,8 +222,15 @@ def _descendants(pid: int) -> list[int]:
     return kids + [g for k in kids for g in _descendants(k)]
 
 
-@pytest.mark.parametrize("executor", ["processes", "dask"])
-@pytest.mark.parametrize("signum, code", [(2, 130), (15, 143)], ids=["SIGINT", "SIGTERM"])
+#: Each signal on the process pool; SIGTERM (the one that left workers running) on Dask. The sweep's
+#: process takes SIGINT and SIGTERM through one handler (orchestrate.errors.signals_as_interrupts: both
+#: raise SignalReceived, whose signum sets only the status word and the exit code, checked here on the
+#: pool), and execute_dask has no branch on the signal: SIGINT on Dask ran that same path again, at the
+#: cost of a Dask cluster's start (4 CPU-s).
+SIGNALLED = [("processes", 2, 130), ("processes", 15, 143), ("dask", 15, 143)]
+
+
+@pytest.mark.parametrize("executor, signum, code", SIGNALLED, ids=["SIGINT-processes", "SIGTERM-processes", "SIGTERM-dask"])
 def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, tmp_path, signum, code, executor):
     """A sweep on 2 worker processes (a process pool, or the embedded Dask LocalCluster: its nannies
     and their workers), signalled while its long runs are in flight: exit code 130/143 within seconds,
