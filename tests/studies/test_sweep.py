@@ -94,46 +94,58 @@ def test_tasks_are_reproducible_prefix_stable_and_inside_the_box(plant_path):
         make_tasks(5, 1, plant=plant_path, controller="pid")
 
 
-def test_paper_law_converges_in_every_run_of_a_200_pose_sweep(plant_path, tmp_path):
-    """Theorem 1 on the FMU: 200 random poses (|x|, |y| <= 2 m, any heading), h = 0.05 s, two worker processes,
-    default gains: every run settles to 1 cm and 1 deg. The settling time is governed by delta_d (17) reaching
-    ~1 cm (dixon_settling_estimate, 42.4 s for the defaults): all runs settle before 1.15 times that."""
+@pytest.fixture(scope="module")
+def sweep_200(plant_path, tmp_path_factory):
+    """``(result, progress calls, folder)`` of the 200-pose sweep (seed 2024) on two worker processes,
+    made once: its first 16 runs are also the process pool's side of the executors' comparison."""
     seen = []
 
     def progress(done, total):  # each record is on disk before it is reported
         seen.append(done)
-    res = sweep(200, 2024, tmp_path / "sweep", workers=2, plant=plant_path, progress=progress)
+    out = tmp_path_factory.mktemp("sweep-200") / "sweep"
+    return sweep(200, 2024, out, workers=2, plant=plant_path, progress=progress), seen, out
+
+
+def test_paper_law_converges_in_every_run_of_a_200_pose_sweep(sweep_200):
+    """Theorem 1 on the FMU: 200 random poses (|x|, |y| <= 2 m, any heading), h = 0.05 s, two worker processes,
+    default gains: every run settles to 1 cm and 1 deg. The settling time is governed by delta_d (17) reaching
+    ~1 cm (dixon_settling_estimate, 42.4 s for the defaults): all runs settle before 1.15 times that."""
+    res, seen, folder = sweep_200
     assert res.n == 200 and not res.failed
     assert res.converged_fraction == 1.0, [r["index"] for r in res.runs if not r["converged"]]
     st = res.settling_times
     assert np.all(st > 0) and np.max(st) <= 1.15 * dixon_settling_estimate()
     assert seen == list(range(1, 201))
-    files = sorted((tmp_path / "sweep" / "runs").glob("run_*.json"))
+    files = sorted((folder / "runs").glob("run_*.json"))
     assert len(files) == 200
     assert json.loads(files[17].read_text()) == res.runs[17]  # the record in memory is the one on disk
-    summary = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    summary = json.loads((folder / "sweep.json").read_text())
     assert summary["converged"] == 200 and summary["settling_time_s"]["max"] == pytest.approx(np.max(st))
     # no gains given: sweep.json names the ones that ran (DixonGains' defaults), not {}
     from dataclasses import asdict
     from orchestrate.controllers.dixon.gains import DixonGains
     assert summary["config"]["gains"] == asdict(DixonGains()) | {"phase0": "aligned"}
-    assert len((tmp_path / "sweep" / "runs.csv").read_text().splitlines()) == 201
-    assert (tmp_path / "sweep" / "settling_hist.png").stat().st_size > 0
-    assert (tmp_path / "sweep" / "initial_poses.png").stat().st_size > 0
+    assert len((folder / "runs.csv").read_text().splitlines()) == 201
+    assert (folder / "settling_hist.png").stat().st_size > 0
+    assert (folder / "initial_poses.png").stat().st_size > 0
 
 
-def test_process_dask_and_inline_executors_give_the_same_runs(plant_path, tmp_path):
+def test_process_dask_and_inline_executors_give_the_same_runs(plant_path, tmp_path, sweep_200):
     """Same seed: identical records (bit for bit) from this process, two spawned processes, and a Dask
-    LocalCluster of two worker processes started here, as a user would give its address."""
+    LocalCluster of two worker processes started here, as a user would give its address. The spawned
+    processes' 16 runs are the first 16 of the 200-pose sweep (the first m runs of a sweep of n > m are
+    the runs of the sweep of m: the same tasks, test_tasks_are_reproducible_prefix_stable_and_inside_the_box),
+    taken from its fixture instead of a pool started again for them."""
     import distributed   # a runtime dependency (dask[distributed]): no skip
-    inline = sweep(16, 5, tmp_path / "inline", workers=0, plant=plant_path, plots=False)
-    procs = sweep(16, 5, tmp_path / "procs", workers=2, plant=plant_path, plots=False)
+    inline = sweep(16, 2024, tmp_path / "inline", workers=0, plant=plant_path, plots=False)
+    procs, _, _ = sweep_200
+    procs_runs = procs.runs[:16]
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        dask = sweep(16, 5, tmp_path / "dask", workers=2, dask_address=cluster.scheduler_address,
+        dask = sweep(16, 2024, tmp_path / "dask", workers=2, dask_address=cluster.scheduler_address,
                      plant=plant_path, plots=False)
     assert dask.config["executor"].startswith("dask") and procs.config["executor"] == "processes x2"
-    assert comparable(inline.runs) == comparable(procs.runs) == comparable(dask.runs)
-    assert len({r["worker"] for r in procs.runs}) == 2  # both processes did work
+    assert comparable(inline.runs) == comparable(procs_runs) == comparable(dask.runs)
+    assert len({r["worker"] for r in procs_runs}) == 2  # both processes did work
 
 
 def test_killed_worker_run_is_reported_failed_and_the_rest_kept(plant_path, tmp_path):
