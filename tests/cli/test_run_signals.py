@@ -15,6 +15,7 @@ import os
 import random
 import re
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -112,12 +113,22 @@ def test_signal_while_rows_stream_leaves_a_consistent_set(reference, tmp_path, l
     _check_clean(out, tmp_path / "tmp", proc.pid)
 
 
+@pytest.fixture(scope="module")
+def earlier_set(built_fmus, tmp_path_factory):
+    """A full set with plots (a 2 s run, in this process), made once and copied into each folder that
+    needs one: ``copytree`` keeps each file's size and nanosecond time, the proof the folder's record
+    holds, so the copy is that earlier run's set to the next run (orchestrate.results.outdir)."""
+    out = tmp_path_factory.mktemp("earlier") / "out"
+    assert main(["run", "--stop-time", "2", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
 @pytest.mark.parametrize("signum, code, word", SIGNALS[:2], ids=["SIGINT", "SIGTERM"])
-def test_signal_while_the_plots_are_saved(built_fmus, tmp_path, signum, code, word):
+def test_signal_while_the_plots_are_saved(earlier_set, tmp_path, signum, code, word):
     """A signal in the save: all rows stay, summary.json says the save was stopped, no plot of the
     earlier run is left beside the new files."""
     out = tmp_path / "out"
-    assert main(["run", "--stop-time", "2", "--out", str(out), "--quiet"]) == 0   # an earlier run's full set
+    shutil.copytree(earlier_set, out)                                              # an earlier run's full set
     assert (out / "overview.png").exists()
     rng = random.Random(f"{SEED}-save-{signum}")
     delay = rng.uniform(0.0, 0.3)
