@@ -211,16 +211,39 @@ def test_file_size_limit_exits_2_naming_the_folder(built_fmus, tmp_path):
     _check_clean(out, tmp_path / "tmp", proc.pid)
 
 
+def _peak_kb(pid: int) -> int:
+    """The process's peak resident memory (``VmHWM``) [kB]."""
+    status = Path(f"/proc/{pid}/status").read_text()
+    return int(next(line for line in status.splitlines() if line.startswith("VmHWM")).split()[1])
+
+
+def _csv_at_least(out: Path, proc, size: int) -> bool:
+    csv = _staging(out, proc.pid) / "result.csv"
+    return csv.exists() and csv.stat().st_size >= size
+
+
+#: Bytes of result.csv on disk (~280 bytes a row) when the peak memory is read: once the run's start-up
+#: allocations are done (measured: they end before 20 MB), and again 72 MB (~255 000 rows) later.
+#: Streaming, the peak stays put between the two (measured +0.1 MB over 220 MB of rows); a run that
+#: keeps its rows in memory grows ~115 bytes a row (measured with keep=True: 50 MB/s at 435 000 rows/s),
+#: ~28 MB here.
+CSV_FIRST, CSV_SECOND, GROWTH_KB = 24_000_000, 96_000_000, 12_000
+
+
 def test_a_1e6_s_horizon_runs_in_bounded_memory_and_stops_cleanly(built_fmus, tmp_path):
-    """1e8 rows would be 10 GB in memory: the run streams, its peak memory stays small, SIGINT after
-    a few seconds leaves the rows computed so far, all of them on disk."""
+    """1e8 rows would be 10 GB in memory: the run streams, its peak memory stays small and does not grow
+    with the rows written, SIGINT then leaves the rows computed so far, all of them on disk.
+
+    The peak is read at two amounts of rows on disk, not after a few seconds: 3 s of this run are
+    ~2.7 million rows on an idle machine (760 MB to write and read back, 10 CPU-s), and at 3 s a run
+    keeping its rows in memory was still under the 400 MB bound (190 MB): its growth shows it."""
     out = tmp_path / "out"
     proc = _child(out, ["--compiled", "--plant", "Kinematic_CS3.fmu", "--stop-time", "1e6", "--step", "0.01"],
                   tmp_path / "tmp")
-    _wait_for(lambda: _rows_streaming(out, proc), proc, "rows on disk")
-    time.sleep(3.0)
-    status = Path(f"/proc/{proc.pid}/status").read_text()
-    peak_kb = int(next(line for line in status.splitlines() if line.startswith("VmHWM")).split()[1])
+    _wait_for(lambda: _csv_at_least(out, proc, CSV_FIRST), proc, f"{CSV_FIRST} bytes of rows on disk")
+    first_kb = _peak_kb(proc.pid)
+    _wait_for(lambda: _csv_at_least(out, proc, CSV_SECOND), proc, f"{CSV_SECOND} bytes of rows on disk")
+    peak_kb = _peak_kb(proc.pid)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
@@ -228,5 +251,6 @@ def test_a_1e6_s_horizon_runs_in_bounded_memory_and_stops_cleanly(built_fmus, tm
     names, data = read_csv(out / "result.csv")
     assert s["status"] == "interrupted" and s["rows"] == len(data) > 4096
     assert peak_kb < 400_000, f"peak memory {peak_kb} kB"
+    assert peak_kb - first_kb < GROWTH_KB, f"peak memory grew from {first_kb} to {peak_kb} kB with the rows"
     np.testing.assert_array_equal(data[:, 0], np.arange(len(data)) * 0.01)
     _check_clean(out, tmp_path / "tmp", proc.pid)
