@@ -85,13 +85,20 @@ def _check_clean(out: Path, tmp: Path, pid: int) -> None:
 
 
 SIGNALS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated"), (signal.SIGHUP, 129, "terminated")]
+#: The longest delay [s] from the first rows on disk to the signal (stream, SIGKILL), per loop. What the moment
+#: falls on is the run's cycle of computing and writing a chunk of rows; the native loop goes through it
+#: every few ms (~900 000 rows/s on an idle machine), so 0.3 s are already ~270 000 rows and hundreds of
+#: chunks, where 1.5 s were 1.3 million rows to write and read back (4 CPU-s a test). Each delay is the
+#: same fraction of its range as before (same seeds).
+STREAM_DELAY = {"python": 1.5, "native": 0.3}
+KILL_DELAY = {"python": 1.0, "native": 0.2}
 
 
 @pytest.mark.parametrize("loop", sorted(LOOPS))
 @pytest.mark.parametrize("signum, code, word", SIGNALS, ids=[s[0].name for s in SIGNALS])
 def test_signal_while_rows_stream_leaves_a_consistent_set(reference, tmp_path, loop, signum, code, word):
     rng = random.Random(f"{SEED}-{loop}-{signum}")
-    delay = rng.uniform(0.0, 1.5)
+    delay = rng.uniform(0.0, STREAM_DELAY[loop])
     out = tmp_path / "out"
     proc = _child(out, [*KINEMATIC, *LOOPS[loop], "--stop-time", "100000", "--no-plots"], tmp_path / "tmp")
     _wait_for(lambda: _rows_streaming(out, proc), proc, "rows on disk")
@@ -155,7 +162,7 @@ def test_sigkill_leaves_the_csv_readable_and_the_earlier_set_intact(reference, t
     out = tmp_path / "out"
     assert main(["run", "--stop-time", "1", "--out", str(out), "--no-plots", "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and not p.name.startswith(".")}
-    delay = random.Random(f"{SEED}-kill-{loop}").uniform(0.0, 1.0)
+    delay = random.Random(f"{SEED}-kill-{loop}").uniform(0.0, KILL_DELAY[loop])
     proc = _child(out, [*KINEMATIC, *LOOPS[loop], "--stop-time", "100000", "--no-plots"], tmp_path / "tmp")
     _wait_for(lambda: _rows_streaming(out, proc), proc, "rows on disk")
     time.sleep(delay)
