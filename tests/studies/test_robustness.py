@@ -248,18 +248,25 @@ def _children(pid: int) -> list[int]:
 
 @pytest.mark.parametrize("signum, code", [(2, 130), (15, 143)], ids=["SIGINT", "SIGTERM"])
 def test_signalled_study_exits_128_plus_signum_keeping_its_finished_runs(plant_path, tmp_path, signum, code):
+    """The signal comes once both workers have opened their plant (its extracted folder is in the
+    study's TMPDIR), i.e. with both runs under way -- not a fixed 1.5 s after the workers started,
+    which was mostly spent computing, and presumed the runs had begun."""
     out = tmp_path / "s"
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
     # runs of 20 000 s (2e6 steps each) in flight when the signal comes: a study that waited would show
     proc = subprocess.Popen([sys.executable, "-m", "orchestrate.cli", "robustness", "--plant", str(plant_path),
                              "--noise", "1e-3", "--delay", "0", "--delta-min", "1e-2", "--seeds", "6", "--workers", "2",
                              "--stop-time", "20000", "--out", str(out), "--no-plots"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, TMPDIR=str(tmp)))
     t0 = time.monotonic()
     while len([k for k in _children(proc.pid)
-                if "multiprocessing" in Path(f"/proc/{k}/cmdline").read_text()]) < 2:
+                if "multiprocessing" in Path(f"/proc/{k}/cmdline").read_text()]) < 2 \
+            or len(list(tmp.glob("wmr-plant-*"))) < 2:
         assert proc.poll() is None and time.monotonic() - t0 < 120
         time.sleep(0.05)
-    time.sleep(1.5)
+    time.sleep(0.2)
     t_signal = time.monotonic()
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=120)
