@@ -261,10 +261,10 @@ def test_signalled_sweep_exits_128_plus_signum_and_its_workers_end(plant_path, t
                              "--stop-time", "20000", "--out", str(out), "--plant", str(plant_path), "--no-plots"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, TMPDIR=str(tmp)))
     t0 = time.monotonic()
-    while len(list(tmp.glob("wmr-plant-*"))) < 2:   # both workers have their plant open
+    while len(list(tmp.glob("wmr-plant-*"))) < 2:   # both workers have their plant open: both runs under way
         assert proc.poll() is None and time.monotonic() - t0 < 120, proc.stderr.read() if proc.poll() else "slow"
         time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(0.2)                                 # (1 s here was two workers' CPU-s each on runs already going)
     workers = [k for k in _descendants(proc.pid) if _alive(k)]      # pool workers; Dask's nannies and workers
     assert len(workers) >= 2
     t_signal = time.monotonic()
