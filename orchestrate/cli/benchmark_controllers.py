@@ -3,12 +3,13 @@ under the same actuator limits (:mod:`orchestrate.studies.tuning`)."""
 
 from __future__ import annotations
 
+import argparse
 import logging
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
-from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import folder_argument
 from orchestrate.studies.benchmark_controllers import (BenchmarkError, benchmark_controllers, CONTROLLER_TYPES,
                                                        default_scenarios, load_benchmark_scenarios)
 from orchestrate.studies.headlines import benchmark_headline
@@ -21,16 +22,8 @@ def _controllers(values: Sequence[str] | None) -> tuple[str, ...]:
     return tuple(c.strip() for v in values for c in v.split(",") if c.strip())
 
 
-@reports_errors
-@restores_logging
-def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim benchmark-controllers``: 0 done, 2 bad input (one line on stderr)."""
-
-    p = ArgumentParser(prog="wmr-cosim benchmark-controllers",
-                                description="Run Dixon's regulator and the baselines on the same scenarios; "
-                                            "write benchmark.csv, benchmark.md and overlay plots. With --tune, each "
-                                            "law's gains are searched first (seeded) to settle fastest within --limits; "
-                                            "adds tuning.json, pareto.csv and pareto.png.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``benchmark-controllers`` options."""
     p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
     p.add_argument("--scenarios", type=Path, help="TOML file with [[scenario]] tables (initial, setpoint, stop_time, step)")
     p.add_argument("--out", type=folder_argument, default=Path("results/benchmark-controllers"), help="output folder")
@@ -45,11 +38,14 @@ def cli_benchmark_controllers(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=None, help="--tune: processes (default: the CPU count; 0: in this one)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--table", action="store_true", help="also print the whole table (it is always in benchmark.md)")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    feedback = configure(args)
+
+
+@entry_point("benchmark-controllers",
+             "Run Dixon's regulator and the baselines on the same scenarios; write benchmark.csv, benchmark.md and "
+             "overlay plots. With --tune, each law's gains are searched first (seeded) to settle fastest within "
+             "--limits; adds tuning.json, pareto.csv and pareto.png.", add_arguments)
+def cli_benchmark_controllers(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim benchmark-controllers``: 0 done, 2 bad input (one line on stderr)."""
     scenarios = load_benchmark_scenarios(args.scenarios) if args.scenarios else default_scenarios()
     controllers = _controllers(args.controllers)
     limits = args.limits

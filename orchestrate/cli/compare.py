@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
-from typing import Sequence
 
-from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
-from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import folder_argument
 from orchestrate.results.compare import (interface_mapping, load_result, parse_signals, compare_signals, CompareError,
                                         DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, FMPY_REL_TOL, FMPY_TIME_TOL,
                                         RULES, write_report)
@@ -14,13 +14,8 @@ from orchestrate.results.reference_io import read_reference
 from orchestrate.studies.headlines import compare_headline
 
 
-@reports_errors
-@restores_logging
-def cli_compare(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim compare RESULT REFERENCE ...``: 0 all signals pass, 1 some fail, 2 bad input."""
-
-    p = ArgumentParser(prog="wmr-cosim compare",
-                                description="Check a result against a reference (cross-check CSV or MAT v4) inside a tube.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``compare`` options."""
     p.add_argument("result", type=Path, help="result.csv written by wmr-cosim run (or a .csv/.mat reference-format file)")
     p.add_argument("reference", type=Path, help="reference: FMI cross-check CSV or Dymola/OpenModelica .mat")
     p.add_argument("--signals", help="comma-separated names, or result=reference pairs (default: all shared names)")
@@ -37,11 +32,11 @@ def cli_compare(argv: Sequence[str] | None = None) -> int:
                         f"samples, default {FMPY_TIME_TOL:g})")
     p.add_argument("--out", type=folder_argument, help="write compare.md, compare.json and plots here")
     p.add_argument("--no-plots", action="store_true", help="with --out: skip the PNG plots")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    configure(args)
+
+
+@entry_point("compare", "Check a result against a reference (cross-check CSV or MAT v4) inside a tube.", add_arguments)
+def cli_compare(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim compare RESULT REFERENCE ...``: 0 all signals pass, 1 some fail, 2 bad input."""
     fmpy = args.rule == "fmpy"
     if fmpy and args.abs_tol is not None:
         raise CompareError("--abs-tol applies to --rule tube only (fmpy's band has no smallest half-width)")

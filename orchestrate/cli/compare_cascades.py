@@ -2,35 +2,33 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
-from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
-from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import folder_argument
 from orchestrate.studies.headlines import cascade_headline
 
 
-@reports_errors
-@restores_logging
-def cli_compare_cascades(argv: list[str] | None = None) -> int:
-    """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR] [--table]``:
-    the PI current cascade against the voltage-level backstepping law on the motor-driven plant
-    (default scenario's poses and gains); prints a few lines of conclusions (the whole table with
-    ``--table``; it is always in ``comparison.md``). 0 done, 2 bad input (one line on stderr)."""
-    
-    p = ArgumentParser(prog="wmr-cosim compare-cascades",
-                                description="PI current cascade vs voltage-level backstepping on MotorDriven: "
-                                            "settling time, peak voltage and current, energy drawn")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``compare-cascades`` options."""
     p.add_argument("--stop-time", type=float, dest="stop_time", help="run length [s] (default 30)")
     p.add_argument("--step", type=float, help="communication step [s] (default 1e-3)")
     p.add_argument("--mode", choices=("sampled", "continuous"))
     p.add_argument("--out", type=folder_argument, default=Path("results/cascade-compare"), help="output folder")
     p.add_argument("--table", action="store_true", help="also print the whole table (it is always in comparison.md)")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
+
+
+@entry_point("compare-cascades",
+             "PI current cascade vs voltage-level backstepping on MotorDriven: "
+             "settling time, peak voltage and current, energy drawn", add_arguments)
+def cli_compare_cascades(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim compare-cascades [--stop-time T] [--step H] [--mode M] [--out DIR] [--table]``:
+    the PI current cascade against the voltage-level backstepping law on the motor-driven plant
+    (default scenario's poses and gains); prints a few lines of conclusions (the whole table with
+    ``--table``; it is always in ``comparison.md``). 0 done, 2 bad input (one line on stderr)."""
     kw = {k: v for k, v in vars(args).items() if k in ("stop_time", "step", "mode") and v is not None}
-    with configure(args).starting("compare-cascades"):      # python-control's import takes seconds
+    with feedback.starting("compare-cascades"):      # python-control's import takes seconds
         from orchestrate.studies.cascade_compare import compare_cascades
 
         report = compare_cascades(kw, args.out)

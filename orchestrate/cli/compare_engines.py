@@ -5,20 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import folder_argument
 from orchestrate.ssp.export import CONTROLLER_FMU
 from orchestrate.studies.engines import SIGNALS, UNITS, compare_engines
 
 
-@reports_errors
-def cli_compare_engines(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim compare --engines [SCENARIO.toml] ... --out DIR``: 0 inside every tube, 1 not, 2 bad input."""
-    p = ArgumentParser(prog="wmr-cosim compare --engines",
-                       description="Export the scenario's closed loop as an SSP and run it on the project's master, "
-                                   "libcosim and fmpy's SSP runner; engines.json, engines.md and overlay plots "
-                                   "(docs/engines.md).")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``compare --engines`` options."""
     p.add_argument("--engines", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
     p.add_argument("--plant", type=Path, help="plant FMU, FMI 2 Co-Simulation (default: the scenario's plant as _CS2)")
@@ -27,9 +22,14 @@ def cli_compare_engines(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", type=folder_argument, default=Path("results/engines"),
                    help="report folder (default results/engines)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
-    args = parse_args(p, list(sys.argv[1:] if argv is None else argv))
-    if isinstance(args, int):
-        return args
+
+
+@entry_point("compare --engines",
+             "Export the scenario's closed loop as an SSP and run it on the project's master, "
+             "libcosim and fmpy's SSP runner; engines.json, engines.md and overlay plots "
+             "(docs/engines.md).", add_arguments, feedback=False)
+def cli_compare_engines(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim compare --engines [SCENARIO.toml] ... --out DIR``: 0 inside every tube, 1 not, 2 bad input."""
     report = compare_engines(args.scenario, args.out, plant=args.plant, controller=args.controller,
                              plots=not args.no_plots, progress=lambda m: print(m, file=sys.stderr))
     for e in report.tube:

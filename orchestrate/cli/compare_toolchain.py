@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from pathlib import Path
 from typing import Sequence
 
-from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
+from orchestrate.cli.progress import Feedback, entry_point
 from orchestrate.cosim.master import SimulationError
-from orchestrate.errors import ArgumentParser, Interrupted, first_line, folder_argument, parse_args, reports_errors, UsageError
+from orchestrate.errors import Interrupted, first_line, folder_argument, reports_errors, UsageError
 from orchestrate.scenario.closed_loop import VARIANTS
 from orchestrate.studies.toolchain import compare_toolchain, DEFAULT_ABS_TOL, DEFAULT_REL_TOL
 from orchestrate.studies import compiler_compare as cc
@@ -41,18 +42,17 @@ def _compiler_named(argv: Sequence[str]) -> str | None:
 
 
 @reports_errors
-@restores_logging
 def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
     """``wmr-cosim compare --toolchain [COMPILER|SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
     argv = list(sys.argv[1:] if argv is None else argv)
     compiler = _compiler_named(argv)
     if compiler is not None:
-        return _cli_compiler(argv, compiler)
+        return _compiler_entry(compiler)(argv)
+    return _closed_loop_check(argv)
 
-    p = ArgumentParser(
-        prog="wmr-cosim compare --toolchain",
-        description="Run a scenario in the Python co-simulation and as the Modelica closed-loop FMU "
-                    "(WMR.Examples.KinematicClosedLoop) and check every signal inside a tube.")
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``compare --toolchain [SCENARIO]`` options (the closed-loop check)."""
     p.add_argument("--toolchain", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
     p.add_argument("--out", type=folder_argument, default=Path("results/toolchain"), help="report folder (default results/toolchain)")
@@ -62,11 +62,13 @@ def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
                    help=f"smallest tube half-width (default {DEFAULT_ABS_TOL:g})")
     p.add_argument("--variant", choices=VARIANTS, default="ME3", help="closed-loop FMU to simulate (default ME3)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    configure(args)
+
+
+@entry_point("compare --toolchain",
+             "Run a scenario in the Python co-simulation and as the Modelica closed-loop FMU "
+             "(WMR.Examples.KinematicClosedLoop) and check every signal inside a tube.", add_arguments)
+def _closed_loop_check(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim compare --toolchain [SCENARIO] ...``: 0 every signal inside the tube, 1 not, 2 bad input."""
     try:
         report = compare_toolchain(args.scenario, args.out, rel_tol=args.tol, abs_tol=args.abs_tol,
                                    variant=args.variant, plots=not args.no_plots)
@@ -85,12 +87,8 @@ def cli_compare_toolchain(argv: Sequence[str] | None = None) -> int:
     return 0 if report.passed else 1
 
 
-def _cli_compiler(argv: list[str], compiler: str) -> int:
-    """``wmr-cosim compare --toolchain COMPILER [--library DIR --model NAME ...] ...``."""
-    p = ArgumentParser(
-        prog=f"wmr-cosim compare --toolchain {compiler}",
-        description=f"Simulate every WMR model (or the given models of your library) with {compiler} from the "
-                    f"same Modelica source and check the project's ME3 and CS3 FMUs against it inside a tube.")
+def _compiler_arguments(p: argparse.ArgumentParser, compiler: str) -> None:
+    """The ``compare --toolchain COMPILER`` options."""
     p.add_argument("--toolchain", help=argparse.SUPPRESS)
     p.add_argument("--library", type=Path, help="a Modelica package folder (package.mo) or a single .mo file "
                                                 "(default: the project's modelica/WMR)")
@@ -106,12 +104,21 @@ def _cli_compiler(argv: list[str], compiler: str) -> int:
     p.add_argument("--out", type=Path, default=Path(f"results/toolchain-{compiler}"),
                    help=f"report folder (default results/toolchain-{compiler})")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    feedback = configure(args)
-    report = cc.compare_with_compiler(compiler, library=args.library, models=args.model, stop_time=args.stop_time,
+    p.set_defaults(compiler=compiler)
+
+
+def _compiler_entry(compiler: str):
+    """The entry point of ``wmr-cosim compare --toolchain COMPILER [--library DIR --model NAME ...] ...``
+    (its ``prog``, description and default ``--out`` name the compiler)."""
+    return entry_point(f"compare --toolchain {compiler}",
+                       f"Simulate every WMR model (or the given models of your library) with {compiler} from the "
+                       f"same Modelica source and check the project's ME3 and CS3 FMUs against it inside a tube.",
+                       functools.partial(_compiler_arguments, compiler=compiler))(_compiler_check)
+
+
+def _compiler_check(args: argparse.Namespace, feedback: Feedback) -> int:
+    """The project's FMUs against the compiler ``args.compiler``: 0 every model agrees, 1 not, 2 bad input."""
+    report = cc.compare_with_compiler(args.compiler, library=args.library, models=args.model, stop_time=args.stop_time,
                                       step=args.step, out_dir=args.out, me_rel_tol=args.tol, cs_rel_tol=args.cs_tol,
                                       plots=not args.no_plots, progress=feedback.say)
     for name, v in report.models.items():

@@ -2,23 +2,15 @@
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
-from typing import Sequence
 
-from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
 from orchestrate.ssp.export import CONTROLLER_FMU, export_ssp
 
 
-@reports_errors
-def cli_export_ssp(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim export-ssp [SCENARIO.toml] [--plant FMU] [--controller FMU] --out LOOP.ssp``.
-
-    0: written; 2: bad input (one line)."""
-    p = ArgumentParser(prog="wmr-cosim export-ssp",
-                       description="Write the scenario's closed loop as an SSP 1.0 archive: the plant FMU, the "
-                                   "controller FMU, their connections with units, the scenario's parameter "
-                                   "values (.ssv) and its default experiment (docs/engines.md).")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``export-ssp`` options."""
     p.add_argument("scenario", nargs="?", type=Path, help="scenario TOML (default: the shipped default scenario)")
     p.add_argument("--plant", type=Path, help="plant FMU, FMI 2 Co-Simulation for the engines "
                                               "(default: the scenario's plant as its _CS2 variant)")
@@ -26,9 +18,16 @@ def cli_export_ssp(argv: Sequence[str] | None = None) -> int:
                    help=f"controller FMU (default: the project's fmus/{CONTROLLER_FMU}, built on first use)")
     p.add_argument("--out", type=Path, required=True,
                    help="the archive to create, *.ssp (an existing file is not replaced)")
-    args = parse_args(p, list(sys.argv[1:] if argv is None else argv))
-    if isinstance(args, int):
-        return args
+
+
+@entry_point("export-ssp",
+             "Write the scenario's closed loop as an SSP 1.0 archive: the plant FMU, the "
+             "controller FMU, their connections with units, the scenario's parameter "
+             "values (.ssv) and its default experiment (docs/engines.md).", add_arguments, feedback=False)
+def cli_export_ssp(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim export-ssp [SCENARIO.toml] [--plant FMU] [--controller FMU] --out LOOP.ssp``.
+
+    0: written; 2: bad input (one line)."""
     path = export_ssp(args.scenario, args.out, plant=args.plant, controller=args.controller)
     print(f"SSP: {path}")
     return 0

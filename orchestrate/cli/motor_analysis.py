@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
-from typing import Sequence
 
-from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
-from orchestrate.errors import ArgumentParser, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import folder_argument
 from orchestrate.studies.headlines import motor_headline
 
 
-@reports_errors
-@restores_logging
-def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim motor-analysis [--plant FMU] [--out DIR] ...``: 0 on success, 2 on bad input."""
-
-    p = ArgumentParser(prog="wmr-cosim motor-analysis",
-                                description="Linear analysis of the motor-driven plant and design of the PI current loop.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``motor-analysis`` options."""
     p.add_argument("--plant", type=Path, default=None, help="MotorDriven FMU (default: the project's fmus/MotorDriven_ME3.fmu)")
     p.add_argument("--interface", help="interface TOML mapping roles to the FMU's variables")
     p.add_argument("--out", type=folder_argument, default=Path("results/motor-analysis"), help="output folder (default results/motor-analysis)")
@@ -26,11 +21,13 @@ def cli_motor_analysis(argv: Sequence[str] | None = None) -> int:
                    help="bandwidth of the outer (kinematic) loop [rad/s] (default 1)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-fmu-checks", action="store_true", help="skip the closed-loop runs on the FMU")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
-    with configure(args).starting("motor-analysis"):      # python-control's import alone takes ~2.5 s
+
+
+@entry_point("motor-analysis", "Linear analysis of the motor-driven plant and design of the PI current loop.",
+             add_arguments)
+def cli_motor_analysis(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim motor-analysis [--plant FMU] [--out DIR] ...``: 0 on success, 2 on bad input."""
+    with feedback.starting("motor-analysis"):      # python-control's import alone takes ~2.5 s
         from orchestrate.studies.motor_analysis import run_motor_analysis
 
         rep = run_motor_analysis(args.plant, args.out, interface=args.interface, bandwidth=args.bandwidth,

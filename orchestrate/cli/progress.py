@@ -11,6 +11,10 @@ Every ``wmr-cosim`` command takes the same three flags (:func:`add_feedback_argu
 returns the :class:`Feedback` that makes the bars. A bar is tqdm on stderr, never on stdout (a
 command's stdout is its result: a pipe into another program stays clean); without ``--progress``
 tqdm draws nothing when stderr is not a terminal (``disable=None``).
+
+:func:`entry_point` is what every command parsing its own arguments does before its own work,
+written once: its parser, these flags, the parse (``--help`` and usage errors as exit codes),
+:func:`configure`, and the error reporting and logging restore around the body.
 """
 
 from __future__ import annotations
@@ -20,9 +24,12 @@ import functools
 import logging
 import sys
 from dataclasses import dataclass
-from typing import Callable, Self, TypeVar
+from typing import Callable, Self, Sequence, TypeVar
 
-__all__ = ["Feedback", "RunCounter", "TimeBar", "add_feedback_arguments", "configure", "restores_logging", "LOGGER"]
+from orchestrate.errors import ArgumentParser, parse_args, reports_errors
+
+__all__ = ["Feedback", "RunCounter", "TimeBar", "add_feedback_arguments", "configure", "entry_point", "restores_logging",
+           "LOGGER"]
 
 _F = TypeVar("_F", bound=Callable)
 
@@ -155,6 +162,60 @@ def restores_logging(entry: _F) -> _F:
             logger.setLevel(saved[1])
             logger.propagate = saved[2]
     return wrapper  # type: ignore[return-value]
+
+
+#: A command's body: its parsed arguments and :class:`Feedback` -> its exit code.
+Body = Callable[[argparse.Namespace, Feedback], int]
+#: A command's entry point: its arguments (default ``sys.argv[1:]``) -> its exit code.
+Entry = Callable[[Sequence[str] | None], int]
+
+
+def entry_point(name: str, description: str, arguments: Callable[[argparse.ArgumentParser], None], *,
+                feedback: bool = True) -> Callable[[Body], Entry]:
+    """Decorator: the entry point ``cli_x(argv) -> int`` of the command whose work is the decorated
+    ``body(args, feedback) -> int`` (in the manner of click's ``@command``: the function defined is the body,
+    the name it gets is the entry point).
+
+    The entry point makes the command's :class:`~orchestrate.errors.ArgumentParser` (one-line usage
+    errors, negative numbers in exponent form read as values), adds ``arguments`` and then the feedback
+    flags, parses ``argv`` -- after ``--help`` it returns 0, after a usage error 2 (its line already
+    printed) -- reads the flags with :func:`configure` and returns what the body returns; what the
+    body raises is reported by :func:`~orchestrate.errors.reports_errors`, and the ``orchestrate``
+    logger is left as it was found (:func:`restores_logging`).
+
+    Parameters
+    ----------
+    name : str
+        The subcommand as typed after ``wmr-cosim`` (``"sweep"``, ``"compare --engines"``): the parser's ``prog``.
+    description : str
+        What ``--help`` says the command does.
+    arguments : callable
+        ``arguments(parser)`` adds the command's own options.
+    feedback : bool
+        Add ``--quiet``/``--verbose``/``--progress`` and configure logging from them; False for a command
+        without them (the body is given a default :class:`Feedback`, and logging is left unconfigured).
+
+    Returns
+    -------
+    callable
+        The decorator; the entry point it returns has the body's name and docstring.
+    """
+    def decorate(body: Body) -> Entry:
+        def entry(argv: Sequence[str] | None = None) -> int:
+            p = ArgumentParser(prog=f"wmr-cosim {name}", description=description)
+            arguments(p)
+            if feedback:
+                add_feedback_arguments(p)
+            args = parse_args(p, argv)
+            if isinstance(args, int):
+                return args
+            return body(args, configure(args) if feedback else Feedback())
+
+        functools.update_wrapper(entry, body, assigned=("__module__", "__name__", "__qualname__", "__doc__"),
+                                 updated=())          # no __wrapped__: the signature shown is the entry point's
+        return reports_errors(restores_logging(entry))
+
+    return decorate
 
 
 class _Bar:

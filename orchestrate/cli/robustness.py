@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Sequence
 
 from orchestrate.cli.executor_args import add_executor_arguments
-from orchestrate.cli.progress import configure, restores_logging
-from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import Interrupted, folder_argument
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.headlines import robustness_headline
 from orchestrate.studies.robustness import (DEFAULT_DELAY, DEFAULT_NOISE, DEFAULT_SEEDS, DEFAULT_STOP_TIME,
@@ -22,14 +23,8 @@ def _controllers(values: Sequence[str] | None) -> list[str]:
     return list(CONTROLLER_TYPES) if "all" in names else names
 
 
-@reports_errors
-@restores_logging
-def cli_robustness(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim robustness``: 0 done (diverged runs are results), 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
-    p = ArgumentParser(prog="wmr-cosim robustness",
-                       description="Run the default scenario with a sensor between plant and controller over a grid "
-                                   "of noise levels, delays and encoder resolutions, several seeds each; write "
-                                   "robustness.csv, runs.csv, robustness.md and the ultimate bound plots.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``robustness`` options."""
     p.add_argument("--plant", type=Path, help="kinematic plant FMU (default: the project's fmus/Kinematic_ME3.fmu)")
     p.add_argument("--controller", action="append", metavar="TYPE",
                    help=f"a law ({', '.join(CONTROLLER_TYPES)}) or all; repeat or comma-separate (default dixon)")
@@ -49,11 +44,16 @@ def cli_robustness(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--step", type=float, help="communication step h [s] (default: the default scenario's, 0.01)")
     p.add_argument("--out", type=folder_argument, default=Path("results/robustness"), help="output folder")
     add_executor_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
+
+
+@entry_point("robustness",
+             "Run the default scenario with a sensor between plant and controller over a grid "
+             "of noise levels, delays and encoder resolutions, several seeds each; write "
+             "robustness.csv, runs.csv, robustness.md and the ultimate bound plots.", add_arguments)
+def cli_robustness(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim robustness``: 0 done (diverged runs are results), 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
     try:
-        with configure(args).counter("robustness") as bar:
+        with feedback.counter("robustness") as bar:
             res = robustness_study(args.out, plant=args.plant, controllers=_controllers(args.controller),
                                    delta_mins=args.delta_min, noise=args.noise or DEFAULT_NOISE,
                                    delay=args.delay if args.delay is not None else DEFAULT_DELAY,

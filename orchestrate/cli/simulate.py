@@ -37,11 +37,11 @@ from typing import Sequence
 
 import numpy as np
 
-from orchestrate.cli.progress import add_feedback_arguments, configure, restores_logging
+from orchestrate.cli.progress import Feedback, entry_point
 from orchestrate.cosim.integrators import SOLVERS
 from orchestrate.cosim.master import SimulationError
 from orchestrate.cosim.open_loop import simulate_fmu
-from orchestrate.errors import UsageError, parse_args, reports_errors
+from orchestrate.errors import UsageError
 from orchestrate.results.input_file import cell_number, read_input_file
 from orchestrate.results.outdir import FileKinds, OutputFolder
 from orchestrate.results.reference_io import read_options_file
@@ -101,12 +101,8 @@ def _start_values(pairs: Sequence[str] | None) -> dict[str, float | str]:
     return out
 
 
-@reports_errors
-@restores_logging
-def cli_simulate(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim simulate FMU ...`` (see the module docstring): 0 completed or terminated by the FMU, 2 bad input."""
-    p = argparse.ArgumentParser(prog="wmr-cosim simulate",
-                                description="Simulate an FMU open loop (fmpy's flags) through the project's adapter.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``simulate`` options (fmpy's flags)."""
     p.add_argument("fmu", type=Path, help="the FMU (FMI 2 or 3, ME or CS), or an SSP of Co-Simulation FMUs "
                                          "(LOOP.ssp, docs/ssp.md)")
     p.add_argument("--fmi-type", choices=("ModelExchange", "CoSimulation"), help="interface (default: ME if present)")
@@ -128,10 +124,11 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--output-file", type=Path, help="CSV to write (default: OUT/result.csv)")
     p.add_argument("--out", type=Path, help="output directory (default: results/simulate-<FMU stem>)")
     p.add_argument("--no-plots", action="store_true", help="do not write outputs.png")
-    add_feedback_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
+
+
+@entry_point("simulate", "Simulate an FMU open loop (fmpy's flags) through the project's adapter.", add_arguments)
+def cli_simulate(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim simulate FMU ...`` (see the module docstring): 0 completed or terminated by the FMU, 2 bad input."""
     if args.fmu.suffix.lower() == ".ssp":
         _refuse_ssp_flags(args)
     out = args.out or Path("results") / f"simulate-{args.fmu.stem}"
@@ -140,9 +137,9 @@ def cli_simulate(argv: Sequence[str] | None = None) -> int:
         output_target(args.output_file, named=True)     # a folder, a link to nothing...: refused before the run
     folder = OutputFolder(out, SIMULATE_KINDS) if args.output_file is None or not args.no_plots else None
     if folder is None:
-        return _simulate(args, opts, out, None)
+        return _simulate(args, feedback, opts, out, None)
     with folder:        # locked, and refused if it holds files not of an earlier simulate, before the run
-        return _simulate(args, opts, out, folder)
+        return _simulate(args, feedback, opts, out, folder)
 
 
 #: The flags of one FMU's run that an SSP's open loop does not take (each component steps itself by
@@ -166,12 +163,11 @@ def _refuse_ssp_flags(args: argparse.Namespace) -> None:
                          f"themselves; free inputs keep their start values)")
 
 
-def _simulate(args: argparse.Namespace, opts: dict, out: Path, folder: OutputFolder | None) -> int:
+def _simulate(args: argparse.Namespace, feedback: Feedback, opts: dict, out: Path, folder: OutputFolder | None) -> int:
     """Run the FMU, write the CSV (into ``folder``'s staging folder, or the named file) and the plot."""
 
     def option(value, key):          # a flag wins over the options file; StepSize 0 means the default
         return value if value is not None or key not in opts or (key == "StepSize" and opts[key] == 0) else opts[key]
-    feedback = configure(args)
     bar = feedback.time_bar(option(args.stop_time, "StopTime") or 0.0, "simulate") if feedback.force else None
     progress = (bar.callback or False) if bar is not None else not feedback.quiet      # one bar for FMU and SSP
     try:        # in a child process: a stuck or crashing FMU ends the run, not this process

@@ -2,25 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
-from typing import Sequence
 
 from orchestrate.cli.executor_args import add_executor_arguments
-from orchestrate.cli.progress import configure, restores_logging
-from orchestrate.errors import ArgumentParser, Interrupted, folder_argument, parse_args, reports_errors
+from orchestrate.cli.progress import Feedback, entry_point
+from orchestrate.errors import Interrupted, folder_argument
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES
 from orchestrate.studies.headlines import sweep_headline
 from orchestrate.studies.sweep import DEFAULT_STEP, sweep
 
 
-@reports_errors
-@restores_logging
-def cli_sweep(argv: Sequence[str] | None = None) -> int:
-    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
-
-    p = ArgumentParser(prog="wmr-cosim sweep",
-                                description="Monte-Carlo sweep of random initial poses, run in parallel; "
-                                            "writes runs/, runs.csv, sweep.json and plots.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``sweep`` options."""
     p.add_argument("--n", type=int, default=200, help="number of runs (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the pose generator (default 0)")
     p.add_argument("--out", type=folder_argument, default=Path("results/sweep"), help="output folder (default results/sweep)")
@@ -33,11 +27,15 @@ def cli_sweep(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--plant", type=Path, help="plant FMU (default the project's Kinematic_ME3.fmu)")
     p.add_argument("--resume", action="store_true", help="keep the finished runs already in OUT/runs")
     add_executor_arguments(p)
-    args = parse_args(p, argv)
-    if isinstance(args, int):
-        return args
+
+
+@entry_point("sweep",
+             "Monte-Carlo sweep of random initial poses, run in parallel; "
+             "writes runs/, runs.csv, sweep.json and plots.", add_arguments)
+def cli_sweep(args: argparse.Namespace, feedback: Feedback) -> int:
+    """``wmr-cosim sweep``: 0 every run completed, 1 some run failed, 2 bad input, 130 SIGINT, 143 SIGTERM, 129 SIGHUP."""
     try:
-        with configure(args).counter("sweep") as bar:
+        with feedback.counter("sweep") as bar:
             res = sweep(args.n, args.seed, args.out, workers=args.workers, dask_address=args.dask,
                         random_gains=args.random_gains, controller=args.controller, plant=args.plant, step=args.step,
                         stop_time=args.stop_time, resume=args.resume, plots=not args.no_plots, compiled=args.compiled,
