@@ -14,6 +14,7 @@ import numpy as np
 from orchestrate.controllers.dixon.regulator import DixonRegulator
 from orchestrate.cosim.master import simulate
 from orchestrate.checks import whole_steps
+from orchestrate.docstrings import fill_doc
 from orchestrate.errors import first_line
 from orchestrate.plant.adapter import open_plant
 from orchestrate.scenario.closed_loop import scenario_gains
@@ -24,6 +25,20 @@ from orchestrate.studies.engine_coupling import JacobiHold
 
 __all__ = ["run_master", "run_master_ssp", "run_libcosim", "run_fmpy", "check_fmi2_cs"]
 
+#: What the runners on an archive share (:func:`orchestrate.docstrings.fill_doc`): the archive; and the
+#: whole interface of libcosim's and fmpy's runners (the archive in, the record on its grid out).
+_SSP = """
+    ssp : Path
+        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+"""
+_ARCHIVE_DOC = {"ssp": _SSP, "engine_sections": """
+    Parameters
+    ----------""" + _SSP + """
+    Returns
+    -------
+    EngineRun
+        The pose and the plant's commands on the grid.
+"""}
 
 
 def _master_law(sc: Scenario) -> DixonRegulator:
@@ -84,6 +99,7 @@ def _master_run(name: str, res, meta: dict[str, Any]) -> EngineRun:
                      {"status": res.status} | meta)
 
 
+@fill_doc(_ARCHIVE_DOC)
 def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
     """The project's master on the archive itself (:func:`orchestrate.ssp.system.open_system`: its plant
     component as the plant, its controller FMU as the block, stepped before the plant; the initial pose
@@ -91,8 +107,7 @@ def run_master_ssp(ssp: Path, loop: Loop) -> EngineRun:
 
     Parameters
     ----------
-    ssp : Path
-        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
+    %(ssp)s
     loop : Loop
         The loop it holds (its step, start and stop time).
 
@@ -141,6 +156,7 @@ def _grid(ssp: Path) -> tuple[np.ndarray, float]:
     return start + h * np.arange(n + 1), h
 
 
+@fill_doc(_ARCHIVE_DOC)
 def run_libcosim(ssp: Path) -> EngineRun:
     """libcosim on the archive ``ssp``: one row after each step, at ``t_1 ... t_N``.
 
@@ -148,15 +164,7 @@ def run_libcosim(ssp: Path) -> EngineRun:
     other and goes on): the plant's initial pose, start values of its outputs, is read from the
     archive's ``plant.ssv`` (by fmpy's reader) and set with ``real_initial_value``.
 
-    Parameters
-    ----------
-    ssp : Path
-        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
-
-    Returns
-    -------
-    EngineRun
-        The pose and the plant's commands on the grid.
+    %(engine_sections)s
     """
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -204,21 +212,14 @@ def _ssv_values(ssd, component: str, ssp: Path) -> dict[str, float]:
     raise EngineError(f"{ssp}: no component '{component}'")
 
 
+@fill_doc(_ARCHIVE_DOC)
 def run_fmpy(ssp: Path) -> EngineRun:
     """fmpy's SSP runner on the archive: handed its ``.ssv`` values and default experiment.
 
     ``simulate_ssp`` labels each row with the time at the start of the step it took; the rows are
     re-labelled with the time at its end (``t_1 ... t_N``), where the pose is.
 
-    Parameters
-    ----------
-    ssp : Path
-        An archive written by :func:`orchestrate.ssp.export.write_ssp`.
-
-    Returns
-    -------
-    EngineRun
-        The pose and the plant's commands on the grid.
+    %(engine_sections)s
     """
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import Parameter, ParameterSet
