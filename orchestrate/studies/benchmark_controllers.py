@@ -49,6 +49,7 @@ from orchestrate.controllers.block import describe
 from orchestrate.controllers.dixon.gains import DixonGains
 from orchestrate.controllers.saturation import check_limits, SaturatedBlock
 from orchestrate.checks import check_number, check_numbers, whole_steps
+from orchestrate.docstrings import fill_doc
 from orchestrate.cosim.master import check_kept_rows, simulate, SimulationConfigError, SimulationError
 from orchestrate.plant.adapter import open_plant, PlantError
 from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_POSITION, settling_time,
@@ -462,22 +463,36 @@ def _markdown_report(table: BenchmarkTable, scenarios: Sequence[BenchmarkScenari
 ERROR_FLOOR = 1e-10
 
 
+#: The interface the overlay figures share (:func:`orchestrate.docstrings.fill_doc`).
+_FIGURE_DOC = {"figure_sections": """
+    Parameters
+    ----------
+    table : BenchmarkTable
+        The runs (``table.results[(scenario, law)]``) and their rows.
+    scenarios, controllers : sequence
+        The scenarios and the laws drawn: each scenario its panels (as the summary line says), each law
+        one curve (colour ``C<i>``, in this order).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+"""}
+
+
 def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> dict[str, Path]:
+    """``paths.png`` and ``errors.png`` in ``out`` (temp name + rename); their paths."""
     plt = agg_pyplot()
 
     files = {}
-    fig = paths_figure(table, scenarios, controllers)
-    files["paths"] = out / "paths.png"
-    atomic_write_file(files["paths"], lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
-
-    fig = errors_figure(table, scenarios, controllers)
-    files["errors"] = out / "errors.png"
-    atomic_write_file(files["errors"], lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
+    for name, figure in (("paths", paths_figure), ("errors", errors_figure)):
+        fig = figure(table, scenarios, controllers)
+        files[name] = out / f"{name}.png"
+        atomic_write_file(files[name], lambda tmp: fig.savefig(tmp, dpi=100))
+        plt.close(fig)
     return files
 
 
+@fill_doc(_FIGURE_DOC)
 def paths_figure(table: BenchmarkTable, scenarios, controllers):
     """``paths.png``'s figure: per scenario each law's x-y path (its legend entry says when the run did not
     settle), the start pose (black) and the setpoint pose (red), each with its heading arrow.
@@ -486,16 +501,7 @@ def paths_figure(table: BenchmarkTable, scenarios, controllers):
     ``angles="xy"`` divides by the data's extent and draws heading 0 for a scenario that never moves
     (a turn on the spot at the goal position).
 
-    Parameters
-    ----------
-    table : BenchmarkTable
-        The runs (``table.results[(scenario, law)]``) and their rows.
-    scenarios, controllers : sequence
-        The scenarios (panels) and the laws (curves) drawn.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
+    %(figure_sections)s
     """
     plt = agg_pyplot()
 
@@ -525,22 +531,14 @@ def paths_figure(table: BenchmarkTable, scenarios, controllers):
     return fig
 
 
+@fill_doc(_FIGURE_DOC)
 def errors_figure(table: BenchmarkTable, scenarios, controllers):
     """``errors.png``'s figure: per scenario, each law's position error [m] (upper row) and heading error
     [rad] (lower row) against time on log axes from :data:`ERROR_FLOOR`, the settling band dotted; a law
     whose error stays below the floor the whole run (a start at the setpoint's position) is named on
     its panel instead of leaving it blank.
 
-    Parameters
-    ----------
-    table : BenchmarkTable
-        The runs (``table.results[(scenario, law)]``).
-    scenarios, controllers : sequence
-        The scenarios (columns) and the laws (curves) drawn.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
+    %(figure_sections)s
     """
     plt = agg_pyplot()
 
