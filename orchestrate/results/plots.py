@@ -147,8 +147,9 @@ def _gains(res) -> dict:
     return res.meta.get("gains", {}) or {}
 
 
-def _hidden_without(ax, res, column: str) -> bool:
-    """Hide the panel ``ax`` when the run ``res`` has no ``column`` (a law or plant without those signals).
+def _time_panel(ax, res, column: str, *, log: bool = False) -> np.ndarray | None:
+    """Make ``ax`` a panel of ``res``'s signals against time, or hide it when the run has no ``column`` (a law
+    or plant without those signals).
 
     Parameters
     ----------
@@ -158,16 +159,56 @@ def _hidden_without(ax, res, column: str) -> bool:
         The run.
     column : str
         The column the panel draws.
+    log : bool
+        A log y axis (:func:`_log_y`).
 
     Returns
     -------
-    bool
-        Whether the panel was hidden (nothing to draw).
+    numpy.ndarray or None
+        The run's time, its axis set before drawing (:func:`_time_axis`); None when the panel was hidden
+        (nothing to draw).
     """
-    if column in res:
-        return False
-    ax.set_visible(False)
-    return True
+    if column not in res:
+        ax.set_visible(False)
+        return None
+    if log:
+        _log_y(ax)
+    _time_axis(ax, res)
+    return res.time
+
+
+def _labels(ax, ylabel: str, title: str | None = None, *, log: bool = False, xlabel: str = "time [s]") -> None:
+    """A panel's axis labels, its title (at the fixed height ``y=1.0``, see the module docstring) and its
+    grid (major and minor lines on a log axis).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel.
+    ylabel : str
+        The y axis label.
+    title : str, optional
+        The title (None: none, e.g. the lower axes of a split panel).
+    log : bool
+        The y axis is logarithmic: its minor lines are drawn too.
+    xlabel : str
+        The x axis label.
+    """
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title, y=1.0)
+    if log:
+        ax.grid(True, which="both", alpha=0.3)
+    else:
+        ax.grid(True, alpha=0.3)
+
+
+def _zeros_aligned(*axes) -> None:
+    """Symmetric y limits on each of ``axes`` (an axis and its ``twinx``): both zeros on one line."""
+    for a in axes:
+        lim = max(abs(v) for v in a.get_ylim())
+        a.set_ylim(-lim, lim)
 
 
 def draw_path(ax, res) -> None:
@@ -187,10 +228,7 @@ def draw_path(ax, res) -> None:
               scale_units="xy", scale=6 / span, width=0.007, label="setpoint")
     ax.plot([sp[0]], [sp[1]], "o", color="C3", ms=6)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title("Path", y=1.0)
-    ax.grid(True, alpha=0.3)
+    _labels(ax, "y [m]", "Path", xlabel="x [m]")
     ax.legend(loc="best", fontsize=8)
 
 
@@ -255,11 +293,10 @@ def draw_lyapunov(ax, res) -> None:
     (32) holds for the law in continuous time. In sampled mode the command is held between samples
     (zero-order hold), so V departs from (33) by an amount that shrinks with the step; the figure
     draws that departure |V − V(0)e^(−2kt)| and says so."""
-    if _hidden_without(ax, res, "V"):
+    t = _time_panel(ax, res, "V", log=True)
+    if t is None:
         return
-    t, V = res.time, res["V"]
-    _log_y(ax)
-    _time_axis(ax, res)
+    V = res["V"]
     ax.plot(t, np.maximum(V, _TINY), lw=1.5, label="V(t) (30)")
     g = _gains(res)
     if "k" in g:
@@ -277,10 +314,7 @@ def draw_lyapunov(ax, res) -> None:
     pos = V[np.isfinite(V) & (V > 0)]
     if pos.size:        # the limits of V itself (a zero departure drawn at 1e-300 must not stretch the axis)
         ax.set_ylim(max(np.min(pos), 1e-30) / 3, np.max(pos) * 3)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("V = ½w² + ½‖z̃‖² [m², rad²]")
-    ax.set_title("Lyapunov function (30) and (33)", y=1.0)
-    ax.grid(True, which="both", alpha=0.3)
+    _labels(ax, "V = ½w² + ½‖z̃‖² [m², rad²]", "Lyapunov function (30) and (33)", log=True)
     ax.legend(loc="upper right", fontsize=7)
 
 
@@ -306,9 +340,7 @@ def draw_commands(ax, res) -> None:
         right = top.twinx()
         handles += right.plot(t, res["omega"], color="C1", lw=1.2, label="ω [rad/s]")
         right.set_ylabel("ω [rad/s]")
-        for a in (top, right):  # symmetric limits put both zeros on one line
-            lim = max(abs(v) for v in a.get_ylim())
-            a.set_ylim(-lim, lim)
+        _zeros_aligned(top, right)
     top.grid(True, alpha=0.3)
     top.legend(handles, [h.get_label() for h in handles], loc="upper right", fontsize=7)
     top.set_title("Commands v, ω" + (" and ‖u‖ (9) with Remark 3's bound (40)" if bound is not None else ""), y=1.0)
@@ -322,34 +354,26 @@ def draw_commands(ax, res) -> None:
     low.plot(t, bound.input_bound(t - t[0]), "k--", lw=1, label="Remark 3 (40)")
     pos = un[np.isfinite(un) & (un > 0)]
     low.set_ylim(max(np.min(pos) if pos.size else 1e-16, 1e-16) / 3, None)
-    low.set_ylabel("‖u‖ [rad/s, m/s]")
-    low.set_xlabel("time [s]")
-    low.grid(True, which="both", alpha=0.3)
+    _labels(low, "‖u‖ [rad/s, m/s]", log=True)
     low.legend(loc="upper right", fontsize=7)
 
 
 def draw_oscillator(ax, res) -> None:
     """‖zd‖ of the oscillator (15) against δd of (17): equal by (21)."""
-    if _hidden_without(ax, res, "zd1"):
+    t = _time_panel(ax, res, "zd1", log=True)
+    if t is None:
         return
-    t = res.time
-    _log_y(ax)
-    _time_axis(ax, res)
     ax.plot(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
     ax.plot(t, res["delta_d"], "k--", lw=1, label="δd")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("radius [rad, m]")
-    ax.set_title("Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)", y=1.0)
-    ax.grid(True, which="both", alpha=0.3)
+    _labels(ax, "radius [rad, m]", "Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)", log=True)
     ax.legend(loc="best", fontsize=8)
 
 
 def draw_torques(ax, result) -> None:
     """Wheel torques ``tau_R, tau_L`` [N.m] and (right axis) the velocity errors ``eta`` vs time."""
-    if _hidden_without(ax, result, "tau_R"):
+    t = _time_panel(ax, result, "tau_R")
+    if t is None:
         return
-    t = result.time
-    _time_axis(ax, result)
     ax.plot(t, result["tau_R"], color="C0", lw=1.2, label="τ_R [N·m]")
     ax.plot(t, result["tau_L"], color="C1", lw=1.2, label="τ_L [N·m]")
     ax.axhline(0, color="k", lw=0.5)
@@ -357,19 +381,14 @@ def draw_torques(ax, result) -> None:
     if tau_max:
         for s in (1, -1):
             ax.axhline(s * tau_max, color="gray", ls=":", lw=1)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("torque [N·m]")
-    ax.set_title("Wheel torques and velocity errors", y=1.0)
-    ax.grid(True, alpha=0.3)
+    _labels(ax, "torque [N·m]", "Wheel torques and velocity errors")
     handles, labels = ax.get_legend_handles_labels()
     if "eta1" in result:
         ax2 = ax.twinx()
         ax2.plot(t, result["eta1"], color="C2", lw=1, ls="--", label="η1 = v_c − v [m/s]")
         ax2.plot(t, result["eta2"], color="C3", lw=1, ls="--", label="η2 = ω_c − ω [rad/s]")
         ax2.set_ylabel("velocity error [m/s, rad/s]")
-        for a in (ax, ax2):  # symmetric limits put both zeros on one line
-            lim = max(abs(v) for v in a.get_ylim())
-            a.set_ylim(-lim, lim)
+        _zeros_aligned(ax, ax2)
         h2, l2 = ax2.get_legend_handles_labels()
         handles, labels = handles + h2, labels + l2
     ax.legend(handles, labels, loc="best", fontsize=8)
@@ -393,16 +412,13 @@ def _draw_amplifier(ax, res) -> None:
 
 def draw_motors(ax, res) -> None:
     """Armature voltages V_R, V_L [V] and (right axis) currents i_R, i_L with their references [A]."""
-    if _hidden_without(ax, res, "V_R"):
+    t = _time_panel(ax, res, "V_R")
+    if t is None:
         return
-    t = res.time
-    _time_axis(ax, res)
     for n, c in (("V_R", "C0"), ("V_L", "C1")):
         ax.plot(t, res[n], color=c, lw=1.2, label=f"{n} [V]")
     _draw_amplifier(ax, res)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("voltage [V]")
-    ax.grid(True, alpha=0.3)
+    _labels(ax, "voltage [V]", "Motor voltages and currents")
     ax2 = ax.twinx()
     for n, c in (("i_R", "C2"), ("i_L", "C3")):
         if n in res:
@@ -412,7 +428,6 @@ def draw_motors(ax, res) -> None:
     ax2.set_ylabel("current [A]")
     lines = ax.get_legend_handles_labels(), ax2.get_legend_handles_labels()
     ax.legend(lines[0][0] + lines[1][0], lines[0][1] + lines[1][1], loc="best", fontsize=8)
-    ax.set_title("Motor voltages and currents", y=1.0)
 
 
 PANELS = {"path": draw_path, "errors": draw_errors, "lyapunov": draw_lyapunov,
