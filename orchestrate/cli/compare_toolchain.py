@@ -101,7 +101,7 @@ def _compiler_arguments(p: argparse.ArgumentParser, compiler: str) -> None:
                    help=f"rel_tol of the ME comparison, tube half-width / signal range (default {cc.ME_REL_TOL:g})")
     p.add_argument("--cs-tol", type=float, default=cc.CS_REL_TOL, dest="cs_tol",
                    help=f"rel_tol of the CS comparison (the FMU's error-controlled doStep; default {cc.CS_REL_TOL:g})")
-    p.add_argument("--out", type=Path, default=Path(f"results/toolchain-{compiler}"),
+    p.add_argument("--out", type=folder_argument, default=Path(f"results/toolchain-{compiler}"),
                    help=f"report folder (default results/toolchain-{compiler})")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG overlays")
     p.set_defaults(compiler=compiler)

@@ -69,7 +69,7 @@ def test_bad_out(built_fmus, tmp_path, capsys, monkeypatch, case, cause):
 
 @pytest.mark.parametrize("argv", [
     ["compare", "r.csv", "r.csv"], ["sweep", "--n", "1", "--workers", "0"], ["compare", "--toolchain"],
-    ["motor-analysis"], ["benchmark-controllers"], ["compare-cascades"], ["build"],
+    ["compare", "--toolchain", "rumoca"], ["motor-analysis"], ["benchmark-controllers"], ["compare-cascades"], ["build"],
 ])
 @pytest.mark.parametrize("out", ["", "  "])
 def test_empty_out_of_every_command_is_a_usage_error(tmp_path, capsys, monkeypatch, argv, out):
