@@ -47,22 +47,18 @@ FMI2_Export fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean 
 FMI2_Export fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
   return wmr_status2(fmi3SetTime((fmi3Instance)c, time));
 }
-FMI2_Export fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3SetContinuousStates((fmi3Instance)c, x, nx));
-}
-FMI2_Export fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3GetContinuousStates((fmi3Instance)c, x, nx));
-}
-FMI2_Export fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3GetContinuousStateDerivatives((fmi3Instance)c, derivatives, nx));
-}
-FMI2_Export fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
-  if (nx != N_X) return fmi2Error;
-  return wmr_status2(fmi3GetNominalsOfContinuousStates((fmi3Instance)c, x_nominal, nx));
-}
+/* The four FMI 2 calls that pass one array of the N_X continuous states (their values, derivatives or
+   nominals): another length is fmi2Error, else the FMI 3 call of the same array. */
+#define WMR_STATE_ARRAY_CALL(fmi2_name, array_type, fmi3_name)                       \
+  FMI2_Export fmi2Status fmi2_name(fmi2Component c, array_type values[], size_t nx) { \
+    if (nx != N_X) return fmi2Error;                                                  \
+    return wmr_status2(fmi3_name((fmi3Instance)c, values, nx));                       \
+  }
+WMR_STATE_ARRAY_CALL(fmi2SetContinuousStates, const fmi2Real, fmi3SetContinuousStates)
+WMR_STATE_ARRAY_CALL(fmi2GetContinuousStates, fmi2Real, fmi3GetContinuousStates)
+WMR_STATE_ARRAY_CALL(fmi2GetDerivatives, fmi2Real, fmi3GetContinuousStateDerivatives)
+WMR_STATE_ARRAY_CALL(fmi2GetNominalsOfContinuousStates, fmi2Real, fmi3GetNominalsOfContinuousStates)
+#undef WMR_STATE_ARRAY_CALL
 FMI2_Export fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
   return wmr_status2(fmi3GetEventIndicators((fmi3Instance)c, eventIndicators, ni));
 }
