@@ -212,7 +212,8 @@ def entry_point(name: str, description: str, arguments: Callable[[argparse.Argum
             return body(args, configure(args) if feedback else Feedback())
 
         functools.update_wrapper(entry, body, assigned=("__module__", "__name__", "__qualname__", "__doc__"),
-                                 updated=())          # no __wrapped__: the signature shown is the entry point's
+                                 updated=())
+        del entry.__wrapped__          # inspect.signature shows the entry point's (argv), not the body's
         return reports_errors(restores_logging(entry))
 
     return decorate

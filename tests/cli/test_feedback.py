@@ -6,6 +6,7 @@ References: the bytes a pseudo-terminal and a pipe receive from the command run 
 
 from __future__ import annotations
 
+import inspect
 import logging
 import re
 import subprocess
@@ -13,8 +14,9 @@ import subprocess
 import pytest
 
 from orchestrate.cli import main
-from orchestrate.cli.progress import LOGGER, Feedback, add_feedback_arguments, configure, restores_logging
-from orchestrate.errors import ArgumentParser
+from orchestrate.cli.progress import (LOGGER, Feedback, add_feedback_arguments, configure, entry_point,
+                                      restores_logging)
+from orchestrate.errors import ArgumentParser, UsageError
 from terminal import CLI, run_on_terminal
 
 #: A benchmark short enough for a test: one scenario, two laws (the default scenarios take ~10 s).
@@ -146,3 +148,38 @@ def test_configure_sets_the_levels_and_a_command_leaves_logging_as_it_found_it(c
         assert capsys.readouterr().err == "wmr-cosim: once\n"
     finally:
         logger.handlers[:], logger.level, logger.propagate = before[0], before[1], before[2]
+
+
+def test_an_entry_point_parses_configures_reports_and_leaves_logging_as_it_found_it(capsys):
+    """What entry_point does before and around a command's body: the project's parser with the feedback
+    flags, --help 0 and a usage error 2 (one line), the flags configured, a WmrCosimError one line and 2,
+    the logger put back in every case; a command without feedback flags leaves logging alone."""
+    logger = logging.getLogger(LOGGER)
+    before = (list(logger.handlers), logger.level, logger.propagate)
+    seen = []
+
+    def arguments(p):
+        p.add_argument("--n", type=int, required=True)
+
+    def body(args, feedback):
+        """``wmr-cosim demo --n N``: N."""
+        seen.append((args.n, feedback.quiet, logger.level, list(logger.handlers)))
+        if args.n < 0:
+            raise UsageError("n must be >= 0")
+        return args.n
+
+    demo = entry_point("demo", "A demo command.", arguments)(body)
+    assert demo.__name__ == "body" and demo.__doc__ == body.__doc__
+    assert list(inspect.signature(demo).parameters) == ["argv"]
+    assert demo(["--n", "3", "--quiet"]) == 3 and seen[-1][:3] == (3, True, logging.WARNING)
+    assert (list(logger.handlers), logger.level, logger.propagate) == before
+    assert demo(["--n", "-1"]) == 2 and capsys.readouterr().err == "wmr-cosim: error: n must be >= 0\n"
+    assert (list(logger.handlers), logger.level, logger.propagate) == before
+    assert demo(["--n", "x"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("wmr-cosim demo: error: ") and "--help" in err, err
+    assert demo(["--help"]) == 0 and "A demo command." in capsys.readouterr().out and len(seen) == 2
+    assert (list(logger.handlers), logger.level, logger.propagate) == before
+    quiet_free = entry_point("demo", "A demo command.", arguments, feedback=False)(body)
+    assert quiet_free(["--n", "1"]) == 1 and seen[-1] == (1, False, before[1], before[0])
+    assert quiet_free(["--n", "1", "--quiet"]) == 2 and "unrecognized arguments: --quiet" in capsys.readouterr().err
