@@ -14,6 +14,7 @@ import re
 import numpy as np
 import pytest
 
+from orchestrate.results.plot_layout import time_limits
 from orchestrate.results.plots import panel_figures
 from synthetic_records import DYNAMIC, KINEMATIC, synthetic_record
 
@@ -93,3 +94,29 @@ def test_the_overview_is_the_panels_own_pixels(tmp_path):
     x, y, w, h = lay.overview_cells()[-1]
     assert (over[y:y + h, x:x + w] < 128).any()         # the summary's text
     assert (over[:y, :] < 128).any()                    # the title
+
+
+@pytest.mark.parametrize("names, controller", [(KINEMATIC, "DixonRegulator"), (DYNAMIC, "BacksteppingController")])
+def test_time_axes_span_the_run_log_panels_are_log_and_twin_axes_share_their_zero(names, controller):
+    """Read back from the axes: every time panel's x limits are ``time_limits`` of the record (set before
+    drawing, so the envelope's pixel columns are the drawn ones), the decaying magnitudes (V, the radius)
+    are on log axes, and a panel with a right-hand axis (commands, torques) has both zeros on one line:
+    each of its linear axes has symmetric limits."""
+    res = synthetic_record(names, controller)
+    figs = panel_figures(res)
+    span = time_limits(float(res.time[0]), float(res.time[-1]))
+    time_panels = [n for n in ("errors", "lyapunov", "commands", "oscillator", "torques", "motors") if n in figs]
+    assert len(time_panels) == (4 if names == KINEMATIC else 6)
+    for name in time_panels:
+        for ax in _drawn_axes(figs[name][0]):
+            assert ax.get_xlim() == pytest.approx(span) and not ax.get_autoscalex_on(), name     # set, not fitted
+    for name in ("lyapunov", "oscillator"):
+        assert [a.get_yscale() for a in _drawn_axes(figs[name][0])] == ["log"], name
+    for name in ("commands", "torques"):
+        if name not in figs:
+            continue
+        linear = [a for a in _drawn_axes(figs[name][0]) if a.get_yscale() == "linear"]
+        assert len(linear) == 2, name               # the left axis and its twin
+        for ax in linear:
+            lo, hi = ax.get_ylim()
+            assert hi > 0 and lo == -hi, (name, ax.get_ylabel(), lo, hi)
