@@ -133,6 +133,23 @@ def test_report_files_and_numbers(built_fmus, tmp_path, monkeypatch):
     g = mode_transfer_functions(params)["common"]["V->w"]
     assert data["open_loop_step"]["common"]["w_final_rad_s"] == pytest.approx(12.0 * g.dcgain(), rel=1e-12)
     assert "Current loop" in (tmp_path / "report.md").read_text()
+    assert {"bode_current.png", "bode_speed.png", "step_open_loop.png"} <= set(rep["files"])
+    titles = [t.get_text() for fig in bodes for t in fig.texts] + [a.get_title() for fig in bodes for a in fig.axes]
+    assert any("Armature current per volt" in t for t in titles) and any("Wheel speed per volt" in t for t in titles)
+    # report.md: the sections in order, each after a blank line, every table row as wide as its header
+    lines = (tmp_path / "report.md").read_text().split("\n")
+    headings = [line for line in lines if line.startswith("## ")]
+    assert headings == ["## Parameters", "## Model: what is exact", "## FMU linearization vs the analytic model",
+                        "## Open-loop transfer functions", "## Current loop (PI per wheel)"], headings
+    for i, line in enumerate(lines):
+        if line.startswith("## "):
+            assert lines[i - 1] == "" and lines[i + 1] == "", (lines[i - 1], line)
+        if line.startswith("|---"):
+            width, j = lines[i - 1].count("|"), i + 1
+            while j < len(lines) and lines[j].startswith("|"):
+                assert lines[j].count("|") == width, (lines[i - 1], lines[j])
+                j += 1
+            assert j > i + 1, lines[i - 1]          # a table has rows
 
 
 def test_cli_bad_input_exits_2_with_one_line(built_fmus, tmp_path, capsys):
