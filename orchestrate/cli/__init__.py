@@ -17,7 +17,9 @@ line ``wmr-cosim: error: <cause>``, exit code 2; Ctrl-C exits with 130; anything
 traceback and a line asking to report it, exit code 1. ``--debug``, before or after any
 subcommand (``wmr-cosim --debug run`` or ``wmr-cosim run ... --debug``), re-raises instead. Every
 parser is :class:`orchestrate.errors.ArgumentParser`: a usage error is one line, and
-``--delta-min -1e-3`` reads the negative number.
+``--delta-min -1e-3`` reads the negative number. A subcommand that parses its own arguments is its
+``add_arguments(parser)`` and its body, joined by :func:`orchestrate.cli.progress.entry_point`
+(the parser, the feedback flags, the parse, the logging set-up and the reporting, written once).
 """
 
 from __future__ import annotations
