@@ -2,7 +2,9 @@
 
 Builds every model of ``orchestrate.compiler.pipeline.DEFAULT_MODELS`` from ``modelica/`` into
 a temporary directory (nothing in ``fmus/`` is touched) and prints the wall-clock seconds of
-each stage, then the time of an incremental ``build_all`` that finds everything up to date.
+each stage, then the time of an incremental ``build_all`` that finds everything up to date, and the
+front end of all models side by side: each file parsed for every model (as one ``load_explicit_ode``
+does) against one :class:`~orchestrate.compiler.frontend.ParseCache` for the build (as ``build_all`` does).
 
 Usage: ``python benchmarks/bench_build.py [--repeat N]`` (best of N, default 1).
 """
@@ -21,7 +23,7 @@ sys.path.insert(0, str(REPO))
 from orchestrate.compiler.cosim_wrap import wrap_cosim  # noqa: E402
 from orchestrate.compiler.fmu_writer import write_me_fmu  # noqa: E402
 from orchestrate.compiler.me2_wrap import wrap_me2  # noqa: E402
-from orchestrate.compiler.frontend import load_explicit_ode  # noqa: E402
+from orchestrate.compiler.frontend import ParseCache, load_explicit_ode  # noqa: E402
 from orchestrate.compiler.pipeline import COSIM_STEP, DEFAULT_MODELS, build_all  # noqa: E402
 
 
@@ -60,6 +62,19 @@ def main(argv: list[str] | None = None) -> None:
         _, t_noop = _timed(build_all, modelica_dir, build_dir)
         print(f"build_all, all models from scratch: {t_full:.2f} s; "
               f"again, everything up to date: {t_noop * 1e3:.1f} ms")
+    t_alone = front_end_seconds(modelica_dir, None)
+    cache = ParseCache()
+    t_cached = front_end_seconds(modelica_dir, cache)
+    print(f"front end of all {len(DEFAULT_MODELS)} models: every file parsed per model {t_alone:.2f} s; "
+          f"one ParseCache ({cache.parsed} files parsed) {t_cached:.2f} s; ratio {t_alone / t_cached:.1f}x")
+
+
+def front_end_seconds(modelica_dir: Path, cache: ParseCache | None) -> float:
+    """CPU seconds of loading every default model (``cache``: one for all, or None: parse each time)."""
+    t0 = time.process_time()
+    for model in DEFAULT_MODELS.values():
+        load_explicit_ode(modelica_dir, model, cache=cache)
+    return time.process_time() - t0
 
 
 if __name__ == "__main__":
