@@ -53,7 +53,13 @@ class BlockInfo:
     """Mixin: ``describe()`` from the block's ``setpoint`` (x, y, theta) and its ``gains`` dataclass."""
 
     def describe(self) -> dict[str, Any]:
-        """``{"controller", "setpoint", "gains", "delta_min"}`` as far as the block has them."""
+        """The block's summary for ``summary.json``.
+
+        Returns
+        -------
+        dict
+            ``{"controller", "setpoint", "gains", "delta_min"}`` as far as the block has them.
+        """
         info: dict[str, Any] = {"controller": type(self).__name__}
         setpoint = getattr(self, "setpoint", None)
         if setpoint is not None:

@@ -14,7 +14,8 @@ checked the moment it is exported):
 * for each such class: its constructor's parameters, documented in the class docstring (or
   ``__init__``'s) -- ``Parameters``, or ``Attributes`` for a dataclass, whose fields are its
   parameters; exceptions and classes that keep ``object``'s constructor take none; and each public
-  method the class itself defines (not inherited from outside the project), by the function rule.
+  method the class defines or inherits from a project class (a mixin's too; not one found first
+  outside the project, ``object``'s or numpy's), by the function rule.
 
 Constants (``SOLVERS``, ...) have no parameters and are left out. The parser is numpydoc's
 (``numpydoc.docscrape``), a maintained implementation of the format, not a regex of ours.
@@ -120,6 +121,20 @@ def _own_init(cls):
     return None
 
 
+def project_members(cls) -> dict[str, object]:
+    """The members of ``cls`` the project wrote: its own and those it inherits from project classes
+    (the nearest definition of each name, as attribute lookup finds it; not ``object``'s, numpy's, ...)."""
+    members: dict[str, object] = {}
+    for klass in cls.__mro__:
+        if klass.__module__.startswith("orchestrate"):
+            for name, member in vars(klass).items():
+                members.setdefault(name, member)
+        else:
+            for name in vars(klass):
+                members.setdefault(name, None)  # a name found first outside the project is not the project's
+    return {n: m for n, m in members.items() if m is not None}
+
+
 def class_problems(cls) -> list[str]:
     problems = []
     init = _own_init(cls)
@@ -140,7 +155,7 @@ def class_problems(cls) -> list[str]:
             problems.append(f"constructor parameters undocumented {missing}")
         if extra:
             problems.append(f"documented but not constructor parameters {extra}")
-    for name, member in vars(cls).items():
+    for name, member in project_members(cls).items():
         if name.startswith("_"):
             continue
         func = member.__func__ if isinstance(member, (staticmethod, classmethod)) else member
