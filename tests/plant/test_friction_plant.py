@@ -379,15 +379,16 @@ def test_energy_balance(fmus, params):
     """Electrical energy in = copper losses + gear, viscous and wheel-friction dissipation + the change
     of kinetic and magnetic energy, at every instant of the four phases, on the ME3 FMU (CVode rtol 1e-10).
 
-    The powers are integrated from the outputs by the cumulative trapezoidal rule at 0.1 ms; its error
+    The powers are integrated from the outputs by the cumulative trapezoidal rule at 0.2 ms; its error
     is about dt^2/12 |P''| per unit time, largest with the currents' 0.93 ms time constant after each
-    jump of the command and at the friction's kinks: measured at most 2.5e-5 of the input energy at
-    0.1 ms and about three times that at 0.2 ms (near second order, as the rule), so 2e-4 bounds the
-    integration error eightfold, while a missing term cannot hide in it: the smallest, the body's viscous loss,
-    is 5e-3 of the input and the kinetic energy peaks at 0.3 of it (at t = 2 s).
+    jump of the command and at the friction's kinks: measured 2.2e-5 of the input energy at 0.1 ms and
+    6.9e-5 at 0.2 ms (near second order, as the rule), so 2e-4 bounds the integration error threefold,
+    while a missing term cannot hide in it: the smallest, the body's viscous loss, is 5e-3 of the input
+    (25 times the bound) and the kinetic energy peaks at 0.3 of it (at t = 2 s). 0.2 ms rather than 0.1 ms:
+    half the output rows of fmpy's run (1.4 of 2.9 CPU-s), the bound and what it must catch unchanged.
     """
     p = params
-    dt = 1e-4
+    dt = 2e-4
     res = _after_events(_fmpy_run(fmus["ME3"], PHASES, STOP, output_interval=dt, relative_tolerance=1e-10))
     M = FrictionRobot(p).M
     t = res["time"]
@@ -413,14 +414,19 @@ def test_energy_balance(fmus, params):
 
 
 # -- closed loop ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("controller, variant", [("backstepping-voltage", "ME3"), ("backstepping-current", "CS3")])
-def test_closed_loop_run_completes_with_finite_values(fmus, tmp_path, controller, variant):
+@pytest.mark.parametrize("controller, variant, stop", [("backstepping-voltage", "ME3", 3.0),
+                                                      ("backstepping-current", "CS3", 5.0)])
+def test_closed_loop_run_completes_with_finite_values(fmus, tmp_path, controller, variant, stop):
+    """Each run as long as it needs to come within half the start's distance of the set point:
+    backstepping-voltage on ME3 from 2.6 s on (0.51 at 2.5 s, 0.42 at 3 s, 0.18 at 5 s; its commanded
+    voltage peaks, 4.4 V, before 1 s), so 3 s of its 5 s (its run is most of this file's time);
+    backstepping-current on CS3 is at 0.55 at 3 s and keeps its 5 s."""
     out = tmp_path / "out"
-    args = ["run", "--controller", controller, "--plant", str(fmus[variant]), "--stop-time", "5", "--step", "0.001",
-            "--out", str(out), "--no-plots", "--quiet"]
+    args = ["run", "--controller", controller, "--plant", str(fmus[variant]), "--stop-time", f"{stop:g}",
+            "--step", "0.001", "--out", str(out), "--no-plots", "--quiet"]
     assert main(args) == 0
     data = np.genfromtxt(out / "result.csv", delimiter=",", names=True)
-    assert data["time"][-1] == pytest.approx(5.0)
+    assert data["time"][-1] == pytest.approx(stop)
     for name in data.dtype.names:
         assert np.all(np.isfinite(data[name])), name
     # it regulates: closer to the set point (the origin) than the start (-1, -1)
