@@ -8,9 +8,10 @@ around it explain what the options do.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -23,12 +24,28 @@ COLUMNS = "100"
 
 
 def _help(args: list[str]) -> str:
-    env = dict(os.environ, COLUMNS=COLUMNS, PYTHONIOENCODING="utf-8")
-    out = subprocess.run([sys.executable, "-m", "orchestrate.cli", *args, "--help"], capture_output=True,
-                         text=True, env=env, cwd=ROOT, timeout=120)
-    if out.returncode != 0:
-        raise RuntimeError(f"wmr-cosim {' '.join(args)} --help exited {out.returncode}: {out.stderr.strip()}")
-    return out.stdout.rstrip() + "\n"
+    """``wmr-cosim ARGS --help`` as it prints on stdout, at :data:`COLUMNS` columns.
+
+    Run in this process through the entry function (``orchestrate.cli.main``), which builds and prints
+    the same parsers as the console script: the text is argparse's either way (every parser names its
+    ``prog``; measured identical to ``python -m orchestrate.cli ARGS --help`` in a subprocess for every
+    section), without starting an interpreter per subcommand (20 of them: 4.5 of this test's 5 CPU-s).
+    """
+    from orchestrate.cli import main
+
+    out, before = io.StringIO(), os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = COLUMNS          # argparse's width: shutil.get_terminal_size reads it first
+    try:
+        with contextlib.redirect_stdout(out):
+            rc = main([*args, "--help"])
+    finally:
+        if before is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = before
+    if rc != 0:
+        raise RuntimeError(f"wmr-cosim {' '.join(args)} --help exited {rc}")
+    return out.getvalue().rstrip() + "\n"
 
 
 def subcommands() -> list[list[str]]:

@@ -18,7 +18,7 @@ import pytest
 
 import cli_reference as ref
 
-pytestmark = pytest.mark.slow   # 14 subprocesses (~15 s): the full suite runs it, the fast loop skips it
+pytestmark = pytest.mark.slow   # every parser's --help (~1 s in process): the full suite runs it, the fast loop skips it
 
 OPTION = re.compile(r"(?<![\w-])(--?[A-Za-z][\w-]*)")
 
