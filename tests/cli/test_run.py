@@ -138,12 +138,13 @@ def test_compiled_engine_matches_continuous_mode(built_fmus, tmp_path):
 
 def test_backstepping_current_run_writes_motor_columns(built_fmus, tmp_path):
     """The cascade from the command line: the sample time reaches the PI design (no CascadeWarning),
-    the motor columns are written and the voltage stays within the rated 12 V."""
+    the motor columns are written and the voltage stays within the rated 12 V. 1.5 s: the voltage's
+    peak (3.9 V) comes at 1.37 s of the 3 s run this was (at most 3.8 V after 1 s)."""
     out = tmp_path / "cascade"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rc = main(["run", "--plant", str(built_fmus["MotorDriven"]["ME3"]), "--controller", "backstepping-current",
-                   "--step", "0.001", "--stop-time", "3", "--out", str(out), "--quiet"])
+                   "--step", "0.001", "--stop-time", "1.5", "--out", str(out), "--quiet"])
     assert rc == 0
     res = SimulationResult.from_csv(out / "result.csv")
     for c in ("V_R", "V_L", "i_R", "i_L", "i_R_ref", "i_L_ref"):
@@ -163,7 +164,8 @@ def test_compare_cascades_command(built_fmus, tmp_path, capsys):
     rows = json.loads((tmp_path / "comparison.json").read_text())["rows"]
     assert out.splitlines() == cascade_headline(rows) + [f"table: {tmp_path / 'comparison.md'}"]
     assert "|---" not in out and "peak |V|" in out
-    assert main(["compare-cascades", "--stop-time", "2", "--out", str(tmp_path), "--table"]) == 0
+    # --table prints the file this run writes: 0.5 s is enough for that (its two closed loops are the cost)
+    assert main(["compare-cascades", "--stop-time", "0.5", "--out", str(tmp_path), "--table"]) == 0
     out = capsys.readouterr().out
     assert out.startswith((tmp_path / "comparison.md").read_text()) and "peak |V|" in out
 
