@@ -260,7 +260,8 @@ def write_modelica_package(root: Path, package: str, models: Mapping[str, str], 
     return Path(root)
 
 
-def build_variants(library: Path, model: str, out: Path, *, object_cache: Path | None = None) -> dict[str, Path]:
+def build_variants(library: Path, model: str, out: Path, *, object_cache: Path | None = None,
+                   variants: tuple[str, ...] = VARIANTS) -> dict[str, Path]:
     """Build ``model`` (qualified, e.g. ``"Ev.Tank"``) of ``library`` into the :data:`VARIANTS`.
 
     Parameters
@@ -274,6 +275,8 @@ def build_variants(library: Path, model: str, out: Path, *, object_cache: Path |
     object_cache
         A folder of gcc objects the four builds share (``compile_shared_library``'s ``object_cache``,
         as ``wmr-cosim build`` does): the CasADi model code is compiled once, not four times.
+    variants
+        The variants wanted (ME3 is always built: the others are wrapped from it).
 
     Returns
     -------
@@ -287,9 +290,10 @@ def build_variants(library: Path, model: str, out: Path, *, object_cache: Path |
 
     name = model.rsplit(".", 1)[-1]
     me3 = write_me_fmu(load_explicit_ode(library, model), out / f"{name}_ME3.fmu", object_cache=object_cache)
-    return {"ME3": me3, "ME2": wrap_me2(me3, out / f"{name}_ME2.fmu", object_cache=object_cache),
-            "CS3": wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3, object_cache=object_cache),
-            "CS2": wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2, object_cache=object_cache)}
+    wrap = {"ME2": lambda: wrap_me2(me3, out / f"{name}_ME2.fmu", object_cache=object_cache),
+            "CS3": lambda: wrap_cosim(me3, out / f"{name}_CS3.fmu", fmi_version=3, object_cache=object_cache),
+            "CS2": lambda: wrap_cosim(me3, out / f"{name}_CS2.fmu", fmi_version=2, object_cache=object_cache)}
+    return {"ME3": me3, **{v: wrap[v]() for v in VARIANTS[1:] if v in variants}}
 
 
 # --------------------------------------------------------------------------------------

@@ -196,12 +196,20 @@ def library(tmp_path_factory) -> Path:
     return write_modelica_package(tmp_path_factory.mktemp("evlib"), "Ev", MODELS, "Event test models")
 
 
+#: Models whose ME2 FMU no test runs: the three integrators that stop are compared in their CS FMUs
+#: (:func:`test_an_event_located_inside_the_step_and_without`); what their ME2 FMU would add to the
+#: structure test, an ME2 wrapper of one indicator on a state and of none, is Latch's and Kink's ME2.
+NO_ME2 = ("Stop", "StopNoEvent", "StopSmooth")
+
+
 @pytest.fixture(scope="module")
 def fmus(library, tmp_path_factory) -> dict[str, dict[str, Path]]:
-    """The 11 models' four FMUs; the gcc objects shared as ``wmr-cosim build`` shares them (each model's
-    CasADi code compiled once for its four FMUs, not four times)."""
+    """The 11 models' four FMUs (three for :data:`NO_ME2`); the gcc objects shared as ``wmr-cosim build``
+    shares them (each model's CasADi code compiled once for its FMUs, not once per FMU)."""
     out = tmp_path_factory.mktemp("evfmus")
-    return {name: build_variants(library, f"Ev.{name}", out, object_cache=out / ".objects") for name in MODELS}
+    return {name: build_variants(library, f"Ev.{name}", out, object_cache=out / ".objects",
+                                 variants=tuple(v for v in VARIANTS if not (v == "ME2" and name in NO_ME2)))
+            for name in MODELS}
 
 
 def _run(fmu: Path, stop: float, outputs: list[str], interval: float = 0.01):
@@ -313,8 +321,9 @@ def _saturation_reference(t_eval: np.ndarray, segments):
 def test_event_indicators_counted_and_fmus_validate(fmus, name, indicators):
     """One indicator per relation outside noEvent/smooth (sign: two; abs: none), in the ME3 FMU's
     <EventIndicator> list and fmi3GetNumberOfEventIndicators, the ME2 FMU's numberOfEventIndicators;
-    fmpy's validation passes on all four FMUs."""
-    for variant in VARIANTS:
+    fmpy's validation passes on all the model's FMUs (four; three for :data:`NO_ME2`)."""
+    assert list(fmus[name]) == [v for v in VARIANTS if not (v == "ME2" and name in NO_ME2)]
+    for variant in fmus[name]:
         path = fmus[name][variant]
         assert validate_fmu(str(path)) == [], variant
         md = read_model_description(str(path))
