@@ -385,11 +385,12 @@ def _stiff_solution(name: str, stop: float):
     return solve(MODELS[name][0], stop)
 
 
-def _stiff(name: str) -> ReferenceFn:
+def _stiff(name: str, solution: Callable = _stiff_solution) -> ReferenceFn:
     """The Radau reference of :mod:`stiff_reference` model ``name`` on the output grid (the bridge's
-    diode modes as 0/1 columns ``D1_on`` ... from the pieces of the run)."""
+    diode modes as 0/1 columns ``D1_on`` ... from the pieces of the run); ``solution(name, stop)`` gives
+    the run (``stiff_reference.solve`` of the model to ``stop``)."""
     def reference(fmu: Path, o: Options, table) -> tuple[np.ndarray, dict]:
-        ref = _stiff_solution(name, o.stop)
+        ref = solution(name, o.stop)
         t = output_grid(o)
         cols = dict(ref(t))
         if name == "VanDerPol":
@@ -530,8 +531,10 @@ _FRICTION = [(0.0, {"V_R": 3.0, "V_L": 0.0}), (1.0, {"V_R": 20.0, "V_L": 15.0}),
              (3.0, {"V_R": 0.0, "V_L": 0.0})]
 
 
-def cases(fmus_dir: Path) -> list[Case]:
-    """Every folder of the tree (the project's FMUs taken from ``fmus_dir``)."""
+def cases(fmus_dir: Path, stiff_solution: Callable | None = None) -> list[Case]:
+    """Every folder of the tree (the project's FMUs taken from ``fmus_dir``); ``stiff_solution(name, stop)``,
+    if given, returns ``stiff_reference.solve(MODELS[name][0], stop)`` for the stiff models' references
+    (a test run's shared copy; by default solved here, once per process)."""
     out: list[Case] = []
 
     def add(model, version, kind, tool, make, options, table, reference, ref_kind, quick=False, source=None):
@@ -552,7 +555,8 @@ def cases(fmus_dir: Path) -> list[Case]:
             _string_io, "analytic", quick=fmi == 3)
         for name, stop, step, stiff in (("van_der_pol", 2000.0, 2.0, "VanDerPol"), ("robertson", 1e5, 100.0, "Robertson"),
                                         ("diode_bridge", 0.1, 1e-4, "DiodeBridge")):
-            add(name + s, v, ME, C_TOOL, _c(name, fmi), Options(0.0, stop, step, 1e-6), None, _stiff(stiff), "radau",
+            add(name + s, v, ME, C_TOOL, _c(name, fmi), Options(0.0, stop, step, 1e-6), None,
+                _stiff(stiff, stiff_solution or _stiff_solution), "radau",
                 quick=name == "diode_bridge" and fmi == 2)
     add("wall_robot", "2.0", ME, C_TOOL, _c("wall_robot", 2), Options(0.0, 10.0, 0.01, 1e-6), step_table(_WALL, 10.0),
         _wall_robot, "analytic")

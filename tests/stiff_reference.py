@@ -31,7 +31,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 __all__ = ["VanDerPol", "Robertson", "DiodeBridge", "Reference", "BudgetExceeded", "solve", "outliers", "tube", "tube_outliers", "RTOL",
-           "MODELS", "TUBE", "NOMINAL_FACTOR", "stiff_references"]
+           "MODELS", "TUBE", "NOMINAL_FACTOR", "shared_reference", "stiff_references"]
 
 #: Relative tolerance of every reference run.
 RTOL = 1e-10
@@ -348,16 +348,47 @@ def tube_outliers(t, y, reference: Reference, signal: str, dt: float, dy_fractio
     return outliers(t, y, lambda s: reference(s)[signal], dt, dy_fraction * scale + atol)
 
 
+def shared_reference(tmp_path_factory: pytest.TempPathFactory, name: str) -> Reference:
+    """The Radau reference of model ``name`` of :data:`MODELS` over its span (``solve(*MODELS[name])``),
+    solved once per test run: the first module (of any xdist worker) that asks solves it and pickles it
+    (:func:`shared_builds.shared_build`), the others read the pickle -- the same pieces, the same values.
+
+    Parameters
+    ----------
+    tmp_path_factory
+        pytest's session temporary-folder factory (the run's shared folder holds the pickle).
+    name
+        A key of :data:`MODELS`.
+
+    Returns
+    -------
+    Reference
+        A fresh copy of the run's reference of ``name``.
+    """
+    import os
+    import pickle
+
+    from shared_builds import shared_build
+
+    def build(folder):
+        target, part = folder / "reference.pickle", folder / ".reference.pickle.part"
+        with open(os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600), "wb") as stream:
+            pickle.dump(solve(*MODELS[name]), stream)
+        os.replace(part, target)
+        return {"reference": target}
+
+    return pickle.loads(shared_build(tmp_path_factory, f"stiff_reference_{name}", build)["reference"].read_bytes())
+
+
 @pytest.fixture(scope="session")
-def stiff_references():
+def stiff_references(tmp_path_factory):
     """``get(name)``: the Radau reference of model ``name`` of :data:`MODELS` over its span, solved once per
-    session on first use (a few seconds each)."""
+    test run on first use (a few seconds each; :func:`shared_reference`)."""
     cache: dict[str, Reference] = {}
 
     def get(name: str) -> Reference:
         if name not in cache:
-            model, stop = MODELS[name]
-            cache[name] = solve(model, stop)
+            cache[name] = shared_reference(tmp_path_factory, name)
         return cache[name]
 
     return get

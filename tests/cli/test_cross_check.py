@@ -30,10 +30,16 @@ PAIRS = ("string_io3 (FMI 3.0 ME)", "alias_inertia3 (FMI 3.0 ME)", "array_gain3 
 
 @pytest.fixture(scope="module")
 def tree(built_fmus, tmp_path_factory):
-    """The pairs of :data:`PAIRS`, written in the Cross-Check's layout under a fresh folder."""
+    """The pairs of :data:`PAIRS`, written in the Cross-Check's layout under a fresh folder. The diode
+    bridge's Radau reference over its 0.1 s is the one tests/cosim/test_stiff_models.py compares with
+    (``stiff_reference.shared_reference``: solved once per test run, 2.3 CPU-s)."""
     from conftest import FMU_DIR
+    from stiff_reference import MODELS, shared_reference, solve
 
-    selected = [c for c in cases(FMU_DIR) if c.label in PAIRS]
+    def solution(name: str, stop: float):
+        return shared_reference(tmp_path_factory, name) if stop == MODELS[name][1] else solve(MODELS[name][0], stop)
+
+    selected = [c for c in cases(FMU_DIR, stiff_solution=solution) if c.label in PAIRS]
     assert sorted(c.label for c in selected) == sorted(PAIRS)
     base = tmp_path_factory.mktemp("cross_check")
     return write_tree(base / "fmus", selected, base / "scratch"), base
