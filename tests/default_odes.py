@@ -9,29 +9,22 @@ copy (CasADi functions pickle through their serialization), so no test sees anot
 
 from __future__ import annotations
 
-import os
-import pickle
 from pathlib import Path
 
 import pytest
 
 from orchestrate.compiler.ode import ExplicitODE
-from shared_builds import shared_build
+from shared_builds import shared_pickle
 
 MODELICA_DIR = Path(__file__).resolve().parents[1] / "modelica"
 
 
-def _load(folder: Path) -> dict[str, Path]:
-    """Load every default model and pickle ``{short name: ExplicitODE}`` into ``folder`` (temp + rename)."""
+def _load() -> dict[str, ExplicitODE]:
+    """``{short name: ExplicitODE}`` of every default model, loaded by the front end."""
     from orchestrate.compiler.frontend import load_explicit_ode
     from orchestrate.compiler.pipeline import DEFAULT_MODELS
 
-    odes = {short: load_explicit_ode(MODELICA_DIR, name) for short, name in DEFAULT_MODELS.items()}
-    target, part = folder / "odes.pickle", folder / ".odes.pickle.part"
-    with open(os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600), "wb") as stream:
-        pickle.dump(odes, stream)
-    os.replace(part, target)
-    return {"odes": target}
+    return {short: load_explicit_ode(MODELICA_DIR, name) for short, name in DEFAULT_MODELS.items()}
 
 
 def default_odes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, ExplicitODE]:
@@ -47,4 +40,4 @@ def default_odes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Explicit
     dict[str, ExplicitODE]
         A fresh copy, loaded by :func:`~orchestrate.compiler.frontend.load_explicit_ode` once per run.
     """
-    return pickle.loads(shared_build(tmp_path_factory, "default_odes", _load)["odes"].read_bytes())
+    return shared_pickle(tmp_path_factory, "default_odes", _load)

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import tempfile
 from collections.abc import Callable
+from typing import Any
 from pathlib import Path
 
 import pytest
@@ -61,3 +63,30 @@ def shared_build(tmp_path_factory: pytest.TempPathFactory, name: str,
             json.dump({key: str(p) for key, p in built.items()}, stream)
         os.replace(part, record)
     return built
+
+
+def shared_pickle(tmp_path_factory: pytest.TempPathFactory, name: str, make: Callable[[], Any]) -> Any:
+    """``make()`` computed once in this test run (:func:`shared_build`) and kept pickled in the run's folder.
+
+    Parameters
+    ----------
+    tmp_path_factory
+        pytest's session temporary-folder factory.
+    name
+        Names the value (its build); one name, one value.
+    make
+        Computes the value (anything :mod:`pickle` writes).
+
+    Returns
+    -------
+    Any
+        A fresh copy unpickled for every caller, the first one's too, so no test sees another's changes.
+    """
+    def build(folder: Path) -> dict[str, Path]:
+        target, part = folder / "value.pickle", folder / ".value.pickle.part"
+        with open(os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600), "wb") as stream:
+            pickle.dump(make(), stream)
+        os.replace(part, target)
+        return {"value": target}
+
+    return pickle.loads(shared_build(tmp_path_factory, name, build)["value"].read_bytes())

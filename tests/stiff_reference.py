@@ -351,7 +351,7 @@ def tube_outliers(t, y, reference: Reference, signal: str, dt: float, dy_fractio
 def shared_reference(tmp_path_factory: pytest.TempPathFactory, name: str) -> Reference:
     """The Radau reference of model ``name`` of :data:`MODELS` over its span (``solve(*MODELS[name])``),
     solved once per test run: the first module (of any xdist worker) that asks solves it and pickles it
-    (:func:`shared_builds.shared_build`), the others read the pickle -- the same pieces, the same values.
+    (:func:`shared_builds.shared_pickle`), the others read the pickle -- the same pieces, the same values.
 
     Parameters
     ----------
@@ -365,19 +365,9 @@ def shared_reference(tmp_path_factory: pytest.TempPathFactory, name: str) -> Ref
     Reference
         A fresh copy of the run's reference of ``name``.
     """
-    import os
-    import pickle
+    from shared_builds import shared_pickle
 
-    from shared_builds import shared_build
-
-    def build(folder):
-        target, part = folder / "reference.pickle", folder / ".reference.pickle.part"
-        with open(os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600), "wb") as stream:
-            pickle.dump(solve(*MODELS[name]), stream)
-        os.replace(part, target)
-        return {"reference": target}
-
-    return pickle.loads(shared_build(tmp_path_factory, f"stiff_reference_{name}", build)["reference"].read_bytes())
+    return shared_pickle(tmp_path_factory, f"stiff_reference_{name}", lambda: solve(*MODELS[name]))
 
 
 @pytest.fixture(scope="session")

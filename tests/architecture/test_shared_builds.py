@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from shared_builds import shared_build
+from shared_builds import shared_build, shared_pickle
 
 
 class _Factory:
@@ -59,3 +59,27 @@ def test_a_failed_build_is_built_again_in_a_fresh_folder(tmp_path, monkeypatch):
         shared_build(_Factory(tmp_path), "x", failing)
     built = shared_build(_Factory(tmp_path), "x", _counting_build(calls))
     assert len(calls) == 2 and calls[0] != calls[1] and built["a"].parent == calls[1]
+
+
+def test_a_shared_value_is_made_once_and_every_asker_gets_its_own_copy(tmp_path, monkeypatch):
+    """shared_pickle: ``make`` runs once per name; every call (the first one's too) gets an equal value that
+    is not another call's object; a ``make`` that raises leaves nothing, so the next asker makes it again."""
+    monkeypatch.delenv("PYTEST_XDIST_WORKER", raising=False)
+    calls: list[int] = []
+
+    def make() -> dict[str, list[float]]:
+        calls.append(1)
+        return {"x": [1.0, 2.5]}
+
+    first = shared_pickle(_Factory(tmp_path), "v", make)
+    again = shared_pickle(_Factory(tmp_path), "v", make)
+    assert len(calls) == 1 and first == again == {"x": [1.0, 2.5]} and first is not again
+    first["x"].append(3.0)
+    assert shared_pickle(_Factory(tmp_path), "v", make) == {"x": [1.0, 2.5]}
+
+    def failing():
+        raise RuntimeError("solver failed")
+
+    with pytest.raises(RuntimeError, match="solver failed"):
+        shared_pickle(_Factory(tmp_path), "w", failing)
+    assert shared_pickle(_Factory(tmp_path), "w", make) == {"x": [1.0, 2.5]} and len(calls) == 2
