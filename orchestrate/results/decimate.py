@@ -48,7 +48,7 @@ class Decimator:
         if not self.thin:
             self.parts.append(np.array(rows))
             return
-        if self.limits is None:     # the time axes span [first time, stop time] (plots._time_axis)
+        if self.limits is None:     # the time axes span [first time, stop time] (plot_axes.time_axis)
             t0 = float(rows[0, 0])
             self.limits = time_limits(t0, max(self.stop_time, t0))
         self.parts.append(rows[self.layout.envelope_rows(rows, self.names, self.setpoint, self.limits)])

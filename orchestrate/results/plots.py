@@ -21,17 +21,15 @@ drawing does not measure every tick label to place them.
 from __future__ import annotations
 
 import io
-import math
-import re
 from pathlib import Path
 
 import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import Locator, LogFormatterSciNotation, LogLocator, NullLocator
 
 from orchestrate.textfile import atomic_write_file
+from orchestrate.results.plot_axes import label_axes, log_y, ticks_in_view, time_axis, time_panel, zeros_aligned
 from orchestrate.results.plot_layout import OVERVIEW_TITLE_PX, PANEL_DPI, Layout, time_limits
 from orchestrate.controllers.dixon.bounds import input_norm
 from orchestrate.results.summary import format_number, theorem1_for_meta, theorem1_lines
@@ -42,80 +40,6 @@ _TINY = 1e-300
 #: Records longer than this are drawn through their per-pixel-column envelope.
 KEEP_ALL = 20000
 
-_SUPERSCRIPT = str.maketrans("0123456789-+.", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺·")
-
-
-class _LogLabels(LogFormatterSciNotation):
-    """matplotlib's log-axis tick labels (10⁻³, 2×10⁻³) as plain text instead of mathtext: the same
-    labels, without parsing a TeX string for every tick of every figure."""
-
-    def __call__(self, x, pos=None):
-        label = super().__call__(x, pos)
-        m = re.fullmatch(r"\$\\mathdefault\{(.*)\}\$", label)
-        if not m:
-            return label
-        body = re.sub(r"\^\{([^{}]*)\}", lambda g: g.group(1).translate(_SUPERSCRIPT), m.group(1).replace(r"\times", "×"))
-        return label if any(c in body for c in "\\{}$^_") else body.replace("-", "\N{MINUS SIGN}")
-
-
-class _SparseMinor(LogLocator):
-    """matplotlib's minor log ticks (2..9 per decade) on an axis of at most :data:`MINOR_DECADES` decades,
-    none on a wider one: there they are a dense grey band that carries no label, and each tick is an
-    artist matplotlib builds and draws (most of a figure's cost on a V axis of 18 decades)."""
-
-    def __call__(self):
-        lo, hi = self.axis.get_view_interval()
-        if lo > 0 and hi > 0 and abs(math.log10(hi / lo)) > MINOR_DECADES:
-            return []
-        return super().__call__()
-
-
-class _InView(Locator):
-    """The ticks of ``base`` that matplotlib draws: those inside the view (within its tolerance,
-    ``transforms._interval_contains_close``, 1e-10 of the span in the axis's scale). matplotlib makes a
-    tick (three lines, two texts) for every location a locator returns, one or two beyond each end
-    included, then draws the ones inside; asking only for those draws the same ticks with ~20 % fewer
-    tick artists."""
-
-    def __init__(self, base: Locator):
-        self.base = base
-
-    def set_axis(self, axis) -> None:
-        super().set_axis(axis)
-        self.base.set_axis(axis)
-
-    def __call__(self):
-        locs = np.asarray(self.base(), dtype=float)
-        if locs.size == 0:
-            return locs
-        tr = self.axis.get_transform()
-        with np.errstate(invalid="ignore", divide="ignore"):
-            lo, hi = np.sort(tr.transform(np.asarray(self.axis.get_view_interval(), dtype=float)))
-            at = tr.transform(locs)
-        tol = 1e-10 * (hi - lo)
-        return locs[np.isfinite(at) & (at >= lo - tol) & (at <= hi + tol)]
-
-    def tick_values(self, vmin, vmax):
-        return self.base.tick_values(vmin, vmax)
-
-    def nonsingular(self, v0, v1):
-        return self.base.nonsingular(v0, v1)
-
-    def view_limits(self, vmin, vmax):
-        return self.base.view_limits(vmin, vmax)
-
-
-def _ticks_in_view(fig) -> None:
-    """Every axis of ``fig`` asks its locators for the ticks in view only (:class:`_InView`)."""
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            for ticker in (axis.major, axis.minor):     # a shared axis shares its tickers: wrapped once
-                if not isinstance(ticker.locator, (_InView, NullLocator)):
-                    wrapped = _InView(ticker.locator)
-                    wrapped.set_axis(axis)
-                    ticker.locator = wrapped
-
-
 #: zlib level of the PNGs: 1 encodes in a fifth of the time of level 6 for files ~1.1x larger
 #: (flat-coloured line plots compress well at any level).
 PNG_COMPRESSION = 1
@@ -125,90 +49,8 @@ PNG_COMPRESSION = 1
 RENDER_RC = {"text.hinting": "no_hinting"}
 
 
-#: The widest log axis (decades) that gets minor ticks.
-MINOR_DECADES = 4
-
-
-def _log_y(ax) -> None:
-    ax.set_yscale("log")
-    ax.yaxis.set_minor_locator(_SparseMinor(10.0, subs="auto"))
-    ax.yaxis.set_major_formatter(_LogLabels())
-    ax.yaxis.set_minor_formatter(_LogLabels(labelOnlyBase=False, minor_thresholds=(1, 0.4)))
-
-
-def _time_axis(ax, res) -> None:
-    """The time axis spans the rows (with matplotlib's default 5 % margins), set before drawing so the
-    pixel columns are those the envelope was taken for."""
-    t = res.time
-    ax.set_xlim(*time_limits(float(t[0]), float(t[-1])))
-
-
 def _gains(res) -> dict:
     return res.meta.get("gains", {}) or {}
-
-
-def _time_panel(ax, res, column: str, *, log: bool = False) -> np.ndarray | None:
-    """Make ``ax`` a panel of ``res``'s signals against time, or hide it when the run has no ``column`` (a law
-    or plant without those signals).
-
-    Parameters
-    ----------
-    ax : matplotlib.axes.Axes
-        The panel.
-    res : SimulationResult
-        The run.
-    column : str
-        The column the panel draws.
-    log : bool
-        A log y axis (:func:`_log_y`).
-
-    Returns
-    -------
-    numpy.ndarray or None
-        The run's time, its axis set before drawing (:func:`_time_axis`); None when the panel was hidden
-        (nothing to draw).
-    """
-    if column not in res:
-        ax.set_visible(False)
-        return None
-    if log:
-        _log_y(ax)
-    _time_axis(ax, res)
-    return res.time
-
-
-def _labels(ax, ylabel: str, title: str | None = None, *, log: bool = False, xlabel: str = "time [s]") -> None:
-    """A panel's axis labels, its title (at the fixed height ``y=1.0``, see the module docstring) and its
-    grid (major and minor lines on a log axis).
-
-    Parameters
-    ----------
-    ax : matplotlib.axes.Axes
-        The panel.
-    ylabel : str
-        The y axis label.
-    title : str, optional
-        The title (None: none, e.g. the lower axes of a split panel).
-    log : bool
-        The y axis is logarithmic: its minor lines are drawn too.
-    xlabel : str
-        The x axis label.
-    """
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    if title is not None:
-        ax.set_title(title, y=1.0)
-    if log:
-        ax.grid(True, which="both", alpha=0.3)
-    else:
-        ax.grid(True, alpha=0.3)
-
-
-def _zeros_aligned(*axes) -> None:
-    """Symmetric y limits on each of ``axes`` (an axis and its ``twinx``): both zeros on one line."""
-    for a in axes:
-        lim = max(abs(v) for v in a.get_ylim())
-        a.set_ylim(-lim, lim)
 
 
 def draw_path(ax, res) -> None:
@@ -228,7 +70,7 @@ def draw_path(ax, res) -> None:
               scale_units="xy", scale=6 / span, width=0.007, label="setpoint")
     ax.plot([sp[0]], [sp[1]], "o", color="C3", ms=6)
     ax.set_aspect("equal", adjustable="datalim")
-    _labels(ax, "y [m]", "Path", xlabel="x [m]")
+    label_axes(ax, "y [m]", "Path", xlabel="x [m]")
     ax.legend(loc="best", fontsize=8)
 
 
@@ -266,8 +108,8 @@ def draw_errors(ax, res) -> None:
     bound = _theorem1(res)
     top, low = _split(ax)
     for a, series, unit in ((top, (("x_err", "|x̃|"), ("y_err", "|ỹ|")), "m"), (low, (("theta_err", "|θ̃|"),), "rad")):
-        _log_y(a)
-        _time_axis(a, res)
+        log_y(a)
+        time_axis(a, res)
         mags = [np.abs(e[n]) for n, _ in series]
         for m, (n, lab), c in zip(mags, series, ("C0", "C1") if unit == "m" else ("C2",)):
             a.plot(t, np.maximum(m, _TINY), lw=1.2, color=c, label=f"{lab} [{unit}]")
@@ -293,7 +135,7 @@ def draw_lyapunov(ax, res) -> None:
     (32) holds for the law in continuous time. In sampled mode the command is held between samples
     (zero-order hold), so V departs from (33) by an amount that shrinks with the step; the figure
     draws that departure |V − V(0)e^(−2kt)| and says so."""
-    t = _time_panel(ax, res, "V", log=True)
+    t = time_panel(ax, res, "V", log=True)
     if t is None:
         return
     V = res["V"]
@@ -314,7 +156,7 @@ def draw_lyapunov(ax, res) -> None:
     pos = V[np.isfinite(V) & (V > 0)]
     if pos.size:        # the limits of V itself (a zero departure drawn at 1e-300 must not stretch the axis)
         ax.set_ylim(max(np.min(pos), 1e-30) / 3, np.max(pos) * 3)
-    _labels(ax, "V = ½w² + ½‖z̃‖² [m², rad²]", "Lyapunov function (30) and (33)", log=True)
+    label_axes(ax, "V = ½w² + ½‖z̃‖² [m², rad²]", "Lyapunov function (30) and (33)", log=True)
     ax.legend(loc="upper right", fontsize=7)
 
 
@@ -330,7 +172,7 @@ def draw_commands(ax, res) -> None:
     t = res.time
     bound = _theorem1(res) if all(n in res for n in ("v", "omega", "x", "y", "theta")) else None
     top, low = _split(ax, 0.55) if bound is not None else (ax, None)
-    _time_axis(top, res)
+    time_axis(top, res)
     handles = []
     if "v" in res:
         handles += top.plot(t, res["v"], color="C0", lw=1.2, label="v [m/s]")
@@ -340,38 +182,38 @@ def draw_commands(ax, res) -> None:
         right = top.twinx()
         handles += right.plot(t, res["omega"], color="C1", lw=1.2, label="ω [rad/s]")
         right.set_ylabel("ω [rad/s]")
-        _zeros_aligned(top, right)
+        zeros_aligned(top, right)
     top.grid(True, alpha=0.3)
     top.legend(handles, [h.get_label() for h in handles], loc="upper right", fontsize=7)
     top.set_title("Commands v, ω" + (" and ‖u‖ (9) with Remark 3's bound (40)" if bound is not None else ""), y=1.0)
     if low is None:
         top.set_xlabel("time [s]")
         return
-    _log_y(low)
-    _time_axis(low, res)
+    log_y(low)
+    time_axis(low, res)
     un = _input_norm(res)
     low.plot(t, np.maximum(un, _TINY), color="C4", lw=1.2, label="‖u‖ (9)")
     low.plot(t, bound.input_bound(t - t[0]), "k--", lw=1, label="Remark 3 (40)")
     pos = un[np.isfinite(un) & (un > 0)]
     low.set_ylim(max(np.min(pos) if pos.size else 1e-16, 1e-16) / 3, None)
-    _labels(low, "‖u‖ [rad/s, m/s]", log=True)
+    label_axes(low, "‖u‖ [rad/s, m/s]", log=True)
     low.legend(loc="upper right", fontsize=7)
 
 
 def draw_oscillator(ax, res) -> None:
     """‖zd‖ of the oscillator (15) against δd of (17): equal by (21)."""
-    t = _time_panel(ax, res, "zd1", log=True)
+    t = time_panel(ax, res, "zd1", log=True)
     if t is None:
         return
     ax.plot(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
     ax.plot(t, res["delta_d"], "k--", lw=1, label="δd")
-    _labels(ax, "radius [rad, m]", "Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)", log=True)
+    label_axes(ax, "radius [rad, m]", "Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)", log=True)
     ax.legend(loc="best", fontsize=8)
 
 
 def draw_torques(ax, result) -> None:
     """Wheel torques ``tau_R, tau_L`` [N.m] and (right axis) the velocity errors ``eta`` vs time."""
-    t = _time_panel(ax, result, "tau_R")
+    t = time_panel(ax, result, "tau_R")
     if t is None:
         return
     ax.plot(t, result["tau_R"], color="C0", lw=1.2, label="τ_R [N·m]")
@@ -381,14 +223,14 @@ def draw_torques(ax, result) -> None:
     if tau_max:
         for s in (1, -1):
             ax.axhline(s * tau_max, color="gray", ls=":", lw=1)
-    _labels(ax, "torque [N·m]", "Wheel torques and velocity errors")
+    label_axes(ax, "torque [N·m]", "Wheel torques and velocity errors")
     handles, labels = ax.get_legend_handles_labels()
     if "eta1" in result:
         ax2 = ax.twinx()
         ax2.plot(t, result["eta1"], color="C2", lw=1, ls="--", label="η1 = v_c − v [m/s]")
         ax2.plot(t, result["eta2"], color="C3", lw=1, ls="--", label="η2 = ω_c − ω [rad/s]")
         ax2.set_ylabel("velocity error [m/s, rad/s]")
-        _zeros_aligned(ax, ax2)
+        zeros_aligned(ax, ax2)
         h2, l2 = ax2.get_legend_handles_labels()
         handles, labels = handles + h2, labels + l2
     ax.legend(handles, labels, loc="best", fontsize=8)
@@ -412,13 +254,13 @@ def _draw_amplifier(ax, res) -> None:
 
 def draw_motors(ax, res) -> None:
     """Armature voltages V_R, V_L [V] and (right axis) currents i_R, i_L with their references [A]."""
-    t = _time_panel(ax, res, "V_R")
+    t = time_panel(ax, res, "V_R")
     if t is None:
         return
     for n, c in (("V_R", "C0"), ("V_L", "C1")):
         ax.plot(t, res[n], color=c, lw=1.2, label=f"{n} [V]")
     _draw_amplifier(ax, res)
-    _labels(ax, "voltage [V]", "Motor voltages and currents")
+    label_axes(ax, "voltage [V]", "Motor voltages and currents")
     ax2 = ax.twinx()
     for n, c in (("i_R", "C2"), ("i_L", "C3")):
         if n in res:
@@ -474,7 +316,7 @@ def panel_figures(res, only=None) -> dict:
             fig = Figure(figsize=lay.panel_size(name), dpi=PANEL_DPI)
             FigureCanvasAgg(fig)
             PANELS[name](fig.add_axes(lay.panel_rect(name)), res)
-            _ticks_in_view(fig)
+            ticks_in_view(fig)
             figs[name] = (fig, PANEL_DPI)
     if only is None or "overview" in only:
         figs["overview"] = (_overview_text_figure(res, lay), PANEL_DPI)

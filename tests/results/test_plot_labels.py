@@ -1,4 +1,4 @@
-"""The log axes' tick labels written as plain text (``results.plots._LogLabels``, 10⁻³ and 2×10⁻³
+"""The log axes' tick labels written as plain text (``results.plot_axes.LogLabels``, 10⁻³ and 2×10⁻³
 instead of mathtext, which cost ~0.8 s per run to typeset).
 
 Reference: matplotlib's own ``LogFormatterSciNotation`` on the same axis decides *which* ticks carry
@@ -18,7 +18,7 @@ import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import LogFormatterSciNotation  # noqa: E402
 
-from orchestrate.results.plots import _LogLabels, _log_y  # noqa: E402
+from orchestrate.results.plot_axes import LogLabels, log_y  # noqa: E402
 
 _DIGITS = {s: d for d, s in zip("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")}
 
@@ -37,7 +37,7 @@ def test_plain_labels_denote_the_tick_values_matplotlib_labels(limits):
     fig = Figure(figsize=(4, 3), dpi=80)
     ax = fig.add_subplot()
     ax.plot([0, 1], limits)
-    _log_y(ax)
+    log_y(ax)
     ax.set_ylim(*limits)
     fig.canvas.draw()
     checked = 0
@@ -46,7 +46,7 @@ def test_plain_labels_denote_the_tick_values_matplotlib_labels(limits):
             (ax.yaxis.get_majorticklocs(), ax.yaxis.get_major_formatter(), LogFormatterSciNotation()),
             (ax.yaxis.get_minorticklocs(), ax.yaxis.get_minor_formatter(),
              LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(1, 0.4)))):
-        assert isinstance(ours, _LogLabels)
+        assert isinstance(ours, LogLabels)
         locs = [loc for loc in locs if ymin <= loc <= ymax]
         theirs.set_axis(ax.yaxis)
         for label, reference, loc in zip(ours.format_ticks(locs), theirs.format_ticks(locs), locs):

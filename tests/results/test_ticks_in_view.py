@@ -1,4 +1,4 @@
-"""The plots ask their locators only for the ticks in view (``results.plots._InView``, fewer tick
+"""The plots ask their locators only for the ticks in view (``results.plot_axes.InView``, fewer tick
 artists: issue 23's plot cost). Reference: the same figures drawn with matplotlib's own locators
 (the wrapping switched off); every PNG must be the same, pixel for pixel, for the kinematic law's
 record and a motor-driven plant's (torques, motors, twin axes), and on a log axis of few decades
@@ -22,7 +22,7 @@ def _pngs(res, folder):
 def test_the_figures_are_those_of_matplotlibs_own_locators(tmp_path, monkeypatch, names, controller):
     res = synthetic_record(names, controller)
     ours = _pngs(res, tmp_path / "ours")
-    monkeypatch.setattr(plots, "_ticks_in_view", lambda fig: None)
+    monkeypatch.setattr(plots, "ticks_in_view", lambda fig: None)
     theirs = _pngs(res, tmp_path / "theirs")
     assert set(ours) == set(theirs)
     for name in ours:
