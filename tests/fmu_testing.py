@@ -6,6 +6,7 @@ fresh fmpy model object and frees it before returning.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ __all__ = [
     "restore_fmpy_logger",
     "VARIANTS",
     "write_modelica_package",
+    "assert_refused_in_one_line",
     "build_variants",
     "unicycle_ode",
     "time_dependent_ode",
@@ -258,6 +260,45 @@ def write_modelica_package(root: Path, package: str, models: Mapping[str, str], 
     for name, text in models.items():
         (pkg / f"{name}.mo").write_text(f"within {package};\n" + text.strip() + "\n")
     return Path(root)
+
+
+def assert_refused_in_one_line(root: Path, model: str, source: str, pattern: str,
+                               error: type[Exception] = Exception) -> str:
+    """Write ``root/<model>.mo``, load it, and check the front end refuses it in one line matching ``pattern``.
+
+    Parameters
+    ----------
+    root
+        An existing directory: the library root the front end is given.
+    model
+        The model's name (also the file's).
+    source
+        Its Modelica text.
+    pattern
+        A regex the message must match; ``{f}`` stands for the file's path.
+    error
+        The class the refusal must be an instance of (besides ``WmrCosimError``).
+
+    Returns
+    -------
+    str
+        The message.
+    """
+    from orchestrate.compiler.frontend import load_explicit_ode
+    from orchestrate.errors import WmrCosimError
+
+    path = Path(root) / f"{model}.mo"
+    path.write_text(source)
+    try:
+        load_explicit_ode(Path(root), model)
+    except WmrCosimError as exc:
+        message = str(exc)
+        assert isinstance(exc, error), f"{type(exc).__name__} is no {error.__name__}: {message}"
+    else:
+        raise AssertionError(f"{model} was not refused")
+    assert "\n" not in message, message
+    assert re.search(pattern.format(f=re.escape(str(path))), message), message
+    return message
 
 
 def build_variants(library: Path, model: str, out: Path, *, object_cache: Path | None = None,

@@ -31,7 +31,8 @@ from scipy.integrate import solve_ivp
 from orchestrate.cli import main
 from orchestrate.compiler.fmu_writer import write_me_fmu
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
-from orchestrate.errors import WmrCosimError
+
+from fmu_testing import assert_refused_in_one_line
 
 RB = '''
 package Rb "issue 26: constructs the build takes"
@@ -222,14 +223,7 @@ REFUSED = {
 
 @pytest.mark.parametrize("model", list(REFUSED))
 def test_refused_in_one_line_naming_file_and_line(tmp_path, model):
-    source, pattern = REFUSED[model]
-    path = tmp_path / f"{model}.mo"
-    path.write_text(source)
-    with pytest.raises(WmrCosimError) as info:
-        load_explicit_ode(tmp_path, model)
-    message = str(info.value)
-    assert "\n" not in message
-    assert __import__("re").search(pattern.format(f=__import__("re").escape(str(path))), message), message
+    assert_refused_in_one_line(tmp_path, model, *REFUSED[model])
 
 
 def test_a_disabled_component_still_connected_is_refused(tmp_path):

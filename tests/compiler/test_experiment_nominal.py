@@ -34,7 +34,8 @@ from orchestrate.compiler.fmu_writer import DEFAULT_TOLERANCE, FMUBuildError, wr
 from orchestrate.compiler.frontend import ModelicaBuildError, load_explicit_ode
 from orchestrate.compiler.ode import Experiment, ExplicitODE, Variable, nominal_problem
 from orchestrate.compiler.pipeline import COSIM_STEP, build_model
-from orchestrate.errors import WmrCosimError
+
+from fmu_testing import assert_refused_in_one_line
 
 #: A model with a partial experiment (no Interval, no Tolerance: the FMUs carry only what is given) and
 #: nominal values on a state, an input, a computed output and a parameter; the second state has none.
@@ -91,14 +92,7 @@ REFUSED = {
 
 @pytest.mark.parametrize("model", list(REFUSED))
 def test_a_malformed_experiment_or_nominal_is_refused_in_one_line(tmp_path, model):
-    source, pattern = REFUSED[model]
-    path = tmp_path / f"{model}.mo"
-    path.write_text(source)
-    with pytest.raises(ModelicaBuildError) as info:
-        load_explicit_ode(tmp_path, model)
-    message = str(info.value)
-    assert isinstance(info.value, WmrCosimError) and "\n" not in message
-    assert re.search(pattern.format(f=re.escape(str(path))), message), message
+    assert_refused_in_one_line(tmp_path, model, *REFUSED[model], error=ModelicaBuildError)
 
 
 @pytest.mark.parametrize("model", ["NominalZero", "IntervalZero"])
