@@ -124,9 +124,6 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 _C_IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
-_fail = build_error   # "<model>: <cause>" as an FMUBuildError
-
-
 @dataclass(frozen=True)
 class _Layout:
     """Which outputs are states and which are computed."""
@@ -138,56 +135,56 @@ class _Layout:
 def _check_ode(ode: ExplicitODE) -> _Layout:
     name = ode.name
     if not isinstance(ode.rhs, ca.Function):
-        raise _fail(name, "rhs is not a casadi.Function")
+        raise build_error(name, "rhs is not a casadi.Function")
     if not _C_IDENTIFIER.match(ode.model_identifier):
-        raise _fail(name, f"model name {name!r} does not give a C identifier")
+        raise build_error(name, f"model name {name!r} does not give a C identifier")
     f = ode.rhs
     n_in = 5 if ode.events is not None else 4
     if f.n_in() != n_in or f.n_out() != 2:
-        raise _fail(name, f"rhs must map (t, x, u, p{', d' if ode.events else ''}) -> (xdot, y), has {f.n_in()} "
-                          f"inputs and {f.n_out()} outputs")
+        raise build_error(name, f"rhs must map (t, x, u, p{', d' if ode.events else ''}) -> (xdot, y), has {f.n_in()} "
+                                f"inputs and {f.n_out()} outputs")
     expected_in = (1, len(ode.states), len(ode.inputs), len(ode.parameters))
     if ode.events is not None:
         expected_in += (len(ode.events.discrete),)
         _check_events(ode, expected_in)
     for i, n in enumerate(expected_in):
         if f.numel_in(i) != n or (n and f.size2_in(i) != 1):
-            raise _fail(name, f"rhs input {f.name_in(i)!r} has shape {f.size_in(i)}, expected ({n}, 1)")
+            raise build_error(name, f"rhs input {f.name_in(i)!r} has shape {f.size_in(i)}, expected ({n}, 1)")
     expected_out = (len(ode.states), len(ode.outputs))
     for i, n in enumerate(expected_out):
         if f.numel_out(i) != n or (n and f.size2_out(i) != 1):
-            raise _fail(name, f"rhs output {f.name_out(i)!r} has shape {f.size_out(i)}, expected ({n}, 1)")
+            raise build_error(name, f"rhs output {f.name_out(i)!r} has shape {f.size_out(i)}, expected ({n}, 1)")
     if not ode.states and ode.events is None:
-        raise _fail(name, "the model has no state")
+        raise build_error(name, "the model has no state")
 
     declared = [*ode.states, *ode.inputs, *ode.parameters, *(ode.events.observed if ode.events else [])]
     names = [v.name for v in declared]
     for var in [*declared, *ode.outputs]:
         if not _NAME.match(var.name):
-            raise _fail(name, f"variable name {var.name!r} is not a structured FMI name")
+            raise build_error(name, f"variable name {var.name!r} is not a structured FMI name")
         if var.name == "time" or var.name.startswith("der(") or var.name.startswith("__"):
-            raise _fail(name, f"variable name {var.name!r} is reserved")
+            raise build_error(name, f"variable name {var.name!r} is reserved")
         if not math.isfinite(var.start):
-            raise _fail(name, f"start value of {var.name!r} is not finite")
+            raise build_error(name, f"start value of {var.name!r} is not finite")
         problem = nominal_problem(var.nominal)
         if problem:
-            raise _fail(name, f"{var.name!r}: {problem}")
+            raise build_error(name, f"{var.name!r}: {problem}")
     experiment_problems = ode.experiment.problems() if ode.experiment is not None else []
     if experiment_problems:
-        raise _fail(name, f"malformed experiment: {experiment_problems[0]}")
+        raise build_error(name, f"malformed experiment: {experiment_problems[0]}")
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
-        raise _fail(name, f"duplicate variable names {duplicates}")
+        raise build_error(name, f"duplicate variable names {duplicates}")
     state_names = [v.name for v in ode.states]
     out_names = [v.name for v in ode.outputs]
     if len(set(out_names)) != len(out_names):
-        raise _fail(name, "duplicate output names")
+        raise build_error(name, "duplicate output names")
     state_outputs, computed = [], []
     for i, out in enumerate(ode.outputs):
         if out.name in state_names:
             state_outputs.append(i)
         elif out.name in names:
-            raise _fail(name, f"output {out.name!r} has the name of an input or parameter")
+            raise build_error(name, f"output {out.name!r} has the name of an input or parameter")
         else:
             computed.append(i)
     _check_state_outputs(ode, state_outputs)
@@ -198,15 +195,15 @@ def _check_events(ode: ExplicitODE, expected_in: tuple[int, ...]) -> None:
     ev = ode.events
     for f, n_out in ((ev.indicators, len(ev.relations)), (ev.update, len(ev.discrete))):
         if f.n_in() != 5 or f.n_out() != 1 or f.numel_out(0) != n_out:
-            raise _fail(ode.name, f"events function {f.name()} must map (t, x, u, p, d) to {n_out} values")
+            raise build_error(ode.name, f"events function {f.name()} must map (t, x, u, p, d) to {n_out} values")
         if tuple(f.numel_in(i) for i in range(5)) != expected_in:
-            raise _fail(ode.name, f"events function {f.name()} has inputs of sizes "
-                                  f"{[f.numel_in(i) for i in range(5)]}, expected {list(expected_in)}")
+            raise build_error(ode.name, f"events function {f.name()} has inputs of sizes "
+                                        f"{[f.numel_in(i) for i in range(5)]}, expected {list(expected_in)}")
     if not 0 <= ev.n_modes <= len(ev.discrete):
-        raise _fail(ode.name, f"{ev.n_modes} modes among {len(ev.discrete)} held values")
+        raise build_error(ode.name, f"{ev.n_modes} modes among {len(ev.discrete)} held values")
     for v in ev.observed:
         if not 0 <= v.index < len(ev.discrete):
-            raise _fail(ode.name, f"discrete variable {v.name!r} has no held value")
+            raise build_error(ode.name, f"discrete variable {v.name!r} has no held value")
 
 
 def _held(ode: ExplicitODE) -> tuple:
@@ -226,12 +223,12 @@ def _check_state_outputs(ode: ExplicitODE, state_outputs: list[int]) -> None:
         try:
             _, y = ode.rhs(0.5 * k, x, u, p, *_held(ode))
         except RuntimeError as exc:
-            raise _fail(ode.name, f"rhs cannot be evaluated: {str(exc).splitlines()[0]}") from exc
+            raise build_error(ode.name, f"rhs cannot be evaluated: {str(exc).splitlines()[0]}") from exc
         y = np.asarray(y, dtype=float).ravel()
         for i in state_outputs:
             j = index[ode.outputs[i].name]
             if not abs(y[i] - x[j]) <= 1e-12 * (1.0 + abs(x[j])):
-                raise _fail(ode.name, f"output {ode.outputs[i].name!r} has a state's name but is not that state")
+                raise build_error(ode.name, f"output {ode.outputs[i].name!r} has a state's name but is not that state")
 
 
 # --------------------------------------------------------------------------------------
@@ -293,7 +290,7 @@ def _build_dae(ode: ExplicitODE, layout: _Layout) -> ca.DaeBuilder:
             dae.eq(dae.add(NEXT_TIME, "output", {"description": "next instant of a time event"}),
                    events.next_time(*args))
     if dae.nz() or dae.nq():
-        raise _fail(ode.name, f"DaeBuilder made algebraic/quadrature variables {dae.z() + dae.q()}")
+        raise build_error(ode.name, f"DaeBuilder made algebraic/quadrature variables {dae.z() + dae.q()}")
     return dae
 
 
@@ -379,7 +376,7 @@ def _patch_model_description(path: Path, ode: ExplicitODE, *, oracle: Path | Non
     variables = root.find("ModelVariables")
     structure = root.find("ModelStructure")
     if variables is None or structure is None:
-        raise _fail(ode.name, "CasADi's modelDescription.xml has no ModelVariables/ModelStructure")
+        raise build_error(ode.name, "CasADi's modelDescription.xml has no ModelVariables/ModelStructure")
     _restore_descriptions(ode, variables)                           # 0.
     _drop_helper_variables(ode, variables, structure)               # 1.
     if ode.events is not None:                                      # 1b.
@@ -405,7 +402,7 @@ def _restore_descriptions(ode: ExplicitODE, variables: ET.Element) -> None:
             var.set("description", described[var.get("name")])
     time_vrs = [v.get("valueReference") for v in variables if v.get("causality") == "independent"]
     if time_vrs != ["0"]:   # the wrapper patch passes the time's seed as d[var_offset[0]]
-        raise _fail(ode.name, f"expected the independent variable at value reference 0, found {time_vrs}")
+        raise build_error(ode.name, f"expected the independent variable at value reference 0, found {time_vrs}")
 
 
 def _drop_helper_variables(ode: ExplicitODE, variables: ET.Element, structure: ET.Element) -> None:
@@ -414,7 +411,7 @@ def _drop_helper_variables(ode: ExplicitODE, variables: ET.Element, structure: E
     for var in list(variables):
         if var.get("name", "").startswith("__assign__"):
             if int(var.get("valueReference")) in referenced:
-                raise _fail(ode.name, f"helper variable {var.get('name')} is referenced by ModelStructure")
+                raise build_error(ode.name, f"helper variable {var.get('name')} is referenced by ModelStructure")
             variables.remove(var)
 
 
@@ -466,7 +463,7 @@ def _complete_dependencies(ode: ExplicitODE, root: ET.Element, variables: ET.Ele
             check_listed(root, deps, dict.fromkeys(("Output", "ContinuousStateDerivative", "InitialUnknown"),
                                                    states_and_inputs), what="CasADi's modelDescription")
         except DependencyError as exc:
-            raise _fail(ode.name, str(exc)) from None
+            raise build_error(ode.name, str(exc)) from None
     set_fmi3_dependencies(root, deps)
 
 
@@ -546,11 +543,11 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
             with contextlib.chdir(tmp):
                 exported = dae.export_fmu({"no_warning": True})
         except RuntimeError as exc:
-            raise _fail(ode.name, f"CasADi export_fmu failed: {str(exc).splitlines()[0]}") from exc
+            raise build_error(ode.name, f"CasADi export_fmu failed: {str(exc).splitlines()[0]}") from exc
         files = {archive: tmp / local for local, archive in exported.items()}
         wrap_c, model_c = tmp / f"{ident}_wrap.c", tmp / f"{ident}.c"
         if not wrap_c.is_file() or not model_c.is_file():
-            raise _fail(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
+            raise build_error(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
         head = event_head(ode, tmp / "modelDescription.xml") if ode.events is not None else None
         patch_wrapper(wrap_c, ode.name, head, state_nominals(ode, tmp / "modelDescription.xml"))
         oracle = files.get(ORACLE)
