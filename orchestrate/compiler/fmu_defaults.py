@@ -10,8 +10,7 @@ nominals to ``c/wmr_nominals.h`` (``fmi3GetNominalsOfContinuousStates``); the wr
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
-from pathlib import Path
+from collections.abc import Mapping
 
 from orchestrate.checks import is_number
 from orchestrate.compiler.fmu_package import FMUBuildError
@@ -113,21 +112,19 @@ def default_experiment(ode: ExplicitODE, tolerance: float | None = None) -> dict
     return attributes
 
 
-def state_nominals(ode: ExplicitODE, model_description: Path) -> dict[int, float]:
+def state_nominals(ode: ExplicitODE, value_references: Mapping[str, int]) -> dict[int, float]:
     """``{value reference: nominal}`` of the states that declare a nominal, in CasADi's description.
 
     Parameters
     ----------
     ode : ExplicitODE
         The model.
-    model_description : Path
-        CasADi's ``modelDescription.xml`` (the value references of the states).
+    value_references : Mapping[str, int]
+        ``{name: value reference}`` of the variables of CasADi's ``modelDescription.xml`` (the states').
 
     Returns
     -------
     dict
         What :func:`~orchestrate.compiler.casadi_patches.nominals_head` orders by the wrapper's states.
     """
-    vr = {v.get("name"): int(v.get("valueReference"))
-          for v in ET.parse(model_description).getroot().find("ModelVariables")}
-    return {vr[v.name]: float(v.nominal) for v in ode.states if v.nominal is not None}
+    return {value_references[v.name]: float(v.nominal) for v in ode.states if v.nominal is not None}

@@ -495,11 +495,16 @@ def _event_variables(ode: ExplicitODE, variables: ET.Element, structure: ET.Elem
             structure.remove(element)
 
 
-def event_head(ode: ExplicitODE, model_description: Path) -> list[str]:
-    """The generated ``#define`` lines ``c/wmr_events.h`` reads: counts and value references."""
+def _value_references(model_description: Path) -> dict[str, int]:
+    """``{name: value reference}`` of the variables of CasADi's ``modelDescription.xml``."""
+    return {v.get("name"): int(v.get("valueReference"))
+            for v in ET.parse(model_description).getroot().find("ModelVariables")}
+
+
+def event_head(ode: ExplicitODE, vr: dict[str, int]) -> list[str]:
+    """The generated ``#define`` lines ``c/wmr_events.h`` reads: counts and value references (``vr``:
+    ``{name: value reference}`` in CasADi's description)."""
     events = ode.events
-    vr = {v.get("name"): int(v.get("valueReference"))
-          for v in ET.parse(model_description).getroot().find("ModelVariables")}
 
     def vrs(names: list[str]) -> str:
         return "{" + ", ".join(str(vr[n]) for n in names) + "}" if names else "{0}"
@@ -548,8 +553,9 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
         wrap_c, model_c = tmp / f"{ident}_wrap.c", tmp / f"{ident}.c"
         if not wrap_c.is_file() or not model_c.is_file():
             raise build_error(ode.name, f"CasADi export_fmu produced no {wrap_c.name}/{model_c.name}")
-        head = event_head(ode, tmp / "modelDescription.xml") if ode.events is not None else None
-        patch_wrapper(wrap_c, ode.name, head, state_nominals(ode, tmp / "modelDescription.xml"))
+        vr = _value_references(tmp / "modelDescription.xml")
+        head = event_head(ode, vr) if ode.events is not None else None
+        patch_wrapper(wrap_c, ode.name, head, state_nominals(ode, vr))
         oracle = files.get(ORACLE)
         _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text(),
                                  tolerance=None if tolerance is None else float(tolerance))
