@@ -11,32 +11,19 @@ Co-Simulation, what libcosim and fmpy's SSP runner step):
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from shared_builds import shared_build
-
-HERE = Path(__file__).resolve().parent
-SOURCES = HERE / "pythonfmu_src"
-ROBOT = HERE.parent / "plant" / "pythonfmu_src" / "robot_kinematics.py"
-
-
-def _build(script: str, out: Path, *extra: Path) -> Path:
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROBOT.parent), os.environ.get("PYTHONPATH", "")]))
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(SOURCES / script), "-d", str(out),
-                    *map(str, extra)], check=True, capture_output=True, text=True, env=env)
-    return out / script.replace(".py", ".fmu")
+from systems import build_pythonfmu
 
 
 @pytest.fixture(scope="session")
 def ssp_fmus(tmp_path_factory) -> dict[str, Path]:
     """``{"controller": DixonController.fmu, "plant": ForeignKinematic2.fmu}`` (pythonfmu, FMI 2 CS)."""
     return shared_build(tmp_path_factory, "ssp_fmus", lambda d: {
-        "controller": _build("DixonController.py", d), "plant": _build("ForeignKinematic2.py", d, ROBOT)})
+        "controller": build_pythonfmu("DixonController.py", d), "plant": build_pythonfmu("ForeignKinematic2.py", d)})
 
 
 @pytest.fixture(scope="session")
@@ -55,4 +42,4 @@ def echo_plant(tmp_path_factory) -> tuple[Path, Path]:
     iface = d / "echo.toml"
     iface.write_text('plant = "kinematic"\n[inputs]\nv = "u_v"\nomega = "u_omega"\n'
                      '[outputs]\nx = "x"\ny = "y"\ntheta = "theta"\nv = "v"\nomega = "omega"\n')
-    return _build("EchoKinematic2.py", d, ROBOT), iface
+    return build_pythonfmu("EchoKinematic2.py", d), iface

@@ -13,6 +13,9 @@ from ssp_files import Comp, write_ssp
 HERE = Path(__file__).resolve().parent
 SOURCES = HERE / "pythonfmu_src"
 KINEMATICS = HERE.parent / "plant" / "pythonfmu_src" / "robot_kinematics.py"
+#: The files packed into every pythonfmu FMU built here (its resources): the kinematic plants' base class
+#: and the RK4 it integrates with.
+PROJECT_FILES = (SOURCES / "kinematic_slave.py", KINEMATICS)
 
 POSE = [("x", "output", "m"), ("y", "output", "m"), ("theta", "output", "rad")]
 COMMANDS = [("v", "input", "m/s"), ("omega", "input", "rad/s")]
@@ -28,10 +31,12 @@ BODY_OUTPUTS = (("x", "m"), ("y", "m"), ("theta", "rad"), ("v", "m/s"), ("omega"
 
 
 def build_pythonfmu(script: str, out: Path) -> Path:
-    """``pythonfmu build`` of ``pythonfmu_src/<script>`` (with ``robot_kinematics.py`` packed and importable)."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(KINEMATICS.parent), os.environ.get("PYTHONPATH", "")]))
+    """``pythonfmu build`` of ``pythonfmu_src/<script>``, with :data:`PROJECT_FILES` (the plants' shared
+    ``KinematicSlave`` and the ``robot_kinematics.py`` it integrates with) packed and importable."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([*(str(f.parent) for f in PROJECT_FILES),
+                                                       os.environ.get("PYTHONPATH", "")]))
     subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(SOURCES / script), "-d", str(out),
-                    str(KINEMATICS)], check=True, capture_output=True, text=True, env=env)
+                    *map(str, PROJECT_FILES)], check=True, capture_output=True, text=True, env=env)
     return out / script.replace(".py", ".fmu")
 
 

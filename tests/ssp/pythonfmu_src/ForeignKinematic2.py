@@ -2,27 +2,12 @@
 project's role names (inputs ``v`` [m/s], ``omega`` [rad/s]; outputs ``x, y`` [m], ``theta`` [rad], whose
 start values are the initial pose) and no units declared (pythonfmu writes none). ``do_step``
 integrates eqs. (1)-(4) of Dixon, Jiang & Dawson (2000) by RK4 on sub-steps of at most 1 ms
-(``robot_kinematics.advance``, packed as a project file)."""
+(``kinematic_slave.KinematicSlave``, with ``robot_kinematics.advance``, packed as project files)."""
 
-from robot_kinematics import advance
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from kinematic_slave import KinematicSlave
 
 
-class ForeignKinematic2(Fmi2Slave):
+class ForeignKinematic2(KinematicSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.description = "kinematic unicycle by pythonfmu (FMI 2 CS)"
-        self.s = [0.0, 0.0, 0.0]
-        self.u = [0.0, 0.0]
-        for i, name in enumerate(("v", "omega")):
-            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
-                                        start=0.0, getter=(lambda i=i: self.u[i]),
-                                        setter=(lambda v, i=i: self.u.__setitem__(i, v))))
-        for i, name in enumerate(("x", "y", "theta")):
-            self.register_variable(Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                                        initial=Fmi2Initial.exact, start=0.0, getter=(lambda i=i: self.s[i]),
-                                        setter=(lambda v, i=i: self.s.__setitem__(i, v))))
-
-    def do_step(self, current_time, step_size):
-        self.s = advance(self.s, self.u[0], self.u[1], step_size)
-        return True
