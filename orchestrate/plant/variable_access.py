@@ -9,6 +9,7 @@ interface's roles. They use the plant's model description, name table and FMU in
 
 from __future__ import annotations
 
+import functools
 import zipfile
 
 import numpy as np
@@ -230,16 +231,18 @@ class VariableAccess:
         self._typed([self._scalar(n) for n in names]).read(out)
         return out
 
-    @property
+    @functools.cached_property
     def provides_directional_derivatives(self) -> bool:
         """The interface's ``providesDirectionalDerivatives`` (FMI 3) / ``providesDirectionalDerivative``
-        (FMI 2) flag, read from the XML.
+        (FMI 2) flag, read from the XML once (:meth:`directional_derivative` asks on every call, a
+        Jacobian once per column).
 
         fmpy 0.3.32 parses only FMI 2's spelling ``providesDirectionalDerivative``.
         """
         import xml.etree.ElementTree as ET
 
-        root = ET.fromstring(zipfile.ZipFile(self.path).read("modelDescription.xml"))
+        with zipfile.ZipFile(self.path) as zf:
+            root = ET.fromstring(zf.read("modelDescription.xml"))
         elem = root.find("ModelExchange" if self.kind == "ME" else "CoSimulation")
         flag = elem.get("providesDirectionalDerivatives", elem.get("providesDirectionalDerivative", "false"))
         return flag == "true"

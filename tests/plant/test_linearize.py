@@ -109,3 +109,28 @@ def test_bad_requests_are_one_line_errors(built_fmus, motor_fmu):
     cs = open_plant(built_fmus["MotorDriven"]["CS3"], motor_interface())
     with pytest.raises(LinearizationError, match="Model Exchange"):
         linearize(cs)
+
+
+def test_the_directional_derivative_flag_is_read_from_the_archive_once(motor_fmu, monkeypatch):
+    """A Jacobian asks the flag once per column: the archive is opened for it once per plant, not 7 times."""
+    import zipfile
+
+    from orchestrate.plant import variable_access
+
+    opened: list[str] = []
+    real = zipfile.ZipFile
+
+    class Counting(real):
+        def __init__(self, file, *args, **kwargs):
+            opened.append(str(file))
+            super().__init__(file, *args, **kwargs)
+
+    plant = open_plant(motor_fmu, motor_interface())
+    plant.initialize()
+    try:
+        monkeypatch.setattr(variable_access.zipfile, "ZipFile", Counting)
+        linearize(plant, 0.0, np.zeros(7), np.zeros(2))
+        assert plant.provides_directional_derivatives is True
+        assert opened == [str(motor_fmu)]
+    finally:
+        plant.close()
