@@ -140,7 +140,7 @@ def step_count(span: float, step: float, what: str = "span", *,
                error: type[WmrCosimError] | None = None) -> int | None:
     """The number ``n`` of steps ``step`` that make up ``span`` (``|n step - span| <= 1e-9 span``), None
     when the span is no whole number of them; a one-line error for a span or step that is no number of
-    seconds.
+    seconds, or a span of more steps than a float counts (a subnormal step).
 
     Parameters
     ----------
@@ -160,7 +160,10 @@ def step_count(span: float, step: float, what: str = "span", *,
     """
     check_number(step, f"the step of the {what}", low=0, low_open=True, error=error)
     check_number(span, what, low=0, error=error)
-    n = round(span / step)
+    ratio = span / step
+    if not math.isfinite(ratio):    # a finite span of a subnormal step: round() would raise OverflowError
+        raise (error or ArgumentValueError)(f"{what} {span:g} s is more steps h = {step:g} s than can be counted")
+    n = round(ratio)
     return int(n) if abs(n * step - span) <= WHOLE_STEPS_REL * span else None
 
 

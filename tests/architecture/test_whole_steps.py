@@ -62,6 +62,8 @@ def test_spans_that_are_not_whole_are_refused_in_one_line(span, step):
     (0.3, math.inf, "the step of the span must be finite, got inf"),
     (0.3, 0.0, "the step of the span must be > 0, got 0.0"),
     (0.3, -0.1, "the step of the span must be > 0, got -0.1"),
+    (1.0, 5e-324, "span 1 s is more steps h = 4.94066e-324 s than can be counted"),   # 1/step overflows
+    (1e300, 1e-300, "span 1e\\+300 s is more steps"),
 ])
 def test_what_is_no_number_of_seconds_is_refused(span, step, needle):
     for check in (step_count, whole_steps):

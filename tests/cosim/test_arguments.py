@@ -75,6 +75,12 @@ def test_the_grid_counts_whole_steps_and_a_shorter_last_one(span, step, expected
     assert grid_steps(span, step) == expected
 
 
+def test_a_grid_of_more_steps_than_a_float_counts_is_refused_in_one_line():
+    """``keep=False`` skips the kept-rows bound, so the grid itself must refuse a subnormal step."""
+    with pytest.raises(SimulationConfigError, match="span of the run 1 s is more steps h = .* than can be counted"):
+        run_grid(0.0, 1.0, 5e-324)
+
+
 def test_the_grid_ends_at_the_stop_time():
     grid = run_grid(0.5, 1.5, 0.3)
     assert (grid.t0, grid.h, grid.n, grid.stop, grid.uniform) == (0.5, 0.3, 4, 1.5, False)
