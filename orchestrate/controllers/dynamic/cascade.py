@@ -63,7 +63,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from orchestrate.checks import check_number
+from orchestrate.checks import WHOLE_STEPS_REL, check_number
 from orchestrate.errors import ParameterTypeError, unknown_key_message
 from orchestrate.controllers.dynamic.motor_model import MotorAnalysisError, MotorParams
 from orchestrate.controllers.dynamic.backstepping import BacksteppingController, BacksteppingError
@@ -96,7 +96,8 @@ class SampleTimeCheck:
     """Warn once (a :class:`CascadeWarning`) when a law designed for ``sample_time`` runs otherwise.
 
     A law designed for a sample time runs in continuous mode, or at a step ``h`` that differs from it
-    by more than ``1e-9 h``, or a continuous design (``sample_time`` None) runs sampled.
+    by more than ``WHOLE_STEPS_REL h`` (1e-9 h, the whole-steps rule of :mod:`orchestrate.checks`), or a
+    continuous design (``sample_time`` None) runs sampled.
 
     Parameters
     ----------
@@ -125,7 +126,7 @@ class SampleTimeCheck:
         if h is None:
             if sample_time is None:
                 return
-        elif sample_time is not None and abs(h - sample_time) <= 1e-9 * h:
+        elif sample_time is not None and abs(h - sample_time) <= WHOLE_STEPS_REL * h:   # one step, as step_count decides
             return
         self.warned = True
         message = self.messages[h is not None].format(sample_time=sample_time, h=h)
