@@ -223,3 +223,18 @@ def test_sampled_design_mismatch_warns(me3):
         ctrl = make(GAINS | {"sample_time": 1e-3}, SETPOINT, open_plant(me3))
         with pytest.warns(CascadeWarning, match="continuous"):
             ctrl.derivative(0.0, x, ctrl.initial_state())
+
+
+def test_a_step_within_rounding_of_the_sample_time_is_the_designed_one(me3):
+    """The one-step rule is orchestrate.checks' (WHOLE_STEPS_REL = 1e-9 of the step): a step 1e-12 off
+    (a product of decimal steps' rounding) is the designed one, a step 1e-6 off is not."""
+    import warnings
+
+    x = np.r_[-1.0, -1.0, 0.5, 0, 0, 0, 0]
+    for make in (make_backstepping_current, make_voltage_backstepping):
+        ctrl = make(GAINS | {"sample_time": 1e-3}, SETPOINT, open_plant(me3))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", CascadeWarning)
+            ctrl.advance(0.0, 1e-3 * (1 + 1e-12), x, ctrl.initial_state())
+        with pytest.warns(CascadeWarning, match="sample time"):
+            ctrl.advance(0.0, 1e-3 * (1 + 1e-6), x, ctrl.initial_state())
