@@ -70,7 +70,8 @@ class Component:
     model_description: Any = field(default=None, compare=False, repr=False)
 
     def read_model_description(self):
-        """The FMU's model description: the one the loop was made from, else fmpy's reading of the file.
+        """The FMU's model description: the one the loop was made from, else the file read as
+        :func:`loop_of_scenario` reads it (archive checked first, one line on a failure).
 
         Returns
         -------
@@ -79,8 +80,7 @@ class Component:
         """
         if self.model_description is not None:
             return self.model_description
-        from fmpy import read_model_description
-        return read_model_description(str(self.fmu), validate=False)
+        return _read_fmu(self.fmu, self.name)
 
     @property
     def source(self) -> str:
@@ -127,8 +127,17 @@ class Loop:
 # -- the FMUs -----------------------------------------------------------------------------------
 
 def _model_description(path: Path, what: str):
+    """fmpy's model description of ``path`` (:func:`_read_fmu`); Co-Simulation required."""
+    md = _read_fmu(path, what)
+    if md.coSimulation is None:
+        raise SspExportError(f"the {what} FMU {path.name} has no Co-Simulation interface: the SSP's engines "
+                             f"step each FMU with doStep (give its _CS2 variant)")
+    return md
+
+
+def _read_fmu(path: Path, what: str):
     """fmpy's model description of ``path`` (one line on any failure), the archive checked first
-    (:func:`~orchestrate.plant.safety.check_fmu_archive`); Co-Simulation required."""
+    (:func:`~orchestrate.plant.safety.check_fmu_archive`)."""
     if not path.is_file():
         raise SspExportError(f"{what} FMU not found: {path}")
     from fmpy import read_model_description
@@ -140,9 +149,6 @@ def _model_description(path: Path, what: str):
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises plain exceptions on a bad archive or XML
         raise SspExportError(f"cannot read the {what} FMU {path}: {first_line(exc)}") from None
-    if md.coSimulation is None:
-        raise SspExportError(f"the {what} FMU {path.name} has no Co-Simulation interface: the SSP's engines "
-                             f"step each FMU with doStep (give its _CS2 variant)")
     return md
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import zipfile
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ import pytest
 from engine_fmus import echo_plant, kinematic_cs2  # noqa: F401  (fixtures)
 from orchestrate.scenario.project import ensure_project_fmu
 from orchestrate.scenario.scenario import default_scenario, PROJECT_FMU_DIR
-from orchestrate.ssp.export import CONTROLLER_FMU, loop_of_scenario, write_ssp
+from orchestrate.ssp.export import CONTROLLER_FMU, SspExportError, loop_of_scenario, write_ssp
 from orchestrate.studies import engines as E
 
 
@@ -69,6 +70,20 @@ def test_the_fmi_check_reads_the_loops_description(short_loop):
         E.check_fmi2_cs(other)
     E.check_fmi2_cs(dataclasses.replace(loop, components=tuple(
         dataclasses.replace(c, model_description=None) for c in loop.components)))   # read from the files
+
+
+def test_a_component_read_from_its_file_is_checked_first(short_loop, tmp_path):
+    """A component without the loop's description reads its FMU as the loop does: the archive checked
+    before fmpy reads it (fmpy itself reads this one: its description is well formed), so an entry that
+    escapes the archive is refused in one line. Reference: an archive written here with ``zipfile``."""
+    _sc, loop = short_loop
+    bad = tmp_path / "Escapes.fmu"
+    with zipfile.ZipFile(bad, "w") as zf:
+        zf.writestr("modelDescription.xml", zipfile.ZipFile(loop.components[0].fmu).read("modelDescription.xml"))
+        zf.writestr("../escape.txt", "x")
+    comp = dataclasses.replace(loop.components[0], fmu=bad, model_description=None)
+    with pytest.raises(SspExportError, match=r"cannot read the plant FMU: .*'\.\.' path component"):
+        comp.read_model_description()
 
 
 def test_the_masters_record_holds_the_commands_where_the_plant_outputs_v_omega(echo_plant, tmp_path):
