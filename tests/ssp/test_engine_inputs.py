@@ -78,8 +78,10 @@ def test_a_component_read_from_its_file_is_checked_first(short_loop, tmp_path):
     escapes the archive is refused in one line. Reference: an archive written here with ``zipfile``."""
     _sc, loop = short_loop
     bad = tmp_path / "Escapes.fmu"
+    with zipfile.ZipFile(loop.components[0].fmu) as zf:
+        description = zf.read("modelDescription.xml")
     with zipfile.ZipFile(bad, "w") as zf:
-        zf.writestr("modelDescription.xml", zipfile.ZipFile(loop.components[0].fmu).read("modelDescription.xml"))
+        zf.writestr("modelDescription.xml", description)
         zf.writestr("../escape.txt", "x")
     comp = dataclasses.replace(loop.components[0], fmu=bad, model_description=None)
     with pytest.raises(SspExportError, match=r"cannot read the plant FMU: .*'\.\.' path component"):
