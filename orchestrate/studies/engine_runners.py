@@ -64,10 +64,9 @@ def run_master(sc: Scenario, loop: Loop, coupling: Coupling | None = None) -> En
     """
     law = _master_law(sc)
     block = law if coupling is None else JacobiHold(law, coupling)
-    plant_fmu = next(c.fmu for c in loop.components if c.name == PLANT)
-    plant = open_plant(plant_fmu, sc.interface_path() if plant_fmu == sc.plant_path() else None)
-    start = {n: v for n, (v, _) in next(c for c in loop.components if c.name == PLANT).parameters.items()
-             if n not in POSE}
+    component = next(c for c in loop.components if c.name == PLANT)
+    plant = open_plant(component.fmu, sc.interface_path() if component.fmu == sc.plant_path() else None)
+    start = {n: v for n, (v, _) in component.parameters.items() if n not in POSE}
     try:
         res = simulate(plant, block, stop_time=loop.stop_time, step=loop.step, mode="sampled",
                        initial_pose=sc.initial, start_values=start or None, start_time=loop.start_time)
