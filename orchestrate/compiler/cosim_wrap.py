@@ -182,8 +182,8 @@ def _c_string(text: str) -> str:
 
 
 def fmi2_source_head(*, what: str, token: str, fmi2_type: str) -> list[str]:
-    """First lines of an FMI 2 layer's C file: the FMI 3 ME functions get a prefix (and, with
-    ``-fvisibility=hidden``, are not exported); ``wmr_fmi2_common.h`` calls them."""
+    """First lines of an FMI 2 layer's C file: the FMI 3 ME functions get a prefix (and, compiled with
+    ``-fvisibility=hidden`` like every source, are not exported); ``wmr_fmi2_common.h`` calls them."""
     return [f"/* wmr-cosim: {what} */", "#define WMR_FMU_BUILD 1", f"#define WMR_TOKEN {_c_string(token)}",
             f"#define WMR_FMI2_TYPE {fmi2_type}", "#define FMI3_FUNCTION_PREFIX wmr_me_"]
 
@@ -441,7 +441,8 @@ def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str,
     platform : str
         The ``binaries/`` folder (:data:`~.fmu_writer.PLATFORM_FMI3` or ``PLATFORM_FMI2``).
     optimise : str
-        The compiler's optimisation and visibility flags.
+        The compiler's optimisation flags (every source is compiled with hidden visibility,
+        :func:`~.fmu_package.compile_shared_library`'s ``hidden``).
     layer : callable
         ``layer(path, me)`` writes the C file ``path`` (:func:`write_layer_source`) and returns the
         C sources the FMU ships beside the CasADi model.
@@ -474,7 +475,8 @@ def build_from_me_fmu(me_fmu: Path, out_path: Path, *, kind: str, platform: str,
             (build / src.name).write_bytes(src.read_bytes())
         library = build / f"{me.ident}.so"
         compile_shared_library([build / me.model_c.name, layer_c], library, optimise=optimise,
-                               include_dirs=[fmi_headers_dir(), build], model=me.model, object_cache=object_cache)
+                               include_dirs=[fmi_headers_dir(), build], model=me.model, object_cache=object_cache,
+                               hidden=True)
         write_xml(description(me, deps), build / "modelDescription.xml")
         files = {
             "modelDescription.xml": build / "modelDescription.xml",
@@ -546,5 +548,5 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
 
     return build_from_me_fmu(me_fmu, out_path, kind=f"cs{fmi_version}",
                              platform=PLATFORM_FMI3 if fmi_version == 3 else PLATFORM_FMI2,
-                             optimise="-O2" if fmi_version == 3 else "-O2 -fvisibility=hidden",
+                             optimise="-O2",
                              layer=layer, description=description, object_cache=object_cache)

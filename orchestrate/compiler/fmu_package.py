@@ -59,7 +59,7 @@ def build_error(model: str, cause: str) -> FMUBuildError:
 
 def compile_shared_library(sources: list[Path], output: Path, *, optimise: str, include_dirs: list[Path],
                            defines: dict[str, str] | None = None, model: str = "model",
-                           object_cache: Path | None = None) -> Path:
+                           object_cache: Path | None = None, hidden: bool = False) -> Path:
     """Compile C ``sources`` into the shared library ``output`` with gcc (``-Wall``: the project's C
     layers are warning-free, ``tests/architecture/test_c_sources.py``); :class:`FMUBuildError` on failure.
 
@@ -70,7 +70,7 @@ def compile_shared_library(sources: list[Path], output: Path, *, optimise: str, 
     output : Path
         The shared library to write.
     optimise : str
-        gcc's optimisation (and visibility) flags.
+        gcc's optimisation flags.
     include_dirs : list of Path
         ``-I`` folders.
     defines : dict, optional
@@ -84,11 +84,21 @@ def compile_shared_library(sources: list[Path], output: Path, *, optimise: str, 
         compiler's flags, the object reused when the key is found, then the objects are linked. The
         library's code is that of one ``gcc`` call on all the sources (gcc compiles each file on its
         own either way).
+    hidden : bool
+        Compile every source with ``-fvisibility=hidden``: the library exports only the functions its
+        C marks for export (``FMI3_Export``/``FMI2_Export``: the FMI functions). The FMU builds pass it
+        for all four variants of a model, so its CasADi code is compiled with one set of flags and
+        ``object_cache`` compiles it once.
+
+    Returns
+    -------
+    Path
+        ``output``.
     """
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         raise build_error(model, "no C compiler (gcc) on PATH")
-    flags = [*shlex.split(optimise), "-std=gnu99", "-Wall", "-fPIC"]
+    flags = [*shlex.split(optimise), *(["-fvisibility=hidden"] if hidden else []), "-std=gnu99", "-Wall", "-fPIC"]
     flags += [f"-I{d}" for d in include_dirs]
     flags += [f"-D{k}={v}" for k, v in (defines or {}).items()]
     if object_cache is None:

@@ -561,6 +561,6 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
                                  tolerance=None if tolerance is None else float(tolerance))
         library = compile_shared_library([model_c, wrap_c], tmp / f"{ident}.so", optimise=optimise,
                                          include_dirs=[fmi_headers_dir(), tmp], model=ode.name,
-                                         object_cache=object_cache)
+                                         object_cache=object_cache, hidden=True)
         files[f"binaries/{PLATFORM_FMI3}/{ident}.so"] = library
         return atomic_write_fmu(files, out_path, model=ode.name)

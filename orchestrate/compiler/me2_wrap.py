@@ -135,6 +135,6 @@ def wrap_me2(me_fmu: Path, out_path: Path, *, object_cache: Path | None = None) 
         directional = me.root.find("ModelExchange").get("providesDirectionalDerivatives") == "true"
         return _me2_sources(path, me.wrap_text, token=me.root.get("instantiationToken", ""), directional=directional)
 
-    return build_from_me_fmu(me_fmu, out_path, kind="me2", platform=PLATFORM_FMI2, optimise="-O2 -fvisibility=hidden",
+    return build_from_me_fmu(me_fmu, out_path, kind="me2", platform=PLATFORM_FMI2, optimise="-O2",
                              layer=layer, description=lambda me, deps: _me2_description(me.root, deps),
                              object_cache=object_cache)
