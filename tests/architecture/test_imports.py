@@ -27,8 +27,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("orchestrate.results",),
     ("orchestrate.plant", "orchestrate.controllers"),
     ("orchestrate.compiler",),
-    ("orchestrate.native_build", "orchestrate.units", "orchestrate.textfile", "orchestrate.checks",
-     "orchestrate.docstrings"),
+    ("orchestrate.native_build", "orchestrate.units", "orchestrate.textfile", "orchestrate.checks"),
+    ("orchestrate.docstrings",),
     ("orchestrate.errors",),
 )
 
