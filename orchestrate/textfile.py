@@ -27,9 +27,12 @@ import io
 import os
 import stat
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable
 
+from orchestrate.docstrings import fill_doc
 from orchestrate.errors import WmrCosimError
 
 __all__ = ["MAX_TEXT_BYTES", "OutputFileError", "open_regular_file", "read_text_file", "atomic_write_text", "atomic_write_file",
@@ -37,6 +40,29 @@ __all__ = ["MAX_TEXT_BYTES", "OutputFileError", "open_regular_file", "read_text_
 
 #: Default bound on the size of a configuration file (scenarios and interfaces are a few hundred bytes).
 MAX_TEXT_BYTES = 1 << 20
+
+#: What the two atomic writers share: their parameters but the content, what they return and raise
+#: (:func:`orchestrate.docstrings.fill_doc`).
+_WRITE_DOC = {
+    "path": """
+    path : str or Path
+        The file; its folder is created if missing.
+""",
+    "mode_named": """
+    mode : int
+        Permission bits of the file (``mkstemp`` would leave it readable by the owner only).
+    named : bool
+        The user named ``path`` (a link is followed, a device or a FIFO written through).
+""",
+    "returns": """
+    Path
+        ``path``.
+""",
+    "raises": """
+    OutputFileError
+        ``path`` is not a regular file and cannot be written through (:func:`output_target`).
+""",
+}
 
 
 class OutputFileError(WmrCosimError, ValueError):
@@ -210,6 +236,24 @@ def _write_through(path: Path, data: bytes) -> None:
         os.close(fd)
 
 
+@contextmanager
+def _renamed_onto(target: Path, mode: int, prefix: str, suffix: str) -> Iterator[tuple[int, str]]:
+    """``(fd, name)`` of a new temporary file beside ``target`` (``mkstemp``), for the block to write and close.
+
+    When the block ends normally the file gets ``mode`` and is renamed onto ``target``; on every
+    way out it is removed if still there, so ``target`` holds the old content or the new, never a cut file.
+    """
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=target.parent)
+    try:
+        yield fd, tmp
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
+@fill_doc(_WRITE_DOC)
 def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None], mode: int = 0o644, *,
                       named: bool = False) -> Path:
     """Write ``text`` to ``path`` under a temporary name in the same folder, then rename it.
@@ -220,25 +264,19 @@ def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None
 
     Parameters
     ----------
-    path : str or Path
-        The file; its folder is created if missing.
+    %(path)s
     text : str or callable
         The content, or a function that writes it into a :class:`io.StringIO` (e.g. a
         :func:`csv.writer` on it).
-    mode : int
-        Permission bits of the file (``mkstemp`` would leave it readable by the owner only).
-    named : bool
-        The user named ``path`` (a link is followed, a device or a FIFO written through).
+    %(mode_named)s
 
     Returns
     -------
-    Path
-        ``path``.
+    %(returns)s
 
     Raises
     ------
-    OutputFileError
-        ``path`` is not a regular file and cannot be written through (:func:`output_target`).
+    %(raises)s
     """
     path = Path(path)
     if callable(text):
@@ -248,19 +286,14 @@ def atomic_write_text(path: str | Path, text: str | Callable[[io.StringIO], None
     way, target = output_target(path, named)
     if way == "through":
         _write_through(target, text.encode())
-        return path
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            f.write(text)
-        os.chmod(tmp, mode)
-        os.replace(tmp, target)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    else:
+        with _renamed_onto(target, mode, f".{target.name}.", ".part") as (fd, _):
+            with os.fdopen(fd, "w", newline="") as f:
+                f.write(text)
     return path
 
 
+@fill_doc(_WRITE_DOC)
 def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int = 0o644, *,
                       named: bool = False) -> Path:
     """Have ``write`` write the file ``path`` under a temporary name (same folder, same suffix, so a
@@ -273,35 +306,32 @@ def atomic_write_file(path: str | Path, write: Callable[[Path], None], mode: int
 
     Parameters
     ----------
-    path, mode, named :
-        As for :func:`atomic_write_text`.
+    %(path)s
     write : callable
         Called with the temporary path; writes the whole file there.
+    %(mode_named)s
 
     Returns
     -------
-    Path
-        ``path``.
+    %(returns)s
 
     Raises
     ------
-    OutputFileError
-        ``path`` is not a regular file and cannot be written through (:func:`output_target`).
+    %(raises)s
     """
     path = Path(path)
     way, target = output_target(path, named)
+    prefix = f".{target.stem}."
     if way == "replace":
-        target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=target.suffix,
-                               dir=target.parent if way == "replace" else None)
+        with _renamed_onto(target, mode, prefix, target.suffix) as (fd, tmp):
+            os.close(fd)
+            write(Path(tmp))
+        return path
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=target.suffix)   # the system's folder: nothing to rename
     os.close(fd)
     try:
         write(Path(tmp))
-        if way == "through":
-            _write_through(target, Path(tmp).read_bytes())
-        else:
-            os.chmod(tmp, mode)
-            os.replace(tmp, target)
+        _write_through(target, Path(tmp).read_bytes())
     finally:
         Path(tmp).unlink(missing_ok=True)
     return path

@@ -113,6 +113,6 @@ def test_the_package_imports_under_python_OO():
     import sys
 
     code = ("import orchestrate.controllers.dixon.radius as r; import orchestrate.plant.model_exchange; "
-            "import orchestrate.controllers.laws; assert r.delta_d.__doc__ is None")
+            "import orchestrate.controllers.laws; import orchestrate.textfile; assert r.delta_d.__doc__ is None")
     done = subprocess.run([sys.executable, "-OO", "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

@@ -3,8 +3,8 @@
 ``test_docstrings`` checks the public API's own functions and the methods a class itself defines.
 The methods :class:`~orchestrate.plant.adapter.Plant` inherits from its project bases
 (``ModelExchange``, ``VariableAccess``: their ``t, x, u, out`` and ``name`` are ``fill_doc``
-fragments) and the core modules' functions (``checks``, ``textfile``: ``As for`` another function,
-since that layer cannot import ``orchestrate.docstrings``) are held to the same rule here, with the
+fragments) and the core modules' functions (``textfile``'s writers share ``fill_doc`` fragments;
+``checks`` documents some entries ``As for`` another function) are held to the same rule here, with the
 same checker (``function_problems``, numpydoc's parser), for every one written with a numpydoc
 ``Parameters`` section: a fragment dropped from a template, or a name dropped from an ``As for``
 entry, is a parameter left undocumented.
