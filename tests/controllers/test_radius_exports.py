@@ -10,6 +10,7 @@ out of it, would leave it unexported.
 from __future__ import annotations
 
 import inspect
+import pickle
 
 import orchestrate.controllers as controllers
 from orchestrate.controllers.dixon import radius, regulator
@@ -35,3 +36,12 @@ def test_the_regulator_and_the_package_re_export_the_same_objects():
     for name in radius.ARRAY_FUNCTIONS:
         assert name in regulator.__all__ and getattr(regulator, name) is getattr(radius, name)
         assert name in controllers.__all__ and getattr(controllers, name) is getattr(radius, name)
+
+
+def test_each_array_function_is_named_as_exported_and_pickles_by_reference():
+    """Three of them are made by one helper (``_radius_row``): each must carry the name it is exported
+    under, so ``help()`` and tracebacks name it and ``pickle`` (process executors) finds it again."""
+    for name in radius.ARRAY_FUNCTIONS:
+        func = getattr(radius, name)
+        assert (func.__name__, func.__qualname__, func.__module__) == (name, name, radius.__name__)
+        assert pickle.loads(pickle.dumps(func)) is func

@@ -10,6 +10,7 @@ logaddexp, so nothing overflows for large ``t`` when ``delta_min > 0`` (see :mod
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -190,9 +191,17 @@ def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
     return out
 
 
-@fill_doc(_RADIUS_DOC)
-def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.
+def _radius_row(row: int, name: str, summary: str, value: str) -> Callable[[ArrayLike, DixonGains], NDArray]:
+    """The public array function ``name(t, gains)``: row ``row`` of :func:`_radius_arrays` at each ``t``.
+
+    ``ln delta_d^2``, ``rho`` and ``rho'`` take the same arguments and differ only in the row they
+    read, so one body serves them; ``summary`` and ``value`` are what their docstrings say.
+    """
+    def radius_row(t: ArrayLike, gains: DixonGains) -> NDArray:
+        return _radius_arrays(t, gains)[row]
+
+    radius_row.__name__ = radius_row.__qualname__ = name
+    radius_row.__doc__ = f"""{summary}
 
     Parameters
     ----------
@@ -201,9 +210,23 @@ def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
     Returns
     -------
     NDArray
-        ``ln delta_d(t)^2``, the shape of ``t``.
+        {value}, the shape of ``t``.
     """
-    return _radius_arrays(t, gains)[0]
+    return fill_doc(_RADIUS_DOC)(radius_row)
+
+
+log_delta_d_sq = _radius_row(
+    0, "log_delta_d_sq",
+    "``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.",
+    "``ln delta_d(t)^2``")
+delta_d_rate_ratio = _radius_row(
+    1, "delta_d_rate_ratio",
+    "``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.",
+    "``rho`` [1/s]")
+delta_d_rate_ratio_derivative = _radius_row(
+    2, "delta_d_rate_ratio_derivative",
+    "``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).",
+    "``rho'`` [1/s^2]")
 
 
 @fill_doc(_RADIUS_DOC)
@@ -220,38 +243,6 @@ def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
         ``delta_d(t)`` [units of z], the shape of ``t``.
     """
     return np.exp(0.5 * log_delta_d_sq(t, gains))
-
-
-@fill_doc(_RADIUS_DOC)
-def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.
-
-    Parameters
-    ----------
-    %(t_gains)s
-
-    Returns
-    -------
-    NDArray
-        ``rho`` [1/s], the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[1]
-
-
-@fill_doc(_RADIUS_DOC)
-def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).
-
-    Parameters
-    ----------
-    %(t_gains)s
-
-    Returns
-    -------
-    NDArray
-        ``rho'`` [1/s^2], the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[2]
 
 
 def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
