@@ -112,7 +112,12 @@ def test_the_package_imports_under_python_OO():
     import subprocess
     import sys
 
-    code = ("import orchestrate.controllers.dixon.radius as r; import orchestrate.plant.model_exchange; "
-            "import orchestrate.controllers.laws; import orchestrate.textfile; assert r.delta_d.__doc__ is None")
+    # Not ``assert`` in the child: -OO strips assert statements too. The functions a helper makes
+    # (radius._radius_function, laws._baseline_law) get their text by assignment, which -OO keeps;
+    # a decorated ``def`` is what -OO empties.
+    code = ("import orchestrate.controllers.dixon.radius; import orchestrate.plant.model_exchange as me; "
+            "import orchestrate.controllers.laws; import orchestrate.textfile as tf; "
+            "docs = (me.ModelExchange.derivatives.__doc__, tf.atomic_write_file.__doc__); "
+            "raise SystemExit(0 if docs == (None, None) else 'a docstring survived -OO')")
     done = subprocess.run([sys.executable, "-OO", "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
