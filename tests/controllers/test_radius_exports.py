@@ -39,7 +39,7 @@ def test_the_regulator_and_the_package_re_export_the_same_objects():
 
 
 def test_each_array_function_is_named_as_exported_and_pickles_by_reference():
-    """Three of them are made by one helper (``_radius_row``): each must carry the name it is exported
+    """The four of (17) are made by one helper (``_radius_function``): each must carry the name it is exported
     under, so ``help()`` and tracebacks name it and ``pickle`` (process executors) finds it again."""
     for name in radius.ARRAY_FUNCTIONS:
         func = getattr(radius, name)

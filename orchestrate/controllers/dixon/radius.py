@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from operator import itemgetter
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -191,17 +192,20 @@ def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
     return out
 
 
-def _radius_row(row: int, name: str, summary: str, value: str) -> Callable[[ArrayLike, DixonGains], NDArray]:
-    """The public array function ``name(t, gains)``: row ``row`` of :func:`_radius_arrays` at each ``t``.
+def _radius_function(name: str, of_rows: Callable[[NDArray], NDArray], summary: str,
+                     value: str) -> Callable[[ArrayLike, DixonGains], NDArray]:
+    """The public array function ``name(t, gains)`` of (17): ``of_rows`` of :func:`_radius_arrays` at ``t``.
 
-    ``ln delta_d^2``, ``rho`` and ``rho'`` take the same arguments and differ only in the row they
-    read, so one body serves them; ``summary`` and ``value`` are what their docstrings say.
+    ``log_delta_d_sq``, ``delta_d``, ``delta_d_rate_ratio`` and ``delta_d_rate_ratio_derivative``
+    take the same arguments and return an array of the shape of ``t``; they differ only in what they
+    read of the rows ``[ln delta_d^2, rho, rho']``, so one body and one docstring serve them
+    (``summary`` and ``value`` are what each docstring says).
     """
-    def radius_row(t: ArrayLike, gains: DixonGains) -> NDArray:
-        return _radius_arrays(t, gains)[row]
+    def radius_function(t: ArrayLike, gains: DixonGains) -> NDArray:
+        return of_rows(_radius_arrays(t, gains))
 
-    radius_row.__name__ = radius_row.__qualname__ = name
-    radius_row.__doc__ = f"""{summary}
+    radius_function.__name__ = radius_function.__qualname__ = name
+    radius_function.__doc__ = f"""{summary}
 
     Parameters
     ----------
@@ -212,37 +216,25 @@ def _radius_row(row: int, name: str, summary: str, value: str) -> Callable[[Arra
     NDArray
         {value}, the shape of ``t``.
     """
-    return fill_doc(_RADIUS_DOC)(radius_row)
+    return fill_doc(_RADIUS_DOC)(radius_function)
 
 
-log_delta_d_sq = _radius_row(
-    0, "log_delta_d_sq",
+log_delta_d_sq = _radius_function(
+    "log_delta_d_sq", itemgetter(0),
     "``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.",
     "``ln delta_d(t)^2``")
-delta_d_rate_ratio = _radius_row(
-    1, "delta_d_rate_ratio",
+delta_d = _radius_function(
+    "delta_d", lambda rows: np.exp(0.5 * rows[0]),
+    "Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.",
+    "``delta_d(t)`` [units of z]")
+delta_d_rate_ratio = _radius_function(
+    "delta_d_rate_ratio", itemgetter(1),
     "``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.",
     "``rho`` [1/s]")
-delta_d_rate_ratio_derivative = _radius_row(
-    2, "delta_d_rate_ratio_derivative",
+delta_d_rate_ratio_derivative = _radius_function(
+    "delta_d_rate_ratio_derivative", itemgetter(2),
     "``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).",
     "``rho'`` [1/s^2]")
-
-
-@fill_doc(_RADIUS_DOC)
-def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.
-
-    Parameters
-    ----------
-    %(t_gains)s
-
-    Returns
-    -------
-    NDArray
-        ``delta_d(t)`` [units of z], the shape of ``t``.
-    """
-    return np.exp(0.5 * log_delta_d_sq(t, gains))
 
 
 def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
