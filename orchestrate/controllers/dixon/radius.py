@@ -10,6 +10,8 @@ logaddexp, so nothing overflows for large ``t`` when ``delta_min > 0`` (see :mod
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from operator import itemgetter
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -190,9 +192,20 @@ def _radius_arrays(t: ArrayLike, gains: DixonGains) -> NDArray:
     return out
 
 
-@fill_doc(_RADIUS_DOC)
-def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.
+def _radius_function(name: str, of_rows: Callable[[NDArray], NDArray], summary: str,
+                     value: str) -> Callable[[ArrayLike, DixonGains], NDArray]:
+    """The public array function ``name(t, gains)`` of (17): ``of_rows`` of :func:`_radius_arrays` at ``t``.
+
+    ``log_delta_d_sq``, ``delta_d``, ``delta_d_rate_ratio`` and ``delta_d_rate_ratio_derivative``
+    take the same arguments and return an array of the shape of ``t``; they differ only in what they
+    read of the rows ``[ln delta_d^2, rho, rho']``, so one body and one docstring serve them
+    (``summary`` and ``value`` are what each docstring says).
+    """
+    def radius_function(t: ArrayLike, gains: DixonGains) -> NDArray:
+        return of_rows(_radius_arrays(t, gains))
+
+    radius_function.__name__ = radius_function.__qualname__ = name
+    radius_function.__doc__ = f"""{summary}
 
     Parameters
     ----------
@@ -201,57 +214,27 @@ def log_delta_d_sq(t: ArrayLike, gains: DixonGains) -> NDArray:
     Returns
     -------
     NDArray
-        ``ln delta_d(t)^2``, the shape of ``t``.
+        {value}, the shape of ``t``.
     """
-    return _radius_arrays(t, gains)[0]
+    return fill_doc(_RADIUS_DOC)(radius_function)
 
 
-@fill_doc(_RADIUS_DOC)
-def delta_d(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.
-
-    Parameters
-    ----------
-    %(t_gains)s
-
-    Returns
-    -------
-    NDArray
-        ``delta_d(t)`` [units of z], the shape of ``t``.
-    """
-    return np.exp(0.5 * log_delta_d_sq(t, gains))
-
-
-@fill_doc(_RADIUS_DOC)
-def delta_d_rate_ratio(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.
-
-    Parameters
-    ----------
-    %(t_gains)s
-
-    Returns
-    -------
-    NDArray
-        ``rho`` [1/s], the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[1]
-
-
-@fill_doc(_RADIUS_DOC)
-def delta_d_rate_ratio_derivative(t: ArrayLike, gains: DixonGains) -> NDArray:
-    """``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).
-
-    Parameters
-    ----------
-    %(t_gains)s
-
-    Returns
-    -------
-    NDArray
-        ``rho'`` [1/s^2], the shape of ``t``.
-    """
-    return _radius_arrays(t, gains)[2]
+log_delta_d_sq = _radius_function(
+    "log_delta_d_sq", itemgetter(0),
+    "``ln delta_d(t)^2 = ln(alpha0^2 e^{-2 alpha1 t} + delta_min^2)`` (17 with the floor), overflow-free.",
+    "``ln delta_d(t)^2``")
+delta_d = _radius_function(
+    "delta_d", lambda rows: np.exp(0.5 * rows[0]),
+    "Oscillator radius ``delta_d(t)`` (17) with the practical floor ``delta_min``.",
+    "``delta_d(t)`` [units of z]")
+delta_d_rate_ratio = _radius_function(
+    "delta_d_rate_ratio", itemgetter(1),
+    "``rho = delta_d'/delta_d = -alpha1 a/(a + m)`` [1/s], ``a = alpha0^2 e^{-2 alpha1 t}``, ``m = delta_min^2``.",
+    "``rho`` [1/s]")
+delta_d_rate_ratio_derivative = _radius_function(
+    "delta_d_rate_ratio_derivative", itemgetter(2),
+    "``d rho / dt = 2 alpha1^2 a m / (a + m)^2`` [1/s^2] (0 for ``delta_min = 0``).",
+    "``rho'`` [1/s^2]")
 
 
 def inv_delta_d_sq_integral(t: ArrayLike, h: ArrayLike, gains: DixonGains) -> NDArray:
