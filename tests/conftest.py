@@ -40,19 +40,16 @@ def _fmpy_fmi2_logger_restored():
 #: working (the README's command runs everything). Whole files whose module fixtures build FMUs or run
 #: studies, and single tests of 4 s or more, measured with ``pytest --durations=100`` on a 2-core
 #: machine (tests/architecture/test_slow_marker.py checks every entry still names a test).
-#: The files stand in the order of their measured time (``--durations=0``, summed by file, heaviest
-#: first): :func:`pytest_collection_modifyitems` hands them to xdist's workers first, so that the run
-#: ends on short files instead of one worker finishing a long one while the other waits.
-SLOW_FILES = (
-    "tests/studies/test_compiler_compare.py", "tests/cosim/test_stiff_models.py", "tests/studies/test_sweep.py",
-    "tests/compiler/test_build_events.py", "tests/cli/test_fmu_faults.py", "tests/cli/test_run_signals.py",
-    "tests/cosim/test_cascade_closed_loop.py", "tests/studies/test_robustness.py", "tests/plant/test_friction_plant.py",
-    "tests/compiler/test_pipeline_plants.py", "tests/compiler/test_build_robust.py",
-    "tests/studies/test_benchmark_controllers.py", "tests/cli/test_build_library.py",
-    "tests/compiler/test_build_event_semantics.py", "tests/studies/test_motor_analysis.py",
-    "tests/compiler/test_cosim_wrap.py", "tests/cli/test_cross_check.py", "tests/cli/test_study_progress.py",
-    "tests/results/test_theorem1_bound.py",
-)
+SLOW_FILES = frozenset({
+    "tests/compiler/test_build_robust.py", "tests/compiler/test_build_events.py", "tests/compiler/test_cosim_wrap.py",
+    "tests/compiler/test_build_event_semantics.py",
+    "tests/compiler/test_pipeline_plants.py", "tests/studies/test_compiler_compare.py", "tests/studies/test_sweep.py",
+    "tests/cli/test_run_signals.py", "tests/cosim/test_stiff_models.py", "tests/cosim/test_cascade_closed_loop.py",
+    "tests/cli/test_cross_check.py", "tests/cli/test_build_library.py", "tests/studies/test_benchmark_controllers.py",
+    "tests/studies/test_robustness.py", "tests/studies/test_motor_analysis.py", "tests/cli/test_fmu_faults.py",
+    "tests/results/test_theorem1_bound.py", "tests/cli/test_study_progress.py",
+    "tests/plant/test_friction_plant.py",
+})
 SLOW_TESTS = frozenset({
     "tests/results/test_csvfile.py::test_writer_bytes_are_csv_writer_with_repr",
     "tests/cli/test_bad_input.py::test_stiff_or_exploding_loop_ends_naming_gains_and_step",
@@ -86,12 +83,8 @@ SLOW_TESTS = frozenset({
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark :data:`SLOW_FILES` and :data:`SLOW_TESTS` ``slow`` (a parametrized test by its name), and
-    put the slow files first, heaviest first (a stable sort: the rest keep their order, and every
-    worker sorts its identical collection the same way, as xdist requires)."""
-    rank = {path: k for k, path in enumerate(SLOW_FILES)}
+    """Mark :data:`SLOW_FILES` and :data:`SLOW_TESTS` ``slow`` (a parametrized test by its name)."""
     for item in items:
         path, _, rest = item.nodeid.partition("::")
-        if path in rank or f"{path}::{rest.split('[')[0]}" in SLOW_TESTS:
+        if path in SLOW_FILES or f"{path}::{rest.split('[')[0]}" in SLOW_TESTS:
             item.add_marker(pytest.mark.slow)
-    items.sort(key=lambda item: rank.get(item.nodeid.partition("::")[0], len(rank)))
