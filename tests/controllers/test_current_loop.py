@@ -303,3 +303,29 @@ def test_anti_windup_on_a_saturating_step(fmus, params):
         assert recovery[aw] <= 4 * d.rise_time, (aw, recovery[aw])
         assert iae["none"] >= 5 * iae[aw]
     assert recovery["none"] >= 10 * d.rise_time
+
+
+@pytest.mark.parametrize("bandwidth", [BANDWIDTH, 500.0])
+def test_the_cascade_applies_the_gains_that_meet_its_bandwidth(fmus, params, bandwidth):
+    """The cascade's own outputs at a state near the current reference: ``u = Kp e + x`` (``x = 0``, no
+    feed-forward: the unsaturated command, signals ``V_R_unsat``/``V_L_unsat``, for the error
+    ``eta_i = i_d - i``) and its integrators' rate ``Ki e`` give the
+    gains it applies; the loop rebuilt from scratch with them (python-control's feedback and bandwidth) has
+    the bandwidth the cascade was asked for, to 1e-8 (the design's root find is 1e-12; control.bandwidth
+    bisects to ~1e-12). The design function's tests check the design; this one, that the cascade uses it."""
+    from orchestrate.controllers.dynamic.cascade import make_backstepping_current
+
+    ctrl = make_backstepping_current({"k": 1.3, "alpha0": 2.0, "alpha1": 0.4, "bandwidth": bandwidth},
+                                     (0.2, -0.1, 0.3), open_plant(fmus["ME3"]), None)
+    t, xc = 0.7, np.array([0.3, 0.0, 0.0])
+    x = np.array([0.1, -0.2, 0.4, 0.05, -0.1, 0.0, 0.0])
+    x[5:7] = ctrl.signals(t, x, xc)[2:4] + np.array([0.01, -0.02])    # i = i_d + delta: e = -delta
+    row = ctrl.signals(t, x, xc)
+    names = list(ctrl.signal_names)
+    e = row[[names.index("eta_i_R"), names.index("eta_i_L")]]
+    u = row[[names.index("V_R_unsat"), names.index("V_L_unsat")]]
+    assert e == pytest.approx([-0.01, 0.02], rel=1e-9) and np.all(np.abs(u) < ctrl.v_max)
+    kp, ki = u / e, ctrl.derivative(t, x, xc)[1:3] / e
+    assert kp[0] == pytest.approx(kp[1], rel=1e-12) and ki[0] == pytest.approx(ki[1], rel=1e-12)
+    _, T = _closed_loop_from_scratch(params, float(kp[0]), float(ki[0]), "common")
+    assert control.bandwidth(T) == pytest.approx(bandwidth, rel=1e-8)
