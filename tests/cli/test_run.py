@@ -136,20 +136,29 @@ def test_compiled_engine_matches_continuous_mode(built_fmus, tmp_path):
     assert json.loads((a_dir / "summary.json").read_text())["meta"]["engine"] == "compiled"
 
 
-def test_backstepping_current_run_writes_motor_columns(built_fmus, tmp_path):
-    """The cascade from the command line: the sample time reaches the PI design (no CascadeWarning),
-    the motor columns are written and the voltage stays within the rated 12 V. 1.5 s: the voltage's
-    peak (3.9 V) comes at 1.37 s of the 3 s run this was (at most 3.8 V after 1 s)."""
+def test_backstepping_current_run_writes_motor_columns(built_fmus, tmp_path, capfd):
+    """The cascade from the command line: the sample time reaches the PI design (the summary's design is
+    for h = 0.001 s, and no "cascade PI designed for" warning: the CLI prints warnings as lines on stderr,
+    so a warnings filter in this process would not see one: read at the file descriptor), the motor
+    columns are written and the
+    voltage is the PI's unsaturated command clipped at the rated 12 V. 1.5 s: the voltage's peak (3.9 V)
+    comes at 1.37 s of the 3 s run this was (at most 3.8 V after 1 s)."""
     out = tmp_path / "cascade"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rc = main(["run", "--plant", str(built_fmus["MotorDriven"]["ME3"]), "--controller", "backstepping-current",
                    "--step", "0.001", "--stop-time", "1.5", "--out", str(out), "--quiet"])
     assert rc == 0
+    assert "warning" not in capfd.readouterr().err
+    design = json.loads((out / "summary.json").read_text())["meta"]["backstepping"]["current_pi"]
+    assert design["sample_time"] == 0.001 and design["requested_bandwidth"] == 300.0
     res = SimulationResult.from_csv(out / "result.csv")
     for c in ("V_R", "V_L", "i_R", "i_L", "i_R_ref", "i_L_ref"):
         assert c in res.names, c
-    assert np.max(np.abs(res.data[:, [res.names.index("V_R"), res.names.index("V_L")]])) <= 12.0
+    for side in ("R", "L"):
+        unsat = res[f"V_{side}_unsat"]
+        assert np.max(np.abs(unsat)) > 1.0                       # the PI did command something
+        assert np.array_equal(res[f"V_{side}"], np.clip(unsat, -12.0, 12.0)), side
     assert (out / "motors.png").is_file()
 
 
