@@ -140,9 +140,8 @@ def test_backstepping_current_run_writes_motor_columns(built_fmus, tmp_path, cap
     """The cascade from the command line: the sample time reaches the PI design (the summary's design is
     for h = 0.001 s, and no "cascade PI designed for" warning: the CLI prints warnings as lines on stderr,
     so a warnings filter in this process would not see one: read at the file descriptor), the motor
-    columns are written and the
-    voltage is the PI's unsaturated command clipped at the rated 12 V. 1.5 s: the voltage's peak (3.9 V)
-    comes at 1.37 s of the 3 s run this was (at most 3.8 V after 1 s)."""
+    columns are written and the voltage is the PI's unsaturated command clipped at the rated 12 V.
+    1.5 s: the voltage's peak (3.9 V) comes at 1.37 s of the 3 s run this was (at most 3.8 V after 1 s)."""
     out = tmp_path / "cascade"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
