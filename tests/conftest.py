@@ -63,6 +63,7 @@ SLOW_TESTS = frozenset({
     "tests/compiler/test_dependencies.py::test_lists_are_the_model_sparsity_restricted_to_each_variants_knowns",
     "tests/compiler/test_dependencies.py::test_feedthrough_model_lists",
     "tests/compiler/test_fmu_writer_me.py::test_me_fmu_validates_without_problems",
+    "tests/compiler/test_object_cache.py::test_a_models_four_fmus_compile_its_model_code_once_and_export_only_fmi_functions",
     "tests/compiler/test_cs_adaptive.py::test_cs_agrees_with_cvode_within_1e_8_of_each_range",
     "tests/controllers/test_unicycle_closed_loop.py::test_120s_with_default_floor_is_finite_and_ends_in_delta_min_ball",
     "tests/controllers/test_compiled.py::test_identical_to_python_on_random_points",
