@@ -6,6 +6,9 @@ coupling), libcosim (:func:`run_libcosim`) and fmpy's SSP runner (:func:`run_fmp
 
 from __future__ import annotations
 
+import multiprocessing
+import signal
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -157,7 +160,67 @@ def _grid(ssp: Path) -> tuple[np.ndarray, float]:
 
 @fill_doc(_ARCHIVE_DOC)
 def run_libcosim(ssp: Path) -> EngineRun:
-    """libcosim on the archive ``ssp``: one row after each step, at ``t_1 ... t_N``.
+    """libcosim on the archive ``ssp``: one row after each step, at ``t_1 ... t_N``, in a child process.
+
+    libcosim and the FMUs it loads run in a process forked for the run (:func:`_libcosim_rows` there),
+    which sends the record back through a pipe: an FMU that crashes libcosim (a segmentation fault, an
+    abort) or calls ``exit()`` ends the comparison with one line instead of taking the study's process
+    with it, and libcosim's own memory never outlives the run (in the study's process it sometimes
+    aborted the interpreter at exit). An interrupt here stops the child.
+
+    %(engine_sections)s
+    """
+    ctx = multiprocessing.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    for stream in (sys.stdout, sys.stderr):        # not written twice by the child
+        stream.flush()
+    child = ctx.Process(target=_libcosim_child, args=(Path(ssp), send), name="wmr-libcosim", daemon=True)
+    child.start()
+    send.close()
+    try:
+        try:
+            kind, value = receive.recv()
+        except EOFError:                           # the child ended without its answer
+            child.join()
+            raise EngineError(f"libcosim ended on {Path(ssp).name} without a result: {_ending(child.exitcode)}") \
+                from None
+    except BaseException:
+        if child.is_alive():
+            child.kill()
+        raise
+    finally:
+        receive.close()
+        child.join()
+    if kind == "error":
+        raise EngineError(value)
+    return value
+
+
+def _ending(code: int | None) -> str:
+    """How a process ended, from its exit code (``-N``: signal N)."""
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name} (a crash inside libcosim or an FMU)"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code} (an FMU called exit()?)"
+
+
+def _libcosim_child(ssp: Path, send) -> None:
+    """The forked child of :func:`run_libcosim`: its record, or its error's one line, through ``send``."""
+    try:
+        message = ("run", _libcosim_rows(ssp))
+    except EngineError as exc:
+        message = ("error", str(exc))
+    except BaseException as exc:  # noqa: BLE001 -- reported in the parent as one line
+        message = ("error", f"libcosim failed: {first_line(exc)}")
+    send.send(message)
+    send.close()
+
+
+@fill_doc(_ARCHIVE_DOC)
+def _libcosim_rows(ssp: Path) -> EngineRun:
+    """:func:`run_libcosim`'s work, in the process that calls it (the child :func:`run_libcosim` forks).
 
     libcosim applies an ``.ssv`` value only to a parameter or an input (it logs a warning for any
     other and goes on): the plant's initial pose, start values of its outputs, is read from the
