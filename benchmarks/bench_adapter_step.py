@@ -5,7 +5,8 @@
 For the Kinematic plant as FMI 3 / FMI 2, Model Exchange / Co-Simulation (``fmus/``), prints the
 best of N (default 7) timings, in microseconds per call, of
 
-* ``Plant.state_derivatives`` (ME: SetTime + SetContinuousStates + GetDerivatives) and
+* ``Plant.state_derivatives`` (ME: SetTime + SetContinuousStates + GetDerivatives), the same calls
+  on C arrays as CVode's right-hand side makes them (``Plant.state_derivatives_into``), and
   ``Plant.outputs_at``, or ``Plant.do_step`` + ``Plant.outputs`` (CS);
 * one communication step of the master's Python loop (``simulate(..., loop="python")`` with the
   Dixon regulator, 20 000 steps of 1 ms, divided by the steps).
@@ -16,6 +17,7 @@ Run it from two checkouts (before/after a change) with the same ``--fmus`` to co
 from __future__ import annotations
 
 import argparse
+import ctypes
 import sys
 import timeit
 from pathlib import Path
@@ -50,7 +52,9 @@ def main() -> None:
         if variant.startswith("ME"):
             x, out, y = plant.states(), np.empty(plant.nx), np.empty(3)
             plant.set_inputs(u)
+            xp, outp = (a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (x, out))
             calls = {"state_derivatives": lambda: plant.state_derivatives(0.1, x, out),
+                     "state_derivatives_into": lambda: plant.state_derivatives_into(0.1, xp, outp),
                      "outputs_at": lambda: plant.outputs_at(0.1, x, u, y)}
         else:
             y = np.empty(3)

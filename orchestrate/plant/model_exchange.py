@@ -195,6 +195,52 @@ class ModelExchange:
         out[:] = self._dx_buf
         return out
 
+    def state_derivatives_into(self, t: float, x, dx) -> None:
+        """:meth:`state_derivatives` between two C arrays of :attr:`nx` doubles (the same 3 FMU calls):
+        the FMU reads ``x`` and writes ``dx`` itself, without the two copies through the adapter's buffers.
+        CVode's right-hand side (:mod:`orchestrate.cosim.integrators.cvode`), on its own vectors.
+
+        Parameters
+        ----------
+        t : float
+            The time [s].
+        x, dx : ctypes pointer to double
+            The states (FMU units, order of :attr:`state_names`) and where ``xdot`` goes.
+        """
+        self._load_at(t, x)
+        get_dx = self._raw_get_dx[0]
+        if status := get_dx(self._comp, dx, self.nx):
+            if status > 1:
+                self._fail("GetContinuousStateDerivatives", status)
+
+    def event_indicators_into(self, t: float, x, z) -> None:
+        """:meth:`event_indicators` from and into C arrays (``x``: :attr:`nx` doubles, ``z``: :attr:`nz`),
+        an FMU with states (CVode's root function, on its own vectors).
+
+        Parameters
+        ----------
+        t : float
+            The time [s].
+        x, z : ctypes pointer to double
+            The states (FMU units) and where the indicators go.
+        """
+        self._load_at(t, x)
+        get_z = self._raw_get_z[0]
+        if (status := get_z(self._comp, z, self.nz)) > 1:
+            self._fail("GetEventIndicators", status)
+
+    def _load_at(self, t: float, x) -> None:
+        """SetTime (when ``t`` moved) and SetContinuousStates from the C array ``x``."""
+        if t != self._t_loaded:
+            if status := self._raw_time(self._comp, t):
+                if status > 1:
+                    self._fail("SetTime", status)
+            self._t_loaded = t
+        set_x = self._raw_set_x[0]
+        if status := set_x(self._comp, x, self.nx):
+            if status > 1:
+                self._fail("SetContinuousStates", status)
+
     @fill_doc(_POINT_DOC)
     def outputs_at(self, t: float, x: np.ndarray, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Role-ordered SI outputs ``y = g(t, x, u)`` of a Model Exchange FMU.

@@ -182,14 +182,14 @@ def test_ctrl_c_inside_cvodes_callback_ends_the_advance(c_fmus):
     plant = generic_plant(c_fmus["bouncing_ball"])
     plant.initialize({})
     calls = {"n": 0}
-    original = plant.state_derivatives
+    original = plant.state_derivatives_into      # what CVode's right-hand side calls
 
-    def interrupted(t, x, out=None):
+    def interrupted(t, x, dx):
         calls["n"] += 1
         if calls["n"] > 5:
             raise KeyboardInterrupt
-        return original(t, x, out)
-    plant.state_derivatives = interrupted
+        return original(t, x, dx)
+    plant.state_derivatives_into = interrupted
     integ = make_integrator("cvode", plant, 1e-8)
     with pytest.raises(KeyboardInterrupt):
         integ.advance(0.0, 0.1, plant.states())

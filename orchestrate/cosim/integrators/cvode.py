@@ -19,8 +19,12 @@ fmpy's rule. Over a communication step ``[t, t + h]`` (inputs held):
   CVode restarts from the states after the event (``CVodeReInit``: the BDF history is not valid across
   a discontinuity). A change of the inputs between communication steps restarts it too.
 
-A Python exception inside a callback (an FMI error status, Ctrl-C) makes the callback return a
-failure; CVode then returns and the exception is raised again here.
+The right-hand side and the root function hand the FMU CVode's own vectors
+(``Plant.state_derivatives_into``, ``Plant.event_indicators_into``: the FMU reads the states there and
+writes the derivatives or the indicators there), the same FMI calls as the adapter's copying methods
+make, about 1 µs a call less (``benchmarks/bench_adapter_step.py``). A Python exception inside a
+callback (an FMI error status, Ctrl-C) makes the callback return a failure; CVode then returns and the
+exception is raised again here.
 """
 
 from __future__ import annotations
@@ -128,6 +132,7 @@ class CVodeIntegrator:
         self._exc: BaseException | None = None
         self._error_info = None
         self._views: dict[int, np.ndarray] = {}
+        self._pointers: dict[int, object] = {}
         if sd.SUNContext_Create(sd.SUN_COMM_NULL, byref(self._ctx)) != 0:
             raise CVodeError("CVode: cannot create a SUNDIALS context")
         try:
@@ -174,17 +179,23 @@ class CVodeIntegrator:
             self._views[address] = view
         return view
 
+    def _pointer(self, address: int):
+        """The data of the N_Vector at ``address`` as a ``double *`` for the FMU (cached like :meth:`_view`)."""
+        pointer = self._pointers.get(address)
+        if pointer is None:
+            pointer = self._sun.sd.NV_DATA_S(cast(c_void_p(address), self._sun.sd.N_Vector))
+            self._pointers[address] = pointer
+        return pointer
+
     def _rhs(self, t, y, ydot, _):
         try:
-            views = self._views
-            x = views.get(y)
-            if x is None:
-                x = self._view(y)
-            dx = views.get(ydot)
+            dx = self._views.get(ydot)
             if dx is None:
                 dx = self._view(ydot)
-            if self.nx:
-                self.plant.state_derivatives(t, x, dx)
+            if self.nx:             # the FMU reads CVode's y and writes its ydot: no copies
+                pointers = self._pointers
+                self.plant.state_derivatives_into(t, pointers.get(y) or self._pointer(y),
+                                                  pointers.get(ydot) or self._pointer(ydot))
             else:
                 dx[0] = 0.0
             return 0 if math.isfinite(sum(dx.tolist())) else 1     # 1: recoverable, CVode retries a smaller step
@@ -194,10 +205,10 @@ class CVodeIntegrator:
 
     def _roots(self, t, y, gout, _):
         try:
-            x = self._views.get(y)
-            if x is None:
-                x = self._view(y)
-            z = self.plant.event_indicators(t, x[:self.nx])
+            if self.nx:             # the FMU reads CVode's y and writes CVode's gout: no copies
+                self.plant.event_indicators_into(t, self._pointers.get(y) or self._pointer(y), gout)
+                return 0
+            z = self.plant.event_indicators(t, np.zeros(0))
             for k in range(self.nz):
                 gout[k] = z[k]
             return 0
