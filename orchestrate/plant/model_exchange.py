@@ -125,19 +125,16 @@ class ModelExchange:
         return self._x_buf.copy()
 
     def _load_time_and_states(self, t: float, x: np.ndarray) -> None:
-        if t != self._t_loaded:         # RK4's k2 and k3 share a time: one SetTime fewer per step
-            if status := self._raw_time(self._comp, t):
-                if status > 1:
-                    self._fail("SetTime", status)
-            self._t_loaded = t
+        self._load_time(t, x)
         self._x_buf[:] = x
         f, args = self._raw_set_x
         if status := f(*args):
             if status > 1:
                 self._fail("SetContinuousStates", status)
 
-    def _load_time(self, t: float, x: np.ndarray) -> None:
-        """:meth:`_load_time_and_states` of an FMU without states (bound in its place): the time only."""
+    def _load_time(self, t: float, x) -> None:
+        """SetTime, when ``t`` moved (RK4's k2 and k3 share a time: one SetTime fewer per step); ``x`` is
+        not read. Also :meth:`_load_time_and_states` of an FMU without states (bound in its place)."""
         if t != self._t_loaded:
             if status := self._raw_time(self._comp, t):
                 if status > 1:
@@ -230,12 +227,8 @@ class ModelExchange:
             self._fail("GetEventIndicators", status)
 
     def _load_at(self, t: float, x) -> None:
-        """SetTime (when ``t`` moved) and SetContinuousStates from the C array ``x``."""
-        if t != self._t_loaded:
-            if status := self._raw_time(self._comp, t):
-                if status > 1:
-                    self._fail("SetTime", status)
-            self._t_loaded = t
+        """SetTime (when ``t`` moved, :meth:`_load_time`) and SetContinuousStates from the C array ``x``."""
+        self._load_time(t, x)
         set_x = self._raw_set_x[0]
         if status := set_x(self._comp, x, self.nx):
             if status > 1:

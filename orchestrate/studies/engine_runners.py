@@ -178,19 +178,17 @@ def run_libcosim(ssp: Path) -> EngineRun:
     child.start()
     send.close()
     try:
-        try:
-            kind, value = receive.recv()
-        except EOFError:                           # the child ended without its answer
-            child.join()
-            raise EngineError(f"libcosim ended on {Path(ssp).name} without a result: {_ending(child.exitcode)}") \
-                from None
-    except BaseException:
-        if child.is_alive():
-            child.kill()
+        kind, value = receive.recv()
+    except EOFError:                               # the child ended without its answer
+        kind = None
+    except BaseException:                          # an interrupt here: the child goes too
+        child.kill()
         raise
     finally:
         receive.close()
         child.join()
+    if kind is None:
+        raise EngineError(f"libcosim ended on {Path(ssp).name} without a result: {_ending(child.exitcode)}")
     if kind == "error":
         raise EngineError(value)
     return value

@@ -41,7 +41,7 @@ def _boom(ssp):
     (_segfault, r"^libcosim ended on loop\.ssp without a result: killed by SIGSEGV \(a crash inside libcosim or an FMU\)$"),
     (_exit, r"^libcosim ended on loop\.ssp without a result: exit code 3 \(an FMU called exit\(\)\?\)$"),
     (_refuse, r"^libcosim could not load loop\.ssp \(its log above says why\)$"),
-    (_boom, r"^libcosim failed: RuntimeError: bad_alloc$|^libcosim failed: bad_alloc$"),
+    (_boom, r"^libcosim failed: bad_alloc$"),
 ], ids=["segfault", "exit", "engine-error", "other-error"])
 def test_the_child_ends_in_one_line_and_this_process_goes_on(monkeypatch, tmp_path, work, message):
     monkeypatch.setattr(engine_runners, "_libcosim_rows", work)

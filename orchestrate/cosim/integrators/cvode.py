@@ -131,8 +131,8 @@ class CVodeIntegrator:
         self._y = self._abstol = self._A = self._LS = None
         self._exc: BaseException | None = None
         self._error_info = None
-        self._views: dict[int, np.ndarray] = {}
-        self._pointers: dict[int, object] = {}
+        self._vectors: dict[int, tuple[np.ndarray, object]] = {}
+        self._no_states = np.zeros(0)           # a model without states: its indicators read no states
         if sd.SUNContext_Create(sd.SUN_COMM_NULL, byref(self._ctx)) != 0:
             raise CVodeError("CVode: cannot create a SUNDIALS context")
         try:
@@ -170,35 +170,25 @@ class CVodeIntegrator:
         self._end = IndicatorsAtEnd(plant)
 
     # -- callbacks (run inside CVode: they must not raise) ---------------------------------------
-    def _view(self, address: int) -> np.ndarray:
-        """The data of the N_Vector at ``address`` as a NumPy array (cached: CVode works on a few vectors)."""
-        view = self._views.get(address)
-        if view is None:
+    def _vector(self, address: int) -> tuple[np.ndarray, object]:
+        """``(NumPy view, double *)`` of the data of the N_Vector at ``address`` (cached: CVode works on a
+        few vectors): the view for Python, the pointer for the FMU."""
+        vector = self._vectors.get(address)
+        if vector is None:
             sd = self._sun.sd
-            view = np.ctypeslib.as_array(sd.NV_DATA_S(cast(c_void_p(address), sd.N_Vector)), (self._n,))
-            self._views[address] = view
-        return view
-
-    def _pointer(self, address: int):
-        """The data of the N_Vector at ``address`` as a ``double *`` for the FMU (cached like :meth:`_view`)."""
-        pointer = self._pointers.get(address)
-        if pointer is None:
-            pointer = self._sun.sd.NV_DATA_S(cast(c_void_p(address), self._sun.sd.N_Vector))
-            self._pointers[address] = pointer
-        return pointer
+            data = sd.NV_DATA_S(cast(c_void_p(address), sd.N_Vector))
+            vector = self._vectors[address] = (np.ctypeslib.as_array(data, (self._n,)), data)
+        return vector
 
     def _rhs(self, t, y, ydot, _):
         try:
-            dx = self._views.get(ydot)
-            if dx is None:
-                dx = self._view(ydot)
+            vectors = self._vectors
+            dx = vectors.get(ydot) or self._vector(ydot)
             if self.nx:             # the FMU reads CVode's y and writes its ydot: no copies
-                pointers = self._pointers
-                self.plant.state_derivatives_into(t, pointers.get(y) or self._pointer(y),
-                                                  pointers.get(ydot) or self._pointer(ydot))
+                self.plant.state_derivatives_into(t, (vectors.get(y) or self._vector(y))[1], dx[1])
             else:
-                dx[0] = 0.0
-            return 0 if math.isfinite(sum(dx.tolist())) else 1     # 1: recoverable, CVode retries a smaller step
+                dx[0][0] = 0.0
+            return 0 if math.isfinite(sum(dx[0].tolist())) else 1     # 1: recoverable, CVode retries a smaller step
         except BaseException as exc:  # noqa: BLE001 -- re-raised after CVode returns
             self._exc = self._exc or exc
             return -1
@@ -206,9 +196,9 @@ class CVodeIntegrator:
     def _roots(self, t, y, gout, _):
         try:
             if self.nx:             # the FMU reads CVode's y and writes CVode's gout: no copies
-                self.plant.event_indicators_into(t, self._pointers.get(y) or self._pointer(y), gout)
+                self.plant.event_indicators_into(t, (self._vectors.get(y) or self._vector(y))[1], gout)
                 return 0
-            z = self.plant.event_indicators(t, np.zeros(0))
+            z = self.plant.event_indicators(t, self._no_states)
             for k in range(self.nz):
                 gout[k] = z[k]
             return 0
