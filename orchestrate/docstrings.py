@@ -12,8 +12,9 @@ when the module is imported -- the manner of SciPy's ``doccer`` and MNE's ``fill
 
 and is replaced by the fragment, indented as the placeholder is. An unknown name, a placeholder
 left in the text, or an object without a docstring is refused when the module is imported, so a
-misspelt fragment cannot ship as a hole in the documentation. Under ``python -OO`` (docstrings
-stripped) there is nothing to fill and the decorator leaves the object as it is, as SciPy's does.
+misspelt fragment cannot ship as a hole in the documentation. Under ``python -OO`` a written
+docstring is stripped: there is nothing to fill and the decorator leaves that object as it is, as
+SciPy's does; a text assigned at run time (a function a helper makes) survives -OO and is filled.
 """
 
 from __future__ import annotations
@@ -96,8 +97,8 @@ def fill_doc(fragments: Mapping[str, str]) -> Callable[[T], T]:
 
     def decorate(obj: T) -> T:
         doc = getattr(obj, "__doc__", None)
-        if sys.flags.optimize >= 2:  # -OO stripped every docstring: nothing to fill
-            return obj
+        if doc is None and sys.flags.optimize >= 2:  # -OO stripped the written docstring: nothing to fill
+            return obj                                # (a text assigned at run time survives and is filled)
         if not doc:
             raise DocstringError(f"{getattr(obj, '__qualname__', obj)!r} has no docstring to fill")
         obj.__doc__ = fill_text(doc, fragments)

@@ -108,7 +108,8 @@ def test_no_docstring_of_the_package_keeps_a_placeholder():
 
 
 def test_the_package_imports_under_python_OO():
-    """-OO strips docstrings; the decorator must leave the objects alone there, not refuse them."""
+    """-OO strips docstrings; the decorator must leave those objects alone there, not refuse them, and
+    still fill a text assigned at run time (which -OO keeps): no placeholder may survive in it."""
     import subprocess
     import sys
 
@@ -117,7 +118,12 @@ def test_the_package_imports_under_python_OO():
     # a decorated ``def`` is what -OO empties.
     code = ("import orchestrate.controllers.dixon.radius; import orchestrate.plant.model_exchange as me; "
             "import orchestrate.controllers.laws; import orchestrate.textfile as tf; "
+            "import orchestrate.controllers.dixon.radius as r; import orchestrate.controllers.laws as l; "
             "docs = (me.ModelExchange.derivatives.__doc__, tf.atomic_write_file.__doc__); "
-            "raise SystemExit(0 if docs == (None, None) else 'a docstring survived -OO')")
+            "kept = [f.__doc__ for f in (l.aicardi, l.canudas_sordalen, l.mcloskey_murray, l.teel, l.samson, "
+            "r.delta_d, r.log_delta_d_sq, r.delta_d_rate_ratio, r.delta_d_rate_ratio_derivative)]; "
+            "unfilled = [d for d in kept if not d or '%(' in d]; "
+            "raise SystemExit('a docstring survived -OO' if docs != (None, None) else "
+            "f'{len(unfilled)} assigned docstrings unfilled' if unfilled else 0)")
     done = subprocess.run([sys.executable, "-OO", "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
