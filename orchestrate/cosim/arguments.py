@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from orchestrate.checks import check_members, step_count
+from orchestrate.checks import check_members, check_numbers, is_number, shown, step_count
 from orchestrate.cosim.integrators import DEFAULT_SOLVER, SolverError, resolve_tolerance, solver_name
 from orchestrate.cosim.loops import Grid
 from orchestrate.cosim.record import Layout, column_index
@@ -86,6 +86,9 @@ def check_arguments(plant, controller, mode: str, start_time: float, stop_time: 
                   error=SimulationConfigError)
     if mode not in MODES:
         raise SimulationConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    for value, what in ((start_time, "start time"), (stop_time, "stop time"), (step, "step")):
+        if not is_number(value):        # a bool, a text, None: refused, not read as a number
+            raise SimulationConfigError(f"{what} must be a number of seconds, got {shown(value)}")
     if not math.isfinite(start_time):
         raise SimulationConfigError(f"start time must be a finite number of seconds, got {start_time}")
     if not (math.isfinite(stop_time) and stop_time > start_time):
@@ -93,7 +96,7 @@ def check_arguments(plant, controller, mode: str, start_time: float, stop_time: 
                                     f"got {stop_time}")
     span = stop_time - start_time
     if not (math.isfinite(step) and 0 < step <= span):
-        raise SimulationConfigError(f"step must be in (0, stop time], got {step}")
+        raise SimulationConfigError(f"step must be in (0, stop time - start time = {span:g} s], got {step}")
     if mode == "continuous" and plant.kind != "ME":
         raise SimulationConfigError("continuous mode needs a Model Exchange plant FMU (the controller runs inside its ODE)")
     if mode == "continuous" and getattr(plant, "has_discrete_inputs", False):   # before any file or instance exists
@@ -276,8 +279,7 @@ def pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
     """
     if pose is None:
         return {}
-    if len(pose) != 3 or not all(math.isfinite(float(p)) for p in pose):
-        raise SimulationConfigError(f"initial pose must be three finite numbers x y theta, got {list(pose)}")
+    pose = check_numbers(pose, "initial pose (x y theta)", n=3, error=SimulationConfigError)
     maps = {m.role: m for m in plant.interface.outputs}
     variable = getattr(plant, "variable", None)
     for r in POSE_ROLES:
@@ -288,7 +290,7 @@ def pose_start_values(plant, pose: Sequence[float] | None) -> dict[str, float]:
             raise SimulationConfigError(f"{plant.path.name}: the initial pose cannot be set: variable '{var.name}' "
                                         f"(role {r}) is calculated by the FMU (initial=\"calculated\"); set the "
                                         f"FMU's own start-pose parameters through start values instead")
-    return {maps[r].name: float(p) / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
+    return {maps[r].name: p / maps[r].scale for r, p in zip(POSE_ROLES, pose)}
 
 
 def start_values_for(plant, start_values: dict[str, float] | None, pose: Sequence[float] | None) -> dict[str, float]:

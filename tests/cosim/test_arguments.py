@@ -12,7 +12,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from orchestrate.cosim.arguments import (SimulationConfigError, check_arguments, grid_steps, resolve_solver,
+from orchestrate.cosim.arguments import (SimulationConfigError, check_arguments, grid_steps, pose_start_values, resolve_solver,
                                          resolve_tolerances, run_grid)
 from orchestrate.cosim.master import SimulationConfigError as ReExported
 
@@ -39,7 +39,7 @@ def test_a_run_is_its_span():
 
 
 @pytest.mark.parametrize("args, message", [
-    ({"step": 1.5}, "step must be in"),                 # a step longer than the run
+    ({"step": 1.5}, r"step must be in \(0, stop time - start time = 1 s\]"),   # longer than the run
     ({"step": 0.0}, "step must be in"),
     ({"step": -0.1}, "step must be in"),
     ({"step": math.nan}, "step must be in"),
@@ -48,6 +48,10 @@ def test_a_run_is_its_span():
     ({"stop": -1.0}, "stop time must be"),
     ({"stop": math.nan}, "stop time must be"),
     ({"start": math.nan}, "start time must be"),
+    ({"step": True}, "step must be a number of seconds, got True"),     # a bool is not read as 1.0
+    ({"step": "0.1"}, "step must be a number of seconds"),               # nor a text as a number
+    ({"start": None}, "start time must be a number of seconds, got None"),
+    ({"stop": True}, "stop time must be a number of seconds"),
     ({"mode": "hybrid"}, "mode must be one of"),
     ({"loop": "fast"}, "loop must be one of"),
     ({"keep": False}, "keep=False needs a sink"),
@@ -102,3 +106,21 @@ def test_the_relative_tolerance_replaces_rtol_in_continuous_mode_only():
     for bad in (0.0, -1e-6, math.nan, math.inf):
         with pytest.raises(SimulationConfigError):
             resolve_tolerances(bad, "sampled", 1e-10, 1e-12)
+
+
+class _PosePlant:
+    """What ``pose_start_values`` reads of a plant: its pose outputs (SI, FMU variable names)."""
+
+    interface = SimpleNamespace(outputs=[SimpleNamespace(role=r, name=f"p_{r}", scale=1.0) for r in ("x", "y", "theta")])
+
+
+@pytest.mark.parametrize("pose", [(1.0, 2.0), (1.0, 2.0, 3.0, 4.0), "abc", (1.0, 2.0, True), (1.0, math.nan, 0.0),
+                                  (1.0, "2", 0.0), (), {"x": 1.0}])
+def test_a_pose_that_is_not_three_finite_numbers_is_refused_in_one_line(pose):
+    with pytest.raises(SimulationConfigError, match=r"^initial pose \(x y theta\) must be") as info:
+        pose_start_values(_PosePlant(), pose)
+    assert "\n" not in str(info.value)
+
+
+def test_a_pose_is_its_start_values():
+    assert pose_start_values(_PosePlant(), (1, -2.5, 0.25)) == {"p_x": 1.0, "p_y": -2.5, "p_theta": 0.25}
