@@ -528,13 +528,12 @@ def wrap_cosim(me_fmu: Path, out_path: Path, *, fmi_version: int, step: float = 
         raise FMUBuildError(f"{me_fmu.name}: fmi_version must be 2 or 3, not {fmi_version!r}")
     if not (is_number(step) and step > 0 and step < float("inf")):
         raise FMUBuildError(f"{me_fmu.name}: the default step size must be a positive number, not {step!r}")
-    if tolerance is not None:
-        checked_tolerance(tolerance, me_fmu.name)
+    tolerance = None if tolerance is None else checked_tolerance(tolerance, me_fmu.name)
     step = float(step)
 
     def default_tolerance(me: UnpackedME) -> float:
         if tolerance is not None:
-            return float(tolerance)
+            return tolerance
         own = experiment_tolerance(me.root)
         return DEFAULT_TOLERANCE if own is None else own
 

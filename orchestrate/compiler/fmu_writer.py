@@ -537,8 +537,7 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
     """
     if not isinstance(ode, ExplicitODE):
         raise FMUBuildError(f"write_me_fmu expects an ExplicitODE, got {type(ode).__name__}")
-    if tolerance is not None:
-        checked_tolerance(tolerance, ode.name)
+    tolerance = None if tolerance is None else checked_tolerance(tolerance, ode.name)
     layout = _check_ode(ode)
     ident = ode.model_identifier
     with tempfile.TemporaryDirectory(prefix=f"wmr-me-{ident}-") as tmp_dir:
@@ -558,7 +557,7 @@ def write_me_fmu(ode: ExplicitODE, out_path: Path, *, optimise: str = "-O2", obj
         patch_wrapper(wrap_c, ode.name, head, state_nominals(ode, vr))
         oracle = files.get(ORACLE)
         _patch_model_description(tmp / "modelDescription.xml", ode, oracle=oracle, wrap_text=wrap_c.read_text(),
-                                 tolerance=None if tolerance is None else float(tolerance))
+                                 tolerance=tolerance)
         library = compile_shared_library([model_c, wrap_c], tmp / f"{ident}.so", optimise=optimise,
                                          include_dirs=[fmi_headers_dir(), tmp], model=ode.name,
                                          object_cache=object_cache, hidden=True)
