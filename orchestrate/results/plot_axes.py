@@ -163,9 +163,9 @@ def time_panel(ax, res, column: str, *, log: bool = False) -> np.ndarray | None:
     return res.time
 
 
-def label_axes(ax, ylabel: str, title: str | None = None, *, log: bool = False, xlabel: str = "time [s]") -> None:
+def label_axes(ax, ylabel: str, title: str | None = None, *, xlabel: str = "time [s]") -> None:
     """A panel's axis labels, its title (at the fixed height ``y=1.0``, see the module docstring) and its
-    grid (major and minor lines on a log axis).
+    grid (major and minor lines where the y axis is already logarithmic).
 
     Parameters
     ----------
@@ -175,8 +175,6 @@ def label_axes(ax, ylabel: str, title: str | None = None, *, log: bool = False, 
         The y axis label.
     title : str, optional
         The title (None: none, e.g. the lower axes of a split panel).
-    log : bool
-        The y axis is logarithmic: its minor lines are drawn too.
     xlabel : str
         The x axis label.
     """
@@ -184,10 +182,7 @@ def label_axes(ax, ylabel: str, title: str | None = None, *, log: bool = False, 
     ax.set_ylabel(ylabel)
     if title is not None:
         ax.set_title(title, y=1.0)
-    if log:
-        ax.grid(True, which="both", alpha=0.3)
-    else:
-        ax.grid(True, alpha=0.3)
+    ax.grid(True, which="both" if ax.get_yscale() == "log" else "major", alpha=0.3)
 
 
 def zeros_aligned(*axes) -> None:

@@ -156,7 +156,7 @@ def draw_lyapunov(ax, res) -> None:
     pos = V[np.isfinite(V) & (V > 0)]
     if pos.size:        # the limits of V itself (a zero departure drawn at 1e-300 must not stretch the axis)
         ax.set_ylim(max(np.min(pos), 1e-30) / 3, np.max(pos) * 3)
-    label_axes(ax, "V = ½w² + ½‖z̃‖² [m², rad²]", "Lyapunov function (30) and (33)", log=True)
+    label_axes(ax, "V = ½w² + ½‖z̃‖² [m², rad²]", "Lyapunov function (30) and (33)")
     ax.legend(loc="upper right", fontsize=7)
 
 
@@ -196,7 +196,7 @@ def draw_commands(ax, res) -> None:
     low.plot(t, bound.input_bound(t - t[0]), "k--", lw=1, label="Remark 3 (40)")
     pos = un[np.isfinite(un) & (un > 0)]
     low.set_ylim(max(np.min(pos) if pos.size else 1e-16, 1e-16) / 3, None)
-    label_axes(low, "‖u‖ [rad/s, m/s]", log=True)
+    label_axes(low, "‖u‖ [rad/s, m/s]")
     low.legend(loc="upper right", fontsize=7)
 
 
@@ -207,7 +207,7 @@ def draw_oscillator(ax, res) -> None:
         return
     ax.plot(t, np.hypot(res["zd1"], res["zd2"]), lw=2.5, alpha=0.6, label="‖zd‖")
     ax.plot(t, res["delta_d"], "k--", lw=1, label="δd")
-    label_axes(ax, "radius [rad, m]", "Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)", log=True)
+    label_axes(ax, "radius [rad, m]", "Oscillator radius ‖z_d‖ (15) and δ_d (17): equal by (21)")
     ax.legend(loc="best", fontsize=8)
 
 
