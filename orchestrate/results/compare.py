@@ -24,11 +24,11 @@ from orchestrate.errors import first_line
 from orchestrate.plant.interface import load_interface
 from orchestrate.results.reference_io import read_reference
 from orchestrate.results.result import SimulationResult
-from orchestrate.results.signal_plot import axis_label
+from orchestrate.results.signal_plot import axis_label, save_figure
 from orchestrate.results.summary import jsonable
 from orchestrate.results.tube import (DEFAULT_ABS_TOL, DEFAULT_REL_TOL, DEFAULT_TIME_TOL, FMPY_REL_TOL, FMPY_SAMPLES,
                                       FMPY_TIME_TOL, RULES, CompareError, FmpyBand, Tube, fmpy_band, reference_tube)
-from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.textfile import atomic_write_text
 from orchestrate.units import ROLE_UNIT
 
 __all__ = [
@@ -345,8 +345,7 @@ def plot_comparison(report: ComparisonReport, out_dir: str | Path) -> dict[str, 
     for s in report.signals:
         fig = comparison_figure(s)
         path = out_dir / f"compare_{_slug(s.name)}.png"
-        atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
-        files[s.name] = path
+        files[s.name] = save_figure(fig, path)
     return files
 
 

@@ -7,11 +7,12 @@ one panel per signal, sharing the time axis (``wmr-cosim simulate``'s ``outputs.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 from orchestrate.textfile import atomic_write_file
 
-__all__ = ["plot_signals", "signals_figure", "declared_units", "axis_label", "MAX_PANELS", "agg_pyplot"]
+__all__ = ["plot_signals", "signals_figure", "declared_units", "axis_label", "MAX_PANELS", "agg_pyplot",
+           "save_figure"]
 
 #: More signals than this are drawn into the last panel together.
 MAX_PANELS = 12
@@ -84,11 +85,33 @@ def plot_signals(res, names: Sequence[str], path: str | Path, title: str = "",
     -------
     The path written.
     """
+    return save_figure(signals_figure(res, names, title, units), path, dpi=110)
+
+
+def save_figure(fig, path: str | Path, *, dpi: int = 100, **savefig: Any) -> Path:
+    """Write the matplotlib figure ``fig`` as ``path`` under a temporary name and rename it
+    (:func:`~orchestrate.textfile.atomic_write_file`), then close it -- also when writing fails.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards).
+    path : str or Path
+        The image file; its suffix picks the format.
+    dpi : int
+        Resolution.
+    **savefig
+        Further arguments of ``Figure.savefig`` (e.g. ``bbox_inches="tight"``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import matplotlib.pyplot as plt
 
-    fig = signals_figure(res, names, title, units)
     try:
-        return atomic_write_file(Path(path), lambda tmp: fig.savefig(tmp, dpi=110))
+        return atomic_write_file(Path(path), lambda tmp: fig.savefig(tmp, dpi=dpi, **savefig))
     finally:
         plt.close(fig)
 

@@ -56,8 +56,8 @@ from orchestrate.results.result import (fitted_rate, SETTLING_HEADING, SETTLING_
                                         SimulationResult)
 from orchestrate.scenario.run import ensure_project_fmu, make_controller
 from orchestrate.scenario.scenario import PROJECT_FMU_DIR
-from orchestrate.textfile import atomic_write_file, atomic_write_text
-from orchestrate.results.signal_plot import agg_pyplot
+from orchestrate.textfile import atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot, save_figure
 
 __all__ = [
     "BenchmarkError",
@@ -481,14 +481,11 @@ _FIGURE_DOC = {"figure_sections": """
 
 def _plot_overlays(table: BenchmarkTable, scenarios, controllers, out: Path) -> dict[str, Path]:
     """``paths.png`` and ``errors.png`` in ``out`` (temp name + rename); their paths."""
-    plt = agg_pyplot()
-
     files = {}
     for name, figure in (("paths", paths_figure), ("errors", errors_figure)):
         fig = figure(table, scenarios, controllers)
         files[name] = out / f"{name}.png"
-        atomic_write_file(files[name], lambda tmp: fig.savefig(tmp, dpi=100))
-        plt.close(fig)
+        save_figure(fig, files[name])
     return files
 
 

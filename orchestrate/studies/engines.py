@@ -73,7 +73,8 @@ from orchestrate.studies.engine_checks import (checked_deviation, compare_runs, 
                                                EngineRun, EXPLAINED_TOL, SIGNALS, TUBE_STEPS, tube_of, UNITS)
 from orchestrate.studies.engine_coupling import controller_initial_outputs, couplings, JacobiHold
 from orchestrate.studies.engine_runners import check_fmi2_cs, run_fmpy, run_libcosim, run_master, run_master_ssp
-from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.results.signal_plot import save_figure
+from orchestrate.textfile import atomic_write_text
 
 __all__ = ["EngineError", "EngineRun", "EnginesReport", "JacobiHold", "ENGINES", "SIGNALS", "UNITS",
            "TUBE_STEPS", "EXPLAINED_TOL", "Coupling", "couplings", "controller_initial_outputs", "tube_of",
@@ -159,7 +160,7 @@ def overlay_figure(signal: str, runs: dict[str, EngineRun], tubes: dict[str, dic
 
 def _plot(path: Path, signal: str, runs: dict[str, EngineRun], tubes: dict[str, dict[str, float]]) -> None:
     fig = overlay_figure(signal, runs, tubes)
-    atomic_write_file(path, lambda p: fig.savefig(p, dpi=100))
+    save_figure(fig, path)
 
 
 def _markdown(report: EnginesReport, title: str) -> str:

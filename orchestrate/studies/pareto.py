@@ -13,8 +13,8 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
-from orchestrate.textfile import atomic_write_file, atomic_write_text
-from orchestrate.results.signal_plot import agg_pyplot
+from orchestrate.textfile import atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot, save_figure
 
 __all__ = ["PARETO_COLUMNS", "pareto_front", "pareto_rows", "write_pareto_csv", "front_staircase", "plot_pareto",
            "pareto_figure"]
@@ -78,12 +78,7 @@ def front_staircase(xs: Sequence[float], ys: Sequence[float]) -> tuple[list[floa
 
 def plot_pareto(rows: list[dict[str, Any]], tuning: dict[str, Any], path: Path) -> Path:
     """Save :func:`pareto_figure` as ``path`` (``pareto.png``, temporary name + rename); returns ``path``."""
-    import matplotlib.pyplot as plt
-
-    fig = pareto_figure(rows, tuning)
-    atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
-    return path
+    return save_figure(pareto_figure(rows, tuning), path)
 
 
 def pareto_figure(rows: list[dict[str, Any]], tuning: dict[str, Any]):

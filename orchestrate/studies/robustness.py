@@ -63,8 +63,8 @@ from orchestrate.scenario.scenario import Scenario, default_scenario
 from orchestrate.studies.benchmark_controllers import CONTROLLER_TYPES, resolve_plant, wrapped_heading_error
 from orchestrate.studies.executors import check_workers, execute, worker_plant
 from orchestrate.studies.sweep import MAX_RUNS
-from orchestrate.textfile import atomic_write_file, atomic_write_text
-from orchestrate.results.signal_plot import agg_pyplot
+from orchestrate.textfile import atomic_write_text
+from orchestrate.results.signal_plot import agg_pyplot, save_figure
 
 __all__ = ["RobustnessError", "RobustnessResult", "DEFAULT_NOISE", "DEFAULT_DELAY", "DEFAULT_SEEDS",
            "DEFAULT_STOP_TIME", "CELL_COLUMNS", "RUN_COLUMNS", "make_tasks", "run_robustness_task", "run_metrics",
@@ -345,11 +345,6 @@ def _side_by_side(res: RobustnessResult, laws: Sequence[str], keys: Sequence[tup
     return lines + [""]
 
 
-def _save_figure(fig, path: Path) -> Path:
-    """``fig`` as a PNG at ``path``, written under a temporary name and renamed."""
-    return atomic_write_file(path, lambda tmp: fig.savefig(tmp, dpi=100))
-
-
 def _level_text(axis: str, level) -> str:
     """A disturbance level as a title says it: ``no encoder (exact pose)`` rather than ``encoder_ticks = None``."""
     if axis == "encoder_ticks":
@@ -411,10 +406,7 @@ def _plot_axis(res: RobustnessResult, axis: str, path: Path) -> Path:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    try:
-        return _save_figure(fig, path)
-    finally:
-        plt.close(fig)
+    return save_figure(fig, path)
 
 
 def _write_outputs(res: RobustnessResult, out: Path, plots: bool) -> None:

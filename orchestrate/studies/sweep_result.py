@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from orchestrate.results.signal_plot import agg_pyplot
+from orchestrate.results.signal_plot import agg_pyplot, save_figure
 from orchestrate.results.summary import jsonable, status_word
 from orchestrate.scenario.schema import DEFAULT_LIMITS
-from orchestrate.textfile import atomic_write_file, atomic_write_text
+from orchestrate.textfile import atomic_write_text
 
 __all__ = ["SweepResult", "write_json", "write_outputs", "settling_figure", "plot_sweep"]
 
@@ -212,8 +212,7 @@ def plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     files = {}
     fig = settling_figure(res)
     files["settling_hist"] = out / "settling_hist.png"
-    atomic_write_file(files["settling_hist"], lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
+    save_figure(fig, files["settling_hist"])
 
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
     init = np.array([r["task"]["initial"] for r in res.runs])
@@ -236,7 +235,6 @@ def plot_sweep(res: SweepResult, out: Path) -> dict[str, Path]:
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     files["initial_poses"] = out / "initial_poses.png"
-    atomic_write_file(files["initial_poses"], lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
+    save_figure(fig, files["initial_poses"])
     return files
 
